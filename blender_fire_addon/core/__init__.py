@@ -1,0 +1,28 @@
+"""The glimmer fire engine: pure numpy, no bpy.
+
+Import what you need from here; every public name of the engine is re-exported.
+"""
+
+from . import shapes
+from .flow import FlowElements, VelocityField, buoyant_speed, element_velocity, radial_profile, vortex_profile
+from .frame import GlimmerFrame
+from .maps import ImageMap, VolumeMap
+from .noise import PerlinNoise, turbulence
+from .settings import (
+    FieldSettings,
+    FireSettings,
+    FlowPrimitive,
+    GlimmerSettings,
+    VortexParticleSettings,
+)
+from .simulation import Simulation
+from .sources import Emission, MeshInsideTest, SurfaceSource, VolumeSource
+from .validation import FireSettingsError
+from .vortex_particles import VortexParticles, envelope
+
+__all__ = [
+    "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",
+    "GlimmerSettings", "ImageMap", "MeshInsideTest", "PerlinNoise", "Simulation", "SurfaceSource",
+    "FlowElements", "VelocityField", "VolumeMap", "VolumeSource", "VortexParticleSettings", "VortexParticles",
+    "buoyant_speed", "element_velocity", "envelope", "radial_profile", "shapes", "turbulence", "vortex_profile",
+]

@@ -1,0 +1,210 @@
+"""Simulation settings (paper §3.1–3.3), validated at construction.
+
+Every class is a frozen dataclass: a bake builds a fresh one per step from the animated values, so a
+setting can change over time without the simulation holding mutable configuration.
+Units: metres and seconds; +Z is up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from dataclasses import field as dataclass_field
+
+from .validation import FireSettingsError, check_choice, check_number, check_range, check_vector
+
+PRIMITIVE_KINDS = ("SOURCE", "SINK", "VORTEX")
+
+
+def _normalise(obj, name, value):
+    object.__setattr__(obj, name, value)
+
+
+@dataclass(frozen=True)
+class GlimmerSettings:
+    """How glimmers are born, grow, shrink and move (paper §3.1)."""
+
+    max_length: tuple = (4, 8)
+    """Range of a glimmer's maximum chain length, in particles."""
+    length_interval: tuple = (0.03, 0.05)
+    """Range of the time between two changes of a glimmer's length, seconds. Sets the fire's pace."""
+    attached_fraction: float = 0.4
+    """Share of glimmers that stay attached to the surface all their life (the rest detach as they shrink)."""
+    speed_multiplier: tuple = (0.8, 1.25)
+    """Range of each glimmer's own velocity multiplier: keeps glimmers from moving in lockstep."""
+    mass: tuple = (0.6, 1.0)
+    """Range of glimmer mass (scaled by the fuel map); density amplitude follows it."""
+    base_speed: float = 1.0
+    """Global coefficient on the speed of detached glimmers' bases."""
+    chain_step: float = 0.035
+    """Euler step h along a chain, seconds: a segment is h × velocity long."""
+    flare_drag_time: float = 0.25
+    """Seconds for a detached glimmer to forget its emitter's motion and drift with the air."""
+
+    def __post_init__(self):
+        _normalise(self, "max_length", check_range("max_length", self.max_length, low=1, high=64, integer=True))
+        _normalise(self, "length_interval",
+                   check_range("length_interval", self.length_interval, low=0, high=60, low_open=True))
+        _normalise(self, "attached_fraction", check_number("attached_fraction", self.attached_fraction, low=0, high=1))
+        _normalise(self, "speed_multiplier",
+                   check_range("speed_multiplier", self.speed_multiplier, low=0, high=100))
+        _normalise(self, "mass", check_range("mass", self.mass, low=0, high=1e6))
+        _normalise(self, "base_speed", check_number("base_speed", self.base_speed, low=0, high=100))
+        _normalise(self, "chain_step", check_number("chain_step", self.chain_step, low=0, high=10, low_open=True))
+        _normalise(self, "flare_drag_time",
+                   check_number("flare_drag_time", self.flare_drag_time, low=0, high=1e3, low_open=True))
+
+
+@dataclass(frozen=True)
+class FlowPrimitive:
+    """A source, sink or vortex (Wejchert & Haumann 1991).
+
+    Source/sink: radial speed ±power·(1 − d/radius) for d < radius (d: distance from the centre).
+    Vortex: tangential speed power·r/r_c inside the core radius r_c, power·exp(−(r − r_c)/falloff)
+    outside it (r: distance from the axis), faded to zero at ``radius`` (exact profile in flow.py).
+    """
+
+    kind: str
+    position: tuple = (0.0, 0.0, 0.0)
+    power: float = 1.0
+    radius: float = 1.0
+    axis: tuple = (0.0, 0.0, 1.0)
+    core_radius: float = 0.2
+    falloff: float = 0.3
+
+    def __post_init__(self):
+        check_choice("flow primitive kind", self.kind, PRIMITIVE_KINDS)
+        _normalise(self, "position", check_vector("flow primitive position", self.position))
+        _normalise(self, "power", check_number("flow primitive power", self.power, low=-1e4, high=1e4))
+        _normalise(self, "radius", check_number("flow primitive radius", self.radius, low=0, high=1e5, low_open=True))
+        axis = check_vector("flow primitive axis", self.axis)
+        norm = math.sqrt(sum(a * a for a in axis))
+        if norm == 0:
+            raise FireSettingsError("flow primitive axis must be a non-zero vector, got (0, 0, 0)")
+        _normalise(self, "axis", tuple(a / norm for a in axis))
+        _normalise(self, "core_radius", check_number("vortex core_radius", self.core_radius,
+                                                     low=0, high=self.radius, low_open=True))
+        _normalise(self, "falloff", check_number("vortex falloff", self.falloff, low=0, high=1e5, low_open=True))
+
+
+@dataclass(frozen=True)
+class FieldSettings:
+    """The velocity field's global parts (paper §3.3)."""
+
+    buoyancy: float = 9.0
+    """Upward acceleration of hot gas, m/s²."""
+    buoyancy_max_speed: float = 3.0
+    """Terminal rising speed, m/s: buoyant speed approaches it as drag balances the lift."""
+    wind: tuple = (0.0, 0.0, 0.0)
+    """Global wind, m/s."""
+    noise_amplitude: float = 0.8
+    """Perlin turbulence speed, m/s."""
+    noise_scale: float = 0.25
+    """Size of turbulence features, metres."""
+    noise_rate: float = 1.5
+    """How fast the turbulence changes: noise-field units travelled per second along Z."""
+    noise_octaves: int = 1
+    """Perlin octaves summed (each half the size and amplitude of the previous)."""
+    primitives: tuple = ()
+    """Flow primitives (sources, sinks, vortices) of this step."""
+
+    def __post_init__(self):
+        _normalise(self, "buoyancy", check_number("buoyancy", self.buoyancy, low=-1e3, high=1e3))
+        _normalise(self, "buoyancy_max_speed", check_number("buoyancy_max_speed", self.buoyancy_max_speed,
+                                                            low=0, high=1e3, low_open=True))
+        _normalise(self, "wind", check_vector("wind", self.wind))
+        _normalise(self, "noise_amplitude", check_number("noise_amplitude", self.noise_amplitude, low=0, high=1e3))
+        _normalise(self, "noise_scale", check_number("noise_scale", self.noise_scale, low=0, high=1e5, low_open=True))
+        _normalise(self, "noise_rate", check_number("noise_rate", self.noise_rate, low=0, high=1e3))
+        _normalise(self, "noise_octaves", check_number("noise_octaves", self.noise_octaves,
+                                                       low=1, high=6, integer=True))
+        prims = tuple(self.primitives)
+        for p in prims:
+            if not isinstance(p, FlowPrimitive):
+                raise FireSettingsError(f"primitives must hold FlowPrimitive values, got {type(p).__name__}")
+        _normalise(self, "primitives", prims)
+
+
+@dataclass(frozen=True)
+class VortexParticleSettings:
+    """Short-lived vortices emitted by the fire and carried by the field (paper §3.3, last paragraph)."""
+
+    per_step: tuple = (0, 2)
+    """Range of vortex particles born per step (0, 0 switches the system off)."""
+    strength: float = 1.2
+    """Tangential speed at the core edge of a vortex of multiplier 1, m/s."""
+    power_multiplier: tuple = (0.5, 1.5)
+    """Range of each vortex's random power multiplier."""
+    radius: tuple = (0.15, 0.35)
+    """Range of the radius of influence, metres."""
+    lifetime: tuple = (0.3, 0.8)
+    """Range of lifetimes, seconds."""
+    core_fraction: float = 0.3
+    """Core radius as a fraction of the radius of influence."""
+    falloff_fraction: float = 0.3
+    """Exponential falloff length as a fraction of the radius of influence."""
+    wander_rate: float = 2.0
+    """How fast noise turns a vortex's axis and varies its power, per second."""
+    power_variation: float = 0.5
+    """Relative amplitude of the noise on a vortex's power (0 = constant)."""
+    max_count: int = 256
+    """Live vortex cap; births beyond it are skipped."""
+
+    def __post_init__(self):
+        _normalise(self, "per_step", check_range("vortex per_step", self.per_step, low=0, high=10000, integer=True))
+        _normalise(self, "strength", check_number("vortex strength", self.strength, low=0, high=1e4))
+        _normalise(self, "power_multiplier", check_range("vortex power_multiplier", self.power_multiplier,
+                                                         low=0, high=1e3))
+        _normalise(self, "radius", check_range("vortex radius", self.radius, low=0, high=1e4, low_open=True))
+        _normalise(self, "lifetime", check_range("vortex lifetime", self.lifetime, low=0, high=1e4, low_open=True))
+        _normalise(self, "core_fraction", check_number("vortex core_fraction", self.core_fraction,
+                                                       low=0, high=1, low_open=True))
+        _normalise(self, "falloff_fraction", check_number("vortex falloff_fraction", self.falloff_fraction,
+                                                          low=0, high=100, low_open=True))
+        _normalise(self, "wander_rate", check_number("vortex wander_rate", self.wander_rate, low=0, high=1e3))
+        _normalise(self, "power_variation", check_number("vortex power_variation", self.power_variation,
+                                                         low=0, high=1))
+        _normalise(self, "max_count", check_number("vortex max_count", self.max_count, low=0, high=100000,
+                                                   integer=True))
+
+
+@dataclass(frozen=True)
+class FireSettings:
+    """Everything a simulation step needs besides the sources' geometry."""
+
+    time_step: float = 1.0 / 48.0
+    """Seconds per simulation step (a 24 fps frame holds two steps by default)."""
+    seed: int = 0
+    """Seed of the one random generator of a bake: same scene and seed, same fire."""
+    glimmers: GlimmerSettings = dataclass_field(default_factory=GlimmerSettings)
+    field: FieldSettings = dataclass_field(default_factory=FieldSettings)
+    vortices: VortexParticleSettings = dataclass_field(default_factory=VortexParticleSettings)
+    max_glimmers: int = 100_000
+    """Live glimmer cap: births beyond it are skipped (keeps a runaway emitter from eating memory)."""
+
+    def __post_init__(self):
+        _normalise(self, "time_step", check_number("time_step", self.time_step, low=0, high=10, low_open=True))
+        _normalise(self, "seed", check_number("seed", self.seed, low=0, high=2**63 - 1, integer=True))
+        _normalise(self, "max_glimmers", check_number("max_glimmers", self.max_glimmers, low=0, high=10_000_000,
+                                                      integer=True))
+        for name, cls in (("glimmers", GlimmerSettings), ("field", FieldSettings),
+                          ("vortices", VortexParticleSettings)):
+            if not isinstance(getattr(self, name), cls):
+                raise FireSettingsError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+
+    def replace(self, **changes) -> FireSettings:
+        """A copy with some values changed; nested groups accept dicts, e.g. ``field={"wind": (1, 0, 0)}``."""
+        for name in ("glimmers", "field", "vortices"):
+            if isinstance(changes.get(name), dict):
+                changes[name] = replace(getattr(self, name), **changes[name])
+        return replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        """Plain nested dict (for hashing and metadata)."""
+        def convert(value):
+            if hasattr(value, "__dataclass_fields__"):
+                return {f.name: convert(getattr(value, f.name)) for f in fields(value)}
+            if isinstance(value, (tuple, list)):
+                return [convert(v) for v in value]
+            return value
+        return convert(self)

@@ -1,0 +1,263 @@
+"""The simulation loop (model-notes §1): refresh the field, update the glimmers, hand the state out.
+
+    sim = Simulation(FireSettings(seed=3), [SurfaceSource(*shapes.sphere())])
+    for _ in range(48):
+        sim.step()            # or sim.step(new_settings) when animated values change
+    frame = sim.frame()       # GlimmerFrame: arrays for the voxelizer, previews, files
+
+One seeded generator drives every random choice, so the same settings, sources and seed give
+bit-identical results; ``save``/``load`` round-trip the whole state so a bake can resume.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+
+import numpy as np
+
+from .flow import VelocityField
+from .frame import GlimmerFrame
+from .glimmers import CHAIN_FIELDS, SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
+from .noise import PerlinNoise
+from .settings import FireSettings
+from .sources import SurfaceSource, VolumeSource
+from .validation import FireSettingsError
+from .vortex_particles import VortexParticles
+
+STATE_VERSION = 1
+
+
+class Simulation:
+    def __init__(self, settings: FireSettings, sources: Sequence, vortex_source=None):
+        if not isinstance(settings, FireSettings):
+            raise FireSettingsError(f"settings must be a FireSettings, got {type(settings).__name__}")
+        sources = list(sources)
+        for src in [*sources, *([vortex_source] if vortex_source is not None else [])]:
+            if not isinstance(src, (SurfaceSource, VolumeSource)):
+                raise FireSettingsError(f"sources must be SurfaceSource or VolumeSource, got {type(src).__name__}")
+        self.settings = settings
+        self.sources = sources
+        self.vortex_source = vortex_source
+        self.rng = np.random.default_rng(np.random.SeedSequence(settings.seed))
+        self.noise = PerlinNoise(settings.seed)
+        self.glimmers = Glimmers(settings.glimmers.max_length[1])
+        self.vortex_particles = VortexParticles()
+        self.time = 0.0
+        self.step_index = 0
+        self._next_ident = 0
+        self.field: VelocityField | None = None
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, settings: FireSettings | None = None):
+        """Advance one time step. ``settings`` replaces the current ones first (animated values)."""
+        if settings is not None:
+            if not isinstance(settings, FireSettings):
+                raise FireSettingsError(f"settings must be a FireSettings, got {type(settings).__name__}")
+            self.settings = settings
+        s = self.settings
+        dt = s.time_step
+        t1 = self.time + dt
+        for src in self._all_sources():
+            src.begin_step(dt)
+        self.glimmers.ensure_capacity(s.glimmers.max_length[1])
+
+        self.field = self._refresh_field(s, dt, t1)
+        self._update_glimmers(s, dt, t1)
+        self._trace_chains(self.field, s.glimmers.chain_step)
+        self.time = t1
+        self.step_index += 1
+
+    def _all_sources(self):
+        return self.sources if self.vortex_source is None else [*self.sources, self.vortex_source]
+
+    def _refresh_field(self, s: FireSettings, dt, t1) -> VelocityField:
+        """Move, age and emit vortex particles; build the field of the new time."""
+        vp = self.vortex_particles
+        if len(vp):
+            carrier = VelocityField(s.field, self.noise, self.time)
+            vp.advance(dt, carrier.velocity(vp.position, vp.age, include_vortex_particles=False))
+        lo, hi = s.vortices.per_step
+        count = int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0
+        if count:
+            vp.emit(self.rng, self._vortex_birth_points(count, t1), s.vortices)
+        return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise))
+
+    def _vortex_birth_points(self, count, time):
+        emitters = [self.vortex_source] if self.vortex_source is not None else self.sources
+        if not emitters:
+            return np.zeros((0, 3))
+        per_source = self.rng.multinomial(count, np.full(len(emitters), 1.0 / len(emitters)))
+        points = [src.sample(self.rng, int(k), time).positions for src, k in zip(emitters, per_source)]
+        return np.concatenate(points)
+
+    def _update_glimmers(self, s: FireSettings, dt, t1):
+        g = self.glimmers
+        gs = s.glimmers
+        g.advance_lifecycle(dt)
+        dead = g.dead()
+        detaching = g.starting_to_shrink()
+        for i, src in enumerate(self.sources):
+            if src.topology_changed:  # anchors no longer mean anything: let this source's glimmers go
+                detaching |= (g.source == i) & ~g.detached
+        g.detached |= detaching
+
+        # Attached bases follow their anchor on the (possibly moving) source; the chain is traced in the
+        # frame of that surface point: the paper's virtual movement (wind minus the source's velocity).
+        attached = ~g.detached
+        for i, src in enumerate(self.sources):
+            rows = np.flatnonzero(attached & (g.source == i))
+            if rows.size:
+                g.base[rows] = src.anchor_positions(g.anchor_index[rows], g.anchor_coords[rows])
+                g.frame_velocity[rows] = src.anchor_velocities(g.anchor_index[rows], g.anchor_coords[rows])
+
+        # Detached bases drift with the air (explicit Euler: the field at the old base, from the last trace),
+        # scaled by their speed multiplier and the global base-speed coefficient. They forget the emitter's
+        # motion over flare_drag_time.
+        d = np.flatnonzero(g.detached)
+        if d.size:
+            frame_v = g.frame_velocity[d]
+            air = g.chain_velocity[d, 0]
+            g.base[d] += dt * (frame_v + gs.base_speed * g.speed_multiplier[d, None] * (air - frame_v))
+            g.frame_velocity[d] *= np.exp(-dt / gs.flare_drag_time)
+            g.rise_time[d] += dt
+
+        g.append_and_compact(self._births(s, t1, len(g) - int(dead.sum())), ~dead)
+
+    def _births(self, s: FireSettings, time, live) -> dict:
+        gs = s.glimmers
+        rows = {name: [] for name in (*SCALAR_FIELDS, *VECTOR_FIELDS)}
+        room = max(s.max_glimmers - live, 0)
+        for i, src in enumerate(self.sources):
+            em = src.sample(self.rng, src.count_for_step(self.rng, time), time)
+            n = len(em)
+            if n == 0:
+                continue
+            attrs = {
+                "max_length": self.rng.integers(gs.max_length[0], gs.max_length[1] + 1, n).astype(np.int32),
+                "interval": self.rng.uniform(*gs.length_interval, n),
+                "attached_for_life": self.rng.random(n) < gs.attached_fraction,
+                "speed_multiplier": self.rng.uniform(*gs.speed_multiplier, n),
+                "mass": self.rng.uniform(*gs.mass, n) * em.fuel,
+            }
+            n = min(n, room)
+            room -= n
+            if n == 0:
+                continue
+            attrs = {k: v[:n] for k, v in attrs.items()}
+            attrs.update(
+                ident=np.arange(self._next_ident, self._next_ident + n, dtype=np.int64),
+                change_count=np.zeros(n, np.int32),
+                timer=attrs["interval"].copy(),
+                age=np.zeros(n),
+                detached=np.zeros(n, bool),
+                source=np.full(n, i, np.int32),
+                anchor_index=em.anchor_index[:n],
+                rise_time=np.zeros(n),
+                anchor_coords=em.anchor_coords[:n],
+                base=em.positions[:n],
+                frame_velocity=src.anchor_velocities(em.anchor_index[:n], em.anchor_coords[:n]),
+            )
+            self._next_ident += n
+            for name in rows:
+                rows[name].append(attrs[name])
+        out = {}
+        for name, parts in rows.items():
+            if parts:
+                out[name] = np.concatenate(parts)
+            elif name in VECTOR_FIELDS:
+                out[name] = np.zeros((0, 3))
+            else:
+                out[name] = np.zeros(0, dtype=SCALAR_FIELDS[name])
+        cap = self.glimmers.capacity
+        out["chain"] = np.repeat(out["base"][:, None, :], cap, axis=1)
+        out["chain_velocity"] = np.zeros((len(out["age"]), cap, 3))
+        return out
+
+    def _trace_chains(self, field: VelocityField, h):
+        """Re-trace every chain from its base by explicit Euler: p[k+1] = p[k] + h·m·(v(p[k]) − v_frame).
+
+        Rows are sorted longest first, so level k works on the prefix of rows that have particle k + 1.
+        """
+        g = self.glimmers
+        n = len(g)
+        if n == 0:
+            return
+        chain, chain_v = g.chain, g.chain_velocity
+        cap = g.capacity
+        neg_len = -g.length
+        # rows_with[k] = number of rows whose length exceeds k, i.e. that have particle k.
+        rows_with = np.searchsorted(neg_len, -np.arange(cap + 1), side="left")
+        mult = g.speed_multiplier[:, None]
+        frame_v = g.frame_velocity
+        chain[:, 0] = g.base
+        for k in range(cap):
+            have = rows_with[k]
+            need_next = rows_with[k + 1] if k + 1 < cap else 0
+            evaluate = have if k == 0 else need_next
+            if evaluate:
+                v = field.velocity(chain[:evaluate, k], g.rise_time[:evaluate] + (k + 1) * h)
+                chain_v[:evaluate, k] = v
+                if need_next:
+                    chain[:need_next, k + 1] = (chain[:need_next, k]
+                                                + h * mult[:need_next] * (v[:need_next] - frame_v[:need_next]))
+            if k > 0:
+                chain_v[evaluate:have, k] = chain_v[evaluate:have, k - 1]  # last particle: velocity of the one before
+                chain[have:, k] = chain[have:, k - 1]
+                chain_v[have:, k] = chain_v[have:, k - 1]
+
+    # ------------------------------------------------------------------ output
+    def frame(self) -> GlimmerFrame:
+        g = self.glimmers
+        return GlimmerFrame(
+            time=self.time,
+            step=self.step_index,
+            positions=g.chain.astype(np.float32),
+            velocities=g.chain_velocity.astype(np.float32),
+            lengths=g.length.astype(np.int32),
+            detached=g.detached.copy(),
+            age_fraction=g.age_fraction.astype(np.float32),
+            mass=g.mass.astype(np.float32),
+            ident=g.ident.copy(),
+        )
+
+    # ------------------------------------------------------------------ state
+    def state_dict(self) -> dict:
+        out = {f"glimmers/{k}": v for k, v in self.glimmers.state().items()}
+        out.update({f"vortices/{k}": v for k, v in self.vortex_particles.state().items()})
+        for i, src in enumerate(self._all_sources()):
+            out.update({f"source{i}/{k}": v for k, v in src.state().items()})
+        out["meta"] = np.array(json.dumps({
+            "version": STATE_VERSION,
+            "time": self.time,
+            "step_index": self.step_index,
+            "next_ident": self._next_ident,
+            "rng": self.rng.bit_generator.state,
+            "source_count": len(self._all_sources()),
+        }))
+        return out
+
+    def load_state_dict(self, state: dict):
+        meta = json.loads(str(state["meta"]))
+        if meta.get("version") != STATE_VERSION:
+            raise FireSettingsError(f"saved state version {meta.get('version')} is not {STATE_VERSION}")
+        if meta["source_count"] != len(self._all_sources()):
+            raise FireSettingsError(f"saved state has {meta['source_count']} sources, "
+                                    f"this simulation has {len(self._all_sources())}")
+        self.glimmers.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("glimmers/")})
+        self.vortex_particles.restore({k.split("/", 1)[1]: v for k, v in state.items()
+                                       if k.startswith("vortices/")})
+        for i, src in enumerate(self._all_sources()):
+            src.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"source{i}/")})
+        self.time = float(meta["time"])
+        self.step_index = int(meta["step_index"])
+        self._next_ident = int(meta["next_ident"])
+        self.rng.bit_generator.state = meta["rng"]
+
+    def save(self, path):
+        """Write the whole state to an .npz file (written in place: callers rename for atomicity)."""
+        np.savez(path, **self.state_dict())
+
+    def load(self, path):
+        with np.load(path, allow_pickle=False) as data:
+            self.load_state_dict({k: data[k] for k in data.files})

@@ -1,0 +1,76 @@
+"""Parameter checks shared by every settings class: one clear error per bad value."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class FireSettingsError(ValueError):
+    """A parameter is outside its allowed range. The message names the parameter and the range."""
+
+
+def _is_finite_number(value) -> bool:
+    try:
+        return math.isfinite(float(value))
+    except (TypeError, ValueError):
+        return False
+
+
+def check_number(name: str, value, *, low=None, high=None, low_open=False, integer=False) -> float:
+    """Return ``value`` as float (or int) if it is finite and inside [low, high] (or (low, high])."""
+    if integer:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            if not (_is_finite_number(value) and float(value).is_integer()):
+                raise FireSettingsError(f"{name} must be a whole number{_range_text(low, high, low_open)}, "
+                                        f"got {value!r}")
+        value = int(value)
+    elif not _is_finite_number(value):
+        raise FireSettingsError(f"{name} must be a finite number{_range_text(low, high, low_open)}, got {value!r}")
+    else:
+        value = float(value)
+    if low is not None and (value < low or (low_open and value == low)):
+        raise FireSettingsError(f"{name} must be{_range_text(low, high, low_open)}, got {value!r}")
+    if high is not None and value > high:
+        raise FireSettingsError(f"{name} must be{_range_text(low, high, low_open)}, got {value!r}")
+    return value
+
+
+def check_range(name: str, pair, *, low=None, high=None, low_open=False, integer=False) -> tuple:
+    """A (min, max) pair: both ends valid numbers and min <= max."""
+    try:
+        lo, hi = pair
+    except (TypeError, ValueError):
+        raise FireSettingsError(f"{name} must be a (min, max) pair, got {pair!r}") from None
+    lo = check_number(f"{name} min", lo, low=low, high=high, low_open=low_open, integer=integer)
+    hi = check_number(f"{name} max", hi, low=low, high=high, low_open=low_open, integer=integer)
+    if lo > hi:
+        raise FireSettingsError(f"{name} min must not exceed its max, got ({lo!r}, {hi!r})")
+    return (lo, hi)
+
+
+def check_vector(name: str, value, size: int = 3) -> tuple:
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise FireSettingsError(f"{name} must be {size} finite numbers, got {value!r}") from None
+    if arr.size != size or not np.all(np.isfinite(arr)):
+        raise FireSettingsError(f"{name} must be {size} finite numbers, got {value!r}")
+    return tuple(float(v) for v in arr)
+
+
+def check_choice(name: str, value, choices) -> str:
+    if value not in choices:
+        raise FireSettingsError(f"{name} must be one of {', '.join(map(str, choices))}, got {value!r}")
+    return value
+
+
+def _range_text(low, high, low_open) -> str:
+    if low is None and high is None:
+        return ""
+    if high is None:
+        return f" {'>' if low_open else '>='} {low}"
+    if low is None:
+        return f" <= {high}"
+    return f" in {'(' if low_open else '['}{low}, {high}]"

@@ -1,0 +1,86 @@
+"""A particle system of short-lived vortices (paper §3.3): compelling vortex-like turbulence.
+
+Each vortex is born at a fire source with a random radius, power multiplier and lifetime; it is carried
+by the rest of the field; its power and axis wander by noise during its life, and its power fades in and
+out smoothly (envelope sin²(π·age/lifetime): zero, with zero slope, at birth and death).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .flow import FlowElements
+from .noise import PerlinNoise
+from .settings import VortexParticleSettings
+
+_FIELDS = ("position", "age", "lifetime", "radius", "power_multiplier", "phase")
+
+
+def envelope(age_fraction):
+    """Smooth fade in and out over a vortex's life."""
+    a = np.clip(age_fraction, 0.0, 1.0)
+    return np.sin(np.pi * a) ** 2
+
+
+class VortexParticles:
+    """Live vortex particles as arrays (structure of arrays)."""
+
+    def __init__(self):
+        self.position = np.zeros((0, 3))
+        self.age = np.zeros(0)
+        self.lifetime = np.zeros(0)
+        self.radius = np.zeros(0)
+        self.power_multiplier = np.zeros(0)
+        self.phase = np.zeros((0, 3))  # where in the noise field this vortex's wandering is read
+
+    def __len__(self):
+        return self.age.shape[0]
+
+    def advance(self, dt, velocities):
+        """Age by dt, move with the given field velocities (N, 3), drop the expired."""
+        self.age += dt
+        self.position += dt * velocities
+        self._keep(self.age < self.lifetime)
+
+    def _keep(self, mask):
+        for name in _FIELDS:
+            setattr(self, name, getattr(self, name)[mask])
+
+    def emit(self, rng, positions, settings: VortexParticleSettings):
+        n = min(positions.shape[0], max(settings.max_count - len(self), 0))
+        if n == 0:
+            return
+        new = {
+            "position": positions[:n],
+            "age": np.zeros(n),
+            "lifetime": rng.uniform(*settings.lifetime, n),
+            "radius": rng.uniform(*settings.radius, n),
+            "power_multiplier": rng.uniform(*settings.power_multiplier, n),
+            "phase": rng.uniform(0.0, 256.0, (n, 3)),
+        }
+        for name in _FIELDS:
+            setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
+
+    def flow_elements(self, settings: VortexParticleSettings, noise: PerlinNoise) -> FlowElements:
+        """The vortices these particles induce now: noise-driven axes and powers, faded by the envelope."""
+        n = len(self)
+        if n == 0:
+            return FlowElements.empty()
+        wander = self.phase.copy()
+        wander[:, 2] += self.age * settings.wander_rate
+        axes = noise.vector(wander)
+        norm = np.linalg.norm(axes, axis=1)
+        axes = np.where(norm[:, None] > 1e-6, axes / np.maximum(norm, 1e-6)[:, None], np.array([0.0, 0.0, 1.0]))
+        variation = 1.0 + settings.power_variation * noise(wander[:, 0] + 17.0, wander[:, 1], wander[:, 2])
+        power = (settings.strength * self.power_multiplier * variation
+                 * envelope(self.age / self.lifetime))
+        return FlowElements(self.position.copy(), axes, power, self.radius.copy(),
+                            self.radius * settings.core_fraction, self.radius * settings.falloff_fraction,
+                            np.ones(n, dtype=bool))
+
+    def state(self) -> dict:
+        return {name: getattr(self, name) for name in _FIELDS}
+
+    def restore(self, state: dict):
+        for name in _FIELDS:
+            setattr(self, name, np.array(state[name], dtype=float))

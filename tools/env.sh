@@ -1,0 +1,40 @@
+# Shared set-up for the dev commands: makes the two Blender-as-a-module environments when missing.
+#   .venv    Python 3.13 + bpy 5.2.3 (Blender 5.2 LTS, numpy 2.x)
+#   .venv45  Python 3.11 + bpy 4.5.15 (Blender 4.5 LTS, numpy 1.26)
+# Each is checked by importing bpy, so an interrupted install is repaired on the next run.
+# Source it from bash: `source tools/env.sh; ensure_env .venv`.
+
+REPO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+
+_find_python() {  # $1 = version prefix, e.g. 3.13
+    local root candidate
+    root="$(pyenv root 2>/dev/null || echo "$HOME/.pyenv")"
+    for candidate in "$root"/versions/"$1"*/bin/python3 "$(command -v "python$1" 2>/dev/null)"; do
+        if [ -x "$candidate" ] && "$candidate" -c 'import sys' 2>/dev/null; then
+            echo "$candidate"
+            return 0
+        fi
+    done
+    echo "error: Python $1 not found (looked in $root/versions and on PATH)" >&2
+    return 1
+}
+
+ensure_env() {  # $1 = .venv or .venv45
+    local name="$1" version bpy_pin dir
+    case "$name" in
+        .venv) version=3.13; bpy_pin="bpy==5.2.3" ;;
+        .venv45) version=3.11; bpy_pin="bpy==4.5.15" ;;
+        *) echo "unknown environment $name" >&2; return 1 ;;
+    esac
+    dir="$REPO_ROOT/$name"
+    if [ -x "$dir/bin/python" ] && "$dir/bin/python" -c 'import bpy, numpy, pytest, os; os._exit(0)' 2>/dev/null; then
+        return 0
+    fi
+    echo "setting up $name (Python $version, $bpy_pin; the wheel is ~400 MB, pip caches it)" >&2
+    local python
+    python="$(_find_python "$version")" || return 1
+    [ -x "$dir/bin/python" ] || "$python" -m venv "$dir"
+    "$dir/bin/python" -m pip install --quiet --upgrade pip >&2
+    "$dir/bin/python" -m pip install --quiet "$bpy_pin" pytest >&2
+    "$dir/bin/python" -c 'import bpy, numpy, pytest, os; os._exit(0)'
+}
