@@ -73,8 +73,10 @@ class Glimmers:
         """Age every glimmer by dt and apply the length changes that fall inside the step."""
         self.age += dt
         self.timer -= dt
-        due = self.timer <= 0
-        changes = np.where(due, np.floor(-self.timer / self.interval) + 1, 0).astype(np.int32)
+        # Intervals passed, with a tolerance so that a change due exactly at the step's end is not
+        # postponed by rounding (0.01 - 0.03 is not exactly -0.02).
+        passed = -self.timer / self.interval + 1e-9
+        changes = np.where(passed >= 0, np.floor(passed) + 1, 0).astype(np.int32)
         self.timer += changes * self.interval
         self.change_count += changes
 

@@ -1,7 +1,7 @@
 """Greyscale maps that say how much and when a point burns (paper §3.2).
 
 A 2D map is sampled through UVs, with Blender's image conventions: ``pixels[row, column]`` with row 0 at
-the bottom (v = 0), repeating outside [0, 1]. A 3D map is an array over a box (the source's local bounds),
+the bottom (v = 0), tiling outside [0, 1]. A 3D map is an array over a box (the source's local bounds),
 ``values[i, j, k]`` along x, y, z, or any callable taking (N, 3) local points.
 """
 
@@ -32,23 +32,26 @@ class ImageMap:
         self.name = name
 
     def sample(self, uv):
-        """Values at (N, 2) UVs, bilinear between pixel centres, repeating like Blender's default extension."""
+        """Values at (N, 2) UVs, bilinear between pixel centres.
+
+        UVs outside [0, 1] repeat the image (tiling), but blending stops at the image's edges: a map's
+        left and right columns describe opposite sides of the surface, not neighbours.
+        """
         uv = np.asarray(uv, dtype=float).reshape(-1, 2)
+        uv = np.where((uv < 0) | (uv > 1), uv - np.floor(uv), uv)
         h, w = self.pixels.shape
-        x = uv[:, 0] * w - 0.5
-        y = uv[:, 1] * h - 0.5
-        x0 = np.floor(x)
-        y0 = np.floor(y)
+        x = np.clip(uv[:, 0] * w - 0.5, 0.0, w - 1)
+        y = np.clip(uv[:, 1] * h - 0.5, 0.0, h - 1)
+        x0 = np.minimum(np.floor(x).astype(np.intp), w - 1)
+        y0 = np.minimum(np.floor(y).astype(np.intp), h - 1)
         fx = x - x0
         fy = y - y0
-        x0 = x0.astype(np.intp)
-        y0 = y0.astype(np.intp)
-        xa, xb = x0 % w, (x0 + 1) % w
-        ya, yb = y0 % h, (y0 + 1) % h
+        x1 = np.minimum(x0 + 1, w - 1)
+        y1 = np.minimum(y0 + 1, h - 1)
         p = self.pixels
-        top = p[ya, xa] * (1 - fx) + p[ya, xb] * fx
-        bottom = p[yb, xa] * (1 - fx) + p[yb, xb] * fx
-        return top * (1 - fy) + bottom * fy
+        lower = p[y0, x0] * (1 - fx) + p[y0, x1] * fx
+        upper = p[y1, x0] * (1 - fx) + p[y1, x1] * fx
+        return lower * (1 - fy) + upper * fy
 
 
 class VolumeMap:

@@ -40,7 +40,7 @@ class VortexParticles:
         """Age by dt, move with the given field velocities (N, 3), drop the expired."""
         self.age += dt
         self.position += dt * velocities
-        self._keep(self.age < self.lifetime)
+        self._keep(self.age < self.lifetime - 1e-9)  # tolerance: ten steps of 0.01 s make 0.1 s
 
     def _keep(self, mask):
         for name in _FIELDS:

@@ -1,0 +1,131 @@
+"""The simulation as a whole: determinism, save and restore, the frame hand-out, animated settings."""
+
+import numpy as np
+import pytest
+
+from blender_fire_addon.core import (
+    FieldSettings,
+    FireSettings,
+    FlowPrimitive,
+    GlimmerFrame,
+    Simulation,
+    SurfaceSource,
+    VolumeSource,
+    VortexParticleSettings,
+    shapes,
+)
+from blender_fire_addon.core.glimmers import CHAIN_FIELDS, SCALAR_FIELDS, VECTOR_FIELDS
+
+
+def busy_scene(seed=11):
+    settings = FireSettings(
+        seed=seed,
+        field=FieldSettings(primitives=(FlowPrimitive("VORTEX", (0, 0, 0.6), 1.0, 0.8),
+                                        FlowPrimitive("SINK", (0.3, 0, 1.0), 0.5, 0.5))),
+        vortices=VortexParticleSettings(per_step=(1, 3)),
+    )
+    vertices, tris, uvs = shapes.plane((1, 1), (6, 6))
+    fuel = np.random.default_rng(0).random((16, 16))
+    sources = [SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel, glimmers_per_step=(10, 20)),
+               VolumeSource(*shapes.box((0.3, 0.3, 0.3), (0, 0, 0.2))[:2], glimmers_per_step=(2, 5))]
+    return Simulation(settings, sources)
+
+
+def glimmer_arrays(sim):
+    g = sim.glimmers
+    return {name: getattr(g, name).copy() for name in (*SCALAR_FIELDS, *VECTOR_FIELDS, *CHAIN_FIELDS)}
+
+
+def assert_same_state(a: Simulation, b: Simulation):
+    ga, gb = glimmer_arrays(a), glimmer_arrays(b)
+    for name in ga:
+        assert np.array_equal(ga[name], gb[name]), name
+    for name, value in a.vortex_particles.state().items():
+        assert np.array_equal(value, b.vortex_particles.state()[name]), name
+    assert a.time == b.time and a.step_index == b.step_index
+
+
+def test_same_settings_and_seed_give_bit_identical_fires():
+    a, b = busy_scene(), busy_scene()
+    for _ in range(40):
+        a.step()
+        b.step()
+    assert len(a.glimmers) > 100 and len(a.vortex_particles) > 5
+    assert_same_state(a, b)
+
+
+def test_another_seed_gives_another_fire():
+    a, b = busy_scene(1), busy_scene(2)
+    for _ in range(10):
+        a.step()
+        b.step()
+    assert len(a.glimmers) != len(b.glimmers) or not np.array_equal(a.glimmers.base, b.glimmers.base)
+
+
+def test_save_and_restore_resume_bit_identically(tmp_path):
+    straight = busy_scene()
+    for _ in range(25):
+        straight.step()
+    straight.save(tmp_path / "state.npz")
+    for _ in range(15):
+        straight.step()
+
+    resumed = busy_scene()
+    resumed.load(tmp_path / "state.npz")
+    for _ in range(15):
+        resumed.step()
+    assert_same_state(straight, resumed)
+
+
+def test_restoring_into_a_scene_with_other_sources_is_refused(tmp_path):
+    sim = busy_scene()
+    sim.step()
+    sim.save(tmp_path / "state.npz")
+    other = Simulation(FireSettings(), [SurfaceSource(*shapes.plane()[:2])])
+    with pytest.raises(ValueError, match="sources"):
+        other.load(tmp_path / "state.npz")
+
+
+def test_frame_hands_out_plain_arrays_that_round_trip_through_a_file(tmp_path):
+    sim = busy_scene()
+    for _ in range(20):
+        sim.step()
+    frame = sim.frame()
+    g = len(sim.glimmers)
+    assert frame.positions.shape == (g, sim.glimmers.capacity, 3) and frame.positions.dtype == np.float32
+    assert frame.lengths.min() >= 1 and frame.lengths.max() <= 8
+    assert np.all((frame.age_fraction >= 0) & (frame.age_fraction <= 1))
+    assert frame.segment_count == int((frame.lengths - 1).sum())
+    frame.save(tmp_path / "frame.npz")
+    back = GlimmerFrame.load(tmp_path / "frame.npz")
+    assert back.time == frame.time and back.step == frame.step
+    for name in ("positions", "velocities", "lengths", "detached", "age_fraction", "mass", "ident"):
+        assert np.array_equal(getattr(back, name), getattr(frame, name))
+
+
+def test_animated_settings_take_effect_at_the_next_step():
+    sim = busy_scene()
+    for _ in range(10):
+        sim.step()
+    windy = sim.settings.replace(field={"wind": (3.0, 0.0, 0.0), "noise_amplitude": 0.0})
+    sim.step(windy)
+    assert sim.field.settings.wind == (3.0, 0.0, 0.0)
+    tips = sim.glimmers.chain[sim.glimmers.length == sim.glimmers.length.max()]
+    assert np.mean(tips[:, -1, 0] - tips[:, 0, 0]) > 0.1   # chains now lean downwind
+
+
+def test_longer_max_length_later_grows_the_chain_capacity():
+    sim = busy_scene()
+    sim.step()
+    sim.step(sim.settings.replace(glimmers={"max_length": (10, 12)}))
+    assert sim.glimmers.capacity == 12
+    for _ in range(30):
+        sim.step()
+    assert sim.glimmers.length.max() > 8
+
+
+def test_live_glimmers_are_capped():
+    sim = Simulation(FireSettings(max_glimmers=50), [SurfaceSource(*shapes.plane()[:2], glimmers_per_step=(40, 40))])
+    for _ in range(10):
+        sim.step()
+    assert len(sim.glimmers) == 50
