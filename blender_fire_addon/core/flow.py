@@ -86,6 +86,28 @@ class FlowElements:
         names = ("centres", "axes", "powers", "radii", "core_radii", "falloffs", "is_vortex")
         return FlowElements(*(np.concatenate([getattr(self, n), getattr(other, n)]) for n in names))
 
+    def packed(self) -> np.ndarray:
+        """Per-element constants as rows of one (18, K) table, so a single gather serves every pair."""
+        table = getattr(self, "_packed", None)
+        if table is None:
+            v = self.is_vortex.astype(float)
+            r, rc = self.radii, self.core_radii
+            table = np.vstack([
+                self.centres.T, self.axes.T,                                     # 0-2 centre, 3-5 axis
+                self.powers * v,                                                 # 6  vortex power
+                self.powers * (1.0 - v),                                         # 7  source/sink power
+                r,                                                               # 8  R
+                1.0 / r,                                                         # 9  1/R
+                rc,                                                              # 10 r_c
+                1.0 / rc,                                                        # 11 1/r_c
+                1.0 / self.falloffs,                                             # 12 1/λ
+                1.0 / np.maximum(r - rc, _TINY),                                 # 13 1/(R − r_c)
+                r * r - np.einsum("ij,ij->i", self.centres, self.centres),       # 14 R² − |c|² (culling)
+                2.0 * self.centres.T,                                            # 15-17 2c (culling)
+            ])
+            self._packed = table
+        return table
+
 
 def element_velocity(points, elements: FlowElements):
     """Velocity induced by all flow elements at (N, 3) points.
@@ -96,39 +118,33 @@ def element_velocity(points, elements: FlowElements):
     points = np.asarray(points, dtype=float)
     n = points.shape[0]
     out = np.zeros((n, 3))
-    if n == 0 or len(elements) == 0:
+    k = len(elements)
+    if n == 0 or k == 0:
         return out
-    c = elements.centres
-    k = c.shape[0]
+    table = elements.packed()
     # |x − c|² < R²  ⟺  2x·c + (R² − |c|²) > |x|²   (flat indices: 2D np.nonzero is much slower)
-    score = points @ (2.0 * c.T)
-    score += elements.radii * elements.radii - (c * c).sum(axis=1)
-    flat = np.flatnonzero(score > (points * points).sum(axis=1)[:, None])
+    score = points @ table[15:18]
+    score += table[14]
+    flat = np.flatnonzero(score > np.einsum("ij,ij->i", points, points)[:, None])
     if flat.size == 0:
         return out
     pi, ei = np.divmod(flat, k)
-    # Per-pair work on contiguous (3, m) rows.
-    ox, oy, oz = np.take(points.T, pi, axis=1) - np.take(c.T, ei, axis=1)
-    ax, ay, az = np.take(elements.axes.T, ei, axis=1)
-    d2 = ox * ox
-    d2 += oy * oy
-    d2 += oz * oz
+    e = np.take(table[:14], ei, axis=1)                   # (14, m): every constant of every pair
+    o = np.take(points.T, pi, axis=1)
+    o -= e[0:3]                                           # (3, m) offsets from the centres
+    d2 = np.einsum("ij,ij->j", o, o)
     d = np.sqrt(d2)
-    along = ox * ax
-    along += oy * ay
-    along += oz * az
+    along = np.einsum("ij,ij->j", o, e[3:6])
     r = np.sqrt(np.maximum(d2 - along * along, 0.0))
-    power = np.take(elements.powers, ei)
-    radius = np.take(elements.radii, ei)
-    vortex = np.take(elements.is_vortex, ei)
-    tangential = vortex_profile(r, power, radius, np.take(elements.core_radii, ei),
-                                np.take(elements.falloffs, ei), d)
-    tangential *= vortex
-    tangential /= np.maximum(r, _TINY)
-    radial = radial_profile(d, power, radius)
-    radial *= ~vortex
-    radial /= np.maximum(d, _TINY)
-    # v = o·radial + (axis × o)·tangential ; axis × o = axis × (radial part of o). Cross product written out.
+    # Vortex: P·shape(r)·fade(d)/r, shape = r/r_c in the core, exp(−(r − r_c)/λ) outside.
+    shape = np.where(r < e[10], r * e[11], np.exp((e[10] - r) * e[12]))
+    fade = np.clip((e[8] - d) * e[13], 0.0, 1.0)
+    tangential = e[6] * shape * fade / np.maximum(r, _TINY)
+    # Source/sink: P·(1 − d/R)/d along the offset.
+    radial = e[7] * np.maximum(1.0 - d * e[9], 0.0) / np.maximum(d, _TINY)
+    # v = o·radial + (axis × o)·tangential, the cross product written out.
+    ox, oy, oz = o
+    ax, ay, az = e[3], e[4], e[5]
     out[:, 0] = np.bincount(pi, weights=ox * radial + (ay * oz - az * oy) * tangential, minlength=n)
     out[:, 1] = np.bincount(pi, weights=oy * radial + (az * ox - ax * oz) * tangential, minlength=n)
     out[:, 2] = np.bincount(pi, weights=oz * radial + (ax * oy - ay * ox) * tangential, minlength=n)
@@ -153,7 +169,7 @@ class VelocityField:
         points = np.asarray(points, dtype=float)
         s = self.settings
         v = turbulence(self.noise, points, self.time, s.noise_amplitude, s.noise_scale, s.noise_rate,
-                       s.noise_octaves).astype(np.float64)
+                       s.noise_octaves)
         v += self.wind
         if s.buoyancy != 0.0:
             v[:, 2] += buoyant_speed(rise_time, s.buoyancy, s.buoyancy_max_speed)

@@ -15,7 +15,7 @@ _GRADIENTS = np.array(
 )
 # Far-apart whole-number lattice offsets make the three components of vector noise uncorrelated; being
 # whole numbers, they leave the fractional coordinates (and their fade weights) shared by all channels.
-_CHANNEL_OFFSETS = np.array([[0, 0, 0], [71, 13, 37], [29, 91, 53]], dtype=np.int32)
+_CHANNEL_OFFSETS = np.array([[0, 0, 0], [71, 13, 37], [29, 91, 53], [113, 47, 5]], dtype=np.int32)
 
 
 def _fade(t):
@@ -41,64 +41,69 @@ class PerlinNoise:
         x, y, z = np.broadcast_arrays(np.asarray(x, np.float32), np.asarray(y, np.float32),
                                       np.asarray(z, np.float32))
         shape = x.shape
-        return self._channels(x.ravel(), y.ravel(), z.ravel(), _CHANNEL_OFFSETS[:1])[0].reshape(shape)
+        coords = np.stack([x.ravel(), y.ravel(), z.ravel()])
+        return self._channels(coords, _CHANNEL_OFFSETS[:1])[0].reshape(shape)
 
     def vector(self, points, octaves: int = 1):
         """Three uncorrelated noise channels at (N, 3) points, summed over octaves -> (N, 3) float32."""
-        p = np.asarray(points, dtype=np.float32)
-        n = p.shape[0]
+        return self.vector_of_coordinates(np.asarray(points, dtype=np.float32).T, octaves).T
+
+    def vector_of_coordinates(self, coords, octaves: int = 1, channels: int = 3):
+        """Like ``vector`` for coordinates given as (3, N) rows; returns (channels, N), up to 4 channels."""
+        coords = np.asarray(coords, dtype=np.float32)
+        n = coords.shape[1]
         if octaves > 1:  # every octave in the same call, to pay numpy's per-call cost once
-            p = (p[None] * (2.0 ** np.arange(octaves, dtype=np.float32))[:, None, None]).reshape(-1, 3)
-        values = self._channels(p[:, 0], p[:, 1], p[:, 2], _CHANNEL_OFFSETS)     # (3, O·N)
+            freq = 2.0 ** np.arange(octaves, dtype=np.float32)
+            coords = (coords[:, None, :] * freq[None, :, None]).reshape(3, -1)
+        values = self._channels(coords, _CHANNEL_OFFSETS[:channels])          # (channels, O·N)
         if octaves > 1:
             weights = 0.5 ** np.arange(octaves, dtype=np.float32)
-            values = np.tensordot(values.reshape(3, octaves, n), weights / weights.sum(), axes=([1], [0]))
-        return values.T
+            values = np.tensordot(values.reshape(channels, octaves, n), weights / weights.sum(), axes=([1], [0]))
+        return values
 
-    def _channels(self, x, y, z, offsets):
-        n = x.shape[0]
+    def _channels(self, coords, offsets):
+        n = coords.shape[1]
         if n <= self._CHUNK:
-            return self._chunk(x, y, z, offsets)
+            return self._chunk(coords, offsets)
         out = np.empty((offsets.shape[0], n), np.float32)
         for s in range(0, n, self._CHUNK):
             e = s + self._CHUNK
-            out[:, s:e] = self._chunk(x[s:e], y[s:e], z[s:e], offsets)
+            out[:, s:e] = self._chunk(coords[:, s:e], offsets)
         return out
 
-    def _chunk(self, x, y, z, offsets):
-        """Noise of each lattice offset (C, 3) at n points -> (C, n)."""
-        fx, fy, fz = np.floor(x), np.floor(y), np.floor(z)
-        ix = (fx.astype(np.int32) + offsets[:, 0:1]) & 255    # (C, n)
-        iy = (fy.astype(np.int32) + offsets[:, 1:2]) & 255
-        iz = (fz.astype(np.int32) + offsets[:, 2:3]) & 255
-        x = x - fx
-        y = y - fy
-        z = z - fz
+    def _chunk(self, coords, offsets):
+        """Noise of each lattice offset (C, 3) at the n points of (3, n) coordinates -> (C, n)."""
+        cell = np.floor(coords)
+        f = coords - cell
+        lattice = (cell.astype(np.int32)[:, None, :] + offsets.T[:, :, None]) & 255   # (3, C, n)
+        ix, iy, iz = lattice
         perm = self.perm
         a = perm[np.stack([ix, ix + 1])]              # (2, C, n)       hashes of x
         a += iy
         b = perm[np.stack([a, a + 1], axis=1)]        # (2, 2, C, n)    hashes of x, y
         b += iz
         corner = np.stack([b, b + 1], axis=2)         # (2, 2, 2, C, n) perm index of each lattice corner
-        # Gradient · offset from each corner; the offset along an axis is f or f - 1.
+        # Gradient · offset from each corner; along each axis the offset is f (corner 0) or f − 1 (corner 1).
+        offset = np.stack([f, f - 1.0])               # (2, 3, n)
         dot = np.take(self._gx, corner)
-        dot *= np.stack([x, x - 1])[:, None, None, None, :]
+        dot *= offset[:, 0, None, None, None, :]
         part = np.take(self._gy, corner)
-        part *= np.stack([y, y - 1])[None, :, None, None, :]
+        part *= offset[None, :, 1, None, None, :]
         dot += part
         np.take(self._gz, corner, out=part)
-        part *= np.stack([z, z - 1])[None, None, :, None, :]
+        part *= offset[None, None, :, 2, None, :]
         dot += part
+        u, v, w = _fade(f)
         low = dot[:, :, 0]                            # interpolate along z, then y, then x
         d = dot[:, :, 1] - low
-        d *= _fade(z)
+        d *= w
         d += low
         low = d[:, 0]
         e = d[:, 1] - low
-        e *= _fade(y)
+        e *= v
         e += low
         out = e[1] - e[0]
-        out *= _fade(x)
+        out *= u
         out += e[0]
         return out
 
@@ -111,8 +116,11 @@ def turbulence(noise: PerlinNoise, points, time: float, amplitude: float, scale:
     rise with the flames instead of flickering in place.
     """
     points = np.asarray(points, dtype=float)
+    out = np.zeros(points.shape)
     if amplitude == 0.0 or points.shape[0] == 0:
-        return np.zeros_like(points)
-    args = points / scale
-    args[:, 2] -= rate * time
-    return amplitude * noise.vector(args, octaves)
+        return out
+    coords = points.T * np.float32(1.0 / scale)
+    coords = coords.astype(np.float32)
+    coords[2] -= np.float32(rate * time)
+    np.multiply(noise.vector_of_coordinates(coords, octaves).T, amplitude, out=out)
+    return out

@@ -97,6 +97,14 @@ def _triangle_areas(vertices, triangles):
     return 0.5 * np.linalg.norm(np.cross(vertices[triangles[:, 1]] - a, vertices[triangles[:, 2]] - a), axis=1)
 
 
+def _barycentric(values, corners, bary):
+    """Σ bary_i · values[corner_i] for (n, 3) corner indices and weights."""
+    out = values[corners[:, 0]] * bary[:, 0:1]
+    out += values[corners[:, 1]] * bary[:, 1:2]
+    out += values[corners[:, 2]] * bary[:, 2:3]
+    return out
+
+
 def _check_mesh(vertices, triangles, name):
     v = np.asarray(vertices, dtype=float)
     t = np.asarray(triangles)
@@ -141,6 +149,7 @@ class SurfaceSource(_EmitterBase):
         self.vertex_velocities = np.zeros_like(self.vertices)
         self._pending = None
         self.topology_changed = False
+        self._areas = _triangle_areas(self.vertices, self.triangles)
 
     def _corner_uvs(self, uvs):
         if uvs is None:
@@ -172,6 +181,7 @@ class SurfaceSource(_EmitterBase):
             self.vertex_velocities = np.zeros_like(new_v)
             self.topology_changed = True
         self.vertices, self.triangles = new_v, new_t
+        self._areas = _triangle_areas(new_v, new_t)
         if uvs is not None or self.topology_changed:
             self.uvs = self._corner_uvs(uvs)
             if (self.fuel_map is not None or self.propagation_map is not None) and self.uvs is None:
@@ -187,13 +197,13 @@ class SurfaceSource(_EmitterBase):
         return w
 
     def total_area(self):
-        return float(_triangle_areas(self.vertices, self.triangles).sum())
+        return float(self._areas.sum())
 
     def sample(self, rng, n, time):
         """n candidate points, uniform by (weighted) area, then kept with probability fuel × burning."""
         if n <= 0:
             return Emission.empty()
-        areas = _triangle_areas(self.vertices, self.triangles)
+        areas = self._areas
         weights = self._weights(time)
         tri_w = areas if weights is None else areas * weights[self.triangles].mean(axis=1)
         cdf = np.cumsum(tri_w)
@@ -224,17 +234,19 @@ class SurfaceSource(_EmitterBase):
         return Emission(self.anchor_positions(tri, bary), tri.astype(np.int64), bary, fuel[keep])
 
     def anchor_positions(self, tri, bary):
-        return np.einsum("ij,ijk->ik", bary, self.vertices[self.triangles[tri]])
+        return _barycentric(self.vertices, self.triangles[tri], bary)
 
     def anchor_velocities(self, tri, bary):
-        return np.einsum("ij,ijk->ik", bary, self.vertex_velocities[self.triangles[tri]])
+        return _barycentric(self.vertex_velocities, self.triangles[tri], bary)
 
     def state(self) -> dict:
-        return {"vertices": self.vertices, "vertex_velocities": self.vertex_velocities}
+        return {"vertices": self.vertices, "triangles": self.triangles, "vertex_velocities": self.vertex_velocities}
 
     def restore(self, state: dict):
+        self.triangles = np.asarray(state["triangles"], dtype=np.int64)
         self.vertices = np.asarray(state["vertices"], dtype=float)
         self.vertex_velocities = np.asarray(state["vertex_velocities"], dtype=float)
+        self._areas = _triangle_areas(self.vertices, self.triangles)
 
 
 class MeshInsideTest:

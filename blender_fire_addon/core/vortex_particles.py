@@ -66,12 +66,14 @@ class VortexParticles:
         n = len(self)
         if n == 0:
             return FlowElements.empty()
-        wander = self.phase.copy()
-        wander[:, 2] += self.age * settings.wander_rate
-        axes = noise.vector(wander)
+        wander = self.phase.T.astype(np.float32)
+        wander[2] += self.age * settings.wander_rate
+        # One noise call: three channels turn the axis, a fourth varies the power.
+        noise_values = noise.vector_of_coordinates(wander, channels=4)
+        axes = noise_values[:3].T.astype(float)
         norm = np.linalg.norm(axes, axis=1)
         axes = np.where(norm[:, None] > 1e-6, axes / np.maximum(norm, 1e-6)[:, None], np.array([0.0, 0.0, 1.0]))
-        variation = 1.0 + settings.power_variation * noise(wander[:, 0] + 17.0, wander[:, 1], wander[:, 2])
+        variation = 1.0 + settings.power_variation * noise_values[3]
         power = (settings.strength * self.power_multiplier * variation
                  * envelope(self.age / self.lifetime))
         return FlowElements(self.position.copy(), axes, power, self.radius.copy(),
