@@ -40,7 +40,8 @@ def build(target_glimmers=1000, target_vortices=50):
             FlowPrimitive("SINK", (-0.3, 0, 0.8), power=0.5, radius=0.6),
             FlowPrimitive("VORTEX", (0, 0, 0.5), power=1.0, radius=0.8, axis=(0, 0, 1)),
         )),
-        vortices=VortexParticleSettings(per_step=(vortex_per_step, vortex_per_step), lifetime=(vortex_life, vortex_life)),
+        vortices=VortexParticleSettings(per_step=(vortex_per_step, vortex_per_step),
+                                        lifetime=(vortex_life, vortex_life)),
     )
     source = SurfaceSource(*shapes.sphere(0.5)[:2], glimmers_per_step=(per_step, per_step))
     return Simulation(settings, [source])

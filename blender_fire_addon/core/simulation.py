@@ -18,7 +18,7 @@ import numpy as np
 
 from .flow import VelocityField
 from .frame import GlimmerFrame
-from .glimmers import CHAIN_FIELDS, SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
+from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .noise import PerlinNoise
 from .settings import FireSettings
 from .sources import SurfaceSource, VolumeSource

@@ -28,7 +28,10 @@ def test_surface_sampling_is_uniform_by_area():
 
 def test_vertex_weights_give_a_time_dependent_distribution():
     vertices, tris = shapes.plane((2.0, 1.0), (10, 1))[:2]
-    left_then_right = lambda t: np.where(vertices[:, 0] < 0, 1.0, 0.0) if t < 1 else np.where(vertices[:, 0] > 0, 1.0, 0.0)  # noqa: E731
+
+    def left_then_right(t):
+        return np.where(vertices[:, 0] < 0, 1.0, 0.0) if t < 1 else np.where(vertices[:, 0] > 0, 1.0, 0.0)
+
     src = SurfaceSource(vertices, tris, vertex_weights=left_then_right)
     rng = np.random.default_rng(0)
     early, late = src.sample(rng, 2000, 0.5), src.sample(rng, 2000, 1.5)
