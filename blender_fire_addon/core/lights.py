@@ -1,0 +1,164 @@
+"""The light table (paper §3.4, model-notes §6): point lights that let the fire light the scene.
+
+A box over the fire is cut into ``cells`` (e.g. 2×2×3, or 1×1×1 for one light at the fire's centre). Each
+cell holds one light, near the cell's centre with a small per-frame jitter (the paper's "each source stirs
+slightly in the center of its cell"). Its power is proportional to the density in its cell, as an integral
+(Σ D × voxel volume, m³), so it does not depend on the grid's resolution and a dying fire goes dark. Its
+colour is the blackbody colour of the cell's density-weighted mean temperature.
+
+The table is plain arrays per frame, with the same lights in the same order every frame, for the Blender
+side to keyframe.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .density import TILE_VOXELS, SparseVolume
+from .validation import FireSettingsError, check_number
+
+
+@dataclass(frozen=True)
+class LightTableSettings:
+    cells: tuple = (2, 2, 3)
+    """Lights along x, y, z over the fire's bounds."""
+    jitter: float = 0.1
+    """Largest per-frame displacement of a light from its cell centre, as a fraction of the cell size."""
+    watts_per_cubic_metre: float = 25_000.0
+    """Light power per m³ of density (∫ D dV) in its cell. The benchmark fire (about 300 glimmers on a
+    0.5 m sphere) holds about 0.04 m³, so about 1 kW in all: a bright camp fire in Blender's units."""
+    seed: int = 0
+    """Seed of the jitter (its own generator: the simulation's random sequence is left alone)."""
+
+    def __post_init__(self):
+        try:
+            cells = tuple(self.cells)
+        except TypeError:
+            raise FireSettingsError(f"cells must be 3 whole numbers >= 1, got {self.cells!r}") from None
+        if len(cells) != 3:
+            raise FireSettingsError(f"cells must be 3 whole numbers >= 1, got {self.cells!r}")
+        cells = tuple(check_number(f"cells {axis}", c, low=1, high=64, integer=True) for axis, c in zip("xyz", cells))
+        object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "jitter", check_number("jitter", self.jitter, low=0, high=0.5))
+        object.__setattr__(self, "watts_per_cubic_metre",
+                           check_number("watts_per_cubic_metre", self.watts_per_cubic_metre, low=0, high=1e12))
+        object.__setattr__(self, "seed", check_number("seed", self.seed, low=0, high=2**63 - 1, integer=True))
+
+    @property
+    def light_count(self) -> int:
+        return int(np.prod(self.cells))
+
+
+@dataclass
+class LightTable:
+    """One frame's lights, cell (i, j, k) at row (i·ny + j)·nz + k."""
+
+    positions: np.ndarray     # (L, 3) float32 world metres
+    powers: np.ndarray        # (L,) float32 watts
+    colours: np.ndarray       # (L, 3) float32 linear RGB, brightest channel 1 (black where nothing burns)
+    temperatures: np.ndarray  # (L,) float32 Kelvin, density-weighted mean in the cell (0 where empty)
+    bounds: tuple             # (min, max) world corners of the table
+
+    def __len__(self):
+        return self.powers.shape[0]
+
+    @property
+    def total_power(self) -> float:
+        return float(self.powers.sum(dtype=np.float64))
+
+
+def _jitter_generator(seed: int, frame: int) -> np.random.Generator:
+    """A generator of its own per (seed, frame): the same frame always stirs the same way."""
+    frame = int(frame)
+    return np.random.default_rng(np.random.SeedSequence([seed, 0 if frame >= 0 else 1, abs(frame)]))
+
+
+def light_table(volume: SparseVolume, settings: LightTableSettings | None = None, frame: int = 0,
+                bounds=None) -> LightTable:
+    """The light table of one voxelized frame.
+
+    ``bounds``: (min, max) world box the table covers; default: the bounds of the frame's active voxels
+    (the grid's domain when nothing burns). Pass a fixed box to keep lights from following the fire's edge.
+    """
+    s = settings or LightTableSettings()
+    if not isinstance(s, LightTableSettings):
+        raise FireSettingsError(f"settings must be a LightTableSettings, got {type(s).__name__}")
+    cells = np.asarray(s.cells)
+    if bounds is None:
+        bounds = volume.world_bounds()
+        if bounds is None:
+            bounds = (np.asarray(volume.grid.domain_min), np.asarray(volume.grid.domain_max))
+    lo = np.asarray(bounds[0], np.float64)
+    hi = np.asarray(bounds[1], np.float64)
+    if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite(lo) & np.isfinite(hi) & (hi >= lo)):
+        raise FireSettingsError(f"bounds must be (min, max) 3-vectors with max >= min, got {bounds!r}")
+    cell_size = (hi - lo) / cells
+
+    # Sum density (and density × temperature) per cell over the active voxels.
+    count = s.light_count
+    ijk, tile, flat = volume.active_voxels()
+    density = volume.density.reshape(-1, TILE_VOXELS)[tile, flat].astype(np.float64)
+    temperature = volume.temperature.reshape(-1, TILE_VOXELS)[tile, flat].astype(np.float64)
+    centres = volume.grid.voxel_centres(ijk)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cell = np.where(cell_size > 0, np.floor((centres - lo) / np.where(cell_size > 0, cell_size, 1)), 0)
+    cell = np.clip(cell, 0, cells - 1).astype(np.int64)
+    index = (cell[:, 0] * cells[1] + cell[:, 1]) * cells[2] + cell[:, 2]
+    mass = np.bincount(index, weights=density, minlength=count) * volume.grid.voxel_volume
+    heat = np.bincount(index, weights=density * temperature, minlength=count) * volume.grid.voxel_volume
+    lit = mass > 0
+    mean_temperature = np.where(lit, heat / np.where(lit, mass, 1.0), 0.0)
+
+    grid_index = np.stack(np.unravel_index(np.arange(count), tuple(cells)), axis=-1)
+    offsets = _jitter_generator(s.seed, frame).uniform(-1.0, 1.0, (count, 3)) * s.jitter
+    positions = lo + (grid_index + 0.5 + offsets) * cell_size
+    return LightTable(
+        positions=positions.astype(np.float32),
+        powers=(mass * s.watts_per_cubic_metre).astype(np.float32),
+        colours=blackbody_rgb(mean_temperature).astype(np.float32),
+        temperatures=mean_temperature.astype(np.float32),
+        bounds=(lo, hi),
+    )
+
+
+# ---------------------------------------------------------------------------------------------- colour
+_WAVELENGTHS_NM = np.arange(380.0, 781.0, 5.0)
+
+
+def _lobe(wavelength, mean, sigma_below, sigma_above):
+    sigma = np.where(wavelength < mean, sigma_below, sigma_above)
+    return np.exp(-0.5 * ((wavelength - mean) / sigma) ** 2)
+
+
+def _cie_1931(wavelength):
+    """CIE 1931 2° colour matching functions, multi-lobe fit of Wyman, Sloan & Shirley (JCGT 2013)."""
+    w = wavelength
+    x = 1.056 * _lobe(w, 599.8, 37.9, 31.0) + 0.362 * _lobe(w, 442.0, 16.0, 26.7) - 0.065 * _lobe(w, 501.1, 20.4, 26.2)
+    y = 0.821 * _lobe(w, 568.8, 46.9, 40.5) + 0.286 * _lobe(w, 530.9, 16.3, 31.1)
+    z = 1.217 * _lobe(w, 437.0, 11.8, 36.0) + 0.681 * _lobe(w, 459.0, 26.0, 13.8)
+    return np.stack([x, y, z], axis=-1)
+
+
+_XYZ_TO_LINEAR_SRGB = np.array([[3.2404542, -1.5371385, -0.4985314],
+                                [-0.9692660, 1.8760108, 0.0415560],
+                                [0.0556434, -0.2040259, 1.0572252]])
+_CMF = _cie_1931(_WAVELENGTHS_NM)  # (W, 3)
+
+
+def blackbody_rgb(kelvin) -> np.ndarray:
+    """Linear Rec.709 RGB of a black body at ``kelvin`` (any shape → shape + (3,)), brightest channel 1;
+    black for temperatures <= 0. Planck's law integrated against the CIE 1931 observer."""
+    t = np.asarray(kelvin, np.float64)
+    hot = t > 0
+    safe = np.where(hot, t, 1.0)[..., None]
+    wavelength_m = _WAVELENGTHS_NM * 1e-9
+    c2 = 1.438776877e-2  # second radiation constant h·c/k, m·K
+    with np.errstate(over="ignore"):
+        radiance = wavelength_m ** -5 / np.expm1(c2 / (wavelength_m * safe))  # (…, W), unnormalised
+    xyz = radiance @ _CMF
+    rgb = np.clip(xyz @ _XYZ_TO_LINEAR_SRGB.T, 0.0, None)
+    peak = rgb.max(axis=-1, keepdims=True)
+    rgb = np.where(peak > 0, rgb / np.where(peak > 0, peak, 1.0), 0.0)
+    return np.where(hot[..., None], rgb, 0.0)

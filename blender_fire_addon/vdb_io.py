@@ -1,0 +1,287 @@
+"""One OpenVDB file per frame: the fire's grids, where Blender's Volume object expects them.
+
+    vdb_io.write_frame("bake/fire_0001.vdb", volume, {"seed": 3, "frame": 1, "settings_hash": h})
+    frame = vdb_io.read_frame("bake/fire_0001.vdb")      # arrays + transform + metadata, for tests and tools
+
+Grids: ``density``, ``flame``, ``temperature`` (FloatGrid, class FOG_VOLUME) and ``velocity`` (Vec3SGrid).
+Units (see core/density.py): density and flame 0…1, temperature in Kelvin, velocity in m/s (set the Volume's
+``velocity_unit`` to 'SECOND'). A voxel no glimmer reaches is inactive (background 0).
+
+The transform maps voxel index (i, j, k) to the voxel's centre. Without ``object_matrix`` that is world space;
+with the 4×4 world matrix of the Volume object that shows the file, it is that object's local space (Blender
+applies the VDB transform in object space, then the object's matrix), so the fire lands where it burned
+wherever the object is; velocities are turned into the same local axes.
+
+Not under core/: this module may import bpy, to expose the openvdb module Blender bundles.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import secrets
+from dataclasses import dataclass
+
+import numpy as np
+
+from .core.density import GRID_NAMES, TILE, SparseVolume
+
+SCALAR_GRIDS = ("density", "flame", "temperature")
+VECTOR_GRIDS = ("velocity",)
+
+
+class OpenVDBUnavailableError(ImportError):
+    """No OpenVDB Python module could be loaded."""
+
+
+_openvdb = None
+
+
+def load_openvdb():
+    """The OpenVDB Python module: ``openvdb`` (Blender ≥ 4.4, or installed), then Blender's bundled one after
+    ``bpy.utils.expose_bundled_modules()`` (the bpy module from PyPI), then ``pyopenvdb`` (Blender < 4.4)."""
+    global _openvdb
+    if _openvdb is not None:
+        return _openvdb
+    tried = []
+    try:
+        import openvdb
+        _openvdb = openvdb
+        return openvdb
+    except ImportError as exc:
+        tried.append(f"import openvdb: {exc}")
+    try:
+        import bpy
+        expose = getattr(bpy.utils, "expose_bundled_modules", None)
+        if expose is None:
+            tried.append("bpy.utils.expose_bundled_modules: not in this Blender (added in 4.4)")
+        else:
+            expose()
+            import openvdb
+            _openvdb = openvdb
+            return openvdb
+    except ImportError as exc:
+        tried.append(f"bpy + expose_bundled_modules + import openvdb: {exc}")
+    try:
+        import pyopenvdb
+        _openvdb = pyopenvdb
+        return pyopenvdb
+    except ImportError as exc:
+        tried.append(f"import pyopenvdb: {exc}")
+    raise OpenVDBUnavailableError(
+        "Writing fire frames needs OpenVDB's Python module, and none could be loaded. Run inside Blender 4.2 "
+        "or newer (which bundles it), or with the bpy module from PyPI, or install an openvdb build for this "
+        "Python. Tried: " + "; ".join(tried))
+
+
+# ---------------------------------------------------------------------------------------------- metadata
+def settings_hash(*settings) -> str:
+    """A short stable hash of settings (dataclasses with ``as_dict``/fields, dicts, or plain values): two
+    bakes with the same hash were made with the same parameters."""
+    def plain(value):
+        if hasattr(value, "as_dict"):
+            return plain(value.as_dict())
+        if hasattr(value, "__dataclass_fields__"):
+            return {name: plain(getattr(value, name)) for name in value.__dataclass_fields__}
+        if isinstance(value, dict):
+            return {str(k): plain(v) for k, v in sorted(value.items(), key=lambda kv: str(kv[0]))}
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        if isinstance(value, np.ndarray):
+            return value.tolist()
+        if isinstance(value, np.generic):
+            return value.item()
+        return value
+    text = json.dumps([plain(s) for s in settings], sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _checked_metadata(metadata) -> dict:
+    """str → int / float / str / bool only (what OpenVDB files store faithfully); numpy scalars become
+    Python ones (OpenVDB would store np.float32(1.5) as the int 1)."""
+    out = {}
+    for key, value in (metadata or {}).items():
+        if not isinstance(key, str) or not key:
+            raise TypeError(f"metadata keys must be non-empty strings, got {key!r}")
+        if isinstance(value, np.generic):
+            value = value.item()
+        if not isinstance(value, (bool, int, float, str)):
+            raise TypeError(f"metadata {key!r} must be an int, float, str or bool, got {type(value).__name__}")
+        out[key] = value
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- transform
+def index_to_local(volume: SparseVolume, object_matrix=None) -> np.ndarray:
+    """4×4 matrix (column vectors) from voxel index to the space the file's coordinates live in: world, or
+    the local space of the object whose world matrix is ``object_matrix``."""
+    index_to_world = volume.grid.index_to_world()
+    if object_matrix is None:
+        return index_to_world
+    m = np.asarray(object_matrix, np.float64)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise ValueError(f"object_matrix must be a finite 4×4 matrix, got shape {m.shape}")
+    if not np.allclose(m[3], (0, 0, 0, 1)):
+        raise ValueError("object_matrix must be affine (last row 0, 0, 0, 1)")
+    if abs(np.linalg.det(m[:3, :3])) < 1e-12:
+        raise ValueError("object_matrix is singular (zero scale?): the fire cannot be placed in its space")
+    return np.linalg.inv(m) @ index_to_world
+
+
+# ---------------------------------------------------------------------------------------------- writing
+def _runs(tile_coords):
+    """Tiles grouped into runs along k: (first tile row, tile count) for tiles that follow each other in
+    (i, j, k) order with k + 1, so one copyFromArray writes a whole run."""
+    if len(tile_coords) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    c = tile_coords
+    follows = np.all(c[1:, :2] == c[:-1, :2], axis=1) & (c[1:, 2] == c[:-1, 2] + 1)
+    starts = np.flatnonzero(np.concatenate([[True], ~follows]))
+    return starts, np.diff(np.append(starts, len(c)))
+
+
+def _fill(grid, values, tile_coords, order, starts, lengths):
+    """Copy tile arrays into an OpenVDB grid, one contiguous (8, 8, 8·n) block per run of tiles."""
+    for first, n in zip(starts, lengths):  # one call per run of tiles, not per voxel
+        rows = order[first:first + n]
+        block = values[rows]  # (n, 8, 8, 8[, 3])
+        block = np.ascontiguousarray(np.concatenate(list(block), axis=2)) if n > 1 else np.ascontiguousarray(block[0])
+        i, j, k = (int(v) for v in tile_coords[rows[0]] * TILE)
+        grid.copyFromArray(block, ijk=(i, j, k))
+
+
+def _make_grids(vdb, volume: SparseVolume, object_matrix):
+    matrix = index_to_local(volume, object_matrix)
+    order = np.lexsort((volume.tile_coords[:, 2], volume.tile_coords[:, 1], volume.tile_coords[:, 0]))
+    coords = volume.tile_coords[order]
+    starts, lengths = _runs(coords)
+    values = {name: getattr(volume, name) for name in GRID_NAMES}
+    if object_matrix is not None:
+        # Velocities into the object's local axes: p_local = M⁻¹ p_world, so v_local = L⁻¹ v_world.
+        linear_inverse = np.linalg.inv(np.asarray(object_matrix, np.float64)[:3, :3])
+        values["velocity"] = (values["velocity"] @ linear_inverse.T).astype(np.float32)
+    grids = []
+    for name in GRID_NAMES:
+        grid = vdb.Vec3SGrid() if name in VECTOR_GRIDS else vdb.FloatGrid()
+        grid.name = name
+        if name in SCALAR_GRIDS:
+            grid.gridClass = vdb.GridClass.FOG_VOLUME
+        grid.transform = vdb.createLinearTransform(matrix.T.tolist())  # OpenVDB: row vectors, translation last row
+        _fill(grid, values[name], volume.tile_coords, order, starts, lengths)
+        grids.append(grid)
+    return grids
+
+
+def _write_file(vdb, path, grids, metadata):
+    """The one call that writes bytes (a seam for tests that interrupt a write)."""
+    vdb.write(path, grids, metadata=metadata)
+
+
+def _reserve_temporary(folder, name) -> str:
+    """Create an empty, uniquely named hidden file beside the target (same file system, so the final rename
+    is atomic), with the normal permissions of a new file (mkstemp's would be owner-only)."""
+    for _ in range(100):
+        candidate = os.path.join(folder, f".{name}.{secrets.token_hex(4)}.tmp")
+        try:
+            os.close(os.open(candidate, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+            return candidate
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"could not create a temporary file in {folder}")
+
+
+def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *, half_float=False) -> str:
+    """Write ``volume`` to ``path`` (.vdb) atomically: to a temporary file in the same folder, then renamed over
+    ``path``, so a bake interrupted at any point leaves either the old file or the new one, never half a file.
+
+    ``metadata``: str → int / float / str / bool, e.g. seed, frame, settings hash (see ``settings_hash``).
+    ``object_matrix``: world matrix (4×4, column vectors, e.g. ``np.array(obj.matrix_world)``) of the Volume
+    object that will show the file. ``half_float``: store float grids as 16-bit (half the size).
+    """
+    vdb = load_openvdb()
+    meta = _checked_metadata(metadata)
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    grids = _make_grids(vdb, volume, object_matrix)
+    for grid in grids:
+        grid.saveFloatAsHalf = bool(half_float)
+    temporary = _reserve_temporary(folder, os.path.basename(path))
+    try:
+        _write_file(vdb, temporary, grids, meta)
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.remove(temporary)
+        raise
+    finally:
+        del grids  # free the grids now (nanobind warns about openvdb objects alive at exit)
+    return path
+
+
+# ---------------------------------------------------------------------------------------------- reading
+@dataclass
+class VdbGrid:
+    name: str
+    grid_class: str
+    origin: np.ndarray          # (3,) int64 index of values[0, 0, 0]
+    values: np.ndarray          # dense float32 array over the active voxels' bounding box ((…, 3) for vectors)
+    active_voxel_count: int
+    index_to_world: np.ndarray  # 4×4, column vectors (world = M @ (i, j, k, 1))
+    metadata: dict
+
+
+@dataclass
+class VdbFrame:
+    grids: dict                 # name → VdbGrid
+    metadata: dict              # file metadata
+
+    def __getitem__(self, name) -> VdbGrid:
+        return self.grids[name]
+
+
+def _transform_matrix(transform) -> np.ndarray:
+    """The 4×4 index→world matrix of an OpenVDB linear transform, rebuilt from where it sends the basis."""
+    origin = np.asarray(transform.indexToWorld((0, 0, 0)), np.float64)
+    m = np.eye(4)
+    for axis in range(3):
+        unit = [0, 0, 0]
+        unit[axis] = 1
+        m[:3, axis] = np.asarray(transform.indexToWorld(tuple(unit)), np.float64) - origin
+    m[:3, 3] = origin
+    return m
+
+
+def read_frame(path) -> VdbFrame:
+    """Every grid of a .vdb file as a dense array over its active voxels' bounding box, with its transform
+    and metadata (for tests and tools; a renderer reads the file itself)."""
+    vdb = load_openvdb()
+    grids, file_metadata = vdb.readAll(os.fspath(path))
+    out = {}
+    try:
+        for grid in grids:
+            if grid.activeVoxelCount() == 0:
+                origin = np.zeros(3, np.int64)
+                shape = (0, 0, 0)
+            else:
+                lo, hi = grid.evalActiveVoxelBoundingBox()
+                origin = np.asarray(lo, np.int64)
+                shape = tuple(int(h - low + 1) for low, h in zip(lo, hi))
+            vector = "vec3" in grid.valueTypeName.lower()
+            values = np.zeros(shape + ((3,) if vector else ()), np.float32)
+            if values.size:
+                grid.copyToArray(values, ijk=tuple(int(v) for v in origin))
+            metadata = dict(grid.metadata)
+            out[grid.name] = VdbGrid(
+                name=grid.name,
+                grid_class=str(grid.gridClass),
+                origin=origin,
+                values=values,
+                active_voxel_count=int(grid.activeVoxelCount()),
+                index_to_world=_transform_matrix(grid.transform),
+                metadata=metadata,
+            )
+    finally:
+        del grids
+    return VdbFrame(out, dict(file_metadata))

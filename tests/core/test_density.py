@@ -1,0 +1,312 @@
+"""The density field (paper §3.4): voxelize against the brute-force reference, the paper's profile, ageing,
+combination, the extra grids, sparsity and validation."""
+
+import numpy as np
+import pytest
+
+from blender_fire_addon.core import FireSettings, FireSettingsError, GlimmerFrame, Simulation, SurfaceSource, shapes
+from blender_fire_addon.core.density import (
+    TILE,
+    DensitySettings,
+    GridSpec,
+    brute_force_density,
+    brute_force_fields,
+    reach,
+    voxelize,
+)
+from tests.core.frame_builders import make_frame, vertical_chain
+
+
+@pytest.fixture(scope="module")
+def simulated_frame():
+    sim = Simulation(FireSettings(seed=11), [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))])
+    for _ in range(30):
+        sim.step()
+    frame = sim.frame()
+    assert len(frame) > 40 and len(set(frame.lengths.tolist())) >= 4 and frame.detached.any()
+    return frame
+
+
+SMALL = DensitySettings(thickness=0.05)
+
+
+def assert_fields_match(volume, reference):
+    np.testing.assert_allclose(volume.to_dense("density"), reference["density"], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(volume.to_dense("flame"), reference["flame"], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(volume.to_dense("temperature"), reference["temperature"], rtol=1e-5, atol=0.05)
+    np.testing.assert_allclose(volume.to_dense("velocity"), reference["velocity"], rtol=1e-4, atol=1e-5)
+
+
+# ---------------------------------------------------------------------------------------------- exactness
+def test_voxelize_matches_brute_force_on_a_simulated_frame(simulated_frame):
+    grid = GridSpec(0.02, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
+    volume = voxelize(simulated_frame, grid, SMALL)
+    assert volume.active_voxel_count > 5000
+    assert_fields_match(volume, brute_force_fields(simulated_frame, grid, SMALL))
+
+
+def test_voxelize_matches_brute_force_on_awkward_glimmers():
+    chains = [
+        [[0.0, 0.0, 0.0]],                                            # a point glimmer
+        [[0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.12, 0.01, 0.08]],       # a zero-length first segment
+        [[-0.1, 0.05, 0.0], [-0.05, 0.05, 0.05], [-0.1, 0.05, 0.1], [-0.05, 0.06, 0.15]],  # zig-zag (joints)
+        [[0.25, 0.0, 0.0], [0.33, 0.0, 0.05]],                        # partly outside the domain
+        [[2.0, 2.0, 2.0], [2.0, 2.0, 2.1]],                           # wholly outside
+        vertical_chain(0.0, -0.1, 0.0, 0.2, 6),                       # long and straight, detached
+    ]
+    frame = make_frame(chains, detached=[False, True, False, False, False, True],
+                       ages=[0.0, 0.3, 0.6, 0.2, 0.0, 0.9], masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
+                       velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)])
+    grid = GridSpec(0.015, (-0.2, -0.2, -0.1), (0.3, 0.15, 0.3))
+    volume = voxelize(frame, grid, SMALL)
+    assert_fields_match(volume, brute_force_fields(frame, grid, SMALL))
+    assert volume.stats["evaluated_glimmers"] == 5  # the one outside the domain costs nothing
+
+
+def test_the_cutoff_drops_less_than_the_cutoff_per_glimmer():
+    frame = make_frame([vertical_chain(0, 0, 0), vertical_chain(0.03, 0, 0.05), vertical_chain(-0.02, 0.02, 0.1)])
+    grid = GridSpec(0.02, (-0.25, -0.25, -0.2), (0.25, 0.25, 0.7))
+    settings = DensitySettings(cutoff=1e-2)
+    full = brute_force_density(frame, grid, settings, apply_cutoff=False)
+    gap = full - voxelize(frame, grid, settings).to_dense()
+    assert gap.min() > -1e-6
+    assert 1e-3 < gap.max() <= 3 * settings.cutoff  # three glimmers, each drops < cutoff
+
+
+def test_matches_the_formula_for_one_straight_glimmer():
+    s = DensitySettings(thickness=0.06, narrow_width=0.4, sigma=0.5, amplitude=0.6)
+    frame = make_frame([vertical_chain(0, 0, 0, 0.4, 5)], masses=[0.8])
+    grid = GridSpec(0.01, (-0.2, -0.2, -0.1), (0.2, 0.2, 0.5))
+    dense = voxelize(frame, grid, s).to_dense()
+    i, j, k = 25, 20, 20  # x = 0.055, y = 0.005, z = 0.105 → r² = 0.055² + 0.005², s = 0.105 / 0.4
+    x, y, z = grid.voxel_centres((i, j, k))
+    width = 1 - (1 - 0.4) * z / 0.4
+    expected = 0.6 * 0.8 * np.exp(-(x * x + y * y) / (2 * (0.5 * 0.06 * width) ** 2))
+    assert dense[i, j, k] == pytest.approx(expected, rel=1e-5)
+
+
+# ---------------------------------------------------------------------------------------------- combination
+def test_combination_is_order_independent(simulated_frame):
+    grid = GridSpec(0.025, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
+    rows = np.random.default_rng(0).permutation(len(simulated_frame))
+    shuffled = GlimmerFrame(**{name: (value[rows] if isinstance(value, np.ndarray) else value)
+                               for name, value in vars(simulated_frame).items()})
+    a = voxelize(simulated_frame, grid, SMALL)
+    b = voxelize(shuffled, grid, SMALL)
+    np.testing.assert_allclose(a.to_dense(), b.to_dense(), rtol=1e-6, atol=1e-7)
+
+
+def test_overlapping_glimmers_combine_as_one_minus_product_and_never_exceed_one():
+    s = DensitySettings(amplitude=0.9, max_amplitude=0.9)
+    count = 40
+    frame = make_frame([vertical_chain()] * count)
+    grid = GridSpec(0.01, (-0.1, -0.1, -0.05), (0.1, 0.1, 0.45))
+    dense = voxelize(frame, grid, s).to_dense()
+    single = voxelize(make_frame([vertical_chain()]), grid, s).to_dense()
+    np.testing.assert_allclose(dense, 1 - (1 - single.astype(np.float64)) ** count, rtol=1e-4, atol=1e-6)
+    assert dense.max() <= 1.0
+    assert dense.max() > 0.999
+
+
+# ---------------------------------------------------------------------------------------------- profile
+def density_at(volume, grid, points):
+    ijk = np.floor((np.asarray(points) - np.asarray(grid.domain_min)) / grid.voxel_size).astype(int)
+    return volume.to_dense()[tuple(ijk.T)]
+
+
+WIDE = DensitySettings(thickness=0.08)
+
+
+def radial_falloff(detached, heights, s=WIDE):
+    """Density 3 cm off a 0.6 m vertical chain relative to on the chain, at each height (m)."""
+    frame = make_frame([vertical_chain(0, 0, 0, 0.6, 7)], detached=[detached])
+    grid = GridSpec(0.005, (-0.1, -0.1, -0.05), (0.1, 0.1, 0.65))
+    volume = voxelize(frame, grid, s)
+    centre = grid.voxel_centres((20, 20, 0))[:2]   # the voxel column nearest the chain
+    off = centre + (0.03, 0.0)
+    on = density_at(volume, grid, [(centre[0], centre[1], h) for h in heights])
+    aside = density_at(volume, grid, [(off[0], off[1], h) for h in heights])
+    return aside / on
+
+
+def test_attached_glimmer_is_wide_at_the_base_and_narrow_at_the_top():
+    base, middle, top = radial_falloff(False, [0.05, 0.3, 0.55])
+    assert base > middle > top
+    assert top < 0.2 * base
+
+
+def test_detached_glimmer_is_widest_at_mid_length_and_narrow_at_both_ends():
+    bottom, middle, top = radial_falloff(True, [0.0525, 0.3025, 0.5475])  # voxel centres, symmetric about 0.3
+    assert middle > bottom and middle > top
+    assert bottom == pytest.approx(top, rel=0.05)  # symmetric about mid-length
+
+
+def test_age_widens_the_glimmer_and_lowers_its_amplitude():
+    s = DensitySettings(sigma_growth=1.0, amplitude_fade=0.8)
+    grid = GridSpec(0.005, (-0.1, -0.1, -0.05), (0.1, 0.1, 0.45))
+    centre = grid.voxel_centres((20, 20, 20))
+    chain = [vertical_chain(centre[0], centre[1])]  # through voxel centres: the peak is sampled exactly
+    points = [centre, centre + (0.025, 0, 0)]
+    young_peak, young_side = density_at(voxelize(make_frame(chain, ages=[0.0]), grid, s), grid, points)
+    old_peak, old_side = density_at(voxelize(make_frame(chain, ages=[0.7]), grid, s), grid, points)
+    assert old_peak < young_peak
+    assert old_peak == pytest.approx(young_peak * (1 - 0.8 * 0.7), rel=1e-3)
+    assert old_side / old_peak > young_side / young_peak  # σ grew
+    dead = voxelize(make_frame([vertical_chain()], ages=[1.0]), grid, DensitySettings(amplitude_fade=1.0))
+    assert dead.active_voxel_count == 0 and dead.total_density() == 0.0
+
+
+def test_amplitude_follows_mass():
+    grid = GridSpec(0.01, (-0.1, -0.1, -0.05), (0.1, 0.1, 0.45))
+    light = voxelize(make_frame([vertical_chain()], masses=[0.5]), grid).to_dense().max()
+    heavy = voxelize(make_frame([vertical_chain()], masses=[1.0]), grid).to_dense().max()
+    assert light == pytest.approx(heavy / 2, rel=1e-5)
+
+
+# ---------------------------------------------------------------------------------------------- other grids
+def test_flame_and_temperature_are_hotter_where_glimmers_are_young():
+    s = DensitySettings(temperature_range=(900.0, 1900.0))
+    frame = make_frame([vertical_chain(-0.15, 0, 0), vertical_chain(0.15, 0, 0)], ages=[0.05, 0.8])
+    grid = GridSpec(0.01, (-0.3, -0.15, -0.1), (0.3, 0.15, 0.5))
+    volume = voxelize(frame, grid, s)
+    flame, density, temperature = (volume.to_dense(n) for n in ("flame", "density", "temperature"))
+    young, old = grid.voxel_centres((15, 15, 20)), grid.voxel_centres((45, 15, 20))
+    yi, oi = (tuple(np.floor((p - np.asarray(grid.domain_min)) / grid.voxel_size).astype(int)) for p in (young, old))
+    assert temperature[yi] == pytest.approx(900 + 1000 * 0.95, rel=1e-5)
+    assert temperature[oi] == pytest.approx(900 + 1000 * 0.2, rel=1e-5)
+    assert flame[yi] / density[yi] > flame[oi] / density[oi]
+    assert np.all(flame <= density + 1e-7)
+    assert np.all(temperature[density == 0] == 0)
+    assert temperature[density > 0].min() >= 900 - 1e-3
+
+
+def test_velocity_grid_follows_the_gas():
+    frame = make_frame([vertical_chain(0, 0, 0), vertical_chain(0.02, 0, 0.05)],
+                       velocities=[(1.0, 0.0, 2.0), (1.0, 0.0, 2.0)])
+    grid = GridSpec(0.01, (-0.15, -0.15, -0.1), (0.15, 0.15, 0.55))
+    volume = voxelize(frame, grid)
+    reached = volume.density > 0
+    np.testing.assert_allclose(volume.velocity[reached], np.broadcast_to((1.0, 0.0, 2.0), (reached.sum(), 3)),
+                               atol=1e-5)
+    assert np.all(volume.velocity[~reached] == 0)
+
+
+def test_velocity_is_interpolated_along_the_closest_segment():
+    chain = vertical_chain(0, 0, 0, 0.4, 2)
+    frame = make_frame([chain], velocities=[np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 3.0]])])
+    grid = GridSpec(0.01, (-0.1, -0.1, -0.05), (0.1, 0.1, 0.45))
+    vz = voxelize(frame, grid).to_dense("velocity")[10, 10, :, 2]
+    z = grid.voxel_centres(np.stack([np.full(vz.size, 10), np.full(vz.size, 10), np.arange(vz.size)], -1))[:, 2]
+    inside = (z > 0.01) & (z < 0.39)
+    np.testing.assert_allclose(vz[inside], 1 + 2 * z[inside] / 0.4, atol=1e-4)
+
+
+# ---------------------------------------------------------------------------------------------- sparsity
+def test_cost_and_memory_follow_the_fire_not_the_domain(simulated_frame):
+    p_lo, p_hi = simulated_frame.bounds()
+    lo = p_lo - reach(DensitySettings())
+    h = float((p_hi + reach(DensitySettings()) - lo).max()) / 64
+    small = GridSpec(h, tuple(lo), tuple(lo + 64 * h))                      # 64³ around the whole fire
+    big = GridSpec(h, tuple(lo - 224 * h), tuple(lo + 288 * h))             # 512³, same voxels
+    assert small.shape == (64, 64, 64) and big.shape == (512, 512, 512)
+    a, b = voxelize(simulated_frame, small), voxelize(simulated_frame, big)
+    assert b.active_voxel_count >= a.active_voxel_count > 10_000
+    assert b.tile_count < 1.5 * a.tile_count
+    assert b.nbytes < 1.5 * a.nbytes
+    assert b.nbytes < 0.02 * 512 ** 3 * 4  # far below even one dense float32 grid of the domain
+    assert b.stats["evaluations"] < 1.5 * a.stats["evaluations"]
+    # Growing the domain by whole voxels moves the fire in index space and changes nothing else (up to
+    # float32 rounding of the shifted coordinates).
+    offset = np.array([224, 224, 224])
+    np.testing.assert_allclose(a.to_dense(), b.to_dense()[tuple(slice(o, o + 64) for o in offset)],
+                               rtol=1e-4, atol=1e-7)
+
+
+def test_sparse_volume_helpers(simulated_frame):
+    grid = GridSpec(0.02, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
+    volume = voxelize(simulated_frame, grid)
+    dense = volume.to_dense()
+    assert dense.shape == grid.shape
+    assert volume.active_voxel_count == np.count_nonzero(dense)
+    assert volume.total_density() == pytest.approx(dense.sum(dtype=np.float64) * 0.02 ** 3, rel=1e-6)
+    assert np.all(volume.tile_coords * TILE < np.asarray(grid.shape))
+    lo, hi = volume.world_bounds()
+    ijk = np.argwhere(dense > 0)
+    np.testing.assert_allclose(lo, grid.voxel_centres(ijk.min(0)) - 0.01)
+    np.testing.assert_allclose(hi, grid.voxel_centres(ijk.max(0)) + 0.01)
+    p_lo, p_hi = simulated_frame.bounds()
+    assert np.all(lo <= np.maximum(p_lo, grid.domain_min) + 0.02)
+    assert np.all(hi >= np.minimum(p_hi, grid.domain_max) - 0.02)
+
+
+def test_total_density_does_not_depend_on_resolution(simulated_frame):
+    totals = [voxelize(simulated_frame, GridSpec(h, (-0.4, -0.4, -0.3), (0.4, 0.4, 0.6))).total_density()
+              for h in (0.01, 0.005)]
+    assert totals[0] == pytest.approx(totals[1], rel=0.03)
+
+
+def test_empty_frames_and_frames_outside_the_domain_give_empty_volumes():
+    grid = GridSpec(0.05, (0, 0, 0), (1, 1, 1))
+    empty = make_frame([vertical_chain()])
+    empty = GlimmerFrame(**{k: (v[:0] if isinstance(v, np.ndarray) else v) for k, v in vars(empty).items()})
+    for frame in (empty, make_frame([vertical_chain(5, 5, 5)])):
+        volume = voxelize(frame, grid)
+        assert volume.tile_count == 0 and volume.active_voxel_count == 0
+        assert volume.world_bounds() is None and volume.total_density() == 0.0
+        assert volume.to_dense().shape == grid.shape
+
+
+def test_threads_give_the_same_grids(simulated_frame):
+    grid = GridSpec(0.01, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
+    one = voxelize(simulated_frame, grid, workers=1, chunk_voxels=4096)
+    two = voxelize(simulated_frame, grid, workers=2, chunk_voxels=4096)
+    assert two.stats["workers"] == 2
+    for name in ("density", "flame", "temperature", "velocity"):
+        np.testing.assert_allclose(one.to_dense(name), two.to_dense(name), rtol=1e-5, atol=1e-6)
+
+
+# ---------------------------------------------------------------------------------------------- grids & checks
+def test_grid_spec_geometry():
+    grid = GridSpec.from_resolution((-1.5, -1.5, -1.5), (1.5, 1.5, 3.5), 128)
+    assert grid.voxel_size == pytest.approx(5 / 128)
+    assert grid.shape == (77, 77, 128)
+    np.testing.assert_allclose(grid.voxel_centres((0, 0, 0)), np.array([-1.5, -1.5, -1.5]) + 2.5 / 128)
+    m = grid.index_to_world()
+    np.testing.assert_allclose((m @ [3, 4, 5, 1])[:3], grid.voxel_centres((3, 4, 5)))
+    frame = make_frame([vertical_chain()])
+    fitted = GridSpec.around(frame, 0.01, reach(DensitySettings()))
+    assert voxelize(frame, fitted).total_density() == pytest.approx(
+        voxelize(frame, GridSpec(0.01, (-1, -1, -1), (1, 1, 1.5))).total_density(), rel=1e-3)
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"thickness": 0.0}, ["thickness", "(0"]),
+    ({"thickness": float("nan")}, ["thickness", "finite"]),
+    ({"narrow_width": 1.5}, ["narrow_width", "[0, 1]"]),
+    ({"sigma": -1}, ["sigma"]),
+    ({"sigma_growth": -0.1}, ["sigma_growth"]),
+    ({"amplitude_fade": 2}, ["amplitude_fade", "[0, 1]"]),
+    ({"max_amplitude": 1.0}, ["max_amplitude"]),
+    ({"cutoff": 0.0}, ["cutoff"]),
+    ({"temperature_range": (2000, 800)}, ["temperature_range", "max"]),
+])
+def test_density_settings_name_the_bad_parameter(kwargs, words):
+    with pytest.raises(FireSettingsError) as error:
+        DensitySettings(**kwargs)
+    for word in words:
+        assert word in str(error.value)
+
+
+def test_grid_spec_rejects_bad_grids():
+    with pytest.raises(FireSettingsError, match="voxel_size"):
+        GridSpec(0.0, (0, 0, 0), (1, 1, 1))
+    with pytest.raises(FireSettingsError, match="domain_max must exceed domain_min"):
+        GridSpec(0.1, (0, 0, 0), (1, -1, 1))
+    with pytest.raises(FireSettingsError, match="domain_min"):
+        GridSpec(0.1, (0, 0), (1, 1, 1))
+    with pytest.raises(FireSettingsError, match="too small"):
+        GridSpec(1e-6, (0, 0, 0), (100, 100, 100))
+    with pytest.raises(FireSettingsError, match="resolution"):
+        GridSpec.from_resolution((0, 0, 0), (1, 1, 1), 0)
+    with pytest.raises(FireSettingsError, match="DensitySettings"):
+        voxelize(make_frame([vertical_chain()]), GridSpec(0.1, (0, 0, 0), (1, 1, 1)), {"thickness": 1})
