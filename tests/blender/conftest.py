@@ -5,8 +5,13 @@ is an error, so a broken environment can never pass as green.
 """
 
 import os
+import tempfile
 
 import pytest
+
+# Before bpy is imported: Blender must never write into the user's ~/.config during tests.
+_user_resources = tempfile.mkdtemp(prefix="glimmer_fire_blender_user_")
+os.environ["BLENDER_USER_RESOURCES"] = _user_resources
 
 try:
     import bpy
@@ -40,3 +45,11 @@ def empty_scene(addon):
     """A factory-empty file for each test (the add-on stays registered)."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     yield bpy.context.scene
+
+
+@pytest.fixture
+def cache_dir(tmp_path):
+    """An absolute cache folder for a test's bakes."""
+    folder = tmp_path / "fire_cache"
+    folder.mkdir()
+    return folder

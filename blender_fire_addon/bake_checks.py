@@ -1,0 +1,122 @@
+"""Checks before a bake writes anything, each failing with a message an artist understands."""
+
+import os
+
+import bpy
+
+MEMORY_BYTES_PER_VOXEL = 80
+"""Worst case while a frame is voxelized, if the fire filled the whole domain: float64 sums of seven
+channels over the touched tiles (56 B) plus the float32 output grids (24 B)."""
+
+# (settings group path, min property, max property) pairs that must be ordered.
+ORDERED_PAIRS = (
+    ("glimmers", "length_min", "length_max"),
+    ("glimmers", "interval_min", "interval_max"),
+    ("glimmers", "speed_min", "speed_max"),
+    ("glimmers", "mass_min", "mass_max"),
+    ("vortices", "per_step_min", "per_step_max"),
+    ("vortices", "power_min", "power_max"),
+    ("vortices", "radius_min", "radius_max"),
+    ("vortices", "lifetime_min", "lifetime_max"),
+    ("density", "temperature_old", "temperature_young"),
+)
+
+
+class BakeProblem(Exception):
+    """Why a bake cannot start (or had to stop), in words for the artist."""
+
+
+def _label(group, prop_name) -> str:
+    return group.bl_rna.properties[prop_name].name
+
+
+def check_frame_range(start: int, end: int):
+    if end < start:
+        raise BakeProblem(f"The fire's frame range ends (frame {end}) before it starts (frame {start})")
+
+
+def check_setting_ranges(domain_settings):
+    for group_name, low_name, high_name in ORDERED_PAIRS:
+        group = getattr(domain_settings, group_name)
+        low, high = getattr(group, low_name), getattr(group, high_name)
+        if low > high:
+            raise BakeProblem(f"{_label(group, low_name)} ({low:g}) is larger than its maximum ({high:g}): "
+                              f"raise the maximum or lower the minimum")
+
+
+def check_emitter_ranges(emitter_obj):
+    e = emitter_obj.fire.emitter
+    if e.glimmers_min > e.glimmers_max:
+        raise BakeProblem(f"\"{emitter_obj.name}\": Glimmers per Step Min ({e.glimmers_min}) is larger than "
+                          f"its maximum ({e.glimmers_max})")
+
+
+def check_flow_primitive(flow_obj):
+    f = flow_obj.fire.flow
+    if f.kind == "VORTEX" and f.core_radius >= f.radius:
+        raise BakeProblem(f"The vortex \"{flow_obj.name}\" has a core radius ({f.core_radius:g} m) that is not "
+                          f"smaller than its radius ({f.radius:g} m)")
+
+
+def check_emitter_type(obj):
+    if obj.type != "MESH":
+        kind = obj.type.replace("_", " ").title()
+        raise BakeProblem(f"\"{obj.name}\" is a {kind} object, not a mesh: only meshes can burn. "
+                          f"Convert it to a mesh, or set its Fire Type to None")
+
+
+def check_has_faces(obj, triangle_count: int):
+    if triangle_count == 0:
+        raise BakeProblem(f"\"{obj.name}\" has no faces to burn (only vertices or edges): give it faces, "
+                          f"or set its Fire Type to None")
+
+
+def check_uv_map(obj, mesh, map_label: str, image):
+    """The UV map the emitter's images are read through exists."""
+    wanted = obj.fire.emitter.uv_map
+    if wanted and mesh.uv_layers.get(wanted) is None:
+        raise BakeProblem(f"\"{obj.name}\" has no UV map named \"{wanted}\", which its {map_label} "
+                          f"\"{image.name}\" is read through")
+    if not wanted and mesh.uv_layers.active is None:
+        raise BakeProblem(f"\"{obj.name}\" has no UV map, but its {map_label} \"{image.name}\" needs one: "
+                          f"unwrap the mesh (UV > Unwrap) or remove the map")
+
+
+def check_image_readable(obj, map_label: str, image):
+    """The image's file exists and Blender can read it."""
+    if image.source in {"FILE", "SEQUENCE"} and image.packed_file is None:
+        path = bpy.path.abspath(image.filepath, library=image.library)
+        if not os.path.isfile(path):
+            raise BakeProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be found: "
+                              f"no file at \"{path}\"")
+    width, height = image.size
+    if width == 0 or height == 0 or image.channels == 0:
+        raise BakeProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be read: is it an image "
+                          f"file Blender can open?")
+
+
+def available_memory_bytes():
+    """Memory the bake may still use, or None when the system does not say."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(resolution: int, grid_shape, available=None):
+    voxels = 1
+    for n in grid_shape:
+        voxels *= int(n)
+    needed = voxels * MEMORY_BYTES_PER_VOXEL
+    available = available_memory_bytes() if available is None else available
+    if available is not None and needed > available:
+        shape = " × ".join(str(n) for n in grid_shape)
+        raise BakeProblem(f"Resolution {resolution} needs up to {needed / 1e9:.1f} GB of memory per frame "
+                          f"({shape} voxels), but only {available / 1e9:.1f} GB is free: lower the resolution")

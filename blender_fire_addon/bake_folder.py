@@ -1,0 +1,129 @@
+"""The files of one bake on disk, without bpy (the bake worker and a command-line bake use it too).
+
+Every bake goes into a new ``<cache folder>/bake_NNNN/`` holding, per frame, ``fire_####.vdb`` (frame
+number in the name), ``state_####.npz`` (the simulation state after that frame, so a bake can resume) and
+``lights_####.npz`` (the light table). A folder name is never handed out twice in a session: Blender caches
+volume files by path for the whole session, so a rebake written over an old path would keep showing the
+old fire.
+
+A ``bake.json`` marker names the domain that made the folder; only marked folders of that domain are ever
+deleted, and in them only the files a bake writes.
+"""
+
+import json
+import os
+import re
+
+import numpy as np
+
+FOLDER_PATTERN = re.compile(r"^bake_(\d{4,})$")
+# What a bake writes: its frames, states, light tables and marker, and the temporary files of an
+# interrupted write (ours end in .partial; vdb_io's are hidden ".<name>.<hex>.tmp" files).
+OWNED_FILE_PATTERN = re.compile(
+    r"^(fire|state|lights)_-?\d+\.(vdb|npz)(\.partial)?$|^\.fire_-?\d+\.vdb\.[0-9a-f]+\.tmp$|^bake\.json$")
+MARKER_NAME = "bake.json"
+PARTIAL_SUFFIX = ".partial"
+
+# Bake folders made in this session: never handed out again, even after they are freed.
+_used_this_session: set[str] = set()
+
+
+class BakeFolderError(Exception):
+    """A bake folder cannot be made or written; the message says why in plain words."""
+
+
+def frame_file(folder: str, frame: int) -> str:
+    return os.path.join(folder, f"fire_{frame:04d}.vdb")
+
+
+def state_file(folder: str, frame: int) -> str:
+    return os.path.join(folder, f"state_{frame:04d}.npz")
+
+
+def lights_file(folder: str, frame: int) -> str:
+    return os.path.join(folder, f"lights_{frame:04d}.npz")
+
+
+def write_npz(path: str, arrays: dict):
+    """Write arrays to ``path`` atomically: to a partial file first, then renamed over the final name."""
+    partial = path + PARTIAL_SUFFIX
+    with open(partial, "wb") as handle:
+        np.savez(handle, **arrays)
+    os.replace(partial, path)
+
+
+def read_npz(path: str) -> dict:
+    with np.load(path, allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def check_writable(folder: str):
+    """Make the folder (and its parents) and prove a file can be written there."""
+    try:
+        os.makedirs(folder, exist_ok=True)
+        probe = os.path.join(folder, f".glimmer_write_test{PARTIAL_SUFFIX}")
+        with open(probe, "w") as handle:
+            handle.write("ok")
+        os.remove(probe)
+    except OSError as exc:
+        raise BakeFolderError(f"Cannot write to the cache folder \"{folder}\": {exc.strerror or exc}") from None
+
+
+def _numbers(root: str):
+    if not os.path.isdir(root):
+        return []
+    return [int(m.group(1)) for name in os.listdir(root) if (m := FOLDER_PATTERN.match(name))]
+
+
+def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0) -> tuple[str, int]:
+    """Make the next unused ``bake_NNNN`` under ``root`` (numbered above ``after`` and every existing one),
+    marked as ``domain_name``'s. Returns (folder, number)."""
+    check_writable(root)
+    number = max([after, *_numbers(root)], default=0) + 1
+    while True:
+        folder = os.path.join(root, f"bake_{number:04d}")
+        if os.path.normpath(folder) not in _used_this_session and not os.path.exists(folder):
+            break
+        number += 1
+    try:
+        os.makedirs(folder)
+        with open(os.path.join(folder, MARKER_NAME), "w") as handle:
+            json.dump({"tool": "glimmer_fire", "domain": domain_name, "frames": list(frame_range)}, handle)
+    except OSError as exc:
+        raise BakeFolderError(f"Cannot create the bake folder \"{folder}\": {exc.strerror or exc}") from None
+    _used_this_session.add(os.path.normpath(folder))
+    return folder, number
+
+
+def marker_domain(folder: str):
+    """The domain name in the folder's marker, or None when it is not a Glimmer Fire bake folder."""
+    try:
+        with open(os.path.join(folder, MARKER_NAME)) as handle:
+            data = json.load(handle)
+    except (OSError, ValueError):
+        return None
+    return data.get("domain") if isinstance(data, dict) and data.get("tool") == "glimmer_fire" else None
+
+
+def domain_bake_folders(root: str, domain_name: str) -> list[str]:
+    """``domain_name``'s bake folders under ``root``, oldest first."""
+    folders = [os.path.join(root, f"bake_{n:04d}") for n in sorted(_numbers(root))]
+    return [f for f in folders if marker_domain(f) == domain_name]
+
+
+def remove_bake_folder(folder: str) -> int:
+    """Delete the files a bake wrote in ``folder`` (nothing else), then the folder if that left it empty.
+    Returns the number of files removed."""
+    removed = 0
+    if not os.path.isdir(folder):
+        return removed
+    for name in os.listdir(folder):
+        path = os.path.join(folder, name)
+        if OWNED_FILE_PATTERN.match(name) and os.path.isfile(path):
+            os.remove(path)
+            removed += 1
+    try:
+        os.rmdir(folder)
+    except OSError:  # something a bake did not write is still there: leave it
+        pass
+    return removed

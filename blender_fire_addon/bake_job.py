@@ -1,0 +1,194 @@
+"""A bake's worker: steps the simulation, voxelizes finished frames, writes them. It never touches bpy,
+so it runs in its own thread while the main thread gathers the next steps from the scene.
+
+The main thread ``submit``s one ``StepInput`` per simulation step, in order; a step that ends a frame
+carries that frame's number and its density and light settings. For every finished frame the job writes,
+each file atomically (a partial file is never visible under its final name):
+
+* ``fire_####.vdb`` — density, flame, temperature and velocity grids;
+* ``state_####.npz`` — the simulation state after the frame, so a bake can later resume from it;
+* ``lights_####.npz`` — the frame's light table (positions, powers, colours).
+
+Frames finish in order, so the finished frames are always the consecutive run ``outputs``. ``cancel``
+stops at the next step; an error stops the job and is kept in ``error``. Either way every finished frame
+stays valid.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import bake_folder, vdb_io
+from .core import FireSettings, Simulation
+from .core.density import DensitySettings, GridSpec, voxelize
+from .core.lights import LightTableSettings, light_table
+
+
+@dataclass
+class SurfaceGeometry:
+    """A surface emitter's mesh at one step: world vertices; triangles and corner UVs only when they
+    changed (new topology)."""
+
+    vertices: np.ndarray
+    triangles: np.ndarray | None = None
+    corner_uvs: np.ndarray | None = None
+
+
+@dataclass
+class StepInput:
+    settings: FireSettings
+    glimmer_counts: list           # per source: (min, max) glimmers this step
+    geometry: list                 # per source: SurfaceGeometry, a 4×4 local→world matrix (volume), or None
+    frame: int | None = None       # the frame this step completes
+    density: DensitySettings | None = None
+    lights: LightTableSettings | None = None
+
+
+@dataclass
+class FrameOutput:
+    frame: int
+    vdb_path: str
+    light_positions: np.ndarray    # (L, 3)
+    light_powers: np.ndarray       # (L,)
+    light_colours: np.ndarray      # (L, 3)
+    glimmers: int
+    seconds: dict = field(default_factory=dict)
+
+
+class BakeJob:
+    """One domain's bake. Thread-safe where it says so; everything else belongs to the worker thread."""
+
+    def __init__(self, simulation: Simulation, grid: GridSpec, folder: str, *, object_matrix=None,
+                 metadata: dict | None = None, max_pending_steps: int = 64):
+        self.simulation = simulation
+        self.grid = grid
+        self.folder = folder
+        self.object_matrix = None if object_matrix is None else np.asarray(object_matrix, np.float64)
+        self.metadata = dict(metadata or {})
+        self._inputs: queue.Queue = queue.Queue(maxsize=max_pending_steps)
+        self._cancel = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="glimmer-fire-bake", daemon=True)
+        self._lock = threading.Lock()
+        self._outputs: list[FrameOutput] = []
+        self.error: BaseException | None = None
+        self.steps_submitted = 0
+        self.steps_done = 0
+        self.core_seconds = 0.0
+
+    # ------------------------------------------------------------------ main-thread API
+    def start(self):
+        self._thread.start()
+
+    def submit(self, step: StepInput, timeout: float | None = None) -> bool:
+        """Queue the next step. Blocks while ``max_pending_steps`` are waiting (up to ``timeout``);
+        returns False if it could not queue (full, or the job has stopped)."""
+        if not self.is_running:
+            return False
+        try:
+            self._inputs.put(step, timeout=timeout)
+        except queue.Full:
+            return False
+        self.steps_submitted += 1
+        return True
+
+    def close(self):
+        """No more steps: the worker ends after the queued ones."""
+        self._put_sentinel()
+
+    def cancel(self):
+        """Stop at the next step; the frames finished so far stay."""
+        self._cancel.set()
+        self._put_sentinel()
+
+    def _put_sentinel(self):
+        while self._thread.is_alive():
+            try:
+                self._inputs.put(None, timeout=0.05)
+                return
+            except queue.Full:
+                try:  # a cancelled job drops its queued steps to make room
+                    if self._cancel.is_set():
+                        self._inputs.get_nowait()
+                except queue.Empty:
+                    pass
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Wait for the worker to end; True when it has."""
+        self._thread.join(timeout)
+        return not self._thread.is_alive()
+
+    @property
+    def is_running(self) -> bool:
+        return self._thread.is_alive() or not self._thread.ident
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancel.is_set()
+
+    @property
+    def pending_steps(self) -> int:
+        return self.steps_submitted - self.steps_done
+
+    @property
+    def outputs(self) -> list[FrameOutput]:
+        """The finished frames so far, in order (a copy)."""
+        with self._lock:
+            return list(self._outputs)
+
+    # ------------------------------------------------------------------ worker thread
+    def _run(self):
+        try:
+            while not self._cancel.is_set():
+                step = self._inputs.get()
+                if step is None or self._cancel.is_set():
+                    break
+                self._step(step)
+                self.steps_done += 1
+        except BaseException as exc:  # the main thread reports it; the finished frames stay
+            self.error = exc
+
+    def _step(self, step: StepInput):
+        clock = time.perf_counter
+        t0 = clock()
+        sim = self.simulation
+        for source, counts, geometry in zip(sim.sources, step.glimmer_counts, step.geometry):
+            source.glimmers_per_step = counts
+            if isinstance(geometry, SurfaceGeometry):
+                source.set_geometry(geometry.vertices, geometry.triangles, geometry.corner_uvs)
+            elif geometry is not None:
+                source.set_transform(geometry)
+        sim.step(step.settings)
+        t1 = clock()
+        if step.frame is None:
+            self.core_seconds += t1 - t0
+            return
+        self._finish_frame(step, t1 - t0)
+
+    def _finish_frame(self, step: StepInput, step_seconds: float):
+        clock = time.perf_counter
+        t0 = clock()
+        frame = self.simulation.frame()
+        volume = voxelize(frame, self.grid, step.density)
+        t1 = clock()
+        table = light_table(volume, step.lights, frame=step.frame)
+        t2 = clock()
+        vdb_path = bake_folder.frame_file(self.folder, step.frame)
+        metadata = {**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
+                    "time": float(frame.time)}
+        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=self.object_matrix)
+        bake_folder.write_npz(bake_folder.state_file(self.folder, step.frame), self.simulation.state_dict())
+        bake_folder.write_npz(bake_folder.lights_file(self.folder, step.frame),
+                              {"positions": table.positions, "powers": table.powers, "colours": table.colours})
+        t3 = clock()
+        seconds = {"simulate": step_seconds, "voxelize": t1 - t0, "lights": t2 - t1, "write": t3 - t2}
+        self.core_seconds += step_seconds + (t3 - t0)
+        output = FrameOutput(step.frame, vdb_path, table.positions, table.powers, table.colours, len(frame),
+                             seconds)
+        with self._lock:
+            self._outputs.append(output)
+

@@ -1,0 +1,392 @@
+"""One bake of one domain, driven from the main thread.
+
+The session checks the scene (nothing is written when a check fails), makes a new bake folder and
+starts a ``BakeJob`` worker. ``gather`` then sets the scene to each simulation step's time, in order,
+and hands the step's inputs — settings from the animated properties, emitter geometry, flow
+primitives — to the worker, keeping a few steps ahead of it. ``finish`` points the domain's Volume at
+the finished frames, keyframes the lights, and restores the frame the artist was on. The modal operator
+calls ``gather`` on a timer; a headless bake calls ``run``.
+
+Timing: frame ``f`` shows the fire after all steps up to scene time ``f``. With ``n`` steps per frame
+and the bake starting at frame ``s``, step ``k`` (1, 2, …) is taken at frame ``s − 1 + k / n``, and the
+simulation starts (time 0) at frame ``s − 1``.
+"""
+
+import math
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import bake_checks, bake_folder, cache_paths, light_sync, scene_export
+from .bake_checks import BakeProblem
+from .bake_job import BakeJob, StepInput, SurfaceGeometry
+from .core import Simulation, SurfaceSource, VolumeSource
+from .core.validation import FireSettingsError
+
+VOLUME_MAP_RESOLUTION = 24
+"""Cells per side of the grid a 3D texture map is sampled on (over the emitter's local bounds)."""
+
+_active_session = None
+
+
+def active_session():
+    """The bake in progress, or None (one bake at a time)."""
+    return _active_session
+
+
+def is_baking(domain_obj=None) -> bool:
+    session = _active_session
+    if session is None:
+        return False
+    return domain_obj is None or session.domain_name == domain_obj.name
+
+
+@dataclass
+class BakeOutcome:
+    frames: tuple            # (first, last) finished frames, or None
+    frame_count: int
+    cancelled: bool
+    problem: str | None      # why the bake stopped early, for the artist
+    folder: str
+
+    @property
+    def complete(self) -> bool:
+        return not self.cancelled and self.problem is None
+
+
+@dataclass
+class _Emitter:
+    obj: object
+    kind: str                # "SURFACE" or "VOLUME"
+    uv_map: str | None       # UV map to read per step (None: no maps)
+    triangles: np.ndarray | None = None
+
+
+class BakeSession:
+    MAX_PENDING_STEPS = 16
+
+    def __init__(self, context, domain_obj):
+        global _active_session
+        if _active_session is not None:
+            raise BakeProblem(f"A fire bake is already running (domain \"{_active_session.domain_name}\"): "
+                              f"wait for it to finish or press Esc to cancel it")
+        self.context = context
+        self.scene = context.scene
+        self.view_layer = context.view_layer
+        self.domain = domain_obj
+        self.domain_name = domain_obj.name
+        self.settings = domain_obj.fire.domain
+        self.original_frame = (self.scene.frame_current, self.scene.frame_subframe)
+        self.frame_start, self.frame_end = self.settings.frame_range(self.scene)
+        self.steps_per_frame = self.settings.steps_per_frame
+        self.total_steps = (self.frame_end - self.frame_start + 1) * self.steps_per_frame
+        fps = self.scene.render.fps / self.scene.render.fps_base
+        self.time_step = 1.0 / (fps * self.steps_per_frame)
+        self.next_step = 1
+        self.problem: str | None = None
+        self.started = time.perf_counter()
+        self.gather_seconds = 0.0
+        self.finish_seconds = 0.0
+        self.job = None
+        self.folder = ""
+        try:
+            self._prepare()
+        except BaseException:
+            self._restore_frame()
+            raise
+        _active_session = self
+
+    # ------------------------------------------------------------------ set-up
+    def _prepare(self):
+        bake_checks.check_frame_range(self.frame_start, self.frame_end)
+        self._set_time(0)  # animated values are checked as they are where the simulation starts
+        bake_checks.check_setting_ranges(self.settings)
+        self.emitter_objects = scene_export.emitters_of(self.scene, self.domain)
+        self.flow_objects = scene_export.flow_objects_of(self.scene, self.domain)
+        if not self.emitter_objects:
+            raise BakeProblem(f"The domain \"{self.domain_name}\" has no emitters: select meshes and use Quick "
+                              f"Fire, or set a mesh's Fire Type to Emitter with this domain")
+        for obj in self.emitter_objects:
+            bake_checks.check_emitter_type(obj)
+            bake_checks.check_emitter_ranges(obj)
+        for obj in self.flow_objects:
+            bake_checks.check_flow_primitive(obj)
+        try:
+            root = cache_paths.resolve_cache_directory(self.domain)
+            bake_folder.check_writable(root)
+        except (cache_paths.CachePathError, bake_folder.BakeFolderError) as exc:
+            raise BakeProblem(str(exc)) from None
+        try:
+            self.grid = scene_export.domain_grid(self.domain)
+        except FireSettingsError as exc:
+            raise BakeProblem(f"The domain box cannot hold a grid: {exc}") from None
+        bake_checks.check_memory(self.settings.resolution, self.grid.shape)
+
+        depsgraph = self.view_layer.depsgraph
+        self.emitters, sources = [], []
+        for obj in self.emitter_objects:
+            emitter, source = self._build_source(obj, depsgraph)
+            self.emitters.append(emitter)
+            sources.append(source)
+        settings = self._fire_settings()
+        self._density_settings()
+        self._light_settings()
+
+        # Everything checked: from here on the bake writes.
+        folder, number = bake_folder.new_bake_folder(root, self.domain_name, (self.frame_start, self.frame_end),
+                                                     after=self.settings.last_bake_number)
+        self.settings.last_bake_number = number
+        self.folder = folder
+        metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
+                    "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
+        self.job = BakeJob(Simulation(settings, sources), self.grid, folder,
+                           object_matrix=scene_export.matrix_array(self.domain.matrix_world), metadata=metadata,
+                           max_pending_steps=self.MAX_PENDING_STEPS)
+        self.job.start()
+
+    def _build_source(self, obj, depsgraph):
+        e = obj.fire.emitter
+        common = dict(propagation_time=e.propagation_time, ignition_time=e.ignition_time,
+                      burn_duration=e.burn_duration, glimmers_per_step=(e.glimmers_min, e.glimmers_max),
+                      name=obj.name)
+        if e.emission == "VOLUME":
+            mesh = scene_export.evaluated_mesh(obj, depsgraph, world=False)
+            bake_checks.check_has_faces(obj, len(mesh.triangles))
+            lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+            fuel = prop = None
+            if e.fuel_texture is not None:
+                fuel = scene_export.texture_volume(e.fuel_texture, lo, hi, VOLUME_MAP_RESOLUTION)
+            if e.propagation_mode == "GRADIENT":
+                prop = scene_export.gradient_volume(e.propagation_axis, VOLUME_MAP_RESOLUTION)
+            elif e.propagation_mode == "TEXTURE" and e.propagation_texture is not None:
+                prop = scene_export.texture_volume(e.propagation_texture, lo, hi, VOLUME_MAP_RESOLUTION)
+            try:
+                source = VolumeSource(mesh.vertices, mesh.triangles, fuel_map=fuel, propagation_map=prop,
+                                      transform=scene_export.matrix_array(obj.matrix_world), **common)
+            except FireSettingsError as exc:
+                if "no inside" in str(exc):
+                    raise BakeProblem(f"\"{obj.name}\" has no inside to burn: volume emission needs a closed "
+                                      f"mesh with some thickness") from None
+                raise BakeProblem(f"\"{obj.name}\": {exc}") from None
+            return _Emitter(obj, "VOLUME", None), source
+
+        maps = {}
+        for label, image in (("fuel map", e.fuel_image), ("propagation map", e.propagation_image)):
+            if image is not None:
+                bake_checks.check_uv_map(obj, obj.data, label, image)
+                bake_checks.check_image_readable(obj, label, image)
+                maps[label] = scene_export.image_pixels(image)
+        uv_map = e.uv_map if maps else None
+        mesh = scene_export.evaluated_mesh(obj, depsgraph, world=True, uv_map=uv_map)
+        bake_checks.check_has_faces(obj, len(mesh.triangles))
+        try:
+            source = SurfaceSource(mesh.vertices, mesh.triangles, uvs=mesh.corner_uvs,
+                                   fuel_map=maps.get("fuel map"), propagation_map=maps.get("propagation map"),
+                                   **common)
+        except FireSettingsError as exc:
+            raise BakeProblem(f"\"{obj.name}\" cannot burn: {exc}") from None
+        return _Emitter(obj, "SURFACE", uv_map, mesh.triangles), source
+
+    # ------------------------------------------------------------------ per step
+    def _set_time(self, step: int):
+        frame_float = self.frame_start - 1 + step / self.steps_per_frame
+        frame = math.floor(frame_float + 1e-9)
+        self.scene.frame_set(frame, subframe=max(frame_float - frame, 0.0))
+
+    def _fire_settings(self):
+        try:
+            primitives = [scene_export.flow_primitive(ob) for ob in self.flow_objects]
+            return scene_export.fire_settings(self.settings, self.time_step, primitives)
+        except FireSettingsError as exc:
+            raise BakeProblem(f"The fire settings are out of range: {exc}") from None
+
+    def _density_settings(self):
+        try:
+            return scene_export.density_settings(self.settings)
+        except FireSettingsError as exc:
+            raise BakeProblem(f"The density settings are out of range: {exc}") from None
+
+    def _light_settings(self):
+        try:
+            return scene_export.light_settings(self.settings)
+        except FireSettingsError as exc:
+            raise BakeProblem(f"The light settings are out of range: {exc}") from None
+
+    def _geometry(self, emitter: _Emitter, depsgraph):
+        obj = emitter.obj
+        if emitter.kind == "VOLUME":
+            return scene_export.matrix_array(obj.evaluated_get(depsgraph).matrix_world)
+        mesh = scene_export.evaluated_mesh(obj, depsgraph, world=True, uv_map=emitter.uv_map)
+        if len(mesh.triangles) == 0:
+            raise BakeProblem(f"\"{obj.name}\" has no faces left to burn")
+        if np.array_equal(mesh.triangles, emitter.triangles):
+            return SurfaceGeometry(mesh.vertices)
+        emitter.triangles = mesh.triangles
+        return SurfaceGeometry(mesh.vertices, mesh.triangles, mesh.corner_uvs)
+
+    def _frame_of_step(self, step: int) -> int:
+        return self.frame_start - 1 + math.ceil(step / self.steps_per_frame)
+
+    def _gather_step(self, step: int) -> StepInput:
+        """The inputs of simulation step ``step``, read from the scene at that step's time."""
+        self._set_time(step)
+        depsgraph = self.view_layer.depsgraph
+        try:
+            # Animated values are checked at every step: a keyframe may push one out of range mid-bake.
+            bake_checks.check_setting_ranges(self.settings)
+            for e in self.emitters:
+                bake_checks.check_emitter_ranges(e.obj)
+            for obj in self.flow_objects:
+                bake_checks.check_flow_primitive(obj)
+            inputs = StepInput(
+                settings=self._fire_settings(),
+                glimmer_counts=[(e.obj.fire.emitter.glimmers_min, e.obj.fire.emitter.glimmers_max)
+                                for e in self.emitters],
+                geometry=[self._geometry(e, depsgraph) for e in self.emitters],
+            )
+            if step % self.steps_per_frame == 0:
+                inputs.frame = self._frame_of_step(step)
+                inputs.density = self._density_settings()
+                inputs.lights = self._light_settings()
+        except BakeProblem as exc:
+            raise BakeProblem(f"The bake stopped at frame {self._frame_of_step(step)}: {exc}") from None
+        return inputs
+
+    # ------------------------------------------------------------------ driving
+    @property
+    def all_gathered(self) -> bool:
+        return self.next_step > self.total_steps
+
+    @property
+    def stopping(self) -> bool:
+        """Cancelled, or stopped by a problem: no more steps are gathered."""
+        return self.problem is not None or self.job.cancelled
+
+    @property
+    def done(self) -> bool:
+        """The worker has ended: all frames finished, cancelled, or failed."""
+        return not self.job.is_running
+
+    def gather(self, time_budget: float | None = None, block: bool = False):
+        """Hand the next steps to the worker while it is less than MAX_PENDING_STEPS behind (or, with
+        ``block``, waiting for room), for up to ``time_budget`` seconds. Stops the bake on a problem."""
+        t0 = time.perf_counter()
+        try:
+            while not self.all_gathered and not self.stopping and self.job.is_running:
+                if not block and self.job.pending_steps >= self.MAX_PENDING_STEPS:
+                    break
+                inputs = self._gather_step(self.next_step)
+                while not self.job.submit(inputs, timeout=0.1):
+                    if not self.job.is_running:
+                        return
+                self.next_step += 1
+                if time_budget is not None and time.perf_counter() - t0 >= time_budget:
+                    break
+            if self.all_gathered:
+                self.job.close()
+        except BakeProblem as exc:
+            # The steps already handed over are valid: let the worker finish them, then stop.
+            self.problem = str(exc)
+            self.job.close()
+        finally:
+            self.gather_seconds += time.perf_counter() - t0
+
+    def run(self) -> BakeOutcome:
+        """Bake to the end on this thread (headless, scripts), then finish."""
+        while not self.all_gathered and not self.stopping and self.job.is_running:
+            self.gather(block=True)
+        self.job.wait()
+        return self.finish()
+
+    def cancel(self):
+        self.job.cancel()
+
+    @property
+    def progress(self) -> float:
+        """Share of the bake's steps the worker has done, 0 … 1."""
+        return self.job.steps_done / self.total_steps if self.total_steps else 1.0
+
+    @property
+    def frames_done(self) -> int:
+        return len(self.job.outputs)
+
+    def status_text(self) -> str:
+        frames = self.frame_end - self.frame_start + 1
+        return (f"Baking fire \"{self.domain_name}\": frame {self.frames_done} of {frames} "
+                f"({self.progress:.0%}) — Esc to cancel")
+
+    def _restore_frame(self):
+        frame, subframe = self.original_frame
+        self.scene.frame_set(frame, subframe=subframe)
+
+    def finish(self) -> BakeOutcome:
+        """End the worker (if still running) and show what it finished. Safe to call once."""
+        global _active_session
+        t0 = time.perf_counter()
+        try:
+            if self.job.is_running:
+                self.job.close()
+                self.job.wait()
+            if self.job.error is not None and self.problem is None:
+                self.problem = _worker_problem(self.job.error, self.job.outputs, self.frame_start)
+            outputs = self.job.outputs
+            self._restore_frame()
+            if outputs:
+                self._show_frames(outputs)
+            else:
+                bake_folder.remove_bake_folder(self.folder)
+        finally:
+            _active_session = None
+        self.finish_seconds = time.perf_counter() - t0
+        first_last = (outputs[0].frame, outputs[-1].frame) if outputs else None
+        return BakeOutcome(first_last, len(outputs), self.job.cancelled and self.problem is None, self.problem,
+                           self.folder)
+
+    def _show_frames(self, outputs):
+        """Point the Volume at the finished frames, keyframe the lights, drop the domain's older bakes."""
+        domain = self.domain
+        first, last = outputs[0].frame, outputs[-1].frame
+        volume = domain.data
+        volume.filepath = cache_paths.stored_path(outputs[0].vdb_path)
+        volume.is_sequence = True
+        volume.frame_start = first
+        volume.frame_duration = last - first + 1
+        volume.frame_offset = first - 1  # file number = scene frame
+        volume.sequence_mode = "CLIP"
+        previous = [f for f in bake_folder.domain_bake_folders(os.path.dirname(self.folder), self.domain_name)
+                    if f != self.folder]
+        self.settings.bake_directory = cache_paths.stored_path(self.folder)
+        self.settings.baked_frame_start = first
+        self.settings.baked_frame_end = last
+        light_sync.keyframe_lights(
+            domain, self.scene, [o.frame for o in outputs],
+            np.stack([o.light_positions for o in outputs]),
+            np.stack([o.light_powers for o in outputs]),
+            np.stack([o.light_colours for o in outputs]))
+        for folder in previous:
+            bake_folder.remove_bake_folder(folder)
+        volume.update_tag()
+
+
+def _worker_problem(error, outputs, frame_start) -> str:
+    frame = outputs[-1].frame + 1 if outputs else frame_start
+    if isinstance(error, FireSettingsError):
+        return f"The bake stopped at frame {frame}: {error}"
+    if isinstance(error, OSError):
+        return f"The bake stopped at frame {frame}: cannot write to the cache folder ({error.strerror or error})"
+    if isinstance(error, MemoryError):
+        return f"The bake stopped at frame {frame}: out of memory; lower the resolution"
+    return f"The bake stopped at frame {frame}: {type(error).__name__}: {error}"
+
+
+
+def forget_session(session):
+    """Drop a bake that cannot finish (its domain or its file is gone): the worker is cancelled and
+    waited for, and the frames it finished stay on disk."""
+    global _active_session
+    session.job.cancel()
+    session.job.wait()
+    if _active_session is session:
+        _active_session = None

@@ -1,0 +1,135 @@
+"""The light table as real point lights: a collection ``<domain> Lights`` whose lights' power, colour and
+(jittered) position are keyframed per baked frame, so the fire lights the set in Cycles.
+
+Keyframes are written in bulk (``keyframe_points.add`` + ``foreach_set``), which costs well under a
+millisecond per light and frame range. Before the first and after the last baked frame the lights are
+dark, as the fire is not there.
+"""
+
+import bpy
+import numpy as np
+
+LIGHT_RADIUS = 0.1
+"""Soft-shadow radius of each light, metres: a flame is not a point."""
+
+_LINEAR = None
+
+
+def _linear_interpolation_value():
+    global _LINEAR
+    if _LINEAR is None:
+        _LINEAR = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
+    return _LINEAR
+
+
+def collection_name(domain_obj) -> str:
+    return f"{domain_obj.name} Lights"
+
+
+def light_collection(domain_obj):
+    """The domain's light collection, if it exists."""
+    return bpy.data.collections.get(collection_name(domain_obj))
+
+
+def _light_objects(collection):
+    return sorted((ob for ob in collection.objects if ob.type == "LIGHT"), key=lambda ob: ob.name)
+
+
+def ensure_lights(domain_obj, scene, count: int) -> list:
+    """Exactly ``count`` point lights in the domain's collection (made, reused or removed as needed)."""
+    collection = light_collection(domain_obj)
+    if collection is None:
+        collection = bpy.data.collections.new(collection_name(domain_obj))
+    if collection.name not in {c.name for c in scene.collection.children_recursive}:
+        scene.collection.children.link(collection)
+    lights = _light_objects(collection)
+    for extra in lights[count:]:
+        data = extra.data
+        bpy.data.objects.remove(extra)
+        if data.users == 0:
+            bpy.data.lights.remove(data)
+    lights = lights[:count]
+    for index in range(len(lights), count):
+        name = f"{domain_obj.name} Light {index:03d}"
+        data = bpy.data.lights.new(name, "POINT")
+        data.energy = 0.0
+        data.shadow_soft_size = LIGHT_RADIUS
+        ob = bpy.data.objects.new(name, data)
+        ob.location = domain_obj.matrix_world.translation
+        collection.objects.link(ob)
+        lights.append(ob)
+    return lights
+
+
+def _fcurve(idb, data_path, index=0):
+    """The F-curve of ``data_path[index]`` on ``idb``, made with its action when missing (4.5 and 5.x)."""
+    animation = idb.animation_data or idb.animation_data_create()
+    if animation.action is None:
+        animation.action = bpy.data.actions.new(f"{idb.name} Fire")
+    return animation.action.fcurve_ensure_for_datablock(idb, data_path, index=index)
+
+
+def _set_keys(fcurve, frames, values):
+    points = fcurve.keyframe_points
+    points.clear()
+    n = len(frames)
+    points.add(n)
+    co = np.empty(2 * n, np.float32)
+    co[0::2] = frames
+    co[1::2] = values
+    points.foreach_set("co", co)
+    points.foreach_set("interpolation", [_linear_interpolation_value()] * n)
+    fcurve.update()
+
+
+def keyframe_lights(domain_obj, scene, frames, positions, powers, colours):
+    """Keyframe one light per table entry.
+
+    ``frames`` (F,) baked frame numbers (consecutive), ``positions`` (F, L, 3) world metres,
+    ``powers`` (F, L) watts, ``colours`` (F, L, 3) linear RGB. A zero-power key on each side of the
+    range puts the lights out where there is no baked fire.
+    """
+    frames = np.asarray(frames, np.float64)
+    positions = np.asarray(positions, np.float64)
+    powers = np.asarray(powers, np.float64)
+    colours = np.asarray(colours, np.float64)
+    count = positions.shape[1]
+    lights = ensure_lights(domain_obj, scene, count)
+    key_frames = np.concatenate([[frames[0] - 1], frames, [frames[-1] + 1]])
+
+    def padded(values):  # hold the first/last value outside the range (only power goes to zero)
+        return np.concatenate([values[:1], values, values[-1:]])
+
+    for index, ob in enumerate(lights):
+        energy = np.concatenate([[0.0], powers[:, index], [0.0]])
+        _set_keys(_fcurve(ob.data, "energy"), key_frames, energy)
+        for c in range(3):
+            _set_keys(_fcurve(ob.data, "color", c), key_frames, padded(colours[:, index, c]))
+            _set_keys(_fcurve(ob, "location", c), key_frames, padded(positions[:, index, c]))
+    return lights
+
+
+def clear_light_keyframes(domain_obj) -> int:
+    """Remove the fire's keyframes from the domain's lights and put them out. Returns the lights touched."""
+    collection = light_collection(domain_obj)
+    if collection is None:
+        return 0
+    lights = _light_objects(collection)
+    for ob in lights:
+        _remove_fcurves(ob.data, {"energy", "color"})
+        _remove_fcurves(ob, {"location"})
+        ob.data.energy = 0.0
+    return len(lights)
+
+
+def _remove_fcurves(idb, data_paths):
+    animation = idb.animation_data
+    if animation is None or animation.action is None or animation.action_slot is None:
+        return
+    from bpy_extras import anim_utils
+
+    bag = anim_utils.action_get_channelbag_for_slot(animation.action, animation.action_slot)
+    if bag is None:
+        return
+    for fcurve in [fc for fc in bag.fcurves if fc.data_path in data_paths]:
+        bag.fcurves.remove(fcurve)

@@ -1,0 +1,27 @@
+"""The fire's operators, one per module."""
+
+import bpy
+
+from .add_flow_primitive import FIRE_OT_add_flow_primitive
+from .add_material import FIRE_OT_add_material
+from .bake import FIRE_OT_bake
+from .free_bake import FIRE_OT_free_bake
+from .quick_fire import FIRE_OT_quick_fire
+
+classes = (
+    FIRE_OT_quick_fire,
+    FIRE_OT_add_flow_primitive,
+    FIRE_OT_add_material,
+    FIRE_OT_bake,
+    FIRE_OT_free_bake,
+)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,119 @@
+import bpy
+
+from .. import bake_session
+from ..bake_checks import BakeProblem
+from ..domain_lookup import context_domain
+
+TIMER_INTERVAL = 0.05
+GATHER_BUDGET = 0.03
+"""Seconds of scene gathering per timer tick: the worker stays fed and the interface stays responsive."""
+
+
+def _report_outcome(op, outcome) -> set:
+    if outcome.problem:
+        kept = (f" Frames {outcome.frames[0]}–{outcome.frames[1]} are kept." if outcome.frames
+                else " No frame was finished.")
+        op.report({"ERROR"}, outcome.problem + kept)
+        return {"CANCELLED"}
+    if outcome.cancelled:
+        kept = (f"frames {outcome.frames[0]}–{outcome.frames[1]} are kept" if outcome.frames
+                else "no frame was finished")
+        op.report({"WARNING"}, f"Fire bake cancelled: {kept}")
+        return {"CANCELLED"}
+    op.report({"INFO"}, f"Fire baked: frames {outcome.frames[0]}–{outcome.frames[1]}")
+    return {"FINISHED"}
+
+
+class FIRE_OT_bake(bpy.types.Operator):
+    """Bake the fire domain: simulate, write one OpenVDB file per frame and keyframe the lights. Esc cancels"""
+
+    bl_idname = "fire.bake"
+    bl_label = "Bake Fire"
+    bl_options = {"REGISTER"}
+
+    domain: bpy.props.StringProperty(
+        name="Domain", default="", options={"SKIP_SAVE"},
+        description="Name of the fire domain to bake (empty: the active object's domain)")
+
+    @classmethod
+    def poll(cls, context):
+        return context_domain(context) is not None
+
+    def _start(self, context):
+        domain = context_domain(context, self.domain)
+        if domain is None:
+            self.report({"ERROR"}, f"\"{self.domain}\" is not a fire domain in this scene" if self.domain
+                        else "Select the fire domain to bake")
+            return None
+        try:
+            return bake_session.BakeSession(context, domain)
+        except BakeProblem as exc:
+            self.report({"ERROR"}, str(exc))
+            return None
+
+    def execute(self, context):
+        # Headless (blender -b, the bpy module) and EXEC calls: bake to the end right here.
+        session = self._start(context)
+        if session is None:
+            return {"CANCELLED"}
+        return _report_outcome(self, session.run())
+
+    def invoke(self, context, event):
+        if bpy.app.background:
+            return self.execute(context)
+        self._session = self._start(context)
+        if self._session is None:
+            return {"CANCELLED"}
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(TIMER_INTERVAL, window=context.window)
+        wm.modal_handler_add(self)
+        wm.progress_begin(0, 100)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        session = self._session
+        if event.type == "ESC" and event.value == "PRESS":
+            session.cancel()
+        elif event.type != "TIMER" or event.timer is not self._timer:
+            return {"PASS_THROUGH"}
+        if not _still_exists(session.domain):
+            session.cancel()
+            session.job.wait()
+            bake_session.forget_session(session)
+            self._end(context)
+            self.report({"WARNING"}, "Fire bake stopped: its domain was deleted")
+            return {"CANCELLED"}
+        if not session.all_gathered:
+            session.gather(time_budget=GATHER_BUDGET)
+        context.window_manager.progress_update(int(session.progress * 100))
+        context.workspace.status_text_set(session.status_text())
+        _redraw_fire_panels(context)
+        if not session.done:
+            return {"RUNNING_MODAL"}
+        outcome = session.finish()
+        self._end(context)
+        return _report_outcome(self, outcome)
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        context.workspace.status_text_set(None)
+        _redraw_fire_panels(context)
+
+
+def _still_exists(obj) -> bool:
+    """False once the object was deleted (its Python wrapper then raises ReferenceError)."""
+    try:
+        return obj.name is not None
+    except ReferenceError:
+        return False
+
+
+def _redraw_fire_panels(context):
+    screen = context.screen
+    if screen is None:
+        return
+    for area in screen.areas:
+        if area.type in {"PROPERTIES", "VIEW_3D"}:
+            area.tag_redraw()

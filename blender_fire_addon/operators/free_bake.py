@@ -1,0 +1,54 @@
+import os
+
+import bpy
+
+from .. import bake_folder, bake_session, cache_paths, light_sync
+from ..domain_lookup import context_domain
+
+
+class FIRE_OT_free_bake(bpy.types.Operator):
+    """Delete this domain's baked fire frames and its lights' keyframes (other domains' bakes are kept)"""
+
+    bl_idname = "fire.free_bake"
+    bl_label = "Free Fire Bake"
+    bl_options = {"REGISTER", "UNDO"}
+
+    domain: bpy.props.StringProperty(
+        name="Domain", default="", options={"SKIP_SAVE"},
+        description="Name of the fire domain (empty: the active object's domain)")
+
+    @classmethod
+    def poll(cls, context):
+        return context_domain(context) is not None
+
+    def execute(self, context):
+        domain = context_domain(context, self.domain)
+        if domain is None:
+            self.report({"ERROR"}, "Select the fire domain whose bake to free")
+            return {"CANCELLED"}
+        if bake_session.is_baking(domain):
+            self.report({"ERROR"}, f"\"{domain.name}\" is baking: cancel the bake (Esc) before freeing it")
+            return {"CANCELLED"}
+        settings = domain.fire.domain
+        folders = []
+        if settings.bake_directory:
+            folders.append(cache_paths.absolute_path(settings.bake_directory))
+        try:
+            root = cache_paths.resolve_cache_directory(domain)
+        except cache_paths.CachePathError:
+            root = None  # an unsaved file with a relative cache folder: only the shown bake is known
+        if root is not None:
+            folders += bake_folder.domain_bake_folders(root, domain.name)
+        removed = 0
+        for folder in dict.fromkeys(os.path.normpath(f) for f in folders):
+            if bake_folder.marker_domain(folder) == domain.name:
+                removed += bake_folder.remove_bake_folder(folder)
+        lights = light_sync.clear_light_keyframes(domain)
+        volume = domain.data
+        volume.filepath = ""
+        volume.is_sequence = False
+        settings.bake_directory = ""
+        settings.baked_frame_start, settings.baked_frame_end = 0, -1
+        self.report({"INFO"}, f"Freed the fire bake of \"{domain.name}\": {removed} files deleted, "
+                              f"{lights} lights cleared")
+        return {"FINISHED"}

@@ -1,0 +1,67 @@
+import bpy
+from mathutils import Vector
+
+from .. import light_sync, material
+from ..properties import default_cache_directory
+from ..scene_export import lights_per_frame
+
+
+def _world_bounds(objects):
+    lo = Vector((float("inf"),) * 3)
+    hi = -lo
+    for obj in objects:
+        for corner in obj.bound_box:
+            co = obj.matrix_world @ Vector(corner)
+            lo = Vector(map(min, lo, co))
+            hi = Vector(map(max, hi, co))
+    return lo, hi
+
+
+class FIRE_OT_quick_fire(bpy.types.Operator):
+    """Set the selected meshes on fire: a fire domain around them, with its material and lights, ready to bake"""
+
+    bl_idname = "fire.quick_fire"
+    bl_label = "Quick Fire"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return context.mode == "OBJECT"
+
+    def execute(self, context):
+        selected = list(context.selected_objects)
+        meshes = [ob for ob in selected if ob.type == "MESH" and len(ob.data.polygons) > 0]
+        skipped = [ob for ob in selected if ob not in meshes]
+        if not meshes:
+            if skipped:
+                names = ", ".join(f"\"{ob.name}\"" for ob in skipped[:4])
+                verb = "is not a mesh" if len(skipped) == 1 else "are not meshes"
+                self.report({"ERROR"}, f"Nothing to set on fire: {names} {verb} with faces")
+            else:
+                self.report({"ERROR"}, "Select at least one mesh object to set on fire")
+            return {"CANCELLED"}
+
+        lo, hi = _world_bounds(meshes)
+        volume = bpy.data.volumes.new("Fire")
+        domain = bpy.data.objects.new("Fire", volume)
+        context.collection.objects.link(domain)
+        # Sized like Quick Smoke: a margin around the emitters and room for the flames above them.
+        domain.location = (lo + hi) / 2 + Vector((0.0, 0.0, 1.0))
+        domain.scale = (hi - lo) / 2 + Vector((1.0, 1.0, 2.0))
+        domain.fire.role = "DOMAIN"
+        domain.fire.domain.cache_directory = default_cache_directory(domain.name)
+        material.ensure_fire_material(domain)
+        light_sync.ensure_lights(domain, context.scene, lights_per_frame(domain.fire.domain))
+
+        for ob in meshes:
+            ob.fire.role = "EMITTER"
+            ob.fire.emitter.domain = domain
+
+        for ob in selected:
+            ob.select_set(False)
+        domain.select_set(True)
+        context.view_layer.objects.active = domain
+        if skipped:
+            names = ", ".join(f"\"{ob.name}\"" for ob in skipped[:4]) + (" …" if len(skipped) > 4 else "")
+            self.report({"WARNING"}, f"Only meshes with faces can burn; skipped {names}")
+        return {"FINISHED"}

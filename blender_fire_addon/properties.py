@@ -1,0 +1,399 @@
+"""The scene model: fire settings stored on objects (``Object.fire``), like Mantaflow's fluid settings.
+
+``Object.fire.role`` says what an object is to the fire (a domain, an emitter or a flow primitive) and the
+matching sub-group holds its settings. Values an artist would animate are animatable, and the bake reads
+them at every step's time; values read once per bake (image maps, ignition times, resolution) are not.
+"""
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    EnumProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    IntVectorProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+# Read once at the start of a bake: keyframes on them would be ignored, so they are not animatable.
+READ_ONCE = set()
+# A folder path that may be relative to the .blend ("//").
+BLEND_RELATIVE_PATH = {"PATH_SUPPORTS_BLEND_RELATIVE"}
+
+ROLE_ITEMS = (
+    ("NONE", "None", "Not part of a fire"),
+    ("DOMAIN", "Domain", "A Volume object: the box the fire lives in, its settings and its baked frames"),
+    ("EMITTER", "Emitter", "A mesh that burns: glimmers are born on its surface or inside it"),
+    ("FLOW", "Flow Primitive", "An Empty that pushes the flames: a source, a sink or a vortex (axis: local Z)"),
+)
+
+FLOW_KIND_ITEMS = (
+    ("SOURCE", "Source", "Blows gas outwards from its centre"),
+    ("SINK", "Sink", "Draws gas in towards its centre"),
+    ("VORTEX", "Vortex", "Swirls gas around its local Z axis"),
+)
+
+
+def is_fire_domain(obj) -> bool:
+    return obj is not None and obj.type == "VOLUME" and obj.fire.role == "DOMAIN"
+
+
+def _poll_domain(_self, obj):
+    return is_fire_domain(obj)
+
+
+def default_cache_directory(domain_name: str) -> str:
+    return f"//fire_cache/{bpy.path.clean_name(domain_name)}/"
+
+
+# --------------------------------------------------------------------------------------------- domain
+class FireGlimmerSettings(bpy.types.PropertyGroup):
+    """How glimmers (burning particle chains) are born, grow, shrink and move."""
+
+    length_min: IntProperty(
+        name="Chain Length Min", default=4, min=1, max=64, soft_max=16,
+        description="Shortest maximum chain length a glimmer can get, in particles")
+    length_max: IntProperty(
+        name="Max", default=8, min=1, max=64, soft_max=16,
+        description="Longest maximum chain length a glimmer can get, in particles")
+    interval_min: FloatProperty(
+        name="Growth Interval Min", default=0.03, min=0.001, max=60, soft_max=0.5, unit="TIME_ABSOLUTE",
+        precision=3, description="Shortest time between two changes of a glimmer's length. "
+                                 "Shorter intervals make a quicker, more nervous fire")
+    interval_max: FloatProperty(
+        name="Max", default=0.05, min=0.001, max=60, soft_max=0.5, unit="TIME_ABSOLUTE", precision=3,
+        description="Longest time between two changes of a glimmer's length")
+    attached_fraction: FloatProperty(
+        name="Attached", default=0.4, min=0, max=1, subtype="FACTOR",
+        description="Share of glimmers that stay on the burning surface all their life; the others drift "
+                    "away as flares once they start to shrink. Too few leave gaps near the surface")
+    speed_min: FloatProperty(
+        name="Speed Multiplier Min", default=0.8, min=0, max=100, soft_max=3,
+        description="Smallest random speed multiplier of a glimmer; the spread keeps glimmers from "
+                    "moving in lockstep")
+    speed_max: FloatProperty(
+        name="Max", default=1.25, min=0, max=100, soft_max=3, description="Largest random speed multiplier")
+    mass_min: FloatProperty(
+        name="Mass Min", default=0.6, min=0, max=1e6, soft_max=2,
+        description="Smallest glimmer mass; the density a glimmer adds follows its mass")
+    mass_max: FloatProperty(name="Max", default=1.0, min=0, max=1e6, soft_max=2, description="Largest glimmer mass")
+    base_speed: FloatProperty(
+        name="Flare Speed", default=1.0, min=0, max=100, soft_max=3,
+        description="How fast detached glimmers (flares) travel with the air")
+    chain_step: FloatProperty(
+        name="Chain Step", default=0.035, min=0.0005, max=10, soft_max=0.2, unit="TIME_ABSOLUTE", precision=3,
+        description="Time step along a chain: a segment is this long times the gas speed, so longer steps "
+                    "make taller flames")
+    flare_drag_time: FloatProperty(
+        name="Flare Drag Time", default=0.25, min=0.001, max=1000, soft_max=2, unit="TIME_ABSOLUTE",
+        description="How long a flare keeps the motion of the object it left before drifting with the air")
+
+
+class FireFieldSettings(bpy.types.PropertyGroup):
+    """The velocity field's global parts: buoyancy, wind and turbulence."""
+
+    buoyancy: FloatProperty(
+        name="Buoyancy", default=9.0, min=-1000, max=1000, soft_min=0, soft_max=30, unit="ACCELERATION",
+        description="Upward acceleration of the hot gas")
+    buoyancy_max_speed: FloatProperty(
+        name="Rising Speed", default=3.0, min=0.001, max=1000, soft_max=10, unit="VELOCITY",
+        description="Terminal rising speed of the gas, where drag balances the lift")
+    wind: FloatVectorProperty(
+        name="Wind", size=3, default=(0.0, 0.0, 0.0), soft_min=-10, soft_max=10, subtype="VELOCITY",
+        unit="VELOCITY", description="Global wind")
+    noise_amplitude: FloatProperty(
+        name="Turbulence", default=0.8, min=0, max=1000, soft_max=5, unit="VELOCITY",
+        description="Speed of the Perlin turbulence")
+    noise_scale: FloatProperty(
+        name="Turbulence Size", default=0.25, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        description="Size of the turbulent swirls")
+    noise_rate: FloatProperty(
+        name="Turbulence Rate", default=1.5, min=0, max=1000, soft_max=10,
+        description="How fast the turbulence changes (noise units travelled per second)")
+    noise_octaves: IntProperty(
+        name="Turbulence Detail", default=1, min=1, max=6,
+        description="Noise octaves: each adds swirls half the size and strength of the previous")
+
+
+class FireVortexSettings(bpy.types.PropertyGroup):
+    """Short-lived vortices born on the emitters and carried by the flow (the paper's vortex field)."""
+
+    per_step_min: IntProperty(
+        name="Vortices per Step Min", default=0, min=0, max=10000, soft_max=20,
+        description="Fewest vortices born per simulation step (0 and 0 switch the vortex field off)")
+    per_step_max: IntProperty(
+        name="Max", default=2, min=0, max=10000, soft_max=20, description="Most vortices born per step")
+    strength: FloatProperty(
+        name="Strength", default=1.2, min=0, max=1e4, soft_max=10, unit="VELOCITY",
+        description="Swirl speed at the core edge of a vortex of multiplier 1")
+    power_min: FloatProperty(name="Power Min", default=0.5, min=0, max=1000, soft_max=5,
+                             description="Smallest random power multiplier of a vortex")
+    power_max: FloatProperty(name="Max", default=1.5, min=0, max=1000, soft_max=5,
+                             description="Largest random power multiplier of a vortex")
+    radius_min: FloatProperty(name="Radius Min", default=0.15, min=0.001, max=1e4, soft_max=5, unit="LENGTH",
+                              description="Smallest radius of influence of a vortex")
+    radius_max: FloatProperty(name="Max", default=0.35, min=0.001, max=1e4, soft_max=5, unit="LENGTH",
+                              description="Largest radius of influence of a vortex")
+    lifetime_min: FloatProperty(name="Lifetime Min", default=0.3, min=0.001, max=1e4, soft_max=5,
+                                unit="TIME_ABSOLUTE", description="Shortest life of a vortex")
+    lifetime_max: FloatProperty(name="Max", default=0.8, min=0.001, max=1e4, soft_max=5, unit="TIME_ABSOLUTE",
+                                description="Longest life of a vortex")
+    core_fraction: FloatProperty(
+        name="Core", default=0.3, min=0.001, max=1, subtype="FACTOR",
+        description="Core radius as a share of the radius of influence (solid rotation inside it)")
+    falloff_fraction: FloatProperty(
+        name="Falloff", default=0.3, min=0.001, max=100, soft_max=2,
+        description="Length of the swirl's exponential decay outside the core, as a share of the radius")
+    wander_rate: FloatProperty(
+        name="Wander Rate", default=2.0, min=0, max=1000, soft_max=10,
+        description="How fast a vortex's axis turns and its power varies")
+    power_variation: FloatProperty(
+        name="Power Variation", default=0.5, min=0, max=1, subtype="FACTOR",
+        description="How much a vortex's power varies during its life")
+    max_count: IntProperty(
+        name="Max Vortices", default=256, min=0, max=100000, options=READ_ONCE,
+        description="Most vortices alive at once; births beyond it are skipped")
+
+
+class FireDensitySettings(bpy.types.PropertyGroup):
+    """How a glimmer becomes density in the baked grids (read at every frame's time)."""
+
+    thickness: FloatProperty(
+        name="Thickness", default=0.06, min=0.0001, max=1000, soft_max=1, unit="LENGTH", precision=3,
+        description="Width of a glimmer's density tube: the width of a flame tongue")
+    narrow_width: FloatProperty(
+        name="Narrow End", default=0.35, min=0, max=1, subtype="FACTOR",
+        description="Width at a glimmer's narrow end (its tip; both ends for a flare) as a share of its "
+                    "widest part")
+    sigma: FloatProperty(
+        name="Softness", default=0.5, min=0.001, max=100, soft_max=2,
+        description="Gaussian spread of a newborn glimmer, in units of its thickness")
+    sigma_growth: FloatProperty(
+        name="Spread with Age", default=1.0, min=0, max=100, soft_max=4,
+        description="How much wider a glimmer gets by the end of its life, so it fades out softly "
+                    "instead of thinning to a line")
+    amplitude: FloatProperty(
+        name="Density", default=0.6, min=0, max=1000, soft_max=2,
+        description="Peak density of a newborn glimmer of mass 1")
+    amplitude_fade: FloatProperty(
+        name="Fade with Age", default=1.0, min=0, max=1, subtype="FACTOR",
+        description="Share of a glimmer's density lost over its life")
+    temperature_old: FloatProperty(
+        name="Temperature Old", default=800.0, min=0, max=1e5, soft_min=300, soft_max=4000,
+        description="Temperature (Kelvin) written for the oldest gas, for blackbody colour")
+    temperature_young: FloatProperty(
+        name="Young", default=2000.0, min=0, max=1e5, soft_min=300, soft_max=4000,
+        description="Temperature (Kelvin) written for the youngest gas")
+
+
+class FireLightSettings(bpy.types.PropertyGroup):
+    """The table of point lights that lets the fire light the set (read at every frame's time).
+
+    The lights' colour is the blackbody colour of the fire's temperature in their cell.
+    """
+
+    cells: IntVectorProperty(
+        name="Lights", size=3, default=(2, 2, 3), min=1, max=64, soft_max=6, subtype="XYZ", options=READ_ONCE,
+        description="Lights along each axis of the box around the fire; each light shines with the fire in its "
+                    "cell. Few lights render fast, more give finer light")
+    power: FloatProperty(
+        name="Power", default=10000.0, min=0, max=1e12, soft_max=200000, unit="POWER",
+        description="Light power per cubic metre of fire density in a light's cell")
+    jitter: FloatProperty(
+        name="Flicker Motion", default=0.1, min=0, max=0.5, subtype="FACTOR",
+        description="How far each light stirs around its cell's centre from frame to frame, as a share of the "
+                    "cell")
+
+
+class FireDomainSettings(bpy.types.PropertyGroup):
+    """The fire domain: its box, its simulation settings, its cache and its baked frames."""
+
+    resolution: IntProperty(
+        name="Resolution", default=64, min=4, max=4096, soft_min=16, soft_max=512, options=READ_ONCE,
+        description="Voxels along the longest side of the domain box")
+    use_scene_frame_range: BoolProperty(
+        name="Scene Frame Range", default=True, options=READ_ONCE,
+        description="Bake the scene's frame range; switch off to choose a range for the fire")
+    frame_start: IntProperty(name="Start", default=1, min=0, max=1048574, options=READ_ONCE,
+                             description="First frame of the bake")
+    frame_end: IntProperty(name="End", default=48, min=0, max=1048574, options=READ_ONCE,
+                           description="Last frame of the bake")
+    steps_per_frame: IntProperty(
+        name="Steps per Frame", default=2, min=1, max=64, soft_max=8, options=READ_ONCE,
+        description="Simulation steps per frame: more steps give smoother motion and cost more")
+    seed: IntProperty(name="Seed", default=0, min=0, options=READ_ONCE,
+                      description="Random seed: the same scene and seed always give the same fire")
+    max_glimmers: IntProperty(
+        name="Max Glimmers", default=100000, min=0, max=10000000, soft_max=500000, options=READ_ONCE,
+        description="Most glimmers alive at once; births beyond it are skipped (keeps memory bounded)")
+
+    glimmers: PointerProperty(type=FireGlimmerSettings)
+    field: PointerProperty(type=FireFieldSettings)
+    vortices: PointerProperty(type=FireVortexSettings)
+    density: PointerProperty(type=FireDensitySettings)
+    lights: PointerProperty(type=FireLightSettings)
+
+    cache_directory: StringProperty(
+        name="Cache Folder", subtype="DIR_PATH", default="", options=BLEND_RELATIVE_PATH,
+        description="Folder for the baked frames; each bake goes into a new bake_NNNN folder inside it. "
+                    "A path starting with // is relative to the saved .blend file")
+    show_domain_box: BoolProperty(name="Show Domain Box", default=True,
+                                  description="Draw the domain's box in the viewport")
+
+    # Written by the bake; shown in the panel.
+    bake_directory: StringProperty(
+        name="Baked Frames", subtype="DIR_PATH", default="", options=BLEND_RELATIVE_PATH,
+        description="Folder of the bake the domain shows")
+    baked_frame_start: IntProperty(name="Baked Start", default=0, options=READ_ONCE)
+    baked_frame_end: IntProperty(name="Baked End", default=-1, options=READ_ONCE)
+    last_bake_number: IntProperty(
+        name="Last Bake Number", default=0, min=0, options=READ_ONCE,
+        description="Number of the newest bake folder: a new bake never reuses a folder name, because "
+                    "Blender caches volume files by path")
+
+    def frame_range(self, scene):
+        if self.use_scene_frame_range:
+            return scene.frame_start, scene.frame_end
+        return self.frame_start, self.frame_end
+
+    @property
+    def has_bake(self) -> bool:
+        return bool(self.bake_directory) and self.baked_frame_end >= self.baked_frame_start
+
+
+# --------------------------------------------------------------------------------------------- emitter
+EMISSION_ITEMS = (
+    ("SURFACE", "Surface", "Glimmers are born on the mesh's surface"),
+    ("VOLUME", "Volume", "Glimmers are born inside the closed mesh"),
+)
+
+PROPAGATION_3D_ITEMS = (
+    ("NONE", "None", "Everything ignites at the ignition time"),
+    ("GRADIENT", "Gradient", "Fire spreads along one of the object's local axes"),
+    ("TEXTURE", "Texture", "A 3D texture says when each point ignites (black first)"),
+)
+
+AXIS_ITEMS = (
+    ("POS_X", "+X", "Spreads from the object's -X side to its +X side"),
+    ("POS_Y", "+Y", "Spreads from -Y to +Y"),
+    ("POS_Z", "+Z", "Spreads from the bottom up"),
+    ("NEG_X", "-X", "Spreads from +X to -X"),
+    ("NEG_Y", "-Y", "Spreads from +Y to -Y"),
+    ("NEG_Z", "-Z", "Spreads from the top down"),
+)
+
+
+class FireEmitterSettings(bpy.types.PropertyGroup):
+    """A burning mesh: where, how much and when glimmers are born."""
+
+    domain: PointerProperty(
+        name="Domain", type=bpy.types.Object, poll=_poll_domain, options=READ_ONCE,
+        description="The fire domain this emitter feeds")
+    emission: EnumProperty(name="Emit From", items=EMISSION_ITEMS, default="SURFACE", options=READ_ONCE)
+    glimmers_min: IntProperty(
+        name="Glimmers per Step Min", default=12, min=0, max=100000, soft_max=200,
+        description="Fewest glimmers born per simulation step (animate it to grow or starve the fire)")
+    glimmers_max: IntProperty(
+        name="Max", default=20, min=0, max=100000, soft_max=200,
+        description="Most glimmers born per simulation step")
+
+    fuel_image: PointerProperty(
+        name="Fuel Map", type=bpy.types.Image, options=READ_ONCE,
+        description="Greyscale image through the UV map: how much each point burns (black never burns)")
+    propagation_image: PointerProperty(
+        name="Propagation Map", type=bpy.types.Image, options=READ_ONCE,
+        description="Greyscale image through the UV map: when each point ignites (black first, white "
+                    "after the propagation time)")
+    uv_map: StringProperty(name="UV Map", default="", options=READ_ONCE,
+                           description="UV map the images are read through (empty: the active one)")
+
+    fuel_texture: PointerProperty(
+        name="Fuel Texture", type=bpy.types.Texture, options=READ_ONCE,
+        description="3D texture over the object's bounds: how much each point inside burns (none: all "
+                    "of it)")
+    propagation_mode: EnumProperty(name="Propagation", items=PROPAGATION_3D_ITEMS, default="NONE",
+                                   options=READ_ONCE)
+    propagation_texture: PointerProperty(
+        name="Propagation Texture", type=bpy.types.Texture, options=READ_ONCE,
+        description="3D texture over the object's bounds: when each point ignites (black first)")
+    propagation_axis: EnumProperty(name="Direction", items=AXIS_ITEMS, default="POS_Z", options=READ_ONCE)
+
+    propagation_time: FloatProperty(
+        name="Propagation Time", default=2.0, min=0, max=1e6, soft_max=30, unit="TIME_ABSOLUTE",
+        options=READ_ONCE, description="Time the fire takes to spread from black to white in the "
+                                       "propagation map")
+    ignition_time: FloatProperty(
+        name="Ignition Time", default=0.0, min=-1e6, max=1e6, soft_min=0, soft_max=30, unit="TIME_ABSOLUTE",
+        options=READ_ONCE, description="When the first (black) points ignite, from the bake's start")
+    burn_duration: FloatProperty(
+        name="Burn Duration", default=0.0, min=0, max=1e6, soft_max=30, unit="TIME_ABSOLUTE",
+        options=READ_ONCE, description="How long a point burns once lit (0: until the end)")
+
+
+# ------------------------------------------------------------------------------------------ flow primitive
+def _show_radius(self, context):
+    obj = self.id_data
+    if isinstance(obj, bpy.types.Object) and obj.type == "EMPTY":
+        obj.empty_display_size = self.radius
+
+
+class FireFlowSettings(bpy.types.PropertyGroup):
+    """A source, sink or vortex placed with an Empty (vortex axis: the Empty's local Z)."""
+
+    domain: PointerProperty(name="Domain", type=bpy.types.Object, poll=_poll_domain, options=READ_ONCE,
+                            description="The fire domain this primitive acts in")
+    kind: EnumProperty(name="Type", items=FLOW_KIND_ITEMS, default="VORTEX", options=READ_ONCE)
+    power: FloatProperty(
+        name="Power", default=1.0, min=0, max=1e4, soft_max=10, unit="VELOCITY",
+        description="Gas speed at the centre (source, sink) or at the core's edge (vortex)")
+    radius: FloatProperty(
+        name="Radius", default=1.0, min=0.001, max=1e5, soft_max=10, unit="LENGTH", update=_show_radius,
+        description="Radius of influence: no effect beyond it")
+    core_radius: FloatProperty(
+        name="Core Radius", default=0.2, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        description="Vortex: the gas turns as a solid inside this radius (must be smaller than the radius)")
+    falloff: FloatProperty(
+        name="Falloff", default=0.3, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        description="Vortex: how quickly the swirl decays outside the core")
+
+
+# --------------------------------------------------------------------------------------------- object
+def _role_changed(self, context):
+    obj = self.id_data
+    if self.role == "DOMAIN" and not self.domain.cache_directory:
+        self.domain.cache_directory = default_cache_directory(obj.name)
+
+
+class FireObjectSettings(bpy.types.PropertyGroup):
+    role: EnumProperty(name="Fire Type", items=ROLE_ITEMS, default="NONE", update=_role_changed,
+                       options=READ_ONCE, description="What this object is to the fire")
+    domain: PointerProperty(type=FireDomainSettings)
+    emitter: PointerProperty(type=FireEmitterSettings)
+    flow: PointerProperty(type=FireFlowSettings)
+
+
+classes = (
+    FireGlimmerSettings,
+    FireFieldSettings,
+    FireVortexSettings,
+    FireDensitySettings,
+    FireLightSettings,
+    FireDomainSettings,
+    FireEmitterSettings,
+    FireFlowSettings,
+    FireObjectSettings,
+)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.Object.fire = PointerProperty(type=FireObjectSettings, name="Fire")
+
+
+def unregister():
+    del bpy.types.Object.fire
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

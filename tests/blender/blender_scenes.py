@@ -1,0 +1,155 @@
+"""Scene builders and read-back helpers shared by the Blender tests."""
+
+import math
+
+import bpy
+import numpy as np
+
+
+def add_sphere(radius=0.5, location=(0.0, 0.0, 0.0), subdivisions=2):
+    bpy.ops.mesh.primitive_ico_sphere_add(radius=radius, location=location, subdivisions=subdivisions)
+    return bpy.context.active_object
+
+
+def add_plane(size=1.0, location=(0.0, 0.0, 0.0)):
+    bpy.ops.mesh.primitive_plane_add(size=size, location=location)
+    return bpy.context.active_object
+
+
+def select_only(*objects):
+    for ob in bpy.context.selected_objects:
+        ob.select_set(False)
+    for ob in objects:
+        ob.select_set(True)
+    bpy.context.view_layer.objects.active = objects[0] if objects else None
+
+
+def quick_fire(*emitters, cache_dir, resolution=24, frames=(1, 6), seed=0):
+    """Quick Fire on ``emitters``; returns the new domain, set to bake into ``cache_dir``."""
+    select_only(*emitters)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    settings = domain.fire.domain
+    settings.cache_directory = str(cache_dir)
+    settings.resolution = resolution
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = frames
+    settings.seed = seed
+    return domain
+
+
+def bake(domain):
+    return bpy.ops.fire.bake(domain=domain.name)
+
+
+def frame_path(domain, frame):
+    from blender_fire_addon import bake_folder, cache_paths
+
+    return bake_folder.frame_file(cache_paths.absolute_path(domain.fire.domain.bake_directory), frame)
+
+
+def evaluated_grids(domain, frame):
+    bpy.context.scene.frame_set(frame)
+    evaluated = domain.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    return evaluated.data.grids
+
+
+def read_grid(openvdb, path, name="density"):
+    """(values (nx, ny, nz), index → object-local 4×4 affine) of a grid's active bounding box, or
+    (None, None) when the grid has no active voxel."""
+    grid = openvdb.read(path, name)
+    if grid.activeVoxelCount() == 0:
+        return None, None
+    lo, hi = grid.evalActiveVoxelBoundingBox()
+    values = np.zeros(tuple(h - l + 1 for l, h in zip(lo, hi)), np.float32)
+    grid.copyToArray(values, ijk=lo)
+    origin = np.array(grid.transform.indexToWorld(lo))
+    affine = np.eye(4)
+    for axis in range(3):
+        step = list(lo)
+        step[axis] += 1
+        affine[:3, axis] = np.array(grid.transform.indexToWorld(tuple(step))) - origin
+    affine[:3, 3] = origin
+    del grid
+    return values, affine
+
+
+def world_density(openvdb, path, domain):
+    """(world positions (N, 3), density values (N,)) of the frame's voxels with density > 0."""
+    values, affine = read_grid(openvdb, path)
+    if values is None:
+        return np.zeros((0, 3)), np.zeros(0)
+    index = np.argwhere(values > 0)
+    local = index @ affine[:3, :3].T + affine[:3, 3]
+    m = np.array(domain.matrix_world)
+    return local @ m[:3, :3].T + m[:3, 3], values[values > 0]
+
+
+def density_centroid(openvdb, path, domain):
+    points, values = world_density(openvdb, path, domain)
+    return (points * values[:, None]).sum(axis=0) / values.sum()
+
+
+def total_density(openvdb, path):
+    values, _ = read_grid(openvdb, path)
+    return 0.0 if values is None else float(values.sum())
+
+
+def set_up_render(scene, size=64, samples=16):
+    """Cycles on the CPU, black world, a floor under the fire and a camera looking at it."""
+    bpy.ops.mesh.primitive_plane_add(size=10.0, location=(0.0, 0.0, -0.55))
+    floor = bpy.context.active_object
+    floor.name = "Floor"
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(camera)
+    camera.location = (0.0, -5.0, 1.0)
+    camera.rotation_euler = (math.radians(84), 0.0, 0.0)
+    scene.camera = camera
+    if scene.world is None:
+        scene.world = bpy.data.worlds.new("World")
+    if bpy.app.version < (5, 0, 0):
+        scene.world.use_nodes = True
+    scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = samples
+    scene.cycles.use_denoising = False
+    scene.cycles.use_adaptive_sampling = False
+    if hasattr(scene.cycles, "volume_biased"):  # 5.x: without it every volume render costs ~3 s
+        scene.cycles.volume_biased = True
+    scene.render.resolution_x = scene.render.resolution_y = size
+    scene.render.resolution_percentage = 100
+    scene.view_settings.view_transform = "Standard"
+    scene.render.image_settings.file_format = "PNG"
+    return floor, camera
+
+
+def render(scene, path):
+    """Render the current frame to ``path``; the pixels as (rows, columns, RGB), row 0 at the bottom."""
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    image = bpy.data.images.load(str(path), check_existing=False)
+    width, height = image.size
+    pixels = np.empty(width * height * 4, np.float32)
+    image.pixels.foreach_get(pixels)
+    bpy.data.images.remove(image)
+    return pixels.reshape(height, width, 4)[:, :, :3]
+
+
+def project(scene, camera, point):
+    """Pixel (column, row from the bottom) of a world point in the render."""
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+
+    co = world_to_camera_view(scene, camera, Vector(point))
+    return int(co.x * scene.render.resolution_x), int(co.y * scene.render.resolution_y)
+
+
+def new_image(name, pixels):
+    """A float image from a (rows, columns) greyscale array, row 0 at the bottom."""
+    rows, columns = pixels.shape
+    image = bpy.data.images.new(name, columns, rows, float_buffer=True)
+    rgba = np.ones((rows, columns, 4), np.float32)
+    rgba[:, :, :3] = pixels[:, :, None]
+    image.pixels.foreach_set(rgba.ravel())
+    return image

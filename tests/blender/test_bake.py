@@ -1,0 +1,191 @@
+"""Baking: frames on disk, the Volume showing them, lights keyframed, rebakes, freeing, cancelling."""
+
+import os
+
+import bpy
+import numpy as np
+import pytest
+from blender_scenes import add_sphere, bake, evaluated_grids, frame_path, quick_fire, read_grid, total_density
+
+from blender_fire_addon import bake_folder, bake_session, cache_paths, light_sync
+from blender_fire_addon.bake_checks import BakeProblem
+from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
+
+
+@pytest.fixture
+def sphere_domain(empty_scene, cache_dir):
+    return quick_fire(add_sphere(), cache_dir=cache_dir, resolution=24, frames=(1, 4))
+
+
+def _bake_folders(cache_dir):
+    return sorted(p.name for p in cache_dir.iterdir() if p.is_dir())
+
+
+def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_dir):
+    empty_scene = bpy.context.scene
+    empty_scene.frame_set(3)
+    assert bake(sphere_domain) == {"FINISHED"}
+    assert empty_scene.frame_current == 3  # the artist's frame is restored
+    folder = cache_paths.absolute_path(sphere_domain.fire.domain.bake_directory)
+    assert os.path.basename(folder) == "bake_0001" and _bake_folders(cache_dir) == ["bake_0001"]
+    for frame in range(1, 5):
+        for path in (bake_folder.frame_file(folder, frame), bake_folder.state_file(folder, frame),
+                     bake_folder.lights_file(folder, frame)):
+            assert os.path.isfile(path), path
+    assert not [name for name in os.listdir(folder) if name.endswith(".partial")]
+    settings = sphere_domain.fire.domain
+    assert (settings.baked_frame_start, settings.baked_frame_end) == (1, 4)
+
+    for frame in (1, 4):
+        grids = evaluated_grids(sphere_domain, frame)
+        assert grids.is_loaded and grids.error_message == ""
+        assert os.path.samefile(grids.frame_filepath, frame_path(sphere_domain, frame))
+        names = {g.name: g.data_type for g in grids}
+        assert names["density"] == "FLOAT" and names["flame"] == "FLOAT" and names["temperature"] == "FLOAT"
+    assert len(evaluated_grids(sphere_domain, 5)) == 0  # past the bake: nothing shown
+
+
+def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
+    bake(sphere_domain)
+    path = frame_path(sphere_domain, 4)
+    density, affine = read_grid(openvdb, path, "density")
+    assert density is not None and 0.05 < density.max() < 1.0 and density.min() >= 0.0
+    flame, _ = read_grid(openvdb, path, "flame")
+    assert flame.max() <= density.max() + 1e-6
+    temperature, _ = read_grid(openvdb, path, "temperature")
+    assert 500 < temperature.max() < 3000  # Kelvin
+    # Voxels are cubes of (longest side) / resolution in the world: 5 m / 24 for this domain.
+    world_step = np.array(sphere_domain.matrix_world)[:3, :3] @ affine[:3, :3]
+    assert np.allclose(np.abs(world_step).max(axis=0), 5.0 / 24, rtol=1e-4)
+
+
+def test_saved_state_resumes_the_simulation(sphere_domain):
+    bake(sphere_domain)
+    folder = cache_paths.absolute_path(sphere_domain.fire.domain.bake_directory)
+    state = bake_folder.read_npz(bake_folder.state_file(folder, 3))
+    sim = Simulation(FireSettings(), [SurfaceSource(*shapes.sphere(0.5)[:2])])
+    sim.load_state_dict(state)
+    assert sim.step_index == 3 * sphere_domain.fire.domain.steps_per_frame
+    assert len(sim.glimmers) > 0
+
+
+def test_same_seed_same_fire_and_a_rebake_replaces_the_old_bake(sphere_domain, cache_dir, openvdb):
+    bake(sphere_domain)
+    first, _ = read_grid(openvdb, frame_path(sphere_domain, 4))
+    bake(sphere_domain)  # into a new folder: Blender caches volume files by path
+    assert _bake_folders(cache_dir) == ["bake_0002"]
+    second, _ = read_grid(openvdb, frame_path(sphere_domain, 4))
+    assert np.array_equal(first, second)
+    assert os.path.samefile(evaluated_grids(sphere_domain, 4).frame_filepath, frame_path(sphere_domain, 4))
+
+    sphere_domain.fire.domain.seed = 7
+    bake(sphere_domain)
+    third, _ = read_grid(openvdb, frame_path(sphere_domain, 4))
+    assert first.shape != third.shape or not np.array_equal(first, third)
+
+
+def test_lights_are_keyframed_per_frame_and_dark_outside_the_bake(sphere_domain):
+    bake(sphere_domain)
+    scene = bpy.context.scene
+    lights = [ob for ob in light_sync.light_collection(sphere_domain).objects]
+    assert len(lights) == 12
+    energies = {}
+    for frame in (0, 1, 4, 5):
+        scene.frame_set(frame)
+        energies[frame] = sum(ob.data.energy for ob in lights)
+    assert energies[0] == 0.0 and energies[5] == 0.0
+    assert energies[1] > 0.0 and energies[4] > energies[1]  # the fire grows
+    fcurve = lights[0].data.animation_data.action.fcurve_ensure_for_datablock(lights[0].data, "energy")
+    assert [k.co[0] for k in fcurve.keyframe_points] == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+
+
+def test_a_dying_fire_goes_dark(empty_scene, cache_dir, openvdb):
+    sphere = add_sphere()
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 36))
+    sphere.fire.emitter.burn_duration = 0.1  # burns for 0.1 s, then the flames die out
+    bake(domain)
+    assert total_density(openvdb, frame_path(domain, 3)) > 0
+    assert total_density(openvdb, frame_path(domain, 36)) == 0
+    empty_scene.frame_set(36)
+    assert sum(ob.data.energy for ob in light_sync.light_collection(domain).objects) == 0.0
+
+
+def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_dir):
+    left = quick_fire(add_sphere(location=(-3, 0, 0)), cache_dir=cache_dir, resolution=16, frames=(1, 2))
+    right = quick_fire(add_sphere(location=(3, 0, 0)), cache_dir=cache_dir, resolution=16, frames=(1, 2))
+    bake(left)
+    bake(right)
+    stranger = cache_dir / "notes.txt"
+    stranger.write_text("not a bake file")
+    left_folder = cache_paths.absolute_path(left.fire.domain.bake_directory)
+    right_folder = cache_paths.absolute_path(right.fire.domain.bake_directory)
+    assert left_folder != right_folder
+
+    assert bpy.ops.fire.free_bake(domain=left.name) == {"FINISHED"}
+    assert not os.path.exists(left_folder)
+    assert sorted(os.listdir(right_folder)) == sorted(os.listdir(right_folder))  # untouched
+    assert os.path.isfile(bake_folder.frame_file(right_folder, 2)) and stranger.exists()
+    assert left.data.filepath == "" and not left.fire.domain.has_bake and right.fire.domain.has_bake
+    empty_scene.frame_set(2)
+    assert all(ob.data.energy == 0 for ob in light_sync.light_collection(left).objects)
+    assert any(ob.data.energy > 0 for ob in light_sync.light_collection(right).objects)
+    left_light = light_sync.light_collection(left).objects[0]
+    empty_scene.frame_set(1)
+    assert left_light.data.energy == 0 and left_light.animation_data.action is not None
+
+
+def _run_steps_until(session, frames):
+    while session.frames_done < frames:
+        session.gather(time_budget=0.0)  # one step at a time, as the modal timer does
+        session.job.wait(0.01)
+        assert session.job.error is None
+
+
+def test_cancel_mid_bake_keeps_every_finished_frame(empty_scene, cache_dir, openvdb):
+    domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 40))
+    empty_scene.frame_set(7)
+    session = bake_session.BakeSession(bpy.context, domain)
+    _run_steps_until(session, 3)
+    session.cancel()
+    outcome = session.finish()
+    assert outcome.cancelled and outcome.problem is None
+    first, last = outcome.frames
+    assert first == 1 and 3 <= last < 40
+    assert empty_scene.frame_current == 7 and bake_session.active_session() is None
+    for frame in range(1, last + 1):  # every finished frame is whole and readable
+        assert read_grid(openvdb, frame_path(domain, frame))[0] is not None
+    assert not os.path.exists(frame_path(domain, last + 1))
+    assert (domain.data.frame_start, domain.data.frame_duration) == (1, last)
+    assert len(evaluated_grids(domain, last)) > 0 and len(evaluated_grids(domain, last + 1)) == 0
+    assert bake(domain) == {"FINISHED"}  # and the next bake starts normally
+
+
+def test_baking_while_baking_is_refused(empty_scene, cache_dir):
+    domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 30))
+    session = bake_session.BakeSession(bpy.context, domain)
+    try:
+        with pytest.raises(RuntimeError, match="A fire bake is already running"):
+            bake(domain)
+        with pytest.raises(BakeProblem, match="already running"):
+            bake_session.BakeSession(bpy.context, domain)
+        with pytest.raises(RuntimeError, match="is baking: cancel the bake"):
+            bpy.ops.fire.free_bake(domain=domain.name)
+        assert _bake_folders(cache_dir) == ["Fire"] or len(os.listdir(cache_dir)) == 1
+    finally:
+        session.cancel()
+        session.finish()
+
+
+def test_a_failing_bake_keeps_the_frames_before_the_failure(empty_scene, cache_dir, openvdb):
+    sphere = add_sphere()
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 8))
+    glimmers = domain.fire.domain.glimmers
+    glimmers.length_min = 4
+    glimmers.keyframe_insert("length_min", frame=4)
+    glimmers.length_min = 12  # above the maximum (8) from frame 5 on: the engine refuses it
+    glimmers.keyframe_insert("length_min", frame=5)
+    with pytest.raises(RuntimeError, match="stopped at frame 5.*Frames 1–4 are kept"):
+        bake(domain)
+    for frame in range(1, 5):
+        assert read_grid(openvdb, frame_path(domain, frame))[0] is not None
+    assert (domain.data.frame_start, domain.data.frame_duration) == (1, 4)

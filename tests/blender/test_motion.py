@@ -1,0 +1,85 @@
+"""Animated things change the fire at the time they change: a keyframed vortex, a moving emitter."""
+
+import bpy
+import numpy as np
+from blender_scenes import (
+    add_sphere,
+    bake,
+    density_centroid,
+    frame_path,
+    quick_fire,
+    read_grid,
+    select_only,
+    world_density,
+)
+
+
+def _densities(openvdb, domain, frames):
+    return {f: read_grid(openvdb, frame_path(domain, f))[0] for f in frames}
+
+
+def _flame_centroid(openvdb, domain, frame, above=0.3):
+    """Centroid of the density above the emitter (the flames, not the glow on its surface)."""
+    points, values = world_density(openvdb, frame_path(domain, frame), domain)
+    high = points[:, 2] > above
+    return (points[high] * values[high, None]).sum(axis=0) / values[high].sum()
+
+
+def test_a_keyframed_vortex_changes_the_fire_from_its_keyframe_on(empty_scene, cache_dir, openvdb):
+    sphere = add_sphere()
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=24, frames=(1, 8))
+    frames = range(1, 9)
+    bake(domain)
+    calm = _densities(openvdb, domain, frames)
+
+    select_only(domain)
+    empty_scene.cursor.location = (0.0, 0.0, 0.6)
+    bpy.ops.fire.add_flow_primitive(kind="VORTEX")
+    vortex = bpy.context.active_object
+    flow = vortex.fire.flow
+    flow.radius, flow.core_radius = 1.2, 0.3
+    flow.power = 0.0
+    flow.keyframe_insert("power", frame=4)  # still until frame 4, then spinning hard
+    flow.power = 6.0
+    flow.keyframe_insert("power", frame=5)
+    bake(domain)
+    swirled = _densities(openvdb, domain, frames)
+    for f in (1, 2, 3, 4):
+        assert np.array_equal(calm[f], swirled[f]), f"frame {f} changed before the vortex spun up"
+    for f in (6, 7, 8):
+        assert calm[f].shape != swirled[f].shape or not np.array_equal(calm[f], swirled[f])
+
+
+def test_a_moved_flow_source_pushes_the_fire(empty_scene, cache_dir, openvdb):
+    sphere = add_sphere()
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=24, frames=(1, 10))
+    bake(domain)
+    still = _flame_centroid(openvdb, domain, 10)
+    select_only(domain)
+    empty_scene.cursor.location = (-0.9, 0.0, 0.3)
+    bpy.ops.fire.add_flow_primitive(kind="SOURCE")
+    source = bpy.context.active_object
+    source.fire.flow.power, source.fire.flow.radius = 6.0, 1.5
+    bake(domain)
+    pushed = _flame_centroid(openvdb, domain, 10)
+    assert pushed[0] > still[0] + 0.08  # blown away from the source, towards +X
+
+
+def test_a_moving_emitter_moves_the_fire(empty_scene, cache_dir, openvdb):
+    sphere = add_sphere(radius=0.3)
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=24, frames=(1, 12))
+    domain.scale.x *= 1.6  # room to travel along X
+    bake(domain)
+    still = density_centroid(openvdb, frame_path(domain, 12), domain)
+
+    sphere.location = (-0.8, 0.0, 0.0)
+    sphere.keyframe_insert("location", frame=0)
+    sphere.location = (0.8, 0.0, 0.0)
+    sphere.keyframe_insert("location", frame=12)
+    bake(domain)
+    start = density_centroid(openvdb, frame_path(domain, 2), domain)
+    end = density_centroid(openvdb, frame_path(domain, 12), domain)
+    assert start[0] < -0.4 and end[0] > 0.4  # the fire goes where the emitter is
+    empty_scene.frame_set(12)
+    # The paper's virtual movement: a moving source gets the opposite wind, so its flames trail behind it.
+    assert end[0] - sphere.location.x < still[0] - 0.03

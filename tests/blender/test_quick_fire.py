@@ -1,0 +1,89 @@
+"""Quick Fire: one click from selected meshes to a fire ready to bake; Add Flow Primitive."""
+
+import bpy
+import numpy as np
+import pytest
+from blender_scenes import add_plane, add_sphere, select_only
+from mathutils import Vector
+
+from blender_fire_addon import light_sync, material
+from blender_fire_addon.scene_export import domain_bounds
+
+
+def _check_domain(domain, emitters):
+    assert domain.type == "VOLUME" and domain.fire.role == "DOMAIN"
+    assert domain.fire.domain.cache_directory == f"//fire_cache/{domain.name}/"
+    for ob in emitters:
+        assert ob.fire.role == "EMITTER" and ob.fire.emitter.domain == domain
+    lo, hi = domain_bounds(domain)
+    for ob in emitters:  # the box holds every emitter with room to spare, and more room above
+        corners = np.array([ob.matrix_world @ Vector(c) for c in ob.bound_box])
+        assert np.all(corners.min(axis=0) >= lo + 0.99) and np.all(corners[:, :2].max(axis=0) <= hi[:2] - 0.99)
+        assert corners[:, 2].max() <= hi[2] - 2.99
+    mat = material.domain_material(domain)
+    assert mat is not None and set(material.look_nodes(mat)) == {
+        material.THRESHOLD_NODE, material.COLOUR_NODE, material.BRIGHTNESS_NODE, material.DENSITY_NODE,
+        material.VOLUME_NODE}
+    lights = light_sync.light_collection(domain)
+    assert lights is not None and len(lights.objects) == 12
+    assert all(ob.type == "LIGHT" and ob.data.type == "POINT" for ob in lights.objects)
+    assert bpy.context.active_object == domain
+
+
+def test_quick_fire_on_a_sphere(empty_scene):
+    sphere = add_sphere()
+    select_only(sphere)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    _check_domain(bpy.context.active_object, [sphere])
+
+
+def test_quick_fire_on_a_plane_and_a_sphere_makes_one_domain(empty_scene):
+    plane = add_plane(location=(2, 0, 0))
+    sphere = add_sphere(location=(-1, 0, 0.5))
+    select_only(plane, sphere)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    _check_domain(domain, [plane, sphere])
+    assert [ob.name for ob in bpy.data.objects if ob.fire.role == "DOMAIN"] == [domain.name]
+
+
+def test_quick_fire_reports_what_it_cannot_burn(empty_scene):
+    sphere = add_sphere()
+    bpy.ops.object.camera_add()
+    camera = bpy.context.active_object
+    select_only(sphere, camera)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}  # the sphere burns; the camera is named in a warning
+    assert camera.fire.role == "NONE"
+
+    bpy.ops.object.empty_add()
+    empty = bpy.context.active_object
+    select_only(empty)
+    domains = len(bpy.data.volumes)
+    with pytest.raises(RuntimeError, match="Nothing to set on fire: \"Empty\" is not a mesh with faces"):
+        bpy.ops.fire.quick_fire()
+    select_only()
+    with pytest.raises(RuntimeError, match="Select at least one mesh object to set on fire"):
+        bpy.ops.fire.quick_fire()
+    assert len(bpy.data.volumes) == domains
+
+
+@pytest.mark.parametrize("kind", ["SOURCE", "SINK", "VORTEX"])
+def test_add_flow_primitive_at_the_cursor(empty_scene, kind):
+    sphere = add_sphere()
+    select_only(sphere)
+    bpy.ops.fire.quick_fire()
+    domain = bpy.context.active_object
+    empty_scene.cursor.location = (0.3, -0.2, 1.1)
+    assert bpy.ops.fire.add_flow_primitive(kind=kind) == {"FINISHED"}
+    primitive = bpy.context.active_object
+    assert primitive.type == "EMPTY" and primitive.fire.role == "FLOW"
+    assert primitive.fire.flow.kind == kind and primitive.fire.flow.domain == domain
+    assert tuple(primitive.location) == pytest.approx((0.3, -0.2, 1.1))
+    primitive.fire.flow.radius = 0.7  # the Empty shows the radius of influence
+    assert primitive.empty_display_size == pytest.approx(0.7)
+
+
+def test_add_flow_primitive_needs_a_domain(empty_scene):
+    with pytest.raises(RuntimeError, match="Select a fire domain"):
+        bpy.ops.fire.add_flow_primitive(kind="VORTEX")
+    assert not [ob for ob in bpy.data.objects if ob.type == "EMPTY"]
