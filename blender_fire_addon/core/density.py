@@ -39,7 +39,6 @@ Voxel (i, j, k) is centred at ``domain_min + (ijk + 0.5) · voxel_size``; the do
 from __future__ import annotations
 
 import math
-import os
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -215,10 +214,18 @@ class SparseVolume:
 
     def index_bounds(self):
         """Inclusive (min ijk, max ijk) of the active voxels, or None when nothing is active."""
-        if self.active_voxel_count == 0:
-            return None
-        ijk = self.active_voxels()[0]
-        return ijk.min(axis=0), ijk.max(axis=0)
+        occupied = self.density > 0
+        lo, hi = [], []
+        for axis in range(3):  # per tile, which slices along this axis hold an active voxel
+            others = tuple(a + 1 for a in range(3) if a != axis)
+            slices = occupied.any(axis=others)  # (T, 8)
+            used = slices.any(axis=1)
+            if not used.any():
+                return None
+            base = self.tile_coords[used, axis] * TILE
+            lo.append(int((base + slices[used].argmax(axis=1)).min()))
+            hi.append(int((base + TILE - 1 - slices[used, ::-1].argmax(axis=1)).max()))
+        return np.array(lo), np.array(hi)
 
     def world_bounds(self):
         """(min, max) world corners of the box holding every active voxel, or None when empty."""
@@ -430,7 +437,7 @@ class _TileIndex:
 
     window_min: np.ndarray  # (3,) first tile of the window
     window_shape: np.ndarray
-    lookup: np.ndarray      # (window tiles,) int64 compact tile number, −1 where no box reaches
+    lookup: np.ndarray      # (window tiles,) int32 compact tile number, −1 where no box reaches
     coords: np.ndarray      # (T, 3) tile coordinates
 
     @property
@@ -451,9 +458,12 @@ def _tile_index(origin, shape) -> _TileIndex:
             + axes[2][:, None, None, :])
     used = np.zeros(int(np.prod(wshape)), bool)
     used[flat.ravel()] = True
-    lookup = np.full(used.shape, -1, np.int64)
     tiles = np.flatnonzero(used)
-    lookup[tiles] = np.arange(tiles.size)
+    if tiles.size * TILE_VOXELS >= 2 ** 31:
+        raise FireSettingsError(f"the fire touches {tiles.size} tiles of 8³ voxels, more than one frame can hold; "
+                                f"use a larger voxel_size")
+    lookup = np.full(used.shape, -1, np.int32)
+    lookup[tiles] = np.arange(tiles.size, dtype=np.int32)
     coords = np.stack(np.unravel_index(tiles, tuple(wshape)), axis=-1) + wmin
     return _TileIndex(wmin, wshape, lookup, coords.astype(np.int64))
 
@@ -477,7 +487,7 @@ class _Contributions:
         self.buffer = []
         self.buffered = 0
         self.total = 0
-        self.flush_at = max(self.bins, 1 << 20)
+        self.flush_at = max(self.bins // 2, 1 << 18)
 
     def add(self, bins, weights):
         self.buffer.append((bins, weights))
@@ -492,8 +502,8 @@ class _Contributions:
         bins = np.concatenate([b for b, _ in self.buffer])
         weights = np.concatenate([w for _, w in self.buffer], axis=1)
         self.buffer, self.buffered = [], 0
-        if self.sums is None:
-            self.sums = np.zeros((len(self.CHANNELS), self.bins), np.float64)
+        if self.sums is None:  # float32 sums: a voxel gathers a handful of terms, each known to ~1e-7
+            self.sums = np.zeros((len(self.CHANNELS), self.bins), np.float32)
         for channel, w in zip(self.sums, weights):
             channel += np.bincount(bins, weights=w, minlength=self.bins)
 
@@ -620,39 +630,42 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
 
 
 def _finish(grid, tiles: _TileIndex, sums, s: DensitySettings, stats) -> SparseVolume:
+    """Per-voxel sums → grids, keeping only tiles some glimmer reached (boxes also touch empty ones)."""
     if sums is None:
         return SparseVolume.empty(grid, stats)
-    neg_log_d, neg_log_f, weighted_youth, vx, vy, vz = sums
-    keep = np.flatnonzero(neg_log_d.reshape(tiles.count, TILE_VOXELS).any(axis=1))
+    per_tile = sums.reshape(len(_Contributions.CHANNELS), tiles.count, TILE_VOXELS)
+    keep = np.flatnonzero(per_tile[0].any(axis=1))
     shape = (keep.size, TILE, TILE, TILE)
 
-    def tiled(values):
-        return values.reshape(tiles.count, TILE_VOXELS)[keep].reshape(shape)
+    def kept(channel):  # the kept tiles of one channel (copied one channel at a time, to keep the peak low)
+        return per_tile[channel, keep].reshape(shape)
 
-    weight = tiled(neg_log_d)
+    weight, neg_log_flame, weighted_youth = kept(0), kept(1), kept(2)
     reached = weight > 0
-    safe = np.where(reached, weight, 1.0)
+    inverse = np.divide(1.0, weight, out=np.zeros_like(weight), where=reached)
     t_old, t_young = s.temperature_range
-    temperature = np.where(reached, t_old + (t_young - t_old) * tiled(weighted_youth) / safe, 0.0)
-    velocity = np.stack([tiled(c) / safe for c in (vx, vy, vz)], axis=-1)
-    return SparseVolume(
-        grid=grid,
-        tile_coords=tiles.coords[keep],
-        density=(-np.expm1(-weight)).astype(np.float32),
-        flame=(-np.expm1(-tiled(neg_log_f))).astype(np.float32),
-        temperature=temperature.astype(np.float32),
-        velocity=velocity.astype(np.float32),
-        stats=stats,
-    )
+    temperature = weighted_youth * inverse
+    temperature *= np.float32(t_young - t_old)
+    np.add(temperature, np.float32(t_old), out=temperature, where=reached)
+    velocity = np.empty((*shape, 3), np.float32)
+    for c in range(3):
+        np.multiply(kept(3 + c), inverse, out=velocity[..., c])
+    density = -np.expm1(-weight)
+    flame = -np.expm1(-neg_log_flame)
+    return SparseVolume(grid=grid, tile_coords=tiles.coords[keep], density=density, flame=flame,
+                        temperature=temperature, velocity=velocity, stats=stats)
 
 
 def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
-             workers: int | None = None, chunk_voxels: int = 1 << 18) -> SparseVolume:
+             workers: int = 1, chunk_voxels: int = 1 << 18) -> SparseVolume:
     """The frame's density, flame, temperature and velocity grids on ``grid``, stored sparsely.
 
-    ``workers``: threads (default: all cores, used only for frames big enough to gain from them; numpy
-    releases the GIL inside its array operations). ``chunk_voxels`` bounds the temporaries of one broadcast
-    evaluation (about 30 bytes per voxel).
+    ``workers``: threads, each evaluating its share of the glimmer chunks into its own sums (numpy releases
+    the GIL inside array operations). One by default: on the 2-vCPU benchmark machine two threads were
+    slower (25 → 40 ms at resolution 128, 640 → 820 ms at 512) — numpy calls here are many and short, so
+    the threads queue for the GIL, and two numpy processes side by side each ran 1.5–1.75× slower than
+    alone. Try 2+ on real cores. ``chunk_voxels`` bounds the temporaries of one broadcast evaluation (about
+    30 bytes per voxel); 2¹⁸ fits the 2 MB L2 cache per core.
     """
     settings = settings or DensitySettings()
     if not isinstance(settings, DensitySettings):
@@ -674,9 +687,7 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
     t1 = clock()
 
     evaluations = sum(w.evaluations for w in work)
-    if workers is None:
-        workers = min(os.cpu_count() or 1, 8) if evaluations >= 2_000_000 else 1
-    workers = max(1, min(int(workers), len(work)))
+    workers = max(1, min(check_number("workers", workers, low=1, high=256, integer=True), len(work)))
     lanes = [[] for _ in range(workers)]
     load = np.zeros(workers)
     for w in sorted(work, key=lambda w: -w.evaluations):  # greedy balance: biggest chunk to the idlest lane
@@ -699,7 +710,10 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
     sums = None
     for acc in results:
         if acc.sums is not None:
-            sums = acc.sums if sums is None else sums + acc.sums
+            if sums is None:
+                sums = acc.sums
+            else:
+                sums += acc.sums
     t2 = clock()
     stats.update(evaluated_glimmers=int(g.index.size), evaluations=int(evaluations),
                  contributions=int(sum(acc.total for acc in results)), buckets=len({w.shape for w in work}),

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .density import TILE_VOXELS, SparseVolume
+from .density import TILE, SparseVolume
 from .validation import FireSettingsError, check_number
 
 
@@ -96,18 +96,22 @@ def light_table(volume: SparseVolume, settings: LightTableSettings | None = None
         raise FireSettingsError(f"bounds must be (min, max) 3-vectors with max >= min, got {bounds!r}")
     cell_size = (hi - lo) / cells
 
-    # Sum density (and density × temperature) per cell over the active voxels.
+    # Sum density (and density × temperature) per cell over every stored voxel (empty ones add 0). The cell
+    # of a voxel is separable per axis: (T, 8) cell numbers per axis, broadcast over each tile.
     count = s.light_count
-    ijk, tile, flat = volume.active_voxels()
-    density = volume.density.reshape(-1, TILE_VOXELS)[tile, flat].astype(np.float64)
-    temperature = volume.temperature.reshape(-1, TILE_VOXELS)[tile, flat].astype(np.float64)
-    centres = volume.grid.voxel_centres(ijk)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cell = np.where(cell_size > 0, np.floor((centres - lo) / np.where(cell_size > 0, cell_size, 1)), 0)
-    cell = np.clip(cell, 0, cells - 1).astype(np.int64)
-    index = (cell[:, 0] * cells[1] + cell[:, 1]) * cells[2] + cell[:, 2]
-    mass = np.bincount(index, weights=density, minlength=count) * volume.grid.voxel_volume
-    heat = np.bincount(index, weights=density * temperature, minlength=count) * volume.grid.voxel_volume
+    grid = volume.grid
+    local = np.arange(TILE)
+    axis_cells = []
+    for a in range(3):
+        centre = grid.domain_min[a] + (volume.tile_coords[:, a, None] * TILE + local + 0.5) * grid.voxel_size
+        step = cell_size[a] if cell_size[a] > 0 else 1.0
+        axis_cells.append(np.clip(np.floor((centre - lo[a]) / step), 0, cells[a] - 1).astype(np.int64))
+    index = ((axis_cells[0][:, :, None, None] * cells[1] + axis_cells[1][:, None, :, None]) * cells[2]
+             + axis_cells[2][:, None, None, :])
+    density = volume.density.reshape(-1)
+    mass = np.bincount(index.reshape(-1), weights=density, minlength=count) * grid.voxel_volume
+    heat = np.bincount(index.reshape(-1), weights=density * volume.temperature.reshape(-1),
+                       minlength=count) * grid.voxel_volume
     lit = mass > 0
     mean_temperature = np.where(lit, heat / np.where(lit, mass, 1.0), 0.0)
 
