@@ -33,6 +33,9 @@ import tracemalloc
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+# Importing bpy (to expose its openvdb) sets OCIO and MaterialX variables in this process; Blender 3.4
+# aborts on bpy 5.2's colour config, so Mantaflow runs with the environment as it was before.
+CLEAN_ENVIRONMENT = {k: v for k, v in os.environ.items() if k not in ("OCIO",)}
 
 from blender_fire_addon import vdb_io  # noqa: E402
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes  # noqa: E402
@@ -137,7 +140,7 @@ def run_mantaflow(resolution, frames):
         result = subprocess.run(
             [blender, "-b", "--factory-startup", "--python", str(MANTAFLOW_SCRIPT), "--",
              str(resolution), str(frames), cache],
-            capture_output=True, text=True, timeout=3600)
+            capture_output=True, text=True, timeout=3600, env=CLEAN_ENVIRONMENT)
         found = re.search(r"s_per_frame=([0-9.]+)", result.stdout)
         if not found:
             return None, f"no s_per_frame in Blender's output (exit {result.returncode})"

@@ -145,8 +145,8 @@ def _fill(grid, values, tile_coords, order, starts, lengths):
     """Copy tile arrays into an OpenVDB grid, one contiguous (8, 8, 8·n) block per run of tiles."""
     for first, n in zip(starts, lengths):  # one call per run of tiles, not per voxel
         rows = order[first:first + n]
-        block = values[rows]  # (n, 8, 8, 8[, 3])
-        block = np.ascontiguousarray(np.concatenate(list(block), axis=2)) if n > 1 else np.ascontiguousarray(block[0])
+        block = values[rows]  # (n, 8, 8, 8[, 3]) → (8, 8, 8·n[, 3]): tile n's k-slab follows tile n − 1's
+        block = np.ascontiguousarray(np.moveaxis(block, 0, 2).reshape(TILE, TILE, TILE * n, *values.shape[4:]))
         i, j, k = (int(v) for v in tile_coords[rows[0]] * TILE)
         grid.copyFromArray(block, ijk=(i, j, k))
 

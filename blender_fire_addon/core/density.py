@@ -66,8 +66,9 @@ class DensitySettings:
 
     thickness: float = 0.06
     """Distance scale of a glimmer, metres: with sigma 0.5 a newborn glimmer's density falls to 61 % of
-    its peak at thickness / 2 from the chain, at the wide end — the width of a flame tongue."""
-    narrow_width: float = 0.35
+    its peak at thickness / 2 from the chain, at the wide end — the width of a flame tongue. 6 cm reads as
+    separate tongues on a 0.5 m sphere and still spans 1.5 voxels of a 128 Quick Smoke domain (3.9 cm)."""
+    narrow_width: float = 0.3
     """Width at the narrow end(s) as a fraction of the widest part (1 = a tube of constant width)."""
     sigma: float = 0.5
     """Gaussian σ of a newborn glimmer, in units of thickness."""
@@ -206,12 +207,6 @@ class SparseVolume:
         """∫ D dV in m³ (sum of density × voxel volume): independent of the resolution."""
         return float(self.density.sum(dtype=np.float64)) * self.grid.voxel_volume
 
-    def active_voxels(self):
-        """(ijk (N, 3) int64, tile index (N,), flat voxel index into a tile (N,)) of voxels with density > 0."""
-        tile, flat = np.nonzero(self.density.reshape(self.tile_count, TILE_VOXELS))
-        local = np.stack(np.unravel_index(flat, (TILE, TILE, TILE)), axis=-1)
-        return self.tile_coords[tile] * TILE + local, tile, flat
-
     def index_bounds(self):
         """Inclusive (min ijk, max ijk) of the active voxels, or None when nothing is active."""
         occupied = self.density > 0
@@ -250,7 +245,8 @@ class SparseVolume:
 # ---------------------------------------------------------------------------------------------- glimmers
 @dataclass
 class _Glimmers:
-    """Per-glimmer quantities of one frame, float32, for the glimmers that reach the domain."""
+    """Per-glimmer quantities of one frame, for the glimmers that reach the domain: float32 for the
+    broadcast work, float64 where small arrays feed it (see _evaluate)."""
 
     index: np.ndarray        # (G,) rows of the frame
     seg_mid: np.ndarray      # (G, S, 3) float64 segment midpoints (distances are taken from them: see _evaluate)
@@ -471,7 +467,8 @@ def _tile_index(origin, shape) -> _TileIndex:
 # ---------------------------------------------------------------------------------------------- evaluation
 class _Contributions:
     """One worker's contributions: buffered (bin, weights) pairs, folded into per-voxel sums by np.bincount
-    whenever the buffer is about as large as the sums (so each fold costs at most twice its input).
+    whenever the buffer holds half as many as there are bins (each fold costs about three times its input,
+    and the buffer stays smaller than the sums).
 
     Channels, summed over the glimmers reaching a voxel, with wᵢ = −ln(1 − dᵢ) (≈ dᵢ, the glimmer's share
     of the optical depth, used as its density weight): Σ wᵢ (→ density), Σ −ln(1 − dᵢ·youthᵢ) (→ flame),
@@ -525,11 +522,6 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     box = (count, *work.shape)
     centres = [dmin[a] + (work.origin[:, a, None] + np.arange(work.shape[a]) + 0.5) * h for a in range(3)]
 
-    def spread(axis_values, a):  # (G, b) → broadcastable along axis a of (G, bx, by, bz)
-        index = [slice(None), None, None, None]
-        index[a + 1] = slice(None)
-        return axis_values[tuple(index)]
-
     best = np.full(box, np.inf, f32)
     best_kt = np.zeros(box, f32)
     dd = np.empty(box, f32)
@@ -550,10 +542,11 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     for k, m in enumerate(work.level_rows):  # loop over segment index k ≤ max chain length
         # Views of the leading m rows: the glimmers that have a segment k (rows are sorted by segments).
         dd_, t_raw_, t_, tmp_, closer_, best_, kt_ = (a[:m] for a in (dd, t_raw, t, tmp, closer, best, best_kt))
-        np.add(spread(squares[0][:m, k], 0), spread(squares[1][:m, k], 1), out=dd_)
-        np.add(dd_, spread(squares[2][:m, k], 2), out=dd_)
-        np.add(spread(projections[0][:m, k], 0), spread(projections[1][:m, k], 1), out=t_raw_)
-        np.add(t_raw_, spread(projections[2][:m, k], 2), out=t_raw_)
+        # x + y terms as a small (m, bx, by) array first, so only one add runs over the whole box.
+        np.add((squares[0][:m, k, :, None] + squares[1][:m, k, None, :])[..., None],
+               squares[2][:m, k, None, None, :], out=dd_)
+        np.add((projections[0][:m, k, :, None] + projections[1][:m, k, None, :])[..., None],
+               projections[2][:m, k, None, None, :], out=t_raw_)
         np.minimum(t_raw_, f32(0.5), out=t_)
         np.maximum(t_, f32(-0.5), out=t_)
         # r² = |x − m|² + |u|² τ (τ − 2 τ_raw), since (x − m)·u = τ_raw |u|².
@@ -604,8 +597,7 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
         key_axis.append((((voxel >> _TILE_SHIFT) - tiles.window_min[a]) * mult[a]
                          + (voxel & _LOCAL_MASK) * local[a]).astype(key_type))
     keys = np.empty(box, key_type)
-    np.add(spread(key_axis[0], 0), spread(key_axis[1], 1), out=keys)
-    keys += spread(key_axis[2], 2)
+    np.add((key_axis[0][:, :, None] + key_axis[1][:, None, :])[..., None], key_axis[2][:, None, None, :], out=keys)
     keys = keys.reshape(-1)[hit]
     bins = tiles.lookup[keys >> 9] * TILE_VOXELS + (keys & (TILE_VOXELS - 1))
 

@@ -215,11 +215,14 @@ def test_cost_and_memory_follow_the_fire_not_the_domain(simulated_frame):
     assert b.nbytes < 1.5 * a.nbytes
     assert b.nbytes < 0.02 * 512 ** 3 * 4  # far below even one dense float32 grid of the domain
     assert b.stats["evaluations"] < 1.5 * a.stats["evaluations"]
-    # Growing the domain by whole voxels moves the fire in index space and changes nothing else (up to
-    # float32 rounding of the shifted coordinates).
+    # Growing the domain by whole voxels moves the fire in index space and changes nothing else, up to
+    # float32 rounding of the shifted coordinates — which may flip which segment is closest on a voxel that
+    # sits on the bisector of two segments, where the paper's density jumps with s.
     offset = np.array([224, 224, 224])
-    np.testing.assert_allclose(a.to_dense(), b.to_dense()[tuple(slice(o, o + 64) for o in offset)],
-                               rtol=1e-4, atol=1e-7)
+    shifted = b.to_dense()[tuple(slice(o, o + 64) for o in offset)]
+    differ = ~np.isclose(a.to_dense(), shifted, rtol=1e-4, atol=1e-7)
+    assert differ.sum() <= 1e-4 * a.active_voxel_count
+    assert np.abs(a.to_dense() - shifted).max() < 2e-3
 
 
 def test_sparse_volume_helpers(simulated_frame):

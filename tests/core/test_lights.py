@@ -76,7 +76,8 @@ def test_one_light_at_the_centre_carries_all_the_power():
     table = light_table(volume, LightTableSettings(cells=(1, 1, 1), jitter=0))
     lo, hi = volume.world_bounds()
     np.testing.assert_allclose(table.positions[0], (lo + hi) / 2, atol=1e-6)
-    assert table.total_power == pytest.approx(25_000 * volume.total_density(), rel=1e-5)
+    watts = LightTableSettings().watts_per_cubic_metre
+    assert table.total_power == pytest.approx(watts * volume.total_density(), rel=1e-5)
 
 
 def test_colour_follows_the_mean_temperature():
