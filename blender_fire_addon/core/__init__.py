@@ -4,8 +4,18 @@ Import what you need from here; every public name of the engine is re-exported.
 """
 
 from . import shapes
+from .density import (
+    GRID_NAMES,
+    DensitySettings,
+    GridSpec,
+    SparseVolume,
+    brute_force_density,
+    brute_force_fields,
+    voxelize,
+)
 from .flow import FlowElements, VelocityField, buoyant_speed, element_velocity, radial_profile, vortex_profile
 from .frame import GlimmerFrame
+from .lights import LightTable, LightTableSettings, blackbody_rgb, light_table
 from .maps import ImageMap, VolumeMap
 from .noise import PerlinNoise, turbulence
 from .settings import (
@@ -21,6 +31,8 @@ from .validation import FireSettingsError
 from .vortex_particles import VortexParticles, envelope
 
 __all__ = [
+    "GRID_NAMES", "DensitySettings", "GridSpec", "LightTable", "LightTableSettings", "SparseVolume",
+    "blackbody_rgb", "brute_force_density", "brute_force_fields", "light_table", "voxelize",
     "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",
     "GlimmerSettings", "ImageMap", "MeshInsideTest", "PerlinNoise", "Simulation", "SurfaceSource",
     "FlowElements", "VelocityField", "VolumeMap", "VolumeSource", "VortexParticleSettings", "VortexParticles",
