@@ -20,7 +20,7 @@ FOLDER_PATTERN = re.compile(r"^bake_(\d{4,})$")
 # What a bake writes: its frames, states, light tables and marker, and the temporary files of an
 # interrupted write (ours end in .partial; vdb_io's are hidden ".<name>.<hex>.tmp" files).
 OWNED_FILE_PATTERN = re.compile(
-    r"^(fire|state|lights)_-?\d+\.(vdb|npz)(\.partial)?$|^\.fire_-?\d+\.vdb\.[0-9a-f]+\.tmp$|^bake\.json$")
+    r"^(fire|state|lights)_-?\d+\.(vdb|npz)(\.partial)?$|^\.fire_-?\d+\.vdb\.[0-9a-f]+\.tmp$|^bake\.json(\.partial)?$")
 MARKER_NAME = "bake.json"
 PARTIAL_SUFFIX = ".partial"
 
@@ -95,14 +95,28 @@ def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0) ->
     return folder, number
 
 
-def marker_domain(folder: str):
-    """The domain name in the folder's marker, or None when it is not a Glimmer Fire bake folder."""
+def read_marker(folder: str) -> dict:
     try:
         with open(os.path.join(folder, MARKER_NAME)) as handle:
             data = json.load(handle)
     except (OSError, ValueError):
-        return None
-    return data.get("domain") if isinstance(data, dict) and data.get("tool") == "glimmer_fire" else None
+        return {}
+    return data if isinstance(data, dict) and data.get("tool") == "glimmer_fire" else {}
+
+
+def update_marker(folder: str, **fields):
+    """Add fields (e.g. the finished frames and timings) to the folder's marker, atomically."""
+    data = read_marker(folder)
+    data.update(fields)
+    partial = os.path.join(folder, MARKER_NAME + PARTIAL_SUFFIX)
+    with open(partial, "w") as handle:
+        json.dump(data, handle, indent=1)
+    os.replace(partial, os.path.join(folder, MARKER_NAME))
+
+
+def marker_domain(folder: str):
+    """The domain name in the folder's marker, or None when it is not a Glimmer Fire bake folder."""
+    return read_marker(folder).get("domain")
 
 
 def domain_bake_folders(root: str, domain_name: str) -> list[str]:

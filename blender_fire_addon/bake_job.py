@@ -74,6 +74,7 @@ class BakeJob:
         self._cancel = threading.Event()
         self._thread = threading.Thread(target=self._run, name="glimmer-fire-bake", daemon=True)
         self._lock = threading.Lock()
+        self._progress = threading.Condition(self._lock)
         self._outputs: list[FrameOutput] = []
         self.error: BaseException | None = None
         self.steps_submitted = 0
@@ -117,6 +118,12 @@ class BakeJob:
                 except queue.Empty:
                     pass
 
+    def wait_until_pending_at_most(self, steps: int, timeout: float | None = None) -> bool:
+        """Wait until at most ``steps`` submitted steps are still to do (or the worker has ended)."""
+        with self._progress:
+            return self._progress.wait_for(lambda: self.pending_steps <= steps or not self._thread.is_alive(),
+                                           timeout)
+
     def wait(self, timeout: float | None = None) -> bool:
         """Wait for the worker to end; True when it has."""
         self._thread.join(timeout)
@@ -148,9 +155,14 @@ class BakeJob:
                 if step is None or self._cancel.is_set():
                     break
                 self._step(step)
-                self.steps_done += 1
+                with self._progress:
+                    self.steps_done += 1
+                    self._progress.notify_all()
         except BaseException as exc:  # the main thread reports it; the finished frames stay
             self.error = exc
+        finally:
+            with self._progress:
+                self._progress.notify_all()
 
     def _step(self, step: StepInput):
         clock = time.perf_counter

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import bake_checks, bake_folder, cache_paths, light_sync, scene_export
+from . import bake_checks, bake_folder, cache_paths, light_sync, scene_export, vdb_io
 from .bake_checks import BakeProblem
 from .bake_job import BakeJob, StepInput, SurfaceGeometry
 from .core import Simulation, SurfaceSource, VolumeSource
@@ -65,7 +65,12 @@ class _Emitter:
 
 
 class BakeSession:
-    MAX_PENDING_STEPS = 16
+    # The scene is read in bursts: when the worker has at most LOW_WATER steps left, the next steps up to
+    # HIGH_WATER are gathered at once. Reading the scene one step at a time while the worker computes made
+    # the worker 10-15 % slower (Blender's evaluation threads keep competing for the cores after each
+    # frame_set); bursts keep that to a few short interruptions per second.
+    LOW_WATER = 4
+    HIGH_WATER = 32
 
     def __init__(self, context, domain_obj):
         global _active_session
@@ -87,7 +92,7 @@ class BakeSession:
         self.next_step = 1
         self.problem: str | None = None
         self.started = time.perf_counter()
-        self.gather_seconds = 0.0
+        self.gather_seconds = 0.0  # reading the scene: the Blender layer's share of a bake
         self.finish_seconds = 0.0
         self.job = None
         self.folder = ""
@@ -123,6 +128,11 @@ class BakeSession:
         except FireSettingsError as exc:
             raise BakeProblem(f"The domain box cannot hold a grid: {exc}") from None
         bake_checks.check_memory(self.settings.resolution, self.grid.shape)
+        try:
+            # Here, on the main thread: loading may call into bpy, which the worker thread must never do.
+            vdb_io.load_openvdb()
+        except vdb_io.OpenVDBUnavailableError as exc:
+            raise BakeProblem(str(exc)) from None
 
         depsgraph = self.view_layer.depsgraph
         self.emitters, sources = [], []
@@ -143,7 +153,7 @@ class BakeSession:
                     "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
         self.job = BakeJob(Simulation(settings, sources), self.grid, folder,
                            object_matrix=scene_export.matrix_array(self.domain.matrix_world), metadata=metadata,
-                           max_pending_steps=self.MAX_PENDING_STEPS)
+                           max_pending_steps=self.HIGH_WATER)
         self.job.start()
 
     def _build_source(self, obj, depsgraph):
@@ -269,20 +279,24 @@ class BakeSession:
         """The worker has ended: all frames finished, cancelled, or failed."""
         return not self.job.is_running
 
-    def gather(self, time_budget: float | None = None, block: bool = False):
-        """Hand the next steps to the worker while it is less than MAX_PENDING_STEPS behind (or, with
-        ``block``, waiting for room), for up to ``time_budget`` seconds. Stops the bake on a problem."""
-        t0 = time.perf_counter()
+    def gather(self, time_budget: float | None = None):
+        """When the worker is running low (LOW_WATER steps left), hand it the next steps, up to HIGH_WATER
+        pending, for at most ``time_budget`` seconds. Stops the bake on a problem."""
+        clock = time.perf_counter
+        t0 = clock()
         try:
+            if self.job.pending_steps > self.LOW_WATER:
+                return
             while not self.all_gathered and not self.stopping and self.job.is_running:
-                if not block and self.job.pending_steps >= self.MAX_PENDING_STEPS:
+                if self.job.pending_steps >= self.HIGH_WATER:
                     break
+                t_step = clock()
                 inputs = self._gather_step(self.next_step)
-                while not self.job.submit(inputs, timeout=0.1):
-                    if not self.job.is_running:
-                        return
+                self.gather_seconds += clock() - t_step
+                if not self.job.submit(inputs, timeout=1.0):
+                    return  # the worker has stopped; finish() reports why
                 self.next_step += 1
-                if time_budget is not None and time.perf_counter() - t0 >= time_budget:
+                if time_budget is not None and clock() - t0 >= time_budget:
                     break
             if self.all_gathered:
                 self.job.close()
@@ -290,13 +304,12 @@ class BakeSession:
             # The steps already handed over are valid: let the worker finish them, then stop.
             self.problem = str(exc)
             self.job.close()
-        finally:
-            self.gather_seconds += time.perf_counter() - t0
 
     def run(self) -> BakeOutcome:
         """Bake to the end on this thread (headless, scripts), then finish."""
         while not self.all_gathered and not self.stopping and self.job.is_running:
-            self.gather(block=True)
+            self.job.wait_until_pending_at_most(self.LOW_WATER)
+            self.gather()
         self.job.wait()
         return self.finish()
 
@@ -317,6 +330,12 @@ class BakeSession:
         return (f"Baking fire \"{self.domain_name}\": frame {self.frames_done} of {frames} "
                 f"({self.progress:.0%}) — Esc to cancel")
 
+    def timings(self) -> dict:
+        """Seconds spent: in all, reading the scene (the Blender layer's share), in the engine (worker), and
+        showing the result (finish)."""
+        return {"total": time.perf_counter() - self.started, "scene": self.gather_seconds,
+                "engine": self.job.core_seconds, "finish": self.finish_seconds}
+
     def _restore_frame(self):
         frame, subframe = self.original_frame
         self.scene.frame_set(frame, subframe=subframe)
@@ -332,15 +351,18 @@ class BakeSession:
             if self.job.error is not None and self.problem is None:
                 self.problem = _worker_problem(self.job.error, self.job.outputs, self.frame_start)
             outputs = self.job.outputs
-            self._restore_frame()
             if outputs:
                 self._show_frames(outputs)
             else:
                 bake_folder.remove_bake_folder(self.folder)
+            self._restore_frame()
         finally:
             _active_session = None
         self.finish_seconds = time.perf_counter() - t0
         first_last = (outputs[0].frame, outputs[-1].frame) if outputs else None
+        if outputs:  # how the bake went, kept beside its frames
+            bake_folder.update_marker(self.folder, finished_frames=list(first_last), cancelled=self.job.cancelled,
+                                      problem=self.problem, seconds=self.timings())
         return BakeOutcome(first_last, len(outputs), self.job.cancelled and self.problem is None, self.problem,
                            self.folder)
 
@@ -355,6 +377,12 @@ class BakeSession:
         volume.frame_duration = last - first + 1
         volume.frame_offset = first - 1  # file number = scene frame
         volume.sequence_mode = "CLIP"
+        # Motion blur reads the velocity grid (m/s); Blender accepts the name only once it sees the grid.
+        self.scene.frame_set(last)
+        volume.grids.load()
+        if "velocity" in {grid.name for grid in volume.grids}:
+            volume.velocity_grid = "velocity"
+            volume.velocity_unit = "SECOND"
         previous = [f for f in bake_folder.domain_bake_folders(os.path.dirname(self.folder), self.domain_name)
                     if f != self.folder]
         self.settings.bake_directory = cache_paths.stored_path(self.folder)

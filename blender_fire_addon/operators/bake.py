@@ -74,7 +74,7 @@ class FIRE_OT_bake(bpy.types.Operator):
         session = self._session
         if event.type == "ESC" and event.value == "PRESS":
             session.cancel()
-        elif event.type != "TIMER" or event.timer is not self._timer:
+        elif event.type != "TIMER":
             return {"PASS_THROUGH"}
         if not _still_exists(session.domain):
             session.cancel()

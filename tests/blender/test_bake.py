@@ -41,8 +41,9 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
         assert grids.is_loaded and grids.error_message == ""
         assert os.path.samefile(grids.frame_filepath, frame_path(sphere_domain, frame))
         names = {g.name: g.data_type for g in grids}
-        assert names["density"] == "FLOAT" and names["flame"] == "FLOAT" and names["temperature"] == "FLOAT"
+        assert names == {"density": "FLOAT", "flame": "FLOAT", "temperature": "FLOAT", "velocity": "VECTOR_FLOAT"}
     assert len(evaluated_grids(sphere_domain, 5)) == 0  # past the bake: nothing shown
+    assert sphere_domain.data.velocity_grid == "velocity"  # motion blur
 
 
 def test_frames_read_back_with_openvdb(sphere_domain, openvdb):

@@ -1,0 +1,180 @@
+"""Bake seconds per frame of the Quick Fire scene, beside the engine alone and Mantaflow (issue 4).
+
+Scene: an icosphere of radius 0.5 → Quick Fire (the domain Quick Smoke would make for it), baked at each
+resolution for ``--frames`` frames. Three figures per resolution, from one run:
+
+* ``blender``: ``bpy.ops.fire.bake()`` wall time — the whole extension: scene gathering at every step
+  (frame_set, evaluated meshes, animated settings), the worker, VDB/state/light files, light keyframes;
+* ``core``: the same simulation, voxelization, light tables and files with no Blender in the loop (the
+  inputs are taken from the scene once: the scene is static); ``overhead`` = blender / core − 1;
+* ``layer``: the Blender layer's own work inside the bake (reading the scene at every step, showing the
+  result), from the timings the bake keeps in its ``bake.json``: a steadier measure than the difference of
+  two noisy wall times;
+* ``mantaflow``: Blender's own Quick Smoke fire at the same resolution, baked by Debian's Blender
+  (``/usr/bin/blender``, the bpy module cannot bake Mantaflow) with ``/work/shared/anchors/mantaflow_fire_bench.py``.
+
+    .venv/bin/python bench/bench_blender_bake.py [--resolutions 64 128] [--frames 48] [--repeats 4]
+
+The machine is shared and has 2 cores: the best of ``--repeats`` runs is reported.
+"""
+
+import argparse
+import os
+import pathlib
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
+
+import bpy  # noqa: E402
+
+import blender_fire_addon  # noqa: E402
+from blender_fire_addon import bake_folder, cache_paths, scene_export, vdb_io  # noqa: E402
+from blender_fire_addon.core import Simulation, SurfaceSource  # noqa: E402
+from blender_fire_addon.core.density import voxelize  # noqa: E402
+from blender_fire_addon.core.lights import light_table  # noqa: E402
+
+MANTAFLOW_BLENDER = "/usr/bin/blender"
+MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
+
+
+def quick_fire_scene(resolution, frames, cache):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, frames
+    bpy.ops.mesh.primitive_ico_sphere_add(radius=0.5)
+    bpy.ops.fire.quick_fire()
+    domain = bpy.context.active_object
+    domain.fire.domain.resolution = resolution
+    domain.fire.domain.cache_directory = str(cache)
+    return scene, domain
+
+
+class Stopwatch:
+    """Wall time and CPU time (all threads of this process): on a shared machine the CPU time is the
+    steadier measure of the work done, the wall time what an artist waits."""
+
+    def __enter__(self):
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *exc):
+        self.wall, self.cpu = time.perf_counter() - self.wall, time.process_time() - self.cpu
+
+
+def time_blender_bake(domain):
+    with Stopwatch() as watch:
+        result = bpy.ops.fire.bake(domain=domain.name)
+    assert result == {"FINISHED"}, result
+    seconds = bake_folder.read_marker(cache_paths.absolute_path(domain.fire.domain.bake_directory))["seconds"]
+    watch.layer = seconds["scene"] + seconds["finish"]  # the Blender layer's own work (scene reads, results)
+    return watch
+
+
+def time_core(scene, domain, frames, folder):
+    """The bake's engine work with the scene read once, up front: what the Blender layer adds is the rest."""
+    settings = domain.fire.domain
+    scene.frame_set(0)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    emitter = scene_export.emitters_of(scene, domain)[0]
+    mesh = scene_export.evaluated_mesh(emitter, depsgraph, world=True)
+    e = emitter.fire.emitter
+    fps = scene.render.fps / scene.render.fps_base
+    fire = scene_export.fire_settings(settings, 1.0 / (fps * settings.steps_per_frame), [])
+    density = scene_export.density_settings(settings)
+    lights = scene_export.light_settings(settings)
+    grid = scene_export.domain_grid(domain)
+    matrix = scene_export.matrix_array(domain.matrix_world)
+    os.makedirs(folder, exist_ok=True)
+    with Stopwatch() as watch:
+        _core_bake(mesh, e, fire, density, lights, grid, matrix, settings.steps_per_frame, frames, folder)
+    return watch
+
+
+def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, frames, folder):
+    source = SurfaceSource(mesh.vertices, mesh.triangles, glimmers_per_step=(e.glimmers_min, e.glimmers_max))
+    sim = Simulation(fire, [source])
+    for frame in range(1, frames + 1):
+        for _ in range(steps_per_frame):
+            source.set_geometry(mesh.vertices)
+            sim.step(fire)
+        glimmers = sim.frame()
+        volume = voxelize(glimmers, grid, density)
+        table = light_table(volume, lights, frame=frame)
+        vdb_io.write_frame(bake_folder.frame_file(folder, frame), volume, {"frame": frame}, object_matrix=matrix)
+        bake_folder.write_npz(bake_folder.state_file(folder, frame), sim.state_dict())
+        bake_folder.write_npz(bake_folder.lights_file(folder, frame),
+                              {"positions": table.positions, "powers": table.powers, "colours": table.colours})
+
+
+def time_mantaflow(resolution, frames, out):
+    if not (os.path.exists(MANTAFLOW_BLENDER) and os.path.exists(MANTAFLOW_SCRIPT)):
+        return None
+    # The bpy module points OCIO at its own colour config, which Blender 3.4 cannot read: drop it.
+    env = {k: v for k, v in os.environ.items() if k != "OCIO"}
+    result = subprocess.run([MANTAFLOW_BLENDER, "-b", "--factory-startup", "--python", MANTAFLOW_SCRIPT, "--",
+                             str(resolution), str(frames), str(out)], capture_output=True, text=True, timeout=3600,
+                            env=env)
+    match = re.search(r"s_per_frame=([\d.]+)", result.stdout)
+    if match is None:
+        print(f"Mantaflow bake failed (exit {result.returncode}): {result.stderr[-500:]}", file=sys.stderr)
+        return None
+    return float(match.group(1))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--resolutions", type=int, nargs="+", default=[64, 128])
+    parser.add_argument("--frames", type=int, default=48)
+    parser.add_argument("--repeats", type=int, default=4)
+    parser.add_argument("--no-mantaflow", action="store_true")
+    args = parser.parse_args()
+
+    blender_fire_addon.register()
+    work = pathlib.Path(tempfile.mkdtemp(prefix="glimmer_bench_"))
+    rows = []
+    try:
+        for resolution in args.resolutions:
+            blender, core = [], []
+            for repeat in range(args.repeats):
+                scene, domain = quick_fire_scene(resolution, args.frames, work / f"cache_{resolution}_{repeat}")
+                core_folder = work / f"core_{resolution}_{repeat}"
+                if repeat % 2:  # alternate the order, so neither gets the quieter moments of the machine
+                    core.append(time_core(scene, domain, args.frames, core_folder))
+                    blender.append(time_blender_bake(domain))
+                else:
+                    blender.append(time_blender_bake(domain))
+                    core.append(time_core(scene, domain, args.frames, core_folder))
+            manta = None if args.no_mantaflow else time_mantaflow(resolution, args.frames, work / f"manta_{resolution}")
+            per_frame = [min(getattr(w, key) for w in runs) / args.frames
+                         for runs, key in ((blender, "wall"), (core, "wall"), (blender, "layer"), (core, "cpu"))]
+            rows.append((resolution, *per_frame, manta))
+            shutil.rmtree(work, ignore_errors=True)
+            work.mkdir(parents=True, exist_ok=True)
+    finally:
+        blender_fire_addon.unregister()
+        shutil.rmtree(work, ignore_errors=True)
+
+    print(f"Quick Fire scene (icosphere r=0.5), {args.frames} frames, best of {args.repeats}; seconds per frame")
+    print(f"{'resolution':>10} {'bake':>8} {'core':>8} {'overhead':>9} {'layer':>8} {'layer/core':>11}"
+          f" {'mantaflow':>10}")
+    for resolution, bake, core, layer, core_cpu, manta in rows:
+        manta_text = f"{manta:10.3f}" if manta is not None else f"{'n/a':>10}"
+        print(f"{resolution:>10} {bake:8.3f} {core:8.3f} {bake / core - 1:9.1%} {layer:8.4f} {layer / core_cpu:11.1%}"
+              f" {manta_text}")
+    print("bake: bpy.ops.fire.bake() wall time; core: the same engine work without Blender (wall); overhead: "
+          "bake / core - 1 (noisy on a shared machine);\nlayer: the Blender layer's own work in the bake (reading "
+          "the scene at every step, keyframing lights, pointing the Volume), as a share of the core's CPU time;\n"
+          "mantaflow: Blender 3.4's Quick Smoke fire at the same resolution (its data bake, its own timer)")
+    sys.stdout.flush()
+    os._exit(0)  # skip interpreter teardown (openvdb/nanobind leak warnings)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,115 @@
+"""The panels draw for every role without errors, every property they show exists, and a domain's settings
+are greyed out while it bakes. (Headless Blender has no window to draw into, so each panel's draw() runs
+against a layout that records what it is asked to show.)"""
+
+from types import SimpleNamespace
+
+import bpy
+import pytest
+from blender_scenes import add_sphere, quick_fire, select_only
+
+from blender_fire_addon import bake_session, panels
+
+
+class RecordingLayout:
+    """Stands in for bpy.types.UILayout: checks every drawn property exists, records what was drawn."""
+
+    def __init__(self, record):
+        self.record = record
+        self.enabled = True
+        self.active = True
+        self.alert = False
+        self.use_property_split = False
+
+    def _sub(self, *args, **kwargs):
+        sub = RecordingLayout(self.record)
+        sub.enabled = self.enabled
+        self.record.setdefault("layouts", []).append(sub)
+        return sub
+
+    column = row = box = _sub
+
+    def prop(self, data, name, **kwargs):
+        assert name in data.bl_rna.properties, f"{type(data).__name__} has no property {name!r}"
+        self.record.setdefault("props", []).append((name, self.enabled))
+
+    def prop_search(self, data, name, search_data, search_name, **kwargs):
+        assert name in data.bl_rna.properties and search_name in search_data.bl_rna.properties
+        self.record.setdefault("props", []).append((name, self.enabled))
+
+    def template_ID(self, data, name, **kwargs):
+        self.prop(data, name)
+
+    def template_color_ramp(self, node, name, **kwargs):
+        assert name in node.bl_rna.properties
+        self.record.setdefault("ramps", []).append(node.name)
+
+    def operator(self, idname, **kwargs):
+        category, name = idname.split(".")
+        getattr(getattr(bpy.ops, category), name).get_rna_type()  # raises KeyError if it does not exist
+        self.record.setdefault("operators", []).append(idname)
+        return SimpleNamespace()
+
+    def label(self, **kwargs):
+        self.record.setdefault("labels", []).append(kwargs.get("text", ""))
+
+    def progress(self, **kwargs):
+        self.record.setdefault("progress", []).append(kwargs["factor"])
+
+
+def _draw_all(obj):
+    """Draw every Physics panel whose poll accepts ``obj`` (and the sidebar); what they showed."""
+    context = SimpleNamespace(object=obj, active_object=obj, scene=bpy.context.scene)
+    record = {"panels": []}
+    for cls in panels.classes:
+        if getattr(cls, "bl_space_type", "") == "PROPERTIES" and not cls.poll(context):
+            continue
+        layout = RecordingLayout(record)
+        cls.draw(SimpleNamespace(layout=layout, settings_enabled=getattr(cls, "settings_enabled", None)), context)
+        record["panels"].append((cls.__name__, layout.enabled))
+    return record
+
+
+@pytest.fixture
+def fire_scene(empty_scene, cache_dir):
+    sphere = add_sphere()
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 30))
+    select_only(domain)
+    bpy.ops.fire.add_flow_primitive(kind="VORTEX")
+    return domain, sphere, bpy.context.active_object
+
+
+def test_each_role_gets_its_panels(fire_scene):
+    domain, sphere, vortex = fire_scene
+    shown = {name for name, _ in _draw_all(domain)["panels"]}
+    assert {"FIRE_PT_fire", "FIRE_PT_domain", "FIRE_PT_domain_field", "FIRE_PT_bake", "FIRE_PT_look",
+            "FIRE_PT_lights", "FIRE_PT_sidebar"} <= shown
+    assert "FIRE_PT_emitter" not in shown
+    assert {"FIRE_PT_emitter", "FIRE_PT_emitter_maps"} <= {n for n, _ in _draw_all(sphere)["panels"]}
+    sphere.fire.emitter.emission = "VOLUME"
+    _draw_all(sphere)
+    flow = _draw_all(vortex)
+    assert "FIRE_PT_flow" in {n for n, _ in flow["panels"]}
+    assert ("core_radius", True) in flow["props"]
+
+
+def test_the_look_panel_shows_the_materials_colour_ramp(fire_scene):
+    domain, _, _ = fire_scene
+    record = _draw_all(domain)
+    assert record["ramps"] == ["Fire Colour"]
+    assert "fire.bake" in record["operators"] and "fire.free_bake" in record["operators"]
+
+
+def test_settings_are_greyed_out_while_baking(fire_scene):
+    domain, sphere, _ = fire_scene
+    session = bake_session.BakeSession(bpy.context, domain)
+    try:
+        record = _draw_all(domain)
+        greyed = dict(record["panels"])
+        assert not greyed["FIRE_PT_domain"] and not greyed["FIRE_PT_domain_field"] and not greyed["FIRE_PT_lights"]
+        assert record["progress"] and "fire.bake" not in record.get("operators", [])
+        assert not dict(_draw_all(sphere)["panels"])["FIRE_PT_emitter"]
+    finally:
+        session.cancel()
+        session.finish()
+    assert dict(_draw_all(domain)["panels"])["FIRE_PT_domain"]
