@@ -17,6 +17,15 @@ from bpy.props import (
     StringProperty,
 )
 
+from .core import FieldSettings, FireSettings, FlowPrimitive, GlimmerSettings, VortexParticleSettings
+from .core.density import DensitySettings
+from .core.lights import LightTableSettings
+
+# Defaults come from the engine's settings, so the extension and the engine never disagree.
+_G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
+_D, _L = DensitySettings(), LightTableSettings()
+_FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
+
 # Read once at the start of a bake: keyframes on them would be ignored, so they are not animatable.
 READ_ONCE = set()
 # A folder path that may be relative to the .blend ("//").
@@ -53,41 +62,43 @@ class FireGlimmerSettings(bpy.types.PropertyGroup):
     """How glimmers (burning particle chains) are born, grow, shrink and move."""
 
     length_min: IntProperty(
-        name="Chain Length Min", default=4, min=1, max=64, soft_max=16,
+        name="Chain Length Min", default=_G.max_length[0], min=1, max=64, soft_max=16,
         description="Shortest maximum chain length a glimmer can get, in particles")
     length_max: IntProperty(
-        name="Max", default=8, min=1, max=64, soft_max=16,
+        name="Max", default=_G.max_length[1], min=1, max=64, soft_max=16,
         description="Longest maximum chain length a glimmer can get, in particles")
     interval_min: FloatProperty(
-        name="Growth Interval Min", default=0.03, min=0.001, max=60, soft_max=0.5, unit="TIME_ABSOLUTE",
-        precision=3, description="Shortest time between two changes of a glimmer's length. "
+        name="Growth Interval Min", default=_G.length_interval[0], min=0.001, max=60, soft_max=0.5,
+        unit="TIME_ABSOLUTE", precision=3, description="Shortest time between two changes of a glimmer's length. "
                                  "Shorter intervals make a quicker, more nervous fire")
     interval_max: FloatProperty(
-        name="Max", default=0.05, min=0.001, max=60, soft_max=0.5, unit="TIME_ABSOLUTE", precision=3,
+        name="Max", default=_G.length_interval[1], min=0.001, max=60, soft_max=0.5, unit="TIME_ABSOLUTE", precision=3,
         description="Longest time between two changes of a glimmer's length")
     attached_fraction: FloatProperty(
-        name="Attached", default=0.4, min=0, max=1, subtype="FACTOR",
+        name="Attached", default=_G.attached_fraction, min=0, max=1, subtype="FACTOR",
         description="Share of glimmers that stay on the burning surface all their life; the others drift "
                     "away as flares once they start to shrink. Too few leave gaps near the surface")
     speed_min: FloatProperty(
-        name="Speed Multiplier Min", default=0.8, min=0, max=100, soft_max=3,
+        name="Speed Multiplier Min", default=_G.speed_multiplier[0], min=0, max=100, soft_max=3,
         description="Smallest random speed multiplier of a glimmer; the spread keeps glimmers from "
                     "moving in lockstep")
     speed_max: FloatProperty(
-        name="Max", default=1.25, min=0, max=100, soft_max=3, description="Largest random speed multiplier")
+        name="Max", default=_G.speed_multiplier[1], min=0, max=100, soft_max=3,
+        description="Largest random speed multiplier")
     mass_min: FloatProperty(
-        name="Mass Min", default=0.6, min=0, max=1e6, soft_max=2,
+        name="Mass Min", default=_G.mass[0], min=0, max=1e6, soft_max=2,
         description="Smallest glimmer mass; the density a glimmer adds follows its mass")
-    mass_max: FloatProperty(name="Max", default=1.0, min=0, max=1e6, soft_max=2, description="Largest glimmer mass")
+    mass_max: FloatProperty(name="Max", default=_G.mass[1], min=0, max=1e6, soft_max=2,
+                            description="Largest glimmer mass")
     base_speed: FloatProperty(
-        name="Flare Speed", default=1.0, min=0, max=100, soft_max=3,
+        name="Flare Speed", default=_G.base_speed, min=0, max=100, soft_max=3,
         description="How fast detached glimmers (flares) travel with the air")
     chain_step: FloatProperty(
-        name="Chain Step", default=0.035, min=0.0005, max=10, soft_max=0.2, unit="TIME_ABSOLUTE", precision=3,
+        name="Chain Step", default=_G.chain_step, min=0.0005, max=10, soft_max=0.2, unit="TIME_ABSOLUTE", precision=3,
         description="Time step along a chain: a segment is this long times the gas speed, so longer steps "
                     "make taller flames")
     flare_drag_time: FloatProperty(
-        name="Flare Drag Time", default=0.25, min=0.001, max=1000, soft_max=2, unit="TIME_ABSOLUTE",
+        name="Flare Drag Time", default=_G.flare_drag_time, min=0.001, max=1000, soft_max=2, unit="TIME_ABSOLUTE",
         description="How long a flare keeps the motion of the object it left before drifting with the air")
 
 
@@ -95,25 +106,25 @@ class FireFieldSettings(bpy.types.PropertyGroup):
     """The velocity field's global parts: buoyancy, wind and turbulence."""
 
     buoyancy: FloatProperty(
-        name="Buoyancy", default=9.0, min=-1000, max=1000, soft_min=0, soft_max=30, unit="ACCELERATION",
+        name="Buoyancy", default=_F.buoyancy, min=-1000, max=1000, soft_min=0, soft_max=30, unit="ACCELERATION",
         description="Upward acceleration of the hot gas")
     buoyancy_max_speed: FloatProperty(
-        name="Rising Speed", default=3.0, min=0.001, max=1000, soft_max=10, unit="VELOCITY",
+        name="Rising Speed", default=_F.buoyancy_max_speed, min=0.001, max=1000, soft_max=10, unit="VELOCITY",
         description="Terminal rising speed of the gas, where drag balances the lift")
     wind: FloatVectorProperty(
-        name="Wind", size=3, default=(0.0, 0.0, 0.0), soft_min=-10, soft_max=10, subtype="VELOCITY",
+        name="Wind", size=3, default=_F.wind, soft_min=-10, soft_max=10, subtype="VELOCITY",
         unit="VELOCITY", description="Global wind")
     noise_amplitude: FloatProperty(
-        name="Turbulence", default=0.8, min=0, max=1000, soft_max=5, unit="VELOCITY",
+        name="Turbulence", default=_F.noise_amplitude, min=0, max=1000, soft_max=5, unit="VELOCITY",
         description="Speed of the Perlin turbulence")
     noise_scale: FloatProperty(
-        name="Turbulence Size", default=0.25, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        name="Turbulence Size", default=_F.noise_scale, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
         description="Size of the turbulent swirls")
     noise_rate: FloatProperty(
-        name="Turbulence Rate", default=1.5, min=0, max=1000, soft_max=10,
+        name="Turbulence Rate", default=_F.noise_rate, min=0, max=1000, soft_max=10,
         description="How fast the turbulence changes (noise units travelled per second)")
     noise_octaves: IntProperty(
-        name="Turbulence Detail", default=1, min=1, max=6,
+        name="Turbulence Detail", default=_F.noise_octaves, min=1, max=6,
         description="Noise octaves: each adds swirls half the size and strength of the previous")
 
 
@@ -121,39 +132,39 @@ class FireVortexSettings(bpy.types.PropertyGroup):
     """Short-lived vortices born on the emitters and carried by the flow (the paper's vortex field)."""
 
     per_step_min: IntProperty(
-        name="Vortices per Step Min", default=0, min=0, max=10000, soft_max=20,
+        name="Vortices per Step Min", default=_V.per_step[0], min=0, max=10000, soft_max=20,
         description="Fewest vortices born per simulation step (0 and 0 switch the vortex field off)")
     per_step_max: IntProperty(
-        name="Max", default=2, min=0, max=10000, soft_max=20, description="Most vortices born per step")
+        name="Max", default=_V.per_step[1], min=0, max=10000, soft_max=20, description="Most vortices born per step")
     strength: FloatProperty(
-        name="Strength", default=1.2, min=0, max=1e4, soft_max=10, unit="VELOCITY",
+        name="Strength", default=_V.strength, min=0, max=1e4, soft_max=10, unit="VELOCITY",
         description="Swirl speed at the core edge of a vortex of multiplier 1")
-    power_min: FloatProperty(name="Power Min", default=0.5, min=0, max=1000, soft_max=5,
+    power_min: FloatProperty(name="Power Min", default=_V.power_multiplier[0], min=0, max=1000, soft_max=5,
                              description="Smallest random power multiplier of a vortex")
-    power_max: FloatProperty(name="Max", default=1.5, min=0, max=1000, soft_max=5,
+    power_max: FloatProperty(name="Max", default=_V.power_multiplier[1], min=0, max=1000, soft_max=5,
                              description="Largest random power multiplier of a vortex")
-    radius_min: FloatProperty(name="Radius Min", default=0.15, min=0.001, max=1e4, soft_max=5, unit="LENGTH",
+    radius_min: FloatProperty(name="Radius Min", default=_V.radius[0], min=0.001, max=1e4, soft_max=5, unit="LENGTH",
                               description="Smallest radius of influence of a vortex")
-    radius_max: FloatProperty(name="Max", default=0.35, min=0.001, max=1e4, soft_max=5, unit="LENGTH",
+    radius_max: FloatProperty(name="Max", default=_V.radius[1], min=0.001, max=1e4, soft_max=5, unit="LENGTH",
                               description="Largest radius of influence of a vortex")
-    lifetime_min: FloatProperty(name="Lifetime Min", default=0.3, min=0.001, max=1e4, soft_max=5,
+    lifetime_min: FloatProperty(name="Lifetime Min", default=_V.lifetime[0], min=0.001, max=1e4, soft_max=5,
                                 unit="TIME_ABSOLUTE", description="Shortest life of a vortex")
-    lifetime_max: FloatProperty(name="Max", default=0.8, min=0.001, max=1e4, soft_max=5, unit="TIME_ABSOLUTE",
-                                description="Longest life of a vortex")
+    lifetime_max: FloatProperty(name="Max", default=_V.lifetime[1], min=0.001, max=1e4, soft_max=5,
+                                unit="TIME_ABSOLUTE", description="Longest life of a vortex")
     core_fraction: FloatProperty(
-        name="Core", default=0.3, min=0.001, max=1, subtype="FACTOR",
+        name="Core", default=_V.core_fraction, min=0.001, max=1, subtype="FACTOR",
         description="Core radius as a share of the radius of influence (solid rotation inside it)")
     falloff_fraction: FloatProperty(
-        name="Falloff", default=0.3, min=0.001, max=100, soft_max=2,
+        name="Falloff", default=_V.falloff_fraction, min=0.001, max=100, soft_max=2,
         description="Length of the swirl's exponential decay outside the core, as a share of the radius")
     wander_rate: FloatProperty(
-        name="Wander Rate", default=2.0, min=0, max=1000, soft_max=10,
+        name="Wander Rate", default=_V.wander_rate, min=0, max=1000, soft_max=10,
         description="How fast a vortex's axis turns and its power varies")
     power_variation: FloatProperty(
-        name="Power Variation", default=0.5, min=0, max=1, subtype="FACTOR",
+        name="Power Variation", default=_V.power_variation, min=0, max=1, subtype="FACTOR",
         description="How much a vortex's power varies during its life")
     max_count: IntProperty(
-        name="Max Vortices", default=256, min=0, max=100000, options=READ_ONCE,
+        name="Max Vortices", default=_V.max_count, min=0, max=100000, options=READ_ONCE,
         description="Most vortices alive at once; births beyond it are skipped")
 
 
@@ -161,30 +172,30 @@ class FireDensitySettings(bpy.types.PropertyGroup):
     """How a glimmer becomes density in the baked grids (read at every frame's time)."""
 
     thickness: FloatProperty(
-        name="Thickness", default=0.06, min=0.0001, max=1000, soft_max=1, unit="LENGTH", precision=3,
+        name="Thickness", default=_D.thickness, min=0.0001, max=1000, soft_max=1, unit="LENGTH", precision=3,
         description="Width of a glimmer's density tube: the width of a flame tongue")
     narrow_width: FloatProperty(
-        name="Narrow End", default=0.35, min=0, max=1, subtype="FACTOR",
+        name="Narrow End", default=_D.narrow_width, min=0, max=1, subtype="FACTOR",
         description="Width at a glimmer's narrow end (its tip; both ends for a flare) as a share of its "
                     "widest part")
     sigma: FloatProperty(
-        name="Softness", default=0.5, min=0.001, max=100, soft_max=2,
+        name="Softness", default=_D.sigma, min=0.001, max=100, soft_max=2,
         description="Gaussian spread of a newborn glimmer, in units of its thickness")
     sigma_growth: FloatProperty(
-        name="Spread with Age", default=1.0, min=0, max=100, soft_max=4,
+        name="Spread with Age", default=_D.sigma_growth, min=0, max=100, soft_max=4,
         description="How much wider a glimmer gets by the end of its life, so it fades out softly "
                     "instead of thinning to a line")
     amplitude: FloatProperty(
-        name="Density", default=0.6, min=0, max=1000, soft_max=2,
+        name="Density", default=_D.amplitude, min=0, max=1000, soft_max=2,
         description="Peak density of a newborn glimmer of mass 1")
     amplitude_fade: FloatProperty(
-        name="Fade with Age", default=1.0, min=0, max=1, subtype="FACTOR",
+        name="Fade with Age", default=_D.amplitude_fade, min=0, max=1, subtype="FACTOR",
         description="Share of a glimmer's density lost over its life")
     temperature_old: FloatProperty(
-        name="Temperature Old", default=800.0, min=0, max=1e5, soft_min=300, soft_max=4000,
+        name="Temperature Old", default=_D.temperature_range[0], min=0, max=1e5, soft_min=300, soft_max=4000,
         description="Temperature (Kelvin) written for the oldest gas, for blackbody colour")
     temperature_young: FloatProperty(
-        name="Young", default=2000.0, min=0, max=1e5, soft_min=300, soft_max=4000,
+        name="Young", default=_D.temperature_range[1], min=0, max=1e5, soft_min=300, soft_max=4000,
         description="Temperature (Kelvin) written for the youngest gas")
 
 
@@ -195,14 +206,14 @@ class FireLightSettings(bpy.types.PropertyGroup):
     """
 
     cells: IntVectorProperty(
-        name="Lights", size=3, default=(2, 2, 3), min=1, max=64, soft_max=6, subtype="XYZ", options=READ_ONCE,
+        name="Lights", size=3, default=_L.cells, min=1, max=64, soft_max=6, subtype="XYZ", options=READ_ONCE,
         description="Lights along each axis of the box around the fire; each light shines with the fire in its "
                     "cell. Few lights render fast, more give finer light")
     power: FloatProperty(
-        name="Power", default=10000.0, min=0, max=1e12, soft_max=200000, unit="POWER",
+        name="Power", default=_L.watts_per_cubic_metre, min=0, max=1e12, soft_max=200000, unit="POWER",
         description="Light power per cubic metre of fire density in a light's cell")
     jitter: FloatProperty(
-        name="Flicker Motion", default=0.1, min=0, max=0.5, subtype="FACTOR",
+        name="Flicker Motion", default=_L.jitter, min=0, max=0.5, subtype="FACTOR",
         description="How far each light stirs around its cell's centre from frame to frame, as a share of the "
                     "cell")
 
@@ -226,7 +237,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     seed: IntProperty(name="Seed", default=0, min=0, options=READ_ONCE,
                       description="Random seed: the same scene and seed always give the same fire")
     max_glimmers: IntProperty(
-        name="Max Glimmers", default=100000, min=0, max=10000000, soft_max=500000, options=READ_ONCE,
+        name="Max Glimmers", default=_FIRE.max_glimmers, min=0, max=10000000, soft_max=500000, options=READ_ONCE,
         description="Most glimmers alive at once; births beyond it are skipped (keeps memory bounded)")
 
     glimmers: PointerProperty(type=FireGlimmerSettings)
@@ -346,16 +357,17 @@ class FireFlowSettings(bpy.types.PropertyGroup):
                             description="The fire domain this primitive acts in")
     kind: EnumProperty(name="Type", items=FLOW_KIND_ITEMS, default="VORTEX", options=READ_ONCE)
     power: FloatProperty(
-        name="Power", default=1.0, min=0, max=1e4, soft_max=10, unit="VELOCITY",
+        name="Power", default=_PRIMITIVE.power, min=0, max=1e4, soft_max=10, unit="VELOCITY",
         description="Gas speed at the centre (source, sink) or at the core's edge (vortex)")
     radius: FloatProperty(
-        name="Radius", default=1.0, min=0.001, max=1e5, soft_max=10, unit="LENGTH", update=_show_radius,
+        name="Radius", default=_PRIMITIVE.radius, min=0.001, max=1e5, soft_max=10, unit="LENGTH",
+        update=_show_radius,
         description="Radius of influence: no effect beyond it")
     core_radius: FloatProperty(
-        name="Core Radius", default=0.2, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        name="Core Radius", default=_PRIMITIVE.core_radius, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
         description="Vortex: the gas turns as a solid inside this radius (must be smaller than the radius)")
     falloff: FloatProperty(
-        name="Falloff", default=0.3, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        name="Falloff", default=_PRIMITIVE.falloff, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
         description="Vortex: how quickly the swirl decays outside the core")
 
 

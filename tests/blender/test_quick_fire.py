@@ -87,3 +87,34 @@ def test_add_flow_primitive_needs_a_domain(empty_scene):
     with pytest.raises(RuntimeError, match="Select a fire domain"):
         bpy.ops.fire.add_flow_primitive(kind="VORTEX")
     assert not [ob for ob in bpy.data.objects if ob.type == "EMPTY"]
+
+
+def _flat(settings):
+    def walk(prefix, value):
+        if isinstance(value, dict):
+            for k, v in value.items():
+                yield from walk(f"{prefix}{k}.", v)
+        elif isinstance(value, (list, tuple)):
+            for i, v in enumerate(value):
+                yield from walk(f"{prefix}{i}.", v)
+        else:
+            yield prefix.rstrip("."), value
+    return dict(walk("", settings))
+
+
+def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
+    from blender_fire_addon import scene_export
+    from blender_fire_addon.core import DensitySettings, FireSettings, LightTableSettings
+
+    select_only(add_sphere())
+    bpy.ops.fire.quick_fire()
+    settings = bpy.context.active_object.fire.domain
+    ours = _flat(scene_export.fire_settings(settings, 1 / 48, []).as_dict())
+    assert ours == pytest.approx(_flat(FireSettings(time_step=1 / 48).as_dict()), rel=1e-6)
+    density = scene_export.density_settings(settings)
+    for name in DensitySettings.__dataclass_fields__:
+        assert getattr(density, name) == pytest.approx(getattr(DensitySettings(), name), rel=1e-6), name
+    lights = scene_export.light_settings(settings)
+    assert lights.cells == LightTableSettings().cells
+    assert lights.watts_per_cubic_metre == pytest.approx(LightTableSettings().watts_per_cubic_metre)
+    assert lights.jitter == pytest.approx(LightTableSettings().jitter)
