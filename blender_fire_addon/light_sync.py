@@ -27,8 +27,8 @@ def collection_name(domain_obj) -> str:
 
 
 def light_collection(domain_obj):
-    """The domain's light collection, if it exists."""
-    return bpy.data.collections.get(collection_name(domain_obj))
+    """The domain's light collection, if it exists (kept by pointer, so renaming the domain keeps it)."""
+    return domain_obj.fire.domain.light_collection
 
 
 def _light_objects(collection):
@@ -40,6 +40,7 @@ def ensure_lights(domain_obj, scene, count: int) -> list:
     collection = light_collection(domain_obj)
     if collection is None:
         collection = bpy.data.collections.new(collection_name(domain_obj))
+        domain_obj.fire.domain.light_collection = collection
     if collection.name not in {c.name for c in scene.collection.children_recursive}:
         scene.collection.children.link(collection)
     lights = _light_objects(collection)

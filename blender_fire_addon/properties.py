@@ -250,6 +250,9 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Cache Folder", subtype="DIR_PATH", default="", options=BLEND_RELATIVE_PATH,
         description="Folder for the baked frames; each bake goes into a new bake_NNNN folder inside it. "
                     "A path starting with // is relative to the saved .blend file")
+    light_collection: PointerProperty(
+        name="Light Collection", type=bpy.types.Collection, options=READ_ONCE,
+        description="The collection of point lights the bake keyframes (made by Quick Fire or the first bake)")
     show_domain_box: BoolProperty(name="Show Domain Box", default=True,
                                   description="Draw the domain's box in the viewport")
 

@@ -190,3 +190,23 @@ def test_a_failing_bake_keeps_the_frames_before_the_failure(empty_scene, cache_d
     for frame in range(1, 5):
         assert read_grid(openvdb, frame_path(domain, frame))[0] is not None
     assert (domain.data.frame_start, domain.data.frame_duration) == (1, 4)
+
+
+def test_a_rotated_domain_shows_the_fire_where_it_burns(empty_scene, cache_dir, openvdb):
+    from blender_scenes import world_density
+
+    sphere = add_sphere(location=(0.4, -0.3, 0.0))
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=32, frames=(1, 3))
+    domain.scale.x = domain.scale.y = 1.5  # a square footprint
+    bake(domain)
+    upright = world_density(openvdb, frame_path(domain, 3), domain)
+    # A quarter turn about Z keeps the box's world bounds, so the grid is the same: the frame read through
+    # the turned object must put every voxel back at the same world place.
+    domain.rotation_euler = (0.0, 0.0, np.pi / 2)
+    domain.name = "Turned"  # and the light collection follows a renamed domain
+    bake(domain)
+    turned = world_density(openvdb, frame_path(domain, 3), domain)
+    assert light_sync.light_collection(domain).name == "Fire Lights"
+    order_a, order_b = np.lexsort(upright[0].T.round(4)), np.lexsort(turned[0].T.round(4))
+    assert np.allclose(upright[0][order_a], turned[0][order_b], atol=1e-4)
+    assert np.allclose(upright[1][order_a], turned[1][order_b])
