@@ -13,7 +13,7 @@ def _report_outcome(op, outcome) -> set:
     if outcome.problem:
         kept = (f" Frames {outcome.frames[0]}–{outcome.frames[1]} are kept." if outcome.frames
                 else " No frame was finished.")
-        op.report({"ERROR"}, outcome.problem + kept)
+        op.report({"ERROR"}, outcome.problem.rstrip(".") + "." + kept)
         return {"CANCELLED"}
     if outcome.cancelled:
         kept = (f"frames {outcome.frames[0]}–{outcome.frames[1]} are kept" if outcome.frames

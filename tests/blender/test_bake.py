@@ -210,3 +210,25 @@ def test_a_rotated_domain_shows_the_fire_where_it_burns(empty_scene, cache_dir, 
     order_a, order_b = np.lexsort(upright[0].T.round(4)), np.lexsort(turned[0].T.round(4))
     assert np.allclose(upright[0][order_a], turned[0][order_b], atol=1e-4)
     assert np.allclose(upright[1][order_a], turned[1][order_b])
+
+
+def test_a_write_failure_mid_bake_keeps_the_frames_written_before(empty_scene, cache_dir, openvdb, monkeypatch):
+    from blender_fire_addon import bake_job, vdb_io
+
+    domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 6))
+    real_write = vdb_io.write_frame
+
+    def disk_full_at_frame_4(path, volume, metadata=None, object_matrix=None, **kwargs):
+        if metadata["frame"] == 4:
+            raise OSError(28, "No space left on device")
+        return real_write(path, volume, metadata, object_matrix, **kwargs)
+
+    monkeypatch.setattr(bake_job.vdb_io, "write_frame", disk_full_at_frame_4)
+    with pytest.raises(RuntimeError, match="stopped at frame 4: cannot write to the cache folder "
+                                           r"\(No space left on device\)\. Frames 1–3 are kept"):
+        bake(domain)
+    for frame in (1, 2, 3):
+        assert read_grid(openvdb, frame_path(domain, frame))[0] is not None
+    assert not os.path.exists(frame_path(domain, 4))
+    assert (domain.data.frame_start, domain.data.frame_duration) == (1, 3)
+    assert bake_session.active_session() is None
