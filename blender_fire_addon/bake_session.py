@@ -17,6 +17,7 @@ import os
 import time
 from dataclasses import dataclass
 
+import bpy
 import numpy as np
 
 from . import bake_checks, bake_folder, cache_paths, light_sync, scene_export, vdb_io
@@ -24,6 +25,7 @@ from .bake_checks import BakeProblem
 from .bake_job import BakeJob, StepInput, SurfaceGeometry
 from .core import Simulation, SurfaceSource, VolumeSource
 from .core.validation import FireSettingsError
+from .properties import is_fire_domain
 
 VOLUME_MAP_RESOLUTION = 24
 """Cells per side of the grid a 3D texture map is sampled on (over the emitter's local bounds)."""
@@ -236,6 +238,14 @@ class BakeSession:
         emitter.triangles = mesh.triangles
         return SurfaceGeometry(mesh.vertices, mesh.triangles, mesh.corner_uvs)
 
+    def _check_objects_alive(self):
+        """Raise ReferenceError if an object the bake reads was deleted (or replaced by an undo) since the
+        last gather. Only the objects' own references say so reliably, so they are touched first and the
+        domain's settings are fetched from the domain again."""
+        for obj in (self.domain, *(e.obj for e in self.emitters), *self.flow_objects):
+            obj.name  # noqa: B018 - raises ReferenceError for a removed object
+        self.settings = self.domain.fire.domain
+
     def _frame_of_step(self, step: int) -> int:
         return self.frame_start - 1 + math.ceil(step / self.steps_per_frame)
 
@@ -287,6 +297,7 @@ class BakeSession:
         try:
             if self.job.pending_steps > self.LOW_WATER:
                 return
+            self._check_objects_alive()
             while not self.all_gathered and not self.stopping and self.job.is_running:
                 if self.job.pending_steps >= self.HIGH_WATER:
                     break
@@ -303,6 +314,10 @@ class BakeSession:
         except BakeProblem as exc:
             # The steps already handed over are valid: let the worker finish them, then stop.
             self.problem = str(exc)
+            self.job.close()
+        except ReferenceError:  # an object the bake reads was deleted, or replaced by an undo
+            self.problem = (f"The bake stopped at frame {self._frame_of_step(self.next_step)}: an object it reads "
+                            f"was deleted or undone while baking")
             self.job.close()
 
     def run(self) -> BakeOutcome:
@@ -351,11 +366,16 @@ class BakeSession:
             if self.job.error is not None and self.problem is None:
                 self.problem = _worker_problem(self.job.error, self.job.outputs, self.frame_start)
             outputs = self.job.outputs
-            if outputs:
-                self._show_frames(outputs)
+            if not self._find_scene_again():
+                self.problem = self.problem or "The fire domain was deleted while baking"
+                frame, subframe = self.original_frame
+                bpy.context.scene.frame_set(frame, subframe=subframe)
             else:
-                bake_folder.remove_bake_folder(self.folder)
-            self._restore_frame()
+                if outputs:
+                    self._show_frames(outputs)
+                else:
+                    bake_folder.remove_bake_folder(self.folder)
+                self._restore_frame()
         finally:
             _active_session = None
         self.finish_seconds = time.perf_counter() - t0
@@ -365,6 +385,22 @@ class BakeSession:
                                       problem=self.problem, seconds=self.timings())
         return BakeOutcome(first_last, len(outputs), self.job.cancelled and self.problem is None, self.problem,
                            self.folder)
+
+    def _find_scene_again(self) -> bool:
+        """After an undo (or a deletion) the session's scene and domain may be stale Python references:
+        find them again by name. False when the domain is gone."""
+        try:
+            self.scene.name, self.domain.name  # noqa: B018 - touching a stale reference raises
+            return True
+        except ReferenceError:
+            pass
+        scene = bpy.context.scene
+        domain = scene.objects.get(self.domain_name)
+        if not is_fire_domain(domain):
+            return False
+        self.scene, self.view_layer, self.domain = scene, bpy.context.view_layer, domain
+        self.settings = domain.fire.domain
+        return True
 
     def _show_frames(self, outputs):
         """Point the Volume at the finished frames, keyframe the lights, drop the domain's older bakes."""

@@ -64,10 +64,8 @@ class FIRE_OT_bake(bpy.types.Operator):
         self._session = self._start(context)
         if self._session is None:
             return {"CANCELLED"}
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(TIMER_INTERVAL, window=context.window)
-        wm.modal_handler_add(self)
-        wm.progress_begin(0, 100)
+        self._timer = context.window_manager.event_timer_add(TIMER_INTERVAL, window=context.window)
+        context.window_manager.modal_handler_add(self)
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
@@ -76,38 +74,26 @@ class FIRE_OT_bake(bpy.types.Operator):
             session.cancel()
         elif event.type != "TIMER":
             return {"PASS_THROUGH"}
-        if not _still_exists(session.domain):
-            session.cancel()
-            session.job.wait()
+        try:
+            if not session.all_gathered:
+                session.gather(time_budget=GATHER_BUDGET)
+            context.workspace.status_text_set(session.status_text())
+            _redraw_fire_panels(context)
+            if not session.done:
+                return {"RUNNING_MODAL"}
+            outcome = session.finish()
+        except Exception as exc:  # never leave a bake running without its operator
             bake_session.forget_session(session)
             self._end(context)
-            self.report({"WARNING"}, "Fire bake stopped: its domain was deleted")
+            self.report({"ERROR"}, f"The fire bake failed: {type(exc).__name__}: {exc}")
             return {"CANCELLED"}
-        if not session.all_gathered:
-            session.gather(time_budget=GATHER_BUDGET)
-        context.window_manager.progress_update(int(session.progress * 100))
-        context.workspace.status_text_set(session.status_text())
-        _redraw_fire_panels(context)
-        if not session.done:
-            return {"RUNNING_MODAL"}
-        outcome = session.finish()
         self._end(context)
         return _report_outcome(self, outcome)
 
     def _end(self, context):
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
+        context.window_manager.event_timer_remove(self._timer)
         context.workspace.status_text_set(None)
         _redraw_fire_panels(context)
-
-
-def _still_exists(obj) -> bool:
-    """False once the object was deleted (its Python wrapper then raises ReferenceError)."""
-    try:
-        return obj.name is not None
-    except ReferenceError:
-        return False
 
 
 def _redraw_fire_panels(context):

@@ -232,3 +232,33 @@ def test_a_write_failure_mid_bake_keeps_the_frames_written_before(empty_scene, c
     assert not os.path.exists(frame_path(domain, 4))
     assert (domain.data.frame_start, domain.data.frame_duration) == (1, 3)
     assert bake_session.active_session() is None
+
+
+def test_deleting_an_emitter_mid_bake_stops_it_and_keeps_the_frames(empty_scene, cache_dir, openvdb):
+    sphere = add_sphere()
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 40))
+    session = bake_session.BakeSession(bpy.context, domain)
+    _run_steps_until(session, 2)
+    bpy.data.objects.remove(sphere)
+    while not session.done:
+        session.gather(time_budget=0.0)
+        session.job.wait(0.01)
+    outcome = session.finish()
+    assert "was deleted or undone while baking" in outcome.problem
+    assert outcome.frames[0] == 1 and outcome.frames[1] >= 2
+    for frame in range(1, outcome.frames[1] + 1):
+        assert read_grid(openvdb, frame_path(domain, frame))[0] is not None
+
+
+def test_deleting_the_domain_mid_bake_ends_the_bake_cleanly(empty_scene, cache_dir):
+    domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 40))
+    empty_scene.frame_set(5)
+    session = bake_session.BakeSession(bpy.context, domain)
+    _run_steps_until(session, 1)
+    bpy.data.objects.remove(domain)
+    while not session.done:
+        session.gather(time_budget=0.0)
+        session.job.wait(0.01)
+    outcome = session.finish()
+    assert outcome.problem and bake_session.active_session() is None
+    assert bpy.context.scene.frame_current == 5
