@@ -1,5 +1,6 @@
 """The light table as real point lights: a collection ``<domain> Lights`` whose lights' power, colour and
-(jittered) position are keyframed per baked frame, so the fire lights the set in Cycles.
+(jittered) position are keyframed per baked frame, so the fire lights the set in Cycles. Light linking
+keeps them off the fire's own volume.
 
 Keyframes are written in bulk (``keyframe_points.add`` + ``foreach_set``), which costs well under a
 millisecond per light and frame range. Before the first and after the last baked frame the lights are
@@ -59,7 +60,25 @@ def ensure_lights(domain_obj, scene, count: int) -> list:
         ob.location = domain_obj.matrix_world.translation
         collection.objects.link(ob)
         lights.append(ob)
+    _exclude_the_fire(domain_obj, lights)
     return lights
+
+
+def _exclude_the_fire(domain_obj, lights):
+    """The lights stand for the fire's own glow on the set: they must not light or shadow the fire's volume
+    (that would count its light twice and wash its colours out). Light linking excludes the domain."""
+    name = f"{domain_obj.name} Light Linking"
+    linking = domain_obj.fire.domain.light_linking_collection
+    if linking is None:
+        linking = bpy.data.collections.new(name)
+        domain_obj.fire.domain.light_linking_collection = linking
+    if domain_obj.name not in linking.objects:
+        linking.objects.link(domain_obj)
+    for entry in linking.collection_objects:
+        entry.light_linking.link_state = "EXCLUDE"
+    for ob in lights:
+        ob.light_linking.receiver_collection = linking
+        ob.light_linking.blocker_collection = linking
 
 
 def _fcurve(idb, data_path, index=0):

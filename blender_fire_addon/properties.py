@@ -26,6 +26,10 @@ _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
 _D, _L = DensitySettings(), LightTableSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 
+LIGHT_POWER = 5000.0
+"""Watts per m³ of fire density: a quarter of the engine's default, balanced against the fire material's
+brightness, so under Blender's default view (AgX) the fire stays brighter than the floor it lights."""
+
 # Read once at the start of a bake: keyframes on them would be ignored, so they are not animatable.
 READ_ONCE = set()
 # A folder path that may be relative to the .blend ("//").
@@ -210,7 +214,7 @@ class FireLightSettings(bpy.types.PropertyGroup):
         description="Lights along each axis of the box around the fire; each light shines with the fire in its "
                     "cell. Few lights render fast, more give finer light")
     power: FloatProperty(
-        name="Power", default=_L.watts_per_cubic_metre, min=0, max=1e12, soft_max=200000, unit="POWER",
+        name="Power", default=LIGHT_POWER, min=0, max=1e12, soft_max=200000, unit="POWER",
         description="Light power per cubic metre of fire density in a light's cell")
     jitter: FloatProperty(
         name="Flicker Motion", default=_L.jitter, min=0, max=0.5, subtype="FACTOR",
@@ -253,6 +257,9 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     light_collection: PointerProperty(
         name="Light Collection", type=bpy.types.Collection, options=READ_ONCE,
         description="The collection of point lights the bake keyframes (made by Quick Fire or the first bake)")
+    light_linking_collection: PointerProperty(
+        name="Light Linking", type=bpy.types.Collection, options=READ_ONCE,
+        description="Holds the domain, so the fire's lights light the set but not the fire itself")
     show_domain_box: BoolProperty(name="Show Domain Box", default=True,
                                   description="Draw the domain's box in the viewport")
 

@@ -105,6 +105,7 @@ def _flat(settings):
 def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     from blender_fire_addon import scene_export
     from blender_fire_addon.core import DensitySettings, FireSettings, LightTableSettings
+    from blender_fire_addon.properties import LIGHT_POWER
 
     select_only(add_sphere())
     bpy.ops.fire.quick_fire()
@@ -116,5 +117,5 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
         assert getattr(density, name) == pytest.approx(getattr(DensitySettings(), name), rel=1e-6), name
     lights = scene_export.light_settings(settings)
     assert lights.cells == LightTableSettings().cells
-    assert lights.watts_per_cubic_metre == pytest.approx(LightTableSettings().watts_per_cubic_metre)
+    assert lights.watts_per_cubic_metre == pytest.approx(LIGHT_POWER)  # balanced against the material
     assert lights.jitter == pytest.approx(LightTableSettings().jitter)

@@ -37,12 +37,18 @@ def test_the_fire_renders_warm_and_bright_and_the_rest_dark(baked_scene, tmp_pat
     assert sky.max() < 0.05
 
 
-def test_the_fire_lights_the_floor(baked_scene, tmp_path):
+def test_the_fire_lights_the_floor_but_not_itself(baked_scene, tmp_path):
     scene, domain, camera = baked_scene
     floor_spot = project(scene, camera, (0.0, -1.2, -0.55))
-    lit = _patch(render(scene, tmp_path / "lit.png"), floor_spot).mean(axis=0)
+    left, bottom = project(scene, camera, (-0.4, 0, 0.0))
+    right, top = project(scene, camera, (0.4, 0, 0.8))
+    lit_pixels = render(scene, tmp_path / "lit.png")
     for light in light_sync.light_collection(domain).objects:
         light.hide_render = True
-    unlit = _patch(render(scene, tmp_path / "unlit.png"), floor_spot).mean(axis=0)
+    unlit_pixels = render(scene, tmp_path / "unlit.png")
+    lit, unlit = _patch(lit_pixels, floor_spot).mean(axis=0), _patch(unlit_pixels, floor_spot).mean(axis=0)
     assert lit.mean() > 2 * unlit.mean() + 0.05
     assert lit[0] > lit[2]  # fire light is warm
+    # Light linking keeps the lights off the fire's own volume: it looks the same with and without them.
+    fire_lit, fire_unlit = lit_pixels[bottom:top, left:right].mean(), unlit_pixels[bottom:top, left:right].mean()
+    assert abs(fire_lit - fire_unlit) < 0.1 * fire_unlit + 0.02
