@@ -402,6 +402,16 @@ class BakeSession:
         self.settings = domain.fire.domain
         return True
 
+    def _live_emitters(self) -> list:
+        alive = []
+        for e in self.emitters:
+            try:
+                e.obj.name  # noqa: B018 - raises ReferenceError for a removed object
+                alive.append(e.obj)
+            except ReferenceError:
+                pass
+        return alive
+
     def _show_frames(self, outputs):
         """Point the Volume at the finished frames, keyframe the lights, drop the domain's older bakes."""
         domain = self.domain
@@ -428,7 +438,7 @@ class BakeSession:
             domain, self.scene, [o.frame for o in outputs],
             np.stack([o.light_positions for o in outputs]),
             np.stack([o.light_powers for o in outputs]),
-            np.stack([o.light_colours for o in outputs]))
+            np.stack([o.light_colours for o in outputs]), emitters=self._live_emitters())
         for folder in previous:
             bake_folder.remove_bake_folder(folder)
         volume.update_tag()

@@ -36,8 +36,9 @@ def _light_objects(collection):
     return sorted((ob for ob in collection.objects if ob.type == "LIGHT"), key=lambda ob: ob.name)
 
 
-def ensure_lights(domain_obj, scene, count: int) -> list:
-    """Exactly ``count`` point lights in the domain's collection (made, reused or removed as needed)."""
+def ensure_lights(domain_obj, scene, count: int, emitters=()) -> list:
+    """Exactly ``count`` point lights in the domain's collection (made, reused or removed as needed), kept
+    off the fire's volume, and off ``emitters`` unless the domain's lights are set to light them."""
     collection = light_collection(domain_obj)
     if collection is None:
         collection = bpy.data.collections.new(collection_name(domain_obj))
@@ -60,20 +61,25 @@ def ensure_lights(domain_obj, scene, count: int) -> list:
         ob.location = domain_obj.matrix_world.translation
         collection.objects.link(ob)
         lights.append(ob)
-    _exclude_the_fire(domain_obj, lights)
+    _exclude_the_fire(domain_obj, lights, emitters)
     return lights
 
 
-def _exclude_the_fire(domain_obj, lights):
-    """The lights stand for the fire's own glow on the set: they must not light or shadow the fire's volume
-    (that would count its light twice and wash its colours out). Light linking excludes the domain."""
-    name = f"{domain_obj.name} Light Linking"
+def _exclude_the_fire(domain_obj, lights, emitters):
+    """The lights stand for the fire's glow on the set: they must not light or shadow the fire's volume
+    (that would count its light twice and wash its colours out), nor, by default, the burning objects inside
+    it (a light a few centimetres from a surface turns it white). Light linking excludes them."""
     linking = domain_obj.fire.domain.light_linking_collection
     if linking is None:
-        linking = bpy.data.collections.new(name)
+        linking = bpy.data.collections.new(f"{domain_obj.name} Light Linking")
         domain_obj.fire.domain.light_linking_collection = linking
-    if domain_obj.name not in linking.objects:
-        linking.objects.link(domain_obj)
+    excluded = [domain_obj] if domain_obj.fire.domain.lights.light_emitters else [domain_obj, *emitters]
+    for ob in list(linking.objects):
+        if ob not in excluded:
+            linking.objects.unlink(ob)
+    for ob in excluded:
+        if ob.name not in linking.objects:
+            linking.objects.link(ob)
     for entry in linking.collection_objects:
         entry.light_linking.link_state = "EXCLUDE"
     for ob in lights:
@@ -102,7 +108,7 @@ def _set_keys(fcurve, frames, values):
     fcurve.update()
 
 
-def keyframe_lights(domain_obj, scene, frames, positions, powers, colours):
+def keyframe_lights(domain_obj, scene, frames, positions, powers, colours, emitters=()):
     """Keyframe one light per table entry.
 
     ``frames`` (F,) baked frame numbers (consecutive), ``positions`` (F, L, 3) world metres,
@@ -114,7 +120,7 @@ def keyframe_lights(domain_obj, scene, frames, positions, powers, colours):
     powers = np.asarray(powers, np.float64)
     colours = np.asarray(colours, np.float64)
     count = positions.shape[1]
-    lights = ensure_lights(domain_obj, scene, count)
+    lights = ensure_lights(domain_obj, scene, count, emitters)
     key_frames = np.concatenate([[frames[0] - 1], frames, [frames[-1] + 1]])
 
     def padded(values):  # hold the first/last value outside the range (only power goes to zero)

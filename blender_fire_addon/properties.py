@@ -216,6 +216,10 @@ class FireLightSettings(bpy.types.PropertyGroup):
     power: FloatProperty(
         name="Power", default=LIGHT_POWER, min=0, max=1e12, soft_max=200000, unit="POWER",
         description="Light power per cubic metre of fire density in a light's cell")
+    light_emitters: BoolProperty(
+        name="Light the Emitters", default=False, options=READ_ONCE,
+        description="Let the fire's lights shine on the burning objects too (off: they light the rest of the "
+                    "set; a light a few centimetres from a burning surface would turn it white)")
     jitter: FloatProperty(
         name="Flicker Motion", default=_L.jitter, min=0, max=0.5, subtype="FACTOR",
         description="How far each light stirs around its cell's centre from frame to frame, as a share of the "

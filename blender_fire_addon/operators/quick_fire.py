@@ -51,11 +51,10 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         domain.fire.role = "DOMAIN"
         domain.fire.domain.cache_directory = default_cache_directory(domain.name)
         material.ensure_fire_material(domain)
-        light_sync.ensure_lights(domain, context.scene, lights_per_frame(domain.fire.domain))
-
         for ob in meshes:
             ob.fire.role = "EMITTER"
             ob.fire.emitter.domain = domain
+        light_sync.ensure_lights(domain, context.scene, lights_per_frame(domain.fire.domain), meshes)
 
         for ob in selected:
             ob.select_set(False)

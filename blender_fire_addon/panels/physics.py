@@ -223,6 +223,7 @@ def draw_light_settings(layout, lights):
     layout.prop(lights, "cells")
     layout.prop(lights, "power")
     layout.prop(lights, "jitter")
+    layout.prop(lights, "light_emitters")
 
 
 class FIRE_PT_lights(FirePhysicsPanel, bpy.types.Panel):

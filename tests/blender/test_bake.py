@@ -100,6 +100,12 @@ def test_lights_are_keyframed_per_frame_and_dark_outside_the_bake(sphere_domain)
     assert [k.co[0] for k in fcurve.keyframe_points] == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
 
 
+def test_the_lights_can_be_set_to_light_the_emitters(sphere_domain):
+    sphere_domain.fire.domain.lights.light_emitters = True
+    bake(sphere_domain)
+    assert set(sphere_domain.fire.domain.light_linking_collection.objects) == {sphere_domain}
+
+
 def test_a_dying_fire_goes_dark(empty_scene, cache_dir, openvdb):
     sphere = add_sphere()
     domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 36))

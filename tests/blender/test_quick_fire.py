@@ -27,6 +27,12 @@ def _check_domain(domain, emitters):
     lights = light_sync.light_collection(domain)
     assert lights is not None and len(lights.objects) == 12
     assert all(ob.type == "LIGHT" and ob.data.type == "POINT" for ob in lights.objects)
+    # The lights light the set, not the fire's volume nor (by default) the burning objects inside it.
+    linking = domain.fire.domain.light_linking_collection
+    assert set(linking.objects) == {domain, *emitters}
+    assert all(entry.light_linking.link_state == "EXCLUDE" for entry in linking.collection_objects)
+    assert all(ob.light_linking.receiver_collection == linking == ob.light_linking.blocker_collection
+               for ob in lights.objects)
     assert bpy.context.active_object == domain
 
 
