@@ -83,3 +83,38 @@ def test_a_moving_emitter_moves_the_fire(empty_scene, cache_dir, openvdb):
     empty_scene.frame_set(12)
     # The paper's virtual movement: a moving source gets the opposite wind, so its flames trail behind it.
     assert end[0] - sphere.location.x < still[0] - 0.03
+
+
+def test_a_deforming_mesh_emits_where_its_evaluated_surface_is(empty_scene, cache_dir, openvdb):
+    bpy.ops.mesh.primitive_plane_add(size=0.6)
+    plane = bpy.context.active_object
+    domain = quick_fire(plane, cache_dir=cache_dir, resolution=24, frames=(1, 12))
+    domain.scale.x *= 1.6
+    plane.shape_key_add(name="Basis")
+    moved = plane.shape_key_add(name="Moved")
+    for point in moved.data:
+        point.co.x += 1.2  # the whole surface slides to +X as the key's value goes 0 → 1
+    moved.value = 0.0
+    moved.keyframe_insert("value", frame=0)
+    moved.value = 1.0
+    moved.keyframe_insert("value", frame=12)
+    bake(domain)
+    start = density_centroid(openvdb, frame_path(domain, 2), domain)
+    end = density_centroid(openvdb, frame_path(domain, 12), domain)
+    assert start[0] < 0.3 and end[0] > 0.8  # the object itself never moved: its evaluated mesh did
+
+
+def test_a_moving_volume_emitter_carries_its_fire(empty_scene, cache_dir, openvdb):
+    bpy.ops.mesh.primitive_cube_add(size=0.5)
+    cube = bpy.context.active_object
+    domain = quick_fire(cube, cache_dir=cache_dir, resolution=24, frames=(1, 12))
+    domain.scale.x *= 1.6
+    cube.fire.emitter.emission = "VOLUME"
+    cube.location.x = -0.8
+    cube.keyframe_insert("location", frame=0)
+    cube.location.x = 0.8
+    cube.keyframe_insert("location", frame=12)
+    bake(domain)
+    start = density_centroid(openvdb, frame_path(domain, 2), domain)
+    end = density_centroid(openvdb, frame_path(domain, 12), domain)
+    assert start[0] < -0.4 and end[0] > 0.4
