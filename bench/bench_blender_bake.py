@@ -13,9 +13,10 @@ resolution for ``--frames`` frames. Three figures per resolution, from one run:
 * ``mantaflow``: Blender's own Quick Smoke fire at the same resolution, baked by Debian's Blender
   (``/usr/bin/blender``, the bpy module cannot bake Mantaflow) with ``/work/shared/anchors/mantaflow_fire_bench.py``.
 
-    .venv/bin/python bench/bench_blender_bake.py [--resolutions 64 128] [--frames 48] [--repeats 4]
+    .venv/bin/python bench/bench_blender_bake.py [--resolutions 64 128] [--frames 48] [--repeats 6]
 
-The machine is shared and has 2 cores: the best of ``--repeats`` runs is reported.
+The machine is shared and has 2 cores: medians of ``--repeats`` runs are reported, and the overhead is the
+median ratio of bake and core runs made one right after the other.
 """
 
 import argparse
@@ -23,6 +24,7 @@ import os
 import pathlib
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -132,7 +134,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolutions", type=int, nargs="+", default=[64, 128])
     parser.add_argument("--frames", type=int, default=48)
-    parser.add_argument("--repeats", type=int, default=4)
+    parser.add_argument("--repeats", type=int, default=6)
     parser.add_argument("--no-mantaflow", action="store_true")
     args = parser.parse_args()
 
@@ -152,24 +154,27 @@ def main():
                     blender.append(time_blender_bake(domain))
                     core.append(time_core(scene, domain, args.frames, core_folder))
             manta = None if args.no_mantaflow else time_mantaflow(resolution, args.frames, work / f"manta_{resolution}")
-            per_frame = [min(getattr(w, key) for w in runs) / args.frames
+            per_frame = [statistics.median(getattr(w, key) for w in runs) / args.frames
                          for runs, key in ((blender, "wall"), (core, "wall"), (blender, "layer"), (core, "cpu"))]
-            rows.append((resolution, *per_frame, manta))
+            # Each bake is paired with the core run next to it in time (the machine's load drifts), and the
+            # overhead is the median of the pairs' ratios.
+            overhead = statistics.median(b.wall / c.wall for b, c in zip(blender, core)) - 1
+            rows.append((resolution, *per_frame, overhead, manta))
             shutil.rmtree(work, ignore_errors=True)
             work.mkdir(parents=True, exist_ok=True)
     finally:
         blender_fire_addon.unregister()
         shutil.rmtree(work, ignore_errors=True)
 
-    print(f"Quick Fire scene (icosphere r=0.5), {args.frames} frames, best of {args.repeats}; seconds per frame")
+    print(f"Quick Fire scene (icosphere r=0.5), {args.frames} frames, median of {args.repeats}; seconds per frame")
     print(f"{'resolution':>10} {'bake':>8} {'core':>8} {'overhead':>9} {'layer':>8} {'layer/core':>11}"
           f" {'mantaflow':>10}")
-    for resolution, bake, core, layer, core_cpu, manta in rows:
+    for resolution, bake, core, layer, core_cpu, overhead, manta in rows:
         manta_text = f"{manta:10.3f}" if manta is not None else f"{'n/a':>10}"
-        print(f"{resolution:>10} {bake:8.3f} {core:8.3f} {bake / core - 1:9.1%} {layer:8.4f} {layer / core_cpu:11.1%}"
+        print(f"{resolution:>10} {bake:8.3f} {core:8.3f} {overhead:9.1%} {layer:8.4f} {layer / core_cpu:11.1%}"
               f" {manta_text}")
     print("bake: bpy.ops.fire.bake() wall time; core: the same engine work without Blender (wall); overhead: "
-          "bake / core - 1 (noisy on a shared machine);\nlayer: the Blender layer's own work in the bake (reading "
+          "median of bake / core - 1 over runs side by side;\nlayer: the Blender layer's own work in the bake (reading "
           "the scene at every step, keyframing lights, pointing the Volume), as a share of the core's CPU time;\n"
           "mantaflow: Blender 3.4's Quick Smoke fire at the same resolution (its data bake, its own timer)")
     sys.stdout.flush()

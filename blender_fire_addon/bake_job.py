@@ -61,10 +61,15 @@ class FrameOutput:
 
 
 class BakeJob:
-    """One domain's bake. Thread-safe where it says so; everything else belongs to the worker thread."""
+    """One domain's bake. Thread-safe where it says so; everything else belongs to the worker thread.
+
+    ``threaded=False`` does each step on the caller's thread inside ``submit`` (same code, same files):
+    for bakes that need no responsive interface, where handing steps to a thread costs more than the
+    overlap with scene reading gains.
+    """
 
     def __init__(self, simulation: Simulation, grid: GridSpec, folder: str, *, object_matrix=None,
-                 metadata: dict | None = None, max_pending_steps: int = 64):
+                 metadata: dict | None = None, max_pending_steps: int = 64, threaded: bool = True):
         self.simulation = simulation
         self.grid = grid
         self.folder = folder
@@ -81,16 +86,23 @@ class BakeJob:
         self.steps_submitted = 0
         self.steps_done = 0
         self.core_seconds = 0.0
+        self.threaded = threaded
+        self._closed = False  # no more steps will come (inline jobs end there)
 
     # ------------------------------------------------------------------ main-thread API
     def start(self):
-        self._thread.start()
+        if self.threaded:
+            self._thread.start()
 
     def submit(self, step: StepInput, timeout: float | None = None) -> bool:
-        """Queue the next step. Blocks while ``max_pending_steps`` are waiting (up to ``timeout``);
-        returns False if it could not queue (full, or the job has stopped)."""
+        """Queue the next step (inline jobs: do it now). Blocks while ``max_pending_steps`` are waiting (up
+        to ``timeout``); returns False if it could not queue (full, or the job has stopped)."""
         if not self.is_running:
             return False
+        if not self.threaded:
+            self.steps_submitted += 1
+            self._process(step)
+            return True
         try:
             self._inputs.put(step, timeout=timeout)
         except queue.Full:
@@ -100,12 +112,14 @@ class BakeJob:
 
     def close(self):
         """No more steps: the worker ends after the queued ones."""
-        self._put_sentinel()
+        self._closed = True
+        if self.threaded:
+            self._put_sentinel()
 
     def cancel(self):
         """Stop at the next step; the frames finished so far stay."""
         self._cancel.set()
-        self._put_sentinel()
+        self.close()
 
     def _put_sentinel(self):
         while self._thread.is_alive():
@@ -124,6 +138,8 @@ class BakeJob:
 
         The worker wakes the waiter only once that is true: waking it after every step cost the worker
         25-40 % of its speed (each wake-up takes the GIL and the cache away from it)."""
+        if not self.threaded:
+            return True
         with self._progress:
             self._wake_at = steps
             try:
@@ -134,11 +150,15 @@ class BakeJob:
 
     def wait(self, timeout: float | None = None) -> bool:
         """Wait for the worker to end; True when it has."""
+        if not self.threaded:
+            return not self.is_running
         self._thread.join(timeout)
         return not self._thread.is_alive()
 
     @property
     def is_running(self) -> bool:
+        if not self.threaded:
+            return not (self._closed or self.error is not None)
         return self._thread.is_alive() or not self._thread.ident
 
     @property
@@ -162,16 +182,24 @@ class BakeJob:
                 step = self._inputs.get()
                 if step is None or self._cancel.is_set():
                     break
-                self._step(step)
-                with self._progress:
-                    self.steps_done += 1
-                    if self._wake_at is not None and self.pending_steps <= self._wake_at:
-                        self._progress.notify_all()
-        except BaseException as exc:  # the main thread reports it; the finished frames stay
-            self.error = exc
+                if not self._process(step):
+                    break
         finally:
             with self._progress:
                 self._progress.notify_all()
+
+    def _process(self, step: StepInput) -> bool:
+        """One step; False when it failed (the error is kept, the finished frames stay)."""
+        try:
+            self._step(step)
+        except BaseException as exc:  # the main thread reports it
+            self.error = exc
+            return False
+        with self._progress:
+            self.steps_done += 1
+            if self._wake_at is not None and self.pending_steps <= self._wake_at:
+                self._progress.notify_all()
+        return True
 
     def _step(self, step: StepInput):
         clock = time.perf_counter

@@ -74,7 +74,9 @@ class BakeSession:
     LOW_WATER = 4
     HIGH_WATER = 32
 
-    def __init__(self, context, domain_obj):
+    def __init__(self, context, domain_obj, *, threaded: bool = True):
+        """``threaded``: the engine runs in a worker thread (the interface stays responsive); without it,
+        each step runs on this thread as soon as it is read (headless bakes: less overhead)."""
         global _active_session
         if _active_session is not None:
             raise BakeProblem(f"A fire bake is already running (domain \"{_active_session.domain_name}\"): "
@@ -97,6 +99,7 @@ class BakeSession:
         self.gather_seconds = 0.0  # reading the scene: the Blender layer's share of a bake
         self.finish_seconds = 0.0
         self.job = None
+        self.threaded = threaded
         self.folder = ""
         try:
             self._prepare()
@@ -155,7 +158,7 @@ class BakeSession:
                     "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
         self.job = BakeJob(Simulation(settings, sources), self.grid, folder,
                            object_matrix=scene_export.matrix_array(self.domain.matrix_world), metadata=metadata,
-                           max_pending_steps=self.HIGH_WATER)
+                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded)
         self.job.start()
 
     def _build_source(self, obj, depsgraph):
@@ -321,11 +324,14 @@ class BakeSession:
             self.job.close()
 
     def run(self) -> BakeOutcome:
-        """Bake to the end on this thread (headless, scripts), then finish."""
-        while not self.all_gathered and not self.stopping and self.job.is_running:
-            self.job.wait_until_pending_at_most(self.LOW_WATER)
-            self.gather()
-        self.job.wait()
+        """Bake to the end (headless, scripts), then finish. Ctrl+C stops it like Esc: frames are kept."""
+        try:
+            while not self.all_gathered and not self.stopping and self.job.is_running:
+                self.job.wait_until_pending_at_most(self.LOW_WATER)
+                self.gather()
+            self.job.wait()
+        except KeyboardInterrupt:
+            self.cancel()
         return self.finish()
 
     def cancel(self):

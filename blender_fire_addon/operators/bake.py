@@ -39,21 +39,22 @@ class FIRE_OT_bake(bpy.types.Operator):
     def poll(cls, context):
         return context_domain(context) is not None
 
-    def _start(self, context):
+    def _start(self, context, threaded):
         domain = context_domain(context, self.domain)
         if domain is None:
             self.report({"ERROR"}, f"\"{self.domain}\" is not a fire domain in this scene" if self.domain
                         else "Select the fire domain to bake")
             return None
         try:
-            return bake_session.BakeSession(context, domain)
+            return bake_session.BakeSession(context, domain, threaded=threaded)
         except BakeProblem as exc:
             self.report({"ERROR"}, str(exc))
             return None
 
     def execute(self, context):
-        # Headless (blender -b, the bpy module) and EXEC calls: bake to the end right here.
-        session = self._start(context)
+        # Headless (blender -b, the bpy module) and EXEC calls: bake to the end right here, the engine on
+        # this thread too (no interface to keep responsive).
+        session = self._start(context, threaded=False)
         if session is None:
             return {"CANCELLED"}
         return _report_outcome(self, session.run())
@@ -61,7 +62,7 @@ class FIRE_OT_bake(bpy.types.Operator):
     def invoke(self, context, event):
         if bpy.app.background:
             return self.execute(context)
-        self._session = self._start(context)
+        self._session = self._start(context, threaded=True)
         if self._session is None:
             return {"CANCELLED"}
         self._timer = context.window_manager.event_timer_add(TIMER_INTERVAL, window=context.window)

@@ -268,3 +268,13 @@ def test_deleting_the_domain_mid_bake_ends_the_bake_cleanly(empty_scene, cache_d
     outcome = session.finish()
     assert outcome.problem and bake_session.active_session() is None
     assert bpy.context.scene.frame_current == 5
+
+
+def test_a_threaded_bake_and_an_inline_bake_write_the_same_frames(sphere_domain, openvdb):
+    bake(sphere_domain)  # the operator, headless: the engine runs on the calling thread
+    inline = [read_grid(openvdb, frame_path(sphere_domain, f))[0] for f in range(1, 5)]
+    session = bake_session.BakeSession(bpy.context, sphere_domain, threaded=True)  # as the modal bake does
+    outcome = session.run()
+    assert outcome.complete and outcome.frames == (1, 4)
+    threaded = [read_grid(openvdb, frame_path(sphere_domain, f))[0] for f in range(1, 5)]
+    assert all(np.array_equal(a, b) for a, b in zip(inline, threaded))
