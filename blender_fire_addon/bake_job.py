@@ -1,5 +1,6 @@
 """A bake's worker: steps the simulation, voxelizes finished frames, writes them. It never touches bpy,
-so it runs in its own thread while the main thread gathers the next steps from the scene.
+so it can run in its own thread while the main thread gathers the next steps from the scene (the modal
+bake), or inline, step by step, on the main thread (headless bakes).
 
 The main thread ``submit``s one ``StepInput`` per simulation step, in order; a step that ends a frame
 carries that frame's number and its density and light settings. For every finished frame the job writes,

@@ -5,7 +5,8 @@ starts a ``BakeJob`` worker. ``gather`` then sets the scene to each simulation s
 and hands the step's inputs — settings from the animated properties, emitter geometry, flow
 primitives — to the worker, keeping a few steps ahead of it. ``finish`` points the domain's Volume at
 the finished frames, keyframes the lights, and restores the frame the artist was on. The modal operator
-calls ``gather`` on a timer; a headless bake calls ``run``.
+calls ``gather`` on a timer with the engine in a worker thread; a headless bake calls ``run`` with the
+engine inline (``threaded=False``: same code, without the hand-over between threads).
 
 Timing: frame ``f`` shows the fire after all steps up to scene time ``f``. With ``n`` steps per frame
 and the bake starting at frame ``s``, step ``k`` (1, 2, …) is taken at frame ``s − 1 + k / n``, and the
