@@ -35,25 +35,17 @@ def test_register_unregister_twice(addon):
         assert _state() == registered
 
 
-def test_the_package_imports_without_bpy_side_effects():
-    import importlib
-
-    import blender_fire_addon
-
-    # Importing the package itself must not import the Blender layer (the engine works without Blender).
-    source = importlib.util.find_spec("blender_fire_addon").origin
-    text = open(source).read()
-    assert "import bpy" not in text.split("def register")[0]
-    assert callable(blender_fire_addon.register) and callable(blender_fire_addon.unregister)
-
-
-def test_the_bake_worker_modules_never_import_bpy():
+def test_the_package_and_the_bake_worker_import_where_bpy_cannot():
+    """The package's __init__ and the bake worker (bake_job, bake_folder) never need bpy: the engine and the
+    worker can run outside Blender (a farm node, a test), and the worker thread cannot call into bpy."""
     import pathlib
+    import subprocess
+    import sys
 
-    import blender_fire_addon
-
-    root = pathlib.Path(blender_fire_addon.__file__).parent
-    for name in ("bake_job.py", "bake_folder.py"):
-        lines = (root / name).read_text().splitlines()
-        imports = [line for line in lines if line.strip().startswith(("import bpy", "from bpy", "import mathutils"))]
-        assert imports == [], name
+    root = pathlib.Path(__file__).resolve().parents[2]
+    code = ("import sys; sys.modules['bpy'] = None; sys.modules['mathutils'] = None\n"
+            "import blender_fire_addon, blender_fire_addon.bake_job, blender_fire_addon.bake_folder\n"
+            "print('ok')")
+    result = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "ok"
