@@ -68,10 +68,9 @@ class _Emitter:
 
 
 class BakeSession:
-    # The scene is read in bursts: when the worker has at most LOW_WATER steps left, the next steps up to
-    # HIGH_WATER are gathered at once. Reading the scene one step at a time while the worker computes made
-    # the worker 10-15 % slower (Blender's evaluation threads keep competing for the cores after each
-    # frame_set); bursts keep that to a few short interruptions per second.
+    # A threaded bake reads the scene in bursts: when the worker has at most LOW_WATER steps left, the next
+    # steps up to HIGH_WATER are gathered at once. Handing steps over one at a time while the worker computed
+    # made it 10-15 % slower (every hand-over takes the GIL and the cache from it); bursts need a few a second.
     LOW_WATER = 4
     HIGH_WATER = 32
 
@@ -82,7 +81,6 @@ class BakeSession:
         if _active_session is not None:
             raise BakeProblem(f"A fire bake is already running (domain \"{_active_session.domain_name}\"): "
                               f"wait for it to finish or press Esc to cancel it")
-        self.context = context
         self.scene = context.scene
         self.view_layer = context.view_layer
         self.domain = domain_obj
