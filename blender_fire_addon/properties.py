@@ -26,9 +26,8 @@ _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
 _D, _L = DensitySettings(), LightTableSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 
-LIGHT_POWER = 5000.0
-"""Watts per m³ of fire density: a quarter of the engine's default, balanced against the fire material's
-brightness, so under Blender's default view (AgX) the fire stays brighter than the floor it lights."""
+LIGHT_POWER = _L.watts_per_cubic_metre
+"""Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
 
 # Read once at the start of a bake: keyframes on them would be ignored, so they are not animatable.
 READ_ONCE = set()

@@ -40,7 +40,10 @@ _openvdb = None
 
 def load_openvdb():
     """The OpenVDB Python module: ``openvdb`` (Blender ≥ 4.4, or installed), then Blender's bundled one after
-    ``bpy.utils.expose_bundled_modules()`` (the bpy module from PyPI), then ``pyopenvdb`` (Blender < 4.4)."""
+    ``bpy.utils.expose_bundled_modules()`` (the bpy module from PyPI), then ``pyopenvdb`` (Blender < 4.4).
+
+    Call it first on Blender's main thread: ``expose_bundled_modules`` from a worker thread once hung a
+    bake. After that first call the cached module is safe to use from any thread."""
     global _openvdb
     if _openvdb is not None:
         return _openvdb

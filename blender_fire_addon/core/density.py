@@ -84,6 +84,11 @@ class DensitySettings:
     """A glimmer is not evaluated where its density is below this (it sets the neighbourhood's size)."""
     temperature_range: tuple = (800.0, 2000.0)
     """Kelvin written for the oldest and the youngest gas (dull red … orange-yellow blackbody)."""
+    voxel_filter: float = 0.5
+    """σ of a Gaussian prefilter, in voxels, so glimmers thinner than a voxel do not alias (flicker and
+    jump between voxel centres). A glimmer's σ·w becomes √((σ·w)² + f²) with f = voxel_filter · voxel
+    size, and its amplitude is scaled by (σ·w)² / ((σ·w)² + f²), which keeps the density summed across the
+    chain: a coarse grid shows a softer version of the same fire, with the same light. 0 switches it off."""
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -98,6 +103,7 @@ class DensitySettings:
         set_(self, "cutoff", check_number("cutoff", self.cutoff, low=1e-9, high=0.5))
         set_(self, "temperature_range", check_range("temperature_range", self.temperature_range,
                                                     low=0, high=1e5))
+        set_(self, "voxel_filter", check_number("voxel_filter", self.voxel_filter, low=0, high=10))
 
 
 @dataclass(frozen=True)
@@ -254,7 +260,7 @@ class _Glimmers:
     seg_len2: np.ndarray     # (G, S) float32 squared lengths
     n_segments: np.ndarray   # (G,) int, ≥ 1 (a point glimmer has one zero-length segment)
     amplitude: np.ndarray    # (G,)
-    neg_inv_2sigma2: np.ndarray  # (G,) −1 / (2 (σ · thickness)²) in 1/m²
+    sigma2: np.ndarray       # (G,) (σ · thickness)² in m², before the width profile
     profile_scale: np.ndarray    # (G,) α/n_segments: |α s − β| = |kt · α/n − β| with kt = k + t
     profile_offset: np.ndarray   # (G,) β
     narrowing: np.float32        # q = 1 − narrow_width: w = 1 − q |α s − β|
@@ -265,8 +271,9 @@ class _Glimmers:
     box_shape: np.ndarray    # (G, 3) int64 voxels per axis of that box
 
 
-def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings):
-    """Amplitude, σ (metres, before the width profile), profile and reach of every glimmer of the frame."""
+def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float = 0.0):
+    """Amplitude, σ (metres, before the width profile), profile and reach (at the widest point, prefilter
+    included) of every glimmer of the frame."""
     age = np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
     amplitude = np.clip(s.amplitude * np.asarray(frame.mass, np.float64) * (1.0 - s.amplitude_fade * age),
                         0.0, s.max_amplitude)
@@ -278,7 +285,8 @@ def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings):
     alpha = np.where(point, 0.0, np.where(detached, 2.0, 1.0))
     beta = np.where(point, 0.0, np.where(detached, 1.0, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
-        reach = sigma_m * np.sqrt(2.0 * np.log(np.maximum(amplitude, s.cutoff) / s.cutoff))
+        reach = np.sqrt(sigma_m ** 2 + filter_m ** 2) * np.sqrt(2.0 * np.log(np.maximum(amplitude, s.cutoff)
+                                                                              / s.cutoff))
     return amplitude, sigma_m, n_segments, point, alpha, beta, reach
 
 
@@ -301,15 +309,20 @@ def _segment_width_max(n_segments, alpha, beta, q, count):
 
 
 def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
-    amplitude, sigma_m, n_segments, point, alpha, beta, reach = _glimmer_parameters(frame, s)
+    filter_m = s.voxel_filter * grid.voxel_size
+    amplitude, sigma_m, n_segments, point, alpha, beta, reach = _glimmer_parameters(frame, s, filter_m)
     start, end = _segments(frame)
     count = start.shape[1]
     valid = np.arange(count)[None, :] < n_segments[:, None]
     live = (amplitude >= s.cutoff) & (np.asarray(frame.lengths) >= 1)
 
     # Evaluation box: the union over segments of each segment's bounding box grown by that segment's reach
-    # (σ at its widest point on the segment) — where d can still reach the cutoff.
-    seg_reach = reach[:, None] * _segment_width_max(n_segments, alpha, beta, 1.0 - s.narrow_width, count)
+    # (σ at its widest point on the segment, prefilter included) — where d can still reach the cutoff.
+    width_max = _segment_width_max(n_segments, alpha, beta, 1.0 - s.narrow_width, count)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        widest = (np.sqrt((sigma_m[:, None] * width_max) ** 2 + filter_m ** 2)
+                  / np.sqrt(sigma_m ** 2 + filter_m ** 2)[:, None])
+    seg_reach = reach[:, None] * widest
     seg_lo = np.minimum(start, end) - seg_reach[..., None]
     seg_hi = np.maximum(start, end) + seg_reach[..., None]
     lo = np.where(valid[..., None], seg_lo, np.inf).min(axis=1)
@@ -340,7 +353,7 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
         seg_len2=np.einsum("gki,gki->gk", u, u).astype(f32),
         n_segments=n_segments[sel],
         amplitude=amplitude[sel].astype(f32),
-        neg_inv_2sigma2=(-0.5 / sigma_m[sel] ** 2).astype(f32),
+        sigma2=(sigma_m[sel] ** 2).astype(f32),
         profile_scale=(alpha[sel] / n_segments[sel]).astype(f32),
         profile_offset=beta[sel].astype(f32),
         narrowing=np.float32(1.0 - s.narrow_width),
@@ -505,7 +518,8 @@ class _Contributions:
             channel += np.bincount(bins, weights=w, minlength=self.bins)
 
 
-def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cutoff: float, out: _Contributions):
+def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cutoff: float, filter2: float,
+              out: _Contributions):
     """Density of the glimmers of one bucket chunk over their boxes, as broadcast arrays (G, bx, by, bz).
 
     Distances are separable per axis: with dx[g, i] = x_i − m_x for the segment's midpoint m, |x − m|² and
@@ -569,7 +583,8 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     np.divide(best, _CLAMP_BIAS, out=best, where=closer)
     np.maximum(best, 0.0, out=best)  # rounding can leave −ε on the chain itself
 
-    # Width profile w = 1 − q |α s − β|, s = kt / n; d = A exp(−r² / (2 σ² w²)).
+    # Width profile w = 1 − q |α s − β|, s = kt / n; with the prefilter f (DensitySettings.voxel_filter):
+    # d = A · σ²w² / (σ²w² + f²) · exp(−r² / (2 (σ²w² + f²))).
     q = g.narrowing
     np.multiply(best_kt, g.profile_scale[rows, None, None, None], out=tmp)
     tmp -= g.profile_offset[rows, None, None, None]
@@ -577,9 +592,18 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     tmp *= -q
     tmp += 1.0
     np.square(tmp, out=tmp)
-    np.divide(best, tmp, out=tmp)
-    tmp *= g.neg_inv_2sigma2[rows, None, None, None]
-    np.exp(tmp, out=tmp)
+    tmp *= g.sigma2[rows, None, None, None]          # σ²w²
+    if filter2 > 0:
+        np.add(tmp, f32(filter2), out=t)             # σ²w² + f²
+        np.divide(tmp, t, out=tmp)                   # the amplitude's share left after filtering
+        np.divide(best, t, out=t)
+        t *= f32(-0.5)
+        np.exp(t, out=t)
+        np.multiply(t, tmp, out=tmp)
+    else:
+        np.divide(best, tmp, out=tmp)
+        tmp *= f32(-0.5)
+        np.exp(tmp, out=tmp)
     tmp *= g.amplitude[rows, None, None, None]
     np.greater_equal(tmp, f32(cutoff), out=closer)
     hit = np.flatnonzero(closer)
@@ -690,7 +714,7 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
     def run(lane):
         acc = _Contributions(tiles)
         for w in lane:
-            _evaluate(w, g, grid, tiles, settings.cutoff, acc)
+            _evaluate(w, g, grid, tiles, settings.cutoff, (settings.voxel_filter * grid.voxel_size) ** 2, acc)
         acc.flush()
         return acc
 
@@ -768,7 +792,9 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
             width = 1 - q * np.abs(2 * best_s - 1)
         else:
             width = 1 - q * best_s
-        d = amplitude * np.exp(-best_r2 / (2 * (sigma * width) ** 2))
+        spread2 = (sigma * width) ** 2                       # the glimmer's own σ²w²
+        filtered2 = spread2 + (s.voxel_filter * grid.voxel_size) ** 2
+        d = amplitude * spread2 / filtered2 * np.exp(-best_r2 / (2 * filtered2))
         if apply_cutoff:
             d[d < s.cutoff] = 0.0
         youth = 1 - age
@@ -803,3 +829,13 @@ def reach(settings: DensitySettings) -> float:
         return 0.0
     widest_sigma = s.sigma * s.thickness * max(1.0, 1.0 + s.sigma_growth)
     return widest_sigma * math.sqrt(2.0 * math.log(amplitude / s.cutoff))
+
+
+def reach_on(settings: DensitySettings, voxel_size: float) -> float:
+    """``reach`` on a grid of ``voxel_size``, the voxel prefilter included."""
+    s = settings
+    amplitude = min(s.amplitude, s.max_amplitude)
+    if amplitude <= s.cutoff:
+        return 0.0
+    widest_sigma = s.sigma * s.thickness * max(1.0, 1.0 + s.sigma_growth)
+    return math.hypot(widest_sigma, s.voxel_filter * voxel_size) * math.sqrt(2.0 * math.log(amplitude / s.cutoff))

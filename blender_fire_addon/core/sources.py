@@ -66,6 +66,13 @@ class _EmitterBase:
         self.glimmers_per_step = glimmers_per_step
         self.ignition = _Ignition(propagation_time, ignition_time, burn_duration)
 
+    def set_ignition(self, propagation_time=None, ignition_time=None, burn_duration=None):
+        """Change when the source burns (e.g. animated values, once per step); None keeps a value."""
+        old = self.ignition
+        self.ignition = _Ignition(old.propagation_time if propagation_time is None else propagation_time,
+                                  old.ignition_time if ignition_time is None else ignition_time,
+                                  old.burn_duration if burn_duration is None else burn_duration)
+
     @property
     def glimmers_per_step(self):
         return self._per_step

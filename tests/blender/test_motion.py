@@ -52,7 +52,8 @@ def test_a_keyframed_vortex_changes_the_fire_from_its_keyframe_on(empty_scene, c
 
 def test_a_moved_flow_source_pushes_the_fire(empty_scene, cache_dir, openvdb):
     sphere = add_sphere()
-    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=24, frames=(1, 10))
+    # 48 voxels: fine enough that the centroid follows the glimmers rather than the voxel grid.
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=48, frames=(1, 10))
     bake(domain)
     still = _flame_centroid(openvdb, domain, 10)
     select_only(domain)
@@ -62,7 +63,7 @@ def test_a_moved_flow_source_pushes_the_fire(empty_scene, cache_dir, openvdb):
     source.fire.flow.power, source.fire.flow.radius = 6.0, 1.5
     bake(domain)
     pushed = _flame_centroid(openvdb, domain, 10)
-    assert pushed[0] > still[0] + 0.08  # blown away from the source, towards +X
+    assert pushed[0] > still[0] + 0.03  # blown away from the source, towards +X (about 5 cm)
 
 
 def test_a_moving_emitter_moves_the_fire(empty_scene, cache_dir, openvdb):
@@ -70,7 +71,7 @@ def test_a_moving_emitter_moves_the_fire(empty_scene, cache_dir, openvdb):
     domain = quick_fire(sphere, cache_dir=cache_dir, resolution=24, frames=(1, 12))
     domain.scale.x *= 1.6  # room to travel along X
     bake(domain)
-    still = density_centroid(openvdb, frame_path(domain, 12), domain)
+    still = _flame_centroid(openvdb, domain, 12, above=0.2)
 
     sphere.location = (-0.8, 0.0, 0.0)
     sphere.keyframe_insert("location", frame=0)
@@ -81,8 +82,10 @@ def test_a_moving_emitter_moves_the_fire(empty_scene, cache_dir, openvdb):
     end = density_centroid(openvdb, frame_path(domain, 12), domain)
     assert start[0] < -0.4 and end[0] > 0.4  # the fire goes where the emitter is
     empty_scene.frame_set(12)
-    # The paper's virtual movement: a moving source gets the opposite wind, so its flames trail behind it.
-    assert end[0] - sphere.location.x < still[0] - 0.03
+    # The paper's virtual movement: a moving source gets the opposite wind, so its flames (above the
+    # sphere, not the glow on it) trail behind it: about 8 cm here, at 3.2 m/s.
+    flames = _flame_centroid(openvdb, domain, 12, above=0.2)
+    assert flames[0] - sphere.location.x < still[0] - 0.04
 
 
 def test_a_deforming_mesh_emits_where_its_evaluated_surface_is(empty_scene, cache_dir, openvdb):

@@ -74,7 +74,7 @@ def test_the_cutoff_drops_less_than_the_cutoff_per_glimmer():
 
 
 def test_matches_the_formula_for_one_straight_glimmer():
-    s = DensitySettings(thickness=0.06, narrow_width=0.4, sigma=0.5, amplitude=0.6)
+    s = DensitySettings(thickness=0.06, narrow_width=0.4, sigma=0.5, amplitude=0.6, voxel_filter=0.0)
     frame = make_frame([vertical_chain(0, 0, 0, 0.4, 5)], masses=[0.8])
     grid = GridSpec(0.01, (-0.2, -0.2, -0.1), (0.2, 0.2, 0.5))
     dense = voxelize(frame, grid, s).to_dense()
@@ -142,7 +142,7 @@ def test_detached_glimmer_is_widest_at_mid_length_and_narrow_at_both_ends():
 
 
 def test_age_widens_the_glimmer_and_lowers_its_amplitude():
-    s = DensitySettings(sigma_growth=1.0, amplitude_fade=0.8)
+    s = DensitySettings(sigma_growth=1.0, amplitude_fade=0.8, voxel_filter=0.0)
     grid = GridSpec(0.005, (-0.1, -0.1, -0.05), (0.1, 0.1, 0.45))
     centre = grid.voxel_centres((20, 20, 20))
     chain = [vertical_chain(centre[0], centre[1])]  # through voxel centres: the peak is sampled exactly
@@ -246,6 +246,25 @@ def test_total_density_does_not_depend_on_resolution(simulated_frame):
     totals = [voxelize(simulated_frame, GridSpec(h, (-0.4, -0.4, -0.3), (0.4, 0.4, 0.6))).total_density()
               for h in (0.01, 0.005)]
     assert totals[0] == pytest.approx(totals[1], rel=0.03)
+
+
+@pytest.mark.parametrize("voxel_filter, max_spread", [(0.5, 0.02), (0.0, None)])
+def test_the_voxel_prefilter_keeps_a_thin_glimmer_from_aliasing(voxel_filter, max_spread):
+    """On a grid with voxels twice the glimmer's σ, sliding the glimmer by fractions of a voxel must not
+    change how much density it makes (unfiltered, it jumps between voxel centres)."""
+    s = DensitySettings(thickness=0.06, amplitude=0.3, voxel_filter=voxel_filter)
+    h = 0.06
+    grid = GridSpec(h, (-0.5, -0.5, -0.3), (0.5, 0.5, 0.8))
+    totals = np.array([voxelize(make_frame([vertical_chain(shift * h, 0.3 * h, 0, 0.4, 5)]), grid, s).total_density()
+                       for shift in np.linspace(0.0, 1.0, 7)])
+    spread = (totals.max() - totals.min()) / totals.mean()
+    fine = voxelize(make_frame([vertical_chain(0, 0, 0, 0.4, 5)]), GridSpec(0.005, grid.domain_min, grid.domain_max),
+                    s).total_density()
+    if max_spread is None:
+        assert spread > 0.2
+    else:
+        assert spread < max_spread
+        assert totals.mean() == pytest.approx(fine, rel=0.1)   # a coarse grid shows about as much fire
 
 
 def test_empty_frames_and_frames_outside_the_domain_give_empty_volumes():

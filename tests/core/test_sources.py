@@ -102,6 +102,19 @@ def test_burn_duration_makes_a_moving_front_like_the_burning_ring():
         assert r.min() > (t - 0.2) / 2 - 0.03 and r.max() < t / 2 + 0.03
 
 
+def test_ignition_can_change_between_steps():
+    src = SurfaceSource(*shapes.plane()[:2], ignition_time=1.0, glimmers_per_step=(50, 50))
+    rng = np.random.default_rng(0)
+    assert len(src.sample(rng, 50, 0.5)) == 0
+    src.set_ignition(ignition_time=0.25)          # an animated ignition time moved earlier
+    assert len(src.sample(rng, 50, 0.5)) == 50
+    src.set_ignition(burn_duration=0.1)
+    assert len(src.sample(rng, 50, 0.5)) == 0     # burnt out at 0.35 s
+    assert src.ignition.ignition_time == 0.25
+    with pytest.raises(ValueError, match="burn_duration"):
+        src.set_ignition(burn_duration=-1)
+
+
 def test_maps_need_uvs():
     with pytest.raises(ValueError, match="UV"):
         SurfaceSource(*shapes.plane()[:2], fuel_map=np.ones((2, 2)))
