@@ -24,12 +24,9 @@ import numpy as np
 from . import bake_checks, bake_folder, cache_paths, light_sync, scene_export, vdb_io
 from .bake_checks import BakeProblem
 from .bake_job import BakeJob, StepInput, SurfaceGeometry
-from .core import Simulation, SurfaceSource, VolumeSource
+from .core import Simulation
 from .core.validation import FireSettingsError
 from .properties import is_fire_domain
-
-VOLUME_MAP_RESOLUTION = 24
-"""Cells per side of the grid a 3D texture map is sampled on (over the emitter's local bounds)."""
 
 _active_session = None
 
@@ -161,47 +158,9 @@ class BakeSession:
         self.job.start()
 
     def _build_source(self, obj, depsgraph):
-        e = obj.fire.emitter
-        common = dict(propagation_time=e.propagation_time, ignition_time=e.ignition_time,
-                      burn_duration=e.burn_duration, glimmers_per_step=(e.glimmers_min, e.glimmers_max),
-                      name=obj.name)
-        if e.emission == "VOLUME":
-            mesh = scene_export.evaluated_mesh(obj, depsgraph, world=False)
-            bake_checks.check_has_faces(obj, len(mesh.triangles))
-            lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
-            fuel = prop = None
-            if e.fuel_texture is not None:
-                fuel = scene_export.texture_volume(e.fuel_texture, lo, hi, VOLUME_MAP_RESOLUTION)
-            if e.propagation_mode == "GRADIENT":
-                prop = scene_export.gradient_volume(e.propagation_axis, VOLUME_MAP_RESOLUTION)
-            elif e.propagation_mode == "TEXTURE" and e.propagation_texture is not None:
-                prop = scene_export.texture_volume(e.propagation_texture, lo, hi, VOLUME_MAP_RESOLUTION)
-            try:
-                source = VolumeSource(mesh.vertices, mesh.triangles, fuel_map=fuel, propagation_map=prop,
-                                      transform=scene_export.matrix_array(obj.matrix_world), **common)
-            except FireSettingsError as exc:
-                if "no inside" in str(exc):
-                    raise BakeProblem(f"\"{obj.name}\" has no inside to burn: volume emission needs a closed "
-                                      f"mesh with some thickness") from None
-                raise BakeProblem(f"\"{obj.name}\": {exc}") from None
-            return _Emitter(obj, "VOLUME", None), source
-
-        maps = {}
-        for label, image in (("fuel map", e.fuel_image), ("propagation map", e.propagation_image)):
-            if image is not None:
-                bake_checks.check_uv_map(obj, obj.data, label, image)
-                bake_checks.check_image_readable(obj, label, image)
-                maps[label] = scene_export.image_pixels(image)
-        uv_map = e.uv_map if maps else None
-        mesh = scene_export.evaluated_mesh(obj, depsgraph, world=True, uv_map=uv_map)
-        bake_checks.check_has_faces(obj, len(mesh.triangles))
-        try:
-            source = SurfaceSource(mesh.vertices, mesh.triangles, uvs=mesh.corner_uvs,
-                                   fuel_map=maps.get("fuel map"), propagation_map=maps.get("propagation map"),
-                                   **common)
-        except FireSettingsError as exc:
-            raise BakeProblem(f"\"{obj.name}\" cannot burn: {exc}") from None
-        return _Emitter(obj, "SURFACE", uv_map, mesh.triangles), source
+        source, uv_map = scene_export.emitter_source(obj, depsgraph)
+        triangles = source.triangles if source.kind == "SURFACE" else None
+        return _Emitter(obj, source.kind, uv_map, triangles), source
 
     # ------------------------------------------------------------------ per step
     def _set_time(self, step: int):

@@ -8,15 +8,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import bake_checks
+from .bake_checks import BakeProblem
 from .core import (
     FieldSettings,
     FireSettings,
     FlowPrimitive,
     GlimmerSettings,
+    SurfaceSource,
+    VolumeSource,
     VortexParticleSettings,
 )
 from .core.density import DensitySettings, GridSpec
 from .core.lights import LightTableSettings
+from .core.validation import FireSettingsError
+
+VOLUME_MAP_RESOLUTION = 24
+"""Cells per side of the grid a 3D texture map is sampled on (over the emitter's local bounds)."""
 
 UNIT_CUBE_CORNERS = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
 
@@ -169,6 +177,56 @@ def evaluated_mesh(obj, depsgraph, *, world: bool, uv_map: str | None = None) ->
         return MeshArrays(vertices, tri.reshape(-1, 3).astype(np.int64), corner_uvs)
     finally:
         evaluated.to_mesh_clear()
+
+
+# --------------------------------------------------------------------------------------------- sources
+def emitter_source(obj, depsgraph):
+    """The engine's source for an emitter as it is evaluated now, with its maps read (once).
+
+    Returns ``(source, uv_map)``: ``uv_map`` is the UV map to read with the mesh at every step (None: the
+    source has no image maps, or is a volume). Raises BakeProblem, in words for the artist.
+    """
+    e = obj.fire.emitter
+    common = dict(propagation_time=e.propagation_time, ignition_time=e.ignition_time,
+                  burn_duration=e.burn_duration, glimmers_per_step=(e.glimmers_min, e.glimmers_max),
+                  name=obj.name)
+    if e.emission == "VOLUME":
+        mesh = evaluated_mesh(obj, depsgraph, world=False)
+        bake_checks.check_has_faces(obj, len(mesh.triangles))
+        lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+        fuel = prop = None
+        if e.fuel_texture is not None:
+            fuel = texture_volume(e.fuel_texture, lo, hi, VOLUME_MAP_RESOLUTION)
+        if e.propagation_mode == "GRADIENT":
+            prop = gradient_volume(e.propagation_axis, VOLUME_MAP_RESOLUTION)
+        elif e.propagation_mode == "TEXTURE" and e.propagation_texture is not None:
+            prop = texture_volume(e.propagation_texture, lo, hi, VOLUME_MAP_RESOLUTION)
+        try:
+            source = VolumeSource(mesh.vertices, mesh.triangles, fuel_map=fuel, propagation_map=prop,
+                                  transform=matrix_array(obj.matrix_world), **common)
+        except FireSettingsError as exc:
+            if "no inside" in str(exc):
+                raise BakeProblem(f"\"{obj.name}\" has no inside to burn: volume emission needs a closed "
+                                  f"mesh with some thickness") from None
+            raise BakeProblem(f"\"{obj.name}\": {exc}") from None
+        return source, None
+
+    maps = {}
+    for label, image in (("fuel map", e.fuel_image), ("propagation map", e.propagation_image)):
+        if image is not None:
+            bake_checks.check_uv_map(obj, obj.data, label, image)
+            bake_checks.check_image_readable(obj, label, image)
+            maps[label] = image_pixels(image)
+    uv_map = e.uv_map if maps else None
+    mesh = evaluated_mesh(obj, depsgraph, world=True, uv_map=uv_map)
+    bake_checks.check_has_faces(obj, len(mesh.triangles))
+    try:
+        source = SurfaceSource(mesh.vertices, mesh.triangles, uvs=mesh.corner_uvs,
+                               fuel_map=maps.get("fuel map"), propagation_map=maps.get("propagation map"),
+                               **common)
+    except FireSettingsError as exc:
+        raise BakeProblem(f"\"{obj.name}\" cannot burn: {exc}") from None
+    return source, uv_map
 
 
 # --------------------------------------------------------------------------------------------- maps
