@@ -24,7 +24,7 @@ def _normalise(obj, name, value):
 class GlimmerSettings:
     """How glimmers are born, grow, shrink and move (paper §3.1)."""
 
-    max_length: tuple = (4, 8)
+    max_length: tuple = (5, 10)
     """Range of a glimmer's maximum chain length, in particles."""
     length_interval: tuple = (0.03, 0.05)
     """Range of the time between two changes of a glimmer's length, seconds. Sets the fire's pace."""
@@ -36,8 +36,9 @@ class GlimmerSettings:
     """Range of glimmer mass (scaled by the fuel map); density amplitude follows it."""
     base_speed: float = 1.0
     """Global coefficient on the speed of detached glimmers' bases."""
-    chain_step: float = 0.035
-    """Euler step h along a chain, seconds: a segment is h × velocity long."""
+    chain_step: float = 0.05
+    """Euler step h along a chain, seconds: a segment is h × velocity long (with the chain length, it sets
+    how tall the flame tongues are: about 0.5 m for the defaults)."""
     flare_drag_time: float = 0.25
     """Seconds for a detached glimmer to forget its emitter's motion and drift with the air."""
 
@@ -97,7 +98,7 @@ class FieldSettings:
     """Terminal rising speed, m/s: buoyant speed approaches it as drag balances the lift."""
     wind: tuple = (0.0, 0.0, 0.0)
     """Global wind, m/s."""
-    noise_amplitude: float = 0.8
+    noise_amplitude: float = 1.0
     """Perlin turbulence speed, m/s."""
     noise_scale: float = 0.25
     """Size of turbulence features, metres."""

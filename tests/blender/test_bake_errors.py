@@ -128,10 +128,11 @@ def test_a_resolution_that_does_not_fit_in_memory(sphere_domain, cache_dir):
 
 
 def test_settings_whose_minimum_exceeds_their_maximum(sphere_domain, cache_dir):
-    sphere_domain.fire.domain.glimmers.length_min = 9
+    glimmers = sphere_domain.fire.domain.glimmers
+    glimmers.length_min, glimmers.length_max = 9, 8
     with pytest.raises(RuntimeError, match=r"Chain Length Min \(9\) is larger than its maximum \(8\)"):
         bake(sphere_domain)
-    sphere_domain.fire.domain.glimmers.length_min = 4
+    glimmers.length_min = 4
     emitter = next(ob for ob in bpy.data.objects if ob.fire.role == "EMITTER")
     emitter.fire.emitter.glimmers_min = 50
     with pytest.raises(RuntimeError, match=r"Glimmers per Step Min \(50\) is larger than its maximum"):

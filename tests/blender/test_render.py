@@ -47,7 +47,9 @@ def test_the_fire_lights_the_floor_but_not_itself(baked_scene, tmp_path):
         light.hide_render = True
     unlit_pixels = render(scene, tmp_path / "unlit.png")
     lit, unlit = _patch(lit_pixels, floor_spot).mean(axis=0), _patch(unlit_pixels, floor_spot).mean(axis=0)
-    assert lit.mean() > 2 * unlit.mean() + 0.05
+    # Unlit, the floor still gets the volume's own emission (Cycles lights with emissive volumes too);
+    # the lights must add clearly more.
+    assert lit.mean() > 1.5 * unlit.mean() + 0.1
     assert lit[0] > lit[2]  # fire light is warm
     # Light linking keeps the lights off the fire's own volume: it looks the same with and without them.
     fire_lit, fire_unlit = lit_pixels[bottom:top, left:right].mean(), unlit_pixels[bottom:top, left:right].mean()

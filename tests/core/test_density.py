@@ -203,7 +203,7 @@ def test_velocity_is_interpolated_along_the_closest_segment():
 
 # ---------------------------------------------------------------------------------------------- sparsity
 def test_cost_and_memory_follow_the_fire_not_the_domain(simulated_frame):
-    p_lo, p_hi = simulated_frame.bounds()
+    p_lo, p_hi = (b.astype(np.float64) for b in simulated_frame.bounds())  # float32 bounds would round
     lo = p_lo - reach(DensitySettings())
     h = float((p_hi + reach(DensitySettings()) - lo).max()) / 64
     small = GridSpec(h, tuple(lo), tuple(lo + 64 * h))                      # 64³ around the whole fire

@@ -93,7 +93,7 @@ def test_frame_hands_out_plain_arrays_that_round_trip_through_a_file(tmp_path):
     frame = sim.frame()
     g = len(sim.glimmers)
     assert frame.positions.shape == (g, sim.glimmers.capacity, 3) and frame.positions.dtype == np.float32
-    assert frame.lengths.min() >= 1 and frame.lengths.max() <= 8
+    assert frame.lengths.min() >= 1 and frame.lengths.max() <= sim.settings.glimmers.max_length[1]
     assert np.all((frame.age_fraction >= 0) & (frame.age_fraction <= 1))
     assert frame.segment_count == int((frame.lengths - 1).sum())
     frame.save(tmp_path / "frame.npz")
