@@ -97,12 +97,14 @@ class BakeSession:
         self.job = None
         self.threaded = threaded
         self.folder = ""
+        # Active from its first frame change on: frame-change handlers (the live preview) keep out of a bake.
+        _active_session = self
         try:
             self._prepare()
         except BaseException:
             self._restore_frame()
+            _active_session = None
             raise
-        _active_session = self
 
     # ------------------------------------------------------------------ set-up
     def _prepare(self):

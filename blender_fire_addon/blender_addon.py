@@ -4,9 +4,9 @@ order, and undoes them in reverse."""
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bake_session, operators, panels, properties, viewport
+from . import bake_session, live_preview, operators, panels, properties, viewport
 
-_parts = (properties, operators, panels, viewport)
+_parts = (properties, operators, panels, viewport, live_preview)
 
 
 @persistent

@@ -225,6 +225,45 @@ class FireLightSettings(bpy.types.PropertyGroup):
                     "cell")
 
 
+def _preview_toggled(self, context):
+    from . import live_preview  # the preview imports these properties: import it when first needed
+
+    live_preview.preview_toggled(self.id_data, context)
+
+
+def _preview_display_changed(self, context):
+    from . import live_preview
+
+    live_preview.display_changed(self.id_data, context)
+
+
+def _preview_cache_limit_changed(self, context):
+    from . import live_preview
+
+    live_preview.cache_limit_changed(self.id_data)
+
+
+class FirePreviewSettings(bpy.types.PropertyGroup):
+    """The live preview: the glimmer chains in the viewport while scrubbing, before any bake."""
+
+    enabled: BoolProperty(
+        name="Live Preview", default=False, options=set(), update=_preview_toggled,
+        description="Show the glimmer chains in the viewport, simulated as you scrub or play (an approximation "
+                    "of the bake: the scene is read once per frame)")
+    show_flow: BoolProperty(
+        name="Show Flow", default=False, options=set(), update=_preview_display_changed,
+        description="Also show flow lines around the flow primitives: the path the gas takes from there")
+    cache_limit: IntProperty(
+        name="Cache Memory", default=256, min=1, max=1_000_000, soft_max=4096, options=set(),
+        update=_preview_cache_limit_changed,
+        description="Megabytes of simulation states the preview keeps, so going back re-simulates from the "
+                    "nearest earlier one; beyond it, states are dropped evenly over the timeline")
+    object: PointerProperty(name="Preview Object", type=bpy.types.Object, options=set(),
+                            description="The Curves object showing the glimmer chains")
+    flow_object: PointerProperty(name="Flow Preview Object", type=bpy.types.Object, options=set(),
+                                 description="The Curves object showing the flow lines")
+
+
 class FireDomainSettings(bpy.types.PropertyGroup):
     """The fire domain: its box, its simulation settings, its cache and its baked frames."""
 
@@ -252,6 +291,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     vortices: PointerProperty(type=FireVortexSettings)
     density: PointerProperty(type=FireDensitySettings)
     lights: PointerProperty(type=FireLightSettings)
+    preview: PointerProperty(type=FirePreviewSettings)
 
     cache_directory: StringProperty(
         name="Cache Folder", subtype="DIR_PATH", default="", options=BLEND_RELATIVE_PATH,
@@ -405,6 +445,7 @@ classes = (
     FireVortexSettings,
     FireDensitySettings,
     FireLightSettings,
+    FirePreviewSettings,
     FireDomainSettings,
     FireEmitterSettings,
     FireFlowSettings,

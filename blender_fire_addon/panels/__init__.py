@@ -2,9 +2,9 @@
 
 import bpy
 
-from . import physics, sidebar
+from . import physics, preview, sidebar
 
-classes = (*physics.classes, *sidebar.classes)
+classes = (*physics.classes, *preview.classes, *sidebar.classes)
 
 
 def register():

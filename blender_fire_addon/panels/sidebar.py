@@ -4,6 +4,7 @@ import bpy
 
 from ..domain_lookup import linked_domain
 from .physics import draw_bake_controls
+from .preview import draw_preview_toggle
 
 
 class FIRE_PT_sidebar(bpy.types.Panel):
@@ -29,6 +30,7 @@ class FIRE_PT_sidebar(bpy.types.Panel):
         box = layout.box()
         box.label(text=f"Domain \"{domain.name}\"", icon="OUTLINER_DATA_VOLUME")
         draw_bake_controls(box, domain)
+        draw_preview_toggle(box, domain)
 
 
 classes = (FIRE_PT_sidebar,)

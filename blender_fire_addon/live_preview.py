@@ -1,0 +1,386 @@
+"""The live preview: a domain's glimmer chains in the viewport while the artist scrubs or plays, before
+any bake (Physics tab › Fire › Live Preview).
+
+Each previewing domain has a ``PreviewSimulation`` (the engine, stepped to the frame shown, with a cache of
+states) and a Curves object showing its chains. Two handlers drive it, installed only while some domain
+previews, both ``@persistent`` (they survive loading a file) and both idle while a bake or a render runs
+(the bake sets frames for its own steps; it must see the scene untouched):
+
+* ``frame_change_post``: the frame changed — simulate to it (or restore it) and show it;
+* ``depsgraph_update_post``: something changed (a setting edited in the interface, an emitter moved or
+  edited, an undo): read the scene at the current frame again; if what the simulation reads differs from
+  what the shown frame was simulated with, every cached state is stale and the frame is simulated anew.
+  The preview's own edits (its Curves) also come back as updates: those are recognised and ignored, so
+  showing a frame never triggers another one.
+
+Python property assignments do not update the depsgraph: a script that changes settings and wants the
+preview to follow without a frame change calls ``refresh(scene)``.
+
+The scene is read with the bake's reader (``scene_export``) and checked with the bake's checks; a problem
+(say, a minimum above its maximum) empties the preview and is shown in its panel. See
+``preview_simulation`` for what the preview approximates.
+"""
+
+import hashlib
+import time
+
+import bpy
+import numpy as np
+from bpy.app.handlers import persistent
+
+from . import bake_checks, bake_session, preview_display, scene_export
+from .bake_checks import BakeProblem
+from .core.validation import FireSettingsError
+from .preview_simulation import FrameInputs, PreviewSimulation, SurfaceInput, flow_seeds
+from .properties import is_fire_domain
+
+MEGABYTE = 1 << 20
+FLOW_LINE_POINTS = 16
+
+
+class DomainPreview:
+    """One domain's preview: its simulation, how its emitters are read, what its objects show."""
+
+    def __init__(self, structure):
+        self.structure = structure
+        self.simulation: PreviewSimulation | None = None  # None: the scene could not be read (see problem)
+        self.emitters: list = []          # (object name, kind, UV map read per frame)
+        self.problem: str | None = None
+        self.shown = None                 # what the objects show: (frame, show_flow), or None (unknown)
+        self.seconds = {"scene": 0.0, "simulate": 0.0, "display": 0.0}
+        self.frames_shown = 0
+
+
+_previews: dict[str, DomainPreview] = {}  # by domain name
+
+
+# --------------------------------------------------------------------------------------------- queries
+def preview_of(domain) -> DomainPreview | None:
+    return _previews.get(domain.name)
+
+
+def previewing_domains(scene) -> list:
+    return [ob for ob in scene.objects if is_fire_domain(ob) and ob.fire.domain.preview.enabled]
+
+
+def any_domain_previews() -> bool:
+    return any(previewing_domains(scene) for scene in bpy.data.scenes)
+
+
+def status(domain):
+    """For the panels: (text, is_problem) — what the preview holds, or why it shows nothing — or None."""
+    preview = preview_of(domain)
+    if preview is None:
+        return None
+    if preview.problem:
+        return preview.problem, True
+    if preview.simulation is None:
+        return None
+    cache = preview.simulation.cache
+    limit = domain.fire.domain.preview.cache_limit
+    return (f"{len(preview.simulation.sim.glimmers)} glimmers, {len(cache)} frames cached "
+            f"({cache.nbytes / MEGABYTE:.1f} of {limit} MB)"), False
+
+
+def _busy() -> bool:
+    """A bake or a render is setting frames: the preview keeps out of the way."""
+    return bake_session.active_session() is not None or bpy.app.is_job_running("RENDER")
+
+
+# --------------------------------------------------------------------------------------------- scene reading
+def _structure(scene, domain):
+    """What the preview's engine is built from: when it changes, the preview starts over. Everything an
+    artist animates is read per frame instead (``_frame_inputs``)."""
+    settings = domain.fire.domain
+    emitters = []
+    for ob in scene_export.emitters_of(scene, domain):
+        e = ob.fire.emitter
+        maps = tuple(getattr(m, "name", "") for m in (e.fuel_image, e.propagation_image, e.fuel_texture,
+                                                        e.propagation_texture))
+        emitters.append((ob.name, ob.type, e.emission, maps, e.uv_map, e.propagation_mode, e.propagation_axis,
+                         e.propagation_time, e.ignition_time, e.burn_duration))
+    fps = scene.render.fps / scene.render.fps_base
+    return (settings.frame_range(scene)[0], settings.steps_per_frame, fps, settings.seed, tuple(emitters))
+
+
+def _time_step(scene, settings) -> float:
+    return 1.0 / (scene.render.fps / scene.render.fps_base * settings.steps_per_frame)
+
+
+def _build(scene, domain, depsgraph, preview: DomainPreview):
+    """The engine and its sources, from the scene as it is now (the bake builds its own at its start)."""
+    settings = domain.fire.domain
+    bake_checks.check_setting_ranges(settings)
+    emitter_objects = scene_export.emitters_of(scene, domain)
+    if not emitter_objects:
+        raise BakeProblem(f"The domain \"{domain.name}\" has no emitters: select meshes and use Quick Fire, or "
+                          f"set a mesh's Fire Type to Emitter with this domain")
+    sources = []
+    preview.emitters = []
+    for obj in emitter_objects:
+        bake_checks.check_emitter_type(obj)
+        bake_checks.check_emitter_ranges(obj)
+        source, uv_map = scene_export.emitter_source(obj, depsgraph)
+        sources.append(source)
+        preview.emitters.append((obj.name, source.kind, uv_map))
+    primitives = _flow_primitives(scene, domain)
+    fire_settings = scene_export.fire_settings(settings, _time_step(scene, settings), primitives)
+    preview.simulation = PreviewSimulation(
+        fire_settings, sources, frame_start=settings.frame_range(scene)[0],
+        steps_per_frame=settings.steps_per_frame, cache_bytes=settings.preview.cache_limit * MEGABYTE)
+
+
+def _flow_primitives(scene, domain):
+    flows = scene_export.flow_objects_of(scene, domain)
+    for obj in flows:
+        bake_checks.check_flow_primitive(obj)
+    return [scene_export.flow_primitive(ob) for ob in flows]
+
+
+def _frame_inputs(scene, domain, depsgraph, preview: DomainPreview) -> FrameInputs:
+    """What the simulation reads, from the scene as evaluated at the current frame, with a digest of it."""
+    settings = domain.fire.domain
+    bake_checks.check_setting_ranges(settings)
+    fire_settings = scene_export.fire_settings(settings, _time_step(scene, settings),
+                                               _flow_primitives(scene, domain))
+    counts, geometry = [], []
+    digest = hashlib.blake2b(repr(fire_settings).encode(), digest_size=16)
+    for name, kind, uv_map in preview.emitters:
+        obj = scene.objects[name]
+        bake_checks.check_emitter_ranges(obj)
+        e = obj.fire.emitter
+        counts.append((e.glimmers_min, e.glimmers_max))
+        if kind == "VOLUME":
+            matrix = scene_export.matrix_array(obj.evaluated_get(depsgraph).matrix_world)
+            geometry.append(matrix)
+            digest.update(matrix.tobytes())
+        else:
+            mesh = scene_export.evaluated_mesh(obj, depsgraph, world=True, uv_map=uv_map)
+            bake_checks.check_has_faces(obj, len(mesh.triangles))
+            geometry.append(SurfaceInput(mesh.vertices, mesh.triangles, mesh.corner_uvs))
+            for array in (mesh.vertices, mesh.triangles, mesh.corner_uvs):
+                if array is not None:
+                    digest.update(array.tobytes())
+    digest.update(repr(counts).encode())
+    return FrameInputs(fire_settings, counts, geometry, digest.digest())
+
+
+# --------------------------------------------------------------------------------------------- refreshing
+def refresh(scene, depsgraph=None):
+    """Bring every previewing domain of ``scene`` to the current frame (no-op where nothing changed)."""
+    if depsgraph is None:
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+    domains = previewing_domains(scene)
+    for domain in domains:
+        refresh_domain(scene, domain, depsgraph)
+    names = {d.name for d in domains}
+    for name in [n for n in _previews if n not in names and not _previews_elsewhere(n, scene)]:
+        del _previews[name]  # renamed, deleted or switched off without its callback (e.g. by an undo)
+
+
+def _previews_elsewhere(name, scene) -> bool:
+    return any(name in other.objects and other != scene for other in bpy.data.scenes)
+
+
+def refresh_domain(scene, domain, depsgraph):
+    settings = domain.fire.domain
+    structure = _structure(scene, domain)
+    preview = _previews.get(domain.name)
+    if preview is None or preview.structure != structure:
+        preview = _previews[domain.name] = DomainPreview(structure)
+    show_flow = settings.preview.show_flow
+    clock = time.perf_counter
+    t0 = clock()
+    frame = scene.frame_current
+    start, end = settings.frame_range(scene)
+    try:
+        if preview.simulation is None:
+            _build(scene, domain, depsgraph, preview)
+        if not start <= frame <= end:  # as the bake: no fire outside its frame range
+            _set_problem(preview, None)
+            if preview.shown != ("outside", show_flow):
+                _show(scene, domain, preview, None, None, ("outside", show_flow))
+            return
+        inputs = _frame_inputs(scene, domain, depsgraph, preview)
+        t1 = clock()
+        changed = preview.simulation.go_to(frame, inputs)
+        t2 = clock()
+        preview.seconds["scene"] += t1 - t0
+        preview.seconds["simulate"] += t2 - t1
+    except (BakeProblem, FireSettingsError) as exc:
+        _set_problem(preview, _preview_problem(exc))
+        preview.simulation = None  # read everything afresh once the artist fixes it
+        if preview.shown != ("problem", show_flow):
+            _show(scene, domain, preview, None, None, ("problem", show_flow))
+        return
+    except BaseException:
+        _previews.pop(domain.name, None)  # never step on from a half-done state
+        raise
+    _set_problem(preview, None)
+    look = (frame, show_flow)
+    if changed or preview.shown != look:
+        _show(scene, domain, preview, preview.simulation, inputs, look)
+
+
+def _set_problem(preview: DomainPreview, problem: str | None):
+    if problem is not None and problem != preview.problem:
+        print(f"Glimmer Fire: {problem}")  # the panel shows it too; handlers cannot report
+    preview.problem = problem
+
+
+def _preview_problem(exc) -> str:
+    if isinstance(exc, FireSettingsError):
+        return f"Preview stopped: the fire settings are out of range: {exc}"
+    return f"Preview stopped: {exc}"
+
+
+def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
+    """Write what the simulation holds (None: nothing) into the domain's preview objects."""
+    t0 = time.perf_counter()
+    settings = domain.fire.domain.preview
+    chains = settings.object or _adopt(scene, domain, "CHAINS")
+    if simulation is None:
+        preview_display.write_curves(chains, np.zeros(0, np.int32), np.zeros((0, 3)))
+    else:
+        frame = simulation.sim.frame()
+        preview_display.write_curves(chains, frame.lengths, preview_display.chain_points(frame.positions,
+                                                                                          frame.lengths))
+    flow = settings.flow_object
+    if settings.show_flow:
+        flow = flow or _adopt(scene, domain, "FLOW")
+        primitives = inputs.settings.field.primitives if inputs is not None else ()
+        if simulation is None or not primitives:
+            preview_display.write_curves(flow, np.zeros(0, np.int32), np.zeros((0, 3)))
+        else:
+            lines = simulation.flow_lines(inputs.settings, flow_seeds(primitives), FLOW_LINE_POINTS)
+            preview_display.write_curves(flow, np.full(len(lines), FLOW_LINE_POINTS), lines.reshape(-1, 3))
+    elif flow is not None:
+        settings.flow_object = None
+        preview_display.remove_object(flow)
+    preview.shown = look
+    preview.frames_shown += 1
+    preview.seconds["display"] += time.perf_counter() - t0
+
+
+def _adopt(scene, domain, kind):
+    obj = preview_display.new_object(domain, kind, scene)
+    settings = domain.fire.domain.preview
+    if kind == "CHAINS":
+        settings.object = obj
+    else:
+        settings.flow_object = obj
+    return obj
+
+
+# --------------------------------------------------------------------------------------------- toggling
+def preview_toggled(domain, context):
+    """``preview.enabled`` changed (property update callback)."""
+    settings = domain.fire.domain.preview
+    if settings.enabled:
+        install_handlers()
+        if domain.name in context.scene.objects and not _busy():
+            refresh_domain(context.scene, domain, context.evaluated_depsgraph_get())
+        return
+    _previews.pop(domain.name, None)
+    for attribute in ("object", "flow_object"):
+        obj = getattr(settings, attribute)
+        if obj is not None:
+            setattr(settings, attribute, None)  # the pointer is a user: clear it before removing
+            preview_display.remove_object(obj)
+    if not any_domain_previews():
+        remove_handlers()
+
+
+def display_changed(domain, context):
+    """``show_flow`` changed: show (or drop) the flow lines now."""
+    preview = preview_of(domain)
+    if preview is not None and domain.fire.domain.preview.enabled and not _busy():
+        preview.shown = None
+        if domain.name in context.scene.objects:
+            refresh_domain(context.scene, domain, context.evaluated_depsgraph_get())
+
+
+def cache_limit_changed(domain):
+    preview = preview_of(domain)
+    if preview is not None and preview.simulation is not None:
+        preview.simulation.cache.set_max_bytes(domain.fire.domain.preview.cache_limit * MEGABYTE)
+
+
+# --------------------------------------------------------------------------------------------- handlers
+@persistent
+def _on_frame_change(scene, depsgraph=None):
+    if not _busy():
+        refresh(scene, depsgraph)
+
+
+@persistent
+def _on_depsgraph_update(scene, depsgraph):
+    if _busy():
+        return
+    if all(preview_display.is_preview_data(update.id) for update in depsgraph.updates):
+        return  # only the preview's own objects changed: showing a frame must not trigger another
+    refresh(scene, depsgraph)
+
+
+@persistent
+def _on_undo(scene, *_args):
+    # An undo may bring back older preview curves (they are scene data): show the frame again.
+    for preview in _previews.values():
+        preview.shown = None
+    if not _busy():
+        refresh(scene)
+
+
+_HANDLERS = (
+    (bpy.app.handlers.frame_change_post, _on_frame_change),
+    (bpy.app.handlers.depsgraph_update_post, _on_depsgraph_update),
+    (bpy.app.handlers.undo_post, _on_undo),
+    (bpy.app.handlers.redo_post, _on_undo),
+)
+
+
+def install_handlers():
+    for handlers, function in _HANDLERS:
+        if function not in handlers:
+            handlers.append(function)
+
+
+def remove_handlers():
+    for handlers, function in _HANDLERS:
+        while function in handlers:
+            handlers.remove(function)
+
+
+def handlers_installed() -> bool:
+    return any(function in handlers for handlers, function in _HANDLERS)
+
+
+@persistent
+def _on_load_pre(*_args):
+    _previews.clear()  # their objects belong to the file being closed
+
+
+@persistent
+def _on_load_post(*_args):
+    # The persistent handlers stay across a load: keep them only if the new file previews.
+    if any_domain_previews():
+        install_handlers()
+        refresh(bpy.context.scene)
+    else:
+        remove_handlers()
+
+
+def register():
+    bpy.app.handlers.load_pre.append(_on_load_pre)
+    bpy.app.handlers.load_post.append(_on_load_post)
+    if any_domain_previews():  # enabled in a file that already previews
+        install_handlers()
+
+
+def unregister():
+    remove_handlers()
+    for handlers, function in ((bpy.app.handlers.load_pre, _on_load_pre),
+                               (bpy.app.handlers.load_post, _on_load_post)):
+        while function in handlers:
+            handlers.remove(function)
+    _previews.clear()
