@@ -91,6 +91,8 @@ def one_run(build, frames, seed):
     play = time_frames(scene, range(1, frames + 1))
     parts = {k: (preview.seconds[k] - before[k]) / frames for k in before}
     glimmers = len(preview.simulation.sim.glimmers)
+    cache = preview.simulation.cache
+    cached_frames, cached_mb = len(cache), cache.nbytes / 2**20
     replay = time_frames(scene, range(1, frames + 1))
     rng = random.Random(seed)
     scrub = time_frames(scene, [rng.randint(1, frames) for _ in range(60)])
@@ -103,12 +105,11 @@ def one_run(build, frames, seed):
         domain.update_tag()
         bpy.context.view_layer.update()
         change.append(time.perf_counter() - t0)
-    cache = preview.simulation.cache
     result = {
         "glimmers": glimmers, "off": statistics.median(off), "play": statistics.median(play),
         "play_total": sum(play), "play_max": max(play), "replay": statistics.median(replay),
         "scrub": statistics.median(scrub), "scrub_p90": sorted(scrub)[int(0.9 * len(scrub))],
-        "change": statistics.median(change), "cache_frames": len(cache), "cache_mb": cache.nbytes / 2**20,
+        "change": statistics.median(change), "cache_frames": cached_frames, "cache_mb": cached_mb,
         **{f"part_{k}": v for k, v in parts.items()},
     }
     domain.fire.domain.preview.enabled = False
@@ -129,13 +130,13 @@ def main():
             ms = {key: value * 1e3 for key, value in m.items() if key not in ("glimmers", "cache_frames",
                                                                               "cache_mb")}
             fps = 1.0 / m["play"]
-            print(f"\n{label}: {m['glimmers']:.0f} glimmers at the end, {m['cache_frames']:.0f} frames cached "
-                  f"({m['cache_mb']:.1f} MB)")
+            print(f"\n{label}: {m['glimmers']:.0f} glimmers at frame {args.frames}, "
+                  f"{m['cache_frames']:.0f} frames cached ({m['cache_mb']:.1f} MB)")
             print(f"  play   {ms['play']:6.2f} ms/frame  = {fps:6.1f} fps  (all {args.frames}: "
                   f"{args.frames / m['play_total']:.1f} fps, slowest {ms['play_max']:.1f} ms)  "
                   f"{'OK' if fps >= TARGET_FPS else 'BELOW'} {TARGET_FPS:.0f} fps")
-            print(f"         of which: scene {ms['part_scene']:.2f} ms, engine {ms['part_simulate']:.2f} ms, "
-                  f"curves {ms['part_display']:.2f} ms; Blender without preview {ms['off']:.2f} ms")
+            print(f"         mean per frame: scene {ms['part_scene']:.2f} ms, engine {ms['part_simulate']:.2f} ms, "
+                  f"curves {ms['part_display']:.2f} ms; frame_set without the preview {ms['off'] * 1e3:.0f} µs")
             print(f"  replay {ms['replay']:6.2f} ms/frame  = {1e3 / ms['replay']:6.1f} fps  (cached states)")
             print(f"  scrub  {ms['scrub']:6.2f} ms/jump (p90 {ms['scrub_p90']:.1f} ms)")
             print(f"  change {ms['change']:6.2f} ms from a setting edited to the preview updated")

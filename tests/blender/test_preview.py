@@ -283,6 +283,46 @@ def test_the_preview_survives_saving_and_reloading(campfire, tmp_path):
     assert _handler_counts() == dict.fromkeys(_handler_counts(), 0)
 
 
+def test_an_undo_brings_the_preview_back_in_line(campfire):
+    domain, _ = campfire
+    name = domain.name
+    scene = bpy.context.scene
+    scene.frame_set(5)
+    scene.frame_set(6)
+    still_6 = _chains(domain)
+    scene.frame_set(5)
+    still = _chains(domain)
+    bpy.ops.ed.undo_push(message="still")
+    domain.fire.domain.field.wind = (3.0, 0.0, 0.0)
+    live_preview.refresh(scene)
+    assert not _same(_chains(domain), still)
+    bpy.ops.ed.undo_push(message="windy")
+    assert bpy.ops.ed.undo() == {"FINISHED"}
+    domain = bpy.data.objects[name]  # an undo may replace the objects (and the scene)
+    assert tuple(domain.fire.domain.field.wind) == (0.0, 0.0, 0.0)
+    assert _same(_chains(domain), still)
+    bpy.context.scene.frame_set(6)  # played on from the undone scene, not from the windy state simulated
+    assert _same(_chains(domain), still_6)
+
+
+def test_an_undo_that_brings_back_older_curves_is_shown_over(campfire):
+    domain, _ = campfire
+    name = domain.name
+    scene = bpy.context.scene
+    scene.frame_set(50)  # a far jump: a settled fire, random details of its own
+    jumped = _chains(domain)
+    bpy.ops.ed.undo_push(message="jumped")
+    for frame in range(1, 51):  # played from the start: frame 50 as the bake would make it
+        scene.frame_set(frame)
+    played = _chains(domain)
+    assert not _same(played, jumped)
+    bpy.ops.ed.undo_push(message="played")
+    assert bpy.ops.ed.undo() == {"FINISHED"}  # the curves of the jump come back; the frame and scene are equal
+    domain = bpy.data.objects[name]
+    assert bpy.context.scene.frame_current == 50
+    assert _same(_chains(domain), played)  # shown over from what the simulation holds
+
+
 def test_registration_removes_the_handlers(addon, campfire):
     assert _handler_counts() == dict.fromkeys(_handler_counts(), 1)
     addon.unregister()
