@@ -4,6 +4,7 @@ import bpy
 
 from .add_flow_primitive import FIRE_OT_add_flow_primitive
 from .add_material import FIRE_OT_add_material
+from .add_preset_fire import FIRE_OT_add_preset_fire
 from .bake import FIRE_OT_bake
 from .free_bake import FIRE_OT_free_bake
 from .quick_fire import FIRE_OT_quick_fire
@@ -12,6 +13,7 @@ classes = (
     FIRE_OT_quick_fire,
     FIRE_OT_add_flow_primitive,
     FIRE_OT_add_material,
+    FIRE_OT_add_preset_fire,
     FIRE_OT_bake,
     FIRE_OT_free_bake,
 )

@@ -1,9 +1,7 @@
 import bpy
 from mathutils import Vector
 
-from .. import light_sync, material
-from ..properties import default_cache_directory
-from ..scene_export import lights_per_frame
+from .. import domain_setup
 
 
 def _world_bounds(objects):
@@ -42,19 +40,10 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
             return {"CANCELLED"}
 
         lo, hi = _world_bounds(meshes)
-        volume = bpy.data.volumes.new("Fire")
-        domain = bpy.data.objects.new("Fire", volume)
-        context.collection.objects.link(domain)
         # Sized like Quick Smoke: a margin around the emitters and room for the flames above them.
-        domain.location = (lo + hi) / 2 + Vector((0.0, 0.0, 1.0))
-        domain.scale = (hi - lo) / 2 + Vector((1.0, 1.0, 2.0))
-        domain.fire.role = "DOMAIN"
-        domain.fire.domain.cache_directory = default_cache_directory(domain.name)
-        material.ensure_fire_material(domain)
-        for ob in meshes:
-            ob.fire.role = "EMITTER"
-            ob.fire.emitter.domain = domain
-        light_sync.ensure_lights(domain, context.scene, lights_per_frame(domain.fire.domain), meshes)
+        domain = domain_setup.new_domain(context, context.collection, "Fire",
+                                         location=(lo + hi) / 2 + Vector((0.0, 0.0, 1.0)),
+                                         scale=(hi - lo) / 2 + Vector((1.0, 1.0, 2.0)), emitters=meshes)
 
         for ob in selected:
             ob.select_set(False)

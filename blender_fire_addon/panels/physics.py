@@ -4,6 +4,7 @@ import bpy
 
 from .. import bake_session, light_sync, material
 from ..domain_lookup import linked_domain
+from ..settings_presets import FIRE_PT_domain_presets
 
 
 class FirePhysicsPanel:
@@ -55,6 +56,9 @@ class FIRE_PT_domain(FirePhysicsPanel, bpy.types.Panel):
     bl_label = "Domain"
     bl_parent_id = "FIRE_PT_fire"
     role = "DOMAIN"
+
+    def draw_header_preset(self, _context):
+        FIRE_PT_domain_presets.draw_panel_header(self.layout)
 
     def draw(self, context):
         layout = self.layout

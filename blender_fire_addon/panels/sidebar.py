@@ -17,6 +17,7 @@ class FIRE_PT_sidebar(bpy.types.Panel):
         layout = self.layout
         col = layout.column(align=True)
         col.operator("fire.quick_fire", icon="FORCE_FORCE")
+        col.operator_menu_enum("fire.add_preset_fire", "preset", text="Add Preset Fire", icon="PRESET")
         row = col.row(align=True)
         for kind, icon in (("SOURCE", "EMPTY_SINGLE_ARROW"), ("SINK", "PIVOT_CURSOR"), ("VORTEX", "FORCE_VORTEX")):
             row.operator("fire.add_flow_primitive", text=kind.title(), icon=icon).kind = kind

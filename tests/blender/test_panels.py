@@ -50,6 +50,11 @@ class RecordingLayout:
         self.record.setdefault("operators", []).append(idname)
         return SimpleNamespace()
 
+    def operator_menu_enum(self, idname, property, **kwargs):
+        category, name = idname.split(".")
+        assert property in getattr(getattr(bpy.ops, category), name).get_rna_type().properties
+        self.record.setdefault("operators", []).append(idname)
+
     def label(self, **kwargs):
         self.record.setdefault("labels", []).append(kwargs.get("text", ""))
 

@@ -1,0 +1,31 @@
+"""A new fire domain around emitters, ready to bake: the Volume object with its role and cache folder, the
+fire material, and its lights (used by Quick Fire and the preset fires)."""
+
+import bpy
+
+from . import light_sync, material
+from .properties import default_cache_directory
+from .scene_export import lights_per_frame
+
+
+def new_domain(context, collection, name, location, scale, emitters):
+    """A domain box centred at ``location`` with half-sizes ``scale`` (the Volume's local cube is [-1, 1]³),
+    linked into ``collection``; ``emitters`` (meshes) become its emitters."""
+    volume = bpy.data.volumes.new(name)
+    domain = bpy.data.objects.new(name, volume)
+    collection.objects.link(domain)
+    domain.location = location
+    domain.scale = scale
+    domain.fire.role = "DOMAIN"
+    domain.fire.domain.cache_directory = default_cache_directory(domain.name)
+    material.ensure_fire_material(domain)
+    for ob in emitters:
+        ob.fire.role = "EMITTER"
+        ob.fire.emitter.domain = domain
+    update_lights(context, domain, emitters)
+    return domain
+
+
+def update_lights(context, domain, emitters):
+    """As many lights as the domain's light table has cells (after its settings changed)."""
+    light_sync.ensure_lights(domain, context.scene, lights_per_frame(domain.fire.domain), emitters)

@@ -1,0 +1,35 @@
+"""The 3D viewport's Add menu gets a "Fire" submenu listing the preset fires."""
+
+import bpy
+
+from .preset_scenes import PRESET_FIRES
+
+
+class FIRE_MT_add_preset_fire(bpy.types.Menu):
+    bl_idname = "FIRE_MT_add_preset_fire"
+    bl_label = "Fire"
+
+    def draw(self, _context):
+        layout = self.layout
+        layout.operator_context = "EXEC_REGION_WIN"
+        for preset in PRESET_FIRES:
+            layout.operator("fire.add_preset_fire", text=preset.label).preset = preset.key
+
+
+def _draw_add_menu_entry(self, _context):
+    self.layout.menu(FIRE_MT_add_preset_fire.bl_idname, icon="FORCE_FORCE")
+
+
+classes = (FIRE_MT_add_preset_fire,)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+    bpy.types.VIEW3D_MT_add.append(_draw_add_menu_entry)
+
+
+def unregister():
+    bpy.types.VIEW3D_MT_add.remove(_draw_add_menu_entry)
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

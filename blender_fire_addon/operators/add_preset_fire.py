@@ -1,0 +1,29 @@
+import bpy
+
+from .. import preset_scenes
+
+
+class FIRE_OT_add_preset_fire(bpy.types.Operator):
+    """Add a ready-made fire at the 3D cursor: its burning objects, maps or motion, and a domain with the
+    preset's settings, material and lights"""
+
+    bl_idname = "fire.add_preset_fire"
+    bl_label = "Add Preset Fire"
+    bl_options = {"REGISTER", "UNDO"}
+
+    preset: bpy.props.EnumProperty(name="Preset", items=preset_scenes.PRESET_ITEMS, default="CAMPFIRE")
+
+    @classmethod
+    def poll(cls, context):
+        return context.mode == "OBJECT"
+
+    def execute(self, context):
+        domain = preset_scenes.build_preset_fire(context, self.preset, context.scene.cursor.location)
+        for ob in context.selected_objects:
+            ob.select_set(False)
+        domain.select_set(True)
+        context.view_layer.objects.active = domain
+        label = preset_scenes.preset_fire(self.preset).label
+        hint = "" if bpy.data.filepath else " (save the file before baking: the cache folder is beside it)"
+        self.report({"INFO"}, f"Added the {label} fire: bake \"{domain.name}\"{hint}")
+        return {"FINISHED"}

@@ -1,0 +1,233 @@
+"""The preset fires: each builds what its fire needs at the 3D cursor, in a new collection — the burning
+meshes (with their fuel and propagation maps, or their motion), flow primitives where the fire needs them,
+and a domain around it all with the preset's settings, the fire material and the lights.
+
+A fire is more than its domain settings: a burning ring needs a plane with two images, a moving torch
+needs motion. So a preset fire is a small scene, built by ``build_preset_fire``; its domain then loads the
+shipped settings preset of the same name (``settings_presets``), which an artist can also load on any
+other domain from the Domain panel's preset menu.
+"""
+
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import bmesh
+import bpy
+from mathutils import Vector
+
+from . import domain_setup, settings_presets
+
+MAPS_FOLDER = os.path.join(settings_presets.EXTENSION_ROOT, "maps")
+RING_FUEL_MAP = os.path.join(MAPS_FOLDER, "burning_ring_fuel.png")
+RING_PROPAGATION_MAP = os.path.join(MAPS_FOLDER, "burning_ring_propagation.png")
+
+TORCH_SWING = 0.8
+"""How far the moving torch travels either side of the cursor, metres."""
+TORCH_SWING_FRAMES = 36
+"""Frames for one crossing; the motion repeats (a Cycles modifier), so any frame range works."""
+
+
+class _Builder:
+    """Adds the preset's objects to its collection, placed relative to ``origin``."""
+
+    def __init__(self, context, label, origin):
+        self.context = context
+        self.origin = Vector(origin)
+        self.collection = bpy.data.collections.new(label)
+        context.collection.children.link(self.collection)
+        self.emitters = []
+
+    def mesh(self, name, fill, location=(0, 0, 0), rotation=(0, 0, 0), colour=None, emits=None, parent=None):
+        """A mesh object made by ``fill(bm)``; ``emits``: (min, max) glimmers per step if it burns."""
+        bm = bmesh.new()
+        bm.loops.layers.uv.new("UVMap")
+        fill(bm)
+        mesh = bpy.data.meshes.new(name)
+        bm.to_mesh(mesh)
+        bm.free()
+        ob = bpy.data.objects.new(name, mesh)
+        self.collection.objects.link(ob)
+        ob.location = Vector(location) + (self.origin if parent is None else Vector())
+        ob.rotation_euler = rotation
+        if parent is not None:
+            ob.parent = parent
+        if colour is not None:
+            mesh.materials.append(_surface_material(name, colour))
+        if emits is not None:
+            self.emitters.append((ob, emits))
+        return ob
+
+    def empty(self, name, location, display="PLAIN_AXES", size=0.2):
+        ob = bpy.data.objects.new(name, None)
+        ob.empty_display_type = display
+        ob.empty_display_size = size
+        ob.location = Vector(location) + self.origin
+        self.collection.objects.link(ob)
+        return ob
+
+    def domain(self, name, centre, half_size, settings_preset):
+        """The domain around the emitters, with the shipped settings preset ``settings_preset`` loaded."""
+        meshes = [ob for ob, _ in self.emitters]
+        domain = domain_setup.new_domain(self.context, self.collection, name, Vector(centre) + self.origin,
+                                         half_size, meshes)
+        settings_presets.load_preset(self.context, domain, settings_presets.shipped_preset_path(settings_preset))
+        domain_setup.update_lights(self.context, domain, meshes)  # the preset sets the light table's size
+        for ob, (low, high) in self.emitters:
+            ob.fire.emitter.glimmers_min, ob.fire.emitter.glimmers_max = low, high
+        return domain
+
+    def flow(self, name, domain, kind, location, power, radius, rotation=(0, 0, 0), core_radius=None):
+        ob = self.empty(name, location, "SINGLE_ARROW" if kind == "VORTEX" else "SPHERE", radius)
+        ob.rotation_euler = rotation
+        ob.fire.role = "FLOW"
+        flow = ob.fire.flow
+        flow.domain, flow.kind, flow.power, flow.radius = domain, kind, power, radius
+        if core_radius is not None:
+            flow.core_radius = core_radius
+        return ob
+
+
+def _surface_material(name, colour):
+    mat = bpy.data.materials.new(name)
+    if bpy.app.version < (5, 0, 0):  # 5.x always has nodes and warns when use_nodes is set
+        mat.use_nodes = True
+    shader = mat.node_tree.nodes.get("Principled BSDF")
+    if shader is not None:
+        shader.inputs["Base Color"].default_value = (*colour, 1.0)
+        shader.inputs["Roughness"].default_value = 0.8
+    mat.diffuse_color = (*colour, 1.0)
+    return mat
+
+
+def _cylinder(radius, depth, segments=16, top_radius=None):
+    def fill(bm):
+        bmesh.ops.create_cone(bm, cap_ends=True, cap_tris=False, segments=segments, radius1=radius,
+                              radius2=radius if top_radius is None else top_radius, depth=depth, calc_uvs=True)
+    return fill
+
+
+def _plane(half_size):
+    def fill(bm):
+        bmesh.ops.create_grid(bm, x_segments=1, y_segments=1, size=half_size, calc_uvs=True)
+    return fill
+
+
+def _map_image(path, name):
+    """A shipped map, packed into the .blend (so the file keeps it when the extension moves or updates)."""
+    image = bpy.data.images.load(path, check_existing=False)
+    image.name = name
+    image.colorspace_settings.name = "Non-Color"  # the grey values are data, not colour
+    image.pack()
+    return image
+
+
+# --------------------------------------------------------------------------------------------- the fires
+def _candle(b: _Builder):
+    b.mesh("Candle", _cylinder(0.012, 0.1), location=(0, 0, 0.05), colour=(0.85, 0.8, 0.7))
+    b.mesh("Candle Wick", _cylinder(0.0015, 0.012, segments=8), location=(0, 0, 0.106), colour=(0.05, 0.04, 0.03),
+           emits=(3, 5))
+    return b.domain("Candle Fire", (0, 0, 0.15), (0.035, 0.035, 0.055), "Candle")
+
+
+def _torch_objects(b: _Builder, parent=None):
+    b.mesh("Torch Handle", _cylinder(0.02, 0.6), location=(0, 0, 0.3), colour=(0.3, 0.17, 0.08), parent=parent)
+    b.mesh("Torch Head", _cylinder(0.045, 0.12), location=(0, 0, 0.66), colour=(0.12, 0.09, 0.06),
+           emits=(10, 16), parent=parent)
+
+
+def _torch(b: _Builder):
+    _torch_objects(b)
+    return b.domain("Torch Fire", (0, 0, 0.98), (0.3, 0.3, 0.42), "Torch")
+
+
+def _campfire(b: _Builder):
+    # Five logs leaning together like a teepee, their feet on a circle of 0.3 m.
+    foot_radius, top_height, log_radius = 0.3, 0.35, 0.05
+    for index in range(5):
+        angle = 2 * math.pi * index / 5
+        foot = Vector((foot_radius * math.cos(angle), foot_radius * math.sin(angle), log_radius))
+        top = Vector((0.04 * math.cos(angle), 0.04 * math.sin(angle), top_height))
+        axis = top - foot
+        rotation = Vector((0, 0, 1)).rotation_difference(axis.normalized()).to_euler()
+        b.mesh(f"Campfire Log {index + 1}", _cylinder(log_radius, axis.length + 0.1, segments=12),
+               location=(foot + top) / 2, rotation=rotation, colour=(0.22, 0.13, 0.07), emits=(2, 4))
+    return b.domain("Campfire Fire", (0, 0, 0.8), (0.6, 0.6, 0.85), "Campfire")
+
+
+def _burning_ring(b: _Builder):
+    plane = b.mesh("Burning Ring Plane", _plane(1.0), colour=(0.08, 0.07, 0.06), emits=(80, 110))
+    emitter = plane.fire.emitter
+    domain = b.domain("Burning Ring Fire", (0, 0, 0.45), (1.1, 1.1, 0.5), "Burning_Ring")
+    emitter.fuel_image = _map_image(RING_FUEL_MAP, "Burning Ring Fuel")
+    emitter.propagation_image = _map_image(RING_PROPAGATION_MAP, "Burning Ring Propagation")
+    emitter.propagation_time = 3.0  # once round the ring in three seconds
+    return domain
+
+
+def _moving_torch(b: _Builder):
+    mover = b.empty("Torch Motion", (0, 0, 0), "ARROWS", 0.3)
+    _torch_objects(b, parent=mover)
+    _swing(mover)
+    return b.domain("Moving Torch Fire", (0, 0, 0.98), (TORCH_SWING + 0.5, 0.45, 0.45), "Moving_Torch")
+
+
+def _swing(ob):
+    """Keyframe ``ob`` to cross from -TORCH_SWING to +TORCH_SWING and back along X, over and over."""
+    x = ob.location.x
+    for frame, offset in ((1, -TORCH_SWING), (1 + TORCH_SWING_FRAMES, TORCH_SWING),
+                          (1 + 2 * TORCH_SWING_FRAMES, -TORCH_SWING)):
+        ob.location.x = x + offset
+        ob.keyframe_insert("location", index=0, frame=frame)
+    ob.location.x = x - TORCH_SWING
+    fcurve = ob.animation_data.action.fcurve_ensure_for_datablock(ob, "location", index=0)
+    fcurve.modifiers.new("CYCLES")
+
+
+def _tempest(b: _Builder):
+    b.mesh("Bonfire Pile", _cylinder(1.2, 0.6, segments=24, top_radius=0.15), location=(0, 0, 0.3),
+           colour=(0.1, 0.07, 0.05), emits=(30, 45))
+    domain = b.domain("Tempest Fire", (0.5, 0, 2.2), (2.3, 2.0, 2.3), "Tempest")
+    # Two big slow vortices stir the fire on top of its turbulence and the vortex particles.
+    b.flow("Tempest Vortex Low", domain, "VORTEX", (0.3, 0.2, 1.2), power=2.0, radius=1.4,
+           rotation=(math.radians(20), 0, 0), core_radius=0.4)
+    b.flow("Tempest Vortex High", domain, "VORTEX", (0.9, -0.3, 2.6), power=2.5, radius=1.6,
+           rotation=(0, math.radians(-30), 0), core_radius=0.5)
+    return domain
+
+
+@dataclass(frozen=True)
+class PresetFire:
+    key: str
+    label: str
+    description: str
+    build: Callable
+
+
+PRESET_FIRES = (
+    PresetFire("CANDLE", "Candle", "A candle's small, calm flame (10 cm candle)", _candle),
+    PresetFire("TORCH", "Torch", "A hand torch's flame (0.7 m torch)", _torch),
+    PresetFire("CAMPFIRE", "Campfire", "Five logs burning together (0.6 m wide)", _campfire),
+    PresetFire("BURNING_RING", "Burning Ring",
+               "A 2 m plane whose fuel map is a ring and whose propagation map lights it at one point: the fire "
+               "runs round the ring (the paper's Figure 2)", _burning_ring),
+    PresetFire("MOVING_TORCH", "Moving Torch",
+               "A torch swinging to and fro: the flames trail behind it and throw flares (the paper's Figure 4)",
+               _moving_torch),
+    PresetFire("TEMPEST", "Tempest", "A large, wind-blown bonfire: tall flames, many flares, strong turbulence "
+                                     "and two big vortices", _tempest),
+)
+PRESET_ITEMS = tuple((p.key, p.label, p.description) for p in PRESET_FIRES)
+
+
+def preset_fire(key: str) -> PresetFire:
+    return next(p for p in PRESET_FIRES if p.key == key)
+
+
+def build_preset_fire(context, key: str, origin=(0.0, 0.0, 0.0)):
+    """Build the preset fire ``key`` at ``origin``; returns its domain (ready to bake once the .blend is saved,
+    or once its cache folder is absolute)."""
+    preset = preset_fire(key)
+    builder = _Builder(context, preset.label, origin)
+    return preset.build(builder)

@@ -1,0 +1,156 @@
+"""Presets: the Domain panel's settings presets (shipped and the artist's own) and the preset fires, each
+of which builds its scene, bakes and renders visible fire."""
+
+import ast
+import os
+import pathlib
+import sys
+
+import bpy
+import numpy as np
+import pytest
+from blender_scenes import density_centroid, frame_path, render
+
+from blender_fire_addon import preset_scenes, settings_presets
+from blender_fire_addon.panels.physics import FIRE_PT_domain
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import fire_render  # noqa: E402
+import make_presets  # noqa: E402
+
+SHIPPED = ("Candle", "Torch", "Campfire", "Burning_Ring", "Moving_Torch", "Tempest")
+
+
+def _new_domain(name="Fire"):
+    domain = bpy.data.objects.new(name, bpy.data.volumes.new(name))
+    bpy.context.scene.collection.objects.link(domain)
+    domain.fire.role = "DOMAIN"
+    return domain
+
+
+def _assignments(path) -> dict:
+    """{"domain.glimmers.chain_step": value, ...} of a preset file."""
+    out = {}
+    for node in ast.parse(pathlib.Path(path).read_text()).body:
+        if isinstance(node, ast.Assign) and ast.unparse(node.targets[0]).startswith("domain."):
+            out[ast.unparse(node.targets[0])] = ast.literal_eval(node.value)
+    return out
+
+
+def _value(domain_settings, path):
+    target = domain_settings
+    for name in path.split(".")[1:]:
+        target = getattr(target, name)
+    return tuple(target) if hasattr(target, "__len__") and not isinstance(target, str) else target
+
+
+def test_the_domain_panel_lists_the_shipped_presets(addon):
+    assert hasattr(FIRE_PT_domain, "draw_header_preset")
+    assert settings_presets.SHIPPED_PRESETS in bpy.utils.preset_paths(settings_presets.PRESET_SUBDIR)
+    for stem in SHIPPED:
+        assert bpy.utils.preset_find(stem, settings_presets.PRESET_SUBDIR) == settings_presets.shipped_preset_path(stem)
+
+
+@pytest.mark.parametrize("stem", SHIPPED)
+def test_a_shipped_preset_sets_every_setting_it_holds(empty_scene, stem):
+    domain = _new_domain()
+    settings = domain.fire.domain
+    settings.glimmers.chain_step, settings.field.wind, settings.lights.cells = 0.5, (3.0, 2.0, 1.0), (5, 5, 5)
+    settings_presets.load_preset(bpy.context, domain, settings_presets.shipped_preset_path(stem))
+    written = _assignments(settings_presets.shipped_preset_path(stem))
+    for path, value in written.items():
+        expected = value if isinstance(value, str) else pytest.approx(value, rel=1e-6)
+        assert _value(settings, path) == expected, path
+    for path, value in make_presets.RECIPES[stem].items():
+        assert _value(settings, "domain." + path) == pytest.approx(value, rel=1e-6), path
+
+
+def test_shipped_presets_are_complete_and_follow_their_recipes(empty_scene, tmp_path):
+    """Every shipped preset sets what Add Preset saves today (a new setting must be added to them), with
+    its recipe's values. If this fails, run `.venv/bin/python tools/make_presets.py`."""
+    for generated in make_presets.write_presets(tmp_path):
+        shipped = _assignments(settings_presets.shipped_preset_path(generated.stem))
+        fresh = _assignments(generated)
+        assert shipped.keys() == fresh.keys(), f"{generated.stem}: run tools/make_presets.py"
+        for path in make_presets.RECIPES[generated.stem]:
+            assert shipped["domain." + path] == pytest.approx(fresh["domain." + path]), path
+
+
+def test_a_users_preset_is_saved_in_the_user_scripts_folder_and_loads(empty_scene):
+    domain = _new_domain()
+    settings = domain.fire.domain
+    settings.field.buoyancy, settings.density.thickness = 4.5, 0.02
+    with bpy.context.temp_override(object=domain, active_object=domain):
+        assert bpy.ops.fire.domain_preset_add(name="My Slow Fire") == {"FINISHED"}
+    path = bpy.utils.preset_find("My_Slow_Fire", settings_presets.PRESET_SUBDIR)
+    user_folder = bpy.utils.user_resource("SCRIPTS", path=os.path.join("presets", settings_presets.PRESET_SUBDIR))
+    assert path and os.path.dirname(path) == user_folder
+    assert not path.startswith(settings_presets.EXTENSION_ROOT)
+
+    settings.field.buoyancy, settings.density.thickness = 9.0, 0.06
+    settings_presets.load_preset(bpy.context, domain, path)
+    assert settings.field.buoyancy == pytest.approx(4.5) and settings.density.thickness == pytest.approx(0.02)
+
+    with bpy.context.temp_override(object=domain, active_object=domain):
+        bpy.ops.fire.domain_preset_add(name="My_Slow_Fire", remove_name=True)
+        assert not os.path.exists(path)
+        with pytest.raises(RuntimeError, match="cannot be removed"):  # the shipped ones stay
+            bpy.ops.fire.domain_preset_add(name="Campfire", remove_name=True)
+    assert os.path.isfile(settings_presets.shipped_preset_path("Campfire"))
+
+
+def _bake_preset(key, cache_dir, frames=8, resolution=32):
+    assert bpy.ops.fire.add_preset_fire(preset=key) == {"FINISHED"}
+    domain = bpy.context.active_object
+    settings = domain.fire.domain
+    settings.cache_directory = str(cache_dir)
+    settings.resolution = resolution  # small grids: the test is about the preset working, not its detail
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 1, frames
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    return domain
+
+
+@pytest.mark.parametrize("key", [p.key for p in preset_scenes.PRESET_FIRES])
+def test_each_preset_fire_bakes_and_renders_visible_fire(empty_scene, cache_dir, tmp_path, key):
+    bpy.context.scene.cursor.location = (2.0, -1.0, 0.5)  # built where the artist points
+    domain = _bake_preset(key, cache_dir)
+    preset = preset_scenes.preset_fire(key)
+    assert preset.label in bpy.data.collections
+    members = bpy.data.collections[preset.label].objects
+    emitters = [ob for ob in members if ob.fire.role == "EMITTER"]
+    assert emitters and all(ob.fire.emitter.domain == domain for ob in emitters)
+    centre = np.array(domain.matrix_world.translation)
+    assert np.linalg.norm(centre[:2] - (2.0, -1.0)) < 1.0
+    assert len(domain.fire.domain.light_collection.objects) == int(np.prod(domain.fire.domain.lights.cells))
+
+    fire_render.stage(empty_scene, domain, width=64, height=64, samples=16)
+    empty_scene.frame_set(8)
+    pixels = render(empty_scene, tmp_path / f"{key}.png")
+    fire = pixels[(pixels.max(axis=2) > 0.35) & (pixels[:, :, 0] > pixels[:, :, 2] + 0.1)]
+    assert len(fire) >= 12, f"{key}: only {len(fire)} bright, warm pixels"  # visible fire, in fire colours
+
+
+def test_the_burning_ring_is_lit_at_one_point_and_its_maps_travel_with_the_file(empty_scene, cache_dir, openvdb):
+    domain = _bake_preset("BURNING_RING", cache_dir)
+    plane = bpy.data.objects["Burning Ring Plane"]
+    emitter = plane.fire.emitter
+    assert emitter.fuel_image.packed_file is not None and emitter.propagation_image.packed_file is not None
+    # A quarter of a second after the start only the +X side of the ring (black in the propagation map) burns.
+    x, y, _ = density_centroid(openvdb, frame_path(domain, 6), domain)
+    assert x > 0.45 and abs(y) < 0.25
+
+
+def test_the_moving_torch_moves_and_its_fire_follows(empty_scene, cache_dir, openvdb):
+    domain = _bake_preset("MOVING_TORCH", cache_dir, frames=24)
+    head = bpy.data.objects["Torch Head"]
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    start = head.matrix_world.translation.x
+    scene.frame_set(24)
+    assert head.matrix_world.translation.x > start + 0.5  # swinging towards +X
+    first = density_centroid(openvdb, frame_path(domain, 4), domain)[0]
+    last = density_centroid(openvdb, frame_path(domain, 24), domain)[0]
+    assert last > first + 0.4

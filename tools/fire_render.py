@@ -1,0 +1,122 @@
+"""Render set-up shared by the demo and the README's pictures: a floor under a baked fire, a camera
+framing its domain, a dark world, Cycles on the CPU; frames rendered to PNG and gathered into a GIF.
+
+Runs inside bpy (the bpy module or Blender) with the extension registered.
+"""
+
+import math
+import pathlib
+import sys
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+from gif import write_gif  # noqa: E402
+
+LENS_MM = 50.0
+SENSOR_MM = 36.0
+
+
+def _world_bounds(objects):
+    corners = [ob.matrix_world @ Vector(c) for ob in objects for c in ob.bound_box]
+    lo = Vector(tuple(min(c[a] for c in corners) for a in range(3)))
+    hi = Vector(tuple(max(c[a] for c in corners) for a in range(3)))
+    return lo, hi
+
+
+def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees=12.0, zoom=1.0):
+    """Floor, camera, world and Cycles settings for rendering ``domain``'s fire. Returns the camera."""
+    from blender_fire_addon.scene_export import domain_bounds
+
+    box_lo, box_hi = (Vector(v) for v in domain_bounds(domain))  # the box, not the baked grid's bounds
+    props = [ob for ob in scene.objects if ob.type == "MESH"]  # the fire's burning objects and their props
+    floor_z = (_world_bounds(props)[0].z if props else box_lo.z) - 0.001 * (box_hi - box_lo).length
+    size = (box_hi - box_lo).length * 6
+
+    floor_mesh = bpy.data.meshes.new("Stage Floor")
+    floor_mesh.from_pydata([(-size, -size, 0), (size, -size, 0), (size, size, 0), (-size, size, 0)], [],
+                           [(0, 1, 2, 3)])
+    floor = bpy.data.objects.new("Stage Floor", floor_mesh)
+    centre = (box_lo + box_hi) / 2
+    floor.location = (centre.x, centre.y, floor_z)
+    floor_mesh.materials.append(_grey_material("Stage Floor", 0.35))
+    scene.collection.objects.link(floor)
+
+    # The camera looks at the middle of the fire's box (from the floor up) from the front (-Y), a little
+    # above, far enough for the box to fill most of the picture.
+    target = Vector((centre.x, centre.y, (floor_z + box_hi.z) / 2))
+    half_width = (box_hi.x - box_lo.x) / 2
+    half_height = (box_hi.z - floor_z) / 2
+    aspect = width / height
+    half_fov = math.atan(SENSOR_MM / 2 / LENS_MM)  # horizontal (the sensor fits the width)
+    distance = max(half_width, half_height * aspect) / math.tan(half_fov) * 1.15 / zoom
+    elevation = math.radians(elevation_degrees)
+    camera_data = bpy.data.cameras.new("Stage Camera")
+    camera_data.lens = LENS_MM
+    camera_data.sensor_width = SENSOR_MM
+    camera = bpy.data.objects.new("Stage Camera", camera_data)
+    camera.location = target + Vector((0, -distance * math.cos(elevation), distance * math.sin(elevation)))
+    camera.rotation_euler = (math.pi / 2 - elevation, 0, 0)
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+
+    if scene.world is None:
+        scene.world = bpy.data.worlds.new("Stage World")
+    if bpy.app.version < (5, 0, 0):
+        scene.world.use_nodes = True
+    background = scene.world.node_tree.nodes["Background"]
+    background.inputs["Color"].default_value = (0.02, 0.025, 0.04, 1.0)  # a dark night, so the fire lights the set
+    background.inputs["Strength"].default_value = 1.0
+
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = samples
+    scene.cycles.use_adaptive_sampling = True
+    scene.cycles.use_denoising = False  # the bpy module may lack OpenImageDenoise; noise is honest anyway
+    if hasattr(scene.cycles, "volume_biased"):  # Blender 5.x: without it every volume render costs seconds more
+        scene.cycles.volume_biased = True
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    scene.render.resolution_percentage = 100
+    scene.render.image_settings.file_format = "PNG"
+    return camera
+
+
+def _grey_material(name, value):
+    mat = bpy.data.materials.new(name)
+    if bpy.app.version < (5, 0, 0):
+        mat.use_nodes = True
+    shader = mat.node_tree.nodes.get("Principled BSDF")
+    if shader is not None:
+        shader.inputs["Base Color"].default_value = (value, value, value, 1.0)
+        shader.inputs["Roughness"].default_value = 0.9
+    return mat
+
+
+def render_frame(scene, frame, path):
+    """Render ``frame`` to ``path`` (PNG)."""
+    scene.frame_set(frame)
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    return pathlib.Path(path)
+
+
+def read_png(path):
+    """An (H, W, 3) float array of a PNG, row 0 at the top (as a GIF wants it)."""
+    image = bpy.data.images.load(str(path), check_existing=False)
+    try:
+        width, height = image.size
+        pixels = np.empty(width * height * 4, np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    return pixels.reshape(height, width, 4)[::-1, :, :3]
+
+
+def write_preview_gif(png_paths, gif_path, fps=12, scale=1):
+    """Gather rendered PNGs into a looping GIF (``scale``: keep every n-th pixel, for a smaller file)."""
+    frames = [read_png(p)[::scale, ::scale] for p in png_paths]
+    write_gif(gif_path, frames, fps=fps)
+    return pathlib.Path(gif_path)
