@@ -136,16 +136,12 @@ class PreviewSimulation:
         sim.load_state_dict(self._empty)
         for source, geometry in zip(sim.sources, inputs.geometry):
             if isinstance(geometry, SurfaceInput):
-                source.restore({"vertices": geometry.vertices, "triangles": geometry.triangles,
-                                "vertex_velocities": np.zeros_like(geometry.vertices)})
-                if geometry.corner_uvs is not None:
-                    source.uvs = geometry.corner_uvs
+                source.place(geometry.vertices, geometry.triangles, geometry.corner_uvs)
             else:
-                source.restore({"transform": geometry})
+                source.place(geometry)
         steps = (after_frame - (self.frame_start - 1)) * self.steps_per_frame
         # The engine's clock drives the noise and the ignition times; the state after `steps` steps has it so.
-        sim.time = steps * inputs.settings.time_step
-        sim.step_index = steps
+        sim.set_clock(steps * inputs.settings.time_step, steps)
         self.frame, self.exact, self.digest = after_frame, False, None
 
     # ------------------------------------------------------------------ stepping

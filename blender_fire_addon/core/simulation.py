@@ -206,6 +206,15 @@ class Simulation:
                 chain[have:, k] = chain[have:, k - 1]
                 chain_v[have:, k] = chain_v[have:, k - 1]
 
+    def set_clock(self, time: float, step_index: int):
+        """Set the simulation clock, e.g. to start an empty fire part-way through a shot (a preview that
+        jumps ahead). The clock drives the turbulence and the sources' ignition times."""
+        time = float(time)
+        if not np.isfinite(time) or step_index < 0:
+            raise FireSettingsError(f"the clock needs a finite time and a step index >= 0, got {time}, {step_index}")
+        self.time = time
+        self.step_index = int(step_index)
+
     # ------------------------------------------------------------------ output
     def frame(self) -> GlimmerFrame:
         g = self.glimmers

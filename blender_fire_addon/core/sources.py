@@ -174,6 +174,17 @@ class SurfaceSource(_EmitterBase):
         anchors are void, so the simulation lets this source's attached glimmers go."""
         self._pending = (vertices, triangles, uvs)
 
+    def place(self, vertices, triangles=None, uvs=None):
+        """Put the source at this geometry now, at rest (no velocity): for starting a simulation anywhere,
+        unlike ``set_geometry``, which moves it there during the next step."""
+        new_v, new_t = _check_mesh(vertices, self.triangles if triangles is None else triangles, self.name)
+        self.vertices, self.triangles = new_v, new_t
+        self.vertex_velocities = np.zeros_like(new_v)
+        self._areas = _triangle_areas(new_v, new_t)
+        if uvs is not None:
+            self.uvs = self._corner_uvs(uvs)
+        self._pending = None
+
     def begin_step(self, dt):
         self.topology_changed = False
         if self._pending is None:
@@ -377,6 +388,12 @@ class VolumeSource(_EmitterBase):
 
     def set_transform(self, matrix):
         self._pending_transform = self._check_transform(matrix)
+
+    def place(self, matrix):
+        """Put the source at this transform now, at rest (see SurfaceSource.place)."""
+        self.transform = self._previous_transform = self._check_transform(matrix)
+        self._pending_transform = None
+        self._velocity_matrix = np.zeros((4, 4))
 
     def begin_step(self, dt):
         self._previous_transform = self.transform

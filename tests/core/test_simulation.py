@@ -129,3 +129,34 @@ def test_live_glimmers_are_capped():
     for _ in range(10):
         sim.step()
     assert len(sim.glimmers) == 50
+
+
+def test_a_simulation_can_start_part_way_through_a_shot():
+    """An empty fire whose clock reads 2 s burns like one at 2 s: ignition and turbulence follow the clock."""
+    late = SurfaceSource(*shapes.plane()[:2], ignition_time=1.5, glimmers_per_step=(20, 20))
+    sim = Simulation(FireSettings(), [late])
+    sim.step()
+    assert len(sim.glimmers) == 0          # not lit at t = 1/48 s
+    sim.set_clock(2.0, 96)
+    sim.step()
+    assert len(sim.glimmers) == 20 and sim.step_index == 97
+    with pytest.raises(ValueError, match="clock"):
+        sim.set_clock(float("nan"), 0)
+
+
+def test_placing_a_source_moves_it_at_rest():
+    vertices, tris, _ = shapes.plane((0.2, 0.2), (1, 1))
+    src = SurfaceSource(vertices, tris, glimmers_per_step=(10, 10))
+    src.place(vertices + [1.0, 0.0, 0.0])
+    sim = Simulation(FireSettings(), [src])
+    sim.step()
+    assert np.all(sim.glimmers.base[:, 0] > 0.85)
+    np.testing.assert_array_equal(sim.glimmers.frame_velocity, 0.0)   # placed, not moved: no virtual wind
+    box = VolumeSource(*shapes.box((0.2, 0.2, 0.2))[:2], glimmers_per_step=(10, 10))
+    m = np.eye(4)
+    m[:3, 3] = (0.0, 0.0, 3.0)
+    box.place(m)
+    sim = Simulation(FireSettings(), [box])
+    sim.step()
+    assert np.all(sim.glimmers.base[:, 2] > 2.85)
+    np.testing.assert_array_equal(sim.glimmers.frame_velocity, 0.0)
