@@ -35,6 +35,15 @@ def check_frame_range(start: int, end: int):
         raise BakeProblem(f"The fire's frame range ends (frame {end}) before it starts (frame {start})")
 
 
+def check_part_of_range(simulation_start: int, first: int, last: int):
+    """A part of a bake (``first`` … ``last``) starts no earlier than the simulation does."""
+    if first < simulation_start:
+        raise BakeProblem(f"Frame {first} is before the fire's first frame ({simulation_start}), where its "
+                          f"simulation starts")
+    if last < first:
+        raise BakeProblem(f"The frames to bake end (frame {last}) before they start (frame {first})")
+
+
 def check_setting_ranges(domain_settings):
     for group_name, low_name, high_name in ORDERED_PAIRS:
         group = getattr(domain_settings, group_name)

@@ -20,7 +20,7 @@ FOLDER_PATTERN = re.compile(r"^bake_(\d{4,})$")
 # What a bake writes: its frames, states, light tables and marker, and the temporary files of an
 # interrupted write (ours end in .partial; vdb_io's are hidden ".<name>.<hex>.tmp" files).
 OWNED_FILE_PATTERN = re.compile(
-    r"^(fire|state|lights)_-?\d+\.(vdb|npz)(\.partial)?$|^\.fire_-?\d+\.vdb\.[0-9a-f]+\.tmp$|^bake\.json(\.partial)?$")
+    r"^(fire|state|lights)_-?\d+\.(vdb|npz)(\.partial)?$|^\.fire_-?\d+\.vdb\.[0-9a-f]+\.tmp$|^bake\.json(\.\d+)?(\.partial)?$")
 MARKER_NAME = "bake.json"
 PARTIAL_SUFFIX = ".partial"
 
@@ -75,7 +75,8 @@ def _numbers(root: str):
     return [int(m.group(1)) for name in os.listdir(root) if (m := FOLDER_PATTERN.match(name))]
 
 
-def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0) -> tuple[str, int]:
+def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0,
+                    fingerprint: str | None = None) -> tuple[str, int]:
     """Make the next unused ``bake_NNNN`` under ``root`` (numbered above ``after`` and every existing one),
     marked as ``domain_name``'s. Returns (folder, number)."""
     check_writable(root)
@@ -88,11 +89,55 @@ def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0) ->
     try:
         os.makedirs(folder)
         with open(os.path.join(folder, MARKER_NAME), "w") as handle:
-            json.dump({"tool": "glimmer_fire", "domain": domain_name, "frames": list(frame_range)}, handle)
+            json.dump(_marker(domain_name, frame_range, fingerprint), handle)
     except OSError as exc:
         raise BakeFolderError(f"Cannot create the bake folder \"{folder}\": {exc.strerror or exc}") from None
     _used_this_session.add(os.path.normpath(folder))
     return folder, number
+
+
+def _marker(domain_name, frame_range, fingerprint) -> dict:
+    marker = {"tool": "glimmer_fire", "domain": domain_name, "frames": list(frame_range)}
+    if fingerprint is not None:
+        marker["fingerprint"] = fingerprint
+    return marker
+
+
+def claim_output_folder(folder: str, domain_name: str, simulation_start: int, fingerprint: str):
+    """Make ``folder`` the home of one bake, named by the caller (a command-line or farm bake, whose parts
+    may run at the same time on several machines, all writing into it).
+
+    The first part to arrive writes the marker; any later part must be the same bake — the same domain,
+    starting frame and fingerprint (the hash of everything the simulation starts from) — or it is refused,
+    so frames of two different bakes never mix in one folder. Frames already in the folder are the same
+    bake's, so a part may resume from their saved state and rewrite them."""
+    check_writable(folder)
+    wanted = _marker(domain_name, (simulation_start,), fingerprint)
+    marker_path = os.path.join(folder, MARKER_NAME)
+    if not os.path.exists(marker_path):
+        if any(OWNED_FILE_PATTERN.match(name) for name in os.listdir(folder)):
+            raise BakeFolderError(f"\"{folder}\" holds fire frames without a bake marker: choose an empty or new "
+                                  f"folder")
+        partial = f"{marker_path}.{os.getpid()}{PARTIAL_SUFFIX}"
+        with open(partial, "w") as handle:
+            json.dump(wanted, handle, indent=1)
+        try:
+            os.link(partial, marker_path)  # atomic, and fails if another part made the marker first
+        except FileExistsError:
+            pass
+        except OSError:  # a file system without hard links: last writer wins, with the same content
+            os.replace(partial, marker_path)
+        finally:
+            if os.path.exists(partial):
+                os.remove(partial)
+    found = read_marker(folder)
+    if found.get("domain") != domain_name:
+        raise BakeFolderError(f"\"{folder}\" holds the bake of another domain (\"{found.get('domain')}\"): give each "
+                              f"domain its own folder")
+    if found.get("frames") != wanted["frames"] or found.get("fingerprint") != fingerprint:
+        raise BakeFolderError(f"\"{folder}\" holds frames of \"{domain_name}\" baked from another scene or other "
+                              f"settings: write a changed bake into a new folder (Blender also keeps showing the old "
+                              f"frames of a path it has read)")
 
 
 def read_marker(folder: str) -> dict:

@@ -70,7 +70,8 @@ class BakeJob:
     """
 
     def __init__(self, simulation: Simulation, grid: GridSpec, folder: str, *, object_matrix=None,
-                 metadata: dict | None = None, max_pending_steps: int = 64, threaded: bool = True):
+                 metadata: dict | None = None, max_pending_steps: int = 64, threaded: bool = True,
+                 on_frame=None):
         self.simulation = simulation
         self.grid = grid
         self.folder = folder
@@ -89,6 +90,7 @@ class BakeJob:
         self.core_seconds = 0.0
         self.threaded = threaded
         self._closed = False  # no more steps will come (inline jobs end there)
+        self.on_frame = on_frame  # called with each FrameOutput as it is written (progress reports)
 
     # ------------------------------------------------------------------ main-thread API
     def start(self):
@@ -241,4 +243,6 @@ class BakeJob:
                              seconds)
         with self._lock:
             self._outputs.append(output)
+        if self.on_frame is not None:
+            self.on_frame(output)
 

@@ -11,6 +11,11 @@ engine inline (``threaded=False``: same code, without the hand-over between thre
 Timing: frame ``f`` shows the fire after all steps up to scene time ``f``. With ``n`` steps per frame
 and the bake starting at frame ``s``, step ``k`` (1, 2, …) is taken at frame ``s − 1 + k / n``, and the
 simulation starts (time 0) at frame ``s − 1``.
+
+Part of a bake (``frames``, e.g. a farm's chunk 41–80): the simulation still starts at the domain's first
+frame, so every frame comes out as the full bake's. The steps before the part are replayed without writing
+anything, or skipped when the part's folder holds the saved state of the frame before it (``output``
+folders, shared by the parts of one bake; ``bake_folder.claim_output_folder``).
 """
 
 import math
@@ -21,8 +26,9 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from . import bake_checks, bake_folder, cache_paths, light_sync, scene_export, vdb_io
+from . import bake_checks, bake_display, bake_folder, cache_paths, scene_export, vdb_io
 from .bake_checks import BakeProblem
+from .bake_fingerprint import bake_fingerprint
 from .bake_job import BakeJob, StepInput, SurfaceGeometry
 from .core import Simulation
 from .core.validation import FireSettingsError
@@ -71,9 +77,17 @@ class BakeSession:
     LOW_WATER = 4
     HIGH_WATER = 32
 
-    def __init__(self, context, domain_obj, *, threaded: bool = True):
+    def __init__(self, context, domain_obj, *, threaded: bool = True, frames=None, output: str | None = None,
+                 on_frame=None, keep_older_bakes: bool = False):
         """``threaded``: the engine runs in a worker thread (the interface stays responsive); without it,
-        each step runs on this thread as soon as it is read (headless bakes: less overhead)."""
+        each step runs on this thread as soon as it is read (headless bakes: less overhead).
+
+        ``frames``: (first, last) frames to write, a part of the bake or beyond its end (default: the domain's
+        frame range). ``output``: an absolute folder to write into, shared by the parts of one bake (default:
+        a new ``bake_NNNN`` folder in the domain's cache folder). ``on_frame(FrameOutput)`` is called as each
+        frame is written (from the worker thread when threaded: no bpy in it). ``keep_older_bakes``: leave
+        the domain's earlier bake folders (a command-line bake whose .blend may not be saved still needs
+        them)."""
         global _active_session
         if _active_session is not None:
             raise BakeProblem(f"A fire bake is already running (domain \"{_active_session.domain_name}\"): "
@@ -84,9 +98,17 @@ class BakeSession:
         self.domain_name = domain_obj.name
         self.settings = domain_obj.fire.domain
         self.original_frame = (self.scene.frame_current, self.scene.frame_subframe)
+        # frame_start: where the simulation starts; write_start … frame_end: the frames written.
         self.frame_start, self.frame_end = self.settings.frame_range(self.scene)
+        self.write_start = self.frame_start
+        if frames is not None:
+            self.write_start, self.frame_end = frames
         self.steps_per_frame = self.settings.steps_per_frame
         self.total_steps = (self.frame_end - self.frame_start + 1) * self.steps_per_frame
+        self.output = output
+        self.on_frame = on_frame
+        self.keep_older_bakes = keep_older_bakes or output is not None
+        self.resumed_from: int | None = None  # the frame whose saved state the bake started from
         fps = self.scene.render.fps / self.scene.render.fps_base
         self.time_step = 1.0 / (fps * self.steps_per_frame)
         self.next_step = 1
@@ -109,6 +131,7 @@ class BakeSession:
     # ------------------------------------------------------------------ set-up
     def _prepare(self):
         bake_checks.check_frame_range(self.frame_start, self.frame_end)
+        bake_checks.check_part_of_range(self.frame_start, self.write_start, self.frame_end)
         self._set_time(0)  # animated values are checked as they are where the simulation starts
         bake_checks.check_setting_ranges(self.settings)
         self.emitter_objects = scene_export.emitters_of(self.scene, self.domain)
@@ -121,11 +144,13 @@ class BakeSession:
             bake_checks.check_emitter_ranges(obj)
         for obj in self.flow_objects:
             bake_checks.check_flow_primitive(obj)
-        try:
-            root = cache_paths.resolve_cache_directory(self.domain)
-            bake_folder.check_writable(root)
-        except (cache_paths.CachePathError, bake_folder.BakeFolderError) as exc:
-            raise BakeProblem(str(exc)) from None
+        root = None
+        if self.output is None:
+            try:
+                root = cache_paths.resolve_cache_directory(self.domain)
+                bake_folder.check_writable(root)
+            except (cache_paths.CachePathError, bake_folder.BakeFolderError) as exc:
+                raise BakeProblem(str(exc)) from None
         try:
             self.grid = scene_export.domain_grid(self.domain)
         except FireSettingsError as exc:
@@ -137,27 +162,57 @@ class BakeSession:
         except vdb_io.OpenVDBUnavailableError as exc:
             raise BakeProblem(str(exc)) from None
 
+        simulation = self._new_simulation()
+        object_matrix = scene_export.matrix_array(self.domain.matrix_world)
+        fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,
+                                       steps_per_frame=self.steps_per_frame, density=self._density_settings(),
+                                       lights=self._light_settings())
+
+        # Everything checked: from here on the bake writes.
+        if self.output is None:
+            folder, number = bake_folder.new_bake_folder(root, self.domain_name, (self.frame_start, self.frame_end),
+                                                         after=self.settings.last_bake_number,
+                                                         fingerprint=fingerprint)
+            self.settings.last_bake_number = number
+        else:
+            folder = self.output
+            try:
+                bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint)
+            except bake_folder.BakeFolderError as exc:
+                raise BakeProblem(str(exc)) from None
+            simulation = self._resume(simulation, folder)
+        self.folder = folder
+        metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
+                    "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
+        self.job = BakeJob(simulation, self.grid, folder, object_matrix=object_matrix, metadata=metadata,
+                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame)
+        self.job.start()
+
+    def _new_simulation(self):
+        """The simulation as it starts (scene time: the frame before the first), its sources read now."""
+        self._set_time(0)
         depsgraph = self.view_layer.depsgraph
         self.emitters, sources = [], []
         for obj in self.emitter_objects:
             emitter, source = self._build_source(obj, depsgraph)
             self.emitters.append(emitter)
             sources.append(source)
-        settings = self._fire_settings()
-        self._density_settings()
-        self._light_settings()
+        return Simulation(self._fire_settings(), sources)
 
-        # Everything checked: from here on the bake writes.
-        folder, number = bake_folder.new_bake_folder(root, self.domain_name, (self.frame_start, self.frame_end),
-                                                     after=self.settings.last_bake_number)
-        self.settings.last_bake_number = number
-        self.folder = folder
-        metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
-                    "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
-        self.job = BakeJob(Simulation(settings, sources), self.grid, folder,
-                           object_matrix=scene_export.matrix_array(self.domain.matrix_world), metadata=metadata,
-                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded)
-        self.job.start()
+    def _resume(self, simulation, folder):
+        """Skip the steps before the part to write when ``folder`` holds the saved state of the frame just
+        before it (the folder is this bake's: ``claim_output_folder`` checked it). Otherwise they are replayed."""
+        before = self.write_start - 1
+        path = bake_folder.state_file(folder, before)
+        if self.write_start == self.frame_start or not os.path.isfile(path):
+            return simulation
+        try:
+            simulation.load_state_dict(bake_folder.read_npz(path))
+        except (OSError, ValueError, KeyError, FireSettingsError):
+            return self._new_simulation()  # an unreadable state: replay from the start instead
+        self.next_step = (before - self.frame_start + 1) * self.steps_per_frame + 1
+        self.resumed_from = before
+        return simulation
 
     def _build_source(self, obj, depsgraph):
         source, uv_map = scene_export.emitter_source(obj, depsgraph)
@@ -229,7 +284,7 @@ class BakeSession:
                                 for e in self.emitters],
                 geometry=[self._geometry(e, depsgraph) for e in self.emitters],
             )
-            if step % self.steps_per_frame == 0:
+            if step % self.steps_per_frame == 0 and self._frame_of_step(step) >= self.write_start:
                 inputs.frame = self._frame_of_step(step)
                 inputs.density = self._density_settings()
                 inputs.lights = self._light_settings()
@@ -299,15 +354,16 @@ class BakeSession:
 
     @property
     def progress(self) -> float:
-        """Share of the bake's steps the worker has done, 0 … 1."""
-        return self.job.steps_done / self.total_steps if self.total_steps else 1.0
+        """Share of the bake's steps done (skipped steps of a resumed bake count as done), 0 … 1."""
+        skipped = (self.resumed_from - self.frame_start + 1) * self.steps_per_frame if self.resumed_from else 0
+        return (skipped + self.job.steps_done) / self.total_steps if self.total_steps else 1.0
 
     @property
     def frames_done(self) -> int:
         return len(self.job.outputs)
 
     def status_text(self) -> str:
-        frames = self.frame_end - self.frame_start + 1
+        frames = self.frame_end - self.write_start + 1
         return (f"Baking fire \"{self.domain_name}\": frame {self.frames_done} of {frames} "
                 f"({self.progress:.0%}) — Esc to cancel")
 
@@ -330,7 +386,7 @@ class BakeSession:
                 self.job.close()
                 self.job.wait()
             if self.job.error is not None and self.problem is None:
-                self.problem = _worker_problem(self.job.error, self.job.outputs, self.frame_start)
+                self.problem = _worker_problem(self.job.error, self.job.outputs, self.write_start)
             outputs = self.job.outputs
             if not self._find_scene_again():
                 self.problem = self.problem or "The fire domain was deleted while baking"
@@ -339,14 +395,14 @@ class BakeSession:
             else:
                 if outputs:
                     self._show_frames(outputs)
-                else:
+                elif self.output is None:  # a shared output folder may hold other parts' frames
                     bake_folder.remove_bake_folder(self.folder)
                 self._restore_frame()
         finally:
             _active_session = None
         self.finish_seconds = time.perf_counter() - t0
         first_last = (outputs[0].frame, outputs[-1].frame) if outputs else None
-        if outputs:  # how the bake went, kept beside its frames
+        if outputs and self.output is None:  # how the bake went, beside its frames (not in a shared folder)
             bake_folder.update_marker(self.folder, finished_frames=list(first_last), cancelled=self.job.cancelled,
                                       problem=self.problem, seconds=self.timings())
         return BakeOutcome(first_last, len(outputs), self.job.cancelled and self.problem is None, self.problem,
@@ -380,34 +436,16 @@ class BakeSession:
 
     def _show_frames(self, outputs):
         """Point the Volume at the finished frames, keyframe the lights, drop the domain's older bakes."""
-        domain = self.domain
-        first, last = outputs[0].frame, outputs[-1].frame
-        volume = domain.data
-        volume.filepath = cache_paths.stored_path(outputs[0].vdb_path)
-        volume.is_sequence = True
-        volume.frame_start = first
-        volume.frame_duration = last - first + 1
-        volume.frame_offset = first - 1  # file number = scene frame
-        volume.sequence_mode = "CLIP"
-        # Motion blur reads the velocity grid (m/s); Blender accepts the name only once it sees the grid.
-        self.scene.frame_set(last)
-        volume.grids.load()
-        if "velocity" in {grid.name for grid in volume.grids}:
-            volume.velocity_grid = "velocity"
-            volume.velocity_unit = "SECOND"
-        previous = [f for f in bake_folder.domain_bake_folders(os.path.dirname(self.folder), self.domain_name)
-                    if f != self.folder]
-        self.settings.bake_directory = cache_paths.stored_path(self.folder)
-        self.settings.baked_frame_start = first
-        self.settings.baked_frame_end = last
-        light_sync.keyframe_lights(
-            domain, self.scene, [o.frame for o in outputs],
-            np.stack([o.light_positions for o in outputs]),
-            np.stack([o.light_powers for o in outputs]),
+        previous = []
+        if not self.keep_older_bakes:
+            previous = [f for f in bake_folder.domain_bake_folders(os.path.dirname(self.folder), self.domain_name)
+                        if f != self.folder]
+        bake_display.show_frames(
+            self.scene, self.domain, self.folder, [o.frame for o in outputs],
+            np.stack([o.light_positions for o in outputs]), np.stack([o.light_powers for o in outputs]),
             np.stack([o.light_colours for o in outputs]), emitters=self._live_emitters())
         for folder in previous:
             bake_folder.remove_bake_folder(folder)
-        volume.update_tag()
 
 
 def _worker_problem(error, outputs, frame_start) -> str:

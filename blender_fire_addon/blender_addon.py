@@ -4,9 +4,9 @@ order, and undoes them in reverse."""
 import bpy
 from bpy.app.handlers import persistent
 
-from . import bake_session, live_preview, menus, operators, panels, properties, settings_presets, viewport
+from . import bake_session, cli_bake, live_preview, menus, operators, panels, properties, settings_presets, viewport
 
-_parts = (properties, operators, settings_presets, menus, panels, viewport, live_preview)
+_parts = (properties, operators, settings_presets, menus, panels, viewport, live_preview, cli_bake)
 
 
 @persistent

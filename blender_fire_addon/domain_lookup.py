@@ -28,3 +28,8 @@ def context_domain(context, name: str = ""):
         return domain
     domains = [ob for ob in scene.objects if is_fire_domain(ob)]
     return domains[0] if len(domains) == 1 else None
+
+
+def scene_domains(scene) -> list:
+    """Every fire domain in the scene, by name."""
+    return sorted((ob for ob in scene.objects if is_fire_domain(ob)), key=lambda ob: ob.name)

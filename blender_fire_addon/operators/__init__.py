@@ -7,6 +7,7 @@ from .add_material import FIRE_OT_add_material
 from .add_preset_fire import FIRE_OT_add_preset_fire
 from .bake import FIRE_OT_bake
 from .free_bake import FIRE_OT_free_bake
+from .load_bake import FIRE_OT_load_bake
 from .quick_fire import FIRE_OT_quick_fire
 
 classes = (
@@ -16,6 +17,7 @@ classes = (
     FIRE_OT_add_preset_fire,
     FIRE_OT_bake,
     FIRE_OT_free_bake,
+    FIRE_OT_load_bake,
 )
 
 

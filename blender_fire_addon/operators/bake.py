@@ -2,30 +2,31 @@ import bpy
 
 from .. import bake_session
 from ..bake_checks import BakeProblem
-from ..domain_lookup import context_domain
+from ..domain_lookup import context_domain, scene_domains
 
 TIMER_INTERVAL = 0.05
 GATHER_BUDGET = 0.03
 """Seconds of scene gathering per timer tick: the worker stays fed and the interface stays responsive."""
 
 
-def _report_outcome(op, outcome) -> set:
+def _report_outcome(op, outcome, prefix="") -> set:
     if outcome.problem:
         kept = (f" Frames {outcome.frames[0]}–{outcome.frames[1]} are kept." if outcome.frames
                 else " No frame was finished.")
-        op.report({"ERROR"}, outcome.problem.rstrip(".") + "." + kept)
+        op.report({"ERROR"}, prefix + outcome.problem.rstrip(".") + "." + kept)
         return {"CANCELLED"}
     if outcome.cancelled:
         kept = (f"frames {outcome.frames[0]}–{outcome.frames[1]} are kept" if outcome.frames
                 else "no frame was finished")
-        op.report({"WARNING"}, f"Fire bake cancelled: {kept}")
+        op.report({"WARNING"}, f"{prefix}Fire bake cancelled: {kept}")
         return {"CANCELLED"}
     op.report({"INFO"}, f"Fire baked: frames {outcome.frames[0]}–{outcome.frames[1]}")
     return {"FINISHED"}
 
 
 class FIRE_OT_bake(bpy.types.Operator):
-    """Bake the fire domain: simulate, write one OpenVDB file per frame and keyframe the lights. Esc cancels"""
+    """Bake the fire domain: simulate, write one OpenVDB file per frame and keyframe the lights. Esc cancels.
+    Headless (blender -b) without a domain name: bakes every fire domain of the scene"""
 
     bl_idname = "fire.bake"
     bl_label = "Bake Fire"
@@ -33,10 +34,13 @@ class FIRE_OT_bake(bpy.types.Operator):
 
     domain: bpy.props.StringProperty(
         name="Domain", default="", options={"SKIP_SAVE"},
-        description="Name of the fire domain to bake (empty: the active object's domain)")
+        description="Name of the fire domain to bake (empty: the active object's domain; headless: every "
+                    "fire domain of the scene)")
 
     @classmethod
     def poll(cls, context):
+        if bpy.app.background:
+            return bool(scene_domains(context.scene))
         return context_domain(context) is not None
 
     def _start(self, context, threaded):
@@ -54,10 +58,33 @@ class FIRE_OT_bake(bpy.types.Operator):
     def execute(self, context):
         # Headless (blender -b, the bpy module) and EXEC calls: bake to the end right here, the engine on
         # this thread too (no interface to keep responsive).
+        if bpy.app.background and not self.domain:
+            return self._bake_every_domain(context)
         session = self._start(context, threaded=False)
         if session is None:
             return {"CANCELLED"}
         return _report_outcome(self, session.run())
+
+    def _bake_every_domain(self, context):
+        """A batch bake (``blender -b file.blend --python-expr "bpy.ops.fire.bake()"``): every domain with the
+        settings saved in the file, each reported; a failed one does not stop the others."""
+        results = []
+        for domain in scene_domains(context.scene):
+            try:
+                session = bake_session.BakeSession(context, domain, threaded=False)
+            except BakeProblem as exc:
+                self.report({"ERROR"}, f"\"{domain.name}\": {exc}")
+                results.append({"CANCELLED"})
+                continue
+            outcome = session.run()
+            if outcome.complete:
+                self.report({"INFO"}, f"\"{domain.name}\" baked: frames {outcome.frames[0]}–{outcome.frames[1]}")
+                results.append({"FINISHED"})
+            else:
+                results.append(_report_outcome(self, outcome, prefix=f"\"{domain.name}\": "))
+                if outcome.cancelled:  # Ctrl+C stops the whole batch
+                    break
+        return {"FINISHED"} if all(r == {"FINISHED"} for r in results) else {"CANCELLED"}
 
     def invoke(self, context, event):
         if bpy.app.background:

@@ -187,6 +187,7 @@ def draw_bake_controls(layout, domain):
     row = layout.row(align=True)
     row.operator("fire.bake", text="Bake", icon="RENDER_ANIMATION").domain = domain.name
     row.operator("fire.free_bake", text="Free", icon="TRASH").domain = domain.name
+    row.operator("fire.load_bake", text="", icon="FILEBROWSER").domain = domain.name
     if d.has_bake:
         layout.label(text=f"Baked frames {d.baked_frame_start}–{d.baked_frame_end}", icon="CHECKMARK")
 

@@ -1,0 +1,46 @@
+import os
+
+import bpy
+
+from .. import bake_display, bake_session
+from ..domain_lookup import context_domain
+
+
+class FIRE_OT_load_bake(bpy.types.Operator):
+    """Show the frames of a bake folder on the fire domain: a bake made on a render farm or with the fire_bake
+    command (its lights are keyframed too)"""
+
+    bl_idname = "fire.load_bake"
+    bl_label = "Load Baked Frames"
+    bl_options = {"REGISTER", "UNDO"}
+
+    directory: bpy.props.StringProperty(name="Bake Folder", subtype="DIR_PATH",
+                                        description="The folder holding the bake's fire_####.vdb frames")
+    domain: bpy.props.StringProperty(
+        name="Domain", default="", options={"SKIP_SAVE"},
+        description="Name of the fire domain (empty: the active object's domain)")
+
+    @classmethod
+    def poll(cls, context):
+        return context_domain(context) is not None
+
+    def invoke(self, context, event):
+        context.window_manager.fileselect_add(self)
+        return {"RUNNING_MODAL"}
+
+    def execute(self, context):
+        domain = context_domain(context, self.domain)
+        if domain is None:
+            self.report({"ERROR"}, "Select the fire domain to show the frames on")
+            return {"CANCELLED"}
+        if bake_session.is_baking(domain):
+            self.report({"ERROR"}, f"\"{domain.name}\" is baking: wait for the bake or cancel it (Esc)")
+            return {"CANCELLED"}
+        folder = os.path.normpath(bpy.path.abspath(self.directory))
+        try:
+            first, last = bake_display.show_bake_folder(context.scene, domain, folder)
+        except bake_display.BakeFolderProblem as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"\"{domain.name}\" shows frames {first}–{last} from \"{folder}\"")
+        return {"FINISHED"}
