@@ -27,14 +27,19 @@ def _world_bounds(objects):
     return lo, hi
 
 
-def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees=12.0, zoom=1.0):
+EXPOSURE = -1.0
+"""Stops under Blender's default: under AgX the fire's dense core otherwise burns out to white (a
+photographer's choice for these pictures; the extension's material is left as it comes)."""
+
+
+def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees=15.0, zoom=1.0):
     """Floor, camera, world and Cycles settings for rendering ``domain``'s fire. Returns the camera."""
     from blender_fire_addon.scene_export import domain_bounds
 
     box_lo, box_hi = (Vector(v) for v in domain_bounds(domain))  # the box, not the baked grid's bounds
     props = [ob for ob in scene.objects if ob.type == "MESH"]  # the fire's burning objects and their props
     floor_z = (_world_bounds(props)[0].z if props else box_lo.z) - 0.001 * (box_hi - box_lo).length
-    size = (box_hi - box_lo).length * 6
+    size = (box_hi - box_lo).length * 100  # reaches the horizon
 
     floor_mesh = bpy.data.meshes.new("Stage Floor")
     floor_mesh.from_pydata([(-size, -size, 0), (size, -size, 0), (size, size, 0), (-size, size, 0)], [],
@@ -81,6 +86,7 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
+    scene.view_settings.exposure = EXPOSURE
     return camera
 
 

@@ -116,7 +116,8 @@ def _bake_preset(key, cache_dir, frames=8, resolution=32):
 @pytest.mark.parametrize("key", [p.key for p in preset_scenes.PRESET_FIRES])
 def test_each_preset_fire_bakes_and_renders_visible_fire(empty_scene, cache_dir, tmp_path, key):
     bpy.context.scene.cursor.location = (2.0, -1.0, 0.5)  # built where the artist points
-    domain = _bake_preset(key, cache_dir)
+    frames = 16 if key == "BURNING_RING" else 8  # the ring starts from one point: give it time to spread
+    domain = _bake_preset(key, cache_dir, frames=frames)
     preset = preset_scenes.preset_fire(key)
     assert preset.label in bpy.data.collections
     members = bpy.data.collections[preset.label].objects
@@ -127,10 +128,10 @@ def test_each_preset_fire_bakes_and_renders_visible_fire(empty_scene, cache_dir,
     assert len(domain.fire.domain.light_collection.objects) == int(np.prod(domain.fire.domain.lights.cells))
 
     fire_render.stage(empty_scene, domain, width=64, height=64, samples=16)
-    empty_scene.frame_set(8)
+    empty_scene.frame_set(frames)
     pixels = render(empty_scene, tmp_path / f"{key}.png")
     fire = pixels[(pixels.max(axis=2) > 0.35) & (pixels[:, :, 0] > pixels[:, :, 2] + 0.1)]
-    assert len(fire) >= 12, f"{key}: only {len(fire)} bright, warm pixels"  # visible fire, in fire colours
+    assert len(fire) >= 12, f"{key}: only {len(fire)} bright, warm pixels"
 
 
 def test_the_burning_ring_is_lit_at_one_point_and_its_maps_travel_with_the_file(empty_scene, cache_dir, openvdb):

@@ -1,0 +1,97 @@
+"""The demo: a campfire made with the extension's preset, baked headless with the fire_bake command, and
+rendered in Cycles — stills and an animated preview you can open.
+
+    .venv/bin/python tools/demo.py [OUTDIR]        (default out/demo; `bash tools/demo.sh` runs this)
+
+What it does, as an artist would from a terminal:
+ 1. builds the Campfire preset fire (Add > Fire > Campfire), with a floor, camera and night sky, and saves
+    OUTDIR/campfire.blend (open it in Blender 4.5+ with the extension installed);
+ 2. bakes it with `blender -c fire_bake OUTDIR/campfire.blend --save` (the command's handler, called with that
+    argv in this bpy process) into OUTDIR/fire_cache/;
+ 3. renders OUTDIR/campfire_####.png stills and OUTDIR/campfire.gif from the saved file.
+"""
+
+import os
+import pathlib
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+FRAMES = (1, 48)                   # two seconds at 24 fps
+STILLS = (12, 24, 36, 48)
+STILL_SIZE, STILL_SAMPLES = (480, 360), 32
+GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
+
+
+def log(message):
+    print(f"demo: {message}", flush=True)
+
+
+def build_scene(blend_path):
+    import bpy
+    import fire_render
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = FRAMES
+    bpy.ops.fire.add_preset_fire(preset="CAMPFIRE")
+    domain = bpy.context.active_object
+    domain.fire.domain.cache_directory = "//fire_cache/"  # beside the .blend
+    fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES)
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend_path))
+    return domain.name
+
+
+def render(blend_path, out):
+    import bpy
+    import fire_render
+
+    bpy.ops.wm.open_mainfile(filepath=str(blend_path))
+    scene = bpy.context.scene
+    stills = []
+    for frame in STILLS:
+        stills.append(fire_render.render_frame(scene, frame, out / f"campfire_{frame:04d}.png"))
+        log(f"rendered {stills[-1]}")
+    scene.render.resolution_x, scene.render.resolution_y = GIF_SIZE
+    scene.cycles.samples = GIF_SAMPLES
+    with tempfile.TemporaryDirectory() as scratch:
+        frames = [fire_render.render_frame(scene, f, pathlib.Path(scratch) / f"{f:04d}.png")
+                  for f in range(FRAMES[0], FRAMES[1] + 1, GIF_STEP)]
+        gif = fire_render.write_preview_gif(frames, out / "campfire.gif", fps=24 // GIF_STEP)
+    log(f"wrote {gif} ({len(frames)} frames)")
+    return stills, gif
+
+
+def main():
+    out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ROOT / "out" / "demo").resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_demo_user_"))
+    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
+    import blender_fire_addon
+    from blender_fire_addon import cli_bake
+
+    started = time.perf_counter()
+    blender_fire_addon.register()
+    try:
+        blend = out / "campfire.blend"
+        domain = build_scene(blend)
+        log(f"saved {blend}")
+        argv = [str(blend), "--domain", domain, "--save"]
+        log(f"baking: blender -c {cli_bake.COMMAND} {' '.join(argv)}")
+        code = cli_bake.main(argv)
+        if code != 0:
+            log(f"the bake failed (exit {code})")
+            return code
+        render(blend, out)
+    finally:
+        blender_fire_addon.unregister()
+    log(f"done in {time.perf_counter() - started:.0f} s: open {out / 'campfire.gif'} and the PNGs beside it")
+    return 0
+
+
+if __name__ == "__main__":
+    status = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)  # skip bpy's slow teardown

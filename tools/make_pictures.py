@@ -1,0 +1,89 @@
+"""Remakes the README's pictures (docs/images/): a Cycles still of each preset fire and an animated campfire.
+
+    .venv/bin/python tools/make_pictures.py        (a few minutes on two cores; the Tempest bake is the slowest)
+
+Every picture is a real bake and render of this project: the preset fire as Add > Fire builds it, baked with
+its preset's settings, staged by tools/fire_render.py (floor, camera, night sky, exposure −1). Stills are
+rendered at twice their size and halved, which averages away most of Cycles' noise (and keeps the PNGs small).
+"""
+
+import os
+import pathlib
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "docs" / "images"
+
+# (preset, frames to bake, frame shown): each shown when its fire is at its most telling.
+PICTURES = (
+    ("CAMPFIRE", 48, 48),
+    ("CANDLE", 36, 36),
+    ("TORCH", 36, 36),
+    ("BURNING_RING", 54, 54),      # the fire has run two thirds of the way round the ring
+    ("MOVING_TORCH", 30, 30),      # mid-swing, flames trailing
+    ("TEMPEST", 48, 48),
+)
+STILL_SIZE, STILL_SAMPLES = (480, 360), 24   # halved to 240 × 180
+GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
+
+
+def _bake_preset(key, frames, cache):
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.fire.add_preset_fire(preset=key)
+    domain = bpy.context.active_object
+    settings = domain.fire.domain
+    settings.cache_directory = str(cache)
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 1, frames
+    if bpy.ops.fire.bake(domain=domain.name) != {"FINISHED"}:
+        raise RuntimeError(f"the {key} bake failed")
+    return domain
+
+
+def _halved(pixels):
+    h, w, _ = pixels.shape
+    return pixels[:h // 2 * 2, :w // 2 * 2].reshape(h // 2, 2, w // 2, 2, 3).mean(axis=(1, 3))
+
+
+def main():
+    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
+    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
+    import bpy
+    import fire_render
+    from png import write_png
+
+    import blender_fire_addon
+
+    OUT.mkdir(parents=True, exist_ok=True)
+    blender_fire_addon.register()
+    try:
+        with tempfile.TemporaryDirectory() as scratch:
+            scratch = pathlib.Path(scratch)
+            for key, frames, shown in PICTURES:
+                domain = _bake_preset(key, frames, scratch / key)
+                scene = bpy.context.scene
+                fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES)
+                still = fire_render.render_frame(scene, shown, scratch / f"{key}.png")
+                path = OUT / f"{key.lower()}.png"
+                write_png(path, _halved(fire_render.read_png(still)))
+                print(f"wrote {path.relative_to(ROOT)}", flush=True)
+                if key == "CAMPFIRE":
+                    scene.render.resolution_x, scene.render.resolution_y = GIF_SIZE
+                    scene.cycles.samples = GIF_SAMPLES
+                    pngs = [fire_render.render_frame(scene, f, scratch / f"gif_{f:04d}.png")
+                            for f in range(1, frames + 1, GIF_STEP)]
+                    gif = fire_render.write_preview_gif(pngs, OUT / "campfire.gif", fps=24 // GIF_STEP)
+                    print(f"wrote {gif.relative_to(ROOT)}", flush=True)
+    finally:
+        blender_fire_addon.unregister()
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
+    os._exit(0)  # skip bpy's slow teardown
