@@ -33,14 +33,24 @@ def build_scene(blend_path):
     import fire_render
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.context.preferences.filepaths.save_version = 0  # no campfire.blend1 beside the demo's file
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = FRAMES
     bpy.ops.fire.add_preset_fire(preset="CAMPFIRE")
     domain = bpy.context.active_object
     domain.fire.domain.cache_directory = "//fire_cache/"  # beside the .blend
+    _remove_earlier_bakes(blend_path.parent / "fire_cache", domain.name)
     fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES)
     bpy.ops.wm.save_as_mainfile(filepath=str(blend_path))
     return domain.name
+
+
+def _remove_earlier_bakes(cache, domain_name):
+    """The demo's earlier runs' bakes (the fire_bake command itself never deletes a bake)."""
+    from blender_fire_addon import bake_folder
+
+    for folder in bake_folder.domain_bake_folders(str(cache), domain_name):
+        bake_folder.remove_bake_folder(folder)
 
 
 def render(blend_path, out):
