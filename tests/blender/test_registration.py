@@ -2,7 +2,10 @@
 
 import bpy
 
-OPERATORS = ("quick_fire", "add_flow_primitive", "add_material", "bake", "free_bake")
+from blender_fire_addon import cli_bake, settings_presets
+
+OPERATORS = ("quick_fire", "add_flow_primitive", "add_material", "bake", "free_bake", "add_preset_fire",
+             "load_bake", "domain_preset_add")
 
 
 def _state():
@@ -12,6 +15,9 @@ def _state():
         "panels": [hasattr(bpy.types, name) for name in ("FIRE_PT_fire", "FIRE_PT_bake", "FIRE_PT_sidebar")],
         "load_handlers": sum(getattr(h, "__name__", "") == "_forget_bake_on_load"
                              for h in bpy.app.handlers.load_pre),
+        "preset_path": settings_presets.SHIPPED_PRESETS in bpy.utils.preset_paths(settings_presets.PRESET_SUBDIR),
+        "add_menu": hasattr(bpy.types, "FIRE_MT_add_preset_fire"),
+        "cli_command": bool(cli_bake._handles),
     }
 
 
@@ -25,12 +31,13 @@ def _operator_exists(name):
 
 def test_register_unregister_twice(addon):
     registered = _state()
-    assert registered == {"operators": [True] * 5, "object_property": True, "panels": [True] * 3,
-                          "load_handlers": 1}
+    n = len(OPERATORS)
+    assert registered == {"operators": [True] * n, "object_property": True, "panels": [True] * 3,
+                          "load_handlers": 1, "preset_path": True, "add_menu": True, "cli_command": True}
     for _ in range(2):
         addon.unregister()
-        assert _state() == {"operators": [False] * 5, "object_property": False, "panels": [False] * 3,
-                            "load_handlers": 0}
+        assert _state() == {"operators": [False] * n, "object_property": False, "panels": [False] * 3,
+                            "load_handlers": 0, "preset_path": False, "add_menu": False, "cli_command": False}
         addon.register()
         assert _state() == registered
 
