@@ -355,7 +355,9 @@ class BakeSession:
     @property
     def progress(self) -> float:
         """Share of the bake's steps done (skipped steps of a resumed bake count as done), 0 … 1."""
-        skipped = (self.resumed_from - self.frame_start + 1) * self.steps_per_frame if self.resumed_from else 0
+        skipped = 0
+        if self.resumed_from is not None:
+            skipped = (self.resumed_from - self.frame_start + 1) * self.steps_per_frame
         return (skipped + self.job.steps_done) / self.total_steps if self.total_steps else 1.0
 
     @property
