@@ -143,13 +143,14 @@ def _check_combination(args, domains):
         raise UsageError("--load needs --save: without it nothing would be kept")
     if args.load and args.frames:
         raise UsageError("--load shows the frames in the folder; it takes no --frames")
-    if args.frames and not args.output:
-        for domain in domains:
-            start, end = domain.fire.domain.frame_range(bpy.context.scene)
-            if args.frames[0] > start:
-                raise UsageError(f"--frames {args.frames[0]}-{args.frames[1]} is a part of \"{domain.name}\"'s "
-                                 f"bake (it starts at frame {start}): give --output DIR, the folder every part "
-                                 f"writes into")
+    for domain in domains if args.frames else ():
+        start, _end = domain.fire.domain.frame_range(bpy.context.scene)
+        if args.frames[0] < start:
+            raise UsageError(f"--frames {args.frames[0]}-{args.frames[1]} starts before \"{domain.name}\"'s first "
+                             f"frame ({start}), where its simulation starts")
+        if args.frames[0] > start and not args.output:
+            raise UsageError(f"--frames {args.frames[0]}-{args.frames[1]} is a part of \"{domain.name}\"'s bake (it "
+                             f"starts at frame {start}): give --output DIR, the folder every part writes into")
 
 
 def _bake(domain, frames, output) -> bool:
