@@ -35,12 +35,14 @@ it simulates the frames before it again without writing them."""
 
 EPILOG = f"""\
 examples:
-  {PROG} shot.blend                                   bake every domain into its cache folder
-  {PROG} shot.blend --domain Fire --save              bake one domain, save the file showing it
-  {PROG} shot.blend --domain Fire --frames 1-40 --output //farm_fire/
-  {PROG} shot.blend --domain Fire --frames 41-80 --output //farm_fire/
-  {PROG} shot.blend --domain Fire --output //farm_fire/ --load --save
-                                                      after the parts: show their frames in the file
+  bake every domain into its cache folder (the file is not changed):
+    {PROG} shot.blend
+  bake one domain, then save the file showing it:
+    {PROG} shot.blend --domain Fire --save
+  a farm: parts of one bake, on any machines, into one folder; then show them in the file:
+    {PROG} shot.blend --domain Fire --frames 1-40 --output //farm_fire/
+    {PROG} shot.blend --domain Fire --frames 41-80 --output //farm_fire/
+    {PROG} shot.blend --domain Fire --output //farm_fire/ --load --save
 
 exit status: {EXIT_DONE} done, {EXIT_FAILED} a bake failed or was cancelled (the reason is on stderr), \
 {EXIT_USAGE} usage error"""
