@@ -11,21 +11,6 @@ import hashlib
 import numpy as np
 
 
-def _arrays_of(obj):
-    """The numpy arrays and plain values held by an engine object (a source's map, its ignition)."""
-    if obj is None:
-        return []
-    items = []
-    for name, value in sorted(vars(obj).items()):
-        if name.startswith("_pending"):
-            continue  # not applied yet: part of the next step, not of the start
-        if isinstance(value, np.ndarray):
-            items.append((name, value))
-        elif isinstance(value, (int, float, str, bool, tuple)) or value is None:
-            items.append((name, repr(value)))
-    return items
-
-
 def bake_fingerprint(simulation, grid, object_matrix, *, first_frame: int, steps_per_frame: int, density,
                      lights) -> str:
     digest = hashlib.sha256()
@@ -46,13 +31,6 @@ def bake_fingerprint(simulation, grid, object_matrix, *, first_frame: int, steps
     add("matrix", np.asarray(object_matrix, np.float64))
     add("timing", (first_frame, steps_per_frame))
     for index, source in enumerate(simulation.sources):
-        add(f"source{index}", (source.kind, source.name, source.glimmers_per_step))
-        for name, value in sorted(source.state().items()):
+        for name, value in sorted(source.describe().items()):
             add(f"source{index}/{name}", value)
-        uvs = getattr(source, "uvs", None)
-        if uvs is not None:
-            add(f"source{index}/uvs", uvs)
-        for part in ("fuel_map", "propagation_map", "ignition"):
-            for name, value in _arrays_of(getattr(source, part, None)):
-                add(f"source{index}/{part}/{name}", value)
     return digest.hexdigest()[:16]

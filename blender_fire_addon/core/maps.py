@@ -31,6 +31,10 @@ class ImageMap:
         self.pixels = np.ascontiguousarray(np.clip(arr, 0.0, None))
         self.name = name
 
+    def describe(self) -> dict:
+        """What the map is, as arrays and plain values (for fingerprints and comparisons)."""
+        return {"pixels": self.pixels}
+
     def sample(self, uv):
         """Values at (N, 2) UVs, bilinear between pixel centres.
 
@@ -75,6 +79,16 @@ class VolumeMap:
         self.box_max = np.asarray(box_max, dtype=float)
         if np.any(self.box_max <= self.box_min):
             raise FireSettingsError(f"{name} box must have positive size, got {box_min} .. {box_max}")
+
+    def describe(self) -> dict:
+        """What the map is: its values and box, or the function's qualified name (a function's body is not
+        compared)."""
+        content = {"box_min": self.box_min, "box_max": self.box_max}
+        if self.function is not None:
+            content["function"] = getattr(self.function, "__qualname__", repr(self.function))
+        else:
+            content["values"] = self.values
+        return content
 
     def sample(self, points):
         points = np.asarray(points, dtype=float).reshape(-1, 3)

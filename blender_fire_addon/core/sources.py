@@ -81,6 +81,24 @@ class _EmitterBase:
     def glimmers_per_step(self, value):
         self._per_step = _check_count(value, f"{self.name} glimmers_per_step")
 
+    def describe(self) -> dict:
+        """Everything this source emits from, as arrays and plain values: kind, geometry, UVs, maps,
+        ignition and counts (for fingerprints of a bake's start; callables appear by name)."""
+        def plain(value):
+            return getattr(value, "__qualname__", repr(value)) if callable(value) else value
+
+        content = {"kind": self.kind, "name": self.name, "glimmers_per_step": plain(self._per_step),
+                   "propagation_time": self.ignition.propagation_time, "ignition_time": self.ignition.ignition_time,
+                   "burn_duration": self.ignition.burn_duration}
+        content.update({f"state/{k}": v for k, v in self.state().items()})
+        for name in ("fuel_map", "propagation_map"):
+            if getattr(self, name) is not None:
+                content.update({f"{name}/{k}": v for k, v in getattr(self, name).describe().items()})
+        for name in ("uvs", "vertex_weights"):
+            if getattr(self, name, None) is not None:
+                content[name] = plain(getattr(self, name))
+        return content
+
     def count_for_step(self, rng, time) -> int:
         """Glimmers to try to emit this step: uniform in the range, or a function of time.
 

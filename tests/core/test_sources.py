@@ -202,3 +202,20 @@ def test_a_topology_change_lets_attached_glimmers_go():
     g = sim.glimmers
     born_before = g.ident < 10
     assert g.detached[born_before].all() and not g.detached[~born_before].any()
+
+
+def test_describe_tells_sources_apart_by_what_they_emit_from():
+    vertices, tris, uvs = shapes.plane((1.0, 1.0), (4, 4))
+    fuel = np.ones((4, 4))
+    a = SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel).describe()
+    same = SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel).describe()
+    fuel[0, 0] = 0.5
+    other_map = SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel).describe()
+    later = SurfaceSource(vertices, tris, uvs=uvs, fuel_map=np.ones((4, 4)), ignition_time=1.0).describe()
+
+    def equal(x, y):
+        return x.keys() == y.keys() and all(np.array_equal(x[k], y[k]) for k in x)
+
+    assert equal(a, same) and not equal(a, other_map) and not equal(a, later)
+    box = VolumeSource(*shapes.box()[:2], propagation_map=lambda p: p[:, 2]).describe()
+    assert box["kind"] == "VOLUME" and "propagation_map/function" in box
