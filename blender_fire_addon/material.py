@@ -67,7 +67,8 @@ def new_fire_material(name: str = MATERIAL_NAME):
     brightness = nodes.new("ShaderNodeMath")
     brightness.name = brightness.label = BRIGHTNESS_NODE
     brightness.operation = "MULTIPLY"
-    brightness.inputs[1].default_value = 30.0  # bright enough to read as fire under AgX, Blender's default view
+    # Under AgX (Blender's default view) a brighter core burns out to white instead of orange-yellow.
+    brightness.inputs[1].default_value = 15.0
     brightness.location = _grid_location(2, 0.6)
 
     opacity = nodes.new("ShaderNodeMath")

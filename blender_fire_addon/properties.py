@@ -200,6 +200,11 @@ class FireDensitySettings(bpy.types.PropertyGroup):
     temperature_young: FloatProperty(
         name="Young", default=_D.temperature_range[1], min=0, max=1e5, soft_min=300, soft_max=4000,
         description="Temperature (Kelvin) written for the youngest gas")
+    voxel_filter: FloatProperty(
+        name="Voxel Smoothing", default=_D.voxel_filter, min=0, max=10, soft_max=2,
+        description="Softens glimmers thinner than a voxel (in voxels), so a low resolution shows a softer "
+                    "version of the same fire instead of flickering; the fire's total density is kept. "
+                    "0 samples the glimmers as they are")
 
 
 class FireLightSettings(bpy.types.PropertyGroup):

@@ -124,6 +124,7 @@ def density_settings(domain_settings) -> DensitySettings:
         amplitude=d.amplitude,
         amplitude_fade=d.amplitude_fade,
         temperature_range=(d.temperature_old, d.temperature_young),
+        voxel_filter=d.voxel_filter,
     )
 
 

@@ -27,9 +27,6 @@ def _world_bounds(objects):
     return lo, hi
 
 
-EXPOSURE = -1.0
-"""Stops under Blender's default: under AgX the fire's dense core otherwise burns out to white (a
-photographer's choice for these pictures; the extension's material is left as it comes)."""
 
 
 def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees=15.0, zoom=1.0):
@@ -86,7 +83,6 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
-    scene.view_settings.exposure = EXPOSURE
     return camera
 
 

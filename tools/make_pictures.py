@@ -3,7 +3,7 @@
     .venv/bin/python tools/make_pictures.py        (a few minutes on two cores; the Tempest bake is the slowest)
 
 Every picture is a real bake and render of this project: the preset fire as Add > Fire builds it, baked with
-its preset's settings, staged by tools/fire_render.py (floor, camera, night sky, exposure −1). Stills are
+its preset's settings, staged by tools/fire_render.py (floor, camera, night sky; Blender's default view). Stills are
 rendered at twice their size and halved, which averages away most of Cycles' noise (and keeps the PNGs small).
 """
 

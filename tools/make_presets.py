@@ -34,7 +34,7 @@ RECIPES = {
         "field.noise_amplitude": 0.05, "field.noise_scale": 0.02, "field.noise_rate": 1.0,
         "vortices.per_step_min": 0, "vortices.per_step_max": 0,
         "density.thickness": 0.007, "density.sigma_growth": 0.6,
-        "lights.cells": (1, 1, 1), "lights.power": 60000.0,
+        "lights.cells": (1, 1, 1), "lights.power": 30000.0,
     },
     "Torch": {
         "resolution": 56,
@@ -90,7 +90,7 @@ RECIPES = {
         "vortices.radius_min": 0.4, "vortices.radius_max": 1.0,
         "vortices.lifetime_min": 0.4, "vortices.lifetime_max": 1.2,
         "density.thickness": 0.1,
-        "lights.cells": (3, 3, 3), "lights.power": 1500.0,
+        "lights.cells": (3, 3, 3), "lights.power": 750.0,
     },
 }
 

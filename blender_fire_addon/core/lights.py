@@ -26,9 +26,9 @@ class LightTableSettings:
     """Lights along x, y, z over the fire's bounds."""
     jitter: float = 0.1
     """Largest per-frame displacement of a light from its cell centre, as a fraction of the cell size."""
-    watts_per_cubic_metre: float = 5_000.0
+    watts_per_cubic_metre: float = 2_500.0
     """Light power per m³ of density (∫ D dV) in its cell. The benchmark fire (about 300 glimmers on a
-    0.5 m sphere) holds about 0.06 m³, so about 300 W in all: balanced against the extension's fire
+    0.5 m sphere) holds about 0.06 m³, so about 150 W in all: balanced against the extension's fire
     material so that under Blender's default view (AgX) the fire stays brighter than the floor it lights."""
     seed: int = 0
     """Seed of the jitter (its own generator: the simulation's random sequence is left alone)."""
