@@ -37,10 +37,12 @@ os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer
 import bpy  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
-from blender_fire_addon import bake_folder, cache_paths, scene_export, vdb_io  # noqa: E402
-from blender_fire_addon.core import Simulation, SurfaceSource  # noqa: E402
+from blender_fire_addon.bake import folder as bake_folder  # noqa: E402
+from blender_fire_addon.bake import vdb_io  # noqa: E402
+from blender_fire_addon.core import Simulation, SourceGeometry, SurfaceSource  # noqa: E402
 from blender_fire_addon.core.density import voxelize  # noqa: E402
 from blender_fire_addon.core.lights import light_table  # noqa: E402
+from blender_fire_addon.scene import domains, engine_settings, meshes, paths  # noqa: E402
 
 MANTAFLOW_BLENDER = "/usr/bin/blender"
 MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
@@ -74,7 +76,7 @@ def time_blender_bake(domain):
     with Stopwatch() as watch:
         result = bpy.ops.fire.bake(domain=domain.name)
     assert result == {"FINISHED"}, result
-    seconds = bake_folder.read_marker(cache_paths.absolute_path(domain.fire.domain.bake_directory))["seconds"]
+    seconds = bake_folder.read_marker(paths.absolute_path(domain.fire.domain.bake_directory))["seconds"]
     watch.layer = seconds["scene"] + seconds["finish"]  # the Blender layer's own work (scene reads, results)
     return watch
 
@@ -84,15 +86,15 @@ def time_core(scene, domain, frames, folder):
     settings = domain.fire.domain
     scene.frame_set(0)
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    emitter = scene_export.emitters_of(scene, domain)[0]
-    mesh = scene_export.evaluated_mesh(emitter, depsgraph, world=True)
+    emitter = domains.emitters_of(scene, domain)[0]
+    mesh = meshes.evaluated_mesh(emitter, depsgraph, world=True)
     e = emitter.fire.emitter
     fps = scene.render.fps / scene.render.fps_base
-    fire = scene_export.fire_settings(settings, 1.0 / (fps * settings.steps_per_frame), [])
-    density = scene_export.density_settings(settings)
-    lights = scene_export.light_settings(settings)
-    grid = scene_export.domain_grid(domain)
-    matrix = scene_export.matrix_array(domain.matrix_world)
+    fire = engine_settings.fire_settings(settings, 1.0 / (fps * settings.steps_per_frame), [])
+    density = engine_settings.density_settings(settings)
+    lights = engine_settings.light_settings(settings)
+    grid = domains.domain_grid(domain)
+    matrix = meshes.matrix_array(domain.matrix_world)
     os.makedirs(folder, exist_ok=True)
     with Stopwatch() as watch:
         _core_bake(mesh, e, fire, density, lights, grid, matrix, settings.steps_per_frame, frames, folder)
@@ -104,7 +106,7 @@ def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, fr
     sim = Simulation(fire, [source])
     for frame in range(1, frames + 1):
         for _ in range(steps_per_frame):
-            source.set_geometry(mesh.vertices)
+            source.set_geometry(SourceGeometry(mesh.vertices))
             sim.step(fire)
         glimmers = sim.frame()
         volume = voxelize(glimmers, grid, density)

@@ -37,7 +37,7 @@ sys.path.insert(0, str(ROOT))
 # aborts on bpy 5.2's colour config, so Mantaflow runs with the environment as it was before.
 CLEAN_ENVIRONMENT = {k: v for k, v in os.environ.items() if k not in ("OCIO",)}
 
-from blender_fire_addon import vdb_io  # noqa: E402
+from blender_fire_addon.bake import vdb_io  # noqa: E402
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes  # noqa: E402
 from blender_fire_addon.core.density import DensitySettings, GridSpec, voxelize  # noqa: E402
 from blender_fire_addon.core.lights import LightTableSettings, light_table  # noqa: E402

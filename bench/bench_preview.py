@@ -33,7 +33,7 @@ os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer
 import bpy  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
-from blender_fire_addon import live_preview  # noqa: E402
+from blender_fire_addon.preview import live  # noqa: E402
 
 TARGET_FPS = 24.0
 
@@ -86,7 +86,7 @@ def one_run(build, frames, seed):
     off = time_frames(scene, range(1, frames + 1))
     scene.frame_set(0)
     domain.fire.domain.preview.enabled = True
-    preview = live_preview.preview_of(domain)
+    preview = live.preview_of(domain)
     before = dict(preview.seconds)
     play = time_frames(scene, range(1, frames + 1))
     parts = {k: (preview.seconds[k] - before[k]) / frames for k in before}

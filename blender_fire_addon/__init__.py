@@ -6,12 +6,12 @@ imported inside ``register()``, so ``import blender_fire_addon.core`` works in a
 
 
 def register():
-    from . import blender_addon
+    from . import addon
 
-    blender_addon.register()
+    addon.register()
 
 
 def unregister():
-    from . import blender_addon
+    from . import addon
 
-    blender_addon.unregister()
+    addon.unregister()

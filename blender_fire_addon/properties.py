@@ -1,4 +1,5 @@
 """The scene model: fire settings stored on objects (``Object.fire``), like Mantaflow's fluid settings.
+PropertyGroups only; their update callbacks live with what they update (``preview.callbacks``).
 
 ``Object.fire.role`` says what an object is to the fire (a domain, an emitter or a flow primitive) and the
 matching sub-group holds its settings. Values an artist would animate are animatable, and the bake reads
@@ -17,9 +18,18 @@ from bpy.props import (
     StringProperty,
 )
 
-from .core import FieldSettings, FireSettings, FlowPrimitive, GlimmerSettings, VortexParticleSettings
-from .core.density import DensitySettings
-from .core.lights import LightTableSettings
+from .core import (
+    DensitySettings,
+    FieldSettings,
+    FireSettings,
+    FlowPrimitive,
+    GlimmerSettings,
+    LightTableSettings,
+    VortexParticleSettings,
+)
+from .preview import callbacks as preview_callbacks
+from .scene.domains import is_fire_domain
+from .scene.paths import default_cache_directory
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
@@ -48,16 +58,8 @@ FLOW_KIND_ITEMS = (
 )
 
 
-def is_fire_domain(obj) -> bool:
-    return obj is not None and obj.type == "VOLUME" and obj.fire.role == "DOMAIN"
-
-
 def _poll_domain(_self, obj):
     return is_fire_domain(obj)
-
-
-def default_cache_directory(domain_name: str) -> str:
-    return f"//fire_cache/{bpy.path.clean_name(domain_name)}/"
 
 
 # --------------------------------------------------------------------------------------------- domain
@@ -230,37 +232,19 @@ class FireLightSettings(bpy.types.PropertyGroup):
                     "cell")
 
 
-def _preview_toggled(self, context):
-    from . import live_preview  # the preview imports these properties: import it when first needed
-
-    live_preview.preview_toggled(self.id_data, context)
-
-
-def _preview_display_changed(self, context):
-    from . import live_preview
-
-    live_preview.display_changed(self.id_data, context)
-
-
-def _preview_cache_limit_changed(self, context):
-    from . import live_preview
-
-    live_preview.cache_limit_changed(self.id_data)
-
-
 class FirePreviewSettings(bpy.types.PropertyGroup):
     """The live preview: the glimmer chains in the viewport while scrubbing, before any bake."""
 
     enabled: BoolProperty(
-        name="Live Preview", default=False, options=set(), update=_preview_toggled,
+        name="Live Preview", default=False, options=set(), update=preview_callbacks.preview_toggled,
         description="Show the glimmer chains in the viewport, simulated as you scrub or play (an approximation "
                     "of the bake: the scene is read once per frame)")
     show_flow: BoolProperty(
-        name="Show Flow", default=False, options=set(), update=_preview_display_changed,
+        name="Show Flow", default=False, options=set(), update=preview_callbacks.preview_display_changed,
         description="Also show flow lines around the flow primitives: the path the gas takes from there")
     cache_limit: IntProperty(
         name="Cache Memory", default=256, min=1, max=1_000_000, soft_max=4096, options=set(),
-        update=_preview_cache_limit_changed,
+        update=preview_callbacks.preview_cache_limit_changed,
         description="Megabytes of simulation states the preview keeps, so going back re-simulates from the "
                     "nearest earlier one; beyond it, states are dropped evenly over the timeline")
     object: PointerProperty(name="Preview Object", type=bpy.types.Object, options=set(),

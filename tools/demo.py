@@ -47,7 +47,7 @@ def build_scene(blend_path):
 
 def _remove_earlier_bakes(cache, domain_name):
     """The demo's earlier runs' bakes (the fire_bake command itself never deletes a bake)."""
-    from blender_fire_addon import bake_folder
+    from blender_fire_addon.bake import folder as bake_folder
 
     for folder in bake_folder.domain_bake_folders(str(cache), domain_name):
         bake_folder.remove_bake_folder(folder)
@@ -79,7 +79,7 @@ def main():
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_demo_user_"))
     sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import blender_fire_addon
-    from blender_fire_addon import cli_bake
+    from blender_fire_addon.bake import cli
 
     started = time.perf_counter()
     blender_fire_addon.register()
@@ -88,8 +88,8 @@ def main():
         domain = build_scene(blend)
         log(f"saved {blend}")
         argv = [str(blend), "--domain", domain, "--save"]
-        log(f"baking: blender -c {cli_bake.COMMAND} {' '.join(argv)}")
-        code = cli_bake.main(argv)
+        log(f"baking: blender -c {cli.COMMAND} {' '.join(argv)}")
+        code = cli.main(argv)
         if code != 0:
             log(f"the bake failed (exit {code})")
             return code

@@ -31,7 +31,7 @@ def _world_bounds(objects):
 
 def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees=15.0, zoom=1.0):
     """Floor, camera, world and Cycles settings for rendering ``domain``'s fire. Returns the camera."""
-    from blender_fire_addon.scene_export import domain_bounds
+    from blender_fire_addon.scene.domains import domain_bounds
 
     box_lo, box_hi = (Vector(v) for v in domain_bounds(domain))  # the box, not the baked grid's bounds
     props = [ob for ob in scene.objects if ob.type == "MESH"]  # the fire's burning objects and their props

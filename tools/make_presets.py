@@ -114,7 +114,7 @@ def write_presets(folder):
     Add Preset operator saves there first."""
     import bpy
 
-    from blender_fire_addon import settings_presets
+    from blender_fire_addon.build import settings_presets
 
     folder = pathlib.Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -153,7 +153,7 @@ def main():
     import bpy
 
     import blender_fire_addon
-    from blender_fire_addon import settings_presets
+    from blender_fire_addon.build import settings_presets
 
     blender_fire_addon.register()
     try:

@@ -26,15 +26,16 @@ from .settings import (
     VortexParticleSettings,
 )
 from .simulation import Simulation
-from .sources import Emission, MeshInsideTest, SurfaceSource, VolumeSource
-from .validation import FireSettingsError
+from .sources import Emission, MeshInsideTest, SourceGeometry, SurfaceSource, VolumeSource
+from .validation import FireSettingsError, MeshError, NoInsideError, StateError
 from .vortex_particles import VortexParticles, envelope
 
 __all__ = [
     "GRID_NAMES", "DensitySettings", "GridSpec", "LightTable", "LightTableSettings", "SparseVolume",
     "blackbody_rgb", "brute_force_density", "brute_force_fields", "light_table", "voxelize",
     "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",
-    "GlimmerSettings", "ImageMap", "MeshInsideTest", "PerlinNoise", "Simulation", "SurfaceSource",
+    "GlimmerSettings", "ImageMap", "MeshError", "MeshInsideTest", "NoInsideError", "SourceGeometry", "StateError",
+    "PerlinNoise", "Simulation", "SurfaceSource",
     "FlowElements", "VelocityField", "VolumeMap", "VolumeSource", "VortexParticleSettings", "VortexParticles",
     "buoyant_speed", "element_velocity", "envelope", "radial_profile", "shapes", "turbulence", "vortex_profile",
 ]

@@ -22,7 +22,7 @@ from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .noise import PerlinNoise
 from .settings import FireSettings
 from .sources import SurfaceSource, VolumeSource
-from .validation import FireSettingsError
+from .validation import FireSettingsError, StateError
 from .vortex_particles import VortexParticles
 
 STATE_VERSION = 1
@@ -249,9 +249,9 @@ class Simulation:
     def load_state_dict(self, state: dict):
         meta = json.loads(str(state["meta"]))
         if meta.get("version") != STATE_VERSION:
-            raise FireSettingsError(f"saved state version {meta.get('version')} is not {STATE_VERSION}")
+            raise StateError(f"saved state version {meta.get('version')} is not {STATE_VERSION}")
         if meta["source_count"] != len(self._all_sources()):
-            raise FireSettingsError(f"saved state has {meta['source_count']} sources, "
+            raise StateError(f"saved state has {meta['source_count']} sources, "
                                     f"this simulation has {len(self._all_sources())}")
         self.glimmers.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("glimmers/")})
         self.vortex_particles.restore({k.split("/", 1)[1]: v for k, v in state.items()

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .maps import as_image_map, as_volume_map
-from .validation import FireSettingsError, check_number, check_range
+from .validation import FireSettingsError, MeshError, NoInsideError, check_number, check_range
 
 
 @dataclass
@@ -33,6 +33,25 @@ class Emission:
 
     def __len__(self):
         return self.positions.shape[0]
+
+
+@dataclass
+class SourceGeometry:
+    """Where a source is at one step, as the scene has it. ``None`` keeps what the source had.
+
+    A surface source takes ``vertices`` (V, 3) in world space, ``triangles`` (T, 3) and, for its maps,
+    ``uvs`` (per vertex (V, 2) or per corner (T, 3, 2)). A volume source takes ``transform``, its 4×4
+    local → world matrix (its mesh, in local space, is fixed).
+    """
+
+    vertices: np.ndarray | None = None
+    triangles: np.ndarray | None = None
+    uvs: np.ndarray | None = None
+    transform: np.ndarray | None = None
+
+    def arrays(self) -> tuple:
+        """The arrays it holds, in a fixed order (for fingerprints)."""
+        return tuple(a for a in (self.vertices, self.triangles, self.uvs, self.transform) if a is not None)
 
 
 def _check_count(value, name):
@@ -134,19 +153,26 @@ def _check_mesh(vertices, triangles, name):
     v = np.asarray(vertices, dtype=float)
     t = np.asarray(triangles)
     if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] == 0:
-        raise FireSettingsError(f"{name} vertices must be a non-empty (N, 3) array, got shape {v.shape}")
+        raise MeshError(f"{name} vertices must be a non-empty (N, 3) array, got shape {v.shape}")
     if not np.all(np.isfinite(v)):
-        raise FireSettingsError(f"{name} vertices hold NaN or infinite coordinates")
+        raise MeshError(f"{name} vertices hold NaN or infinite coordinates")
     if t.ndim != 2 or t.shape[1] != 3 or t.shape[0] == 0:
-        raise FireSettingsError(f"{name} must have at least one triangle ((T, 3) indices), got shape {t.shape}")
+        raise MeshError(f"{name} must have at least one triangle ((T, 3) indices), got shape {t.shape}")
     if not np.issubdtype(t.dtype, np.integer):
-        raise FireSettingsError(f"{name} triangles must be integer vertex indices")
+        raise MeshError(f"{name} triangles must be integer vertex indices")
     if t.min() < 0 or t.max() >= v.shape[0]:
-        raise FireSettingsError(f"{name} triangle indices must be in [0, {v.shape[0] - 1}]")
+        raise MeshError(f"{name} triangle indices must be in [0, {v.shape[0] - 1}]")
     t = t.astype(np.int64)
     if _triangle_areas(v, t).sum() <= 0:
-        raise FireSettingsError(f"{name} has no area: every triangle is degenerate")
+        raise MeshError(f"{name} has no area: every triangle is degenerate")
     return v, t
+
+
+def _surface_only(geometry, name):
+    if not isinstance(geometry, SourceGeometry):
+        raise FireSettingsError(f"{name}: geometry must be a SourceGeometry, got {type(geometry).__name__}")
+    if geometry.transform is not None:
+        raise FireSettingsError(f"{name} is a surface source: give it world vertices, not a transform")
 
 
 class SurfaceSource(_EmitterBase):
@@ -187,14 +213,24 @@ class SurfaceSource(_EmitterBase):
                                     f"got shape {uv.shape}")
         return uv
 
-    def set_geometry(self, vertices, triangles=None, uvs=None):
+    def set_geometry(self, geometry: SourceGeometry):
         """New geometry for the next step. Same topology: points move and get velocities; new topology:
         anchors are void, so the simulation lets this source's attached glimmers go."""
-        self._pending = (vertices, triangles, uvs)
+        _surface_only(geometry, self.name)
+        if geometry.vertices is not None or geometry.triangles is not None or geometry.uvs is not None:
+            vertices = self.vertices if geometry.vertices is None else geometry.vertices
+            self._pending = (vertices, geometry.triangles, geometry.uvs)
 
-    def place(self, vertices, triangles=None, uvs=None):
+    def geometry(self) -> SourceGeometry:
+        """Where the source is now."""
+        return SourceGeometry(self.vertices, self.triangles, self.uvs)
+
+    def place(self, geometry: SourceGeometry):
         """Put the source at this geometry now, at rest (no velocity): for starting a simulation anywhere,
         unlike ``set_geometry``, which moves it there during the next step."""
+        _surface_only(geometry, self.name)
+        vertices = self.vertices if geometry.vertices is None else geometry.vertices
+        triangles, uvs = geometry.triangles, geometry.uvs
         new_v, new_t = _check_mesh(vertices, self.triangles if triangles is None else triangles, self.name)
         self.vertices, self.triangles = new_v, new_t
         self.vertex_velocities = np.zeros_like(new_v)
@@ -356,7 +392,7 @@ class VolumeSource(_EmitterBase):
     """Glimmers born inside a closed mesh, with 3D fuel and propagation maps over its local bounds.
 
     ``vertices``/``triangles`` are in the source's local space; ``transform`` (4×4, local → world) may
-    change every step (``set_transform``). Maps are arrays over the local bounding box, or callables of
+    change every step (``set_geometry``). Maps are arrays over the local bounding box, or callables of
     (N, 3) local points (e.g. a gradient, the paper's Figure 3).
     """
 
@@ -385,7 +421,7 @@ class VolumeSource(_EmitterBase):
         centres = lo + (grid + 0.5) * self.cell
         inside = self.inside(centres).reshape(tuple(dims))
         if not inside.any():
-            raise FireSettingsError(f"{name} has no inside: is the mesh closed, with some thickness?")
+            raise NoInsideError(f"{name} has no inside: is the mesh closed, with some thickness?")
         dilated = inside.copy()
         for axis in range(3):
             for shift in (1, -1):
@@ -404,12 +440,29 @@ class VolumeSource(_EmitterBase):
             raise FireSettingsError(f"volume source transform must be a finite 4×4 matrix, got shape {m.shape}")
         return m
 
-    def set_transform(self, matrix):
-        self._pending_transform = self._check_transform(matrix)
+    def _transform_of(self, geometry):
+        if not isinstance(geometry, SourceGeometry):
+            raise FireSettingsError(f"{self.name}: geometry must be a SourceGeometry, got {type(geometry).__name__}")
+        if geometry.vertices is not None or geometry.triangles is not None or geometry.uvs is not None:
+            raise FireSettingsError(f"{self.name} is a volume source: its mesh is fixed, give it a transform")
+        return None if geometry.transform is None else self._check_transform(geometry.transform)
 
-    def place(self, matrix):
+    def set_geometry(self, geometry: SourceGeometry):
+        """A new transform for the next step (points inside move with it and get velocities)."""
+        transform = self._transform_of(geometry)
+        if transform is not None:
+            self._pending_transform = transform
+
+    def geometry(self) -> SourceGeometry:
+        """Where the source is now."""
+        return SourceGeometry(transform=self.transform)
+
+    def place(self, geometry: SourceGeometry):
         """Put the source at this transform now, at rest (see SurfaceSource.place)."""
-        self.transform = self._previous_transform = self._check_transform(matrix)
+        transform = self._transform_of(geometry)
+        if transform is None:
+            transform = self.transform
+        self.transform = self._previous_transform = transform
         self._pending_transform = None
         self._velocity_matrix = np.zeros((4, 4))
 

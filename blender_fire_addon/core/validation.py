@@ -11,6 +11,18 @@ class FireSettingsError(ValueError):
     """A parameter is outside its allowed range. The message names the parameter and the range."""
 
 
+class MeshError(FireSettingsError):
+    """A source's mesh cannot burn: no vertices, no triangles, no area, or broken indices."""
+
+
+class NoInsideError(MeshError):
+    """A volume source's mesh encloses nothing: it is open, or flat."""
+
+
+class StateError(FireSettingsError):
+    """A saved simulation state does not fit the simulation it is loaded into."""
+
+
 def _is_finite_number(value) -> bool:
     try:
         return math.isfinite(float(value))

@@ -1,4 +1,7 @@
-"""The fire's operators, one per module."""
+"""The fire's operators, one per module.
+
+May import ``properties``, ``bake``, ``preview``, ``build``, ``scene`` and ``core``.
+"""
 
 import bpy
 
@@ -6,6 +9,7 @@ from .add_flow_primitive import FIRE_OT_add_flow_primitive
 from .add_material import FIRE_OT_add_material
 from .add_preset_fire import FIRE_OT_add_preset_fire
 from .bake import FIRE_OT_bake
+from .domain_preset import FIRE_OT_domain_preset_add
 from .free_bake import FIRE_OT_free_bake
 from .load_bake import FIRE_OT_load_bake
 from .quick_fire import FIRE_OT_quick_fire
@@ -18,6 +22,7 @@ classes = (
     FIRE_OT_bake,
     FIRE_OT_free_bake,
     FIRE_OT_load_bake,
+    FIRE_OT_domain_preset_add,
 )
 
 

@@ -1,7 +1,7 @@
 import bpy
 
-from ..domain_lookup import context_domain
 from ..properties import FLOW_KIND_ITEMS
+from ..scene.domains import context_domain
 
 
 class FIRE_OT_add_flow_primitive(bpy.types.Operator):

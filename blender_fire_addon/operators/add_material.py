@@ -1,7 +1,7 @@
 import bpy
 
-from .. import material
-from ..domain_lookup import context_domain
+from ..build import material
+from ..scene.domains import context_domain
 
 
 class FIRE_OT_add_material(bpy.types.Operator):

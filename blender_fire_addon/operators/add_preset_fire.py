@@ -1,6 +1,6 @@
 import bpy
 
-from .. import preset_scenes
+from ..build import preset_scenes
 
 
 class FIRE_OT_add_preset_fire(bpy.types.Operator):

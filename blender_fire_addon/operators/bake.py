@@ -1,8 +1,8 @@
 import bpy
 
-from .. import bake_session
-from ..bake_checks import BakeProblem
-from ..domain_lookup import context_domain, scene_domains
+from ..bake.session import BakeSession
+from ..scene.domains import context_domain, scene_domains
+from ..scene.problems import FireProblem
 
 TIMER_INTERVAL = 0.05
 GATHER_BUDGET = 0.03
@@ -50,8 +50,8 @@ class FIRE_OT_bake(bpy.types.Operator):
                         else "Select the fire domain to bake")
             return None
         try:
-            return bake_session.BakeSession(context, domain, threaded=threaded)
-        except BakeProblem as exc:
+            return BakeSession.start(context, domain, threaded=threaded)
+        except FireProblem as exc:
             self.report({"ERROR"}, str(exc))
             return None
 
@@ -71,8 +71,8 @@ class FIRE_OT_bake(bpy.types.Operator):
         results = []
         for domain in scene_domains(context.scene):
             try:
-                session = bake_session.BakeSession(context, domain, threaded=False)
-            except BakeProblem as exc:
+                session = BakeSession.start(context, domain, threaded=False)
+            except FireProblem as exc:
                 self.report({"ERROR"}, f"\"{domain.name}\": {exc}")
                 results.append({"CANCELLED"})
                 continue
@@ -111,7 +111,7 @@ class FIRE_OT_bake(bpy.types.Operator):
                 return {"RUNNING_MODAL"}
             outcome = session.finish()
         except Exception as exc:  # never leave a bake running without its operator
-            bake_session.forget_session(session)
+            session.abandon()
             self._end(context)
             self.report({"ERROR"}, f"The fire bake failed: {type(exc).__name__}: {exc}")
             return {"CANCELLED"}

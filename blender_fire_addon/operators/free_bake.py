@@ -2,8 +2,11 @@ import os
 
 import bpy
 
-from .. import bake_folder, bake_session, cache_paths, light_sync
-from ..domain_lookup import context_domain
+from ..bake import folder as bake_folder
+from ..bake import state as bake_state
+from ..build import light_rig
+from ..scene import paths
+from ..scene.domains import context_domain
 
 
 class FIRE_OT_free_bake(bpy.types.Operator):
@@ -26,16 +29,16 @@ class FIRE_OT_free_bake(bpy.types.Operator):
         if domain is None:
             self.report({"ERROR"}, "Select the fire domain whose bake to free")
             return {"CANCELLED"}
-        if bake_session.is_baking(domain):
+        if bake_state.is_baking(domain.name):
             self.report({"ERROR"}, f"\"{domain.name}\" is baking: cancel the bake (Esc) before freeing it")
             return {"CANCELLED"}
         settings = domain.fire.domain
         folders = []
         if settings.bake_directory:
-            folders.append(cache_paths.absolute_path(settings.bake_directory))
+            folders.append(paths.absolute_path(settings.bake_directory))
         try:
-            root = cache_paths.resolve_cache_directory(domain)
-        except cache_paths.CachePathError:
+            root = paths.resolve_cache_directory(domain)
+        except paths.CachePathError:
             root = None  # an unsaved file with a relative cache folder: only the shown bake is known
         if root is not None:
             folders += bake_folder.domain_bake_folders(root, domain.name)
@@ -43,12 +46,12 @@ class FIRE_OT_free_bake(bpy.types.Operator):
         for folder in dict.fromkeys(os.path.normpath(f) for f in folders):
             if bake_folder.marker_domain(folder) == domain.name:
                 removed += bake_folder.remove_bake_folder(folder)
-        lights = light_sync.clear_light_keyframes(domain)
+        cleared = light_rig.clear_light_keyframes(domain)
         volume = domain.data
         volume.filepath = ""
         volume.is_sequence = False
         settings.bake_directory = ""
         settings.baked_frame_start, settings.baked_frame_end = 0, -1
         self.report({"INFO"}, f"Freed the fire bake of \"{domain.name}\": {removed} files deleted, "
-                              f"{lights} lights cleared")
+                              f"{cleared} lights cleared")
         return {"FINISHED"}

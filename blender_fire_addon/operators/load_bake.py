@@ -2,8 +2,9 @@ import os
 
 import bpy
 
-from .. import bake_display, bake_session
-from ..domain_lookup import context_domain
+from ..bake import display
+from ..bake import state as bake_state
+from ..scene.domains import context_domain
 
 
 class FIRE_OT_load_bake(bpy.types.Operator):
@@ -33,13 +34,13 @@ class FIRE_OT_load_bake(bpy.types.Operator):
         if domain is None:
             self.report({"ERROR"}, "Select the fire domain to show the frames on")
             return {"CANCELLED"}
-        if bake_session.is_baking(domain):
+        if bake_state.is_baking(domain.name):
             self.report({"ERROR"}, f"\"{domain.name}\" is baking: wait for the bake or cancel it (Esc)")
             return {"CANCELLED"}
         folder = os.path.normpath(bpy.path.abspath(self.directory))
         try:
-            first, last = bake_display.show_bake_folder(context.scene, domain, folder)
-        except bake_display.BakeFolderProblem as exc:
+            first, last = display.show_bake_folder(context.scene, domain, folder)
+        except display.BakeFolderProblem as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         self.report({"INFO"}, f"\"{domain.name}\" shows frames {first}–{last} from \"{folder}\"")

@@ -1,7 +1,7 @@
 import bpy
 from mathutils import Vector
 
-from .. import domain_setup
+from ..build import domain as domain_setup
 
 
 def _world_bounds(objects):

@@ -1,17 +1,25 @@
-"""The fire's panels: the Physics properties tab and the 3D viewport's sidebar."""
+"""The fire's user interface: the Physics properties tab, the 3D viewport's sidebar and Add menu, the
+settings preset menu, and the domain box drawn in the viewport.
+
+May import ``properties``, ``bake``, ``preview``, ``build``, ``scene`` and ``core``.
+"""
 
 import bpy
 
-from . import physics, preview, sidebar
+from . import menus, physics, presets, preview, sidebar, viewport
 
-classes = (*physics.classes, *preview.classes, *sidebar.classes)
+classes = (*presets.classes, *physics.classes, *preview.classes, *sidebar.classes, *menus.classes)
 
 
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
+    menus.register()
+    viewport.register()
 
 
 def unregister():
+    viewport.unregister()
+    menus.unregister()
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -2,9 +2,10 @@
 
 import bpy
 
-from .. import bake_session, light_sync, material
-from ..domain_lookup import linked_domain
-from ..settings_presets import FIRE_PT_domain_presets
+from ..bake import state as bake_state
+from ..build import light_rig, material
+from ..scene.domains import linked_domain
+from .presets import FIRE_PT_domain_presets
 
 
 class FirePhysicsPanel:
@@ -24,7 +25,8 @@ class FirePhysicsPanel:
     @staticmethod
     def settings_enabled(context) -> bool:
         """False while the object's domain bakes: its settings are greyed out."""
-        return not bake_session.is_baking(linked_domain(context.object))
+        domain = linked_domain(context.object)
+        return not (domain is not None and bake_state.is_baking(domain.name))
 
 
 def draw_range(layout, group, low, high, text=None):
@@ -176,13 +178,13 @@ def draw_bake_controls(layout, domain):
     """Cache folder, bake/free buttons and progress (also drawn in the viewport sidebar)."""
     layout.use_property_split = True
     d = domain.fire.domain
-    baking = bake_session.is_baking(domain)
+    baking = bake_state.is_baking(domain.name)
     col = layout.column()
     col.enabled = not baking
     col.prop(d, "cache_directory", text="Cache Folder")
-    session = bake_session.active_session()
-    if baking and session is not None:
-        layout.progress(factor=session.progress, text=session.status_text().split(" — ")[0])
+    bake = bake_state.current()
+    if baking and bake is not None:
+        layout.progress(factor=bake.progress, text=bake.progress_text())
         layout.label(text="Press Esc to cancel", icon="INFO")
         return
     row = layout.row(align=True)
@@ -225,11 +227,11 @@ class FIRE_PT_look(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(volume.inputs["Blackbody Intensity"], "default_value", text="Blackbody")
 
 
-def draw_light_settings(layout, lights):
-    layout.prop(lights, "cells")
-    layout.prop(lights, "power")
-    layout.prop(lights, "jitter")
-    layout.prop(lights, "light_emitters")
+def draw_light_settings(layout, settings):
+    layout.prop(settings, "cells")
+    layout.prop(settings, "power")
+    layout.prop(settings, "jitter")
+    layout.prop(settings, "light_emitters")
 
 
 class FIRE_PT_lights(FirePhysicsPanel, bpy.types.Panel):
@@ -242,9 +244,8 @@ class FIRE_PT_lights(FirePhysicsPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.enabled = self.settings_enabled(context)
         domain = context.object
-        lights = domain.fire.domain.lights
-        draw_light_settings(layout, lights)
-        collection = light_sync.light_collection(domain)
+        draw_light_settings(layout, domain.fire.domain.lights)
+        collection = light_rig.light_collection(domain)
         if collection is None:
             layout.label(text="The lights are made when the fire is baked", icon="INFO")
         else:

@@ -2,12 +2,13 @@
 
 import bpy
 
-from .. import bake_session, live_preview
+from ..bake import state as bake_state
+from ..preview import live
 from .physics import FirePhysicsPanel
 
 
 def draw_preview_status(layout, domain):
-    found = live_preview.status(domain)
+    found = live.status(domain)
     if found is not None:
         text, is_problem = found
         layout.label(text=text, icon="ERROR" if is_problem else "INFO")
@@ -17,7 +18,7 @@ def draw_preview_toggle(layout, domain):
     """The sidebar's one-line version: the toggle and what the preview holds."""
     preview = domain.fire.domain.preview
     row = layout.row()
-    row.enabled = not bake_session.is_baking(domain)
+    row.enabled = not bake_state.is_baking(domain.name)
     row.prop(preview, "enabled", toggle=True, icon="PLAY")
     if preview.enabled:
         draw_preview_status(layout, domain)

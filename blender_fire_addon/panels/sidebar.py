@@ -2,7 +2,7 @@
 
 import bpy
 
-from ..domain_lookup import linked_domain
+from ..scene.domains import linked_domain
 from .physics import draw_bake_controls
 from .preview import draw_preview_toggle
 

@@ -24,7 +24,7 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
 @pytest.fixture(scope="session")
 def openvdb():
     """Blender's bundled OpenVDB bindings."""
-    from blender_fire_addon import vdb_io
+    from blender_fire_addon.bake import vdb_io
 
     return vdb_io.load_openvdb()
 

@@ -5,11 +5,23 @@ import os
 import bpy
 import numpy as np
 import pytest
-from blender_scenes import add_sphere, bake, evaluated_grids, frame_path, quick_fire, read_grid, total_density
 
-from blender_fire_addon import bake_folder, bake_session, cache_paths, light_sync
-from blender_fire_addon.bake_checks import BakeProblem
+from blender_fire_addon.bake import folder as bake_folder
+from blender_fire_addon.bake import state as bake_state
+from blender_fire_addon.bake.session import BakeSession
+from blender_fire_addon.build import light_rig
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
+from blender_fire_addon.scene import paths
+from blender_fire_addon.scene.problems import FireProblem
+from tests.support.blender_scenes import (
+    add_sphere,
+    bake,
+    evaluated_grids,
+    frame_path,
+    quick_fire,
+    read_grid,
+    total_density,
+)
 
 
 @pytest.fixture
@@ -26,7 +38,7 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
     empty_scene.frame_set(3)
     assert bake(sphere_domain) == {"FINISHED"}
     assert empty_scene.frame_current == 3  # the artist's frame is restored
-    folder = cache_paths.absolute_path(sphere_domain.fire.domain.bake_directory)
+    folder = paths.absolute_path(sphere_domain.fire.domain.bake_directory)
     assert os.path.basename(folder) == "bake_0001" and _bake_folders(cache_dir) == ["bake_0001"]
     for frame in range(1, 5):
         for path in (bake_folder.frame_file(folder, frame), bake_folder.state_file(folder, frame),
@@ -62,7 +74,7 @@ def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
 
 def test_saved_state_resumes_the_simulation(sphere_domain):
     bake(sphere_domain)
-    folder = cache_paths.absolute_path(sphere_domain.fire.domain.bake_directory)
+    folder = paths.absolute_path(sphere_domain.fire.domain.bake_directory)
     state = bake_folder.read_npz(bake_folder.state_file(folder, 3))
     sim = Simulation(FireSettings(), [SurfaceSource(*shapes.sphere(0.5)[:2])])
     sim.load_state_dict(state)
@@ -88,7 +100,7 @@ def test_same_seed_same_fire_and_a_rebake_replaces_the_old_bake(sphere_domain, c
 def test_lights_are_keyframed_per_frame_and_dark_outside_the_bake(sphere_domain):
     bake(sphere_domain)
     scene = bpy.context.scene
-    lights = [ob for ob in light_sync.light_collection(sphere_domain).objects]
+    lights = [ob for ob in light_rig.light_collection(sphere_domain).objects]
     assert len(lights) == 12
     energies = {}
     for frame in (0, 1, 4, 5):
@@ -114,7 +126,7 @@ def test_a_dying_fire_goes_dark(empty_scene, cache_dir, openvdb):
     assert total_density(openvdb, frame_path(domain, 3)) > 0
     assert total_density(openvdb, frame_path(domain, 36)) == 0
     empty_scene.frame_set(36)
-    assert sum(ob.data.energy for ob in light_sync.light_collection(domain).objects) == 0.0
+    assert sum(ob.data.energy for ob in light_rig.light_collection(domain).objects) == 0.0
 
 
 def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_dir):
@@ -124,8 +136,8 @@ def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_d
     bake(right)
     stranger = cache_dir / "notes.txt"
     stranger.write_text("not a bake file")
-    left_folder = cache_paths.absolute_path(left.fire.domain.bake_directory)
-    right_folder = cache_paths.absolute_path(right.fire.domain.bake_directory)
+    left_folder = paths.absolute_path(left.fire.domain.bake_directory)
+    right_folder = paths.absolute_path(right.fire.domain.bake_directory)
     assert left_folder != right_folder
 
     assert bpy.ops.fire.free_bake(domain=left.name) == {"FINISHED"}
@@ -134,9 +146,9 @@ def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_d
     assert os.path.isfile(bake_folder.frame_file(right_folder, 2)) and stranger.exists()
     assert left.data.filepath == "" and not left.fire.domain.has_bake and right.fire.domain.has_bake
     empty_scene.frame_set(2)
-    assert all(ob.data.energy == 0 for ob in light_sync.light_collection(left).objects)
-    assert any(ob.data.energy > 0 for ob in light_sync.light_collection(right).objects)
-    left_light = light_sync.light_collection(left).objects[0]
+    assert all(ob.data.energy == 0 for ob in light_rig.light_collection(left).objects)
+    assert any(ob.data.energy > 0 for ob in light_rig.light_collection(right).objects)
+    left_light = light_rig.light_collection(left).objects[0]
     empty_scene.frame_set(1)
     assert left_light.data.energy == 0 and left_light.animation_data.action is not None
 
@@ -151,14 +163,14 @@ def _run_steps_until(session, frames):
 def test_cancel_mid_bake_keeps_every_finished_frame(empty_scene, cache_dir, openvdb):
     domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 40))
     empty_scene.frame_set(7)
-    session = bake_session.BakeSession(bpy.context, domain)
+    session = BakeSession.start(bpy.context, domain)
     _run_steps_until(session, 3)
     session.cancel()
     outcome = session.finish()
     assert outcome.cancelled and outcome.problem is None
     first, last = outcome.frames
     assert first == 1 and 3 <= last < 40
-    assert empty_scene.frame_current == 7 and bake_session.active_session() is None
+    assert empty_scene.frame_current == 7 and bake_state.current() is None
     for frame in range(1, last + 1):  # every finished frame is whole and readable
         assert read_grid(openvdb, frame_path(domain, frame))[0] is not None
     assert not os.path.exists(frame_path(domain, last + 1))
@@ -169,12 +181,12 @@ def test_cancel_mid_bake_keeps_every_finished_frame(empty_scene, cache_dir, open
 
 def test_baking_while_baking_is_refused(empty_scene, cache_dir):
     domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 30))
-    session = bake_session.BakeSession(bpy.context, domain)
+    session = BakeSession.start(bpy.context, domain)
     try:
         with pytest.raises(RuntimeError, match="A fire bake is already running"):
             bake(domain)
-        with pytest.raises(BakeProblem, match="already running"):
-            bake_session.BakeSession(bpy.context, domain)
+        with pytest.raises(FireProblem, match="already running"):
+            BakeSession.start(bpy.context, domain)
         with pytest.raises(RuntimeError, match="is baking: cancel the bake"):
             bpy.ops.fire.free_bake(domain=domain.name)
         assert _bake_folders(cache_dir) == ["Fire"] or len(os.listdir(cache_dir)) == 1
@@ -199,7 +211,7 @@ def test_a_failing_bake_keeps_the_frames_before_the_failure(empty_scene, cache_d
 
 
 def test_a_rotated_domain_shows_the_fire_where_it_burns(empty_scene, cache_dir, openvdb):
-    from blender_scenes import world_density
+    from tests.support.blender_scenes import world_density
 
     sphere = add_sphere(location=(0.4, -0.3, 0.0))
     domain = quick_fire(sphere, cache_dir=cache_dir, resolution=32, frames=(1, 3))
@@ -212,14 +224,14 @@ def test_a_rotated_domain_shows_the_fire_where_it_burns(empty_scene, cache_dir, 
     domain.name = "Turned"  # and the light collection follows a renamed domain
     bake(domain)
     turned = world_density(openvdb, frame_path(domain, 3), domain)
-    assert light_sync.light_collection(domain).name == "Fire Lights"
+    assert light_rig.light_collection(domain).name == "Fire Lights"
     order_a, order_b = np.lexsort(upright[0].T.round(4)), np.lexsort(turned[0].T.round(4))
     assert np.allclose(upright[0][order_a], turned[0][order_b], atol=1e-4)
     assert np.allclose(upright[1][order_a], turned[1][order_b])
 
 
 def test_a_write_failure_mid_bake_keeps_the_frames_written_before(empty_scene, cache_dir, openvdb, monkeypatch):
-    from blender_fire_addon import bake_job, vdb_io
+    from blender_fire_addon.bake import vdb_io
 
     domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 6))
     real_write = vdb_io.write_frame
@@ -229,7 +241,7 @@ def test_a_write_failure_mid_bake_keeps_the_frames_written_before(empty_scene, c
             raise OSError(28, "No space left on device")
         return real_write(path, volume, metadata, object_matrix, **kwargs)
 
-    monkeypatch.setattr(bake_job.vdb_io, "write_frame", disk_full_at_frame_4)
+    monkeypatch.setattr(vdb_io, "write_frame", disk_full_at_frame_4)
     with pytest.raises(RuntimeError, match="stopped at frame 4: cannot write to the cache folder "
                                            r"\(No space left on device\)\. Frames 1–3 are kept"):
         bake(domain)
@@ -237,13 +249,13 @@ def test_a_write_failure_mid_bake_keeps_the_frames_written_before(empty_scene, c
         assert read_grid(openvdb, frame_path(domain, frame))[0] is not None
     assert not os.path.exists(frame_path(domain, 4))
     assert (domain.data.frame_start, domain.data.frame_duration) == (1, 3)
-    assert bake_session.active_session() is None
+    assert bake_state.current() is None
 
 
 def test_deleting_an_emitter_mid_bake_stops_it_and_keeps_the_frames(empty_scene, cache_dir, openvdb):
     sphere = add_sphere()
     domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 40))
-    session = bake_session.BakeSession(bpy.context, domain)
+    session = BakeSession.start(bpy.context, domain)
     _run_steps_until(session, 2)
     bpy.data.objects.remove(sphere)
     while not session.done:
@@ -259,21 +271,21 @@ def test_deleting_an_emitter_mid_bake_stops_it_and_keeps_the_frames(empty_scene,
 def test_deleting_the_domain_mid_bake_ends_the_bake_cleanly(empty_scene, cache_dir):
     domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 40))
     empty_scene.frame_set(5)
-    session = bake_session.BakeSession(bpy.context, domain)
+    session = BakeSession.start(bpy.context, domain)
     _run_steps_until(session, 1)
     bpy.data.objects.remove(domain)
     while not session.done:
         session.gather(time_budget=0.0)
         session.job.wait(0.01)
     outcome = session.finish()
-    assert outcome.problem and bake_session.active_session() is None
+    assert outcome.problem and bake_state.current() is None
     assert bpy.context.scene.frame_current == 5
 
 
 def test_a_threaded_bake_and_an_inline_bake_write_the_same_frames(sphere_domain, openvdb):
     bake(sphere_domain)  # the operator, headless: the engine runs on the calling thread
     inline = [read_grid(openvdb, frame_path(sphere_domain, f))[0] for f in range(1, 5)]
-    session = bake_session.BakeSession(bpy.context, sphere_domain, threaded=True)  # as the modal bake does
+    session = BakeSession.start(bpy.context, sphere_domain, threaded=True)  # as the modal bake does
     outcome = session.run()
     assert outcome.complete and outcome.frames == (1, 4)
     threaded = [read_grid(openvdb, frame_path(sphere_domain, f))[0] for f in range(1, 5)]

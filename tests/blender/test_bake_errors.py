@@ -5,7 +5,8 @@ import os
 import bpy
 import numpy as np
 import pytest
-from blender_scenes import add_plane, add_sphere, bake, new_image, quick_fire, select_only
+
+from tests.support.blender_scenes import add_plane, add_sphere, bake, new_image, quick_fire, select_only
 
 
 @pytest.fixture

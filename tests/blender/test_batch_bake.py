@@ -11,9 +11,10 @@ import sys
 import bpy
 import numpy as np
 import pytest
-from blender_scenes import add_sphere, quick_fire
 
-from blender_fire_addon import bake_folder, cli_bake
+from blender_fire_addon.bake import cli
+from blender_fire_addon.bake import folder as bake_folder
+from tests.support.blender_scenes import add_sphere, quick_fire
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -44,7 +45,7 @@ def _save(tmp_path, name="shot.blend"):
 
 def _run(capsys, *argv):
     """The command's exit code and what it printed (stdout, stderr)."""
-    code = cli_bake.main([str(a) for a in argv])
+    code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -191,10 +192,10 @@ def test_load_shows_a_farm_bakes_frames_and_saves_the_file(empty_scene, cache_di
 
 
 def test_the_command_is_registered_with_the_add_on(addon):
-    assert cli_bake._handles  # one handle, given back on unregister
+    assert cli._handles  # one handle, given back on unregister
     addon.unregister()
     try:
-        assert not cli_bake._handles
+        assert not cli._handles
     finally:
         addon.register()
 

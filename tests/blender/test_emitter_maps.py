@@ -3,7 +3,8 @@
 import bpy
 import numpy as np
 import pytest
-from blender_scenes import add_plane, bake, frame_path, new_image, quick_fire, world_density
+
+from tests.support.blender_scenes import add_plane, bake, frame_path, new_image, quick_fire, world_density
 
 
 @pytest.fixture

@@ -41,7 +41,7 @@ report["bake"] = sorted(bpy.ops.fire.bake(domain=domain.name))
 report["baked"] = [settings.baked_frame_start, settings.baked_frame_end]
 blend = os.path.join(work, "candle.blend")
 bpy.ops.wm.save_as_mainfile(filepath=blend)
-cli = importlib.import_module(module + ".cli_bake")
+cli = importlib.import_module(module + ".bake.cli")
 part = os.path.join(work, "part")
 report["command"] = cli.main([blend, "--domain", domain.name, "--frames", "2-3", "--output", part])
 report["part"] = sorted(os.listdir(part))

@@ -2,7 +2,8 @@
 
 import bpy
 import numpy as np
-from blender_scenes import (
+
+from tests.support.blender_scenes import (
     add_sphere,
     bake,
     density_centroid,

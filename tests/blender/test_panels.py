@@ -6,9 +6,10 @@ from types import SimpleNamespace
 
 import bpy
 import pytest
-from blender_scenes import add_sphere, quick_fire, select_only
 
-from blender_fire_addon import bake_session, panels
+from blender_fire_addon import panels
+from blender_fire_addon.bake.session import BakeSession
+from tests.support.blender_scenes import add_sphere, quick_fire, select_only
 
 
 class RecordingLayout:
@@ -67,6 +68,8 @@ def _draw_all(obj):
     context = SimpleNamespace(object=obj, active_object=obj, scene=bpy.context.scene)
     record = {"panels": []}
     for cls in panels.classes:
+        if not issubclass(cls, bpy.types.Panel) or cls.bl_region_type == "HEADER":  # menus, the preset menu
+            continue
         if getattr(cls, "bl_space_type", "") == "PROPERTIES" and not cls.poll(context):
             continue
         layout = RecordingLayout(record)
@@ -107,7 +110,7 @@ def test_the_look_panel_shows_the_materials_colour_ramp(fire_scene):
 
 def test_settings_are_greyed_out_while_baking(fire_scene):
     domain, sphere, _ = fire_scene
-    session = bake_session.BakeSession(bpy.context, domain)
+    session = BakeSession.start(bpy.context, domain)
     try:
         record = _draw_all(domain)
         greyed = dict(record["panels"])

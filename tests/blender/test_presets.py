@@ -9,10 +9,10 @@ import sys
 import bpy
 import numpy as np
 import pytest
-from blender_scenes import density_centroid, frame_path, render
 
-from blender_fire_addon import preset_scenes, settings_presets
+from blender_fire_addon.build import preset_scenes, settings_presets
 from blender_fire_addon.panels.physics import FIRE_PT_domain
+from tests.support.blender_scenes import density_centroid, frame_path, render
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))

@@ -3,12 +3,13 @@
 import bpy
 import numpy as np
 import pytest
-from blender_scenes import add_plane, bake, quick_fire, select_only
 
-from blender_fire_addon import bake_folder, bake_session, cache_paths, live_preview, preview_display
-from blender_fire_addon.core import FireSettings, SurfaceSource, shapes
-from blender_fire_addon.preview_cache import StateCache
-from blender_fire_addon.preview_simulation import FrameInputs, PreviewSimulation, SurfaceInput, settle_frames
+from blender_fire_addon.bake import folder as bake_folder
+from blender_fire_addon.bake import state as bake_state
+from blender_fire_addon.preview import display as preview_display
+from blender_fire_addon.preview import live
+from blender_fire_addon.scene import paths
+from tests.support.blender_scenes import add_plane, bake, quick_fire, select_only
 
 FRAMES = (1, 80)
 
@@ -29,7 +30,7 @@ def _chains(domain):
 
 
 def _simulation(domain):
-    return live_preview.preview_of(domain).simulation
+    return live.preview_of(domain).simulation
 
 
 def _same(a, b):
@@ -109,7 +110,7 @@ def test_preview_and_bake_start_out_alike(campfire):
         preview[frame] = _chains(domain)
     domain.fire.domain.frame_end = 2
     assert bake(domain) == {"FINISHED"}
-    folder = cache_paths.absolute_path(domain.fire.domain.bake_directory)
+    folder = paths.absolute_path(domain.fire.domain.bake_directory)
     for frame in (1, 2):
         state = bake_folder.read_npz(bake_folder.state_file(folder, frame))
         change, longest = state["glimmers/change_count"], state["glimmers/max_length"]
@@ -137,7 +138,7 @@ def test_a_settings_change_is_seen_at_once(campfire):
     assert _simulation(domain).cache.frames == [10]  # the states made without the wind are gone
 
     field.wind = (0.0, 0.0, 0.0)
-    live_preview.refresh(scene)  # the way for scripts
+    live.refresh(scene)  # the way for scripts
     assert _same(_chains(domain), before)  # a still scene: the same fire, whichever way it was reached
 
 
@@ -175,13 +176,13 @@ def test_a_problem_empties_the_preview_and_says_why(campfire):
     scene.frame_set(6)
     glimmers = domain.fire.domain.glimmers
     glimmers.length_min, glimmers.length_max = 9, 3
-    live_preview.refresh(scene)
-    text, is_problem = live_preview.status(domain)
+    live.refresh(scene)
+    text, is_problem = live.status(domain)
     assert is_problem and "Chain Length Min" in text
     assert len(_chains(domain)[0]) == 0
     glimmers.length_min = 2
-    live_preview.refresh(scene)
-    assert live_preview.status(domain)[1] is False and len(_chains(domain)[0]) > 0
+    live.refresh(scene)
+    assert live.status(domain)[1] is False and len(_chains(domain)[0]) > 0
 
 
 def test_flow_lines_show_the_primitives_influence(campfire):
@@ -197,10 +198,10 @@ def test_flow_lines_show_the_primitives_influence(campfire):
     flow = domain.fire.domain.preview.flow_object
     assert flow is not None and flow.hide_render
     sizes = preview_display.curve_sizes(flow)
-    assert len(sizes) == 16 and np.all(sizes == live_preview.FLOW_LINE_POINTS)
+    assert len(sizes) == 16 and np.all(sizes == live.FLOW_LINE_POINTS)
     calm = preview_display.curve_points(flow)
     vortex.fire.flow.power = 4.0
-    live_preview.refresh(scene)
+    live.refresh(scene)
     swirled = preview_display.curve_points(flow)
     # Seen along the vortex's axis (Z), the lines turn about it: the mean of start × (end − start).
     def turn(lines):
@@ -232,7 +233,7 @@ def test_toggling_leaves_no_handler_and_no_orphan_data(empty_scene, cache_dir):
         second.fire.domain.preview.enabled = False
         assert _handler_counts() == dict.fromkeys(_handler_counts(), 0)
         assert (len(bpy.data.objects), len(bpy.data.hair_curves), len(bpy.data.materials)) == counts
-        assert live_preview.preview_of(first) is None and live_preview.preview_of(second) is None
+        assert live.preview_of(first) is None and live.preview_of(second) is None
 
 
 def test_the_preview_does_not_run_while_baking(campfire, monkeypatch):
@@ -242,7 +243,7 @@ def test_the_preview_does_not_run_while_baking(campfire, monkeypatch):
     before = _chains(domain)
     steps = _simulation(domain).steps_taken
     calls = {"declined": 0, "while_baking": 0}
-    busy, refresh_domain = live_preview._busy, live_preview.refresh_domain
+    busy, refresh_domain = live._busy, live.refresh_domain
 
     def counting_busy():
         declined = busy()
@@ -250,11 +251,11 @@ def test_the_preview_does_not_run_while_baking(campfire, monkeypatch):
         return declined
 
     def recording_refresh(*args):
-        calls["while_baking"] += bake_session.is_baking()
+        calls["while_baking"] += bake_state.is_baking()
         return refresh_domain(*args)
 
-    monkeypatch.setattr(live_preview, "_busy", counting_busy)
-    monkeypatch.setattr(live_preview, "refresh_domain", recording_refresh)
+    monkeypatch.setattr(live, "_busy", counting_busy)
+    monkeypatch.setattr(live, "refresh_domain", recording_refresh)
     domain.fire.domain.frame_end = 6
     assert bake(domain) == {"FINISHED"}
     assert calls["declined"] >= 12  # the bake's frame changes reached the handler, which kept out
@@ -294,7 +295,7 @@ def test_an_undo_brings_the_preview_back_in_line(campfire):
     still = _chains(domain)
     bpy.ops.ed.undo_push(message="still")
     domain.fire.domain.field.wind = (3.0, 0.0, 0.0)
-    live_preview.refresh(scene)
+    live.refresh(scene)
     assert not _same(_chains(domain), still)
     bpy.ops.ed.undo_push(message="windy")
     assert bpy.ops.ed.undo() == {"FINISHED"}
@@ -331,60 +332,3 @@ def test_registration_removes_the_handlers(addon, campfire):
     finally:
         addon.register()
     assert _handler_counts() == dict.fromkeys(_handler_counts(), 1)  # the open file still previews
-
-
-# --------------------------------------------------------------------------------------------- engine side
-def _engine(cache_bytes=64 << 20):
-    vertices, triangles = shapes.plane((0.6, 0.6))[:2]
-    settings = FireSettings(seed=2, time_step=1 / 48)
-    surface = SurfaceInput(np.asarray(vertices, float), np.asarray(triangles, np.int64), None)
-    inputs = FrameInputs(settings, [(12, 20)], [surface], b"still")
-    simulation = PreviewSimulation(settings, [SurfaceSource(vertices, triangles, glimmers_per_step=(12, 20))],
-                                   frame_start=1, steps_per_frame=2, cache_bytes=cache_bytes)
-    return simulation, inputs
-
-
-def test_the_cache_stays_within_its_memory_and_thins_evenly():
-    simulation, inputs = _engine()
-    simulation.go_to(40, inputs)
-    one_state = simulation.cache.nbytes
-    simulation.invalidate()
-    cap = 12 * one_state
-    simulation.cache.set_max_bytes(cap)
-    first_pass = {}
-    for frame in range(1, 101):
-        simulation.go_to(frame, inputs)
-        assert simulation.cache.nbytes <= cap
-        if frame in (20, 55):
-            first_pass[frame] = simulation.sim.glimmers.chain.copy()
-    frames = simulation.cache.frames
-    assert 6 <= len(frames) < 100 and frames[-1] == 100
-    assert max(np.diff([0, *frames])) <= 3 * 100 / len(frames)  # spread over the timeline, no big hole
-    for frame in (20, 55):  # evicted or not: reached again, the same chains
-        simulation.go_to(frame, inputs)
-        assert np.array_equal(simulation.sim.glimmers.chain, first_pass[frame])
-
-
-def test_a_still_emitters_arrays_are_cached_once():
-    cache = StateCache(1 << 30, first_frame=0)
-    vertices = np.random.default_rng(0).random((5000, 3))
-    for frame in range(1, 11):
-        cache.store(frame, {"source0/vertices": vertices, "glimmers/age": np.full(100, frame / 10)},
-                    digest=b"", exact=True)
-    assert cache.nbytes == vertices.nbytes + 10 * 100 * 8
-    with pytest.raises(ValueError):  # restored states may alias cached arrays: they must stay intact
-        cache.get(3).state["glimmers/age"][0] = 1.0
-
-
-def test_a_far_jump_settles_the_fire_instead_of_simulating_everything():
-    simulation, inputs = _engine()
-    settle = settle_frames(inputs.settings, 2)
-    simulation.go_to(500, inputs)
-    assert simulation.steps_taken == settle * 2 < 500 * 2
-    assert not simulation.exact and len(simulation.sim.glimmers) > 200
-    # Playing on from a settled frame stays consistent with it; the start is exact.
-    simulation.go_to(501, inputs)
-    assert simulation.steps_taken == (settle + 1) * 2
-    fresh, _ = _engine()
-    fresh.go_to(1, inputs)
-    assert fresh.exact and fresh.steps_taken == 2

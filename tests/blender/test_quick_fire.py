@@ -3,11 +3,11 @@
 import bpy
 import numpy as np
 import pytest
-from blender_scenes import add_plane, add_sphere, select_only
 from mathutils import Vector
 
-from blender_fire_addon import light_sync, material
-from blender_fire_addon.scene_export import domain_bounds
+from blender_fire_addon.build import light_rig, material
+from blender_fire_addon.scene.domains import domain_bounds
+from tests.support.blender_scenes import add_plane, add_sphere, select_only
 
 
 def _check_domain(domain, emitters):
@@ -24,7 +24,7 @@ def _check_domain(domain, emitters):
     assert mat is not None and set(material.look_nodes(mat)) == {
         material.THRESHOLD_NODE, material.COLOUR_NODE, material.BRIGHTNESS_NODE, material.DENSITY_NODE,
         material.VOLUME_NODE}
-    lights = light_sync.light_collection(domain)
+    lights = light_rig.light_collection(domain)
     assert lights is not None and len(lights.objects) == 12
     assert all(ob.type == "LIGHT" and ob.data.type == "POINT" for ob in lights.objects)
     # The lights light the set, not the fire's volume nor (by default) the burning objects inside it.
@@ -109,19 +109,19 @@ def _flat(settings):
 
 
 def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
-    from blender_fire_addon import scene_export
     from blender_fire_addon.core import DensitySettings, FireSettings, LightTableSettings
     from blender_fire_addon.properties import LIGHT_POWER
+    from blender_fire_addon.scene import engine_settings
 
     select_only(add_sphere())
     bpy.ops.fire.quick_fire()
     settings = bpy.context.active_object.fire.domain
-    ours = _flat(scene_export.fire_settings(settings, 1 / 48, []).as_dict())
+    ours = _flat(engine_settings.fire_settings(settings, 1 / 48, []).as_dict())
     assert ours == pytest.approx(_flat(FireSettings(time_step=1 / 48).as_dict()), rel=1e-6)
-    density = scene_export.density_settings(settings)
+    density = engine_settings.density_settings(settings)
     for name in DensitySettings.__dataclass_fields__:
         assert getattr(density, name) == pytest.approx(getattr(DensitySettings(), name), rel=1e-6), name
-    lights = scene_export.light_settings(settings)
+    lights = engine_settings.light_settings(settings)
     assert lights.cells == LightTableSettings().cells
     assert lights.watts_per_cubic_metre == pytest.approx(LIGHT_POWER)  # balanced against the material
     assert lights.jitter == pytest.approx(LightTableSettings().jitter)

@@ -2,9 +2,9 @@
 differ in brightness by up to 2×)."""
 
 import pytest
-from blender_scenes import add_sphere, bake, project, quick_fire, render, set_up_render
 
-from blender_fire_addon import light_sync
+from blender_fire_addon.build import light_rig
+from tests.support.blender_scenes import add_sphere, bake, project, quick_fire, render, set_up_render
 
 
 @pytest.fixture
@@ -43,7 +43,7 @@ def test_the_fire_lights_the_floor_but_not_itself(baked_scene, tmp_path):
     left, bottom = project(scene, camera, (-0.4, 0, 0.0))
     right, top = project(scene, camera, (0.4, 0, 0.8))
     lit_pixels = render(scene, tmp_path / "lit.png")
-    for light in light_sync.light_collection(domain).objects:
+    for light in light_rig.light_collection(domain).objects:
         light.hide_render = True
     unlit_pixels = render(scene, tmp_path / "unlit.png")
     lit, unlit = _patch(lit_pixels, floor_spot).mean(axis=0), _patch(unlit_pixels, floor_spot).mean(axis=0)

@@ -5,10 +5,10 @@ import os
 import numpy as np
 import pytest
 
-from blender_fire_addon import vdb_io
+from blender_fire_addon.bake import vdb_io
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
 from blender_fire_addon.core.density import DensitySettings, GridSpec, voxelize
-from tests.core.frame_builders import make_frame, vertical_chain
+from tests.support.frames import make_frame, vertical_chain
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from blender_fire_addon.core.density import (
     reach,
     voxelize,
 )
-from tests.core.frame_builders import make_frame, vertical_chain
+from tests.support.frames import make_frame, vertical_chain
 
 
 @pytest.fixture(scope="module")

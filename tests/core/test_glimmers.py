@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-from helpers import calm_settings
 
 from blender_fire_addon.core import GlimmerSettings, Simulation, SurfaceSource, shapes
+from tests.support.settings import calm_settings
 
 
 def one_shot_source(count=1, first_step_time=0.01, **kwargs):

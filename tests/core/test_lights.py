@@ -7,7 +7,7 @@ import pytest
 from blender_fire_addon.core import FireSettingsError, GlimmerFrame
 from blender_fire_addon.core.density import DensitySettings, GridSpec, voxelize
 from blender_fire_addon.core.lights import LightTableSettings, blackbody_rgb, light_table
-from tests.core.frame_builders import make_frame, vertical_chain
+from tests.support.frames import make_frame, vertical_chain
 
 GRID = GridSpec(0.01, (-0.5, -0.5, -0.1), (0.5, 0.5, 0.8))
 

@@ -9,6 +9,7 @@ from blender_fire_addon.core import (
     FlowPrimitive,
     GlimmerFrame,
     Simulation,
+    SourceGeometry,
     SurfaceSource,
     VolumeSource,
     VortexParticleSettings,
@@ -147,7 +148,7 @@ def test_a_simulation_can_start_part_way_through_a_shot():
 def test_placing_a_source_moves_it_at_rest():
     vertices, tris, _ = shapes.plane((0.2, 0.2), (1, 1))
     src = SurfaceSource(vertices, tris, glimmers_per_step=(10, 10))
-    src.place(vertices + [1.0, 0.0, 0.0])
+    src.place(SourceGeometry(vertices + [1.0, 0.0, 0.0]))
     sim = Simulation(FireSettings(), [src])
     sim.step()
     assert np.all(sim.glimmers.base[:, 0] > 0.85)
@@ -155,7 +156,7 @@ def test_placing_a_source_moves_it_at_rest():
     box = VolumeSource(*shapes.box((0.2, 0.2, 0.2))[:2], glimmers_per_step=(10, 10))
     m = np.eye(4)
     m[:3, 3] = (0.0, 0.0, 3.0)
-    box.place(m)
+    box.place(SourceGeometry(transform=m))
     sim = Simulation(FireSettings(), [box])
     sim.step()
     assert np.all(sim.glimmers.base[:, 2] > 2.85)

@@ -2,9 +2,17 @@
 
 import numpy as np
 import pytest
-from helpers import calm_settings
 
-from blender_fire_addon.core import GlimmerSettings, MeshInsideTest, Simulation, SurfaceSource, VolumeSource, shapes
+from blender_fire_addon.core import (
+    GlimmerSettings,
+    MeshInsideTest,
+    Simulation,
+    SourceGeometry,
+    SurfaceSource,
+    VolumeSource,
+    shapes,
+)
+from tests.support.settings import calm_settings
 
 RNG_SEED = 5
 
@@ -167,7 +175,7 @@ def test_moving_surface_drags_attached_glimmers_and_blows_their_chains_back():
     sim = Simulation(calm_settings(wind=(0, 0, 1.0), glimmers=glimmers, time_step=0.01), [src])
     velocity = np.array([2.0, 0.0, 0.0])
     for step in range(1, 30):
-        src.set_geometry(vertices + velocity * 0.01 * step)
+        src.set_geometry(SourceGeometry(vertices + velocity * 0.01 * step))
         sim.step()
     g = sim.glimmers
     np.testing.assert_allclose(g.frame_velocity, np.tile(velocity, (len(g), 1)), atol=1e-9)
@@ -185,7 +193,7 @@ def test_moving_volume_source_carries_its_glimmers():
     for step in range(1, 6):
         m = np.eye(4)
         m[:3, 3] = (0.0, 0.0, 0.1 * step)
-        src.set_transform(m)
+        src.set_geometry(SourceGeometry(transform=m))
         sim.step()
     g = sim.glimmers
     assert np.all(np.abs(g.base[:, 2] - 0.5) <= 0.1 + 1e-9)
@@ -197,7 +205,7 @@ def test_a_topology_change_lets_attached_glimmers_go():
     src = SurfaceSource(vertices, tris, glimmers_per_step=(10, 10))
     sim = Simulation(calm_settings(glimmers=GlimmerSettings(attached_fraction=1.0)), [src])
     sim.step()
-    src.set_geometry(*shapes.plane((0.2, 0.2), (3, 3))[:2])
+    src.set_geometry(SourceGeometry(*shapes.plane((0.2, 0.2), (3, 3))[:2]))
     sim.step()
     g = sim.glimmers
     born_before = g.ident < 10

@@ -1,7 +1,6 @@
 """The vortex particle system (paper §3.3): random at birth, noise-driven, fading in and out, carried."""
 
 import numpy as np
-from helpers import calm_settings
 
 from blender_fire_addon.core import (
     PerlinNoise,
@@ -12,6 +11,7 @@ from blender_fire_addon.core import (
     envelope,
     shapes,
 )
+from tests.support.settings import calm_settings
 
 
 def test_envelope_fades_in_and_out_smoothly():

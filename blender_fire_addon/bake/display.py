@@ -10,12 +10,16 @@ import re
 
 import numpy as np
 
-from . import bake_folder, cache_paths, light_sync, scene_export
+from ..build import light_rig
+from ..scene import paths
+from ..scene.domains import emitters_of
+from ..scene.problems import FireProblem
+from . import folder as bake_folder
 
 _FRAME_FILE = re.compile(r"^fire_(-?\d+)\.vdb$")
 
 
-class BakeFolderProblem(Exception):
+class BakeFolderProblem(FireProblem):
     """The folder's frames cannot be shown on this domain; the message says why."""
 
 
@@ -26,7 +30,7 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
     """
     first, last = frames[0], frames[-1]
     volume = domain.data
-    volume.filepath = cache_paths.stored_path(bake_folder.frame_file(folder, first))
+    volume.filepath = paths.stored_path(bake_folder.frame_file(folder, first))
     volume.is_sequence = True
     volume.frame_start = first
     volume.frame_duration = last - first + 1
@@ -39,10 +43,10 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
         volume.velocity_grid = "velocity"
         volume.velocity_unit = "SECOND"
     settings = domain.fire.domain
-    settings.bake_directory = cache_paths.stored_path(folder)
+    settings.bake_directory = paths.stored_path(folder)
     settings.baked_frame_start = first
     settings.baked_frame_end = last
-    light_sync.keyframe_lights(domain, scene, list(frames), light_positions, light_powers, light_colours,
+    light_rig.keyframe_lights(domain, scene, list(frames), light_positions, light_powers, light_colours,
                                emitters=emitters)
     volume.update_tag()
 
@@ -77,7 +81,7 @@ def show_bake_folder(scene, domain, folder) -> tuple[int, int]:
     sizes = {len(t["powers"]) for t in tables}
     if len(sizes) != 1:
         raise BakeFolderProblem(f"The light tables in \"{folder}\" differ in size from frame to frame")
-    emitters = scene_export.emitters_of(scene, domain)
+    emitters = emitters_of(scene, domain)
     show_frames(scene, domain, folder, frames, np.stack([t["positions"] for t in tables]),
                 np.stack([t["powers"] for t in tables]), np.stack([t["colours"] for t in tables]), emitters)
     return frames[0], frames[-1]

@@ -16,35 +16,34 @@ previews, both ``@persistent`` (they survive loading a file) and both idle while
 Python property assignments do not update the depsgraph: a script that changes settings and wants the
 preview to follow without a frame change calls ``refresh(scene)``.
 
-The scene is read with the bake's reader (``scene_export``) and checked with the bake's checks; a problem
-(say, a minimum above its maximum) empties the preview and is shown in its panel. See
-``preview_simulation`` for what the preview approximates.
+The scene is read with the bake's reader (``scene.reader``), checks included; a problem (say, a minimum above
+its maximum) empties the preview and is shown in its panel. See ``simulation`` for what the preview
+approximates.
 """
 
-import hashlib
 import time
 
 import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from . import bake_checks, bake_session, preview_display, scene_export
-from .bake_checks import BakeProblem
-from .core.validation import FireSettingsError
-from .preview_simulation import FrameInputs, PreviewSimulation, SurfaceInput, flow_seeds
-from .properties import is_fire_domain
+from ..bake import state as bake_state
+from ..scene.domains import is_fire_domain
+from ..scene.problems import FireProblem
+from ..scene.reader import SceneReader, structure_digest
+from . import display
+from .simulation import PreviewSimulation, flow_seeds
 
 MEGABYTE = 1 << 20
 FLOW_LINE_POINTS = 16
 
 
 class DomainPreview:
-    """One domain's preview: its simulation, how its emitters are read, what its objects show."""
+    """One domain's preview: its simulation, what its objects show."""
 
     def __init__(self, structure):
         self.structure = structure
         self.simulation: PreviewSimulation | None = None  # None: the scene could not be read (see problem)
-        self.emitters: list = []          # (object name, kind, UV map read per frame)
         self.problem: str | None = None
         self.shown = None                 # what the objects show: (frame, show_flow), or None (unknown)
         self.seconds = {"scene": 0.0, "simulate": 0.0, "display": 0.0}
@@ -84,85 +83,17 @@ def status(domain):
 
 def _busy() -> bool:
     """A bake or a render is setting frames: the preview keeps out of the way."""
-    return bake_session.active_session() is not None or bpy.app.is_job_running("RENDER")
+    return bake_state.is_baking() or bpy.app.is_job_running("RENDER")
 
 
 # --------------------------------------------------------------------------------------------- scene reading
-def _structure(scene, domain):
-    """What the preview's engine is built from: when it changes, the preview starts over. Everything an
-    artist animates is read per frame instead (``_frame_inputs``)."""
-    settings = domain.fire.domain
-    emitters = []
-    for ob in scene_export.emitters_of(scene, domain):
-        e = ob.fire.emitter
-        maps = tuple(getattr(m, "name", "") for m in (e.fuel_image, e.propagation_image, e.fuel_texture,
-                                                        e.propagation_texture))
-        emitters.append((ob.name, ob.type, e.emission, maps, e.uv_map, e.propagation_mode, e.propagation_axis,
-                         e.propagation_time, e.ignition_time, e.burn_duration))
-    fps = scene.render.fps / scene.render.fps_base
-    return (settings.frame_range(scene)[0], settings.steps_per_frame, fps, settings.seed, tuple(emitters))
-
-
-def _time_step(scene, settings) -> float:
-    return 1.0 / (scene.render.fps / scene.render.fps_base * settings.steps_per_frame)
-
-
-def _build(scene, domain, depsgraph, preview: DomainPreview):
+def _build(reader: SceneReader, depsgraph, preview: DomainPreview):
     """The engine and its sources, from the scene as it is now (the bake builds its own at its start)."""
-    settings = domain.fire.domain
-    bake_checks.check_setting_ranges(settings)
-    emitter_objects = scene_export.emitters_of(scene, domain)
-    if not emitter_objects:
-        raise BakeProblem(f"The domain \"{domain.name}\" has no emitters: select meshes and use Quick Fire, or "
-                          f"set a mesh's Fire Type to Emitter with this domain")
-    sources = []
-    preview.emitters = []
-    for obj in emitter_objects:
-        bake_checks.check_emitter_type(obj)
-        bake_checks.check_emitter_ranges(obj)
-        source, uv_map = scene_export.emitter_source(obj, depsgraph)
-        sources.append(source)
-        preview.emitters.append((obj.name, source.kind, uv_map))
-    primitives = _flow_primitives(scene, domain)
-    fire_settings = scene_export.fire_settings(settings, _time_step(scene, settings), primitives)
+    scene, settings = reader.scene, reader.settings
+    sources = reader.new_sources(depsgraph)
     preview.simulation = PreviewSimulation(
-        fire_settings, sources, frame_start=settings.frame_range(scene)[0],
+        reader.fire_settings(), sources, frame_start=settings.frame_range(scene)[0],
         steps_per_frame=settings.steps_per_frame, cache_bytes=settings.preview.cache_limit * MEGABYTE)
-
-
-def _flow_primitives(scene, domain):
-    flows = scene_export.flow_objects_of(scene, domain)
-    for obj in flows:
-        bake_checks.check_flow_primitive(obj)
-    return [scene_export.flow_primitive(ob) for ob in flows]
-
-
-def _frame_inputs(scene, domain, depsgraph, preview: DomainPreview) -> FrameInputs:
-    """What the simulation reads, from the scene as evaluated at the current frame, with a digest of it."""
-    settings = domain.fire.domain
-    bake_checks.check_setting_ranges(settings)
-    fire_settings = scene_export.fire_settings(settings, _time_step(scene, settings),
-                                               _flow_primitives(scene, domain))
-    counts, geometry = [], []
-    digest = hashlib.blake2b(repr(fire_settings).encode(), digest_size=16)
-    for name, kind, uv_map in preview.emitters:
-        obj = scene.objects[name]
-        bake_checks.check_emitter_ranges(obj)
-        e = obj.fire.emitter
-        counts.append((e.glimmers_min, e.glimmers_max))
-        if kind == "VOLUME":
-            matrix = scene_export.matrix_array(obj.evaluated_get(depsgraph).matrix_world)
-            geometry.append(matrix)
-            digest.update(matrix.tobytes())
-        else:
-            mesh = scene_export.evaluated_mesh(obj, depsgraph, world=True, uv_map=uv_map)
-            bake_checks.check_has_faces(obj, len(mesh.triangles))
-            geometry.append(SurfaceInput(mesh.vertices, mesh.triangles, mesh.corner_uvs))
-            for array in (mesh.vertices, mesh.triangles, mesh.corner_uvs):
-                if array is not None:
-                    digest.update(array.tobytes())
-    digest.update(repr(counts).encode())
-    return FrameInputs(fire_settings, counts, geometry, digest.digest())
 
 
 # --------------------------------------------------------------------------------------------- refreshing
@@ -184,7 +115,7 @@ def _previews_elsewhere(name, scene) -> bool:
 
 def refresh_domain(scene, domain, depsgraph):
     settings = domain.fire.domain
-    structure = _structure(scene, domain)
+    structure = structure_digest(scene, domain)
     preview = _previews.get(domain.name)
     if preview is None or preview.structure != structure:
         preview = _previews[domain.name] = DomainPreview(structure)
@@ -194,21 +125,23 @@ def refresh_domain(scene, domain, depsgraph):
     frame = scene.frame_current
     start, end = settings.frame_range(scene)
     try:
+        # A reader per refresh: it finds the objects afresh, as an undo may have replaced them.
+        reader = SceneReader(scene, bpy.context.view_layer, domain)
         if preview.simulation is None:
-            _build(scene, domain, depsgraph, preview)
+            _build(reader, depsgraph, preview)
         if not start <= frame <= end:  # as the bake: no fire outside its frame range
             _set_problem(preview, None)
             if preview.shown != ("outside", show_flow):
                 _show(scene, domain, preview, None, None, ("outside", show_flow))
             return
-        inputs = _frame_inputs(scene, domain, depsgraph, preview)
+        inputs = reader.read_step(depsgraph)
         t1 = clock()
         changed = preview.simulation.go_to(frame, inputs)
         t2 = clock()
         preview.seconds["scene"] += t1 - t0
         preview.seconds["simulate"] += t2 - t1
-    except (BakeProblem, FireSettingsError) as exc:
-        _set_problem(preview, _preview_problem(exc))
+    except FireProblem as exc:
+        _set_problem(preview, f"Preview stopped: {exc}")
         preview.simulation = None  # read everything afresh once the artist fixes it
         if preview.shown != ("problem", show_flow):
             _show(scene, domain, preview, None, None, ("problem", show_flow))
@@ -228,42 +161,36 @@ def _set_problem(preview: DomainPreview, problem: str | None):
     preview.problem = problem
 
 
-def _preview_problem(exc) -> str:
-    if isinstance(exc, FireSettingsError):
-        return f"Preview stopped: the fire settings are out of range: {exc}"
-    return f"Preview stopped: {exc}"
-
-
 def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
     """Write what the simulation holds (None: nothing) into the domain's preview objects."""
     t0 = time.perf_counter()
     settings = domain.fire.domain.preview
     chains = settings.object or _adopt(scene, domain, "CHAINS")
     if simulation is None:
-        preview_display.write_curves(chains, np.zeros(0, np.int32), np.zeros((0, 3)))
+        display.write_curves(chains, np.zeros(0, np.int32), np.zeros((0, 3)))
     else:
         frame = simulation.sim.frame()
-        preview_display.write_curves(chains, frame.lengths, preview_display.chain_points(frame.positions,
+        display.write_curves(chains, frame.lengths, display.chain_points(frame.positions,
                                                                                           frame.lengths))
     flow = settings.flow_object
     if settings.show_flow:
         flow = flow or _adopt(scene, domain, "FLOW")
         primitives = inputs.settings.field.primitives if inputs is not None else ()
         if simulation is None or not primitives:
-            preview_display.write_curves(flow, np.zeros(0, np.int32), np.zeros((0, 3)))
+            display.write_curves(flow, np.zeros(0, np.int32), np.zeros((0, 3)))
         else:
             lines = simulation.flow_lines(inputs.settings, flow_seeds(primitives), FLOW_LINE_POINTS)
-            preview_display.write_curves(flow, np.full(len(lines), FLOW_LINE_POINTS), lines.reshape(-1, 3))
+            display.write_curves(flow, np.full(len(lines), FLOW_LINE_POINTS), lines.reshape(-1, 3))
     elif flow is not None:
         settings.flow_object = None
-        preview_display.remove_object(flow)
+        display.remove_object(flow)
     preview.shown = look
     preview.frames_shown += 1
     preview.seconds["display"] += time.perf_counter() - t0
 
 
 def _adopt(scene, domain, kind):
-    obj = preview_display.new_object(domain, kind, scene)
+    obj = display.new_object(domain, kind, scene)
     settings = domain.fire.domain.preview
     if kind == "CHAINS":
         settings.object = obj
@@ -286,7 +213,7 @@ def preview_toggled(domain, context):
         obj = getattr(settings, attribute)
         if obj is not None:
             setattr(settings, attribute, None)  # the pointer is a user: clear it before removing
-            preview_display.remove_object(obj)
+            display.remove_object(obj)
     if not any_domain_previews():
         remove_handlers()
 
@@ -317,7 +244,7 @@ def _on_frame_change(scene, depsgraph=None):
 def _on_depsgraph_update(scene, depsgraph):
     if _busy():
         return
-    if all(preview_display.is_preview_data(update.id) for update in depsgraph.updates):
+    if all(display.is_preview_data(update.id) for update in depsgraph.updates):
         return  # only the preview's own objects changed: showing a frame must not trigger another
     refresh(scene, depsgraph)
 

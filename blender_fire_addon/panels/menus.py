@@ -2,7 +2,7 @@
 
 import bpy
 
-from .preset_scenes import PRESET_FIRES
+from ..build.preset_scenes import PRESET_FIRES
 
 
 class FIRE_MT_add_preset_fire(bpy.types.Menu):
@@ -24,12 +24,9 @@ classes = (FIRE_MT_add_preset_fire,)
 
 
 def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
+    """After the classes (``panels.register``): the Add menu's entry."""
     bpy.types.VIEW3D_MT_add.append(_draw_add_menu_entry)
 
 
 def unregister():
     bpy.types.VIEW3D_MT_add.remove(_draw_add_menu_entry)
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)

@@ -1,4 +1,4 @@
-"""The files of one bake on disk, without bpy (the bake worker and a command-line bake use it too).
+"""The files of one bake on disk (no bpy: the bake worker and a command-line bake use it too).
 
 Every bake goes into a new ``<cache folder>/bake_NNNN/`` holding, per frame, ``fire_####.vdb`` (frame
 number in the name), ``state_####.npz`` (the simulation state after that frame, so a bake can resume) and
@@ -16,6 +16,8 @@ import re
 
 import numpy as np
 
+from ..scene.problems import FireProblem
+
 FOLDER_PATTERN = re.compile(r"^bake_(\d{4,})$")
 # What a bake writes: its frames, states, light tables and marker, and the temporary files of an
 # interrupted write (ours end in .partial; vdb_io's are hidden ".<name>.<hex>.tmp" files).
@@ -28,7 +30,7 @@ PARTIAL_SUFFIX = ".partial"
 _used_this_session: set[str] = set()
 
 
-class BakeFolderError(Exception):
+class BakeFolderError(FireProblem):
     """A bake folder cannot be made or written; the message says why in plain words."""
 
 

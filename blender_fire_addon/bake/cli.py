@@ -15,9 +15,10 @@ import sys
 
 import bpy
 
-from . import bake_display, bake_session
-from .bake_checks import BakeProblem
-from .domain_lookup import scene_domains
+from ..scene.domains import scene_domains
+from ..scene.problems import FireProblem
+from . import display
+from .session import BakeSession
 
 COMMAND = "fire_bake"
 PROG = f"blender -c {COMMAND}"
@@ -169,9 +170,9 @@ def _bake(domain, frames, output) -> bool:
              f"{frame_output.glimmers} glimmers)")
 
     try:
-        session = bake_session.BakeSession(bpy.context, domain, threaded=False, frames=(first, last), output=output,
-                                           on_frame=report_frame, keep_older_bakes=True)
-    except BakeProblem as exc:
+        session = BakeSession.start(bpy.context, domain, threaded=False, frames=(first, last), output=output,
+                                    on_frame=report_frame, keep_older_bakes=True)
+    except FireProblem as exc:
         _say(f"error: \"{domain.name}\": {exc}")
         return False
     _say(f"\"{domain.name}\": baking frames {first}–{last} into {session.folder}")
@@ -212,9 +213,9 @@ def run(argv) -> int:
     ok = True
     if args.load:
         try:
-            first, last = bake_display.show_bake_folder(scene, domains[0], output)
+            first, last = display.show_bake_folder(scene, domains[0], output)
             _say(f"\"{domains[0].name}\": shows frames {first}–{last} from {output}")
-        except bake_display.BakeFolderProblem as exc:
+        except display.BakeFolderProblem as exc:
             _say(f"error: \"{domains[0].name}\": {exc}")
             return EXIT_FAILED
     else:

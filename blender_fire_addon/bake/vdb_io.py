@@ -12,7 +12,8 @@ with the 4×4 world matrix of the Volume object that shows the file, it is that 
 applies the VDB transform in object space, then the object's matrix), so the fire lands where it burned
 wherever the object is; velocities are turned into the same local axes.
 
-Not under core/: this module may import bpy, to expose the openvdb module Blender bundles.
+Not under core/: ``load_openvdb`` may import bpy, to expose the openvdb module Blender bundles (the module itself
+imports without bpy).
 """
 
 from __future__ import annotations
@@ -25,13 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core.density import GRID_NAMES, TILE, SparseVolume
+from ..core.density import GRID_NAMES, TILE, SparseVolume
+from ..scene.problems import FireProblem
 
 SCALAR_GRIDS = ("density", "flame", "temperature")
 VECTOR_GRIDS = ("velocity",)
 
 
-class OpenVDBUnavailableError(ImportError):
+class OpenVDBUnavailableError(FireProblem, ImportError):
     """No OpenVDB Python module could be loaded."""
 
 

@@ -3,9 +3,9 @@ fire material, and its lights (used by Quick Fire and the preset fires)."""
 
 import bpy
 
-from . import light_sync, material
-from .properties import default_cache_directory
-from .scene_export import lights_per_frame
+from ..scene.engine_settings import lights_per_frame
+from ..scene.paths import default_cache_directory
+from . import light_rig, material
 
 
 def new_domain(context, collection, name, location, scale, emitters):
@@ -28,4 +28,4 @@ def new_domain(context, collection, name, location, scale, emitters):
 
 def update_lights(context, domain, emitters):
     """As many lights as the domain's light table has cells (after its settings changed)."""
-    light_sync.ensure_lights(domain, context.scene, lights_per_frame(domain.fire.domain), emitters)
+    light_rig.ensure_lights(domain, context.scene, lights_per_frame(domain.fire.domain), emitters)

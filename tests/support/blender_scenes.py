@@ -43,9 +43,10 @@ def bake(domain):
 
 
 def frame_path(domain, frame):
-    from blender_fire_addon import bake_folder, cache_paths
+    from blender_fire_addon.bake import folder as bake_folder
+    from blender_fire_addon.scene import paths
 
-    return bake_folder.frame_file(cache_paths.absolute_path(domain.fire.domain.bake_directory), frame)
+    return bake_folder.frame_file(paths.absolute_path(domain.fire.domain.bake_directory), frame)
 
 
 def evaluated_grids(domain, frame):

@@ -1,15 +1,19 @@
 """Where a domain's cache folder is: its setting resolved against the .blend, and paths as the .blend
-keeps them. The files inside a bake folder are ``bake_folder``'s business."""
+keeps them. The files inside a bake folder are ``bake.folder``'s business."""
 
 import os
 
 import bpy
 
-from .properties import default_cache_directory
+from .problems import FireProblem
 
 
-class CachePathError(Exception):
+class CachePathError(FireProblem):
     """The cache folder cannot be used; the message tells the artist why and what to do."""
+
+
+def default_cache_directory(domain_name: str) -> str:
+    return f"//fire_cache/{bpy.path.clean_name(domain_name)}/"
 
 
 def cache_directory_setting(domain_obj) -> str:

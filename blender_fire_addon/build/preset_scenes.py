@@ -17,7 +17,8 @@ import bmesh
 import bpy
 from mathutils import Vector
 
-from . import domain_setup, settings_presets
+from . import domain as domain_setup
+from . import settings_presets
 
 MAPS_FOLDER = os.path.join(settings_presets.EXTENSION_ROOT, "maps")
 RING_FUEL_MAP = os.path.join(MAPS_FOLDER, "burning_ring_fuel.png")

@@ -1,21 +1,21 @@
-"""One bake of one domain, driven from the main thread.
+"""One bake of one domain, driven from Blender's main thread.
 
-The session checks the scene (nothing is written when a check fails), makes a new bake folder and
-starts a ``BakeJob`` worker. ``gather`` then sets the scene to each simulation step's time, in order,
-and hands the step's inputs — settings from the animated properties, emitter geometry, flow
-primitives — to the worker, keeping a few steps ahead of it. ``finish`` points the domain's Volume at
-the finished frames, keyframes the lights, and restores the frame the artist was on. The modal operator
-calls ``gather`` on a timer with the engine in a worker thread; a headless bake calls ``run`` with the
-engine inline (``threaded=False``: same code, without the hand-over between threads).
+``BakeSession.start`` checks the scene (nothing is written when a check fails), makes a new bake folder and
+starts a ``BakeJob`` worker. ``gather`` then sets the scene to each simulation step's time, in order, reads
+the step's inputs with the scene reader (``scene.reader``) and hands them to the worker, keeping a few steps
+ahead of it. ``finish`` points the domain's Volume at the finished frames, keyframes the lights, and restores
+the frame the artist was on. The modal operator calls ``gather`` on a timer with the engine in a worker
+thread; a headless bake calls ``run`` with the engine inline (``threaded=False``: same code, without the
+hand-over between threads).
 
-Timing: frame ``f`` shows the fire after all steps up to scene time ``f``. With ``n`` steps per frame
-and the bake starting at frame ``s``, step ``k`` (1, 2, …) is taken at frame ``s − 1 + k / n``, and the
-simulation starts (time 0) at frame ``s − 1``.
+Timing: frame ``f`` shows the fire after all steps up to scene time ``f``. With ``n`` steps per frame and the
+bake starting at frame ``s``, step ``k`` (1, 2, …) is taken at frame ``s − 1 + k / n``, and the simulation
+starts (time 0) at frame ``s − 1``.
 
 Part of a bake (``frames``, e.g. a farm's chunk 41–80): the simulation still starts at the domain's first
 frame, so every frame comes out as the full bake's. The steps before the part are replayed without writing
 anything, or skipped when the part's folder holds the saved state of the frame before it (``output``
-folders, shared by the parts of one bake; ``bake_folder.claim_output_folder``).
+folders, shared by the parts of one bake; ``folder.claim_output_folder``).
 """
 
 import math
@@ -25,28 +25,19 @@ from dataclasses import dataclass
 
 import bpy
 import numpy as np
+from bpy.app.handlers import persistent
 
-from . import bake_checks, bake_display, bake_folder, cache_paths, scene_export, vdb_io
-from .bake_checks import BakeProblem
-from .bake_fingerprint import bake_fingerprint
-from .bake_job import BakeJob, StepInput, SurfaceGeometry
-from .core import Simulation
-from .core.validation import FireSettingsError
-from .properties import is_fire_domain
-
-_active_session = None
-
-
-def active_session():
-    """The bake in progress, or None (one bake at a time)."""
-    return _active_session
-
-
-def is_baking(domain_obj=None) -> bool:
-    session = _active_session
-    if session is None:
-        return False
-    return domain_obj is None or session.domain_name == domain_obj.name
+from ..core import Simulation
+from ..scene import checks, paths
+from ..scene.domains import domain_grid, is_fire_domain
+from ..scene.meshes import matrix_array
+from ..scene.problems import FireProblem, stopped_by
+from ..scene.reader import SceneReader
+from . import display, vdb_io
+from . import folder as bake_folder
+from . import state as bake_state
+from .fingerprint import bake_fingerprint
+from .job import BakeJob
 
 
 @dataclass
@@ -62,14 +53,6 @@ class BakeOutcome:
         return not self.cancelled and self.problem is None
 
 
-@dataclass
-class _Emitter:
-    obj: object
-    kind: str                # "SURFACE" or "VOLUME"
-    uv_map: str | None       # UV map to read per step (None: no maps)
-    triangles: np.ndarray | None = None
-
-
 class BakeSession:
     # A threaded bake reads the scene in bursts: when the worker has at most LOW_WATER steps left, the next
     # steps up to HIGH_WATER are gathered at once. Handing steps over one at a time while the worker computed
@@ -77,21 +60,32 @@ class BakeSession:
     LOW_WATER = 4
     HIGH_WATER = 32
 
-    def __init__(self, context, domain_obj, *, threaded: bool = True, frames=None, output: str | None = None,
-                 on_frame=None, keep_older_bakes: bool = False):
-        """``threaded``: the engine runs in a worker thread (the interface stays responsive); without it,
-        each step runs on this thread as soon as it is read (headless bakes: less overhead).
+    @classmethod
+    def start(cls, context, domain_obj, *, threaded: bool = True, frames=None, output: str | None = None,
+              on_frame=None, keep_older_bakes: bool = False) -> "BakeSession":
+        """Check the scene, make the bake's folder and start its worker; the bake runs when this returns.
+        Raises FireProblem, having written nothing, when the bake cannot start.
 
-        ``frames``: (first, last) frames to write, a part of the bake or beyond its end (default: the domain's
-        frame range). ``output``: an absolute folder to write into, shared by the parts of one bake (default:
-        a new ``bake_NNNN`` folder in the domain's cache folder). ``on_frame(FrameOutput)`` is called as each
-        frame is written (from the worker thread when threaded: no bpy in it). ``keep_older_bakes``: leave
-        the domain's earlier bake folders (a command-line bake whose .blend may not be saved still needs
-        them)."""
-        global _active_session
-        if _active_session is not None:
-            raise BakeProblem(f"A fire bake is already running (domain \"{_active_session.domain_name}\"): "
-                              f"wait for it to finish or press Esc to cancel it")
+        ``threaded``: the engine runs in a worker thread (the interface stays responsive); without it, each
+        step runs on this thread as soon as it is read (headless bakes: less overhead). ``frames``: (first,
+        last) frames to write, a part of the bake or beyond its end (default: the domain's frame range).
+        ``output``: an absolute folder to write into, shared by the parts of one bake (default: a new
+        ``bake_NNNN`` folder in the domain's cache folder). ``on_frame(FrameOutput)`` is called as each frame
+        is written (from the worker thread when threaded: no bpy in it). ``keep_older_bakes``: leave the
+        domain's earlier bake folders (a command-line bake whose .blend may not be saved still needs them)."""
+        session = cls(context, domain_obj, threaded=threaded, frames=frames, output=output, on_frame=on_frame,
+                      keep_older_bakes=keep_older_bakes)
+        # Running from its first frame change on: frame-change handlers (the live preview) keep out of a bake.
+        bake_state.begin(session)
+        try:
+            session._open()
+        except BaseException:
+            session._restore_frame()
+            bake_state.end(session)
+            raise
+        return session
+
+    def __init__(self, context, domain_obj, *, threaded, frames, output, on_frame, keep_older_bakes):
         self.scene = context.scene
         self.view_layer = context.view_layer
         self.domain = domain_obj
@@ -108,65 +102,37 @@ class BakeSession:
         self.output = output
         self.on_frame = on_frame
         self.keep_older_bakes = keep_older_bakes or output is not None
+        self.threaded = threaded
         self.resumed_from: int | None = None  # the frame whose saved state the bake started from
-        fps = self.scene.render.fps / self.scene.render.fps_base
-        self.time_step = 1.0 / (fps * self.steps_per_frame)
         self.next_step = 1
         self.problem: str | None = None
         self.started = time.perf_counter()
         self.gather_seconds = 0.0  # reading the scene: the Blender layer's share of a bake
         self.finish_seconds = 0.0
+        self.reader = None
         self.job = None
-        self.threaded = threaded
         self.folder = ""
-        # Active from its first frame change on: frame-change handlers (the live preview) keep out of a bake.
-        _active_session = self
-        try:
-            self._prepare()
-        except BaseException:
-            self._restore_frame()
-            _active_session = None
-            raise
 
     # ------------------------------------------------------------------ set-up
-    def _prepare(self):
-        bake_checks.check_frame_range(self.frame_start, self.frame_end)
-        bake_checks.check_part_of_range(self.frame_start, self.write_start, self.frame_end)
+    def _open(self):
+        checks.check_frame_range(self.frame_start, self.frame_end)
+        checks.check_part_of_range(self.frame_start, self.write_start, self.frame_end)
         self._set_time(0)  # animated values are checked as they are where the simulation starts
-        bake_checks.check_setting_ranges(self.settings)
-        self.emitter_objects = scene_export.emitters_of(self.scene, self.domain)
-        self.flow_objects = scene_export.flow_objects_of(self.scene, self.domain)
-        if not self.emitter_objects:
-            raise BakeProblem(f"The domain \"{self.domain_name}\" has no emitters: select meshes and use Quick "
-                              f"Fire, or set a mesh's Fire Type to Emitter with this domain")
-        for obj in self.emitter_objects:
-            bake_checks.check_emitter_type(obj)
-            bake_checks.check_emitter_ranges(obj)
-        for obj in self.flow_objects:
-            bake_checks.check_flow_primitive(obj)
+        self.reader = SceneReader(self.scene, self.view_layer, self.domain)
         root = None
         if self.output is None:
-            try:
-                root = cache_paths.resolve_cache_directory(self.domain)
-                bake_folder.check_writable(root)
-            except (cache_paths.CachePathError, bake_folder.BakeFolderError) as exc:
-                raise BakeProblem(str(exc)) from None
-        try:
-            self.grid = scene_export.domain_grid(self.domain)
-        except FireSettingsError as exc:
-            raise BakeProblem(f"The domain box cannot hold a grid: {exc}") from None
-        bake_checks.check_memory(self.settings.resolution, self.grid.shape)
-        try:
-            # Here, on the main thread: loading may call into bpy, which the worker thread must never do.
-            vdb_io.load_openvdb()
-        except vdb_io.OpenVDBUnavailableError as exc:
-            raise BakeProblem(str(exc)) from None
+            root = paths.resolve_cache_directory(self.domain)
+            bake_folder.check_writable(root)
+        self.grid = domain_grid(self.domain)
+        checks.check_memory(self.settings.resolution, self.grid.shape)
+        # Here, on the main thread: loading may call into bpy, which the worker thread must never do.
+        vdb_io.load_openvdb()
 
         simulation = self._new_simulation()
-        object_matrix = scene_export.matrix_array(self.domain.matrix_world)
+        object_matrix = matrix_array(self.domain.matrix_world)
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,
-                                       steps_per_frame=self.steps_per_frame, density=self._density_settings(),
-                                       lights=self._light_settings())
+                                       steps_per_frame=self.steps_per_frame, density=self.reader.density_settings(),
+                                       lights=self.reader.light_settings())
 
         # Everything checked: from here on the bake writes.
         if self.output is None:
@@ -176,10 +142,7 @@ class BakeSession:
             self.settings.last_bake_number = number
         else:
             folder = self.output
-            try:
-                bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint)
-            except bake_folder.BakeFolderError as exc:
-                raise BakeProblem(str(exc)) from None
+            bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint)
             simulation = self._resume(simulation, folder)
         self.folder = folder
         metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
@@ -188,16 +151,11 @@ class BakeSession:
                            max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame)
         self.job.start()
 
-    def _new_simulation(self):
+    def _new_simulation(self) -> Simulation:
         """The simulation as it starts (scene time: the frame before the first), its sources read now."""
         self._set_time(0)
-        depsgraph = self.view_layer.depsgraph
-        self.emitters, sources = [], []
-        for obj in self.emitter_objects:
-            emitter, source = self._build_source(obj, depsgraph)
-            self.emitters.append(emitter)
-            sources.append(source)
-        return Simulation(self._fire_settings(), sources)
+        sources = self.reader.new_sources()
+        return Simulation(self.reader.fire_settings(), sources)
 
     def _resume(self, simulation, folder):
         """Skip the steps before the part to write when ``folder`` holds the saved state of the frame just
@@ -208,16 +166,11 @@ class BakeSession:
             return simulation
         try:
             simulation.load_state_dict(bake_folder.read_npz(path))
-        except (OSError, ValueError, KeyError, FireSettingsError):
-            return self._new_simulation()  # an unreadable state: replay from the start instead
+        except (OSError, ValueError, KeyError):  # an unreadable state (StateError is a ValueError): replay instead
+            return self._new_simulation()
         self.next_step = (before - self.frame_start + 1) * self.steps_per_frame + 1
         self.resumed_from = before
         return simulation
-
-    def _build_source(self, obj, depsgraph):
-        source, uv_map = scene_export.emitter_source(obj, depsgraph)
-        triangles = source.triangles if source.kind == "SURFACE" else None
-        return _Emitter(obj, source.kind, uv_map, triangles), source
 
     # ------------------------------------------------------------------ per step
     def _set_time(self, step: int):
@@ -225,71 +178,20 @@ class BakeSession:
         frame = math.floor(frame_float + 1e-9)
         self.scene.frame_set(frame, subframe=max(frame_float - frame, 0.0))
 
-    def _fire_settings(self):
-        try:
-            primitives = [scene_export.flow_primitive(ob) for ob in self.flow_objects]
-            return scene_export.fire_settings(self.settings, self.time_step, primitives)
-        except FireSettingsError as exc:
-            raise BakeProblem(f"The fire settings are out of range: {exc}") from None
-
-    def _density_settings(self):
-        try:
-            return scene_export.density_settings(self.settings)
-        except FireSettingsError as exc:
-            raise BakeProblem(f"The density settings are out of range: {exc}") from None
-
-    def _light_settings(self):
-        try:
-            return scene_export.light_settings(self.settings)
-        except FireSettingsError as exc:
-            raise BakeProblem(f"The light settings are out of range: {exc}") from None
-
-    def _geometry(self, emitter: _Emitter, depsgraph):
-        obj = emitter.obj
-        if emitter.kind == "VOLUME":
-            return scene_export.matrix_array(obj.evaluated_get(depsgraph).matrix_world)
-        mesh = scene_export.evaluated_mesh(obj, depsgraph, world=True, uv_map=emitter.uv_map)
-        if len(mesh.triangles) == 0:
-            raise BakeProblem(f"\"{obj.name}\" has no faces left to burn")
-        if np.array_equal(mesh.triangles, emitter.triangles):
-            return SurfaceGeometry(mesh.vertices)
-        emitter.triangles = mesh.triangles
-        return SurfaceGeometry(mesh.vertices, mesh.triangles, mesh.corner_uvs)
-
-    def _check_objects_alive(self):
-        """Raise ReferenceError if an object the bake reads was deleted (or replaced by an undo) since the
-        last gather. Only the objects' own references say so reliably, so they are touched first and the
-        domain's settings are fetched from the domain again."""
-        for obj in (self.domain, *(e.obj for e in self.emitters), *self.flow_objects):
-            obj.name  # noqa: B018 - raises ReferenceError for a removed object
-        self.settings = self.domain.fire.domain
-
     def _frame_of_step(self, step: int) -> int:
         return self.frame_start - 1 + math.ceil(step / self.steps_per_frame)
 
-    def _gather_step(self, step: int) -> StepInput:
+    def _gather_step(self, step: int):
         """The inputs of simulation step ``step``, read from the scene at that step's time."""
         self._set_time(step)
-        depsgraph = self.view_layer.depsgraph
         try:
-            # Animated values are checked at every step: a keyframe may push one out of range mid-bake.
-            bake_checks.check_setting_ranges(self.settings)
-            for e in self.emitters:
-                bake_checks.check_emitter_ranges(e.obj)
-            for obj in self.flow_objects:
-                bake_checks.check_flow_primitive(obj)
-            inputs = StepInput(
-                settings=self._fire_settings(),
-                glimmer_counts=[(e.obj.fire.emitter.glimmers_min, e.obj.fire.emitter.glimmers_max)
-                                for e in self.emitters],
-                geometry=[self._geometry(e, depsgraph) for e in self.emitters],
-            )
+            inputs = self.reader.read_step()
             if step % self.steps_per_frame == 0 and self._frame_of_step(step) >= self.write_start:
                 inputs.frame = self._frame_of_step(step)
-                inputs.density = self._density_settings()
-                inputs.lights = self._light_settings()
-        except BakeProblem as exc:
-            raise BakeProblem(f"The bake stopped at frame {self._frame_of_step(step)}: {exc}") from None
+                inputs.density = self.reader.density_settings()
+                inputs.lights = self.reader.light_settings()
+        except FireProblem as exc:
+            raise FireProblem(f"The bake stopped at frame {self._frame_of_step(step)}: {exc}") from None
         return inputs
 
     # ------------------------------------------------------------------ driving
@@ -315,7 +217,7 @@ class BakeSession:
         try:
             if self.job.pending_steps > self.LOW_WATER:
                 return
-            self._check_objects_alive()
+            self.reader.check_alive()
             while not self.all_gathered and not self.stopping and self.job.is_running:
                 if self.job.pending_steps >= self.HIGH_WATER:
                     break
@@ -329,7 +231,7 @@ class BakeSession:
                     break
             if self.all_gathered:
                 self.job.close()
-        except BakeProblem as exc:
+        except FireProblem as exc:
             # The steps already handed over are valid: let the worker finish them, then stop.
             self.problem = str(exc)
             self.job.close()
@@ -364,10 +266,14 @@ class BakeSession:
     def frames_done(self) -> int:
         return len(self.job.outputs)
 
-    def status_text(self) -> str:
+    def progress_text(self) -> str:
+        """What the bake has done, for a progress bar."""
         frames = self.frame_end - self.write_start + 1
-        return (f"Baking fire \"{self.domain_name}\": frame {self.frames_done} of {frames} "
-                f"({self.progress:.0%}) — Esc to cancel")
+        return f"Baking fire \"{self.domain_name}\": frame {self.frames_done} of {frames} ({self.progress:.0%})"
+
+    def status_text(self) -> str:
+        """The progress and how to stop it, for the status bar."""
+        return f"{self.progress_text()} — Esc to cancel"
 
     def timings(self) -> dict:
         """Seconds spent: in all, reading the scene (the Blender layer's share), in the engine (worker), and
@@ -381,15 +287,14 @@ class BakeSession:
 
     def finish(self) -> BakeOutcome:
         """End the worker (if still running) and show what it finished. Safe to call once."""
-        global _active_session
         t0 = time.perf_counter()
         try:
             if self.job.is_running:
                 self.job.close()
                 self.job.wait()
-            if self.job.error is not None and self.problem is None:
-                self.problem = _worker_problem(self.job.error, self.job.outputs, self.write_start)
             outputs = self.job.outputs
+            if self.job.error is not None and self.problem is None:
+                self.problem = stopped_by(self.job.error, outputs[-1].frame + 1 if outputs else self.write_start)
             if not self._find_scene_again():
                 self.problem = self.problem or "The fire domain was deleted while baking"
                 frame, subframe = self.original_frame
@@ -401,7 +306,7 @@ class BakeSession:
                     bake_folder.remove_bake_folder(self.folder)
                 self._restore_frame()
         finally:
-            _active_session = None
+            bake_state.end(self)
         self.finish_seconds = time.perf_counter() - t0
         first_last = (outputs[0].frame, outputs[-1].frame) if outputs else None
         if outputs and self.output is None:  # how the bake went, beside its frames (not in a shared folder)
@@ -409,6 +314,13 @@ class BakeSession:
                                       problem=self.problem, seconds=self.timings())
         return BakeOutcome(first_last, len(outputs), self.job.cancelled and self.problem is None, self.problem,
                            self.folder)
+
+    def abandon(self):
+        """Drop a bake that cannot finish (its domain or its file is gone): the worker is cancelled and waited
+        for, and the frames it finished stay on disk."""
+        self.job.cancel()
+        self.job.wait()
+        bake_state.end(self)
 
     def _find_scene_again(self) -> bool:
         """After an undo (or a deletion) the session's scene and domain may be stale Python references:
@@ -426,47 +338,37 @@ class BakeSession:
         self.settings = domain.fire.domain
         return True
 
-    def _live_emitters(self) -> list:
-        alive = []
-        for e in self.emitters:
-            try:
-                e.obj.name  # noqa: B018 - raises ReferenceError for a removed object
-                alive.append(e.obj)
-            except ReferenceError:
-                pass
-        return alive
-
     def _show_frames(self, outputs):
         """Point the Volume at the finished frames, keyframe the lights, drop the domain's older bakes."""
         previous = []
         if not self.keep_older_bakes:
             previous = [f for f in bake_folder.domain_bake_folders(os.path.dirname(self.folder), self.domain_name)
                         if f != self.folder]
-        bake_display.show_frames(
+        display.show_frames(
             self.scene, self.domain, self.folder, [o.frame for o in outputs],
             np.stack([o.light_positions for o in outputs]), np.stack([o.light_powers for o in outputs]),
-            np.stack([o.light_colours for o in outputs]), emitters=self._live_emitters())
+            np.stack([o.light_colours for o in outputs]), emitters=self.reader.live_emitters())
         for folder in previous:
             bake_folder.remove_bake_folder(folder)
 
 
-def _worker_problem(error, outputs, frame_start) -> str:
-    frame = outputs[-1].frame + 1 if outputs else frame_start
-    if isinstance(error, FireSettingsError):
-        return f"The bake stopped at frame {frame}: {error}"
-    if isinstance(error, OSError):
-        return f"The bake stopped at frame {frame}: cannot write to the cache folder ({error.strerror or error})"
-    if isinstance(error, MemoryError):
-        return f"The bake stopped at frame {frame}: out of memory; lower the resolution"
-    return f"The bake stopped at frame {frame}: {type(error).__name__}: {error}"
+@persistent
+def _abandon_bake_on_load(*_args):
+    # Loading a file removes the bake's modal handler: stop its worker, or no bake could ever start again.
+    abandon_running_bake()
 
 
+def abandon_running_bake():
+    session = bake_state.current()
+    if isinstance(session, BakeSession):
+        session.abandon()
 
-def forget_session(session):
-    """Drop a bake that cannot finish (its domain or its file is gone): the worker is cancelled and
-    waited for, and the frames it finished stay on disk."""
-    global _active_session
-    session.job.cancel()
-    session.job.wait()
-    if _active_session is session:
-        _active_session = None
+
+def register():
+    bpy.app.handlers.load_pre.append(_abandon_bake_on_load)
+
+
+def unregister():
+    while _abandon_bake_on_load in bpy.app.handlers.load_pre:
+        bpy.app.handlers.load_pre.remove(_abandon_bake_on_load)
+    abandon_running_bake()

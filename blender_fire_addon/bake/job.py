@@ -2,8 +2,8 @@
 so it can run in its own thread while the main thread gathers the next steps from the scene (the modal
 bake), or inline, step by step, on the main thread (headless bakes).
 
-The main thread ``submit``s one ``StepInput`` per simulation step, in order; a step that ends a frame
-carries that frame's number and its density and light settings. For every finished frame the job writes,
+The main thread ``submit``s one ``StepInput`` (``scene.inputs``) per simulation step, in order; a step that ends a
+frame to write carries that frame's number and its density and light settings. For every finished frame the job writes,
 each file atomically (a partial file is never visible under its final name):
 
 * ``fire_####.vdb`` — density, flame, temperature and velocity grids;
@@ -24,30 +24,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import bake_folder, vdb_io
-from .core import FireSettings, Simulation
-from .core.density import DensitySettings, GridSpec, voxelize
-from .core.lights import LightTableSettings, light_table
-
-
-@dataclass
-class SurfaceGeometry:
-    """A surface emitter's mesh at one step: world vertices; triangles and corner UVs only when they
-    changed (new topology)."""
-
-    vertices: np.ndarray
-    triangles: np.ndarray | None = None
-    corner_uvs: np.ndarray | None = None
-
-
-@dataclass
-class StepInput:
-    settings: FireSettings
-    glimmer_counts: list           # per source: (min, max) glimmers this step
-    geometry: list                 # per source: SurfaceGeometry, a 4×4 local→world matrix (volume), or None
-    frame: int | None = None       # the frame this step completes
-    density: DensitySettings | None = None
-    lights: LightTableSettings | None = None
+from ..core import GridSpec, Simulation, light_table, voxelize
+from ..scene.inputs import StepInput, apply_step
+from . import folder as bake_folder
+from . import vdb_io
 
 
 @dataclass
@@ -207,14 +187,8 @@ class BakeJob:
     def _step(self, step: StepInput):
         clock = time.perf_counter
         t0 = clock()
-        sim = self.simulation
-        for source, counts, geometry in zip(sim.sources, step.glimmer_counts, step.geometry):
-            source.glimmers_per_step = counts
-            if isinstance(geometry, SurfaceGeometry):
-                source.set_geometry(geometry.vertices, geometry.triangles, geometry.corner_uvs)
-            elif geometry is not None:
-                source.set_transform(geometry)
-        sim.step(step.settings)
+        apply_step(self.simulation, step)
+        self.simulation.step(step.settings)
         t1 = clock()
         if step.frame is None:
             self.core_seconds += t1 - t0

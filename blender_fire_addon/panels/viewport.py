@@ -5,7 +5,7 @@ import gpu
 from gpu_extras.batch import batch_for_shader
 from mathutils import Vector
 
-from .properties import is_fire_domain
+from ..scene.domains import is_fire_domain
 
 BOX_COLOUR = (1.0, 0.45, 0.1, 0.8)
 _EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]

@@ -18,12 +18,12 @@ state with the same inputs, gives the same glimmers.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from .core import FireSettings, Simulation, VelocityField
-from .preview_cache import CachedState, StateCache
+from ..core import FireSettings, Simulation, SourceGeometry, VelocityField
+from ..scene.inputs import StepInput
+from .cache import CachedState, StateCache
 
 MAX_SETTLE_FRAMES = 240
 """Longest run a jump re-simulates: bounds the time one frame change can take, whatever the settings."""
@@ -31,23 +31,6 @@ MAX_SETTLE_FRAMES = 240
 FLOW_SEEDS_PER_RING = 8
 FLOW_SEED_RINGS = (0.4, 0.8)
 """Flow lines start on two rings around each primitive (shares of its radius), across its axis."""
-
-
-@dataclass
-class SurfaceInput:
-    vertices: np.ndarray           # (V, 3) world
-    triangles: np.ndarray          # (T, 3)
-    corner_uvs: np.ndarray | None  # (T, 3, 2), when the source reads image maps
-
-
-@dataclass
-class FrameInputs:
-    """What the steps towards one frame read from the scene, as it is at that frame."""
-
-    settings: FireSettings
-    glimmer_counts: list           # per source: (min, max) glimmers per step
-    geometry: list                 # per source: SurfaceInput, or a 4×4 local → world matrix (volume)
-    digest: bytes                  # equal digests: equal inputs
 
 
 def settle_frames(settings: FireSettings, steps_per_frame: int) -> int:
@@ -81,14 +64,14 @@ class PreviewSimulation:
         self.cache.clear()
         self.frame = None
 
-    def go_to(self, frame: int, inputs: FrameInputs) -> bool:
-        """Bring the simulation to ``frame`` (>= frame_start) with the scene ``inputs`` read at that frame.
-        False when it already was there (nothing changed)."""
+    def go_to(self, frame: int, inputs: StepInput) -> bool:
+        """Bring the simulation to ``frame`` (>= frame_start) with the scene ``inputs`` read at that frame (each
+        step towards it takes them). False when it already was there (nothing changed)."""
         if frame < self.frame_start:
             raise ValueError(f"frame {frame} is before the fire starts (frame {self.frame_start})")
+        digest = inputs.digest()
         cached = self.cache.get(frame)
-        if (cached is not None and cached.digest != inputs.digest) or (
-                self.frame == frame and self.digest != inputs.digest):
+        if (cached is not None and cached.digest != digest) or (self.frame == frame and self.digest != digest):
             self.invalidate()
             cached = None
         if self.frame == frame:
@@ -97,17 +80,17 @@ class PreviewSimulation:
             self._restore(frame, cached)
         elif self.frame == frame - 1 and self.exact:  # playback: one frame on, exact as the state before
             self._advance(1, inputs)
-            self._remember(frame, inputs, exact=True)
+            self._remember(frame, digest, exact=True)
         elif cached is not None:
             self._restore(frame, cached)
         else:
             start, exact = self._start_before(frame, inputs)
             self._advance(frame - start, inputs)
-            self._remember(frame, inputs, exact=exact and frame - start == 1)
+            self._remember(frame, digest, exact=exact and frame - start == 1)
         return True
 
     # ------------------------------------------------------------------ starting points
-    def _start_before(self, frame: int, inputs: FrameInputs):
+    def _start_before(self, frame: int, inputs: StepInput):
         """Put the simulation at the latest known state before ``frame``; returns (its frame, exact)."""
         empty_start = self.frame_start - 1
         live = self.frame if self.frame is not None and self.frame < frame else None
@@ -130,22 +113,19 @@ class PreviewSimulation:
         self.sim.load_state_dict(entry.state)
         self.frame, self.exact, self.digest = frame, entry.exact, entry.digest
 
-    def _start_empty(self, after_frame: int, inputs: FrameInputs):
+    def _start_empty(self, after_frame: int, inputs: StepInput):
         """An empty fire whose clock reads the end of ``after_frame``, its sources where ``inputs`` put them."""
         sim = self.sim
         sim.load_state_dict(self._empty)
         for source, geometry in zip(sim.sources, inputs.geometry):
-            if isinstance(geometry, SurfaceInput):
-                source.place(geometry.vertices, geometry.triangles, geometry.corner_uvs)
-            else:
-                source.place(geometry)
+            source.place(geometry)
         steps = (after_frame - (self.frame_start - 1)) * self.steps_per_frame
         # The engine's clock drives the noise and the ignition times; the state after `steps` steps has it so.
         sim.set_clock(steps * inputs.settings.time_step, steps)
         self.frame, self.exact, self.digest = after_frame, False, None
 
     # ------------------------------------------------------------------ stepping
-    def _advance(self, frames: int, inputs: FrameInputs):
+    def _advance(self, frames: int, inputs: StepInput):
         """Step ``frames`` frames with ``inputs``; sources move evenly from where they are to the inputs'."""
         sim = self.sim
         steps = frames * self.steps_per_frame
@@ -158,9 +138,9 @@ class PreviewSimulation:
             sim.step(inputs.settings)
         self.steps_taken += steps
 
-    def _remember(self, frame: int, inputs: FrameInputs, *, exact: bool):
-        self.frame, self.exact, self.digest = frame, exact, inputs.digest
-        self.cache.store(frame, self.sim.state_dict(), digest=inputs.digest, exact=exact)
+    def _remember(self, frame: int, digest: bytes, *, exact: bool):
+        self.frame, self.exact, self.digest = frame, exact, digest
+        self.cache.store(frame, self.sim.state_dict(), digest=digest, exact=exact)
 
     # ------------------------------------------------------------------ output
     def flow_lines(self, settings: FireSettings, seeds: np.ndarray, points_per_line: int) -> np.ndarray:
@@ -195,21 +175,23 @@ def flow_seeds(primitives) -> np.ndarray:
     return seeds.reshape(-1, 3)
 
 
-def _motion_plan(source, geometry):
+def _motion_plan(source, geometry: SourceGeometry):
     """How a source moves during a run of steps: a function (source, step, fraction) that sets its geometry
-    for the step, interpolated from where the source is now to ``geometry``."""
-    if isinstance(geometry, SurfaceInput):
-        start = source.vertices
-        same_topology = (start.shape == geometry.vertices.shape
-                         and np.array_equal(source.triangles, geometry.triangles))
-        if same_topology:
-            end, delta = geometry.vertices, geometry.vertices - start
-            return lambda src, _step, fraction: src.set_geometry(end if fraction == 1 else start + delta * fraction)
+    for the step, interpolated from where the source is now to ``geometry``: its vertices (same topology) or
+    its transform."""
+    now = source.geometry()
+    if geometry.transform is not None:
+        start, end = now.transform, np.asarray(geometry.transform, dtype=float)
+        delta = end - start
+        return lambda src, _step, fraction: src.set_geometry(
+            SourceGeometry(transform=end if fraction == 1 else start + delta * fraction))
+    start = now.vertices
+    if start.shape == geometry.vertices.shape and np.array_equal(now.triangles, geometry.triangles):
+        end, delta = geometry.vertices, geometry.vertices - start
+        return lambda src, _step, fraction: src.set_geometry(
+            SourceGeometry(end if fraction == 1 else start + delta * fraction))
 
-        def jump(src, step, _fraction):  # new topology: the anchors are void anyway; one jump, then still
-            if step == 1:
-                src.set_geometry(geometry.vertices, geometry.triangles, geometry.corner_uvs)
-        return jump
-    start, end = source.transform, np.asarray(geometry, dtype=float)
-    delta = end - start
-    return lambda src, _step, fraction: src.set_transform(end if fraction == 1 else start + delta * fraction)
+    def jump(src, step, _fraction):  # new topology: the anchors are void anyway; one jump, then still
+        if step == 1:
+            src.set_geometry(geometry)
+    return jump

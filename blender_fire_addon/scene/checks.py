@@ -1,8 +1,11 @@
-"""Checks before a bake writes anything, each failing with a message an artist understands."""
+"""Checks of the scene before a bake writes anything (and at every step it reads), each failing with a
+``FireProblem`` an artist understands."""
 
 import os
 
 import bpy
+
+from .problems import FireProblem
 
 MEMORY_BYTES_PER_VOXEL = 80
 """Worst case while a frame is voxelized, if the fire filled the whole domain: float64 sums of seven
@@ -22,26 +25,22 @@ ORDERED_PAIRS = (
 )
 
 
-class BakeProblem(Exception):
-    """Why a bake cannot start (or had to stop), in words for the artist."""
-
-
 def _label(group, prop_name) -> str:
     return group.bl_rna.properties[prop_name].name
 
 
 def check_frame_range(start: int, end: int):
     if end < start:
-        raise BakeProblem(f"The fire's frame range ends (frame {end}) before it starts (frame {start})")
+        raise FireProblem(f"The fire's frame range ends (frame {end}) before it starts (frame {start})")
 
 
 def check_part_of_range(simulation_start: int, first: int, last: int):
     """A part of a bake (``first`` … ``last``) starts no earlier than the simulation does."""
     if first < simulation_start:
-        raise BakeProblem(f"Frame {first} is before the fire's first frame ({simulation_start}), where its "
+        raise FireProblem(f"Frame {first} is before the fire's first frame ({simulation_start}), where its "
                           f"simulation starts")
     if last < first:
-        raise BakeProblem(f"The frames to bake end (frame {last}) before they start (frame {first})")
+        raise FireProblem(f"The frames to bake end (frame {last}) before they start (frame {first})")
 
 
 def check_setting_ranges(domain_settings):
@@ -49,34 +48,34 @@ def check_setting_ranges(domain_settings):
         group = getattr(domain_settings, group_name)
         low, high = getattr(group, low_name), getattr(group, high_name)
         if low > high:
-            raise BakeProblem(f"{_label(group, low_name)} ({low:g}) is larger than its maximum ({high:g}): "
+            raise FireProblem(f"{_label(group, low_name)} ({low:g}) is larger than its maximum ({high:g}): "
                               f"raise the maximum or lower the minimum")
 
 
 def check_emitter_ranges(emitter_obj):
     e = emitter_obj.fire.emitter
     if e.glimmers_min > e.glimmers_max:
-        raise BakeProblem(f"\"{emitter_obj.name}\": Glimmers per Step Min ({e.glimmers_min}) is larger than "
+        raise FireProblem(f"\"{emitter_obj.name}\": Glimmers per Step Min ({e.glimmers_min}) is larger than "
                           f"its maximum ({e.glimmers_max})")
 
 
 def check_flow_primitive(flow_obj):
     f = flow_obj.fire.flow
     if f.kind == "VORTEX" and f.core_radius >= f.radius:
-        raise BakeProblem(f"The vortex \"{flow_obj.name}\" has a core radius ({f.core_radius:g} m) that is not "
+        raise FireProblem(f"The vortex \"{flow_obj.name}\" has a core radius ({f.core_radius:g} m) that is not "
                           f"smaller than its radius ({f.radius:g} m)")
 
 
 def check_emitter_type(obj):
     if obj.type != "MESH":
         kind = obj.type.replace("_", " ").title()
-        raise BakeProblem(f"\"{obj.name}\" is a {kind} object, not a mesh: only meshes can burn. "
+        raise FireProblem(f"\"{obj.name}\" is a {kind} object, not a mesh: only meshes can burn. "
                           f"Convert it to a mesh, or set its Fire Type to None")
 
 
 def check_has_faces(obj, triangle_count: int):
     if triangle_count == 0:
-        raise BakeProblem(f"\"{obj.name}\" has no faces to burn (only vertices or edges): give it faces, "
+        raise FireProblem(f"\"{obj.name}\" has no faces to burn (only vertices or edges): give it faces, "
                           f"or set its Fire Type to None")
 
 
@@ -84,10 +83,10 @@ def check_uv_map(obj, mesh, map_label: str, image):
     """The UV map the emitter's images are read through exists."""
     wanted = obj.fire.emitter.uv_map
     if wanted and mesh.uv_layers.get(wanted) is None:
-        raise BakeProblem(f"\"{obj.name}\" has no UV map named \"{wanted}\", which its {map_label} "
+        raise FireProblem(f"\"{obj.name}\" has no UV map named \"{wanted}\", which its {map_label} "
                           f"\"{image.name}\" is read through")
     if not wanted and mesh.uv_layers.active is None:
-        raise BakeProblem(f"\"{obj.name}\" has no UV map, but its {map_label} \"{image.name}\" needs one: "
+        raise FireProblem(f"\"{obj.name}\" has no UV map, but its {map_label} \"{image.name}\" needs one: "
                           f"unwrap the mesh (UV > Unwrap) or remove the map")
 
 
@@ -96,11 +95,11 @@ def check_image_readable(obj, map_label: str, image):
     if image.source in {"FILE", "SEQUENCE"} and image.packed_file is None:
         path = bpy.path.abspath(image.filepath, library=image.library)
         if not os.path.isfile(path):
-            raise BakeProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be found: "
+            raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be found: "
                               f"no file at \"{path}\"")
     width, height = image.size
     if width == 0 or height == 0 or image.channels == 0:
-        raise BakeProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be read: is it an image "
+        raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be read: is it an image "
                           f"file Blender can open?")
 
 
@@ -127,5 +126,5 @@ def check_memory(resolution: int, grid_shape, available=None):
     available = available_memory_bytes() if available is None else available
     if available is not None and needed > available:
         shape = " × ".join(str(n) for n in grid_shape)
-        raise BakeProblem(f"Resolution {resolution} needs up to {needed / 1e9:.1f} GB of memory per frame "
+        raise FireProblem(f"Resolution {resolution} needs up to {needed / 1e9:.1f} GB of memory per frame "
                           f"({shape} voxels), but only {available / 1e9:.1f} GB is free: lower the resolution")

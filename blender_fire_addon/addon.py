@@ -1,0 +1,19 @@
+"""The Blender side of Glimmer Fire: registers properties, operators, panels, handlers and the command, in
+that order, and undoes them in reverse."""
+
+from . import operators, panels, properties
+from .bake import cli, session
+from .build import settings_presets
+from .preview import live
+
+_parts = (properties, operators, settings_presets, panels, live, session, cli)
+
+
+def register():
+    for part in _parts:
+        part.register()
+
+
+def unregister():
+    for part in reversed(_parts):
+        part.unregister()

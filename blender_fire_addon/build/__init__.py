@@ -1,0 +1,5 @@
+"""Things that build scene content: a fire domain with its material and lights, the preset fires and the
+shipped settings presets, the light rig and its keyframes.
+
+May import ``scene`` and ``core``; never ``properties``, ``bake``, ``preview``, the operators or panels.
+"""

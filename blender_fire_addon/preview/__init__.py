@@ -1,0 +1,8 @@
+"""The live preview: a domain's glimmer chains in the viewport while the artist scrubs or plays, before any
+bake. ``live`` drives it from Blender's handlers with the scene reader (``scene.reader``); ``simulation`` and
+``cache`` step and remember the engine (no bpy); ``display`` writes the Curves objects; ``callbacks`` are the
+property update functions ``properties`` imports.
+
+May import ``scene``, ``core`` and ``bake.state``; never ``properties``, the rest of ``bake``, the operators
+or panels.
+"""

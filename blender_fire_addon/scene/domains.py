@@ -1,0 +1,72 @@
+"""Which objects make a fire: domains, their emitters and flow primitives, found the way an artist expects,
+and the domain's box as the engine's grid."""
+
+import numpy as np
+
+from ..core import FireSettingsError, GridSpec
+from .meshes import matrix_array
+from .problems import problem_from
+
+UNIT_CUBE_CORNERS = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+
+
+def is_fire_domain(obj) -> bool:
+    return obj is not None and obj.type == "VOLUME" and obj.fire.role == "DOMAIN"
+
+
+def linked_domain(obj):
+    """The domain ``obj`` is, or belongs to (as an emitter or flow primitive), or None."""
+    if obj is None:
+        return None
+    if is_fire_domain(obj):
+        return obj
+    role = obj.fire.role
+    if role == "EMITTER" and is_fire_domain(obj.fire.emitter.domain):
+        return obj.fire.emitter.domain
+    if role == "FLOW" and is_fire_domain(obj.fire.flow.domain):
+        return obj.fire.flow.domain
+    return None
+
+
+def context_domain(context, name: str = ""):
+    """The domain named ``name``, else the active object's domain, else the scene's only domain."""
+    scene = context.scene
+    if name:
+        obj = scene.objects.get(name)
+        return obj if is_fire_domain(obj) else None
+    domain = linked_domain(context.active_object)
+    if domain is not None:
+        return domain
+    domains = [ob for ob in scene.objects if is_fire_domain(ob)]
+    return domains[0] if len(domains) == 1 else None
+
+
+def scene_domains(scene) -> list:
+    """Every fire domain in the scene, by name."""
+    return sorted((ob for ob in scene.objects if is_fire_domain(ob)), key=lambda ob: ob.name)
+
+
+def emitters_of(scene, domain_obj) -> list:
+    """The domain's emitters in the scene, by name (a stable order keeps bakes reproducible)."""
+    found = [ob for ob in scene.objects if ob.fire.role == "EMITTER" and ob.fire.emitter.domain == domain_obj]
+    return sorted(found, key=lambda ob: ob.name)
+
+
+def flow_objects_of(scene, domain_obj) -> list:
+    found = [ob for ob in scene.objects if ob.fire.role == "FLOW" and ob.fire.flow.domain == domain_obj]
+    return sorted(found, key=lambda ob: ob.name)
+
+
+def domain_bounds(domain_obj):
+    """World-axis-aligned bounds (min, max) of the domain's box: its local cube [-1, 1]³ in the world."""
+    corners = UNIT_CUBE_CORNERS @ matrix_array(domain_obj.matrix_world).T
+    return corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
+
+
+def domain_grid(domain_obj) -> GridSpec:
+    """The engine's grid over the domain's box at its resolution. Raises FireProblem."""
+    lo, hi = domain_bounds(domain_obj)
+    try:
+        return GridSpec.from_resolution(lo, hi, domain_obj.fire.domain.resolution)
+    except FireSettingsError as exc:
+        raise problem_from(exc, "The domain box") from None

@@ -1,0 +1,93 @@
+"""The engine's settings from the domain's properties as they are at the current (sub)frame (main thread)."""
+
+import numpy as np
+
+from ..core import (
+    DensitySettings,
+    FieldSettings,
+    FireSettings,
+    FlowPrimitive,
+    GlimmerSettings,
+    LightTableSettings,
+    VortexParticleSettings,
+)
+from .meshes import matrix_array
+
+
+def flow_primitive(flow_obj) -> FlowPrimitive:
+    """The Empty's primitive now: its world position, its local Z axis as the vortex axis."""
+    props = flow_obj.fire.flow
+    m = matrix_array(flow_obj.matrix_world)
+    axis = m[:3, 2]
+    if not np.any(axis):  # a zero scale on Z leaves no axis; any axis will do for a non-vortex
+        axis = np.array([0.0, 0.0, 1.0])
+    return FlowPrimitive(kind=props.kind, position=tuple(m[:3, 3]), power=props.power, radius=props.radius,
+                         axis=tuple(axis), core_radius=min(props.core_radius, props.radius),
+                         falloff=props.falloff)
+
+
+def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings:
+    """The engine's settings from the domain's (animated) properties as they are now."""
+    g, f, v = domain_settings.glimmers, domain_settings.field, domain_settings.vortices
+    return FireSettings(
+        time_step=time_step,
+        seed=domain_settings.seed,
+        max_glimmers=domain_settings.max_glimmers,
+        glimmers=GlimmerSettings(
+            max_length=(g.length_min, g.length_max),
+            length_interval=(g.interval_min, g.interval_max),
+            attached_fraction=g.attached_fraction,
+            speed_multiplier=(g.speed_min, g.speed_max),
+            mass=(g.mass_min, g.mass_max),
+            base_speed=g.base_speed,
+            chain_step=g.chain_step,
+            flare_drag_time=g.flare_drag_time,
+        ),
+        field=FieldSettings(
+            buoyancy=f.buoyancy,
+            buoyancy_max_speed=f.buoyancy_max_speed,
+            wind=tuple(f.wind),
+            noise_amplitude=f.noise_amplitude,
+            noise_scale=f.noise_scale,
+            noise_rate=f.noise_rate,
+            noise_octaves=f.noise_octaves,
+            primitives=tuple(primitives),
+        ),
+        vortices=VortexParticleSettings(
+            per_step=(v.per_step_min, v.per_step_max),
+            strength=v.strength,
+            power_multiplier=(v.power_min, v.power_max),
+            radius=(v.radius_min, v.radius_max),
+            lifetime=(v.lifetime_min, v.lifetime_max),
+            core_fraction=v.core_fraction,
+            falloff_fraction=v.falloff_fraction,
+            wander_rate=v.wander_rate,
+            power_variation=v.power_variation,
+            max_count=v.max_count,
+        ),
+    )
+
+
+def density_settings(domain_settings) -> DensitySettings:
+    d = domain_settings.density
+    return DensitySettings(
+        thickness=d.thickness,
+        narrow_width=d.narrow_width,
+        sigma=d.sigma,
+        sigma_growth=d.sigma_growth,
+        amplitude=d.amplitude,
+        amplitude_fade=d.amplitude_fade,
+        temperature_range=(d.temperature_old, d.temperature_young),
+        voxel_filter=d.voxel_filter,
+    )
+
+
+def light_settings(domain_settings) -> LightTableSettings:
+    lights = domain_settings.lights
+    return LightTableSettings(cells=tuple(lights.cells), jitter=lights.jitter,
+                              watts_per_cubic_metre=lights.power, seed=domain_settings.seed)
+
+
+def lights_per_frame(domain_settings) -> int:
+    x, y, z = domain_settings.lights.cells
+    return x * y * z

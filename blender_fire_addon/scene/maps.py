@@ -1,0 +1,50 @@
+"""Fuel and propagation maps read from Blender: images through the UV map, 3D textures and gradients over a
+volume emitter's local bounds, as numpy arrays for the engine."""
+
+import numpy as np
+
+VOLUME_MAP_RESOLUTION = 24
+"""Cells per side of the grid a 3D texture map is sampled on (over the emitter's local bounds)."""
+
+GRADIENT_AXES = {"POS_X": (0, 1), "POS_Y": (1, 1), "POS_Z": (2, 1), "NEG_X": (0, -1), "NEG_Y": (1, -1),
+                 "NEG_Z": (2, -1)}
+
+
+def image_pixels(image) -> np.ndarray:
+    """The image as a (rows, columns, channels) float32 array, row 0 at the bottom (as UV v = 0)."""
+    width, height = image.size
+    channels = image.channels
+    buffer = np.empty(width * height * channels, np.float32)
+    image.pixels.foreach_get(buffer)
+    return buffer.reshape(height, width, channels)
+
+
+def local_grid_points(box_min, box_max, resolution: int) -> np.ndarray:
+    """Cell centres (n, n, n, 3) of a resolution³ grid over a box, indexed [i, j, k] along x, y, z."""
+    axes = [box_min[a] + (np.arange(resolution) + 0.5) / resolution * (box_max[a] - box_min[a]) for a in range(3)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+
+def texture_volume(texture, box_min, box_max, resolution: int) -> np.ndarray:
+    """A Blender texture sampled at the cell centres of a grid over the local box (its intensity).
+
+    Texture coordinates are the box mapped to [-1, 1]³, as a texture on an object's generated
+    coordinates, so the pattern stretches with the object.
+    """
+    points = local_grid_points(box_min, box_max, resolution).reshape(-1, 3)
+    centre = (np.asarray(box_max) + np.asarray(box_min)) / 2
+    half = np.maximum((np.asarray(box_max) - np.asarray(box_min)) / 2, 1e-12)
+    coords = (points - centre) / half
+    values = np.fromiter((texture.evaluate(tuple(p))[3] for p in coords), np.float64, len(coords))
+    return values.reshape(resolution, resolution, resolution)
+
+
+def gradient_volume(axis: str, resolution: int) -> np.ndarray:
+    """0 → 1 along one local axis of the box (the paper's Figure 3 propagation map)."""
+    index, sign = GRADIENT_AXES[axis]
+    ramp = (np.arange(resolution) + 0.5) / resolution
+    if sign < 0:
+        ramp = ramp[::-1]
+    shape = [1, 1, 1]
+    shape[index] = resolution
+    return np.broadcast_to(ramp.reshape(shape), (resolution,) * 3).copy()

@@ -1,0 +1,127 @@
+"""The one reader of a domain's fire from the scene, for the bake and the live preview alike.
+
+    reader = SceneReader(scene, view_layer, domain)   # finds and checks the emitters and flow primitives
+    sources = reader.new_sources()                    # the engine's sources, as the scene is evaluated now
+    inputs = reader.read_step()                       # this (sub)frame's settings, counts and geometry
+
+Everything is read as the scene is at its current (sub)frame: the bake sets each step's time first, the
+preview reads the frame it shows. Animated values are checked at every read: a keyframe may push one out
+of range part-way. Every problem is a ``FireProblem`` in the artist's words.
+"""
+
+from ..core import FireSettingsError
+from . import checks, engine_settings
+from .digest import Digest
+from .domains import emitters_of, flow_objects_of
+from .inputs import StepInput
+from .problems import FireProblem, problem_from
+from .sources import emitter_geometry, emitter_reading, emitter_source
+
+
+def frames_per_second(scene) -> float:
+    return scene.render.fps / scene.render.fps_base
+
+
+def step_seconds(scene, steps_per_frame: int) -> float:
+    """The simulation's time step: a frame's time over its steps."""
+    return 1.0 / (frames_per_second(scene) * steps_per_frame)
+
+
+def structure_digest(scene, domain) -> bytes:
+    """A digest of what a reader builds the engine from (read once): when it changes, a preview starts over.
+    Everything an artist animates is read per step instead. Cheap, and never raises."""
+    settings = domain.fire.domain
+    digest = Digest().add("timing", (settings.frame_range(scene)[0], settings.steps_per_frame, frames_per_second(scene),
+                                     settings.seed))
+    for ob in emitters_of(scene, domain):
+        e = ob.fire.emitter
+        maps = tuple(getattr(m, "name", "") for m in (e.fuel_image, e.propagation_image, e.fuel_texture,
+                                                        e.propagation_texture))
+        digest.add("emitter", (ob.name, ob.type, e.emission, maps, e.uv_map, e.propagation_mode, e.propagation_axis,
+                               e.propagation_time, e.ignition_time, e.burn_duration))
+    return digest.digest()
+
+
+class SceneReader:
+    def __init__(self, scene, view_layer, domain):
+        """Find the domain's emitters and flow primitives and check them. Raises FireProblem."""
+        self.scene = scene
+        self.view_layer = view_layer
+        self.domain = domain
+        self.domain_name = domain.name
+        self.settings = domain.fire.domain
+        self.time_step = step_seconds(scene, self.settings.steps_per_frame)
+        checks.check_setting_ranges(self.settings)
+        emitter_objects = emitters_of(scene, domain)
+        if not emitter_objects:
+            raise FireProblem(f"The domain \"{domain.name}\" has no emitters: select meshes and use Quick Fire, or "
+                              f"set a mesh's Fire Type to Emitter with this domain")
+        for obj in emitter_objects:
+            checks.check_emitter_type(obj)
+            checks.check_emitter_ranges(obj)
+        self.emitter_objects = emitter_objects
+        self.emitters = [emitter_reading(obj) for obj in emitter_objects]
+        self.flow_objects = flow_objects_of(scene, domain)
+        for obj in self.flow_objects:
+            checks.check_flow_primitive(obj)
+
+    def new_sources(self, depsgraph=None) -> list:
+        """The engine's sources, with their maps read, from the scene as it is evaluated now (in ``depsgraph``,
+        default: the view layer's), one per emitter in the reader's order."""
+        depsgraph = depsgraph or self.view_layer.depsgraph
+        return [emitter_source(obj, depsgraph) for obj in self.emitter_objects]
+
+    # ------------------------------------------------------------------ at the current (sub)frame
+    def fire_settings(self):
+        """The engine's settings now (with the flow primitives where they are now)."""
+        try:
+            primitives = [engine_settings.flow_primitive(ob) for ob in self.flow_objects]
+            return engine_settings.fire_settings(self.settings, self.time_step, primitives)
+        except FireSettingsError as exc:
+            raise problem_from(exc, "The fire settings") from None
+
+    def density_settings(self):
+        try:
+            return engine_settings.density_settings(self.settings)
+        except FireSettingsError as exc:
+            raise problem_from(exc, "The density settings") from None
+
+    def light_settings(self):
+        try:
+            return engine_settings.light_settings(self.settings)
+        except FireSettingsError as exc:
+            raise problem_from(exc, "The light settings") from None
+
+    def read_step(self, depsgraph=None) -> StepInput:
+        """The step's inputs as the scene is now: settings, each source's glimmer counts and geometry (as
+        evaluated in ``depsgraph``, default: the view layer's)."""
+        checks.check_setting_ranges(self.settings)
+        for reading in self.emitters:
+            checks.check_emitter_ranges(reading.obj)
+        for obj in self.flow_objects:
+            checks.check_flow_primitive(obj)
+        depsgraph = depsgraph or self.view_layer.depsgraph
+        return StepInput(
+            settings=self.fire_settings(),
+            glimmer_counts=[(r.obj.fire.emitter.glimmers_min, r.obj.fire.emitter.glimmers_max) for r in self.emitters],
+            geometry=[emitter_geometry(r, depsgraph) for r in self.emitters],
+        )
+
+    def check_alive(self):
+        """Raise ReferenceError if an object the reader reads was deleted (or replaced by an undo). Only the
+        objects' own references say so reliably, so they are touched first, and the domain's settings are
+        fetched from the domain again."""
+        for obj in (self.domain, *self.emitter_objects, *self.flow_objects):
+            obj.name  # noqa: B018 - raises ReferenceError for a removed object
+        self.settings = self.domain.fire.domain
+
+    def live_emitters(self) -> list:
+        """The emitter objects that still exist."""
+        alive = []
+        for obj in self.emitter_objects:
+            try:
+                obj.name  # noqa: B018 - raises ReferenceError for a removed object
+                alive.append(obj)
+            except ReferenceError:
+                pass
+        return alive
