@@ -5,15 +5,18 @@ v(x, τ, t) = buoyancy(τ) + wind + Σ flow elements (sources, sinks, vortices, 
 
 τ is the "rise time" of the gas at x: how long it has been rising since it left the burning surface.
 Buoyancy is an acceleration, so the buoyant speed grows with τ until drag balances it at a terminal speed:
-    w(τ) = V · (1 − exp(−a·τ / V))        (a = buoyancy, V = buoyancy_max_speed)
-which is a·τ for small τ, as a constant acceleration gives.
+    w(τ) = sign(a) · V · (1 − exp(−|a|·τ / V))        (a = buoyancy, V = buoyancy_max_speed)
+which is a·τ for small τ, as a constant acceleration gives, and odd in a: heavy gas (a < 0) sinks towards
+−V exactly as light gas rises towards V (|w| < V for every a and τ).
 
 Flow elements (Wejchert & Haumann 1991), each with centre c, power P, radius of influence R; d = |x − c|:
 - source / sink: radial speed ±P·(1 − d/R) for d < R, zero beyond (linear in the distance);
 - vortex with unit axis a, core radius r_c and falloff λ; r = distance from the axis:
   tangential speed P·(r/r_c) inside the core (linear, solid rotation), P·exp(−(r − r_c)/λ) outside it
-  (exponential), times fade(d) = clamp((R − d)/(R − r_c), 0, 1). In the vortex's plane d = r, so the profile
-  fades linearly to zero at R; off the plane it fades sooner, and it is zero outside the sphere of radius R.
+  (exponential), times fade(d) = clamp((R − d)/W, 0, 1) with the fade width W = max(R − r_c, R/4). In the
+  vortex's plane d = r, so the profile fades linearly to zero at R; off the plane it fades sooner, and it is
+  zero outside the sphere of radius R. The fade starts at the core's edge, or R/4 before R when the core is
+  wider than 3R/4: so even a core filling the whole radius (r_c = R) falls continuously to zero at R.
 Everything is continuous, so chains never kink at an element's edge.
 """
 
@@ -32,14 +35,23 @@ _TINY = 1e-12
 def buoyant_speed(rise_time, acceleration: float, max_speed: float):
     """Upward speed of gas that has risen for ``rise_time`` seconds, m/s."""
     rise_time = np.asarray(rise_time, dtype=float)
-    return max_speed * -np.expm1(-acceleration * rise_time / max_speed)
+    return np.copysign(max_speed, acceleration) * -np.expm1(-abs(acceleration) * rise_time / max_speed)
+
+
+VORTEX_MIN_FADE = 0.25
+"""Narrowest fade of a vortex, as a fraction of its radius of influence (see the module docstring)."""
+
+
+def vortex_fade_width(radius, core_radius):
+    """W = max(R − r_c, R · VORTEX_MIN_FADE): the distance over which a vortex fades to zero at R."""
+    return np.maximum(np.asarray(radius, float) - core_radius, VORTEX_MIN_FADE * np.asarray(radius, float))
 
 
 def vortex_profile(r, power, radius, core_radius, falloff, distance=None):
     """Tangential vortex speed at distance r from the axis (``distance`` from the centre, default r)."""
     distance = r if distance is None else distance
     shape = np.where(r < core_radius, r / core_radius, np.exp(-(r - core_radius) / falloff))
-    fade = np.clip((radius - distance) / np.maximum(radius - core_radius, _TINY), 0.0, 1.0)
+    fade = np.clip((radius - distance) / vortex_fade_width(radius, core_radius), 0.0, 1.0)
     return power * shape * fade
 
 
@@ -101,7 +113,7 @@ class FlowElements:
                 rc,                                                              # 10 r_c
                 1.0 / rc,                                                        # 11 1/r_c
                 1.0 / self.falloffs,                                             # 12 1/λ
-                1.0 / np.maximum(r - rc, _TINY),                                 # 13 1/(R − r_c)
+                1.0 / vortex_fade_width(r, rc),                                  # 13 1/W (fade width)
                 r * r - np.einsum("ij,ij->i", self.centres, self.centres),       # 14 R² − |c|² (culling)
                 2.0 * self.centres.T,                                            # 15-17 2c (culling)
             ])

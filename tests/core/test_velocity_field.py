@@ -36,6 +36,23 @@ def test_buoyancy_accelerates_then_reaches_its_terminal_speed():
     np.testing.assert_allclose(v[:, 2], w)
 
 
+def test_negative_buoyancy_sinks_towards_minus_the_terminal_speed():
+    """The form is odd in the acceleration: heavy gas sinks as light gas rises, never faster than V (the old
+    V·(1 − exp(−aτ/V)) gave −57 m/s after 1 s at a = −9, V = 3, and −9.8e6 m/s after 5 s)."""
+    v_max = 3.0
+    tau = np.array([0.0, 1e-4, 0.3, 1.0, 2.0, 5.0, 100.0, 1e6])
+    for a in (0.5, 9.0, 1000.0):
+        up, down = buoyant_speed(tau, a, v_max), buoyant_speed(tau, -a, v_max)
+        np.testing.assert_array_equal(down, -up)
+        np.testing.assert_allclose(up, v_max * (1 - np.exp(-a * tau / v_max)), rtol=1e-12)
+        assert np.all(np.isfinite(down)) and np.all(np.abs(down) <= v_max)
+        np.testing.assert_allclose(down[1], -a * tau[1], rtol=0.02)   # −a·τ at first
+    np.testing.assert_allclose(buoyant_speed(1.0, -9.0, v_max), -v_max * (1 - np.exp(-3.0)))
+    assert np.all(buoyant_speed(tau, 0.0, v_max) == 0.0)
+    v = field(buoyancy=-1000.0, buoyancy_max_speed=v_max).velocity(RNG.random((8, 3)), tau)
+    np.testing.assert_allclose(v[:, 2], -v_max * -np.expm1(-1000.0 * tau / v_max))
+
+
 def test_wind_is_added_everywhere():
     v = field(wind=(1.0, -2.0, 0.5)).velocity(RNG.random((7, 3)) * 10, np.zeros(7))
     np.testing.assert_allclose(v, np.tile([1.0, -2.0, 0.5], (7, 1)))
@@ -88,6 +105,29 @@ def test_vortex_speed_is_continuous_at_the_core_edge_and_the_radius():
     speed = np.linalg.norm(field(primitives=(prim,)).velocity(points, np.zeros(4)), axis=1)
     assert abs(speed[0] - speed[1]) < 1e-5
     assert speed[2] < 1e-5 and speed[3] == 0.0
+
+
+@pytest.mark.parametrize("core_fraction", [0.05, 0.3, 0.75, 0.8, 0.95, 1.0])
+def test_vortex_speed_is_continuous_for_every_core_fraction(core_fraction):
+    """A core filling (nearly) the whole radius still falls to zero continuously at R: no speed jump from P
+    to 0 (the fade is at least R/4 wide)."""
+    radius, power, falloff = 2.0, 1.5, 0.6
+    core = core_fraction * radius
+    prim = FlowPrimitive("VORTEX", position=(0.2, 0.1, -0.3), power=power, radius=radius, axis=(1.0, 1.0, 0.5),
+                         core_radius=core, falloff=falloff)
+    axis = np.asarray(prim.axis)
+    step = radius * 1e-4
+    radii = np.arange(0.0, 1.2 * radius, step)
+    points, u = in_plane_points(prim, axis, radii)
+    speed = field(primitives=(prim,)).velocity(points, np.zeros(len(radii))) @ np.cross(axis, u)
+    width = max(radius - core, radius / 4)
+    expected = (power * np.where(radii < core, radii / core, np.exp(-(radii - core) / falloff))
+                * np.clip((radius - radii) / width, 0, 1))
+    np.testing.assert_allclose(speed, expected, atol=1e-12)
+    # Lipschitz: the profile's slope is at most P·(1/r_c + 1/λ) + P/W, so neighbours differ by at most that × step.
+    slope = power * (1 / core + 1 / falloff + 1 / width)
+    assert np.abs(np.diff(speed)).max() <= slope * step * (1 + 1e-9)
+    assert speed[radii > radius * (1 + 1e-9)].max() == 0.0 and speed.max() > 0.1 * power
 
 
 def test_vortex_fades_off_its_plane_and_vanishes_outside_its_sphere():
