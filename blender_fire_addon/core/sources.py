@@ -1,11 +1,19 @@
 """Fire sources (paper §3.2): where and when glimmers are born.
 
 A surface source is any triangle mesh; a volume source is the inside of a closed mesh. Both may move and
-(surface) deform between steps: the caller updates the geometry before each step and the source derives
+deform between steps: the caller updates the geometry before each step with ``set_geometry`` (the same
+method for both kinds: new mesh vertices, a new mesh → world transform, or both) and the source derives
 the velocity of every point from the change, for the paper's virtual-movement wind.
 
 Attached glimmers keep an *anchor* on their source (a triangle and barycentric coordinates, or a point in
-the volume's local space), so they follow the surface wherever it goes.
+the volume's local space tied to its nearest vertex), so they follow the source wherever it goes.
+
+Where glimmers are born is exact: ``sample(rng, n, time)`` draws ``n`` candidate points distributed as
+area × (linearly interpolated) vertex weight on a surface, uniformly inside a volume. Then the fuel decides
+how much of what is asked burns: each candidate is born with probability fuel × fuel_strength × burning
+(the fuel map's value there, the source's animatable strength, and whether it has ignited and not burnt
+out). A fuel of 0.5 everywhere halves the births and the mass, as the paper's "fuel scales the emission
+probability" says; the vertex weights only say *where*, never *how many*.
 """
 
 from __future__ import annotations
@@ -44,13 +52,15 @@ def _check_count(value, name):
 
 
 class _Ignition:
-    """When a point burns: from ignition_time + g·propagation_time for g its propagation value, for
-    burn_duration seconds (0 = until the end)."""
+    """When and how strongly a point burns: from ignition_time + g·propagation_time for g its propagation
+    value, for burn_duration seconds (0 = until the end); fuel_strength ∈ [0, 1] multiplies every point's
+    fuel (birth probability and mass), like a uniform fuel map laid over the source's own."""
 
-    def __init__(self, propagation_time, ignition_time, burn_duration):
+    def __init__(self, propagation_time, ignition_time, burn_duration, fuel_strength=1.0):
         self.propagation_time = check_number("propagation_time", propagation_time, low=0, high=1e6)
         self.ignition_time = check_number("ignition_time", ignition_time, low=-1e6, high=1e6)
         self.burn_duration = check_number("burn_duration", burn_duration, low=0, high=1e6)
+        self.fuel_strength = check_number("fuel_strength", fuel_strength, low=0, high=1)
 
     def burning(self, propagation_values, time):
         start = self.ignition_time + propagation_values * self.propagation_time
@@ -66,12 +76,19 @@ class _EmitterBase:
         self.glimmers_per_step = glimmers_per_step
         self.ignition = _Ignition(propagation_time, ignition_time, burn_duration)
 
-    def set_ignition(self, propagation_time=None, ignition_time=None, burn_duration=None):
-        """Change when the source burns (e.g. animated values, once per step); None keeps a value."""
+    def set_ignition(self, propagation_time=None, ignition_time=None, burn_duration=None, fuel_strength=None):
+        """Change when and how strongly the source burns, e.g. animated values read before every step; the
+        next ``sample`` uses them. None keeps a value."""
         old = self.ignition
         self.ignition = _Ignition(old.propagation_time if propagation_time is None else propagation_time,
                                   old.ignition_time if ignition_time is None else ignition_time,
-                                  old.burn_duration if burn_duration is None else burn_duration)
+                                  old.burn_duration if burn_duration is None else burn_duration,
+                                  old.fuel_strength if fuel_strength is None else fuel_strength)
+
+    def _births(self, rng, fuel, propagation, time):
+        """Which candidates are born (probability fuel × fuel_strength × burning) and their fuel (mass scale)."""
+        fuel = fuel * self.ignition.fuel_strength
+        return rng.random(fuel.shape[0]) < fuel * self.ignition.burning(propagation, time), fuel
 
     @property
     def glimmers_per_step(self):
@@ -89,7 +106,7 @@ class _EmitterBase:
 
         content = {"kind": self.kind, "name": self.name, "glimmers_per_step": plain(self._per_step),
                    "propagation_time": self.ignition.propagation_time, "ignition_time": self.ignition.ignition_time,
-                   "burn_duration": self.ignition.burn_duration}
+                   "burn_duration": self.ignition.burn_duration, "fuel_strength": self.ignition.fuel_strength}
         content.update({f"state/{k}": v for k, v in self.state().items()})
         for name in ("fuel_map", "propagation_map"):
             if getattr(self, name) is not None:
@@ -130,6 +147,18 @@ def _barycentric(values, corners, bary):
     return out
 
 
+def _check_transform(matrix, name):
+    m = np.asarray(matrix, dtype=float)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise FireSettingsError(f"{name} transform must be a finite 4×4 matrix, got shape {m.shape}")
+    return m
+
+
+def _transformed(matrix, points):
+    """Points (N, 3) under a 4×4 matrix (column vectors); None is the identity."""
+    return points if matrix is None else points @ matrix[:3, :3].T + matrix[:3, 3]
+
+
 def _check_mesh(vertices, triangles, name):
     v = np.asarray(vertices, dtype=float)
     t = np.asarray(triangles)
@@ -156,6 +185,9 @@ class SurfaceSource(_EmitterBase):
     ``fuel_map``: how much a point burns, in [0, 1]; scales birth probability and mass (black never burns).
     ``propagation_map``: a point of value g ignites at ``ignition_time + g · propagation_time``.
     ``vertex_weights``: (V,) array or a function of time returning one: a time-dependent distribution.
+
+    The mesh is given in world space, or in its own space with a mesh → world ``transform`` (``place`` or
+    ``set_geometry``), so a rigidly moving mesh needs only a new matrix per step.
     """
 
     kind = "SURFACE"
@@ -175,6 +207,7 @@ class SurfaceSource(_EmitterBase):
         self._pending = None
         self.topology_changed = False
         self._areas = _triangle_areas(self.vertices, self.triangles)
+        self._mesh_vertices, self._mesh_transform = self.vertices, None  # as given; None: already world
 
     def _corner_uvs(self, uvs):
         if uvs is None:
@@ -187,41 +220,59 @@ class SurfaceSource(_EmitterBase):
                                     f"got shape {uv.shape}")
         return uv
 
-    def set_geometry(self, vertices, triangles=None, uvs=None):
-        """New geometry for the next step. Same topology: points move and get velocities; new topology:
-        anchors are void, so the simulation lets this source's attached glimmers go."""
-        self._pending = (vertices, triangles, uvs)
+    def set_geometry(self, vertices=None, triangles=None, uvs=None, *, transform=None):
+        """The source's geometry for the next step; the same method for every source kind.
 
-    def place(self, vertices, triangles=None, uvs=None):
+        ``vertices`` (V, 3): the mesh in its own space, which ``transform`` (4×4, mesh → world) maps to the
+        world; ``triangles`` and ``uvs`` when the topology changes. None keeps what the source has, so a
+        deforming mesh passes new vertices, a rigidly moving one just a new transform (a source given no
+        transform ever has its mesh in world space). Same topology: points move and get velocities; new
+        topology: anchors are void, so the simulation lets this source's attached glimmers go.
+        """
+        self._pending = (vertices, triangles, uvs, transform)
+
+    def place(self, vertices=None, triangles=None, uvs=None, *, transform=None):
         """Put the source at this geometry now, at rest (no velocity): for starting a simulation anywhere,
         unlike ``set_geometry``, which moves it there during the next step."""
-        new_v, new_t = _check_mesh(vertices, self.triangles if triangles is None else triangles, self.name)
-        self.vertices, self.triangles = new_v, new_t
-        self.vertex_velocities = np.zeros_like(new_v)
-        self._areas = _triangle_areas(new_v, new_t)
+        self._adopt(vertices, triangles, transform)
+        self.vertex_velocities = np.zeros_like(self.vertices)
         if uvs is not None:
             self.uvs = self._corner_uvs(uvs)
         self._pending = None
+
+    def _adopt(self, vertices, triangles, transform):
+        """Take a new mesh and/or transform (None keeps the current one); return the old world vertices."""
+        mesh = self._mesh_vertices if vertices is None else vertices
+        matrix = self._mesh_transform if transform is None else _check_transform(transform, self.name)
+        mesh, new_t = _check_mesh(mesh, self.triangles if triangles is None else triangles, self.name)
+        old = self.vertices
+        self._mesh_vertices, self._mesh_transform = mesh, matrix
+        self.vertices, self.triangles = _transformed(matrix, mesh), new_t
+        self._areas = _triangle_areas(self.vertices, new_t)
+        return old
 
     def begin_step(self, dt):
         self.topology_changed = False
         if self._pending is None:
             self.vertex_velocities = np.zeros_like(self.vertices)
             return
-        vertices, triangles, uvs = self._pending
+        vertices, triangles, uvs, transform = self._pending
         self._pending = None
-        new_v, new_t = _check_mesh(vertices, self.triangles if triangles is None else triangles, self.name)
-        if new_v.shape == self.vertices.shape and np.array_equal(new_t, self.triangles):
-            self.vertex_velocities = (new_v - self.vertices) / dt
+        old_t = self.triangles
+        old_v = self._adopt(vertices, triangles, transform)
+        if old_v.shape == self.vertices.shape and np.array_equal(old_t, self.triangles):
+            self.vertex_velocities = (self.vertices - old_v) / dt
         else:
-            self.vertex_velocities = np.zeros_like(new_v)
+            self.vertex_velocities = np.zeros_like(self.vertices)
             self.topology_changed = True
-        self.vertices, self.triangles = new_v, new_t
-        self._areas = _triangle_areas(new_v, new_t)
         if uvs is not None or self.topology_changed:
             self.uvs = self._corner_uvs(uvs)
             if (self.fuel_map is not None or self.propagation_map is not None) and self.uvs is None:
                 raise FireSettingsError(f"{self.name}: a fuel or propagation map needs UV coordinates")
+
+    def world_vertices(self):
+        """The mesh's vertices in world space now (V, 3)."""
+        return self.vertices
 
     def _weights(self, time):
         w = self.vertex_weights
@@ -236,36 +287,34 @@ class SurfaceSource(_EmitterBase):
         return float(self._areas.sum())
 
     def sample(self, rng, n, time):
-        """n candidate points, uniform by (weighted) area, then kept with probability fuel × burning."""
+        """``n`` candidate points with density ∝ area × the vertex weights interpolated linearly over each
+        triangle (uniform by area without weights), each born with probability fuel × fuel_strength ×
+        burning (see the module docstring)."""
         if n <= 0:
             return Emission.empty()
-        areas = self._areas
         weights = self._weights(time)
-        tri_w = areas if weights is None else areas * weights[self.triangles].mean(axis=1)
-        cdf = np.cumsum(tri_w)
-        if cdf[-1] <= 0:
+        corner_w = None if weights is None else weights[self.triangles]
+        # The integral of a linear weight over a triangle is its area × the mean of its corner values.
+        mass = self._areas if corner_w is None else self._areas * corner_w.mean(axis=1)
+        cdf = np.cumsum(mass)
+        if not cdf[-1] > 0:
             return Emission.empty()
         tri = np.minimum(np.searchsorted(cdf, rng.random(n) * cdf[-1], side="right"), len(cdf) - 1)
-        r1 = np.sqrt(rng.random(n))
-        r2 = rng.random(n)
-        bary = np.stack([1.0 - r1, r1 * (1.0 - r2), r1 * r2], axis=1)
-        keep_draw = rng.random(n)
-        accept = np.ones(n)
-        if weights is not None:  # within a triangle: linear weight, by rejection against its corner maximum
-            corner_w = weights[self.triangles[tri]]
-            accept *= np.einsum("ij,ij->i", corner_w, bary) / np.maximum(corner_w.max(axis=1), 1e-30)
+        if corner_w is None:
+            r1 = np.sqrt(rng.random(n))
+            r2 = rng.random(n)
+            bary = np.stack([1.0 - r1, r1 * (1.0 - r2), r1 * r2], axis=1)
+        else:
+            bary = _linear_density_barycentric(rng, corner_w[tri])
         fuel = np.ones(n)
+        propagation = np.zeros(n)
         if self.uvs is not None and (self.fuel_map is not None or self.propagation_map is not None):
             uv = np.einsum("ij,ijk->ik", bary, self.uvs[tri])
             if self.fuel_map is not None:
                 fuel = np.clip(self.fuel_map.sample(uv), 0.0, 1.0)
             if self.propagation_map is not None:
-                accept *= self.ignition.burning(self.propagation_map.sample(uv), time)
-            else:
-                accept *= self.ignition.burning(np.zeros(n), time)
-        else:
-            accept *= self.ignition.burning(np.zeros(n), time)
-        keep = keep_draw < accept * fuel
+                propagation = self.propagation_map.sample(uv)
+        keep, fuel = self._births(rng, fuel, propagation, time)
         tri, bary = tri[keep], bary[keep]
         return Emission(self.anchor_positions(tri, bary), tri.astype(np.int64), bary, fuel[keep])
 
@@ -276,13 +325,39 @@ class SurfaceSource(_EmitterBase):
         return _barycentric(self.vertex_velocities, self.triangles[tri], bary)
 
     def state(self) -> dict:
-        return {"vertices": self.vertices, "triangles": self.triangles, "vertex_velocities": self.vertex_velocities}
+        out = {"vertices": self.vertices, "triangles": self.triangles, "vertex_velocities": self.vertex_velocities}
+        if self._mesh_transform is not None:
+            out.update(mesh_vertices=self._mesh_vertices, mesh_transform=self._mesh_transform)
+        return out
 
     def restore(self, state: dict):
         self.triangles = np.asarray(state["triangles"], dtype=np.int64)
         self.vertices = np.asarray(state["vertices"], dtype=float)
         self.vertex_velocities = np.asarray(state["vertex_velocities"], dtype=float)
         self._areas = _triangle_areas(self.vertices, self.triangles)
+        if "mesh_transform" in state:
+            self._mesh_vertices = np.asarray(state["mesh_vertices"], dtype=float)
+            self._mesh_transform = np.asarray(state["mesh_transform"], dtype=float)
+        else:
+            self._mesh_vertices, self._mesh_transform = self.vertices, None
+
+
+def _linear_density_barycentric(rng, corner_weights):
+    """Barycentric points (n, 3), each in its triangle with density ∝ Σᵢ wᵢ bᵢ for its corner weights (n, 3).
+
+    A linear density is the mixture, with weights wᵢ, of the densities ∝ bᵢ; the density ∝ bᵢ is the
+    Dirichlet(2, 1, 1) distribution with the 2 at corner i, drawn as (E₀ + E₁, E₂, E₃)/ΣE from four
+    standard exponentials (the 2 at the chosen corner). Exact, with no rejection.
+    """
+    n = corner_weights.shape[0]
+    cum = np.cumsum(corner_weights, axis=1)
+    pick = rng.random(n) * cum[:, 2]
+    corner = np.minimum((pick[:, None] >= cum).sum(axis=1), 2)
+    e = rng.standard_exponential((n, 4))
+    bary = e[:, 1:].copy()
+    bary[np.arange(n), corner] += e[:, 0]
+    bary /= e.sum(axis=1, keepdims=True)
+    return bary
 
 
 class MeshInsideTest:
@@ -355,9 +430,14 @@ class MeshInsideTest:
 class VolumeSource(_EmitterBase):
     """Glimmers born inside a closed mesh, with 3D fuel and propagation maps over its local bounds.
 
-    ``vertices``/``triangles`` are in the source's local space; ``transform`` (4×4, local → world) may
-    change every step (``set_transform``). Maps are arrays over the local bounding box, or callables of
-    (N, 3) local points (e.g. a gradient, the paper's Figure 3).
+    ``vertices``/``triangles`` are in the source's local space; ``transform`` (4×4, local → world). Both may
+    change every step (``set_geometry``: a new transform, a deformed mesh, or a new mesh). Maps are arrays
+    over the first mesh's local bounding box, or callables of (N, 3) local points (e.g. a gradient, the
+    paper's Figure 3); they stay fixed in local space while the mesh deforms through them.
+
+    An attached glimmer is anchored at its local birth point, tied to the mesh's nearest vertex once the
+    mesh deforms: it moves with the transform and with that vertex's displacement (a rigid mesh never
+    pays for the nearest-vertex search).
     """
 
     kind = "VOLUME"
@@ -366,84 +446,193 @@ class VolumeSource(_EmitterBase):
                  propagation_time=0.0, ignition_time=0.0, burn_duration=0.0, glimmers_per_step=(5, 10),
                  resolution=32, name="volume source"):
         super().__init__(glimmers_per_step, propagation_time, ignition_time, burn_duration, name)
-        self.local_vertices, self.triangles = _check_mesh(vertices, triangles, name)
-        resolution = check_number(f"{name} resolution", resolution, low=2, high=256, integer=True)
-        self.inside = MeshInsideTest(self.local_vertices, self.triangles)
+        self.resolution = check_number(f"{name} resolution", resolution, low=2, high=256, integer=True)
+        self._build(*_check_mesh(vertices, triangles, name))
+        self.rest_vertices = self.local_vertices  # anchors measure vertex displacements from here
+        self.deforms = False
         lo, hi = self.inside.lo, self.inside.hi
         self.box_min, self.box_max = lo, hi
         self.fuel_map = as_volume_map(fuel_map, lo, hi, f"{name} fuel map")
         self.propagation_map = as_volume_map(propagation_map, lo, hi, f"{name} propagation map")
-        self.transform = self._check_transform(np.eye(4) if transform is None else transform)
+        self.transform = _check_transform(np.eye(4) if transform is None else transform, name)
         self._previous_transform = self.transform
-        self._pending_transform = None
+        self._previous_vertices = self.local_vertices
+        self._dt = None
+        self._pending = None
         self.topology_changed = False
-        # Cells of a coarse grid that may hold inside points (inside centres, dilated by one cell).
-        size = np.maximum(hi - lo, 1e-9)
-        self.cell = float(size.max() / resolution)
-        dims = np.maximum(np.ceil(size / self.cell).astype(int), 1)
-        grid = np.stack(np.meshgrid(*[np.arange(d) for d in dims], indexing="ij"), axis=-1).reshape(-1, 3)
-        centres = lo + (grid + 0.5) * self.cell
-        inside = self.inside(centres).reshape(tuple(dims))
-        if not inside.any():
-            raise FireSettingsError(f"{name} has no inside: is the mesh closed, with some thickness?")
-        dilated = inside.copy()
-        for axis in range(3):
-            for shift in (1, -1):
-                rolled = np.roll(inside, shift, axis=axis)
-                edge = [slice(None)] * 3
-                edge[axis] = 0 if shift == 1 else -1
-                rolled[tuple(edge)] = False
-                dilated |= rolled
-        self._cells = np.argwhere(dilated).astype(float)
-        self._inside_fraction = max(inside.sum() / dilated.sum(), 0.05)
 
-    @staticmethod
-    def _check_transform(m):
-        m = np.asarray(m, dtype=float)
-        if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-            raise FireSettingsError(f"volume source transform must be a finite 4×4 matrix, got shape {m.shape}")
-        return m
+    def _build(self, local_vertices, triangles):
+        """The inside test, and the cells of a coarse grid that may hold inside points: cells whose centre is
+        inside, and every cell a triangle's bounding box overlaps. A cell no triangle crosses is all inside
+        or all outside, so together they hold every inside point: sampling them uniformly, then keeping the
+        inside points, is uniform over the inside."""
+        self.local_vertices, self.triangles = local_vertices, triangles
+        self.inside = MeshInsideTest(local_vertices, triangles)
+        lo, hi = self.inside.lo, self.inside.hi
+        size = np.maximum(hi - lo, 1e-9)
+        self.cell = float(size.max() / self.resolution)
+        dims = np.maximum(np.ceil(size / self.cell).astype(np.int64), 1)
+        grid = np.stack(np.meshgrid(*[np.arange(d) for d in dims], indexing="ij"), axis=-1).reshape(-1, 3)
+        inside = self.inside(lo + (grid + 0.5) * self.cell).reshape(tuple(dims))
+        corners = local_vertices[triangles]
+        first = np.clip(np.floor((corners.min(axis=1) - lo) / self.cell).astype(np.int64), 0, dims - 1)
+        last = np.clip(np.floor((corners.max(axis=1) - lo) / self.cell).astype(np.int64), 0, dims - 1)
+        span = last - first + 1
+        count = span.prod(axis=1)
+        tri = np.repeat(np.arange(len(triangles)), count)
+        k = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        sx, sy = span[tri, 0], span[tri, 1]
+        crossed = np.zeros(tuple(dims), bool)
+        crossed[first[tri, 0] + k % sx, first[tri, 1] + (k // sx) % sy, first[tri, 2] + k // (sx * sy)] = True
+        self._cell_origin = lo
+        self._cells = np.argwhere(inside | crossed).astype(float)
+        # Share of candidate points that are inside, to size the draws (the sampling loop makes up any
+        # shortfall). Measured with a generator of its own, so the simulation's random sequence is untouched;
+        # a wall thinner than a cell has no inside cell centre but is found here.
+        probe = np.random.default_rng(0)
+        cells = self._cells[probe.integers(0, len(self._cells), _PROBE_POINTS)]
+        found = int(self.inside(lo + (cells + probe.random((_PROBE_POINTS, 3))) * self.cell).sum())
+        if found == 0 and not inside.any():
+            raise FireSettingsError(f"{self.name} has no inside: is the mesh closed, with some thickness?")
+        self._inside_fraction = max(found, 1) / _PROBE_POINTS
+
+    # ------------------------------------------------------------------ geometry
+    def set_geometry(self, vertices=None, triangles=None, uvs=None, *, transform=None):
+        """The source's geometry for the next step; the same method for every source kind (see
+        SurfaceSource.set_geometry). ``vertices`` (V, 3) in local space: a deformed mesh (same vertex count
+        and triangles) or a new one; ``transform`` (4×4, local → world). None keeps what the source has.
+        A volume has no UVs."""
+        if uvs is not None:
+            raise FireSettingsError(f"{self.name}: a volume source has no UVs (its maps are 3D)")
+        matrix = None if transform is None else _check_transform(transform, self.name)
+        self._pending = (vertices, triangles, matrix)
 
     def set_transform(self, matrix):
-        self._pending_transform = self._check_transform(matrix)
+        """Old name of ``set_geometry(transform=matrix)``, kept until the callers are ported."""
+        self.set_geometry(transform=matrix)
 
-    def place(self, matrix):
-        """Put the source at this transform now, at rest (see SurfaceSource.place)."""
-        self.transform = self._previous_transform = self._check_transform(matrix)
-        self._pending_transform = None
-        self._velocity_matrix = np.zeros((4, 4))
+    def place(self, vertices=None, triangles=None, uvs=None, *, transform=None):
+        """Put the source at this geometry now, at rest (see SurfaceSource.place). The old call
+        ``place(matrix)`` with a 4×4 transform still works (vertices are (V, 3), so it cannot be a mesh)."""
+        if transform is None and vertices is not None and np.shape(vertices) == (4, 4):
+            vertices, transform = None, vertices
+        if uvs is not None:
+            raise FireSettingsError(f"{self.name}: a volume source has no UVs (its maps are 3D)")
+        if transform is not None:
+            self.transform = _check_transform(transform, self.name)
+        if vertices is not None or triangles is not None:
+            self._adopt_mesh(vertices, triangles)
+        self._previous_transform = self.transform
+        self._previous_vertices = self.local_vertices
+        self._dt = None
+        self._pending = None
+
+    def _adopt_mesh(self, vertices, triangles):
+        """A new local mesh; True when its topology changed (vertex count or triangles)."""
+        mesh, tris = _check_mesh(self.local_vertices if vertices is None else vertices,
+                                 self.triangles if triangles is None else triangles, self.name)
+        changed = mesh.shape != self.rest_vertices.shape or not np.array_equal(tris, self.triangles)
+        if np.array_equal(mesh, self.local_vertices) and not changed:
+            return False
+        self._build(mesh, tris)
+        if changed:
+            self.rest_vertices, self.deforms = mesh, False
+        else:
+            self.deforms = self.deforms or not np.array_equal(mesh, self.rest_vertices)
+        return changed
 
     def begin_step(self, dt):
         self._previous_transform = self.transform
-        if self._pending_transform is not None:
-            self.transform = self._pending_transform
-            self._pending_transform = None
-        self._velocity_matrix = (self.transform - self._previous_transform) / dt
+        self._previous_vertices = self.local_vertices
+        self._dt = dt
+        self.topology_changed = False
+        if self._pending is None:
+            return
+        vertices, triangles, matrix = self._pending
+        self._pending = None
+        if matrix is not None:
+            self.transform = matrix
+        if vertices is not None or triangles is not None:
+            self.topology_changed = self._adopt_mesh(vertices, triangles)
+            if self.topology_changed:  # no vertex correspondence: nothing moves "with" the old mesh
+                self._previous_vertices = self.local_vertices
 
+    def world_vertices(self):
+        """The mesh's vertices in world space now (V, 3)."""
+        return _transformed(self.transform, self.local_vertices)
+
+    # ------------------------------------------------------------------ sampling
     def sample(self, rng, n, time):
+        """``n`` candidate points uniform inside the mesh, each born with probability fuel × fuel_strength ×
+        burning (see the module docstring)."""
         if n <= 0:
             return Emission.empty()
-        m = int(np.ceil(n / self._inside_fraction * 1.25)) + 4
-        cells = self._cells[rng.integers(0, len(self._cells), m)]
-        local = self.box_min + (cells + rng.random((m, 3))) * self.cell
-        keep_draw = rng.random(m)
-        inside = np.flatnonzero(self.inside(local))[:n]
-        local, keep_draw = local[inside], keep_draw[inside]
-        fuel = np.ones(len(local)) if self.fuel_map is None else np.clip(self.fuel_map.sample(local), 0, 1)
-        prop = np.zeros(len(local)) if self.propagation_map is None else self.propagation_map.sample(local)
-        keep = keep_draw < fuel * self.ignition.burning(prop, time)
+        parts, found = [], 0
+        for _ in range(_MAX_VOLUME_ROUNDS):
+            m = min(int(np.ceil((n - found) / self._inside_fraction * 1.1)) + 4, 1 << 20)
+            cells = self._cells[rng.integers(0, len(self._cells), m)]
+            local = self._cell_origin + (cells + rng.random((m, 3))) * self.cell
+            local = local[self.inside(local)][: n - found]
+            parts.append(local)
+            found += len(local)
+            if found == n:
+                break
+        else:
+            raise FireSettingsError(f"{self.name}: found only {found} of {n} points inside the mesh in "
+                                    f"{_MAX_VOLUME_ROUNDS} tries; is it closed, with some thickness?")
+        local = np.concatenate(parts)
+        fuel = np.ones(n) if self.fuel_map is None else np.clip(self.fuel_map.sample(local), 0, 1)
+        prop = np.zeros(n) if self.propagation_map is None else self.propagation_map.sample(local)
+        keep, fuel = self._births(rng, fuel, prop, time)
         local = local[keep]
-        return Emission(self.anchor_positions(None, local), np.zeros(len(local), np.int64), local, fuel[keep])
+        vertex = self._nearest_vertices(local) if self.deforms else np.zeros(len(local), np.int64)
+        coords = local - (self.local_vertices[vertex] - self.rest_vertices[vertex])
+        return Emission(_transformed(self.transform, local), vertex, coords, fuel[keep])
 
-    def anchor_positions(self, _index, local):
-        return local @ self.transform[:3, :3].T + self.transform[:3, 3]
+    def _nearest_vertices(self, local, chunk=1 << 22):
+        """Index of the nearest mesh vertex to each local point (brute force in chunks of ``chunk`` pairs)."""
+        v = self.local_vertices
+        out = np.empty(len(local), np.int64)
+        rows = max(1, chunk // len(v))
+        v2 = np.einsum("ij,ij->i", v, v)
+        for start in range(0, len(local), rows):  # chunks of points, each against every vertex at once
+            p = local[start:start + rows]
+            out[start:start + rows] = np.argmin(v2[None, :] - 2.0 * p @ v.T, axis=1)
+        return out
 
-    def anchor_velocities(self, _index, local):
-        vm = getattr(self, "_velocity_matrix", np.zeros((4, 4)))
-        return local @ vm[:3, :3].T + vm[:3, 3]
+    # ------------------------------------------------------------------ anchors
+    def _anchor_local(self, vertices, index, coords):
+        return coords + (vertices[index] - self.rest_vertices[index])
+
+    def anchor_positions(self, index, coords):
+        """World position of anchors: the local birth point, moved by its vertex's displacement since rest."""
+        return _transformed(self.transform, self._anchor_local(self.local_vertices, index, coords))
+
+    def anchor_velocities(self, index, coords):
+        if self._dt is None:
+            return np.zeros((len(coords), 3))
+        previous = _transformed(self._previous_transform, self._anchor_local(self._previous_vertices, index, coords))
+        return (self.anchor_positions(index, coords) - previous) / self._dt
 
     def state(self) -> dict:
-        return {"transform": self.transform}
+        out = {"transform": self.transform, "local_vertices": self.local_vertices, "triangles": self.triangles}
+        if self.deforms:
+            out["rest_vertices"] = self.rest_vertices
+        return out
 
     def restore(self, state: dict):
-        self.transform = self._check_transform(state["transform"])
+        self.transform = _check_transform(state["transform"], self.name)
+        if "local_vertices" in state:
+            mesh = np.asarray(state["local_vertices"], dtype=float)
+            tris = np.asarray(state["triangles"], dtype=np.int64)
+            if mesh.shape != self.local_vertices.shape or not np.array_equal(tris, self.triangles) \
+                    or not np.array_equal(mesh, self.local_vertices):
+                self._build(mesh, tris)
+            rest = state.get("rest_vertices")
+            self.rest_vertices = mesh if rest is None else np.asarray(rest, dtype=float)
+            self.deforms = rest is not None
+        self._previous_transform, self._previous_vertices, self._dt = self.transform, self.local_vertices, None
+
+
+_MAX_VOLUME_ROUNDS = 1000
+_PROBE_POINTS = 4096

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from helpers import calm_settings
+from helpers import calm_settings, chi_square, chi_square_limit
 
 from blender_fire_addon.core import GlimmerSettings, MeshInsideTest, Simulation, SurfaceSource, VolumeSource, shapes
 
@@ -37,6 +37,111 @@ def test_vertex_weights_give_a_time_dependent_distribution():
     early, late = src.sample(rng, 2000, 0.5), src.sample(rng, 2000, 1.5)
     assert early.positions[:, 0].max() <= 1e-9 and len(early) > 1000
     assert late.positions[:, 0].min() >= -1e-9 and len(late) > 1000
+
+
+def subtriangle_bins(tri, bary, k):
+    """Bin of each point among the k² sub-triangles of its triangle (midpoint-style subdivision)."""
+    scaled = bary[:, 1:] * k
+    ij = np.minimum(np.floor(scaled).astype(int), k - 1)
+    up = (scaled - ij).sum(axis=1) < 1
+    return ((tri * k + ij[:, 0]) * k + ij[:, 1]) * 2 + up
+
+
+def expected_subtriangle_mass(areas, corner_weights, k):
+    """∫ of the linear weight over every sub-triangle (area × mean of its corner values, exact for a linear
+    function), indexed as subtriangle_bins; 0 for codes that name no sub-triangle."""
+    mass = np.zeros(len(areas) * k * k * 2)
+    for t, (area, (w0, w1, w2)) in enumerate(zip(areas, corner_weights)):
+        def w(b1, b2):
+            return w0 + (w1 - w0) * b1 + (w2 - w0) * b2
+        for i in range(k):
+            for j in range(k - i):
+                up = [(i, j), (i + 1, j), (i, j + 1)]
+                mass[((t * k + i) * k + j) * 2 + 1] = area / k**2 * np.mean([w(a / k, b / k) for a, b in up])
+                if i + j <= k - 2:
+                    down = [(i + 1, j), (i, j + 1), (i + 1, j + 1)]
+                    mass[((t * k + i) * k + j) * 2] = area / k**2 * np.mean([w(a / k, b / k) for a, b in down])
+    return mass
+
+
+def test_weighted_surface_sampling_is_exactly_area_times_interpolated_weight():
+    """Chi-square over 4² sub-triangles of two triangles with non-binary corner weights. The old sampler chose
+    a triangle by area × mean weight, then rejected against its corner maximum: it returned a third fewer
+    points than asked and shifted births towards evenly weighted triangles."""
+    vertices, tris = two_triangles(3.0)
+    weights = np.array([1.0, 0.2, 0.5, 0.3, 0.3, 2.0])
+    src = SurfaceSource(vertices, tris, vertex_weights=weights)
+    n, k = 60000, 4
+    em = src.sample(np.random.default_rng(RNG_SEED), n, 0.0)
+    assert len(em) == n
+    expected = expected_subtriangle_mass([0.5, 1.5], weights[tris], k)
+    bins = expected > 0
+    observed = np.bincount(subtriangle_bins(em.anchor_index, em.anchor_coords, k), minlength=expected.size)
+    assert observed[~bins].sum() == 0
+    expected = n * expected[bins] / expected.sum()
+    assert chi_square(observed[bins], expected) < chi_square_limit(bins.sum() - 1)
+    # Time-dependent weights with a zero corner: still exactly n, none where the weight is 0 everywhere.
+    src.vertex_weights = lambda t: np.array([0.0, 0.0, 0.0, 1.0, t, 0.5])
+    em = src.sample(np.random.default_rng(1), 5000, 2.0)
+    assert len(em) == 5000 and np.all(em.anchor_index == 1)
+
+
+def octahedron():
+    """|x| + |y| + |z| ≤ 1: faces slanted against every grid axis (the volume sampler's cells are axis-aligned)."""
+    vertices = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+    tris = [[x, y, z] for x in (0, 1) for y in (2, 3) for z in (4, 5)]
+    return vertices, np.array(tris)
+
+
+def test_volume_sampling_is_uniform_and_returns_as_many_as_asked():
+    """Chi-square over L1 shells × octants of an octahedron: P(|x|₁ ≤ ρ) = ρ³, each octant 1/8."""
+    src = VolumeSource(*octahedron(), resolution=16)
+    n, shells = 80000, 10
+    em = src.sample(np.random.default_rng(RNG_SEED), n, 0.0)
+    assert len(em) == n
+    p = em.positions
+    rho = np.abs(p).sum(axis=1)
+    assert rho.max() <= 1 + 1e-12
+    shell = np.minimum((rho ** 3 * shells).astype(int), shells - 1)   # equal-volume shells
+    octant = (p[:, 0] > 0) * 4 + (p[:, 1] > 0) * 2 + (p[:, 2] > 0)
+    observed = np.bincount(shell * 8 + octant, minlength=shells * 8)
+    assert chi_square(observed, np.full(shells * 8, n / (shells * 8))) < chi_square_limit(shells * 8 - 1)
+    for small in (1, 3, 17):
+        assert len(src.sample(np.random.default_rng(small), small, 0.0)) == small
+
+
+def test_a_wall_thinner_than_a_sampling_cell_still_burns_uniformly():
+    """A hollow box (walls 1 cm, the sampler's cells 3 cm: no cell centre is inside): exactly n points, all in
+    the walls, spread over the six walls by their volumes (the old sampler said the mesh had no inside)."""
+    outer, tris, _ = shapes.box((1.0, 1.0, 1.0))
+    inner = outer * 0.98
+    src = VolumeSource(np.concatenate([outer, inner]), np.concatenate([tris, tris[:, ::-1] + len(outer)]))
+    n = 30000
+    p = src.sample(np.random.default_rng(2), n, 0.0).positions
+    assert len(p) == n
+    depth = 0.5 - np.abs(p).max(axis=1)            # distance inside the outer face
+    assert depth.min() >= -1e-12 and depth.max() <= 0.01 + 1e-12
+    wall = np.argmax(np.abs(p), axis=1) * 2 + (p[np.arange(n), np.argmax(np.abs(p), axis=1)] > 0)
+    assert chi_square(np.bincount(wall, minlength=6), np.full(6, n / 6)) < chi_square_limit(5)
+
+
+def test_fuel_decides_how_many_of_the_asked_points_burn():
+    """The fuel (map × fuel_strength) is a birth probability and a mass scale: n asked, Binomial(n, fuel) born."""
+    vertices, tris, uvs = shapes.plane((1.0, 1.0), (4, 4))
+    n = 20000
+    for src in (SurfaceSource(vertices, tris, uvs=uvs, fuel_map=np.full((2, 2), 0.5)),
+                VolumeSource(*shapes.box()[:2], fuel_map=np.full((2, 2, 2), 0.5))):
+        full = src.sample(np.random.default_rng(0), n, 0.0)
+        assert abs(len(full) - n * 0.5) < 4 * np.sqrt(n * 0.25)
+        np.testing.assert_allclose(full.fuel, 0.5)
+        src.set_ignition(fuel_strength=0.4)         # e.g. an animated strength, read before a step
+        weak = src.sample(np.random.default_rng(0), n, 0.0)
+        assert abs(len(weak) - n * 0.2) < 4 * np.sqrt(n * 0.16)
+        np.testing.assert_allclose(weak.fuel, 0.2)
+        src.set_ignition(fuel_strength=0.0)
+        assert len(src.sample(np.random.default_rng(0), n, 0.0)) == 0
+    with pytest.raises(ValueError, match="fuel_strength"):
+        src.set_ignition(fuel_strength=1.5)
 
 
 def test_count_per_step_from_a_range_or_a_function_of_time():
@@ -190,6 +295,87 @@ def test_moving_volume_source_carries_its_glimmers():
     g = sim.glimmers
     assert np.all(np.abs(g.base[:, 2] - 0.5) <= 0.1 + 1e-9)
     np.testing.assert_allclose(g.frame_velocity[:, 2], 10.0, rtol=1e-9)
+
+
+def rigid_motion(step):
+    """A 4×4 mesh → world matrix: turning about Z and rising, a little more each step."""
+    angle = 0.1 * step
+    m = np.eye(4)
+    m[:2, :2] = [[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]]
+    m[:3, 3] = (0.3, 0.0, 0.05 * step)
+    return m
+
+
+def test_one_geometry_method_for_both_kinds_a_transform_or_new_vertices():
+    """set_geometry(transform=...) moves a surface exactly as passing its world vertices does; the old
+    VolumeSource.set_transform and place(matrix) still work."""
+    vertices, tris, _ = shapes.plane((0.4, 0.4), (2, 2))
+    glimmers = GlimmerSettings(attached_fraction=1.0)
+
+    def run(update):
+        src = SurfaceSource(vertices, tris, glimmers_per_step=(20, 20))
+        sim = Simulation(calm_settings(glimmers=glimmers), [src])
+        for step in range(1, 8):
+            update(src, step)
+            sim.step()
+        return sim.glimmers
+
+    by_matrix = run(lambda src, step: src.set_geometry(transform=rigid_motion(step)))
+    by_vertices = run(lambda src, step: src.set_geometry(vertices @ rigid_motion(step)[:3, :3].T
+                                                         + rigid_motion(step)[:3, 3]))
+    np.testing.assert_allclose(by_matrix.base, by_vertices.base, atol=1e-12)
+    np.testing.assert_allclose(by_matrix.frame_velocity, by_vertices.frame_velocity, atol=1e-9)
+
+    box, box_tris, _ = shapes.box((0.2, 0.2, 0.2))
+    old, new = (VolumeSource(box, box_tris, glimmers_per_step=(30, 30)) for _ in range(2))
+    old.place(rigid_motion(1))
+    new.place(transform=rigid_motion(1))
+    sims = [Simulation(calm_settings(glimmers=glimmers), [src]) for src in (old, new)]
+    for step in range(2, 6):
+        old.set_transform(rigid_motion(step))
+        new.set_geometry(transform=rigid_motion(step))
+        for sim in sims:
+            sim.step()
+    np.testing.assert_array_equal(sims[0].glimmers.base, sims[1].glimmers.base)
+    with pytest.raises(ValueError, match="no UVs"):
+        new.set_geometry(uvs=np.zeros((8, 2)))
+
+
+def test_a_deforming_volume_source_births_follow_the_mesh_and_anchors_follow_their_vertex():
+    box, tris, _ = shapes.box((0.2, 0.2, 0.2))
+    src = VolumeSource(box, tris, glimmers_per_step=(40, 40))
+    sim = Simulation(calm_settings(glimmers=GlimmerSettings(attached_fraction=1.0, length_interval=(1.0, 1.0))),
+                     [src])
+    sim.step()
+    born_at_rest = sim.glimmers.base.copy()
+    stretch = np.array([3.0, 1.0, 1.0])                  # the mesh deforms: stretched along x, moved up
+    lift = np.array([0.0, 0.0, 0.5])
+    src.set_geometry(box * stretch + lift)
+    sim.step()
+    g = sim.glimmers
+    first = g.ident < 40
+    # Anchors of the first births moved with their nearest vertex... (no deformation before: vertex 0, so
+    # exactly with vertex 0's displacement) ...
+    shift = (box[0] * stretch + lift) - box[0]
+    np.testing.assert_allclose(g.base[first], born_at_rest[np.argsort(np.argsort(g.ident[first]))] + shift,
+                               atol=1e-12)
+    np.testing.assert_allclose(g.frame_velocity[first], np.tile(shift / 0.01, (40, 1)), atol=1e-9)
+    # ... and the new births fill the stretched box.
+    new = g.base[~first]
+    assert np.all(np.abs(new[:, 0]) <= 0.3 + 1e-9) and np.abs(new[:, 0]).max() > 0.15
+    assert np.all(np.abs(new[:, 2] - 0.5) <= 0.1 + 1e-9)
+    # Once deforming, anchors tie to the nearest vertex: a second deformation that moves only the vertices
+    # with x > 0 moves only the glimmers nearest to them.
+    moved = box * stretch + lift
+    far_side = moved[:, 0] > 0
+    moved[far_side, 2] += 0.2
+    before = dict(zip(g.ident, g.base.copy()))
+    src.set_geometry(moved)
+    sim.step()
+    g = sim.glimmers
+    second = (g.ident >= 40) & (g.ident < 80)
+    dz = np.array([b[2] - before[i][2] for i, b in zip(g.ident[second], g.base[second])])
+    np.testing.assert_allclose(dz, np.where(g.base[second, 0] > 0, 0.2, 0.0), atol=1e-12)
 
 
 def test_a_topology_change_lets_attached_glimmers_go():
