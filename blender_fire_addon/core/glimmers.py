@@ -96,6 +96,16 @@ class Glimmers:
         for name in (*SCALAR_FIELDS, *VECTOR_FIELDS, *CHAIN_FIELDS):
             setattr(self, name, getattr(self, name)[order])
 
+    def keep_rows(self, keep: np.ndarray):
+        """Drop the rows where ``keep`` is False (the order, longest first, is kept)."""
+        for name in (*SCALAR_FIELDS, *VECTOR_FIELDS, *CHAIN_FIELDS):
+            setattr(self, name, getattr(self, name)[keep])
+
+    def finite_rows(self) -> np.ndarray:
+        """(N,) True where every particle, velocity and base of the glimmer is a finite number."""
+        return (np.isfinite(self.chain).all(axis=(1, 2)) & np.isfinite(self.chain_velocity).all(axis=(1, 2))
+                & np.isfinite(self.base).all(axis=1) & np.isfinite(self.frame_velocity).all(axis=1))
+
     def state(self) -> dict:
         out = {name: getattr(self, name) for name in (*SCALAR_FIELDS, *VECTOR_FIELDS, *CHAIN_FIELDS)}
         out["capacity"] = np.array(self.capacity)

@@ -14,6 +14,9 @@ from dataclasses import field as dataclass_field
 from .validation import FireSettingsError, check_choice, check_number, check_range, check_vector
 
 PRIMITIVE_KINDS = ("SOURCE", "SINK", "VORTEX")
+MAX_SUBSTEPS = 256
+"""Most sub-steps a step may take (see FireSettings.substeps): beyond it, a step is too long for the
+shortest length interval, and the settings say so instead of silently slowing a bake a thousandfold."""
 
 
 def _normalise(obj, name, value):
@@ -192,6 +195,24 @@ class FireSettings:
                           ("vortices", VortexParticleSettings)):
             if not isinstance(getattr(self, name), cls):
                 raise FireSettingsError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        if self.substeps > MAX_SUBSTEPS:
+            shortest = self.glimmers.length_interval[0]
+            raise FireSettingsError(
+                f"length_interval min ({shortest:g} s) must be at least time_step / {MAX_SUBSTEPS} "
+                f"({self.time_step / MAX_SUBSTEPS:.3g} s): take more steps per frame or a longer interval")
+
+    @property
+    def substeps(self) -> int:
+        """Sub-steps per step: ⌈time_step / shortest length interval⌉ (1 for the defaults).
+
+        A glimmer changes length once per interval, and lives 2·max − 1 intervals. When intervals are shorter
+        than a step, a whole life would fit inside one step and never be seen; so the simulation splits the
+        step into this many sub-steps, each no longer than the shortest interval. Every length change then
+        gets a sub-step of its own, births spread over the sub-steps, and each frame shows glimmers at every
+        stage of their lives. The cost of a step grows with the sub-steps (chains are traced once per step,
+        the rest of the update once per sub-step).
+        """
+        return max(1, math.ceil(self.time_step / self.glimmers.length_interval[0] - 1e-9))
 
     def replace(self, **changes) -> FireSettings:
         """A copy with some values changed; nested groups accept dicts, e.g. ``field={"wind": (1, 0, 0)}``."""

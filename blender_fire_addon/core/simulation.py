@@ -7,6 +7,13 @@
 
 One seeded generator drives every random choice, so the same settings, sources and seed give
 bit-identical results; ``save``/``load`` round-trip the whole state so a bake can resume.
+
+A step whose length intervals are shorter than itself runs in sub-steps (``FireSettings.substeps``): the
+step's births are spread over them, every sub-step ages, moves and emits, and the chains are traced once,
+at the step's end. The sources take their geometry once per step.
+
+A glimmer (or vortex particle) whose numbers went NaN or infinite is dropped before it can reach a frame,
+and counted in ``stats``.
 """
 
 from __future__ import annotations
@@ -47,6 +54,9 @@ class Simulation:
         self.step_index = 0
         self._next_ident = 0
         self.field: VelocityField | None = None
+        self.stats = {"substeps": 1, "non_finite_glimmers": 0, "non_finite_vortices": 0}
+        """``substeps``: sub-steps of the last step; ``non_finite_glimmers`` / ``non_finite_vortices``: how
+        many were dropped because a particle, velocity or base went NaN or infinite (total since the start)."""
 
     # ------------------------------------------------------------------ stepping
     def step(self, settings: FireSettings | None = None):
@@ -57,28 +67,59 @@ class Simulation:
             self.settings = settings
         s = self.settings
         dt = s.time_step
-        t1 = self.time + dt
+        t0, t1 = self.time, self.time + dt
         for src in self._all_sources():
             src.begin_step(dt)
         self.glimmers.ensure_capacity(s.glimmers.max_length[1])
 
-        self.field = self._refresh_field(s, dt, t1)
-        self._update_glimmers(s, dt, t1)
-        self._trace_chains(self.field, s.glimmers.chain_step)
+        n = s.substeps
+        births = vortex_births = [None]  # one step: counts are drawn where they are used, as they always were
+        if n > 1:  # the step's counts, spread over its sub-steps
+            births = self._spread([src.count_for_step(self.rng, t1) for src in self.sources], n)
+            lo, hi = s.vortices.per_step
+            vortex_births = self._spread([int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0], n)[:, 0]
+        sub_dt = dt / n
+        # A glimmer gone NaN or infinite would warn at every numpy call it passes through; it is dropped and
+        # counted at the end of the step instead.
+        with np.errstate(invalid="ignore", over="ignore"):
+            for k in range(n):
+                t = t1 if k == n - 1 else t0 + sub_dt * (k + 1)
+                self.field = self._refresh_field(s, sub_dt, t, vortex_births[k])
+                self._update_glimmers(s, sub_dt, t, births[k], first_substep=k == 0)
+                if k < n - 1:
+                    self._trace_bases(self.field, s.glimmers.chain_step)
+                self.time = t
+            self._trace_chains(self.field, s.glimmers.chain_step)
+        self._drop_non_finite()
+        self.stats["substeps"] = n
         self.time = t1
         self.step_index += 1
+
+    def _spread(self, counts, n):
+        """(n, len(counts)) counts per sub-step: each step count split uniformly at random over n sub-steps."""
+        return np.stack([self.rng.multinomial(c, np.full(n, 1.0 / n)) for c in counts], axis=1)
+
+    def _drop_non_finite(self):
+        finite = self.glimmers.finite_rows()
+        dropped = int(finite.size - np.count_nonzero(finite))
+        if dropped:
+            self.glimmers.keep_rows(finite)
+            self.stats["non_finite_glimmers"] += dropped
 
     def _all_sources(self):
         return self.sources if self.vortex_source is None else [*self.sources, self.vortex_source]
 
-    def _refresh_field(self, s: FireSettings, dt, t1) -> VelocityField:
-        """Move, age and emit vortex particles; build the field of the new time."""
+    def _refresh_field(self, s: FireSettings, dt, t1, count=None) -> VelocityField:
+        """Move, age and emit vortex particles (``count`` of them; None: drawn from the settings' range);
+        build the field of the new time."""
         vp = self.vortex_particles
         if len(vp):
             carrier = VelocityField(s.field, self.noise, self.time)
             vp.advance(dt, carrier.velocity(vp.position, vp.age, include_vortex_particles=False))
-        lo, hi = s.vortices.per_step
-        count = int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0
+            self.stats["non_finite_vortices"] += vp.drop_non_finite()
+        if count is None:
+            lo, hi = s.vortices.per_step
+            count = int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0
         if count:
             vp.emit(self.rng, self._vortex_birth_points(count, t1), s.vortices)
         return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise))
@@ -91,14 +132,14 @@ class Simulation:
         points = [src.sample(self.rng, int(k), time).positions for src, k in zip(emitters, per_source)]
         return np.concatenate(points)
 
-    def _update_glimmers(self, s: FireSettings, dt, t1):
+    def _update_glimmers(self, s: FireSettings, dt, t1, counts=None, first_substep=True):
         g = self.glimmers
         gs = s.glimmers
         g.advance_lifecycle(dt)
         dead = g.dead()
         detaching = g.starting_to_shrink()
         for i, src in enumerate(self.sources):
-            if src.topology_changed:  # anchors no longer mean anything: let this source's glimmers go
+            if src.topology_changed and first_substep:  # anchors are void: let this source's glimmers go
                 detaching |= (g.source == i) & ~g.detached
         g.detached |= detaching
 
@@ -122,14 +163,16 @@ class Simulation:
             g.frame_velocity[d] *= np.exp(-dt / gs.flare_drag_time)
             g.rise_time[d] += dt
 
-        g.append_and_compact(self._births(s, t1, len(g) - int(dead.sum())), ~dead)
+        g.append_and_compact(self._births(s, t1, len(g) - int(dead.sum()), counts), ~dead)
 
-    def _births(self, s: FireSettings, time, live) -> dict:
+    def _births(self, s: FireSettings, time, live, counts=None) -> dict:
+        """Newborn rows from every source: ``counts[i]`` candidates from source i (None: its count_for_step)."""
         gs = s.glimmers
         rows = {name: [] for name in (*SCALAR_FIELDS, *VECTOR_FIELDS)}
         room = max(s.max_glimmers - live, 0)
         for i, src in enumerate(self.sources):
-            em = src.sample(self.rng, src.count_for_step(self.rng, time), time)
+            count = src.count_for_step(self.rng, time) if counts is None else int(counts[i])
+            em = src.sample(self.rng, count, time)
             n = len(em)
             if n == 0:
                 continue
@@ -173,6 +216,14 @@ class Simulation:
         out["chain"] = np.repeat(out["base"][:, None, :], cap, axis=1)
         out["chain_velocity"] = np.zeros((len(out["age"]), cap, 3))
         return out
+
+    def _trace_bases(self, field: VelocityField, h):
+        """The field at every base only (level 0 of the trace): all a sub-step before the last needs, for the
+        detached bases' drift."""
+        g = self.glimmers
+        if len(g):
+            g.chain[:, 0] = g.base
+            g.chain_velocity[:, 0] = field.velocity(g.base, g.rise_time + h)
 
     def _trace_chains(self, field: VelocityField, h):
         """Re-trace every chain from its base by explicit Euler: p[k+1] = p[k] + h·m·(v(p[k]) − v_frame).
@@ -243,6 +294,7 @@ class Simulation:
             "next_ident": self._next_ident,
             "rng": self.rng.bit_generator.state,
             "source_count": len(self._all_sources()),
+            "stats": self.stats,
         }))
         return out
 
@@ -261,6 +313,7 @@ class Simulation:
         self.time = float(meta["time"])
         self.step_index = int(meta["step_index"])
         self._next_ident = int(meta["next_ident"])
+        self.stats.update(meta.get("stats", {}))
         self.rng.bit_generator.state = meta["rng"]
 
     def save(self, path):

@@ -42,6 +42,14 @@ class VortexParticles:
         self.position += dt * velocities
         self._keep(self.age < self.lifetime - 1e-9)  # tolerance: ten steps of 0.01 s make 0.1 s
 
+    def drop_non_finite(self) -> int:
+        """Drop the vortices whose position is NaN or infinite; return how many went."""
+        finite = np.isfinite(self.position).all(axis=1)
+        dropped = int(finite.size - np.count_nonzero(finite))
+        if dropped:
+            self._keep(finite)
+        return dropped
+
     def _keep(self, mask):
         for name in _FIELDS:
             setattr(self, name, getattr(self, name)[mask])

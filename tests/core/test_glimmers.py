@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-from helpers import calm_settings
+from helpers import calm_settings, chi_square, chi_square_limit
 
-from blender_fire_addon.core import GlimmerSettings, Simulation, SurfaceSource, shapes
+from blender_fire_addon.core import FireSettings, GlimmerSettings, Simulation, SurfaceSource, shapes
 
 
 def one_shot_source(count=1, first_step_time=0.01, **kwargs):
@@ -26,13 +26,47 @@ def test_length_grows_one_per_interval_to_max_then_shrinks_to_death():
     assert all(n == 0 for n in lengths[len(expected):])
 
 
-def test_several_length_changes_inside_one_long_step():
+def test_a_step_longer_than_the_interval_runs_in_substeps():
+    """Three intervals per step: three sub-steps, the birth falls in one of them, and the glimmer then changes
+    length once per sub-step."""
     glimmers = GlimmerSettings(max_length=(6, 6), length_interval=(0.01, 0.01))
-    sim = Simulation(calm_settings(glimmers=glimmers, time_step=0.03), [one_shot_source(first_step_time=0.03)])
-    sim.step()
-    assert sim.glimmers.length[0] == 1
-    sim.step()  # three intervals pass
-    assert sim.glimmers.length[0] == 4
+    settings = calm_settings(glimmers=glimmers, time_step=0.03)
+    assert settings.substeps == 3
+    born_in = set()
+    for seed in range(12):
+        sim = Simulation(settings.replace(seed=seed), [one_shot_source(first_step_time=0.03)])
+        sim.step()
+        first = int(sim.glimmers.length[0])
+        assert first in (1, 2, 3)              # born in the last, middle or first sub-step
+        born_in.add(first)
+        sim.step()                              # three more intervals
+        assert sim.glimmers.length[0] == first + 3
+        assert sim.stats["substeps"] == 3
+    assert born_in == {1, 2, 3}
+
+
+def test_glimmers_shorter_lived_than_a_step_are_seen_at_every_stage_of_life():
+    """Interval 1 ms, step 20 ms: a whole life (9 intervals) fits in half a step. The step runs in 20
+    sub-steps with its births spread over them, so a frame shows lengths 1…5 in proportion to the time a
+    glimmer spends at each: (2, 2, 2, 2, 1)/9 (lengths 1-4 are passed growing and shrinking). Without
+    sub-steps every glimmer alive at a step's end was a newborn of length 1."""
+    glimmers = GlimmerSettings(max_length=(5, 5), length_interval=(0.001, 0.001))
+    settings = calm_settings(wind=(0, 0, 1), glimmers=glimmers, time_step=0.02)
+    assert settings.substeps == 20
+    sim = Simulation(settings, [SurfaceSource(*shapes.plane((0.5, 0.5), (2, 2))[:2], glimmers_per_step=(900, 900))])
+    counts = np.zeros(5)
+    for step in range(6):
+        sim.step()
+        assert sim.glimmers.ident.max() == 900 * (step + 1) - 1   # every birth of the step happened
+        counts += np.bincount(sim.glimmers.length, minlength=6)[1:]
+    expected = counts.sum() * np.array([2, 2, 2, 2, 1]) / 9
+    assert chi_square(counts, expected) < chi_square_limit(4)
+
+
+def test_a_step_too_long_for_the_interval_is_refused():
+    assert FireSettings().substeps == 1
+    with pytest.raises(ValueError, match=r"length_interval min .* time_step / 256"):
+        FireSettings(time_step=1.0, glimmers=GlimmerSettings(length_interval=(0.001, 0.01)))
 
 
 def test_non_attached_glimmers_detach_when_they_start_to_shrink_and_attached_never_do():

@@ -8,6 +8,7 @@ from blender_fire_addon.core import (
     FireSettings,
     FlowPrimitive,
     GlimmerFrame,
+    GlimmerSettings,
     Simulation,
     SurfaceSource,
     VolumeSource,
@@ -160,3 +161,67 @@ def test_placing_a_source_moves_it_at_rest():
     sim.step()
     assert np.all(sim.glimmers.base[:, 2] > 2.85)
     np.testing.assert_array_equal(sim.glimmers.frame_velocity, 0.0)
+
+
+def test_a_glimmer_that_goes_non_finite_is_dropped_counted_and_never_handed_out():
+    sim = busy_scene()
+    for _ in range(20):
+        sim.step()
+    g = sim.glimmers
+    rows = np.flatnonzero(g.length >= 3)[:3]
+    doomed = set(g.ident[rows])
+    g.speed_multiplier[rows] = np.inf          # as an overflow anywhere in a step would leave them
+    sim.vortex_particles.position[0] = np.nan
+    sim.step()
+    assert sim.stats["non_finite_glimmers"] == 3 and sim.stats["non_finite_vortices"] == 1
+    assert doomed.isdisjoint(sim.glimmers.ident)
+    frame = sim.frame()
+    assert np.isfinite(frame.positions).all() and np.isfinite(frame.velocities).all()
+    assert np.isfinite(sim.vortex_particles.position).all()
+    state = sim.state_dict()
+    resumed = busy_scene()
+    resumed.load_state_dict(state)
+    assert resumed.stats["non_finite_glimmers"] == 3
+
+
+def test_heavy_gas_sinks_at_most_at_the_terminal_speed():
+    """Buoyancy −1000 m/s² for 5 s: every chain segment is at most h · multiplier · V long and points down."""
+    glimmers = GlimmerSettings(speed_multiplier=(1.0, 1.25), chain_step=0.05)
+    settings = FireSettings(time_step=0.05, glimmers=glimmers,
+                            field=FieldSettings(buoyancy=-1000.0, buoyancy_max_speed=3.0, noise_amplitude=0.0),
+                            vortices=VortexParticleSettings(per_step=(0, 0)))
+    sim = Simulation(settings, [SurfaceSource(*shapes.plane()[:2], glimmers_per_step=(20, 20))])
+    for _ in range(100):
+        sim.step()
+    steps = np.diff(sim.glimmers.chain, axis=1)
+    assert sim.stats["non_finite_glimmers"] == 0 and np.isfinite(steps).all()
+    np.testing.assert_allclose(steps[..., :2], 0.0, atol=1e-12)
+    assert steps[..., 2].max() <= 0.0 and steps[..., 2].min() >= -0.05 * 1.25 * 3.0 - 1e-12
+
+
+def test_ignition_and_fuel_strength_can_change_at_every_step():
+    """Animated propagation time, ignition time, burn duration and fuel strength, read before every step: each
+    step's births follow that step's values (band g ∈ [t − t_ign − duration, t − t_ign] / T; mass × strength)."""
+    vertices, tris, uvs = shapes.plane((1.0, 1.0), (16, 16))
+    propagation = np.tile((np.arange(64) + 0.5) / 64, (4, 1))     # g = u exactly (bilinear between centres)
+    src = SurfaceSource(vertices, tris, uvs=uvs, propagation_map=propagation, glimmers_per_step=(3000, 3000))
+    settings = FireSettings(time_step=0.05, glimmers=GlimmerSettings(mass=(1.0, 1.0)))
+    sim = Simulation(settings, [src])
+    for step in range(1, 11):
+        t = 0.05 * step
+        values = dict(propagation_time=1.0 - 0.05 * step, ignition_time=0.02 * step, burn_duration=0.1 + 0.02 * step,
+                      fuel_strength=0.3 + 0.05 * step)
+        src.set_ignition(**values)
+        born_before = sim._next_ident
+        sim.step()
+        g = sim.glimmers
+        new = g.ident >= born_before
+        u = g.base[new, 0] + 0.5
+        since = t - values["ignition_time"]
+        lo = (since - values["burn_duration"]) / values["propagation_time"]
+        hi = since / values["propagation_time"]
+        assert np.all((u >= lo - 1e-9) & (u <= hi + 1e-9))
+        np.testing.assert_allclose(g.mass[new], values["fuel_strength"], rtol=1e-6)
+        burning_share = min(hi, 1.0) - max(lo, 0.0)
+        expected = 3000 * values["fuel_strength"] * burning_share
+        assert abs(new.sum() - expected) < 5 * np.sqrt(expected) + 1

@@ -7,6 +7,7 @@ from blender_fire_addon.core import (
     PerlinNoise,
     Simulation,
     SurfaceSource,
+    VolumeSource,
     VortexParticles,
     VortexParticleSettings,
     envelope,
@@ -73,7 +74,6 @@ def test_vortex_particles_are_carried_by_the_field_and_expire():
 
 
 def test_vortex_particles_swirl_the_glimmers():
-    source = SurfaceSource(*shapes.plane((0.6, 0.6), (4, 4))[:2], glimmers_per_step=(30, 30))
     still = calm_settings(wind=(0, 0, 1.0), time_step=0.01)
     swirled = still.replace(vortices=VortexParticleSettings(per_step=(5, 5), strength=3.0))
 
@@ -83,8 +83,29 @@ def test_vortex_particles_swirl_the_glimmers():
             sim.step()
         return sim.frame()
 
-    assert source is not None
     f_still, f_swirl = run(still), run(swirled)
     sideways_still = np.abs(np.diff(f_still.positions[:, :, :2], axis=1)).max()
     sideways_swirl = np.abs(np.diff(f_swirl.positions[:, :, :2], axis=1)).max()
     assert sideways_still < 1e-12 < sideways_swirl
+
+
+def test_a_separate_vortex_source_gives_birth_to_the_vortices_and_the_emitters_to_the_glimmers():
+    """Simulation(..., vortex_source=...): vortices are born on the vortex source only (here a box 2 m away,
+    in still air, so they stay where they were born), glimmers on the emitters only."""
+    vortices = VortexParticleSettings(per_step=(4, 4), lifetime=(10.0, 10.0))
+    settings = calm_settings(time_step=0.01).replace(vortices=vortices)
+    emitter = SurfaceSource(*shapes.plane((0.4, 0.4), (2, 2))[:2], glimmers_per_step=(10, 10))
+    box = VolumeSource(*shapes.box((0.2, 0.2, 0.2), (2.0, 0.0, 1.0))[:2], glimmers_per_step=(50, 50))
+    sim = Simulation(settings, [emitter], vortex_source=box)
+    for _ in range(5):
+        sim.step()
+    vp = sim.vortex_particles
+    assert len(vp) == 20
+    assert np.all(np.abs(vp.position - [2.0, 0.0, 1.0]) <= 0.1 + 1e-9)       # inside the vortex source
+    g = sim.glimmers
+    assert len(g) == 50 and np.all(g.source == 0)
+    assert np.all(np.abs(g.base[:, :2]) <= 0.2 + 1e-9) and np.all(g.base[:, 2] == 0.0)   # on the emitter
+    # Without a vortex source, the emitters give birth to both.
+    sim = Simulation(settings, [emitter])
+    sim.step()
+    assert len(sim.vortex_particles) == 4 and np.all(sim.vortex_particles.position[:, 2] == 0.0)
