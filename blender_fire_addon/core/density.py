@@ -33,7 +33,10 @@ of the optical depth, wᵢ = −ln(1 − dᵢ) (≈ dᵢ; Σ wᵢ = −ln(1 − 
 * ``velocity``: m/s, world axes; the density-weighted mean gas velocity, each glimmer's velocity taken
   along its closest segment (linear between the two particles). For motion blur.
 
-Voxel (i, j, k) is centred at ``domain_min + (ijk + 0.5) · voxel_size``; the domain clips the fire.
+Voxel (i, j, k) is centred at ``domain_min + (ijk + 0.5) · voxel_size`` in the grid's space: the world, or
+an oriented box's own frame (``GridSpec.grid_to_world``, a rotation and a translation: a rotated domain, or
+one that moves during a bake, gets a grid of its own each frame). The box clips the fire exactly: a voxel
+holds density only if its centre lies inside domain_min … domain_max.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -110,13 +113,19 @@ class DensitySettings:
 class GridSpec:
     """A regular grid: cubic voxels of ``voxel_size`` metres filling the box domain_min … domain_max.
 
+    The box is given in the grid's own space, which ``grid_to_world`` (4×4, column vectors: a rotation and a
+    translation, so voxels stay cubic metres) places in the world; None: the grid's space is the world.
+    ``GridSpec.oriented`` builds one from a domain object's matrix (rotated, non-uniformly scaled).
+
     The voxel count per axis is the box size over the voxel size, rounded up (a box that is not a whole
-    number of voxels gets a last voxel that reaches a little past domain_max).
+    number of voxels gets a last voxel that reaches a little past domain_max); only voxels whose centre is
+    inside the box get density (``inside_shape``).
     """
 
     voxel_size: float
     domain_min: tuple
     domain_max: tuple
+    grid_to_world: tuple | None = None
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -127,10 +136,41 @@ class GridSpec:
             raise FireSettingsError(f"domain_max must exceed domain_min on every axis, got {lo} … {hi}")
         set_(self, "domain_min", lo)
         set_(self, "domain_max", hi)
+        if self.grid_to_world is not None:
+            set_(self, "grid_to_world", _check_rigid(self.grid_to_world))
         voxels = np.prod([float(n) for n in self.shape])
         if voxels > 2.0 ** 45:
             raise FireSettingsError(f"the grid has {voxels:.3g} voxels; voxel_size {self.voxel_size} is too small "
                                     f"for this domain")
+
+    @classmethod
+    def oriented(cls, box_to_world, resolution: int, box_min=(-1.0, -1.0, -1.0), box_max=(1.0, 1.0, 1.0)) -> GridSpec:
+        """The grid of an oriented box: ``box_to_world`` (4×4, e.g. a Blender domain's matrix_world, rotated
+        and scaled, non-uniformly too) maps the box ``box_min`` … ``box_max`` (default the local cube
+        [-1, 1]³) to the world; ``resolution`` voxels along its longest side. The scale goes into the box's
+        size in metres, the rotation and translation into ``grid_to_world``. A sheared matrix (a rotated
+        child of a non-uniformly scaled parent) maps the box to no box, and is refused."""
+        resolution = check_number("resolution", resolution, low=1, high=1_000_000, integer=True)
+        m = np.asarray(box_to_world, dtype=float)
+        if m.shape != (4, 4) or not np.all(np.isfinite(m)) or not np.allclose(m[3], (0, 0, 0, 1)):
+            raise FireSettingsError(f"box_to_world must be a finite affine 4×4 matrix, got {m.tolist()!r}")
+        columns = m[:3, :3]
+        scale = np.linalg.norm(columns, axis=0)
+        if np.any(scale <= 1e-12):
+            raise FireSettingsError(f"box_to_world has a zero scale (axis lengths {scale.tolist()})")
+        rotation = columns / scale
+        gram = rotation.T @ rotation
+        if np.abs(gram - np.eye(3)).max() > 1e-6:
+            raise FireSettingsError("box_to_world is sheared (its axes are not at right angles, e.g. a rotated "
+                                    "child of a non-uniformly scaled parent): a fire grid needs a box")
+        lo, hi = (np.asarray(check_vector(n, v)) * scale for n, v in (("box_min", box_min), ("box_max", box_max)))
+        if np.linalg.det(rotation) < 0:  # a mirrored box: flip its z axis to keep a rotation
+            rotation[:, 2] *= -1.0
+            lo[2], hi[2] = -hi[2], -lo[2]
+        rigid = np.eye(4)
+        rigid[:3, :3] = rotation
+        rigid[:3, 3] = m[:3, 3]
+        return cls(float((hi - lo).max() / resolution), tuple(lo), tuple(hi), rigid)
 
     @classmethod
     def from_resolution(cls, domain_min, domain_max, resolution: int) -> GridSpec:
@@ -154,19 +194,59 @@ class GridSpec:
         return tuple(int(n) for n in np.maximum(np.ceil(extent - 1e-6), 1))
 
     @property
+    def inside_shape(self) -> tuple:
+        """Voxels per axis whose centres lie inside the box (closed): the ones that may hold density."""
+        extent = (np.asarray(self.domain_max) - np.asarray(self.domain_min)) / self.voxel_size
+        return tuple(int(n) for n in np.minimum(np.floor(extent - 0.5 + 1e-6) + 1, self.shape))
+
+    @property
     def voxel_volume(self) -> float:
         return self.voxel_size ** 3
 
+    @property
+    def matrix(self) -> np.ndarray:
+        """``grid_to_world`` as a 4×4 array (the identity for a world-aligned grid)."""
+        return np.eye(4) if self.grid_to_world is None else np.array(self.grid_to_world)
+
+    def to_world(self, points) -> np.ndarray:
+        """Grid-space points (…, 3) in the world."""
+        points = np.asarray(points, dtype=np.float64)
+        if self.grid_to_world is None:
+            return points
+        m = self.matrix
+        return points @ m[:3, :3].T + m[:3, 3]
+
+    def to_grid(self, points) -> np.ndarray:
+        """World points (…, 3) in the grid's space (the inverse of ``to_world``: a rotation's inverse is its
+        transpose)."""
+        points = np.asarray(points, dtype=np.float64)
+        if self.grid_to_world is None:
+            return points
+        m = self.matrix
+        return (points - m[:3, 3]) @ m[:3, :3]
+
     def voxel_centres(self, ijk) -> np.ndarray:
         """World positions (…, 3) of the centres of voxels ``ijk`` (…, 3)."""
-        return np.asarray(self.domain_min) + (np.asarray(ijk, dtype=np.float64) + 0.5) * self.voxel_size
+        return self.to_world(np.asarray(self.domain_min) + (np.asarray(ijk, dtype=np.float64) + 0.5) * self.voxel_size)
 
     def index_to_world(self) -> np.ndarray:
         """4×4 matrix (column vectors) taking voxel index (i, j, k, 1) to the voxel centre in world space."""
         m = np.eye(4)
         m[:3, :3] *= self.voxel_size
         m[:3, 3] = np.asarray(self.domain_min) + 0.5 * self.voxel_size
-        return m
+        return self.matrix @ m
+
+
+def _check_rigid(matrix) -> tuple:
+    """A rotation and a translation as a 4×4 nested tuple (hashable, like the rest of GridSpec)."""
+    m = np.asarray(matrix, dtype=float)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)) or not np.allclose(m[3], (0, 0, 0, 1)):
+        raise FireSettingsError(f"grid_to_world must be a finite affine 4×4 matrix, got {np.asarray(matrix).tolist()!r}")
+    r = m[:3, :3]
+    if np.abs(r.T @ r - np.eye(3)).max() > 1e-6 or np.linalg.det(r) < 0:
+        raise FireSettingsError("grid_to_world must be a rotation and a translation (voxels stay cubic metres); "
+                                "put a scale into the box's size (see GridSpec.oriented)")
+    return tuple(tuple(float(v) for v in row) for row in m)
 
 
 # ---------------------------------------------------------------------------------------------- output
@@ -228,13 +308,22 @@ class SparseVolume:
             hi.append(int((base + TILE - 1 - slices[used, ::-1].argmax(axis=1)).max()))
         return np.array(lo), np.array(hi)
 
-    def world_bounds(self):
-        """(min, max) world corners of the box holding every active voxel, or None when empty."""
+    def grid_bounds(self):
+        """(min, max) corners, in the grid's space, of the box holding every active voxel, or None when empty."""
         bounds = self.index_bounds()
         if bounds is None:
             return None
         lo = np.asarray(self.grid.domain_min) + bounds[0] * self.grid.voxel_size
         return lo, np.asarray(self.grid.domain_min) + (bounds[1] + 1) * self.grid.voxel_size
+
+    def world_bounds(self):
+        """(min, max) world corners of the world-axis-aligned box holding every active voxel, or None."""
+        bounds = self.grid_bounds()
+        if bounds is None or self.grid.grid_to_world is None:
+            return bounds
+        corners = np.array([[bounds[c][a] for a, c in enumerate(pick)] for pick in np.ndindex(2, 2, 2)])
+        world = self.grid.to_world(corners)
+        return world.min(axis=0), world.max(axis=0)
 
     def to_dense(self, name: str = "density") -> np.ndarray:
         """The whole grid as one dense array (shape ``grid.shape``, + (3,) for velocity). For tests and
@@ -329,7 +418,7 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     hi = np.where(valid[..., None], seg_hi, -np.inf).max(axis=1)
     dmin = np.asarray(grid.domain_min)
     h = grid.voxel_size
-    n = np.asarray(grid.shape)
+    n = np.asarray(grid.inside_shape)  # only voxels centred inside the box: the box clips exactly
     with np.errstate(invalid="ignore"):
         first = np.maximum(np.ceil((lo - dmin) / h - 0.5), 0)
         last = np.minimum(np.floor((hi - dmin) / h - 0.5), n - 1)
@@ -693,12 +782,14 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
     t0 = clock()
     stats = {"glimmers": len(frame), "evaluated_glimmers": 0, "evaluations": 0, "contributions": 0,
              "buckets": 0, "workers": 1, "seconds": {}}
-    if len(frame) == 0:
+    if len(frame) == 0 or min(grid.inside_shape) == 0:
         return SparseVolume.empty(grid, stats)
+    if grid.grid_to_world is not None:  # glimmers into the box's frame (rigid: distances, so d, are kept)
+        frame = replace(frame, positions=grid.to_grid(frame.positions))
     g = _prepare(frame, grid, settings)
     if g.index.size == 0:
         return SparseVolume.empty(grid, stats)
-    work, origin, shape = _plan(g, grid.shape, chunk_voxels)
+    work, origin, shape = _plan(g, grid.inside_shape, chunk_voxels)
     tiles = _tile_index(origin, shape)
     t1 = clock()
 
@@ -751,7 +842,11 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
     s = settings or DensitySettings()
     n = grid.shape
     ijk = np.stack(np.meshgrid(*[np.arange(v) for v in n], indexing="ij"), axis=-1).reshape(-1, 3)
-    x = grid.voxel_centres(ijk)
+    x = grid.voxel_centres(ijk)  # world: the glimmers stay where they are
+    # The box clips exactly: a voxel centred outside domain_min … domain_max (the last, partial voxel of an
+    # axis) gets nothing.
+    local = np.asarray(grid.domain_min) + (ijk + 0.5) * grid.voxel_size
+    in_box = np.all(local <= np.asarray(grid.domain_max) + 1e-6 * grid.voxel_size, axis=1)
     q = 1.0 - s.narrow_width
     t_old, t_young = s.temperature_range
     survive = np.ones(len(x))
@@ -797,6 +892,7 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
         d = amplitude * spread2 / filtered2 * np.exp(-best_r2 / (2 * filtered2))
         if apply_cutoff:
             d[d < s.cutoff] = 0.0
+        d[~in_box] = 0.0
         youth = 1 - age
         survive *= 1 - d
         survive_flame *= 1 - d * youth

@@ -332,3 +332,94 @@ def test_grid_spec_rejects_bad_grids():
         GridSpec.from_resolution((0, 0, 0), (1, 1, 1), 0)
     with pytest.raises(FireSettingsError, match="DensitySettings"):
         voxelize(make_frame([vertical_chain()]), GridSpec(0.1, (0, 0, 0), (1, 1, 1)), {"thickness": 1})
+
+
+# ---------------------------------------------------------------------------------------------- oriented boxes
+def rotation(axis, angle):
+    """Rodrigues' rotation matrix."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def domain_matrix(scale=(0.22, 0.3, 0.35), axis=(1.0, 2.0, 0.5), angle=0.7, centre=(0.03, -0.02, 0.15)):
+    """A Blender-like domain matrix: the local cube [-1, 1]³ rotated, non-uniformly scaled and moved."""
+    m = np.eye(4)
+    m[:3, :3] = rotation(axis, angle) * np.asarray(scale)
+    m[:3, 3] = centre
+    return m
+
+
+def test_an_oriented_box_matches_brute_force_and_clips_exactly(simulated_frame):
+    """A rotated, non-uniformly scaled domain: the grid lives in the box's own frame, the density matches the
+    world-space brute force, and no voxel centred outside the box gets any (a world-aligned grid around the
+    same box put a share of its density outside it)."""
+    box_to_world = domain_matrix()
+    grid = GridSpec.oriented(box_to_world, 24)
+    volume = voxelize(simulated_frame, grid, SMALL)
+    assert volume.active_voxel_count > 2000
+    assert_fields_match(volume, brute_force_fields(simulated_frame, grid, SMALL))
+
+    def local(world):  # independent of GridSpec: the inverse of the domain's own matrix
+        return (np.linalg.inv(box_to_world) @ np.c_[world, np.ones(len(world))].T).T[:, :3]
+
+    dense = volume.to_dense()
+    active = np.argwhere(dense > 0)
+    inside = np.abs(local(grid.voxel_centres(active))).max(axis=1)
+    assert inside.max() <= 1 + 1e-9 and inside.max() > 0.95          # the fire reaches the box's faces
+    # The same box covered by a world-axis-aligned grid (its bounding box): density falls outside the box.
+    corners = (box_to_world @ np.c_[np.array(list(np.ndindex(2, 2, 2))) * 2 - 1, np.ones(8)].T).T[:, :3]
+    aligned = GridSpec(grid.voxel_size, tuple(corners.min(0)), tuple(corners.max(0)))
+    wide = voxelize(simulated_frame, aligned, SMALL).to_dense()
+    cells = np.argwhere(wide > 0)
+    outside = np.abs(local(aligned.voxel_centres(cells))).max(axis=1) > 1
+    assert wide[tuple(cells[outside].T)].sum() > 0.05 * wide.sum()
+
+
+def test_a_moving_domain_samples_one_continuous_fire(simulated_frame):
+    """A domain moved between frames by whole voxels along its own axes, and turned a quarter about its z:
+    voxels at the same world place get the same density from either grid."""
+    a = GridSpec.oriented(domain_matrix(), 24)
+    m = a.matrix.copy()
+    m[:3, 3] += m[:3, :3] @ np.array([3.0, -2.0, 1.0]) * a.voxel_size          # moved by (3, −2, 1) voxels
+    b = GridSpec(a.voxel_size, a.domain_min, a.domain_max, m)
+    inside = tuple(slice(0, n) for n in a.inside_shape)     # the voxels each box holds (the same for both)
+    da, db = (voxelize(simulated_frame, grid, SMALL).to_dense()[inside] for grid in (a, b))
+    # Voxel ijk of b sits where voxel ijk + (3, −2, 1) of a does.
+    np.testing.assert_allclose(db[:-3, 2:, :-1], da[3:, :-2, 1:], rtol=1e-5, atol=1e-6)
+    quarter = np.eye(4)
+    quarter[:3, :3] = rotation((0, 0, 1), np.pi / 2)
+    rigid = domain_matrix() @ np.diag([1 / 0.22, 1 / 0.3, 1 / 0.35, 1])       # its rotation and translation
+    turned = GridSpec(1 / 32, (-0.5, -0.5, -0.5), (0.5, 0.5, 0.5), rigid)     # 32 whole voxels a side
+    c = GridSpec(turned.voxel_size, turned.domain_min, turned.domain_max, turned.matrix @ quarter)
+    dt, dc = voxelize(simulated_frame, turned, SMALL).to_dense(), voxelize(simulated_frame, c, SMALL).to_dense()
+    # c's axes are turned's (y, −x, z): voxel (i, j, k) of c sits where voxel (n − 1 − j, i, k) of turned does.
+    np.testing.assert_allclose(dc, np.transpose(dt[::-1], (1, 0, 2)), rtol=1e-5, atol=1e-6)
+    assert dt.sum() > 0
+
+
+def test_oriented_grid_geometry():
+    box_to_world = domain_matrix()
+    grid = GridSpec.oriented(box_to_world, 40)
+    assert grid.voxel_size == pytest.approx(2 * 0.35 / 40)
+    np.testing.assert_allclose(grid.domain_max, (0.22, 0.3, 0.35))
+    m = grid.index_to_world()
+    np.testing.assert_allclose((m @ [3, 4, 5, 1])[:3], grid.voxel_centres((3, 4, 5)))
+    points = np.random.default_rng(0).normal(size=(10, 3))
+    np.testing.assert_allclose(grid.to_world(grid.to_grid(points)), points, atol=1e-12)
+    first = np.linalg.solve(box_to_world, np.r_[grid.voxel_centres((0, 0, 0)), 1])[:3]
+    np.testing.assert_allclose(first, -1 + 0.5 * grid.voxel_size / np.array([0.22, 0.3, 0.35]))
+    mirrored = box_to_world @ np.diag([1.0, 1.0, -1.0, 1.0])
+    flipped = GridSpec.oriented(mirrored, 40)
+    assert np.linalg.det(flipped.matrix[:3, :3]) > 0
+    np.testing.assert_allclose(flipped.to_world([flipped.domain_min, flipped.domain_max]).sum(0),
+                               2 * box_to_world[:3, 3], atol=1e-12)        # the same box, centred alike
+    assert grid.shape == (26, 35, 40) and grid.inside_shape == (25, 34, 40)   # 0.44 / 0.0175 = 25.1 voxels: 26, 25 centred in
+    partial = GridSpec(0.3, (0, 0, 0), (1.0, 0.9, 1.2))       # 3.33, 3, 4 voxels
+    assert partial.shape == (4, 3, 4) and partial.inside_shape == (3, 3, 4)
+    sheared = box_to_world.copy()
+    sheared[:3, 1] += 0.1 * sheared[:3, 0]
+    with pytest.raises(FireSettingsError, match="sheared"):
+        GridSpec.oriented(sheared, 40)
+    with pytest.raises(FireSettingsError, match="rotation and a translation"):
+        GridSpec(0.1, (0, 0, 0), (1, 1, 1), np.diag([2.0, 1, 1, 1]))
