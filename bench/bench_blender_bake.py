@@ -40,7 +40,7 @@ import blender_fire_addon  # noqa: E402
 from blender_fire_addon import bake_folder, cache_paths, scene_export, vdb_io  # noqa: E402
 from blender_fire_addon.core import Simulation, SurfaceSource  # noqa: E402
 from blender_fire_addon.core.density import voxelize  # noqa: E402
-from blender_fire_addon.core.lights import light_table  # noqa: E402
+from blender_fire_addon.core.lights import light_bounds, light_table  # noqa: E402
 
 MANTAFLOW_BLENDER = "/usr/bin/blender"
 MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
@@ -102,13 +102,14 @@ def time_core(scene, domain, frames, folder):
 def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, frames, folder):
     source = SurfaceSource(mesh.vertices, mesh.triangles, glimmers_per_step=(e.glimmers_min, e.glimmers_max))
     sim = Simulation(fire, [source])
+    box = light_bounds(source.world_vertices(), fire, density, grid)
     for frame in range(1, frames + 1):
         for _ in range(steps_per_frame):
             source.set_geometry(mesh.vertices)
             sim.step(fire)
         glimmers = sim.frame()
         volume = voxelize(glimmers, grid, density)
-        table = light_table(volume, lights, frame=frame)
+        table = light_table(volume, lights, frame=frame, bounds=box)
         vdb_io.write_frame(bake_folder.frame_file(folder, frame), volume, {"frame": frame}, object_matrix=matrix)
         bake_folder.write_npz(bake_folder.state_file(folder, frame), sim.state_dict())
         bake_folder.write_npz(bake_folder.lights_file(folder, frame),

@@ -31,6 +31,8 @@ import tempfile
 import time
 import tracemalloc
 
+import numpy as np
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 # Importing bpy (to expose its openvdb) sets OCIO and MaterialX variables in this process; Blender 3.4
@@ -40,7 +42,7 @@ CLEAN_ENVIRONMENT = {k: v for k, v in os.environ.items() if k not in ("OCIO",)}
 from blender_fire_addon import vdb_io  # noqa: E402
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes  # noqa: E402
 from blender_fire_addon.core.density import DensitySettings, GridSpec, voxelize  # noqa: E402
-from blender_fire_addon.core.lights import LightTableSettings, light_table  # noqa: E402
+from blender_fire_addon.core.lights import LightTableSettings, light_bounds, light_table  # noqa: E402
 
 FPS = 24
 SPHERE_RADIUS = 0.5
@@ -69,6 +71,8 @@ class FireFrames:
         self.grid = GridSpec.from_resolution(lo, hi, resolution)
         self.density = density or DensitySettings()
         self.lights = lights or LightTableSettings()
+        self.light_bounds = light_bounds(np.concatenate([src.world_vertices() for src in self.sim.sources]),
+                                         self.sim.settings, self.density, self.grid)
         self.outdir = pathlib.Path(outdir)
         self.frame_number = 0
         self.settings_hash = vdb_io.settings_hash(self.sim.settings, self.density, self.lights)
@@ -87,7 +91,7 @@ class FireFrames:
         t1 = clock()
         volume = voxelize(frame, self.grid, self.density)
         t2 = clock()
-        table = light_table(volume, self.lights, frame=self.frame_number)
+        table = light_table(volume, self.lights, frame=self.frame_number, bounds=self.light_bounds)
         t3 = clock()
         meta = {"seed": self.sim.settings.seed, "frame": self.frame_number, "settings_hash": self.settings_hash}
         vdb_io.write_frame(self.outdir / f"fire_{self.frame_number:04d}.vdb", volume, meta)

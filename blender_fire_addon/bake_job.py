@@ -71,9 +71,10 @@ class BakeJob:
 
     def __init__(self, simulation: Simulation, grid: GridSpec, folder: str, *, object_matrix=None,
                  metadata: dict | None = None, max_pending_steps: int = 64, threaded: bool = True,
-                 on_frame=None):
+                 on_frame=None, light_bounds=None):
         self.simulation = simulation
         self.grid = grid
+        self.light_bounds = light_bounds  # the light table's box, fixed for the bake (core.lights.light_bounds)
         self.folder = folder
         self.object_matrix = None if object_matrix is None else np.asarray(object_matrix, np.float64)
         self.metadata = dict(metadata or {})
@@ -227,7 +228,7 @@ class BakeJob:
         frame = self.simulation.frame()
         volume = voxelize(frame, self.grid, step.density)
         t1 = clock()
-        table = light_table(volume, step.lights, frame=step.frame)
+        table = light_table(volume, step.lights, frame=step.frame, bounds=self.light_bounds)
         t2 = clock()
         vdb_path = bake_folder.frame_file(self.folder, step.frame)
         metadata = {**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),

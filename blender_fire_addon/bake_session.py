@@ -31,6 +31,7 @@ from .bake_checks import BakeProblem
 from .bake_fingerprint import bake_fingerprint
 from .bake_job import BakeJob, StepInput, SurfaceGeometry
 from .core import Simulation
+from .core.lights import light_bounds
 from .core.validation import FireSettingsError
 from .properties import is_fire_domain
 
@@ -163,6 +164,9 @@ class BakeSession:
             raise BakeProblem(str(exc)) from None
 
         simulation = self._new_simulation()
+        # The light table's box, from the emitters as the bake starts (the same for every chunk of a bake).
+        lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources]),
+                                  simulation.settings, self._density_settings(), self.grid)
         object_matrix = scene_export.matrix_array(self.domain.matrix_world)
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,
                                        steps_per_frame=self.steps_per_frame, density=self._density_settings(),
@@ -185,7 +189,8 @@ class BakeSession:
         metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
                     "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
         self.job = BakeJob(simulation, self.grid, folder, object_matrix=object_matrix, metadata=metadata,
-                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame)
+                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame,
+                           light_bounds=lights_box)
         self.job.start()
 
     def _new_simulation(self):

@@ -15,7 +15,7 @@ from .density import (
 )
 from .flow import FlowElements, VelocityField, buoyant_speed, element_velocity, radial_profile, vortex_profile
 from .frame import GlimmerFrame
-from .lights import LightTable, LightTableSettings, blackbody_rgb, light_table
+from .lights import LightTable, LightTableSettings, blackbody_rgb, light_bounds, light_table
 from .maps import ImageMap, VolumeMap
 from .noise import PerlinNoise, turbulence
 from .settings import (
@@ -32,7 +32,7 @@ from .vortex_particles import VortexParticles, envelope
 
 __all__ = [
     "GRID_NAMES", "DensitySettings", "GridSpec", "LightTable", "LightTableSettings", "SparseVolume",
-    "blackbody_rgb", "brute_force_density", "brute_force_fields", "light_table", "voxelize",
+    "blackbody_rgb", "brute_force_density", "brute_force_fields", "light_bounds", "light_table", "voxelize",
     "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",
     "GlimmerSettings", "ImageMap", "MeshInsideTest", "PerlinNoise", "Simulation", "SurfaceSource",
     "FlowElements", "VelocityField", "VolumeMap", "VolumeSource", "VortexParticleSettings", "VortexParticles",

@@ -241,7 +241,8 @@ def _check_rigid(matrix) -> tuple:
     """A rotation and a translation as a 4×4 nested tuple (hashable, like the rest of GridSpec)."""
     m = np.asarray(matrix, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)) or not np.allclose(m[3], (0, 0, 0, 1)):
-        raise FireSettingsError(f"grid_to_world must be a finite affine 4×4 matrix, got {np.asarray(matrix).tolist()!r}")
+        raise FireSettingsError(f"grid_to_world must be a finite affine 4×4 matrix, "
+                                f"got {np.asarray(matrix).tolist()!r}")
     r = m[:3, :3]
     if np.abs(r.T @ r - np.eye(3)).max() > 1e-6 or np.linalg.det(r) < 0:
         raise FireSettingsError("grid_to_world must be a rotation and a translation (voxels stay cubic metres); "
@@ -927,10 +928,10 @@ def reach(settings: DensitySettings) -> float:
     return widest_sigma * math.sqrt(2.0 * math.log(amplitude / s.cutoff))
 
 
-def reach_on(settings: DensitySettings, voxel_size: float) -> float:
-    """``reach`` on a grid of ``voxel_size``, the voxel prefilter included."""
+def reach_on(settings: DensitySettings, voxel_size: float, mass: float = 1.0) -> float:
+    """``reach`` on a grid of ``voxel_size``, the voxel prefilter included, for a glimmer of ``mass``."""
     s = settings
-    amplitude = min(s.amplitude, s.max_amplitude)
+    amplitude = min(s.amplitude * mass, s.max_amplitude)
     if amplitude <= s.cutoff:
         return 0.0
     widest_sigma = s.sigma * s.thickness * max(1.0, 1.0 + s.sigma_growth)

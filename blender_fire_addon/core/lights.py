@@ -6,6 +6,16 @@ slightly in the center of its cell"). Its power is proportional to the density i
 (Σ D × voxel volume, m³), so it does not depend on the grid's resolution and a dying fire goes dark. Its
 colour is the blackbody colour of the cell's density-weighted mean temperature.
 
+The box is fixed for a whole bake, so only the jitter moves the lights (a box that followed each frame's
+fire moved every light with the fire's edge, and one stray flare rescaled the whole table). It lives in the
+grid's space, so a domain that moves carries its lights along. ``light_bounds`` gives the box a bake should
+use: where the fire can reach from its emitters — their bounding box, grown by a glimmer's density reach on
+every side and by the tallest chain the mean field (buoyancy and wind) straightens, towards where it
+leans, clipped to the domain. It is near the flames, so the lights sit among them rather than spread over a
+domain sized for room around the fire; turbulence, flow primitives, vortices and detached glimmers carry
+some fire beyond it, and that fire lights the outermost cells (no power is lost). Without a box, a table
+covers the whole domain.
+
 The table is plain arrays per frame, with the same lights in the same order every frame, for the Blender
 side to keyframe.
 """
@@ -16,7 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .density import TILE, SparseVolume
+from .density import TILE, DensitySettings, GridSpec, SparseVolume, reach_on
+from .flow import buoyant_speed
+from .settings import FireSettings
 from .validation import FireSettingsError, check_number
 
 
@@ -60,7 +72,7 @@ class LightTable:
     powers: np.ndarray        # (L,) float32 watts
     colours: np.ndarray       # (L, 3) float32 linear RGB, brightest channel 1 (black where nothing burns)
     temperatures: np.ndarray  # (L,) float32 Kelvin, density-weighted mean in the cell (0 where empty)
-    bounds: tuple             # (min, max) world corners of the table
+    bounds: tuple             # (min, max) corners of the table's box, in the grid's space (see GridSpec)
 
     def __len__(self):
         return self.powers.shape[0]
@@ -76,21 +88,50 @@ def _jitter_generator(seed: int, frame: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, 0 if frame >= 0 else 1, abs(frame)]))
 
 
+def light_bounds(emitter_points, fire: FireSettings, density: DensitySettings, grid: GridSpec) -> tuple:
+    """The box, in the grid's space, a bake's light table should cover from start to end (module docstring).
+
+    ``emitter_points``: (N, 3) world points the emitters cover during the bake, e.g. every source's
+    ``world_vertices()`` at the first step (for emitters that travel, the vertices along the way).
+    ``fire``: the settings at the bake's start. The box is the points' bounding box grown by the density
+    reach of the heaviest glimmer on every side, and by the tip of the longest, fastest attached chain in
+    the mean field: h · m_max · Σₖ (wind + w(τₖ) ẑ) over its L_max − 1 segments, τₖ = (k + 1) h, w the
+    buoyant speed — towards where it points. Clipped to the grid's box (the domain itself when the emitters
+    lie outside it).
+    """
+    points = grid.to_grid(np.asarray(emitter_points, np.float64).reshape(-1, 3))
+    domain = (np.asarray(grid.domain_min, np.float64), np.asarray(grid.domain_max, np.float64))
+    if points.shape[0] == 0 or not np.all(np.isfinite(points)):
+        return domain
+    g, f = fire.glimmers, fire.field
+    h = g.chain_step
+    tau = (np.arange(g.max_length[1] - 1) + 1.0) * h
+    chain = h * g.speed_multiplier[1] * (len(tau) * np.asarray(f.wind, np.float64)
+                                         + np.array([0.0, 0.0, buoyant_speed(tau, f.buoyancy,
+                                                                              f.buoyancy_max_speed).sum()]))
+    chain = grid.to_grid(chain) - grid.to_grid(np.zeros(3))     # a direction: rotated only
+    margin = reach_on(density, grid.voxel_size, mass=g.mass[1])
+    lo = np.maximum(points.min(axis=0) - margin + np.minimum(chain, 0.0), domain[0])
+    hi = np.minimum(points.max(axis=0) + margin + np.maximum(chain, 0.0), domain[1])
+    if np.any(hi <= lo):
+        return domain
+    return lo, hi
+
+
 def light_table(volume: SparseVolume, settings: LightTableSettings | None = None, frame: int = 0,
                 bounds=None) -> LightTable:
     """The light table of one voxelized frame.
 
-    ``bounds``: (min, max) world box the table covers; default: the bounds of the frame's active voxels
-    (the grid's domain when nothing burns). Pass a fixed box to keep lights from following the fire's edge.
+    ``bounds``: (min, max) box the table covers, in the grid's space (the world, for a world-aligned grid);
+    keep it the same over a bake (``light_bounds``), so only the jitter moves the lights. Default: the
+    grid's whole box. Light positions are world positions.
     """
     s = settings or LightTableSettings()
     if not isinstance(s, LightTableSettings):
         raise FireSettingsError(f"settings must be a LightTableSettings, got {type(s).__name__}")
     cells = np.asarray(s.cells)
     if bounds is None:
-        bounds = volume.world_bounds()
-        if bounds is None:
-            bounds = (np.asarray(volume.grid.domain_min), np.asarray(volume.grid.domain_max))
+        bounds = (np.asarray(volume.grid.domain_min), np.asarray(volume.grid.domain_max))
     lo = np.asarray(bounds[0], np.float64)
     hi = np.asarray(bounds[1], np.float64)
     if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite(lo) & np.isfinite(hi) & (hi >= lo)):
@@ -118,7 +159,7 @@ def light_table(volume: SparseVolume, settings: LightTableSettings | None = None
 
     grid_index = np.stack(np.unravel_index(np.arange(count), tuple(cells)), axis=-1)
     offsets = _jitter_generator(s.seed, frame).uniform(-1.0, 1.0, (count, 3)) * s.jitter
-    positions = lo + (grid_index + 0.5 + offsets) * cell_size
+    positions = grid.to_world(lo + (grid_index + 0.5 + offsets) * cell_size)
     return LightTable(
         positions=positions.astype(np.float32),
         powers=(mass * s.watts_per_cubic_metre).astype(np.float32),

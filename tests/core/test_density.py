@@ -414,7 +414,8 @@ def test_oriented_grid_geometry():
     assert np.linalg.det(flipped.matrix[:3, :3]) > 0
     np.testing.assert_allclose(flipped.to_world([flipped.domain_min, flipped.domain_max]).sum(0),
                                2 * box_to_world[:3, 3], atol=1e-12)        # the same box, centred alike
-    assert grid.shape == (26, 35, 40) and grid.inside_shape == (25, 34, 40)   # 0.44 / 0.0175 = 25.1 voxels: 26, 25 centred in
+    # 0.44 / 0.0175 = 25.1 voxels along x: 26 of them, 25 centred inside the box.
+    assert grid.shape == (26, 35, 40) and grid.inside_shape == (25, 34, 40)
     partial = GridSpec(0.3, (0, 0, 0), (1.0, 0.9, 1.2))       # 3.33, 3, 4 voxels
     assert partial.shape == (4, 3, 4) and partial.inside_shape == (3, 3, 4)
     sheared = box_to_world.copy()

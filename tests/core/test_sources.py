@@ -52,15 +52,14 @@ def expected_subtriangle_mass(areas, corner_weights, k):
     function), indexed as subtriangle_bins; 0 for codes that name no sub-triangle."""
     mass = np.zeros(len(areas) * k * k * 2)
     for t, (area, (w0, w1, w2)) in enumerate(zip(areas, corner_weights)):
-        def w(b1, b2):
-            return w0 + (w1 - w0) * b1 + (w2 - w0) * b2
+        def mean_weight(corners, w0=w0, w1=w1, w2=w2):
+            return np.mean([w0 + (w1 - w0) * a / k + (w2 - w0) * b / k for a, b in corners])
         for i in range(k):
             for j in range(k - i):
-                up = [(i, j), (i + 1, j), (i, j + 1)]
-                mass[((t * k + i) * k + j) * 2 + 1] = area / k**2 * np.mean([w(a / k, b / k) for a, b in up])
+                mass[((t * k + i) * k + j) * 2 + 1] = area / k**2 * mean_weight([(i, j), (i + 1, j), (i, j + 1)])
                 if i + j <= k - 2:
                     down = [(i + 1, j), (i, j + 1), (i + 1, j + 1)]
-                    mass[((t * k + i) * k + j) * 2] = area / k**2 * np.mean([w(a / k, b / k) for a, b in down])
+                    mass[((t * k + i) * k + j) * 2] = area / k**2 * mean_weight(down)
     return mass
 
 
