@@ -400,12 +400,34 @@ class MeshInsideTest:
         if idx.size == 0:
             return inside
         p = points[idx]
-        xy = p[:, :2] + self._nudge
+        line, z = self._vertical_hits(p[:, :2] + self._nudge)
+        above = z > p[line, 2]
+        crossings = np.bincount(line[above], minlength=idx.size)
+        inside[idx] = (crossings % 2) == 1
+        return inside
+
+    def grid_centres_inside(self, origin, cell, dims):
+        """Which centres of a regular grid (``origin`` corner, cubic ``cell``, ``dims`` cells) are inside, as a
+        bool array of shape ``dims``: the same parity test as for points, but one ray per column of cells
+        instead of one per cell (what makes re-reading a deforming mesh every step affordable)."""
+        nx, ny, nz = (int(d) for d in dims)
+        xs = origin[0] + (np.arange(nx) + 0.5) * cell
+        ys = origin[1] + (np.arange(ny) + 0.5) * cell
+        columns = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+        line, z = self._vertical_hits(columns + self._nudge)
+        # A crossing at height z is above the centres k with (k + 0.5)·cell < z − origin_z: k ≤ last.
+        last = np.clip(np.ceil((z - origin[2]) / cell - 0.5).astype(np.int64) - 1, -1, nz - 1)
+        per_level = np.bincount(line * (nz + 1) + last + 1, minlength=columns.shape[0] * (nz + 1))
+        above = np.cumsum(per_level.reshape(-1, nz + 1)[:, ::-1], axis=1)[:, ::-1][:, 1:]  # crossings above k
+        return (above % 2 == 1).reshape(nx, ny, nz)
+
+    def _vertical_hits(self, xy):
+        """Every crossing of the vertical lines through (n, 2) points with the mesh: (line index, z)."""
         b = self._bin(xy)
         key = b[:, 0] * self.bins + b[:, 1]
         start, stop = self._bin_start[key], self._bin_start[key + 1]
         count = stop - start
-        pair_p = np.repeat(np.arange(idx.size), count)
+        pair_p = np.repeat(np.arange(xy.shape[0]), count)
         pair_t = self._bin_tris[np.repeat(start, count) + np.arange(count.sum())
                                 - np.repeat(np.cumsum(count) - count, count)]
         tri = self.vertices[self.triangles[pair_t]]          # (m, 3, 3)
@@ -421,10 +443,7 @@ class MeshInsideTest:
         v = (e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0]) / safe
         hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1)
         z = a[:, 2] + u * (b_[:, 2] - a[:, 2]) + v * (c[:, 2] - a[:, 2])
-        hit &= z > p[pair_p, 2]
-        crossings = np.bincount(pair_p[hit], minlength=idx.size)
-        inside[idx] = (crossings % 2) == 1
-        return inside
+        return pair_p[hit], z[hit]
 
 
 class VolumeSource(_EmitterBase):
@@ -472,8 +491,7 @@ class VolumeSource(_EmitterBase):
         size = np.maximum(hi - lo, 1e-9)
         self.cell = float(size.max() / self.resolution)
         dims = np.maximum(np.ceil(size / self.cell).astype(np.int64), 1)
-        grid = np.stack(np.meshgrid(*[np.arange(d) for d in dims], indexing="ij"), axis=-1).reshape(-1, 3)
-        inside = self.inside(lo + (grid + 0.5) * self.cell).reshape(tuple(dims))
+        inside = self.inside.grid_centres_inside(lo, self.cell, dims)
         corners = local_vertices[triangles]
         first = np.clip(np.floor((corners.min(axis=1) - lo) / self.cell).astype(np.int64), 0, dims - 1)
         last = np.clip(np.floor((corners.max(axis=1) - lo) / self.cell).astype(np.int64), 0, dims - 1)
@@ -487,14 +505,18 @@ class VolumeSource(_EmitterBase):
         self._cell_origin = lo
         self._cells = np.argwhere(inside | crossed).astype(float)
         # Share of candidate points that are inside, to size the draws (the sampling loop makes up any
-        # shortfall). Measured with a generator of its own, so the simulation's random sequence is untouched;
-        # a wall thinner than a cell has no inside cell centre but is found here.
-        probe = np.random.default_rng(0)
-        cells = self._cells[probe.integers(0, len(self._cells), _PROBE_POINTS)]
-        found = int(self.inside(lo + (cells + probe.random((_PROBE_POINTS, 3))) * self.cell).sum())
-        if found == 0 and not inside.any():
-            raise FireSettingsError(f"{self.name} has no inside: is the mesh closed, with some thickness?")
-        self._inside_fraction = max(found, 1) / _PROBE_POINTS
+        # shortfall): about the inside cells plus half the cells the surface crosses. A mesh without an
+        # inside cell centre (a wall thinner than a cell, or no inside at all) is probed with random points,
+        # from a generator of its own so the simulation's random sequence is untouched.
+        crossing_only = np.count_nonzero(crossed & ~inside)
+        self._inside_fraction = max((inside.sum() + 0.5 * crossing_only) / len(self._cells), 0.05)
+        if not inside.any():
+            probe = np.random.default_rng(0)
+            cells = self._cells[probe.integers(0, len(self._cells), _PROBE_POINTS)]
+            found = int(self.inside(lo + (cells + probe.random((_PROBE_POINTS, 3))) * self.cell).sum())
+            if found == 0:
+                raise FireSettingsError(f"{self.name} has no inside: is the mesh closed, with some thickness?")
+            self._inside_fraction = found / _PROBE_POINTS
 
     # ------------------------------------------------------------------ geometry
     def set_geometry(self, vertices=None, triangles=None, uvs=None, *, transform=None):

@@ -404,3 +404,13 @@ def test_describe_tells_sources_apart_by_what_they_emit_from():
     assert equal(a, same) and not equal(a, other_map) and not equal(a, later)
     box = VolumeSource(*shapes.box()[:2], propagation_map=lambda p: p[:, 2]).describe()
     assert box["kind"] == "VOLUME" and "propagation_map/function" in box
+
+
+def test_the_inside_of_grid_centres_by_columns_equals_the_point_test():
+    vertices, tris, _ = shapes.sphere(0.5, 24, 12)
+    test = MeshInsideTest(vertices, tris)
+    origin, cell, dims = np.array([-0.53, -0.51, -0.55]), 0.037, (29, 28, 30)
+    grid = np.stack(np.meshgrid(*[np.arange(d) for d in dims], indexing="ij"), axis=-1).reshape(-1, 3)
+    by_point = test(origin + (grid + 0.5) * cell).reshape(dims)
+    assert by_point.sum() > 5000
+    np.testing.assert_array_equal(test.grid_centres_inside(origin, cell, dims), by_point)
