@@ -97,6 +97,8 @@ class Simulation:
 
     def _spread(self, counts, n):
         """(n, len(counts)) counts per sub-step: each step count split uniformly at random over n sub-steps."""
+        if not counts:
+            return np.zeros((n, 0), np.int64)
         return np.stack([self.rng.multinomial(c, np.full(n, 1.0 / n)) for c in counts], axis=1)
 
     def _drop_non_finite(self):

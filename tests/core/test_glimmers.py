@@ -63,6 +63,13 @@ def test_glimmers_shorter_lived_than_a_step_are_seen_at_every_stage_of_life():
     assert chi_square(counts, expected) < chi_square_limit(4)
 
 
+def test_substeps_without_sources():
+    settings = calm_settings(glimmers=GlimmerSettings(length_interval=(0.001, 0.001)), time_step=0.02)
+    sim = Simulation(settings, [])
+    sim.step()
+    assert len(sim.glimmers) == 0 and sim.stats["substeps"] == 20 and sim.time == pytest.approx(0.02)
+
+
 def test_a_step_too_long_for_the_interval_is_refused():
     assert FireSettings().substeps == 1
     with pytest.raises(ValueError, match=r"length_interval min .* time_step / 256"):
