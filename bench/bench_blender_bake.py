@@ -39,9 +39,9 @@ import bpy  # noqa: E402
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake import folder as bake_folder  # noqa: E402
 from blender_fire_addon.bake import vdb_io  # noqa: E402
-from blender_fire_addon.core import Simulation, SourceGeometry, SurfaceSource  # noqa: E402
+from blender_fire_addon.core import Simulation, SurfaceSource  # noqa: E402
 from blender_fire_addon.core.density import voxelize  # noqa: E402
-from blender_fire_addon.core.lights import light_table  # noqa: E402
+from blender_fire_addon.core.lights import light_bounds, light_table  # noqa: E402
 from blender_fire_addon.scene import domains, engine_settings, meshes, paths  # noqa: E402
 
 MANTAFLOW_BLENDER = "/usr/bin/blender"
@@ -104,13 +104,14 @@ def time_core(scene, domain, frames, folder):
 def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, frames, folder):
     source = SurfaceSource(mesh.vertices, mesh.triangles, glimmers_per_step=(e.glimmers_min, e.glimmers_max))
     sim = Simulation(fire, [source])
+    box = light_bounds(source.world_vertices(), fire, density, grid)
     for frame in range(1, frames + 1):
         for _ in range(steps_per_frame):
-            source.set_geometry(SourceGeometry(mesh.vertices))
+            source.set_geometry(mesh.vertices)
             sim.step(fire)
         glimmers = sim.frame()
         volume = voxelize(glimmers, grid, density)
-        table = light_table(volume, lights, frame=frame)
+        table = light_table(volume, lights, frame=frame, bounds=box)
         vdb_io.write_frame(bake_folder.frame_file(folder, frame), volume, {"frame": frame}, object_matrix=matrix)
         bake_folder.write_npz(bake_folder.state_file(folder, frame), sim.state_dict())
         bake_folder.write_npz(bake_folder.lights_file(folder, frame),

@@ -118,7 +118,7 @@ class PreviewSimulation:
         sim = self.sim
         sim.load_state_dict(self._empty)
         for source, geometry in zip(sim.sources, inputs.geometry):
-            source.place(geometry)
+            geometry.put(source)
         steps = (after_frame - (self.frame_start - 1)) * self.steps_per_frame
         # The engine's clock drives the noise and the ignition times; the state after `steps` steps has it so.
         sim.set_clock(steps * inputs.settings.time_step, steps)
@@ -177,21 +177,22 @@ def flow_seeds(primitives) -> np.ndarray:
 
 def _motion_plan(source, geometry: SourceGeometry):
     """How a source moves during a run of steps: a function (source, step, fraction) that sets its geometry
-    for the step, interpolated from where the source is now to ``geometry``: its vertices (same topology) or
+    for the step, interpolated from where the source is now to ``geometry``: its vertices (same topology) and
     its transform."""
     now = source.geometry()
-    if geometry.transform is not None:
-        start, end = now.transform, np.asarray(geometry.transform, dtype=float)
-        delta = end - start
-        return lambda src, _step, fraction: src.set_geometry(
-            SourceGeometry(transform=end if fraction == 1 else start + delta * fraction))
-    start = now.vertices
-    if start.shape == geometry.vertices.shape and np.array_equal(now.triangles, geometry.triangles):
-        end, delta = geometry.vertices, geometry.vertices - start
-        return lambda src, _step, fraction: src.set_geometry(
-            SourceGeometry(end if fraction == 1 else start + delta * fraction))
+    if geometry.vertices is not None and (geometry.vertices.shape != now.vertices.shape or (
+            geometry.triangles is not None and not np.array_equal(now.triangles, geometry.triangles))):
+        def jump(src, step, _fraction):  # new topology: the anchors are void anyway; one jump, then still
+            if step == 1:
+                geometry.move(src)
+        return jump
 
-    def jump(src, step, _fraction):  # new topology: the anchors are void anyway; one jump, then still
-        if step == 1:
-            src.set_geometry(geometry)
-    return jump
+    def between(start, end):
+        if end is None:
+            return lambda _fraction: None
+        end = np.asarray(end, dtype=float)
+        delta = end - start
+        return lambda fraction: end if fraction == 1 else start + delta * fraction
+
+    vertices, transform = between(now.vertices, geometry.vertices), between(now.transform, geometry.transform)
+    return lambda src, _step, fraction: src.set_geometry(vertices(fraction), transform=transform(fraction))

@@ -35,7 +35,7 @@ def apply_step(simulation, inputs: StepInput):
     """Hand the step's counts and geometry to the simulation's sources (then call ``simulation.step``)."""
     for source, counts, geometry in zip(simulation.sources, inputs.glimmer_counts, inputs.geometry):
         source.glimmers_per_step = counts
-        source.set_geometry(geometry)
+        geometry.move(source)
 
 
 __all__ = ["SourceGeometry", "StepInput", "apply_step"]
