@@ -62,6 +62,17 @@ def _poll_domain(_self, obj):
     return is_fire_domain(obj)
 
 
+def _poll_mesh(_self, obj):
+    return obj.type == "MESH"
+
+
+VORTEX_BIRTH_ITEMS = (
+    ("EMITTERS", "Emitters", "On the fire's emitters, where the glimmers are born"),
+    ("OBJECT", "Object", "On the surface of a mesh of your choice (e.g. the logs, or a chimney's mouth)"),
+    ("COLLECTION", "Collection", "On the surfaces of the meshes in a collection"),
+)
+
+
 # --------------------------------------------------------------------------------------------- domain
 class FireGlimmerSettings(bpy.types.PropertyGroup):
     """How glimmers (burning particle chains) are born, grow, shrink and move."""
@@ -275,6 +286,17 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Max Glimmers", default=_FIRE.max_glimmers, min=0, max=10000000, soft_max=500000, options=READ_ONCE,
         description="Most glimmers alive at once; births beyond it are skipped (keeps memory bounded)")
 
+    # Where vortex particles are born: scene objects, so not part of the settings presets (domain.vortices).
+    vortex_born_from: EnumProperty(
+        name="Vortices Born From", items=VORTEX_BIRTH_ITEMS, default="EMITTERS", options=READ_ONCE,
+        description="Where the vortex particles are born")
+    vortex_source_object: PointerProperty(
+        name="Vortex Source", type=bpy.types.Object, poll=_poll_mesh, options=READ_ONCE,
+        description="The mesh on whose surface vortex particles are born")
+    vortex_source_collection: PointerProperty(
+        name="Vortex Collection", type=bpy.types.Collection, options=READ_ONCE,
+        description="The collection whose meshes' surfaces vortex particles are born on")
+
     glimmers: PointerProperty(type=FireGlimmerSettings)
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
@@ -354,11 +376,18 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
 
     fuel_image: PointerProperty(
         name="Fuel Map", type=bpy.types.Image, options=READ_ONCE,
-        description="Greyscale image through the UV map: how much each point burns (black never burns)")
+        description="Greyscale image through the UV map: how much each point burns (black never burns). An "
+                    "image sequence is read frame by frame")
     propagation_image: PointerProperty(
         name="Propagation Map", type=bpy.types.Image, options=READ_ONCE,
         description="Greyscale image through the UV map: when each point ignites (black first, white "
-                    "after the propagation time)")
+                    "after the propagation time). An image sequence is read frame by frame")
+    map_frame_start: IntProperty(
+        name="Sequence Start", default=1, min=-1048574, max=1048574, options=READ_ONCE,
+        description="Scene frame that shows the first image of a fuel or propagation image sequence")
+    map_cyclic: BoolProperty(
+        name="Cyclic", default=False, options=READ_ONCE,
+        description="Repeat an image sequence after its last image (off: hold the last image)")
     uv_map: StringProperty(name="UV Map", default="", options=READ_ONCE,
                            description="UV map the images are read through (empty: the active one)")
 
@@ -375,14 +404,17 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
 
     propagation_time: FloatProperty(
         name="Propagation Time", default=2.0, min=0, max=1e6, soft_max=30, unit="TIME_ABSOLUTE",
-        options=READ_ONCE, description="Time the fire takes to spread from black to white in the "
-                                       "propagation map")
+        description="Time the fire takes to spread from black to white in the propagation map")
     ignition_time: FloatProperty(
         name="Ignition Time", default=0.0, min=-1e6, max=1e6, soft_min=0, soft_max=30, unit="TIME_ABSOLUTE",
-        options=READ_ONCE, description="When the first (black) points ignite, from the bake's start")
+        description="When the first (black) points ignite, from the bake's start")
     burn_duration: FloatProperty(
         name="Burn Duration", default=0.0, min=0, max=1e6, soft_max=30, unit="TIME_ABSOLUTE",
-        options=READ_ONCE, description="How long a point burns once lit (0: until the end)")
+        description="How long a point burns once lit (0: until the end)")
+    fuel_strength: FloatProperty(
+        name="Fuel Strength", default=1.0, min=0, max=1, subtype="FACTOR",
+        description="How strongly the whole emitter burns (a fuel map laid evenly over it): animate it to let "
+                    "the fire die down or flare up")
 
 
 # ------------------------------------------------------------------------------------------ flow primitive

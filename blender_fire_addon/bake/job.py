@@ -200,14 +200,17 @@ class BakeJob:
         clock = time.perf_counter
         t0 = clock()
         frame = self.simulation.frame()
-        volume = voxelize(frame, self.grid, step.density)
+        # The frame's grid and file space: the domain where it is at that frame (it may move during a bake).
+        grid = self.grid if step.grid is None else step.grid
+        object_matrix = self.object_matrix if step.domain_matrix is None else step.domain_matrix
+        volume = voxelize(frame, grid, step.density)
         t1 = clock()
         table = light_table(volume, step.lights, frame=step.frame, bounds=self.light_bounds)
         t2 = clock()
         vdb_path = bake_folder.frame_file(self.folder, step.frame)
         metadata = {**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
                     "time": float(frame.time)}
-        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=self.object_matrix)
+        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=object_matrix)
         bake_folder.write_npz(bake_folder.state_file(self.folder, step.frame), self.simulation.state_dict())
         bake_folder.write_npz(bake_folder.lights_file(self.folder, step.frame),
                               {"positions": table.positions, "powers": table.powers, "colours": table.colours})

@@ -160,7 +160,7 @@ class BakeSession:
         """The simulation as it starts (scene time: the frame before the first), its sources read now."""
         self._set_time(0)
         sources = self.reader.new_sources()
-        return Simulation(self.reader.fire_settings(), sources)
+        return Simulation(self.reader.fire_settings(), sources, vortex_source=self.reader.new_vortex_source())
 
     def _resume(self, simulation, folder):
         """Skip the steps before the part to write when ``folder`` holds the saved state of the frame just
@@ -192,9 +192,7 @@ class BakeSession:
         try:
             inputs = self.reader.read_step()
             if step % self.steps_per_frame == 0 and self._frame_of_step(step) >= self.write_start:
-                inputs.frame = self._frame_of_step(step)
-                inputs.density = self.reader.density_settings()
-                inputs.lights = self.reader.light_settings()
+                self.reader.read_frame(inputs, self._frame_of_step(step))
         except FireProblem as exc:
             raise FireProblem(f"The bake stopped at frame {self._frame_of_step(step)}: {exc}") from None
         return inputs

@@ -23,6 +23,12 @@ def _normalise(obj, name, value):
     object.__setattr__(obj, name, value)
 
 
+def substeps_for(time_step: float, shortest_interval: float) -> int:
+    """Sub-steps a step of ``time_step`` seconds takes when glimmers change length every ``shortest_interval``
+    seconds or more (see FireSettings.substeps)."""
+    return max(1, math.ceil(time_step / shortest_interval - 1e-9))
+
+
 @dataclass(frozen=True)
 class GlimmerSettings:
     """How glimmers are born, grow, shrink and move (paper §3.1)."""
@@ -212,7 +218,7 @@ class FireSettings:
         stage of their lives. The cost of a step grows with the sub-steps (chains are traced once per step,
         the rest of the update once per sub-step).
         """
-        return max(1, math.ceil(self.time_step / self.glimmers.length_interval[0] - 1e-9))
+        return substeps_for(self.time_step, self.glimmers.length_interval[0])
 
     def replace(self, **changes) -> FireSettings:
         """A copy with some values changed; nested groups accept dicts, e.g. ``field={"wind": (1, 0, 0)}``."""

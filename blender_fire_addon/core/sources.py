@@ -259,6 +259,15 @@ class SurfaceSource(_EmitterBase):
         """
         self._pending = (vertices, triangles, uvs, transform)
 
+    def set_maps(self, fuel_map, propagation_map):
+        """New fuel and propagation maps (None: none), e.g. the frame of an image sequence; the next ``sample``
+        reads them (the paper's time-dependent base distribution)."""
+        fuel = as_image_map(fuel_map, f"{self.name} fuel map")
+        propagation = as_image_map(propagation_map, f"{self.name} propagation map")
+        if (fuel is not None or propagation is not None) and self.uvs is None:
+            raise FireSettingsError(f"{self.name}: a fuel or propagation map needs UV coordinates")
+        self.fuel_map, self.propagation_map = fuel, propagation
+
     def geometry(self) -> SourceGeometry:
         """Where the source is now: its world mesh."""
         return SourceGeometry(self.vertices, self.triangles, self.uvs)

@@ -4,7 +4,9 @@ import bpy
 
 from ..bake import state as bake_state
 from ..build import light_rig, material
+from ..core.settings import substeps_for
 from ..scene.domains import linked_domain
+from ..scene.reader import step_seconds
 from .presets import FIRE_PT_domain_presets
 
 
@@ -27,6 +29,14 @@ class FirePhysicsPanel:
         """False while the object's domain bakes: its settings are greyed out."""
         domain = linked_domain(context.object)
         return not (domain is not None and bake_state.is_baking(domain.name))
+
+
+def draw_substeps_note(layout, domain, scene):
+    """Say when the growth intervals are shorter than a step: each step is then simulated in sub-steps."""
+    d = domain.fire.domain
+    substeps = substeps_for(step_seconds(scene, d.steps_per_frame), d.glimmers.interval_min)
+    if substeps > 1:
+        layout.label(text=f"Growth is faster than a step: {substeps} sub-steps per step (slower bake)", icon="INFO")
 
 
 def draw_range(layout, group, low, high, text=None):
@@ -99,6 +109,7 @@ class FIRE_PT_domain_glimmers(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(g, "base_speed")
         layout.prop(g, "chain_step")
         layout.prop(g, "flare_drag_time")
+        draw_substeps_note(layout, context.object, context.scene)
 
 
 class FIRE_PT_domain_field(FirePhysicsPanel, bpy.types.Panel):
@@ -142,6 +153,12 @@ class FIRE_PT_domain_vortices(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(v, "wander_rate")
         layout.prop(v, "power_variation")
         layout.prop(v, "max_count")
+        d = context.object.fire.domain
+        layout.prop(d, "vortex_born_from", text="Born From")
+        if d.vortex_born_from == "OBJECT":
+            layout.prop(d, "vortex_source_object", text="Object")
+        elif d.vortex_born_from == "COLLECTION":
+            layout.prop(d, "vortex_source_collection", text="Collection")
 
 
 class FIRE_PT_domain_density(FirePhysicsPanel, bpy.types.Panel):
@@ -266,6 +283,7 @@ class FIRE_PT_emitter(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(e, "domain")
         layout.prop(e, "emission")
         draw_range(layout, e, "glimmers_min", "glimmers_max")
+        layout.prop(e, "fuel_strength")
         col = layout.column(align=True)
         col.prop(e, "ignition_time")
         col.prop(e, "burn_duration")
@@ -287,6 +305,10 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
             layout.template_ID(e, "propagation_image", open="image.open", text="Propagation Map")
             if ob.type == "MESH":
                 layout.prop_search(e, "uv_map", ob.data, "uv_layers", text="UV Map")
+            if any(image is not None and image.source == "SEQUENCE" for image in (e.fuel_image, e.propagation_image)):
+                col = layout.column(align=True)
+                col.prop(e, "map_frame_start")
+                col.prop(e, "map_cyclic")
             col = layout.column()
             col.active = e.propagation_image is not None
             col.prop(e, "propagation_time")

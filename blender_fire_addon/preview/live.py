@@ -93,7 +93,8 @@ def _build(reader: SceneReader, depsgraph, preview: DomainPreview):
     sources = reader.new_sources(depsgraph)
     preview.simulation = PreviewSimulation(
         reader.fire_settings(), sources, frame_start=settings.frame_range(scene)[0],
-        steps_per_frame=settings.steps_per_frame, cache_bytes=settings.preview.cache_limit * MEGABYTE)
+        steps_per_frame=settings.steps_per_frame, cache_bytes=settings.preview.cache_limit * MEGABYTE,
+        vortex_source=reader.new_vortex_source(depsgraph))
 
 
 # --------------------------------------------------------------------------------------------- refreshing

@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..core import FireSettings, Simulation, SourceGeometry, VelocityField
-from ..scene.inputs import StepInput
+from ..scene.inputs import StepInput, apply_step
 from .cache import CachedState, StateCache
 
 MAX_SETTLE_FRAMES = 240
@@ -45,8 +45,8 @@ def settle_frames(settings: FireSettings, steps_per_frame: int) -> int:
 
 class PreviewSimulation:
     def __init__(self, settings: FireSettings, sources, *, frame_start: int, steps_per_frame: int,
-                 cache_bytes: int):
-        self.sim = Simulation(settings, sources)
+                 cache_bytes: int, vortex_source=None):
+        self.sim = Simulation(settings, sources, vortex_source=vortex_source)
         self.frame_start = frame_start
         self.steps_per_frame = steps_per_frame
         # The start (copied: state_dict hands out the live arrays); sources are placed anew at every start.
@@ -119,6 +119,8 @@ class PreviewSimulation:
         sim.load_state_dict(self._empty)
         for source, geometry in zip(sim.sources, inputs.geometry):
             geometry.put(source)
+        if sim.vortex_source is not None and inputs.vortex_geometry is not None:
+            inputs.vortex_geometry.put(sim.vortex_source)
         steps = (after_frame - (self.frame_start - 1)) * self.steps_per_frame
         # The engine's clock drives the noise and the ignition times; the state after `steps` steps has it so.
         sim.set_clock(steps * inputs.settings.time_step, steps)
@@ -130,10 +132,13 @@ class PreviewSimulation:
         sim = self.sim
         steps = frames * self.steps_per_frame
         plans = [_motion_plan(source, geometry) for source, geometry in zip(sim.sources, inputs.geometry)]
+        if sim.vortex_source is not None and inputs.vortex_geometry is not None:
+            plans.append(_motion_plan(sim.vortex_source, inputs.vortex_geometry))
+        movers = [*sim.sources, sim.vortex_source][:len(plans)]
         for step in range(1, steps + 1):
             fraction = step / steps
-            for source, counts, plan in zip(sim.sources, inputs.glimmer_counts, plans):
-                source.glimmers_per_step = counts
+            apply_step(sim, inputs, geometry=False)
+            for source, plan in zip(movers, plans):
                 plan(source, step, fraction)
             sim.step(inputs.settings)
         self.steps_taken += steps

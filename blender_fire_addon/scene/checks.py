@@ -5,6 +5,7 @@ import os
 
 import bpy
 
+from .maps import sequence_files
 from .problems import FireProblem
 
 MEMORY_BYTES_PER_VOXEL = 80
@@ -91,8 +92,17 @@ def check_uv_map(obj, mesh, map_label: str, image):
 
 
 def check_image_readable(obj, map_label: str, image):
-    """The image's file exists and Blender can read it."""
-    if image.source in {"FILE", "SEQUENCE"} and image.packed_file is None:
+    """The image's file exists and Blender can read it (an image sequence: its files exist)."""
+    if image.source == "MOVIE":
+        raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" is a movie, which Blender cannot hand "
+                          f"to add-ons frame by frame: render it to an image sequence and use that")
+    if image.source == "SEQUENCE":
+        if not sequence_files(image):
+            path = bpy.path.abspath(image.filepath, library=image.library)
+            raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be found: no image "
+                              f"sequence at \"{path}\"")
+        return
+    if image.source == "FILE" and image.packed_file is None:
         path = bpy.path.abspath(image.filepath, library=image.library)
         if not os.path.isfile(path):
             raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be found: "

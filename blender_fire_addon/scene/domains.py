@@ -64,9 +64,9 @@ def domain_bounds(domain_obj):
 
 
 def domain_grid(domain_obj) -> GridSpec:
-    """The engine's grid over the domain's box at its resolution. Raises FireProblem."""
-    lo, hi = domain_bounds(domain_obj)
+    """The engine's grid over the domain's box (its local cube [-1, 1]³, turned, scaled and placed as the domain
+    is now) at its resolution: a rotated domain holds only what is inside its box. Raises FireProblem."""
     try:
-        return GridSpec.from_resolution(lo, hi, domain_obj.fire.domain.resolution)
+        return GridSpec.oriented(matrix_array(domain_obj.matrix_world), domain_obj.fire.domain.resolution)
     except FireSettingsError as exc:
         raise problem_from(exc, "The domain box") from None

@@ -1,6 +1,10 @@
-"""Fuel and propagation maps read from Blender: images through the UV map, 3D textures and gradients over a
-volume emitter's local bounds, as numpy arrays for the engine."""
+"""Fuel and propagation maps read from Blender: images through the UV map (an image sequence frame by frame),
+3D textures and gradients over a volume emitter's local bounds, as numpy arrays for the engine."""
 
+import os
+import re
+
+import bpy
 import numpy as np
 
 VOLUME_MAP_RESOLUTION = 24
@@ -11,12 +15,44 @@ GRADIENT_AXES = {"POS_X": (0, 1), "POS_Y": (1, 1), "POS_Z": (2, 1), "NEG_X": (0,
 
 
 def image_pixels(image) -> np.ndarray:
-    """The image as a (rows, columns, channels) float32 array, row 0 at the bottom (as UV v = 0)."""
+    """The image as a (rows, columns, channels) float32 array, row 0 at the bottom (as UV v = 0). For an image
+    sequence, see ``sequence_pixels``."""
     width, height = image.size
     channels = image.channels
     buffer = np.empty(width * height * channels, np.float32)
     image.pixels.foreach_get(buffer)
     return buffer.reshape(height, width, channels)
+
+
+def sequence_files(image) -> list:
+    """The files of an image sequence in frame order: those beside its file named like it but for the frame
+    number (the last run of digits in the name), sorted by that number."""
+    path = bpy.path.abspath(image.filepath, library=image.library)
+    folder, name = os.path.split(os.path.normpath(path))
+    stem, extension = os.path.splitext(name)
+    match = re.fullmatch(r"(.*?)(\d+)", stem)
+    if match is None or not os.path.isdir(folder):
+        return [path] if os.path.isfile(path) else []
+    pattern = re.compile(re.escape(match.group(1)) + r"(\d+)" + re.escape(extension))
+    numbered = [(int(m.group(1)), f) for f in os.listdir(folder) if (m := pattern.fullmatch(f))]
+    return [os.path.join(folder, f) for _, f in sorted(numbered)]
+
+
+def sequence_index(frame: int, frame_start: int, count: int, cyclic: bool) -> int:
+    """Which image of a sequence of ``count`` shows at scene ``frame``: the first at ``frame_start``, then one a
+    frame; before the start the first, after the end the last (or round again, ``cyclic``)."""
+    index = frame - frame_start
+    return index % count if cyclic else min(max(index, 0), count - 1)
+
+
+def sequence_pixels(image, path) -> np.ndarray:
+    """One image of a sequence, read as Blender reads ``image`` (its colour space), as ``image_pixels``."""
+    frame_image = bpy.data.images.load(path, check_existing=False)
+    try:
+        frame_image.colorspace_settings.name = image.colorspace_settings.name
+        return image_pixels(frame_image)
+    finally:
+        bpy.data.images.remove(frame_image)
 
 
 def local_grid_points(box_min, box_max, resolution: int) -> np.ndarray:

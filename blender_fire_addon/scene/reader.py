@@ -9,13 +9,14 @@ preview reads the frame it shows. Animated values are checked at every read: a k
 of range part-way. Every problem is a ``FireProblem`` in the artist's words.
 """
 
-from ..core import FireSettingsError
+from ..core import FireSettingsError, SourceGeometry, SurfaceSource
 from . import checks, engine_settings
 from .digest import Digest
-from .domains import emitters_of, flow_objects_of
+from .domains import domain_grid, emitters_of, flow_objects_of
 from .inputs import StepInput
+from .meshes import matrix_array
 from .problems import FireProblem, problem_from
-from .sources import emitter_geometry, emitter_reading, emitter_source
+from .sources import emitter_geometry, emitter_ignition, emitter_reading, emitter_source, merged_surface
 
 
 def frames_per_second(scene) -> float:
@@ -38,7 +39,10 @@ def structure_digest(scene, domain) -> bytes:
         maps = tuple(getattr(m, "name", "") for m in (e.fuel_image, e.propagation_image, e.fuel_texture,
                                                         e.propagation_texture))
         digest.add("emitter", (ob.name, ob.type, e.emission, maps, e.uv_map, e.propagation_mode, e.propagation_axis,
-                               e.propagation_time, e.ignition_time, e.burn_duration))
+                               e.map_frame_start, e.map_cyclic))
+    source = {"OBJECT": getattr(settings.vortex_source_object, "name", ""),
+              "COLLECTION": getattr(settings.vortex_source_collection, "name", "")}
+    digest.add("vortex source", (settings.vortex_born_from, source.get(settings.vortex_born_from, "")))
     return digest.digest()
 
 
@@ -64,12 +68,50 @@ class SceneReader:
         self.flow_objects = flow_objects_of(scene, domain)
         for obj in self.flow_objects:
             checks.check_flow_primitive(obj)
+        self.vortex_objects = self._vortex_objects()
+
+    def _vortex_objects(self):
+        """The meshes vortex particles are born on instead of the emitters, or None (the emitters)."""
+        settings = self.settings
+        if settings.vortex_born_from == "EMITTERS":
+            return None
+        if settings.vortex_born_from == "OBJECT":
+            if settings.vortex_source_object is None:
+                raise FireProblem(f"The domain \"{self.domain_name}\" has its vortices born on an object, but none is "
+                                  f"chosen: pick the Vortex Source in the Vortex Particles panel")
+            objects = [settings.vortex_source_object]
+        else:
+            if settings.vortex_source_collection is None:
+                raise FireProblem(f"The domain \"{self.domain_name}\" has its vortices born on a collection, but "
+                                  f"none is chosen: pick the Vortex Collection in the Vortex Particles panel")
+            objects = [ob for ob in settings.vortex_source_collection.all_objects if ob.type == "MESH"]
+        for obj in objects:
+            checks.check_emitter_type(obj)
+        return objects
 
     def new_sources(self, depsgraph=None) -> list:
         """The engine's sources, with their maps read, from the scene as it is evaluated now (in ``depsgraph``,
         default: the view layer's), one per emitter in the reader's order."""
         depsgraph = depsgraph or self.view_layer.depsgraph
-        return [emitter_source(obj, depsgraph) for obj in self.emitter_objects]
+        frame = self.scene.frame_current
+        return [emitter_source(reading, depsgraph, frame) for reading in self.emitters]
+
+    def new_vortex_source(self, depsgraph=None):
+        """The surface vortex particles are born on, when it is not the emitters' (else None)."""
+        if self.vortex_objects is None:
+            return None
+        surface = self._vortex_surface(depsgraph or self.view_layer.depsgraph)
+        try:
+            return SurfaceSource(*surface, glimmers_per_step=0, name="vortex source")
+        except FireSettingsError as exc:
+            raise problem_from(exc, "The vortex source") from None
+
+    def _vortex_surface(self, depsgraph):
+        surface = merged_surface(self.vortex_objects, depsgraph)
+        if surface is None:
+            names = ", ".join(f"\"{ob.name}\"" for ob in self.vortex_objects) or "nothing"
+            raise FireProblem(f"The vortex source of \"{self.domain_name}\" ({names}) has no faces to be born on")
+        return surface
 
     # ------------------------------------------------------------------ at the current (sub)frame
     def fire_settings(self):
@@ -93,25 +135,42 @@ class SceneReader:
             raise problem_from(exc, "The light settings") from None
 
     def read_step(self, depsgraph=None) -> StepInput:
-        """The step's inputs as the scene is now: settings, each source's glimmer counts and geometry (as
-        evaluated in ``depsgraph``, default: the view layer's)."""
+        """The step's inputs as the scene is now: settings, each source's glimmer counts, ignition, geometry, and
+        its maps when they show another image (as evaluated in ``depsgraph``, default: the view layer's)."""
         checks.check_setting_ranges(self.settings)
         for reading in self.emitters:
             checks.check_emitter_ranges(reading.obj)
         for obj in self.flow_objects:
             checks.check_flow_primitive(obj)
         depsgraph = depsgraph or self.view_layer.depsgraph
+        frame = self.scene.frame_current
+        maps = [tuple(r.maps.pixels) if r.sequences and r.maps.read(frame) else None for r in self.emitters]
+        vortex_geometry = None
+        if self.vortex_objects is not None:
+            vortex_geometry = SourceGeometry(*self._vortex_surface(depsgraph))
         return StepInput(
             settings=self.fire_settings(),
             glimmer_counts=[(r.obj.fire.emitter.glimmers_min, r.obj.fire.emitter.glimmers_max) for r in self.emitters],
             geometry=[emitter_geometry(r, depsgraph) for r in self.emitters],
+            ignition=[emitter_ignition(r.obj) for r in self.emitters],
+            maps=maps,
+            vortex_geometry=vortex_geometry,
         )
+
+    def read_frame(self, inputs: StepInput, frame: int):
+        """Complete a step that ends a frame to write: the frame's number, its density and light settings, and
+        the domain's box where it is now (a domain may move during a bake)."""
+        inputs.frame = frame
+        inputs.density = self.density_settings()
+        inputs.lights = self.light_settings()
+        inputs.grid = domain_grid(self.domain)
+        inputs.domain_matrix = matrix_array(self.domain.matrix_world)
 
     def check_alive(self):
         """Raise ReferenceError if an object the reader reads was deleted (or replaced by an undo). Only the
         objects' own references say so reliably, so they are touched first, and the domain's settings are
         fetched from the domain again."""
-        for obj in (self.domain, *self.emitter_objects, *self.flow_objects):
+        for obj in (self.domain, *self.emitter_objects, *self.flow_objects, *(self.vortex_objects or ())):
             obj.name  # noqa: B018 - raises ReferenceError for a removed object
         self.settings = self.domain.fire.domain
 

@@ -1,13 +1,66 @@
-"""An emitter object as the engine's fire source: built once with its maps read, then its geometry read at
-every step (a surface's evaluated world mesh, a volume's transform). Main thread only."""
+"""An emitter object as the engine's fire source: built once, then read at every step — its geometry (a
+surface's evaluated world mesh, a volume's local mesh and transform), when and how strongly it burns (animated
+ignition, propagation, burn duration and fuel strength), and the frame its image-sequence maps show.
+Main thread only."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from ..core import FireSettingsError, SourceGeometry, SurfaceSource, VolumeSource
 from . import checks
-from .maps import VOLUME_MAP_RESOLUTION, gradient_volume, image_pixels, texture_volume
+from .maps import (
+    VOLUME_MAP_RESOLUTION,
+    gradient_volume,
+    image_pixels,
+    sequence_files,
+    sequence_index,
+    sequence_pixels,
+    texture_volume,
+)
 from .meshes import evaluated_mesh, matrix_array
 from .problems import FireProblem, problem_from
+
+MAP_LABELS = ("fuel map", "propagation map")
+
+
+class MapReader:
+    """A surface emitter's fuel and propagation images: read once, or (an image sequence) again whenever the
+    frame shows another image of it."""
+
+    def __init__(self, obj):
+        e = obj.fire.emitter
+        self.obj = obj
+        self.images = (e.fuel_image, e.propagation_image)
+        self.frame_start, self.cyclic = e.map_frame_start, e.map_cyclic
+        self.files = [sequence_files(image) if image is not None and image.source == "SEQUENCE" else None
+                      for image in self.images]
+        self.shown = [None, None]    # the sequence image each map shows
+        self.pixels = [None, None]
+
+    @property
+    def has_maps(self) -> bool:
+        return any(image is not None for image in self.images)
+
+    def check(self):
+        for label, image in zip(MAP_LABELS, self.images):
+            if image is not None:
+                checks.check_uv_map(self.obj, self.obj.data, label, image)
+                checks.check_image_readable(self.obj, label, image)
+
+    def read(self, frame: int) -> bool:
+        """The maps as they show at ``frame`` (``pixels``); True when one changed since the last read."""
+        changed = False
+        for index, (image, files) in enumerate(zip(self.images, self.files)):
+            if image is None:
+                continue
+            shown = 0 if files is None else sequence_index(frame, self.frame_start, len(files), self.cyclic)
+            if shown == self.shown[index]:
+                continue
+            self.pixels[index] = image_pixels(image) if files is None else sequence_pixels(image, files[shown])
+            self.shown[index] = shown
+            changed = True
+        return changed
 
 
 @dataclass
@@ -15,26 +68,32 @@ class EmitterReading:
     """How an emitter is read at each step."""
 
     obj: object
-    kind: str                # "SURFACE" or "VOLUME"
-    uv_map: str | None       # UV map read with the mesh (None: no image maps, or a volume)
+    kind: str                          # "SURFACE" or "VOLUME"
+    uv_map: str | None                 # UV map read with the mesh (None: no image maps, or a volume)
+    maps: MapReader | None = None      # a surface's image maps
+    sequences: bool = field(default=False)  # a map is an image sequence: read it at every step
 
 
 def emitter_reading(obj) -> EmitterReading:
     e = obj.fire.emitter
     if e.emission == "VOLUME":
         return EmitterReading(obj, "VOLUME", None)
-    has_maps = e.fuel_image is not None or e.propagation_image is not None
-    return EmitterReading(obj, "SURFACE", e.uv_map if has_maps else None)
+    maps = MapReader(obj)
+    if not maps.has_maps:
+        return EmitterReading(obj, "SURFACE", None)
+    return EmitterReading(obj, "SURFACE", e.uv_map, maps, any(f is not None for f in maps.files))
 
 
-def emitter_source(obj, depsgraph):
-    """The engine's source for an emitter as it is evaluated now, with its maps read. Raises FireProblem."""
+def emitter_source(reading: EmitterReading, depsgraph, frame: int):
+    """The engine's source for an emitter as it is evaluated now (its maps as they show at ``frame``). Raises
+    FireProblem."""
+    obj = reading.obj
     e = obj.fire.emitter
     common = dict(propagation_time=e.propagation_time, ignition_time=e.ignition_time,
                   burn_duration=e.burn_duration, glimmers_per_step=(e.glimmers_min, e.glimmers_max),
                   name=obj.name)
     subject = f"\"{obj.name}\""
-    if e.emission == "VOLUME":
+    if reading.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)
         checks.check_has_faces(obj, len(mesh.triangles))
         lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
@@ -50,32 +109,58 @@ def emitter_source(obj, depsgraph):
                                   transform=matrix_array(obj.matrix_world), **common)
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
-        return source
-
-    maps = {}
-    for label, image in (("fuel map", e.fuel_image), ("propagation map", e.propagation_image)):
-        if image is not None:
-            checks.check_uv_map(obj, obj.data, label, image)
-            checks.check_image_readable(obj, label, image)
-            maps[label] = image_pixels(image)
-    uv_map = e.uv_map if maps else None
-    mesh = evaluated_mesh(obj, depsgraph, world=True, uv_map=uv_map)
-    checks.check_has_faces(obj, len(mesh.triangles))
+    else:
+        fuel = prop = None
+        if reading.maps is not None:
+            reading.maps.check()
+            reading.maps.read(frame)
+            fuel, prop = reading.maps.pixels
+        mesh = evaluated_mesh(obj, depsgraph, world=True, uv_map=reading.uv_map)
+        checks.check_has_faces(obj, len(mesh.triangles))
+        try:
+            source = SurfaceSource(mesh.vertices, mesh.triangles, uvs=mesh.corner_uvs, fuel_map=fuel,
+                                   propagation_map=prop, **common)
+        except FireSettingsError as exc:
+            raise problem_from(exc, subject) from None
     try:
-        source = SurfaceSource(mesh.vertices, mesh.triangles, uvs=mesh.corner_uvs,
-                               fuel_map=maps.get("fuel map"), propagation_map=maps.get("propagation map"),
-                               **common)
+        source.set_ignition(fuel_strength=e.fuel_strength)
     except FireSettingsError as exc:
         raise problem_from(exc, subject) from None
     return source
 
 
 def emitter_geometry(emitter: EmitterReading, depsgraph) -> SourceGeometry:
-    """Where the emitter is now: its evaluated world mesh (surface) or its world transform (volume)."""
+    """Where the emitter is now: its evaluated world mesh (surface), or its evaluated local mesh and world
+    transform (volume: it may deform as well as move)."""
     obj = emitter.obj
+    evaluated = obj.evaluated_get(depsgraph)
     if emitter.kind == "VOLUME":
-        return SourceGeometry(transform=matrix_array(obj.evaluated_get(depsgraph).matrix_world))
+        mesh = evaluated_mesh(obj, depsgraph, world=False)
+        if len(mesh.triangles) == 0:
+            raise FireProblem(f"\"{obj.name}\" has no faces left to burn")
+        return SourceGeometry(mesh.vertices, mesh.triangles, transform=matrix_array(evaluated.matrix_world))
     mesh = evaluated_mesh(obj, depsgraph, world=True, uv_map=emitter.uv_map)
     if len(mesh.triangles) == 0:
         raise FireProblem(f"\"{obj.name}\" has no faces left to burn")
     return SourceGeometry(mesh.vertices, mesh.triangles, mesh.corner_uvs)
+
+
+def emitter_ignition(obj) -> tuple:
+    """When and how strongly the emitter burns now: (propagation time, ignition time, burn duration, fuel
+    strength), as ``set_ignition`` takes them."""
+    e = obj.fire.emitter
+    return e.propagation_time, e.ignition_time, e.burn_duration, e.fuel_strength
+
+
+def merged_surface(objects, depsgraph):
+    """The evaluated world meshes of ``objects`` as one (vertices, triangles), or None when none has faces."""
+    vertices, triangles, offset = [], [], 0
+    for obj in objects:
+        mesh = evaluated_mesh(obj, depsgraph, world=True)
+        if len(mesh.triangles):
+            vertices.append(mesh.vertices)
+            triangles.append(mesh.triangles + offset)
+            offset += len(mesh.vertices)
+    if not vertices:
+        return None
+    return np.concatenate(vertices), np.concatenate(triangles)

@@ -422,3 +422,18 @@ def test_the_inside_of_grid_centres_by_columns_equals_the_point_test():
     by_point = test(origin + (grid + 0.5) * cell).reshape(dims)
     assert by_point.sum() > 5000
     np.testing.assert_array_equal(test.grid_centres_inside(origin, cell, dims), by_point)
+
+
+def test_new_maps_move_where_a_surface_burns():
+    """A fuel map changed between steps (an image sequence's next frame) moves the births with it."""
+    vertices, tris, uvs = shapes.plane((1.0, 1.0), (1, 1))
+    left = np.zeros((4, 4, 1))
+    left[:, :2] = 1.0          # columns u < 0.5 burn
+    src = SurfaceSource(vertices, tris, uvs=uvs, fuel_map=left, glimmers_per_step=(400, 400))
+    rng = np.random.default_rng(RNG_SEED)
+    # (Bilinear between pixel centres: the map fades out between u = 3/8 and 5/8, x = -1/8 … 1/8.)
+    assert np.all(src.sample(rng, 400, 0.0).positions[:, 0] < 0.125)
+    src.set_maps(left[:, ::-1], None)  # now u > 0.5
+    assert np.all(src.sample(rng, 400, 0.0).positions[:, 0] > -0.125)
+    src.set_maps(None, None)
+    assert len(src.sample(rng, 400, 0.0)) == 400
