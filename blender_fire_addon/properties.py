@@ -27,6 +27,7 @@ from .core import (
     LightTableSettings,
     VortexParticleSettings,
 )
+from .bake.cache_options import STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST, CacheOptions
 from .preview import callbacks as preview_callbacks
 from .scene.domains import is_fire_domain
 from .scene.paths import default_cache_directory
@@ -35,9 +36,25 @@ from .scene.paths import default_cache_directory
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
 _D, _L = DensitySettings(), LightTableSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
+_CACHE = CacheOptions()
 
 LIGHT_POWER = _L.watts_per_cubic_metre
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
+
+CACHE_PRECISION_ITEMS = (
+    ("HALF", "Half", "16-bit floats: half the disk, as precise as a render needs (Mantaflow's default too)"),
+    ("FULL", "Full", "32-bit floats"),
+)
+CACHE_GRID_ITEMS = (
+    ("FLAME", "Flame", "The density of young gas (the material does not read it by default)"),
+    ("TEMPERATURE", "Temperature", "Kelvin, for the material's Blackbody option"),
+    ("VELOCITY", "Velocity", "Metres per second, for motion blur"),
+)
+STATE_FILE_ITEMS = (
+    (STATE_EVERY_FRAME, "Every Frame", "Every frame keeps its state: a render-farm part can start anywhere"),
+    (STATE_EVERY_N, "Every N Frames", "Every Nth frame and the last one keep their state"),
+    (STATE_LAST, "Last Frame Only", "Only the newest frame keeps its state: Resume continues from it"),
+)
 
 # Read once at the start of a bake: keyframes on them would be ignored, so they are not animatable.
 READ_ONCE = set()
@@ -294,6 +311,25 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         description="Holds the domain, so the fire's lights light the set but not the fire itself")
     show_domain_box: BoolProperty(name="Show Domain Box", default=True,
                                   description="Draw the domain's box in the viewport")
+
+    # What the bake writes (bake.cache_options): read once when the bake starts.
+    cache_precision: EnumProperty(
+        name="Precision", items=CACHE_PRECISION_ITEMS, default="HALF", options=READ_ONCE,
+        description="Bits per value in the frame files")
+    cache_grids: EnumProperty(
+        name="Grids", items=CACHE_GRID_ITEMS, default={"TEMPERATURE", "VELOCITY"}, options={"ENUM_FLAG"},
+        description="Grids written besides the density (which the material and the lights read)")
+    cache_clip: FloatProperty(
+        name="Clip", default=_CACHE.clip, min=0, max=0.99, soft_max=0.1, precision=4, step=0.1, options=READ_ONCE,
+        description="Voxels whose density is below this are left out of the frame files (empty space): smaller "
+                    "files. Keep it under the material's threshold, or the fire's faint edges go")
+    state_files: EnumProperty(
+        name="State Files", items=STATE_FILE_ITEMS, default=_CACHE.state_mode, options=READ_ONCE,
+        description="Which frames keep the simulation's state on disk (Resume and render-farm parts continue "
+                    "from one)")
+    state_interval: IntProperty(
+        name="Every", default=_CACHE.state_interval, min=1, max=100000, soft_max=100, options=READ_ONCE,
+        description="Frames between two state files")
 
     # Written by the bake; shown in the panel.
     bake_directory: StringProperty(

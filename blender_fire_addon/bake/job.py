@@ -6,8 +6,9 @@ The main thread ``submit``s one ``StepInput`` (``scene.inputs``) per simulation 
 frame to write carries that frame's number and its density and light settings. For every finished frame the job writes,
 each file atomically (a partial file is never visible under its final name):
 
-* ``fire_####.vdb`` — density, flame, temperature and velocity grids;
-* ``state_####.npz`` — the simulation state after the frame, so a bake can later resume from it;
+* ``fire_####.vdb`` — the density grid and the flame, temperature and velocity grids the cache options ask for;
+* ``state_####.npz`` — the simulation state after the frame, so a bake can later resume from it (the cache
+  options say which frames keep theirs once the bake has gone past them: the newest always has one);
 * ``lights_####.npz`` — the frame's light table (positions, powers, colours).
 
 Frames finish in order, so the finished frames are always the consecutive run ``outputs``. ``cancel``
@@ -17,6 +18,7 @@ stays valid.
 
 from __future__ import annotations
 
+import os
 import queue
 import threading
 import time
@@ -28,6 +30,7 @@ from ..core import GridSpec, Simulation, light_table, voxelize
 from ..scene.inputs import StepInput, apply_step
 from . import folder as bake_folder
 from . import vdb_io
+from .cache_options import CacheOptions
 
 
 @dataclass
@@ -51,7 +54,7 @@ class BakeJob:
 
     def __init__(self, simulation: Simulation, grid: GridSpec, folder: str, *, object_matrix=None,
                  metadata: dict | None = None, max_pending_steps: int = 64, threaded: bool = True,
-                 on_frame=None):
+                 on_frame=None, cache: CacheOptions | None = None, frame_range: tuple | None = None):
         self.simulation = simulation
         self.grid = grid
         self.folder = folder
@@ -71,6 +74,10 @@ class BakeJob:
         self.threaded = threaded
         self._closed = False  # no more steps will come (inline jobs end there)
         self.on_frame = on_frame  # called with each FrameOutput as it is written (progress reports)
+        self.cache = cache or CacheOptions()
+        # (first, last) frame of the whole bake: where state files "every N frames" count from, and its end.
+        self.frame_range = frame_range
+        self._unkept_state: int | None = None  # the frame whose state file goes once the next one is written
 
     # ------------------------------------------------------------------ main-thread API
     def start(self):
@@ -206,8 +213,10 @@ class BakeJob:
         vdb_path = bake_folder.frame_file(self.folder, step.frame)
         metadata = {**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
                     "time": float(frame.time)}
-        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=self.object_matrix)
-        bake_folder.write_npz(bake_folder.state_file(self.folder, step.frame), self.simulation.state_dict())
+        cache = self.cache
+        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=self.object_matrix,
+                           half_float=cache.half_float, grids=cache.grids, clip=cache.clip)
+        self._write_state(step.frame)
         bake_folder.write_npz(bake_folder.lights_file(self.folder, step.frame),
                               {"positions": table.positions, "powers": table.powers, "colours": table.colours})
         t3 = clock()
@@ -219,4 +228,16 @@ class BakeJob:
             self._outputs.append(output)
         if self.on_frame is not None:
             self.on_frame(output)
+
+    def _write_state(self, frame: int):
+        """The frame's state file; then the previous frame's goes if the cache options do not keep it (only a
+        file this job wrote: a shared folder's other parts keep theirs)."""
+        bake_folder.write_npz(bake_folder.state_file(self.folder, frame), self.simulation.state_dict())
+        if self._unkept_state is not None:
+            try:
+                os.remove(bake_folder.state_file(self.folder, self._unkept_state))
+            except FileNotFoundError:
+                pass
+        first, last = self.frame_range or (frame, frame)
+        self._unkept_state = None if self.cache.keeps_state(frame, first, last) else frame
 

@@ -36,6 +36,7 @@ from ..scene.reader import SceneReader
 from . import display, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
+from .cache_options import CacheOptions
 from .fingerprint import bake_fingerprint
 from .job import BakeJob
 
@@ -123,6 +124,7 @@ class BakeSession:
         if self.output is None:
             root = paths.resolve_cache_directory(self.domain)
             bake_folder.check_writable(root)
+        self.cache = CacheOptions.of_domain(self.settings)
         self.grid = domain_grid(self.domain)
         checks.check_memory(self.settings.resolution, self.grid.shape)
         # Here, on the main thread: loading may call into bpy, which the worker thread must never do.
@@ -148,7 +150,8 @@ class BakeSession:
         metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
                     "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
         self.job = BakeJob(simulation, self.grid, folder, object_matrix=object_matrix, metadata=metadata,
-                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame)
+                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame,
+                           cache=self.cache, frame_range=(self.frame_start, self.frame_end))
         self.job.start()
 
     def _new_simulation(self) -> Simulation:

@@ -156,24 +156,32 @@ def _fill(grid, values, tile_coords, order, starts, lengths):
         grid.copyFromArray(block, ijk=(i, j, k))
 
 
-def _make_grids(vdb, volume: SparseVolume, object_matrix):
+def _make_grids(vdb, volume: SparseVolume, object_matrix, names, clip):
     matrix = index_to_local(volume, object_matrix)
-    order = np.lexsort((volume.tile_coords[:, 2], volume.tile_coords[:, 1], volume.tile_coords[:, 0]))
-    coords = volume.tile_coords[order]
-    starts, lengths = _runs(coords)
-    values = {name: getattr(volume, name) for name in GRID_NAMES}
-    if object_matrix is not None:
+    tile_coords = volume.tile_coords
+    values = {name: getattr(volume, name) for name in names}
+    if clip > 0:
+        # Voxels below the clip become background (inactive) in every grid; tiles left empty are not written.
+        empty = volume.density < clip
+        values = {name: np.where(empty[..., None] if name in VECTOR_GRIDS else empty, np.float32(0), v)
+                  for name, v in values.items()}
+        kept = ~np.all(empty, axis=(1, 2, 3))
+        tile_coords = tile_coords[kept]
+        values = {name: v[kept] for name, v in values.items()}
+    order = np.lexsort((tile_coords[:, 2], tile_coords[:, 1], tile_coords[:, 0]))
+    starts, lengths = _runs(tile_coords[order])
+    if object_matrix is not None and "velocity" in values:
         # Velocities into the object's local axes: p_local = M⁻¹ p_world, so v_local = L⁻¹ v_world.
         linear_inverse = np.linalg.inv(np.asarray(object_matrix, np.float64)[:3, :3])
         values["velocity"] = (values["velocity"] @ linear_inverse.T).astype(np.float32)
     grids = []
-    for name in GRID_NAMES:
+    for name in names:
         grid = vdb.Vec3SGrid() if name in VECTOR_GRIDS else vdb.FloatGrid()
         grid.name = name
         if name in SCALAR_GRIDS:
             grid.gridClass = vdb.GridClass.FOG_VOLUME
         grid.transform = vdb.createLinearTransform(matrix.T.tolist())  # OpenVDB: row vectors, translation last row
-        _fill(grid, values[name], volume.tile_coords, order, starts, lengths)
+        _fill(grid, values[name], tile_coords, order, starts, lengths)
         grids.append(grid)
     return grids
 
@@ -196,20 +204,27 @@ def _reserve_temporary(folder, name) -> str:
     raise FileExistsError(f"could not create a temporary file in {folder}")
 
 
-def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *, half_float=False) -> str:
+def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *, half_float=False,
+                grids=GRID_NAMES, clip: float = 0.0) -> str:
     """Write ``volume`` to ``path`` (.vdb) atomically: to a temporary file in the same folder, then renamed over
     ``path``, so a bake interrupted at any point leaves either the old file or the new one, never half a file.
 
     ``metadata``: str → int / float / str / bool, e.g. seed, frame, settings hash (see ``settings_hash``).
     ``object_matrix``: world matrix (4×4, column vectors, e.g. ``np.array(obj.matrix_world)``) of the Volume
-    object that will show the file. ``half_float``: store float grids as 16-bit (half the size).
+    object that will show the file. ``half_float``: store float grids as 16-bit (half the size). ``grids``:
+    the names of the grids to write (any of ``GRID_NAMES``, in that order). ``clip``: voxels whose density is
+    below it are left out of every grid (0: every voxel a glimmer reaches is kept).
     """
     vdb = load_openvdb()
     meta = _checked_metadata(metadata)
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
-    grids = _make_grids(vdb, volume, object_matrix)
+    unknown = [name for name in grids if name not in GRID_NAMES]
+    if unknown or not grids:
+        raise ValueError(f"grids must name some of {GRID_NAMES}, got {tuple(grids)}")
+    names = [name for name in GRID_NAMES if name in grids]
+    grids = _make_grids(vdb, volume, object_matrix, names, float(clip))
     for grid in grids:
         grid.saveFloatAsHalf = bool(half_float)
     temporary = _reserve_temporary(folder, os.path.basename(path))

@@ -41,9 +41,10 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
     folder = paths.absolute_path(sphere_domain.fire.domain.bake_directory)
     assert os.path.basename(folder) == "bake_0001" and _bake_folders(cache_dir) == ["bake_0001"]
     for frame in range(1, 5):
-        for path in (bake_folder.frame_file(folder, frame), bake_folder.state_file(folder, frame),
-                     bake_folder.lights_file(folder, frame)):
+        for path in (bake_folder.frame_file(folder, frame), bake_folder.lights_file(folder, frame)):
             assert os.path.isfile(path), path
+    # By default only the last frame keeps its state (a cancelled bake resumes from its newest one).
+    assert [os.path.isfile(bake_folder.state_file(folder, frame)) for frame in range(1, 5)] == [False] * 3 + [True]
     assert not [name for name in os.listdir(folder) if name.endswith(".partial")]
     settings = sphere_domain.fire.domain
     assert (settings.baked_frame_start, settings.baked_frame_end) == (1, 4)
@@ -53,12 +54,13 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
         assert grids.is_loaded and grids.error_message == ""
         assert os.path.samefile(grids.frame_filepath, frame_path(sphere_domain, frame))
         names = {g.name: g.data_type for g in grids}
-        assert names == {"density": "FLOAT", "flame": "FLOAT", "temperature": "FLOAT", "velocity": "VECTOR_FLOAT"}
+        assert names == {"density": "FLOAT", "temperature": "FLOAT", "velocity": "VECTOR_FLOAT"}  # the default grids
     assert len(evaluated_grids(sphere_domain, 5)) == 0  # past the bake: nothing shown
     assert sphere_domain.data.velocity_grid == "velocity"  # motion blur
 
 
 def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
+    sphere_domain.fire.domain.cache_grids = {"FLAME", "TEMPERATURE", "VELOCITY"}
     bake(sphere_domain)
     path = frame_path(sphere_domain, 4)
     density, affine = read_grid(openvdb, path, "density")
@@ -73,6 +75,7 @@ def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
 
 
 def test_saved_state_resumes_the_simulation(sphere_domain):
+    sphere_domain.fire.domain.state_files = "EVERY_FRAME"
     bake(sphere_domain)
     folder = paths.absolute_path(sphere_domain.fire.domain.bake_directory)
     state = bake_folder.read_npz(bake_folder.state_file(folder, 3))

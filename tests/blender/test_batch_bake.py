@@ -34,6 +34,7 @@ def _animated_scene(cache_dir, frames=(1, 8), name="Fire"):
     field.keyframe_insert("wind", frame=1)
     field.wind = (1.5, 0.0, 0.0)
     field.keyframe_insert("wind", frame=8)
+    domain.fire.domain.state_files = "EVERY_FRAME"  # the parts' states are compared with the full bake's
     return domain
 
 

@@ -82,4 +82,4 @@ def test_the_built_zip_installs_from_disk_enables_and_bakes(tmp_path):
     assert report["add"] == ["FINISHED"] and report["bake"] == ["FINISHED"] and report["baked"] == [1, 3]
     assert report["command"] == 0
     assert report["part"] == ["bake.json", "fire_0002.vdb", "fire_0003.vdb", "lights_0002.npz", "lights_0003.npz",
-                              "state_0002.npz", "state_0003.npz"]
+                              "state_0003.npz"]

@@ -109,6 +109,7 @@ def test_preview_and_bake_start_out_alike(campfire):
         scene.frame_set(frame)
         preview[frame] = _chains(domain)
     domain.fire.domain.frame_end = 2
+    domain.fire.domain.state_files = "EVERY_FRAME"
     assert bake(domain) == {"FINISHED"}
     folder = paths.absolute_path(domain.fire.domain.bake_directory)
     for frame in (1, 2):

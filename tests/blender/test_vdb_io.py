@@ -185,3 +185,24 @@ def test_missing_openvdb_gives_a_clear_error(monkeypatch):
         vdb_io.load_openvdb()
     message = str(error.value)
     assert "OpenVDB" in message and "openvdb" in message and "pyopenvdb" in message and "Blender" in message
+
+
+def test_only_the_grids_asked_for_are_written(openvdb, volume, tmp_path):
+    frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, grids=("velocity", "density")))
+    assert list(frame.grids) == ["density", "velocity"]
+    with pytest.raises(ValueError, match="grids must name some of"):
+        vdb_io.write_frame(tmp_path / "bad.vdb", volume, grids=("smoke",))
+
+
+def test_clip_leaves_out_the_voxels_below_it_in_every_grid(openvdb, volume, tmp_path):
+    clip = 0.05
+    frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, clip=clip))
+    dense = volume.to_dense()
+    assert frame["density"].active_voxel_count == np.count_nonzero(dense >= clip) < np.count_nonzero(dense)
+    for name in ("density", "flame", "temperature"):
+        got = frame[name]
+        kept = dense_window(dense, got) >= clip
+        np.testing.assert_array_equal(got.values[kept], dense_window(volume.to_dense(name), got)[kept])
+        assert not got.values[~kept].any()
+    velocity = frame["velocity"]
+    assert not velocity.values[~(dense_window(dense, velocity) >= clip)].any()
