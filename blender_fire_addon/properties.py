@@ -337,6 +337,10 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         description="Folder of the bake the domain shows")
     baked_frame_start: IntProperty(name="Baked Start", default=0, options=READ_ONCE)
     baked_frame_end: IntProperty(name="Baked End", default=-1, options=READ_ONCE)
+    baked_digest: StringProperty(
+        name="Baked Settings", default="", options={"HIDDEN"},
+        description="Digest of what the shown bake read from the scene (scene.bake_digest): when the scene's "
+                    "differs, the bake is outdated")
     last_bake_number: IntProperty(
         name="Last Bake Number", default=0, min=0, options=READ_ONCE,
         description="Number of the newest bake folder: a new bake never reuses a folder name, because "

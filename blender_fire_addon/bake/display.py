@@ -51,6 +51,21 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
     volume.update_tag()
 
 
+def show_frames_so_far(domain, folder, first, last):
+    """While a bake runs: the Volume plays ``folder``'s frames ``first`` … ``last`` (the lights follow when it
+    finishes, with ``show_frames``)."""
+    volume = domain.data
+    path = paths.stored_path(bake_folder.frame_file(folder, first))
+    if volume.filepath != path:
+        volume.filepath = path
+        volume.is_sequence = True
+        volume.frame_start = first
+        volume.frame_offset = first - 1  # file number = scene frame
+        volume.sequence_mode = "CLIP"
+    volume.frame_duration = last - first + 1
+    volume.update_tag()
+
+
 def baked_frames(folder) -> list[int]:
     """The longest run of consecutive frames from the first frame file in ``folder`` whose light tables are
     there too (a farm part that failed leaves a gap; frames after it are not shown)."""
@@ -75,6 +90,7 @@ def show_bake_folder(scene, domain, folder) -> tuple[int, int]:
     if owner != domain.name:
         raise BakeFolderProblem(f"\"{folder}\" holds the bake of the domain \"{owner}\", not of \"{domain.name}\"")
     frames = baked_frames(folder)
+    domain.fire.domain.baked_digest = ""  # what the frames were baked from is not known here
     if not frames:
         raise BakeFolderProblem(f"\"{folder}\" holds no baked frames")
     tables = [bake_folder.read_npz(bake_folder.lights_file(folder, f)) for f in frames]

@@ -229,6 +229,13 @@ class BakeJob:
         if self.on_frame is not None:
             self.on_frame(output)
 
+    def drop_state_when_passed(self, frame: int):
+        """``frame``'s state file (written by an earlier bake into this folder, which this job resumes from) goes
+        once the next frame's is written, unless the cache options keep it."""
+        first, last = self.frame_range or (frame, frame)
+        if not self.cache.keeps_state(frame, first, last):
+            self._unkept_state = frame
+
     def _write_state(self, frame: int):
         """The frame's state file; then the previous frame's goes if the cache options do not keep it (only a
         file this job wrote: a shared folder's other parts keep theirs)."""

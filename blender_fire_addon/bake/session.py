@@ -16,6 +16,13 @@ Part of a bake (``frames``, e.g. a farm's chunk 41–80): the simulation still s
 frame, so every frame comes out as the full bake's. The steps before the part are replayed without writing
 anything, or skipped when the part's folder holds the saved state of the frame before it (``output``
 folders, shared by the parts of one bake; ``folder.claim_output_folder``).
+
+Resume (``resume=True``): the same path for the domain's own shown bake, cancelled before its last frame —
+it continues after the newest frame that kept its state, into the same folder, if the bake's fingerprint
+still matches the scene.
+
+While a modal bake runs, ``show_progress`` lets the Volume play the frames finished so far and moves the
+scene to the newest, as Mantaflow's bake does; the lights are keyframed when it finishes.
 """
 
 import math
@@ -29,10 +36,12 @@ from bpy.app.handlers import persistent
 
 from ..core import Simulation
 from ..scene import checks, paths
+from ..scene.bake_digest import bake_digest
 from ..scene.domains import domain_grid, is_fire_domain
 from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
+from ..scene.words import iface
 from . import display, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
@@ -63,7 +72,7 @@ class BakeSession:
 
     @classmethod
     def start(cls, context, domain_obj, *, threaded: bool = True, frames=None, output: str | None = None,
-              on_frame=None, keep_older_bakes: bool = False) -> "BakeSession":
+              on_frame=None, keep_older_bakes: bool = False, resume: bool = False) -> "BakeSession":
         """Check the scene, make the bake's folder and start its worker; the bake runs when this returns.
         Raises FireProblem, having written nothing, when the bake cannot start.
 
@@ -73,9 +82,14 @@ class BakeSession:
         ``output``: an absolute folder to write into, shared by the parts of one bake (default: a new
         ``bake_NNNN`` folder in the domain's cache folder). ``on_frame(FrameOutput)`` is called as each frame
         is written (from the worker thread when threaded: no bpy in it). ``keep_older_bakes``: leave the
-        domain's earlier bake folders (a command-line bake whose .blend may not be saved still needs them)."""
+        domain's earlier bake folders (a command-line bake whose .blend may not be saved still needs them).
+        ``resume``: continue the domain's shown bake, cancelled before its end, from its newest saved state
+        (``frames`` and ``output`` are then found from it; see ``resume_point``)."""
+        if resume:
+            output, frames = resume_point(context.scene, domain_obj)
         session = cls(context, domain_obj, threaded=threaded, frames=frames, output=output, on_frame=on_frame,
-                      keep_older_bakes=keep_older_bakes)
+                      keep_older_bakes=keep_older_bakes or resume)
+        session.resuming = resume
         # Running from its first frame change on: frame-change handlers (the live preview) keep out of a bake.
         bake_state.begin(session)
         try:
@@ -113,6 +127,9 @@ class BakeSession:
         self.reader = None
         self.job = None
         self.folder = ""
+        self.resuming = False
+        self.digest = ""  # what the bake read (scene.bake_digest), kept on the domain with its frames
+        self._shown_frames = 0  # frames the Volume plays while the bake runs (show_progress)
 
     # ------------------------------------------------------------------ set-up
     def _open(self):
@@ -131,6 +148,7 @@ class BakeSession:
         vdb_io.load_openvdb()
 
         simulation = self._new_simulation()
+        self.digest = bake_digest(self.scene, self.domain)
         object_matrix = matrix_array(self.domain.matrix_world)
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,
                                        steps_per_frame=self.steps_per_frame, density=self.reader.density_settings(),
@@ -142,6 +160,12 @@ class BakeSession:
                                                          after=self.settings.last_bake_number,
                                                          fingerprint=fingerprint)
             self.settings.last_bake_number = number
+        elif self.resuming:
+            folder = self.output
+            if bake_folder.read_marker(folder).get("fingerprint") != fingerprint:
+                raise FireProblem(f"\"{self.domain_name}\" has changed since its bake: Resume would join two different "
+                                  f"fires. Bake it again")
+            simulation = self._resume(simulation, folder)
         else:
             folder = self.output
             bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint)
@@ -152,6 +176,8 @@ class BakeSession:
         self.job = BakeJob(simulation, self.grid, folder, object_matrix=object_matrix, metadata=metadata,
                            max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame,
                            cache=self.cache, frame_range=(self.frame_start, self.frame_end))
+        if self.resuming and self.resumed_from is not None:  # its own state file follows the cache options too
+            self.job.drop_state_when_passed(self.resumed_from)
         self.job.start()
 
     def _new_simulation(self) -> Simulation:
@@ -257,6 +283,23 @@ class BakeSession:
     def cancel(self):
         self.job.cancel()
 
+    def show_progress(self):
+        """The Volume plays the frames finished so far and the scene shows the newest (between the modal bake's
+        timer ticks; reading the scene moves it ahead). Cheap when nothing new is finished."""
+        outputs = self.job.outputs
+        if not outputs:
+            return
+        newest = outputs[-1].frame
+        if len(outputs) != self._shown_frames:
+            first = self.settings.baked_frame_start if self.resuming else outputs[0].frame
+            try:
+                display.show_frames_so_far(self.domain, self.folder, first, newest)
+            except ReferenceError:  # the domain went (undo, deletion): gather() stops the bake
+                return
+            self._shown_frames = len(outputs)
+        if self.scene.frame_current != newest or self.scene.frame_subframe != 0.0:
+            self.scene.frame_set(newest)
+
     @property
     def progress(self) -> float:
         """Share of the bake's steps done (skipped steps of a resumed bake count as done), 0 … 1."""
@@ -272,11 +315,14 @@ class BakeSession:
     def progress_text(self) -> str:
         """What the bake has done, for a progress bar."""
         frames = self.frame_end - self.write_start + 1
-        return f"Baking fire \"{self.domain_name}\": frame {self.frames_done} of {frames} ({self.progress:.0%})"
+        return iface("Baking fire \"{domain}\": frame {done} of {total} ({percent})", domain=self.domain_name,
+                     done=self.frames_done, total=frames, percent=f"{self.progress:.0%}")
 
     def status_text(self) -> str:
         """The progress and how to stop it, for the status bar."""
-        return f"{self.progress_text()} — Esc to cancel"
+        frames = self.frame_end - self.write_start + 1
+        return iface("Baking fire \"{domain}\": frame {done} of {total} ({percent}) — Esc to cancel",
+                     domain=self.domain_name, done=self.frames_done, total=frames, percent=f"{self.progress:.0%}")
 
     def timings(self) -> dict:
         """Seconds spent: in all, reading the scene (the Blender layer's share), in the engine (worker), and
@@ -347,12 +393,42 @@ class BakeSession:
         if not self.keep_older_bakes:
             previous = [f for f in bake_folder.domain_bake_folders(os.path.dirname(self.folder), self.domain_name)
                         if f != self.folder]
-        display.show_frames(
-            self.scene, self.domain, self.folder, [o.frame for o in outputs],
-            np.stack([o.light_positions for o in outputs]), np.stack([o.light_powers for o in outputs]),
-            np.stack([o.light_colours for o in outputs]), emitters=self.reader.live_emitters())
+        if self.resuming:  # the frames before the resumed ones are on disk: show the whole bake from there
+            display.show_bake_folder(self.scene, self.domain, self.folder)
+        else:
+            display.show_frames(
+                self.scene, self.domain, self.folder, [o.frame for o in outputs],
+                np.stack([o.light_positions for o in outputs]), np.stack([o.light_powers for o in outputs]),
+                np.stack([o.light_colours for o in outputs]), emitters=self.reader.live_emitters())
+        self.settings.baked_digest = self.digest
         for folder in previous:
             bake_folder.remove_bake_folder(folder)
+
+
+def resume_point(scene, domain) -> tuple:
+    """(folder, (first, last)) for resuming ``domain``'s shown bake: its folder, and the frames after the newest
+    one that kept its state (all of them when none did) up to the end of its range. Raises FireProblem when
+    there is nothing to resume."""
+    settings = domain.fire.domain
+    start, end = settings.frame_range(scene)
+    if not settings.has_bake:
+        raise FireProblem(f"\"{domain.name}\" has no bake to resume: bake it")
+    folder = paths.absolute_path(settings.bake_directory)
+    if bake_folder.marker_domain(folder) != domain.name:
+        raise FireProblem(f"The bake of \"{domain.name}\" in \"{folder}\" is gone or not its own: bake it again")
+    if settings.baked_frame_end >= end:
+        raise FireProblem(f"\"{domain.name}\" is baked to its last frame ({end}): there is nothing to resume")
+    saved = [frame for frame in range(settings.baked_frame_end, start - 1, -1)
+             if os.path.isfile(bake_folder.state_file(folder, frame))]
+    return folder, (saved[0] + 1 if saved else start, end)
+
+
+def can_resume(scene, domain) -> bool:
+    try:
+        resume_point(scene, domain)
+    except FireProblem:
+        return False
+    return True
 
 
 @persistent

@@ -8,7 +8,7 @@ import bpy
 from .add_flow_primitive import FIRE_OT_add_flow_primitive
 from .add_material import FIRE_OT_add_material
 from .add_preset_fire import FIRE_OT_add_preset_fire
-from .bake import FIRE_OT_bake
+from .bake import FIRE_OT_bake, FIRE_OT_resume_bake
 from .domain_preset import FIRE_OT_domain_preset_add
 from .free_bake import FIRE_OT_free_bake
 from .load_bake import FIRE_OT_load_bake
@@ -20,6 +20,7 @@ classes = (
     FIRE_OT_add_material,
     FIRE_OT_add_preset_fire,
     FIRE_OT_bake,
+    FIRE_OT_resume_bake,
     FIRE_OT_free_bake,
     FIRE_OT_load_bake,
     FIRE_OT_domain_preset_add,

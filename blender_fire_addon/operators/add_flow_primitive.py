@@ -2,13 +2,23 @@ import bpy
 
 from ..properties import FLOW_KIND_ITEMS
 from ..scene.domains import context_domain
+from ..scene.words import report
+
+DESCRIPTIONS = {
+    "SOURCE": "Add a fire source at the 3D cursor: an Empty that blows the gas of the active fire domain outwards",
+    "SINK": "Add a fire sink at the 3D cursor: an Empty that draws the gas of the active fire domain in",
+    "VORTEX": "Add a fire vortex at the 3D cursor: an Empty that swirls the gas of the active fire domain "
+              "around its local Z axis",
+}
+NAMES = {"SOURCE": "Fire Source", "SINK": "Fire Sink", "VORTEX": "Fire Vortex"}
 
 
 class FIRE_OT_add_flow_primitive(bpy.types.Operator):
-    """Add a source, sink or vortex at the 3D cursor, acting in the active fire domain (vortex axis: local Z)"""
+    """Add a fire source, sink or vortex at the 3D cursor, acting in the active fire domain (vortex axis: local
+    Z)"""
 
     bl_idname = "fire.add_flow_primitive"
-    bl_label = "Add Flow Primitive"
+    bl_label = "Add Fire Flow Primitive"
     bl_options = {"REGISTER", "UNDO"}
 
     kind: bpy.props.EnumProperty(name="Type", items=FLOW_KIND_ITEMS, default="VORTEX")
@@ -17,14 +27,17 @@ class FIRE_OT_add_flow_primitive(bpy.types.Operator):
     def poll(cls, context):
         return context.mode == "OBJECT"
 
+    @classmethod
+    def description(cls, _context, properties):
+        return bpy.app.translations.pgettext_tip(DESCRIPTIONS[properties.kind])
+
     def execute(self, context):
         domain = context_domain(context)
         if domain is None:
-            self.report({"ERROR"}, "Select a fire domain (or one of its emitters) first, or make one with "
-                                   "Quick Fire")
+            self.report({"ERROR"}, report("Select a fire domain (or one of its emitters) first, or make one with "
+                                          "Quick Fire"))
             return {"CANCELLED"}
-        label = self.kind.title()
-        empty = bpy.data.objects.new(f"Fire {label}", None)
+        empty = bpy.data.objects.new(NAMES[self.kind], None)
         empty.empty_display_type = "SINGLE_ARROW" if self.kind == "VORTEX" else "SPHERE"
         empty.location = context.scene.cursor.location
         context.collection.objects.link(empty)

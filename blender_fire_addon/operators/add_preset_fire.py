@@ -1,6 +1,7 @@
 import bpy
 
 from ..build import preset_scenes
+from ..scene.words import iface, report
 
 
 class FIRE_OT_add_preset_fire(bpy.types.Operator):
@@ -24,6 +25,6 @@ class FIRE_OT_add_preset_fire(bpy.types.Operator):
         domain.select_set(True)
         context.view_layer.objects.active = domain
         label = preset_scenes.preset_fire(self.preset).label
-        hint = "" if bpy.data.filepath else " (save the file before baking: the cache folder is beside it)"
-        self.report({"INFO"}, f"Added the {label} fire: bake \"{domain.name}\"{hint}")
+        self.report({"INFO"}, report("Added the {preset} fire: bake \"{domain}\"", preset=iface(label),
+                                     domain=domain.name))
         return {"FINISHED"}

@@ -1,64 +1,76 @@
 import bpy
 
-from ..bake.session import BakeSession
+from ..bake.session import BakeSession, can_resume
+from ..scene import paths
 from ..scene.domains import context_domain, scene_domains
 from ..scene.problems import FireProblem
+from ..scene.words import report
 
 TIMER_INTERVAL = 0.05
 GATHER_BUDGET = 0.03
 """Seconds of scene gathering per timer tick: the worker stays fed and the interface stays responsive."""
 
 
-def _report_outcome(op, outcome, prefix="") -> set:
+def _report_outcome(op, outcome, domain_name="") -> set:
+    def say(kind, message, **values):
+        text = report(message, **values)
+        op.report(kind, report("\"{domain}\": {message}", domain=domain_name, message=text) if domain_name else text)
+
+    frames = {"first": outcome.frames[0], "last": outcome.frames[1]} if outcome.frames else {}
     if outcome.problem:
-        kept = (f" Frames {outcome.frames[0]}–{outcome.frames[1]} are kept." if outcome.frames
-                else " No frame was finished.")
-        op.report({"ERROR"}, prefix + outcome.problem.rstrip(".") + "." + kept)
+        if frames:
+            say({"ERROR"}, "{problem}. Frames {first}–{last} are kept.", problem=outcome.problem.rstrip("."), **frames)
+        else:
+            say({"ERROR"}, "{problem}. No frame was finished.", problem=outcome.problem.rstrip("."))
         return {"CANCELLED"}
     if outcome.cancelled:
-        kept = (f"frames {outcome.frames[0]}–{outcome.frames[1]} are kept" if outcome.frames
-                else "no frame was finished")
-        op.report({"WARNING"}, f"{prefix}Fire bake cancelled: {kept}")
+        if frames:
+            say({"WARNING"}, "Fire bake cancelled: frames {first}–{last} are kept (Resume continues it)", **frames)
+        else:
+            say({"WARNING"}, "Fire bake cancelled: no frame was finished")
         return {"CANCELLED"}
-    op.report({"INFO"}, f"Fire baked: frames {outcome.frames[0]}–{outcome.frames[1]}")
+    if paths.is_temporary(outcome.folder):
+        say({"WARNING"}, "Fire baked: frames {first}–{last}, into a temporary folder (the file is not saved): "
+                         "save the file to keep the bake beside it", **frames)
+    else:
+        say({"INFO"}, "Fire baked: frames {first}–{last}", **frames)
     return {"FINISHED"}
 
 
-class FIRE_OT_bake(bpy.types.Operator):
-    """Bake the fire domain: simulate, write one OpenVDB file per frame and keyframe the lights. Esc cancels.
-    Headless (blender -b) without a domain name: bakes every fire domain of the scene"""
-
-    bl_idname = "fire.bake"
-    bl_label = "Bake Fire"
-    bl_options = {"REGISTER"}
+class _FireBake:
+    """What Bake and Resume share: the modal bake, its progress and its reports (a mixin: Blender does not
+    let one registered operator class derive from another)."""
 
     domain: bpy.props.StringProperty(
         name="Domain", default="", options={"SKIP_SAVE"},
         description="Name of the fire domain to bake (empty: the active object's domain; headless: every "
                     "fire domain of the scene)")
 
-    @classmethod
-    def poll(cls, context):
-        if bpy.app.background:
-            return bool(scene_domains(context.scene))
-        return context_domain(context) is not None
-
     def _start(self, context, threaded):
         domain = context_domain(context, self.domain)
         if domain is None:
-            self.report({"ERROR"}, f"\"{self.domain}\" is not a fire domain in this scene" if self.domain
-                        else "Select the fire domain to bake")
+            self.report({"ERROR"}, report("\"{name}\" is not a fire domain in this scene", name=self.domain)
+                        if self.domain else report("Select the fire domain to bake"))
             return None
         try:
-            return BakeSession.start(context, domain, threaded=threaded)
+            session = BakeSession.start(context, domain, threaded=threaded, resume=self.resume)
         except FireProblem as exc:
             self.report({"ERROR"}, str(exc))
             return None
+        if paths.is_temporary(session.folder):
+            self.report({"WARNING"}, report(
+                "The file is not saved: \"{domain}\" bakes into the temporary folder \"{folder}\", which Blender "
+                "deletes when it quits. Saving the file moves the bake beside it",
+                domain=domain.name, folder=session.folder))
+        elif session.resumed_from is not None:
+            self.report({"INFO"}, report("\"{domain}\": resuming from the saved state of frame {frame}",
+                                         domain=domain.name, frame=session.resumed_from))
+        return session
 
     def execute(self, context):
         # Headless (blender -b, the bpy module) and EXEC calls: bake to the end right here, the engine on
         # this thread too (no interface to keep responsive).
-        if bpy.app.background and not self.domain:
+        if bpy.app.background and not self.domain and not self.resume:
             return self._bake_every_domain(context)
         session = self._start(context, threaded=False)
         if session is None:
@@ -73,15 +85,16 @@ class FIRE_OT_bake(bpy.types.Operator):
             try:
                 session = BakeSession.start(context, domain, threaded=False)
             except FireProblem as exc:
-                self.report({"ERROR"}, f"\"{domain.name}\": {exc}")
+                self.report({"ERROR"}, report("\"{domain}\": {problem}", domain=domain.name, problem=str(exc)))
                 results.append({"CANCELLED"})
                 continue
             outcome = session.run()
             if outcome.complete:
-                self.report({"INFO"}, f"\"{domain.name}\" baked: frames {outcome.frames[0]}–{outcome.frames[1]}")
+                self.report({"INFO"}, report("\"{domain}\" baked: frames {first}–{last}", domain=domain.name,
+                                             first=outcome.frames[0], last=outcome.frames[1]))
                 results.append({"FINISHED"})
             else:
-                results.append(_report_outcome(self, outcome, prefix=f"\"{domain.name}\": "))
+                results.append(_report_outcome(self, outcome, domain_name=domain.name))
                 if outcome.cancelled:  # Ctrl+C stops the whole batch
                     break
         return {"FINISHED"} if all(r == {"FINISHED"} for r in results) else {"CANCELLED"}
@@ -105,6 +118,7 @@ class FIRE_OT_bake(bpy.types.Operator):
         try:
             if not session.all_gathered:
                 session.gather(time_budget=GATHER_BUDGET)
+            session.show_progress()
             context.workspace.status_text_set(session.status_text())
             _redraw_fire_panels(context)
             if not session.done:
@@ -113,7 +127,7 @@ class FIRE_OT_bake(bpy.types.Operator):
         except Exception as exc:  # never leave a bake running without its operator
             session.abandon()
             self._end(context)
-            self.report({"ERROR"}, f"The fire bake failed: {type(exc).__name__}: {exc}")
+            self.report({"ERROR"}, report("The fire bake failed: {error}", error=f"{type(exc).__name__}: {exc}"))
             return {"CANCELLED"}
         self._end(context)
         return _report_outcome(self, outcome)
@@ -122,6 +136,42 @@ class FIRE_OT_bake(bpy.types.Operator):
         context.window_manager.event_timer_remove(self._timer)
         context.workspace.status_text_set(None)
         _redraw_fire_panels(context)
+
+
+class FIRE_OT_bake(_FireBake, bpy.types.Operator):
+    """Bake the fire domain: simulate, write one OpenVDB file per frame and keyframe the lights. Esc cancels.
+    Headless (blender -b) without a domain name: bakes every fire domain of the scene"""
+
+    bl_idname = "fire.bake"
+    bl_label = "Bake Fire"
+    bl_options = {"REGISTER"}
+
+    resume: bpy.props.BoolProperty(
+        name="Resume", default=False, options={"SKIP_SAVE"},
+        description="Continue the domain's cancelled bake from its newest saved state, into the same folder "
+                    "(the Resume Fire Bake operator)")
+
+    @classmethod
+    def poll(cls, context):
+        if bpy.app.background:
+            return bool(scene_domains(context.scene))
+        return context_domain(context) is not None
+
+
+class FIRE_OT_resume_bake(_FireBake, bpy.types.Operator):
+    """Resume the fire bake: continue the domain's cancelled bake from its newest saved state, into the same
+    folder, up to its last frame"""
+
+    bl_idname = "fire.resume_bake"
+    bl_label = "Resume Fire Bake"
+    bl_options = {"REGISTER"}
+
+    resume: bpy.props.BoolProperty(name="Resume", default=True, options={"HIDDEN", "SKIP_SAVE"})
+
+    @classmethod
+    def poll(cls, context):
+        domain = context_domain(context)
+        return domain is not None and can_resume(context.scene, domain)
 
 
 def _redraw_fire_panels(context):

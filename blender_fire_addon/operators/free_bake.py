@@ -7,6 +7,7 @@ from ..bake import state as bake_state
 from ..build import light_rig
 from ..scene import paths
 from ..scene.domains import context_domain
+from ..scene.words import report
 
 
 class FIRE_OT_free_bake(bpy.types.Operator):
@@ -22,15 +23,18 @@ class FIRE_OT_free_bake(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return context_domain(context) is not None
+        # Greyed out when there is nothing to free (a script naming another domain still may call it).
+        domain = context_domain(context)
+        return domain is not None and domain.fire.domain.has_bake and not bake_state.is_baking(domain.name)
 
     def execute(self, context):
         domain = context_domain(context, self.domain)
         if domain is None:
-            self.report({"ERROR"}, "Select the fire domain whose bake to free")
+            self.report({"ERROR"}, report("Select the fire domain whose bake to free"))
             return {"CANCELLED"}
         if bake_state.is_baking(domain.name):
-            self.report({"ERROR"}, f"\"{domain.name}\" is baking: cancel the bake (Esc) before freeing it")
+            self.report({"ERROR"}, report("\"{domain}\" is baking: cancel the bake (Esc) before freeing it",
+                                          domain=domain.name))
             return {"CANCELLED"}
         settings = domain.fire.domain
         folders = []
@@ -52,6 +56,6 @@ class FIRE_OT_free_bake(bpy.types.Operator):
         volume.is_sequence = False
         settings.bake_directory = ""
         settings.baked_frame_start, settings.baked_frame_end = 0, -1
-        self.report({"INFO"}, f"Freed the fire bake of \"{domain.name}\": {removed} files deleted, "
-                              f"{cleared} lights cleared")
+        self.report({"INFO"}, report("Freed the fire bake of \"{domain}\": {removed} files deleted, {cleared} lights "
+                                     "cleared", domain=domain.name, removed=removed, cleared=cleared))
         return {"FINISHED"}

@@ -5,6 +5,7 @@ import bpy
 from ..bake import display
 from ..bake import state as bake_state
 from ..scene.domains import context_domain
+from ..scene.words import report
 
 
 class FIRE_OT_load_bake(bpy.types.Operator):
@@ -32,10 +33,11 @@ class FIRE_OT_load_bake(bpy.types.Operator):
     def execute(self, context):
         domain = context_domain(context, self.domain)
         if domain is None:
-            self.report({"ERROR"}, "Select the fire domain to show the frames on")
+            self.report({"ERROR"}, report("Select the fire domain to show the frames on"))
             return {"CANCELLED"}
         if bake_state.is_baking(domain.name):
-            self.report({"ERROR"}, f"\"{domain.name}\" is baking: wait for the bake or cancel it (Esc)")
+            self.report({"ERROR"}, report("\"{domain}\" is baking: wait for the bake or cancel it (Esc)",
+                                          domain=domain.name))
             return {"CANCELLED"}
         folder = os.path.normpath(bpy.path.abspath(self.directory))
         try:
@@ -43,5 +45,6 @@ class FIRE_OT_load_bake(bpy.types.Operator):
         except display.BakeFolderProblem as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        self.report({"INFO"}, f"\"{domain.name}\" shows frames {first}–{last} from \"{folder}\"")
+        self.report({"INFO"}, report("\"{domain}\" shows frames {first}–{last} from \"{folder}\"", domain=domain.name,
+                                     first=first, last=last, folder=folder))
         return {"FINISHED"}

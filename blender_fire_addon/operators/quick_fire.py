@@ -2,6 +2,7 @@ import bpy
 from mathutils import Vector
 
 from ..build import domain as domain_setup
+from ..scene.words import report
 
 
 def _world_bounds(objects):
@@ -16,7 +17,8 @@ def _world_bounds(objects):
 
 
 class FIRE_OT_quick_fire(bpy.types.Operator):
-    """Set the selected meshes on fire: a fire domain around them, with its material and lights, ready to bake"""
+    """Set the selected meshes on fire: a fire domain around them, with its material and lights, ready to bake
+    (like Quick Smoke)"""
 
     bl_idname = "fire.quick_fire"
     bl_label = "Quick Fire"
@@ -31,12 +33,14 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         meshes = [ob for ob in selected if ob.type == "MESH" and len(ob.data.polygons) > 0]
         skipped = [ob for ob in selected if ob not in meshes]
         if not meshes:
-            if skipped:
-                names = ", ".join(f"\"{ob.name}\"" for ob in skipped[:4])
-                verb = "is not a mesh" if len(skipped) == 1 else "are not meshes"
-                self.report({"ERROR"}, f"Nothing to set on fire: {names} {verb} with faces")
+            if len(skipped) == 1:
+                self.report({"ERROR"}, report("Nothing to set on fire: \"{name}\" is not a mesh with faces",
+                                              name=skipped[0].name))
+            elif skipped:
+                self.report({"ERROR"}, report("Nothing to set on fire: {names} are not meshes with faces",
+                                              names=", ".join(f"\"{ob.name}\"" for ob in skipped[:4])))
             else:
-                self.report({"ERROR"}, "Select at least one mesh object to set on fire")
+                self.report({"ERROR"}, report("Select at least one mesh object to set on fire"))
             return {"CANCELLED"}
 
         lo, hi = _world_bounds(meshes)
@@ -51,5 +55,5 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         context.view_layer.objects.active = domain
         if skipped:
             names = ", ".join(f"\"{ob.name}\"" for ob in skipped[:4]) + (" …" if len(skipped) > 4 else "")
-            self.report({"WARNING"}, f"Only meshes with faces can burn; skipped {names}")
+            self.report({"WARNING"}, report("Only meshes with faces can burn; skipped {names}", names=names))
         return {"FINISHED"}

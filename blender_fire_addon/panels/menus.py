@@ -1,8 +1,22 @@
-"""The 3D viewport's Add menu gets a "Fire" submenu listing the preset fires."""
+"""Menu entries, where an artist looks for a physics tool, and where F3 (menu search) finds them:
+
+* *Object › Quick Effects › Quick Fire*, beside Quick Smoke;
+* *Object › Fire ›* Quick Fire, Bake Fire, Resume, Free, Load Baked Frames and the flow primitives (as Object ›
+  Rigid Body holds its bake);
+* *Add › Fire ›* the preset fires, then Fire Source / Sink / Vortex.
+"""
 
 import bpy
 
 from ..build.preset_scenes import PRESET_FIRES
+from .sidebar import FLOW_PRIMITIVE_BUTTONS
+
+FLOW_MENU_TEXT = {"SOURCE": "Fire Source", "SINK": "Fire Sink", "VORTEX": "Fire Vortex"}
+
+
+def draw_flow_primitives(layout):
+    for kind, _text, icon in FLOW_PRIMITIVE_BUTTONS:
+        layout.operator("fire.add_flow_primitive", text=FLOW_MENU_TEXT[kind], icon=icon).kind = kind
 
 
 class FIRE_MT_add_preset_fire(bpy.types.Menu):
@@ -14,19 +28,53 @@ class FIRE_MT_add_preset_fire(bpy.types.Menu):
         layout.operator_context = "EXEC_REGION_WIN"
         for preset in PRESET_FIRES:
             layout.operator("fire.add_preset_fire", text=preset.label).preset = preset.key
+        layout.separator()
+        draw_flow_primitives(layout)
+
+
+class FIRE_MT_object_fire(bpy.types.Menu):
+    bl_idname = "FIRE_MT_object_fire"
+    bl_label = "Fire"
+
+    def draw(self, _context):
+        layout = self.layout
+        layout.operator("fire.quick_fire", icon="FORCE_FORCE")
+        layout.separator()
+        layout.operator("fire.bake", text="Bake Fire", icon="RENDER_ANIMATION")
+        layout.operator("fire.resume_bake", text="Resume Fire Bake", icon="PLAY")
+        layout.operator("fire.free_bake", text="Free Fire Bake", icon="TRASH")
+        layout.operator("fire.load_bake", text="Load Baked Fire Frames…", icon="FILEBROWSER")
+        layout.separator()
+        draw_flow_primitives(layout)
 
 
 def _draw_add_menu_entry(self, _context):
     self.layout.menu(FIRE_MT_add_preset_fire.bl_idname, icon="FORCE_FORCE")
 
 
-classes = (FIRE_MT_add_preset_fire,)
+def _draw_quick_effects_entry(self, _context):
+    self.layout.operator("fire.quick_fire", icon="FORCE_FORCE")
+
+
+def _draw_object_menu_entry(self, _context):
+    self.layout.menu(FIRE_MT_object_fire.bl_idname, icon="FORCE_FORCE")
+
+
+classes = (FIRE_MT_add_preset_fire, FIRE_MT_object_fire)
+
+MENU_ENTRIES = (
+    ("VIEW3D_MT_add", _draw_add_menu_entry),
+    ("VIEW3D_MT_object_quick_effects", _draw_quick_effects_entry),
+    ("VIEW3D_MT_object", _draw_object_menu_entry),
+)
 
 
 def register():
-    """After the classes (``panels.register``): the Add menu's entry."""
-    bpy.types.VIEW3D_MT_add.append(_draw_add_menu_entry)
+    """After the classes (``panels.register``): the entries in Blender's menus."""
+    for menu, entry in MENU_ENTRIES:
+        getattr(bpy.types, menu).append(entry)
 
 
 def unregister():
-    bpy.types.VIEW3D_MT_add.remove(_draw_add_menu_entry)
+    for menu, entry in reversed(MENU_ENTRIES):
+        getattr(bpy.types, menu).remove(entry)

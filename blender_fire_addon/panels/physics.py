@@ -2,9 +2,14 @@
 
 import bpy
 
+from ..bake import disk_usage
 from ..bake import state as bake_state
+from ..bake.session import can_resume
 from ..build import light_rig, material
+from ..scene import paths
+from ..scene.bake_digest import bake_digest
 from ..scene.domains import linked_domain
+from ..scene.words import iface
 from .presets import FIRE_PT_domain_presets
 
 
@@ -171,11 +176,12 @@ class FIRE_PT_bake(FirePhysicsPanel, bpy.types.Panel):
     role = "DOMAIN"
 
     def draw(self, context):
-        draw_bake_controls(self.layout, context.object)
+        draw_bake_controls(self.layout, context.object, context.scene)
 
 
-def draw_bake_controls(layout, domain):
-    """Cache folder, bake/free buttons and progress (also drawn in the viewport sidebar)."""
+def draw_bake_controls(layout, domain, scene):
+    """Cache folder, bake/resume/free buttons, progress, and what is baked: its frames, whether the scene has
+    changed since (outdated), where it is and its size on disk (also drawn in the viewport sidebar)."""
     layout.use_property_split = True
     d = domain.fire.domain
     baking = bake_state.is_baking(domain.name)
@@ -187,12 +193,56 @@ def draw_bake_controls(layout, domain):
         layout.progress(factor=bake.progress, text=bake.progress_text())
         layout.label(text="Press Esc to cancel", icon="INFO")
         return
+    outdated = d.has_bake and bool(d.baked_digest) and d.baked_digest != bake_digest(scene, domain)
     row = layout.row(align=True)
     row.operator("fire.bake", text="Bake", icon="RENDER_ANIMATION").domain = domain.name
+    if d.has_bake and not outdated and can_resume(scene, domain):
+        row.operator("fire.resume_bake", text="Resume", icon="PLAY").domain = domain.name
     row.operator("fire.free_bake", text="Free", icon="TRASH").domain = domain.name
     row.operator("fire.load_bake", text="", icon="FILEBROWSER").domain = domain.name
-    if d.has_bake:
-        layout.label(text=f"Baked frames {d.baked_frame_start}–{d.baked_frame_end}", icon="CHECKMARK")
+    if not d.has_bake:
+        if not bpy.data.filepath and paths.cache_directory_setting(domain).startswith("//"):
+            layout.label(text="The file is not saved: a bake goes into a temporary folder until you save it",
+                         icon="INFO")
+        return
+    folder = paths.absolute_path(d.bake_directory)
+    size = disk_usage.folder_bytes(folder)
+    frames = d.baked_frame_end - d.baked_frame_start + 1
+    layout.label(text=iface("Baked frames {first}–{last}: {size} on disk ({per_frame} a frame)",
+                            first=d.baked_frame_start, last=d.baked_frame_end, size=disk_usage.megabytes(size),
+                            per_frame=disk_usage.megabytes(size // max(frames, 1))),
+                 translate=False, icon="CHECKMARK")
+    if outdated:
+        box = layout.box()
+        box.alert = True
+        box.label(text="Outdated: settings or objects changed since this bake. Bake again to see them",
+                  icon="ERROR")
+    if paths.is_temporary(folder):
+        box = layout.box()
+        box.label(text=iface("In a temporary folder until the file is saved: {folder}", folder=folder),
+                  translate=False, icon="FILE_FOLDER")
+
+
+class FIRE_PT_bake_cache(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Cache"
+    bl_parent_id = "FIRE_PT_bake"
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "DOMAIN"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.enabled = self.settings_enabled(context)
+        d = context.object.fire.domain
+        layout.prop(d, "cache_precision", expand=True)
+        col = layout.column(heading="Grids", align=True)
+        col.label(text="Density (always)")
+        col.prop(d, "cache_grids", expand=True)
+        layout.prop(d, "cache_clip")
+        layout.prop(d, "state_files")
+        sub = layout.column()
+        sub.active = d.state_files == "EVERY_N"
+        sub.prop(d, "state_interval", text="Frames")
 
 
 class FIRE_PT_look(FirePhysicsPanel, bpy.types.Panel):
@@ -249,7 +299,8 @@ class FIRE_PT_lights(FirePhysicsPanel, bpy.types.Panel):
         if collection is None:
             layout.label(text="The lights are made when the fire is baked", icon="INFO")
         else:
-            layout.label(text=f"{len(collection.objects)} lights in \"{collection.name}\"", icon="LIGHT_POINT")
+            layout.label(text=iface("{count} lights in \"{collection}\"", count=len(collection.objects),
+                                    collection=collection.name), translate=False, icon="LIGHT_POINT")
 
 
 # --------------------------------------------------------------------------------------------- emitter
@@ -330,6 +381,7 @@ classes = (
     FIRE_PT_domain_vortices,
     FIRE_PT_domain_density,
     FIRE_PT_bake,
+    FIRE_PT_bake_cache,
     FIRE_PT_look,
     FIRE_PT_lights,
     FIRE_PT_emitter,

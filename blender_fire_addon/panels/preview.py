@@ -11,7 +11,7 @@ def draw_preview_status(layout, domain):
     found = live.status(domain)
     if found is not None:
         text, is_problem = found
-        layout.label(text=text, icon="ERROR" if is_problem else "INFO")
+        layout.label(text=text, translate=False, icon="ERROR" if is_problem else "INFO")
 
 
 def draw_preview_toggle(layout, domain):

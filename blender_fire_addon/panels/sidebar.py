@@ -3,8 +3,13 @@
 import bpy
 
 from ..scene.domains import linked_domain
+from ..scene.words import iface
 from .physics import draw_bake_controls
 from .preview import draw_preview_toggle
+
+
+FLOW_PRIMITIVE_BUTTONS = (("SOURCE", "Source", "EMPTY_SINGLE_ARROW"), ("SINK", "Sink", "PIVOT_CURSOR"),
+                          ("VORTEX", "Vortex", "FORCE_VORTEX"))
 
 
 class FIRE_PT_sidebar(bpy.types.Panel):
@@ -19,18 +24,20 @@ class FIRE_PT_sidebar(bpy.types.Panel):
         col.operator("fire.quick_fire", icon="FORCE_FORCE")
         col.operator_menu_enum("fire.add_preset_fire", "preset", text="Add Preset Fire", icon="PRESET")
         row = col.row(align=True)
-        for kind, icon in (("SOURCE", "EMPTY_SINGLE_ARROW"), ("SINK", "PIVOT_CURSOR"), ("VORTEX", "FORCE_VORTEX")):
-            row.operator("fire.add_flow_primitive", text=kind.title(), icon=icon).kind = kind
+        for kind, text, icon in FLOW_PRIMITIVE_BUTTONS:
+            row.operator("fire.add_flow_primitive", text=text, icon=icon).kind = kind
         ob = context.object
         if ob is None:
             return
-        layout.label(text=f"{ob.name}: {ob.fire.bl_rna.properties['role'].enum_items[ob.fire.role].name}")
+        role = ob.fire.bl_rna.properties["role"].enum_items[ob.fire.role].name
+        layout.label(text=iface("{object}: {role}", object=ob.name, role=iface(role)), translate=False)
         domain = linked_domain(ob)
         if domain is None:
             return
         box = layout.box()
-        box.label(text=f"Domain \"{domain.name}\"", icon="OUTLINER_DATA_VOLUME")
-        draw_bake_controls(box, domain)
+        box.label(text=iface("Domain \"{domain}\"", domain=domain.name), translate=False,
+                  icon="OUTLINER_DATA_VOLUME")
+        draw_bake_controls(box, domain, context.scene)
         draw_preview_toggle(box, domain)
 
 

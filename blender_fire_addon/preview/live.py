@@ -30,6 +30,7 @@ from bpy.app.handlers import persistent
 from ..bake import state as bake_state
 from ..scene.domains import is_fire_domain
 from ..scene.problems import FireProblem
+from ..scene.words import iface
 from ..scene.reader import SceneReader, structure_digest
 from . import display
 from .simulation import PreviewSimulation, flow_seeds
@@ -77,8 +78,9 @@ def status(domain):
         return None
     cache = preview.simulation.cache
     limit = domain.fire.domain.preview.cache_limit
-    return (f"{len(preview.simulation.sim.glimmers)} glimmers, {len(cache)} frames cached "
-            f"({cache.nbytes / MEGABYTE:.1f} of {limit} MB)"), False
+    return iface("{glimmers} glimmers, {frames} frames cached ({used} of {limit} MB)",
+                 glimmers=len(preview.simulation.sim.glimmers), frames=len(cache),
+                 used=f"{cache.nbytes / MEGABYTE:.1f}", limit=limit), False
 
 
 def _busy() -> bool:

@@ -190,7 +190,7 @@ def test_baking_while_baking_is_refused(empty_scene, cache_dir):
             bake(domain)
         with pytest.raises(FireProblem, match="already running"):
             BakeSession.start(bpy.context, domain)
-        with pytest.raises(RuntimeError, match="is baking: cancel the bake"):
+        with pytest.raises(RuntimeError, match="poll"):  # Free is greyed out while the domain bakes
             bpy.ops.fire.free_bake(domain=domain.name)
         assert _bake_folders(cache_dir) == ["Fire"] or len(os.listdir(cache_dir)) == 1
     finally:

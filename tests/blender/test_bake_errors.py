@@ -94,14 +94,6 @@ def test_an_unreadable_image_file(empty_scene, cache_dir, tmp_path):
     _assert_nothing_written(domain, cache_dir)
 
 
-def test_a_relative_cache_folder_in_an_unsaved_file(sphere_domain, cache_dir):
-    sphere_domain.fire.domain.cache_directory = "//fire_cache/Fire/"
-    with pytest.raises(RuntimeError, match="Save the .blend file first: the cache folder \"//fire_cache/Fire/\""):
-        bake(sphere_domain)
-    assert not os.path.exists(os.path.join(os.getcwd(), "fire_cache"))
-    _assert_nothing_written(sphere_domain, cache_dir)
-
-
 def test_a_relative_cache_folder_in_a_saved_file_bakes_next_to_it(sphere_domain, tmp_path):
     sphere_domain.fire.domain.cache_directory = "//fire_cache/Fire/"
     blend = tmp_path / "scene.blend"

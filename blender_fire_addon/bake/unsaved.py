@@ -1,0 +1,83 @@
+"""Bakes of a file that was never saved: they go into a temporary folder (``scene.paths.temporary_root``), and
+the file's first save moves each domain's shown bake beside it, into its cache folder, as if it had been baked
+there. Blender deletes the temporary folder when it quits, so an unsaved file's bake lasts the session.
+
+The move happens in ``save_pre``, before Blender writes the file, so the saved file already points at the moved
+frames (relative to it). A bake still running keeps its temporary folder; the next save moves it.
+"""
+
+import os
+import shutil
+import sys
+
+import bpy
+from bpy.app.handlers import persistent
+
+from ..scene import paths
+from ..scene.domains import is_fire_domain
+from ..scene.problems import FireProblem
+from . import folder as bake_folder
+from . import state as bake_state
+
+
+def temporary_bake_domains() -> list:
+    """Domains (of any scene) whose shown bake is in the temporary folder of unsaved files."""
+    return [ob for ob in bpy.data.objects
+            if is_fire_domain(ob) and paths.is_temporary(paths.absolute_path(ob.fire.domain.bake_directory))]
+
+
+def move_bake_beside(domain, blend_path: str) -> str:
+    """Move ``domain``'s temporary bake into its cache folder as seen from ``blend_path`` (the file about to be
+    saved), and point the domain at it with paths relative to that file. Returns the new folder.
+
+    The bake gets the next free ``bake_NNNN`` name there (the folder may hold other bakes already)."""
+    settings = domain.fire.domain
+    source = paths.absolute_path(settings.bake_directory)
+    setting = paths.cache_directory_setting(domain)
+    base = os.path.dirname(os.path.abspath(blend_path))
+    root = paths.relative_setting_under(base, setting) if setting.startswith("//") else paths.absolute_path(setting)
+    marker = bake_folder.read_marker(source)
+    target, number = bake_folder.new_bake_folder(root, domain.name, marker.get("frames", (0, 0)),
+                                                 after=settings.last_bake_number,
+                                                 fingerprint=marker.get("fingerprint"))
+    for name in os.listdir(source):  # the marker too: it replaces the new folder's with the bake's own record
+        shutil.move(os.path.join(source, name), os.path.join(target, name))
+    os.rmdir(source)
+    settings.last_bake_number = number
+    relative = bpy.path.relpath(target, start=base)
+    settings.bake_directory = relative
+    volume = domain.data
+    volume.filepath = bpy.path.relpath(bake_folder.frame_file(target, settings.baked_frame_start), start=base)
+    volume.update_tag()
+    return target
+
+
+@persistent
+def _move_temporary_bakes(filepath="", *_args):
+    if not filepath:  # the startup file
+        return
+    for domain in temporary_bake_domains():
+        if bake_state.is_baking(domain.name):
+            _say(f"the bake of \"{domain.name}\" is still running: it stays in "
+                 f"{paths.absolute_path(domain.fire.domain.bake_directory)} until the next save")
+            continue
+        try:
+            target = move_bake_beside(domain, filepath)
+        except (OSError, FireProblem) as exc:
+            _say(f"could not move the bake of \"{domain.name}\" beside {filepath}: {exc}; it stays in "
+                 f"{paths.absolute_path(domain.fire.domain.bake_directory)}, which Blender deletes when it quits")
+            continue
+        _say(f"moved the bake of \"{domain.name}\" beside the saved file: {target}")
+
+
+def _say(message):
+    print(f"Glimmer Fire: {message}", file=sys.stderr)
+
+
+def register():
+    bpy.app.handlers.save_pre.append(_move_temporary_bakes)
+
+
+def unregister():
+    while _move_temporary_bakes in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.remove(_move_temporary_bakes)
