@@ -38,12 +38,11 @@ def move_bake_beside(domain, blend_path: str) -> str:
     root = paths.relative_setting_under(base, setting) if setting.startswith("//") else paths.absolute_path(setting)
     marker = bake_folder.read_marker(source)
     target, number = bake_folder.new_bake_folder(root, domain.name, marker.get("frames", (0, 0)),
-                                                 after=settings.last_bake_number,
                                                  fingerprint=marker.get("fingerprint"))
     for name in os.listdir(source):  # the marker too: it replaces the new folder's with the bake's own record
         shutil.move(os.path.join(source, name), os.path.join(target, name))
     os.rmdir(source)
-    settings.last_bake_number = number
+    settings.last_bake_number = max(settings.last_bake_number, number)
     relative = bpy.path.relpath(target, start=base)
     settings.bake_directory = relative
     volume = domain.data

@@ -13,7 +13,7 @@ class FIRE_OT_load_bake(bpy.types.Operator):
     command (its lights are keyframed too)"""
 
     bl_idname = "fire.load_bake"
-    bl_label = "Load Baked Frames"
+    bl_label = "Load Baked Fire Frames"
     bl_options = {"REGISTER", "UNDO"}
 
     directory: bpy.props.StringProperty(name="Bake Folder", subtype="DIR_PATH",

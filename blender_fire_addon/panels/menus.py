@@ -1,7 +1,7 @@
 """Menu entries, where an artist looks for a physics tool, and where F3 (menu search) finds them:
 
 * *Object › Quick Effects › Quick Fire*, beside Quick Smoke;
-* *Object › Fire ›* Quick Fire, Bake Fire, Resume, Free, Load Baked Frames and the flow primitives (as Object ›
+* *Object › Fire ›* Quick Fire, Bake Fire, Resume, Free, Load Baked Fire Frames and the flow primitives (as Object ›
   Rigid Body holds its bake);
 * *Add › Fire ›* the preset fires, then Fire Source / Sink / Vortex.
 """

@@ -10,57 +10,7 @@ import pytest
 from blender_fire_addon import panels
 from blender_fire_addon.bake.session import BakeSession
 from tests.support.blender_scenes import add_sphere, quick_fire, select_only
-
-
-class RecordingLayout:
-    """Stands in for bpy.types.UILayout: checks every drawn property exists, records what was drawn."""
-
-    def __init__(self, record):
-        self.record = record
-        self.enabled = True
-        self.active = True
-        self.alert = False
-        self.use_property_split = False
-
-    def _sub(self, *args, **kwargs):
-        sub = RecordingLayout(self.record)
-        sub.enabled = self.enabled
-        self.record.setdefault("layouts", []).append(sub)
-        return sub
-
-    column = row = box = _sub
-
-    def prop(self, data, name, **kwargs):
-        assert name in data.bl_rna.properties, f"{type(data).__name__} has no property {name!r}"
-        self.record.setdefault("props", []).append((name, self.enabled))
-
-    def prop_search(self, data, name, search_data, search_name, **kwargs):
-        assert name in data.bl_rna.properties and search_name in search_data.bl_rna.properties
-        self.record.setdefault("props", []).append((name, self.enabled))
-
-    def template_ID(self, data, name, **kwargs):
-        self.prop(data, name)
-
-    def template_color_ramp(self, node, name, **kwargs):
-        assert name in node.bl_rna.properties
-        self.record.setdefault("ramps", []).append(node.name)
-
-    def operator(self, idname, **kwargs):
-        category, name = idname.split(".")
-        getattr(getattr(bpy.ops, category), name).get_rna_type()  # raises KeyError if it does not exist
-        self.record.setdefault("operators", []).append(idname)
-        return SimpleNamespace()
-
-    def operator_menu_enum(self, idname, property, **kwargs):
-        category, name = idname.split(".")
-        assert property in getattr(getattr(bpy.ops, category), name).get_rna_type().properties
-        self.record.setdefault("operators", []).append(idname)
-
-    def label(self, **kwargs):
-        self.record.setdefault("labels", []).append(kwargs.get("text", ""))
-
-    def progress(self, **kwargs):
-        self.record.setdefault("progress", []).append(kwargs["factor"])
+from tests.support.recording_layout import RecordingLayout
 
 
 def _draw_all(obj):
