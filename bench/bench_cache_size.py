@@ -34,11 +34,12 @@ MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
 # name → domain settings; "defaults" is the domain as Quick Fire makes it.
 VARIANTS = {
     "defaults": {},
-    "every grid, full floats, state every frame (before issue 14)": dict(
-        cache_precision="FULL", cache_grids={"FLAME", "TEMPERATURE", "VELOCITY"}, state_files="EVERY_FRAME"),
+    "every grid, full floats, no clip, state every frame (before issue 14)": dict(
+        cache_precision="FULL", cache_grids={"FLAME", "TEMPERATURE", "VELOCITY"}, cache_clip=0.0,
+        state_files="EVERY_FRAME"),
     "defaults + state every frame": dict(state_files="EVERY_FRAME"),
     "defaults without velocity": dict(cache_grids={"TEMPERATURE"}),
-    "defaults + clip 0.01": dict(cache_clip=0.01),
+    "defaults with clip 0 (every voxel a glimmer reaches)": dict(cache_clip=0.0),
 }
 
 

@@ -378,6 +378,13 @@ AXIS_ITEMS = (
 )
 
 
+SHOW_MAP_ITEMS = (
+    ("NONE", "None", "Draw no map"),
+    ("FUEL", "Fuel", "The fuel map: brighter points burn more, none where nothing burns"),
+    ("PROPAGATION", "Propagation", "The propagation map: yellow ignites first, dark red last"),
+)
+
+
 class FireEmitterSettings(bpy.types.PropertyGroup):
     """A burning mesh: where, how much and when glimmers are born."""
 
@@ -412,6 +419,10 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         name="Propagation Texture", type=bpy.types.Texture, options=READ_ONCE,
         description="3D texture over the object's bounds: when each point ignites (black first)")
     propagation_axis: EnumProperty(name="Direction", items=AXIS_ITEMS, default="POS_Z", options=READ_ONCE)
+    show_map: EnumProperty(
+        name="Show in Viewport", items=SHOW_MAP_ITEMS, default="NONE", options=set(),
+        description="Draw a 3D map in the viewport while the emitter is selected, as points over its bounds, "
+                    "sampled as the bake samples it")
 
     propagation_time: FloatProperty(
         name="Propagation Time", default=2.0, min=0, max=1e6, soft_max=30, unit="TIME_ABSOLUTE",

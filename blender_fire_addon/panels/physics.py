@@ -342,15 +342,43 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
             col.active = e.propagation_image is not None
             col.prop(e, "propagation_time")
         else:
-            layout.template_ID(e, "fuel_texture", new="texture.new", text="Fuel Texture")
+            draw_map_texture(layout, e, "fuel_texture", "FUEL", "Fuel Texture")
             layout.prop(e, "propagation_mode")
             if e.propagation_mode == "GRADIENT":
                 layout.prop(e, "propagation_axis")
             elif e.propagation_mode == "TEXTURE":
-                layout.template_ID(e, "propagation_texture", new="texture.new", text="Texture")
+                draw_map_texture(layout, e, "propagation_texture", "PROPAGATION", "Texture")
             col = layout.column()
             col.active = e.propagation_mode != "NONE"
             col.prop(e, "propagation_time")
+            layout.prop(e, "show_map")
+
+
+_TEXTURE_BASE = {prop.identifier for prop in bpy.types.Texture.bl_rna.properties}
+
+
+def draw_map_texture(layout, emitter, name, target, text):
+    """A volume emitter's 3D map texture, edited right here: its type and that type's settings (the Texture
+    properties tab only lists textures of modifiers, brushes and the like, not an add-on's)."""
+    texture = getattr(emitter, name)
+    if texture is None:
+        row = layout.row(align=True)
+        row.prop(emitter, name, text=text)
+        row.operator("fire.new_map_texture", text="New", icon="ADD").target = target
+        return
+    layout.template_ID(emitter, name, text=text)
+    box = layout.box()
+    box.use_property_split = True
+    box.prop(texture, "type")
+    if texture.type in {"IMAGE", "NONE"}:
+        box.label(text="Choose a procedural type: Blender evaluates it in 3D inside the emitter", icon="ERROR")
+        return
+    for prop in texture.bl_rna.properties:
+        if prop.identifier not in _TEXTURE_BASE and not prop.is_readonly and prop.type != "POINTER":
+            box.prop(texture, prop.identifier)
+    col = box.column(align=True)
+    col.prop(texture, "intensity")
+    col.prop(texture, "contrast")
 
 
 # ------------------------------------------------------------------------------------------ flow primitive

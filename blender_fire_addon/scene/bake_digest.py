@@ -99,7 +99,7 @@ def _add_object(digest: Digest, obj, *, mesh: bool):
     fire = obj.fire
     digest.add("role", fire.role)
     if fire.role == "EMITTER":
-        _add_group(digest, fire.emitter, "fire.emitter", animated)
+        _add_group(digest, fire.emitter, "fire.emitter", animated, skip={"show_map"})
         _add_texture(digest, "fuel texture", fire.emitter.fuel_texture)
         _add_texture(digest, "propagation texture", fire.emitter.propagation_texture)
     elif fire.role == "FLOW":

@@ -48,3 +48,35 @@ def gradient_volume(axis: str, resolution: int) -> np.ndarray:
     shape = [1, 1, 1]
     shape[index] = resolution
     return np.broadcast_to(ramp.reshape(shape), (resolution,) * 3).copy()
+
+
+MAP_KINDS = ("FUEL", "PROPAGATION")
+
+
+def local_bounds(obj):
+    """The object's local bounding box (of its evaluated geometry), as (min, max)."""
+    corners = np.array([tuple(corner) for corner in obj.bound_box], np.float64)
+    return corners.min(axis=0), corners.max(axis=0)
+
+
+def volume_emitter_map(obj, kind: str, resolution: int = VOLUME_MAP_RESOLUTION):
+    """A volume emitter's 3D fuel or propagation map as the bake samples it (over the object's local bounds):
+    (cell centres in world space (n³, 3), values (n³,)), or None when it has no such map. Propagation values
+    are 0 where the fire starts and 1 after its propagation time."""
+    e = obj.fire.emitter
+    lo, hi = local_bounds(obj)
+    if np.any(hi - lo <= 0):
+        return None
+    if kind == "FUEL":
+        if e.fuel_texture is None:
+            return None
+        values = texture_volume(e.fuel_texture, lo, hi, resolution)
+    elif e.propagation_mode == "GRADIENT":
+        values = gradient_volume(e.propagation_axis, resolution)
+    elif e.propagation_mode == "TEXTURE" and e.propagation_texture is not None:
+        values = texture_volume(e.propagation_texture, lo, hi, resolution)
+    else:
+        return None
+    local = local_grid_points(lo, hi, resolution).reshape(-1, 3)
+    matrix = np.array(obj.matrix_world, np.float64)
+    return local @ matrix[:3, :3].T + matrix[:3, 3], np.asarray(values, np.float64).reshape(-1)
