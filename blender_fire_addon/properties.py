@@ -215,10 +215,11 @@ class FireDensitySettings(bpy.types.PropertyGroup):
         description="Share of a glimmer's density lost over its life")
     temperature_old: FloatProperty(
         name="Temperature Old", default=_D.temperature_range[0], min=0, max=1e5, soft_min=300, soft_max=4000,
-        description="Temperature (Kelvin) written for the oldest gas, for blackbody colour")
+        unit="TEMPERATURE", description="Temperature written for the oldest gas, for blackbody colour (stored in "
+                                        "Kelvin; shown in the scene's temperature unit)")
     temperature_young: FloatProperty(
         name="Young", default=_D.temperature_range[1], min=0, max=1e5, soft_min=300, soft_max=4000,
-        description="Temperature (Kelvin) written for the youngest gas")
+        unit="TEMPERATURE", description="Temperature written for the youngest gas")
     voxel_filter: FloatProperty(
         name="Voxel Smoothing", default=_D.voxel_filter, min=0, max=10, soft_max=2,
         description="Softens glimmers thinner than a voxel (in voxels), so a low resolution shows a softer "

@@ -12,7 +12,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tools"))
 
-from png import write_png  # noqa: E402
+from images import save_png  # noqa: E402  (Blender saves the PNGs: run with the bpy venv)
 
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes  # noqa: E402
 
@@ -46,7 +46,7 @@ def main():
             sim.step()
         if frame_number % 12 == 0:
             path = out / f"glimmers_{frame_number:04d}.png"
-            write_png(path, draw_chains(sim.frame()))
+            save_png(path, draw_chains(sim.frame()))
             print(f"wrote {path}  ({len(sim.glimmers)} glimmers)")
 
 

@@ -14,7 +14,7 @@ from mathutils import Vector
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
-from gif import write_gif  # noqa: E402
+from images import read_png, write_gif  # noqa: E402
 
 LENS_MM = 50.0
 SENSOR_MM = 36.0
@@ -103,18 +103,6 @@ def render_frame(scene, frame, path):
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True)
     return pathlib.Path(path)
-
-
-def read_png(path):
-    """An (H, W, 3) float array of a PNG, row 0 at the top (as a GIF wants it)."""
-    image = bpy.data.images.load(str(path), check_existing=False)
-    try:
-        width, height = image.size
-        pixels = np.empty(width * height * 4, np.float32)
-        image.pixels.foreach_get(pixels)
-    finally:
-        bpy.data.images.remove(image)
-    return pixels.reshape(height, width, 4)[::-1, :, :3]
 
 
 def write_preview_gif(png_paths, gif_path, fps=12, scale=1):

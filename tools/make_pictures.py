@@ -55,7 +55,7 @@ def main():
     sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import bpy
     import fire_render
-    from png import write_png
+    from images import read_png, save_png
 
     import blender_fire_addon
 
@@ -70,7 +70,7 @@ def main():
                 fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES)
                 still = fire_render.render_frame(scene, shown, scratch / f"{key}.png")
                 path = OUT / f"{key.lower()}.png"
-                write_png(path, _halved(fire_render.read_png(still)))
+                save_png(path, _halved(read_png(still)))
                 print(f"wrote {path.relative_to(ROOT)}", flush=True)
                 if key == "CAMPFIRE":
                     scene.render.resolution_x, scene.render.resolution_y = GIF_SIZE

@@ -17,7 +17,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 
-from png import write_png  # noqa: E402
+from images import save_png  # noqa: E402
 
 SIZE = 128
 RING_RADIUS = 0.34      # in UV units (0.5 reaches the plane's edge)
@@ -50,7 +50,7 @@ def write_maps(folder):
     folder = pathlib.Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for name, values in ((FUEL_NAME, fuel_map()), (PROPAGATION_NAME, propagation_map())):
-        write_png(folder / name, np.repeat(values[:, :, None], 3, axis=2))
+        save_png(folder / name, np.repeat(values[:, :, None], 3, axis=2))
     return [folder / FUEL_NAME, folder / PROPAGATION_NAME]
 
 

@@ -1,37 +1,27 @@
 """The burning ring's maps shipped in the extension are what tools/make_preset_maps.py makes (so they can be
 remade), and they say what the preset needs: a ring of fuel, lit at one point."""
 
+import os
 import pathlib
-import struct
 import sys
-import zlib
+import tempfile
 
 import numpy as np
+from PIL import Image
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 
-import make_preset_maps  # noqa: E402
+os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_maps_user_"))
+import make_preset_maps  # noqa: E402  (it saves the maps with Blender's image saving)
 
 MAPS = ROOT / "blender_fire_addon" / "maps"
 
 
 def _read_png(path):
-    """Pixels of an 8-bit RGB PNG without filters (as tools/png.py writes them), row 0 at the top."""
-    data = pathlib.Path(path).read_bytes()
-    pos, idat, size = 8, b"", None
-    while pos < len(data):
-        (length,), kind = struct.unpack(">I", data[pos:pos + 4]), data[pos + 4:pos + 8]
-        body = data[pos + 8:pos + 8 + length]
-        if kind == b"IHDR":
-            size = struct.unpack(">II", body[:8])
-        elif kind == b"IDAT":
-            idat += body
-        pos += 12 + length
-    width, height = size
-    rows = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(height, 1 + 3 * width)
-    assert not rows[:, 0].any()  # no row filters
-    return rows[:, 1:].reshape(height, width, 3)
+    """Pixels of a PNG as 8-bit values (Pillow, a dev dependency), row 0 at the top."""
+    with Image.open(path) as image:
+        return np.asarray(image.convert("RGB"))
 
 
 def test_the_shipped_maps_are_the_scripts_output(tmp_path):
