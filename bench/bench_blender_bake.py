@@ -39,11 +39,13 @@ import bpy  # noqa: E402
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake import folder as bake_folder  # noqa: E402
 from blender_fire_addon.bake import vdb_io  # noqa: E402
+from blender_fire_addon.bake.cache_options import CacheOptions  # noqa: E402
 from blender_fire_addon.core import Simulation, SourceGeometry, SurfaceSource  # noqa: E402
 from blender_fire_addon.core.density import voxelize  # noqa: E402
 from blender_fire_addon.core.lights import light_table  # noqa: E402
 from blender_fire_addon.scene import domains, engine_settings, meshes, paths  # noqa: E402
 
+CACHE = CacheOptions()  # the files a default bake writes
 MANTAFLOW_BLENDER = "/usr/bin/blender"
 MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
 
@@ -111,8 +113,11 @@ def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, fr
         glimmers = sim.frame()
         volume = voxelize(glimmers, grid, density)
         table = light_table(volume, lights, frame=frame)
-        vdb_io.write_frame(bake_folder.frame_file(folder, frame), volume, {"frame": frame}, object_matrix=matrix)
+        vdb_io.write_frame(bake_folder.frame_file(folder, frame), volume, {"frame": frame}, object_matrix=matrix,
+                           half_float=CACHE.half_float, grids=CACHE.grids, clip=CACHE.clip)
         bake_folder.write_npz(bake_folder.state_file(folder, frame), sim.state_dict())
+        if frame > 1 and not CACHE.keeps_state(frame - 1, 1, frames):  # as the bake's state files
+            os.remove(bake_folder.state_file(folder, frame - 1))
         bake_folder.write_npz(bake_folder.lights_file(folder, frame),
                               {"positions": table.positions, "powers": table.powers, "colours": table.colours})
 

@@ -358,8 +358,9 @@ class BakeSession:
             bake_state.end(self)
         self.finish_seconds = time.perf_counter() - t0
         first_last = (outputs[0].frame, outputs[-1].frame) if outputs else None
-        if outputs and self.output is None:  # how the bake went, beside its frames (not in a shared folder)
-            bake_folder.update_marker(self.folder, finished_frames=list(first_last), cancelled=self.job.cancelled,
+        if outputs and (self.output is None or self.resuming):  # how it went, beside its frames (not shared folders)
+            finished = [self.settings.baked_frame_start if self.resuming else first_last[0], first_last[1]]
+            bake_folder.update_marker(self.folder, finished_frames=finished, cancelled=self.job.cancelled,
                                       problem=self.problem, seconds=self.timings())
         return BakeOutcome(first_last, len(outputs), self.job.cancelled and self.problem is None, self.problem,
                            self.folder)

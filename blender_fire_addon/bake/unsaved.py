@@ -3,7 +3,9 @@ the file's first save moves each domain's shown bake beside it, into its cache f
 there. Blender deletes the temporary folder when it quits, so an unsaved file's bake lasts the session.
 
 The move happens in ``save_pre``, before Blender writes the file, so the saved file already points at the moved
-frames (relative to it). A bake still running keeps its temporary folder; the next save moves it.
+frames (relative to it). A bake still running keeps its temporary folder; the next save moves it. When the
+session's file stays unsaved after all (*Save Copy*, or a save that failed), ``save_post`` / ``save_post_fail``
+point the domains at the moved frames with absolute paths, so they keep showing.
 """
 
 import os
@@ -66,17 +68,47 @@ def _move_temporary_bakes(filepath="", *_args):
             _say(f"could not move the bake of \"{domain.name}\" beside {filepath}: {exc}; it stays in "
                  f"{paths.absolute_path(domain.fire.domain.bake_directory)}, which Blender deletes when it quits")
             continue
+        _moved.append((domain.name, os.path.dirname(os.path.abspath(filepath))))
         _say(f"moved the bake of \"{domain.name}\" beside the saved file: {target}")
+
+
+_moved: list = []  # (domain name, folder the .blend was saved to) of the save under way
+
+
+@persistent
+def _after_save(filepath="", *_args):
+    """A copy was saved, or the save failed: this session's file is still unsaved, so the moved bakes' paths
+    relative to the saved file would not resolve here. Make them absolute."""
+    moved, _moved[:] = list(_moved), []
+    current = os.path.normpath(os.path.abspath(bpy.data.filepath)) if bpy.data.filepath else ""
+    if current and current == os.path.normpath(os.path.abspath(filepath)):
+        return  # saved as the session's file: the relative paths resolve
+    for name, base in moved:
+        domain = bpy.data.objects.get(name)
+        if not is_fire_domain(domain):
+            continue
+        settings = domain.fire.domain
+        for owner, attribute in ((settings, "bake_directory"), (domain.data, "filepath")):
+            value = getattr(owner, attribute)
+            if value.startswith("//"):
+                setattr(owner, attribute, paths.relative_setting_under(base, value))
+        domain.data.update_tag()
 
 
 def _say(message):
     print(f"Glimmer Fire: {message}", file=sys.stderr)
 
 
+_HANDLERS = (("save_pre", _move_temporary_bakes), ("save_post", _after_save), ("save_post_fail", _after_save))
+
+
 def register():
-    bpy.app.handlers.save_pre.append(_move_temporary_bakes)
+    for name, handler in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(handler)
 
 
 def unregister():
-    while _move_temporary_bakes in bpy.app.handlers.save_pre:
-        bpy.app.handlers.save_pre.remove(_move_temporary_bakes)
+    for name, handler in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        while handler in handlers:
+            handlers.remove(handler)

@@ -267,3 +267,16 @@ def test_labels_with_values_go_through_translation_whole(empty_scene, cache_dir,
                 assert text.startswith("⟨") and text.endswith("⟩"), text
     assert "Baked frames {first}–{last}: {size} on disk ({per_frame} a frame)" in translated
     assert "Domain \"{domain}\"" in translated
+
+
+def test_save_copy_of_an_unsaved_file_moves_its_bake_and_keeps_showing_it(empty_scene, tmp_path):
+    domain = quick_fire(add_sphere(), cache_dir="//fire_cache/Fire/", resolution=16, frames=(1, 2))
+    bake(domain)
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "copy.blend"), copy=True)
+    assert not bpy.data.filepath  # the session's file is still unsaved
+    moved = tmp_path / "fire_cache" / "Fire" / "bake_0001"
+    assert os.path.isfile(moved / "fire_0002.vdb")
+    assert os.path.samefile(paths.absolute_path(domain.fire.domain.bake_directory), moved)
+    grids = evaluated_grids(domain, 2)
+    assert grids.is_loaded and grids.error_message == "" and os.path.samefile(grids.frame_filepath,
+                                                                              moved / "fire_0002.vdb")

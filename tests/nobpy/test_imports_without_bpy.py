@@ -18,6 +18,8 @@ BPY_FREE = [
     "blender_fire_addon.bake.job",
     "blender_fire_addon.bake.folder",
     "blender_fire_addon.bake.fingerprint",
+    "blender_fire_addon.bake.cache_options",
+    "blender_fire_addon.bake.disk_usage",
     "blender_fire_addon.bake.vdb_io",
     "blender_fire_addon.preview.simulation",
     "blender_fire_addon.preview.cache",
