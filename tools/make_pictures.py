@@ -1,12 +1,14 @@
 """Remakes the README's pictures (docs/images/): a Cycles still of each preset fire and an animated campfire.
 
     .venv/bin/python tools/make_pictures.py        (a few minutes on two cores; the Tempest bake is the slowest)
+    .venv/bin/python tools/make_pictures.py --only CAMPFIRE --gif-only    (just the animated campfire)
 
 Every picture is a real bake and render of this project: the preset fire as Add > Fire builds it, baked with
 its preset's settings, staged by tools/fire_render.py (floor, camera, night sky; Blender's default view). Stills are
 rendered at twice their size and halved, which averages away most of Cycles' noise (and keeps the PNGs small).
 """
 
+import argparse
 import os
 import pathlib
 import sys
@@ -51,6 +53,13 @@ def _halved(pixels):
 
 
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="+", metavar="PRESET", choices=[key for key, _, _ in PICTURES],
+                        help="remake only these presets' pictures")
+    parser.add_argument("--gif-only", action="store_true", help="remake only the animated campfire")
+    args = parser.parse_args()
+    wanted = [p for p in PICTURES if (args.only is None or p[0] in args.only) and (not args.gif_only or
+                                                                                    p[0] == "CAMPFIRE")]
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
     sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import bpy
@@ -64,14 +73,15 @@ def main():
     try:
         with tempfile.TemporaryDirectory() as scratch:
             scratch = pathlib.Path(scratch)
-            for key, frames, shown in PICTURES:
+            for key, frames, shown in wanted:
                 domain = _bake_preset(key, frames, scratch / key)
                 scene = bpy.context.scene
                 fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES)
-                still = fire_render.render_frame(scene, shown, scratch / f"{key}.png")
-                path = OUT / f"{key.lower()}.png"
-                save_png(path, _halved(read_png(still)))
-                print(f"wrote {path.relative_to(ROOT)}", flush=True)
+                if not args.gif_only:
+                    still = fire_render.render_frame(scene, shown, scratch / f"{key}.png")
+                    path = OUT / f"{key.lower()}.png"
+                    save_png(path, _halved(read_png(still)))
+                    print(f"wrote {path.relative_to(ROOT)}", flush=True)
                 if key == "CAMPFIRE":
                     scene.render.resolution_x, scene.render.resolution_y = GIF_SIZE
                     scene.cycles.samples = GIF_SAMPLES
