@@ -290,15 +290,15 @@ class BakeSession:
         if not outputs:
             return
         newest = outputs[-1].frame
-        if len(outputs) != self._shown_frames:
-            first = self.settings.baked_frame_start if self.resuming else outputs[0].frame
-            try:
+        try:
+            if len(outputs) != self._shown_frames:
+                first = self.settings.baked_frame_start if self.resuming else outputs[0].frame
                 display.show_frames_so_far(self.domain, self.folder, first, newest)
-            except ReferenceError:  # the domain went (undo, deletion): gather() stops the bake
-                return
-            self._shown_frames = len(outputs)
-        if self.scene.frame_current != newest or self.scene.frame_subframe != 0.0:
-            self.scene.frame_set(newest)
+                self._shown_frames = len(outputs)
+            if self.scene.frame_current != newest or self.scene.frame_subframe != 0.0:
+                self.scene.frame_set(newest)
+        except ReferenceError:  # the domain or scene went (undo, deletion): gather() stops the bake
+            pass
 
     @property
     def progress(self) -> float:

@@ -3,7 +3,10 @@
     vdb_io.write_frame("bake/fire_0001.vdb", volume, {"seed": 3, "frame": 1, "settings_hash": h})
     frame = vdb_io.read_frame("bake/fire_0001.vdb")      # arrays + transform + metadata, for tests and tools
 
-Grids: ``density``, ``flame``, ``temperature`` (FloatGrid, class FOG_VOLUME) and ``velocity`` (Vec3SGrid).
+Grids: ``density``, ``flame``, ``temperature`` (FloatGrid, class FOG_VOLUME) and ``velocity`` (Vec3SGrid), or
+the ones asked for (``grids=``; a bake's cache options choose them), in 32 or 16 bits (``half_float``), and
+without the voxels whose density is below ``clip``. OpenVDB compresses them (Blosc, active values only: the
+bundled module's ``write`` has no compression setting).
 Units (see core/density.py): density and flame 0…1, temperature in Kelvin, velocity in m/s (set the Volume's
 ``velocity_unit`` to 'SECOND'). A voxel no glimmer reaches is inactive (background 0).
 

@@ -4,7 +4,7 @@ its settings out once baked data exists; our bakes are quick to redo, and the se
 the live preview).
 
 What counts: the domain's fire settings (not the live preview's, the cache folder or what the bake wrote),
-the scene's frame rate and the frame range, and for the domain, each emitter and each flow primitive (and
+the scene's frame rate and the first frame (a range made longer leaves the baked frames right), and for the domain, each emitter and each flow primitive (and
 the objects they are parented to): their fire settings, transforms, mesh vertices, and the settings of the
 3D map textures they read. An animated value counts by its keyframes, not by its value at the current frame,
 so scrubbing never marks a bake outdated. Not seen: drivers, constraints, modifiers, image pixels edited in
@@ -19,7 +19,7 @@ from .domains import emitters_of, flow_objects_of
 
 _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start", "baked_frame_end",
              "last_bake_number", "baked_digest", "show_domain_box", "light_collection", "light_linking_collection",
-             "state_files", "state_interval"}
+             "state_files", "state_interval", "frame_start", "frame_end", "use_scene_frame_range"}
 """Domain settings a bake does not read for its frames (or writes itself)."""
 
 _TRANSFORM = ("location", "rotation_mode", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale",
@@ -117,7 +117,8 @@ def bake_digest(scene, domain) -> str:
     digest = Digest()
     render = scene.render
     settings = domain.fire.domain
-    digest.add("fps", (render.fps, render.fps_base)).add("frames", settings.frame_range(scene))
+    # The first frame, not the last: a longer range leaves the baked frames right (Resume bakes the rest).
+    digest.add("fps", (render.fps, render.fps_base)).add("first frame", settings.frame_range(scene)[0])
     animated = _add_object(digest, domain, mesh=False)
     _add_group(digest, settings, "fire.domain", animated, skip=_NOT_READ)
     for obj in emitters_of(scene, domain):

@@ -280,3 +280,18 @@ def test_save_copy_of_an_unsaved_file_moves_its_bake_and_keeps_showing_it(empty_
     grids = evaluated_grids(domain, 2)
     assert grids.is_loaded and grids.error_message == "" and os.path.samefile(grids.frame_filepath,
                                                                               moved / "fire_0002.vdb")
+
+
+def test_a_longer_frame_range_is_not_outdated_and_resume_bakes_the_rest(empty_scene, cache_dir):
+    domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 3))
+    bake(domain)
+    settings = domain.fire.domain
+    assert not bpy.ops.fire.resume_bake.poll()  # baked to its end
+    settings.frame_end = 6
+    assert not any(text.startswith("Outdated") for text in _draw_all(domain)["labels"])
+    assert bpy.ops.fire.resume_bake.poll()
+    assert bpy.ops.fire.resume_bake() == {"FINISHED"}
+    assert (settings.baked_frame_start, settings.baked_frame_end) == (1, 6)
+    assert os.path.isfile(frame_path(domain, 6))
+    settings.frame_start = 2  # a later start is another simulation
+    assert any(text.startswith("Outdated") for text in _draw_all(domain)["labels"])
