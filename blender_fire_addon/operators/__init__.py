@@ -12,6 +12,7 @@ from .bake import FIRE_OT_bake, FIRE_OT_resume_bake
 from .domain_preset import FIRE_OT_domain_preset_add
 from .free_bake import FIRE_OT_free_bake
 from .load_bake import FIRE_OT_load_bake
+from .edit_map_texture import FIRE_OT_edit_map_texture
 from .new_map_texture import FIRE_OT_new_map_texture
 from .quick_fire import FIRE_OT_quick_fire
 
@@ -25,6 +26,7 @@ classes = (
     FIRE_OT_free_bake,
     FIRE_OT_load_bake,
     FIRE_OT_new_map_texture,
+    FIRE_OT_edit_map_texture,
     FIRE_OT_domain_preset_add,
 )
 

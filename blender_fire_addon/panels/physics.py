@@ -358,15 +358,17 @@ _TEXTURE_BASE = {prop.identifier for prop in bpy.types.Texture.bl_rna.properties
 
 
 def draw_map_texture(layout, emitter, name, target, text):
-    """A volume emitter's 3D map texture, edited right here: its type and that type's settings (the Texture
-    properties tab only lists textures of modifiers, brushes and the like, not an add-on's)."""
+    """A volume emitter's 3D map texture, edited right here: its type and that type's settings; its button
+    shows it in the Texture properties too (pinned: that tab lists only the textures of Blender's own users)."""
     texture = getattr(emitter, name)
     if texture is None:
         row = layout.row(align=True)
         row.prop(emitter, name, text=text)
         row.operator("fire.new_map_texture", text="New", icon="ADD").target = target
         return
-    layout.template_ID(emitter, name, text=text)
+    row = layout.row(align=True)
+    row.template_ID(emitter, name, text=text)
+    row.operator("fire.edit_map_texture", text="", icon="TEXTURE").target = target
     box = layout.box()
     box.use_property_split = True
     box.prop(texture, "type")

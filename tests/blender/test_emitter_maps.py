@@ -129,3 +129,16 @@ def test_new_makes_a_procedural_3d_map_the_panel_edits_and_the_viewport_shows(cu
     assert len(positions) == 24 ** 3
     assert np.corrcoef(positions[:, 2], colours[:, 1])[0, 1] < -0.9  # yellow (green high) at the bottom, first
     bake(domain)  # and the bake reads the map the viewport showed
+
+
+def test_a_3d_map_is_shown_in_the_texture_properties_by_pinning_it(cube_domain):
+    from blender_fire_addon.operators.edit_map_texture import show_in_texture_properties
+
+    cube, _ = cube_domain
+    texture = bpy.data.textures.new("Fuel", "CLOUDS")
+    cube.fire.emitter.fuel_texture = texture
+    screen = bpy.data.screens["Layout"]  # headless Blender has screens but no window showing them
+    assert show_in_texture_properties(screen, texture)
+    space = next(a for a in screen.areas if a.type == "PROPERTIES").spaces.active
+    assert space.pin_id == texture and space.use_pin_id
+    assert not show_in_texture_properties(None, texture)
