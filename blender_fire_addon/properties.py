@@ -18,6 +18,7 @@ from bpy.props import (
     StringProperty,
 )
 
+from .bake.cache_options import STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST, CacheOptions
 from .core import (
     DensitySettings,
     FieldSettings,
@@ -27,7 +28,6 @@ from .core import (
     LightTableSettings,
     VortexParticleSettings,
 )
-from .bake.cache_options import STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST, CacheOptions
 from .preview import callbacks as preview_callbacks
 from .scene.domains import is_fire_domain
 from .scene.paths import default_cache_directory

@@ -9,7 +9,6 @@ import pathlib
 import sys
 
 import bpy
-import numpy as np
 from mathutils import Vector
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))

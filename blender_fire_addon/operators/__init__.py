@@ -10,9 +10,9 @@ from .add_material import FIRE_OT_add_material
 from .add_preset_fire import FIRE_OT_add_preset_fire
 from .bake import FIRE_OT_bake, FIRE_OT_resume_bake
 from .domain_preset import FIRE_OT_domain_preset_add
+from .edit_map_texture import FIRE_OT_edit_map_texture
 from .free_bake import FIRE_OT_free_bake
 from .load_bake import FIRE_OT_load_bake
-from .edit_map_texture import FIRE_OT_edit_map_texture
 from .new_map_texture import FIRE_OT_new_map_texture
 from .quick_fire import FIRE_OT_quick_fire
 

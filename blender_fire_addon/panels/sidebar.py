@@ -7,7 +7,6 @@ from ..scene.words import iface
 from .physics import draw_bake_controls
 from .preview import draw_preview_toggle
 
-
 FLOW_PRIMITIVE_BUTTONS = (("SOURCE", "Source", "EMPTY_SINGLE_ARROW"), ("SINK", "Sink", "PIVOT_CURSOR"),
                           ("VORTEX", "Vortex", "FORCE_VORTEX"))
 

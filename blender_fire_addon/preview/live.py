@@ -30,8 +30,8 @@ from bpy.app.handlers import persistent
 from ..bake import state as bake_state
 from ..scene.domains import is_fire_domain
 from ..scene.problems import FireProblem
-from ..scene.words import iface
 from ..scene.reader import SceneReader, structure_digest
+from ..scene.words import iface
 from . import display
 from .simulation import PreviewSimulation, flow_seeds
 

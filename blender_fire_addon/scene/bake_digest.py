@@ -4,11 +4,11 @@ its settings out once baked data exists; our bakes are quick to redo, and the se
 the live preview).
 
 What counts: the domain's fire settings (not the live preview's, the cache folder or what the bake wrote),
-the scene's frame rate and the first frame (a range made longer leaves the baked frames right), and for the domain, each emitter and each flow primitive (and
-the objects they are parented to): their fire settings, transforms, mesh vertices, and the settings of the
-3D map textures they read. An animated value counts by its keyframes, not by its value at the current frame,
-so scrubbing never marks a bake outdated. Not seen: drivers, constraints, modifiers, image pixels edited in
-place.
+the scene's frame rate and the first frame (a range made longer leaves the baked frames right), and for the
+domain, each emitter and each flow primitive (and the objects they are parented to): their fire settings,
+transforms, mesh vertices, and the settings of the 3D map textures they read. An animated value counts by
+its keyframes, not by its value at the current frame, so scrubbing never marks a bake outdated. Not seen:
+drivers, constraints, modifiers, image pixels edited in place.
 """
 
 import bpy

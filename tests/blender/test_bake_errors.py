@@ -1,6 +1,5 @@
 """Every bake failure says what is wrong in an artist's words, and writes nothing."""
 
-import os
 
 import bpy
 import numpy as np

@@ -183,9 +183,10 @@ def test_edits_mark_the_bake_outdated_but_scrubbing_and_keyframes_do_not(empty_s
     domain.fire.domain.preview.show_flow = True
     assert not outdated()
 
+    emitter, buoyancy = sphere.fire.emitter, field.buoyancy
     for edit, undo in (
-            (lambda: setattr(field, "buoyancy", field.buoyancy + 1), lambda: setattr(field, "buoyancy", field.buoyancy - 1)),
-            (lambda: setattr(sphere.fire.emitter, "glimmers_max", 40), lambda: setattr(sphere.fire.emitter, "glimmers_max", 20)),
+            (lambda: setattr(field, "buoyancy", buoyancy + 1), lambda: setattr(field, "buoyancy", buoyancy)),
+            (lambda: setattr(emitter, "glimmers_max", 40), lambda: setattr(emitter, "glimmers_max", 20)),
             (lambda: setattr(sphere, "location", (0.5, 0, 0)), lambda: setattr(sphere, "location", (0, 0, 0))),
             (lambda: sphere.data.vertices[0].co.__setitem__(2, 2.0), None),
     ):
