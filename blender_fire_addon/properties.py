@@ -18,6 +18,7 @@ from bpy.props import (
     StringProperty,
 )
 
+from .bake.cache_options import STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST, CacheOptions
 from .core import (
     DensitySettings,
     FieldSettings,
@@ -35,9 +36,25 @@ from .scene.paths import default_cache_directory
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
 _D, _L = DensitySettings(), LightTableSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
+_CACHE = CacheOptions()
 
 LIGHT_POWER = _L.watts_per_cubic_metre
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
+
+CACHE_PRECISION_ITEMS = (
+    ("HALF", "Half", "16-bit floats: half the disk, as precise as a render needs (Mantaflow's default too)"),
+    ("FULL", "Full", "32-bit floats"),
+)
+CACHE_GRID_ITEMS = (
+    ("FLAME", "Flame", "The density of young gas (the material does not read it by default)"),
+    ("TEMPERATURE", "Temperature", "Kelvin, for the material's Blackbody option"),
+    ("VELOCITY", "Velocity", "Metres per second, for motion blur"),
+)
+STATE_FILE_ITEMS = (
+    (STATE_EVERY_FRAME, "Every Frame", "Every frame keeps its state: a render-farm part can start anywhere"),
+    (STATE_EVERY_N, "Every N Frames", "Every Nth frame and the last one keep their state"),
+    (STATE_LAST, "Last Frame Only", "Only the newest frame keeps its state: Resume continues from it"),
+)
 
 # Read once at the start of a bake: keyframes on them would be ignored, so they are not animatable.
 READ_ONCE = set()
@@ -209,10 +226,11 @@ class FireDensitySettings(bpy.types.PropertyGroup):
         description="Share of a glimmer's density lost over its life")
     temperature_old: FloatProperty(
         name="Temperature Old", default=_D.temperature_range[0], min=0, max=1e5, soft_min=300, soft_max=4000,
-        description="Temperature (Kelvin) written for the oldest gas, for blackbody colour")
+        unit="TEMPERATURE", description="Temperature written for the oldest gas, for blackbody colour (stored in "
+                                        "Kelvin; shown in the scene's temperature unit)")
     temperature_young: FloatProperty(
         name="Young", default=_D.temperature_range[1], min=0, max=1e5, soft_min=300, soft_max=4000,
-        description="Temperature (Kelvin) written for the youngest gas")
+        unit="TEMPERATURE", description="Temperature written for the youngest gas")
     voxel_filter: FloatProperty(
         name="Voxel Smoothing", default=_D.voxel_filter, min=0, max=10, soft_max=2,
         description="Softens glimmers thinner than a voxel (in voxels), so a low resolution shows a softer "
@@ -317,12 +335,35 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     show_domain_box: BoolProperty(name="Show Domain Box", default=True,
                                   description="Draw the domain's box in the viewport")
 
+    # What the bake writes (bake.cache_options): read once when the bake starts.
+    cache_precision: EnumProperty(
+        name="Precision", items=CACHE_PRECISION_ITEMS, default="HALF", options=READ_ONCE,
+        description="Bits per value in the frame files")
+    cache_grids: EnumProperty(
+        name="Grids", items=CACHE_GRID_ITEMS, default={"TEMPERATURE", "VELOCITY"}, options={"ENUM_FLAG"},
+        description="Grids written besides the density (which the material and the lights read)")
+    cache_clip: FloatProperty(
+        name="Clip", default=_CACHE.clip, min=0, max=0.99, soft_max=0.1, precision=4, step=0.1, options=READ_ONCE,
+        description="Voxels whose density is below this are left out of the frame files (empty space): smaller "
+                    "files. Keep it under the material's threshold, or the fire's faint edges go")
+    state_files: EnumProperty(
+        name="State Files", items=STATE_FILE_ITEMS, default=_CACHE.state_mode, options=READ_ONCE,
+        description="Which frames keep the simulation's state on disk (Resume and render-farm parts continue "
+                    "from one)")
+    state_interval: IntProperty(
+        name="Every", default=_CACHE.state_interval, min=1, max=100000, soft_max=100, options=READ_ONCE,
+        description="Frames between two state files")
+
     # Written by the bake; shown in the panel.
     bake_directory: StringProperty(
         name="Baked Frames", subtype="DIR_PATH", default="", options=BLEND_RELATIVE_PATH,
         description="Folder of the bake the domain shows")
     baked_frame_start: IntProperty(name="Baked Start", default=0, options=READ_ONCE)
     baked_frame_end: IntProperty(name="Baked End", default=-1, options=READ_ONCE)
+    baked_digest: StringProperty(
+        name="Baked Settings", default="", options={"HIDDEN"},
+        description="Digest of what the shown bake read from the scene (scene.bake_digest): when the scene's "
+                    "differs, the bake is outdated")
     last_bake_number: IntProperty(
         name="Last Bake Number", default=0, min=0, options=READ_ONCE,
         description="Number of the newest bake folder: a new bake never reuses a folder name, because "
@@ -357,6 +398,13 @@ AXIS_ITEMS = (
     ("NEG_X", "-X", "Spreads from +X to -X"),
     ("NEG_Y", "-Y", "Spreads from +Y to -Y"),
     ("NEG_Z", "-Z", "Spreads from the top down"),
+)
+
+
+SHOW_MAP_ITEMS = (
+    ("NONE", "None", "Draw no map"),
+    ("FUEL", "Fuel", "The fuel map: brighter points burn more, none where nothing burns"),
+    ("PROPAGATION", "Propagation", "The propagation map: yellow ignites first, dark red last"),
 )
 
 
@@ -401,6 +449,10 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         name="Propagation Texture", type=bpy.types.Texture, options=READ_ONCE,
         description="3D texture over the object's bounds: when each point ignites (black first)")
     propagation_axis: EnumProperty(name="Direction", items=AXIS_ITEMS, default="POS_Z", options=READ_ONCE)
+    show_map: EnumProperty(
+        name="Show in Viewport", items=SHOW_MAP_ITEMS, default="NONE", options=set(),
+        description="Draw a 3D map in the viewport while the emitter is selected, as points over its bounds, "
+                    "sampled as the bake samples it")
 
     propagation_time: FloatProperty(
         name="Propagation Time", default=2.0, min=0, max=1e6, soft_max=30, unit="TIME_ABSOLUTE",

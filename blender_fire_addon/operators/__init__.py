@@ -8,10 +8,12 @@ import bpy
 from .add_flow_primitive import FIRE_OT_add_flow_primitive
 from .add_material import FIRE_OT_add_material
 from .add_preset_fire import FIRE_OT_add_preset_fire
-from .bake import FIRE_OT_bake
+from .bake import FIRE_OT_bake, FIRE_OT_resume_bake
 from .domain_preset import FIRE_OT_domain_preset_add
+from .edit_map_texture import FIRE_OT_edit_map_texture
 from .free_bake import FIRE_OT_free_bake
 from .load_bake import FIRE_OT_load_bake
+from .new_map_texture import FIRE_OT_new_map_texture
 from .quick_fire import FIRE_OT_quick_fire
 
 classes = (
@@ -20,8 +22,11 @@ classes = (
     FIRE_OT_add_material,
     FIRE_OT_add_preset_fire,
     FIRE_OT_bake,
+    FIRE_OT_resume_bake,
     FIRE_OT_free_bake,
     FIRE_OT_load_bake,
+    FIRE_OT_new_map_texture,
+    FIRE_OT_edit_map_texture,
     FIRE_OT_domain_preset_add,
 )
 
