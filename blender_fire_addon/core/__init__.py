@@ -26,6 +26,7 @@ from .settings import (
     VortexParticleSettings,
 )
 from .simulation import Simulation
+from .smoke import SmokeFrame, SmokePuffs, SmokeSettings, SmokeVolume, smoke_grid, voxelize_smoke
 from .sources import Emission, MeshInsideTest, SourceGeometry, SurfaceSource, VolumeSource
 from .validation import FireSettingsError, MeshError, NoInsideError, StateError
 from .vortex_particles import VortexParticles, envelope
@@ -35,7 +36,8 @@ __all__ = [
     "blackbody_rgb", "brute_force_density", "brute_force_fields", "light_table", "voxelize",
     "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",
     "GlimmerSettings", "ImageMap", "MeshError", "MeshInsideTest", "NoInsideError", "SourceGeometry", "StateError",
-    "PerlinNoise", "Simulation", "SurfaceSource",
+    "PerlinNoise", "Simulation", "SmokeFrame", "SmokePuffs", "SmokeSettings", "SmokeVolume", "SurfaceSource",
     "FlowElements", "VelocityField", "VolumeMap", "VolumeSource", "VortexParticleSettings", "VortexParticles",
-    "buoyant_speed", "element_velocity", "envelope", "radial_profile", "shapes", "turbulence", "vortex_profile",
+    "buoyant_speed", "element_velocity", "envelope", "radial_profile", "shapes", "smoke_grid", "turbulence",
+    "voxelize_smoke", "vortex_profile",
 ]

@@ -164,15 +164,17 @@ class VelocityField:
         self.vortex_particles = vortex_particles if vortex_particles is not None else FlowElements.empty()
         self._all_elements = self.primitives.concatenate(self.vortex_particles)
 
-    def velocity(self, points, rise_time, *, include_vortex_particles: bool = True):
-        """Field velocity at (N, 3) points whose gas has risen for ``rise_time`` (N,) seconds."""
+    def velocity(self, points, rise_time, *, include_vortex_particles: bool = True, buoyancy_scale=None):
+        """Field velocity at (N, 3) points whose gas has risen for ``rise_time`` (N,) seconds; ``buoyancy_scale``
+        (N,) scales each point's buoyant rise (cooling smoke rises less)."""
         points = np.asarray(points, dtype=float)
         s = self.settings
         v = turbulence(self.noise, points, self.time, s.noise_amplitude, s.noise_scale, s.noise_rate,
                        s.noise_octaves)
         v += self.wind
         if s.buoyancy != 0.0:
-            v[:, 2] += buoyant_speed(rise_time, s.buoyancy, s.buoyancy_max_speed)
+            rise = buoyant_speed(rise_time, s.buoyancy, s.buoyancy_max_speed)
+            v[:, 2] += rise if buoyancy_scale is None else rise * buoyancy_scale
         elements = self._all_elements if include_vortex_particles else self.primitives
         if len(elements):
             v += element_velocity(points, elements)

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from dataclasses import field as dataclass_field
 
+from .smoke import SmokeSettings
 from .validation import FireSettingsError, check_choice, check_number, check_range, check_vector
 
 PRIMITIVE_KINDS = ("SOURCE", "SINK", "VORTEX")
@@ -180,6 +181,7 @@ class FireSettings:
     glimmers: GlimmerSettings = dataclass_field(default_factory=GlimmerSettings)
     field: FieldSettings = dataclass_field(default_factory=FieldSettings)
     vortices: VortexParticleSettings = dataclass_field(default_factory=VortexParticleSettings)
+    smoke: SmokeSettings = dataclass_field(default_factory=SmokeSettings)
     max_glimmers: int = 100_000
     """Live glimmer cap: births beyond it are skipped (keeps a runaway emitter from eating memory)."""
 
@@ -189,13 +191,13 @@ class FireSettings:
         _normalise(self, "max_glimmers", check_number("max_glimmers", self.max_glimmers, low=0, high=10_000_000,
                                                       integer=True))
         for name, cls in (("glimmers", GlimmerSettings), ("field", FieldSettings),
-                          ("vortices", VortexParticleSettings)):
+                          ("vortices", VortexParticleSettings), ("smoke", SmokeSettings)):
             if not isinstance(getattr(self, name), cls):
                 raise FireSettingsError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
 
     def replace(self, **changes) -> FireSettings:
         """A copy with some values changed; nested groups accept dicts, e.g. ``field={"wind": (1, 0, 0)}``."""
-        for name in ("glimmers", "field", "vortices"):
+        for name in ("glimmers", "field", "vortices", "smoke"):
             if isinstance(changes.get(name), dict):
                 changes[name] = replace(getattr(self, name), **changes[name])
         return replace(self, **changes)

@@ -21,6 +21,7 @@ from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .noise import PerlinNoise
 from .settings import FireSettings
+from .smoke import SmokeFrame, SmokePuffs
 from .sources import SurfaceSource, VolumeSource
 from .validation import FireSettingsError, StateError
 from .vortex_particles import VortexParticles
@@ -40,9 +41,12 @@ class Simulation:
         self.sources = sources
         self.vortex_source = vortex_source
         self.rng = np.random.default_rng(np.random.SeedSequence(settings.seed))
+        # Smoke draws from its own generator: switching smoke on or off leaves the flames as they were.
+        self.smoke_rng = np.random.default_rng(np.random.SeedSequence([settings.seed, 1]))
         self.noise = PerlinNoise(settings.seed)
         self.glimmers = Glimmers(settings.glimmers.max_length[1])
         self.vortex_particles = VortexParticles()
+        self.smoke = SmokePuffs()
         self.time = 0.0
         self.step_index = 0
         self._next_ident = 0
@@ -63,6 +67,7 @@ class Simulation:
         self.glimmers.ensure_capacity(s.glimmers.max_length[1])
 
         self.field = self._refresh_field(s, dt, t1)
+        self.smoke.advance(dt, self.field, s.smoke)
         self._update_glimmers(s, dt, t1)
         self._trace_chains(self.field, s.glimmers.chain_step)
         self.time = t1
@@ -94,7 +99,10 @@ class Simulation:
     def _update_glimmers(self, s: FireSettings, dt, t1):
         g = self.glimmers
         gs = s.glimmers
+        length_before = g.length
         g.advance_lifecycle(dt)
+        if s.smoke.enabled:
+            self._release_smoke(s, length_before)
         dead = g.dead()
         detaching = g.starting_to_shrink()
         for i, src in enumerate(self.sources):
@@ -123,6 +131,20 @@ class Simulation:
             g.rise_time[d] += dt
 
         g.append_and_compact(self._births(s, t1, len(g) - int(dead.sum())), ~dead)
+
+    def _release_smoke(self, s: FireSettings, length_before):
+        """The tip a glimmer loses as it shrinks is burnt gas leaving the flame: a smoke candidate, carrying its
+        share of the glimmer's mass, at that particle's place in the last trace."""
+        g = self.glimmers
+        lost = length_before - np.maximum(g.length, 0)
+        # An attached glimmer's last particle is on the burning surface: no smoke from under the flames.
+        rows = np.flatnonzero((lost > 0) & ((length_before >= 2) | g.detached))
+        if rows.size == 0:
+            return
+        tip = length_before[rows] - 1
+        rise = g.rise_time[rows] + length_before[rows] * s.glimmers.chain_step
+        masses = g.mass[rows] * lost[rows] / g.max_length[rows]
+        self.smoke.release(self.smoke_rng, g.chain[rows, tip], masses, rise, s.smoke)
 
     def _births(self, s: FireSettings, time, live) -> dict:
         gs = s.glimmers
@@ -216,6 +238,10 @@ class Simulation:
         self.step_index = int(step_index)
 
     # ------------------------------------------------------------------ output
+    def smoke_frame(self) -> SmokeFrame:
+        """The smoke puffs now, as voxelizing needs them (``core.smoke.voxelize_smoke``)."""
+        return SmokeFrame.of(self.smoke, self.settings.smoke)
+
     def frame(self) -> GlimmerFrame:
         g = self.glimmers
         return GlimmerFrame(
@@ -234,6 +260,7 @@ class Simulation:
     def state_dict(self) -> dict:
         out = {f"glimmers/{k}": v for k, v in self.glimmers.state().items()}
         out.update({f"vortices/{k}": v for k, v in self.vortex_particles.state().items()})
+        out.update({f"smoke/{k}": v for k, v in self.smoke.state().items()})
         for i, src in enumerate(self._all_sources()):
             out.update({f"source{i}/{k}": v for k, v in src.state().items()})
         out["meta"] = np.array(json.dumps({
@@ -242,6 +269,7 @@ class Simulation:
             "step_index": self.step_index,
             "next_ident": self._next_ident,
             "rng": self.rng.bit_generator.state,
+            "smoke_rng": self.smoke_rng.bit_generator.state,
             "source_count": len(self._all_sources()),
         }))
         return out
@@ -256,12 +284,18 @@ class Simulation:
         self.glimmers.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("glimmers/")})
         self.vortex_particles.restore({k.split("/", 1)[1]: v for k, v in state.items()
                                        if k.startswith("vortices/")})
+        smoke = {k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("smoke/")}
+        self.smoke = SmokePuffs()
+        if smoke:  # states saved before smoke existed have none
+            self.smoke.restore(smoke)
         for i, src in enumerate(self._all_sources()):
             src.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"source{i}/")})
         self.time = float(meta["time"])
         self.step_index = int(meta["step_index"])
         self._next_ident = int(meta["next_ident"])
         self.rng.bit_generator.state = meta["rng"]
+        if "smoke_rng" in meta:
+            self.smoke_rng.bit_generator.state = meta["smoke_rng"]
 
     def save(self, path):
         """Write the whole state to an .npz file (written in place: callers rename for atomicity)."""

@@ -1,0 +1,320 @@
+"""Smoke: puffs left by the tips of shrinking glimmers, carried by the fire's velocity field, rising less as
+they cool, spreading and thinning with age (beyond the paper; model-notes' "sparse style").
+
+A glimmer's chain shrinks from its tip; the particle it loses is where its burnt gas leaves the flame. A
+share of those tips become puffs (fewer, heavier puffs carry the same smoke: the amount does not depend on
+the share). A puff is a Gaussian blob of smoke mass m and radius σ:
+
+    smoke(x) = m · exp(−|x − p|² / 2σ²) / (2π σ²)^(3/2)                    (∫ smoke dV = m)
+
+σ grows from ``size`` to ``size · (1 + spread)`` over the puff's life, and its mass fades out over the last
+half of it (smoke thins into the air), so ∫ smoke dV follows the fire's soot, not the resolution.
+
+A puff moves with the field at its position, its buoyancy scaled by ``rise · exp(−age / cooling_time)``:
+fresh smoke rises with the flames, old smoke drifts with the wind and the turbulence.
+
+Voxelizing is a Gaussian pyramid, cheap however wide the puffs grow: puffs are binned by σ into octaves;
+each octave's puffs are deposited trilinearly on a grid whose voxel is that octave's σ, blurred by one
+voxel with a binomial filter, and added to the smoke grid by trilinear interpolation. The smoke grid's voxel
+is ``resolution_divisor`` fire voxels: smoke is soft, so a coarse grid of its own (a grid of its own in the
+VDB file, with its own transform) costs little. Cost follows puffs plus the voxels near them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .density import TILE, GridSpec
+from .validation import check_number, check_range
+
+_FIELDS = ("position", "age", "lifetime", "mass", "rise_time")
+_BINOMIAL = np.array([1.0, 4.0, 6.0, 4.0, 1.0]) / 16.0
+"""The 5-tap binomial filter: a Gaussian of variance 1 (σ = 1 voxel)."""
+
+
+@dataclass(frozen=True)
+class SmokeSettings:
+    """How much smoke the fire leaves and how it behaves. Lengths in metres, times in seconds."""
+
+    amount: float = 0.0
+    """Smoke per unit of burnt glimmer mass (0 switches smoke off): 1 is a sooty wood fire's dark plume."""
+    release_share: float = 0.05
+    """Share of shrinking glimmer tips that become puffs (the amount does not depend on it; fewer puffs cost
+    less and look coarser)."""
+    lifetime: tuple = (2.0, 4.0)
+    """Range of a puff's life."""
+    rise: float = 0.8
+    """Share of the fire's buoyant rise a fresh puff keeps."""
+    cooling_time: float = 0.8
+    """Seconds for a puff's buoyancy to fall to 1/e: smoke rises less as it cools."""
+    size: float = 0.06
+    """A fresh puff's radius σ."""
+    spread: float = 5.0
+    """σ grows to size · (1 + spread) at the end of a puff's life."""
+    resolution_divisor: int = 2
+    """The smoke grid's voxel, in fire voxels."""
+    max_puffs: int = 50_000
+    """Live puff cap; releases beyond it are skipped."""
+    cutoff: float = 1e-3
+    """Smoke below this (per metre of density) is not stored."""
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "amount", check_number("smoke amount", self.amount, low=0, high=1e3))
+        set_(self, "release_share", check_number("smoke release_share", self.release_share, low=0, high=1,
+                                                 low_open=True))
+        set_(self, "lifetime", check_range("smoke lifetime", self.lifetime, low=0, high=1e3, low_open=True))
+        set_(self, "rise", check_number("smoke rise", self.rise, low=0, high=10))
+        set_(self, "cooling_time", check_number("smoke cooling_time", self.cooling_time, low=0, high=1e3,
+                                                low_open=True))
+        set_(self, "size", check_number("smoke size", self.size, low=0, high=1e3, low_open=True))
+        set_(self, "spread", check_number("smoke spread", self.spread, low=0, high=100))
+        set_(self, "resolution_divisor", check_number("smoke resolution_divisor", self.resolution_divisor,
+                                                      low=1, high=16, integer=True))
+        set_(self, "max_puffs", check_number("smoke max_puffs", self.max_puffs, low=0, high=10_000_000,
+                                             integer=True))
+        set_(self, "cutoff", check_number("smoke cutoff", self.cutoff, low=1e-9, high=1.0))
+
+    @property
+    def enabled(self) -> bool:
+        return self.amount > 0 and self.max_puffs > 0
+
+
+def puff_sigma(age_fraction, settings: SmokeSettings):
+    return settings.size * (1.0 + settings.spread * np.clip(age_fraction, 0.0, 1.0))
+
+
+def puff_mass_left(age_fraction):
+    """Share of a puff's smoke still there: all of it for the first half of its life, then fading smoothly."""
+    a = np.clip((np.asarray(age_fraction, float) - 0.5) * 2.0, 0.0, 1.0)
+    return 1.0 - a * a * (3.0 - 2.0 * a)
+
+
+class SmokePuffs:
+    """Live puffs as arrays (structure of arrays)."""
+
+    def __init__(self):
+        self.position = np.zeros((0, 3))
+        self.age = np.zeros(0)
+        self.lifetime = np.zeros(0)
+        self.mass = np.zeros(0)        # smoke mass at release (m · m³ of density)
+        self.rise_time = np.zeros(0)   # seconds the puff's gas has been rising (buoyancy's τ)
+
+    def __len__(self):
+        return self.age.shape[0]
+
+    @property
+    def age_fraction(self):
+        return np.clip(self.age / np.maximum(self.lifetime, 1e-12), 0.0, 1.0)
+
+    def release(self, rng, positions, masses, rise_times, settings: SmokeSettings):
+        """Each candidate tip becomes a puff with probability ``release_share``, carrying 1/share of its mass."""
+        if not settings.enabled or len(positions) == 0:
+            return
+        keep = np.flatnonzero(rng.random(len(positions)) < settings.release_share)
+        keep = keep[:max(settings.max_puffs - len(self), 0)]
+        if keep.size == 0:
+            return
+        new = {
+            "position": np.asarray(positions, float)[keep],
+            "age": np.zeros(keep.size),
+            "lifetime": rng.uniform(*settings.lifetime, keep.size),
+            "mass": np.asarray(masses, float)[keep] * (settings.amount / settings.release_share),
+            "rise_time": np.asarray(rise_times, float)[keep],
+        }
+        for name in _FIELDS:
+            setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
+
+    def advance(self, dt, field, settings: SmokeSettings):
+        """Move the puffs with ``field`` (a VelocityField), buoyancy fading as they cool; age; drop the dead."""
+        if len(self) == 0:
+            return
+        buoyancy = settings.rise * np.exp(-self.age / settings.cooling_time)
+        velocity = field.velocity(self.position, self.rise_time, include_vortex_particles=True,
+                                  buoyancy_scale=buoyancy)
+        self.position += dt * velocity
+        self.age += dt
+        self.rise_time += dt
+        alive = (self.age < self.lifetime) & np.all(np.isfinite(self.position), axis=1)
+        for name in _FIELDS:
+            setattr(self, name, getattr(self, name)[alive])
+
+    def state(self) -> dict:
+        return {name: getattr(self, name) for name in _FIELDS}
+
+    def restore(self, state: dict):
+        for name in _FIELDS:
+            array = np.array(state[name], dtype=float)
+            setattr(self, name, array.reshape(-1, 3) if name == "position" else array.reshape(-1))
+
+
+@dataclass
+class SmokeFrame:
+    """The puffs of one frame, as voxelizing needs them."""
+
+    positions: np.ndarray   # (N, 3)
+    sigmas: np.ndarray      # (N,) metres
+    masses: np.ndarray      # (N,) smoke mass now
+
+    def __len__(self):
+        return self.positions.shape[0]
+
+    @classmethod
+    def of(cls, puffs: SmokePuffs, settings: SmokeSettings) -> SmokeFrame:
+        a = puffs.age_fraction
+        return cls(puffs.position.astype(np.float64), puff_sigma(a, settings), puffs.mass * puff_mass_left(a))
+
+    def total(self) -> float:
+        return float(self.masses.sum())
+
+
+@dataclass
+class SmokeVolume:
+    """The smoke grid, stored in 8³ tiles like the fire's (``tile_coords``, ``density[n, i, j, k]``)."""
+
+    grid: GridSpec
+    tile_coords: np.ndarray   # (T, 3) int64
+    density: np.ndarray       # (T, 8, 8, 8) float32, smoke density (extinction per metre, before the material's scale)
+
+    @property
+    def tile_count(self) -> int:
+        return self.tile_coords.shape[0]
+
+    def total(self) -> float:
+        """∫ smoke dV (compare with SmokeFrame.total)."""
+        return float(self.density.sum(dtype=np.float64)) * self.grid.voxel_volume
+
+    def to_dense(self) -> np.ndarray:
+        shape = self.grid.shape
+        padded = tuple(-(-n // TILE) * TILE for n in shape)
+        out = np.zeros(padded, np.float32)
+        for n, (ti, tj, tk) in enumerate(self.tile_coords * TILE):  # test helper
+            out[ti:ti + TILE, tj:tj + TILE, tk:tk + TILE] = self.density[n]
+        return out[: shape[0], : shape[1], : shape[2]]
+
+
+def smoke_grid(fire_grid: GridSpec, settings: SmokeSettings) -> GridSpec:
+    """The smoke's grid: the fire's box, voxels ``resolution_divisor`` times larger."""
+    return GridSpec(fire_grid.voxel_size * settings.resolution_divisor, fire_grid.domain_min, fire_grid.domain_max)
+
+
+def _blur(values, axis):
+    """One pass of the binomial filter along ``axis`` (zero outside)."""
+    pad = [(0, 0)] * values.ndim
+    pad[axis] = (2, 2)
+    padded = np.pad(values, pad)
+    n = values.shape[axis]
+    out = np.zeros_like(values)
+    for k, weight in enumerate(_BINOMIAL):  # five taps
+        out += weight * np.take(padded, np.arange(k, k + n), axis=axis)
+    return out
+
+
+def _deposit(points, weights, origin, voxel, shape):
+    """Trilinear deposit of weights at points onto a dense grid (cell centres at origin + (ijk + ½)·voxel)."""
+    u = (points - origin) / voxel - 0.5
+    base = np.floor(u).astype(np.int64)
+    frac = u - base
+    size = int(np.prod(shape))
+    grid = np.zeros(size)
+    for corner in range(8):  # the eight corners of each point's cell
+        offset = np.array([(corner >> 2) & 1, (corner >> 1) & 1, corner & 1])
+        idx = base + offset
+        ok = np.all((idx >= 0) & (idx < np.asarray(shape)), axis=1)
+        w = weights[ok] * np.prod(np.where(offset, frac[ok], 1.0 - frac[ok]), axis=1)
+        grid += np.bincount(np.ravel_multi_index(tuple(idx[ok].T), shape), weights=w, minlength=size)
+    return grid.reshape(shape)
+
+
+def _read_on_lattice(values, origin, cell, axes):
+    """Trilinear interpolation of a dense grid (cells centred at origin + (i + ½)·cell, zero outside) at every
+    point of the lattice ``axes`` (x, y, z coordinates): linear along one axis at a time, two gathers each."""
+    out = values
+    for a in range(3):
+        u = (np.asarray(axes[a]) - origin[a]) / cell - 0.5
+        base = np.floor(u).astype(np.int64)
+        frac = (u - base).reshape([-1 if k == a else 1 for k in range(3)])
+        padded = np.pad(out, [(1, 1) if k == a else (0, 0) for k in range(3)])  # zero beyond both ends
+        count = out.shape[a]
+        low = np.take(padded, np.clip(base, -1, count) + 1, axis=a)
+        high = np.take(padded, np.clip(base + 1, -1, count) + 1, axis=a)
+        out = low * (1.0 - frac) + high * frac
+    return out
+
+
+# The level grid's cell, in units of the σ it renders: the trilinear deposit and the trilinear read each add a
+# tent of variance cell²/6, the binomial filter cell², so a puff comes out with σ² = (4/3)·cell².
+_CELL_PER_SIGMA = 1.0 / math.sqrt(4.0 / 3.0)
+_LEVELS_PER_OCTAVE = 2
+
+
+def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | None = None) -> SmokeVolume:
+    """The smoke density of ``frame`` on ``grid`` (``smoke_grid`` gives the smoke's own coarse grid).
+
+    ∫ smoke dV is kept (but for what leaves the grid); each puff's σ comes out within 19 % (half an octave
+    of levels), and never below the level grid's resolution (about the grid's voxel)."""
+    s = settings or SmokeSettings()
+    empty = SmokeVolume(grid, np.zeros((0, 3), np.int64), np.zeros((0, TILE, TILE, TILE), np.float32))
+    live = np.flatnonzero((frame.masses > 0) & np.all(np.isfinite(frame.positions), axis=1))
+    if live.size == 0:
+        return empty
+    positions, sigmas, masses = frame.positions[live], frame.sigmas[live], frame.masses[live]
+    h = grid.voxel_size
+    dmin, n = np.asarray(grid.domain_min), np.asarray(grid.shape)
+    dmax = dmin + n * h
+    cells = np.maximum(sigmas * _CELL_PER_SIGMA, h)
+    levels = np.floor(np.log2(cells / h) * _LEVELS_PER_OCTAVE + 0.5).astype(np.int64)
+    parts = []
+    for level in np.unique(levels):  # a handful of levels
+        rows = np.flatnonzero(levels == level)
+        cell = h * 2.0 ** (int(level) / _LEVELS_PER_OCTAVE)
+        reach = 4.0 * cell
+        lo = np.maximum(positions[rows].min(axis=0) - reach, dmin)
+        hi = np.minimum(positions[rows].max(axis=0) + reach, dmax)
+        if np.any(hi <= lo):
+            continue
+        origin = lo
+        shape = tuple(int(v) for v in np.maximum(np.ceil((hi - lo) / cell), 1))
+        coarse = _deposit(positions[rows], masses[rows], origin, cell, shape) / cell ** 3  # mass → density
+        for axis in range(3):
+            coarse = _blur(coarse, axis)
+        # Read back on the grid's voxels inside the level's box (widened by the blur's reach).
+        box_lo, box_hi = origin - 2 * cell, origin + (np.asarray(shape) + 2) * cell
+        a = np.clip(np.floor((box_lo - dmin) / h).astype(np.int64), 0, n)
+        b = np.clip(np.ceil((box_hi - dmin) / h).astype(np.int64), 0, n)
+        if np.any(b <= a):
+            continue
+        axes = [dmin[k] + (np.arange(a[k], b[k]) + 0.5) * h for k in range(3)]
+        parts.append((a, b, _read_on_lattice(np.pad(coarse, 2), origin - 2 * cell, cell, axes)))
+    if not parts:
+        return empty
+    tile_lo = np.min([p[0] for p in parts], axis=0) // TILE
+    tile_hi = -(-np.max([p[1] for p in parts], axis=0) // TILE)
+    counts = tuple(int(v) for v in tile_hi - tile_lo)
+    dense = np.zeros(tuple(c * TILE for c in counts), np.float32)
+    start = tile_lo * TILE
+    for a, b, values in parts:
+        dense[a[0] - start[0]:b[0] - start[0], a[1] - start[1]:b[1] - start[1],
+              a[2] - start[2]:b[2] - start[2]] += values
+    tiles = dense.reshape(counts[0], TILE, counts[1], TILE, counts[2], TILE).transpose(0, 2, 4, 1, 3, 5)
+    tiles = tiles.reshape(-1, TILE, TILE, TILE)
+    keep = np.flatnonzero(tiles.max(axis=(1, 2, 3)) >= s.cutoff)
+    tiles = np.ascontiguousarray(tiles[keep])
+    tiles[tiles < s.cutoff] = 0.0
+    coords = np.stack(np.unravel_index(keep, counts), axis=-1) + tile_lo
+    return SmokeVolume(grid, coords.astype(np.int64), tiles)
+
+
+def brute_force_smoke(frame: SmokeFrame, grid: GridSpec) -> np.ndarray:
+    """Dense reference: every voxel against every puff's exact Gaussian (tests on small grids only)."""
+    n = grid.shape
+    ijk = np.stack(np.meshgrid(*[np.arange(v) for v in n], indexing="ij"), axis=-1).reshape(-1, 3)
+    x = grid.voxel_centres(ijk)
+    out = np.zeros(len(x))
+    for p, sigma, m in zip(frame.positions, frame.sigmas, frame.masses):  # reference: a loop on purpose
+        r2 = ((x - p) ** 2).sum(axis=1)
+        out += m * np.exp(-r2 / (2 * sigma * sigma)) / (2 * math.pi * sigma * sigma) ** 1.5
+    return out.reshape(n)
