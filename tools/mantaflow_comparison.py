@@ -53,9 +53,9 @@ with open(os.path.join(out, "domain.json"), "w") as handle:
 
 def bake_mantaflow(out: pathlib.Path):
     script = out / "mantaflow_bake.py"
-    script.write_text(MANTAFLOW_BAKE)
+    script.write_text(MANTAFLOW_BAKE)  # run in the scratch folder: Mantaflow leaves files in its cwd
     subprocess.run(["/usr/bin/blender", "-b", "--factory-startup", "--python", str(script), "--", str(out),
-                    str(RESOLUTION), str(FRAMES)], check=True, stdout=subprocess.DEVNULL)
+                    str(RESOLUTION), str(FRAMES)], check=True, stdout=subprocess.DEVNULL, cwd=out)
     return json.loads((out / "domain.json").read_text())
 
 

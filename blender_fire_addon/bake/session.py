@@ -28,6 +28,7 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..core import Simulation
+from ..core.lights import light_bounds
 from ..scene import checks, paths
 from ..scene.domains import domain_grid, is_fire_domain
 from ..scene.meshes import matrix_array
@@ -129,6 +130,9 @@ class BakeSession:
         vdb_io.load_openvdb()
 
         simulation = self._new_simulation()
+        # The light table's box, from the emitters as the bake starts (the same for every part of a bake).
+        lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources]),
+                                  simulation.settings, self.reader.density_settings(), self.grid)
         object_matrix = matrix_array(self.domain.matrix_world)
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,
                                        steps_per_frame=self.steps_per_frame, density=self.reader.density_settings(),
@@ -148,14 +152,15 @@ class BakeSession:
         metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
                     "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
         self.job = BakeJob(simulation, self.grid, folder, object_matrix=object_matrix, metadata=metadata,
-                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame)
+                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame,
+                           light_bounds=lights_box)
         self.job.start()
 
     def _new_simulation(self) -> Simulation:
         """The simulation as it starts (scene time: the frame before the first), its sources read now."""
         self._set_time(0)
         sources = self.reader.new_sources()
-        return Simulation(self.reader.fire_settings(), sources)
+        return Simulation(self.reader.fire_settings(), sources, vortex_source=self.reader.new_vortex_source())
 
     def _resume(self, simulation, folder):
         """Skip the steps before the part to write when ``folder`` holds the saved state of the frame just
@@ -187,9 +192,7 @@ class BakeSession:
         try:
             inputs = self.reader.read_step()
             if step % self.steps_per_frame == 0 and self._frame_of_step(step) >= self.write_start:
-                inputs.frame = self._frame_of_step(step)
-                inputs.density = self.reader.density_settings()
-                inputs.lights = self.reader.light_settings()
+                self.reader.read_frame(inputs, self._frame_of_step(step))
         except FireProblem as exc:
             raise FireProblem(f"The bake stopped at frame {self._frame_of_step(step)}: {exc}") from None
         return inputs
