@@ -25,6 +25,7 @@ from .core import (
     FlowPrimitive,
     GlimmerSettings,
     LightTableSettings,
+    SmokeSettings,
     VortexParticleSettings,
 )
 from .preview import callbacks as preview_callbacks
@@ -33,7 +34,7 @@ from .scene.paths import default_cache_directory
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
-_D, _L = DensitySettings(), LightTableSettings()
+_D, _L, _S = DensitySettings(), LightTableSettings(), SmokeSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 
 LIGHT_POWER = _L.watts_per_cubic_metre
@@ -220,6 +221,37 @@ class FireDensitySettings(bpy.types.PropertyGroup):
                     "0 samples the glimmers as they are")
 
 
+class FireSmokeSettings(bpy.types.PropertyGroup):
+    """Smoke left by the flames: puffs from the glimmers' tips, carried by the same air (read at every step)."""
+
+    amount: FloatProperty(
+        name="Smoke", default=_S.amount, min=0, max=1000, soft_max=3,
+        description="How much smoke the burnt glimmers leave (0: none). 1 is a sooty wood fire's dark plume")
+    lifetime_min: FloatProperty(name="Lifetime Min", default=_S.lifetime[0], min=0.01, max=1000, soft_max=10,
+                                unit="TIME_ABSOLUTE", description="Shortest life of a smoke puff")
+    lifetime_max: FloatProperty(name="Max", default=_S.lifetime[1], min=0.01, max=1000, soft_max=10,
+                                unit="TIME_ABSOLUTE", description="Longest life of a smoke puff")
+    rise: FloatProperty(
+        name="Rise", default=_S.rise, min=0, max=10, soft_max=1.5, subtype="FACTOR",
+        description="How much of the fire's buoyant rise fresh smoke keeps")
+    cooling_time: FloatProperty(
+        name="Cooling Time", default=_S.cooling_time, min=0.001, max=1000, soft_max=5, unit="TIME_ABSOLUTE",
+        description="How fast smoke cools and stops rising (its rise falls to a third in this time)")
+    size: FloatProperty(
+        name="Puff Size", default=_S.size, min=0.0001, max=1000, soft_max=1, unit="LENGTH",
+        description="Radius of a fresh smoke puff")
+    spread: FloatProperty(
+        name="Spread", default=_S.spread, min=0, max=100, soft_max=10,
+        description="How much wider a puff grows by the end of its life")
+    release_share: FloatProperty(
+        name="Puffs", default=_S.release_share, min=0.001, max=1, subtype="FACTOR",
+        description="Share of the flame tips that become puffs: fewer puffs bake faster and look coarser; the "
+                    "amount of smoke stays the same")
+    resolution_divisor: IntProperty(
+        name="Coarser by", default=_S.resolution_divisor, min=1, max=16, options=READ_ONCE,
+        description="The smoke's voxels, in fire voxels: smoke is soft, so a coarser grid of its own costs less")
+
+
 class FireLightSettings(bpy.types.PropertyGroup):
     """The table of point lights that lets the fire light the set (read at every frame's time).
 
@@ -301,6 +333,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
     density: PointerProperty(type=FireDensitySettings)
+    smoke: PointerProperty(type=FireSmokeSettings)
     lights: PointerProperty(type=FireLightSettings)
     preview: PointerProperty(type=FirePreviewSettings)
 
@@ -465,6 +498,7 @@ classes = (
     FireFieldSettings,
     FireVortexSettings,
     FireDensitySettings,
+    FireSmokeSettings,
     FireLightSettings,
     FirePreviewSettings,
     FireDomainSettings,

@@ -6,7 +6,7 @@ The main thread ``submit``s one ``StepInput`` (``scene.inputs``) per simulation 
 frame to write carries that frame's number and its density and light settings. For every finished frame the job writes,
 each file atomically (a partial file is never visible under its final name):
 
-* ``fire_####.vdb`` — density, flame, temperature and velocity grids;
+* ``fire_####.vdb`` — flame (the fire), heat, temperature, velocity and (when it smokes) density grids;
 * ``state_####.npz`` — the simulation state after the frame, so a bake can later resume from it;
 * ``lights_####.npz`` — the frame's light table (positions, powers, colours).
 
@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core import GridSpec, Simulation, light_table, voxelize
+from ..core import GridSpec, Simulation, light_table, smoke_grid, voxelize, voxelize_smoke
 from ..scene.inputs import StepInput, apply_step
 from . import folder as bake_folder
 from . import vdb_io
@@ -204,13 +204,17 @@ class BakeJob:
         grid = self.grid if step.grid is None else step.grid
         object_matrix = self.object_matrix if step.domain_matrix is None else step.domain_matrix
         volume = voxelize(frame, grid, step.density)
+        smoke_settings = self.simulation.settings.smoke
+        smoke = None
+        if smoke_settings.enabled:
+            smoke = voxelize_smoke(self.simulation.smoke_frame(), smoke_grid(grid, smoke_settings), smoke_settings)
         t1 = clock()
         table = light_table(volume, step.lights, frame=step.frame, bounds=self.light_bounds)
         t2 = clock()
         vdb_path = bake_folder.frame_file(self.folder, step.frame)
         metadata = {**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
                     "time": float(frame.time)}
-        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=object_matrix)
+        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=object_matrix, smoke=smoke)
         bake_folder.write_npz(bake_folder.state_file(self.folder, step.frame), self.simulation.state_dict())
         bake_folder.write_npz(bake_folder.lights_file(self.folder, step.frame),
                               {"positions": table.positions, "powers": table.powers, "colours": table.colours})

@@ -3,9 +3,12 @@
     vdb_io.write_frame("bake/fire_0001.vdb", volume, {"seed": 3, "frame": 1, "settings_hash": h})
     frame = vdb_io.read_frame("bake/fire_0001.vdb")      # arrays + transform + metadata, for tests and tools
 
-Grids: ``density``, ``flame``, ``temperature`` (FloatGrid, class FOG_VOLUME) and ``velocity`` (Vec3SGrid).
-Units (see core/density.py): density and flame 0…1, temperature in Kelvin, velocity in m/s (set the Volume's
-``velocity_unit`` to 'SECOND'). A voxel no glimmer reaches is inactive (background 0).
+Grids, named by Blender's conventions (those of its own fluid caches): ``flame`` the fire's density (0…1, what
+emits), ``density`` smoke (written when the fire smokes; its own coarser voxels), ``temperature`` in Kelvin,
+``velocity`` in m/s (set the Volume's ``velocity_unit`` to 'SECOND'), and ``heat``, the density of young gas
+(0…flame: hot near the burning surface). Float grids are class FOG_VOLUME, velocity a Vec3SGrid. The engine
+calls the fire's density ``density`` (core/density.py); ``FILE_GRID_NAMES`` maps its grids to the file's. A
+voxel no glimmer reaches is inactive (background 0).
 
 The transform maps voxel index (i, j, k) to the voxel's centre. Without ``object_matrix`` that is world space;
 with the 4×4 world matrix of the Volume object that shows the file, it is that object's local space (Blender
@@ -27,9 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.density import GRID_NAMES, TILE, SparseVolume
+from ..core.smoke import SmokeVolume
 from ..scene.problems import FireProblem
 
-SCALAR_GRIDS = ("density", "flame", "temperature")
+FILE_GRID_NAMES = {"density": "flame", "flame": "heat", "temperature": "temperature", "velocity": "velocity"}
+"""The engine's grids (``core.density.GRID_NAMES``) by their names in the file."""
+SMOKE_GRID = "density"
 VECTOR_GRIDS = ("velocity",)
 
 
@@ -118,9 +124,9 @@ def _checked_metadata(metadata) -> dict:
 
 
 # ---------------------------------------------------------------------------------------------- transform
-def index_to_local(volume: SparseVolume, object_matrix=None) -> np.ndarray:
-    """4×4 matrix (column vectors) from voxel index to the space the file's coordinates live in: world, or
-    the local space of the object whose world matrix is ``object_matrix``."""
+def index_to_local(volume, object_matrix=None) -> np.ndarray:
+    """4×4 matrix (column vectors) from voxel index of ``volume`` (a SparseVolume or SmokeVolume) to the space the
+    file's coordinates live in: world, or the local space of the object whose world matrix is ``object_matrix``."""
     index_to_world = volume.grid.index_to_world()
     if object_matrix is None:
         return index_to_world
@@ -169,13 +175,25 @@ def _make_grids(vdb, volume: SparseVolume, object_matrix):
     grids = []
     for name in GRID_NAMES:
         grid = vdb.Vec3SGrid() if name in VECTOR_GRIDS else vdb.FloatGrid()
-        grid.name = name
-        if name in SCALAR_GRIDS:
+        grid.name = FILE_GRID_NAMES[name]
+        if name not in VECTOR_GRIDS:
             grid.gridClass = vdb.GridClass.FOG_VOLUME
         grid.transform = vdb.createLinearTransform(matrix.T.tolist())  # OpenVDB: row vectors, translation last row
         _fill(grid, values[name], volume.tile_coords, order, starts, lengths)
         grids.append(grid)
     return grids
+
+
+def _make_smoke_grid(vdb, smoke: SmokeVolume, object_matrix):
+    """The smoke grid, with its own (coarser) voxels: Blender places each grid of a file by its own transform."""
+    grid = vdb.FloatGrid()
+    grid.name = SMOKE_GRID
+    grid.gridClass = vdb.GridClass.FOG_VOLUME
+    grid.transform = vdb.createLinearTransform(index_to_local(smoke, object_matrix).T.tolist())
+    order = np.lexsort((smoke.tile_coords[:, 2], smoke.tile_coords[:, 1], smoke.tile_coords[:, 0]))
+    starts, lengths = _runs(smoke.tile_coords[order])
+    _fill(grid, smoke.density, smoke.tile_coords, order, starts, lengths)
+    return grid
 
 
 def _write_file(vdb, path, grids, metadata):
@@ -196,13 +214,15 @@ def _reserve_temporary(folder, name) -> str:
     raise FileExistsError(f"could not create a temporary file in {folder}")
 
 
-def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *, half_float=False) -> str:
+def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *, half_float=False,
+                smoke: SmokeVolume | None = None) -> str:
     """Write ``volume`` to ``path`` (.vdb) atomically: to a temporary file in the same folder, then renamed over
     ``path``, so a bake interrupted at any point leaves either the old file or the new one, never half a file.
 
     ``metadata``: str → int / float / str / bool, e.g. seed, frame, settings hash (see ``settings_hash``).
     ``object_matrix``: world matrix (4×4, column vectors, e.g. ``np.array(obj.matrix_world)``) of the Volume
-    object that will show the file. ``half_float``: store float grids as 16-bit (half the size).
+    object that will show the file. ``half_float``: store float grids as 16-bit (half the size). ``smoke``: the
+    frame's smoke, written as the ``density`` grid.
     """
     vdb = load_openvdb()
     meta = _checked_metadata(metadata)
@@ -210,6 +230,8 @@ def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     grids = _make_grids(vdb, volume, object_matrix)
+    if smoke is not None:
+        grids.append(_make_smoke_grid(vdb, smoke, object_matrix))
     for grid in grids:
         grid.saveFloatAsHalf = bool(half_float)
     temporary = _reserve_temporary(folder, os.path.basename(path))

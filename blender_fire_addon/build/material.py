@@ -1,6 +1,6 @@
 """The domain's fire material: the paper's look as an editable node tree (Cycles, and EEVEE where it can).
 
-    density grid ─ Map Range "Fire Threshold" (crisp contours) ─┬─ Color Ramp "Fire Colour" ─ emission colour
+    flame grid ─── Map Range "Fire Threshold" (crisp contours) ─┬─ Color Ramp "Fire Colour" ─ emission colour
                                                                 ├─ × "Fire Brightness" ─ emission strength
                                                                 └─ × "Fire Density" ─ density (absorbs, scatters)
     temperature grid (Kelvin) ─ Principled Volume's Temperature Attribute (blackbody, off by default)
@@ -43,7 +43,7 @@ def new_fire_material(name: str = MATERIAL_NAME):
 
     density = nodes.new("ShaderNodeAttribute")
     density.name = density.label = "Density Grid"
-    density.attribute_name = "density"
+    density.attribute_name = "flame"  # the fire (the file's "density" is smoke, as in Blender's caches)
     density.location = _grid_location(0, 0)
 
     threshold = nodes.new("ShaderNodeMapRange")

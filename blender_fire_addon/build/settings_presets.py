@@ -30,6 +30,7 @@ PRESET_VALUES = (
     "domain.field",
     "domain.vortices",
     "domain.density",
+    "domain.smoke",
     "domain.lights",
 )
 

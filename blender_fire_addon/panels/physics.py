@@ -182,6 +182,29 @@ class FIRE_PT_domain_density(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(d, "voxel_filter")
 
 
+class FIRE_PT_domain_smoke(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Smoke"
+    bl_parent_id = "FIRE_PT_domain"
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "DOMAIN"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.enabled = self.settings_enabled(context)
+        sm = context.object.fire.domain.smoke
+        layout.prop(sm, "amount")
+        col = layout.column()
+        col.active = sm.amount > 0
+        draw_range(col, sm, "lifetime_min", "lifetime_max")
+        col.prop(sm, "rise")
+        col.prop(sm, "cooling_time")
+        col.prop(sm, "size")
+        col.prop(sm, "spread")
+        col.prop(sm, "release_share")
+        col.prop(sm, "resolution_divisor")
+
+
 class FIRE_PT_bake(FirePhysicsPanel, bpy.types.Panel):
     bl_label = "Bake"
     bl_parent_id = "FIRE_PT_fire"
@@ -351,6 +374,7 @@ classes = (
     FIRE_PT_domain_field,
     FIRE_PT_domain_vortices,
     FIRE_PT_domain_density,
+    FIRE_PT_domain_smoke,
     FIRE_PT_bake,
     FIRE_PT_look,
     FIRE_PT_lights,

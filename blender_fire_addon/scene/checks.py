@@ -23,6 +23,7 @@ ORDERED_PAIRS = (
     ("vortices", "radius_min", "radius_max"),
     ("vortices", "lifetime_min", "lifetime_max"),
     ("density", "temperature_old", "temperature_young"),
+    ("smoke", "lifetime_min", "lifetime_max"),
 )
 
 

@@ -9,6 +9,7 @@ from ..core import (
     FlowPrimitive,
     GlimmerSettings,
     LightTableSettings,
+    SmokeSettings,
     VortexParticleSettings,
 )
 from .meshes import matrix_array
@@ -28,7 +29,7 @@ def flow_primitive(flow_obj) -> FlowPrimitive:
 
 def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now."""
-    g, f, v = domain_settings.glimmers, domain_settings.field, domain_settings.vortices
+    g, f, v, sm = domain_settings.glimmers, domain_settings.field, domain_settings.vortices, domain_settings.smoke
     return FireSettings(
         time_step=time_step,
         seed=domain_settings.seed,
@@ -64,6 +65,16 @@ def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings
             wander_rate=v.wander_rate,
             power_variation=v.power_variation,
             max_count=v.max_count,
+        ),
+        smoke=SmokeSettings(
+            amount=sm.amount,
+            release_share=sm.release_share,
+            lifetime=(sm.lifetime_min, sm.lifetime_max),
+            rise=sm.rise,
+            cooling_time=sm.cooling_time,
+            size=sm.size,
+            spread=sm.spread,
+            resolution_divisor=sm.resolution_divisor,
         ),
     )
 

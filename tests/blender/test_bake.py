@@ -53,7 +53,8 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
         assert grids.is_loaded and grids.error_message == ""
         assert os.path.samefile(grids.frame_filepath, frame_path(sphere_domain, frame))
         names = {g.name: g.data_type for g in grids}
-        assert names == {"density": "FLOAT", "flame": "FLOAT", "temperature": "FLOAT", "velocity": "VECTOR_FLOAT"}
+        # Blender's fluid-cache names: flame emits (the fire), density would be smoke (none here).
+        assert names == {"flame": "FLOAT", "heat": "FLOAT", "temperature": "FLOAT", "velocity": "VECTOR_FLOAT"}
     assert len(evaluated_grids(sphere_domain, 5)) == 0  # past the bake: nothing shown
     assert sphere_domain.data.velocity_grid == "velocity"  # motion blur
 
@@ -61,10 +62,10 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
 def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
     bake(sphere_domain)
     path = frame_path(sphere_domain, 4)
-    density, affine = read_grid(openvdb, path, "density")
+    density, affine = read_grid(openvdb, path, "flame")
     assert density is not None and 0.05 < density.max() < 1.0 and density.min() >= 0.0
-    flame, _ = read_grid(openvdb, path, "flame")
-    assert flame.max() <= density.max() + 1e-6
+    heat, _ = read_grid(openvdb, path, "heat")
+    assert heat.max() <= density.max() + 1e-6
     temperature, _ = read_grid(openvdb, path, "temperature")
     assert 500 < temperature.max() < 3000  # Kelvin
     # Voxels are cubes of (longest side) / resolution in the world: 5 m / 24 for this domain.

@@ -32,16 +32,31 @@ def temporary_files(folder):
 def test_grids_read_back_equal_to_the_arrays_written(openvdb, volume, tmp_path):
     path = vdb_io.write_frame(tmp_path / "fire_0001.vdb", volume, {"frame": 1})
     frame = vdb_io.read_frame(path)
-    assert set(frame.grids) == {"density", "flame", "temperature", "velocity"}
-    for name in ("density", "flame", "temperature", "velocity"):
-        dense = volume.to_dense(name)
+    assert set(frame.grids) == {"flame", "heat", "temperature", "velocity"}
+    engine_name = {file: engine for engine, file in vdb_io.FILE_GRID_NAMES.items()}
+    for name in ("flame", "heat", "temperature", "velocity"):
+        dense = volume.to_dense(engine_name[name])
         got = frame[name]
         assert got.values.dtype == np.float32
         np.testing.assert_array_equal(got.values, dense_window(dense, got))
         # Nothing outside the window: every non-zero value of the volume was written.
         assert np.count_nonzero(got.values) == np.count_nonzero(dense)
-    assert frame["density"].active_voxel_count == volume.active_voxel_count
+    assert frame["flame"].active_voxel_count == volume.active_voxel_count
     assert frame["velocity"].values.shape[-1] == 3
+
+
+def test_smoke_is_the_density_grid_on_voxels_of_its_own(openvdb, volume, tmp_path):
+    from blender_fire_addon.core import SmokeSettings, smoke_grid, voxelize_smoke
+    from blender_fire_addon.core.smoke import SmokeFrame
+
+    grid = smoke_grid(volume.grid, SmokeSettings(resolution_divisor=2))
+    centre = (np.asarray(grid.domain_min) + np.asarray(grid.domain_max)) / 2
+    smoke = voxelize_smoke(SmokeFrame(centre[None], np.array([0.05]), np.array([1.0])), grid)
+    frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, smoke=smoke))
+    assert set(frame.grids) == {"flame", "heat", "temperature", "velocity", "density"}
+    np.testing.assert_allclose(frame["density"].index_to_world, grid.index_to_world(), atol=1e-12)
+    assert frame["density"].values.sum() * grid.voxel_volume == pytest.approx(smoke.total(), rel=1e-5)
+    assert frame["density"].index_to_world[0, 0] == pytest.approx(2 * frame["flame"].index_to_world[0, 0])
 
 
 def test_grid_classes_and_types(openvdb, volume, tmp_path):
@@ -51,16 +66,16 @@ def test_grid_classes_and_types(openvdb, volume, tmp_path):
         kinds = {g.name: (g.valueTypeName, g.gridClass) for g in grids}
     finally:
         del grids
-    for name in ("density", "flame", "temperature"):
+    for name in ("flame", "heat", "temperature"):
         assert kinds[name] == ("float", "fog volume")
     assert kinds["velocity"][0] == "vec3s"
 
 
 def test_transform_puts_voxels_where_the_fire_burned(openvdb, volume, tmp_path):
     frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume))
-    m = frame["density"].index_to_world
+    m = frame["flame"].index_to_world
     np.testing.assert_allclose(m, volume.grid.index_to_world(), atol=1e-9)
-    ijk = np.argwhere(frame["density"].values > 0)[:10] + frame["density"].origin
+    ijk = np.argwhere(frame["flame"].values > 0)[:10] + frame["flame"].origin
     world = (m @ np.c_[ijk, np.ones(len(ijk))].T).T[:, :3]
     np.testing.assert_allclose(world, volume.grid.voxel_centres(ijk), atol=1e-9)
 
@@ -73,11 +88,11 @@ def test_object_matrix_maps_into_the_objects_local_space(openvdb, volume, tmp_pa
     obj[:3, 3] = (1.0, -2.0, 0.5)        # and moved
     frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, object_matrix=obj))
     # Blender shows local coordinates through the object's matrix: that must land back on the world grid.
-    np.testing.assert_allclose(obj @ frame["density"].index_to_world, volume.grid.index_to_world(), atol=1e-9)
+    np.testing.assert_allclose(obj @ frame["flame"].index_to_world, volume.grid.index_to_world(), atol=1e-9)
     # Velocities are turned into the object's axes: the object's matrix turns them back.
-    local = frame["velocity"].values[frame["density"].values > 0]
+    local = frame["velocity"].values[frame["flame"].values > 0]
     world = volume.to_dense("velocity")
-    world = dense_window(world, frame["velocity"])[frame["density"].values > 0]
+    world = dense_window(world, frame["velocity"])[frame["flame"].values > 0]
     np.testing.assert_allclose(local @ (rotate * 2.0).T, world, rtol=1e-5, atol=1e-6)
 
 
@@ -119,7 +134,7 @@ def test_writes_are_atomic(openvdb, volume, tmp_path, monkeypatch):
     assert temporary_files(tmp_path) == [] and os.listdir(tmp_path) == ["fire_0007.vdb"]
     kept = vdb_io.read_frame(path)
     assert kept.metadata["version"] == 1
-    np.testing.assert_array_equal(kept["density"].values, dense_window(old.to_dense(), kept["density"]))
+    np.testing.assert_array_equal(kept["flame"].values, dense_window(old.to_dense(), kept["flame"]))
 
     vdb_io.write_frame(path, volume, {"frame": 7, "version": 3})  # a later write replaces it whole
     assert vdb_io.read_frame(path).metadata["version"] == 3
@@ -131,14 +146,14 @@ def test_empty_volume_writes_a_readable_empty_frame(openvdb, tmp_path):
     empty = voxelize(make_frame([vertical_chain(9, 9, 9)]), GridSpec(0.05, (0, 0, 0), (1, 1, 1)))
     frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", empty, {"frame": 0}))
     assert all(g.active_voxel_count == 0 for g in frame.grids.values())
-    assert set(frame.grids) == {"density", "flame", "temperature", "velocity"}
+    assert set(frame.grids) == {"flame", "heat", "temperature", "velocity"}
 
 
 def test_half_float_halves_the_file(openvdb, volume, tmp_path):
     full = vdb_io.write_frame(tmp_path / "full.vdb", volume)
     half = vdb_io.write_frame(tmp_path / "half.vdb", volume, half_float=True)
     assert os.path.getsize(half) < 0.8 * os.path.getsize(full)
-    got = vdb_io.read_frame(half)["density"]
+    got = vdb_io.read_frame(half)["flame"]
     np.testing.assert_allclose(got.values, dense_window(volume.to_dense(), got), atol=1e-3)
 
 
@@ -160,7 +175,7 @@ def test_blender_shows_the_frame_where_the_fire_is(openvdb, volume, tmp_path):
     grids = evaluated.data.grids
     grids.load()
     assert grids.error_message == ""
-    assert {g.name for g in grids} == {"density", "flame", "temperature", "velocity"}
+    assert {g.name for g in grids} == {"flame", "heat", "temperature", "velocity"}
     corners = np.array([evaluated.matrix_world @ mathutils.Vector(c) for c in evaluated.bound_box])
     lo, hi = volume.world_bounds()
     # bound_box has leaf (8³) granularity; 4.5 spans voxel centres, 5.2 pads by half a voxel.

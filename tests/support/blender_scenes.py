@@ -55,7 +55,7 @@ def evaluated_grids(domain, frame):
     return evaluated.data.grids
 
 
-def read_grid(openvdb, path, name="density"):
+def read_grid(openvdb, path, name="flame"):
     """(values (nx, ny, nz), index → object-local 4×4 affine) of a grid's active bounding box, or
     (None, None) when the grid has no active voxel."""
     grid = openvdb.read(path, name)
@@ -76,7 +76,7 @@ def read_grid(openvdb, path, name="density"):
 
 
 def world_density(openvdb, path, domain):
-    """(world positions (N, 3), density values (N,)) of the frame's voxels with density > 0."""
+    """(world positions (N, 3), fire density values (N,)) of the frame's voxels with fire (the ``flame`` grid)."""
     values, affine = read_grid(openvdb, path)
     if values is None:
         return np.zeros((0, 3)), np.zeros(0)
