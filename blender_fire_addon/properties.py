@@ -26,6 +26,7 @@ from .core import (
     FlowPrimitive,
     GlimmerSettings,
     LightTableSettings,
+    SmokeSettings,
     VortexParticleSettings,
 )
 from .preview import callbacks as preview_callbacks
@@ -34,7 +35,7 @@ from .scene.paths import default_cache_directory
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
-_D, _L = DensitySettings(), LightTableSettings()
+_D, _L, _S = DensitySettings(), LightTableSettings(), SmokeSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 _CACHE = CacheOptions()
 
@@ -46,7 +47,7 @@ CACHE_PRECISION_ITEMS = (
     ("FULL", "Full", "32-bit floats"),
 )
 CACHE_GRID_ITEMS = (
-    ("FLAME", "Flame", "The density of young gas (the material does not read it by default)"),
+    ("FLAME", "Heat", "The density of young gas, the file's heat grid (hot near the burning surface)"),
     ("TEMPERATURE", "Temperature", "Kelvin, for the material's Blackbody option"),
     ("VELOCITY", "Velocity", "Metres per second, for motion blur"),
 )
@@ -238,6 +239,37 @@ class FireDensitySettings(bpy.types.PropertyGroup):
                     "0 samples the glimmers as they are")
 
 
+class FireSmokeSettings(bpy.types.PropertyGroup):
+    """Smoke left by the flames: puffs from the glimmers' tips, carried by the same air (read at every step)."""
+
+    amount: FloatProperty(
+        name="Smoke", default=_S.amount, min=0, max=1000, soft_max=3,
+        description="How much smoke the burnt glimmers leave (0: none). 1 is a sooty wood fire's dark plume")
+    lifetime_min: FloatProperty(name="Lifetime Min", default=_S.lifetime[0], min=0.01, max=1000, soft_max=10,
+                                unit="TIME_ABSOLUTE", description="Shortest life of a smoke puff")
+    lifetime_max: FloatProperty(name="Max", default=_S.lifetime[1], min=0.01, max=1000, soft_max=10,
+                                unit="TIME_ABSOLUTE", description="Longest life of a smoke puff")
+    rise: FloatProperty(
+        name="Rise", default=_S.rise, min=0, max=10, soft_max=1.5, subtype="FACTOR",
+        description="How much of the fire's buoyant rise fresh smoke keeps")
+    cooling_time: FloatProperty(
+        name="Cooling Time", default=_S.cooling_time, min=0.001, max=1000, soft_max=5, unit="TIME_ABSOLUTE",
+        description="How fast smoke cools and stops rising (its rise falls to a third in this time)")
+    size: FloatProperty(
+        name="Puff Size", default=_S.size, min=0.0001, max=1000, soft_max=1, unit="LENGTH",
+        description="Radius of a fresh smoke puff")
+    spread: FloatProperty(
+        name="Spread", default=_S.spread, min=0, max=100, soft_max=10,
+        description="How much wider a puff grows by the end of its life")
+    release_share: FloatProperty(
+        name="Puffs", default=_S.release_share, min=0.001, max=1, subtype="FACTOR",
+        description="Share of the flame tips that become puffs: fewer puffs bake faster and look coarser; the "
+                    "amount of smoke stays the same")
+    resolution_divisor: IntProperty(
+        name="Coarser by", default=_S.resolution_divisor, min=1, max=16, options=READ_ONCE,
+        description="The smoke's voxels, in fire voxels: smoke is soft, so a coarser grid of its own costs less")
+
+
 class FireLightSettings(bpy.types.PropertyGroup):
     """The table of point lights that lets the fire light the set (read at every frame's time).
 
@@ -319,6 +351,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
     density: PointerProperty(type=FireDensitySettings)
+    smoke: PointerProperty(type=FireSmokeSettings)
     lights: PointerProperty(type=FireLightSettings)
     preview: PointerProperty(type=FirePreviewSettings)
 
@@ -341,7 +374,8 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         description="Bits per value in the frame files")
     cache_grids: EnumProperty(
         name="Grids", items=CACHE_GRID_ITEMS, default={"TEMPERATURE", "VELOCITY"}, options={"ENUM_FLAG"},
-        description="Grids written besides the density (which the material and the lights read)")
+        description="Grids written besides the fire (the flame grid, which the material and the lights read) and "
+                    "its smoke (the density grid, when it smokes)")
     cache_clip: FloatProperty(
         name="Clip", default=_CACHE.clip, min=0, max=0.99, soft_max=0.1, precision=4, step=0.1, options=READ_ONCE,
         description="Voxels whose density is below this are left out of the frame files (empty space): smaller "
@@ -517,6 +551,7 @@ classes = (
     FireFieldSettings,
     FireVortexSettings,
     FireDensitySettings,
+    FireSmokeSettings,
     FireLightSettings,
     FirePreviewSettings,
     FireDomainSettings,

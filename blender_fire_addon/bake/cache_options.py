@@ -14,7 +14,9 @@ from ..core.density import GRID_NAMES
 from ..scene.problems import FireProblem
 
 OPTIONAL_GRIDS = ("flame", "temperature", "velocity")
-"""Grids the artist may leave out; ``density`` is always written (the material and the lights read it)."""
+"""Grids the artist may leave out, by the engine's names (``vdb_io.FILE_GRID_NAMES``: the engine's ``density`` is
+the file's ``flame``, its ``flame`` the file's ``heat``). The fire's density is always written (the material
+and the lights read it); smoke is written whenever the fire smokes."""
 
 STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST = "EVERY_FRAME", "EVERY_N", "LAST"
 STATE_MODES = (STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST)

@@ -6,7 +6,8 @@ The main thread ``submit``s one ``StepInput`` (``scene.inputs``) per simulation 
 frame to write carries that frame's number and its density and light settings. For every finished frame the job writes,
 each file atomically (a partial file is never visible under its final name):
 
-* ``fire_####.vdb`` — the density grid and the flame, temperature and velocity grids the cache options ask for;
+* ``fire_####.vdb`` — the fire's flame grid and the heat, temperature and velocity grids the cache options ask
+  for, and the smoke's density grid when the fire smokes;
 * ``state_####.npz`` — the simulation state after the frame, so a bake can later resume from it (the cache
   options say which frames keep theirs once the bake has gone past them: the newest always has one);
 * ``lights_####.npz`` — the frame's light table (positions, powers, colours).
@@ -26,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core import GridSpec, Simulation, light_table, voxelize
+from ..core import GridSpec, Simulation, light_table, smoke_grid, voxelize, voxelize_smoke
 from ..scene.inputs import StepInput, apply_step
 from . import folder as bake_folder
 from . import vdb_io
@@ -212,6 +213,10 @@ class BakeJob:
         grid = self.grid if step.grid is None else step.grid
         object_matrix = self.object_matrix if step.domain_matrix is None else step.domain_matrix
         volume = voxelize(frame, grid, step.density)
+        smoke_settings = self.simulation.settings.smoke
+        smoke = None
+        if smoke_settings.enabled:
+            smoke = voxelize_smoke(self.simulation.smoke_frame(), smoke_grid(grid, smoke_settings), smoke_settings)
         t1 = clock()
         table = light_table(volume, step.lights, frame=step.frame, bounds=self.light_bounds)
         t2 = clock()
@@ -220,7 +225,7 @@ class BakeJob:
                     "time": float(frame.time)}
         cache = self.cache
         vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=object_matrix,
-                           half_float=cache.half_float, grids=cache.grids, clip=cache.clip)
+                           half_float=cache.half_float, grids=cache.grids, clip=cache.clip, smoke=smoke)
         self._write_state(step.frame)
         bake_folder.write_npz(bake_folder.lights_file(self.folder, step.frame),
                               {"positions": table.positions, "powers": table.powers, "colours": table.colours})

@@ -218,15 +218,14 @@ def test_the_volume_plays_the_frames_finished_while_baking(empty_scene, cache_di
             session.gather(time_budget=0.0)
             session.job.wait(0.01)
             session.show_progress()  # what the modal bake does on each timer tick
-            done = session.frames_done
-            if done and (not seen or seen[-1] != done):
-                newest = session.job.outputs[-1].frame
-                assert scene.frame_current == newest  # the scene shows the newest finished frame
-                assert domain.data.frame_duration >= newest and domain.data.frame_start == 1
-                grids = evaluated_grids(domain, newest)
+            shown = scene.frame_current  # the worker may finish another frame meanwhile: check what was shown
+            if session.frames_done and (not seen or seen[-1] != shown):
+                assert shown in {o.frame for o in session.job.outputs}  # the scene shows a finished frame
+                assert domain.data.frame_duration >= shown and domain.data.frame_start == 1
+                grids = evaluated_grids(domain, shown)
                 assert grids.is_loaded and grids.error_message == "", grids.error_message
-                assert os.path.samefile(grids.frame_filepath, bake_folder.frame_file(session.folder, newest))
-                seen.append(done)
+                assert os.path.samefile(grids.frame_filepath, bake_folder.frame_file(session.folder, shown))
+                seen.append(shown)
     finally:
         session.cancel()
         session.finish()
