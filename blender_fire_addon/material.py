@@ -1,13 +1,28 @@
-"""The domain's fire material: the paper's look as an editable node tree (Cycles, and EEVEE where it can).
+"""The domain's fire material: a glowing, absorbing gas whose colour follows how much young gas it holds.
 
-    density grid ─ Map Range "Fire Threshold" (crisp contours) ─┬─ Color Ramp "Fire Colour" ─ emission colour
-                                                                ├─ × "Fire Brightness" ─ emission strength
-                                                                └─ × "Fire Density" ─ density (absorbs, scatters)
-    temperature grid (Kelvin) ─ Principled Volume's Temperature Attribute (blackbody, off by default)
+    flame grid ─ Map Range "Fire Threshold" ─ Color Ramp "Fire Colour" ───────────────┐
+        │                                                                   Mix "Fire Blue" ─ emission colour
+        │   near "Fire Blue Base"'s object × youth (temperature grid) × thin ─┘
+        └─ × "Fire Density" ÷ glimmer thickness = σ (per metre) ─┬─ density (absorbs, neutral, no scatter)
+                                                                  └─ × "Fire Brightness" ─ emission strength
 
-Red where the fire is thin, orange to yellow where it is dense; nothing below the threshold. Principled
-Volume's emission is not scaled by density, so the strength comes from the thresholded density itself.
-Scattering is isotropic (anisotropy 0). Artists edit the ramp and the named nodes; the panel shows them.
+The gas emits σ · B · colour per metre and absorbs σ per metre, so a ray's radiance builds up as the flame
+thickens and levels off at B · colour where the flame is opaque (a thick flame glows like a surface at its
+temperature, as a black body does). That keeps the look the same however many glimmers overlap: dense,
+young gas reaches the ramp's pale yellow and stops there instead of burning out to white, thin edges stay
+dim and red, old gas (little ``flame``) fades to transparent tips.
+
+σ is Density × flame / thickness, the thickness read from the domain (``fire.domain.density.thickness``
+through an Object attribute), and the domain's volume is set to world units (``set_up_domain``): a candle
+and a bonfire made of glimmers of their own sizes look equally solid.
+
+The ramp is chosen for Blender's default view, AgX, which desaturates bright colours and shows bright
+saturated orange as salmon-pink: its bright end is yellower than the colour it shows and its stops climb
+steeply in brightness (dark red edges about 50 times dimmer than the core). Filmic shows the same ramp a
+little more yellow. A candle's base glows faint blue where its gas is young (youth 0 oldest … 1 newest,
+from the temperature grid and the domain's temperature range) and near the wick: ``set_blue_base``; off
+by default. Nodes are those EEVEE supports too. Artists edit the ramp and the named nodes; the panel shows
+them.
 """
 
 import bpy
@@ -17,45 +32,96 @@ THRESHOLD_NODE = "Fire Threshold"
 COLOUR_NODE = "Fire Colour"
 BRIGHTNESS_NODE = "Fire Brightness"
 DENSITY_NODE = "Fire Density"
+BLUE_YOUTH_NODE = "Fire Blue Youth"
+BLUE_BASE_NODE = "Fire Blue Base"
+BLUE_HEIGHT_NODE = "Fire Blue Height"
+BLUE_NODE = "Fire Blue"
 VOLUME_NODE = "Fire Volume"
 
-# Colour ramp stops: (position, RGBA). Deep red at the threshold, yellow where the fire is densest.
+DOMAIN_THICKNESS = "fire.domain.density.thickness"
+DOMAIN_TEMPERATURE_OLD = "fire.domain.density.temperature_old"
+DOMAIN_TEMPERATURE_YOUNG = "fire.domain.density.temperature_young"
+
+# Colour ramp stops over the thresholded flame: (position, linear RGBA). The thick-flame radiance is
+# Brightness × colour, so the colours carry the relative brightness: dark red at thin edges, red-orange,
+# orange in the body, then a steep climb to the core's pale yellow, which AgX shows as yellow-white.
 COLOUR_STOPS = (
-    (0.0, (0.35, 0.015, 0.0, 1.0)),
-    (0.3, (1.0, 0.12, 0.01, 1.0)),
-    (0.65, (1.0, 0.42, 0.04, 1.0)),
-    (1.0, (1.0, 0.82, 0.32, 1.0)),
+    (0.0, (0.02, 0.0007, 0.0, 1.0)),
+    (0.25, (0.06, 0.005, 0.0007, 1.0)),
+    (0.5, (0.135, 0.02, 0.0, 1.0)),
+    (0.72, (0.25, 0.07, 0.002, 1.0)),
+    (0.87, (0.5, 0.25, 0.02, 1.0)),
+    (1.0, (1.0, 0.64, 0.06, 1.0)),
 )
+FLAME_RANGE = (0.02, 0.6)
+"""Flame density where the ramp starts and where it reaches the core's colour."""
+BRIGHTNESS = 6.0
+"""Radiance of an opaque core (linear): under AgX a pale yellow, under Filmic a full yellow."""
+OPACITY = 2.0
+"""Optical depth per glimmer thickness of fully young gas (flame 1)."""
+BLUE_COLOUR = (0.01, 0.03, 0.15, 1.0)
+"""Emission colour of the thin young gas at a candle's base (relative, like the ramp's): a faint blue."""
+BLUE_IN_CORE = 0.6
+"""Share of the blue lost where the flame is dense (1: none in a dense core)."""
+BLUE_YOUTH = (0.4, 0.6)
+"""Youth over which a candle's base turns from no blue to full blue (old gas near the wick stays warm)."""
 
 
 def _grid_location(x, y):
     return (x * 220.0, y * -180.0)
 
 
+class _Tree:
+    def __init__(self, tree):
+        self.nodes, self.links = tree.nodes, tree.links
+
+    def node(self, kind, name, x, y, **settings):
+        node = self.nodes.new(kind)
+        node.name = node.label = name
+        node.location = _grid_location(x, y)
+        for key, value in settings.items():
+            setattr(node, key, value)
+        return node
+
+    def attribute(self, name, attribute, x, y, kind="GEOMETRY"):
+        return self.node("ShaderNodeAttribute", name, x, y, attribute_name=attribute, attribute_type=kind)
+
+    def math(self, name, operation, a, b, x, y):
+        """Math node ``a (operation) b``; a and b are sockets or numbers."""
+        node = self.node("ShaderNodeMath", name, x, y, operation=operation)
+        for index, value in enumerate((a, b)):
+            if isinstance(value, (int, float)):
+                node.inputs[index].default_value = value
+            else:
+                self.links.new(value, node.inputs[index])
+        return node
+
+    def map_range(self, name, value, from_min, from_max, x, y, to_max=1.0):
+        node = self.node("ShaderNodeMapRange", name, x, y, clamp=True)
+        node.inputs["From Min"].default_value = from_min
+        node.inputs["From Max"].default_value = from_max
+        node.inputs["To Max"].default_value = to_max
+        self.links.new(value, node.inputs["Value"])
+        return node
+
+
 def new_fire_material(name: str = MATERIAL_NAME):
-    """A new material with the fire node tree."""
+    """A new material with the fire node tree (set its domain up with ``set_up_domain``)."""
     mat = bpy.data.materials.new(name)
     if bpy.app.version < (5, 0, 0):  # 5.x always has nodes and warns when use_nodes is set
         mat.use_nodes = True
     tree = mat.node_tree
-    nodes, links = tree.nodes, tree.links
-    nodes.clear()
+    tree.nodes.clear()
+    t = _Tree(tree)
 
-    density = nodes.new("ShaderNodeAttribute")
-    density.name = density.label = "Density Grid"
-    density.attribute_name = "density"
-    density.location = _grid_location(0, 0)
+    flame = t.attribute("Flame Grid", "flame", 0, 0)
+    temperature = t.attribute("Temperature Grid", "temperature", 0, 2.2)
+    thickness = t.attribute("Glimmer Thickness", DOMAIN_THICKNESS, 0, 1.2, kind="OBJECT")
+    t_old = t.attribute("Temperature Old", DOMAIN_TEMPERATURE_OLD, 0, 3.2, kind="OBJECT")
+    t_young = t.attribute("Temperature Young", DOMAIN_TEMPERATURE_YOUNG, 0, 4.2, kind="OBJECT")
 
-    threshold = nodes.new("ShaderNodeMapRange")
-    threshold.name = threshold.label = THRESHOLD_NODE
-    threshold.clamp = True
-    threshold.inputs["From Min"].default_value = 0.04
-    threshold.inputs["From Max"].default_value = 0.6
-    threshold.location = _grid_location(1, 0)
-
-    ramp = nodes.new("ShaderNodeValToRGB")
-    ramp.name = ramp.label = COLOUR_NODE
-    ramp.location = _grid_location(2, -0.6)
+    threshold = t.map_range(THRESHOLD_NODE, flame.outputs["Fac"], *FLAME_RANGE, 1, -0.6)
+    ramp = t.node("ShaderNodeValToRGB", COLOUR_NODE, 2, -0.8)
     elements = ramp.color_ramp.elements
     while len(elements) > 1:
         elements.remove(elements[-1])
@@ -63,43 +129,74 @@ def new_fire_material(name: str = MATERIAL_NAME):
     for position, colour in COLOUR_STOPS[1:]:
         elements.new(position).color = colour
     ramp.color_ramp.interpolation = "LINEAR"
+    t.links.new(threshold.outputs["Result"], ramp.inputs["Fac"])
 
-    brightness = nodes.new("ShaderNodeMath")
-    brightness.name = brightness.label = BRIGHTNESS_NODE
-    brightness.operation = "MULTIPLY"
-    # Under AgX (Blender's default view) a brighter core burns out to white instead of orange-yellow.
-    brightness.inputs[1].default_value = 15.0
-    brightness.location = _grid_location(2, 0.6)
+    # Youth from the temperature grid: T = T_old + (T_young − T_old) · youth where gas is, 0 elsewhere.
+    above_old = t.math("Above Old", "SUBTRACT", temperature.outputs["Fac"], t_old.outputs["Fac"], 1, 2.4)
+    span = t.math("Temperature Span", "SUBTRACT", t_young.outputs["Fac"], t_old.outputs["Fac"], 1, 3.6)
+    youth = t.math("Youth", "DIVIDE", above_old.outputs["Value"], span.outputs["Value"], 2, 2.8)
+    blue_youth = t.map_range(BLUE_YOUTH_NODE, youth.outputs["Value"], *BLUE_YOUTH, 3, 2.8)
+    # Near the base: height above the origin of the base object (set_blue_base), full blue up to From Max,
+    # none above From Min; To Max 0 switches the blue off.
+    base = t.node("ShaderNodeTexCoord", BLUE_BASE_NODE, 1, 5.2)
+    height = t.node("ShaderNodeSeparateXYZ", "Height", 2, 5.2)
+    t.links.new(base.outputs["Object"], height.inputs[0])
+    near_base = t.map_range(BLUE_HEIGHT_NODE, height.outputs["Z"], 0.01, 0.0, 3, 4.4, to_max=0.0)
+    # Blue replaces the ramp's colour in the young gas near the base (no soot there yet): fully where the gas
+    # is thin, the skirt round the wick; less in the dense core above it, which so stays white instead of
+    # turning lavender.
+    thin = t.math("Thin", "MULTIPLY_ADD", threshold.outputs["Result"], -BLUE_IN_CORE, 3, 3.6)
+    thin.inputs[2].default_value = 1.0
+    young_near_base = t.math("Young Near Base", "MULTIPLY", blue_youth.outputs["Result"],
+                             near_base.outputs["Result"], 4, 3.6)
+    blue_mask = t.math("Blue Mask", "MULTIPLY", young_near_base.outputs["Value"], thin.outputs["Value"], 4, 2.8)
+    blue = t.node("ShaderNodeMix", BLUE_NODE, 4.4, -0.4, data_type="RGBA", blend_type="MIX")
+    blue.inputs["B"].default_value = BLUE_COLOUR
+    t.links.new(blue_mask.outputs["Value"], blue.inputs["Factor"])
+    t.links.new(ramp.outputs["Color"], blue.inputs["A"])
 
-    opacity = nodes.new("ShaderNodeMath")
-    opacity.name = opacity.label = DENSITY_NODE
-    opacity.operation = "MULTIPLY"
-    opacity.inputs[1].default_value = 6.0
-    opacity.location = _grid_location(2, 1.4)
+    opacity = t.math(DENSITY_NODE, "MULTIPLY", flame.outputs["Fac"], OPACITY, 1, 0.8)
+    sigma = t.math("Per Metre", "DIVIDE", opacity.outputs["Value"], thickness.outputs["Fac"], 2, 1.0)
+    brightness = t.math(BRIGHTNESS_NODE, "MULTIPLY", sigma.outputs["Value"], BRIGHTNESS, 3, 0.8)
 
-    volume = nodes.new("ShaderNodeVolumePrincipled")
-    volume.name = VOLUME_NODE
-    volume.location = _grid_location(3.2, 0)
-    volume.inputs["Density Attribute"].default_value = ""  # density comes through the threshold instead
-    volume.inputs["Color"].default_value = (1.0, 0.45, 0.12, 1.0)
-    volume.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+    volume = t.node("ShaderNodeVolumePrincipled", VOLUME_NODE, 5.4, 0)
+    volume.inputs["Density Attribute"].default_value = ""  # density comes from σ instead
+    volume.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)  # no scattering: the fire glows, it is no fog
+    volume.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)  # absorbs all colours alike
     volume.inputs["Anisotropy"].default_value = 0.0
     volume.inputs["Temperature Attribute"].default_value = "temperature"
     volume.inputs["Temperature"].default_value = 1.0  # Kelvin come from the grid (Cycles multiplies the two)
     volume.inputs["Blackbody Intensity"].default_value = 0.0
+    t.links.new(blue.outputs["Result"], volume.inputs["Emission Color"])
+    t.links.new(brightness.outputs["Value"], volume.inputs["Emission Strength"])
+    t.links.new(sigma.outputs["Value"], volume.inputs["Density"])
 
-    output = nodes.new("ShaderNodeOutputMaterial")
-    output.location = _grid_location(4.4, 0)
-
-    links.new(density.outputs["Fac"], threshold.inputs["Value"])
-    links.new(threshold.outputs["Result"], ramp.inputs["Fac"])
-    links.new(threshold.outputs["Result"], brightness.inputs[0])
-    links.new(threshold.outputs["Result"], opacity.inputs[0])
-    links.new(ramp.outputs["Color"], volume.inputs["Emission Color"])
-    links.new(brightness.outputs["Value"], volume.inputs["Emission Strength"])
-    links.new(opacity.outputs["Value"], volume.inputs["Density"])
-    links.new(volume.outputs["Volume"], output.inputs["Volume"])
+    output = t.node("ShaderNodeOutputMaterial", "Material Output", 6.6, 0)
+    t.links.new(volume.outputs["Volume"], output.inputs["Volume"])
     return mat
+
+
+def set_up_domain(domain_obj):
+    """What the material expects of its domain: density measured per world metre, not per unit of the
+    domain's scaled box (σ is per metre); and the fire's light on the set left to its point lights (its
+    volume stays visible to the camera, in reflections and refractions, and it still casts shadows), which
+    renders without the fireflies of an emissive volume lighting diffuse surfaces and without counting the
+    fire's light twice."""
+    domain_obj.data.render.space = "WORLD"
+    domain_obj.visible_diffuse = False
+
+
+def set_blue_base(mat, base_object, full_below: float, none_above: float, amount: float = 1.0):
+    """Let young gas glow faint blue near ``base_object`` (a candle's wick): full blue below the height
+    ``full_below``, none above ``none_above`` (the object's local Z, in its units)."""
+    if not none_above > full_below:
+        raise ValueError(f"none_above ({none_above}) must be above full_below ({full_below})")
+    nodes = mat.node_tree.nodes
+    nodes[BLUE_BASE_NODE].object = base_object
+    near_base = nodes[BLUE_HEIGHT_NODE]
+    near_base.inputs["From Min"].default_value = none_above
+    near_base.inputs["From Max"].default_value = full_below
+    near_base.inputs["To Max"].default_value = amount
 
 
 def domain_material(domain_obj):
@@ -114,6 +211,7 @@ def ensure_fire_material(domain_obj):
     if mat is None:
         mat = new_fire_material(MATERIAL_NAME)
         domain_obj.data.materials.append(mat)
+        set_up_domain(domain_obj)
     return mat
 
 
@@ -122,5 +220,6 @@ def look_nodes(mat) -> dict:
     if mat is None or mat.node_tree is None:
         return {}
     nodes = mat.node_tree.nodes
-    names = (THRESHOLD_NODE, COLOUR_NODE, BRIGHTNESS_NODE, DENSITY_NODE, VOLUME_NODE)
+    names = (THRESHOLD_NODE, COLOUR_NODE, BRIGHTNESS_NODE, DENSITY_NODE, BLUE_BASE_NODE, BLUE_HEIGHT_NODE,
+             BLUE_YOUTH_NODE, BLUE_NODE, VOLUME_NODE)
     return {name: nodes[name] for name in names if name in nodes}

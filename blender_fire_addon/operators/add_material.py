@@ -5,7 +5,8 @@ from ..domain_lookup import context_domain
 
 
 class FIRE_OT_add_material(bpy.types.Operator):
-    """Give the fire domain a new fire material (thresholded density, red to yellow emission)"""
+    """Give the fire domain a new fire material (glowing gas, dark red where thin to yellow-white where dense
+    and young)"""
 
     bl_idname = "fire.add_material"
     bl_label = "New Fire Material"
@@ -23,4 +24,5 @@ class FIRE_OT_add_material(bpy.types.Operator):
             materials[0] = mat
         else:
             materials.append(mat)
+        material.set_up_domain(domain)
         return {"FINISHED"}

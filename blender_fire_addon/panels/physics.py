@@ -219,6 +219,10 @@ class FIRE_PT_look(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(nodes[material.BRIGHTNESS_NODE].inputs[1], "default_value", text="Brightness")
         if material.DENSITY_NODE in nodes:
             layout.prop(nodes[material.DENSITY_NODE].inputs[1], "default_value", text="Opacity")
+        if material.BLUE_BASE_NODE in nodes and material.BLUE_HEIGHT_NODE in nodes:
+            col = layout.column(align=True)
+            col.prop(nodes[material.BLUE_BASE_NODE], "object", text="Blue Base")
+            col.prop(nodes[material.BLUE_HEIGHT_NODE].inputs["To Max"], "default_value", text="Blue")
         if material.VOLUME_NODE in nodes:
             volume = nodes[material.VOLUME_NODE]
             layout.prop(volume.inputs["Color"], "default_value", text="Scatter Colour")

@@ -23,7 +23,10 @@ def _check_domain(domain, emitters):
     mat = material.domain_material(domain)
     assert mat is not None and set(material.look_nodes(mat)) == {
         material.THRESHOLD_NODE, material.COLOUR_NODE, material.BRIGHTNESS_NODE, material.DENSITY_NODE,
+        material.BLUE_BASE_NODE, material.BLUE_HEIGHT_NODE, material.BLUE_YOUTH_NODE, material.BLUE_NODE,
         material.VOLUME_NODE}
+    # The material's density is per world metre, and the fire lights the set through its lights only.
+    assert domain.data.render.space == "WORLD" and not domain.visible_diffuse
     lights = light_sync.light_collection(domain)
     assert lights is not None and len(lights.objects) == 12
     assert all(ob.type == "LIGHT" and ob.data.type == "POINT" for ob in lights.objects)
