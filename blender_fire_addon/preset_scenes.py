@@ -17,7 +17,7 @@ import bmesh
 import bpy
 from mathutils import Vector
 
-from . import domain_setup, settings_presets
+from . import domain_setup, material, settings_presets
 
 MAPS_FOLDER = os.path.join(settings_presets.EXTENSION_ROOT, "maps")
 RING_FUEL_MAP = os.path.join(MAPS_FOLDER, "burning_ring_fuel.png")
@@ -126,9 +126,12 @@ def _map_image(path, name):
 # --------------------------------------------------------------------------------------------- the fires
 def _candle(b: _Builder):
     b.mesh("Candle", _cylinder(0.012, 0.1), location=(0, 0, 0.05), colour=(0.85, 0.8, 0.7))
-    b.mesh("Candle Wick", _cylinder(0.0015, 0.012, segments=8), location=(0, 0, 0.106), colour=(0.05, 0.04, 0.03),
-           emits=(3, 5))
-    return b.domain("Candle Fire", (0, 0, 0.15), (0.035, 0.035, 0.055), "Candle")
+    wick = b.mesh("Candle Wick", _cylinder(0.0015, 0.012, segments=8), location=(0, 0, 0.106),
+                  colour=(0.05, 0.04, 0.03), emits=(3, 5))
+    domain = b.domain("Candle Fire", (0, 0, 0.15), (0.035, 0.035, 0.055), "Candle")
+    # A faint blue cup round the wick's top (6 mm above its centre), fading out 5 mm above it.
+    material.set_blue_base(material.domain_material(domain), wick, full_below=0.003, none_above=0.011)
+    return domain
 
 
 def _torch_objects(b: _Builder, parent=None):

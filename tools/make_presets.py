@@ -20,7 +20,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 # Scale follows the paper (§4): the number of glimmers, their size (length, thickness, mass) and the scale of
 # turbulence; the dynamics: the time step, the turbulence's amplitude and rate; a tempestuous fire: more
 # flares (fewer attached glimmers) and larger speed multipliers. Glimmer counts are on the emitters (set by
-# the preset fires in preset_scenes.py), not in these files.
+# the preset fires in preset_scenes.py), not in these files. Light power follows the material: a fire's glow
+# goes with its flame's area, ∫D dV / thickness, so the default 600 W/m³ (at 6 cm) becomes 600 · 0.06 / thickness.
 RECIPES = {
     "Candle": {
         "resolution": 40,
@@ -34,7 +35,10 @@ RECIPES = {
         "field.noise_amplitude": 0.05, "field.noise_scale": 0.02, "field.noise_rate": 1.0,
         "vortices.per_step_min": 0, "vortices.per_step_max": 0,
         "density.thickness": 0.007, "density.sigma_growth": 0.6,
-        "lights.cells": (1, 1, 1), "lights.power": 30000.0,
+        "density.temperature_old": 1500.0, "density.temperature_young": 2200.0,  # its light: about 1850 K
+        # Far above its share (600 × 0.06 / 0.007 ≈ 5 kW/m³ for the fire's brightness): a real candle is a
+        # thousand times dimmer than the wax it lights at 10 cm; this makes the wax and the table glow.
+        "lights.cells": (1, 1, 1), "lights.power": 100000.0,
     },
     "Torch": {
         "resolution": 56,
@@ -45,7 +49,7 @@ RECIPES = {
         "vortices.per_step_min": 0, "vortices.per_step_max": 1, "vortices.strength": 0.6,
         "vortices.radius_min": 0.06, "vortices.radius_max": 0.15,
         "density.thickness": 0.035,
-        "lights.cells": (1, 1, 2),
+        "lights.cells": (1, 1, 2), "lights.power": 1000.0,
     },
     "Campfire": {
         "resolution": 72,
@@ -58,7 +62,7 @@ RECIPES = {
         "field.buoyancy_max_speed": 2.0,
         "field.noise_amplitude": 0.6, "field.noise_scale": 0.15,
         "density.thickness": 0.04,
-        "lights.cells": (3, 3, 1),
+        "lights.cells": (3, 3, 1), "lights.power": 900.0,
     },
     "Moving_Torch": {
         "resolution": 80,
@@ -73,7 +77,7 @@ RECIPES = {
         "vortices.per_step_min": 0, "vortices.per_step_max": 1, "vortices.strength": 0.6,
         "vortices.radius_min": 0.06, "vortices.radius_max": 0.15,
         "density.thickness": 0.035,
-        "lights.cells": (3, 1, 1),
+        "lights.cells": (3, 1, 1), "lights.power": 1000.0,
     },
     "Tempest": {
         "resolution": 96,
@@ -90,7 +94,8 @@ RECIPES = {
         "vortices.radius_min": 0.4, "vortices.radius_max": 1.0,
         "vortices.lifetime_min": 0.4, "vortices.lifetime_max": 1.2,
         "density.thickness": 0.1,
-        "lights.cells": (3, 3, 3), "lights.power": 750.0,
+        # Below 600 · 0.06 / 0.1 = 360: its 27 lights sit low over a wide floor, which AgX turns salmon.
+        "lights.cells": (3, 3, 3), "lights.power": 250.0,
     },
 }
 

@@ -26,10 +26,12 @@ class LightTableSettings:
     """Lights along x, y, z over the fire's bounds."""
     jitter: float = 0.1
     """Largest per-frame displacement of a light from its cell centre, as a fraction of the cell size."""
-    watts_per_cubic_metre: float = 2_500.0
+    watts_per_cubic_metre: float = 600.0
     """Light power per m³ of density (∫ D dV) in its cell. The benchmark fire (about 300 glimmers on a
-    0.5 m sphere) holds about 0.06 m³, so about 150 W in all: balanced against the extension's fire
-    material so that under Blender's default view (AgX) the fire stays brighter than the floor it lights."""
+    0.5 m sphere) holds about 0.06 m³, so about 36 W in all: balanced against the extension's fire
+    material (glimmers 6 cm thick) so that under Blender's default view (AgX) the floor near the fire glows
+    orange, not salmon-white, and stays dimmer than the fire. The fire's own glow goes with its flame's
+    area, ∫ D dV / thickness: scale this by 0.06 m / thickness for fires of other glimmer sizes."""
     seed: int = 0
     """Seed of the jitter (its own generator: the simulation's random sequence is left alone)."""
 

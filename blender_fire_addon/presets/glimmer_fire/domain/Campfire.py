@@ -52,6 +52,6 @@ domain.density.temperature_young = 2000.0
 domain.density.voxel_filter = 0.5
 domain.lights.name = ''
 domain.lights.cells = (2, 2, 3)
-domain.lights.power = 2500.0
+domain.lights.power = 600.0
 domain.lights.light_emitters = False
 domain.lights.jitter = 0.10000000149011612
