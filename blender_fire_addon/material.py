@@ -178,12 +178,14 @@ def new_fire_material(name: str = MATERIAL_NAME):
 
 def set_up_domain(domain_obj):
     """What the material expects of its domain: density measured per world metre, not per unit of the
-    domain's scaled box (σ is per metre); and the fire's light on the set left to its point lights (its
-    volume stays visible to the camera, in reflections and refractions, and it still casts shadows), which
-    renders without the fireflies of an emissive volume lighting diffuse surfaces and without counting the
-    fire's light twice."""
+    domain's scaled box (σ is per metre); and the fire's light on the set left to its point lights. The
+    volume stays visible to the camera and in reflections and refractions, but is kept off diffuse rays
+    (an emissive volume lighting diffuse surfaces renders as fireflies and counts the fire's light twice)
+    and off shadow rays: its lights sit inside it, and Blender 4.5 does not apply shadow linking to
+    volumes, so the dense flame would swallow their light; a flame's own shadow is faint anyway."""
     domain_obj.data.render.space = "WORLD"
     domain_obj.visible_diffuse = False
+    domain_obj.visible_shadow = False
 
 
 def set_blue_base(mat, base_object, full_below: float, none_above: float, amount: float = 1.0):

@@ -26,7 +26,7 @@ def _check_domain(domain, emitters):
         material.BLUE_BASE_NODE, material.BLUE_HEIGHT_NODE, material.BLUE_YOUTH_NODE, material.BLUE_NODE,
         material.VOLUME_NODE}
     # The material's density is per world metre, and the fire lights the set through its lights only.
-    assert domain.data.render.space == "WORLD" and not domain.visible_diffuse
+    assert domain.data.render.space == "WORLD" and not domain.visible_diffuse and not domain.visible_shadow
     lights = light_sync.light_collection(domain)
     assert lights is not None and len(lights.objects) == 12
     assert all(ob.type == "LIGHT" and ob.data.type == "POINT" for ob in lights.objects)
