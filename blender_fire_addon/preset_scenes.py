@@ -93,10 +93,14 @@ def _surface_material(name, colour):
     mat = bpy.data.materials.new(name)
     if bpy.app.version < (5, 0, 0):  # 5.x always has nodes and warns when use_nodes is set
         mat.use_nodes = True
-    shader = mat.node_tree.nodes.get("Principled BSDF")
-    if shader is not None:
-        shader.inputs["Base Color"].default_value = (*colour, 1.0)
-        shader.inputs["Roughness"].default_value = 0.8
+    # Built, not taken from the default tree: Blender 4.5 makes that a Principled Volume when the active
+    # object is a volume (a fire domain is selected when the artist adds a second preset).
+    tree = mat.node_tree
+    tree.nodes.clear()
+    shader = tree.nodes.new("ShaderNodeBsdfPrincipled")
+    shader.inputs["Base Color"].default_value = (*colour, 1.0)
+    shader.inputs["Roughness"].default_value = 0.8
+    tree.links.new(shader.outputs["BSDF"], tree.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
     mat.diffuse_color = (*colour, 1.0)
     return mat
 

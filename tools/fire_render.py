@@ -90,10 +90,14 @@ def _grey_material(name, value):
     mat = bpy.data.materials.new(name)
     if bpy.app.version < (5, 0, 0):
         mat.use_nodes = True
-    shader = mat.node_tree.nodes.get("Principled BSDF")
-    if shader is not None:
-        shader.inputs["Base Color"].default_value = (value, value, value, 1.0)
-        shader.inputs["Roughness"].default_value = 0.9
+    # Built, not taken from the default tree: Blender 4.5 makes that a Principled Volume when the active
+    # object is a volume (a fire domain), and the floor would vanish.
+    tree = mat.node_tree
+    tree.nodes.clear()
+    shader = tree.nodes.new("ShaderNodeBsdfPrincipled")
+    shader.inputs["Base Color"].default_value = (value, value, value, 1.0)
+    shader.inputs["Roughness"].default_value = 0.9
+    tree.links.new(shader.outputs["BSDF"], tree.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
     return mat
 
 

@@ -113,6 +113,18 @@ def _bake_preset(key, cache_dir, frames=8, resolution=32):
     return domain
 
 
+def test_a_preset_added_while_a_domain_is_active_gets_surface_materials(empty_scene):
+    """Blender 4.5 gives a new material a Principled Volume tree while a volume is the active object."""
+    assert bpy.ops.fire.add_preset_fire(preset="CANDLE") == {"FINISHED"}  # leaves its domain active
+    assert bpy.context.active_object.type == "VOLUME"
+    assert bpy.ops.fire.add_preset_fire(preset="TORCH") == {"FINISHED"}
+    for ob in bpy.data.collections["Torch"].objects:
+        if ob.type == "MESH":
+            tree = ob.data.materials[0].node_tree
+            output = next(n for n in tree.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+            assert output.inputs["Surface"].is_linked and not output.inputs["Volume"].is_linked, ob.name
+
+
 @pytest.mark.parametrize("key", [p.key for p in preset_scenes.PRESET_FIRES])
 def test_each_preset_fire_bakes_and_renders_visible_fire(empty_scene, cache_dir, tmp_path, key):
     bpy.context.scene.cursor.location = (2.0, -1.0, 0.5)  # built where the artist points
