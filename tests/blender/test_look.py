@@ -1,0 +1,221 @@
+"""The fire reads as flame in Cycles under Blender's default view (AgX) and under Filmic: each preset fire and
+a Quick Fire in Blender's default scene, rendered small, are judged by the hue, saturation and brightness of
+their fire's pixels as the view transform shows them (HSV of the displayed sRGB).
+
+Flame colours: red (hue about 0°) through orange to yellow (about 60°), saturated where dim, yellow-white
+only where bright. What the old material did wrong, and these tests catch: bright pixels in salmon-pink
+(hue under 25° and washed out), burnt-white cores, a floor glow in salmon-white.
+"""
+
+import math
+import os
+import pathlib
+import sys
+
+import bpy
+import numpy as np
+import pytest
+from blender_scenes import select_only
+
+from blender_fire_addon import preset_scenes
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import fire_render  # noqa: E402
+
+VIEWS = ("AgX", "Filmic")
+SIZE, SAMPLES = (96, 72), 8
+# (frames baked, resolution): long enough for the fire to stand up, grids small enough to bake in seconds.
+# Coarser grids than a glimmer's thickness smooth its peak density away and the fire renders redder.
+PRESET_BAKES = {
+    "CANDLE": (24, 40), "TORCH": (24, 40), "CAMPFIRE": (24, 48), "BURNING_RING": (30, 80),
+    "MOVING_TORCH": (20, 56), "TEMPEST": (12, 40),
+}
+
+
+# ------------------------------------------------------------------------------------------- helpers
+def _hsv(rgb):
+    """Hue in degrees (−180, 180], red at 0; saturation and value in [0, 1]."""
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    top, bottom = rgb.max(axis=-1), rgb.min(axis=-1)
+    spread = np.maximum(top - bottom, 1e-9)
+    hue = np.where(top == r, ((g - b) / spread) % 6, np.where(top == g, (b - r) / spread + 2, (r - g) / spread + 4))
+    hue = hue * 60.0
+    saturation = np.where(top > 0, (top - bottom) / np.maximum(top, 1e-9), 0.0)
+    return np.where(hue > 180, hue - 360, hue), saturation, top
+
+
+def _render_linear(scene, path):
+    """Render the current frame; the linear scene-referred image as an EXR at ``path``."""
+    settings = scene.render.image_settings
+    settings.file_format = "OPEN_EXR"
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    return path
+
+
+def _displayed(scene, exr_path, view):
+    """(rows, columns, 3) display sRGB values of a linear EXR as ``view`` shows it (row 0 at the bottom)."""
+    scene.view_settings.view_transform = view
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_depth = "8"
+    png = exr_path.with_name(f"{exr_path.stem}_{view}.png")
+    image = bpy.data.images.load(str(exr_path), check_existing=False)
+    image.save_render(str(png), scene=scene)
+    bpy.data.images.remove(image)
+    shown = bpy.data.images.load(str(png), check_existing=False)
+    shown.colorspace_settings.name = "Non-Color"  # the file's values as they are, not linearised
+    width, height = shown.size
+    pixels = np.empty(width * height * 4, np.float32)
+    shown.pixels.foreach_get(pixels)
+    bpy.data.images.remove(shown)
+    return pixels.reshape(height, width, 4)[:, :, :3]
+
+
+def _fire_alone(scene):
+    """Show only the fire's volume: meshes hidden from the camera, black world."""
+    for ob in scene.objects:
+        if ob.type == "MESH":
+            ob.visible_camera = False
+    scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+
+
+def _flame_report(pixels, mask):
+    hue, saturation, value = (a[mask] for a in _hsv(pixels))
+    if "FIRE_LOOK_REPORT" in os.environ:
+        print(np.histogram(hue, bins=[-180, -160, -30, -10, 0, 10, 20, 25, 30, 40, 50, 65, 180]))
+    bright = value > 0.8
+    warm = (hue >= -10) & (hue <= 65)
+    blue = (hue < -10) & (hue >= -160)  # a candle's blue base, and its violet edge to the red (200°–350°)
+    return {
+        "count": int(mask.sum()),
+        "flame_hue": float(np.mean(warm)),
+        "blue": float(np.mean(blue)),
+        "median_saturation": float(np.median(saturation)),
+        "burnt_white": float(np.mean((saturation < 0.15) & (value > 0.9))),
+        "salmon": float(np.mean(bright & (hue < 25) & (saturation < 0.75))),
+        "bright": float(np.mean(bright)),
+        "bright_hue": float(np.median(hue[bright])) if bright.any() else math.nan,
+        "red": float(np.mean(warm & (hue < 20))),
+        "orange_yellow": float(np.mean(warm & (hue >= 25))),
+    }
+
+
+def _glow_report(pixels, mask):
+    hue, saturation, value = (a[mask] for a in _hsv(pixels))
+    return {"count": int(mask.sum()), "flame_hue": float(np.mean((hue >= -10) & (hue <= 60))),
+            "salmon": float(np.mean((value > 0.75) & (hue < 25) & (saturation < 0.7)))}
+
+
+def _assert_reads_as_flame(report, what, candle=False):
+    """A candle may show its blue base (and violet where it meets the red edge), and its small flame is
+    mostly its yellow-white core, so less saturated."""
+    assert report["count"] >= 40, f"{what}: only {report['count']} fire pixels"
+    blue_allowed = 0.3 if candle else 0.0
+    assert report["flame_hue"] + min(report["blue"], blue_allowed) >= 0.95, f"{what}: hues off flame {report}"
+    assert report["median_saturation"] >= (0.25 if candle else 0.6), f"{what}: washed out {report}"
+    assert report["burnt_white"] <= 0.03, f"{what}: burnt-white {report}"
+    assert report["salmon"] <= 0.03, f"{what}: salmon-pink {report}"
+    assert report["red"] >= 0.05, f"{what}: no red edges {report}"
+    assert report["orange_yellow"] >= 0.05, f"{what}: no orange-yellow body or core {report}"
+    if report["bright"] >= 0.02:  # bright cores are yellow-white, not pink-white
+        assert report["bright_hue"] >= 28, f"{what}: bright core not yellow {report}"
+
+
+def _frame_the_fire(scene, camera, domain):
+    """Point the camera at the middle of the domain's box, from the front and a little above, the box
+    filling the picture (the stage frames from the floor up, where a candle's flame is a few pixels)."""
+    from mathutils import Vector
+
+    from blender_fire_addon.scene_export import domain_bounds
+
+    lo, hi = (Vector(v) for v in domain_bounds(domain))
+    centre, half = (lo + hi) / 2, (hi - lo) / 2
+    half_fov = math.atan(camera.data.sensor_width / 2 / camera.data.lens)
+    distance = max(half.x, half.z * SIZE[0] / SIZE[1]) / math.tan(half_fov) * 1.2 + half.y
+    elevation = math.radians(10.0)
+    camera.location = centre + Vector((0, -distance * math.cos(elevation), distance * math.sin(elevation)))
+    camera.rotation_euler = (math.pi / 2 - elevation, 0, 0)
+
+
+def _bake(domain, cache_dir, frames, resolution=None):
+    settings = domain.fire.domain
+    settings.cache_directory = str(cache_dir)
+    if resolution is not None:
+        settings.resolution = resolution
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 1, frames
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    bpy.context.scene.frame_set(frames)
+
+
+# --------------------------------------------------------------------------------------------- tests
+@pytest.mark.parametrize("key", [p.key for p in preset_scenes.PRESET_FIRES])
+def test_each_preset_fire_reads_as_flame_and_lights_the_floor_orange(empty_scene, cache_dir, tmp_path, key):
+    assert bpy.ops.fire.add_preset_fire(preset=key) == {"FINISHED"}
+    domain = bpy.context.active_object
+    frames, resolution = PRESET_BAKES[key]
+    _bake(domain, cache_dir, frames, resolution)
+    scene = empty_scene
+    camera = fire_render.stage(scene, domain, width=SIZE[0], height=SIZE[1], samples=SAMPLES)
+    scene.cycles.use_adaptive_sampling = False
+    full = _render_linear(scene, tmp_path / f"{key}_full.exr")  # the stage's view: the floor round the fire
+    _fire_alone(scene)
+    alone_from_stage = _render_linear(scene, tmp_path / f"{key}_fire_staged.exr")
+    _frame_the_fire(scene, camera, domain)
+    alone = _render_linear(scene, tmp_path / f"{key}_fire.exr")
+    flames, glows = {}, {}
+    for view in VIEWS:  # judged once all are rendered, so that a failure leaves every picture in tmp_path
+        fire_pixels = _displayed(scene, alone, view)
+        flames[view] = _flame_report(fire_pixels, fire_pixels.max(axis=2) > 0.1)
+        # Where the fire is not, what its lights show: the floor (and the wax) round it.
+        shown = _displayed(scene, full, view)
+        not_fire = _displayed(scene, alone_from_stage, view).max(axis=2) <= 0.05
+        glows[view] = _glow_report(shown, not_fire & (shown.max(axis=2) > 0.3))
+    if "FIRE_LOOK_REPORT" in os.environ:
+        print(key, flames, glows)
+    for view in VIEWS:
+        _assert_reads_as_flame(flames[view], f"{key} under {view}", candle=key == "CANDLE")
+        # The floor glows orange, not salmon-white (the old lights turned a third of it salmon under AgX);
+        # only the hottest spot under a big fire may.
+        glow = glows[view]
+        assert glow["count"] >= 20, f"{key} under {view}: the fire lights almost nothing"
+        assert glow["flame_hue"] >= 0.95 and glow["salmon"] <= 0.1, f"{key} under {view}: glow {glow}"
+
+
+def test_quick_fire_on_the_default_cube_reads_as_flame_in_the_default_scene(addon, cache_dir, tmp_path):
+    """Blender's start-up scene (grey world, 1000 W point light, the cube): the fire is not washed out."""
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    scene = bpy.context.scene
+    cube = bpy.data.objects["Cube"]
+    select_only(cube)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    # Quick Fire's emission is being reworked (issue 10: glimmers per second and square metre); until then
+    # the default cube gets a sparse dust of flames, so the test asks for a sheet as dense as the campfire's.
+    emitter = cube.fire.emitter
+    emitter.glimmers_min, emitter.glimmers_max = 12 * emitter.glimmers_min, 12 * emitter.glimmers_max
+    _bake(domain, cache_dir, 16, resolution=40)
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = SAMPLES
+    scene.cycles.use_adaptive_sampling = False
+    scene.cycles.use_denoising = False
+    if hasattr(scene.cycles, "volume_biased"):
+        scene.cycles.volume_biased = True
+    scene.render.resolution_x, scene.render.resolution_y = SIZE
+    scene.render.resolution_percentage = 100
+    with_fire = _render_linear(scene, tmp_path / "cube_fire.exr")
+    domain.hide_render = True
+    without = _render_linear(scene, tmp_path / "cube.exr")
+    for view in VIEWS:
+        shown, plain = _displayed(scene, with_fire, view), _displayed(scene, without, view)
+        fire = np.abs(shown - plain).max(axis=2) > 0.15  # where the fire changes the picture
+        assert fire.mean() >= 0.01, f"under {view}: the fire covers {fire.mean():.1%} of the picture"
+        hue, saturation, value = (a[fire] for a in _hsv(shown))
+        assert np.mean((hue >= -10) & (hue <= 65)) >= 0.95, f"under {view}: fire hue {np.median(hue):.0f}°"
+        assert np.median(saturation) >= 0.6, f"under {view}: washed out, saturation {np.median(saturation):.2f}"
+        assert np.mean((saturation < 0.15) & (value > 0.9)) <= 0.03, f"under {view}: burnt white"
