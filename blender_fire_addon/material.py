@@ -181,8 +181,9 @@ def set_up_domain(domain_obj):
     domain's scaled box (σ is per metre); and the fire's light on the set left to its point lights. The
     volume stays visible to the camera and in reflections and refractions, but is kept off diffuse rays
     (an emissive volume lighting diffuse surfaces renders as fireflies and counts the fire's light twice)
-    and off shadow rays: its lights sit inside it, and Blender 4.5 does not apply shadow linking to
-    volumes, so the dense flame would swallow their light; a flame's own shadow is faint anyway."""
+    and off shadow rays: its lights sit inside it, and shadow linking does not keep a volume from
+    shadowing them (4.5 and 5.2: the floor round a campfire gets a fifth less light with the domain on
+    shadow rays, linking or not); a flame's own shadow is faint anyway."""
     domain_obj.data.render.space = "WORLD"
     domain_obj.visible_diffuse = False
     domain_obj.visible_shadow = False
