@@ -35,7 +35,7 @@ RECIPES = {
         "field.noise_amplitude": 0.05, "field.noise_scale": 0.02, "field.noise_rate": 1.0,
         "vortices.per_step_min": 0, "vortices.per_step_max": 0,
         "density.thickness": 0.007, "density.sigma_growth": 0.6,
-        "density.temperature_old": 1500.0, "density.temperature_young": 2200.0,  # its light: about 1850 K
+        "density.temperature_old": 1450.0, "density.temperature_young": 2150.0,  # its light: about 1850 K
         # Far above its share (600 × 0.06 / 0.007 ≈ 5 kW/m³ for the fire's brightness): a real candle is a
         # thousand times dimmer than the wax it lights at 10 cm; this makes the wax and the table glow.
         "lights.cells": (1, 1, 1), "lights.power": 100000.0,
