@@ -35,7 +35,7 @@ MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
 VARIANTS = {
     "defaults": {},
     "every grid, full floats, no clip, state every frame (before issue 14)": dict(
-        cache_precision="FULL", cache_grids={"FLAME", "TEMPERATURE", "VELOCITY"}, cache_clip=0.0,
+        cache_precision="FULL", cache_grids={"DENSITY", "TEMPERATURE", "VELOCITY"}, cache_clip=0.0,
         state_files="EVERY_FRAME"),
     "defaults + state every frame": dict(state_files="EVERY_FRAME"),
     "defaults without velocity": dict(cache_grids={"TEMPERATURE"}),

@@ -47,7 +47,7 @@ CACHE_PRECISION_ITEMS = (
     ("FULL", "Full", "32-bit floats"),
 )
 CACHE_GRID_ITEMS = (
-    ("FLAME", "Heat", "The density of young gas, the file's heat grid (hot near the burning surface)"),
+    ("DENSITY", "Heat", "All of the fire's gas, young and old, as the heat grid (the material does not read it)"),
     ("TEMPERATURE", "Temperature", "Kelvin, for the material's Blackbody option"),
     ("VELOCITY", "Velocity", "Metres per second, for motion blur"),
 )
@@ -374,8 +374,8 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         description="Bits per value in the frame files")
     cache_grids: EnumProperty(
         name="Grids", items=CACHE_GRID_ITEMS, default={"TEMPERATURE", "VELOCITY"}, options={"ENUM_FLAG"},
-        description="Grids written besides the fire (the flame grid, which the material and the lights read) and "
-                    "its smoke (the density grid, when it smokes)")
+        description="Grids written besides the flame (young, glowing gas, which the material reads) and the smoke "
+                    "(the density grid, when the fire smokes)")
     cache_clip: FloatProperty(
         name="Clip", default=_CACHE.clip, min=0, max=0.99, soft_max=0.1, precision=4, step=0.1, options=READ_ONCE,
         description="Voxels whose density is below this are left out of the frame files (empty space): smaller "

@@ -13,10 +13,11 @@ from dataclasses import dataclass
 from ..core.density import GRID_NAMES
 from ..scene.problems import FireProblem
 
-OPTIONAL_GRIDS = ("flame", "temperature", "velocity")
-"""Grids the artist may leave out, by the engine's names (``vdb_io.FILE_GRID_NAMES``: the engine's ``density`` is
-the file's ``flame``, its ``flame`` the file's ``heat``). The fire's density is always written (the material
-and the lights read it); smoke is written whenever the fire smokes."""
+REQUIRED_GRID = "flame"
+"""The young, glowing gas: always written (the fire material makes it emit)."""
+OPTIONAL_GRIDS = ("density", "temperature", "velocity")
+"""Grids the artist may leave out, by the engine's names (``vdb_io.FILE_GRID_NAMES``: the engine's ``density``, all
+of the fire's gas, is the file's ``heat``). Smoke is written whenever the fire smokes."""
 
 STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST = "EVERY_FRAME", "EVERY_N", "LAST"
 STATE_MODES = (STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST)
@@ -26,8 +27,8 @@ STATE_MODES = (STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST)
 class CacheOptions:
     half_float: bool = True
     """Float grids stored as 16-bit halves (Mantaflow's default precision too): half the bytes."""
-    grids: tuple = ("density", "temperature", "velocity")
-    """The grids written, in file order; ``density`` always among them."""
+    grids: tuple = ("flame", "temperature", "velocity")
+    """The grids written (engine names), in the engine's order; ``flame`` always among them."""
     clip: float = 0.01
     """Voxels whose density is below it are left out of every grid (empty space, as Mantaflow's Clip). The
     default is a quarter of the fire material's threshold (0.04), below which nothing renders."""
@@ -39,8 +40,8 @@ class CacheOptions:
         unknown = [name for name in self.grids if name not in GRID_NAMES]
         if unknown:
             raise FireProblem(f"Unknown cache grid {unknown[0]!r}: the grids are {', '.join(GRID_NAMES)}")
-        if "density" not in self.grids:
-            raise FireProblem("The cache must hold the density grid: the fire's material and lights read it")
+        if REQUIRED_GRID not in self.grids:
+            raise FireProblem("The cache must hold the flame grid: the fire's material reads it")
         if not 0.0 <= self.clip < 1.0:
             raise FireProblem(f"Cache Clip must be between 0 and 1, got {self.clip:g}")
         if self.state_mode not in STATE_MODES:
@@ -50,8 +51,8 @@ class CacheOptions:
 
     @classmethod
     def with_grids(cls, optional, **fields) -> CacheOptions:
-        """Options writing density and the ``optional`` grids (any of ``OPTIONAL_GRIDS``), in file order."""
-        chosen = set(optional) | {"density"}
+        """Options writing the flame and the ``optional`` grids (any of ``OPTIONAL_GRIDS``), in file order."""
+        chosen = set(optional) | {REQUIRED_GRID}
         return cls(grids=tuple(name for name in GRID_NAMES if name in chosen), **fields)
 
     @classmethod

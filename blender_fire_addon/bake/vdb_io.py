@@ -3,11 +3,12 @@
     vdb_io.write_frame("bake/fire_0001.vdb", volume, {"seed": 3, "frame": 1, "settings_hash": h})
     frame = vdb_io.read_frame("bake/fire_0001.vdb")      # arrays + transform + metadata, for tests and tools
 
-Grids, named by Blender's conventions (those of its own fluid caches): ``flame`` the fire's density (0…1, what
-emits), ``density`` smoke (written when the fire smokes; its own coarser voxels), ``temperature`` in Kelvin,
-``velocity`` in m/s (set the Volume's ``velocity_unit`` to 'SECOND'), and ``heat``, the density of young gas
-(0…flame: hot near the burning surface). Float grids are class FOG_VOLUME, velocity a Vec3SGrid. The engine
-calls the fire's density ``density`` (core/density.py); ``FILE_GRID_NAMES`` maps its grids to the file's.
+Grids, named by Blender's conventions (those of its own fluid caches): ``flame`` the density of young, glowing
+gas (0…1: what the fire material makes emit), ``density`` smoke (written when the fire smokes; its own coarser
+voxels), ``temperature`` in Kelvin, ``velocity`` in m/s (set the Volume's ``velocity_unit`` to 'SECOND'), and
+``heat``, the density of all of the fire's gas, young and old (0…1, ≥ flame). Float grids are class FOG_VOLUME,
+velocity a Vec3SGrid. The engine calls all of the fire's gas ``density`` and the young gas ``flame``
+(core/density.py); ``FILE_GRID_NAMES`` maps its grids to the file's.
 The fire's grids written are the ones asked for (``grids=``, in engine names; a bake's cache options choose them),
 in 32 or 16 bits (``half_float``), and without the voxels whose fire density is below ``clip``. OpenVDB compresses
 them (Blosc, active values only: the bundled module's ``write`` has no compression setting). A voxel no glimmer
@@ -36,7 +37,7 @@ from ..core.density import GRID_NAMES, TILE, SparseVolume
 from ..core.smoke import SmokeVolume
 from ..scene.problems import FireProblem
 
-FILE_GRID_NAMES = {"density": "flame", "flame": "heat", "temperature": "temperature", "velocity": "velocity"}
+FILE_GRID_NAMES = {"flame": "flame", "density": "heat", "temperature": "temperature", "velocity": "velocity"}
 """The engine's grids (``core.density.GRID_NAMES``) by their names in the file."""
 SMOKE_GRID = "density"
 VECTOR_GRIDS = ("velocity",)

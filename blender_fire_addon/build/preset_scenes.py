@@ -18,7 +18,7 @@ import bpy
 from mathutils import Vector
 
 from . import domain as domain_setup
-from . import settings_presets
+from . import material, settings_presets
 
 MAPS_FOLDER = os.path.join(settings_presets.EXTENSION_ROOT, "maps")
 RING_FUEL_MAP = os.path.join(MAPS_FOLDER, "burning_ring_fuel.png")
@@ -94,10 +94,14 @@ def _surface_material(name, colour):
     mat = bpy.data.materials.new(name)
     if bpy.app.version < (5, 0, 0):  # 5.x always has nodes and warns when use_nodes is set
         mat.use_nodes = True
-    shader = mat.node_tree.nodes.get("Principled BSDF")
-    if shader is not None:
-        shader.inputs["Base Color"].default_value = (*colour, 1.0)
-        shader.inputs["Roughness"].default_value = 0.8
+    # Built, not taken from the default tree: Blender 4.5 makes that a Principled Volume when the active
+    # object is a volume (a fire domain is selected when the artist adds a second preset).
+    tree = mat.node_tree
+    tree.nodes.clear()
+    shader = tree.nodes.new("ShaderNodeBsdfPrincipled")
+    shader.inputs["Base Color"].default_value = (*colour, 1.0)
+    shader.inputs["Roughness"].default_value = 0.8
+    tree.links.new(shader.outputs["BSDF"], tree.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
     mat.diffuse_color = (*colour, 1.0)
     return mat
 
@@ -127,9 +131,12 @@ def _map_image(path, name):
 # --------------------------------------------------------------------------------------------- the fires
 def _candle(b: _Builder):
     b.mesh("Candle", _cylinder(0.012, 0.1), location=(0, 0, 0.05), colour=(0.85, 0.8, 0.7))
-    b.mesh("Candle Wick", _cylinder(0.0015, 0.012, segments=8), location=(0, 0, 0.106), colour=(0.05, 0.04, 0.03),
-           emits=(3, 5))
-    return b.domain("Candle Fire", (0, 0, 0.15), (0.035, 0.035, 0.055), "Candle")
+    wick = b.mesh("Candle Wick", _cylinder(0.0015, 0.012, segments=8), location=(0, 0, 0.106),
+                  colour=(0.05, 0.04, 0.03), emits=(3, 5))
+    domain = b.domain("Candle Fire", (0, 0, 0.15), (0.035, 0.035, 0.055), "Candle")
+    # A faint blue cup round the wick's top (6 mm above its centre), fading out 5 mm above it.
+    material.set_blue_base(material.domain_material(domain), wick, full_below=0.003, none_above=0.011)
+    return domain
 
 
 def _torch_objects(b: _Builder, parent=None):

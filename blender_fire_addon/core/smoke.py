@@ -7,8 +7,9 @@ the share). A puff is a Gaussian blob of smoke mass m and radius σ:
 
     smoke(x) = m · exp(−|x − p|² / 2σ²) / (2π σ²)^(3/2)                    (∫ smoke dV = m)
 
-σ grows from ``size`` to ``size · (1 + spread)`` over the puff's life, and its mass fades out over the last
-half of it (smoke thins into the air), so ∫ smoke dV follows the fire's soot, not the resolution.
+σ grows from ``size`` to ``size · (1 + spread)`` over the puff's life. Its smoke shows gradually over the first
+quarter of its life (soot is still glowing in the flame, and a fresh puff hidden in the flame would darken it)
+and thins into the air over the last half, so ∫ smoke dV follows the fire's soot, not the resolution.
 
 A puff moves with the field at its position, its buoyancy scaled by ``rise · exp(−age / cooling_time)``:
 fresh smoke rises with the flames, old smoke drifts with the wind and the turbulence.
@@ -87,10 +88,16 @@ def puff_sigma(age_fraction, settings: SmokeSettings):
     return settings.size * (1.0 + settings.spread * np.clip(age_fraction, 0.0, 1.0))
 
 
+def _smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
 def puff_mass_left(age_fraction):
-    """Share of a puff's smoke still there: all of it for the first half of its life, then fading smoothly."""
-    a = np.clip((np.asarray(age_fraction, float) - 0.5) * 2.0, 0.0, 1.0)
-    return 1.0 - a * a * (3.0 - 2.0 * a)
+    """Share of a puff's smoke that shows: growing smoothly over the first quarter of its life (cooling out of
+    the flame), all of it until half its life, then fading smoothly (thinning into the air)."""
+    a = np.asarray(age_fraction, float)
+    return _smoothstep(a * 4.0) * (1.0 - _smoothstep((a - 0.5) * 2.0))
 
 
 class SmokePuffs:

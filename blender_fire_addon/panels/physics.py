@@ -312,10 +312,20 @@ class FIRE_PT_look(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(nodes[material.BRIGHTNESS_NODE].inputs[1], "default_value", text="Brightness")
         if material.DENSITY_NODE in nodes:
             layout.prop(nodes[material.DENSITY_NODE].inputs[1], "default_value", text="Opacity")
+        if material.BLUE_BASE_NODE in nodes and material.BLUE_HEIGHT_NODE in nodes:
+            col = layout.column(align=True)
+            col.prop(nodes[material.BLUE_BASE_NODE], "object", text="Blue Base")
+            col.prop(nodes[material.BLUE_HEIGHT_NODE].inputs["To Max"], "default_value", text="Blue")
         if material.VOLUME_NODE in nodes:
             volume = nodes[material.VOLUME_NODE]
             layout.prop(volume.inputs["Color"], "default_value", text="Scatter Colour")
             layout.prop(volume.inputs["Blackbody Intensity"], "default_value", text="Blackbody")
+        if material.SMOKE_VOLUME_NODE in nodes and material.SMOKE_DENSITY_NODE in nodes:
+            col = layout.column(align=True)
+            col.prop(nodes[material.SMOKE_VOLUME_NODE].inputs["Color"], "default_value", text="Smoke Colour")
+            col.prop(nodes[material.SMOKE_DENSITY_NODE].inputs[1], "default_value", text="Smoke Density")
+        elif domain.fire.domain.smoke.amount > 0:
+            layout.label(text="This material shows no smoke: make a New Fire Material", icon="INFO")
 
 
 def draw_light_settings(layout, settings):

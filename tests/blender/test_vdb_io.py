@@ -41,7 +41,7 @@ def test_grids_read_back_equal_to_the_arrays_written(openvdb, volume, tmp_path):
         np.testing.assert_array_equal(got.values, dense_window(dense, got))
         # Nothing outside the window: every non-zero value of the volume was written.
         assert np.count_nonzero(got.values) == np.count_nonzero(dense)
-    assert frame["flame"].active_voxel_count == volume.active_voxel_count
+    assert frame["heat"].active_voxel_count == volume.active_voxel_count
     assert frame["velocity"].values.shape[-1] == 3
 
 
@@ -134,7 +134,7 @@ def test_writes_are_atomic(openvdb, volume, tmp_path, monkeypatch):
     assert temporary_files(tmp_path) == [] and os.listdir(tmp_path) == ["fire_0007.vdb"]
     kept = vdb_io.read_frame(path)
     assert kept.metadata["version"] == 1
-    np.testing.assert_array_equal(kept["flame"].values, dense_window(old.to_dense(), kept["flame"]))
+    np.testing.assert_array_equal(kept["heat"].values, dense_window(old.to_dense(), kept["heat"]))
 
     vdb_io.write_frame(path, volume, {"frame": 7, "version": 3})  # a later write replaces it whole
     assert vdb_io.read_frame(path).metadata["version"] == 3
@@ -154,7 +154,7 @@ def test_half_float_halves_the_file(openvdb, volume, tmp_path):
     half = vdb_io.write_frame(tmp_path / "half.vdb", volume, half_float=True)
     assert os.path.getsize(half) < 0.8 * os.path.getsize(full)
     got = vdb_io.read_frame(half)["flame"]
-    np.testing.assert_allclose(got.values, dense_window(volume.to_dense(), got), atol=1e-3)
+    np.testing.assert_allclose(got.values, dense_window(volume.to_dense("flame"), got), atol=1e-3)
 
 
 def test_blender_shows_the_frame_where_the_fire_is(openvdb, volume, tmp_path):
@@ -204,7 +204,7 @@ def test_missing_openvdb_gives_a_clear_error(monkeypatch):
 
 def test_only_the_grids_asked_for_are_written(openvdb, volume, tmp_path):
     frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, grids=("velocity", "density")))
-    assert list(frame.grids) == ["flame", "velocity"]  # the engine's density is the file's flame
+    assert list(frame.grids) == ["heat", "velocity"]  # the engine's density is the file's heat
     with pytest.raises(ValueError, match="grids must name some of"):
         vdb_io.write_frame(tmp_path / "bad.vdb", volume, grids=("smoke",))
 
@@ -213,7 +213,7 @@ def test_clip_leaves_out_the_voxels_below_it_in_every_grid(openvdb, volume, tmp_
     clip = 0.05
     frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, clip=clip))
     dense = volume.to_dense()
-    assert frame["flame"].active_voxel_count == np.count_nonzero(dense >= clip) < np.count_nonzero(dense)
+    assert frame["heat"].active_voxel_count == np.count_nonzero(dense >= clip) < np.count_nonzero(dense)
     for name in ("density", "flame", "temperature"):
         got = frame[vdb_io.FILE_GRID_NAMES[name]]
         kept = dense_window(dense, got) >= clip

@@ -62,7 +62,7 @@ def test_many_puffs_add_up_and_stay_sparse():
 def test_puffs_spread_and_thin_with_age():
     s = SmokeSettings(amount=1, size=0.05, spread=4)
     assert puff_sigma(np.array([0.0, 1.0]), s) == pytest.approx([0.05, 0.25])
-    assert puff_mass_left(np.array([0.0, 0.5, 0.75, 1.0])) == pytest.approx([1.0, 1.0, 0.5, 0.0])
+    assert puff_mass_left(np.array([0.0, 0.125, 0.25, 0.5, 0.75, 1.0])) == pytest.approx([0, 0.5, 1, 1, 0.5, 0])
 
 
 def test_cooling_smoke_rises_less():

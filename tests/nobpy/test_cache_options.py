@@ -18,15 +18,15 @@ def test_state_files_every_frame_every_n_or_the_last_only():
     assert CacheOptions().state_mode == STATE_LAST
 
 
-def test_grids_are_written_in_file_order_and_density_always():
-    assert CacheOptions.with_grids(["velocity", "flame"]).grids == ("density", "flame", "velocity")
-    assert CacheOptions.with_grids([]).grids == ("density",)
-    assert CacheOptions().grids == ("density", "temperature", "velocity")
+def test_grids_are_written_in_the_engines_order_and_the_flame_always():
+    assert CacheOptions.with_grids(["velocity", "density"]).grids == ("density", "flame", "velocity")
+    assert CacheOptions.with_grids([]).grids == ("flame",)
+    assert CacheOptions().grids == ("flame", "temperature", "velocity")
 
 
 @pytest.mark.parametrize("fields, words", [
-    (dict(grids=("temperature",)), "must hold the density grid"),
-    (dict(grids=("density", "smoke")), "Unknown cache grid 'smoke'"),
+    (dict(grids=("temperature",)), "must hold the flame grid"),
+    (dict(grids=("flame", "smoke")), "Unknown cache grid 'smoke'"),
     (dict(clip=1.5), "Cache Clip must be between 0 and 1"),
     (dict(state_mode="SOMETIMES"), "Unknown state file mode"),
     (dict(state_interval=0), "needs N ≥ 1"),
@@ -46,5 +46,5 @@ class _Settings:
 
 def test_a_domains_settings_become_options():
     options = CacheOptions.of_domain(_Settings())
-    assert options == CacheOptions(half_float=False, grids=("density", "velocity"), clip=0.02,
+    assert options == CacheOptions(half_float=False, grids=("flame", "velocity"), clip=0.02,
                                    state_mode=STATE_EVERY_N, state_interval=3)

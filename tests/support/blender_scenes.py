@@ -76,7 +76,7 @@ def read_grid(openvdb, path, name="flame"):
 
 
 def world_density(openvdb, path, domain):
-    """(world positions (N, 3), fire density values (N,)) of the frame's voxels with fire (the ``flame`` grid)."""
+    """(world positions (N, 3), values (N,)) of the frame's voxels with young, glowing gas (the ``flame`` grid)."""
     values, affine = read_grid(openvdb, path)
     if values is None:
         return np.zeros((0, 3)), np.zeros(0)
