@@ -310,6 +310,8 @@ class FirePreviewSettings(bpy.types.PropertyGroup):
                     "nearest earlier one; beyond it, states are dropped evenly over the timeline")
     object: PointerProperty(name="Preview Object", type=bpy.types.Object, options=set(),
                             description="The Curves object showing the glimmer chains")
+    smoke_object: PointerProperty(name="Smoke Preview Object", type=bpy.types.Object, options=set(),
+                                  description="The Curves object showing the smoke puffs (a stroke each)")
     flow_object: PointerProperty(name="Flow Preview Object", type=bpy.types.Object, options=set(),
                                  description="The Curves object showing the flow lines")
 

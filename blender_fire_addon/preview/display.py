@@ -15,6 +15,7 @@ LOOKS = {
     # kind: (object name suffix, material name, colour)
     "CHAINS": ("Preview", "Fire Preview", (1.0, 0.38, 0.05, 1.0)),
     "FLOW": ("Flow Preview", "Fire Flow Preview", (0.2, 0.55, 1.0, 1.0)),
+    "SMOKE": ("Smoke Preview", "Fire Smoke Preview", (0.25, 0.25, 0.27, 1.0)),
 }
 
 
@@ -80,6 +81,13 @@ def write_curves(obj, sizes: np.ndarray, points: np.ndarray):
         curves.add_curves(np.asarray(sizes).tolist())
         curves.position_data.foreach_set("vector", np.ascontiguousarray(points, np.float32).ravel())
     curves.update_tag()
+
+
+def puff_strokes(positions: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
+    """Two points per smoke puff, a vertical stroke as tall as the puff is wide (a curve needs two points)."""
+    offset = np.zeros((len(positions), 1, 3))
+    offset[:, 0, 2] = sigmas
+    return (positions[:, None, :] + offset * np.array([-1.0, 1.0])[None, :, None]).reshape(-1, 3)
 
 
 def chain_points(positions: np.ndarray, lengths: np.ndarray) -> np.ndarray:

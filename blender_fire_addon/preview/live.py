@@ -175,6 +175,7 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
         frame = simulation.sim.frame()
         display.write_curves(chains, frame.lengths, display.chain_points(frame.positions,
                                                                                           frame.lengths))
+    _show_smoke(scene, domain, simulation)
     flow = settings.flow_object
     if settings.show_flow:
         flow = flow or _adopt(scene, domain, "FLOW")
@@ -192,13 +193,27 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
     preview.seconds["display"] += time.perf_counter() - t0
 
 
+def _show_smoke(scene, domain, simulation):
+    """The smoke puffs as strokes, while the fire smokes (the object goes when it stops)."""
+    settings = domain.fire.domain.preview
+    smoky = simulation is not None and simulation.sim.settings.smoke.enabled
+    smoke = settings.smoke_object
+    if not smoky:
+        if smoke is not None:
+            settings.smoke_object = None
+            display.remove_object(smoke)
+        return
+    smoke = smoke or _adopt(scene, domain, "SMOKE")
+    puffs = simulation.sim.smoke_frame()
+    display.write_curves(smoke, np.full(len(puffs), 2), display.puff_strokes(puffs.positions, puffs.sigmas))
+
+
+_POINTERS = {"CHAINS": "object", "FLOW": "flow_object", "SMOKE": "smoke_object"}
+
+
 def _adopt(scene, domain, kind):
     obj = display.new_object(domain, kind, scene)
-    settings = domain.fire.domain.preview
-    if kind == "CHAINS":
-        settings.object = obj
-    else:
-        settings.flow_object = obj
+    setattr(domain.fire.domain.preview, _POINTERS[kind], obj)
     return obj
 
 
@@ -212,7 +227,7 @@ def preview_toggled(domain, context):
             refresh_domain(context.scene, domain, context.evaluated_depsgraph_get())
         return
     _previews.pop(domain.name, None)
-    for attribute in ("object", "flow_object"):
+    for attribute in _POINTERS.values():
         obj = getattr(settings, attribute)
         if obj is not None:
             setattr(settings, attribute, None)  # the pointer is a user: clear it before removing

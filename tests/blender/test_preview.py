@@ -333,3 +333,22 @@ def test_registration_removes_the_handlers(addon, campfire):
     finally:
         addon.register()
     assert _handler_counts() == dict.fromkeys(_handler_counts(), 1)  # the open file still previews
+
+
+def test_the_preview_shows_smoke_puffs_while_the_fire_smokes(empty_scene, cache_dir):
+    domain = quick_fire(add_plane(size=0.6), cache_dir=cache_dir, frames=FRAMES)
+    settings = domain.fire.domain
+    settings.smoke.amount = 1.0
+    settings.preview.enabled = True
+    for frame in range(1, 31):  # puffs rise from the flame tips once glimmers start to shrink
+        empty_scene.frame_set(frame)
+    smoke = settings.preview.smoke_object
+    assert smoke is not None and smoke.hide_render  # a viewport aid, never rendered
+    sizes = preview_display.curve_sizes(smoke)
+    points = preview_display.curve_points(smoke)
+    assert len(sizes) > 20 and set(sizes) == {2}
+    assert np.median(points[:, 2]) > 0.3  # above the flames' base
+    settings.smoke.amount = 0.0
+    live.refresh(empty_scene)
+    assert settings.preview.smoke_object is None  # gone when the fire stops smoking
+    settings.preview.enabled = False
