@@ -14,10 +14,13 @@ from .density import (
     voxelize,
 )
 from .flow import FlowElements, VelocityField, buoyant_speed, element_velocity, radial_profile, vortex_profile
+from .force_fields import FieldWeights, ForceField, ForceFieldSet
 from .frame import GlimmerFrame
 from .lights import LightTable, LightTableSettings, blackbody_rgb, light_table
 from .maps import ImageMap, VolumeMap
+from .mesh_distance import MeshDistanceField
 from .noise import PerlinNoise, turbulence
+from .obstacles import Obstacle, ObstacleSettings
 from .settings import (
     FieldSettings,
     FireSettings,
@@ -37,4 +40,5 @@ __all__ = [
     "GlimmerSettings", "ImageMap", "MeshInsideTest", "PerlinNoise", "Simulation", "SurfaceSource",
     "FlowElements", "VelocityField", "VolumeMap", "VolumeSource", "VortexParticleSettings", "VortexParticles",
     "buoyant_speed", "element_velocity", "envelope", "radial_profile", "shapes", "turbulence", "vortex_profile",
+    "FieldWeights", "ForceField", "ForceFieldSet", "MeshDistanceField", "Obstacle", "ObstacleSettings",
 ]

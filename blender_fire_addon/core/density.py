@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .frame import GlimmerFrame
+from .obstacles import ObstacleShadow
 from .validation import FireSettingsError, check_number, check_range, check_vector
 
 TILE = 8
@@ -519,7 +520,7 @@ class _Contributions:
 
 
 def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cutoff: float, filter2: float,
-              out: _Contributions):
+              out: _Contributions, shadow=None):
     """Density of the glimmers of one bucket chunk over their boxes, as broadcast arrays (G, bx, by, bz).
 
     Distances are separable per axis: with dx[g, i] = x_i − m_x for the segment's midpoint m, |x − m|² and
@@ -642,6 +643,12 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
         v = np.take(g.vel_start[rows, :, c].reshape(-1), at)
         v += along * np.take(g.vel_delta[rows, :, c].reshape(-1), at)
         np.multiply(weights[0], v, out=weights[3 + c])
+    if shadow is not None:  # obstacles: no density inside them, nor behind them as seen from the glimmer
+        def closest(hits):  # the glimmers' closest chain points to the voxels of these hits
+            return shadow.points_on_segments(rows[row[hits]] * segments + seg[hits], along[hits])
+
+        seen = shadow.visible(bins, closest)
+        bins, weights = bins[seen], weights[:, seen]
     out.add(bins, weights)
 
 
@@ -673,8 +680,11 @@ def _finish(grid, tiles: _TileIndex, sums, s: DensitySettings, stats) -> SparseV
 
 
 def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
-             workers: int = 1, chunk_voxels: int = 1 << 18) -> SparseVolume:
+             workers: int = 1, chunk_voxels: int = 1 << 18, obstacles=()) -> SparseVolume:
     """The frame's density, flame, temperature and velocity grids on ``grid``, stored sparsely.
+
+    ``obstacles``: Obstacles (obstacles.py) as they are at the frame's time. No glimmer puts density inside
+    one, nor behind one as seen from the glimmer (ObstacleShadow).
 
     ``workers``: threads, each evaluating its share of the glimmer chunks into its own sums (numpy releases
     the GIL inside array operations). One by default: on the 2-vCPU benchmark machine two threads were
@@ -700,6 +710,14 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
         return SparseVolume.empty(grid, stats)
     work, origin, shape = _plan(g, grid.shape, chunk_voxels)
     tiles = _tile_index(origin, shape)
+    shadow = None
+    if obstacles:
+        widest = settings.sigma * settings.thickness * max(1.0, 1.0 + settings.sigma_growth)
+        glimmer_reach = (math.hypot(widest, settings.voxel_filter * grid.voxel_size)
+                         * math.sqrt(2.0 * math.log(settings.max_amplitude / settings.cutoff)))
+        shadow = ObstacleShadow(obstacles, grid, tiles, TILE, glimmer_reach)
+        shadow.use_segments(g.seg_mid, g.seg_dir)
+        stats["shadow_voxels"] = shadow.near_voxels
     t1 = clock()
 
     evaluations = sum(w.evaluations for w in work)
@@ -714,7 +732,8 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
     def run(lane):
         acc = _Contributions(tiles)
         for w in lane:
-            _evaluate(w, g, grid, tiles, settings.cutoff, (settings.voxel_filter * grid.voxel_size) ** 2, acc)
+            _evaluate(w, g, grid, tiles, settings.cutoff, (settings.voxel_filter * grid.voxel_size) ** 2, acc,
+                      shadow)
         acc.flush()
         return acc
 

@@ -1,7 +1,8 @@
 """The velocity field, evaluated only at the points that need it (paper §3.3).
 
 v(x, τ, t) = buoyancy(τ) + wind + Σ flow elements (sources, sinks, vortices, vortex particles)
-             + Perlin turbulence(x, t)
+             + Perlin turbulence(x, t) + Blender's force fields (force_fields.py, Drag last)
+then deflected near obstacles (obstacles.py).
 
 τ is the "rise time" of the gas at x: how long it has been rising since it left the burning surface.
 Buoyancy is an acceleration, so the buoyant speed grows with τ until drag balances it at a terminal speed:
@@ -23,7 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .force_fields import ForceFieldSet
 from .noise import PerlinNoise, turbulence
+from .obstacles import deflect_all
 from .settings import FieldSettings
 
 _TINY = 1e-12
@@ -155,7 +158,7 @@ class VelocityField:
     """The field of one step: settings, time and vortex particles fixed; evaluated at any points."""
 
     def __init__(self, settings: FieldSettings, noise: PerlinNoise, time: float,
-                 vortex_particles: FlowElements | None = None):
+                 vortex_particles: FlowElements | None = None, obstacles=()):
         self.settings = settings
         self.noise = noise
         self.time = time
@@ -163,6 +166,10 @@ class VelocityField:
         self.primitives = FlowElements.from_primitives(settings.primitives)
         self.vortex_particles = vortex_particles if vortex_particles is not None else FlowElements.empty()
         self._all_elements = self.primitives.concatenate(self.vortex_particles)
+        # Blender's force fields (force_fields.py) and obstacles (obstacles.py) act after the terms above.
+        self.force_fields = ForceFieldSet(settings.force_fields, settings.field_weights,
+                                          settings.force_response_time, noise)
+        self.obstacles = tuple(obstacles)
 
     def velocity(self, points, rise_time, *, include_vortex_particles: bool = True):
         """Field velocity at (N, 3) points whose gas has risen for ``rise_time`` (N,) seconds."""
@@ -176,4 +183,10 @@ class VelocityField:
         elements = self._all_elements if include_vortex_particles else self.primitives
         if len(elements):
             v += element_velocity(points, elements)
+        if len(self.force_fields):
+            v = self.force_fields.velocity(points, v)
+        if self.obstacles:
+            v = deflect_all(self.obstacles, points, v)
+            # What each obstacle found at these points, for the simulation's chain steps from them.
+            self.obstacle_samples = [o.last_sample for o in self.obstacles]
         return v

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from dataclasses import field as dataclass_field
 
+from .force_fields import FieldWeights, ForceField
 from .validation import FireSettingsError, check_choice, check_number, check_range, check_vector
 
 PRIMITIVE_KINDS = ("SOURCE", "SINK", "VORTEX")
@@ -108,6 +109,12 @@ class FieldSettings:
     """Perlin octaves summed (each half the size and amplitude of the previous)."""
     primitives: tuple = ()
     """Flow primitives (sources, sinks, vortices) of this step."""
+    force_fields: tuple = ()
+    """Blender force fields (ForceField: Wind, Force, Vortex, Turbulence, Drag) of this step."""
+    field_weights: FieldWeights = dataclass_field(default_factory=FieldWeights)
+    """How much each kind of force field acts (Mantaflow's Field Weights)."""
+    force_response_time: float = 1.0
+    """Seconds: a force field of flow 0 moves the gas at this time × its force (force_fields.py)."""
 
     def __post_init__(self):
         _normalise(self, "buoyancy", check_number("buoyancy", self.buoyancy, low=-1e3, high=1e3))
@@ -124,6 +131,15 @@ class FieldSettings:
             if not isinstance(p, FlowPrimitive):
                 raise FireSettingsError(f"primitives must hold FlowPrimitive values, got {type(p).__name__}")
         _normalise(self, "primitives", prims)
+        force_fields = tuple(self.force_fields)
+        for f in force_fields:
+            if not isinstance(f, ForceField):
+                raise FireSettingsError(f"force_fields must hold ForceField values, got {type(f).__name__}")
+        _normalise(self, "force_fields", force_fields)
+        if not isinstance(self.field_weights, FieldWeights):
+            raise FireSettingsError(f"field_weights must be a FieldWeights, got {type(self.field_weights).__name__}")
+        _normalise(self, "force_response_time", check_number("force_response_time", self.force_response_time,
+                                                             low=0, high=1e3, low_open=True))
 
 
 @dataclass(frozen=True)

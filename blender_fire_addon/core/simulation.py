@@ -20,6 +20,7 @@ from .flow import VelocityField
 from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .noise import PerlinNoise
+from .obstacles import Obstacle, constrain_all
 from .settings import FireSettings
 from .sources import SurfaceSource, VolumeSource
 from .validation import FireSettingsError
@@ -29,16 +30,21 @@ STATE_VERSION = 1
 
 
 class Simulation:
-    def __init__(self, settings: FireSettings, sources: Sequence, vortex_source=None):
+    def __init__(self, settings: FireSettings, sources: Sequence, vortex_source=None, obstacles: Sequence = ()):
         if not isinstance(settings, FireSettings):
             raise FireSettingsError(f"settings must be a FireSettings, got {type(settings).__name__}")
         sources = list(sources)
         for src in [*sources, *([vortex_source] if vortex_source is not None else [])]:
             if not isinstance(src, (SurfaceSource, VolumeSource)):
                 raise FireSettingsError(f"sources must be SurfaceSource or VolumeSource, got {type(src).__name__}")
+        obstacles = list(obstacles)
+        for obstacle in obstacles:
+            if not isinstance(obstacle, Obstacle):
+                raise FireSettingsError(f"obstacles must be Obstacle values, got {type(obstacle).__name__}")
         self.settings = settings
         self.sources = sources
         self.vortex_source = vortex_source
+        self.obstacles = obstacles
         self.rng = np.random.default_rng(np.random.SeedSequence(settings.seed))
         self.noise = PerlinNoise(settings.seed)
         self.glimmers = Glimmers(settings.glimmers.max_length[1])
@@ -60,6 +66,8 @@ class Simulation:
         t1 = self.time + dt
         for src in self._all_sources():
             src.begin_step(dt)
+        for obstacle in self.obstacles:
+            obstacle.begin_step(dt)
         self.glimmers.ensure_capacity(s.glimmers.max_length[1])
 
         self.field = self._refresh_field(s, dt, t1)
@@ -75,13 +83,13 @@ class Simulation:
         """Move, age and emit vortex particles; build the field of the new time."""
         vp = self.vortex_particles
         if len(vp):
-            carrier = VelocityField(s.field, self.noise, self.time)
+            carrier = VelocityField(s.field, self.noise, self.time, obstacles=self.obstacles)
             vp.advance(dt, carrier.velocity(vp.position, vp.age, include_vortex_particles=False))
         lo, hi = s.vortices.per_step
         count = int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0
         if count:
             vp.emit(self.rng, self._vortex_birth_points(count, t1), s.vortices)
-        return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise))
+        return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise), self.obstacles)
 
     def _vortex_birth_points(self, count, time):
         emitters = [self.vortex_source] if self.vortex_source is not None else self.sources
@@ -118,7 +126,8 @@ class Simulation:
         if d.size:
             frame_v = g.frame_velocity[d]
             air = g.chain_velocity[d, 0]
-            g.base[d] += dt * (frame_v + gs.base_speed * g.speed_multiplier[d, None] * (air - frame_v))
+            moved = g.base[d] + dt * (frame_v + gs.base_speed * g.speed_multiplier[d, None] * (air - frame_v))
+            g.base[d] = constrain_all(self.obstacles, g.base[d], moved) if self.obstacles else moved
             g.frame_velocity[d] *= np.exp(-dt / gs.flare_drag_time)
             g.rise_time[d] += dt
 
@@ -201,6 +210,9 @@ class Simulation:
                 if need_next:
                     chain[:need_next, k + 1] = (chain[:need_next, k]
                                                 + h * mult[:need_next] * (v[:need_next] - frame_v[:need_next]))
+                    if self.obstacles:  # a step into an obstacle stops at its surface and slides along it
+                        chain[:need_next, k + 1] = constrain_all(self.obstacles, chain[:need_next, k],
+                                                                 chain[:need_next, k + 1], field.obstacle_samples)
             if k > 0:
                 chain_v[evaluate:have, k] = chain_v[evaluate:have, k - 1]  # last particle: velocity of the one before
                 chain[have:, k] = chain[have:, k - 1]
@@ -236,6 +248,8 @@ class Simulation:
         out.update({f"vortices/{k}": v for k, v in self.vortex_particles.state().items()})
         for i, src in enumerate(self._all_sources()):
             out.update({f"source{i}/{k}": v for k, v in src.state().items()})
+        for i, obstacle in enumerate(self.obstacles):
+            out.update({f"obstacle{i}/{k}": v for k, v in obstacle.state().items()})
         out["meta"] = np.array(json.dumps({
             "version": STATE_VERSION,
             "time": self.time,
@@ -243,6 +257,7 @@ class Simulation:
             "next_ident": self._next_ident,
             "rng": self.rng.bit_generator.state,
             "source_count": len(self._all_sources()),
+            "obstacle_count": len(self.obstacles),
         }))
         return out
 
@@ -253,11 +268,16 @@ class Simulation:
         if meta["source_count"] != len(self._all_sources()):
             raise FireSettingsError(f"saved state has {meta['source_count']} sources, "
                                     f"this simulation has {len(self._all_sources())}")
+        if meta.get("obstacle_count", 0) != len(self.obstacles):
+            raise FireSettingsError(f"saved state has {meta.get('obstacle_count', 0)} obstacles, "
+                                    f"this simulation has {len(self.obstacles)}")
         self.glimmers.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("glimmers/")})
         self.vortex_particles.restore({k.split("/", 1)[1]: v for k, v in state.items()
                                        if k.startswith("vortices/")})
         for i, src in enumerate(self._all_sources()):
             src.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"source{i}/")})
+        for i, obstacle in enumerate(self.obstacles):
+            obstacle.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"obstacle{i}/")})
         self.time = float(meta["time"])
         self.step_index = int(meta["step_index"])
         self._next_ident = int(meta["next_ident"])

@@ -1,0 +1,331 @@
+"""Signed distance of a triangle mesh, sampled on a small grid around it (issue 11: obstacles).
+
+The grid's nodes sit at ``origin + (i, j, k) · spacing``. At every node within ``exact_radius`` of the
+surface the distance is exact (the distance to the closest point of the closest triangle); farther nodes
+hold ±exact_radius, which is all an obstacle needs (its effects reach only a band around the surface).
+Between nodes the field is trilinear; its gradient is the trilinear gradient, the surface normal where
+the field is exact.
+
+Sign:
+* a closed mesh (every edge shared by exactly two triangles) is negative inside, by the parity of the
+  surface crossings of a +Z ray from each node (exact for any closed mesh, whatever its normals);
+* an open mesh (a plane, a wall, a terrain patch) has no inside: its field is the unsigned distance, and
+  an obstacle built from it subtracts a thickness, making the surface a shell (see obstacles.py).
+
+Cost follows the surface, not the grid: exact distances are measured for the nodes in each triangle's
+bounding box grown by one spacing, then each node hands its closest triangle on to its face neighbours,
+layer by layer out to exact_radius, and a node measures its distance to an offered triangle only where
+owners differ (the borders between the triangles' regions, and the growing front). The sign takes one ray
+per grid column. The result is exact wherever a node's closest triangle is also one of its neighbours'
+(everywhere outside convex parts; measured within 5 % of a spacing at concave ones, such as a sphere seen
+from inside).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .validation import FireSettingsError, check_number
+
+_TINY = 1e-30
+
+
+def check_mesh(vertices, triangles, name: str):
+    """(V, 3) float64 vertices and (T, 3) int64 triangles, or a FireSettingsError naming what is wrong."""
+    v = np.asarray(vertices, dtype=float)
+    t = np.asarray(triangles)
+    if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] == 0:
+        raise FireSettingsError(f"{name} vertices must be a non-empty (N, 3) array, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise FireSettingsError(f"{name} vertices hold NaN or infinite coordinates")
+    if t.ndim != 2 or t.shape[1] != 3 or t.shape[0] == 0:
+        raise FireSettingsError(f"{name} must have at least one triangle ((T, 3) indices), got shape {t.shape}")
+    if not np.issubdtype(t.dtype, np.integer):
+        raise FireSettingsError(f"{name} triangles must be integer vertex indices")
+    if t.min() < 0 or t.max() >= v.shape[0]:
+        raise FireSettingsError(f"{name} triangle indices must be in [0, {v.shape[0] - 1}]")
+    return v, t.astype(np.int64)
+
+
+def welded_triangles(vertices, triangles):
+    """Triangles re-indexed so that vertices at the same place (within 1e-6 of the mesh's size) are one:
+    a UV sphere's seam and poles, or a mesh split for sharp edges, are still closed surfaces."""
+    v = np.asarray(vertices, dtype=float)
+    size = float(np.ptp(v, axis=0).max()) or 1.0
+    cells = np.round((v - v.min(axis=0)) / (1e-6 * size)).astype(np.int64)
+    _, inverse = np.unique(cells, axis=0, return_inverse=True)
+    return inverse.reshape(-1)[np.asarray(triangles, dtype=np.int64)]
+
+
+def is_closed(vertices, triangles) -> bool:
+    """True when, with coincident vertices welded, every edge is shared by exactly two triangles (a
+    watertight surface, which has an inside). Collapsed triangles (a UV sphere's poles) are ignored."""
+    t = welded_triangles(vertices, triangles)
+    t = t[(t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 2] != t[:, 0])]
+    if t.size == 0:
+        return False
+    edges = np.sort(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1)
+    if edges.size == 0:
+        return False
+    key = edges[:, 0] * (int(t.max()) + 1) + edges[:, 1]
+    _, counts = np.unique(key, return_counts=True)
+    return bool(np.all(counts == 2))
+
+
+class _Triangles:
+    """Per-triangle constants of the distance computation, as (3, T) rows."""
+
+    def __init__(self, vertices, triangles):
+        a, b, c = (vertices[triangles[:, i]].T for i in range(3))
+        self.corners = (a, b, c)
+        self.edges = (b - a, c - b, a - c)                       # edge i starts at corner i
+        normal = np.cross(self.edges[0].T, (c - a).T).T
+        area2 = np.sqrt(np.einsum("ij,ij->j", normal, normal))
+        self.flat = area2 > 1e-12 * np.maximum(np.einsum("ij,ij->j", self.edges[0], self.edges[0]), _TINY)
+        self.unit_normal = np.where(self.flat, normal / np.maximum(area2, _TINY), 0.0)
+        # In-plane normal of each edge, pointing into the triangle: a point projects inside the triangle
+        # when it is on the inner side of all three edges.
+        self.inward = tuple(np.cross(self.unit_normal.T, e.T).T for e in self.edges)
+        self.inverse_length2 = tuple(1.0 / np.maximum(np.einsum("ij,ij->j", e, e), _TINY) for e in self.edges)
+        self.lo = np.minimum(np.minimum(a, b), c)
+        self.hi = np.maximum(np.maximum(a, b), c)
+
+
+def _segment_distance2(p, start, edge, inverse_length2):
+    """Squared distance from (3, P) points to segments start + t·edge, t ∈ [0, 1] (all (3, P))."""
+    d = p - start
+    t = np.einsum("ij,ij->j", d, edge)
+    t *= inverse_length2
+    np.clip(t, 0.0, 1.0, out=t)
+    d -= edge * t
+    return np.einsum("ij,ij->j", d, d)
+
+
+def point_triangle_distance(points, vertices, triangles, pairs_point, pairs_triangle, tris=None):
+    """Exact distance from points[pairs_point] to triangles[pairs_triangle], for (P,) index pairs."""
+    tris = tris or _Triangles(vertices, triangles)
+    p = np.asarray(points, dtype=float).T[:, pairs_point]
+    ti = pairs_triangle
+    best = None
+    inside = tris.flat[ti].copy()
+    for i in range(3):
+        start = tris.corners[i][:, ti]
+        inside &= np.einsum("ij,ij->j", p - start, tris.inward[i][:, ti]) >= 0.0
+        d2 = _segment_distance2(p, start, tris.edges[i][:, ti], tris.inverse_length2[i][ti])
+        best = d2 if best is None else np.minimum(best, d2, out=best)
+    plane = np.einsum("ij,ij->j", p - tris.corners[0][:, ti], tris.unit_normal[:, ti])
+    np.minimum(best, np.where(inside, plane * plane, np.inf), out=best)
+    return np.sqrt(best)
+
+
+def _enumerate_boxes(first, last):
+    """All integer points of the boxes first[b] … last[b] (inclusive, (B, D) ints): (box id, (P, D) point)."""
+    size = np.maximum(last - first + 1, 0)
+    count = np.prod(size, axis=1)
+    box = np.repeat(np.arange(len(first)), count)
+    k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    coords = np.empty((k.size, first.shape[1]), np.int64)
+    for axis in range(first.shape[1] - 1, -1, -1):  # mixed radix, last axis fastest
+        s = size[box, axis]
+        coords[:, axis] = first[box, axis] + k % s
+        k //= s
+    return box, coords
+
+
+class MeshDistanceField:
+    """Distance to a triangle mesh on a regular grid of nodes (see the module docstring).
+
+    ``spacing``: node spacing, metres. ``exact_radius``: distances are exact up to this far from the surface.
+    The grid covers the mesh's bounding box grown by exact_radius plus one node, so every point outside it
+    is farther than exact_radius from the surface.
+    """
+
+    def __init__(self, vertices, triangles, spacing: float, exact_radius: float, *, name="obstacle"):
+        self.name = name
+        vertices, triangles = check_mesh(vertices, triangles, name)
+        self.spacing = check_number(f"{name} spacing", spacing, low=0, high=1e4, low_open=True)
+        self.exact_radius = check_number(f"{name} exact_radius", exact_radius, low=0, high=1e4, low_open=True)
+        self.closed = is_closed(vertices, triangles)
+        h = self.spacing
+        lo = vertices.min(axis=0) - self.exact_radius - h
+        hi = vertices.max(axis=0) + self.exact_radius + h
+        self.shape = tuple(int(n) for n in np.ceil((hi - lo) / h).astype(np.int64) + 1)
+        if int(np.prod([float(n) for n in self.shape])) > 64_000_000:
+            raise FireSettingsError(f"{name}: the distance grid would have {self.shape} nodes; use a larger spacing "
+                                    f"(now {h:g} m) for an obstacle this size")
+        self.origin = lo
+        tris = _Triangles(vertices, triangles)
+        unsigned = self._unsigned(vertices, triangles, tris)
+        if self.closed:
+            unsigned[self._inside(tris)] *= -1.0
+        self.values = unsigned.astype(np.float32)
+        # Lookup constants: float64 values (exact at nodes, and the interpolation needs them anyway), strides.
+        self._flat_values = self.values.reshape(-1).astype(np.float64)
+        n = np.asarray(self.shape)
+        self._origin_column = self.origin[:, None]
+        self._last_node = (n - 1)[:, None].astype(float)
+        self._last_cell = (n - 2)[:, None]
+        self._strides = (int(n[1] * n[2]), int(n[2]))
+        self._corner_offsets = np.array([dx * n[1] * n[2] + dy * n[2] + dz
+                                         for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)])[:, None]
+
+    # ------------------------------------------------------------------ build
+    def _unsigned(self, vertices, triangles, tris):
+        """Exact distances at the nodes next to the surface, then closest triangles handed on to neighbours.
+
+        Seeds: every node in a triangle's bounding box grown by one spacing gets its exact distance to that
+        triangle, and the closest one becomes its owner. Then, one node layer per pass, a node whose face
+        neighbour has another owner measures its exact distance to that triangle and adopts it when nearer.
+        Only nodes on the borders between owners (and the growing front) are measured, so the cost follows
+        the surface, not the band's volume. The result is the exact distance wherever a node's closest
+        triangle is also one of a neighbour's (everywhere but at rare, nearly equidistant, medial points).
+        """
+        h = self.spacing
+        n = np.asarray(self.shape)
+        first = np.maximum(np.ceil((tris.lo.T - h - self.origin) / h), 0).astype(np.int64)
+        last = np.minimum(np.floor((tris.hi.T + h - self.origin) / h), n - 1).astype(np.int64)
+        tri, node = _enumerate_boxes(first, last)
+        flat = (node[:, 0] * n[1] + node[:, 1]) * n[2] + node[:, 2]
+        distance = point_triangle_distance(self.origin + node * h, vertices, triangles,
+                                           np.arange(len(tri)), tri, tris)
+        size = int(np.prod(n))
+        best = np.full(size, np.inf)
+        np.minimum.at(best, flat, distance)
+        winner = np.flatnonzero(distance == best[flat])
+        owner = np.full(size, -1, np.int64)
+        owner[flat[winner]] = tri[winner]                      # ties: any of the closest triangles
+        self.pair_count = int(tri.size)
+        self._propagate(owner.reshape(self.shape), best.reshape(self.shape), vertices, triangles, tris)
+        return np.minimum(best, self.exact_radius).reshape(self.shape)
+
+    def _propagate(self, owner, best, vertices, triangles, tris):
+        """Hand closest triangles on to face neighbours until no node within exact_radius improves."""
+        h, r = self.spacing, self.exact_radius
+        measured = 0
+        fresh = owner >= 0                                   # nodes whose owner is new: only they offer it
+        for _ in range(4 * int(np.ceil(r / h)) + 4):
+            renewed = np.zeros_like(fresh)
+            changed = False
+            for axis in range(3):
+                for forward in (True, False):
+                    src = [slice(None)] * 3
+                    dst = [slice(None)] * 3
+                    src[axis] = slice(0, -1) if forward else slice(1, None)
+                    dst[axis] = slice(1, None) if forward else slice(0, -1)
+                    offered = owner[tuple(src)]
+                    # Only the front and the borders between owners; nodes already farther than r from
+                    # the surface along the offered triangle cannot matter (their value is clamped to r).
+                    ask = (fresh[tuple(src)] | renewed[tuple(src)]) & (offered != owner[tuple(dst)]) & (best[tuple(src)] < r)
+                    view = np.nonzero(ask)
+                    if view[0].size == 0:
+                        continue
+                    candidate = offered[view]
+                    ijk = [c + 1 if (forward and a == axis) else c for a, c in enumerate(view)]
+                    d = point_triangle_distance(self.origin + np.stack(ijk, axis=1) * h, vertices, triangles,
+                                                np.arange(candidate.size), candidate, tris)
+                    measured += d.size
+                    target = tuple(ijk)
+                    better = d < best[target]
+                    if better.any():
+                        changed = True
+                        sel = tuple(c[better] for c in ijk)
+                        best[sel] = d[better]
+                        owner[sel] = candidate[better]
+                        renewed[sel] = True
+            if not changed:
+                break
+            fresh = renewed
+        self.measured_count = measured
+
+    def _inside(self, tris):
+        """Nodes inside the closed mesh: odd number of surface crossings above them in their grid column."""
+        h = self.spacing
+        n = np.asarray(self.shape)
+        # Columns pass through node (i, j), nudged off shared edges and vertices by a fixed irrational-looking
+        # fraction of the spacing; the nudge is far below the precision any obstacle needs.
+        nudge = np.array([1.2345e-6, 2.7183e-6]) * h
+        first = np.maximum(np.ceil((tris.lo[:2].T - nudge - self.origin[:2]) / h), 0).astype(np.int64)
+        last = np.minimum(np.floor((tris.hi[:2].T - nudge - self.origin[:2]) / h), n[:2] - 1).astype(np.int64)
+        tri, column = _enumerate_boxes(first, last)
+        q = (self.origin[:2] + column * h + nudge).T                              # (2, P) ray positions
+        a, b, c = (corner[:, tri] for corner in tris.corners)
+        e1, e2, d = b[:2] - a[:2], c[:2] - a[:2], q - a[:2]
+        det = e1[0] * e2[1] - e1[1] * e2[0]
+        ok = np.abs(det) > 1e-300
+        safe = np.where(ok, det, 1.0)
+        u = (d[0] * e2[1] - d[1] * e2[0]) / safe
+        v = (e1[0] * d[1] - e1[1] * d[0]) / safe
+        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1)
+        z = a[2] + u * (b[2] - a[2]) + v * (c[2] - a[2])
+        # A crossing between nodes k − 1 and k lies above nodes 0 … k − 1: count it at node k − 1, then sum
+        # from the top of the column down.
+        above = np.clip(np.ceil((z[hit] - self.origin[2]) / h).astype(np.int64) - 1, -1, n[2] - 1)
+        keep = above >= 0
+        counts = np.zeros(self.shape, np.int32)
+        cols = column[hit][keep]
+        np.add.at(counts, (cols[:, 0], cols[:, 1], above[keep]), 1)
+        crossings_above = np.cumsum(counts[:, :, ::-1], axis=2)[:, :, ::-1]
+        return (crossings_above & 1).astype(bool)
+
+    # ------------------------------------------------------------------ queries
+    def _cells(self, points):
+        """Flat index (N,) of each point's cell's first node and the fractions (3, N) in it.
+
+        Points outside the grid are clamped onto its boundary, whose nodes are all farther than exact_radius
+        from the surface (the grid's margin), so they read exact_radius with zero gradient, as they should.
+        Coordinates run along rows ((3, N)): numpy's inner loops then span the points, not three axes.
+        """
+        u = np.asarray(points, dtype=float).T - self._origin_column
+        u *= 1.0 / self.spacing
+        np.maximum(u, 0.0, out=u)
+        np.minimum(u, self._last_node, out=u)
+        cell = u.astype(np.int64)
+        np.minimum(cell, self._last_cell, out=cell)
+        u -= cell
+        flat = cell[0] * self._strides[0]
+        flat += cell[1] * self._strides[1]
+        flat += cell[2]
+        return flat, u
+
+    def _corners(self, flat):
+        """(2, 2, 2, N) values at the cells' corners, indexed [dx, dy, dz]."""
+        return np.take(self._flat_values, self._corner_offsets + flat).reshape(2, 2, 2, -1)
+
+    def distance(self, points):
+        """Trilinear distance (N,) at (N, 3) points in the field's frame (exact_radius outside the grid)."""
+        flat, f = self._cells(points)
+        c = self._corners(flat)
+        c = c[0] + (c[1] - c[0]) * f[0]      # along x: (2, 2, N) over (y, z)
+        c = c[0] + (c[1] - c[0]) * f[1]      # along y
+        return c[0] + (c[1] - c[0]) * f[2]   # along z
+
+    def sample(self, points):
+        """Trilinear distance (N,) and its gradient (N, 3) at (N, 3) points in the field's frame.
+
+        Outside the grid the distance is exact_radius and the gradient zero (the surface is farther).
+        """
+        flat, f = self._cells(points)
+        c = self._corners(flat)
+        dx = c[1] - c[0]                     # (2, 2, N) x-differences over (y, z)
+        cx = c[0] + dx * f[0]                # interpolated along x
+        dy = cx[1] - cx[0]                   # (2, N) y-differences over z
+        cy = cx[0] + dy * f[1]
+        dz = cy[1] - cy[0]
+        distance = cy[0] + dz * f[2]
+        # ∂/∂x: the x-differences interpolated over y and z; ∂/∂y: the y-differences over z; ∂/∂z: dz.
+        gradient = np.empty((3, distance.size))
+        gx = dx[0] + (dx[1] - dx[0]) * f[1]
+        gradient[0] = gx[0] + (gx[1] - gx[0]) * f[2]
+        gradient[1] = dy[0] + (dy[1] - dy[0]) * f[2]
+        gradient[2] = dz
+        gradient *= 1.0 / self.spacing
+        return distance, gradient.T
+
+    def node_positions(self):
+        """(nx, ny, nz, 3) positions of every node (for tests and pictures)."""
+        axes = [self.origin[a] + np.arange(self.shape[a]) * self.spacing for a in range(3)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+
+    @property
+    def nbytes(self) -> int:
+        return self.values.nbytes + self._flat_values.nbytes

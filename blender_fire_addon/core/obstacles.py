@@ -1,0 +1,527 @@
+"""Obstacles: meshes the burning gas flows around and cannot fill (issue 11).
+
+An obstacle is a triangle mesh with a signed distance field φ (mesh_distance.py) on a small grid around it:
+φ < 0 inside, φ > 0 outside, |∇φ| = 1 near the surface, where the outward normal is n = ∇φ. The surface the
+gas meets is φ = thickness: a closed mesh grows by ``thickness``; an open mesh (a plane as a ceiling, a
+one-sided wall) has no inside, so it becomes a shell ``thickness`` thick on each side.
+
+Three mechanisms keep the gas out, one per place the fire is made:
+
+1. **The velocity field** (VelocityField, every evaluation): within ``band`` of the surface the gas loses
+   its velocity into the obstacle, smoothly: with u_n the surface's own normal speed (moving obstacles push
+   the gas), v_n = v·n − u_n and w(φ) = 1 − smoothstep(φ / band) (1 at the surface, 0 at the band's edge),
+
+       blocked = (1 − permeability) · w · max(−v_n, 0),      v ← v + blocked · n + spread term,
+
+   so at the surface the relative normal velocity is max(v_n, 0): none into the obstacle. The spread term
+   turns the blocked speed along the surface, in the direction of the flow's own tangential part v_t, so
+   the gas keeps its speed (|v_t| becomes √(|v_t|² + spread · blocked²)): flames meeting a ceiling run
+   along it instead of stalling. Where the flow meets the surface head on (v_t ≈ 0) it does stagnate, as a
+   real flow does at its stagnation point; the term fades smoothly to zero there (v_t / √(|v_t|² + (0.1|v|)²)).
+2. **The chains** (Simulation, every step): a chain segment or a detached base that would end inside, or
+   pass through, the obstacle (a thin plate can be thinner than one chain step) stops where it meets the
+   surface, found by sphere tracing along the step with φ, and slides along it for the rest of the step
+   (its component into the obstacle removed); a particle left inside is pushed out along n. Particles stay
+   ``standoff`` outside the surface.
+3. **The density** (voxelize, every frame): glimmers are Gaussians around the chains, so a glimmer just
+   under a plate would paint density inside the plate and above it. ``ObstacleShadow`` drops a glimmer's
+   contribution to a voxel x from its closest chain point c when x is inside the obstacle (φ(x) < 0) or
+   the surface lies between them: c behind the tangent plane at x's closest surface point, or x behind the
+   tangent plane at c's ((c − x)·n(x) + φ(x) < −tolerance, or the same with x and c swapped). Where both
+   points are farther from the surface than their distance allows (φ(x) + φ(c) ≥ |x − c|), nothing can lie
+   between them, and the test is skipped.
+
+A static obstacle's field is built once. A moving one keeps its field and moves it (rigid motion: the field
+is sampled in the obstacle's frame, and the surface velocity comes from the motion). A deforming one (new
+vertices, or a transform that scales or shears) rebuilds it each step, and its surface's normal speed comes
+from the change of φ: u_n = −∂φ/∂t.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .mesh_distance import MeshDistanceField, check_mesh
+from .validation import FireSettingsError, check_number
+
+_TINY = 1e-12
+
+
+@dataclass(frozen=True)
+class ObstacleSettings:
+    """How one obstacle acts on the fire. Lengths in metres."""
+
+    thickness: float = 0.02
+    """Added around the surface (Blender's Collision Thickness Outer): a closed mesh grows by it; an open one
+    (a plane, a wall) becomes a shell this thick on each side."""
+    permeability: float = 0.0
+    """Share of the gas velocity into the obstacle that passes anyway (Blender's Collision Permeability):
+    0 is solid. Chains and density are kept out whatever it is."""
+    band: float = 0.1
+    """Distance from the surface over which the velocity into the obstacle fades out. About one chain
+    segment (chain_step × rising speed, 0.15 m by default) lets chains bend before they reach the surface."""
+    spread: float = 1.0
+    """Share of the blocked speed turned along the surface: 1 keeps the gas's speed (flames run along a
+    ceiling), 0 only removes the speed into the obstacle (the gas piles up against it)."""
+    standoff: float = 0.01
+    """Chain particles are kept at least this far outside the surface."""
+    shadow: float = 0.25
+    """How far from the surface the distance field is exact (beyond the thickness), for the density shadow
+    test: at least a glimmer's reach (density.reach_on: 0.21 m for the default density settings at 128
+    voxels on a 5 m domain); voxelize says so when it is not."""
+    spacing: float = 0.0
+    """Node spacing of the distance grid; 0 picks the mesh's longest side / ``resolution``, at most band / 2."""
+    resolution: int = 40
+    """Nodes along the mesh's longest side when ``spacing`` is 0."""
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "thickness", check_number("obstacle thickness", self.thickness, low=0, high=100))
+        set_(self, "permeability", check_number("obstacle permeability", self.permeability, low=0, high=1))
+        set_(self, "band", check_number("obstacle band", self.band, low=0, high=100, low_open=True))
+        set_(self, "spread", check_number("obstacle spread", self.spread, low=0, high=1))
+        set_(self, "standoff", check_number("obstacle standoff", self.standoff, low=0, high=self.band))
+        set_(self, "shadow", check_number("obstacle shadow", self.shadow, low=0, high=100))
+        set_(self, "spacing", check_number("obstacle spacing", self.spacing, low=0, high=100))
+        set_(self, "resolution", check_number("obstacle resolution", self.resolution, low=4, high=512,
+                                              integer=True))
+
+    @property
+    def reach(self) -> float:
+        """Distance from the mesh's own surface within which the field must be exact."""
+        return self.thickness + max(self.band, self.shadow)
+
+
+@dataclass
+class SurfaceSample:
+    """φ and n of one obstacle at the rows ``rows`` of ``count`` points (the rows inside its box)."""
+
+    count: int
+    rows: np.ndarray
+    phi: np.ndarray
+    normal: np.ndarray
+
+    def lookup(self, rows, far):
+        """φ and n at the given rows; rows outside the box are at least ``far`` away, with no normal."""
+        phi = np.full(self.count, far)
+        phi[self.rows] = self.phi
+        normal = np.zeros((self.count, 3))
+        normal[self.rows] = self.normal
+        return phi[rows], normal[rows]
+
+
+def _check_transform(matrix, name):
+    m = np.asarray(matrix, dtype=float)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise FireSettingsError(f"{name} transform must be a finite 4×4 matrix, got shape {m.shape}")
+    if abs(np.linalg.det(m[:3, :3])) < 1e-12:
+        raise FireSettingsError(f"{name} transform is singular (a zero scale flattens the obstacle)")
+    return m
+
+
+def _is_rigid(matrix, tolerance=1e-6) -> bool:
+    r = matrix[:3, :3]
+    return bool(np.allclose(r @ r.T, np.eye(3), atol=tolerance) and np.linalg.det(r) > 0)
+
+
+def _smooth_weight(phi, band):
+    """1 at and inside the surface (φ ≤ 0), 0 from φ ≥ band on, smoothstep between."""
+    s = np.clip(phi / band, 0.0, 1.0)
+    return 1.0 - s * s * (3.0 - 2.0 * s)
+
+
+class Obstacle:
+    """A mesh the gas flows around (see the module docstring).
+
+    ``vertices`` (V, 3) are in the obstacle's local space and ``transform`` (4×4, local → world) places it,
+    like a Blender object's mesh and matrix_world. Per step, before ``Simulation.step``:
+    ``set_transform(matrix)`` moves it (a rigid motion keeps the field; scaling rebuilds it) and
+    ``set_geometry(vertices)`` deforms it (rebuilds the field). ``place`` puts it somewhere at rest.
+    """
+
+    def __init__(self, vertices, triangles, *, transform=None, settings: ObstacleSettings | None = None,
+                 name: str = "obstacle"):
+        self.name = name
+        self.settings = settings or ObstacleSettings()
+        if not isinstance(self.settings, ObstacleSettings):
+            raise FireSettingsError(f"{name} settings must be ObstacleSettings, got {type(self.settings).__name__}")
+        self.local_vertices, self.triangles = check_mesh(vertices, triangles, name)
+        self.transform = _check_transform(np.eye(4) if transform is None else transform, name)
+        self._pending_transform = None
+        self._pending_vertices = None
+        self.rebuilds = 0
+        self._build()
+        self._rest()
+        self._set_motion()
+
+    # ------------------------------------------------------------------ geometry
+    def _world_vertices(self):
+        return self.local_vertices @ self.transform[:3, :3].T + self.transform[:3, 3]
+
+    def _spacing(self, world):
+        s = self.settings
+        if s.spacing > 0:
+            return s.spacing
+        longest = float(np.ptp(world, axis=0).max())
+        return min(max(longest, s.band) / s.resolution, s.band / 2)
+
+    def _build(self):
+        """A new field of the mesh as it is now in world space; the field's frame is the world now."""
+        world = self._world_vertices()
+        self.field = MeshDistanceField(world, self.triangles, self._spacing(world), self.settings.reach,
+                                       name=self.name)
+        self._field_transform = self.transform      # transform the field was built at
+        self.rebuilds += 1
+
+    def _rest(self):
+        """No motion during the last step (surface velocity zero)."""
+        self._motion = np.eye(4)                       # world ← field frame, rigid
+        self._motion_inverse = np.eye(4)
+        self._velocity_matrix = np.zeros((4, 4))       # world velocity of a world point: A·[x, 1]
+        self._previous_field = None                    # (field, motion inverse) before a rebuild, for ∂φ/∂t
+        self._dt = 1.0
+
+    def _set_motion(self):
+        motion = self.transform @ np.linalg.inv(self._field_transform)
+        self._motion = motion
+        self._motion_inverse = np.linalg.inv(motion)
+        f = self.field
+        lo, hi = f.origin, f.origin + (np.asarray(f.shape) - 1) * f.spacing
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        world = corners @ motion[:3, :3].T + motion[:3, 3]
+        self._bounds = (world.min(axis=0), world.max(axis=0))
+        self._moved = not np.allclose(motion, np.eye(4), rtol=0, atol=1e-12)
+
+    @property
+    def closed(self) -> bool:
+        """Whether the mesh has an inside (else it is a shell of the thickness around the surface)."""
+        return self.field.closed
+
+    def set_transform(self, matrix):
+        """The obstacle's transform for the next step (it moves there during the step)."""
+        self._pending_transform = _check_transform(matrix, self.name)
+
+    def set_geometry(self, vertices, triangles=None):
+        """New local vertices (and optionally triangles) for the next step: the field is rebuilt."""
+        v, t = check_mesh(vertices, self.triangles if triangles is None else triangles, self.name)
+        self._pending_vertices = (v, t)
+
+    def place(self, transform=None, vertices=None, triangles=None):
+        """Put the obstacle here now, at rest (for starting a simulation part-way through a shot)."""
+        if vertices is not None or triangles is not None:
+            self.local_vertices, self.triangles = check_mesh(
+                self.local_vertices if vertices is None else vertices,
+                self.triangles if triangles is None else triangles, self.name)
+            rebuild = True
+        else:
+            rebuild = False
+        if transform is not None:
+            self.transform = _check_transform(transform, self.name)
+        self._pending_transform = self._pending_vertices = None
+        if rebuild or not _is_rigid(self.transform @ np.linalg.inv(self._field_transform)):
+            self._build()
+        self._rest()
+        self._set_motion()
+
+    def set_settings(self, settings: ObstacleSettings):
+        """New settings (e.g. animated); the field is rebuilt only when its spacing or reach must change."""
+        if not isinstance(settings, ObstacleSettings):
+            raise FireSettingsError(f"{self.name} settings must be ObstacleSettings, got {type(settings).__name__}")
+        old, self.settings = self.settings, settings
+        world = self._world_vertices()
+        if (settings.reach > self.field.exact_radius + 1e-12
+                or abs(self._spacing(world) - self.field.spacing) > 1e-12 * max(1.0, old.band)):
+            self._build()
+            self._rest()
+            self._set_motion()
+
+    def begin_step(self, dt: float):
+        """Apply the pending motion or deformation; derive the surface velocity over the step of dt seconds."""
+        previous_motion_inverse = self._motion_inverse
+        old_field = self.field
+        self._rest()
+        self._dt = dt
+        moved = self._pending_transform is not None
+        deformed = self._pending_vertices is not None
+        if not (moved or deformed):
+            self._set_motion()
+            return
+        if deformed:
+            self.local_vertices, self.triangles = self._pending_vertices
+        if moved:
+            self.transform = self._pending_transform
+        self._pending_transform = self._pending_vertices = None
+        if deformed or not _is_rigid(self.transform @ np.linalg.inv(self._field_transform)):
+            self._build()
+            self._set_motion()
+            self._previous_field = (old_field, previous_motion_inverse)
+        else:
+            self._set_motion()
+            # A field-frame point y is at M_old·y before and M_new·y after: velocity (M_new − M_old)·M_new⁻¹·x.
+            old_motion = np.linalg.inv(previous_motion_inverse)
+            self._velocity_matrix = (self._motion - old_motion) @ self._motion_inverse / dt
+
+    # ------------------------------------------------------------------ queries
+    def world_bounds(self):
+        """(lo, hi) world box outside which the obstacle does nothing (its field's grid, moved)."""
+        return self._bounds
+
+    def _to_field(self, points):
+        p = np.asarray(points, dtype=float)
+        if self._moved:
+            mi = self._motion_inverse
+            return p @ mi[:3, :3].T + mi[:3, 3]
+        return p
+
+    def sample(self, points):
+        """Distance to the surface φ (N,) (the thickness taken off: negative inside), unit outward normal
+        (N, 3) (zero where φ is beyond the field's reach) and the surface's normal speed (N,) at world points."""
+        p = np.asarray(points, dtype=float)
+        local = self._to_field(p)
+        raw, gradient = self.field.sample(local)
+        if self._moved:
+            gradient = gradient @ self._motion[:3, :3].T
+        norm = np.sqrt(np.einsum("ij,ij->i", gradient, gradient))
+        normal = gradient / np.maximum(norm, 1e-6)[:, None]
+        normal[norm < 1e-6] = 0.0
+        speed = self._normal_speed(p, local, raw, normal)
+        return raw - self.settings.thickness, normal, speed
+
+    def distance(self, points):
+        """φ (N,) at world points: distance to the surface, the thickness taken off (negative inside)."""
+        return self.field.distance(self._to_field(points)) - self.settings.thickness
+
+    def _normal_speed(self, p, local, raw, normal):
+        if self._previous_field is not None:
+            old_field, old_inverse = self._previous_field
+            old_raw = old_field.distance(p @ old_inverse[:3, :3].T + old_inverse[:3, 3])
+            # Level sets move along n at −∂φ/∂t; beyond either field's reach the values are clamped, not moving.
+            reach = min(old_field.exact_radius, self.field.exact_radius)
+            valid = (np.abs(old_raw) < reach) & (np.abs(raw) < reach)
+            return np.where(valid, -(raw - old_raw) / self._dt, 0.0)
+        a = self._velocity_matrix
+        if not a.any():
+            return np.zeros(p.shape[0])
+        velocity = p @ a[:3, :3].T + a[:3, 3]
+        return np.einsum("ij,ij->i", velocity, normal)
+
+    def _near(self, points):
+        """Rows of points inside the box where the obstacle acts."""
+        lo, hi = self.world_bounds()
+        return np.flatnonzero(np.all((points >= lo) & (points <= hi), axis=1))
+
+    def deflect(self, points, velocity):
+        """The velocity (N, 3) at points with its part into the obstacle removed near it (module docstring, 1)."""
+        s = self.settings
+        rows = self._near(points)
+        if rows.size == 0:
+            self.last_sample = SurfaceSample(len(points), rows, np.zeros(0), np.zeros((0, 3)))
+            return velocity
+        phi, n, u_n = self.sample(points[rows])
+        self.last_sample = SurfaceSample(len(points), rows, phi, n)
+        near = np.flatnonzero((phi < s.band) & n.any(axis=1))
+        if near.size == 0:
+            return velocity
+        rows, phi, n, u_n = rows[near], phi[near], n[near], u_n[near]
+        v = velocity[rows]
+        along = np.einsum("ij,ij->i", v, n)
+        blocked = (1.0 - s.permeability) * _smooth_weight(phi, s.band) * np.maximum(u_n - along, 0.0)
+        out = v + blocked[:, None] * n
+        if s.spread > 0:
+            tangential = v - along[:, None] * n
+            t2 = np.einsum("ij,ij->i", tangential, tangential)
+            speed2 = np.einsum("ij,ij->i", v, v)
+            gain = np.sqrt(t2 + s.spread * blocked * blocked) - np.sqrt(t2)
+            out += tangential * (gain / np.sqrt(t2 + 0.01 * speed2 + _TINY))[:, None]
+        velocity = velocity.copy()
+        velocity[rows] = out
+        return velocity
+
+    def constrain(self, start, end, start_sample: SurfaceSample | None = None, iterations: int = 6):
+        """Steps start → end (M, 3) stopped at the surface and slid along it; particles left inside pushed
+        out (module docstring, 2). Returns the new ends.
+
+        ``start_sample``: this obstacle's sample of points whose first M rows are ``start`` (``last_sample``
+        after deflecting the velocity there), which saves sampling the starts again.
+        """
+        s = self.settings
+        end = np.array(end, dtype=float)
+        start = np.asarray(start, dtype=float)
+        lo, hi = self.world_bounds()
+        step = end - start
+        # Steps whose box misses the obstacle's box are free.
+        rows = np.flatnonzero(np.all((np.maximum(start, end) >= lo) & (np.minimum(start, end) <= hi), axis=1))
+        if rows.size == 0:
+            return end
+        if start_sample is not None and start_sample.count >= len(start):
+            phi_end = self.distance(end[rows])
+            phi_start, normal_start = start_sample.lookup(rows, self.field.exact_radius - s.thickness)
+        else:
+            m = rows.size
+            phi = self.distance(np.concatenate([end[rows], start[rows]]))
+            phi_end, phi_start, normal_start = phi[:m], phi[m:], None
+        length = np.sqrt(np.einsum("ij,ij->i", step[rows], step[rows]))
+        # Free: the end is clear, and the two clear balls around start and end cover the whole step.
+        free = (phi_end >= s.standoff) & (phi_start + phi_end - 2 * s.standoff >= length)
+        rows, length, clear = rows[~free], length[~free], phi_start[~free] - s.standoff
+        if rows.size == 0:
+            return end
+        if normal_start is not None:
+            normal_start = normal_start[~free]
+        direction = step[rows] / np.maximum(length, _TINY)[:, None]
+        # A step starting on the surface's skin (sliding along it) stops at once and slides; others are
+        # sphere traced: advanced by the clear distance (which no surface is closer than) until they reach
+        # the surface or end. Starting off the skin, they reach it in a few iterations even at a slant.
+        skin = 0.5 * s.band
+        tolerance = max(0.05 * s.standoff, 1e-5)
+        hit = clear < skin
+        t = np.where(hit, 0.0, np.minimum(clear, length))
+        active = np.flatnonzero(~hit & (t < length))
+        for _ in range(iterations):
+            if active.size == 0:
+                break
+            clear = self.distance(start[rows[active]] + t[active, None] * direction[active]) - s.standoff
+            reached = clear < tolerance
+            hit[active[reached]] = True
+            t[active] = np.minimum(t[active] + np.maximum(clear, 0.0), length[active])
+            active = active[~reached & (t[active] < length[active])]
+        hit |= t < length                      # still marching when the iterations ran out: stop there
+        stopped = np.flatnonzero(hit)
+        if stopped.size == 0:
+            return end
+        r = rows[stopped]
+        at = start[r] + t[stopped, None] * direction[stopped]
+        if normal_start is not None:  # steps stopped at their start have the start's normal already
+            n = normal_start[stopped]
+            moved = np.flatnonzero(t[stopped] > 0)
+            if moved.size:
+                n[moved] = self.sample(at[moved])[1]
+        else:
+            _, n, _ = self.sample(at)
+        rest = (length[stopped] - t[stopped])[:, None] * direction[stopped]
+        into = np.minimum(np.einsum("ij,ij->i", rest, n), 0.0)
+        slid = at + rest - into[:, None] * n
+        # A slide along a concave surface (or a start inside) can still end too close: out along the normal.
+        phi, n, _ = self.sample(slid)
+        low = phi < s.standoff
+        slid[low] += (s.standoff - phi[low])[:, None] * n[low]
+        end[r] = slid
+        return end
+
+    # ------------------------------------------------------------------ state
+    def state(self) -> dict:
+        return {"transform": self.transform, "vertices": self.local_vertices, "triangles": self.triangles}
+
+    def restore(self, state: dict):
+        vertices = np.asarray(state["vertices"], dtype=float)
+        triangles = np.asarray(state["triangles"], dtype=np.int64)
+        same_mesh = (vertices.shape == self.local_vertices.shape and np.array_equal(vertices, self.local_vertices)
+                     and np.array_equal(triangles, self.triangles))
+        self.place(np.asarray(state["transform"], dtype=float),
+                   None if same_mesh else vertices, None if same_mesh else triangles)
+
+    def describe(self) -> dict:
+        """Everything the obstacle is made of, as arrays and plain values (for a bake's fingerprint)."""
+        out = {"name": self.name, **{f"state/{k}": v for k, v in self.state().items()}}
+        out.update({f"settings/{k}": getattr(self.settings, k) for k in self.settings.__dataclass_fields__})
+        return out
+
+
+# ---------------------------------------------------------------------------------------------- several
+def deflect_all(obstacles, points, velocity):
+    for obstacle in obstacles:
+        velocity = obstacle.deflect(points, velocity)
+    return velocity
+
+
+def constrain_all(obstacles, start, end, start_samples=None):
+    """Steps start → end kept out of every obstacle in turn; ``start_samples`` as Obstacle.constrain's,
+    one per obstacle."""
+    for i, obstacle in enumerate(obstacles):
+        end = obstacle.constrain(start, end, None if start_samples is None else start_samples[i])
+    return end
+
+
+# ---------------------------------------------------------------------------------------------- density
+class ObstacleShadow:
+    """The density shadow test of voxelize (module docstring, 3), for the tiles of one frame's grid.
+
+    For every voxel of the tiles that meet an obstacle's box it holds φ and n of the nearest obstacle at
+    the voxel's centre (``tiles``: the voxelizer's tile index, density._TileIndex). ``visible`` answers,
+    for (voxel, closest chain point) pairs, whether the glimmer may put density in the voxel: not inside an
+    obstacle, and not with the voxel's closest surface point between them. That test is exact for pairs
+    closer together than the voxel is to the surface, so it needs the distance field exact as far as a
+    glimmer reaches: ``reach`` (density settings and voxel size) must not exceed any obstacle's shadow.
+    """
+
+    def __init__(self, obstacles, grid, tiles, tile_edge: int, reach: float):
+        self.obstacles = list(obstacles)
+        for o in self.obstacles:
+            far = o.field.exact_radius - o.settings.thickness
+            if far < reach:
+                raise FireSettingsError(f"{o.name} shadow ({o.settings.shadow:g} m) is shorter than the glimmers' "
+                                        f"reach on this grid ({reach:.3g} m): set its ObstacleSettings.shadow to "
+                                        f"at least {reach:.3g}")
+        self.grid = grid
+        self.tolerance = 0.5 * grid.voxel_size
+        self.voxels_per_tile = tile_edge ** 3
+        h = grid.voxel_size
+        dmin = np.asarray(grid.domain_min)
+        tile_lo = dmin + tiles.coords * (tile_edge * h)
+        tile_hi = tile_lo + tile_edge * h
+        near = np.zeros(tiles.count, bool)
+        for obstacle in self.obstacles:
+            lo, hi = obstacle.world_bounds()
+            near |= np.all((tile_hi >= lo) & (tile_lo <= hi), axis=1)
+        self.slot = np.full(tiles.count, -1, np.int64)
+        tiles_near = np.flatnonzero(near)
+        self.slot[tiles_near] = np.arange(tiles_near.size)
+        local = np.stack(np.unravel_index(np.arange(self.voxels_per_tile), (tile_edge,) * 3), axis=1)
+        ijk = (tiles.coords[tiles_near, None, :] * tile_edge + local[None]).reshape(-1, 3)
+        centres = grid.voxel_centres(ijk)
+        phi = np.full(centres.shape[0], np.inf)
+        normal = np.zeros_like(centres)
+        for obstacle in self.obstacles:
+            rows = obstacle._near(centres)
+            if rows.size == 0:
+                continue
+            p, n, _ = obstacle.sample(centres[rows])
+            closer = p < phi[rows]
+            phi[rows[closer]] = p[closer]
+            normal[rows[closer]] = n[closer]
+        # Per near voxel: φ, and the point p − φ·n... kept as the plane offset: the test is n·c < n·x − φ − tol.
+        self.phi = phi
+        self.normal = np.ascontiguousarray(normal.T)                      # (3, V)
+        self.offset = np.einsum("ij,ij->i", normal, centres) - phi - self.tolerance
+        self.near_voxels = int(centres.shape[0])
+
+    def use_segments(self, midpoints, directions):
+        """The frame's glimmer segments ((G, S, 3) midpoints and start → end vectors), for points_on_segments."""
+        self._mid = np.ascontiguousarray(midpoints.reshape(-1, 3).T)
+        self._dir = np.ascontiguousarray(directions.reshape(-1, 3).T)
+
+    def points_on_segments(self, segment, along):
+        """(3, m) points at fraction ``along`` of flat segments ``segment`` (index glimmer · S + segment)."""
+        t = along - 0.5
+        return np.take(self._mid, segment, axis=1) + np.take(self._dir, segment, axis=1) * t
+
+    def visible(self, bins, closest):
+        """(P,) bool: may glimmers put density in voxels ``bins`` (compact tile number · tile voxels + index
+        in the tile) from their closest chain points? ``closest(rows)`` gives those points (3, m) for the
+        rows that need them."""
+        rows = self.slot[bins // self.voxels_per_tile]
+        keep = np.ones(bins.size, bool)
+        check = np.flatnonzero(rows >= 0)
+        if check.size == 0:
+            return keep
+        v = rows[check] * self.voxels_per_tile + bins[check] % self.voxels_per_tile
+        c = closest(check)
+        n = self.normal[:, v]
+        # Behind the tangent plane at the voxel's closest surface point p: n·(c − p) < −tolerance.
+        behind = n[0] * c[0]
+        behind += n[1] * c[1]
+        behind += n[2] * c[2]
+        keep[check] = (behind >= self.offset[v]) & (self.phi[v] >= 0)
+        return keep
