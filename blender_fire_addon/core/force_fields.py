@@ -7,7 +7,7 @@ effectors (BKE_effect.h / effect.cc), checked against Blender's own particles (t
 * o = the object's origin, z = its unit local Z axis; for a point x: v = x − o, h = v·z (height above the
   object's XY plane), r = |v − h z| (distance from its Z axis).
 * shape: POINT measures from o (offset v); LINE from the Z axis (offset v − h z); PLANE from the XY plane
-  (offset h z) — except a Vortex, whose LINE and PLANE shapes both measure from the axis. d = |offset|.
+  (offset h z) — except a Vortex (POINT or PLANE only), whose PLANE shape measures from the axis. d = |offset|.
 * falloff: with ff(q) = 0 if use_max and q > max, 1 if use_min and q < min, else (1 + q − min·use_min)^−power:
   SPHERE ff(d); TUBE ff(|h|)·ff_radial(r); CONE ff(|h|)·ff_radial(angle between v and z, degrees).
   z_direction POSITIVE (NEGATIVE) keeps only h ≥ 0 (h ≤ 0). The engine's per-type weights multiply it
@@ -23,10 +23,10 @@ are forces. A steady force F acting on the air against a drag of rate 1/T drives
 and Blender has its own name for that drag, ``flow`` ("convert effector force into air flow velocity"):
 a field's velocity is T·F with T = 1/flow when flow > 0, else the engine's ``force_response_time``
 (1 s by default). A default Wind (flow 1) of strength 5 is thus a 5 m/s wind, the speed Blender's
-particles reach in it. Blender's Vortex of LINE or PLANE shape already is a velocity law: its force drives
-a particle to orbit the axis at ω = s·f rad/s (tangential speed ω r; its centripetal term keeps the orbit
-circular), with ``inflow`` k = flow·f damping the orbit to Ω = ω/(1 + k) and spiralling in at the radial
-speed r(ω² − Ω²)/(1 + k) (its quasi-steady orbit); the engine uses that orbit's velocity. Drag scales the
+particles reach in it. Blender's Vortex of PLANE shape already is a velocity law: its force drives a
+particle to orbit the axis at ω = s·f rad/s (tangential speed ω r; its centripetal term keeps the orbit
+circular), and ``inflow`` (k = flow·f) makes it spiral inwards, slower; the engine uses the velocity of that
+steady orbit (vortex_orbit_velocity; measured against Blender's particles in tests/blender). Drag scales the
 gas velocity u₀ from every other term to the speed s where the gas, pulled towards u₀ at rate 1/T, is held
 by the drag: T·(A s² + B s) = |u₀| − s (A, B the drag's speed² and speed coefficients times f).
 
@@ -102,16 +102,20 @@ class ForceField:
         name = f"{self.kind.lower()} field"
         _set(self, "transform", _check_matrix(f"{name} transform", self.transform))
         shape = self.shape if self.shape is not None else ("PLANE" if self.kind in ("WIND", "VORTEX") else "POINT")
-        _set(self, "shape", check_choice(f"{name} shape", shape, FIELD_SHAPES))
+        _set(self, "shape", check_choice(f"{name} shape", shape, ("POINT", "PLANE") if self.kind == "VORTEX"
+                                         else FIELD_SHAPES))
         flow = self.flow if self.flow is not None else (1.0 if self.kind == "WIND" else 0.0)
         _set(self, "flow", check_number(f"{name} flow", flow, low=0, high=1e6))
         _set(self, "strength", check_number(f"{name} strength", self.strength, low=-1e6, high=1e6))
         check_choice(f"{name} falloff_type", self.falloff_type, FALLOFF_TYPES)
         check_choice(f"{name} z_direction", self.z_direction, Z_DIRECTIONS)
         for attr, high in (("falloff_power", 10), ("radial_falloff", 10), ("distance_min", 1e6),
-                           ("distance_max", 1e6), ("radial_min", 1e6), ("radial_max", 1e6), ("size", 1e6),
-                           ("linear_drag", 1e6), ("quadratic_drag", 1e6)):
+                           ("distance_max", 1e6), ("radial_min", 1e6), ("radial_max", 1e6), ("size", 1e6)):
             _set(self, attr, check_number(f"{name} {attr}", getattr(self, attr), low=0, high=high))
+        # Blender stores Linear drag in the strength, so any field may carry a negative one; a Drag only
+        # ever slows the gas (negative coefficients act as none).
+        for attr in ("linear_drag", "quadratic_drag"):
+            _set(self, attr, check_number(f"{name} {attr}", getattr(self, attr), low=-1e6, high=1e6))
         for attr in ("use_min_distance", "use_max_distance", "use_radial_min", "use_radial_max",
                      "use_gravity_falloff", "use_global_coords"):
             _set(self, attr, bool(getattr(self, attr)))
@@ -174,7 +178,7 @@ class _Evaluated:
         self.radial = self.v - self.height[:, None] * self.z
         if field.shape == "POINT":
             self.offset = self.v
-        elif field.shape == "LINE" or field.kind == "VORTEX":
+        elif field.shape == "LINE" or field.kind == "VORTEX":  # a PLANE vortex spins about its axis
             self.offset = self.radial
         else:
             self.offset = self.height[:, None] * self.z
@@ -234,13 +238,19 @@ def field_force(field: ForceField, geometry: _Evaluated, falloff, noise: PerlinN
 
 
 def vortex_orbit_velocity(geometry: _Evaluated, omega, inflow):
-    """Velocity of Blender's LINE/PLANE Vortex: the quasi-steady orbit of its force law, ω the angular speed
-    and inflow k = flow·falloff: tangential ω/(1 + k)·(z × v), radial −(ω² − Ω²)/(1 + k) r, Ω = ω/(1 + k)."""
+    """Velocity of Blender's PLANE Vortex: the steady orbit of its force law (module docstring).
+
+    Blender's force per unit mass is ω (z × v) − ω² r⃗ − (1 + k) u for gas velocity u, with ω = s·f and
+    inflow k = flow·f (r⃗ the offset from the axis). A gas element settles on the spiral r ∝ exp(−λt),
+    angle rate Ω, with Ω = ω / u and λ = (1 + k − u) / 2, where u² = U solves U² + (4ω² − (1 + k)²) U − 4ω² = 0:
+    tangential speed Ω r, radial −λ r. Without inflow (k = 0) u = 1: a circular orbit at ω (no drift).
+    """
     damping = 1.0 + inflow
-    spin = omega / damping
-    tangential = spin[:, None] * np.cross(geometry.z, geometry.v)
-    pull = (omega * omega - spin * spin) / damping
-    return tangential - pull[:, None] * geometry.radial
+    b = damping * damping - 4.0 * omega * omega
+    u = np.sqrt(0.5 * (b + np.sqrt(b * b + 16.0 * omega * omega)))
+    spin = omega / u
+    drift = 0.5 * (damping - u)
+    return spin[:, None] * np.cross(geometry.z, geometry.v) - drift[:, None] * geometry.radial
 
 
 def drag_factor(speed, speed2_coefficient, speed_coefficient, response_time: float):

@@ -17,7 +17,7 @@ Three mechanisms keep the gas out, one per place the fire is made:
    turns the blocked speed along the surface, in the direction of the flow's own tangential part v_t, so
    the gas keeps its speed (|v_t| becomes √(|v_t|² + spread · blocked²)): flames meeting a ceiling run
    along it instead of stalling. Where the flow meets the surface head on (v_t ≈ 0) it does stagnate, as a
-   real flow does at its stagnation point; the term fades smoothly to zero there (v_t / √(|v_t|² + (0.1|v|)²)).
+   real flow does at its stagnation point; the term fades smoothly to zero there (v_t / √(|v_t|² + (0.05|v|)²)).
 2. **The chains** (Simulation, every step): a chain segment or a detached base that would end inside, or
    pass through, the obstacle (a thin plate can be thinner than one chain step) stops where it meets the
    surface, found by sphere tracing along the step with φ, and slides along it for the rest of the step
@@ -25,11 +25,11 @@ Three mechanisms keep the gas out, one per place the fire is made:
    ``standoff`` outside the surface.
 3. **The density** (voxelize, every frame): glimmers are Gaussians around the chains, so a glimmer just
    under a plate would paint density inside the plate and above it. ``ObstacleShadow`` drops a glimmer's
-   contribution to a voxel x from its closest chain point c when x is inside the obstacle (φ(x) < 0) or
-   the surface lies between them: c behind the tangent plane at x's closest surface point, or x behind the
-   tangent plane at c's ((c − x)·n(x) + φ(x) < −tolerance, or the same with x and c swapped). Where both
-   points are farther from the surface than their distance allows (φ(x) + φ(c) ≥ |x − c|), nothing can lie
-   between them, and the test is skipped.
+   contribution to a voxel x from its closest chain point c when x is inside the obstacle (φ(x) below a
+   quarter voxel) or the surface lies between them: c behind the tangent plane at x's closest surface
+   point, (c − x)·n(x) + φ(x) < −½ voxel. That is exact for pairs closer together than x is to the surface
+   (the ball of radius φ(x) around x holds no surface), and it reaches as far as a glimmer does when the
+   field is exact that far (ObstacleSettings.shadow).
 
 A static obstacle's field is built once. A moving one keeps its field and moves it (rigid motion: the field
 is sampled in the obstacle's frame, and the surface velocity comes from the motion). A deforming one (new
@@ -334,7 +334,7 @@ class Obstacle:
             t2 = np.einsum("ij,ij->i", tangential, tangential)
             speed2 = np.einsum("ij,ij->i", v, v)
             gain = np.sqrt(t2 + s.spread * blocked * blocked) - np.sqrt(t2)
-            out += tangential * (gain / np.sqrt(t2 + 0.01 * speed2 + _TINY))[:, None]
+            out += tangential * (gain / np.sqrt(t2 + 0.0025 * speed2 + _TINY))[:, None]
         velocity = velocity.copy()
         velocity[rows] = out
         return velocity
@@ -368,46 +368,49 @@ class Obstacle:
         rows, length, clear = rows[~free], length[~free], phi_start[~free] - s.standoff
         if rows.size == 0:
             return end
-        if normal_start is not None:
-            normal_start = normal_start[~free]
         direction = step[rows] / np.maximum(length, _TINY)[:, None]
-        # A step starting on the surface's skin (sliding along it) stops at once and slides; others are
-        # sphere traced: advanced by the clear distance (which no surface is closer than) until they reach
-        # the surface or end. Starting off the skin, they reach it in a few iterations even at a slant.
-        skin = 0.5 * s.band
+        # Where the step meets the surface, at distance t along it. From a start on the surface's skin
+        # (within band / 2), the surface is taken as the tangent plane there: t = clear / (approach speed).
+        # Other steps are sphere traced: advanced by the clear distance (no surface is closer) until they
+        # reach the surface or end; starting off the skin, that takes a few iterations even at a slant.
+        skin = np.flatnonzero(clear < 0.5 * s.band)
+        if normal_start is None:
+            normal_skin = self.sample(start[rows[skin]])[1]
+        else:
+            normal_skin = normal_start[~free][skin]
+        approach = -np.einsum("ij,ij->i", direction[skin], normal_skin)
+        t = np.minimum(np.maximum(clear, 0.0), length)
+        t[skin] = np.where(approach > 1e-9, np.clip(clear[skin] / np.maximum(approach, 1e-9), 0.0, length[skin]),
+                           length[skin])
+        on_skin = np.zeros(rows.size, bool)
+        on_skin[skin] = True
         tolerance = max(0.05 * s.standoff, 1e-5)
-        hit = clear < skin
-        t = np.where(hit, 0.0, np.minimum(clear, length))
-        active = np.flatnonzero(~hit & (t < length))
+        active = np.flatnonzero(~on_skin & (t < length))
         for _ in range(iterations):
             if active.size == 0:
                 break
             clear = self.distance(start[rows[active]] + t[active, None] * direction[active]) - s.standoff
             reached = clear < tolerance
-            hit[active[reached]] = True
             t[active] = np.minimum(t[active] + np.maximum(clear, 0.0), length[active])
             active = active[~reached & (t[active] < length[active])]
-        hit |= t < length                      # still marching when the iterations ran out: stop there
-        stopped = np.flatnonzero(hit)
-        if stopped.size == 0:
-            return end
-        r = rows[stopped]
-        at = start[r] + t[stopped, None] * direction[stopped]
-        if normal_start is not None:  # steps stopped at their start have the start's normal already
-            n = normal_start[stopped]
-            moved = np.flatnonzero(t[stopped] > 0)
-            if moved.size:
-                n[moved] = self.sample(at[moved])[1]
-        else:
-            _, n, _ = self.sample(at)
-        rest = (length[stopped] - t[stopped])[:, None] * direction[stopped]
-        into = np.minimum(np.einsum("ij,ij->i", rest, n), 0.0)
-        slid = at + rest - into[:, None] * n
-        # A slide along a concave surface (or a start inside) can still end too close: out along the normal.
-        phi, n, _ = self.sample(slid)
-        low = phi < s.standoff
-        slid[low] += (s.standoff - phi[low])[:, None] * n[low]
-        end[r] = slid
+        # Stopped steps slide: the rest of the step, less its part into the surface.
+        stopped = np.flatnonzero(t < length)
+        new = end[rows]
+        if stopped.size:
+            at = start[rows[stopped]] + t[stopped, None] * direction[stopped]
+            n = self.sample(at)[1]
+            rest = (length[stopped] - t[stopped])[:, None] * direction[stopped]
+            into = np.minimum(np.einsum("ij,ij->i", rest, n), 0.0)
+            new[stopped] = at + rest - into[:, None] * n
+        # Whatever ends closer than the standoff (a slide along a concave surface, a start inside a moving
+        # obstacle) goes out along the normal; twice, for points near edges, where the normal turns.
+        for _ in range(2):
+            phi, n, _ = self.sample(new)
+            low = np.flatnonzero(phi < s.standoff - tolerance)
+            if low.size == 0:
+                break
+            new[low] += (s.standoff - phi[low])[:, None] * n[low]
+        end[rows] = new
         return end
 
     # ------------------------------------------------------------------ state
@@ -466,6 +469,9 @@ class ObstacleShadow:
                                         f"at least {reach:.3g}")
         self.grid = grid
         self.tolerance = 0.5 * grid.voxel_size
+        # Voxels this close to the surface count as inside: the trilinear field can read a little outside
+        # a curved surface (about spacing² / (8 · radius of curvature)).
+        self.clearance = 0.25 * grid.voxel_size
         self.voxels_per_tile = tile_edge ** 3
         h = grid.voxel_size
         dmin = np.asarray(grid.domain_min)
@@ -523,5 +529,5 @@ class ObstacleShadow:
         behind = n[0] * c[0]
         behind += n[1] * c[1]
         behind += n[2] * c[2]
-        keep[check] = (behind >= self.offset[v]) & (self.phi[v] >= 0)
+        keep[check] = (behind >= self.offset[v]) & (self.phi[v] >= self.clearance)
         return keep
