@@ -17,8 +17,8 @@ bounding box grown by one spacing, then each node hands its closest triangle on 
 layer by layer out to exact_radius, and a node measures its distance to an offered triangle only where
 owners differ (the borders between the triangles' regions, and the growing front). The sign takes one ray
 per grid column. The result is exact wherever a node's closest triangle is also one of its neighbours'
-(everywhere outside convex parts; measured within 5 % of a spacing at concave ones, such as a sphere seen
-from inside).
+(everywhere outside convex parts; at medial points of concave ones, such as the middle of a tube seen
+from inside, measured within 15 % of a spacing too far).
 """
 
 from __future__ import annotations
@@ -140,22 +140,29 @@ class MeshDistanceField:
     is farther than exact_radius from the surface.
     """
 
-    def __init__(self, vertices, triangles, spacing: float, exact_radius: float, *, name="obstacle"):
+    def __init__(self, vertices, triangles, spacing: float, exact_radius: float, *, name="obstacle",
+                 margin: float = 0.0, _previous: MeshDistanceField | None = None):
         self.name = name
         vertices, triangles = check_mesh(vertices, triangles, name)
         self.spacing = check_number(f"{name} spacing", spacing, low=0, high=1e4, low_open=True)
         self.exact_radius = check_number(f"{name} exact_radius", exact_radius, low=0, high=1e4, low_open=True)
-        self.closed = is_closed(vertices, triangles)
+        self.margin = check_number(f"{name} margin", margin, low=0, high=1e4)
         h = self.spacing
-        lo = vertices.min(axis=0) - self.exact_radius - h
-        hi = vertices.max(axis=0) + self.exact_radius + h
-        self.shape = tuple(int(n) for n in np.ceil((hi - lo) / h).astype(np.int64) + 1)
-        if int(np.prod([float(n) for n in self.shape])) > 64_000_000:
-            raise FireSettingsError(f"{name}: the distance grid would have {self.shape} nodes; use a larger spacing "
-                                    f"(now {h:g} m) for an obstacle this size")
-        self.origin = lo
+        if _previous is not None:  # same grid and topology: start from the previous closest triangles
+            self.closed = _previous.closed
+            self.origin, self.shape = _previous.origin, _previous.shape
+        else:
+            self.closed = is_closed(vertices, triangles)
+            lo = vertices.min(axis=0) - self.exact_radius - h - self.margin
+            hi = vertices.max(axis=0) + self.exact_radius + h + self.margin
+            self.shape = tuple(int(n) for n in np.ceil((hi - lo) / h).astype(np.int64) + 1)
+            if int(np.prod([float(n) for n in self.shape])) > 64_000_000:
+                raise FireSettingsError(f"{name}: the distance grid would have {self.shape} nodes; use a larger "
+                                        f"spacing (now {h:g} m) for an obstacle this size")
+            self.origin = lo
+        self.triangle_count = len(triangles)
         tris = _Triangles(vertices, triangles)
-        unsigned = self._unsigned(vertices, triangles, tris)
+        unsigned = self._unsigned(vertices, triangles, tris, _previous)
         if self.closed:
             unsigned[self._inside(tris)] *= -1.0
         self.values = unsigned.astype(np.float32)
@@ -169,72 +176,100 @@ class MeshDistanceField:
         self._corner_offsets = np.array([dx * n[1] * n[2] + dy * n[2] + dz
                                          for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)])[:, None]
 
+    def deformed(self, vertices, triangles) -> MeshDistanceField:
+        """The field of the same mesh (same triangles) with its vertices moved: on the same grid, starting
+        from this field's closest triangles, which is cheaper than a new build while the deformation is a
+        fraction of the reach per step; a new grid when the mesh no longer fits this one."""
+        v = np.asarray(vertices, dtype=float)
+        h = self.spacing
+        fits = (len(triangles) == self.triangle_count
+                and np.all(v.min(axis=0) - self.exact_radius - h >= self.origin)
+                and np.all(v.max(axis=0) + self.exact_radius + h <= self.origin + (np.asarray(self.shape) - 1) * h))
+        return MeshDistanceField(v, triangles, self.spacing, self.exact_radius, name=self.name, margin=self.margin,
+                                 _previous=self if fits else None)
+
     # ------------------------------------------------------------------ build
-    def _unsigned(self, vertices, triangles, tris):
+    def _unsigned(self, vertices, triangles, tris, previous=None):
         """Exact distances at the nodes next to the surface, then closest triangles handed on to neighbours.
 
         Seeds: every node in a triangle's bounding box grown by one spacing gets its exact distance to that
-        triangle, and the closest one becomes its owner. Then, one node layer per pass, a node whose face
-        neighbour has another owner measures its exact distance to that triangle and adopts it when nearer.
-        Only nodes on the borders between owners (and the growing front) are measured, so the cost follows
-        the surface, not the band's volume. The result is the exact distance wherever a node's closest
-        triangle is also one of a neighbour's (everywhere but at rare, nearly equidistant, medial points).
+        triangle, and the closest one becomes its owner (or, for a deformed mesh, every node the previous
+        field had an owner for measures its distance to that triangle now). Then, one node layer per pass, a
+        node whose face neighbour has another owner measures its exact distance to that triangle and adopts
+        it when nearer. Only nodes on the borders between owners (and the growing front) are measured, so
+        the cost follows the surface, not the band's volume. The result is the exact distance wherever a
+        node's closest triangle is also one of a neighbour's (everywhere but at rare, nearly equidistant,
+        medial points).
         """
         h = self.spacing
         n = np.asarray(self.shape)
-        first = np.maximum(np.ceil((tris.lo.T - h - self.origin) / h), 0).astype(np.int64)
-        last = np.minimum(np.floor((tris.hi.T + h - self.origin) / h), n - 1).astype(np.int64)
-        tri, node = _enumerate_boxes(first, last)
-        flat = (node[:, 0] * n[1] + node[:, 1]) * n[2] + node[:, 2]
+        size = int(np.prod(n))
+        if previous is not None:
+            flat = np.flatnonzero(previous._owner >= 0)
+            tri = previous._owner[flat]
+            node = np.stack(np.unravel_index(flat, self.shape), axis=1)
+        else:
+            first = np.maximum(np.ceil((tris.lo.T - h - self.origin) / h), 0).astype(np.int64)
+            last = np.minimum(np.floor((tris.hi.T + h - self.origin) / h), n - 1).astype(np.int64)
+            tri, node = _enumerate_boxes(first, last)
+            flat = (node[:, 0] * n[1] + node[:, 1]) * n[2] + node[:, 2]
         distance = point_triangle_distance(self.origin + node * h, vertices, triangles,
                                            np.arange(len(tri)), tri, tris)
-        size = int(np.prod(n))
         best = np.full(size, np.inf)
         np.minimum.at(best, flat, distance)
         winner = np.flatnonzero(distance == best[flat])
         owner = np.full(size, -1, np.int64)
         owner[flat[winner]] = tri[winner]                      # ties: any of the closest triangles
         self.pair_count = int(tri.size)
-        self._propagate(owner.reshape(self.shape), best.reshape(self.shape), vertices, triangles, tris)
+        self._propagate(owner, best, vertices, triangles, tris)
+        owner[best >= self.exact_radius] = -1                  # beyond the reach: no owner to hand on
+        self._owner = owner
         return np.minimum(best, self.exact_radius).reshape(self.shape)
 
     def _propagate(self, owner, best, vertices, triangles, tris):
-        """Hand closest triangles on to face neighbours until no node within exact_radius improves."""
+        """Hand closest triangles on to face neighbours until no node within exact_radius improves.
+
+        Works on lists of the nodes whose owner just changed (the front), so a pass costs what the front
+        holds, not the grid. ``owner`` and ``best`` are flat arrays, updated in place.
+        """
         h, r = self.spacing, self.exact_radius
+        n = np.asarray(self.shape)
+        strides = np.array([n[1] * n[2], n[2], 1])
         measured = 0
-        fresh = owner >= 0                                   # nodes whose owner is new: only they offer it
+        fresh = np.flatnonzero(owner >= 0)
         for _ in range(4 * int(np.ceil(r / h)) + 4):
-            renewed = np.zeros_like(fresh)
-            changed = False
-            for axis in range(3):
-                for forward in (True, False):
-                    src = [slice(None)] * 3
-                    dst = [slice(None)] * 3
-                    src[axis] = slice(0, -1) if forward else slice(1, None)
-                    dst[axis] = slice(1, None) if forward else slice(0, -1)
-                    offered = owner[tuple(src)]
-                    # Only the front and the borders between owners; nodes already farther than r from
-                    # the surface along the offered triangle cannot matter (their value is clamped to r).
-                    ask = (fresh[tuple(src)] | renewed[tuple(src)]) & (offered != owner[tuple(dst)]) & (best[tuple(src)] < r)
-                    view = np.nonzero(ask)
-                    if view[0].size == 0:
-                        continue
-                    candidate = offered[view]
-                    ijk = [c + 1 if (forward and a == axis) else c for a, c in enumerate(view)]
-                    d = point_triangle_distance(self.origin + np.stack(ijk, axis=1) * h, vertices, triangles,
-                                                np.arange(candidate.size), candidate, tris)
-                    measured += d.size
-                    target = tuple(ijk)
-                    better = d < best[target]
-                    if better.any():
-                        changed = True
-                        sel = tuple(c[better] for c in ijk)
-                        best[sel] = d[better]
-                        owner[sel] = candidate[better]
-                        renewed[sel] = True
-            if not changed:
+            fresh = fresh[best[fresh] < r]          # a node beyond r offers nothing: its neighbours are too
+            if fresh.size == 0:
                 break
-            fresh = renewed
+            ijk = np.stack(np.unravel_index(fresh, self.shape), axis=1)
+            targets, offered = [], []
+            for axis in range(3):
+                for sign in (1, -1):
+                    ok = (ijk[:, axis] + sign >= 0) & (ijk[:, axis] + sign < n[axis])
+                    src = fresh[ok]
+                    dst = src + sign * strides[axis]
+                    differs = owner[src] != owner[dst]
+                    targets.append(dst[differs])
+                    offered.append(owner[src[differs]])
+            dst = np.concatenate(targets)
+            cand = np.concatenate(offered)
+            if dst.size == 0:
+                break
+            points = self.origin + np.stack(np.unravel_index(dst, self.shape), axis=1) * h
+            d = point_triangle_distance(points, vertices, triangles, np.arange(dst.size), cand, tris)
+            measured += d.size
+            improved = d < best[dst] - 1e-9 * h    # not rounding: equidistant triangles would trade nodes forever
+            dst, cand, d = dst[improved], cand[improved], d[improved]
+            if dst.size == 0:
+                break
+            # Several offers may improve one node: the nearest wins (sorted by node, then distance).
+            order = np.lexsort((d, dst))
+            dst, cand, d = dst[order], cand[order], d[order]
+            first = np.r_[True, dst[1:] != dst[:-1]]
+            dst, cand, d = dst[first], cand[first], d[first]
+            best[dst] = d
+            owner[dst] = cand
+            fresh = dst
         self.measured_count = measured
 
     def _inside(self, tris):

@@ -102,10 +102,12 @@ class SurfaceSample:
     rows: np.ndarray
     phi: np.ndarray
     normal: np.ndarray
+    far: float
+    """φ of every point outside ``rows`` is at least this."""
 
-    def lookup(self, rows, far):
-        """φ and n at the given rows; rows outside the box are at least ``far`` away, with no normal."""
-        phi = np.full(self.count, far)
+    def lookup(self, rows):
+        """φ (a lower bound outside the sampled rows) and n at the given rows."""
+        phi = np.full(self.count, self.far)
         phi[self.rows] = self.phi
         normal = np.zeros((self.count, 3))
         normal[self.rows] = self.normal
@@ -167,12 +169,29 @@ class Obstacle:
         longest = float(np.ptp(world, axis=0).max())
         return min(max(longest, s.band) / s.resolution, s.band / 2)
 
-    def _build(self):
-        """A new field of the mesh as it is now in world space; the field's frame is the world now."""
+    def _build(self, deforming: bool = False):
+        """A new field of the mesh as it is now in world space; the field's frame is the world now.
+
+        A deforming obstacle's field (rebuilt every step) reaches only as far as the velocity needs
+        (thickness + band), has a little room to move in, and starts from the previous step's closest
+        triangles; the density shadow, needed once a frame, builds its longer reach on demand
+        (shadow_sample).
+        """
         world = self._world_vertices()
-        self.field = MeshDistanceField(world, self.triangles, self._spacing(world), self.settings.reach,
-                                       name=self.name)
-        self._field_transform = self.transform      # transform the field was built at
+        s = self.settings
+        spacing = self._spacing(world)
+        previous = self.field if deforming and getattr(self, "deforming", False) else None
+        if previous is not None and abs(previous.spacing - spacing) < 1e-12 * max(spacing, 1.0):
+            self.field = previous.deformed(world, self.triangles)
+        elif deforming:
+            self.field = MeshDistanceField(world, self.triangles, spacing, s.thickness + s.band + spacing,
+                                           name=self.name, margin=2 * spacing)
+        else:
+            self.field = MeshDistanceField(world, self.triangles, spacing, s.reach, name=self.name)
+        self.deforming = deforming
+        self._field_vertices = world                  # the mesh in the field's frame
+        self._field_transform = self.transform        # transform the field was built at
+        self._shadow_field = None
         self.rebuilds += 1
 
     def _rest(self):
@@ -193,6 +212,8 @@ class Obstacle:
         world = corners @ motion[:3, :3].T + motion[:3, 3]
         self._bounds = (world.min(axis=0), world.max(axis=0))
         self._moved = not np.allclose(motion, np.eye(4), rtol=0, atol=1e-12)
+        mesh = self._field_vertices @ motion[:3, :3].T + motion[:3, 3]
+        self._mesh_bounds = (mesh.min(axis=0), mesh.max(axis=0))
 
     @property
     def closed(self) -> bool:
@@ -220,7 +241,7 @@ class Obstacle:
         if transform is not None:
             self.transform = _check_transform(transform, self.name)
         self._pending_transform = self._pending_vertices = None
-        if rebuild or not _is_rigid(self.transform @ np.linalg.inv(self._field_transform)):
+        if rebuild or self.deforming or not _is_rigid(self.transform @ np.linalg.inv(self._field_transform)):
             self._build()
         self._rest()
         self._set_motion()
@@ -254,7 +275,7 @@ class Obstacle:
             self.transform = self._pending_transform
         self._pending_transform = self._pending_vertices = None
         if deformed or not _is_rigid(self.transform @ np.linalg.inv(self._field_transform)):
-            self._build()
+            self._build(deforming=True)
             self._set_motion()
             self._previous_field = (old_field, previous_motion_inverse)
         else:
@@ -289,6 +310,28 @@ class Obstacle:
         speed = self._normal_speed(p, local, raw, normal)
         return raw - self.settings.thickness, normal, speed
 
+    def shadow_sample(self, points):
+        """φ (N,) and n (N, 3) at world points from a field exact out to the density shadow's reach."""
+        if self._shadow_field is None:
+            if self.field.exact_radius >= self.settings.reach - 1e-12:
+                self._shadow_field = self.field
+            else:
+                self._shadow_field = MeshDistanceField(self._field_vertices, self.triangles, self.field.spacing,
+                                                       self.settings.reach, name=self.name)
+        raw, gradient = self._shadow_field.sample(self._to_field(points))
+        if self._moved:
+            gradient = gradient @ self._motion[:3, :3].T
+        norm = np.sqrt(np.einsum("ij,ij->i", gradient, gradient))
+        normal = gradient / np.maximum(norm, 1e-6)[:, None]
+        normal[norm < 1e-6] = 0.0
+        return raw - self.settings.thickness, normal
+
+    def shadow_bounds(self):
+        """(lo, hi) world box outside which the density shadow field reads beyond its reach."""
+        lo, hi = self._mesh_bounds
+        reach = self.settings.reach + 2 * self.field.spacing
+        return lo - reach, hi + reach
+
     def distance(self, points):
         """φ (N,) at world points: distance to the surface, the thickness taken off (negative inside)."""
         return self.field.distance(self._to_field(points)) - self.settings.thickness
@@ -307,20 +350,24 @@ class Obstacle:
         velocity = p @ a[:3, :3].T + a[:3, 3]
         return np.einsum("ij,ij->i", velocity, normal)
 
-    def _near(self, points):
-        """Rows of points inside the box where the obstacle acts."""
-        lo, hi = self.world_bounds()
+    def _near(self, points, reach=None):
+        """Rows of points inside the box where the obstacle acts (the mesh's box grown by ``reach``, or by
+        the field's reach)."""
+        if reach is None:
+            lo, hi = self.world_bounds()
+        else:
+            lo, hi = self._mesh_bounds[0] - reach, self._mesh_bounds[1] + reach
         return np.flatnonzero(np.all((points >= lo) & (points <= hi), axis=1))
 
     def deflect(self, points, velocity):
         """The velocity (N, 3) at points with its part into the obstacle removed near it (module docstring, 1)."""
         s = self.settings
-        rows = self._near(points)
+        rows = self._near(points, s.thickness + s.band)   # outside this box, φ ≥ band: no deflection
         if rows.size == 0:
-            self.last_sample = SurfaceSample(len(points), rows, np.zeros(0), np.zeros((0, 3)))
+            self.last_sample = SurfaceSample(len(points), rows, np.zeros(0), np.zeros((0, 3)), s.band)
             return velocity
         phi, n, u_n = self.sample(points[rows])
-        self.last_sample = SurfaceSample(len(points), rows, phi, n)
+        self.last_sample = SurfaceSample(len(points), rows, phi, n, s.band)
         near = np.flatnonzero((phi < s.band) & n.any(axis=1))
         if near.size == 0:
             return velocity
@@ -349,15 +396,16 @@ class Obstacle:
         s = self.settings
         end = np.array(end, dtype=float)
         start = np.asarray(start, dtype=float)
-        lo, hi = self.world_bounds()
+        reach = s.thickness + s.standoff
+        lo, hi = self._mesh_bounds[0] - reach, self._mesh_bounds[1] + reach
         step = end - start
-        # Steps whose box misses the obstacle's box are free.
+        # Steps whose box misses the mesh's box (grown by what keeps particles off it) are free.
         rows = np.flatnonzero(np.all((np.maximum(start, end) >= lo) & (np.minimum(start, end) <= hi), axis=1))
         if rows.size == 0:
             return end
         if start_sample is not None and start_sample.count >= len(start):
             phi_end = self.distance(end[rows])
-            phi_start, normal_start = start_sample.lookup(rows, self.field.exact_radius - s.thickness)
+            phi_start, normal_start = start_sample.lookup(rows)
         else:
             m = rows.size
             phi = self.distance(np.concatenate([end[rows], start[rows]]))
@@ -462,8 +510,7 @@ class ObstacleShadow:
     def __init__(self, obstacles, grid, tiles, tile_edge: int, reach: float):
         self.obstacles = list(obstacles)
         for o in self.obstacles:
-            far = o.field.exact_radius - o.settings.thickness
-            if far < reach:
+            if o.settings.shadow < reach:
                 raise FireSettingsError(f"{o.name} shadow ({o.settings.shadow:g} m) is shorter than the glimmers' "
                                         f"reach on this grid ({reach:.3g} m): set its ObstacleSettings.shadow to "
                                         f"at least {reach:.3g}")
@@ -479,7 +526,7 @@ class ObstacleShadow:
         tile_hi = tile_lo + tile_edge * h
         near = np.zeros(tiles.count, bool)
         for obstacle in self.obstacles:
-            lo, hi = obstacle.world_bounds()
+            lo, hi = obstacle.shadow_bounds()
             near |= np.all((tile_hi >= lo) & (tile_lo <= hi), axis=1)
         self.slot = np.full(tiles.count, -1, np.int64)
         tiles_near = np.flatnonzero(near)
@@ -490,10 +537,11 @@ class ObstacleShadow:
         phi = np.full(centres.shape[0], np.inf)
         normal = np.zeros_like(centres)
         for obstacle in self.obstacles:
-            rows = obstacle._near(centres)
+            lo, hi = obstacle.shadow_bounds()
+            rows = np.flatnonzero(np.all((centres >= lo) & (centres <= hi), axis=1))
             if rows.size == 0:
                 continue
-            p, n, _ = obstacle.sample(centres[rows])
+            p, n = obstacle.shadow_sample(centres[rows])
             closer = p < phi[rows]
             phi[rows[closer]] = p[closer]
             normal[rows[closer]] = n[closer]
