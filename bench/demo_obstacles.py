@@ -120,8 +120,8 @@ def main():
     _, open_air, _, _ = fire(torch, fields=[wind])
     torch = SurfaceSource(*shapes.sphere(0.08, 12, 6, centre=(-0.2, 0, 0.15))[:2], glimmers_per_step=(8, 8))
     _, sheltered, t_ledge, _ = fire(torch, [wall, ledge], [wind])
-    print(f"ledge + wind: step {t_ledge:.1f} ms; density inside the wall or ledge "
-          f"{sheltered[(np.abs(x + 0.45) < 0.05) | ((np.abs(x + 0.15) < 0.25) & (np.abs(z - 0.55) < 0.04) & (np.abs(y) < 0.4))].max():.3f}")
+    solid = (np.abs(x + 0.45) < 0.05) | ((np.abs(x + 0.15) < 0.25) & (np.abs(z - 0.55) < 0.04) & (np.abs(y) < 0.4))
+    print(f"ledge + wind: step {t_ledge:.1f} ms; density inside the wall or ledge {sheltered[solid].max():.3f}")
     picture(open_air, [], 1, out / "ledge_without.png")
     picture(sheltered, [wall, ledge], 1, out / "ledge_with.png")
 

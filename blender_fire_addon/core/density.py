@@ -712,10 +712,9 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
     tiles = _tile_index(origin, shape)
     shadow = None
     if obstacles:
-        widest = settings.sigma * settings.thickness * max(1.0, 1.0 + settings.sigma_growth)
-        glimmer_reach = (math.hypot(widest, settings.voxel_filter * grid.voxel_size)
-                         * math.sqrt(2.0 * math.log(settings.max_amplitude / settings.cutoff)))
-        shadow = ObstacleShadow(obstacles, grid, tiles, TILE, glimmer_reach)
+        # How far this frame's glimmers reach (old ones are wide but faint): the shadow must see that far.
+        reach = _glimmer_parameters(frame, settings, settings.voxel_filter * grid.voxel_size)[-1][g.index]
+        shadow = ObstacleShadow(obstacles, grid, tiles, TILE, float(np.max(reach)))
         shadow.use_segments(g.seg_mid, g.seg_dir)
         stats["shadow_voxels"] = shadow.near_voxels
     t1 = clock()

@@ -33,8 +33,13 @@ Three mechanisms keep the gas out, one per place the fire is made:
 
 A static obstacle's field is built once. A moving one keeps its field and moves it (rigid motion: the field
 is sampled in the obstacle's frame, and the surface velocity comes from the motion). A deforming one (new
-vertices, or a transform that scales or shears) rebuilds it each step, and its surface's normal speed comes
-from the change of φ: u_n = −∂φ/∂t.
+vertices, or a transform that scales or shears) rebuilds it each step, reaching only as far as the velocity
+and the chains need (thickness + band) and starting from the previous step's closest triangles; the density
+shadow builds the longer field it needs once per voxelized frame. Its surface's normal speed comes from the
+change of φ: u_n = −∂φ/∂t.
+
+Which obstacles act is the caller's choice: the engine takes meshes and transforms as plain arrays
+(Simulation(..., obstacles=[...]) and voxelize(..., obstacles=[...]) with the same Obstacle objects).
 """
 
 from __future__ import annotations
@@ -69,8 +74,8 @@ class ObstacleSettings:
     """Chain particles are kept at least this far outside the surface."""
     shadow: float = 0.25
     """How far from the surface the distance field is exact (beyond the thickness), for the density shadow
-    test: at least a glimmer's reach (density.reach_on: 0.21 m for the default density settings at 128
-    voxels on a 5 m domain); voxelize says so when it is not."""
+    test: at least as far as a frame's glimmers reach (about 0.21 m for the default density settings;
+    voxelize says so when a frame's glimmers reach farther)."""
     spacing: float = 0.0
     """Node spacing of the distance grid; 0 picks the mesh's longest side / ``resolution``, at most band / 2."""
     resolution: int = 40

@@ -5,6 +5,10 @@
         sim.step()            # or sim.step(new_settings) when animated values change
     frame = sim.frame()       # GlimmerFrame: arrays for the voxelizer, previews, files
 
+Obstacles (obstacles.py: ``Simulation(settings, sources, obstacles=[...])``, moved or deformed by the caller
+before each step like the sources) deflect the field and stop the chains; Blender's force fields come in
+the settings (FieldSettings.force_fields).
+
 One seeded generator drives every random choice, so the same settings, sources and seed give
 bit-identical results; ``save``/``load`` round-trip the whole state so a bake can resume.
 """

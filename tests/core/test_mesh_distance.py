@@ -112,7 +112,8 @@ def test_sample_is_trilinear_with_its_gradient():
     for dx in (0, 1):
         for dy in (0, 1):
             for dz in (0, 1):
-                w = (f[:, 0] if dx else 1 - f[:, 0]) * (f[:, 1] if dy else 1 - f[:, 1]) * (f[:, 2] if dz else 1 - f[:, 2])
+                w = ((f[:, 0] if dx else 1 - f[:, 0]) * (f[:, 1] if dy else 1 - f[:, 1])
+                     * (f[:, 2] if dz else 1 - f[:, 2]))
                 expected += w * field.values[i[:, 0] + dx, i[:, 1] + dy, i[:, 2] + dz]
     np.testing.assert_allclose(distance, expected, atol=1e-6)
     e = 1e-6
