@@ -77,7 +77,8 @@ class ObstacleSettings:
     test: at least as far as a frame's glimmers reach (about 0.21 m for the default density settings;
     voxelize says so when a frame's glimmers reach farther)."""
     spacing: float = 0.0
-    """Node spacing of the distance grid; 0 picks the mesh's longest side / ``resolution``, at most band / 2."""
+    """Node spacing of the distance grid; 0 picks the mesh's longest side / ``resolution``, at most band / 2
+    (band / 2 for a deforming obstacle, whose field is rebuilt every step)."""
     resolution: int = 40
     """Nodes along the mesh's longest side when ``spacing`` is 0."""
 
@@ -167,10 +168,12 @@ class Obstacle:
     def _world_vertices(self):
         return self.local_vertices @ self.transform[:3, :3].T + self.transform[:3, 3]
 
-    def _spacing(self, world):
+    def _spacing(self, world, deforming=False):
         s = self.settings
         if s.spacing > 0:
             return s.spacing
+        if deforming:  # rebuilt every step: as coarse as still resolves the band
+            return s.band / 2
         longest = float(np.ptp(world, axis=0).max())
         return min(max(longest, s.band) / s.resolution, s.band / 2)
 
@@ -184,7 +187,7 @@ class Obstacle:
         """
         world = self._world_vertices()
         s = self.settings
-        spacing = self._spacing(world)
+        spacing = self._spacing(world, deforming)
         previous = self.field if deforming and getattr(self, "deforming", False) else None
         if previous is not None and abs(previous.spacing - spacing) < 1e-12 * max(spacing, 1.0):
             self.field = previous.deformed(world, self.triangles)
@@ -255,11 +258,13 @@ class Obstacle:
         """New settings (e.g. animated); the field is rebuilt only when its spacing or reach must change."""
         if not isinstance(settings, ObstacleSettings):
             raise FireSettingsError(f"{self.name} settings must be ObstacleSettings, got {type(settings).__name__}")
-        old, self.settings = self.settings, settings
+        self.settings = settings
+        self._shadow_field = None                      # its reach may have changed
         world = self._world_vertices()
-        if (settings.reach > self.field.exact_radius + 1e-12
-                or abs(self._spacing(world) - self.field.spacing) > 1e-12 * max(1.0, old.band)):
-            self._build()
+        spacing = self._spacing(world, self.deforming)
+        needed = settings.thickness + settings.band + spacing if self.deforming else settings.reach
+        if needed > self.field.exact_radius + 1e-12 or abs(spacing - self.field.spacing) > 1e-12 * spacing:
+            self._build(self.deforming)
             self._rest()
             self._set_motion()
 
@@ -409,8 +414,14 @@ class Obstacle:
         if rows.size == 0:
             return end
         if start_sample is not None and start_sample.count >= len(start):
-            phi_end = self.distance(end[rows])
             phi_start, normal_start = start_sample.lookup(rows)
+            # A step shorter than its start's clear distance cannot reach the surface.
+            length = np.sqrt(np.einsum("ij,ij->i", step[rows], step[rows]))
+            reachable = phi_start - s.standoff < length
+            rows, phi_start, normal_start = rows[reachable], phi_start[reachable], normal_start[reachable]
+            if rows.size == 0:
+                return end
+            phi_end = self.distance(end[rows])
         else:
             m = rows.size
             phi = self.distance(np.concatenate([end[rows], start[rows]]))

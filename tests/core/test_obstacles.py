@@ -123,13 +123,16 @@ def test_a_moving_obstacle_pushes_the_gas_and_a_rigid_move_keeps_its_field():
 def test_a_deforming_obstacle_pushes_at_the_speed_its_surface_moves():
     vertices, triangles, _ = shapes.sphere(0.3, 24, 12)
     obstacle = Obstacle(vertices, triangles, settings=SOLID)
-    obstacle.set_geometry(vertices * (0.32 / 0.3))                         # radius grows 0.3 → 0.32
-    obstacle.begin_step(0.01)                                              # at 2 m/s
-    assert obstacle.rebuilds == 2
+    for radius in (0.32, 0.34, 0.36):                                      # growing at 2 m/s
+        obstacle.set_geometry(vertices * (radius / 0.3))
+        obstacle.begin_step(0.01)
+    assert obstacle.rebuilds == 4 and obstacle.deforming
     directions = RNG.normal(size=(30, 3))
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    speed = obstacle.sample(directions * 0.33)[2]
+    speed = obstacle.sample(directions * 0.37)[2]
     np.testing.assert_allclose(speed, 2.0, rtol=0.05)
+    pushed = obstacle.deflect(directions * 0.36, np.zeros((30, 3)))        # still air at the surface
+    np.testing.assert_allclose(np.einsum("ij,ij->i", pushed, directions), 2.0, rtol=0.05)
 
 
 def test_an_obstacle_placed_by_its_transform_equals_one_built_there():
@@ -312,3 +315,13 @@ def test_bad_obstacle_inputs_are_refused():
         Simulation(FireSettings(), [], obstacles=["wall"])
     with pytest.raises(FireSettingsError, match="settings must be ObstacleSettings"):
         Obstacle(v, t, settings={"band": 0.1})
+
+
+def test_new_settings_rebuild_the_field_only_when_its_reach_or_spacing_must_change():
+    obstacle = box_obstacle(settings=ObstacleSettings(thickness=0.03))
+    point = np.array([[0.0, 0.0, 0.2]])                                    # 0.1 above the top face
+    obstacle.set_settings(ObstacleSettings(thickness=0.0, permeability=0.5))
+    assert obstacle.rebuilds == 1
+    np.testing.assert_allclose(obstacle.distance(point), 0.1, atol=1e-6)   # the thickness applies at once
+    obstacle.set_settings(ObstacleSettings(thickness=0.03, shadow=0.5))    # a longer reach: a new field
+    assert obstacle.rebuilds == 2 and obstacle.field.exact_radius >= 0.53
