@@ -27,7 +27,6 @@ from blender_fire_addon.core import (  # noqa: E402
     ForceField,
     GridSpec,
     Obstacle,
-    ObstacleSettings,
     Simulation,
     shapes,
     voxelize,
@@ -157,15 +156,16 @@ def bench_builds():
         f = o.field
         print(f"  {name:24s} {1000 * min(runs):7.1f} ms   grid {f.shape}, spacing {f.spacing * 100:.1f} cm, "
               f"exact to {f.exact_radius:.2f} m")
-    print("  deforming log, smaller reach (shadow 0.1 m, spacing 4 cm): ", end="")
-    v, t = log_mesh(0.08, 1.4, 24)
-    settings = ObstacleSettings(shadow=0.1, spacing=0.04)
+    bending = Deforming()
     runs = []
-    for _ in range(5):
+    for _ in range(12):
+        bending.before_step()
         start = time.perf_counter()
-        Obstacle(v, t, settings=settings)
+        bending.obstacle.begin_step(1 / 48)
         runs.append(time.perf_counter() - start)
-    print(f"{1000 * min(runs):.1f} ms per rebuild")
+    f = bending.obstacle.field
+    print(f"  {'deforming log, per step':24s} {1000 * statistics.median(runs[2:]):7.1f} ms   grid {f.shape}, spacing "
+          f"{f.spacing * 100:.1f} cm, exact to {f.exact_radius:.2f} m (from the last step's closest triangles)")
 
 
 def bench_voxelize(configs):
