@@ -132,6 +132,76 @@ def _enumerate_boxes(first, last):
     return box, coords
 
 
+class TrilinearGrid:
+    """Values on a regular grid of nodes ``origin + (i, j, k) · spacing``, interpolated trilinearly (with the
+    exact gradient of that interpolation). Points outside the grid read its boundary."""
+
+    def __init__(self, values, origin, spacing: float):
+        self.shape = tuple(values.shape)
+        self.origin = np.asarray(origin, dtype=float)
+        self.spacing = float(spacing)
+        # float64 values (the interpolation wants them anyway); constants of the lookups.
+        self._flat_values = np.asarray(values, dtype=np.float64).reshape(-1)
+        n = np.asarray(self.shape)
+        self._origin_column = self.origin[:, None]
+        self._last_node = (n - 1)[:, None].astype(float)
+        self._last_cell = (n - 2)[:, None]
+        self._strides = (int(n[1] * n[2]), int(n[2]))
+        self._corner_offsets = np.array([dx * n[1] * n[2] + dy * n[2] + dz
+                                         for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)])[:, None]
+
+    @property
+    def nbytes(self) -> int:
+        return self._flat_values.nbytes
+
+    def _cells(self, points):
+        """Flat index (N,) of each point's cell's first node and the fractions (3, N) in it; points outside
+        the grid are clamped onto its boundary. Coordinates run along rows ((3, N)): numpy's inner loops then
+        span the points, not three axes."""
+        u = np.asarray(points, dtype=float).T - self._origin_column
+        u *= 1.0 / self.spacing
+        np.maximum(u, 0.0, out=u)
+        np.minimum(u, self._last_node, out=u)
+        cell = u.astype(np.int64)
+        np.minimum(cell, self._last_cell, out=cell)
+        u -= cell
+        flat = cell[0] * self._strides[0]
+        flat += cell[1] * self._strides[1]
+        flat += cell[2]
+        return flat, u
+
+    def _corners(self, flat):
+        """(2, 2, 2, N) values at the cells' corners, indexed [dx, dy, dz]."""
+        return np.take(self._flat_values, self._corner_offsets + flat).reshape(2, 2, 2, -1)
+
+    def value(self, points):
+        """Trilinear value (N,) at (N, 3) points."""
+        flat, f = self._cells(points)
+        c = self._corners(flat)
+        c = c[0] + (c[1] - c[0]) * f[0]      # along x: (2, 2, N) over (y, z)
+        c = c[0] + (c[1] - c[0]) * f[1]      # along y
+        return c[0] + (c[1] - c[0]) * f[2]   # along z
+
+    def sample(self, points):
+        """Trilinear value (N,) and its gradient (N, 3) at (N, 3) points."""
+        flat, f = self._cells(points)
+        c = self._corners(flat)
+        dx = c[1] - c[0]                     # (2, 2, N) x-differences over (y, z)
+        cx = c[0] + dx * f[0]                # interpolated along x
+        dy = cx[1] - cx[0]                   # (2, N) y-differences over z
+        cy = cx[0] + dy * f[1]
+        dz = cy[1] - cy[0]
+        value = cy[0] + dz * f[2]
+        # ∂/∂x: the x-differences interpolated over y and z; ∂/∂y: the y-differences over z; ∂/∂z: dz.
+        gradient = np.empty((3, value.size))
+        gx = dx[0] + (dx[1] - dx[0]) * f[1]
+        gradient[0] = gx[0] + (gx[1] - gx[0]) * f[2]
+        gradient[1] = dy[0] + (dy[1] - dy[0]) * f[2]
+        gradient[2] = dz
+        gradient *= 1.0 / self.spacing
+        return value, gradient.T
+
+
 class MeshDistanceField:
     """Distance to a triangle mesh on a regular grid of nodes (see the module docstring).
 
@@ -166,15 +236,7 @@ class MeshDistanceField:
         if self.closed:
             unsigned[self._inside(tris)] *= -1.0
         self.values = unsigned.astype(np.float32)
-        # Lookup constants: float64 values (exact at nodes, and the interpolation needs them anyway), strides.
-        self._flat_values = self.values.reshape(-1).astype(np.float64)
-        n = np.asarray(self.shape)
-        self._origin_column = self.origin[:, None]
-        self._last_node = (n - 1)[:, None].astype(float)
-        self._last_cell = (n - 2)[:, None]
-        self._strides = (int(n[1] * n[2]), int(n[2]))
-        self._corner_offsets = np.array([dx * n[1] * n[2] + dy * n[2] + dz
-                                         for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)])[:, None]
+        self._grid = TrilinearGrid(self.values, self.origin, self.spacing)
 
     def deformed(self, vertices, triangles) -> MeshDistanceField:
         """The field of the same mesh (same triangles) with its vertices moved: on the same grid, starting
@@ -303,58 +365,17 @@ class MeshDistanceField:
         return (crossings_above & 1).astype(bool)
 
     # ------------------------------------------------------------------ queries
-    def _cells(self, points):
-        """Flat index (N,) of each point's cell's first node and the fractions (3, N) in it.
-
-        Points outside the grid are clamped onto its boundary, whose nodes are all farther than exact_radius
-        from the surface (the grid's margin), so they read exact_radius with zero gradient, as they should.
-        Coordinates run along rows ((3, N)): numpy's inner loops then span the points, not three axes.
-        """
-        u = np.asarray(points, dtype=float).T - self._origin_column
-        u *= 1.0 / self.spacing
-        np.maximum(u, 0.0, out=u)
-        np.minimum(u, self._last_node, out=u)
-        cell = u.astype(np.int64)
-        np.minimum(cell, self._last_cell, out=cell)
-        u -= cell
-        flat = cell[0] * self._strides[0]
-        flat += cell[1] * self._strides[1]
-        flat += cell[2]
-        return flat, u
-
-    def _corners(self, flat):
-        """(2, 2, 2, N) values at the cells' corners, indexed [dx, dy, dz]."""
-        return np.take(self._flat_values, self._corner_offsets + flat).reshape(2, 2, 2, -1)
-
     def distance(self, points):
         """Trilinear distance (N,) at (N, 3) points in the field's frame (exact_radius outside the grid)."""
-        flat, f = self._cells(points)
-        c = self._corners(flat)
-        c = c[0] + (c[1] - c[0]) * f[0]      # along x: (2, 2, N) over (y, z)
-        c = c[0] + (c[1] - c[0]) * f[1]      # along y
-        return c[0] + (c[1] - c[0]) * f[2]   # along z
+        return self._grid.value(points)
 
     def sample(self, points):
         """Trilinear distance (N,) and its gradient (N, 3) at (N, 3) points in the field's frame.
 
-        Outside the grid the distance is exact_radius and the gradient zero (the surface is farther).
+        Outside the grid the distance is exact_radius and the gradient zero: the grid's boundary nodes are
+        all farther than exact_radius from the surface (its margin), and points outside read them.
         """
-        flat, f = self._cells(points)
-        c = self._corners(flat)
-        dx = c[1] - c[0]                     # (2, 2, N) x-differences over (y, z)
-        cx = c[0] + dx * f[0]                # interpolated along x
-        dy = cx[1] - cx[0]                   # (2, N) y-differences over z
-        cy = cx[0] + dy * f[1]
-        dz = cy[1] - cy[0]
-        distance = cy[0] + dz * f[2]
-        # ∂/∂x: the x-differences interpolated over y and z; ∂/∂y: the y-differences over z; ∂/∂z: dz.
-        gradient = np.empty((3, distance.size))
-        gx = dx[0] + (dx[1] - dx[0]) * f[1]
-        gradient[0] = gx[0] + (gx[1] - gx[0]) * f[2]
-        gradient[1] = dy[0] + (dy[1] - dy[0]) * f[2]
-        gradient[2] = dz
-        gradient *= 1.0 / self.spacing
-        return distance, gradient.T
+        return self._grid.sample(points)
 
     def node_positions(self):
         """(nx, ny, nz, 3) positions of every node (for tests and pictures)."""
@@ -363,4 +384,4 @@ class MeshDistanceField:
 
     @property
     def nbytes(self) -> int:
-        return self.values.nbytes + self._flat_values.nbytes
+        return self.values.nbytes + self._grid.nbytes

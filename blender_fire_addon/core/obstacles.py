@@ -14,10 +14,13 @@ Three mechanisms keep the gas out, one per place the fire is made:
        blocked = (1 − permeability) · w · max(−v_n, 0),      v ← v + blocked · n + spread term,
 
    so at the surface the relative normal velocity is max(v_n, 0): none into the obstacle. The spread term
-   turns the blocked speed along the surface, in the direction of the flow's own tangential part v_t, so
-   the gas keeps its speed (|v_t| becomes √(|v_t|² + spread · blocked²)): flames meeting a ceiling run
-   along it instead of stalling. Where the flow meets the surface head on (v_t ≈ 0) it does stagnate, as a
-   real flow does at its stagnation point; the term fades smoothly to zero there (v_t / √(|v_t|² + (0.05|v|)²)).
+   turns the blocked speed along the surface so the gas keeps its speed (|v_t| becomes
+   √(|v_t|² + spread · blocked²)): flames meeting a ceiling run along it instead of stalling. It turns it
+   along d = v_t + blocked · e_t: the flow's own tangential part, and the tangential part of the escape
+   direction e away from where the gas has been pressing on the surface (ImpactPressure, from the chains
+   of the step before), so a plume hitting a ceiling spreads out from where it hits even in still air.
+   Where d vanishes (the centre of an impact met head on) the gas stagnates, as a real flow does; the term
+   fades smoothly to zero there (d / √(|d|² + (0.05|v|)²)).
 2. **The chains** (Simulation, every step): a chain segment or a detached base that would end inside, or
    pass through, the obstacle (a thin plate can be thinner than one chain step) stops where it meets the
    surface, found by sphere tracing along the step with φ, and slides along it for the rest of the step
@@ -48,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh_distance import MeshDistanceField, check_mesh
+from .mesh_distance import MeshDistanceField, TrilinearGrid, check_mesh
 from .validation import FireSettingsError, check_number
 
 _TINY = 1e-12
@@ -140,6 +143,75 @@ def _smooth_weight(phi, band):
     return 1.0 - s * s * (3.0 - 2.0 * s)
 
 
+class ImpactPressure:
+    """Where the gas has lately been pressing against an obstacle: P, peak 1, on a coarse grid over the
+    obstacle's field (its frame). The blocked speeds of the chains' last step are splatted onto the grid,
+    smoothed (σ ≈ 3 field spacings) and normalised; the gas pressed against a surface escapes away from
+    where P is high, along e = −∇P · σ / (P + 0.05), at most unit length (zero at the impact's centre, where
+    a real flow stagnates, pointing outward around it). It is what turns a plume hitting a ceiling into a
+    ceiling jet that spreads from where the plume hits, whatever the turbulence.
+    """
+
+    _PASSES = 4      # [1, 2, 1] / 4 smoothing passes per axis: variance ½ cell² each
+
+    def __init__(self, field: MeshDistanceField):
+        self.spacing = 2.0 * field.spacing
+        self.origin = field.origin.copy()
+        extent = (np.asarray(field.shape) - 1) * field.spacing
+        self.shape = tuple(int(n) for n in np.ceil(extent / self.spacing).astype(np.int64) + 1)
+        self.scale = self.spacing * np.sqrt(0.5 * self._PASSES)
+        self.pressure = np.zeros(self.shape)
+        self.impacts = np.zeros(self.shape)
+        self.active = False
+        self._grid = TrilinearGrid(self.pressure, self.origin, self.spacing)
+
+    def fits(self, field: MeshDistanceField) -> bool:
+        return (np.allclose(self.origin, field.origin) and self.spacing == 2.0 * field.spacing
+                and np.all(self.origin + (np.asarray(self.shape) - 1) * self.spacing
+                           >= field.origin + (np.asarray(field.shape) - 1) * field.spacing - 1e-9))
+
+    def deposit(self, local_points, blocked):
+        ijk = np.rint((local_points - self.origin) / self.spacing).astype(np.int64)
+        np.clip(ijk, 0, np.asarray(self.shape) - 1, out=ijk)
+        np.add.at(self.impacts, tuple(ijk.T), blocked)
+
+    def update(self):
+        """The last step's impacts become the pressure of the next."""
+        if not (self.active or self.impacts.any()):
+            return
+        p = self.impacts
+        for axis in range(3):
+            lo = tuple(slice(None, -1) if a == axis else slice(None) for a in range(3))
+            hi = tuple(slice(1, None) if a == axis else slice(None) for a in range(3))
+            for _ in range(self._PASSES):
+                q = 0.5 * p
+                q[hi] += 0.25 * p[lo]
+                q[lo] += 0.25 * p[hi]
+                p = q
+        peak = p.max()
+        self.active = bool(peak > 0)
+        self.pressure = p / peak if self.active else p
+        self.impacts = np.zeros(self.shape)
+        self._grid = TrilinearGrid(self.pressure, self.origin, self.spacing)
+
+    def escape(self, local_points):
+        """(N, 3) escape directions e in the field's frame (see the class docstring)."""
+        value, gradient = self._grid.sample(local_points)
+        e = gradient * (-self.scale / (value + 0.05))[:, None]
+        length = np.sqrt(np.einsum("ij,ij->i", e, e))
+        return e / np.maximum(length, 1.0)[:, None]
+
+    def state(self) -> dict:
+        return {"pressure": self.pressure, "impacts": self.impacts}
+
+    def restore(self, state: dict):
+        if tuple(np.shape(state["pressure"])) == self.shape:
+            self.pressure = np.array(state["pressure"], dtype=float)
+            self.impacts = np.array(state["impacts"], dtype=float)
+            self.active = bool(self.pressure.max() > 0)
+            self._grid = TrilinearGrid(self.pressure, self.origin, self.spacing)
+
+
 class Obstacle:
     """A mesh the gas flows around (see the module docstring).
 
@@ -160,6 +232,8 @@ class Obstacle:
         self._pending_transform = None
         self._pending_vertices = None
         self.rebuilds = 0
+        self.recording = False
+        """While True (the simulation's chain tracing), deflect records where the gas meets the surface."""
         self._build()
         self._rest()
         self._set_motion()
@@ -197,6 +271,9 @@ class Obstacle:
         else:
             self.field = MeshDistanceField(world, self.triangles, spacing, s.reach, name=self.name)
         self.deforming = deforming
+        pressure = getattr(self, "pressure", None)
+        if pressure is None or not pressure.fits(self.field):
+            self.pressure = ImpactPressure(self.field)
         self._field_vertices = world                  # the mesh in the field's frame
         self._field_transform = self.transform        # transform the field was built at
         self._shadow_field = None
@@ -270,6 +347,7 @@ class Obstacle:
 
     def begin_step(self, dt: float):
         """Apply the pending motion or deformation; derive the surface velocity over the step of dt seconds."""
+        self.pressure.update()
         previous_motion_inverse = self._motion_inverse
         old_field = self.field
         self._rest()
@@ -389,9 +467,22 @@ class Obstacle:
         if s.spread > 0:
             tangential = v - along[:, None] * n
             t2 = np.einsum("ij,ij->i", tangential, tangential)
-            speed2 = np.einsum("ij,ij->i", v, v)
             gain = np.sqrt(t2 + s.spread * blocked * blocked) - np.sqrt(t2)
-            out += tangential * (gain / np.sqrt(t2 + 0.0025 * speed2 + _TINY))[:, None]
+            # Turned along the flow's own tangential part and away from where the gas presses hardest.
+            direction = tangential
+            if self.pressure.active:
+                local = self._to_field(points[rows])
+                escape = self.pressure.escape(local)
+                if self._moved:
+                    escape = escape @ self._motion[:3, :3].T
+                escape -= np.einsum("ij,ij->i", escape, n)[:, None] * n
+                direction = tangential + blocked[:, None] * escape
+            d2 = np.einsum("ij,ij->i", direction, direction)
+            speed2 = np.einsum("ij,ij->i", v, v)
+            out += direction * (gain / np.sqrt(d2 + 0.0025 * speed2 + _TINY))[:, None]
+            if self.recording:
+                hit = blocked > 0
+                self.pressure.deposit(self._to_field(points[rows[hit]]), blocked[hit])
         velocity = velocity.copy()
         velocity[rows] = out
         return velocity
@@ -479,7 +570,8 @@ class Obstacle:
 
     # ------------------------------------------------------------------ state
     def state(self) -> dict:
-        return {"transform": self.transform, "vertices": self.local_vertices, "triangles": self.triangles}
+        return {"transform": self.transform, "vertices": self.local_vertices, "triangles": self.triangles,
+                **{f"pressure/{k}": v for k, v in self.pressure.state().items()}}
 
     def restore(self, state: dict):
         vertices = np.asarray(state["vertices"], dtype=float)
@@ -488,6 +580,8 @@ class Obstacle:
                      and np.array_equal(triangles, self.triangles))
         self.place(np.asarray(state["transform"], dtype=float),
                    None if same_mesh else vertices, None if same_mesh else triangles)
+        if "pressure/pressure" in state:
+            self.pressure.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("pressure/")})
 
     def describe(self) -> dict:
         """Everything the obstacle is made of, as arrays and plain values (for a bake's fingerprint)."""

@@ -76,7 +76,13 @@ class Simulation:
 
         self.field = self._refresh_field(s, dt, t1)
         self._update_glimmers(s, dt, t1)
-        self._trace_chains(self.field, s.glimmers.chain_step)
+        for obstacle in self.obstacles:   # where the chains meet them shapes how the gas escapes next step
+            obstacle.recording = True
+        try:
+            self._trace_chains(self.field, s.glimmers.chain_step)
+        finally:
+            for obstacle in self.obstacles:
+                obstacle.recording = False
         self.time = t1
         self.step_index += 1
 

@@ -222,18 +222,22 @@ def test_a_plate_above_a_fire_keeps_the_density_below_it_and_spreads_the_flames_
         x, y, z = np.moveaxis(voxel_centres(GRID), -1, 0)
         footprint = (np.abs(x) < 0.5) & (np.abs(y) < 0.5)
         inside = footprint & (np.abs(z - PLATE_Z) < PLATE_T / 2)
-        above = footprint & (z > PLATE_Z + PLATE_T / 2 + GRID.voxel_size)
+        # Above it by more than a voxel; its rim aside (two voxels), where flames that went round rise.
+        within_rim = (np.abs(x) < 0.5 - 2 * GRID.voxel_size) & (np.abs(y) < 0.5 - 2 * GRID.voxel_size)
+        above = within_rim & (z > PLATE_Z + PLATE_T / 2 + GRID.voxel_size)
         under = (z > PLATE_Z - PLATE_T / 2 - 0.08) & (z < PLATE_Z - PLATE_T / 2)
         if with_plate:
             assert density[inside].max() == 0.0
             assert density[above].max() == 0.0
             particles = sim.frame().positions.reshape(-1, 3)
             assert plate[0].distance(particles).min() >= 0.0
+            over = (np.abs(particles[:, 0]) < 0.5) & (np.abs(particles[:, 1]) < 0.5) & (particles[:, 2] > PLATE_Z)
+            assert not over.any()                                          # no chain went through
         else:
             assert density[inside].max() > 0.5 and density[above].max() > 0.5   # the flames do reach there
         radius = np.hypot(x, y)[under & (density > 0.05)]
         spread[with_plate] = np.quantile(radius, 0.9)
-    assert spread[True] > 1.15 * spread[False]                             # measured: 0.35 m → 0.44 m
+    assert spread[True] > 1.25 * spread[False]                             # measured: 0.35 m → 0.48 m
 
 
 def test_a_log_across_a_fire_keeps_the_density_out_of_the_log():
@@ -325,3 +329,43 @@ def test_new_settings_rebuild_the_field_only_when_its_reach_or_spacing_must_chan
     np.testing.assert_allclose(obstacle.distance(point), 0.1, atol=1e-6)   # the thickness applies at once
     obstacle.set_settings(ObstacleSettings(thickness=0.03, shadow=0.5))    # a longer reach: a new field
     assert obstacle.rebuilds == 2 and obstacle.field.exact_radius >= 0.53
+
+
+def test_impact_pressure_is_the_smoothed_impacts_and_the_gas_escapes_away_from_them():
+    plate = box_obstacle((1.0, 1.0, 0.04), (0.0, 0.0, 0.3))
+    pressure = plate.pressure
+    centre = np.array([[0.1, -0.05, 0.27]])                              # just under the plate
+    pressure.deposit(centre, np.array([2.0]))
+    pressure.update()
+    ijk = tuple(np.rint((centre[0] - pressure.origin) / pressure.spacing).astype(int))  # where it landed
+    row = pressure.pressure[ijk[0] - 4:ijk[0] + 5, ijk[1], ijk[2]]
+    np.testing.assert_allclose(row / row.max(), np.array([1, 8, 28, 56, 70, 56, 28, 8, 1]) / 70)  # binomial
+    assert pressure.pressure.max() == 1.0
+    node = pressure.origin + np.array(ijk) * pressure.spacing
+    angles = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    around = node + 0.15 * np.c_[np.cos(angles), np.sin(angles), np.zeros(12)]
+    escape = pressure.escape(around)
+    outward = (around - node)[:, :2] / 0.15
+    assert np.all(np.einsum("ij,ij->i", escape[:, :2], outward) > 0.5)    # away from the impact
+    assert np.all(np.linalg.norm(escape, axis=1) <= 1 + 1e-12)
+    offsets = RNG.uniform(-0.06, 0.06, (20, 3))                            # symmetric about its centre
+    np.testing.assert_allclose(pressure.escape(node + offsets), -pressure.escape(node - offsets), atol=1e-9)
+    pressure.update()                                                      # no new impacts: gone
+    assert not pressure.active
+
+
+def test_in_still_air_flames_under_a_plate_still_spread_from_where_they_hit_it():
+    spread = {}
+    for with_plate in (False, True):
+        source = SurfaceSource(*shapes.plane((0.5, 0.5), (4, 4))[:2], glimmers_per_step=(20, 20))
+        plate = [Obstacle(*shapes.box((1.0, 1.0, PLATE_T), (0, 0, PLATE_Z))[:2],
+                          settings=ObstacleSettings(thickness=0.0))] if with_plate else []
+        settings = FireSettings(seed=3).replace(field={"noise_amplitude": 0.0}, vortices={"per_step": (0, 0)})
+        sim = Simulation(settings, [source], obstacles=plate)
+        for _ in range(96):
+            sim.step()
+        density = voxelize(sim.frame(), GRID, obstacles=plate).to_dense()
+        x, y, z = np.moveaxis(voxel_centres(GRID), -1, 0)
+        under = (z > PLATE_Z - PLATE_T / 2 - 0.08) & (z < PLATE_Z - PLATE_T / 2)
+        spread[with_plate] = np.quantile(np.hypot(x, y)[under & (density > 0.05)], 0.9)
+    assert spread[True] > 1.3 * spread[False]
