@@ -92,9 +92,10 @@ def main():
     _, free, t_free, v_free = fire(square())
     _, under, t_plate, v_plate = fire(square(), [plate])
     footprint = (np.abs(x) < 0.5) & (np.abs(y) < 0.5)
+    inset = (np.abs(x) < 0.46) & (np.abs(y) < 0.46)      # off its rim, where flames that went round rise
     print(f"plate: step {t_free:.1f} → {t_plate:.1f} ms, voxelize {v_free:.0f} → {v_plate:.0f} ms; density inside "
-          f"{under[footprint & (np.abs(z - 0.3) < 0.02)].max():.3f}, above (> 1 voxel) "
-          f"{under[footprint & (z > 0.34)].max():.3f}; 90 % radius of the flames just under it "
+          f"{under[footprint & (np.abs(z - 0.3) < 0.02)].max():.3f}, above (> 1 voxel, off the rim) "
+          f"{under[inset & (z > 0.34)].max():.3f}; 90 % radius of the flames just under it "
           f"{spread_under(free, 0.28):.2f} m without the plate, {spread_under(under, 0.28):.2f} m with it")
     picture(free, [], 1, out / "plate_without.png")
     picture(under, [plate], 1, out / "plate_with.png")

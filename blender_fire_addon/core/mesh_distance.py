@@ -250,6 +250,28 @@ class MeshDistanceField:
         return MeshDistanceField(v, triangles, self.spacing, self.exact_radius, name=self.name, margin=self.margin,
                                  _previous=self if fits else None)
 
+    def state(self) -> dict:
+        """The field as plain arrays (for a simulation's saved state: a deformed field is not rebuilt
+        bit for bit from its mesh alone, since it grew from the previous ones)."""
+        return {"values": self.values, "owner": self._owner, "origin": self.origin,
+                "numbers": np.array([self.spacing, self.exact_radius, self.margin, float(self.closed),
+                                     float(self.triangle_count)])}
+
+    @classmethod
+    def from_state(cls, state: dict, name: str = "obstacle") -> MeshDistanceField:
+        field = cls.__new__(cls)
+        field.name = name
+        spacing, exact_radius, margin, closed, triangle_count = (float(v) for v in state["numbers"])
+        field.spacing, field.exact_radius, field.margin = spacing, exact_radius, margin
+        field.closed, field.triangle_count = bool(closed), int(triangle_count)
+        field.values = np.array(state["values"], dtype=np.float32)
+        field.shape = tuple(field.values.shape)
+        field.origin = np.array(state["origin"], dtype=float)
+        field._owner = np.array(state["owner"], dtype=np.int64)
+        field.pair_count = field.measured_count = 0
+        field._grid = TrilinearGrid(field.values, field.origin, field.spacing)
+        return field
+
     # ------------------------------------------------------------------ build
     def _unsigned(self, vertices, triangles, tris, previous=None):
         """Exact distances at the nodes next to the surface, then closest triangles handed on to neighbours.

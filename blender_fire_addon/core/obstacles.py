@@ -234,6 +234,8 @@ class Obstacle:
         self.rebuilds = 0
         self.recording = False
         """While True (the simulation's chain tracing), deflect records where the gas meets the surface."""
+        self.deforming = False
+        self.pressure = None
         self._build()
         self._rest()
         self._set_motion()
@@ -262,7 +264,7 @@ class Obstacle:
         world = self._world_vertices()
         s = self.settings
         spacing = self._spacing(world, deforming)
-        previous = self.field if deforming and getattr(self, "deforming", False) else None
+        previous = self.field if deforming and self.deforming else None
         if previous is not None and abs(previous.spacing - spacing) < 1e-12 * max(spacing, 1.0):
             self.field = previous.deformed(world, self.triangles)
         elif deforming:
@@ -271,13 +273,15 @@ class Obstacle:
         else:
             self.field = MeshDistanceField(world, self.triangles, spacing, s.reach, name=self.name)
         self.deforming = deforming
-        pressure = getattr(self, "pressure", None)
-        if pressure is None or not pressure.fits(self.field):
-            self.pressure = ImpactPressure(self.field)
-        self._field_vertices = world                  # the mesh in the field's frame
-        self._field_transform = self.transform        # transform the field was built at
-        self._shadow_field = None
+        self._field_built(world, self.transform)
         self.rebuilds += 1
+
+    def _field_built(self, world_vertices, transform):
+        if self.pressure is None or not self.pressure.fits(self.field):
+            self.pressure = ImpactPressure(self.field)
+        self._field_vertices = world_vertices         # the mesh in the field's frame
+        self._field_transform = transform             # transform the field was built at
+        self._shadow_field = None
 
     def _rest(self):
         """No motion during the last step (surface velocity zero)."""
@@ -570,18 +574,36 @@ class Obstacle:
 
     # ------------------------------------------------------------------ state
     def state(self) -> dict:
-        return {"transform": self.transform, "vertices": self.local_vertices, "triangles": self.triangles,
-                **{f"pressure/{k}": v for k, v in self.pressure.state().items()}}
+        """Everything a resumed simulation needs to go on bit for bit: the mesh and transform, the transform
+        the field was built at (its grid's alignment shapes every value read from it), a deforming
+        obstacle's field itself, and the impact pressure."""
+        out = {"transform": self.transform, "vertices": self.local_vertices, "triangles": self.triangles,
+               "field_transform": self._field_transform, "field_vertices": self._field_vertices,
+               "deforming": np.array(self.deforming)}
+        if self.deforming:
+            out.update({f"field/{k}": v for k, v in self.field.state().items()})
+        out.update({f"pressure/{k}": v for k, v in self.pressure.state().items()})
+        return out
 
     def restore(self, state: dict):
-        vertices = np.asarray(state["vertices"], dtype=float)
-        triangles = np.asarray(state["triangles"], dtype=np.int64)
-        same_mesh = (vertices.shape == self.local_vertices.shape and np.array_equal(vertices, self.local_vertices)
-                     and np.array_equal(triangles, self.triangles))
-        self.place(np.asarray(state["transform"], dtype=float),
-                   None if same_mesh else vertices, None if same_mesh else triangles)
-        if "pressure/pressure" in state:
-            self.pressure.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("pressure/")})
+        self.local_vertices = np.array(state["vertices"], dtype=float)
+        self.triangles = np.array(state["triangles"], dtype=np.int64)
+        self.transform = _check_transform(state["transform"], self.name)
+        self._pending_transform = self._pending_vertices = None
+        field_transform = np.array(state["field_transform"], dtype=float)
+        field_vertices = np.array(state["field_vertices"], dtype=float)
+        self.deforming = bool(state["deforming"])
+        if self.deforming:
+            self.field = MeshDistanceField.from_state(
+                {k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("field/")}, self.name)
+        elif not (np.array_equal(field_transform, self._field_transform)
+                  and np.array_equal(field_vertices, self._field_vertices)):
+            self.field = MeshDistanceField(field_vertices, self.triangles, self._spacing(field_vertices),
+                                           self.settings.reach, name=self.name)
+        self._field_built(field_vertices, field_transform)
+        self._rest()
+        self._set_motion()
+        self.pressure.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("pressure/")})
 
     def describe(self) -> dict:
         """Everything the obstacle is made of, as arrays and plain values (for a bake's fingerprint)."""

@@ -271,23 +271,38 @@ def test_voxelize_says_when_an_obstacle_shadow_is_shorter_than_the_glimmers_reac
         voxelize(sim.frame(), GRID, DensitySettings(), obstacles=[short])
 
 
-def test_a_simulation_with_a_moving_obstacle_resumes_from_its_saved_state(tmp_path):
-    def scene():
+@pytest.mark.parametrize("motion", ["moving", "deforming"])
+def test_a_simulation_with_an_obstacle_resumes_bit_for_bit_from_its_saved_state(tmp_path, motion):
+    vertices, triangles = closed_cylinder(0.08, 0.8, 16, (0, 0, 0.25))
+
+    def scene(at_step):
+        """The scene as a part of a bake would build it: the obstacle where it is at its first step."""
         source = SurfaceSource(*shapes.plane((0.5, 0.5), (4, 4))[:2], glimmers_per_step=(10, 10))
-        log = Obstacle(*closed_cylinder(0.08, 0.8, 16, (0, 0, 0.25)), settings=ObstacleSettings())
+        v, t, m = pose(at_step)
+        log = Obstacle(v, t, transform=m, settings=ObstacleSettings())
         return Simulation(FireSettings(seed=9), [source], obstacles=[log]), log
 
-    def move(log, step):
-        m = np.eye(4)
-        m[0, 3] = 0.01 * step
-        log.set_transform(m)
+    def pose(step):
+        if motion == "moving":
+            m = np.eye(4)
+            m[0, 3] = 0.01 * step
+            return vertices, triangles, m
+        bent = vertices + np.c_[np.zeros((len(vertices), 2)), 0.1 * np.sin(0.3 * step) * vertices[:, 0] ** 2]
+        return bent, triangles, np.eye(4)
 
-    a, log_a = scene()
+    def move(log, step):
+        v, _, m = pose(step)
+        if motion == "moving":
+            log.set_transform(m)
+        else:
+            log.set_geometry(v)
+
+    a, log_a = scene(0)
     for i in range(20):
         move(log_a, i)
         a.step()
     a.save(tmp_path / "state.npz")
-    b, log_b = scene()
+    b, log_b = scene(19)
     b.load(tmp_path / "state.npz")
     np.testing.assert_array_equal(log_b.transform, log_a.transform)
     for i in range(20, 30):
@@ -295,6 +310,8 @@ def test_a_simulation_with_a_moving_obstacle_resumes_from_its_saved_state(tmp_pa
             move(log, i)
             sim.step()
     np.testing.assert_array_equal(a.glimmers.chain, b.glimmers.chain)
+    assert log_a.pressure.active
+    np.testing.assert_array_equal(log_a.pressure.pressure, log_b.pressure.pressure)
     with pytest.raises(FireSettingsError, match="obstacles"):
         Simulation(FireSettings(seed=9), [SurfaceSource(*shapes.plane()[:2])]).load(tmp_path / "state.npz")
 
