@@ -96,7 +96,7 @@ def _segment_distance2(p, start, edge, inverse_length2):
     d = p - start
     t = np.einsum("ij,ij->j", d, edge)
     t *= inverse_length2
-    np.clip(t, 0.0, 1.0, out=t)
+    np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)
     d -= edge * t
     return np.einsum("ij,ij->j", d, d)
 
@@ -172,7 +172,7 @@ class TrilinearGrid:
 
     def _corners(self, flat):
         """(2, 2, 2, N) values at the cells' corners, indexed [dx, dy, dz]."""
-        return np.take(self._flat_values, self._corner_offsets + flat).reshape(2, 2, 2, -1)
+        return self._flat_values.take(self._corner_offsets + flat).reshape(2, 2, 2, -1)
 
     def value(self, points):
         """Trilinear value (N,) at (N, 3) points."""

@@ -139,7 +139,7 @@ def _is_rigid(matrix, tolerance=1e-6) -> bool:
 
 def _smooth_weight(phi, band):
     """1 at and inside the surface (φ ≤ 0), 0 from φ ≥ band on, smoothstep between."""
-    s = np.clip(phi / band, 0.0, 1.0)
+    s = np.minimum(np.maximum(phi * (1.0 / band), 0.0), 1.0)
     return 1.0 - s * s * (3.0 - 2.0 * s)
 
 
@@ -468,25 +468,25 @@ class Obstacle:
         along = np.einsum("ij,ij->i", v, n)
         blocked = (1.0 - s.permeability) * _smooth_weight(phi, s.band) * np.maximum(u_n - along, 0.0)
         out = v + blocked[:, None] * n
-        if s.spread > 0:
-            tangential = v - along[:, None] * n
+        hit = np.flatnonzero(blocked > 0)                  # where gas meets the surface (the rest passes)
+        if s.spread > 0 and hit.size:
+            v, n, b = v[hit], n[hit], blocked[hit]
+            tangential = v - along[hit, None] * n
             t2 = np.einsum("ij,ij->i", tangential, tangential)
-            gain = np.sqrt(t2 + s.spread * blocked * blocked) - np.sqrt(t2)
+            gain = np.sqrt(t2 + s.spread * b * b) - np.sqrt(t2)
             # Turned along the flow's own tangential part and away from where the gas presses hardest.
             direction = tangential
             if self.pressure.active:
-                local = self._to_field(points[rows])
-                escape = self.pressure.escape(local)
+                escape = self.pressure.escape(self._to_field(points[rows[hit]]))
                 if self._moved:
                     escape = escape @ self._motion[:3, :3].T
                 escape -= np.einsum("ij,ij->i", escape, n)[:, None] * n
-                direction = tangential + blocked[:, None] * escape
+                direction = tangential + b[:, None] * escape
             d2 = np.einsum("ij,ij->i", direction, direction)
             speed2 = np.einsum("ij,ij->i", v, v)
-            out += direction * (gain / np.sqrt(d2 + 0.0025 * speed2 + _TINY))[:, None]
-            if self.recording:
-                hit = blocked > 0
-                self.pressure.deposit(self._to_field(points[rows[hit]]), blocked[hit])
+            out[hit] += direction * (gain / np.sqrt(d2 + 0.0025 * speed2 + _TINY))[:, None]
+        if self.recording and hit.size:
+            self.pressure.deposit(self._to_field(points[rows[hit]]), blocked[hit])
         velocity = velocity.copy()
         velocity[rows] = out
         return velocity
@@ -539,7 +539,8 @@ class Obstacle:
             normal_skin = normal_start[~free][skin]
         approach = -np.einsum("ij,ij->i", direction[skin], normal_skin)
         t = np.minimum(np.maximum(clear, 0.0), length)
-        t[skin] = np.where(approach > 1e-9, np.clip(clear[skin] / np.maximum(approach, 1e-9), 0.0, length[skin]),
+        t[skin] = np.where(approach > 1e-9, np.minimum(np.maximum(clear[skin], 0.0) / np.maximum(approach, 1e-9),
+                                                       length[skin]),
                            length[skin])
         on_skin = np.zeros(rows.size, bool)
         on_skin[skin] = True
@@ -691,7 +692,7 @@ class ObstacleShadow:
     def points_on_segments(self, segment, along):
         """(3, m) points at fraction ``along`` of flat segments ``segment`` (index glimmer · S + segment)."""
         t = along - 0.5
-        return np.take(self._mid, segment, axis=1) + np.take(self._dir, segment, axis=1) * t
+        return self._mid.take(segment, axis=1) + self._dir.take(segment, axis=1) * t
 
     def visible(self, bins, closest):
         """(P,) bool: may glimmers put density in voxels ``bins`` (compact tile number · tile voxels + index
