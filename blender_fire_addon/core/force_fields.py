@@ -27,8 +27,10 @@ particles reach in it. Blender's Vortex of PLANE shape already is a velocity law
 particle to orbit the axis at ω = s·f rad/s (tangential speed ω r; its centripetal term keeps the orbit
 circular), and ``inflow`` (k = flow·f) makes it spiral inwards, slower; the engine uses the velocity of that
 steady orbit (vortex_orbit_velocity; measured against Blender's particles in tests/blender). Drag scales the
-gas velocity u₀ from every other term to the speed s where the gas, pulled towards u₀ at rate 1/T, is held
-by the drag: T·(A s² + B s) = |u₀| − s (A, B the drag's speed² and speed coefficients times f).
+gas velocity u₀ from every other term to the speed s where the gas, pulled towards u₀ at rate 1/T
+(T = force_response_time: Blender gives Drag no flow), is held by the drag: T·(A s² + B s) = |u₀| − s
+(A, B the drag's speed² and speed coefficients times f). ``flow`` must be ≥ 0 here: a negative one would
+accelerate the air without bound.
 
 Not modelled: Blender's per-evaluation strength ``noise`` (white noise would make chains jagged), the
 SURFACE and POINTS shapes, absorption by collision objects, texture, magnetic, harmonic, charge,
