@@ -177,9 +177,16 @@ class ImpactPressure:
 
     def update(self):
         """The last step's impacts become the pressure of the next."""
-        if not (self.active or self.impacts.any()):
+        if not self.impacts.any():
+            if self.active:
+                self.pressure = np.zeros(self.shape)
+                self.active = False
+                self._grid = TrilinearGrid(self.pressure, self.origin, self.spacing)
             return
-        p = self.impacts
+        # Smooth only the block the impacts spread into (PASSES cells around them): the rest stays zero.
+        hit = np.nonzero(self.impacts)
+        block = tuple(slice(max(int(c.min()) - self._PASSES, 0), int(c.max()) + self._PASSES + 1) for c in hit)
+        p = self.impacts[block]
         for axis in range(3):
             lo = tuple(slice(None, -1) if a == axis else slice(None) for a in range(3))
             hi = tuple(slice(1, None) if a == axis else slice(None) for a in range(3))
@@ -188,9 +195,9 @@ class ImpactPressure:
                 q[hi] += 0.25 * p[lo]
                 q[lo] += 0.25 * p[hi]
                 p = q
-        peak = p.max()
-        self.active = bool(peak > 0)
-        self.pressure = p / peak if self.active else p
+        self.pressure = np.zeros(self.shape)
+        self.pressure[block] = p / p.max()
+        self.active = True
         self.impacts = np.zeros(self.shape)
         self._grid = TrilinearGrid(self.pressure, self.origin, self.spacing)
 
