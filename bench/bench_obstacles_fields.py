@@ -4,7 +4,8 @@ field's build time, a deforming obstacle rebuilt every step, and voxelize with t
 Scene: bench_step's (a sphere source kept at about 1000 glimmers of max length 8, 3 flow primitives, about
 50 vortex particles). Obstacles sit where the fire meets them: a plate above it (1), plus two logs across
 its top and two walls beside it (5). Fields: a Wind with falloff (1), plus a Force, a Vortex, a Turbulence
-and a Drag (5). Configurations run in turns, so machine load spreads evenly over them.
+and a Drag (5). Configurations run in turns, so machine load spreads evenly over them; times are this
+process's CPU time.
 
     .venv/bin/python bench/bench_obstacles_fields.py [--rounds 12] [--steps 10]
 """
@@ -31,6 +32,10 @@ from blender_fire_addon.core import (  # noqa: E402
     shapes,
     voxelize,
 )
+
+# This process's CPU time: on a machine shared with other work it varies far less than the wall clock
+# (numpy runs single-threaded here, so CPU time is the time the work takes).
+CLOCK = time.process_time
 
 
 def log_mesh(radius, length, segments=24, centre=(0.0, 0.0, 0.0), along="x"):
@@ -127,11 +132,11 @@ def bench_steps(rounds, steps):
             for _ in range(steps):
                 if deforming:
                     deforming.before_step()
-                t = time.perf_counter()
+                t = CLOCK()
                 sim.step()
-                times[name].append(time.perf_counter() - t)
+                times[name].append(CLOCK() - t)
     base = statistics.median(times["nothing"])
-    print(f"step time, median of {rounds * steps} steps (interleaved), about "
+    print(f"step CPU time, median of {rounds * steps} steps (interleaved), about "
           f"{len(configs['nothing'][0].glimmers)} glimmers:")
     for name, ts in times.items():
         ms = 1000 * statistics.median(ts)
@@ -150,9 +155,9 @@ def bench_builds():
     for name, (v, t) in meshes.items():
         runs = []
         for _ in range(3):
-            start = time.perf_counter()
+            start = CLOCK()
             o = Obstacle(v, t)
-            runs.append(time.perf_counter() - start)
+            runs.append(CLOCK() - start)
         f = o.field
         print(f"  {name:24s} {1000 * min(runs):7.1f} ms   grid {f.shape}, spacing {f.spacing * 100:.1f} cm, "
               f"exact to {f.exact_radius:.2f} m")
@@ -160,9 +165,9 @@ def bench_builds():
     runs = []
     for _ in range(12):
         bending.before_step()
-        start = time.perf_counter()
+        start = CLOCK()
         bending.obstacle.begin_step(1 / 48)
-        runs.append(time.perf_counter() - start)
+        runs.append(CLOCK() - start)
     f = bending.obstacle.field
     print(f"  {'deforming log, per step':24s} {1000 * statistics.median(runs[2:]):7.1f} ms   grid {f.shape}, spacing "
           f"{f.spacing * 100:.1f} cm, exact to {f.exact_radius:.2f} m (from the last step's closest triangles)")
@@ -176,8 +181,9 @@ def bench_voxelize(configs):
     for label, obstacle_list in (("no obstacles", []), ("5 obstacles", sim.obstacles)):
         runs = []
         for _ in range(3):
+            start = CLOCK()
             volume = voxelize(frame, grid, density, obstacles=obstacle_list)
-            runs.append(volume.stats["seconds"]["total"])
+            runs.append(CLOCK() - start)
         print(f"  voxelize at 128, {label:13s} {1000 * min(runs):6.1f} ms  "
               f"(shadow table: {volume.stats.get('shadow_voxels', 0)} voxels)")
 
