@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .validation import StateError, state_array
+
 # Per-glimmer arrays and their dtypes; the chain arrays are (N, P, 3) with P the chain capacity.
 SCALAR_FIELDS = {
     "ident": np.int64,            # unique id, stable across steps (for previews and tests)
@@ -101,9 +103,32 @@ class Glimmers:
         out["capacity"] = np.array(self.capacity)
         return out
 
-    def restore(self, state: dict):
-        self.capacity = int(state["capacity"])
+    @staticmethod
+    def checked_state(state: dict, prefix: str = "") -> dict:
+        """``state`` (as ``state()`` wrote it, keys after ``prefix``) checked and converted, ready for
+        ``set_state``: every array present, of one glimmer count and the saved chain capacity. Raises StateError."""
+        sizes = {}
+        capacity = int(state_array(state, f"{prefix}capacity", np.int64, (), sizes))
+        if capacity < 1:
+            raise StateError(f"{prefix}capacity in the saved state is {capacity}, expected at least 1")
+        sizes["P"] = capacity
+        out = {"capacity": capacity}
         for name, dtype in SCALAR_FIELDS.items():
-            setattr(self, name, np.array(state[name], dtype=dtype))
-        for name in (*VECTOR_FIELDS, *CHAIN_FIELDS):
-            setattr(self, name, np.array(state[name], dtype=np.float64))
+            out[name] = state_array(state, f"{prefix}{name}", dtype, ("N",), sizes)
+        for name in VECTOR_FIELDS:
+            out[name] = state_array(state, f"{prefix}{name}", np.float64, ("N", 3), sizes)
+        for name in CHAIN_FIELDS:
+            out[name] = state_array(state, f"{prefix}{name}", np.float64, ("N", "P", 3), sizes)
+        if np.any(out["max_length"] < 1) or np.any(out["max_length"] > capacity) or np.any(out["change_count"] < 0):
+            raise StateError(f"{prefix}max_length or change_count in the saved state is out of range")
+        if np.any(out["interval"] <= 0):
+            raise StateError(f"{prefix}interval in the saved state is not positive everywhere")
+        return out
+
+    def set_state(self, checked: dict):
+        """Take a state from ``checked_state`` (it cannot fail)."""
+        for name, value in checked.items():
+            setattr(self, name, value)
+
+    def restore(self, state: dict):
+        self.set_state(self.checked_state(state))

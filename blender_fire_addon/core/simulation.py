@@ -247,21 +247,61 @@ class Simulation:
         return out
 
     def load_state_dict(self, state: dict):
-        meta = json.loads(str(state["meta"]))
+        """Continue from a state ``state_dict`` wrote. Everything is checked before anything changes: a state
+        that does not fit this simulation (another version, other sources, damaged or mismatched arrays, a bad
+        generator state) raises StateError and leaves the simulation as it was."""
+        meta = self._checked_meta(state)
+        sources = self._all_sources()
+        glimmers = Glimmers.checked_state(state, "glimmers/")
+        vortices = VortexParticles.checked_state(state, "vortices/")
+        source_states = [src.checked_state(state, f"source{i}/") for i, src in enumerate(sources)]
+        if np.any(glimmers["source"] < 0) or np.any(glimmers["source"] >= len(self.sources)):
+            raise StateError(f"glimmers/source in the saved state names a source this simulation does not have "
+                             f"({len(self.sources)} sources)")
+        for i, (src, checked) in enumerate(zip(self.sources, source_states)):
+            anchors = glimmers["anchor_index"][glimmers["source"] == i]
+            count = None if src.anchor_count is None else len(checked["triangles"])
+            if count is not None and anchors.size and (anchors.min() < 0 or anchors.max() >= count):
+                raise StateError(f"glimmers/anchor_index in the saved state is outside source {i}'s {count} triangles")
+        trial = type(self.rng.bit_generator)(0)
+        try:
+            trial.state = meta["rng"]  # tried on a throwaway generator first: a bad state must change nothing
+        except Exception as exc:  # noqa: BLE001 - numpy raises TypeError, ValueError, KeyError, OverflowError …
+            raise StateError(f"the saved random generator state cannot be used: {exc}") from None
+
+        self.glimmers.set_state(glimmers)
+        self.vortex_particles.set_state(vortices)
+        for src, checked in zip(sources, source_states):
+            src.set_state(checked)
+        self.time = meta["time"]
+        self.step_index = meta["step_index"]
+        self._next_ident = meta["next_ident"]
+        self.rng.bit_generator.state = meta["rng"]
+
+    def _checked_meta(self, state: dict) -> dict:
+        if "meta" not in state:
+            raise StateError("the saved state has no meta")
+        try:
+            meta = json.loads(str(np.asarray(state["meta"])))
+        except (TypeError, ValueError) as exc:
+            raise StateError(f"the saved state's meta cannot be read: {exc}") from None
+        if not isinstance(meta, dict):
+            raise StateError("the saved state's meta is not a table")
         if meta.get("version") != STATE_VERSION:
             raise StateError(f"saved state version {meta.get('version')} is not {STATE_VERSION}")
-        if meta["source_count"] != len(self._all_sources()):
-            raise StateError(f"saved state has {meta['source_count']} sources, "
-                                    f"this simulation has {len(self._all_sources())}")
-        self.glimmers.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("glimmers/")})
-        self.vortex_particles.restore({k.split("/", 1)[1]: v for k, v in state.items()
-                                       if k.startswith("vortices/")})
-        for i, src in enumerate(self._all_sources()):
-            src.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"source{i}/")})
-        self.time = float(meta["time"])
-        self.step_index = int(meta["step_index"])
-        self._next_ident = int(meta["next_ident"])
-        self.rng.bit_generator.state = meta["rng"]
+        if meta.get("source_count") != len(self._all_sources()):
+            raise StateError(f"saved state has {meta.get('source_count')} sources, "
+                             f"this simulation has {len(self._all_sources())}")
+        checked = {"rng": meta.get("rng")}
+        for key, kind in (("time", float), ("step_index", int), ("next_ident", int)):
+            value = meta.get(key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
+                    or (kind is int and (value != int(value) or value < 0)):
+                raise StateError(f"the saved state's {key} is {value!r}")
+            checked[key] = kind(value)
+        if not isinstance(checked["rng"], dict):
+            raise StateError("the saved state has no random generator state")
+        return checked
 
     def save(self, path):
         """Write the whole state to an .npz file (written in place: callers rename for atomicity)."""

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .maps import as_image_map, as_volume_map
-from .validation import FireSettingsError, MeshError, NoInsideError, check_number, check_range
+from .validation import FireSettingsError, MeshError, NoInsideError, StateError, check_number, check_range, state_array
 
 
 @dataclass
@@ -314,11 +314,29 @@ class SurfaceSource(_EmitterBase):
     def state(self) -> dict:
         return {"vertices": self.vertices, "triangles": self.triangles, "vertex_velocities": self.vertex_velocities}
 
-    def restore(self, state: dict):
-        self.triangles = np.asarray(state["triangles"], dtype=np.int64)
-        self.vertices = np.asarray(state["vertices"], dtype=float)
-        self.vertex_velocities = np.asarray(state["vertex_velocities"], dtype=float)
+    def checked_state(self, state: dict, prefix: str = "") -> dict:
+        """``state`` (keys after ``prefix``) checked: a mesh whose triangles index its vertices. Raises StateError."""
+        sizes = {}
+        out = {"vertices": state_array(state, f"{prefix}vertices", np.float64, ("V", 3), sizes),
+               "triangles": state_array(state, f"{prefix}triangles", np.int64, ("T", 3), sizes),
+               "vertex_velocities": state_array(state, f"{prefix}vertex_velocities", np.float64, ("V", 3), sizes)}
+        triangles = out["triangles"]
+        if len(triangles) == 0 or triangles.min() < 0 or triangles.max() >= len(out["vertices"]):
+            raise StateError(f"{prefix}triangles in the saved state do not index its {len(out['vertices'])} vertices")
+        return out
+
+    def set_state(self, checked: dict):
+        self.triangles, self.vertices = checked["triangles"], checked["vertices"]
+        self.vertex_velocities = checked["vertex_velocities"]
         self._areas = _triangle_areas(self.vertices, self.triangles)
+
+    @property
+    def anchor_count(self) -> int:
+        """Valid anchor indices of glimmers born here: one per triangle."""
+        return len(self.triangles)
+
+    def restore(self, state: dict):
+        self.set_state(self.checked_state(state))
 
 
 class MeshInsideTest:
@@ -498,5 +516,14 @@ class VolumeSource(_EmitterBase):
     def state(self) -> dict:
         return {"transform": self.transform}
 
+    def checked_state(self, state: dict, prefix: str = "") -> dict:
+        """``state`` (keys after ``prefix``) checked: a finite 4×4 transform. Raises StateError."""
+        return {"transform": state_array(state, f"{prefix}transform", np.float64, (4, 4), {})}
+
+    def set_state(self, checked: dict):
+        self.transform = checked["transform"]
+
+    anchor_count = None  # glimmers born inside a volume keep local coordinates, not an index
+
     def restore(self, state: dict):
-        self.transform = self._check_transform(state["transform"])
+        self.set_state(self.checked_state(state))

@@ -23,6 +23,32 @@ class StateError(FireSettingsError):
     """A saved simulation state does not fit the simulation it is loaded into."""
 
 
+def state_array(state: dict, key: str, dtype, shape: tuple, sizes: dict) -> np.ndarray:
+    """``state[key]`` as a new array of ``dtype`` (bool, an integer or a float type) whose shape is ``shape``:
+    an int is a fixed length, a str names a length shared by several arrays (the first array with it sets it,
+    in ``sizes``). Floats must be finite. Raises StateError naming the array."""
+    if key not in state:
+        raise StateError(f"the saved state has no {key}")
+    try:
+        array = np.asarray(state[key])
+    except (TypeError, ValueError) as exc:
+        raise StateError(f"{key} in the saved state is not an array: {exc}") from None
+    wanted = tuple(sizes.get(n, n) if isinstance(n, str) else n for n in shape)
+    if array.ndim != len(shape) or any(isinstance(w, int) and n != w for n, w in zip(array.shape, wanted)):
+        raise StateError(f"{key} in the saved state has shape {array.shape}, expected "
+                         f"({', '.join(str(w) for w in wanted)})")
+    for n, name in zip(array.shape, shape):
+        if isinstance(name, str):
+            sizes.setdefault(name, n)
+    kind = np.dtype(dtype).kind
+    allowed = {"b": "b", "i": "iu", "u": "iu", "f": "fiu"}[kind]
+    if array.dtype.kind not in allowed:
+        raise StateError(f"{key} in the saved state holds {array.dtype} values, expected {np.dtype(dtype)}")
+    if kind == "f" and not np.all(np.isfinite(array)):
+        raise StateError(f"{key} in the saved state holds values that are not finite")
+    return np.array(array, dtype=dtype)
+
+
 def _is_finite_number(value) -> bool:
     try:
         return math.isfinite(float(value))

@@ -12,8 +12,10 @@ import numpy as np
 from .flow import FlowElements
 from .noise import PerlinNoise
 from .settings import VortexParticleSettings
+from .validation import state_array
 
 _FIELDS = ("position", "age", "lifetime", "radius", "power_multiplier", "phase")
+_VECTORS = ("position", "phase")
 
 
 def envelope(age_fraction):
@@ -83,6 +85,16 @@ class VortexParticles:
     def state(self) -> dict:
         return {name: getattr(self, name) for name in _FIELDS}
 
+    @staticmethod
+    def checked_state(state: dict, prefix: str = "") -> dict:
+        """``state`` (keys after ``prefix``) checked: every array present, of one particle count. Raises StateError."""
+        sizes = {}
+        return {name: state_array(state, f"{prefix}{name}", np.float64, ("M", 3) if name in _VECTORS else ("M",), sizes)
+                for name in _FIELDS}
+
+    def set_state(self, checked: dict):
+        for name, value in checked.items():
+            setattr(self, name, value)
+
     def restore(self, state: dict):
-        for name in _FIELDS:
-            setattr(self, name, np.array(state[name], dtype=float))
+        self.set_state(self.checked_state(state))
