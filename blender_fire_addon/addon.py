@@ -2,11 +2,11 @@
 that order, and undoes them in reverse."""
 
 from . import operators, panels, properties
-from .bake import cli, session
+from .bake import cli, retention, session
 from .build import settings_presets
 from .preview import live
 
-_parts = (properties, operators, settings_presets, panels, live, session, cli)
+_parts = (properties, operators, settings_presets, panels, live, session, retention, cli)
 
 
 def register():

@@ -301,6 +301,9 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         description="Folder of the bake the domain shows")
     baked_frame_start: IntProperty(name="Baked Start", default=0, options=READ_ONCE)
     baked_frame_end: IntProperty(name="Baked End", default=-1, options=READ_ONCE)
+    bake_identity: StringProperty(
+        name="Bake Identity", default="", options={"HIDDEN"},
+        description="Written into the domain's bake folders (bake.json), so they stay its own when it is renamed")
     last_bake_number: IntProperty(
         name="Last Bake Number", default=0, min=0, options=READ_ONCE,
         description="Number of the newest bake folder: a new bake never reuses a folder name, because "

@@ -3,9 +3,10 @@
     blender -c fire_bake scene.blend --domain Fire --frames 41-80 --output /farm/fire/
 
 It opens the file, bakes with the settings saved in it and writes progress and problems to stderr. Exit
-codes: 0 when every bake finished, 1 when one failed or was cancelled, 2 for a usage error (bad arguments,
-no such file or domain). Registered with ``bpy.utils.register_cli_command`` (Blender 4.2+); ``main`` is the
-handler and takes the arguments after the command's name.
+codes: 0 when every bake finished, 1 when one failed or was cancelled (or ``--load`` found damaged frames),
+2 for a usage error (bad arguments, no such file, domain or ``--load`` folder), 130 after a second Ctrl+C
+(``interrupt``). Registered with ``bpy.utils.register_cli_command`` (Blender 4.2+); ``main`` is the handler
+and takes the arguments after the command's name.
 """
 
 import argparse
@@ -15,9 +16,11 @@ import sys
 
 import bpy
 
+from ..scene.checks import MAX_FRAME
 from ..scene.domains import scene_domains
 from ..scene.problems import FireProblem
 from . import display
+from .interrupt import EXIT_INTERRUPTED
 from .session import BakeSession
 
 COMMAND = "fire_bake"
@@ -45,8 +48,9 @@ examples:
     {PROG} shot.blend --domain Fire --frames 41-80 --output //farm_fire/
     {PROG} shot.blend --domain Fire --output //farm_fire/ --load --save
 
-exit status: {EXIT_DONE} done, {EXIT_FAILED} a bake failed or was cancelled (the reason is on stderr), \
-{EXIT_USAGE} usage error"""
+exit status: {EXIT_DONE} done, {EXIT_FAILED} a bake failed or was cancelled, or --load found damaged frames (the \
+reason is on stderr), {EXIT_USAGE} usage error (also: no such --load folder), {EXIT_INTERRUPTED} stopped at once by a \
+second Ctrl+C (the first one cancels the bake cleanly: {EXIT_FAILED})"""
 
 
 class UsageError(Exception):
@@ -80,6 +84,8 @@ def _frame_range(text):
     last = int(match.group(2)) if match.group(2) is not None else first
     if last < first:
         raise argparse.ArgumentTypeError(f"the range {text} ends before it starts")
+    if last > MAX_FRAME:
+        raise argparse.ArgumentTypeError(f"the range {text} ends after Blender's last frame ({MAX_FRAME})")
     return first, last
 
 
@@ -157,6 +163,9 @@ def _check_combination(args, domains):
 
 
 def _bake(domain, frames, output) -> bool:
+    """Bake one domain; True when every frame was written. Every failure is said on one line (what stopped it,
+    which frames are kept), never as a traceback."""
+    name = domain.name
     settings = domain.fire.domain
     start, end = settings.frame_range(bpy.context.scene)
     first, last = frames or (start, end)
@@ -166,30 +175,59 @@ def _bake(domain, frames, output) -> bool:
     def report_frame(frame_output):
         written.append(frame_output.frame)
         seconds = sum(frame_output.seconds.values())
-        _say(f"\"{domain.name}\": frame {frame_output.frame} written ({len(written)} of {total}, {seconds:.2f} s, "
+        _say(f"\"{name}\": frame {frame_output.frame} written ({len(written)} of {total}, {seconds:.2f} s, "
              f"{frame_output.glimmers} glimmers)")
 
     try:
         session = BakeSession.start(bpy.context, domain, threaded=False, frames=(first, last), output=output,
                                     on_frame=report_frame, keep_older_bakes=True)
     except FireProblem as exc:
-        _say(f"error: \"{domain.name}\": {exc}")
+        _say(f"error: \"{name}\": {exc}")
         return False
-    _say(f"\"{domain.name}\": baking frames {first}–{last} into {session.folder}")
+    except Exception as exc:  # noqa: BLE001 - nothing was baked: say why in one line
+        _say(f"error: \"{name}\": the bake could not start ({type(exc).__name__}: {exc}); no frame was written")
+        return False
+    _say(f"\"{name}\": baking frames {first}–{last} into {session.folder}")
     if session.resumed_from is not None:
-        _say(f"\"{domain.name}\": resuming from the saved state of frame {session.resumed_from}")
+        _say(f"\"{name}\": resuming from the saved state of frame {session.resumed_from}")
     elif first > start:
-        _say(f"\"{domain.name}\": simulating frames {start}–{first - 1} first (not written): the simulation "
-             f"starts at frame {start}")
-    outcome = session.run()
+        because = f" ({session.replay_reason})" if session.replay_reason else ""
+        _say(f"\"{name}\": simulating frames {start}–{first - 1} first (not written): the simulation starts at "
+             f"frame {start}{because}")
+    try:
+        outcome = session.run()
+    except Exception as exc:  # noqa: BLE001 - session.finish reports its own failures; this is anything else
+        kept = f"frames {written[0]}–{written[-1]} are kept" if written else "no frame was written"
+        _say(f"error: \"{name}\": the bake stopped at frame {written[-1] + 1 if written else first} "
+             f"({type(exc).__name__}: {exc}); {kept}")
+        return False
     seconds = session.timings()["total"]
     if outcome.complete:
-        _say(f"\"{domain.name}\": done, frames {outcome.frames[0]}–{outcome.frames[1]} in {seconds:.1f} s")
+        _say(f"\"{name}\": done, frames {outcome.frames[0]}–{outcome.frames[1]} in {seconds:.1f} s")
+        for warning in outcome.warnings:
+            _say(f"warning: \"{name}\": finished; {warning}")
         return True
     kept = f"frames {outcome.frames[0]}–{outcome.frames[1]} are kept" if outcome.frames else "no frame was written"
-    reason = outcome.problem or "cancelled"
-    _say(f"error: \"{domain.name}\": {reason.rstrip('.')}; {kept}")
+    reason = outcome.problem or f"cancelled at frame {outcome.frames[1] + 1 if outcome.frames else first}"
+    _say(f"error: \"{name}\": {reason.rstrip('.')}; {kept}")
     return False
+
+
+def _load(scene, domain, folder) -> int:
+    """``--load``: show the folder's frames on the domain; the exit code."""
+    try:
+        shown = display.show_bake_folder(scene, domain, folder)
+    except display.MissingFolderProblem as exc:
+        _say(f"error: \"{domain.name}\": {exc}")
+        return EXIT_USAGE
+    except FireProblem as exc:
+        _say(f"error: \"{domain.name}\": {exc}")
+        return EXIT_FAILED
+    if shown.damaged:
+        _say(f"error: \"{domain.name}\": {shown.damage_report(folder)}")
+        return EXIT_FAILED
+    _say(f"\"{domain.name}\": shows frames {shown.first}–{shown.last} from {folder}")
+    return EXIT_DONE
 
 
 def run(argv) -> int:
@@ -212,17 +250,16 @@ def run(argv) -> int:
     output = os.path.normpath(bpy.path.abspath(args.output)) if args.output else None
     ok = True
     if args.load:
-        try:
-            first, last = display.show_bake_folder(scene, domains[0], output)
-            _say(f"\"{domains[0].name}\": shows frames {first}–{last} from {output}")
-        except display.BakeFolderProblem as exc:
-            _say(f"error: \"{domains[0].name}\": {exc}")
-            return EXIT_FAILED
+        code = _load(scene, domains[0], output)
+        if code == EXIT_USAGE:
+            return code
+        ok = code == EXIT_DONE
     else:
         for domain in domains:
             ok = _bake(domain, args.frames, output) and ok
     if args.save and not ok:
-        _say(f"not saved: {bpy.data.filepath} is left as it was, as a bake failed")
+        _say(f"not saved: {bpy.data.filepath} is left as it was, as "
+             f"{'frames are damaged' if args.load else 'a bake failed'}")
     elif args.save:
         try:
             bpy.ops.wm.save_mainfile()

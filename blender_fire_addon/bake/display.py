@@ -7,20 +7,46 @@ Frames come from a bake that just finished (``show_frames``) or from a bake fold
 
 import os
 import re
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..build import light_rig
-from ..scene import paths
+from ..scene import checks, paths
 from ..scene.domains import emitters_of
 from ..scene.problems import FireProblem
 from . import folder as bake_folder
+from . import vdb_io
 
 _FRAME_FILE = re.compile(r"^fire_(-?\d+)\.vdb$")
+LIGHT_TABLE_ARRAYS = {"positions": 2, "powers": 1, "colours": 2}
+"""The arrays of a light table and their dimensions: (L, 3), (L,), (L, 3)."""
 
 
 class BakeFolderProblem(FireProblem):
     """The folder's frames cannot be shown on this domain; the message says why."""
+
+
+class MissingFolderProblem(BakeFolderProblem):
+    """The folder does not exist (the command calls it a usage error)."""
+
+
+@dataclass
+class ShownBake:
+    first: int
+    last: int
+    damaged: dict = field(default_factory=dict)  # frame → why its files cannot be shown (not shown, nor after it)
+
+    def damage_report(self, folder: str) -> str:
+        """The damaged frames, for the artist (empty when there are none)."""
+        if not self.damaged:
+            return ""
+        frames = sorted(self.damaged)
+        named = ", ".join(str(f) for f in frames[:12]) + (f" and {len(frames) - 12} more" if len(frames) > 12 else "")
+        reasons = "; ".join(self.damaged[f] for f in frames[:3]) + ("; …" if len(frames) > 3 else "")
+        return (f"Frame{'s' if len(frames) > 1 else ''} {named} in \"{folder}\" {'are' if len(frames) > 1 else 'is'} "
+                f"damaged ({reasons}). Frames {self.first}–{self.last} are shown; bake the damaged frames again "
+                f"(e.g. fire_bake --frames {frames[0]}-{frames[-1]} --output with this folder)")
 
 
 def show_frames(scene, domain, folder, frames, light_positions, light_powers, light_colours, emitters=()):
@@ -65,23 +91,76 @@ def baked_frames(folder) -> list[int]:
     return run
 
 
-def show_bake_folder(scene, domain, folder) -> tuple[int, int]:
-    """Show the frames of the bake in ``folder`` (absolute) on ``domain``; returns (first, last)."""
+def frame_damage(folder: str, frame: int) -> str | None:
+    """Why frame ``frame`` of the bake in ``folder`` cannot be shown, or None: its .vdb is opened and every grid
+    read (a truncated or empty file fails there; a flipped byte inside the values may not), it must hold a
+    density grid and, when it says, be that frame; its light table must be whole."""
+    path = bake_folder.frame_file(folder, frame)
+    name = os.path.basename(path)
+    try:
+        if os.path.getsize(path) == 0:
+            return f"{name} is empty"
+        vdb = vdb_io.load_openvdb()
+        grids, metadata = vdb.readAll(path)
+        try:
+            names = {grid.name for grid in grids}
+            for grid in grids:  # every value: delayed loading must not hide a truncated grid
+                grid.evalMinMax()
+        finally:
+            del grids
+    except (Exception, MemoryError) as exc:  # noqa: BLE001 - OpenVDB raises OSError, LookupError, RuntimeError …
+        return f"{name} cannot be read ({type(exc).__name__}: {str(exc)[:80]})"
+    if "density" not in names:
+        return f"{name} has no density grid"
+    if "frame" in metadata and metadata["frame"] != frame:
+        return f"{name} holds frame {metadata['frame']}"
+    lights = os.path.basename(bake_folder.lights_file(folder, frame))
+    try:
+        table = bake_folder.read_npz(bake_folder.lights_file(folder, frame))
+    except bake_folder.DamagedFileError as exc:
+        return f"{lights} cannot be read ({str(exc).split(' (', 1)[-1].rstrip(')')})"
+    for key, ndim in LIGHT_TABLE_ARRAYS.items():
+        value = table.get(key)
+        if value is None or value.ndim != ndim or value.dtype.kind != "f" or not np.all(np.isfinite(value)):
+            return f"{lights} has no proper {key}"
+    count = len(table["powers"])
+    if table["positions"].shape != (count, 3) or table["colours"].shape != (count, 3):
+        return f"{lights} has arrays of different lengths"
+    return None
+
+
+def show_bake_folder(scene, domain, folder) -> ShownBake:
+    """Show the frames of the bake in ``folder`` (absolute) on ``domain``: every frame is checked first
+    (``frame_damage``) and the run of good frames before the first damaged one is shown; the result names the
+    damaged ones. Raises BakeFolderProblem when nothing can be shown."""
     if not os.path.isdir(folder):
-        raise BakeFolderProblem(f"There is no folder \"{folder}\"")
-    owner = bake_folder.marker_domain(folder)
-    if owner is None:
+        raise MissingFolderProblem(f"There is no folder \"{folder}\"")
+    try:
+        marker = bake_folder.load_marker(folder)
+    except bake_folder.DamagedMarkerError as exc:
+        raise BakeFolderProblem(str(exc)) from None
+    if marker is None:
         raise BakeFolderProblem(f"\"{folder}\" is not a Glimmer Fire bake folder (it has no bake.json)")
-    if owner != domain.name:
-        raise BakeFolderProblem(f"\"{folder}\" holds the bake of the domain \"{owner}\", not of \"{domain.name}\"")
+    settings = domain.fire.domain
+    if not bake_folder.belongs_to(marker, domain.name, settings.bake_identity):
+        raise BakeFolderProblem(f"\"{folder}\" holds the bake of the domain \"{marker.get('domain')}\", not of "
+                                f"\"{domain.name}\"")
     frames = baked_frames(folder)
     if not frames:
         raise BakeFolderProblem(f"\"{folder}\" holds no baked frames")
-    tables = [bake_folder.read_npz(bake_folder.lights_file(folder, f)) for f in frames]
+    damaged = {f: why for f in frames if (why := frame_damage(folder, f)) is not None}
+    good = [f for f in frames if f < min(damaged)] if damaged else frames
+    if not good:
+        why = "; ".join(damaged[f] for f in sorted(damaged)[:3])
+        raise BakeFolderProblem(f"\"{folder}\" holds no frame that can be shown: its first frame is damaged ({why})")
+    tables = [bake_folder.read_npz(bake_folder.lights_file(folder, f)) for f in good]
     sizes = {len(t["powers"]) for t in tables}
     if len(sizes) != 1:
         raise BakeFolderProblem(f"The light tables in \"{folder}\" differ in size from frame to frame")
+    checks.check_light_count(sizes.pop(), len(good))
+    if not settings.bake_identity and marker.get("domain_id"):
+        settings.bake_identity = marker["domain_id"]  # the folder's domain, before it had an identity in this file
     emitters = emitters_of(scene, domain)
-    show_frames(scene, domain, folder, frames, np.stack([t["positions"] for t in tables]),
+    show_frames(scene, domain, folder, good, np.stack([t["positions"] for t in tables]),
                 np.stack([t["powers"] for t in tables]), np.stack([t["colours"] for t in tables]), emitters)
-    return frames[0], frames[-1]
+    return ShownBake(good[0], good[-1], damaged)

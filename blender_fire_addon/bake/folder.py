@@ -6,32 +6,53 @@ number in the name), ``state_####.npz`` (the simulation state after that frame, 
 volume files by path for the whole session, so a rebake written over an old path would keep showing the
 old fire.
 
-A ``bake.json`` marker names the domain that made the folder; only marked folders of that domain are ever
-deleted, and in them only the files a bake writes.
+A ``bake.json`` marker names the domain that made the folder (its name, and its identity, which survives a
+rename); only marked folders of that domain are ever deleted, and in them only the files a bake writes.
+
+Several processes may write into one folder at once (a farm's parts): every file is written under a
+temporary name of its own (``.<name>.<random>.tmp``, hidden, beside the final file) and renamed over the
+final name, so a reader sees the old file or the new one, never half of one, and no two writers share a
+temporary name. A temporary file left by a crash is never taken for a frame; freeing the folder deletes it.
 """
 
 import json
 import os
 import re
+import secrets
 
 import numpy as np
 
+from ..core.validation import StateError
 from ..scene.problems import FireProblem
 
 FOLDER_PATTERN = re.compile(r"^bake_(\d{4,})$")
-# What a bake writes: its frames, states, light tables and marker, and the temporary files of an
-# interrupted write (ours end in .partial; vdb_io's are hidden ".<name>.<hex>.tmp" files).
-OWNED_FILE_PATTERN = re.compile(
-    r"^(fire|state|lights)_-?\d+\.(vdb|npz)(\.partial)?$|^\.fire_-?\d+\.vdb\.[0-9a-f]+\.tmp$|^bake\.json(\.\d+)?(\.partial)?$")
+FRAME_FILE_PATTERN = re.compile(r"^(fire|state|lights)_-?\d+\.(vdb|npz)$")
+"""A frame's finished files (never a temporary one)."""
+TEMPORARY_PATTERN = re.compile(r"^\.(fire|state|lights)_-?\d+\.(vdb|npz)\.[0-9a-f]+\.tmp$|^\.bake\.json\.[0-9a-f]+\.tmp$"
+                               r"|^\.glimmer_write_test\.[0-9a-f]+\.tmp$|^(fire|state|lights)_-?\d+\.(vdb|npz)\.partial$"
+                               r"|^bake\.json(\.\d+)?\.partial$")
+"""A file being written, or left by a write that was interrupted (``.partial``: the names of earlier versions)."""
 MARKER_NAME = "bake.json"
-PARTIAL_SUFFIX = ".partial"
+TOOL = "glimmer_fire"
 
 # Bake folders made in this session: never handed out again, even after they are freed.
 _used_this_session: set[str] = set()
 
 
 class BakeFolderError(FireProblem):
-    """A bake folder cannot be made or written; the message says why in plain words."""
+    """A bake folder cannot be made, claimed or written; the message says why in plain words."""
+
+
+class DamagedFileError(FireProblem):
+    """A bake's file cannot be read (truncated, empty, flipped bytes, not what it should be)."""
+
+
+class DamagedMarkerError(BakeFolderError):
+    """The folder's bake.json exists but cannot be read."""
+
+
+class RemovalError(BakeFolderError):
+    """An old bake folder could not be (completely) deleted."""
 
 
 def frame_file(folder: str, frame: int) -> str:
@@ -46,94 +67,183 @@ def lights_file(folder: str, frame: int) -> str:
     return os.path.join(folder, f"lights_{frame:04d}.npz")
 
 
+def is_owned_file(name: str) -> bool:
+    """A file a bake writes (its frames, states, light tables, marker and their temporary files)."""
+    return bool(FRAME_FILE_PATTERN.match(name) or TEMPORARY_PATTERN.match(name) or name == MARKER_NAME)
+
+
+# ---------------------------------------------------------------------------------------------- writing
+def temporary_path(path: str) -> str:
+    """Create an empty file of a name no other writer uses, beside ``path`` (same file system, so the final
+    rename is atomic), with the normal permissions of a new file."""
+    folder, name = os.path.split(os.path.abspath(path))
+    for _ in range(100):
+        candidate = os.path.join(folder, f".{name}.{secrets.token_hex(6)}.tmp")
+        try:
+            os.close(os.open(candidate, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+            return candidate
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"could not create a temporary file beside {path}")
+
+
+def _write_atomically(path: str, write, mode: str = "wb"):
+    """``write(handle)`` into a temporary file, then renamed over ``path``. On any failure
+    (a full disk, Ctrl+C) the temporary file is removed and ``path`` is left as it was."""
+    temporary = temporary_path(path)
+    try:
+        with open(temporary, mode) as handle:
+            write(handle)
+        os.replace(temporary, path)
+    except BaseException:
+        try:
+            os.remove(temporary)
+        except OSError:
+            pass
+        raise
+
+
 def write_npz(path: str, arrays: dict):
-    """Write arrays to ``path`` atomically: to a partial file first, then renamed over the final name."""
-    partial = path + PARTIAL_SUFFIX
-    with open(partial, "wb") as handle:
-        np.savez(handle, **arrays)
-    os.replace(partial, path)
+    """Write arrays to ``path`` atomically (see the module's docstring)."""
+    _write_atomically(path, lambda handle: np.savez(handle, **arrays))
 
 
+def _write_json(path: str, data: dict):
+    _write_atomically(path, lambda handle: json.dump(data, handle, indent=1), mode="w")
+
+
+# ---------------------------------------------------------------------------------------------- reading
 def read_npz(path: str) -> dict:
-    with np.load(path, allow_pickle=False) as data:
-        return {k: data[k] for k in data.files}
+    """Every array of an .npz file. Raises DamagedFileError, saying what is wrong, when it cannot be read:
+    missing, empty, truncated, a flipped byte (the zip's checksums), or not an .npz at all."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise DamagedFileError(f"\"{path}\" is missing") from None
+    except MemoryError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - BadZipFile, EOFError, zlib.error, ValueError, OSError …
+        raise DamagedFileError(f"\"{path}\" is damaged ({_reason(exc)})") from None
 
 
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    text = str(exc) or type(exc).__name__
+    return text if len(text) < 120 else text[:117] + "…"
+
+
+def load_saved_state(simulation, path: str):
+    """Continue ``simulation`` from the state saved at ``path``. Raises DamagedFileError when the file cannot
+    be read, StateError (from the engine) when it does not fit the simulation; either way the simulation is
+    left as it was, so the caller can replay instead."""
+    simulation.load_state_dict(read_npz(path))
+
+
+def saved_state_problem(simulation, path: str) -> str | None:
+    """``load_saved_state``, returning why the state could not be used (None when it was)."""
+    try:
+        load_saved_state(simulation, path)
+    except (DamagedFileError, StateError) as exc:
+        return str(exc)
+    return None
+
+
+# ---------------------------------------------------------------------------------------------- folders
 def check_writable(folder: str):
     """Make the folder (and its parents) and prove a file can be written there."""
     try:
         os.makedirs(folder, exist_ok=True)
-        probe = os.path.join(folder, f".glimmer_write_test{PARTIAL_SUFFIX}")
-        with open(probe, "w") as handle:
-            handle.write("ok")
-        os.remove(probe)
+        probe = temporary_path(os.path.join(folder, "glimmer_write_test"))
+        try:
+            with open(probe, "w") as handle:
+                handle.write("ok")
+        finally:
+            os.remove(probe)
     except OSError as exc:
         raise BakeFolderError(f"Cannot write to the cache folder \"{folder}\": {exc.strerror or exc}") from None
 
 
 def _numbers(root: str):
-    if not os.path.isdir(root):
+    try:
+        names = os.listdir(root)
+    except OSError:
         return []
-    return [int(m.group(1)) for name in os.listdir(root) if (m := FOLDER_PATTERN.match(name))]
+    return [int(m.group(1)) for name in names if (m := FOLDER_PATTERN.match(name))]
 
 
-def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0,
-                    fingerprint: str | None = None) -> tuple[str, int]:
+def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0, fingerprint: str | None = None,
+                    identity: str | None = None) -> tuple[str, int]:
     """Make the next unused ``bake_NNNN`` under ``root`` (numbered above ``after`` and every existing one),
     marked as ``domain_name``'s. Returns (folder, number)."""
     check_writable(root)
     number = max([after, *_numbers(root)], default=0) + 1
     while True:
         folder = os.path.join(root, f"bake_{number:04d}")
-        if os.path.normpath(folder) not in _used_this_session and not os.path.exists(folder):
-            break
+        if os.path.normpath(folder) not in _used_this_session:
+            try:
+                os.mkdir(folder)  # fails when another Blender made it first: take the next number
+                break
+            except FileExistsError:
+                pass
+            except OSError as exc:
+                raise BakeFolderError(f"Cannot create the bake folder \"{folder}\": {exc.strerror or exc}") from None
         number += 1
-    try:
-        os.makedirs(folder)
-        with open(os.path.join(folder, MARKER_NAME), "w") as handle:
-            json.dump(_marker(domain_name, frame_range, fingerprint), handle)
-    except OSError as exc:
-        raise BakeFolderError(f"Cannot create the bake folder \"{folder}\": {exc.strerror or exc}") from None
     _used_this_session.add(os.path.normpath(folder))
+    try:
+        _write_json(os.path.join(folder, MARKER_NAME), _marker(domain_name, frame_range, fingerprint, identity))
+    except OSError as exc:
+        raise BakeFolderError(f"Cannot write into the bake folder \"{folder}\": {exc.strerror or exc}") from None
     return folder, number
 
 
-def _marker(domain_name, frame_range, fingerprint) -> dict:
-    marker = {"tool": "glimmer_fire", "domain": domain_name, "frames": list(frame_range)}
+def _marker(domain_name, frame_range, fingerprint, identity=None) -> dict:
+    marker = {"tool": TOOL, "domain": domain_name, "frames": list(frame_range)}
+    if identity:
+        marker["domain_id"] = identity
     if fingerprint is not None:
         marker["fingerprint"] = fingerprint
     return marker
 
 
-def claim_output_folder(folder: str, domain_name: str, simulation_start: int, fingerprint: str):
+def belongs_to(marker: dict, domain_name: str, identity: str | None = None) -> bool:
+    """The marker is of the domain named ``domain_name`` with ``identity``: by identity when both have one
+    (a renamed domain keeps its folders), else by name (bakes made before identities)."""
+    if not marker:
+        return False
+    if identity and marker.get("domain_id"):
+        return marker["domain_id"] == identity
+    return marker.get("domain") == domain_name
+
+
+def claim_output_folder(folder: str, domain_name: str, simulation_start: int, fingerprint: str,
+                        identity: str | None = None):
     """Make ``folder`` the home of one bake, named by the caller (a command-line or farm bake, whose parts
     may run at the same time on several machines, all writing into it).
 
     The first part to arrive writes the marker; any later part must be the same bake — the same domain,
     starting frame and fingerprint (the hash of everything the simulation starts from) — or it is refused,
     so frames of two different bakes never mix in one folder. Frames already in the folder are the same
-    bake's, so a part may resume from their saved state and rewrite them."""
+    bake's, so a part may resume from their saved state and rewrite them. Temporary files (another part's
+    write in flight, or one a crash left) are no frames."""
     check_writable(folder)
-    wanted = _marker(domain_name, (simulation_start,), fingerprint)
+    wanted = _marker(domain_name, (simulation_start,), fingerprint, identity)
     marker_path = os.path.join(folder, MARKER_NAME)
-    if not os.path.exists(marker_path):
-        if any(OWNED_FILE_PATTERN.match(name) for name in os.listdir(folder)):
+    # The folder is listed before the marker is looked for: a part writes the marker before its first
+    # frame, so frames listed while the marker was still missing cannot be a part's.
+    names = os.listdir(folder)
+    found = load_marker(folder)
+    if found is None:
+        if any(FRAME_FILE_PATTERN.match(name) for name in names):
             raise BakeFolderError(f"\"{folder}\" holds fire frames without a bake marker: choose an empty or new "
                                   f"folder")
-        partial = f"{marker_path}.{os.getpid()}{PARTIAL_SUFFIX}"
-        with open(partial, "w") as handle:
-            json.dump(wanted, handle, indent=1)
         try:
-            os.link(partial, marker_path)  # atomic, and fails if another part made the marker first
-        except FileExistsError:
-            pass
-        except OSError:  # a file system without hard links: last writer wins, with the same content
-            os.replace(partial, marker_path)
-        finally:
-            if os.path.exists(partial):
-                os.remove(partial)
-    found = read_marker(folder)
-    if found.get("domain") != domain_name:
+            _create_marker(marker_path, wanted)
+        except OSError as exc:
+            raise BakeFolderError(f"Cannot write into \"{folder}\": {exc.strerror or exc}") from None
+        found = load_marker(folder)
+    if not belongs_to(found, domain_name, identity):
         raise BakeFolderError(f"\"{folder}\" holds the bake of another domain (\"{found.get('domain')}\"): give each "
                               f"domain its own folder")
     if found.get("frames") != wanted["frames"] or found.get("fingerprint") != fingerprint:
@@ -142,23 +252,63 @@ def claim_output_folder(folder: str, domain_name: str, simulation_start: int, fi
                               f"frames of a path it has read)")
 
 
-def read_marker(folder: str) -> dict:
+def _create_marker(marker_path: str, data: dict):
+    """Write the marker unless another part did first (atomically: a reader never sees half of it)."""
+    temporary = temporary_path(marker_path)
     try:
-        with open(os.path.join(folder, MARKER_NAME)) as handle:
-            data = json.load(handle)
-    except (OSError, ValueError):
+        with open(temporary, "w") as handle:
+            json.dump(data, handle, indent=1)
+        try:
+            os.link(temporary, marker_path)  # atomic, and fails if another part made the marker first
+        except FileExistsError:
+            pass
+        except OSError:  # a file system without hard links: a rename (the last of two parts wins)
+            os.replace(temporary, marker_path)
+    finally:
+        try:
+            os.remove(temporary)
+        except FileNotFoundError:
+            pass
+
+
+def load_marker(folder: str) -> dict | None:
+    """The folder's marker; None when there is none (or it is another tool's). Raises DamagedMarkerError when
+    it exists but cannot be read."""
+    path = os.path.join(folder, MARKER_NAME)
+    try:
+        with open(path, "rb") as handle:
+            raw = handle.read()
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise DamagedMarkerError(f"The bake marker \"{path}\" cannot be read: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError):
+        raise DamagedMarkerError(f"The bake marker \"{path}\" is damaged ({len(raw)} bytes that are not a bake "
+                                 f"marker): write the bake into a new folder") from None
+    if not isinstance(data, dict) or data.get("tool") != TOOL:
+        return None
+    return data
+
+
+def read_marker(folder: str) -> dict:
+    """The folder's marker, or {} when there is none or it cannot be read."""
+    try:
+        return load_marker(folder) or {}
+    except DamagedMarkerError:
         return {}
-    return data if isinstance(data, dict) and data.get("tool") == "glimmer_fire" else {}
 
 
 def update_marker(folder: str, **fields):
-    """Add fields (e.g. the finished frames and timings) to the folder's marker, atomically."""
+    """Add fields (e.g. the finished frames and timings) to the folder's marker, atomically. Raises
+    BakeFolderError when it cannot be written (a full disk): the old marker is then left as it was."""
     data = read_marker(folder)
     data.update(fields)
-    partial = os.path.join(folder, MARKER_NAME + PARTIAL_SUFFIX)
-    with open(partial, "w") as handle:
-        json.dump(data, handle, indent=1)
-    os.replace(partial, os.path.join(folder, MARKER_NAME))
+    try:
+        _write_json(os.path.join(folder, MARKER_NAME), data)
+    except OSError as exc:
+        raise BakeFolderError(f"Cannot update the bake marker in \"{folder}\": {exc.strerror or exc}") from None
 
 
 def marker_domain(folder: str):
@@ -166,23 +316,37 @@ def marker_domain(folder: str):
     return read_marker(folder).get("domain")
 
 
-def domain_bake_folders(root: str, domain_name: str) -> list[str]:
-    """``domain_name``'s bake folders under ``root``, oldest first."""
+def domain_bake_folders(root: str, domain_name: str, identity: str | None = None) -> list[str]:
+    """The domain's bake folders under ``root``, oldest first."""
     folders = [os.path.join(root, f"bake_{n:04d}") for n in sorted(_numbers(root))]
-    return [f for f in folders if marker_domain(f) == domain_name]
+    return [f for f in folders if belongs_to(read_marker(f), domain_name, identity)]
 
 
 def remove_bake_folder(folder: str) -> int:
     """Delete the files a bake wrote in ``folder`` (nothing else), then the folder if that left it empty.
-    Returns the number of files removed."""
+    Returns the number of files removed. Raises RemovalError, after removing what it could, when a file
+    cannot be deleted (a read-only folder, a file in use)."""
     removed = 0
-    if not os.path.isdir(folder):
+    try:
+        names = os.listdir(folder)
+    except FileNotFoundError:
         return removed
-    for name in os.listdir(folder):
+    except OSError as exc:
+        raise RemovalError(f"the old bake at \"{folder}\" could not be removed: {exc.strerror or exc}") from None
+    failure = None
+    # The marker last: a folder that is half removed still says whose it is.
+    for name in sorted(names, key=lambda n: n == MARKER_NAME):
         path = os.path.join(folder, name)
-        if OWNED_FILE_PATTERN.match(name) and os.path.isfile(path):
-            os.remove(path)
-            removed += 1
+        if is_owned_file(name) and os.path.isfile(path):
+            try:
+                os.remove(path)
+                removed += 1
+            except FileNotFoundError:
+                pass
+            except OSError as exc:
+                failure = failure or exc
+    if failure is not None:
+        raise RemovalError(f"the old bake at \"{folder}\" could not be removed: {failure.strerror or failure}")
     try:
         os.rmdir(folder)
     except OSError:  # something a bake did not write is still there: leave it

@@ -175,6 +175,9 @@ class BakeJob:
         """One step; False when it failed (the error is kept, the finished frames stay)."""
         try:
             self._step(step)
+        except KeyboardInterrupt:  # Ctrl+C inside a step of an inline job: a cancel, not a failure
+            self.cancel()
+            return False
         except BaseException as exc:  # the main thread reports it
             self.error = exc
             return False

@@ -20,6 +20,7 @@ folders, shared by the parts of one bake; ``folder.claim_output_folder``).
 
 import math
 import os
+import secrets
 import time
 from dataclasses import dataclass
 
@@ -33,7 +34,7 @@ from ..scene.domains import domain_grid, is_fire_domain
 from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
-from . import display, vdb_io
+from . import display, interrupt, retention, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
 from .fingerprint import bake_fingerprint
@@ -47,6 +48,7 @@ class BakeOutcome:
     cancelled: bool
     problem: str | None      # why the bake stopped early, for the artist
     folder: str
+    warnings: tuple = ()     # what went wrong around a bake that finished (an old bake not removed, …)
 
     @property
     def complete(self) -> bool:
@@ -104,6 +106,7 @@ class BakeSession:
         self.keep_older_bakes = keep_older_bakes or output is not None
         self.threaded = threaded
         self.resumed_from: int | None = None  # the frame whose saved state the bake started from
+        self.replay_reason: str | None = None  # why a saved state before the part could not be used
         self.next_step = 1
         self.problem: str | None = None
         self.started = time.perf_counter()
@@ -125,6 +128,10 @@ class BakeSession:
             bake_folder.check_writable(root)
         self.grid = domain_grid(self.domain)
         checks.check_memory(self.settings.resolution, self.grid.shape)
+        checks.check_light_count(self.reader.light_settings().cells, self.frame_end - self.write_start + 1)
+        if not self.keep_older_bakes:  # a bake that changes the file (the command's files may stay unsaved)
+            self._ensure_identity()
+        identity = self.settings.bake_identity or None
         # Here, on the main thread: loading may call into bpy, which the worker thread must never do.
         vdb_io.load_openvdb()
 
@@ -138,11 +145,11 @@ class BakeSession:
         if self.output is None:
             folder, number = bake_folder.new_bake_folder(root, self.domain_name, (self.frame_start, self.frame_end),
                                                          after=self.settings.last_bake_number,
-                                                         fingerprint=fingerprint)
+                                                         fingerprint=fingerprint, identity=identity)
             self.settings.last_bake_number = number
         else:
             folder = self.output
-            bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint)
+            bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint, identity)
             simulation = self._resume(simulation, folder)
         self.folder = folder
         metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
@@ -150,6 +157,15 @@ class BakeSession:
         self.job = BakeJob(simulation, self.grid, folder, object_matrix=object_matrix, metadata=metadata,
                            max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame)
         self.job.start()
+
+    def _ensure_identity(self):
+        """Give the domain an identity of its own for its bake folders' markers (kept through a rename). A copy
+        of a domain (Shift+D) starts with its original's: the one baked gets a new one."""
+        mine = self.settings.bake_identity
+        if mine and not any(ob != self.domain and is_fire_domain(ob) and ob.fire.domain.bake_identity == mine
+                            for ob in bpy.data.objects):
+            return
+        self.settings.bake_identity = secrets.token_hex(8)
 
     def _new_simulation(self) -> Simulation:
         """The simulation as it starts (scene time: the frame before the first), its sources read now."""
@@ -159,15 +175,16 @@ class BakeSession:
 
     def _resume(self, simulation, folder):
         """Skip the steps before the part to write when ``folder`` holds the saved state of the frame just
-        before it (the folder is this bake's: ``claim_output_folder`` checked it). Otherwise they are replayed."""
+        before it (the folder is this bake's: ``claim_output_folder`` checked it). Otherwise they are replayed,
+        also when that state cannot be read or does not fit (``replay_reason`` says why)."""
         before = self.write_start - 1
         path = bake_folder.state_file(folder, before)
         if self.write_start == self.frame_start or not os.path.isfile(path):
             return simulation
-        try:
-            simulation.load_state_dict(bake_folder.read_npz(path))
-        except (OSError, ValueError, KeyError):  # an unreadable state (StateError is a ValueError): replay instead
-            return self._new_simulation()
+        problem = bake_folder.saved_state_problem(simulation, path)  # the simulation is unchanged if it fails
+        if problem is not None:
+            self.replay_reason = f"the saved state of frame {before} cannot be used: {problem}"
+            return simulation
         self.next_step = (before - self.frame_start + 1) * self.steps_per_frame + 1
         self.resumed_from = before
         return simulation
@@ -241,15 +258,17 @@ class BakeSession:
             self.job.close()
 
     def run(self) -> BakeOutcome:
-        """Bake to the end (headless, scripts), then finish. Ctrl+C stops it like Esc: frames are kept."""
-        try:
-            while not self.all_gathered and not self.stopping and self.job.is_running:
-                self.job.wait_until_pending_at_most(self.LOW_WATER)
-                self.gather()
-            self.job.wait()
-        except KeyboardInterrupt:
-            self.cancel()
-        return self.finish()
+        """Bake to the end (headless, scripts), then finish. Ctrl+C stops it like Esc: frames are kept (a
+        second Ctrl+C ends the process at once: ``interrupt``)."""
+        with interrupt.cancel_on_interrupt(self.cancel, f"the bake of \"{self.domain_name}\""):
+            try:
+                while not self.all_gathered and not self.stopping and self.job.is_running:
+                    self.job.wait_until_pending_at_most(self.LOW_WATER)
+                    self.gather()
+                self.job.wait()
+            except KeyboardInterrupt:  # raised by other code than the handler (off the main thread)
+                self.cancel()
+            return self.finish()
 
     def cancel(self):
         self.job.cancel()
@@ -283,37 +302,58 @@ class BakeSession:
 
     def _restore_frame(self):
         frame, subframe = self.original_frame
-        self.scene.frame_set(frame, subframe=subframe)
+        try:
+            self.scene.frame_set(frame, subframe=subframe)
+        except ReferenceError:  # the scene was deleted or undone: the artist's frame is on the one shown now
+            bpy.context.scene.frame_set(frame, subframe=subframe)
+
+    def _next_frame(self, outputs) -> int:
+        return outputs[-1].frame + 1 if outputs else self.write_start
 
     def finish(self) -> BakeOutcome:
-        """End the worker (if still running) and show what it finished. Safe to call once."""
+        """End the worker (if still running) and show what it finished. Safe to call once.
+
+        Whatever fails here (showing the frames, a full disk while the marker is updated, an old bake that
+        cannot be deleted) becomes the outcome's problem or warning, never an exception: the frames written
+        stay, the artist's frame is restored and the bake is no longer running."""
         t0 = time.perf_counter()
+        outputs, warnings = [], []
         try:
             if self.job.is_running:
                 self.job.close()
                 self.job.wait()
             outputs = self.job.outputs
             if self.job.error is not None and self.problem is None:
-                self.problem = stopped_by(self.job.error, outputs[-1].frame + 1 if outputs else self.write_start)
+                self.problem = stopped_by(self.job.error, self._next_frame(outputs))
             if not self._find_scene_again():
                 self.problem = self.problem or "The fire domain was deleted while baking"
-                frame, subframe = self.original_frame
-                bpy.context.scene.frame_set(frame, subframe=subframe)
-            else:
-                if outputs:
-                    self._show_frames(outputs)
-                elif self.output is None:  # a shared output folder may hold other parts' frames
+            elif outputs:
+                try:
+                    warnings += self._show_frames(outputs)
+                except Exception as exc:  # noqa: BLE001 - the frames are on disk: say so, never a traceback
+                    self.problem = self.problem or (f"The frames could not be shown on the domain "
+                                                    f"({type(exc).__name__}: {exc})")
+            elif self.output is None:  # a shared output folder may hold other parts' frames
+                try:
                     bake_folder.remove_bake_folder(self.folder)
-                self._restore_frame()
+                except bake_folder.RemovalError:
+                    pass  # an empty bake folder left behind is harmless
         finally:
-            bake_state.end(self)
+            try:
+                self._restore_frame()
+            finally:
+                bake_state.end(self)
         self.finish_seconds = time.perf_counter() - t0
         first_last = (outputs[0].frame, outputs[-1].frame) if outputs else None
         if outputs and self.output is None:  # how the bake went, beside its frames (not in a shared folder)
-            bake_folder.update_marker(self.folder, finished_frames=list(first_last), cancelled=self.job.cancelled,
-                                      problem=self.problem, seconds=self.timings())
+            try:
+                bake_folder.update_marker(self.folder, finished_frames=list(first_last), cancelled=self.job.cancelled,
+                                          problem=self.problem, seconds=self.timings())
+            except bake_folder.BakeFolderError as exc:
+                if self.problem is None:  # after a failed write the disk being full is already said
+                    warnings.append(str(exc))
         return BakeOutcome(first_last, len(outputs), self.job.cancelled and self.problem is None, self.problem,
-                           self.folder)
+                           self.folder, tuple(warnings))
 
     def abandon(self):
         """Drop a bake that cannot finish (its domain or its file is gone): the worker is cancelled and waited
@@ -338,18 +378,17 @@ class BakeSession:
         self.settings = domain.fire.domain
         return True
 
-    def _show_frames(self, outputs):
-        """Point the Volume at the finished frames, keyframe the lights, drop the domain's older bakes."""
-        previous = []
-        if not self.keep_older_bakes:
-            previous = [f for f in bake_folder.domain_bake_folders(os.path.dirname(self.folder), self.domain_name)
-                        if f != self.folder]
+    def _show_frames(self, outputs) -> list[str]:
+        """Point the Volume at the finished frames, keyframe the lights; the domain's older bakes are condemned
+        (``retention``: deleted once Undo can no longer show them). Returns why an old bake stayed on disk."""
         display.show_frames(
             self.scene, self.domain, self.folder, [o.frame for o in outputs],
             np.stack([o.light_positions for o in outputs]), np.stack([o.light_powers for o in outputs]),
             np.stack([o.light_colours for o in outputs]), emitters=self.reader.live_emitters())
-        for folder in previous:
-            bake_folder.remove_bake_folder(folder)
+        if self.keep_older_bakes:
+            return []
+        retention.note_shown(self.folder)
+        return retention.condemn(self.domain, retention.replaced_bakes(self.domain, self.folder)).problems
 
 
 @persistent

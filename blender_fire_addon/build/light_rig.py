@@ -38,7 +38,10 @@ def _light_objects(collection):
 
 def ensure_lights(domain_obj, scene, count: int, emitters=()) -> list:
     """Exactly ``count`` point lights in the domain's collection (made, reused or removed as needed), kept
-    off the fire's volume, and off ``emitters`` unless the domain's lights are set to light them."""
+    off the fire's volume, and off ``emitters`` unless the domain's lights are set to light them.
+
+    New lights are copies of one template: in Blender 5.x ``bpy.data.lights.new`` takes time in proportion to
+    the lights the file already has (4096 lights took 2.3 s, copies 0.4 s), so copies keep it linear."""
     collection = light_collection(domain_obj)
     if collection is None:
         collection = bpy.data.collections.new(collection_name(domain_obj))
@@ -46,21 +49,24 @@ def ensure_lights(domain_obj, scene, count: int, emitters=()) -> list:
     if collection.name not in {c.name for c in scene.collection.children_recursive}:
         scene.collection.children.link(collection)
     lights = _light_objects(collection)
-    for extra in lights[count:]:
-        data = extra.data
-        bpy.data.objects.remove(extra)
-        if data.users == 0:
-            bpy.data.lights.remove(data)
+    extra = lights[count:]
+    if extra:
+        data = [ob.data for ob in extra]
+        bpy.data.batch_remove(extra)
+        bpy.data.batch_remove([d for d in data if d.users == 0])
     lights = lights[:count]
-    for index in range(len(lights), count):
-        name = f"{domain_obj.name} Light {index:03d}"
-        data = bpy.data.lights.new(name, "POINT")
-        data.energy = 0.0
-        data.shadow_soft_size = LIGHT_RADIUS
-        ob = bpy.data.objects.new(name, data)
-        ob.location = domain_obj.matrix_world.translation
-        collection.objects.link(ob)
-        lights.append(ob)
+    if len(lights) < count:
+        template = bpy.data.lights.new(f"{domain_obj.name} Light", "POINT")
+        template.energy = 0.0
+        template.shadow_soft_size = LIGHT_RADIUS
+        location = domain_obj.matrix_world.translation
+        objects = collection.objects
+        for index in range(len(lights), count):
+            data = template if index == count - 1 else template.copy()
+            ob = bpy.data.objects.new(f"{domain_obj.name} Light {index:03d}", data)
+            ob.location = location
+            objects.link(ob)
+            lights.append(ob)
     _exclude_the_fire(domain_obj, lights, emitters)
     return lights
 
@@ -104,7 +110,7 @@ def _set_keys(fcurve, frames, values):
     co[0::2] = frames
     co[1::2] = values
     points.foreach_set("co", co)
-    points.foreach_set("interpolation", [_linear_interpolation_value()] * n)
+    points.foreach_set("interpolation", np.full(n, _linear_interpolation_value(), np.int32))
     fcurve.update()
 
 

@@ -9,18 +9,27 @@ GATHER_BUDGET = 0.03
 """Seconds of scene gathering per timer tick: the worker stays fed and the interface stays responsive."""
 
 
-def _report_outcome(op, outcome, prefix="") -> set:
+def _report_outcome(op, outcome, domain_name=None) -> set:
+    """Report how the bake went. FINISHED whenever the domain now shows new frames (so the bake is a step
+    Undo can take back), even when it stopped early: the report then says why (an ERROR still fails a script)."""
+    changed = {"FINISHED"} if outcome.frames else {"CANCELLED"}
+    prefix = f"\"{domain_name}\": " if domain_name else ""
     if outcome.problem:
         kept = (f" Frames {outcome.frames[0]}–{outcome.frames[1]} are kept." if outcome.frames
                 else " No frame was finished.")
         op.report({"ERROR"}, prefix + outcome.problem.rstrip(".") + "." + kept)
-        return {"CANCELLED"}
+        return changed
     if outcome.cancelled:
         kept = (f"frames {outcome.frames[0]}–{outcome.frames[1]} are kept" if outcome.frames
                 else "no frame was finished")
         op.report({"WARNING"}, f"{prefix}Fire bake cancelled: {kept}")
-        return {"CANCELLED"}
-    op.report({"INFO"}, f"Fire baked: frames {outcome.frames[0]}–{outcome.frames[1]}")
+        return changed
+    done = (f"\"{domain_name}\" baked" if domain_name else "Fire baked") + \
+        f": frames {outcome.frames[0]}–{outcome.frames[1]}"
+    if outcome.warnings:
+        op.report({"WARNING"}, f"{done}; " + "; ".join(outcome.warnings))
+    else:
+        op.report({"INFO"}, done)
     return {"FINISHED"}
 
 
@@ -30,10 +39,13 @@ class FIRE_OT_bake(bpy.types.Operator):
 
     bl_idname = "fire.bake"
     bl_label = "Bake Fire"
-    bl_options = {"REGISTER"}
+    # An undo step: Ctrl+Z shows the previous bake again (its folder is kept while Undo can show it, see
+    # bake/retention.py), Ctrl+Shift+Z this one.
+    bl_options = {"REGISTER", "UNDO"}
 
+    # Hidden: an "Adjust Last Operation" panel would rebake on every change of it.
     domain: bpy.props.StringProperty(
-        name="Domain", default="", options={"SKIP_SAVE"},
+        name="Domain", default="", options={"SKIP_SAVE", "HIDDEN"},
         description="Name of the fire domain to bake (empty: the active object's domain; headless: every "
                     "fire domain of the scene)")
 
@@ -77,14 +89,11 @@ class FIRE_OT_bake(bpy.types.Operator):
                 results.append({"CANCELLED"})
                 continue
             outcome = session.run()
-            if outcome.complete:
-                self.report({"INFO"}, f"\"{domain.name}\" baked: frames {outcome.frames[0]}–{outcome.frames[1]}")
-                results.append({"FINISHED"})
-            else:
-                results.append(_report_outcome(self, outcome, prefix=f"\"{domain.name}\": "))
-                if outcome.cancelled:  # Ctrl+C stops the whole batch
-                    break
-        return {"FINISHED"} if all(r == {"FINISHED"} for r in results) else {"CANCELLED"}
+            results.append(_report_outcome(self, outcome, domain.name))
+            if outcome.cancelled:  # Ctrl+C stops the whole batch
+                break
+        # FINISHED when any domain changed (one undo step for the batch); failures are ERROR reports.
+        return {"FINISHED"} if any(r == {"FINISHED"} for r in results) else {"CANCELLED"}
 
     def invoke(self, context, event):
         if bpy.app.background:

@@ -1,8 +1,6 @@
-import os
-
 import bpy
 
-from ..bake import folder as bake_folder
+from ..bake import retention
 from ..bake import state as bake_state
 from ..build import light_rig
 from ..scene import paths
@@ -10,7 +8,8 @@ from ..scene.domains import context_domain
 
 
 class FIRE_OT_free_bake(bpy.types.Operator):
-    """Delete this domain's baked fire frames and its lights' keyframes (other domains' bakes are kept)"""
+    """Delete this domain's baked fire frames and its lights' keyframes (other domains' bakes are kept). Frames
+    Undo could bring back are deleted when the file is closed"""
 
     bl_idname = "fire.free_bake"
     bl_label = "Free Fire Bake"
@@ -33,25 +32,23 @@ class FIRE_OT_free_bake(bpy.types.Operator):
             self.report({"ERROR"}, f"\"{domain.name}\" is baking: cancel the bake (Esc) before freeing it")
             return {"CANCELLED"}
         settings = domain.fire.domain
-        folders = []
+        folders = retention.replaced_bakes(domain, None)
         if settings.bake_directory:
             folders.append(paths.absolute_path(settings.bake_directory))
-        try:
-            root = paths.resolve_cache_directory(domain)
-        except paths.CachePathError:
-            root = None  # an unsaved file with a relative cache folder: only the shown bake is known
-        if root is not None:
-            folders += bake_folder.domain_bake_folders(root, domain.name)
-        removed = 0
-        for folder in dict.fromkeys(os.path.normpath(f) for f in folders):
-            if bake_folder.marker_domain(folder) == domain.name:
-                removed += bake_folder.remove_bake_folder(folder)
         cleared = light_rig.clear_light_keyframes(domain)
         volume = domain.data
         volume.filepath = ""
         volume.is_sequence = False
         settings.bake_directory = ""
         settings.baked_frame_start, settings.baked_frame_end = 0, -1
-        self.report({"INFO"}, f"Freed the fire bake of \"{domain.name}\": {removed} files deleted, "
-                              f"{cleared} lights cleared")
+        # After the domain stopped showing them: what Undo can bring back is kept until the file is closed.
+        condemned = retention.condemn(domain, folders)
+        kept = (f", {condemned.kept} kept until the file is closed (Undo can bring {'it' if condemned.kept == 1 else 'them'} "
+                f"back)" if condemned.kept else "")
+        message = (f"Freed the fire bake of \"{domain.name}\": {condemned.deleted} bake folder"
+                   f"{'' if condemned.deleted == 1 else 's'} deleted{kept}, {cleared} lights cleared")
+        if condemned.problems:
+            self.report({"WARNING"}, f"{message}; " + "; ".join(condemned.problems))
+        else:
+            self.report({"INFO"}, message)
         return {"FINISHED"}

@@ -2,14 +2,16 @@ import os
 
 import bpy
 
-from ..bake import display
+from ..bake import display, retention
 from ..bake import state as bake_state
 from ..scene.domains import context_domain
+from ..scene.problems import FireProblem
 
 
 class FIRE_OT_load_bake(bpy.types.Operator):
     """Show the frames of a bake folder on the fire domain: a bake made on a render farm or with the fire_bake
-    command (its lights are keyframed too)"""
+    command (its lights are keyframed too). Every frame is checked: damaged ones are named, and the frames
+    before the first damaged one are shown"""
 
     bl_idname = "fire.load_bake"
     bl_label = "Load Baked Frames"
@@ -39,9 +41,14 @@ class FIRE_OT_load_bake(bpy.types.Operator):
             return {"CANCELLED"}
         folder = os.path.normpath(bpy.path.abspath(self.directory))
         try:
-            first, last = display.show_bake_folder(context.scene, domain, folder)
-        except display.BakeFolderProblem as exc:
+            shown = display.show_bake_folder(context.scene, domain, folder)
+        except FireProblem as exc:  # a bad folder, or lights too many to keyframe
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        self.report({"INFO"}, f"\"{domain.name}\" shows frames {first}–{last} from \"{folder}\"")
+        retention.note_shown(folder)  # Undo can bring the folder back: it is never deleted while it could
+        if shown.damaged:
+            # The domain changed (FINISHED: an undo step), and the artist must hear of the damage (ERROR).
+            self.report({"ERROR"}, shown.damage_report(folder))
+        else:
+            self.report({"INFO"}, f"\"{domain.name}\" shows frames {shown.first}–{shown.last} from \"{folder}\"")
         return {"FINISHED"}

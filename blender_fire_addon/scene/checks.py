@@ -7,6 +7,18 @@ import bpy
 
 from .problems import FireProblem
 
+MAX_FRAME = 1048574
+"""Blender's last frame (``MAXFRAME``): a frame past it can be neither shown nor rendered."""
+
+MAX_LIGHTS = 4096
+"""Most point lights a bake makes and keyframes: 4096 lights over 250 frames take about 10 s and 0.6 GB in
+Blender 5.2 (``bench/bench_light_rig.py``); the 64 × 64 × 64 the Lights setting allows per axis would need
+over 30 GB."""
+LIGHT_BYTES = 22_000
+"""Memory of one keyframed light (object, light data, two actions, seven F-curves), measured."""
+LIGHT_FRAME_BYTES = 500
+"""Memory of one light's seven keyframes at one frame, measured."""
+
 MEMORY_BYTES_PER_VOXEL = 80
 """Worst case while a frame is voxelized, if the fire filled the whole domain: float64 sums of seven
 channels over the touched tiles (56 B) plus the float32 output grids (24 B)."""
@@ -32,6 +44,8 @@ def _label(group, prop_name) -> str:
 def check_frame_range(start: int, end: int):
     if end < start:
         raise FireProblem(f"The fire's frame range ends (frame {end}) before it starts (frame {start})")
+    if end > MAX_FRAME:
+        raise FireProblem(f"Frame {end} is past Blender's last frame ({MAX_FRAME}): end the bake there or earlier")
 
 
 def check_part_of_range(simulation_start: int, first: int, last: int):
@@ -116,6 +130,31 @@ def available_memory_bytes():
         return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):
         return None
+
+
+def light_memory_bytes(light_count: int, frames: int) -> int:
+    """Estimated memory of ``light_count`` lights keyframed over ``frames`` frames."""
+    return int(light_count) * (LIGHT_BYTES + int(frames) * LIGHT_FRAME_BYTES)
+
+
+def check_light_count(cells, frames: int, available=None):
+    """The bake's lights (``cells``: lights along x, y, z, or a count) over ``frames`` frames are few enough for
+    Blender to make and keyframe in seconds, and fit in memory."""
+    if isinstance(cells, int):
+        count, what = cells, f"{cells:,} point lights"
+    else:
+        count = 1
+        for n in cells:
+            count *= int(n)
+        what = f"Lights {' × '.join(str(int(n)) for n in cells)} ({count:,} point lights)"
+    needed = light_memory_bytes(count, frames)
+    if count > MAX_LIGHTS:
+        raise FireProblem(f"{what} are more than the {MAX_LIGHTS:,} a bake makes (over {frames} frames they would "
+                          f"need about {needed / 1e9:.1f} GB of memory): lower the Lights in the domain's Lights panel")
+    available = available_memory_bytes() if available is None else available
+    if available is not None and needed > available:
+        raise FireProblem(f"{what} keyframed over {frames} frames need about {needed / 1e9:.1f} GB of memory, but "
+                          f"only {available / 1e9:.1f} GB is free: lower the Lights or bake fewer frames at a time")
 
 
 def check_memory(resolution: int, grid_shape, available=None):

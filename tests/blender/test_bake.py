@@ -86,7 +86,6 @@ def test_same_seed_same_fire_and_a_rebake_replaces_the_old_bake(sphere_domain, c
     bake(sphere_domain)
     first, _ = read_grid(openvdb, frame_path(sphere_domain, 4))
     bake(sphere_domain)  # into a new folder: Blender caches volume files by path
-    assert _bake_folders(cache_dir) == ["bake_0002"]
     second, _ = read_grid(openvdb, frame_path(sphere_domain, 4))
     assert np.array_equal(first, second)
     assert os.path.samefile(evaluated_grids(sphere_domain, 4).frame_filepath, frame_path(sphere_domain, 4))
@@ -95,6 +94,10 @@ def test_same_seed_same_fire_and_a_rebake_replaces_the_old_bake(sphere_domain, c
     bake(sphere_domain)
     third, _ = read_grid(openvdb, frame_path(sphere_domain, 4))
     assert first.shape != third.shape or not np.array_equal(first, third)
+    # The older bakes stay while Undo could show them again, and go when the file is closed.
+    assert _bake_folders(cache_dir) == ["bake_0001", "bake_0002", "bake_0003"]
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert _bake_folders(cache_dir) == ["bake_0003"]
 
 
 def test_lights_are_keyframed_per_frame_and_dark_outside_the_bake(sphere_domain):
@@ -140,9 +143,10 @@ def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_d
     right_folder = paths.absolute_path(right.fire.domain.bake_directory)
     assert left_folder != right_folder
 
+    right_files = sorted(os.listdir(right_folder))
     assert bpy.ops.fire.free_bake(domain=left.name) == {"FINISHED"}
-    assert not os.path.exists(left_folder)
-    assert sorted(os.listdir(right_folder)) == sorted(os.listdir(right_folder))  # untouched
+    assert os.path.isdir(left_folder)  # Undo could show it again: it goes when the file is closed
+    assert sorted(os.listdir(right_folder)) == right_files  # untouched
     assert os.path.isfile(bake_folder.frame_file(right_folder, 2)) and stranger.exists()
     assert left.data.filepath == "" and not left.fire.domain.has_bake and right.fire.domain.has_bake
     empty_scene.frame_set(2)
@@ -151,6 +155,9 @@ def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_d
     left_light = light_rig.light_collection(left).objects[0]
     empty_scene.frame_set(1)
     assert left_light.data.energy == 0 and left_light.animation_data.action is not None
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert not os.path.exists(left_folder)
+    assert sorted(os.listdir(right_folder)) == right_files and stranger.exists()
 
 
 def _run_steps_until(session, frames):

@@ -1,0 +1,194 @@
+"""When a domain's older bake folders are deleted: never while Undo could still show them.
+
+A rebake, Free Fire Bake and Load Baked Frames change which folder a domain shows, and Undo (Ctrl+Z) or
+Redo can change it back, restoring the domain as it was — pointing at the folder it showed then. So a
+folder these operations leave behind is *condemned*, not deleted:
+
+* a condemned folder that no state of this session showed (left by a crash or an earlier session), that no
+  domain shows and no saved .blend shows, is deleted at once;
+* every other condemned folder is kept until the undo history is gone: when the file is closed (another file
+  opened, File › New, Revert) or Blender quits. It is then deleted, unless a domain still shows it or a .blend
+  saved in this session (or the one opened) shows it.
+
+Only Blender's own bakes are condemned by a rebake: the ``bake_NNNN`` folders in the domain's cache folder
+that are the domain's (by the identity in their ``bake.json``). Free Fire Bake also condemns the folder the
+domain shows (a farm's output folder too: freeing asks for it). The ``fire_bake`` command never deletes.
+This module keeps its lists in memory; after a crash nothing is deleted (a later rebake cleans up).
+"""
+
+import atexit
+import os
+import sys
+from dataclasses import dataclass, field
+
+import bpy
+from bpy.app.handlers import persistent
+
+from ..scene import paths
+from ..scene.domains import is_fire_domain
+from . import folder as bake_folder
+
+_shown_this_session: set[str] = set()
+"""Every bake folder a domain showed in this session: Undo may show it again."""
+_shown_by_saved_files: dict[str, set[str]] = {}
+""".blend path → the bake folders that file shows on disk (as opened, or as last saved in this session)."""
+_condemned: dict[str, tuple[str, str]] = {}
+"""Folder → (domain name, identity) of folders to delete once nothing can show them."""
+
+
+def _normal(folder: str) -> str:
+    return os.path.normcase(os.path.normpath(os.path.abspath(folder)))
+
+
+def shown_now() -> set[str]:
+    """The bake folders the domains of the open file show (every scene's)."""
+    found = set()
+    for ob in bpy.data.objects:
+        try:
+            if is_fire_domain(ob) and ob.fire.domain.bake_directory:
+                found.add(_normal(paths.absolute_path(ob.fire.domain.bake_directory)))
+        except (ReferenceError, AttributeError):
+            continue
+    return found
+
+
+def _shown_by_saved() -> set[str]:
+    return set().union(*_shown_by_saved_files.values()) if _shown_by_saved_files else set()
+
+
+def note_shown(folder: str):
+    """``folder`` is shown by a domain now (a bake finished or frames were loaded)."""
+    _shown_this_session.add(_normal(folder))
+
+
+@dataclass
+class Condemned:
+    deleted: int = 0              # folders deleted now
+    kept: int = 0                 # folders kept until the file is closed (Undo may show them again)
+    problems: list = field(default_factory=list)  # why a folder could not be deleted, per folder
+
+
+def condemn(domain_obj, folders) -> Condemned:
+    """``folders`` of ``domain_obj`` are no longer wanted: delete those nothing can show again now, keep the
+    rest until the file is closed."""
+    settings = domain_obj.fire.domain
+    owner = (domain_obj.name, settings.bake_identity)
+    keep_now = _shown_this_session | _shown_by_saved() | shown_now()
+    result = Condemned()
+    for folder in dict.fromkeys(_normal(f) for f in folders):
+        if not os.path.isdir(folder):
+            continue
+        if folder in keep_now:
+            _condemned[folder] = owner
+            result.kept += 1
+            continue
+        done = _delete(folder, owner)
+        if isinstance(done, str):
+            result.problems.append(done)
+        elif done:
+            result.deleted += 1
+    return result
+
+
+def replaced_bakes(domain_obj, new_folder: str | None) -> list[str]:
+    """The domain's own ``bake_NNNN`` folders in its cache folder, other than ``new_folder``."""
+    try:
+        root = paths.resolve_cache_directory(domain_obj)
+    except paths.CachePathError:
+        return []  # an unsaved file with a relative cache folder: no folder of its own is known
+    settings = domain_obj.fire.domain
+    new = _normal(new_folder) if new_folder else None
+    return [f for f in bake_folder.domain_bake_folders(root, domain_obj.name, settings.bake_identity)
+            if _normal(f) != new]
+
+
+def _delete(folder: str, owner) -> bool | str:
+    """Delete the folder's bake files if its marker is still the owner's: True when deleted, False when it is
+    not the owner's (left alone), or why it could not be deleted."""
+    name, identity = owner
+    if not bake_folder.belongs_to(bake_folder.read_marker(folder), name, identity):
+        return False
+    try:
+        bake_folder.remove_bake_folder(folder)
+    except bake_folder.RemovalError as exc:
+        return str(exc)
+    return True
+
+
+def close_session():
+    """The undo history is gone (a file is closed, or Blender quits): delete the condemned folders that
+    nothing shows. Problems go to stderr (no operator is there to report them)."""
+    if not _condemned:
+        return
+    try:
+        keep = _shown_by_saved() | shown_now()
+    except Exception:  # noqa: BLE001 - at exit Blender's data may be gone: then delete nothing
+        _condemned.clear()
+        return
+    for folder, owner in list(_condemned.items()):
+        if folder in keep:
+            continue
+        done = _delete(folder, owner)
+        if isinstance(done, str):
+            try:
+                print(f"Glimmer Fire: {done}", file=sys.stderr, flush=True)
+            except (OSError, ValueError):
+                pass
+    _condemned.clear()
+
+
+@persistent
+def _on_load_pre(*_args):
+    close_session()
+
+
+@persistent
+def _on_load_post(*_args):
+    shown = shown_now()
+    _shown_this_session.clear()
+    _shown_this_session.update(shown)
+    if bpy.data.filepath:
+        _shown_by_saved_files[_normal(bpy.data.filepath)] = shown
+
+
+@persistent
+def _on_save_post(*_args):
+    shown = shown_now()
+    _shown_this_session.update(shown)
+    if bpy.data.filepath:
+        _shown_by_saved_files[_normal(bpy.data.filepath)] = shown
+
+
+@persistent
+def _on_undo_redo(*_args):
+    _shown_this_session.update(shown_now())
+
+
+def _on_exit(*_args):
+    close_session()
+
+
+_HANDLERS = (("load_pre", _on_load_pre), ("load_post", _on_load_post), ("save_post", _on_save_post),
+             ("undo_post", _on_undo_redo), ("redo_post", _on_undo_redo))
+
+
+def register():
+    for name, handler in _HANDLERS:
+        getattr(bpy.app.handlers, name).append(handler)
+    if hasattr(bpy.app.handlers, "exit_pre"):  # Blender 5.x
+        bpy.app.handlers.exit_pre.append(_on_exit)
+    else:  # 4.5: Python's exit, while Blender's data is still there (else close_session deletes nothing)
+        atexit.register(_on_exit)
+    _on_load_post()  # the file that is open as the extension is enabled
+
+
+def unregister():
+    for name, handler in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        while handler in handlers:
+            handlers.remove(handler)
+    if hasattr(bpy.app.handlers, "exit_pre"):
+        while _on_exit in bpy.app.handlers.exit_pre:
+            bpy.app.handlers.exit_pre.remove(_on_exit)
+    else:
+        atexit.unregister(_on_exit)
