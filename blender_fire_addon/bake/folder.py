@@ -15,6 +15,7 @@ final name, so a reader sees the old file or the new one, never half of one, and
 temporary name. A temporary file left by a crash is never taken for a frame; freeing the folder deletes it.
 """
 
+import io
 import json
 import os
 import re
@@ -28,9 +29,9 @@ from ..scene.problems import FireProblem
 FOLDER_PATTERN = re.compile(r"^bake_(\d{4,})$")
 FRAME_FILE_PATTERN = re.compile(r"^(fire|state|lights)_-?\d+\.(vdb|npz)$")
 """A frame's finished files (never a temporary one)."""
-TEMPORARY_PATTERN = re.compile(r"^\.(fire|state|lights)_-?\d+\.(vdb|npz)\.[0-9a-f]+\.tmp$|^\.bake\.json\.[0-9a-f]+\.tmp$"
-                               r"|^\.glimmer_write_test\.[0-9a-f]+\.tmp$|^(fire|state|lights)_-?\d+\.(vdb|npz)\.partial$"
-                               r"|^bake\.json(\.\d+)?\.partial$")
+TEMPORARY_PATTERN = re.compile(r"^\.(fire|state|lights)_-?\d+\.(vdb|npz)\.[0-9a-f]+\.tmp$"
+                               r"|^\.bake\.json\.[0-9a-f]+\.tmp$|^\.glimmer_write_test\.[0-9a-f]+\.tmp$"
+                               r"|^(fire|state|lights)_-?\d+\.(vdb|npz)\.partial$|^bake\.json(\.\d+)?\.partial$")
 """A file being written, or left by a write that was interrupted (``.partial``: the names of earlier versions)."""
 MARKER_NAME = "bake.json"
 TOOL = "glimmer_fire"
@@ -104,8 +105,11 @@ def _write_atomically(path: str, write, mode: str = "wb"):
 
 
 def write_npz(path: str, arrays: dict):
-    """Write arrays to ``path`` atomically (see the module's docstring)."""
-    _write_atomically(path, lambda handle: np.savez(handle, **arrays))
+    """Write arrays to ``path`` atomically (see the module's docstring). The archive is made in memory and
+    written in one go: a zip writer that fails half-way on a full disk is never left behind."""
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    _write_atomically(path, lambda handle: handle.write(buffer.getbuffer()))
 
 
 def _write_json(path: str, data: dict):

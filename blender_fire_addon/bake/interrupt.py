@@ -10,8 +10,10 @@ for a usage error. So while a bake runs, ``cancel_on_interrupt`` puts its own ha
   frame already written is whole (each file is renamed into place), the frame in progress is lost, the
   .blend is not saved and a temporary file may be left (it is never taken for a frame).
 
-Afterwards the handler that was there before — Blender's, or Python's — is put back exactly: Python cannot
-hand back a handler it did not install, so on POSIX the raw ``sigaction`` is saved and restored too.
+Afterwards the handler that was there before — Blender's, or Python's — is put back exactly. Python cannot
+hand back a handler it did not install (Blender sets its own with C ``signal()`` after Python installed
+Python's, so ``signal.getsignal`` names Python's while Blender's is the one in force): on POSIX the raw
+``sigaction`` is saved before and restored after, besides Python's own record of the handler.
 """
 
 import contextlib
@@ -54,13 +56,11 @@ def cancel_on_interrupt(cancel, what: str):
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.getsignal(signal.SIGINT)
-    raw = None
-    if previous is None:  # installed from C (Blender's): keep its raw disposition to put it back
-        try:
-            raw = _RawDisposition()
-        except (OSError, AttributeError):  # no sigaction (Windows): Python's default comes back instead
-            raw = None
+    previous = signal.getsignal(signal.SIGINT)  # Python's record (None: it never installed one)
+    try:
+        raw = _RawDisposition()  # the handler really in force, which may be Blender's
+    except (OSError, AttributeError):  # no sigaction (Windows): Python's record comes back alone
+        raw = None
     presses = 0
 
     def on_interrupt(_signum, _frame):
@@ -84,9 +84,6 @@ def cancel_on_interrupt(cancel, what: str):
     try:
         yield
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
-        else:
-            signal.signal(signal.SIGINT, signal.default_int_handler)
-            if raw is not None:
-                raw.restore()
+        signal.signal(signal.SIGINT, previous if previous is not None else signal.default_int_handler)
+        if raw is not None:
+            raw.restore()

@@ -7,8 +7,10 @@ folder these operations leave behind is *condemned*, not deleted:
 * a condemned folder that no state of this session showed (left by a crash or an earlier session), that no
   domain shows and no saved .blend shows, is deleted at once;
 * every other condemned folder is kept until the undo history is gone: when the file is closed (another file
-  opened, File › New, Revert) or Blender quits. It is then deleted, unless a domain still shows it or a .blend
-  saved in this session (or the one opened) shows it.
+  opened, File › New, Revert) or Blender 5.x quits (4.5 does not say: the domain's next rebake then deletes
+  what nothing shows). It is then deleted, unless a domain still shows it or a .blend
+  saved in this session (or the one opened) shows it. So are the bakes made in this session that nothing shows
+  then (a bake that was undone); a bake the closed file showed without being saved stays on disk.
 
 Only Blender's own bakes are condemned by a rebake: the ``bake_NNNN`` folders in the domain's cache folder
 that are the domain's (by the identity in their ``bake.json``). Free Fire Bake also condemns the folder the
@@ -16,7 +18,6 @@ domain shows (a farm's output folder too: freeing asks for it). The ``fire_bake`
 This module keeps its lists in memory; after a crash nothing is deleted (a later rebake cleans up).
 """
 
-import atexit
 import os
 import sys
 from dataclasses import dataclass, field
@@ -34,6 +35,8 @@ _shown_by_saved_files: dict[str, set[str]] = {}
 """.blend path → the bake folders that file shows on disk (as opened, or as last saved in this session)."""
 _condemned: dict[str, tuple[str, str]] = {}
 """Folder → (domain name, identity) of folders to delete once nothing can show them."""
+_made_this_session: dict[str, tuple[str, str]] = {}
+"""Folder → (domain name, identity) of the bakes made in this session (an undone one is nothing's at the end)."""
 
 
 def _normal(folder: str) -> str:
@@ -57,8 +60,14 @@ def _shown_by_saved() -> set[str]:
 
 
 def note_shown(folder: str):
-    """``folder`` is shown by a domain now (a bake finished or frames were loaded)."""
+    """``folder`` is shown by a domain now (frames were loaded into it)."""
     _shown_this_session.add(_normal(folder))
+
+
+def note_made(domain_obj, folder: str):
+    """``folder`` is a new bake of ``domain_obj``, shown by it now."""
+    note_shown(folder)
+    _made_this_session[_normal(folder)] = (domain_obj.name, domain_obj.fire.domain.bake_identity)
 
 
 @dataclass
@@ -116,16 +125,18 @@ def _delete(folder: str, owner) -> bool | str:
 
 
 def close_session():
-    """The undo history is gone (a file is closed, or Blender quits): delete the condemned folders that
-    nothing shows. Problems go to stderr (no operator is there to report them)."""
-    if not _condemned:
+    """The undo history is gone (a file is closed, or Blender quits): delete the condemned folders and this
+    session's bakes that nothing shows. Problems go to stderr (no operator is there to report them)."""
+    candidates = {**_made_this_session, **_condemned}
+    _made_this_session.clear()
+    _condemned.clear()
+    if not candidates:
         return
     try:
         keep = _shown_by_saved() | shown_now()
     except Exception:  # noqa: BLE001 - at exit Blender's data may be gone: then delete nothing
-        _condemned.clear()
         return
-    for folder, owner in list(_condemned.items()):
+    for folder, owner in candidates.items():
         if folder in keep:
             continue
         done = _delete(folder, owner)
@@ -134,7 +145,6 @@ def close_session():
                 print(f"Glimmer Fire: {done}", file=sys.stderr, flush=True)
             except (OSError, ValueError):
                 pass
-    _condemned.clear()
 
 
 @persistent
@@ -164,6 +174,7 @@ def _on_undo_redo(*_args):
     _shown_this_session.update(shown_now())
 
 
+@persistent
 def _on_exit(*_args):
     close_session()
 
@@ -175,10 +186,10 @@ _HANDLERS = (("load_pre", _on_load_pre), ("load_post", _on_load_post), ("save_po
 def register():
     for name, handler in _HANDLERS:
         getattr(bpy.app.handlers, name).append(handler)
-    if hasattr(bpy.app.handlers, "exit_pre"):  # Blender 5.x
+    # Blender 5.x says when it quits. 4.5 does not (Python's atexit may run after Blender freed its data): there
+    # the folders stay, and the domain's next rebake deletes those nothing shows.
+    if hasattr(bpy.app.handlers, "exit_pre"):
         bpy.app.handlers.exit_pre.append(_on_exit)
-    else:  # 4.5: Python's exit, while Blender's data is still there (else close_session deletes nothing)
-        atexit.register(_on_exit)
     _on_load_post()  # the file that is open as the extension is enabled
 
 
@@ -190,5 +201,3 @@ def unregister():
     if hasattr(bpy.app.handlers, "exit_pre"):
         while _on_exit in bpy.app.handlers.exit_pre:
             bpy.app.handlers.exit_pre.remove(_on_exit)
-    else:
-        atexit.unregister(_on_exit)

@@ -387,7 +387,7 @@ class BakeSession:
             np.stack([o.light_colours for o in outputs]), emitters=self.reader.live_emitters())
         if self.keep_older_bakes:
             return []
-        retention.note_shown(self.folder)
+        retention.note_made(self.domain, self.folder)
         return retention.condemn(self.domain, retention.replaced_bakes(self.domain, self.folder)).problems
 
 

@@ -43,8 +43,9 @@ class FIRE_OT_free_bake(bpy.types.Operator):
         settings.baked_frame_start, settings.baked_frame_end = 0, -1
         # After the domain stopped showing them: what Undo can bring back is kept until the file is closed.
         condemned = retention.condemn(domain, folders)
-        kept = (f", {condemned.kept} kept until the file is closed (Undo can bring {'it' if condemned.kept == 1 else 'them'} "
-                f"back)" if condemned.kept else "")
+        them = "it" if condemned.kept == 1 else "them"
+        kept = (f", {condemned.kept} kept until the file is closed (Undo can bring {them} back)" if condemned.kept
+                else "")
         message = (f"Freed the fire bake of \"{domain.name}\": {condemned.deleted} bake folder"
                    f"{'' if condemned.deleted == 1 else 's'} deleted{kept}, {cleared} lights cleared")
         if condemned.problems:

@@ -9,12 +9,11 @@ import subprocess
 import sys
 
 import bpy
-import numpy as np
 import pytest
 
 from blender_fire_addon.bake import cli
 from blender_fire_addon.bake import folder as bake_folder
-from tests.support.blender_scenes import add_sphere, quick_fire
+from tests.support.blender_scenes import add_sphere, quick_fire, same_npz, vdb_contents
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -48,31 +47,6 @@ def _run(capsys, *argv):
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
     return code, out, err
-
-
-def _vdb_contents(openvdb, path):
-    """Everything a frame file holds, comparable with ==: per grid its name, class, transform, metadata and
-    active voxels; and the file's metadata."""
-    grids, file_metadata = openvdb.readAll(str(path))
-    contents = {"file": dict(file_metadata)}
-    for grid in grids:
-        lo, hi = grid.evalActiveVoxelBoundingBox()
-        shape = tuple(h - l + 1 for l, h in zip(lo, hi)) if grid.activeVoxelCount() else (0, 0, 0)
-        values = np.zeros(shape + ((3,) if "vec3" in grid.valueTypeName else ()), np.float32)
-        if grid.activeVoxelCount():
-            grid.copyToArray(values, ijk=lo)
-        contents[grid.name] = {
-            "class": grid.gridClass, "active": grid.activeVoxelCount(), "box": (tuple(lo), tuple(hi)),
-            "transform": [tuple(grid.transform.indexToWorld(p)) for p in ((0, 0, 0), (1, 2, 3))],
-            "metadata": {k: v for k, v in grid.metadata.items() if not k.startswith("file_")},
-            "values": values.tobytes()}
-    del grids
-    return contents
-
-
-def _same_npz(a, b):
-    da, db = bake_folder.read_npz(a), bake_folder.read_npz(b)
-    return da.keys() == db.keys() and all(np.array_equal(da[k], db[k]) for k in da)
 
 
 def _frames_in(folder):
@@ -154,10 +128,10 @@ def test_parts_of_a_bake_write_exactly_the_full_bakes_frames(empty_scene, cache_
 
     assert _frames_in(parts) == list(range(1, 9))
     for frame in range(1, 9):
-        assert _vdb_contents(openvdb, bake_folder.frame_file(parts, frame)) == \
-            _vdb_contents(openvdb, bake_folder.frame_file(full, frame)), frame
+        assert vdb_contents(openvdb, bake_folder.frame_file(parts, frame)) == \
+            vdb_contents(openvdb, bake_folder.frame_file(full, frame)), frame
         for name in (bake_folder.lights_file, bake_folder.state_file):
-            assert _same_npz(name(parts, frame), name(full, frame)), (frame, name.__name__)
+            assert same_npz(name(parts, frame), name(full, frame)), (frame, name.__name__)
 
 
 def test_a_part_of_another_bake_is_refused_from_a_folder(empty_scene, cache_dir, tmp_path, capsys):

@@ -19,6 +19,7 @@ BPY_FREE = [
     "blender_fire_addon.bake.folder",
     "blender_fire_addon.bake.fingerprint",
     "blender_fire_addon.bake.vdb_io",
+    "blender_fire_addon.bake.interrupt",
     "blender_fire_addon.preview.simulation",
     "blender_fire_addon.preview.cache",
 ]

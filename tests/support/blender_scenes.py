@@ -154,3 +154,30 @@ def new_image(name, pixels):
     rgba[:, :, :3] = pixels[:, :, None]
     image.pixels.foreach_set(rgba.ravel())
     return image
+
+
+def vdb_contents(openvdb, path):
+    """Everything a frame file holds, comparable with ==: per grid its name, class, transform, metadata and
+    active voxels; and the file's metadata."""
+    grids, file_metadata = openvdb.readAll(str(path))
+    contents = {"file": dict(file_metadata)}
+    for grid in grids:
+        lo, hi = grid.evalActiveVoxelBoundingBox()
+        shape = tuple(h - l + 1 for l, h in zip(lo, hi)) if grid.activeVoxelCount() else (0, 0, 0)
+        values = np.zeros(shape + ((3,) if "vec3" in grid.valueTypeName else ()), np.float32)
+        if grid.activeVoxelCount():
+            grid.copyToArray(values, ijk=lo)
+        contents[grid.name] = {
+            "class": grid.gridClass, "active": grid.activeVoxelCount(), "box": (tuple(lo), tuple(hi)),
+            "transform": [tuple(grid.transform.indexToWorld(p)) for p in ((0, 0, 0), (1, 2, 3))],
+            "metadata": {k: v for k, v in grid.metadata.items() if not k.startswith("file_")},
+            "values": values.tobytes()}
+    del grids
+    return contents
+
+
+def same_npz(a, b):
+    from blender_fire_addon.bake import folder as bake_folder
+
+    da, db = bake_folder.read_npz(a), bake_folder.read_npz(b)
+    return da.keys() == db.keys() and all(np.array_equal(da[k], db[k]) for k in da)
