@@ -48,9 +48,12 @@ examples:
     {PROG} shot.blend --domain Fire --frames 41-80 --output //farm_fire/
     {PROG} shot.blend --domain Fire --output //farm_fire/ --load --save
 
-exit status: {EXIT_DONE} done, {EXIT_FAILED} a bake failed or was cancelled, or --load found damaged frames (the \
-reason is on stderr), {EXIT_USAGE} usage error (also: no such --load folder), {EXIT_INTERRUPTED} stopped at once by a \
-second Ctrl+C (the first one cancels the bake cleanly: {EXIT_FAILED})"""
+exit status:
+  {EXIT_DONE}    every bake finished
+  {EXIT_FAILED}    a bake failed or was cancelled (the first Ctrl+C), or --load found damaged frames; the reason
+       is on stderr, and with --save the file is left as it was
+  {EXIT_USAGE}    a usage error: bad arguments, no such file, domain or --load folder
+  {EXIT_INTERRUPTED}  stopped at once by a second Ctrl+C (the frames written before are whole)"""
 
 
 class UsageError(Exception):

@@ -131,6 +131,8 @@ class BakeSession:
         checks.check_light_count(self.reader.light_settings().cells, self.frame_end - self.write_start + 1)
         if not self.keep_older_bakes:  # a bake that changes the file (the command's files may stay unsaved)
             self._ensure_identity()
+            if not self.settings.cache_directory:  # the default follows the name: fixed now, a rename keeps it
+                self.settings.cache_directory = paths.cache_directory_setting(self.domain)
         identity = self.settings.bake_identity or None
         # Here, on the main thread: loading may call into bpy, which the worker thread must never do.
         vdb_io.load_openvdb()

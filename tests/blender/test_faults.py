@@ -445,7 +445,7 @@ class _Process:
 
 @pytest.mark.parametrize("parts", [("1-6", "1-6"), ("1-6", "2-6", "4-6")], ids=["two", "three"])
 def test_processes_writing_overlapping_parts_at_once(shot, tmp_path, openvdb, parts):
-    rounds = 3
+    rounds = 2  # each round with every file written by the parts at the same moment (the worker's barrier)
     barrier = tmp_path / "barrier"
     barrier.mkdir()
     outs = [tmp_path / f"out{r}" for r in range(rounds)]

@@ -34,12 +34,10 @@ def _as_the_interface(operator, **properties):
 
 
 def _undo():
-    bpy.context.view_layer.update()  # the bpy module reloads only what the depsgraph saw change
     bpy.ops.ed.undo()
 
 
 def _redo():
-    bpy.context.view_layer.update()
     bpy.ops.ed.redo()
 
 
@@ -107,12 +105,18 @@ def test_a_saved_file_keeps_the_bake_it_shows_and_the_rest_goes_when_it_is_close
     assert sorted(p.name for p in cache_dir.iterdir()) == ["bake_0004"]
 
 
-def test_a_renamed_domain_keeps_its_bake_folders(domain, cache_dir):
+def test_a_renamed_domain_keeps_its_bake_folders(domain, tmp_path):
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "shot.blend"))
+    domain = bpy.data.objects["Fire"]
+    domain.fire.domain.cache_directory = ""  # the default, which follows the domain's name
     assert _as_the_interface(bpy.ops.fire.bake, domain="Fire") == {"FINISHED"}
+    assert domain.fire.domain.cache_directory == "//fire_cache/Fire/"  # fixed by the first bake
     bpy.data.objects["Fire"].name = "Torch"
     bpy.ops.ed.undo_push(message="rename")
     assert _as_the_interface(bpy.ops.fire.bake, domain="Torch") == {"FINISHED"}
     assert _shown("Torch") == "bake_0002"
+    cache = tmp_path / "fire_cache" / "Fire"
+    assert sorted(p.name for p in cache.iterdir()) == ["bake_0001", "bake_0002"]
     assert _as_the_interface(bpy.ops.fire.free_bake, domain="Torch") == {"FINISHED"}
     bpy.ops.wm.read_homefile(use_empty=True)
-    assert list(cache_dir.iterdir()) == []  # both were its own: none orphaned by the new name
+    assert list(cache.iterdir()) == []  # both were its own: none orphaned by the new name

@@ -89,7 +89,7 @@ def main():
         print(f"ROUND {index} {code}", flush=True)
     if job.get("blender_sigint"):
         print("BAKE RETURNED", flush=True)
-        time.sleep(1.5)  # the test sends SIGINT now: Blender's disposition (ignore) must be in force again
+        time.sleep(0.6)  # the test sends SIGINT now: Blender's disposition (ignore) must be in force again
         print("STILL ALIVE", flush=True)
     sys.stdout.flush()
     sys.stderr.flush()
