@@ -400,6 +400,9 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Baked Settings", default="", options={"HIDDEN"},
         description="Digest of what the shown bake read from the scene (scene.bake_digest): when the scene's "
                     "differs, the bake is outdated")
+    bake_identity: StringProperty(
+        name="Bake Identity", default="", options={"HIDDEN"},
+        description="Written into the domain's bake folders (bake.json), so they stay its own when it is renamed")
     last_bake_number: IntProperty(
         name="Last Bake Number", default=0, min=0, options=READ_ONCE,
         description="Number of the newest bake folder: a new bake never reuses a folder name, because "

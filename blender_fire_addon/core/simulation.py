@@ -354,33 +354,77 @@ class Simulation:
         return out
 
     def load_state_dict(self, state: dict):
-        meta = json.loads(str(state["meta"]))
-        if meta.get("version") != STATE_VERSION:
-            raise StateError(f"saved state version {meta.get('version')} is not {STATE_VERSION}")
-        if meta["source_count"] != len(self._all_sources()):
-            raise StateError(f"saved state has {meta['source_count']} sources, "
-                                    f"this simulation has {len(self._all_sources())}")
-        if meta.get("obstacle_count", 0) != len(self.obstacles):
-            raise FireSettingsError(f"saved state has {meta.get('obstacle_count', 0)} obstacles, "
-                                    f"this simulation has {len(self.obstacles)}")
-        self.glimmers.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("glimmers/")})
-        self.vortex_particles.restore({k.split("/", 1)[1]: v for k, v in state.items()
-                                       if k.startswith("vortices/")})
-        smoke = {k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("smoke/")}
-        self.smoke = SmokePuffs()
-        if smoke:  # states saved before smoke existed have none
-            self.smoke.restore(smoke)
-        for i, src in enumerate(self._all_sources()):
-            src.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"source{i}/")})
+        """Continue from a state ``state_dict`` wrote. Everything is checked before anything changes: a state
+        that does not fit this simulation (another version, other sources, damaged or mismatched arrays, a bad
+        generator state) raises StateError and leaves the simulation as it was."""
+        meta = self._checked_meta(state)
+        sources = self._all_sources()
+        glimmers = Glimmers.checked_state(state, "glimmers/")
+        vortices = VortexParticles.checked_state(state, "vortices/")
+        source_states = [src.checked_state(state, f"source{i}/") for i, src in enumerate(sources)]
+        # States saved before smoke existed have none: no puffs.
+        smoke = SmokePuffs.checked_state(state, "smoke/") if "smoke/age" in state else SmokePuffs().state()
+        if np.any(glimmers["source"] < 0) or np.any(glimmers["source"] >= len(self.sources)):
+            raise StateError(f"glimmers/source in the saved state names a source this simulation does not have "
+                             f"({len(self.sources)} sources)")
+        for i, (src, checked) in enumerate(zip(self.sources, source_states)):
+            anchors = glimmers["anchor_index"][glimmers["source"] == i]
+            count = src.anchor_limit(checked)
+            if anchors.size and (anchors.min() < 0 or anchors.max() >= count):
+                raise StateError(f"glimmers/anchor_index in the saved state is outside source {i}'s {count} triangles")
+        for key in ("rng", "smoke_rng"):
+            if key == "smoke_rng" and meta[key] is None:  # saved before smoke had its generator
+                continue
+            trial = type(self.rng.bit_generator)(0)
+            try:
+                trial.state = meta[key]  # tried on a throwaway generator first: a bad state must change nothing
+            except Exception as exc:  # noqa: BLE001 - numpy raises TypeError, ValueError, KeyError, OverflowError …
+                raise StateError(f"the saved random generator state cannot be used: {exc}") from None
+
+        self.glimmers.set_state(glimmers)
+        self.vortex_particles.set_state(vortices)
+        self.smoke.set_state(smoke)
+        for src, checked in zip(sources, source_states):
+            src.set_state(checked)
         for i, obstacle in enumerate(self.obstacles):
             obstacle.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"obstacle{i}/")})
-        self.time = float(meta["time"])
-        self.step_index = int(meta["step_index"])
-        self._next_ident = int(meta["next_ident"])
-        self.stats.update(meta.get("stats", {}))
+        self.time = meta["time"]
+        self.step_index = meta["step_index"]
+        self._next_ident = meta["next_ident"]
+        self.stats.update(meta["stats"])
         self.rng.bit_generator.state = meta["rng"]
-        if "smoke_rng" in meta:
+        if meta["smoke_rng"] is not None:
             self.smoke_rng.bit_generator.state = meta["smoke_rng"]
+
+    def _checked_meta(self, state: dict) -> dict:
+        if "meta" not in state:
+            raise StateError("the saved state has no meta")
+        try:
+            meta = json.loads(str(np.asarray(state["meta"])))
+        except (TypeError, ValueError) as exc:
+            raise StateError(f"the saved state's meta cannot be read: {exc}") from None
+        if not isinstance(meta, dict):
+            raise StateError("the saved state's meta is not a table")
+        if meta.get("version") != STATE_VERSION:
+            raise StateError(f"saved state version {meta.get('version')} is not {STATE_VERSION}")
+        if meta.get("source_count") != len(self._all_sources()):
+            raise StateError(f"saved state has {meta.get('source_count')} sources, "
+                             f"this simulation has {len(self._all_sources())}")
+        if meta.get("obstacle_count", 0) != len(self.obstacles):
+            raise StateError(f"saved state has {meta.get('obstacle_count', 0)} obstacles, "
+                             f"this simulation has {len(self.obstacles)}")
+        checked = {"rng": meta.get("rng"), "smoke_rng": meta.get("smoke_rng"), "stats": meta.get("stats", {})}
+        for key, kind in (("time", float), ("step_index", int), ("next_ident", int)):
+            value = meta.get(key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
+                    or (kind is int and (value != int(value) or value < 0)):
+                raise StateError(f"the saved state's {key} is {value!r}")
+            checked[key] = kind(value)
+        if not isinstance(checked["rng"], dict):
+            raise StateError("the saved state has no random generator state")
+        if not isinstance(checked["stats"], dict):
+            raise StateError("the saved state's stats are not a table")
+        return checked
 
     def save(self, path):
         """Write the whole state to an .npz file (written in place: callers rename for atomicity)."""

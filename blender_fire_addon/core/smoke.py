@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .density import TILE, GridSpec
-from .validation import check_number, check_range
+from .validation import check_number, check_range, state_array
 
 _FIELDS = ("position", "age", "lifetime", "mass", "rise_time")
 _BINOMIAL = np.array([1.0, 4.0, 6.0, 4.0, 1.0]) / 16.0
@@ -152,10 +152,20 @@ class SmokePuffs:
     def state(self) -> dict:
         return {name: getattr(self, name) for name in _FIELDS}
 
+    @staticmethod
+    def checked_state(state: dict, prefix: str = "") -> dict:
+        """``state`` (keys after ``prefix``) checked: every array present, of one puff count. Raises StateError."""
+        sizes = {}
+        return {name: state_array(state, f"{prefix}{name}", np.float64, ("N", 3) if name == "position" else ("N",),
+                                  sizes)
+                for name in _FIELDS}
+
+    def set_state(self, checked: dict):
+        for name, value in checked.items():
+            setattr(self, name, value)
+
     def restore(self, state: dict):
-        for name in _FIELDS:
-            array = np.array(state[name], dtype=float)
-            setattr(self, name, array.reshape(-1, 3) if name == "position" else array.reshape(-1))
+        self.set_state(self.checked_state(state))
 
 
 @dataclass

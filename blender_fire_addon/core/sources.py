@@ -23,7 +23,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .maps import as_image_map, as_volume_map
-from .validation import FireSettingsError, MeshError, NoInsideError, check_number, check_range
+from .validation import (
+    FireSettingsError,
+    MeshError,
+    NoInsideError,
+    StateError,
+    check_number,
+    check_range,
+    state_array,
+)
 
 
 @dataclass
@@ -371,16 +379,35 @@ class SurfaceSource(_EmitterBase):
             out.update(mesh_vertices=self._mesh_vertices, mesh_transform=self._mesh_transform)
         return out
 
-    def restore(self, state: dict):
-        self.triangles = np.asarray(state["triangles"], dtype=np.int64)
-        self.vertices = np.asarray(state["vertices"], dtype=float)
-        self.vertex_velocities = np.asarray(state["vertex_velocities"], dtype=float)
+    def checked_state(self, state: dict, prefix: str = "") -> dict:
+        """``state`` (keys after ``prefix``) checked: a mesh whose triangles index its vertices. Raises StateError."""
+        sizes = {}
+        out = {"vertices": state_array(state, f"{prefix}vertices", np.float64, ("V", 3), sizes),
+               "triangles": state_array(state, f"{prefix}triangles", np.int64, ("T", 3), sizes),
+               "vertex_velocities": state_array(state, f"{prefix}vertex_velocities", np.float64, ("V", 3), sizes)}
+        triangles = out["triangles"]
+        if len(triangles) == 0 or triangles.min() < 0 or triangles.max() >= len(out["vertices"]):
+            raise StateError(f"{prefix}triangles in the saved state do not index its {len(out['vertices'])} vertices")
+        if f"{prefix}mesh_transform" in state:  # a mesh given in its own space, with its transform
+            out["mesh_vertices"] = state_array(state, f"{prefix}mesh_vertices", np.float64, ("V", 3), sizes)
+            out["mesh_transform"] = state_array(state, f"{prefix}mesh_transform", np.float64, (4, 4), sizes)
+        return out
+
+    def anchor_limit(self, checked: dict) -> int:
+        """How many anchor indices a checked state allows: one per triangle."""
+        return len(checked["triangles"])
+
+    def set_state(self, checked: dict):
+        self.triangles, self.vertices = checked["triangles"], checked["vertices"]
+        self.vertex_velocities = checked["vertex_velocities"]
         self._areas = _triangle_areas(self.vertices, self.triangles)
-        if "mesh_transform" in state:
-            self._mesh_vertices = np.asarray(state["mesh_vertices"], dtype=float)
-            self._mesh_transform = np.asarray(state["mesh_transform"], dtype=float)
+        if "mesh_transform" in checked:
+            self._mesh_vertices, self._mesh_transform = checked["mesh_vertices"], checked["mesh_transform"]
         else:
             self._mesh_vertices, self._mesh_transform = self.vertices, None
+
+    def restore(self, state: dict):
+        self.set_state(self.checked_state(state))
 
 
 def _linear_density_barycentric(rng, corner_weights):
@@ -680,18 +707,40 @@ class VolumeSource(_EmitterBase):
             out["rest_vertices"] = self.rest_vertices
         return out
 
-    def restore(self, state: dict):
-        self.transform = _check_transform(state["transform"], self.name)
-        if "local_vertices" in state:
-            mesh = np.asarray(state["local_vertices"], dtype=float)
-            tris = np.asarray(state["triangles"], dtype=np.int64)
+    def checked_state(self, state: dict, prefix: str = "") -> dict:
+        """``state`` (keys after ``prefix``) checked: a finite 4×4 transform and, when saved, the (deformed) local
+        mesh and its rest shape. Raises StateError."""
+        checked = {"transform": state_array(state, f"{prefix}transform", np.float64, (4, 4), {})}
+        if f"{prefix}local_vertices" in state:
+            sizes = {}
+            checked["local_vertices"] = state_array(state, f"{prefix}local_vertices", np.float64, ("V", 3), sizes)
+            checked["triangles"] = state_array(state, f"{prefix}triangles", np.int64, ("T", 3), sizes)
+            if checked["triangles"].size and (checked["triangles"].min() < 0
+                                               or checked["triangles"].max() >= sizes["V"]):
+                raise StateError(f"{prefix}triangles in the saved state name vertices the mesh does not have")
+            if f"{prefix}rest_vertices" in state:
+                checked["rest_vertices"] = state_array(state, f"{prefix}rest_vertices", np.float64, ("V", 3), sizes)
+        return checked
+
+    def set_state(self, checked: dict):
+        self.transform = checked["transform"]
+        if "local_vertices" in checked:
+            mesh, tris = checked["local_vertices"], checked["triangles"]
             if mesh.shape != self.local_vertices.shape or not np.array_equal(tris, self.triangles) \
                     or not np.array_equal(mesh, self.local_vertices):
                 self._build(mesh, tris)
-            rest = state.get("rest_vertices")
-            self.rest_vertices = mesh if rest is None else np.asarray(rest, dtype=float)
+            rest = checked.get("rest_vertices")
+            self.rest_vertices = mesh if rest is None else rest
             self.deforms = rest is not None
         self._previous_transform, self._previous_vertices, self._dt = self.transform, self.local_vertices, None
+
+    def anchor_limit(self, checked: dict) -> int:
+        """How many anchor indices a checked state allows: glimmers born inside a volume keep their nearest
+        vertex (of a deforming mesh; 0 otherwise)."""
+        return len(checked.get("local_vertices", self.local_vertices))
+
+    def restore(self, state: dict):
+        self.set_state(self.checked_state(state))
 
 
 _MAX_VOLUME_ROUNDS = 1000

@@ -12,28 +12,36 @@ GATHER_BUDGET = 0.03
 
 
 def _report_outcome(op, outcome, domain_name="") -> set:
+    """Report how the bake went. FINISHED whenever the domain now shows new frames (so the bake is a step Undo
+    can take back), even when it stopped early: the report then says why (an ERROR still fails a script)."""
     def say(kind, message, **values):
         text = report(message, **values)
-        op.report(kind, report("\"{domain}\": {message}", domain=domain_name, message=text) if domain_name else text)
+        op.report(kind, report("\"{domain}\": {text}", domain=domain_name, text=text) if domain_name else text)
 
+    changed = {"FINISHED"} if outcome.frames else {"CANCELLED"}
     frames = {"first": outcome.frames[0], "last": outcome.frames[1]} if outcome.frames else {}
     if outcome.problem:
         if frames:
             say({"ERROR"}, "{problem}. Frames {first}–{last} are kept.", problem=outcome.problem.rstrip("."), **frames)
         else:
             say({"ERROR"}, "{problem}. No frame was finished.", problem=outcome.problem.rstrip("."))
-        return {"CANCELLED"}
+        return changed
     if outcome.cancelled:
         if frames:
             say({"WARNING"}, "Fire bake cancelled: frames {first}–{last} are kept (Resume continues it)", **frames)
         else:
             say({"WARNING"}, "Fire bake cancelled: no frame was finished")
-        return {"CANCELLED"}
+        return changed
     if paths.is_temporary(outcome.folder):
         say({"WARNING"}, "Fire baked: frames {first}–{last}, into a temporary folder (the file is not saved): "
                          "save the file to keep the bake beside it", **frames)
+    elif domain_name:  # one of a batch: the domain's name leads
+        kind = {"WARNING"} if outcome.warnings else {"INFO"}
+        text = report("\"{domain}\" baked: frames {first}–{last}", domain=domain_name, **frames)
+        op.report(kind, "; ".join((text, *outcome.warnings)))
     else:
-        say({"INFO"}, "Fire baked: frames {first}–{last}", **frames)
+        kind = {"WARNING"} if outcome.warnings else {"INFO"}
+        op.report(kind, "; ".join((report("Fire baked: frames {first}–{last}", **frames), *outcome.warnings)))
     return {"FINISHED"}
 
 
@@ -41,8 +49,9 @@ class _FireBake:
     """What Bake and Resume share: the modal bake, its progress and its reports (a mixin: Blender does not
     let one registered operator class derive from another)."""
 
+    # Hidden: an "Adjust Last Operation" panel would rebake on every change of it.
     domain: bpy.props.StringProperty(
-        name="Domain", default="", options={"SKIP_SAVE"},
+        name="Domain", default="", options={"SKIP_SAVE", "HIDDEN"},
         description="Name of the fire domain to bake (empty: the active object's domain; headless: every "
                     "fire domain of the scene)")
 
@@ -89,15 +98,11 @@ class _FireBake:
                 results.append({"CANCELLED"})
                 continue
             outcome = session.run()
-            if outcome.complete:
-                self.report({"INFO"}, report("\"{domain}\" baked: frames {first}–{last}", domain=domain.name,
-                                             first=outcome.frames[0], last=outcome.frames[1]))
-                results.append({"FINISHED"})
-            else:
-                results.append(_report_outcome(self, outcome, domain_name=domain.name))
-                if outcome.cancelled:  # Ctrl+C stops the whole batch
-                    break
-        return {"FINISHED"} if all(r == {"FINISHED"} for r in results) else {"CANCELLED"}
+            results.append(_report_outcome(self, outcome, domain_name=domain.name))
+            if outcome.cancelled:  # Ctrl+C stops the whole batch
+                break
+        # FINISHED when any domain changed (one undo step for the batch); failures are ERROR reports.
+        return {"FINISHED"} if any(r == {"FINISHED"} for r in results) else {"CANCELLED"}
 
     def invoke(self, context, event):
         if bpy.app.background:
@@ -144,7 +149,9 @@ class FIRE_OT_bake(_FireBake, bpy.types.Operator):
 
     bl_idname = "fire.bake"
     bl_label = "Bake Fire"
-    bl_options = {"REGISTER"}
+    # An undo step: Ctrl+Z shows the previous bake again (its folder is kept while Undo can show it, see
+    # bake/retention.py), Ctrl+Shift+Z this one.
+    bl_options = {"REGISTER", "UNDO"}
 
     resume: bpy.props.BoolProperty(
         name="Resume", default=False, options={"SKIP_SAVE"},
@@ -164,7 +171,7 @@ class FIRE_OT_resume_bake(_FireBake, bpy.types.Operator):
 
     bl_idname = "fire.resume_bake"
     bl_label = "Resume Fire Bake"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}
 
     resume: bpy.props.BoolProperty(name="Resume", default=True, options={"HIDDEN", "SKIP_SAVE"})
 

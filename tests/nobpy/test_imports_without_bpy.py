@@ -21,6 +21,7 @@ BPY_FREE = [
     "blender_fire_addon.bake.cache_options",
     "blender_fire_addon.bake.disk_usage",
     "blender_fire_addon.bake.vdb_io",
+    "blender_fire_addon.bake.interrupt",
     "blender_fire_addon.preview.simulation",
     "blender_fire_addon.preview.cache",
 ]
