@@ -13,20 +13,50 @@ from .density import (
     brute_force_fields,
     voxelize,
 )
-from .flow import FlowElements, VelocityField, buoyant_speed, element_velocity, radial_profile, vortex_profile
+from .fire_size import (
+    Footprint,
+    bounds_diameter,
+    expected_flame_height,
+    fire_diameter,
+    footprint,
+    rate_scale,
+    scale_factor,
+    scaled_settings,
+)
+from .flow import (
+    FlowElements,
+    RingVortices,
+    VelocityField,
+    buoyant_speed,
+    element_velocity,
+    radial_profile,
+    ring_velocity,
+    vortex_profile,
+)
 from .frame import GlimmerFrame
 from .lights import LightTable, LightTableSettings, blackbody_rgb, light_table
 from .maps import ImageMap, VolumeMap
 from .noise import PerlinNoise, turbulence
+from .puffing import PuffRings, puff_frequency
 from .settings import (
     FieldSettings,
     FireSettings,
+    FireSizeSettings,
     FlowPrimitive,
     GlimmerSettings,
+    PuffSettings,
     VortexParticleSettings,
 )
 from .simulation import Simulation
-from .sources import Emission, MeshInsideTest, SurfaceSource, VolumeSource
+from .sources import (
+    DEFAULT_GLIMMER_RATE,
+    DEFAULT_VOLUME_GLIMMER_RATE,
+    Emission,
+    MeshInsideTest,
+    SurfaceSource,
+    VolumeSource,
+    rate_from_count_per_step,
+)
 from .validation import FireSettingsError
 from .vortex_particles import VortexParticles, envelope
 
@@ -37,4 +67,7 @@ __all__ = [
     "GlimmerSettings", "ImageMap", "MeshInsideTest", "PerlinNoise", "Simulation", "SurfaceSource",
     "FlowElements", "VelocityField", "VolumeMap", "VolumeSource", "VortexParticleSettings", "VortexParticles",
     "buoyant_speed", "element_velocity", "envelope", "radial_profile", "shapes", "turbulence", "vortex_profile",
+    "DEFAULT_GLIMMER_RATE", "DEFAULT_VOLUME_GLIMMER_RATE", "FireSizeSettings", "Footprint", "PuffRings",
+    "PuffSettings", "RingVortices", "fire_diameter", "footprint", "puff_frequency", "rate_from_count_per_step",
+    "rate_scale", "ring_velocity", "scale_factor", "scaled_settings", "bounds_diameter", "expected_flame_height",
 ]

@@ -64,15 +64,16 @@ _CLAMP_BIAS = np.float32(1 + 2e-6)
 class DensitySettings:
     """How a glimmer turns into density (paper §3.4). Lengths in metres."""
 
-    thickness: float = 0.06
-    """Distance scale of a glimmer, metres: with sigma 0.5 a newborn glimmer's density falls to 61 % of
-    its peak at thickness / 2 from the chain, at the wide end — the width of a flame tongue. 6 cm reads as
-    separate tongues on a 0.5 m sphere and still spans 1.5 voxels of a 128 Quick Smoke domain (3.9 cm)."""
+    thickness: float = 0.15
+    """Distance scale of a glimmer, metres, in the reference fire (a glimmer of ``GlimmerFrame.scale`` k is
+    k times as thick): with sigma 0.5 a newborn glimmer's density falls to 61 % of its peak at thickness / 2
+    from the chain, at the wide end — the width of a flame tongue. 15 cm makes a handful of tongues across
+    the reference fire, 1 m wide."""
     narrow_width: float = 0.3
     """Width at the narrow end(s) as a fraction of the widest part (1 = a tube of constant width)."""
     sigma: float = 0.5
     """Gaussian σ of a newborn glimmer, in units of thickness."""
-    sigma_growth: float = 1.0
+    sigma_growth: float = 0.5
     """σ grows to sigma · (1 + sigma_growth) at the end of a glimmer's life, so it fades out wide."""
     amplitude: float = 0.6
     """Peak density of a newborn glimmer of mass 1 (clamped to max_amplitude)."""
@@ -85,10 +86,13 @@ class DensitySettings:
     temperature_range: tuple = (800.0, 2000.0)
     """Kelvin written for the oldest and the youngest gas (dull red … orange-yellow blackbody)."""
     voxel_filter: float = 0.5
-    """σ of a Gaussian prefilter, in voxels, so glimmers thinner than a voxel do not alias (flicker and
-    jump between voxel centres). A glimmer's σ·w becomes √((σ·w)² + f²) with f = voxel_filter · voxel
-    size, and its amplitude is scaled by (σ·w)² / ((σ·w)² + f²), which keeps the density summed across the
-    chain: a coarse grid shows a softer version of the same fire, with the same light. 0 switches it off."""
+    """Smallest spread a glimmer gets on the grid, in voxels, so glimmers thinner than a voxel do not alias
+    (flicker and jump between voxel centres). With f = voxel_filter · voxel size and x = (σ·w)², a
+    glimmer's spread becomes √(x + f⁴ / (x + f²)): f for a glimmer of no width, (σ·w) widened by under 1 %
+    once it is 3 f wide (a smooth max of σ·w and f, so only glimmers thinner than the grid are smoothed
+    and a tongue keeps its taper). Its amplitude is scaled by x / spread², which keeps the density summed
+    across the chain: a coarse grid shows a softer version of the same fire, with the same light. 0
+    switches it off."""
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -248,6 +252,14 @@ class SparseVolume:
         return out[: shape[0], : shape[1], : shape[2]]
 
 
+def filtered_spread2(spread2, filter2):
+    """A glimmer's squared spread on the grid, x + f⁴/(x + f²) for x = (σ·w)², f² = ``filter2`` (see
+    DensitySettings.voxel_filter); x itself when the filter is off."""
+    if filter2 <= 0:
+        return spread2
+    return spread2 + filter2 * filter2 / (spread2 + filter2)
+
+
 # ---------------------------------------------------------------------------------------------- glimmers
 @dataclass
 class _Glimmers:
@@ -277,7 +289,7 @@ def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float
     age = np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
     amplitude = np.clip(s.amplitude * np.asarray(frame.mass, np.float64) * (1.0 - s.amplitude_fade * age),
                         0.0, s.max_amplitude)
-    sigma_m = s.sigma * s.thickness * (1.0 + s.sigma_growth * age)
+    sigma_m = s.sigma * s.thickness * (1.0 + s.sigma_growth * age) * np.asarray(frame.scale, np.float64)
     lengths = np.asarray(frame.lengths, np.int64)
     n_segments = np.maximum(lengths - 1, 1)
     point = lengths <= 1
@@ -285,8 +297,8 @@ def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float
     alpha = np.where(point, 0.0, np.where(detached, 2.0, 1.0))
     beta = np.where(point, 0.0, np.where(detached, 1.0, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
-        reach = np.sqrt(sigma_m ** 2 + filter_m ** 2) * np.sqrt(2.0 * np.log(np.maximum(amplitude, s.cutoff)
-                                                                              / s.cutoff))
+        reach = (np.sqrt(filtered_spread2(sigma_m ** 2, filter_m ** 2))
+                 * np.sqrt(2.0 * np.log(np.maximum(amplitude, s.cutoff) / s.cutoff)))
     return amplitude, sigma_m, n_segments, point, alpha, beta, reach
 
 
@@ -317,11 +329,12 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     live = (amplitude >= s.cutoff) & (np.asarray(frame.lengths) >= 1)
 
     # Evaluation box: the union over segments of each segment's bounding box grown by that segment's reach
-    # (σ at its widest point on the segment, prefilter included) — where d can still reach the cutoff.
+    # (σ at its widest point on the segment, prefilter included) — where d can still reach the cutoff. The
+    # filtered spread grows with σ·w and the filter's amplitude share is at most 1, so this bounds it.
     width_max = _segment_width_max(n_segments, alpha, beta, 1.0 - s.narrow_width, count)
     with np.errstate(divide="ignore", invalid="ignore"):
-        widest = (np.sqrt((sigma_m[:, None] * width_max) ** 2 + filter_m ** 2)
-                  / np.sqrt(sigma_m ** 2 + filter_m ** 2)[:, None])
+        widest = (np.sqrt(filtered_spread2((sigma_m[:, None] * width_max) ** 2, filter_m ** 2))
+                  / np.sqrt(filtered_spread2(sigma_m ** 2, filter_m ** 2))[:, None])
     seg_reach = reach[:, None] * widest
     seg_lo = np.minimum(start, end) - seg_reach[..., None]
     seg_hi = np.maximum(start, end) + seg_reach[..., None]
@@ -583,8 +596,8 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     np.divide(best, _CLAMP_BIAS, out=best, where=closer)
     np.maximum(best, 0.0, out=best)  # rounding can leave −ε on the chain itself
 
-    # Width profile w = 1 − q |α s − β|, s = kt / n; with the prefilter f (DensitySettings.voxel_filter):
-    # d = A · σ²w² / (σ²w² + f²) · exp(−r² / (2 (σ²w² + f²))).
+    # Width profile w = 1 − q |α s − β|, s = kt / n; with the prefilter f (DensitySettings.voxel_filter),
+    # x = σ²w² and S = x + f⁴/(x + f²):  d = A · x / S · exp(−r² / (2 S)).
     q = g.narrowing
     np.multiply(best_kt, g.profile_scale[rows, None, None, None], out=tmp)
     tmp -= g.profile_offset[rows, None, None, None]
@@ -592,9 +605,11 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     tmp *= -q
     tmp += 1.0
     np.square(tmp, out=tmp)
-    tmp *= g.sigma2[rows, None, None, None]          # σ²w²
+    tmp *= g.sigma2[rows, None, None, None]          # x = σ²w²
     if filter2 > 0:
-        np.add(tmp, f32(filter2), out=t)             # σ²w² + f²
+        np.add(tmp, f32(filter2), out=t)             # x + f²
+        np.divide(f32(filter2 * filter2), t, out=t)  # f⁴ / (x + f²)
+        t += tmp                                     # S
         np.divide(tmp, t, out=tmp)                   # the amplitude's share left after filtering
         np.divide(best, t, out=t)
         t *= f32(-0.5)
@@ -768,7 +783,7 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
         age = min(max(float(frame.age_fraction[gi]), 0.0), 1.0)
         amplitude = min(max(s.amplitude * float(frame.mass[gi]) * (1 - s.amplitude_fade * age), 0.0),
                         s.max_amplitude)
-        sigma = s.sigma * s.thickness * (1 + s.sigma_growth * age)
+        sigma = s.sigma * s.thickness * (1 + s.sigma_growth * age) * float(frame.scale[gi])
         n_seg = max(length - 1, 1)
         best_r2 = np.full(len(x), np.inf)
         best_s = np.zeros(len(x))
@@ -793,8 +808,10 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
         else:
             width = 1 - q * best_s
         spread2 = (sigma * width) ** 2                       # the glimmer's own σ²w²
-        filtered2 = spread2 + (s.voxel_filter * grid.voxel_size) ** 2
-        d = amplitude * spread2 / filtered2 * np.exp(-best_r2 / (2 * filtered2))
+        f2 = (s.voxel_filter * grid.voxel_size) ** 2
+        filtered2 = spread2 + f2 * f2 / (spread2 + f2) if f2 > 0 else spread2
+        with np.errstate(divide="ignore", invalid="ignore"):  # a zero-width tip (narrow_width 0) adds nothing
+            d = np.where(spread2 > 0, amplitude * spread2 / filtered2 * np.exp(-best_r2 / (2 * filtered2)), 0.0)
         if apply_cutoff:
             d[d < s.cutoff] = 0.0
         youth = 1 - age
@@ -820,22 +837,23 @@ def brute_force_density(frame: GlimmerFrame, grid: GridSpec, settings: DensitySe
     return brute_force_fields(frame, grid, settings, apply_cutoff=apply_cutoff)["density"]
 
 
-def reach(settings: DensitySettings) -> float:
-    """Upper bound of the distance, metres, at which a glimmer of mass 1 reaches the cutoff (a margin for
-    domains fitted around the particles)."""
+def reach(settings: DensitySettings, scale: float = 1.0) -> float:
+    """Upper bound of the distance, metres, at which a glimmer of mass 1 and ``scale`` (GlimmerFrame.scale)
+    reaches the cutoff (a margin for domains fitted around the particles)."""
     s = settings
     amplitude = min(s.amplitude, s.max_amplitude)
     if amplitude <= s.cutoff:
         return 0.0
-    widest_sigma = s.sigma * s.thickness * max(1.0, 1.0 + s.sigma_growth)
+    widest_sigma = s.sigma * s.thickness * max(1.0, 1.0 + s.sigma_growth) * scale
     return widest_sigma * math.sqrt(2.0 * math.log(amplitude / s.cutoff))
 
 
-def reach_on(settings: DensitySettings, voxel_size: float) -> float:
+def reach_on(settings: DensitySettings, voxel_size: float, scale: float = 1.0) -> float:
     """``reach`` on a grid of ``voxel_size``, the voxel prefilter included."""
     s = settings
     amplitude = min(s.amplitude, s.max_amplitude)
     if amplitude <= s.cutoff:
         return 0.0
-    widest_sigma = s.sigma * s.thickness * max(1.0, 1.0 + s.sigma_growth)
-    return math.hypot(widest_sigma, s.voxel_filter * voxel_size) * math.sqrt(2.0 * math.log(amplitude / s.cutoff))
+    widest_sigma = s.sigma * s.thickness * max(1.0, 1.0 + s.sigma_growth) * scale
+    spread2 = filtered_spread2(widest_sigma ** 2, (s.voxel_filter * voxel_size) ** 2)
+    return math.sqrt(spread2) * math.sqrt(2.0 * math.log(amplitude / s.cutoff))

@@ -14,6 +14,12 @@ Flow elements (Wejchert & Haumann 1991), each with centre c, power P, radius of 
   tangential speed P·(r/r_c) inside the core (linear, solid rotation), P·exp(−(r − r_c)/λ) outside it
   (exponential), times fade(d) = clamp((R − d)/(R − r_c), 0, 1). In the vortex's plane d = r, so the profile
   fades linearly to zero at R; off the plane it fades sooner, and it is zero outside the sphere of radius R.
+- ring vortex (puffing, core/puffing.py) with centre c, unit axis a, ring radius R_ring: a vortex whose core
+  is the circle of radius R_ring round the axis. In the meridional plane through x, with m the offset from
+  the nearest point of that circle (s = |m|), the gas turns round the circle: speed P·shape(s)·fade(s) as a
+  vortex's (core radius r_c, falloff λ, zero at ``reach`` from the circle), direction t × m / s with t the
+  circle's tangent (a × radial). P > 0 is a rising smoke ring: up through the middle, down outside, drawing
+  gas in below the ring and throwing it out above it. ``reach`` < R_ring keeps it off the axis.
 Everything is continuous, so chains never kink at an element's edge.
 """
 
@@ -151,11 +157,65 @@ def element_velocity(points, elements: FlowElements):
     return out
 
 
+@dataclass
+class RingVortices:
+    """Ring vortices as arrays (puffing rings): the flow element kind that pinches a flame."""
+
+    centres: np.ndarray       # (K, 3)
+    axes: np.ndarray          # (K, 3) unit
+    ring_radii: np.ndarray    # (K,) R_ring
+    powers: np.ndarray        # (K,) m/s at the core's edge; > 0 rises (up through the middle)
+    core_radii: np.ndarray    # (K,) r_c
+    falloffs: np.ndarray      # (K,) λ
+    reaches: np.ndarray       # (K,) distance from the core circle where the swirl is zero, < R_ring
+
+    @classmethod
+    def empty(cls) -> RingVortices:
+        z = np.zeros(0)
+        return cls(np.zeros((0, 3)), np.zeros((0, 3)), z, z, z, z, z)
+
+    def __len__(self):
+        return self.centres.shape[0]
+
+
+def ring_velocity(points, rings: RingVortices):
+    """Velocity induced by all ring vortices at (N, 3) points (zero farther than ``reach`` from a ring's
+    core circle; only pairs inside a ring's bounding sphere are evaluated)."""
+    points = np.asarray(points, dtype=float)
+    n = points.shape[0]
+    out = np.zeros((n, 3))
+    if n == 0 or len(rings) == 0:
+        return out
+    c, a = rings.centres, rings.axes
+    bound = rings.ring_radii + rings.reaches
+    # |x − c|² < bound²  ⟺  2x·c + (bound² − |c|²) > |x|²
+    score = points @ (2.0 * c.T) + (bound * bound - np.einsum("ij,ij->i", c, c))
+    pi, ei = np.nonzero(score > np.einsum("ij,ij->i", points, points)[:, None])
+    if pi.size == 0:
+        return out
+    o = points[pi] - c[ei]
+    axis = a[ei]
+    height = np.einsum("ij,ij->i", o, axis)
+    radial = o - height[:, None] * axis
+    rho = np.sqrt(np.einsum("ij,ij->i", radial, radial))
+    unit_radial = radial / np.maximum(rho, _TINY)[:, None]
+    d_rho = rho - rings.ring_radii[ei]
+    s = np.sqrt(d_rho * d_rho + height * height)
+    speed = vortex_profile(s, rings.powers[ei], rings.reaches[ei], rings.core_radii[ei], rings.falloffs[ei])
+    # t × m with t = a × ê_ρ and m = Δρ ê_ρ + h a:  −Δρ a + h ê_ρ.
+    per_s = speed / np.maximum(s, _TINY)
+    v = (height * per_s)[:, None] * unit_radial - (d_rho * per_s)[:, None] * axis
+    for axis_index in range(3):
+        out[:, axis_index] = np.bincount(pi, weights=v[:, axis_index], minlength=n)
+    return out
+
+
 class VelocityField:
-    """The field of one step: settings, time and vortex particles fixed; evaluated at any points."""
+    """The field of one step: settings, time, vortex particles and puffing rings fixed; evaluated at any
+    points."""
 
     def __init__(self, settings: FieldSettings, noise: PerlinNoise, time: float,
-                 vortex_particles: FlowElements | None = None):
+                 vortex_particles: FlowElements | None = None, rings: RingVortices | None = None):
         self.settings = settings
         self.noise = noise
         self.time = time
@@ -163,9 +223,13 @@ class VelocityField:
         self.primitives = FlowElements.from_primitives(settings.primitives)
         self.vortex_particles = vortex_particles if vortex_particles is not None else FlowElements.empty()
         self._all_elements = self.primitives.concatenate(self.vortex_particles)
+        self.rings = rings if rings is not None else RingVortices.empty()
 
     def velocity(self, points, rise_time, *, include_vortex_particles: bool = True):
-        """Field velocity at (N, 3) points whose gas has risen for ``rise_time`` (N,) seconds."""
+        """Field velocity at (N, 3) points whose gas has risen for ``rise_time`` (N,) seconds.
+
+        ``include_vortex_particles=False`` leaves out the vortex particles and the puffing rings: the field
+        that carries them."""
         points = np.asarray(points, dtype=float)
         s = self.settings
         v = turbulence(self.noise, points, self.time, s.noise_amplitude, s.noise_scale, s.noise_rate,
@@ -176,4 +240,6 @@ class VelocityField:
         elements = self._all_elements if include_vortex_particles else self.primitives
         if len(elements):
             v += element_velocity(points, elements)
+        if include_vortex_particles and len(self.rings):
+            v += ring_velocity(points, self.rings)
         return v

@@ -22,6 +22,8 @@ class GlimmerFrame:
     age_fraction: np.ndarray  # (G,) float32 age / lifetime in [0, 1]
     mass: np.ndarray          # (G,) float32
     ident: np.ndarray         # (G,) int64 stable glimmer ids
+    scale: np.ndarray         # (G,) float32 fire size at birth over the reference (FireSizeSettings): the
+                              # glimmer's thickness is DensitySettings.thickness × scale
 
     def __len__(self):
         return self.lengths.shape[0]

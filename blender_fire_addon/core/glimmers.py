@@ -24,6 +24,7 @@ SCALAR_FIELDS = {
     "source": np.int32,           # index of the source it was born at
     "anchor_index": np.int64,     # triangle on a surface source
     "rise_time": np.float64,      # seconds the base has been rising (0 while attached)
+    "scale": np.float64,          # size of the fire at the glimmer's birth, as a multiple of the reference
 }
 VECTOR_FIELDS = ("anchor_coords", "base", "frame_velocity")
 CHAIN_FIELDS = ("chain", "chain_velocity")

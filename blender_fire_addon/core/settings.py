@@ -36,9 +36,9 @@ class GlimmerSettings:
     """Range of glimmer mass (scaled by the fuel map); density amplitude follows it."""
     base_speed: float = 1.0
     """Global coefficient on the speed of detached glimmers' bases."""
-    chain_step: float = 0.05
+    chain_step: float = 0.08
     """Euler step h along a chain, seconds: a segment is h × velocity long (with the chain length, it sets
-    how tall the flame tongues are: about 0.5 m for the defaults)."""
+    how tall the flame tongues are: about 1 m for the defaults' reference fire, 1 m across)."""
     flare_drag_time: float = 0.25
     """Seconds for a detached glimmer to forget its emitter's motion and drift with the air."""
 
@@ -130,8 +130,15 @@ class FieldSettings:
 class VortexParticleSettings:
     """Short-lived vortices emitted by the fire and carried by the field (paper §3.3, last paragraph)."""
 
-    per_step: tuple = (0, 2)
-    """Range of vortex particles born per step (0, 0 switches the system off)."""
+    rate: float = 1.5
+    """Vortex particles born per second per m² of emitter surface, for the reference fire (FireSizeSettings:
+    a fire k times larger gets vortices k times larger and k^−2.5 times as many per m² and second, so it
+    holds as many). Births per step are Poisson-drawn from rate · area · time step: independent of the
+    step. 0 switches the system off."""
+    per_step: tuple | None = None
+    """The old meaning, kept for files made before rates: a (min, max) range of vortex particles born per
+    step, uniform, whatever the step and the emitters' size (``rate`` is then ignored). None: use ``rate``.
+    ``rate_from_count_per_step`` converts."""
     strength: float = 1.2
     """Tangential speed at the core edge of a vortex of multiplier 1, m/s."""
     power_multiplier: tuple = (0.5, 1.5)
@@ -152,7 +159,10 @@ class VortexParticleSettings:
     """Live vortex cap; births beyond it are skipped."""
 
     def __post_init__(self):
-        _normalise(self, "per_step", check_range("vortex per_step", self.per_step, low=0, high=10000, integer=True))
+        _normalise(self, "rate", check_number("vortex rate", self.rate, low=0, high=1e9))
+        if self.per_step is not None:
+            _normalise(self, "per_step", check_range("vortex per_step", self.per_step, low=0, high=10000,
+                                                     integer=True))
         _normalise(self, "strength", check_number("vortex strength", self.strength, low=0, high=1e4))
         _normalise(self, "power_multiplier", check_range("vortex power_multiplier", self.power_multiplier,
                                                          low=0, high=1e3))
@@ -169,6 +179,86 @@ class VortexParticleSettings:
                                                    integer=True))
 
 
+SIZE_MODES = ("FUEL", "FLAME_HEIGHT", "FIXED")
+
+
+@dataclass(frozen=True)
+class FireSizeSettings:
+    """How big the fire is (Froude similarity, core/fire_size.py).
+
+    The other settings describe a *reference fire* ``reference_diameter`` across. A fire k times larger
+    looks the same, k times larger and √k times slower: every length of the settings is scaled by k,
+    every speed and time by √k (buoyancy, an acceleration, stays), and emission rates per m² by k^−2.5 so
+    that the fire holds as many glimmers. Its puffing slows as 1/√k, as real fires' do (f ∝ 1/√D).
+    Wind, flow primitives and the simulation step are the scene's own and are never scaled.
+    """
+
+    mode: str = "FUEL"
+    """FUEL: k = D / reference_diameter, D the emitters' horizontal size (fire_size.footprint); FLAME_HEIGHT:
+    k = flame_height / reference_flame_height; FIXED: k = 1, the settings taken as they are."""
+    reference_diameter: float = 1.0
+    """Horizontal size D of the fire the settings describe, metres."""
+    reference_flame_height: float = 1.5
+    """Mean flame height of that reference fire, metres (measured: it turns a Flame Height into k)."""
+    flame_height: float = 1.5
+    """The flame height asked for in FLAME_HEIGHT mode, metres."""
+
+    def __post_init__(self):
+        check_choice("size mode", self.mode, SIZE_MODES)
+        _normalise(self, "reference_diameter", check_number("reference_diameter", self.reference_diameter,
+                                                            low=0, high=1e4, low_open=True))
+        _normalise(self, "reference_flame_height", check_number("reference_flame_height",
+                                                                self.reference_flame_height,
+                                                                low=0, high=1e4, low_open=True))
+        _normalise(self, "flame_height", check_number("flame_height", self.flame_height, low=0, high=1e4,
+                                                      low_open=True))
+
+
+@dataclass(frozen=True)
+class PuffSettings:
+    """Puffing (core/puffing.py): the fire sheds a ring vortex near its base once per period; it rises with
+    the plume and pinches the flame, so the upper flame pulses at f = frequency / √(D / 1 m) (Cetegen &
+    Ahmed 1993: 1.5 Hz at 1 m). Lengths are fractions of the fire's size D, times fractions of the period."""
+
+    strength: float = 3.0
+    """Swirl speed at the ring's core edge for the reference fire, m/s (scaled ∝ √k); 0 = no puffing."""
+    frequency: float = 1.5
+    """Puffing frequency of a fire 1 m across, Hz."""
+    ring_radius: float = 0.65
+    """Radius of the ring, as a fraction of D (wider than the fire: the ring rolls up at the flame's edge)."""
+    core_radius: float = 0.5
+    """Core radius of the ring's swirl, as a fraction of the ring radius."""
+    falloff: float = 0.5
+    """Exponential decay length of the swirl outside the core, as a fraction of the ring radius."""
+    reach: float = 0.9
+    """Distance from the ring's core circle where its swirl has faded to zero, as a fraction of the ring
+    radius (at most 1: the swirl never reaches the axis, where its direction would be undefined)."""
+    birth_height: float = 0.1
+    """Where a ring forms, as a fraction of D above the emitters' lowest point."""
+    lifetime: float = 1.0
+    """A ring's life, in periods (its strength fades in and out over it)."""
+    jitter: float = 0.1
+    """Random shift of each shedding time, as a fraction of the period (uniform ±)."""
+
+    def __post_init__(self):
+        _normalise(self, "strength", check_number("puff strength", self.strength, low=0, high=1e4))
+        _normalise(self, "frequency", check_number("puff frequency", self.frequency, low=0, high=1e3,
+                                                   low_open=True))
+        _normalise(self, "ring_radius", check_number("puff ring_radius", self.ring_radius, low=0, high=100,
+                                                     low_open=True))
+        _normalise(self, "reach", check_number("puff reach", self.reach, low=0, high=1, low_open=True))
+        _normalise(self, "core_radius", check_number("puff core_radius", self.core_radius, low=0,
+                                                     high=self.reach, low_open=True))
+        _normalise(self, "falloff", check_number("puff falloff", self.falloff, low=0, high=100, low_open=True))
+        _normalise(self, "birth_height", check_number("puff birth_height", self.birth_height, low=-100, high=100))
+        _normalise(self, "lifetime", check_number("puff lifetime", self.lifetime, low=0, high=100, low_open=True))
+        _normalise(self, "jitter", check_number("puff jitter", self.jitter, low=0, high=0.5))
+
+
+_GROUPS = (("glimmers", "GlimmerSettings"), ("field", "FieldSettings"), ("vortices", "VortexParticleSettings"),
+           ("size", "FireSizeSettings"), ("puffing", "PuffSettings"))
+
+
 @dataclass(frozen=True)
 class FireSettings:
     """Everything a simulation step needs besides the sources' geometry."""
@@ -180,6 +270,8 @@ class FireSettings:
     glimmers: GlimmerSettings = dataclass_field(default_factory=GlimmerSettings)
     field: FieldSettings = dataclass_field(default_factory=FieldSettings)
     vortices: VortexParticleSettings = dataclass_field(default_factory=VortexParticleSettings)
+    size: FireSizeSettings = dataclass_field(default_factory=FireSizeSettings)
+    puffing: PuffSettings = dataclass_field(default_factory=PuffSettings)
     max_glimmers: int = 100_000
     """Live glimmer cap: births beyond it are skipped (keeps a runaway emitter from eating memory)."""
 
@@ -188,14 +280,13 @@ class FireSettings:
         _normalise(self, "seed", check_number("seed", self.seed, low=0, high=2**63 - 1, integer=True))
         _normalise(self, "max_glimmers", check_number("max_glimmers", self.max_glimmers, low=0, high=10_000_000,
                                                       integer=True))
-        for name, cls in (("glimmers", GlimmerSettings), ("field", FieldSettings),
-                          ("vortices", VortexParticleSettings)):
-            if not isinstance(getattr(self, name), cls):
-                raise FireSettingsError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        for name, cls_name in _GROUPS:
+            if not isinstance(getattr(self, name), globals()[cls_name]):
+                raise FireSettingsError(f"{name} must be a {cls_name}, got {type(getattr(self, name)).__name__}")
 
     def replace(self, **changes) -> FireSettings:
         """A copy with some values changed; nested groups accept dicts, e.g. ``field={"wind": (1, 0, 0)}``."""
-        for name in ("glimmers", "field", "vortices"):
+        for name, _ in _GROUPS:
             if isinstance(changes.get(name), dict):
                 changes[name] = replace(getattr(self, name), **changes[name])
         return replace(self, **changes)

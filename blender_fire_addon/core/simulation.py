@@ -16,16 +16,18 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .flow import VelocityField
+from .fire_size import fire_diameter, footprint, rate_scale, scale_factor, scaled_settings
+from .flow import VelocityField, buoyant_speed
 from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .noise import PerlinNoise
+from .puffing import PuffRings
 from .settings import FireSettings
 from .sources import SurfaceSource, VolumeSource
 from .validation import FireSettingsError
 from .vortex_particles import VortexParticles
 
-STATE_VERSION = 1
+STATE_VERSION = 2
 
 
 class Simulation:
@@ -43,6 +45,11 @@ class Simulation:
         self.noise = PerlinNoise(settings.seed)
         self.glimmers = Glimmers(settings.glimmers.max_length[1])
         self.vortex_particles = VortexParticles()
+        self.puff_rings = PuffRings()
+        self.scale = 1.0
+        """k of the last step: the fire's size over the reference fire's (FireSizeSettings)."""
+        self.effective_settings = settings
+        """The settings of the last step scaled to the fire's size (fire_size.scaled_settings)."""
         self.time = 0.0
         self.step_index = 0
         self._next_ident = 0
@@ -62,32 +69,57 @@ class Simulation:
             src.begin_step(dt)
         self.glimmers.ensure_capacity(s.glimmers.max_length[1])
 
-        self.field = self._refresh_field(s, dt, t1)
-        self._update_glimmers(s, dt, t1)
-        self._trace_chains(self.field, s.glimmers.chain_step)
+        fire = footprint(self.sources) if self.sources else None
+        self.scale = scale_factor(s.size, fire)
+        scaled = self.effective_settings = scaled_settings(s, self.scale)
+        self.field = self._refresh_field(scaled, dt, t1, fire)
+        self._update_glimmers(scaled, dt, t1)
+        self._trace_chains(self.field, scaled.glimmers.chain_step)
         self.time = t1
         self.step_index += 1
 
     def _all_sources(self):
         return self.sources if self.vortex_source is None else [*self.sources, self.vortex_source]
 
-    def _refresh_field(self, s: FireSettings, dt, t1) -> VelocityField:
-        """Move, age and emit vortex particles; build the field of the new time."""
+    def _refresh_field(self, s: FireSettings, dt, t1, fire) -> VelocityField:
+        """Move, age and emit vortex particles and puffing rings; build the field of the new time."""
         vp = self.vortex_particles
         if len(vp):
             carrier = VelocityField(s.field, self.noise, self.time)
             vp.advance(dt, carrier.velocity(vp.position, vp.age, include_vortex_particles=False))
-        lo, hi = s.vortices.per_step
-        count = int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0
+        count = self._vortex_count(s, dt, t1)
         if count:
-            vp.emit(self.rng, self._vortex_birth_points(count, t1), s.vortices)
-        return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise))
+            vp.emit(self.rng, self._vortex_birth_points(count, t1, s.vortices.per_step is None), s.vortices)
+        rings = self.puff_rings
+        if len(rings):  # rings rise with the plume: the wind plus the buoyant speed of gas as old as they are
+            rise = np.zeros((len(rings), 3))
+            rise[:, 2] = buoyant_speed(rings.age, s.field.buoyancy, s.field.buoyancy_max_speed)
+            rings.advance(dt, rise + np.asarray(s.field.wind))
+        if fire is not None:
+            rings.shed(self.rng, t1, s.puffing, fire, fire_diameter(s, self.scale))
+        return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise),
+                             rings.elements(s.puffing))
 
-    def _vortex_birth_points(self, count, time):
+    def _vortex_count(self, s: FireSettings, dt, time) -> int:
+        """Vortex particles born this step: Poisson from the rate per m² of the emitters (scaled to the
+        fire's size), or the old uniform count per step."""
+        v = s.vortices
+        if v.per_step is not None:
+            lo, hi = v.per_step
+            return int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0
+        if v.rate == 0:
+            return 0
+        emitters = [self.vortex_source] if self.vortex_source is not None else self.sources
+        area = sum(src.surface_area() for src in emitters)
+        return int(self.rng.poisson(v.rate * area * dt * rate_scale(self.scale, 2)))
+
+    def _vortex_birth_points(self, count, time, by_area):
+        """Birth points on the emitters (kept where they burn): shared by area (rate), or evenly (per step)."""
         emitters = [self.vortex_source] if self.vortex_source is not None else self.sources
         if not emitters:
             return np.zeros((0, 3))
-        per_source = self.rng.multinomial(count, np.full(len(emitters), 1.0 / len(emitters)))
+        share = np.array([src.surface_area() for src in emitters]) if by_area else np.ones(len(emitters))
+        per_source = self.rng.multinomial(count, share / share.sum())
         points = [src.sample(self.rng, int(k), time).positions for src, k in zip(emitters, per_source)]
         return np.concatenate(points)
 
@@ -129,7 +161,7 @@ class Simulation:
         rows = {name: [] for name in (*SCALAR_FIELDS, *VECTOR_FIELDS)}
         room = max(s.max_glimmers - live, 0)
         for i, src in enumerate(self.sources):
-            em = src.sample(self.rng, src.count_for_step(self.rng, time), time)
+            em = src.sample(self.rng, src.count_for_step(self.rng, time, s.time_step, self.scale), time)
             n = len(em)
             if n == 0:
                 continue
@@ -154,6 +186,7 @@ class Simulation:
                 source=np.full(n, i, np.int32),
                 anchor_index=em.anchor_index[:n],
                 rise_time=np.zeros(n),
+                scale=np.full(n, self.scale),
                 anchor_coords=em.anchor_coords[:n],
                 base=em.positions[:n],
                 frame_velocity=src.anchor_velocities(em.anchor_index[:n], em.anchor_coords[:n]),
@@ -228,12 +261,14 @@ class Simulation:
             age_fraction=g.age_fraction.astype(np.float32),
             mass=g.mass.astype(np.float32),
             ident=g.ident.copy(),
+            scale=g.scale.astype(np.float32),
         )
 
     # ------------------------------------------------------------------ state
     def state_dict(self) -> dict:
         out = {f"glimmers/{k}": v for k, v in self.glimmers.state().items()}
         out.update({f"vortices/{k}": v for k, v in self.vortex_particles.state().items()})
+        out.update({f"puffing/{k}": v for k, v in self.puff_rings.state().items()})
         for i, src in enumerate(self._all_sources()):
             out.update({f"source{i}/{k}": v for k, v in src.state().items()})
         out["meta"] = np.array(json.dumps({
@@ -241,6 +276,7 @@ class Simulation:
             "time": self.time,
             "step_index": self.step_index,
             "next_ident": self._next_ident,
+            "scale": self.scale,
             "rng": self.rng.bit_generator.state,
             "source_count": len(self._all_sources()),
         }))
@@ -256,11 +292,13 @@ class Simulation:
         self.glimmers.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("glimmers/")})
         self.vortex_particles.restore({k.split("/", 1)[1]: v for k, v in state.items()
                                        if k.startswith("vortices/")})
+        self.puff_rings.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("puffing/")})
         for i, src in enumerate(self._all_sources()):
             src.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"source{i}/")})
         self.time = float(meta["time"])
         self.step_index = int(meta["step_index"])
         self._next_ident = int(meta["next_ident"])
+        self.scale = float(meta["scale"])
         self.rng.bit_generator.state = meta["rng"]
 
     def save(self, path):

@@ -35,6 +35,31 @@ class Emission:
         return self.positions.shape[0]
 
 
+DEFAULT_GLIMMER_RATE = 150.0
+"""Glimmers born per second per m² of burning surface, for the reference fire (FireSizeSettings): enough for
+a continuous sheet of flame on any mesh."""
+DEFAULT_VOLUME_GLIMMER_RATE = 300.0
+"""Glimmers born per second per m³ inside a volume emitter, for the reference fire."""
+
+
+def rate_from_count_per_step(count, time_step, measure, *, dimension=2, scale=1.0):
+    """The rate (per second per m², or per m³ with ``dimension`` 3) that gives, on average, ``count``
+    births per step (a number or a (min, max) range, as the old *per step* settings) of ``time_step``
+    seconds on an emitter of ``measure`` m² (m³), in a fire of size ratio ``scale`` (FireSizeSettings):
+    the conversion of files made before rates. The rate form draws a Poisson count of the same mean, so
+    a converted fire has the same density, with a little more spread from step to step."""
+    mean = float(np.mean(count))
+    time_step = check_number("time_step", time_step, low=0, high=1e3, low_open=True)
+    measure = check_number("measure", measure, low=0, high=1e12, low_open=True)
+    return mean / (time_step * measure) * float(scale) ** (dimension + 0.5)
+
+
+def _check_rate(value, name):
+    if callable(value):
+        return value
+    return check_number(name, value, low=0, high=1e12)
+
+
 def _check_count(value, name):
     if callable(value):
         return value
@@ -61,9 +86,18 @@ class _Ignition:
 
 
 class _EmitterBase:
-    def __init__(self, glimmers_per_step, propagation_time, ignition_time, burn_duration, name):
+    rate_dimension = 2  # a surface's rate is per m², a volume's per m³
+
+    def __init__(self, glimmer_rate, glimmers_per_step, default_rate, propagation_time, ignition_time,
+                 burn_duration, name):
         self.name = name
-        self.glimmers_per_step = glimmers_per_step
+        if glimmer_rate is not None and glimmers_per_step is not None:
+            raise FireSettingsError(f"{name}: give glimmer_rate or glimmers_per_step (the old per-step count), "
+                                    f"not both")
+        if glimmers_per_step is not None:
+            self.glimmers_per_step = glimmers_per_step
+        else:
+            self.glimmer_rate = default_rate if glimmer_rate is None else glimmer_rate
         self.ignition = _Ignition(propagation_time, ignition_time, burn_duration)
 
     def set_ignition(self, propagation_time=None, ignition_time=None, burn_duration=None):
@@ -74,12 +108,39 @@ class _EmitterBase:
                                   old.burn_duration if burn_duration is None else burn_duration)
 
     @property
+    def emission_mode(self) -> str:
+        """RATE: births per second per m² (m³); PER_STEP: the old absolute count per step."""
+        return self._emission_mode
+
+    @property
+    def glimmer_rate(self):
+        """Glimmers per second per m² of burning surface (per m³ of a volume), for the reference fire: a
+        number or a function of time. None in PER_STEP mode. Setting it switches to RATE mode."""
+        return self._rate if self._emission_mode == "RATE" else None
+
+    @glimmer_rate.setter
+    def glimmer_rate(self, value):
+        self._rate = _check_rate(value, f"{self.name} glimmer_rate")
+        self._emission_mode = "RATE"
+
+    @property
     def glimmers_per_step(self):
-        return self._per_step
+        """The old meaning: an absolute (min, max) count per step, or a function of time; None in RATE mode.
+        Setting it switches to PER_STEP mode."""
+        return self._per_step if self._emission_mode == "PER_STEP" else None
 
     @glimmers_per_step.setter
     def glimmers_per_step(self, value):
         self._per_step = _check_count(value, f"{self.name} glimmers_per_step")
+        self._emission_mode = "PER_STEP"
+
+    def set_emission(self, emission):
+        """Set the emission from a plain value: a (min, max) pair is the old count per step, anything else
+        a rate (a number, or a function of time)."""
+        if isinstance(emission, tuple):
+            self.glimmers_per_step = emission
+        else:
+            self.glimmer_rate = emission
 
     def describe(self) -> dict:
         """Everything this source emits from, as arrays and plain values: kind, geometry, UVs, maps,
@@ -87,7 +148,9 @@ class _EmitterBase:
         def plain(value):
             return getattr(value, "__qualname__", repr(value)) if callable(value) else value
 
-        content = {"kind": self.kind, "name": self.name, "glimmers_per_step": plain(self._per_step),
+        emission = self._rate if self._emission_mode == "RATE" else self._per_step
+        content = {"kind": self.kind, "name": self.name, "emission_mode": self._emission_mode,
+                   "emission": plain(emission),
                    "propagation_time": self.ignition.propagation_time, "ignition_time": self.ignition.ignition_time,
                    "burn_duration": self.ignition.burn_duration}
         content.update({f"state/{k}": v for k, v in self.state().items()})
@@ -99,12 +162,25 @@ class _EmitterBase:
                 content[name] = plain(getattr(self, name))
         return content
 
-    def count_for_step(self, rng, time) -> int:
-        """Glimmers to try to emit this step: uniform in the range, or a function of time.
+    def expected_count(self, time, time_step, scale=1.0) -> float:
+        """Mean births of a step of ``time_step`` seconds at ``time`` in RATE mode, before the fuel and
+        ignition (``sample`` keeps a candidate with probability fuel × burning): rate · measure · time step
+        · scale^−(d + ½), d = 2 for a surface, 3 for a volume (Froude similarity: the same number of glimmers,
+        k times larger, live √k times longer)."""
+        rate = self._rate(time) if callable(self._rate) else self._rate
+        rate = check_number(f"{self.name} glimmer_rate({time:g})", rate, low=0, high=1e12)
+        return rate * self.measure() * time_step * float(scale) ** -(self.rate_dimension + 0.5)
 
-        A function may return a fractional count: its fraction is emitted with that probability,
-        so a slow animated ramp is not stuck at whole numbers.
+    def count_for_step(self, rng, time, time_step, scale=1.0) -> int:
+        """Glimmers to try to emit this step (candidates: ``sample`` keeps the burning ones).
+
+        RATE mode: Poisson with mean ``expected_count``, so a frame's births have the same distribution
+        however many steps it holds. PER_STEP mode (the old meaning): uniform in the range, or a function of
+        time, whatever the step; a fractional count from a function is emitted with that probability, so a
+        slow animated ramp is not stuck at whole numbers.
         """
+        if self._emission_mode == "RATE":
+            return int(rng.poisson(self.expected_count(time, time_step, scale)))
         value = self._per_step
         if callable(value):
             value = value(time)
@@ -161,9 +237,10 @@ class SurfaceSource(_EmitterBase):
     kind = "SURFACE"
 
     def __init__(self, vertices, triangles, *, uvs=None, fuel_map=None, propagation_map=None,
-                 propagation_time=0.0, ignition_time=0.0, burn_duration=0.0, glimmers_per_step=(5, 10),
-                 vertex_weights=None, name="surface source"):
-        super().__init__(glimmers_per_step, propagation_time, ignition_time, burn_duration, name)
+                 propagation_time=0.0, ignition_time=0.0, burn_duration=0.0, glimmer_rate=None,
+                 glimmers_per_step=None, vertex_weights=None, name="surface source"):
+        super().__init__(glimmer_rate, glimmers_per_step, DEFAULT_GLIMMER_RATE, propagation_time, ignition_time,
+                         burn_duration, name)
         self.vertices, self.triangles = _check_mesh(vertices, triangles, name)
         self.uvs = self._corner_uvs(uvs)
         self.fuel_map = as_image_map(fuel_map, f"{name} fuel map")
@@ -234,6 +311,18 @@ class SurfaceSource(_EmitterBase):
 
     def total_area(self):
         return float(self._areas.sum())
+
+    def measure(self) -> float:
+        """What the glimmer rate is per: the surface's area, m²."""
+        return self.total_area()
+
+    def surface_area(self) -> float:
+        """Area, m² (what the vortex-particle rate is per)."""
+        return self.total_area()
+
+    def world_points(self) -> np.ndarray:
+        """The source's vertices in world space now (for the fire's footprint)."""
+        return self.vertices
 
     def sample(self, rng, n, time):
         """n candidate points, uniform by (weighted) area, then kept with probability fuel × burning."""
@@ -363,9 +452,10 @@ class VolumeSource(_EmitterBase):
     kind = "VOLUME"
 
     def __init__(self, vertices, triangles, *, transform=None, fuel_map=None, propagation_map=None,
-                 propagation_time=0.0, ignition_time=0.0, burn_duration=0.0, glimmers_per_step=(5, 10),
-                 resolution=32, name="volume source"):
-        super().__init__(glimmers_per_step, propagation_time, ignition_time, burn_duration, name)
+                 propagation_time=0.0, ignition_time=0.0, burn_duration=0.0, glimmer_rate=None,
+                 glimmers_per_step=None, resolution=32, name="volume source"):
+        super().__init__(glimmer_rate, glimmers_per_step, DEFAULT_VOLUME_GLIMMER_RATE, propagation_time,
+                         ignition_time, burn_duration, name)
         self.local_vertices, self.triangles = _check_mesh(vertices, triangles, name)
         resolution = check_number(f"{name} resolution", resolution, low=2, high=256, integer=True)
         self.inside = MeshInsideTest(self.local_vertices, self.triangles)
@@ -396,6 +486,22 @@ class VolumeSource(_EmitterBase):
                 dilated |= rolled
         self._cells = np.argwhere(dilated).astype(float)
         self._inside_fraction = max(inside.sum() / dilated.sum(), 0.05)
+
+    rate_dimension = 3
+
+    def world_points(self) -> np.ndarray:
+        """The mesh's vertices in world space now (for the fire's footprint)."""
+        return self.anchor_positions(None, self.local_vertices)
+
+    def measure(self) -> float:
+        """What the glimmer rate is per: the enclosed volume in world space, m³ (divergence theorem)."""
+        v = self.local_vertices[self.triangles]
+        local = abs(float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum())) / 6.0
+        return local * abs(float(np.linalg.det(self.transform[:3, :3])))
+
+    def surface_area(self) -> float:
+        """The closed mesh's area in world space, m² (what the vortex-particle rate is per)."""
+        return float(_triangle_areas(self.world_points(), self.triangles).sum())
 
     @staticmethod
     def _check_transform(m):

@@ -5,7 +5,7 @@ import numpy as np
 from blender_fire_addon.core import GlimmerFrame
 
 
-def make_frame(chains, *, detached=None, ages=None, masses=None, velocities=None) -> GlimmerFrame:
+def make_frame(chains, *, detached=None, ages=None, masses=None, velocities=None, scales=None) -> GlimmerFrame:
     """A GlimmerFrame from a list of particle chains (each (n, 3)); rows padded by repeating the last one."""
     count = len(chains)
     width = max(len(c) for c in chains)
@@ -26,6 +26,7 @@ def make_frame(chains, *, detached=None, ages=None, masses=None, velocities=None
         age_fraction=np.zeros(count, np.float32) if ages is None else np.asarray(ages, np.float32),
         mass=np.ones(count, np.float32) if masses is None else np.asarray(masses, np.float32),
         ident=np.arange(count, dtype=np.int64),
+        scale=np.ones(count, np.float32) if scales is None else np.asarray(scales, np.float32),
     )
 
 

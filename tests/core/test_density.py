@@ -4,13 +4,22 @@ combination, the extra grids, sparsity and validation."""
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import FireSettings, FireSettingsError, GlimmerFrame, Simulation, SurfaceSource, shapes
+from blender_fire_addon.core import (
+    FireSettings,
+    FireSettingsError,
+    FireSizeSettings,
+    GlimmerFrame,
+    Simulation,
+    SurfaceSource,
+    shapes,
+)
 from blender_fire_addon.core.density import (
     TILE,
     DensitySettings,
     GridSpec,
     brute_force_density,
     brute_force_fields,
+    filtered_spread2,
     reach,
     voxelize,
 )
@@ -19,7 +28,8 @@ from tests.core.frame_builders import make_frame, vertical_chain
 
 @pytest.fixture(scope="module")
 def simulated_frame():
-    sim = Simulation(FireSettings(seed=11), [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))])
+    sim = Simulation(FireSettings(seed=11, size=FireSizeSettings(mode="FIXED")),
+                     [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))])
     for _ in range(30):
         sim.step()
     frame = sim.frame()
@@ -56,11 +66,13 @@ def test_voxelize_matches_brute_force_on_awkward_glimmers():
     ]
     frame = make_frame(chains, detached=[False, True, False, False, False, True],
                        ages=[0.0, 0.3, 0.6, 0.2, 0.0, 0.9], masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
-                       velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)])
-    grid = GridSpec(0.015, (-0.2, -0.2, -0.1), (0.3, 0.15, 0.3))
-    volume = voxelize(frame, grid, SMALL)
-    assert_fields_match(volume, brute_force_fields(frame, grid, SMALL))
-    assert volume.stats["evaluated_glimmers"] == 5  # the one outside the domain costs nothing
+                       velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)],
+                       scales=[1.0, 0.5, 1.5, 1.0, 1.0, 0.8])  # glimmers of fires of several sizes
+    for voxel in (0.015, 0.04):  # the prefilter barely touches the glimmers, then floors most of them
+        grid = GridSpec(voxel, (-0.2, -0.2, -0.1), (0.3, 0.15, 0.3))
+        volume = voxelize(frame, grid, SMALL)
+        assert_fields_match(volume, brute_force_fields(frame, grid, SMALL))
+        assert volume.stats["evaluated_glimmers"] == 5  # the one outside the domain costs nothing
 
 
 def test_the_cutoff_drops_less_than_the_cutoff_per_glimmer():
@@ -243,7 +255,7 @@ def test_sparse_volume_helpers(simulated_frame):
 
 
 def test_total_density_does_not_depend_on_resolution(simulated_frame):
-    totals = [voxelize(simulated_frame, GridSpec(h, (-0.4, -0.4, -0.3), (0.4, 0.4, 0.6))).total_density()
+    totals = [voxelize(simulated_frame, GridSpec(h, (-0.4, -0.4, -0.3), (0.4, 0.4, 0.6)), SMALL).total_density()
               for h in (0.01, 0.005)]
     assert totals[0] == pytest.approx(totals[1], rel=0.03)
 
@@ -267,6 +279,40 @@ def test_the_voxel_prefilter_keeps_a_thin_glimmer_from_aliasing(voxel_filter, ma
         assert totals.mean() == pytest.approx(fine, rel=0.1)   # a coarse grid shows about as much fire
 
 
+def _measured_spread(volume, grid, z):
+    """√(Σ D x² / Σ D) over the voxel layer nearest height z: a Gaussian cross-section's spread."""
+    dense = volume.to_dense().astype(np.float64)
+    k = int(round((z - grid.domain_min[2]) / grid.voxel_size - 0.5))
+    x = grid.voxel_centres(np.stack([np.arange(dense.shape[0]), np.zeros(dense.shape[0]),
+                                     np.zeros(dense.shape[0])], axis=-1))[:, 0]
+    across = dense[:, :, k].sum(axis=1)
+    return float(np.sqrt((across * x * x).sum() / across.sum())), float(grid.voxel_centres((0, 0, k))[2])
+
+
+def test_the_voxel_prefilter_smooths_only_glimmers_thinner_than_the_grid():
+    """A tongue 1 m tall, σ 5 cm at its base and 1.5 cm at its tip, on 4 cm voxels (f = 2 cm): the base keeps
+    its width, the tip is floored near f, as filtered_spread2 says; the taper survives."""
+    s = DensitySettings(thickness=0.1, sigma=0.5, narrow_width=0.3, sigma_growth=0.0, voxel_filter=0.5)
+    h = 0.04
+    grid = GridSpec(h, (-0.3 - h / 2, -0.3 - h / 2, -0.3), (0.3 + h / 2, 0.3 + h / 2, 1.3))
+    volume = voxelize(make_frame([vertical_chain(0.0, 0.0, 0.0, 1.0, 6)]), grid, s)
+    f2 = (0.5 * h) ** 2
+    spreads = []
+    for z in (0.1, 0.9):
+        measured, zc = _measured_spread(volume, grid, z)
+        own = 0.05 * (1 - 0.7 * zc)
+        assert measured == pytest.approx(np.sqrt(filtered_spread2(own ** 2, f2)), rel=0.02)
+        spreads.append((measured, own))
+    (base, base_own), (tip, tip_own) = spreads
+    assert base == pytest.approx(base_own, rel=0.02)       # 2.3 f wide: left (nearly) alone
+    assert tip > 1.2 * tip_own and tip >= 0.5 * h * 0.99   # thinner than f: smoothed to about f
+    assert tip / base < np.sqrt(tip_own ** 2 + f2) / np.sqrt(base_own ** 2 + f2)  # tapers more than √(x + f²)
+    x = np.linspace(0.0, 25.0, 2501) * f2  # the floor is a smooth max: monotone, f at 0, < 1 % wider past 3 f
+    spread = np.sqrt(filtered_spread2(x, f2))
+    assert np.all(np.diff(spread) > 0) and spread[0] == pytest.approx(np.sqrt(f2))
+    assert np.all(spread[x >= 9 * f2] < 1.01 * np.sqrt(x[x >= 9 * f2]))
+
+
 def test_empty_frames_and_frames_outside_the_domain_give_empty_volumes():
     grid = GridSpec(0.05, (0, 0, 0), (1, 1, 1))
     empty = make_frame([vertical_chain()])
@@ -280,8 +326,8 @@ def test_empty_frames_and_frames_outside_the_domain_give_empty_volumes():
 
 def test_threads_give_the_same_grids(simulated_frame):
     grid = GridSpec(0.01, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
-    one = voxelize(simulated_frame, grid, workers=1, chunk_voxels=4096)
-    two = voxelize(simulated_frame, grid, workers=2, chunk_voxels=4096)
+    one = voxelize(simulated_frame, grid, SMALL, workers=1, chunk_voxels=4096)
+    two = voxelize(simulated_frame, grid, SMALL, workers=2, chunk_voxels=4096)
     assert two.stats["workers"] == 2
     for name in ("density", "flame", "temperature", "velocity"):
         np.testing.assert_allclose(one.to_dense(name), two.to_dense(name), rtol=1e-5, atol=1e-6)

@@ -10,10 +10,12 @@ from blender_fire_addon.core.lights import LightTableSettings, blackbody_rgb, li
 from tests.core.frame_builders import make_frame, vertical_chain
 
 GRID = GridSpec(0.01, (-0.5, -0.5, -0.1), (0.5, 0.5, 0.8))
+THIN = DensitySettings(thickness=0.06)
+"""Glimmers thin enough to stay apart and inside GRID."""
 
 
 def fire(chains, **kwargs):
-    return voxelize(make_frame(chains, **kwargs), GRID)
+    return voxelize(make_frame(chains, **kwargs), GRID, THIN)
 
 
 def test_total_power_is_proportional_to_total_density():

@@ -18,7 +18,8 @@ def test_core_imports_in_a_python_where_bpy_is_blocked():
     code = ("import sys; sys.modules['bpy'] = None; sys.modules['mathutils'] = None\n"
             "import blender_fire_addon.core as core\n"
             "sim = core.Simulation(core.FireSettings(), [core.SurfaceSource(*core.shapes.plane()[:2])])\n"
-            "sim.step(); print(len(sim.glimmers))")
+            "for _ in range(10): sim.step()\n"
+            "print(len(sim.glimmers))")
     root = CORE.parents[1]
     result = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr

@@ -6,6 +6,7 @@ import pytest
 from blender_fire_addon.core import (
     FieldSettings,
     FireSettings,
+    FireSizeSettings,
     FlowPrimitive,
     GlimmerFrame,
     Simulation,
@@ -22,11 +23,12 @@ def busy_scene(seed=11):
         seed=seed,
         field=FieldSettings(primitives=(FlowPrimitive("VORTEX", (0, 0, 0.6), 1.0, 0.8),
                                         FlowPrimitive("SINK", (0.3, 0, 1.0), 0.5, 0.5))),
-        vortices=VortexParticleSettings(per_step=(1, 3)),
+        vortices=VortexParticleSettings(rate=60.0),
     )
     vertices, tris, uvs = shapes.plane((1, 1), (6, 6))
     fuel = np.random.default_rng(0).random((16, 16))
-    sources = [SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel, glimmers_per_step=(10, 20)),
+    # One source emits at a rate, the other with the old count per step: both stay deterministic.
+    sources = [SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel, glimmer_rate=1200.0),
                VolumeSource(*shapes.box((0.3, 0.3, 0.3), (0, 0, 0.2))[:2], glimmers_per_step=(2, 5))]
     return Simulation(settings, sources)
 
@@ -42,6 +44,9 @@ def assert_same_state(a: Simulation, b: Simulation):
         assert np.array_equal(ga[name], gb[name]), name
     for name, value in a.vortex_particles.state().items():
         assert np.array_equal(value, b.vortex_particles.state()[name]), name
+    for name, value in a.puff_rings.state().items():
+        assert np.array_equal(value, b.puff_rings.state()[name]), name
+    assert a.scale == b.scale
     assert a.time == b.time and a.step_index == b.step_index
 
 
@@ -50,7 +55,7 @@ def test_same_settings_and_seed_give_bit_identical_fires():
     for _ in range(40):
         a.step()
         b.step()
-    assert len(a.glimmers) > 100 and len(a.vortex_particles) > 5
+    assert len(a.glimmers) > 100 and len(a.vortex_particles) > 5 and len(a.puff_rings) > 0
     assert_same_state(a, b)
 
 
@@ -101,6 +106,24 @@ def test_frame_hands_out_plain_arrays_that_round_trip_through_a_file(tmp_path):
     assert back.time == frame.time and back.step == frame.step
     for name in ("positions", "velocities", "lengths", "detached", "age_fraction", "mass", "ident"):
         assert np.array_equal(getattr(back, name), getattr(frame, name))
+
+
+@pytest.mark.parametrize("steps_per_second", [24, 96])
+def test_vortex_births_per_second_follow_the_rate_per_square_metre_whatever_the_step(steps_per_second):
+    settings = FireSettings(time_step=1.0 / steps_per_second, seed=2, size=FireSizeSettings(mode="FIXED"),
+                            vortices=VortexParticleSettings(rate=200.0, lifetime=(100.0, 100.0), max_count=10_000))
+    sim = Simulation(settings, [SurfaceSource(*shapes.plane((2.0, 1.0))[:2], glimmer_rate=0.0)])
+    for _ in range(2 * steps_per_second):
+        sim.step()
+    assert len(sim.vortex_particles) == pytest.approx(200.0 * 2.0 * 2, abs=4 * 800 ** 0.5)  # Poisson, ±4σ
+
+
+def test_the_old_vortex_count_per_step_is_kept_explicitly():
+    settings = FireSettings(vortices=VortexParticleSettings(per_step=(2, 2), lifetime=(100.0, 100.0)))
+    sim = Simulation(settings, [SurfaceSource(*shapes.plane((3.0, 3.0))[:2], glimmer_rate=0.0)])
+    for _ in range(5):
+        sim.step()
+    assert len(sim.vortex_particles) == 10
 
 
 def test_animated_settings_take_effect_at_the_next_step():

@@ -4,7 +4,17 @@ import numpy as np
 import pytest
 from helpers import calm_settings
 
-from blender_fire_addon.core import GlimmerSettings, MeshInsideTest, Simulation, SurfaceSource, VolumeSource, shapes
+from blender_fire_addon.core import (
+    DEFAULT_GLIMMER_RATE,
+    FireSettingsError,
+    GlimmerSettings,
+    MeshInsideTest,
+    Simulation,
+    SurfaceSource,
+    VolumeSource,
+    rate_from_count_per_step,
+    shapes,
+)
 
 RNG_SEED = 5
 
@@ -39,14 +49,72 @@ def test_vertex_weights_give_a_time_dependent_distribution():
     assert late.positions[:, 0].min() >= -1e-9 and len(late) > 1000
 
 
-def test_count_per_step_from_a_range_or_a_function_of_time():
+def test_births_per_step_are_the_rate_times_area_times_step():
+    src = SurfaceSource(*shapes.plane((2.0, 1.5))[:2], glimmer_rate=300.0)
+    assert src.emission_mode == "RATE" and src.glimmer_rate == 300.0 and src.glimmers_per_step is None
+    assert src.measure() == pytest.approx(3.0)
+    assert src.expected_count(0.0, 0.01) == pytest.approx(300.0 * 3.0 * 0.01)
+    # A fire k times the reference holds as many glimmers: k² the area, √k the life, k^−2.5 the rate.
+    assert src.expected_count(0.0, 0.01, scale=4.0) == pytest.approx(300.0 * 3.0 * 0.01 / 32)
+    src.glimmer_rate = lambda t: 100.0 * t  # a rate may be animated
+    assert src.expected_count(2.0, 0.01) == pytest.approx(6.0)
+
+
+def test_births_in_a_second_do_not_depend_on_the_step_nor_on_where_the_area_is():
+    """Poisson counts: a second's births are Poisson(rate · area) however many steps it holds."""
+    rng = np.random.default_rng(3)
+    small = SurfaceSource(*shapes.plane((1.0, 1.0))[:2], glimmer_rate=10_000.0)
+    large = SurfaceSource(*shapes.plane((4.0, 4.0))[:2], glimmer_rate=10_000.0 / 16)  # same glimmers per second
+    totals = {}
+    for name, src, steps in (("coarse", small, 24), ("fine", small, 96), ("large", large, 48)):
+        totals[name] = [sum(src.count_for_step(rng, i / steps, 1.0 / steps) for i in range(steps)) for _ in range(20)]
+    for name, counts in totals.items():  # 20 seconds of each: mean 10 000, σ of the mean 22
+        assert np.mean(counts) == pytest.approx(10_000, abs=100), name
+        assert np.std(counts) == pytest.approx(100, rel=0.5), name  # Poisson: σ = √mean
+
+
+def test_the_old_count_per_step_converts_to_a_rate_of_the_same_mean():
+    src = SurfaceSource(*shapes.plane((2.0, 1.0))[:2], glimmers_per_step=(12, 20))
+    rate = rate_from_count_per_step((12, 20), 1 / 48, src.measure())
+    src.glimmer_rate = rate
+    assert src.expected_count(0.0, 1 / 48) == pytest.approx(16.0)
+    assert rate_from_count_per_step((12, 20), 1 / 48, 2.0, scale=4.0) == pytest.approx(rate * 4 ** 2.5)
+    box = VolumeSource(*shapes.box((1.0, 2.0, 0.5))[:2], glimmers_per_step=(4, 4))
+    box.glimmer_rate = rate_from_count_per_step(4, 0.01, box.measure(), dimension=3)
+    assert box.expected_count(0.0, 0.01) == pytest.approx(4.0)
+
+
+def test_a_volume_rate_is_per_cubic_metre_of_the_transformed_mesh():
+    box = VolumeSource(*shapes.box((1.0, 2.0, 0.5))[:2], glimmer_rate=50.0,
+                       transform=np.diag([2.0, 1.0, 3.0, 1.0]))
+    assert box.measure() == pytest.approx(1.0 * 2.0 * 0.5 * 6.0)
+    assert box.surface_area() == pytest.approx(2 * (2 * 2 + 2 * 1.5 + 2 * 1.5))  # 2×2×1.5 box in the world
+    assert box.expected_count(0.0, 0.1, scale=2.0) == pytest.approx(50.0 * 6.0 * 0.1 / 2 ** 3.5)
+
+
+def test_a_source_has_a_rate_or_a_count_per_step_not_both():
+    with pytest.raises(FireSettingsError, match="give glimmer_rate or glimmers_per_step"):
+        SurfaceSource(*shapes.plane()[:2], glimmer_rate=10.0, glimmers_per_step=(1, 2))
+    src = SurfaceSource(*shapes.plane()[:2])
+    assert src.glimmer_rate == DEFAULT_GLIMMER_RATE
+    src.set_emission((3, 4))
+    assert src.emission_mode == "PER_STEP" and src.glimmers_per_step == (3, 4)
+    src.set_emission(7.5)
+    assert src.emission_mode == "RATE" and src.glimmer_rate == 7.5
+    with pytest.raises(FireSettingsError, match="glimmer_rate must be"):
+        src.glimmer_rate = -1.0
+
+
+def test_the_old_count_per_step_from_a_range_or_a_function_of_time():
     rng = np.random.default_rng(1)
     src = SurfaceSource(*shapes.plane()[:2], glimmers_per_step=(3, 7))
-    counts = {src.count_for_step(rng, 0.0) for _ in range(300)}
+    assert src.emission_mode == "PER_STEP" and src.glimmer_rate is None
+    counts = {src.count_for_step(rng, 0.0, 0.01) for _ in range(300)}
     assert counts == {3, 4, 5, 6, 7}
+    assert {src.count_for_step(rng, 0.0, 1.0, scale=3.0) for _ in range(300)} == counts  # whatever the step
     src.glimmers_per_step = lambda t: 10 * t
-    assert src.count_for_step(rng, 2.0) == 20
-    mean = np.mean([src.count_for_step(rng, 0.25) for _ in range(4000)])
+    assert src.count_for_step(rng, 2.0, 0.01) == 20
+    mean = np.mean([src.count_for_step(rng, 0.25, 0.01) for _ in range(4000)])
     assert abs(mean - 2.5) < 0.05      # fractional counts are emitted on average
 
 

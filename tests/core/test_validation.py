@@ -69,7 +69,7 @@ def test_bad_values_name_the_parameter_and_the_range(build, message):
 def test_a_count_function_returning_a_negative_number_is_reported_when_called():
     src = SurfaceSource(*PLANE, glimmers_per_step=lambda t: -2)
     with pytest.raises(FireSettingsError, match=r"glimmers_per_step\(0.5\) must be in \[0, "):
-        src.count_for_step(np.random.default_rng(), 0.5)
+        src.count_for_step(np.random.default_rng(), 0.5, 0.01)
 
 
 def test_the_error_is_a_value_error_so_callers_can_catch_it_generically():

@@ -1,0 +1,64 @@
+"""Figures of a voxelized fire, for judging its look against real fires (tests, benchmarks, tools).
+
+* ``flame_top``: the highest voxel whose density exceeds a threshold (0.1: where a fire reads as flame);
+* ``flame_width``: the extent of those voxels along a horizontal axis;
+* ``density_above``: ∫ D dV above a height (the upper flame's density, whose pulsing is the puffing);
+* ``spectral_peak``: the strongest frequency of a series and the share of a band's power near a frequency.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .density import TILE, SparseVolume
+
+
+def _voxel_centres_where(volume: SparseVolume, mask) -> np.ndarray:
+    """World centres (n, 3) of the stored voxels where ``mask`` (shaped like the tiles) holds."""
+    tile, i, j, k = np.nonzero(mask)
+    ijk = volume.tile_coords[tile] * TILE + np.stack([i, j, k], axis=-1)
+    return volume.grid.voxel_centres(ijk)
+
+
+def flame_top(volume: SparseVolume, threshold: float = 0.1) -> float:
+    """World z of the highest voxel centre with density > ``threshold``; NaN when there is none."""
+    above = volume.density > threshold
+    if not above.any():
+        return float("nan")
+    return float(_voxel_centres_where(volume, above)[:, 2].max())
+
+
+def flame_width(volume: SparseVolume, threshold: float = 0.1, axis: int = 0) -> float:
+    """Extent along world ``axis`` of the voxel centres with density > ``threshold`` (0 when none)."""
+    above = volume.density > threshold
+    if not above.any():
+        return 0.0
+    values = _voxel_centres_where(volume, above)[:, axis]
+    return float(values.max() - values.min())
+
+
+def density_above(volume: SparseVolume, height: float) -> float:
+    """∫ D dV, m³, over the voxels whose centre lies above world z ``height``."""
+    if volume.tile_count == 0:
+        return 0.0
+    z = (volume.grid.domain_min[2]
+         + (volume.tile_coords[:, 2, None] * TILE + np.arange(TILE) + 0.5) * volume.grid.voxel_size)  # (T, 8)
+    per_slice = volume.density.sum(axis=(1, 2), dtype=np.float64)  # (T, 8) along k
+    return float(per_slice[z > height].sum()) * volume.grid.voxel_volume
+
+
+def spectral_peak(series, sample_rate: float, target: float, band=(0.3, 6.0), tolerance: float = 0.25):
+    """(frequency of the strongest bin in ``band``, share of the band's power within ±``tolerance`` × target
+    of ``target``), Hz, from the periodogram of the mean-removed, Hann-windowed series."""
+    x = np.asarray(series, np.float64)
+    if x.ndim != 1 or x.size < 8:
+        raise ValueError(f"spectral_peak needs a 1-D series of at least 8 samples, got shape {x.shape}")
+    x = (x - x.mean()) * np.hanning(x.size)
+    power = np.abs(np.fft.rfft(x)) ** 2
+    freq = np.fft.rfftfreq(x.size, 1.0 / sample_rate)
+    in_band = (freq >= band[0]) & (freq <= band[1])
+    total = power[in_band].sum()
+    if total <= 0:
+        return float("nan"), 0.0
+    near = in_band & (np.abs(freq - target) <= tolerance * target)
+    return float(freq[in_band][np.argmax(power[in_band])]), float(power[near].sum() / total)

@@ -1,0 +1,119 @@
+"""Fire size (Froude similarity): the footprint, the scale factor, scaled settings, and a fire k times larger
+being the same fire k times larger and √k times slower."""
+
+import math
+
+import numpy as np
+import pytest
+
+from blender_fire_addon.core import (
+    FieldSettings,
+    FireSettings,
+    FireSizeSettings,
+    FlowPrimitive,
+    Simulation,
+    SurfaceSource,
+    VolumeSource,
+    VortexParticleSettings,
+    expected_flame_height,
+    footprint,
+    scale_factor,
+    scaled_settings,
+    shapes,
+)
+from blender_fire_addon.core.density import GridSpec, voxelize
+
+
+def plane_source(width, depth=None, centre=(0.0, 0.0, 0.0)):
+    return SurfaceSource(*shapes.plane((width, width if depth is None else depth), (4, 4), centre)[:2])
+
+
+def test_footprint_is_the_side_of_a_square_the_diameter_of_a_disc_and_the_mean_of_a_rectangle():
+    assert footprint([plane_source(1.0)]).diameter == pytest.approx(1.0)
+    assert footprint([plane_source(2.0, 0.5)]).diameter == pytest.approx(1.0)
+    disc = SurfaceSource(*shapes.ring(0.0, 0.7, segments=64)[:2])
+    assert footprint([disc]).diameter == pytest.approx(1.4, rel=1e-3)
+    fire = footprint([plane_source(1.0, centre=(3.0, -1.0, 0.5)), plane_source(1.0, centre=(3.0, -1.0, 1.5))])
+    np.testing.assert_allclose(fire.centre, [3.0, -1.0, 0.5])
+    assert fire.lowest == pytest.approx(0.5)
+
+
+def test_a_vertical_emitter_gets_a_size_from_its_width():
+    vertices, triangles, _ = shapes.plane((1.0, 1.0), (2, 2))
+    wall = SurfaceSource(vertices[:, [0, 2, 1]], triangles)  # the plane stood up in XZ: no depth at all
+    assert footprint([wall]).diameter == pytest.approx(math.sqrt(1.0 * 0.25))
+
+
+def test_a_volume_source_footprint_follows_its_transform():
+    box = VolumeSource(*shapes.box((1.0, 1.0, 1.0))[:2], transform=np.diag([2.0, 2.0, 2.0, 1.0]))
+    assert footprint([box]).diameter == pytest.approx(2.0)
+
+
+def test_scale_factor_follows_the_fuel_a_flame_height_or_nothing():
+    fire = footprint([plane_source(3.0)])
+    assert scale_factor(FireSizeSettings(reference_diameter=1.5), fire) == pytest.approx(2.0)
+    asked = FireSizeSettings(mode="FLAME_HEIGHT", reference_flame_height=1.5, flame_height=6.0)
+    assert scale_factor(asked, fire) == pytest.approx(4.0)
+    assert scale_factor(FireSizeSettings(mode="FIXED"), fire) == 1.0
+    assert expected_flame_height(FireSizeSettings(reference_flame_height=1.5), 2.0) == pytest.approx(3.0)
+
+
+def test_scaled_settings_scale_lengths_by_k_and_speeds_and_times_by_its_root():
+    wind, primitive = (1.0, 0.5, 0.0), FlowPrimitive("VORTEX", (0, 0, 1), 2.0, 0.8)
+    s = FireSettings(field=FieldSettings(wind=wind, primitives=(primitive,)))
+    k = 9.0
+    big = scaled_settings(s, k)
+    g, f, v, p = s.glimmers, s.field, s.vortices, s.puffing
+    assert big.glimmers.chain_step == pytest.approx(3 * g.chain_step)
+    assert big.glimmers.length_interval == pytest.approx(tuple(3 * x for x in g.length_interval))
+    assert big.glimmers.flare_drag_time == pytest.approx(3 * g.flare_drag_time)
+    assert big.field.noise_scale == pytest.approx(9 * f.noise_scale)
+    assert big.field.noise_amplitude == pytest.approx(3 * f.noise_amplitude)
+    assert big.field.noise_rate == pytest.approx(f.noise_rate / 3)
+    assert big.field.buoyancy_max_speed == pytest.approx(3 * f.buoyancy_max_speed)
+    assert big.vortices.radius == pytest.approx(tuple(9 * x for x in v.radius))
+    assert big.vortices.strength == pytest.approx(3 * v.strength)
+    assert big.vortices.lifetime == pytest.approx(tuple(3 * x for x in v.lifetime))
+    assert big.vortices.wander_rate == pytest.approx(v.wander_rate / 3)
+    assert big.puffing.strength == pytest.approx(3 * p.strength)
+    # The scene's own values and the dimensionless ones stay.
+    assert big.field.buoyancy == f.buoyancy and big.field.wind == wind and big.field.primitives == (primitive,)
+    assert big.time_step == s.time_step and big.glimmers.max_length == g.max_length
+    assert big.glimmers.speed_multiplier == g.speed_multiplier and big.puffing.frequency == p.frequency
+    assert scaled_settings(s, 1.0) is s
+
+
+def _fire(k, steps=40):
+    """A plane fire k metres wide, stepped √k/48 s at a time: the same fire as k = 1, if similarity holds."""
+    settings = FireSettings(time_step=math.sqrt(k) / 48, seed=3, vortices=VortexParticleSettings(rate=40.0))
+    sim = Simulation(settings, [plane_source(k)])
+    for _ in range(steps):
+        sim.step()
+    return sim
+
+
+def test_a_fire_four_times_larger_is_the_same_fire_four_times_larger_and_twice_as_slow():
+    """With k = 4 every scaling is a power of two, so the similarity is exact in floating point."""
+    small, big = _fire(1.0), _fire(4.0)
+    assert small.scale == 1.0 and big.scale == 4.0
+    a, b = small.frame(), big.frame()
+    assert len(a) > 50 and len(small.vortex_particles) > 2 and len(small.puff_rings) == 1
+    np.testing.assert_array_equal(b.lengths, a.lengths)
+    np.testing.assert_array_equal(b.positions, 4 * a.positions)
+    np.testing.assert_array_equal(b.velocities, 2 * a.velocities)
+    np.testing.assert_array_equal(b.scale, 4 * a.scale)
+    np.testing.assert_array_equal(big.vortex_particles.radius, 4 * small.vortex_particles.radius)
+    np.testing.assert_array_equal(big.puff_rings.position, 4 * small.puff_rings.position)
+    # Voxelized on a grid four times coarser, it is the same density (glimmers are as thick as their fire).
+    fine = voxelize(a, GridSpec.from_resolution((-1, -1, -0.2), (1, 1, 2), 32))
+    coarse = voxelize(b, GridSpec.from_resolution((-4, -4, -0.8), (4, 4, 8), 32))
+    np.testing.assert_allclose(coarse.to_dense(), fine.to_dense(), atol=1e-6)
+    assert fine.total_density() > 0
+
+
+def test_a_larger_fire_holds_as_many_glimmers_and_a_fixed_size_does_not_scale():
+    assert len(_fire(4.0).glimmers) == len(_fire(1.0).glimmers)
+    fixed = FireSettings(seed=3, size=FireSizeSettings(mode="FIXED"))
+    sim = Simulation(fixed, [plane_source(4.0)])
+    sim.step()
+    assert sim.scale == 1.0 and sim.effective_settings is fixed
