@@ -43,7 +43,7 @@ class SurfaceGeometry:
 @dataclass
 class StepInput:
     settings: FireSettings
-    glimmer_counts: list           # per source: (min, max) glimmers this step
+    glimmer_counts: list           # per source: its emission (a rate, or an old (min, max) count per step)
     geometry: list                 # per source: SurfaceGeometry, a 4×4 local→world matrix (volume), or None
     frame: int | None = None       # the frame this step completes
     density: DensitySettings | None = None
@@ -209,7 +209,7 @@ class BakeJob:
         t0 = clock()
         sim = self.simulation
         for source, counts, geometry in zip(sim.sources, step.glimmer_counts, step.geometry):
-            source.glimmers_per_step = counts
+            source.set_emission(counts)
             if isinstance(geometry, SurfaceGeometry):
                 source.set_geometry(geometry.vertices, geometry.triangles, geometry.corner_uvs)
             elif geometry is not None:

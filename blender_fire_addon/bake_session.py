@@ -280,8 +280,7 @@ class BakeSession:
                 bake_checks.check_flow_primitive(obj)
             inputs = StepInput(
                 settings=self._fire_settings(),
-                glimmer_counts=[(e.obj.fire.emitter.glimmers_min, e.obj.fire.emitter.glimmers_max)
-                                for e in self.emitters],
+                glimmer_counts=[scene_export.emitter_emission(e.obj) for e in self.emitters],
                 geometry=[self._geometry(e, depsgraph) for e in self.emitters],
             )
             if step % self.steps_per_frame == 0 and self._frame_of_step(step) >= self.write_start:

@@ -148,8 +148,7 @@ def _frame_inputs(scene, domain, depsgraph, preview: DomainPreview) -> FrameInpu
     for name, kind, uv_map in preview.emitters:
         obj = scene.objects[name]
         bake_checks.check_emitter_ranges(obj)
-        e = obj.fire.emitter
-        counts.append((e.glimmers_min, e.glimmers_max))
+        counts.append(scene_export.emitter_emission(obj))
         if kind == "VOLUME":
             matrix = scene_export.matrix_array(obj.evaluated_get(depsgraph).matrix_world)
             geometry.append(matrix)

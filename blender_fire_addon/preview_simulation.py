@@ -45,7 +45,7 @@ class FrameInputs:
     """What the steps towards one frame read from the scene, as it is at that frame."""
 
     settings: FireSettings
-    glimmer_counts: list           # per source: (min, max) glimmers per step
+    glimmer_counts: list           # per source: its emission (a rate, or an old (min, max) count per step)
     geometry: list                 # per source: SurfaceInput, or a 4×4 local → world matrix (volume)
     digest: bytes                  # equal digests: equal inputs
 
@@ -55,7 +55,7 @@ def settle_frames(settings: FireSettings, steps_per_frame: int) -> int:
     then was born after its start."""
     g, v = settings.glimmers, settings.vortices
     glimmer_life = (2 * g.max_length[1] - 1) * g.length_interval[1]
-    vortex_life = v.lifetime[1] if v.per_step[1] > 0 else 0.0
+    vortex_life = v.lifetime[1] if (v.per_step[1] > 0 if v.per_step is not None else v.rate > 0) else 0.0
     frame_seconds = settings.time_step * steps_per_frame
     return min(math.ceil(max(glimmer_life, vortex_life) / frame_seconds) + 1, MAX_SETTLE_FRAMES)
 
@@ -153,7 +153,7 @@ class PreviewSimulation:
         for step in range(1, steps + 1):
             fraction = step / steps
             for source, counts, plan in zip(sim.sources, inputs.glimmer_counts, plans):
-                source.glimmers_per_step = counts
+                source.set_emission(counts)
                 plan(source, step, fraction)
             sim.step(inputs.settings)
         self.steps_taken += steps

@@ -17,14 +17,30 @@ from bpy.props import (
     StringProperty,
 )
 
-from .core import FieldSettings, FireSettings, FlowPrimitive, GlimmerSettings, VortexParticleSettings
+from .core import (
+    DEFAULT_GLIMMER_RATE,
+    DEFAULT_VOLUME_GLIMMER_RATE,
+    FieldSettings,
+    FireSettings,
+    FireSizeSettings,
+    FlowPrimitive,
+    GlimmerSettings,
+    PuffSettings,
+    VortexParticleSettings,
+)
 from .core.density import DensitySettings
 from .core.lights import LightTableSettings
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
+_SIZE, _PUFF = FireSizeSettings(), PuffSettings()
 _D, _L = DensitySettings(), LightTableSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
+
+SETTINGS_VERSION = 1
+"""What a domain's settings mean. 0: made before emission rates and fire sizes, baked as they were made
+(glimmers and vortices per step, no Froude scaling, no puffing); 1: rates per m² and second, a fire size,
+puffing. New domains get the current version (``_role_changed``); files made before keep 0."""
 
 LIGHT_POWER = _L.watts_per_cubic_metre
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
@@ -134,11 +150,17 @@ class FireFieldSettings(bpy.types.PropertyGroup):
 class FireVortexSettings(bpy.types.PropertyGroup):
     """Short-lived vortices born on the emitters and carried by the flow (the paper's vortex field)."""
 
+    rate: FloatProperty(
+        name="Vortices per m² and Second", default=_V.rate, min=0, max=1e9, soft_max=20,
+        description="Vortices born per second on each square metre of the emitters, for the reference fire "
+                    "(a larger fire gets larger vortices, and fewer per square metre). 0 switches the vortex "
+                    "field off")
     per_step_min: IntProperty(
-        name="Vortices per Step Min", default=_V.per_step[0], min=0, max=10000, soft_max=20,
-        description="Fewest vortices born per simulation step (0 and 0 switch the vortex field off)")
+        name="Vortices per Step Min", default=0, min=0, max=10000, soft_max=20,
+        description="Files made before vortex rates: fewest vortices born per simulation step")
     per_step_max: IntProperty(
-        name="Max", default=_V.per_step[1], min=0, max=10000, soft_max=20, description="Most vortices born per step")
+        name="Max", default=2, min=0, max=10000, soft_max=20,
+        description="Files made before vortex rates: most vortices born per step")
     strength: FloatProperty(
         name="Strength", default=_V.strength, min=0, max=1e4, soft_max=10, unit="VELOCITY",
         description="Swirl speed at the core edge of a vortex of multiplier 1")
@@ -169,6 +191,57 @@ class FireVortexSettings(bpy.types.PropertyGroup):
     max_count: IntProperty(
         name="Max Vortices", default=_V.max_count, min=0, max=100000, options=READ_ONCE,
         description="Most vortices alive at once; births beyond it are skipped")
+
+
+SIZE_MODE_ITEMS = (
+    ("FUEL", "Follow the Fuel", "The fire's size follows the burning objects' horizontal size: a fire twice as "
+                                "wide has flames twice as tall that move and puff more slowly"),
+    ("FLAME_HEIGHT", "Flame Height", "The fire is sized to the flame height you set"),
+    ("FIXED", "As Set", "The settings are taken as they are, whatever the burning objects' size"),
+)
+
+
+class FireSizeProperties(bpy.types.PropertyGroup):
+    """How big the fire is: the other settings describe a reference fire, scaled to this one (lengths in
+    proportion, speeds and times as the square root: Froude similarity)."""
+
+    mode: EnumProperty(name="Fire Size", items=SIZE_MODE_ITEMS, default=_SIZE.mode)
+    flame_height: FloatProperty(
+        name="Flame Height", default=_SIZE.flame_height, min=0.001, max=1e4, soft_max=20, unit="LENGTH",
+        description="Mean height of the flames above the burning objects")
+    reference_diameter: FloatProperty(
+        name="Reference Size", default=_SIZE.reference_diameter, min=0.0001, max=1e4, soft_max=10,
+        unit="LENGTH", description="Width of the fire the other settings describe")
+    reference_flame_height: FloatProperty(
+        name="Reference Flame Height", default=_SIZE.reference_flame_height, min=0.0001, max=1e4, soft_max=20,
+        unit="LENGTH", description="Mean flame height of that reference fire (turns a Flame Height into a size)")
+
+
+class FirePuffProperties(bpy.types.PropertyGroup):
+    """Puffing: a ring vortex shed near the fire's base once per period pinches the flame's top off."""
+
+    strength: FloatProperty(
+        name="Puffing", default=_PUFF.strength, min=0, max=1e4, soft_max=10, unit="VELOCITY",
+        description="Swirl speed of the ring vortices for the reference fire (0: a steady flame, as a candle's)")
+    frequency: FloatProperty(
+        name="Frequency at 1 m", default=_PUFF.frequency, min=0.001, max=1000, soft_max=10,
+        description="Puffs per second of a fire 1 m wide; a fire D metres wide puffs this over the square "
+                    "root of D (real fires: about 1.5)")
+    ring_radius: FloatProperty(name="Ring Radius", default=_PUFF.ring_radius, min=0.001, max=100, soft_max=2,
+                               description="Radius of a ring as a share of the fire's width")
+    core_radius: FloatProperty(name="Core", default=_PUFF.core_radius, min=0.001, max=1, subtype="FACTOR",
+                               description="Core radius of a ring's swirl, as a share of its radius")
+    falloff: FloatProperty(name="Falloff", default=_PUFF.falloff, min=0.001, max=100, soft_max=2,
+                           description="How quickly the swirl decays outside the core, as a share of the radius")
+    reach: FloatProperty(name="Reach", default=_PUFF.reach, min=0.001, max=1, subtype="FACTOR",
+                         description="Distance from a ring's core where its swirl ends, as a share of its radius")
+    birth_height: FloatProperty(name="Birth Height", default=_PUFF.birth_height, min=-100, max=100, soft_min=0,
+                                soft_max=1, description="Where a ring forms above the fire's lowest point, as "
+                                                        "a share of the fire's width")
+    lifetime: FloatProperty(name="Lifetime", default=_PUFF.lifetime, min=0.001, max=100, soft_max=4,
+                            description="A ring's life, in puffing periods")
+    jitter: FloatProperty(name="Irregularity", default=_PUFF.jitter, min=0, max=0.5, subtype="FACTOR",
+                          description="Random shift of each puff, as a share of the period")
 
 
 class FireDensitySettings(bpy.types.PropertyGroup):
@@ -291,9 +364,15 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Max Glimmers", default=_FIRE.max_glimmers, min=0, max=10000000, soft_max=500000, options=READ_ONCE,
         description="Most glimmers alive at once; births beyond it are skipped (keeps memory bounded)")
 
+    settings_version: IntProperty(
+        name="Settings Version", default=0, min=0, options=READ_ONCE,
+        description="What the settings mean (see properties.SETTINGS_VERSION): files made before emission rates "
+                    "and fire sizes keep 0 and bake as they did")
     glimmers: PointerProperty(type=FireGlimmerSettings)
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
+    size: PointerProperty(type=FireSizeProperties)
+    puffing: PointerProperty(type=FirePuffProperties)
     density: PointerProperty(type=FireDensitySettings)
     lights: PointerProperty(type=FireLightSettings)
     preview: PointerProperty(type=FirePreviewSettings)
@@ -361,12 +440,20 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         name="Domain", type=bpy.types.Object, poll=_poll_domain, options=READ_ONCE,
         description="The fire domain this emitter feeds")
     emission: EnumProperty(name="Emit From", items=EMISSION_ITEMS, default="SURFACE", options=READ_ONCE)
+    glimmer_rate: FloatProperty(
+        name="Glimmers per m² and Second", default=DEFAULT_GLIMMER_RATE, min=0, max=1e12, soft_max=5000,
+        description="Glimmers born per second on each square metre of burning surface, for the reference fire "
+                    "(a larger fire gets larger glimmers, and fewer per square metre). Animate it to grow or "
+                    "starve the fire")
+    volume_glimmer_rate: FloatProperty(
+        name="Glimmers per m³ and Second", default=DEFAULT_VOLUME_GLIMMER_RATE, min=0, max=1e12, soft_max=10000,
+        description="Glimmers born per second in each cubic metre inside the mesh, for the reference fire")
     glimmers_min: IntProperty(
         name="Glimmers per Step Min", default=12, min=0, max=100000, soft_max=200,
-        description="Fewest glimmers born per simulation step (animate it to grow or starve the fire)")
+        description="Files made before glimmer rates: fewest glimmers born per simulation step")
     glimmers_max: IntProperty(
         name="Max", default=20, min=0, max=100000, soft_max=200,
-        description="Most glimmers born per simulation step")
+        description="Files made before glimmer rates: most glimmers born per simulation step")
 
     fuel_image: PointerProperty(
         name="Fuel Map", type=bpy.types.Image, options=READ_ONCE,
@@ -432,8 +519,10 @@ class FireFlowSettings(bpy.types.PropertyGroup):
 # --------------------------------------------------------------------------------------------- object
 def _role_changed(self, context):
     obj = self.id_data
-    if self.role == "DOMAIN" and not self.domain.cache_directory:
-        self.domain.cache_directory = default_cache_directory(obj.name)
+    if self.role == "DOMAIN":
+        self.domain.settings_version = SETTINGS_VERSION  # a new domain: the settings' current meaning
+        if not self.domain.cache_directory:
+            self.domain.cache_directory = default_cache_directory(obj.name)
 
 
 class FireObjectSettings(bpy.types.PropertyGroup):
@@ -448,6 +537,8 @@ classes = (
     FireGlimmerSettings,
     FireFieldSettings,
     FireVortexSettings,
+    FireSizeProperties,
+    FirePuffProperties,
     FireDensitySettings,
     FireLightSettings,
     FirePreviewSettings,

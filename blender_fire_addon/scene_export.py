@@ -13,8 +13,10 @@ from .bake_checks import BakeProblem
 from .core import (
     FieldSettings,
     FireSettings,
+    FireSizeSettings,
     FlowPrimitive,
     GlimmerSettings,
+    PuffSettings,
     SurfaceSource,
     VolumeSource,
     VortexParticleSettings,
@@ -72,9 +74,17 @@ def flow_primitive(flow_obj) -> FlowPrimitive:
                          falloff=props.falloff)
 
 
+def uses_rates(domain_settings) -> bool:
+    """False for domains made before emission rates and fire sizes (settings version 0): they bake as they
+    were made, with counts per step, no scaling and no puffing."""
+    return domain_settings.settings_version >= 1
+
+
 def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now."""
     g, f, v = domain_settings.glimmers, domain_settings.field, domain_settings.vortices
+    size, puff = domain_settings.size, domain_settings.puffing
+    current = uses_rates(domain_settings)
     return FireSettings(
         time_step=time_step,
         seed=domain_settings.seed,
@@ -99,8 +109,16 @@ def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings
             noise_octaves=f.noise_octaves,
             primitives=tuple(primitives),
         ),
+        size=FireSizeSettings(mode=size.mode, reference_diameter=size.reference_diameter,
+                              reference_flame_height=size.reference_flame_height, flame_height=size.flame_height)
+        if current else FireSizeSettings(mode="FIXED"),
+        puffing=PuffSettings(strength=puff.strength if current else 0.0, frequency=puff.frequency,
+                             ring_radius=puff.ring_radius, core_radius=min(puff.core_radius, puff.reach),
+                             falloff=puff.falloff, reach=puff.reach, birth_height=puff.birth_height,
+                             lifetime=puff.lifetime, jitter=puff.jitter),
         vortices=VortexParticleSettings(
-            per_step=(v.per_step_min, v.per_step_max),
+            rate=v.rate,
+            per_step=None if current else (v.per_step_min, v.per_step_max),
             strength=v.strength,
             power_multiplier=(v.power_min, v.power_max),
             radius=(v.radius_min, v.radius_max),
@@ -181,6 +199,15 @@ def evaluated_mesh(obj, depsgraph, *, world: bool, uv_map: str | None = None) ->
 
 
 # --------------------------------------------------------------------------------------------- sources
+def emitter_emission(obj):
+    """How many glimmers the emitter makes now: its rate per m² (m³) and second, or, under a domain made
+    before rates, its old (min, max) count per step."""
+    e = obj.fire.emitter
+    if e.domain is not None and not uses_rates(e.domain.fire.domain):
+        return (e.glimmers_min, e.glimmers_max)
+    return e.volume_glimmer_rate if e.emission == "VOLUME" else e.glimmer_rate
+
+
 def emitter_source(obj, depsgraph):
     """The engine's source for an emitter as it is evaluated now, with its maps read (once).
 
@@ -188,9 +215,10 @@ def emitter_source(obj, depsgraph):
     source has no image maps, or is a volume). Raises BakeProblem, in words for the artist.
     """
     e = obj.fire.emitter
+    emission = emitter_emission(obj)
     common = dict(propagation_time=e.propagation_time, ignition_time=e.ignition_time,
-                  burn_duration=e.burn_duration, glimmers_per_step=(e.glimmers_min, e.glimmers_max),
-                  name=obj.name)
+                  burn_duration=e.burn_duration, name=obj.name,
+                  **({"glimmers_per_step": emission} if isinstance(emission, tuple) else {"glimmer_rate": emission}))
     if e.emission == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)
         bake_checks.check_has_faces(obj, len(mesh.triangles))

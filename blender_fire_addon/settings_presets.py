@@ -27,9 +27,12 @@ PRESET_VALUES = (
     "domain.resolution",
     "domain.steps_per_frame",
     "domain.max_glimmers",
+    "domain.settings_version",
     "domain.glimmers",
     "domain.field",
     "domain.vortices",
+    "domain.size",
+    "domain.puffing",
     "domain.density",
     "domain.lights",
 )

@@ -2,6 +2,13 @@ import bpy
 from mathutils import Vector
 
 from .. import domain_setup
+from ..core import FireSizeSettings, bounds_diameter, expected_flame_height
+
+ROOM_ABOVE, ROOM_ROUND, ROOM_BELOW = 1.6, 0.6, 0.1
+"""Room left in the domain above, round and below the emitters, in expected mean flame heights: the flames'
+tips reach higher than the mean, and they sway. In proportion to the fire, so the domain's resolution gives
+a fire of any size as many voxels (a fixed 1 m margin, as Quick Smoke's, would leave a small fire a few
+voxels and a large one no room)."""
 
 
 def _world_bounds(objects):
@@ -40,10 +47,14 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
             return {"CANCELLED"}
 
         lo, hi = _world_bounds(meshes)
-        # Sized like Quick Smoke: a margin around the emitters and room for the flames above them.
-        domain = domain_setup.new_domain(context, context.collection, "Fire",
-                                         location=(lo + hi) / 2 + Vector((0.0, 0.0, 1.0)),
-                                         scale=(hi - lo) / 2 + Vector((1.0, 1.0, 2.0)), emitters=meshes)
+        # The box the flames of a fire this size need, round the emitters.
+        flames = expected_flame_height(FireSizeSettings(), bounds_diameter(lo, hi))
+        bottom, top = lo.z - ROOM_BELOW * flames, hi.z + ROOM_ABOVE * flames
+        centre = Vector(((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, (bottom + top) / 2))
+        half = Vector(((hi.x - lo.x) / 2 + ROOM_ROUND * flames, (hi.y - lo.y) / 2 + ROOM_ROUND * flames,
+                       (top - bottom) / 2))
+        domain = domain_setup.new_domain(context, context.collection, "Fire", location=centre, scale=half,
+                                         emitters=meshes)
 
         for ob in selected:
             ob.select_set(False)

@@ -4,6 +4,7 @@ import bpy
 
 from .. import bake_session, light_sync, material
 from ..domain_lookup import linked_domain
+from ..scene_export import uses_rates
 from ..settings_presets import FIRE_PT_domain_presets
 
 
@@ -78,6 +79,53 @@ class FIRE_PT_domain(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(d, "show_domain_box")
 
 
+class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Fire Size"
+    bl_parent_id = "FIRE_PT_domain"
+    role = "DOMAIN"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.enabled = self.settings_enabled(context)
+        d = context.object.fire.domain
+        if not uses_rates(d):
+            layout.label(text="Made before fire sizes: the settings are taken as they are", icon="INFO")
+            return
+        size = d.size
+        layout.prop(size, "mode")
+        sub = layout.column()
+        sub.active = size.mode == "FLAME_HEIGHT"
+        sub.prop(size, "flame_height")
+        col = layout.column(align=True)
+        col.prop(size, "reference_diameter")
+        col.prop(size, "reference_flame_height", text="Flame Height")
+        p = d.puffing
+        col = layout.column(align=True)
+        col.prop(p, "strength")
+        col.prop(p, "frequency")
+        col.prop(p, "jitter")
+
+
+class FIRE_PT_domain_puffing(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Puffing Rings"
+    bl_parent_id = "FIRE_PT_domain_size"
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "DOMAIN"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and uses_rates(context.object.fire.domain)
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.enabled = self.settings_enabled(context)
+        p = context.object.fire.domain.puffing
+        for name in ("ring_radius", "core_radius", "falloff", "reach", "birth_height", "lifetime"):
+            layout.prop(p, name)
+
+
 class FIRE_PT_domain_glimmers(FirePhysicsPanel, bpy.types.Panel):
     bl_label = "Glimmers"
     bl_parent_id = "FIRE_PT_domain"
@@ -129,8 +177,12 @@ class FIRE_PT_domain_vortices(FirePhysicsPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.enabled = self.settings_enabled(context)
-        v = context.object.fire.domain.vortices
-        draw_range(layout, v, "per_step_min", "per_step_max")
+        d = context.object.fire.domain
+        v = d.vortices
+        if uses_rates(d):
+            layout.prop(v, "rate")
+        else:  # a file made before rates keeps its count per step
+            draw_range(layout, v, "per_step_min", "per_step_max")
         layout.prop(v, "strength")
         draw_range(layout, v, "power_min", "power_max")
         draw_range(layout, v, "radius_min", "radius_max")
@@ -264,7 +316,10 @@ class FIRE_PT_emitter(FirePhysicsPanel, bpy.types.Panel):
         e = context.object.fire.emitter
         layout.prop(e, "domain")
         layout.prop(e, "emission")
-        draw_range(layout, e, "glimmers_min", "glimmers_max")
+        if e.domain is not None and not uses_rates(e.domain.fire.domain):  # made before rates
+            draw_range(layout, e, "glimmers_min", "glimmers_max")
+        else:
+            layout.prop(e, "volume_glimmer_rate" if e.emission == "VOLUME" else "glimmer_rate")
         col = layout.column(align=True)
         col.prop(e, "ignition_time")
         col.prop(e, "burn_duration")
@@ -324,6 +379,8 @@ class FIRE_PT_flow(FirePhysicsPanel, bpy.types.Panel):
 classes = (
     FIRE_PT_fire,
     FIRE_PT_domain,
+    FIRE_PT_domain_size,
+    FIRE_PT_domain_puffing,
     FIRE_PT_domain_glimmers,
     FIRE_PT_domain_field,
     FIRE_PT_domain_vortices,

@@ -10,6 +10,7 @@ from blender_scenes import add_sphere, bake, evaluated_grids, frame_path, quick_
 from blender_fire_addon import bake_folder, bake_session, cache_paths, light_sync
 from blender_fire_addon.bake_checks import BakeProblem
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
+from blender_fire_addon.scene_export import domain_bounds
 
 
 @pytest.fixture
@@ -55,9 +56,10 @@ def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
     assert flame.max() <= density.max() + 1e-6
     temperature, _ = read_grid(openvdb, path, "temperature")
     assert 500 < temperature.max() < 3000  # Kelvin
-    # Voxels are cubes of (longest side) / resolution in the world: 5 m / 24 for this domain.
+    # Voxels are cubes of (longest side) / resolution in the world.
+    lo, hi = domain_bounds(sphere_domain)
     world_step = np.array(sphere_domain.matrix_world)[:3, :3] @ affine[:3, :3]
-    assert np.allclose(np.abs(world_step).max(axis=0), 5.0 / 24, rtol=1e-4)
+    assert np.allclose(np.abs(world_step).max(axis=0), (hi - lo).max() / 24, rtol=1e-4)
 
 
 def test_saved_state_resumes_the_simulation(sphere_domain):

@@ -58,10 +58,12 @@ def test_scrubbing_changes_the_preview_geometry(campfire):
     for before, after in zip(shown, shown[1:]):
         assert not _same(before, after)
     assert len(shown[-1][0]) > len(shown[0][0])  # the fire grows from nothing
-    # The chains rise from the plane: bases on it, tips above.
+    # The chains rise from the plane: the attached glimmers' bases on it (flares leave it), tips above.
     sizes, points = shown[-1]
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    assert np.all(np.abs(points[starts, 2]) < 0.2) and points[:, 2].max() > 0.2
+    attached = ~_simulation(domain).sim.glimmers.detached  # the curves are the glimmers, in order
+    assert attached.sum() > 10 and np.all(np.abs(points[starts[attached], 2]) < 1e-3)
+    assert points[:, 2].max() > 0.2
 
 
 def test_the_preview_object_stays_out_of_renders_and_selection(campfire):

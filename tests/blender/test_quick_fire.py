@@ -7,6 +7,8 @@ from blender_scenes import add_plane, add_sphere, select_only
 from mathutils import Vector
 
 from blender_fire_addon import light_sync, material
+from blender_fire_addon.core import FireSizeSettings, bounds_diameter, expected_flame_height
+from blender_fire_addon.operators.quick_fire import ROOM_ABOVE, ROOM_BELOW, ROOM_ROUND
 from blender_fire_addon.scene_export import domain_bounds
 
 
@@ -16,10 +18,12 @@ def _check_domain(domain, emitters):
     for ob in emitters:
         assert ob.fire.role == "EMITTER" and ob.fire.emitter.domain == domain
     lo, hi = domain_bounds(domain)
-    for ob in emitters:  # the box holds every emitter with room to spare, and more room above
-        corners = np.array([ob.matrix_world @ Vector(c) for c in ob.bound_box])
-        assert np.all(corners.min(axis=0) >= lo + 0.99) and np.all(corners[:, :2].max(axis=0) <= hi[:2] - 0.99)
-        assert corners[:, 2].max() <= hi[2] - 2.99
+    corners = np.array([ob.matrix_world @ Vector(c) for ob in emitters for c in ob.bound_box])
+    low, high = corners.min(axis=0), corners.max(axis=0)
+    # The box holds every emitter with room round them for the flames of a fire their size, and more above.
+    flames = expected_flame_height(FireSizeSettings(), bounds_diameter(low, high))
+    np.testing.assert_allclose(lo, low - flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_BELOW]), atol=1e-4)
+    np.testing.assert_allclose(hi, high + flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_ABOVE]), atol=1e-4)
     mat = material.domain_material(domain)
     assert mat is not None and set(material.look_nodes(mat)) == {
         material.THRESHOLD_NODE, material.COLOUR_NODE, material.BRIGHTNESS_NODE, material.DENSITY_NODE,
@@ -116,8 +120,15 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     select_only(add_sphere())
     bpy.ops.fire.quick_fire()
     settings = bpy.context.active_object.fire.domain
+    assert scene_export.uses_rates(settings)  # a new domain: rates, sizes and puffing
     ours = _flat(scene_export.fire_settings(settings, 1 / 48, []).as_dict())
-    assert ours == pytest.approx(_flat(FireSettings(time_step=1 / 48).as_dict()), rel=1e-6)
+    engine = _flat(FireSettings(time_step=1 / 48).as_dict())
+    assert ours.keys() == engine.keys()
+    for name, value in engine.items():
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            assert ours[name] == pytest.approx(value, rel=1e-6), name
+        else:
+            assert ours[name] == value, name
     density = scene_export.density_settings(settings)
     for name in DensitySettings.__dataclass_fields__:
         assert getattr(density, name) == pytest.approx(getattr(DensitySettings(), name), rel=1e-6), name
@@ -125,3 +136,26 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     assert lights.cells == LightTableSettings().cells
     assert lights.watts_per_cubic_metre == pytest.approx(LIGHT_POWER)  # balanced against the material
     assert lights.jitter == pytest.approx(LightTableSettings().jitter)
+
+
+def test_a_domain_made_before_rates_bakes_as_it_was_made(empty_scene):
+    """Settings version 0 (files made before emission rates and fire sizes): counts per step, no scaling, no
+    puffing, whatever the new properties hold; a new domain gets the current version."""
+    from blender_fire_addon import scene_export
+    from blender_fire_addon.properties import SETTINGS_VERSION
+
+    sphere = add_sphere()
+    select_only(sphere)
+    bpy.ops.fire.quick_fire()
+    domain = bpy.context.active_object
+    settings = domain.fire.domain
+    assert settings.settings_version == SETTINGS_VERSION
+    assert scene_export.emitter_emission(sphere) == pytest.approx(sphere.fire.emitter.glimmer_rate)
+    settings.settings_version = 0  # as a file saved before the property existed reads
+    sphere.fire.emitter.glimmers_min, sphere.fire.emitter.glimmers_max = 12, 20
+    settings.vortices.per_step_min, settings.vortices.per_step_max = 0, 2
+    old = scene_export.fire_settings(settings, 1 / 48, [])
+    assert old.size.mode == "FIXED" and old.puffing.strength == 0.0 and old.vortices.per_step == (0, 2)
+    assert scene_export.emitter_emission(sphere) == (12, 20)
+    source, _ = scene_export.emitter_source(sphere, bpy.context.evaluated_depsgraph_get())
+    assert source.emission_mode == "PER_STEP" and source.glimmers_per_step == (12, 20)

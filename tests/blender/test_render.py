@@ -39,7 +39,7 @@ def test_the_fire_renders_warm_and_bright_and_the_rest_dark(baked_scene, tmp_pat
 
 def test_the_fire_lights_the_floor_but_not_itself(baked_scene, tmp_path):
     scene, domain, camera = baked_scene
-    floor_spot = project(scene, camera, (0.0, -1.2, -0.55))
+    floor_spot = project(scene, camera, (1.4, -0.8, -0.55))  # beside the fire, where the picture is not clipped
     left, bottom = project(scene, camera, (-0.4, 0, 0.0))
     right, top = project(scene, camera, (0.4, 0, 0.8))
     lit_pixels = render(scene, tmp_path / "lit.png")
