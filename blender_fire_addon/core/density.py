@@ -24,8 +24,11 @@ that the fire touches, so cost and memory follow the fire, not the domain.
 Grids written besides ``density`` (all float32). "Density-weighted" means weighted by each glimmer's share
 of the optical depth, wᵢ = −ln(1 − dᵢ) (≈ dᵢ; Σ wᵢ = −ln(1 − D)):
 
-* ``flame``: 1 − Π(1 − dᵢ · youthᵢ), youth = 1 − age_fraction: the density of young gas, ≤ density.
-  Drive emission strength with it: it fades with age and towards the edges.
+* ``flame``: 1 − Π(1 − dᵢ · youthᵢ), youth = (1 − age_fraction) · (1 − age_along_chain · s): the density of
+  young gas, ≤ density. Drive emission strength with it: it fades with age and towards the edges. The
+  factor in s (the position along the chain, 0 at the base) makes gas older downstream, as it is: a chain
+  is the path gas takes from the burning surface, so its base is fresh gas and its tip gas that has risen
+  for the chain's length (a point glimmer counts as s = ½).
 * ``temperature``: Kelvin. T = T_old + (T_young − T_old) · (density-weighted mean youth) where any glimmer
   reaches, 0 elsewhere. Feed it to a Blackbody node, or to Principled Volume's Temperature Attribute with
   the Temperature socket at 1 (Cycles multiplies the two). Principled Volume's emission is not scaled by
@@ -85,6 +88,9 @@ class DensitySettings:
     """A glimmer is not evaluated where its density is below this (it sets the neighbourhood's size)."""
     temperature_range: tuple = (800.0, 2000.0)
     """Kelvin written for the oldest and the youngest gas (dull red … orange-yellow blackbody)."""
+    age_along_chain: float = 0.0
+    """Share of a glimmer's youth lost from its base to its tip (0: the same youth all along): young gas at
+    the base of the flame, older towards the tips, for the ``flame`` and ``temperature`` grids."""
     voxel_filter: float = 0.5
     """Smallest spread a glimmer gets on the grid, in voxels, so glimmers thinner than a voxel do not alias
     (flicker and jump between voxel centres). With f = voxel_filter · voxel size and x = (σ·w)², a
@@ -108,6 +114,7 @@ class DensitySettings:
         set_(self, "temperature_range", check_range("temperature_range", self.temperature_range,
                                                     low=0, high=1e5))
         set_(self, "voxel_filter", check_number("voxel_filter", self.voxel_filter, low=0, high=10))
+        set_(self, "age_along_chain", check_number("age_along_chain", self.age_along_chain, low=0, high=1))
 
 
 @dataclass(frozen=True)
@@ -277,6 +284,7 @@ class _Glimmers:
     profile_offset: np.ndarray   # (G,) β
     narrowing: np.float32        # q = 1 − narrow_width: w = 1 − q |α s − β|
     youth: np.ndarray        # (G,) 1 − age_fraction
+    youth_loss: np.ndarray   # (G,) age_along_chain / n_segments: youth × (1 − youth_loss · kt) along the chain
     vel_start: np.ndarray    # (G, S, 3) gas velocity at each segment's start
     vel_delta: np.ndarray    # (G, S, 3) velocity change along each segment
     box_origin: np.ndarray   # (G, 3) int64 first voxel of the glimmer's evaluation box
@@ -371,6 +379,7 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
         profile_offset=beta[sel].astype(f32),
         narrowing=np.float32(1.0 - s.narrow_width),
         youth=(1.0 - np.clip(np.asarray(frame.age_fraction, np.float64)[sel], 0, 1)).astype(f32),
+        youth_loss=(s.age_along_chain / n_segments[sel]).astype(f32),
         vel_start=v_start[sel].astype(f32),
         vel_delta=(v_end[sel] - v_start[sel]).astype(f32),
         box_origin=first,
@@ -645,6 +654,8 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     d = tmp.reshape(-1)[hit]
     kt = best_kt.reshape(-1)[hit]
     youth = g.youth[rows][row]
+    if g.youth_loss.any():
+        youth = youth * (1.0 - g.youth_loss[rows][row] * kt)
     segments = g.vel_start.shape[1]
     seg = np.minimum(kt.astype(np.int32), g.n_segments[rows][row].astype(np.int32) - 1)
     along = kt - seg
@@ -814,7 +825,7 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
             d = np.where(spread2 > 0, amplitude * spread2 / filtered2 * np.exp(-best_r2 / (2 * filtered2)), 0.0)
         if apply_cutoff:
             d[d < s.cutoff] = 0.0
-        youth = 1 - age
+        youth = (1 - age) * (1 - s.age_along_chain * best_s)
         survive *= 1 - d
         survive_flame *= 1 - d * youth
         w = -np.log1p(-d)  # the glimmer's density weight (its share of −ln(1 − D))

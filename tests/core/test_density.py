@@ -68,11 +68,25 @@ def test_voxelize_matches_brute_force_on_awkward_glimmers():
                        ages=[0.0, 0.3, 0.6, 0.2, 0.0, 0.9], masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
                        velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)],
                        scales=[1.0, 0.5, 1.5, 1.0, 1.0, 0.8])  # glimmers of fires of several sizes
-    for voxel in (0.015, 0.04):  # the prefilter barely touches the glimmers, then floors most of them
+    ageing = DensitySettings(thickness=0.05, age_along_chain=0.7)  # older gas downstream
+    for voxel, settings in ((0.015, SMALL), (0.04, SMALL), (0.015, ageing)):  # the prefilter: slight, then most
         grid = GridSpec(voxel, (-0.2, -0.2, -0.1), (0.3, 0.15, 0.3))
-        volume = voxelize(frame, grid, SMALL)
-        assert_fields_match(volume, brute_force_fields(frame, grid, SMALL))
+        volume = voxelize(frame, grid, settings)
+        assert_fields_match(volume, brute_force_fields(frame, grid, settings))
         assert volume.stats["evaluated_glimmers"] == 5  # the one outside the domain costs nothing
+
+
+def test_gas_ages_along_the_chain_from_the_base_to_the_tip():
+    s = DensitySettings(thickness=0.06, age_along_chain=0.8, voxel_filter=0.0, temperature_range=(800.0, 2000.0))
+    frame = make_frame([vertical_chain(0, 0, 0, 0.4, 5)], ages=[0.25])
+    grid = GridSpec(0.01, (-0.2, -0.2, -0.1), (0.2, 0.2, 0.5))
+    volume = voxelize(frame, grid, s)
+    temperature, density, flame = (volume.to_dense(n) for n in ("temperature", "density", "flame"))
+    for z, along in ((0.005, 0.0125), (0.205, 0.5125), (0.395, 0.9875)):  # voxel centres on the axis
+        k = int(round((z + 0.1) / 0.01 - 0.5))
+        youth = 0.75 * (1 - 0.8 * along)
+        assert temperature[20, 20, k] == pytest.approx(800 + 1200 * youth, rel=1e-4)
+        assert flame[20, 20, k] == pytest.approx(density[20, 20, k] * youth, rel=1e-4)
 
 
 def test_the_cutoff_drops_less_than_the_cutoff_per_glimmer():
