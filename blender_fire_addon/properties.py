@@ -273,11 +273,16 @@ class FireDensitySettings(bpy.types.PropertyGroup):
     temperature_young: FloatProperty(
         name="Young", default=_D.temperature_range[1], min=0, max=1e5, soft_min=300, soft_max=4000,
         description="Temperature (Kelvin) written for the youngest gas")
+    age_along_chain: FloatProperty(
+        name="Age along Flame", default=_D.age_along_chain, min=0, max=1, subtype="FACTOR",
+        description="How much older the gas is at a glimmer's tip than at its base (for the flame and "
+                    "temperature grids): young, hot gas at the flame's base, cooler gas at its tips")
     voxel_filter: FloatProperty(
         name="Voxel Smoothing", default=_D.voxel_filter, min=0, max=10, soft_max=2,
         description="Softens glimmers thinner than a voxel (in voxels), so a low resolution shows a softer "
-                    "version of the same fire instead of flickering; the fire's total density is kept. "
-                    "0 samples the glimmers as they are")
+                    "version of the same fire instead of flickering; glimmers wider than a few voxels are "
+                    "left as they are, and the fire's total density is kept. 0 samples the glimmers as they "
+                    "are")
 
 
 class FireLightSettings(bpy.types.PropertyGroup):

@@ -143,6 +143,7 @@ def density_settings(domain_settings) -> DensitySettings:
         amplitude_fade=d.amplitude_fade,
         temperature_range=(d.temperature_old, d.temperature_young),
         voxel_filter=d.voxel_filter,
+        age_along_chain=d.age_along_chain,
     )
 
 

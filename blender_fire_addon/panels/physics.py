@@ -212,6 +212,7 @@ class FIRE_PT_domain_density(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(d, "amplitude")
         layout.prop(d, "amplitude_fade")
         draw_range(layout, d, "temperature_old", "temperature_young")
+        layout.prop(d, "age_along_chain")
         layout.prop(d, "voxel_filter")
 
 
