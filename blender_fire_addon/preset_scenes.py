@@ -23,6 +23,15 @@ MAPS_FOLDER = os.path.join(settings_presets.EXTENSION_ROOT, "maps")
 RING_FUEL_MAP = os.path.join(MAPS_FOLDER, "burning_ring_fuel.png")
 RING_PROPAGATION_MAP = os.path.join(MAPS_FOLDER, "burning_ring_propagation.png")
 
+CANDLE_SOURCE_RADIUS = 0.002
+CANDLE_RATE = 2.0e6
+"""The candle's flame source is 2 mm across: 100 cm² would hold a lot of candles."""
+
+CAMPFIRE_RATE = RING_RATE = 150.0
+TORCH_RATE = 300.0
+TEMPEST_RATE = 400.0
+"""Glimmers per m² and second of the other fires, for their reference fires (the settings presets)."""
+
 TORCH_SWING = 0.8
 """How far the moving torch travels either side of the cursor, metres."""
 TORCH_SWING_FRAMES = 36
@@ -40,7 +49,8 @@ class _Builder:
         self.emitters = []
 
     def mesh(self, name, fill, location=(0, 0, 0), rotation=(0, 0, 0), colour=None, emits=None, parent=None):
-        """A mesh object made by ``fill(bm)``; ``emits``: (min, max) glimmers per step if it burns."""
+        """A mesh object made by ``fill(bm)``; ``emits``: its glimmer rate (per m² and second, for the
+        preset's reference fire) if it burns."""
         bm = bmesh.new()
         bm.loops.layers.uv.new("UVMap")
         fill(bm)
@@ -74,8 +84,8 @@ class _Builder:
                                          half_size, meshes)
         settings_presets.load_preset(self.context, domain, settings_presets.shipped_preset_path(settings_preset))
         domain_setup.update_lights(self.context, domain, meshes)  # the preset sets the light table's size
-        for ob, (low, high) in self.emitters:
-            ob.fire.emitter.glimmers_min, ob.fire.emitter.glimmers_max = low, high
+        for ob, rate in self.emitters:
+            ob.fire.emitter.glimmer_rate = rate
         return domain
 
     def flow(self, name, domain, kind, location, power, radius, rotation=(0, 0, 0), core_radius=None):
@@ -108,6 +118,12 @@ def _cylinder(radius, depth, segments=16, top_radius=None):
     return fill
 
 
+def _sphere(radius, segments=12, rings=6):
+    def fill(bm):
+        bmesh.ops.create_uvsphere(bm, u_segments=segments, v_segments=rings, radius=radius, calc_uvs=True)
+    return fill
+
+
 def _plane(half_size):
     def fill(bm):
         bmesh.ops.create_grid(bm, x_segments=1, y_segments=1, size=half_size, calc_uvs=True)
@@ -126,20 +142,24 @@ def _map_image(path, name):
 # --------------------------------------------------------------------------------------------- the fires
 def _candle(b: _Builder):
     b.mesh("Candle", _cylinder(0.012, 0.1), location=(0, 0, 0.05), colour=(0.85, 0.8, 0.7))
-    b.mesh("Candle Wick", _cylinder(0.0015, 0.012, segments=8), location=(0, 0, 0.106), colour=(0.05, 0.04, 0.03),
-           emits=(3, 5))
-    return b.domain("Candle Fire", (0, 0, 0.15), (0.035, 0.035, 0.055), "Candle")
+    b.mesh("Candle Wick", _cylinder(0.0015, 0.012, segments=8), location=(0, 0, 0.106), colour=(0.05, 0.04, 0.03))
+    # The flame burns round the wick's tip, not down at the wax: a small invisible emitter there.
+    source = b.mesh("Candle Flame Source", _sphere(CANDLE_SOURCE_RADIUS), location=(0, 0, 0.111),
+                    emits=CANDLE_RATE)
+    source.hide_render = True
+    source.display_type = "WIRE"
+    return b.domain("Candle Fire", (0, 0, 0.13), (0.02, 0.02, 0.032), "Candle")
 
 
 def _torch_objects(b: _Builder, parent=None):
     b.mesh("Torch Handle", _cylinder(0.02, 0.6), location=(0, 0, 0.3), colour=(0.3, 0.17, 0.08), parent=parent)
     b.mesh("Torch Head", _cylinder(0.045, 0.12), location=(0, 0, 0.66), colour=(0.12, 0.09, 0.06),
-           emits=(10, 16), parent=parent)
+           emits=TORCH_RATE, parent=parent)
 
 
 def _torch(b: _Builder):
     _torch_objects(b)
-    return b.domain("Torch Fire", (0, 0, 0.98), (0.3, 0.3, 0.42), "Torch")
+    return b.domain("Torch Fire", (0, 0, 1.0), (0.3, 0.3, 0.45), "Torch")
 
 
 def _campfire(b: _Builder):
@@ -152,12 +172,12 @@ def _campfire(b: _Builder):
         axis = top - foot
         rotation = Vector((0, 0, 1)).rotation_difference(axis.normalized()).to_euler()
         b.mesh(f"Campfire Log {index + 1}", _cylinder(log_radius, axis.length + 0.1, segments=12),
-               location=(foot + top) / 2, rotation=rotation, colour=(0.22, 0.13, 0.07), emits=(2, 4))
-    return b.domain("Campfire Fire", (0, 0, 0.8), (0.6, 0.6, 0.85), "Campfire")
+               location=(foot + top) / 2, rotation=rotation, colour=(0.22, 0.13, 0.07), emits=CAMPFIRE_RATE)
+    return b.domain("Campfire Fire", (0, 0, 0.9), (0.7, 0.7, 0.95), "Campfire")
 
 
 def _burning_ring(b: _Builder):
-    plane = b.mesh("Burning Ring Plane", _plane(1.0), colour=(0.08, 0.07, 0.06), emits=(80, 110))
+    plane = b.mesh("Burning Ring Plane", _plane(1.0), colour=(0.08, 0.07, 0.06), emits=RING_RATE)
     emitter = plane.fire.emitter
     domain = b.domain("Burning Ring Fire", (0, 0, 0.45), (1.1, 1.1, 0.5), "Burning_Ring")
     emitter.fuel_image = _map_image(RING_FUEL_MAP, "Burning Ring Fuel")
@@ -170,7 +190,7 @@ def _moving_torch(b: _Builder):
     mover = b.empty("Torch Motion", (0, 0, 0), "ARROWS", 0.3)
     _torch_objects(b, parent=mover)
     _swing(mover)
-    return b.domain("Moving Torch Fire", (0, 0, 0.98), (TORCH_SWING + 0.5, 0.45, 0.45), "Moving_Torch")
+    return b.domain("Moving Torch Fire", (0, 0, 1.0), (TORCH_SWING + 0.5, 0.45, 0.45), "Moving_Torch")
 
 
 def _swing(ob):
@@ -187,8 +207,8 @@ def _swing(ob):
 
 def _tempest(b: _Builder):
     b.mesh("Bonfire Pile", _cylinder(1.2, 0.6, segments=24, top_radius=0.15), location=(0, 0, 0.3),
-           colour=(0.1, 0.07, 0.05), emits=(30, 45))
-    domain = b.domain("Tempest Fire", (0.5, 0, 2.2), (2.3, 2.0, 2.3), "Tempest")
+           colour=(0.1, 0.07, 0.05), emits=TEMPEST_RATE)
+    domain = b.domain("Tempest Fire", (0.6, 0, 3.0), (2.6, 2.2, 3.0), "Tempest")
     # Two big slow vortices stir the fire on top of its turbulence and the vortex particles.
     b.flow("Tempest Vortex Low", domain, "VORTEX", (0.3, 0.2, 1.2), power=2.0, radius=1.4,
            rotation=(math.radians(20), 0, 0), core_radius=0.4)

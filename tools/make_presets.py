@@ -17,34 +17,43 @@ import tempfile
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 # Changes from the default domain settings, per preset (file stem → {property path under the domain: value}).
-# Scale follows the paper (§4): the number of glimmers, their size (length, thickness, mass) and the scale of
-# turbulence; the dynamics: the time step, the turbulence's amplitude and rate; a tempestuous fire: more
-# flares (fewer attached glimmers) and larger speed multipliers. Glimmer counts are on the emitters (set by
-# the preset fires in preset_scenes.py), not in these files.
+# Every preset follows its fuel (Fire Size: Follow the Fuel), so scaling a preset fire's objects scales its
+# fire. ``size.reference_diameter`` says how big a fuel the settings are for: the default settings are a
+# fire 1 m across with flames 1.5 m tall; a preset that declares them for a smaller fuel gets taller flames
+# for its size (a torch's rag burns harder than a pool of fuel). Lengths, speeds and times below are those of
+# the reference fire (the bake scales them by Froude similarity); glimmer rates are on the emitters (set by
+# the preset fires in preset_scenes.py).
+_TORCH_FIRE = 0.3 / 0.09
+"""The torch's flames are those of a fire 0.3 m across on a 9 cm head: it puffs as that fire does, at
+1.5/√0.3 Hz (the frequency is per √m of the fuel's size), with stronger rings that hug its narrow flame
+(puffing lengths are fractions of the fuel's size)."""
+TORCH_PUFFING = {"puffing.frequency": 1.5 / _TORCH_FIRE ** 0.5, "puffing.ring_radius": 1.2,
+                 "puffing.birth_height": 0.1 * _TORCH_FIRE, "puffing.strength": 4.5}
+
 RECIPES = {
     "Candle": {
-        "resolution": 40,
-        "glimmers.length_min": 6, "glimmers.length_max": 9,
-        "glimmers.interval_min": 0.04, "glimmers.interval_max": 0.07,
-        "glimmers.attached_fraction": 0.85,
+        # A teardrop 1–1.5 cm wide and 3–5 cm tall from a source round the wick's tip: every glimmer stays
+        # attached (no flares), slow buoyant gas, a breath of turbulence, no vortices and no puffing.
+        "resolution": 48,
+        "size.reference_diameter": 0.004, "size.reference_flame_height": 0.035,
+        "glimmers.length_min": 7, "glimmers.length_max": 10,
+        "glimmers.attached_fraction": 1.0,
         "glimmers.speed_min": 0.9, "glimmers.speed_max": 1.1,
         "glimmers.base_speed": 0.5,
-        "glimmers.chain_step": 0.008,
-        "field.buoyancy": 6.0, "field.buoyancy_max_speed": 0.4,
-        "field.noise_amplitude": 0.05, "field.noise_scale": 0.02, "field.noise_rate": 1.0,
-        "vortices.per_step_min": 0, "vortices.per_step_max": 0,
-        "density.thickness": 0.007, "density.sigma_growth": 0.6,
+        "glimmers.chain_step": 0.016,
+        "field.buoyancy": 6.0, "field.buoyancy_max_speed": 0.45,
+        "field.noise_amplitude": 0.03, "field.noise_scale": 0.015, "field.noise_rate": 1.0,
+        "vortices.rate": 0.0,
+        "puffing.strength": 0.0,
+        "density.thickness": 0.004, "density.sigma_growth": 0.3, "density.narrow_width": 0.25,
+        "density.age_along_chain": 0.8,  # young gas at the flame's base, for its blue zone
         "lights.cells": (1, 1, 1), "lights.power": 30000.0,
     },
     "Torch": {
         "resolution": 56,
+        "size.reference_diameter": 0.3,  # flames of a 0.3 m fire (45 cm) on the 9 cm head,
+        **TORCH_PUFFING,                 # puffing as that fire
         "glimmers.attached_fraction": 0.5,
-        "glimmers.chain_step": 0.03,
-        "field.buoyancy_max_speed": 2.0,
-        "field.noise_amplitude": 0.5, "field.noise_scale": 0.1, "field.noise_rate": 2.0,
-        "vortices.per_step_min": 0, "vortices.per_step_max": 1, "vortices.strength": 0.6,
-        "vortices.radius_min": 0.06, "vortices.radius_max": 0.15,
-        "density.thickness": 0.035,
         "lights.cells": (1, 1, 2),
     },
     "Campfire": {
@@ -54,42 +63,32 @@ RECIPES = {
     },
     "Burning_Ring": {
         "resolution": 80,
-        "glimmers.chain_step": 0.03,
-        "field.buoyancy_max_speed": 2.0,
-        "field.noise_amplitude": 0.6, "field.noise_scale": 0.15,
-        "density.thickness": 0.04,
+        "size.reference_diameter": 6.0,  # the 2 m plane burns only along a thin ring: flames about 0.5 m
+        "puffing.strength": 0.0,  # the ring is a line of fire, not a pool: no rings round the whole plane
         "lights.cells": (3, 3, 1),
     },
     "Moving_Torch": {
         "resolution": 80,
         "steps_per_frame": 3,  # the torch moves fast: finer steps keep its trail smooth
+        "size.reference_diameter": 0.3,
+        **TORCH_PUFFING,
         "glimmers.attached_fraction": 0.2,
         "glimmers.speed_min": 1.0, "glimmers.speed_max": 1.6,
         "glimmers.base_speed": 1.6,
-        "glimmers.chain_step": 0.03,
         "glimmers.flare_drag_time": 0.4,
-        "field.buoyancy_max_speed": 2.0,
-        "field.noise_amplitude": 0.5, "field.noise_scale": 0.1, "field.noise_rate": 2.0,
-        "vortices.per_step_min": 0, "vortices.per_step_max": 1, "vortices.strength": 0.6,
-        "vortices.radius_min": 0.06, "vortices.radius_max": 0.15,
-        "density.thickness": 0.035,
         "lights.cells": (3, 1, 1),
     },
     "Tempest": {
-        "resolution": 96,
-        "glimmers.length_min": 7, "glimmers.length_max": 13,
+        "resolution": 64,
+        "size.reference_diameter": 1.2,  # flames of a 2 m fire on the 2.4 m pile, bent by the wind
         "glimmers.attached_fraction": 0.2,
         "glimmers.speed_min": 1.0, "glimmers.speed_max": 1.8,
         "glimmers.base_speed": 1.8,
-        "glimmers.chain_step": 0.06,
         "glimmers.flare_drag_time": 0.5,
-        "field.buoyancy": 12.0, "field.buoyancy_max_speed": 5.0,
         "field.wind": (1.2, 0.3, 0.0),
-        "field.noise_amplitude": 2.5, "field.noise_scale": 0.6, "field.noise_rate": 3.0, "field.noise_octaves": 2,
-        "vortices.per_step_min": 2, "vortices.per_step_max": 5, "vortices.strength": 2.5,
-        "vortices.radius_min": 0.4, "vortices.radius_max": 1.0,
-        "vortices.lifetime_min": 0.4, "vortices.lifetime_max": 1.2,
-        "density.thickness": 0.1,
+        "field.noise_amplitude": 2.5, "field.noise_rate": 3.0, "field.noise_octaves": 2,
+        "vortices.rate": 6.0, "vortices.strength": 2.0,
+        "density.thickness": 0.1,  # more, thinner tongues than the reference fire's
         "lights.cells": (3, 3, 3), "lights.power": 750.0,
     },
 }
