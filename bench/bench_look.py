@@ -7,10 +7,12 @@ Scenes, built as an artist would and baked with ``bpy.ops.fire.bake`` at their d
 * the preset fires by key (``CANDLE``, ``TORCH``, ``CAMPFIRE``, ``BURNING_RING``, ``MOVING_TORCH``, ``TEMPEST``).
 
 Per baked frame, from the VDB files: the top of the region where density > 0.1, above the emitters' top and
-above their lowest point; its width along X; and from the state files the live glimmer count. The figures are
+above their lowest point; its width along X; the lowest voxel with any density, against the emitters'
+lowest point (over all frames); and from the state files the live glimmer count. The figures are
 medians over the frames after ``--settle`` seconds. ``seconds`` is the bake's own timer per frame (scene
 reading, engine, files); ``engine``: the engine's share. With ``--spectrum``, the share of the 0.3–6 Hz power
-of the upper flame's density (above half the median flame top) within ±25 % of 1.5/√D.
+of the upper flame's density (above half the median flame top) within ±25 % of the puffing frequency, f/√D
+(f the domain's Frequency at 1 m, 1.5 by default).
 
     .venv/bin/python bench/bench_look.py cube plane CANDLE --seconds 3
     .venv/bin/python bench/bench_look.py cube --render out/look      # also a Cycles still of the last frame
@@ -81,7 +83,8 @@ def frame_figures(path, domain):
     world = ijk @ m[:3, :3].T + m[:3, 3]
     all_index = np.argwhere(grid.values > 0)
     all_world = (all_index + grid.origin) @ m[:3, :3].T + m[:3, 3]
-    return world[:, 2].max(), np.ptp(world[:, 0]), (all_world[:, 2], grid.values[grid.values > 0])
+    return world[:, 2].max(), np.ptp(world[:, 0]), (all_world[:, 2], grid.values[grid.values > 0]), \
+        all_world[:, 2].min()
 
 
 def apply_changes(domain, changes):
@@ -118,7 +121,7 @@ def measure(name, seconds, settle, spectrum, render_dir, changes=(), zoom=1.0, s
     folder = cache_paths.absolute_path(settings.bake_directory)
     marker = bake_folder.read_marker(folder)
     lo, hi = emitter_bounds(scene, domain)
-    tops, widths, counts, uppers = [], [], [], []
+    tops, widths, counts, uppers, lowest = [], [], [], [], []
     first = int(settle * fps) + 1
     for f in range(first, frames + 1):
         figures = frame_figures(bake_folder.frame_file(folder, f), domain)
@@ -132,6 +135,7 @@ def measure(name, seconds, settle, spectrum, render_dir, changes=(), zoom=1.0, s
         tops.append(figures[0])
         widths.append(figures[1])
         uppers.append(figures[2])
+        lowest.append(figures[3])
     top = float(np.nanmedian(tops)) if np.any(np.isfinite(tops)) else float("nan")
     row = {
         "scene": name,
@@ -139,6 +143,7 @@ def measure(name, seconds, settle, spectrum, render_dir, changes=(), zoom=1.0, s
         "above_top": top - hi[2],
         "above_base": top - lo[2],
         "width": statistics.median(widths),
+        "lowest": min(lowest) - lo[2] if lowest else float("nan"),
         "glimmers": statistics.median(counts),
         "seconds": marker["seconds"]["total"] / frames,
         "engine": marker["seconds"]["engine"] / frames,
@@ -149,7 +154,7 @@ def measure(name, seconds, settle, spectrum, render_dir, changes=(), zoom=1.0, s
         diameter = k * size.reference_diameter
         half = (lo[2] + top) / 2
         series = np.array([0.0 if u is None else float(u[1][u[0] > half].sum()) for u in uppers])
-        row["puff_hz"] = 1.5 / np.sqrt(diameter)
+        row["puff_hz"] = settings.puffing.frequency / np.sqrt(diameter)
         row["peak_hz"], row["peak_share"] = spectral_peak(series, fps, row["puff_hz"])
     if render_dir is not None:
         render_still(scene, domain, name, frames, pathlib.Path(render_dir), zoom, sequence)
@@ -224,7 +229,7 @@ def main():
                  if "puff_hz" in r else "")
         print(f"{r['scene']:>14} res {r['resolution']:>3}  above top {r['above_top']:6.3f} m  above base "
               f"{r['above_base']:6.3f} m  width {r['width']:6.3f} m  glimmers {r['glimmers']:7.0f}  "
-              f"{r['seconds']:.3f} s/frame (engine {r['engine']:.3f}){extra}", flush=True)
+              f"lowest {r['lowest']:+.3f} m  {r['seconds']:.3f} s/frame (engine {r['engine']:.3f}){extra}", flush=True)
     sys.stdout.flush()
     os._exit(0)
 
