@@ -24,7 +24,7 @@ RING_FUEL_MAP = os.path.join(MAPS_FOLDER, "burning_ring_fuel.png")
 RING_PROPAGATION_MAP = os.path.join(MAPS_FOLDER, "burning_ring_propagation.png")
 
 CANDLE_SOURCE_RADIUS = 0.002
-CANDLE_RATE = 2.0e6
+CANDLE_RATE = 3.0e6
 """The candle's flame source is 2 mm across: 100 cm² would hold a lot of candles."""
 
 CAMPFIRE_RATE = RING_RATE = 150.0
