@@ -70,7 +70,8 @@ def test_quick_fire_on_a_plane_puffs_at_one_and_a_half_over_root_d(empty_scene, 
 
 
 TORCHES_PUFF_WEAKLY = pytest.mark.xfail(
-    strict=False, reason="a torch's narrow flame puffs at f, but only 40-50 % of its power lies there (issue 10)")
+    strict=False, reason="not met yet (issue 10): the torches' narrow flames puff at f, but keep only 25-65 % of "
+                         "their power near it, depending on the bake")
 
 
 @pytest.mark.parametrize("key", ["CAMPFIRE", "TEMPEST", pytest.param("TORCH", marks=TORCHES_PUFF_WEAKLY),
