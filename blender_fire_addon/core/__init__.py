@@ -13,7 +13,26 @@ from .density import (
     brute_force_fields,
     voxelize,
 )
-from .flow import FlowElements, VelocityField, buoyant_speed, element_velocity, radial_profile, vortex_profile
+from .fire_size import (
+    Footprint,
+    bounds_diameter,
+    expected_flame_height,
+    fire_diameter,
+    footprint,
+    rate_scale,
+    scale_factor,
+    scaled_settings,
+)
+from .flow import (
+    FlowElements,
+    RingVortices,
+    VelocityField,
+    buoyant_speed,
+    element_velocity,
+    radial_profile,
+    ring_velocity,
+    vortex_profile,
+)
 from .force_fields import FieldWeights, ForceField, ForceFieldSet
 from .frame import GlimmerFrame
 from .lights import LightTable, LightTableSettings, blackbody_rgb, light_bounds, light_table
@@ -21,16 +40,28 @@ from .maps import ImageMap, VolumeMap
 from .mesh_distance import MeshDistanceField
 from .noise import PerlinNoise, turbulence
 from .obstacles import Obstacle, ObstacleSettings
+from .puffing import PuffRings, puff_frequency
 from .settings import (
     FieldSettings,
     FireSettings,
+    FireSizeSettings,
     FlowPrimitive,
     GlimmerSettings,
+    PuffSettings,
     VortexParticleSettings,
 )
 from .simulation import Simulation
 from .smoke import SmokeFrame, SmokePuffs, SmokeSettings, SmokeVolume, smoke_grid, voxelize_smoke
-from .sources import Emission, MeshInsideTest, SourceGeometry, SurfaceSource, VolumeSource
+from .sources import (
+    DEFAULT_GLIMMER_RATE,
+    DEFAULT_VOLUME_GLIMMER_RATE,
+    Emission,
+    MeshInsideTest,
+    SourceGeometry,
+    SurfaceSource,
+    VolumeSource,
+    rate_from_count_per_step,
+)
 from .validation import FireSettingsError, MeshError, NoInsideError, StateError
 from .vortex_particles import VortexParticles, envelope
 
@@ -44,4 +75,7 @@ __all__ = [
     "buoyant_speed", "element_velocity", "envelope", "radial_profile", "shapes", "smoke_grid", "turbulence",
     "voxelize_smoke", "vortex_profile",
     "FieldWeights", "ForceField", "ForceFieldSet", "MeshDistanceField", "Obstacle", "ObstacleSettings",
+    "DEFAULT_GLIMMER_RATE", "DEFAULT_VOLUME_GLIMMER_RATE", "FireSizeSettings", "Footprint", "PuffRings",
+    "PuffSettings", "RingVortices", "fire_diameter", "footprint", "puff_frequency", "rate_from_count_per_step",
+    "rate_scale", "ring_velocity", "scale_factor", "scaled_settings", "bounds_diameter", "expected_flame_height",
 ]

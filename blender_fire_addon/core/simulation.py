@@ -27,18 +27,20 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .flow import VelocityField
+from .fire_size import fire_diameter, footprint, rate_scale, scale_factor, scaled_settings
+from .flow import VelocityField, buoyant_speed
 from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .noise import PerlinNoise
 from .obstacles import Obstacle, constrain_all
+from .puffing import PuffRings
 from .settings import FireSettings
 from .smoke import SmokeFrame, SmokePuffs
 from .sources import SurfaceSource, VolumeSource
 from .validation import FireSettingsError, StateError
 from .vortex_particles import VortexParticles
 
-STATE_VERSION = 1
+STATE_VERSION = 2
 
 
 class Simulation:
@@ -64,6 +66,11 @@ class Simulation:
         self.glimmers = Glimmers(settings.glimmers.max_length[1])
         self.vortex_particles = VortexParticles()
         self.smoke = SmokePuffs()
+        self.puff_rings = PuffRings()
+        self.scale = 1.0
+        """k of the last step: the fire's size over the reference fire's (FireSizeSettings)."""
+        self.effective_settings = settings
+        """The settings of the last step scaled to the fire's size (fire_size.scaled_settings)."""
         self.time = 0.0
         self.step_index = 0
         self._next_ident = 0
@@ -88,31 +95,34 @@ class Simulation:
             obstacle.begin_step(dt)
         self.glimmers.ensure_capacity(s.glimmers.max_length[1])
 
-        n = s.substeps
+        # The fire's size over the reference fire's (FireSizeSettings): every sub-step uses the scaled settings.
+        fire = footprint(self.sources) if self.sources else None
+        self.scale = scale_factor(s.size, fire)
+        scaled = self.effective_settings = scaled_settings(s, self.scale)
+        n = scaled.substeps
         births = vortex_births = [None]  # one step: counts are drawn where they are used, as they always were
         if n > 1:  # the step's counts, spread over its sub-steps
-            births = self._spread([src.count_for_step(self.rng, t1) for src in self.sources], n)
-            lo, hi = s.vortices.per_step
-            vortex_births = self._spread([int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0], n)[:, 0]
+            births = self._spread([src.count_for_step(self.rng, t1, dt, self.scale) for src in self.sources], n)
+            vortex_births = self._spread([self._vortex_count(scaled, dt, t1)], n)[:, 0]
         sub_dt = dt / n
         # A glimmer gone NaN or infinite would warn at every numpy call it passes through; it is dropped and
         # counted at the end of the step instead.
         with np.errstate(invalid="ignore", over="ignore"):
             for k in range(n):
                 t = t1 if k == n - 1 else t0 + sub_dt * (k + 1)
-                self.field = self._refresh_field(s, sub_dt, t, vortex_births[k])
-                self._update_glimmers(s, sub_dt, t, births[k], first_substep=k == 0)
+                self.field = self._refresh_field(scaled, sub_dt, t, fire, vortex_births[k])
+                self._update_glimmers(scaled, sub_dt, t, births[k], first_substep=k == 0)
                 if k < n - 1:
-                    self._trace_bases(self.field, s.glimmers.chain_step)
+                    self._trace_bases(self.field, scaled.glimmers.chain_step)
                 self.time = t
             for obstacle in self.obstacles:  # where the chains meet them shapes how the gas escapes next step
                 obstacle.recording = True
             try:
-                self._trace_chains(self.field, s.glimmers.chain_step)
+                self._trace_chains(self.field, scaled.glimmers.chain_step)
             finally:
                 for obstacle in self.obstacles:
                     obstacle.recording = False
-            self.smoke.advance(dt, self.field, s.smoke)
+            self.smoke.advance(dt, self.field, scaled.smoke)
         self._drop_non_finite()
         self.stats["substeps"] = n
         self.time = t1
@@ -134,26 +144,48 @@ class Simulation:
     def _all_sources(self):
         return self.sources if self.vortex_source is None else [*self.sources, self.vortex_source]
 
-    def _refresh_field(self, s: FireSettings, dt, t1, count=None) -> VelocityField:
-        """Move, age and emit vortex particles (``count`` of them; None: drawn from the settings' range);
-        build the field of the new time."""
+    def _refresh_field(self, s: FireSettings, dt, t1, fire, count=None) -> VelocityField:
+        """Move, age and emit vortex particles (``count`` of them; None: drawn from the settings) and puffing
+        rings; build the field of the new time."""
         vp = self.vortex_particles
         if len(vp):
             carrier = VelocityField(s.field, self.noise, self.time, obstacles=self.obstacles)
             vp.advance(dt, carrier.velocity(vp.position, vp.age, include_vortex_particles=False))
             self.stats["non_finite_vortices"] += vp.drop_non_finite()
         if count is None:
-            lo, hi = s.vortices.per_step
-            count = int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0
+            count = self._vortex_count(s, dt, t1)
         if count:
-            vp.emit(self.rng, self._vortex_birth_points(count, t1), s.vortices)
-        return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise), self.obstacles)
+            vp.emit(self.rng, self._vortex_birth_points(count, t1, s.vortices.per_step is None), s.vortices)
+        rings = self.puff_rings
+        if len(rings):  # rings rise with the plume: the wind plus the buoyant speed of gas as old as they are
+            rise = np.zeros((len(rings), 3))
+            rise[:, 2] = buoyant_speed(rings.age, s.field.buoyancy, s.field.buoyancy_max_speed)
+            rings.advance(dt, rise + np.asarray(s.field.wind))
+        if fire is not None:
+            rings.shed(self.rng, t1, s.puffing, fire, fire_diameter(s, self.scale))
+        return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise),
+                             rings.elements(s.puffing), self.obstacles)
 
-    def _vortex_birth_points(self, count, time):
+    def _vortex_count(self, s: FireSettings, dt, time) -> int:
+        """Vortex particles born this step: Poisson from the rate per m² of the emitters (scaled to the
+        fire's size), or the old uniform count per step."""
+        v = s.vortices
+        if v.per_step is not None:
+            lo, hi = v.per_step
+            return int(self.rng.integers(lo, hi + 1)) if hi > 0 else 0
+        if v.rate == 0:
+            return 0
+        emitters = [self.vortex_source] if self.vortex_source is not None else self.sources
+        area = sum(src.surface_area() for src in emitters)
+        return int(self.rng.poisson(v.rate * area * dt * rate_scale(self.scale, 2)))
+
+    def _vortex_birth_points(self, count, time, by_area):
+        """Birth points on the emitters (kept where they burn): shared by area (rate), or evenly (per step)."""
         emitters = [self.vortex_source] if self.vortex_source is not None else self.sources
         if not emitters:
             return np.zeros((0, 3))
-        per_source = self.rng.multinomial(count, np.full(len(emitters), 1.0 / len(emitters)))
+        share = np.array([src.surface_area() for src in emitters]) if by_area else np.ones(len(emitters))
+        per_source = self.rng.multinomial(count, share / share.sum())
         points = [src.sample(self.rng, int(k), time).positions for src, k in zip(emitters, per_source)]
         return np.concatenate(points)
 
@@ -205,7 +237,8 @@ class Simulation:
             return
         tip = length_before[rows] - 1
         rise = g.rise_time[rows] + length_before[rows] * s.glimmers.chain_step
-        masses = g.mass[rows] * lost[rows] / g.max_length[rows]
+        # A glimmer k times the reference's holds k³ times the gas: so its smoke (puffs are k times as wide).
+        masses = g.mass[rows] * lost[rows] / g.max_length[rows] * g.scale[rows] ** 3
         self.smoke.release(self.smoke_rng, g.chain[rows, tip], masses, rise, s.smoke)
 
     def _births(self, s: FireSettings, time, live, counts=None) -> dict:
@@ -214,7 +247,7 @@ class Simulation:
         rows = {name: [] for name in (*SCALAR_FIELDS, *VECTOR_FIELDS)}
         room = max(s.max_glimmers - live, 0)
         for i, src in enumerate(self.sources):
-            count = src.count_for_step(self.rng, time) if counts is None else int(counts[i])
+            count = src.count_for_step(self.rng, time, s.time_step, self.scale) if counts is None else int(counts[i])
             em = src.sample(self.rng, count, time)
             n = len(em)
             if n == 0:
@@ -240,6 +273,7 @@ class Simulation:
                 source=np.full(n, i, np.int32),
                 anchor_index=em.anchor_index[:n],
                 rise_time=np.zeros(n),
+                scale=np.full(n, self.scale),
                 anchor_coords=em.anchor_coords[:n],
                 base=em.positions[:n],
                 frame_velocity=src.anchor_velocities(em.anchor_index[:n], em.anchor_coords[:n]),
@@ -329,6 +363,7 @@ class Simulation:
             age_fraction=g.age_fraction.astype(np.float32),
             mass=g.mass.astype(np.float32),
             ident=g.ident.copy(),
+            scale=g.scale.astype(np.float32),
         )
 
     # ------------------------------------------------------------------ state
@@ -336,6 +371,7 @@ class Simulation:
         out = {f"glimmers/{k}": v for k, v in self.glimmers.state().items()}
         out.update({f"vortices/{k}": v for k, v in self.vortex_particles.state().items()})
         out.update({f"smoke/{k}": v for k, v in self.smoke.state().items()})
+        out.update({f"puffing/{k}": v for k, v in self.puff_rings.state().items()})
         for i, src in enumerate(self._all_sources()):
             out.update({f"source{i}/{k}": v for k, v in src.state().items()})
         for i, obstacle in enumerate(self.obstacles):
@@ -345,6 +381,7 @@ class Simulation:
             "time": self.time,
             "step_index": self.step_index,
             "next_ident": self._next_ident,
+            "scale": self.scale,
             "rng": self.rng.bit_generator.state,
             "smoke_rng": self.smoke_rng.bit_generator.state,
             "source_count": len(self._all_sources()),
@@ -364,6 +401,7 @@ class Simulation:
         source_states = [src.checked_state(state, f"source{i}/") for i, src in enumerate(sources)]
         # States saved before smoke existed have none: no puffs.
         smoke = SmokePuffs.checked_state(state, "smoke/") if "smoke/age" in state else SmokePuffs().state()
+        rings = PuffRings.checked_state(state, "puffing/")
         if np.any(glimmers["source"] < 0) or np.any(glimmers["source"] >= len(self.sources)):
             raise StateError(f"glimmers/source in the saved state names a source this simulation does not have "
                              f"({len(self.sources)} sources)")
@@ -384,6 +422,7 @@ class Simulation:
         self.glimmers.set_state(glimmers)
         self.vortex_particles.set_state(vortices)
         self.smoke.set_state(smoke)
+        self.puff_rings.set_state(rings)
         for src, checked in zip(sources, source_states):
             src.set_state(checked)
         for i, obstacle in enumerate(self.obstacles):
@@ -392,6 +431,7 @@ class Simulation:
         self.step_index = meta["step_index"]
         self._next_ident = meta["next_ident"]
         self.stats.update(meta["stats"])
+        self.scale = meta["scale"]
         self.rng.bit_generator.state = meta["rng"]
         if meta["smoke_rng"] is not None:
             self.smoke_rng.bit_generator.state = meta["smoke_rng"]
@@ -414,7 +454,7 @@ class Simulation:
             raise StateError(f"saved state has {meta.get('obstacle_count', 0)} obstacles, "
                              f"this simulation has {len(self.obstacles)}")
         checked = {"rng": meta.get("rng"), "smoke_rng": meta.get("smoke_rng"), "stats": meta.get("stats", {})}
-        for key, kind in (("time", float), ("step_index", int), ("next_ident", int)):
+        for key, kind in (("time", float), ("step_index", int), ("next_ident", int), ("scale", float)):
             value = meta.get(key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
                     or (kind is int and (value != int(value) or value < 0)):

@@ -38,7 +38,7 @@ def settle_frames(settings: FireSettings, steps_per_frame: int) -> int:
     then was born after its start."""
     g, v = settings.glimmers, settings.vortices
     glimmer_life = (2 * g.max_length[1] - 1) * g.length_interval[1]
-    vortex_life = v.lifetime[1] if v.per_step[1] > 0 else 0.0
+    vortex_life = v.lifetime[1] if (v.per_step[1] > 0 if v.per_step is not None else v.rate > 0) else 0.0
     frame_seconds = settings.time_step * steps_per_frame
     return min(math.ceil(max(glimmer_life, vortex_life) / frame_seconds) + 1, MAX_SETTLE_FRAMES)
 

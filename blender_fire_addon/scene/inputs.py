@@ -2,7 +2,7 @@
 scene reader and whoever steps the engine — the bake's worker and the live preview.
 
     inputs = reader.read_step()         # on Blender's main thread, at the step's (sub)frame
-    apply_step(simulation, inputs)      # anywhere (the worker thread): sources get counts, ignition, geometry
+    apply_step(simulation, inputs)      # anywhere (the worker thread): sources get emission, ignition, geometry
     simulation.step(inputs.settings)
 """
 
@@ -19,7 +19,8 @@ from .digest import Digest
 @dataclass
 class StepInput:
     settings: FireSettings
-    glimmer_counts: list           # per source: (min, max) glimmers this step
+    emissions: list                # per source: its glimmer rate (per m² or m³ and second), or an old
+                                   # (min, max) count per step (a tuple), as ``set_emission`` takes it
     geometry: list                 # per source: SourceGeometry (a surface's world mesh, a volume's transform)
     ignition: list = field(default_factory=list)  # per source: (propagation, ignition, burn duration, fuel strength)
     maps: list = field(default_factory=list)      # per source: (fuel, propagation) pixels when they changed, or None
@@ -32,7 +33,7 @@ class StepInput:
 
     def digest(self) -> bytes:
         """Equal for equal inputs (the preview compares frames by it)."""
-        digest = Digest().add("settings", self.settings).add("counts", self.glimmer_counts)
+        digest = Digest().add("settings", self.settings).add("emissions", self.emissions)
         digest.add("ignition", self.ignition)
         for index, geometry in enumerate(self.geometry):
             digest.add(f"geometry{index}", geometry.arrays())
@@ -44,10 +45,10 @@ class StepInput:
 
 
 def apply_step(simulation, inputs: StepInput, *, geometry: bool = True):
-    """Hand the step's counts, ignition, maps and (unless ``geometry`` is False: the caller moves the sources
+    """Hand the step's emissions, ignition, maps and (unless ``geometry`` is False: the caller moves the sources
     itself) geometry to the simulation's sources, then call ``simulation.step``."""
-    for index, (source, counts) in enumerate(zip(simulation.sources, inputs.glimmer_counts)):
-        source.glimmers_per_step = counts
+    for index, (source, emission) in enumerate(zip(simulation.sources, inputs.emissions)):
+        source.set_emission(emission)
         if inputs.ignition:
             source.set_ignition(*inputs.ignition[index])
         if inputs.maps and inputs.maps[index] is not None:

@@ -150,7 +150,7 @@ class SceneReader:
             vortex_geometry = SourceGeometry(*self._vortex_surface(depsgraph))
         return StepInput(
             settings=self.fire_settings(),
-            glimmer_counts=[(r.obj.fire.emitter.glimmers_min, r.obj.fire.emitter.glimmers_max) for r in self.emitters],
+            emissions=[engine_settings.emitter_emission(r.obj) for r in self.emitters],
             geometry=[emitter_geometry(r, depsgraph) for r in self.emitters],
             ignition=[emitter_ignition(r.obj) for r in self.emitters],
             maps=maps,

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..core import FireSettingsError, SourceGeometry, SurfaceSource, VolumeSource
 from . import checks
+from .engine_settings import emitter_emission
 from .maps import (
     VOLUME_MAP_RESOLUTION,
     gradient_volume,
@@ -89,9 +90,10 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int):
     FireProblem."""
     obj = reading.obj
     e = obj.fire.emitter
+    emission = emitter_emission(obj)
     common = dict(propagation_time=e.propagation_time, ignition_time=e.ignition_time,
-                  burn_duration=e.burn_duration, glimmers_per_step=(e.glimmers_min, e.glimmers_max),
-                  name=obj.name)
+                  burn_duration=e.burn_duration, name=obj.name,
+                  **({"glimmers_per_step": emission} if isinstance(emission, tuple) else {"glimmer_rate": emission}))
     subject = f"\"{obj.name}\""
     if reading.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)

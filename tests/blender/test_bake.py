@@ -12,6 +12,7 @@ from blender_fire_addon.bake.session import BakeSession
 from blender_fire_addon.build import light_rig
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
 from blender_fire_addon.scene import paths
+from blender_fire_addon.scene.domains import domain_bounds
 from blender_fire_addon.scene.problems import FireProblem
 from tests.support.blender_scenes import (
     add_sphere,
@@ -71,9 +72,10 @@ def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
     assert flame.max() <= density.max() + 1e-6
     temperature, _ = read_grid(openvdb, path, "temperature")
     assert 500 < temperature.max() < 3000  # Kelvin
-    # Voxels are cubes of (longest side) / resolution in the world: 5 m / 24 for this domain.
+    # Voxels are cubes of (longest side) / resolution in the world.
+    lo, hi = domain_bounds(sphere_domain)
     world_step = np.array(sphere_domain.matrix_world)[:3, :3] @ affine[:3, :3]
-    assert np.allclose(np.abs(world_step).max(axis=0), 5.0 / 24, rtol=1e-4)
+    assert np.allclose(np.abs(world_step).max(axis=0), (hi - lo).max() / 24, rtol=1e-4)
 
 
 def test_saved_state_resumes_the_simulation(sphere_domain):

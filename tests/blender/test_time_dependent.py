@@ -90,7 +90,7 @@ def test_vortices_are_born_on_the_chosen_object(empty_scene, cache_dir):
     sphere = add_sphere(location=(0.0, 0.0, 0.0))
     domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 6))
     settings = domain.fire.domain
-    settings.vortices.per_step_min, settings.vortices.per_step_max = 4, 4
+    settings.vortices.rate = 3000.0  # per m² of the board (0.16 m²) and second: about 10 a step
     settings.vortices.lifetime_min, settings.vortices.lifetime_max = 5.0, 5.0
     bpy.ops.mesh.primitive_plane_add(size=0.4, location=(1.0, 0.0, 1.5))
     board = bpy.context.active_object

@@ -20,10 +20,12 @@ from tests.support.frames import make_frame, vertical_chain
 from tests.support.settings import calm_settings
 
 GRID = GridSpec(0.01, (-0.5, -0.5, -0.1), (0.5, 0.5, 0.8))
+THIN = DensitySettings(thickness=0.06)
+"""Glimmers thin enough to stay apart and inside GRID."""
 
 
 def fire(chains, **kwargs):
-    return voxelize(make_frame(chains, **kwargs), GRID)
+    return voxelize(make_frame(chains, **kwargs), GRID, THIN)
 
 
 def test_total_power_is_proportional_to_total_density():
@@ -169,10 +171,10 @@ def test_the_light_box_is_the_emitters_grown_by_the_reach_of_the_longest_straigh
                              time_step=0.02)
     plane = SurfaceSource(*shapes.plane((0.4, 0.4), (2, 2))[:2], glimmers_per_step=(30, 30))
     sim = Simulation(settings, [plane])
-    grid = GridSpec(0.02, (-1.0, -1.0, -0.5), (1.5, 1.0, 1.5))
+    grid = GridSpec(0.02, (-1.0, -1.0, -0.5), (1.5, 1.0, 2.5))
     density = DensitySettings()
     lo, hi = light_bounds(plane.world_vertices(), settings, density, grid)
-    h, m = 0.05, 1.25
+    h, m = settings.glimmers.chain_step, 1.25
     tau = np.arange(1, 8) * h
     tip = h * m * (7 * np.array([0.6, -0.2, 0.0]) + [0, 0, (3 * -np.expm1(-3 * tau)).sum()])
     r = reach_on(density, 0.02, mass=1.0)

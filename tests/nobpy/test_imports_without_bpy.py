@@ -47,7 +47,8 @@ def test_they_import_in_a_python_where_bpy_is_blocked():
             f"for name in {BPY_FREE!r}: __import__(name)\n"
             "import blender_fire_addon.core as core\n"
             "sim = core.Simulation(core.FireSettings(), [core.SurfaceSource(*core.shapes.plane()[:2])])\n"
-            "sim.step(); print(len(sim.glimmers))")
+            "for _ in range(10): sim.step()\n"
+            "print(len(sim.glimmers))")
     result = subprocess.run([sys.executable, "-c", code], cwd=PACKAGE.parent, capture_output=True, text=True,
                             timeout=120)
     assert result.returncode == 0, result.stderr

@@ -75,9 +75,10 @@ def read_grid(openvdb, path, name="flame"):
     return values, affine
 
 
-def world_density(openvdb, path, domain):
-    """(world positions (N, 3), values (N,)) of the frame's voxels with young, glowing gas (the ``flame`` grid)."""
-    values, affine = read_grid(openvdb, path)
+def world_density(openvdb, path, domain, name="flame"):
+    """(world positions (N, 3), values (N,)) of the frame's voxels where grid ``name`` is not 0: by default the
+    young, glowing gas (``flame``); ``heat`` is all of the fire's gas (when the cache options write it)."""
+    values, affine = read_grid(openvdb, path, name)
     if values is None:
         return np.zeros((0, 3)), np.zeros(0)
     index = np.argwhere(values > 0)
