@@ -113,7 +113,7 @@ def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, fr
             sim.step(fire)
         glimmers = sim.frame()
         volume = voxelize(glimmers, grid, density)
-        table = light_table(volume, lights, frame=frame, bounds=box)
+        table = light_table(volume, lights, frame=frame, bounds=box, flame_thickness=density.thickness * sim.scale)
         vdb_io.write_frame(bake_folder.frame_file(folder, frame), volume, {"frame": frame}, object_matrix=matrix,
                            half_float=CACHE.half_float, grids=CACHE.grids, clip=CACHE.clip)
         bake_folder.write_npz(bake_folder.state_file(folder, frame), sim.state_dict())

@@ -91,7 +91,8 @@ class FireFrames:
         t1 = clock()
         volume = voxelize(frame, self.grid, self.density)
         t2 = clock()
-        table = light_table(volume, self.lights, frame=self.frame_number, bounds=self.light_bounds)
+        table = light_table(volume, self.lights, frame=self.frame_number, bounds=self.light_bounds,
+                            flame_thickness=self.density.thickness * self.sim.scale)
         t3 = clock()
         meta = {"seed": self.sim.settings.seed, "frame": self.frame_number, "settings_hash": self.settings_hash}
         vdb_io.write_frame(self.outdir / f"fire_{self.frame_number:04d}.vdb", volume, meta)

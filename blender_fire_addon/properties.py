@@ -49,7 +49,7 @@ SETTINGS_VERSION = 1
 (glimmers and vortices per step, no Froude scaling, no puffing); 1: rates per m² and second, a fire size,
 puffing. New domains get the current version (``_role_changed``); files made before keep 0."""
 
-LIGHT_POWER = _L.watts_per_cubic_metre
+LIGHT_STRENGTH = _L.strength
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
 
 CACHE_PRECISION_ITEMS = (
@@ -352,9 +352,10 @@ class FireLightSettings(bpy.types.PropertyGroup):
         name="Lights", size=3, default=_L.cells, min=1, max=64, soft_max=6, subtype="XYZ", options=READ_ONCE,
         description="Lights along each axis of the box around the fire; each light shines with the fire in its "
                     "cell. Few lights render fast, more give finer light")
-    power: FloatProperty(
-        name="Power", default=LIGHT_POWER, min=0, max=1e12, soft_max=200000, unit="POWER",
-        description="Light power per cubic metre of fire density in a light's cell")
+    strength: FloatProperty(
+        name="Strength", default=LIGHT_STRENGTH, min=0, max=1e6, soft_max=10,
+        description="How brightly the fire lights the set, as a multiple of its own glow: at 1 each light sheds "
+                    "60 W per square metre of flame sheet in its cell, as bright as the fire material looks")
     light_emitters: BoolProperty(
         name="Light the Emitters", default=False, options=READ_ONCE,
         description="Let the fire's lights shine on the burning objects too (off: they light the rest of the "

@@ -48,7 +48,10 @@ RECIPES = {
         "density.thickness": 0.004, "density.sigma_growth": 0.3, "density.narrow_width": 0.25,
         "density.age_along_chain": 0.8,  # young gas at the flame's base, for its blue zone
         "density.temperature_old": 1450.0, "density.temperature_young": 2150.0,  # its light: about 1850 K
-        "lights.cells": (1, 1, 1), "lights.power": 30000.0,
+        "lights.cells": (1, 1, 1),
+        # An artist's choice, as a photographer's: in its dark set the candle lights its wax and the table
+        # round it (at Strength 1 its 0.01 W light shows on the wax only under Filmic).
+        "lights.strength": 8.0,
     },
     "Torch": {
         "resolution": 56,
@@ -56,6 +59,7 @@ RECIPES = {
         **TORCH_PUFFING,                 # puffing as that fire
         "glimmers.attached_fraction": 0.5,
         "lights.cells": (1, 1, 2),
+        "lights.strength": 2.0,  # an artist's choice: a torch lights the ground it stands on, 1.3 m below
     },
     "Campfire": {
         "resolution": 72,
@@ -78,6 +82,7 @@ RECIPES = {
         "glimmers.base_speed": 1.6,
         "glimmers.flare_drag_time": 0.4,
         "lights.cells": (3, 1, 1),
+        "lights.strength": 2.0,  # as the torch
     },
     "Tempest": {
         "resolution": 64,
@@ -90,7 +95,7 @@ RECIPES = {
         "field.noise_amplitude": 2.5, "field.noise_rate": 3.0, "field.noise_octaves": 2,
         "vortices.rate": 6.0, "vortices.strength": 2.0,
         "density.thickness": 0.1,  # more, thinner tongues than the reference fire's
-        "lights.cells": (3, 3, 3), "lights.power": 750.0,
+        "lights.cells": (3, 3, 3),
     },
 }
 

@@ -221,7 +221,8 @@ class BakeJob:
         if smoke_settings.enabled:
             smoke = voxelize_smoke(self.simulation.smoke_frame(), smoke_grid(grid, smoke_settings), smoke_settings)
         t1 = clock()
-        table = light_table(volume, step.lights, frame=step.frame, bounds=self.light_bounds)
+        table = light_table(volume, step.lights, frame=step.frame, bounds=self.light_bounds,
+                            flame_thickness=step.density.thickness * self.simulation.scale)
         t2 = clock()
         vdb_path = bake_folder.frame_file(self.folder, step.frame)
         metadata = {**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),

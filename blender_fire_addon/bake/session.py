@@ -35,7 +35,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..core import Simulation
+from ..core import Simulation, footprint, scale_factor, scaled_settings
 from ..core.lights import light_bounds
 from ..scene import checks, paths
 from ..scene.bake_digest import bake_digest
@@ -158,9 +158,12 @@ class BakeSession:
         vdb_io.load_openvdb()
 
         simulation = self._new_simulation()
-        # The light table's box, from the emitters as the bake starts (the same for every part of a bake).
+        # The light table's box, from the emitters as the bake starts (the same for every part of a bake), for
+        # a fire of their size (FireSizeSettings).
+        scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
         lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources]),
-                                  simulation.settings, self.reader.density_settings(), self.grid)
+                                  scaled_settings(simulation.settings, scale), self.reader.density_settings(),
+                                  self.grid, scale)
         self.digest = bake_digest(self.scene, self.domain)
         object_matrix = matrix_array(self.domain.matrix_world)
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,

@@ -306,6 +306,10 @@ class SparseVolume:
         """∫ D dV in m³ (sum of density × voxel volume): independent of the resolution."""
         return float(self.density.sum(dtype=np.float64)) * self.grid.voxel_volume
 
+    def total_flame(self) -> float:
+        """∫ flame dV in m³: the young, glowing share of ``total_density``."""
+        return float(self.flame.sum(dtype=np.float64)) * self.grid.voxel_volume
+
     def index_bounds(self):
         """Inclusive (min ijk, max ijk) of the active voxels, or None when nothing is active."""
         occupied = self.density > 0

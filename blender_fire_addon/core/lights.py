@@ -2,9 +2,12 @@
 
 A box over the fire is cut into ``cells`` (e.g. 2×2×3, or 1×1×1 for one light at the fire's centre). Each
 cell holds one light, near the cell's centre with a small per-frame jitter (the paper's "each source stirs
-slightly in the center of its cell"). Its power is proportional to the density in its cell, as an integral
-(Σ D × voxel volume, m³), so it does not depend on the grid's resolution and a dying fire goes dark. Its
-colour is the blackbody colour of the cell's density-weighted mean temperature.
+slightly in the center of its cell"). Its power follows the glowing gas in its cell: the young gas's density
+as an integral (Σ flame × voxel volume, m³) over the glimmers' thickness (m), which is the area of flame sheet
+in the cell (m²), times the watts a square metre of flame sheds (the fire material glows as σ ∝ flame /
+thickness, so a cell's glow follows that area), times the artist's Strength. So it does not depend on the
+grid's resolution, a dying fire goes dark, and a candle and a bonfire made of glimmers of their own sizes
+light their sets alike. Its colour is the blackbody colour of the cell's density-weighted mean temperature.
 
 The box is fixed for a whole bake, so only the jitter moves the lights (a box that followed each frame's
 fire moved every light with the fire's edge, and one stray flare rescaled the whole table). It lives in the
@@ -31,6 +34,14 @@ from .flow import buoyant_speed
 from .settings import FireSettings
 from .validation import FireSettingsError, check_number
 
+WATTS_PER_SQUARE_METRE = 60.0
+"""Light a square metre of flame sheet sheds onto the set, W (at Strength 1). Chosen by eye against the fire
+material (Brightness 6) under Blender's default view (AgX): the floor near a campfire glows orange, not
+salmon-white, and stays dimmer than the fire; the default cube's fire lights the default scene. That is a
+photographer's balance, not the material's own emission: rendered from six sides, the volume visibly sheds
+5× (campfire, torch) to 20× (candle, burning ring) less, since the flame is shown unclipped while real
+flames outshine what they light by far more than a picture shows (tools/fire_light_balance.py measures it)."""
+
 
 @dataclass(frozen=True)
 class LightTableSettings:
@@ -38,12 +49,9 @@ class LightTableSettings:
     """Lights along x, y, z over the fire's bounds."""
     jitter: float = 0.1
     """Largest per-frame displacement of a light from its cell centre, as a fraction of the cell size."""
-    watts_per_cubic_metre: float = 600.0
-    """Light power per m³ of density (∫ D dV) in its cell. The benchmark fire (about 300 glimmers on a
-    0.5 m sphere) holds about 0.06 m³, so about 36 W in all: balanced against the extension's fire
-    material (glimmers 6 cm thick) so that under Blender's default view (AgX) the floor near the fire glows
-    orange, not salmon-white, and stays dimmer than the fire. The fire's own glow goes with its flame's
-    area, ∫ D dV / thickness: scale this by 0.06 m / thickness for fires of other glimmer sizes."""
+    strength: float = 1.0
+    """The artist's multiplier of the fire's own light (1: as bright as the fire material glows)."""
+    watts_per_square_metre: float = WATTS_PER_SQUARE_METRE
     seed: int = 0
     """Seed of the jitter (its own generator: the simulation's random sequence is left alone)."""
 
@@ -57,8 +65,9 @@ class LightTableSettings:
         cells = tuple(check_number(f"cells {axis}", c, low=1, high=64, integer=True) for axis, c in zip("xyz", cells))
         object.__setattr__(self, "cells", cells)
         object.__setattr__(self, "jitter", check_number("jitter", self.jitter, low=0, high=0.5))
-        object.__setattr__(self, "watts_per_cubic_metre",
-                           check_number("watts_per_cubic_metre", self.watts_per_cubic_metre, low=0, high=1e12))
+        object.__setattr__(self, "strength", check_number("light strength", self.strength, low=0, high=1e6))
+        object.__setattr__(self, "watts_per_square_metre", check_number(
+            "watts_per_square_metre", self.watts_per_square_metre, low=0, high=1e9))
         object.__setattr__(self, "seed", check_number("seed", self.seed, low=0, high=2**63 - 1, integer=True))
 
     @property
@@ -90,12 +99,14 @@ def _jitter_generator(seed: int, frame: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, 0 if frame >= 0 else 1, abs(frame)]))
 
 
-def light_bounds(emitter_points, fire: FireSettings, density: DensitySettings, grid: GridSpec) -> tuple:
+def light_bounds(emitter_points, fire: FireSettings, density: DensitySettings, grid: GridSpec,
+                 scale: float = 1.0) -> tuple:
     """The box, in the grid's space, a bake's light table should cover from start to end (module docstring).
 
     ``emitter_points``: (N, 3) world points the emitters cover during the bake, e.g. every source's
     ``world_vertices()`` at the first step (for emitters that travel, the vertices along the way).
-    ``fire``: the settings at the bake's start. The box is the points' bounding box grown by the density
+    ``fire``: the settings at the bake's start, scaled to the fire's size ``scale`` (``scaled_settings``, k of
+    FireSizeSettings: its glimmers are k times as thick). The box is the points' bounding box grown by the density
     reach of the heaviest glimmer on every side, and by the tip of the longest, fastest attached chain in
     the mean field: h · m_max · Σₖ (wind + w(τₖ) ẑ) over its L_max − 1 segments, τₖ = (k + 1) h, w the
     buoyant speed — towards where it points. Clipped to the grid's box (the domain itself when the emitters
@@ -112,7 +123,7 @@ def light_bounds(emitter_points, fire: FireSettings, density: DensitySettings, g
                                          + np.array([0.0, 0.0, buoyant_speed(tau, f.buoyancy,
                                                                               f.buoyancy_max_speed).sum()]))
     chain = grid.to_grid(chain) - grid.to_grid(np.zeros(3))     # a direction: rotated only
-    margin = reach_on(density, grid.voxel_size, mass=g.mass[1])
+    margin = reach_on(density, grid.voxel_size, mass=g.mass[1], scale=scale)
     lo = np.maximum(points.min(axis=0) - margin + np.minimum(chain, 0.0), domain[0])
     hi = np.minimum(points.max(axis=0) + margin + np.maximum(chain, 0.0), domain[1])
     if np.any(hi <= lo):
@@ -121,8 +132,11 @@ def light_bounds(emitter_points, fire: FireSettings, density: DensitySettings, g
 
 
 def light_table(volume: SparseVolume, settings: LightTableSettings | None = None, frame: int = 0,
-                bounds=None) -> LightTable:
+                bounds=None, *, flame_thickness: float) -> LightTable:
     """The light table of one voxelized frame.
+
+    ``flame_thickness``: the glimmers' thickness in metres (``DensitySettings.thickness`` times the fire's scale,
+    ``Simulation.scale``): the flame's volume over it is its area.
 
     ``bounds``: (min, max) box the table covers, in the grid's space (the world, for a world-aligned grid);
     keep it the same over a bake (``light_bounds``), so only the jitter moves the lights. Default: the
@@ -152,8 +166,10 @@ def light_table(volume: SparseVolume, settings: LightTableSettings | None = None
         axis_cells.append(np.clip(np.floor((centre - lo[a]) / step), 0, cells[a] - 1).astype(np.int64))
     index = ((axis_cells[0][:, :, None, None] * cells[1] + axis_cells[1][:, None, :, None]) * cells[2]
              + axis_cells[2][:, None, None, :])
+    flame_thickness = check_number("flame_thickness", flame_thickness, low=0, high=1e4, low_open=True)
     density = volume.density.reshape(-1)
     mass = np.bincount(index.reshape(-1), weights=density, minlength=count) * grid.voxel_volume
+    glowing = np.bincount(index.reshape(-1), weights=volume.flame.reshape(-1), minlength=count) * grid.voxel_volume
     heat = np.bincount(index.reshape(-1), weights=density * volume.temperature.reshape(-1),
                        minlength=count) * grid.voxel_volume
     lit = mass > 0
@@ -164,7 +180,7 @@ def light_table(volume: SparseVolume, settings: LightTableSettings | None = None
     positions = grid.to_world(lo + (grid_index + 0.5 + offsets) * cell_size)
     return LightTable(
         positions=positions.astype(np.float32),
-        powers=(mass * s.watts_per_cubic_metre).astype(np.float32),
+        powers=(glowing / flame_thickness * s.watts_per_square_metre * s.strength).astype(np.float32),
         colours=blackbody_rgb(mean_temperature).astype(np.float32),
         temperatures=mean_temperature.astype(np.float32),
         bounds=(lo, hi),

@@ -383,7 +383,7 @@ class FIRE_PT_look(FirePhysicsPanel, bpy.types.Panel):
 
 def draw_light_settings(layout, settings):
     layout.prop(settings, "cells")
-    layout.prop(settings, "power")
+    layout.prop(settings, "strength")
     layout.prop(settings, "jitter")
     layout.prop(settings, "light_emitters")
 

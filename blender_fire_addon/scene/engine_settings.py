@@ -124,7 +124,7 @@ def density_settings(domain_settings) -> DensitySettings:
 def light_settings(domain_settings) -> LightTableSettings:
     lights = domain_settings.lights
     return LightTableSettings(cells=tuple(lights.cells), jitter=lights.jitter,
-                              watts_per_cubic_metre=lights.power, seed=domain_settings.seed)
+                              strength=lights.strength, seed=domain_settings.seed)
 
 
 def lights_per_frame(domain_settings) -> int:

@@ -117,7 +117,6 @@ def _flat(settings):
 
 def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     from blender_fire_addon.core import DensitySettings, FireSettings, LightTableSettings
-    from blender_fire_addon.properties import LIGHT_POWER
     from blender_fire_addon.scene import engine_settings
 
     select_only(add_sphere())
@@ -137,7 +136,7 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
         assert getattr(density, name) == pytest.approx(getattr(DensitySettings(), name), rel=1e-6), name
     lights = engine_settings.light_settings(settings)
     assert lights.cells == LightTableSettings().cells
-    assert lights.watts_per_cubic_metre == pytest.approx(LIGHT_POWER)  # balanced against the material
+    assert lights.strength == LightTableSettings().strength == 1  # as bright as the material glows
     assert lights.jitter == pytest.approx(LightTableSettings().jitter)
 
 

@@ -22,44 +22,61 @@ from tests.support.settings import calm_settings
 GRID = GridSpec(0.01, (-0.5, -0.5, -0.1), (0.5, 0.5, 0.8))
 THIN = DensitySettings(thickness=0.06)
 """Glimmers thin enough to stay apart and inside GRID."""
+THICKNESS = THIN.thickness
+
+
+def lights(volume, *args, flame_thickness=THICKNESS, **kwargs):
+    """The light table of glimmers of the default thickness (or ``flame_thickness``)."""
+    return light_table(volume, *args, flame_thickness=flame_thickness, **kwargs)
+
+
+def sheet_watts(volume, settings=None, thickness=THICKNESS):
+    """The power the table should shed: W per m² of flame sheet (∫ flame dV / thickness) × strength."""
+    s = settings or LightTableSettings()
+    return s.watts_per_square_metre * s.strength * volume.total_flame() / thickness
 
 
 def fire(chains, **kwargs):
     return voxelize(make_frame(chains, **kwargs), GRID, THIN)
 
 
-def test_total_power_is_proportional_to_total_density():
-    s = LightTableSettings(cells=(2, 2, 3), watts_per_cubic_metre=30_000)
+def test_total_power_follows_the_area_of_flame_sheet():
+    s = LightTableSettings(cells=(2, 2, 3), strength=3.0)
     one = fire([vertical_chain(-0.2, 0, 0)])
     two = fire([vertical_chain(-0.2, 0, 0), vertical_chain(0.2, 0.1, 0.1)])
     for volume in (one, two):
-        table = light_table(volume, s, frame=1)
-        assert table.total_power == pytest.approx(30_000 * volume.total_density(), rel=1e-5)
-    assert light_table(two, s).total_power == pytest.approx(2 * light_table(one, s).total_power, rel=1e-3)
+        table = lights(volume, s, frame=1)
+        assert table.total_power == pytest.approx(3 * 60 * volume.total_flame() / THICKNESS, rel=1e-5)
+    assert lights(two, s).total_power == pytest.approx(2 * lights(one, s).total_power, rel=1e-3)
+    # the same flame volume in glimmers twice as thick is half the sheet: half the light
+    assert lights(one, s, flame_thickness=2 * THICKNESS).total_power == pytest.approx(
+        lights(one, s).total_power / 2, rel=1e-6)
+    old = fire([vertical_chain(-0.2, 0, 0)], ages=[0.8])       # old gas glows less: less light
+    assert 0 < lights(old, s).total_power < lights(one, s).total_power
 
 
 def test_power_does_not_depend_on_the_resolution():
     frame = make_frame([vertical_chain(0, 0, 0), vertical_chain(0.05, 0, 0.1)])
-    coarse = light_table(voxelize(frame, GridSpec(0.01, (-0.3, -0.3, -0.1), (0.3, 0.3, 0.7))))
-    fine = light_table(voxelize(frame, GridSpec(0.005, (-0.3, -0.3, -0.1), (0.3, 0.3, 0.7))))
+    coarse = lights(voxelize(frame, GridSpec(0.01, (-0.3, -0.3, -0.1), (0.3, 0.3, 0.7))))
+    fine = lights(voxelize(frame, GridSpec(0.005, (-0.3, -0.3, -0.1), (0.3, 0.3, 0.7))))
     assert coarse.total_power == pytest.approx(fine.total_power, rel=0.02)
 
 
 def test_no_glimmers_means_no_light():
     frame = make_frame([vertical_chain()])
     empty = GlimmerFrame(**{k: (v[:0] if isinstance(v, np.ndarray) else v) for k, v in vars(frame).items()})
-    table = light_table(voxelize(empty, GRID), LightTableSettings(cells=(2, 2, 3)), frame=5)
+    table = lights(voxelize(empty, GRID), LightTableSettings(cells=(2, 2, 3)), frame=5)
     assert len(table) == 12
     assert np.all(table.powers == 0) and np.all(table.colours == 0)
     assert np.all(np.isfinite(table.positions))
     dead = voxelize(make_frame([vertical_chain()], ages=[1.0]), GRID, DensitySettings(amplitude_fade=1.0))
-    assert light_table(dead).total_power == 0
+    assert lights(dead).total_power == 0
 
 
 def test_each_light_gets_the_density_of_its_own_cell():
     left = fire([vertical_chain(-0.3, 0, 0.1, 0.2)])
     box = ((-0.5, -0.5, -0.1), (0.5, 0.5, 0.8))
-    table = light_table(left, LightTableSettings(cells=(2, 1, 1), jitter=0), bounds=box)
+    table = lights(left, LightTableSettings(cells=(2, 1, 1), jitter=0), bounds=box)
     assert table.powers[0] > 0 and table.powers[1] == 0
     np.testing.assert_allclose(table.positions, [[-0.25, 0, 0.35], [0.25, 0, 0.35]], atol=1e-6)
 
@@ -67,37 +84,36 @@ def test_each_light_gets_the_density_of_its_own_cell():
 def test_lights_sit_near_their_cell_centres_and_stir_repeatably_per_frame():
     volume = fire([vertical_chain(-0.2, -0.1, 0), vertical_chain(0.2, 0.1, 0.1)])
     s = LightTableSettings(cells=(2, 2, 3), jitter=0.1, seed=4)
-    still = light_table(volume, LightTableSettings(cells=(2, 2, 3), jitter=0.0), frame=3)
+    still = lights(volume, LightTableSettings(cells=(2, 2, 3), jitter=0.0), frame=3)
     lo, hi = still.bounds
     cell = (hi - lo) / np.array([2, 2, 3])
-    a, again, b = (light_table(volume, s, frame=f) for f in (3, 3, 4))
+    a, again, b = (lights(volume, s, frame=f) for f in (3, 3, 4))
     np.testing.assert_array_equal(a.positions, again.positions)
     assert not np.allclose(a.positions, b.positions)
     for table in (a, b):
         offset = np.abs(table.positions - still.positions)
         assert np.all(offset <= 0.1 * cell + 1e-6)
         assert offset.max() > 0.02 * cell.min()
-    other_seed = light_table(volume, LightTableSettings(cells=(2, 2, 3), jitter=0.1, seed=5), frame=3)
+    other_seed = lights(volume, LightTableSettings(cells=(2, 2, 3), jitter=0.1, seed=5), frame=3)
     assert not np.allclose(a.positions, other_seed.positions)
-    negative = light_table(volume, s, frame=-7)  # frames before 0 stir too, differently from frame 7
-    assert not np.allclose(negative.positions, light_table(volume, s, frame=7).positions)
+    negative = lights(volume, s, frame=-7)  # frames before 0 stir too, differently from frame 7
+    assert not np.allclose(negative.positions, lights(volume, s, frame=7).positions)
 
 
 def test_one_light_at_the_centre_carries_all_the_power():
     volume = fire([vertical_chain(-0.2, 0, 0), vertical_chain(0.2, 0.1, 0.1)])
     lo, hi = volume.world_bounds()
-    table = light_table(volume, LightTableSettings(cells=(1, 1, 1), jitter=0), bounds=(lo, hi))
+    table = lights(volume, LightTableSettings(cells=(1, 1, 1), jitter=0), bounds=(lo, hi))
     np.testing.assert_allclose(table.positions[0], (lo + hi) / 2, atol=1e-6)
-    whole = light_table(volume, LightTableSettings(cells=(1, 1, 1), jitter=0))      # default: the whole domain
+    whole = lights(volume, LightTableSettings(cells=(1, 1, 1), jitter=0))      # default: the whole domain
     np.testing.assert_allclose(whole.positions[0], (np.add(GRID.domain_min, GRID.domain_max)) / 2, atol=1e-6)
     assert whole.total_power == pytest.approx(table.total_power, rel=1e-6)
-    watts = LightTableSettings().watts_per_cubic_metre
-    assert table.total_power == pytest.approx(watts * volume.total_density(), rel=1e-5)
+    assert table.total_power == pytest.approx(sheet_watts(volume), rel=1e-5)
 
 
 def test_colour_follows_the_mean_temperature():
-    young = light_table(fire([vertical_chain()], ages=[0.0]), LightTableSettings(cells=(1, 1, 1)))
-    old = light_table(fire([vertical_chain()], ages=[0.8]), LightTableSettings(cells=(1, 1, 1)))
+    young = lights(fire([vertical_chain()], ages=[0.0]), LightTableSettings(cells=(1, 1, 1)))
+    old = lights(fire([vertical_chain()], ages=[0.8]), LightTableSettings(cells=(1, 1, 1)))
     assert young.temperatures[0] > old.temperatures[0]
     assert young.colours[0, 1] / young.colours[0, 0] > old.colours[0, 1] / old.colours[0, 0]  # yellower
     np.testing.assert_allclose(young.colours[0], blackbody_rgb(young.temperatures[0]), rtol=1e-5)
@@ -119,7 +135,8 @@ def test_blackbody_ramp():
     ({"cells": (2, 2)}, ["cells"]),
     ({"cells": (1, 1.5, 1)}, ["cells y", "whole"]),
     ({"jitter": 0.9}, ["jitter", "[0, 0.5]"]),
-    ({"watts_per_cubic_metre": -1}, ["watts_per_cubic_metre"]),
+    ({"strength": -1}, ["light strength"]),
+    ({"watts_per_square_metre": float("nan")}, ["watts_per_square_metre"]),
     ({"seed": -1}, ["seed"]),
 ])
 def test_settings_name_the_bad_parameter(kwargs, words):
@@ -131,7 +148,7 @@ def test_settings_name_the_bad_parameter(kwargs, words):
 
 def test_bad_bounds_are_rejected():
     with pytest.raises(FireSettingsError, match="bounds"):
-        light_table(fire([vertical_chain()]), bounds=((0, 0, 0), (-1, 1, 1)))
+        lights(fire([vertical_chain()]), bounds=((0, 0, 0), (-1, 1, 1)))
 
 
 def sphere_fire(seed=3):
@@ -152,10 +169,10 @@ def test_with_no_jitter_the_lights_stand_still_over_a_bake():
         for _ in range(2):
             sim.step()
         volume = voxelize(sim.frame(), grid, density)
-        table = light_table(volume, settings, frame=frame, bounds=bounds)
+        table = lights(volume, settings, frame=frame, bounds=bounds, flame_thickness=density.thickness)
         positions.append(table.positions)
         fire_tops.append(volume.grid_bounds()[1][2])
-        assert table.total_power == pytest.approx(settings.watts_per_cubic_metre * volume.total_density(), rel=1e-5)
+        assert table.total_power == pytest.approx(sheet_watts(volume, settings, density.thickness), rel=1e-5)
         total += table.total_power
     assert total > 0 and np.ptp(fire_tops) > 0.1
     for p in positions[1:]:
@@ -227,8 +244,8 @@ def test_lights_ride_with_a_moving_domain():
                                                           + turn[:3, 3]).astype(np.float32)})
     settings = LightTableSettings(jitter=0.1)
     bounds = ((-0.8, -0.8, -0.8), (0.8, 0.8, 1.5))
-    ta = light_table(voxelize(frame, a), settings, frame=4, bounds=bounds)
-    tb = light_table(voxelize(moved, b), settings, frame=4, bounds=bounds)
+    ta = lights(voxelize(frame, a), settings, frame=4, bounds=bounds)
+    tb = lights(voxelize(moved, b), settings, frame=4, bounds=bounds)
     np.testing.assert_allclose(tb.positions, ta.positions @ turn[:3, :3].T + turn[:3, 3], atol=1e-5)
     np.testing.assert_allclose(tb.powers, ta.powers, rtol=1e-4)
 

@@ -80,6 +80,6 @@ domain.smoke.release_share = 0.05000000074505806
 domain.smoke.resolution_divisor = 2
 domain.lights.name = ''
 domain.lights.cells = (3, 3, 3)
-domain.lights.power = 750.0
+domain.lights.strength = 1.0
 domain.lights.light_emitters = False
 domain.lights.jitter = 0.10000000149011612
