@@ -12,6 +12,7 @@ from .density import (
     brute_force_density,
     brute_force_fields,
     voxelize,
+    voxelize_slabs,
 )
 from .flow import FlowElements, VelocityField, buoyant_speed, element_velocity, radial_profile, vortex_profile
 from .frame import GlimmerFrame
@@ -33,6 +34,7 @@ from .vortex_particles import VortexParticles, envelope
 __all__ = [
     "GRID_NAMES", "DensitySettings", "GridSpec", "LightTable", "LightTableSettings", "SparseVolume",
     "blackbody_rgb", "brute_force_density", "brute_force_fields", "light_bounds", "light_table", "voxelize",
+    "voxelize_slabs",
     "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",
     "GlimmerSettings", "ImageMap", "MeshError", "MeshInsideTest", "NoInsideError", "SourceGeometry", "StateError",
     "PerlinNoise", "Simulation", "SurfaceSource",

@@ -17,9 +17,12 @@ A = amplitude · mass · (1 − amplitude_fade · a), clamped to [0, max_amplitu
 σ(a) = sigma · (1 + sigma_growth · a).
 
 Glimmers combine without saturating, D = 1 − Π(1 − dᵢ) (the paper's D += d·(1 − D), in any order): we sum
-−ln(1 − dᵢ) per voxel with ``np.bincount`` and take D = 1 − exp(−Σ) at the end. A glimmer is evaluated
-only where d ≥ cutoff, inside a box around each of its segments, and the grids are stored in 8³ tiles
-that the fire touches, so cost and memory follow the fire, not the domain.
+−ln(1 − dᵢ) per voxel with ``np.bincount`` and take D = 1 − exp(−Σ) at the end. The grids are stored in
+8³ tiles that the fire touches, and a glimmer is evaluated tile by tile, only on the tiles within reach of
+one of its segments (where d can reach the cutoff) and there only against the segments that can be the
+closest one, so cost and memory follow the fire, not the domain. The grid is cut into slabs along x
+(``voxelize_slabs``) that are evaluated and handed on one by one, so a frame's working memory is bounded
+whatever the resolution.
 
 Grids written besides ``density`` (all float32). "Density-weighted" means weighted by each glimmer's share
 of the optical depth, wᵢ = −ln(1 − dᵢ) (≈ dᵢ; Σ wᵢ = −ln(1 − D)):
@@ -274,6 +277,17 @@ class SparseVolume:
         return cls(grid, np.zeros((0, 3), np.int64), scalar, scalar.copy(), scalar.copy(),
                    np.zeros((0, TILE, TILE, TILE, 3), np.float32), stats or {})
 
+    @classmethod
+    def concatenate(cls, grid: GridSpec, pieces, stats=None) -> SparseVolume:
+        """One volume from pieces of the same grid holding different tiles (``voxelize_slabs``), in order."""
+        pieces = list(pieces)
+        if not pieces:
+            return cls.empty(grid, stats)
+        if len(pieces) == 1:
+            return replace(pieces[0], stats=stats if stats is not None else pieces[0].stats)
+        return cls(grid, *(np.concatenate([getattr(p, name) for p in pieces])
+                           for name in ("tile_coords", *GRID_NAMES)), stats=stats or {})
+
     @property
     def tile_count(self) -> int:
         return self.tile_coords.shape[0]
@@ -345,9 +359,11 @@ class _Glimmers:
     broadcast work, float64 where small arrays feed it (see _evaluate)."""
 
     index: np.ndarray        # (G,) rows of the frame
+    seg_start: np.ndarray    # (G, S, 3) float64 segment starts
     seg_mid: np.ndarray      # (G, S, 3) float64 segment midpoints (distances are taken from them: see _evaluate)
     seg_dir: np.ndarray      # (G, S, 3) float64 segment vectors (end − start)
     seg_len2: np.ndarray     # (G, S) float32 squared lengths
+    seg_reach: np.ndarray    # (G, S) float64 metres from a segment beyond which d < cutoff (−inf: no segment)
     n_segments: np.ndarray   # (G,) int, ≥ 1 (a point glimmer has one zero-length segment)
     amplitude: np.ndarray    # (G,)
     sigma2: np.ndarray       # (G,) (σ · thickness)² in m², before the width profile
@@ -406,8 +422,8 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     valid = np.arange(count)[None, :] < n_segments[:, None]
     live = (amplitude >= s.cutoff) & (np.asarray(frame.lengths) >= 1)
 
-    # Evaluation box: the union over segments of each segment's bounding box grown by that segment's reach
-    # (σ at its widest point on the segment, prefilter included) — where d can still reach the cutoff.
+    # Each segment's reach: σ at its widest point on the segment, prefilter included — beyond it d < cutoff.
+    # The glimmer's box is the union of the segments' bounding boxes grown by their reach.
     width_max = _segment_width_max(n_segments, alpha, beta, 1.0 - s.narrow_width, count)
     with np.errstate(divide="ignore", invalid="ignore"):
         widest = (np.sqrt((sigma_m[:, None] * width_max) ** 2 + filter_m ** 2)
@@ -438,9 +454,11 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     v_end = np.where(point[:, None, None], v_start, v_end)
     return _Glimmers(
         index=idx,
+        seg_start=a,
         seg_mid=a + 0.5 * u,
         seg_dir=u,
         seg_len2=np.einsum("gki,gki->gk", u, u).astype(f32),
+        seg_reach=np.where(valid[sel], seg_reach[sel], -np.inf),
         n_segments=n_segments[sel],
         amplitude=amplitude[sel].astype(f32),
         sigma2=(sigma_m[sel] ** 2).astype(f32),
@@ -455,123 +473,110 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     )
 
 
-# ---------------------------------------------------------------------------------------------- buckets
-def _round_up_shape(n, steps_per_octave):
-    """Round box edges up to a ladder with ``steps_per_octave`` sizes per doubling (2: …, 4, 6, 8, 12, 16, …),
-    so boxes share shapes. Wasted voxels fall below the cutoff and are dropped."""
-    n = np.asarray(n, np.int64)
-    octave = np.floor(np.log2(np.maximum(n, 1))).astype(np.int64)
-    step = np.maximum(1, (2 ** octave) // steps_per_octave)
-    return -(-n // step) * step
+# ---------------------------------------------------------------------------------------------- tile pairs
+_TILE_CENTRE_REACH = 3.5 * math.sqrt(3.0)
+"""Voxels from a tile's centre to its farthest voxel centre."""
+_SLAB_TILES = 1 << 14
+"""Most tiles a slab may span (its dense cross-section times its thickness): bounds a slab's per-voxel sums
+(6 float32 channels: 200 MB) however big the grid."""
 
 
-# Cost model of the broadcast evaluations (fitted to timings on the benchmark machine; only the ratios
-# matter): seconds per voxel and segment level, per chunk (the fixed numpy calls around the segment loop),
-# and per segment level of a chunk (the calls inside it).
-_SECONDS_PER_VOXEL_LEVEL = 10e-9
-_SECONDS_PER_CHUNK = 150e-6
-_SECONDS_PER_LEVEL = 60e-6
-
-
-def _bucket_shapes(box_shape, n_segments, grid_shape, chunk_voxels):
-    """Rounded box shapes for every glimmer, from the candidate ladder with the lowest estimated cost.
-
-    Fine ladders waste few voxels but make many small buckets, each costing a fixed numpy-call overhead per
-    segment level; coarse ladders (down to a single shape for all) the reverse. Small frames favour coarse,
-    big ones fine.
-    """
-    n = np.asarray(grid_shape, np.int64)
-    candidates = [np.minimum(_round_up_shape(box_shape, steps), n) for steps in (1, 2, 4, 8)]
-    candidates.append(np.broadcast_to(np.minimum(_round_up_shape(box_shape.max(axis=0), 8), n), box_shape.shape))
-    best, best_cost = None, np.inf
-    for shape in candidates:
-        volume = shape.prod(axis=1)
-        key = (shape[:, 0] * (n[1] + 1) + shape[:, 1]) * (n[2] + 1) + shape[:, 2]
-        _, inverse = np.unique(key, return_inverse=True)
-        chunks = np.ceil(np.bincount(inverse, weights=volume) / chunk_voxels)
-        most_segments = np.zeros(chunks.size)
-        np.maximum.at(most_segments, inverse, n_segments)
-        cost = (_SECONDS_PER_VOXEL_LEVEL * float((volume * (n_segments + 1)).sum())
-                + _SECONDS_PER_CHUNK * chunks.sum() + _SECONDS_PER_LEVEL * (chunks * most_segments).sum())
-        if cost < best_cost:
-            best, best_cost = shape, cost
-    return np.ascontiguousarray(best)
+def _slabs(grid: GridSpec):
+    """Tile-x ranges [a, b) cutting the grid into slabs of at most _SLAB_TILES tiles (at least one tile thick).
+    They depend on the grid alone, so a frame is cut the same way whoever evaluates it."""
+    tiles = [-(-n // TILE) for n in grid.inside_shape]
+    thickness = max(1, _SLAB_TILES // (tiles[1] * tiles[2]))
+    return [(a, min(a + thickness, tiles[0])) for a in range(0, tiles[0], thickness)]
 
 
 @dataclass
-class _Work:
-    shape: tuple          # box shape (bx, by, bz)
-    rows: np.ndarray      # rows into _Glimmers, most segments first
-    origin: np.ndarray    # (len(rows), 3) box origins (shifted so the rounded box stays in the domain)
-    level_rows: np.ndarray  # level_rows[k]: how many leading rows have a segment k
+class _Pairs:
+    """(glimmer, tile) pairs of one slab to evaluate: the 8³ tiles some segment of the glimmer can reach,
+    each with the run of consecutive segments that can be the closest one somewhere in the tile."""
+
+    rows: np.ndarray     # (P,) rows into _Glimmers
+    tile: np.ndarray     # (P,) compact tile number in the slab
+    first: np.ndarray    # (P,) first segment of the run
+    count: np.ndarray    # (P,) segments in the run (≥ 1)
+    coords: np.ndarray   # (T, 3) int64 tile coordinates of the slab's tiles, sorted (i, j, k)
 
     @property
     def evaluations(self) -> int:
-        return len(self.rows) * int(np.prod(self.shape))
+        """Voxel–segment evaluations: 512 voxels times the run of segments, per pair."""
+        return int(self.count.sum(dtype=np.int64)) * TILE_VOXELS
 
 
-def _plan(g: _Glimmers, grid_shape, chunk_voxels: int):
-    """Group glimmers by rounded box shape and cut each group into chunks of about chunk_voxels."""
-    n = np.asarray(grid_shape, np.int64)
-    shape = _bucket_shapes(g.box_shape, g.n_segments, grid_shape, chunk_voxels)
-    origin = np.minimum(g.box_origin, n - shape)
-    key = (shape[:, 0] * (n[1] + 1) + shape[:, 1]) * (n[2] + 1) + shape[:, 2]
-    # Within a bucket, most segments first: segment level k then works on a leading slice of the rows.
-    order = np.lexsort((-g.n_segments, key))
-    bounds = np.flatnonzero(np.diff(key[order])) + 1
-    work = []
-    for rows in np.split(order, bounds):  # one iteration per bucket
-        sh = tuple(int(v) for v in shape[rows[0]])
-        per_chunk = max(1, chunk_voxels // int(np.prod(sh)))
-        for c in range(0, len(rows), per_chunk):
-            part = rows[c:c + per_chunk]
-            levels = np.searchsorted(-g.n_segments[part], -np.arange(1, int(g.n_segments[part[0]]) + 1), side="right")
-            work.append(_Work(sh, part, origin[part], levels))
-    return work, origin, shape
+def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 16):
+    """The slab's pairs, or None when no glimmer reaches it.
 
-
-@dataclass
-class _TileIndex:
-    """Tiles covered by any evaluation box, numbered compactly; keys are tile-window-relative."""
-
-    window_min: np.ndarray  # (3,) first tile of the window
-    window_shape: np.ndarray
-    lookup: np.ndarray      # (window tiles,) int32 compact tile number, −1 where no box reaches
-    coords: np.ndarray      # (T, 3) tile coordinates
-
-    @property
-    def count(self) -> int:
-        return self.coords.shape[0]
-
-
-def _tile_index(origin, shape) -> _TileIndex:
-    first = origin >> _TILE_SHIFT
-    last = (origin + shape - 1) >> _TILE_SHIFT
-    wmin = first.min(axis=0)
-    wshape = last.max(axis=0) - wmin + 1
-    span = (last - first + 1).max(axis=0)
-    # Every tile of every box: offsets 0..span−1 from each box's first tile, clipped to its last (duplicates
-    # are harmless). G · span³ entries: a few per glimmer.
-    axes = [np.minimum(first[:, a, None] + np.arange(span[a]), last[:, a, None]) - wmin[a] for a in range(3)]
-    flat = ((axes[0][:, :, None, None] * wshape[1] + axes[1][:, None, :, None]) * wshape[2]
-            + axes[2][:, None, None, :])
-    used = np.zeros(int(np.prod(wshape)), bool)
-    used[flat.ravel()] = True
-    tiles = np.flatnonzero(used)
-    if tiles.size * TILE_VOXELS >= 2 ** 31:
-        raise FireSettingsError(f"the fire touches {tiles.size} tiles of 8³ voxels, more than one frame can hold; "
-                                f"use a larger voxel_size")
-    lookup = np.full(used.shape, -1, np.int32)
-    lookup[tiles] = np.arange(tiles.size, dtype=np.int32)
-    coords = np.stack(np.unravel_index(tiles, tuple(wshape)), axis=-1) + wmin
-    return _TileIndex(wmin, wshape, lookup, coords.astype(np.int64))
+    Candidates are the tiles of each glimmer's box. With D_k the distance from a tile's centre to segment k
+    and c the farthest voxel centre from it, every voxel of the tile is between D_k − c and D_k + c from
+    segment k. The tile is kept when D_k − c ≤ reach_k for some k (elsewhere each voxel's closest segment
+    is beyond its reach: d < cutoff), and segment k is evaluated there when D_k − c ≤ min_j (D_j + c)
+    (otherwise it is never the closest): exact, not an approximation.
+    """
+    t_first = g.box_origin >> _TILE_SHIFT
+    t_last = (g.box_origin + g.box_shape - 1) >> _TILE_SHIFT
+    t_first[:, 0] = np.maximum(t_first[:, 0], slab[0])
+    t_last[:, 0] = np.minimum(t_last[:, 0], slab[1] - 1)
+    dims = t_last - t_first + 1
+    inside = np.flatnonzero(np.all(dims > 0, axis=1))
+    if inside.size == 0:
+        return None
+    per_glimmer = dims[inside].prod(axis=1)
+    h = grid.voxel_size
+    dmin = np.asarray(grid.domain_min)
+    slack = _TILE_CENTRE_REACH * h
+    count = g.seg_mid.shape[1]
+    ends = np.cumsum(per_glimmer)
+    parts = []
+    start = 0
+    while start < inside.size:  # chunks of glimmers with about candidates_per_chunk candidate tiles
+        stop = max(start + 1, int(np.searchsorted(ends, ends[start] - per_glimmer[start] + candidates_per_chunk,
+                                                  side="right")))
+        sel = inside[start:stop]
+        n = per_glimmer[start:stop]
+        rows = np.repeat(sel, n)
+        local = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        d = dims[rows]
+        k = local % d[:, 2]
+        rest = local // d[:, 2]
+        tiles = t_first[rows] + np.stack([rest // d[:, 1], rest % d[:, 1], k], axis=-1)
+        centre = dmin + (tiles * TILE + 4.0) * h                              # (C, 3) grid space
+        offset = centre[:, None, :] - g.seg_start[rows]                        # (C, S, 3)
+        u = g.seg_dir[rows]
+        len2 = np.einsum("csi,csi->cs", u, u)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            along = np.clip(np.einsum("csi,csi->cs", offset, u) / len2, 0.0, 1.0)
+        along[len2 == 0] = 0.0
+        offset -= along[..., None] * u
+        distance = np.sqrt(np.einsum("csi,csi->cs", offset, offset))
+        distance[np.arange(count)[None, :] >= g.n_segments[rows][:, None]] = np.inf
+        near = distance - slack
+        keep = np.any(near <= g.seg_reach[rows] * (1 + 1e-6), axis=1)
+        far = (distance + slack).min(axis=1)
+        candidate = near[keep] <= (far[keep] * (1 + 1e-6) + 1e-9 * h)[:, None]
+        first = np.argmax(candidate, axis=1)
+        last = count - 1 - np.argmax(candidate[:, ::-1], axis=1)
+        parts.append((rows[keep], tiles[keep], first, last - first + 1))
+        start = stop
+    rows = np.concatenate([p[0] for p in parts])
+    if rows.size == 0:
+        return None
+    tiles = np.concatenate([p[1] for p in parts])
+    key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
+    unique, tile = np.unique(key, return_inverse=True)
+    coords = np.stack([unique >> 42, (unique >> 21) & ((1 << 21) - 1), unique & ((1 << 21) - 1)], axis=-1)
+    return _Pairs(rows.astype(np.int64), tile.reshape(-1).astype(np.int64),
+                  np.concatenate([p[2] for p in parts]).astype(np.int64),
+                  np.concatenate([p[3] for p in parts]).astype(np.int64), coords.astype(np.int64))
 
 
 # ---------------------------------------------------------------------------------------------- evaluation
 class _Contributions:
-    """One worker's contributions: buffered (bin, weights) pairs, folded into per-voxel sums by np.bincount
-    whenever the buffer holds half as many as there are bins (each fold costs about three times its input,
-    and the buffer stays smaller than the sums).
+    """One slab's per-voxel sums, added chunk by chunk: each chunk's contributions are summed per voxel of the
+    tiles it touches by np.bincount (a small output: a chunk's pairs are sorted by tile, so they share few
+    tiles), then added to those tiles' rows.
 
     Channels, summed over the glimmers reaching a voxel, with wᵢ = −ln(1 − dᵢ) (≈ dᵢ, the glimmer's share
     of the optical depth, used as its density weight): Σ wᵢ (→ density), Σ −ln(1 − dᵢ·youthᵢ) (→ flame),
@@ -580,51 +585,42 @@ class _Contributions:
 
     CHANNELS = ("neg_log_density", "neg_log_flame", "weighted_youth", "vx", "vy", "vz")
 
-    def __init__(self, tiles: _TileIndex):
-        self.tiles = tiles
-        self.bins = tiles.count * TILE_VOXELS
-        self.sums = None
-        self.buffer = []
-        self.buffered = 0
+    def __init__(self, tile_count: int):
+        # float32 sums: a voxel gathers a handful of terms, each known to ~1e-7
+        self.sums = np.zeros((len(self.CHANNELS), tile_count, TILE_VOXELS), np.float32)
         self.total = 0
-        self.flush_at = max(self.bins // 2, 1 << 18)
 
-    def add(self, bins, weights):
-        self.buffer.append((bins, weights))
-        self.buffered += bins.size
-        self.total += bins.size
-        if self.buffered >= self.flush_at:
-            self.flush()
-
-    def flush(self):
-        if not self.buffer:
-            return
-        bins = np.concatenate([b for b, _ in self.buffer])
-        weights = np.concatenate([w for _, w in self.buffer], axis=1)
-        self.buffer, self.buffered = [], 0
-        if self.sums is None:  # float32 sums: a voxel gathers a handful of terms, each known to ~1e-7
-            self.sums = np.zeros((len(self.CHANNELS), self.bins), np.float32)
-        for channel, w in zip(self.sums, weights):
-            channel += np.bincount(bins, weights=w, minlength=self.bins)
+    def add(self, tiles, local_tile, voxel, weights):
+        """``weights`` (channels, hits) of voxels ``voxel`` (0 … 511) in tiles ``tiles[local_tile]``."""
+        self.total += voxel.size
+        size = tiles.size * TILE_VOXELS
+        bins = (local_tile * TILE_VOXELS + voxel)[None, :] + (np.arange(len(self.CHANNELS)) * size)[:, None]
+        sums = np.bincount(bins.reshape(-1), weights=weights.reshape(-1), minlength=len(self.CHANNELS) * size)
+        self.sums[:, tiles] += sums.reshape(len(self.CHANNELS), tiles.size, TILE_VOXELS)
 
 
-def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cutoff: float, filter2: float,
+def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cutoff: float, filter2: float,
               out: _Contributions):
-    """Density of the glimmers of one bucket chunk over their boxes, as broadcast arrays (G, bx, by, bz).
+    """Density of a chunk of (glimmer, tile) pairs, as broadcast arrays (P, 8, 8, 8).
 
-    Distances are separable per axis: with dx[g, i] = x_i − m_x for the segment's midpoint m, |x − m|² and
-    the projection τ = (x − m)·u / |u|² are sums of three small (G, b) arrays broadcast together, and
+    Distances are separable per axis: with dx[p, i] = x_i − m_x for the segment's midpoint m, |x − m|² and
+    the projection τ = (x − m)·u / |u|² are sums of three small (P, 8) arrays broadcast together, and
     r² = |x − m − τ u|² = |x − m|² − 2 τ (x − m)·u + τ² |u|² with τ clamped to [−½, ½]. The small arrays
     are formed in float64 and measuring from the midpoint keeps the cancellation in r² to float32 rounding
-    of |u|²/4 near the chain, so the float32 work matches a float64 reference to ~1e-6.
+    of |u|²/4 near the chain, so the float32 work matches a float64 reference to ~1e-6. Level m of the loop
+    evaluates segment first + m of every pair whose run is that long (pairs sorted by run, longest first).
     """
-    rows = work.rows
+    chunk = chunk[np.argsort(-pairs.count[chunk], kind="stable")]
+    rows, first, runs = pairs.rows[chunk], pairs.first[chunk], pairs.count[chunk]
+    tile_coords = pairs.coords[pairs.tile[chunk]]
     f32 = np.float32
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
-    count = len(rows)
-    box = (count, *work.shape)
-    centres = [dmin[a] + (work.origin[:, a, None] + np.arange(work.shape[a]) + 0.5) * h for a in range(3)]
+    limit = np.asarray(grid.inside_shape)
+    box = (len(chunk), TILE, TILE, TILE)
+    voxel = [tile_coords[:, a, None] * TILE + np.arange(TILE) for a in range(3)]
+    centres = [dmin[a] + (voxel[a] + 0.5) * h for a in range(3)]
+    outside = [voxel[a] >= limit[a] for a in range(3)]  # past the box's last voxel centre: no density
 
     best = np.full(box, np.inf, f32)
     best_kt = np.zeros(box, f32)
@@ -633,31 +629,32 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     t = np.empty(box, f32)
     tmp = np.empty(box, f32)
     closer = np.empty(box, bool)
-    mid, direction = g.seg_mid[rows], g.seg_dir[rows]
-    len2 = g.seg_len2[rows]
-    len2_64 = np.einsum("gki,gki->gk", direction, direction)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv_len2 = np.where(len2_64 > 0, 1.0 / len2_64, 0.0)
-    # The small per-axis terms of every segment level at once, (G, S, b) each: x − m squared, and the
-    # projection (x − m)·u/|u|² per axis.
-    offsets = [centres[a][:, None, :] - mid[:, :, a, None] for a in range(3)]
-    squares = [(o * o).astype(f32) for o in offsets]
-    projections = [(o * (direction[:, :, a] * inv_len2)[:, :, None]).astype(f32) for a, o in enumerate(offsets)]
-    for k, m in enumerate(work.level_rows):  # loop over segment index k ≤ max chain length
-        # Views of the leading m rows: the glimmers that have a segment k (rows are sorted by segments).
+    levels = np.searchsorted(-runs, -np.arange(1, int(runs[0]) + 1), side="right")
+    for level, m in enumerate(levels):  # level ≤ longest run of segments
+        seg = first[:m] + level
+        mid = g.seg_mid[rows[:m], seg]
+        direction = g.seg_dir[rows[:m], seg]
+        len2_64 = np.einsum("pi,pi->p", direction, direction)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv_len2 = np.where(len2_64 > 0, 1.0 / len2_64, 0.0)
+        offsets = [centres[a][:m] - mid[:, a, None] for a in range(3)]
+        squares = [(o * o).astype(f32) for o in offsets]
+        for a in range(3):
+            squares[a][outside[a][:m]] = np.inf
+        projections = [(o * (direction[:, a] * inv_len2)[:, None]).astype(f32) for a, o in enumerate(offsets)]
         dd_, t_raw_, t_, tmp_, closer_, best_, kt_ = (a[:m] for a in (dd, t_raw, t, tmp, closer, best, best_kt))
-        # x + y terms as a small (m, bx, by) array first, so only one add runs over the whole box.
-        np.add((squares[0][:m, k, :, None] + squares[1][:m, k, None, :])[..., None],
-               squares[2][:m, k, None, None, :], out=dd_)
-        np.add((projections[0][:m, k, :, None] + projections[1][:m, k, None, :])[..., None],
-               projections[2][:m, k, None, None, :], out=t_raw_)
+        # y + z terms as a small (m, 64) array first, so one add with a 64-long inner loop runs over the tiles.
+        np.add(squares[0][:, :, None], (squares[1][:, :, None] + squares[2][:, None, :]).reshape(m, 1, 64),
+               out=dd_.reshape(m, TILE, 64))
+        np.add(projections[0][:, :, None], (projections[1][:, :, None] + projections[2][:, None, :]).reshape(m, 1, 64),
+               out=t_raw_.reshape(m, TILE, 64))
         np.minimum(t_raw_, f32(0.5), out=t_)
         np.maximum(t_, f32(-0.5), out=t_)
         # r² = |x − m|² + |u|² τ (τ − 2 τ_raw), since (x − m)·u = τ_raw |u|².
         np.multiply(t_raw_, f32(-2.0), out=tmp_)
         np.add(tmp_, t_, out=tmp_)
         np.multiply(tmp_, t_, out=tmp_)
-        np.multiply(tmp_, len2[:m, k, None, None, None], out=tmp_)
+        np.multiply(tmp_, g.seg_len2[rows[:m], seg][:, None, None, None], out=tmp_)
         np.add(tmp_, dd_, out=tmp_)
         # Near a joint a clamped projection (onto the shared particle) and an interior one on the next
         # segment differ by less than float32 resolves, but the interior one is never farther and carries
@@ -666,7 +663,7 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
         np.multiply(tmp_, _CLAMP_BIAS, out=tmp_, where=closer_)
         np.less(tmp_, best_, out=closer_)
         np.minimum(best_, tmp_, out=best_)
-        np.add(t_, f32(k + 0.5), out=t_)  # k + t with t = τ + ½ along the segment
+        np.add(t_, (seg + 0.5).astype(f32)[:, None, None, None], out=t_)  # k + t with t = τ + ½ along segment k
         np.putmask(kt_, closer_, t_)
     np.floor(best_kt, out=tmp)
     np.equal(tmp, best_kt, out=closer)  # winner clamped to a segment end (kt whole)
@@ -699,29 +696,16 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     hit = np.flatnonzero(closer)
     if hit.size == 0:
         return
-
-    # Tile-window key of each voxel, also separable: key = tile number · 512 + offset in the tile.
-    w = tiles.window_shape
-    mult = (w[1] * w[2] * TILE_VOXELS, w[2] * TILE_VOXELS, TILE_VOXELS)
-    local = (TILE * TILE, TILE, 1)
-    key_type = np.int32 if tiles.lookup.size * TILE_VOXELS < 2 ** 31 else np.int64
-    key_axis = []
-    for a in range(3):
-        voxel = work.origin[:, a, None] + np.arange(work.shape[a])
-        key_axis.append((((voxel >> _TILE_SHIFT) - tiles.window_min[a]) * mult[a]
-                         + (voxel & _LOCAL_MASK) * local[a]).astype(key_type))
-    keys = np.empty(box, key_type)
-    np.add((key_axis[0][:, :, None] + key_axis[1][:, None, :])[..., None], key_axis[2][:, None, None, :], out=keys)
-    keys = keys.reshape(-1)[hit]
-    bins = tiles.lookup[keys >> 9] * TILE_VOXELS + (keys & (TILE_VOXELS - 1))
+    pair = hit >> 9  # TILE_VOXELS = 512 voxels per pair, in the tile's own (i, j, k) order
+    tiles, local_tile = np.unique(pairs.tile[chunk], return_inverse=True)
 
     # Per-hit glimmer quantities, gathered from this chunk's small per-glimmer tables.
-    row = hit // int(np.prod(work.shape))
+    row = rows[pair]
     d = tmp.reshape(-1)[hit]
     kt = best_kt.reshape(-1)[hit]
-    youth = g.youth[rows][row]
+    youth = g.youth[row]
     segments = g.vel_start.shape[1]
-    seg = np.minimum(kt.astype(np.int32), g.n_segments[rows][row].astype(np.int32) - 1)
+    seg = np.minimum(kt.astype(np.int64), g.n_segments[row] - 1)
     along = kt - seg
     at = row * segments + seg
     weights = np.empty((len(_Contributions.CHANNELS), hit.size), f32)
@@ -729,17 +713,17 @@ def _evaluate(work: _Work, g: _Glimmers, grid: GridSpec, tiles: _TileIndex, cuto
     np.negative(np.log1p(-d * youth), out=weights[1])
     np.multiply(weights[0], youth, out=weights[2])
     for c in range(3):
-        v = np.take(g.vel_start[rows, :, c].reshape(-1), at)
-        v += along * np.take(g.vel_delta[rows, :, c].reshape(-1), at)
+        v = np.take(g.vel_start[:, :, c].reshape(-1), at)
+        v += along * np.take(g.vel_delta[:, :, c].reshape(-1), at)
         np.multiply(weights[0], v, out=weights[3 + c])
-    out.add(bins, weights)
+    out.add(tiles, local_tile.reshape(-1)[pair], hit & (TILE_VOXELS - 1), weights)
 
 
-def _finish(grid, tiles: _TileIndex, sums, s: DensitySettings, stats) -> SparseVolume:
-    """Per-voxel sums → grids, keeping only tiles some glimmer reached (boxes also touch empty ones)."""
+def _finish(grid, coords, sums, s: DensitySettings, stats) -> SparseVolume:
+    """Per-voxel sums of a slab's tiles → grids, keeping only tiles some glimmer reached."""
     if sums is None:
         return SparseVolume.empty(grid, stats)
-    per_tile = sums.reshape(len(_Contributions.CHANNELS), tiles.count, TILE_VOXELS)
+    per_tile = sums
     keep = np.flatnonzero(per_tile[0].any(axis=1))
     shape = (keep.size, TILE, TILE, TILE)
 
@@ -758,77 +742,96 @@ def _finish(grid, tiles: _TileIndex, sums, s: DensitySettings, stats) -> SparseV
         np.multiply(kept(3 + c), inverse, out=velocity[..., c])
     density = -np.expm1(-weight)
     flame = -np.expm1(-neg_log_flame)
-    return SparseVolume(grid=grid, tile_coords=tiles.coords[keep], density=density, flame=flame,
+    return SparseVolume(grid=grid, tile_coords=coords[keep], density=density, flame=flame,
                         temperature=temperature, velocity=velocity, stats=stats)
 
 
-def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
-             workers: int = 1, chunk_voxels: int = 1 << 18) -> SparseVolume:
-    """The frame's density, flame, temperature and velocity grids on ``grid``, stored sparsely.
+def _voxelize_slab(g: _Glimmers, grid: GridSpec, settings: DensitySettings, slab, chunk_voxels: int):
+    """One slab's SparseVolume and its counts: (volume, tiles evaluated, evaluations, contributions)."""
+    pairs = _pairs(g, grid, slab)
+    if pairs is None:
+        return SparseVolume.empty(grid, {}), 0, 0, 0
+    acc = _Contributions(len(pairs.coords))
+    filter2 = (settings.voxel_filter * grid.voxel_size) ** 2
+    per_chunk = max(1, chunk_voxels // TILE_VOXELS)
+    order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
+    for c in range(0, order.size, per_chunk):
+        _evaluate(pairs, order[c:c + per_chunk], g, grid, settings.cutoff, filter2, acc)
+    return _finish(grid, pairs.coords, acc.sums, settings, {}), len(pairs.coords), pairs.evaluations, acc.total
 
-    ``workers``: threads, each evaluating its share of the glimmer chunks into its own sums (numpy releases
-    the GIL inside array operations). One by default: on the 2-vCPU benchmark machine two threads were
-    slower (25 → 40 ms at resolution 128, 640 → 820 ms at 512) — numpy calls here are many and short, so
-    the threads queue for the GIL, and two numpy processes side by side each ran 1.5–1.75× slower than
-    alone. Try 2+ on real cores. ``chunk_voxels`` bounds the temporaries of one broadcast evaluation (about
-    30 bytes per voxel); 2¹⁸ fits the 2 MB L2 cache per core.
-    """
+
+def voxelize_slabs(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
+                   workers: int = 1, chunk_voxels: int = 1 << 18, stats: dict | None = None):
+    """``voxelize``, one slab at a time: an iterator of SparseVolumes holding the tiles of consecutive slabs
+    along x, in order (each tile in exactly one), so a frame of any size can be written while only a slab's
+    sums and grids are in memory. Their tiles, concatenated, are ``voxelize``'s, bit for bit. ``stats``, a
+    dict, is filled in as the slabs are made (see ``SparseVolume.stats``). Arguments as for ``voxelize``."""
     settings = settings or DensitySettings()
     if not isinstance(settings, DensitySettings):
         raise FireSettingsError(f"settings must be a DensitySettings, got {type(settings).__name__}")
     if not isinstance(grid, GridSpec):
         raise FireSettingsError(f"grid must be a GridSpec, got {type(grid).__name__}")
     chunk_voxels = check_number("chunk_voxels", chunk_voxels, low=512, high=1 << 30, integer=True)
+    workers = check_number("workers", workers, low=1, high=256, integer=True)
+    return _slab_volumes(frame, grid, settings, workers, chunk_voxels, {} if stats is None else stats)
+
+
+def _slab_volumes(frame, grid, settings, workers, chunk_voxels, stats):
     clock = time.perf_counter
     t0 = clock()
-    stats = {"glimmers": len(frame), "evaluated_glimmers": 0, "evaluations": 0, "contributions": 0,
-             "buckets": 0, "workers": 1, "seconds": {}}
+    stats.update({"glimmers": len(frame), "evaluated_glimmers": 0, "evaluations": 0, "contributions": 0,
+                  "slabs": 0, "box_tiles": 0, "workers": 1, "seconds": {"prepare": 0.0, "evaluate": 0.0}})
     if len(frame) == 0 or min(grid.inside_shape) == 0:
-        return SparseVolume.empty(grid, stats)
+        return
     if grid.grid_to_world is not None:  # glimmers into the box's frame (rigid: distances, so d, are kept)
         frame = replace(frame, positions=grid.to_grid(frame.positions))
     g = _prepare(frame, grid, settings)
+    stats["evaluated_glimmers"] = int(g.index.size)
     if g.index.size == 0:
-        return SparseVolume.empty(grid, stats)
-    work, origin, shape = _plan(g, grid.inside_shape, chunk_voxels)
-    tiles = _tile_index(origin, shape)
-    t1 = clock()
+        return
+    first_tile = int(g.box_origin[:, 0].min()) >> _TILE_SHIFT
+    last_tile = int((g.box_origin[:, 0] + g.box_shape[:, 0] - 1).max()) >> _TILE_SHIFT
+    slabs = [s for s in _slabs(grid) if s[1] > first_tile and s[0] <= last_tile]
+    workers = max(1, min(workers, len(slabs)))
+    stats["workers"] = workers
+    stats["seconds"]["prepare"] = clock() - t0
 
-    evaluations = sum(w.evaluations for w in work)
-    workers = max(1, min(check_number("workers", workers, low=1, high=256, integer=True), len(work)))
-    lanes = [[] for _ in range(workers)]
-    load = np.zeros(workers)
-    for w in sorted(work, key=lambda w: -w.evaluations):  # greedy balance: biggest chunk to the idlest lane
-        lane = int(np.argmin(load))
-        lanes[lane].append(w)
-        load[lane] += w.evaluations
+    def run(slab):
+        start = clock()
+        return _voxelize_slab(g, grid, settings, slab, chunk_voxels), clock() - start
 
-    def run(lane):
-        acc = _Contributions(tiles)
-        for w in lane:
-            _evaluate(w, g, grid, tiles, settings.cutoff, (settings.voxel_filter * grid.voxel_size) ** 2, acc)
-        acc.flush()
-        return acc
+    pool = ThreadPoolExecutor(workers) if workers > 1 else None
+    try:  # slabs are independent: threads give the same grids, bit for bit, as one
+        for (volume, evaluated_tiles, evaluations, contributions), seconds in (
+                pool.map(run, slabs) if pool else map(run, slabs)):
+            stats["evaluations"] += evaluations
+            stats["contributions"] += contributions
+            stats["box_tiles"] += evaluated_tiles
+            stats["slabs"] += 1
+            stats["seconds"]["evaluate"] += seconds
+            if volume.tile_count:
+                yield volume
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
 
-    if workers == 1:
-        results = [run(lanes[0])]
-    else:
-        with ThreadPoolExecutor(workers) as pool:
-            results = list(pool.map(run, lanes))
-    sums = None
-    for acc in results:
-        if acc.sums is not None:
-            if sums is None:
-                sums = acc.sums
-            else:
-                sums += acc.sums
-    t2 = clock()
-    stats.update(evaluated_glimmers=int(g.index.size), evaluations=int(evaluations),
-                 contributions=int(sum(acc.total for acc in results)), buckets=len({w.shape for w in work}),
-                 workers=workers, box_tiles=tiles.count)
-    volume = _finish(grid, tiles, sums, settings, stats)
-    t3 = clock()
-    stats["seconds"] = {"prepare": t1 - t0, "evaluate": t2 - t1, "finish": t3 - t2, "total": t3 - t0}
+
+def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
+             workers: int = 1, chunk_voxels: int = 1 << 18) -> SparseVolume:
+    """The frame's density, flame, temperature and velocity grids on ``grid``, stored sparsely.
+
+    The grid is cut into slabs along x (``voxelize_slabs``), each evaluated as (glimmer, 8³ tile) pairs:
+    the tiles a glimmer's segments can reach, each against the segments that can be closest there.
+    ``workers``: threads, each evaluating whole slabs (the result does not depend on it). ``chunk_voxels``
+    bounds the temporaries of one broadcast evaluation (about 30 bytes per voxel); 2¹⁸ fits the L2 cache.
+    """
+    stats = {}
+    pieces = list(voxelize_slabs(frame, grid, settings, workers=workers, chunk_voxels=chunk_voxels, stats=stats))
+    start = time.perf_counter()
+    volume = SparseVolume.concatenate(grid, pieces, stats)
+    seconds = stats["seconds"]
+    seconds["finish"] = time.perf_counter() - start
+    seconds["total"] = seconds["prepare"] + seconds["evaluate"] + seconds["finish"]
     return volume
 
 

@@ -4,6 +4,7 @@ combination, the extra grids, sparsity and validation."""
 import numpy as np
 import pytest
 
+from blender_fire_addon.core import density
 from blender_fire_addon.core import FireSettings, FireSettingsError, GlimmerFrame, Simulation, SurfaceSource, shapes
 from blender_fire_addon.core.density import (
     TILE,
@@ -12,7 +13,9 @@ from blender_fire_addon.core.density import (
     brute_force_density,
     brute_force_fields,
     reach,
+    reach_on,
     voxelize,
+    voxelize_slabs,
 )
 from tests.support.frames import make_frame, vertical_chain
 
@@ -278,13 +281,32 @@ def test_empty_frames_and_frames_outside_the_domain_give_empty_volumes():
         assert volume.to_dense().shape == grid.shape
 
 
-def test_threads_give_the_same_grids(simulated_frame):
+def test_slabs_and_threads_give_the_same_grids(simulated_frame, monkeypatch):
     grid = GridSpec(0.01, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
+    whole = voxelize(simulated_frame, grid, chunk_voxels=4096)
+    assert whole.stats["slabs"] == 1
+    monkeypatch.setattr(density, "_SLAB_TILES", 64)  # slabs one tile thick: 8 of them reach the fire
     one = voxelize(simulated_frame, grid, workers=1, chunk_voxels=4096)
     two = voxelize(simulated_frame, grid, workers=2, chunk_voxels=4096)
-    assert two.stats["workers"] == 2
-    for name in ("density", "flame", "temperature", "velocity"):
-        np.testing.assert_allclose(one.to_dense(name), two.to_dense(name), rtol=1e-5, atol=1e-6)
+    assert one.stats["slabs"] >= 6 and two.stats["workers"] == 2
+    pieces = list(voxelize_slabs(simulated_frame, grid, chunk_voxels=4096))
+    assert len(pieces) == one.stats["slabs"]
+    for name in ("tile_coords", "density", "flame", "temperature", "velocity"):
+        assert np.array_equal(getattr(one, name), getattr(two, name))  # bit for bit, whoever evaluates a slab
+        assert np.array_equal(np.concatenate([getattr(p, name) for p in pieces]), getattr(one, name))
+    for name in ("density", "flame", "temperature", "velocity"):  # cut otherwise: the same up to rounding
+        np.testing.assert_allclose(whole.to_dense(name), one.to_dense(name), rtol=1e-5, atol=1e-6)
+
+
+def test_pairs_skip_tiles_and_segments_that_cannot_matter():
+    """A long diagonal chain: its box is mostly empty, and far from a joint only one segment is closest."""
+    chain = np.array([[0.02 * k, 0.02 * k, 0.02 * k] for k in range(12)])
+    frame = make_frame([chain])
+    grid = GridSpec(0.004, (-0.1, -0.1, -0.1), (0.35, 0.35, 0.35))
+    volume = voxelize(frame, grid, SMALL)
+    box_voxels = np.prod(np.ptp(chain, axis=0) / grid.voxel_size + 2 * reach_on(SMALL, grid.voxel_size) / grid.voxel_size)
+    assert volume.stats["evaluations"] < 0.3 * box_voxels * 11  # the old cost: the glimmer's box × its segments
+    np.testing.assert_allclose(volume.to_dense(), brute_force_density(frame, grid, SMALL), rtol=1e-5, atol=1e-6)
 
 
 # ---------------------------------------------------------------------------------------------- grids & checks
