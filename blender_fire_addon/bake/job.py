@@ -24,10 +24,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core import GridSpec, Simulation, light_table, voxelize
+from ..core import DensitySettings, GridSpec, LightSums, Simulation, SparseVolume, memory, voxelize_slabs
 from ..scene.inputs import StepInput, apply_step
 from . import folder as bake_folder
-from . import vdb_io
+from . import pipeline, vdb_io
 
 
 @dataclass
@@ -51,7 +51,7 @@ class BakeJob:
 
     def __init__(self, simulation: Simulation, grid: GridSpec, folder: str, *, object_matrix=None,
                  metadata: dict | None = None, max_pending_steps: int = 64, threaded: bool = True,
-                 on_frame=None, light_bounds=None):
+                 on_frame=None, light_bounds=None, workers: int | None = None):
         self.simulation = simulation
         self.grid = grid
         self.light_bounds = light_bounds  # the light table's box, fixed for the bake (core.lights.light_bounds)
@@ -72,6 +72,13 @@ class BakeJob:
         self.threaded = threaded
         self._closed = False  # no more steps will come (inline jobs end there)
         self.on_frame = on_frame  # called with each FrameOutput as it is written (progress reports)
+        # Frames are written by worker processes while the simulation steps on (None: as many as the cores
+        # and the memory allow, pipeline.worker_count), or here with workers=1.
+        tiles = fire_tiles(simulation, grid, light_bounds)
+        self._frames = pipeline.FramePipeline(write_frame_files, workers, on_written=self._publish,
+                                              on_failed=self._frame_failed, tiles=tiles,
+                                              frame_bytes=memory.frame_bytes(grid, tiles),
+                                              available=memory.available_bytes())
 
     # ------------------------------------------------------------------ main-thread API
     def start(self):
@@ -95,10 +102,14 @@ class BakeJob:
         return True
 
     def close(self):
-        """No more steps: the worker ends after the queued ones."""
+        """No more steps: the worker ends after the queued ones (an inline job: once its frames are written)."""
+        if self._closed:
+            return
         self._closed = True
         if self.threaded:
             self._put_sentinel()
+        else:
+            self._end_frames()
 
     def cancel(self):
         """Stop at the next step; the frames finished so far stay."""
@@ -162,15 +173,23 @@ class BakeJob:
     # ------------------------------------------------------------------ worker thread
     def _run(self):
         try:
-            while not self._cancel.is_set():
+            while not self._cancel.is_set() and self.error is None:
                 step = self._inputs.get()
                 if step is None or self._cancel.is_set():
                     break
                 if not self._process(step):
                     break
         finally:
+            self._end_frames()
             with self._progress:
                 self._progress.notify_all()
+
+    def _end_frames(self):
+        """Wait for the frames still being written (a cancelled job drops them), then end the workers."""
+        if self._cancel.is_set():
+            self._frames.abort()
+        else:
+            self._frames.finish()
 
     def _process(self, step: StepInput) -> bool:
         """One step; False when it failed (the error is kept, the finished frames stay)."""
@@ -200,27 +219,84 @@ class BakeJob:
         clock = time.perf_counter
         t0 = clock()
         frame = self.simulation.frame()
-        # The frame's grid and file space: the domain where it is at that frame (it may move during a bake).
-        grid = self.grid if step.grid is None else step.grid
-        object_matrix = self.object_matrix if step.domain_matrix is None else step.domain_matrix
-        volume = voxelize(frame, grid, step.density)
-        t1 = clock()
-        table = light_table(volume, step.lights, frame=step.frame, bounds=self.light_bounds)
-        t2 = clock()
-        vdb_path = bake_folder.frame_file(self.folder, step.frame)
-        metadata = {**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
-                    "time": float(frame.time)}
-        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=object_matrix)
-        bake_folder.write_npz(bake_folder.state_file(self.folder, step.frame), self.simulation.state_dict())
-        bake_folder.write_npz(bake_folder.lights_file(self.folder, step.frame),
-                              {"positions": table.positions, "powers": table.powers, "colours": table.colours})
-        t3 = clock()
-        seconds = {"simulate": step_seconds, "voxelize": t1 - t0, "lights": t2 - t1, "write": t3 - t2}
-        self.core_seconds += step_seconds + (t3 - t0)
-        output = FrameOutput(step.frame, vdb_path, table.positions, table.powers, table.colours, len(frame),
-                             seconds)
+        task = FrameTask(
+            frame=int(step.frame), glimmers=frame, folder=self.folder,
+            # The frame's grid and file space: the domain where it is at that frame (it may move during a bake).
+            grid=self.grid if step.grid is None else step.grid,
+            object_matrix=self.object_matrix if step.domain_matrix is None else step.domain_matrix,
+            density=step.density, lights=step.lights, light_bounds=self.light_bounds,
+            metadata={**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)), "time": float(frame.time)},
+            state=self.simulation.state_dict(), step_seconds=step_seconds)
+        self.core_seconds += step_seconds + (clock() - t0)
+        self._frames.submit(task)  # written here, or by the pipeline's worker processes (bake/pipeline.py)
+
+    def _publish(self, output: "FrameOutput", core_seconds: float):
+        """A frame is written (frames arrive in order): keep it, and tell ``on_frame``."""
         with self._lock:
+            self.core_seconds += core_seconds
             self._outputs.append(output)
         if self.on_frame is not None:
             self.on_frame(output)
 
+    def _frame_failed(self, error: BaseException):
+        """A frame could not be written: the job stops stepping (the frames before it stay)."""
+        if self.error is None:
+            self.error = error
+
+
+@dataclass
+class FrameTask:
+    """Everything one frame's files are made from, taken as its last step ends (the simulation steps on)."""
+
+    frame: int
+    glimmers: object          # core.GlimmerFrame
+    grid: GridSpec
+    object_matrix: np.ndarray | None
+    density: object           # core.DensitySettings
+    lights: object            # core.LightTableSettings
+    light_bounds: tuple | None
+    metadata: dict
+    state: dict               # Simulation.state_dict() after the frame
+    folder: str
+    step_seconds: float = 0.0
+
+
+def write_frame_files(task: FrameTask) -> FrameOutput:
+    """Voxelize one frame and write its three files (no bpy: runs in the bake's worker thread or in a worker
+    process of bake/pipeline.py). The grids are made and written slab by slab, so a frame of any size needs
+    only one slab's sums besides the file's grids."""
+    clock = time.perf_counter
+    t0 = clock()
+    stats = {}
+    lights = LightSums(task.grid, task.lights, frame=task.frame, bounds=task.light_bounds)
+
+    def pieces():  # each slab goes into the light table as it goes into the file
+        written = False
+        for piece in voxelize_slabs(task.glimmers, task.grid, task.density, stats=stats):
+            lights.add(piece)
+            written = True
+            yield piece
+        if not written:
+            yield SparseVolume.empty(task.grid)
+
+    vdb_path = bake_folder.frame_file(task.folder, task.frame)
+    vdb_io.write_frame(vdb_path, pieces(), task.metadata, object_matrix=task.object_matrix)
+    t1 = clock()
+    table = lights.table()
+    t2 = clock()
+    bake_folder.write_npz(bake_folder.state_file(task.folder, task.frame), task.state)
+    bake_folder.write_npz(bake_folder.lights_file(task.folder, task.frame),
+                          {"positions": table.positions, "powers": table.powers, "colours": table.colours})
+    t3 = clock()
+    voxelize_seconds = sum(stats.get("seconds", {}).values())
+    seconds = {"simulate": task.step_seconds, "voxelize": voxelize_seconds, "lights": t2 - t1,
+               "write": (t1 - t0 - voxelize_seconds) + (t3 - t2)}
+    return FrameOutput(task.frame, vdb_path, table.positions, table.powers, table.colours, len(task.glimmers),
+                       seconds)
+
+
+def fire_tiles(simulation: Simulation, grid: GridSpec, fire_box=None, density=None) -> int:
+    """Tiles of 8³ voxels the fire can touch (``core.memory.touched_tiles``): how big its frames can get."""
+    fire = simulation.settings
+    return memory.touched_tiles(grid, fire_box, fire.max_glimmers, density or DensitySettings(),
+                                memory.chain_length(fire))

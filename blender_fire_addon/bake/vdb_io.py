@@ -156,16 +156,16 @@ def _fill(grid, values, tile_coords, order, starts, lengths):
         grid.copyFromArray(block, ijk=(i, j, k))
 
 
-def _make_grids(vdb, volume: SparseVolume, object_matrix):
-    matrix = index_to_local(volume, object_matrix)
-    order = np.lexsort((volume.tile_coords[:, 2], volume.tile_coords[:, 1], volume.tile_coords[:, 0]))
-    coords = volume.tile_coords[order]
-    starts, lengths = _runs(coords)
-    values = {name: getattr(volume, name) for name in GRID_NAMES}
-    if object_matrix is not None:
-        # Velocities into the object's local axes: p_local = M⁻¹ p_world, so v_local = L⁻¹ v_world.
-        linear_inverse = np.linalg.inv(np.asarray(object_matrix, np.float64)[:3, :3])
-        values["velocity"] = (values["velocity"] @ linear_inverse.T).astype(np.float32)
+def _make_grids(vdb, volume, object_matrix):
+    """The file's grids, filled from ``volume``: a SparseVolume, or an iterable of SparseVolumes of one grid
+    holding different tiles (``voxelize_slabs``; each is dropped once copied, so only one is in memory)."""
+    pieces = iter([volume] if isinstance(volume, SparseVolume) else volume)
+    first = next(pieces, None)
+    if first is None:
+        raise ValueError("write_frame needs a SparseVolume or at least one piece of one")
+    matrix = index_to_local(first, object_matrix)
+    # Velocities into the object's local axes: p_local = M⁻¹ p_world, so v_local = L⁻¹ v_world.
+    linear_inverse = None if object_matrix is None else np.linalg.inv(np.asarray(object_matrix, np.float64)[:3, :3])
     grids = []
     for name in GRID_NAMES:
         grid = vdb.Vec3SGrid() if name in VECTOR_GRIDS else vdb.FloatGrid()
@@ -173,8 +173,19 @@ def _make_grids(vdb, volume: SparseVolume, object_matrix):
         if name in SCALAR_GRIDS:
             grid.gridClass = vdb.GridClass.FOG_VOLUME
         grid.transform = vdb.createLinearTransform(matrix.T.tolist())  # OpenVDB: row vectors, translation last row
-        _fill(grid, values[name], volume.tile_coords, order, starts, lengths)
         grids.append(grid)
+    piece = first
+    while piece is not None:
+        if piece.grid != first.grid:
+            raise ValueError("the pieces of a frame must share one grid")
+        order = np.lexsort((piece.tile_coords[:, 2], piece.tile_coords[:, 1], piece.tile_coords[:, 0]))
+        starts, lengths = _runs(piece.tile_coords[order])
+        for name, grid in zip(GRID_NAMES, grids):
+            values = getattr(piece, name)
+            if name == "velocity" and linear_inverse is not None:
+                values = (values @ linear_inverse.T).astype(np.float32)
+            _fill(grid, values, piece.tile_coords, order, starts, lengths)
+        piece = next(pieces, None)
     return grids
 
 
@@ -196,9 +207,12 @@ def _reserve_temporary(folder, name) -> str:
     raise FileExistsError(f"could not create a temporary file in {folder}")
 
 
-def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *, half_float=False) -> str:
+def write_frame(path, volume, metadata=None, object_matrix=None, *, half_float=False) -> str:
     """Write ``volume`` to ``path`` (.vdb) atomically: to a temporary file in the same folder, then renamed over
     ``path``, so a bake interrupted at any point leaves either the old file or the new one, never half a file.
+
+    ``volume``: a SparseVolume, or an iterable of the SparseVolumes of one frame (``voxelize_slabs``: the
+    same file, made while only one slab of the frame is in memory besides the grids themselves).
 
     ``metadata``: str → int / float / str / bool, e.g. seed, frame, settings hash (see ``settings_hash``).
     ``object_matrix``: world matrix (4×4, column vectors, e.g. ``np.array(obj.matrix_world)``) of the Volume

@@ -16,7 +16,7 @@ from .density import (
 )
 from .flow import FlowElements, VelocityField, buoyant_speed, element_velocity, radial_profile, vortex_profile
 from .frame import GlimmerFrame
-from .lights import LightTable, LightTableSettings, blackbody_rgb, light_bounds, light_table
+from .lights import LightSums, LightTable, LightTableSettings, blackbody_rgb, light_bounds, light_table
 from .maps import ImageMap, VolumeMap
 from .noise import PerlinNoise, turbulence
 from .settings import (
@@ -32,7 +32,7 @@ from .validation import FireSettingsError, MeshError, NoInsideError, StateError
 from .vortex_particles import VortexParticles, envelope
 
 __all__ = [
-    "GRID_NAMES", "DensitySettings", "GridSpec", "LightTable", "LightTableSettings", "SparseVolume",
+    "GRID_NAMES", "DensitySettings", "GridSpec", "LightSums", "LightTable", "LightTableSettings", "SparseVolume",
     "blackbody_rgb", "brute_force_density", "brute_force_fields", "light_bounds", "light_table", "voxelize",
     "voxelize_slabs",
     "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",

@@ -126,47 +126,63 @@ def light_table(volume: SparseVolume, settings: LightTableSettings | None = None
     keep it the same over a bake (``light_bounds``), so only the jitter moves the lights. Default: the
     grid's whole box. Light positions are world positions.
     """
-    s = settings or LightTableSettings()
-    if not isinstance(s, LightTableSettings):
-        raise FireSettingsError(f"settings must be a LightTableSettings, got {type(s).__name__}")
-    cells = np.asarray(s.cells)
-    if bounds is None:
-        bounds = (np.asarray(volume.grid.domain_min), np.asarray(volume.grid.domain_max))
-    lo = np.asarray(bounds[0], np.float64)
-    hi = np.asarray(bounds[1], np.float64)
-    if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite(lo) & np.isfinite(hi) & (hi >= lo)):
-        raise FireSettingsError(f"bounds must be (min, max) 3-vectors with max >= min, got {bounds!r}")
-    cell_size = (hi - lo) / cells
+    return LightSums(volume.grid, settings, frame, bounds).add(volume).table()
 
-    # Sum density (and density × temperature) per cell over every stored voxel (empty ones add 0). The cell
-    # of a voxel is separable per axis: (T, 8) cell numbers per axis, broadcast over each tile.
-    count = s.light_count
-    grid = volume.grid
-    local = np.arange(TILE)
-    axis_cells = []
-    for a in range(3):
-        centre = grid.domain_min[a] + (volume.tile_coords[:, a, None] * TILE + local + 0.5) * grid.voxel_size
-        step = cell_size[a] if cell_size[a] > 0 else 1.0
-        axis_cells.append(np.clip(np.floor((centre - lo[a]) / step), 0, cells[a] - 1).astype(np.int64))
-    index = ((axis_cells[0][:, :, None, None] * cells[1] + axis_cells[1][:, None, :, None]) * cells[2]
-             + axis_cells[2][:, None, None, :])
-    density = volume.density.reshape(-1)
-    mass = np.bincount(index.reshape(-1), weights=density, minlength=count) * grid.voxel_volume
-    heat = np.bincount(index.reshape(-1), weights=density * volume.temperature.reshape(-1),
-                       minlength=count) * grid.voxel_volume
-    lit = mass > 0
-    mean_temperature = np.where(lit, heat / np.where(lit, mass, 1.0), 0.0)
 
-    grid_index = np.stack(np.unravel_index(np.arange(count), tuple(cells)), axis=-1)
-    offsets = _jitter_generator(s.seed, frame).uniform(-1.0, 1.0, (count, 3)) * s.jitter
-    positions = grid.to_world(lo + (grid_index + 0.5 + offsets) * cell_size)
-    return LightTable(
-        positions=positions.astype(np.float32),
-        powers=(mass * s.watts_per_cubic_metre).astype(np.float32),
-        colours=blackbody_rgb(mean_temperature).astype(np.float32),
-        temperatures=mean_temperature.astype(np.float32),
-        bounds=(lo, hi),
-    )
+class LightSums:
+    """The light table of a frame built piece by piece: ``add`` each SparseVolume of the frame (e.g. the
+    slabs of ``voxelize_slabs``, as they are written), then ``table``. Arguments as for ``light_table``."""
+
+    def __init__(self, grid: GridSpec, settings: LightTableSettings | None = None, frame: int = 0, bounds=None):
+        s = settings or LightTableSettings()
+        if not isinstance(s, LightTableSettings):
+            raise FireSettingsError(f"settings must be a LightTableSettings, got {type(s).__name__}")
+        if bounds is None:
+            bounds = (np.asarray(grid.domain_min), np.asarray(grid.domain_max))
+        lo = np.asarray(bounds[0], np.float64)
+        hi = np.asarray(bounds[1], np.float64)
+        if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite(lo) & np.isfinite(hi) & (hi >= lo)):
+            raise FireSettingsError(f"bounds must be (min, max) 3-vectors with max >= min, got {bounds!r}")
+        self.grid, self.settings, self.frame, self.lo, self.hi = grid, s, frame, lo, hi
+        self.cell_size = (hi - lo) / np.asarray(s.cells)
+        self.mass = np.zeros(s.light_count)
+        self.heat = np.zeros(s.light_count)
+
+    def add(self, volume: SparseVolume) -> LightSums:
+        """Sum density (and density × temperature) per cell over every stored voxel (empty ones add 0). The
+        cell of a voxel is separable per axis: (T, 8) cell numbers per axis, broadcast over each tile."""
+        cells = np.asarray(self.settings.cells)
+        grid = self.grid
+        local = np.arange(TILE)
+        axis_cells = []
+        for a in range(3):
+            centre = grid.domain_min[a] + (volume.tile_coords[:, a, None] * TILE + local + 0.5) * grid.voxel_size
+            step = self.cell_size[a] if self.cell_size[a] > 0 else 1.0
+            axis_cells.append(np.clip(np.floor((centre - self.lo[a]) / step), 0, cells[a] - 1).astype(np.int64))
+        index = ((axis_cells[0][:, :, None, None] * cells[1] + axis_cells[1][:, None, :, None]) * cells[2]
+                 + axis_cells[2][:, None, None, :])
+        density = volume.density.reshape(-1)
+        count = self.settings.light_count
+        self.mass += np.bincount(index.reshape(-1), weights=density, minlength=count) * grid.voxel_volume
+        self.heat += np.bincount(index.reshape(-1), weights=density * volume.temperature.reshape(-1),
+                                 minlength=count) * grid.voxel_volume
+        return self
+
+    def table(self) -> LightTable:
+        s, mass = self.settings, self.mass
+        count = s.light_count
+        lit = mass > 0
+        mean_temperature = np.where(lit, self.heat / np.where(lit, mass, 1.0), 0.0)
+        grid_index = np.stack(np.unravel_index(np.arange(count), tuple(s.cells)), axis=-1)
+        offsets = _jitter_generator(s.seed, self.frame).uniform(-1.0, 1.0, (count, 3)) * s.jitter
+        positions = self.grid.to_world(self.lo + (grid_index + 0.5 + offsets) * self.cell_size)
+        return LightTable(
+            positions=positions.astype(np.float32),
+            powers=(mass * s.watts_per_cubic_metre).astype(np.float32),
+            colours=blackbody_rgb(mean_temperature).astype(np.float32),
+            temperatures=mean_temperature.astype(np.float32),
+            bounds=(self.lo, self.hi),
+        )
 
 
 # ---------------------------------------------------------------------------------------------- colour

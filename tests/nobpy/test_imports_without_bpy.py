@@ -16,6 +16,7 @@ BPY_FREE = [
     "blender_fire_addon.scene.problems",
     "blender_fire_addon.bake.state",
     "blender_fire_addon.bake.job",
+    "blender_fire_addon.bake.pipeline",
     "blender_fire_addon.bake.folder",
     "blender_fire_addon.bake.fingerprint",
     "blender_fire_addon.bake.vdb_io",

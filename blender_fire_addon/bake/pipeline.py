@@ -1,0 +1,317 @@
+"""Every core for a bake: frame N's grids and files are made by worker processes while the simulation steps on.
+
+The simulation is sequential (each step needs the last), but a finished frame's work — voxelizing it, its
+light table, its three files (``job.write_frame_files``) — needs only that frame's glimmers and state, and
+is most of a bake's time (about 95 % at resolution 128 and more above). ``FramePipeline`` hands each
+finished frame to the first idle worker process and takes the results back in frame order, so a bake with
+N workers steps the simulation on one core while N frames are written on the others.
+
+Processes, not threads: the density kernel is a long run of numpy calls on arrays of about 2¹⁸ floats, and
+between them the GIL serialises threads (measured in bench/bench_scaling.py: two threads were no faster than
+one). Each worker is a plain Python started with this Python's interpreter (inside Blender, whose
+``sys.executable`` may be Blender itself, the Python bundled beside it) and this process's ``sys.path``, so it
+imports numpy, OpenVDB and this package (under the same name: ``bl_ext.…`` inside Blender) without bpy.
+A frame goes to it pickled at once (the simulation's arrays change with the next step), and the worker writes
+its files itself: only the light table comes back.
+
+Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
+bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
+for a farm node shared by several tasks), else one per core, fewer when that many frames would not fit in
+memory (``core.memory.frame_bytes``); 1 writes each frame in the caller's thread, as before.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import pickle
+import struct
+import subprocess
+import sys
+import threading
+import time
+from collections import deque
+
+WORKERS_VARIABLE = "GLIMMER_FIRE_WORKERS"
+_PACKAGE = __name__.rsplit(".", 2)[0]          # this package's name: blender_fire_addon, or bl_ext.….glimmer_fire
+_PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class WorkerError(RuntimeError):
+    """A worker process failed in a way that cannot be handed back as the original error."""
+
+
+def cpu_count() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+SMALL_FRAME_TILES = 512
+"""A fire that can touch fewer tiles than this makes a frame in milliseconds: starting worker processes
+(about half a second each) would cost more than they save, so its frames are written in the bake's thread."""
+
+
+def worker_count(requested: int | None = None, frame_bytes: int | None = None, available: int | None = None,
+                 tiles: int | None = None) -> int:
+    """Workers for a bake: ``requested``, else $GLIMMER_FIRE_WORKERS, else one per core (one for a fire that
+    can touch fewer than SMALL_FRAME_TILES ``tiles``); at most as many as frames of ``frame_bytes`` fit in
+    ``available`` bytes (the memory left besides this process)."""
+    if requested is None:
+        text = os.environ.get(WORKERS_VARIABLE, "").strip()
+        if text:
+            try:
+                requested = int(text)
+            except ValueError:
+                raise ValueError(f"{WORKERS_VARIABLE} must be a whole number of workers >= 1, got {text!r}") from None
+    if requested is not None and requested < 1:
+        raise ValueError(f"workers must be >= 1, got {requested}")
+    if requested is None and tiles is not None and tiles < SMALL_FRAME_TILES:
+        requested = 1
+    count = requested if requested is not None else cpu_count()
+    if frame_bytes and available:
+        count = min(count, max(1, int(available // frame_bytes)))
+    if count > 1 and python_executable() is None:
+        count = 1
+    return count
+
+
+def python_executable() -> str | None:
+    """A Python interpreter for the workers: this one, or inside Blender (whose ``sys.executable`` may be the
+    Blender binary) the one bundled under ``sys.prefix``; None when there is none."""
+    exe = sys.executable or ""
+    if "python" in os.path.basename(exe).lower() and os.access(exe, os.X_OK):
+        return exe
+    version = sys.version_info
+    for name in (f"python{version.major}.{version.minor}", f"python{version.major}", "python"):
+        for candidate in (os.path.join(sys.prefix, "bin", name), os.path.join(sys.prefix, "bin", name + ".exe")):
+            if os.path.isfile(candidate) and os.access(candidate, os.X_OK):
+                return candidate
+    return None
+
+
+# ---------------------------------------------------------------------------------------------- messages
+def _send(stream, message: bytes):
+    stream.write(struct.pack("<Q", len(message)))
+    stream.write(message)
+    stream.flush()
+
+
+def _receive(stream) -> bytes | None:
+    header = stream.read(8)
+    if len(header) < 8:
+        return None
+    (size,) = struct.unpack("<Q", header)
+    data = stream.read(size)
+    return data if len(data) == size else None
+
+
+def _picklable_error(exc: BaseException) -> BaseException:
+    try:
+        pickle.loads(pickle.dumps(exc))
+        return exc
+    except Exception:  # noqa: BLE001 - any error that does not survive pickling is handed back as text
+        return WorkerError(f"{type(exc).__name__}: {exc}")
+
+
+# ---------------------------------------------------------------------------------------------- worker side
+_BOOT = (
+    "import sys; sys.path.insert(0, sys.argv[1]); "
+    "from importlib import util; "
+    "spec = util.spec_from_file_location('_glimmer_fire_worker_boot', sys.argv[2]); "
+    "boot = util.module_from_spec(spec); spec.loader.exec_module(boot); boot.serve()"
+)
+
+
+def serve():
+    """A worker process's loop (started by ``_Worker``): set up from the first message, then make each frame
+    it is sent and answer with the result or the error."""
+    import importlib
+    import traceback
+    import types
+
+    inbox = sys.stdin.buffer
+    outbox = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)  # anything printed goes to stderr, never into the answers
+    setup = pickle.loads(_receive(inbox))
+    sys.path[:] = setup["sys_path"]
+    # Inside Blender the package lives under bl_ext.<repository>, made up at run time: rebuild the parents.
+    parts = setup["package"].split(".")
+    folder = setup["package_dir"]
+    for depth in range(len(parts) - 1, 0, -1):
+        folder = os.path.dirname(folder)
+        name = ".".join(parts[:depth])
+        if name not in sys.modules:
+            module = types.ModuleType(name)
+            module.__path__ = [folder]
+            sys.modules[name] = module
+    module = importlib.import_module(setup["module"])
+    write = getattr(module, setup["function"])
+    while True:
+        message = _receive(inbox)
+        if message is None:
+            return
+        started = time.perf_counter()
+        try:
+            task = pickle.loads(message)
+            answer = ("ok", write(task), time.perf_counter() - started)
+        except BaseException as exc:  # noqa: BLE001 - every failure goes back to the bake, which reports it
+            answer = ("error", _picklable_error(exc), traceback.format_exc())
+        _send(outbox, pickle.dumps(answer, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+# ---------------------------------------------------------------------------------------------- bake side
+class _Worker:
+    def __init__(self, python: str, write, on_answer):
+        self.process = subprocess.Popen(
+            [python, "-c", _BOOT, os.path.dirname(_PACKAGE_DIR), os.path.abspath(__file__)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        _send(self.process.stdin, pickle.dumps({
+            "sys_path": list(sys.path), "package": _PACKAGE, "package_dir": _PACKAGE_DIR,
+            "module": write.__module__, "function": write.__name__}))
+        self.frame = None  # the frame being made, or None when idle
+        self.on_answer = on_answer
+        self.reader = threading.Thread(target=self._read, name="glimmer-fire-frames", daemon=True)
+        self.reader.start()
+
+    def send(self, frame: int, payload: bytes):
+        self.frame = frame
+        _send(self.process.stdin, payload)
+
+    def _read(self):
+        while True:
+            message = _receive(self.process.stdout)
+            if message is None:
+                break
+            self.on_answer(self, pickle.loads(message))
+        self.on_answer(self, None)  # the process ended
+
+    def stop(self, kill=False):
+        try:
+            if kill:
+                self.process.kill()
+            self.process.stdin.close()  # a worker ends when its inbox closes
+            self.process.wait(timeout=30 if kill else None)
+        except (OSError, subprocess.TimeoutExpired):
+            self.process.kill()
+            self.process.wait()
+        self.reader.join(timeout=30)
+        self.process.stdout.close()
+
+
+class FramePipeline:
+    """Makes a bake's frames with ``write(task) -> output`` (``job.write_frame_files``): in the caller's
+    thread with one worker, else in ``workers`` processes. ``on_written(output, seconds)`` is called for each
+    frame, in the order submitted (from a reader thread with processes); ``on_failed(error)`` once, for the
+    first frame that failed — no frame after it is reported."""
+
+    def __init__(self, write, workers: int | None = None, *, on_written, on_failed, frame_bytes=None,
+                 available=None, tiles=None):
+        self.write = write
+        self.workers = worker_count(workers, frame_bytes, available, tiles)
+        self.on_written = on_written
+        self.on_failed = on_failed
+        self._workers: list[_Worker] = []
+        self._changed = threading.Condition()
+        self._order: deque = deque()     # frames submitted and not yet reported, in order
+        self._answers: dict = {}         # frame → ("ok", output, seconds) / ("error", exc, traceback)
+        self._failed = False
+        self._folders: set = set()
+
+    @property
+    def in_flight(self) -> int:
+        with self._changed:
+            return len(self._order)
+
+    def submit(self, task):
+        """Make ``task``'s frame, or hand it to an idle worker (waiting for one)."""
+        if self._failed:
+            return
+        if self.workers == 1:
+            started = time.perf_counter()
+            try:
+                output = self.write(task)
+            except BaseException as exc:  # noqa: BLE001 - the bake reports it and stops
+                self._failed = True
+                self.on_failed(exc)
+                return
+            self.on_written(output, time.perf_counter() - started)
+            return
+        payload = pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)  # now: the simulation steps on
+        if not self._workers:
+            python = python_executable()
+            self._workers = [_Worker(python, self.write, self._answer) for _ in range(self.workers)]
+        self._folders.add(task.folder)
+        with self._changed:
+            self._changed.wait_for(lambda: self._failed or any(w.frame is None for w in self._workers))
+            if self._failed:
+                return
+            worker = next(w for w in self._workers if w.frame is None)
+            self._order.append(task.frame)
+            worker.send(task.frame, payload)
+
+    def _answer(self, worker: _Worker, answer):
+        with self._changed:
+            frame, worker.frame = worker.frame, None
+            if answer is None and worker in self._workers:  # the process ended
+                self._workers.remove(worker)
+            if frame is None or frame not in self._order:  # idle, or a frame dropped by abort
+                self._changed.notify_all()
+                return
+            if answer is None:
+                answer = ("error", WorkerError("a worker process making the frame ended unexpectedly (out of "
+                                               "memory? lower the resolution or set GLIMMER_FIRE_WORKERS=1)"), "")
+            self._answers[frame] = answer
+            ready = []
+            while self._order and self._order[0] in self._answers and not self._failed:
+                head = self._order.popleft()
+                result = self._answers.pop(head)
+                if result[0] == "error":
+                    self._failed = True
+                    ready.append(result)
+                    break
+                ready.append(result)
+            self._changed.notify_all()
+        for kind, value, extra in ready:  # outside the lock: the callbacks may take the job's lock
+            if kind == "ok":
+                self.on_written(value, extra)
+            else:
+                if extra:
+                    print(extra, file=sys.stderr, flush=True)
+                self.on_failed(value)
+
+    def finish(self):
+        """Wait for the frames being made, then end the workers. After a failed frame, the frames made after
+        it are removed (a bake's frames are always one run from its first)."""
+        with self._changed:
+            self._changed.wait_for(lambda: not self._order or self._failed or not self._workers)
+        if self._failed:
+            self.abort()
+        else:
+            self._end(kill=False)
+
+    def abort(self):
+        """End the workers now (a cancelled bake): frames not yet reported are dropped, with their files, so
+        the frames on disk are the ones reported."""
+        with self._changed:
+            self._failed = True
+            dropped = list(self._order) + [w.frame for w in self._workers if w.frame is not None]
+            self._order.clear()
+            self._answers.clear()
+            self._changed.notify_all()
+        self._end(kill=True)
+        for folder in self._folders:
+            for frame in sorted(set(dropped)):
+                for pattern in (f"fire_{frame:04d}.vdb", f".fire_{frame:04d}.vdb.*.tmp", f"state_{frame:04d}.npz*",
+                                f"lights_{frame:04d}.npz*"):
+                    for path in glob.glob(os.path.join(glob.escape(folder), pattern)):
+                        try:
+                            os.remove(path)
+                        except OSError:
+                            pass
+
+    def _end(self, kill: bool):
+        workers, self._workers = self._workers, []
+        for worker in workers:
+            worker.stop(kill=kill)

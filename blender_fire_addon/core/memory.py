@@ -1,0 +1,83 @@
+"""How much memory one frame of a bake needs, estimated before the bake starts (no bpy).
+
+A frame is voxelized slab by slab (``density.voxelize_slabs``) and each slab goes straight into the frame's
+OpenVDB grids, so the frame's memory is those grids — about 24 bytes per voxel of every 8³ tile the fire
+touches (density, flame and temperature floats, a velocity vector) — plus one slab's working arrays, which
+are bounded whatever the grid. What the fire touches is estimated, not the dense box: at most the tiles of
+the box the fire can reach from its emitters (``lights.light_bounds``: the emitters grown by a glimmer's
+reach and the tallest chain the mean field straightens), and at most the tiles the capped number of
+glimmers can cover; both inside the domain. Turbulence, vortices and flares carry some fire past that box,
+so the estimate is generous on the rest: every tile is counted whole, with its OpenVDB node overhead.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .density import _SLAB_TILES, TILE, TILE_VOXELS, DensitySettings, GridSpec, reach_on
+
+VDB_BYTES_PER_VOXEL = 26
+"""Bytes per voxel of a touched tile in a frame's OpenVDB grids: 3 float grids and a float vector grid
+(24 B), plus leaf masks and tree nodes (measured: 25.2 B per voxel of a 512³ Tempest frame)."""
+SLAB_BYTES_PER_VOXEL = 80
+"""Bytes per voxel of one slab while it is made: six float32 sums (24 B), the finished tiles (24 B), and
+copies on the way into OpenVDB."""
+FIXED_BYTES = 300 * 2 ** 20
+"""The rest of a frame's work: the glimmers, their (glimmer, tile) pairs, the state and light table."""
+
+
+def touched_tiles(grid: GridSpec, fire_box=None, max_glimmers: int | None = None, density: DensitySettings | None = None,
+                  chain_length: float | None = None) -> int:
+    """Tiles of 8³ voxels the fire can touch: those of the domain, at most those of ``fire_box`` ((min, max)
+    in the grid's space), at most ``max_glimmers`` times the tiles one glimmer can cover (a capsule of its
+    reach around a chain ``chain_length`` metres long)."""
+    inside = np.asarray(grid.inside_shape, np.int64)
+    tiles = int(np.prod(-(-inside // TILE)))
+    if fire_box is not None:
+        lo = np.asarray(fire_box[0], np.float64) - np.asarray(grid.domain_min)
+        hi = np.asarray(fire_box[1], np.float64) - np.asarray(grid.domain_min)
+        first = np.clip(np.floor(lo / grid.voxel_size) // TILE, 0, None)
+        last = np.minimum(np.ceil(hi / grid.voxel_size) // TILE, -(-inside // TILE) - 1)
+        tiles = min(tiles, int(np.prod(np.maximum(last - first + 1, 0))))
+    if max_glimmers is not None and density is not None and chain_length is not None:
+        tile_m = TILE * grid.voxel_size
+        radius = reach_on(density, grid.voxel_size) + tile_m * math.sqrt(3.0)  # whole tiles around the capsule
+        capsule = math.pi * radius ** 2 * chain_length + 4.0 / 3.0 * math.pi * radius ** 3
+        tiles = min(tiles, int(max_glimmers * math.ceil(capsule / tile_m ** 3)))
+    return tiles
+
+
+def frame_bytes(grid: GridSpec, tiles: int) -> int:
+    """Peak bytes of one frame's work when the fire touches ``tiles`` tiles of ``grid``."""
+    inside = np.asarray(grid.inside_shape, np.int64)
+    cross_section = int(-(-inside[1] // TILE) * -(-inside[2] // TILE))
+    slab_tiles = min(tiles, max(1, _SLAB_TILES // cross_section) * cross_section)
+    return int(tiles * TILE_VOXELS * VDB_BYTES_PER_VOXEL + slab_tiles * TILE_VOXELS * SLAB_BYTES_PER_VOXEL
+               + FIXED_BYTES)
+
+
+def chain_length(fire) -> float:
+    """Metres of the longest chain the fire's mean field can straighten (``FireSettings``): its longest
+    glimmer at the fastest speed multiplier, each segment a chain step of wind and top rising speed."""
+    g, f = fire.glimmers, fire.field
+    speed = float(np.linalg.norm(f.wind)) + float(f.buoyancy_max_speed)
+    return float(g.chain_step * g.speed_multiplier[1] * (g.max_length[1] - 1) * speed)
+
+
+def available_bytes():
+    """Memory the bake may still use, or None when the system does not say."""
+    import os
+
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None

@@ -1,0 +1,79 @@
+"""The farm job of docs/openjd (Open Job Description) run by ``openjd run``, the job engine behind AWS
+Deadline Cloud, on this machine: a bake in parts, their load into the .blend, and its render. The Blender
+command is the bpy-module stand-in of tests/support/blender_command.py. The parts must be the frames a
+single bake writes, and the .blend must show them."""
+
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+import pytest
+
+from blender_fire_addon.bake import cli
+from blender_fire_addon.bake import folder as bake_folder
+from tests.support.blender_scenes import add_sphere, quick_fire
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+TEMPLATE = ROOT / "docs" / "openjd" / "glimmer_fire_bake.yaml"
+COMMAND = ROOT / "tests" / "support" / "blender_command.py"
+OPENJD = shutil.which("openjd", path=os.path.dirname(sys.executable)) or shutil.which("openjd")
+
+
+def _contents(openvdb, path):
+    grids, metadata = openvdb.readAll(str(path))
+    out = {"file": dict(metadata)}
+    for grid in grids:
+        lo, hi = grid.evalActiveVoxelBoundingBox()
+        shape = tuple(h - l + 1 for l, h in zip(lo, hi)) if grid.activeVoxelCount() else (0, 0, 0)
+        values = np.zeros(shape + ((3,) if "vec3" in grid.valueTypeName else ()), np.float32)
+        if grid.activeVoxelCount():
+            grid.copyToArray(values, ijk=lo)
+        out[grid.name] = (tuple(lo), values.tobytes())
+    del grids
+    return out
+
+
+@pytest.mark.skipif(OPENJD is None, reason="openjd-cli is not installed (tools/env.sh installs it)")
+def test_openjd_runs_the_farm_job_and_its_parts_are_the_full_bake(empty_scene, cache_dir, tmp_path, openvdb, capsys):
+    domain = quick_fire(add_sphere(radius=0.3, subdivisions=1), cache_dir=cache_dir, resolution=12, frames=(1, 4))
+    domain.name = "Fire"
+    scene = bpy.context.scene
+    bpy.ops.object.camera_add(location=(0.0, -4.0, 0.8), rotation=(1.45, 0.0, 0.0))
+    scene.camera = bpy.context.active_object
+    scene.render.engine = "CYCLES"
+    scene.cycles.samples = 1
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 32, 24, 100
+    scene.render.image_settings.file_format = "PNG"
+    blend = tmp_path / "shot.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    full = tmp_path / "full"
+    assert cli.main([str(blend), "--domain", "Fire", "--output", str(full)]) == 0
+    capsys.readouterr()
+
+    parts, frames = tmp_path / "farm", tmp_path / "frames"
+    params = {"BlenderCommand": f"{sys.executable} {COMMAND}", "SceneFile": blend, "Domain": "Fire",
+              "FrameStart": 1, "FrameEnd": 4, "ChunkSize": 2, "OutputDir": parts, "RenderOutput": frames / "f_"}
+    result = subprocess.run([OPENJD, "run", str(TEMPLATE), "--step", "Render", "--run-dependencies",
+                             *(a for k, v in params.items() for a in ("-p", f"{k}={v}"))],
+                            capture_output=True, text=True, timeout=900, cwd=tmp_path,
+                            env={**os.environ, "GLIMMER_FIRE_WORKERS": "1"})  # tiny frames: no worker processes
+    log = result.stdout + result.stderr
+    assert result.returncode == 0, log[-4000:]
+    assert "frames 1–2 into" in log and "frames 3–4 into" in log  # two parts, in order
+    assert "resuming from the saved state of frame 2" in log
+
+    for frame in range(1, 5):
+        assert _contents(openvdb, bake_folder.frame_file(parts, frame)) == \
+            _contents(openvdb, bake_folder.frame_file(full, frame)), frame
+        for name in (bake_folder.state_file, bake_folder.lights_file):
+            a, b = bake_folder.read_npz(name(parts, frame)), bake_folder.read_npz(name(full, frame))
+            assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    assert sorted(p.name for p in frames.iterdir()) == [f"f_{n:04d}.png" for n in range(1, 5)]
+
+    bpy.ops.wm.open_mainfile(filepath=str(blend))  # LoadBake saved it showing the farm's frames
+    shown = bpy.data.objects["Fire"].data
+    assert bpy.path.abspath(shown.filepath).startswith(str(parts))

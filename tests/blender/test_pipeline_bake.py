@@ -1,0 +1,52 @@
+"""A bake whose frames are written by worker processes (bake/pipeline.py) writes exactly the files of the
+single-core bake: the same grids, bit for bit, the same states and light tables."""
+
+import bpy
+import numpy as np
+
+from blender_fire_addon.bake import folder as bake_folder
+from blender_fire_addon.bake import pipeline
+from blender_fire_addon.bake.session import BakeSession
+from tests.support.blender_scenes import add_sphere, quick_fire
+
+
+def _bake(cache_dir, workers, monkeypatch):
+    monkeypatch.setenv(pipeline.WORKERS_VARIABLE, str(workers))
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sphere = add_sphere(radius=0.4)
+    sphere.location = (0.0, 0.0, 0.0)
+    sphere.keyframe_insert("location", frame=1)
+    sphere.location = (0.5, 0.0, 0.2)
+    sphere.keyframe_insert("location", frame=6)
+    domain = quick_fire(sphere, cache_dir=cache_dir / str(workers), resolution=24, frames=(1, 6), seed=3)
+    session = BakeSession.start(bpy.context, domain, threaded=workers > 2)  # the modal bake's thread too
+    assert session.job._frames.workers == workers
+    outcome = session.run()
+    assert outcome.complete and outcome.frames == (1, 6), outcome
+    return session.folder
+
+
+def _grids(openvdb, path):
+    grids, metadata = openvdb.readAll(str(path))
+    out = {"file": dict(metadata)}
+    for grid in grids:
+        lo, hi = grid.evalActiveVoxelBoundingBox()
+        values = np.zeros(tuple(h - l + 1 for l, h in zip(lo, hi)) + ((3,) if "vec3" in grid.valueTypeName else ()),
+                          np.float32)
+        grid.copyToArray(values, ijk=lo)
+        out[grid.name] = (grid.activeVoxelCount(), tuple(lo), values.tobytes(),
+                          [tuple(grid.transform.indexToWorld(p)) for p in ((0, 0, 0), (1, 2, 3))])
+    del grids
+    return out
+
+
+def test_worker_processes_write_the_single_core_bake_bit_for_bit(addon, cache_dir, openvdb, monkeypatch):
+    single = _bake(cache_dir, 1, monkeypatch)
+    for workers in (2, 3):
+        parallel = _bake(cache_dir, workers, monkeypatch)
+        for frame in range(1, 7):
+            assert _grids(openvdb, bake_folder.frame_file(single, frame)) == \
+                _grids(openvdb, bake_folder.frame_file(parallel, frame)), (workers, frame)
+            for name in (bake_folder.state_file, bake_folder.lights_file):
+                a, b = bake_folder.read_npz(name(single, frame)), bake_folder.read_npz(name(parallel, frame))
+                assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a), (workers, frame)

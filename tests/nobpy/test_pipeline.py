@@ -1,0 +1,66 @@
+"""The bake's frame pipeline (bake/pipeline.py): frames made by worker processes come back in order, a failed
+frame stops the reports at it, and the worker count follows the cores, the environment and the memory."""
+
+import os
+
+import pytest
+
+from blender_fire_addon.bake import pipeline
+from tests.support.pipeline_tasks import Task, square
+
+
+def _run(tasks, workers):
+    written, failed = [], []
+    frames = pipeline.FramePipeline(square, workers, on_written=lambda out, s: written.append(out),
+                                    on_failed=failed.append)
+    for task in tasks:
+        frames.submit(task)
+    frames.finish()
+    return written, failed
+
+
+def test_workers_answer_in_frame_order_though_later_frames_finish_first(tmp_path):
+    tasks = [Task(f, str(tmp_path), seconds=0.3 if f % 2 else 0.0) for f in range(1, 7)]
+    assert _run(tasks, 2) == ([f * f for f in range(1, 7)], [])
+    assert _run(tasks, 1) == ([f * f for f in range(1, 7)], [])  # the single-core path: in this thread
+
+
+def test_a_failed_frame_is_reported_once_and_nothing_after_it(tmp_path):
+    tasks = [Task(f, str(tmp_path), fail=f == 3) for f in range(1, 6)]
+    for workers in (1, 2):
+        written, failed = _run(tasks, workers)
+        assert written == [1, 4]
+        assert len(failed) == 1 and isinstance(failed[0], ValueError) and "frame 3" in str(failed[0])
+
+
+def test_abort_drops_the_frames_in_flight_and_their_files(tmp_path):
+    written = []
+    frames = pipeline.FramePipeline(square, 2, on_written=lambda out, s: written.append(out), on_failed=print)
+    frames.submit(Task(1, str(tmp_path)))
+    frames.submit(Task(2, str(tmp_path), seconds=30))
+    leftovers = [tmp_path / ".fire_0002.vdb.1234abcd.tmp", tmp_path / "fire_0002.vdb", tmp_path / "state_0002.npz"]
+    for path in leftovers:  # what a worker killed while writing frame 2 may leave
+        path.write_bytes(b"half a file")
+    frames.abort()
+    assert written in ([], [1]) and not any(path.exists() for path in leftovers)
+
+
+def test_worker_count(monkeypatch):
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    assert pipeline.worker_count() == pipeline.cpu_count()
+    assert pipeline.worker_count(3) == 3
+    assert pipeline.worker_count(8, frame_bytes=2 << 30, available=5 << 30) == 2  # two frames fit in memory
+    assert pipeline.worker_count(8, frame_bytes=9 << 30, available=5 << 30) == 1
+    assert pipeline.worker_count(tiles=100) == 1 and pipeline.worker_count(tiles=10_000) == pipeline.cpu_count()
+    assert pipeline.worker_count(2, tiles=100) == 2  # asked for: even for a small fire
+    monkeypatch.setenv(pipeline.WORKERS_VARIABLE, "5")
+    assert pipeline.worker_count() == 5
+    for bad in ("0", "two"):
+        monkeypatch.setenv(pipeline.WORKERS_VARIABLE, bad)
+        with pytest.raises(ValueError, match=pipeline.WORKERS_VARIABLE if bad == "two" else "workers must be"):
+            pipeline.worker_count()
+
+
+def test_the_workers_python_is_a_python():
+    python = pipeline.python_executable()
+    assert python is not None and "python" in os.path.basename(python).lower()

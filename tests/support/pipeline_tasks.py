@@ -1,0 +1,20 @@
+"""Frame writers for the pipeline's tests (imported by name in its worker processes, like job.write_frame_files)."""
+
+import time
+from dataclasses import dataclass
+
+
+@dataclass
+class Task:
+    frame: int
+    folder: str
+    seconds: float = 0.0
+    fail: bool = False
+
+
+def square(task: Task):
+    """Sleeps ``task.seconds`` (so later frames can finish first), then answers frame²; fails when asked."""
+    time.sleep(task.seconds)
+    if task.fail:
+        raise ValueError(f"frame {task.frame} cannot be written")
+    return task.frame ** 2
