@@ -1,7 +1,8 @@
 # Shared set-up for the dev commands: makes the two Blender-as-a-module environments when missing.
 #   .venv    Python 3.13 + bpy 5.2.3 (Blender 5.2 LTS, numpy 2.x)
 #   .venv45  Python 3.11 + bpy 4.5.15 (Blender 4.5 LTS, numpy 1.26)
-# Each is checked by importing bpy, so an interrupted install is repaired on the next run.
+# Each is checked by importing bpy, so an interrupted install is repaired on the next run. Dev tools installed
+# beside it: pytest, and openjd-cli (the Open Job Description runner the farm-job test uses).
 # Source it from bash: `source tools/env.sh; ensure_env .venv`.
 
 REPO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -27,7 +28,8 @@ ensure_env() {  # $1 = .venv or .venv45
         *) echo "unknown environment $name" >&2; return 1 ;;
     esac
     dir="$REPO_ROOT/$name"
-    if [ -x "$dir/bin/python" ] && "$dir/bin/python" -c 'import bpy, numpy, pytest, os; os._exit(0)' 2>/dev/null; then
+    if [ -x "$dir/bin/python" ] && [ -x "$dir/bin/openjd" ] \
+        && "$dir/bin/python" -c 'import bpy, numpy, pytest, os; os._exit(0)' 2>/dev/null; then
         return 0
     fi
     echo "setting up $name (Python $version, $bpy_pin; the wheel is ~400 MB, pip caches it)" >&2
@@ -35,6 +37,6 @@ ensure_env() {  # $1 = .venv or .venv45
     python="$(_find_python "$version")" || return 1
     [ -x "$dir/bin/python" ] || "$python" -m venv "$dir"
     "$dir/bin/python" -m pip install --quiet --upgrade pip >&2
-    "$dir/bin/python" -m pip install --quiet "$bpy_pin" pytest >&2
+    "$dir/bin/python" -m pip install --quiet "$bpy_pin" pytest openjd-cli >&2
     "$dir/bin/python" -c 'import bpy, numpy, pytest, os; os._exit(0)'
 }

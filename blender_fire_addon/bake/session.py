@@ -38,7 +38,7 @@ from . import display, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
 from .fingerprint import bake_fingerprint
-from .job import BakeJob
+from .job import BakeJob, fire_tiles
 
 
 @dataclass
@@ -125,7 +125,6 @@ class BakeSession:
             root = paths.resolve_cache_directory(self.domain)
             bake_folder.check_writable(root)
         self.grid = domain_grid(self.domain)
-        checks.check_memory(self.settings.resolution, self.grid.shape)
         # Here, on the main thread: loading may call into bpy, which the worker thread must never do.
         vdb_io.load_openvdb()
 
@@ -133,6 +132,8 @@ class BakeSession:
         # The light table's box, from the emitters as the bake starts (the same for every part of a bake).
         lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources]),
                                   simulation.settings, self.reader.density_settings(), self.grid)
+        checks.check_memory(self.settings.resolution, self.grid,
+                            fire_tiles(simulation, self.grid, lights_box, self.reader.density_settings()))
         object_matrix = matrix_array(self.domain.matrix_world)
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,
                                        steps_per_frame=self.steps_per_frame, density=self.reader.density_settings(),

@@ -5,12 +5,10 @@ import os
 
 import bpy
 
+from ..core import memory
 from .maps import sequence_files
 from .problems import FireProblem
 
-MEMORY_BYTES_PER_VOXEL = 80
-"""Worst case while a frame is voxelized, if the fire filled the whole domain: float64 sums of seven
-channels over the touched tiles (56 B) plus the float32 output grids (24 B)."""
 
 # (settings group path, min property, max property) pairs that must be ordered.
 ORDERED_PAIRS = (
@@ -115,26 +113,16 @@ def check_image_readable(obj, map_label: str, image):
 
 def available_memory_bytes():
     """Memory the bake may still use, or None when the system does not say."""
-    try:
-        with open("/proc/meminfo") as handle:
-            for line in handle:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return None
+    return memory.available_bytes()
 
 
-def check_memory(resolution: int, grid_shape, available=None):
-    voxels = 1
-    for n in grid_shape:
-        voxels *= int(n)
-    needed = voxels * MEMORY_BYTES_PER_VOXEL
+def check_memory(resolution: int, grid, tiles: int, available=None):
+    """A frame of the fire (``tiles``: the 8³ tiles it can touch, ``core.memory.touched_tiles``) must fit in
+    the memory that is free: otherwise the bake does not start."""
+    needed = memory.frame_bytes(grid, tiles)
     available = available_memory_bytes() if available is None else available
     if available is not None and needed > available:
-        shape = " × ".join(str(n) for n in grid_shape)
-        raise FireProblem(f"Resolution {resolution} needs up to {needed / 1e9:.1f} GB of memory per frame "
-                          f"({shape} voxels), but only {available / 1e9:.1f} GB is free: lower the resolution")
+        shape = " × ".join(str(n) for n in grid.shape)
+        raise FireProblem(f"Resolution {resolution} needs up to {needed / 1e9:.1f} GB of memory per frame (the fire "
+                          f"can reach {tiles} tiles of 8³ voxels of the domain's {shape}), but only "
+                          f"{available / 1e9:.1f} GB is free: lower the resolution")

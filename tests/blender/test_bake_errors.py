@@ -122,8 +122,9 @@ def test_an_unwritable_cache_folder(sphere_domain, cache_dir, tmp_path):
 
 def test_a_resolution_that_does_not_fit_in_memory(sphere_domain, cache_dir):
     sphere_domain.fire.domain.resolution = 4096
-    with pytest.raises(RuntimeError, match=r"Resolution 4096 needs up to [\d.]+ GB of memory per frame "
-                                           r"\(\d+ × \d+ × 4096 voxels\), but only [\d.]+ GB is free"):
+    with pytest.raises(RuntimeError, match=r"Resolution 4096 needs up to [\d.]+ GB of memory per frame \(the "
+                                           r"fire can reach \d+ tiles of 8³ voxels of the domain's \d+ × \d+ × "
+                                           r"4096\), but only [\d.]+ GB is free: lower the resolution"):
         bake(sphere_domain)
     _assert_nothing_written(sphere_domain, cache_dir)
 

@@ -37,8 +37,10 @@ def _contents(openvdb, path):
     return out
 
 
-@pytest.mark.skipif(OPENJD is None, reason="openjd-cli is not installed (tools/env.sh installs it)")
 def test_openjd_runs_the_farm_job_and_its_parts_are_the_full_bake(empty_scene, cache_dir, tmp_path, openvdb, capsys):
+    if OPENJD is None:  # tools/test.sh (FIRE_REQUIRE_BPY=1) has it: there, a missing runner fails
+        (pytest.fail if os.environ.get("FIRE_REQUIRE_BPY") == "1" else pytest.skip)(
+            "openjd-cli is not installed (tools/env.sh installs it)")
     domain = quick_fire(add_sphere(radius=0.3, subdivisions=1), cache_dir=cache_dir, resolution=12, frames=(1, 4))
     domain.name = "Fire"
     scene = bpy.context.scene

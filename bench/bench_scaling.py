@@ -1,0 +1,228 @@
+"""The scaling table in one run (issue 15): ours against Mantaflow, big fires, one core against two, the
+density kernel against compiled code.
+
+    .venv/bin/python bench/bench_scaling.py                      # the whole table (an hour or more on 2 cores)
+    .venv/bin/python bench/bench_scaling.py --quick              # 64/128 against Mantaflow, Tempest to 256
+    .venv/bin/python bench/bench_scaling.py --only cores --repeats 5
+
+Sections (each bake runs in a process of its own, through the bake session a headless ``fire_bake`` uses,
+so its peak memory is its own):
+
+* ``mantaflow``: the Quick Fire scene (an icosphere of radius 0.5, the domain Quick Smoke makes), ours and
+  Blender 3.4's Mantaflow fire (``/usr/bin/blender``, /work/shared/anchors/mantaflow_fire_bench.py, run in a
+  scratch folder) at 64/128/256: seconds per frame, bytes per frame.
+* ``tempest``: the Tempest preset at 128/256/512/1024, a part of the bake (``--frames`` 30–31: frames 1–29
+  are simulated first, not written), one worker: seconds per frame, active voxels, seconds per million
+  active voxels (the cost follows the fire, not the box), bytes per frame, peak memory.
+* ``cores``: the same Tempest bake with 1 and with 2 workers, runs interleaved, medians; parallel efficiency
+  = t₁ / (2 t₂). The machine's load (``os.getloadavg``) is printed beside it: on a shared machine rerun
+  this on a quiet one.
+* ``kernel``: voxel–segment evaluations per second of the numpy density kernel against a compiled
+  (numba) version of the same evaluation (needs ``pip install numba``; bench only, never the extension).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import re
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+MANTAFLOW_BLENDER = "/usr/bin/blender"
+MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
+
+
+# ---------------------------------------------------------------------------------------------- one bake
+def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, folder: str) -> dict:
+    """Bake frames first–last (the simulation starts at frame 1) in this process; a dict of what it took."""
+    sys.path.insert(0, str(ROOT))
+    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
+    os.environ["GLIMMER_FIRE_WORKERS"] = str(workers)
+    import bpy
+
+    import blender_fire_addon
+    from blender_fire_addon.bake import vdb_io
+    from blender_fire_addon.bake.session import BakeSession
+
+    blender_fire_addon.register()
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    if scene == "quick":
+        bpy.context.scene.frame_start, bpy.context.scene.frame_end = 1, last
+        bpy.ops.mesh.primitive_ico_sphere_add(radius=0.5)
+        bpy.ops.fire.quick_fire()
+    else:
+        bpy.ops.fire.add_preset_fire(preset=scene.upper())
+    domain = next(o for o in bpy.context.scene.objects if o.fire.role == "DOMAIN")
+    settings = domain.fire.domain
+    settings.resolution = resolution
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 1, last
+    settings.cache_directory = folder
+    frames = []
+
+    def on_frame(output):
+        frames.append(output)
+
+    started = time.perf_counter()
+    session = BakeSession.start(bpy.context, domain, threaded=False, frames=(first, last), output=folder,
+                                on_frame=on_frame)
+    written_from = time.perf_counter()
+    outcome = session.run()
+    ended = time.perf_counter()
+    assert outcome.complete, outcome
+    # The frames' own time: from the first frame's step on (the replayed steps before the part excluded).
+    per_frame = [sum(o.seconds.values()) for o in frames]
+    grid = vdb_io.read_frame(frames[-1].vdb_path) if resolution <= 256 else None
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    result = {
+        "scene": scene, "resolution": resolution, "frames": len(frames), "workers": session.job._frames.workers,
+        "wall": ended - started, "wall_writing": ended - written_from,
+        "seconds_per_frame": statistics.median(per_frame),
+        "bytes_per_frame": statistics.mean(os.path.getsize(o.vdb_path) for o in frames),
+        "active_voxels": grid["density"].active_voxel_count if grid else None,
+        "peak_rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+        "peak_rss_children": children.ru_maxrss * 1024, "glimmers": frames[-1].glimmers,
+        "shape": list(session.grid.shape),
+    }
+    if grid is None:  # big frames: count without reading the whole file back into dense arrays
+        openvdb = vdb_io.load_openvdb()
+        density = openvdb.read(frames[-1].vdb_path, "density")
+        result["active_voxels"] = int(density.activeVoxelCount())
+        del density
+    blender_fire_addon.unregister()
+    return result
+
+
+def run_bake(scene, resolution, first, last, workers, work: pathlib.Path) -> dict:
+    """``one_bake`` in a fresh process (its memory and its worker processes are its own); its folder removed."""
+    folder = work / f"{scene}_{resolution}_{workers}_{time.monotonic_ns()}"
+    command = [sys.executable, __file__, "--one", scene, str(resolution), str(first), str(last), str(workers),
+               str(folder)]
+    load = os.getloadavg()[0]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=6 * 3600)
+    shutil.rmtree(folder, ignore_errors=True)
+    match = re.search(r"^RESULT (.*)$", done.stdout, re.MULTILINE)
+    if match is None:
+        raise RuntimeError(f"bake {scene} {resolution} failed (exit {done.returncode}): {done.stderr[-2000:]}")
+    result = json.loads(match.group(1))
+    result["load"] = (load + os.getloadavg()[0]) / 2
+    return result
+
+
+# ---------------------------------------------------------------------------------------------- Mantaflow
+def mantaflow(resolution: int, frames: int, work: pathlib.Path):
+    if not (os.path.exists(MANTAFLOW_BLENDER) and os.path.exists(MANTAFLOW_SCRIPT)):
+        return None
+    scratch = work / f"manta_{resolution}"
+    scratch.mkdir(parents=True, exist_ok=True)
+    env = {k: v for k, v in os.environ.items() if k != "OCIO"}  # Blender 3.4 cannot read bpy 5.2's colour config
+    done = subprocess.run([MANTAFLOW_BLENDER, "-b", "--factory-startup", "--python", MANTAFLOW_SCRIPT, "--",
+                           str(resolution), str(frames), str(scratch / "cache")], capture_output=True, text=True,
+                          timeout=6 * 3600, env=env, cwd=scratch)  # it leaves files in its working folder
+    match = re.search(r"s_per_frame=([\d.]+) cache_bytes=(\d+)", done.stdout)
+    shutil.rmtree(scratch, ignore_errors=True)
+    if match is None:
+        print(f"Mantaflow at {resolution} failed (exit {done.returncode}): {done.stderr[-500:]}", file=sys.stderr)
+        return None
+    return float(match.group(1)), int(match.group(2)) / frames
+
+
+# ---------------------------------------------------------------------------------------------- kernel
+def kernel(resolution: int) -> dict | None:
+    """Evaluations per second of the numpy kernel and of the same evaluation compiled by numba, on a Tempest
+    frame (frame 30's glimmers, simulated without Blender from a bake's saved state)."""
+    try:
+        sys.path.insert(0, str(ROOT / "bench"))
+        import density_numba
+    except ImportError as exc:
+        return {"error": f"numba not available ({exc})"}
+    return density_numba.compare(resolution)
+
+
+# ---------------------------------------------------------------------------------------------- table
+def gb(value):
+    return f"{value / 1e9:.2f} GB"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="+", choices=("mantaflow", "tempest", "cores", "kernel"))
+    parser.add_argument("--quick", action="store_true", help="smaller resolutions, fewer frames")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each side of the 1-against-2 comparison")
+    parser.add_argument("--one", nargs=6, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.one:
+        scene, resolution, first, last, workers, folder = args.one
+        result = one_bake(scene, int(resolution), int(first), int(last), int(workers), folder)
+        print("RESULT " + json.dumps(result), flush=True)
+        os._exit(0)  # skip interpreter teardown (openvdb/nanobind leak warnings)
+
+    sections = args.only or ("mantaflow", "tempest", "cores", "kernel")
+    work = pathlib.Path(tempfile.mkdtemp(prefix="glimmer_scaling_"))
+    print(f"machine: {os.cpu_count()} cores; load average at the start {os.getloadavg()}", flush=True)
+    try:
+        if "mantaflow" in sections:
+            print("\n## Quick Fire scene against Mantaflow (seconds per frame, all cores, VDB bytes per frame)")
+            print(f"{'res':>5} {'frames':>6} {'ours':>8} {'mantaflow':>10} {'ratio':>7} {'our bytes':>11} "
+                  f"{'manta bytes':>12} {'load':>5}", flush=True)
+            for resolution, frames in ((64, 24), (128, 24), (256, 10))[: 2 if args.quick else 3]:
+                ours = run_bake("quick", resolution, 1, frames, os.cpu_count(), work)
+                manta = mantaflow(resolution, frames, work)
+                per = ours["wall"] / frames
+                manta_text = f"{manta[0]:10.3f} {manta[0] / per:6.1f}×" if manta else f"{'n/a':>10} {'':>7}"
+                manta_bytes = f"{manta[1] / 1e6:9.1f} MB" if manta else f"{'n/a':>12}"
+                print(f"{resolution:>5} {frames:>6} {per:8.3f} {manta_text} {ours['bytes_per_frame'] / 1e6:8.1f} MB "
+                      f"{manta_bytes} {ours['load']:5.1f}", flush=True)
+        if "tempest" in sections:
+            print("\n## Tempest preset, frames 30-31 (after 29 simulated), one worker")
+            print(f"{'res':>5} {'domain':>16} {'s/frame':>8} {'active voxels':>14} {'s per M active':>15} "
+                  f"{'bytes/frame':>12} {'peak memory':>12} {'load':>5}", flush=True)
+            for resolution in (128, 256) if args.quick else (128, 256, 512, 1024):
+                last = 30 if resolution >= 1024 else 31
+                r = run_bake("tempest", resolution, 30, last, 1, work)
+                shape = "×".join(str(n) for n in r["shape"])
+                print(f"{resolution:>5} {shape:>16} {r['seconds_per_frame']:8.2f} {r['active_voxels']:>14,} "
+                      f"{r['seconds_per_frame'] / r['active_voxels'] * 1e6:15.3f} {r['bytes_per_frame'] / 1e6:9.1f} MB "
+                      f"{gb(max(r['peak_rss'], r['peak_rss_children'])):>12} {r['load']:5.1f}", flush=True)
+        if "cores" in sections:
+            resolution = 128 if args.quick else 192
+            print(f"\n## One core against two: Tempest at {resolution}, frames 1-24, runs interleaved")
+            times = {1: [], 2: []}
+            loads = []
+            for repeat in range(args.repeats):
+                for workers in ((1, 2) if repeat % 2 == 0 else (2, 1)):
+                    r = run_bake("tempest", resolution, 1, 24, workers, work)
+                    times[workers].append(r["wall"])
+                    loads.append(r["load"])
+                    print(f"  run {repeat + 1}: {workers} worker(s) {r['wall']:7.2f} s (load {r['load']:.1f})",
+                          flush=True)
+            t1, t2 = statistics.median(times[1]), statistics.median(times[2])
+            print(f"median: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s: speed-up {t1 / t2:.2f}, parallel efficiency "
+                  f"{t1 / (2 * t2):.0%} (load average during the runs {statistics.median(loads):.1f} on "
+                  f"{os.cpu_count()} cores)", flush=True)
+        if "kernel" in sections:
+            print("\n## Density kernel: voxel-segment evaluations per second, one core")
+            for resolution in (128,) if args.quick else (128, 256):
+                k = kernel(resolution)
+                if "error" in k:
+                    print(f"  {k['error']}")
+                    break
+                print(f"{resolution:>5}: numpy {k['numpy']:.3g}/s, numba {k['numba']:.3g}/s: numba is "
+                      f"{k['numba'] / k['numpy']:.1f}× faster ({k['evaluations']:.3g} evaluations; the "
+                      f"kernel before issue 15 needed {k['old_evaluations']:.3g} for the same frame)", flush=True)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    print(f"\nload average at the end {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
