@@ -46,7 +46,8 @@ def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, f
     """Bake frames first–last (the simulation starts at frame 1) in this process; a dict of what it took."""
     sys.path.insert(0, str(ROOT))
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
-    os.environ["GLIMMER_FIRE_WORKERS"] = str(workers)
+    if workers:  # 0: as the bake chooses (one per core, one for a small fire)
+        os.environ["GLIMMER_FIRE_WORKERS"] = str(workers)
     import bpy
 
     import blender_fire_addon
@@ -158,6 +159,7 @@ def main():
     parser.add_argument("--only", nargs="+", choices=("mantaflow", "tempest", "cores", "kernel"))
     parser.add_argument("--quick", action="store_true", help="smaller resolutions, fewer frames")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each side of the 1-against-2 comparison")
+    parser.add_argument("--tempest", type=int, nargs="+", help="the Tempest's resolutions (default 128 … 1024)")
     parser.add_argument("--one", nargs=6, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
@@ -171,11 +173,12 @@ def main():
     print(f"machine: {os.cpu_count()} cores; load average at the start {os.getloadavg()}", flush=True)
     try:
         if "mantaflow" in sections:
-            print("\n## Quick Fire scene against Mantaflow (seconds per frame, all cores, VDB bytes per frame)")
+            print("\n## Quick Fire scene against Mantaflow (seconds per frame, workers as the bake chooses, VDB bytes "
+                  "per frame)")
             print(f"{'res':>5} {'frames':>6} {'ours':>8} {'mantaflow':>10} {'ratio':>7} {'our bytes':>11} "
                   f"{'manta bytes':>12} {'load':>5}", flush=True)
             for resolution, frames in ((64, 24), (128, 24), (256, 10))[: 2 if args.quick else 3]:
-                ours = run_bake("quick", resolution, 1, frames, os.cpu_count(), work)
+                ours = run_bake("quick", resolution, 1, frames, 0, work)
                 manta = mantaflow(resolution, frames, work)
                 per = ours["wall"] / frames
                 manta_text = f"{manta[0]:10.3f} {manta[0] / per:6.1f}×" if manta else f"{'n/a':>10} {'':>7}"
@@ -186,7 +189,7 @@ def main():
             print("\n## Tempest preset, frames 30-31 (after 29 simulated), one worker")
             print(f"{'res':>5} {'domain':>16} {'s/frame':>8} {'active voxels':>14} {'s per M active':>15} "
                   f"{'bytes/frame':>12} {'peak memory':>12} {'load':>5}", flush=True)
-            for resolution in (128, 256) if args.quick else (128, 256, 512, 1024):
+            for resolution in args.tempest or ((128, 256) if args.quick else (128, 256, 512, 1024)):
                 last = 30 if resolution >= 1024 else 31
                 r = run_bake("tempest", resolution, 30, last, 1, work)
                 shape = "×".join(str(n) for n in r["shape"])

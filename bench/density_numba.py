@@ -28,16 +28,24 @@ def pair_kernel(rows, tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_
     contributions = 0
     best = np.empty(512, np.float32)
     best_kt = np.empty(512, np.float32)
-    sx = np.empty(8, np.float32); sy = np.empty(8, np.float32); sz = np.empty(8, np.float32)
-    px = np.empty(8, np.float32); py = np.empty(8, np.float32); pz = np.empty(8, np.float32)
+    sx = np.empty(8, np.float32)
+    sy = np.empty(8, np.float32)
+    sz = np.empty(8, np.float32)
+    px = np.empty(8, np.float32)
+    py = np.empty(8, np.float32)
+    pz = np.empty(8, np.float32)
     for p in range(rows.shape[0]):
         g = rows[p]
-        c0 = coords[tile[p], 0] * 8; c1 = coords[tile[p], 1] * 8; c2 = coords[tile[p], 2] * 8
+        c0 = coords[tile[p], 0] * 8
+        c1 = coords[tile[p], 1] * 8
+        c2 = coords[tile[p], 2] * 8
         best[:] = np.inf
         best_kt[:] = 0
         for m in range(count[p]):
             s = first[p] + m
-            ux = seg_dir[g, s, 0]; uy = seg_dir[g, s, 1]; uz = seg_dir[g, s, 2]
+            ux = seg_dir[g, s, 0]
+            uy = seg_dir[g, s, 1]
+            uz = seg_dir[g, s, 2]
             l2 = ux * ux + uy * uy + uz * uz
             inv = 1.0 / l2 if l2 > 0 else 0.0
             for a in range(8):
@@ -47,7 +55,9 @@ def pair_kernel(rows, tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_
                 sx[a] = np.inf if c0 + a >= limit[0] else ox * ox
                 sy[a] = np.inf if c1 + a >= limit[1] else oy * oy
                 sz[a] = np.inf if c2 + a >= limit[2] else oz * oz
-                px[a] = ox * ux * inv; py[a] = oy * uy * inv; pz[a] = oz * uz * inv
+                px[a] = ox * ux * inv
+                py[a] = oy * uy * inv
+                pz[a] = oz * uz * inv
             l2f = seg_len2[g, s]
             kts = np.float32(s + 0.5)
             for i in range(8):

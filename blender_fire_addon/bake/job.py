@@ -225,12 +225,13 @@ class BakeJob:
             grid=self.grid if step.grid is None else step.grid,
             object_matrix=self.object_matrix if step.domain_matrix is None else step.domain_matrix,
             density=step.density, lights=step.lights, light_bounds=self.light_bounds,
-            metadata={**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)), "time": float(frame.time)},
+            metadata={**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
+                      "time": float(frame.time)},
             state=self.simulation.state_dict(), step_seconds=step_seconds)
         self.core_seconds += step_seconds + (clock() - t0)
         self._frames.submit(task)  # written here, or by the pipeline's worker processes (bake/pipeline.py)
 
-    def _publish(self, output: "FrameOutput", core_seconds: float):
+    def _publish(self, output: FrameOutput, core_seconds: float):
         """A frame is written (frames arrive in order): keep it, and tell ``on_frame``."""
         with self._lock:
             self.core_seconds += core_seconds

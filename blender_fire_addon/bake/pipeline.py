@@ -7,8 +7,8 @@ finished frame to the first idle worker process and takes the results back in fr
 N workers steps the simulation on one core while N frames are written on the others.
 
 Processes, not threads: the density kernel is a long run of numpy calls on arrays of about 2¹⁸ floats, and
-between them the GIL serialises threads (measured in bench/bench_scaling.py: two threads were no faster than
-one). Each worker is a plain Python started with this Python's interpreter (inside Blender, whose
+between them the GIL serialises threads (two threads voxelizing made a frame slower on the 2-core machine:
+25 → 40 ms at resolution 128, 640 → 820 ms at 512), and the OpenVDB calls hold it. Each worker is a plain Python started with this Python's interpreter (inside Blender, whose
 ``sys.executable`` may be Blender itself, the Python bundled beside it) and this process's ``sys.path``, so it
 imports numpy, OpenVDB and this package (under the same name: ``bl_ext.…`` inside Blender) without bpy.
 A frame goes to it pickled at once (the simulation's arrays change with the next step), and the worker writes

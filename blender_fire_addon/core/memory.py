@@ -28,8 +28,8 @@ FIXED_BYTES = 300 * 2 ** 20
 """The rest of a frame's work: the glimmers, their (glimmer, tile) pairs, the state and light table."""
 
 
-def touched_tiles(grid: GridSpec, fire_box=None, max_glimmers: int | None = None, density: DensitySettings | None = None,
-                  chain_length: float | None = None) -> int:
+def touched_tiles(grid: GridSpec, fire_box=None, max_glimmers: int | None = None,
+                  density: DensitySettings | None = None, chain_length: float | None = None) -> int:
     """Tiles of 8³ voxels the fire can touch: those of the domain, at most those of ``fire_box`` ((min, max)
     in the grid's space), at most ``max_glimmers`` times the tiles one glimmer can cover (a capsule of its
     reach around a chain ``chain_length`` metres long)."""

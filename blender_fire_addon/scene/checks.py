@@ -9,7 +9,6 @@ from ..core import memory
 from .maps import sequence_files
 from .problems import FireProblem
 
-
 # (settings group path, min property, max property) pairs that must be ordered.
 ORDERED_PAIRS = (
     ("glimmers", "length_min", "length_max"),

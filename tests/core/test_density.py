@@ -4,8 +4,15 @@ combination, the extra grids, sparsity and validation."""
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import density
-from blender_fire_addon.core import FireSettings, FireSettingsError, GlimmerFrame, Simulation, SurfaceSource, shapes
+from blender_fire_addon.core import (
+    FireSettings,
+    FireSettingsError,
+    GlimmerFrame,
+    Simulation,
+    SurfaceSource,
+    density,
+    shapes,
+)
 from blender_fire_addon.core.density import (
     TILE,
     DensitySettings,
@@ -304,7 +311,7 @@ def test_pairs_skip_tiles_and_segments_that_cannot_matter():
     frame = make_frame([chain])
     grid = GridSpec(0.004, (-0.1, -0.1, -0.1), (0.35, 0.35, 0.35))
     volume = voxelize(frame, grid, SMALL)
-    box_voxels = np.prod(np.ptp(chain, axis=0) / grid.voxel_size + 2 * reach_on(SMALL, grid.voxel_size) / grid.voxel_size)
+    box_voxels = np.prod((np.ptp(chain, axis=0) + 2 * reach_on(SMALL, grid.voxel_size)) / grid.voxel_size)
     assert volume.stats["evaluations"] < 0.3 * box_voxels * 11  # the old cost: the glimmer's box × its segments
     np.testing.assert_allclose(volume.to_dense(), brute_force_density(frame, grid, SMALL), rtol=1e-5, atol=1e-6)
 

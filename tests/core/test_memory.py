@@ -1,0 +1,44 @@
+"""A frame's memory estimate (core.memory): the tiles the fire can touch, bounded by the domain, the fire's
+box and the glimmer cap — and never below what a real frame touches inside that box."""
+
+import numpy as np
+import pytest
+
+from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, memory, shapes
+from blender_fire_addon.core.density import TILE, TILE_VOXELS, DensitySettings, GridSpec, voxelize
+from blender_fire_addon.core.lights import light_bounds
+
+
+def test_touched_tiles_are_bounded_by_the_domain_the_fire_box_and_the_glimmer_cap():
+    grid = GridSpec.from_resolution((-1, -1, -1), (1, 1, 3), 256)
+    domain_tiles = int(np.prod([-(-n // TILE) for n in grid.inside_shape]))
+    assert memory.touched_tiles(grid) == domain_tiles
+    box = (np.array([-0.25, -0.25, -1.0]), np.array([0.25, 0.25, 0.0]))  # 32 × 32 × 64 voxels
+    assert memory.touched_tiles(grid, box) == pytest.approx(5 * 5 * 9, abs=0)  # whole tiles, edges included
+    capped = memory.touched_tiles(grid, None, max_glimmers=10, density=DensitySettings(), chain_length=0.3)
+    assert 0 < capped < domain_tiles
+    assert memory.touched_tiles(grid, None, 10_000_000, DensitySettings(), 0.3) == domain_tiles
+
+
+def test_frame_bytes_follow_the_tiles_with_a_bounded_slab():
+    grid = GridSpec.from_resolution((-1, -1, -1), (1, 1, 3), 1024)
+    small = memory.frame_bytes(grid, 1_000)
+    assert small < memory.FIXED_BYTES + 1_000 * TILE_VOXELS * 200
+    big, bigger = memory.frame_bytes(grid, 100_000), memory.frame_bytes(grid, 200_000)
+    assert bigger - big == 100_000 * TILE_VOXELS * memory.VDB_BYTES_PER_VOXEL  # past one slab: the grids alone
+
+
+def test_the_estimate_covers_a_real_frame_whose_fire_stays_in_its_box():
+    vertices, triangles, _ = shapes.sphere(0.3)
+    fire = FireSettings(seed=2)
+    sim = Simulation(fire, [SurfaceSource(vertices, triangles, glimmers_per_step=(10, 14))])
+    for _ in range(40):
+        sim.step()
+    grid = GridSpec.from_resolution((-1.5, -1.5, -1.5), (1.5, 1.5, 3.5), 96)
+    density = DensitySettings()
+    box = light_bounds(sim.sources[0].world_vertices(), fire, density, grid)
+    volume = voxelize(sim.frame(), grid, density)
+    estimate = memory.touched_tiles(grid, box, fire.max_glimmers, density, memory.chain_length(fire))
+    inside = np.all((volume.tile_coords * TILE * grid.voxel_size + np.asarray(grid.domain_min) >= box[0] - 0.2)
+                    & (volume.tile_coords * TILE * grid.voxel_size + np.asarray(grid.domain_min) <= box[1]), axis=1)
+    assert volume.tile_count > 20 and inside.sum() <= estimate < 0.5 * memory.touched_tiles(grid)
