@@ -8,10 +8,10 @@ N workers steps the simulation on one core while N frames are written on the oth
 
 Processes, not threads: the density kernel is a long run of numpy calls on arrays of about 2¹⁸ floats, and
 between them the GIL serialises threads (two threads voxelizing made a frame slower on the 2-core machine:
-25 → 40 ms at resolution 128, 640 → 820 ms at 512), and the OpenVDB calls hold it. Each worker is a plain Python started with this Python's interpreter (inside Blender, whose
-``sys.executable`` may be Blender itself, the Python bundled beside it) and this process's ``sys.path``, so it
-imports numpy, OpenVDB and this package (under the same name: ``bl_ext.…`` inside Blender) without bpy.
-A frame goes to it pickled at once (the simulation's arrays change with the next step), and the worker writes
+25 → 40 ms at resolution 128, 640 → 820 ms at 512), and the OpenVDB calls hold it. Each worker is a plain
+Python started with this Python's interpreter (inside Blender, whose ``sys.executable`` may be Blender itself,
+the Python bundled beside it) and this process's ``sys.path``, so it imports numpy, OpenVDB and this package
+(under the same name: ``bl_ext.…`` inside Blender) without bpy. A frame goes to it pickled at once (the simulation's arrays change with the next step), and the worker writes
 its files itself: only the light table comes back.
 
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
