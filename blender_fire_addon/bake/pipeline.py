@@ -11,8 +11,9 @@ between them the GIL serialises threads (two threads voxelizing made a frame slo
 25 → 40 ms at resolution 128, 640 → 820 ms at 512), and the OpenVDB calls hold it. Each worker is a plain
 Python started with this Python's interpreter (inside Blender, whose ``sys.executable`` may be Blender itself,
 the Python bundled beside it) and this process's ``sys.path``, so it imports numpy, OpenVDB and this package
-(under the same name: ``bl_ext.…`` inside Blender) without bpy. A frame goes to it pickled at once (the simulation's arrays change with the next step), and the worker writes
-its files itself: only the light table comes back.
+(under the same name: ``bl_ext.…`` inside Blender) without bpy. A frame goes to it pickled at once (the
+simulation's arrays change with the next step), and the worker writes its files itself: only the light table
+comes back.
 
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
 bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
