@@ -142,7 +142,7 @@ def kernel(resolution: int) -> dict | None:
     """Evaluations per second of the numpy kernel and of the same evaluation compiled by numba, on a Tempest
     frame (frame 30's glimmers, simulated without Blender from a bake's saved state)."""
     try:
-        sys.path.insert(0, str(ROOT / "bench"))
+        sys.path[:0] = [str(ROOT), str(ROOT / "bench")]
         import density_numba
     except ImportError as exc:
         return {"error": f"numba not available ({exc})"}
