@@ -223,8 +223,8 @@ def main():
                                           for k in ("prepare", "evaluate", "finish"))
         for o, _ in results))
     print("voxelize work: " + "; ".join(
-        f"{o['resolution']}: {o['stats']['evaluations']} voxel evaluations, {o['stats']['contributions']} "
-        f"contributions, {o['stats']['buckets']} box shapes" for o, _ in results))
+        f"{o['resolution']}: {o['stats']['evaluations']} voxel-segment evaluations, {o['stats']['contributions']} "
+        f"contributions, {o['stats']['slabs']} slabs" for o, _ in results))
     print("light table: " + "; ".join(f"{o['resolution']}: {o['total_power']:.0f} W from "
                                       f"{o['total_density']:.4f} m³ density" for o, _ in results))
     print("(grids MB: the SparseVolume's arrays; peak MB: tracemalloc peak over one whole frame; dense MB: the four "

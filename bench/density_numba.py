@@ -7,6 +7,7 @@ bpy module), plans its pairs with ``core.density`` and times both on each slab: 
 per second.
 """
 
+import functools
 import math
 import os
 import pathlib
@@ -112,8 +113,9 @@ def run_numba(pairs, g, grid, settings):
     return sums, n
 
 
+@functools.cache
 def tempest_frame(frame=30):
-    """(GlimmerFrame, GridSpec, DensitySettings) of the Tempest preset's frame ``frame``."""
+    """(GlimmerFrame, GridSpec, DensitySettings) of the Tempest preset's frame ``frame`` (made once)."""
     sys.path.insert(0, str(ROOT))
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
     os.environ["GLIMMER_FIRE_WORKERS"] = "1"
