@@ -14,9 +14,9 @@ so its peak memory is its own):
 * ``tempest``: the Tempest preset at 128/256/512/1024, a part of the bake (``--frames`` 30–31: frames 1–29
   are simulated first, not written), one worker: seconds per frame, active voxels, seconds per million
   active voxels (the cost follows the fire, not the box), bytes per frame, peak memory.
-* ``cores``: the same Tempest bake with 1 and with 2 workers, runs interleaved, medians; parallel efficiency
-  = t₁ / (2 t₂). The machine's load (``os.getloadavg``) is printed beside it: on a shared machine rerun
-  this on a quiet one.
+* ``cores``: the same Tempest bake with 1 and with 2 workers, runs interleaved, medians and bests; parallel
+  efficiency = t₁ / (2 t₂). The machine's load (``os.getloadavg``) is printed beside it: on a shared machine
+  rerun this on a quiet one.
 * ``kernel``: voxel–segment evaluations per second of the numpy density kernel against a compiled
   (numba) version of the same evaluation (needs ``pip install numba``; bench only, never the extension).
 """
@@ -208,10 +208,12 @@ def main():
                     loads.append(r["load"])
                     print(f"  run {repeat + 1}: {workers} worker(s) {r['wall']:7.2f} s (load {r['load']:.1f})",
                           flush=True)
-            t1, t2 = statistics.median(times[1]), statistics.median(times[2])
-            print(f"median: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s: speed-up {t1 / t2:.2f}, parallel efficiency "
-                  f"{t1 / (2 * t2):.0%} (load average during the runs {statistics.median(loads):.1f} on "
-                  f"{os.cpu_count()} cores)", flush=True)
+            for label, pick in (("median", statistics.median), ("best (least disturbed by others)", min)):
+                t1, t2 = pick(times[1]), pick(times[2])
+                print(f"{label}: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s: speed-up {t1 / t2:.2f}, parallel "
+                      f"efficiency {t1 / (2 * t2):.0%}", flush=True)
+            print(f"(load average during the runs {statistics.median(loads):.1f} on {os.cpu_count()} cores, ours "
+                  f"included: another's job on the second core leaves two workers one core)", flush=True)
         if "kernel" in sections:
             print("\n## Density kernel: voxel-segment evaluations per second, one core")
             for resolution in (128,) if args.quick else (128, 256):
