@@ -27,10 +27,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core import GridSpec, Simulation, light_table, smoke_grid, voxelize, voxelize_smoke
+from ..core import (
+    DensitySettings,
+    GridSpec,
+    LightSums,
+    Simulation,
+    SparseVolume,
+    memory,
+    smoke_grid,
+    voxelize_slabs,
+    voxelize_smoke,
+)
 from ..scene.inputs import StepInput, apply_step
 from . import folder as bake_folder
-from . import vdb_io
+from . import pipeline, vdb_io
 from .cache_options import CacheOptions
 
 
@@ -56,7 +66,7 @@ class BakeJob:
     def __init__(self, simulation: Simulation, grid: GridSpec, folder: str, *, object_matrix=None,
                  metadata: dict | None = None, max_pending_steps: int = 64, threaded: bool = True,
                  on_frame=None, light_bounds=None, cache: CacheOptions | None = None,
-                 frame_range: tuple | None = None):
+                 frame_range: tuple | None = None, workers: int | None = None):
         self.simulation = simulation
         self.grid = grid
         self.light_bounds = light_bounds  # the light table's box, fixed for the bake (core.lights.light_bounds)
@@ -81,6 +91,13 @@ class BakeJob:
         # (first, last) frame of the whole bake: where state files "every N frames" count from, and its end.
         self.frame_range = frame_range
         self._unkept_state: int | None = None  # the frame whose state file goes once the next one is written
+        # Frames are written by worker processes while the simulation steps on (None: as many as the cores
+        # and the memory allow, pipeline.worker_count), or here with workers=1.
+        tiles = fire_tiles(simulation, grid, light_bounds)
+        self._frames = pipeline.FramePipeline(write_frame_files, workers, on_written=self._publish,
+                                              on_failed=self._frame_failed, tiles=tiles,
+                                              frame_bytes=memory.frame_bytes(grid, tiles),
+                                              available=memory.available_bytes())
 
     # ------------------------------------------------------------------ main-thread API
     def start(self):
@@ -104,10 +121,14 @@ class BakeJob:
         return True
 
     def close(self):
-        """No more steps: the worker ends after the queued ones."""
+        """No more steps: the worker ends after the queued ones (an inline job: once its frames are written)."""
+        if self._closed:
+            return
         self._closed = True
         if self.threaded:
             self._put_sentinel()
+        else:
+            self._end_frames()
 
     def cancel(self):
         """Stop at the next step; the frames finished so far stay."""
@@ -171,15 +192,23 @@ class BakeJob:
     # ------------------------------------------------------------------ worker thread
     def _run(self):
         try:
-            while not self._cancel.is_set():
+            while not self._cancel.is_set() and self.error is None:
                 step = self._inputs.get()
                 if step is None or self._cancel.is_set():
                     break
                 if not self._process(step):
                     break
         finally:
+            self._end_frames()
             with self._progress:
                 self._progress.notify_all()
+
+    def _end_frames(self):
+        """Wait for the frames still being written (a cancelled job drops them), then end the workers."""
+        if self._cancel.is_set():
+            self._frames.abort()
+        else:
+            self._frames.finish()
 
     def _process(self, step: StepInput) -> bool:
         """One step; False when it failed (the error is kept, the finished frames stay)."""
@@ -212,33 +241,27 @@ class BakeJob:
         clock = time.perf_counter
         t0 = clock()
         frame = self.simulation.frame()
-        # The frame's grid and file space: the domain where it is at that frame (it may move during a bake).
-        grid = self.grid if step.grid is None else step.grid
-        object_matrix = self.object_matrix if step.domain_matrix is None else step.domain_matrix
-        volume = voxelize(frame, grid, step.density)
-        smoke_settings = self.simulation.settings.smoke
-        smoke = None
-        if smoke_settings.enabled:
-            smoke = voxelize_smoke(self.simulation.smoke_frame(), smoke_grid(grid, smoke_settings), smoke_settings)
-        t1 = clock()
-        table = light_table(volume, step.lights, frame=step.frame, bounds=self.light_bounds,
-                            flame_thickness=step.density.thickness * self.simulation.scale)
-        t2 = clock()
-        vdb_path = bake_folder.frame_file(self.folder, step.frame)
-        metadata = {**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
-                    "time": float(frame.time)}
-        cache = self.cache
-        vdb_io.write_frame(vdb_path, volume, metadata, object_matrix=object_matrix,
-                           half_float=cache.half_float, grids=cache.grids, clip=cache.clip, smoke=smoke)
-        self._write_state(step.frame)
-        bake_folder.write_npz(bake_folder.lights_file(self.folder, step.frame),
-                              {"positions": table.positions, "powers": table.powers, "colours": table.colours})
-        t3 = clock()
-        seconds = {"simulate": step_seconds, "voxelize": t1 - t0, "lights": t2 - t1, "write": t3 - t2}
-        self.core_seconds += step_seconds + (t3 - t0)
-        output = FrameOutput(step.frame, vdb_path, table.positions, table.powers, table.colours, len(frame),
-                             seconds)
+        task = FrameTask(
+            frame=int(step.frame), glimmers=frame, folder=self.folder,
+            # The frame's grid and file space: the domain where it is at that frame (it may move during a bake).
+            grid=self.grid if step.grid is None else step.grid,
+            object_matrix=self.object_matrix if step.domain_matrix is None else step.domain_matrix,
+            density=step.density, lights=step.lights, light_bounds=self.light_bounds,
+            flame_thickness=step.density.thickness * self.simulation.scale, cache=self.cache,
+            smoke=self.simulation.smoke_frame() if self.simulation.settings.smoke.enabled else None,
+            smoke_settings=self.simulation.settings.smoke,
+            metadata={**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
+                      "time": float(frame.time)},
+            state=self.simulation.state_dict(), step_seconds=step_seconds)
+        self.core_seconds += step_seconds + (clock() - t0)
+        self._frames.submit(task)  # written here, or by the pipeline's worker processes (bake/pipeline.py)
+
+    def _publish(self, output: FrameOutput, core_seconds: float):
+        """A frame is written (frames arrive in order): keep it, drop the previous frame's state file if the cache
+        options do not keep it, and tell ``on_frame``."""
+        self._drop_passed_state(output.frame)
         with self._lock:
+            self.core_seconds += core_seconds
             self._outputs.append(output)
         if self.on_frame is not None:
             self.on_frame(output)
@@ -250,10 +273,9 @@ class BakeJob:
         if not self.cache.keeps_state(frame, first, last):
             self._unkept_state = frame
 
-    def _write_state(self, frame: int):
-        """The frame's state file; then the previous frame's goes if the cache options do not keep it (only a
-        file this job wrote: a shared folder's other parts keep theirs)."""
-        bake_folder.write_npz(bake_folder.state_file(self.folder, frame), self.simulation.state_dict())
+    def _drop_passed_state(self, frame: int):
+        """``frame``'s state file is written: the previous frame's goes if the cache options do not keep it
+        (only a file this job wrote, or was told to drop: a shared folder's other parts keep theirs)."""
         if self._unkept_state is not None:
             try:
                 os.remove(bake_folder.state_file(self.folder, self._unkept_state))
@@ -262,3 +284,75 @@ class BakeJob:
         first, last = self.frame_range or (frame, frame)
         self._unkept_state = None if self.cache.keeps_state(frame, first, last) else frame
 
+    def _frame_failed(self, error: BaseException):
+        """A frame could not be written: the job stops stepping (the frames before it stay)."""
+        if self.error is None:
+            self.error = error
+
+
+@dataclass
+class FrameTask:
+    """Everything one frame's files are made from, taken as its last step ends (the simulation steps on)."""
+
+    frame: int
+    glimmers: object          # core.GlimmerFrame
+    grid: GridSpec
+    object_matrix: np.ndarray | None
+    density: object           # core.DensitySettings
+    lights: object            # core.LightTableSettings
+    light_bounds: tuple | None
+    flame_thickness: float    # metres: the glimmers' thickness at the fire's size (the lights' flame sheet)
+    cache: CacheOptions
+    smoke: object | None      # core.SmokeFrame, None when the fire does not smoke
+    smoke_settings: object    # core.SmokeSettings
+    metadata: dict
+    state: dict               # Simulation.state_dict() after the frame
+    folder: str
+    step_seconds: float = 0.0
+
+
+def write_frame_files(task: FrameTask) -> FrameOutput:
+    """Voxelize one frame and write its three files (no bpy: runs in the bake's worker thread or in a worker
+    process of bake/pipeline.py). The grids are made and written slab by slab, so a frame of any size needs
+    only one slab's sums besides the file's grids."""
+    clock = time.perf_counter
+    t0 = clock()
+    stats = {}
+    lights = LightSums(task.grid, task.lights, frame=task.frame, bounds=task.light_bounds,
+                       flame_thickness=task.flame_thickness)
+
+    def pieces():  # each slab goes into the light table as it goes into the file
+        written = False
+        for piece in voxelize_slabs(task.glimmers, task.grid, task.density, stats=stats):
+            lights.add(piece)
+            written = True
+            yield piece
+        if not written:
+            yield SparseVolume.empty(task.grid)
+
+    smoke = None
+    if task.smoke is not None:
+        smoke = voxelize_smoke(task.smoke, smoke_grid(task.grid, task.smoke_settings), task.smoke_settings)
+    vdb_path = bake_folder.frame_file(task.folder, task.frame)
+    cache = task.cache
+    vdb_io.write_frame(vdb_path, pieces(), task.metadata, object_matrix=task.object_matrix,
+                       half_float=cache.half_float, grids=cache.grids, clip=cache.clip, smoke=smoke)
+    t1 = clock()
+    table = lights.table()
+    t2 = clock()
+    bake_folder.write_npz(bake_folder.state_file(task.folder, task.frame), task.state)
+    bake_folder.write_npz(bake_folder.lights_file(task.folder, task.frame),
+                          {"positions": table.positions, "powers": table.powers, "colours": table.colours})
+    t3 = clock()
+    voxelize_seconds = sum(stats.get("seconds", {}).values())
+    seconds = {"simulate": task.step_seconds, "voxelize": voxelize_seconds, "lights": t2 - t1,
+               "write": (t1 - t0 - voxelize_seconds) + (t3 - t2)}
+    return FrameOutput(task.frame, vdb_path, table.positions, table.powers, table.colours, len(task.glimmers),
+                       seconds)
+
+
+def fire_tiles(simulation: Simulation, grid: GridSpec, fire_box=None, density=None) -> int:
+    """Tiles of 8³ voxels the fire can touch (``core.memory.touched_tiles``): how big its frames can get."""
+    fire = simulation.settings
+    return memory.touched_tiles(grid, fire_box, fire.max_glimmers, density or DensitySettings(),
+                                memory.chain_length(fire))

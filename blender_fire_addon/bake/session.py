@@ -49,7 +49,7 @@ from . import folder as bake_folder
 from . import state as bake_state
 from .cache_options import CacheOptions
 from .fingerprint import bake_fingerprint
-from .job import BakeJob
+from .job import BakeJob, fire_tiles
 
 
 @dataclass
@@ -147,7 +147,6 @@ class BakeSession:
             bake_folder.check_writable(root)
         self.cache = CacheOptions.of_domain(self.settings)
         self.grid = domain_grid(self.domain)
-        checks.check_memory(self.settings.resolution, self.grid.shape)
         checks.check_light_count(self.reader.light_settings().cells, self.frame_end - self.write_start + 1)
         if not self.keep_older_bakes:  # a bake that changes the file (the command's files may stay unsaved)
             self._ensure_identity()
@@ -164,6 +163,8 @@ class BakeSession:
         lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources]),
                                   scaled_settings(simulation.settings, scale), self.reader.density_settings(),
                                   self.grid, scale)
+        checks.check_memory(self.settings.resolution, self.grid,
+                            fire_tiles(simulation, self.grid, lights_box, self.reader.density_settings()))
         self.digest = bake_digest(self.scene, self.domain)
         object_matrix = matrix_array(self.domain.matrix_world)
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,

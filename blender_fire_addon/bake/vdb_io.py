@@ -166,24 +166,18 @@ def _fill(grid, values, tile_coords, order, starts, lengths):
         grid.copyFromArray(block, ijk=(i, j, k))
 
 
-def _make_grids(vdb, volume: SparseVolume, object_matrix, names, clip):
-    matrix = index_to_local(volume, object_matrix)
-    tile_coords = volume.tile_coords
-    values = {name: getattr(volume, name) for name in names}
-    if clip > 0:
-        # Voxels below the clip become background (inactive) in every grid; tiles left empty are not written.
-        empty = volume.density < clip
-        values = {name: np.where(empty[..., None] if name in VECTOR_GRIDS else empty, np.float32(0), v)
-                  for name, v in values.items()}
-        kept = ~np.all(empty, axis=(1, 2, 3))
-        tile_coords = tile_coords[kept]
-        values = {name: v[kept] for name, v in values.items()}
-    order = np.lexsort((tile_coords[:, 2], tile_coords[:, 1], tile_coords[:, 0]))
-    starts, lengths = _runs(tile_coords[order])
-    if object_matrix is not None and "velocity" in values:
-        # Velocities into the object's local axes: p_local = M⁻¹ p_world, so v_local = L⁻¹ v_world.
-        linear_inverse = np.linalg.inv(np.asarray(object_matrix, np.float64)[:3, :3])
-        values["velocity"] = (values["velocity"] @ linear_inverse.T).astype(np.float32)
+def _make_grids(vdb, volume, object_matrix, names, clip):
+    """The file's fire grids ``names``, filled from ``volume``: a SparseVolume, or an iterable of SparseVolumes
+    of one grid holding different tiles (``voxelize_slabs``; each is dropped once copied, so only one is in
+    memory). ``clip``: voxels whose density is below it become background (inactive) in every grid; tiles left
+    empty are not written."""
+    pieces = iter([volume] if isinstance(volume, SparseVolume) else volume)
+    first = next(pieces, None)
+    if first is None:
+        raise ValueError("write_frame needs a SparseVolume or at least one piece of one")
+    matrix = index_to_local(first, object_matrix)
+    # Velocities into the object's local axes: p_local = M⁻¹ p_world, so v_local = L⁻¹ v_world.
+    linear_inverse = None if object_matrix is None else np.linalg.inv(np.asarray(object_matrix, np.float64)[:3, :3])
     grids = []
     for name in names:
         grid = vdb.Vec3SGrid() if name in VECTOR_GRIDS else vdb.FloatGrid()
@@ -191,8 +185,27 @@ def _make_grids(vdb, volume: SparseVolume, object_matrix, names, clip):
         if name not in VECTOR_GRIDS:
             grid.gridClass = vdb.GridClass.FOG_VOLUME
         grid.transform = vdb.createLinearTransform(matrix.T.tolist())  # OpenVDB: row vectors, translation last row
-        _fill(grid, values[name], tile_coords, order, starts, lengths)
         grids.append(grid)
+    piece = first
+    while piece is not None:
+        if piece.grid != first.grid:
+            raise ValueError("the pieces of a frame must share one grid")
+        tile_coords = piece.tile_coords
+        values = {name: getattr(piece, name) for name in names}
+        if clip > 0:
+            empty = piece.density < clip
+            values = {name: np.where(empty[..., None] if name in VECTOR_GRIDS else empty, np.float32(0), v)
+                      for name, v in values.items()}
+            kept = ~np.all(empty, axis=(1, 2, 3))
+            tile_coords = tile_coords[kept]
+            values = {name: v[kept] for name, v in values.items()}
+        order = np.lexsort((tile_coords[:, 2], tile_coords[:, 1], tile_coords[:, 0]))
+        starts, lengths = _runs(tile_coords[order])
+        for name, grid in zip(names, grids):
+            if name == "velocity" and linear_inverse is not None:
+                values[name] = (values[name] @ linear_inverse.T).astype(np.float32)
+            _fill(grid, values[name], tile_coords, order, starts, lengths)
+        piece = next(pieces, None)
     return grids
 
 
@@ -230,6 +243,9 @@ def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *
                 grids=GRID_NAMES, clip: float = 0.0, smoke: SmokeVolume | None = None) -> str:
     """Write ``volume`` to ``path`` (.vdb) atomically: to a temporary file in the same folder, then renamed over
     ``path``, so a bake interrupted at any point leaves either the old file or the new one, never half a file.
+
+    ``volume``: a SparseVolume, or an iterable of the SparseVolumes of one frame (``voxelize_slabs``: the
+    same file, made while only one slab of the frame is in memory besides the grids themselves).
 
     ``metadata``: str → int / float / str / bool, e.g. seed, frame, settings hash (see ``settings_hash``).
     ``object_matrix``: world matrix (4×4, column vectors, e.g. ``np.array(obj.matrix_world)``) of the Volume

@@ -12,6 +12,7 @@ from .density import (
     brute_force_density,
     brute_force_fields,
     voxelize,
+    voxelize_slabs,
 )
 from .fire_size import (
     Footprint,
@@ -35,7 +36,7 @@ from .flow import (
 )
 from .force_fields import FieldWeights, ForceField, ForceFieldSet
 from .frame import GlimmerFrame
-from .lights import LightTable, LightTableSettings, blackbody_rgb, light_bounds, light_table
+from .lights import LightSums, LightTable, LightTableSettings, blackbody_rgb, light_bounds, light_table
 from .maps import ImageMap, VolumeMap
 from .mesh_distance import MeshDistanceField
 from .noise import PerlinNoise, turbulence
@@ -66,8 +67,9 @@ from .validation import FireSettingsError, MeshError, NoInsideError, StateError
 from .vortex_particles import VortexParticles, envelope
 
 __all__ = [
-    "GRID_NAMES", "DensitySettings", "GridSpec", "LightTable", "LightTableSettings", "SparseVolume",
+    "GRID_NAMES", "DensitySettings", "GridSpec", "LightSums", "LightTable", "LightTableSettings", "SparseVolume",
     "blackbody_rgb", "brute_force_density", "brute_force_fields", "light_bounds", "light_table", "voxelize",
+    "voxelize_slabs",
     "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",
     "GlimmerSettings", "ImageMap", "MeshError", "MeshInsideTest", "NoInsideError", "SourceGeometry", "StateError",
     "PerlinNoise", "Simulation", "SmokeFrame", "SmokePuffs", "SmokeSettings", "SmokeVolume", "SurfaceSource",

@@ -640,14 +640,14 @@ class ObstacleShadow:
     """The density shadow test of voxelize (module docstring, 3), for the tiles of one frame's grid.
 
     For every voxel of the tiles that meet an obstacle's box it holds φ and n of the nearest obstacle at
-    the voxel's centre (``tiles``: the voxelizer's tile index, density._TileIndex). ``visible`` answers,
+    the voxel's centre (``tile_coords``: (T, 3) the voxelizer's tiles, e.g. one slab's). ``visible`` answers,
     for (voxel, closest chain point) pairs, whether the glimmer may put density in the voxel: not inside an
     obstacle, and not with the voxel's closest surface point between them. That test is exact for pairs
     closer together than the voxel is to the surface, so it needs the distance field exact as far as a
     glimmer reaches: ``reach`` (density settings and voxel size) must not exceed any obstacle's shadow.
     """
 
-    def __init__(self, obstacles, grid, tiles, tile_edge: int, reach: float):
+    def __init__(self, obstacles, grid, tile_coords, tile_edge: int, reach: float):
         self.obstacles = list(obstacles)
         for o in self.obstacles:
             if o.settings.shadow < reach:
@@ -662,17 +662,18 @@ class ObstacleShadow:
         self.voxels_per_tile = tile_edge ** 3
         h = grid.voxel_size
         dmin = np.asarray(grid.domain_min)
-        tile_lo = dmin + tiles.coords * (tile_edge * h)
+        tile_coords = np.asarray(tile_coords, np.int64)
+        tile_lo = dmin + tile_coords * (tile_edge * h)
         tile_hi = tile_lo + tile_edge * h
-        near = np.zeros(tiles.count, bool)
+        near = np.zeros(len(tile_coords), bool)
         for obstacle in self.obstacles:
             lo, hi = obstacle.shadow_bounds()
             near |= np.all((tile_hi >= lo) & (tile_lo <= hi), axis=1)
-        self.slot = np.full(tiles.count, -1, np.int64)
+        self.slot = np.full(len(tile_coords), -1, np.int64)
         tiles_near = np.flatnonzero(near)
         self.slot[tiles_near] = np.arange(tiles_near.size)
         local = np.stack(np.unravel_index(np.arange(self.voxels_per_tile), (tile_edge,) * 3), axis=1)
-        ijk = (tiles.coords[tiles_near, None, :] * tile_edge + local[None]).reshape(-1, 3)
+        ijk = (tile_coords[tiles_near, None, :] * tile_edge + local[None]).reshape(-1, 3)
         centres = grid.voxel_centres(ijk)
         phi = np.full(centres.shape[0], np.inf)
         normal = np.zeros_like(centres)
