@@ -17,6 +17,8 @@ so its peak memory is its own):
 * ``cores``: the same Tempest bake with 1 and with 2 workers, runs interleaved, medians and bests; parallel
   efficiency = t₁ / (2 t₂). The machine's load (``os.getloadavg``) is printed beside it: on a shared machine
   rerun this on a quiet one.
+* ``smoke``: the Campfire preset at 128 with Smoke 1 and with smoke off (Smoke 0), runs interleaved, one
+  worker: what the smoke costs per frame (issue 11 asks at most 1.5× the smokeless frame).
 * ``kernel``: voxel–segment evaluations per second of the numpy density kernel against a compiled
   (numba) version of the same evaluation (needs ``pip install numba``; bench only, never the extension).
 """
@@ -42,8 +44,10 @@ MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
 
 
 # ---------------------------------------------------------------------------------------------- one bake
-def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, folder: str) -> dict:
-    """Bake frames first–last (the simulation starts at frame 1) in this process; a dict of what it took."""
+def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, folder: str,
+             smoke: float | None = None) -> dict:
+    """Bake frames first–last (the simulation starts at frame 1) in this process; a dict of what it took.
+    ``smoke``: the domain's Smoke amount (None: as the scene has it)."""
     sys.path.insert(0, str(ROOT))
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
     if workers:  # 0: as the bake chooses (one per core, one for a small fire)
@@ -68,6 +72,8 @@ def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, f
     settings.use_scene_frame_range = False
     settings.frame_start, settings.frame_end = 1, last
     settings.cache_directory = folder
+    if smoke is not None:
+        settings.smoke.amount = smoke
     frames = []
 
     def on_frame(output):
@@ -89,25 +95,25 @@ def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, f
         "wall": ended - started, "wall_writing": ended - written_from,
         "seconds_per_frame": statistics.median(per_frame),
         "bytes_per_frame": statistics.mean(os.path.getsize(o.vdb_path) for o in frames),
-        "active_voxels": grid["density"].active_voxel_count if grid else None,
+        "active_voxels": grid["flame"].active_voxel_count if grid else None,  # the fire's own grid
         "peak_rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
         "peak_rss_children": children.ru_maxrss * 1024, "glimmers": frames[-1].glimmers,
         "shape": list(session.grid.shape),
     }
     if grid is None:  # big frames: count without reading the whole file back into dense arrays
         openvdb = vdb_io.load_openvdb()
-        density = openvdb.read(frames[-1].vdb_path, "density")
-        result["active_voxels"] = int(density.activeVoxelCount())
-        del density
+        flame = openvdb.read(frames[-1].vdb_path, "flame")
+        result["active_voxels"] = int(flame.activeVoxelCount())
+        del flame
     blender_fire_addon.unregister()
     return result
 
 
-def run_bake(scene, resolution, first, last, workers, work: pathlib.Path) -> dict:
+def run_bake(scene, resolution, first, last, workers, work: pathlib.Path, smoke: float | None = None) -> dict:
     """``one_bake`` in a fresh process (its memory and its worker processes are its own); its folder removed."""
     folder = work / f"{scene}_{resolution}_{workers}_{time.monotonic_ns()}"
     command = [sys.executable, __file__, "--one", scene, str(resolution), str(first), str(last), str(workers),
-               str(folder)]
+               str(folder), "-" if smoke is None else str(smoke)]
     load = os.getloadavg()[0]
     done = subprocess.run(command, capture_output=True, text=True, timeout=6 * 3600)
     shutil.rmtree(folder, ignore_errors=True)
@@ -156,19 +162,20 @@ def gb(value):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", nargs="+", choices=("mantaflow", "tempest", "cores", "kernel"))
+    parser.add_argument("--only", nargs="+", choices=("mantaflow", "tempest", "cores", "smoke", "kernel"))
     parser.add_argument("--quick", action="store_true", help="smaller resolutions, fewer frames")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each side of the 1-against-2 comparison")
     parser.add_argument("--tempest", type=int, nargs="+", help="the Tempest's resolutions (default 128 … 1024)")
-    parser.add_argument("--one", nargs=6, help=argparse.SUPPRESS)
+    parser.add_argument("--one", nargs=7, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        scene, resolution, first, last, workers, folder = args.one
-        result = one_bake(scene, int(resolution), int(first), int(last), int(workers), folder)
+        scene, resolution, first, last, workers, folder, smoke = args.one
+        result = one_bake(scene, int(resolution), int(first), int(last), int(workers), folder,
+                          None if smoke == "-" else float(smoke))
         print("RESULT " + json.dumps(result), flush=True)
         os._exit(0)  # skip interpreter teardown (openvdb/nanobind leak warnings)
 
-    sections = args.only or ("mantaflow", "tempest", "cores", "kernel")
+    sections = args.only or ("mantaflow", "tempest", "cores", "smoke", "kernel")
     work = pathlib.Path(tempfile.mkdtemp(prefix="glimmer_scaling_"))
     print(f"machine: {os.cpu_count()} cores; load average at the start {os.getloadavg()}", flush=True)
     try:
@@ -214,6 +221,19 @@ def main():
                       f"efficiency {t1 / (2 * t2):.0%}", flush=True)
             print(f"(load average during the runs {statistics.median(loads):.1f} on {os.cpu_count()} cores, ours "
                   f"included: another's job on the second core leaves two workers one core)", flush=True)
+        if "smoke" in sections:
+            print("\n## Smoke's cost: Campfire at 128, frames 1-48, one worker, runs interleaved")
+            times = {"smoke": [], "none": []}
+            for repeat in range(args.repeats):
+                for kind in (("smoke", "none") if repeat % 2 == 0 else ("none", "smoke")):
+                    r = run_bake("campfire", 128, 1, 48, 1, work, smoke=1.0 if kind == "smoke" else 0.0)
+                    times[kind].append(r["wall"] / r["frames"])
+                    print(f"  run {repeat + 1}: {'with smoke' if kind == 'smoke' else 'smoke off '} "
+                          f"{times[kind][-1]:.3f} s/frame, {r['bytes_per_frame'] / 1e6:.2f} MB/frame "
+                          f"(load {r['load']:.1f})", flush=True)
+            on, off = statistics.median(times["smoke"]), statistics.median(times["none"])
+            print(f"median: with smoke {on:.3f} s/frame, without {off:.3f} s/frame: {on / off:.2f}× "
+                  f"(best of each: {min(times['smoke']) / min(times['none']):.2f}×)", flush=True)
         if "kernel" in sections:
             print("\n## Density kernel: voxel-segment evaluations per second, one core")
             for resolution in (128,) if args.quick else (128, 256):
