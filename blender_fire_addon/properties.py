@@ -36,6 +36,7 @@ from .core import (
 from .preview import callbacks as preview_callbacks
 from .scene.domains import is_fire_domain
 from .scene.paths import default_cache_directory
+from .scene.units import SceneUnits
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
@@ -66,6 +67,10 @@ STATE_FILE_ITEMS = (
     (STATE_EVERY_N, "Every N Frames", "Every Nth frame and the last one keep their state"),
     (STATE_LAST, "Last Frame Only", "Only the newest frame keeps its state: Resume continues from it"),
 )
+
+UNIT_ROOM = 1000.0
+"""Lengths, speeds and accelerations are stored in scene units (``scene.units``): their hard limits are widened
+by this both ways, room for unit scales from 0.001 to 1000 (the engine checks their values in metres)."""
 
 # Read once at the start of a bake: keyframes on them would be ignored, so they are not animatable.
 READ_ONCE = set()
@@ -150,19 +155,22 @@ class FireFieldSettings(bpy.types.PropertyGroup):
     """The velocity field's global parts: buoyancy, wind and turbulence."""
 
     buoyancy: FloatProperty(
-        name="Buoyancy", default=_F.buoyancy, min=-1000, max=1000, soft_min=0, soft_max=30, unit="ACCELERATION",
+        name="Buoyancy", default=_F.buoyancy, min=-1000 * UNIT_ROOM, max=1000 * UNIT_ROOM, soft_min=0, soft_max=30,
+        unit="ACCELERATION",
         description="Upward acceleration of the hot gas")
     buoyancy_max_speed: FloatProperty(
-        name="Rising Speed", default=_F.buoyancy_max_speed, min=0.001, max=1000, soft_max=10, unit="VELOCITY",
+        name="Rising Speed", default=_F.buoyancy_max_speed, min=0.001 / UNIT_ROOM, max=1000 * UNIT_ROOM, soft_max=10,
+        unit="VELOCITY",
         description="Terminal rising speed of the gas, where drag balances the lift")
     wind: FloatVectorProperty(
         name="Wind", size=3, default=_F.wind, soft_min=-10, soft_max=10, subtype="VELOCITY",
         unit="VELOCITY", description="Global wind")
     noise_amplitude: FloatProperty(
-        name="Turbulence", default=_F.noise_amplitude, min=0, max=1000, soft_max=5, unit="VELOCITY",
+        name="Turbulence", default=_F.noise_amplitude, min=0, max=1000 * UNIT_ROOM, soft_max=5, unit="VELOCITY",
         description="Speed of the Perlin turbulence")
     noise_scale: FloatProperty(
-        name="Turbulence Size", default=_F.noise_scale, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        name="Turbulence Size", default=_F.noise_scale, min=0.001 / UNIT_ROOM, max=1e5 * UNIT_ROOM, soft_max=5,
+        unit="LENGTH",
         description="Size of the turbulent swirls")
     noise_rate: FloatProperty(
         name="Turbulence Rate", default=_F.noise_rate, min=0, max=1000, soft_max=10,
@@ -187,15 +195,17 @@ class FireVortexSettings(bpy.types.PropertyGroup):
         name="Max", default=2, min=0, max=10000, soft_max=20,
         description="Files made before vortex rates: most vortices born per step")
     strength: FloatProperty(
-        name="Strength", default=_V.strength, min=0, max=1e4, soft_max=10, unit="VELOCITY",
+        name="Strength", default=_V.strength, min=0, max=1e4 * UNIT_ROOM, soft_max=10, unit="VELOCITY",
         description="Swirl speed at the core edge of a vortex of multiplier 1")
     power_min: FloatProperty(name="Power Min", default=_V.power_multiplier[0], min=0, max=1000, soft_max=5,
                              description="Smallest random power multiplier of a vortex")
     power_max: FloatProperty(name="Max", default=_V.power_multiplier[1], min=0, max=1000, soft_max=5,
                              description="Largest random power multiplier of a vortex")
-    radius_min: FloatProperty(name="Radius Min", default=_V.radius[0], min=0.001, max=1e4, soft_max=5, unit="LENGTH",
+    radius_min: FloatProperty(name="Radius Min", default=_V.radius[0], min=0.001 / UNIT_ROOM, max=1e4 * UNIT_ROOM,
+                              soft_max=5, unit="LENGTH",
                               description="Smallest radius of influence of a vortex")
-    radius_max: FloatProperty(name="Max", default=_V.radius[1], min=0.001, max=1e4, soft_max=5, unit="LENGTH",
+    radius_max: FloatProperty(name="Max", default=_V.radius[1], min=0.001 / UNIT_ROOM, max=1e4 * UNIT_ROOM,
+                              soft_max=5, unit="LENGTH",
                               description="Largest radius of influence of a vortex")
     lifetime_min: FloatProperty(name="Lifetime Min", default=_V.lifetime[0], min=0.001, max=1e4, soft_max=5,
                                 unit="TIME_ABSOLUTE", description="Shortest life of a vortex")
@@ -232,13 +242,16 @@ class FireSizeProperties(bpy.types.PropertyGroup):
 
     mode: EnumProperty(name="Fire Size", items=SIZE_MODE_ITEMS, default=_SIZE.mode)
     flame_height: FloatProperty(
-        name="Flame Height", default=_SIZE.flame_height, min=0.001, max=1e4, soft_max=20, unit="LENGTH",
+        name="Flame Height", default=_SIZE.flame_height, min=0.001 / UNIT_ROOM, max=1e4 * UNIT_ROOM, soft_max=20,
+        unit="LENGTH",
         description="Mean height of the flames above the burning objects")
     reference_diameter: FloatProperty(
-        name="Reference Size", default=_SIZE.reference_diameter, min=0.0001, max=1e4, soft_max=10,
+        name="Reference Size", default=_SIZE.reference_diameter, min=0.0001 / UNIT_ROOM, max=1e4 * UNIT_ROOM,
+        soft_max=10,
         unit="LENGTH", description="Width of the fire the other settings describe")
     reference_flame_height: FloatProperty(
-        name="Reference Flame Height", default=_SIZE.reference_flame_height, min=0.0001, max=1e4, soft_max=20,
+        name="Reference Flame Height", default=_SIZE.reference_flame_height, min=0.0001 / UNIT_ROOM,
+        max=1e4 * UNIT_ROOM, soft_max=20,
         unit="LENGTH", description="Mean flame height of that reference fire (turns a Flame Height into a size)")
 
 
@@ -246,7 +259,7 @@ class FirePuffProperties(bpy.types.PropertyGroup):
     """Puffing: a ring vortex shed near the fire's base once per period pinches the flame's top off."""
 
     strength: FloatProperty(
-        name="Puffing", default=_PUFF.strength, min=0, max=1e4, soft_max=10, unit="VELOCITY",
+        name="Puffing", default=_PUFF.strength, min=0, max=1e4 * UNIT_ROOM, soft_max=10, unit="VELOCITY",
         description="Swirl speed of the ring vortices for the reference fire (0: a steady flame, as a candle's)")
     frequency: FloatProperty(
         name="Frequency at 1 m", default=_PUFF.frequency, min=0.001, max=1000, soft_max=10,
@@ -273,7 +286,8 @@ class FireDensitySettings(bpy.types.PropertyGroup):
     """How a glimmer becomes density in the baked grids (read at every frame's time)."""
 
     thickness: FloatProperty(
-        name="Thickness", default=_D.thickness, min=0.0001, max=1000, soft_max=1, unit="LENGTH", precision=3,
+        name="Thickness", default=_D.thickness, min=0.0001 / UNIT_ROOM, max=1000 * UNIT_ROOM, soft_max=1,
+        unit="LENGTH", precision=3,
         description="Width of a glimmer's density tube: the width of a flame tongue")
     narrow_width: FloatProperty(
         name="Narrow End", default=_D.narrow_width, min=0, max=1, subtype="FACTOR",
@@ -328,7 +342,7 @@ class FireSmokeSettings(bpy.types.PropertyGroup):
         name="Cooling Time", default=_S.cooling_time, min=0.001, max=1000, soft_max=5, unit="TIME_ABSOLUTE",
         description="How fast smoke cools and stops rising (its rise falls to a third in this time)")
     size: FloatProperty(
-        name="Puff Size", default=_S.size, min=0.0001, max=1000, soft_max=1, unit="LENGTH",
+        name="Puff Size", default=_S.size, min=0.0001 / UNIT_ROOM, max=1000 * UNIT_ROOM, soft_max=1, unit="LENGTH",
         description="Radius of a fresh smoke puff")
     spread: FloatProperty(
         name="Spread", default=_S.spread, min=0, max=100, soft_max=10,
@@ -609,17 +623,20 @@ class FireFlowSettings(bpy.types.PropertyGroup):
                             description="The fire domain this primitive acts in")
     kind: EnumProperty(name="Type", items=FLOW_KIND_ITEMS, default="VORTEX", options=READ_ONCE)
     power: FloatProperty(
-        name="Power", default=_PRIMITIVE.power, min=0, max=1e4, soft_max=10, unit="VELOCITY",
+        name="Power", default=_PRIMITIVE.power, min=0, max=1e4 * UNIT_ROOM, soft_max=10, unit="VELOCITY",
         description="Gas speed at the centre (source, sink) or at the core's edge (vortex)")
     radius: FloatProperty(
-        name="Radius", default=_PRIMITIVE.radius, min=0.001, max=1e5, soft_max=10, unit="LENGTH",
+        name="Radius", default=_PRIMITIVE.radius, min=0.001 / UNIT_ROOM, max=1e5 * UNIT_ROOM, soft_max=10,
+        unit="LENGTH",
         update=_show_radius,
         description="Radius of influence: no effect beyond it")
     core_radius: FloatProperty(
-        name="Core Radius", default=_PRIMITIVE.core_radius, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        name="Core Radius", default=_PRIMITIVE.core_radius, min=0.001 / UNIT_ROOM, max=1e5 * UNIT_ROOM, soft_max=5,
+        unit="LENGTH",
         description="Vortex: the gas turns as a solid inside this radius (must be smaller than the radius)")
     falloff: FloatProperty(
-        name="Falloff", default=_PRIMITIVE.falloff, min=0.001, max=1e5, soft_max=5, unit="LENGTH",
+        name="Falloff", default=_PRIMITIVE.falloff, min=0.001 / UNIT_ROOM, max=1e5 * UNIT_ROOM, soft_max=5,
+        unit="LENGTH",
         description="Vortex: how quickly the swirl decays outside the core")
 
 
@@ -630,6 +647,10 @@ def _role_changed(self, context):
         self.domain.settings_version = SETTINGS_VERSION  # a new domain: the settings' current meaning
         if not self.domain.cache_directory:
             self.domain.cache_directory = default_cache_directory(obj.name)
+    if self.role in {"DOMAIN", "FLOW"} and not self.defaults_in_scene_units:
+        # The defaults are the engine's, in metres: the object's first role gets them in the scene's units.
+        SceneUnits.of(context.scene).group_to_scene(self.domain if self.role == "DOMAIN" else self.flow)
+        self.defaults_in_scene_units = True
 
 
 class FireObjectSettings(bpy.types.PropertyGroup):
@@ -638,6 +659,10 @@ class FireObjectSettings(bpy.types.PropertyGroup):
     domain: PointerProperty(type=FireDomainSettings)
     emitter: PointerProperty(type=FireEmitterSettings)
     flow: PointerProperty(type=FireFlowSettings)
+    defaults_in_scene_units: BoolProperty(
+        name="Defaults in Scene Units", default=False, options={"HIDDEN"},
+        description="The domain's or flow primitive's default lengths and speeds were turned into the scene's "
+                    "units when it got its role")
 
 
 classes = (

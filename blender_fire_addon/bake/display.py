@@ -11,10 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..build import light_rig
+from ..build import light_rig, material
 from ..scene import checks, paths
 from ..scene.domains import emitters_of
 from ..scene.problems import FireProblem
+from ..scene.units import metres_per_unit
 from . import folder as bake_folder
 from . import vdb_io
 
@@ -62,7 +63,7 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
     volume.frame_duration = last - first + 1
     volume.frame_offset = first - 1  # file number = scene frame
     volume.sequence_mode = "CLIP"
-    # Motion blur reads the velocity grid (m/s); Blender accepts the name only once it sees the grid.
+    # Motion blur reads the velocity grid (scene units per second); Blender accepts the name only once it sees it.
     scene.frame_set(last)
     volume.grids.load()
     if "velocity" in {grid.name for grid in volume.grids}:
@@ -73,7 +74,8 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
     settings.baked_frame_start = first
     settings.baked_frame_end = last
     light_rig.keyframe_lights(domain, scene, list(frames), light_positions, light_powers, light_colours,
-                               emitters=emitters)
+                               emitters=emitters)  # in the scene's units, as the material's smoke:
+    material.set_scene_units(material.domain_material(domain), metres_per_unit(scene))
     volume.update_tag()
 
 

@@ -146,7 +146,7 @@ class BakeSession:
             root = paths.resolve_cache_directory(self.domain)
             bake_folder.check_writable(root)
         self.cache = CacheOptions.of_domain(self.settings)
-        self.grid = domain_grid(self.domain)
+        self.grid = domain_grid(self.domain, self.reader.units)
         checks.check_memory(self.settings.resolution, self.grid.shape)
         checks.check_light_count(self.reader.light_settings().cells, self.frame_end - self.write_start + 1)
         if not self.keep_older_bakes:  # a bake that changes the file (the command's files may stay unsaved)
@@ -165,7 +165,7 @@ class BakeSession:
                                   scaled_settings(simulation.settings, scale), self.reader.density_settings(),
                                   self.grid, scale)
         self.digest = bake_digest(self.scene, self.domain)
-        object_matrix = matrix_array(self.domain.matrix_world)
+        object_matrix = self.reader.units.matrix_to_metres(matrix_array(self.domain.matrix_world))  # the grid's space
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,
                                        steps_per_frame=self.steps_per_frame, density=self.reader.density_settings(),
                                        lights=self.reader.light_settings())

@@ -10,8 +10,10 @@ dark, as the fire is not there.
 import bpy
 import numpy as np
 
+from ..scene.units import SceneUnits
+
 LIGHT_RADIUS = 0.1
-"""Soft-shadow radius of each light, metres: a flame is not a point."""
+"""Soft-shadow radius of each light, metres (in scene units on the light): a flame is not a point."""
 
 _LINEAR = None
 
@@ -58,7 +60,7 @@ def ensure_lights(domain_obj, scene, count: int, emitters=()) -> list:
     if len(lights) < count:
         template = bpy.data.lights.new(f"{domain_obj.name} Light", "POINT")
         template.energy = 0.0
-        template.shadow_soft_size = LIGHT_RADIUS
+        template.shadow_soft_size = SceneUnits.of(scene).length_to_scene(LIGHT_RADIUS)
         location = domain_obj.matrix_world.translation
         objects = collection.objects
         for index in range(len(lights), count):
@@ -118,12 +120,14 @@ def keyframe_lights(domain_obj, scene, frames, positions, powers, colours, emitt
     """Keyframe one light per table entry.
 
     ``frames`` (F,) baked frame numbers (consecutive), ``positions`` (F, L, 3) world metres,
-    ``powers`` (F, L) watts, ``colours`` (F, L, 3) linear RGB. A zero-power key on each side of the
-    range puts the lights out where there is no baked fire.
+    ``powers`` (F, L) watts, ``colours`` (F, L, 3) linear RGB, as the engine's light table has them: they
+    are keyed in the scene's units (``SceneUnits``). A zero-power key on each side of the range puts the
+    lights out where there is no baked fire.
     """
+    units = SceneUnits.of(scene)
     frames = np.asarray(frames, np.float64)
-    positions = np.asarray(positions, np.float64)
-    powers = np.asarray(powers, np.float64)
+    positions = units.points_to_scene(positions)
+    powers = units.power_to_scene(powers)
     colours = np.asarray(colours, np.float64)
     count = positions.shape[1]
     lights = ensure_lights(domain_obj, scene, count, emitters)

@@ -24,7 +24,9 @@ from the temperature grid and the domain's temperature range) and near the wick:
 by default.
 
 Smoke (the ``density`` grid, when the fire smokes) is a second volume added to the fire's: it absorbs and
-scatters a little ("Smoke Colour" is its albedo: dark soot), "Smoke Density" scales it. Nodes are those EEVEE
+scatters a little ("Smoke Colour" is its albedo: dark soot), "Smoke Density" scales it. Its extinction is per
+metre, so "Metres per Unit" (``set_scene_units``, when frames are shown) turns it into the scene's units; the
+flame's needs no such node, as the thickness it divides by is stored in scene units. Nodes are those EEVEE
 supports too. Artists edit the ramp and the named nodes; the panel shows them.
 """
 
@@ -42,6 +44,7 @@ BLUE_NODE = "Fire Blue"
 VOLUME_NODE = "Fire Volume"
 SMOKE_DENSITY_NODE = "Smoke Density"
 SMOKE_VOLUME_NODE = "Smoke Volume"
+SCENE_UNITS_NODE = "Metres per Unit"
 
 DOMAIN_THICKNESS = "fire.domain.density.thickness"
 DOMAIN_TEMPERATURE_OLD = "fire.domain.density.temperature_old"
@@ -183,11 +186,12 @@ def new_fire_material(name: str = MATERIAL_NAME):
 
     smoke = t.attribute("Smoke Grid", "density", 3, 6.4)
     smoke_density = t.math(SMOKE_DENSITY_NODE, "MULTIPLY", smoke.outputs["Fac"], SMOKE_DENSITY, 4, 6.4)
+    per_unit = t.math(SCENE_UNITS_NODE, "MULTIPLY", smoke_density.outputs["Value"], 1.0, 4.6, 7.2)
     smoke_volume = t.node("ShaderNodeVolumePrincipled", SMOKE_VOLUME_NODE, 5.4, 6.4)
     smoke_volume.inputs["Density Attribute"].default_value = ""
     smoke_volume.inputs["Color"].default_value = SMOKE_COLOUR
     smoke_volume.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-    t.links.new(smoke_density.outputs["Value"], smoke_volume.inputs["Density"])
+    t.links.new(per_unit.outputs["Value"], smoke_volume.inputs["Density"])
     both = t.node("ShaderNodeAddShader", "Fire and Smoke", 6.4, 0)
     t.links.new(volume.outputs["Volume"], both.inputs[0])
     t.links.new(smoke_volume.outputs["Volume"], both.inputs[1])
@@ -208,6 +212,12 @@ def set_up_domain(domain_obj):
     domain_obj.data.render.space = "WORLD"
     domain_obj.visible_diffuse = False
     domain_obj.visible_shadow = False
+
+
+def set_scene_units(mat, metres_per_unit: float):
+    """Let the smoke's extinction per metre act per scene unit (materials made before it have no such node)."""
+    if mat is not None and mat.node_tree is not None and SCENE_UNITS_NODE in mat.node_tree.nodes:
+        mat.node_tree.nodes[SCENE_UNITS_NODE].inputs[1].default_value = metres_per_unit
 
 
 def set_blue_base(mat, base_object, full_below: float, none_above: float, amount: float = 1.0):

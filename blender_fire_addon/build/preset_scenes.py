@@ -6,6 +6,9 @@ A fire is more than its domain settings: a burning ring needs a plane with two i
 needs motion. So a preset fire is a small scene, built by ``build_preset_fire``; its domain then loads the
 shipped settings preset of the same name (``settings_presets``), which an artist can also load on any
 other domain from the Domain panel's preset menu.
+
+Every size here is in metres: the builder turns it into the scene's units, so a candle is 10 cm tall in a
+scene modelled in centimetres too.
 """
 
 import math
@@ -17,6 +20,7 @@ import bmesh
 import bpy
 from mathutils import Vector
 
+from ..scene.units import SceneUnits
 from . import domain as domain_setup
 from . import material, settings_presets
 
@@ -40,10 +44,13 @@ TORCH_SWING_FRAMES = 36
 
 
 class _Builder:
-    """Adds the preset's objects to its collection, placed relative to ``origin``."""
+    """Adds the preset's objects to its collection, placed relative to ``origin`` (in scene units); sizes and
+    places are given to it in metres."""
 
     def __init__(self, context, label, origin):
         self.context = context
+        self.units = SceneUnits.of(context.scene)
+        self.unit = 1.0 / self.units.metres  # scene units per metre
         self.origin = Vector(origin)
         self.collection = bpy.data.collections.new(label)
         context.collection.children.link(self.collection)
@@ -55,12 +62,13 @@ class _Builder:
         bm = bmesh.new()
         bm.loops.layers.uv.new("UVMap")
         fill(bm)
+        bmesh.ops.scale(bm, vec=(self.unit,) * 3, verts=bm.verts)
         mesh = bpy.data.meshes.new(name)
         bm.to_mesh(mesh)
         bm.free()
         ob = bpy.data.objects.new(name, mesh)
         self.collection.objects.link(ob)
-        ob.location = Vector(location) + (self.origin if parent is None else Vector())
+        ob.location = Vector(location) * self.unit + (self.origin if parent is None else Vector())
         ob.rotation_euler = rotation
         if parent is not None:
             ob.parent = parent
@@ -73,16 +81,17 @@ class _Builder:
     def empty(self, name, location, display="PLAIN_AXES", size=0.2):
         ob = bpy.data.objects.new(name, None)
         ob.empty_display_type = display
-        ob.empty_display_size = size
-        ob.location = Vector(location) + self.origin
+        ob.empty_display_size = size * self.unit
+        ob.location = Vector(location) * self.unit + self.origin
         self.collection.objects.link(ob)
         return ob
 
     def domain(self, name, centre, half_size, settings_preset):
         """The domain around the emitters, with the shipped settings preset ``settings_preset`` loaded."""
         meshes = [ob for ob, _ in self.emitters]
-        domain = domain_setup.new_domain(self.context, self.collection, name, Vector(centre) + self.origin,
-                                         half_size, meshes)
+        domain = domain_setup.new_domain(self.context, self.collection, name,
+                                         Vector(centre) * self.unit + self.origin, Vector(half_size) * self.unit,
+                                         meshes)
         settings_presets.load_preset(self.context, domain, settings_presets.shipped_preset_path(settings_preset))
         domain_setup.update_lights(self.context, domain, meshes)  # the preset sets the light table's size
         for ob, rate in self.emitters:
@@ -94,9 +103,10 @@ class _Builder:
         ob.rotation_euler = rotation
         ob.fire.role = "FLOW"
         flow = ob.fire.flow
-        flow.domain, flow.kind, flow.power, flow.radius = domain, kind, power, radius
+        flow.domain, flow.kind = domain, kind
+        flow.power, flow.radius = power * self.unit, radius * self.unit  # a speed and a length
         if core_radius is not None:
-            flow.core_radius = core_radius
+            flow.core_radius = core_radius * self.unit
         return ob
 
 
@@ -155,7 +165,7 @@ def _candle(b: _Builder):
     source.display_type = "WIRE"
     domain = b.domain("Candle Fire", (0, 0, 0.13), (0.02, 0.02, 0.032), "Candle")
     # A faint blue cup at the flame's base, round the wick's tip, fading out 6 mm above the source's centre.
-    material.set_blue_base(material.domain_material(domain), source, full_below=0.0, none_above=0.006)
+    material.set_blue_base(material.domain_material(domain), source, full_below=0.0, none_above=0.006 * b.unit)
     return domain
 
 
@@ -197,18 +207,17 @@ def _burning_ring(b: _Builder):
 def _moving_torch(b: _Builder):
     mover = b.empty("Torch Motion", (0, 0, 0), "ARROWS", 0.3)
     _torch_objects(b, parent=mover)
-    _swing(mover)
+    _swing(mover, TORCH_SWING * b.unit)
     return b.domain("Moving Torch Fire", (0, 0, 1.0), (TORCH_SWING + 0.5, 0.45, 0.45), "Moving_Torch")
 
 
-def _swing(ob):
-    """Keyframe ``ob`` to cross from -TORCH_SWING to +TORCH_SWING and back along X, over and over."""
+def _swing(ob, swing):
+    """Keyframe ``ob`` to cross from -swing to +swing (scene units) and back along X, over and over."""
     x = ob.location.x
-    for frame, offset in ((1, -TORCH_SWING), (1 + TORCH_SWING_FRAMES, TORCH_SWING),
-                          (1 + 2 * TORCH_SWING_FRAMES, -TORCH_SWING)):
+    for frame, offset in ((1, -swing), (1 + TORCH_SWING_FRAMES, swing), (1 + 2 * TORCH_SWING_FRAMES, -swing)):
         ob.location.x = x + offset
         ob.keyframe_insert("location", index=0, frame=frame)
-    ob.location.x = x - TORCH_SWING
+    ob.location.x = x - swing
     fcurve = ob.animation_data.action.fcurve_ensure_for_datablock(ob, "location", index=0)
     fcurve.modifiers.new("CYCLES")
 

@@ -3,7 +3,7 @@ import os
 import bpy
 from bl_operators.presets import AddPresetBase
 
-from ..build.settings_presets import PRESET_MENU, PRESET_SUBDIR, PRESET_VALUES, is_shipped
+from ..build.settings_presets import PRESET_MENU, PRESET_SUBDIR, PRESET_VALUES, is_shipped, write_preset
 from ..scene.domains import is_fire_domain
 
 
@@ -20,6 +20,9 @@ class FIRE_OT_domain_preset_add(AddPresetBase, bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         return is_fire_domain(context.object)
+
+    def add(self, context, filepath):
+        write_preset(filepath, context, self.preset_defines)  # in metres, whatever the scene's unit scale
 
     def remove(self, _context, filepath):
         # An installed extension's presets are read-only to Blender already; this also guards a development

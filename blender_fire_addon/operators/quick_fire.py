@@ -3,6 +3,7 @@ from mathutils import Vector
 
 from ..build import domain as domain_setup
 from ..core import FireSizeSettings, bounds_diameter, expected_flame_height
+from ..scene.units import SceneUnits
 from ..scene.words import report
 
 ROOM_ABOVE, ROOM_ROUND, ROOM_BELOW = 1.6, 0.6, 0.1
@@ -51,8 +52,11 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
             return {"CANCELLED"}
 
         lo, hi = _world_bounds(meshes)
-        # The box the flames of a fire this size need, round the emitters.
-        flames = expected_flame_height(FireSizeSettings(), bounds_diameter(lo, hi))
+        # The box the flames of a fire this size need, round the emitters (the fire's size in metres, the box in
+        # scene units).
+        units = SceneUnits.of(context.scene)
+        diameter = bounds_diameter(units.to_metres(lo), units.to_metres(hi))
+        flames = units.length_to_scene(expected_flame_height(FireSizeSettings(), diameter))
         bottom, top = lo.z - ROOM_BELOW * flames, hi.z + ROOM_ABOVE * flames
         centre = Vector(((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, (bottom + top) / 2))
         half = Vector(((hi.x - lo.x) / 2 + ROOM_ROUND * flames, (hi.y - lo.y) / 2 + ROOM_ROUND * flames,

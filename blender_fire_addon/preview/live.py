@@ -31,6 +31,7 @@ from ..bake import state as bake_state
 from ..scene.domains import is_fire_domain
 from ..scene.problems import FireProblem
 from ..scene.reader import SceneReader, structure_digest
+from ..scene.units import SceneUnits
 from ..scene.words import iface
 from . import display
 from .simulation import PreviewSimulation, flow_seeds
@@ -165,17 +166,19 @@ def _set_problem(preview: DomainPreview, problem: str | None):
 
 
 def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
-    """Write what the simulation holds (None: nothing) into the domain's preview objects."""
+    """Write what the simulation holds (None: nothing) into the domain's preview objects (the engine's metres
+    as scene units)."""
     t0 = time.perf_counter()
+    units = SceneUnits.of(scene)
     settings = domain.fire.domain.preview
     chains = settings.object or _adopt(scene, domain, "CHAINS")
     if simulation is None:
         display.write_curves(chains, np.zeros(0, np.int32), np.zeros((0, 3)))
     else:
         frame = simulation.sim.frame()
-        display.write_curves(chains, frame.lengths, display.chain_points(frame.positions,
-                                                                                          frame.lengths))
-    _show_smoke(scene, domain, simulation)
+        display.write_curves(chains, frame.lengths,
+                             units.points_to_scene(display.chain_points(frame.positions, frame.lengths)))
+    _show_smoke(scene, domain, simulation, units)
     flow = settings.flow_object
     if settings.show_flow:
         flow = flow or _adopt(scene, domain, "FLOW")
@@ -184,7 +187,8 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
             display.write_curves(flow, np.zeros(0, np.int32), np.zeros((0, 3)))
         else:
             lines = simulation.flow_lines(inputs.settings, flow_seeds(primitives), FLOW_LINE_POINTS)
-            display.write_curves(flow, np.full(len(lines), FLOW_LINE_POINTS), lines.reshape(-1, 3))
+            display.write_curves(flow, np.full(len(lines), FLOW_LINE_POINTS),
+                                 units.points_to_scene(lines.reshape(-1, 3)))
     elif flow is not None:
         settings.flow_object = None
         display.remove_object(flow)
@@ -193,7 +197,7 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
     preview.seconds["display"] += time.perf_counter() - t0
 
 
-def _show_smoke(scene, domain, simulation):
+def _show_smoke(scene, domain, simulation, units: SceneUnits):
     """The smoke puffs as strokes, while the fire smokes (the object goes when it stops)."""
     settings = domain.fire.domain.preview
     smoky = simulation is not None and simulation.sim.settings.smoke.enabled
@@ -205,7 +209,8 @@ def _show_smoke(scene, domain, simulation):
         return
     smoke = smoke or _adopt(scene, domain, "SMOKE")
     puffs = simulation.sim.smoke_frame()
-    display.write_curves(smoke, np.full(len(puffs), 2), display.puff_strokes(puffs.positions, puffs.sigmas))
+    display.write_curves(smoke, np.full(len(puffs), 2),
+                         units.points_to_scene(display.puff_strokes(puffs.positions, puffs.sigmas)))
 
 
 _POINTERS = {"CHAINS": "object", "FLOW": "flow_object", "SMOKE": "smoke_object"}

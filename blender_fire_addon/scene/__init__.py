@@ -3,5 +3,6 @@ checks before a bake, and the one reader (``reader.SceneReader``) that both the 
 the scene with, into one step-input type (``inputs.StepInput``).
 
 May import ``core`` and bpy; never ``properties``, ``bake``, ``preview``, ``build``, the operators or panels.
-``inputs``, ``digest`` and ``problems`` need no bpy.
+``inputs``, ``digest`` and ``problems`` need no bpy. ``units`` is the one conversion between scene units and
+the engine's metres.
 """

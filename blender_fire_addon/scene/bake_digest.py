@@ -4,9 +4,9 @@ its settings out once baked data exists; our bakes are quick to redo, and the se
 the live preview).
 
 What counts: the domain's fire settings (not the live preview's, the cache folder or what the bake wrote),
-the scene's frame rate and the first frame (a range made longer leaves the baked frames right), and for the
-domain, each emitter and each flow primitive (and the objects they are parented to): their fire settings,
-transforms, mesh vertices, and the settings of the 3D map textures they read. An animated value counts by
+the scene's frame rate, its unit scale and the first frame (a range made longer leaves the baked frames right),
+and for the domain, each emitter and each flow primitive (and the objects they are parented to): their fire
+settings, transforms, mesh vertices, and the settings of the 3D map textures they read. An animated value counts by
 its keyframes, not by its value at the current frame, so scrubbing never marks a bake outdated. Not seen:
 drivers, constraints, modifiers, image pixels edited in place.
 """
@@ -16,6 +16,7 @@ import numpy as np
 
 from .digest import Digest
 from .domains import emitters_of, flow_objects_of
+from .units import metres_per_unit
 
 _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start", "baked_frame_end",
              "last_bake_number", "baked_digest", "show_domain_box", "light_collection", "light_linking_collection",
@@ -119,6 +120,8 @@ def bake_digest(scene, domain) -> str:
     settings = domain.fire.domain
     # The first frame, not the last: a longer range leaves the baked frames right (Resume bakes the rest).
     digest.add("fps", (render.fps, render.fps_base)).add("first frame", settings.frame_range(scene)[0])
+    if metres_per_unit(scene) != 1.0:  # only then: bakes made before units were read keep their digest
+        digest.add("metres per unit", metres_per_unit(scene))
     animated = _add_object(digest, domain, mesh=False)
     _add_group(digest, settings, "fire.domain", animated, skip=_NOT_READ)
     for obj in emitters_of(scene, domain):

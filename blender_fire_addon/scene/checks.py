@@ -75,11 +75,11 @@ def check_emitter_ranges(emitter_obj):
                           f"its maximum ({e.glimmers_max})")
 
 
-def check_flow_primitive(flow_obj):
+def check_flow_primitive(flow_obj, metres_per_unit: float = 1.0):
     f = flow_obj.fire.flow
     if f.kind == "VORTEX" and f.core_radius >= f.radius:
-        raise FireProblem(f"The vortex \"{flow_obj.name}\" has a core radius ({f.core_radius:g} m) that is not "
-                          f"smaller than its radius ({f.radius:g} m)")
+        raise FireProblem(f"The vortex \"{flow_obj.name}\" has a core radius ({f.core_radius * metres_per_unit:g} m) "
+                          f"that is not smaller than its radius ({f.radius * metres_per_unit:g} m)")
 
 
 def check_emitter_type(obj):

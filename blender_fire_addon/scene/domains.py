@@ -6,6 +6,7 @@ import numpy as np
 from ..core import FireSettingsError, GridSpec
 from .meshes import matrix_array
 from .problems import problem_from
+from .units import METRES, SceneUnits
 
 UNIT_CUBE_CORNERS = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
 
@@ -63,10 +64,12 @@ def domain_bounds(domain_obj):
     return corners[:, :3].min(axis=0), corners[:, :3].max(axis=0)
 
 
-def domain_grid(domain_obj) -> GridSpec:
+def domain_grid(domain_obj, units: SceneUnits = METRES) -> GridSpec:
     """The engine's grid over the domain's box (its local cube [-1, 1]³, turned, scaled and placed as the domain
-    is now) at its resolution: a rotated domain holds only what is inside its box. Raises FireProblem."""
+    is now) at its resolution, in metres: a rotated domain holds only what is inside its box. Raises
+    FireProblem."""
     try:
-        return GridSpec.oriented(matrix_array(domain_obj.matrix_world), domain_obj.fire.domain.resolution)
+        return GridSpec.oriented(units.matrix_to_metres(matrix_array(domain_obj.matrix_world)),
+                                 domain_obj.fire.domain.resolution)
     except FireSettingsError as exc:
         raise problem_from(exc, "The domain box") from None

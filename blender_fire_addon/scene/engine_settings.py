@@ -1,4 +1,6 @@
-"""The engine's settings from the domain's properties as they are at the current (sub)frame (main thread)."""
+"""The engine's settings from the domain's properties as they are at the current (sub)frame, in metres (main
+thread). Lengths, speeds and accelerations are stored in scene units; ``units`` (the scene's, see ``units``)
+turns them into metres."""
 
 import numpy as np
 
@@ -15,12 +17,13 @@ from ..core import (
     VortexParticleSettings,
 )
 from .meshes import matrix_array
+from .units import METRES, SceneUnits
 
 
-def flow_primitive(flow_obj) -> FlowPrimitive:
+def flow_primitive(flow_obj, units: SceneUnits = METRES) -> FlowPrimitive:
     """The Empty's primitive now: its world position, its local Z axis as the vortex axis."""
-    props = flow_obj.fire.flow
-    m = matrix_array(flow_obj.matrix_world)
+    props = units.in_metres(flow_obj.fire.flow)
+    m = units.matrix_to_metres(matrix_array(flow_obj.matrix_world))
     axis = m[:3, 2]
     if not np.any(axis):  # a zero scale on Z leaves no axis; any axis will do for a non-vortex
         axis = np.array([0.0, 0.0, 1.0])
@@ -44,10 +47,11 @@ def emitter_emission(obj):
     return e.volume_glimmer_rate if e.emission == "VOLUME" else e.glimmer_rate
 
 
-def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings:
+def fire_settings(domain_settings, time_step: float, primitives, units: SceneUnits = METRES) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now."""
-    g, f, v, sm = domain_settings.glimmers, domain_settings.field, domain_settings.vortices, domain_settings.smoke
-    size, puff = domain_settings.size, domain_settings.puffing
+    g, f, v, sm, size, puff = (units.in_metres(group) for group in (
+        domain_settings.glimmers, domain_settings.field, domain_settings.vortices, domain_settings.smoke,
+        domain_settings.size, domain_settings.puffing))
     current = uses_rates(domain_settings)
     return FireSettings(
         time_step=time_step,
@@ -106,8 +110,8 @@ def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings
     )
 
 
-def density_settings(domain_settings) -> DensitySettings:
-    d = domain_settings.density
+def density_settings(domain_settings, units: SceneUnits = METRES) -> DensitySettings:
+    d = units.in_metres(domain_settings.density)
     return DensitySettings(
         thickness=d.thickness,
         narrow_width=d.narrow_width,

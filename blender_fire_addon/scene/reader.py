@@ -4,7 +4,8 @@
     sources = reader.new_sources()                    # the engine's sources, as the scene is evaluated now
     inputs = reader.read_step()                       # this (sub)frame's settings, counts and geometry
 
-Everything is read as the scene is at its current (sub)frame: the bake sets each step's time first, the
+Everything is handed to the engine in metres (``units``: the scene's unit scale), and is read as the scene
+is at its current (sub)frame: the bake sets each step's time first, the
 preview reads the frame it shows. Animated values are checked at every read: a keyframe may push one out
 of range part-way. Every problem is a ``FireProblem`` in the artist's words.
 """
@@ -17,6 +18,7 @@ from .inputs import StepInput
 from .meshes import matrix_array
 from .problems import FireProblem, problem_from
 from .sources import emitter_geometry, emitter_ignition, emitter_reading, emitter_source, merged_surface
+from .units import SceneUnits, metres_per_unit
 
 
 def frames_per_second(scene) -> float:
@@ -34,6 +36,7 @@ def structure_digest(scene, domain) -> bytes:
     settings = domain.fire.domain
     digest = Digest().add("timing", (settings.frame_range(scene)[0], settings.steps_per_frame, frames_per_second(scene),
                                      settings.seed))
+    digest.add("units", metres_per_unit(scene))
     for ob in emitters_of(scene, domain):
         e = ob.fire.emitter
         maps = tuple(getattr(m, "name", "") for m in (e.fuel_image, e.propagation_image, e.fuel_texture,
@@ -54,6 +57,7 @@ class SceneReader:
         self.domain = domain
         self.domain_name = domain.name
         self.settings = domain.fire.domain
+        self.units = SceneUnits.of(scene)  # everything handed to the engine is in metres
         self.time_step = step_seconds(scene, self.settings.steps_per_frame)
         checks.check_setting_ranges(self.settings)
         emitter_objects = emitters_of(scene, domain)
@@ -67,7 +71,7 @@ class SceneReader:
         self.emitters = [emitter_reading(obj) for obj in emitter_objects]
         self.flow_objects = flow_objects_of(scene, domain)
         for obj in self.flow_objects:
-            checks.check_flow_primitive(obj)
+            checks.check_flow_primitive(obj, self.units.metres)
         self.vortex_objects = self._vortex_objects()
 
     def _vortex_objects(self):
@@ -94,7 +98,7 @@ class SceneReader:
         default: the view layer's), one per emitter in the reader's order."""
         depsgraph = depsgraph or self.view_layer.depsgraph
         frame = self.scene.frame_current
-        return [emitter_source(reading, depsgraph, frame) for reading in self.emitters]
+        return [emitter_source(reading, depsgraph, frame, self.units) for reading in self.emitters]
 
     def new_vortex_source(self, depsgraph=None):
         """The surface vortex particles are born on, when it is not the emitters' (else None)."""
@@ -107,7 +111,7 @@ class SceneReader:
             raise problem_from(exc, "The vortex source") from None
 
     def _vortex_surface(self, depsgraph):
-        surface = merged_surface(self.vortex_objects, depsgraph)
+        surface = merged_surface(self.vortex_objects, depsgraph, self.units)
         if surface is None:
             names = ", ".join(f"\"{ob.name}\"" for ob in self.vortex_objects) or "nothing"
             raise FireProblem(f"The vortex source of \"{self.domain_name}\" ({names}) has no faces to be born on")
@@ -117,14 +121,14 @@ class SceneReader:
     def fire_settings(self):
         """The engine's settings now (with the flow primitives where they are now)."""
         try:
-            primitives = [engine_settings.flow_primitive(ob) for ob in self.flow_objects]
-            return engine_settings.fire_settings(self.settings, self.time_step, primitives)
+            primitives = [engine_settings.flow_primitive(ob, self.units) for ob in self.flow_objects]
+            return engine_settings.fire_settings(self.settings, self.time_step, primitives, self.units)
         except FireSettingsError as exc:
             raise problem_from(exc, "The fire settings") from None
 
     def density_settings(self):
         try:
-            return engine_settings.density_settings(self.settings)
+            return engine_settings.density_settings(self.settings, self.units)
         except FireSettingsError as exc:
             raise problem_from(exc, "The density settings") from None
 
@@ -141,7 +145,7 @@ class SceneReader:
         for reading in self.emitters:
             checks.check_emitter_ranges(reading.obj)
         for obj in self.flow_objects:
-            checks.check_flow_primitive(obj)
+            checks.check_flow_primitive(obj, self.units.metres)
         depsgraph = depsgraph or self.view_layer.depsgraph
         frame = self.scene.frame_current
         maps = [tuple(r.maps.pixels) if r.sequences and r.maps.read(frame) else None for r in self.emitters]
@@ -151,7 +155,7 @@ class SceneReader:
         return StepInput(
             settings=self.fire_settings(),
             emissions=[engine_settings.emitter_emission(r.obj) for r in self.emitters],
-            geometry=[emitter_geometry(r, depsgraph) for r in self.emitters],
+            geometry=[emitter_geometry(r, depsgraph, self.units) for r in self.emitters],
             ignition=[emitter_ignition(r.obj) for r in self.emitters],
             maps=maps,
             vortex_geometry=vortex_geometry,
@@ -163,8 +167,8 @@ class SceneReader:
         inputs.frame = frame
         inputs.density = self.density_settings()
         inputs.lights = self.light_settings()
-        inputs.grid = domain_grid(self.domain)
-        inputs.domain_matrix = matrix_array(self.domain.matrix_world)
+        inputs.grid = domain_grid(self.domain, self.units)
+        inputs.domain_matrix = self.units.matrix_to_metres(matrix_array(self.domain.matrix_world))
 
     def check_alive(self):
         """Raise ReferenceError if an object the reader reads was deleted (or replaced by an undo). Only the

@@ -21,6 +21,7 @@ from .maps import (
 )
 from .meshes import evaluated_mesh, matrix_array
 from .problems import FireProblem, problem_from
+from .units import METRES, SceneUnits
 
 MAP_LABELS = ("fuel map", "propagation map")
 
@@ -85,9 +86,9 @@ def emitter_reading(obj) -> EmitterReading:
     return EmitterReading(obj, "SURFACE", e.uv_map, maps, any(f is not None for f in maps.files))
 
 
-def emitter_source(reading: EmitterReading, depsgraph, frame: int):
-    """The engine's source for an emitter as it is evaluated now (its maps as they show at ``frame``). Raises
-    FireProblem."""
+def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneUnits = METRES):
+    """The engine's source for an emitter as it is evaluated now (its maps as they show at ``frame``), in
+    metres. Raises FireProblem."""
     obj = reading.obj
     e = obj.fire.emitter
     emission = emitter_emission(obj)
@@ -108,7 +109,7 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int):
             prop = texture_volume(e.propagation_texture, lo, hi, VOLUME_MAP_RESOLUTION)
         try:
             source = VolumeSource(mesh.vertices, mesh.triangles, fuel_map=fuel, propagation_map=prop,
-                                  transform=matrix_array(obj.matrix_world), **common)
+                                  transform=units.matrix_to_metres(matrix_array(obj.matrix_world)), **common)
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
     else:
@@ -120,8 +121,8 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int):
         mesh = evaluated_mesh(obj, depsgraph, world=True, uv_map=reading.uv_map)
         checks.check_has_faces(obj, len(mesh.triangles))
         try:
-            source = SurfaceSource(mesh.vertices, mesh.triangles, uvs=mesh.corner_uvs, fuel_map=fuel,
-                                   propagation_map=prop, **common)
+            source = SurfaceSource(units.points_to_metres(mesh.vertices), mesh.triangles, uvs=mesh.corner_uvs,
+                                   fuel_map=fuel, propagation_map=prop, **common)
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
     try:
@@ -131,20 +132,21 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int):
     return source
 
 
-def emitter_geometry(emitter: EmitterReading, depsgraph) -> SourceGeometry:
-    """Where the emitter is now: its evaluated world mesh (surface), or its evaluated local mesh and world
-    transform (volume: it may deform as well as move)."""
+def emitter_geometry(emitter: EmitterReading, depsgraph, units: SceneUnits = METRES) -> SourceGeometry:
+    """Where the emitter is now, in metres: its evaluated world mesh (surface), or its evaluated local mesh and
+    world transform (volume: it may deform as well as move)."""
     obj = emitter.obj
     evaluated = obj.evaluated_get(depsgraph)
     if emitter.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)
         if len(mesh.triangles) == 0:
             raise FireProblem(f"\"{obj.name}\" has no faces left to burn")
-        return SourceGeometry(mesh.vertices, mesh.triangles, transform=matrix_array(evaluated.matrix_world))
+        return SourceGeometry(mesh.vertices, mesh.triangles,
+                              transform=units.matrix_to_metres(matrix_array(evaluated.matrix_world)))
     mesh = evaluated_mesh(obj, depsgraph, world=True, uv_map=emitter.uv_map)
     if len(mesh.triangles) == 0:
         raise FireProblem(f"\"{obj.name}\" has no faces left to burn")
-    return SourceGeometry(mesh.vertices, mesh.triangles, mesh.corner_uvs)
+    return SourceGeometry(units.points_to_metres(mesh.vertices), mesh.triangles, mesh.corner_uvs)
 
 
 def emitter_ignition(obj) -> tuple:
@@ -154,13 +156,14 @@ def emitter_ignition(obj) -> tuple:
     return e.propagation_time, e.ignition_time, e.burn_duration, e.fuel_strength
 
 
-def merged_surface(objects, depsgraph):
-    """The evaluated world meshes of ``objects`` as one (vertices, triangles), or None when none has faces."""
+def merged_surface(objects, depsgraph, units: SceneUnits = METRES):
+    """The evaluated world meshes of ``objects`` as one (vertices in metres, triangles), or None when none has
+    faces."""
     vertices, triangles, offset = [], [], 0
     for obj in objects:
         mesh = evaluated_mesh(obj, depsgraph, world=True)
         if len(mesh.triangles):
-            vertices.append(mesh.vertices)
+            vertices.append(units.points_to_metres(mesh.vertices))
             triangles.append(mesh.triangles + offset)
             offset += len(mesh.vertices)
     if not vertices:
