@@ -14,6 +14,7 @@ BPY_FREE = [
     "blender_fire_addon.scene.inputs",
     "blender_fire_addon.scene.digest",
     "blender_fire_addon.scene.problems",
+    "blender_fire_addon.scene.units",
     "blender_fire_addon.bake.state",
     "blender_fire_addon.bake.job",
     "blender_fire_addon.bake.folder",
