@@ -489,6 +489,10 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         description="Folder of the bake the domain shows")
     baked_frame_start: IntProperty(name="Baked Start", default=0, options=READ_ONCE)
     baked_frame_end: IntProperty(name="Baked End", default=-1, options=READ_ONCE)
+    baked_fire_scale: FloatProperty(
+        name="Baked Fire Scale", default=1.0, min=1e-9, options={"HIDDEN"},
+        description="How many times the reference fire the shown bake's fire is (Fire Size): its glimmers are "
+                    "that many times thicker, which the fire material and the lights' size follow")
     baked_digest: StringProperty(
         name="Baked Settings", default="", options={"HIDDEN"},
         description="Digest of what the shown bake read from the scene (scene.bake_digest): when the scene's "

@@ -61,6 +61,7 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     camera = bpy.data.objects.new("Stage Camera", camera_data)
     camera.location = target + Vector((0, -distance * math.cos(elevation), distance * math.sin(elevation)))
     camera.rotation_euler = (math.pi / 2 - elevation, 0, 0)
+    camera_data.clip_start = min(camera_data.clip_start, distance / 100)  # a candle a tenth of its size, too
     scene.collection.objects.link(camera)
     scene.camera = camera
 

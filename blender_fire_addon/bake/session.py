@@ -129,6 +129,7 @@ class BakeSession:
         self.gather_seconds = 0.0  # reading the scene: the Blender layer's share of a bake
         self.finish_seconds = 0.0
         self.reader = None
+        self.fire_scale = 1.0  # k of the fire's size at the bake's start (its glimmers' thickness, its light box)
         self.job = None
         self.folder = ""
         self.resuming = False
@@ -160,7 +161,7 @@ class BakeSession:
         simulation = self._new_simulation()
         # The light table's box, from the emitters as the bake starts (the same for every part of a bake), for
         # a fire of their size (FireSizeSettings).
-        scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
+        scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
         lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources]),
                                   scaled_settings(simulation.settings, scale), self.reader.density_settings(),
                                   self.grid, scale)
@@ -440,6 +441,7 @@ class BakeSession:
         """Point the Volume at the finished frames (after a resume, the whole bake from its first frame) and
         keyframe the lights; the domain's older bakes are condemned (``retention``: deleted once Undo can no
         longer show them). Returns why an old bake stayed on disk."""
+        self.settings.baked_fire_scale = self.fire_scale  # the material and the lights' size follow it
         if self.resuming:  # the frames before the resumed ones are on disk: show the whole bake from there
             display.show_bake_folder(self.scene, self.domain, self.folder)
         else:

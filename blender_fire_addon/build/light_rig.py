@@ -13,7 +13,8 @@ import numpy as np
 from ..scene.units import SceneUnits
 
 LIGHT_RADIUS = 0.1
-"""Soft-shadow radius of each light, metres (in scene units on the light): a flame is not a point."""
+"""Soft-shadow radius of each light for the reference fire, metres: a flame is not a point. A fire k times the
+reference (the domain's ``baked_fire_scale``) gets k times the radius; the light holds it in scene units."""
 
 _LINEAR = None
 
@@ -131,6 +132,9 @@ def keyframe_lights(domain_obj, scene, frames, positions, powers, colours, emitt
     colours = np.asarray(colours, np.float64)
     count = positions.shape[1]
     lights = ensure_lights(domain_obj, scene, count, emitters)
+    radius = units.length_to_scene(LIGHT_RADIUS * domain_obj.fire.domain.baked_fire_scale)
+    for data in {ob.data for ob in lights}:
+        data.shadow_soft_size = radius
     key_frames = np.concatenate([[frames[0] - 1], frames, [frames[-1] + 1]])
 
     def padded(values):  # hold the first/last value outside the range (only power goes to zero)

@@ -12,9 +12,11 @@ temperature, as a black body does). That keeps the look the same however many gl
 young gas reaches the ramp's pale yellow and stops there instead of burning out to white, thin edges stay
 dim and red, old gas (little ``flame``) fades to transparent tips.
 
-σ is Density × flame / thickness, the thickness read from the domain (``fire.domain.density.thickness``
-through an Object attribute), and the domain's volume is set to world units (``set_up_domain``): a candle
-and a bonfire made of glimmers of their own sizes look equally solid.
+σ is Density × flame / thickness, the thickness the glimmers have: the domain's (``fire.domain.density.thickness``,
+through an Object attribute) times the size of the baked fire over the reference fire's
+(``fire.domain.baked_fire_scale``, Fire Size), and the domain's volume is set to world units (``set_up_domain``):
+a candle and a bonfire made of glimmers of their own sizes look equally solid, and a fire scaled up or down
+looks as it did.
 
 The ramp is chosen for Blender's default view, AgX, which desaturates bright colours and shows bright
 saturated orange as salmon-pink: its bright end is yellower than the colour it shows and its stops climb
@@ -47,6 +49,7 @@ SMOKE_VOLUME_NODE = "Smoke Volume"
 SCENE_UNITS_NODE = "Metres per Unit"
 
 DOMAIN_THICKNESS = "fire.domain.density.thickness"
+DOMAIN_FIRE_SCALE = "fire.domain.baked_fire_scale"
 DOMAIN_TEMPERATURE_OLD = "fire.domain.density.temperature_old"
 DOMAIN_TEMPERATURE_YOUNG = "fire.domain.density.temperature_young"
 
@@ -129,7 +132,10 @@ def new_fire_material(name: str = MATERIAL_NAME):
 
     flame = t.attribute("Flame Grid", "flame", 0, 0)
     temperature = t.attribute("Temperature Grid", "temperature", 0, 2.2)
-    thickness = t.attribute("Glimmer Thickness", DOMAIN_THICKNESS, 0, 1.2, kind="OBJECT")
+    reference_thickness = t.attribute("Reference Thickness", DOMAIN_THICKNESS, -1, 1.2, kind="OBJECT")
+    fire_scale = t.attribute("Fire Scale", DOMAIN_FIRE_SCALE, -1, 2.0, kind="OBJECT")
+    thickness = t.math("Glimmer Thickness", "MULTIPLY", reference_thickness.outputs["Fac"],
+                       fire_scale.outputs["Fac"], 0, 1.2)
     t_old = t.attribute("Temperature Old", DOMAIN_TEMPERATURE_OLD, 0, 3.2, kind="OBJECT")
     t_young = t.attribute("Temperature Young", DOMAIN_TEMPERATURE_YOUNG, 0, 4.2, kind="OBJECT")
 
@@ -169,7 +175,7 @@ def new_fire_material(name: str = MATERIAL_NAME):
     t.links.new(ramp.outputs["Color"], blue.inputs["A"])
 
     opacity = t.math(DENSITY_NODE, "MULTIPLY", flame.outputs["Fac"], OPACITY, 1, 0.8)
-    sigma = t.math("Per Metre", "DIVIDE", opacity.outputs["Value"], thickness.outputs["Fac"], 2, 1.0)
+    sigma = t.math("Per Unit", "DIVIDE", opacity.outputs["Value"], thickness.outputs["Value"], 2, 1.0)
     brightness = t.math(BRIGHTNESS_NODE, "MULTIPLY", sigma.outputs["Value"], BRIGHTNESS, 3, 0.8)
 
     volume = t.node("ShaderNodeVolumePrincipled", VOLUME_NODE, 5.4, 0)

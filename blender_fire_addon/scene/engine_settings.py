@@ -21,15 +21,20 @@ from .units import METRES, SceneUnits
 
 
 def flow_primitive(flow_obj, units: SceneUnits = METRES) -> FlowPrimitive:
-    """The Empty's primitive now: its world position, its local Z axis as the vortex axis."""
+    """The Empty's primitive now: its world position, its local Z axis as the vortex axis, its radii times the
+    Empty's world scale (the sphere it draws: scaling the Empty, or a collection holding it, scales its reach;
+    its power, a speed, stays as set)."""
     props = units.in_metres(flow_obj.fire.flow)
-    m = units.matrix_to_metres(matrix_array(flow_obj.matrix_world))
+    world = matrix_array(flow_obj.matrix_world)
+    size = abs(np.linalg.det(world[:3, :3])) ** (1.0 / 3.0)  # the mean of a non-uniform scale
+    m = units.matrix_to_metres(world)
     axis = m[:3, 2]
     if not np.any(axis):  # a zero scale on Z leaves no axis; any axis will do for a non-vortex
         axis = np.array([0.0, 0.0, 1.0])
-    return FlowPrimitive(kind=props.kind, position=tuple(m[:3, 3]), power=props.power, radius=props.radius,
-                         axis=tuple(axis), core_radius=min(props.core_radius, props.radius),
-                         falloff=props.falloff)
+    radius = props.radius * size
+    return FlowPrimitive(kind=props.kind, position=tuple(m[:3, 3]), power=props.power, radius=radius,
+                         axis=tuple(axis), core_radius=min(props.core_radius * size, radius),
+                         falloff=props.falloff * size)
 
 
 def uses_rates(domain_settings) -> bool:
