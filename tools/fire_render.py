@@ -86,6 +86,36 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     return camera
 
 
+EEVEE_ENGINE = "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"
+"""EEVEE's engine id: 5.x calls it BLENDER_EEVEE again; 4.2–4.5 (EEVEE Next) BLENDER_EEVEE_NEXT."""
+
+
+EEVEE_FROXELS_ACROSS = 48
+"""Volume tiles across the picture EEVEE needs at least for a fire that fills some of it."""
+
+
+def use_eevee(scene, domain, *, samples=8, volume_steps=128):
+    """Render with EEVEE instead: its volumes are froxels (screen tiles × depth slices), so a small picture
+    needs small tiles (the default 8 pixels blur a 96-pixel picture's fire into a block: tiles as large as
+    leave EEVEE_FROXELS_ACROSS across it, at most Blender's 8) and its slices spread only over the fire's
+    depth from the camera, not the default 0.1–100 units."""
+    from blender_fire_addon.scene.domains import domain_bounds
+
+    scene.render.engine = EEVEE_ENGINE
+    eevee = scene.eevee
+    eevee.taa_render_samples = samples
+    width = scene.render.resolution_x * scene.render.resolution_percentage / 100
+    eevee.volumetric_tile_size = next(t for t in ("8", "4", "2", "1") if width / int(t) >= EEVEE_FROXELS_ACROSS
+                                      or t == "1")
+    eevee.volumetric_samples = volume_steps
+    bpy.context.view_layer.update()  # the camera's world matrix, when it was just placed
+    lo, hi = (Vector(v) for v in domain_bounds(domain))
+    distance = ((lo + hi) / 2 - scene.camera.matrix_world.translation).length
+    reach = (hi - lo).length / 2
+    eevee.volumetric_start = max(distance - reach, distance / 100)
+    eevee.volumetric_end = distance + reach
+
+
 def _grey_material(name, value):
     mat = bpy.data.materials.new(name)
     if bpy.app.version < (5, 0, 0):

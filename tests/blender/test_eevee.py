@@ -1,0 +1,110 @@
+"""EEVEE renders the fire and its lights (Blender 5.x's EEVEE, 4.2–4.5's EEVEE Next): a baked campfire, small
+and with few samples, reads as flame and its lights light the floor.
+
+Headless, EEVEE draws through Mesa's software EGL (Debian: libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1, which
+``.ci/run`` installs). Without it the bpy module crashes on its first EEVEE frame, so a child process renders
+one tiny frame first: where EEVEE cannot run, the test fails and says why, instead of taking the whole test
+run down or skipping.
+"""
+
+import pathlib
+import subprocess
+import sys
+import time
+
+import bpy
+import pytest
+
+from tests.blender.test_look import (
+    _assert_reads_as_flame,
+    _displayed,
+    _fire_alone,
+    _flame_report,
+    _glow_report,
+    _render_linear,
+)
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import fire_render  # noqa: E402
+
+EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1"
+SIZE = (96, 72)
+FRAMES, RESOLUTION = 24, 48  # as the Cycles look test's campfire
+
+_PROBE = """
+import os, sys
+import bpy
+bpy.ops.wm.read_factory_settings(use_empty=True)
+scene = bpy.context.scene
+scene.render.engine = sys.argv[1]
+camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+scene.collection.objects.link(camera)
+scene.camera = camera
+scene.render.resolution_x = scene.render.resolution_y = 8
+scene.render.filepath = sys.argv[2]
+bpy.ops.render.render(write_still=True)
+os._exit(0 if os.path.isfile(sys.argv[2]) else 3)
+"""
+
+
+def _require_eevee(tmp_path):
+    """Fail, naming what is missing, unless a child process can render an EEVEE frame."""
+    path = tmp_path / "probe.png"
+    try:
+        done = subprocess.run([sys.executable, "-c", _PROBE, fire_render.EEVEE_ENGINE, str(path)],
+                              capture_output=True, text=True, timeout=600)
+    except subprocess.TimeoutExpired:
+        pytest.fail("EEVEE did not render an 8×8 frame within 10 minutes")
+    if done.returncode != 0 or not path.is_file():
+        egl = [line for line in (done.stdout + done.stderr).splitlines() if "EGL" in line][-3:]
+        pytest.fail(f"EEVEE cannot render on this machine (exit code {done.returncode}"
+                    f"{', a crash' if done.returncode < 0 or done.returncode > 128 else ''}): headless it needs "
+                    f"Mesa's EGL — apt-get install {EGL_PACKAGES} (.ci/run does) — or a GPU driver. "
+                    f"{' | '.join(egl)}")
+
+
+def test_eevee_renders_the_fire_and_its_lights(empty_scene, cache_dir, tmp_path):
+    _require_eevee(tmp_path)
+    assert bpy.ops.fire.add_preset_fire(preset="CAMPFIRE") == {"FINISHED"}
+    domain = bpy.context.active_object
+    settings = domain.fire.domain
+    settings.cache_directory = str(cache_dir)
+    settings.resolution = RESOLUTION
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 1, FRAMES
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    scene = empty_scene
+    scene.frame_set(FRAMES)
+    fire_render.stage(scene, domain, width=SIZE[0], height=SIZE[1])
+    fire_render.use_eevee(scene, domain)
+    assert scene.render.engine == fire_render.EEVEE_ENGINE
+
+    started = time.perf_counter()
+    full = _render_linear(scene, tmp_path / "eevee_full.exr")
+    seconds = time.perf_counter() - started
+    lights = [ob for ob in settings.light_collection.objects if ob.type == "LIGHT"]
+    for ob in lights:
+        ob.hide_render = True
+    unlit = _render_linear(scene, tmp_path / "eevee_unlit.exr")
+    for ob in lights:
+        ob.hide_render = False
+    _fire_alone(scene)
+    alone = _render_linear(scene, tmp_path / "eevee_fire.exr")
+
+    fire_pixels = _displayed(scene, alone, "AgX")
+    flame = _flame_report(fire_pixels, fire_pixels.max(axis=2) > 0.1)
+    shown, dark = _displayed(scene, full, "AgX"), _displayed(scene, unlit, "AgX")
+    not_fire = fire_pixels.max(axis=2) <= 0.05
+    lit = not_fire & (shown.max(axis=2) > 0.3)
+    glow = _glow_report(shown, lit)
+    print(f"EEVEE ({bpy.app.version_string}) {SIZE[0]}×{SIZE[1]}: {seconds:.1f} s for the first frame; "
+          f"flame {flame}; glow {glow}; floor lit {shown[lit].mean() if lit.any() else 0:.3f}, "
+          f"unlit {dark[lit].mean() if lit.any() else 0:.3f}")
+    assert fire_pixels.max() > 0.2, "EEVEE rendered no fire at all (black): is its volume shader compiled?"
+    _assert_reads_as_flame(flame, "the campfire in EEVEE")
+    # The floor round the fire glows orange from the fire's lights (not salmon-white), and goes dark without.
+    assert glow["count"] >= 20, f"EEVEE: the fire's lights light almost nothing {glow}"
+    assert glow["flame_hue"] >= 0.95 and glow["salmon"] <= 0.1, f"EEVEE: floor glow {glow}"
+    assert dark[lit].mean() < 0.3 * shown[lit].mean(), "EEVEE: the floor is as bright without the fire's lights"
