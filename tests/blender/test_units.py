@@ -15,6 +15,7 @@ from blender_fire_addon.build import settings_presets
 from blender_fire_addon.core import DensitySettings, FieldSettings, FireSizeSettings, FlowPrimitive
 from blender_fire_addon.preview import display as preview_display
 from blender_fire_addon.scene import domains
+from blender_fire_addon.scene.bake_digest import bake_digest
 from blender_fire_addon.scene.reader import SceneReader
 from blender_fire_addon.scene.units import SceneUnits, is_scaled
 from tests.support.blender_scenes import frame_path, render, select_only, world_density
@@ -262,6 +263,11 @@ def test_quick_fire_on_a_2_m_cube_is_the_same_fire_at_unit_scales_1_and_0_01(emp
         heights[metres_per_unit] = _flame_heights(openvdb, domain, frames, metres_per_unit)
         watts[metres_per_unit] = _light_watts(domain, scene, frames, metres_per_unit)
         assert _lights_inside(domain, scene, 30)
+        # The bake read the unit scale: changing it makes the bake outdated.
+        assert domain.fire.domain.baked_digest == bake_digest(scene, domain)
+        scene.unit_settings.scale_length = metres_per_unit * 2
+        assert domain.fire.domain.baked_digest != bake_digest(scene, domain)
+        scene.unit_settings.scale_length = metres_per_unit
         print(f"unit scale {metres_per_unit}: flames {heights[metres_per_unit].mean():.3f} m, "
               f"lights {watts[metres_per_unit].mean():.1f} W")
     np.testing.assert_allclose(boxes[0.01], boxes[1.0], rtol=1e-5, atol=1e-5)  # the same box, in metres
