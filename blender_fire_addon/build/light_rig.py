@@ -10,8 +10,11 @@ dark, as the fire is not there.
 import bpy
 import numpy as np
 
+from ..scene.units import SceneUnits
+
 LIGHT_RADIUS = 0.1
-"""Soft-shadow radius of each light, metres: a flame is not a point."""
+"""Soft-shadow radius of each light for the reference fire, metres: a flame is not a point. A fire k times the
+reference (the domain's ``baked_fire_scale``) gets k times the radius; the light holds it in scene units."""
 
 _LINEAR = None
 
@@ -58,7 +61,7 @@ def ensure_lights(domain_obj, scene, count: int, emitters=()) -> list:
     if len(lights) < count:
         template = bpy.data.lights.new(f"{domain_obj.name} Light", "POINT")
         template.energy = 0.0
-        template.shadow_soft_size = LIGHT_RADIUS
+        template.shadow_soft_size = SceneUnits.of(scene).length_to_scene(LIGHT_RADIUS)
         location = domain_obj.matrix_world.translation
         objects = collection.objects
         for index in range(len(lights), count):
@@ -118,15 +121,20 @@ def keyframe_lights(domain_obj, scene, frames, positions, powers, colours, emitt
     """Keyframe one light per table entry.
 
     ``frames`` (F,) baked frame numbers (consecutive), ``positions`` (F, L, 3) world metres,
-    ``powers`` (F, L) watts, ``colours`` (F, L, 3) linear RGB. A zero-power key on each side of the
-    range puts the lights out where there is no baked fire.
+    ``powers`` (F, L) watts, ``colours`` (F, L, 3) linear RGB, as the engine's light table has them: they
+    are keyed in the scene's units (``SceneUnits``). A zero-power key on each side of the range puts the
+    lights out where there is no baked fire.
     """
+    units = SceneUnits.of(scene)
     frames = np.asarray(frames, np.float64)
-    positions = np.asarray(positions, np.float64)
-    powers = np.asarray(powers, np.float64)
+    positions = units.points_to_scene(positions)
+    powers = units.power_to_scene(powers)
     colours = np.asarray(colours, np.float64)
     count = positions.shape[1]
     lights = ensure_lights(domain_obj, scene, count, emitters)
+    radius = units.length_to_scene(LIGHT_RADIUS * domain_obj.fire.domain.baked_fire_scale)
+    for data in {ob.data for ob in lights}:
+        data.shadow_soft_size = radius
     key_frames = np.concatenate([[frames[0] - 1], frames, [frames[-1] + 1]])
 
     def padded(values):  # hold the first/last value outside the range (only power goes to zero)

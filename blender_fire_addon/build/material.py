@@ -12,9 +12,11 @@ temperature, as a black body does). That keeps the look the same however many gl
 young gas reaches the ramp's pale yellow and stops there instead of burning out to white, thin edges stay
 dim and red, old gas (little ``flame``) fades to transparent tips.
 
-σ is Density × flame / thickness, the thickness read from the domain (``fire.domain.density.thickness``
-through an Object attribute), and the domain's volume is set to world units (``set_up_domain``): a candle
-and a bonfire made of glimmers of their own sizes look equally solid.
+σ is Density × flame / thickness, the thickness the glimmers have: the domain's (``fire.domain.density.thickness``,
+through an Object attribute) times the size of the baked fire over the reference fire's
+(``fire.domain.baked_fire_scale``, Fire Size), and the domain's volume is set to world units (``set_up_domain``):
+a candle and a bonfire made of glimmers of their own sizes look equally solid, and a fire scaled up or down
+looks as it did.
 
 The ramp is chosen for Blender's default view, AgX, which desaturates bright colours and shows bright
 saturated orange as salmon-pink: its bright end is yellower than the colour it shows and its stops climb
@@ -24,7 +26,9 @@ from the temperature grid and the domain's temperature range) and near the wick:
 by default.
 
 Smoke (the ``density`` grid, when the fire smokes) is a second volume added to the fire's: it absorbs and
-scatters a little ("Smoke Colour" is its albedo: dark soot), "Smoke Density" scales it. Nodes are those EEVEE
+scatters a little ("Smoke Colour" is its albedo: dark soot), "Smoke Density" scales it. Its extinction is per
+metre, so "Metres per Unit" (``set_scene_units``, when frames are shown) turns it into the scene's units; the
+flame's needs no such node, as the thickness it divides by is stored in scene units. Nodes are those EEVEE
 supports too. Artists edit the ramp and the named nodes; the panel shows them.
 """
 
@@ -42,8 +46,10 @@ BLUE_NODE = "Fire Blue"
 VOLUME_NODE = "Fire Volume"
 SMOKE_DENSITY_NODE = "Smoke Density"
 SMOKE_VOLUME_NODE = "Smoke Volume"
+SCENE_UNITS_NODE = "Metres per Unit"
 
 DOMAIN_THICKNESS = "fire.domain.density.thickness"
+DOMAIN_FIRE_SCALE = "fire.domain.baked_fire_scale"
 DOMAIN_TEMPERATURE_OLD = "fire.domain.density.temperature_old"
 DOMAIN_TEMPERATURE_YOUNG = "fire.domain.density.temperature_young"
 
@@ -126,7 +132,10 @@ def new_fire_material(name: str = MATERIAL_NAME):
 
     flame = t.attribute("Flame Grid", "flame", 0, 0)
     temperature = t.attribute("Temperature Grid", "temperature", 0, 2.2)
-    thickness = t.attribute("Glimmer Thickness", DOMAIN_THICKNESS, 0, 1.2, kind="OBJECT")
+    reference_thickness = t.attribute("Reference Thickness", DOMAIN_THICKNESS, -1, 1.2, kind="OBJECT")
+    fire_scale = t.attribute("Fire Scale", DOMAIN_FIRE_SCALE, -1, 2.0, kind="OBJECT")
+    thickness = t.math("Glimmer Thickness", "MULTIPLY", reference_thickness.outputs["Fac"],
+                       fire_scale.outputs["Fac"], 0, 1.2)
     t_old = t.attribute("Temperature Old", DOMAIN_TEMPERATURE_OLD, 0, 3.2, kind="OBJECT")
     t_young = t.attribute("Temperature Young", DOMAIN_TEMPERATURE_YOUNG, 0, 4.2, kind="OBJECT")
 
@@ -166,7 +175,7 @@ def new_fire_material(name: str = MATERIAL_NAME):
     t.links.new(ramp.outputs["Color"], blue.inputs["A"])
 
     opacity = t.math(DENSITY_NODE, "MULTIPLY", flame.outputs["Fac"], OPACITY, 1, 0.8)
-    sigma = t.math("Per Metre", "DIVIDE", opacity.outputs["Value"], thickness.outputs["Fac"], 2, 1.0)
+    sigma = t.math("Per Unit", "DIVIDE", opacity.outputs["Value"], thickness.outputs["Value"], 2, 1.0)
     brightness = t.math(BRIGHTNESS_NODE, "MULTIPLY", sigma.outputs["Value"], BRIGHTNESS, 3, 0.8)
 
     volume = t.node("ShaderNodeVolumePrincipled", VOLUME_NODE, 5.4, 0)
@@ -183,11 +192,12 @@ def new_fire_material(name: str = MATERIAL_NAME):
 
     smoke = t.attribute("Smoke Grid", "density", 3, 6.4)
     smoke_density = t.math(SMOKE_DENSITY_NODE, "MULTIPLY", smoke.outputs["Fac"], SMOKE_DENSITY, 4, 6.4)
+    per_unit = t.math(SCENE_UNITS_NODE, "MULTIPLY", smoke_density.outputs["Value"], 1.0, 4.6, 7.2)
     smoke_volume = t.node("ShaderNodeVolumePrincipled", SMOKE_VOLUME_NODE, 5.4, 6.4)
     smoke_volume.inputs["Density Attribute"].default_value = ""
     smoke_volume.inputs["Color"].default_value = SMOKE_COLOUR
     smoke_volume.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-    t.links.new(smoke_density.outputs["Value"], smoke_volume.inputs["Density"])
+    t.links.new(per_unit.outputs["Value"], smoke_volume.inputs["Density"])
     both = t.node("ShaderNodeAddShader", "Fire and Smoke", 6.4, 0)
     t.links.new(volume.outputs["Volume"], both.inputs[0])
     t.links.new(smoke_volume.outputs["Volume"], both.inputs[1])
@@ -208,6 +218,12 @@ def set_up_domain(domain_obj):
     domain_obj.data.render.space = "WORLD"
     domain_obj.visible_diffuse = False
     domain_obj.visible_shadow = False
+
+
+def set_scene_units(mat, metres_per_unit: float):
+    """Let the smoke's extinction per metre act per scene unit (materials made before it have no such node)."""
+    if mat is not None and mat.node_tree is not None and SCENE_UNITS_NODE in mat.node_tree.nodes:
+        mat.node_tree.nodes[SCENE_UNITS_NODE].inputs[1].default_value = metres_per_unit
 
 
 def set_blue_base(mat, base_object, full_below: float, none_above: float, amount: float = 1.0):

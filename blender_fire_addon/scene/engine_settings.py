@@ -1,4 +1,6 @@
-"""The engine's settings from the domain's properties as they are at the current (sub)frame (main thread)."""
+"""The engine's settings from the domain's properties as they are at the current (sub)frame, in metres (main
+thread). Lengths, speeds and accelerations are stored in scene units; ``units`` (the scene's, see ``units``)
+turns them into metres."""
 
 import numpy as np
 
@@ -15,18 +17,24 @@ from ..core import (
     VortexParticleSettings,
 )
 from .meshes import matrix_array
+from .units import METRES, SceneUnits
 
 
-def flow_primitive(flow_obj) -> FlowPrimitive:
-    """The Empty's primitive now: its world position, its local Z axis as the vortex axis."""
-    props = flow_obj.fire.flow
-    m = matrix_array(flow_obj.matrix_world)
+def flow_primitive(flow_obj, units: SceneUnits = METRES) -> FlowPrimitive:
+    """The Empty's primitive now: its world position, its local Z axis as the vortex axis, its radii times the
+    Empty's world scale (the sphere it draws: scaling the Empty, or a collection holding it, scales its reach;
+    its power, a speed, stays as set)."""
+    props = units.in_metres(flow_obj.fire.flow)
+    world = matrix_array(flow_obj.matrix_world)
+    size = abs(np.linalg.det(world[:3, :3])) ** (1.0 / 3.0)  # the mean of a non-uniform scale
+    m = units.matrix_to_metres(world)
     axis = m[:3, 2]
     if not np.any(axis):  # a zero scale on Z leaves no axis; any axis will do for a non-vortex
         axis = np.array([0.0, 0.0, 1.0])
-    return FlowPrimitive(kind=props.kind, position=tuple(m[:3, 3]), power=props.power, radius=props.radius,
-                         axis=tuple(axis), core_radius=min(props.core_radius, props.radius),
-                         falloff=props.falloff)
+    radius = props.radius * size
+    return FlowPrimitive(kind=props.kind, position=tuple(m[:3, 3]), power=props.power, radius=radius,
+                         axis=tuple(axis), core_radius=min(props.core_radius * size, radius),
+                         falloff=props.falloff * size)
 
 
 def uses_rates(domain_settings) -> bool:
@@ -44,10 +52,11 @@ def emitter_emission(obj):
     return e.volume_glimmer_rate if e.emission == "VOLUME" else e.glimmer_rate
 
 
-def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings:
+def fire_settings(domain_settings, time_step: float, primitives, units: SceneUnits = METRES) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now."""
-    g, f, v, sm = domain_settings.glimmers, domain_settings.field, domain_settings.vortices, domain_settings.smoke
-    size, puff = domain_settings.size, domain_settings.puffing
+    g, f, v, sm, size, puff = (units.in_metres(group) for group in (
+        domain_settings.glimmers, domain_settings.field, domain_settings.vortices, domain_settings.smoke,
+        domain_settings.size, domain_settings.puffing))
     current = uses_rates(domain_settings)
     return FireSettings(
         time_step=time_step,
@@ -106,8 +115,8 @@ def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings
     )
 
 
-def density_settings(domain_settings) -> DensitySettings:
-    d = domain_settings.density
+def density_settings(domain_settings, units: SceneUnits = METRES) -> DensitySettings:
+    d = units.in_metres(domain_settings.density)
     return DensitySettings(
         thickness=d.thickness,
         narrow_width=d.narrow_width,
