@@ -366,6 +366,22 @@ class FireLightSettings(bpy.types.PropertyGroup):
                     "cell")
 
 
+def _weight(name, what):
+    return FloatProperty(name=name, default=1.0, min=-200, max=200, soft_min=0, soft_max=1,
+                         description=f"How much {what} act on the fire (animatable)")
+
+
+class FireFieldWeights(bpy.types.PropertyGroup):
+    """How much Blender's force fields act on the fire, per kind and in all (Mantaflow's Field Weights)."""
+
+    all: _weight("All", "all force fields")
+    wind: _weight("Wind", "Wind fields")
+    force: _weight("Force", "Force fields")
+    vortex: _weight("Vortex", "Vortex fields")
+    turbulence: _weight("Turbulence", "Turbulence fields")
+    drag: _weight("Drag", "Drag fields")
+
+
 class FirePreviewSettings(bpy.types.PropertyGroup):
     """The live preview: the glimmer chains in the viewport while scrubbing, before any bake."""
 
@@ -421,6 +437,17 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     vortex_source_collection: PointerProperty(
         name="Vortex Collection", type=bpy.types.Collection, options=READ_ONCE,
         description="The collection whose meshes' surfaces vortex particles are born on")
+
+    # Which of the scene's objects act on the fire: scene objects, so not part of the settings presets.
+    obstacle_collection: PointerProperty(
+        name="Obstacle Collection", type=bpy.types.Collection, options=READ_ONCE,
+        description="Only meshes with Collision physics in this collection are obstacles to the fire (empty: "
+                    "every mesh with Collision in the scene)")
+    effector_collection: PointerProperty(
+        name="Effector Collection", type=bpy.types.Collection, options=READ_ONCE,
+        description="Only force fields in this collection act on the fire (empty: every force field in the "
+                    "scene). Wind, Force, Vortex, Turbulence and Drag fields of Point, Line or Plane shape act")
+    field_weights: PointerProperty(type=FireFieldWeights)
 
     settings_version: IntProperty(
         name="Settings Version", default=0, min=0, options=READ_ONCE,
@@ -649,6 +676,7 @@ classes = (
     FireDensitySettings,
     FireSmokeSettings,
     FireLightSettings,
+    FireFieldWeights,
     FirePreviewSettings,
     FireDomainSettings,
     FireEmitterSettings,

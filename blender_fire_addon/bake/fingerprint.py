@@ -1,5 +1,6 @@
-"""A bake's fingerprint: a digest of everything its simulation starts from — the settings at its first step,
-the grid, the domain's place, the timing, and each source's geometry, maps and ignition (no bpy).
+"""A bake's fingerprint: a digest of everything its simulation starts from — the settings at its first step
+(Blender's force fields and their weights included), the grid, the domain's place, the timing, each source's
+geometry, maps and ignition, and each obstacle's mesh, place and settings (no bpy).
 
 Two parts of one bake (a farm's chunks) have the same fingerprint, so they may share a folder and resume
 from each other's saved state. Later keyframes are not part of it: a change to the animation after the
@@ -19,4 +20,7 @@ def bake_fingerprint(simulation, grid, object_matrix, *, first_frame: int, steps
     for index, source in enumerate(simulation.sources):
         for name, value in sorted(source.describe().items()):
             digest.add(f"source{index}/{name}", value)
+    for index, obstacle in enumerate(simulation.obstacles):
+        for name, value in sorted(obstacle.describe().items()):
+            digest.add(f"obstacle{index}/{name}", value)
     return digest.hexdigest()[:16]

@@ -215,7 +215,7 @@ class BakeJob:
         # The frame's grid and file space: the domain where it is at that frame (it may move during a bake).
         grid = self.grid if step.grid is None else step.grid
         object_matrix = self.object_matrix if step.domain_matrix is None else step.domain_matrix
-        volume = voxelize(frame, grid, step.density)
+        volume = voxelize(frame, grid, step.density, obstacles=self.simulation.obstacles)
         smoke_settings = self.simulation.settings.smoke
         smoke = None
         if smoke_settings.enabled:

@@ -207,10 +207,12 @@ class BakeSession:
         self.settings.bake_identity = secrets.token_hex(8)
 
     def _new_simulation(self) -> Simulation:
-        """The simulation as it starts (scene time: the frame before the first), its sources read now."""
+        """The simulation as it starts (scene time: the frame before the first), its sources and obstacles read
+        now."""
         self._set_time(0)
         sources = self.reader.new_sources()
-        return Simulation(self.reader.fire_settings(), sources, vortex_source=self.reader.new_vortex_source())
+        return Simulation(self.reader.fire_settings(), sources, vortex_source=self.reader.new_vortex_source(),
+                          obstacles=self.reader.new_obstacles(sources))
 
     def _resume(self, simulation, folder):
         """Skip the steps before the part to write when ``folder`` holds the saved state of the frame just

@@ -10,7 +10,9 @@ from ..core.settings import substeps_for
 from ..scene import paths
 from ..scene.bake_digest import bake_digest
 from ..scene.domains import linked_domain
-from ..scene.engine_settings import uses_rates
+from ..scene.engine_settings import WEIGHT_NAMES, uses_rates
+from ..scene.force_fields import field_objects, ignored_fields, why_ignored
+from ..scene.obstacles import has_collision, obstacle_objects
 from ..scene.reader import step_seconds
 from ..scene.words import iface
 from .presets import FIRE_PT_domain_presets
@@ -68,6 +70,15 @@ class FIRE_PT_fire(FirePhysicsPanel, bpy.types.Panel):
             box.alert = True
             box.label(text={"DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
                             "EMITTER": "Only mesh objects can burn"}[role], icon="ERROR")
+        if has_collision(ob):
+            layout.label(text="An obstacle to the fire (its Collision physics)", icon="MOD_PHYSICS")
+        if ob.field is not None and ob.field.type != "NONE":
+            reason = why_ignored(ob)
+            if reason is None:
+                layout.label(text="This force field acts on the fire", icon="FORCE_WIND")
+            else:
+                layout.label(text=iface("Ignored by the fire: {reason}", reason=reason), translate=False,
+                             icon="INFO")
 
 
 # --------------------------------------------------------------------------------------------- domain
@@ -217,6 +228,67 @@ class FIRE_PT_domain_vortices(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(d, "vortex_source_object", text="Object")
         elif d.vortex_born_from == "COLLECTION":
             layout.prop(d, "vortex_source_collection", text="Collection")
+
+
+MAX_LISTED = 8
+"""Objects a panel names before it says how many more there are."""
+
+
+def draw_object_names(layout, objects, icon):
+    col = layout.column(align=True)
+    for obj in objects[:MAX_LISTED]:
+        col.label(text=obj.name, icon=icon, translate=False)
+    if len(objects) > MAX_LISTED:
+        col.label(text=iface("… and {count} more", count=len(objects) - MAX_LISTED), translate=False)
+
+
+class FIRE_PT_domain_obstacles(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Obstacles"
+    bl_parent_id = "FIRE_PT_domain"
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "DOMAIN"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.enabled = self.settings_enabled(context)
+        domain = context.object
+        layout.prop(domain.fire.domain, "obstacle_collection", text="Collection")
+        found = obstacle_objects(context.scene, domain)
+        if not found:
+            layout.label(text="No obstacles: give meshes Collision physics (Physics tab › Collision)", icon="INFO")
+            return
+        layout.label(text=iface("{count} obstacles (meshes with Collision physics):", count=len(found)),
+                     translate=False)
+        draw_object_names(layout, found, "MESH_DATA")
+
+
+class FIRE_PT_domain_field_weights(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Field Weights"
+    bl_parent_id = "FIRE_PT_domain"
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "DOMAIN"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.enabled = self.settings_enabled(context)
+        domain = context.object
+        d = domain.fire.domain
+        layout.prop(d, "effector_collection")
+        col = layout.column(align=True)
+        for name in WEIGHT_NAMES:
+            col.prop(d.field_weights, name)
+        acting = field_objects(context.scene, domain)
+        if acting:
+            layout.label(text=iface("{count} force fields act on the fire:", count=len(acting)), translate=False)
+            draw_object_names(layout, acting, "FORCE_FORCE")
+        ignored = ignored_fields(context.scene, domain)
+        if ignored:
+            box = layout.box()
+            for obj, reason in ignored[:MAX_LISTED]:
+                box.label(text=iface("\"{name}\" is ignored: {reason}", name=obj.name, reason=reason),
+                          translate=False, icon="INFO")
 
 
 class FIRE_PT_domain_density(FirePhysicsPanel, bpy.types.Panel):
@@ -523,6 +595,8 @@ classes = (
     FIRE_PT_domain_glimmers,
     FIRE_PT_domain_field,
     FIRE_PT_domain_vortices,
+    FIRE_PT_domain_obstacles,
+    FIRE_PT_domain_field_weights,
     FIRE_PT_domain_density,
     FIRE_PT_domain_smoke,
     FIRE_PT_bake,

@@ -90,13 +90,14 @@ def _busy() -> bool:
 
 # --------------------------------------------------------------------------------------------- scene reading
 def _build(reader: SceneReader, depsgraph, preview: DomainPreview):
-    """The engine and its sources, from the scene as it is now (the bake builds its own at its start)."""
+    """The engine, its sources and obstacles, from the scene as it is now (the bake builds its own at its
+    start)."""
     scene, settings = reader.scene, reader.settings
     sources = reader.new_sources(depsgraph)
     preview.simulation = PreviewSimulation(
         reader.fire_settings(), sources, frame_start=settings.frame_range(scene)[0],
         steps_per_frame=settings.steps_per_frame, cache_bytes=settings.preview.cache_limit * MEGABYTE,
-        vortex_source=reader.new_vortex_source(depsgraph))
+        vortex_source=reader.new_vortex_source(depsgraph), obstacles=reader.new_obstacles(sources, depsgraph))
 
 
 # --------------------------------------------------------------------------------------------- refreshing

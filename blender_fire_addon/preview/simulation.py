@@ -8,7 +8,9 @@ What the bake does exactly and the preview only approximates: the bake reads the
 (sub)frame; a frame-change handler cannot change the frame, so the preview reads it once, at the frame it
 is asked for, and uses that for every step it takes to get there. Moving emitters are interpolated from
 the state's geometry to the frame's, so their speed (the paper's virtual wind) is spread evenly over the
-steps. Frames reached one at a time from the start are *exact* in that sense; longer jumps hold the scene
+steps; moving obstacles likewise (their transforms interpolated rigidly when both ends are rigid, so their
+distance fields are kept), deforming ones vertex by vertex. Frames reached one at a time from the start are
+*exact* in that sense; longer jumps hold the scene
 still on the way. A jump further than the fire's memory (the longest life of a glimmer or a vortex) does
 not re-simulate everything before it: it starts an empty fire that long before the frame, which looks the
 same but differs in its random details. Everything is deterministic: the same frame, reached from the same
@@ -22,7 +24,7 @@ import math
 import numpy as np
 
 from ..core import FireSettings, Simulation, SourceGeometry, VelocityField
-from ..scene.inputs import StepInput, apply_step
+from ..scene.inputs import ObstacleGeometry, StepInput, apply_step
 from .cache import CachedState, StateCache
 
 MAX_SETTLE_FRAMES = 240
@@ -45,8 +47,8 @@ def settle_frames(settings: FireSettings, steps_per_frame: int) -> int:
 
 class PreviewSimulation:
     def __init__(self, settings: FireSettings, sources, *, frame_start: int, steps_per_frame: int,
-                 cache_bytes: int, vortex_source=None):
-        self.sim = Simulation(settings, sources, vortex_source=vortex_source)
+                 cache_bytes: int, vortex_source=None, obstacles=()):
+        self.sim = Simulation(settings, sources, vortex_source=vortex_source, obstacles=obstacles)
         self.frame_start = frame_start
         self.steps_per_frame = steps_per_frame
         # The start (copied: state_dict hands out the live arrays); sources are placed anew at every start.
@@ -121,6 +123,8 @@ class PreviewSimulation:
             geometry.put(source)
         if sim.vortex_source is not None and inputs.vortex_geometry is not None:
             inputs.vortex_geometry.put(sim.vortex_source)
+        for obstacle, place in zip(sim.obstacles, inputs.obstacles):
+            place.put(obstacle)
         steps = (after_frame - (self.frame_start - 1)) * self.steps_per_frame
         # The engine's clock drives the noise and the ignition times; the state after `steps` steps has it so.
         sim.set_clock(steps * inputs.settings.time_step, steps)
@@ -135,11 +139,14 @@ class PreviewSimulation:
         if sim.vortex_source is not None and inputs.vortex_geometry is not None:
             plans.append(_motion_plan(sim.vortex_source, inputs.vortex_geometry))
         movers = [*sim.sources, sim.vortex_source][:len(plans)]
+        obstacle_plans = [_obstacle_plan(o, place) for o, place in zip(sim.obstacles, inputs.obstacles)]
         for step in range(1, steps + 1):
             fraction = step / steps
             apply_step(sim, inputs, geometry=False)
             for source, plan in zip(movers, plans):
                 plan(source, step, fraction)
+            for plan in obstacle_plans:
+                plan(fraction)
             sim.step(inputs.settings)
         self.steps_taken += steps
 
@@ -150,10 +157,12 @@ class PreviewSimulation:
     # ------------------------------------------------------------------ output
     def flow_lines(self, settings: FireSettings, seeds: np.ndarray, points_per_line: int) -> np.ndarray:
         """(L, points_per_line, 3): from each seed, the chain a glimmer born there now would have — the path
-        the gas takes through the whole field (buoyancy, wind, noise, primitives, vortex particles)."""
+        the gas takes through the whole field (buoyancy, wind, noise, primitives, force fields, vortex particles,
+        obstacles)."""
         sim = self.sim
         field = VelocityField(settings.field, sim.noise, sim.time,
-                              sim.vortex_particles.flow_elements(settings.vortices, sim.noise))
+                              sim.vortex_particles.flow_elements(settings.vortices, sim.noise),
+                              obstacles=sim.obstacles)
         h = settings.glimmers.chain_step
         lines = np.empty((len(seeds), points_per_line, 3))
         lines[:, 0] = seeds
@@ -201,3 +210,44 @@ def _motion_plan(source, geometry: SourceGeometry):
 
     vertices, transform = between(now.vertices, geometry.vertices), between(now.transform, geometry.transform)
     return lambda src, _step, fraction: src.set_geometry(vertices(fraction), transform=transform(fraction))
+
+
+def _obstacle_plan(obstacle, place: ObstacleGeometry):
+    """How an obstacle moves during a run of steps: a function (fraction) that hands it its place for the step,
+    interpolated from where it is now to ``place`` (its transform by ``interpolated_transform``; a deforming
+    mesh's vertices linearly when its topology stays, else in one jump at the first step)."""
+    start_transform, start_vertices = obstacle.transform.copy(), obstacle.local_vertices.copy()
+    same_topology = place.vertices is not None and place.vertices.shape == start_vertices.shape and (
+        place.triangles is None or np.array_equal(place.triangles, obstacle.triangles))
+
+    def at(fraction):
+        vertices = place.vertices
+        if same_topology and fraction < 1:
+            vertices = start_vertices + (place.vertices - start_vertices) * fraction
+        ObstacleGeometry(interpolated_transform(start_transform, place.transform, fraction), vertices,
+                         place.triangles).move(obstacle)
+    return at
+
+
+def _polar(linear):
+    """(R, P): the rotation (or, for a mirroring matrix, rotation-reflection) and the symmetric stretch of a 3×3
+    matrix, linear = R·P."""
+    u, _, vt = np.linalg.svd(linear)
+    rotation = u @ vt
+    return rotation, rotation.T @ linear
+
+
+def interpolated_transform(start, end, fraction: float):
+    """A 4×4 transform ``fraction`` of the way from ``start`` to ``end``: the translation and the stretch linearly,
+    the rotation along the way (the polar rotation of the linear blend). Between two placements of one rigid
+    body the result is rigid relative to both, so an obstacle moving along it keeps its distance field."""
+    if fraction >= 1:
+        return end
+    if np.array_equal(start, end):
+        return start
+    rotation, _ = _polar((1 - fraction) * start[:3, :3] + fraction * end[:3, :3])
+    stretch = (1 - fraction) * _polar(start[:3, :3])[1] + fraction * _polar(end[:3, :3])[1]
+    out = np.eye(4)
+    out[:3, :3] = rotation @ stretch
+    out[:3, 3] = (1 - fraction) * start[:3, 3] + fraction * end[:3, 3]
+    return out

@@ -5,8 +5,9 @@ the live preview).
 
 What counts: the domain's fire settings (not the live preview's, the cache folder or what the bake wrote),
 the scene's frame rate and the first frame (a range made longer leaves the baked frames right), and for the
-domain, each emitter and each flow primitive (and the objects they are parented to): their fire settings,
-transforms, mesh vertices, and the settings of the 3D map textures they read. An animated value counts by
+domain, each emitter, flow primitive, obstacle and force field (and the objects they are parented to): their
+fire, Collision and force field settings, transforms, mesh vertices, and the settings of the 3D map textures
+they read. An animated value counts by
 its keyframes, not by its value at the current frame, so scrubbing never marks a bake outdated. Not seen:
 drivers, constraints, modifiers, image pixels edited in place.
 """
@@ -16,6 +17,8 @@ import numpy as np
 
 from .digest import Digest
 from .domains import emitters_of, flow_objects_of
+from .force_fields import field_objects
+from .obstacles import obstacle_objects
 
 _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start", "baked_frame_end",
              "last_bake_number", "baked_digest", "show_domain_box", "light_collection", "light_linking_collection",
@@ -125,4 +128,10 @@ def bake_digest(scene, domain) -> str:
         _add_object(digest, obj, mesh=True)
     for obj in flow_objects_of(scene, domain):
         _add_object(digest, obj, mesh=False)
+    for obj in obstacle_objects(scene, domain):
+        animated = _add_object(digest, obj, mesh=True)
+        _add_group(digest, obj.collision, "collision", animated)
+    for obj in field_objects(scene, domain):
+        animated = _add_object(digest, obj, mesh=False)
+        _add_group(digest, obj.field, "field", animated)
     return digest.hexdigest()[:16]

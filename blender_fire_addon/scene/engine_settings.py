@@ -5,6 +5,7 @@ import numpy as np
 from ..core import (
     DensitySettings,
     FieldSettings,
+    FieldWeights,
     FireSettings,
     FireSizeSettings,
     FlowPrimitive,
@@ -44,8 +45,18 @@ def emitter_emission(obj):
     return e.volume_glimmer_rate if e.emission == "VOLUME" else e.glimmer_rate
 
 
-def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings:
-    """The engine's settings from the domain's (animated) properties as they are now."""
+WEIGHT_NAMES = ("all", "wind", "force", "vortex", "turbulence", "drag")
+
+
+def field_weights(domain_settings) -> FieldWeights:
+    """How much Blender's force fields act on the fire (the domain's Field Weights)."""
+    w = domain_settings.field_weights
+    return FieldWeights(**{name: getattr(w, name) for name in WEIGHT_NAMES})
+
+
+def fire_settings(domain_settings, time_step: float, primitives, force_fields=()) -> FireSettings:
+    """The engine's settings from the domain's (animated) properties as they are now, with the flow primitives
+    and Blender's force fields of this step."""
     g, f, v, sm = domain_settings.glimmers, domain_settings.field, domain_settings.vortices, domain_settings.smoke
     size, puff = domain_settings.size, domain_settings.puffing
     current = uses_rates(domain_settings)
@@ -72,6 +83,8 @@ def fire_settings(domain_settings, time_step: float, primitives) -> FireSettings
             noise_rate=f.noise_rate,
             noise_octaves=f.noise_octaves,
             primitives=tuple(primitives),
+            force_fields=tuple(force_fields),
+            field_weights=field_weights(domain_settings),
         ),
         size=FireSizeSettings(mode=size.mode, reference_diameter=size.reference_diameter,
                               reference_flame_height=size.reference_flame_height, flame_height=size.flame_height)

@@ -1,20 +1,26 @@
 """The one reader of a domain's fire from the scene, for the bake and the live preview alike.
 
-    reader = SceneReader(scene, view_layer, domain)   # finds and checks the emitters and flow primitives
+    reader = SceneReader(scene, view_layer, domain)   # finds and checks the emitters, flow primitives,
+                                                      # obstacles and force fields
     sources = reader.new_sources()                    # the engine's sources, as the scene is evaluated now
-    inputs = reader.read_step()                       # this (sub)frame's settings, counts and geometry
+    obstacles = reader.new_obstacles(sources)         # the engine's obstacles, sized for that fire
+    inputs = reader.read_step()                       # this (sub)frame's settings (force fields included),
+                                                      # counts and geometry (obstacles' too)
 
 Everything is read as the scene is at its current (sub)frame: the bake sets each step's time first, the
 preview reads the frame it shows. Animated values are checked at every read: a keyframe may push one out
 of range part-way. Every problem is a ``FireProblem`` in the artist's words.
 """
 
-from ..core import FireSettingsError, SourceGeometry, SurfaceSource
+from ..core import FireSettingsError, SourceGeometry, SurfaceSource, footprint, scale_factor, scaled_settings
 from . import checks, engine_settings
 from .digest import Digest
 from .domains import domain_grid, emitters_of, flow_objects_of
+from .force_fields import field_objects, force_field
 from .inputs import StepInput
 from .meshes import matrix_array
+from .obstacles import new_obstacle, obstacle_geometry, obstacle_objects, obstacle_reading, obstacle_settings
+from .obstacles import structure_key as obstacle_key
 from .problems import FireProblem, problem_from
 from .sources import emitter_geometry, emitter_ignition, emitter_reading, emitter_source, merged_surface
 
@@ -43,6 +49,8 @@ def structure_digest(scene, domain) -> bytes:
     source = {"OBJECT": getattr(settings.vortex_source_object, "name", ""),
               "COLLECTION": getattr(settings.vortex_source_collection, "name", "")}
     digest.add("vortex source", (settings.vortex_born_from, source.get(settings.vortex_born_from, "")))
+    for ob in obstacle_objects(scene, domain):
+        digest.add("obstacle", obstacle_key(ob))
     return digest.digest()
 
 
@@ -69,6 +77,8 @@ class SceneReader:
         for obj in self.flow_objects:
             checks.check_flow_primitive(obj)
         self.vortex_objects = self._vortex_objects()
+        self.obstacles = [obstacle_reading(obj) for obj in obstacle_objects(scene, domain)]
+        self.field_objects = field_objects(scene, domain)
 
     def _vortex_objects(self):
         """The meshes vortex particles are born on instead of the emitters, or None (the emitters)."""
@@ -96,6 +106,19 @@ class SceneReader:
         frame = self.scene.frame_current
         return [emitter_source(reading, depsgraph, frame) for reading in self.emitters]
 
+    def new_obstacles(self, sources, depsgraph=None) -> list:
+        """The engine's obstacles, one per obstacle object in the reader's order, as the scene is evaluated now,
+        sized for the fire ``sources`` make (its settings at its size, the domain's voxels: scene.obstacles)."""
+        if not self.obstacles:
+            return []
+        depsgraph = depsgraph or self.view_layer.depsgraph
+        settings = self.fire_settings()
+        scale = scale_factor(settings.size, footprint(sources)) if sources else 1.0
+        scaled, density = scaled_settings(settings, scale), self.density_settings()
+        voxel_size = domain_grid(self.domain).voxel_size
+        return [new_obstacle(r, depsgraph, obstacle_settings(r.obj, scaled, density, voxel_size, scale))
+                for r in self.obstacles]
+
     def new_vortex_source(self, depsgraph=None):
         """The surface vortex particles are born on, when it is not the emitters' (else None)."""
         if self.vortex_objects is None:
@@ -115,10 +138,11 @@ class SceneReader:
 
     # ------------------------------------------------------------------ at the current (sub)frame
     def fire_settings(self):
-        """The engine's settings now (with the flow primitives where they are now)."""
+        """The engine's settings now (with the flow primitives and force fields where they are now)."""
+        fields = [force_field(ob) for ob in self.field_objects]
         try:
             primitives = [engine_settings.flow_primitive(ob) for ob in self.flow_objects]
-            return engine_settings.fire_settings(self.settings, self.time_step, primitives)
+            return engine_settings.fire_settings(self.settings, self.time_step, primitives, fields)
         except FireSettingsError as exc:
             raise problem_from(exc, "The fire settings") from None
 
@@ -155,6 +179,7 @@ class SceneReader:
             ignition=[emitter_ignition(r.obj) for r in self.emitters],
             maps=maps,
             vortex_geometry=vortex_geometry,
+            obstacles=[obstacle_geometry(r, depsgraph) for r in self.obstacles],
         )
 
     def read_frame(self, inputs: StepInput, frame: int):
@@ -170,7 +195,8 @@ class SceneReader:
         """Raise ReferenceError if an object the reader reads was deleted (or replaced by an undo). Only the
         objects' own references say so reliably, so they are touched first, and the domain's settings are
         fetched from the domain again."""
-        for obj in (self.domain, *self.emitter_objects, *self.flow_objects, *(self.vortex_objects or ())):
+        for obj in (self.domain, *self.emitter_objects, *self.flow_objects, *(self.vortex_objects or ()),
+                    *(r.obj for r in self.obstacles), *self.field_objects):
             obj.name  # noqa: B018 - raises ReferenceError for a removed object
         self.settings = self.domain.fire.domain
 
