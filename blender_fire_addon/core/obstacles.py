@@ -640,7 +640,9 @@ class ObstacleShadow:
     """The density shadow test of voxelize (module docstring, 3), for the tiles of one frame's grid.
 
     For every voxel of the tiles that meet an obstacle's box it holds φ and n of the nearest obstacle at
-    the voxel's centre (``tiles``: the voxelizer's tile index, density._TileIndex). ``visible`` answers,
+    the voxel's centre (``tiles``: the voxelizer's tile index, density._TileIndex). The tiles and the
+    segments are in the grid's own space (an oriented domain's); obstacles, φ and n are in the world, so
+    tiles and segments are taken into the world (``grid.grid_to_world``) before they meet them. ``visible`` answers,
     for (voxel, closest chain point) pairs, whether the glimmer may put density in the voxel: not inside an
     obstacle, and not with the voxel's closest surface point between them. That test is exact for pairs
     closer together than the voxel is to the surface, so it needs the distance field exact as far as a
@@ -664,6 +666,11 @@ class ObstacleShadow:
         dmin = np.asarray(grid.domain_min)
         tile_lo = dmin + tiles.coords * (tile_edge * h)
         tile_hi = tile_lo + tile_edge * h
+        if grid.grid_to_world is not None:  # the tiles' world boxes (of their turned corners)
+            rotation = grid.matrix[:3, :3]
+            centre = grid.to_world(0.5 * (tile_lo + tile_hi))
+            half = np.abs(rotation) @ np.full(3, 0.5 * tile_edge * h)
+            tile_lo, tile_hi = centre - half, centre + half
         near = np.zeros(tiles.count, bool)
         for obstacle in self.obstacles:
             lo, hi = obstacle.shadow_bounds()
@@ -692,12 +699,18 @@ class ObstacleShadow:
         self.near_voxels = int(centres.shape[0])
 
     def use_segments(self, midpoints, directions):
-        """The frame's glimmer segments ((G, S, 3) midpoints and start → end vectors), for points_on_segments."""
-        self._mid = np.ascontiguousarray(midpoints.reshape(-1, 3).T)
-        self._dir = np.ascontiguousarray(directions.reshape(-1, 3).T)
+        """The frame's glimmer segments ((G, S, 3) midpoints and start → end vectors in the grid's space), for
+        points_on_segments (which gives them in the world)."""
+        midpoints, directions = midpoints.reshape(-1, 3), directions.reshape(-1, 3)
+        if self.grid.grid_to_world is not None:
+            rotation = self.grid.matrix[:3, :3]
+            midpoints = self.grid.to_world(midpoints).astype(midpoints.dtype)
+            directions = (directions @ rotation.T).astype(directions.dtype)
+        self._mid = np.ascontiguousarray(midpoints.T)
+        self._dir = np.ascontiguousarray(directions.T)
 
     def points_on_segments(self, segment, along):
-        """(3, m) points at fraction ``along`` of flat segments ``segment`` (index glimmer · S + segment)."""
+        """(3, m) world points at fraction ``along`` of flat segments ``segment`` (index glimmer · S + segment)."""
         t = along - 0.5
         return self._mid.take(segment, axis=1) + self._dir.take(segment, axis=1) * t
 

@@ -240,6 +240,24 @@ def test_a_plate_above_a_fire_keeps_the_density_below_it_and_spreads_the_flames_
     assert spread[True] > 1.25 * spread[False]                             # measured: 0.35 m → 0.48 m
 
 
+def test_the_density_shadow_holds_in_a_turned_and_moved_domain_box():
+    """An oriented grid (a Blender domain: its own space turned and moved) voxelizes in its own space; the
+    shadow meets the obstacles in the world, so nothing may show above the plate there either."""
+    sim, plate = plate_fire(True)
+    angle = np.radians(30.0)
+    box_to_world = np.eye(4)
+    box_to_world[:3, :3] = [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]]
+    box_to_world[:3, :3] *= [[1.0, 1.0, 0.7]]                               # half sizes 1 × 1 × 0.7 m
+    box_to_world[:3, 3] = (0.1, -0.05, 0.45)
+    grid = GridSpec.oriented(box_to_world, 100)
+    density = voxelize(sim.frame(), grid, obstacles=plate).to_dense()
+    x, y, z = np.moveaxis(voxel_centres(grid), -1, 0)
+    within_rim = (np.abs(x) < 0.5 - 2 * grid.voxel_size) & (np.abs(y) < 0.5 - 2 * grid.voxel_size)
+    above = within_rim & (z > PLATE_Z + PLATE_T / 2 + grid.voxel_size)
+    under = within_rim & (z < PLATE_Z - PLATE_T / 2 - grid.voxel_size) & (z > PLATE_Z - 0.15)
+    assert density[under].max() > 0.5 and density[above].max() == 0.0
+
+
 def test_a_log_across_a_fire_keeps_the_density_out_of_the_log():
     log_centre, radius = (0.0, 0.0, 0.25), 0.1
     log = Obstacle(*closed_cylinder(radius, 1.2, 24, log_centre), settings=ObstacleSettings(thickness=0.0))
