@@ -258,7 +258,7 @@ class FIRE_PT_domain_obstacles(FirePhysicsPanel, bpy.types.Panel):
         if not found:
             layout.label(text="No obstacles: give meshes Collision physics (Physics tab › Collision)", icon="INFO")
             return
-        layout.label(text=iface("{count} obstacles (meshes with Collision physics):", count=len(found)),
+        layout.label(text=iface("Obstacles (meshes with Collision physics): {count}", count=len(found)),
                      translate=False)
         draw_object_names(layout, found, "MESH_DATA")
 
@@ -281,7 +281,7 @@ class FIRE_PT_domain_field_weights(FirePhysicsPanel, bpy.types.Panel):
             col.prop(d.field_weights, name)
         acting = field_objects(context.scene, domain)
         if acting:
-            layout.label(text=iface("{count} force fields act on the fire:", count=len(acting)), translate=False)
+            layout.label(text=iface("Force fields acting on the fire: {count}", count=len(acting)), translate=False)
             draw_object_names(layout, acting, "FORCE_FORCE")
         ignored = ignored_fields(context.scene, domain)
         if ignored:
