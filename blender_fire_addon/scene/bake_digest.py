@@ -25,6 +25,11 @@ _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start"
              "state_files", "state_interval", "frame_start", "frame_end", "use_scene_frame_range"}
 """Domain settings a bake does not read for its frames (or writes itself)."""
 
+_FIELD_ALIASES = (("strength", "linear_drag", "guide_minimum"), ("quadratic_drag", "harmonic_damping"),
+                  ("flow", "inflow"), ("size", "rest_length"))
+"""``object.field`` properties that are one value under several names (Blender keeps a Drag's Linear in the
+strength, …): keyframing one animates them all."""
+
 _TRANSFORM = ("location", "rotation_mode", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale",
               "delta_location", "delta_rotation_euler", "delta_rotation_quaternion", "delta_scale")
 
@@ -133,5 +138,8 @@ def bake_digest(scene, domain) -> str:
         _add_group(digest, obj.collision, "collision", animated)
     for obj in field_objects(scene, domain):
         animated = _add_object(digest, obj, mesh=False)
+        for names in _FIELD_ALIASES:
+            if any(f"field.{name}" in animated for name in names):
+                animated |= {f"field.{name}" for name in names}
         _add_group(digest, obj.field, "field", animated)
     return digest.hexdigest()[:16]
