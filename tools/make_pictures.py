@@ -27,7 +27,10 @@ PICTURES = (
     ("BURNING_RING", 54, 54),      # the fire has run two thirds of the way round the ring
     ("MOVING_TORCH", 30, 30),      # mid-swing, flames trailing
     ("TEMPEST", 48, 48),
+    ("OVERHANG", 36, 36),
 )
+STAGING = {"OVERHANG": dict(elevation_degrees=-4.0, zoom=1.3)}
+"""A camera other than the stage's (a little above the fire's middle): under the overhang, to see its underside."""
 STILL_SIZE, STILL_SAMPLES = (480, 360), 24   # halved to 240 × 180
 GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
 
@@ -76,7 +79,8 @@ def main():
             for key, frames, shown in wanted:
                 domain = _bake_preset(key, frames, scratch / key)
                 scene = bpy.context.scene
-                fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES)
+                fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES,
+                                  **STAGING.get(key, {}))
                 if not args.gif_only:
                     still = fire_render.render_frame(scene, shown, scratch / f"{key}.png")
                     path = OUT / f"{key.lower()}.png"

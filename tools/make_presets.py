@@ -30,6 +30,10 @@ _TORCH_FIRE = 0.3 / 0.09
 TORCH_PUFFING = {"puffing.frequency": 1.5 / _TORCH_FIRE ** 0.5, "puffing.ring_radius": 1.2,
                  "puffing.birth_height": 0.1 * _TORCH_FIRE, "puffing.strength": 4.5}
 
+WOOD_SMOKE = {"smoke.amount": 0.5}
+"""A wood fire's smoke: a grey plume over the flames, thin enough not to hide them (1 is a sooty fire's dark
+plume). The candle burns clean: no smoke."""
+
 RECIPES = {
     "Candle": {
         # A teardrop 1–1.5 cm wide and 3–5 cm tall from a source round the wick's tip: every glimmer stays
@@ -58,12 +62,14 @@ RECIPES = {
         "size.reference_diameter": 0.3,  # flames of a 0.3 m fire (45 cm) on the 9 cm head,
         **TORCH_PUFFING,                 # puffing as that fire
         "glimmers.attached_fraction": 0.5,
+        **WOOD_SMOKE,
         "lights.cells": (1, 1, 2),
         "lights.strength": 2.0,  # an artist's choice: a torch lights the ground it stands on, 1.3 m below
     },
     "Campfire": {
         "resolution": 72,
         "field.noise_octaves": 2,
+        **WOOD_SMOKE,
         "lights.cells": (2, 2, 3),
     },
     "Burning_Ring": {
@@ -84,6 +90,13 @@ RECIPES = {
         "lights.cells": (3, 1, 1),
         "lights.strength": 2.0,  # as the torch
     },
+    "Overhang": {
+        # The campfire, under rock: its flames spread in a sheet under the overhang.
+        "resolution": 80,
+        "field.noise_octaves": 2,
+        **WOOD_SMOKE,
+        "lights.cells": (3, 2, 1),  # one row, under the overhang (the box ends above it)
+    },
     "Tempest": {
         "resolution": 64,
         "size.reference_diameter": 1.2,  # flames of a 2 m fire on the 2.4 m pile, bent by the wind
@@ -95,6 +108,7 @@ RECIPES = {
         "field.noise_amplitude": 2.5, "field.noise_rate": 3.0, "field.noise_octaves": 2,
         "vortices.rate": 6.0, "vortices.strength": 2.0,
         "density.thickness": 0.1,  # more, thinner tongues than the reference fire's
+        "smoke.amount": 0.35,  # less than the others': its tall flames would show the plume's puffs in front
         "lights.cells": (3, 3, 3),
     },
 }

@@ -33,6 +33,9 @@ TORCH_RATE = 300.0
 TEMPEST_RATE = 400.0
 """Glimmers per m² and second of the other fires, for their reference fires (the settings presets)."""
 
+OVERHANG_HEIGHT = 0.5
+"""Underside of the rock overhang over a campfire: lower than its flames, which meet it."""
+
 TORCH_SWING = 0.8
 """How far the moving torch travels either side of the cursor, metres."""
 TORCH_SWING_FRAMES = 36
@@ -129,6 +132,13 @@ def _sphere(radius, segments=12, rings=6):
     return fill
 
 
+def _box(size):
+    def fill(bm):
+        bmesh.ops.create_cube(bm, size=1.0, calc_uvs=True)
+        bmesh.ops.scale(bm, vec=size, verts=bm.verts)
+    return fill
+
+
 def _plane(half_size):
     def fill(bm):
         bmesh.ops.create_grid(bm, x_segments=1, y_segments=1, size=half_size, calc_uvs=True)
@@ -170,8 +180,8 @@ def _torch(b: _Builder):
     return b.domain("Torch Fire", (0, 0, 1.0), (0.3, 0.3, 0.45), "Torch")
 
 
-def _campfire(b: _Builder):
-    # Five logs leaning together like a teepee, their feet on a circle of 0.3 m.
+def _campfire_logs(b: _Builder):
+    """Five logs leaning together like a teepee, their feet on a circle of 0.3 m."""
     foot_radius, top_height, log_radius = 0.3, 0.35, 0.05
     for index in range(5):
         angle = 2 * math.pi * index / 5
@@ -181,6 +191,10 @@ def _campfire(b: _Builder):
         rotation = Vector((0, 0, 1)).rotation_difference(axis.normalized()).to_euler()
         b.mesh(f"Campfire Log {index + 1}", _cylinder(log_radius, axis.length + 0.1, segments=12),
                location=(foot + top) / 2, rotation=rotation, colour=(0.22, 0.13, 0.07), emits=CAMPFIRE_RATE)
+
+
+def _campfire(b: _Builder):
+    _campfire_logs(b)
     return b.domain("Campfire Fire", (0, 0, 0.9), (0.7, 0.7, 0.95), "Campfire")
 
 
@@ -211,6 +225,24 @@ def _swing(ob):
     ob.location.x = x - TORCH_SWING
     fcurve = ob.animation_data.action.fcurve_ensure_for_datablock(ob, "location", index=0)
     fcurve.modifiers.new("CYCLES")
+
+
+def _overhang(b: _Builder):
+    """A campfire under a stone overhang jutting from a rock face: rock face and overhang are obstacles (Collision
+    physics), so the flames meet the rock, spread under it and curl out round its edge instead of rising
+    through the stone."""
+    _campfire_logs(b)
+    stone = (0.3, 0.28, 0.25)
+    face = b.mesh("Rock Face", _box((2.6, 0.3, 1.6)), location=(0, 0.7, 0.8), colour=stone)
+    ledge = b.mesh("Rock Overhang", _box((2.0, 1.3, 0.14)), location=(0, -0.1, OVERHANG_HEIGHT + 0.07),
+                   colour=stone)
+    for ob in (face, ledge):  # obstacles: Blender's Collision physics, which the fire reads
+        ob.modifiers.new("Collision", "COLLISION")
+    # The box ends a little above the overhang: the light table's one row of lights hangs under the rock.
+    domain = b.domain("Overhang Fire", (0, -0.05, 0.36), (1.0, 0.6, 0.36), "Overhang")
+    # Only its own rock acts on its fire (not every Collision mesh of the scene).
+    domain.fire.domain.obstacle_collection = b.collection
+    return domain
 
 
 def _tempest(b: _Builder):
@@ -245,6 +277,9 @@ PRESET_FIRES = (
                _moving_torch),
     PresetFire("TEMPEST", "Tempest", "A large, wind-blown bonfire: tall flames, many flares, strong turbulence "
                                      "and two big vortices", _tempest),
+    PresetFire("OVERHANG", "Rock Overhang",
+               "A campfire under a stone overhang (obstacles: Collision physics): its flames meet the rock, "
+               "spread under it and curl out round its edge", _overhang),
 )
 PRESET_ITEMS = tuple((p.key, p.label, p.description) for p in PRESET_FIRES)
 

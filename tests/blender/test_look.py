@@ -30,7 +30,7 @@ SIZE, SAMPLES = (96, 72), 8
 # Coarser grids than a glimmer's thickness smooth its peak density away and the fire renders redder.
 PRESET_BAKES = {
     "CANDLE": (24, 40), "TORCH": (24, 40), "CAMPFIRE": (24, 48), "BURNING_RING": (30, 80),
-    "MOVING_TORCH": (20, 56), "TEMPEST": (12, 40),
+    "MOVING_TORCH": (20, 56), "TEMPEST": (12, 40), "OVERHANG": (24, 48),
 }
 
 

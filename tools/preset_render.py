@@ -1,0 +1,113 @@
+"""Bake one preset fire and render stills of it with Cycles, to judge its look (and what its obstacles or smoke
+do to it): the preset as Add > Fire builds it, staged by tools/fire_render.py (floor, camera, night sky;
+Blender's default view).
+
+    .venv/bin/python tools/preset_render.py FIREPLACE --frames 36 --shown 24 36
+    .venv/bin/python tools/preset_render.py FIREPLACE --no-obstacles     # Collision switched off
+    .venv/bin/python tools/preset_render.py CAMPFIRE --smoke 0                   # the preset without smoke
+    .venv/bin/python tools/preset_render.py FIREPLACE --azimuth 90 --cutaway "Fireplace Cheek R"   # its side,
+                                                                                 # the near wall cut away
+
+Writes out/preset_render/<preset>[_<variant>]_<frame>.png.
+"""
+
+import argparse
+import math
+import os
+import pathlib
+import sys
+import tempfile
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "out" / "preset_render"
+
+
+def _bake(key, frames, cache, *, obstacles=True, smoke=None, resolution=None):
+    import bpy
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.fire.add_preset_fire(preset=key)
+    domain = bpy.context.active_object
+    settings = domain.fire.domain
+    settings.cache_directory = str(cache)
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 1, frames
+    if smoke is not None:
+        settings.smoke.amount = smoke
+    if resolution is not None:
+        settings.resolution = resolution
+    if not obstacles:
+        for ob in bpy.context.scene.objects:
+            if ob.collision is not None:
+                ob.collision.use = False
+    if bpy.ops.fire.bake(domain=domain.name) != {"FINISHED"}:
+        raise RuntimeError(f"the {key} bake failed")
+    return domain
+
+
+def _turn_camera(camera, domain, azimuth_degrees):
+    """Swing the stage's camera round the vertical through the domain's centre (0: from -Y, 90: from +X)."""
+    from mathutils import Matrix, Vector
+
+    from blender_fire_addon.scene.domains import domain_bounds
+
+    lo, hi = (Vector(v) for v in domain_bounds(domain))
+    pivot = Vector(((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, 0.0))
+    turn = Matrix.Rotation(math.radians(azimuth_degrees), 3, "Z")
+    camera.location = pivot + turn @ (camera.location - pivot)
+    camera.rotation_euler.z += math.radians(azimuth_degrees)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("preset")
+    parser.add_argument("--frames", type=int, default=36, help="frames to bake (default 36)")
+    parser.add_argument("--shown", type=int, nargs="+", help="frames to render (default: the last)")
+    parser.add_argument("--size", type=int, nargs=2, default=(480, 360))
+    parser.add_argument("--samples", type=int, default=24)
+    parser.add_argument("--azimuth", type=float, default=0.0, help="camera swung round the fire, degrees")
+    parser.add_argument("--elevation", type=float, default=15.0)
+    parser.add_argument("--zoom", type=float, default=1.0)
+    parser.add_argument("--no-obstacles", action="store_true", help="switch every Collision off")
+    parser.add_argument("--smoke", type=float, help="the domain's Smoke amount instead of the preset's")
+    parser.add_argument("--resolution", type=int, help="the domain's resolution instead of the preset's")
+    parser.add_argument("--cutaway", nargs="+", default=[], metavar="OBJECT",
+                        help="objects the camera does not see (they still act on the fire)")
+    parser.add_argument("--out", type=pathlib.Path, default=OUT)
+    args = parser.parse_args()
+    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_render_user_"))
+    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
+    import bpy
+    import fire_render
+
+    import blender_fire_addon
+
+    variant = "".join([f"_az{args.azimuth:g}" if args.azimuth else "", "_no_obstacles" if args.no_obstacles else "",
+                       f"_smoke{args.smoke:g}" if args.smoke is not None else "", "_cutaway" if args.cutaway else ""])
+    args.out.mkdir(parents=True, exist_ok=True)
+    blender_fire_addon.register()
+    try:
+        with tempfile.TemporaryDirectory() as scratch:
+            domain = _bake(args.preset, args.frames, pathlib.Path(scratch), obstacles=not args.no_obstacles,
+                           smoke=args.smoke, resolution=args.resolution)
+            scene = bpy.context.scene
+            camera = fire_render.stage(scene, domain, width=args.size[0], height=args.size[1], samples=args.samples,
+                                       elevation_degrees=args.elevation, zoom=args.zoom)
+            if args.azimuth:
+                _turn_camera(camera, domain, args.azimuth)
+            for name in args.cutaway:
+                scene.objects[name].visible_camera = False
+            for frame in args.shown or [args.frames]:
+                path = args.out / f"{args.preset.lower()}{variant}_{frame:04d}.png"
+                fire_render.render_frame(scene, frame, path)
+                print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}", flush=True)
+    finally:
+        blender_fire_addon.unregister()
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    main()
+    os._exit(0)  # skip bpy's slow teardown
