@@ -249,7 +249,7 @@ class BakeJob:
             density=step.density, lights=step.lights, light_bounds=self.light_bounds,
             flame_thickness=step.density.thickness * self.simulation.scale, cache=self.cache,
             smoke=self.simulation.smoke_frame() if self.simulation.settings.smoke.enabled else None,
-            smoke_settings=self.simulation.settings.smoke,
+            smoke_settings=self.simulation.settings.smoke, obstacles=tuple(self.simulation.obstacles),
             metadata={**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
                       "time": float(frame.time)},
             state=self.simulation.state_dict(), step_seconds=step_seconds)
@@ -305,6 +305,7 @@ class FrameTask:
     cache: CacheOptions
     smoke: object | None      # core.SmokeFrame, None when the fire does not smoke
     smoke_settings: object    # core.SmokeSettings
+    obstacles: tuple          # core obstacles where they are at the frame (their density shadow)
     metadata: dict
     state: dict               # Simulation.state_dict() after the frame
     folder: str
@@ -323,7 +324,8 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
 
     def pieces():  # each slab goes into the light table as it goes into the file
         written = False
-        for piece in voxelize_slabs(task.glimmers, task.grid, task.density, stats=stats):
+        for piece in voxelize_slabs(task.glimmers, task.grid, task.density, stats=stats,
+                                    obstacles=task.obstacles):
             lights.add(piece)
             written = True
             yield piece

@@ -5,8 +5,9 @@ the live preview).
 
 What counts: the domain's fire settings (not the live preview's, the cache folder or what the bake wrote),
 the scene's frame rate, its unit scale and the first frame (a range made longer leaves the baked frames right),
-and for the domain, each emitter and each flow primitive (and the objects they are parented to): their fire
-settings, transforms, mesh vertices, and the settings of the 3D map textures they read. An animated value counts by
+and for the domain, each emitter, flow primitive, obstacle and force field (and the objects they are parented
+to): their fire, Collision and force field settings, transforms, mesh vertices, and the settings of the 3D map
+textures they read. An animated value counts by
 its keyframes, not by its value at the current frame, so scrubbing never marks a bake outdated. Not seen:
 drivers, constraints, modifiers, image pixels edited in place.
 """
@@ -16,12 +17,19 @@ import numpy as np
 
 from .digest import Digest
 from .domains import emitters_of, flow_objects_of
+from .force_fields import field_objects
+from .obstacles import obstacle_objects
 from .units import metres_per_unit
 
 _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start", "baked_frame_end", "baked_fire_scale",
              "last_bake_number", "baked_digest", "show_domain_box", "light_collection", "light_linking_collection",
              "state_files", "state_interval", "frame_start", "frame_end", "use_scene_frame_range"}
 """Domain settings a bake does not read for its frames (or writes itself)."""
+
+_FIELD_ALIASES = (("strength", "linear_drag", "guide_minimum"), ("quadratic_drag", "harmonic_damping"),
+                  ("flow", "inflow"), ("size", "rest_length"))
+"""``object.field`` properties that are one value under several names (Blender keeps a Drag's Linear in the
+strength, …): keyframing one animates them all."""
 
 _TRANSFORM = ("location", "rotation_mode", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale",
               "delta_location", "delta_rotation_euler", "delta_rotation_quaternion", "delta_scale")
@@ -128,4 +136,13 @@ def bake_digest(scene, domain) -> str:
         _add_object(digest, obj, mesh=True)
     for obj in flow_objects_of(scene, domain):
         _add_object(digest, obj, mesh=False)
+    for obj in obstacle_objects(scene, domain):
+        animated = _add_object(digest, obj, mesh=True)
+        _add_group(digest, obj.collision, "collision", animated)
+    for obj in field_objects(scene, domain):
+        animated = _add_object(digest, obj, mesh=False)
+        for names in _FIELD_ALIASES:
+            if any(f"field.{name}" in animated for name in names):
+                animated |= {f"field.{name}" for name in names}
+        _add_group(digest, obj.field, "field", animated)
     return digest.hexdigest()[:16]

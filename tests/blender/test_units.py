@@ -274,3 +274,34 @@ def test_quick_fire_on_a_2_m_cube_is_the_same_fire_at_unit_scales_1_and_0_01(emp
     assert heights[1.0].mean() > 1.0  # a fire 2 m across: flames of metres, not centimetres
     assert heights[0.01].mean() == pytest.approx(heights[1.0].mean(), rel=0.1)
     assert watts[0.01].mean() == pytest.approx(watts[1.0].mean(), rel=0.05)
+
+
+def test_the_reader_hands_the_engine_obstacles_and_force_fields_in_metres(empty_scene):
+    """At a unit scale of 0.01: a 1 m plate 30 cm up (100 and 30 units) with a 5 mm Collision thickness (Blender caps it at 1 unit), and a Wind
+    50 cm away whose reach ends at 40 cm, reach the engine in metres; the Wind's strength stays as it is."""
+    _set_unit_scale(empty_scene, 0.01)
+    bpy.ops.mesh.primitive_plane_add(size=50.0)
+    select_only(bpy.context.active_object)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    bpy.ops.mesh.primitive_plane_add(size=100.0, location=(0.0, 0.0, 30.0))
+    plate = bpy.context.active_object
+    plate.modifiers.new("Collision", "COLLISION")
+    plate.collision.thickness_outer = 0.5
+    bpy.ops.object.effector_add(type="WIND", location=(50.0, 0.0, 10.0))
+    wind = bpy.context.active_object
+    wind.field.strength = 3.0
+    wind.field.use_max_distance, wind.field.distance_max = True, 40.0
+    bpy.context.view_layer.update()
+
+    reader = SceneReader(empty_scene, bpy.context.view_layer, domain)
+    (obstacle,) = reader.new_obstacles(reader.new_sources())
+    corners = obstacle.local_vertices @ obstacle.transform[:3, :3].T + obstacle.transform[:3, 3]
+    np.testing.assert_allclose(corners.max(axis=0) - corners.min(axis=0), (1.0, 1.0, 0.0), atol=1e-9)
+    np.testing.assert_allclose(corners[:, 2], 0.3, atol=1e-9)
+    assert obstacle.settings.thickness == pytest.approx(0.005, rel=1e-6)
+    assert obstacle.distance(np.array([[0.0, 0.0, 0.35]]))[0] == pytest.approx(0.05 - 0.005, abs=0.005)
+    (field,) = reader.fire_settings().field.force_fields
+    np.testing.assert_allclose(np.array(field.transform)[:3, 3], (0.5, 0.0, 0.1), atol=1e-9)
+    assert field.distance_max == pytest.approx(0.4, rel=1e-6)
+    assert field.strength == pytest.approx(3.0)
