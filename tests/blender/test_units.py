@@ -277,8 +277,9 @@ def test_quick_fire_on_a_2_m_cube_is_the_same_fire_at_unit_scales_1_and_0_01(emp
 
 
 def test_the_reader_hands_the_engine_obstacles_and_force_fields_in_metres(empty_scene):
-    """At a unit scale of 0.01: a 1 m plate 30 cm up (100 and 30 units) with a 5 mm Collision thickness (Blender caps it at 1 unit), and a Wind
-    50 cm away whose reach ends at 40 cm, reach the engine in metres; the Wind's strength stays as it is."""
+    """At a unit scale of 0.01: a 1 m plate 30 cm up (100 and 30 units) with a 5 mm Collision thickness
+    (Blender caps it at 1 unit), and a Wind 50 cm away whose reach ends at 40 cm, reach the engine in metres;
+    the Wind's strength stays as it is."""
     _set_unit_scale(empty_scene, 0.01)
     bpy.ops.mesh.primitive_plane_add(size=50.0)
     select_only(bpy.context.active_object)
