@@ -9,7 +9,7 @@ import pathlib
 import sys
 
 import bpy
-from mathutils import Vector
+from mathutils import Matrix, Vector
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
@@ -84,6 +84,17 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
     return camera
+
+
+def turn_camera(camera, domain, azimuth_degrees):
+    """Swing the stage's camera round the vertical through the domain's centre (0: from -Y, 90: from +X)."""
+    from blender_fire_addon.scene.domains import domain_bounds
+
+    lo, hi = (Vector(v) for v in domain_bounds(domain))
+    pivot = Vector(((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, 0.0))
+    turn = Matrix.Rotation(math.radians(azimuth_degrees), 3, "Z")
+    camera.location = pivot + turn @ (camera.location - pivot)
+    camera.rotation_euler.z += math.radians(azimuth_degrees)
 
 
 EEVEE_ENGINE = "BLENDER_EEVEE" if bpy.app.version >= (5, 0, 0) else "BLENDER_EEVEE_NEXT"

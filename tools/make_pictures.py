@@ -29,8 +29,10 @@ PICTURES = (
     ("TEMPEST", 48, 48),
     ("OVERHANG", 36, 36),
 )
-STAGING = {"OVERHANG": dict(elevation_degrees=-4.0, zoom=1.3)}
-"""A camera other than the stage's (a little above the fire's middle): under the overhang, to see its underside."""
+STAGING = {"OVERHANG": dict(elevation_degrees=4.0, zoom=0.9)}
+AZIMUTH = {"OVERHANG": 35.0}
+"""Cameras other than the stage's: the overhang from low and to one side, to see the flames meet its underside
+and curl out round its edge."""
 STILL_SIZE, STILL_SAMPLES = (480, 360), 24   # halved to 240 × 180
 GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
 
@@ -81,6 +83,8 @@ def main():
                 scene = bpy.context.scene
                 fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES,
                                   **STAGING.get(key, {}))
+                if key in AZIMUTH:
+                    fire_render.turn_camera(scene.camera, domain, AZIMUTH[key])
                 if not args.gif_only:
                     still = fire_render.render_frame(scene, shown, scratch / f"{key}.png")
                     path = OUT / f"{key.lower()}.png"

@@ -95,7 +95,7 @@ RECIPES = {
         "resolution": 80,
         "field.noise_octaves": 2,
         **WOOD_SMOKE,
-        "lights.cells": (3, 2, 1),  # one row, under the overhang (the box ends above it)
+        "lights.cells": (3, 2, 2),  # a row under the overhang, a row in front of and above it
     },
     "Tempest": {
         "resolution": 64,

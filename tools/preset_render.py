@@ -12,7 +12,6 @@ Writes out/preset_render/<preset>[_<variant>]_<frame>.png.
 """
 
 import argparse
-import math
 import os
 import pathlib
 import sys
@@ -45,19 +44,6 @@ def _bake(key, frames, cache, *, obstacles=True, smoke=None, resolution=None):
     if bpy.ops.fire.bake(domain=domain.name) != {"FINISHED"}:
         raise RuntimeError(f"the {key} bake failed")
     return domain
-
-
-def _turn_camera(camera, domain, azimuth_degrees):
-    """Swing the stage's camera round the vertical through the domain's centre (0: from -Y, 90: from +X)."""
-    from mathutils import Matrix, Vector
-
-    from blender_fire_addon.scene.domains import domain_bounds
-
-    lo, hi = (Vector(v) for v in domain_bounds(domain))
-    pivot = Vector(((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, 0.0))
-    turn = Matrix.Rotation(math.radians(azimuth_degrees), 3, "Z")
-    camera.location = pivot + turn @ (camera.location - pivot)
-    camera.rotation_euler.z += math.radians(azimuth_degrees)
 
 
 def main():
@@ -96,7 +82,7 @@ def main():
             camera = fire_render.stage(scene, domain, width=args.size[0], height=args.size[1], samples=args.samples,
                                        elevation_degrees=args.elevation, zoom=args.zoom)
             if args.azimuth:
-                _turn_camera(camera, domain, args.azimuth)
+                fire_render.turn_camera(camera, domain, args.azimuth)
             for name in args.cutaway:
                 scene.objects[name].visible_camera = False
             for frame in args.shown or [args.frames]:

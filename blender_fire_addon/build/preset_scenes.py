@@ -37,8 +37,10 @@ TORCH_RATE = 300.0
 TEMPEST_RATE = 400.0
 """Glimmers per m² and second of the other fires, for their reference fires (the settings presets)."""
 
-OVERHANG_HEIGHT = 0.5
+OVERHANG_HEIGHT = 0.42
 """Underside of the rock overhang over a campfire: lower than its flames, which meet it."""
+OVERHANG_DEPTH = 0.85
+"""How far the overhang juts from the rock face (whose front is 0.55 m behind the fire's centre)."""
 
 TORCH_SWING = 0.8
 """How far the moving torch travels either side of the cursor, metres."""
@@ -243,14 +245,17 @@ def _overhang(b: _Builder):
     _campfire_logs(b)
     stone = (0.3, 0.28, 0.25)
     face = b.mesh("Rock Face", _box((2.6, 0.3, 1.6)), location=(0, 0.7, 0.8), colour=stone)
-    ledge = b.mesh("Rock Overhang", _box((2.0, 1.3, 0.14)), location=(0, -0.1, OVERHANG_HEIGHT + 0.07),
-                   colour=stone)
+    # The ledge reaches over the back two thirds of the fire: the flames under it spread along it and curl
+    # out round its front edge, beside those that rise freely in front of it.
+    ledge = b.mesh("Rock Overhang", _box((2.0, OVERHANG_DEPTH, 0.14)),
+                   location=(0, 0.55 - OVERHANG_DEPTH / 2, OVERHANG_HEIGHT + 0.07), colour=stone)
     for ob in (face, ledge):  # obstacles: Blender's Collision physics, which the fire reads
         ob.modifiers.new("Collision", "COLLISION")
         # Blender's default thickness (2 cm) at any unit scale, as far as Blender allows (at most 1 unit)
         ob.collision.thickness_outer = min(0.02 * b.unit, 1.0)
-    # The box ends a little above the overhang: the light table's one row of lights hangs under the rock.
-    domain = b.domain("Overhang Fire", (0, -0.05, 0.36), (1.0, 0.6, 0.36), "Overhang")
+    # The box holds the flames that curl out over the ledge's edge; of its two rows of lights the lower hangs
+    # under the rock, the upper in front of and above it.
+    domain = b.domain("Overhang Fire", (0, -0.1, 0.7), (1.0, 0.65, 0.7), "Overhang")
     # Only its own rock acts on its fire (not every Collision mesh of the scene).
     domain.fire.domain.obstacle_collection = b.collection
     return domain
