@@ -16,8 +16,8 @@ import bpy
 import numpy as np
 import pytest
 
-from blender_fire_addon.build import preset_scenes
-from tests.support.blender_scenes import select_only
+from blender_fire_addon.build import material, preset_scenes
+from tests.support.blender_scenes import frame_path, select_only, world_density
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
@@ -194,11 +194,7 @@ def test_quick_fire_on_the_default_cube_reads_as_flame_in_the_default_scene(addo
     select_only(cube)
     assert bpy.ops.fire.quick_fire() == {"FINISHED"}
     domain = bpy.context.active_object
-    # Quick Fire's emission is being reworked (issue 10: glimmers per second and square metre); until then
-    # the default cube gets a sparse dust of flames, so the test asks for a sheet as dense as the campfire's.
-    emitter = cube.fire.emitter
-    emitter.glimmers_min, emitter.glimmers_max = 12 * emitter.glimmers_min, 12 * emitter.glimmers_max
-    _bake(domain, cache_dir, 16, resolution=40)
+    _bake(domain, cache_dir, 16, resolution=40)  # Quick Fire's own emission: glimmers per m² and second
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
     scene.cycles.samples = SAMPLES
@@ -219,3 +215,24 @@ def test_quick_fire_on_the_default_cube_reads_as_flame_in_the_default_scene(addo
         assert np.mean((hue >= -10) & (hue <= 65)) >= 0.95, f"under {view}: fire hue {np.median(hue):.0f}°"
         assert np.median(saturation) >= 0.6, f"under {view}: washed out, saturation {np.median(saturation):.2f}"
         assert np.mean((saturation < 0.15) & (value > 0.9)) <= 0.03, f"under {view}: burnt white"
+
+
+def test_quick_fire_on_the_default_cube_rises_a_cube_height_above_it(addon, cache_dir, openvdb):
+    """Issue 10: on the default cube (2 m) the flames rise at least one cube height above its top, as
+    Mantaflow's Quick Smoke Fire does and as a fire that size would (Heskestad: flames 1.5 times its width).
+    The flame's top in a frame: where its visible flame (twice the density at which the material's ramp starts)
+    ends, the 99.5th percentile of its heights; the median over the second second. Measured: 2.08 m above."""
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    cube = bpy.data.objects["Cube"]
+    select_only(cube)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    assert domain.fire.domain.resolution == 64  # Quick Fire's own
+    _bake(domain, cache_dir, 48, resolution=64)
+    visible = 2 * material.FLAME_RANGE[0]
+    tops = []
+    for frame in range(24, 49):
+        points, values = world_density(openvdb, frame_path(domain, frame), domain, "flame")
+        tops.append(np.percentile(points[values > visible, 2], 99.5))
+    cube_top, cube_height = 1.0, 2.0
+    assert np.median(tops) - cube_top >= cube_height, f"flames {np.median(tops) - cube_top:.2f} m above the cube"
