@@ -70,13 +70,14 @@ def test_quick_fire_on_a_plane_puffs_at_one_and_a_half_over_root_d(empty_scene, 
     assert abs(peak - f) <= 0.25 * f and share > 0.5  # most of the 0.3–6 Hz power within ±25 % of f
 
 
-TORCHES_PUFF_WEAKLY = pytest.mark.xfail(
-    strict=False, reason="not met yet (issue 10): the torches' narrow flames puff at f, but keep only 25-65 % of "
-                         "their power near it, depending on the bake")
+SWING_OUTWEIGHS_PUFFING = pytest.mark.xfail(
+    strict=True, reason="not met (issue 10): the moving torch's upper flame follows its swing first (peak at "
+                        "0.69 Hz, the swing's 1.5 s period: the flames trail while it moves and stand up where it "
+                        "turns); its puffing at 2.74 Hz keeps 25 % of the power within ±25 %")
 
 
-@pytest.mark.parametrize("key", ["CAMPFIRE", "TEMPEST", pytest.param("TORCH", marks=TORCHES_PUFF_WEAKLY),
-                                 pytest.param("MOVING_TORCH", marks=TORCHES_PUFF_WEAKLY)])
+@pytest.mark.parametrize("key", ["CAMPFIRE", "TEMPEST", "TORCH",
+                                 pytest.param("MOVING_TORCH", marks=SWING_OUTWEIGHS_PUFFING)])
 def test_a_preset_fire_puffs_at_its_frequency(empty_scene, cache_dir, openvdb, key):
     assert bpy.ops.fire.add_preset_fire(preset=key) == {"FINISHED"}
     domain = bpy.context.active_object
