@@ -9,14 +9,19 @@ import bpy
 import numpy as np
 import pytest
 
-from blender_fire_addon.bake import folder as bake_folder
-from blender_fire_addon.bake import vdb_io
-from blender_fire_addon.scene import paths
 from blender_fire_addon.scene.bake_digest import bake_digest
 from blender_fire_addon.scene.force_fields import field_objects, ignored_fields
 from blender_fire_addon.scene.reader import SceneReader
 from tests.blender.test_panels import _draw_all
-from tests.support.blender_scenes import add_plane, bake, frame_path, quick_fire, world_density
+from tests.support.blender_scenes import (
+    add_plane,
+    bake,
+    baked_grids,
+    frame_path,
+    quick_fire,
+    same_grids,
+    world_density,
+)
 
 FRAMES = (1, 24)
 WIND_ON = 13
@@ -36,18 +41,8 @@ def _wind(strength=4.0, name="Wind"):
     return wind
 
 
-def _frames(domain, frames):
-    folder = paths.absolute_path(domain.fire.domain.bake_directory)
-    out = {}
-    for frame in frames:
-        grids = vdb_io.read_frame(bake_folder.frame_file(folder, frame)).grids
-        out[frame] = {name: (grid.origin.tolist(), grid.values) for name, grid in grids.items()}
-    return out
 
 
-def _same(a, b):
-    return all(a[f].keys() == b[f].keys() and all(a[f][n][0] == b[f][n][0] and np.array_equal(a[f][n][1], b[f][n][1])
-                                                   for n in a[f]) for f in a)
 
 
 def _lean(openvdb, domain, frame):
@@ -59,7 +54,7 @@ def _lean(openvdb, domain, frame):
 
 def _still_bake(domain, frames):
     assert bake(domain) == {"FINISHED"}
-    return _frames(domain, frames)
+    return baked_grids(domain, frames)
 
 
 # --------------------------------------------------------------------------------------------- keyframes
@@ -74,11 +69,11 @@ def test_a_keyframed_wind_bends_the_flames_from_its_keyframe_on(empty_scene, cac
     wind.field.keyframe_insert("strength", frame=WIND_ON)
     _constant_keys(wind)
     assert bake(domain) == {"FINISHED"}
-    windy = _frames(domain, range(1, FRAMES[1] + 1))
+    windy = baked_grids(domain, range(1, FRAMES[1] + 1))
     # Before its keyframe the wind is 0: frames 1 … WIND_ON − 1 are the windless fire's, to the bit; the last
     # step of frame WIND_ON (at the keyframe itself) has the wind.
-    assert _same({f: windy[f] for f in range(1, WIND_ON)}, {f: still[f] for f in range(1, WIND_ON)})
-    assert not _same({WIND_ON: windy[WIND_ON]}, {WIND_ON: still[WIND_ON]})
+    assert same_grids({f: windy[f] for f in range(1, WIND_ON)}, {f: still[f] for f in range(1, WIND_ON)})
+    assert not same_grids({WIND_ON: windy[WIND_ON]}, {WIND_ON: still[WIND_ON]})
     lean_windy = [_lean(openvdb, domain, f) for f in range(18, 25)]
     assert np.mean(lean_windy) > np.mean(lean_still) + 0.1  # blown towards +X, by a 4 m/s wind
 
@@ -118,12 +113,12 @@ def test_a_field_weight_of_zero_takes_the_field_away(empty_scene, cache_dir, wei
     still = _still_bake(domain, range(10, 13))
     _wind()
     windy = _still_bake(domain, range(10, 13))
-    assert not _same(windy, still)
+    assert not same_grids(windy, still)
     setattr(domain.fire.domain.field_weights, weight, 0.0)
-    assert _same(_still_bake(domain, range(10, 13)), still)
+    assert same_grids(_still_bake(domain, range(10, 13)), still)
     setattr(domain.fire.domain.field_weights, weight, 1.0)
     domain.fire.domain.field_weights.turbulence = 0.0  # another kind's weight leaves the wind as it was
-    assert _same(_still_bake(domain, range(10, 13)), windy)
+    assert same_grids(_still_bake(domain, range(10, 13)), windy)
 
 
 def test_the_effector_collection_limits_the_fields(empty_scene, cache_dir):
@@ -141,9 +136,9 @@ def test_the_effector_collection_limits_the_fields(empty_scene, cache_dir):
     settings = domain.fire.domain
     settings.effector_collection = gusts
     assert field_objects(bpy.context.scene, domain) == [turbulence]
-    assert _same(_still_bake(domain, range(10, 13)), still)  # the wind is outside it
+    assert same_grids(_still_bake(domain, range(10, 13)), still)  # the wind is outside it
     gusts.objects.link(wind)
-    assert not _same(_still_bake(domain, range(10, 13)), still)
+    assert not same_grids(_still_bake(domain, range(10, 13)), still)
     settings.effector_collection = None
     assert {ob.name for ob in field_objects(bpy.context.scene, domain)} == {wind.name, turbulence.name}
 

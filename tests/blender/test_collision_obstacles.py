@@ -8,17 +8,22 @@ import bpy
 import numpy as np
 import pytest
 
-from blender_fire_addon.bake import folder as bake_folder
-from blender_fire_addon.bake import vdb_io
-from blender_fire_addon.bake.session import BakeSession
 from blender_fire_addon.preview import display as preview_display
-from blender_fire_addon.scene import paths
 from blender_fire_addon.scene.bake_digest import bake_digest
 from blender_fire_addon.scene.domains import domain_grid
 from blender_fire_addon.scene.obstacles import obstacle_objects
 from blender_fire_addon.scene.reader import SceneReader
 from tests.blender.test_panels import _draw_all
-from tests.support.blender_scenes import add_plane, bake, frame_path, quick_fire, world_density
+from tests.support.blender_scenes import (
+    add_plane,
+    bake,
+    baked_grids,
+    cancel_after,
+    frame_path,
+    quick_fire,
+    same_grids,
+    world_density,
+)
 
 PLATE_Z, PLATE_SIZE = 0.3, 1.2
 FRAMES = (1, 36)
@@ -46,19 +51,8 @@ def _voxels(openvdb, domain, frame, grid="flame"):
     return world_density(openvdb, frame_path(domain, frame), domain, grid)
 
 
-def _flame_arrays(domain, frames):
-    folder = paths.absolute_path(domain.fire.domain.bake_directory)
-    out = {}
-    for frame in frames:
-        grids = vdb_io.read_frame(bake_folder.frame_file(folder, frame)).grids
-        out[frame] = {name: (grid.origin.tolist(), grid.values) for name, grid in grids.items()}
-    return out
 
 
-def _same_frames(a, b):
-    return a.keys() == b.keys() and all(
-        a[f].keys() == b[f].keys() and all(a[f][n][0] == b[f][n][0] and np.array_equal(a[f][n][1], b[f][n][1])
-                                           for n in a[f]) for f in a)
 
 
 # --------------------------------------------------------------------------------------------- a plate
@@ -124,7 +118,7 @@ def test_only_meshes_with_collision_on_and_in_the_obstacle_collection_count(empt
     frames = (1, 24)
     domain = _fire(cache_dir, frames=frames, resolution=32)
     assert bake(domain) == {"FINISHED"}
-    free = _flame_arrays(domain, range(20, 25))
+    free = baked_grids(domain, range(20, 25))
 
     plate = _plate()
     walls = bpy.data.collections.new("Walls")
@@ -135,7 +129,7 @@ def test_only_meshes_with_collision_on_and_in_the_obstacle_collection_count(empt
     settings.obstacle_collection = walls  # the plate is not in it: the fire burns as if it were not there
     assert [ob.name for ob in obstacle_objects(bpy.context.scene, domain)] == [other.name]
     assert bake(domain) == {"FINISHED"}
-    assert _same_frames(_flame_arrays(domain, range(20, 25)), free)
+    assert same_grids(baked_grids(domain, range(20, 25)), free)
 
     settings.obstacle_collection = None
     plate.collision.use = False  # Collision switched off: no obstacle either
@@ -163,14 +157,6 @@ def test_collision_settings_become_the_obstacles_settings(empty_scene, cache_dir
 
 
 # --------------------------------------------------------------------------------------------- in motion
-def _interrupt_after(domain, frames):
-    session = BakeSession.start(bpy.context, domain)
-    while session.frames_done < frames:
-        session.gather(time_budget=0.0)
-        session.job.wait(0.01)
-        assert session.job.error is None
-    session.cancel()
-    return session.finish()
 
 
 def test_a_resumed_bake_with_moving_and_deforming_obstacles_equals_one_in_one_go(empty_scene, cache_dir):
@@ -193,13 +179,13 @@ def test_a_resumed_bake_with_moving_and_deforming_obstacles_equals_one_in_one_go
     bent.value = 1.0
     bent.keyframe_insert("value", frame=14)
 
-    outcome = _interrupt_after(domain, 4)
+    outcome = cancel_after(domain, 4)
     last = outcome.frames[1]
     assert outcome.cancelled and last < 14
     assert bpy.ops.fire.resume_bake(domain=domain.name) == {"FINISHED"}
-    resumed = _flame_arrays(domain, (last + 1, last + 2, 14))
+    resumed = baked_grids(domain, (last + 1, last + 2, 14))
     assert bake(domain) == {"FINISHED"}
-    assert _same_frames(_flame_arrays(domain, (last + 1, last + 2, 14)), resumed)
+    assert same_grids(baked_grids(domain, (last + 1, last + 2, 14)), resumed)
 
 
 # --------------------------------------------------------------------------------------------- the workflow

@@ -14,7 +14,15 @@ from blender_fire_addon.bake.session import BakeSession, can_resume
 from blender_fire_addon.scene import paths, words
 from blender_fire_addon.scene.bake_digest import bake_digest
 from tests.blender.test_panels import _draw_all
-from tests.support.blender_scenes import add_sphere, bake, evaluated_grids, frame_path, quick_fire, select_only
+from tests.support.blender_scenes import (
+    add_sphere,
+    bake,
+    cancel_after,
+    evaluated_grids,
+    frame_path,
+    quick_fire,
+    select_only,
+)
 from tests.support.recording_layout import RecordingLayout
 
 
@@ -108,14 +116,6 @@ def test_a_bake_in_a_saved_file_is_not_moved_by_a_save(empty_scene, tmp_path):
 
 
 # --------------------------------------------------------------------------------------------- after a bake
-def _cancel_after(domain, frames):
-    session = BakeSession.start(bpy.context, domain)
-    while session.frames_done < frames:
-        session.gather(time_budget=0.0)
-        session.job.wait(0.01)
-        assert session.job.error is None
-    session.cancel()
-    return session.finish()
 
 
 def _vdb_arrays(openvdb, path):
@@ -126,7 +126,7 @@ def _vdb_arrays(openvdb, path):
 def test_resume_continues_a_cancelled_bake_and_gives_the_full_bakes_frames(empty_scene, cache_dir, openvdb):
     domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 12), seed=3)
     assert not bpy.ops.fire.resume_bake.poll()  # nothing baked yet
-    outcome = _cancel_after(domain, 3)
+    outcome = cancel_after(domain, 3)
     first, last = outcome.frames
     assert outcome.cancelled and last < 12
     folder = paths.absolute_path(domain.fire.domain.bake_directory)
@@ -155,7 +155,7 @@ def test_resume_continues_a_cancelled_bake_and_gives_the_full_bakes_frames(empty
 
 def test_resume_refuses_a_changed_scene(empty_scene, cache_dir):
     domain = quick_fire(add_sphere(), cache_dir=cache_dir, resolution=16, frames=(1, 12))
-    _cancel_after(domain, 2)
+    cancel_after(domain, 2)
     domain.fire.domain.field.buoyancy *= 2
     with pytest.raises(RuntimeError, match="has changed since its bake: Resume would join two different fires"):
         bpy.ops.fire.resume_bake(domain=domain.name)

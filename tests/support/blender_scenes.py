@@ -182,3 +182,37 @@ def same_npz(a, b):
 
     da, db = bake_folder.read_npz(a), bake_folder.read_npz(b)
     return da.keys() == db.keys() and all(np.array_equal(da[k], db[k]) for k in da)
+
+
+def baked_grids(domain, frames):
+    """{frame: {grid name: (origin, values)}} of the domain's baked frames, as the bake wrote them."""
+    from blender_fire_addon.bake import folder as bake_folder
+    from blender_fire_addon.bake import vdb_io
+    from blender_fire_addon.scene import paths
+
+    folder = paths.absolute_path(domain.fire.domain.bake_directory)
+    out = {}
+    for frame in frames:
+        grids = vdb_io.read_frame(bake_folder.frame_file(folder, frame)).grids
+        out[frame] = {name: (grid.origin.tolist(), grid.values) for name, grid in grids.items()}
+    return out
+
+
+def same_grids(a, b):
+    """Whether two baked_grids hold the same frames, grids, origins and values, bit for bit."""
+    return a.keys() == b.keys() and all(
+        a[f].keys() == b[f].keys() and all(a[f][n][0] == b[f][n][0] and np.array_equal(a[f][n][1], b[f][n][1])
+                                           for n in a[f]) for f in a)
+
+
+def cancel_after(domain, frames):
+    """Bake until ``frames`` frames are written, cancel as Esc does, and return the session's outcome."""
+    from blender_fire_addon.bake.session import BakeSession
+
+    session = BakeSession.start(bpy.context, domain)
+    while session.frames_done < frames:
+        session.gather(time_budget=0.0)
+        session.job.wait(0.01)
+        assert session.job.error is None
+    session.cancel()
+    return session.finish()
