@@ -1,5 +1,5 @@
 """A compiled baseline of the density kernel, for bench/bench_scaling.py only (numba is never a dependency of
-the extension): the same (glimmer, tile) pairs and segment runs as ``core.density``, evaluated in loops that
+the extension): the same (glimmer, 4³ brick) pairs and segment runs as ``core.density``, evaluated in loops that
 LLVM compiles and vectorises (one core, fastmath), each contribution added straight into the sums.
 
 ``compare(resolution)`` takes a Tempest frame (frame 30 of the preset, simulated through the bake with the
@@ -23,23 +23,24 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 @numba.njit(cache=False, fastmath=True)
-def pair_kernel(rows, tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_segments, amplitude, sigma2,
+def pair_kernel(rows, tile, brick, brick_origin, voxel_in_tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_segments, amplitude, sigma2,
                  profile_scale, profile_offset, q, youth, vel_start, vel_delta, dmin, h, limit, cutoff, filter2, sums):
     bias = np.float32(1 + 2e-6)
     contributions = 0
-    best = np.empty(512, np.float32)
-    best_kt = np.empty(512, np.float32)
-    sx = np.empty(8, np.float32)
-    sy = np.empty(8, np.float32)
-    sz = np.empty(8, np.float32)
-    px = np.empty(8, np.float32)
-    py = np.empty(8, np.float32)
-    pz = np.empty(8, np.float32)
+    best = np.empty(64, np.float32)
+    best_kt = np.empty(64, np.float32)
+    sx = np.empty(4, np.float32)
+    sy = np.empty(4, np.float32)
+    sz = np.empty(4, np.float32)
+    px = np.empty(4, np.float32)
+    py = np.empty(4, np.float32)
+    pz = np.empty(4, np.float32)
     for p in range(rows.shape[0]):
         g = rows[p]
-        c0 = coords[tile[p], 0] * 8
-        c1 = coords[tile[p], 1] * 8
-        c2 = coords[tile[p], 2] * 8
+        b = brick[p]
+        c0 = coords[tile[p], 0] * 8 + brick_origin[b, 0]
+        c1 = coords[tile[p], 1] * 8 + brick_origin[b, 1]
+        c2 = coords[tile[p], 2] * 8 + brick_origin[b, 2]
         best[:] = np.inf
         best_kt[:] = 0
         for m in range(count[p]):
@@ -49,7 +50,7 @@ def pair_kernel(rows, tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_
             uz = seg_dir[g, s, 2]
             l2 = ux * ux + uy * uy + uz * uz
             inv = 1.0 / l2 if l2 > 0 else 0.0
-            for a in range(8):
+            for a in range(4):
                 ox = dmin[0] + (c0 + a + 0.5) * h - seg_mid[g, s, 0]
                 oy = dmin[1] + (c1 + a + 0.5) * h - seg_mid[g, s, 1]
                 oz = dmin[2] + (c2 + a + 0.5) * h - seg_mid[g, s, 2]
@@ -61,12 +62,12 @@ def pair_kernel(rows, tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_
                 pz[a] = oz * uz * inv
             l2f = seg_len2[g, s]
             kts = np.float32(s + 0.5)
-            for i in range(8):
-                for j in range(8):
+            for i in range(4):
+                for j in range(4):
                     dxy = sx[i] + sy[j]
                     pxy = px[i] + py[j]
-                    base = (i * 8 + j) * 8
-                    for k in range(8):
+                    base = (i * 4 + j) * 4
+                    for k in range(4):
                         dd = dxy + sz[k]
                         traw = pxy + pz[k]
                         t = min(max(traw, np.float32(-0.5)), np.float32(0.5))
@@ -77,7 +78,7 @@ def pair_kernel(rows, tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_
                             best[v] = r2
                             best_kt[v] = t + kts
         tb = tile[p] * 512
-        for v in range(512):
+        for v in range(64):
             b2 = best[v]
             kt = best_kt[v]
             if math.floor(kt) == kt:
@@ -85,27 +86,30 @@ def pair_kernel(rows, tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_
             b2 = max(b2, np.float32(0.0))
             w = np.float32(1.0) - q * abs(kt * profile_scale[g] - profile_offset[g])
             sw = w * w * sigma2[g]
-            tot = sw + np.float32(filter2)
+            # the voxel prefilter (DensitySettings.voxel_filter): spread S = x + f⁴ / (x + f²), share x / S
+            tot = sw + np.float32(filter2 * filter2) / (sw + np.float32(filter2)) if filter2 > 0 else sw
             d = amplitude[g] * (sw / tot) * math.exp(np.float32(-0.5) * b2 / tot)
             if d < cutoff:
                 continue
             contributions += 1
-            b = tb + v
+            at = tb + voxel_in_tile[v, b]
             yo = youth[g]
             wd = -math.log1p(-d)
-            sums[0, b] += wd
-            sums[1, b] += -math.log1p(-d * yo)
-            sums[2, b] += wd * yo
+            sums[0, at] += wd
+            sums[1, at] += -math.log1p(-d * yo)
+            sums[2, at] += wd * yo
             seg = min(int(kt), n_segments[g] - 1)
             along = kt - seg
             for c in range(3):
-                sums[3 + c, b] += wd * (vel_start[g, seg, c] + along * vel_delta[g, seg, c])
+                sums[3 + c, at] += wd * (vel_start[g, seg, c] + along * vel_delta[g, seg, c])
     return contributions
 
 
 def run_numba(pairs, g, grid, settings):
     sums = np.zeros((6, len(pairs.coords) * 512), np.float32)
-    n = pair_kernel(pairs.rows, pairs.tile, pairs.first, pairs.count, pairs.coords, g.seg_mid, g.seg_dir, g.seg_len2,
+    from blender_fire_addon.core import density as D
+
+    n = pair_kernel(pairs.rows, pairs.tile, pairs.brick, D._BRICK_ORIGIN, D._BRICK_VOXEL_IN_TILE, pairs.first, pairs.count, pairs.coords, g.seg_mid, g.seg_dir, g.seg_len2,
                      g.n_segments, g.amplitude, g.sigma2, g.profile_scale, g.profile_offset, g.narrowing, g.youth,
                      g.vel_start, g.vel_delta, np.asarray(grid.domain_min), grid.voxel_size,
                      np.asarray(grid.inside_shape), np.float32(settings.cutoff),
@@ -164,8 +168,9 @@ def compare(resolution, frame=None):
         start = time.process_time()
         acc = D._Contributions(len(pairs.coords))
         order = np.argsort(pairs.tile, kind="stable")
-        for c in range(0, order.size, 512):
-            D._evaluate(pairs, order[c:c + 512], g, grid, settings.cutoff, filter2, acc)
+        per_chunk = (1 << 18) // D.BRICK_VOXELS  # voxelize's default chunk_voxels
+        for c in range(0, order.size, per_chunk):
+            D._evaluate(pairs, order[c:c + per_chunk], g, grid, settings.cutoff, filter2, acc)
         numpy_seconds += time.process_time() - start
         start = time.process_time()
         sums, _ = run_numba(pairs, g, grid, settings)

@@ -18,9 +18,9 @@ A = amplitude · mass · (1 − amplitude_fade · a), clamped to [0, max_amplitu
 
 Glimmers combine without saturating, D = 1 − Π(1 − dᵢ) (the paper's D += d·(1 − D), in any order): we sum
 −ln(1 − dᵢ) per voxel with ``np.bincount`` and take D = 1 − exp(−Σ) at the end. The grids are stored in
-8³ tiles that the fire touches, and a glimmer is evaluated tile by tile, only on the tiles within reach of
-one of its segments (where d can reach the cutoff) and there only against the segments that can be the
-closest one, so cost and memory follow the fire, not the domain. The grid is cut into slabs along x
+8³ tiles that the fire touches, and a glimmer is evaluated on 4³ bricks of them, only on the bricks within
+reach of one of its segments (where d can reach the cutoff) and there only against the segments that can be
+the closest one, so cost and memory follow the fire, not the domain. The grid is cut into slabs along x
 (``voxelize_slabs``) that are evaluated and handed on one by one, so a frame's working memory is bounded
 whatever the resolution.
 
@@ -67,6 +67,7 @@ _LOCAL_MASK = TILE - 1
 GRID_NAMES = ("density", "flame", "temperature", "velocity")
 
 _CLAMP_BIAS = np.float32(1 + 2e-6)
+_CLAMP_EPS = _CLAMP_BIAS - np.float32(1.0)  # exact: 1 + _CLAMP_EPS is _CLAMP_BIAS
 
 
 # ---------------------------------------------------------------------------------------------- settings
@@ -500,9 +501,25 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     )
 
 
-# ---------------------------------------------------------------------------------------------- tile pairs
+# ---------------------------------------------------------------------------------------------- brick pairs
+BRICK = 4
+"""Edge of an evaluation brick in voxels. A glimmer is evaluated brick by brick (a tile holds 2³ bricks):
+only on the bricks within its reach, and there only against the segments that can be closest in the brick.
+Bricks follow a glimmer's reach closer than tiles do and their runs of segments are shorter (Quick Fire at
+128: 2.3× fewer evaluations than whole tiles); 4³ keeps the inner loop of a broadcast 16 voxels long."""
+BRICK_VOXELS = BRICK ** 3
+_BRICK_SHIFT = 6
+_BRICKS_PER_TILE = (TILE // BRICK) ** 3
+_BRICK_ORIGIN = np.stack(np.unravel_index(np.arange(_BRICKS_PER_TILE), (TILE // BRICK,) * 3), axis=-1) * BRICK
+"""(8, 3) first voxel of each brick of a tile, in the tile."""
+_BRICK_VOXEL_IN_TILE = (lambda ijk: (ijk[..., 0] * TILE + ijk[..., 1]) * TILE + ijk[..., 2])(
+    np.stack(np.unravel_index(np.arange(BRICK_VOXELS), (BRICK,) * 3), axis=-1)[:, None] + _BRICK_ORIGIN[None])
+"""(64, 8): [v, b] is the index in the tile (i·64 + j·8 + k) of voxel v of brick b, v in the brick's own
+(i, j, k) order."""
 _TILE_CENTRE_REACH = 3.5 * math.sqrt(3.0)
 """Voxels from a tile's centre to its farthest voxel centre."""
+_BRICK_CENTRE_REACH = 0.5 * (BRICK - 1) * math.sqrt(3.0)
+"""Voxels from a brick's centre to its farthest voxel centre."""
 _SLAB_TILES = 1 << 14
 """Most tiles a slab may span (its dense cross-section times its thickness): bounds a slab's per-voxel sums
 (6 float32 channels: 200 MB) however big the grid."""
@@ -518,29 +535,51 @@ def _slabs(grid: GridSpec):
 
 @dataclass
 class _Pairs:
-    """(glimmer, tile) pairs of one slab to evaluate: the 8³ tiles some segment of the glimmer can reach,
-    each with the run of consecutive segments that can be the closest one somewhere in the tile."""
+    """(glimmer, brick) pairs of one slab to evaluate: the 4³ bricks some segment of the glimmer can reach,
+    each with the run of consecutive segments that can be the closest one somewhere in the brick."""
 
     rows: np.ndarray     # (P,) rows into _Glimmers
     tile: np.ndarray     # (P,) compact tile number in the slab
+    brick: np.ndarray    # (P,) brick in the tile, 0 … 7 (its first voxel: _BRICK_ORIGIN[brick])
     first: np.ndarray    # (P,) first segment of the run
     count: np.ndarray    # (P,) segments in the run (≥ 1)
     coords: np.ndarray   # (T, 3) int64 tile coordinates of the slab's tiles, sorted (i, j, k)
 
     @property
     def evaluations(self) -> int:
-        """Voxel–segment evaluations: 512 voxels times the run of segments, per pair."""
-        return int(self.count.sum(dtype=np.int64)) * TILE_VOXELS
+        """Voxel–segment evaluations: 64 voxels times the run of segments, per pair."""
+        return int(self.count.sum(dtype=np.int64)) * BRICK_VOXELS
 
 
-def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 16):
+def _distances(points, start, direction, inv_len2):
+    """Distances from ``points`` (…, 3) to segments ``start`` + [0, 1] ``direction`` (…, 3, broadcast
+    against points), with ``inv_len2`` = 1 / |direction|² (0 for a point). Written per component: numpy's
+    sums over a last axis of 3 are slow."""
+    offset = [points[..., a] - start[..., a] for a in range(3)]
+    u = [direction[..., a] for a in range(3)]
+    along = offset[0] * u[0]
+    along += offset[1] * u[1]
+    along += offset[2] * u[2]
+    along *= inv_len2
+    np.clip(along, 0.0, 1.0, out=along)
+    square = None
+    for a in range(3):
+        offset[a] -= along * u[a]
+        offset[a] *= offset[a]
+        square = offset[a] if square is None else np.add(square, offset[a], out=square)
+    return np.sqrt(square, out=square)
+
+
+def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 15):
     """The slab's pairs, or None when no glimmer reaches it.
 
-    Candidates are the tiles of each glimmer's box. With D_k the distance from a tile's centre to segment k
-    and c the farthest voxel centre from it, every voxel of the tile is between D_k − c and D_k + c from
-    segment k. The tile is kept when D_k − c ≤ reach_k for some k (elsewhere each voxel's closest segment
-    is beyond its reach: d < cutoff), and segment k is evaluated there when D_k − c ≤ min_j (D_j + c)
-    (otherwise it is never the closest): exact, not an approximation.
+    Candidates are the tiles of each glimmer's box. With D_k the distance from a tile's (a brick's) centre
+    to segment k and c the farthest voxel centre from it, every voxel of it is between D_k − c and D_k + c
+    from segment k. A tile is kept when D_k − c ≤ reach_k for some k (elsewhere each voxel's closest segment
+    is beyond its reach: d < cutoff), with the run of segments k for which D_k − c ≤ min_j (D_j + c) (the
+    others are never the closest). Then each of its bricks, against the tile's run: the same test gives the
+    brick's run, and the brick is kept when one of its run's segments can reach it (D_k − c ≤ reach_k):
+    exact, not an approximation.
     """
     t_first = g.box_origin >> _TILE_SHIFT
     t_last = (g.box_origin + g.box_shape - 1) >> _TILE_SHIFT
@@ -553,10 +592,12 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     per_glimmer = dims[inside].prod(axis=1)
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
-    slack = _TILE_CENTRE_REACH * h
     count = g.seg_mid.shape[1]
+    with np.errstate(divide="ignore"):
+        inv_len2 = np.where(g.seg_len2 > 0, 1.0 / g.seg_len2.astype(np.float64), 0.0)
+    no_segment = np.arange(count)[None, :] >= g.n_segments[:, None]
     ends = np.cumsum(per_glimmer)
-    parts = []
+    tile_parts = []
     start = 0
     while start < inside.size:  # chunks of glimmers with about candidates_per_chunk candidate tiles
         stop = max(start + 1, int(np.searchsorted(ends, ends[start] - per_glimmer[start] + candidates_per_chunk,
@@ -569,34 +610,56 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         k = local % d[:, 2]
         rest = local // d[:, 2]
         tiles = t_first[rows] + np.stack([rest // d[:, 1], rest % d[:, 1], k], axis=-1)
-        centre = dmin + (tiles * TILE + 4.0) * h                              # (C, 3) grid space
-        offset = centre[:, None, :] - g.seg_start[rows]                        # (C, S, 3)
-        u = g.seg_dir[rows]
-        len2 = np.einsum("csi,csi->cs", u, u)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            along = np.clip(np.einsum("csi,csi->cs", offset, u) / len2, 0.0, 1.0)
-        along[len2 == 0] = 0.0
-        offset -= along[..., None] * u
-        distance = np.sqrt(np.einsum("csi,csi->cs", offset, offset))
-        distance[np.arange(count)[None, :] >= g.n_segments[rows][:, None]] = np.inf
-        near = distance - slack
+        centre = dmin + (tiles * TILE + 0.5 * TILE) * h
+        distance = _distances(centre[:, None, :], g.seg_start[rows], g.seg_dir[rows], inv_len2[rows])
+        distance[no_segment[rows]] = np.inf
+        near = distance - _TILE_CENTRE_REACH * h
         keep = np.any(near <= g.seg_reach[rows] * (1 + 1e-6), axis=1)
-        far = (distance + slack).min(axis=1)
-        candidate = near[keep] <= (far[keep] * (1 + 1e-6) + 1e-9 * h)[:, None]
+        far = (distance[keep] + _TILE_CENTRE_REACH * h).min(axis=1)
+        candidate = near[keep] <= (far * (1 + 1e-6) + 1e-9 * h)[:, None]
         first = np.argmax(candidate, axis=1)
         last = count - 1 - np.argmax(candidate[:, ::-1], axis=1)
-        parts.append((rows[keep], tiles[keep], first, last - first + 1))
+        tile_parts.append((rows[keep], tiles[keep], first, last - first + 1))
         start = stop
-    rows = np.concatenate([p[0] for p in parts])
-    if rows.size == 0:
+    rows, tiles, first, runs = (np.concatenate([p[i] for p in tile_parts]) for i in range(4))
+
+    # The kept tiles' bricks, grouped by the tile's run (its segments gathered once for its 8 bricks).
+    slack = _BRICK_CENTRE_REACH * h
+    offsets = (_BRICK_ORIGIN + 0.5 * BRICK) * h                                   # (8, 3)
+    parts = []
+    per_chunk = max(1, candidates_per_chunk // _BRICKS_PER_TILE)
+    order = np.argsort(runs, kind="stable")
+    bounds = np.searchsorted(runs[order], np.arange(1, count + 2))
+    for run in range(1, count + 1):
+        group = order[bounds[run - 1]:bounds[run]]
+        for c in range(0, group.size, per_chunk):
+            pick = group[c:c + per_chunk]
+            r = rows[pick]
+            seg = first[pick, None] + np.arange(run)                              # (M, run)
+            corner = dmin + tiles[pick] * (TILE * h)
+            distance = _distances(corner[:, None, None, :] + offsets[None, :, None, :],      # (M, 8, run)
+                                  g.seg_start[r[:, None], seg][:, None], g.seg_dir[r[:, None], seg][:, None],
+                                  inv_len2[r[:, None], seg][:, None])
+            near = distance - slack
+            far = (distance + slack).min(axis=2)
+            candidate = near <= (far * (1 + 1e-6) + 1e-9 * h)[..., None]
+            keep = np.any(candidate & (near <= g.seg_reach[r[:, None], seg][:, None] * (1 + 1e-6)), axis=2)
+            pair, brick = np.nonzero(keep)
+            candidate = candidate[pair, brick]
+            brick_first = np.argmax(candidate, axis=1)
+            brick_last = run - 1 - np.argmax(candidate[:, ::-1], axis=1)
+            parts.append((pick[pair], brick, first[pick[pair]] + brick_first, brick_last - brick_first + 1))
+    pick, brick, first, runs = (np.concatenate([p[i] for p in parts]) for i in range(4))
+    if pick.size == 0:
         return None
-    tiles = np.concatenate([p[1] for p in parts])
+    order = np.argsort(pick, kind="stable")  # the tile pairs' order, bricks in order within each
+    pick, brick, first, runs = pick[order], brick[order], first[order], runs[order]
+    tiles = tiles[pick]
     key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
     unique, tile = np.unique(key, return_inverse=True)
     coords = np.stack([unique >> 42, (unique >> 21) & ((1 << 21) - 1), unique & ((1 << 21) - 1)], axis=-1)
-    return _Pairs(rows.astype(np.int64), tile.reshape(-1).astype(np.int64),
-                  np.concatenate([p[2] for p in parts]).astype(np.int64),
-                  np.concatenate([p[3] for p in parts]).astype(np.int64), coords.astype(np.int64))
+    return _Pairs(rows[pick].astype(np.int64), tile.reshape(-1).astype(np.int64), brick.astype(np.int64),
+                  first.astype(np.int64), runs.astype(np.int64), coords.astype(np.int64))
 
 
 # ---------------------------------------------------------------------------------------------- evaluation
@@ -617,21 +680,24 @@ class _Contributions:
         self.sums = np.zeros((len(self.CHANNELS), tile_count, TILE_VOXELS), np.float32)
         self.total = 0
 
-    def add(self, tiles, local_tile, voxel, weights):
-        """``weights`` (channels, hits) of voxels ``voxel`` (0 … 511) in tiles ``tiles[local_tile]``."""
-        self.total += voxel.size
+    def add(self, tiles, bins, weights):
+        """``weights`` (channels, hits) of voxels ``bins`` (local tile · 512 + index in the tile) of tiles
+        ``tiles`` (sorted, unique)."""
+        self.total += bins.size
         size = tiles.size * TILE_VOXELS
-        bins = (local_tile * TILE_VOXELS + voxel)[None, :] + (np.arange(len(self.CHANNELS)) * size)[:, None]
-        sums = np.bincount(bins.reshape(-1), weights=weights.reshape(-1), minlength=len(self.CHANNELS) * size)
-        self.sums[:, tiles] += sums.reshape(len(self.CHANNELS), tiles.size, TILE_VOXELS)
+        for c in range(len(self.CHANNELS)):  # one channel at a time: a small, cache-resident output
+            self.sums[c, tiles] += np.bincount(bins, weights=weights[c], minlength=size).reshape(tiles.size,
+                                                                                                 TILE_VOXELS)
 
 
 def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cutoff: float, filter2: float,
               out: _Contributions, shadow=None):
-    """Density of a chunk of (glimmer, tile) pairs, as broadcast arrays (P, 8, 8, 8).
+    """Density of a chunk of (glimmer, brick) pairs, as broadcast arrays (4, 4, 4, P): the pairs run along
+    the last axis, so every operation's inner loop is P long, whether it broadcasts over the voxels of a
+    brick or over the pairs.
 
-    Distances are separable per axis: with dx[p, i] = x_i − m_x for the segment's midpoint m, |x − m|² and
-    the projection τ = (x − m)·u / |u|² are sums of three small (P, 8) arrays broadcast together, and
+    Distances are separable per axis: with dx[i, p] = x_i − m_x for the segment's midpoint m, |x − m|² and
+    the projection τ = (x − m)·u / |u|² are sums of three small (4, P) arrays broadcast together, and
     r² = |x − m − τ u|² = |x − m|² − 2 τ (x − m)·u + τ² |u|² with τ clamped to [−½, ½]. The small arrays
     are formed in float64 and measuring from the midpoint keeps the cancellation in r² to float32 rounding
     of |u|²/4 near the chain, so the float32 work matches a float64 reference to ~1e-6. Level m of the loop
@@ -639,13 +705,15 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
     """
     chunk = chunk[np.argsort(-pairs.count[chunk], kind="stable")]
     rows, first, runs = pairs.rows[chunk], pairs.first[chunk], pairs.count[chunk]
-    tile_coords = pairs.coords[pairs.tile[chunk]]
+    bricks = pairs.brick[chunk]
+    brick_origin = pairs.coords[pairs.tile[chunk]] * TILE + _BRICK_ORIGIN[bricks]  # (P, 3) first voxels
     f32 = np.float32
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
     limit = np.asarray(grid.inside_shape)
-    box = (len(chunk), TILE, TILE, TILE)
-    voxel = [tile_coords[:, a, None] * TILE + np.arange(TILE) for a in range(3)]
+    n = len(chunk)
+    box = (BRICK, BRICK, BRICK, n)
+    voxel = [np.arange(BRICK)[:, None] + brick_origin[None, :, a] for a in range(3)]  # (4, P) per axis
     centres = [dmin[a] + (voxel[a] + 0.5) * h for a in range(3)]
     outside = [voxel[a] >= limit[a] for a in range(3)]  # past the box's last voxel centre: no density
 
@@ -664,49 +732,56 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
         len2_64 = np.einsum("pi,pi->p", direction, direction)
         with np.errstate(divide="ignore", invalid="ignore"):
             inv_len2 = np.where(len2_64 > 0, 1.0 / len2_64, 0.0)
-        offsets = [centres[a][:m] - mid[:, a, None] for a in range(3)]
+        offsets = [centres[a][:, :m] - mid[:, a] for a in range(3)]
         squares = [(o * o).astype(f32) for o in offsets]
         for a in range(3):
-            squares[a][outside[a][:m]] = np.inf
-        projections = [(o * (direction[:, a] * inv_len2)[:, None]).astype(f32) for a, o in enumerate(offsets)]
-        dd_, t_raw_, t_, tmp_, closer_, best_, kt_ = (a[:m] for a in (dd, t_raw, t, tmp, closer, best, best_kt))
-        # y + z terms as a small (m, 64) array first, so one add with a 64-long inner loop runs over the tiles.
-        np.add(squares[0][:, :, None], (squares[1][:, :, None] + squares[2][:, None, :]).reshape(m, 1, 64),
-               out=dd_.reshape(m, TILE, 64))
-        np.add(projections[0][:, :, None], (projections[1][:, :, None] + projections[2][:, None, :]).reshape(m, 1, 64),
-               out=t_raw_.reshape(m, TILE, 64))
-        np.minimum(t_raw_, f32(0.5), out=t_)
-        np.maximum(t_, f32(-0.5), out=t_)
+            squares[a][outside[a][:, :m]] = np.inf
+        projections = [(o * (direction[:, a] * inv_len2)).astype(f32) for a, o in enumerate(offsets)]
+        dd_, t_raw_, t_, tmp_, closer_, best_, kt_ = (a[..., :m] for a in (dd, t_raw, t, tmp, closer, best, best_kt))
+        # y + z terms as a small (4, 4, m) array first, then one add over the brick.
+        np.add(squares[0][:, None, None], squares[1][:, None] + squares[2][None], out=dd_)
+        np.add(projections[0][:, None, None], projections[1][:, None] + projections[2][None], out=t_raw_)
+        np.clip(t_raw_, f32(-0.5), f32(0.5), out=t_)
         # r² = |x − m|² + |u|² τ (τ − 2 τ_raw), since (x − m)·u = τ_raw |u|².
         np.multiply(t_raw_, f32(-2.0), out=tmp_)
         np.add(tmp_, t_, out=tmp_)
         np.multiply(tmp_, t_, out=tmp_)
-        np.multiply(tmp_, g.seg_len2[rows[:m], seg][:, None, None, None], out=tmp_)
+        np.multiply(tmp_, g.seg_len2[rows[:m], seg], out=tmp_)
         np.add(tmp_, dd_, out=tmp_)
         # Near a joint a clamped projection (onto the shared particle) and an interior one on the next
         # segment differ by less than float32 resolves, but the interior one is never farther and carries
         # the right s: clamped candidates compete with r² · (1 + ε), undone below.
+        # Masks are arithmetic here (a factor 1 or 1 + ε, a blend by 0 or 1): exact, and far faster than
+        # numpy's masked operations.
         np.not_equal(t_, t_raw_, out=closer_)
-        np.multiply(tmp_, _CLAMP_BIAS, out=tmp_, where=closer_)
+        np.multiply(closer_, _CLAMP_EPS, out=dd_)
+        dd_ += f32(1.0)
+        tmp_ *= dd_
         np.less(tmp_, best_, out=closer_)
         np.minimum(best_, tmp_, out=best_)
-        np.add(t_, (seg + 0.5).astype(f32)[:, None, None, None], out=t_)  # k + t with t = τ + ½ along segment k
-        np.putmask(kt_, closer_, t_)
+        np.add(t_, (seg + 0.5).astype(f32), out=t_)  # k + t with t = τ + ½ along segment k
+        np.copyto(t_raw_, closer_)                   # kt = kt · (1 − closer) + t · closer
+        t_ *= t_raw_
+        np.subtract(f32(1.0), t_raw_, out=t_raw_)
+        kt_ *= t_raw_
+        kt_ += t_
     np.floor(best_kt, out=tmp)
-    np.equal(tmp, best_kt, out=closer)  # winner clamped to a segment end (kt whole)
-    np.divide(best, _CLAMP_BIAS, out=best, where=closer)
+    np.equal(tmp, best_kt, out=closer)  # winner clamped to a segment end (kt whole): undo its 1 + ε
+    np.multiply(closer, _CLAMP_EPS, out=tmp)
+    tmp += f32(1.0)
+    best /= tmp
     np.maximum(best, 0.0, out=best)  # rounding can leave −ε on the chain itself
 
     # Width profile w = 1 − q |α s − β|, s = kt / n; with the prefilter f (DensitySettings.voxel_filter),
     # x = σ²w² and S = x + f⁴/(x + f²):  d = A · x / S · exp(−r² / (2 S)).
     q = g.narrowing
-    np.multiply(best_kt, g.profile_scale[rows, None, None, None], out=tmp)
-    tmp -= g.profile_offset[rows, None, None, None]
+    np.multiply(best_kt, g.profile_scale[rows], out=tmp)
+    tmp -= g.profile_offset[rows]
     np.abs(tmp, out=tmp)
     tmp *= -q
     tmp += 1.0
     np.square(tmp, out=tmp)
-    tmp *= g.sigma2[rows, None, None, None]          # x = σ²w²
+    tmp *= g.sigma2[rows]                            # x = σ²w²
     if filter2 > 0:
         np.add(tmp, f32(filter2), out=t)             # x + f²
         np.divide(f32(filter2 * filter2), t, out=t)  # f⁴ / (x + f²)
@@ -720,42 +795,50 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
         np.divide(best, tmp, out=tmp)
         tmp *= f32(-0.5)
         np.exp(tmp, out=tmp)
-    tmp *= g.amplitude[rows, None, None, None]
+    tmp *= g.amplitude[rows]
     np.greater_equal(tmp, f32(cutoff), out=closer)
     hit = np.flatnonzero(closer)
     if hit.size == 0:
         return
-    pair = hit >> 9  # TILE_VOXELS = 512 voxels per pair, in the tile's own (i, j, k) order
+    if n & (n - 1) == 0:  # a whole chunk: shifts
+        in_brick, pair = hit >> (n.bit_length() - 1), hit & (n - 1)
+    else:
+        in_brick, pair = np.divmod(hit, n)  # the voxel in the brick's own (i, j, k) order, and its pair
     tiles, local_tile = np.unique(pairs.tile[chunk], return_inverse=True)
 
-    # Per-hit glimmer quantities, gathered from this chunk's small per-glimmer tables.
+    # Per-hit glimmer quantities, gathered from this chunk's small per-pair tables.
     row = rows[pair]
-    d = tmp.reshape(-1)[hit]
-    kt = best_kt.reshape(-1)[hit]
-    youth = g.youth[row]
+    d = tmp.reshape(-1).take(hit)
+    kt = best_kt.reshape(-1).take(hit)
+    youth = g.youth[rows].take(pair)
     if g.youth_loss.any():
         youth = youth * (1.0 - g.youth_loss[row] * kt)
     segments = g.vel_start.shape[1]
-    seg = np.minimum(kt.astype(np.int64), g.n_segments[row] - 1)
+    seg = np.floor(kt)
+    np.minimum(seg, (g.n_segments[rows] - 1).astype(f32).take(pair), out=seg)
     along = kt - seg
+    seg = seg.astype(np.int64)
     at = row * segments + seg
-    weights = np.empty((len(_Contributions.CHANNELS), hit.size), f32)
+    weights = np.empty((len(_Contributions.CHANNELS), pair.size), f32)
     np.negative(np.log1p(-d), out=weights[0])
-    np.negative(np.log1p(-d * youth), out=weights[1])
+    d *= youth
+    np.negative(np.log1p(-d), out=weights[1])
     np.multiply(weights[0], youth, out=weights[2])
     for c in range(3):
-        v = np.take(g.vel_start[:, :, c].reshape(-1), at)
-        v += along * np.take(g.vel_delta[:, :, c].reshape(-1), at)
+        v = g.vel_start[:, :, c].reshape(-1).take(at)
+        v += along * g.vel_delta[:, :, c].reshape(-1).take(at)
         np.multiply(weights[0], v, out=weights[3 + c])
-    voxel = hit & (TILE_VOXELS - 1)
-    local_tile = local_tile.reshape(-1)[pair]
+    in_brick *= _BRICKS_PER_TILE
+    in_brick += bricks.take(pair)
+    bins = _BRICK_VOXEL_IN_TILE.reshape(-1).take(in_brick)  # the voxel's index in its tile
+    bins += (local_tile.reshape(-1) * TILE_VOXELS).take(pair)
     if shadow is not None:  # obstacles: no density inside them, nor behind them as seen from the glimmer
         def closest(hits):  # the glimmers' closest chain points to the voxels of these hits
-            return shadow.points_on_segments(row[hits] * segments + seg[hits], along[hits])
+            return shadow.points_on_segments(at[hits], kt[hits].astype(np.float64) - seg[hits])
 
-        seen = shadow.visible(tiles[local_tile] * TILE_VOXELS + voxel, closest)
-        local_tile, voxel, weights = local_tile[seen], voxel[seen], weights[:, seen]
-    out.add(tiles, local_tile, voxel, weights)
+        seen = shadow.visible(tiles[bins >> 9] * TILE_VOXELS + (bins & (TILE_VOXELS - 1)), closest)
+        bins, weights = bins[seen], weights[:, seen]
+    out.add(tiles, bins, weights)
 
 
 def _finish(grid, coords, sums, s: DensitySettings, stats) -> SparseVolume:
@@ -798,7 +881,7 @@ def _voxelize_slab(g: _Glimmers, grid: GridSpec, settings: DensitySettings, slab
         shadow.use_segments(g.seg_mid, g.seg_dir)
     acc = _Contributions(len(pairs.coords))
     filter2 = (settings.voxel_filter * grid.voxel_size) ** 2
-    per_chunk = max(1, chunk_voxels // TILE_VOXELS)
+    per_chunk = max(1, chunk_voxels // BRICK_VOXELS)
     order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
     for c in range(0, order.size, per_chunk):
         _evaluate(pairs, order[c:c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
@@ -877,8 +960,9 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
     ``obstacles``: Obstacles (obstacles.py) as they are at the frame's time. No glimmer puts density inside
     one, nor behind one as seen from the glimmer (ObstacleShadow).
 
-    The grid is cut into slabs along x (``voxelize_slabs``), each evaluated as (glimmer, 8³ tile) pairs:
-    the tiles a glimmer's segments can reach, each against the segments that can be closest there.
+    The grid is cut into slabs along x (``voxelize_slabs``), each evaluated as (glimmer, 4³ brick) pairs:
+    the bricks (of the 8³ tiles) a glimmer's segments can reach, each against the segments that can be
+    closest there.
     ``workers``: threads, each evaluating whole slabs (the result does not depend on it). ``chunk_voxels``
     bounds the temporaries of one broadcast evaluation (about 30 bytes per voxel); 2¹⁸ fits the L2 cache.
     """
