@@ -552,22 +552,29 @@ class _Pairs:
 
 
 def _distances(points, start, direction, inv_len2):
-    """Distances from ``points`` (…, 3) to segments ``start`` + [0, 1] ``direction`` (…, 3, broadcast
-    against points), with ``inv_len2`` = 1 / |direction|² (0 for a point). Written per component: numpy's
-    sums over a last axis of 3 are slow."""
-    offset = [points[..., a] - start[..., a] for a in range(3)]
-    u = [direction[..., a] for a in range(3)]
-    along = offset[0] * u[0]
-    along += offset[1] * u[1]
-    along += offset[2] * u[2]
+    """Distances from ``points`` to segments ``start`` + [0, 1] ``direction``, with ``inv_len2`` = 1 / |direction|²
+    (0 for a point): points, start and direction are lists of 3 components, all broadcast together (a long
+    last axis keeps numpy's inner loops long)."""
+    offset = [points[a] - start[a] for a in range(3)]
+    along = offset[0] * direction[0]
+    along += offset[1] * direction[1]
+    along += offset[2] * direction[2]
     along *= inv_len2
     np.clip(along, 0.0, 1.0, out=along)
     square = None
     for a in range(3):
-        offset[a] -= along * u[a]
+        offset[a] -= along * direction[a]
         offset[a] *= offset[a]
         square = offset[a] if square is None else np.add(square, offset[a], out=square)
     return np.sqrt(square, out=square)
+
+
+def _first_and_count(candidate):
+    """(first index, count) of the run from the first to the last True along axis 0 (some True per column)."""
+    size = candidate.shape[0]
+    first = np.argmax(candidate, axis=0)
+    last = size - 1 - np.argmax(candidate[::-1], axis=0)
+    return first, last - first + 1
 
 
 def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 15):
@@ -593,39 +600,42 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
     count = g.seg_mid.shape[1]
+    # Per segment, flat (glimmer · S + segment), per component: gathered into (segments, pairs) arrays.
+    start = g.seg_start.reshape(-1, 3).T
+    direction = g.seg_dir.reshape(-1, 3).T
     with np.errstate(divide="ignore"):
-        inv_len2 = np.where(g.seg_len2 > 0, 1.0 / g.seg_len2.astype(np.float64), 0.0)
-    no_segment = np.arange(count)[None, :] >= g.n_segments[:, None]
+        inv_len2 = np.where(g.seg_len2 > 0, 1.0 / g.seg_len2.astype(np.float64), 0.0).reshape(-1)
+    reach = (g.seg_reach * (1 + 1e-6)).reshape(-1)  # −inf past a glimmer's last segment: never kept
     ends = np.cumsum(per_glimmer)
     tile_parts = []
-    start = 0
-    while start < inside.size:  # chunks of glimmers with about candidates_per_chunk candidate tiles
-        stop = max(start + 1, int(np.searchsorted(ends, ends[start] - per_glimmer[start] + candidates_per_chunk,
+    begin = 0
+    while begin < inside.size:  # chunks of glimmers with about candidates_per_chunk candidate tiles
+        stop = max(begin + 1, int(np.searchsorted(ends, ends[begin] - per_glimmer[begin] + candidates_per_chunk,
                                                   side="right")))
-        sel = inside[start:stop]
-        n = per_glimmer[start:stop]
+        sel = inside[begin:stop]
+        n = per_glimmer[begin:stop]
         rows = np.repeat(sel, n)
         local = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
         d = dims[rows]
         k = local % d[:, 2]
         rest = local // d[:, 2]
         tiles = t_first[rows] + np.stack([rest // d[:, 1], rest % d[:, 1], k], axis=-1)
-        centre = dmin + (tiles * TILE + 0.5 * TILE) * h
-        distance = _distances(centre[:, None, :], g.seg_start[rows], g.seg_dir[rows], inv_len2[rows])
-        distance[no_segment[rows]] = np.inf
+        centre = (dmin + (tiles * TILE + 0.5 * TILE) * h).T                      # (3, C)
+        at = rows * count + np.arange(count)[:, None]                             # (S, C)
+        distance = _distances(centre, [c.take(at) for c in start], [c.take(at) for c in direction],
+                              inv_len2.take(at))
+        distance[np.isinf(reach.take(at))] = np.inf                               # no such segment
         near = distance - _TILE_CENTRE_REACH * h
-        keep = np.any(near <= g.seg_reach[rows] * (1 + 1e-6), axis=1)
-        far = (distance[keep] + _TILE_CENTRE_REACH * h).min(axis=1)
-        candidate = near[keep] <= (far * (1 + 1e-6) + 1e-9 * h)[:, None]
-        first = np.argmax(candidate, axis=1)
-        last = count - 1 - np.argmax(candidate[:, ::-1], axis=1)
-        tile_parts.append((rows[keep], tiles[keep], first, last - first + 1))
-        start = stop
+        keep = np.logical_or.reduce(near <= reach.take(at), axis=0)
+        far = distance[:, keep].min(axis=0) + _TILE_CENTRE_REACH * h
+        first, runs = _first_and_count(near[:, keep] <= far * (1 + 1e-6) + 1e-9 * h)
+        tile_parts.append((rows[keep], tiles[keep], first, runs))
+        begin = stop
     rows, tiles, first, runs = (np.concatenate([p[i] for p in tile_parts]) for i in range(4))
 
     # The kept tiles' bricks, grouped by the tile's run (its segments gathered once for its 8 bricks).
     slack = _BRICK_CENTRE_REACH * h
-    offsets = (_BRICK_ORIGIN + 0.5 * BRICK) * h                                   # (8, 3)
+    offsets = ((_BRICK_ORIGIN + 0.5 * BRICK) * h).T[:, :, None]                  # (3, 8, 1)
     parts = []
     per_chunk = max(1, candidates_per_chunk // _BRICKS_PER_TILE)
     order = np.argsort(runs, kind="stable")
@@ -634,21 +644,17 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         group = order[bounds[run - 1]:bounds[run]]
         for c in range(0, group.size, per_chunk):
             pick = group[c:c + per_chunk]
-            r = rows[pick]
-            seg = first[pick, None] + np.arange(run)                              # (M, run)
-            corner = dmin + tiles[pick] * (TILE * h)
-            distance = _distances(corner[:, None, None, :] + offsets[None, :, None, :],      # (M, 8, run)
-                                  g.seg_start[r[:, None], seg][:, None], g.seg_dir[r[:, None], seg][:, None],
-                                  inv_len2[r[:, None], seg][:, None])
+            at = (rows[pick] * count + first[pick])[None, :] + np.arange(run)[:, None]    # (run, M)
+            corner = (dmin + tiles[pick] * (TILE * h)).T[:, None, :] + offsets          # (3, 8, M)
+            distance = _distances(corner[:, None], [s.take(at)[:, None] for s in start],  # (run, 8, M)
+                                  [s.take(at)[:, None] for s in direction], inv_len2.take(at)[:, None])
             near = distance - slack
-            far = (distance + slack).min(axis=2)
-            candidate = near <= (far * (1 + 1e-6) + 1e-9 * h)[..., None]
-            keep = np.any(candidate & (near <= g.seg_reach[r[:, None], seg][:, None] * (1 + 1e-6)), axis=2)
-            pair, brick = np.nonzero(keep)
-            candidate = candidate[pair, brick]
-            brick_first = np.argmax(candidate, axis=1)
-            brick_last = run - 1 - np.argmax(candidate[:, ::-1], axis=1)
-            parts.append((pick[pair], brick, first[pick[pair]] + brick_first, brick_last - brick_first + 1))
+            far = distance.min(axis=0) + slack
+            candidate = near <= far * (1 + 1e-6) + 1e-9 * h
+            keep = np.logical_or.reduce(candidate & (near <= reach.take(at)[:, None]), axis=0)
+            brick, pair = np.nonzero(keep)
+            brick_first, brick_runs = _first_and_count(candidate[:, brick, pair])
+            parts.append((pick[pair], brick, first[pick[pair]] + brick_first, brick_runs))
     pick, brick, first, runs = (np.concatenate([p[i] for p in parts]) for i in range(4))
     if pick.size == 0:
         return None
@@ -717,37 +723,40 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
     centres = [dmin[a] + (voxel[a] + 0.5) * h for a in range(3)]
     outside = [voxel[a] >= limit[a] for a in range(3)]  # past the box's last voxel centre: no density
 
-    best = np.full(box, np.inf, f32)
-    best_kt = np.zeros(box, f32)
+    best = np.empty(box, f32)
+    best_kt = np.empty(box, f32)
     dd = np.empty(box, f32)
     t_raw = np.empty(box, f32)
     t = np.empty(box, f32)
     tmp = np.empty(box, f32)
     closer = np.empty(box, bool)
+    segments = g.seg_mid.shape[1]
+    mids = g.seg_mid.reshape(-1, 3).T                   # (3, G·S) per component, for flat gathers
+    len2_64 = np.einsum("gsi,gsi->gs", g.seg_dir, g.seg_dir).reshape(-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slopes = g.seg_dir.reshape(-1, 3).T * np.where(len2_64 > 0, 1.0 / len2_64, 0.0)  # u / |u|²
+    len2 = g.seg_len2.reshape(-1)
     levels = np.searchsorted(-runs, -np.arange(1, int(runs[0]) + 1), side="right")
     for level, m in enumerate(levels):  # level ≤ longest run of segments
         seg = first[:m] + level
-        mid = g.seg_mid[rows[:m], seg]
-        direction = g.seg_dir[rows[:m], seg]
-        len2_64 = np.einsum("pi,pi->p", direction, direction)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv_len2 = np.where(len2_64 > 0, 1.0 / len2_64, 0.0)
-        offsets = [centres[a][:, :m] - mid[:, a] for a in range(3)]
+        at = rows[:m] * segments + seg
+        offsets = [centres[a][:, :m] - mids[a].take(at) for a in range(3)]
         squares = [(o * o).astype(f32) for o in offsets]
         for a in range(3):
             squares[a][outside[a][:, :m]] = np.inf
-        projections = [(o * (direction[:, a] * inv_len2)).astype(f32) for a, o in enumerate(offsets)]
+        projections = [(o * slopes[a].take(at)).astype(f32) for a, o in enumerate(offsets)]
         dd_, t_raw_, t_, tmp_, closer_, best_, kt_ = (a[..., :m] for a in (dd, t_raw, t, tmp, closer, best, best_kt))
         # y + z terms as a small (4, 4, m) array first, then one add over the brick.
         np.add(squares[0][:, None, None], squares[1][:, None] + squares[2][None], out=dd_)
         np.add(projections[0][:, None, None], projections[1][:, None] + projections[2][None], out=t_raw_)
         np.clip(t_raw_, f32(-0.5), f32(0.5), out=t_)
+        r2 = best_ if level == 0 else tmp_  # the first segment is the best so far
         # r² = |x − m|² + |u|² τ (τ − 2 τ_raw), since (x − m)·u = τ_raw |u|².
-        np.multiply(t_raw_, f32(-2.0), out=tmp_)
-        np.add(tmp_, t_, out=tmp_)
-        np.multiply(tmp_, t_, out=tmp_)
-        np.multiply(tmp_, g.seg_len2[rows[:m], seg], out=tmp_)
-        np.add(tmp_, dd_, out=tmp_)
+        np.multiply(t_raw_, f32(-2.0), out=r2)
+        np.add(r2, t_, out=r2)
+        np.multiply(r2, t_, out=r2)
+        np.multiply(r2, len2.take(at), out=r2)
+        np.add(r2, dd_, out=r2)
         # Near a joint a clamped projection (onto the shared particle) and an interior one on the next
         # segment differ by less than float32 resolves, but the interior one is never farther and carries
         # the right s: clamped candidates compete with r² · (1 + ε), undone below.
@@ -756,10 +765,14 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
         np.not_equal(t_, t_raw_, out=closer_)
         np.multiply(closer_, _CLAMP_EPS, out=dd_)
         dd_ += f32(1.0)
-        tmp_ *= dd_
+        r2 *= dd_
+        kt = (seg + 0.5).astype(f32)  # k + t with t = τ + ½ along segment k
+        if level == 0:
+            np.add(t_, kt, out=kt_)
+            continue
         np.less(tmp_, best_, out=closer_)
         np.minimum(best_, tmp_, out=best_)
-        np.add(t_, (seg + 0.5).astype(f32), out=t_)  # k + t with t = τ + ½ along segment k
+        np.add(t_, kt, out=t_)
         np.copyto(t_raw_, closer_)                   # kt = kt · (1 − closer) + t · closer
         t_ *= t_raw_
         np.subtract(f32(1.0), t_raw_, out=t_raw_)
