@@ -686,14 +686,14 @@ class _Contributions:
         self.sums = np.zeros((len(self.CHANNELS), tile_count, TILE_VOXELS), np.float32)
         self.total = 0
 
-    def add(self, tiles, bins, weights):
-        """``weights`` (channels, hits) of voxels ``bins`` (local tile · 512 + index in the tile) of tiles
-        ``tiles`` (sorted, unique)."""
+    def add(self, tiles: slice, bins, weights):
+        """``weights`` (channels, hits) of voxels ``bins`` (tile − tiles.start) · 512 + index in the tile, in
+        the range of tiles ``tiles``."""
         self.total += bins.size
-        size = tiles.size * TILE_VOXELS
+        count = tiles.stop - tiles.start
         for c in range(len(self.CHANNELS)):  # one channel at a time: a small, cache-resident output
-            self.sums[c, tiles] += np.bincount(bins, weights=weights[c], minlength=size).reshape(tiles.size,
-                                                                                                 TILE_VOXELS)
+            self.sums[c, tiles] += np.bincount(bins, weights=weights[c],
+                                               minlength=count * TILE_VOXELS).reshape(count, TILE_VOXELS)
 
 
 def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cutoff: float, filter2: float,
@@ -721,7 +721,8 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
     box = (BRICK, BRICK, BRICK, n)
     voxel = [np.arange(BRICK)[:, None] + brick_origin[None, :, a] for a in range(3)]  # (4, P) per axis
     centres = [dmin[a] + (voxel[a] + 0.5) * h for a in range(3)]
-    outside = [voxel[a] >= limit[a] for a in range(3)]  # past the box's last voxel centre: no density
+    # Past the box's last voxel centre: no density (an infinite square distance).
+    outside = [np.where(voxel[a] >= limit[a], np.inf, 0.0) for a in range(3)]
 
     best = np.empty(box, f32)
     best_kt = np.empty(box, f32)
@@ -741,14 +742,12 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
         seg = first[:m] + level
         at = rows[:m] * segments + seg
         offsets = [centres[a][:, :m] - mids[a].take(at) for a in range(3)]
-        squares = [(o * o).astype(f32) for o in offsets]
-        for a in range(3):
-            squares[a][outside[a][:, :m]] = np.inf
-        projections = [(o * slopes[a].take(at)).astype(f32) for a, o in enumerate(offsets)]
+        sq = [(o * o + outside[a][:, :m]).astype(f32) for a, o in enumerate(offsets)]
+        pr = [(o * slopes[a].take(at)).astype(f32) for a, o in enumerate(offsets)]
         dd_, t_raw_, t_, tmp_, closer_, best_, kt_ = (a[..., :m] for a in (dd, t_raw, t, tmp, closer, best, best_kt))
         # y + z terms as a small (4, 4, m) array first, then one add over the brick.
-        np.add(squares[0][:, None, None], squares[1][:, None] + squares[2][None], out=dd_)
-        np.add(projections[0][:, None, None], projections[1][:, None] + projections[2][None], out=t_raw_)
+        np.add(sq[0][:, None, None], sq[1][:, None] + sq[2][None], out=dd_)
+        np.add(pr[0][:, None, None], pr[1][:, None] + pr[2][None], out=t_raw_)
         np.clip(t_raw_, f32(-0.5), f32(0.5), out=t_)
         r2 = best_ if level == 0 else tmp_  # the first segment is the best so far
         # r² = |x − m|² + |u|² τ (τ − 2 τ_raw), since (x − m)·u = τ_raw |u|².
@@ -817,7 +816,9 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
         in_brick, pair = hit >> (n.bit_length() - 1), hit & (n - 1)
     else:
         in_brick, pair = np.divmod(hit, n)  # the voxel in the brick's own (i, j, k) order, and its pair
-    tiles, local_tile = np.unique(pairs.tile[chunk], return_inverse=True)
+    lowest = int(pairs.tile[chunk].min())  # a chunk of pairs sorted by tile spans a range of tiles
+    local_tile = pairs.tile[chunk] - lowest
+    tiles = slice(lowest, lowest + int(local_tile.max()) + 1)
 
     # Per-hit glimmer quantities, gathered from this chunk's small per-pair tables.
     row = rows[pair]
@@ -849,7 +850,7 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
         def closest(hits):  # the glimmers' closest chain points to the voxels of these hits
             return shadow.points_on_segments(at[hits], kt[hits].astype(np.float64) - seg[hits])
 
-        seen = shadow.visible(tiles[bins >> 9] * TILE_VOXELS + (bins & (TILE_VOXELS - 1)), closest)
+        seen = shadow.visible(bins + tiles.start * TILE_VOXELS, closest)
         bins, weights = bins[seen], weights[:, seen]
     out.add(tiles, bins, weights)
 
