@@ -369,6 +369,43 @@ def test_pairs_skip_tiles_and_segments_that_cannot_matter():
     np.testing.assert_allclose(volume.to_dense(), brute_force_density(frame, grid, SMALL), rtol=1e-5, atol=1e-6)
 
 
+def test_bricks_hold_every_voxel_a_glimmer_reaches_with_its_closest_segment_in_their_run():
+    """A glimmer is evaluated on the 4³ bricks of a tile within its reach, each against its own run of segments:
+    checked voxel by voxel against the brute-force closest segment, on a thick zig-zag whose closest segment
+    changes within tiles. The bricks cost less than even exact runs per whole tile would."""
+    chain = np.array([[0.03 * k, 0.025 * (k % 2), 0.012 * k] for k in range(9)])
+    frame = make_frame([chain])
+    grid = GridSpec(0.006, (-0.1, -0.1, -0.1), (0.34, 0.13, 0.2))
+    g = density._prepare(frame, grid, SMALL)
+    (slab,) = density._slabs(grid)
+    pairs = density._pairs(g, grid, slab)
+    brute = brute_force_fields(frame, grid, SMALL)
+    ijk = np.argwhere(brute["density"] > 0)                          # voxels the glimmer reaches
+    x = grid.voxel_centres(ijk)
+    a, b = chain[:-1], chain[1:]
+    u = b - a
+    t = np.clip(np.einsum("nsi,si->ns", x[:, None] - a, u) / np.einsum("si,si->s", u, u), 0.0, 1.0)
+    closest = np.argmin(np.linalg.norm(x[:, None] - a - t[..., None] * u, axis=2), axis=1)
+    runs = {}
+    for tile, brick, first, count in zip(pairs.tile, pairs.brick, pairs.first, pairs.count):
+        runs[(*pairs.coords[tile], brick)] = (first, count)
+    local = (ijk % TILE) // density.BRICK
+    keys = [(*tile, brick) for tile, brick in zip(ijk // TILE, (local[:, 0] * 2 + local[:, 1]) * 2 + local[:, 2])]
+    assert all(key in runs for key in keys)                         # every reached voxel is in a kept brick
+    first, count = np.array([runs[key] for key in keys]).T
+    assert np.all((first <= closest) & (closest < first + count))  # … whose run holds its closest segment
+    assert len(pairs.rows) < 0.8 * 8 * len(pairs.coords)            # some bricks of the tiles are skipped
+    # Planned per whole tile (the same bound with a tile's reach from its centre) it would cost more.
+    centre = grid.voxel_centres(pairs.coords * TILE + 3.5)
+    t = np.clip(np.einsum("nsi,si->ns", centre[:, None] - a, u) / np.einsum("si,si->s", u, u), 0.0, 1.0)
+    distance = np.linalg.norm(centre[:, None] - a - t[..., None] * u, axis=2)
+    slack = 3.5 * np.sqrt(3) * grid.voxel_size
+    candidate = distance - slack <= (distance + slack).min(axis=1, keepdims=True)
+    tile_runs = candidate.shape[1] - np.argmax(candidate[:, ::-1], axis=1) - np.argmax(candidate, axis=1)
+    assert pairs.evaluations < 0.5 * tile_runs.sum() * TILE ** 3
+    assert_fields_match(voxelize(frame, grid, SMALL), brute)
+
+
 # ---------------------------------------------------------------------------------------------- grids & checks
 def test_grid_spec_geometry():
     grid = GridSpec.from_resolution((-1.5, -1.5, -1.5), (1.5, 1.5, 3.5), 128)
