@@ -516,10 +516,6 @@ _BRICK_VOXEL_IN_TILE = (lambda ijk: (ijk[..., 0] * TILE + ijk[..., 1]) * TILE + 
     np.stack(np.unravel_index(np.arange(BRICK_VOXELS), (BRICK,) * 3), axis=-1)[:, None] + _BRICK_ORIGIN[None])
 """(64, 8): [v, b] is the index in the tile (i·64 + j·8 + k) of voxel v of brick b, v in the brick's own
 (i, j, k) order."""
-_TILE_CENTRE_REACH = 3.5 * math.sqrt(3.0)
-"""Voxels from a tile's centre to its farthest voxel centre."""
-_BRICK_CENTRE_REACH = 0.5 * (BRICK - 1) * math.sqrt(3.0)
-"""Voxels from a brick's centre to its farthest voxel centre."""
 _SLAB_TILES = 1 << 14
 """Most tiles a slab may span (its dense cross-section times its thickness): bounds a slab's per-voxel sums
 (6 float32 channels: 200 MB) however big the grid."""
@@ -551,22 +547,34 @@ class _Pairs:
         return int(self.count.sum(dtype=np.int64)) * BRICK_VOXELS
 
 
-def _distances(points, start, direction, inv_len2):
-    """Distances from ``points`` to segments ``start`` + [0, 1] ``direction``, with ``inv_len2`` = 1 / |direction|²
-    (0 for a point): points, start and direction are lists of 3 components, all broadcast together (a long
-    last axis keeps numpy's inner loops long)."""
+def _bounds(points, start, direction, inv_len2, half: float):
+    """Lower and upper bounds of the distances from the voxel centres of the cubes of half side ``half``
+    around ``points`` to segments ``start`` + [0, 1] ``direction`` (``inv_len2`` = 1 / |direction|², 0 for
+    a point). Points, start and direction are lists of 3 components, all broadcast together (a long last
+    axis keeps numpy's inner loops long).
+
+    With v = c − p from the segment's point p closest to the centre c (D = |v|), a voxel c + δ (|δ|∞ ≤
+    half) is at most |v + δ| ≤ √(D² + 2·half·|v|₁ + 3·half²) from the segment, and at least D − half·|v|₁ / D:
+    the distance is convex, so above its tangent plane at c. Both are tighter than D ± half·√3."""
     offset = [points[a] - start[a] for a in range(3)]
     along = offset[0] * direction[0]
     along += offset[1] * direction[1]
     along += offset[2] * direction[2]
     along *= inv_len2
     np.clip(along, 0.0, 1.0, out=along)
-    square = None
+    square = l1 = None
     for a in range(3):
         offset[a] -= along * direction[a]
+        size = np.abs(offset[a])
+        l1 = size if l1 is None else np.add(l1, size, out=l1)
         offset[a] *= offset[a]
         square = offset[a] if square is None else np.add(square, offset[a], out=square)
-    return np.sqrt(square, out=square)
+    far = np.sqrt(square + (2.0 * half) * l1 + 3.0 * half * half)
+    distance = np.sqrt(square, out=square)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        slope = np.fmin(np.divide(l1, distance, out=l1), math.sqrt(3.0))  # |v|₁ / D ≤ √3 (0 / 0: √3)
+    distance -= half * slope
+    return distance, far
 
 
 def _first_and_count(candidate):
@@ -580,13 +588,12 @@ def _first_and_count(candidate):
 def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 15):
     """The slab's pairs, or None when no glimmer reaches it.
 
-    Candidates are the tiles of each glimmer's box. With D_k the distance from a tile's (a brick's) centre
-    to segment k and c the farthest voxel centre from it, every voxel of it is between D_k − c and D_k + c
-    from segment k. A tile is kept when D_k − c ≤ reach_k for some k (elsewhere each voxel's closest segment
-    is beyond its reach: d < cutoff), with the run of segments k for which D_k − c ≤ min_j (D_j + c) (the
-    others are never the closest). Then each of its bricks, against the tile's run: the same test gives the
-    brick's run, and the brick is kept when one of its run's segments can reach it (D_k − c ≤ reach_k):
-    exact, not an approximation.
+    Candidates are the tiles of each glimmer's box. Every voxel of a tile (a brick) is between near_k and
+    far_k from segment k (``_bounds``). A tile is kept when near_k ≤ reach_k for some k (elsewhere each
+    voxel's closest segment is beyond its reach: d < cutoff), with the run of segments k for which
+    near_k ≤ min_j far_j (the others are never the closest). Then each of its bricks, against the tile's
+    run: the same test gives the brick's run, and the brick is kept when one of its run's segments can reach
+    it (near_k ≤ reach_k): exact, not an approximation.
     """
     t_first = g.box_origin >> _TILE_SHIFT
     t_last = (g.box_origin + g.box_shape - 1) >> _TILE_SHIFT
@@ -622,19 +629,18 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         tiles = t_first[rows] + np.stack([rest // d[:, 1], rest % d[:, 1], k], axis=-1)
         centre = (dmin + (tiles * TILE + 0.5 * TILE) * h).T                      # (3, C)
         at = rows * count + np.arange(count)[:, None]                             # (S, C)
-        distance = _distances(centre, [c.take(at) for c in start], [c.take(at) for c in direction],
-                              inv_len2.take(at))
-        distance[np.isinf(reach.take(at))] = np.inf                               # no such segment
-        near = distance - _TILE_CENTRE_REACH * h
+        near, far = _bounds(centre, [c.take(at) for c in start], [c.take(at) for c in direction],
+                            inv_len2.take(at), 0.5 * (TILE - 1) * h)
+        none = np.isinf(reach.take(at))                                           # no such segment
+        near[none] = far[none] = np.inf
         keep = np.logical_or.reduce(near <= reach.take(at), axis=0)
-        far = distance[:, keep].min(axis=0) + _TILE_CENTRE_REACH * h
+        far = far[:, keep].min(axis=0)
         first, runs = _first_and_count(near[:, keep] <= far * (1 + 1e-6) + 1e-9 * h)
         tile_parts.append((rows[keep], tiles[keep], first, runs))
         begin = stop
     rows, tiles, first, runs = (np.concatenate([p[i] for p in tile_parts]) for i in range(4))
 
     # The kept tiles' bricks, grouped by the tile's run (its segments gathered once for its 8 bricks).
-    slack = _BRICK_CENTRE_REACH * h
     offsets = ((_BRICK_ORIGIN + 0.5 * BRICK) * h).T[:, :, None]                  # (3, 8, 1)
     parts = []
     per_chunk = max(1, candidates_per_chunk // _BRICKS_PER_TILE)
@@ -646,10 +652,10 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
             pick = group[c:c + per_chunk]
             at = (rows[pick] * count + first[pick])[None, :] + np.arange(run)[:, None]    # (run, M)
             corner = (dmin + tiles[pick] * (TILE * h)).T[:, None, :] + offsets          # (3, 8, M)
-            distance = _distances(corner[:, None], [s.take(at)[:, None] for s in start],  # (run, 8, M)
-                                  [s.take(at)[:, None] for s in direction], inv_len2.take(at)[:, None])
-            near = distance - slack
-            far = distance.min(axis=0) + slack
+            near, far = _bounds(corner[:, None], [s.take(at)[:, None] for s in start],   # (run, 8, M)
+                                [s.take(at)[:, None] for s in direction], inv_len2.take(at)[:, None],
+                                0.5 * (BRICK - 1) * h)
+            far = far.min(axis=0)
             candidate = near <= far * (1 + 1e-6) + 1e-9 * h
             keep = np.logical_or.reduce(candidate & (near <= reach.take(at)[:, None]), axis=0)
             brick, pair = np.nonzero(keep)
