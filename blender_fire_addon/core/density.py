@@ -603,6 +603,7 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     inside = np.flatnonzero(np.all(dims > 0, axis=1))
     if inside.size == 0:
         return None
+    inside = inside[np.argsort(g.n_segments[inside], kind="stable")]  # a chunk's glimmers: alike in segments
     per_glimmer = dims[inside].prod(axis=1)
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
@@ -628,7 +629,7 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         rest = local // d[:, 2]
         tiles = t_first[rows] + np.stack([rest // d[:, 1], rest % d[:, 1], k], axis=-1)
         centre = (dmin + (tiles * TILE + 0.5 * TILE) * h).T                      # (3, C)
-        at = rows * count + np.arange(count)[:, None]                             # (S, C)
+        at = rows * count + np.arange(int(g.n_segments[sel].max()))[:, None]    # (segments, C)
         near, far = _bounds(centre, [c.take(at) for c in start], [c.take(at) for c in direction],
                             inv_len2.take(at), 0.5 * (TILE - 1) * h)
         none = np.isinf(reach.take(at))                                           # no such segment
