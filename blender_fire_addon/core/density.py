@@ -534,11 +534,11 @@ class _Pairs:
     """(glimmer, brick) pairs of one slab to evaluate: the 4³ bricks some segment of the glimmer can reach,
     each with the run of consecutive segments that can be the closest one somewhere in the brick."""
 
-    rows: np.ndarray     # (P,) rows into _Glimmers
-    tile: np.ndarray     # (P,) compact tile number in the slab
-    brick: np.ndarray    # (P,) brick in the tile, 0 … 7 (its first voxel: _BRICK_ORIGIN[brick])
-    first: np.ndarray    # (P,) first segment of the run
-    count: np.ndarray    # (P,) segments in the run (≥ 1)
+    rows: np.ndarray     # (P,) int32 rows into _Glimmers  (small types: a slab holds many pairs)
+    tile: np.ndarray     # (P,) int32 compact tile number in the slab
+    brick: np.ndarray    # (P,) uint8 brick in the tile, 0 … 7 (its first voxel: _BRICK_ORIGIN[brick])
+    first: np.ndarray    # (P,) int32 first segment of the run
+    count: np.ndarray    # (P,) int32 segments in the run (≥ 1)
     coords: np.ndarray   # (T, 3) int64 tile coordinates of the slab's tiles, sorted (i, j, k)
 
     @property
@@ -671,8 +671,8 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
     unique, tile = np.unique(key, return_inverse=True)
     coords = np.stack([unique >> 42, (unique >> 21) & ((1 << 21) - 1), unique & ((1 << 21) - 1)], axis=-1)
-    return _Pairs(rows[pick].astype(np.int64), tile.reshape(-1).astype(np.int64), brick.astype(np.int64),
-                  first.astype(np.int64), runs.astype(np.int64), coords.astype(np.int64))
+    return _Pairs(rows[pick].astype(np.int32), tile.reshape(-1).astype(np.int32), brick.astype(np.uint8),
+                  first.astype(np.int32), runs.astype(np.int32), coords.astype(np.int64))
 
 
 # ---------------------------------------------------------------------------------------------- evaluation
@@ -715,8 +715,8 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
     evaluates segment first + m of every pair whose run is that long (pairs sorted by run, longest first).
     """
     chunk = chunk[np.argsort(-pairs.count[chunk], kind="stable")]
-    rows, first, runs = pairs.rows[chunk], pairs.first[chunk], pairs.count[chunk]
-    bricks = pairs.brick[chunk]
+    rows, first, runs = (a[chunk].astype(np.int64) for a in (pairs.rows, pairs.first, pairs.count))
+    bricks = pairs.brick[chunk].astype(np.int64)
     brick_origin = pairs.coords[pairs.tile[chunk]] * TILE + _BRICK_ORIGIN[bricks]  # (P, 3) first voxels
     f32 = np.float32
     h = grid.voxel_size
