@@ -25,7 +25,7 @@ SLAB_BYTES_PER_VOXEL = 80
 """Bytes per voxel of one slab while it is made: six float32 sums (24 B), the finished tiles (24 B), and
 copies on the way into OpenVDB."""
 FIXED_BYTES = 300 * 2 ** 20
-"""The rest of a frame's work: the glimmers, their (glimmer, tile) pairs, the state and light table."""
+"""The rest of a frame's work: the glimmers, their (glimmer, brick) pairs, the state and light table."""
 
 
 def touched_tiles(grid: GridSpec, fire_box=None, max_glimmers: int | None = None,
