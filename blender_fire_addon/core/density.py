@@ -826,18 +826,17 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
     tiles = slice(lowest, lowest + int(local_tile.max()) + 1)
 
     # Per-hit glimmer quantities, gathered from this chunk's small per-pair tables.
-    row = rows[pair]
     d = tmp.reshape(-1).take(hit)
     kt = best_kt.reshape(-1).take(hit)
     youth = g.youth[rows].take(pair)
     if g.youth_loss.any():
-        youth = youth * (1.0 - g.youth_loss[row] * kt)
+        youth = youth * (1.0 - g.youth_loss[rows].take(pair) * kt)
     segments = g.vel_start.shape[1]
     seg = np.floor(kt)
     np.minimum(seg, (g.n_segments[rows] - 1).astype(f32).take(pair), out=seg)
     along = kt - seg
     seg = seg.astype(np.int64)
-    at = row * segments + seg
+    at = (rows * segments).take(pair) + seg
     weights = np.empty((len(_Contributions.CHANNELS), pair.size), f32)
     np.negative(np.log1p(-d), out=weights[0])
     d *= youth
