@@ -14,6 +14,7 @@ from .density import (
     voxelize,
     voxelize_slabs,
 )
+from .embers import EmberFrame, Embers, EmberSettings
 from .fire_size import (
     Footprint,
     bounds_diameter,
@@ -72,6 +73,7 @@ __all__ = [
     "voxelize_slabs",
     "Emission", "FieldSettings", "FireSettings", "FireSettingsError", "FlowPrimitive", "GlimmerFrame",
     "GlimmerSettings", "ImageMap", "MeshError", "MeshInsideTest", "NoInsideError", "SourceGeometry", "StateError",
+    "EmberFrame", "EmberSettings", "Embers",
     "PerlinNoise", "Simulation", "SmokeFrame", "SmokePuffs", "SmokeSettings", "SmokeVolume", "SurfaceSource",
     "FlowElements", "VelocityField", "VolumeMap", "VolumeSource", "VortexParticleSettings", "VortexParticles",
     "buoyant_speed", "element_velocity", "envelope", "radial_profile", "shapes", "smoke_grid", "turbulence",

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, fields, replace
 from dataclasses import field as dataclass_field
 
+from .embers import EmberSettings
 from .force_fields import FieldWeights, ForceField
 from .smoke import SmokeSettings
 from .validation import FireSettingsError, check_choice, check_number, check_range, check_vector
@@ -282,7 +283,8 @@ class PuffSettings:
 
 
 _GROUPS = (("glimmers", "GlimmerSettings"), ("field", "FieldSettings"), ("vortices", "VortexParticleSettings"),
-           ("size", "FireSizeSettings"), ("puffing", "PuffSettings"), ("smoke", "SmokeSettings"))
+           ("size", "FireSizeSettings"), ("puffing", "PuffSettings"), ("smoke", "SmokeSettings"),
+           ("embers", "EmberSettings"))
 
 
 @dataclass(frozen=True)
@@ -297,6 +299,7 @@ class FireSettings:
     field: FieldSettings = dataclass_field(default_factory=FieldSettings)
     vortices: VortexParticleSettings = dataclass_field(default_factory=VortexParticleSettings)
     smoke: SmokeSettings = dataclass_field(default_factory=SmokeSettings)
+    embers: EmberSettings = dataclass_field(default_factory=EmberSettings)
     size: FireSizeSettings = dataclass_field(default_factory=FireSizeSettings)
     puffing: PuffSettings = dataclass_field(default_factory=PuffSettings)
     max_glimmers: int = 100_000

@@ -27,6 +27,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .embers import EmberFrame, Embers
 from .fire_size import fire_diameter, footprint, rate_scale, scale_factor, scaled_settings
 from .flow import VelocityField, buoyant_speed
 from .frame import GlimmerFrame
@@ -62,10 +63,12 @@ class Simulation:
         self.rng = np.random.default_rng(np.random.SeedSequence(settings.seed))
         # Smoke draws from its own generator: switching smoke on or off leaves the flames as they were.
         self.smoke_rng = np.random.default_rng(np.random.SeedSequence([settings.seed, 1]))
+        self.ember_rng = np.random.default_rng(np.random.SeedSequence([settings.seed, 2]))  # embers: likewise
         self.noise = PerlinNoise(settings.seed)
         self.glimmers = Glimmers(settings.glimmers.max_length[1])
         self.vortex_particles = VortexParticles()
         self.smoke = SmokePuffs()
+        self.embers = Embers()
         self.puff_rings = PuffRings()
         self.scale = 1.0
         """k of the last step: the fire's size over the reference fire's (FireSizeSettings)."""
@@ -123,6 +126,10 @@ class Simulation:
                 for obstacle in self.obstacles:
                     obstacle.recording = False
             self.smoke.advance(dt, self.field, scaled.smoke)
+            if len(self.embers) or scaled.embers.enabled:
+                self.embers.advance(dt, self.field, scaled.embers, self.obstacles)
+                if scaled.embers.enabled:
+                    self._shed_embers(scaled, dt)
         self._drop_non_finite()
         self.stats["substeps"] = n
         self.time = t1
@@ -241,6 +248,19 @@ class Simulation:
         masses = g.mass[rows] * lost[rows] / g.max_length[rows] * g.scale[rows] ** 3
         self.smoke.release(self.smoke_rng, g.chain[rows, tip], masses, rise, s.smoke)
 
+    def _shed_embers(self, s: FireSettings, dt):
+        """This step's embers, from the flares as the step's trace left them."""
+        count = self.embers.birth_count(self.ember_rng, dt, s.embers)
+        if count == 0:
+            return
+        g = self.glimmers
+        flares = np.flatnonzero(g.detached & (g.length > 0))
+        if flares.size == 0:
+            return
+        weights = g.mass[flares] * g.scale[flares] ** 3
+        self.embers.shed(self.ember_rng, count, g.chain[flares], g.chain_velocity[flares], g.length[flares],
+                         g.rise_time[flares], s.glimmers.chain_step, weights, s.embers)
+
     def _births(self, s: FireSettings, time, live, counts=None) -> dict:
         """Newborn rows from every source: ``counts[i]`` candidates from source i (None: its count_for_step)."""
         gs = s.glimmers
@@ -351,6 +371,10 @@ class Simulation:
         """The smoke puffs now, as voxelizing needs them (``core.smoke.voxelize_smoke``)."""
         return SmokeFrame.of(self.smoke, self.settings.smoke)
 
+    def ember_frame(self) -> EmberFrame:
+        """The embers now (world space, metres), as the bake's files hold them."""
+        return EmberFrame.of(self.embers, self.settings.embers)
+
     def frame(self) -> GlimmerFrame:
         g = self.glimmers
         return GlimmerFrame(
@@ -371,6 +395,7 @@ class Simulation:
         out = {f"glimmers/{k}": v for k, v in self.glimmers.state().items()}
         out.update({f"vortices/{k}": v for k, v in self.vortex_particles.state().items()})
         out.update({f"smoke/{k}": v for k, v in self.smoke.state().items()})
+        out.update({f"embers/{k}": v for k, v in self.embers.state().items()})
         out.update({f"puffing/{k}": v for k, v in self.puff_rings.state().items()})
         for i, src in enumerate(self._all_sources()):
             out.update({f"source{i}/{k}": v for k, v in src.state().items()})
@@ -384,6 +409,7 @@ class Simulation:
             "scale": self.scale,
             "rng": self.rng.bit_generator.state,
             "smoke_rng": self.smoke_rng.bit_generator.state,
+            "ember_rng": self.ember_rng.bit_generator.state,
             "source_count": len(self._all_sources()),
             "stats": self.stats,
             "obstacle_count": len(self.obstacles),
@@ -401,6 +427,8 @@ class Simulation:
         source_states = [src.checked_state(state, f"source{i}/") for i, src in enumerate(sources)]
         # States saved before smoke existed have none: no puffs.
         smoke = SmokePuffs.checked_state(state, "smoke/") if "smoke/age" in state else SmokePuffs().state()
+        # Likewise before embers.
+        embers = Embers.checked_state(state, "embers/") if "embers/age" in state else Embers().state()
         rings = PuffRings.checked_state(state, "puffing/")
         if np.any(glimmers["source"] < 0) or np.any(glimmers["source"] >= len(self.sources)):
             raise StateError(f"glimmers/source in the saved state names a source this simulation does not have "
@@ -410,8 +438,8 @@ class Simulation:
             count = src.anchor_limit(checked)
             if anchors.size and (anchors.min() < 0 or anchors.max() >= count):
                 raise StateError(f"glimmers/anchor_index in the saved state is outside source {i}'s {count} triangles")
-        for key in ("rng", "smoke_rng"):
-            if key == "smoke_rng" and meta[key] is None:  # saved before smoke had its generator
+        for key in ("rng", "smoke_rng", "ember_rng"):
+            if key != "rng" and meta[key] is None:  # saved before smoke (embers) had its generator
                 continue
             trial = type(self.rng.bit_generator)(0)
             try:
@@ -422,6 +450,7 @@ class Simulation:
         self.glimmers.set_state(glimmers)
         self.vortex_particles.set_state(vortices)
         self.smoke.set_state(smoke)
+        self.embers.set_state(embers)
         self.puff_rings.set_state(rings)
         for src, checked in zip(sources, source_states):
             src.set_state(checked)
@@ -435,6 +464,8 @@ class Simulation:
         self.rng.bit_generator.state = meta["rng"]
         if meta["smoke_rng"] is not None:
             self.smoke_rng.bit_generator.state = meta["smoke_rng"]
+        if meta["ember_rng"] is not None:
+            self.ember_rng.bit_generator.state = meta["ember_rng"]
 
     def _checked_meta(self, state: dict) -> dict:
         if "meta" not in state:
@@ -453,7 +484,8 @@ class Simulation:
         if meta.get("obstacle_count", 0) != len(self.obstacles):
             raise StateError(f"saved state has {meta.get('obstacle_count', 0)} obstacles, "
                              f"this simulation has {len(self.obstacles)}")
-        checked = {"rng": meta.get("rng"), "smoke_rng": meta.get("smoke_rng"), "stats": meta.get("stats", {})}
+        checked = {"rng": meta.get("rng"), "smoke_rng": meta.get("smoke_rng"),
+                   "ember_rng": meta.get("ember_rng"), "stats": meta.get("stats", {})}
         for key, kind in (("time", float), ("step_index", int), ("next_ident", int), ("scale", float)):
             value = meta.get(key)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
