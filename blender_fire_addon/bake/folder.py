@@ -1,8 +1,9 @@
 """The files of one bake on disk (no bpy: the bake worker and a command-line bake use it too).
 
 Every bake goes into a new ``<cache folder>/bake_NNNN/`` holding, per frame, ``fire_####.vdb`` (frame
-number in the name), ``state_####.npz`` (the simulation state after that frame, so a bake can resume) and
-``lights_####.npz`` (the light table). A folder name is never handed out twice in a session: Blender caches
+number in the name), ``state_####.npz`` (the simulation state after that frame, so a bake can resume),
+``lights_####.npz`` (the light table) and, when the fire sheds embers, ``embers_####.csv``
+(bake/ember_points.py). A folder name is never handed out twice in a session: Blender caches
 volume files by path for the whole session, so a rebake written over an old path would keep showing the
 old fire.
 
@@ -27,9 +28,10 @@ from ..core.validation import StateError
 from ..scene.problems import FireProblem
 
 FOLDER_PATTERN = re.compile(r"^bake_(\d{4,})$")
-FRAME_FILE_PATTERN = re.compile(r"^(fire|state|lights)_-?\d+\.(vdb|npz)$")
+FRAME_FILE_PATTERN = re.compile(r"^(fire|state|lights)_-?\d+\.(vdb|npz)$|^embers_-?\d+\.csv$")
 """A frame's finished files (never a temporary one)."""
 TEMPORARY_PATTERN = re.compile(r"^\.(fire|state|lights)_-?\d+\.(vdb|npz)\.[0-9a-f]+\.tmp$"
+                               r"|^\.embers_-?\d+\.csv\.[0-9a-f]+\.tmp$"
                                r"|^\.bake\.json\.[0-9a-f]+\.tmp$|^\.glimmer_write_test\.[0-9a-f]+\.tmp$"
                                r"|^(fire|state|lights)_-?\d+\.(vdb|npz)\.partial$|^bake\.json(\.\d+)?\.partial$")
 """A file being written, or left by a write that was interrupted (``.partial``: the names of earlier versions)."""
@@ -66,6 +68,10 @@ def state_file(folder: str, frame: int) -> str:
 
 def lights_file(folder: str, frame: int) -> str:
     return os.path.join(folder, f"lights_{frame:04d}.npz")
+
+
+def embers_file(folder: str, frame: int) -> str:
+    return os.path.join(folder, f"embers_{frame:04d}.csv")
 
 
 def is_owned_file(name: str) -> bool:
@@ -110,6 +116,12 @@ def write_npz(path: str, arrays: dict):
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     _write_atomically(path, lambda handle: handle.write(buffer.getbuffer()))
+
+
+def write_text(path: str, text: str):
+    """Write ``text`` (UTF-8) to ``path`` atomically (see the module's docstring)."""
+    data = text.encode("utf-8")
+    _write_atomically(path, lambda handle: handle.write(data))
 
 
 def _write_json(path: str, data: dict):

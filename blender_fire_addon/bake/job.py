@@ -10,7 +10,9 @@ each file atomically (a partial file is never visible under its final name):
   for, and the smoke's density grid when the fire smokes;
 * ``state_####.npz`` — the simulation state after the frame, so a bake can later resume from it (the cache
   options say which frames keep theirs once the bake has gone past them: the newest always has one);
-* ``lights_####.npz`` — the frame's light table (positions, powers, colours).
+* ``lights_####.npz`` — the frame's light table (positions, powers, colours);
+* ``embers_####.csv`` — the frame's embers (bake/ember_points.py), once the fire has shed any: from then on every
+  frame has one, empty or not.
 
 Frames finish in order, so the finished frames are always the consecutive run ``outputs``. ``cancel``
 stops at the next step; an error stops the job and is kept in ``error``. Either way every finished frame
@@ -39,8 +41,8 @@ from ..core import (
     voxelize_smoke,
 )
 from ..scene.inputs import StepInput, apply_step
+from . import ember_points, pipeline, vdb_io
 from . import folder as bake_folder
-from . import pipeline, vdb_io
 from .cache_options import CacheOptions
 
 
@@ -91,6 +93,7 @@ class BakeJob:
         # (first, last) frame of the whole bake: where state files "every N frames" count from, and its end.
         self.frame_range = frame_range
         self._unkept_state: int | None = None  # the frame whose state file goes once the next one is written
+        self._writes_embers = False  # once the fire sheds embers, every later frame gets an ember file
         # Frames are written by worker processes while the simulation steps on (None: as many as the cores
         # and the memory allow, pipeline.worker_count), or here with workers=1.
         tiles = fire_tiles(simulation, grid, light_bounds)
@@ -241,6 +244,8 @@ class BakeJob:
         clock = time.perf_counter
         t0 = clock()
         frame = self.simulation.frame()
+        sim = self.simulation
+        self._writes_embers = self._writes_embers or sim.settings.embers.enabled or len(sim.embers) > 0
         task = FrameTask(
             frame=int(step.frame), glimmers=frame, folder=self.folder,
             # The frame's grid and file space: the domain where it is at that frame (it may move during a bake).
@@ -250,6 +255,7 @@ class BakeJob:
             flame_thickness=step.density.thickness * self.simulation.scale, cache=self.cache,
             smoke=self.simulation.smoke_frame() if self.simulation.settings.smoke.enabled else None,
             smoke_settings=self.simulation.settings.smoke, obstacles=tuple(self.simulation.obstacles),
+            embers=sim.ember_frame() if self._writes_embers else None,
             metadata={**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
                       "time": float(frame.time)},
             state=self.simulation.state_dict(), step_seconds=step_seconds)
@@ -306,6 +312,7 @@ class FrameTask:
     smoke: object | None      # core.SmokeFrame, None when the fire does not smoke
     smoke_settings: object    # core.SmokeSettings
     obstacles: tuple          # core obstacles where they are at the frame (their density shadow)
+    embers: object | None     # core.EmberFrame, None when the fire has shed none
     metadata: dict
     state: dict               # Simulation.state_dict() after the frame
     folder: str
@@ -313,7 +320,7 @@ class FrameTask:
 
 
 def write_frame_files(task: FrameTask) -> FrameOutput:
-    """Voxelize one frame and write its three files (no bpy: runs in the bake's worker thread or in a worker
+    """Voxelize one frame and write its files (no bpy: runs in the bake's worker thread or in a worker
     process of bake/pipeline.py). The grids are made and written slab by slab, so a frame of any size needs
     only one slab's sums besides the file's grids."""
     clock = time.perf_counter
@@ -339,6 +346,8 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
     cache = task.cache
     vdb_io.write_frame(vdb_path, pieces(), task.metadata, object_matrix=task.object_matrix,
                        half_float=cache.half_float, grids=cache.grids, clip=cache.clip, smoke=smoke)
+    if task.embers is not None:  # before the light table: a frame is finished once its light table is there
+        ember_points.write_embers(bake_folder.embers_file(task.folder, task.frame), task.embers, task.object_matrix)
     t1 = clock()
     table = lights.table()
     t2 = clock()

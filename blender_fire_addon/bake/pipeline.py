@@ -305,7 +305,8 @@ class FramePipeline:
         for folder in self._folders:
             for frame in sorted(set(dropped)):
                 for pattern in (f"fire_{frame:04d}.vdb", f".fire_{frame:04d}.vdb.*.tmp", f"state_{frame:04d}.npz*",
-                                f"lights_{frame:04d}.npz*"):
+                                f"lights_{frame:04d}.npz*", f"embers_{frame:04d}.csv",
+                                f".embers_{frame:04d}.csv.*.tmp"):
                     for path in glob.glob(os.path.join(glob.escape(folder), pattern)):
                         try:
                             os.remove(path)
