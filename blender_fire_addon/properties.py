@@ -23,6 +23,7 @@ from .core import (
     DEFAULT_GLIMMER_RATE,
     DEFAULT_VOLUME_GLIMMER_RATE,
     DensitySettings,
+    EmberSettings,
     FieldSettings,
     FireSettings,
     FireSizeSettings,
@@ -41,7 +42,7 @@ from .scene.units import SceneUnits
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
 _SIZE, _PUFF = FireSizeSettings(), PuffSettings()
-_D, _L, _S = DensitySettings(), LightTableSettings(), SmokeSettings()
+_D, _L, _S, _E = DensitySettings(), LightTableSettings(), SmokeSettings(), EmberSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 _CACHE = CacheOptions()
 
@@ -356,6 +357,46 @@ class FireSmokeSettings(bpy.types.PropertyGroup):
         description="The smoke's voxels, in fire voxels: smoke is soft, so a coarser grid of its own costs less")
 
 
+class FireEmberSettings(bpy.types.PropertyGroup):
+    """Embers shed by the flares: sparks carried by the fire's air, falling as they cool, written per frame as a
+    point cloud (embers_####.csv) that the domain's Embers object shows (read at every step)."""
+
+    rate: FloatProperty(
+        name="Embers", default=_E.rate, min=0, max=1e6, soft_max=50,
+        description="Embers the whole fire sheds per second, from its flares (0: none)")
+    lifetime_min: FloatProperty(name="Lifetime Min", default=_E.lifetime[0], min=0.01, max=1000, soft_max=10,
+                                unit="TIME_ABSOLUTE", description="Shortest life of an ember")
+    lifetime_max: FloatProperty(name="Max", default=_E.lifetime[1], min=0.01, max=1000, soft_max=10,
+                                unit="TIME_ABSOLUTE", description="Longest life of an ember")
+    kick: FloatProperty(
+        name="Kick", default=_E.kick, min=0, max=1000, soft_max=5, unit="VELOCITY",
+        description="Speed an ember leaves its flame with, in a random direction, besides the air's")
+    drag_time: FloatProperty(
+        name="Drag Time", default=_E.drag_time, min=0.001, max=1000, soft_max=1, unit="TIME_ABSOLUTE",
+        description="How closely an ember follows the air: its own speed fades to a third in this time")
+    fall_speed: FloatProperty(
+        name="Fall Speed", default=_E.fall_speed, min=-1000, max=1000, soft_min=0, soft_max=5, unit="VELOCITY",
+        description="How fast an ember falls through still air (its weight against the air's drag). Hot embers "
+                    "ride the rising flames first, then fall as they cool")
+    cooling_time: FloatProperty(
+        name="Cooling Time", default=_E.cooling_time, min=0.001, max=1000, soft_max=5, unit="TIME_ABSOLUTE",
+        description="How fast an ember cools (its heat above the air's falls to a third in this time) and "
+                    "leaves the rising flames")
+    temperature_min: FloatProperty(
+        name="Temperature Min", default=_E.temperature[0], min=300, max=10000, soft_min=800, soft_max=2000,
+        description="Coolest new ember, Kelvin (the material glows with its blackbody colour)")
+    temperature_max: FloatProperty(
+        name="Max", default=_E.temperature[1], min=300, max=10000, soft_min=800, soft_max=2000,
+        description="Hottest new ember, Kelvin")
+    size_min: FloatProperty(name="Size Min", default=_E.size[0], min=1e-6 / UNIT_ROOM, max=1000 * UNIT_ROOM,
+                            soft_max=0.05, unit="LENGTH", precision=4, description="Smallest ember's radius")
+    size_max: FloatProperty(name="Max", default=_E.size[1], min=1e-6 / UNIT_ROOM, max=1000 * UNIT_ROOM,
+                            soft_max=0.05, unit="LENGTH", precision=4, description="Largest ember's radius")
+    max_count: IntProperty(
+        name="Max Embers", default=_E.max_count, min=0, max=10_000_000, soft_max=100_000, options=READ_ONCE,
+        description="Most embers alive at once; embers beyond it are not shed")
+
+
 class FireLightSettings(bpy.types.PropertyGroup):
     """The table of point lights that lets the fire light the set (read at every frame's time).
 
@@ -474,6 +515,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     puffing: PointerProperty(type=FirePuffProperties)
     density: PointerProperty(type=FireDensitySettings)
     smoke: PointerProperty(type=FireSmokeSettings)
+    embers: PointerProperty(type=FireEmberSettings)
     lights: PointerProperty(type=FireLightSettings)
     preview: PointerProperty(type=FirePreviewSettings)
 
@@ -487,6 +529,10 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     light_linking_collection: PointerProperty(
         name="Light Linking", type=bpy.types.Collection, options=READ_ONCE,
         description="Holds the domain, so the fire's lights light the set but not the fire itself")
+    embers_object: PointerProperty(
+        name="Embers Object", type=bpy.types.Object, options=READ_ONCE,
+        description="The point cloud object showing the baked embers (made by the bake; its Geometry Nodes read "
+                    "the frame's embers_####.csv)")
     show_domain_box: BoolProperty(name="Show Domain Box", default=True,
                                   description="Draw the domain's box in the viewport")
 
@@ -704,6 +750,7 @@ classes = (
     FirePuffProperties,
     FireDensitySettings,
     FireSmokeSettings,
+    FireEmberSettings,
     FireLightSettings,
     FireFieldWeights,
     FirePreviewSettings,

@@ -9,8 +9,10 @@ import os
 import re
 from dataclasses import dataclass, field
 
+import bpy
 import numpy as np
 
+from ..build import embers as ember_object
 from ..build import light_rig, material
 from ..scene import checks, paths
 from ..scene.domains import emitters_of
@@ -76,7 +78,16 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
     light_rig.keyframe_lights(domain, scene, list(frames), light_positions, light_powers, light_colours,
                                emitters=emitters)  # in the scene's units, as the material's smoke:
     material.set_scene_units(material.domain_material(domain), metres_per_unit(scene))
+    _show_embers(scene, domain, folder, first, last)
     volume.update_tag()
+
+
+def _show_embers(scene, domain, folder, first, last):
+    """The bake's embers on the domain's Embers object (made when the bake has ember files; removed when not)."""
+    if ember_object.has_embers(folder, first) or ember_object.has_embers(folder, last):
+        ember_object.show_embers(scene, domain, paths.stored_path(folder), first, last)
+    else:
+        ember_object.remove_embers(domain)
 
 
 def show_frames_so_far(domain, folder, first, last):
@@ -91,6 +102,9 @@ def show_frames_so_far(domain, folder, first, last):
         volume.frame_offset = first - 1  # file number = scene frame
         volume.sequence_mode = "CLIP"
     volume.frame_duration = last - first + 1
+    if ember_object.has_embers(folder, last):
+        scene = domain.users_scene[0] if domain.users_scene else bpy.context.scene
+        ember_object.show_embers(scene, domain, paths.stored_path(folder), first, last)
     volume.update_tag()
 
 

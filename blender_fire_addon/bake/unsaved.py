@@ -15,6 +15,7 @@ import sys
 import bpy
 from bpy.app.handlers import persistent
 
+from ..build import embers as ember_object
 from ..scene import paths
 from ..scene.domains import is_fire_domain
 from ..scene.problems import FireProblem
@@ -50,6 +51,7 @@ def move_bake_beside(domain, blend_path: str) -> str:
     volume = domain.data
     volume.filepath = bpy.path.relpath(bake_folder.frame_file(target, settings.baked_frame_start), start=base)
     volume.update_tag()
+    ember_object.set_folder(domain, relative)
     return target
 
 
@@ -92,6 +94,7 @@ def _after_save(filepath="", *_args):
             value = getattr(owner, attribute)
             if value.startswith("//"):
                 setattr(owner, attribute, paths.relative_setting_under(base, value))
+        ember_object.set_folder(domain, settings.bake_directory)
         domain.data.update_tag()
 
 

@@ -336,6 +336,33 @@ class FIRE_PT_domain_smoke(FirePhysicsPanel, bpy.types.Panel):
         col.prop(sm, "resolution_divisor")
 
 
+class FIRE_PT_domain_embers(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Embers"
+    bl_parent_id = "FIRE_PT_domain"
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "DOMAIN"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.enabled = self.settings_enabled(context)
+        domain = context.object.fire.domain
+        em = domain.embers
+        layout.prop(em, "rate", text="Embers per Second")
+        col = layout.column()
+        col.active = em.rate > 0
+        draw_range(col, em, "lifetime_min", "lifetime_max")
+        col.prop(em, "kick")
+        col.prop(em, "drag_time")
+        col.prop(em, "fall_speed")
+        col.prop(em, "cooling_time")
+        draw_range(col, em, "temperature_min", "temperature_max")
+        draw_range(col, em, "size_min", "size_max")
+        col.prop(em, "max_count")
+        if domain.embers_object is not None:
+            layout.prop(domain, "embers_object", text="Shown by")
+
+
 class FIRE_PT_bake(FirePhysicsPanel, bpy.types.Panel):
     bl_label = "Bake"
     bl_parent_id = "FIRE_PT_fire"
@@ -599,6 +626,7 @@ classes = (
     FIRE_PT_domain_field_weights,
     FIRE_PT_domain_density,
     FIRE_PT_domain_smoke,
+    FIRE_PT_domain_embers,
     FIRE_PT_bake,
     FIRE_PT_bake_cache,
     FIRE_PT_look,

@@ -23,7 +23,7 @@ from .units import metres_per_unit
 
 _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start", "baked_frame_end", "baked_fire_scale",
              "last_bake_number", "baked_digest", "show_domain_box", "light_collection", "light_linking_collection",
-             "state_files", "state_interval", "frame_start", "frame_end", "use_scene_frame_range"}
+             "state_files", "state_interval", "embers_object", "frame_start", "frame_end", "use_scene_frame_range"}
 """Domain settings a bake does not read for its frames (or writes itself)."""
 
 _FIELD_ALIASES = (("strength", "linear_drag", "guide_minimum"), ("quadratic_drag", "harmonic_damping"),

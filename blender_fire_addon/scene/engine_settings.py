@@ -6,6 +6,7 @@ import numpy as np
 
 from ..core import (
     DensitySettings,
+    EmberSettings,
     FieldSettings,
     FieldWeights,
     FireSettings,
@@ -66,9 +67,9 @@ def fire_settings(domain_settings, time_step: float, primitives, units: SceneUni
                   force_fields=()) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now, with the flow primitives
     and Blender's force fields of this step (both already in metres)."""
-    g, f, v, sm, size, puff = (units.in_metres(group) for group in (
+    g, f, v, sm, em, size, puff = (units.in_metres(group) for group in (
         domain_settings.glimmers, domain_settings.field, domain_settings.vortices, domain_settings.smoke,
-        domain_settings.size, domain_settings.puffing))
+        domain_settings.embers, domain_settings.size, domain_settings.puffing))
     current = uses_rates(domain_settings)
     return FireSettings(
         time_step=time_step,
@@ -125,6 +126,17 @@ def fire_settings(domain_settings, time_step: float, primitives, units: SceneUni
             size=sm.size,
             spread=sm.spread,
             resolution_divisor=sm.resolution_divisor,
+        ),
+        embers=EmberSettings(
+            rate=em.rate,
+            lifetime=(em.lifetime_min, em.lifetime_max),
+            kick=em.kick,
+            drag_time=em.drag_time,
+            fall_speed=em.fall_speed,
+            cooling_time=em.cooling_time,
+            temperature=(em.temperature_min, em.temperature_max),
+            size=(em.size_min, em.size_max),
+            max_count=em.max_count,
         ),
     )
 
