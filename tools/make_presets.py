@@ -34,6 +34,9 @@ WOOD_SMOKE = {"smoke.amount": 0.5}
 """A wood fire's smoke: a grey plume over the flames, thin enough not to hide them (1 is a sooty fire's dark
 plume). The candle burns clean: no smoke."""
 
+CAMPFIRE_EMBERS = {"embers.rate": 6.0}
+"""A wood fire crackles: a few sparks a second, enough to read in a shot. The candle sheds none."""
+
 RECIPES = {
     "Candle": {
         # A teardrop 1–1.5 cm wide and 3–5 cm tall from a source round the wick's tip: every glimmer stays
@@ -70,6 +73,7 @@ RECIPES = {
         "resolution": 72,
         "field.noise_octaves": 2,
         **WOOD_SMOKE,
+        **CAMPFIRE_EMBERS,
         "lights.cells": (2, 2, 3),
     },
     "Burning_Ring": {
@@ -109,6 +113,7 @@ RECIPES = {
         "vortices.rate": 6.0, "vortices.strength": 2.0,
         "density.thickness": 0.1,  # more, thinner tongues than the reference fire's
         "smoke.amount": 0.35,  # less than the others': its tall flames would show the plume's puffs in front
+        "embers.rate": 12.0,  # the storm tears sparks off its bigger pile
         "lights.cells": (3, 3, 3),
     },
 }

@@ -40,6 +40,7 @@ PRESET_VALUES = (
     "domain.puffing",
     "domain.density",
     "domain.smoke",
+    "domain.embers",
     "domain.lights",
 )
 
