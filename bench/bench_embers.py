@@ -80,7 +80,8 @@ def bake(domain):
     last = bake_folder.embers_file(folder, outputs[-1].frame)
     embers = len(ember_points.read_embers(last)["x"]) if os.path.exists(last) else 0
     return {"wall per frame": wall / frames, "per frame": statistics.median(sum(o.seconds.values()) for o in outputs),
-            **split, "embers per frame": SPENT["embers"] / frames, "ember files per frame": SPENT["ember files"] / frames,
+            **split, "embers per frame": SPENT["embers"] / frames,
+            "ember files per frame": SPENT["ember files"] / frames,
             "embers alive": embers, "ember file bytes": os.path.getsize(last) if os.path.exists(last) else 0}
 
 

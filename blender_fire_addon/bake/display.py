@@ -82,9 +82,13 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
     volume.update_tag()
 
 
+def _has_embers(folder, frame) -> bool:
+    return os.path.isfile(bake_folder.embers_file(folder, frame))
+
+
 def _show_embers(scene, domain, folder, first, last):
     """The bake's embers on the domain's Embers object (made when the bake has ember files; removed when not)."""
-    if ember_object.has_embers(folder, first) or ember_object.has_embers(folder, last):
+    if _has_embers(folder, first) or _has_embers(folder, last):
         ember_object.show_embers(scene, domain, paths.stored_path(folder), first, last)
     else:
         ember_object.remove_embers(domain)
@@ -102,7 +106,7 @@ def show_frames_so_far(domain, folder, first, last):
         volume.frame_offset = first - 1  # file number = scene frame
         volume.sequence_mode = "CLIP"
     volume.frame_duration = last - first + 1
-    if ember_object.has_embers(folder, last):
+    if _has_embers(folder, last):
         scene = domain.users_scene[0] if domain.users_scene else bpy.context.scene
         ember_object.show_embers(scene, domain, paths.stored_path(folder), first, last)
     volume.update_tag()

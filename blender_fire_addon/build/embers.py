@@ -20,11 +20,7 @@ brighter the hotter ("Ember Brightness" × ((T − 700 K) / 900 K)², so cool em
 diffuse surface, in Cycles and EEVEE.
 """
 
-import os
-
 import bpy
-
-from ..bake import folder as bake_folder
 
 NODE_GROUP_NAME = "Glimmer Embers"
 MATERIAL_NAME = "Glimmer Ember"
@@ -185,10 +181,6 @@ def input_value(modifier, name: str):
 
 def _folder_input(stored_folder: str) -> str:
     return stored_folder.rstrip("/\\") or stored_folder
-
-
-def has_embers(folder: str, frame: int) -> bool:
-    return os.path.isfile(bake_folder.embers_file(folder, frame))
 
 
 def show_embers(scene, domain, stored_folder: str, first: int, last: int):
