@@ -456,6 +456,8 @@ class FirePreviewSettings(bpy.types.PropertyGroup):
                             description="The Curves object showing the glimmer chains")
     smoke_object: PointerProperty(name="Smoke Preview Object", type=bpy.types.Object, options=set(),
                                   description="The Curves object showing the smoke puffs (a stroke each)")
+    embers_object: PointerProperty(name="Ember Preview Object", type=bpy.types.Object, options=set(),
+                                   description="The Curves object showing the embers (a streak each)")
     flow_object: PointerProperty(name="Flow Preview Object", type=bpy.types.Object, options=set(),
                                  description="The Curves object showing the flow lines")
 

@@ -16,6 +16,7 @@ LOOKS = {
     "CHAINS": ("Preview", "Fire Preview", (1.0, 0.38, 0.05, 1.0)),
     "FLOW": ("Flow Preview", "Fire Flow Preview", (0.2, 0.55, 1.0, 1.0)),
     "SMOKE": ("Smoke Preview", "Fire Smoke Preview", (0.25, 0.25, 0.27, 1.0)),
+    "EMBERS": ("Ember Preview", "Fire Ember Preview", (1.0, 0.75, 0.15, 1.0)),
 }
 
 
@@ -88,6 +89,16 @@ def puff_strokes(positions: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
     offset = np.zeros((len(positions), 1, 3))
     offset[:, 0, 2] = sigmas
     return (positions[:, None, :] + offset * np.array([-1.0, 1.0])[None, :, None]).reshape(-1, 3)
+
+
+EMBER_STREAK_SECONDS = 0.04
+"""An ember's preview stroke: where it was this long ago, to where it is (a streak along its flight)."""
+
+
+def ember_strokes(positions: np.ndarray, velocities: np.ndarray) -> np.ndarray:
+    """Two points per ember, a streak along its velocity (a curve needs two points)."""
+    tails = positions - velocities * EMBER_STREAK_SECONDS
+    return np.stack([tails, positions], axis=1).reshape(-1, 3)
 
 
 def chain_points(positions: np.ndarray, lengths: np.ndarray) -> np.ndarray:

@@ -180,6 +180,7 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
         display.write_curves(chains, frame.lengths,
                              units.points_to_scene(display.chain_points(frame.positions, frame.lengths)))
     _show_smoke(scene, domain, simulation, units)
+    _show_embers(scene, domain, simulation, units)
     flow = settings.flow_object
     if settings.show_flow:
         flow = flow or _adopt(scene, domain, "FLOW")
@@ -214,7 +215,24 @@ def _show_smoke(scene, domain, simulation, units: SceneUnits):
                          units.points_to_scene(display.puff_strokes(puffs.positions, puffs.sigmas)))
 
 
-_POINTERS = {"CHAINS": "object", "FLOW": "flow_object", "SMOKE": "smoke_object"}
+def _show_embers(scene, domain, simulation, units: SceneUnits):
+    """The embers as short streaks along their flight, while there are any to shed or show."""
+    settings = domain.fire.domain.preview
+    sim = simulation.sim if simulation is not None else None
+    sparky = sim is not None and (sim.settings.embers.enabled or len(sim.embers) > 0)
+    embers = settings.embers_object
+    if not sparky:
+        if embers is not None:
+            settings.embers_object = None
+            display.remove_object(embers)
+        return
+    embers = embers or _adopt(scene, domain, "EMBERS")
+    frame = sim.ember_frame()
+    display.write_curves(embers, np.full(len(frame), 2),
+                         units.points_to_scene(display.ember_strokes(frame.positions, frame.velocities)))
+
+
+_POINTERS = {"CHAINS": "object", "FLOW": "flow_object", "SMOKE": "smoke_object", "EMBERS": "embers_object"}
 
 
 def _adopt(scene, domain, kind):

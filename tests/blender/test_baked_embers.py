@@ -187,3 +187,26 @@ def test_the_embers_node_group_is_the_artists_to_extend(empty_scene, cache_dir):
     assert domain.fire.domain.embers_object is obj and modifier.node_group.name == ember_object.NODE_GROUP_NAME
     assert os.path.samefile(bpy.path.abspath(ember_object.input_value(modifier, ember_object.FOLDER_INPUT)),
                             _folder(domain))
+
+
+def test_the_live_preview_draws_the_embers_as_streaks(empty_scene, cache_dir):
+    from blender_fire_addon.preview import display as preview_display
+    from blender_fire_addon.preview import live
+
+    domain = _sparky(cache_dir, frames=(1, 12))
+    settings = domain.fire.domain
+    settings.preview.enabled = True
+    for frame in range(1, 11):  # the first flares leave the sphere at about frame 5
+        empty_scene.frame_set(frame)
+    embers = settings.preview.embers_object
+    assert embers is not None and embers.hide_render  # a viewport aid, never rendered
+    sizes = preview_display.curve_sizes(embers)
+    assert len(sizes) > 10 and set(sizes) == {2}
+    settings.embers.rate = 0.0
+    settings.preview.enabled = False
+    assert settings.preview.embers_object is None
+    settings.preview.enabled = True
+    empty_scene.frame_set(1)  # a fire that sheds none and has none: no ember preview
+    live.refresh(empty_scene)
+    assert settings.preview.embers_object is None
+    settings.preview.enabled = False
