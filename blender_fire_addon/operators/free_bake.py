@@ -2,6 +2,7 @@ import bpy
 
 from ..bake import retention
 from ..bake import state as bake_state
+from ..build import embers as ember_object
 from ..build import light_rig
 from ..scene import paths
 from ..scene.domains import context_domain
@@ -9,8 +10,8 @@ from ..scene.words import report
 
 
 class FIRE_OT_free_bake(bpy.types.Operator):
-    """Delete this domain's baked fire frames and its lights' keyframes (other domains' bakes are kept). Frames
-    Undo could bring back are deleted when the file is closed"""
+    """Delete this domain's baked fire frames, its lights' keyframes and its Embers object (other domains' bakes
+    are kept). Frames Undo could bring back are deleted when the file is closed"""
 
     bl_idname = "fire.free_bake"
     bl_label = "Free Fire Bake"
@@ -43,6 +44,7 @@ class FIRE_OT_free_bake(bpy.types.Operator):
         volume = domain.data
         volume.filepath = ""
         volume.is_sequence = False
+        ember_object.remove_embers(domain)
         settings.bake_directory = ""
         settings.baked_frame_start, settings.baked_frame_end = 0, -1
         # After the domain stopped showing them: what Undo can bring back is kept until the file is closed.

@@ -187,6 +187,9 @@ def test_the_embers_node_group_is_the_artists_to_extend(empty_scene, cache_dir):
     assert domain.fire.domain.embers_object is obj and modifier.node_group.name == ember_object.NODE_GROUP_NAME
     assert os.path.samefile(bpy.path.abspath(ember_object.input_value(modifier, ember_object.FOLDER_INPUT)),
                             _folder(domain))
+    name = obj.name
+    assert bpy.ops.fire.free_bake(domain=domain.name) == {"FINISHED"}
+    assert domain.fire.domain.embers_object is None and name not in bpy.data.objects  # freed with the bake
 
 
 def test_the_live_preview_draws_the_embers_as_streaks(empty_scene, cache_dir):
