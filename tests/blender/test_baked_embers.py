@@ -213,3 +213,18 @@ def test_the_live_preview_draws_the_embers_as_streaks(empty_scene, cache_dir):
     live.refresh(empty_scene)
     assert settings.preview.embers_object is None
     settings.preview.enabled = False
+
+
+def test_a_bake_saved_beside_its_file_keeps_its_embers(empty_scene, tmp_path):
+    domain = _sparky(tmp_path, frames=(1, 8))
+    domain.fire.domain.cache_directory = "//fire_cache/"  # an unsaved file: the bake goes to a temporary folder
+    bake(domain)
+    assert paths.is_temporary(_folder(domain))
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "shot.blend"))  # the bake moves beside the file
+    domain = bpy.data.objects[domain.name]
+    folder = _folder(domain)
+    assert not paths.is_temporary(folder) and os.path.isfile(bake_folder.embers_file(folder, 8))
+    modifier = domain.fire.domain.embers_object.modifiers[ember_object.MODIFIER_NAME]
+    assert ember_object.input_value(modifier, ember_object.FOLDER_INPUT).startswith("//")
+    columns = read_embers(bake_folder.embers_file(folder, 8))
+    assert len(_evaluated_points(domain.fire.domain.embers_object, 8)["position"]) == len(columns["x"]) > 0
