@@ -5,6 +5,7 @@ Blender's default view).
     .venv/bin/python tools/preset_render.py FIREPLACE --frames 36 --shown 24 36
     .venv/bin/python tools/preset_render.py FIREPLACE --no-obstacles     # Collision switched off
     .venv/bin/python tools/preset_render.py CAMPFIRE --smoke 0                   # the preset without smoke
+    .venv/bin/python tools/preset_render.py CAMPFIRE --embers 40                 # more sparks than the preset's
     .venv/bin/python tools/preset_render.py FIREPLACE --azimuth 90 --cutaway "Fireplace Cheek R"   # its side,
                                                                                  # the near wall cut away
 
@@ -24,7 +25,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "out" / "preset_render"
 
 
-def _bake(key, frames, cache, *, obstacles=True, smoke=None, resolution=None):
+def _bake(key, frames, cache, *, obstacles=True, smoke=None, embers=None, resolution=None):
     import bpy
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -36,6 +37,8 @@ def _bake(key, frames, cache, *, obstacles=True, smoke=None, resolution=None):
     settings.frame_start, settings.frame_end = 1, frames
     if smoke is not None:
         settings.smoke.amount = smoke
+    if embers is not None:
+        settings.embers.rate = embers
     if resolution is not None:
         settings.resolution = resolution
     if not obstacles:
@@ -72,6 +75,7 @@ def main():
     parser.add_argument("--zoom", type=float, default=1.0)
     parser.add_argument("--no-obstacles", action="store_true", help="switch every Collision off")
     parser.add_argument("--smoke", type=float, help="the domain's Smoke amount instead of the preset's")
+    parser.add_argument("--embers", type=float, help="embers per second instead of the preset's")
     parser.add_argument("--resolution", type=int, help="the domain's resolution instead of the preset's")
     parser.add_argument("--cutaway", nargs="+", default=[], metavar="OBJECT",
                         help="objects the camera does not see (they still act on the fire)")
@@ -85,13 +89,14 @@ def main():
     import blender_fire_addon
 
     variant = "".join([f"_az{args.azimuth:g}" if args.azimuth else "", "_no_obstacles" if args.no_obstacles else "",
-                       f"_smoke{args.smoke:g}" if args.smoke is not None else "", "_cutaway" if args.cutaway else ""])
+                       f"_smoke{args.smoke:g}" if args.smoke is not None else "",
+                       f"_embers{args.embers:g}" if args.embers is not None else "", "_cutaway" if args.cutaway else ""])
     args.out.mkdir(parents=True, exist_ok=True)
     blender_fire_addon.register()
     try:
         with tempfile.TemporaryDirectory() as scratch:
             domain = _bake(args.preset, args.frames, pathlib.Path(scratch), obstacles=not args.no_obstacles,
-                           smoke=args.smoke, resolution=args.resolution)
+                           smoke=args.smoke, embers=args.embers, resolution=args.resolution)
             scene = bpy.context.scene
             camera = fire_render.stage(scene, domain, width=args.size[0], height=args.size[1], samples=args.samples,
                                        elevation_degrees=args.elevation, zoom=args.zoom)
