@@ -90,7 +90,8 @@ def main():
 
     variant = "".join([f"_az{args.azimuth:g}" if args.azimuth else "", "_no_obstacles" if args.no_obstacles else "",
                        f"_smoke{args.smoke:g}" if args.smoke is not None else "",
-                       f"_embers{args.embers:g}" if args.embers is not None else "", "_cutaway" if args.cutaway else ""])
+                       f"_embers{args.embers:g}" if args.embers is not None else "",
+                       "_cutaway" if args.cutaway else ""])
     args.out.mkdir(parents=True, exist_ok=True)
     blender_fire_addon.register()
     try:
