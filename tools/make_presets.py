@@ -34,8 +34,9 @@ WOOD_SMOKE = {"smoke.amount": 0.5}
 """A wood fire's smoke: a grey plume over the flames, thin enough not to hide them (1 is a sooty fire's dark
 plume). The candle burns clean: no smoke."""
 
-CAMPFIRE_EMBERS = {"embers.rate": 6.0}
-"""A wood fire crackles: a few sparks a second, enough to read in a shot. The candle sheds none."""
+CAMPFIRE_EMBERS = {"embers.rate": 15.0}
+"""A wood fire crackles: sparks enough that a still shows a handful over the flames (fewer are lost in a shot;
+tools/preset_render.py CAMPFIRE --embers R to judge). The candle sheds none."""
 
 RECIPES = {
     "Candle": {
@@ -113,7 +114,7 @@ RECIPES = {
         "vortices.rate": 6.0, "vortices.strength": 2.0,
         "density.thickness": 0.1,  # more, thinner tongues than the reference fire's
         "smoke.amount": 0.35,  # less than the others': its tall flames would show the plume's puffs in front
-        "embers.rate": 12.0,  # the storm tears sparks off its bigger pile
+        "embers.rate": 25.0,  # the storm tears more sparks off its bigger pile
         "lights.cells": (3, 3, 3),
     },
 }

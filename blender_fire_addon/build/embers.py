@@ -16,7 +16,7 @@ grids only, and finds nothing on points or meshes. To instance sparks, add an In
 nodes (or replace the modifier's group with a copy of one's own): the attributes travel with the points.
 
 The material "Glimmer Ember" glows with the blackbody colour of the ember's temperature (Attribute node),
-brighter the hotter ("Ember Brightness" × ((T − 700 K) / 900 K)², so cool embers go dark), over a dark
+brighter the hotter ("Ember Brightness" × ((T − 600 K) / 1000 K)², so cool embers go dark), over a dark
 diffuse surface, in Cycles and EEVEE.
 """
 
@@ -29,7 +29,7 @@ BRIGHTNESS_NODE = "Ember Brightness"
 FOLDER_INPUT, FIRST_INPUT, LAST_INPUT = "Folder", "First Frame", "Last Frame"
 SHADER_TEMPERATURE = "ember_temperature"
 """The temperature's name for materials: Cycles' Attribute node takes ``temperature`` for the volume grid."""
-GLOW_START, GLOW_SPAN = 700.0, 900.0
+GLOW_START, GLOW_SPAN = 600.0, 1000.0
 """Kelvin where an ember starts to glow, and above that where it glows at the full brightness."""
 
 
@@ -64,7 +64,7 @@ def ember_material():
     link(glow.outputs["Result"], square.inputs[0])
     brightness = _node(tree, "ShaderNodeMath", (-100, -100), operation="MULTIPLY", name=BRIGHTNESS_NODE,
                        label=BRIGHTNESS_NODE)
-    brightness.inputs[1].default_value = 40.0
+    brightness.inputs[1].default_value = 120.0
     link(square.outputs[0], brightness.inputs[0])
     emission = _node(tree, "ShaderNodeEmission", (100, 100))
     link(blackbody.outputs["Color"], emission.inputs["Color"])

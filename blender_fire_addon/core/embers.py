@@ -56,8 +56,9 @@ class EmberSettings:
     """Seconds for an ember's speed relative to the air to fall to 1/e (small sparks follow the air closely)."""
     fall_speed: float = 1.0
     """Speed (m/s) an ember falls at in still air: its weight against the air's drag (g · drag_time)."""
-    cooling_time: float = 0.8
-    """Seconds for an ember's heat above the air's to fall to 1/e; its ride on the plume fades alike."""
+    cooling_time: float = 1.5
+    """Seconds for an ember's heat above the air's to fall to 1/e; its ride on the plume fades alike (a spark
+    glows for about its life, then goes dark)."""
     temperature: tuple = (1300.0, 1600.0)
     """Range of a new ember's temperature, Kelvin."""
     size: tuple = (0.002, 0.005)
