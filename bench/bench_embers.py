@@ -1,6 +1,6 @@
-"""What the embers cost in a bake through Blender: the Campfire preset (embers on, 6 a second) baked with its
-embers and with them off (Embers 0), in turns, one bake of each per round, one worker, frames written in this
-process; the medians per frame.
+"""What the embers cost in a bake through Blender: the Campfire preset (embers on, 15 a second) baked with its
+embers and with them off (Embers 0), in turns (which goes first alternates), one bake of each per round, one
+worker, frames written in this process; the medians per frame.
 
 Per bake: seconds per frame (the worker's split: simulate, voxelize, lights, write) and the embers' own share
 — the time inside ``Embers.advance`` and ``Embers.shed`` (their field look-ups included) and in writing the
@@ -95,8 +95,8 @@ def main():
     blender_fire_addon.register()
     results = {"on": [], "off": []}
     with tempfile.TemporaryDirectory(prefix="glimmer_bench_embers_") as cache:
-        for _ in range(args.rounds):
-            for side in ("on", "off"):
+        for round_ in range(args.rounds):
+            for side in (("on", "off") if round_ % 2 == 0 else ("off", "on")):  # neither side always goes first
                 domain = campfire(args.frames, pathlib.Path(cache) / side, args.resolution,
                                   args.rate if side == "on" else 0.0)
                 results[side].append(bake(domain))
