@@ -1,5 +1,5 @@
 """A bake whose frames are written by worker processes (bake/pipeline.py) writes exactly the files of the
-single-core bake: the same grids, bit for bit, the same states and light tables."""
+single-core bake: the same grids, bit for bit, the same states, light tables and ember files."""
 
 import bpy
 import numpy as np
@@ -21,6 +21,7 @@ def _bake(cache_dir, workers, monkeypatch):
     domain = quick_fire(sphere, cache_dir=cache_dir / str(workers), resolution=24, frames=(1, 6), seed=3)
     domain.fire.domain.state_files = "EVERY_FRAME"  # every frame's state compared
     domain.fire.domain.smoke.amount = 1.0           # the smoke grid is written by the workers too
+    domain.fire.domain.embers.rate = 400.0          # and the ember files
     session = BakeSession.start(bpy.context, domain, threaded=workers > 2)  # the modal bake's thread too
     assert session.job._frames.workers == workers
     outcome = session.run()
@@ -55,3 +56,8 @@ def test_worker_processes_write_the_single_core_bake_bit_for_bit(addon, cache_di
             for name in (bake_folder.state_file, bake_folder.lights_file):
                 a, b = bake_folder.read_npz(name(single, frame)), bake_folder.read_npz(name(parallel, frame))
                 assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a), (workers, frame)
+            with open(bake_folder.embers_file(single, frame), "rb") as a, \
+                    open(bake_folder.embers_file(parallel, frame), "rb") as b:
+                assert a.read() == b.read(), (workers, frame)
+    with open(bake_folder.embers_file(single, 6)) as embers:
+        assert len(embers.readlines()) > 1  # some embers to compare
