@@ -9,7 +9,11 @@ Obstacles (obstacles.py: ``Simulation(settings, sources, obstacles=[...])``, mov
 before each step like the sources) deflect the field and stop the chains; Blender's force fields come in
 the settings (FieldSettings.force_fields).
 
-One seeded generator drives every random choice, so the same settings, sources and seed give
+Smoke puffs (smoke.py) and embers (embers.py) are carried by each step's field once its chains are traced;
+``smoke_frame()`` and ``ember_frame()`` hand them out.
+
+One seeded generator drives every random choice (smoke and embers each have a generator of their own, so
+switching them on or off leaves the flames as they were), so the same settings, sources and seed give
 bit-identical results; ``save``/``load`` round-trip the whole state so a bake can resume.
 
 A step whose length intervals are shorter than itself runs in sub-steps (``FireSettings.substeps``): the
