@@ -23,8 +23,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 @numba.njit(cache=False, fastmath=True)
-def pair_kernel(rows, tile, brick, brick_origin, voxel_in_tile, first, count, coords, seg_mid, seg_dir, seg_len2, n_segments, amplitude, sigma2,
-                 profile_scale, profile_offset, q, youth, vel_start, vel_delta, dmin, h, limit, cutoff, filter2, sums):
+def pair_kernel(rows, tile, brick, brick_origin, voxel_in_tile, first, count, coords, seg_mid, seg_dir, seg_len2,
+                n_segments, amplitude, sigma2, profile_scale, profile_offset, q, youth, vel_start, vel_delta, dmin, h,
+                limit, cutoff, filter2, sums):
     bias = np.float32(1 + 2e-6)
     contributions = 0
     best = np.empty(64, np.float32)
@@ -109,11 +110,12 @@ def run_numba(pairs, g, grid, settings):
     sums = np.zeros((6, len(pairs.coords) * 512), np.float32)
     from blender_fire_addon.core import density as D
 
-    n = pair_kernel(pairs.rows, pairs.tile, pairs.brick, D._BRICK_ORIGIN, D._BRICK_VOXEL_IN_TILE, pairs.first, pairs.count, pairs.coords, g.seg_mid, g.seg_dir, g.seg_len2,
-                     g.n_segments, g.amplitude, g.sigma2, g.profile_scale, g.profile_offset, g.narrowing, g.youth,
-                     g.vel_start, g.vel_delta, np.asarray(grid.domain_min), grid.voxel_size,
-                     np.asarray(grid.inside_shape), np.float32(settings.cutoff),
-                     (settings.voxel_filter * grid.voxel_size) ** 2, sums)
+    n = pair_kernel(pairs.rows, pairs.tile, pairs.brick, D._BRICK_ORIGIN, D._BRICK_VOXEL_IN_TILE, pairs.first,
+                    pairs.count, pairs.coords, g.seg_mid, g.seg_dir, g.seg_len2, g.n_segments, g.amplitude,
+                    g.sigma2, g.profile_scale, g.profile_offset, g.narrowing, g.youth,
+                    g.vel_start, g.vel_delta, np.asarray(grid.domain_min), grid.voxel_size,
+                    np.asarray(grid.inside_shape), np.float32(settings.cutoff),
+                    (settings.voxel_filter * grid.voxel_size) ** 2, sums)
     return sums, n
 
 
