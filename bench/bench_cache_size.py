@@ -38,7 +38,7 @@ VARIANTS = {
         cache_precision="FULL", cache_grids={"DENSITY", "TEMPERATURE", "VELOCITY"}, cache_clip=0.0,
         state_files="EVERY_FRAME"),
     "defaults + state every frame": dict(state_files="EVERY_FRAME"),
-    "defaults without velocity": dict(cache_grids={"TEMPERATURE"}),
+    "defaults + velocity (motion blur)": dict(cache_grids={"TEMPERATURE", "VELOCITY"}),
     "defaults with clip 0 (every voxel a glimmer reaches)": dict(cache_clip=0.0),
 }
 

@@ -61,7 +61,8 @@ CACHE_PRECISION_ITEMS = (
 CACHE_GRID_ITEMS = (
     ("DENSITY", "Heat", "All of the fire's gas, young and old, as the heat grid (the material does not read it)"),
     ("TEMPERATURE", "Temperature", "Kelvin, for the material's Blackbody option"),
-    ("VELOCITY", "Velocity", "Metres per second, for motion blur"),
+    ("VELOCITY", "Velocity", "Metres per second, for motion blur (written anyway while the scene renders with "
+                              "Motion Blur)"),
 )
 STATE_FILE_ITEMS = (
     (STATE_EVERY_FRAME, "Every Frame", "Every frame keeps its state: a render-farm part can start anywhere"),
@@ -543,7 +544,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Precision", items=CACHE_PRECISION_ITEMS, default="HALF", options=READ_ONCE,
         description="Bits per value in the frame files")
     cache_grids: EnumProperty(
-        name="Grids", items=CACHE_GRID_ITEMS, default={"TEMPERATURE", "VELOCITY"}, options={"ENUM_FLAG"},
+        name="Grids", items=CACHE_GRID_ITEMS, default={"TEMPERATURE"}, options={"ENUM_FLAG"},
         description="Grids written besides the flame (young, glowing gas, which the material reads) and the smoke "
                     "(the density grid, when the fire smokes)")
     cache_clip: FloatProperty(

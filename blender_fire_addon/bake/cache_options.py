@@ -56,9 +56,12 @@ class CacheOptions:
         return cls(grids=tuple(name for name in GRID_NAMES if name in chosen), **fields)
 
     @classmethod
-    def of_domain(cls, settings) -> CacheOptions:
-        """The options a domain's settings (``Object.fire.domain``) ask for."""
-        return cls.with_grids((name.lower() for name in settings.cache_grids),
+    def of_domain(cls, settings, motion_blur: bool = False) -> CacheOptions:
+        """The options a domain's settings (``Object.fire.domain``) ask for; the velocity grid also when the
+        scene renders with ``motion_blur`` (the velocity grid is the biggest: three values a voxel, and only
+        motion blur reads it, so it is not written by default)."""
+        optional = {name.lower() for name in settings.cache_grids} | ({"velocity"} if motion_blur else set())
+        return cls.with_grids(optional,
                               half_float=settings.cache_precision == "HALF", clip=float(settings.cache_clip),
                               state_mode=settings.state_files, state_interval=int(settings.state_interval))
 

@@ -146,7 +146,7 @@ class BakeSession:
         if self.output is None:
             root = paths.resolve_cache_directory(self.domain)
             bake_folder.check_writable(root)
-        self.cache = CacheOptions.of_domain(self.settings)
+        self.cache = CacheOptions.of_domain(self.settings, motion_blur=self.scene.render.use_motion_blur)
         self.grid = domain_grid(self.domain, self.reader.units)
         checks.check_light_count(self.reader.light_settings().cells, self.frame_end - self.write_start + 1)
         if not self.keep_older_bakes:  # a bake that changes the file (the command's files may stay unsaved)

@@ -429,8 +429,10 @@ class FIRE_PT_bake_cache(FirePhysicsPanel, bpy.types.Panel):
         d = context.object.fire.domain
         layout.prop(d, "cache_precision", expand=True)
         col = layout.column(heading="Grids", align=True)
-        col.label(text="Density (always)")
+        col.label(text="Flame (always)")
         col.prop(d, "cache_grids", expand=True)
+        if context.scene.render.use_motion_blur and "VELOCITY" not in d.cache_grids:
+            col.label(text="Velocity too: the scene renders Motion Blur", icon="INFO")
         layout.prop(d, "cache_clip")
         layout.prop(d, "state_files")
         sub = layout.column()

@@ -130,6 +130,8 @@ def bake_digest(scene, domain) -> str:
     digest.add("fps", (render.fps, render.fps_base)).add("first frame", settings.frame_range(scene)[0])
     if metres_per_unit(scene) != 1.0:  # only then: bakes made before units were read keep their digest
         digest.add("metres per unit", metres_per_unit(scene))
+    if render.use_motion_blur and "VELOCITY" not in settings.cache_grids:  # the bake writes velocity for it
+        digest.add("motion blur", True)
     animated = _add_object(digest, domain, mesh=False)
     _add_group(digest, settings, "fire.domain", animated, skip=_NOT_READ)
     for obj in emitters_of(scene, domain):

@@ -12,6 +12,7 @@ from blender_fire_addon.bake.session import BakeSession
 from blender_fire_addon.build import light_rig
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
 from blender_fire_addon.scene import paths
+from blender_fire_addon.scene.bake_digest import bake_digest
 from blender_fire_addon.scene.domains import domain_bounds
 from blender_fire_addon.scene.problems import FireProblem
 from tests.support.blender_scenes import (
@@ -56,10 +57,21 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
         assert os.path.samefile(grids.frame_filepath, frame_path(sphere_domain, frame))
         names = {g.name: g.data_type for g in grids}
         # Blender's fluid-cache names: flame (young gas) emits; heat (all of the fire's gas) is not written by
-        # default, and density would be smoke (none here).
-        assert names == {"flame": "FLOAT", "temperature": "FLOAT", "velocity": "VECTOR_FLOAT"}
+        # default, density would be smoke (none here), velocity only for motion blur (below).
+        assert names == {"flame": "FLOAT", "temperature": "FLOAT"}
     assert len(evaluated_grids(sphere_domain, 5)) == 0  # past the bake: nothing shown
-    assert sphere_domain.data.velocity_grid == "velocity"  # motion blur
+
+
+def test_a_scene_with_motion_blur_gets_the_velocity_grid(sphere_domain, empty_scene):
+    """Velocity is the biggest grid (three values a voxel) and only motion blur reads it: written when the
+    scene renders Motion Blur (or when chosen), shown as the volume's velocity grid."""
+    without = bake_digest(empty_scene, sphere_domain)
+    empty_scene.render.use_motion_blur = True
+    assert bake_digest(empty_scene, sphere_domain) != without  # a bake without velocity is outdated
+    assert bake(sphere_domain) == {"FINISHED"}
+    names = {g.name: g.data_type for g in evaluated_grids(sphere_domain, 2)}
+    assert names == {"flame": "FLOAT", "temperature": "FLOAT", "velocity": "VECTOR_FLOAT"}
+    assert sphere_domain.data.velocity_grid == "velocity" and sphere_domain.data.velocity_unit == "SECOND"
 
 
 def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
