@@ -176,7 +176,11 @@ def _on_undo_redo(*_args):
 
 @persistent
 def _on_exit(*_args):
-    close_session()
+    # A Python process that ends with the add-on still registered (a script under the bpy module) calls this
+    # while the interpreter tears the module down, its globals already None: nothing is left to close then.
+    close = globals().get("close_session")
+    if callable(close):
+        close()
 
 
 _HANDLERS = (("load_pre", _on_load_pre), ("load_post", _on_load_post), ("save_post", _on_save_post),
