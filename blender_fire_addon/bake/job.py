@@ -99,7 +99,8 @@ class BakeJob:
         tiles = fire_tiles(simulation, grid, light_bounds)
         self._frames = pipeline.FramePipeline(write_frame_files, workers, on_written=self._publish,
                                               on_failed=self._frame_failed, tiles=tiles,
-                                              frame_bytes=memory.frame_bytes(grid, tiles),
+                                              frame_bytes=memory.frame_bytes(grid, tiles,
+                                                                             *frame_grids(self.cache, simulation)),
                                               available=memory.available_bytes())
 
     # ------------------------------------------------------------------ main-thread API
@@ -360,6 +361,13 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
                "write": (t1 - t0 - voxelize_seconds) + (t3 - t2)}
     return FrameOutput(task.frame, vdb_path, table.positions, table.powers, table.colours, len(task.glimmers),
                        seconds)
+
+
+def frame_grids(cache: CacheOptions, simulation: Simulation) -> tuple:
+    """What a frame holds in memory, for ``core.memory.frame_bytes``: the cache's grids, and the smoke grid's
+    voxel size in fire voxels (None: the fire does not smoke)."""
+    smoke = simulation.settings.smoke
+    return cache.grids, (smoke.resolution_divisor if smoke.enabled else None)
 
 
 def fire_tiles(simulation: Simulation, grid: GridSpec, fire_box=None, density=None) -> int:

@@ -49,7 +49,7 @@ from . import folder as bake_folder
 from . import state as bake_state
 from .cache_options import CacheOptions
 from .fingerprint import bake_fingerprint
-from .job import BakeJob, fire_tiles
+from .job import BakeJob, fire_tiles, frame_grids
 
 
 @dataclass
@@ -165,7 +165,8 @@ class BakeSession:
                                   scaled_settings(simulation.settings, scale), self.reader.density_settings(),
                                   self.grid, scale)
         checks.check_memory(self.settings.resolution, self.grid,
-                            fire_tiles(simulation, self.grid, lights_box, self.reader.density_settings()))
+                            fire_tiles(simulation, self.grid, lights_box, self.reader.density_settings()),
+                            *frame_grids(self.cache, simulation))
         self.digest = bake_digest(self.scene, self.domain)
         object_matrix = self.reader.units.matrix_to_metres(matrix_array(self.domain.matrix_world))  # the grid's space
         fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,

@@ -1,8 +1,9 @@
 """How much memory one frame of a bake needs, estimated before the bake starts (no bpy).
 
 A frame is voxelized slab by slab (``density.voxelize_slabs``) and each slab goes straight into the frame's
-OpenVDB grids, so the frame's memory is those grids — about 24 bytes per voxel of every 8³ tile the fire
-touches (density, flame and temperature floats, a velocity vector) — plus one slab's working arrays, which
+OpenVDB grids, so the frame's memory is those grids — 4 bytes per voxel of every 8³ tile the fire touches
+for each float grid the cache writes, 12 for the velocity vector, and the trees' nodes (float32 in memory,
+whatever the files' precision) — plus one slab's working arrays, which
 are bounded whatever the grid. What the fire touches is estimated, not the dense box: at most the tiles of
 the box the fire can reach from its emitters (``lights.light_bounds``: the emitters grown by a glimmer's
 reach and the tallest chain the mean field straightens), and at most the tiles the capped number of
@@ -18,9 +19,13 @@ import numpy as np
 
 from .density import _SLAB_TILES, TILE, TILE_VOXELS, DensitySettings, GridSpec, reach_on
 
-VDB_BYTES_PER_VOXEL = 26
-"""Bytes per voxel of a touched tile in a frame's OpenVDB grids: 3 float grids and a float vector grid
-(24 B), plus leaf masks and tree nodes (measured: 25.2 B per voxel of a 512³ Tempest frame)."""
+GRID_VALUE_BYTES = {"density": 4, "flame": 4, "temperature": 4, "velocity": 12}
+"""Bytes per voxel of each grid of a frame (``density.GRID_NAMES``) in memory."""
+VDB_NODE_BYTES_PER_VOXEL = 2
+"""Leaf masks and tree nodes of a frame's grids, per voxel of a touched tile (measured: 25.2 B per voxel of a
+512³ Tempest frame with all four grids, 24 B of them values)."""
+VDB_BYTES_PER_VOXEL = sum(GRID_VALUE_BYTES.values()) + VDB_NODE_BYTES_PER_VOXEL
+"""Bytes per voxel of a touched tile when every grid is written."""
 SLAB_BYTES_PER_VOXEL = 80
 """Bytes per voxel of one slab while it is made: six float32 sums (24 B), the finished tiles (24 B), and
 copies on the way into OpenVDB."""
@@ -49,13 +54,24 @@ def touched_tiles(grid: GridSpec, fire_box=None, max_glimmers: int | None = None
     return tiles
 
 
-def frame_bytes(grid: GridSpec, tiles: int) -> int:
-    """Peak bytes of one frame's work when the fire touches ``tiles`` tiles of ``grid``."""
+def vdb_bytes_per_voxel(grids=None) -> int:
+    """Bytes per voxel of a touched tile for a frame that writes ``grids`` (names of ``GRID_VALUE_BYTES``;
+    None: every grid)."""
+    names = GRID_VALUE_BYTES if grids is None else set(grids)
+    return sum(GRID_VALUE_BYTES[name] for name in names) + VDB_NODE_BYTES_PER_VOXEL
+
+
+def frame_bytes(grid: GridSpec, tiles: int, grids=None, smoke_divisor: int | None = None) -> int:
+    """Peak bytes of one frame's work when the fire touches ``tiles`` tiles of ``grid`` and its files hold
+    ``grids`` (None: every grid); a smoking fire's smoke grid (voxels ``smoke_divisor`` times the fire's) is
+    counted over the whole domain, as smoke spreads past the flames' tiles."""
     inside = np.asarray(grid.inside_shape, np.int64)
     cross_section = int(-(-inside[1] // TILE) * -(-inside[2] // TILE))
     slab_tiles = min(tiles, max(1, _SLAB_TILES // cross_section) * cross_section)
-    return int(tiles * TILE_VOXELS * VDB_BYTES_PER_VOXEL + slab_tiles * TILE_VOXELS * SLAB_BYTES_PER_VOXEL
-               + FIXED_BYTES)
+    smoke = 0 if smoke_divisor is None else int(np.prod(inside)) // smoke_divisor ** 3 * (
+        GRID_VALUE_BYTES["density"] + VDB_NODE_BYTES_PER_VOXEL)
+    return int(tiles * TILE_VOXELS * vdb_bytes_per_voxel(grids) + slab_tiles * TILE_VOXELS * SLAB_BYTES_PER_VOXEL
+               + smoke + FIXED_BYTES)
 
 
 def chain_length(fire) -> float:

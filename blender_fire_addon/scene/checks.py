@@ -156,10 +156,11 @@ def check_light_count(cells, frames: int, available=None):
                           f"only {available / 1e9:.1f} GB is free: lower the Lights or bake fewer frames at a time")
 
 
-def check_memory(resolution: int, grid, tiles: int, available=None):
-    """A frame of the fire (``tiles``: the 8³ tiles it can touch, ``core.memory.touched_tiles``) must fit in
-    the memory that is free: otherwise the bake does not start."""
-    needed = memory.frame_bytes(grid, tiles)
+def check_memory(resolution: int, grid, tiles: int, grids=None, smoke_divisor=None, available=None):
+    """A frame of the fire (``tiles``: the 8³ tiles it can touch, ``core.memory.touched_tiles``; ``grids`` and
+    ``smoke_divisor``: what it holds, ``core.memory.frame_bytes``) must fit in the memory that is free:
+    otherwise the bake does not start."""
+    needed = memory.frame_bytes(grid, tiles, grids, smoke_divisor)
     available = available_memory_bytes() if available is None else available
     if available is not None and needed > available:
         shape = " × ".join(str(n) for n in grid.shape)

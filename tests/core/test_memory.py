@@ -42,3 +42,19 @@ def test_the_estimate_covers_a_real_frame_whose_fire_stays_in_its_box():
     inside = np.all((volume.tile_coords * TILE * grid.voxel_size + np.asarray(grid.domain_min) >= box[0] - 0.2)
                     & (volume.tile_coords * TILE * grid.voxel_size + np.asarray(grid.domain_min) <= box[1]), axis=1)
     assert volume.tile_count > 20 and inside.sum() <= estimate < 0.5 * memory.touched_tiles(grid)
+
+
+def test_a_frame_needs_memory_for_the_grids_it_holds():
+    """Float grids take 4 bytes a voxel in memory, the velocity 12, and the trees' nodes 2: a frame of the default
+    cache (flame and temperature) needs 10 of the 26 bytes a voxel of a frame with every grid; a smoking fire's
+    coarser smoke grid adds 6 bytes for each of its voxels over the whole domain."""
+    grid = GridSpec.from_resolution((-1, -1, -1), (1, 1, 3), 1024)
+    assert memory.vdb_bytes_per_voxel(("flame", "temperature")) == 10
+    assert memory.vdb_bytes_per_voxel(None) == memory.VDB_BYTES_PER_VOXEL == 26
+    tiles = 200_000
+    default = memory.frame_bytes(grid, tiles, ("flame", "temperature"))
+    every = memory.frame_bytes(grid, tiles)
+    assert every - default == tiles * TILE_VOXELS * 16
+    assert memory.frame_bytes(grid, tiles, ("flame", "temperature", "velocity")) - default == tiles * TILE_VOXELS * 12
+    smoky = memory.frame_bytes(grid, tiles, ("flame", "temperature"), smoke_divisor=2)
+    assert smoky - default == int(np.prod(grid.inside_shape)) // 8 * 6
