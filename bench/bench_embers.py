@@ -19,10 +19,12 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
 os.environ["GLIMMER_FIRE_WORKERS"] = "1"
 
 import bpy  # noqa: E402
+from fire_render import preset_fire  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake import ember_points  # noqa: E402
@@ -52,16 +54,9 @@ _timed(ember_points, "write_embers", "ember files")
 
 
 def campfire(frames, cache, resolution, rate):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.fire.add_preset_fire(preset="CAMPFIRE")
-    domain = bpy.context.active_object
-    settings = domain.fire.domain
-    settings.cache_directory = str(cache)
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
-    settings.resolution = resolution
+    domain = preset_fire("CAMPFIRE", frames, cache, resolution)
     if rate is not None:
-        settings.embers.rate = rate
+        domain.fire.domain.embers.rate = rate
     return domain
 
 

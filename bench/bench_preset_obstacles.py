@@ -21,9 +21,11 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
 
 import bpy  # noqa: E402
+from fire_render import preset_fire  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake.session import BakeSession  # noqa: E402
@@ -31,15 +33,7 @@ from blender_fire_addon.scene.reader import SceneReader  # noqa: E402
 
 
 def overhang(frames, cache, resolution, obstacles):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.fire.add_preset_fire(preset="OVERHANG")
-    domain = bpy.context.active_object
-    settings = domain.fire.domain
-    settings.cache_directory = str(cache)
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
-    if resolution:
-        settings.resolution = resolution
+    domain = preset_fire("OVERHANG", frames, cache, resolution or None)
     for ob in bpy.context.scene.objects:
         if ob.collision is not None:
             ob.collision.use = obstacles

@@ -25,14 +25,9 @@ SOURCE_POWER, SOURCE_RADIUS = 2.0, 0.6  # m/s at the Empty, reaching 0.6 m
 
 def _torch(cache):
     import bpy
+    import fire_render
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.fire.add_preset_fire(preset="TORCH")
-    domain = bpy.context.active_object
-    settings = domain.fire.domain
-    settings.cache_directory = str(cache)
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, FRAMES
+    domain = fire_render.preset_fire("TORCH", FRAMES, cache)
     # A box wider to the right, where the flames are pushed (the preset's fits a flame in still air).
     domain.scale.x *= 1.6
     domain.location.x += 0.18

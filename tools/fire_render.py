@@ -19,6 +19,21 @@ LENS_MM = 50.0
 SENSOR_MM = 36.0
 
 
+def preset_fire(key, frames, cache, resolution=None):
+    """A factory-empty scene with the preset fire ``key`` as Add > Fire builds it, set to bake frames 1–``frames``
+    into the folder ``cache`` (at ``resolution``, or the preset's). Returns its domain."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.fire.add_preset_fire(preset=key)
+    domain = bpy.context.active_object
+    settings = domain.fire.domain
+    settings.cache_directory = str(cache)
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 1, frames
+    if resolution is not None:
+        settings.resolution = resolution
+    return domain
+
+
 def _world_bounds(objects):
     corners = [ob.matrix_world @ Vector(c) for ob in objects for c in ob.bound_box]
     lo = Vector(tuple(min(c[a] for c in corners) for a in range(3)))

@@ -39,14 +39,9 @@ GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
 
 def _bake_preset(key, frames, cache):
     import bpy
+    import fire_render
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.fire.add_preset_fire(preset=key)
-    domain = bpy.context.active_object
-    settings = domain.fire.domain
-    settings.cache_directory = str(cache)
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
+    domain = fire_render.preset_fire(key, frames, cache)
     if bpy.ops.fire.bake(domain=domain.name) != {"FINISHED"}:
         raise RuntimeError(f"the {key} bake failed")
     return domain

@@ -26,20 +26,14 @@ OUT = ROOT / "out" / "preset_render"
 
 def _bake(key, frames, cache, *, obstacles=True, smoke=None, embers=None, resolution=None):
     import bpy
+    import fire_render
 
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.fire.add_preset_fire(preset=key)
-    domain = bpy.context.active_object
+    domain = fire_render.preset_fire(key, frames, cache, resolution)
     settings = domain.fire.domain
-    settings.cache_directory = str(cache)
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
     if smoke is not None:
         settings.smoke.amount = smoke
     if embers is not None:
         settings.embers.rate = embers
-    if resolution is not None:
-        settings.resolution = resolution
     if not obstacles:
         for ob in bpy.context.scene.objects:
             if ob.collision is not None:

@@ -32,7 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .obstacles import constrain_all
-from .validation import check_number, check_range, state_array
+from .particle_arrays import ParticleArrays
+from .validation import check_number, check_range
 
 AIR_TEMPERATURE = 300.0
 """Kelvin: what embers cool towards."""
@@ -92,20 +93,12 @@ def ember_temperature(age, start_temperature, cooling_time: float):
                                                                                           / cooling_time)
 
 
-class Embers:
-    """Live embers as arrays (structure of arrays)."""
+class Embers(ParticleArrays):
+    """Live embers as arrays: position, velocity, age, lifetime, start_temperature, size and rise_time (seconds
+    the ember's gas has been rising: the field's buoyancy τ)."""
 
-    def __init__(self):
-        self.position = np.zeros((0, 3))
-        self.velocity = np.zeros((0, 3))
-        self.age = np.zeros(0)
-        self.lifetime = np.zeros(0)
-        self.start_temperature = np.zeros(0)
-        self.size = np.zeros(0)
-        self.rise_time = np.zeros(0)   # seconds the ember's gas has been rising (the field's buoyancy τ)
-
-    def __len__(self):
-        return self.age.shape[0]
+    FIELDS = _FIELDS
+    VECTORS = _VECTORS
 
     def birth_count(self, rng, dt, settings: EmberSettings) -> int:
         """Embers born in a step of ``dt`` seconds, before the cap."""
@@ -133,8 +126,7 @@ class Embers:
             "size": rng.uniform(*settings.size, count),
             "rise_time": np.asarray(rise_times, float)[rows] + (along + 1) * chain_step,
         }
-        for name in _FIELDS:
-            setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
+        self.append(new)
 
     def advance(self, dt, field, settings: EmberSettings, obstacles=()):
         """Move the embers through ``field`` (a VelocityField) by the drag equation; age; drop the dead."""
@@ -161,23 +153,7 @@ class Embers:
         self.rise_time += dt
         alive = (self.age < self.lifetime) & np.all(np.isfinite(self.position), axis=1) \
             & np.all(np.isfinite(self.velocity), axis=1)
-        for name in _FIELDS:
-            setattr(self, name, getattr(self, name)[alive])
-
-    def state(self) -> dict:
-        return {name: getattr(self, name) for name in _FIELDS}
-
-    @staticmethod
-    def checked_state(state: dict, prefix: str = "") -> dict:
-        """``state`` (keys after ``prefix``) checked: every array present, of one ember count. Raises StateError."""
-        sizes = {}
-        return {name: state_array(state, f"{prefix}{name}", np.float64, ("N", 3) if name in _VECTORS else ("N",),
-                                  sizes)
-                for name in _FIELDS}
-
-    def set_state(self, checked: dict):
-        for name, value in checked.items():
-            setattr(self, name, value)
+        self.keep(alive)
 
 
 @dataclass

@@ -16,8 +16,9 @@ import numpy as np
 
 from .fire_size import Footprint
 from .flow import RingVortices
+from .particle_arrays import ParticleArrays
 from .settings import PuffSettings
-from .validation import StateError, state_array
+from .validation import StateError
 from .vortex_particles import envelope
 
 _FIELDS = ("position", "age", "lifetime", "ring_radius", "power")
@@ -28,27 +29,22 @@ def puff_frequency(settings: PuffSettings, diameter: float) -> float:
     return settings.frequency / math.sqrt(diameter)
 
 
-class PuffRings:
-    """Live puffing rings as arrays, and the time of the next shedding."""
+class PuffRings(ParticleArrays):
+    """Live puffing rings as arrays (position, age, lifetime, ring_radius, power), and the time of the next
+    shedding."""
+
+    FIELDS = _FIELDS
+    VECTORS = ("position",)
 
     def __init__(self):
-        self.position = np.zeros((0, 3))
-        self.age = np.zeros(0)
-        self.lifetime = np.zeros(0)
-        self.ring_radius = np.zeros(0)
-        self.power = np.zeros(0)
+        super().__init__()
         self.next_shedding = math.nan  # NaN: not started (the first ring forms at the first step)
-
-    def __len__(self):
-        return self.age.shape[0]
 
     def advance(self, dt, velocities):
         """Age by dt, move with the given velocities (K, 3), drop the expired."""
         self.age += dt
         self.position += dt * velocities
-        keep = self.age < self.lifetime - 1e-9
-        for name in _FIELDS:
-            setattr(self, name, getattr(self, name)[keep])
+        self.keep(self.age < self.lifetime - 1e-9)
 
     def shed(self, rng, time: float, settings: PuffSettings, fire: Footprint, diameter: float):
         """Shed the rings due by ``time`` (one per period, each shifted by the jitter) at ``fire``'s
@@ -75,8 +71,7 @@ class PuffRings:
             "ring_radius": np.full(n, settings.ring_radius * diameter),
             "power": np.full(n, settings.strength),
         }
-        for name in _FIELDS:
-            setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
+        self.append(new)
 
     def elements(self, settings: PuffSettings) -> RingVortices:
         """The ring vortices now: vertical axes, strength faded in and out over each ring's life."""
@@ -89,18 +84,13 @@ class PuffRings:
                             r * settings.falloff, r * settings.reach)
 
     def state(self) -> dict:
-        out = {name: getattr(self, name) for name in _FIELDS}
-        out["next_shedding"] = np.array(self.next_shedding)
-        return out
+        return {**super().state(), "next_shedding": np.array(self.next_shedding)}
 
-    @staticmethod
-    def checked_state(state: dict, prefix: str = "") -> dict:
+    @classmethod
+    def checked_state(cls, state: dict, prefix: str = "") -> dict:
         """``state`` (keys after ``prefix``) checked: every array present, of one ring count, and the next
         shedding time (NaN: not started). Raises StateError."""
-        sizes = {}
-        checked = {name: state_array(state, f"{prefix}{name}", np.float64, ("K", 3) if name == "position" else ("K",),
-                                     sizes)
-                   for name in _FIELDS}
+        checked = super().checked_state(state, prefix)
         key = f"{prefix}next_shedding"
         if key not in state:
             raise StateError(f"the saved state has no {key}")
@@ -111,9 +101,5 @@ class PuffRings:
         return checked
 
     def set_state(self, checked: dict):
-        for name in _FIELDS:
-            setattr(self, name, checked[name])
+        super().set_state(checked)
         self.next_shedding = checked["next_shedding"]
-
-    def restore(self, state: dict):
-        self.set_state(self.checked_state(state))

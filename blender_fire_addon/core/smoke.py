@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .density import TILE, GridSpec
-from .validation import check_number, check_range, state_array
+from .particle_arrays import ParticleArrays
+from .validation import check_number, check_range
 
 _FIELDS = ("position", "age", "lifetime", "mass", "rise_time")
 _BINOMIAL = np.array([1.0, 4.0, 6.0, 4.0, 1.0]) / 16.0
@@ -100,18 +101,12 @@ def puff_mass_left(age_fraction):
     return _smoothstep(a * 4.0) * (1.0 - _smoothstep((a - 0.5) * 2.0))
 
 
-class SmokePuffs:
-    """Live puffs as arrays (structure of arrays)."""
+class SmokePuffs(ParticleArrays):
+    """Live puffs as arrays: position, age, lifetime, mass (smoke mass at release, m · m³ of density) and
+    rise_time (seconds the puff's gas has been rising: buoyancy's τ)."""
 
-    def __init__(self):
-        self.position = np.zeros((0, 3))
-        self.age = np.zeros(0)
-        self.lifetime = np.zeros(0)
-        self.mass = np.zeros(0)        # smoke mass at release (m · m³ of density)
-        self.rise_time = np.zeros(0)   # seconds the puff's gas has been rising (buoyancy's τ)
-
-    def __len__(self):
-        return self.age.shape[0]
+    FIELDS = _FIELDS
+    VECTORS = ("position",)
 
     @property
     def age_fraction(self):
@@ -132,8 +127,7 @@ class SmokePuffs:
             "mass": np.asarray(masses, float)[keep] * (settings.amount / settings.release_share),
             "rise_time": np.asarray(rise_times, float)[keep],
         }
-        for name in _FIELDS:
-            setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
+        self.append(new)
 
     def advance(self, dt, field, settings: SmokeSettings):
         """Move the puffs with ``field`` (a VelocityField), buoyancy fading as they cool; age; drop the dead."""
@@ -146,26 +140,7 @@ class SmokePuffs:
         self.age += dt
         self.rise_time += dt
         alive = (self.age < self.lifetime) & np.all(np.isfinite(self.position), axis=1)
-        for name in _FIELDS:
-            setattr(self, name, getattr(self, name)[alive])
-
-    def state(self) -> dict:
-        return {name: getattr(self, name) for name in _FIELDS}
-
-    @staticmethod
-    def checked_state(state: dict, prefix: str = "") -> dict:
-        """``state`` (keys after ``prefix``) checked: every array present, of one puff count. Raises StateError."""
-        sizes = {}
-        return {name: state_array(state, f"{prefix}{name}", np.float64, ("N", 3) if name == "position" else ("N",),
-                                  sizes)
-                for name in _FIELDS}
-
-    def set_state(self, checked: dict):
-        for name, value in checked.items():
-            setattr(self, name, value)
-
-    def restore(self, state: dict):
-        self.set_state(self.checked_state(state))
+        self.keep(alive)
 
 
 @dataclass

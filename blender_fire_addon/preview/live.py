@@ -201,35 +201,37 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
 
 def _show_smoke(scene, domain, simulation, units: SceneUnits):
     """The smoke puffs as strokes, while the fire smokes (the object goes when it stops)."""
-    settings = domain.fire.domain.preview
-    smoky = simulation is not None and simulation.sim.settings.smoke.enabled
-    smoke = settings.smoke_object
-    if not smoky:
-        if smoke is not None:
-            settings.smoke_object = None
-            display.remove_object(smoke)
+    sim = simulation.sim if simulation is not None else None
+    if sim is None or not sim.settings.smoke.enabled:
+        _show_strokes(scene, domain, "SMOKE", None)
         return
-    smoke = smoke or _adopt(scene, domain, "SMOKE")
-    puffs = simulation.sim.smoke_frame()
-    display.write_curves(smoke, np.full(len(puffs), 2),
-                         units.points_to_scene(display.puff_strokes(puffs.positions, puffs.sigmas)))
+    puffs = sim.smoke_frame()
+    _show_strokes(scene, domain, "SMOKE", units.points_to_scene(display.puff_strokes(puffs.positions, puffs.sigmas)))
 
 
 def _show_embers(scene, domain, simulation, units: SceneUnits):
     """The embers as short streaks along their flight, while there are any to shed or show."""
-    settings = domain.fire.domain.preview
     sim = simulation.sim if simulation is not None else None
-    sparky = sim is not None and (sim.settings.embers.enabled or len(sim.embers) > 0)
-    embers = settings.embers_object
-    if not sparky:
-        if embers is not None:
-            settings.embers_object = None
-            display.remove_object(embers)
+    if sim is None or not (sim.settings.embers.enabled or len(sim.embers) > 0):
+        _show_strokes(scene, domain, "EMBERS", None)
         return
-    embers = embers or _adopt(scene, domain, "EMBERS")
     frame = sim.ember_frame()
-    display.write_curves(embers, np.full(len(frame), 2),
-                         units.points_to_scene(display.ember_strokes(frame.positions, frame.velocities)))
+    _show_strokes(scene, domain, "EMBERS",
+                  units.points_to_scene(display.ember_strokes(frame.positions, frame.velocities)))
+
+
+def _show_strokes(scene, domain, kind, points):
+    """Two-point strokes (``points``: (2·N, 3) in scene units) on the domain's preview object of ``kind``, made
+    when first needed; None: the object goes."""
+    settings = domain.fire.domain.preview
+    obj = getattr(settings, _POINTERS[kind])
+    if points is None:
+        if obj is not None:
+            setattr(settings, _POINTERS[kind], None)
+            display.remove_object(obj)
+        return
+    obj = obj or _adopt(scene, domain, kind)
+    display.write_curves(obj, np.full(len(points) // 2, 2), points)
 
 
 _POINTERS = {"CHAINS": "object", "FLOW": "flow_object", "SMOKE": "smoke_object", "EMBERS": "embers_object"}
