@@ -360,11 +360,14 @@ class FireSmokeSettings(bpy.types.PropertyGroup):
 
 class FireEmberSettings(bpy.types.PropertyGroup):
     """Embers shed by the flares: sparks carried by the fire's air, falling as they cool, written per frame as a
-    point cloud (embers_####.csv) that the domain's Embers object shows (read at every step)."""
+    point cloud (embers_####.csv) that the domain's Embers object shows (read at every step). For the reference
+    fire, as the other settings (Fire Size): a fire k times larger sheds embers k times larger, √k times faster
+    and longer-lived, 1/√k times as many a second."""
 
     rate: FloatProperty(
         name="Embers", default=_E.rate, min=0, max=1e6, soft_max=50,
-        description="Embers the whole fire sheds per second, from its flares (0: none)")
+        description="Embers the whole fire sheds per second, from its flares, for the reference fire: a fire k "
+                    "times larger (Fire Size) sheds 1/√k as many a second, as many in a flame's life (0: none)")
     lifetime_min: FloatProperty(name="Lifetime Min", default=_E.lifetime[0], min=0.01, max=1000, soft_max=10,
                                 unit="TIME_ABSOLUTE", description="Shortest life of an ember")
     lifetime_max: FloatProperty(name="Max", default=_E.lifetime[1], min=0.01, max=1000, soft_max=10,
@@ -390,7 +393,9 @@ class FireEmberSettings(bpy.types.PropertyGroup):
         name="Max", default=_E.temperature[1], min=300, max=10000, soft_min=800, soft_max=2000,
         description="Hottest new ember, Kelvin")
     size_min: FloatProperty(name="Size Min", default=_E.size[0], min=1e-6 / UNIT_ROOM, max=1000 * UNIT_ROOM,
-                            soft_max=0.05, unit="LENGTH", precision=4, description="Smallest ember's radius")
+                            soft_max=0.05, unit="LENGTH", precision=4,
+                            description="Smallest ember's radius, for the reference fire (k times larger in a fire "
+                                        "k times larger: Fire Size)")
     size_max: FloatProperty(name="Max", default=_E.size[1], min=1e-6 / UNIT_ROOM, max=1000 * UNIT_ROOM,
                             soft_max=0.05, unit="LENGTH", precision=4, description="Largest ember's radius")
     max_count: IntProperty(

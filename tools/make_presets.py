@@ -15,6 +15,8 @@ import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the engine's defaults (numpy only), for the recipes
+    sys.path.insert(0, str(ROOT))
 
 # Changes from the default domain settings, per preset (file stem → {property path under the domain: value}).
 # Every preset follows its fuel (Fire Size: Follow the Fuel), so scaling a preset fire's objects scales its
@@ -34,7 +36,28 @@ WOOD_SMOKE = {"smoke.amount": 0.5}
 """A wood fire's smoke: a grey plume over the flames, thin enough not to hide them (1 is a sooty fire's dark
 plume). The candle burns clean: no smoke."""
 
-CAMPFIRE_EMBERS = {"embers.rate": 15.0}
+
+def embers_at_size(k: float, rate: float) -> dict:
+    """Ember settings for a preset whose fire is k times its reference fire at the size Add › Fire makes it, so
+    that there it sheds ``rate`` embers a second of the default ember settings' size, speeds and times (as they
+    were judged on it): embers follow the fire's size by Froude similarity (core/embers.py), so its reference
+    embers are 1/k as large, 1/√k as fast and as long-lived, and √k times as many a second."""
+    from blender_fire_addon.core.embers import EmberSettings
+
+    e, root = EmberSettings(), k ** 0.5
+    return {"embers.rate": rate * root,
+            "embers.lifetime_min": e.lifetime[0] / root, "embers.lifetime_max": e.lifetime[1] / root,
+            "embers.kick": e.kick / root, "embers.drag_time": e.drag_time / root,
+            "embers.fall_speed": e.fall_speed / root, "embers.cooling_time": e.cooling_time / root,
+            "embers.size_min": e.size[0] / k, "embers.size_max": e.size[1] / k}
+
+
+CAMPFIRE_SIZE = 0.696
+"""k of the Campfire as Add › Fire makes it: its logs are 0.696 m across (fire_size.footprint) and its settings
+are the reference fire's, 1 m across."""
+TEMPEST_SIZE = 2.0
+"""k of the Tempest as Add › Fire makes it: its 2.4 m pile over its reference fire's 1.2 m."""
+CAMPFIRE_EMBERS = embers_at_size(CAMPFIRE_SIZE, 15.0)
 """A wood fire crackles: sparks enough that a still shows a handful over the flames (fewer are lost in a shot;
 tools/preset_render.py CAMPFIRE --embers R to judge). The candle sheds none."""
 
@@ -114,7 +137,7 @@ RECIPES = {
         "vortices.rate": 6.0, "vortices.strength": 2.0,
         "density.thickness": 0.1,  # more, thinner tongues than the reference fire's
         "smoke.amount": 0.35,  # less than the others': its tall flames would show the plume's puffs in front
-        "embers.rate": 25.0,  # the storm tears more sparks off its bigger pile
+        **embers_at_size(TEMPEST_SIZE, 25.0),  # the storm tears more sparks off its bigger pile
         "lights.cells": (3, 3, 3),
     },
 }
@@ -174,7 +197,6 @@ def write_presets(folder):
 
 def main():
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_user_"))
-    sys.path.insert(0, str(ROOT))
     import bpy
 
     import blender_fire_addon

@@ -21,8 +21,15 @@ step's middle in time; stable for any τ):
 An ember that would enter an obstacle stops at its surface and slides along it (obstacles.constrain_all).
 
 Temperature: T = T_air + (T₀ − T_air)·exp(−age / cooling_time), T₀ drawn from ``temperature``. Embers die at
-the end of their life; ``max_count`` caps the live ones (births beyond it are skipped). Ember lengths and
-times are the scene's own, not scaled with the fire's size (fire_size): a spark is a spark.
+the end of their life; ``max_count`` caps the live ones (births beyond it are skipped).
+
+Fire size: the settings are those of the reference fire (FireSizeSettings), and embers follow the fire's size
+by Froude similarity as the rest of it does (fire_size): in a fire k times larger an ember is born k times
+larger (``size``), its speeds (``kick``, ``fall_speed``) are √k times faster and its times (``lifetime``,
+``drag_time``, ``cooling_time``) √k times longer, so it flies k times as far; the fire sheds 1/√k times as
+many a second (``rate``), so as many a flare's life and as many alive at once. The same fire at another size
+sheds the same embers at that size, slowed as the fire is. Each ember keeps the k of its birth (``scale``), as
+a glimmer does, so a fire whose size changes never rescales the embers already flying.
 """
 
 from __future__ import annotations
@@ -39,16 +46,18 @@ AIR_TEMPERATURE = 300.0
 """Kelvin: what embers cool towards."""
 
 _VECTORS = ("position", "velocity")
-_SCALARS = ("age", "lifetime", "start_temperature", "size", "rise_time")
+_SCALARS = ("age", "lifetime", "start_temperature", "size", "rise_time", "scale")
 _FIELDS = (*_VECTORS, *_SCALARS)
 
 
 @dataclass(frozen=True)
 class EmberSettings:
-    """How many embers the fire sheds and how they fly. Lengths in metres, times in seconds."""
+    """How many embers the fire sheds and how they fly, for the reference fire (FireSizeSettings: a fire k times
+    larger scales them, module docstring). Lengths in metres, times in seconds."""
 
     rate: float = 0.0
-    """Embers per second from the whole fire (0 switches embers off)."""
+    """Embers per second from the whole fire (0 switches embers off); 1/√k times as many in a fire k times
+    the reference."""
     lifetime: tuple = (1.0, 2.5)
     """Range of an ember's life, seconds."""
     kick: float = 0.6
@@ -87,62 +96,79 @@ class EmberSettings:
         return self.rate > 0 and self.max_count > 0
 
 
-def ember_temperature(age, start_temperature, cooling_time: float):
-    """Kelvin of embers ``age`` seconds old that were born at ``start_temperature``."""
+def ember_temperature(age, start_temperature, cooling_time):
+    """Kelvin of embers ``age`` seconds old that were born at ``start_temperature`` and cool over ``cooling_time``
+    seconds (one for all, or one each)."""
     return AIR_TEMPERATURE + (np.asarray(start_temperature) - AIR_TEMPERATURE) * np.exp(-np.asarray(age)
                                                                                           / cooling_time)
 
 
 class Embers(ParticleArrays):
-    """Live embers as arrays: position, velocity, age, lifetime, start_temperature, size and rise_time (seconds
-    the ember's gas has been rising: the field's buoyancy τ)."""
+    """Live embers as arrays: position, velocity, age, lifetime, start_temperature, size, rise_time (seconds
+    the ember's gas has been rising: the field's buoyancy τ) and scale (k of the fire at its birth)."""
 
     FIELDS = _FIELDS
     VECTORS = _VECTORS
 
-    def birth_count(self, rng, dt, settings: EmberSettings) -> int:
-        """Embers born in a step of ``dt`` seconds, before the cap."""
-        return int(rng.poisson(settings.rate * dt))
+    @classmethod
+    def checked_state(cls, state: dict, prefix: str = "") -> dict:
+        # States saved before embers followed the fire's size have no scale: theirs flew as the reference's.
+        if f"{prefix}age" in state and f"{prefix}scale" not in state:
+            state = {**state, f"{prefix}scale": np.ones(np.shape(state[f"{prefix}age"]))}
+        return super().checked_state(state, prefix)
+
+    def time_scale(self) -> np.ndarray:
+        """√k of each ember: its times' and speeds' factor over the reference fire's."""
+        return np.sqrt(self.scale)
+
+    def birth_count(self, rng, dt, settings: EmberSettings, scale: float = 1.0) -> int:
+        """Embers born in a step of ``dt`` seconds of a fire ``scale`` times the reference, before the cap."""
+        return int(rng.poisson(settings.rate * dt / np.sqrt(scale)))
 
     def shed(self, rng, count, chains, chain_velocities, lengths, rise_times, chain_step, weights,
-             settings: EmberSettings):
+             settings: EmberSettings, scale: float = 1.0):
         """``count`` embers from the flares whose chains are ``chains`` (F, C, 3) with the air's ``chain_velocities``
         (F, C, 3) there, ``lengths`` (F,) particles long, their bases' gas ``rise_times`` (F,) old, particles
-        ``chain_step`` seconds apart, and with gas ``weights`` (F,)."""
+        ``chain_step`` seconds apart, and with gas ``weights`` (F,), in a fire ``scale`` times the reference."""
         flares = len(weights)
         count = min(int(count), max(settings.max_count - len(self), 0))
         if count <= 0 or flares == 0 or not np.any(np.asarray(weights) > 0):
             return
+        time_scale = np.sqrt(scale)
         p = np.asarray(weights, float) / float(np.sum(weights))
         rows = rng.choice(flares, size=count, p=p)
         along = np.minimum((rng.random(count) * np.maximum(lengths[rows], 1)).astype(np.int64), chains.shape[1] - 1)
-        kick = rng.normal(0.0, settings.kick / np.sqrt(3.0), (count, 3))
+        kick = rng.normal(0.0, settings.kick * time_scale / np.sqrt(3.0), (count, 3))
         new = {
             "position": np.asarray(chains[rows, along], float),
             "velocity": np.asarray(chain_velocities[rows, along], float) + kick,
             "age": np.zeros(count),
-            "lifetime": rng.uniform(*settings.lifetime, count),
+            "lifetime": rng.uniform(*settings.lifetime, count) * time_scale,
             "start_temperature": rng.uniform(*settings.temperature, count),
-            "size": rng.uniform(*settings.size, count),
+            "size": rng.uniform(*settings.size, count) * scale,
             "rise_time": np.asarray(rise_times, float)[rows] + (along + 1) * chain_step,
+            "scale": np.full(count, float(scale)),
         }
         self.append(new)
 
     def advance(self, dt, field, settings: EmberSettings, obstacles=()):
-        """Move the embers through ``field`` (a VelocityField) by the drag equation; age; drop the dead."""
+        """Move the embers through ``field`` (a VelocityField) by the drag equation; age; drop the dead. Each
+        ember's drag time, fall speed and cooling time are the settings' at the k of its birth."""
         if len(self) == 0:
             return
+        time_scale = self.time_scale()
+        drag_time = settings.drag_time * time_scale
         # The air where the ember is, as old as it is half-way through the step (the plume's rise changes fast
         # while the ember is young: this keeps the step's error second order in time).
         half = 0.5 * dt
-        buoyancy = np.exp(-(self.age + half) / settings.cooling_time)
+        buoyancy = np.exp(-(self.age + half) / (settings.cooling_time * time_scale))
         air = field.velocity(self.position, self.rise_time + half, include_vortex_particles=True,
                              buoyancy_scale=buoyancy)
-        air[:, 2] -= settings.fall_speed
-        decay = np.exp(-dt / settings.drag_time)
+        air[:, 2] -= settings.fall_speed * time_scale
+        decay = np.exp(-dt / drag_time)
         slip = self.velocity - air
-        moved = self.position + air * dt + slip * (settings.drag_time * (1.0 - decay))
-        self.velocity = air + slip * decay
+        moved = self.position + air * dt + slip * (drag_time * (1.0 - decay))[:, None]
+        self.velocity = air + slip * decay[:, None]
         if obstacles:
             stopped = constrain_all(obstacles, self.position, moved)
             hit = np.any(stopped != moved, axis=1)
@@ -172,7 +198,8 @@ class EmberFrame:
     @classmethod
     def of(cls, embers: Embers, settings: EmberSettings) -> EmberFrame:
         return cls(embers.position.copy(), embers.velocity.copy(), embers.age.copy(),
-                   ember_temperature(embers.age, embers.start_temperature, settings.cooling_time),
+                   ember_temperature(embers.age, embers.start_temperature,
+                                     settings.cooling_time * embers.time_scale()),
                    embers.size.copy())
 
     @classmethod

@@ -8,7 +8,9 @@ measured on real fires). ``scaled_settings`` applies that to every length, speed
 
 Emission rates per m² (m³) scale by k^−2.5 (k^−3.5): a fire k times larger holds as many glimmers, each
 k times larger, so its cost does not grow with its size. Glimmer thickness scales with the glimmers
-themselves (each keeps the k of its birth, ``GlimmerFrame.scale``), so voxelizing needs no setting.
+themselves (each keeps the k of its birth, ``GlimmerFrame.scale``), so voxelizing needs no setting. Embers
+likewise: each is born at the fire's k and keeps it (core/embers.py), so ``scaled_settings`` leaves theirs as
+they are.
 """
 
 from __future__ import annotations
@@ -79,7 +81,8 @@ def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
     """The settings of a fire k times the reference fire's size (Froude similarity, module docstring).
 
     Unchanged: counts and fractions, buoyancy (an acceleration), wind and flow primitives (the scene's
-    own), the simulation step, the seed. Emission rates are scaled where they are used (births per step).
+    own), the simulation step, the seed. Emission rates are scaled where they are used (births per step), and
+    the embers' settings by each ember at its birth (core/embers.py).
     """
     if k == 1.0:
         return settings

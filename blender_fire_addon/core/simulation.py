@@ -253,8 +253,8 @@ class Simulation:
         self.smoke.release(self.smoke_rng, g.chain[rows, tip], masses, rise, s.smoke)
 
     def _shed_embers(self, s: FireSettings, dt):
-        """This step's embers, from the flares as the step's trace left them."""
-        count = self.embers.birth_count(self.ember_rng, dt, s.embers)
+        """This step's embers, from the flares as the step's trace left them, at the fire's size now."""
+        count = self.embers.birth_count(self.ember_rng, dt, s.embers, self.scale)
         if count == 0:
             return
         g = self.glimmers
@@ -263,7 +263,7 @@ class Simulation:
             return
         weights = g.mass[flares] * g.scale[flares] ** 3
         self.embers.shed(self.ember_rng, count, g.chain[flares], g.chain_velocity[flares], g.length[flares],
-                         g.rise_time[flares], s.glimmers.chain_step, weights, s.embers)
+                         g.rise_time[flares], s.glimmers.chain_step, weights, s.embers, self.scale)
 
     def _births(self, s: FireSettings, time, live, counts=None) -> dict:
         """Newborn rows from every source: ``counts[i]`` candidates from source i (None: its count_for_step)."""

@@ -8,11 +8,13 @@ from blender_fire_addon.core import (
     FieldSettings,
     FireSettings,
     FireSettingsError,
+    FireSizeSettings,
     Obstacle,
     ObstacleSettings,
     Simulation,
     SurfaceSource,
     VortexParticleSettings,
+    scaled_settings,
     shapes,
 )
 from blender_fire_addon.core.embers import AIR_TEMPERATURE, EmberFrame, Embers, ember_temperature
@@ -187,3 +189,116 @@ def test_bad_ember_settings_name_themselves():
     with pytest.raises(FireSettingsError, match="ember drag_time"):
         EmberSettings(drag_time=0.0)
     assert not EmberSettings().enabled and SPARKY.enabled
+
+
+# ---------------------------------------------------------------------------------------------- fire size
+def _shed_and_fly(k, settings, steps=60, seed=11):
+    """Embers shed from a fixed set of flares of a fire k times the reference (lengths × k, speeds and times ×
+    √k: Froude similarity) and flown through that fire's air (fire_size.scaled_settings) in steps √k longer."""
+    root = np.sqrt(k)
+    rng = np.random.default_rng(3)
+    chains = rng.normal(0.0, 0.2, (6, 5, 3)) + [0.0, 0.0, 0.5]
+    air = rng.normal(0.0, 0.5, (6, 5, 3)) + [0.0, 0.0, 1.5]
+    fire = FireSettings(field=FieldSettings(buoyancy=9.0, buoyancy_max_speed=3.0, noise_amplitude=1.2,
+                                            noise_scale=0.3, noise_rate=1.5, wind=(0.0, 0.0, 0.0)))
+    field_settings = scaled_settings(fire, k).field
+    noise = PerlinNoise(4)
+    embers = Embers()
+    embers.shed(np.random.default_rng(seed), 400, chains * k, air * root, np.full(6, 5), np.full(6, 0.1) * root,
+                0.02 * root, np.linspace(1.0, 2.0, 6), settings, scale=k)
+    dt = root / 48
+    frames = []
+    for step in range(steps):
+        embers.advance(dt, VelocityField(field_settings, noise, step * dt), settings)
+        frames.append(EmberFrame.of(embers, settings))
+    return embers, frames
+
+
+def test_a_fire_k_times_larger_sheds_and_flies_the_same_embers_k_times_larger():
+    settings = EmberSettings(rate=1.0, kick=0.8, drag_time=0.1, fall_speed=1.1, cooling_time=0.6,
+                             lifetime=(0.4, 1.4), size=(0.002, 0.005), max_count=1000)
+    reference, reference_frames = _shed_and_fly(1.0, settings)
+    assert 20 < len(reference) < 400  # some have died, some fly on
+    for k in (4.0, 0.25):
+        root = np.sqrt(k)
+        embers, frames = _shed_and_fly(k, settings)
+        assert len(embers) == len(reference), k  # the same embers die at the same step in their own time
+        np.testing.assert_allclose(embers.position, reference.position * k, rtol=1e-4, atol=1e-5 * k)
+        np.testing.assert_allclose(embers.velocity, reference.velocity * root, rtol=1e-4, atol=1e-5 * root)
+        np.testing.assert_allclose(embers.size, reference.size * k, rtol=1e-12)
+        np.testing.assert_allclose(embers.lifetime, reference.lifetime * root, rtol=1e-12)
+        np.testing.assert_allclose(embers.age, reference.age * root, rtol=1e-12)
+        assert np.all(embers.scale == k)
+        for frame, seen in zip(frames[::10], reference_frames[::10]):  # as hot at the same age in its own time
+            np.testing.assert_allclose(frame.temperatures, seen.temperatures, rtol=1e-9)
+            np.testing.assert_allclose(frame.sizes, seen.sizes * k, rtol=1e-12)
+
+
+def test_a_fire_k_times_larger_sheds_one_over_root_k_as_many_a_second():
+    rng = np.random.default_rng(8)
+    settings = EmberSettings(rate=30.0)
+    steps, dt = 20_000, 1 / 48
+    for k in (1.0, 4.0, 0.25):
+        born = sum(Embers().birth_count(rng, dt, settings, k) for _ in range(steps))
+        expected = settings.rate / np.sqrt(k) * dt * steps
+        assert abs(born - expected) < 4 * np.sqrt(expected), k  # Poisson: 4 σ
+
+
+def test_an_ember_keeps_the_size_of_the_fire_that_shed_it():
+    """Embers born in a fire of k = 4 and of k = 1 fly side by side in still air: each falls, follows the air and
+    cools at its own k (fall speed and times × √k), however the fire's size changes after."""
+    field = VelocityField(FieldSettings(buoyancy=0.0, noise_amplitude=0.0), PerlinNoise(0), 0.0)
+    s = EmberSettings(rate=1.0, kick=0.0, fall_speed=0.8, drag_time=0.05, cooling_time=0.5, lifetime=(50, 50),
+                      size=(0.003, 0.003))
+    embers = Embers()
+    for k in (4.0, 1.0):
+        embers.shed(np.random.default_rng(0), 1, np.zeros((1, 1, 3)) + [0, 0, 5], np.zeros((1, 1, 3)), np.array([1]),
+                    np.zeros(1), 0.0, np.ones(1), s, scale=k)
+    assert embers.size == pytest.approx([0.012, 0.003]) and embers.lifetime == pytest.approx([100.0, 50.0])
+    dt, steps = 1 / 48, 3
+    for _ in range(steps):
+        embers.advance(dt, field, s)
+    # dv/dt = (−w − v) / τ from rest: v(t) = −w·(1 − exp(−t/τ)), w = fall_speed·√k, τ = drag_time·√k.
+    t = steps * dt
+    for row, root in enumerate((2.0, 1.0)):
+        expected = -s.fall_speed * root * (1 - np.exp(-t / (s.drag_time * root)))
+        assert embers.velocity[row, 2] == pytest.approx(expected, rel=1e-9)
+    for _ in range(45):
+        embers.advance(dt, field, s)
+    np.testing.assert_allclose(embers.velocity[:, 2], [-1.6, -0.8], rtol=1e-4)  # its own fall speed
+    frame = EmberFrame.of(embers, s)
+    age = embers.age[0]
+    assert frame.temperatures == pytest.approx(ember_temperature(age, embers.start_temperature,
+                                                                 np.array([1.0, 0.5])))
+
+
+def test_a_simulation_sheds_embers_at_its_fire_size():
+    """Following the fuel (FireSizeSettings), a plane twice the reference's size sheds embers twice as large,
+    born at the fire's k."""
+    for side, k in ((1.0, 1.0), (2.0, 2.0)):
+        vertices, triangles, _ = shapes.plane((side, side))
+        settings = FireSettings(seed=5, embers=EmberSettings(rate=400.0, lifetime=(50, 50), size=(0.002, 0.005)),
+                                vortices=VortexParticleSettings(per_step=(1, 2)),
+                                size=FireSizeSettings(mode="FUEL", reference_diameter=1.0))
+        sim = Simulation(settings, [SurfaceSource(vertices, triangles, glimmers_per_step=(15, 20))])
+        for _ in range(72):
+            sim.step()
+        assert sim.scale == pytest.approx(k)
+        assert len(sim.embers) > 50
+        np.testing.assert_allclose(sim.embers.scale, k)
+        assert np.all((sim.embers.size >= 0.002 * k) & (sim.embers.size <= 0.005 * k))
+        assert sim.embers.size.max() > 0.0045 * k and sim.embers.size.min() < 0.0025 * k
+        np.testing.assert_array_equal(sim.ember_frame().sizes, sim.embers.size)
+
+
+def test_a_state_saved_before_embers_followed_the_fire_size_loads_at_the_reference_size():
+    sim = _burning_plane(SPARKY)
+    for _ in range(55):
+        sim.step()
+    state = {k: v for k, v in sim.state_dict().items() if k != "embers/scale"}
+    copy = _burning_plane(SPARKY)
+    copy.load_state_dict(state)
+    assert len(copy.embers) == len(sim.embers) > 0
+    np.testing.assert_array_equal(copy.embers.scale, np.ones(len(sim.embers)))
+    with pytest.raises(StateError, match="embers/scale"):
+        copy.load_state_dict({**state, "embers/scale": np.ones(len(sim.embers) + 1)})
