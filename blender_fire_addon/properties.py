@@ -373,13 +373,14 @@ class FireEmberSettings(bpy.types.PropertyGroup):
     lifetime_max: FloatProperty(name="Max", default=_E.lifetime[1], min=0.01, max=1000, soft_max=10,
                                 unit="TIME_ABSOLUTE", description="Longest life of an ember")
     kick: FloatProperty(
-        name="Kick", default=_E.kick, min=0, max=1000, soft_max=5, unit="VELOCITY",
+        name="Kick", default=_E.kick, min=0, max=1000 * UNIT_ROOM, soft_max=5, unit="VELOCITY",
         description="Speed an ember leaves its flame with, in a random direction, besides the air's")
     drag_time: FloatProperty(
         name="Drag Time", default=_E.drag_time, min=0.001, max=1000, soft_max=1, unit="TIME_ABSOLUTE",
         description="How closely an ember follows the air: its own speed fades to a third in this time")
     fall_speed: FloatProperty(
-        name="Fall Speed", default=_E.fall_speed, min=-1000, max=1000, soft_min=0, soft_max=5, unit="VELOCITY",
+        name="Fall Speed", default=_E.fall_speed, min=-1000 * UNIT_ROOM, max=1000 * UNIT_ROOM, soft_min=0, soft_max=5,
+        unit="VELOCITY",
         description="How fast an ember falls through still air (its weight against the air's drag). Hot embers "
                     "ride the rising flames first, then fall as they cool")
     cooling_time: FloatProperty(

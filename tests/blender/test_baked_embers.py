@@ -56,6 +56,8 @@ def test_a_bake_with_embers_writes_a_point_cloud_per_frame(empty_scene, cache_di
     assert bake(domain) == {"FINISHED"}
     folder = _folder(domain)
     domain_scale = abs(np.linalg.det(np.array(domain.matrix_world)[:3, :3])) ** (1 / 3)  # files are in its space
+    k = domain.fire.domain.baked_fire_scale  # the sphere's fire over the reference fire: its embers are k times
+    assert k == pytest.approx(1.0, abs=0.1)
     counts = []
     for frame in range(FRAMES[0], FRAMES[1] + 1):
         path = bake_folder.embers_file(folder, frame)
@@ -65,7 +67,7 @@ def test_a_bake_with_embers_writes_a_point_cloud_per_frame(empty_scene, cache_di
         counts.append(len(columns["x"]))
         if counts[-1]:
             assert np.all((columns["temperature"] > 300) & (columns["temperature"] <= 1600))
-            world_size = columns["size"] * domain_scale
+            world_size = columns["size"] * domain_scale / k
             assert np.all((world_size >= 0.004 * (1 - 1e-4)) & (world_size <= 0.008 * (1 + 1e-4)))
             assert np.all(columns["age"] >= 0) and np.all(np.abs(columns["vz"]) < 20)
             assert np.all(np.abs(columns["x"]) < 3) and np.all(columns["z"] > -2)  # near the fire
@@ -169,7 +171,7 @@ def test_embers_are_in_the_scenes_units(empty_scene, cache_dir):
     columns = read_embers(bake_folder.embers_file(_folder(domain), FRAMES[1]))
     assert len(columns["x"]) > 0
     domain_scale = abs(np.linalg.det(np.array(domain.matrix_world)[:3, :3])) ** (1 / 3)
-    metres = columns["size"] * domain_scale * 0.01
+    metres = columns["size"] * domain_scale * 0.01 / domain.fire.domain.baked_fire_scale  # the reference fire's
     assert np.all((metres >= 0.002 * (1 - 1e-4)) & (metres <= 0.005 * (1 + 1e-4)))
     world = np.column_stack([columns["x"], columns["y"], columns["z"]]) * domain_scale
     assert 10 < np.abs(world).max() < 300  # units: around the 100-unit fire
