@@ -575,6 +575,14 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Baked Fire Scale", default=1.0, min=1e-9, options={"HIDDEN"},
         description="How many times the reference fire the shown bake's fire is (Fire Size): its glimmers are "
                     "that many times thicker, which the fire material and the lights' size follow")
+    baked_metres_per_unit: FloatProperty(
+        name="Baked Unit Scale", default=0.0, min=0.0, options={"HIDDEN"},
+        description="The scene's unit scale (metres per unit) the shown bake was made at (0: not known, a bake "
+                    "made before bakes recorded it)")
+    baked_shown_scale: FloatProperty(
+        name="Shown Scale", default=1.0, min=1e-9, options={"HIDDEN"},
+        description="How many times its files' size the shown bake is drawn, so that it keeps the size in metres "
+                    "it burned at (1 unless it was baked at another unit scale or on a domain of another size)")
     baked_digest: StringProperty(
         name="Baked Settings", default="", options={"HIDDEN"},
         description="Digest of what the shown bake read from the scene (scene.bake_digest): when the scene's "

@@ -19,6 +19,7 @@ import bpy
 from ..scene.checks import MAX_FRAME
 from ..scene.domains import scene_domains
 from ..scene.problems import FireProblem
+from ..scene.units import metres_per_unit
 from . import display
 from .interrupt import EXIT_INTERRUPTED
 from .session import BakeSession
@@ -229,7 +230,9 @@ def _load(scene, domain, folder) -> int:
     if shown.damaged:
         _say(f"error: \"{domain.name}\": {shown.damage_report(folder)}")
         return EXIT_FAILED
-    _say(f"\"{domain.name}\": shows frames {shown.first}–{shown.last} from {folder}")
+    resized = shown.size_report(metres_per_unit(scene))
+    _say(f"\"{domain.name}\": shows frames {shown.first}–{shown.last} from {folder}"
+         + (f", {resized}" if resized else ""))
     return EXIT_DONE
 
 

@@ -2,7 +2,9 @@
 motion blur, and the domain's lights are keyframed from the frames' light tables.
 
 Frames come from a bake that just finished (``show_frames``) or from a bake folder on disk
-(``show_bake_folder``): a bake made on a farm or on the command line, brought into the .blend afterwards.
+(``show_bake_folder``): a bake made on a farm or on the command line, brought into the .blend afterwards. A
+folder's bake is shown at the size in metres it burned at, whatever the scene's unit scale is now
+(bake/baked_size.py).
 """
 
 import os
@@ -13,13 +15,15 @@ import bpy
 import numpy as np
 
 from ..build import embers as ember_object
-from ..build import light_rig, material
+from ..build import light_rig, material, shown_size
 from ..scene import checks, paths
 from ..scene.domains import emitters_of
+from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem
-from ..scene.units import metres_per_unit
+from ..scene.units import SceneUnits, metres_per_unit
 from . import folder as bake_folder
 from . import vdb_io
+from .baked_size import BakedSize
 
 _FRAME_FILE = re.compile(r"^fire_(-?\d+)\.vdb$")
 LIGHT_TABLE_ARRAYS = {"positions": 2, "powers": 1, "colours": 2}
@@ -39,6 +43,19 @@ class ShownBake:
     first: int
     last: int
     damaged: dict = field(default_factory=dict)  # frame → why its files cannot be shown (not shown, nor after it)
+    scale: float = 1.0  # how many times its files' size it is shown (baked_size)
+    baked_metres_per_unit: float | None = None  # the unit scale it was baked at (None: not recorded)
+
+    def size_report(self, metres_per_unit_now: float) -> str:
+        """Why the bake is shown at another size than its files' (empty when it is not)."""
+        if self.scale == 1.0:
+            return ""
+        baked = self.baked_metres_per_unit
+        if baked is not None and abs(baked - metres_per_unit_now) > 1e-9 * baked:
+            why = f"it was baked at a unit scale of {baked:g}, this scene's is {metres_per_unit_now:g}"
+        else:
+            why = "its domain is of another size than at the bake"
+        return f"shown at {self.scale:.4g}× its files' size, the size in metres it burned at: {why}"
 
     def damage_report(self, folder: str) -> str:
         """The damaged frames, for the artist (empty when there are none)."""
@@ -52,10 +69,13 @@ class ShownBake:
                 f"(e.g. fire_bake --frames {frames[0]}-{frames[-1]} --output with this folder)")
 
 
-def show_frames(scene, domain, folder, frames, light_positions, light_powers, light_colours, emitters=()):
+def show_frames(scene, domain, folder, frames, light_positions, light_powers, light_colours, emitters=(),
+                shown_scale: float = 1.0):
     """Point ``domain`` at the consecutive ``frames`` in ``folder`` and keyframe its lights.
 
     ``light_positions`` (F, L, 3), ``light_powers`` (F, L), ``light_colours`` (F, L, 3), one row per frame.
+    ``shown_scale``: the Volume and the embers are shown that many times their files' size (``BakedSize``; the
+    light positions are where they light that fire).
     """
     first, last = frames[0], frames[-1]
     volume = domain.data
@@ -79,6 +99,8 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
                                emitters=emitters)  # in the scene's units, as the material's smoke:
     material.set_scene_units(material.domain_material(domain), metres_per_unit(scene))
     _show_embers(scene, domain, folder, first, last)
+    settings.baked_shown_scale = shown_scale
+    shown_size.show_at_scale(domain, shown_scale)
     volume.update_tag()
 
 
@@ -100,6 +122,8 @@ def show_frames_so_far(domain, folder, first, last):
     volume = domain.data
     path = paths.stored_path(bake_folder.frame_file(folder, first))
     if volume.filepath != path:
+        shown_size.show_at_scale(domain, 1.0)  # a bake running here is in this scene's units and on this domain
+        domain.fire.domain.baked_shown_scale = 1.0
         volume.filepath = path
         volume.is_sequence = True
         volume.frame_start = first
@@ -196,7 +220,15 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
     checks.check_light_count(sizes.pop(), len(good))
     if not settings.bake_identity and marker.get("domain_id"):
         settings.bake_identity = marker["domain_id"]  # the folder's domain, before it had an identity in this file
+    # At the size in metres it burned at, in this scene's units and on the domain as it is now.
+    baked = BakedSize.of_marker(marker)
+    domain_now = SceneUnits.of(scene).matrix_to_metres(matrix_array(domain.matrix_world))
+    scale = baked.shown_scale(domain_now)
+    if baked.fire_scale is not None:  # the material and the lights' size follow the fire's size
+        settings.baked_fire_scale = baked.fire_scale
+    settings.baked_metres_per_unit = baked.metres_per_unit or 0.0
+    positions = baked.light_positions(np.stack([t["positions"] for t in tables]), domain_now, scale)
     emitters = emitters_of(scene, domain)
-    show_frames(scene, domain, folder, good, np.stack([t["positions"] for t in tables]),
-                np.stack([t["powers"] for t in tables]), np.stack([t["colours"] for t in tables]), emitters)
-    return ShownBake(good[0], good[-1], damaged)
+    show_frames(scene, domain, folder, good, positions, np.stack([t["powers"] for t in tables]),
+                np.stack([t["colours"] for t in tables]), emitters, shown_scale=scale)
+    return ShownBake(good[0], good[-1], damaged, scale, baked.metres_per_unit)

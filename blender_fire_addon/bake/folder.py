@@ -8,7 +8,9 @@ volume files by path for the whole session, so a rebake written over an old path
 old fire.
 
 A ``bake.json`` marker names the domain that made the folder (its name, and its identity, which survives a
-rename); only marked folders of that domain are ever deleted, and in them only the files a bake writes.
+rename); only marked folders of that domain are ever deleted, and in them only the files a bake writes. It also
+records the size the bake burned at (bake/baked_size.py: the scene's unit scale, the domain's matrix in metres,
+the fire's size), so loading it into a scene of another unit scale shows it at its size in metres.
 
 Several processes may write into one folder at once (a farm's parts): every file is written under a
 temporary name of its own (``.<name>.<random>.tmp``, hidden, beside the final file) and renamed over the
@@ -190,9 +192,10 @@ def _numbers(root: str):
 
 
 def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0, fingerprint: str | None = None,
-                    identity: str | None = None) -> tuple[str, int]:
+                    identity: str | None = None, size: dict | None = None) -> tuple[str, int]:
     """Make the next unused ``bake_NNNN`` under ``root`` (numbered above ``after`` and every existing one),
-    marked as ``domain_name``'s. Returns (folder, number)."""
+    marked as ``domain_name``'s (``size``: the marker's record of the bake's size, ``baked_size.record``).
+    Returns (folder, number)."""
     check_writable(root)
     number = max([after, *_numbers(root)], default=0) + 1
     while True:
@@ -208,18 +211,19 @@ def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0, fi
         number += 1
     _used_this_session.add(os.path.normpath(folder))
     try:
-        _write_json(os.path.join(folder, MARKER_NAME), _marker(domain_name, frame_range, fingerprint, identity))
+        _write_json(os.path.join(folder, MARKER_NAME), _marker(domain_name, frame_range, fingerprint, identity, size))
     except OSError as exc:
         raise BakeFolderError(f"Cannot write into the bake folder \"{folder}\": {exc.strerror or exc}") from None
     return folder, number
 
 
-def _marker(domain_name, frame_range, fingerprint, identity=None) -> dict:
+def _marker(domain_name, frame_range, fingerprint, identity=None, size=None) -> dict:
     marker = {"tool": TOOL, "domain": domain_name, "frames": list(frame_range)}
     if identity:
         marker["domain_id"] = identity
     if fingerprint is not None:
         marker["fingerprint"] = fingerprint
+    marker.update(size or {})
     return marker
 
 
@@ -234,7 +238,7 @@ def belongs_to(marker: dict, domain_name: str, identity: str | None = None) -> b
 
 
 def claim_output_folder(folder: str, domain_name: str, simulation_start: int, fingerprint: str,
-                        identity: str | None = None):
+                        identity: str | None = None, size: dict | None = None):
     """Make ``folder`` the home of one bake, named by the caller (a command-line or farm bake, whose parts
     may run at the same time on several machines, all writing into it).
 
@@ -242,9 +246,10 @@ def claim_output_folder(folder: str, domain_name: str, simulation_start: int, fi
     starting frame and fingerprint (the hash of everything the simulation starts from) — or it is refused,
     so frames of two different bakes never mix in one folder. Frames already in the folder are the same
     bake's, so a part may resume from their saved state and rewrite them. Temporary files (another part's
-    write in flight, or one a crash left) are no frames."""
+    write in flight, or one a crash left) are no frames. ``size``: as for ``new_bake_folder`` (the same for
+    every part: the fingerprint holds the domain's matrix in metres)."""
     check_writable(folder)
-    wanted = _marker(domain_name, (simulation_start,), fingerprint, identity)
+    wanted = _marker(domain_name, (simulation_start,), fingerprint, identity, size)
     marker_path = os.path.join(folder, MARKER_NAME)
     # The folder is listed before the marker is looked for: a part writes the marker before its first
     # frame, so frames listed while the marker was still missing cannot be a part's.

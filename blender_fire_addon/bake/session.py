@@ -44,7 +44,7 @@ from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
 from ..scene.words import iface
-from . import display, interrupt, retention, vdb_io
+from . import baked_size, display, interrupt, retention, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
 from .cache_options import CacheOptions
@@ -173,11 +173,14 @@ class BakeSession:
                                        steps_per_frame=self.steps_per_frame, density=self.reader.density_settings(),
                                        lights=self.reader.light_settings())
 
+        # What the marker says of the bake's size: loaded into a scene of another unit scale, it shows at this one.
+        size = baked_size.record(self.reader.units.metres, object_matrix, scale)
+
         # Everything checked: from here on the bake writes.
         if self.output is None:
             folder, number = bake_folder.new_bake_folder(root, self.domain_name, (self.frame_start, self.frame_end),
                                                          after=self.settings.last_bake_number,
-                                                         fingerprint=fingerprint, identity=identity)
+                                                         fingerprint=fingerprint, identity=identity, size=size)
             self.settings.last_bake_number = number
         elif self.resuming:
             folder = self.output
@@ -187,7 +190,7 @@ class BakeSession:
             simulation = self._resume(simulation, folder)
         else:
             folder = self.output
-            bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint, identity)
+            bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint, identity, size)
             simulation = self._resume(simulation, folder)
         self.folder = folder
         metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
@@ -446,6 +449,7 @@ class BakeSession:
         keyframe the lights; the domain's older bakes are condemned (``retention``: deleted once Undo can no
         longer show them). Returns why an old bake stayed on disk."""
         self.settings.baked_fire_scale = self.fire_scale  # the material and the lights' size follow it
+        self.settings.baked_metres_per_unit = self.reader.units.metres
         if self.resuming:  # the frames before the resumed ones are on disk: show the whole bake from there
             display.show_bake_folder(self.scene, self.domain, self.folder)
         else:

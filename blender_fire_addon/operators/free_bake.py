@@ -3,7 +3,7 @@ import bpy
 from ..bake import retention
 from ..bake import state as bake_state
 from ..build import embers as ember_object
-from ..build import light_rig
+from ..build import light_rig, shown_size
 from ..scene import paths
 from ..scene.domains import context_domain
 from ..scene.words import report
@@ -44,7 +44,9 @@ class FIRE_OT_free_bake(bpy.types.Operator):
         volume = domain.data
         volume.filepath = ""
         volume.is_sequence = False
+        shown_size.show_at_scale(domain, 1.0)
         ember_object.remove_embers(domain)
+        settings.baked_shown_scale, settings.baked_metres_per_unit = 1.0, 0.0
         settings.bake_directory = ""
         settings.baked_frame_start, settings.baked_frame_end = 0, -1
         # After the domain stopped showing them: what Undo can bring back is kept until the file is closed.

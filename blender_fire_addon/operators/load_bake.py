@@ -6,6 +6,7 @@ from ..bake import display, retention
 from ..bake import state as bake_state
 from ..scene.domains import context_domain
 from ..scene.problems import FireProblem
+from ..scene.units import metres_per_unit
 from ..scene.words import report
 
 
@@ -48,10 +49,13 @@ class FIRE_OT_load_bake(bpy.types.Operator):
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         retention.note_shown(folder)  # Undo can bring the folder back: it is never deleted while it could
+        # Shown at another size than its files' (another unit scale): the artist must hear of it (as the panel says).
+        resized = shown.size_report(metres_per_unit(context.scene))
         if shown.damaged:
             # The domain changed (FINISHED: an undo step), and the artist must hear of the damage (ERROR).
-            self.report({"ERROR"}, shown.damage_report(folder))
+            self.report({"ERROR"}, shown.damage_report(folder) + (f" It is {resized}" if resized else ""))
         else:
-            self.report({"INFO"}, report("\"{domain}\" shows frames {first}–{last} from \"{folder}\"",
-                                         domain=domain.name, first=shown.first, last=shown.last, folder=folder))
+            message = report("\"{domain}\" shows frames {first}–{last} from \"{folder}\"", domain=domain.name,
+                             first=shown.first, last=shown.last, folder=folder)
+            self.report({"WARNING"} if resized else {"INFO"}, f"{message}, {resized}" if resized else message)
         return {"FINISHED"}

@@ -14,6 +14,7 @@ from ..scene.engine_settings import WEIGHT_NAMES, uses_rates
 from ..scene.force_fields import field_objects, ignored_fields, why_ignored
 from ..scene.obstacles import has_collision, obstacle_objects
 from ..scene.reader import step_seconds
+from ..scene.units import metres_per_unit
 from ..scene.words import iface
 from .presets import FIRE_PT_domain_presets
 
@@ -372,6 +373,22 @@ class FIRE_PT_bake(FirePhysicsPanel, bpy.types.Panel):
         draw_bake_controls(self.layout, context.object, context.scene)
 
 
+def draw_baked_size(layout, d, scene):
+    """The unit scale the shown bake was made at, when it is not the scene's, and the size it is shown at when it
+    is not its files' (bake/baked_size.py)."""
+    baked, now = d.baked_metres_per_unit, metres_per_unit(scene)
+    other_units = baked > 0 and abs(baked - now) > 1e-9 * baked
+    if not other_units and d.baked_shown_scale == 1.0:
+        return
+    box = layout.box()
+    if other_units:
+        box.label(text=iface("Baked at a unit scale of {baked} (this scene's: {now})", baked=f"{baked:g}",
+                             now=f"{now:g}"), translate=False, icon="INFO")
+    if d.baked_shown_scale != 1.0:
+        box.label(text=iface("Shown {scale}× its files' size: the size in metres it burned at",
+                             scale=f"{d.baked_shown_scale:.4g}"), translate=False, icon="INFO")
+
+
 def draw_bake_controls(layout, domain, scene):
     """Cache folder, bake/resume/free buttons, progress, and what is baked: its frames, whether the scene has
     changed since (outdated), where it is and its size on disk (also drawn in the viewport sidebar)."""
@@ -405,6 +422,7 @@ def draw_bake_controls(layout, domain, scene):
                             first=d.baked_frame_start, last=d.baked_frame_end, size=disk_usage.megabytes(size),
                             per_frame=disk_usage.megabytes(size // max(frames, 1))),
                  translate=False, icon="CHECKMARK")
+    draw_baked_size(layout, d, scene)
     if outdated:
         box = layout.box()
         box.alert = True

@@ -22,8 +22,9 @@ from .obstacles import obstacle_objects
 from .units import metres_per_unit
 
 _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start", "baked_frame_end", "baked_fire_scale",
-             "last_bake_number", "baked_digest", "show_domain_box", "light_collection", "light_linking_collection",
-             "state_files", "state_interval", "embers_object", "frame_start", "frame_end", "use_scene_frame_range"}
+             "baked_metres_per_unit", "baked_shown_scale", "last_bake_number", "baked_digest", "show_domain_box",
+             "light_collection", "light_linking_collection", "state_files", "state_interval", "embers_object",
+             "frame_start", "frame_end", "use_scene_frame_range"}
 """Domain settings a bake does not read for its frames (or writes itself)."""
 
 _FIELD_ALIASES = (("strength", "linear_drag", "guide_minimum"), ("quadratic_drag", "harmonic_damping"),
