@@ -78,6 +78,27 @@ def test_shipped_presets_are_complete_and_follow_their_recipes(empty_scene, tmp_
             assert shipped["domain." + path] == pytest.approx(fresh["domain." + path]), path
 
 
+@pytest.mark.parametrize("key, k", [("CAMPFIRE", make_presets.CAMPFIRE_SIZE), ("TEMPEST", make_presets.TEMPEST_SIZE)])
+def test_the_fires_that_shed_embers_shed_the_embers_judged_on_them_at_their_own_size(empty_scene, key, k):
+    """Their ember settings are their reference fire's (embers follow the fire's size): at the size Add › Fire
+    makes them (k times the reference) they are the default embers, at the rate the recipe names."""
+    from blender_fire_addon.core import EmberSettings, footprint, scale_factor, scaled_settings
+    from blender_fire_addon.scene.reader import SceneReader
+
+    assert bpy.ops.fire.add_preset_fire(preset=key) == {"FINISHED"}
+    domain = bpy.context.active_object
+    reader = SceneReader(empty_scene, bpy.context.view_layer, domain)
+    settings = reader.fire_settings()
+    assert scale_factor(settings.size, footprint(reader.new_sources())) == pytest.approx(k, rel=1e-3)
+    assert scaled_settings(settings, k).embers == settings.embers  # each ember scales itself, at its birth
+    e, default, root = settings.embers, EmberSettings(), k ** 0.5
+    assert e.rate / root == pytest.approx({"CAMPFIRE": 15.0, "TEMPEST": 25.0}[key], rel=1e-6)
+    for name in ("kick", "drag_time", "fall_speed", "cooling_time"):
+        assert getattr(e, name) * root == pytest.approx(getattr(default, name), rel=1e-6), name
+    assert np.array(e.lifetime) * root == pytest.approx(default.lifetime, rel=1e-6)
+    assert np.array(e.size) * k == pytest.approx(default.size, rel=1e-6)
+
+
 def test_a_users_preset_is_saved_in_the_user_scripts_folder_and_loads(empty_scene):
     domain = _new_domain()
     settings = domain.fire.domain
