@@ -20,6 +20,7 @@ BPY_FREE = [
     "blender_fire_addon.bake.pipeline",
     "blender_fire_addon.bake.folder",
     "blender_fire_addon.bake.fingerprint",
+    "blender_fire_addon.bake.baked_size",
     "blender_fire_addon.bake.cache_options",
     "blender_fire_addon.bake.disk_usage",
     "blender_fire_addon.bake.vdb_io",
