@@ -85,7 +85,9 @@ def main():
     parser.add_argument("--frames", type=int, default=36)
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--resolution", type=int, default=128)
-    parser.add_argument("--rate", type=float, default=None, help="embers per second (default: the preset's)")
+    parser.add_argument("--rate", type=float, default=None,
+                        help="Embers per Second, the reference fire's (default: the preset's; the Campfire, 0.7 "
+                             "times its reference, sheds 1.2 times as many)")
     args = parser.parse_args()
     blender_fire_addon.register()
     results = {"on": [], "off": []}

@@ -55,7 +55,9 @@ def main():
     parser.add_argument("--zoom", type=float, default=1.0)
     parser.add_argument("--no-obstacles", action="store_true", help="switch every Collision off")
     parser.add_argument("--smoke", type=float, help="the domain's Smoke amount instead of the preset's")
-    parser.add_argument("--embers", type=float, help="embers per second instead of the preset's")
+    parser.add_argument("--embers", type=float,
+                        help="Embers per Second instead of the preset's (the reference fire's: a preset fire k "
+                             "times its reference sheds 1/√k as many)")
     parser.add_argument("--resolution", type=int, help="the domain's resolution instead of the preset's")
     parser.add_argument("--cutaway", nargs="+", default=[], metavar="OBJECT",
                         help="objects the camera does not see (they still act on the fire)")
