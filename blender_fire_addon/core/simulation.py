@@ -373,7 +373,7 @@ class Simulation:
     # ------------------------------------------------------------------ output
     def smoke_frame(self) -> SmokeFrame:
         """The smoke puffs now, as voxelizing needs them (``core.smoke.voxelize_smoke``)."""
-        return SmokeFrame.of(self.smoke, self.settings.smoke)
+        return SmokeFrame.of(self.smoke, self.effective_settings.smoke)  # puffs at the fire's size
 
     def ember_frame(self) -> EmberFrame:
         """The embers now (world space, metres), as the bake's files hold them."""

@@ -1,6 +1,7 @@
 """Smoke: puffs released by shrinking glimmer tips, carried by the field, voxelized on a grid of their own."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -98,6 +99,25 @@ def test_smoke_rises_from_the_flame_tips_and_leaves_the_flames_as_they_were():
     volume = voxelize_smoke(frame, smoke_grid(GridSpec(0.05, (-2, -2, -0.5), (2, 2, 5)), SMOKY))
     assert volume.grid.voxel_size == pytest.approx(0.1)
     assert volume.total() == pytest.approx(frame.total(), rel=0.05)  # a little may have left the box
+
+
+
+def test_a_bigger_fire_makes_wider_puffs():
+    """Puffs are as wide as the fire's size says (FireSizeSettings): a 2 m plane's k times the reference
+    puff size, the puffs of the same fire at the reference size 1×."""
+    frames = {}
+    for side in (0.5, 2.0):
+        vertices, triangles, _ = shapes.plane((side, side))
+        sim = Simulation(FireSettings(seed=5, smoke=SMOKY), [SurfaceSource(vertices, triangles)])
+        for _ in range(48):
+            sim.step()
+        frame = sim.smoke_frame()
+        assert len(frame) > 20
+        expected = puff_sigma(sim.smoke.age_fraction, replace(SMOKY, size=SMOKY.size * sim.scale))
+        np.testing.assert_allclose(frame.sigmas, expected, rtol=1e-12)
+        frames[side] = (sim.scale, np.median(frame.sigmas))
+    (k_small, small), (k_big, big) = frames[0.5], frames[2.0]
+    assert k_big / k_small > 2.5 and big / small > 2.0
 
 
 def test_smoke_survives_saving_and_loading():
