@@ -72,8 +72,10 @@ def test_quick_fire_on_a_plane_puffs_at_one_and_a_half_over_root_d(empty_scene, 
 
 SWING_OUTWEIGHS_PUFFING = pytest.mark.xfail(
     strict=True, reason="not met (issue 10): the moving torch's upper flame follows its swing first (peak at "
-                        "0.69 Hz, the swing's 1.5 s period: the flames trail while it moves and stand up where it "
-                        "turns); its puffing at 2.74 Hz keeps 25 % of the power within ±25 %")
+                        "0.69 Hz, twice the 3 s swing: the flames lie down while it moves fast and stand up where "
+                        "it turns); its puffing at 2.74 Hz keeps 5-35 % of the power within ±25 % (seeds 0-2). "
+                        "Neither a finer grid (70), a longer record, rings that follow the torch's frame and lean "
+                        "with its flame, nor a circular path at constant speed brought it above 50 %")
 
 
 @pytest.mark.parametrize("key", ["CAMPFIRE", "TEMPEST", "TORCH",
