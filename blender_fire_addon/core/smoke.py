@@ -189,8 +189,10 @@ class SmokeVolume:
 
 
 def smoke_grid(fire_grid: GridSpec, settings: SmokeSettings) -> GridSpec:
-    """The smoke's grid: the fire's box, voxels ``resolution_divisor`` times larger."""
-    return GridSpec(fire_grid.voxel_size * settings.resolution_divisor, fire_grid.domain_min, fire_grid.domain_max)
+    """The smoke's grid: the fire's box, placed as the fire's is (``grid_to_world``), voxels
+    ``resolution_divisor`` times larger."""
+    return GridSpec(fire_grid.voxel_size * settings.resolution_divisor, fire_grid.domain_min, fire_grid.domain_max,
+                    fire_grid.grid_to_world)
 
 
 def _blur(values, axis):
@@ -253,7 +255,8 @@ def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | 
     live = np.flatnonzero((frame.masses > 0) & np.all(np.isfinite(frame.positions), axis=1))
     if live.size == 0:
         return empty
-    positions, sigmas, masses = frame.positions[live], frame.sigmas[live], frame.masses[live]
+    # Puffs are in the world; the grid's box in its own space (a domain placed and turned as the artist put it).
+    positions, sigmas, masses = grid.to_grid(frame.positions[live]), frame.sigmas[live], frame.masses[live]
     h = grid.voxel_size
     dmin, n = np.asarray(grid.domain_min), np.asarray(grid.shape)
     dmax = dmin + n * h

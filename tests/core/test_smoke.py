@@ -60,6 +60,31 @@ def test_many_puffs_add_up_and_stay_sparse():
     assert volume.tile_count < 0.5 * np.prod(-(-np.asarray(grid.shape) // 8))  # the empty box is not stored
 
 
+
+def test_puffs_land_where_they_are_in_a_placed_and_turned_domain():
+    """A domain away from the origin and turned (as every preset's is: centred above its fire): the smoke grid
+    is placed as the fire's, and each puff lands at its world position (against the brute-force Gaussians
+    at the voxels' world centres)."""
+    turn = np.radians(30.0)
+    box_to_world = np.array([[0.8 * np.cos(turn), -0.8 * np.sin(turn), 0.0, 0.3],
+                             [0.8 * np.sin(turn), 0.8 * np.cos(turn), 0.0, -0.2],
+                             [0.0, 0.0, 1.2, 1.2], [0.0, 0.0, 0.0, 1.0]])
+    fire_grid = GridSpec.oriented(box_to_world, 40)
+    grid = smoke_grid(fire_grid, SmokeSettings(resolution_divisor=2))
+    assert grid.grid_to_world == fire_grid.grid_to_world
+    rng = np.random.default_rng(4)
+    high = np.array([0.3, -0.2, 1.75])  # 0.55 m above the domain's centre: outside a box centred at the origin
+    frame = SmokeFrame(high + rng.uniform(-0.15, 0.15, (60, 3)), rng.uniform(0.05, 0.12, 60), rng.uniform(0.5, 1, 60))
+    volume = voxelize_smoke(frame, grid)
+    assert volume.total() == pytest.approx(frame.total(), rel=1e-3)
+    smoke, dense = volume.to_dense(), brute_force_smoke(frame, grid)
+    assert np.corrcoef(smoke.ravel(), dense.ravel())[0, 1] > 0.85  # puffs narrower than its 0.12 m voxels
+    ijk = np.stack(np.meshgrid(*[np.arange(n) for n in grid.shape], indexing="ij"), axis=-1)
+    centre = (grid.voxel_centres(ijk) * smoke[..., None]).sum(axis=(0, 1, 2)) / smoke.sum()
+    np.testing.assert_allclose(centre, (frame.positions * frame.masses[:, None]).sum(0) / frame.masses.sum(),
+                               atol=0.02)
+
+
 def test_puffs_spread_and_thin_with_age():
     s = SmokeSettings(amount=1, size=0.05, spread=4)
     assert puff_sigma(np.array([0.0, 1.0]), s) == pytest.approx([0.05, 0.25])
