@@ -18,7 +18,15 @@ from bpy.props import (
     StringProperty,
 )
 
-from .bake.cache_options import STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST, CacheOptions
+from .bake.cache_options import (
+    PRECISION_COMPACT,
+    PRECISION_FULL,
+    PRECISION_HALF,
+    STATE_EVERY_FRAME,
+    STATE_EVERY_N,
+    STATE_LAST,
+    CacheOptions,
+)
 from .core import (
     DEFAULT_GLIMMER_RATE,
     DEFAULT_VOLUME_GLIMMER_RATE,
@@ -55,12 +63,16 @@ LIGHT_STRENGTH = _L.strength
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
 
 CACHE_PRECISION_ITEMS = (
-    ("HALF", "Half", "16-bit floats: half the disk, as precise as a render needs (Mantaflow's default too)"),
-    ("FULL", "Full", "32-bit floats"),
+    (PRECISION_COMPACT, "Compact", "16-bit floats, the flame's rounded to 3 significant bits: its grid takes about "
+                                   "half the disk of Half's and renders the same, but in close-ups where a voxel "
+                                   "covers several pixels (there, a faint texture in the brightest gas: use Half)"),
+    (PRECISION_HALF, "Half", "16-bit floats (Mantaflow's default)"),
+    (PRECISION_FULL, "Full", "32-bit floats"),
 )
 CACHE_GRID_ITEMS = (
     ("DENSITY", "Heat", "All of the fire's gas, young and old, as the heat grid (the material does not read it)"),
-    ("TEMPERATURE", "Temperature", "Kelvin, for the material's Blackbody option"),
+    ("TEMPERATURE", "Temperature", "Kelvin, for a material that reads it (written anyway while the fire material "
+                                   "reads it: its blue base, as the Candle's, or a Blackbody)"),
     ("VELOCITY", "Velocity", "Metres per second, for motion blur (written anyway while the scene renders with "
                               "Motion Blur)"),
 )
@@ -541,10 +553,10 @@ class FireDomainSettings(bpy.types.PropertyGroup):
 
     # What the bake writes (bake.cache_options): read once when the bake starts.
     cache_precision: EnumProperty(
-        name="Precision", items=CACHE_PRECISION_ITEMS, default="HALF", options=READ_ONCE,
+        name="Precision", items=CACHE_PRECISION_ITEMS, default=PRECISION_COMPACT, options=READ_ONCE,
         description="Bits per value in the frame files")
     cache_grids: EnumProperty(
-        name="Grids", items=CACHE_GRID_ITEMS, default={"TEMPERATURE"}, options={"ENUM_FLAG"},
+        name="Grids", items=CACHE_GRID_ITEMS, default=set(), options={"ENUM_FLAG"},
         description="Grids written besides the flame (young, glowing gas, which the material reads) and the smoke "
                     "(the density grid, when the fire smokes)")
     cache_clip: FloatProperty(
@@ -573,6 +585,10 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Baked Settings", default="", options={"HIDDEN"},
         description="Digest of what the shown bake read from the scene (scene.bake_digest): when the scene's "
                     "differs, the bake is outdated")
+    baked_grids: StringProperty(
+        name="Baked Grids", default="", options={"HIDDEN"},
+        description="The grids of the shown bake's frame files, by their names in the files, comma-separated "
+                    "(empty: not known): when the scene reads one the bake lacks, the bake is outdated")
     bake_identity: StringProperty(
         name="Bake Identity", default="", options={"HIDDEN"},
         description="Written into the domain's bake folders (bake.json), so they stay its own when it is renamed")

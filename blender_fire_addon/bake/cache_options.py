@@ -3,7 +3,9 @@
 The domain's *Cache* settings become one ``CacheOptions``; the bake's worker asks it which grids to write and
 whether a frame keeps its state file. OpenVDB's compression is not among the options: the ``openvdb`` module
 Blender bundles writes every grid Blosc-compressed (active values only) and its ``write`` takes no
-compression setting, so only what goes into the file can be chosen.
+compression setting, so only what goes into the file can be chosen. It compresses each leaf node (8³ voxels)
+alone and gains next to nothing on a fog's half floats, whose low bytes are noise; the Compact precision
+rounds the flame so that those bytes are zero, and Blosc removes them.
 """
 
 from __future__ import annotations
@@ -19,6 +21,15 @@ OPTIONAL_GRIDS = ("density", "temperature", "velocity")
 """Grids the artist may leave out, by the engine's names (``vdb_io.FILE_GRID_NAMES``: the engine's ``density``, all
 of the fire's gas, is the file's ``heat``). Smoke is written whenever the fire smokes."""
 
+PRECISION_COMPACT, PRECISION_HALF, PRECISION_FULL = "COMPACT", "HALF", "FULL"
+PRECISIONS = (PRECISION_COMPACT, PRECISION_HALF, PRECISION_FULL)
+COMPACT_FLAME_BITS = 3
+"""Significant bits of the flame's values at the Compact precision: steps of a quarter of the value's octave
+(≤ 11 % off a value), which leaves the half floats' low byte zero and so halves the flame grid's bytes on disk.
+Rendered in Cycles beside Half, the difference is below the noise of a change of seed where a voxel covers a
+pixel or two (bench/bench_cache_size.py --renders); a close-up where one covers several shows a faint texture
+in the brightest gas."""
+
 STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST = "EVERY_FRAME", "EVERY_N", "LAST"
 STATE_MODES = (STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST)
 
@@ -27,11 +38,14 @@ STATE_MODES = (STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST)
 class CacheOptions:
     half_float: bool = True
     """Float grids stored as 16-bit halves (Mantaflow's default precision too): half the bytes."""
+    flame_bits: int | None = COMPACT_FLAME_BITS
+    """Significant bits the flame grid's values keep (``vdb_io.round_to_bits``); None: all the precision holds."""
     grids: tuple = ("flame", "temperature", "velocity")
     """The grids written (engine names), in the engine's order; ``flame`` always among them."""
     clip: float = 0.01
-    """Voxels whose density is below it are left out of every grid (empty space, as Mantaflow's Clip). The
-    default is a quarter of the fire material's threshold (0.04), below which nothing renders."""
+    """Voxels whose density is below it are left out of every grid (empty space, as Mantaflow's Clip), and
+    voxels whose flame is below it out of the flame grid. The default is half the flame at which the fire
+    material's colour ramp starts (``build.material.FLAME_RANGE``: 0.02)."""
     state_mode: str = STATE_LAST
     state_interval: int = 10
     """With ``STATE_EVERY_N``: frames ``first + N − 1``, ``first + 2N − 1``, … keep their state."""
@@ -42,6 +56,8 @@ class CacheOptions:
             raise FireProblem(f"Unknown cache grid {unknown[0]!r}: the grids are {', '.join(GRID_NAMES)}")
         if REQUIRED_GRID not in self.grids:
             raise FireProblem("The cache must hold the flame grid: the fire's material reads it")
+        if self.flame_bits is not None and not 1 <= self.flame_bits <= 23:
+            raise FireProblem(f"The flame's significant bits must be between 1 and 23, got {self.flame_bits}")
         if not 0.0 <= self.clip < 1.0:
             raise FireProblem(f"Cache Clip must be between 0 and 1, got {self.clip:g}")
         if self.state_mode not in STATE_MODES:
@@ -56,13 +72,20 @@ class CacheOptions:
         return cls(grids=tuple(name for name in GRID_NAMES if name in chosen), **fields)
 
     @classmethod
-    def of_domain(cls, settings, motion_blur: bool = False) -> CacheOptions:
-        """The options a domain's settings (``Object.fire.domain``) ask for; the velocity grid also when the
-        scene renders with ``motion_blur`` (the velocity grid is the biggest: three values a voxel, and only
-        motion blur reads it, so it is not written by default)."""
-        optional = {name.lower() for name in settings.cache_grids} | ({"velocity"} if motion_blur else set())
-        return cls.with_grids(optional,
-                              half_float=settings.cache_precision == "HALF", clip=float(settings.cache_clip),
+    def of_domain(cls, settings, motion_blur: bool = False, temperature: bool = False) -> CacheOptions:
+        """The options a domain's settings (``Object.fire.domain``) ask for; besides the grids ticked, the
+        velocity grid when the scene renders with ``motion_blur`` (the biggest grid: three values a voxel, and
+        only motion blur reads it) and the temperature grid when the domain's material reads it
+        (``temperature``: ``build.material.reads_temperature``, e.g. a candle's blue base). Neither is written
+        by default: nothing reads them in a new fire material."""
+        optional = ({name.lower() for name in settings.cache_grids} | ({"velocity"} if motion_blur else set())
+                    | ({"temperature"} if temperature else set()))
+        precision = settings.cache_precision
+        if precision not in PRECISIONS:
+            raise FireProblem(f"Unknown cache precision {precision!r}: one of {', '.join(PRECISIONS)}")
+        return cls.with_grids(optional, half_float=precision != PRECISION_FULL,
+                              flame_bits=COMPACT_FLAME_BITS if precision == PRECISION_COMPACT else None,
+                              clip=float(settings.cache_clip),
                               state_mode=settings.state_files, state_interval=int(settings.state_interval))
 
     def keeps_state(self, frame: int, first_frame: int, last_frame: int) -> bool:

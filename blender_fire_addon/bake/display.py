@@ -68,10 +68,12 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
     # Motion blur reads the velocity grid (scene units per second); Blender accepts the name only once it sees it.
     scene.frame_set(last)
     volume.grids.load()
-    if "velocity" in {grid.name for grid in volume.grids}:
+    names = {grid.name for grid in volume.grids}
+    if "velocity" in names:
         volume.velocity_grid = "velocity"
         volume.velocity_unit = "SECOND"
     settings = domain.fire.domain
+    settings.baked_grids = ",".join(sorted(names))  # what the last frame holds (scene.bake_digest.missing_grids)
     settings.bake_directory = paths.stored_path(folder)
     settings.baked_frame_start = first
     settings.baked_frame_end = last

@@ -346,7 +346,8 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
     vdb_path = bake_folder.frame_file(task.folder, task.frame)
     cache = task.cache
     vdb_io.write_frame(vdb_path, pieces(), task.metadata, object_matrix=task.object_matrix,
-                       half_float=cache.half_float, grids=cache.grids, clip=cache.clip, smoke=smoke)
+                       half_float=cache.half_float, grids=cache.grids, clip=cache.clip, smoke=smoke,
+                       flame_bits=cache.flame_bits)
     if task.embers is not None:  # before the light table: a frame is finished once its light table is there
         ember_points.write_embers(bake_folder.embers_file(task.folder, task.frame), task.embers, task.object_matrix)
     t1 = clock()

@@ -35,6 +35,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
+from ..build import material
 from ..core import Simulation, footprint, scale_factor, scaled_settings
 from ..core.lights import light_bounds
 from ..scene import checks, paths
@@ -146,7 +147,7 @@ class BakeSession:
         if self.output is None:
             root = paths.resolve_cache_directory(self.domain)
             bake_folder.check_writable(root)
-        self.cache = CacheOptions.of_domain(self.settings, motion_blur=self.scene.render.use_motion_blur)
+        self.cache = cache_options(self.scene, self.domain)
         self.grid = domain_grid(self.domain, self.reader.units)
         checks.check_light_count(self.reader.light_settings().cells, self.frame_end - self.write_start + 1)
         if not self.keep_older_bakes:  # a bake that changes the file (the command's files may stay unsaved)
@@ -476,6 +477,25 @@ def resume_point(scene, domain) -> tuple:
     saved = [frame for frame in range(settings.baked_frame_end, start - 1, -1)
              if os.path.isfile(bake_folder.state_file(folder, frame))]
     return folder, (saved[0] + 1 if saved else start, end)
+
+
+def cache_options(scene, domain) -> CacheOptions:
+    """What a bake of ``domain`` writes as the scene is now: its Cache settings, the velocity grid too when the
+    scene renders motion blur, the temperature grid too when the domain's material reads it."""
+    return CacheOptions.of_domain(domain.fire.domain, motion_blur=scene.render.use_motion_blur,
+                                  temperature=material.reads_temperature(material.domain_material(domain)))
+
+
+def missing_grids(scene, domain) -> list:
+    """The grids (their names in the files, sorted) a bake of ``domain`` would write now that the frames of its
+    shown bake lack (``baked_grids``, the last frame's; none when those are not known: a bake loaded from a
+    folder, or made before they were kept). The smoke's grid is not among them: it follows the fire's
+    settings, which the bake's digest holds."""
+    settings = domain.fire.domain
+    if not settings.has_bake or not settings.baked_grids:
+        return []
+    wanted = {vdb_io.FILE_GRID_NAMES[name] for name in cache_options(scene, domain).grids}
+    return sorted(wanted - set(settings.baked_grids.split(",")))
 
 
 def can_resume(scene, domain) -> bool:

@@ -166,11 +166,23 @@ def _fill(grid, values, tile_coords, order, starts, lengths):
         grid.copyFromArray(block, ijk=(i, j, k))
 
 
-def _make_grids(vdb, volume, object_matrix, names, clip):
+def round_to_bits(values: np.ndarray, bits: int) -> np.ndarray:
+    """``values`` (float32) rounded to ``bits`` significant bits (to nearest; 0 stays 0): relative steps of
+    2^(1 − bits), an error of at most 2^−bits of the value. A half float so rounded to 3 bits has a zero low byte
+    (1 implicit + 2 of its 10 stored mantissa bits), which the file's Blosc compression all but removes."""
+    if not 1 <= bits <= 23:
+        raise ValueError(f"bits must be between 1 and 23, got {bits}")
+    mantissa, exponent = np.frexp(values)
+    scale = np.float32(2.0 ** bits)
+    return np.ldexp(np.round(mantissa * scale) / scale, exponent).astype(np.float32)
+
+
+def _make_grids(vdb, volume, object_matrix, names, clip, flame_bits=None):
     """The file's fire grids ``names``, filled from ``volume``: a SparseVolume, or an iterable of SparseVolumes
     of one grid holding different tiles (``voxelize_slabs``; each is dropped once copied, so only one is in
-    memory). ``clip``: voxels whose density is below it become background (inactive) in every grid; tiles left
-    empty are not written."""
+    memory). ``clip``: voxels whose density is below it become background (inactive) in every grid, and voxels
+    whose flame is below it in the flame grid; tiles left empty are not written. ``flame_bits``: the flame's
+    significant bits (``round_to_bits``; None: all)."""
     pieces = iter([volume] if isinstance(volume, SparseVolume) else volume)
     first = next(pieces, None)
     if first is None:
@@ -199,6 +211,10 @@ def _make_grids(vdb, volume, object_matrix, names, clip):
             kept = ~np.all(empty, axis=(1, 2, 3))
             tile_coords = tile_coords[kept]
             values = {name: v[kept] for name, v in values.items()}
+            if "flame" in values:  # the flame is at most the density: only more voxels go
+                values["flame"] = np.where(values["flame"] < clip, np.float32(0), values["flame"])
+        if flame_bits is not None and "flame" in values:
+            values["flame"] = round_to_bits(values["flame"], flame_bits)
         order = np.lexsort((tile_coords[:, 2], tile_coords[:, 1], tile_coords[:, 0]))
         starts, lengths = _runs(tile_coords[order])
         for name, grid in zip(names, grids):
@@ -240,7 +256,8 @@ def _reserve_temporary(folder, name) -> str:
 
 
 def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *, half_float=False,
-                grids=GRID_NAMES, clip: float = 0.0, smoke: SmokeVolume | None = None) -> str:
+                grids=GRID_NAMES, clip: float = 0.0, smoke: SmokeVolume | None = None,
+                flame_bits: int | None = None) -> str:
     """Write ``volume`` to ``path`` (.vdb) atomically: to a temporary file in the same folder, then renamed over
     ``path``, so a bake interrupted at any point leaves either the old file or the new one, never half a file.
 
@@ -251,8 +268,10 @@ def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *
     ``object_matrix``: world matrix (4×4, column vectors, e.g. ``np.array(obj.matrix_world)``) of the Volume
     object that will show the file. ``half_float``: store float grids as 16-bit (half the size). ``grids``:
     the engine's names of the fire grids to write (any of ``GRID_NAMES``, in that order). ``clip``: voxels whose
-    fire density is below it are left out of every fire grid (0: every voxel a glimmer reaches is kept).
-    ``smoke``: the frame's smoke, written as the ``density`` grid.
+    fire density is below it are left out of every fire grid, and those whose flame is below it out of the
+    flame grid (0: every voxel a glimmer reaches is kept). ``smoke``: the frame's smoke, written as the
+    ``density`` grid. ``flame_bits``: significant bits the flame's values keep (``round_to_bits``; None: all
+    that ``half_float`` or 32 bits hold).
     """
     vdb = load_openvdb()
     meta = _checked_metadata(metadata)
@@ -263,7 +282,7 @@ def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *
     if unknown or not grids:
         raise ValueError(f"grids must name some of {GRID_NAMES}, got {tuple(grids)}")
     names = [name for name in GRID_NAMES if name in grids]
-    grids = _make_grids(vdb, volume, object_matrix, names, float(clip))
+    grids = _make_grids(vdb, volume, object_matrix, names, float(clip), flame_bits)
     if smoke is not None:
         grids.append(_make_smoke_grid(vdb, smoke, object_matrix))
     for grid in grids:

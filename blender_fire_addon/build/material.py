@@ -23,7 +23,7 @@ saturated orange as salmon-pink: its bright end is yellower than the colour it s
 steeply in brightness (dark red edges about 50 times dimmer than the core). Filmic shows the same ramp a
 little more yellow. A candle's base glows faint blue where its gas is young (youth 0 oldest … 1 newest,
 from the temperature grid and the domain's temperature range) and near the wick: ``set_blue_base``; off
-by default.
+by default, and then nothing reads the temperature grid, so the bake does not write it (``reads_temperature``).
 
 Smoke (the ``density`` grid, when the fire smokes) is a second volume added to the fire's: it absorbs and
 scatters a little ("Smoke Colour" is its albedo: dark soot), "Smoke Density" scales it. Its extinction is per
@@ -43,10 +43,14 @@ BLUE_YOUTH_NODE = "Fire Blue Youth"
 BLUE_BASE_NODE = "Fire Blue Base"
 BLUE_HEIGHT_NODE = "Fire Blue Height"
 BLUE_NODE = "Fire Blue"
+TEMPERATURE_NODE = "Temperature Grid"
 VOLUME_NODE = "Fire Volume"
 SMOKE_DENSITY_NODE = "Smoke Density"
 SMOKE_VOLUME_NODE = "Smoke Volume"
 SCENE_UNITS_NODE = "Metres per Unit"
+
+TEMPERATURE_GRID = "temperature"
+"""The temperature grid's name in the frame files (bake/vdb_io.py), as Cycles' Attribute node reads it."""
 
 DOMAIN_THICKNESS = "fire.domain.density.thickness"
 DOMAIN_FIRE_SCALE = "fire.domain.baked_fire_scale"
@@ -131,7 +135,7 @@ def new_fire_material(name: str = MATERIAL_NAME):
     t = _Tree(tree)
 
     flame = t.attribute("Flame Grid", "flame", 0, 0)
-    temperature = t.attribute("Temperature Grid", "temperature", 0, 2.2)
+    temperature = t.attribute(TEMPERATURE_NODE, TEMPERATURE_GRID, 0, 2.2)
     reference_thickness = t.attribute("Reference Thickness", DOMAIN_THICKNESS, -1, 1.2, kind="OBJECT")
     fire_scale = t.attribute("Fire Scale", DOMAIN_FIRE_SCALE, -1, 2.0, kind="OBJECT")
     thickness = t.math("Glimmer Thickness", "MULTIPLY", reference_thickness.outputs["Fac"],
@@ -183,7 +187,7 @@ def new_fire_material(name: str = MATERIAL_NAME):
     volume.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)  # no scattering: the fire glows, it is no fog
     volume.inputs["Absorption Color"].default_value = (0.0, 0.0, 0.0, 1.0)  # absorbs all colours alike
     volume.inputs["Anisotropy"].default_value = 0.0
-    volume.inputs["Temperature Attribute"].default_value = "temperature"
+    volume.inputs["Temperature Attribute"].default_value = TEMPERATURE_GRID
     volume.inputs["Temperature"].default_value = 1.0  # Kelvin come from the grid (Cycles multiplies the two)
     volume.inputs["Blackbody Intensity"].default_value = 0.0
     t.links.new(blue.outputs["Result"], volume.inputs["Emission Color"])
@@ -237,6 +241,53 @@ def set_blue_base(mat, base_object, full_below: float, none_above: float, amount
     near_base.inputs["From Min"].default_value = none_above
     near_base.inputs["From Max"].default_value = full_below
     near_base.inputs["To Max"].default_value = amount
+
+
+def blue_base_on(mat) -> bool:
+    """Whether the fire material ``mat`` shows its blue base (``set_blue_base``; off in a new material)."""
+    nodes = mat.node_tree.nodes if mat is not None and mat.node_tree is not None else {}
+    if BLUE_HEIGHT_NODE not in nodes:
+        return False
+    amount = nodes[BLUE_HEIGHT_NODE].inputs["To Max"]
+    return amount.is_linked or amount.default_value != 0.0
+
+
+def _input_used(node, name) -> bool:
+    socket = node.inputs.get(name)
+    return socket is not None and (socket.is_linked or socket.default_value != 0.0)
+
+
+def _tree_reads_temperature(tree, blue_base: bool, seen) -> bool:
+    for node in tree.nodes:
+        if node.mute:
+            continue
+        if node.bl_idname == "ShaderNodeAttribute" and node.attribute_name == TEMPERATURE_GRID \
+                and node.attribute_type == "GEOMETRY":
+            # The fire material's own Temperature Grid node feeds only the blue base.
+            if node.name != TEMPERATURE_NODE or blue_base:
+                return True
+        elif node.bl_idname == "ShaderNodeVolumePrincipled":
+            if node.inputs["Temperature Attribute"].default_value == TEMPERATURE_GRID \
+                    and _input_used(node, "Blackbody Intensity"):
+                return True
+        elif node.bl_idname == "ShaderNodeVolumeInfo":
+            if node.outputs["Temperature"].is_linked:
+                return True
+        elif node.bl_idname == "ShaderNodeGroup" and node.node_tree is not None and node.node_tree not in seen:
+            seen.add(node.node_tree)
+            if _tree_reads_temperature(node.node_tree, True, seen):
+                return True
+    return False
+
+
+def reads_temperature(mat) -> bool:
+    """Whether the domain material ``mat`` reads the temperature grid, so the bake must write it: the fire
+    material's blue base when it is on, a Principled Volume's Blackbody, a Volume Info's Temperature, an
+    Attribute node reading ``temperature`` (node groups too). A new fire material does not: its Temperature
+    Grid node feeds only the blue base, and its Blackbody Intensity is 0."""
+    if mat is None or mat.node_tree is None:
+        return False
+    return _tree_reads_temperature(mat.node_tree, blue_base_on(mat), set())
 
 
 def domain_material(domain_obj):

@@ -4,7 +4,7 @@ import bpy
 
 from ..bake import disk_usage
 from ..bake import state as bake_state
-from ..bake.session import can_resume
+from ..bake.session import can_resume, missing_grids
 from ..build import light_rig, material
 from ..core.settings import substeps_for
 from ..scene import paths
@@ -386,7 +386,8 @@ def draw_bake_controls(layout, domain, scene):
         layout.progress(factor=bake.progress, text=bake.progress_text())
         layout.label(text="Press Esc to cancel", icon="INFO")
         return
-    outdated = d.has_bake and bool(d.baked_digest) and d.baked_digest != bake_digest(scene, domain)
+    missing = missing_grids(scene, domain)
+    outdated = bool(missing) or (d.has_bake and bool(d.baked_digest) and d.baked_digest != bake_digest(scene, domain))
     row = layout.row(align=True)
     row.operator("fire.bake", text="Bake", icon="RENDER_ANIMATION").domain = domain.name
     if d.has_bake and not outdated and can_resume(scene, domain):
@@ -408,8 +409,12 @@ def draw_bake_controls(layout, domain, scene):
     if outdated:
         box = layout.box()
         box.alert = True
-        box.label(text="Outdated: settings or objects changed since this bake. Bake again to see them",
-                  icon="ERROR")
+        if missing:
+            box.label(text=iface("Outdated: the scene reads grids this bake lacks ({grids}). Bake again",
+                                 grids=", ".join(missing)), translate=False, icon="ERROR")
+        else:
+            box.label(text="Outdated: settings or objects changed since this bake. Bake again to see them",
+                      icon="ERROR")
     if paths.is_temporary(folder):
         box = layout.box()
         box.label(text=iface("In a temporary folder until the file is saved: {folder}", folder=folder),
@@ -433,6 +438,8 @@ class FIRE_PT_bake_cache(FirePhysicsPanel, bpy.types.Panel):
         col.prop(d, "cache_grids", expand=True)
         if context.scene.render.use_motion_blur and "VELOCITY" not in d.cache_grids:
             col.label(text="Velocity too: the scene renders Motion Blur", icon="INFO")
+        if "TEMPERATURE" not in d.cache_grids and material.reads_temperature(material.domain_material(context.object)):
+            col.label(text="Temperature too: the domain's material reads it", icon="INFO")
         layout.prop(d, "cache_clip")
         layout.prop(d, "state_files")
         sub = layout.column()

@@ -10,6 +10,14 @@ to): their fire, Collision and force field settings, transforms, mesh vertices, 
 textures they read. An animated value counts by
 its keyframes, not by its value at the current frame, so scrubbing never marks a bake outdated. Not seen:
 drivers, constraints, modifiers, image pixels edited in place.
+
+Which optional grids a bake writes leaves the frames' look as it is, so the digest does not follow them all:
+the Temperature tick is not in it (a new fire material does not read the grid, so it stopped being a default;
+a bake made while it was keeps its digest), and the Compact precision counts as Half (it renders the same:
+bench/bench_cache_size.py; a bake made at Half, the default before, keeps its digest). A grid the scene reads
+now and the shown bake lacks (the temperature once the material's blue base is on, the velocity once the
+scene renders motion blur, a grid ticked since) is found by ``bake.session.missing_grids`` instead, against the
+grids the bake's frames hold.
 """
 
 import bpy
@@ -22,8 +30,9 @@ from .obstacles import obstacle_objects
 from .units import metres_per_unit
 
 _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start", "baked_frame_end", "baked_fire_scale",
-             "last_bake_number", "baked_digest", "show_domain_box", "light_collection", "light_linking_collection",
-             "state_files", "state_interval", "embers_object", "frame_start", "frame_end", "use_scene_frame_range"}
+             "last_bake_number", "baked_digest", "baked_grids", "show_domain_box", "light_collection",
+             "light_linking_collection", "state_files", "state_interval", "embers_object", "frame_start", "frame_end",
+             "use_scene_frame_range"}
 """Domain settings a bake does not read for its frames (or writes itself)."""
 
 _FIELD_ALIASES = (("strength", "linear_drag", "guide_minimum"), ("quadratic_drag", "harmonic_damping"),
@@ -72,8 +81,9 @@ def _plain(value):
     return value
 
 
-def _add_group(digest: Digest, group, path: str, animated: set, skip=frozenset()):
-    """Every property of a PropertyGroup (its pointer groups too), except ``skip`` and animated ones."""
+def _add_group(digest: Digest, group, path: str, animated: set, skip=frozenset(), values=None):
+    """Every property of a PropertyGroup (its pointer groups too), except ``skip`` and animated ones;
+    ``values``: name → the value to digest instead of the property's."""
     for prop in group.bl_rna.properties:
         name = prop.identifier
         if name in {"rna_type", "name"} or name in skip:
@@ -82,7 +92,7 @@ def _add_group(digest: Digest, group, path: str, animated: set, skip=frozenset()
         if prop.type == "POINTER" and not isinstance(getattr(group, name), (bpy.types.ID, type(None))):
             _add_group(digest, getattr(group, name), full, animated)
         elif full not in animated:
-            digest.add(full, _plain(getattr(group, name)))
+            digest.add(full, values[name] if values and name in values else _plain(getattr(group, name)))
 
 
 def _add_texture(digest: Digest, label: str, texture):
@@ -133,7 +143,11 @@ def bake_digest(scene, domain) -> str:
     if render.use_motion_blur and "VELOCITY" not in settings.cache_grids:  # the bake writes velocity for it
         digest.add("motion blur", True)
     animated = _add_object(digest, domain, mesh=False)
-    _add_group(digest, settings, "fire.domain", animated, skip=_NOT_READ)
+    # Temperature counted as ticked always (bake.session.missing_grids follows the tick), Compact as Half.
+    values = {"cache_grids": _plain(set(settings.cache_grids) | {"TEMPERATURE"})}
+    if settings.cache_precision == "COMPACT":
+        values["cache_precision"] = "HALF"
+    _add_group(digest, settings, "fire.domain", animated, skip=_NOT_READ, values=values)
     for obj in emitters_of(scene, domain):
         _add_object(digest, obj, mesh=True)
     for obj in flow_objects_of(scene, domain):

@@ -8,8 +8,8 @@ import pytest
 
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import state as bake_state
-from blender_fire_addon.bake.session import BakeSession
-from blender_fire_addon.build import light_rig
+from blender_fire_addon.bake.session import BakeSession, missing_grids
+from blender_fire_addon.build import light_rig, material
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
 from blender_fire_addon.scene import paths
 from blender_fire_addon.scene.bake_digest import bake_digest
@@ -57,8 +57,10 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
         assert os.path.samefile(grids.frame_filepath, frame_path(sphere_domain, frame))
         names = {g.name: g.data_type for g in grids}
         # Blender's fluid-cache names: flame (young gas) emits; heat (all of the fire's gas) is not written by
-        # default, density would be smoke (none here), velocity only for motion blur (below).
-        assert names == {"flame": "FLOAT", "temperature": "FLOAT"}
+        # default, density would be smoke (none here), velocity only for motion blur, temperature only for a
+        # material that reads it (below).
+        assert names == {"flame": "FLOAT"}
+    assert settings.baked_grids == "flame"
     assert len(evaluated_grids(sphere_domain, 5)) == 0  # past the bake: nothing shown
 
 
@@ -70,8 +72,56 @@ def test_a_scene_with_motion_blur_gets_the_velocity_grid(sphere_domain, empty_sc
     assert bake_digest(empty_scene, sphere_domain) != without  # a bake without velocity is outdated
     assert bake(sphere_domain) == {"FINISHED"}
     names = {g.name: g.data_type for g in evaluated_grids(sphere_domain, 2)}
-    assert names == {"flame": "FLOAT", "temperature": "FLOAT", "velocity": "VECTOR_FLOAT"}
+    assert names == {"flame": "FLOAT", "velocity": "VECTOR_FLOAT"}
     assert sphere_domain.data.velocity_grid == "velocity" and sphere_domain.data.velocity_unit == "SECOND"
+
+
+def test_a_material_that_reads_the_temperature_gets_the_temperature_grid(sphere_domain, empty_scene):
+    """A new fire material reads the flame only: no temperature grid. Its blue base (a candle's) reads the
+    temperature: switched on after a bake, the bake lacks a grid the scene reads (outdated); baked again, it has it."""
+    mat = material.domain_material(sphere_domain)
+    assert not material.reads_temperature(mat)
+    assert bake(sphere_domain) == {"FINISHED"}
+    assert missing_grids(empty_scene, sphere_domain) == []
+    emitter = next(ob for ob in empty_scene.objects if ob.fire.role == "EMITTER")
+    material.set_blue_base(mat, emitter, full_below=0.0, none_above=0.3)
+    assert material.reads_temperature(mat)
+    assert missing_grids(empty_scene, sphere_domain) == ["temperature"]
+    assert bake(sphere_domain) == {"FINISHED"}
+    assert {g.name for g in evaluated_grids(sphere_domain, 2)} == {"flame", "temperature"}
+    assert missing_grids(empty_scene, sphere_domain) == []
+    material.set_blue_base(mat, emitter, full_below=0.0, none_above=0.3, amount=0.0)  # off again
+    assert not material.reads_temperature(mat)
+    # Ticked by the artist (for a shader of their own): written, and a bake without it lacks it.
+    sphere_domain.fire.domain.cache_grids = {"VELOCITY"}
+    assert missing_grids(empty_scene, sphere_domain) == ["velocity"]
+
+
+def test_other_nodes_that_read_the_temperature_count_too(sphere_domain):
+    mat = material.domain_material(sphere_domain)
+    volume = material.look_nodes(mat)[material.VOLUME_NODE]
+    volume.inputs["Blackbody Intensity"].default_value = 0.5
+    assert material.reads_temperature(mat)
+    volume.inputs["Blackbody Intensity"].default_value = 0.0
+    group = bpy.data.node_groups.new("Reads Temperature", "ShaderNodeTree")
+    attribute = group.nodes.new("ShaderNodeAttribute")
+    attribute.attribute_name = "temperature"
+    mat.node_tree.nodes.new("ShaderNodeGroup").node_tree = group
+    assert material.reads_temperature(mat)
+
+
+def test_the_digest_of_a_bake_at_the_old_cache_defaults_is_the_digest_at_the_new_ones(sphere_domain, empty_scene):
+    """Before, Temperature was ticked and the precision Half by default: a file made then, opened now, shows
+    its bake as it was (not outdated), though a new bake writes no temperature and rounds the flame."""
+    settings = sphere_domain.fire.domain
+    assert set(settings.cache_grids) == set() and settings.cache_precision == "COMPACT"
+    new = bake_digest(empty_scene, sphere_domain)
+    settings.cache_grids, settings.cache_precision = {"TEMPERATURE"}, "HALF"
+    assert bake_digest(empty_scene, sphere_domain) == new
+    settings.cache_precision = "FULL"
+    assert bake_digest(empty_scene, sphere_domain) != new
+    settings.cache_precision, settings.cache_grids = "HALF", {"TEMPERATURE", "DENSITY"}
+    assert bake_digest(empty_scene, sphere_domain) != new
 
 
 def test_frames_read_back_with_openvdb(sphere_domain, openvdb):

@@ -179,6 +179,8 @@ def test_each_preset_fire_reads_as_flame_and_lights_the_floor_orange(empty_scene
         print(key, flames, glows)
     for view in VIEWS:
         _assert_reads_as_flame(flames[view], f"{key} under {view}", candle=key == "CANDLE")
+        if key == "CANDLE":  # its blue base shows: the bake wrote the temperature grid it reads (16 %; 0 without)
+            assert flames[view]["blue"] >= 0.05, f"{key} under {view}: no blue base {flames[view]}"
         # The floor glows orange, not salmon-white (the old lights turned a third of it salmon under AgX);
         # only the hottest spot under a big fire may.
         glow = glows[view]
@@ -228,6 +230,9 @@ def test_quick_fire_on_the_default_cube_rises_a_cube_height_above_it(addon, cach
     assert bpy.ops.fire.quick_fire() == {"FINISHED"}
     domain = bpy.context.active_object
     assert domain.fire.domain.resolution == 64  # Quick Fire's own
+    # The flame's values as the engine made them: Compact rounds them in steps of a quarter octave (0.0078 near
+    # the threshold below, which so reads as 0.043), a change no render shows but a threshold on values does.
+    domain.fire.domain.cache_precision = "HALF"
     _bake(domain, cache_dir, 48, resolution=64)
     visible = 2 * material.FLAME_RANGE[0]
     tops = []

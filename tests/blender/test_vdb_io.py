@@ -210,14 +210,39 @@ def test_only_the_grids_asked_for_are_written(openvdb, volume, tmp_path):
 
 
 def test_clip_leaves_out_the_voxels_below_it_in_every_grid(openvdb, volume, tmp_path):
+    """Below the clip's density nothing is written; the flame grid also leaves out the voxels whose flame is
+    below it (the flame is at most the density: a voxel of old gas holds little flame)."""
     clip = 0.05
     frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, clip=clip))
     dense = volume.to_dense()
     assert frame["heat"].active_voxel_count == np.count_nonzero(dense >= clip) < np.count_nonzero(dense)
-    for name in ("density", "flame", "temperature"):
+    for name in ("density", "temperature"):
         got = frame[vdb_io.FILE_GRID_NAMES[name]]
         kept = dense_window(dense, got) >= clip
         np.testing.assert_array_equal(got.values[kept], dense_window(volume.to_dense(name), got)[kept])
         assert not got.values[~kept].any()
     velocity = frame["velocity"]
     assert not velocity.values[~(dense_window(dense, velocity) >= clip)].any()
+    flame = volume.to_dense("flame")
+    assert frame["flame"].active_voxel_count == np.count_nonzero(flame >= clip) < np.count_nonzero(dense >= clip)
+    kept = dense_window(flame, frame["flame"]) >= clip
+    np.testing.assert_array_equal(frame["flame"].values[kept], dense_window(flame, frame["flame"])[kept])
+    assert not frame["flame"].values[~kept].any()
+
+
+def test_flame_rounded_to_three_bits_takes_far_fewer_bytes_as_half_floats(openvdb, volume, tmp_path):
+    """The Compact precision: the flame's values rounded (vdb_io.round_to_bits) read back exactly as rounded,
+    and the grid's file shrinks (Blosc drops the half floats' zero low bytes)."""
+    half = vdb_io.write_frame(tmp_path / "half.vdb", volume, grids=("flame",), half_float=True, clip=0.01)
+    compact = vdb_io.write_frame(tmp_path / "compact.vdb", volume, grids=("flame",), half_float=True, clip=0.01,
+                                 flame_bits=3)
+    flame = volume.to_dense("flame")
+    expected = vdb_io.round_to_bits(np.where(flame >= 0.01, flame, 0), 3)
+    got = vdb_io.read_frame(compact)["flame"]
+    np.testing.assert_array_equal(got.values, dense_window(expected, got))
+    voxels = got.active_voxel_count
+    assert voxels == vdb_io.read_frame(half)["flame"].active_voxel_count
+    saved = os.path.getsize(half) - os.path.getsize(compact)
+    print(f"flame grid of {voxels} voxels: {os.path.getsize(half)} B as half floats, {os.path.getsize(compact)} B "
+          f"rounded to 3 bits")
+    assert saved >= 0.7 * voxels  # of the 2 bytes a voxel, most of the low byte goes (the leaves' masks stay)
