@@ -33,7 +33,7 @@ STAGING = {"OVERHANG": dict(elevation_degrees=4.0, zoom=0.9)}
 AZIMUTH = {"OVERHANG": 35.0}
 """Cameras other than the stage's: the overhang from low and to one side, to see the flames meet its underside
 and curl out round its edge."""
-STILL_SIZE, STILL_SAMPLES = (480, 360), 24   # halved to 240 × 180
+STILL_SIZE, STILL_SAMPLES = (720, 540), 20   # halved to 360 × 270
 GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
 
 
