@@ -122,6 +122,10 @@ def test_the_digest_of_a_bake_at_the_old_cache_defaults_is_the_digest_at_the_new
     assert bake_digest(empty_scene, sphere_domain) != new
     settings.cache_precision, settings.cache_grids = "HALF", {"TEMPERATURE", "DENSITY"}
     assert bake_digest(empty_scene, sphere_domain) != new
+    # A file saved then stores Half as 0 and Full as 1 (an enum's number): they read back as they were.
+    for number, precision in ((0, "HALF"), (1, "FULL")):
+        settings["cache_precision"] = number
+        assert settings.cache_precision == precision
 
 
 def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
