@@ -114,9 +114,11 @@ def _write_atomically(path: str, write, mode: str = "wb"):
 
 def write_npz(path: str, arrays: dict):
     """Write arrays to ``path`` atomically (see the module's docstring). The archive is made in memory and
-    written in one go: a zip writer that fails half-way on a full disk is never left behind."""
+    written in one go: a zip writer that fails half-way on a full disk is never left behind. Deflated: a
+    simulation's state shrinks to about a third (its chains' float64 copies compress well), faster than the
+    bytes it saves take to write; ``np.load`` reads either kind."""
     buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
+    np.savez_compressed(buffer, **arrays)
     _write_atomically(path, lambda handle: handle.write(buffer.getbuffer()))
 
 

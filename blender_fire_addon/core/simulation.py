@@ -503,8 +503,8 @@ class Simulation:
         return checked
 
     def save(self, path):
-        """Write the whole state to an .npz file (written in place: callers rename for atomicity)."""
-        np.savez(path, **self.state_dict())
+        """Write the whole state to an .npz file, deflated (written in place: callers rename for atomicity)."""
+        np.savez_compressed(path, **self.state_dict())
 
     def load(self, path):
         with np.load(path, allow_pickle=False) as data:
