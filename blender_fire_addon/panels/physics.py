@@ -39,6 +39,20 @@ class FirePhysicsPanel:
         domain = linked_domain(context.object)
         return not (domain is not None and bake_state.is_baking(domain.name))
 
+    def settings_layout(self, context):
+        """The panel's layout for settings: labels beside their values, greyed out while the domain bakes."""
+        layout = self.layout
+        layout.use_property_split = True
+        layout.enabled = self.settings_enabled(context)
+        return layout
+
+
+class DomainSubPanel(FirePhysicsPanel):
+    """A closed-by-default sub-panel of a domain's settings (each names its bl_parent_id)."""
+
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "DOMAIN"
+
 
 def draw_substeps_note(layout, domain, scene):
     """Say when the growth intervals are shorter than a step: each step is then simulated in sub-steps."""
@@ -92,9 +106,7 @@ class FIRE_PT_domain(FirePhysicsPanel, bpy.types.Panel):
         FIRE_PT_domain_presets.draw_panel_header(self.layout)
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         d = context.object.fire.domain
         layout.prop(d, "resolution")
         col = layout.column()
@@ -115,9 +127,7 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
     role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         d = context.object.fire.domain
         if not uses_rates(d):
             layout.label(text="Made before fire sizes: the settings are taken as they are", icon="INFO")
@@ -137,35 +147,27 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
         col.prop(p, "jitter")
 
 
-class FIRE_PT_domain_puffing(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_domain_puffing(DomainSubPanel, bpy.types.Panel):
     bl_label = "Puffing Rings"
     bl_parent_id = "FIRE_PT_domain_size"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     @classmethod
     def poll(cls, context):
         return super().poll(context) and uses_rates(context.object.fire.domain)
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         p = context.object.fire.domain.puffing
         for name in ("ring_radius", "core_radius", "falloff", "reach", "birth_height", "lifetime"):
             layout.prop(p, name)
 
 
-class FIRE_PT_domain_glimmers(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_domain_glimmers(DomainSubPanel, bpy.types.Panel):
     bl_label = "Glimmers"
     bl_parent_id = "FIRE_PT_domain"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         g = context.object.fire.domain.glimmers
         draw_range(layout, g, "length_min", "length_max")
         draw_range(layout, g, "interval_min", "interval_max")
@@ -184,9 +186,7 @@ class FIRE_PT_domain_field(FirePhysicsPanel, bpy.types.Panel):
     role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         f = context.object.fire.domain.field
         layout.prop(f, "buoyancy")
         layout.prop(f, "buoyancy_max_speed")
@@ -198,16 +198,12 @@ class FIRE_PT_domain_field(FirePhysicsPanel, bpy.types.Panel):
         col.prop(f, "noise_octaves", text="Detail")
 
 
-class FIRE_PT_domain_vortices(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_domain_vortices(DomainSubPanel, bpy.types.Panel):
     bl_label = "Vortex Particles"
     bl_parent_id = "FIRE_PT_domain"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         d = context.object.fire.domain
         v = d.vortices
         if uses_rates(d):
@@ -243,16 +239,12 @@ def draw_object_names(layout, objects, icon):
         col.label(text=iface("… and {count} more", count=len(objects) - MAX_LISTED), translate=False)
 
 
-class FIRE_PT_domain_obstacles(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_domain_obstacles(DomainSubPanel, bpy.types.Panel):
     bl_label = "Obstacles"
     bl_parent_id = "FIRE_PT_domain"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         domain = context.object
         layout.prop(domain.fire.domain, "obstacle_collection", text="Collection")
         found = obstacle_objects(context.scene, domain)
@@ -264,16 +256,12 @@ class FIRE_PT_domain_obstacles(FirePhysicsPanel, bpy.types.Panel):
         draw_object_names(layout, found, "MESH_DATA")
 
 
-class FIRE_PT_domain_field_weights(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_domain_field_weights(DomainSubPanel, bpy.types.Panel):
     bl_label = "Field Weights"
     bl_parent_id = "FIRE_PT_domain"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         domain = context.object
         d = domain.fire.domain
         layout.prop(d, "effector_collection")
@@ -292,16 +280,12 @@ class FIRE_PT_domain_field_weights(FirePhysicsPanel, bpy.types.Panel):
                           translate=False, icon="INFO")
 
 
-class FIRE_PT_domain_density(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_domain_density(DomainSubPanel, bpy.types.Panel):
     bl_label = "Density"
     bl_parent_id = "FIRE_PT_domain"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         d = context.object.fire.domain.density
         layout.prop(d, "thickness")
         layout.prop(d, "narrow_width")
@@ -314,16 +298,12 @@ class FIRE_PT_domain_density(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(d, "voxel_filter")
 
 
-class FIRE_PT_domain_smoke(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_domain_smoke(DomainSubPanel, bpy.types.Panel):
     bl_label = "Smoke"
     bl_parent_id = "FIRE_PT_domain"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         sm = context.object.fire.domain.smoke
         layout.prop(sm, "amount")
         col = layout.column()
@@ -337,16 +317,12 @@ class FIRE_PT_domain_smoke(FirePhysicsPanel, bpy.types.Panel):
         col.prop(sm, "resolution_divisor")
 
 
-class FIRE_PT_domain_embers(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_domain_embers(DomainSubPanel, bpy.types.Panel):
     bl_label = "Embers"
     bl_parent_id = "FIRE_PT_domain"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         domain = context.object.fire.domain
         em = domain.embers
         layout.prop(em, "rate", text="Embers per Second")
@@ -439,16 +415,12 @@ def draw_bake_controls(layout, domain, scene):
                   translate=False, icon="FILE_FOLDER")
 
 
-class FIRE_PT_bake_cache(FirePhysicsPanel, bpy.types.Panel):
+class FIRE_PT_bake_cache(DomainSubPanel, bpy.types.Panel):
     bl_label = "Cache"
     bl_parent_id = "FIRE_PT_bake"
-    bl_options = {"DEFAULT_CLOSED"}
-    role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         d = context.object.fire.domain
         layout.prop(d, "cache_precision", expand=True)
         col = layout.column(heading="Grids", align=True)
@@ -520,9 +492,7 @@ class FIRE_PT_lights(FirePhysicsPanel, bpy.types.Panel):
     role = "DOMAIN"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         domain = context.object
         draw_light_settings(layout, domain.fire.domain.lights)
         collection = light_rig.light_collection(domain)
@@ -540,9 +510,7 @@ class FIRE_PT_emitter(FirePhysicsPanel, bpy.types.Panel):
     role = "EMITTER"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         e = context.object.fire.emitter
         layout.prop(e, "domain")
         layout.prop(e, "emission")
@@ -562,9 +530,7 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
     role = "EMITTER"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         ob = context.object
         e = ob.fire.emitter
         if e.emission == "SURFACE":
@@ -628,9 +594,7 @@ class FIRE_PT_flow(FirePhysicsPanel, bpy.types.Panel):
     role = "FLOW"
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.enabled = self.settings_enabled(context)
+        layout = self.settings_layout(context)
         f = context.object.fire.flow
         layout.prop(f, "domain")
         layout.prop(f, "kind")

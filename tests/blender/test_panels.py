@@ -23,7 +23,10 @@ def _draw_all(obj):
         if getattr(cls, "bl_space_type", "") == "PROPERTIES" and not cls.poll(context):
             continue
         layout = RecordingLayout(record)
-        cls.draw(SimpleNamespace(layout=layout, settings_enabled=getattr(cls, "settings_enabled", None)), context)
+        panel = SimpleNamespace(layout=layout, settings_enabled=getattr(cls, "settings_enabled", None))
+        if hasattr(cls, "settings_layout"):  # the panel's own method, on the stand-in panel
+            panel.settings_layout = cls.settings_layout.__get__(panel)
+        cls.draw(panel, context)
         record["panels"].append((cls.__name__, layout.enabled))
     return record
 
