@@ -12,10 +12,10 @@ frames, and its files of the last ten frames.
 
 ``--renders RESOLUTION:FRAME[:ZOOM]`` also renders that frame of the default bake in Cycles (the stage of
 tools/fire_render.py, its camera ZOOM times closer: 3 is a close-up in which a voxel covers several pixels)
-beside the same frame baked at Half and at Full precision without clip, and beside the default bake rendered
-with another seed (the noise a render has anyway), and prints the pixel differences (0–255 of the 8-bit PNGs;
-in the whole picture and in the box round the fire, which a close-up fills): at the stage's framing the
-Compact precision and the flame's clip must change the picture less than a new seed does. The PNGs stay in
+beside the same frame baked at the Clip before (0.01), at Half and at Full precision without clip, and beside
+the default bake rendered with another seed (the noise a render has anyway), and prints the pixel differences
+(0–255 of the 8-bit PNGs; in the whole picture and in the box round the fire, which a close-up fills): the
+Compact precision and the default Clip must change the picture less than a new seed does. The PNGs stay in
 out/bench_cache_size/.
 
     .venv/bin/python bench/bench_cache_size.py [--runs 128:60 256:10 256:30] [--no-mantaflow]
@@ -57,14 +57,14 @@ VARIANTS = {
     "defaults + temperature (a blue base reads it)": dict(cache_grids={"TEMPERATURE"}),
     "defaults + velocity (motion blur)": dict(cache_grids={"VELOCITY"}),
     "defaults + state every frame": dict(state_files="EVERY_FRAME"),
-    "defaults with clip 0.02 (the material's threshold)": dict(cache_clip=0.02),
+    "defaults with clip 0.01 (the default before)": dict(cache_clip=0.01),
     "defaults with clip 0 (every voxel a glimmer reaches)": dict(cache_clip=0.0),
     "every grid, full floats, no clip, state every frame": dict(
         cache_precision="FULL", cache_grids={"DENSITY", "TEMPERATURE", "VELOCITY"}, cache_clip=0.0,
         state_files="EVERY_FRAME"),
 }
-RENDERED = {"defaults": {}, "Half": dict(cache_precision="HALF"), "Full, no clip": dict(cache_precision="FULL",
-                                                                                          cache_clip=0.0)}
+RENDERED = {"defaults": {}, "clip 0.01 (the default before)": dict(cache_clip=0.01),
+            "Half": dict(cache_precision="HALF"), "Full, no clip": dict(cache_precision="FULL", cache_clip=0.0)}
 _NUMBER = re.compile(r"_(\d+)\.[a-z]+$")
 
 

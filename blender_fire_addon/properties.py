@@ -569,7 +569,8 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     cache_clip: FloatProperty(
         name="Clip", default=_CACHE.clip, min=0, max=0.99, soft_max=0.1, precision=4, step=0.1, options=READ_ONCE,
         description="Voxels whose density is below this are left out of the frame files (empty space): smaller "
-                    "files. Keep it under the material's threshold, or the fire's faint edges go")
+                    "files. The default, 0.02, is where the fire material's colour starts; above it the fire's faint "
+                    "edges go")
     state_files: EnumProperty(
         name="State Files", items=STATE_FILE_ITEMS, default=_CACHE.state_mode, options=READ_ONCE,
         description="Which frames keep the simulation's state on disk (Resume and render-farm parts continue "

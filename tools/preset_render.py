@@ -2,12 +2,13 @@
 do to it): the preset as Add > Fire builds it, staged by tools/fire_render.py (floor, camera, night sky;
 Blender's default view).
 
-    .venv/bin/python tools/preset_render.py FIREPLACE --frames 36 --shown 24 36
-    .venv/bin/python tools/preset_render.py FIREPLACE --no-obstacles     # Collision switched off
+    .venv/bin/python tools/preset_render.py OVERHANG --frames 36 --shown 24 36
+    .venv/bin/python tools/preset_render.py OVERHANG --no-obstacles      # Collision switched off
     .venv/bin/python tools/preset_render.py CAMPFIRE --smoke 0                   # the preset without smoke
     .venv/bin/python tools/preset_render.py CAMPFIRE --embers 40                 # more sparks than the preset's
-    .venv/bin/python tools/preset_render.py FIREPLACE --azimuth 90 --cutaway "Fireplace Cheek R"   # its side,
-                                                                                 # the near wall cut away
+    .venv/bin/python tools/preset_render.py CANDLE --clip 0.01                   # the cache's Clip at 0.01
+    .venv/bin/python tools/preset_render.py OVERHANG --azimuth 90 --cutaway "Rock Face"   # its side, the rock
+                                                                                 # face cut away
 
 Writes out/preset_render/<preset>[_<variant>]_<frame>.png.
 """
@@ -24,7 +25,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "out" / "preset_render"
 
 
-def _bake(key, frames, cache, *, obstacles=True, smoke=None, embers=None, resolution=None):
+def _bake(key, frames, cache, *, obstacles=True, smoke=None, embers=None, resolution=None, clip=None):
     import bpy
     import fire_render
 
@@ -34,6 +35,8 @@ def _bake(key, frames, cache, *, obstacles=True, smoke=None, embers=None, resolu
         settings.smoke.amount = smoke
     if embers is not None:
         settings.embers.rate = embers
+    if clip is not None:
+        settings.cache_clip = clip
     if not obstacles:
         for ob in bpy.context.scene.objects:
             if ob.collision is not None:
@@ -59,6 +62,7 @@ def main():
                         help="Embers per Second instead of the preset's (the reference fire's: a preset fire k "
                              "times its reference sheds 1/√k as many)")
     parser.add_argument("--resolution", type=int, help="the domain's resolution instead of the preset's")
+    parser.add_argument("--clip", type=float, help="the cache's Clip instead of the default")
     parser.add_argument("--cutaway", nargs="+", default=[], metavar="OBJECT",
                         help="objects the camera does not see (they still act on the fire)")
     parser.add_argument("--out", type=pathlib.Path, default=OUT)
@@ -73,13 +77,14 @@ def main():
     variant = "".join([f"_az{args.azimuth:g}" if args.azimuth else "", "_no_obstacles" if args.no_obstacles else "",
                        f"_smoke{args.smoke:g}" if args.smoke is not None else "",
                        f"_embers{args.embers:g}" if args.embers is not None else "",
+                       f"_clip{args.clip:g}" if args.clip is not None else "",
                        "_cutaway" if args.cutaway else ""])
     args.out.mkdir(parents=True, exist_ok=True)
     blender_fire_addon.register()
     try:
         with tempfile.TemporaryDirectory() as scratch:
             domain = _bake(args.preset, args.frames, pathlib.Path(scratch), obstacles=not args.no_obstacles,
-                           smoke=args.smoke, embers=args.embers, resolution=args.resolution)
+                           smoke=args.smoke, embers=args.embers, resolution=args.resolution, clip=args.clip)
             scene = bpy.context.scene
             camera = fire_render.stage(scene, domain, width=args.size[0], height=args.size[1], samples=args.samples,
                                        elevation_degrees=args.elevation, zoom=args.zoom)

@@ -30,6 +30,14 @@ Rendered in Cycles beside Half, the difference is below the noise of a change of
 pixel or two (bench/bench_cache_size.py --renders); a close-up where one covers several shows a faint texture
 in the brightest gas."""
 
+DEFAULT_CLIP = 0.02
+"""The flame at which the fire material's colour ramp starts (``build.material.FLAME_RANGE``). The voxels under
+it, a fringe a voxel or two deep round the flames, only glow dark red and dim what is behind them a little:
+rendered in Cycles beside a bake at 0.01 (the default before), the difference is below the noise of a change of
+seed, at the stage's framing and three times closer alike (bench/bench_cache_size.py --renders), and the files
+are a tenth smaller. A bake's digest counts it as 0.01 (``scene.bake_digest.CLIP_BEFORE``), so the bakes of a
+file saved before are not marked outdated."""
+
 STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST = "EVERY_FRAME", "EVERY_N", "LAST"
 STATE_MODES = (STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST)
 
@@ -42,10 +50,9 @@ class CacheOptions:
     """Significant bits the flame grid's values keep (``vdb_io.round_to_bits``); None: all the precision holds."""
     grids: tuple = ("flame", "temperature", "velocity")
     """The grids written (engine names), in the engine's order; ``flame`` always among them."""
-    clip: float = 0.01
+    clip: float = DEFAULT_CLIP
     """Voxels whose density is below it are left out of every grid (empty space, as Mantaflow's Clip), and
-    voxels whose flame is below it out of the flame grid. The default is half the flame at which the fire
-    material's colour ramp starts (``build.material.FLAME_RANGE``: 0.02)."""
+    voxels whose flame is below it out of the flame grid."""
     state_mode: str = STATE_LAST
     state_interval: int = 10
     """With ``STATE_EVERY_N``: frames ``first + N − 1``, ``first + 2N − 1``, … keep their state."""

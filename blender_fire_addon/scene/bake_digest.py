@@ -14,7 +14,8 @@ drivers, constraints, modifiers, image pixels edited in place.
 Which optional grids a bake writes leaves the frames' look as it is, so the digest does not follow them all:
 the Temperature tick is not in it (a new fire material does not read the grid, so it stopped being a default;
 a bake made while it was keeps its digest), and the Compact precision counts as Half (it renders the same:
-bench/bench_cache_size.py; a bake made at Half, the default before, keeps its digest). A grid the scene reads
+bench/bench_cache_size.py; a bake made at Half, the default before, keeps its digest), and so does the default
+Clip count as the one before it (0.02 as 0.01: they render the same). A grid the scene reads
 now and the shown bake lacks (the temperature once the material's blue base is on, the velocity once the
 scene renders motion blur, a grid ticked since) is found by ``bake.session.missing_grids`` instead, against the
 grids the bake's frames hold.
@@ -34,6 +35,9 @@ _NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start"
              "show_domain_box", "light_collection", "light_linking_collection", "state_files", "state_interval",
              "embers_object", "frame_start", "frame_end", "use_scene_frame_range"}
 """Domain settings a bake does not read for its frames (or writes itself)."""
+CLIP_BEFORE = 0.01
+"""The Clip's default before it became 0.02 (bake.cache_options.DEFAULT_CLIP): the default digests as this, so the
+bakes of a file saved before keep their digest."""
 
 _FIELD_ALIASES = (("strength", "linear_drag", "guide_minimum"), ("quadratic_drag", "harmonic_damping"),
                   ("flow", "inflow"), ("size", "rest_length"))
@@ -143,10 +147,13 @@ def bake_digest(scene, domain) -> str:
     if render.use_motion_blur and "VELOCITY" not in settings.cache_grids:  # the bake writes velocity for it
         digest.add("motion blur", True)
     animated = _add_object(digest, domain, mesh=False)
-    # Temperature counted as ticked always (bake.session.missing_grids follows the tick), Compact as Half.
+    # Temperature counted as ticked always (bake.session.missing_grids follows the tick), Compact as Half, the
+    # default Clip as the one before it.
     values = {"cache_grids": _plain(set(settings.cache_grids) | {"TEMPERATURE"})}
     if settings.cache_precision == "COMPACT":
         values["cache_precision"] = "HALF"
+    if abs(settings.cache_clip - settings.bl_rna.properties["cache_clip"].default) < 1e-6:
+        values["cache_clip"] = float(np.float32(CLIP_BEFORE))  # as the property (a 32-bit float) holds it
     _add_group(digest, settings, "fire.domain", animated, skip=_NOT_READ, values=values)
     for obj in emitters_of(scene, domain):
         _add_object(digest, obj, mesh=True)

@@ -111,13 +111,18 @@ def test_other_nodes_that_read_the_temperature_count_too(sphere_domain):
 
 
 def test_the_digest_of_a_bake_at_the_old_cache_defaults_is_the_digest_at_the_new_ones(sphere_domain, empty_scene):
-    """Before, Temperature was ticked and the precision Half by default: a file made then, opened now, shows
-    its bake as it was (not outdated), though a new bake writes no temperature and rounds the flame."""
+    """Before, Temperature was ticked, the precision Half and the Clip 0.01 by default: a file made then, opened
+    now, shows its bake as it was (not outdated), though a new bake writes no temperature, rounds the flame and
+    leaves out the flame's fringe under 0.02."""
     settings = sphere_domain.fire.domain
     assert set(settings.cache_grids) == set() and settings.cache_precision == "COMPACT"
+    assert settings.cache_clip == pytest.approx(0.02)
     new = bake_digest(empty_scene, sphere_domain)
-    settings.cache_grids, settings.cache_precision = {"TEMPERATURE"}, "HALF"
+    settings.cache_grids, settings.cache_precision, settings.cache_clip = {"TEMPERATURE"}, "HALF", 0.01
     assert bake_digest(empty_scene, sphere_domain) == new
+    settings.cache_clip = 0.03
+    assert bake_digest(empty_scene, sphere_domain) != new
+    settings.cache_clip = 0.01
     settings.cache_precision = "FULL"
     assert bake_digest(empty_scene, sphere_domain) != new
     settings.cache_precision, settings.cache_grids = "HALF", {"TEMPERATURE", "DENSITY"}

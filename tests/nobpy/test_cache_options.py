@@ -48,14 +48,14 @@ def test_bad_options_say_what_is_wrong(fields, words):
 class _Settings:
     cache_grids = {"VELOCITY"}
     cache_precision = "FULL"
-    cache_clip = 0.02
+    cache_clip = 0.05
     state_files = STATE_EVERY_N
     state_interval = 3
 
 
 def test_a_domains_settings_become_options():
     options = CacheOptions.of_domain(_Settings())
-    assert options == CacheOptions(half_float=False, flame_bits=None, grids=("flame", "velocity"), clip=0.02,
+    assert options == CacheOptions(half_float=False, flame_bits=None, grids=("flame", "velocity"), clip=0.05,
                                    state_mode=STATE_EVERY_N, state_interval=3)
 
 
