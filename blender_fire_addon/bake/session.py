@@ -40,7 +40,7 @@ from ..core import Simulation, footprint, scale_factor, scaled_settings
 from ..core.lights import light_bounds
 from ..scene import checks, paths
 from ..scene.bake_digest import bake_digest
-from ..scene.domains import domain_grid, is_fire_domain
+from ..scene.domains import domain_grid, emitter_sweep, is_fire_domain
 from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
@@ -158,11 +158,14 @@ class BakeSession:
         # Here, on the main thread: loading may call into bpy, which the worker thread must never do.
         vdb_io.load_openvdb()
 
+        # The light table's box covers where the emitters are as the bake starts and, for those that move, where
+        # they go over the domain's whole frame range (the same box for every part of a bake), for a fire of their
+        # size (FireSizeSettings): a torch carried across the set keeps lights near it.
+        swept = self.reader.units.points_to_metres(emitter_sweep(self.scene, self.domain, *self.settings.frame_range(
+            self.scene)))
         simulation = self._new_simulation()
-        # The light table's box, from the emitters as the bake starts (the same for every part of a bake), for
-        # a fire of their size (FireSizeSettings).
         scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
-        lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources]),
+        lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources] + [swept]),
                                   scaled_settings(simulation.settings, scale), self.reader.density_settings(),
                                   self.grid, scale)
         checks.check_memory(self.settings.resolution, self.grid,

@@ -53,6 +53,42 @@ def emitters_of(scene, domain_obj) -> list:
     return sorted(found, key=lambda ob: ob.name)
 
 
+MAX_SWEEP_SAMPLES = 200
+"""Frames at most that ``emitter_sweep`` visits: every frame of a shorter range, else evenly spaced ones."""
+
+
+def may_move(obj) -> bool:
+    """Whether ``obj`` may move or change shape over time: it, or an object it is parented to, has animation
+    data (keyframes, drivers) or constraints, or it is deformed by an armature or animated shape keys."""
+    keys = getattr(obj.data, "shape_keys", None)
+    if keys is not None and keys.animation_data is not None:
+        return True
+    if any(modifier.type in {"ARMATURE", "HOOK"} for modifier in obj.modifiers):
+        return True
+    while obj is not None:
+        if obj.animation_data is not None or obj.constraints:
+            return True
+        obj = obj.parent
+    return False
+
+
+def emitter_sweep(scene, domain_obj, first: int, last: int) -> np.ndarray:
+    """(N, 3) world points (scene units) the domain's emitters that may move (``may_move``) cover over frames
+    ``first``–``last``: their bounding boxes' corners at each frame (or at MAX_SWEEP_SAMPLES evenly spaced ones).
+    Sets the scene's frame: the caller sets it back. Empty when no emitter may move."""
+    moving = [ob for ob in emitters_of(scene, domain_obj) if may_move(ob)]
+    if not moving or last < first:
+        return np.zeros((0, 3))
+    frames = np.unique(np.round(np.linspace(first, last, min(last - first + 1, MAX_SWEEP_SAMPLES))).astype(int))
+    corners = []
+    for frame in frames:
+        scene.frame_set(int(frame))
+        for ob in moving:
+            local = np.c_[np.array([tuple(c) for c in ob.bound_box], np.float64), np.ones(8)]
+            corners.append(local @ matrix_array(ob.matrix_world).T)
+    return np.concatenate(corners)[:, :3]
+
+
 def flow_objects_of(scene, domain_obj) -> list:
     found = [ob for ob in scene.objects if ob.fire.role == "FLOW" and ob.fire.flow.domain == domain_obj]
     return sorted(found, key=lambda ob: ob.name)

@@ -1,8 +1,10 @@
-"""Animated things change the fire at the time they change: a keyframed vortex, a moving emitter."""
+"""Animated things change the fire at the time they change: a keyframed vortex, a moving emitter (and the
+lights that follow its fire)."""
 
 import bpy
 import numpy as np
 
+from blender_fire_addon.build import light_rig
 from tests.support.blender_scenes import (
     add_sphere,
     bake,
@@ -87,6 +89,31 @@ def test_a_moving_emitter_moves_the_fire(empty_scene, cache_dir, openvdb):
     # sphere, not the glow on it) trail behind it: about 8 cm here, at 3.2 m/s.
     flames = _flame_centroid(openvdb, domain, 12, above=0.2)
     assert flames[0] - sphere.location.x < still[0] - 0.04
+
+
+def _light_centre(domain, frame):
+    """The lights' energy-weighted mean world position at ``frame``."""
+    bpy.context.scene.frame_set(frame)
+    lights = list(light_rig.light_collection(domain).objects)
+    energy = np.array([ob.data.energy for ob in lights])
+    positions = np.array([tuple(ob.matrix_world.translation) for ob in lights])
+    return (positions * energy[:, None]).sum(axis=0) / energy.sum()
+
+
+def test_the_lights_follow_a_moving_emitters_fire(empty_scene, cache_dir):
+    """The light table's box spans where the emitter goes over the bake, not only where it starts: a sphere
+    carried 1.6 m along X keeps the brightest lights near it (with the box of its start, every light stayed
+    at the start and the end's light came from there)."""
+    sphere = add_sphere(radius=0.3)
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=24, frames=(1, 12))
+    domain.scale.x *= 1.6
+    sphere.location = (-0.8, 0.0, 0.0)
+    sphere.keyframe_insert("location", frame=0)
+    sphere.location = (0.8, 0.0, 0.0)
+    sphere.keyframe_insert("location", frame=12)
+    bake(domain)
+    xs = [_light_centre(domain, frame)[0] for frame in (2, 12)]
+    assert xs[0] < -0.2 and xs[1] > 0.2, xs
 
 
 def test_a_deforming_mesh_emits_where_its_evaluated_surface_is(empty_scene, cache_dir, openvdb):
