@@ -105,6 +105,9 @@ RECIPES = {
         "size.reference_diameter": 6.0,  # the 2 m plane burns only along a thin ring: flames about 0.5 m
         "puffing.strength": 0.0,  # the ring is a line of fire, not a pool: no rings round the whole plane
         "lights.cells": (3, 3, 1),
+        # The burning plane is the floor the ring runs over: lit by it (not left black inside a glowing floor).
+        # Its lights stand over the ring, not centimetres from a log, so they make no hot spots on it.
+        "lights.light_emitters": True,
     },
     "Moving_Torch": {
         "resolution": 80,

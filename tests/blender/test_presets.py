@@ -175,6 +175,9 @@ def test_the_burning_ring_is_lit_at_one_point_and_its_maps_travel_with_the_file(
     # A quarter of a second after the start only the +X side of the ring (black in the propagation map) burns.
     x, y, _ = density_centroid(openvdb, frame_path(domain, 6), domain)
     assert x > 0.45 and abs(y) < 0.25
+    # The plane is the floor the ring runs over: its lights light it (Light the Emitters), the fire does not.
+    assert domain.fire.domain.lights.light_emitters
+    assert set(domain.fire.domain.light_linking_collection.objects) == {domain}
 
 
 def test_the_moving_torch_moves_and_its_fire_follows(empty_scene, cache_dir, openvdb):
@@ -188,3 +191,11 @@ def test_the_moving_torch_moves_and_its_fire_follows(empty_scene, cache_dir, ope
     first = density_centroid(openvdb, frame_path(domain, 4), domain)[0]
     last = density_centroid(openvdb, frame_path(domain, 24), domain)[0]
     assert last > first + 0.4
+    # Its lights go with it: the light table's box spans the swing, and the lit cells follow the fire.
+    lights = list(domain.fire.domain.light_collection.objects)
+    centres = []
+    for frame in (4, 24):
+        scene.frame_set(frame)
+        energy = np.array([ob.data.energy for ob in lights])
+        centres.append(float(np.dot(energy, [ob.matrix_world.translation.x for ob in lights]) / energy.sum()))
+    assert centres[1] > centres[0] + 0.4, centres

@@ -94,5 +94,5 @@ domain.embers.max_count = 5000
 domain.lights.name = ''
 domain.lights.cells = (3, 3, 1)
 domain.lights.strength = 1.0
-domain.lights.light_emitters = False
+domain.lights.light_emitters = True
 domain.lights.jitter = 0.10000000149011612
