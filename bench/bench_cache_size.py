@@ -14,9 +14,9 @@ frames, and its files of the last ten frames.
 tools/fire_render.py, its camera ZOOM times closer: 3 is a close-up in which a voxel covers several pixels)
 beside the same frame baked at the Clip before (0.01), at Half and at Full precision without clip, and beside
 the default bake rendered with another seed (the noise a render has anyway), and prints the pixel differences
-(0–255 of the 8-bit PNGs; in the whole picture and in the box round the fire, which a close-up fills): the
-Compact precision and the default Clip must change the picture less than a new seed does. The PNGs stay in
-out/bench_cache_size/.
+(0–255 of the 8-bit PNGs; in the whole picture and in the box round the fire, which a close-up fills): at the
+stage's framing the Compact precision and the default Clip must change the picture less than a new seed does.
+The PNGs stay in out/bench_cache_size/.
 
     .venv/bin/python bench/bench_cache_size.py [--runs 128:60 256:10 256:30] [--no-mantaflow]
     .venv/bin/python bench/bench_cache_size.py --runs --renders 256:10 128:60 128:60:3    # renders only
