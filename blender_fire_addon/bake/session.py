@@ -161,8 +161,8 @@ class BakeSession:
         # The light table's box covers where the emitters are as the bake starts and, for those that move, where
         # they go over the domain's whole frame range (the same box for every part of a bake), for a fire of their
         # size (FireSizeSettings): a torch carried across the set keeps lights near it.
-        swept = self.reader.units.points_to_metres(emitter_sweep(self.scene, self.domain, *self.settings.frame_range(
-            self.scene)))
+        swept = self.reader.units.points_to_metres(emitter_sweep(self.scene, self.view_layer, self.domain,
+                                                                 *self.settings.frame_range(self.scene)))
         simulation = self._new_simulation()
         scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
         lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources] + [swept]),

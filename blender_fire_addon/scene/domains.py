@@ -72,7 +72,7 @@ def may_move(obj) -> bool:
     return False
 
 
-def emitter_sweep(scene, domain_obj, first: int, last: int) -> np.ndarray:
+def emitter_sweep(scene, view_layer, domain_obj, first: int, last: int) -> np.ndarray:
     """(N, 3) world points (scene units) the domain's emitters that may move (``may_move``) cover over frames
     ``first``–``last``: their bounding boxes' corners at each frame (or at MAX_SWEEP_SAMPLES evenly spaced ones).
     Sets the scene's frame: the caller sets it back. Empty when no emitter may move."""
@@ -83,9 +83,11 @@ def emitter_sweep(scene, domain_obj, first: int, last: int) -> np.ndarray:
     corners = []
     for frame in frames:
         scene.frame_set(int(frame))
+        depsgraph = view_layer.depsgraph  # evaluated by frame_set, as the bake's reader reads it
         for ob in moving:
-            local = np.c_[np.array([tuple(c) for c in ob.bound_box], np.float64), np.ones(8)]
-            corners.append(local @ matrix_array(ob.matrix_world).T)
+            evaluated = ob.evaluated_get(depsgraph)  # its deformed shape's box, not the original mesh's
+            local = np.c_[np.array([tuple(c) for c in evaluated.bound_box], np.float64), np.ones(8)]
+            corners.append(local @ matrix_array(evaluated.matrix_world).T)
     return np.concatenate(corners)[:, :3]
 
 

@@ -3,9 +3,12 @@ lights that follow its fire)."""
 
 import bpy
 import numpy as np
+import pytest
 
 from blender_fire_addon.build import light_rig
+from blender_fire_addon.scene.domains import emitter_sweep
 from tests.support.blender_scenes import (
+    add_plane,
     add_sphere,
     bake,
     density_centroid,
@@ -114,6 +117,25 @@ def test_the_lights_follow_a_moving_emitters_fire(empty_scene, cache_dir):
     bake(domain)
     xs = [_light_centre(domain, frame)[0] for frame in (2, 12)]
     assert xs[0] < -0.2 and xs[1] > 0.2, xs
+
+
+def test_the_light_box_follows_an_emitter_deformed_by_shape_keys_but_not_a_still_one(empty_scene, cache_dir):
+    """Where a bake's lights must reach (scene.domains.emitter_sweep): the deformed shape's corners over the
+    frames for an emitter whose shape keys are animated; nothing for one that cannot move."""
+    plane = add_plane(size=1.0)
+    domain = quick_fire(plane, cache_dir=cache_dir, resolution=24, frames=(1, 10))
+    layer = bpy.context.view_layer
+    assert emitter_sweep(empty_scene, layer, domain, 1, 10).shape == (0, 3)  # a still plane: its start is enough
+    plane.shape_key_add(name="Basis")
+    stretched = plane.shape_key_add(name="Stretched")
+    for point in stretched.data:
+        point.co.x += 2.0
+    stretched.value = 0.0
+    stretched.keyframe_insert("value", frame=1)
+    stretched.value = 1.0
+    stretched.keyframe_insert("value", frame=10)
+    corners = emitter_sweep(empty_scene, layer, domain, 1, 10)
+    assert corners[:, 0].min() == pytest.approx(-0.5, abs=1e-4) and corners[:, 0].max() == pytest.approx(2.5, abs=1e-4)
 
 
 def test_a_deforming_mesh_emits_where_its_evaluated_surface_is(empty_scene, cache_dir, openvdb):
