@@ -7,6 +7,7 @@ import math
 import bpy
 import numpy as np
 import pytest
+from mathutils import Vector
 
 from blender_fire_addon.preview import display as preview_display
 from blender_fire_addon.scene.bake_digest import bake_digest
@@ -15,6 +16,7 @@ from blender_fire_addon.scene.obstacles import obstacle_objects
 from blender_fire_addon.scene.reader import SceneReader
 from tests.blender.test_panels import _draw_all
 from tests.support.blender_scenes import (
+    add_keyframed_shape_key,
     add_plane,
     bake,
     baked_grids,
@@ -170,14 +172,9 @@ def test_a_resumed_bake_with_moving_and_deforming_obstacles_equals_one_in_one_go
     bpy.ops.mesh.primitive_cylinder_add(vertices=16, radius=0.06, depth=0.8, location=(0, 0, 0.2),
                                         rotation=(0, math.pi / 2, 0))
     log = _collide(bpy.context.active_object)
-    log.shape_key_add(name="Basis")
-    bent = log.shape_key_add(name="Bent")
-    for point, rest in zip(bent.data, log.data.vertices):  # local Z runs along the log, local X is world -Z
-        point.co.x = rest.co.x + 0.1 * (rest.co.z / 0.4) ** 2  # its ends bend down
-    bent.value = 0.0
-    bent.keyframe_insert("value", frame=1)
-    bent.value = 1.0
-    bent.keyframe_insert("value", frame=14)
+    # Local Z runs along the log, local X is world -Z: its ends bend down.
+    add_keyframed_shape_key(log, "Bent", lambda co: co + Vector((0.1 * (co.z / 0.4) ** 2, 0.0, 0.0)),
+                            frames=(1, 14))
 
     outcome = cancel_after(domain, 4)
     last = outcome.frames[1]

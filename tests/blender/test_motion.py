@@ -4,10 +4,12 @@ lights that follow its fire)."""
 import bpy
 import numpy as np
 import pytest
+from mathutils import Vector
 
 from blender_fire_addon.build import light_rig
 from blender_fire_addon.scene.domains import emitter_sweep
 from tests.support.blender_scenes import (
+    add_keyframed_shape_key,
     add_plane,
     add_sphere,
     bake,
@@ -126,14 +128,7 @@ def test_the_light_box_follows_an_emitter_deformed_by_shape_keys_but_not_a_still
     domain = quick_fire(plane, cache_dir=cache_dir, resolution=24, frames=(1, 10))
     layer = bpy.context.view_layer
     assert emitter_sweep(empty_scene, layer, domain, 1, 10).shape == (0, 3)  # a still plane: its start is enough
-    plane.shape_key_add(name="Basis")
-    stretched = plane.shape_key_add(name="Stretched")
-    for point in stretched.data:
-        point.co.x += 2.0
-    stretched.value = 0.0
-    stretched.keyframe_insert("value", frame=1)
-    stretched.value = 1.0
-    stretched.keyframe_insert("value", frame=10)
+    add_keyframed_shape_key(plane, "Stretched", lambda co: co + Vector((2.0, 0.0, 0.0)), frames=(1, 10))
     corners = emitter_sweep(empty_scene, layer, domain, 1, 10)
     assert corners[:, 0].min() == pytest.approx(-0.5, abs=1e-4) and corners[:, 0].max() == pytest.approx(2.5, abs=1e-4)
 
@@ -143,14 +138,8 @@ def test_a_deforming_mesh_emits_where_its_evaluated_surface_is(empty_scene, cach
     plane = bpy.context.active_object
     domain = quick_fire(plane, cache_dir=cache_dir, resolution=24, frames=(1, 12))
     domain.scale.x *= 1.6
-    plane.shape_key_add(name="Basis")
-    moved = plane.shape_key_add(name="Moved")
-    for point in moved.data:
-        point.co.x += 1.2  # the whole surface slides to +X as the key's value goes 0 → 1
-    moved.value = 0.0
-    moved.keyframe_insert("value", frame=0)
-    moved.value = 1.0
-    moved.keyframe_insert("value", frame=12)
+    # The whole surface slides to +X as the key's value goes 0 → 1.
+    add_keyframed_shape_key(plane, "Moved", lambda co: co + Vector((1.2, 0.0, 0.0)), frames=(0, 12))
     bake(domain)
     start = density_centroid(openvdb, frame_path(domain, 2), domain)
     end = density_centroid(openvdb, frame_path(domain, 12), domain)

@@ -6,10 +6,12 @@ import os
 import bpy
 import numpy as np
 import pytest
+from mathutils import Vector
 
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.scene import paths
 from tests.support.blender_scenes import (
+    add_keyframed_shape_key,
     add_plane,
     add_sphere,
     bake,
@@ -111,14 +113,7 @@ def test_vortices_are_born_on_the_chosen_object(empty_scene, cache_dir):
 def test_a_deforming_volume_emitter_burns_where_its_mesh_is(empty_scene, cache_dir, openvdb):
     bpy.ops.mesh.primitive_cube_add(size=0.6)
     cube = bpy.context.active_object
-    cube.shape_key_add(name="Basis")
-    up = cube.shape_key_add(name="Up")
-    for point in up.data:
-        point.co.z += 1.0
-    up.value = 0.0
-    up.keyframe_insert("value", frame=1)
-    up.value = 1.0
-    up.keyframe_insert("value", frame=2)
+    add_keyframed_shape_key(cube, "Up", lambda co: co + Vector((0.0, 0.0, 1.0)), frames=(1, 2))
     domain = quick_fire(cube, cache_dir=cache_dir, resolution=32, frames=(1, 10))
     cube.fire.emitter.emission = "VOLUME"
     cube.fire.emitter.glimmers_min, cube.fire.emitter.glimmers_max = 30, 40

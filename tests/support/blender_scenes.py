@@ -16,6 +16,21 @@ def add_plane(size=1.0, location=(0.0, 0.0, 0.0)):
     return bpy.context.active_object
 
 
+def add_keyframed_shape_key(obj, name, shifted, frames):
+    """A shape key ``name`` on mesh ``obj`` moving each vertex from where it rests to ``shifted(rest)`` (a
+    Vector of the mesh's local coordinates → where it goes), its value keyframed from 0 at ``frames[0]`` to 1 at
+    ``frames[1]``: a mesh that deforms while the object stays put."""
+    if obj.data.shape_keys is None:
+        obj.shape_key_add(name="Basis")
+    key = obj.shape_key_add(name=name)
+    for point, vertex in zip(key.data, obj.data.vertices):
+        point.co = shifted(vertex.co.copy())
+    for frame, value in zip(frames, (0.0, 1.0)):
+        key.value = value
+        key.keyframe_insert("value", frame=frame)
+    return key
+
+
 def select_only(*objects):
     for ob in bpy.context.selected_objects:
         ob.select_set(False)
