@@ -114,6 +114,10 @@ RECIPES = {
         "steps_per_frame": 3,  # the torch moves fast: finer steps keep its trail smooth
         "size.reference_diameter": 0.3,
         **TORCH_PUFFING,
+        # Its flames trail 0.6-0.7 m behind the head as it crosses (twice the fire's size): rings about as wide
+        # as that trail (3 D, not the still torch's 1.2 D, which the trail outruns within a puff), stronger and
+        # reaching further, so the whole trailing flame puffs as the still torch's does.
+        "puffing.ring_radius": 3.0, "puffing.strength": 7.0, "puffing.reach": 1.0, "puffing.falloff": 1.0,
         "glimmers.attached_fraction": 0.2,
         "glimmers.speed_min": 1.0, "glimmers.speed_max": 1.6,
         "glimmers.base_speed": 1.6,

@@ -46,6 +46,10 @@ TORCH_SWING = 0.8
 """How far the moving torch travels either side of the cursor, metres."""
 TORCH_SWING_FRAMES = 36
 """Frames for one crossing; the motion repeats (a Cycles modifier), so any frame range works."""
+TORCH_TURN_FRAMES = 4
+"""The torch slows and turns over about this many frames either side of each end (its keyframes' handles):
+a brisk turn, so it crosses at a steady pace and its flames trail at one length. Eased over the whole
+crossing, its flames would lie down and stand up twice a swing, a slow bending that outweighs their puffing."""
 
 
 class _Builder:
@@ -228,13 +232,20 @@ def _moving_torch(b: _Builder):
 
 
 def _swing(ob, swing):
-    """Keyframe ``ob`` to cross from -swing to +swing (scene units) and back along X, over and over."""
+    """Keyframe ``ob`` to cross from -swing to +swing (scene units) and back along X, over and over, at a
+    steady pace with brisk turns (TORCH_TURN_FRAMES)."""
     x = ob.location.x
     for frame, offset in ((1, -swing), (1 + TORCH_SWING_FRAMES, swing), (1 + 2 * TORCH_SWING_FRAMES, -swing)):
         ob.location.x = x + offset
         ob.keyframe_insert("location", index=0, frame=frame)
     ob.location.x = x - swing
     fcurve = ob.animation_data.action.fcurve_ensure_for_datablock(ob, "location", index=0)
+    for key in fcurve.keyframe_points:  # flat handles, short: still at each end, then straight across
+        frame, value = key.co
+        key.handle_left_type = key.handle_right_type = "FREE"
+        key.handle_left = (frame - TORCH_TURN_FRAMES, value)
+        key.handle_right = (frame + TORCH_TURN_FRAMES, value)
+    fcurve.update()
     fcurve.modifiers.new("CYCLES")
 
 

@@ -70,16 +70,7 @@ def test_quick_fire_on_a_plane_puffs_at_one_and_a_half_over_root_d(empty_scene, 
     assert abs(peak - f) <= 0.25 * f and share > 0.5  # most of the 0.3–6 Hz power within ±25 % of f
 
 
-SWING_OUTWEIGHS_PUFFING = pytest.mark.xfail(
-    strict=True, reason="not met (issue 10): the moving torch's upper flame follows its swing first (peak at "
-                        "0.69 Hz, twice the 3 s swing: the flames lie down while it moves fast and stand up where "
-                        "it turns); its puffing at 2.74 Hz keeps 5-35 % of the power within ±25 % (seeds 0-2). "
-                        "Neither a finer grid (70), a longer record, rings that follow the torch's frame and lean "
-                        "with its flame, nor a circular path at constant speed brought it above 50 %")
-
-
-@pytest.mark.parametrize("key", ["CAMPFIRE", "TEMPEST", "TORCH",
-                                 pytest.param("MOVING_TORCH", marks=SWING_OUTWEIGHS_PUFFING)])
+@pytest.mark.parametrize("key", ["CAMPFIRE", "TEMPEST", "TORCH", "MOVING_TORCH"])
 def test_a_preset_fire_puffs_at_its_frequency(empty_scene, cache_dir, openvdb, key):
     assert bpy.ops.fire.add_preset_fire(preset=key) == {"FINISHED"}
     domain = bpy.context.active_object

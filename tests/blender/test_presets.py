@@ -188,6 +188,19 @@ def test_the_moving_torch_moves_and_its_fire_follows(empty_scene, cache_dir, ope
     start = head.matrix_world.translation.x
     scene.frame_set(24)
     assert head.matrix_world.translation.x > start + 0.5  # swinging towards +X
+    # At a steady pace between brisk turns (its flames trail at one length, so their puffing shows): the same
+    # speed, about 1.1 m/s, over the middle of the crossing, and still at the end.
+    fps = scene.render.fps / scene.render.fps_base
+    xs = []
+    for frame in range(8, 32):
+        scene.frame_set(frame)
+        xs.append(head.matrix_world.translation.x)
+    speeds = np.diff(xs) * fps
+    assert 1.0 < speeds.min() and speeds.max() < 1.2, speeds
+    scene.frame_set(37)
+    turn = head.matrix_world.translation.x
+    scene.frame_set(38)
+    assert abs(head.matrix_world.translation.x - turn) * fps < 0.5
     first = density_centroid(openvdb, frame_path(domain, 4), domain)[0]
     last = density_centroid(openvdb, frame_path(domain, 24), domain)[0]
     assert last > first + 0.4
