@@ -70,7 +70,9 @@ def test_quick_fire_on_a_plane_puffs_at_one_and_a_half_over_root_d(empty_scene, 
     assert abs(peak - f) <= 0.25 * f and share > 0.5  # most of the 0.3–6 Hz power within ±25 % of f
 
 
-@pytest.mark.parametrize("key", ["CAMPFIRE", "TEMPEST", "TORCH", "MOVING_TORCH"])
+# Every preset that puffs (the Candle is steady, below; the Burning Ring is a line of fire running round a ring,
+# not a pool, and sheds no rings).
+@pytest.mark.parametrize("key", ["CAMPFIRE", "TEMPEST", "TORCH", "MOVING_TORCH", "OVERHANG"])
 def test_a_preset_fire_puffs_at_its_frequency(empty_scene, cache_dir, openvdb, key):
     assert bpy.ops.fire.add_preset_fire(preset=key) == {"FINISHED"}
     domain = bpy.context.active_object

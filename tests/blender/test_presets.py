@@ -177,6 +177,7 @@ def test_the_burning_ring_is_lit_at_one_point_and_its_maps_travel_with_the_file(
     assert x > 0.45 and abs(y) < 0.25
     # The plane is the floor the ring runs over: its lights light it (Light the Emitters), the fire does not.
     assert domain.fire.domain.lights.light_emitters
+    assert domain.fire.domain.puffing.strength == 0  # a line of fire round a ring, not a pool: it sheds no rings
     assert set(domain.fire.domain.light_linking_collection.objects) == {domain}
 
 
