@@ -3,6 +3,7 @@ from mathutils import Vector
 
 from ..build import domain as domain_setup
 from ..core import FireSizeSettings, bounds_diameter, expected_flame_height
+from ..scene.domains import moving_sweep
 from ..scene.units import SceneUnits
 from ..scene.words import report
 
@@ -22,6 +23,20 @@ def _world_bounds(objects):
             lo = Vector(map(min, lo, co))
             hi = Vector(map(max, hi, co))
     return lo, hi
+
+
+def _sweep_bounds(context, meshes):
+    """(lo, hi) of where the meshes that may move go over the scene's frame range; None when none moves. The
+    scene's frame is set back as it was."""
+    scene = context.scene
+    frame, subframe = scene.frame_current, scene.frame_subframe
+    try:
+        points = moving_sweep(scene, context.view_layer, meshes, scene.frame_start, scene.frame_end)
+    finally:
+        scene.frame_set(frame, subframe=subframe)
+    if len(points) == 0:
+        return None
+    return Vector(points.min(axis=0)), Vector(points.max(axis=0))
 
 
 class FIRE_OT_quick_fire(bpy.types.Operator):
@@ -56,6 +71,11 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         # scene units).
         units = SceneUnits.of(context.scene)
         diameter = bounds_diameter(units.to_metres(lo), units.to_metres(hi))
+        # Round where they go, too, for those that move (keyframed, parented, deformed) over the scene's frames:
+        # a torch carried across the set keeps its fire inside the box. The fire's size stays what it is now.
+        moved = _sweep_bounds(context, meshes)
+        if moved is not None:
+            lo, hi = Vector(map(min, lo, moved[0])), Vector(map(max, hi, moved[1]))
         flames = units.length_to_scene(expected_flame_height(FireSizeSettings(), diameter))
         bottom, top = lo.z - ROOM_BELOW * flames, hi.z + ROOM_ABOVE * flames
         centre = Vector(((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, (bottom + top) / 2))
@@ -68,6 +88,10 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
             ob.select_set(False)
         domain.select_set(True)
         context.view_layer.objects.active = domain
+        if moved is not None:
+            scene = context.scene
+            self.report({"INFO"}, report("The fire's box spans where the moving meshes go over frames {first}–{last}",
+                                         first=scene.frame_start, last=scene.frame_end))
         if skipped:
             names = ", ".join(f"\"{ob.name}\"" for ob in skipped[:4]) + (" …" if len(skipped) > 4 else "")
             self.report({"WARNING"}, report("Only meshes with faces can burn; skipped {names}", names=names))

@@ -54,7 +54,7 @@ def emitters_of(scene, domain_obj) -> list:
 
 
 MAX_SWEEP_SAMPLES = 200
-"""Frames at most that ``emitter_sweep`` visits: every frame of a shorter range, else evenly spaced ones."""
+"""Frames at most that ``moving_sweep`` visits: every frame of a shorter range, else evenly spaced ones."""
 
 
 def may_move(obj) -> bool:
@@ -73,10 +73,16 @@ def may_move(obj) -> bool:
 
 
 def emitter_sweep(scene, view_layer, domain_obj, first: int, last: int) -> np.ndarray:
-    """(N, 3) world points (scene units) the domain's emitters that may move (``may_move``) cover over frames
+    """(N, 3) world points (scene units) the domain's emitters that may move cover over frames ``first``–``last``
+    (``moving_sweep``)."""
+    return moving_sweep(scene, view_layer, emitters_of(scene, domain_obj), first, last)
+
+
+def moving_sweep(scene, view_layer, objects, first: int, last: int) -> np.ndarray:
+    """(N, 3) world points (scene units) the ``objects`` that may move (``may_move``) cover over frames
     ``first``–``last``: their bounding boxes' corners at each frame (or at MAX_SWEEP_SAMPLES evenly spaced ones).
-    Sets the scene's frame: the caller sets it back. Empty when no emitter may move."""
-    moving = [ob for ob in emitters_of(scene, domain_obj) if may_move(ob)]
+    Sets the scene's frame: the caller sets it back. Empty when none may move."""
+    moving = [ob for ob in objects if may_move(ob)]
     if not moving or last < first:
         return np.zeros((0, 3))
     frames = np.unique(np.round(np.linspace(first, last, min(last - first + 1, MAX_SWEEP_SAMPLES))).astype(int))

@@ -60,6 +60,29 @@ def test_quick_fire_on_a_plane_and_a_sphere_makes_one_domain(empty_scene):
     assert [ob.name for ob in bpy.data.objects if ob.fire.role == "DOMAIN"] == [domain.name]
 
 
+def test_quick_fire_on_a_moving_mesh_spans_its_path(empty_scene):
+    """A sphere keyframed 2 m along X over the scene's frames: the box reaches round both ends of its path, with
+    the room of a fire the sphere's size (not its path's), and the scene stays at its frame."""
+    scene = empty_scene
+    scene.frame_start, scene.frame_end = 1, 24
+    sphere = add_sphere(radius=0.25)
+    for frame, x in ((1, 0.0), (24, 2.0)):
+        sphere.location.x = x
+        sphere.keyframe_insert("location", index=0, frame=frame)
+    scene.frame_set(5)
+    start = sphere.matrix_world.translation.copy()
+    select_only(sphere)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    assert scene.frame_current == 5 and sphere.matrix_world.translation == start
+    lo, hi = domain_bounds(domain)
+    box = np.array([tuple(c) for c in sphere.bound_box])  # the sphere's own box, at x = 0 and at x = 2
+    low, high = box.min(axis=0), box.max(axis=0) + [2.0, 0.0, 0.0]
+    flames = expected_flame_height(FireSizeSettings(), bounds_diameter(box.min(axis=0), box.max(axis=0)))
+    np.testing.assert_allclose(lo, low - flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_BELOW]), atol=1e-4)
+    np.testing.assert_allclose(hi, high + flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_ABOVE]), atol=1e-4)
+
+
 def test_quick_fire_reports_what_it_cannot_burn(empty_scene):
     sphere = add_sphere()
     bpy.ops.object.camera_add()
