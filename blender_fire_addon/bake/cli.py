@@ -192,6 +192,8 @@ def _bake(domain, frames, output) -> bool:
         _say(f"error: \"{name}\": the bake could not start ({type(exc).__name__}: {exc}); no frame was written")
         return False
     _say(f"\"{name}\": baking frames {first}–{last} into {session.folder}")
+    for warning in session.start_warnings():
+        _say(f"warning: \"{name}\": {warning}")
     if session.resumed_from is not None:
         _say(f"\"{name}\": resuming from the saved state of frame {session.resumed_from}")
     elif first > start:

@@ -40,11 +40,11 @@ from ..core import Simulation, footprint, scale_factor, scaled_settings
 from ..core.lights import light_bounds
 from ..scene import checks, paths
 from ..scene.bake_digest import bake_digest
-from ..scene.domains import domain_grid, emitter_sweep, is_fire_domain
+from ..scene.domains import domain_grid, emitters_of, frames_outside, is_fire_domain, moving_paths, path_points
 from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
-from ..scene.words import iface
+from ..scene.words import iface, report
 from . import baked_size, display, interrupt, retention, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
@@ -123,6 +123,7 @@ class BakeSession:
         self.keep_older_bakes = keep_older_bakes or output is not None
         self.threaded = threaded
         self.resumed_from: int | None = None  # the frame whose saved state the bake started from
+        self.leaving_box: dict = {}  # {emitter name: first frame its centre is outside the domain's box}
         self.replay_reason: str | None = None  # why a saved state before the part could not be used
         self.next_step = 1
         self.problem: str | None = None
@@ -161,8 +162,11 @@ class BakeSession:
         # The light table's box covers where the emitters are as the bake starts and, for those that move, where
         # they go over the domain's whole frame range (the same box for every part of a bake), for a fire of their
         # size (FireSizeSettings): a torch carried across the set keeps lights near it.
-        swept = self.reader.units.points_to_metres(emitter_sweep(self.scene, self.view_layer, self.domain,
-                                                                 *self.settings.frame_range(self.scene)))
+        moving = moving_paths(self.scene, self.view_layer, emitters_of(self.scene, self.domain),
+                              *self.settings.frame_range(self.scene))
+        # An emitter carried out of the box burns there unseen: the operator and the command say so.
+        self.leaving_box = frames_outside(self.domain, moving)
+        swept = self.reader.units.points_to_metres(path_points(moving))
         simulation = self._new_simulation()
         scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
         lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources] + [swept]),
@@ -378,6 +382,13 @@ class BakeSession:
 
     def _next_frame(self, outputs) -> int:
         return outputs[-1].frame + 1 if outputs else self.write_start
+
+    def start_warnings(self) -> list:
+        """What the artist should know as the bake starts: each emitter carried out of the domain's box (its fire
+        is cut off there), in Blender's translation."""
+        return [report("\"{emitter}\" leaves the fire's box at frame {frame}: its fire is cut off outside it. "
+                       "Make the domain larger (Quick Fire on a moving mesh spans its path)", emitter=name, frame=frame)
+                for name, frame in sorted(self.leaving_box.items())]
 
     def finish(self) -> BakeOutcome:
         """End the worker (if still running) and show what it finished. Safe to call once.

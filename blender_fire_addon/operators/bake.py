@@ -74,6 +74,8 @@ class _FireBake:
         elif session.resumed_from is not None:
             self.report({"INFO"}, report("\"{domain}\": resuming from the saved state of frame {frame}",
                                          domain=domain.name, frame=session.resumed_from))
+        for warning in session.start_warnings():
+            self.report({"WARNING"}, warning)
         return session
 
     def execute(self, context):
@@ -97,6 +99,8 @@ class _FireBake:
                 self.report({"ERROR"}, report("\"{domain}\": {problem}", domain=domain.name, problem=str(exc)))
                 results.append({"CANCELLED"})
                 continue
+            for warning in session.start_warnings():
+                self.report({"WARNING"}, report("\"{domain}\": {warning}", domain=domain.name, warning=warning))
             outcome = session.run()
             results.append(_report_outcome(self, outcome, domain_name=domain.name))
             if outcome.cancelled:  # Ctrl+C stops the whole batch

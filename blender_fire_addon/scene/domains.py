@@ -79,22 +79,46 @@ def emitter_sweep(scene, view_layer, domain_obj, first: int, last: int) -> np.nd
 
 
 def moving_sweep(scene, view_layer, objects, first: int, last: int) -> np.ndarray:
-    """(N, 3) world points (scene units) the ``objects`` that may move (``may_move``) cover over frames
-    ``first``–``last``: their bounding boxes' corners at each frame (or at MAX_SWEEP_SAMPLES evenly spaced ones).
-    Sets the scene's frame: the caller sets it back. Empty when none may move."""
+    """(N, 3) world points (scene units) the ``objects`` that may move cover over frames ``first``–``last``:
+    every corner of their ``moving_paths``. Empty when none may move."""
+    return path_points(moving_paths(scene, view_layer, objects, first, last))
+
+
+def path_points(paths: dict) -> np.ndarray:
+    """(N, 3) every corner of ``moving_paths``' boxes; empty when there are none."""
+    return np.concatenate([corners.reshape(-1, 3) for _, corners in paths.values()]) if paths else np.zeros((0, 3))
+
+
+def moving_paths(scene, view_layer, objects, first: int, last: int) -> dict:
+    """{name: (frames (F,), corners (F, 8, 3))}: where each of the ``objects`` that may move (``may_move``) is over
+    frames ``first``–``last``, as its bounding box's world corners (scene units) at each frame (or at
+    MAX_SWEEP_SAMPLES evenly spaced ones). Sets the scene's frame: the caller sets it back."""
     moving = [ob for ob in objects if may_move(ob)]
     if not moving or last < first:
-        return np.zeros((0, 3))
+        return {}
     frames = np.unique(np.round(np.linspace(first, last, min(last - first + 1, MAX_SWEEP_SAMPLES))).astype(int))
-    corners = []
+    corners = {ob.name: [] for ob in moving}
     for frame in frames:
         scene.frame_set(int(frame))
         depsgraph = view_layer.depsgraph  # evaluated by frame_set, as the bake's reader reads it
         for ob in moving:
             evaluated = ob.evaluated_get(depsgraph)  # its deformed shape's box, not the original mesh's
             local = np.c_[np.array([tuple(c) for c in evaluated.bound_box], np.float64), np.ones(8)]
-            corners.append(local @ matrix_array(evaluated.matrix_world).T)
-    return np.concatenate(corners)[:, :3]
+            corners[ob.name].append((local @ matrix_array(evaluated.matrix_world).T)[:, :3])
+    return {name: (frames, np.array(boxes)) for name, boxes in corners.items()}
+
+
+def frames_outside(domain_obj, paths: dict) -> dict:
+    """{name: first frame}: the objects of ``moving_paths`` whose box's centre is outside the domain's box at some
+    frame, and the first such frame."""
+    inverse = np.linalg.inv(matrix_array(domain_obj.matrix_world))
+    outside = {}
+    for name, (frames, corners) in paths.items():
+        centres = np.c_[corners.mean(axis=1), np.ones(len(frames))] @ inverse.T  # in the box's own [-1, 1]³
+        beyond = np.flatnonzero((np.abs(centres[:, :3]) > 1.0 + 1e-6).any(axis=1))
+        if beyond.size:
+            outside[name] = int(frames[beyond[0]])
+    return outside
 
 
 def flow_objects_of(scene, domain_obj) -> list:

@@ -100,6 +100,19 @@ def test_the_command_bakes_every_domain_and_saves_only_when_asked(empty_scene, c
     assert (settings.baked_frame_start, settings.baked_frame_end) == (1, 8)
 
 
+def test_the_command_warns_of_an_emitter_that_leaves_the_box(empty_scene, cache_dir, tmp_path, capsys):
+    sphere = add_sphere(radius=0.3)
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 6))
+    domain.name = "Fire"
+    for frame, x in ((1, 0.0), (6, 3.0)):  # keyframed after Quick Fire made its box: it leaves it
+        sphere.location.x = x
+        sphere.keyframe_insert("location", index=0, frame=frame)
+    name = sphere.name
+    code, _, err = _run(capsys, _save(tmp_path))  # opens the saved file: ``sphere`` is gone
+    assert code == 0, err
+    assert f"warning: \"Fire\": \"{name}\" leaves the fire's box at frame" in err, err
+
+
 def test_a_failed_bake_exits_non_zero_with_its_reason_and_leaves_the_file(empty_scene, cache_dir, tmp_path, capsys):
     _animated_scene(cache_dir)
     bpy.data.objects["Icosphere"].fire.role = "NONE"  # the domain has nothing to burn

@@ -121,6 +121,28 @@ def test_the_lights_follow_a_moving_emitters_fire(empty_scene, cache_dir):
     assert xs[0] < -0.2 and xs[1] > 0.2, xs
 
 
+def test_a_bake_says_when_an_emitter_leaves_the_box(empty_scene, cache_dir, capfd):
+    """Keyframed after its Quick Fire, a sphere carried 3 m along X leaves its box: the bake warns, naming it
+    and the first frame its centre is outside; the frames are baked all the same. Still, it is not named."""
+    sphere = add_sphere(radius=0.3)
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 12))
+    capfd.readouterr()
+    assert bake(domain) == {"FINISHED"}
+    assert "leaves the fire's box" not in capfd.readouterr().out
+    for frame, x in ((1, 0.0), (12, 3.0)):
+        sphere.location.x = x
+        sphere.keyframe_insert("location", index=0, frame=frame)
+    fcurve = sphere.animation_data.action.fcurve_ensure_for_datablock(sphere, "location", index=0)
+    for key in fcurve.keyframe_points:
+        key.interpolation = "LINEAR"
+    half_width = domain.matrix_world.to_scale().x  # the box's local cube is [-1, 1]³
+    first_out = next(f for f in range(1, 13) if 3.0 * (f - 1) / 11 > half_width)
+    assert bake(domain) == {"FINISHED"}
+    out = capfd.readouterr().out
+    said = f"Warning: \"{sphere.name}\" leaves the fire's box at frame {first_out}: its fire is cut off outside it"
+    assert said in out, out
+
+
 def test_the_light_box_follows_an_emitter_deformed_by_shape_keys_but_not_a_still_one(empty_scene, cache_dir):
     """Where a bake's lights must reach (scene.domains.emitter_sweep): the deformed shape's corners over the
     frames for an emitter whose shape keys are animated; nothing for one that cannot move."""
