@@ -1,4 +1,5 @@
-"""Remakes the README's pictures (docs/images/): a Cycles still of each preset fire and an animated campfire.
+"""Remakes the README's pictures (docs/images/): a Cycles still of each preset fire, an animated campfire and an
+animated moving torch.
 
     .venv/bin/python tools/make_pictures.py        (a few minutes on two cores; the Tempest bake is the slowest)
     .venv/bin/python tools/make_pictures.py --only CAMPFIRE --gif-only    (just the animated campfire)
@@ -25,7 +26,7 @@ PICTURES = (
     ("CANDLE", 36, 36),
     ("TORCH", 36, 36),
     ("BURNING_RING", 54, 54),      # the fire has run two thirds of the way round the ring
-    ("MOVING_TORCH", 30, 30),      # mid-swing, flames trailing
+    ("MOVING_TORCH", 73, 30),      # mid-swing, flames trailing (a whole swing baked, for its animation)
     ("TEMPEST", 48, 48),
     ("OVERHANG", 36, 36),
 )
@@ -35,6 +36,9 @@ AZIMUTH = {"OVERHANG": 35.0}
 and curl out round its edge."""
 STILL_SIZE, STILL_SAMPLES = (720, 540), 20   # halved to 360 × 270
 GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
+ANIMATED = {"CAMPFIRE": (1, 48), "MOVING_TORCH": (1, 72)}
+"""Presets also shown animated, and the frames shown (every GIF_STEP-th): the campfire's first two seconds, one
+whole swing of the moving torch (there and back, its flames trailing and puffing)."""
 
 
 def _bake_preset(key, frames, cache):
@@ -56,10 +60,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="+", metavar="PRESET", choices=[key for key, _, _ in PICTURES],
                         help="remake only these presets' pictures")
-    parser.add_argument("--gif-only", action="store_true", help="remake only the animated campfire")
+    parser.add_argument("--gif-only", action="store_true", help="remake only the animated pictures")
     args = parser.parse_args()
     wanted = [p for p in PICTURES if (args.only is None or p[0] in args.only) and (not args.gif_only or
-                                                                                    p[0] == "CAMPFIRE")]
+                                                                                    p[0] in ANIMATED)]
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
     sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import bpy
@@ -85,12 +89,13 @@ def main():
                     path = OUT / f"{key.lower()}.png"
                     save_png(path, _halved(read_png(still)))
                     print(f"wrote {path.relative_to(ROOT)}", flush=True)
-                if key == "CAMPFIRE":
+                if key in ANIMATED:
+                    first, last = ANIMATED[key]
                     scene.render.resolution_x, scene.render.resolution_y = GIF_SIZE
                     scene.cycles.samples = GIF_SAMPLES
-                    pngs = [fire_render.render_frame(scene, f, scratch / f"gif_{f:04d}.png")
-                            for f in range(1, frames + 1, GIF_STEP)]
-                    gif = fire_render.write_preview_gif(pngs, OUT / "campfire.gif", fps=24 // GIF_STEP)
+                    pngs = [fire_render.render_frame(scene, f, scratch / f"gif_{key}_{f:04d}.png")
+                            for f in range(first, last + 1, GIF_STEP)]
+                    gif = fire_render.write_preview_gif(pngs, OUT / f"{key.lower()}.gif", fps=24 // GIF_STEP)
                     print(f"wrote {gif.relative_to(ROOT)}", flush=True)
     finally:
         blender_fire_addon.unregister()
