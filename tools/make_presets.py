@@ -133,7 +133,7 @@ RECIPES = {
         "lights.cells": (3, 2, 2),  # a row under the overhang, a row in front of and above it
     },
     "Tempest": {
-        "resolution": 64,
+        "resolution": 70,  # voxels of 9.4 cm along its 6.6 m box, as before in its 6 m one
         "size.reference_diameter": 1.2,  # flames of a 2 m fire on the 2.4 m pile, bent by the wind
         "glimmers.attached_fraction": 0.2,
         "glimmers.speed_min": 1.0, "glimmers.speed_max": 1.8,

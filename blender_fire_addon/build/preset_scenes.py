@@ -275,7 +275,9 @@ def _overhang(b: _Builder):
 def _tempest(b: _Builder):
     b.mesh("Bonfire Pile", _cylinder(1.2, 0.6, segments=24, top_radius=0.15), location=(0, 0, 0.3),
            colour=(0.1, 0.07, 0.05), emits=TEMPEST_RATE)
-    domain = b.domain("Tempest Fire", (0.6, 0, 3.0), (2.6, 2.2, 3.0), "Tempest")
+    # The box reaches 4.2 m downwind (+X), 3.2 m (+Y) and 6.6 m up from the pile's centre: its flames reach 4.1,
+    # 3.0 and 6.5 m (density > 0.1 over 4 s, measured in a larger box); the old, smaller box cut them off.
+    domain = b.domain("Tempest Fire", (1.3, 0.5, 3.3), (2.9, 2.7, 3.3), "Tempest")
     # Two big slow vortices stir the fire on top of its turbulence and the vortex particles.
     b.flow("Tempest Vortex Low", domain, "VORTEX", (0.3, 0.2, 1.2), power=2.0, radius=1.4,
            rotation=(math.radians(20), 0, 0), core_radius=0.4)

@@ -156,8 +156,8 @@ def test_each_preset_fire_bakes_and_renders_visible_fire(empty_scene, cache_dir,
     members = bpy.data.collections[preset.label].objects
     emitters = [ob for ob in members if ob.fire.role == "EMITTER"]
     assert emitters and all(ob.fire.emitter.domain == domain for ob in emitters)
-    centre = np.array(domain.matrix_world.translation)
-    assert np.linalg.norm(centre[:2] - (2.0, -1.0)) < 1.0
+    centre = np.mean([ob.matrix_world.translation for ob in emitters], axis=0)  # the fuel (the box may reach
+    assert np.linalg.norm(centre[:2] - (2.0, -1.0)) < 1.0                     # downwind of it)
     assert len(domain.fire.domain.light_collection.objects) == int(np.prod(domain.fire.domain.lights.cells))
 
     fire_render.stage(empty_scene, domain, width=64, height=64, samples=16)

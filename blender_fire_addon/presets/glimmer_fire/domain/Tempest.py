@@ -1,7 +1,7 @@
 import bpy
 domain = bpy.context.object.fire.domain
 
-domain.resolution = 64
+domain.resolution = 70
 domain.steps_per_frame = 2
 domain.max_glimmers = 100000
 domain.settings_version = 1
