@@ -40,6 +40,7 @@ from ..core import (
     voxelize_slabs,
     voxelize_smoke,
 )
+from ..core.metrics import sides_reached
 from ..scene.inputs import StepInput, apply_step
 from . import ember_points, pipeline, vdb_io
 from . import folder as bake_folder
@@ -55,6 +56,7 @@ class FrameOutput:
     light_colours: np.ndarray      # (L, 3)
     glimmers: int
     seconds: dict = field(default_factory=dict)
+    sides: frozenset = frozenset()  # the box's sides its flames reach (core.metrics.sides_reached): cut off there
 
 
 class BakeJob:
@@ -330,11 +332,14 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
     lights = LightSums(task.grid, task.lights, frame=task.frame, bounds=task.light_bounds,
                        flame_thickness=task.flame_thickness)
 
+    sides = set()
+
     def pieces():  # each slab goes into the light table as it goes into the file
         written = False
         for piece in voxelize_slabs(task.glimmers, task.grid, task.density, stats=stats,
                                     obstacles=task.obstacles):
             lights.add(piece)
+            sides.update(sides_reached(piece))
             written = True
             yield piece
         if not written:
@@ -361,7 +366,7 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
     seconds = {"simulate": task.step_seconds, "voxelize": voxelize_seconds, "lights": t2 - t1,
                "write": (t1 - t0 - voxelize_seconds) + (t3 - t2)}
     return FrameOutput(task.frame, vdb_path, table.positions, table.powers, table.colours, len(task.glimmers),
-                       seconds)
+                       seconds, frozenset(sides))
 
 
 def frame_grids(cache: CacheOptions, simulation: Simulation) -> tuple:

@@ -38,6 +38,7 @@ from bpy.app.handlers import persistent
 from ..build import material
 from ..core import Simulation, footprint, scale_factor, scaled_settings
 from ..core.lights import light_bounds
+from ..core.metrics import SIDES
 from ..scene import checks, paths
 from ..scene.bake_digest import bake_digest
 from ..scene.domains import domain_grid, emitters_of, frames_outside, is_fire_domain, moving_paths, path_points
@@ -51,6 +52,23 @@ from . import state as bake_state
 from .cache_options import CacheOptions
 from .fingerprint import bake_fingerprint
 from .job import BakeJob, fire_tiles, frame_grids
+
+CUT_OFF_SHARE = 0.1
+"""A side of the box that flames reach in more than this share of a bake's frames is named in a warning: a tongue
+brushing it now and then loses little."""
+
+
+def cut_off_warning(outputs) -> str | None:
+    """The warning for the box's sides the flames of ``outputs`` (FrameOutputs) reach in more than CUT_OFF_SHARE
+    of them, or None. The bottom is left out: the fire stands on its fuel there."""
+    reached = {side: [out.frame for out in outputs if side in out.sides] for side in SIDES if side != "-Z"}
+    cut = [(side, frames) for side, frames in reached.items() if len(frames) > CUT_OFF_SHARE * len(outputs)]
+    if not cut:
+        return None
+    where = "; ".join(report("{side} in {count} of {frames} frames, from frame {first}", side=side,
+                             count=len(frames), frames=len(outputs), first=frames[0]) for side, frames in cut)
+    return report("The flames reach the side of the fire's box ({where}): they are cut off there. Make the domain "
+                  "larger", where=where)
 
 
 @dataclass
@@ -408,6 +426,9 @@ class BakeSession:
             if not self._find_scene_again():
                 self.problem = self.problem or "The fire domain was deleted while baking"
             elif outputs:
+                cut_off = cut_off_warning(outputs)
+                if cut_off:
+                    warnings.append(cut_off)
                 try:
                     warnings += self._show_frames(outputs)
                 except Exception as exc:  # noqa: BLE001 - the frames are on disk: say so, never a traceback

@@ -3,7 +3,8 @@
 * ``flame_top``: the highest voxel whose density exceeds a threshold (0.1: where a fire reads as flame);
 * ``flame_width``: the extent of those voxels along a horizontal axis;
 * ``density_above``: ∫ D dV above a height (the upper flame's density, whose pulsing is the puffing);
-* ``spectral_peak``: the strongest frequency of a series and the share of a band's power near a frequency.
+* ``spectral_peak``: the strongest frequency of a series and the share of a band's power near a frequency;
+* ``sides_reached``: the sides of the box whose outermost voxels hold flame (a fire cut off by its box).
 """
 
 from __future__ import annotations
@@ -62,3 +63,21 @@ def spectral_peak(series, sample_rate: float, target: float, band=(0.3, 6.0), to
         return float("nan"), 0.0
     near = in_band & (np.abs(freq - target) <= tolerance * target)
     return float(freq[in_band][np.argmax(power[in_band])]), float(power[near].sum() / total)
+
+
+SIDES = ("-X", "+X", "-Y", "+Y", "-Z", "+Z")
+"""The box's sides, along the grid's own axes (a turned domain's)."""
+
+
+def sides_reached(volume: SparseVolume, threshold: float = 0.1) -> frozenset:
+    """The sides (of ``SIDES``) of the grid's box whose outermost layer of voxels holds density > ``threshold``
+    in ``volume``'s tiles: where the fire goes on past the box and is cut off."""
+    reached = set()
+    inside = volume.grid.inside_shape
+    for axis in range(3):
+        for name, index in ((SIDES[2 * axis], 0), (SIDES[2 * axis + 1], inside[axis] - 1)):
+            tile, layer = divmod(index, TILE)
+            rows = volume.tile_coords[:, axis] == tile
+            if rows.any() and (np.take(volume.density[rows], layer, axis=axis + 1) > threshold).any():
+                reached.add(name)
+    return frozenset(reached)

@@ -1,6 +1,7 @@
 """Baking: frames on disk, the Volume showing them, lights keyframed, rebakes, freeing, cancelling."""
 
 import os
+import re
 
 import bpy
 import numpy as np
@@ -376,3 +377,18 @@ def test_a_threaded_bake_and_an_inline_bake_write_the_same_frames(sphere_domain,
     assert outcome.complete and outcome.frames == (1, 4)
     threaded = [read_grid(openvdb, frame_path(sphere_domain, f))[0] for f in range(1, 5)]
     assert all(np.array_equal(a, b) for a, b in zip(inline, threaded))
+
+
+def test_a_bake_says_when_the_flames_reach_the_side_of_the_box(empty_scene, cache_dir, capfd):
+    """Quick Fire's box holds its flames; blown by a gale they leave it at +X, and the bake's report says where
+    and how often (its frames are written all the same)."""
+    sphere = add_sphere(radius=0.3)
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=24, frames=(1, 12))
+    capfd.readouterr()
+    assert bake(domain) == {"FINISHED"}
+    assert "reach the side" not in capfd.readouterr().out
+    domain.fire.domain.field.wind = (3.0, 0.0, 0.0)
+    assert bake(domain) == {"FINISHED"}
+    out = capfd.readouterr().out
+    assert re.search(r"Warning: Fire baked: frames 1–12; The flames reach the side of the fire's box \(\+X in "
+                     r"\d+ of 12 frames, from frame \d+\): they are cut off there", out), out

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from blender_fire_addon.core.density import GridSpec, voxelize
-from blender_fire_addon.core.metrics import density_above, flame_top, flame_width, spectral_peak
+from blender_fire_addon.core.metrics import density_above, flame_top, flame_width, sides_reached, spectral_peak
 from tests.support.frames import make_frame, vertical_chain
 
 GRID = GridSpec(0.02, (-0.5, -0.5, -0.2), (0.5, 0.5, 1.0))
@@ -39,3 +39,20 @@ def test_spectral_peak_finds_a_sinusoid_in_noise():
     assert spectral_peak(noise, 24.0, 1.5)[1] == pytest.approx(0.75 / 5.7, abs=0.08)
     with pytest.raises(ValueError, match="at least 8 samples"):
         spectral_peak([1.0, 2.0], 24.0, 1.5)
+
+
+def _dense_sides(dense, threshold=0.1):
+    outer = {"-X": dense[0], "+X": dense[-1], "-Y": dense[:, 0], "+Y": dense[:, -1], "-Z": dense[:, :, 0],
+             "+Z": dense[:, :, -1]}
+    return frozenset(side for side, layer in outer.items() if (layer > threshold).any())
+
+
+@pytest.mark.parametrize("chains, expected", [
+    ([vertical_chain(0, 0, 0.0, 0.6, 6)], set()),                         # well inside
+    ([vertical_chain(0, 0, 0.5, 0.8, 6)], {"+Z"}),                        # its tip past the top
+    ([vertical_chain(0.49, 0, 0.0, 0.4, 5)], {"+X"}),                     # along the +X side
+    ([vertical_chain(-0.49, -0.49, -0.3, 0.5, 5)], {"-X", "-Y", "-Z"}),   # through a bottom corner
+])
+def test_sides_reached_are_the_sides_whose_outer_voxels_hold_flame(chains, expected):
+    volume = voxelize(make_frame(chains), GRID)
+    assert sides_reached(volume) == _dense_sides(volume.to_dense()) == frozenset(expected)
