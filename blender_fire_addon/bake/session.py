@@ -60,14 +60,15 @@ brushing it now and then loses little."""
 
 def cut_off_warning(outputs) -> str | None:
     """The warning for the box's sides the flames of ``outputs`` (FrameOutputs) reach in more than CUT_OFF_SHARE
-    of them, or None. The bottom is left out: the fire stands on its fuel there."""
+    of them, or None: a clause, as it follows "Fire baked: frames …;" in the report. The bottom is left out: the
+    fire stands on its fuel there."""
     reached = {side: [out.frame for out in outputs if side in out.sides] for side in SIDES if side != "-Z"}
     cut = [(side, frames) for side, frames in reached.items() if len(frames) > CUT_OFF_SHARE * len(outputs)]
     if not cut:
         return None
     where = "; ".join(report("{side} in {count} of {frames} frames, from frame {first}", side=side,
                              count=len(frames), frames=len(outputs), first=frames[0]) for side, frames in cut)
-    return report("The flames reach the side of the fire's box ({where}): they are cut off there. Make the domain "
+    return report("the flames reach the side of the fire's box ({where}): they are cut off there, make the domain "
                   "larger", where=where)
 
 

@@ -390,5 +390,5 @@ def test_a_bake_says_when_the_flames_reach_the_side_of_the_box(empty_scene, cach
     domain.fire.domain.field.wind = (3.0, 0.0, 0.0)
     assert bake(domain) == {"FINISHED"}
     out = capfd.readouterr().out
-    assert re.search(r"Warning: Fire baked: frames 1–12; The flames reach the side of the fire's box \(\+X in "
+    assert re.search(r"Warning: Fire baked: frames 1–12; the flames reach the side of the fire's box \(\+X in "
                      r"\d+ of 12 frames, from frame \d+\): they are cut off there", out), out
