@@ -23,7 +23,7 @@ sys.path.insert(0, {root!r})
 import bpy, numpy as np
 import blender_fire_addon
 blender_fire_addon.register()
-from blender_fire_addon.build import light_rig
+from blender_fire_addon.content import light_rig
 lights, frames = {lights}, {frames}
 bpy.ops.wm.read_factory_settings(use_empty=True)
 bpy.ops.mesh.primitive_ico_sphere_add(radius=0.5)

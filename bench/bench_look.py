@@ -36,7 +36,7 @@ from mathutils import Vector  # noqa: E402
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake import folder as bake_folder  # noqa: E402
 from blender_fire_addon.bake import vdb_io  # noqa: E402
-from blender_fire_addon.build import preset_scenes  # noqa: E402
+from blender_fire_addon.content import preset_scenes  # noqa: E402
 from blender_fire_addon.core import Footprint, bounds_diameter, scale_factor  # noqa: E402
 from blender_fire_addon.core.metrics import spectral_peak  # noqa: E402
 from blender_fire_addon.scene import domains, engine_settings, paths  # noqa: E402

@@ -3,7 +3,7 @@ that order, and undoes them in reverse."""
 
 from . import operators, panels, properties
 from .bake import cli, retention, session, unsaved
-from .build import settings_presets
+from .content import settings_presets
 from .preview import live
 
 _parts = (properties, operators, settings_presets, panels, live, session, retention, unsaved, cli)

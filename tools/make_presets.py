@@ -169,7 +169,7 @@ def write_presets(folder):
     Add Preset operator saves there first."""
     import bpy
 
-    from blender_fire_addon.build import settings_presets
+    from blender_fire_addon.content import settings_presets
 
     folder = pathlib.Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -207,7 +207,7 @@ def main():
     import bpy
 
     import blender_fire_addon
-    from blender_fire_addon.build import settings_presets
+    from blender_fire_addon.content import settings_presets
 
     blender_fire_addon.register()
     try:

@@ -4,6 +4,6 @@ fingerprints of bakes; showing baked frames on the domain, at the size they burn
 ``fire_bake`` command; whether a bake runs; when older bake folders are deleted (``retention``); Ctrl+C in a
 headless bake (``interrupt``).
 
-May import ``scene``, ``build`` and ``core``; never ``properties``, ``preview``, the operators or panels.
+May import ``scene``, ``content`` and ``core``; never ``properties``, ``preview``, the operators or panels.
 ``state``, ``job``, ``folder``, ``fingerprint``, ``baked_size``, ``interrupt`` and ``vdb_io`` need no bpy.
 """

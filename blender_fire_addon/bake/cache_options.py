@@ -31,7 +31,7 @@ pixel or two (bench/bench_cache_size.py --renders); a close-up where one covers 
 in the brightest gas."""
 
 DEFAULT_CLIP = 0.02
-"""The flame at which the fire material's colour ramp starts (``build.material.FLAME_RANGE``). The voxels under
+"""The flame at which the fire material's colour ramp starts (``content.material.FLAME_RANGE``). The voxels under
 it, a fringe a voxel or two deep round the flames, only glow dark red and dim what is behind them a little:
 rendered in Cycles beside a bake at 0.01 (the default before), the difference is below the noise of a change of
 seed, at the stage's framing and three times closer alike (bench/bench_cache_size.py --renders), and the files
@@ -83,7 +83,7 @@ class CacheOptions:
         """The options a domain's settings (``Object.fire.domain``) ask for; besides the grids ticked, the
         velocity grid when the scene renders with ``motion_blur`` (the biggest grid: three values a voxel, and
         only motion blur reads it) and the temperature grid when the domain's material reads it
-        (``temperature``: ``build.material.reads_temperature``, e.g. a candle's blue base). Neither is written
+        (``temperature``: ``content.material.reads_temperature``, e.g. a candle's blue base). Neither is written
         by default: nothing reads them in a new fire material."""
         optional = ({name.lower() for name in settings.cache_grids} | ({"velocity"} if motion_blur else set())
                     | ({"temperature"} if temperature else set()))

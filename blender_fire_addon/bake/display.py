@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from ..build import embers as ember_object
-from ..build import light_rig, material, shown_size
+from ..content import embers as ember_object
+from ..content import light_rig, material, shown_size
 from ..scene import checks, paths
 from ..scene.domains import emitters_of
 from ..scene.meshes import matrix_array

@@ -1,5 +1,5 @@
 """A frame's embers as a CSV point cloud, ``embers_####.csv``, which Geometry Nodes' Import CSV node reads
-(build/embers.py makes the node group): one row per ember, numeric columns that become point attributes.
+(content/embers.py makes the node group): one row per ember, numeric columns that become point attributes.
 
 Columns (``EMBER_COLUMNS``): ``x, y, z`` the position, ``vx, vy, vz`` the velocity per second, ``age`` in seconds,
 ``temperature`` in Kelvin, ``size`` the radius. Space: that of the frame's VDB file (bake/vdb_io.py): with the

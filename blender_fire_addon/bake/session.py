@@ -35,7 +35,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..build import material
+from ..content import material
 from ..core import Simulation, footprint, scale_factor, scaled_settings
 from ..core.lights import light_bounds
 from ..core.metrics import SIDES

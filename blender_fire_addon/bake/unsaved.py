@@ -15,7 +15,7 @@ import sys
 import bpy
 from bpy.app.handlers import persistent
 
-from ..build import embers as ember_object
+from ..content import embers as ember_object
 from ..scene import paths
 from ..scene.domains import is_fire_domain
 from ..scene.problems import FireProblem

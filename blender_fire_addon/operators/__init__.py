@@ -1,6 +1,6 @@
 """The fire's operators, one per module.
 
-May import ``properties``, ``bake``, ``preview``, ``build``, ``scene`` and ``core``.
+May import ``properties``, ``bake``, ``preview``, ``content``, ``scene`` and ``core``.
 """
 
 import bpy

@@ -1,6 +1,6 @@
 import bpy
 
-from ..build import material
+from ..content import material
 from ..scene.domains import context_domain
 
 

@@ -1,6 +1,6 @@
 import bpy
 
-from ..build import preset_scenes
+from ..content import preset_scenes
 from ..scene.words import iface, report
 
 

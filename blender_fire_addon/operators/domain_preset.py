@@ -3,7 +3,7 @@ import os
 import bpy
 from bl_operators.presets import AddPresetBase
 
-from ..build.settings_presets import PRESET_MENU, PRESET_SUBDIR, PRESET_VALUES, is_shipped, write_preset
+from ..content.settings_presets import PRESET_MENU, PRESET_SUBDIR, PRESET_VALUES, is_shipped, write_preset
 from ..scene.domains import is_fire_domain
 
 

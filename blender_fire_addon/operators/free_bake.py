@@ -2,8 +2,8 @@ import bpy
 
 from ..bake import retention
 from ..bake import state as bake_state
-from ..build import embers as ember_object
-from ..build import light_rig, shown_size
+from ..content import embers as ember_object
+from ..content import light_rig, shown_size
 from ..scene import paths
 from ..scene.domains import context_domain
 from ..scene.words import report

@@ -1,7 +1,7 @@
 import bpy
 from mathutils import Vector
 
-from ..build import domain as domain_setup
+from ..content import domain as domain_setup
 from ..core import FireSizeSettings, bounds_diameter, expected_flame_height
 from ..scene.domains import moving_sweep
 from ..scene.units import SceneUnits

@@ -1,7 +1,7 @@
 """The fire's user interface: the Physics properties tab, the 3D viewport's sidebar and Add menu, the
 settings preset menu, and the domain box drawn in the viewport.
 
-May import ``properties``, ``bake``, ``preview``, ``build``, ``scene`` and ``core``.
+May import ``properties``, ``bake``, ``preview``, ``content``, ``scene`` and ``core``.
 """
 
 import bpy

@@ -8,7 +8,7 @@
 
 import bpy
 
-from ..build.preset_scenes import PRESET_FIRES
+from ..content.preset_scenes import PRESET_FIRES
 from .sidebar import FLOW_PRIMITIVE_BUTTONS
 
 FLOW_MENU_TEXT = {"SOURCE": "Fire Source", "SINK": "Fire Sink", "VORTEX": "Fire Vortex"}

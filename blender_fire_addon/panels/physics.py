@@ -5,7 +5,7 @@ import bpy
 from ..bake import disk_usage
 from ..bake import state as bake_state
 from ..bake.session import can_resume, missing_grids
-from ..build import light_rig, material
+from ..content import light_rig, material
 from ..core.settings import substeps_for
 from ..scene import paths
 from ..scene.bake_digest import bake_digest

@@ -3,7 +3,7 @@
 import bpy
 from bl_ui.utils import PresetPanel
 
-from ..build.settings_presets import PRESET_SUBDIR, preset_loaded
+from ..content.settings_presets import PRESET_SUBDIR, preset_loaded
 
 
 class FIRE_PT_domain_presets(PresetPanel, bpy.types.Panel):

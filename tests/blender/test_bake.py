@@ -10,7 +10,7 @@ import pytest
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import state as bake_state
 from blender_fire_addon.bake.session import BakeSession, missing_grids
-from blender_fire_addon.build import light_rig, material
+from blender_fire_addon.content import light_rig, material
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
 from blender_fire_addon.scene import paths
 from blender_fire_addon.scene.bake_digest import bake_digest

@@ -9,7 +9,7 @@ import pytest
 
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake.ember_points import EMBER_COLUMNS, read_embers
-from blender_fire_addon.build import embers as ember_object
+from blender_fire_addon.content import embers as ember_object
 from blender_fire_addon.scene import paths
 from blender_fire_addon.scene.bake_digest import bake_digest
 from tests.support.blender_scenes import add_sphere, bake, project, quick_fire, render, set_up_render

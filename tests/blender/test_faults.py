@@ -199,7 +199,7 @@ def test_a_marker_that_cannot_be_updated_after_a_whole_bake_is_a_warning(shot, o
 
 
 def test_frames_that_cannot_be_shown_are_a_clear_error_and_the_bake_ends(shot, tmp_path, monkeypatch):
-    from blender_fire_addon.build import light_rig
+    from blender_fire_addon.content import light_rig
 
     bpy.ops.wm.open_mainfile(filepath=str(shot.blend))
     bpy.data.objects["Fire"].fire.domain.cache_directory = str(tmp_path / "cache")

@@ -11,7 +11,7 @@ from mathutils import Matrix
 
 from blender_fire_addon.bake import display
 from blender_fire_addon.bake import folder as bake_folder
-from blender_fire_addon.build import shown_size
+from blender_fire_addon.content import shown_size
 from blender_fire_addon.panels import physics
 from blender_fire_addon.scene import paths
 from tests.support.blender_scenes import add_sphere, bake, quick_fire, render, set_up_render

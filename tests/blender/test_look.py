@@ -16,7 +16,7 @@ import bpy
 import numpy as np
 import pytest
 
-from blender_fire_addon.build import material, preset_scenes
+from blender_fire_addon.content import material, preset_scenes
 from tests.support.blender_scenes import frame_path, select_only, world_density
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]

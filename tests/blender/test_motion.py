@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from mathutils import Vector
 
-from blender_fire_addon.build import light_rig
+from blender_fire_addon.content import light_rig
 from blender_fire_addon.scene.domains import emitter_sweep
 from tests.support.blender_scenes import (
     add_keyframed_shape_key,

@@ -10,7 +10,7 @@ import bpy
 import numpy as np
 import pytest
 
-from blender_fire_addon.build import preset_scenes, settings_presets
+from blender_fire_addon.content import preset_scenes, settings_presets
 from blender_fire_addon.panels.physics import FIRE_PT_domain
 from tests.support.blender_scenes import density_centroid, frame_path, render
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from mathutils import Vector
 
-from blender_fire_addon.build import light_rig, material
+from blender_fire_addon.content import light_rig, material
 from blender_fire_addon.core import FireSizeSettings, bounds_diameter, expected_flame_height
 from blender_fire_addon.operators.quick_fire import ROOM_ABOVE, ROOM_BELOW, ROOM_ROUND
 from blender_fire_addon.scene.domains import domain_bounds

@@ -3,7 +3,7 @@
 import bpy
 
 from blender_fire_addon.bake import cli
-from blender_fire_addon.build import settings_presets
+from blender_fire_addon.content import settings_presets
 
 OPERATORS = ("quick_fire", "add_flow_primitive", "add_material", "bake", "resume_bake", "free_bake", "add_preset_fire",
              "load_bake", "domain_preset_add")

@@ -3,7 +3,7 @@ differ in brightness by up to 2×)."""
 
 import pytest
 
-from blender_fire_addon.build import light_rig
+from blender_fire_addon.content import light_rig
 from tests.support.blender_scenes import add_sphere, bake, project, quick_fire, render, set_up_render
 
 

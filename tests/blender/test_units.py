@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from mathutils import Vector
 
-from blender_fire_addon.build import settings_presets
+from blender_fire_addon.content import settings_presets
 from blender_fire_addon.core import DensitySettings, FieldSettings, FireSizeSettings, FlowPrimitive
 from blender_fire_addon.preview import display as preview_display
 from blender_fire_addon.scene import domains

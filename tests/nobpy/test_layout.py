@@ -1,6 +1,6 @@
 """The Blender layer's dependencies run one way, and no imports go round in a circle.
 
-    addon → operators, panels → properties → preview, bake → build → scene → core
+    addon → operators, panels → properties → preview, bake → content → scene → core
 
 (the preview may ask ``bake.state`` whether a bake runs, nothing else of the bake). Imports inside functions
 count too: a deferred import is still a dependency.
@@ -11,7 +11,7 @@ import pathlib
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "blender_fire_addon"
 
-LAYERS = {"core": 0, "scene": 1, "build": 2, "bake": 3, "preview": 3, "properties": 4, "operators": 5,
+LAYERS = {"core": 0, "scene": 1, "content": 2, "bake": 3, "preview": 3, "properties": 4, "operators": 5,
           "panels": 5, "addon": 6}
 ALLOWED_ACROSS = {("preview", "bake.state")}
 """Imports between packages of the same layer that are allowed (module of the target named)."""
@@ -66,7 +66,7 @@ def _top(module: str) -> str:
 
 def test_the_graph_sees_the_packages():
     graph = _graph()
-    assert {"core.simulation", "scene.reader", "bake.session", "preview.live", "build.material", "properties",
+    assert {"core.simulation", "scene.reader", "bake.session", "preview.live", "content.material", "properties",
             "operators.bake", "panels.physics", "addon"} <= graph.keys()
     assert "scene.reader" in graph["bake.session"] and "bake.state" in graph["preview.live"]
 
