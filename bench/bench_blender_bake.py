@@ -114,13 +114,22 @@ def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, fr
         glimmers = sim.frame()
         volume = voxelize(glimmers, grid, density)
         table = light_table(volume, lights, frame=frame, bounds=box, flame_thickness=density.thickness * sim.scale)
-        vdb_io.write_frame(bake_folder.frame_file(folder, frame), volume, {"frame": frame}, object_matrix=matrix,
-                           half_float=CACHE.half_float, grids=CACHE.grids, clip=CACHE.clip)
+        vdb_io.write_frame(
+            bake_folder.frame_file(folder, frame),
+            volume,
+            {"frame": frame},
+            object_matrix=matrix,
+            half_float=CACHE.half_float,
+            grids=CACHE.grids,
+            clip=CACHE.clip,
+        )
         bake_folder.write_npz(bake_folder.state_file(folder, frame), sim.state_dict())
         if frame > 1 and not CACHE.keeps_state(frame - 1, 1, frames):  # as the bake's state files
             os.remove(bake_folder.state_file(folder, frame - 1))
-        bake_folder.write_npz(bake_folder.lights_file(folder, frame),
-                              {"positions": table.positions, "powers": table.powers, "colours": table.colours})
+        bake_folder.write_npz(
+            bake_folder.lights_file(folder, frame),
+            {"positions": table.positions, "powers": table.powers, "colours": table.colours},
+        )
 
 
 def time_mantaflow(resolution, frames, out):
@@ -128,9 +137,23 @@ def time_mantaflow(resolution, frames, out):
         return None
     # The bpy module points OCIO at its own colour config, which Blender 3.4 cannot read: drop it.
     env = {k: v for k, v in os.environ.items() if k != "OCIO"}
-    result = subprocess.run([MANTAFLOW_BLENDER, "-b", "--factory-startup", "--python", MANTAFLOW_SCRIPT, "--",
-                             str(resolution), str(frames), str(out)], capture_output=True, text=True, timeout=3600,
-                            env=env)
+    result = subprocess.run(
+        [
+            MANTAFLOW_BLENDER,
+            "-b",
+            "--factory-startup",
+            "--python",
+            MANTAFLOW_SCRIPT,
+            "--",
+            str(resolution),
+            str(frames),
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=3600,
+        env=env,
+    )
     match = re.search(r"s_per_frame=([\d.]+)", result.stdout)
     if match is None:
         print(f"Mantaflow bake failed (exit {result.returncode}): {result.stderr[-500:]}", file=sys.stderr)
@@ -162,8 +185,10 @@ def main():
                     blender.append(time_blender_bake(domain))
                     core.append(time_core(scene, domain, args.frames, core_folder))
             manta = None if args.no_mantaflow else time_mantaflow(resolution, args.frames, work / f"manta_{resolution}")
-            per_frame = [statistics.median(getattr(w, key) for w in runs) / args.frames
-                         for runs, key in ((blender, "wall"), (core, "wall"), (blender, "layer"), (core, "cpu"))]
+            per_frame = [
+                statistics.median(getattr(w, key) for w in runs) / args.frames
+                for runs, key in ((blender, "wall"), (core, "wall"), (blender, "layer"), (core, "cpu"))
+            ]
             # Each bake is paired with the core run next to it in time (the machine's load drifts), and the
             # overhead is the median of the pairs' ratios.
             overhead = statistics.median(b.wall / c.wall for b, c in zip(blender, core)) - 1
@@ -175,16 +200,21 @@ def main():
         shutil.rmtree(work, ignore_errors=True)
 
     print(f"Quick Fire scene (icosphere r=0.5), {args.frames} frames, median of {args.repeats}; seconds per frame")
-    print(f"{'resolution':>10} {'bake':>8} {'core':>8} {'overhead':>9} {'layer':>8} {'layer/core':>11}"
-          f" {'mantaflow':>10}")
+    print(
+        f"{'resolution':>10} {'bake':>8} {'core':>8} {'overhead':>9} {'layer':>8} {'layer/core':>11} {'mantaflow':>10}"
+    )
     for resolution, bake, core, layer, core_cpu, overhead, manta in rows:
         manta_text = f"{manta:10.3f}" if manta is not None else f"{'n/a':>10}"
-        print(f"{resolution:>10} {bake:8.3f} {core:8.3f} {overhead:9.1%} {layer:8.4f} {layer / core_cpu:11.1%}"
-              f" {manta_text}")
-    print("bake: bpy.ops.fire.bake() wall time; core: the same engine work without Blender (wall); overhead: "
-          "median of bake / core - 1 over runs side by side;\nlayer: the Blender layer's own work in the bake (reading "
-          "the scene at every step, keyframing lights, pointing the Volume), as a share of the core's CPU time;\n"
-          "mantaflow: Blender 3.4's Quick Smoke fire at the same resolution (its data bake, its own timer)")
+        print(
+            f"{resolution:>10} {bake:8.3f} {core:8.3f} {overhead:9.1%} {layer:8.4f} {layer / core_cpu:11.1%}"
+            f" {manta_text}"
+        )
+    print(
+        "bake: bpy.ops.fire.bake() wall time; core: the same engine work without Blender (wall); overhead: "
+        "median of bake / core - 1 over runs side by side;\nlayer: the Blender layer's own work in the bake (reading "
+        "the scene at every step, keyframing lights, pointing the Volume), as a share of the core's CPU time;\n"
+        "mantaflow: Blender 3.4's Quick Smoke fire at the same resolution (its data bake, its own timer)"
+    )
     sys.stdout.flush()
     os._exit(0)  # skip interpreter teardown (openvdb/nanobind leak warnings)
 

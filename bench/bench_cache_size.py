@@ -60,11 +60,18 @@ VARIANTS = {
     "defaults with clip 0.01 (the default before)": dict(cache_clip=0.01),
     "defaults with clip 0 (every voxel a glimmer reaches)": dict(cache_clip=0.0),
     "every grid, full floats, no clip, state every frame": dict(
-        cache_precision="FULL", cache_grids={"DENSITY", "TEMPERATURE", "VELOCITY"}, cache_clip=0.0,
-        state_files="EVERY_FRAME"),
+        cache_precision="FULL",
+        cache_grids={"DENSITY", "TEMPERATURE", "VELOCITY"},
+        cache_clip=0.0,
+        state_files="EVERY_FRAME",
+    ),
 }
-RENDERED = {"defaults": {}, "clip 0.01 (the default before)": dict(cache_clip=0.01),
-            "Half": dict(cache_precision="HALF"), "Full, no clip": dict(cache_precision="FULL", cache_clip=0.0)}
+RENDERED = {
+    "defaults": {},
+    "clip 0.01 (the default before)": dict(cache_clip=0.01),
+    "Half": dict(cache_precision="HALF"),
+    "Full, no clip": dict(cache_precision="FULL", cache_clip=0.0),
+}
 _NUMBER = re.compile(r"_(\d+)\.[a-z]+$")
 
 
@@ -125,17 +132,35 @@ def measure_bake(resolution, frames, cache, settings) -> dict:
         for name, size in grid_bytes(os.path.join(folder, f"fire_{frame:04d}.vdb")).items():
             grids[name] = grids.get(name, 0) + size
     late = window_bytes(files, frames - LATE_FRAMES + 1, frames) / LATE_FRAMES
-    return {"per_frame": sum(size for _, size in files) / frames, "late": late,
-            "kinds": {k: v / frames for k, v in kinds.items()}, "grids": {k: v / frames for k, v in grids.items()}}
+    return {
+        "per_frame": sum(size for _, size in files) / frames,
+        "late": late,
+        "kinds": {k: v / frames for k, v in kinds.items()},
+        "grids": {k: v / frames for k, v in grids.items()},
+    }
 
 
 def measure_mantaflow(resolution, frames, out):
     if not (os.path.exists(MANTAFLOW_BLENDER) and os.path.exists(MANTAFLOW_SCRIPT)):
         return None
     env = {k: v for k, v in os.environ.items() if k != "OCIO"}  # Blender 3.4 cannot read the bpy module's OCIO
-    result = subprocess.run([MANTAFLOW_BLENDER, "-b", "--factory-startup", "--python", MANTAFLOW_SCRIPT, "--",
-                             str(resolution), str(frames), str(out)], capture_output=True, text=True, timeout=7200,
-                            env=env)
+    result = subprocess.run(
+        [
+            MANTAFLOW_BLENDER,
+            "-b",
+            "--factory-startup",
+            "--python",
+            MANTAFLOW_SCRIPT,
+            "--",
+            str(resolution),
+            str(frames),
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=7200,
+        env=env,
+    )
     match = re.search(r"cache_bytes=(\d+)", result.stdout)
     if match is None:
         print(f"Mantaflow bake failed (exit {result.returncode}): {result.stderr[-500:]}", file=sys.stderr)
@@ -147,9 +172,11 @@ def measure_mantaflow(resolution, frames, out):
         if os.path.exists(path):
             for name, size in grid_bytes(path).items():
                 grids[name] = grids.get(name, 0) + size
-    return {"per_frame": int(match.group(1)) / frames,
-            "late": window_bytes(files, frames - LATE_FRAMES + 1, frames) / LATE_FRAMES,
-            "grids": {k: v / frames for k, v in grids.items()}}
+    return {
+        "per_frame": int(match.group(1)) / frames,
+        "late": window_bytes(files, frames - LATE_FRAMES + 1, frames) / LATE_FRAMES,
+        "grids": {k: v / frames for k, v in grids.items()},
+    }
 
 
 def megabytes(values: dict) -> str:
@@ -161,20 +188,28 @@ def size_runs(runs, mantaflow, work):
     for resolution, frames in runs:
         late = frames >= 2 * LATE_FRAMES
         manta = measure_mantaflow(resolution, frames, work / f"manta_{resolution}") if mantaflow else None
-        lines.append(f"resolution {resolution}, {frames} frames: MB per frame"
-                     + (f" (frames {frames - LATE_FRAMES + 1}–{frames}: MB per frame of them)" if late else ""))
+        lines.append(
+            f"resolution {resolution}, {frames} frames: MB per frame"
+            + (f" (frames {frames - LATE_FRAMES + 1}–{frames}: MB per frame of them)" if late else "")
+        )
         if manta:
-            lines.append(f"  {manta['per_frame'] / 1e6:7.3f}" + (f"  [{manta['late'] / 1e6:6.3f}]" if late else "")
-                         + f"  Mantaflow, its defaults  (grids: {megabytes(manta['grids'])})")
+            lines.append(
+                f"  {manta['per_frame'] / 1e6:7.3f}"
+                + (f"  [{manta['late'] / 1e6:6.3f}]" if late else "")
+                + f"  Mantaflow, its defaults  (grids: {megabytes(manta['grids'])})"
+            )
         for index, (name, settings) in enumerate(VARIANTS.items()):
             ours = measure_bake(resolution, frames, work / f"ours_{resolution}_{index}", settings)
             ratio = f" {ours['per_frame'] / manta['per_frame']:5.0%}" if manta else ""
             late_part = ""
             if late:
-                late_part = f"  [{ours['late'] / 1e6:6.3f}" + (f" {ours['late'] / manta['late']:5.0%}" if manta
-                                                                 else "") + "]"
-            lines.append(f"  {ours['per_frame'] / 1e6:7.3f}{ratio}{late_part}  {name}  (files: "
-                         f"{megabytes(ours['kinds'])}; grids: {megabytes(ours['grids'])})")
+                late_part = (
+                    f"  [{ours['late'] / 1e6:6.3f}" + (f" {ours['late'] / manta['late']:5.0%}" if manta else "") + "]"
+                )
+            lines.append(
+                f"  {ours['per_frame'] / 1e6:7.3f}{ratio}{late_part}  {name}  (files: "
+                f"{megabytes(ours['kinds'])}; grids: {megabytes(ours['grids'])})"
+            )
         shutil.rmtree(work, ignore_errors=True)
         work.mkdir()
     return lines
@@ -205,22 +240,26 @@ def render_runs(renders, work):
             domain = quick_fire(resolution, frame, work / f"render_{resolution}_{index}", settings)
             pictures[name] = _render(domain, frame, OUT / f"{stem}_{index}.png", zoom=zoom)
             if name == "defaults":
-                pictures["defaults, another seed"] = _render(domain, frame, OUT / f"{stem}_seed.png", seed=1,
-                                                             zoom=zoom)
+                pictures["defaults, another seed"] = _render(domain, frame, OUT / f"{stem}_seed.png", seed=1, zoom=zoom)
         base = pictures["defaults"]
         height, width = base.shape[:2]
         fire = (slice(height // 4, height), slice(width * 5 // 16, width * 11 // 16))  # the fire's box on the stage
-        lines.append(f"resolution {resolution}, frame {frame}" + (f", camera {zoom}× closer" if zoom != 1 else "")
-                     + ": Cycles 320×240, 64 samples, against the defaults "
-                     "(pixel values 0–255: max, mean; in the fire's box: mean, 99th percentile, mean signed)")
+        lines.append(
+            f"resolution {resolution}, frame {frame}"
+            + (f", camera {zoom}× closer" if zoom != 1 else "")
+            + ": Cycles 320×240, 64 samples, against the defaults "
+            "(pixel values 0–255: max, mean; in the fire's box: mean, 99th percentile, mean signed)"
+        )
         for name, picture in pictures.items():
             if name == "defaults":
                 continue
             difference = (picture - base) * 255
             box = difference[fire]
-            lines.append(f"  {name:24s} max {np.abs(difference).max():5.1f}  mean {np.abs(difference).mean():6.3f}  "
-                         f"| box: mean {np.abs(box).mean():6.3f}  p99 {np.percentile(np.abs(box).max(axis=2), 99):5.1f}"
-                         f"  signed {box.mean():+.3f}")
+            lines.append(
+                f"  {name:24s} max {np.abs(difference).max():5.1f}  mean {np.abs(difference).mean():6.3f}  "
+                f"| box: mean {np.abs(box).mean():6.3f}  p99 {np.percentile(np.abs(box).max(axis=2), 99):5.1f}"
+                f"  signed {box.mean():+.3f}"
+            )
         shutil.rmtree(work, ignore_errors=True)
         work.mkdir()
     return lines

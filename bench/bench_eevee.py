@@ -67,8 +67,7 @@ def main():
     fire_render.stage(scene, domain, width=args.size[0], height=args.size[1], samples=args.cycles_samples)
     scene.cycles.use_adaptive_sampling = False
 
-    print(f"Blender {bpy.app.version_string}, {args.preset} at {args.size[0]}×{args.size[1]}, "
-          f"{os.cpu_count()} CPUs")
+    print(f"Blender {bpy.app.version_string}, {args.preset} at {args.size[0]}×{args.size[1]}, {os.cpu_count()} CPUs")
     for engine in ("CYCLES", fire_render.EEVEE_ENGINE):
         if engine != "CYCLES":
             fire_render.use_eevee(scene, domain, samples=args.eevee_samples)
@@ -77,8 +76,10 @@ def main():
             seconds, pixels = _render(scene, out / f"{args.preset.lower()}_{engine.lower()}.png")
             times.append(seconds)
         samples = args.cycles_samples if engine == "CYCLES" else args.eevee_samples
-        print(f"  {engine:20s} {samples:3d} samples: first frame {times[0]:5.1f} s, next {times[1]:5.1f} s; "
-              f"mean pixel {pixels.mean():.3f}")
+        print(
+            f"  {engine:20s} {samples:3d} samples: first frame {times[0]:5.1f} s, next {times[1]:5.1f} s; "
+            f"mean pixel {pixels.mean():.3f}"
+        )
     print(f"  pictures in {out}")
     blender_fire_addon.unregister()
 

@@ -74,10 +74,15 @@ def bake(domain):
     folder = os.path.dirname(outputs[-1].vdb_path)
     last = bake_folder.embers_file(folder, outputs[-1].frame)
     embers = len(ember_points.read_embers(last)["x"]) if os.path.exists(last) else 0
-    return {"wall per frame": wall / frames, "per frame": statistics.median(sum(o.seconds.values()) for o in outputs),
-            **split, "embers per frame": SPENT["embers"] / frames,
-            "ember files per frame": SPENT["ember files"] / frames,
-            "embers alive": embers, "ember file bytes": os.path.getsize(last) if os.path.exists(last) else 0}
+    return {
+        "wall per frame": wall / frames,
+        "per frame": statistics.median(sum(o.seconds.values()) for o in outputs),
+        **split,
+        "embers per frame": SPENT["embers"] / frames,
+        "ember files per frame": SPENT["ember files"] / frames,
+        "embers alive": embers,
+        "ember file bytes": os.path.getsize(last) if os.path.exists(last) else 0,
+    }
 
 
 def main():
@@ -85,20 +90,27 @@ def main():
     parser.add_argument("--frames", type=int, default=36)
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--resolution", type=int, default=128)
-    parser.add_argument("--rate", type=float, default=None,
-                        help="Embers per Second, the reference fire's (default: the preset's; the Campfire, 0.7 "
-                             "times its reference, sheds 1.2 times as many)")
+    parser.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        help="Embers per Second, the reference fire's (default: the preset's; the Campfire, 0.7 "
+        "times its reference, sheds 1.2 times as many)",
+    )
     args = parser.parse_args()
     blender_fire_addon.register()
     results = {"on": [], "off": []}
     with tempfile.TemporaryDirectory(prefix="glimmer_bench_embers_") as cache:
         for round_ in range(args.rounds):
-            for side in (("on", "off") if round_ % 2 == 0 else ("off", "on")):  # neither side always goes first
-                domain = campfire(args.frames, pathlib.Path(cache) / side, args.resolution,
-                                  args.rate if side == "on" else 0.0)
+            for side in ("on", "off") if round_ % 2 == 0 else ("off", "on"):  # neither side always goes first
+                domain = campfire(
+                    args.frames, pathlib.Path(cache) / side, args.resolution, args.rate if side == "on" else 0.0
+                )
                 results[side].append(bake(domain))
-    print(f"Campfire at {args.resolution}, {args.frames} frames, {args.rounds} rounds, one worker "
-          f"(load {os.getloadavg()[0]:.1f})")
+    print(
+        f"Campfire at {args.resolution}, {args.frames} frames, {args.rounds} rounds, one worker "
+        f"(load {os.getloadavg()[0]:.1f})"
+    )
     keys = list(results["on"][0])
     print(f"{'':>24} {'embers on':>12} {'embers off':>12}")
     for key in keys:

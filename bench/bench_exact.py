@@ -76,8 +76,10 @@ def deforming_volume(repeats):
             src.set_geometry(vertices * (1.0 + 0.1 * np.sin(phase[0] + vertices[:, 2:3] * 4)))
             sim.step()
 
-        print(f"volume emitter, {len(tris):6d} triangles: {rigid:6.2f} ms/step rigid, "
-              f"{median_ms(deformed_step, repeats):6.2f} ms/step deforming")
+        print(
+            f"volume emitter, {len(tris):6d} triangles: {rigid:6.2f} ms/step rigid, "
+            f"{median_ms(deformed_step, repeats):6.2f} ms/step deforming"
+        )
 
 
 def oriented_grid(repeats):
@@ -93,8 +95,10 @@ def oriented_grid(repeats):
     turn[:2, :2] = [[c, -s], [s, c]]
     oriented = GridSpec.oriented(turn @ box, 128)
     ms = [median_ms(lambda grid=grid: voxelize(frame, grid), repeats) for grid in (aligned, oriented)]
-    print(f"voxelize {len(frame)} glimmers at 128: world-aligned {ms[0]:6.2f} ms, oriented (turned 0.5 rad) "
-          f"{ms[1]:6.2f} ms")
+    print(
+        f"voxelize {len(frame)} glimmers at 128: world-aligned {ms[0]:6.2f} ms, oriented (turned 0.5 rad) "
+        f"{ms[1]:6.2f} ms"
+    )
 
 
 def main():

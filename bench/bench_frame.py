@@ -71,8 +71,12 @@ class FireFrames:
         self.grid = GridSpec.from_resolution(lo, hi, resolution)
         self.density = density or DensitySettings()
         self.lights = lights or LightTableSettings()
-        self.light_bounds = light_bounds(np.concatenate([src.world_vertices() for src in self.sim.sources]),
-                                         self.sim.settings, self.density, self.grid)
+        self.light_bounds = light_bounds(
+            np.concatenate([src.world_vertices() for src in self.sim.sources]),
+            self.sim.settings,
+            self.density,
+            self.grid,
+        )
         self.outdir = pathlib.Path(outdir)
         self.frame_number = 0
         self.settings_hash = vdb_io.settings_hash(self.sim.settings, self.density, self.lights)
@@ -91,16 +95,30 @@ class FireFrames:
         t1 = clock()
         volume = voxelize(frame, self.grid, self.density)
         t2 = clock()
-        table = light_table(volume, self.lights, frame=self.frame_number, bounds=self.light_bounds,
-                            flame_thickness=self.density.thickness * self.sim.scale)
+        table = light_table(
+            volume,
+            self.lights,
+            frame=self.frame_number,
+            bounds=self.light_bounds,
+            flame_thickness=self.density.thickness * self.sim.scale,
+        )
         t3 = clock()
         meta = {"seed": self.sim.settings.seed, "frame": self.frame_number, "settings_hash": self.settings_hash}
         vdb_io.write_frame(self.outdir / f"fire_{self.frame_number:04d}.vdb", volume, meta)
         t4 = clock()
         self.frame_number += 1
-        return {"step": t1 - t0, "voxelize": t2 - t1, "lights": t3 - t2, "write": t4 - t3, "total": t4 - t0,
-                "glimmers": len(frame), "mean_length": float(frame.lengths.mean()) if len(frame) else 0.0,
-                "volume": volume, "table": table, "voxelize_split": volume.stats["seconds"]}
+        return {
+            "step": t1 - t0,
+            "voxelize": t2 - t1,
+            "lights": t3 - t2,
+            "write": t4 - t3,
+            "total": t4 - t0,
+            "glimmers": len(frame),
+            "mean_length": float(frame.lengths.mean()) if len(frame) else 0.0,
+            "volume": volume,
+            "table": table,
+            "voxelize_split": volume.stats["seconds"],
+        }
 
 
 def median(rows, key):
@@ -143,9 +161,22 @@ def run_mantaflow(resolution, frames):
     cache = tempfile.mkdtemp(prefix=f"mantaflow_{resolution}_")
     try:
         result = subprocess.run(
-            [blender, "-b", "--factory-startup", "--python", str(MANTAFLOW_SCRIPT), "--",
-             str(resolution), str(frames), cache],
-            capture_output=True, text=True, timeout=3600, env=CLEAN_ENVIRONMENT)
+            [
+                blender,
+                "-b",
+                "--factory-startup",
+                "--python",
+                str(MANTAFLOW_SCRIPT),
+                "--",
+                str(resolution),
+                str(frames),
+                cache,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=3600,
+            env=CLEAN_ENVIRONMENT,
+        )
         found = re.search(r"s_per_frame=([0-9.]+)", result.stdout)
         if not found:
             return None, f"no s_per_frame in Blender's output (exit {result.returncode})"
@@ -167,7 +198,7 @@ def profile_frames(resolution, frames, warmup, outdir, top=14):
     pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(top)
     lines = [line for line in text.getvalue().splitlines() if line.strip()]
     start = next(i for i, line in enumerate(lines) if line.lstrip().startswith("ncalls"))
-    return "\n".join(lines[start:start + top + 1])
+    return "\n".join(lines[start : start + top + 1])
 
 
 def main():
@@ -197,15 +228,19 @@ def main():
         shutil.rmtree(outroot, ignore_errors=True)
 
     first = results[0][0]
-    print(f"scene: sphere r={SPHERE_RADIUS} m, Quick Smoke domain {first['fire'].grid.domain_min} … "
-          f"{first['fire'].grid.domain_max}; {median(first['rows'], 'glimmers'):.0f} glimmers, mean length "
-          f"{median(first['rows'], 'mean_length'):.2f} particles; {first['fire'].steps_per_frame} steps per "
-          f"{FPS} fps frame; medians of {args.frames} frames (Mantaflow: {args.mantaflow_frames}-frame bake / frames)")
+    print(
+        f"scene: sphere r={SPHERE_RADIUS} m, Quick Smoke domain {first['fire'].grid.domain_min} … "
+        f"{first['fire'].grid.domain_max}; {median(first['rows'], 'glimmers'):.0f} glimmers, mean length "
+        f"{median(first['rows'], 'mean_length'):.2f} particles; {first['fire'].steps_per_frame} steps per "
+        f"{FPS} fps frame; medians of {args.frames} frames (Mantaflow: {args.mantaflow_frames}-frame bake / frames)"
+    )
     print(f"density: {DensitySettings()}")
     print()
-    header = (f"{'res':>4} {'grid':>15} {'ours s/frame':>12} {'step':>7} {'voxelize':>8} {'lights':>7} {'write':>7}"
-              f" {'mantaflow':>9} {'ratio':>6}  {'active vox':>10} {'tiles':>6} {'grids MB':>8} {'peak MB':>7}"
-              f" {'dense MB':>8} {'file MB':>7}")
+    header = (
+        f"{'res':>4} {'grid':>15} {'ours s/frame':>12} {'step':>7} {'voxelize':>8} {'lights':>7} {'write':>7}"
+        f" {'mantaflow':>9} {'ratio':>6}  {'active vox':>10} {'tiles':>6} {'grids MB':>8} {'peak MB':>7}"
+        f" {'dense MB':>8} {'file MB':>7}"
+    )
     print(header)
     for ours, manta in results:
         rows = ours["rows"]
@@ -213,23 +248,43 @@ def main():
         ratio = f"{manta / total:5.1f}x" if manta else "    -"
         manta_text = f"{manta:9.3f}" if manta else "        -"
         shape = "×".join(str(n) for n in ours["shape"])
-        print(f"{ours['resolution']:>4} {shape:>15} {total:12.4f} {median(rows, 'step'):7.4f} "
-              f"{median(rows, 'voxelize'):8.4f} {median(rows, 'lights'):7.4f} {median(rows, 'write'):7.4f} "
-              f"{manta_text} {ratio:>6}  {ours['active_voxels']:>10} {ours['tiles']:>6} "
-              f"{ours['volume_bytes'] / 1e6:8.2f} {ours['peak_bytes'] / 1e6:7.1f} {ours['dense_bytes'] / 1e6:8.1f} "
-              f"{ours['file_bytes'] / 1e6:7.2f}")
+        print(
+            f"{ours['resolution']:>4} {shape:>15} {total:12.4f} {median(rows, 'step'):7.4f} "
+            f"{median(rows, 'voxelize'):8.4f} {median(rows, 'lights'):7.4f} {median(rows, 'write'):7.4f} "
+            f"{manta_text} {ratio:>6}  {ours['active_voxels']:>10} {ours['tiles']:>6} "
+            f"{ours['volume_bytes'] / 1e6:8.2f} {ours['peak_bytes'] / 1e6:7.1f} {ours['dense_bytes'] / 1e6:8.1f} "
+            f"{ours['file_bytes'] / 1e6:7.2f}"
+        )
     print()
-    print("voxelize split (median s): " + "; ".join(
-        f"{o['resolution']}: " + ", ".join(f"{k} {statistics.median(r['voxelize_split'][k] for r in o['rows']):.4f}"
-                                          for k in ("prepare", "evaluate", "finish"))
-        for o, _ in results))
-    print("voxelize work: " + "; ".join(
-        f"{o['resolution']}: {o['stats']['evaluations']} voxel-segment evaluations, {o['stats']['contributions']} "
-        f"contributions, {o['stats']['slabs']} slabs" for o, _ in results))
-    print("light table: " + "; ".join(f"{o['resolution']}: {o['total_power']:.0f} W from "
-                                      f"{o['total_density']:.4f} m³ density" for o, _ in results))
-    print("(grids MB: the SparseVolume's arrays; peak MB: tracemalloc peak over one whole frame; dense MB: the four "
-          "grids as dense float32 arrays of the domain)")
+    print(
+        "voxelize split (median s): "
+        + "; ".join(
+            f"{o['resolution']}: "
+            + ", ".join(
+                f"{k} {statistics.median(r['voxelize_split'][k] for r in o['rows']):.4f}"
+                for k in ("prepare", "evaluate", "finish")
+            )
+            for o, _ in results
+        )
+    )
+    print(
+        "voxelize work: "
+        + "; ".join(
+            f"{o['resolution']}: {o['stats']['evaluations']} voxel-segment evaluations, {o['stats']['contributions']} "
+            f"contributions, {o['stats']['slabs']} slabs"
+            for o, _ in results
+        )
+    )
+    print(
+        "light table: "
+        + "; ".join(
+            f"{o['resolution']}: {o['total_power']:.0f} W from {o['total_density']:.4f} m³ density" for o, _ in results
+        )
+    )
+    print(
+        "(grids MB: the SparseVolume's arrays; peak MB: tracemalloc peak over one whole frame; dense MB: the four "
+        "grids as dense float32 arrays of the domain)"
+    )
     if profile:
         print(f"\nprofile, 5 frames at {args.profile} (tottime):\n{profile}")
 

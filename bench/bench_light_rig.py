@@ -55,13 +55,14 @@ def run_case(lights, frames):
     line = next((ln for ln in result.stdout.splitlines() if ln.startswith("RESULT ")), None)
     if line is None:
         raise RuntimeError(f"the case {lights}x{frames} failed:\n{result.stderr[-2000:]}")
-    return json.loads(line[len("RESULT "):])
+    return json.loads(line[len("RESULT ") :])
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--cases", nargs="+", default=["1000x250", "4096x250", "4096x48", "100x250"],
-                        help="LIGHTSxFRAMES")
+    parser.add_argument(
+        "--cases", nargs="+", default=["1000x250", "4096x250", "4096x48", "100x250"], help="LIGHTSxFRAMES"
+    )
     args = parser.parse_args()
     import bpy  # noqa: F401 - only for the version line
 
@@ -70,8 +71,10 @@ def main():
     for case in args.cases:
         lights, frames = (int(v) for v in case.lower().split("x"))
         r = run_case(lights, frames)
-        print(f"{lights:7d} {frames:7d} {r['make']:8.2f} {r['keyframe']:8.2f} {r['rekeyframe']:8.2f} "
-              f"{r['megabytes']:7.0f} {r['megabytes'] * 1024 / lights:9.1f}")
+        print(
+            f"{lights:7d} {frames:7d} {r['make']:8.2f} {r['keyframe']:8.2f} {r['rekeyframe']:8.2f} "
+            f"{r['megabytes']:7.0f} {r['megabytes'] * 1024 / lights:9.1f}"
+        )
     os._exit(0)
 
 

@@ -86,8 +86,12 @@ def frame_figures(path, domain):
     world = ijk @ m[:3, :3].T + m[:3, 3]
     all_index = np.argwhere(grid.values > 0)
     all_world = (all_index + grid.origin) @ m[:3, :3].T + m[:3, 3]
-    return world[:, 2].max(), np.ptp(world[:, 0]), (all_world[:, 2], grid.values[grid.values > 0]), \
-        all_world[:, 2].min()
+    return (
+        world[:, 2].max(),
+        np.ptp(world[:, 0]),
+        (all_world[:, 2], grid.values[grid.values > 0]),
+        all_world[:, 2].min(),
+    )
 
 
 def apply_changes(domain, changes):
@@ -215,24 +219,37 @@ def main():
     parser.add_argument("--settle", type=float, default=1.0, help="seconds left out at the start")
     parser.add_argument("--spectrum", action="store_true")
     parser.add_argument("--render", default=None, help="folder for a Cycles still of each scene's last frame")
-    parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                        help="change a domain setting (density.thickness=0.1) or every emitter's "
-                             "(emitter.glimmer_rate=600) before baking")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="change a domain setting (density.thickness=0.1) or every emitter's "
+        "(emitter.glimmer_rate=600) before baking",
+    )
     parser.add_argument("--sequence", type=int, default=1, help="render this many frames (every second one)")
-    parser.add_argument("--zoom", type=float, default=1.0,
-                        help="closer camera for the staged scenes (negative: frame the flames)")
+    parser.add_argument(
+        "--zoom", type=float, default=1.0, help="closer camera for the staged scenes (negative: frame the flames)"
+    )
     args = parser.parse_args()
     blender_fire_addon.register()
     rows = []
     for name in args.scenes:
-        rows.append(measure(name, args.seconds, args.settle, args.spectrum, args.render, args.set, args.zoom,
-                            args.sequence))
+        rows.append(
+            measure(name, args.seconds, args.settle, args.spectrum, args.render, args.set, args.zoom, args.sequence)
+        )
         r = rows[-1]
-        extra = (f"  puff {r['puff_hz']:.2f} Hz: peak {r['peak_hz']:.2f} Hz, {r['peak_share']:.0%} within ±25 %"
-                 if "puff_hz" in r else "")
-        print(f"{r['scene']:>14} res {r['resolution']:>3}  above top {r['above_top']:6.3f} m  above base "
-              f"{r['above_base']:6.3f} m  width {r['width']:6.3f} m  glimmers {r['glimmers']:7.0f}  "
-              f"lowest {r['lowest']:+.3f} m  {r['seconds']:.3f} s/frame (engine {r['engine']:.3f}){extra}", flush=True)
+        extra = (
+            f"  puff {r['puff_hz']:.2f} Hz: peak {r['peak_hz']:.2f} Hz, {r['peak_share']:.0%} within ±25 %"
+            if "puff_hz" in r
+            else ""
+        )
+        print(
+            f"{r['scene']:>14} res {r['resolution']:>3}  above top {r['above_top']:6.3f} m  above base "
+            f"{r['above_base']:6.3f} m  width {r['width']:6.3f} m  glimmers {r['glimmers']:7.0f}  "
+            f"lowest {r['lowest']:+.3f} m  {r['seconds']:.3f} s/frame (engine {r['engine']:.3f}){extra}",
+            flush=True,
+        )
     sys.stdout.flush()
     os._exit(0)
 

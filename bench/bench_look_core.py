@@ -85,9 +85,19 @@ def run(name, seconds, settle, resolution, settings, density, steps_per_frame):
     series = [density_above(v, half) for v in uppers]
     target = puff_frequency(settings.puffing, k * settings.size.reference_diameter)
     peak, share = spectral_peak(series, FPS, target)
-    return {"scene": name, "k": k, "shape": grid.shape, "top": top, "width": statistics.median(widths),
-            "glimmers": statistics.median(counts), "step": statistics.median(step_s),
-            "voxelize": statistics.median(vox_s), "target": target, "peak": peak, "share": share}
+    return {
+        "scene": name,
+        "k": k,
+        "shape": grid.shape,
+        "top": top,
+        "width": statistics.median(widths),
+        "glimmers": statistics.median(counts),
+        "step": statistics.median(step_s),
+        "voxelize": statistics.median(vox_s),
+        "target": target,
+        "peak": peak,
+        "share": share,
+    }
 
 
 def main(argv=None, settings=None, density=None):
@@ -104,10 +114,13 @@ def main(argv=None, settings=None, density=None):
     for name in args.scenes:
         r = run(name, args.seconds, args.settle, args.resolution, settings, density, args.steps_per_frame)
         rows.append(r)
-        print(f"{r['scene']:>11} k {r['k']:5.2f} grid {str(r['shape']):>15}  above top {r['top']:6.3f} m  "
-              f"width {r['width']:6.3f} m  glimmers {r['glimmers']:6.0f}  step {r['step'] * 1e3:6.1f} ms  "
-              f"voxelize {r['voxelize'] * 1e3:6.1f} ms  puff {r['target']:.2f} Hz: peak {r['peak']:.2f} Hz, "
-              f"{r['share']:.0%} within ±25 %", flush=True)
+        print(
+            f"{r['scene']:>11} k {r['k']:5.2f} grid {str(r['shape']):>15}  above top {r['top']:6.3f} m  "
+            f"width {r['width']:6.3f} m  glimmers {r['glimmers']:6.0f}  step {r['step'] * 1e3:6.1f} ms  "
+            f"voxelize {r['voxelize'] * 1e3:6.1f} ms  puff {r['target']:.2f} Hz: peak {r['peak']:.2f} Hz, "
+            f"{r['share']:.0%} within ±25 %",
+            flush=True,
+        )
     return rows
 
 

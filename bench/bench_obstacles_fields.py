@@ -43,25 +43,36 @@ def log_mesh(radius, length, segments=24, centre=(0.0, 0.0, 0.0), along="x"):
     t = np.linspace(0, 2 * np.pi, segments, endpoint=False)
     ring = np.c_[np.cos(t), np.sin(t)] * radius
     ends = np.array([-length / 2, length / 2])
-    v = np.concatenate([np.c_[np.full(segments, ends[0]), ring], np.c_[np.full(segments, ends[1]), ring],
-                        [[ends[0], 0, 0], [ends[1], 0, 0]]])
+    v = np.concatenate(
+        [
+            np.c_[np.full(segments, ends[0]), ring],
+            np.c_[np.full(segments, ends[1]), ring],
+            [[ends[0], 0, 0], [ends[1], 0, 0]],
+        ]
+    )
     if along == "y":
         v = v[:, [1, 0, 2]]
     tris = []
     for i in range(segments):
         j = (i + 1) % segments
-        tris += [[i, j, j + segments], [i, j + segments, i + segments],
-                 [2 * segments, j, i], [2 * segments + 1, i + segments, j + segments]]
+        tris += [
+            [i, j, j + segments],
+            [i, j + segments, i + segments],
+            [2 * segments, j, i],
+            [2 * segments + 1, i + segments, j + segments],
+        ]
     return v + np.asarray(centre, float), np.array(tris)
 
 
 def obstacles(count):
     made = [Obstacle(*shapes.box((1.4, 1.4, 0.05), (0, 0, 1.0))[:2], name="plate")]
     if count > 1:
-        made += [Obstacle(*log_mesh(0.08, 1.4, 24, (0, 0.2, 0.6)), name="log x"),
-                 Obstacle(*log_mesh(0.08, 1.4, 24, (0.2, 0, 0.72), "y"), name="log y"),
-                 Obstacle(*shapes.box((0.05, 1.4, 1.4), (0.65, 0, 0.3))[:2], name="wall +x"),
-                 Obstacle(*shapes.box((1.4, 0.05, 1.4), (0, -0.65, 0.3))[:2], name="wall -y")]
+        made += [
+            Obstacle(*log_mesh(0.08, 1.4, 24, (0, 0.2, 0.6)), name="log x"),
+            Obstacle(*log_mesh(0.08, 1.4, 24, (0.2, 0, 0.72), "y"), name="log y"),
+            Obstacle(*shapes.box((0.05, 1.4, 1.4), (0.65, 0, 0.3))[:2], name="wall +x"),
+            Obstacle(*shapes.box((1.4, 0.05, 1.4), (0, -0.65, 0.3))[:2], name="wall -y"),
+        ]
     return made[:count]
 
 
@@ -76,12 +87,13 @@ def matrix(location, angles=(0.0, 0.0, 0.0)):
 
 
 def force_fields(count):
-    made = [ForceField("WIND", matrix((-1.0, 0, 0.3), (0, 1.4, 0)), strength=1.5, falloff_power=1.0),
-            ForceField("FORCE", matrix((0.4, 0.4, 0.8)), strength=-1.0, falloff_power=2.0),
-            ForceField("VORTEX", matrix((0, 0, 0)), strength=2.0, falloff_type="TUBE", use_radial_max=True,
-                       radial_max=0.8),
-            ForceField("TURBULENCE", matrix((0, 0, 0)), strength=1.0, size=0.3),
-            ForceField("DRAG", matrix((0, 0, 1.0)), linear_drag=0.2, quadratic_drag=0.2, falloff_power=1.0)]
+    made = [
+        ForceField("WIND", matrix((-1.0, 0, 0.3), (0, 1.4, 0)), strength=1.5, falloff_power=1.0),
+        ForceField("FORCE", matrix((0.4, 0.4, 0.8)), strength=-1.0, falloff_power=2.0),
+        ForceField("VORTEX", matrix((0, 0, 0)), strength=2.0, falloff_type="TUBE", use_radial_max=True, radial_max=0.8),
+        ForceField("TURBULENCE", matrix((0, 0, 0)), strength=1.0, size=0.3),
+        ForceField("DRAG", matrix((0, 0, 1.0)), linear_drag=0.2, quadratic_drag=0.2, falloff_power=1.0),
+    ]
     return made[:count]
 
 
@@ -136,8 +148,10 @@ def bench_steps(rounds, steps):
                 sim.step()
                 times[name].append(CLOCK() - t)
     base = statistics.median(times["nothing"])
-    print(f"step CPU time, median of {rounds * steps} steps (interleaved), about "
-          f"{len(configs['nothing'][0].glimmers)} glimmers:")
+    print(
+        f"step CPU time, median of {rounds * steps} steps (interleaved), about "
+        f"{len(configs['nothing'][0].glimmers)} glimmers:"
+    )
     for name, ts in times.items():
         ms = 1000 * statistics.median(ts)
         print(f"  {name:24s} {ms:6.2f} ms   ×{ms / (1000 * base):.2f}")
@@ -159,8 +173,10 @@ def bench_builds():
             o = Obstacle(v, t)
             runs.append(CLOCK() - start)
         f = o.field
-        print(f"  {name:24s} {1000 * min(runs):7.1f} ms   grid {f.shape}, spacing {f.spacing * 100:.1f} cm, "
-              f"exact to {f.exact_radius:.2f} m")
+        print(
+            f"  {name:24s} {1000 * min(runs):7.1f} ms   grid {f.shape}, spacing {f.spacing * 100:.1f} cm, "
+            f"exact to {f.exact_radius:.2f} m"
+        )
     bending = Deforming()
     runs = []
     for _ in range(12):
@@ -169,8 +185,10 @@ def bench_builds():
         bending.obstacle.begin_step(1 / 48)
         runs.append(CLOCK() - start)
     f = bending.obstacle.field
-    print(f"  {'deforming log, per step':24s} {1000 * statistics.median(runs[2:]):7.1f} ms   grid {f.shape}, spacing "
-          f"{f.spacing * 100:.1f} cm, exact to {f.exact_radius:.2f} m (from the last step's closest triangles)")
+    print(
+        f"  {'deforming log, per step':24s} {1000 * statistics.median(runs[2:]):7.1f} ms   grid {f.shape}, spacing "
+        f"{f.spacing * 100:.1f} cm, exact to {f.exact_radius:.2f} m (from the last step's closest triangles)"
+    )
 
 
 def bench_voxelize(configs):
@@ -184,8 +202,10 @@ def bench_voxelize(configs):
             start = CLOCK()
             volume = voxelize(frame, grid, density, obstacles=obstacle_list)
             runs.append(CLOCK() - start)
-        print(f"  voxelize at 128, {label:13s} {1000 * min(runs):6.1f} ms  "
-              f"(shadow table: {volume.stats.get('shadow_voxels', 0)} voxels)")
+        print(
+            f"  voxelize at 128, {label:13s} {1000 * min(runs):6.1f} ms  "
+            f"(shadow table: {volume.stats.get('shadow_voxels', 0)} voxels)"
+        )
 
 
 def main():

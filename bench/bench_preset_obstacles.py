@@ -55,8 +55,9 @@ def bake(domain):
     outcome = session.run()
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     assert outcome.complete, outcome.problem
-    split = {key: sum(o.seconds[key] for o in session.job.outputs) for key in ("simulate", "voxelize", "lights",
-                                                                                "write")}
+    split = {
+        key: sum(o.seconds[key] for o in session.job.outputs) for key in ("simulate", "voxelize", "lights", "write")
+    }
     return {"wall": wall, "cpu": cpu, **split, "glimmers": session.job.outputs[-1].glimmers}
 
 
@@ -72,8 +73,9 @@ def main():
         with tempfile.TemporaryDirectory() as scratch:
             for index in range(args.rounds):
                 for obstacles in (True, False):
-                    domain = overhang(args.frames, pathlib.Path(scratch) / f"{index}_{obstacles}", args.resolution,
-                                      obstacles)
+                    domain = overhang(
+                        args.frames, pathlib.Path(scratch) / f"{index}_{obstacles}", args.resolution, obstacles
+                    )
                     runs[obstacles].append(bake(domain))
             domain = overhang(args.frames, pathlib.Path(scratch) / "build", args.resolution, True)
             seconds, built = build_seconds(domain)
@@ -85,12 +87,17 @@ def main():
     median = {o: {k: statistics.median(r[k] for r in runs[o]) for k in keys} for o in runs}
     print(f"  {'':18s}" + "".join(f"{k:>10s}" for k in keys) + "   glimmers at the end")
     for obstacles, label in ((False, "without obstacles"), (True, "with obstacles")):
-        print(f"  {label:18s}" + "".join(f"{median[obstacles][k]:9.2f}s" for k in keys)
-              + f"   {runs[obstacles][-1]['glimmers']}")
+        print(
+            f"  {label:18s}"
+            + "".join(f"{median[obstacles][k]:9.2f}s" for k in keys)
+            + f"   {runs[obstacles][-1]['glimmers']}"
+        )
     print(f"  {'ratio':18s}" + "".join(f"{median[True][k] / median[False][k]:9.2f}×" for k in keys))
     print(f"  per frame: {median[False]['wall'] / args.frames:.3f} s → {median[True]['wall'] / args.frames:.3f} s")
-    print(f"  distance fields, built once per bake: {seconds:.2f} s CPU for "
-          + ", ".join(f"{o.name} ({len(o.triangles)} triangles, grid {o.field.shape})" for o in built))
+    print(
+        f"  distance fields, built once per bake: {seconds:.2f} s CPU for "
+        + ", ".join(f"{o.name} ({len(o.triangles)} triangles, grid {o.field.shape})" for o in built)
+    )
 
 
 if __name__ == "__main__":

@@ -106,10 +106,17 @@ def one_run(build, frames, seed):
         bpy.context.view_layer.update()
         change.append(time.perf_counter() - t0)
     result = {
-        "glimmers": glimmers, "off": statistics.median(off), "play": statistics.median(play),
-        "play_total": sum(play), "play_max": max(play), "replay": statistics.median(replay),
-        "scrub": statistics.median(scrub), "scrub_p90": sorted(scrub)[int(0.9 * len(scrub))],
-        "change": statistics.median(change), "cache_frames": cached_frames, "cache_mb": cached_mb,
+        "glimmers": glimmers,
+        "off": statistics.median(off),
+        "play": statistics.median(play),
+        "play_total": sum(play),
+        "play_max": max(play),
+        "replay": statistics.median(replay),
+        "scrub": statistics.median(scrub),
+        "scrub_p90": sorted(scrub)[int(0.9 * len(scrub))],
+        "change": statistics.median(change),
+        "cache_frames": cached_frames,
+        "cache_mb": cached_mb,
         **{f"part_{k}": v for k, v in parts.items()},
     }
     domain.fire.domain.preview.enabled = False
@@ -127,16 +134,21 @@ def main():
         for label, build in scenes():
             runs = [one_run(build, args.frames, seed) for seed in range(args.repeats)]
             m = {key: statistics.median(run[key] for run in runs) for key in runs[0]}
-            ms = {key: value * 1e3 for key, value in m.items() if key not in ("glimmers", "cache_frames",
-                                                                              "cache_mb")}
+            ms = {key: value * 1e3 for key, value in m.items() if key not in ("glimmers", "cache_frames", "cache_mb")}
             fps = 1.0 / m["play"]
-            print(f"\n{label}: {m['glimmers']:.0f} glimmers at frame {args.frames}, "
-                  f"{m['cache_frames']:.0f} frames cached ({m['cache_mb']:.1f} MB)")
-            print(f"  play   {ms['play']:6.2f} ms/frame  = {fps:6.1f} fps  (all {args.frames}: "
-                  f"{args.frames / m['play_total']:.1f} fps, slowest {ms['play_max']:.1f} ms)  "
-                  f"{'OK' if fps >= TARGET_FPS else 'BELOW'} {TARGET_FPS:.0f} fps")
-            print(f"         mean per frame: scene {ms['part_scene']:.2f} ms, engine {ms['part_simulate']:.2f} ms, "
-                  f"curves {ms['part_display']:.2f} ms; frame_set without the preview {ms['off'] * 1e3:.0f} µs")
+            print(
+                f"\n{label}: {m['glimmers']:.0f} glimmers at frame {args.frames}, "
+                f"{m['cache_frames']:.0f} frames cached ({m['cache_mb']:.1f} MB)"
+            )
+            print(
+                f"  play   {ms['play']:6.2f} ms/frame  = {fps:6.1f} fps  (all {args.frames}: "
+                f"{args.frames / m['play_total']:.1f} fps, slowest {ms['play_max']:.1f} ms)  "
+                f"{'OK' if fps >= TARGET_FPS else 'BELOW'} {TARGET_FPS:.0f} fps"
+            )
+            print(
+                f"         mean per frame: scene {ms['part_scene']:.2f} ms, engine {ms['part_simulate']:.2f} ms, "
+                f"curves {ms['part_display']:.2f} ms; frame_set without the preview {ms['off'] * 1e3:.0f} µs"
+            )
             print(f"  replay {ms['replay']:6.2f} ms/frame  = {1e3 / ms['replay']:6.1f} fps  (cached states)")
             print(f"  scrub  {ms['scrub']:6.2f} ms/jump (p90 {ms['scrub_p90']:.1f} ms)")
             print(f"  change {ms['change']:6.2f} ms from a setting edited to the preview updated")

@@ -44,8 +44,9 @@ MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
 
 
 # ---------------------------------------------------------------------------------------------- one bake
-def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, folder: str,
-             smoke: float | None = None) -> dict:
+def one_bake(
+    scene: str, resolution: int, first: int, last: int, workers: int, folder: str, smoke: float | None = None
+) -> dict:
     """Bake frames first–last (the simulation starts at frame 1) in this process; a dict of what it took.
     ``smoke``: the domain's Smoke amount (None: as the scene has it)."""
     sys.path.insert(0, str(ROOT))
@@ -80,8 +81,9 @@ def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, f
         frames.append(output)
 
     started = time.perf_counter()
-    session = BakeSession.start(bpy.context, domain, threaded=False, frames=(first, last), output=folder,
-                                on_frame=on_frame)
+    session = BakeSession.start(
+        bpy.context, domain, threaded=False, frames=(first, last), output=folder, on_frame=on_frame
+    )
     written_from = time.perf_counter()
     outcome = session.run()
     ended = time.perf_counter()
@@ -91,13 +93,18 @@ def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, f
     grid = vdb_io.read_frame(frames[-1].vdb_path) if resolution <= 256 else None
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     result = {
-        "scene": scene, "resolution": resolution, "frames": len(frames), "workers": session.job._frames.workers,
-        "wall": ended - started, "wall_writing": ended - written_from,
+        "scene": scene,
+        "resolution": resolution,
+        "frames": len(frames),
+        "workers": session.job._frames.workers,
+        "wall": ended - started,
+        "wall_writing": ended - written_from,
         "seconds_per_frame": statistics.median(per_frame),
         "bytes_per_frame": statistics.mean(os.path.getsize(o.vdb_path) for o in frames),
         "active_voxels": grid["flame"].active_voxel_count if grid else None,  # the fire's own grid
         "peak_rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
-        "peak_rss_children": children.ru_maxrss * 1024, "glimmers": frames[-1].glimmers,
+        "peak_rss_children": children.ru_maxrss * 1024,
+        "glimmers": frames[-1].glimmers,
         "shape": list(session.grid.shape),
     }
     if grid is None:  # big frames: count without reading the whole file back into dense arrays
@@ -112,8 +119,18 @@ def one_bake(scene: str, resolution: int, first: int, last: int, workers: int, f
 def run_bake(scene, resolution, first, last, workers, work: pathlib.Path, smoke: float | None = None) -> dict:
     """``one_bake`` in a fresh process (its memory and its worker processes are its own); its folder removed."""
     folder = work / f"{scene}_{resolution}_{workers}_{time.monotonic_ns()}"
-    command = [sys.executable, __file__, "--one", scene, str(resolution), str(first), str(last), str(workers),
-               str(folder), "-" if smoke is None else str(smoke)]
+    command = [
+        sys.executable,
+        __file__,
+        "--one",
+        scene,
+        str(resolution),
+        str(first),
+        str(last),
+        str(workers),
+        str(folder),
+        "-" if smoke is None else str(smoke),
+    ]
     load = os.getloadavg()[0]
     done = subprocess.run(command, capture_output=True, text=True, timeout=6 * 3600)
     shutil.rmtree(folder, ignore_errors=True)
@@ -132,9 +149,24 @@ def mantaflow(resolution: int, frames: int, work: pathlib.Path):
     scratch = work / f"manta_{resolution}"
     scratch.mkdir(parents=True, exist_ok=True)
     env = {k: v for k, v in os.environ.items() if k != "OCIO"}  # Blender 3.4 cannot read bpy 5.2's colour config
-    done = subprocess.run([MANTAFLOW_BLENDER, "-b", "--factory-startup", "--python", MANTAFLOW_SCRIPT, "--",
-                           str(resolution), str(frames), str(scratch / "cache")], capture_output=True, text=True,
-                          timeout=6 * 3600, env=env, cwd=scratch)  # it leaves files in its working folder
+    done = subprocess.run(
+        [
+            MANTAFLOW_BLENDER,
+            "-b",
+            "--factory-startup",
+            "--python",
+            MANTAFLOW_SCRIPT,
+            "--",
+            str(resolution),
+            str(frames),
+            str(scratch / "cache"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=6 * 3600,
+        env=env,
+        cwd=scratch,
+    )  # it leaves files in its working folder
     match = re.search(r"s_per_frame=([\d.]+) cache_bytes=(\d+)", done.stdout)
     shutil.rmtree(scratch, ignore_errors=True)
     if match is None:
@@ -170,8 +202,9 @@ def main():
     args = parser.parse_args()
     if args.one:
         scene, resolution, first, last, workers, folder, smoke = args.one
-        result = one_bake(scene, int(resolution), int(first), int(last), int(workers), folder,
-                          None if smoke == "-" else float(smoke))
+        result = one_bake(
+            scene, int(resolution), int(first), int(last), int(workers), folder, None if smoke == "-" else float(smoke)
+        )
         print("RESULT " + json.dumps(result), flush=True)
         os._exit(0)  # skip interpreter teardown (openvdb/nanobind leak warnings)
 
@@ -180,60 +213,87 @@ def main():
     print(f"machine: {os.cpu_count()} cores; load average at the start {os.getloadavg()}", flush=True)
     try:
         if "mantaflow" in sections:
-            print("\n## Quick Fire scene against Mantaflow (seconds per frame, workers as the bake chooses, VDB bytes "
-                  "per frame)")
-            print(f"{'res':>5} {'frames':>6} {'ours':>8} {'mantaflow':>10} {'ratio':>7} {'our bytes':>11} "
-                  f"{'manta bytes':>12} {'load':>5}", flush=True)
+            print(
+                "\n## Quick Fire scene against Mantaflow (seconds per frame, workers as the bake chooses, VDB bytes "
+                "per frame)"
+            )
+            print(
+                f"{'res':>5} {'frames':>6} {'ours':>8} {'mantaflow':>10} {'ratio':>7} {'our bytes':>11} "
+                f"{'manta bytes':>12} {'load':>5}",
+                flush=True,
+            )
             for resolution, frames in ((64, 24), (128, 24), (256, 10))[: 2 if args.quick else 3]:
                 ours = run_bake("quick", resolution, 1, frames, 0, work)
                 manta = mantaflow(resolution, frames, work)
                 per = ours["wall"] / frames
                 manta_text = f"{manta[0]:10.3f} {manta[0] / per:6.1f}×" if manta else f"{'n/a':>10} {'':>7}"
                 manta_bytes = f"{manta[1] / 1e6:9.1f} MB" if manta else f"{'n/a':>12}"
-                print(f"{resolution:>5} {frames:>6} {per:8.3f} {manta_text} {ours['bytes_per_frame'] / 1e6:8.1f} MB "
-                      f"{manta_bytes} {ours['load']:5.1f}", flush=True)
+                print(
+                    f"{resolution:>5} {frames:>6} {per:8.3f} {manta_text} {ours['bytes_per_frame'] / 1e6:8.1f} MB "
+                    f"{manta_bytes} {ours['load']:5.1f}",
+                    flush=True,
+                )
         if "tempest" in sections:
             print("\n## Tempest preset, frames 30-31 (after 29 simulated), one worker")
-            print(f"{'res':>5} {'domain':>16} {'s/frame':>8} {'active voxels':>14} {'s per M active':>15} "
-                  f"{'bytes/frame':>12} {'peak memory':>12} {'load':>5}", flush=True)
+            print(
+                f"{'res':>5} {'domain':>16} {'s/frame':>8} {'active voxels':>14} {'s per M active':>15} "
+                f"{'bytes/frame':>12} {'peak memory':>12} {'load':>5}",
+                flush=True,
+            )
             for resolution in args.tempest or ((128, 256) if args.quick else (128, 256, 512, 1024)):
                 last = 30 if resolution >= 1024 else 31
                 r = run_bake("tempest", resolution, 30, last, 1, work)
                 shape = "×".join(str(n) for n in r["shape"])
-                print(f"{resolution:>5} {shape:>16} {r['seconds_per_frame']:8.2f} {r['active_voxels']:>14,} "
-                      f"{r['seconds_per_frame'] / r['active_voxels'] * 1e6:15.3f} {r['bytes_per_frame'] / 1e6:9.1f} MB "
-                      f"{gb(max(r['peak_rss'], r['peak_rss_children'])):>12} {r['load']:5.1f}", flush=True)
+                print(
+                    f"{resolution:>5} {shape:>16} {r['seconds_per_frame']:8.2f} {r['active_voxels']:>14,} "
+                    f"{r['seconds_per_frame'] / r['active_voxels'] * 1e6:15.3f} {r['bytes_per_frame'] / 1e6:9.1f} MB "
+                    f"{gb(max(r['peak_rss'], r['peak_rss_children'])):>12} {r['load']:5.1f}",
+                    flush=True,
+                )
         if "cores" in sections:
             resolution = 128 if args.quick else 192
             print(f"\n## One core against two: Tempest at {resolution}, frames 1-24, runs interleaved")
             times = {1: [], 2: []}
             loads = []
             for repeat in range(args.repeats):
-                for workers in ((1, 2) if repeat % 2 == 0 else (2, 1)):
+                for workers in (1, 2) if repeat % 2 == 0 else (2, 1):
                     r = run_bake("tempest", resolution, 1, 24, workers, work)
                     times[workers].append(r["wall"])
                     loads.append(r["load"])
-                    print(f"  run {repeat + 1}: {workers} worker(s) {r['wall']:7.2f} s (load {r['load']:.1f})",
-                          flush=True)
+                    print(
+                        f"  run {repeat + 1}: {workers} worker(s) {r['wall']:7.2f} s (load {r['load']:.1f})", flush=True
+                    )
             for label, pick in (("median", statistics.median), ("best (least disturbed by others)", min)):
                 t1, t2 = pick(times[1]), pick(times[2])
-                print(f"{label}: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s: speed-up {t1 / t2:.2f}, parallel "
-                      f"efficiency {t1 / (2 * t2):.0%}", flush=True)
-            print(f"(load average during the runs {statistics.median(loads):.1f} on {os.cpu_count()} cores, ours "
-                  f"included: another's job on the second core leaves two workers one core)", flush=True)
+                print(
+                    f"{label}: 1 worker {t1:.2f} s, 2 workers {t2:.2f} s: speed-up {t1 / t2:.2f}, parallel "
+                    f"efficiency {t1 / (2 * t2):.0%}",
+                    flush=True,
+                )
+            print(
+                f"(load average during the runs {statistics.median(loads):.1f} on {os.cpu_count()} cores, ours "
+                f"included: another's job on the second core leaves two workers one core)",
+                flush=True,
+            )
         if "smoke" in sections:
             print("\n## Smoke's cost: Campfire at 128, frames 1-48, one worker, runs interleaved")
             times = {"smoke": [], "none": []}
             for repeat in range(args.repeats):
-                for kind in (("smoke", "none") if repeat % 2 == 0 else ("none", "smoke")):
+                for kind in ("smoke", "none") if repeat % 2 == 0 else ("none", "smoke"):
                     r = run_bake("campfire", 128, 1, 48, 1, work, smoke=1.0 if kind == "smoke" else 0.0)
                     times[kind].append(r["wall"] / r["frames"])
-                    print(f"  run {repeat + 1}: {'with smoke' if kind == 'smoke' else 'smoke off '} "
-                          f"{times[kind][-1]:.3f} s/frame, {r['bytes_per_frame'] / 1e6:.2f} MB/frame "
-                          f"(load {r['load']:.1f})", flush=True)
+                    print(
+                        f"  run {repeat + 1}: {'with smoke' if kind == 'smoke' else 'smoke off '} "
+                        f"{times[kind][-1]:.3f} s/frame, {r['bytes_per_frame'] / 1e6:.2f} MB/frame "
+                        f"(load {r['load']:.1f})",
+                        flush=True,
+                    )
             on, off = statistics.median(times["smoke"]), statistics.median(times["none"])
-            print(f"median: with smoke {on:.3f} s/frame, without {off:.3f} s/frame: {on / off:.2f}× "
-                  f"(best of each: {min(times['smoke']) / min(times['none']):.2f}×)", flush=True)
+            print(
+                f"median: with smoke {on:.3f} s/frame, without {off:.3f} s/frame: {on / off:.2f}× "
+                f"(best of each: {min(times['smoke']) / min(times['none']):.2f}×)",
+                flush=True,
+            )
         if "kernel" in sections:
             print("\n## Density kernel: voxel-segment evaluations per second, one core")
             for resolution in (128,) if args.quick else (128, 256):
@@ -241,9 +301,12 @@ def main():
                 if "error" in k:
                     print(f"  {k['error']}")
                     break
-                print(f"{resolution:>5}: numpy {k['numpy']:.3g}/s, numba {k['numba']:.3g}/s: numba is "
-                      f"{k['numba'] / k['numpy']:.1f}× faster ({k['evaluations']:.3g} evaluations; the "
-                      f"kernel before issue 15 needed {k['old_evaluations']:.3g} for the same frame)", flush=True)
+                print(
+                    f"{resolution:>5}: numpy {k['numpy']:.3g}/s, numba {k['numba']:.3g}/s: numba is "
+                    f"{k['numba'] / k['numpy']:.1f}× faster ({k['evaluations']:.3g} evaluations; the "
+                    f"kernel before issue 15 needed {k['old_evaluations']:.3g} for the same frame)",
+                    flush=True,
+                )
     finally:
         shutil.rmtree(work, ignore_errors=True)
     print(f"\nload average at the end {os.getloadavg()}")

@@ -28,20 +28,23 @@ from blender_fire_addon.core import (  # noqa: E402
 
 def build(target_glimmers=1000, target_vortices=50):
     glimmers = GlimmerSettings(max_length=(8, 8), length_interval=(0.04, 0.04))
-    steps_per_life = round((2 * 8 - 1) * 0.04 / (1 / 48))           # live ≈ births/step × life in steps
+    steps_per_life = round((2 * 8 - 1) * 0.04 / (1 / 48))  # live ≈ births/step × life in steps
     per_step = round(target_glimmers / steps_per_life)
     vortex_life = 0.5
     vortex_per_step = round(target_vortices / (vortex_life * 48))
     settings = FireSettings(
         seed=7,
         glimmers=glimmers,
-        field=FieldSettings(primitives=(
-            FlowPrimitive("SOURCE", (0.3, 0, 0.2), power=0.5, radius=0.6),
-            FlowPrimitive("SINK", (-0.3, 0, 0.8), power=0.5, radius=0.6),
-            FlowPrimitive("VORTEX", (0, 0, 0.5), power=1.0, radius=0.8, axis=(0, 0, 1)),
-        )),
-        vortices=VortexParticleSettings(per_step=(vortex_per_step, vortex_per_step),
-                                        lifetime=(vortex_life, vortex_life)),
+        field=FieldSettings(
+            primitives=(
+                FlowPrimitive("SOURCE", (0.3, 0, 0.2), power=0.5, radius=0.6),
+                FlowPrimitive("SINK", (-0.3, 0, 0.8), power=0.5, radius=0.6),
+                FlowPrimitive("VORTEX", (0, 0, 0.5), power=1.0, radius=0.8, axis=(0, 0, 1)),
+            )
+        ),
+        vortices=VortexParticleSettings(
+            per_step=(vortex_per_step, vortex_per_step), lifetime=(vortex_life, vortex_life)
+        ),
     )
     source = SurfaceSource(*shapes.sphere(0.5)[:2], glimmers_per_step=(per_step, per_step))
     return Simulation(settings, [source])
@@ -60,10 +63,14 @@ def main():
         sim.step()
         times.append(time.perf_counter() - t)
     ms = sorted(1000 * t for t in times)
-    print(f"glimmers live: {len(sim.glimmers)}  max length 8  flow primitives: 3  "
-          f"vortex particles live: {len(sim.vortex_particles)}")
-    print(f"step time over {args.steps} steps: median {statistics.median(ms):.2f} ms, "
-          f"p10 {ms[len(ms) // 10]:.2f} ms, p90 {ms[9 * len(ms) // 10]:.2f} ms  (target: median <= 5 ms)")
+    print(
+        f"glimmers live: {len(sim.glimmers)}  max length 8  flow primitives: 3  "
+        f"vortex particles live: {len(sim.vortex_particles)}"
+    )
+    print(
+        f"step time over {args.steps} steps: median {statistics.median(ms):.2f} ms, "
+        f"p10 {ms[len(ms) // 10]:.2f} ms, p90 {ms[9 * len(ms) // 10]:.2f} ms  (target: median <= 5 ms)"
+    )
 
 
 if __name__ == "__main__":

@@ -58,8 +58,9 @@ def fire(source, obstacles=(), fields=(), steps=96, seed=3):
 
 
 def centres():
-    return np.moveaxis(GRID.voxel_centres(np.stack(np.meshgrid(*[np.arange(n) for n in GRID.shape],
-                                                               indexing="ij"), -1)), -1, 0)
+    return np.moveaxis(
+        GRID.voxel_centres(np.stack(np.meshgrid(*[np.arange(n) for n in GRID.shape], indexing="ij"), -1)), -1, 0
+    )
 
 
 def picture(density, obstacles, axis, path):
@@ -83,8 +84,10 @@ def spread_under(density, height, depth=0.08):
 def main():
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ROOT / "out" / "demo_obstacles")
     out.mkdir(parents=True, exist_ok=True)
-    square = lambda size=0.5, n=20: SurfaceSource(*shapes.plane((size, size), (4, 4))[:2],  # noqa: E731
-                                                  glimmers_per_step=(n, n))
+
+    def square(size=0.5, n=20):
+        return SurfaceSource(*shapes.plane((size, size), (4, 4))[:2], glimmers_per_step=(n, n))
+
     x, y, z = centres()
 
     # Plate above a fire.
@@ -92,11 +95,13 @@ def main():
     _, free, t_free, v_free = fire(square())
     _, under, t_plate, v_plate = fire(square(), [plate])
     footprint = (np.abs(x) < 0.5) & (np.abs(y) < 0.5)
-    inset = (np.abs(x) < 0.46) & (np.abs(y) < 0.46)      # off its rim, where flames that went round rise
-    print(f"plate: step {t_free:.1f} → {t_plate:.1f} ms, voxelize {v_free:.0f} → {v_plate:.0f} ms; density inside "
-          f"{under[footprint & (np.abs(z - 0.3) < 0.02)].max():.3f}, above (> 1 voxel, off the rim) "
-          f"{under[inset & (z > 0.34)].max():.3f}; 90 % radius of the flames just under it "
-          f"{spread_under(free, 0.28):.2f} m without the plate, {spread_under(under, 0.28):.2f} m with it")
+    inset = (np.abs(x) < 0.46) & (np.abs(y) < 0.46)  # off its rim, where flames that went round rise
+    print(
+        f"plate: step {t_free:.1f} → {t_plate:.1f} ms, voxelize {v_free:.0f} → {v_plate:.0f} ms; density inside "
+        f"{under[footprint & (np.abs(z - 0.3) < 0.02)].max():.3f}, above (> 1 voxel, off the rim) "
+        f"{under[inset & (z > 0.34)].max():.3f}; 90 % radius of the flames just under it "
+        f"{spread_under(free, 0.28):.2f} m without the plate, {spread_under(under, 0.28):.2f} m with it"
+    )
     picture(free, [], 1, out / "plate_without.png")
     picture(under, [plate], 1, out / "plate_with.png")
 
@@ -105,8 +110,10 @@ def main():
     _, free, _, _ = fire(square(0.6), seed=5)
     sim, around, t_log, _ = fire(square(0.6), [log], seed=5)
     inside = (np.abs(x) < 0.6) & (np.hypot(y, z - 0.25) < 0.1 * np.cos(np.pi / 24))
-    print(f"log: step {t_log:.1f} ms; density inside {around[inside].max():.3f}; chain particles inside "
-          f"{int((log.distance(sim.frame().positions.reshape(-1, 3)) < 0).sum())}")
+    print(
+        f"log: step {t_log:.1f} ms; density inside {around[inside].max():.3f}; chain particles inside "
+        f"{int((log.distance(sim.frame().positions.reshape(-1, 3)) < 0).sum())}"
+    )
     picture(free, [], 0, out / "log_without.png")
     picture(around, [log], 0, out / "log_with.png")
 
@@ -114,7 +121,7 @@ def main():
     wall = Obstacle(*shapes.box((0.1, 1.2, 1.6), (-0.45, 0, 0.6))[:2], name="wall")
     ledge = Obstacle(*shapes.box((0.5, 0.8, 0.08), (-0.15, 0, 0.55))[:2], name="ledge")
     m = np.eye(4)
-    m[:3, :3] = [[0, 0, -1], [0, 1, 0], [1, 0, 0]]      # local Z → world −X
+    m[:3, :3] = [[0, 0, -1], [0, 1, 0], [1, 0, 0]]  # local Z → world −X
     m[:3, 3] = [0.8, 0, 0.3]
     wind = ForceField("WIND", m, strength=1.0)
     torch = SurfaceSource(*shapes.sphere(0.08, 12, 6, centre=(-0.2, 0, 0.15))[:2], glimmers_per_step=(8, 8))
@@ -127,8 +134,9 @@ def main():
     picture(sheltered, [wall, ledge], 1, out / "ledge_with.png")
 
     # A Vortex field round the fire.
-    vortex = ForceField("VORTEX", strength=4.0, falloff_type="TUBE", use_radial_max=True, radial_max=0.6,
-                        radial_falloff=1.0)
+    vortex = ForceField(
+        "VORTEX", strength=4.0, falloff_type="TUBE", use_radial_max=True, radial_max=0.6, radial_falloff=1.0
+    )
     _, still, _, _ = fire(square())
     _, spun, t_vortex, _ = fire(square(), fields=[vortex])
     picture(still, [], 2, out / "vortex_without_top.png")

@@ -23,9 +23,34 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 @numba.njit(cache=False, fastmath=True)
-def pair_kernel(rows, tile, brick, brick_origin, voxel_in_tile, first, count, coords, seg_mid, seg_dir, seg_len2,
-                n_segments, amplitude, sigma2, profile_scale, profile_offset, q, youth, vel_start, vel_delta, dmin, h,
-                limit, cutoff, filter2, sums):
+def pair_kernel(
+    rows,
+    tile,
+    brick,
+    brick_origin,
+    voxel_in_tile,
+    first,
+    count,
+    coords,
+    seg_mid,
+    seg_dir,
+    seg_len2,
+    n_segments,
+    amplitude,
+    sigma2,
+    profile_scale,
+    profile_offset,
+    q,
+    youth,
+    vel_start,
+    vel_delta,
+    dmin,
+    h,
+    limit,
+    cutoff,
+    filter2,
+    sums,
+):
     bias = np.float32(1 + 2e-6)
     contributions = 0
     best = np.empty(64, np.float32)
@@ -110,12 +135,34 @@ def run_numba(pairs, g, grid, settings):
     sums = np.zeros((6, len(pairs.coords) * 512), np.float32)
     from blender_fire_addon.core import density as D
 
-    n = pair_kernel(pairs.rows, pairs.tile, pairs.brick, D._BRICK_ORIGIN, D._BRICK_VOXEL_IN_TILE, pairs.first,
-                    pairs.count, pairs.coords, g.seg_mid, g.seg_dir, g.seg_len2, g.n_segments, g.amplitude,
-                    g.sigma2, g.profile_scale, g.profile_offset, g.narrowing, g.youth,
-                    g.vel_start, g.vel_delta, np.asarray(grid.domain_min), grid.voxel_size,
-                    np.asarray(grid.inside_shape), np.float32(settings.cutoff),
-                    (settings.voxel_filter * grid.voxel_size) ** 2, sums)
+    n = pair_kernel(
+        pairs.rows,
+        pairs.tile,
+        pairs.brick,
+        D._BRICK_ORIGIN,
+        D._BRICK_VOXEL_IN_TILE,
+        pairs.first,
+        pairs.count,
+        pairs.coords,
+        g.seg_mid,
+        g.seg_dir,
+        g.seg_len2,
+        g.n_segments,
+        g.amplitude,
+        g.sigma2,
+        g.profile_scale,
+        g.profile_offset,
+        g.narrowing,
+        g.youth,
+        g.vel_start,
+        g.vel_delta,
+        np.asarray(grid.domain_min),
+        grid.voxel_size,
+        np.asarray(grid.inside_shape),
+        np.float32(settings.cutoff),
+        (settings.voxel_filter * grid.voxel_size) ** 2,
+        sums,
+    )
     return sums, n
 
 
@@ -155,8 +202,12 @@ def compare(resolution, frame=None):
     from blender_fire_addon.core import density as D
 
     glimmers, grid, settings = frame or tempest_frame()
-    grid = D.GridSpec(float(np.max(np.subtract(grid.domain_max, grid.domain_min))) / resolution, grid.domain_min,
-                      grid.domain_max, grid.grid_to_world)
+    grid = D.GridSpec(
+        float(np.max(np.subtract(grid.domain_max, grid.domain_min))) / resolution,
+        grid.domain_min,
+        grid.domain_max,
+        grid.grid_to_world,
+    )
     glimmers = replace(glimmers, positions=grid.to_grid(glimmers.positions))
     g = D._prepare(glimmers, grid, settings)
     filter2 = (settings.voxel_filter * grid.voxel_size) ** 2
@@ -172,7 +223,7 @@ def compare(resolution, frame=None):
         order = np.argsort(pairs.tile, kind="stable")
         per_chunk = (1 << 18) // D.BRICK_VOXELS  # voxelize's default chunk_voxels
         for c in range(0, order.size, per_chunk):
-            D._evaluate(pairs, order[c:c + per_chunk], g, grid, settings.cutoff, filter2, acc)
+            D._evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc)
         numpy_seconds += time.process_time() - start
         start = time.process_time()
         sums, _ = run_numba(pairs, g, grid, settings)
@@ -181,5 +232,11 @@ def compare(resolution, frame=None):
         # The same work: fastmath may flip the closest segment on a voxel on the bisector of two segments.
         assert np.mean(~np.isclose(sums, acc.sums.reshape(sums.shape), rtol=1e-3, atol=1e-3)) < 1e-4
     old = float((g.box_shape.prod(axis=1) * g.n_segments).sum())  # before issue 15: the glimmer's box × segments
-    return {"numpy": evaluations / numpy_seconds, "numba": evaluations / numba_seconds, "evaluations": evaluations,
-            "old_evaluations": old, "numpy_seconds": numpy_seconds, "numba_seconds": numba_seconds}
+    return {
+        "numpy": evaluations / numpy_seconds,
+        "numba": evaluations / numba_seconds,
+        "evaluations": evaluations,
+        "old_evaluations": old,
+        "numpy_seconds": numpy_seconds,
+        "numba_seconds": numba_seconds,
+    }

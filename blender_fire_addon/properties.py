@@ -64,18 +64,30 @@ LIGHT_STRENGTH = _L.strength
 
 # Numbered: a .blend stores an enum's number, and Half and Full were 0 and 1 before Compact came.
 CACHE_PRECISION_ITEMS = (
-    (PRECISION_COMPACT, "Compact", "16-bit floats, the flame's rounded to 3 significant bits: its grid takes about "
-                                   "half the disk of Half's and renders the same, but in close-ups where a voxel "
-                                   "covers several pixels (there, a faint texture in the brightest gas: use Half)", 2),
+    (
+        PRECISION_COMPACT,
+        "Compact",
+        "16-bit floats, the flame's rounded to 3 significant bits: its grid takes about "
+        "half the disk of Half's and renders the same, but in close-ups where a voxel "
+        "covers several pixels (there, a faint texture in the brightest gas: use Half)",
+        2,
+    ),
     (PRECISION_HALF, "Half", "16-bit floats (Mantaflow's default)", 0),
     (PRECISION_FULL, "Full", "32-bit floats", 1),
 )
 CACHE_GRID_ITEMS = (
     ("DENSITY", "Heat", "All of the fire's gas, young and old, as the heat grid (the material does not read it)"),
-    ("TEMPERATURE", "Temperature", "Kelvin, for a material that reads it (written anyway while the fire material "
-                                   "reads it: its blue base, as the Candle's, or a Blackbody)"),
-    ("VELOCITY", "Velocity", "Metres per second, for motion blur (written anyway while the scene renders with "
-                              "Motion Blur)"),
+    (
+        "TEMPERATURE",
+        "Temperature",
+        "Kelvin, for a material that reads it (written anyway while the fire material "
+        "reads it: its blue base, as the Candle's, or a Blackbody)",
+    ),
+    (
+        "VELOCITY",
+        "Velocity",
+        "Metres per second, for motion blur (written anyway while the scene renders with Motion Blur)",
+    ),
 )
 STATE_FILE_ITEMS = (
     (STATE_EVERY_FRAME, "Every Frame", "Every frame keeps its state: a render-farm part can start anywhere"),
@@ -126,126 +138,314 @@ class FireGlimmerSettings(bpy.types.PropertyGroup):
     """How glimmers (burning particle chains) are born, grow, shrink and move."""
 
     length_min: IntProperty(
-        name="Chain Length Min", default=_G.max_length[0], min=1, max=64, soft_max=16,
-        description="Shortest maximum chain length a glimmer can get, in particles")
+        name="Chain Length Min",
+        default=_G.max_length[0],
+        min=1,
+        max=64,
+        soft_max=16,
+        description="Shortest maximum chain length a glimmer can get, in particles",
+    )
     length_max: IntProperty(
-        name="Max", default=_G.max_length[1], min=1, max=64, soft_max=16,
-        description="Longest maximum chain length a glimmer can get, in particles")
+        name="Max",
+        default=_G.max_length[1],
+        min=1,
+        max=64,
+        soft_max=16,
+        description="Longest maximum chain length a glimmer can get, in particles",
+    )
     interval_min: FloatProperty(
-        name="Growth Interval Min", default=_G.length_interval[0], min=0.001, max=60, soft_max=0.5,
-        unit="TIME_ABSOLUTE", precision=3, description="Shortest time between two changes of a glimmer's length. "
-                                 "Shorter intervals make a quicker, more nervous fire")
+        name="Growth Interval Min",
+        default=_G.length_interval[0],
+        min=0.001,
+        max=60,
+        soft_max=0.5,
+        unit="TIME_ABSOLUTE",
+        precision=3,
+        description="Shortest time between two changes of a glimmer's length. "
+        "Shorter intervals make a quicker, more nervous fire",
+    )
     interval_max: FloatProperty(
-        name="Max", default=_G.length_interval[1], min=0.001, max=60, soft_max=0.5, unit="TIME_ABSOLUTE", precision=3,
-        description="Longest time between two changes of a glimmer's length")
+        name="Max",
+        default=_G.length_interval[1],
+        min=0.001,
+        max=60,
+        soft_max=0.5,
+        unit="TIME_ABSOLUTE",
+        precision=3,
+        description="Longest time between two changes of a glimmer's length",
+    )
     attached_fraction: FloatProperty(
-        name="Attached", default=_G.attached_fraction, min=0, max=1, subtype="FACTOR",
+        name="Attached",
+        default=_G.attached_fraction,
+        min=0,
+        max=1,
+        subtype="FACTOR",
         description="Share of glimmers that stay on the burning surface all their life; the others drift "
-                    "away as flares once they start to shrink. Too few leave gaps near the surface")
+        "away as flares once they start to shrink. Too few leave gaps near the surface",
+    )
     speed_min: FloatProperty(
-        name="Speed Multiplier Min", default=_G.speed_multiplier[0], min=0, max=100, soft_max=3,
-        description="Smallest random speed multiplier of a glimmer; the spread keeps glimmers from "
-                    "moving in lockstep")
+        name="Speed Multiplier Min",
+        default=_G.speed_multiplier[0],
+        min=0,
+        max=100,
+        soft_max=3,
+        description="Smallest random speed multiplier of a glimmer; the spread keeps glimmers from moving in lockstep",
+    )
     speed_max: FloatProperty(
-        name="Max", default=_G.speed_multiplier[1], min=0, max=100, soft_max=3,
-        description="Largest random speed multiplier")
+        name="Max",
+        default=_G.speed_multiplier[1],
+        min=0,
+        max=100,
+        soft_max=3,
+        description="Largest random speed multiplier",
+    )
     mass_min: FloatProperty(
-        name="Mass Min", default=_G.mass[0], min=0, max=1e6, soft_max=2,
-        description="Smallest glimmer mass; the density a glimmer adds follows its mass")
-    mass_max: FloatProperty(name="Max", default=_G.mass[1], min=0, max=1e6, soft_max=2,
-                            description="Largest glimmer mass")
+        name="Mass Min",
+        default=_G.mass[0],
+        min=0,
+        max=1e6,
+        soft_max=2,
+        description="Smallest glimmer mass; the density a glimmer adds follows its mass",
+    )
+    mass_max: FloatProperty(
+        name="Max", default=_G.mass[1], min=0, max=1e6, soft_max=2, description="Largest glimmer mass"
+    )
     base_speed: FloatProperty(
-        name="Flare Speed", default=_G.base_speed, min=0, max=100, soft_max=3,
-        description="How fast detached glimmers (flares) travel with the air")
+        name="Flare Speed",
+        default=_G.base_speed,
+        min=0,
+        max=100,
+        soft_max=3,
+        description="How fast detached glimmers (flares) travel with the air",
+    )
     chain_step: FloatProperty(
-        name="Chain Step", default=_G.chain_step, min=0.0005, max=10, soft_max=0.2, unit="TIME_ABSOLUTE", precision=3,
+        name="Chain Step",
+        default=_G.chain_step,
+        min=0.0005,
+        max=10,
+        soft_max=0.2,
+        unit="TIME_ABSOLUTE",
+        precision=3,
         description="Time step along a chain: a segment is this long times the gas speed, so longer steps "
-                    "make taller flames")
+        "make taller flames",
+    )
     flare_drag_time: FloatProperty(
-        name="Flare Drag Time", default=_G.flare_drag_time, min=0.001, max=1000, soft_max=2, unit="TIME_ABSOLUTE",
-        description="How long a flare keeps the motion of the object it left before drifting with the air")
+        name="Flare Drag Time",
+        default=_G.flare_drag_time,
+        min=0.001,
+        max=1000,
+        soft_max=2,
+        unit="TIME_ABSOLUTE",
+        description="How long a flare keeps the motion of the object it left before drifting with the air",
+    )
 
 
 class FireFieldSettings(bpy.types.PropertyGroup):
     """The velocity field's global parts: buoyancy, wind and turbulence."""
 
     buoyancy: FloatProperty(
-        name="Buoyancy", default=_F.buoyancy, min=-1000 * UNIT_ROOM, max=1000 * UNIT_ROOM, soft_min=0, soft_max=30,
+        name="Buoyancy",
+        default=_F.buoyancy,
+        min=-1000 * UNIT_ROOM,
+        max=1000 * UNIT_ROOM,
+        soft_min=0,
+        soft_max=30,
         unit="ACCELERATION",
-        description="Upward acceleration of the hot gas")
+        description="Upward acceleration of the hot gas",
+    )
     buoyancy_max_speed: FloatProperty(
-        name="Rising Speed", default=_F.buoyancy_max_speed, min=0.001 / UNIT_ROOM, max=1000 * UNIT_ROOM, soft_max=10,
+        name="Rising Speed",
+        default=_F.buoyancy_max_speed,
+        min=0.001 / UNIT_ROOM,
+        max=1000 * UNIT_ROOM,
+        soft_max=10,
         unit="VELOCITY",
-        description="Terminal rising speed of the gas, where drag balances the lift")
+        description="Terminal rising speed of the gas, where drag balances the lift",
+    )
     wind: FloatVectorProperty(
-        name="Wind", size=3, default=_F.wind, soft_min=-10, soft_max=10, subtype="VELOCITY",
-        unit="VELOCITY", description="Global wind")
+        name="Wind",
+        size=3,
+        default=_F.wind,
+        soft_min=-10,
+        soft_max=10,
+        subtype="VELOCITY",
+        unit="VELOCITY",
+        description="Global wind",
+    )
     noise_amplitude: FloatProperty(
-        name="Turbulence", default=_F.noise_amplitude, min=0, max=1000 * UNIT_ROOM, soft_max=5, unit="VELOCITY",
-        description="Speed of the Perlin turbulence")
+        name="Turbulence",
+        default=_F.noise_amplitude,
+        min=0,
+        max=1000 * UNIT_ROOM,
+        soft_max=5,
+        unit="VELOCITY",
+        description="Speed of the Perlin turbulence",
+    )
     noise_scale: FloatProperty(
-        name="Turbulence Size", default=_F.noise_scale, min=0.001 / UNIT_ROOM, max=1e5 * UNIT_ROOM, soft_max=5,
+        name="Turbulence Size",
+        default=_F.noise_scale,
+        min=0.001 / UNIT_ROOM,
+        max=1e5 * UNIT_ROOM,
+        soft_max=5,
         unit="LENGTH",
-        description="Size of the turbulent swirls")
+        description="Size of the turbulent swirls",
+    )
     noise_rate: FloatProperty(
-        name="Turbulence Rate", default=_F.noise_rate, min=0, max=1000, soft_max=10,
-        description="How fast the turbulence changes (noise units travelled per second)")
+        name="Turbulence Rate",
+        default=_F.noise_rate,
+        min=0,
+        max=1000,
+        soft_max=10,
+        description="How fast the turbulence changes (noise units travelled per second)",
+    )
     noise_octaves: IntProperty(
-        name="Turbulence Detail", default=_F.noise_octaves, min=1, max=6,
-        description="Noise octaves: each adds swirls half the size and strength of the previous")
+        name="Turbulence Detail",
+        default=_F.noise_octaves,
+        min=1,
+        max=6,
+        description="Noise octaves: each adds swirls half the size and strength of the previous",
+    )
 
 
 class FireVortexSettings(bpy.types.PropertyGroup):
     """Short-lived vortices born on the emitters and carried by the flow (the paper's vortex field)."""
 
     rate: FloatProperty(
-        name="Vortices per m² and Second", default=_V.rate, min=0, max=1e9, soft_max=20,
+        name="Vortices per m² and Second",
+        default=_V.rate,
+        min=0,
+        max=1e9,
+        soft_max=20,
         description="Vortices born per second on each square metre of the emitters, for the reference fire "
-                    "(a larger fire gets larger vortices, and fewer per square metre). 0 switches the vortex "
-                    "field off")
+        "(a larger fire gets larger vortices, and fewer per square metre). 0 switches the vortex "
+        "field off",
+    )
     per_step_min: IntProperty(
-        name="Vortices per Step Min", default=0, min=0, max=10000, soft_max=20,
-        description="Files made before vortex rates: fewest vortices born per simulation step")
+        name="Vortices per Step Min",
+        default=0,
+        min=0,
+        max=10000,
+        soft_max=20,
+        description="Files made before vortex rates: fewest vortices born per simulation step",
+    )
     per_step_max: IntProperty(
-        name="Max", default=2, min=0, max=10000, soft_max=20,
-        description="Files made before vortex rates: most vortices born per step")
+        name="Max",
+        default=2,
+        min=0,
+        max=10000,
+        soft_max=20,
+        description="Files made before vortex rates: most vortices born per step",
+    )
     strength: FloatProperty(
-        name="Strength", default=_V.strength, min=0, max=1e4 * UNIT_ROOM, soft_max=10, unit="VELOCITY",
-        description="Swirl speed at the core edge of a vortex of multiplier 1")
-    power_min: FloatProperty(name="Power Min", default=_V.power_multiplier[0], min=0, max=1000, soft_max=5,
-                             description="Smallest random power multiplier of a vortex")
-    power_max: FloatProperty(name="Max", default=_V.power_multiplier[1], min=0, max=1000, soft_max=5,
-                             description="Largest random power multiplier of a vortex")
-    radius_min: FloatProperty(name="Radius Min", default=_V.radius[0], min=0.001 / UNIT_ROOM, max=1e4 * UNIT_ROOM,
-                              soft_max=5, unit="LENGTH",
-                              description="Smallest radius of influence of a vortex")
-    radius_max: FloatProperty(name="Max", default=_V.radius[1], min=0.001 / UNIT_ROOM, max=1e4 * UNIT_ROOM,
-                              soft_max=5, unit="LENGTH",
-                              description="Largest radius of influence of a vortex")
-    lifetime_min: FloatProperty(name="Lifetime Min", default=_V.lifetime[0], min=0.001, max=1e4, soft_max=5,
-                                unit="TIME_ABSOLUTE", description="Shortest life of a vortex")
-    lifetime_max: FloatProperty(name="Max", default=_V.lifetime[1], min=0.001, max=1e4, soft_max=5,
-                                unit="TIME_ABSOLUTE", description="Longest life of a vortex")
+        name="Strength",
+        default=_V.strength,
+        min=0,
+        max=1e4 * UNIT_ROOM,
+        soft_max=10,
+        unit="VELOCITY",
+        description="Swirl speed at the core edge of a vortex of multiplier 1",
+    )
+    power_min: FloatProperty(
+        name="Power Min",
+        default=_V.power_multiplier[0],
+        min=0,
+        max=1000,
+        soft_max=5,
+        description="Smallest random power multiplier of a vortex",
+    )
+    power_max: FloatProperty(
+        name="Max",
+        default=_V.power_multiplier[1],
+        min=0,
+        max=1000,
+        soft_max=5,
+        description="Largest random power multiplier of a vortex",
+    )
+    radius_min: FloatProperty(
+        name="Radius Min",
+        default=_V.radius[0],
+        min=0.001 / UNIT_ROOM,
+        max=1e4 * UNIT_ROOM,
+        soft_max=5,
+        unit="LENGTH",
+        description="Smallest radius of influence of a vortex",
+    )
+    radius_max: FloatProperty(
+        name="Max",
+        default=_V.radius[1],
+        min=0.001 / UNIT_ROOM,
+        max=1e4 * UNIT_ROOM,
+        soft_max=5,
+        unit="LENGTH",
+        description="Largest radius of influence of a vortex",
+    )
+    lifetime_min: FloatProperty(
+        name="Lifetime Min",
+        default=_V.lifetime[0],
+        min=0.001,
+        max=1e4,
+        soft_max=5,
+        unit="TIME_ABSOLUTE",
+        description="Shortest life of a vortex",
+    )
+    lifetime_max: FloatProperty(
+        name="Max",
+        default=_V.lifetime[1],
+        min=0.001,
+        max=1e4,
+        soft_max=5,
+        unit="TIME_ABSOLUTE",
+        description="Longest life of a vortex",
+    )
     core_fraction: FloatProperty(
-        name="Core", default=_V.core_fraction, min=0.001, max=1, subtype="FACTOR",
-        description="Core radius as a share of the radius of influence (solid rotation inside it)")
+        name="Core",
+        default=_V.core_fraction,
+        min=0.001,
+        max=1,
+        subtype="FACTOR",
+        description="Core radius as a share of the radius of influence (solid rotation inside it)",
+    )
     falloff_fraction: FloatProperty(
-        name="Falloff", default=_V.falloff_fraction, min=0.001, max=100, soft_max=2,
-        description="Length of the swirl's exponential decay outside the core, as a share of the radius")
+        name="Falloff",
+        default=_V.falloff_fraction,
+        min=0.001,
+        max=100,
+        soft_max=2,
+        description="Length of the swirl's exponential decay outside the core, as a share of the radius",
+    )
     wander_rate: FloatProperty(
-        name="Wander Rate", default=_V.wander_rate, min=0, max=1000, soft_max=10,
-        description="How fast a vortex's axis turns and its power varies")
+        name="Wander Rate",
+        default=_V.wander_rate,
+        min=0,
+        max=1000,
+        soft_max=10,
+        description="How fast a vortex's axis turns and its power varies",
+    )
     power_variation: FloatProperty(
-        name="Power Variation", default=_V.power_variation, min=0, max=1, subtype="FACTOR",
-        description="How much a vortex's power varies during its life")
+        name="Power Variation",
+        default=_V.power_variation,
+        min=0,
+        max=1,
+        subtype="FACTOR",
+        description="How much a vortex's power varies during its life",
+    )
     max_count: IntProperty(
-        name="Max Vortices", default=_V.max_count, min=0, max=100000, options=READ_ONCE,
-        description="Most vortices alive at once; births beyond it are skipped")
+        name="Max Vortices",
+        default=_V.max_count,
+        min=0,
+        max=100000,
+        options=READ_ONCE,
+        description="Most vortices alive at once; births beyond it are skipped",
+    )
 
 
 SIZE_MODE_ITEMS = (
-    ("FUEL", "Follow the Fuel", "The fire's size follows the burning objects' horizontal size: a fire twice as "
-                                "wide has flames twice as tall that move and puff more slowly"),
+    (
+        "FUEL",
+        "Follow the Fuel",
+        "The fire's size follows the burning objects' horizontal size: a fire twice as "
+        "wide has flames twice as tall that move and puff more slowly",
+    ),
     ("FLAME_HEIGHT", "Flame Height", "The fire is sized to the flame height you set"),
     ("FIXED", "As Set", "The settings are taken as they are, whatever the burning objects' size"),
 )
@@ -257,118 +457,292 @@ class FireSizeProperties(bpy.types.PropertyGroup):
 
     mode: EnumProperty(name="Fire Size", items=SIZE_MODE_ITEMS, default=_SIZE.mode)
     flame_height: FloatProperty(
-        name="Flame Height", default=_SIZE.flame_height, min=0.001 / UNIT_ROOM, max=1e4 * UNIT_ROOM, soft_max=20,
+        name="Flame Height",
+        default=_SIZE.flame_height,
+        min=0.001 / UNIT_ROOM,
+        max=1e4 * UNIT_ROOM,
+        soft_max=20,
         unit="LENGTH",
-        description="Mean height of the flames above the burning objects")
+        description="Mean height of the flames above the burning objects",
+    )
     reference_diameter: FloatProperty(
-        name="Reference Size", default=_SIZE.reference_diameter, min=0.0001 / UNIT_ROOM, max=1e4 * UNIT_ROOM,
+        name="Reference Size",
+        default=_SIZE.reference_diameter,
+        min=0.0001 / UNIT_ROOM,
+        max=1e4 * UNIT_ROOM,
         soft_max=10,
-        unit="LENGTH", description="Width of the fire the other settings describe")
+        unit="LENGTH",
+        description="Width of the fire the other settings describe",
+    )
     reference_flame_height: FloatProperty(
-        name="Reference Flame Height", default=_SIZE.reference_flame_height, min=0.0001 / UNIT_ROOM,
-        max=1e4 * UNIT_ROOM, soft_max=20,
-        unit="LENGTH", description="Mean flame height of that reference fire (turns a Flame Height into a size)")
+        name="Reference Flame Height",
+        default=_SIZE.reference_flame_height,
+        min=0.0001 / UNIT_ROOM,
+        max=1e4 * UNIT_ROOM,
+        soft_max=20,
+        unit="LENGTH",
+        description="Mean flame height of that reference fire (turns a Flame Height into a size)",
+    )
 
 
 class FirePuffProperties(bpy.types.PropertyGroup):
     """Puffing: a ring vortex shed near the fire's base once per period pinches the flame's top off."""
 
     strength: FloatProperty(
-        name="Puffing", default=_PUFF.strength, min=0, max=1e4 * UNIT_ROOM, soft_max=10, unit="VELOCITY",
-        description="Swirl speed of the ring vortices for the reference fire (0: a steady flame, as a candle's)")
+        name="Puffing",
+        default=_PUFF.strength,
+        min=0,
+        max=1e4 * UNIT_ROOM,
+        soft_max=10,
+        unit="VELOCITY",
+        description="Swirl speed of the ring vortices for the reference fire (0: a steady flame, as a candle's)",
+    )
     frequency: FloatProperty(
-        name="Frequency at 1 m", default=_PUFF.frequency, min=0.001, max=1000, soft_max=10,
+        name="Frequency at 1 m",
+        default=_PUFF.frequency,
+        min=0.001,
+        max=1000,
+        soft_max=10,
         description="Puffs per second of a fire 1 m wide; a fire D metres wide puffs this over the square "
-                    "root of D (real fires: about 1.5)")
-    ring_radius: FloatProperty(name="Ring Radius", default=_PUFF.ring_radius, min=0.001, max=100, soft_max=2,
-                               description="Radius of a ring as a share of the fire's width")
-    core_radius: FloatProperty(name="Core", default=_PUFF.core_radius, min=0.001, max=1, subtype="FACTOR",
-                               description="Core radius of a ring's swirl, as a share of its radius")
-    falloff: FloatProperty(name="Falloff", default=_PUFF.falloff, min=0.001, max=100, soft_max=2,
-                           description="How quickly the swirl decays outside the core, as a share of the radius")
-    reach: FloatProperty(name="Reach", default=_PUFF.reach, min=0.001, max=1, subtype="FACTOR",
-                         description="Distance from a ring's core where its swirl ends, as a share of its radius")
-    birth_height: FloatProperty(name="Birth Height", default=_PUFF.birth_height, min=-100, max=100, soft_min=0,
-                                soft_max=1, description="Where a ring forms above the fire's lowest point, as "
-                                                        "a share of the fire's width")
-    lifetime: FloatProperty(name="Lifetime", default=_PUFF.lifetime, min=0.001, max=100, soft_max=4,
-                            description="A ring's life, in puffing periods")
-    jitter: FloatProperty(name="Irregularity", default=_PUFF.jitter, min=0, max=0.5, subtype="FACTOR",
-                          description="Random shift of each puff, as a share of the period")
+        "root of D (real fires: about 1.5)",
+    )
+    ring_radius: FloatProperty(
+        name="Ring Radius",
+        default=_PUFF.ring_radius,
+        min=0.001,
+        max=100,
+        soft_max=2,
+        description="Radius of a ring as a share of the fire's width",
+    )
+    core_radius: FloatProperty(
+        name="Core",
+        default=_PUFF.core_radius,
+        min=0.001,
+        max=1,
+        subtype="FACTOR",
+        description="Core radius of a ring's swirl, as a share of its radius",
+    )
+    falloff: FloatProperty(
+        name="Falloff",
+        default=_PUFF.falloff,
+        min=0.001,
+        max=100,
+        soft_max=2,
+        description="How quickly the swirl decays outside the core, as a share of the radius",
+    )
+    reach: FloatProperty(
+        name="Reach",
+        default=_PUFF.reach,
+        min=0.001,
+        max=1,
+        subtype="FACTOR",
+        description="Distance from a ring's core where its swirl ends, as a share of its radius",
+    )
+    birth_height: FloatProperty(
+        name="Birth Height",
+        default=_PUFF.birth_height,
+        min=-100,
+        max=100,
+        soft_min=0,
+        soft_max=1,
+        description="Where a ring forms above the fire's lowest point, as a share of the fire's width",
+    )
+    lifetime: FloatProperty(
+        name="Lifetime",
+        default=_PUFF.lifetime,
+        min=0.001,
+        max=100,
+        soft_max=4,
+        description="A ring's life, in puffing periods",
+    )
+    jitter: FloatProperty(
+        name="Irregularity",
+        default=_PUFF.jitter,
+        min=0,
+        max=0.5,
+        subtype="FACTOR",
+        description="Random shift of each puff, as a share of the period",
+    )
 
 
 class FireDensitySettings(bpy.types.PropertyGroup):
     """How a glimmer becomes density in the baked grids (read at every frame's time)."""
 
     thickness: FloatProperty(
-        name="Thickness", default=_D.thickness, min=0.0001 / UNIT_ROOM, max=1000 * UNIT_ROOM, soft_max=1,
-        unit="LENGTH", precision=3,
-        description="Width of a glimmer's density tube: the width of a flame tongue")
+        name="Thickness",
+        default=_D.thickness,
+        min=0.0001 / UNIT_ROOM,
+        max=1000 * UNIT_ROOM,
+        soft_max=1,
+        unit="LENGTH",
+        precision=3,
+        description="Width of a glimmer's density tube: the width of a flame tongue",
+    )
     narrow_width: FloatProperty(
-        name="Narrow End", default=_D.narrow_width, min=0, max=1, subtype="FACTOR",
-        description="Width at a glimmer's narrow end (its tip; both ends for a flare) as a share of its "
-                    "widest part")
+        name="Narrow End",
+        default=_D.narrow_width,
+        min=0,
+        max=1,
+        subtype="FACTOR",
+        description="Width at a glimmer's narrow end (its tip; both ends for a flare) as a share of its widest part",
+    )
     sigma: FloatProperty(
-        name="Softness", default=_D.sigma, min=0.001, max=100, soft_max=2,
-        description="Gaussian spread of a newborn glimmer, in units of its thickness")
+        name="Softness",
+        default=_D.sigma,
+        min=0.001,
+        max=100,
+        soft_max=2,
+        description="Gaussian spread of a newborn glimmer, in units of its thickness",
+    )
     sigma_growth: FloatProperty(
-        name="Spread with Age", default=_D.sigma_growth, min=0, max=100, soft_max=4,
+        name="Spread with Age",
+        default=_D.sigma_growth,
+        min=0,
+        max=100,
+        soft_max=4,
         description="How much wider a glimmer gets by the end of its life, so it fades out softly "
-                    "instead of thinning to a line")
+        "instead of thinning to a line",
+    )
     amplitude: FloatProperty(
-        name="Density", default=_D.amplitude, min=0, max=1000, soft_max=2,
-        description="Peak density of a newborn glimmer of mass 1")
+        name="Density",
+        default=_D.amplitude,
+        min=0,
+        max=1000,
+        soft_max=2,
+        description="Peak density of a newborn glimmer of mass 1",
+    )
     amplitude_fade: FloatProperty(
-        name="Fade with Age", default=_D.amplitude_fade, min=0, max=1, subtype="FACTOR",
-        description="Share of a glimmer's density lost over its life")
+        name="Fade with Age",
+        default=_D.amplitude_fade,
+        min=0,
+        max=1,
+        subtype="FACTOR",
+        description="Share of a glimmer's density lost over its life",
+    )
     temperature_old: FloatProperty(
-        name="Temperature Old", default=_D.temperature_range[0], min=0, max=1e5, soft_min=300, soft_max=4000,
-        unit="TEMPERATURE", description="Temperature written for the oldest gas, for blackbody colour (stored in "
-                                        "Kelvin; shown in the scene's temperature unit)")
+        name="Temperature Old",
+        default=_D.temperature_range[0],
+        min=0,
+        max=1e5,
+        soft_min=300,
+        soft_max=4000,
+        unit="TEMPERATURE",
+        description="Temperature written for the oldest gas, for blackbody colour (stored in "
+        "Kelvin; shown in the scene's temperature unit)",
+    )
     temperature_young: FloatProperty(
-        name="Young", default=_D.temperature_range[1], min=0, max=1e5, soft_min=300, soft_max=4000,
-        unit="TEMPERATURE", description="Temperature written for the youngest gas")
+        name="Young",
+        default=_D.temperature_range[1],
+        min=0,
+        max=1e5,
+        soft_min=300,
+        soft_max=4000,
+        unit="TEMPERATURE",
+        description="Temperature written for the youngest gas",
+    )
     age_along_chain: FloatProperty(
-        name="Age along Flame", default=_D.age_along_chain, min=0, max=1, subtype="FACTOR",
+        name="Age along Flame",
+        default=_D.age_along_chain,
+        min=0,
+        max=1,
+        subtype="FACTOR",
         description="How much older the gas is at a glimmer's tip than at its base (for the flame and "
-                    "temperature grids): young, hot gas at the flame's base, cooler gas at its tips")
+        "temperature grids): young, hot gas at the flame's base, cooler gas at its tips",
+    )
     voxel_filter: FloatProperty(
-        name="Voxel Smoothing", default=_D.voxel_filter, min=0, max=10, soft_max=2,
+        name="Voxel Smoothing",
+        default=_D.voxel_filter,
+        min=0,
+        max=10,
+        soft_max=2,
         description="Softens glimmers thinner than a voxel (in voxels), so a low resolution shows a softer "
-                    "version of the same fire instead of flickering; glimmers wider than a few voxels are "
-                    "left as they are, and the fire's total density is kept. 0 samples the glimmers as they "
-                    "are")
+        "version of the same fire instead of flickering; glimmers wider than a few voxels are "
+        "left as they are, and the fire's total density is kept. 0 samples the glimmers as they "
+        "are",
+    )
 
 
 class FireSmokeSettings(bpy.types.PropertyGroup):
     """Smoke left by the flames: puffs from the glimmers' tips, carried by the same air (read at every step)."""
 
     amount: FloatProperty(
-        name="Smoke", default=_S.amount, min=0, max=1000, soft_max=3,
-        description="How much smoke the burnt glimmers leave (0: none). 1 is a sooty wood fire's dark plume")
-    lifetime_min: FloatProperty(name="Lifetime Min", default=_S.lifetime[0], min=0.01, max=1000, soft_max=10,
-                                unit="TIME_ABSOLUTE", description="Shortest life of a smoke puff")
-    lifetime_max: FloatProperty(name="Max", default=_S.lifetime[1], min=0.01, max=1000, soft_max=10,
-                                unit="TIME_ABSOLUTE", description="Longest life of a smoke puff")
+        name="Smoke",
+        default=_S.amount,
+        min=0,
+        max=1000,
+        soft_max=3,
+        description="How much smoke the burnt glimmers leave (0: none). 1 is a sooty wood fire's dark plume",
+    )
+    lifetime_min: FloatProperty(
+        name="Lifetime Min",
+        default=_S.lifetime[0],
+        min=0.01,
+        max=1000,
+        soft_max=10,
+        unit="TIME_ABSOLUTE",
+        description="Shortest life of a smoke puff",
+    )
+    lifetime_max: FloatProperty(
+        name="Max",
+        default=_S.lifetime[1],
+        min=0.01,
+        max=1000,
+        soft_max=10,
+        unit="TIME_ABSOLUTE",
+        description="Longest life of a smoke puff",
+    )
     rise: FloatProperty(
-        name="Rise", default=_S.rise, min=0, max=10, soft_max=1.5, subtype="FACTOR",
-        description="How much of the fire's buoyant rise fresh smoke keeps")
+        name="Rise",
+        default=_S.rise,
+        min=0,
+        max=10,
+        soft_max=1.5,
+        subtype="FACTOR",
+        description="How much of the fire's buoyant rise fresh smoke keeps",
+    )
     cooling_time: FloatProperty(
-        name="Cooling Time", default=_S.cooling_time, min=0.001, max=1000, soft_max=5, unit="TIME_ABSOLUTE",
-        description="How fast smoke cools and stops rising (its rise falls to a third in this time)")
+        name="Cooling Time",
+        default=_S.cooling_time,
+        min=0.001,
+        max=1000,
+        soft_max=5,
+        unit="TIME_ABSOLUTE",
+        description="How fast smoke cools and stops rising (its rise falls to a third in this time)",
+    )
     size: FloatProperty(
-        name="Puff Size", default=_S.size, min=0.0001 / UNIT_ROOM, max=1000 * UNIT_ROOM, soft_max=1, unit="LENGTH",
-        description="Radius of a fresh smoke puff")
+        name="Puff Size",
+        default=_S.size,
+        min=0.0001 / UNIT_ROOM,
+        max=1000 * UNIT_ROOM,
+        soft_max=1,
+        unit="LENGTH",
+        description="Radius of a fresh smoke puff",
+    )
     spread: FloatProperty(
-        name="Spread", default=_S.spread, min=0, max=100, soft_max=10,
-        description="How much wider a puff grows by the end of its life")
+        name="Spread",
+        default=_S.spread,
+        min=0,
+        max=100,
+        soft_max=10,
+        description="How much wider a puff grows by the end of its life",
+    )
     release_share: FloatProperty(
-        name="Puffs", default=_S.release_share, min=0.001, max=1, subtype="FACTOR",
+        name="Puffs",
+        default=_S.release_share,
+        min=0.001,
+        max=1,
+        subtype="FACTOR",
         description="Share of the flame tips that become puffs: fewer puffs bake faster and look coarser; the "
-                    "amount of smoke stays the same")
+        "amount of smoke stays the same",
+    )
     resolution_divisor: IntProperty(
-        name="Coarser by", default=_S.resolution_divisor, min=1, max=16, options=READ_ONCE,
-        description="The smoke's voxels, in fire voxels: smoke is soft, so a coarser grid of its own costs less")
+        name="Coarser by",
+        default=_S.resolution_divisor,
+        min=1,
+        max=16,
+        options=READ_ONCE,
+        description="The smoke's voxels, in fire voxels: smoke is soft, so a coarser grid of its own costs less",
+    )
 
 
 class FireEmberSettings(bpy.types.PropertyGroup):
@@ -378,43 +752,119 @@ class FireEmberSettings(bpy.types.PropertyGroup):
     and longer-lived, 1/√k times as many a second."""
 
     rate: FloatProperty(
-        name="Embers", default=_E.rate, min=0, max=1e6, soft_max=50,
+        name="Embers",
+        default=_E.rate,
+        min=0,
+        max=1e6,
+        soft_max=50,
         description="Embers the whole fire sheds per second, from its flares, for the reference fire: a fire k "
-                    "times larger (Fire Size) sheds 1/√k as many a second, as many in a flame's life (0: none)")
-    lifetime_min: FloatProperty(name="Lifetime Min", default=_E.lifetime[0], min=0.01, max=1000, soft_max=10,
-                                unit="TIME_ABSOLUTE", description="Shortest life of an ember")
-    lifetime_max: FloatProperty(name="Max", default=_E.lifetime[1], min=0.01, max=1000, soft_max=10,
-                                unit="TIME_ABSOLUTE", description="Longest life of an ember")
+        "times larger (Fire Size) sheds 1/√k as many a second, as many in a flame's life (0: none)",
+    )
+    lifetime_min: FloatProperty(
+        name="Lifetime Min",
+        default=_E.lifetime[0],
+        min=0.01,
+        max=1000,
+        soft_max=10,
+        unit="TIME_ABSOLUTE",
+        description="Shortest life of an ember",
+    )
+    lifetime_max: FloatProperty(
+        name="Max",
+        default=_E.lifetime[1],
+        min=0.01,
+        max=1000,
+        soft_max=10,
+        unit="TIME_ABSOLUTE",
+        description="Longest life of an ember",
+    )
     kick: FloatProperty(
-        name="Kick", default=_E.kick, min=0, max=1000 * UNIT_ROOM, soft_max=5, unit="VELOCITY",
-        description="Speed an ember leaves its flame with, in a random direction, besides the air's")
+        name="Kick",
+        default=_E.kick,
+        min=0,
+        max=1000 * UNIT_ROOM,
+        soft_max=5,
+        unit="VELOCITY",
+        description="Speed an ember leaves its flame with, in a random direction, besides the air's",
+    )
     drag_time: FloatProperty(
-        name="Drag Time", default=_E.drag_time, min=0.001, max=1000, soft_max=1, unit="TIME_ABSOLUTE",
-        description="How closely an ember follows the air: its own speed fades to a third in this time")
+        name="Drag Time",
+        default=_E.drag_time,
+        min=0.001,
+        max=1000,
+        soft_max=1,
+        unit="TIME_ABSOLUTE",
+        description="How closely an ember follows the air: its own speed fades to a third in this time",
+    )
     fall_speed: FloatProperty(
-        name="Fall Speed", default=_E.fall_speed, min=-1000 * UNIT_ROOM, max=1000 * UNIT_ROOM, soft_min=0, soft_max=5,
+        name="Fall Speed",
+        default=_E.fall_speed,
+        min=-1000 * UNIT_ROOM,
+        max=1000 * UNIT_ROOM,
+        soft_min=0,
+        soft_max=5,
         unit="VELOCITY",
         description="How fast an ember falls through still air (its weight against the air's drag). Hot embers "
-                    "ride the rising flames first, then fall as they cool")
+        "ride the rising flames first, then fall as they cool",
+    )
     cooling_time: FloatProperty(
-        name="Cooling Time", default=_E.cooling_time, min=0.001, max=1000, soft_max=5, unit="TIME_ABSOLUTE",
+        name="Cooling Time",
+        default=_E.cooling_time,
+        min=0.001,
+        max=1000,
+        soft_max=5,
+        unit="TIME_ABSOLUTE",
         description="How fast an ember cools (its heat above the air's falls to a third in this time) and "
-                    "leaves the rising flames")
+        "leaves the rising flames",
+    )
     temperature_min: FloatProperty(
-        name="Temperature Min", default=_E.temperature[0], min=300, max=10000, soft_min=800, soft_max=2000,
-        description="Coolest new ember, Kelvin (the material glows with its blackbody colour)")
+        name="Temperature Min",
+        default=_E.temperature[0],
+        min=300,
+        max=10000,
+        soft_min=800,
+        soft_max=2000,
+        description="Coolest new ember, Kelvin (the material glows with its blackbody colour)",
+    )
     temperature_max: FloatProperty(
-        name="Max", default=_E.temperature[1], min=300, max=10000, soft_min=800, soft_max=2000,
-        description="Hottest new ember, Kelvin")
-    size_min: FloatProperty(name="Size Min", default=_E.size[0], min=1e-6 / UNIT_ROOM, max=1000 * UNIT_ROOM,
-                            soft_max=0.05, unit="LENGTH", precision=4,
-                            description="Smallest ember's radius, for the reference fire (k times larger in a fire "
-                                        "k times larger: Fire Size)")
-    size_max: FloatProperty(name="Max", default=_E.size[1], min=1e-6 / UNIT_ROOM, max=1000 * UNIT_ROOM,
-                            soft_max=0.05, unit="LENGTH", precision=4, description="Largest ember's radius")
+        name="Max",
+        default=_E.temperature[1],
+        min=300,
+        max=10000,
+        soft_min=800,
+        soft_max=2000,
+        description="Hottest new ember, Kelvin",
+    )
+    size_min: FloatProperty(
+        name="Size Min",
+        default=_E.size[0],
+        min=1e-6 / UNIT_ROOM,
+        max=1000 * UNIT_ROOM,
+        soft_max=0.05,
+        unit="LENGTH",
+        precision=4,
+        description="Smallest ember's radius, for the reference fire (k times larger in a fire "
+        "k times larger: Fire Size)",
+    )
+    size_max: FloatProperty(
+        name="Max",
+        default=_E.size[1],
+        min=1e-6 / UNIT_ROOM,
+        max=1000 * UNIT_ROOM,
+        soft_max=0.05,
+        unit="LENGTH",
+        precision=4,
+        description="Largest ember's radius",
+    )
     max_count: IntProperty(
-        name="Max Embers", default=_E.max_count, min=0, max=10_000_000, soft_max=100_000, options=READ_ONCE,
-        description="Most embers alive at once; embers beyond it are not shed")
+        name="Max Embers",
+        default=_E.max_count,
+        min=0,
+        max=10_000_000,
+        soft_max=100_000,
+        options=READ_ONCE,
+        description="Most embers alive at once; embers beyond it are not shed",
+    )
 
 
 class FireLightSettings(bpy.types.PropertyGroup):
@@ -424,26 +874,53 @@ class FireLightSettings(bpy.types.PropertyGroup):
     """
 
     cells: IntVectorProperty(
-        name="Lights", size=3, default=_L.cells, min=1, max=64, soft_max=6, subtype="XYZ", options=READ_ONCE,
+        name="Lights",
+        size=3,
+        default=_L.cells,
+        min=1,
+        max=64,
+        soft_max=6,
+        subtype="XYZ",
+        options=READ_ONCE,
         description="Lights along each axis of the box around the fire; each light shines with the fire in its "
-                    "cell. Few lights render fast, more give finer light")
+        "cell. Few lights render fast, more give finer light",
+    )
     strength: FloatProperty(
-        name="Strength", default=LIGHT_STRENGTH, min=0, max=1e6, soft_max=10,
+        name="Strength",
+        default=LIGHT_STRENGTH,
+        min=0,
+        max=1e6,
+        soft_max=10,
         description="How brightly the fire lights the set, as a multiple of its own glow: at 1 each light sheds "
-                    "60 W per square metre of flame sheet in its cell, as bright as the fire material looks")
+        "60 W per square metre of flame sheet in its cell, as bright as the fire material looks",
+    )
     light_emitters: BoolProperty(
-        name="Light the Emitters", default=False, options=READ_ONCE,
+        name="Light the Emitters",
+        default=False,
+        options=READ_ONCE,
         description="Let the fire's lights shine on the burning objects too (off: they light the rest of the "
-                    "set; a light a few centimetres from a burning surface would turn it white)")
+        "set; a light a few centimetres from a burning surface would turn it white)",
+    )
     jitter: FloatProperty(
-        name="Flicker Motion", default=_L.jitter, min=0, max=0.5, subtype="FACTOR",
-        description="How far each light stirs around its cell's centre from frame to frame, as a share of the "
-                    "cell")
+        name="Flicker Motion",
+        default=_L.jitter,
+        min=0,
+        max=0.5,
+        subtype="FACTOR",
+        description="How far each light stirs around its cell's centre from frame to frame, as a share of the cell",
+    )
 
 
 def _weight(name, what):
-    return FloatProperty(name=name, default=1.0, min=-200, max=200, soft_min=0, soft_max=1,
-                         description=f"How much {what} act on the fire (animatable)")
+    return FloatProperty(
+        name=name,
+        default=1.0,
+        min=-200,
+        max=200,
+        soft_min=0,
+        soft_max=1,
+        description=f"How much {what} act on the fire (animatable)",
+    )
 
 
 class FireFieldWeights(bpy.types.PropertyGroup):
@@ -461,75 +938,155 @@ class FirePreviewSettings(bpy.types.PropertyGroup):
     """The live preview: the glimmer chains in the viewport while scrubbing, before any bake."""
 
     enabled: BoolProperty(
-        name="Live Preview", default=False, options=set(), update=preview_callbacks.preview_toggled,
+        name="Live Preview",
+        default=False,
+        options=set(),
+        update=preview_callbacks.preview_toggled,
         description="Show the glimmer chains in the viewport, simulated as you scrub or play (an approximation "
-                    "of the bake: the scene is read once per frame)")
+        "of the bake: the scene is read once per frame)",
+    )
     show_flow: BoolProperty(
-        name="Show Flow", default=False, options=set(), update=preview_callbacks.preview_display_changed,
-        description="Also show flow lines around the flow primitives: the path the gas takes from there")
+        name="Show Flow",
+        default=False,
+        options=set(),
+        update=preview_callbacks.preview_display_changed,
+        description="Also show flow lines around the flow primitives: the path the gas takes from there",
+    )
     cache_limit: IntProperty(
-        name="Cache Memory", default=256, min=1, max=1_000_000, soft_max=4096, options=set(),
+        name="Cache Memory",
+        default=256,
+        min=1,
+        max=1_000_000,
+        soft_max=4096,
+        options=set(),
         update=preview_callbacks.preview_cache_limit_changed,
         description="Megabytes of simulation states the preview keeps, so going back re-simulates from the "
-                    "nearest earlier one; beyond it, states are dropped evenly over the timeline")
-    object: PointerProperty(name="Preview Object", type=bpy.types.Object, options=set(),
-                            description="The Curves object showing the glimmer chains")
-    smoke_object: PointerProperty(name="Smoke Preview Object", type=bpy.types.Object, options=set(),
-                                  description="The Curves object showing the smoke puffs (a stroke each)")
-    embers_object: PointerProperty(name="Ember Preview Object", type=bpy.types.Object, options=set(),
-                                   description="The Curves object showing the embers (a streak each)")
-    flow_object: PointerProperty(name="Flow Preview Object", type=bpy.types.Object, options=set(),
-                                 description="The Curves object showing the flow lines")
+        "nearest earlier one; beyond it, states are dropped evenly over the timeline",
+    )
+    object: PointerProperty(
+        name="Preview Object",
+        type=bpy.types.Object,
+        options=set(),
+        description="The Curves object showing the glimmer chains",
+    )
+    smoke_object: PointerProperty(
+        name="Smoke Preview Object",
+        type=bpy.types.Object,
+        options=set(),
+        description="The Curves object showing the smoke puffs (a stroke each)",
+    )
+    embers_object: PointerProperty(
+        name="Ember Preview Object",
+        type=bpy.types.Object,
+        options=set(),
+        description="The Curves object showing the embers (a streak each)",
+    )
+    flow_object: PointerProperty(
+        name="Flow Preview Object",
+        type=bpy.types.Object,
+        options=set(),
+        description="The Curves object showing the flow lines",
+    )
 
 
 class FireDomainSettings(bpy.types.PropertyGroup):
     """The fire domain: its box, its simulation settings, its cache and its baked frames."""
 
     resolution: IntProperty(
-        name="Resolution", default=64, min=4, max=4096, soft_min=16, soft_max=512, options=READ_ONCE,
-        description="Voxels along the longest side of the domain box")
+        name="Resolution",
+        default=64,
+        min=4,
+        max=4096,
+        soft_min=16,
+        soft_max=512,
+        options=READ_ONCE,
+        description="Voxels along the longest side of the domain box",
+    )
     use_scene_frame_range: BoolProperty(
-        name="Scene Frame Range", default=True, options=READ_ONCE,
-        description="Bake the scene's frame range; switch off to choose a range for the fire")
-    frame_start: IntProperty(name="Start", default=1, min=0, max=1048574, options=READ_ONCE,
-                             description="First frame of the bake")
-    frame_end: IntProperty(name="End", default=48, min=0, max=1048574, options=READ_ONCE,
-                           description="Last frame of the bake")
+        name="Scene Frame Range",
+        default=True,
+        options=READ_ONCE,
+        description="Bake the scene's frame range; switch off to choose a range for the fire",
+    )
+    frame_start: IntProperty(
+        name="Start", default=1, min=0, max=1048574, options=READ_ONCE, description="First frame of the bake"
+    )
+    frame_end: IntProperty(
+        name="End", default=48, min=0, max=1048574, options=READ_ONCE, description="Last frame of the bake"
+    )
     steps_per_frame: IntProperty(
-        name="Steps per Frame", default=2, min=1, max=64, soft_max=8, options=READ_ONCE,
-        description="Simulation steps per frame: more steps give smoother motion and cost more")
-    seed: IntProperty(name="Seed", default=0, min=0, options=READ_ONCE,
-                      description="Random seed: the same scene and seed always give the same fire")
+        name="Steps per Frame",
+        default=2,
+        min=1,
+        max=64,
+        soft_max=8,
+        options=READ_ONCE,
+        description="Simulation steps per frame: more steps give smoother motion and cost more",
+    )
+    seed: IntProperty(
+        name="Seed",
+        default=0,
+        min=0,
+        options=READ_ONCE,
+        description="Random seed: the same scene and seed always give the same fire",
+    )
     max_glimmers: IntProperty(
-        name="Max Glimmers", default=_FIRE.max_glimmers, min=0, max=10000000, soft_max=500000, options=READ_ONCE,
-        description="Most glimmers alive at once; births beyond it are skipped (keeps memory bounded)")
+        name="Max Glimmers",
+        default=_FIRE.max_glimmers,
+        min=0,
+        max=10000000,
+        soft_max=500000,
+        options=READ_ONCE,
+        description="Most glimmers alive at once; births beyond it are skipped (keeps memory bounded)",
+    )
 
     # Where vortex particles are born: scene objects, so not part of the settings presets (domain.vortices).
     vortex_born_from: EnumProperty(
-        name="Vortices Born From", items=VORTEX_BIRTH_ITEMS, default="EMITTERS", options=READ_ONCE,
-        description="Where the vortex particles are born")
+        name="Vortices Born From",
+        items=VORTEX_BIRTH_ITEMS,
+        default="EMITTERS",
+        options=READ_ONCE,
+        description="Where the vortex particles are born",
+    )
     vortex_source_object: PointerProperty(
-        name="Vortex Source", type=bpy.types.Object, poll=_poll_mesh, options=READ_ONCE,
-        description="The mesh on whose surface vortex particles are born")
+        name="Vortex Source",
+        type=bpy.types.Object,
+        poll=_poll_mesh,
+        options=READ_ONCE,
+        description="The mesh on whose surface vortex particles are born",
+    )
     vortex_source_collection: PointerProperty(
-        name="Vortex Collection", type=bpy.types.Collection, options=READ_ONCE,
-        description="The collection whose meshes' surfaces vortex particles are born on")
+        name="Vortex Collection",
+        type=bpy.types.Collection,
+        options=READ_ONCE,
+        description="The collection whose meshes' surfaces vortex particles are born on",
+    )
 
     # Which of the scene's objects act on the fire: scene objects, so not part of the settings presets.
     obstacle_collection: PointerProperty(
-        name="Obstacle Collection", type=bpy.types.Collection, options=READ_ONCE,
+        name="Obstacle Collection",
+        type=bpy.types.Collection,
+        options=READ_ONCE,
         description="Only meshes with Collision physics in this collection are obstacles to the fire (empty: "
-                    "every mesh with Collision in the scene)")
+        "every mesh with Collision in the scene)",
+    )
     effector_collection: PointerProperty(
-        name="Effector Collection", type=bpy.types.Collection, options=READ_ONCE,
+        name="Effector Collection",
+        type=bpy.types.Collection,
+        options=READ_ONCE,
         description="Only force fields in this collection act on the fire (empty: every force field in the "
-                    "scene). Wind, Force, Vortex, Turbulence and Drag fields of Point, Line or Plane shape act")
+        "scene). Wind, Force, Vortex, Turbulence and Drag fields of Point, Line or Plane shape act",
+    )
     field_weights: PointerProperty(type=FireFieldWeights)
 
     settings_version: IntProperty(
-        name="Settings Version", default=0, min=0, options=READ_ONCE,
+        name="Settings Version",
+        default=0,
+        min=0,
+        options=READ_ONCE,
         description="What the settings mean (see properties.SETTINGS_VERSION): files made before emission rates "
-                    "and fire sizes keep 0 and bake as they did")
+        "and fire sizes keep 0 and bake as they did",
+    )
     glimmers: PointerProperty(type=FireGlimmerSettings)
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
@@ -542,76 +1099,144 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     preview: PointerProperty(type=FirePreviewSettings)
 
     cache_directory: StringProperty(
-        name="Cache Folder", subtype="DIR_PATH", default="", options=BLEND_RELATIVE_PATH,
+        name="Cache Folder",
+        subtype="DIR_PATH",
+        default="",
+        options=BLEND_RELATIVE_PATH,
         description="Folder for the baked frames; each bake goes into a new bake_NNNN folder inside it. "
-                    "A path starting with // is relative to the saved .blend file")
+        "A path starting with // is relative to the saved .blend file",
+    )
     light_collection: PointerProperty(
-        name="Light Collection", type=bpy.types.Collection, options=READ_ONCE,
-        description="The collection of point lights the bake keyframes (made by Quick Fire or the first bake)")
+        name="Light Collection",
+        type=bpy.types.Collection,
+        options=READ_ONCE,
+        description="The collection of point lights the bake keyframes (made by Quick Fire or the first bake)",
+    )
     light_linking_collection: PointerProperty(
-        name="Light Linking", type=bpy.types.Collection, options=READ_ONCE,
-        description="Holds the domain, so the fire's lights light the set but not the fire itself")
+        name="Light Linking",
+        type=bpy.types.Collection,
+        options=READ_ONCE,
+        description="Holds the domain, so the fire's lights light the set but not the fire itself",
+    )
     embers_object: PointerProperty(
-        name="Embers Object", type=bpy.types.Object, options=READ_ONCE,
+        name="Embers Object",
+        type=bpy.types.Object,
+        options=READ_ONCE,
         description="The point cloud object showing the baked embers (made by the bake; its Geometry Nodes read "
-                    "the frame's embers_####.csv)")
-    show_domain_box: BoolProperty(name="Show Domain Box", default=True,
-                                  description="Draw the domain's box in the viewport")
+        "the frame's embers_####.csv)",
+    )
+    show_domain_box: BoolProperty(
+        name="Show Domain Box", default=True, description="Draw the domain's box in the viewport"
+    )
 
     # What the bake writes (bake.cache_options): read once when the bake starts.
     cache_precision: EnumProperty(
-        name="Precision", items=CACHE_PRECISION_ITEMS, default=PRECISION_COMPACT, options=READ_ONCE,
-        description="Bits per value in the frame files")
+        name="Precision",
+        items=CACHE_PRECISION_ITEMS,
+        default=PRECISION_COMPACT,
+        options=READ_ONCE,
+        description="Bits per value in the frame files",
+    )
     cache_grids: EnumProperty(
-        name="Grids", items=CACHE_GRID_ITEMS, default=set(), options={"ENUM_FLAG"},
+        name="Grids",
+        items=CACHE_GRID_ITEMS,
+        default=set(),
+        options={"ENUM_FLAG"},
         description="Grids written besides the flame (young, glowing gas, which the material reads) and the smoke "
-                    "(the density grid, when the fire smokes)")
+        "(the density grid, when the fire smokes)",
+    )
     cache_clip: FloatProperty(
-        name="Clip", default=_CACHE.clip, min=0, max=0.99, soft_max=0.1, precision=4, step=0.1, options=READ_ONCE,
+        name="Clip",
+        default=_CACHE.clip,
+        min=0,
+        max=0.99,
+        soft_max=0.1,
+        precision=4,
+        step=0.1,
+        options=READ_ONCE,
         description="Voxels whose density is below this are left out of the frame files (empty space): smaller "
-                    "files. The default, 0.02, is where the fire material's colour starts; above it the fire's faint "
-                    "edges go")
+        "files. The default, 0.02, is where the fire material's colour starts; above it the fire's faint "
+        "edges go",
+    )
     state_files: EnumProperty(
-        name="State Files", items=STATE_FILE_ITEMS, default=_CACHE.state_mode, options=READ_ONCE,
-        description="Which frames keep the simulation's state on disk (Resume and render-farm parts continue "
-                    "from one)")
+        name="State Files",
+        items=STATE_FILE_ITEMS,
+        default=_CACHE.state_mode,
+        options=READ_ONCE,
+        description="Which frames keep the simulation's state on disk (Resume and render-farm parts continue from one)",
+    )
     state_interval: IntProperty(
-        name="Every", default=_CACHE.state_interval, min=1, max=100000, soft_max=100, options=READ_ONCE,
-        description="Frames between two state files")
+        name="Every",
+        default=_CACHE.state_interval,
+        min=1,
+        max=100000,
+        soft_max=100,
+        options=READ_ONCE,
+        description="Frames between two state files",
+    )
 
     # Written by the bake; shown in the panel.
     bake_directory: StringProperty(
-        name="Baked Frames", subtype="DIR_PATH", default="", options=BLEND_RELATIVE_PATH,
-        description="Folder of the bake the domain shows")
+        name="Baked Frames",
+        subtype="DIR_PATH",
+        default="",
+        options=BLEND_RELATIVE_PATH,
+        description="Folder of the bake the domain shows",
+    )
     baked_frame_start: IntProperty(name="Baked Start", default=0, options=READ_ONCE)
     baked_frame_end: IntProperty(name="Baked End", default=-1, options=READ_ONCE)
     baked_fire_scale: FloatProperty(
-        name="Baked Fire Scale", default=1.0, min=1e-9, options={"HIDDEN"},
+        name="Baked Fire Scale",
+        default=1.0,
+        min=1e-9,
+        options={"HIDDEN"},
         description="How many times the reference fire the shown bake's fire is (Fire Size): its glimmers are "
-                    "that many times thicker, which the fire material and the lights' size follow")
+        "that many times thicker, which the fire material and the lights' size follow",
+    )
     baked_metres_per_unit: FloatProperty(
-        name="Baked Unit Scale", default=0.0, min=0.0, options={"HIDDEN"},
+        name="Baked Unit Scale",
+        default=0.0,
+        min=0.0,
+        options={"HIDDEN"},
         description="The scene's unit scale (metres per unit) the shown bake was made at (0: not known, a bake "
-                    "made before bakes recorded it)")
+        "made before bakes recorded it)",
+    )
     baked_shown_scale: FloatProperty(
-        name="Shown Scale", default=1.0, min=1e-9, options={"HIDDEN"},
+        name="Shown Scale",
+        default=1.0,
+        min=1e-9,
+        options={"HIDDEN"},
         description="How many times its files' size the shown bake is drawn, so that it keeps the size in metres "
-                    "it burned at (1 unless it was baked at another unit scale or on a domain of another size)")
+        "it burned at (1 unless it was baked at another unit scale or on a domain of another size)",
+    )
     baked_digest: StringProperty(
-        name="Baked Settings", default="", options={"HIDDEN"},
+        name="Baked Settings",
+        default="",
+        options={"HIDDEN"},
         description="Digest of what the shown bake read from the scene (scene.bake_digest): when the scene's "
-                    "differs, the bake is outdated")
+        "differs, the bake is outdated",
+    )
     baked_grids: StringProperty(
-        name="Baked Grids", default="", options={"HIDDEN"},
+        name="Baked Grids",
+        default="",
+        options={"HIDDEN"},
         description="The grids of the shown bake's frame files, by their names in the files, comma-separated "
-                    "(empty: not known): when the scene reads one the bake lacks, the bake is outdated")
+        "(empty: not known): when the scene reads one the bake lacks, the bake is outdated",
+    )
     bake_identity: StringProperty(
-        name="Bake Identity", default="", options={"HIDDEN"},
-        description="Written into the domain's bake folders (bake.json), so they stay its own when it is renamed")
+        name="Bake Identity",
+        default="",
+        options={"HIDDEN"},
+        description="Written into the domain's bake folders (bake.json), so they stay its own when it is renamed",
+    )
     last_bake_number: IntProperty(
-        name="Last Bake Number", default=0, min=0, options=READ_ONCE,
+        name="Last Bake Number",
+        default=0,
+        min=0,
+        options=READ_ONCE,
         description="Number of the newest bake folder: a new bake never reuses a folder name, because "
-                    "Blender caches volume files by path")
+        "Blender caches volume files by path",
+    )
 
     def frame_range(self, scene):
         if self.use_scene_frame_range:
@@ -656,69 +1281,143 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
     """A burning mesh: where, how much and when glimmers are born."""
 
     domain: PointerProperty(
-        name="Domain", type=bpy.types.Object, poll=_poll_domain, options=READ_ONCE,
-        description="The fire domain this emitter feeds")
+        name="Domain",
+        type=bpy.types.Object,
+        poll=_poll_domain,
+        options=READ_ONCE,
+        description="The fire domain this emitter feeds",
+    )
     emission: EnumProperty(name="Emit From", items=EMISSION_ITEMS, default="SURFACE", options=READ_ONCE)
     glimmer_rate: FloatProperty(
-        name="Glimmers per m² and Second", default=DEFAULT_GLIMMER_RATE, min=0, max=1e12, soft_max=5000,
+        name="Glimmers per m² and Second",
+        default=DEFAULT_GLIMMER_RATE,
+        min=0,
+        max=1e12,
+        soft_max=5000,
         description="Glimmers born per second on each square metre of burning surface, for the reference fire "
-                    "(a larger fire gets larger glimmers, and fewer per square metre). Animate it to grow or "
-                    "starve the fire")
+        "(a larger fire gets larger glimmers, and fewer per square metre). Animate it to grow or "
+        "starve the fire",
+    )
     volume_glimmer_rate: FloatProperty(
-        name="Glimmers per m³ and Second", default=DEFAULT_VOLUME_GLIMMER_RATE, min=0, max=1e12, soft_max=10000,
-        description="Glimmers born per second in each cubic metre inside the mesh, for the reference fire")
+        name="Glimmers per m³ and Second",
+        default=DEFAULT_VOLUME_GLIMMER_RATE,
+        min=0,
+        max=1e12,
+        soft_max=10000,
+        description="Glimmers born per second in each cubic metre inside the mesh, for the reference fire",
+    )
     glimmers_min: IntProperty(
-        name="Glimmers per Step Min", default=12, min=0, max=100000, soft_max=200,
-        description="Files made before glimmer rates: fewest glimmers born per simulation step")
+        name="Glimmers per Step Min",
+        default=12,
+        min=0,
+        max=100000,
+        soft_max=200,
+        description="Files made before glimmer rates: fewest glimmers born per simulation step",
+    )
     glimmers_max: IntProperty(
-        name="Max", default=20, min=0, max=100000, soft_max=200,
-        description="Files made before glimmer rates: most glimmers born per simulation step")
+        name="Max",
+        default=20,
+        min=0,
+        max=100000,
+        soft_max=200,
+        description="Files made before glimmer rates: most glimmers born per simulation step",
+    )
 
     fuel_image: PointerProperty(
-        name="Fuel Map", type=bpy.types.Image, options=READ_ONCE,
+        name="Fuel Map",
+        type=bpy.types.Image,
+        options=READ_ONCE,
         description="Greyscale image through the UV map: how much each point burns (black never burns). An "
-                    "image sequence is read frame by frame")
+        "image sequence is read frame by frame",
+    )
     propagation_image: PointerProperty(
-        name="Propagation Map", type=bpy.types.Image, options=READ_ONCE,
+        name="Propagation Map",
+        type=bpy.types.Image,
+        options=READ_ONCE,
         description="Greyscale image through the UV map: when each point ignites (black first, white "
-                    "after the propagation time). An image sequence is read frame by frame")
+        "after the propagation time). An image sequence is read frame by frame",
+    )
     map_frame_start: IntProperty(
-        name="Sequence Start", default=1, min=-1048574, max=1048574, options=READ_ONCE,
-        description="Scene frame that shows the first image of a fuel or propagation image sequence")
+        name="Sequence Start",
+        default=1,
+        min=-1048574,
+        max=1048574,
+        options=READ_ONCE,
+        description="Scene frame that shows the first image of a fuel or propagation image sequence",
+    )
     map_cyclic: BoolProperty(
-        name="Cyclic", default=False, options=READ_ONCE,
-        description="Repeat an image sequence after its last image (off: hold the last image)")
-    uv_map: StringProperty(name="UV Map", default="", options=READ_ONCE,
-                           description="UV map the images are read through (empty: the active one)")
+        name="Cyclic",
+        default=False,
+        options=READ_ONCE,
+        description="Repeat an image sequence after its last image (off: hold the last image)",
+    )
+    uv_map: StringProperty(
+        name="UV Map",
+        default="",
+        options=READ_ONCE,
+        description="UV map the images are read through (empty: the active one)",
+    )
 
     fuel_texture: PointerProperty(
-        name="Fuel Texture", type=bpy.types.Texture, options=READ_ONCE,
-        description="3D texture over the object's bounds: how much each point inside burns (none: all "
-                    "of it)")
-    propagation_mode: EnumProperty(name="Propagation", items=PROPAGATION_3D_ITEMS, default="NONE",
-                                   options=READ_ONCE)
+        name="Fuel Texture",
+        type=bpy.types.Texture,
+        options=READ_ONCE,
+        description="3D texture over the object's bounds: how much each point inside burns (none: all of it)",
+    )
+    propagation_mode: EnumProperty(name="Propagation", items=PROPAGATION_3D_ITEMS, default="NONE", options=READ_ONCE)
     propagation_texture: PointerProperty(
-        name="Propagation Texture", type=bpy.types.Texture, options=READ_ONCE,
-        description="3D texture over the object's bounds: when each point ignites (black first)")
+        name="Propagation Texture",
+        type=bpy.types.Texture,
+        options=READ_ONCE,
+        description="3D texture over the object's bounds: when each point ignites (black first)",
+    )
     propagation_axis: EnumProperty(name="Direction", items=AXIS_ITEMS, default="POS_Z", options=READ_ONCE)
     show_map: EnumProperty(
-        name="Show in Viewport", items=SHOW_MAP_ITEMS, default="NONE", options=set(),
+        name="Show in Viewport",
+        items=SHOW_MAP_ITEMS,
+        default="NONE",
+        options=set(),
         description="Draw a 3D map in the viewport while the emitter is selected, as points over its bounds, "
-                    "sampled as the bake samples it")
+        "sampled as the bake samples it",
+    )
 
     propagation_time: FloatProperty(
-        name="Propagation Time", default=2.0, min=0, max=1e6, soft_max=30, unit="TIME_ABSOLUTE",
-        description="Time the fire takes to spread from black to white in the propagation map")
+        name="Propagation Time",
+        default=2.0,
+        min=0,
+        max=1e6,
+        soft_max=30,
+        unit="TIME_ABSOLUTE",
+        description="Time the fire takes to spread from black to white in the propagation map",
+    )
     ignition_time: FloatProperty(
-        name="Ignition Time", default=0.0, min=-1e6, max=1e6, soft_min=0, soft_max=30, unit="TIME_ABSOLUTE",
-        description="When the first (black) points ignite, from the bake's start")
+        name="Ignition Time",
+        default=0.0,
+        min=-1e6,
+        max=1e6,
+        soft_min=0,
+        soft_max=30,
+        unit="TIME_ABSOLUTE",
+        description="When the first (black) points ignite, from the bake's start",
+    )
     burn_duration: FloatProperty(
-        name="Burn Duration", default=0.0, min=0, max=1e6, soft_max=30, unit="TIME_ABSOLUTE",
-        description="How long a point burns once lit (0: until the end)")
+        name="Burn Duration",
+        default=0.0,
+        min=0,
+        max=1e6,
+        soft_max=30,
+        unit="TIME_ABSOLUTE",
+        description="How long a point burns once lit (0: until the end)",
+    )
     fuel_strength: FloatProperty(
-        name="Fuel Strength", default=1.0, min=0, max=1, subtype="FACTOR",
+        name="Fuel Strength",
+        default=1.0,
+        min=0,
+        max=1,
+        subtype="FACTOR",
         description="How strongly the whole emitter burns (a fuel map laid evenly over it): animate it to let "
-                    "the fire die down or flare up")
+        "the fire die down or flare up",
+    )
 
 
 # ------------------------------------------------------------------------------------------ flow primitive
@@ -731,25 +1430,51 @@ def _show_radius(self, context):
 class FireFlowSettings(bpy.types.PropertyGroup):
     """A source, sink or vortex placed with an Empty (vortex axis: the Empty's local Z)."""
 
-    domain: PointerProperty(name="Domain", type=bpy.types.Object, poll=_poll_domain, options=READ_ONCE,
-                            description="The fire domain this primitive acts in")
+    domain: PointerProperty(
+        name="Domain",
+        type=bpy.types.Object,
+        poll=_poll_domain,
+        options=READ_ONCE,
+        description="The fire domain this primitive acts in",
+    )
     kind: EnumProperty(name="Type", items=FLOW_KIND_ITEMS, default="VORTEX", options=READ_ONCE)
     power: FloatProperty(
-        name="Power", default=_PRIMITIVE.power, min=0, max=1e4 * UNIT_ROOM, soft_max=10, unit="VELOCITY",
-        description="Gas speed at the centre (source, sink) or at the core's edge (vortex)")
+        name="Power",
+        default=_PRIMITIVE.power,
+        min=0,
+        max=1e4 * UNIT_ROOM,
+        soft_max=10,
+        unit="VELOCITY",
+        description="Gas speed at the centre (source, sink) or at the core's edge (vortex)",
+    )
     radius: FloatProperty(
-        name="Radius", default=_PRIMITIVE.radius, min=0.001 / UNIT_ROOM, max=1e5 * UNIT_ROOM, soft_max=10,
+        name="Radius",
+        default=_PRIMITIVE.radius,
+        min=0.001 / UNIT_ROOM,
+        max=1e5 * UNIT_ROOM,
+        soft_max=10,
         unit="LENGTH",
         update=_show_radius,
-        description="Radius of influence: no effect beyond it")
+        description="Radius of influence: no effect beyond it",
+    )
     core_radius: FloatProperty(
-        name="Core Radius", default=_PRIMITIVE.core_radius, min=0.001 / UNIT_ROOM, max=1e5 * UNIT_ROOM, soft_max=5,
+        name="Core Radius",
+        default=_PRIMITIVE.core_radius,
+        min=0.001 / UNIT_ROOM,
+        max=1e5 * UNIT_ROOM,
+        soft_max=5,
         unit="LENGTH",
-        description="Vortex: the gas turns as a solid inside this radius (must be smaller than the radius)")
+        description="Vortex: the gas turns as a solid inside this radius (must be smaller than the radius)",
+    )
     falloff: FloatProperty(
-        name="Falloff", default=_PRIMITIVE.falloff, min=0.001 / UNIT_ROOM, max=1e5 * UNIT_ROOM, soft_max=5,
+        name="Falloff",
+        default=_PRIMITIVE.falloff,
+        min=0.001 / UNIT_ROOM,
+        max=1e5 * UNIT_ROOM,
+        soft_max=5,
         unit="LENGTH",
-        description="Vortex: how quickly the swirl decays outside the core")
+        description="Vortex: how quickly the swirl decays outside the core",
+    )
 
 
 # --------------------------------------------------------------------------------------------- object
@@ -766,15 +1491,24 @@ def _role_changed(self, context):
 
 
 class FireObjectSettings(bpy.types.PropertyGroup):
-    role: EnumProperty(name="Fire Type", items=ROLE_ITEMS, default="NONE", update=_role_changed,
-                       options=READ_ONCE, description="What this object is to the fire")
+    role: EnumProperty(
+        name="Fire Type",
+        items=ROLE_ITEMS,
+        default="NONE",
+        update=_role_changed,
+        options=READ_ONCE,
+        description="What this object is to the fire",
+    )
     domain: PointerProperty(type=FireDomainSettings)
     emitter: PointerProperty(type=FireEmitterSettings)
     flow: PointerProperty(type=FireFlowSettings)
     defaults_in_scene_units: BoolProperty(
-        name="Defaults in Scene Units", default=False, options={"HIDDEN"},
+        name="Defaults in Scene Units",
+        default=False,
+        options={"HIDDEN"},
         description="The domain's or flow primitive's default lengths and speeds were turned into the scene's "
-                    "units when it got its role")
+        "units when it got its role",
+    )
 
 
 classes = (

@@ -31,8 +31,9 @@ def blender_ext_tool() -> pathlib.Path:
 
 
 def _run(*args):
-    result = subprocess.run([sys.executable, str(blender_ext_tool()), *map(str, args)], capture_output=True,
-                            text=True, timeout=300)
+    result = subprocess.run(
+        [sys.executable, str(blender_ext_tool()), *map(str, args)], capture_output=True, text=True, timeout=300
+    )
     if result.returncode != 0:
         raise RuntimeError(f"blender_ext.py {args[0]} failed ({result.returncode}):\n{result.stdout}{result.stderr}")
     return result.stdout

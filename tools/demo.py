@@ -18,7 +18,7 @@ import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-FRAMES = (1, 48)                   # two seconds at 24 fps
+FRAMES = (1, 48)  # two seconds at 24 fps
 STILLS = (12, 24, 36, 48)
 STILL_SIZE, STILL_SAMPLES = (480, 360), 32
 GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
@@ -66,8 +66,10 @@ def render(blend_path, out):
     scene.render.resolution_x, scene.render.resolution_y = GIF_SIZE
     scene.cycles.samples = GIF_SAMPLES
     with tempfile.TemporaryDirectory() as scratch:
-        frames = [fire_render.render_frame(scene, f, pathlib.Path(scratch) / f"{f:04d}.png")
-                  for f in range(FRAMES[0], FRAMES[1] + 1, GIF_STEP)]
+        frames = [
+            fire_render.render_frame(scene, f, pathlib.Path(scratch) / f"{f:04d}.png")
+            for f in range(FRAMES[0], FRAMES[1] + 1, GIF_STEP)
+        ]
         gif = fire_render.write_preview_gif(frames, out / "campfire.gif", fps=24 // GIF_STEP)
     log(f"wrote {gif} ({len(frames)} frames)")
     return stills, gif

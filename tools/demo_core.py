@@ -1,6 +1,6 @@
 """Core-only demo: simulate a burning sphere and draw its glimmer chains (front view) as PNG frames.
 
-    .venv/bin/python tools/demo_core.py [OUTDIR]
+.venv/bin/python tools/demo_core.py [OUTDIR]
 """
 
 import pathlib

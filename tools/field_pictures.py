@@ -18,8 +18,8 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "images" / "fields_side_by_side.png"
 FRAMES = 30
-SIZE, SAMPLES = (320, 400), 24          # halved to 160 × 200 per panel
-WIND_STRENGTH = 0.8                     # a Wind of strength 0.8 (flow 1): a 0.8 m/s breeze
+SIZE, SAMPLES = (320, 400), 24  # halved to 160 × 200 per panel
+WIND_STRENGTH = 0.8  # a Wind of strength 0.8 (flow 1): a 0.8 m/s breeze
 SOURCE_POWER, SOURCE_RADIUS = 2.0, 0.6  # m/s at the Empty, reaching 0.6 m
 
 
@@ -85,9 +85,11 @@ def main():
     try:
         with tempfile.TemporaryDirectory() as scratch:
             scratch = pathlib.Path(scratch)
-            for name, label, push in (("still", "still air", None),
-                                      ("wind", f"Blender Wind field, strength {WIND_STRENGTH:g}", _add_wind),
-                                      ("source", f"Fire Source Empty, power {SOURCE_POWER:g}", _add_source)):
+            for name, label, push in (
+                ("still", "still air", None),
+                ("wind", f"Blender Wind field, strength {WIND_STRENGTH:g}", _add_wind),
+                ("source", f"Fire Source Empty, power {SOURCE_POWER:g}", _add_source),
+            ):
                 domain = _torch(scratch / name)
                 if push is not None:
                     push(domain)

@@ -25,9 +25,12 @@ import blender_fire_addon  # noqa: E402
 
 VIEW_PIXELS = 96
 VIEWS = (  # (direction from the fire to the camera, camera rotation)
-    ((0, 0, 1), (0, 0, 0)), ((0, 0, -1), (math.pi, 0, 0)),
-    ((0, -1, 0), (math.pi / 2, 0, 0)), ((0, 1, 0), (math.pi / 2, 0, math.pi)),
-    ((1, 0, 0), (math.pi / 2, 0, math.pi / 2)), ((-1, 0, 0), (math.pi / 2, 0, -math.pi / 2)),
+    ((0, 0, 1), (0, 0, 0)),
+    ((0, 0, -1), (math.pi, 0, 0)),
+    ((0, -1, 0), (math.pi / 2, 0, 0)),
+    ((0, 1, 0), (math.pi / 2, 0, math.pi)),
+    ((1, 0, 0), (math.pi / 2, 0, math.pi / 2)),
+    ((-1, 0, 0), (math.pi / 2, 0, -math.pi / 2)),
 )
 DEFAULT_FIRES = "CAMPFIRE:48,CANDLE:36,TORCH:36,BURNING_RING:54,TEMPEST:48,CUBE:48"
 
@@ -99,8 +102,10 @@ def main(fires):
         table = bake_folder.read_npz(bake_folder.lights_file(folder, int(frames)))
         lights = float((table["powers"] * table["colours"][:, 0]).sum())
         shed = shed_power(bpy.context.scene, domain)
-        print(f"{key:13s} lights {lights:9.3f} W   volume sheds {shed:9.3f} W   lights / volume {lights / shed:5.1f}",
-              flush=True)
+        print(
+            f"{key:13s} lights {lights:9.3f} W   volume sheds {shed:9.3f} W   lights / volume {lights / shed:5.1f}",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -41,8 +41,6 @@ def _world_bounds(objects):
     return lo, hi
 
 
-
-
 def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees=15.0, zoom=1.0):
     """Floor, camera, world and Cycles settings for rendering ``domain``'s fire. Returns the camera."""
     from blender_fire_addon.scene.domains import domain_bounds
@@ -53,8 +51,7 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     size = (box_hi - box_lo).length * 100  # reaches the horizon
 
     floor_mesh = bpy.data.meshes.new("Stage Floor")
-    floor_mesh.from_pydata([(-size, -size, 0), (size, -size, 0), (size, size, 0), (-size, size, 0)], [],
-                           [(0, 1, 2, 3)])
+    floor_mesh.from_pydata([(-size, -size, 0), (size, -size, 0), (size, size, 0), (-size, size, 0)], [], [(0, 1, 2, 3)])
     floor = bpy.data.objects.new("Stage Floor", floor_mesh)
     centre = (box_lo + box_hi) / 2
     floor.location = (centre.x, centre.y, floor_z)
@@ -131,8 +128,9 @@ def use_eevee(scene, domain, *, samples=8, volume_steps=128):
     eevee = scene.eevee
     eevee.taa_render_samples = samples
     width = scene.render.resolution_x * scene.render.resolution_percentage / 100
-    eevee.volumetric_tile_size = next(t for t in ("8", "4", "2", "1") if width / int(t) >= EEVEE_FROXELS_ACROSS
-                                      or t == "1")
+    eevee.volumetric_tile_size = next(
+        t for t in ("8", "4", "2", "1") if width / int(t) >= EEVEE_FROXELS_ACROSS or t == "1"
+    )
     eevee.volumetric_samples = volume_steps
     bpy.context.view_layer.update()  # the camera's world matrix, when it was just placed
     lo, hi = (Vector(v) for v in domain_bounds(domain))

@@ -58,14 +58,14 @@ def write_gif(path, frames, fps=12):
     frame. Floyd–Steinberg dithering smooths the fire's gradients."""
     from PIL import Image
 
-    pictures = [Image.fromarray((_as_float(frame)[:, :, :3] * 255 + 0.5).astype(np.uint8), "RGB")
-                for frame in frames]
+    pictures = [Image.fromarray((_as_float(frame)[:, :, :3] * 255 + 0.5).astype(np.uint8), "RGB") for frame in frames]
     width, height = pictures[0].size
     sheet = Image.new("RGB", (width, height * len(pictures)))
     for index, picture in enumerate(pictures):
         sheet.paste(picture, (0, index * height))
     palette = sheet.quantize(colors=GIF_COLOURS, method=Image.Quantize.MEDIANCUT)
     indexed = [picture.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG) for picture in pictures]
-    indexed[0].save(path, save_all=True, append_images=indexed[1:], duration=round(1000 / fps), loop=0,
-                    optimize=False, disposal=1)
+    indexed[0].save(
+        path, save_all=True, append_images=indexed[1:], duration=round(1000 / fps), loop=0, optimize=False, disposal=1
+    )
     return path

@@ -25,8 +25,8 @@ PICTURES = (
     ("CAMPFIRE", 48, 48),
     ("CANDLE", 36, 36),
     ("TORCH", 36, 36),
-    ("BURNING_RING", 54, 54),      # the fire has run two thirds of the way round the ring
-    ("MOVING_TORCH", 73, 30),      # mid-swing, flames trailing (a whole swing baked, for its animation)
+    ("BURNING_RING", 54, 54),  # the fire has run two thirds of the way round the ring
+    ("MOVING_TORCH", 73, 30),  # mid-swing, flames trailing (a whole swing baked, for its animation)
     ("TEMPEST", 48, 48),
     ("OVERHANG", 36, 36),
 )
@@ -34,7 +34,7 @@ STAGING = {"OVERHANG": dict(elevation_degrees=4.0, zoom=0.9)}
 AZIMUTH = {"OVERHANG": 35.0}
 """Cameras other than the stage's: the overhang from low and to one side, to see the flames meet its underside
 and curl out round its edge."""
-STILL_SIZE, STILL_SAMPLES = (720, 540), 20   # halved to 360 × 270
+STILL_SIZE, STILL_SAMPLES = (720, 540), 20  # halved to 360 × 270
 GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
 ANIMATED = {"CAMPFIRE": (1, 48), "MOVING_TORCH": (1, 72)}
 """Presets also shown animated, and the frames shown (every GIF_STEP-th): the campfire's first two seconds, one
@@ -53,17 +53,23 @@ def _bake_preset(key, frames, cache):
 
 def _halved(pixels):
     h, w, _ = pixels.shape
-    return pixels[:h // 2 * 2, :w // 2 * 2].reshape(h // 2, 2, w // 2, 2, 3).mean(axis=(1, 3))
+    return pixels[: h // 2 * 2, : w // 2 * 2].reshape(h // 2, 2, w // 2, 2, 3).mean(axis=(1, 3))
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", nargs="+", metavar="PRESET", choices=[key for key, _, _ in PICTURES],
-                        help="remake only these presets' pictures")
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        metavar="PRESET",
+        choices=[key for key, _, _ in PICTURES],
+        help="remake only these presets' pictures",
+    )
     parser.add_argument("--gif-only", action="store_true", help="remake only the animated pictures")
     args = parser.parse_args()
-    wanted = [p for p in PICTURES if (args.only is None or p[0] in args.only) and (not args.gif_only or
-                                                                                    p[0] in ANIMATED)]
+    wanted = [
+        p for p in PICTURES if (args.only is None or p[0] in args.only) and (not args.gif_only or p[0] in ANIMATED)
+    ]
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
     sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import bpy
@@ -80,8 +86,14 @@ def main():
             for key, frames, shown in wanted:
                 domain = _bake_preset(key, frames, scratch / key)
                 scene = bpy.context.scene
-                fire_render.stage(scene, domain, width=STILL_SIZE[0], height=STILL_SIZE[1], samples=STILL_SAMPLES,
-                                  **STAGING.get(key, {}))
+                fire_render.stage(
+                    scene,
+                    domain,
+                    width=STILL_SIZE[0],
+                    height=STILL_SIZE[1],
+                    samples=STILL_SAMPLES,
+                    **STAGING.get(key, {}),
+                )
                 if key in AZIMUTH:
                     fire_render.turn_camera(scene.camera, domain, AZIMUTH[key])
                 if not args.gif_only:
@@ -93,8 +105,10 @@ def main():
                     first, last = ANIMATED[key]
                     scene.render.resolution_x, scene.render.resolution_y = GIF_SIZE
                     scene.cycles.samples = GIF_SAMPLES
-                    pngs = [fire_render.render_frame(scene, f, scratch / f"gif_{key}_{f:04d}.png")
-                            for f in range(first, last + 1, GIF_STEP)]
+                    pngs = [
+                        fire_render.render_frame(scene, f, scratch / f"gif_{key}_{f:04d}.png")
+                        for f in range(first, last + 1, GIF_STEP)
+                    ]
                     gif = fire_render.write_preview_gif(pngs, OUT / f"{key.lower()}.gif", fps=24 // GIF_STEP)
                     print(f"wrote {gif.relative_to(ROOT)}", flush=True)
     finally:

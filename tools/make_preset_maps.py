@@ -20,9 +20,9 @@ sys.path.insert(0, str(ROOT / "tools"))
 from images import save_png  # noqa: E402
 
 SIZE = 128
-RING_RADIUS = 0.34      # in UV units (0.5 reaches the plane's edge)
+RING_RADIUS = 0.34  # in UV units (0.5 reaches the plane's edge)
 RING_HALF_WIDTH = 0.06
-EDGE = 0.02             # soft edge of the ring, UV units
+EDGE = 0.02  # soft edge of the ring, UV units
 FUEL_NAME = "burning_ring_fuel.png"
 PROPAGATION_NAME = "burning_ring_propagation.png"
 

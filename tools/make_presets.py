@@ -29,8 +29,12 @@ _TORCH_FIRE = 0.3 / 0.09
 """The torch's flames are those of a fire 0.3 m across on a 9 cm head: it puffs as that fire does, at
 1.5/√0.3 Hz (the frequency is per √m of the fuel's size), with stronger rings that hug its narrow flame
 (puffing lengths are fractions of the fuel's size)."""
-TORCH_PUFFING = {"puffing.frequency": 1.5 / _TORCH_FIRE ** 0.5, "puffing.ring_radius": 1.2,
-                 "puffing.birth_height": 0.1 * _TORCH_FIRE, "puffing.strength": 4.5}
+TORCH_PUFFING = {
+    "puffing.frequency": 1.5 / _TORCH_FIRE**0.5,
+    "puffing.ring_radius": 1.2,
+    "puffing.birth_height": 0.1 * _TORCH_FIRE,
+    "puffing.strength": 4.5,
+}
 
 WOOD_SMOKE = {"smoke.amount": 0.5}
 """A wood fire's smoke: a grey plume over the flames, thin enough not to hide them (1 is a sooty fire's dark
@@ -44,12 +48,18 @@ def embers_at_size(k: float, rate: float) -> dict:
     embers are 1/k as large, 1/√k as fast and as long-lived, and √k times as many a second."""
     from blender_fire_addon.core.embers import EmberSettings
 
-    e, root = EmberSettings(), k ** 0.5
-    return {"embers.rate": rate * root,
-            "embers.lifetime_min": e.lifetime[0] / root, "embers.lifetime_max": e.lifetime[1] / root,
-            "embers.kick": e.kick / root, "embers.drag_time": e.drag_time / root,
-            "embers.fall_speed": e.fall_speed / root, "embers.cooling_time": e.cooling_time / root,
-            "embers.size_min": e.size[0] / k, "embers.size_max": e.size[1] / k}
+    e, root = EmberSettings(), k**0.5
+    return {
+        "embers.rate": rate * root,
+        "embers.lifetime_min": e.lifetime[0] / root,
+        "embers.lifetime_max": e.lifetime[1] / root,
+        "embers.kick": e.kick / root,
+        "embers.drag_time": e.drag_time / root,
+        "embers.fall_speed": e.fall_speed / root,
+        "embers.cooling_time": e.cooling_time / root,
+        "embers.size_min": e.size[0] / k,
+        "embers.size_max": e.size[1] / k,
+    }
 
 
 CAMPFIRE_SIZE = 0.696
@@ -66,19 +76,28 @@ RECIPES = {
         # A teardrop 1–1.5 cm wide and 3–5 cm tall from a source round the wick's tip: every glimmer stays
         # attached (no flares), slow buoyant gas, a breath of turbulence, no vortices and no puffing.
         "resolution": 48,
-        "size.reference_diameter": 0.004, "size.reference_flame_height": 0.035,
-        "glimmers.length_min": 7, "glimmers.length_max": 10,
+        "size.reference_diameter": 0.004,
+        "size.reference_flame_height": 0.035,
+        "glimmers.length_min": 7,
+        "glimmers.length_max": 10,
         "glimmers.attached_fraction": 1.0,
-        "glimmers.speed_min": 0.9, "glimmers.speed_max": 1.1,
+        "glimmers.speed_min": 0.9,
+        "glimmers.speed_max": 1.1,
         "glimmers.base_speed": 0.5,
         "glimmers.chain_step": 0.016,
-        "field.buoyancy": 6.0, "field.buoyancy_max_speed": 0.45,
-        "field.noise_amplitude": 0.03, "field.noise_scale": 0.015, "field.noise_rate": 1.0,
+        "field.buoyancy": 6.0,
+        "field.buoyancy_max_speed": 0.45,
+        "field.noise_amplitude": 0.03,
+        "field.noise_scale": 0.015,
+        "field.noise_rate": 1.0,
         "vortices.rate": 0.0,
         "puffing.strength": 0.0,
-        "density.thickness": 0.004, "density.sigma_growth": 0.3, "density.narrow_width": 0.25,
+        "density.thickness": 0.004,
+        "density.sigma_growth": 0.3,
+        "density.narrow_width": 0.25,
         "density.age_along_chain": 0.8,  # young gas at the flame's base, for its blue zone
-        "density.temperature_old": 1450.0, "density.temperature_young": 2150.0,  # its light: about 1850 K
+        "density.temperature_old": 1450.0,
+        "density.temperature_young": 2150.0,  # its light: about 1850 K
         "lights.cells": (1, 1, 1),
         # An artist's choice, as a photographer's: in its dark set the candle lights its wax and the table
         # round it (at Strength 1 its 0.01 W light shows on the wax only under Filmic).
@@ -87,7 +106,7 @@ RECIPES = {
     "Torch": {
         "resolution": 56,
         "size.reference_diameter": 0.3,  # flames of a 0.3 m fire (45 cm) on the 9 cm head,
-        **TORCH_PUFFING,                 # puffing as that fire
+        **TORCH_PUFFING,  # puffing as that fire
         "glimmers.attached_fraction": 0.5,
         **WOOD_SMOKE,
         "lights.cells": (1, 1, 2),
@@ -117,9 +136,13 @@ RECIPES = {
         # Its flames trail 0.6-0.7 m behind the head as it crosses (twice the fire's size): rings about as wide
         # as that trail (3 D, not the still torch's 1.2 D, which the trail outruns within a puff), stronger and
         # reaching further, so the whole trailing flame puffs as the still torch's does.
-        "puffing.ring_radius": 3.0, "puffing.strength": 7.0, "puffing.reach": 1.0, "puffing.falloff": 1.0,
+        "puffing.ring_radius": 3.0,
+        "puffing.strength": 7.0,
+        "puffing.reach": 1.0,
+        "puffing.falloff": 1.0,
         "glimmers.attached_fraction": 0.2,
-        "glimmers.speed_min": 1.0, "glimmers.speed_max": 1.6,
+        "glimmers.speed_min": 1.0,
+        "glimmers.speed_max": 1.6,
         "glimmers.base_speed": 1.6,
         "glimmers.flare_drag_time": 0.4,
         "lights.cells": (3, 1, 1),
@@ -136,12 +159,16 @@ RECIPES = {
         "resolution": 70,  # voxels of 9.4 cm along its 6.6 m box, as before in its 6 m one
         "size.reference_diameter": 1.2,  # flames of a 2 m fire on the 2.4 m pile, bent by the wind
         "glimmers.attached_fraction": 0.2,
-        "glimmers.speed_min": 1.0, "glimmers.speed_max": 1.8,
+        "glimmers.speed_min": 1.0,
+        "glimmers.speed_max": 1.8,
         "glimmers.base_speed": 1.8,
         "glimmers.flare_drag_time": 0.5,
         "field.wind": (1.2, 0.3, 0.0),
-        "field.noise_amplitude": 2.5, "field.noise_rate": 3.0, "field.noise_octaves": 2,
-        "vortices.rate": 6.0, "vortices.strength": 2.0,
+        "field.noise_amplitude": 2.5,
+        "field.noise_rate": 3.0,
+        "field.noise_octaves": 2,
+        "vortices.rate": 6.0,
+        "vortices.strength": 2.0,
         "density.thickness": 0.1,  # more, thinner tongues than the reference fire's
         "smoke.amount": 0.35,  # less than the others': its tall flames would show the plume's puffs in front
         **embers_at_size(TEMPEST_SIZE, 25.0),  # the storm tears more sparks off its bigger pile
@@ -173,8 +200,9 @@ def write_presets(folder):
 
     folder = pathlib.Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    user_folder = pathlib.Path(bpy.utils.user_resource(
-        "SCRIPTS", path=os.path.join("presets", settings_presets.PRESET_SUBDIR), create=True))
+    user_folder = pathlib.Path(
+        bpy.utils.user_resource("SCRIPTS", path=os.path.join("presets", settings_presets.PRESET_SUBDIR), create=True)
+    )
     # The shipped presets are unregistered meanwhile: Add Preset refuses a name that exists anywhere.
     bpy.utils.unregister_preset_path(settings_presets.EXTENSION_ROOT)
     written = []

@@ -22,7 +22,7 @@ RESOLUTION = 64
 FRAMES = 48
 SIZE, SAMPLES = (480, 270), 32
 
-MANTAFLOW_BAKE = r'''
+MANTAFLOW_BAKE = r"""
 import bpy, json, os, sys
 out = sys.argv[sys.argv.index("--") + 1]
 res, frames = int(sys.argv[-2]), int(sys.argv[-1])
@@ -48,14 +48,28 @@ low = [min(c[a] for c in corners) for a in range(3)]
 high = [max(c[a] for c in corners) for a in range(3)]
 with open(os.path.join(out, "domain.json"), "w") as handle:
     json.dump({"min": low, "max": high, "resolution": res}, handle)
-'''
+"""
 
 
 def bake_mantaflow(out: pathlib.Path):
     script = out / "mantaflow_bake.py"
     script.write_text(MANTAFLOW_BAKE)  # run in the scratch folder: Mantaflow leaves files in its cwd
-    subprocess.run(["/usr/bin/blender", "-b", "--factory-startup", "--python", str(script), "--", str(out),
-                    str(RESOLUTION), str(FRAMES)], check=True, stdout=subprocess.DEVNULL, cwd=out)
+    subprocess.run(
+        [
+            "/usr/bin/blender",
+            "-b",
+            "--factory-startup",
+            "--python",
+            str(script),
+            "--",
+            str(out),
+            str(RESOLUTION),
+            str(FRAMES),
+        ],
+        check=True,
+        stdout=subprocess.DEVNULL,
+        cwd=out,
+    )
     return json.loads((out / "domain.json").read_text())
 
 

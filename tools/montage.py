@@ -31,7 +31,7 @@ def main():
     sheet[..., 3] = 1
     for n, t in enumerate(tiles):
         r, c = divmod(n, args.columns)
-        sheet[r * h:r * h + t.shape[0], c * w:c * w + t.shape[1]] = t
+        sheet[r * h : r * h + t.shape[0], c * w : c * w + t.shape[1]] = t
     image = bpy.data.images.new("montage", sheet.shape[1], sheet.shape[0])
     image.pixels.foreach_set(sheet[::-1].ravel())
     image.filepath_raw = os.path.abspath(args.out)

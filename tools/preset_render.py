@@ -25,8 +25,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "out" / "preset_render"
 
 
-def _bake(key, frames, cache, *, obstacles=True, smoke=None, embers=None, resolution=None, clip=None,
-          light_emitters=None):
+def _bake(
+    key, frames, cache, *, obstacles=True, smoke=None, embers=None, resolution=None, clip=None, light_emitters=None
+):
     import bpy
     import fire_render
 
@@ -61,15 +62,26 @@ def main():
     parser.add_argument("--zoom", type=float, default=1.0)
     parser.add_argument("--no-obstacles", action="store_true", help="switch every Collision off")
     parser.add_argument("--smoke", type=float, help="the domain's Smoke amount instead of the preset's")
-    parser.add_argument("--embers", type=float,
-                        help="Embers per Second instead of the preset's (the reference fire's: a preset fire k "
-                             "times its reference sheds 1/√k as many)")
+    parser.add_argument(
+        "--embers",
+        type=float,
+        help="Embers per Second instead of the preset's (the reference fire's: a preset fire k "
+        "times its reference sheds 1/√k as many)",
+    )
     parser.add_argument("--resolution", type=int, help="the domain's resolution instead of the preset's")
     parser.add_argument("--clip", type=float, help="the cache's Clip instead of the default")
-    parser.add_argument("--light-emitters", choices=("on", "off"),
-                        help="whether the lights light the burning objects (Light the Emitters), not as the preset")
-    parser.add_argument("--cutaway", nargs="+", default=[], metavar="OBJECT",
-                        help="objects the camera does not see (they still act on the fire)")
+    parser.add_argument(
+        "--light-emitters",
+        choices=("on", "off"),
+        help="whether the lights light the burning objects (Light the Emitters), not as the preset",
+    )
+    parser.add_argument(
+        "--cutaway",
+        nargs="+",
+        default=[],
+        metavar="OBJECT",
+        help="objects the camera does not see (they still act on the fire)",
+    )
     parser.add_argument("--out", type=pathlib.Path, default=OUT)
     args = parser.parse_args()
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_render_user_"))
@@ -79,22 +91,42 @@ def main():
 
     import blender_fire_addon
 
-    variant = "".join([f"_az{args.azimuth:g}" if args.azimuth else "", "_no_obstacles" if args.no_obstacles else "",
-                       f"_smoke{args.smoke:g}" if args.smoke is not None else "",
-                       f"_embers{args.embers:g}" if args.embers is not None else "",
-                       f"_clip{args.clip:g}" if args.clip is not None else "",
-                       f"_light_emitters_{args.light_emitters}" if args.light_emitters else "",
-                       "_cutaway" if args.cutaway else ""])
+    variant = "".join(
+        [
+            f"_az{args.azimuth:g}" if args.azimuth else "",
+            "_no_obstacles" if args.no_obstacles else "",
+            f"_smoke{args.smoke:g}" if args.smoke is not None else "",
+            f"_embers{args.embers:g}" if args.embers is not None else "",
+            f"_clip{args.clip:g}" if args.clip is not None else "",
+            f"_light_emitters_{args.light_emitters}" if args.light_emitters else "",
+            "_cutaway" if args.cutaway else "",
+        ]
+    )
     args.out.mkdir(parents=True, exist_ok=True)
     blender_fire_addon.register()
     try:
         with tempfile.TemporaryDirectory() as scratch:
-            domain = _bake(args.preset, args.frames, pathlib.Path(scratch), obstacles=not args.no_obstacles,
-                           smoke=args.smoke, embers=args.embers, resolution=args.resolution, clip=args.clip,
-                           light_emitters=None if args.light_emitters is None else args.light_emitters == "on")
+            domain = _bake(
+                args.preset,
+                args.frames,
+                pathlib.Path(scratch),
+                obstacles=not args.no_obstacles,
+                smoke=args.smoke,
+                embers=args.embers,
+                resolution=args.resolution,
+                clip=args.clip,
+                light_emitters=None if args.light_emitters is None else args.light_emitters == "on",
+            )
             scene = bpy.context.scene
-            camera = fire_render.stage(scene, domain, width=args.size[0], height=args.size[1], samples=args.samples,
-                                       elevation_degrees=args.elevation, zoom=args.zoom)
+            camera = fire_render.stage(
+                scene,
+                domain,
+                width=args.size[0],
+                height=args.size[1],
+                samples=args.samples,
+                elevation_degrees=args.elevation,
+                zoom=args.zoom,
+            )
             if args.azimuth:
                 fire_render.turn_camera(camera, domain, args.azimuth)
             for name in args.cutaway:

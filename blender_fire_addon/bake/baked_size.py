@@ -28,14 +28,19 @@ def record(metres_per_unit: float, domain_matrix, fire_scale: float) -> dict:
     """The marker's fields for a bake made at ``metres_per_unit`` (the scene's unit scale) on a domain whose world
     matrix in metres is ``domain_matrix`` (4×4: the files' space), of a fire ``fire_scale`` times the
     reference (FireSizeSettings)."""
-    return {"metres_per_unit": float(metres_per_unit),
-            "domain_matrix": np.asarray(domain_matrix, np.float64).reshape(4, 4).tolist(),
-            "fire_scale": float(fire_scale)}
+    return {
+        "metres_per_unit": float(metres_per_unit),
+        "domain_matrix": np.asarray(domain_matrix, np.float64).reshape(4, 4).tolist(),
+        "fire_scale": float(fire_scale),
+    }
 
 
 def _positive(value) -> float | None:
-    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) \
-        and np.isfinite(value) and value > 0 else None
+    return (
+        float(value)
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value) and value > 0
+        else None
+    )
 
 
 def _affine(value) -> np.ndarray | None:
@@ -43,8 +48,12 @@ def _affine(value) -> np.ndarray | None:
         m = np.asarray(value, np.float64)
     except (TypeError, ValueError):
         return None
-    if m.shape != (4, 4) or not np.all(np.isfinite(m)) or not np.allclose(m[3], (0, 0, 0, 1)) \
-            or abs(np.linalg.det(m[:3, :3])) < 1e-300:
+    if (
+        m.shape != (4, 4)
+        or not np.all(np.isfinite(m))
+        or not np.allclose(m[3], (0, 0, 0, 1))
+        or abs(np.linalg.det(m[:3, :3])) < 1e-300
+    ):
         return None
     return m
 
@@ -54,14 +63,17 @@ class BakedSize:
     """What a bake's marker says of its size; None where it says nothing usable (a bake made before)."""
 
     metres_per_unit: float | None
-    domain_matrix: np.ndarray | None   # (4, 4) the domain's world matrix in metres at the bake
+    domain_matrix: np.ndarray | None  # (4, 4) the domain's world matrix in metres at the bake
     fire_scale: float | None
 
     @classmethod
     def of_marker(cls, marker: dict) -> BakedSize:
         marker = marker or {}
-        return cls(_positive(marker.get("metres_per_unit")), _affine(marker.get("domain_matrix")),
-                   _positive(marker.get("fire_scale")))
+        return cls(
+            _positive(marker.get("metres_per_unit")),
+            _affine(marker.get("domain_matrix")),
+            _positive(marker.get("fire_scale")),
+        )
 
     def shown_scale(self, domain_matrix_now) -> float:
         """How many times its files' size the bake is shown on a domain whose world matrix in metres is now
@@ -79,8 +91,9 @@ class BakedSize:
         matrix now (as they were when nothing changed)."""
         positions = np.asarray(positions, np.float64)
         now = np.asarray(domain_matrix_now, np.float64)
-        if self.domain_matrix is None or (shown_scale == 1.0 and np.allclose(now, self.domain_matrix, rtol=1e-12,
-                                                                               atol=1e-12)):
+        if self.domain_matrix is None or (
+            shown_scale == 1.0 and np.allclose(now, self.domain_matrix, rtol=1e-12, atol=1e-12)
+        ):
             return positions
         then = np.linalg.inv(self.domain_matrix)
         local = (positions @ then[:3, :3].T + then[:3, 3]) * shown_scale

@@ -85,15 +85,22 @@ class CacheOptions:
         only motion blur reads it) and the temperature grid when the domain's material reads it
         (``temperature``: ``content.material.reads_temperature``, e.g. a candle's blue base). Neither is written
         by default: nothing reads them in a new fire material."""
-        optional = ({name.lower() for name in settings.cache_grids} | ({"velocity"} if motion_blur else set())
-                    | ({"temperature"} if temperature else set()))
+        optional = (
+            {name.lower() for name in settings.cache_grids}
+            | ({"velocity"} if motion_blur else set())
+            | ({"temperature"} if temperature else set())
+        )
         precision = settings.cache_precision
         if precision not in PRECISIONS:
             raise FireProblem(f"Unknown cache precision {precision!r}: one of {', '.join(PRECISIONS)}")
-        return cls.with_grids(optional, half_float=precision != PRECISION_FULL,
-                              flame_bits=COMPACT_FLAME_BITS if precision == PRECISION_COMPACT else None,
-                              clip=float(settings.cache_clip),
-                              state_mode=settings.state_files, state_interval=int(settings.state_interval))
+        return cls.with_grids(
+            optional,
+            half_float=precision != PRECISION_FULL,
+            flame_bits=COMPACT_FLAME_BITS if precision == PRECISION_COMPACT else None,
+            clip=float(settings.cache_clip),
+            state_mode=settings.state_files,
+            state_interval=int(settings.state_interval),
+        )
 
     def keeps_state(self, frame: int, first_frame: int, last_frame: int) -> bool:
         """Whether ``frame``'s state file stays on disk once the bake has gone past it. The newest frame's

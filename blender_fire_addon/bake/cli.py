@@ -82,8 +82,7 @@ class _Parser(argparse.ArgumentParser):
 def _frame_range(text):
     match = re.fullmatch(r"\s*(-?\d+)\s*(?:-\s*(-?\d+)\s*)?", text)
     if not match:
-        raise argparse.ArgumentTypeError(f"\"{text}\" is not a frame range: write FIRST-LAST (e.g. 41-80) or "
-                                         f"one frame")
+        raise argparse.ArgumentTypeError(f'"{text}" is not a frame range: write FIRST-LAST (e.g. 41-80) or one frame')
     first = int(match.group(1))
     last = int(match.group(2)) if match.group(2) is not None else first
     if last < first:
@@ -94,25 +93,43 @@ def _frame_range(text):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog=PROG, description=DESCRIPTION, epilog=EPILOG,
-                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _Parser(
+        prog=PROG, description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("blend", metavar="FILE.blend", help="the .blend file to bake")
-    parser.add_argument("--domain", action="append", default=[], metavar="NAME",
-                        help="the fire domain to bake (repeat for several; default: every fire domain of the "
-                             "file's scene)")
-    parser.add_argument("--frames", type=_frame_range, metavar="FIRST-LAST",
-                        help="the frames to write (default: each domain's frame range); frames before the "
-                             "domain's first one cannot be baked, frames after its last one can")
-    parser.add_argument("--output", metavar="DIR",
-                        help="write the frames straight into DIR (made when missing; // is the .blend's folder). "
-                             "Every part of one bake uses the same DIR; a changed bake needs a new one. Needs a "
-                             "single domain. Default: a new bake_NNNN folder in the domain's cache folder")
-    parser.add_argument("--save", action="store_true",
-                        help="afterwards, save the .blend with the domain showing its new frames and its lights "
-                             "keyframed, if every bake finished (without it the file is not changed)")
-    parser.add_argument("--load", action="store_true",
-                        help="do not bake: show the frames already in the --output folder on the domain (after "
-                             "a farm bake's parts); needs --save")
+    parser.add_argument(
+        "--domain",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="the fire domain to bake (repeat for several; default: every fire domain of the file's scene)",
+    )
+    parser.add_argument(
+        "--frames",
+        type=_frame_range,
+        metavar="FIRST-LAST",
+        help="the frames to write (default: each domain's frame range); frames before the "
+        "domain's first one cannot be baked, frames after its last one can",
+    )
+    parser.add_argument(
+        "--output",
+        metavar="DIR",
+        help="write the frames straight into DIR (made when missing; // is the .blend's folder). "
+        "Every part of one bake uses the same DIR; a changed bake needs a new one. Needs a "
+        "single domain. Default: a new bake_NNNN folder in the domain's cache folder",
+    )
+    parser.add_argument(
+        "--save",
+        action="store_true",
+        help="afterwards, save the .blend with the domain showing its new frames and its lights "
+        "keyframed, if every bake finished (without it the file is not changed)",
+    )
+    parser.add_argument(
+        "--load",
+        action="store_true",
+        help="do not bake: show the frames already in the --output folder on the domain (after "
+        "a farm bake's parts); needs --save",
+    )
     return parser
 
 
@@ -125,25 +142,27 @@ def _say(message):
 
 def _open(path):
     if not os.path.isfile(path):
-        raise UsageError(f"there is no file \"{path}\"")
+        raise UsageError(f'there is no file "{path}"')
     try:
         bpy.ops.wm.open_mainfile(filepath=path, load_ui=False)
     except RuntimeError as exc:
-        raise UsageError(f"Blender cannot open \"{path}\": {exc}") from None
+        raise UsageError(f'Blender cannot open "{path}": {exc}') from None
 
 
 def _chosen_domains(scene, names):
     available = scene_domains(scene)
     if not available:
-        raise UsageError(f"the scene \"{scene.name}\" has no fire domain")
+        raise UsageError(f'the scene "{scene.name}" has no fire domain')
     if not names:
         return available
     by_name = {ob.name: ob for ob in available}
     missing = [name for name in names if name not in by_name]
     if missing:
-        listed = ", ".join(f"\"{ob.name}\"" for ob in available)
-        raise UsageError(f"no fire domain named {', '.join(repr(n) for n in missing)} in the scene "
-                         f"\"{scene.name}\" (its domains: {listed})")
+        listed = ", ".join(f'"{ob.name}"' for ob in available)
+        raise UsageError(
+            f"no fire domain named {', '.join(repr(n) for n in missing)} in the scene "
+            f'"{scene.name}" (its domains: {listed})'
+        )
     return [by_name[name] for name in dict.fromkeys(names)]
 
 
@@ -159,11 +178,15 @@ def _check_combination(args, domains):
     for domain in domains if args.frames else ():
         start, _end = domain.fire.domain.frame_range(bpy.context.scene)
         if args.frames[0] < start:
-            raise UsageError(f"--frames {args.frames[0]}-{args.frames[1]} starts before \"{domain.name}\"'s first "
-                             f"frame ({start}), where its simulation starts")
+            raise UsageError(
+                f'--frames {args.frames[0]}-{args.frames[1]} starts before "{domain.name}"\'s first '
+                f"frame ({start}), where its simulation starts"
+            )
         if args.frames[0] > start and not args.output:
-            raise UsageError(f"--frames {args.frames[0]}-{args.frames[1]} is a part of \"{domain.name}\"'s bake (it "
-                             f"starts at frame {start}): give --output DIR, the folder every part writes into")
+            raise UsageError(
+                f'--frames {args.frames[0]}-{args.frames[1]} is a part of "{domain.name}"\'s bake (it '
+                f"starts at frame {start}): give --output DIR, the folder every part writes into"
+            )
 
 
 def _bake(domain, frames, output) -> bool:
@@ -179,43 +202,56 @@ def _bake(domain, frames, output) -> bool:
     def report_frame(frame_output):
         written.append(frame_output.frame)
         seconds = sum(frame_output.seconds.values())
-        _say(f"\"{name}\": frame {frame_output.frame} written ({len(written)} of {total}, {seconds:.2f} s, "
-             f"{frame_output.glimmers} glimmers)")
+        _say(
+            f'"{name}": frame {frame_output.frame} written ({len(written)} of {total}, {seconds:.2f} s, '
+            f"{frame_output.glimmers} glimmers)"
+        )
 
     try:
-        session = BakeSession.start(bpy.context, domain, threaded=False, frames=(first, last), output=output,
-                                    on_frame=report_frame, keep_older_bakes=True)
+        session = BakeSession.start(
+            bpy.context,
+            domain,
+            threaded=False,
+            frames=(first, last),
+            output=output,
+            on_frame=report_frame,
+            keep_older_bakes=True,
+        )
     except FireProblem as exc:
-        _say(f"error: \"{name}\": {exc}")
+        _say(f'error: "{name}": {exc}')
         return False
     except Exception as exc:  # noqa: BLE001 - nothing was baked: say why in one line
-        _say(f"error: \"{name}\": the bake could not start ({type(exc).__name__}: {exc}); no frame was written")
+        _say(f'error: "{name}": the bake could not start ({type(exc).__name__}: {exc}); no frame was written')
         return False
-    _say(f"\"{name}\": baking frames {first}–{last} into {session.folder}")
+    _say(f'"{name}": baking frames {first}–{last} into {session.folder}')
     for warning in session.start_warnings():
-        _say(f"warning: \"{name}\": {warning}")
+        _say(f'warning: "{name}": {warning}')
     if session.resumed_from is not None:
-        _say(f"\"{name}\": resuming from the saved state of frame {session.resumed_from}")
+        _say(f'"{name}": resuming from the saved state of frame {session.resumed_from}')
     elif first > start:
         because = f" ({session.replay_reason})" if session.replay_reason else ""
-        _say(f"\"{name}\": simulating frames {start}–{first - 1} first (not written): the simulation starts at "
-             f"frame {start}{because}")
+        _say(
+            f'"{name}": simulating frames {start}–{first - 1} first (not written): the simulation starts at '
+            f"frame {start}{because}"
+        )
     try:
         outcome = session.run()
     except Exception as exc:  # noqa: BLE001 - session.finish reports its own failures; this is anything else
         kept = f"frames {written[0]}–{written[-1]} are kept" if written else "no frame was written"
-        _say(f"error: \"{name}\": the bake stopped at frame {written[-1] + 1 if written else first} "
-             f"({type(exc).__name__}: {exc}); {kept}")
+        _say(
+            f'error: "{name}": the bake stopped at frame {written[-1] + 1 if written else first} '
+            f"({type(exc).__name__}: {exc}); {kept}"
+        )
         return False
     seconds = session.timings()["total"]
     if outcome.complete:
-        _say(f"\"{name}\": done, frames {outcome.frames[0]}–{outcome.frames[1]} in {seconds:.1f} s")
+        _say(f'"{name}": done, frames {outcome.frames[0]}–{outcome.frames[1]} in {seconds:.1f} s')
         for warning in outcome.warnings:
-            _say(f"warning: \"{name}\": finished; {warning}")
+            _say(f'warning: "{name}": finished; {warning}')
         return True
     kept = f"frames {outcome.frames[0]}–{outcome.frames[1]} are kept" if outcome.frames else "no frame was written"
     reason = outcome.problem or f"cancelled at frame {outcome.frames[1] + 1 if outcome.frames else first}"
-    _say(f"error: \"{name}\": {reason.rstrip('.')}; {kept}")
+    _say(f'error: "{name}": {reason.rstrip(".")}; {kept}')
     return False
 
 
@@ -224,17 +260,18 @@ def _load(scene, domain, folder) -> int:
     try:
         shown = display.show_bake_folder(scene, domain, folder)
     except display.MissingFolderProblem as exc:
-        _say(f"error: \"{domain.name}\": {exc}")
+        _say(f'error: "{domain.name}": {exc}')
         return EXIT_USAGE
     except FireProblem as exc:
-        _say(f"error: \"{domain.name}\": {exc}")
+        _say(f'error: "{domain.name}": {exc}')
         return EXIT_FAILED
     if shown.damaged:
-        _say(f"error: \"{domain.name}\": {shown.damage_report(folder)}")
+        _say(f'error: "{domain.name}": {shown.damage_report(folder)}')
         return EXIT_FAILED
     resized = shown.size_report(metres_per_unit(scene))
-    _say(f"\"{domain.name}\": shows frames {shown.first}–{shown.last} from {folder}"
-         + (f", {resized}" if resized else ""))
+    _say(
+        f'"{domain.name}": shows frames {shown.first}–{shown.last} from {folder}' + (f", {resized}" if resized else "")
+    )
     return EXIT_DONE
 
 
@@ -266,8 +303,10 @@ def run(argv) -> int:
         for domain in domains:
             ok = _bake(domain, args.frames, output) and ok
     if args.save and not ok:
-        _say(f"not saved: {bpy.data.filepath} is left as it was, as "
-             f"{'frames are damaged' if args.load else 'a bake failed'}")
+        _say(
+            f"not saved: {bpy.data.filepath} is left as it was, as "
+            f"{'frames are damaged' if args.load else 'a bake failed'}"
+        )
     elif args.save:
         try:
             bpy.ops.wm.save_mainfile()

@@ -28,7 +28,7 @@ def folder_bytes(folder: str) -> int:
 
 
 def megabytes(size: int) -> str:
-    """"12.3 MB", "850 KB", "1.2 GB"."""
+    """ "12.3 MB", "850 KB", "1.2 GB"."""
     if size >= 1e9:
         return f"{size / 1e9:.1f} GB"
     if size >= 1e6:

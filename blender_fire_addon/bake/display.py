@@ -64,13 +64,16 @@ class ShownBake:
         frames = sorted(self.damaged)
         named = ", ".join(str(f) for f in frames[:12]) + (f" and {len(frames) - 12} more" if len(frames) > 12 else "")
         reasons = "; ".join(self.damaged[f] for f in frames[:3]) + ("; …" if len(frames) > 3 else "")
-        return (f"Frame{'s' if len(frames) > 1 else ''} {named} in \"{folder}\" {'are' if len(frames) > 1 else 'is'} "
-                f"damaged ({reasons}). Frames {self.first}–{self.last} are shown; bake the damaged frames again "
-                f"(e.g. fire_bake --frames {frames[0]}-{frames[-1]} --output with this folder)")
+        return (
+            f'Frame{"s" if len(frames) > 1 else ""} {named} in "{folder}" {"are" if len(frames) > 1 else "is"} '
+            f"damaged ({reasons}). Frames {self.first}–{self.last} are shown; bake the damaged frames again "
+            f"(e.g. fire_bake --frames {frames[0]}-{frames[-1]} --output with this folder)"
+        )
 
 
-def show_frames(scene, domain, folder, frames, light_positions, light_powers, light_colours, emitters=(),
-                shown_scale: float = 1.0):
+def show_frames(
+    scene, domain, folder, frames, light_positions, light_powers, light_colours, emitters=(), shown_scale: float = 1.0
+):
     """Point ``domain`` at the consecutive ``frames`` in ``folder`` and keyframe its lights.
 
     ``light_positions`` (F, L, 3), ``light_powers`` (F, L), ``light_colours`` (F, L, 3), one row per frame.
@@ -97,8 +100,10 @@ def show_frames(scene, domain, folder, frames, light_positions, light_powers, li
     settings.bake_directory = paths.stored_path(folder)
     settings.baked_frame_start = first
     settings.baked_frame_end = last
-    light_rig.keyframe_lights(domain, scene, list(frames), light_positions, light_powers, light_colours,
-                               emitters=emitters)  # in the scene's units, as the material's smoke:
+    light_rig.keyframe_lights(
+        domain, scene, list(frames), light_positions, light_powers, light_colours, emitters=emitters
+    )
+    # in the scene's units, as the material's smoke:
     material.set_scene_units(material.domain_material(domain), metres_per_unit(scene))
     _show_embers(scene, domain, folder, first, last)
     settings.baked_shown_scale = shown_scale
@@ -195,30 +200,31 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
     (``frame_damage``) and the run of good frames before the first damaged one is shown; the result names the
     damaged ones. Raises BakeFolderProblem when nothing can be shown."""
     if not os.path.isdir(folder):
-        raise MissingFolderProblem(f"There is no folder \"{folder}\"")
+        raise MissingFolderProblem(f'There is no folder "{folder}"')
     try:
         marker = bake_folder.load_marker(folder)
     except bake_folder.DamagedMarkerError as exc:
         raise BakeFolderProblem(str(exc)) from None
     if marker is None:
-        raise BakeFolderProblem(f"\"{folder}\" is not a Glimmer Fire bake folder (it has no bake.json)")
+        raise BakeFolderProblem(f'"{folder}" is not a Glimmer Fire bake folder (it has no bake.json)')
     settings = domain.fire.domain
     if not bake_folder.belongs_to(marker, domain.name, settings.bake_identity):
-        raise BakeFolderProblem(f"\"{folder}\" holds the bake of the domain \"{marker.get('domain')}\", not of "
-                                f"\"{domain.name}\"")
+        raise BakeFolderProblem(
+            f'"{folder}" holds the bake of the domain "{marker.get("domain")}", not of "{domain.name}"'
+        )
     frames = baked_frames(folder)
     domain.fire.domain.baked_digest = ""  # what the frames were baked from is not known here
     if not frames:
-        raise BakeFolderProblem(f"\"{folder}\" holds no baked frames")
+        raise BakeFolderProblem(f'"{folder}" holds no baked frames')
     damaged = {f: why for f in frames if (why := frame_damage(folder, f)) is not None}
     good = [f for f in frames if f < min(damaged)] if damaged else frames
     if not good:
         why = "; ".join(damaged[f] for f in sorted(damaged)[:3])
-        raise BakeFolderProblem(f"\"{folder}\" holds no frame that can be shown: its first frame is damaged ({why})")
+        raise BakeFolderProblem(f'"{folder}" holds no frame that can be shown: its first frame is damaged ({why})')
     tables = [bake_folder.read_npz(bake_folder.lights_file(folder, f)) for f in good]
     sizes = {len(t["powers"]) for t in tables}
     if len(sizes) != 1:
-        raise BakeFolderProblem(f"The light tables in \"{folder}\" differ in size from frame to frame")
+        raise BakeFolderProblem(f'The light tables in "{folder}" differ in size from frame to frame')
     checks.check_light_count(sizes.pop(), len(good))
     if not settings.bake_identity and marker.get("domain_id"):
         settings.bake_identity = marker["domain_id"]  # the folder's domain, before it had an identity in this file
@@ -231,6 +237,15 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
     settings.baked_metres_per_unit = baked.metres_per_unit or 0.0
     positions = baked.light_positions(np.stack([t["positions"] for t in tables]), domain_now, scale)
     emitters = emitters_of(scene, domain)
-    show_frames(scene, domain, folder, good, positions, np.stack([t["powers"] for t in tables]),
-                np.stack([t["colours"] for t in tables]), emitters, shown_scale=scale)
+    show_frames(
+        scene,
+        domain,
+        folder,
+        good,
+        positions,
+        np.stack([t["powers"] for t in tables]),
+        np.stack([t["colours"] for t in tables]),
+        emitters,
+        shown_scale=scale,
+    )
     return ShownBake(good[0], good[-1], damaged, scale, baked.metres_per_unit)

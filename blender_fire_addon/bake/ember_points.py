@@ -61,10 +61,10 @@ def read_embers(path: str) -> dict:
             lines = [line for line in handle if line.strip()]
         rows = np.loadtxt(lines, delimiter=",", ndmin=2) if lines else np.zeros((0, len(EMBER_COLUMNS)))
     except FileNotFoundError:
-        raise bake_folder.DamagedFileError(f"\"{path}\" is missing") from None
+        raise bake_folder.DamagedFileError(f'"{path}" is missing') from None
     except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise bake_folder.DamagedFileError(f"\"{path}\" is damaged ({exc})") from None
+        raise bake_folder.DamagedFileError(f'"{path}" is damaged ({exc})') from None
     if tuple(header) != EMBER_COLUMNS or (rows.size and rows.shape[1] != len(EMBER_COLUMNS)):
-        raise bake_folder.DamagedFileError(f"\"{path}\" is not an ember file (columns {header})")
+        raise bake_folder.DamagedFileError(f'"{path}" is not an ember file (columns {header})')
     rows = rows.reshape(-1, len(EMBER_COLUMNS))
     return {name: rows[:, i] for i, name in enumerate(EMBER_COLUMNS)}

@@ -12,8 +12,9 @@ import numpy as np
 from ..scene.digest import Digest
 
 
-def bake_fingerprint(simulation, grid, object_matrix, *, first_frame: int, steps_per_frame: int, density,
-                     lights) -> str:
+def bake_fingerprint(
+    simulation, grid, object_matrix, *, first_frame: int, steps_per_frame: int, density, lights
+) -> str:
     digest = Digest()
     digest.add("settings", simulation.settings).add("density", density).add("lights", lights).add("grid", grid)
     digest.add("matrix", np.asarray(object_matrix, np.float64)).add("timing", (first_frame, steps_per_frame))

@@ -32,10 +32,12 @@ from ..scene.problems import FireProblem
 FOLDER_PATTERN = re.compile(r"^bake_(\d{4,})$")
 FRAME_FILE_PATTERN = re.compile(r"^(fire|state|lights)_-?\d+\.(vdb|npz)$|^embers_-?\d+\.csv$")
 """A frame's finished files (never a temporary one)."""
-TEMPORARY_PATTERN = re.compile(r"^\.(fire|state|lights)_-?\d+\.(vdb|npz)\.[0-9a-f]+\.tmp$"
-                               r"|^\.embers_-?\d+\.csv\.[0-9a-f]+\.tmp$"
-                               r"|^\.bake\.json\.[0-9a-f]+\.tmp$|^\.glimmer_write_test\.[0-9a-f]+\.tmp$"
-                               r"|^(fire|state|lights)_-?\d+\.(vdb|npz)\.partial$|^bake\.json(\.\d+)?\.partial$")
+TEMPORARY_PATTERN = re.compile(
+    r"^\.(fire|state|lights)_-?\d+\.(vdb|npz)\.[0-9a-f]+\.tmp$"
+    r"|^\.embers_-?\d+\.csv\.[0-9a-f]+\.tmp$"
+    r"|^\.bake\.json\.[0-9a-f]+\.tmp$|^\.glimmer_write_test\.[0-9a-f]+\.tmp$"
+    r"|^(fire|state|lights)_-?\d+\.(vdb|npz)\.partial$|^bake\.json(\.\d+)?\.partial$"
+)
 """A file being written, or left by a write that was interrupted (``.partial``: the names of earlier versions)."""
 MARKER_NAME = "bake.json"
 TOOL = "glimmer_fire"
@@ -140,11 +142,11 @@ def read_npz(path: str) -> dict:
         with np.load(path, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
     except FileNotFoundError:
-        raise DamagedFileError(f"\"{path}\" is missing") from None
+        raise DamagedFileError(f'"{path}" is missing') from None
     except MemoryError:
         raise
     except Exception as exc:  # noqa: BLE001 - BadZipFile, EOFError, zlib.error, ValueError, OSError …
-        raise DamagedFileError(f"\"{path}\" is damaged ({_reason(exc)})") from None
+        raise DamagedFileError(f'"{path}" is damaged ({_reason(exc)})') from None
 
 
 def _reason(exc: BaseException) -> str:
@@ -182,7 +184,7 @@ def check_writable(folder: str):
         finally:
             os.remove(probe)
     except OSError as exc:
-        raise BakeFolderError(f"Cannot write to the cache folder \"{folder}\": {exc.strerror or exc}") from None
+        raise BakeFolderError(f'Cannot write to the cache folder "{folder}": {exc.strerror or exc}') from None
 
 
 def _numbers(root: str):
@@ -193,8 +195,15 @@ def _numbers(root: str):
     return [int(m.group(1)) for name in names if (m := FOLDER_PATTERN.match(name))]
 
 
-def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0, fingerprint: str | None = None,
-                    identity: str | None = None, size: dict | None = None) -> tuple[str, int]:
+def new_bake_folder(
+    root: str,
+    domain_name: str,
+    frame_range,
+    after: int = 0,
+    fingerprint: str | None = None,
+    identity: str | None = None,
+    size: dict | None = None,
+) -> tuple[str, int]:
     """Make the next unused ``bake_NNNN`` under ``root`` (numbered above ``after`` and every existing one),
     marked as ``domain_name``'s (``size``: the marker's record of the bake's size, ``baked_size.record``).
     Returns (folder, number)."""
@@ -209,13 +218,13 @@ def new_bake_folder(root: str, domain_name: str, frame_range, after: int = 0, fi
             except FileExistsError:
                 pass
             except OSError as exc:
-                raise BakeFolderError(f"Cannot create the bake folder \"{folder}\": {exc.strerror or exc}") from None
+                raise BakeFolderError(f'Cannot create the bake folder "{folder}": {exc.strerror or exc}') from None
         number += 1
     _used_this_session.add(os.path.normpath(folder))
     try:
         _write_json(os.path.join(folder, MARKER_NAME), _marker(domain_name, frame_range, fingerprint, identity, size))
     except OSError as exc:
-        raise BakeFolderError(f"Cannot write into the bake folder \"{folder}\": {exc.strerror or exc}") from None
+        raise BakeFolderError(f'Cannot write into the bake folder "{folder}": {exc.strerror or exc}') from None
     return folder, number
 
 
@@ -239,8 +248,14 @@ def belongs_to(marker: dict, domain_name: str, identity: str | None = None) -> b
     return marker.get("domain") == domain_name
 
 
-def claim_output_folder(folder: str, domain_name: str, simulation_start: int, fingerprint: str,
-                        identity: str | None = None, size: dict | None = None):
+def claim_output_folder(
+    folder: str,
+    domain_name: str,
+    simulation_start: int,
+    fingerprint: str,
+    identity: str | None = None,
+    size: dict | None = None,
+):
     """Make ``folder`` the home of one bake, named by the caller (a command-line or farm bake, whose parts
     may run at the same time on several machines, all writing into it).
 
@@ -259,20 +274,22 @@ def claim_output_folder(folder: str, domain_name: str, simulation_start: int, fi
     found = load_marker(folder)
     if found is None:
         if any(FRAME_FILE_PATTERN.match(name) for name in names):
-            raise BakeFolderError(f"\"{folder}\" holds fire frames without a bake marker: choose an empty or new "
-                                  f"folder")
+            raise BakeFolderError(f'"{folder}" holds fire frames without a bake marker: choose an empty or new folder')
         try:
             _create_marker(marker_path, wanted)
         except OSError as exc:
-            raise BakeFolderError(f"Cannot write into \"{folder}\": {exc.strerror or exc}") from None
+            raise BakeFolderError(f'Cannot write into "{folder}": {exc.strerror or exc}') from None
         found = load_marker(folder)
     if not belongs_to(found, domain_name, identity):
-        raise BakeFolderError(f"\"{folder}\" holds the bake of another domain (\"{found.get('domain')}\"): give each "
-                              f"domain its own folder")
+        raise BakeFolderError(
+            f'"{folder}" holds the bake of another domain ("{found.get("domain")}"): give each domain its own folder'
+        )
     if found.get("frames") != wanted["frames"] or found.get("fingerprint") != fingerprint:
-        raise BakeFolderError(f"\"{folder}\" holds frames of \"{domain_name}\" baked from another scene or other "
-                              f"settings: write a changed bake into a new folder (Blender also keeps showing the old "
-                              f"frames of a path it has read)")
+        raise BakeFolderError(
+            f'"{folder}" holds frames of "{domain_name}" baked from another scene or other '
+            f"settings: write a changed bake into a new folder (Blender also keeps showing the old "
+            f"frames of a path it has read)"
+        )
 
 
 def _create_marker(marker_path: str, data: dict):
@@ -304,12 +321,14 @@ def load_marker(folder: str) -> dict | None:
     except FileNotFoundError:
         return None
     except OSError as exc:
-        raise DamagedMarkerError(f"The bake marker \"{path}\" cannot be read: {exc.strerror or exc}") from None
+        raise DamagedMarkerError(f'The bake marker "{path}" cannot be read: {exc.strerror or exc}') from None
     try:
         data = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, ValueError):
-        raise DamagedMarkerError(f"The bake marker \"{path}\" is damaged ({len(raw)} bytes that are not a bake "
-                                 f"marker): write the bake into a new folder") from None
+        raise DamagedMarkerError(
+            f'The bake marker "{path}" is damaged ({len(raw)} bytes that are not a bake '
+            f"marker): write the bake into a new folder"
+        ) from None
     if not isinstance(data, dict) or data.get("tool") != TOOL:
         return None
     return data
@@ -331,7 +350,7 @@ def update_marker(folder: str, **fields):
     try:
         _write_json(os.path.join(folder, MARKER_NAME), data)
     except OSError as exc:
-        raise BakeFolderError(f"Cannot update the bake marker in \"{folder}\": {exc.strerror or exc}") from None
+        raise BakeFolderError(f'Cannot update the bake marker in "{folder}": {exc.strerror or exc}') from None
 
 
 def marker_domain(folder: str):
@@ -355,7 +374,7 @@ def remove_bake_folder(folder: str) -> int:
     except FileNotFoundError:
         return removed
     except OSError as exc:
-        raise RemovalError(f"the old bake at \"{folder}\" could not be removed: {exc.strerror or exc}") from None
+        raise RemovalError(f'the old bake at "{folder}" could not be removed: {exc.strerror or exc}') from None
     failure = None
     # The marker last: a folder that is half removed still says whose it is.
     for name in sorted(names, key=lambda n: n == MARKER_NAME):
@@ -369,7 +388,7 @@ def remove_bake_folder(folder: str) -> int:
             except OSError as exc:
                 failure = failure or exc
     if failure is not None:
-        raise RemovalError(f"the old bake at \"{folder}\" could not be removed: {failure.strerror or failure}")
+        raise RemovalError(f'the old bake at "{folder}" could not be removed: {failure.strerror or failure}')
     try:
         os.rmdir(folder)
     except OSError:  # something a bake did not write is still there: leave it

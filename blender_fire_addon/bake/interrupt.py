@@ -67,12 +67,16 @@ def cancel_on_interrupt(cancel, what: str):
         nonlocal presses
         presses += 1
         if presses == 1:
-            _say(f"Ctrl+C: cancelling {what} after this step (the frames written so far are kept); press Ctrl+C "
-                 f"again to stop at once")
+            _say(
+                f"Ctrl+C: cancelling {what} after this step (the frames written so far are kept); press Ctrl+C "
+                f"again to stop at once"
+            )
             cancel()
             return
-        _say(f"Ctrl+C again: stopped at once (exit code {EXIT_INTERRUPTED}); the frames written before are whole, "
-             f"the frame in progress is lost and the .blend is not saved")
+        _say(
+            f"Ctrl+C again: stopped at once (exit code {EXIT_INTERRUPTED}); the frames written before are whole, "
+            f"the frame in progress is lost and the .blend is not saved"
+        )
         for stream in (sys.stdout, sys.stderr):
             try:
                 stream.flush()

@@ -51,9 +51,9 @@ from .cache_options import CacheOptions
 class FrameOutput:
     frame: int
     vdb_path: str
-    light_positions: np.ndarray    # (L, 3)
-    light_powers: np.ndarray       # (L,)
-    light_colours: np.ndarray      # (L, 3)
+    light_positions: np.ndarray  # (L, 3)
+    light_powers: np.ndarray  # (L,)
+    light_colours: np.ndarray  # (L, 3)
     glimmers: int
     seconds: dict = field(default_factory=dict)
     sides: frozenset = frozenset()  # the box's sides its flames reach (core.metrics.sides_reached): cut off there
@@ -67,10 +67,22 @@ class BakeJob:
     overlap with scene reading gains.
     """
 
-    def __init__(self, simulation: Simulation, grid: GridSpec, folder: str, *, object_matrix=None,
-                 metadata: dict | None = None, max_pending_steps: int = 64, threaded: bool = True,
-                 on_frame=None, light_bounds=None, cache: CacheOptions | None = None,
-                 frame_range: tuple | None = None, workers: int | None = None):
+    def __init__(
+        self,
+        simulation: Simulation,
+        grid: GridSpec,
+        folder: str,
+        *,
+        object_matrix=None,
+        metadata: dict | None = None,
+        max_pending_steps: int = 64,
+        threaded: bool = True,
+        on_frame=None,
+        light_bounds=None,
+        cache: CacheOptions | None = None,
+        frame_range: tuple | None = None,
+        workers: int | None = None,
+    ):
         self.simulation = simulation
         self.grid = grid
         self.light_bounds = light_bounds  # the light table's box, fixed for the bake (core.lights.light_bounds)
@@ -99,11 +111,15 @@ class BakeJob:
         # Frames are written by worker processes while the simulation steps on (None: as many as the cores
         # and the memory allow, pipeline.worker_count), or here with workers=1.
         tiles = fire_tiles(simulation, grid, light_bounds)
-        self._frames = pipeline.FramePipeline(write_frame_files, workers, on_written=self._publish,
-                                              on_failed=self._frame_failed, tiles=tiles,
-                                              frame_bytes=memory.frame_bytes(grid, tiles,
-                                                                             *frame_grids(self.cache, simulation)),
-                                              available=memory.available_bytes())
+        self._frames = pipeline.FramePipeline(
+            write_frame_files,
+            workers,
+            on_written=self._publish,
+            on_failed=self._frame_failed,
+            tiles=tiles,
+            frame_bytes=memory.frame_bytes(grid, tiles, *frame_grids(self.cache, simulation)),
+            available=memory.available_bytes(),
+        )
 
     # ------------------------------------------------------------------ main-thread API
     def start(self):
@@ -164,7 +180,8 @@ class BakeJob:
             self._wake_at = steps
             try:
                 return self._progress.wait_for(
-                    lambda: self.pending_steps <= steps or not self._thread.is_alive(), timeout)
+                    lambda: self.pending_steps <= steps or not self._thread.is_alive(), timeout
+                )
             finally:
                 self._wake_at = None
 
@@ -250,18 +267,30 @@ class BakeJob:
         sim = self.simulation
         self._writes_embers = self._writes_embers or sim.settings.embers.enabled or len(sim.embers) > 0
         task = FrameTask(
-            frame=int(step.frame), glimmers=frame, folder=self.folder,
+            frame=int(step.frame),
+            glimmers=frame,
+            folder=self.folder,
             # The frame's grid and file space: the domain where it is at that frame (it may move during a bake).
             grid=self.grid if step.grid is None else step.grid,
             object_matrix=self.object_matrix if step.domain_matrix is None else step.domain_matrix,
-            density=step.density, lights=step.lights, light_bounds=self.light_bounds,
-            flame_thickness=step.density.thickness * self.simulation.scale, cache=self.cache,
+            density=step.density,
+            lights=step.lights,
+            light_bounds=self.light_bounds,
+            flame_thickness=step.density.thickness * self.simulation.scale,
+            cache=self.cache,
             smoke=self.simulation.smoke_frame() if self.simulation.settings.smoke.enabled else None,
-            smoke_settings=self.simulation.settings.smoke, obstacles=tuple(self.simulation.obstacles),
+            smoke_settings=self.simulation.settings.smoke,
+            obstacles=tuple(self.simulation.obstacles),
             embers=sim.ember_frame() if self._writes_embers else None,
-            metadata={**self.metadata, "frame": int(step.frame), "glimmers": int(len(frame)),
-                      "time": float(frame.time)},
-            state=self.simulation.state_dict(), step_seconds=step_seconds)
+            metadata={
+                **self.metadata,
+                "frame": int(step.frame),
+                "glimmers": int(len(frame)),
+                "time": float(frame.time),
+            },
+            state=self.simulation.state_dict(),
+            step_seconds=step_seconds,
+        )
         self.core_seconds += step_seconds + (clock() - t0)
         self._frames.submit(task)  # written here, or by the pipeline's worker processes (bake/pipeline.py)
 
@@ -304,20 +333,20 @@ class FrameTask:
     """Everything one frame's files are made from, taken as its last step ends (the simulation steps on)."""
 
     frame: int
-    glimmers: object          # core.GlimmerFrame
+    glimmers: object  # core.GlimmerFrame
     grid: GridSpec
     object_matrix: np.ndarray | None
-    density: object           # core.DensitySettings
-    lights: object            # core.LightTableSettings
+    density: object  # core.DensitySettings
+    lights: object  # core.LightTableSettings
     light_bounds: tuple | None
-    flame_thickness: float    # metres: the glimmers' thickness at the fire's size (the lights' flame sheet)
+    flame_thickness: float  # metres: the glimmers' thickness at the fire's size (the lights' flame sheet)
     cache: CacheOptions
-    smoke: object | None      # core.SmokeFrame, None when the fire does not smoke
-    smoke_settings: object    # core.SmokeSettings
-    obstacles: tuple          # core obstacles where they are at the frame (their density shadow)
-    embers: object | None     # core.EmberFrame, None when the fire has shed none
+    smoke: object | None  # core.SmokeFrame, None when the fire does not smoke
+    smoke_settings: object  # core.SmokeSettings
+    obstacles: tuple  # core obstacles where they are at the frame (their density shadow)
+    embers: object | None  # core.EmberFrame, None when the fire has shed none
     metadata: dict
-    state: dict               # Simulation.state_dict() after the frame
+    state: dict  # Simulation.state_dict() after the frame
     folder: str
     step_seconds: float = 0.0
 
@@ -329,15 +358,15 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
     clock = time.perf_counter
     t0 = clock()
     stats = {}
-    lights = LightSums(task.grid, task.lights, frame=task.frame, bounds=task.light_bounds,
-                       flame_thickness=task.flame_thickness)
+    lights = LightSums(
+        task.grid, task.lights, frame=task.frame, bounds=task.light_bounds, flame_thickness=task.flame_thickness
+    )
 
     sides = set()
 
     def pieces():  # each slab goes into the light table as it goes into the file
         written = False
-        for piece in voxelize_slabs(task.glimmers, task.grid, task.density, stats=stats,
-                                    obstacles=task.obstacles):
+        for piece in voxelize_slabs(task.glimmers, task.grid, task.density, stats=stats, obstacles=task.obstacles):
             lights.add(piece)
             sides.update(sides_reached(piece))
             written = True
@@ -350,23 +379,45 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
         smoke = voxelize_smoke(task.smoke, smoke_grid(task.grid, task.smoke_settings), task.smoke_settings)
     vdb_path = bake_folder.frame_file(task.folder, task.frame)
     cache = task.cache
-    vdb_io.write_frame(vdb_path, pieces(), task.metadata, object_matrix=task.object_matrix,
-                       half_float=cache.half_float, grids=cache.grids, clip=cache.clip, smoke=smoke,
-                       flame_bits=cache.flame_bits)
+    vdb_io.write_frame(
+        vdb_path,
+        pieces(),
+        task.metadata,
+        object_matrix=task.object_matrix,
+        half_float=cache.half_float,
+        grids=cache.grids,
+        clip=cache.clip,
+        smoke=smoke,
+        flame_bits=cache.flame_bits,
+    )
     if task.embers is not None:  # before the light table: a frame is finished once its light table is there
         ember_points.write_embers(bake_folder.embers_file(task.folder, task.frame), task.embers, task.object_matrix)
     t1 = clock()
     table = lights.table()
     t2 = clock()
     bake_folder.write_npz(bake_folder.state_file(task.folder, task.frame), task.state)
-    bake_folder.write_npz(bake_folder.lights_file(task.folder, task.frame),
-                          {"positions": table.positions, "powers": table.powers, "colours": table.colours})
+    bake_folder.write_npz(
+        bake_folder.lights_file(task.folder, task.frame),
+        {"positions": table.positions, "powers": table.powers, "colours": table.colours},
+    )
     t3 = clock()
     voxelize_seconds = sum(stats.get("seconds", {}).values())
-    seconds = {"simulate": task.step_seconds, "voxelize": voxelize_seconds, "lights": t2 - t1,
-               "write": (t1 - t0 - voxelize_seconds) + (t3 - t2)}
-    return FrameOutput(task.frame, vdb_path, table.positions, table.powers, table.colours, len(task.glimmers),
-                       seconds, frozenset(sides))
+    seconds = {
+        "simulate": task.step_seconds,
+        "voxelize": voxelize_seconds,
+        "lights": t2 - t1,
+        "write": (t1 - t0 - voxelize_seconds) + (t3 - t2),
+    }
+    return FrameOutput(
+        task.frame,
+        vdb_path,
+        table.positions,
+        table.powers,
+        table.colours,
+        len(task.glimmers),
+        seconds,
+        frozenset(sides),
+    )
 
 
 def frame_grids(cache: CacheOptions, simulation: Simulation) -> tuple:
@@ -379,5 +430,6 @@ def frame_grids(cache: CacheOptions, simulation: Simulation) -> tuple:
 def fire_tiles(simulation: Simulation, grid: GridSpec, fire_box=None, density=None) -> int:
     """Tiles of 8³ voxels the fire can touch (``core.memory.touched_tiles``): how big its frames can get."""
     fire = simulation.settings
-    return memory.touched_tiles(grid, fire_box, fire.max_glimmers, density or DensitySettings(),
-                                memory.chain_length(fire))
+    return memory.touched_tiles(
+        grid, fire_box, fire.max_glimmers, density or DensitySettings(), memory.chain_length(fire)
+    )

@@ -34,7 +34,7 @@ import time
 from collections import deque
 
 WORKERS_VARIABLE = "GLIMMER_FIRE_WORKERS"
-_PACKAGE = __name__.rsplit(".", 2)[0]          # this package's name: blender_fire_addon, or bl_ext.….glimmer_fire
+_PACKAGE = __name__.rsplit(".", 2)[0]  # this package's name: blender_fire_addon, or bl_ext.….glimmer_fire
 _PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -54,8 +54,9 @@ SMALL_FRAME_TILES = 512
 (about half a second each) would cost more than they save, so its frames are written in the bake's thread."""
 
 
-def worker_count(requested: int | None = None, frame_bytes: int | None = None, available: int | None = None,
-                 tiles: int | None = None) -> int:
+def worker_count(
+    requested: int | None = None, frame_bytes: int | None = None, available: int | None = None, tiles: int | None = None
+) -> int:
     """Workers for a bake: ``requested``, else $GLIMMER_FIRE_WORKERS, else one per core (one for a fire that
     can touch fewer than SMALL_FRAME_TILES ``tiles``); at most as many as frames of ``frame_bytes`` fit in
     ``available`` bytes (the memory left besides this process)."""
@@ -167,10 +168,21 @@ class _Worker:
     def __init__(self, python: str, write, on_answer):
         self.process = subprocess.Popen(
             [python, "-c", _BOOT, os.path.dirname(_PACKAGE_DIR), os.path.abspath(__file__)],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE)
-        _send(self.process.stdin, pickle.dumps({
-            "sys_path": list(sys.path), "package": _PACKAGE, "package_dir": _PACKAGE_DIR,
-            "module": write.__module__, "function": write.__name__}))
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+        )
+        _send(
+            self.process.stdin,
+            pickle.dumps(
+                {
+                    "sys_path": list(sys.path),
+                    "package": _PACKAGE,
+                    "package_dir": _PACKAGE_DIR,
+                    "module": write.__module__,
+                    "function": write.__name__,
+                }
+            ),
+        )
         self.frame = None  # the frame being made, or None when idle
         self.on_answer = on_answer
         self.reader = threading.Thread(target=self._read, name="glimmer-fire-frames", daemon=True)
@@ -207,16 +219,17 @@ class FramePipeline:
     frame, in the order submitted (from a reader thread with processes); ``on_failed(error)`` once, for the
     first frame that failed — no frame after it is reported."""
 
-    def __init__(self, write, workers: int | None = None, *, on_written, on_failed, frame_bytes=None,
-                 available=None, tiles=None):
+    def __init__(
+        self, write, workers: int | None = None, *, on_written, on_failed, frame_bytes=None, available=None, tiles=None
+    ):
         self.write = write
         self.workers = worker_count(workers, frame_bytes, available, tiles)
         self.on_written = on_written
         self.on_failed = on_failed
         self._workers: list[_Worker] = []
         self._changed = threading.Condition()
-        self._order: deque = deque()     # frames submitted and not yet reported, in order
-        self._answers: dict = {}         # frame → ("ok", output, seconds) / ("error", exc, traceback)
+        self._order: deque = deque()  # frames submitted and not yet reported, in order
+        self._answers: dict = {}  # frame → ("ok", output, seconds) / ("error", exc, traceback)
         self._failed = False
         self._folders: set = set()
 
@@ -261,8 +274,14 @@ class FramePipeline:
                 self._changed.notify_all()
                 return
             if answer is None:
-                answer = ("error", WorkerError("a worker process making the frame ended unexpectedly (out of "
-                                               "memory? lower the resolution or set GLIMMER_FIRE_WORKERS=1)"), "")
+                answer = (
+                    "error",
+                    WorkerError(
+                        "a worker process making the frame ended unexpectedly (out of "
+                        "memory? lower the resolution or set GLIMMER_FIRE_WORKERS=1)"
+                    ),
+                    "",
+                )
             self._answers[frame] = answer
             ready = []
             while self._order and self._order[0] in self._answers and not self._failed:
@@ -304,9 +323,14 @@ class FramePipeline:
         self._end(kill=True)
         for folder in self._folders:
             for frame in sorted(set(dropped)):
-                for pattern in (f"fire_{frame:04d}.vdb", f".fire_{frame:04d}.vdb.*.tmp", f"state_{frame:04d}.npz*",
-                                f"lights_{frame:04d}.npz*", f"embers_{frame:04d}.csv",
-                                f".embers_{frame:04d}.csv.*.tmp"):
+                for pattern in (
+                    f"fire_{frame:04d}.vdb",
+                    f".fire_{frame:04d}.vdb.*.tmp",
+                    f"state_{frame:04d}.npz*",
+                    f"lights_{frame:04d}.npz*",
+                    f"embers_{frame:04d}.csv",
+                    f".embers_{frame:04d}.csv.*.tmp",
+                ):
                     for path in glob.glob(os.path.join(glob.escape(folder), pattern)):
                         try:
                             os.remove(path)

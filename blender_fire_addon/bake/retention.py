@@ -72,8 +72,8 @@ def note_made(domain_obj, folder: str):
 
 @dataclass
 class Condemned:
-    deleted: int = 0              # folders deleted now
-    kept: int = 0                 # folders kept until the file is closed (Undo may show them again)
+    deleted: int = 0  # folders deleted now
+    kept: int = 0  # folders kept until the file is closed (Undo may show them again)
     problems: list = field(default_factory=list)  # why a folder could not be deleted, per folder
 
 
@@ -107,8 +107,9 @@ def replaced_bakes(domain_obj, new_folder: str | None) -> list[str]:
         return []  # an unsaved file with a relative cache folder: no folder of its own is known
     settings = domain_obj.fire.domain
     new = _normal(new_folder) if new_folder else None
-    return [f for f in bake_folder.domain_bake_folders(root, domain_obj.name, settings.bake_identity)
-            if _normal(f) != new]
+    return [
+        f for f in bake_folder.domain_bake_folders(root, domain_obj.name, settings.bake_identity) if _normal(f) != new
+    ]
 
 
 def _delete(folder: str, owner) -> bool | str:
@@ -183,8 +184,13 @@ def _on_exit(*_args):
         close()
 
 
-_HANDLERS = (("load_pre", _on_load_pre), ("load_post", _on_load_post), ("save_post", _on_save_post),
-             ("undo_post", _on_undo_redo), ("redo_post", _on_undo_redo))
+_HANDLERS = (
+    ("load_pre", _on_load_pre),
+    ("load_post", _on_load_post),
+    ("save_post", _on_save_post),
+    ("undo_post", _on_undo_redo),
+    ("redo_post", _on_undo_redo),
+)
 
 
 def register():

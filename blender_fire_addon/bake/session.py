@@ -66,20 +66,30 @@ def cut_off_warning(outputs) -> str | None:
     cut = [(side, frames) for side, frames in reached.items() if len(frames) > CUT_OFF_SHARE * len(outputs)]
     if not cut:
         return None
-    where = "; ".join(report("{side} in {count} of {frames} frames, from frame {first}", side=side,
-                             count=len(frames), frames=len(outputs), first=frames[0]) for side, frames in cut)
-    return report("the flames reach the side of the fire's box ({where}): they are cut off there, make the domain "
-                  "larger", where=where)
+    where = "; ".join(
+        report(
+            "{side} in {count} of {frames} frames, from frame {first}",
+            side=side,
+            count=len(frames),
+            frames=len(outputs),
+            first=frames[0],
+        )
+        for side, frames in cut
+    )
+    return report(
+        "the flames reach the side of the fire's box ({where}): they are cut off there, make the domain larger",
+        where=where,
+    )
 
 
 @dataclass
 class BakeOutcome:
-    frames: tuple            # (first, last) finished frames, or None
+    frames: tuple  # (first, last) finished frames, or None
     frame_count: int
     cancelled: bool
-    problem: str | None      # why the bake stopped early, for the artist
+    problem: str | None  # why the bake stopped early, for the artist
     folder: str
-    warnings: tuple = ()     # what went wrong around a bake that finished (an old bake not removed, …)
+    warnings: tuple = ()  # what went wrong around a bake that finished (an old bake not removed, …)
 
     @property
     def complete(self) -> bool:
@@ -94,8 +104,18 @@ class BakeSession:
     HIGH_WATER = 32
 
     @classmethod
-    def start(cls, context, domain_obj, *, threaded: bool = True, frames=None, output: str | None = None,
-              on_frame=None, keep_older_bakes: bool = False, resume: bool = False) -> "BakeSession":
+    def start(
+        cls,
+        context,
+        domain_obj,
+        *,
+        threaded: bool = True,
+        frames=None,
+        output: str | None = None,
+        on_frame=None,
+        keep_older_bakes: bool = False,
+        resume: bool = False,
+    ) -> "BakeSession":
         """Check the scene, make the bake's folder and start its worker; the bake runs when this returns.
         Raises FireProblem, having written nothing, when the bake cannot start.
 
@@ -110,8 +130,15 @@ class BakeSession:
         (``frames`` and ``output`` are then found from it; see ``resume_point``)."""
         if resume:
             output, frames = resume_point(context.scene, domain_obj)
-        session = cls(context, domain_obj, threaded=threaded, frames=frames, output=output, on_frame=on_frame,
-                      keep_older_bakes=keep_older_bakes or resume)
+        session = cls(
+            context,
+            domain_obj,
+            threaded=threaded,
+            frames=frames,
+            output=output,
+            on_frame=on_frame,
+            keep_older_bakes=keep_older_bakes or resume,
+        )
         session.resuming = resume
         # Running from its first frame change on: frame-change handlers (the live preview) keep out of a bake.
         bake_state.begin(session)
@@ -181,51 +208,87 @@ class BakeSession:
         # The light table's box covers where the emitters are as the bake starts and, for those that move, where
         # they go over the domain's whole frame range (the same box for every part of a bake), for a fire of their
         # size (FireSizeSettings): a torch carried across the set keeps lights near it.
-        moving = moving_paths(self.scene, self.view_layer, emitters_of(self.scene, self.domain),
-                              *self.settings.frame_range(self.scene))
+        moving = moving_paths(
+            self.scene, self.view_layer, emitters_of(self.scene, self.domain), *self.settings.frame_range(self.scene)
+        )
         # An emitter carried out of the box burns there unseen: the operator and the command say so.
         self.leaving_box = frames_outside(self.domain, moving)
         swept = self.reader.units.points_to_metres(path_points(moving))
         simulation = self._new_simulation()
         scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
-        lights_box = light_bounds(np.concatenate([src.world_vertices() for src in simulation.sources] + [swept]),
-                                  scaled_settings(simulation.settings, scale), self.reader.density_settings(),
-                                  self.grid, scale)
-        checks.check_memory(self.settings.resolution, self.grid,
-                            fire_tiles(simulation, self.grid, lights_box, self.reader.density_settings()),
-                            *frame_grids(self.cache, simulation))
+        lights_box = light_bounds(
+            np.concatenate([src.world_vertices() for src in simulation.sources] + [swept]),
+            scaled_settings(simulation.settings, scale),
+            self.reader.density_settings(),
+            self.grid,
+            scale,
+        )
+        checks.check_memory(
+            self.settings.resolution,
+            self.grid,
+            fire_tiles(simulation, self.grid, lights_box, self.reader.density_settings()),
+            *frame_grids(self.cache, simulation),
+        )
         self.digest = bake_digest(self.scene, self.domain)
         object_matrix = self.reader.units.matrix_to_metres(matrix_array(self.domain.matrix_world))  # the grid's space
-        fingerprint = bake_fingerprint(simulation, self.grid, object_matrix, first_frame=self.frame_start,
-                                       steps_per_frame=self.steps_per_frame, density=self.reader.density_settings(),
-                                       lights=self.reader.light_settings())
+        fingerprint = bake_fingerprint(
+            simulation,
+            self.grid,
+            object_matrix,
+            first_frame=self.frame_start,
+            steps_per_frame=self.steps_per_frame,
+            density=self.reader.density_settings(),
+            lights=self.reader.light_settings(),
+        )
 
         # What the marker says of the bake's size: loaded into a scene of another unit scale, it shows at this one.
         size = baked_size.record(self.reader.units.metres, object_matrix, scale)
 
         # Everything checked: from here on the bake writes.
         if self.output is None:
-            folder, number = bake_folder.new_bake_folder(root, self.domain_name, (self.frame_start, self.frame_end),
-                                                         after=self.settings.last_bake_number,
-                                                         fingerprint=fingerprint, identity=identity, size=size)
+            folder, number = bake_folder.new_bake_folder(
+                root,
+                self.domain_name,
+                (self.frame_start, self.frame_end),
+                after=self.settings.last_bake_number,
+                fingerprint=fingerprint,
+                identity=identity,
+                size=size,
+            )
             self.settings.last_bake_number = number
         elif self.resuming:
             folder = self.output
             if bake_folder.read_marker(folder).get("fingerprint") != fingerprint:
-                raise FireProblem(f"\"{self.domain_name}\" has changed since its bake: Resume would join two different "
-                                  f"fires. Bake it again")
+                raise FireProblem(
+                    f'"{self.domain_name}" has changed since its bake: Resume would join two different '
+                    f"fires. Bake it again"
+                )
             simulation = self._resume(simulation, folder)
         else:
             folder = self.output
             bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint, identity, size)
             simulation = self._resume(simulation, folder)
         self.folder = folder
-        metadata = {"tool": "glimmer_fire", "domain": self.domain_name, "voxel_size": float(self.grid.voxel_size),
-                    "seed": int(self.settings.seed), "steps_per_frame": int(self.steps_per_frame)}
-        self.job = BakeJob(simulation, self.grid, folder, object_matrix=object_matrix, metadata=metadata,
-                           max_pending_steps=self.HIGH_WATER, threaded=self.threaded, on_frame=self.on_frame,
-                           light_bounds=lights_box, cache=self.cache,
-                           frame_range=(self.frame_start, self.frame_end))
+        metadata = {
+            "tool": "glimmer_fire",
+            "domain": self.domain_name,
+            "voxel_size": float(self.grid.voxel_size),
+            "seed": int(self.settings.seed),
+            "steps_per_frame": int(self.steps_per_frame),
+        }
+        self.job = BakeJob(
+            simulation,
+            self.grid,
+            folder,
+            object_matrix=object_matrix,
+            metadata=metadata,
+            max_pending_steps=self.HIGH_WATER,
+            threaded=self.threaded,
+            on_frame=self.on_frame,
+            light_bounds=lights_box,
+            cache=self.cache,
+            frame_range=(self.frame_start, self.frame_end),
+        )
         if self.resuming and self.resumed_from is not None:  # its own state file follows the cache options too
             self.job.drop_state_when_passed(self.resumed_from)
         self.job.start()
@@ -234,8 +297,9 @@ class BakeSession:
         """Give the domain an identity of its own for its bake folders' markers (kept through a rename). A copy
         of a domain (Shift+D) starts with its original's: the one baked gets a new one."""
         mine = self.settings.bake_identity
-        if mine and not any(ob != self.domain and is_fire_domain(ob) and ob.fire.domain.bake_identity == mine
-                            for ob in bpy.data.objects):
+        if mine and not any(
+            ob != self.domain and is_fire_domain(ob) and ob.fire.domain.bake_identity == mine for ob in bpy.data.objects
+        ):
             return
         self.settings.bake_identity = secrets.token_hex(8)
 
@@ -244,8 +308,12 @@ class BakeSession:
         now."""
         self._set_time(0)
         sources = self.reader.new_sources()
-        return Simulation(self.reader.fire_settings(), sources, vortex_source=self.reader.new_vortex_source(),
-                          obstacles=self.reader.new_obstacles(sources))
+        return Simulation(
+            self.reader.fire_settings(),
+            sources,
+            vortex_source=self.reader.new_vortex_source(),
+            obstacles=self.reader.new_obstacles(sources),
+        )
 
     def _resume(self, simulation, folder):
         """Skip the steps before the part to write when ``folder`` holds the saved state of the frame just
@@ -325,14 +393,16 @@ class BakeSession:
             self.problem = str(exc)
             self.job.close()
         except ReferenceError:  # an object the bake reads was deleted, or replaced by an undo
-            self.problem = (f"The bake stopped at frame {self._frame_of_step(self.next_step)}: an object it reads "
-                            f"was deleted or undone while baking")
+            self.problem = (
+                f"The bake stopped at frame {self._frame_of_step(self.next_step)}: an object it reads "
+                f"was deleted or undone while baking"
+            )
             self.job.close()
 
     def run(self) -> BakeOutcome:
         """Bake to the end (headless, scripts), then finish. Ctrl+C stops it like Esc: frames are kept (a
         second Ctrl+C ends the process at once: ``interrupt``)."""
-        with interrupt.cancel_on_interrupt(self.cancel, f"the bake of \"{self.domain_name}\""):
+        with interrupt.cancel_on_interrupt(self.cancel, f'the bake of "{self.domain_name}"'):
             try:
                 while not self.all_gathered and not self.stopping and self.job.is_running:
                     self.job.wait_until_pending_at_most(self.LOW_WATER)
@@ -377,20 +447,34 @@ class BakeSession:
     def progress_text(self) -> str:
         """What the bake has done, for a progress bar."""
         frames = self.frame_end - self.write_start + 1
-        return iface("Baking fire \"{domain}\": frame {done} of {total} ({percent})", domain=self.domain_name,
-                     done=self.frames_done, total=frames, percent=f"{self.progress:.0%}")
+        return iface(
+            'Baking fire "{domain}": frame {done} of {total} ({percent})',
+            domain=self.domain_name,
+            done=self.frames_done,
+            total=frames,
+            percent=f"{self.progress:.0%}",
+        )
 
     def status_text(self) -> str:
         """The progress and how to stop it, for the status bar."""
         frames = self.frame_end - self.write_start + 1
-        return iface("Baking fire \"{domain}\": frame {done} of {total} ({percent}) — Esc to cancel",
-                     domain=self.domain_name, done=self.frames_done, total=frames, percent=f"{self.progress:.0%}")
+        return iface(
+            'Baking fire "{domain}": frame {done} of {total} ({percent}) — Esc to cancel',
+            domain=self.domain_name,
+            done=self.frames_done,
+            total=frames,
+            percent=f"{self.progress:.0%}",
+        )
 
     def timings(self) -> dict:
         """Seconds spent: in all, reading the scene (the Blender layer's share), in the engine (worker), and
         showing the result (finish)."""
-        return {"total": time.perf_counter() - self.started, "scene": self.gather_seconds,
-                "engine": self.job.core_seconds, "finish": self.finish_seconds}
+        return {
+            "total": time.perf_counter() - self.started,
+            "scene": self.gather_seconds,
+            "engine": self.job.core_seconds,
+            "finish": self.finish_seconds,
+        }
 
     def _restore_frame(self):
         frame, subframe = self.original_frame
@@ -405,9 +489,15 @@ class BakeSession:
     def start_warnings(self) -> list:
         """What the artist should know as the bake starts: each emitter carried out of the domain's box (its fire
         is cut off there), in Blender's translation."""
-        return [report("\"{emitter}\" leaves the fire's box at frame {frame}: its fire is cut off outside it. "
-                       "Make the domain larger (Quick Fire on a moving mesh spans its path)", emitter=name, frame=frame)
-                for name, frame in sorted(self.leaving_box.items())]
+        return [
+            report(
+                '"{emitter}" leaves the fire\'s box at frame {frame}: its fire is cut off outside it. '
+                "Make the domain larger (Quick Fire on a moving mesh spans its path)",
+                emitter=name,
+                frame=frame,
+            )
+            for name, frame in sorted(self.leaving_box.items())
+        ]
 
     def finish(self) -> BakeOutcome:
         """End the worker (if still running) and show what it finished. Safe to call once.
@@ -433,8 +523,9 @@ class BakeSession:
                 try:
                     warnings += self._show_frames(outputs)
                 except Exception as exc:  # noqa: BLE001 - the frames are on disk: say so, never a traceback
-                    self.problem = self.problem or (f"The frames could not be shown on the domain "
-                                                    f"({type(exc).__name__}: {exc})")
+                    self.problem = self.problem or (
+                        f"The frames could not be shown on the domain ({type(exc).__name__}: {exc})"
+                    )
             elif self.output is None:  # a shared output folder may hold other parts' frames
                 try:
                     bake_folder.remove_bake_folder(self.folder)
@@ -450,13 +541,24 @@ class BakeSession:
         if outputs and (self.output is None or self.resuming):  # how it went, beside its frames (not shared folders)
             finished = [self.settings.baked_frame_start if self.resuming else first_last[0], first_last[1]]
             try:
-                bake_folder.update_marker(self.folder, finished_frames=finished, cancelled=self.job.cancelled,
-                                          problem=self.problem, seconds=self.timings())
+                bake_folder.update_marker(
+                    self.folder,
+                    finished_frames=finished,
+                    cancelled=self.job.cancelled,
+                    problem=self.problem,
+                    seconds=self.timings(),
+                )
             except bake_folder.BakeFolderError as exc:
                 if self.problem is None:  # after a failed write the disk being full is already said
                     warnings.append(str(exc))
-        return BakeOutcome(first_last, len(outputs), self.job.cancelled and self.problem is None, self.problem,
-                           self.folder, tuple(warnings))
+        return BakeOutcome(
+            first_last,
+            len(outputs),
+            self.job.cancelled and self.problem is None,
+            self.problem,
+            self.folder,
+            tuple(warnings),
+        )
 
     def abandon(self):
         """Drop a bake that cannot finish (its domain or its file is gone): the worker is cancelled and waited
@@ -491,9 +593,15 @@ class BakeSession:
             display.show_bake_folder(self.scene, self.domain, self.folder)
         else:
             display.show_frames(
-                self.scene, self.domain, self.folder, [o.frame for o in outputs],
-                np.stack([o.light_positions for o in outputs]), np.stack([o.light_powers for o in outputs]),
-                np.stack([o.light_colours for o in outputs]), emitters=self.reader.live_emitters())
+                self.scene,
+                self.domain,
+                self.folder,
+                [o.frame for o in outputs],
+                np.stack([o.light_positions for o in outputs]),
+                np.stack([o.light_powers for o in outputs]),
+                np.stack([o.light_colours for o in outputs]),
+                emitters=self.reader.live_emitters(),
+            )
         self.settings.baked_digest = self.digest
         if self.keep_older_bakes:
             return []
@@ -508,22 +616,28 @@ def resume_point(scene, domain) -> tuple:
     settings = domain.fire.domain
     start, end = settings.frame_range(scene)
     if not settings.has_bake:
-        raise FireProblem(f"\"{domain.name}\" has no bake to resume: bake it")
+        raise FireProblem(f'"{domain.name}" has no bake to resume: bake it')
     folder = paths.absolute_path(settings.bake_directory)
     if bake_folder.marker_domain(folder) != domain.name:
-        raise FireProblem(f"The bake of \"{domain.name}\" in \"{folder}\" is gone or not its own: bake it again")
+        raise FireProblem(f'The bake of "{domain.name}" in "{folder}" is gone or not its own: bake it again')
     if settings.baked_frame_end >= end:
-        raise FireProblem(f"\"{domain.name}\" is baked to its last frame ({end}): there is nothing to resume")
-    saved = [frame for frame in range(settings.baked_frame_end, start - 1, -1)
-             if os.path.isfile(bake_folder.state_file(folder, frame))]
+        raise FireProblem(f'"{domain.name}" is baked to its last frame ({end}): there is nothing to resume')
+    saved = [
+        frame
+        for frame in range(settings.baked_frame_end, start - 1, -1)
+        if os.path.isfile(bake_folder.state_file(folder, frame))
+    ]
     return folder, (saved[0] + 1 if saved else start, end)
 
 
 def cache_options(scene, domain) -> CacheOptions:
     """What a bake of ``domain`` writes as the scene is now: its Cache settings, the velocity grid too when the
     scene renders motion blur, the temperature grid too when the domain's material reads it."""
-    return CacheOptions.of_domain(domain.fire.domain, motion_blur=scene.render.use_motion_blur,
-                                  temperature=material.reads_temperature(material.domain_material(domain)))
+    return CacheOptions.of_domain(
+        domain.fire.domain,
+        motion_blur=scene.render.use_motion_blur,
+        temperature=material.reads_temperature(material.domain_material(domain)),
+    )
 
 
 def missing_grids(scene, domain) -> list:

@@ -21,8 +21,10 @@ def begin(bake):
     """Mark ``bake`` as the running one; a FireProblem when another runs."""
     global _running
     if _running is not None and _running is not bake:
-        raise FireProblem(f"A fire bake is already running (domain \"{_running.domain_name}\"): wait for it to "
-                          f"finish or press Esc to cancel it")
+        raise FireProblem(
+            f'A fire bake is already running (domain "{_running.domain_name}"): wait for it to '
+            f"finish or press Esc to cancel it"
+        )
     _running = bake
 
 

@@ -25,8 +25,11 @@ from . import state as bake_state
 
 def temporary_bake_domains() -> list:
     """Domains (of any scene) whose shown bake is in the temporary folder of unsaved files."""
-    return [ob for ob in bpy.data.objects
-            if is_fire_domain(ob) and paths.is_temporary(paths.absolute_path(ob.fire.domain.bake_directory))]
+    return [
+        ob
+        for ob in bpy.data.objects
+        if is_fire_domain(ob) and paths.is_temporary(paths.absolute_path(ob.fire.domain.bake_directory))
+    ]
 
 
 def move_bake_beside(domain, blend_path: str) -> str:
@@ -40,8 +43,9 @@ def move_bake_beside(domain, blend_path: str) -> str:
     base = os.path.dirname(os.path.abspath(blend_path))
     root = paths.relative_setting_under(base, setting) if setting.startswith("//") else paths.absolute_path(setting)
     marker = bake_folder.read_marker(source)
-    target, number = bake_folder.new_bake_folder(root, domain.name, marker.get("frames", (0, 0)),
-                                                 fingerprint=marker.get("fingerprint"))
+    target, number = bake_folder.new_bake_folder(
+        root, domain.name, marker.get("frames", (0, 0)), fingerprint=marker.get("fingerprint")
+    )
     for name in os.listdir(source):  # the marker too: it replaces the new folder's with the bake's own record
         shutil.move(os.path.join(source, name), os.path.join(target, name))
     os.rmdir(source)
@@ -61,17 +65,21 @@ def _move_temporary_bakes(filepath="", *_args):
         return
     for domain in temporary_bake_domains():
         if bake_state.is_baking(domain.name):
-            _say(f"the bake of \"{domain.name}\" is still running: it stays in "
-                 f"{paths.absolute_path(domain.fire.domain.bake_directory)} until the next save")
+            _say(
+                f'the bake of "{domain.name}" is still running: it stays in '
+                f"{paths.absolute_path(domain.fire.domain.bake_directory)} until the next save"
+            )
             continue
         try:
             target = move_bake_beside(domain, filepath)
         except (OSError, FireProblem) as exc:
-            _say(f"could not move the bake of \"{domain.name}\" beside {filepath}: {exc}; it stays in "
-                 f"{paths.absolute_path(domain.fire.domain.bake_directory)}, which Blender deletes when it quits")
+            _say(
+                f'could not move the bake of "{domain.name}" beside {filepath}: {exc}; it stays in '
+                f"{paths.absolute_path(domain.fire.domain.bake_directory)}, which Blender deletes when it quits"
+            )
             continue
         _moved.append((domain.name, os.path.dirname(os.path.abspath(filepath))))
-        _say(f"moved the bake of \"{domain.name}\" beside the saved file: {target}")
+        _say(f'moved the bake of "{domain.name}" beside the saved file: {target}')
 
 
 _moved: list = []  # (domain name, folder the .blend was saved to) of the save under way

@@ -62,24 +62,28 @@ def load_openvdb():
     tried = []
     try:
         import openvdb
+
         _openvdb = openvdb
         return openvdb
     except ImportError as exc:
         tried.append(f"import openvdb: {exc}")
     try:
         import bpy
+
         expose = getattr(bpy.utils, "expose_bundled_modules", None)
         if expose is None:
             tried.append("bpy.utils.expose_bundled_modules: not in this Blender (added in 4.4)")
         else:
             expose()
             import openvdb
+
             _openvdb = openvdb
             return openvdb
     except ImportError as exc:
         tried.append(f"bpy + expose_bundled_modules + import openvdb: {exc}")
     try:
         import pyopenvdb
+
         _openvdb = pyopenvdb
         return pyopenvdb
     except ImportError as exc:
@@ -87,13 +91,15 @@ def load_openvdb():
     raise OpenVDBUnavailableError(
         "Writing fire frames needs OpenVDB's Python module, and none could be loaded. Run inside Blender 4.2 "
         "or newer (which bundles it), or with the bpy module from PyPI, or install an openvdb build for this "
-        "Python. Tried: " + "; ".join(tried))
+        "Python. Tried: " + "; ".join(tried)
+    )
 
 
 # ---------------------------------------------------------------------------------------------- metadata
 def settings_hash(*settings) -> str:
     """A short stable hash of settings (dataclasses with ``as_dict``/fields, dicts, or plain values): two
     bakes with the same hash were made with the same parameters."""
+
     def plain(value):
         if hasattr(value, "as_dict"):
             return plain(value.as_dict())
@@ -108,6 +114,7 @@ def settings_hash(*settings) -> str:
         if isinstance(value, np.generic):
             return value.item()
         return value
+
     text = json.dumps([plain(s) for s in settings], sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -159,7 +166,7 @@ def _runs(tile_coords):
 def _fill(grid, values, tile_coords, order, starts, lengths):
     """Copy tile arrays into an OpenVDB grid, one contiguous (8, 8, 8·n) block per run of tiles."""
     for first, n in zip(starts, lengths):  # one call per run of tiles, not per voxel
-        rows = order[first:first + n]
+        rows = order[first : first + n]
         block = values[rows]  # (n, 8, 8, 8[, 3]) → (8, 8, 8·n[, 3]): tile n's k-slab follows tile n − 1's
         block = np.ascontiguousarray(np.moveaxis(block, 0, 2).reshape(TILE, TILE, TILE * n, *values.shape[4:]))
         i, j, k = (int(v) for v in tile_coords[rows[0]] * TILE)
@@ -173,7 +180,7 @@ def round_to_bits(values: np.ndarray, bits: int) -> np.ndarray:
     if not 1 <= bits <= 23:
         raise ValueError(f"bits must be between 1 and 23, got {bits}")
     mantissa, exponent = np.frexp(values)
-    scale = np.float32(2.0 ** bits)
+    scale = np.float32(2.0**bits)
     return np.ldexp(np.round(mantissa * scale) / scale, exponent).astype(np.float32)
 
 
@@ -206,8 +213,10 @@ def _make_grids(vdb, volume, object_matrix, names, clip, flame_bits=None):
         values = {name: getattr(piece, name) for name in names}
         if clip > 0:
             empty = piece.density < clip
-            values = {name: np.where(empty[..., None] if name in VECTOR_GRIDS else empty, np.float32(0), v)
-                      for name, v in values.items()}
+            values = {
+                name: np.where(empty[..., None] if name in VECTOR_GRIDS else empty, np.float32(0), v)
+                for name, v in values.items()
+            }
             kept = ~np.all(empty, axis=(1, 2, 3))
             tile_coords = tile_coords[kept]
             values = {name: v[kept] for name, v in values.items()}
@@ -255,9 +264,18 @@ def _reserve_temporary(folder, name) -> str:
     raise FileExistsError(f"could not create a temporary file in {folder}")
 
 
-def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *, half_float=False,
-                grids=GRID_NAMES, clip: float = 0.0, smoke: SmokeVolume | None = None,
-                flame_bits: int | None = None) -> str:
+def write_frame(
+    path,
+    volume: SparseVolume,
+    metadata=None,
+    object_matrix=None,
+    *,
+    half_float=False,
+    grids=GRID_NAMES,
+    clip: float = 0.0,
+    smoke: SmokeVolume | None = None,
+    flame_bits: int | None = None,
+) -> str:
     """Write ``volume`` to ``path`` (.vdb) atomically: to a temporary file in the same folder, then renamed over
     ``path``, so a bake interrupted at any point leaves either the old file or the new one, never half a file.
 
@@ -305,8 +323,8 @@ def write_frame(path, volume: SparseVolume, metadata=None, object_matrix=None, *
 class VdbGrid:
     name: str
     grid_class: str
-    origin: np.ndarray          # (3,) int64 index of values[0, 0, 0]
-    values: np.ndarray          # dense float32 array over the active voxels' bounding box ((…, 3) for vectors)
+    origin: np.ndarray  # (3,) int64 index of values[0, 0, 0]
+    values: np.ndarray  # dense float32 array over the active voxels' bounding box ((…, 3) for vectors)
     active_voxel_count: int
     index_to_world: np.ndarray  # 4×4, column vectors (world = M @ (i, j, k, 1))
     metadata: dict
@@ -314,8 +332,8 @@ class VdbGrid:
 
 @dataclass
 class VdbFrame:
-    grids: dict                 # name → VdbGrid
-    metadata: dict              # file metadata
+    grids: dict  # name → VdbGrid
+    metadata: dict  # file metadata
 
     def __getitem__(self, name) -> VdbGrid:
         return self.grids[name]

@@ -51,8 +51,9 @@ def ember_material():
     tree = material.node_tree
     tree.nodes.clear()
     link = tree.links.new
-    attribute = _node(tree, "ShaderNodeAttribute", (-800, 0), attribute_type="GEOMETRY",
-                      attribute_name=SHADER_TEMPERATURE)
+    attribute = _node(
+        tree, "ShaderNodeAttribute", (-800, 0), attribute_type="GEOMETRY", attribute_name=SHADER_TEMPERATURE
+    )
     blackbody = _node(tree, "ShaderNodeBlackbody", (-500, 150))
     link(attribute.outputs["Fac"], blackbody.inputs["Temperature"])
     glow = _node(tree, "ShaderNodeMapRange", (-500, -100), clamp=True)
@@ -62,8 +63,9 @@ def ember_material():
     square = _node(tree, "ShaderNodeMath", (-300, -100), operation="POWER")
     square.inputs[1].default_value = 2.0
     link(glow.outputs["Result"], square.inputs[0])
-    brightness = _node(tree, "ShaderNodeMath", (-100, -100), operation="MULTIPLY", name=BRIGHTNESS_NODE,
-                       label=BRIGHTNESS_NODE)
+    brightness = _node(
+        tree, "ShaderNodeMath", (-100, -100), operation="MULTIPLY", name=BRIGHTNESS_NODE, label=BRIGHTNESS_NODE
+    )
     brightness.inputs[1].default_value = 120.0
     link(square.outputs[0], brightness.inputs[0])
     emission = _node(tree, "ShaderNodeEmission", (100, 100))
@@ -88,8 +90,10 @@ def _attribute(tree, name, location):
 def _xyz(tree, names, location):
     combine = _node(tree, "ShaderNodeCombineXYZ", location)
     for i, name in enumerate(names):
-        tree.links.new(_attribute(tree, name, (location[0] - 200, location[1] + 120 - 120 * i)).outputs["Attribute"],
-                       combine.inputs[i])
+        tree.links.new(
+            _attribute(tree, name, (location[0] - 200, location[1] + 120 - 120 * i)).outputs["Attribute"],
+            combine.inputs[i],
+        )
     return combine
 
 
@@ -156,8 +160,11 @@ def ember_node_group():
 
 
 def _input_id(tree, name):
-    return next(item.identifier for item in tree.interface.items_tree
-                if item.item_type == "SOCKET" and item.in_out == "INPUT" and item.name == name)
+    return next(
+        item.identifier
+        for item in tree.interface.items_tree
+        if item.item_type == "SOCKET" and item.in_out == "INPUT" and item.name == name
+    )
 
 
 def set_input(modifier, name: str, value):
@@ -202,8 +209,9 @@ def show_embers(scene, domain, stored_folder: str, first: int, last: int):
         modifier = obj.modifiers.new(MODIFIER_NAME, "NODES")
         modifier.node_group = ember_node_group()
     tree = modifier.node_group
-    if tree is not None and all(any(i.name == n for i in tree.interface.items_tree)
-                                for n in (FOLDER_INPUT, FIRST_INPUT, LAST_INPUT)):
+    if tree is not None and all(
+        any(i.name == n for i in tree.interface.items_tree) for n in (FOLDER_INPUT, FIRST_INPUT, LAST_INPUT)
+    ):
         set_input(modifier, FOLDER_INPUT, _folder_input(stored_folder))
         set_input(modifier, FIRST_INPUT, int(first))
         set_input(modifier, LAST_INPUT, int(last))

@@ -138,8 +138,9 @@ def new_fire_material(name: str = MATERIAL_NAME):
     temperature = t.attribute(TEMPERATURE_NODE, TEMPERATURE_GRID, 0, 2.2)
     reference_thickness = t.attribute("Reference Thickness", DOMAIN_THICKNESS, -1, 1.2, kind="OBJECT")
     fire_scale = t.attribute("Fire Scale", DOMAIN_FIRE_SCALE, -1, 2.0, kind="OBJECT")
-    thickness = t.math("Glimmer Thickness", "MULTIPLY", reference_thickness.outputs["Fac"],
-                       fire_scale.outputs["Fac"], 0, 1.2)
+    thickness = t.math(
+        "Glimmer Thickness", "MULTIPLY", reference_thickness.outputs["Fac"], fire_scale.outputs["Fac"], 0, 1.2
+    )
     t_old = t.attribute("Temperature Old", DOMAIN_TEMPERATURE_OLD, 0, 3.2, kind="OBJECT")
     t_young = t.attribute("Temperature Young", DOMAIN_TEMPERATURE_YOUNG, 0, 4.2, kind="OBJECT")
 
@@ -170,8 +171,9 @@ def new_fire_material(name: str = MATERIAL_NAME):
     # turning lavender.
     thin = t.math("Thin", "MULTIPLY_ADD", threshold.outputs["Result"], -BLUE_IN_CORE, 3, 3.6)
     thin.inputs[2].default_value = 1.0
-    young_near_base = t.math("Young Near Base", "MULTIPLY", blue_youth.outputs["Result"],
-                             near_base.outputs["Result"], 4, 3.6)
+    young_near_base = t.math(
+        "Young Near Base", "MULTIPLY", blue_youth.outputs["Result"], near_base.outputs["Result"], 4, 3.6
+    )
     blue_mask = t.math("Blue Mask", "MULTIPLY", young_near_base.outputs["Value"], thin.outputs["Value"], 4, 2.8)
     blue = t.node("ShaderNodeMix", BLUE_NODE, 4.4, -0.4, data_type="RGBA", blend_type="MIX")
     blue.inputs["B"].default_value = BLUE_COLOUR
@@ -261,14 +263,18 @@ def _tree_reads_temperature(tree, blue_base: bool, seen) -> bool:
     for node in tree.nodes:
         if node.mute:
             continue
-        if node.bl_idname == "ShaderNodeAttribute" and node.attribute_name == TEMPERATURE_GRID \
-                and node.attribute_type == "GEOMETRY":
+        if (
+            node.bl_idname == "ShaderNodeAttribute"
+            and node.attribute_name == TEMPERATURE_GRID
+            and node.attribute_type == "GEOMETRY"
+        ):
             # The fire material's own Temperature Grid node feeds only the blue base.
             if node.name != TEMPERATURE_NODE or blue_base:
                 return True
         elif node.bl_idname == "ShaderNodeVolumePrincipled":
-            if node.inputs["Temperature Attribute"].default_value == TEMPERATURE_GRID \
-                    and _input_used(node, "Blackbody Intensity"):
+            if node.inputs["Temperature Attribute"].default_value == TEMPERATURE_GRID and _input_used(
+                node, "Blackbody Intensity"
+            ):
                 return True
         elif node.bl_idname == "ShaderNodeVolumeInfo":
             if node.outputs["Temperature"].is_linked:
@@ -311,6 +317,17 @@ def look_nodes(mat) -> dict:
     if mat is None or mat.node_tree is None:
         return {}
     nodes = mat.node_tree.nodes
-    names = (THRESHOLD_NODE, COLOUR_NODE, BRIGHTNESS_NODE, DENSITY_NODE, BLUE_BASE_NODE, BLUE_HEIGHT_NODE,
-             BLUE_YOUTH_NODE, BLUE_NODE, VOLUME_NODE, SMOKE_DENSITY_NODE, SMOKE_VOLUME_NODE)
+    names = (
+        THRESHOLD_NODE,
+        COLOUR_NODE,
+        BRIGHTNESS_NODE,
+        DENSITY_NODE,
+        BLUE_BASE_NODE,
+        BLUE_HEIGHT_NODE,
+        BLUE_YOUTH_NODE,
+        BLUE_NODE,
+        VOLUME_NODE,
+        SMOKE_DENSITY_NODE,
+        SMOKE_VOLUME_NODE,
+    )
     return {name: nodes[name] for name in names if name in nodes}

@@ -98,9 +98,14 @@ class _Builder:
     def domain(self, name, centre, half_size, settings_preset):
         """The domain around the emitters, with the shipped settings preset ``settings_preset`` loaded."""
         meshes = [ob for ob, _ in self.emitters]
-        domain = domain_setup.new_domain(self.context, self.collection, name,
-                                         Vector(centre) * self.unit + self.origin, Vector(half_size) * self.unit,
-                                         meshes)
+        domain = domain_setup.new_domain(
+            self.context,
+            self.collection,
+            name,
+            Vector(centre) * self.unit + self.origin,
+            Vector(half_size) * self.unit,
+            meshes,
+        )
         settings_presets.load_preset(self.context, domain, settings_presets.shipped_preset_path(settings_preset))
         domain_setup.update_lights(self.context, domain, meshes)  # the preset sets the light table's size
         for ob, rate in self.emitters:
@@ -137,14 +142,24 @@ def _surface_material(name, colour):
 
 def _cylinder(radius, depth, segments=16, top_radius=None):
     def fill(bm):
-        bmesh.ops.create_cone(bm, cap_ends=True, cap_tris=False, segments=segments, radius1=radius,
-                              radius2=radius if top_radius is None else top_radius, depth=depth, calc_uvs=True)
+        bmesh.ops.create_cone(
+            bm,
+            cap_ends=True,
+            cap_tris=False,
+            segments=segments,
+            radius1=radius,
+            radius2=radius if top_radius is None else top_radius,
+            depth=depth,
+            calc_uvs=True,
+        )
+
     return fill
 
 
 def _sphere(radius, segments=12, rings=6):
     def fill(bm):
         bmesh.ops.create_uvsphere(bm, u_segments=segments, v_segments=rings, radius=radius, calc_uvs=True)
+
     return fill
 
 
@@ -152,12 +167,14 @@ def _box(size):
     def fill(bm):
         bmesh.ops.create_cube(bm, size=1.0, calc_uvs=True)
         bmesh.ops.scale(bm, vec=size, verts=bm.verts)
+
     return fill
 
 
 def _plane(half_size):
     def fill(bm):
         bmesh.ops.create_grid(bm, x_segments=1, y_segments=1, size=half_size, calc_uvs=True)
+
     return fill
 
 
@@ -175,8 +192,7 @@ def _candle(b: _Builder):
     b.mesh("Candle", _cylinder(0.012, 0.1), location=(0, 0, 0.05), colour=(0.85, 0.8, 0.7))
     b.mesh("Candle Wick", _cylinder(0.0015, 0.012, segments=8), location=(0, 0, 0.106), colour=(0.05, 0.04, 0.03))
     # The flame burns round the wick's tip, not down at the wax: a small invisible emitter there.
-    source = b.mesh("Candle Flame Source", _sphere(CANDLE_SOURCE_RADIUS), location=(0, 0, 0.111),
-                    emits=CANDLE_RATE)
+    source = b.mesh("Candle Flame Source", _sphere(CANDLE_SOURCE_RADIUS), location=(0, 0, 0.111), emits=CANDLE_RATE)
     source.hide_render = True
     source.display_type = "WIRE"
     domain = b.domain("Candle Fire", (0, 0, 0.13), (0.02, 0.02, 0.032), "Candle")
@@ -187,8 +203,14 @@ def _candle(b: _Builder):
 
 def _torch_objects(b: _Builder, parent=None):
     b.mesh("Torch Handle", _cylinder(0.02, 0.6), location=(0, 0, 0.3), colour=(0.3, 0.17, 0.08), parent=parent)
-    b.mesh("Torch Head", _cylinder(0.045, 0.12), location=(0, 0, 0.66), colour=(0.12, 0.09, 0.06),
-           emits=TORCH_RATE, parent=parent)
+    b.mesh(
+        "Torch Head",
+        _cylinder(0.045, 0.12),
+        location=(0, 0, 0.66),
+        colour=(0.12, 0.09, 0.06),
+        emits=TORCH_RATE,
+        parent=parent,
+    )
 
 
 def _torch(b: _Builder):
@@ -205,8 +227,14 @@ def _campfire_logs(b: _Builder):
         top = Vector((0.04 * math.cos(angle), 0.04 * math.sin(angle), top_height))
         axis = top - foot
         rotation = Vector((0, 0, 1)).rotation_difference(axis.normalized()).to_euler()
-        b.mesh(f"Campfire Log {index + 1}", _cylinder(log_radius, axis.length + 0.1, segments=12),
-               location=(foot + top) / 2, rotation=rotation, colour=(0.22, 0.13, 0.07), emits=CAMPFIRE_RATE)
+        b.mesh(
+            f"Campfire Log {index + 1}",
+            _cylinder(log_radius, axis.length + 0.1, segments=12),
+            location=(foot + top) / 2,
+            rotation=rotation,
+            colour=(0.22, 0.13, 0.07),
+            emits=CAMPFIRE_RATE,
+        )
 
 
 def _campfire(b: _Builder):
@@ -258,8 +286,12 @@ def _overhang(b: _Builder):
     face = b.mesh("Rock Face", _box((2.6, 0.3, 1.6)), location=(0, 0.7, 0.8), colour=stone)
     # The ledge reaches over the back two thirds of the fire: the flames under it spread along it and curl
     # out round its front edge, beside those that rise freely in front of it.
-    ledge = b.mesh("Rock Overhang", _box((2.0, OVERHANG_DEPTH, 0.14)),
-                   location=(0, 0.55 - OVERHANG_DEPTH / 2, OVERHANG_HEIGHT + 0.07), colour=stone)
+    ledge = b.mesh(
+        "Rock Overhang",
+        _box((2.0, OVERHANG_DEPTH, 0.14)),
+        location=(0, 0.55 - OVERHANG_DEPTH / 2, OVERHANG_HEIGHT + 0.07),
+        colour=stone,
+    )
     for ob in (face, ledge):  # obstacles: Blender's Collision physics, which the fire reads
         ob.modifiers.new("Collision", "COLLISION")
         # Blender's default thickness (2 cm) at any unit scale, as far as Blender allows (at most 1 unit)
@@ -273,16 +305,37 @@ def _overhang(b: _Builder):
 
 
 def _tempest(b: _Builder):
-    b.mesh("Bonfire Pile", _cylinder(1.2, 0.6, segments=24, top_radius=0.15), location=(0, 0, 0.3),
-           colour=(0.1, 0.07, 0.05), emits=TEMPEST_RATE)
+    b.mesh(
+        "Bonfire Pile",
+        _cylinder(1.2, 0.6, segments=24, top_radius=0.15),
+        location=(0, 0, 0.3),
+        colour=(0.1, 0.07, 0.05),
+        emits=TEMPEST_RATE,
+    )
     # The box reaches 4.2 m downwind (+X), 3.2 m (+Y) and 6.6 m up from the pile's centre: its flames reach 4.1,
     # 3.0 and 6.5 m (density > 0.1 over 4 s, measured in a larger box); the old, smaller box cut them off.
     domain = b.domain("Tempest Fire", (1.3, 0.5, 3.3), (2.9, 2.7, 3.3), "Tempest")
     # Two big slow vortices stir the fire on top of its turbulence and the vortex particles.
-    b.flow("Tempest Vortex Low", domain, "VORTEX", (0.3, 0.2, 1.2), power=2.0, radius=1.4,
-           rotation=(math.radians(20), 0, 0), core_radius=0.4)
-    b.flow("Tempest Vortex High", domain, "VORTEX", (0.9, -0.3, 2.6), power=2.5, radius=1.6,
-           rotation=(0, math.radians(-30), 0), core_radius=0.5)
+    b.flow(
+        "Tempest Vortex Low",
+        domain,
+        "VORTEX",
+        (0.3, 0.2, 1.2),
+        power=2.0,
+        radius=1.4,
+        rotation=(math.radians(20), 0, 0),
+        core_radius=0.4,
+    )
+    b.flow(
+        "Tempest Vortex High",
+        domain,
+        "VORTEX",
+        (0.9, -0.3, 2.6),
+        power=2.5,
+        radius=1.6,
+        rotation=(0, math.radians(-30), 0),
+        core_radius=0.5,
+    )
     return domain
 
 
@@ -298,17 +351,32 @@ PRESET_FIRES = (
     PresetFire("CANDLE", "Candle", "A candle's small, calm flame (10 cm candle)", _candle),
     PresetFire("TORCH", "Torch", "A hand torch's flame (0.7 m torch)", _torch),
     PresetFire("CAMPFIRE", "Campfire", "Five logs burning together (0.6 m wide)", _campfire),
-    PresetFire("BURNING_RING", "Burning Ring",
-               "A 2 m plane whose fuel map is a ring and whose propagation map lights it at one point: the fire "
-               "runs round the ring (the paper's Figure 2)", _burning_ring),
-    PresetFire("MOVING_TORCH", "Moving Torch",
-               "A torch swinging to and fro: the flames trail behind it and throw flares (the paper's Figure 4)",
-               _moving_torch),
-    PresetFire("TEMPEST", "Tempest", "A large, wind-blown bonfire: tall flames, many flares, strong turbulence "
-                                     "and two big vortices", _tempest),
-    PresetFire("OVERHANG", "Rock Overhang",
-               "A campfire under a stone overhang (obstacles: Collision physics): its flames meet the rock, "
-               "spread under it and curl out round its edge", _overhang),
+    PresetFire(
+        "BURNING_RING",
+        "Burning Ring",
+        "A 2 m plane whose fuel map is a ring and whose propagation map lights it at one point: the fire "
+        "runs round the ring (the paper's Figure 2)",
+        _burning_ring,
+    ),
+    PresetFire(
+        "MOVING_TORCH",
+        "Moving Torch",
+        "A torch swinging to and fro: the flames trail behind it and throw flares (the paper's Figure 4)",
+        _moving_torch,
+    ),
+    PresetFire(
+        "TEMPEST",
+        "Tempest",
+        "A large, wind-blown bonfire: tall flames, many flares, strong turbulence and two big vortices",
+        _tempest,
+    ),
+    PresetFire(
+        "OVERHANG",
+        "Rock Overhang",
+        "A campfire under a stone overhang (obstacles: Collision physics): its flames meet the rock, "
+        "spread under it and curl out round its edge",
+        _overhang,
+    ),
 )
 PRESET_ITEMS = tuple((p.key, p.label, p.description) for p in PRESET_FIRES)
 

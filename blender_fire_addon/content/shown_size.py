@@ -36,8 +36,10 @@ def _node_group():
 
 def _has_scale_input(modifier) -> bool:
     tree = modifier.node_group
-    return tree is not None and any(item.item_type == "SOCKET" and item.in_out == "INPUT" and item.name == SCALE_INPUT
-                                    for item in tree.interface.items_tree)
+    return tree is not None and any(
+        item.item_type == "SOCKET" and item.in_out == "INPUT" and item.name == SCALE_INPUT
+        for item in tree.interface.items_tree
+    )
 
 
 def shown_scale_of(domain) -> float:

@@ -60,7 +60,7 @@ from .validation import FireSettingsError, check_number, check_range, check_vect
 
 TILE = 8
 """Edge of a storage tile in voxels (OpenVDB's leaf size, so tiles map one-to-one onto VDB leaves)."""
-TILE_VOXELS = TILE ** 3
+TILE_VOXELS = TILE**3
 _TILE_SHIFT = 3
 _LOCAL_MASK = TILE - 1
 
@@ -116,11 +116,13 @@ class DensitySettings:
         set_(self, "sigma_growth", check_number("sigma_growth", self.sigma_growth, low=0, high=100))
         set_(self, "amplitude", check_number("amplitude", self.amplitude, low=0, high=1e3))
         set_(self, "amplitude_fade", check_number("amplitude_fade", self.amplitude_fade, low=0, high=1))
-        set_(self, "max_amplitude", check_number("max_amplitude", self.max_amplitude, low=0, high=0.999999,
-                                                 low_open=True))
+        set_(
+            self,
+            "max_amplitude",
+            check_number("max_amplitude", self.max_amplitude, low=0, high=0.999999, low_open=True),
+        )
         set_(self, "cutoff", check_number("cutoff", self.cutoff, low=1e-9, high=0.5))
-        set_(self, "temperature_range", check_range("temperature_range", self.temperature_range,
-                                                    low=0, high=1e5))
+        set_(self, "temperature_range", check_range("temperature_range", self.temperature_range, low=0, high=1e5))
         set_(self, "voxel_filter", check_number("voxel_filter", self.voxel_filter, low=0, high=10))
         set_(self, "age_along_chain", check_number("age_along_chain", self.age_along_chain, low=0, high=1))
 
@@ -155,9 +157,10 @@ class GridSpec:
         if self.grid_to_world is not None:
             set_(self, "grid_to_world", _check_rigid(self.grid_to_world))
         voxels = np.prod([float(n) for n in self.shape])
-        if voxels > 2.0 ** 45:
-            raise FireSettingsError(f"the grid has {voxels:.3g} voxels; voxel_size {self.voxel_size} is too small "
-                                    f"for this domain")
+        if voxels > 2.0**45:
+            raise FireSettingsError(
+                f"the grid has {voxels:.3g} voxels; voxel_size {self.voxel_size} is too small for this domain"
+            )
 
     @classmethod
     def oriented(cls, box_to_world, resolution: int, box_min=(-1.0, -1.0, -1.0), box_max=(1.0, 1.0, 1.0)) -> GridSpec:
@@ -177,8 +180,10 @@ class GridSpec:
         rotation = columns / scale
         gram = rotation.T @ rotation
         if np.abs(gram - np.eye(3)).max() > 1e-6:
-            raise FireSettingsError("box_to_world is sheared (its axes are not at right angles, e.g. a rotated "
-                                    "child of a non-uniformly scaled parent): a fire grid needs a box")
+            raise FireSettingsError(
+                "box_to_world is sheared (its axes are not at right angles, e.g. a rotated "
+                "child of a non-uniformly scaled parent): a fire grid needs a box"
+            )
         lo, hi = (np.asarray(check_vector(n, v)) * scale for n, v in (("box_min", box_min), ("box_max", box_max)))
         if np.linalg.det(rotation) < 0:  # a mirrored box: flip its z axis to keep a rotation
             rotation[:, 2] *= -1.0
@@ -217,7 +222,7 @@ class GridSpec:
 
     @property
     def voxel_volume(self) -> float:
-        return self.voxel_size ** 3
+        return self.voxel_size**3
 
     @property
     def matrix(self) -> np.ndarray:
@@ -257,12 +262,15 @@ def _check_rigid(matrix) -> tuple:
     """A rotation and a translation as a 4×4 nested tuple (hashable, like the rest of GridSpec)."""
     m = np.asarray(matrix, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)) or not np.allclose(m[3], (0, 0, 0, 1)):
-        raise FireSettingsError(f"grid_to_world must be a finite affine 4×4 matrix, "
-                                f"got {np.asarray(matrix).tolist()!r}")
+        raise FireSettingsError(
+            f"grid_to_world must be a finite affine 4×4 matrix, got {np.asarray(matrix).tolist()!r}"
+        )
     r = m[:3, :3]
     if np.abs(r.T @ r - np.eye(3)).max() > 1e-6 or np.linalg.det(r) < 0:
-        raise FireSettingsError("grid_to_world must be a rotation and a translation (voxels stay cubic metres); "
-                                "put a scale into the box's size (see GridSpec.oriented)")
+        raise FireSettingsError(
+            "grid_to_world must be a rotation and a translation (voxels stay cubic metres); "
+            "put a scale into the box's size (see GridSpec.oriented)"
+        )
     return tuple(tuple(float(v) for v in row) for row in m)
 
 
@@ -276,19 +284,26 @@ class SparseVolume:
     """
 
     grid: GridSpec
-    tile_coords: np.ndarray   # (T, 3) int64 tile indices
-    density: np.ndarray       # (T, 8, 8, 8) float32, in [0, 1)
-    flame: np.ndarray         # (T, 8, 8, 8) float32, in [0, density]
-    temperature: np.ndarray   # (T, 8, 8, 8) float32, Kelvin (0 where density is 0)
-    velocity: np.ndarray      # (T, 8, 8, 8, 3) float32, m/s
+    tile_coords: np.ndarray  # (T, 3) int64 tile indices
+    density: np.ndarray  # (T, 8, 8, 8) float32, in [0, 1)
+    flame: np.ndarray  # (T, 8, 8, 8) float32, in [0, density]
+    temperature: np.ndarray  # (T, 8, 8, 8) float32, Kelvin (0 where density is 0)
+    velocity: np.ndarray  # (T, 8, 8, 8, 3) float32, m/s
     stats: dict = field(default_factory=dict)
     """How the voxelization went: glimmers, evaluations, contributions, seconds per phase."""
 
     @classmethod
     def empty(cls, grid: GridSpec, stats=None) -> SparseVolume:
         scalar = np.zeros((0, TILE, TILE, TILE), np.float32)
-        return cls(grid, np.zeros((0, 3), np.int64), scalar, scalar.copy(), scalar.copy(),
-                   np.zeros((0, TILE, TILE, TILE, 3), np.float32), stats or {})
+        return cls(
+            grid,
+            np.zeros((0, 3), np.int64),
+            scalar,
+            scalar.copy(),
+            scalar.copy(),
+            np.zeros((0, TILE, TILE, TILE, 3), np.float32),
+            stats or {},
+        )
 
     @classmethod
     def concatenate(cls, grid: GridSpec, pieces, stats=None) -> SparseVolume:
@@ -298,8 +313,11 @@ class SparseVolume:
             return cls.empty(grid, stats)
         if len(pieces) == 1:
             return replace(pieces[0], stats=stats if stats is not None else pieces[0].stats)
-        return cls(grid, *(np.concatenate([getattr(p, name) for p in pieces])
-                           for name in ("tile_coords", *GRID_NAMES)), stats=stats or {})
+        return cls(
+            grid,
+            *(np.concatenate([getattr(p, name) for p in pieces]) for name in ("tile_coords", *GRID_NAMES)),
+            stats=stats or {},
+        )
 
     @property
     def tile_count(self) -> int:
@@ -365,7 +383,7 @@ class SparseVolume:
         padded = tuple(-(-n // TILE) * TILE for n in shape)
         out = np.zeros(padded + values.shape[4:], np.float32)
         for n, (ti, tj, tk) in enumerate(self.tile_coords * TILE):  # test helper: a loop over tiles is fine
-            out[ti:ti + TILE, tj:tj + TILE, tk:tk + TILE] = values[n]
+            out[ti : ti + TILE, tj : tj + TILE, tk : tk + TILE] = values[n]
         return out[: shape[0], : shape[1], : shape[2]]
 
 
@@ -383,32 +401,33 @@ class _Glimmers:
     """Per-glimmer quantities of one frame, for the glimmers that reach the domain: float32 for the
     broadcast work, float64 where small arrays feed it (see _evaluate)."""
 
-    index: np.ndarray        # (G,) rows of the frame
-    seg_start: np.ndarray    # (G, S, 3) float64 segment starts
-    seg_mid: np.ndarray      # (G, S, 3) float64 segment midpoints (distances are taken from them: see _evaluate)
-    seg_dir: np.ndarray      # (G, S, 3) float64 segment vectors (end − start)
-    seg_len2: np.ndarray     # (G, S) float32 squared lengths
-    seg_reach: np.ndarray    # (G, S) float64 metres from a segment beyond which d < cutoff (−inf: no segment)
-    n_segments: np.ndarray   # (G,) int, ≥ 1 (a point glimmer has one zero-length segment)
-    amplitude: np.ndarray    # (G,)
-    sigma2: np.ndarray       # (G,) (σ · thickness)² in m², before the width profile
-    profile_scale: np.ndarray    # (G,) α/n_segments: |α s − β| = |kt · α/n − β| with kt = k + t
-    profile_offset: np.ndarray   # (G,) β
-    narrowing: np.float32        # q = 1 − narrow_width: w = 1 − q |α s − β|
-    youth: np.ndarray        # (G,) 1 − age_fraction
-    youth_loss: np.ndarray   # (G,) age_along_chain / n_segments: youth × (1 − youth_loss · kt) along the chain
-    vel_start: np.ndarray    # (G, S, 3) gas velocity at each segment's start
-    vel_delta: np.ndarray    # (G, S, 3) velocity change along each segment
-    box_origin: np.ndarray   # (G, 3) int64 first voxel of the glimmer's evaluation box
-    box_shape: np.ndarray    # (G, 3) int64 voxels per axis of that box
+    index: np.ndarray  # (G,) rows of the frame
+    seg_start: np.ndarray  # (G, S, 3) float64 segment starts
+    seg_mid: np.ndarray  # (G, S, 3) float64 segment midpoints (distances are taken from them: see _evaluate)
+    seg_dir: np.ndarray  # (G, S, 3) float64 segment vectors (end − start)
+    seg_len2: np.ndarray  # (G, S) float32 squared lengths
+    seg_reach: np.ndarray  # (G, S) float64 metres from a segment beyond which d < cutoff (−inf: no segment)
+    n_segments: np.ndarray  # (G,) int, ≥ 1 (a point glimmer has one zero-length segment)
+    amplitude: np.ndarray  # (G,)
+    sigma2: np.ndarray  # (G,) (σ · thickness)² in m², before the width profile
+    profile_scale: np.ndarray  # (G,) α/n_segments: |α s − β| = |kt · α/n − β| with kt = k + t
+    profile_offset: np.ndarray  # (G,) β
+    narrowing: np.float32  # q = 1 − narrow_width: w = 1 − q |α s − β|
+    youth: np.ndarray  # (G,) 1 − age_fraction
+    youth_loss: np.ndarray  # (G,) age_along_chain / n_segments: youth × (1 − youth_loss · kt) along the chain
+    vel_start: np.ndarray  # (G, S, 3) gas velocity at each segment's start
+    vel_delta: np.ndarray  # (G, S, 3) velocity change along each segment
+    box_origin: np.ndarray  # (G, 3) int64 first voxel of the glimmer's evaluation box
+    box_shape: np.ndarray  # (G, 3) int64 voxels per axis of that box
 
 
 def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float = 0.0):
     """Amplitude, σ (metres, before the width profile), profile and reach (at the widest point, prefilter
     included) of every glimmer of the frame."""
     age = np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
-    amplitude = np.clip(s.amplitude * np.asarray(frame.mass, np.float64) * (1.0 - s.amplitude_fade * age),
-                        0.0, s.max_amplitude)
+    amplitude = np.clip(
+        s.amplitude * np.asarray(frame.mass, np.float64) * (1.0 - s.amplitude_fade * age), 0.0, s.max_amplitude
+    )
     sigma_m = s.sigma * s.thickness * (1.0 + s.sigma_growth * age) * np.asarray(frame.scale, np.float64)
     lengths = np.asarray(frame.lengths, np.int64)
     n_segments = np.maximum(lengths - 1, 1)
@@ -417,8 +436,9 @@ def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float
     alpha = np.where(point, 0.0, np.where(detached, 2.0, 1.0))
     beta = np.where(point, 0.0, np.where(detached, 1.0, 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
-        reach = (np.sqrt(filtered_spread2(sigma_m ** 2, filter_m ** 2))
-                 * np.sqrt(2.0 * np.log(np.maximum(amplitude, s.cutoff) / s.cutoff)))
+        reach = np.sqrt(filtered_spread2(sigma_m**2, filter_m**2)) * np.sqrt(
+            2.0 * np.log(np.maximum(amplitude, s.cutoff) / s.cutoff)
+        )
     return amplitude, sigma_m, n_segments, point, alpha, beta, reach
 
 
@@ -453,8 +473,10 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     # spread grows with σ·w and the filter's amplitude share is at most 1, so this bounds it.
     width_max = _segment_width_max(n_segments, alpha, beta, 1.0 - s.narrow_width, count)
     with np.errstate(divide="ignore", invalid="ignore"):
-        widest = (np.sqrt(filtered_spread2((sigma_m[:, None] * width_max) ** 2, filter_m ** 2))
-                  / np.sqrt(filtered_spread2(sigma_m ** 2, filter_m ** 2))[:, None])
+        widest = (
+            np.sqrt(filtered_spread2((sigma_m[:, None] * width_max) ** 2, filter_m**2))
+            / np.sqrt(filtered_spread2(sigma_m**2, filter_m**2))[:, None]
+        )
     seg_reach = reach[:, None] * widest
     seg_lo = np.minimum(start, end) - seg_reach[..., None]
     seg_hi = np.maximum(start, end) + seg_reach[..., None]
@@ -477,7 +499,7 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     u = end[sel].astype(np.float64) - a
     vel = np.asarray(frame.velocities)
     v_start = vel[:, :count] if vel.shape[1] > count else vel[:, :1].repeat(count, axis=1)
-    v_end = vel[:, 1:count + 1] if vel.shape[1] > count else v_start
+    v_end = vel[:, 1 : count + 1] if vel.shape[1] > count else v_start
     v_end = np.where(point[:, None, None], v_start, v_end)
     return _Glimmers(
         index=idx,
@@ -507,13 +529,14 @@ BRICK = 4
 only on the bricks within its reach, and there only against the segments that can be closest in the brick.
 Bricks follow a glimmer's reach closer than tiles do and their runs of segments are shorter (Quick Fire at
 128: 2.3× fewer evaluations than whole tiles); 4³ keeps the inner loop of a broadcast 16 voxels long."""
-BRICK_VOXELS = BRICK ** 3
+BRICK_VOXELS = BRICK**3
 _BRICK_SHIFT = 6
 _BRICKS_PER_TILE = (TILE // BRICK) ** 3
 _BRICK_ORIGIN = np.stack(np.unravel_index(np.arange(_BRICKS_PER_TILE), (TILE // BRICK,) * 3), axis=-1) * BRICK
 """(8, 3) first voxel of each brick of a tile, in the tile."""
 _BRICK_VOXEL_IN_TILE = (lambda ijk: (ijk[..., 0] * TILE + ijk[..., 1]) * TILE + ijk[..., 2])(
-    np.stack(np.unravel_index(np.arange(BRICK_VOXELS), (BRICK,) * 3), axis=-1)[:, None] + _BRICK_ORIGIN[None])
+    np.stack(np.unravel_index(np.arange(BRICK_VOXELS), (BRICK,) * 3), axis=-1)[:, None] + _BRICK_ORIGIN[None]
+)
 """(64, 8): [v, b] is the index in the tile (i·64 + j·8 + k) of voxel v of brick b, v in the brick's own
 (i, j, k) order."""
 _SLAB_TILES = 1 << 14
@@ -534,12 +557,12 @@ class _Pairs:
     """(glimmer, brick) pairs of one slab to evaluate: the 4³ bricks some segment of the glimmer can reach,
     each with the run of consecutive segments that can be the closest one somewhere in the brick."""
 
-    rows: np.ndarray     # (P,) int32 rows into _Glimmers  (small types: a slab holds many pairs)
-    tile: np.ndarray     # (P,) int32 compact tile number in the slab
-    brick: np.ndarray    # (P,) uint8 brick in the tile, 0 … 7 (its first voxel: _BRICK_ORIGIN[brick])
-    first: np.ndarray    # (P,) int32 first segment of the run
-    count: np.ndarray    # (P,) int32 segments in the run (≥ 1)
-    coords: np.ndarray   # (T, 3) int64 tile coordinates of the slab's tiles, sorted (i, j, k)
+    rows: np.ndarray  # (P,) int32 rows into _Glimmers  (small types: a slab holds many pairs)
+    tile: np.ndarray  # (P,) int32 compact tile number in the slab
+    brick: np.ndarray  # (P,) uint8 brick in the tile, 0 … 7 (its first voxel: _BRICK_ORIGIN[brick])
+    first: np.ndarray  # (P,) int32 first segment of the run
+    count: np.ndarray  # (P,) int32 segments in the run (≥ 1)
+    coords: np.ndarray  # (T, 3) int64 tile coordinates of the slab's tiles, sorted (i, j, k)
 
     @property
     def evaluations(self) -> int:
@@ -618,8 +641,9 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     tile_parts = []
     begin = 0
     while begin < inside.size:  # chunks of glimmers with about candidates_per_chunk candidate tiles
-        stop = max(begin + 1, int(np.searchsorted(ends, ends[begin] - per_glimmer[begin] + candidates_per_chunk,
-                                                  side="right")))
+        stop = max(
+            begin + 1, int(np.searchsorted(ends, ends[begin] - per_glimmer[begin] + candidates_per_chunk, side="right"))
+        )
         sel = inside[begin:stop]
         n = per_glimmer[begin:stop]
         rows = np.repeat(sel, n)
@@ -628,11 +652,16 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         k = local % d[:, 2]
         rest = local // d[:, 2]
         tiles = t_first[rows] + np.stack([rest // d[:, 1], rest % d[:, 1], k], axis=-1)
-        centre = (dmin + (tiles * TILE + 0.5 * TILE) * h).T                      # (3, C)
-        at = rows * count + np.arange(int(g.n_segments[sel].max()))[:, None]    # (segments, C)
-        near, far = _bounds(centre, [c.take(at) for c in start], [c.take(at) for c in direction],
-                            inv_len2.take(at), 0.5 * (TILE - 1) * h)
-        none = np.isinf(reach.take(at))                                           # no such segment
+        centre = (dmin + (tiles * TILE + 0.5 * TILE) * h).T  # (3, C)
+        at = rows * count + np.arange(int(g.n_segments[sel].max()))[:, None]  # (segments, C)
+        near, far = _bounds(
+            centre,
+            [c.take(at) for c in start],
+            [c.take(at) for c in direction],
+            inv_len2.take(at),
+            0.5 * (TILE - 1) * h,
+        )
+        none = np.isinf(reach.take(at))  # no such segment
         near[none] = far[none] = np.inf
         keep = np.logical_or.reduce(near <= reach.take(at), axis=0)
         far = far[:, keep].min(axis=0)
@@ -642,20 +671,24 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     rows, tiles, first, runs = (np.concatenate([p[i] for p in tile_parts]) for i in range(4))
 
     # The kept tiles' bricks, grouped by the tile's run (its segments gathered once for its 8 bricks).
-    offsets = ((_BRICK_ORIGIN + 0.5 * BRICK) * h).T[:, :, None]                  # (3, 8, 1)
+    offsets = ((_BRICK_ORIGIN + 0.5 * BRICK) * h).T[:, :, None]  # (3, 8, 1)
     parts = []
     per_chunk = max(1, candidates_per_chunk // _BRICKS_PER_TILE)
     order = np.argsort(runs, kind="stable")
     bounds = np.searchsorted(runs[order], np.arange(1, count + 2))
     for run in range(1, count + 1):
-        group = order[bounds[run - 1]:bounds[run]]
+        group = order[bounds[run - 1] : bounds[run]]
         for c in range(0, group.size, per_chunk):
-            pick = group[c:c + per_chunk]
-            at = (rows[pick] * count + first[pick])[None, :] + np.arange(run)[:, None]    # (run, M)
-            corner = (dmin + tiles[pick] * (TILE * h)).T[:, None, :] + offsets          # (3, 8, M)
-            near, far = _bounds(corner[:, None], [s.take(at)[:, None] for s in start],   # (run, 8, M)
-                                [s.take(at)[:, None] for s in direction], inv_len2.take(at)[:, None],
-                                0.5 * (BRICK - 1) * h)
+            pick = group[c : c + per_chunk]
+            at = (rows[pick] * count + first[pick])[None, :] + np.arange(run)[:, None]  # (run, M)
+            corner = (dmin + tiles[pick] * (TILE * h)).T[:, None, :] + offsets  # (3, 8, M)
+            near, far = _bounds(  # (run, 8, M)
+                corner[:, None],
+                [s.take(at)[:, None] for s in start],
+                [s.take(at)[:, None] for s in direction],
+                inv_len2.take(at)[:, None],
+                0.5 * (BRICK - 1) * h,
+            )
             far = far.min(axis=0)
             candidate = near <= far * (1 + 1e-6) + 1e-9 * h
             keep = np.logical_or.reduce(candidate & (near <= reach.take(at)[:, None]), axis=0)
@@ -671,8 +704,14 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
     unique, tile = np.unique(key, return_inverse=True)
     coords = np.stack([unique >> 42, (unique >> 21) & ((1 << 21) - 1), unique & ((1 << 21) - 1)], axis=-1)
-    return _Pairs(rows[pick].astype(np.int32), tile.reshape(-1).astype(np.int32), brick.astype(np.uint8),
-                  first.astype(np.int32), runs.astype(np.int32), coords.astype(np.int64))
+    return _Pairs(
+        rows[pick].astype(np.int32),
+        tile.reshape(-1).astype(np.int32),
+        brick.astype(np.uint8),
+        first.astype(np.int32),
+        runs.astype(np.int32),
+        coords.astype(np.int64),
+    )
 
 
 # ---------------------------------------------------------------------------------------------- evaluation
@@ -701,8 +740,16 @@ class _Contributions:
             np.add.at(self.sums[c, tiles].reshape(-1), bins, weights[c])  # unbuffered: repeated bins add up
 
 
-def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cutoff: float, filter2: float,
-              out: _Contributions, shadow=None):
+def _evaluate(
+    pairs: _Pairs,
+    chunk: np.ndarray,
+    g: _Glimmers,
+    grid: GridSpec,
+    cutoff: float,
+    filter2: float,
+    out: _Contributions,
+    shadow=None,
+):
     """Density of a chunk of (glimmer, brick) pairs, as broadcast arrays (4, 4, 4, P): the pairs run along
     the last axis, so every operation's inner loop is P long, whether it broadcasts over the voxels of a
     brick or over the pairs.
@@ -737,7 +784,7 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
     tmp = np.empty(box, f32)
     closer = np.empty(box, bool)
     segments = g.seg_mid.shape[1]
-    mids = g.seg_mid.reshape(-1, 3).T                   # (3, G·S) per component, for flat gathers
+    mids = g.seg_mid.reshape(-1, 3).T  # (3, G·S) per component, for flat gathers
     len2_64 = np.einsum("gsi,gsi->gs", g.seg_dir, g.seg_dir).reshape(-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         slopes = g.seg_dir.reshape(-1, 3).T * np.where(len2_64 > 0, 1.0 / len2_64, 0.0)  # u / |u|²
@@ -777,7 +824,7 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
         np.less(tmp_, best_, out=closer_)
         np.minimum(best_, tmp_, out=best_)
         np.add(t_, kt, out=t_)
-        np.copyto(t_raw_, closer_)                   # kt = kt · (1 − closer) + t · closer
+        np.copyto(t_raw_, closer_)  # kt = kt · (1 − closer) + t · closer
         t_ *= t_raw_
         np.subtract(f32(1.0), t_raw_, out=t_raw_)
         kt_ *= t_raw_
@@ -798,12 +845,12 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
     tmp *= -q
     tmp += 1.0
     np.square(tmp, out=tmp)
-    tmp *= g.sigma2[rows]                            # x = σ²w²
+    tmp *= g.sigma2[rows]  # x = σ²w²
     if filter2 > 0:
-        np.add(tmp, f32(filter2), out=t)             # x + f²
+        np.add(tmp, f32(filter2), out=t)  # x + f²
         np.divide(f32(filter2 * filter2), t, out=t)  # f⁴ / (x + f²)
-        t += tmp                                     # S
-        np.divide(tmp, t, out=tmp)                   # the amplitude's share left after filtering
+        t += tmp  # S
+        np.divide(tmp, t, out=tmp)  # the amplitude's share left after filtering
         np.divide(best, t, out=t)
         t *= f32(-0.5)
         np.exp(t, out=t)
@@ -851,6 +898,7 @@ def _evaluate(pairs: _Pairs, chunk: np.ndarray, g: _Glimmers, grid: GridSpec, cu
     bins = _BRICK_VOXEL_IN_TILE.reshape(-1).take(in_brick)  # the voxel's index in its tile
     bins += (local_tile.reshape(-1) * TILE_VOXELS).take(pair)
     if shadow is not None:  # obstacles: no density inside them, nor behind them as seen from the glimmer
+
         def closest(hits):  # the glimmers' closest chain points to the voxels of these hits
             return shadow.points_on_segments(at[hits], kt[hits].astype(np.float64) - seg[hits])
 
@@ -882,12 +930,20 @@ def _finish(grid, coords, sums, s: DensitySettings, stats) -> SparseVolume:
         np.multiply(kept(3 + c), inverse, out=velocity[..., c])
     density = -np.expm1(-weight)
     flame = -np.expm1(-neg_log_flame)
-    return SparseVolume(grid=grid, tile_coords=coords[keep], density=density, flame=flame,
-                        temperature=temperature, velocity=velocity, stats=stats)
+    return SparseVolume(
+        grid=grid,
+        tile_coords=coords[keep],
+        density=density,
+        flame=flame,
+        temperature=temperature,
+        velocity=velocity,
+        stats=stats,
+    )
 
 
-def _voxelize_slab(g: _Glimmers, grid: GridSpec, settings: DensitySettings, slab, chunk_voxels: int,
-                   obstacles=(), reach: float = 0.0):
+def _voxelize_slab(
+    g: _Glimmers, grid: GridSpec, settings: DensitySettings, slab, chunk_voxels: int, obstacles=(), reach: float = 0.0
+):
     """One slab's SparseVolume and its counts: (volume, tiles evaluated, evaluations, contributions, voxels
     the obstacles' shadow test covered)."""
     pairs = _pairs(g, grid, slab)
@@ -902,13 +958,26 @@ def _voxelize_slab(g: _Glimmers, grid: GridSpec, settings: DensitySettings, slab
     per_chunk = max(1, chunk_voxels // BRICK_VOXELS)
     order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
     for c in range(0, order.size, per_chunk):
-        _evaluate(pairs, order[c:c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
-    return (_finish(grid, pairs.coords, acc.sums, settings, {}), len(pairs.coords), pairs.evaluations, acc.total,
-            0 if shadow is None else shadow.near_voxels)
+        _evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
+    return (
+        _finish(grid, pairs.coords, acc.sums, settings, {}),
+        len(pairs.coords),
+        pairs.evaluations,
+        acc.total,
+        0 if shadow is None else shadow.near_voxels,
+    )
 
 
-def voxelize_slabs(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
-                   workers: int = 1, chunk_voxels: int = 1 << 18, obstacles=(), stats: dict | None = None):
+def voxelize_slabs(
+    frame: GlimmerFrame,
+    grid: GridSpec,
+    settings: DensitySettings | None = None,
+    *,
+    workers: int = 1,
+    chunk_voxels: int = 1 << 18,
+    obstacles=(),
+    stats: dict | None = None,
+):
     """``voxelize``, one slab at a time: an iterator of SparseVolumes holding the tiles of consecutive slabs
     along x, in order (each tile in exactly one), so a frame of any size can be written while only a slab's
     sums and grids are in memory. Their tiles, concatenated, are ``voxelize``'s, bit for bit. ``stats``, a
@@ -920,16 +989,25 @@ def voxelize_slabs(frame: GlimmerFrame, grid: GridSpec, settings: DensitySetting
         raise FireSettingsError(f"grid must be a GridSpec, got {type(grid).__name__}")
     chunk_voxels = check_number("chunk_voxels", chunk_voxels, low=512, high=1 << 30, integer=True)
     workers = check_number("workers", workers, low=1, high=256, integer=True)
-    return _slab_volumes(frame, grid, settings, workers, chunk_voxels, list(obstacles),
-                         {} if stats is None else stats)
+    return _slab_volumes(frame, grid, settings, workers, chunk_voxels, list(obstacles), {} if stats is None else stats)
 
 
 def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats):
     clock = time.perf_counter
     t0 = clock()
-    stats.update({"glimmers": len(frame), "evaluated_glimmers": 0, "evaluations": 0, "contributions": 0,
-                  "slabs": 0, "box_tiles": 0, "shadow_voxels": 0, "workers": 1,
-                  "seconds": {"prepare": 0.0, "evaluate": 0.0}})
+    stats.update(
+        {
+            "glimmers": len(frame),
+            "evaluated_glimmers": 0,
+            "evaluations": 0,
+            "contributions": 0,
+            "slabs": 0,
+            "box_tiles": 0,
+            "shadow_voxels": 0,
+            "workers": 1,
+            "seconds": {"prepare": 0.0, "evaluate": 0.0},
+        }
+    )
     if len(frame) == 0 or min(grid.inside_shape) == 0:
         return
     if grid.grid_to_world is not None:  # glimmers into the box's frame (rigid: distances, so d, are kept)
@@ -957,7 +1035,8 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
     pool = ThreadPoolExecutor(workers) if workers > 1 else None
     try:  # slabs are independent: threads give the same grids, bit for bit, as one
         for (volume, evaluated_tiles, evaluations, contributions, shadow_voxels), seconds in (
-                pool.map(run, slabs) if pool else map(run, slabs)):
+            pool.map(run, slabs) if pool else map(run, slabs)
+        ):
             stats["evaluations"] += evaluations
             stats["contributions"] += contributions
             stats["box_tiles"] += evaluated_tiles
@@ -971,8 +1050,15 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
             pool.shutdown(cancel_futures=True)
 
 
-def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
-             workers: int = 1, chunk_voxels: int = 1 << 18, obstacles=()) -> SparseVolume:
+def voxelize(
+    frame: GlimmerFrame,
+    grid: GridSpec,
+    settings: DensitySettings | None = None,
+    *,
+    workers: int = 1,
+    chunk_voxels: int = 1 << 18,
+    obstacles=(),
+) -> SparseVolume:
     """The frame's density, flame, temperature and velocity grids on ``grid``, stored sparsely.
 
     ``obstacles``: Obstacles (obstacles.py) as they are at the frame's time. No glimmer puts density inside
@@ -985,8 +1071,11 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
     bounds the temporaries of one broadcast evaluation (about 30 bytes per voxel); 2¹⁸ fits the L2 cache.
     """
     stats = {}
-    pieces = list(voxelize_slabs(frame, grid, settings, workers=workers, chunk_voxels=chunk_voxels,
-                                 obstacles=obstacles, stats=stats))
+    pieces = list(
+        voxelize_slabs(
+            frame, grid, settings, workers=workers, chunk_voxels=chunk_voxels, obstacles=obstacles, stats=stats
+        )
+    )
     start = time.perf_counter()
     volume = SparseVolume.concatenate(grid, pieces, stats)
     seconds = stats["seconds"]
@@ -996,8 +1085,9 @@ def voxelize(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | No
 
 
 # ---------------------------------------------------------------------------------------------- reference
-def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
-                       apply_cutoff: bool = True) -> dict:
+def brute_force_fields(
+    frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *, apply_cutoff: bool = True
+) -> dict:
     """The same grids as ``voxelize``, dense, in float64, by the plainest possible method: every voxel of
     the grid against every segment of every glimmer. For tests on small grids only.
 
@@ -1025,8 +1115,7 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
         p = np.asarray(frame.positions[gi, :length], np.float64)
         v = np.asarray(frame.velocities[gi, :length], np.float64)
         age = min(max(float(frame.age_fraction[gi]), 0.0), 1.0)
-        amplitude = min(max(s.amplitude * float(frame.mass[gi]) * (1 - s.amplitude_fade * age), 0.0),
-                        s.max_amplitude)
+        amplitude = min(max(s.amplitude * float(frame.mass[gi]) * (1 - s.amplitude_fade * age), 0.0), s.max_amplitude)
         sigma = s.sigma * s.thickness * (1 + s.sigma_growth * age) * float(frame.scale[gi])
         n_seg = max(length - 1, 1)
         best_r2 = np.full(len(x), np.inf)
@@ -1051,7 +1140,7 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
             width = 1 - q * np.abs(2 * best_s - 1)
         else:
             width = 1 - q * best_s
-        spread2 = (sigma * width) ** 2                       # the glimmer's own σ²w²
+        spread2 = (sigma * width) ** 2  # the glimmer's own σ²w²
         f2 = (s.voxel_filter * grid.voxel_size) ** 2
         filtered2 = spread2 + f2 * f2 / (spread2 + f2) if f2 > 0 else spread2
         with np.errstate(divide="ignore", invalid="ignore"):  # a zero-width tip (narrow_width 0) adds nothing
@@ -1076,8 +1165,9 @@ def brute_force_fields(frame: GlimmerFrame, grid: GridSpec, settings: DensitySet
     }
 
 
-def brute_force_density(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *,
-                        apply_cutoff: bool = True) -> np.ndarray:
+def brute_force_density(
+    frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *, apply_cutoff: bool = True
+) -> np.ndarray:
     """Dense reference density D = 1 − Π(1 − dᵢ) on ``grid`` (see brute_force_fields)."""
     return brute_force_fields(frame, grid, settings, apply_cutoff=apply_cutoff)["density"]
 
@@ -1101,5 +1191,5 @@ def reach_on(settings: DensitySettings, voxel_size: float, mass: float = 1.0, sc
     if amplitude <= s.cutoff:
         return 0.0
     widest_sigma = s.sigma * s.thickness * max(1.0, 1.0 + s.sigma_growth) * scale
-    spread2 = filtered_spread2(widest_sigma ** 2, (s.voxel_filter * voxel_size) ** 2)
+    spread2 = filtered_spread2(widest_sigma**2, (s.voxel_filter * voxel_size) ** 2)
     return math.sqrt(spread2) * math.sqrt(2.0 * math.log(amplitude / s.cutoff))

@@ -83,13 +83,12 @@ class EmberSettings:
         set_(self, "kick", check_number("ember kick", self.kick, low=0, high=1e3))
         set_(self, "drag_time", check_number("ember drag_time", self.drag_time, low=0, high=1e3, low_open=True))
         set_(self, "fall_speed", check_number("ember fall_speed", self.fall_speed, low=-1e3, high=1e3))
-        set_(self, "cooling_time", check_number("ember cooling_time", self.cooling_time, low=0, high=1e3,
-                                                low_open=True))
-        set_(self, "temperature", check_range("ember temperature", self.temperature, low=AIR_TEMPERATURE,
-                                              high=1e4))
+        set_(
+            self, "cooling_time", check_number("ember cooling_time", self.cooling_time, low=0, high=1e3, low_open=True)
+        )
+        set_(self, "temperature", check_range("ember temperature", self.temperature, low=AIR_TEMPERATURE, high=1e4))
         set_(self, "size", check_range("ember size", self.size, low=0, high=1e3, low_open=True))
-        set_(self, "max_count", check_number("ember max_count", self.max_count, low=0, high=10_000_000,
-                                             integer=True))
+        set_(self, "max_count", check_number("ember max_count", self.max_count, low=0, high=10_000_000, integer=True))
 
     @property
     def enabled(self) -> bool:
@@ -99,8 +98,7 @@ class EmberSettings:
 def ember_temperature(age, start_temperature, cooling_time):
     """Kelvin of embers ``age`` seconds old that were born at ``start_temperature`` and cool over ``cooling_time``
     seconds (one for all, or one each)."""
-    return AIR_TEMPERATURE + (np.asarray(start_temperature) - AIR_TEMPERATURE) * np.exp(-np.asarray(age)
-                                                                                          / cooling_time)
+    return AIR_TEMPERATURE + (np.asarray(start_temperature) - AIR_TEMPERATURE) * np.exp(-np.asarray(age) / cooling_time)
 
 
 class Embers(ParticleArrays):
@@ -125,8 +123,19 @@ class Embers(ParticleArrays):
         """Embers born in a step of ``dt`` seconds of a fire ``scale`` times the reference, before the cap."""
         return int(rng.poisson(settings.rate * dt / np.sqrt(scale)))
 
-    def shed(self, rng, count, chains, chain_velocities, lengths, rise_times, chain_step, weights,
-             settings: EmberSettings, scale: float = 1.0):
+    def shed(
+        self,
+        rng,
+        count,
+        chains,
+        chain_velocities,
+        lengths,
+        rise_times,
+        chain_step,
+        weights,
+        settings: EmberSettings,
+        scale: float = 1.0,
+    ):
         """``count`` embers from the flares whose chains are ``chains`` (F, C, 3) with the air's ``chain_velocities``
         (F, C, 3) there, ``lengths`` (F,) particles long, their bases' gas ``rise_times`` (F,) old, particles
         ``chain_step`` seconds apart, and with gas ``weights`` (F,), in a fire ``scale`` times the reference."""
@@ -162,8 +171,9 @@ class Embers(ParticleArrays):
         # while the ember is young: this keeps the step's error second order in time).
         half = 0.5 * dt
         buoyancy = np.exp(-(self.age + half) / (settings.cooling_time * time_scale))
-        air = field.velocity(self.position, self.rise_time + half, include_vortex_particles=True,
-                             buoyancy_scale=buoyancy)
+        air = field.velocity(
+            self.position, self.rise_time + half, include_vortex_particles=True, buoyancy_scale=buoyancy
+        )
         air[:, 2] -= settings.fall_speed * time_scale
         decay = np.exp(-dt / drag_time)
         slip = self.velocity - air
@@ -177,8 +187,11 @@ class Embers(ParticleArrays):
         self.position = moved
         self.age += dt
         self.rise_time += dt
-        alive = (self.age < self.lifetime) & np.all(np.isfinite(self.position), axis=1) \
+        alive = (
+            (self.age < self.lifetime)
+            & np.all(np.isfinite(self.position), axis=1)
             & np.all(np.isfinite(self.velocity), axis=1)
+        )
         self.keep(alive)
 
 
@@ -186,21 +199,24 @@ class Embers(ParticleArrays):
 class EmberFrame:
     """The embers of one frame, as the files hold them (metres, m/s, seconds, Kelvin; world space)."""
 
-    positions: np.ndarray      # (N, 3)
-    velocities: np.ndarray     # (N, 3)
-    ages: np.ndarray           # (N,)
-    temperatures: np.ndarray   # (N,)
-    sizes: np.ndarray          # (N,) radius
+    positions: np.ndarray  # (N, 3)
+    velocities: np.ndarray  # (N, 3)
+    ages: np.ndarray  # (N,)
+    temperatures: np.ndarray  # (N,)
+    sizes: np.ndarray  # (N,) radius
 
     def __len__(self):
         return self.positions.shape[0]
 
     @classmethod
     def of(cls, embers: Embers, settings: EmberSettings) -> EmberFrame:
-        return cls(embers.position.copy(), embers.velocity.copy(), embers.age.copy(),
-                   ember_temperature(embers.age, embers.start_temperature,
-                                     settings.cooling_time * embers.time_scale()),
-                   embers.size.copy())
+        return cls(
+            embers.position.copy(),
+            embers.velocity.copy(),
+            embers.age.copy(),
+            ember_temperature(embers.age, embers.start_temperature, settings.cooling_time * embers.time_scale()),
+            embers.size.copy(),
+        )
 
     @classmethod
     def empty(cls) -> EmberFrame:

@@ -27,9 +27,9 @@ from .validation import FireSettingsError
 class Footprint:
     """Where the fire stands: the emitters' horizontal extent now."""
 
-    centre: np.ndarray   # (3,) world: centre of the horizontal bounding box, at the lowest point's height
-    lowest: float        # world z of the emitters' lowest point
-    diameter: float      # D, metres (see footprint)
+    centre: np.ndarray  # (3,) world: centre of the horizontal bounding box, at the lowest point's height
+    lowest: float  # world z of the emitters' lowest point
+    diameter: float  # D, metres (see footprint)
 
 
 def footprint(sources) -> Footprint:
@@ -90,16 +90,33 @@ def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
     g, f, v = settings.glimmers, settings.field, settings.vortices
     return replace(
         settings,
-        glimmers=replace(g, length_interval=tuple(x * time for x in g.length_interval),
-                         chain_step=g.chain_step * time, flare_drag_time=g.flare_drag_time * time),
-        field=replace(f, buoyancy_max_speed=f.buoyancy_max_speed * speed, noise_amplitude=f.noise_amplitude * speed,
-                      noise_scale=f.noise_scale * length, noise_rate=f.noise_rate / time),
-        vortices=replace(v, strength=v.strength * speed, radius=tuple(x * length for x in v.radius),
-                         lifetime=tuple(x * time for x in v.lifetime), wander_rate=v.wander_rate / time),
+        glimmers=replace(
+            g,
+            length_interval=tuple(x * time for x in g.length_interval),
+            chain_step=g.chain_step * time,
+            flare_drag_time=g.flare_drag_time * time,
+        ),
+        field=replace(
+            f,
+            buoyancy_max_speed=f.buoyancy_max_speed * speed,
+            noise_amplitude=f.noise_amplitude * speed,
+            noise_scale=f.noise_scale * length,
+            noise_rate=f.noise_rate / time,
+        ),
+        vortices=replace(
+            v,
+            strength=v.strength * speed,
+            radius=tuple(x * length for x in v.radius),
+            lifetime=tuple(x * time for x in v.lifetime),
+            wander_rate=v.wander_rate / time,
+        ),
         puffing=replace(settings.puffing, strength=settings.puffing.strength * speed),
-        smoke=replace(settings.smoke, size=settings.smoke.size * length,
-                      lifetime=tuple(x * time for x in settings.smoke.lifetime),
-                      cooling_time=settings.smoke.cooling_time * time),
+        smoke=replace(
+            settings.smoke,
+            size=settings.smoke.size * length,
+            lifetime=tuple(x * time for x in settings.smoke.lifetime),
+            cooling_time=settings.smoke.cooling_time * time,
+        ),
     )
 
 

@@ -73,13 +73,13 @@ def radial_profile(distance, power, radius):
 class FlowElements:
     """Sources, sinks and vortices as arrays, so user primitives and vortex particles share one evaluation."""
 
-    centres: np.ndarray      # (K, 3)
-    axes: np.ndarray         # (K, 3) unit (vortices; ignored by sources and sinks)
-    powers: np.ndarray       # (K,) m/s; sinks carry negative power
-    radii: np.ndarray        # (K,) radius of influence R
-    core_radii: np.ndarray   # (K,) r_c (vortices)
-    falloffs: np.ndarray     # (K,) λ (vortices)
-    is_vortex: np.ndarray    # (K,) bool
+    centres: np.ndarray  # (K, 3)
+    axes: np.ndarray  # (K, 3) unit (vortices; ignored by sources and sinks)
+    powers: np.ndarray  # (K,) m/s; sinks carry negative power
+    radii: np.ndarray  # (K,) radius of influence R
+    core_radii: np.ndarray  # (K,) r_c (vortices)
+    falloffs: np.ndarray  # (K,) λ (vortices)
+    is_vortex: np.ndarray  # (K,) bool
 
     @classmethod
     def empty(cls) -> FlowElements:
@@ -113,19 +113,22 @@ class FlowElements:
         if table is None:
             v = self.is_vortex.astype(float)
             r, rc = self.radii, self.core_radii
-            table = np.vstack([
-                self.centres.T, self.axes.T,                                     # 0-2 centre, 3-5 axis
-                self.powers * v,                                                 # 6  vortex power
-                self.powers * (1.0 - v),                                         # 7  source/sink power
-                r,                                                               # 8  R
-                1.0 / r,                                                         # 9  1/R
-                rc,                                                              # 10 r_c
-                1.0 / rc,                                                        # 11 1/r_c
-                1.0 / self.falloffs,                                             # 12 1/λ
-                1.0 / vortex_fade_width(r, rc),                                  # 13 1/W (fade width)
-                r * r - np.einsum("ij,ij->i", self.centres, self.centres),       # 14 R² − |c|² (culling)
-                2.0 * self.centres.T,                                            # 15-17 2c (culling)
-            ])
+            table = np.vstack(
+                [
+                    self.centres.T,  # 0-2 centre
+                    self.axes.T,  # 3-5 axis
+                    self.powers * v,  # 6  vortex power
+                    self.powers * (1.0 - v),  # 7  source/sink power
+                    r,  # 8  R
+                    1.0 / r,  # 9  1/R
+                    rc,  # 10 r_c
+                    1.0 / rc,  # 11 1/r_c
+                    1.0 / self.falloffs,  # 12 1/λ
+                    1.0 / vortex_fade_width(r, rc),  # 13 1/W (fade width)
+                    r * r - np.einsum("ij,ij->i", self.centres, self.centres),  # 14 R² − |c|² (culling)
+                    2.0 * self.centres.T,  # 15-17 2c (culling)
+                ]
+            )
             self._packed = table
         return table
 
@@ -150,9 +153,9 @@ def element_velocity(points, elements: FlowElements):
     if flat.size == 0:
         return out
     pi, ei = np.divmod(flat, k)
-    e = np.take(table[:14], ei, axis=1)                   # (14, m): every constant of every pair
+    e = np.take(table[:14], ei, axis=1)  # (14, m): every constant of every pair
     o = np.take(points.T, pi, axis=1)
-    o -= e[0:3]                                           # (3, m) offsets from the centres
+    o -= e[0:3]  # (3, m) offsets from the centres
     d2 = np.einsum("ij,ij->j", o, o)
     d = np.sqrt(d2)
     along = np.einsum("ij,ij->j", o, e[3:6])
@@ -176,13 +179,13 @@ def element_velocity(points, elements: FlowElements):
 class RingVortices:
     """Ring vortices as arrays (puffing rings): the flow element kind that pinches a flame."""
 
-    centres: np.ndarray       # (K, 3)
-    axes: np.ndarray          # (K, 3) unit
-    ring_radii: np.ndarray    # (K,) R_ring
-    powers: np.ndarray        # (K,) m/s at the core's edge; > 0 rises (up through the middle)
-    core_radii: np.ndarray    # (K,) r_c
-    falloffs: np.ndarray      # (K,) λ
-    reaches: np.ndarray       # (K,) distance from the core circle where the swirl is zero, < R_ring
+    centres: np.ndarray  # (K, 3)
+    axes: np.ndarray  # (K, 3) unit
+    ring_radii: np.ndarray  # (K,) R_ring
+    powers: np.ndarray  # (K,) m/s at the core's edge; > 0 rises (up through the middle)
+    core_radii: np.ndarray  # (K,) r_c
+    falloffs: np.ndarray  # (K,) λ
+    reaches: np.ndarray  # (K,) distance from the core circle where the swirl is zero, < R_ring
 
     @classmethod
     def empty(cls) -> RingVortices:
@@ -229,9 +232,15 @@ class VelocityField:
     """The field of one step: settings, time, vortex particles and puffing rings fixed; evaluated at any
     points."""
 
-    def __init__(self, settings: FieldSettings, noise: PerlinNoise, time: float,
-                 vortex_particles: FlowElements | None = None, rings: RingVortices | None = None,
-                 obstacles=()):
+    def __init__(
+        self,
+        settings: FieldSettings,
+        noise: PerlinNoise,
+        time: float,
+        vortex_particles: FlowElements | None = None,
+        rings: RingVortices | None = None,
+        obstacles=(),
+    ):
         self.settings = settings
         self.noise = noise
         self.time = time
@@ -241,8 +250,9 @@ class VelocityField:
         self._all_elements = self.primitives.concatenate(self.vortex_particles)
         self.rings = rings if rings is not None else RingVortices.empty()
         # Blender's force fields (force_fields.py) and obstacles (obstacles.py) act after the terms above.
-        self.force_fields = ForceFieldSet(settings.force_fields, settings.field_weights,
-                                          settings.force_response_time, noise)
+        self.force_fields = ForceFieldSet(
+            settings.force_fields, settings.field_weights, settings.force_response_time, noise
+        )
         self.obstacles = tuple(obstacles)
 
     def velocity(self, points, rise_time, *, include_vortex_particles: bool = True, buoyancy_scale=None):
@@ -253,8 +263,7 @@ class VelocityField:
         that carries them."""
         points = np.asarray(points, dtype=float)
         s = self.settings
-        v = turbulence(self.noise, points, self.time, s.noise_amplitude, s.noise_scale, s.noise_rate,
-                       s.noise_octaves)
+        v = turbulence(self.noise, points, self.time, s.noise_amplitude, s.noise_scale, s.noise_rate, s.noise_octaves)
         v += self.wind
         if s.buoyancy != 0.0:
             rise = buoyant_speed(rise_time, s.buoyancy, s.buoyancy_max_speed)

@@ -50,8 +50,8 @@ FORCE_FIELD_KINDS = ("WIND", "FORCE", "VORTEX", "TURBULENCE", "DRAG")
 FIELD_SHAPES = ("POINT", "LINE", "PLANE")
 FALLOFF_TYPES = ("SPHERE", "TUBE", "CONE")
 Z_DIRECTIONS = ("BOTH", "POSITIVE", "NEGATIVE")
-TURBULENCE_OCTAVES = 3      # Blender's turbulence field: octaves 0, 1, 2 (amplitudes 1, ½, ¼, normalised)
-DRAG_CLAMP = 2.0            # Blender clamps both drag coefficients to 2
+TURBULENCE_OCTAVES = 3  # Blender's turbulence field: octaves 0, 1, 2 (amplitudes 1, ½, ¼, normalised)
+DRAG_CLAMP = 2.0  # Blender clamps both drag coefficients to 2
 _IDENTITY = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
 _TINY = 1e-12
 _NOISE_OFFSET = np.array([101.37, -57.13, 211.71])
@@ -104,22 +104,38 @@ class ForceField:
         name = f"{self.kind.lower()} field"
         _set(self, "transform", _check_matrix(f"{name} transform", self.transform))
         shape = self.shape if self.shape is not None else ("PLANE" if self.kind in ("WIND", "VORTEX") else "POINT")
-        _set(self, "shape", check_choice(f"{name} shape", shape, ("POINT", "PLANE") if self.kind == "VORTEX"
-                                         else FIELD_SHAPES))
+        _set(
+            self,
+            "shape",
+            check_choice(f"{name} shape", shape, ("POINT", "PLANE") if self.kind == "VORTEX" else FIELD_SHAPES),
+        )
         flow = self.flow if self.flow is not None else (1.0 if self.kind == "WIND" else 0.0)
         _set(self, "flow", check_number(f"{name} flow", flow, low=0, high=1e6))
         _set(self, "strength", check_number(f"{name} strength", self.strength, low=-1e6, high=1e6))
         check_choice(f"{name} falloff_type", self.falloff_type, FALLOFF_TYPES)
         check_choice(f"{name} z_direction", self.z_direction, Z_DIRECTIONS)
-        for attr, high in (("falloff_power", 10), ("radial_falloff", 10), ("distance_min", 1e6),
-                           ("distance_max", 1e6), ("radial_min", 1e6), ("radial_max", 1e6), ("size", 1e6)):
+        for attr, high in (
+            ("falloff_power", 10),
+            ("radial_falloff", 10),
+            ("distance_min", 1e6),
+            ("distance_max", 1e6),
+            ("radial_min", 1e6),
+            ("radial_max", 1e6),
+            ("size", 1e6),
+        ):
             _set(self, attr, check_number(f"{name} {attr}", getattr(self, attr), low=0, high=high))
         # Blender stores Linear drag in the strength, so any field may carry a negative one; a Drag only
         # ever slows the gas (negative coefficients act as none).
         for attr in ("linear_drag", "quadratic_drag"):
             _set(self, attr, check_number(f"{name} {attr}", getattr(self, attr), low=-1e6, high=1e6))
-        for attr in ("use_min_distance", "use_max_distance", "use_radial_min", "use_radial_max",
-                     "use_gravity_falloff", "use_global_coords"):
+        for attr in (
+            "use_min_distance",
+            "use_max_distance",
+            "use_radial_min",
+            "use_radial_max",
+            "use_gravity_falloff",
+            "use_global_coords",
+        ):
             _set(self, attr, bool(getattr(self, attr)))
 
     @property
@@ -191,20 +207,19 @@ def field_falloff(field: ForceField, geometry: _Evaluated):
     """Blender's falloff of one field at the points (weights not included)."""
     f = field
     if f.falloff_type == "SPHERE":
-        out = _falloff(geometry.distance, f.use_min_distance, f.distance_min, f.use_max_distance, f.distance_max,
-                       f.falloff_power)
+        out = _falloff(
+            geometry.distance, f.use_min_distance, f.distance_min, f.use_max_distance, f.distance_max, f.falloff_power
+        )
     else:
         along = np.abs(geometry.height)
-        out = _falloff(along, f.use_min_distance, f.distance_min, f.use_max_distance, f.distance_max,
-                       f.falloff_power)
+        out = _falloff(along, f.use_min_distance, f.distance_min, f.use_max_distance, f.distance_max, f.falloff_power)
         if f.falloff_type == "TUBE":
             radial = np.sqrt(np.einsum("ij,ij->i", geometry.radial, geometry.radial))
         else:
             length = np.sqrt(np.einsum("ij,ij->i", geometry.v, geometry.v))
             cosine = np.divide(geometry.height, length, out=np.ones_like(length), where=length > _TINY)
             radial = np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
-        out = out * _falloff(radial, f.use_radial_min, f.radial_min, f.use_radial_max, f.radial_max,
-                             f.radial_falloff)
+        out = out * _falloff(radial, f.use_radial_min, f.radial_min, f.use_radial_max, f.radial_max, f.radial_falloff)
     if f.z_direction == "POSITIVE":
         out = np.where(geometry.height < 0, 0.0, out)
     elif f.z_direction == "NEGATIVE":
@@ -278,8 +293,13 @@ class ForceFieldSet:
         self.constant = np.zeros(3)
         varying = []
         for f in self.movers:
-            if f.kind == "WIND" and f.falloff_type == "SPHERE" and f.falloff_power == 0 and not (
-                    f.use_max_distance or f.use_min_distance) and f.z_direction == "BOTH":
+            if (
+                f.kind == "WIND"
+                and f.falloff_type == "SPHERE"
+                and f.falloff_power == 0
+                and not (f.use_max_distance or f.use_min_distance)
+                and f.z_direction == "BOTH"
+            ):
                 geometry_z = f.matrix[:3, 2]
                 norm = float(np.linalg.norm(geometry_z))
                 z = geometry_z / norm if norm > _TINY else np.array([0.0, 0.0, 1.0])
@@ -319,4 +339,3 @@ class ForceFieldSet:
             speed = np.sqrt(np.einsum("ij,ij->i", v, v))
             v = v * drag_factor(speed, speed2_coefficient, speed_coefficient, self.response_time)[:, None]
         return v
-

@@ -15,15 +15,15 @@ import numpy as np
 class GlimmerFrame:
     time: float
     step: int
-    positions: np.ndarray     # (G, P, 3) float32 chain particles; rows past ``lengths`` repeat the last one
-    velocities: np.ndarray    # (G, P, 3) float32 gas velocity at each particle, m/s
-    lengths: np.ndarray       # (G,) int32 particles in use, >= 1
-    detached: np.ndarray      # (G,) bool: widest at mid-length (detached) or at the base (attached)
+    positions: np.ndarray  # (G, P, 3) float32 chain particles; rows past ``lengths`` repeat the last one
+    velocities: np.ndarray  # (G, P, 3) float32 gas velocity at each particle, m/s
+    lengths: np.ndarray  # (G,) int32 particles in use, >= 1
+    detached: np.ndarray  # (G,) bool: widest at mid-length (detached) or at the base (attached)
     age_fraction: np.ndarray  # (G,) float32 age / lifetime in [0, 1]
-    mass: np.ndarray          # (G,) float32
-    ident: np.ndarray         # (G,) int64 stable glimmer ids
-    scale: np.ndarray         # (G,) float32 fire size at birth over the reference (FireSizeSettings): the
-                              # glimmer's thickness is DensitySettings.thickness × scale
+    mass: np.ndarray  # (G,) float32
+    ident: np.ndarray  # (G,) int64 stable glimmer ids
+    scale: np.ndarray  # (G,) float32 fire size at birth over the reference (FireSizeSettings): the
+    # glimmer's thickness is DensitySettings.thickness × scale
 
     def __len__(self):
         return self.lengths.shape[0]

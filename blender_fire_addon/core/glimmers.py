@@ -13,20 +13,20 @@ from .validation import StateError, state_array
 
 # Per-glimmer arrays and their dtypes; the chain arrays are (N, P, 3) with P the chain capacity.
 SCALAR_FIELDS = {
-    "ident": np.int64,            # unique id, stable across steps (for previews and tests)
-    "change_count": np.int32,     # length changes so far
-    "max_length": np.int32,       # particles at full length
-    "interval": np.float64,       # seconds between length changes
-    "timer": np.float64,          # seconds until the next length change
+    "ident": np.int64,  # unique id, stable across steps (for previews and tests)
+    "change_count": np.int32,  # length changes so far
+    "max_length": np.int32,  # particles at full length
+    "interval": np.float64,  # seconds between length changes
+    "timer": np.float64,  # seconds until the next length change
     "age": np.float64,
-    "attached_for_life": bool,    # the glimmer's type
-    "detached": bool,             # has left the surface
+    "attached_for_life": bool,  # the glimmer's type
+    "detached": bool,  # has left the surface
     "speed_multiplier": np.float64,
     "mass": np.float64,
-    "source": np.int32,           # index of the source it was born at
-    "anchor_index": np.int64,     # triangle on a surface source
-    "rise_time": np.float64,      # seconds the base has been rising (0 while attached)
-    "scale": np.float64,          # size of the fire at the glimmer's birth, as a multiple of the reference
+    "source": np.int32,  # index of the source it was born at
+    "anchor_index": np.int64,  # triangle on a surface source
+    "rise_time": np.float64,  # seconds the base has been rising (0 while attached)
+    "scale": np.float64,  # size of the fire at the glimmer's birth, as a multiple of the reference
 }
 VECTOR_FIELDS = ("anchor_coords", "base", "frame_velocity")
 CHAIN_FIELDS = ("chain", "chain_velocity")
@@ -106,8 +106,12 @@ class Glimmers:
 
     def finite_rows(self) -> np.ndarray:
         """(N,) True where every particle, velocity and base of the glimmer is a finite number."""
-        return (np.isfinite(self.chain).all(axis=(1, 2)) & np.isfinite(self.chain_velocity).all(axis=(1, 2))
-                & np.isfinite(self.base).all(axis=1) & np.isfinite(self.frame_velocity).all(axis=1))
+        return (
+            np.isfinite(self.chain).all(axis=(1, 2))
+            & np.isfinite(self.chain_velocity).all(axis=(1, 2))
+            & np.isfinite(self.base).all(axis=1)
+            & np.isfinite(self.frame_velocity).all(axis=1)
+        )
 
     def state(self) -> dict:
         out = {name: getattr(self, name) for name in (*SCALAR_FIELDS, *VECTOR_FIELDS, *CHAIN_FIELDS)}

@@ -66,8 +66,11 @@ class LightTableSettings:
         object.__setattr__(self, "cells", cells)
         object.__setattr__(self, "jitter", check_number("jitter", self.jitter, low=0, high=0.5))
         object.__setattr__(self, "strength", check_number("light strength", self.strength, low=0, high=1e6))
-        object.__setattr__(self, "watts_per_square_metre", check_number(
-            "watts_per_square_metre", self.watts_per_square_metre, low=0, high=1e9))
+        object.__setattr__(
+            self,
+            "watts_per_square_metre",
+            check_number("watts_per_square_metre", self.watts_per_square_metre, low=0, high=1e9),
+        )
         object.__setattr__(self, "seed", check_number("seed", self.seed, low=0, high=2**63 - 1, integer=True))
 
     @property
@@ -79,11 +82,11 @@ class LightTableSettings:
 class LightTable:
     """One frame's lights, cell (i, j, k) at row (i·ny + j)·nz + k."""
 
-    positions: np.ndarray     # (L, 3) float32 world metres
-    powers: np.ndarray        # (L,) float32 watts
-    colours: np.ndarray       # (L, 3) float32 linear RGB, brightest channel 1 (black where nothing burns)
+    positions: np.ndarray  # (L, 3) float32 world metres
+    powers: np.ndarray  # (L,) float32 watts
+    colours: np.ndarray  # (L, 3) float32 linear RGB, brightest channel 1 (black where nothing burns)
     temperatures: np.ndarray  # (L,) float32 Kelvin, density-weighted mean in the cell (0 where empty)
-    bounds: tuple             # (min, max) corners of the table's box, in the grid's space (see GridSpec)
+    bounds: tuple  # (min, max) corners of the table's box, in the grid's space (see GridSpec)
 
     def __len__(self):
         return self.powers.shape[0]
@@ -99,8 +102,9 @@ def _jitter_generator(seed: int, frame: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, 0 if frame >= 0 else 1, abs(frame)]))
 
 
-def light_bounds(emitter_points, fire: FireSettings, density: DensitySettings, grid: GridSpec,
-                 scale: float = 1.0) -> tuple:
+def light_bounds(
+    emitter_points, fire: FireSettings, density: DensitySettings, grid: GridSpec, scale: float = 1.0
+) -> tuple:
     """The box, in the grid's space, a bake's light table should cover from start to end (module docstring).
 
     ``emitter_points``: (N, 3) world points the emitters cover during the bake, e.g. every source's
@@ -119,10 +123,15 @@ def light_bounds(emitter_points, fire: FireSettings, density: DensitySettings, g
     g, f = fire.glimmers, fire.field
     h = g.chain_step
     tau = (np.arange(g.max_length[1] - 1) + 1.0) * h
-    chain = h * g.speed_multiplier[1] * (len(tau) * np.asarray(f.wind, np.float64)
-                                         + np.array([0.0, 0.0, buoyant_speed(tau, f.buoyancy,
-                                                                              f.buoyancy_max_speed).sum()]))
-    chain = grid.to_grid(chain) - grid.to_grid(np.zeros(3))     # a direction: rotated only
+    chain = (
+        h
+        * g.speed_multiplier[1]
+        * (
+            len(tau) * np.asarray(f.wind, np.float64)
+            + np.array([0.0, 0.0, buoyant_speed(tau, f.buoyancy, f.buoyancy_max_speed).sum()])
+        )
+    )
+    chain = grid.to_grid(chain) - grid.to_grid(np.zeros(3))  # a direction: rotated only
     margin = reach_on(density, grid.voxel_size, mass=g.mass[1], scale=scale)
     lo = np.maximum(points.min(axis=0) - margin + np.minimum(chain, 0.0), domain[0])
     hi = np.minimum(points.max(axis=0) + margin + np.maximum(chain, 0.0), domain[1])
@@ -131,8 +140,14 @@ def light_bounds(emitter_points, fire: FireSettings, density: DensitySettings, g
     return lo, hi
 
 
-def light_table(volume: SparseVolume, settings: LightTableSettings | None = None, frame: int = 0,
-                bounds=None, *, flame_thickness: float) -> LightTable:
+def light_table(
+    volume: SparseVolume,
+    settings: LightTableSettings | None = None,
+    frame: int = 0,
+    bounds=None,
+    *,
+    flame_thickness: float,
+) -> LightTable:
     """The light table of one voxelized frame.
 
     ``flame_thickness``: the glimmers' thickness in metres (``DensitySettings.thickness`` times the fire's scale,
@@ -149,8 +164,15 @@ class LightSums:
     """The light table of a frame built piece by piece: ``add`` each SparseVolume of the frame (e.g. the
     slabs of ``voxelize_slabs``, as they are written), then ``table``. Arguments as for ``light_table``."""
 
-    def __init__(self, grid: GridSpec, settings: LightTableSettings | None = None, frame: int = 0, bounds=None, *,
-                 flame_thickness: float):
+    def __init__(
+        self,
+        grid: GridSpec,
+        settings: LightTableSettings | None = None,
+        frame: int = 0,
+        bounds=None,
+        *,
+        flame_thickness: float,
+    ):
         s = settings or LightTableSettings()
         self.flame_thickness = check_number("flame_thickness", flame_thickness, low=0, high=1e4, low_open=True)
         if not isinstance(s, LightTableSettings):
@@ -178,15 +200,19 @@ class LightSums:
             centre = grid.domain_min[a] + (volume.tile_coords[:, a, None] * TILE + local + 0.5) * grid.voxel_size
             step = self.cell_size[a] if self.cell_size[a] > 0 else 1.0
             axis_cells.append(np.clip(np.floor((centre - self.lo[a]) / step), 0, cells[a] - 1).astype(np.int64))
-        index = ((axis_cells[0][:, :, None, None] * cells[1] + axis_cells[1][:, None, :, None]) * cells[2]
-                 + axis_cells[2][:, None, None, :])
+        index = (axis_cells[0][:, :, None, None] * cells[1] + axis_cells[1][:, None, :, None]) * cells[2] + axis_cells[
+            2
+        ][:, None, None, :]
         density = volume.density.reshape(-1)
         count = self.settings.light_count
         self.mass += np.bincount(index.reshape(-1), weights=density, minlength=count) * grid.voxel_volume
-        self.glowing += np.bincount(index.reshape(-1), weights=volume.flame.reshape(-1),
-                                    minlength=count) * grid.voxel_volume
-        self.heat += np.bincount(index.reshape(-1), weights=density * volume.temperature.reshape(-1),
-                                 minlength=count) * grid.voxel_volume
+        self.glowing += (
+            np.bincount(index.reshape(-1), weights=volume.flame.reshape(-1), minlength=count) * grid.voxel_volume
+        )
+        self.heat += (
+            np.bincount(index.reshape(-1), weights=density * volume.temperature.reshape(-1), minlength=count)
+            * grid.voxel_volume
+        )
         return self
 
     def table(self) -> LightTable:
@@ -224,9 +250,9 @@ def _cie_1931(wavelength):
     return np.stack([x, y, z], axis=-1)
 
 
-_XYZ_TO_LINEAR_SRGB = np.array([[3.2404542, -1.5371385, -0.4985314],
-                                [-0.9692660, 1.8760108, 0.0415560],
-                                [0.0556434, -0.2040259, 1.0572252]])
+_XYZ_TO_LINEAR_SRGB = np.array(
+    [[3.2404542, -1.5371385, -0.4985314], [-0.9692660, 1.8760108, 0.0415560], [0.0556434, -0.2040259, 1.0572252]]
+)
 _CMF = _cie_1931(_WAVELENGTHS_NM)  # (W, 3)
 
 
@@ -239,7 +265,7 @@ def blackbody_rgb(kelvin) -> np.ndarray:
     wavelength_m = _WAVELENGTHS_NM * 1e-9
     c2 = 1.438776877e-2  # second radiation constant h·c/k, m·K
     with np.errstate(over="ignore"):
-        radiance = wavelength_m ** -5 / np.expm1(c2 / (wavelength_m * safe))  # (…, W), unnormalised
+        radiance = wavelength_m**-5 / np.expm1(c2 / (wavelength_m * safe))  # (…, W), unnormalised
     xyz = radiance @ _CMF
     rgb = np.clip(xyz @ _XYZ_TO_LINEAR_SRGB.T, 0.0, None)
     peak = rgb.max(axis=-1, keepdims=True)

@@ -70,8 +70,9 @@ class VolumeMap:
         else:
             arr = np.asarray(values, dtype=np.float32)
             if arr.ndim != 3 or min(arr.shape) < 1:
-                raise FireSettingsError(f"{name} must be a 3D array (x, y, z) or a function of points, "
-                                        f"got shape {arr.shape}")
+                raise FireSettingsError(
+                    f"{name} must be a 3D array (x, y, z) or a function of points, got shape {arr.shape}"
+                )
             if not np.all(np.isfinite(arr)):
                 raise FireSettingsError(f"{name} holds NaN or infinite values")
             self.values = np.clip(arr, 0.0, None)
@@ -95,8 +96,9 @@ class VolumeMap:
         if self.function is not None:
             out = np.asarray(self.function(points), dtype=float).reshape(-1)
             if out.shape[0] != points.shape[0]:
-                raise FireSettingsError(f"{self.name} function returned {out.shape[0]} values for "
-                                        f"{points.shape[0]} points")
+                raise FireSettingsError(
+                    f"{self.name} function returned {out.shape[0]} values for {points.shape[0]} points"
+                )
             return np.clip(np.nan_to_num(out, nan=0.0), 0.0, None)
         shape = np.array(self.values.shape)
         # Voxel centres sit at (i + 0.5) / n of the box, like image pixels.

@@ -29,12 +29,17 @@ VDB_BYTES_PER_VOXEL = sum(GRID_VALUE_BYTES.values()) + VDB_NODE_BYTES_PER_VOXEL
 SLAB_BYTES_PER_VOXEL = 80
 """Bytes per voxel of one slab while it is made: six float32 sums (24 B), the finished tiles (24 B), and
 copies on the way into OpenVDB."""
-FIXED_BYTES = 300 * 2 ** 20
+FIXED_BYTES = 300 * 2**20
 """The rest of a frame's work: the glimmers, their (glimmer, brick) pairs, the state and light table."""
 
 
-def touched_tiles(grid: GridSpec, fire_box=None, max_glimmers: int | None = None,
-                  density: DensitySettings | None = None, chain_length: float | None = None) -> int:
+def touched_tiles(
+    grid: GridSpec,
+    fire_box=None,
+    max_glimmers: int | None = None,
+    density: DensitySettings | None = None,
+    chain_length: float | None = None,
+) -> int:
     """Tiles of 8³ voxels the fire can touch: those of the domain, at most those of ``fire_box`` ((min, max)
     in the grid's space), at most ``max_glimmers`` times the tiles one glimmer can cover (a capsule of its
     reach around a chain ``chain_length`` metres long)."""
@@ -49,8 +54,8 @@ def touched_tiles(grid: GridSpec, fire_box=None, max_glimmers: int | None = None
     if max_glimmers is not None and density is not None and chain_length is not None:
         tile_m = TILE * grid.voxel_size
         radius = reach_on(density, grid.voxel_size) + tile_m * math.sqrt(3.0)  # whole tiles around the capsule
-        capsule = math.pi * radius ** 2 * chain_length + 4.0 / 3.0 * math.pi * radius ** 3
-        tiles = min(tiles, int(max_glimmers * math.ceil(capsule / tile_m ** 3)))
+        capsule = math.pi * radius**2 * chain_length + 4.0 / 3.0 * math.pi * radius**3
+        tiles = min(tiles, int(max_glimmers * math.ceil(capsule / tile_m**3)))
     return tiles
 
 
@@ -68,10 +73,17 @@ def frame_bytes(grid: GridSpec, tiles: int, grids=None, smoke_divisor: int | Non
     inside = np.asarray(grid.inside_shape, np.int64)
     cross_section = int(-(-inside[1] // TILE) * -(-inside[2] // TILE))
     slab_tiles = min(tiles, max(1, _SLAB_TILES // cross_section) * cross_section)
-    smoke = 0 if smoke_divisor is None else int(np.prod(inside)) // smoke_divisor ** 3 * (
-        GRID_VALUE_BYTES["density"] + VDB_NODE_BYTES_PER_VOXEL)
-    return int(tiles * TILE_VOXELS * vdb_bytes_per_voxel(grids) + slab_tiles * TILE_VOXELS * SLAB_BYTES_PER_VOXEL
-               + smoke + FIXED_BYTES)
+    smoke = (
+        0
+        if smoke_divisor is None
+        else int(np.prod(inside)) // smoke_divisor**3 * (GRID_VALUE_BYTES["density"] + VDB_NODE_BYTES_PER_VOXEL)
+    )
+    return int(
+        tiles * TILE_VOXELS * vdb_bytes_per_voxel(grids)
+        + slab_tiles * TILE_VOXELS * SLAB_BYTES_PER_VOXEL
+        + smoke
+        + FIXED_BYTES
+    )
 
 
 def chain_length(fire) -> float:

@@ -78,7 +78,7 @@ class _Triangles:
     def __init__(self, vertices, triangles):
         a, b, c = (vertices[triangles[:, i]].T for i in range(3))
         self.corners = (a, b, c)
-        self.edges = (b - a, c - b, a - c)                       # edge i starts at corner i
+        self.edges = (b - a, c - b, a - c)  # edge i starts at corner i
         normal = np.cross(self.edges[0].T, (c - a).T).T
         area2 = np.sqrt(np.einsum("ij,ij->j", normal, normal))
         self.flat = area2 > 1e-12 * np.maximum(np.einsum("ij,ij->j", self.edges[0], self.edges[0]), _TINY)
@@ -147,8 +147,9 @@ class TrilinearGrid:
         self._last_node = (n - 1)[:, None].astype(float)
         self._last_cell = (n - 2)[:, None]
         self._strides = (int(n[1] * n[2]), int(n[2]))
-        self._corner_offsets = np.array([dx * n[1] * n[2] + dy * n[2] + dz
-                                         for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)])[:, None]
+        self._corner_offsets = np.array(
+            [dx * n[1] * n[2] + dy * n[2] + dz for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)]
+        )[:, None]
 
     @property
     def nbytes(self) -> int:
@@ -178,17 +179,17 @@ class TrilinearGrid:
         """Trilinear value (N,) at (N, 3) points."""
         flat, f = self._cells(points)
         c = self._corners(flat)
-        c = c[0] + (c[1] - c[0]) * f[0]      # along x: (2, 2, N) over (y, z)
-        c = c[0] + (c[1] - c[0]) * f[1]      # along y
-        return c[0] + (c[1] - c[0]) * f[2]   # along z
+        c = c[0] + (c[1] - c[0]) * f[0]  # along x: (2, 2, N) over (y, z)
+        c = c[0] + (c[1] - c[0]) * f[1]  # along y
+        return c[0] + (c[1] - c[0]) * f[2]  # along z
 
     def sample(self, points):
         """Trilinear value (N,) and its gradient (N, 3) at (N, 3) points."""
         flat, f = self._cells(points)
         c = self._corners(flat)
-        dx = c[1] - c[0]                     # (2, 2, N) x-differences over (y, z)
-        cx = c[0] + dx * f[0]                # interpolated along x
-        dy = cx[1] - cx[0]                   # (2, N) y-differences over z
+        dx = c[1] - c[0]  # (2, 2, N) x-differences over (y, z)
+        cx = c[0] + dx * f[0]  # interpolated along x
+        dy = cx[1] - cx[0]  # (2, N) y-differences over z
         cy = cx[0] + dy * f[1]
         dz = cy[1] - cy[0]
         value = cy[0] + dz * f[2]
@@ -210,8 +211,17 @@ class MeshDistanceField:
     is farther than exact_radius from the surface.
     """
 
-    def __init__(self, vertices, triangles, spacing: float, exact_radius: float, *, name="obstacle",
-                 margin: float = 0.0, _previous: MeshDistanceField | None = None):
+    def __init__(
+        self,
+        vertices,
+        triangles,
+        spacing: float,
+        exact_radius: float,
+        *,
+        name="obstacle",
+        margin: float = 0.0,
+        _previous: MeshDistanceField | None = None,
+    ):
         self.name = name
         vertices, triangles = check_mesh(vertices, triangles, name)
         self.spacing = check_number(f"{name} spacing", spacing, low=0, high=1e4, low_open=True)
@@ -227,8 +237,10 @@ class MeshDistanceField:
             hi = vertices.max(axis=0) + self.exact_radius + h + self.margin
             self.shape = tuple(int(n) for n in np.ceil((hi - lo) / h).astype(np.int64) + 1)
             if int(np.prod([float(n) for n in self.shape])) > 64_000_000:
-                raise FireSettingsError(f"{name}: the distance grid would have {self.shape} nodes; use a larger "
-                                        f"spacing (now {h:g} m) for an obstacle this size")
+                raise FireSettingsError(
+                    f"{name}: the distance grid would have {self.shape} nodes; use a larger "
+                    f"spacing (now {h:g} m) for an obstacle this size"
+                )
             self.origin = lo
         self.triangle_count = len(triangles)
         tris = _Triangles(vertices, triangles)
@@ -244,18 +256,32 @@ class MeshDistanceField:
         fraction of the reach per step; a new grid when the mesh no longer fits this one."""
         v = np.asarray(vertices, dtype=float)
         h = self.spacing
-        fits = (len(triangles) == self.triangle_count
-                and np.all(v.min(axis=0) - self.exact_radius - h >= self.origin)
-                and np.all(v.max(axis=0) + self.exact_radius + h <= self.origin + (np.asarray(self.shape) - 1) * h))
-        return MeshDistanceField(v, triangles, self.spacing, self.exact_radius, name=self.name, margin=self.margin,
-                                 _previous=self if fits else None)
+        fits = (
+            len(triangles) == self.triangle_count
+            and np.all(v.min(axis=0) - self.exact_radius - h >= self.origin)
+            and np.all(v.max(axis=0) + self.exact_radius + h <= self.origin + (np.asarray(self.shape) - 1) * h)
+        )
+        return MeshDistanceField(
+            v,
+            triangles,
+            self.spacing,
+            self.exact_radius,
+            name=self.name,
+            margin=self.margin,
+            _previous=self if fits else None,
+        )
 
     def state(self) -> dict:
         """The field as plain arrays (for a simulation's saved state: a deformed field is not rebuilt
         bit for bit from its mesh alone, since it grew from the previous ones)."""
-        return {"values": self.values, "owner": self._owner, "origin": self.origin,
-                "numbers": np.array([self.spacing, self.exact_radius, self.margin, float(self.closed),
-                                     float(self.triangle_count)])}
+        return {
+            "values": self.values,
+            "owner": self._owner,
+            "origin": self.origin,
+            "numbers": np.array(
+                [self.spacing, self.exact_radius, self.margin, float(self.closed), float(self.triangle_count)]
+            ),
+        }
 
     @classmethod
     def from_state(cls, state: dict, name: str = "obstacle") -> MeshDistanceField:
@@ -297,16 +323,15 @@ class MeshDistanceField:
             last = np.minimum(np.floor((tris.hi.T + h - self.origin) / h), n - 1).astype(np.int64)
             tri, node = _enumerate_boxes(first, last)
             flat = (node[:, 0] * n[1] + node[:, 1]) * n[2] + node[:, 2]
-        distance = point_triangle_distance(self.origin + node * h, vertices, triangles,
-                                           np.arange(len(tri)), tri, tris)
+        distance = point_triangle_distance(self.origin + node * h, vertices, triangles, np.arange(len(tri)), tri, tris)
         best = np.full(size, np.inf)
         np.minimum.at(best, flat, distance)
         winner = np.flatnonzero(distance == best[flat])
         owner = np.full(size, -1, np.int64)
-        owner[flat[winner]] = tri[winner]                      # ties: any of the closest triangles
+        owner[flat[winner]] = tri[winner]  # ties: any of the closest triangles
         self.pair_count = int(tri.size)
         self._propagate(owner, best, vertices, triangles, tris)
-        owner[best >= self.exact_radius] = -1                  # beyond the reach: no owner to hand on
+        owner[best >= self.exact_radius] = -1  # beyond the reach: no owner to hand on
         self._owner = owner
         return np.minimum(best, self.exact_radius).reshape(self.shape)
 
@@ -322,7 +347,7 @@ class MeshDistanceField:
         measured = 0
         fresh = np.flatnonzero(owner >= 0)
         for _ in range(4 * int(np.ceil(r / h)) + 4):
-            fresh = fresh[best[fresh] < r]          # a node beyond r offers nothing: its neighbours are too
+            fresh = fresh[best[fresh] < r]  # a node beyond r offers nothing: its neighbours are too
             if fresh.size == 0:
                 break
             ijk = np.stack(np.unravel_index(fresh, self.shape), axis=1)
@@ -342,7 +367,7 @@ class MeshDistanceField:
             points = self.origin + np.stack(np.unravel_index(dst, self.shape), axis=1) * h
             d = point_triangle_distance(points, vertices, triangles, np.arange(dst.size), cand, tris)
             measured += d.size
-            improved = d < best[dst] - 1e-9 * h    # not rounding: equidistant triangles would trade nodes forever
+            improved = d < best[dst] - 1e-9 * h  # not rounding: equidistant triangles would trade nodes forever
             dst, cand, d = dst[improved], cand[improved], d[improved]
             if dst.size == 0:
                 break
@@ -366,7 +391,7 @@ class MeshDistanceField:
         first = np.maximum(np.ceil((tris.lo[:2].T - nudge - self.origin[:2]) / h), 0).astype(np.int64)
         last = np.minimum(np.floor((tris.hi[:2].T - nudge - self.origin[:2]) / h), n[:2] - 1).astype(np.int64)
         tri, column = _enumerate_boxes(first, last)
-        q = (self.origin[:2] + column * h + nudge).T                              # (2, P) ray positions
+        q = (self.origin[:2] + column * h + nudge).T  # (2, P) ray positions
         a, b, c = (corner[:, tri] for corner in tris.corners)
         e1, e2, d = b[:2] - a[:2], c[:2] - a[:2], q - a[:2]
         det = e1[0] * e2[1] - e1[1] * e2[0]

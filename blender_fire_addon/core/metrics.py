@@ -42,8 +42,11 @@ def density_above(volume: SparseVolume, height: float) -> float:
     """∫ D dV, m³, over the voxels whose centre lies above world z ``height``."""
     if volume.tile_count == 0:
         return 0.0
-    z = (volume.grid.domain_min[2]
-         + (volume.tile_coords[:, 2, None] * TILE + np.arange(TILE) + 0.5) * volume.grid.voxel_size)  # (T, 8)
+    # (T, 8)
+    z = (
+        volume.grid.domain_min[2]
+        + (volume.tile_coords[:, 2, None] * TILE + np.arange(TILE) + 0.5) * volume.grid.voxel_size
+    )
     per_slice = volume.density.sum(axis=(1, 2), dtype=np.float64)  # (T, 8) along k
     return float(per_slice[z > height].sum()) * volume.grid.voxel_volume
 

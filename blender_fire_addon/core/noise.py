@@ -9,8 +9,24 @@ from __future__ import annotations
 import numpy as np
 
 _GRADIENTS = np.array(
-    [[1, 1, 0], [-1, 1, 0], [1, -1, 0], [-1, -1, 0], [1, 0, 1], [-1, 0, 1], [1, 0, -1], [-1, 0, -1],
-     [0, 1, 1], [0, -1, 1], [0, 1, -1], [0, -1, -1], [1, 1, 0], [0, -1, 1], [-1, 1, 0], [0, -1, -1]],
+    [
+        [1, 1, 0],
+        [-1, 1, 0],
+        [1, -1, 0],
+        [-1, -1, 0],
+        [1, 0, 1],
+        [-1, 0, 1],
+        [1, 0, -1],
+        [-1, 0, -1],
+        [0, 1, 1],
+        [0, -1, 1],
+        [0, 1, -1],
+        [0, -1, -1],
+        [1, 1, 0],
+        [0, -1, 1],
+        [-1, 1, 0],
+        [0, -1, -1],
+    ],
     dtype=np.float64,
 )
 # Far-apart whole-number lattice offsets make the three components of vector noise uncorrelated; being
@@ -38,8 +54,7 @@ class PerlinNoise:
 
     def __call__(self, x, y, z):
         """Noise at points given as three broadcastable arrays; returns their broadcast shape (float32)."""
-        x, y, z = np.broadcast_arrays(np.asarray(x, np.float32), np.asarray(y, np.float32),
-                                      np.asarray(z, np.float32))
+        x, y, z = np.broadcast_arrays(np.asarray(x, np.float32), np.asarray(y, np.float32), np.asarray(z, np.float32))
         shape = x.shape
         coords = np.stack([x.ravel(), y.ravel(), z.ravel()])
         return self._channels(coords, _CHANNEL_OFFSETS[:1])[0].reshape(shape)
@@ -55,7 +70,7 @@ class PerlinNoise:
         if octaves > 1:  # every octave in the same call, to pay numpy's per-call cost once
             freq = 2.0 ** np.arange(octaves, dtype=np.float32)
             coords = (coords[:, None, :] * freq[None, :, None]).reshape(3, -1)
-        values = self._channels(coords, _CHANNEL_OFFSETS[:channels])          # (channels, O·N)
+        values = self._channels(coords, _CHANNEL_OFFSETS[:channels])  # (channels, O·N)
         if octaves > 1:
             weights = 0.5 ** np.arange(octaves, dtype=np.float32)
             values = np.tensordot(values.reshape(channels, octaves, n), weights / weights.sum(), axes=([1], [0]))
@@ -75,16 +90,16 @@ class PerlinNoise:
         """Noise of each lattice offset (C, 3) at the n points of (3, n) coordinates -> (C, n)."""
         cell = np.floor(coords)
         f = coords - cell
-        lattice = (cell.astype(np.int32)[:, None, :] + offsets.T[:, :, None]) & 255   # (3, C, n)
+        lattice = (cell.astype(np.int32)[:, None, :] + offsets.T[:, :, None]) & 255  # (3, C, n)
         ix, iy, iz = lattice
         perm = self.perm
-        a = perm[np.stack([ix, ix + 1])]              # (2, C, n)       hashes of x
+        a = perm[np.stack([ix, ix + 1])]  # (2, C, n)       hashes of x
         a += iy
-        b = perm[np.stack([a, a + 1], axis=1)]        # (2, 2, C, n)    hashes of x, y
+        b = perm[np.stack([a, a + 1], axis=1)]  # (2, 2, C, n)    hashes of x, y
         b += iz
-        corner = np.stack([b, b + 1], axis=2)         # (2, 2, 2, C, n) perm index of each lattice corner
+        corner = np.stack([b, b + 1], axis=2)  # (2, 2, 2, C, n) perm index of each lattice corner
         # Gradient · offset from each corner; along each axis the offset is f (corner 0) or f − 1 (corner 1).
-        offset = np.stack([f, f - 1.0])               # (2, 3, n)
+        offset = np.stack([f, f - 1.0])  # (2, 3, n)
         dot = np.take(self._gx, corner)
         dot *= offset[:, 0, None, None, None, :]
         part = np.take(self._gy, corner)
@@ -94,7 +109,7 @@ class PerlinNoise:
         part *= offset[None, None, :, 2, None, :]
         dot += part
         u, v, w = _fade(f)
-        low = dot[:, :, 0]                            # interpolate along z, then y, then x
+        low = dot[:, :, 0]  # interpolate along z, then y, then x
         d = dot[:, :, 1] - low
         d *= w
         d += low
@@ -108,8 +123,7 @@ class PerlinNoise:
         return out
 
 
-def turbulence(noise: PerlinNoise, points, time: float, amplitude: float, scale: float, rate: float,
-               octaves: int = 1):
+def turbulence(noise: PerlinNoise, points, time: float, amplitude: float, scale: float, rate: float, octaves: int = 1):
     """Turbulent velocity at (N, 3) points: amplitude · noise(x/scale, y/scale, z/scale − rate·time).
 
     Moving the Z argument by rate·time makes the pattern travel upward at rate·scale m/s, so eddies

@@ -94,8 +94,7 @@ class ObstacleSettings:
         set_(self, "standoff", check_number("obstacle standoff", self.standoff, low=0, high=self.band))
         set_(self, "shadow", check_number("obstacle shadow", self.shadow, low=0, high=100))
         set_(self, "spacing", check_number("obstacle spacing", self.spacing, low=0, high=100))
-        set_(self, "resolution", check_number("obstacle resolution", self.resolution, low=4, high=512,
-                                              integer=True))
+        set_(self, "resolution", check_number("obstacle resolution", self.resolution, low=4, high=512, integer=True))
 
     @property
     def reach(self) -> float:
@@ -152,7 +151,7 @@ class ImpactPressure:
     ceiling jet that spreads from where the plume hits, whatever the turbulence.
     """
 
-    _PASSES = 4      # [1, 2, 1] / 4 smoothing passes per axis: variance ½ cell² each
+    _PASSES = 4  # [1, 2, 1] / 4 smoothing passes per axis: variance ½ cell² each
 
     def __init__(self, field: MeshDistanceField):
         self.spacing = 2.0 * field.spacing
@@ -166,9 +165,14 @@ class ImpactPressure:
         self._grid = TrilinearGrid(self.pressure, self.origin, self.spacing)
 
     def fits(self, field: MeshDistanceField) -> bool:
-        return (np.allclose(self.origin, field.origin) and self.spacing == 2.0 * field.spacing
-                and np.all(self.origin + (np.asarray(self.shape) - 1) * self.spacing
-                           >= field.origin + (np.asarray(field.shape) - 1) * field.spacing - 1e-9))
+        return (
+            np.allclose(self.origin, field.origin)
+            and self.spacing == 2.0 * field.spacing
+            and np.all(
+                self.origin + (np.asarray(self.shape) - 1) * self.spacing
+                >= field.origin + (np.asarray(field.shape) - 1) * field.spacing - 1e-9
+            )
+        )
 
     def deposit(self, local_points, blocked):
         ijk = np.rint((local_points - self.origin) / self.spacing).astype(np.int64)
@@ -228,8 +232,9 @@ class Obstacle:
     ``set_geometry(vertices)`` deforms it (rebuilds the field). ``place`` puts it somewhere at rest.
     """
 
-    def __init__(self, vertices, triangles, *, transform=None, settings: ObstacleSettings | None = None,
-                 name: str = "obstacle"):
+    def __init__(
+        self, vertices, triangles, *, transform=None, settings: ObstacleSettings | None = None, name: str = "obstacle"
+    ):
         self.name = name
         self.settings = settings or ObstacleSettings()
         if not isinstance(self.settings, ObstacleSettings):
@@ -275,8 +280,9 @@ class Obstacle:
         if previous is not None and abs(previous.spacing - spacing) < 1e-12 * max(spacing, 1.0):
             self.field = previous.deformed(world, self.triangles)
         elif deforming:
-            self.field = MeshDistanceField(world, self.triangles, spacing, s.thickness + s.band + spacing,
-                                           name=self.name, margin=2 * spacing)
+            self.field = MeshDistanceField(
+                world, self.triangles, spacing, s.thickness + s.band + spacing, name=self.name, margin=2 * spacing
+            )
         else:
             self.field = MeshDistanceField(world, self.triangles, spacing, s.reach, name=self.name)
         self.deforming = deforming
@@ -286,16 +292,16 @@ class Obstacle:
     def _field_built(self, world_vertices, transform):
         if self.pressure is None or not self.pressure.fits(self.field):
             self.pressure = ImpactPressure(self.field)
-        self._field_vertices = world_vertices         # the mesh in the field's frame
-        self._field_transform = transform             # transform the field was built at
+        self._field_vertices = world_vertices  # the mesh in the field's frame
+        self._field_transform = transform  # transform the field was built at
         self._shadow_field = None
 
     def _rest(self):
         """No motion during the last step (surface velocity zero)."""
-        self._motion = np.eye(4)                       # world ← field frame, rigid
+        self._motion = np.eye(4)  # world ← field frame, rigid
         self._motion_inverse = np.eye(4)
-        self._velocity_matrix = np.zeros((4, 4))       # world velocity of a world point: A·[x, 1]
-        self._previous_field = None                    # (field, motion inverse) before a rebuild, for ∂φ/∂t
+        self._velocity_matrix = np.zeros((4, 4))  # world velocity of a world point: A·[x, 1]
+        self._previous_field = None  # (field, motion inverse) before a rebuild, for ∂φ/∂t
         self._dt = 1.0
 
     def _set_motion(self):
@@ -330,7 +336,9 @@ class Obstacle:
         if vertices is not None or triangles is not None:
             self.local_vertices, self.triangles = check_mesh(
                 self.local_vertices if vertices is None else vertices,
-                self.triangles if triangles is None else triangles, self.name)
+                self.triangles if triangles is None else triangles,
+                self.name,
+            )
             rebuild = True
         else:
             rebuild = False
@@ -347,7 +355,7 @@ class Obstacle:
         if not isinstance(settings, ObstacleSettings):
             raise FireSettingsError(f"{self.name} settings must be ObstacleSettings, got {type(settings).__name__}")
         self.settings = settings
-        self._shadow_field = None                      # its reach may have changed
+        self._shadow_field = None  # its reach may have changed
         world = self._world_vertices()
         spacing = self._spacing(world, self.deforming)
         needed = settings.thickness + settings.band + spacing if self.deforming else settings.reach
@@ -415,8 +423,9 @@ class Obstacle:
             if self.field.exact_radius >= self.settings.reach - 1e-12:
                 self._shadow_field = self.field
             else:
-                self._shadow_field = MeshDistanceField(self._field_vertices, self.triangles, self.field.spacing,
-                                                       self.settings.reach, name=self.name)
+                self._shadow_field = MeshDistanceField(
+                    self._field_vertices, self.triangles, self.field.spacing, self.settings.reach, name=self.name
+                )
         raw, gradient = self._shadow_field.sample(self._to_field(points))
         if self._moved:
             gradient = gradient @ self._motion[:3, :3].T
@@ -461,7 +470,7 @@ class Obstacle:
     def deflect(self, points, velocity):
         """The velocity (N, 3) at points with its part into the obstacle removed near it (module docstring, 1)."""
         s = self.settings
-        rows = self._near(points, s.thickness + s.band)   # outside this box, φ ≥ band: no deflection
+        rows = self._near(points, s.thickness + s.band)  # outside this box, φ ≥ band: no deflection
         if rows.size == 0:
             self.last_sample = SurfaceSample(len(points), rows, np.zeros(0), np.zeros((0, 3)), s.band)
             return velocity
@@ -475,7 +484,7 @@ class Obstacle:
         along = np.einsum("ij,ij->i", v, n)
         blocked = (1.0 - s.permeability) * _smooth_weight(phi, s.band) * np.maximum(u_n - along, 0.0)
         out = v + blocked[:, None] * n
-        hit = np.flatnonzero(blocked > 0)                  # where gas meets the surface (the rest passes)
+        hit = np.flatnonzero(blocked > 0)  # where gas meets the surface (the rest passes)
         if s.spread > 0 and hit.size:
             v, n, b = v[hit], n[hit], blocked[hit]
             tangential = v - along[hit, None] * n
@@ -546,9 +555,11 @@ class Obstacle:
             normal_skin = normal_start[~free][skin]
         approach = -np.einsum("ij,ij->i", direction[skin], normal_skin)
         t = np.minimum(np.maximum(clear, 0.0), length)
-        t[skin] = np.where(approach > 1e-9, np.minimum(np.maximum(clear[skin], 0.0) / np.maximum(approach, 1e-9),
-                                                       length[skin]),
-                           length[skin])
+        t[skin] = np.where(
+            approach > 1e-9,
+            np.minimum(np.maximum(clear[skin], 0.0) / np.maximum(approach, 1e-9), length[skin]),
+            length[skin],
+        )
         on_skin = np.zeros(rows.size, bool)
         on_skin[skin] = True
         tolerance = max(0.05 * s.standoff, 1e-5)
@@ -585,9 +596,14 @@ class Obstacle:
         """Everything a resumed simulation needs to go on bit for bit: the mesh and transform, the transform
         the field was built at (its grid's alignment shapes every value read from it), a deforming
         obstacle's field itself, and the impact pressure."""
-        out = {"transform": self.transform, "vertices": self.local_vertices, "triangles": self.triangles,
-               "field_transform": self._field_transform, "field_vertices": self._field_vertices,
-               "deforming": np.array(self.deforming)}
+        out = {
+            "transform": self.transform,
+            "vertices": self.local_vertices,
+            "triangles": self.triangles,
+            "field_transform": self._field_transform,
+            "field_vertices": self._field_vertices,
+            "deforming": np.array(self.deforming),
+        }
         if self.deforming:
             out.update({f"field/{k}": v for k, v in self.field.state().items()})
         out.update({f"pressure/{k}": v for k, v in self.pressure.state().items()})
@@ -603,11 +619,15 @@ class Obstacle:
         self.deforming = bool(state["deforming"])
         if self.deforming:
             self.field = MeshDistanceField.from_state(
-                {k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("field/")}, self.name)
-        elif not (np.array_equal(field_transform, self._field_transform)
-                  and np.array_equal(field_vertices, self._field_vertices)):
-            self.field = MeshDistanceField(field_vertices, self.triangles, self._spacing(field_vertices),
-                                           self.settings.reach, name=self.name)
+                {k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("field/")}, self.name
+            )
+        elif not (
+            np.array_equal(field_transform, self._field_transform)
+            and np.array_equal(field_vertices, self._field_vertices)
+        ):
+            self.field = MeshDistanceField(
+                field_vertices, self.triangles, self._spacing(field_vertices), self.settings.reach, name=self.name
+            )
         self._field_built(field_vertices, field_transform)
         self._rest()
         self._set_motion()
@@ -653,15 +673,17 @@ class ObstacleShadow:
         self.obstacles = list(obstacles)
         for o in self.obstacles:
             if o.settings.shadow < reach:
-                raise FireSettingsError(f"{o.name} shadow ({o.settings.shadow:g} m) is shorter than the glimmers' "
-                                        f"reach on this grid ({reach:.3g} m): set its ObstacleSettings.shadow to "
-                                        f"at least {reach:.3g}")
+                raise FireSettingsError(
+                    f"{o.name} shadow ({o.settings.shadow:g} m) is shorter than the glimmers' "
+                    f"reach on this grid ({reach:.3g} m): set its ObstacleSettings.shadow to "
+                    f"at least {reach:.3g}"
+                )
         self.grid = grid
         self.tolerance = 0.5 * grid.voxel_size
         # Voxels this close to the surface count as inside: the trilinear field can read a little outside
         # a curved surface (about spacing² / (8 · radius of curvature)).
         self.clearance = 0.25 * grid.voxel_size
-        self.voxels_per_tile = tile_edge ** 3
+        self.voxels_per_tile = tile_edge**3
         h = grid.voxel_size
         dmin = np.asarray(grid.domain_min)
         tile_coords = np.asarray(tile_coords, np.int64)
@@ -695,7 +717,7 @@ class ObstacleShadow:
             normal[rows[closer]] = n[closer]
         # Per near voxel: φ, and the point p − φ·n... kept as the plane offset: the test is n·c < n·x − φ − tol.
         self.phi = phi
-        self.normal = np.ascontiguousarray(normal.T)                      # (3, V)
+        self.normal = np.ascontiguousarray(normal.T)  # (3, V)
         self.offset = np.einsum("ij,ij->i", normal, centres) - phi - self.tolerance
         self.near_voxels = int(centres.shape[0])
 

@@ -41,9 +41,10 @@ class ParticleArrays:
         """``state`` (keys after ``prefix``) checked: every array present, all of one particle count. Raises
         StateError."""
         sizes = {}
-        return {name: state_array(state, f"{prefix}{name}", np.float64, ("N", 3) if name in cls.VECTORS else ("N",),
-                                  sizes)
-                for name in cls.FIELDS}
+        return {
+            name: state_array(state, f"{prefix}{name}", np.float64, ("N", 3) if name in cls.VECTORS else ("N",), sizes)
+            for name in cls.FIELDS
+        }
 
     def set_state(self, checked: dict):
         for name in self.FIELDS:

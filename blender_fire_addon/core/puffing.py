@@ -79,9 +79,15 @@ class PuffRings(ParticleArrays):
         if n == 0:
             return RingVortices.empty()
         r = self.ring_radius
-        return RingVortices(self.position.copy(), np.tile([0.0, 0.0, 1.0], (n, 1)), r.copy(),
-                            self.power * envelope(self.age / self.lifetime), r * settings.core_radius,
-                            r * settings.falloff, r * settings.reach)
+        return RingVortices(
+            self.position.copy(),
+            np.tile([0.0, 0.0, 1.0], (n, 1)),
+            r.copy(),
+            self.power * envelope(self.age / self.lifetime),
+            r * settings.core_radius,
+            r * settings.falloff,
+            r * settings.reach,
+        )
 
     def state(self) -> dict:
         return {**super().state(), "next_shedding": np.array(self.next_shedding)}

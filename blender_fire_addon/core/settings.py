@@ -56,16 +56,19 @@ class GlimmerSettings:
 
     def __post_init__(self):
         _normalise(self, "max_length", check_range("max_length", self.max_length, low=1, high=64, integer=True))
-        _normalise(self, "length_interval",
-                   check_range("length_interval", self.length_interval, low=0, high=60, low_open=True))
+        _normalise(
+            self, "length_interval", check_range("length_interval", self.length_interval, low=0, high=60, low_open=True)
+        )
         _normalise(self, "attached_fraction", check_number("attached_fraction", self.attached_fraction, low=0, high=1))
-        _normalise(self, "speed_multiplier",
-                   check_range("speed_multiplier", self.speed_multiplier, low=0, high=100))
+        _normalise(self, "speed_multiplier", check_range("speed_multiplier", self.speed_multiplier, low=0, high=100))
         _normalise(self, "mass", check_range("mass", self.mass, low=0, high=1e6))
         _normalise(self, "base_speed", check_number("base_speed", self.base_speed, low=0, high=100))
         _normalise(self, "chain_step", check_number("chain_step", self.chain_step, low=0, high=10, low_open=True))
-        _normalise(self, "flare_drag_time",
-                   check_number("flare_drag_time", self.flare_drag_time, low=0, high=1e3, low_open=True))
+        _normalise(
+            self,
+            "flare_drag_time",
+            check_number("flare_drag_time", self.flare_drag_time, low=0, high=1e3, low_open=True),
+        )
 
 
 @dataclass(frozen=True)
@@ -95,8 +98,11 @@ class FlowPrimitive:
         if norm == 0:
             raise FireSettingsError("flow primitive axis must be a non-zero vector, got (0, 0, 0)")
         _normalise(self, "axis", tuple(a / norm for a in axis))
-        _normalise(self, "core_radius", check_number("vortex core_radius", self.core_radius,
-                                                     low=0, high=self.radius, low_open=True))
+        _normalise(
+            self,
+            "core_radius",
+            check_number("vortex core_radius", self.core_radius, low=0, high=self.radius, low_open=True),
+        )
         _normalise(self, "falloff", check_number("vortex falloff", self.falloff, low=0, high=1e5, low_open=True))
 
 
@@ -129,14 +135,18 @@ class FieldSettings:
 
     def __post_init__(self):
         _normalise(self, "buoyancy", check_number("buoyancy", self.buoyancy, low=-1e3, high=1e3))
-        _normalise(self, "buoyancy_max_speed", check_number("buoyancy_max_speed", self.buoyancy_max_speed,
-                                                            low=0, high=1e3, low_open=True))
+        _normalise(
+            self,
+            "buoyancy_max_speed",
+            check_number("buoyancy_max_speed", self.buoyancy_max_speed, low=0, high=1e3, low_open=True),
+        )
         _normalise(self, "wind", check_vector("wind", self.wind))
         _normalise(self, "noise_amplitude", check_number("noise_amplitude", self.noise_amplitude, low=0, high=1e3))
         _normalise(self, "noise_scale", check_number("noise_scale", self.noise_scale, low=0, high=1e5, low_open=True))
         _normalise(self, "noise_rate", check_number("noise_rate", self.noise_rate, low=0, high=1e3))
-        _normalise(self, "noise_octaves", check_number("noise_octaves", self.noise_octaves,
-                                                       low=1, high=6, integer=True))
+        _normalise(
+            self, "noise_octaves", check_number("noise_octaves", self.noise_octaves, low=1, high=6, integer=True)
+        )
         prims = tuple(self.primitives)
         for p in prims:
             if not isinstance(p, FlowPrimitive):
@@ -149,8 +159,11 @@ class FieldSettings:
         _normalise(self, "force_fields", force_fields)
         if not isinstance(self.field_weights, FieldWeights):
             raise FireSettingsError(f"field_weights must be a FieldWeights, got {type(self.field_weights).__name__}")
-        _normalise(self, "force_response_time", check_number("force_response_time", self.force_response_time,
-                                                             low=0, high=1e3, low_open=True))
+        _normalise(
+            self,
+            "force_response_time",
+            check_number("force_response_time", self.force_response_time, low=0, high=1e3, low_open=True),
+        )
 
 
 @dataclass(frozen=True)
@@ -188,22 +201,28 @@ class VortexParticleSettings:
     def __post_init__(self):
         _normalise(self, "rate", check_number("vortex rate", self.rate, low=0, high=1e9))
         if self.per_step is not None:
-            _normalise(self, "per_step", check_range("vortex per_step", self.per_step, low=0, high=10000,
-                                                     integer=True))
+            _normalise(self, "per_step", check_range("vortex per_step", self.per_step, low=0, high=10000, integer=True))
         _normalise(self, "strength", check_number("vortex strength", self.strength, low=0, high=1e4))
-        _normalise(self, "power_multiplier", check_range("vortex power_multiplier", self.power_multiplier,
-                                                         low=0, high=1e3))
+        _normalise(
+            self, "power_multiplier", check_range("vortex power_multiplier", self.power_multiplier, low=0, high=1e3)
+        )
         _normalise(self, "radius", check_range("vortex radius", self.radius, low=0, high=1e4, low_open=True))
         _normalise(self, "lifetime", check_range("vortex lifetime", self.lifetime, low=0, high=1e4, low_open=True))
-        _normalise(self, "core_fraction", check_number("vortex core_fraction", self.core_fraction,
-                                                       low=0, high=1, low_open=True))
-        _normalise(self, "falloff_fraction", check_number("vortex falloff_fraction", self.falloff_fraction,
-                                                          low=0, high=100, low_open=True))
+        _normalise(
+            self,
+            "core_fraction",
+            check_number("vortex core_fraction", self.core_fraction, low=0, high=1, low_open=True),
+        )
+        _normalise(
+            self,
+            "falloff_fraction",
+            check_number("vortex falloff_fraction", self.falloff_fraction, low=0, high=100, low_open=True),
+        )
         _normalise(self, "wander_rate", check_number("vortex wander_rate", self.wander_rate, low=0, high=1e3))
-        _normalise(self, "power_variation", check_number("vortex power_variation", self.power_variation,
-                                                         low=0, high=1))
-        _normalise(self, "max_count", check_number("vortex max_count", self.max_count, low=0, high=100000,
-                                                   integer=True))
+        _normalise(self, "power_variation", check_number("vortex power_variation", self.power_variation, low=0, high=1))
+        _normalise(
+            self, "max_count", check_number("vortex max_count", self.max_count, low=0, high=100000, integer=True)
+        )
 
 
 SIZE_MODES = ("FUEL", "FLAME_HEIGHT", "FIXED")
@@ -232,13 +251,19 @@ class FireSizeSettings:
 
     def __post_init__(self):
         check_choice("size mode", self.mode, SIZE_MODES)
-        _normalise(self, "reference_diameter", check_number("reference_diameter", self.reference_diameter,
-                                                            low=0, high=1e4, low_open=True))
-        _normalise(self, "reference_flame_height", check_number("reference_flame_height",
-                                                                self.reference_flame_height,
-                                                                low=0, high=1e4, low_open=True))
-        _normalise(self, "flame_height", check_number("flame_height", self.flame_height, low=0, high=1e4,
-                                                      low_open=True))
+        _normalise(
+            self,
+            "reference_diameter",
+            check_number("reference_diameter", self.reference_diameter, low=0, high=1e4, low_open=True),
+        )
+        _normalise(
+            self,
+            "reference_flame_height",
+            check_number("reference_flame_height", self.reference_flame_height, low=0, high=1e4, low_open=True),
+        )
+        _normalise(
+            self, "flame_height", check_number("flame_height", self.flame_height, low=0, high=1e4, low_open=True)
+        )
 
 
 @dataclass(frozen=True)
@@ -269,22 +294,31 @@ class PuffSettings:
 
     def __post_init__(self):
         _normalise(self, "strength", check_number("puff strength", self.strength, low=0, high=1e4))
-        _normalise(self, "frequency", check_number("puff frequency", self.frequency, low=0, high=1e3,
-                                                   low_open=True))
-        _normalise(self, "ring_radius", check_number("puff ring_radius", self.ring_radius, low=0, high=100,
-                                                     low_open=True))
+        _normalise(self, "frequency", check_number("puff frequency", self.frequency, low=0, high=1e3, low_open=True))
+        _normalise(
+            self, "ring_radius", check_number("puff ring_radius", self.ring_radius, low=0, high=100, low_open=True)
+        )
         _normalise(self, "reach", check_number("puff reach", self.reach, low=0, high=1, low_open=True))
-        _normalise(self, "core_radius", check_number("puff core_radius", self.core_radius, low=0,
-                                                     high=self.reach, low_open=True))
+        _normalise(
+            self,
+            "core_radius",
+            check_number("puff core_radius", self.core_radius, low=0, high=self.reach, low_open=True),
+        )
         _normalise(self, "falloff", check_number("puff falloff", self.falloff, low=0, high=100, low_open=True))
         _normalise(self, "birth_height", check_number("puff birth_height", self.birth_height, low=-100, high=100))
         _normalise(self, "lifetime", check_number("puff lifetime", self.lifetime, low=0, high=100, low_open=True))
         _normalise(self, "jitter", check_number("puff jitter", self.jitter, low=0, high=0.5))
 
 
-_GROUPS = (("glimmers", "GlimmerSettings"), ("field", "FieldSettings"), ("vortices", "VortexParticleSettings"),
-           ("size", "FireSizeSettings"), ("puffing", "PuffSettings"), ("smoke", "SmokeSettings"),
-           ("embers", "EmberSettings"))
+_GROUPS = (
+    ("glimmers", "GlimmerSettings"),
+    ("field", "FieldSettings"),
+    ("vortices", "VortexParticleSettings"),
+    ("size", "FireSizeSettings"),
+    ("puffing", "PuffSettings"),
+    ("smoke", "SmokeSettings"),
+    ("embers", "EmberSettings"),
+)
 
 
 @dataclass(frozen=True)
@@ -308,8 +342,9 @@ class FireSettings:
     def __post_init__(self):
         _normalise(self, "time_step", check_number("time_step", self.time_step, low=0, high=10, low_open=True))
         _normalise(self, "seed", check_number("seed", self.seed, low=0, high=2**63 - 1, integer=True))
-        _normalise(self, "max_glimmers", check_number("max_glimmers", self.max_glimmers, low=0, high=10_000_000,
-                                                      integer=True))
+        _normalise(
+            self, "max_glimmers", check_number("max_glimmers", self.max_glimmers, low=0, high=10_000_000, integer=True)
+        )
         for name, cls_name in _GROUPS:
             if not isinstance(getattr(self, name), globals()[cls_name]):
                 raise FireSettingsError(f"{name} must be a {cls_name}, got {type(getattr(self, name)).__name__}")
@@ -317,7 +352,8 @@ class FireSettings:
             shortest = self.glimmers.length_interval[0]
             raise FireSettingsError(
                 f"length_interval min ({shortest:g} s) must be at least time_step / {MAX_SUBSTEPS} "
-                f"({self.time_step / MAX_SUBSTEPS:.3g} s): take more steps per frame or a longer interval")
+                f"({self.time_step / MAX_SUBSTEPS:.3g} s): take more steps per frame or a longer interval"
+            )
 
     @property
     def substeps(self) -> int:
@@ -342,10 +378,12 @@ class FireSettings:
 
     def as_dict(self) -> dict:
         """Plain nested dict (for hashing and metadata)."""
+
         def convert(value):
             if hasattr(value, "__dataclass_fields__"):
                 return {f.name: convert(getattr(value, f.name)) for f in fields(value)}
             if isinstance(value, (tuple, list)):
                 return [convert(v) for v in value]
             return value
+
         return convert(self)

@@ -48,8 +48,9 @@ def cylinder(radius=0.3, height=1.0, segments=32, rows=4, centre=(0.0, 0.0, 0.0)
 def sphere(radius=0.5, segments=32, rings=16, centre=(0.0, 0.0, 0.0)):
     """UV sphere (closed: the pole rows collapse to points, whose triangles are degenerate and never sampled)."""
     t, p = np.meshgrid(np.linspace(0, 2 * np.pi, segments + 1), np.linspace(0, np.pi, rings + 1))
-    verts = np.stack([radius * np.sin(p) * np.cos(t), radius * np.sin(p) * np.sin(t), -radius * np.cos(p)],
-                     axis=-1).reshape(-1, 3)
+    verts = np.stack(
+        [radius * np.sin(p) * np.cos(t), radius * np.sin(p) * np.sin(t), -radius * np.cos(p)], axis=-1
+    ).reshape(-1, 3)
     uvs = np.stack([t / (2 * np.pi), p / np.pi], axis=-1).reshape(-1, 2)
     return verts + np.asarray(centre, float), _grid_triangles(rings, segments), uvs
 
@@ -58,7 +59,22 @@ def box(size=(1.0, 1.0, 1.0), centre=(0.0, 0.0, 0.0)):
     """Closed axis-aligned box, 12 outward-facing triangles (a simple volume source)."""
     h = np.asarray(size, float) / 2
     verts = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * h
-    tris = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
-                     [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int64)
+    tris = np.array(
+        [
+            [0, 1, 3],
+            [0, 3, 2],
+            [4, 6, 7],
+            [4, 7, 5],
+            [0, 4, 5],
+            [0, 5, 1],
+            [2, 3, 7],
+            [2, 7, 6],
+            [0, 2, 6],
+            [0, 6, 4],
+            [1, 5, 7],
+            [1, 7, 3],
+        ],
+        dtype=np.int64,
+    )
     uvs = (verts[:, :2] / (2 * h[:2])) + 0.5
     return verts + np.asarray(centre, float), tris, uvs

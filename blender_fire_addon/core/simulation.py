@@ -174,8 +174,9 @@ class Simulation:
             rings.advance(dt, rise + np.asarray(s.field.wind))
         if fire is not None:
             rings.shed(self.rng, t1, s.puffing, fire, fire_diameter(s, self.scale))
-        return VelocityField(s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise),
-                             rings.elements(s.puffing), self.obstacles)
+        return VelocityField(
+            s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise), rings.elements(s.puffing), self.obstacles
+        )
 
     def _vortex_count(self, s: FireSettings, dt, time) -> int:
         """Vortex particles born this step: Poisson from the rate per m² of the emitters (scaled to the
@@ -262,8 +263,18 @@ class Simulation:
         if flares.size == 0:
             return
         weights = g.mass[flares] * g.scale[flares] ** 3
-        self.embers.shed(self.ember_rng, count, g.chain[flares], g.chain_velocity[flares], g.length[flares],
-                         g.rise_time[flares], s.glimmers.chain_step, weights, s.embers, self.scale)
+        self.embers.shed(
+            self.ember_rng,
+            count,
+            g.chain[flares],
+            g.chain_velocity[flares],
+            g.length[flares],
+            g.rise_time[flares],
+            s.glimmers.chain_step,
+            weights,
+            s.embers,
+            self.scale,
+        )
 
     def _births(self, s: FireSettings, time, live, counts=None) -> dict:
         """Newborn rows from every source: ``counts[i]`` candidates from source i (None: its count_for_step)."""
@@ -351,11 +362,13 @@ class Simulation:
                 v = field.velocity(chain[:evaluate, k], g.rise_time[:evaluate] + (k + 1) * h)
                 chain_v[:evaluate, k] = v
                 if need_next:
-                    chain[:need_next, k + 1] = (chain[:need_next, k]
-                                                + h * mult[:need_next] * (v[:need_next] - frame_v[:need_next]))
+                    chain[:need_next, k + 1] = chain[:need_next, k] + h * mult[:need_next] * (
+                        v[:need_next] - frame_v[:need_next]
+                    )
                     if self.obstacles:  # a step into an obstacle stops at its surface and slides along it
-                        chain[:need_next, k + 1] = constrain_all(self.obstacles, chain[:need_next, k],
-                                                                 chain[:need_next, k + 1], field.obstacle_samples)
+                        chain[:need_next, k + 1] = constrain_all(
+                            self.obstacles, chain[:need_next, k], chain[:need_next, k + 1], field.obstacle_samples
+                        )
             if k > 0:
                 chain_v[evaluate:have, k] = chain_v[evaluate:have, k - 1]  # last particle: velocity of the one before
                 chain[have:, k] = chain[have:, k - 1]
@@ -405,19 +418,23 @@ class Simulation:
             out.update({f"source{i}/{k}": v for k, v in src.state().items()})
         for i, obstacle in enumerate(self.obstacles):
             out.update({f"obstacle{i}/{k}": v for k, v in obstacle.state().items()})
-        out["meta"] = np.array(json.dumps({
-            "version": STATE_VERSION,
-            "time": self.time,
-            "step_index": self.step_index,
-            "next_ident": self._next_ident,
-            "scale": self.scale,
-            "rng": self.rng.bit_generator.state,
-            "smoke_rng": self.smoke_rng.bit_generator.state,
-            "ember_rng": self.ember_rng.bit_generator.state,
-            "source_count": len(self._all_sources()),
-            "stats": self.stats,
-            "obstacle_count": len(self.obstacles),
-        }))
+        out["meta"] = np.array(
+            json.dumps(
+                {
+                    "version": STATE_VERSION,
+                    "time": self.time,
+                    "step_index": self.step_index,
+                    "next_ident": self._next_ident,
+                    "scale": self.scale,
+                    "rng": self.rng.bit_generator.state,
+                    "smoke_rng": self.smoke_rng.bit_generator.state,
+                    "ember_rng": self.ember_rng.bit_generator.state,
+                    "source_count": len(self._all_sources()),
+                    "stats": self.stats,
+                    "obstacle_count": len(self.obstacles),
+                }
+            )
+        )
         return out
 
     def load_state_dict(self, state: dict):
@@ -435,8 +452,10 @@ class Simulation:
         embers = Embers.checked_state(state, "embers/") if "embers/age" in state else Embers().state()
         rings = PuffRings.checked_state(state, "puffing/")
         if np.any(glimmers["source"] < 0) or np.any(glimmers["source"] >= len(self.sources)):
-            raise StateError(f"glimmers/source in the saved state names a source this simulation does not have "
-                             f"({len(self.sources)} sources)")
+            raise StateError(
+                f"glimmers/source in the saved state names a source this simulation does not have "
+                f"({len(self.sources)} sources)"
+            )
         for i, (src, checked) in enumerate(zip(self.sources, source_states)):
             anchors = glimmers["anchor_index"][glimmers["source"] == i]
             count = src.anchor_limit(checked)
@@ -483,17 +502,27 @@ class Simulation:
         if meta.get("version") != STATE_VERSION:
             raise StateError(f"saved state version {meta.get('version')} is not {STATE_VERSION}")
         if meta.get("source_count") != len(self._all_sources()):
-            raise StateError(f"saved state has {meta.get('source_count')} sources, "
-                             f"this simulation has {len(self._all_sources())}")
+            raise StateError(
+                f"saved state has {meta.get('source_count')} sources, this simulation has {len(self._all_sources())}"
+            )
         if meta.get("obstacle_count", 0) != len(self.obstacles):
-            raise StateError(f"saved state has {meta.get('obstacle_count', 0)} obstacles, "
-                             f"this simulation has {len(self.obstacles)}")
-        checked = {"rng": meta.get("rng"), "smoke_rng": meta.get("smoke_rng"),
-                   "ember_rng": meta.get("ember_rng"), "stats": meta.get("stats", {})}
+            raise StateError(
+                f"saved state has {meta.get('obstacle_count', 0)} obstacles, this simulation has {len(self.obstacles)}"
+            )
+        checked = {
+            "rng": meta.get("rng"),
+            "smoke_rng": meta.get("smoke_rng"),
+            "ember_rng": meta.get("ember_rng"),
+            "stats": meta.get("stats", {}),
+        }
         for key, kind in (("time", float), ("step_index", int), ("next_ident", int), ("scale", float)):
             value = meta.get(key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
-                    or (kind is int and (value != int(value) or value < 0)):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not np.isfinite(value)
+                or (kind is int and (value != int(value) or value < 0))
+            ):
                 raise StateError(f"the saved state's {key} is {value!r}")
             checked[key] = kind(value)
         if not isinstance(checked["rng"], dict):

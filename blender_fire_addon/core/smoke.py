@@ -66,18 +66,22 @@ class SmokeSettings:
     def __post_init__(self):
         set_ = object.__setattr__
         set_(self, "amount", check_number("smoke amount", self.amount, low=0, high=1e3))
-        set_(self, "release_share", check_number("smoke release_share", self.release_share, low=0, high=1,
-                                                 low_open=True))
+        set_(
+            self, "release_share", check_number("smoke release_share", self.release_share, low=0, high=1, low_open=True)
+        )
         set_(self, "lifetime", check_range("smoke lifetime", self.lifetime, low=0, high=1e3, low_open=True))
         set_(self, "rise", check_number("smoke rise", self.rise, low=0, high=10))
-        set_(self, "cooling_time", check_number("smoke cooling_time", self.cooling_time, low=0, high=1e3,
-                                                low_open=True))
+        set_(
+            self, "cooling_time", check_number("smoke cooling_time", self.cooling_time, low=0, high=1e3, low_open=True)
+        )
         set_(self, "size", check_number("smoke size", self.size, low=0, high=1e3, low_open=True))
         set_(self, "spread", check_number("smoke spread", self.spread, low=0, high=100))
-        set_(self, "resolution_divisor", check_number("smoke resolution_divisor", self.resolution_divisor,
-                                                      low=1, high=16, integer=True))
-        set_(self, "max_puffs", check_number("smoke max_puffs", self.max_puffs, low=0, high=10_000_000,
-                                             integer=True))
+        set_(
+            self,
+            "resolution_divisor",
+            check_number("smoke resolution_divisor", self.resolution_divisor, low=1, high=16, integer=True),
+        )
+        set_(self, "max_puffs", check_number("smoke max_puffs", self.max_puffs, low=0, high=10_000_000, integer=True))
         set_(self, "cutoff", check_number("smoke cutoff", self.cutoff, low=1e-9, high=1.0))
 
     @property
@@ -117,7 +121,7 @@ class SmokePuffs(ParticleArrays):
         if not settings.enabled or len(positions) == 0:
             return
         keep = np.flatnonzero(rng.random(len(positions)) < settings.release_share)
-        keep = keep[:max(settings.max_puffs - len(self), 0)]
+        keep = keep[: max(settings.max_puffs - len(self), 0)]
         if keep.size == 0:
             return
         new = {
@@ -134,8 +138,7 @@ class SmokePuffs(ParticleArrays):
         if len(self) == 0:
             return
         buoyancy = settings.rise * np.exp(-self.age / settings.cooling_time)
-        velocity = field.velocity(self.position, self.rise_time, include_vortex_particles=True,
-                                  buoyancy_scale=buoyancy)
+        velocity = field.velocity(self.position, self.rise_time, include_vortex_particles=True, buoyancy_scale=buoyancy)
         self.position += dt * velocity
         self.age += dt
         self.rise_time += dt
@@ -147,9 +150,9 @@ class SmokePuffs(ParticleArrays):
 class SmokeFrame:
     """The puffs of one frame, as voxelizing needs them."""
 
-    positions: np.ndarray   # (N, 3)
-    sigmas: np.ndarray      # (N,) metres
-    masses: np.ndarray      # (N,) smoke mass now
+    positions: np.ndarray  # (N, 3)
+    sigmas: np.ndarray  # (N,) metres
+    masses: np.ndarray  # (N,) smoke mass now
 
     def __len__(self):
         return self.positions.shape[0]
@@ -168,8 +171,8 @@ class SmokeVolume:
     """The smoke grid, stored in 8³ tiles like the fire's (``tile_coords``, ``density[n, i, j, k]``)."""
 
     grid: GridSpec
-    tile_coords: np.ndarray   # (T, 3) int64
-    density: np.ndarray       # (T, 8, 8, 8) float32, smoke density (extinction per metre, before the material's scale)
+    tile_coords: np.ndarray  # (T, 3) int64
+    density: np.ndarray  # (T, 8, 8, 8) float32, smoke density (extinction per metre, before the material's scale)
 
     @property
     def tile_count(self) -> int:
@@ -184,15 +187,19 @@ class SmokeVolume:
         padded = tuple(-(-n // TILE) * TILE for n in shape)
         out = np.zeros(padded, np.float32)
         for n, (ti, tj, tk) in enumerate(self.tile_coords * TILE):  # test helper
-            out[ti:ti + TILE, tj:tj + TILE, tk:tk + TILE] = self.density[n]
+            out[ti : ti + TILE, tj : tj + TILE, tk : tk + TILE] = self.density[n]
         return out[: shape[0], : shape[1], : shape[2]]
 
 
 def smoke_grid(fire_grid: GridSpec, settings: SmokeSettings) -> GridSpec:
     """The smoke's grid: the fire's box, placed as the fire's is (``grid_to_world``), voxels
     ``resolution_divisor`` times larger."""
-    return GridSpec(fire_grid.voxel_size * settings.resolution_divisor, fire_grid.domain_min, fire_grid.domain_max,
-                    fire_grid.grid_to_world)
+    return GridSpec(
+        fire_grid.voxel_size * settings.resolution_divisor,
+        fire_grid.domain_min,
+        fire_grid.domain_max,
+        fire_grid.grid_to_world,
+    )
 
 
 def _blur(values, axis):
@@ -273,7 +280,7 @@ def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | 
             continue
         origin = lo
         shape = tuple(int(v) for v in np.maximum(np.ceil((hi - lo) / cell), 1))
-        coarse = _deposit(positions[rows], masses[rows], origin, cell, shape) / cell ** 3  # mass → density
+        coarse = _deposit(positions[rows], masses[rows], origin, cell, shape) / cell**3  # mass → density
         for axis in range(3):
             coarse = _blur(coarse, axis)
         # Read back on the grid's voxels inside the level's box (widened by the blur's reach).
@@ -292,8 +299,9 @@ def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | 
     dense = np.zeros(tuple(c * TILE for c in counts), np.float32)
     start = tile_lo * TILE
     for a, b, values in parts:
-        dense[a[0] - start[0]:b[0] - start[0], a[1] - start[1]:b[1] - start[1],
-              a[2] - start[2]:b[2] - start[2]] += values
+        dense[
+            a[0] - start[0] : b[0] - start[0], a[1] - start[1] : b[1] - start[1], a[2] - start[2] : b[2] - start[2]
+        ] += values
     tiles = dense.reshape(counts[0], TILE, counts[1], TILE, counts[2], TILE).transpose(0, 2, 4, 1, 3, 5)
     tiles = tiles.reshape(-1, TILE, TILE, TILE)
     keep = np.flatnonzero(tiles.max(axis=(1, 2, 3)) >= s.cutoff)

@@ -38,10 +38,10 @@ from .validation import (
 class Emission:
     """Glimmer (or vortex) births of one step from one source."""
 
-    positions: np.ndarray      # (n, 3) world
-    anchor_index: np.ndarray   # (n,) triangle index (surface) or 0 (volume)
+    positions: np.ndarray  # (n, 3) world
+    anchor_index: np.ndarray  # (n,) triangle index (surface) or 0 (volume)
     anchor_coords: np.ndarray  # (n, 3) barycentric (surface) or local point (volume)
-    fuel: np.ndarray           # (n,) fuel value in [0, 1] where the glimmer was born
+    fuel: np.ndarray  # (n,) fuel value in [0, 1] where the glimmer was born
 
     @classmethod
     def empty(cls) -> Emission:
@@ -134,12 +134,14 @@ class _Ignition:
 class _EmitterBase:
     rate_dimension = 2  # a surface's rate is per m², a volume's per m³
 
-    def __init__(self, glimmer_rate, glimmers_per_step, default_rate, propagation_time, ignition_time,
-                 burn_duration, name):
+    def __init__(
+        self, glimmer_rate, glimmers_per_step, default_rate, propagation_time, ignition_time, burn_duration, name
+    ):
         self.name = name
         if glimmer_rate is not None and glimmers_per_step is not None:
-            raise FireSettingsError(f"{name}: give glimmer_rate or glimmers_per_step (the old per-step count), "
-                                    f"not both")
+            raise FireSettingsError(
+                f"{name}: give glimmer_rate or glimmers_per_step (the old per-step count), not both"
+            )
         if glimmers_per_step is not None:
             self.glimmers_per_step = glimmers_per_step
         else:
@@ -150,10 +152,12 @@ class _EmitterBase:
         """Change when and how strongly the source burns, e.g. animated values read before every step; the
         next ``sample`` uses them. None keeps a value."""
         old = self.ignition
-        self.ignition = _Ignition(old.propagation_time if propagation_time is None else propagation_time,
-                                  old.ignition_time if ignition_time is None else ignition_time,
-                                  old.burn_duration if burn_duration is None else burn_duration,
-                                  old.fuel_strength if fuel_strength is None else fuel_strength)
+        self.ignition = _Ignition(
+            old.propagation_time if propagation_time is None else propagation_time,
+            old.ignition_time if ignition_time is None else ignition_time,
+            old.burn_duration if burn_duration is None else burn_duration,
+            old.fuel_strength if fuel_strength is None else fuel_strength,
+        )
 
     def _births(self, rng, fuel, propagation, time):
         """Which candidates are born (probability fuel × fuel_strength × burning) and their fuel (mass scale)."""
@@ -198,14 +202,21 @@ class _EmitterBase:
     def describe(self) -> dict:
         """Everything this source emits from, as arrays and plain values: kind, geometry, UVs, maps,
         ignition and counts (for fingerprints of a bake's start; callables appear by name)."""
+
         def plain(value):
             return getattr(value, "__qualname__", repr(value)) if callable(value) else value
 
         emission = self._rate if self._emission_mode == "RATE" else self._per_step
-        content = {"kind": self.kind, "name": self.name, "emission_mode": self._emission_mode,
-                   "emission": plain(emission),
-                   "propagation_time": self.ignition.propagation_time, "ignition_time": self.ignition.ignition_time,
-                   "burn_duration": self.ignition.burn_duration, "fuel_strength": self.ignition.fuel_strength}
+        content = {
+            "kind": self.kind,
+            "name": self.name,
+            "emission_mode": self._emission_mode,
+            "emission": plain(emission),
+            "propagation_time": self.ignition.propagation_time,
+            "ignition_time": self.ignition.ignition_time,
+            "burn_duration": self.ignition.burn_duration,
+            "fuel_strength": self.ignition.fuel_strength,
+        }
         content.update({f"state/{k}": v for k, v in self.state().items()})
         for name in ("fuel_map", "propagation_map"):
             if getattr(self, name) is not None:
@@ -304,11 +315,25 @@ class SurfaceSource(_EmitterBase):
 
     kind = "SURFACE"
 
-    def __init__(self, vertices, triangles, *, uvs=None, fuel_map=None, propagation_map=None,
-                 propagation_time=0.0, ignition_time=0.0, burn_duration=0.0, glimmer_rate=None,
-                 glimmers_per_step=None, vertex_weights=None, name="surface source"):
-        super().__init__(glimmer_rate, glimmers_per_step, DEFAULT_GLIMMER_RATE, propagation_time, ignition_time,
-                         burn_duration, name)
+    def __init__(
+        self,
+        vertices,
+        triangles,
+        *,
+        uvs=None,
+        fuel_map=None,
+        propagation_map=None,
+        propagation_time=0.0,
+        ignition_time=0.0,
+        burn_duration=0.0,
+        glimmer_rate=None,
+        glimmers_per_step=None,
+        vertex_weights=None,
+        name="surface source",
+    ):
+        super().__init__(
+            glimmer_rate, glimmers_per_step, DEFAULT_GLIMMER_RATE, propagation_time, ignition_time, burn_duration, name
+        )
         self.vertices, self.triangles = _check_mesh(vertices, triangles, name)
         self.uvs = self._corner_uvs(uvs)
         self.fuel_map = as_image_map(fuel_map, f"{name} fuel map")
@@ -329,8 +354,9 @@ class SurfaceSource(_EmitterBase):
         if uv.shape == (self.vertices.shape[0], 2):
             uv = uv[self.triangles]
         if uv.shape != (self.triangles.shape[0], 3, 2) or not np.all(np.isfinite(uv)):
-            raise FireSettingsError(f"{self.name} uvs must be (V, 2) per vertex or (T, 3, 2) per corner, "
-                                    f"got shape {uv.shape}")
+            raise FireSettingsError(
+                f"{self.name} uvs must be (V, 2) per vertex or (T, 3, 2) per corner, got shape {uv.shape}"
+            )
         return uv
 
     def set_geometry(self, vertices=None, triangles=None, uvs=None, *, transform=None):
@@ -467,9 +493,11 @@ class SurfaceSource(_EmitterBase):
     def checked_state(self, state: dict, prefix: str = "") -> dict:
         """``state`` (keys after ``prefix``) checked: a mesh whose triangles index its vertices. Raises StateError."""
         sizes = {}
-        out = {"vertices": state_array(state, f"{prefix}vertices", np.float64, ("V", 3), sizes),
-               "triangles": state_array(state, f"{prefix}triangles", np.int64, ("T", 3), sizes),
-               "vertex_velocities": state_array(state, f"{prefix}vertex_velocities", np.float64, ("V", 3), sizes)}
+        out = {
+            "vertices": state_array(state, f"{prefix}vertices", np.float64, ("V", 3), sizes),
+            "triangles": state_array(state, f"{prefix}triangles", np.int64, ("T", 3), sizes),
+            "vertex_velocities": state_array(state, f"{prefix}vertex_velocities", np.float64, ("V", 3), sizes),
+        }
         triangles = out["triangles"]
         if len(triangles) == 0 or triangles.min() < 0 or triangles.max() >= len(out["vertices"]):
             raise StateError(f"{prefix}triangles in the saved state do not index its {len(out['vertices'])} vertices")
@@ -581,9 +609,10 @@ class MeshInsideTest:
         start, stop = self._bin_start[key], self._bin_start[key + 1]
         count = stop - start
         pair_p = np.repeat(np.arange(xy.shape[0]), count)
-        pair_t = self._bin_tris[np.repeat(start, count) + np.arange(count.sum())
-                                - np.repeat(np.cumsum(count) - count, count)]
-        tri = self.vertices[self.triangles[pair_t]]          # (m, 3, 3)
+        pair_t = self._bin_tris[
+            np.repeat(start, count) + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        ]
+        tri = self.vertices[self.triangles[pair_t]]  # (m, 3, 3)
         q = xy[pair_p]
         a, b_, c = tri[:, 0], tri[:, 1], tri[:, 2]
         e1 = b_[:, :2] - a[:, :2]
@@ -614,11 +643,31 @@ class VolumeSource(_EmitterBase):
 
     kind = "VOLUME"
 
-    def __init__(self, vertices, triangles, *, transform=None, fuel_map=None, propagation_map=None,
-                 propagation_time=0.0, ignition_time=0.0, burn_duration=0.0, glimmer_rate=None,
-                 glimmers_per_step=None, resolution=32, name="volume source"):
-        super().__init__(glimmer_rate, glimmers_per_step, DEFAULT_VOLUME_GLIMMER_RATE, propagation_time,
-                         ignition_time, burn_duration, name)
+    def __init__(
+        self,
+        vertices,
+        triangles,
+        *,
+        transform=None,
+        fuel_map=None,
+        propagation_map=None,
+        propagation_time=0.0,
+        ignition_time=0.0,
+        burn_duration=0.0,
+        glimmer_rate=None,
+        glimmers_per_step=None,
+        resolution=32,
+        name="volume source",
+    ):
+        super().__init__(
+            glimmer_rate,
+            glimmers_per_step,
+            DEFAULT_VOLUME_GLIMMER_RATE,
+            propagation_time,
+            ignition_time,
+            burn_duration,
+            name,
+        )
         self.resolution = check_number(f"{name} resolution", resolution, low=2, high=256, integer=True)
         self._build(*_check_mesh(vertices, triangles, name))
         self.rest_vertices = self.local_vertices  # anchors measure vertex displacements from here
@@ -714,8 +763,11 @@ class VolumeSource(_EmitterBase):
 
     def _adopt_mesh(self, vertices, triangles):
         """A new local mesh; True when its topology changed (vertex count or triangles)."""
-        mesh, tris = _check_mesh(self.local_vertices if vertices is None else vertices,
-                                 self.triangles if triangles is None else triangles, self.name)
+        mesh, tris = _check_mesh(
+            self.local_vertices if vertices is None else vertices,
+            self.triangles if triangles is None else triangles,
+            self.name,
+        )
         changed = mesh.shape != self.rest_vertices.shape or not np.array_equal(tris, self.triangles)
         if np.array_equal(mesh, self.local_vertices) and not changed:
             return False
@@ -763,8 +815,10 @@ class VolumeSource(_EmitterBase):
             if found == n:
                 break
         else:
-            raise FireSettingsError(f"{self.name}: found only {found} of {n} points inside the mesh in "
-                                    f"{_MAX_VOLUME_ROUNDS} tries; is it closed, with some thickness?")
+            raise FireSettingsError(
+                f"{self.name}: found only {found} of {n} points inside the mesh in "
+                f"{_MAX_VOLUME_ROUNDS} tries; is it closed, with some thickness?"
+            )
         local = np.concatenate(parts)
         fuel = np.ones(n) if self.fuel_map is None else np.clip(self.fuel_map.sample(local), 0, 1)
         prop = np.zeros(n) if self.propagation_map is None else self.propagation_map.sample(local)
@@ -781,8 +835,8 @@ class VolumeSource(_EmitterBase):
         rows = max(1, chunk // len(v))
         v2 = np.einsum("ij,ij->i", v, v)
         for start in range(0, len(local), rows):  # chunks of points, each against every vertex at once
-            p = local[start:start + rows]
-            out[start:start + rows] = np.argmin(v2[None, :] - 2.0 * p @ v.T, axis=1)
+            p = local[start : start + rows]
+            out[start : start + rows] = np.argmin(v2[None, :] - 2.0 * p @ v.T, axis=1)
         return out
 
     # ------------------------------------------------------------------ anchors
@@ -813,8 +867,9 @@ class VolumeSource(_EmitterBase):
             sizes = {}
             checked["local_vertices"] = state_array(state, f"{prefix}local_vertices", np.float64, ("V", 3), sizes)
             checked["triangles"] = state_array(state, f"{prefix}triangles", np.int64, ("T", 3), sizes)
-            if checked["triangles"].size and (checked["triangles"].min() < 0
-                                               or checked["triangles"].max() >= sizes["V"]):
+            if checked["triangles"].size and (
+                checked["triangles"].min() < 0 or checked["triangles"].max() >= sizes["V"]
+            ):
                 raise StateError(f"{prefix}triangles in the saved state name vertices the mesh does not have")
             if f"{prefix}rest_vertices" in state:
                 checked["rest_vertices"] = state_array(state, f"{prefix}rest_vertices", np.float64, ("V", 3), sizes)
@@ -824,8 +879,11 @@ class VolumeSource(_EmitterBase):
         self.transform = checked["transform"]
         if "local_vertices" in checked:
             mesh, tris = checked["local_vertices"], checked["triangles"]
-            if mesh.shape != self.local_vertices.shape or not np.array_equal(tris, self.triangles) \
-                    or not np.array_equal(mesh, self.local_vertices):
+            if (
+                mesh.shape != self.local_vertices.shape
+                or not np.array_equal(tris, self.triangles)
+                or not np.array_equal(mesh, self.local_vertices)
+            ):
                 self._build(mesh, tris)
             rest = checked.get("rest_vertices")
             self.rest_vertices = mesh if rest is None else rest

@@ -35,8 +35,9 @@ def state_array(state: dict, key: str, dtype, shape: tuple, sizes: dict) -> np.n
         raise StateError(f"{key} in the saved state is not an array: {exc}") from None
     wanted = tuple(sizes.get(n, n) if isinstance(n, str) else n for n in shape)
     if array.ndim != len(shape) or any(isinstance(w, int) and n != w for n, w in zip(array.shape, wanted)):
-        raise StateError(f"{key} in the saved state has shape {array.shape}, expected "
-                         f"({', '.join(str(w) for w in wanted)})")
+        raise StateError(
+            f"{key} in the saved state has shape {array.shape}, expected ({', '.join(str(w) for w in wanted)})"
+        )
     for n, name in zip(array.shape, shape):
         if isinstance(name, str):
             sizes.setdefault(name, n)
@@ -61,8 +62,9 @@ def check_number(name: str, value, *, low=None, high=None, low_open=False, integ
     if integer:
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             if not (_is_finite_number(value) and float(value).is_integer()):
-                raise FireSettingsError(f"{name} must be a whole number{_range_text(low, high, low_open)}, "
-                                        f"got {value!r}")
+                raise FireSettingsError(
+                    f"{name} must be a whole number{_range_text(low, high, low_open)}, got {value!r}"
+                )
         value = int(value)
     elif not _is_finite_number(value):
         raise FireSettingsError(f"{name} must be a finite number{_range_text(low, high, low_open)}, got {value!r}")

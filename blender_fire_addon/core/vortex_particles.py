@@ -84,11 +84,16 @@ class VortexParticles:
         norm = np.linalg.norm(axes, axis=1)
         axes = np.where(norm[:, None] > 1e-6, axes / np.maximum(norm, 1e-6)[:, None], np.array([0.0, 0.0, 1.0]))
         variation = 1.0 + settings.power_variation * noise_values[3]
-        power = (settings.strength * self.power_multiplier * variation
-                 * envelope(self.age / self.lifetime))
-        return FlowElements(self.position.copy(), axes, power, self.radius.copy(),
-                            self.radius * settings.core_fraction, self.radius * settings.falloff_fraction,
-                            np.ones(n, dtype=bool))
+        power = settings.strength * self.power_multiplier * variation * envelope(self.age / self.lifetime)
+        return FlowElements(
+            self.position.copy(),
+            axes,
+            power,
+            self.radius.copy(),
+            self.radius * settings.core_fraction,
+            self.radius * settings.falloff_fraction,
+            np.ones(n, dtype=bool),
+        )
 
     def state(self) -> dict:
         return {name: getattr(self, name) for name in _FIELDS}
@@ -97,8 +102,10 @@ class VortexParticles:
     def checked_state(state: dict, prefix: str = "") -> dict:
         """``state`` (keys after ``prefix``) checked: every array present, of one particle count. Raises StateError."""
         sizes = {}
-        return {name: state_array(state, f"{prefix}{name}", np.float64, ("M", 3) if name in _VECTORS else ("M",), sizes)
-                for name in _FIELDS}
+        return {
+            name: state_array(state, f"{prefix}{name}", np.float64, ("M", 3) if name in _VECTORS else ("M",), sizes)
+            for name in _FIELDS
+        }
 
     def set_state(self, checked: dict):
         for name, value in checked.items():

@@ -8,7 +8,7 @@ DESCRIPTIONS = {
     "SOURCE": "Add a fire source at the 3D cursor: an Empty that blows the gas of the active fire domain outwards",
     "SINK": "Add a fire sink at the 3D cursor: an Empty that draws the gas of the active fire domain in",
     "VORTEX": "Add a fire vortex at the 3D cursor: an Empty that swirls the gas of the active fire domain "
-              "around its local Z axis",
+    "around its local Z axis",
 }
 NAMES = {"SOURCE": "Fire Source", "SINK": "Fire Sink", "VORTEX": "Fire Vortex"}
 
@@ -34,8 +34,9 @@ class FIRE_OT_add_flow_primitive(bpy.types.Operator):
     def execute(self, context):
         domain = context_domain(context)
         if domain is None:
-            self.report({"ERROR"}, report("Select a fire domain (or one of its emitters) first, or make one with "
-                                          "Quick Fire"))
+            self.report(
+                {"ERROR"}, report("Select a fire domain (or one of its emitters) first, or make one with Quick Fire")
+            )
             return {"CANCELLED"}
         empty = bpy.data.objects.new(NAMES[self.kind], None)
         empty.empty_display_type = "SINGLE_ARROW" if self.kind == "VORTEX" else "SPHERE"

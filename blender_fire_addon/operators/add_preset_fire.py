@@ -25,6 +25,7 @@ class FIRE_OT_add_preset_fire(bpy.types.Operator):
         domain.select_set(True)
         context.view_layer.objects.active = domain
         label = preset_scenes.preset_fire(self.preset).label
-        self.report({"INFO"}, report("Added the {preset} fire: bake \"{domain}\"", preset=iface(label),
-                                     domain=domain.name))
+        self.report(
+            {"INFO"}, report('Added the {preset} fire: bake "{domain}"', preset=iface(label), domain=domain.name)
+        )
         return {"FINISHED"}

@@ -14,9 +14,10 @@ GATHER_BUDGET = 0.03
 def _report_outcome(op, outcome, domain_name="") -> set:
     """Report how the bake went. FINISHED whenever the domain now shows new frames (so the bake is a step Undo
     can take back), even when it stopped early: the report then says why (an ERROR still fails a script)."""
+
     def say(kind, message, **values):
         text = report(message, **values)
-        op.report(kind, report("\"{domain}\": {text}", domain=domain_name, text=text) if domain_name else text)
+        op.report(kind, report('"{domain}": {text}', domain=domain_name, text=text) if domain_name else text)
 
     changed = {"FINISHED"} if outcome.frames else {"CANCELLED"}
     frames = {"first": outcome.frames[0], "last": outcome.frames[1]} if outcome.frames else {}
@@ -33,11 +34,15 @@ def _report_outcome(op, outcome, domain_name="") -> set:
             say({"WARNING"}, "Fire bake cancelled: no frame was finished")
         return changed
     if paths.is_temporary(outcome.folder):
-        say({"WARNING"}, "Fire baked: frames {first}–{last}, into a temporary folder (the file is not saved): "
-                         "save the file to keep the bake beside it", **frames)
+        say(
+            {"WARNING"},
+            "Fire baked: frames {first}–{last}, into a temporary folder (the file is not saved): "
+            "save the file to keep the bake beside it",
+            **frames,
+        )
     elif domain_name:  # one of a batch: the domain's name leads
         kind = {"WARNING"} if outcome.warnings else {"INFO"}
-        text = report("\"{domain}\" baked: frames {first}–{last}", domain=domain_name, **frames)
+        text = report('"{domain}" baked: frames {first}–{last}', domain=domain_name, **frames)
         op.report(kind, "; ".join((text, *outcome.warnings)))
     else:
         kind = {"WARNING"} if outcome.warnings else {"INFO"}
@@ -51,15 +56,22 @@ class _FireBake:
 
     # Hidden: an "Adjust Last Operation" panel would rebake on every change of it.
     domain: bpy.props.StringProperty(
-        name="Domain", default="", options={"SKIP_SAVE", "HIDDEN"},
+        name="Domain",
+        default="",
+        options={"SKIP_SAVE", "HIDDEN"},
         description="Name of the fire domain to bake (empty: the active object's domain; headless: every "
-                    "fire domain of the scene)")
+        "fire domain of the scene)",
+    )
 
     def _start(self, context, threaded):
         domain = context_domain(context, self.domain)
         if domain is None:
-            self.report({"ERROR"}, report("\"{name}\" is not a fire domain in this scene", name=self.domain)
-                        if self.domain else report("Select the fire domain to bake"))
+            self.report(
+                {"ERROR"},
+                report('"{name}" is not a fire domain in this scene', name=self.domain)
+                if self.domain
+                else report("Select the fire domain to bake"),
+            )
             return None
         try:
             session = BakeSession.start(context, domain, threaded=threaded, resume=self.resume)
@@ -67,13 +79,24 @@ class _FireBake:
             self.report({"ERROR"}, str(exc))
             return None
         if paths.is_temporary(session.folder):
-            self.report({"WARNING"}, report(
-                "The file is not saved: \"{domain}\" bakes into the temporary folder \"{folder}\", which Blender "
-                "deletes when it quits. Saving the file moves the bake beside it",
-                domain=domain.name, folder=session.folder))
+            self.report(
+                {"WARNING"},
+                report(
+                    'The file is not saved: "{domain}" bakes into the temporary folder "{folder}", which Blender '
+                    "deletes when it quits. Saving the file moves the bake beside it",
+                    domain=domain.name,
+                    folder=session.folder,
+                ),
+            )
         elif session.resumed_from is not None:
-            self.report({"INFO"}, report("\"{domain}\": resuming from the saved state of frame {frame}",
-                                         domain=domain.name, frame=session.resumed_from))
+            self.report(
+                {"INFO"},
+                report(
+                    '"{domain}": resuming from the saved state of frame {frame}',
+                    domain=domain.name,
+                    frame=session.resumed_from,
+                ),
+            )
         for warning in session.start_warnings():
             self.report({"WARNING"}, warning)
         return session
@@ -96,11 +119,11 @@ class _FireBake:
             try:
                 session = BakeSession.start(context, domain, threaded=False)
             except FireProblem as exc:
-                self.report({"ERROR"}, report("\"{domain}\": {problem}", domain=domain.name, problem=str(exc)))
+                self.report({"ERROR"}, report('"{domain}": {problem}', domain=domain.name, problem=str(exc)))
                 results.append({"CANCELLED"})
                 continue
             for warning in session.start_warnings():
-                self.report({"WARNING"}, report("\"{domain}\": {warning}", domain=domain.name, warning=warning))
+                self.report({"WARNING"}, report('"{domain}": {warning}', domain=domain.name, warning=warning))
             outcome = session.run()
             results.append(_report_outcome(self, outcome, domain_name=domain.name))
             if outcome.cancelled:  # Ctrl+C stops the whole batch
@@ -158,9 +181,12 @@ class FIRE_OT_bake(_FireBake, bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     resume: bpy.props.BoolProperty(
-        name="Resume", default=False, options={"SKIP_SAVE"},
+        name="Resume",
+        default=False,
+        options={"SKIP_SAVE"},
         description="Continue the domain's cancelled bake from its newest saved state, into the same folder "
-                    "(the Resume Fire Bake operator)")
+        "(the Resume Fire Bake operator)",
+    )
 
     @classmethod
     def poll(cls, context):

@@ -45,7 +45,8 @@ class FIRE_OT_edit_map_texture(bpy.types.Operator):
             self.report({"ERROR"}, report("The emitter has no such map texture: make one with New"))
             return {"CANCELLED"}
         if not show_in_texture_properties(context.screen, texture):
-            self.report({"ERROR"}, report("Open a Properties editor to edit the texture \"{name}\" in",
-                                          name=texture.name))
+            self.report(
+                {"ERROR"}, report('Open a Properties editor to edit the texture "{name}" in', name=texture.name)
+            )
             return {"CANCELLED"}
         return {"FINISHED"}

@@ -18,8 +18,11 @@ class FIRE_OT_free_bake(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     domain: bpy.props.StringProperty(
-        name="Domain", default="", options={"SKIP_SAVE"},
-        description="Name of the fire domain (empty: the active object's domain)")
+        name="Domain",
+        default="",
+        options={"SKIP_SAVE"},
+        description="Name of the fire domain (empty: the active object's domain)",
+    )
 
     @classmethod
     def poll(cls, context):
@@ -33,8 +36,9 @@ class FIRE_OT_free_bake(bpy.types.Operator):
             self.report({"ERROR"}, report("Select the fire domain whose bake to free"))
             return {"CANCELLED"}
         if bake_state.is_baking(domain.name):
-            self.report({"ERROR"}, report("\"{domain}\" is baking: cancel the bake (Esc) before freeing it",
-                                          domain=domain.name))
+            self.report(
+                {"ERROR"}, report('"{domain}" is baking: cancel the bake (Esc) before freeing it', domain=domain.name)
+            )
             return {"CANCELLED"}
         settings = domain.fire.domain
         folders = retention.replaced_bakes(domain, None)
@@ -52,12 +56,21 @@ class FIRE_OT_free_bake(bpy.types.Operator):
         # After the domain stopped showing them: what Undo can bring back is kept until the file is closed.
         condemned = retention.condemn(domain, folders)
         if condemned.kept:
-            message = report("Freed the fire bake of \"{domain}\": {deleted} bake folders deleted, {kept} kept until "
-                             "the file is closed (Undo can bring them back), {cleared} lights cleared",
-                             domain=domain.name, deleted=condemned.deleted, kept=condemned.kept, cleared=cleared)
+            message = report(
+                'Freed the fire bake of "{domain}": {deleted} bake folders deleted, {kept} kept until '
+                "the file is closed (Undo can bring them back), {cleared} lights cleared",
+                domain=domain.name,
+                deleted=condemned.deleted,
+                kept=condemned.kept,
+                cleared=cleared,
+            )
         else:
-            message = report("Freed the fire bake of \"{domain}\": {deleted} bake folders deleted, {cleared} lights "
-                             "cleared", domain=domain.name, deleted=condemned.deleted, cleared=cleared)
+            message = report(
+                'Freed the fire bake of "{domain}": {deleted} bake folders deleted, {cleared} lights cleared',
+                domain=domain.name,
+                deleted=condemned.deleted,
+                cleared=cleared,
+            )
         if condemned.problems:
             self.report({"WARNING"}, f"{message}; " + "; ".join(condemned.problems))
         else:

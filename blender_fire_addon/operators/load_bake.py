@@ -19,11 +19,15 @@ class FIRE_OT_load_bake(bpy.types.Operator):
     bl_label = "Load Baked Fire Frames"
     bl_options = {"REGISTER", "UNDO"}
 
-    directory: bpy.props.StringProperty(name="Bake Folder", subtype="DIR_PATH",
-                                        description="The folder holding the bake's fire_####.vdb frames")
+    directory: bpy.props.StringProperty(
+        name="Bake Folder", subtype="DIR_PATH", description="The folder holding the bake's fire_####.vdb frames"
+    )
     domain: bpy.props.StringProperty(
-        name="Domain", default="", options={"SKIP_SAVE"},
-        description="Name of the fire domain (empty: the active object's domain)")
+        name="Domain",
+        default="",
+        options={"SKIP_SAVE"},
+        description="Name of the fire domain (empty: the active object's domain)",
+    )
 
     @classmethod
     def poll(cls, context):
@@ -39,8 +43,9 @@ class FIRE_OT_load_bake(bpy.types.Operator):
             self.report({"ERROR"}, report("Select the fire domain to show the frames on"))
             return {"CANCELLED"}
         if bake_state.is_baking(domain.name):
-            self.report({"ERROR"}, report("\"{domain}\" is baking: wait for the bake or cancel it (Esc)",
-                                          domain=domain.name))
+            self.report(
+                {"ERROR"}, report('"{domain}" is baking: wait for the bake or cancel it (Esc)', domain=domain.name)
+            )
             return {"CANCELLED"}
         folder = os.path.normpath(bpy.path.abspath(self.directory))
         try:
@@ -55,7 +60,12 @@ class FIRE_OT_load_bake(bpy.types.Operator):
             # The domain changed (FINISHED: an undo step), and the artist must hear of the damage (ERROR).
             self.report({"ERROR"}, shown.damage_report(folder) + (f" It is {resized}" if resized else ""))
         else:
-            message = report("\"{domain}\" shows frames {first}–{last} from \"{folder}\"", domain=domain.name,
-                             first=shown.first, last=shown.last, folder=folder)
+            message = report(
+                '"{domain}" shows frames {first}–{last} from "{folder}"',
+                domain=domain.name,
+                first=shown.first,
+                last=shown.last,
+                folder=folder,
+            )
             self.report({"WARNING"} if resized else {"INFO"}, f"{message}, {resized}" if resized else message)
         return {"FINISHED"}

@@ -38,5 +38,5 @@ class FIRE_OT_new_map_texture(bpy.types.Operator):
             emitter.propagation_mode = "TEXTURE"
         emitter.show_map = self.target
         if linked_domain(ob) is None:
-            self.report({"WARNING"}, report("\"{name}\" feeds no fire domain yet", name=ob.name))
+            self.report({"WARNING"}, report('"{name}" feeds no fire domain yet', name=ob.name))
         return {"FINISHED"}

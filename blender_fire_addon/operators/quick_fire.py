@@ -57,11 +57,17 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         skipped = [ob for ob in selected if ob not in meshes]
         if not meshes:
             if len(skipped) == 1:
-                self.report({"ERROR"}, report("Nothing to set on fire: \"{name}\" is not a mesh with faces",
-                                              name=skipped[0].name))
+                self.report(
+                    {"ERROR"}, report('Nothing to set on fire: "{name}" is not a mesh with faces', name=skipped[0].name)
+                )
             elif skipped:
-                self.report({"ERROR"}, report("Nothing to set on fire: {names} are not meshes with faces",
-                                              names=", ".join(f"\"{ob.name}\"" for ob in skipped[:4])))
+                self.report(
+                    {"ERROR"},
+                    report(
+                        "Nothing to set on fire: {names} are not meshes with faces",
+                        names=", ".join(f'"{ob.name}"' for ob in skipped[:4]),
+                    ),
+                )
             else:
                 self.report({"ERROR"}, report("Select at least one mesh object to set on fire"))
             return {"CANCELLED"}
@@ -79,10 +85,12 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         flames = units.length_to_scene(expected_flame_height(FireSizeSettings(), diameter))
         bottom, top = lo.z - ROOM_BELOW * flames, hi.z + ROOM_ABOVE * flames
         centre = Vector(((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, (bottom + top) / 2))
-        half = Vector(((hi.x - lo.x) / 2 + ROOM_ROUND * flames, (hi.y - lo.y) / 2 + ROOM_ROUND * flames,
-                       (top - bottom) / 2))
-        domain = domain_setup.new_domain(context, context.collection, "Fire", location=centre, scale=half,
-                                         emitters=meshes)
+        half = Vector(
+            ((hi.x - lo.x) / 2 + ROOM_ROUND * flames, (hi.y - lo.y) / 2 + ROOM_ROUND * flames, (top - bottom) / 2)
+        )
+        domain = domain_setup.new_domain(
+            context, context.collection, "Fire", location=centre, scale=half, emitters=meshes
+        )
 
         for ob in selected:
             ob.select_set(False)
@@ -90,9 +98,15 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         context.view_layer.objects.active = domain
         if moved is not None:
             scene = context.scene
-            self.report({"INFO"}, report("The fire's box spans where the moving meshes go over frames {first}–{last}",
-                                         first=scene.frame_start, last=scene.frame_end))
+            self.report(
+                {"INFO"},
+                report(
+                    "The fire's box spans where the moving meshes go over frames {first}–{last}",
+                    first=scene.frame_start,
+                    last=scene.frame_end,
+                ),
+            )
         if skipped:
-            names = ", ".join(f"\"{ob.name}\"" for ob in skipped[:4]) + (" …" if len(skipped) > 4 else "")
+            names = ", ".join(f'"{ob.name}"' for ob in skipped[:4]) + (" …" if len(skipped) > 4 else "")
             self.report({"WARNING"}, report("Only meshes with faces can burn; skipped {names}", names=names))
         return {"FINISHED"}

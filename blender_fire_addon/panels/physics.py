@@ -59,8 +59,11 @@ def draw_substeps_note(layout, domain, scene):
     d = domain.fire.domain
     substeps = substeps_for(step_seconds(scene, d.steps_per_frame), d.glimmers.interval_min)
     if substeps > 1:
-        layout.label(text=iface("Growth is faster than a step: {substeps} sub-steps per step (slower bake)",
-                                substeps=substeps), icon="INFO", translate=False)
+        layout.label(
+            text=iface("Growth is faster than a step: {substeps} sub-steps per step (slower bake)", substeps=substeps),
+            icon="INFO",
+            translate=False,
+        )
 
 
 def draw_range(layout, group, low, high, text=None):
@@ -83,8 +86,13 @@ class FIRE_PT_fire(FirePhysicsPanel, bpy.types.Panel):
         if wanted and ob.type not in wanted:
             box = layout.box()
             box.alert = True
-            box.label(text={"DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
-                            "EMITTER": "Only mesh objects can burn"}[role], icon="ERROR")
+            box.label(
+                text={
+                    "DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
+                    "EMITTER": "Only mesh objects can burn",
+                }[role],
+                icon="ERROR",
+            )
         if has_collision(ob):
             layout.label(text="An obstacle to the fire (its Collision physics)", icon="MOD_PHYSICS")
         if ob.field is not None and ob.field.type != "NONE":
@@ -92,8 +100,7 @@ class FIRE_PT_fire(FirePhysicsPanel, bpy.types.Panel):
             if reason is None:
                 layout.label(text="This force field acts on the fire", icon="FORCE_WIND")
             else:
-                layout.label(text=iface("Ignored by the fire: {reason}", reason=reason), translate=False,
-                             icon="INFO")
+                layout.label(text=iface("Ignored by the fire: {reason}", reason=reason), translate=False, icon="INFO")
 
 
 # --------------------------------------------------------------------------------------------- domain
@@ -251,8 +258,9 @@ class FIRE_PT_domain_obstacles(DomainSubPanel, bpy.types.Panel):
         if not found:
             layout.label(text="No obstacles: give meshes Collision physics (Physics tab › Collision)", icon="INFO")
             return
-        layout.label(text=iface("Obstacles (meshes with Collision physics): {count}", count=len(found)),
-                     translate=False)
+        layout.label(
+            text=iface("Obstacles (meshes with Collision physics): {count}", count=len(found)), translate=False
+        )
         draw_object_names(layout, found, "MESH_DATA")
 
 
@@ -276,8 +284,11 @@ class FIRE_PT_domain_field_weights(DomainSubPanel, bpy.types.Panel):
         if ignored:
             box = layout.box()
             for obj, reason in ignored[:MAX_LISTED]:
-                box.label(text=iface("\"{name}\" is ignored: {reason}", name=obj.name, reason=reason),
-                          translate=False, icon="INFO")
+                box.label(
+                    text=iface('"{name}" is ignored: {reason}', name=obj.name, reason=reason),
+                    translate=False,
+                    icon="INFO",
+                )
 
 
 class FIRE_PT_domain_density(DomainSubPanel, bpy.types.Panel):
@@ -358,11 +369,19 @@ def draw_baked_size(layout, d, scene):
         return
     box = layout.box()
     if other_units:
-        box.label(text=iface("Baked at a unit scale of {baked} (this scene's: {now})", baked=f"{baked:g}",
-                             now=f"{now:g}"), translate=False, icon="INFO")
+        box.label(
+            text=iface("Baked at a unit scale of {baked} (this scene's: {now})", baked=f"{baked:g}", now=f"{now:g}"),
+            translate=False,
+            icon="INFO",
+        )
     if d.baked_shown_scale != 1.0:
-        box.label(text=iface("Shown {scale}× its files' size: the size in metres it burned at",
-                             scale=f"{d.baked_shown_scale:.4g}"), translate=False, icon="INFO")
+        box.label(
+            text=iface(
+                "Shown {scale}× its files' size: the size in metres it burned at", scale=f"{d.baked_shown_scale:.4g}"
+            ),
+            translate=False,
+            icon="INFO",
+        )
 
 
 def draw_bake_controls(layout, domain, scene):
@@ -389,30 +408,47 @@ def draw_bake_controls(layout, domain, scene):
     row.operator("fire.load_bake", text="", icon="FILEBROWSER").domain = domain.name
     if not d.has_bake:
         if not bpy.data.filepath and paths.cache_directory_setting(domain).startswith("//"):
-            layout.label(text="The file is not saved: a bake goes into a temporary folder until you save it",
-                         icon="INFO")
+            layout.label(
+                text="The file is not saved: a bake goes into a temporary folder until you save it", icon="INFO"
+            )
         return
     folder = paths.absolute_path(d.bake_directory)
     size = disk_usage.folder_bytes(folder)
     frames = d.baked_frame_end - d.baked_frame_start + 1
-    layout.label(text=iface("Baked frames {first}–{last}: {size} on disk ({per_frame} a frame)",
-                            first=d.baked_frame_start, last=d.baked_frame_end, size=disk_usage.megabytes(size),
-                            per_frame=disk_usage.megabytes(size // max(frames, 1))),
-                 translate=False, icon="CHECKMARK")
+    layout.label(
+        text=iface(
+            "Baked frames {first}–{last}: {size} on disk ({per_frame} a frame)",
+            first=d.baked_frame_start,
+            last=d.baked_frame_end,
+            size=disk_usage.megabytes(size),
+            per_frame=disk_usage.megabytes(size // max(frames, 1)),
+        ),
+        translate=False,
+        icon="CHECKMARK",
+    )
     draw_baked_size(layout, d, scene)
     if outdated:
         box = layout.box()
         box.alert = True
         if missing:
-            box.label(text=iface("Outdated: the scene reads grids this bake lacks ({grids}). Bake again",
-                                 grids=", ".join(missing)), translate=False, icon="ERROR")
+            box.label(
+                text=iface(
+                    "Outdated: the scene reads grids this bake lacks ({grids}). Bake again", grids=", ".join(missing)
+                ),
+                translate=False,
+                icon="ERROR",
+            )
         else:
-            box.label(text="Outdated: settings or objects changed since this bake. Bake again to see them",
-                      icon="ERROR")
+            box.label(
+                text="Outdated: settings or objects changed since this bake. Bake again to see them", icon="ERROR"
+            )
     if paths.is_temporary(folder):
         box = layout.box()
-        box.label(text=iface("In a temporary folder until the file is saved: {folder}", folder=folder),
-                  translate=False, icon="FILE_FOLDER")
+        box.label(
+            text=iface("In a temporary folder until the file is saved: {folder}", folder=folder),
+            translate=False,
+            icon="FILE_FOLDER",
+        )
 
 
 class FIRE_PT_bake_cache(DomainSubPanel, bpy.types.Panel):
@@ -499,8 +535,13 @@ class FIRE_PT_lights(FirePhysicsPanel, bpy.types.Panel):
         if collection is None:
             layout.label(text="The lights are made when the fire is baked", icon="INFO")
         else:
-            layout.label(text=iface("{count} lights in \"{collection}\"", count=len(collection.objects),
-                                    collection=collection.name), translate=False, icon="LIGHT_POINT")
+            layout.label(
+                text=iface(
+                    '{count} lights in "{collection}"', count=len(collection.objects), collection=collection.name
+                ),
+                translate=False,
+                icon="LIGHT_POINT",
+            )
 
 
 # --------------------------------------------------------------------------------------------- emitter
@@ -626,4 +667,3 @@ classes = (
     FIRE_PT_emitter_maps,
     FIRE_PT_flow,
 )
-

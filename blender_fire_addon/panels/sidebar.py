@@ -7,8 +7,11 @@ from ..scene.words import iface
 from .physics import draw_bake_controls
 from .preview import draw_preview_toggle
 
-FLOW_PRIMITIVE_BUTTONS = (("SOURCE", "Source", "EMPTY_SINGLE_ARROW"), ("SINK", "Sink", "PIVOT_CURSOR"),
-                          ("VORTEX", "Vortex", "FORCE_VORTEX"))
+FLOW_PRIMITIVE_BUTTONS = (
+    ("SOURCE", "Source", "EMPTY_SINGLE_ARROW"),
+    ("SINK", "Sink", "PIVOT_CURSOR"),
+    ("VORTEX", "Vortex", "FORCE_VORTEX"),
+)
 
 
 class FIRE_PT_sidebar(bpy.types.Panel):
@@ -34,8 +37,7 @@ class FIRE_PT_sidebar(bpy.types.Panel):
         if domain is None:
             return
         box = layout.box()
-        box.label(text=iface("Domain \"{domain}\"", domain=domain.name), translate=False,
-                  icon="OUTLINER_DATA_VOLUME")
+        box.label(text=iface('Domain "{domain}"', domain=domain.name), translate=False, icon="OUTLINER_DATA_VOLUME")
         draw_bake_controls(box, domain, context.scene)
         draw_preview_toggle(box, domain)
 

@@ -54,8 +54,10 @@ def _map_key(obj, kind):
             for prop in texture.bl_rna.properties:
                 if prop.type in {"BOOLEAN", "INT", "FLOAT", "ENUM"}:
                     value = getattr(texture, prop.identifier)
-                    digest.add(prop.identifier, tuple(value) if hasattr(value, "__len__") and
-                               not isinstance(value, str) else value)
+                    digest.add(
+                        prop.identifier,
+                        tuple(value) if hasattr(value, "__len__") and not isinstance(value, str) else value,
+                    )
     return digest.hexdigest()
 
 

@@ -23,9 +23,9 @@ ones are cheaper to copy than to compare."""
 
 @dataclass
 class CachedState:
-    state: dict              # Simulation.state_dict(), arrays owned (or shared) by the cache
-    digest: bytes            # fingerprint of the scene inputs the frame was simulated with
-    exact: bool              # stepped one frame at a time from the start, each frame with its own inputs
+    state: dict  # Simulation.state_dict(), arrays owned (or shared) by the cache
+    digest: bytes  # fingerprint of the scene inputs the frame was simulated with
+    exact: bool  # stepped one frame at a time from the start, each frame with its own inputs
 
 
 class StateCache:
@@ -35,8 +35,8 @@ class StateCache:
         self.max_bytes = int(max_bytes)
         self.first_frame = int(first_frame)
         self._entries: dict[int, CachedState] = {}
-        self._frames: list[int] = []             # sorted
-        self._arrays: dict[int, list] = {}       # id(array) -> [array, reference count]
+        self._frames: list[int] = []  # sorted
+        self._arrays: dict[int, list] = {}  # id(array) -> [array, reference count]
         self.nbytes = 0
 
     def __len__(self):
@@ -68,8 +68,12 @@ class StateCache:
             shared = None
             if neighbour is not None and array.nbytes >= SHARE_MIN_BYTES:
                 other = neighbour.state.get(key)
-                if (other is not None and other.shape == array.shape and other.dtype == array.dtype
-                        and np.array_equal(other, array)):
+                if (
+                    other is not None
+                    and other.shape == array.shape
+                    and other.dtype == array.dtype
+                    and np.array_equal(other, array)
+                ):
                     shared = other
             if shared is None:
                 shared = array.copy()
@@ -122,8 +126,9 @@ class StateCache:
             frames = np.array(self._frames)
             index = np.searchsorted(frames, candidates)
             before = np.where(index > 0, frames[np.maximum(index - 1, 0)], self.first_frame)
-            after = np.where(index + 1 < len(frames), frames[np.minimum(index + 1, len(frames) - 1)],
-                             np.iinfo(np.int64).max // 2)
+            after = np.where(
+                index + 1 < len(frames), frames[np.minimum(index + 1, len(frames) - 1)], np.iinfo(np.int64).max // 2
+            )
             gaps = after - before
             exact = np.array([self._entries[f].exact for f in candidates])
             victim = candidates[int(np.lexsort((candidates, exact, gaps))[0])]

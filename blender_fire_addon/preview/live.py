@@ -47,7 +47,7 @@ class DomainPreview:
         self.structure = structure
         self.simulation: PreviewSimulation | None = None  # None: the scene could not be read (see problem)
         self.problem: str | None = None
-        self.shown = None                 # what the objects show: (frame, show_flow), or None (unknown)
+        self.shown = None  # what the objects show: (frame, show_flow), or None (unknown)
         self.seconds = {"scene": 0.0, "simulate": 0.0, "display": 0.0}
         self.frames_shown = 0
 
@@ -79,9 +79,13 @@ def status(domain):
         return None
     cache = preview.simulation.cache
     limit = domain.fire.domain.preview.cache_limit
-    return iface("{glimmers} glimmers, {frames} frames cached ({used} of {limit} MB)",
-                 glimmers=len(preview.simulation.sim.glimmers), frames=len(cache),
-                 used=f"{cache.nbytes / MEGABYTE:.1f}", limit=limit), False
+    return iface(
+        "{glimmers} glimmers, {frames} frames cached ({used} of {limit} MB)",
+        glimmers=len(preview.simulation.sim.glimmers),
+        frames=len(cache),
+        used=f"{cache.nbytes / MEGABYTE:.1f}",
+        limit=limit,
+    ), False
 
 
 def _busy() -> bool:
@@ -96,9 +100,14 @@ def _build(reader: SceneReader, depsgraph, preview: DomainPreview):
     scene, settings = reader.scene, reader.settings
     sources = reader.new_sources(depsgraph)
     preview.simulation = PreviewSimulation(
-        reader.fire_settings(), sources, frame_start=settings.frame_range(scene)[0],
-        steps_per_frame=settings.steps_per_frame, cache_bytes=settings.preview.cache_limit * MEGABYTE,
-        vortex_source=reader.new_vortex_source(depsgraph), obstacles=reader.new_obstacles(sources, depsgraph))
+        reader.fire_settings(),
+        sources,
+        frame_start=settings.frame_range(scene)[0],
+        steps_per_frame=settings.steps_per_frame,
+        cache_bytes=settings.preview.cache_limit * MEGABYTE,
+        vortex_source=reader.new_vortex_source(depsgraph),
+        obstacles=reader.new_obstacles(sources, depsgraph),
+    )
 
 
 # --------------------------------------------------------------------------------------------- refreshing
@@ -177,8 +186,9 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
         display.write_curves(chains, np.zeros(0, np.int32), np.zeros((0, 3)))
     else:
         frame = simulation.sim.frame()
-        display.write_curves(chains, frame.lengths,
-                             units.points_to_scene(display.chain_points(frame.positions, frame.lengths)))
+        display.write_curves(
+            chains, frame.lengths, units.points_to_scene(display.chain_points(frame.positions, frame.lengths))
+        )
     _show_smoke(scene, domain, simulation, units)
     _show_embers(scene, domain, simulation, units)
     flow = settings.flow_object
@@ -189,8 +199,9 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
             display.write_curves(flow, np.zeros(0, np.int32), np.zeros((0, 3)))
         else:
             lines = simulation.flow_lines(inputs.settings, flow_seeds(primitives), FLOW_LINE_POINTS)
-            display.write_curves(flow, np.full(len(lines), FLOW_LINE_POINTS),
-                                 units.points_to_scene(lines.reshape(-1, 3)))
+            display.write_curves(
+                flow, np.full(len(lines), FLOW_LINE_POINTS), units.points_to_scene(lines.reshape(-1, 3))
+            )
     elif flow is not None:
         settings.flow_object = None
         display.remove_object(flow)
@@ -216,8 +227,9 @@ def _show_embers(scene, domain, simulation, units: SceneUnits):
         _show_strokes(scene, domain, "EMBERS", None)
         return
     frame = sim.ember_frame()
-    _show_strokes(scene, domain, "EMBERS",
-                  units.points_to_scene(display.ember_strokes(frame.positions, frame.velocities)))
+    _show_strokes(
+        scene, domain, "EMBERS", units.points_to_scene(display.ember_strokes(frame.positions, frame.velocities))
+    )
 
 
 def _show_strokes(scene, domain, kind, points):
@@ -350,8 +362,7 @@ def register():
 
 def unregister():
     remove_handlers()
-    for handlers, function in ((bpy.app.handlers.load_pre, _on_load_pre),
-                               (bpy.app.handlers.load_post, _on_load_post)):
+    for handlers, function in ((bpy.app.handlers.load_pre, _on_load_pre), (bpy.app.handlers.load_post, _on_load_post)):
         while function in handlers:
             handlers.remove(function)
     _previews.clear()

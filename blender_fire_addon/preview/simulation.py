@@ -46,8 +46,17 @@ def settle_frames(settings: FireSettings, steps_per_frame: int) -> int:
 
 
 class PreviewSimulation:
-    def __init__(self, settings: FireSettings, sources, *, frame_start: int, steps_per_frame: int,
-                 cache_bytes: int, vortex_source=None, obstacles=()):
+    def __init__(
+        self,
+        settings: FireSettings,
+        sources,
+        *,
+        frame_start: int,
+        steps_per_frame: int,
+        cache_bytes: int,
+        vortex_source=None,
+        obstacles=(),
+    ):
         self.sim = Simulation(settings, sources, vortex_source=vortex_source, obstacles=obstacles)
         self.frame_start = frame_start
         self.steps_per_frame = steps_per_frame
@@ -56,10 +65,10 @@ class PreviewSimulation:
         for array in self._empty.values():
             array.flags.writeable = False
         self.cache = StateCache(cache_bytes, first_frame=frame_start - 1)
-        self.frame: int | None = None      # the frame whose state the simulation holds (None: none)
+        self.frame: int | None = None  # the frame whose state the simulation holds (None: none)
         self.exact = False
         self.digest: bytes | None = None
-        self.steps_taken = 0               # all steps simulated (benchmarks, tests)
+        self.steps_taken = 0  # all steps simulated (benchmarks, tests)
 
     def invalidate(self):
         """The scene changed: no state simulated so far is right any more."""
@@ -138,7 +147,7 @@ class PreviewSimulation:
         plans = [_motion_plan(source, geometry) for source, geometry in zip(sim.sources, inputs.geometry)]
         if sim.vortex_source is not None and inputs.vortex_geometry is not None:
             plans.append(_motion_plan(sim.vortex_source, inputs.vortex_geometry))
-        movers = [*sim.sources, sim.vortex_source][:len(plans)]
+        movers = [*sim.sources, sim.vortex_source][: len(plans)]
         obstacle_plans = [_obstacle_plan(o, place) for o, place in zip(sim.obstacles, inputs.obstacles)]
         for step in range(1, steps + 1):
             fraction = step / steps
@@ -160,9 +169,13 @@ class PreviewSimulation:
         the gas takes through the whole field (buoyancy, wind, noise, primitives, force fields, vortex particles,
         obstacles)."""
         sim = self.sim
-        field = VelocityField(settings.field, sim.noise, sim.time,
-                              sim.vortex_particles.flow_elements(settings.vortices, sim.noise),
-                              obstacles=sim.obstacles)
+        field = VelocityField(
+            settings.field,
+            sim.noise,
+            sim.time,
+            sim.vortex_particles.flow_elements(settings.vortices, sim.noise),
+            obstacles=sim.obstacles,
+        )
         h = settings.glimmers.chain_step
         lines = np.empty((len(seeds), points_per_line, 3))
         lines[:, 0] = seeds
@@ -183,9 +196,9 @@ def flow_seeds(primitives) -> np.ndarray:
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     w = np.cross(axes, u)
     angles = np.arange(FLOW_SEEDS_PER_RING) * (2 * np.pi / FLOW_SEEDS_PER_RING)
-    ring = np.cos(angles)[:, None, None] * u + np.sin(angles)[:, None, None] * w       # (A, K, 3)
+    ring = np.cos(angles)[:, None, None] * u + np.sin(angles)[:, None, None] * w  # (A, K, 3)
     shares = np.array(FLOW_SEED_RINGS)[:, None, None, None]
-    seeds = centres + shares * radii[:, None] * ring                                       # (R, A, K, 3)
+    seeds = centres + shares * radii[:, None] * ring  # (R, A, K, 3)
     return seeds.reshape(-1, 3)
 
 
@@ -194,11 +207,15 @@ def _motion_plan(source, geometry: SourceGeometry):
     for the step, interpolated from where the source is now to ``geometry``: its vertices (same topology) and
     its transform."""
     now = source.geometry()
-    if geometry.vertices is not None and (geometry.vertices.shape != now.vertices.shape or (
-            geometry.triangles is not None and not np.array_equal(now.triangles, geometry.triangles))):
+    if geometry.vertices is not None and (
+        geometry.vertices.shape != now.vertices.shape
+        or (geometry.triangles is not None and not np.array_equal(now.triangles, geometry.triangles))
+    ):
+
         def jump(src, step, _fraction):  # new topology: the anchors are void anyway; one jump, then still
             if step == 1:
                 geometry.move(src)
+
         return jump
 
     def between(start, end):
@@ -217,15 +234,20 @@ def _obstacle_plan(obstacle, place: ObstacleGeometry):
     interpolated from where it is now to ``place`` (its transform by ``interpolated_transform``; a deforming
     mesh's vertices linearly when its topology stays, else in one jump at the first step)."""
     start_transform, start_vertices = obstacle.transform.copy(), obstacle.local_vertices.copy()
-    same_topology = place.vertices is not None and place.vertices.shape == start_vertices.shape and (
-        place.triangles is None or np.array_equal(place.triangles, obstacle.triangles))
+    same_topology = (
+        place.vertices is not None
+        and place.vertices.shape == start_vertices.shape
+        and (place.triangles is None or np.array_equal(place.triangles, obstacle.triangles))
+    )
 
     def at(fraction):
         vertices = place.vertices
         if same_topology and fraction < 1:
             vertices = start_vertices + (place.vertices - start_vertices) * fraction
-        ObstacleGeometry(interpolated_transform(start_transform, place.transform, fraction), vertices,
-                         place.triangles).move(obstacle)
+        ObstacleGeometry(
+            interpolated_transform(start_transform, place.transform, fraction), vertices, place.triangles
+        ).move(obstacle)
+
     return at
 
 

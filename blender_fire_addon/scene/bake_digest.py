@@ -30,22 +30,54 @@ from .force_fields import field_objects
 from .obstacles import obstacle_objects
 from .units import metres_per_unit
 
-_NOT_READ = {"preview", "cache_directory", "bake_directory", "baked_frame_start", "baked_frame_end", "baked_fire_scale",
-             "baked_metres_per_unit", "baked_shown_scale", "last_bake_number", "baked_digest", "baked_grids",
-             "show_domain_box", "light_collection", "light_linking_collection", "state_files", "state_interval",
-             "embers_object", "frame_start", "frame_end", "use_scene_frame_range"}
+_NOT_READ = {
+    "preview",
+    "cache_directory",
+    "bake_directory",
+    "baked_frame_start",
+    "baked_frame_end",
+    "baked_fire_scale",
+    "baked_metres_per_unit",
+    "baked_shown_scale",
+    "last_bake_number",
+    "baked_digest",
+    "baked_grids",
+    "show_domain_box",
+    "light_collection",
+    "light_linking_collection",
+    "state_files",
+    "state_interval",
+    "embers_object",
+    "frame_start",
+    "frame_end",
+    "use_scene_frame_range",
+}
 """Domain settings a bake does not read for its frames (or writes itself)."""
 CLIP_BEFORE = 0.01
 """The Clip's default before it became 0.02 (bake.cache_options.DEFAULT_CLIP): the default digests as this, so the
 bakes of a file saved before keep their digest."""
 
-_FIELD_ALIASES = (("strength", "linear_drag", "guide_minimum"), ("quadratic_drag", "harmonic_damping"),
-                  ("flow", "inflow"), ("size", "rest_length"))
+_FIELD_ALIASES = (
+    ("strength", "linear_drag", "guide_minimum"),
+    ("quadratic_drag", "harmonic_damping"),
+    ("flow", "inflow"),
+    ("size", "rest_length"),
+)
 """``object.field`` properties that are one value under several names (Blender keeps a Drag's Linear in the
 strength, …): keyframing one animates them all."""
 
-_TRANSFORM = ("location", "rotation_mode", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale",
-              "delta_location", "delta_rotation_euler", "delta_rotation_quaternion", "delta_scale")
+_TRANSFORM = (
+    "location",
+    "rotation_mode",
+    "rotation_euler",
+    "rotation_quaternion",
+    "rotation_axis_angle",
+    "scale",
+    "delta_location",
+    "delta_rotation_euler",
+    "delta_rotation_quaternion",
+    "delta_scale",
+)
 
 
 def _fcurves(id_data) -> list:

@@ -51,8 +51,9 @@ def check_frame_range(start: int, end: int):
 def check_part_of_range(simulation_start: int, first: int, last: int):
     """A part of a bake (``first`` … ``last``) starts no earlier than the simulation does."""
     if first < simulation_start:
-        raise FireProblem(f"Frame {first} is before the fire's first frame ({simulation_start}), where its "
-                          f"simulation starts")
+        raise FireProblem(
+            f"Frame {first} is before the fire's first frame ({simulation_start}), where its simulation starts"
+        )
     if last < first:
         raise FireProblem(f"The frames to bake end (frame {last}) before they start (frame {first})")
 
@@ -62,68 +63,83 @@ def check_setting_ranges(domain_settings):
         group = getattr(domain_settings, group_name)
         low, high = getattr(group, low_name), getattr(group, high_name)
         if low > high:
-            raise FireProblem(f"{_label(group, low_name)} ({low:g}) is larger than its maximum ({high:g}): "
-                              f"raise the maximum or lower the minimum")
+            raise FireProblem(
+                f"{_label(group, low_name)} ({low:g}) is larger than its maximum ({high:g}): "
+                f"raise the maximum or lower the minimum"
+            )
 
 
 def check_emitter_ranges(emitter_obj):
     e = emitter_obj.fire.emitter
     if e.glimmers_min > e.glimmers_max:
-        raise FireProblem(f"\"{emitter_obj.name}\": Glimmers per Step Min ({e.glimmers_min}) is larger than "
-                          f"its maximum ({e.glimmers_max})")
+        raise FireProblem(
+            f'"{emitter_obj.name}": Glimmers per Step Min ({e.glimmers_min}) is larger than '
+            f"its maximum ({e.glimmers_max})"
+        )
 
 
 def check_flow_primitive(flow_obj, metres_per_unit: float = 1.0):
     f = flow_obj.fire.flow
     if f.kind == "VORTEX" and f.core_radius >= f.radius:
-        raise FireProblem(f"The vortex \"{flow_obj.name}\" has a core radius ({f.core_radius * metres_per_unit:g} m) "
-                          f"that is not smaller than its radius ({f.radius * metres_per_unit:g} m)")
+        raise FireProblem(
+            f'The vortex "{flow_obj.name}" has a core radius ({f.core_radius * metres_per_unit:g} m) '
+            f"that is not smaller than its radius ({f.radius * metres_per_unit:g} m)"
+        )
 
 
 def check_emitter_type(obj):
     if obj.type != "MESH":
         kind = obj.type.replace("_", " ").title()
-        raise FireProblem(f"\"{obj.name}\" is a {kind} object, not a mesh: only meshes can burn. "
-                          f"Convert it to a mesh, or set its Fire Type to None")
+        raise FireProblem(
+            f'"{obj.name}" is a {kind} object, not a mesh: only meshes can burn. '
+            f"Convert it to a mesh, or set its Fire Type to None"
+        )
 
 
 def check_has_faces(obj, triangle_count: int):
     if triangle_count == 0:
-        raise FireProblem(f"\"{obj.name}\" has no faces to burn (only vertices or edges): give it faces, "
-                          f"or set its Fire Type to None")
+        raise FireProblem(
+            f'"{obj.name}" has no faces to burn (only vertices or edges): give it faces, or set its Fire Type to None'
+        )
 
 
 def check_uv_map(obj, mesh, map_label: str, image):
     """The UV map the emitter's images are read through exists."""
     wanted = obj.fire.emitter.uv_map
     if wanted and mesh.uv_layers.get(wanted) is None:
-        raise FireProblem(f"\"{obj.name}\" has no UV map named \"{wanted}\", which its {map_label} "
-                          f"\"{image.name}\" is read through")
+        raise FireProblem(
+            f'"{obj.name}" has no UV map named "{wanted}", which its {map_label} "{image.name}" is read through'
+        )
     if not wanted and mesh.uv_layers.active is None:
-        raise FireProblem(f"\"{obj.name}\" has no UV map, but its {map_label} \"{image.name}\" needs one: "
-                          f"unwrap the mesh (UV > Unwrap) or remove the map")
+        raise FireProblem(
+            f'"{obj.name}" has no UV map, but its {map_label} "{image.name}" needs one: '
+            f"unwrap the mesh (UV > Unwrap) or remove the map"
+        )
 
 
 def check_image_readable(obj, map_label: str, image):
     """The image's file exists and Blender can read it (an image sequence: its files exist)."""
     if image.source == "MOVIE":
-        raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" is a movie, which Blender cannot hand "
-                          f"to add-ons frame by frame: render it to an image sequence and use that")
+        raise FireProblem(
+            f'The {map_label} "{image.name}" of "{obj.name}" is a movie, which Blender cannot hand '
+            f"to add-ons frame by frame: render it to an image sequence and use that"
+        )
     if image.source == "SEQUENCE":
         if not sequence_files(image):
             path = bpy.path.abspath(image.filepath, library=image.library)
-            raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be found: no image "
-                              f"sequence at \"{path}\"")
+            raise FireProblem(
+                f'The {map_label} "{image.name}" of "{obj.name}" cannot be found: no image sequence at "{path}"'
+            )
         return
     if image.source == "FILE" and image.packed_file is None:
         path = bpy.path.abspath(image.filepath, library=image.library)
         if not os.path.isfile(path):
-            raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be found: "
-                              f"no file at \"{path}\"")
+            raise FireProblem(f'The {map_label} "{image.name}" of "{obj.name}" cannot be found: no file at "{path}"')
     width, height = image.size
     if width == 0 or height == 0 or image.channels == 0:
-        raise FireProblem(f"The {map_label} \"{image.name}\" of \"{obj.name}\" cannot be read: is it an image "
-                          f"file Blender can open?")
+        raise FireProblem(
+            f'The {map_label} "{image.name}" of "{obj.name}" cannot be read: is it an image file Blender can open?'
+        )
 
 
 def available_memory_bytes():
@@ -148,12 +164,16 @@ def check_light_count(cells, frames: int, available=None):
         what = f"Lights {' × '.join(str(int(n)) for n in cells)} ({count:,} point lights)"
     needed = light_memory_bytes(count, frames)
     if count > MAX_LIGHTS:
-        raise FireProblem(f"{what} are more than the {MAX_LIGHTS:,} a bake makes (over {frames} frames they would "
-                          f"need about {needed / 1e9:.1f} GB of memory): lower the Lights in the domain's Lights panel")
+        raise FireProblem(
+            f"{what} are more than the {MAX_LIGHTS:,} a bake makes (over {frames} frames they would "
+            f"need about {needed / 1e9:.1f} GB of memory): lower the Lights in the domain's Lights panel"
+        )
     available = available_memory_bytes() if available is None else available
     if available is not None and needed > available:
-        raise FireProblem(f"{what} keyframed over {frames} frames need about {needed / 1e9:.1f} GB of memory, but "
-                          f"only {available / 1e9:.1f} GB is free: lower the Lights or bake fewer frames at a time")
+        raise FireProblem(
+            f"{what} keyframed over {frames} frames need about {needed / 1e9:.1f} GB of memory, but "
+            f"only {available / 1e9:.1f} GB is free: lower the Lights or bake fewer frames at a time"
+        )
 
 
 def check_memory(resolution: int, grid, tiles: int, grids=None, smoke_divisor=None, available=None):
@@ -164,6 +184,8 @@ def check_memory(resolution: int, grid, tiles: int, grids=None, smoke_divisor=No
     available = available_memory_bytes() if available is None else available
     if available is not None and needed > available:
         shape = " × ".join(str(n) for n in grid.shape)
-        raise FireProblem(f"Resolution {resolution} needs up to {needed / 1e9:.1f} GB of memory per frame (the fire "
-                          f"can reach {tiles} tiles of 8³ voxels of the domain's {shape}), but only "
-                          f"{available / 1e9:.1f} GB is free: lower the resolution")
+        raise FireProblem(
+            f"Resolution {resolution} needs up to {needed / 1e9:.1f} GB of memory per frame (the fire "
+            f"can reach {tiles} tiles of 8³ voxels of the domain's {shape}), but only "
+            f"{available / 1e9:.1f} GB is free: lower the resolution"
+        )

@@ -137,7 +137,8 @@ def domain_grid(domain_obj, units: SceneUnits = METRES) -> GridSpec:
     is now) at its resolution, in metres: a rotated domain holds only what is inside its box. Raises
     FireProblem."""
     try:
-        return GridSpec.oriented(units.matrix_to_metres(matrix_array(domain_obj.matrix_world)),
-                                 domain_obj.fire.domain.resolution)
+        return GridSpec.oriented(
+            units.matrix_to_metres(matrix_array(domain_obj.matrix_world)), domain_obj.fire.domain.resolution
+        )
     except FireSettingsError as exc:
         raise problem_from(exc, "The domain box") from None

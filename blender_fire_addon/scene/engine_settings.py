@@ -34,9 +34,15 @@ def flow_primitive(flow_obj, units: SceneUnits = METRES) -> FlowPrimitive:
     if not np.any(axis):  # a zero scale on Z leaves no axis; any axis will do for a non-vortex
         axis = np.array([0.0, 0.0, 1.0])
     radius = props.radius * size
-    return FlowPrimitive(kind=props.kind, position=tuple(m[:3, 3]), power=props.power, radius=radius,
-                         axis=tuple(axis), core_radius=min(props.core_radius * size, radius),
-                         falloff=props.falloff * size)
+    return FlowPrimitive(
+        kind=props.kind,
+        position=tuple(m[:3, 3]),
+        power=props.power,
+        radius=radius,
+        axis=tuple(axis),
+        core_radius=min(props.core_radius * size, radius),
+        falloff=props.falloff * size,
+    )
 
 
 def uses_rates(domain_settings) -> bool:
@@ -63,13 +69,23 @@ def field_weights(domain_settings) -> FieldWeights:
     return FieldWeights(**{name: getattr(w, name) for name in WEIGHT_NAMES})
 
 
-def fire_settings(domain_settings, time_step: float, primitives, units: SceneUnits = METRES,
-                  force_fields=()) -> FireSettings:
+def fire_settings(
+    domain_settings, time_step: float, primitives, units: SceneUnits = METRES, force_fields=()
+) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now, with the flow primitives
     and Blender's force fields of this step (both already in metres)."""
-    g, f, v, sm, em, size, puff = (units.in_metres(group) for group in (
-        domain_settings.glimmers, domain_settings.field, domain_settings.vortices, domain_settings.smoke,
-        domain_settings.embers, domain_settings.size, domain_settings.puffing))
+    g, f, v, sm, em, size, puff = (
+        units.in_metres(group)
+        for group in (
+            domain_settings.glimmers,
+            domain_settings.field,
+            domain_settings.vortices,
+            domain_settings.smoke,
+            domain_settings.embers,
+            domain_settings.size,
+            domain_settings.puffing,
+        )
+    )
     current = uses_rates(domain_settings)
     return FireSettings(
         time_step=time_step,
@@ -97,13 +113,25 @@ def fire_settings(domain_settings, time_step: float, primitives, units: SceneUni
             force_fields=tuple(force_fields),
             field_weights=field_weights(domain_settings),
         ),
-        size=FireSizeSettings(mode=size.mode, reference_diameter=size.reference_diameter,
-                              reference_flame_height=size.reference_flame_height, flame_height=size.flame_height)
-        if current else FireSizeSettings(mode="FIXED"),
-        puffing=PuffSettings(strength=puff.strength if current else 0.0, frequency=puff.frequency,
-                             ring_radius=puff.ring_radius, core_radius=min(puff.core_radius, puff.reach),
-                             falloff=puff.falloff, reach=puff.reach, birth_height=puff.birth_height,
-                             lifetime=puff.lifetime, jitter=puff.jitter),
+        size=FireSizeSettings(
+            mode=size.mode,
+            reference_diameter=size.reference_diameter,
+            reference_flame_height=size.reference_flame_height,
+            flame_height=size.flame_height,
+        )
+        if current
+        else FireSizeSettings(mode="FIXED"),
+        puffing=PuffSettings(
+            strength=puff.strength if current else 0.0,
+            frequency=puff.frequency,
+            ring_radius=puff.ring_radius,
+            core_radius=min(puff.core_radius, puff.reach),
+            falloff=puff.falloff,
+            reach=puff.reach,
+            birth_height=puff.birth_height,
+            lifetime=puff.lifetime,
+            jitter=puff.jitter,
+        ),
         vortices=VortexParticleSettings(
             rate=v.rate,
             per_step=None if current else (v.per_step_min, v.per_step_max),
@@ -158,8 +186,9 @@ def density_settings(domain_settings, units: SceneUnits = METRES) -> DensitySett
 
 def light_settings(domain_settings) -> LightTableSettings:
     lights = domain_settings.lights
-    return LightTableSettings(cells=tuple(lights.cells), jitter=lights.jitter,
-                              strength=lights.strength, seed=domain_settings.seed)
+    return LightTableSettings(
+        cells=tuple(lights.cells), jitter=lights.jitter, strength=lights.strength, seed=domain_settings.seed
+    )
 
 
 def lights_per_frame(domain_settings) -> int:

@@ -24,20 +24,37 @@ from .problems import problem_from
 from .units import METRES, SceneUnits
 from .words import iface
 
-_READ = ("strength", "flow", "falloff_type", "falloff_power", "use_min_distance", "distance_min",
-         "use_max_distance", "distance_max", "use_radial_min", "radial_min", "use_radial_max", "radial_max",
-         "radial_falloff", "z_direction", "use_gravity_falloff", "size", "use_global_coords", "linear_drag",
-         "quadratic_drag")
+_READ = (
+    "strength",
+    "flow",
+    "falloff_type",
+    "falloff_power",
+    "use_min_distance",
+    "distance_min",
+    "use_max_distance",
+    "distance_max",
+    "use_radial_min",
+    "radial_min",
+    "use_radial_max",
+    "radial_max",
+    "radial_falloff",
+    "z_direction",
+    "use_gravity_falloff",
+    "size",
+    "use_global_coords",
+    "linear_drag",
+    "quadratic_drag",
+)
 """``object.field`` values handed to ForceField (Blender's names are the engine's); those in _LENGTHS in metres."""
 _LENGTHS = frozenset({"distance_min", "distance_max", "radial_min", "radial_max", "size"})
 """Distances and the Turbulence's noise size, stored in scene units. Strengths stay as they are (as the flow
 primitives' powers do): a Wind of strength 5 is a 5 m/s wind at any unit scale."""
 
+
 def _candidates(scene, domain):
     collection = domain.fire.domain.effector_collection
     objects = collection.all_objects if collection is not None else scene.objects
-    return sorted((ob for ob in objects if ob.field is not None and ob.field.type != "NONE"),
-                  key=lambda ob: ob.name)
+    return sorted((ob for ob in objects if ob.field is not None and ob.field.type != "NONE"), key=lambda ob: ob.name)
 
 
 def why_ignored(obj) -> str | None:
@@ -73,7 +90,8 @@ def force_field(obj, units: SceneUnits = METRES) -> ForceField:
             values["size"] = 1.0  # Blender's Turbulence reads size 0 as 1 unit: that unit in metres
         for name in _LENGTHS:
             values[name] = units.to_metres(values[name])
-        return ForceField(f.type, transform=units.matrix_to_metres(matrix_array(obj.matrix_world)), shape=f.shape,
-                          **values)
+        return ForceField(
+            f.type, transform=units.matrix_to_metres(matrix_array(obj.matrix_world)), shape=f.shape, **values
+        )
     except FireSettingsError as exc:
-        raise problem_from(exc, f"The force field \"{obj.name}\"") from None
+        raise problem_from(exc, f'The force field "{obj.name}"') from None

@@ -51,25 +51,24 @@ class ObstacleGeometry:
     def put(self, obstacle):
         """The obstacle is here now, at rest (``place``)."""
         new_mesh = self._new_mesh(obstacle)
-        obstacle.place(self.transform, self.vertices if new_mesh else None,
-                       self.triangles if new_mesh else None)
+        obstacle.place(self.transform, self.vertices if new_mesh else None, self.triangles if new_mesh else None)
 
 
 @dataclass
 class StepInput:
     settings: FireSettings
-    emissions: list                # per source: its glimmer rate (per m² or m³ and second), or an old
-                                   # (min, max) count per step (a tuple), as ``set_emission`` takes it
-    geometry: list                 # per source: SourceGeometry (a surface's world mesh, a volume's transform)
+    emissions: list  # per source: its glimmer rate (per m² or m³ and second), or an old
+    # (min, max) count per step (a tuple), as ``set_emission`` takes it
+    geometry: list  # per source: SourceGeometry (a surface's world mesh, a volume's transform)
     ignition: list = field(default_factory=list)  # per source: (propagation, ignition, burn duration, fuel strength)
-    maps: list = field(default_factory=list)      # per source: (fuel, propagation) pixels when they changed, or None
+    maps: list = field(default_factory=list)  # per source: (fuel, propagation) pixels when they changed, or None
     vortex_geometry: SourceGeometry | None = None  # the separate vortex source's surface, if there is one
     obstacles: list = field(default_factory=list)  # per obstacle: ObstacleGeometry
-    frame: int | None = None       # the frame this step completes, when it is one to write
+    frame: int | None = None  # the frame this step completes, when it is one to write
     density: DensitySettings | None = None
     lights: LightTableSettings | None = None
-    grid: GridSpec | None = None               # the frame's grid: the domain's box where it is at that frame
-    domain_matrix: np.ndarray | None = None    # the domain's world matrix at that frame (the file's space)
+    grid: GridSpec | None = None  # the frame's grid: the domain's box where it is at that frame
+    domain_matrix: np.ndarray | None = None  # the domain's world matrix at that frame (the file's space)
 
     def digest(self) -> bytes:
         """Equal for equal inputs (the preview compares frames by it)."""

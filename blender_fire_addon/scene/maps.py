@@ -10,8 +10,14 @@ import numpy as np
 VOLUME_MAP_RESOLUTION = 24
 """Cells per side of the grid a 3D texture map is sampled on (over the emitter's local bounds)."""
 
-GRADIENT_AXES = {"POS_X": (0, 1), "POS_Y": (1, 1), "POS_Z": (2, 1), "NEG_X": (0, -1), "NEG_Y": (1, -1),
-                 "NEG_Z": (2, -1)}
+GRADIENT_AXES = {
+    "POS_X": (0, 1),
+    "POS_Y": (1, 1),
+    "POS_Z": (2, 1),
+    "NEG_X": (0, -1),
+    "NEG_Y": (1, -1),
+    "NEG_Z": (2, -1),
+}
 
 
 def image_pixels(image) -> np.ndarray:

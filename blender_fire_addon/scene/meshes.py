@@ -12,8 +12,8 @@ def matrix_array(matrix) -> np.ndarray:
 
 @dataclass
 class MeshArrays:
-    vertices: np.ndarray       # (V, 3) float64, world (surface) or local (volume)
-    triangles: np.ndarray      # (T, 3) int64
+    vertices: np.ndarray  # (V, 3) float64, world (surface) or local (volume)
+    triangles: np.ndarray  # (T, 3) int64
     corner_uvs: np.ndarray | None  # (T, 3, 2) float64, when asked for
 
 

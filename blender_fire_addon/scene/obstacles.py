@@ -48,8 +48,12 @@ SHADOW_MARGIN = 1.5
 
 def has_collision(obj) -> bool:
     """A mesh with a Collision modifier that is switched on."""
-    return (obj.type == "MESH" and obj.collision is not None and obj.collision.use
-            and any(m.type == "COLLISION" for m in obj.modifiers))
+    return (
+        obj.type == "MESH"
+        and obj.collision is not None
+        and obj.collision.use
+        and any(m.type == "COLLISION" for m in obj.modifiers)
+    )
 
 
 def obstacle_objects(scene, domain) -> list:
@@ -74,8 +78,9 @@ def obstacle_reading(obj) -> ObstacleReading:
     return ObstacleReading(obj, is_deforming(obj))
 
 
-def obstacle_settings(obj, scaled_fire, density, voxel_size: float, scale: float,
-                      units: SceneUnits = METRES) -> ObstacleSettings:
+def obstacle_settings(
+    obj, scaled_fire, density, voxel_size: float, scale: float, units: SceneUnits = METRES
+) -> ObstacleSettings:
     """The engine's settings for ``obj``'s Collision, for a fire whose settings at its size are ``scaled_fire``
     (``core.scaled_settings``) on a grid of ``voxel_size`` (module docstring; all in metres, the Collision's
     thickness read in scene units)."""
@@ -84,11 +89,16 @@ def obstacle_settings(obj, scaled_fire, density, voxel_size: float, scale: float
     band = max(BAND_PER_SEGMENT * segment, 1e-4)
     reach = reach_on(density, voxel_size, mass=max(scaled_fire.glimmers.mass[1], 1.0), scale=scale)
     try:
-        return ObstacleSettings(thickness=units.to_metres(c.thickness_outer), permeability=c.permeability,
-                                spread=1.0 - c.friction_factor, band=band, standoff=STANDOFF_PER_BAND * band,
-                                shadow=max(SHADOW_MARGIN * reach, 2.0 * voxel_size))
+        return ObstacleSettings(
+            thickness=units.to_metres(c.thickness_outer),
+            permeability=c.permeability,
+            spread=1.0 - c.friction_factor,
+            band=band,
+            standoff=STANDOFF_PER_BAND * band,
+            shadow=max(SHADOW_MARGIN * reach, 2.0 * voxel_size),
+        )
     except FireSettingsError as exc:
-        raise problem_from(exc, f"The Collision settings of \"{obj.name}\"") from None
+        raise problem_from(exc, f'The Collision settings of "{obj.name}"') from None
 
 
 def _data_mesh(obj):
@@ -109,22 +119,29 @@ def _mesh(reading: ObstacleReading, depsgraph):
     else:
         vertices, triangles = _data_mesh(reading.obj)
     if len(triangles) == 0:
-        raise FireProblem(f"The obstacle \"{reading.obj.name}\" has no faces: the fire cannot meet it (give it "
-                          f"faces, or switch its Collision off)")
+        raise FireProblem(
+            f'The obstacle "{reading.obj.name}" has no faces: the fire cannot meet it (give it '
+            f"faces, or switch its Collision off)"
+        )
     return vertices, triangles
 
 
-def new_obstacle(reading: ObstacleReading, depsgraph, settings: ObstacleSettings,
-                 units: SceneUnits = METRES) -> Obstacle:
+def new_obstacle(
+    reading: ObstacleReading, depsgraph, settings: ObstacleSettings, units: SceneUnits = METRES
+) -> Obstacle:
     """The engine's obstacle for ``reading``'s object as it is evaluated now (its local mesh placed in metres)."""
     obj = reading.obj
     vertices, triangles = _mesh(reading, depsgraph)
     try:
-        return Obstacle(vertices, triangles,
-                        transform=units.matrix_to_metres(matrix_array(obj.evaluated_get(depsgraph).matrix_world)),
-                        settings=settings, name=obj.name)
+        return Obstacle(
+            vertices,
+            triangles,
+            transform=units.matrix_to_metres(matrix_array(obj.evaluated_get(depsgraph).matrix_world)),
+            settings=settings,
+            name=obj.name,
+        )
     except FireSettingsError as exc:
-        raise problem_from(exc, f"The obstacle \"{obj.name}\"") from None
+        raise problem_from(exc, f'The obstacle "{obj.name}"') from None
 
 
 def obstacle_geometry(reading: ObstacleReading, depsgraph, units: SceneUnits = METRES) -> ObstacleGeometry:

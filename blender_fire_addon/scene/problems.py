@@ -18,8 +18,7 @@ def problem_from(error: BaseException, subject: str) -> FireProblem:
     if isinstance(error, FireProblem):
         return error
     if isinstance(error, NoInsideError):
-        return FireProblem(f"{subject} has no inside to burn: volume emission needs a closed mesh with some "
-                           f"thickness")
+        return FireProblem(f"{subject} has no inside to burn: volume emission needs a closed mesh with some thickness")
     if isinstance(error, MeshError):
         return FireProblem(f"{subject} cannot burn: {error}")
     if isinstance(error, FireSettingsError):

@@ -40,17 +40,33 @@ def structure_digest(scene, domain) -> bytes:
     """A digest of what a reader builds the engine from (read once): when it changes, a preview starts over.
     Everything an artist animates is read per step instead. Cheap, and never raises."""
     settings = domain.fire.domain
-    digest = Digest().add("timing", (settings.frame_range(scene)[0], settings.steps_per_frame, frames_per_second(scene),
-                                     settings.seed))
+    digest = Digest().add(
+        "timing", (settings.frame_range(scene)[0], settings.steps_per_frame, frames_per_second(scene), settings.seed)
+    )
     digest.add("units", metres_per_unit(scene))
     for ob in emitters_of(scene, domain):
         e = ob.fire.emitter
-        maps = tuple(getattr(m, "name", "") for m in (e.fuel_image, e.propagation_image, e.fuel_texture,
-                                                        e.propagation_texture))
-        digest.add("emitter", (ob.name, ob.type, e.emission, maps, e.uv_map, e.propagation_mode, e.propagation_axis,
-                               e.map_frame_start, e.map_cyclic))
-    source = {"OBJECT": getattr(settings.vortex_source_object, "name", ""),
-              "COLLECTION": getattr(settings.vortex_source_collection, "name", "")}
+        maps = tuple(
+            getattr(m, "name", "") for m in (e.fuel_image, e.propagation_image, e.fuel_texture, e.propagation_texture)
+        )
+        digest.add(
+            "emitter",
+            (
+                ob.name,
+                ob.type,
+                e.emission,
+                maps,
+                e.uv_map,
+                e.propagation_mode,
+                e.propagation_axis,
+                e.map_frame_start,
+                e.map_cyclic,
+            ),
+        )
+    source = {
+        "OBJECT": getattr(settings.vortex_source_object, "name", ""),
+        "COLLECTION": getattr(settings.vortex_source_collection, "name", ""),
+    }
     digest.add("vortex source", (settings.vortex_born_from, source.get(settings.vortex_born_from, "")))
     for ob in obstacle_objects(scene, domain):
         digest.add("obstacle", obstacle_key(ob))
@@ -70,8 +86,10 @@ class SceneReader:
         checks.check_setting_ranges(self.settings)
         emitter_objects = emitters_of(scene, domain)
         if not emitter_objects:
-            raise FireProblem(f"The domain \"{domain.name}\" has no emitters: select meshes and use Quick Fire, or "
-                              f"set a mesh's Fire Type to Emitter with this domain")
+            raise FireProblem(
+                f'The domain "{domain.name}" has no emitters: select meshes and use Quick Fire, or '
+                f"set a mesh's Fire Type to Emitter with this domain"
+            )
         for obj in emitter_objects:
             checks.check_emitter_type(obj)
             checks.check_emitter_ranges(obj)
@@ -91,13 +109,17 @@ class SceneReader:
             return None
         if settings.vortex_born_from == "OBJECT":
             if settings.vortex_source_object is None:
-                raise FireProblem(f"The domain \"{self.domain_name}\" has its vortices born on an object, but none is "
-                                  f"chosen: pick the Vortex Source in the Vortex Particles panel")
+                raise FireProblem(
+                    f'The domain "{self.domain_name}" has its vortices born on an object, but none is '
+                    f"chosen: pick the Vortex Source in the Vortex Particles panel"
+                )
             objects = [settings.vortex_source_object]
         else:
             if settings.vortex_source_collection is None:
-                raise FireProblem(f"The domain \"{self.domain_name}\" has its vortices born on a collection, but "
-                                  f"none is chosen: pick the Vortex Collection in the Vortex Particles panel")
+                raise FireProblem(
+                    f'The domain "{self.domain_name}" has its vortices born on a collection, but '
+                    f"none is chosen: pick the Vortex Collection in the Vortex Particles panel"
+                )
             objects = [ob for ob in settings.vortex_source_collection.all_objects if ob.type == "MESH"]
         for obj in objects:
             checks.check_emitter_type(obj)
@@ -120,8 +142,12 @@ class SceneReader:
         scale = scale_factor(settings.size, footprint(sources)) if sources else 1.0
         scaled, density = scaled_settings(settings, scale), self.density_settings()
         voxel_size = domain_grid(self.domain, self.units).voxel_size
-        return [new_obstacle(r, depsgraph, obstacle_settings(r.obj, scaled, density, voxel_size, scale, self.units),
-                             self.units) for r in self.obstacles]
+        return [
+            new_obstacle(
+                r, depsgraph, obstacle_settings(r.obj, scaled, density, voxel_size, scale, self.units), self.units
+            )
+            for r in self.obstacles
+        ]
 
     def new_vortex_source(self, depsgraph=None):
         """The surface vortex particles are born on, when it is not the emitters' (else None)."""
@@ -136,8 +162,8 @@ class SceneReader:
     def _vortex_surface(self, depsgraph):
         surface = merged_surface(self.vortex_objects, depsgraph, self.units)
         if surface is None:
-            names = ", ".join(f"\"{ob.name}\"" for ob in self.vortex_objects) or "nothing"
-            raise FireProblem(f"The vortex source of \"{self.domain_name}\" ({names}) has no faces to be born on")
+            names = ", ".join(f'"{ob.name}"' for ob in self.vortex_objects) or "nothing"
+            raise FireProblem(f'The vortex source of "{self.domain_name}" ({names}) has no faces to be born on')
         return surface
 
     # ------------------------------------------------------------------ at the current (sub)frame
@@ -146,8 +172,9 @@ class SceneReader:
         fields = [force_field(ob, self.units) for ob in self.field_objects]
         try:
             primitives = [engine_settings.flow_primitive(ob, self.units) for ob in self.flow_objects]
-            return engine_settings.fire_settings(self.settings, self.time_step, primitives, self.units,
-                                                 force_fields=fields)
+            return engine_settings.fire_settings(
+                self.settings, self.time_step, primitives, self.units, force_fields=fields
+            )
         except FireSettingsError as exc:
             raise problem_from(exc, "The fire settings") from None
 
@@ -200,8 +227,14 @@ class SceneReader:
         """Raise ReferenceError if an object the reader reads was deleted (or replaced by an undo). Only the
         objects' own references say so reliably, so they are touched first, and the domain's settings are
         fetched from the domain again."""
-        for obj in (self.domain, *self.emitter_objects, *self.flow_objects, *(self.vortex_objects or ()),
-                    *(r.obj for r in self.obstacles), *self.field_objects):
+        for obj in (
+            self.domain,
+            *self.emitter_objects,
+            *self.flow_objects,
+            *(self.vortex_objects or ()),
+            *(r.obj for r in self.obstacles),
+            *self.field_objects,
+        ):
             obj.name  # noqa: B018 - raises ReferenceError for a removed object
         self.settings = self.domain.fire.domain
 

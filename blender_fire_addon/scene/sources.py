@@ -35,9 +35,10 @@ class MapReader:
         self.obj = obj
         self.images = (e.fuel_image, e.propagation_image)
         self.frame_start, self.cyclic = e.map_frame_start, e.map_cyclic
-        self.files = [sequence_files(image) if image is not None and image.source == "SEQUENCE" else None
-                      for image in self.images]
-        self.shown = [None, None]    # the sequence image each map shows
+        self.files = [
+            sequence_files(image) if image is not None and image.source == "SEQUENCE" else None for image in self.images
+        ]
+        self.shown = [None, None]  # the sequence image each map shows
         self.pixels = [None, None]
 
     @property
@@ -70,9 +71,9 @@ class EmitterReading:
     """How an emitter is read at each step."""
 
     obj: object
-    kind: str                          # "SURFACE" or "VOLUME"
-    uv_map: str | None                 # UV map read with the mesh (None: no image maps, or a volume)
-    maps: MapReader | None = None      # a surface's image maps
+    kind: str  # "SURFACE" or "VOLUME"
+    uv_map: str | None  # UV map read with the mesh (None: no image maps, or a volume)
+    maps: MapReader | None = None  # a surface's image maps
     sequences: bool = field(default=False)  # a map is an image sequence: read it at every step
 
 
@@ -92,10 +93,14 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
     obj = reading.obj
     e = obj.fire.emitter
     emission = emitter_emission(obj)
-    common = dict(propagation_time=e.propagation_time, ignition_time=e.ignition_time,
-                  burn_duration=e.burn_duration, name=obj.name,
-                  **({"glimmers_per_step": emission} if isinstance(emission, tuple) else {"glimmer_rate": emission}))
-    subject = f"\"{obj.name}\""
+    common = dict(
+        propagation_time=e.propagation_time,
+        ignition_time=e.ignition_time,
+        burn_duration=e.burn_duration,
+        name=obj.name,
+        **({"glimmers_per_step": emission} if isinstance(emission, tuple) else {"glimmer_rate": emission}),
+    )
+    subject = f'"{obj.name}"'
     if reading.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)
         checks.check_has_faces(obj, len(mesh.triangles))
@@ -108,8 +113,14 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
         elif e.propagation_mode == "TEXTURE" and e.propagation_texture is not None:
             prop = texture_volume(e.propagation_texture, lo, hi, VOLUME_MAP_RESOLUTION)
         try:
-            source = VolumeSource(mesh.vertices, mesh.triangles, fuel_map=fuel, propagation_map=prop,
-                                  transform=units.matrix_to_metres(matrix_array(obj.matrix_world)), **common)
+            source = VolumeSource(
+                mesh.vertices,
+                mesh.triangles,
+                fuel_map=fuel,
+                propagation_map=prop,
+                transform=units.matrix_to_metres(matrix_array(obj.matrix_world)),
+                **common,
+            )
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
     else:
@@ -121,8 +132,14 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
         mesh = evaluated_mesh(obj, depsgraph, world=True, uv_map=reading.uv_map)
         checks.check_has_faces(obj, len(mesh.triangles))
         try:
-            source = SurfaceSource(units.points_to_metres(mesh.vertices), mesh.triangles, uvs=mesh.corner_uvs,
-                                   fuel_map=fuel, propagation_map=prop, **common)
+            source = SurfaceSource(
+                units.points_to_metres(mesh.vertices),
+                mesh.triangles,
+                uvs=mesh.corner_uvs,
+                fuel_map=fuel,
+                propagation_map=prop,
+                **common,
+            )
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
     try:
@@ -140,12 +157,13 @@ def emitter_geometry(emitter: EmitterReading, depsgraph, units: SceneUnits = MET
     if emitter.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)
         if len(mesh.triangles) == 0:
-            raise FireProblem(f"\"{obj.name}\" has no faces left to burn")
-        return SourceGeometry(mesh.vertices, mesh.triangles,
-                              transform=units.matrix_to_metres(matrix_array(evaluated.matrix_world)))
+            raise FireProblem(f'"{obj.name}" has no faces left to burn')
+        return SourceGeometry(
+            mesh.vertices, mesh.triangles, transform=units.matrix_to_metres(matrix_array(evaluated.matrix_world))
+        )
     mesh = evaluated_mesh(obj, depsgraph, world=True, uv_map=emitter.uv_map)
     if len(mesh.triangles) == 0:
-        raise FireProblem(f"\"{obj.name}\" has no faces left to burn")
+        raise FireProblem(f'"{obj.name}" has no faces left to burn')
     return SourceGeometry(units.points_to_metres(mesh.vertices), mesh.triangles, mesh.corner_uvs)
 
 

@@ -105,7 +105,7 @@ class SceneUnits:
 
     def power_to_scene(self, watts):
         """A point light's watts for a fire measured in metres → the light's stored watts in this scene."""
-        return np.asarray(watts, np.float64) / self.metres ** 2
+        return np.asarray(watts, np.float64) / self.metres**2
 
     # ------------------------------------------------------------------ settings written in metres
     def group_to_scene(self, group, recursive: bool = True):

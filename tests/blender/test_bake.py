@@ -329,8 +329,11 @@ def test_a_write_failure_mid_bake_keeps_the_frames_written_before(empty_scene, c
         return real_write(path, volume, metadata, object_matrix, **kwargs)
 
     monkeypatch.setattr(vdb_io, "write_frame", disk_full_at_frame_4)
-    with pytest.raises(RuntimeError, match="stopped at frame 4: cannot write to the cache folder "
-                                           r"\(No space left on device\)\. Frames 1–3 are kept"):
+    with pytest.raises(
+        RuntimeError,
+        match="stopped at frame 4: cannot write to the cache folder "
+        r"\(No space left on device\)\. Frames 1–3 are kept",
+    ):
         bake(domain)
     for frame in (1, 2, 3):
         assert read_grid(openvdb, frame_path(domain, frame))[0] is not None
@@ -390,5 +393,8 @@ def test_a_bake_says_when_the_flames_reach_the_side_of_the_box(empty_scene, cach
     domain.fire.domain.field.wind = (3.0, 0.0, 0.0)
     assert bake(domain) == {"FINISHED"}
     out = capfd.readouterr().out
-    assert re.search(r"Warning: Fire baked: frames 1–12; the flames reach the side of the fire's box \(\+X in "
-                     r"\d+ of 12 frames, from frame \d+\): they are cut off there", out), out
+    assert re.search(
+        r"Warning: Fire baked: frames 1–12; the flames reach the side of the fire's box \(\+X in "
+        r"\d+ of 12 frames, from frame \d+\): they are cut off there",
+        out,
+    ), out

@@ -1,6 +1,5 @@
 """Every bake failure says what is wrong in an artist's words, and writes nothing."""
 
-
 import bpy
 import numpy as np
 import pytest
@@ -28,7 +27,7 @@ def test_a_non_mesh_emitter(sphere_domain, cache_dir):
     bpy.ops.curve.primitive_bezier_circle_add()
     curve = _emitter(bpy.context.active_object, sphere_domain)
     curve.name = "Circle"
-    with pytest.raises(RuntimeError, match="\"Circle\" is a Curve object, not a mesh: only meshes can burn"):
+    with pytest.raises(RuntimeError, match='"Circle" is a Curve object, not a mesh: only meshes can burn'):
         bake(sphere_domain)
     _assert_nothing_written(sphere_domain, cache_dir)
 
@@ -39,7 +38,7 @@ def test_a_faceless_emitter(sphere_domain, cache_dir):
     points = bpy.data.objects.new("Points", mesh)
     bpy.context.scene.collection.objects.link(points)
     _emitter(points, sphere_domain)
-    with pytest.raises(RuntimeError, match="\"Points\" has no faces to burn"):
+    with pytest.raises(RuntimeError, match='"Points" has no faces to burn'):
         bake(sphere_domain)
     _assert_nothing_written(sphere_domain, cache_dir)
 
@@ -48,7 +47,7 @@ def test_a_volume_emitter_that_is_not_closed(empty_scene, cache_dir):
     plane = add_plane()
     domain = quick_fire(plane, cache_dir=cache_dir, resolution=16, frames=(1, 2))
     plane.fire.emitter.emission = "VOLUME"
-    with pytest.raises(RuntimeError, match="\"Plane\" has no inside to burn: volume emission needs a closed mesh"):
+    with pytest.raises(RuntimeError, match='"Plane" has no inside to burn: volume emission needs a closed mesh'):
         bake(domain)
     _assert_nothing_written(domain, cache_dir)
 
@@ -58,11 +57,11 @@ def test_an_image_without_a_uv_map(empty_scene, cache_dir):
     plane.data.uv_layers.remove(plane.data.uv_layers[0])
     domain = quick_fire(plane, cache_dir=cache_dir, resolution=16, frames=(1, 2))
     plane.fire.emitter.fuel_image = new_image("Fuel", np.ones((4, 4)))
-    with pytest.raises(RuntimeError, match="\"Plane\" has no UV map, but its fuel map \"Fuel\" needs one"):
+    with pytest.raises(RuntimeError, match='"Plane" has no UV map, but its fuel map "Fuel" needs one'):
         bake(domain)
     plane.data.uv_layers.new(name="UVMap")
     plane.fire.emitter.uv_map = "Burn"
-    with pytest.raises(RuntimeError, match="\"Plane\" has no UV map named \"Burn\", which its fuel map \"Fuel\""):
+    with pytest.raises(RuntimeError, match='"Plane" has no UV map named "Burn", which its fuel map "Fuel"'):
         bake(domain)
     _assert_nothing_written(domain, cache_dir)
 
@@ -74,7 +73,7 @@ def test_a_missing_image_file(empty_scene, cache_dir, tmp_path):
     image.source = "FILE"
     image.filepath = str(tmp_path / "maps" / "ring.png")
     plane.fire.emitter.propagation_image = image
-    with pytest.raises(RuntimeError, match="The propagation map \"Ring\" of \"Plane\" cannot be found: no file at"):
+    with pytest.raises(RuntimeError, match='The propagation map "Ring" of "Plane" cannot be found: no file at'):
         bake(domain)
     _assert_nothing_written(domain, cache_dir)
 
@@ -88,7 +87,7 @@ def test_an_unreadable_image_file(empty_scene, cache_dir, tmp_path):
     image.source = "FILE"
     image.filepath = str(broken)
     plane.fire.emitter.fuel_image = image
-    with pytest.raises(RuntimeError, match="The fuel map \"Broken\" of \"Plane\" cannot be read"):
+    with pytest.raises(RuntimeError, match='The fuel map "Broken" of "Plane" cannot be read'):
         bake(domain)
     _assert_nothing_written(domain, cache_dir)
 
@@ -113,9 +112,12 @@ def test_an_unwritable_cache_folder(sphere_domain, cache_dir, tmp_path):
 
 def test_a_resolution_that_does_not_fit_in_memory(sphere_domain, cache_dir):
     sphere_domain.fire.domain.resolution = 4096
-    with pytest.raises(RuntimeError, match=r"Resolution 4096 needs up to [\d.]+ GB of memory per frame \(the "
-                                           r"fire can reach \d+ tiles of 8³ voxels of the domain's \d+ × \d+ × "
-                                           r"4096\), but only [\d.]+ GB is free: lower the resolution"):
+    with pytest.raises(
+        RuntimeError,
+        match=r"Resolution 4096 needs up to [\d.]+ GB of memory per frame \(the "
+        r"fire can reach \d+ tiles of 8³ voxels of the domain's \d+ × \d+ × "
+        r"4096\), but only [\d.]+ GB is free: lower the resolution",
+    ):
         bake(sphere_domain)
     _assert_nothing_written(sphere_domain, cache_dir)
 

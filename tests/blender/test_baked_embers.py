@@ -91,10 +91,12 @@ def test_the_embers_object_shows_each_frames_embers_with_their_attributes(empty_
         np.testing.assert_allclose(points["position"], local, atol=1e-5)
         expected = local @ world[:3, :3].T + world[:3, 3]
         evaluated_world = np.array(obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).matrix_world)
-        np.testing.assert_allclose(points["position"] @ evaluated_world[:3, :3].T + evaluated_world[:3, 3], expected,
-                                   atol=1e-5)
-        np.testing.assert_allclose(points["velocity"], np.column_stack([columns["vx"], columns["vy"], columns["vz"]]),
-                                   atol=1e-5)
+        np.testing.assert_allclose(
+            points["position"] @ evaluated_world[:3, :3].T + evaluated_world[:3, 3], expected, atol=1e-5
+        )
+        np.testing.assert_allclose(
+            points["velocity"], np.column_stack([columns["vx"], columns["vy"], columns["vz"]]), atol=1e-5
+        )
         np.testing.assert_allclose(points["radius"], columns["size"], rtol=1e-5)
         np.testing.assert_allclose(points["temperature"], columns["temperature"], rtol=1e-5)
     assert _evaluated_points(obj, FRAMES[1] + 3) is None or len(_evaluated_points(obj, FRAMES[1] + 3)["position"]) == 0
@@ -123,7 +125,7 @@ def test_embers_render_as_bright_sparks_in_cycles(empty_scene, cache_dir, tmp_pa
     for point in local @ world[:3, :3].T + world[:3, 3]:
         column, row = project(scene, camera, point)
         if 0 <= column < 64 and 0 <= row < 64:
-            mask[max(row - 1, 0):row + 2, max(column - 1, 0):column + 2] = True
+            mask[max(row - 1, 0) : row + 2, max(column - 1, 0) : column + 2] = True
     assert mask.sum() > 10
     assert difference[mask].max() > 0.5  # sparks glow
     assert difference[mask].mean() > 5 * max(np.abs(difference[~mask]).mean(), 1e-3)
@@ -140,8 +142,10 @@ def test_a_resumed_bake_writes_the_same_embers_as_one_in_one_go(empty_scene, cac
     whole = _folder(domain)
     assert resumed != whole
     for frame in range(1, 9):
-        with open(bake_folder.embers_file(resumed, frame), "rb") as a, \
-                open(bake_folder.embers_file(whole, frame), "rb") as b:
+        with (
+            open(bake_folder.embers_file(resumed, frame), "rb") as a,
+            open(bake_folder.embers_file(whole, frame), "rb") as b,
+        ):
             assert a.read() == b.read(), frame
 
 
@@ -187,8 +191,9 @@ def test_the_embers_node_group_is_the_artists_to_extend(empty_scene, cache_dir):
     assert ember_object.BRIGHTNESS_NODE in material.node_tree.nodes
     bake(domain)  # a rebake keeps the object and the artist's node group, pointed at the new folder
     assert domain.fire.domain.embers_object is obj and modifier.node_group.name == ember_object.NODE_GROUP_NAME
-    assert os.path.samefile(bpy.path.abspath(ember_object.input_value(modifier, ember_object.FOLDER_INPUT)),
-                            _folder(domain))
+    assert os.path.samefile(
+        bpy.path.abspath(ember_object.input_value(modifier, ember_object.FOLDER_INPUT)), _folder(domain)
+    )
     name = obj.name
     assert bpy.ops.fire.free_bake(domain=domain.name) == {"FINISHED"}
     assert domain.fire.domain.embers_object is None and name not in bpy.data.objects  # freed with the bake

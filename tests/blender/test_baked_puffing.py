@@ -21,8 +21,9 @@ pytestmark = pytest.mark.slow  # about a minute: 8 puffing periods of every fire
 
 
 def _emitter_bounds(domain):
-    corners = [ob.matrix_world @ Vector(c) for ob in domains.emitters_of(bpy.context.scene, domain)
-               for c in ob.bound_box]
+    corners = [
+        ob.matrix_world @ Vector(c) for ob in domains.emitters_of(bpy.context.scene, domain) for c in ob.bound_box
+    ]
     return np.array([[min(c[a] for c in corners) for a in range(3)], [max(c[a] for c in corners) for a in range(3)]])
 
 

@@ -67,14 +67,15 @@ def test_help_and_usage_errors_say_what_to_do(empty_scene, cache_dir, tmp_path, 
     _animated_scene(cache_dir)
     blend = _save(tmp_path)
     for argv, message in (
-            (["--domain", "Smoke"], "no fire domain named 'Smoke' in the scene \"Scene\" (its domains: \"Fire\")"),
-            (["--frames", "x"], "\"x\" is not a frame range"),
-            (["--frames", "9-3"], "ends before it starts"),
-            (["--frames", "0-8"], "starts before \"Fire\"'s first frame (1), where its simulation starts"),
-            (["--frames", "4-8"], "is a part of \"Fire\"'s bake (it starts at frame 1): give --output DIR"),
-            (["--load"], "--load needs --output DIR"),
-            (["--output", tmp_path / "o", "--load"], "--load needs --save"),
-            (["--bogus"], "unrecognized arguments: --bogus")):
+        (["--domain", "Smoke"], 'no fire domain named \'Smoke\' in the scene "Scene" (its domains: "Fire")'),
+        (["--frames", "x"], '"x" is not a frame range'),
+        (["--frames", "9-3"], "ends before it starts"),
+        (["--frames", "0-8"], 'starts before "Fire"\'s first frame (1), where its simulation starts'),
+        (["--frames", "4-8"], 'is a part of "Fire"\'s bake (it starts at frame 1): give --output DIR'),
+        (["--load"], "--load needs --output DIR"),
+        (["--output", tmp_path / "o", "--load"], "--load needs --save"),
+        (["--bogus"], "unrecognized arguments: --bogus"),
+    ):
         code, _, err = _run(capsys, blend, *argv)
         assert code == 2, argv
         assert message in err, (argv, err)
@@ -86,7 +87,7 @@ def test_the_command_bakes_every_domain_and_saves_only_when_asked(empty_scene, c
     before = blend.read_bytes()
     code, _, err = _run(capsys, blend)
     assert code == 0, err
-    assert "\"Fire\": frame 8 written (8 of 8" in err and "\"Fire\": done, frames 1–8" in err
+    assert '"Fire": frame 8 written (8 of 8' in err and '"Fire": done, frames 1–8' in err
     assert blend.read_bytes() == before  # not saved without --save
     first_bake = pathlib.Path(cache_dir) / "bake_0001"
     assert _frames_in(first_bake) == list(range(1, 9))
@@ -110,7 +111,7 @@ def test_the_command_warns_of_an_emitter_that_leaves_the_box(empty_scene, cache_
     name = sphere.name
     code, _, err = _run(capsys, _save(tmp_path))  # opens the saved file: ``sphere`` is gone
     assert code == 0, err
-    assert f"warning: \"Fire\": \"{name}\" leaves the fire's box at frame" in err, err
+    assert f'warning: "Fire": "{name}" leaves the fire\'s box at frame' in err, err
 
 
 def test_a_failed_bake_exits_non_zero_with_its_reason_and_leaves_the_file(empty_scene, cache_dir, tmp_path, capsys):
@@ -120,7 +121,7 @@ def test_a_failed_bake_exits_non_zero_with_its_reason_and_leaves_the_file(empty_
     before = blend.read_bytes()
     code, _, err = _run(capsys, blend, "--save")
     assert code == 1
-    assert "error: \"Fire\": The domain \"Fire\" has no emitters" in err
+    assert 'error: "Fire": The domain "Fire" has no emitters' in err
     assert "not saved" in err and blend.read_bytes() == before
 
 
@@ -142,8 +143,9 @@ def test_parts_of_a_bake_write_exactly_the_full_bakes_frames(empty_scene, cache_
 
     assert _frames_in(parts) == list(range(1, 9))
     for frame in range(1, 9):
-        assert vdb_contents(openvdb, bake_folder.frame_file(parts, frame)) == \
-            vdb_contents(openvdb, bake_folder.frame_file(full, frame)), frame
+        assert vdb_contents(openvdb, bake_folder.frame_file(parts, frame)) == vdb_contents(
+            openvdb, bake_folder.frame_file(full, frame)
+        ), frame
         for name in (bake_folder.lights_file, bake_folder.state_file):
             assert same_npz(name(parts, frame), name(full, frame)), (frame, name.__name__)
 
@@ -167,7 +169,7 @@ def test_load_shows_a_farm_bakes_frames_and_saves_the_file(empty_scene, cache_di
     for part in ("1-3", "4-8"):
         assert _run(capsys, blend, "--domain", "Fire", "--frames", part, "--output", out)[0] == 0
     code, _, err = _run(capsys, blend, "--domain", "Fire", "--output", out, "--load", "--save")
-    assert code == 0 and "\"Fire\": shows frames 1–8" in err, err
+    assert code == 0 and '"Fire": shows frames 1–8' in err, err
     bpy.ops.wm.open_mainfile(filepath=str(blend))
     domain = bpy.data.objects["Fire"]
     assert (domain.fire.domain.baked_frame_start, domain.fire.domain.baked_frame_end) == (1, 8)
@@ -197,18 +199,20 @@ def test_bpy_ops_fire_bake_in_a_headless_blender_bakes_every_domain_of_the_file(
     # The same Python as this test's, opening the file and calling the operator as
     #   blender -b shot.blend --python-expr "import bpy; bpy.ops.fire.bake(); bpy.ops.wm.save_mainfile()"
     # does (the bpy module cannot take Blender's command line; the extension is enabled by hand).
-    code = (f"import os, sys; sys.path.insert(0, {str(ROOT)!r})\n"
-            "import bpy, blender_fire_addon\n"
-            "blender_fire_addon.register()\n"
-            f"bpy.ops.wm.open_mainfile(filepath={str(blend)!r})\n"
-            "bpy.ops.fire.bake()\n"
-            "bpy.ops.wm.save_mainfile()\n"
-            "blender_fire_addon.unregister()\n"
-            "os._exit(0)\n")
+    code = (
+        f"import os, sys; sys.path.insert(0, {str(ROOT)!r})\n"
+        "import bpy, blender_fire_addon\n"
+        "blender_fire_addon.register()\n"
+        f"bpy.ops.wm.open_mainfile(filepath={str(blend)!r})\n"
+        "bpy.ops.fire.bake()\n"
+        "bpy.ops.wm.save_mainfile()\n"
+        "blender_fire_addon.unregister()\n"
+        "os._exit(0)\n"
+    )
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     result = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
-    assert "\"Fire\" baked: frames 1–8" in result.stdout and "\"Fire Two\" baked: frames 1–3" in result.stdout
+    assert '"Fire" baked: frames 1–8' in result.stdout and '"Fire Two" baked: frames 1–3' in result.stdout
     bpy.ops.wm.open_mainfile(filepath=str(blend))
     for name, last in (("Fire", 8), ("Fire Two", 3)):
         settings = bpy.data.objects[name].fire.domain
@@ -224,8 +228,9 @@ def test_a_headless_batch_bakes_the_other_domains_when_one_fails(empty_scene, ca
     assert good.fire.domain.has_bake and not bad.fire.domain.has_bake
 
 
-def test_load_baked_frames_in_blender_shows_a_folder_and_refuses_another_domains(empty_scene, cache_dir, tmp_path,
-                                                                                 capsys):
+def test_load_baked_frames_in_blender_shows_a_folder_and_refuses_another_domains(
+    empty_scene, cache_dir, tmp_path, capsys
+):
     domain = _animated_scene(cache_dir)
     blend = _save(tmp_path)
     out = tmp_path / "farm"
@@ -235,7 +240,7 @@ def test_load_baked_frames_in_blender_shows_a_folder_and_refuses_another_domains
     assert bpy.ops.fire.load_bake(directory=str(out), domain="Fire") == {"FINISHED"}
     assert (domain.fire.domain.baked_frame_start, domain.fire.domain.baked_frame_end) == (1, 5)
     other = quick_fire(add_sphere(location=(3.0, 0.0, 0.0)), cache_dir=cache_dir, resolution=16, frames=(1, 3))
-    with pytest.raises(RuntimeError, match=f"holds the bake of the domain \"Fire\", not of \"{other.name}\""):
+    with pytest.raises(RuntimeError, match=f'holds the bake of the domain "Fire", not of "{other.name}"'):
         bpy.ops.fire.load_bake(directory=str(out), domain=other.name)
     with pytest.raises(RuntimeError, match="is not a Glimmer Fire bake folder"):
         bpy.ops.fire.load_bake(directory=str(tmp_path), domain="Fire")

@@ -41,10 +41,6 @@ def _wind(strength=4.0, name="Wind"):
     return wind
 
 
-
-
-
-
 def _lean(openvdb, domain, frame):
     """Density-weighted mean X of the flames above the burning plane's edge height (how far they lean)."""
     points, values = world_density(openvdb, frame_path(domain, frame), domain)
@@ -147,13 +143,33 @@ def test_the_effector_collection_limits_the_fields(empty_scene, cache_dir):
 def test_every_kind_reaches_the_engine_with_blenders_values(empty_scene, cache_dir):
     domain = _fire(cache_dir)
     made = {}
-    for kind, props in (("FORCE", dict(strength=-2.0, shape="LINE", falloff_type="TUBE", falloff_power=1.5,
-                                       use_max_distance=True, distance_max=2.0, use_gravity_falloff=True)),
-                        ("VORTEX", dict(strength=1.5, flow=0.5, falloff_type="CONE", use_radial_max=True,
-                                        radial_max=40.0, z_direction="POSITIVE")),
-                        ("TURBULENCE", dict(strength=3.0, size=0.4, use_global_coords=True, flow=2.0)),
-                        ("DRAG", dict(linear_drag=0.3, quadratic_drag=0.6, use_min_distance=True,
-                                      distance_min=0.2))):
+    for kind, props in (
+        (
+            "FORCE",
+            dict(
+                strength=-2.0,
+                shape="LINE",
+                falloff_type="TUBE",
+                falloff_power=1.5,
+                use_max_distance=True,
+                distance_max=2.0,
+                use_gravity_falloff=True,
+            ),
+        ),
+        (
+            "VORTEX",
+            dict(
+                strength=1.5,
+                flow=0.5,
+                falloff_type="CONE",
+                use_radial_max=True,
+                radial_max=40.0,
+                z_direction="POSITIVE",
+            ),
+        ),
+        ("TURBULENCE", dict(strength=3.0, size=0.4, use_global_coords=True, flow=2.0)),
+        ("DRAG", dict(linear_drag=0.3, quadratic_drag=0.6, use_min_distance=True, distance_min=0.2)),
+    ):
         bpy.ops.object.effector_add(type=kind, location=(0.1, 0.2, 0.3))
         ob = bpy.context.active_object
         for name, value in props.items():

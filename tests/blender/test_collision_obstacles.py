@@ -53,10 +53,6 @@ def _voxels(openvdb, domain, frame, grid="flame"):
     return world_density(openvdb, frame_path(domain, frame), domain, grid)
 
 
-
-
-
-
 # --------------------------------------------------------------------------------------------- a plate
 def test_a_plate_with_collision_keeps_the_fire_below_it_and_spreads_it_sideways(empty_scene, cache_dir, openvdb):
     spread = {}
@@ -94,8 +90,9 @@ def test_a_plate_with_collision_keeps_the_fire_below_it_and_spreads_it_sideways(
 def test_a_log_across_the_fire_holds_no_flame_and_the_flames_go_round_it(empty_scene, cache_dir, openvdb):
     domain = _fire(cache_dir, frames=(1, 30), resolution=64)
     radius, height, segments = 0.08, 0.2, 32
-    bpy.ops.mesh.primitive_cylinder_add(vertices=segments, radius=radius, depth=1.0, location=(0, 0, height),
-                                        rotation=(0, math.pi / 2, 0))
+    bpy.ops.mesh.primitive_cylinder_add(
+        vertices=segments, radius=radius, depth=1.0, location=(0, 0, height), rotation=(0, math.pi / 2, 0)
+    )
     log = _collide(bpy.context.active_object, thickness_outer=0.01)
     assert bake(domain) == {"FINISHED"}
     voxel = domain_grid(domain).voxel_size
@@ -169,12 +166,12 @@ def test_a_resumed_bake_with_moving_and_deforming_obstacles_equals_one_in_one_go
     plate.location.x = 0.3
     plate.keyframe_insert("location", frame=14)
     # A log that bends: a shape key, keyframed (its evaluated mesh changes every step).
-    bpy.ops.mesh.primitive_cylinder_add(vertices=16, radius=0.06, depth=0.8, location=(0, 0, 0.2),
-                                        rotation=(0, math.pi / 2, 0))
+    bpy.ops.mesh.primitive_cylinder_add(
+        vertices=16, radius=0.06, depth=0.8, location=(0, 0, 0.2), rotation=(0, math.pi / 2, 0)
+    )
     log = _collide(bpy.context.active_object)
     # Local Z runs along the log, local X is world -Z: its ends bend down.
-    add_keyframed_shape_key(log, "Bent", lambda co: co + Vector((0.1 * (co.z / 0.4) ** 2, 0.0, 0.0)),
-                            frames=(1, 14))
+    add_keyframed_shape_key(log, "Bent", lambda co: co + Vector((0.1 * (co.z / 0.4) ** 2, 0.0, 0.0)), frames=(1, 14))
 
     outcome = cancel_after(domain, 4)
     last = outcome.frames[1]

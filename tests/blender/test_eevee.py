@@ -53,16 +53,22 @@ def _require_eevee(tmp_path):
     """Fail, naming what is missing, unless a child process can render an EEVEE frame."""
     path = tmp_path / "probe.png"
     try:
-        done = subprocess.run([sys.executable, "-c", _PROBE, fire_render.EEVEE_ENGINE, str(path)],
-                              capture_output=True, text=True, timeout=600)
+        done = subprocess.run(
+            [sys.executable, "-c", _PROBE, fire_render.EEVEE_ENGINE, str(path)],
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
     except subprocess.TimeoutExpired:
         pytest.fail("EEVEE did not render an 8×8 frame within 10 minutes")
     if done.returncode != 0 or not path.is_file():
         egl = [line for line in (done.stdout + done.stderr).splitlines() if "EGL" in line][-3:]
-        pytest.fail(f"EEVEE cannot render on this machine (exit code {done.returncode}"
-                    f"{', a crash' if done.returncode < 0 or done.returncode > 128 else ''}): headless it needs "
-                    f"Mesa's EGL — apt-get install {EGL_PACKAGES} (.ci/run does) — or a GPU driver. "
-                    f"{' | '.join(egl)}")
+        pytest.fail(
+            f"EEVEE cannot render on this machine (exit code {done.returncode}"
+            f"{', a crash' if done.returncode < 0 or done.returncode > 128 else ''}): headless it needs "
+            f"Mesa's EGL — apt-get install {EGL_PACKAGES} (.ci/run does) — or a GPU driver. "
+            f"{' | '.join(egl)}"
+        )
 
 
 def test_eevee_renders_the_fire_and_its_lights(empty_scene, cache_dir, tmp_path):
@@ -99,9 +105,11 @@ def test_eevee_renders_the_fire_and_its_lights(empty_scene, cache_dir, tmp_path)
     not_fire = fire_pixels.max(axis=2) <= 0.05
     lit = not_fire & (shown.max(axis=2) > 0.3)
     glow = _glow_report(shown, lit)
-    print(f"EEVEE ({bpy.app.version_string}) {SIZE[0]}×{SIZE[1]}: {seconds:.1f} s for the first frame; "
-          f"flame {flame}; glow {glow}; floor lit {shown[lit].mean() if lit.any() else 0:.3f}, "
-          f"unlit {dark[lit].mean() if lit.any() else 0:.3f}")
+    print(
+        f"EEVEE ({bpy.app.version_string}) {SIZE[0]}×{SIZE[1]}: {seconds:.1f} s for the first frame; "
+        f"flame {flame}; glow {glow}; floor lit {shown[lit].mean() if lit.any() else 0:.3f}, "
+        f"unlit {dark[lit].mean() if lit.any() else 0:.3f}"
+    )
     assert fire_pixels.max() > 0.2, "EEVEE rendered no fire at all (black): is its volume shader compiled?"
     _assert_reads_as_flame(flame, "the campfire in EEVEE")
     # The floor round the fire glows orange from the fire's lights (not salmon-white), and goes dark without.

@@ -44,7 +44,7 @@ def test_a_propagation_map_says_when_it_burns(plane_domain, openvdb):
     domain.fire.domain.frame_end = 18
     bake(domain)
     early_x, early_w = _low_density(openvdb, domain, 4)  # 1/6 s: the left third is alight
-    late_x, late_w = _low_density(openvdb, domain, 18)   # 3/4 s: all of it
+    late_x, late_w = _low_density(openvdb, domain, 18)  # 3/4 s: all of it
     assert early_w.sum() > 0
     assert early_w[early_x > 0.2].sum() < 0.02 * early_w.sum()
     assert late_w[late_x > 0.5].sum() > 0.15 * late_w.sum()
@@ -126,7 +126,7 @@ def test_new_makes_a_procedural_3d_map_the_panel_edits_and_the_viewport_shows(cu
     cube.fire.emitter.propagation_mode = "GRADIENT"
     cube.fire.emitter.propagation_axis = "POS_Z"
     positions, colours = viewport.map_points(cube, "PROPAGATION")
-    assert len(positions) == 24 ** 3
+    assert len(positions) == 24**3
     assert np.corrcoef(positions[:, 2], colours[:, 1])[0, 1] < -0.9  # yellow (green high) at the bottom, first
     bake(domain)  # and the bake reads the map the viewport showed
 

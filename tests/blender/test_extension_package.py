@@ -68,11 +68,17 @@ def test_the_built_zip_installs_from_disk_enables_and_bakes(tmp_path):
     work.mkdir()
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     env.pop("PYTHONPATH", None)  # only the installed copy may be found, not the repository's
-    result = subprocess.run([sys.executable, "-c", INSTALL_AND_BAKE, str(zip_path), str(work), MODULE], cwd=tmp_path,
-                            env=env, capture_output=True, text=True, timeout=600)
+    result = subprocess.run(
+        [sys.executable, "-c", INSTALL_AND_BAKE, str(zip_path), str(work), MODULE],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     lines = [line for line in result.stdout.splitlines() if line.startswith("REPORT ")]
     assert result.returncode == 0 and lines, result.stdout + result.stderr
-    report = json.loads(lines[-1][len("REPORT "):])
+    report = json.loads(lines[-1][len("REPORT ") :])
     installed = tmp_path / "user" / "extensions" / "user_default" / "glimmer_fire"
     assert report["install"] == ["FINISHED"] and report["enabled"]
     assert pathlib.Path(report["folder"]) == installed
@@ -81,5 +87,11 @@ def test_the_built_zip_installs_from_disk_enables_and_bakes(tmp_path):
     assert report["remove_shipped"] == ["CANCELLED"]
     assert report["add"] == ["FINISHED"] and report["bake"] == ["FINISHED"] and report["baked"] == [1, 3]
     assert report["command"] == 0
-    assert report["part"] == ["bake.json", "fire_0002.vdb", "fire_0003.vdb", "lights_0002.npz", "lights_0003.npz",
-                              "state_0003.npz"]
+    assert report["part"] == [
+        "bake.json",
+        "fire_0002.vdb",
+        "fire_0003.vdb",
+        "lights_0002.npz",
+        "lights_0003.npz",
+        "state_0003.npz",
+    ]

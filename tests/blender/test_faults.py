@@ -43,7 +43,7 @@ NO_SPACE = "No space left on device"
 @dataclass
 class Shot:
     blend: pathlib.Path
-    clean: pathlib.Path   # a clean bake of frames 1–LAST, written by the command
+    clean: pathlib.Path  # a clean bake of frames 1–LAST, written by the command
     base: pathlib.Path
 
 
@@ -79,8 +79,11 @@ def _command(capsys, *argv):
 
 
 def _frames_with(folder, kind="fire"):
-    return sorted(int(p.name.split("_")[1].split(".")[0]) for p in pathlib.Path(folder).glob(f"{kind}_*.*")
-                  if bake_folder.FRAME_FILE_PATTERN.match(p.name))
+    return sorted(
+        int(p.name.split("_")[1].split(".")[0])
+        for p in pathlib.Path(folder).glob(f"{kind}_*.*")
+        if bake_folder.FRAME_FILE_PATTERN.match(p.name)
+    )
 
 
 def assert_like_clean(folder, clean, openvdb, *, temporaries_allowed=False) -> list[int]:
@@ -88,15 +91,17 @@ def assert_like_clean(folder, clean, openvdb, *, temporaries_allowed=False) -> l
     (those with all three files)."""
     folder = pathlib.Path(folder)
     for frame in _frames_with(folder, "fire"):
-        assert vdb_contents(openvdb, bake_folder.frame_file(folder, frame)) == \
-            vdb_contents(openvdb, bake_folder.frame_file(clean, frame)), frame
+        assert vdb_contents(openvdb, bake_folder.frame_file(folder, frame)) == vdb_contents(
+            openvdb, bake_folder.frame_file(clean, frame)
+        ), frame
     for kind, name in (("state", bake_folder.state_file), ("lights", bake_folder.lights_file)):
         for frame in _frames_with(folder, kind):
             assert same_npz(name(folder, frame), name(clean, frame)), (kind, frame)
     if not temporaries_allowed:
         assert [p.name for p in folder.iterdir() if bake_folder.TEMPORARY_PATTERN.match(p.name)] == []
-    finished = set(_frames_with(folder, "fire")) & set(_frames_with(folder, "state")) & \
-        set(_frames_with(folder, "lights"))
+    finished = (
+        set(_frames_with(folder, "fire")) & set(_frames_with(folder, "state")) & set(_frames_with(folder, "lights"))
+    )
     return sorted(finished)
 
 
@@ -105,8 +110,10 @@ def _pages(size):
 
 
 def _frame_bytes(clean, frame):
-    return sum(_pages(os.path.getsize(f(clean, frame)))
-               for f in (bake_folder.frame_file, bake_folder.state_file, bake_folder.lights_file))
+    return sum(
+        _pages(os.path.getsize(f(clean, frame)))
+        for f in (bake_folder.frame_file, bake_folder.state_file, bake_folder.lights_file)
+    )
 
 
 class _WriteBudget:
@@ -141,16 +148,18 @@ def test_a_full_disk_stops_the_command_with_the_frames_before_whole(shot, tmp_pa
             _WriteBudget(monkeypatch, frames=2)
         code, err = _command(capsys, shot.blend, "--frames", "1-6", "--output", disk / "out")
         assert code == 1
-        found = re.search(r"error: \"Fire\": The bake stopped at frame (\d+): cannot write to the cache folder "
-                          rf"\({NO_SPACE}\); frames 1–(\d+) are kept", err)
+        found = re.search(
+            r"error: \"Fire\": The bake stopped at frame (\d+): cannot write to the cache folder "
+            rf"\({NO_SPACE}\); frames 1–(\d+) are kept",
+            err,
+        )
         assert found, err
         stopped, kept = int(found.group(1)), int(found.group(2))
         assert stopped == kept + 1 and kept >= 1
         assert assert_like_clean(disk / "out", shot.clean, openvdb) == list(range(1, kept + 1))
 
 
-def test_a_full_disk_in_blender_keeps_and_shows_the_frames_and_restores_the_frame(shot, tmp_path, openvdb,
-                                                                                 monkeypatch):
+def test_a_full_disk_in_blender_keeps_and_shows_the_frames_and_restores_the_frame(shot, tmp_path, openvdb, monkeypatch):
     # Here the marker is updated after the failed frame too (finish): that must not raise either.
     disk = tmp_path / "disk"
     room = 3 * 4096 + _frame_bytes(shot.clean, 1) + _frame_bytes(shot.clean, 2) + _frame_bytes(shot.clean, 3) // 2
@@ -161,14 +170,16 @@ def test_a_full_disk_in_blender_keeps_and_shows_the_frames_and_restores_the_fram
         domain = bpy.data.objects["Fire"]
         domain.fire.domain.cache_directory = str(disk)
         bpy.context.scene.frame_set(4)
-        with pytest.raises(RuntimeError, match=rf"stopped at frame \d: cannot write to the cache folder "
-                                               rf"\({NO_SPACE}\)\. Frames 1–\d are kept"):
+        with pytest.raises(
+            RuntimeError,
+            match=rf"stopped at frame \d: cannot write to the cache folder "
+            rf"\({NO_SPACE}\)\. Frames 1–\d are kept",
+        ):
             bpy.ops.fire.bake(domain="Fire")
         assert bpy.context.scene.frame_current == 4 and bake_state.current() is None
         folder = paths.absolute_path(domain.fire.domain.bake_directory)
         kept = assert_like_clean(folder, shot.clean, openvdb)
-        assert kept and (domain.fire.domain.baked_frame_start, domain.fire.domain.baked_frame_end) == \
-            (1, kept[-1])
+        assert kept and (domain.fire.domain.baked_frame_start, domain.fire.domain.baked_frame_end) == (1, kept[-1])
 
 
 def test_a_marker_that_cannot_be_updated_after_a_whole_bake_is_a_warning(shot, openvdb, monkeypatch, tmp_path):
@@ -209,8 +220,11 @@ def test_frames_that_cannot_be_shown_are_a_clear_error_and_the_bake_ends(shot, t
         raise MemoryError("keyframes")
 
     monkeypatch.setattr(light_rig, "keyframe_lights", out_of_memory)
-    with pytest.raises(RuntimeError, match=r"The frames could not be shown on the domain \(MemoryError: keyframes\)"
-                                           r"\. Frames 1–6 are kept"):
+    with pytest.raises(
+        RuntimeError,
+        match=r"The frames could not be shown on the domain \(MemoryError: keyframes\)"
+        r"\. Frames 1–6 are kept",
+    ):
         bpy.ops.fire.bake(domain="Fire")
     assert bpy.context.scene.frame_current == 2 and bake_state.current() is None
 
@@ -224,8 +238,11 @@ def test_a_read_only_output_folder_is_refused_in_one_line(shot, tmp_path, capsys
             pytest.skip("no way to make a folder read-only for root here")
         code, err = _command(capsys, shot.blend, "--frames", "1-3", "--output", out)
     assert code == 1
-    assert re.search(rf"error: \"Fire\": Cannot write to the cache folder \"{re.escape(str(out))}\": "
-                     r"(Read-only file system|Permission denied)", err), err
+    assert re.search(
+        rf"error: \"Fire\": Cannot write to the cache folder \"{re.escape(str(out))}\": "
+        r"(Read-only file system|Permission denied)",
+        err,
+    ), err
     assert list(out.iterdir()) == []
 
 
@@ -243,8 +260,11 @@ def test_an_old_bake_that_cannot_be_deleted_is_a_warning_and_the_new_bake_stands
         capfd.readouterr()
         assert bpy.ops.fire.bake(domain="Fire") == {"FINISHED"}
         out = capfd.readouterr().out
-        assert re.search(r"Warning: Fire baked: frames 1–6; the old bake at \".*bake_0007\" could not be removed: "
-                         r"(Read-only file system|Permission denied)", out), out
+        assert re.search(
+            r"Warning: Fire baked: frames 1–6; the old bake at \".*bake_0007\" could not be removed: "
+            r"(Read-only file system|Permission denied)",
+            out,
+        ), out
         assert os.path.basename(paths.absolute_path(domain.fire.domain.bake_directory)) == "bake_0008"
         assert assert_like_clean(cache / "bake_0008", shot.clean, openvdb) == list(range(1, 7))
         # bake_0001 is kept while Undo can show it; closing the file deletes it, if it can.
@@ -276,12 +296,13 @@ def _flip(path, at):
 
 
 STATE_DAMAGE = {
-    "truncated zip": lambda p: pathlib.Path(p).write_bytes(pathlib.Path(p).read_bytes()[:os.path.getsize(p) // 2]),
+    "truncated zip": lambda p: pathlib.Path(p).write_bytes(pathlib.Path(p).read_bytes()[: os.path.getsize(p) // 2]),
     "flipped byte": lambda p: _flip(p, os.path.getsize(p) // 2),
     "empty file": lambda p: pathlib.Path(p).write_bytes(b""),
     "bad generator state": lambda p: _rewritten_state(p, _bad_generator),
-    "wrong array shapes": lambda p: _rewritten_state(p, lambda s: s.update(
-        {"glimmers/timer": s["glimmers/timer"][:-1]})),
+    "wrong array shapes": lambda p: _rewritten_state(
+        p, lambda s: s.update({"glimmers/timer": s["glimmers/timer"][:-1]})
+    ),
 }
 
 
@@ -289,8 +310,13 @@ STATE_DAMAGE = {
 def first_part(shot):
     """An output folder holding frames 1–3 of the bake (the parts' shared folder after the first part)."""
     folder = shot.base / "first_part"
-    shutil.copytree(shot.clean, folder, ignore=lambda _d, names: [
-        n for n in names if bake_folder.FRAME_FILE_PATTERN.match(n) and int(n.split("_")[1].split(".")[0]) > 3])
+    shutil.copytree(
+        shot.clean,
+        folder,
+        ignore=lambda _d, names: [
+            n for n in names if bake_folder.FRAME_FILE_PATTERN.match(n) and int(n.split("_")[1].split(".")[0]) > 3
+        ],
+    )
     return folder
 
 
@@ -301,8 +327,11 @@ def test_a_saved_state_that_cannot_be_used_is_replayed_and_said(shot, first_part
     STATE_DAMAGE[damage](bake_folder.state_file(folder, 3))
     code, err = _command(capsys, shot.blend, "--frames", "4-6", "--output", folder)
     assert code == 0, err
-    assert re.search(r"\"Fire\": simulating frames 1–3 first \(not written\): the simulation starts at frame 1 "
-                     r"\(the saved state of frame 3 cannot be used: .+\)", err), err
+    assert re.search(
+        r"\"Fire\": simulating frames 1–3 first \(not written\): the simulation starts at frame 1 "
+        r"\(the saved state of frame 3 cannot be used: .+\)",
+        err,
+    ), err
     assert "resuming" not in err
     os.remove(bake_folder.state_file(folder, 3))  # the damaged one: everything else must be the clean bake's
     assert assert_like_clean(folder, shot.clean, openvdb) == [1, 2, 4, 5, 6]
@@ -315,8 +344,11 @@ def test_a_damaged_bake_marker_is_named_as_such(shot, first_part, tmp_path, caps
     marker.write_bytes(marker.read_bytes()[:20])
     code, err = _command(capsys, shot.blend, "--frames", "4-6", "--output", folder)
     assert code == 1
-    assert re.search(r"error: \"Fire\": The bake marker \".*bake.json\" is damaged \(20 bytes that are not a bake "
-                     r"marker\): write the bake into a new folder", err), err
+    assert re.search(
+        r"error: \"Fire\": The bake marker \".*bake.json\" is damaged \(20 bytes that are not a bake "
+        r"marker\): write the bake into a new folder",
+        err,
+    ), err
     assert "another domain" not in err and _frames_with(folder) == [1, 2, 3]
     code, err = _command(capsys, shot.blend, "--output", folder, "--load", "--save")
     assert code == 1 and "is damaged" in err and "not saved" in err
@@ -325,8 +357,13 @@ def test_a_damaged_bake_marker_is_named_as_such(shot, first_part, tmp_path, caps
 def test_stale_temporary_files_do_not_refuse_a_folder(shot, tmp_path, capsys, openvdb):
     folder = tmp_path / "out"
     folder.mkdir()
-    stale = [".fire_0001.vdb.1a2b3c4d.tmp", ".state_0002.npz.0badc0ffee00.tmp", ".bake.json.123456.tmp",
-             "bake.json.4242.partial", "fire_0002.vdb.partial"]
+    stale = [
+        ".fire_0001.vdb.1a2b3c4d.tmp",
+        ".state_0002.npz.0badc0ffee00.tmp",
+        ".bake.json.123456.tmp",
+        "bake.json.4242.partial",
+        "fire_0002.vdb.partial",
+    ]
     for name in stale:
         (folder / name).write_bytes(b"half a file")
     code, err = _command(capsys, shot.blend, "--frames", "1-3", "--output", folder)
@@ -340,14 +377,17 @@ def test_load_names_damaged_frames_and_shows_those_before(shot, tmp_path, capsys
     shutil.copytree(shot.clean, folder)
     frame4 = pathlib.Path(bake_folder.frame_file(folder, 4))
     frame4.write_bytes(frame4.read_bytes()[: frame4.stat().st_size * 9 // 10])  # truncated
-    pathlib.Path(bake_folder.frame_file(folder, 5)).write_bytes(b"")             # empty
+    pathlib.Path(bake_folder.frame_file(folder, 5)).write_bytes(b"")  # empty
     _flip(bake_folder.lights_file(folder, 7), os.path.getsize(bake_folder.lights_file(folder, 7)) // 2)
     before = shot.blend.read_bytes()
     code, err = _command(capsys, shot.blend, "--output", folder, "--load", "--save")
     assert code == 1
-    assert re.search(r"error: \"Fire\": Frames 4, 5, 7 in \".*farm\" are damaged \(fire_0004\.vdb cannot be read "
-                     r"\(\w+: .*\); fire_0005\.vdb is empty; lights_0007\.npz cannot be read .*\)\. Frames 1–3 "
-                     r"are shown", err), err
+    assert re.search(
+        r"error: \"Fire\": Frames 4, 5, 7 in \".*farm\" are damaged \(fire_0004\.vdb cannot be read "
+        r"\(\w+: .*\); fire_0005\.vdb is empty; lights_0007\.npz cannot be read .*\)\. Frames 1–3 "
+        r"are shown",
+        err,
+    ), err
     assert "not saved" in err and shot.blend.read_bytes() == before
 
     bpy.ops.wm.open_mainfile(filepath=str(shot.blend))
@@ -370,9 +410,12 @@ def test_too_many_lights_are_refused_before_anything_is_written(shot, tmp_path):
     domain = bpy.data.objects["Fire"]
     domain.fire.domain.cache_directory = str(tmp_path / "cache")
     domain.fire.domain.lights.cells = (24, 24, 24)
-    with pytest.raises(RuntimeError, match=r"Lights 24 × 24 × 24 \(13,824 point lights\) are more than the 4,096 a "
-                                           r"bake makes \(over 6 frames they would need about 0\.3 GB of memory\): "
-                                           r"lower the Lights"):
+    with pytest.raises(
+        RuntimeError,
+        match=r"Lights 24 × 24 × 24 \(13,824 point lights\) are more than the 4,096 a "
+        r"bake makes \(over 6 frames they would need about 0\.3 GB of memory\): "
+        r"lower the Lights",
+    ):
         bpy.ops.fire.bake(domain="Fire")
     assert not (tmp_path / "cache").exists() or list((tmp_path / "cache").iterdir()) == []
 
@@ -386,8 +429,10 @@ def test_an_unexpected_error_is_one_line_and_exit_1(shot, capsys, monkeypatch, t
     monkeypatch.setattr(bake_session.BakeSession, "start", broken)
     code, err = _command(capsys, shot.blend, "--frames", "1-2", "--output", tmp_path / "out")
     assert code == 1
-    assert "error: \"Fire\": the bake could not start (PermissionError: [Errno 13] Permission denied: '/farm'); " \
-           "no frame was written" in err
+    assert (
+        "error: \"Fire\": the bake could not start (PermissionError: [Errno 13] Permission denied: '/farm'); "
+        "no frame was written" in err
+    )
 
 
 def test_ctrl_c_inside_a_step_is_a_cancel(shot, capsys, monkeypatch, tmp_path, openvdb):
@@ -404,7 +449,7 @@ def test_ctrl_c_inside_a_step_is_a_cancel(shot, capsys, monkeypatch, tmp_path, o
     monkeypatch.setattr(job, "apply_step", interrupted)
     code, err = _command(capsys, shot.blend, "--frames", "1-6", "--output", tmp_path / "out")
     assert code == 1
-    assert "error: \"Fire\": cancelled at frame 3; frames 1–2 are kept" in err and "KeyboardInterrupt" not in err
+    assert 'error: "Fire": cancelled at frame 3; frames 1–2 are kept' in err and "KeyboardInterrupt" not in err
     assert assert_like_clean(tmp_path / "out", shot.clean, openvdb) == [1, 2]
 
 
@@ -416,8 +461,9 @@ class _Process:
         path = tmp_path / f"{name}.json"
         path.write_text(json.dumps(job))
         env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"), PYTHONUNBUFFERED="1")
-        self.popen = subprocess.Popen([sys.executable, str(WORKER), str(path)], env=env, stdout=subprocess.PIPE,
-                                      stderr=subprocess.PIPE, text=True)
+        self.popen = subprocess.Popen(
+            [sys.executable, str(WORKER), str(path)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
         self.lines = {"out": [], "err": []}
         self._new: queue.Queue = queue.Queue()
         for key, stream in (("out", self.popen.stdout), ("err", self.popen.stderr)):
@@ -450,10 +496,19 @@ def test_processes_writing_overlapping_parts_at_once(shot, tmp_path, openvdb, pa
     barrier = tmp_path / "barrier"
     barrier.mkdir()
     outs = [tmp_path / f"out{r}" for r in range(rounds)]
-    processes = [_Process({"rounds": [[str(shot.blend), "--frames", part, "--output", str(out)] for out in outs],
-                           "barrier": str(barrier), "parties": len(parts), "party": index}, tmp_path,
-                          name=f"part{index}")
-                 for index, part in enumerate(parts)]
+    processes = [
+        _Process(
+            {
+                "rounds": [[str(shot.blend), "--frames", part, "--output", str(out)] for out in outs],
+                "barrier": str(barrier),
+                "parties": len(parts),
+                "party": index,
+            },
+            tmp_path,
+            name=f"part{index}",
+        )
+        for index, part in enumerate(parts)
+    ]
     results = [p.finish() for p in processes]
     for code, out, err in results:
         assert code == 0 and "Traceback" not in err, err
@@ -465,15 +520,21 @@ def test_processes_writing_overlapping_parts_at_once(shot, tmp_path, openvdb, pa
 
 def test_the_first_ctrl_c_cancels_cleanly_and_blenders_handler_comes_back(shot, tmp_path, openvdb):
     out = tmp_path / "out"
-    process = _Process({"rounds": [[str(shot.blend), "--frames", f"1-{LAST}", "--output", str(out)]],
-                        "slow_frames": 0.2, "blender_sigint": True}, tmp_path)
+    process = _Process(
+        {
+            "rounds": [[str(shot.blend), "--frames", f"1-{LAST}", "--output", str(out)]],
+            "slow_frames": 0.2,
+            "blender_sigint": True,
+        },
+        tmp_path,
+    )
     process.wait_for("frame 2 written")
     process.popen.send_signal(signal.SIGINT)
     process.wait_for("BAKE RETURNED")
     process.popen.send_signal(signal.SIGINT)  # after the bake: Blender's own disposition (here: ignore)
     code, out_text, err = process.finish()
     assert code == 1 and "STILL ALIVE" in out_text, err
-    assert "Ctrl+C: cancelling the bake of \"Fire\" after this step" in err
+    assert 'Ctrl+C: cancelling the bake of "Fire" after this step' in err
     found = re.search(r"error: \"Fire\": cancelled at frame (\d+); frames 1–(\d+) are kept", err)
     assert found and "Traceback" not in err, err
     assert assert_like_clean(out, shot.clean, openvdb) == list(range(1, int(found.group(2)) + 1))
@@ -481,8 +542,9 @@ def test_the_first_ctrl_c_cancels_cleanly_and_blenders_handler_comes_back(shot, 
 
 def test_a_second_ctrl_c_stops_at_once_with_exit_130(shot, tmp_path, openvdb, capsys):
     out = tmp_path / "out"
-    process = _Process({"rounds": [[str(shot.blend), "--frames", f"1-{LAST}", "--output", str(out)]],
-                        "slow_frames": 0.6}, tmp_path)
+    process = _Process(
+        {"rounds": [[str(shot.blend), "--frames", f"1-{LAST}", "--output", str(out)]], "slow_frames": 0.6}, tmp_path
+    )
     process.wait_for("frame 2 written")
     process.popen.send_signal(signal.SIGINT)
     process.wait_for("Ctrl+C: cancelling")
@@ -500,8 +562,9 @@ def test_a_second_ctrl_c_stops_at_once_with_exit_130(shot, tmp_path, openvdb, ca
 
 def test_a_killed_bake_keeps_whole_frames_and_a_rerun_completes_it(shot, tmp_path, openvdb, capsys):
     out = tmp_path / "out"
-    process = _Process({"rounds": [[str(shot.blend), "--frames", f"1-{LAST}", "--output", str(out)]],
-                        "slow_frames": 0.2}, tmp_path)
+    process = _Process(
+        {"rounds": [[str(shot.blend), "--frames", f"1-{LAST}", "--output", str(out)]], "slow_frames": 0.2}, tmp_path
+    )
     process.wait_for("frame 3 written")
     process.popen.kill()
     code, _out, _err = process.finish()
@@ -517,8 +580,11 @@ def test_lights_that_would_not_fit_in_memory_are_refused():
     from blender_fire_addon.scene import checks
     from blender_fire_addon.scene.problems import FireProblem
 
-    with pytest.raises(FireProblem, match=r"Lights 10 × 10 × 10 \(1,000 point lights\) keyframed over 1000 frames "
-                                          r"need about 0\.5 GB of memory, but only 0\.1 GB is free: lower the Lights "
-                                          r"or bake fewer frames at a time"):
+    with pytest.raises(
+        FireProblem,
+        match=r"Lights 10 × 10 × 10 \(1,000 point lights\) keyframed over 1000 frames "
+        r"need about 0\.5 GB of memory, but only 0\.1 GB is free: lower the Lights "
+        r"or bake fewer frames at a time",
+    ):
         checks.check_light_count((10, 10, 10), 1000, available=1e8)
     checks.check_light_count((16, 16, 16), 250, available=1e9)  # the maximum, over 250 frames: 0.6 GB

@@ -54,7 +54,7 @@ def _measure(domain, openvdb, frames, factor):
         widths.append(np.percentile(points[:, 0], 95) - np.percentile(points[:, 0], 5))
         scene.frame_set(frame)
         watts.append(sum(ob.data.energy for ob in lights))
-    return np.mean(heights) / factor, np.mean(widths) / factor, np.mean(watts) / factor ** 2
+    return np.mean(heights) / factor, np.mean(widths) / factor, np.mean(watts) / factor**2
 
 
 def _campfire_scaled(factor, cache_dir, openvdb, tmp_path):
@@ -77,8 +77,14 @@ def _campfire_scaled(factor, cache_dir, openvdb, tmp_path):
     scene.cycles.use_adaptive_sampling = False
     scene.view_settings.view_transform = "Standard"
     pixels = render(scene, tmp_path / f"campfire_x{factor}.png")
-    return {"height": height, "width": width, "watts": watts, "fire scale": settings.baked_fire_scale,
-            "light radius": light.data.shadow_soft_size, "pixels": pixels}
+    return {
+        "height": height,
+        "width": width,
+        "watts": watts,
+        "fire scale": settings.baked_fire_scale,
+        "light radius": light.data.shadow_soft_size,
+        "pixels": pixels,
+    }
 
 
 def test_a_campfire_scaled_by_10_or_0_1_is_the_same_fire_at_its_size(empty_scene, cache_dir, openvdb, tmp_path):
@@ -88,8 +94,10 @@ def test_a_campfire_scaled_by_10_or_0_1_is_the_same_fire_at_its_size(empty_scene
         folder.mkdir()
         found[factor] = _campfire_scaled(factor, folder, openvdb, tmp_path)
         r = found[factor]
-        print(f"×{factor}: per ×: flames {r['height']:.3f} m, width {r['width']:.3f} m, lights {r['watts']:.1f} W; "
-              f"fire scale {r['fire scale']:.3f}, mean pixel {r['pixels'].mean():.4f}")
+        print(
+            f"×{factor}: per ×: flames {r['height']:.3f} m, width {r['width']:.3f} m, lights {r['watts']:.1f} W; "
+            f"fire scale {r['fire scale']:.3f}, mean pixel {r['pixels'].mean():.4f}"
+        )
     at_size = found[1.0]
     for factor in (10.0, 0.1):
         r = found[factor]
@@ -113,7 +121,8 @@ def test_a_flow_primitive_reaches_as_far_as_its_empty_is_scaled(empty_scene):
     _scale_collection(domain.users_collection[0], 10.0)
     after = SceneReader(empty_scene, bpy.context.view_layer, domain).fire_settings().field.primitives
     for a, b in zip(before, after):
-        assert (b.radius, b.core_radius, b.falloff) == pytest.approx((10 * a.radius, 10 * a.core_radius,
-                                                                       10 * a.falloff))
+        assert (b.radius, b.core_radius, b.falloff) == pytest.approx(
+            (10 * a.radius, 10 * a.core_radius, 10 * a.falloff)
+        )
         np.testing.assert_allclose(b.position, 10 * np.array(a.position), rtol=1e-6)
         assert b.power == pytest.approx(a.power)  # a speed: the scene's own, as the wind

@@ -62,15 +62,34 @@ def _field_object(kind, location, rotation, props):
 def _engine_field(kind, obj) -> ForceField:
     """The engine's ForceField for a Blender field object (the values the Blender layer will pass)."""
     f = obj.field
-    names = ("strength", "shape", "flow", "falloff_type", "falloff_power", "use_min_distance", "distance_min",
-             "use_max_distance", "distance_max", "use_radial_min", "radial_min", "use_radial_max", "radial_max",
-             "radial_falloff", "z_direction", "use_gravity_falloff", "size", "use_global_coords", "linear_drag",
-             "quadratic_drag")
+    names = (
+        "strength",
+        "shape",
+        "flow",
+        "falloff_type",
+        "falloff_power",
+        "use_min_distance",
+        "distance_min",
+        "use_max_distance",
+        "distance_max",
+        "use_radial_min",
+        "radial_min",
+        "use_radial_max",
+        "radial_max",
+        "radial_falloff",
+        "z_direction",
+        "use_gravity_falloff",
+        "size",
+        "use_global_coords",
+        "linear_drag",
+        "quadratic_drag",
+    )
     return ForceField(kind, transform=np.array(obj.matrix_world), **{n: getattr(f, n) for n in names})
 
 
-def blender_forces(points, kind, props, *, location=(0.3, -0.2, 0.1), rotation=(0.4, 0.3, 1.1),
-                   velocity=(0.0, 0.0, 0.0)):
+def blender_forces(
+    points, kind, props, *, location=(0.3, -0.2, 0.1), rotation=(0.4, 0.3, 1.1), velocity=(0.0, 0.0, 0.0)
+):
     scene, emitter = _particles(points, velocity)
     obj = _field_object(kind, location, rotation, props)
     (start, v0), (_, v1) = _states(scene, emitter, (1, 2))
@@ -86,16 +105,46 @@ CASES = [
     ("WIND", dict(strength=2.0, flow=0.0, shape="POINT", falloff_power=1.5, use_max_distance=True, distance_max=2.5)),
     ("FORCE", dict(strength=1.5)),
     ("FORCE", dict(strength=-1.5, shape="PLANE", falloff_power=1.0)),
-    ("FORCE", dict(strength=1.5, shape="LINE", falloff_type="TUBE", falloff_power=1.0, use_radial_max=True,
-                   radial_max=1.5, radial_falloff=2.0, use_min_distance=True, distance_min=0.5)),
-    ("FORCE", dict(strength=1.5, falloff_type="CONE", falloff_power=0.5, use_radial_max=True, radial_max=60.0,
-                   radial_falloff=1.0)),
+    (
+        "FORCE",
+        dict(
+            strength=1.5,
+            shape="LINE",
+            falloff_type="TUBE",
+            falloff_power=1.0,
+            use_radial_max=True,
+            radial_max=1.5,
+            radial_falloff=2.0,
+            use_min_distance=True,
+            distance_min=0.5,
+        ),
+    ),
+    (
+        "FORCE",
+        dict(
+            strength=1.5,
+            falloff_type="CONE",
+            falloff_power=0.5,
+            use_radial_max=True,
+            radial_max=60.0,
+            radial_falloff=1.0,
+        ),
+    ),
     ("FORCE", dict(strength=1.5, z_direction="POSITIVE", falloff_power=1.0)),
     ("FORCE", dict(strength=1.5, use_gravity_falloff=True)),
     ("VORTEX", dict(strength=1.2, shape="POINT", falloff_power=1.0)),
     ("VORTEX", dict(strength=1.2, shape="PLANE")),
-    ("VORTEX", dict(strength=0.8, falloff_power=1.0, z_direction="NEGATIVE", falloff_type="TUBE",
-                    use_radial_max=True, radial_max=1.2)),
+    (
+        "VORTEX",
+        dict(
+            strength=0.8,
+            falloff_power=1.0,
+            z_direction="NEGATIVE",
+            falloff_type="TUBE",
+            use_radial_max=True,
+            radial_max=1.2,
+        ),
+    ),
 ]
 
 
@@ -107,18 +156,19 @@ def test_force_at_rest_matches_blender(kind, props):
     if kind == "VORTEX" and field.shape == "PLANE":
         # At rest Blender's vortex force is ω (z × v) − ω² r⃗ (the velocity-dependent part is zero).
         omega = field.strength * falloff
-        expected = omega[:, None] * np.cross(geometry.z, geometry.v) - (omega ** 2)[:, None] * geometry.radial
+        expected = omega[:, None] * np.cross(geometry.z, geometry.v) - (omega**2)[:, None] * geometry.radial
     else:
         expected = field_force(field, geometry, falloff)
-    assert np.abs(expected).max() > 0.01                      # the case does something
+    assert np.abs(expected).max() > 0.01  # the case does something
     np.testing.assert_allclose(measured, expected, atol=2e-5 * max(1.0, np.abs(expected).max()))
 
 
 @pytest.mark.parametrize("linear,quadratic", [(0.5, 0.0), (0.0, 0.7), (0.3, 0.4)])
 def test_drag_matches_blender_whose_linear_coefficient_multiplies_the_speed_squared(linear, quadratic):
     velocity = np.array([1.5, -0.5, 0.8])
-    measured, field = blender_forces(POINTS, "DRAG", dict(linear_drag=linear, quadratic_drag=quadratic,
-                                                          falloff_power=1.0), velocity=tuple(velocity))
+    measured, field = blender_forces(
+        POINTS, "DRAG", dict(linear_drag=linear, quadratic_drag=quadratic, falloff_power=1.0), velocity=tuple(velocity)
+    )
     falloff = field_falloff(field, _Evaluated(field, POINTS))
     speed = np.linalg.norm(velocity)
     expected = -(falloff * (linear * speed + quadratic))[:, None] * velocity
@@ -144,7 +194,7 @@ def test_turbulence_has_blenders_amplitude():
     measured, field = blender_forces(points, "TURBULENCE", dict(strength=1.0, size=0.37))
     geometry = _Evaluated(field, points)
     ours = field_force(field, geometry, field_falloff(field, geometry), PerlinNoise(0))
-    rms_blender, rms_ours = np.sqrt((measured ** 2).mean()), np.sqrt((ours ** 2).mean())
+    rms_blender, rms_ours = np.sqrt((measured**2).mean()), np.sqrt((ours**2).mean())
     assert rms_ours == pytest.approx(rms_blender, rel=0.15)
 
 

@@ -49,10 +49,14 @@ def _ember_points(domain, frame):
 
 def _lights(domain, frame):
     bpy.context.scene.frame_set(frame)
-    lights = sorted((ob for ob in domain.fire.domain.light_collection.objects if ob.type == "LIGHT"),
-                    key=lambda ob: ob.name)
-    return np.array([tuple(ob.matrix_world.translation) for ob in lights]), \
-        np.array([ob.data.energy for ob in lights]), np.array([ob.data.shadow_soft_size for ob in lights])
+    lights = sorted(
+        (ob for ob in domain.fire.domain.light_collection.objects if ob.type == "LIGHT"), key=lambda ob: ob.name
+    )
+    return (
+        np.array([tuple(ob.matrix_world.translation) for ob in lights]),
+        np.array([ob.data.energy for ob in lights]),
+        np.array([ob.data.shadow_soft_size for ob in lights]),
+    )
 
 
 def _size_labels(domain, scene):
@@ -124,8 +128,9 @@ def test_a_bake_loaded_at_another_unit_scale_shows_at_the_size_it_burned_at(empt
     loaded_picture = render(scene, tmp_path / "loaded.png")
     baked_brightness, loaded_brightness = baked_picture.mean(axis=2), loaded_picture.mean(axis=2)
     lit = baked_brightness > 0.05
-    print(f"mean pixel {baked_brightness.mean():.4f} baked, {loaded_brightness.mean():.4f} loaded; "
-          f"{lit.sum()} lit pixels")
+    print(
+        f"mean pixel {baked_brightness.mean():.4f} baked, {loaded_brightness.mean():.4f} loaded; {lit.sum()} lit pixels"
+    )
     assert lit.sum() > 40
     assert np.mean(loaded_brightness > 0.05) == pytest.approx(np.mean(lit), abs=0.04)  # the fire as large
     assert loaded_brightness[lit].mean() == pytest.approx(baked_brightness[lit].mean(), rel=0.1)
@@ -170,8 +175,9 @@ def test_free_bake_and_a_new_bake_show_the_files_size_again(empty_scene, cache_d
     assert settings.baked_metres_per_unit == 2.0 and domain.data.velocity_scale == pytest.approx(1.0)
     assert tuple(settings.embers_object.scale) == (1.0, 1.0, 1.0)
     _set_unit_scale(scene, 1.0)
-    assert bpy.ops.fire.load_bake(directory=paths.absolute_path(settings.bake_directory),
-                                  domain=domain.name) == {"FINISHED"}
+    assert bpy.ops.fire.load_bake(directory=paths.absolute_path(settings.bake_directory), domain=domain.name) == {
+        "FINISHED"
+    }
     assert settings.baked_shown_scale == pytest.approx(2.0)
     assert bpy.ops.fire.free_bake(domain=domain.name) == {"FINISHED"}
     assert shown_size.MODIFIER_NAME not in domain.modifiers and settings.baked_shown_scale == 1.0

@@ -29,8 +29,13 @@ SIZE, SAMPLES = (96, 72), 8
 # (frames baked, resolution): long enough for the fire to stand up, grids small enough to bake in seconds.
 # Coarser grids than a glimmer's thickness smooth its peak density away and the fire renders redder.
 PRESET_BAKES = {
-    "CANDLE": (24, 40), "TORCH": (24, 40), "CAMPFIRE": (24, 48), "BURNING_RING": (30, 80),
-    "MOVING_TORCH": (20, 56), "TEMPEST": (12, 40), "OVERHANG": (24, 48),
+    "CANDLE": (24, 40),
+    "TORCH": (24, 40),
+    "CAMPFIRE": (24, 48),
+    "BURNING_RING": (30, 80),
+    "MOVING_TORCH": (20, 56),
+    "TEMPEST": (12, 40),
+    "OVERHANG": (24, 48),
 }
 
 
@@ -106,8 +111,11 @@ def _flame_report(pixels, mask):
 
 def _glow_report(pixels, mask):
     hue, saturation, value = (a[mask] for a in _hsv(pixels))
-    return {"count": int(mask.sum()), "flame_hue": float(np.mean((hue >= -10) & (hue <= 60))),
-            "salmon": float(np.mean((value > 0.75) & (hue < 25) & (saturation < 0.7)))}
+    return {
+        "count": int(mask.sum()),
+        "flame_hue": float(np.mean((hue >= -10) & (hue <= 60))),
+        "salmon": float(np.mean((value > 0.75) & (hue < 25) & (saturation < 0.7))),
+    }
 
 
 def _assert_reads_as_flame(report, what, candle=False):

@@ -139,7 +139,7 @@ def test_a_bake_says_when_an_emitter_leaves_the_box(empty_scene, cache_dir, capf
     first_out = next(f for f in range(1, 13) if 3.0 * (f - 1) / 11 > half_width)
     assert bake(domain) == {"FINISHED"}
     out = capfd.readouterr().out
-    said = f"Warning: \"{sphere.name}\" leaves the fire's box at frame {first_out}: its fire is cut off outside it"
+    said = f'Warning: "{sphere.name}" leaves the fire\'s box at frame {first_out}: its fire is cut off outside it'
     assert said in out, out
 
 

@@ -40,7 +40,8 @@ def _contents(openvdb, path):
 def test_openjd_runs_the_farm_job_and_its_parts_are_the_full_bake(empty_scene, cache_dir, tmp_path, openvdb, capsys):
     if OPENJD is None:  # tools/test.sh (FIRE_REQUIRE_BPY=1) has it: there, a missing runner fails
         (pytest.fail if os.environ.get("FIRE_REQUIRE_BPY") == "1" else pytest.skip)(
-            "openjd-cli is not installed (tools/env.sh installs it)")
+            "openjd-cli is not installed (tools/env.sh installs it)"
+        )
     domain = quick_fire(add_sphere(radius=0.3, subdivisions=1), cache_dir=cache_dir, resolution=12, frames=(1, 4))
     domain.name = "Fire"
     scene = bpy.context.scene
@@ -57,20 +58,41 @@ def test_openjd_runs_the_farm_job_and_its_parts_are_the_full_bake(empty_scene, c
     capsys.readouterr()
 
     parts, frames = tmp_path / "farm", tmp_path / "frames"
-    params = {"BlenderCommand": f"{sys.executable} {COMMAND}", "SceneFile": blend, "Domain": "Fire",
-              "FrameStart": 1, "FrameEnd": 4, "ChunkSize": 2, "OutputDir": parts, "RenderOutput": frames / "f_"}
-    result = subprocess.run([OPENJD, "run", str(TEMPLATE), "--step", "Render", "--run-dependencies",
-                             *(a for k, v in params.items() for a in ("-p", f"{k}={v}"))],
-                            capture_output=True, text=True, timeout=900, cwd=tmp_path,
-                            env={**os.environ, "GLIMMER_FIRE_WORKERS": "1"})  # tiny frames: no worker processes
+    params = {
+        "BlenderCommand": f"{sys.executable} {COMMAND}",
+        "SceneFile": blend,
+        "Domain": "Fire",
+        "FrameStart": 1,
+        "FrameEnd": 4,
+        "ChunkSize": 2,
+        "OutputDir": parts,
+        "RenderOutput": frames / "f_",
+    }
+    result = subprocess.run(
+        [
+            OPENJD,
+            "run",
+            str(TEMPLATE),
+            "--step",
+            "Render",
+            "--run-dependencies",
+            *(a for k, v in params.items() for a in ("-p", f"{k}={v}")),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        cwd=tmp_path,
+        env={**os.environ, "GLIMMER_FIRE_WORKERS": "1"},
+    )  # tiny frames: no worker processes
     log = result.stdout + result.stderr
     assert result.returncode == 0, log[-4000:]
     assert "frames 1–2 into" in log and "frames 3–4 into" in log  # two parts, in order
     assert "resuming from the saved state of frame 2" in log
 
     for frame in range(1, 5):
-        assert _contents(openvdb, bake_folder.frame_file(parts, frame)) == \
-            _contents(openvdb, bake_folder.frame_file(full, frame)), frame
+        assert _contents(openvdb, bake_folder.frame_file(parts, frame)) == _contents(
+            openvdb, bake_folder.frame_file(full, frame)
+        ), frame
         names = [bake_folder.lights_file]
         if os.path.exists(bake_folder.state_file(full, frame)):  # by default only the newest frame keeps its state
             names.append(bake_folder.state_file)

@@ -43,8 +43,15 @@ def fire_scene(empty_scene, cache_dir):
 def test_each_role_gets_its_panels(fire_scene):
     domain, sphere, vortex = fire_scene
     shown = {name for name, _ in _draw_all(domain)["panels"]}
-    assert {"FIRE_PT_fire", "FIRE_PT_domain", "FIRE_PT_domain_field", "FIRE_PT_bake", "FIRE_PT_look",
-            "FIRE_PT_lights", "FIRE_PT_sidebar"} <= shown
+    assert {
+        "FIRE_PT_fire",
+        "FIRE_PT_domain",
+        "FIRE_PT_domain_field",
+        "FIRE_PT_bake",
+        "FIRE_PT_look",
+        "FIRE_PT_lights",
+        "FIRE_PT_sidebar",
+    } <= shown
     assert "FIRE_PT_emitter" not in shown
     assert {"FIRE_PT_emitter", "FIRE_PT_emitter_maps"} <= {n for n, _ in _draw_all(sphere)["panels"]}
     sphere.fire.emitter.emission = "VOLUME"

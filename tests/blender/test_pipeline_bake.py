@@ -20,8 +20,8 @@ def _bake(cache_dir, workers, monkeypatch):
     sphere.keyframe_insert("location", frame=6)
     domain = quick_fire(sphere, cache_dir=cache_dir / str(workers), resolution=24, frames=(1, 6), seed=3)
     domain.fire.domain.state_files = "EVERY_FRAME"  # every frame's state compared
-    domain.fire.domain.smoke.amount = 1.0           # the smoke grid is written by the workers too
-    domain.fire.domain.embers.rate = 400.0          # and the ember files
+    domain.fire.domain.smoke.amount = 1.0  # the smoke grid is written by the workers too
+    domain.fire.domain.embers.rate = 400.0  # and the ember files
     session = BakeSession.start(bpy.context, domain, threaded=workers > 2)  # the modal bake's thread too
     assert session.job._frames.workers == workers
     outcome = session.run()
@@ -37,11 +37,16 @@ def _grids(openvdb, path):
             out[grid.name] = 0
             continue
         lo, hi = grid.evalActiveVoxelBoundingBox()
-        values = np.zeros(tuple(h - l + 1 for l, h in zip(lo, hi)) + ((3,) if "vec3" in grid.valueTypeName else ()),
-                          np.float32)
+        values = np.zeros(
+            tuple(h - l + 1 for l, h in zip(lo, hi)) + ((3,) if "vec3" in grid.valueTypeName else ()), np.float32
+        )
         grid.copyToArray(values, ijk=lo)
-        out[grid.name] = (grid.activeVoxelCount(), tuple(lo), values.tobytes(),
-                          [tuple(grid.transform.indexToWorld(p)) for p in ((0, 0, 0), (1, 2, 3))])
+        out[grid.name] = (
+            grid.activeVoxelCount(),
+            tuple(lo),
+            values.tobytes(),
+            [tuple(grid.transform.indexToWorld(p)) for p in ((0, 0, 0), (1, 2, 3))],
+        )
     del grids
     return out
 
@@ -51,13 +56,16 @@ def test_worker_processes_write_the_single_core_bake_bit_for_bit(addon, cache_di
     for workers in (2, 3):
         parallel = _bake(cache_dir, workers, monkeypatch)
         for frame in range(1, 7):
-            assert _grids(openvdb, bake_folder.frame_file(single, frame)) == \
-                _grids(openvdb, bake_folder.frame_file(parallel, frame)), (workers, frame)
+            assert _grids(openvdb, bake_folder.frame_file(single, frame)) == _grids(
+                openvdb, bake_folder.frame_file(parallel, frame)
+            ), (workers, frame)
             for name in (bake_folder.state_file, bake_folder.lights_file):
                 a, b = bake_folder.read_npz(name(single, frame)), bake_folder.read_npz(name(parallel, frame))
                 assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a), (workers, frame)
-            with open(bake_folder.embers_file(single, frame), "rb") as a, \
-                    open(bake_folder.embers_file(parallel, frame), "rb") as b:
+            with (
+                open(bake_folder.embers_file(single, frame), "rb") as a,
+                open(bake_folder.embers_file(parallel, frame), "rb") as b,
+            ):
                 assert a.read() == b.read(), (workers, frame)
     with open(bake_folder.embers_file(single, 6)) as embers:
         assert len(embers.readlines()) > 1  # some embers to compare

@@ -91,7 +91,7 @@ def test_the_fires_that_shed_embers_shed_the_embers_judged_on_them_at_their_own_
     settings = reader.fire_settings()
     assert scale_factor(settings.size, footprint(reader.new_sources())) == pytest.approx(k, rel=1e-3)
     assert scaled_settings(settings, k).embers == settings.embers  # each ember scales itself, at its birth
-    e, default, root = settings.embers, EmberSettings(), k ** 0.5
+    e, default, root = settings.embers, EmberSettings(), k**0.5
     assert e.rate / root == pytest.approx({"CAMPFIRE": 15.0, "TEMPEST": 25.0}[key], rel=1e-6)
     for name in ("kick", "drag_time", "fall_speed", "cooling_time"):
         assert getattr(e, name) * root == pytest.approx(getattr(default, name), rel=1e-6), name
@@ -157,7 +157,7 @@ def test_each_preset_fire_bakes_and_renders_visible_fire(empty_scene, cache_dir,
     emitters = [ob for ob in members if ob.fire.role == "EMITTER"]
     assert emitters and all(ob.fire.emitter.domain == domain for ob in emitters)
     centre = np.mean([ob.matrix_world.translation for ob in emitters], axis=0)  # the fuel (the box may reach
-    assert np.linalg.norm(centre[:2] - (2.0, -1.0)) < 1.0                     # downwind of it)
+    assert np.linalg.norm(centre[:2] - (2.0, -1.0)) < 1.0  # downwind of it)
     assert len(domain.fire.domain.light_collection.objects) == int(np.prod(domain.fire.domain.lights.cells))
 
     fire_render.stage(empty_scene, domain, width=64, height=64, samples=16)

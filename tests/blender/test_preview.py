@@ -39,9 +39,12 @@ def _same(a, b):
 
 def _handler_counts():
     names = {"_on_frame_change", "_on_depsgraph_update", "_on_undo"}
-    lists = {"frame_change_post": bpy.app.handlers.frame_change_post,
-             "depsgraph_update_post": bpy.app.handlers.depsgraph_update_post,
-             "undo_post": bpy.app.handlers.undo_post, "redo_post": bpy.app.handlers.redo_post}
+    lists = {
+        "frame_change_post": bpy.app.handlers.frame_change_post,
+        "depsgraph_update_post": bpy.app.handlers.depsgraph_update_post,
+        "undo_post": bpy.app.handlers.undo_post,
+        "redo_post": bpy.app.handlers.redo_post,
+    }
     return {key: sum(getattr(h, "__name__", "") in names for h in handlers) for key, handlers in lists.items()}
 
 
@@ -206,6 +209,7 @@ def test_flow_lines_show_the_primitives_influence(campfire):
     vortex.fire.flow.power = 4.0
     live.refresh(scene)
     swirled = preview_display.curve_points(flow)
+
     # Seen along the vortex's axis (Z), the lines turn about it: the mean of start × (end − start).
     def turn(lines):
         lines = lines.reshape(16, -1, 3)[:, :, :2] - vortex.location.xy[:]

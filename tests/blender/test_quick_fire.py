@@ -26,9 +26,18 @@ def _check_domain(domain, emitters):
     np.testing.assert_allclose(hi, high + flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_ABOVE]), atol=1e-4)
     mat = material.domain_material(domain)
     assert mat is not None and set(material.look_nodes(mat)) == {
-        material.THRESHOLD_NODE, material.COLOUR_NODE, material.BRIGHTNESS_NODE, material.DENSITY_NODE,
-        material.BLUE_BASE_NODE, material.BLUE_HEIGHT_NODE, material.BLUE_YOUTH_NODE, material.BLUE_NODE,
-        material.VOLUME_NODE, material.SMOKE_DENSITY_NODE, material.SMOKE_VOLUME_NODE}
+        material.THRESHOLD_NODE,
+        material.COLOUR_NODE,
+        material.BRIGHTNESS_NODE,
+        material.DENSITY_NODE,
+        material.BLUE_BASE_NODE,
+        material.BLUE_HEIGHT_NODE,
+        material.BLUE_YOUTH_NODE,
+        material.BLUE_NODE,
+        material.VOLUME_NODE,
+        material.SMOKE_DENSITY_NODE,
+        material.SMOKE_VOLUME_NODE,
+    }
     # The material's density is per world metre, and the fire lights the set through its lights only.
     assert domain.data.render.space == "WORLD" and not domain.visible_diffuse and not domain.visible_shadow
     lights = light_rig.light_collection(domain)
@@ -38,8 +47,9 @@ def _check_domain(domain, emitters):
     linking = domain.fire.domain.light_linking_collection
     assert set(linking.objects) == {domain, *emitters}
     assert all(entry.light_linking.link_state == "EXCLUDE" for entry in linking.collection_objects)
-    assert all(ob.light_linking.receiver_collection == linking == ob.light_linking.blocker_collection
-               for ob in lights.objects)
+    assert all(
+        ob.light_linking.receiver_collection == linking == ob.light_linking.blocker_collection for ob in lights.objects
+    )
     assert bpy.context.active_object == domain
 
 
@@ -95,7 +105,7 @@ def test_quick_fire_reports_what_it_cannot_burn(empty_scene):
     empty = bpy.context.active_object
     select_only(empty)
     domains = len(bpy.data.volumes)
-    with pytest.raises(RuntimeError, match="Nothing to set on fire: \"Empty\" is not a mesh with faces"):
+    with pytest.raises(RuntimeError, match='Nothing to set on fire: "Empty" is not a mesh with faces'):
         bpy.ops.fire.quick_fire()
     select_only()
     with pytest.raises(RuntimeError, match="Select at least one mesh object to set on fire"):
@@ -135,6 +145,7 @@ def _flat(settings):
                 yield from walk(f"{prefix}{i}.", v)
         else:
             yield prefix.rstrip("."), value
+
     return dict(walk("", settings))
 
 

@@ -20,7 +20,7 @@ def baked_scene(empty_scene, cache_dir):
 
 def _patch(pixels, centre, half=2):
     column, row = centre
-    return pixels[row - half:row + half + 1, column - half:column + half + 1].reshape(-1, 3)
+    return pixels[row - half : row + half + 1, column - half : column + half + 1].reshape(-1, 3)
 
 
 def test_the_fire_renders_warm_and_bright_and_the_rest_dark(baked_scene, tmp_path):

@@ -50,8 +50,9 @@ def _campfire(cache_dir, *, factor=1.0, metres_per_unit=1.0, flame_height_scale=
         bpy.context.view_layer.update()
     if flame_height_scale is not None:
         settings.size.mode = "FLAME_HEIGHT"
-        settings.size.flame_height = settings.size.reference_flame_height * make_presets.CAMPFIRE_SIZE \
-            * flame_height_scale
+        settings.size.flame_height = (
+            settings.size.reference_flame_height * make_presets.CAMPFIRE_SIZE * flame_height_scale
+        )
     k = make_presets.CAMPFIRE_SIZE * factor * (flame_height_scale or 1.0)
     frames = round(FRAMES_AT_SIZE * math.sqrt(k / make_presets.CAMPFIRE_SIZE))
     settings.embers.rate *= RATE
@@ -74,20 +75,32 @@ def _campfire(cache_dir, *, factor=1.0, metres_per_unit=1.0, flame_height_scale=
         speeds.append(np.linalg.norm(velocities, axis=1))
         counts.append(len(columns["size"]))
         ages.append(columns["age"])
-    return {"k": settings.baked_fire_scale, "sizes": np.concatenate(sizes), "speeds": np.concatenate(speeds),
-            "count": np.mean(counts), "ages": np.concatenate(ages),
-            "size range": (reference.size_min, reference.size_max), "lifetime max": settings.embers.lifetime_max}
+    return {
+        "k": settings.baked_fire_scale,
+        "sizes": np.concatenate(sizes),
+        "speeds": np.concatenate(speeds),
+        "count": np.mean(counts),
+        "ages": np.concatenate(ages),
+        "size range": (reference.size_min, reference.size_max),
+        "lifetime max": settings.embers.lifetime_max,
+    }
 
 
 def test_a_scaled_campfire_sheds_the_same_embers_at_its_size(empty_scene, cache_dir):
     found = {}
-    for name, options in (("×1", {}), ("×2", {"factor": 2.0}), ("Flame Height ×0.5", {"flame_height_scale": 0.5}),
-                          ("unit scale 0.01", {"metres_per_unit": 0.01})):
+    for name, options in (
+        ("×1", {}),
+        ("×2", {"factor": 2.0}),
+        ("Flame Height ×0.5", {"flame_height_scale": 0.5}),
+        ("unit scale 0.01", {"metres_per_unit": 0.01}),
+    ):
         folder = cache_dir / name.replace(" ", "_")
         folder.mkdir()
         found[name] = r = _campfire(folder, **options)
-        print(f"{name}: k {r['k']:.3f}, {r['count']:.0f} embers, radius {np.median(r['sizes']) * 1000:.2f} mm, "
-              f"speed {np.median(r['speeds']):.2f} m/s")
+        print(
+            f"{name}: k {r['k']:.3f}, {r['count']:.0f} embers, radius {np.median(r['sizes']) * 1000:.2f} mm, "
+            f"speed {np.median(r['speeds']):.2f} m/s"
+        )
     at_size = found["×1"]
     assert at_size["k"] == pytest.approx(make_presets.CAMPFIRE_SIZE, rel=1e-3)
     # The embers judged on the Campfire at its own size: 2–5 mm.
@@ -100,8 +113,7 @@ def test_a_scaled_campfire_sheds_the_same_embers_at_its_size(empty_scene, cache_
         assert r["ages"].max() <= r["lifetime max"] * math.sqrt(k) * (1 + 1e-4), name  # its lives, √k as long
         ratio = k / at_size["k"]
         assert np.median(r["sizes"]) == pytest.approx(np.median(at_size["sizes"]) * ratio, rel=0.1), name
-        assert np.median(r["speeds"]) == pytest.approx(np.median(at_size["speeds"]) * math.sqrt(ratio),
-                                                       rel=0.25), name
+        assert np.median(r["speeds"]) == pytest.approx(np.median(at_size["speeds"]) * math.sqrt(ratio), rel=0.25), name
         assert r["count"] == pytest.approx(at_size["count"], rel=0.35), name  # as many at a time
     assert found["×2"]["k"] == pytest.approx(2 * at_size["k"], rel=1e-4)
     assert found["Flame Height ×0.5"]["k"] == pytest.approx(0.5 * at_size["k"], rel=1e-3)

@@ -59,7 +59,7 @@ def test_an_image_sequence_fuel_map_moves_the_fire_across_a_plane(empty_scene, c
     xs = [_low_density_x(openvdb, domain, f) for f in (4, 8, 12)]
     # The flames follow the stripe, about half a second behind (a glimmer lives that long).
     assert xs[0] < -0.2 and xs[0] < xs[1] < xs[2] and xs[2] - xs[0] > 0.5
-    e.map_frame_start = -20                    # the sequence has run out by frame 1: its last image holds
+    e.map_frame_start = -20  # the sequence has run out by frame 1: its last image holds
     bake(domain)
     assert _low_density_x(openvdb, domain, 6) > 0.6
 

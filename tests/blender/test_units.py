@@ -44,8 +44,9 @@ def _bake(domain, cache_dir, frames, resolution):
 
 
 def _emitters_base(domain):
-    return min((ob.matrix_world @ Vector(c)).z for ob in domains.emitters_of(bpy.context.scene, domain)
-               for c in ob.bound_box)
+    return min(
+        (ob.matrix_world @ Vector(c)).z for ob in domains.emitters_of(bpy.context.scene, domain) for c in ob.bound_box
+    )
 
 
 def _flame_heights(openvdb, domain, frames, metres_per_unit):
@@ -64,7 +65,7 @@ def _light_watts(domain, scene, frames, metres_per_unit):
     watts = []
     for frame in frames:
         scene.frame_set(frame)
-        watts.append(sum(ob.data.energy for ob in lights) * metres_per_unit ** 2)
+        watts.append(sum(ob.data.energy for ob in lights) * metres_per_unit**2)
     return np.array(watts)
 
 
@@ -72,8 +73,11 @@ def _lights_inside(domain, scene, frame):
     scene.frame_set(frame)
     lo, hi = domains.domain_bounds(domain)
     lights = [ob for ob in domain.fire.domain.light_collection.objects if ob.type == "LIGHT"]
-    return all(np.all(np.array(ob.matrix_world.translation) >= lo - 1e-6) and
-               np.all(np.array(ob.matrix_world.translation) <= hi + 1e-6) for ob in lights)
+    return all(
+        np.all(np.array(ob.matrix_world.translation) >= lo - 1e-6)
+        and np.all(np.array(ob.matrix_world.translation) <= hi + 1e-6)
+        for ob in lights
+    )
 
 
 # ------------------------------------------------------------------------------------------- reading
@@ -167,9 +171,11 @@ def test_settings_presets_hold_metres_at_any_unit_scale(empty_scene, metres_per_
     saved = bpy.utils.preset_find("Saved_Here", settings_presets.PRESET_SUBDIR)
     try:
         lines = dict(line.split(" = ", 1) for line in pathlib.Path(saved).read_text().splitlines() if " = " in line)
-        tempest = dict(line.split(" = ", 1) for line in
-                       pathlib.Path(settings_presets.shipped_preset_path("Tempest")).read_text().splitlines()
-                       if " = " in line)
+        tempest = dict(
+            line.split(" = ", 1)
+            for line in pathlib.Path(settings_presets.shipped_preset_path("Tempest")).read_text().splitlines()
+            if " = " in line
+        )
         for target in ("domain.density.thickness", "domain.field.buoyancy", "domain.size.reference_diameter"):
             assert float(lines[target]) == pytest.approx(float(tempest[target]), rel=2e-6), target
     finally:
@@ -227,8 +233,10 @@ def test_the_candle_is_the_same_candle_at_unit_scales_1_and_0_01(empty_scene, ca
         folder.mkdir()
         results[metres_per_unit] = _candle(bpy.context.scene, metres_per_unit, folder, openvdb, tmp_path)
     for metres_per_unit, (size, flames, watts, inside, _pixels) in results.items():
-        print(f"unit scale {metres_per_unit}: candle {size[0]:.3f} m × {size[1]:.3f} m, flame "
-              f"{flames.mean() * 100:.2f} cm, light {watts.mean():.4f} W")
+        print(
+            f"unit scale {metres_per_unit}: candle {size[0]:.3f} m × {size[1]:.3f} m, flame "
+            f"{flames.mean() * 100:.2f} cm, light {watts.mean():.4f} W"
+        )
         assert size == pytest.approx((0.1, 0.024), rel=1e-4)
         assert 0.03 < flames.mean() < 0.05
         assert inside
@@ -268,8 +276,10 @@ def test_quick_fire_on_a_2_m_cube_is_the_same_fire_at_unit_scales_1_and_0_01(emp
         scene.unit_settings.scale_length = metres_per_unit * 2
         assert domain.fire.domain.baked_digest != bake_digest(scene, domain)
         scene.unit_settings.scale_length = metres_per_unit
-        print(f"unit scale {metres_per_unit}: flames {heights[metres_per_unit].mean():.3f} m, "
-              f"lights {watts[metres_per_unit].mean():.1f} W")
+        print(
+            f"unit scale {metres_per_unit}: flames {heights[metres_per_unit].mean():.3f} m, "
+            f"lights {watts[metres_per_unit].mean():.1f} W"
+        )
     np.testing.assert_allclose(boxes[0.01], boxes[1.0], rtol=1e-5, atol=1e-5)  # the same box, in metres
     assert heights[1.0].mean() > 1.0  # a fire 2 m across: flames of metres, not centimetres
     assert heights[0.01].mean() == pytest.approx(heights[1.0].mean(), rel=0.1)

@@ -22,7 +22,7 @@ def volume():
 def dense_window(dense, grid):
     """The part of a dense array that a read-back grid covers."""
     o, shape = grid.origin, grid.values.shape[:3]
-    return dense[o[0]:o[0] + shape[0], o[1]:o[1] + shape[1], o[2]:o[2] + shape[2]]
+    return dense[o[0] : o[0] + shape[0], o[1] : o[1] + shape[1], o[2] : o[2] + shape[2]]
 
 
 def temporary_files(folder):
@@ -84,8 +84,8 @@ def test_object_matrix_maps_into_the_objects_local_space(openvdb, volume, tmp_pa
     angle = np.radians(30)
     rotate = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
     obj = np.eye(4)
-    obj[:3, :3] = rotate * 2.0           # rotated and scaled ×2
-    obj[:3, 3] = (1.0, -2.0, 0.5)        # and moved
+    obj[:3, :3] = rotate * 2.0  # rotated and scaled ×2
+    obj[:3, 3] = (1.0, -2.0, 0.5)  # and moved
     frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, object_matrix=obj))
     # Blender shows local coordinates through the object's matrix: that must land back on the world grid.
     np.testing.assert_allclose(obj @ frame["flame"].index_to_world, volume.grid.index_to_world(), atol=1e-9)
@@ -98,8 +98,13 @@ def test_object_matrix_maps_into_the_objects_local_space(openvdb, volume, tmp_pa
 
 def test_metadata_round_trips(openvdb, volume, tmp_path):
     settings_hash = vdb_io.settings_hash(FireSettings(seed=5), DensitySettings())
-    meta = {"seed": np.int64(5), "frame": 12, "settings_hash": settings_hash, "voxel_size": np.float32(0.02),
-            "preview": True}
+    meta = {
+        "seed": np.int64(5),
+        "frame": 12,
+        "settings_hash": settings_hash,
+        "voxel_size": np.float32(0.02),
+        "preview": True,
+    }
     frame = vdb_io.read_frame(vdb_io.write_frame(tmp_path / "fire.vdb", volume, meta))
     assert frame.metadata["seed"] == 5 and frame.metadata["frame"] == 12
     assert frame.metadata["settings_hash"] == settings_hash
@@ -234,8 +239,9 @@ def test_flame_rounded_to_three_bits_takes_far_fewer_bytes_as_half_floats(openvd
     """The Compact precision: the flame's values rounded (vdb_io.round_to_bits) read back exactly as rounded,
     and the grid's file shrinks (Blosc drops the half floats' zero low bytes)."""
     half = vdb_io.write_frame(tmp_path / "half.vdb", volume, grids=("flame",), half_float=True, clip=0.01)
-    compact = vdb_io.write_frame(tmp_path / "compact.vdb", volume, grids=("flame",), half_float=True, clip=0.01,
-                                 flame_bits=3)
+    compact = vdb_io.write_frame(
+        tmp_path / "compact.vdb", volume, grids=("flame",), half_float=True, clip=0.01, flame_bits=3
+    )
     flame = volume.to_dense("flame")
     expected = vdb_io.round_to_bits(np.where(flame >= 0.01, flame, 0), 3)
     got = vdb_io.read_frame(compact)["flame"]
@@ -243,6 +249,8 @@ def test_flame_rounded_to_three_bits_takes_far_fewer_bytes_as_half_floats(openvd
     voxels = got.active_voxel_count
     assert voxels == vdb_io.read_frame(half)["flame"].active_voxel_count
     saved = os.path.getsize(half) - os.path.getsize(compact)
-    print(f"flame grid of {voxels} voxels: {os.path.getsize(half)} B as half floats, {os.path.getsize(compact)} B "
-          f"rounded to 3 bits")
+    print(
+        f"flame grid of {voxels} voxels: {os.path.getsize(half)} B as half floats, {os.path.getsize(compact)} B "
+        f"rounded to 3 bits"
+    )
     assert saved >= 0.7 * voxels  # of the 2 bytes a voxel, most of the low byte goes (the leaves' masks stay)

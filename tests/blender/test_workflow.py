@@ -65,8 +65,10 @@ def test_operators_have_labels_and_descriptions_for_search(addon):
         assert len(rna.description) > 30, name
     from blender_fire_addon.operators.add_flow_primitive import FIRE_OT_add_flow_primitive
 
-    descriptions = {kind: FIRE_OT_add_flow_primitive.description(bpy.context, type("P", (), {"kind": kind})())
-                    for kind in ("SOURCE", "SINK", "VORTEX")}
+    descriptions = {
+        kind: FIRE_OT_add_flow_primitive.description(bpy.context, type("P", (), {"kind": kind})())
+        for kind in ("SOURCE", "SINK", "VORTEX")
+    }
     assert "outwards" in descriptions["SOURCE"] and "in" in descriptions["SINK"] and "Z" in descriptions["VORTEX"]
 
 
@@ -92,8 +94,16 @@ def test_an_unsaved_file_bakes_into_a_temporary_folder_that_moves_beside_it_on_s
     blend.parent.mkdir()
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))  # save_pre moves the bake before the file is written
     moved = tmp_path / "shot" / "fire_cache" / "Fire" / "bake_0001"
-    assert sorted(os.listdir(moved)) == ["bake.json", "fire_0001.vdb", "fire_0002.vdb", "fire_0003.vdb",
-                                         "lights_0001.npz", "lights_0002.npz", "lights_0003.npz", "state_0003.npz"]
+    assert sorted(os.listdir(moved)) == [
+        "bake.json",
+        "fire_0001.vdb",
+        "fire_0002.vdb",
+        "fire_0003.vdb",
+        "lights_0001.npz",
+        "lights_0002.npz",
+        "lights_0003.npz",
+        "state_0003.npz",
+    ]
     assert not os.path.exists(temporary)
     assert settings.bake_directory.startswith("//") and domain.data.filepath.startswith("//")
     assert bake_folder.read_marker(str(moved))["domain"] == "Fire"
@@ -101,8 +111,11 @@ def test_an_unsaved_file_bakes_into_a_temporary_folder_that_moves_beside_it_on_s
     bpy.ops.wm.open_mainfile(filepath=str(blend))  # the saved file points at the moved frames
     domain = bpy.data.objects["Fire"]
     grids = evaluated_grids(domain, 2)
-    assert grids.is_loaded and grids.error_message == "" and os.path.samefile(grids.frame_filepath,
-                                                                              moved / "fire_0002.vdb")
+    assert (
+        grids.is_loaded
+        and grids.error_message == ""
+        and os.path.samefile(grids.frame_filepath, moved / "fire_0002.vdb")
+    )
 
 
 def test_a_bake_in_a_saved_file_is_not_moved_by_a_save(empty_scene, tmp_path):
@@ -185,10 +198,10 @@ def test_edits_mark_the_bake_outdated_but_scrubbing_and_keyframes_do_not(empty_s
 
     emitter, buoyancy = sphere.fire.emitter, field.buoyancy
     for edit, undo in (
-            (lambda: setattr(field, "buoyancy", buoyancy + 1), lambda: setattr(field, "buoyancy", buoyancy)),
-            (lambda: setattr(emitter, "glimmers_max", 40), lambda: setattr(emitter, "glimmers_max", 20)),
-            (lambda: setattr(sphere, "location", (0.5, 0, 0)), lambda: setattr(sphere, "location", (0, 0, 0))),
-            (lambda: sphere.data.vertices[0].co.__setitem__(2, 2.0), None),
+        (lambda: setattr(field, "buoyancy", buoyancy + 1), lambda: setattr(field, "buoyancy", buoyancy)),
+        (lambda: setattr(emitter, "glimmers_max", 40), lambda: setattr(emitter, "glimmers_max", 20)),
+        (lambda: setattr(sphere, "location", (0.5, 0, 0)), lambda: setattr(sphere, "location", (0, 0, 0))),
+        (lambda: sphere.data.vertices[0].co.__setitem__(2, 2.0), None),
     ):
         edit()
         assert outdated()
@@ -266,7 +279,7 @@ def test_labels_with_values_go_through_translation_whole(empty_scene, cache_dir,
             else:
                 assert text.startswith("⟨") and text.endswith("⟩"), text
     assert "Baked frames {first}–{last}: {size} on disk ({per_frame} a frame)" in translated
-    assert "Domain \"{domain}\"" in translated
+    assert 'Domain "{domain}"' in translated
 
 
 def test_save_copy_of_an_unsaved_file_moves_its_bake_and_keeps_showing_it(empty_scene, tmp_path):
@@ -278,8 +291,11 @@ def test_save_copy_of_an_unsaved_file_moves_its_bake_and_keeps_showing_it(empty_
     assert os.path.isfile(moved / "fire_0002.vdb")
     assert os.path.samefile(paths.absolute_path(domain.fire.domain.bake_directory), moved)
     grids = evaluated_grids(domain, 2)
-    assert grids.is_loaded and grids.error_message == "" and os.path.samefile(grids.frame_filepath,
-                                                                              moved / "fire_0002.vdb")
+    assert (
+        grids.is_loaded
+        and grids.error_message == ""
+        and os.path.samefile(grids.frame_filepath, moved / "fire_0002.vdb")
+    )
 
 
 def test_a_longer_frame_range_is_not_outdated_and_resume_bakes_the_rest(empty_scene, cache_dir):

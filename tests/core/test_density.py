@@ -31,8 +31,10 @@ from tests.support.frames import make_frame, vertical_chain
 
 @pytest.fixture(scope="module")
 def simulated_frame():
-    sim = Simulation(FireSettings(seed=11, size=FireSizeSettings(mode="FIXED")),
-                     [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))])
+    sim = Simulation(
+        FireSettings(seed=11, size=FireSizeSettings(mode="FIXED")),
+        [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))],
+    )
     for _ in range(30):
         sim.step()
     frame = sim.frame()
@@ -60,17 +62,21 @@ def test_voxelize_matches_brute_force_on_a_simulated_frame(simulated_frame):
 
 def test_voxelize_matches_brute_force_on_awkward_glimmers():
     chains = [
-        [[0.0, 0.0, 0.0]],                                            # a point glimmer
-        [[0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.12, 0.01, 0.08]],       # a zero-length first segment
+        [[0.0, 0.0, 0.0]],  # a point glimmer
+        [[0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.12, 0.01, 0.08]],  # a zero-length first segment
         [[-0.1, 0.05, 0.0], [-0.05, 0.05, 0.05], [-0.1, 0.05, 0.1], [-0.05, 0.06, 0.15]],  # zig-zag (joints)
-        [[0.25, 0.0, 0.0], [0.33, 0.0, 0.05]],                        # partly outside the domain
-        [[2.0, 2.0, 2.0], [2.0, 2.0, 2.1]],                           # wholly outside
-        vertical_chain(0.0, -0.1, 0.0, 0.2, 6),                       # long and straight, detached
+        [[0.25, 0.0, 0.0], [0.33, 0.0, 0.05]],  # partly outside the domain
+        [[2.0, 2.0, 2.0], [2.0, 2.0, 2.1]],  # wholly outside
+        vertical_chain(0.0, -0.1, 0.0, 0.2, 6),  # long and straight, detached
     ]
-    frame = make_frame(chains, detached=[False, True, False, False, False, True],
-                       ages=[0.0, 0.3, 0.6, 0.2, 0.0, 0.9], masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
-                       velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)],
-                       scales=[1.0, 0.5, 1.5, 1.0, 1.0, 0.8])  # glimmers of fires of several sizes
+    frame = make_frame(
+        chains,
+        detached=[False, True, False, False, False, True],
+        ages=[0.0, 0.3, 0.6, 0.2, 0.0, 0.9],
+        masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
+        velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)],
+        scales=[1.0, 0.5, 1.5, 1.0, 1.0, 0.8],
+    )  # glimmers of fires of several sizes
     ageing = DensitySettings(thickness=0.05, age_along_chain=0.7)  # older gas downstream
     for voxel, settings in ((0.015, SMALL), (0.04, SMALL), (0.015, ageing)):  # the prefilter: slight, then most
         grid = GridSpec(voxel, (-0.2, -0.2, -0.1), (0.3, 0.15, 0.3))
@@ -118,8 +124,12 @@ def test_matches_the_formula_for_one_straight_glimmer():
 def test_combination_is_order_independent(simulated_frame):
     grid = GridSpec(0.025, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
     rows = np.random.default_rng(0).permutation(len(simulated_frame))
-    shuffled = GlimmerFrame(**{name: (value[rows] if isinstance(value, np.ndarray) else value)
-                               for name, value in vars(simulated_frame).items()})
+    shuffled = GlimmerFrame(
+        **{
+            name: (value[rows] if isinstance(value, np.ndarray) else value)
+            for name, value in vars(simulated_frame).items()
+        }
+    )
     a = voxelize(simulated_frame, grid, SMALL)
     b = voxelize(shuffled, grid, SMALL)
     np.testing.assert_allclose(a.to_dense(), b.to_dense(), rtol=1e-6, atol=1e-7)
@@ -151,7 +161,7 @@ def radial_falloff(detached, heights, s=WIDE):
     frame = make_frame([vertical_chain(0, 0, 0, 0.6, 7)], detached=[detached])
     grid = GridSpec(0.005, (-0.1, -0.1, -0.05), (0.1, 0.1, 0.65))
     volume = voxelize(frame, grid, s)
-    centre = grid.voxel_centres((20, 20, 0))[:2]   # the voxel column nearest the chain
+    centre = grid.voxel_centres((20, 20, 0))[:2]  # the voxel column nearest the chain
     off = centre + (0.03, 0.0)
     on = density_at(volume, grid, [(centre[0], centre[1], h) for h in heights])
     aside = density_at(volume, grid, [(off[0], off[1], h) for h in heights])
@@ -210,13 +220,15 @@ def test_flame_and_temperature_are_hotter_where_glimmers_are_young():
 
 
 def test_velocity_grid_follows_the_gas():
-    frame = make_frame([vertical_chain(0, 0, 0), vertical_chain(0.02, 0, 0.05)],
-                       velocities=[(1.0, 0.0, 2.0), (1.0, 0.0, 2.0)])
+    frame = make_frame(
+        [vertical_chain(0, 0, 0), vertical_chain(0.02, 0, 0.05)], velocities=[(1.0, 0.0, 2.0), (1.0, 0.0, 2.0)]
+    )
     grid = GridSpec(0.01, (-0.15, -0.15, -0.1), (0.15, 0.15, 0.55))
     volume = voxelize(frame, grid)
     reached = volume.density > 0
-    np.testing.assert_allclose(volume.velocity[reached], np.broadcast_to((1.0, 0.0, 2.0), (reached.sum(), 3)),
-                               atol=1e-5)
+    np.testing.assert_allclose(
+        volume.velocity[reached], np.broadcast_to((1.0, 0.0, 2.0), (reached.sum(), 3)), atol=1e-5
+    )
     assert np.all(volume.velocity[~reached] == 0)
 
 
@@ -235,14 +247,14 @@ def test_cost_and_memory_follow_the_fire_not_the_domain(simulated_frame):
     p_lo, p_hi = (b.astype(np.float64) for b in simulated_frame.bounds())  # float32 bounds would round
     lo = p_lo - reach(DensitySettings())
     h = float((p_hi + reach(DensitySettings()) - lo).max()) / 64
-    small = GridSpec(h, tuple(lo), tuple(lo + 64 * h))                      # 64³ around the whole fire
-    big = GridSpec(h, tuple(lo - 224 * h), tuple(lo + 288 * h))             # 512³, same voxels
+    small = GridSpec(h, tuple(lo), tuple(lo + 64 * h))  # 64³ around the whole fire
+    big = GridSpec(h, tuple(lo - 224 * h), tuple(lo + 288 * h))  # 512³, same voxels
     assert small.shape == (64, 64, 64) and big.shape == (512, 512, 512)
     a, b = voxelize(simulated_frame, small), voxelize(simulated_frame, big)
     assert b.active_voxel_count >= a.active_voxel_count > 10_000
     assert b.tile_count < 1.5 * a.tile_count
     assert b.nbytes < 1.5 * a.nbytes
-    assert b.nbytes < 0.02 * 512 ** 3 * 4  # far below even one dense float32 grid of the domain
+    assert b.nbytes < 0.02 * 512**3 * 4  # far below even one dense float32 grid of the domain
     assert b.stats["evaluations"] < 1.5 * a.stats["evaluations"]
     # Growing the domain by whole voxels moves the fire in index space and changes nothing else, up to
     # float32 rounding of the shifted coordinates — which may flip which segment is closest on a voxel that
@@ -260,7 +272,7 @@ def test_sparse_volume_helpers(simulated_frame):
     dense = volume.to_dense()
     assert dense.shape == grid.shape
     assert volume.active_voxel_count == np.count_nonzero(dense)
-    assert volume.total_density() == pytest.approx(dense.sum(dtype=np.float64) * 0.02 ** 3, rel=1e-6)
+    assert volume.total_density() == pytest.approx(dense.sum(dtype=np.float64) * 0.02**3, rel=1e-6)
     assert np.all(volume.tile_coords * TILE < np.asarray(grid.shape))
     lo, hi = volume.world_bounds()
     ijk = np.argwhere(dense > 0)
@@ -272,8 +284,10 @@ def test_sparse_volume_helpers(simulated_frame):
 
 
 def test_total_density_does_not_depend_on_resolution(simulated_frame):
-    totals = [voxelize(simulated_frame, GridSpec(h, (-0.4, -0.4, -0.3), (0.4, 0.4, 0.6)), SMALL).total_density()
-              for h in (0.01, 0.005)]
+    totals = [
+        voxelize(simulated_frame, GridSpec(h, (-0.4, -0.4, -0.3), (0.4, 0.4, 0.6)), SMALL).total_density()
+        for h in (0.01, 0.005)
+    ]
     assert totals[0] == pytest.approx(totals[1], rel=0.03)
 
 
@@ -284,24 +298,30 @@ def test_the_voxel_prefilter_keeps_a_thin_glimmer_from_aliasing(voxel_filter, ma
     s = DensitySettings(thickness=0.06, amplitude=0.3, voxel_filter=voxel_filter)
     h = 0.06
     grid = GridSpec(h, (-0.5, -0.5, -0.3), (0.5, 0.5, 0.8))
-    totals = np.array([voxelize(make_frame([vertical_chain(shift * h, 0.3 * h, 0, 0.4, 5)]), grid, s).total_density()
-                       for shift in np.linspace(0.0, 1.0, 7)])
+    totals = np.array(
+        [
+            voxelize(make_frame([vertical_chain(shift * h, 0.3 * h, 0, 0.4, 5)]), grid, s).total_density()
+            for shift in np.linspace(0.0, 1.0, 7)
+        ]
+    )
     spread = (totals.max() - totals.min()) / totals.mean()
-    fine = voxelize(make_frame([vertical_chain(0, 0, 0, 0.4, 5)]), GridSpec(0.005, grid.domain_min, grid.domain_max),
-                    s).total_density()
+    fine = voxelize(
+        make_frame([vertical_chain(0, 0, 0, 0.4, 5)]), GridSpec(0.005, grid.domain_min, grid.domain_max), s
+    ).total_density()
     if max_spread is None:
         assert spread > 0.2
     else:
         assert spread < max_spread
-        assert totals.mean() == pytest.approx(fine, rel=0.1)   # a coarse grid shows about as much fire
+        assert totals.mean() == pytest.approx(fine, rel=0.1)  # a coarse grid shows about as much fire
 
 
 def _measured_spread(volume, grid, z):
     """√(Σ D x² / Σ D) over the voxel layer nearest height z: a Gaussian cross-section's spread."""
     dense = volume.to_dense().astype(np.float64)
     k = int(round((z - grid.domain_min[2]) / grid.voxel_size - 0.5))
-    x = grid.voxel_centres(np.stack([np.arange(dense.shape[0]), np.zeros(dense.shape[0]),
-                                     np.zeros(dense.shape[0])], axis=-1))[:, 0]
+    x = grid.voxel_centres(
+        np.stack([np.arange(dense.shape[0]), np.zeros(dense.shape[0]), np.zeros(dense.shape[0])], axis=-1)
+    )[:, 0]
     across = dense[:, :, k].sum(axis=1)
     return float(np.sqrt((across * x * x).sum() / across.sum())), float(grid.voxel_centres((0, 0, k))[2])
 
@@ -318,12 +338,12 @@ def test_the_voxel_prefilter_smooths_only_glimmers_thinner_than_the_grid():
     for z in (0.1, 0.9):
         measured, zc = _measured_spread(volume, grid, z)
         own = 0.05 * (1 - 0.7 * zc)
-        assert measured == pytest.approx(np.sqrt(filtered_spread2(own ** 2, f2)), rel=0.02)
+        assert measured == pytest.approx(np.sqrt(filtered_spread2(own**2, f2)), rel=0.02)
         spreads.append((measured, own))
     (base, base_own), (tip, tip_own) = spreads
-    assert base == pytest.approx(base_own, rel=0.02)       # 2.3 f wide: left (nearly) alone
-    assert tip > 1.2 * tip_own and tip >= 0.5 * h * 0.99   # thinner than f: smoothed to about f
-    assert tip / base < np.sqrt(tip_own ** 2 + f2) / np.sqrt(base_own ** 2 + f2)  # tapers more than √(x + f²)
+    assert base == pytest.approx(base_own, rel=0.02)  # 2.3 f wide: left (nearly) alone
+    assert tip > 1.2 * tip_own and tip >= 0.5 * h * 0.99  # thinner than f: smoothed to about f
+    assert tip / base < np.sqrt(tip_own**2 + f2) / np.sqrt(base_own**2 + f2)  # tapers more than √(x + f²)
     x = np.linspace(0.0, 25.0, 2501) * f2  # the floor is a smooth max: monotone, f at 0, < 1 % wider past 3 f
     spread = np.sqrt(filtered_spread2(x, f2))
     assert np.all(np.diff(spread) > 0) and spread[0] == pytest.approx(np.sqrt(f2))
@@ -380,7 +400,7 @@ def test_bricks_hold_every_voxel_a_glimmer_reaches_with_its_closest_segment_in_t
     (slab,) = density._slabs(grid)
     pairs = density._pairs(g, grid, slab)
     brute = brute_force_fields(frame, grid, SMALL)
-    ijk = np.argwhere(brute["density"] > 0)                          # voxels the glimmer reaches
+    ijk = np.argwhere(brute["density"] > 0)  # voxels the glimmer reaches
     x = grid.voxel_centres(ijk)
     a, b = chain[:-1], chain[1:]
     u = b - a
@@ -391,10 +411,10 @@ def test_bricks_hold_every_voxel_a_glimmer_reaches_with_its_closest_segment_in_t
         runs[(*pairs.coords[tile], brick)] = (first, count)
     local = (ijk % TILE) // density.BRICK
     keys = [(*tile, brick) for tile, brick in zip(ijk // TILE, (local[:, 0] * 2 + local[:, 1]) * 2 + local[:, 2])]
-    assert all(key in runs for key in keys)                         # every reached voxel is in a kept brick
+    assert all(key in runs for key in keys)  # every reached voxel is in a kept brick
     first, count = np.array([runs[key] for key in keys]).T
     assert np.all((first <= closest) & (closest < first + count))  # … whose run holds its closest segment
-    assert len(pairs.rows) < 0.8 * 8 * len(pairs.coords)            # some bricks of the tiles are skipped
+    assert len(pairs.rows) < 0.8 * 8 * len(pairs.coords)  # some bricks of the tiles are skipped
     # Planned per whole tile (the same bound with a tile's reach from its centre) it would cost more.
     centre = grid.voxel_centres(pairs.coords * TILE + 3.5)
     t = np.clip(np.einsum("nsi,si->ns", centre[:, None] - a, u) / np.einsum("si,si->s", u, u), 0.0, 1.0)
@@ -402,7 +422,7 @@ def test_bricks_hold_every_voxel_a_glimmer_reaches_with_its_closest_segment_in_t
     slack = 3.5 * np.sqrt(3) * grid.voxel_size
     candidate = distance - slack <= (distance + slack).min(axis=1, keepdims=True)
     tile_runs = candidate.shape[1] - np.argmax(candidate[:, ::-1], axis=1) - np.argmax(candidate, axis=1)
-    assert pairs.evaluations < 0.5 * tile_runs.sum() * TILE ** 3
+    assert pairs.evaluations < 0.5 * tile_runs.sum() * TILE**3
     assert_fields_match(voxelize(frame, grid, SMALL), brute)
 
 
@@ -417,20 +437,24 @@ def test_grid_spec_geometry():
     frame = make_frame([vertical_chain()])
     fitted = GridSpec.around(frame, 0.01, reach(DensitySettings()))
     assert voxelize(frame, fitted).total_density() == pytest.approx(
-        voxelize(frame, GridSpec(0.01, (-1, -1, -1), (1, 1, 1.5))).total_density(), rel=1e-3)
+        voxelize(frame, GridSpec(0.01, (-1, -1, -1), (1, 1, 1.5))).total_density(), rel=1e-3
+    )
 
 
-@pytest.mark.parametrize("kwargs, words", [
-    ({"thickness": 0.0}, ["thickness", "(0"]),
-    ({"thickness": float("nan")}, ["thickness", "finite"]),
-    ({"narrow_width": 1.5}, ["narrow_width", "[0, 1]"]),
-    ({"sigma": -1}, ["sigma"]),
-    ({"sigma_growth": -0.1}, ["sigma_growth"]),
-    ({"amplitude_fade": 2}, ["amplitude_fade", "[0, 1]"]),
-    ({"max_amplitude": 1.0}, ["max_amplitude"]),
-    ({"cutoff": 0.0}, ["cutoff"]),
-    ({"temperature_range": (2000, 800)}, ["temperature_range", "max"]),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"thickness": 0.0}, ["thickness", "(0"]),
+        ({"thickness": float("nan")}, ["thickness", "finite"]),
+        ({"narrow_width": 1.5}, ["narrow_width", "[0, 1]"]),
+        ({"sigma": -1}, ["sigma"]),
+        ({"sigma_growth": -0.1}, ["sigma_growth"]),
+        ({"amplitude_fade": 2}, ["amplitude_fade", "[0, 1]"]),
+        ({"max_amplitude": 1.0}, ["max_amplitude"]),
+        ({"cutoff": 0.0}, ["cutoff"]),
+        ({"temperature_range": (2000, 800)}, ["temperature_range", "max"]),
+    ],
+)
 def test_density_settings_name_the_bad_parameter(kwargs, words):
     with pytest.raises(FireSettingsError) as error:
         DensitySettings(**kwargs)
@@ -485,7 +509,7 @@ def test_an_oriented_box_matches_brute_force_and_clips_exactly(simulated_frame):
     dense = volume.to_dense()
     active = np.argwhere(dense > 0)
     inside = np.abs(local(grid.voxel_centres(active))).max(axis=1)
-    assert inside.max() <= 1 + 1e-9 and inside.max() > 0.95          # the fire reaches the box's faces
+    assert inside.max() <= 1 + 1e-9 and inside.max() > 0.95  # the fire reaches the box's faces
     # The same box covered by a world-axis-aligned grid (its bounding box): density falls outside the box.
     corners = (box_to_world @ np.c_[np.array(list(np.ndindex(2, 2, 2))) * 2 - 1, np.ones(8)].T).T[:, :3]
     aligned = GridSpec(grid.voxel_size, tuple(corners.min(0)), tuple(corners.max(0)))
@@ -500,16 +524,16 @@ def test_a_moving_domain_samples_one_continuous_fire(simulated_frame):
     voxels at the same world place get the same density from either grid."""
     a = GridSpec.oriented(domain_matrix(), 24)
     m = a.matrix.copy()
-    m[:3, 3] += m[:3, :3] @ np.array([3.0, -2.0, 1.0]) * a.voxel_size          # moved by (3, −2, 1) voxels
+    m[:3, 3] += m[:3, :3] @ np.array([3.0, -2.0, 1.0]) * a.voxel_size  # moved by (3, −2, 1) voxels
     b = GridSpec(a.voxel_size, a.domain_min, a.domain_max, m)
-    inside = tuple(slice(0, n) for n in a.inside_shape)     # the voxels each box holds (the same for both)
+    inside = tuple(slice(0, n) for n in a.inside_shape)  # the voxels each box holds (the same for both)
     da, db = (voxelize(simulated_frame, grid, SMALL).to_dense()[inside] for grid in (a, b))
     # Voxel ijk of b sits where voxel ijk + (3, −2, 1) of a does.
     np.testing.assert_allclose(db[:-3, 2:, :-1], da[3:, :-2, 1:], rtol=1e-5, atol=1e-6)
     quarter = np.eye(4)
     quarter[:3, :3] = rotation((0, 0, 1), np.pi / 2)
-    rigid = domain_matrix() @ np.diag([1 / 0.22, 1 / 0.3, 1 / 0.35, 1])       # its rotation and translation
-    turned = GridSpec(1 / 32, (-0.5, -0.5, -0.5), (0.5, 0.5, 0.5), rigid)     # 32 whole voxels a side
+    rigid = domain_matrix() @ np.diag([1 / 0.22, 1 / 0.3, 1 / 0.35, 1])  # its rotation and translation
+    turned = GridSpec(1 / 32, (-0.5, -0.5, -0.5), (0.5, 0.5, 0.5), rigid)  # 32 whole voxels a side
     c = GridSpec(turned.voxel_size, turned.domain_min, turned.domain_max, turned.matrix @ quarter)
     dt, dc = voxelize(simulated_frame, turned, SMALL).to_dense(), voxelize(simulated_frame, c, SMALL).to_dense()
     # c's axes are turned's (y, −x, z): voxel (i, j, k) of c sits where voxel (n − 1 − j, i, k) of turned does.
@@ -531,11 +555,12 @@ def test_oriented_grid_geometry():
     mirrored = box_to_world @ np.diag([1.0, 1.0, -1.0, 1.0])
     flipped = GridSpec.oriented(mirrored, 40)
     assert np.linalg.det(flipped.matrix[:3, :3]) > 0
-    np.testing.assert_allclose(flipped.to_world([flipped.domain_min, flipped.domain_max]).sum(0),
-                               2 * box_to_world[:3, 3], atol=1e-12)        # the same box, centred alike
+    np.testing.assert_allclose(
+        flipped.to_world([flipped.domain_min, flipped.domain_max]).sum(0), 2 * box_to_world[:3, 3], atol=1e-12
+    )  # the same box, centred alike
     # 0.44 / 0.0175 = 25.1 voxels along x: 26 of them, 25 centred inside the box.
     assert grid.shape == (26, 35, 40) and grid.inside_shape == (25, 34, 40)
-    partial = GridSpec(0.3, (0, 0, 0), (1.0, 0.9, 1.2))       # 3.33, 3, 4 voxels
+    partial = GridSpec(0.3, (0, 0, 0), (1.0, 0.9, 1.2))  # 3.33, 3, 4 voxels
     assert partial.shape == (4, 3, 4) and partial.inside_shape == (3, 3, 4)
     sheared = box_to_world.copy()
     sheared[:3, 1] += 0.1 * sheared[:3, 0]

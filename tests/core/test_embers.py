@@ -35,8 +35,17 @@ def _one_ember(position, velocity, rise_time=0.0):
     embers = Embers()
     chains = np.asarray(position, float).reshape(1, 1, 3)
     settings = EmberSettings(rate=1.0, kick=0.0, lifetime=(100.0, 100.0))
-    embers.shed(np.random.default_rng(0), 1, chains, np.asarray(velocity, float).reshape(1, 1, 3), np.array([1]),
-                np.array([rise_time]), 0.0, np.ones(1), settings)
+    embers.shed(
+        np.random.default_rng(0),
+        1,
+        chains,
+        np.asarray(velocity, float).reshape(1, 1, 3),
+        np.array([1]),
+        np.array([rise_time]),
+        0.0,
+        np.ones(1),
+        settings,
+    )
     return embers
 
 
@@ -73,12 +82,21 @@ def test_embers_are_born_on_the_flares_with_the_air_speed_and_a_kick():
     newest = sim.embers.age == 0
     assert newest.sum() > 0
     flares = g.detached & (g.length > 0)
-    points = np.concatenate([g.chain[i, :g.length[i]] for i in np.flatnonzero(flares)])
+    points = np.concatenate([g.chain[i, : g.length[i]] for i in np.flatnonzero(flares)])
     for p in sim.embers.position[newest]:
         assert np.min(np.linalg.norm(points - p, axis=1)) < 1e-12  # on a flare's particle
     kicked = Embers()
-    kicked.shed(np.random.default_rng(1), 20_000, np.zeros((1, 1, 3)), np.ones((1, 1, 3)), np.array([1]),
-                np.zeros(1), 0.0, np.ones(1), EmberSettings(rate=1, kick=0.6, max_count=50_000))
+    kicked.shed(
+        np.random.default_rng(1),
+        20_000,
+        np.zeros((1, 1, 3)),
+        np.ones((1, 1, 3)),
+        np.array([1]),
+        np.zeros(1),
+        0.0,
+        np.ones(1),
+        EmberSettings(rate=1, kick=0.6, max_count=50_000),
+    )
     speed = np.sqrt(np.mean(np.sum((kicked.velocity - 1.0) ** 2, axis=1)))
     assert speed == pytest.approx(0.6, rel=0.02)
 
@@ -113,16 +131,24 @@ def test_a_cold_ember_in_still_air_falls_at_its_fall_speed_and_cools_to_the_air(
         embers.advance(1 / 48, field, s)
     np.testing.assert_allclose(embers.velocity[0], (0, 0, -0.8), atol=1e-6)
     t0 = np.array([1500.0, 1500.0])
-    assert ember_temperature(np.array([0.0, 0.8]), t0, 0.8) == pytest.approx(
-        [1500.0, AIR_TEMPERATURE + 1200.0 / np.e])
+    assert ember_temperature(np.array([0.0, 0.8]), t0, 0.8) == pytest.approx([1500.0, AIR_TEMPERATURE + 1200.0 / np.e])
 
 
 def test_embers_die_at_the_end_of_their_life():
     field = VelocityField(FieldSettings(noise_amplitude=0.0), PerlinNoise(0), 0.0)
     embers = Embers()
     s = EmberSettings(rate=1.0, lifetime=(0.1, 0.3))
-    embers.shed(np.random.default_rng(2), 500, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.array([1]),
-                np.zeros(1), 0.0, np.ones(1), s)
+    embers.shed(
+        np.random.default_rng(2),
+        500,
+        np.zeros((1, 1, 3)),
+        np.zeros((1, 1, 3)),
+        np.array([1]),
+        np.zeros(1),
+        0.0,
+        np.ones(1),
+        s,
+    )
     lifetimes = embers.lifetime.copy()
     for step in range(1, 13):
         embers.advance(0.025, field, s)
@@ -131,8 +157,9 @@ def test_embers_die_at_the_end_of_their_life():
 
 def test_a_falling_ember_stops_on_an_obstacle_and_slides():
     box = Obstacle(*shapes.box((2.0, 2.0, 1.0), (0.0, 0.0, -0.5))[:2], settings=ObstacleSettings(thickness=0.0))
-    field = VelocityField(FieldSettings(buoyancy=0.0, noise_amplitude=0.0, wind=(0.5, 0.0, 0.0)), PerlinNoise(0),
-                          0.0, obstacles=[box])
+    field = VelocityField(
+        FieldSettings(buoyancy=0.0, noise_amplitude=0.0, wind=(0.5, 0.0, 0.0)), PerlinNoise(0), 0.0, obstacles=[box]
+    )
     s = EmberSettings(rate=1.0, fall_speed=2.0, drag_time=0.05, lifetime=(100, 100))
     embers = _one_ember((0, 0, 0.3), (0, 0, 0))
     for _ in range(48):
@@ -199,13 +226,31 @@ def _shed_and_fly(k, settings, steps=60, seed=11):
     rng = np.random.default_rng(3)
     chains = rng.normal(0.0, 0.2, (6, 5, 3)) + [0.0, 0.0, 0.5]
     air = rng.normal(0.0, 0.5, (6, 5, 3)) + [0.0, 0.0, 1.5]
-    fire = FireSettings(field=FieldSettings(buoyancy=9.0, buoyancy_max_speed=3.0, noise_amplitude=1.2,
-                                            noise_scale=0.3, noise_rate=1.5, wind=(0.0, 0.0, 0.0)))
+    fire = FireSettings(
+        field=FieldSettings(
+            buoyancy=9.0,
+            buoyancy_max_speed=3.0,
+            noise_amplitude=1.2,
+            noise_scale=0.3,
+            noise_rate=1.5,
+            wind=(0.0, 0.0, 0.0),
+        )
+    )
     field_settings = scaled_settings(fire, k).field
     noise = PerlinNoise(4)
     embers = Embers()
-    embers.shed(np.random.default_rng(seed), 400, chains * k, air * root, np.full(6, 5), np.full(6, 0.1) * root,
-                0.02 * root, np.linspace(1.0, 2.0, 6), settings, scale=k)
+    embers.shed(
+        np.random.default_rng(seed),
+        400,
+        chains * k,
+        air * root,
+        np.full(6, 5),
+        np.full(6, 0.1) * root,
+        0.02 * root,
+        np.linspace(1.0, 2.0, 6),
+        settings,
+        scale=k,
+    )
     dt = root / 48
     frames = []
     for step in range(steps):
@@ -215,8 +260,16 @@ def _shed_and_fly(k, settings, steps=60, seed=11):
 
 
 def test_a_fire_k_times_larger_sheds_and_flies_the_same_embers_k_times_larger():
-    settings = EmberSettings(rate=1.0, kick=0.8, drag_time=0.1, fall_speed=1.1, cooling_time=0.6,
-                             lifetime=(0.4, 1.4), size=(0.002, 0.005), max_count=1000)
+    settings = EmberSettings(
+        rate=1.0,
+        kick=0.8,
+        drag_time=0.1,
+        fall_speed=1.1,
+        cooling_time=0.6,
+        lifetime=(0.4, 1.4),
+        size=(0.002, 0.005),
+        max_count=1000,
+    )
     reference, reference_frames = _shed_and_fly(1.0, settings)
     assert 20 < len(reference) < 400  # some have died, some fly on
     for k in (4.0, 0.25):
@@ -248,12 +301,23 @@ def test_an_ember_keeps_the_size_of_the_fire_that_shed_it():
     """Embers born in a fire of k = 4 and of k = 1 fly side by side in still air: each falls, follows the air and
     cools at its own k (fall speed and times × √k), however the fire's size changes after."""
     field = VelocityField(FieldSettings(buoyancy=0.0, noise_amplitude=0.0), PerlinNoise(0), 0.0)
-    s = EmberSettings(rate=1.0, kick=0.0, fall_speed=0.8, drag_time=0.05, cooling_time=0.5, lifetime=(50, 50),
-                      size=(0.003, 0.003))
+    s = EmberSettings(
+        rate=1.0, kick=0.0, fall_speed=0.8, drag_time=0.05, cooling_time=0.5, lifetime=(50, 50), size=(0.003, 0.003)
+    )
     embers = Embers()
     for k in (4.0, 1.0):
-        embers.shed(np.random.default_rng(0), 1, np.zeros((1, 1, 3)) + [0, 0, 5], np.zeros((1, 1, 3)), np.array([1]),
-                    np.zeros(1), 0.0, np.ones(1), s, scale=k)
+        embers.shed(
+            np.random.default_rng(0),
+            1,
+            np.zeros((1, 1, 3)) + [0, 0, 5],
+            np.zeros((1, 1, 3)),
+            np.array([1]),
+            np.zeros(1),
+            0.0,
+            np.ones(1),
+            s,
+            scale=k,
+        )
     assert embers.size == pytest.approx([0.012, 0.003]) and embers.lifetime == pytest.approx([100.0, 50.0])
     dt, steps = 1 / 48, 3
     for _ in range(steps):
@@ -268,8 +332,7 @@ def test_an_ember_keeps_the_size_of_the_fire_that_shed_it():
     np.testing.assert_allclose(embers.velocity[:, 2], [-1.6, -0.8], rtol=1e-4)  # its own fall speed
     frame = EmberFrame.of(embers, s)
     age = embers.age[0]
-    assert frame.temperatures == pytest.approx(ember_temperature(age, embers.start_temperature,
-                                                                 np.array([1.0, 0.5])))
+    assert frame.temperatures == pytest.approx(ember_temperature(age, embers.start_temperature, np.array([1.0, 0.5])))
 
 
 def test_a_simulation_sheds_embers_at_its_fire_size():
@@ -277,9 +340,12 @@ def test_a_simulation_sheds_embers_at_its_fire_size():
     born at the fire's k."""
     for side, k in ((1.0, 1.0), (2.0, 2.0)):
         vertices, triangles, _ = shapes.plane((side, side))
-        settings = FireSettings(seed=5, embers=EmberSettings(rate=400.0, lifetime=(50, 50), size=(0.002, 0.005)),
-                                vortices=VortexParticleSettings(per_step=(1, 2)),
-                                size=FireSizeSettings(mode="FUEL", reference_diameter=1.0))
+        settings = FireSettings(
+            seed=5,
+            embers=EmberSettings(rate=400.0, lifetime=(50, 50), size=(0.002, 0.005)),
+            vortices=VortexParticleSettings(per_step=(1, 2)),
+            size=FireSizeSettings(mode="FUEL", reference_diameter=1.0),
+        )
         sim = Simulation(settings, [SurfaceSource(vertices, triangles, glimmers_per_step=(15, 20))])
         for _ in range(72):
             sim.step()

@@ -63,11 +63,18 @@ def reference_falloff(f: ForceField, x):
     if f.z_direction == "POSITIVE" and h < 0 or f.z_direction == "NEGATIVE" and h > 0:
         return 0.0, offset, v, z, radial
     if f.falloff_type == "SPHERE":
-        value = falloff_of(np.linalg.norm(offset), f.use_min_distance, f.distance_min, f.use_max_distance,
-                           f.distance_max, f.falloff_power)
+        value = falloff_of(
+            np.linalg.norm(offset),
+            f.use_min_distance,
+            f.distance_min,
+            f.use_max_distance,
+            f.distance_max,
+            f.falloff_power,
+        )
     else:
-        value = falloff_of(abs(h), f.use_min_distance, f.distance_min, f.use_max_distance, f.distance_max,
-                           f.falloff_power)
+        value = falloff_of(
+            abs(h), f.use_min_distance, f.distance_min, f.use_max_distance, f.distance_max, f.falloff_power
+        )
         if f.falloff_type == "TUBE":
             q = np.linalg.norm(radial)
         else:
@@ -87,7 +94,7 @@ def reference_velocity(f: ForceField, x, weight=1.0, response_time=1.0):
     if f.kind == "FORCE":
         d = np.linalg.norm(offset)
         if f.use_gravity_falloff:
-            s = s / d ** 2
+            s = s / d**2
         return time * s * offset / d
     if f.kind == "VORTEX" and f.shape == "POINT":
         spin = np.cross(z, offset)
@@ -96,8 +103,8 @@ def reference_velocity(f: ForceField, x, weight=1.0, response_time=1.0):
         # Steady spiral of u' = ω (z × v) − ω² r − (1 + k) u: Ω = ω/u, λ = (1 + k − u)/2,
         # u⁴ + (4ω² − (1 + k)²) u² − 4ω² = 0.
         omega, damping = s, 1.0 + f.flow * falloff
-        b = damping ** 2 - 4 * omega ** 2
-        u = math.sqrt((b + math.sqrt(b * b + 16 * omega ** 2)) / 2)
+        b = damping**2 - 4 * omega**2
+        u = math.sqrt((b + math.sqrt(b * b + 16 * omega**2)) / 2)
         return omega / u * np.cross(z, v) - (damping - u) / 2 * radial
     raise AssertionError(f.kind)
 
@@ -108,12 +115,32 @@ CASES = [
     ForceField("WIND", matrix(), strength=2.0, falloff_power=2.0),
     ForceField("WIND", matrix(), strength=-1.0, flow=0.5, shape="POINT", use_max_distance=True, distance_max=2.0),
     ForceField("FORCE", matrix(), strength=1.5, falloff_power=1.0),
-    ForceField("FORCE", matrix(), strength=1.5, shape="PLANE", use_min_distance=True, distance_min=0.4,
-               falloff_power=2.0),
-    ForceField("FORCE", matrix(), strength=1.0, shape="LINE", falloff_type="TUBE", falloff_power=1.0,
-               use_radial_max=True, radial_max=1.5, radial_falloff=2.0),
-    ForceField("FORCE", matrix(), strength=1.0, falloff_type="CONE", falloff_power=0.5, use_radial_min=True,
-               radial_min=20.0, use_radial_max=True, radial_max=70.0, radial_falloff=1.0),
+    ForceField(
+        "FORCE", matrix(), strength=1.5, shape="PLANE", use_min_distance=True, distance_min=0.4, falloff_power=2.0
+    ),
+    ForceField(
+        "FORCE",
+        matrix(),
+        strength=1.0,
+        shape="LINE",
+        falloff_type="TUBE",
+        falloff_power=1.0,
+        use_radial_max=True,
+        radial_max=1.5,
+        radial_falloff=2.0,
+    ),
+    ForceField(
+        "FORCE",
+        matrix(),
+        strength=1.0,
+        falloff_type="CONE",
+        falloff_power=0.5,
+        use_radial_min=True,
+        radial_min=20.0,
+        use_radial_max=True,
+        radial_max=70.0,
+        radial_falloff=1.0,
+    ),
     ForceField("FORCE", matrix(), strength=1.0, use_gravity_falloff=True, z_direction="POSITIVE"),
     ForceField("VORTEX", matrix(), strength=1.2, shape="POINT", falloff_power=1.0, z_direction="NEGATIVE"),
     ForceField("VORTEX", matrix(), strength=1.2),
@@ -133,7 +160,7 @@ def test_each_field_velocity_follows_its_formula(field):
 def test_a_plain_wind_of_flow_one_is_a_wind_of_its_strength_along_the_objects_z():
     m = matrix()
     wind = ForceField("WIND", m, strength=5.0)
-    assert wind.flow == 1.0 and wind.shape == "PLANE"       # Blender's defaults for a Wind
+    assert wind.flow == 1.0 and wind.shape == "PLANE"  # Blender's defaults for a Wind
     got = ForceFieldSet([wind], FieldWeights(), 3.0, NOISE).velocity(POINTS, np.zeros_like(POINTS))
     np.testing.assert_allclose(got, np.tile(5.0 * m[:3, 2], (len(POINTS), 1)), atol=1e-12)
 
@@ -141,20 +168,22 @@ def test_a_plain_wind_of_flow_one_is_a_wind_of_its_strength_along_the_objects_z(
 def test_turbulence_is_noise_times_strength_moving_with_the_object_unless_global():
     offset = np.array([0.7, -0.2, 0.4])
     for use_global in (False, True):
-        here = ForceField("TURBULENCE", matrix((0, 0, 0), (0, 0, 0)), strength=2.0, size=0.5,
-                          use_global_coords=use_global)
-        there = ForceField("TURBULENCE", matrix(offset, (0, 0, 0)), strength=2.0, size=0.5,
-                           use_global_coords=use_global)
+        here = ForceField(
+            "TURBULENCE", matrix((0, 0, 0), (0, 0, 0)), strength=2.0, size=0.5, use_global_coords=use_global
+        )
+        there = ForceField(
+            "TURBULENCE", matrix(offset, (0, 0, 0)), strength=2.0, size=0.5, use_global_coords=use_global
+        )
         a = ForceFieldSet([here], FieldWeights(), 1.0, NOISE).velocity(POINTS, np.zeros_like(POINTS))
         b = ForceFieldSet([there], FieldWeights(), 1.0, NOISE).velocity(POINTS + offset, np.zeros_like(POINTS))
         if use_global:
-            assert np.abs(a - b).max() > 0.05               # the pattern stays in the world
+            assert np.abs(a - b).max() > 0.05  # the pattern stays in the world
         else:
-            np.testing.assert_allclose(a, b, atol=1e-5)     # the pattern moves with the object
+            np.testing.assert_allclose(a, b, atol=1e-5)  # the pattern moves with the object
     samples = RNG.uniform(-20, 20, (4000, 3))
     unit = ForceField("TURBULENCE", strength=1.0, size=0.3)
     v = ForceFieldSet([unit], FieldWeights(), 1.0, NOISE).velocity(samples, np.zeros_like(samples))
-    assert 0.12 < np.sqrt((v ** 2).mean()) < 0.24           # Blender's own: 0.17 (tests/blender)
+    assert 0.12 < np.sqrt((v**2).mean()) < 0.24  # Blender's own: 0.17 (tests/blender)
     big = ForceField("TURBULENCE", strength=3.0, size=0.3)
     v3 = ForceFieldSet([big], FieldWeights(), 1.0, NOISE).velocity(samples, np.zeros_like(samples))
     np.testing.assert_allclose(v3, 3.0 * v, atol=1e-5)
@@ -169,13 +198,13 @@ def test_drag_scales_the_gas_velocity_to_its_steady_speed():
         s0, s = np.linalg.norm(u0), np.linalg.norm(u)
         # Pulled to u0 at rate 1/T, held by deceleration f·(linear·s² + quadratic·s) (Blender's convention).
         assert (s0 - s) / 0.5 == pytest.approx(f * (0.6 * s * s + 0.3 * s), rel=1e-9, abs=1e-12)
-        np.testing.assert_allclose(np.cross(u, u0), 0.0, atol=1e-12)      # direction kept
-    np.testing.assert_allclose(drag_factor(np.array([2.0]), 0.0, 1.0, 1.0), 0.5)   # linear only: 1/(1 + T·B)
+        np.testing.assert_allclose(np.cross(u, u0), 0.0, atol=1e-12)  # direction kept
+    np.testing.assert_allclose(drag_factor(np.array([2.0]), 0.0, 1.0, 1.0), 0.5)  # linear only: 1/(1 + T·B)
     clamped = ForceField("DRAG", linear_drag=50.0, quadratic_drag=0.0)
     two = ForceField("DRAG", linear_drag=2.0, quadratic_drag=0.0)
     a = ForceFieldSet([clamped], FieldWeights(), 1.0, NOISE).velocity(POINTS, base)
     b = ForceFieldSet([two], FieldWeights(), 1.0, NOISE).velocity(POINTS, base)
-    np.testing.assert_allclose(a, b)                          # Blender clamps drag coefficients to 2
+    np.testing.assert_allclose(a, b)  # Blender clamps drag coefficients to 2
 
 
 def test_weights_scale_each_kind_like_mantaflows_field_weights():
@@ -197,18 +226,21 @@ def test_velocity_field_adds_the_force_fields_to_its_other_terms():
     a = VelocityField(plain, NOISE, 0.4).velocity(POINTS, tau)
     b = VelocityField(with_field, NOISE, 0.4).velocity(POINTS, tau)
     expected = np.array([reference_velocity(wind, x, response_time=2.0) for x in POINTS])
-    np.testing.assert_allclose(b - a, expected, atol=1e-9)    # flow 1 (a Wind's default): response time unused
+    np.testing.assert_allclose(b - a, expected, atol=1e-9)  # flow 1 (a Wind's default): response time unused
 
 
-@pytest.mark.parametrize("changes,message", [
-    (dict(kind="GRAVITY"), "force field kind"),
-    (dict(kind="VORTEX", shape="LINE"), "vortex field shape"),
-    (dict(kind="WIND", transform=np.eye(3)), "wind field transform"),
-    (dict(kind="FORCE", flow=-1.0), "force field flow"),
-    (dict(kind="FORCE", falloff_power=11.0), "falloff_power"),
-    (dict(kind="FORCE", falloff_type="BOX"), "falloff_type"),
-    (dict(kind="FORCE", strength=float("nan")), "force field strength"),
-])
+@pytest.mark.parametrize(
+    "changes,message",
+    [
+        (dict(kind="GRAVITY"), "force field kind"),
+        (dict(kind="VORTEX", shape="LINE"), "vortex field shape"),
+        (dict(kind="WIND", transform=np.eye(3)), "wind field transform"),
+        (dict(kind="FORCE", flow=-1.0), "force field flow"),
+        (dict(kind="FORCE", falloff_power=11.0), "falloff_power"),
+        (dict(kind="FORCE", falloff_type="BOX"), "falloff_type"),
+        (dict(kind="FORCE", strength=float("nan")), "force field strength"),
+    ],
+)
 def test_bad_force_field_values_name_the_parameter(changes, message):
     with pytest.raises(FireSettingsError, match=message):
         ForceField(**changes)

@@ -9,8 +9,11 @@ from tests.support.settings import calm_settings, chi_square, chi_square_limit
 
 def one_shot_source(count=1, first_step_time=0.01, **kwargs):
     """A plane that emits ``count`` glimmers at the first step only."""
-    return SurfaceSource(*shapes.plane((0.2, 0.2), (1, 1))[:2],
-                         glimmers_per_step=lambda t: count if t < first_step_time * 1.5 else 0, **kwargs)
+    return SurfaceSource(
+        *shapes.plane((0.2, 0.2), (1, 1))[:2],
+        glimmers_per_step=lambda t: count if t < first_step_time * 1.5 else 0,
+        **kwargs,
+    )
 
 
 def test_length_grows_one_per_interval_to_max_then_shrinks_to_death():
@@ -23,7 +26,7 @@ def test_length_grows_one_per_interval_to_max_then_shrinks_to_death():
     # Born at t=0.01 with length 1; a change every 5 steps: 1,2,3,4,5,4,3,2,1 then death.
     expected = [n for n in (1, 2, 3, 4, 5, 4, 3, 2, 1) for _ in range(5)]
     assert lengths[: len(expected)] == expected
-    assert all(n == 0 for n in lengths[len(expected):])
+    assert all(n == 0 for n in lengths[len(expected) :])
 
 
 def test_a_step_longer_than_the_interval_runs_in_substeps():
@@ -37,9 +40,9 @@ def test_a_step_longer_than_the_interval_runs_in_substeps():
         sim = Simulation(settings.replace(seed=seed), [one_shot_source(first_step_time=0.03)])
         sim.step()
         first = int(sim.glimmers.length[0])
-        assert first in (1, 2, 3)              # born in the last, middle or first sub-step
+        assert first in (1, 2, 3)  # born in the last, middle or first sub-step
         born_in.add(first)
-        sim.step()                              # three more intervals
+        sim.step()  # three more intervals
         assert sim.glimmers.length[0] == first + 3
         assert sim.stats["substeps"] == 3
     assert born_in == {1, 2, 3}
@@ -57,7 +60,7 @@ def test_glimmers_shorter_lived_than_a_step_are_seen_at_every_stage_of_life():
     counts = np.zeros(5)
     for step in range(6):
         sim.step()
-        assert sim.glimmers.ident.max() == 900 * (step + 1) - 1   # every birth of the step happened
+        assert sim.glimmers.ident.max() == 900 * (step + 1) - 1  # every birth of the step happened
         counts += np.bincount(sim.glimmers.length, minlength=6)[1:]
     expected = counts.sum() * np.array([2, 2, 2, 2, 1]) / 9
     assert chi_square(counts, expected) < chi_square_limit(4)
@@ -94,8 +97,13 @@ def test_non_attached_glimmers_detach_when_they_start_to_shrink_and_attached_nev
 
 
 def test_detached_bases_move_with_the_field_scaled_by_multiplier_and_base_speed():
-    glimmers = GlimmerSettings(max_length=(2, 2), length_interval=(0.02, 0.02), attached_fraction=0.0,
-                               base_speed=0.5, speed_multiplier=(0.8, 1.2))
+    glimmers = GlimmerSettings(
+        max_length=(2, 2),
+        length_interval=(0.02, 0.02),
+        attached_fraction=0.0,
+        base_speed=0.5,
+        speed_multiplier=(0.8, 1.2),
+    )
     sim = Simulation(calm_settings(wind=(1.0, 0, 0), glimmers=glimmers, time_step=0.01), [one_shot_source(50)])
     for _ in range(5):  # born at 0.01, changes at 0.03 and 0.05: c = max = 2, so detached now
         sim.step()
@@ -124,8 +132,13 @@ def test_attached_share_follows_the_parameter():
 @pytest.mark.parametrize("multiplier", [0.5, 1.0, 2.0])
 def test_uniform_wind_makes_a_straight_chain_of_the_right_length(multiplier):
     h = 0.02
-    glimmers = GlimmerSettings(max_length=(6, 6), length_interval=(0.01, 0.01), chain_step=h,
-                               speed_multiplier=(multiplier, multiplier), attached_fraction=1.0)
+    glimmers = GlimmerSettings(
+        max_length=(6, 6),
+        length_interval=(0.01, 0.01),
+        chain_step=h,
+        speed_multiplier=(multiplier, multiplier),
+        attached_fraction=1.0,
+    )
     wind = np.array([0.3, -0.2, 1.5])
     sim = Simulation(calm_settings(wind=wind, glimmers=glimmers, time_step=0.01), [one_shot_source()])
     for _ in range(6):
@@ -141,8 +154,13 @@ def test_chain_bends_with_a_vortex_and_follows_its_tangent():
     from blender_fire_addon.core import FlowPrimitive
 
     h = 0.002
-    glimmers = GlimmerSettings(max_length=(8, 8), length_interval=(0.01, 0.01), chain_step=h,
-                               speed_multiplier=(1.0, 1.0), attached_fraction=1.0)
+    glimmers = GlimmerSettings(
+        max_length=(8, 8),
+        length_interval=(0.01, 0.01),
+        chain_step=h,
+        speed_multiplier=(1.0, 1.0),
+        attached_fraction=1.0,
+    )
     vortex = FlowPrimitive("VORTEX", position=(0, 0, 0), power=2.0, radius=5.0, core_radius=0.5, falloff=5.0)
     settings = calm_settings(glimmers=glimmers, time_step=0.01, primitives=(vortex,))
     ring = SurfaceSource(*shapes.ring(0.3, 0.31, 32, 1)[:2], glimmers_per_step=lambda t: 1 if t < 0.015 else 0)

@@ -50,8 +50,9 @@ def test_total_power_follows_the_area_of_flame_sheet():
     assert lights(two, s).total_power == pytest.approx(2 * lights(one, s).total_power, rel=1e-3)
     # the same flame volume in glimmers twice as thick is half the sheet: half the light
     assert lights(one, s, flame_thickness=2 * THICKNESS).total_power == pytest.approx(
-        lights(one, s).total_power / 2, rel=1e-6)
-    old = fire([vertical_chain(-0.2, 0, 0)], ages=[0.8])       # old gas glows less: less light
+        lights(one, s).total_power / 2, rel=1e-6
+    )
+    old = fire([vertical_chain(-0.2, 0, 0)], ages=[0.8])  # old gas glows less: less light
     assert 0 < lights(old, s).total_power < lights(one, s).total_power
 
 
@@ -105,7 +106,7 @@ def test_one_light_at_the_centre_carries_all_the_power():
     lo, hi = volume.world_bounds()
     table = lights(volume, LightTableSettings(cells=(1, 1, 1), jitter=0), bounds=(lo, hi))
     np.testing.assert_allclose(table.positions[0], (lo + hi) / 2, atol=1e-6)
-    whole = lights(volume, LightTableSettings(cells=(1, 1, 1), jitter=0))      # default: the whole domain
+    whole = lights(volume, LightTableSettings(cells=(1, 1, 1), jitter=0))  # default: the whole domain
     np.testing.assert_allclose(whole.positions[0], (np.add(GRID.domain_min, GRID.domain_max)) / 2, atol=1e-6)
     assert whole.total_power == pytest.approx(table.total_power, rel=1e-6)
     assert table.total_power == pytest.approx(sheet_watts(volume), rel=1e-5)
@@ -130,15 +131,18 @@ def test_blackbody_ramp():
     assert blackbody_rgb(np.full((2, 3), 1200.0)).shape == (2, 3, 3)
 
 
-@pytest.mark.parametrize("kwargs, words", [
-    ({"cells": (0, 1, 1)}, ["cells x", "[1, 64]"]),
-    ({"cells": (2, 2)}, ["cells"]),
-    ({"cells": (1, 1.5, 1)}, ["cells y", "whole"]),
-    ({"jitter": 0.9}, ["jitter", "[0, 0.5]"]),
-    ({"strength": -1}, ["light strength"]),
-    ({"watts_per_square_metre": float("nan")}, ["watts_per_square_metre"]),
-    ({"seed": -1}, ["seed"]),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"cells": (0, 1, 1)}, ["cells x", "[1, 64]"]),
+        ({"cells": (2, 2)}, ["cells"]),
+        ({"cells": (1, 1.5, 1)}, ["cells y", "whole"]),
+        ({"jitter": 0.9}, ["jitter", "[0, 0.5]"]),
+        ({"strength": -1}, ["light strength"]),
+        ({"watts_per_square_metre": float("nan")}, ["watts_per_square_metre"]),
+        ({"seed": -1}, ["seed"]),
+    ],
+)
 def test_settings_name_the_bad_parameter(kwargs, words):
     with pytest.raises(FireSettingsError) as error:
         LightTableSettings(**kwargs)
@@ -182,10 +186,16 @@ def test_with_no_jitter_the_lights_stand_still_over_a_bake():
 def test_the_light_box_is_the_emitters_grown_by_the_reach_of_the_longest_straight_chain():
     """In a calm field with buoyancy and wind, every chain is straight; the longest, fastest one ends exactly
     at the formula's tip, and the fire's density stays inside the box."""
-    glimmers = GlimmerSettings(max_length=(8, 8), speed_multiplier=(0.9, 1.25), attached_fraction=1.0,
-                               length_interval=(0.04, 0.04), mass=(0.5, 1.0))
-    settings = calm_settings(glimmers=glimmers, wind=(0.6, -0.2, 0.0), buoyancy=9.0, buoyancy_max_speed=3.0,
-                             time_step=0.02)
+    glimmers = GlimmerSettings(
+        max_length=(8, 8),
+        speed_multiplier=(0.9, 1.25),
+        attached_fraction=1.0,
+        length_interval=(0.04, 0.04),
+        mass=(0.5, 1.0),
+    )
+    settings = calm_settings(
+        glimmers=glimmers, wind=(0.6, -0.2, 0.0), buoyancy=9.0, buoyancy_max_speed=3.0, time_step=0.02
+    )
     plane = SurfaceSource(*shapes.plane((0.4, 0.4), (2, 2))[:2], glimmers_per_step=(30, 30))
     sim = Simulation(settings, [plane])
     grid = GridSpec(0.02, (-1.0, -1.0, -0.5), (1.5, 1.0, 2.5))
@@ -197,7 +207,7 @@ def test_the_light_box_is_the_emitters_grown_by_the_reach_of_the_longest_straigh
     r = reach_on(density, 0.02, mass=1.0)
     np.testing.assert_allclose(lo, [-0.2 - r, -0.2 - r + tip[1], -r], atol=1e-12)
     np.testing.assert_allclose(hi, [0.2 + r + tip[0], 0.2 + r, r + tip[2]], atol=1e-12)
-    for _ in range(16):   # the first births are 0.28 s old: 7 intervals, full length
+    for _ in range(16):  # the first births are 0.28 s old: 7 intervals, full length
         sim.step()
     g = sim.glimmers
     full = g.length == 8
@@ -226,7 +236,7 @@ def test_the_light_box_holds_almost_all_of_a_default_fire():
             inside += dense[dense > 0][within].sum()
             total += dense.sum()
     assert inside > 0.95 * total
-    assert np.all(hi - lo < np.subtract(grid.domain_max, grid.domain_min))   # tighter than the domain
+    assert np.all(hi - lo < np.subtract(grid.domain_max, grid.domain_min))  # tighter than the domain
 
 
 def test_lights_ride_with_a_moving_domain():
@@ -240,8 +250,12 @@ def test_lights_ride_with_a_moving_domain():
     turn[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
     turn[:3, 3] = (2.0, 0.5, -0.3)
     b = GridSpec(0.05, a.domain_min, a.domain_max, turn)
-    moved = GlimmerFrame(**{**vars(frame), "positions": (frame.positions.astype(np.float64) @ turn[:3, :3].T
-                                                          + turn[:3, 3]).astype(np.float32)})
+    moved = GlimmerFrame(
+        **{
+            **vars(frame),
+            "positions": (frame.positions.astype(np.float64) @ turn[:3, :3].T + turn[:3, 3]).astype(np.float32),
+        }
+    )
     settings = LightTableSettings(jitter=0.1)
     bounds = ((-0.8, -0.8, -0.8), (0.8, 0.8, 1.5))
     ta = lights(voxelize(frame, a), settings, frame=4, bounds=bounds)

@@ -39,8 +39,11 @@ def test_the_estimate_covers_a_real_frame_whose_fire_stays_in_its_box():
     box = light_bounds(sim.sources[0].world_vertices(), fire, density, grid)
     volume = voxelize(sim.frame(), grid, density)
     estimate = memory.touched_tiles(grid, box, fire.max_glimmers, density, memory.chain_length(fire))
-    inside = np.all((volume.tile_coords * TILE * grid.voxel_size + np.asarray(grid.domain_min) >= box[0] - 0.2)
-                    & (volume.tile_coords * TILE * grid.voxel_size + np.asarray(grid.domain_min) <= box[1]), axis=1)
+    inside = np.all(
+        (volume.tile_coords * TILE * grid.voxel_size + np.asarray(grid.domain_min) >= box[0] - 0.2)
+        & (volume.tile_coords * TILE * grid.voxel_size + np.asarray(grid.domain_min) <= box[1]),
+        axis=1,
+    )
     assert volume.tile_count > 20 and inside.sum() <= estimate < 0.5 * memory.touched_tiles(grid)
 
 

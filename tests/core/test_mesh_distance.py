@@ -15,7 +15,7 @@ def l_shape():
     outline = np.array([[0, 0], [0.6, 0], [0.6, 0.3], [0.3, 0.3], [0.3, 0.6], [0, 0.6]], float)
     n = len(outline)
     vertices = np.concatenate([np.c_[outline, np.zeros(n)], np.c_[outline, np.full(n, 0.2)]])
-    cap = [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]]                   # fan of the (star-shaped) outline
+    cap = [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]]  # fan of the (star-shaped) outline
     tris = [[a, c, b] for a, b, c in cap] + [[a + n, b + n, c + n] for a, b, c in cap]
     for i in range(n):
         j = (i + 1) % n
@@ -38,13 +38,14 @@ def sampled_distance(points, vertices, triangles, per_edge=40):
     keep = u + v <= 1
     u, v = u[keep], v[keep]
     a, b, c = (vertices[triangles[:, i]] for i in range(3))
-    samples = (a[:, None] * (1 - u - v)[None, :, None] + b[:, None] * u[None, :, None]
-               + c[:, None] * v[None, :, None]).reshape(-1, 3)
+    samples = (
+        a[:, None] * (1 - u - v)[None, :, None] + b[:, None] * u[None, :, None] + c[:, None] * v[None, :, None]
+    ).reshape(-1, 3)
     step = max(np.linalg.norm(b - a, axis=1).max(), np.linalg.norm(c - a, axis=1).max()) / per_edge
     d = np.empty(len(points))
     for i in range(0, len(points), 64):  # reference: chunks of points against every sample
-        chunk = points[i:i + 64]
-        d[i:i + 64] = np.sqrt(((chunk[:, None] - samples[None]) ** 2).sum(-1)).min(axis=1)
+        chunk = points[i : i + 64]
+        d[i : i + 64] = np.sqrt(((chunk[:, None] - samples[None]) ** 2).sum(-1)).min(axis=1)
     return d, step
 
 
@@ -52,8 +53,11 @@ def exhaustive_distance(points, vertices, triangles):
     """Exact distance to the mesh: every point against every triangle."""
     pairs_p = np.repeat(np.arange(len(points)), len(triangles))
     pairs_t = np.tile(np.arange(len(triangles)), len(points))
-    return point_triangle_distance(points, vertices, triangles, pairs_p, pairs_t).reshape(
-        len(points), len(triangles)).min(axis=1)
+    return (
+        point_triangle_distance(points, vertices, triangles, pairs_p, pairs_t)
+        .reshape(len(points), len(triangles))
+        .min(axis=1)
+    )
 
 
 @pytest.mark.parametrize("name", ["box", "sphere", "open plane", "L"])
@@ -62,8 +66,8 @@ def test_point_triangle_distance_agrees_with_a_dense_sampling_of_the_triangles(n
     points = RNG.uniform(vertices.min(0) - 0.3, vertices.max(0) + 0.3, (100, 3))
     exact = exhaustive_distance(points, vertices, triangles)
     sampled, step = sampled_distance(points, vertices, triangles)
-    assert np.all(exact <= sampled + 1e-12)                  # never farther than a point of the surface
-    assert np.all(sampled - exact <= step)                   # and within the sampling step of it
+    assert np.all(exact <= sampled + 1e-12)  # never farther than a point of the surface
+    assert np.all(sampled - exact <= step)  # and within the sampling step of it
 
 
 @pytest.mark.parametrize("name", MESHES)
@@ -75,23 +79,24 @@ def test_field_equals_the_exhaustive_distance_at_its_nodes(name):
     exact = np.minimum(exhaustive_distance(nodes, vertices, triangles), radius)
     got = np.abs(field.values.reshape(-1).astype(float))
     error = np.abs(got - exact)
-    assert np.mean(error < 1e-6) > 0.98                      # exact almost everywhere
-    assert error.max() < 0.15 * spacing                      # and a little off at medial points of concave parts
+    assert np.mean(error < 1e-6) > 0.98  # exact almost everywhere
+    assert error.max() < 0.15 * spacing  # and a little off at medial points of concave parts
     outside = nodes[exact >= radius - 1e-9]
     assert np.all(np.abs(field.distance(outside)) == pytest.approx(radius, rel=1e-6))
 
 
-@pytest.mark.parametrize("name,closed", [("box", True), ("sphere", True), ("L", True), ("open plane", False),
-                                         ("open cylinder", False)])
+@pytest.mark.parametrize(
+    "name,closed", [("box", True), ("sphere", True), ("L", True), ("open plane", False), ("open cylinder", False)]
+)
 def test_closed_meshes_are_negative_inside_and_open_ones_unsigned(name, closed):
     vertices, triangles = MESHES[name]
-    assert is_closed(vertices, triangles) == closed           # a UV sphere's seam and poles are welded
+    assert is_closed(vertices, triangles) == closed  # a UV sphere's seam and poles are welded
     field = MeshDistanceField(vertices, triangles, 0.04, 0.12)
     assert field.closed == closed
     nodes = field.node_positions().reshape(-1, 3)
     negative = field.values.reshape(-1) < 0
     if closed:
-        off_surface = exhaustive_distance(nodes, vertices, triangles) > 1e-9   # on it, either side will do
+        off_surface = exhaustive_distance(nodes, vertices, triangles) > 1e-9  # on it, either side will do
         np.testing.assert_array_equal(negative[off_surface], MeshInsideTest(vertices, triangles)(nodes[off_surface]))
         assert negative.any()
     else:
@@ -112,13 +117,18 @@ def test_sample_is_trilinear_with_its_gradient():
     for dx in (0, 1):
         for dy in (0, 1):
             for dz in (0, 1):
-                w = ((f[:, 0] if dx else 1 - f[:, 0]) * (f[:, 1] if dy else 1 - f[:, 1])
-                     * (f[:, 2] if dz else 1 - f[:, 2]))
+                w = (
+                    (f[:, 0] if dx else 1 - f[:, 0])
+                    * (f[:, 1] if dy else 1 - f[:, 1])
+                    * (f[:, 2] if dz else 1 - f[:, 2])
+                )
                 expected += w * field.values[i[:, 0] + dx, i[:, 1] + dy, i[:, 2] + dz]
     np.testing.assert_allclose(distance, expected, atol=1e-6)
     e = 1e-6
-    numeric = np.stack([(field.distance(points + e * axis) - field.distance(points - e * axis)) / (2 * e)
-                        for axis in np.eye(3)], axis=1)
+    numeric = np.stack(
+        [(field.distance(points + e * axis) - field.distance(points - e * axis)) / (2 * e) for axis in np.eye(3)],
+        axis=1,
+    )
     np.testing.assert_allclose(gradient, numeric, atol=1e-5)
     # Near a flat face the gradient is its normal and the distance exact.
     box = MeshDistanceField(*MESHES["box"], 0.05, 0.2)
@@ -160,7 +170,8 @@ def test_a_deformed_field_matches_the_exhaustive_distance_of_the_new_mesh():
     error = np.abs(np.abs(field.values.reshape(-1).astype(float)) - exact)
     assert np.mean(error < 1e-6) > 0.98 and error.max() < 0.15 * spacing
     off_surface = exact > 1e-9
-    np.testing.assert_array_equal((field.values.reshape(-1) < 0)[off_surface],
-                                  MeshInsideTest(bent, triangles)(nodes[off_surface]))
-    moved_away = field.deformed(bent + [1.0, 0.0, 0.0], triangles)       # no longer fits: a new grid
+    np.testing.assert_array_equal(
+        (field.values.reshape(-1) < 0)[off_surface], MeshInsideTest(bent, triangles)(nodes[off_surface])
+    )
+    moved_away = field.deformed(bent + [1.0, 0.0, 0.0], triangles)  # no longer fits: a new grid
     assert moved_away.origin[0] == pytest.approx(field.origin[0] + 1.0)

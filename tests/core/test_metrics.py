@@ -42,17 +42,26 @@ def test_spectral_peak_finds_a_sinusoid_in_noise():
 
 
 def _dense_sides(dense, threshold=0.1):
-    outer = {"-X": dense[0], "+X": dense[-1], "-Y": dense[:, 0], "+Y": dense[:, -1], "-Z": dense[:, :, 0],
-             "+Z": dense[:, :, -1]}
+    outer = {
+        "-X": dense[0],
+        "+X": dense[-1],
+        "-Y": dense[:, 0],
+        "+Y": dense[:, -1],
+        "-Z": dense[:, :, 0],
+        "+Z": dense[:, :, -1],
+    }
     return frozenset(side for side, layer in outer.items() if (layer > threshold).any())
 
 
-@pytest.mark.parametrize("chains, expected", [
-    ([vertical_chain(0, 0, 0.0, 0.6, 6)], set()),                         # well inside
-    ([vertical_chain(0, 0, 0.5, 0.8, 6)], {"+Z"}),                        # its tip past the top
-    ([vertical_chain(0.49, 0, 0.0, 0.4, 5)], {"+X"}),                     # along the +X side
-    ([vertical_chain(-0.49, -0.49, -0.3, 0.5, 5)], {"-X", "-Y", "-Z"}),   # through a bottom corner
-])
+@pytest.mark.parametrize(
+    "chains, expected",
+    [
+        ([vertical_chain(0, 0, 0.0, 0.6, 6)], set()),  # well inside
+        ([vertical_chain(0, 0, 0.5, 0.8, 6)], {"+Z"}),  # its tip past the top
+        ([vertical_chain(0.49, 0, 0.0, 0.4, 5)], {"+X"}),  # along the +X side
+        ([vertical_chain(-0.49, -0.49, -0.3, 0.5, 5)], {"-X", "-Y", "-Z"}),  # through a bottom corner
+    ],
+)
 def test_sides_reached_are_the_sides_whose_outer_voxels_hold_flame(chains, expected):
     volume = voxelize(make_frame(chains), GRID)
     assert sides_reached(volume) == _dense_sides(volume.to_dense()) == frozenset(expected)

@@ -30,13 +30,18 @@ def closed_cylinder(radius, length, segments=24, centre=(0.0, 0.0, 0.0)):
     t = np.linspace(0, 2 * np.pi, segments, endpoint=False)
     ring = np.c_[np.cos(t), np.sin(t)] * radius
     x = np.array([-length / 2, length / 2])
-    vertices = np.concatenate([np.c_[np.full(segments, x[0]), ring], np.c_[np.full(segments, x[1]), ring],
-                               [[x[0], 0, 0], [x[1], 0, 0]]])
+    vertices = np.concatenate(
+        [np.c_[np.full(segments, x[0]), ring], np.c_[np.full(segments, x[1]), ring], [[x[0], 0, 0], [x[1], 0, 0]]]
+    )
     tris = []
     for i in range(segments):
         j = (i + 1) % segments
-        tris += [[i, j, j + segments], [i, j + segments, i + segments],
-                 [2 * segments, j, i], [2 * segments + 1, i + segments, j + segments]]
+        tris += [
+            [i, j, j + segments],
+            [i, j + segments, i + segments],
+            [2 * segments, j, i],
+            [2 * segments + 1, i + segments, j + segments],
+        ]
     return vertices + np.asarray(centre, float), np.array(tris)
 
 
@@ -53,8 +58,9 @@ def surface_points(obstacle, count=400):
 
 
 # ---------------------------------------------------------------------------------------------- deflection
-@pytest.mark.parametrize("make", [lambda: box_obstacle(), lambda: Obstacle(*shapes.sphere(0.3, 24, 12)[:2],
-                                                                           settings=ObstacleSettings())])
+@pytest.mark.parametrize(
+    "make", [lambda: box_obstacle(), lambda: Obstacle(*shapes.sphere(0.3, 24, 12)[:2], settings=ObstacleSettings())]
+)
 def test_at_the_surface_no_velocity_points_into_the_obstacle(make):
     obstacle = make()
     points, normal = surface_points(obstacle)
@@ -62,22 +68,22 @@ def test_at_the_surface_no_velocity_points_into_the_obstacle(make):
     velocity = RNG.normal(size=points.shape) * 3.0
     out = obstacle.deflect(points, velocity)
     assert np.all(np.einsum("ij,ij->i", out, normal) >= -1e-9)
-    leaving = np.einsum("ij,ij->i", velocity, normal) > 0                  # already leaving: untouched
+    leaving = np.einsum("ij,ij->i", velocity, normal) > 0  # already leaving: untouched
     np.testing.assert_array_equal(out[leaving], velocity[leaving])
 
 
 def test_the_velocity_into_the_obstacle_fades_in_smoothly_over_the_band():
     s = ObstacleSettings(thickness=0.0, band=0.1, spread=0.0)
     obstacle = box_obstacle(settings=s)
-    heights = np.linspace(0.0, 0.15, 31)                                   # above the top face (z = 0.1)
+    heights = np.linspace(0.0, 0.15, 31)  # above the top face (z = 0.1)
     points = np.c_[np.zeros((31, 2)), 0.1 + heights]
-    velocity = np.tile([0.4, -0.3, -2.0], (31, 1))                         # down, into the face
+    velocity = np.tile([0.4, -0.3, -2.0], (31, 1))  # down, into the face
     out = obstacle.deflect(points, velocity)
     q = np.clip(heights / 0.1, 0, 1)
-    kept = 1 - (1 - q * q * (3 - 2 * q))                                   # share of the normal speed left
+    kept = 1 - (1 - q * q * (3 - 2 * q))  # share of the normal speed left
     np.testing.assert_allclose(out[:, 2], -2.0 * kept, atol=1e-9)
-    np.testing.assert_allclose(out[:, :2], velocity[:, :2], atol=1e-12)   # spread 0: tangential untouched
-    np.testing.assert_array_equal(out[heights > 0.1001], velocity[heights > 0.1001])   # beyond the band
+    np.testing.assert_allclose(out[:, :2], velocity[:, :2], atol=1e-12)  # spread 0: tangential untouched
+    np.testing.assert_array_equal(out[heights > 0.1001], velocity[heights > 0.1001])  # beyond the band
 
 
 def test_permeability_lets_that_share_of_the_normal_speed_through():
@@ -88,18 +94,20 @@ def test_permeability_lets_that_share_of_the_normal_speed_through():
 
 def test_spread_turns_the_blocked_speed_along_the_surface_keeping_the_speed():
     obstacle = box_obstacle(settings=ObstacleSettings(thickness=0.0, spread=1.0))
-    points = np.c_[RNG.uniform(-0.2, 0.2, (50, 2)), np.full(50, -0.1)]    # on the bottom face
-    velocity = np.c_[RNG.normal(size=(50, 2)), np.full(50, 3.0)]          # up, into it, and sideways
+    points = np.c_[RNG.uniform(-0.2, 0.2, (50, 2)), np.full(50, -0.1)]  # on the bottom face
+    velocity = np.c_[RNG.normal(size=(50, 2)), np.full(50, 3.0)]  # up, into it, and sideways
     out = obstacle.deflect(points, velocity)
-    np.testing.assert_allclose(out[:, 2], 0.0, atol=1e-9)                # none left into the face
+    np.testing.assert_allclose(out[:, 2], 0.0, atol=1e-9)  # none left into the face
     tangential_in = velocity[:, :2]
-    np.testing.assert_allclose(np.cross(np.c_[out[:, :2], np.zeros(50)], np.c_[tangential_in, np.zeros(50)]),
-                               0.0, atol=1e-9)                             # along the flow's own direction
+    np.testing.assert_allclose(
+        np.cross(np.c_[out[:, :2], np.zeros(50)], np.c_[tangential_in, np.zeros(50)]), 0.0, atol=1e-9
+    )  # along the flow's own direction
     fast = np.linalg.norm(tangential_in, axis=1) > 1.0
-    np.testing.assert_allclose(np.linalg.norm(out[fast], axis=1), np.linalg.norm(velocity[fast], axis=1),
-                               rtol=0.02)                                  # the gas keeps its speed
+    np.testing.assert_allclose(
+        np.linalg.norm(out[fast], axis=1), np.linalg.norm(velocity[fast], axis=1), rtol=0.02
+    )  # the gas keeps its speed
     head_on = obstacle.deflect(np.array([[0.0, 0.0, -0.1]]), np.array([[0.0, 0.0, 3.0]]))
-    np.testing.assert_allclose(head_on, 0.0, atol=1e-9)                  # a stagnation point stays one
+    np.testing.assert_allclose(head_on, 0.0, atol=1e-9)  # a stagnation point stays one
 
 
 def test_a_moving_obstacle_pushes_the_gas_and_a_rigid_move_keeps_its_field():
@@ -108,22 +116,22 @@ def test_a_moving_obstacle_pushes_the_gas_and_a_rigid_move_keeps_its_field():
     lift = np.eye(4)
     lift[2, 3] = 0.05
     obstacle.set_transform(lift)
-    obstacle.begin_step(0.025)                                             # rising at 2 m/s
+    obstacle.begin_step(0.025)  # rising at 2 m/s
     assert obstacle.rebuilds == builds
-    top = np.array([[0.1, 0.0, 0.15], [-0.2, 0.1, 0.15]])                 # its top face, moved up
+    top = np.array([[0.1, 0.0, 0.15], [-0.2, 0.1, 0.15]])  # its top face, moved up
     np.testing.assert_allclose(obstacle.sample(top)[0], 0.0, atol=1e-7)
     pushed = obstacle.deflect(top, np.zeros((2, 3)))
     np.testing.assert_allclose(pushed, [[0, 0, 2.0], [0, 0, 2.0]], atol=1e-6)
     beside = obstacle.deflect(np.array([[0.3, 0.0, 0.05]]), np.zeros((1, 3)))
-    np.testing.assert_allclose(beside, 0.0, atol=1e-6)                    # a side face slides past the gas
-    obstacle.begin_step(0.025)                                             # no new transform: at rest again
+    np.testing.assert_allclose(beside, 0.0, atol=1e-6)  # a side face slides past the gas
+    obstacle.begin_step(0.025)  # no new transform: at rest again
     np.testing.assert_allclose(obstacle.deflect(top, np.zeros((2, 3))), 0.0, atol=1e-12)
 
 
 def test_a_deforming_obstacle_pushes_at_the_speed_its_surface_moves():
     vertices, triangles, _ = shapes.sphere(0.3, 24, 12)
     obstacle = Obstacle(vertices, triangles, settings=SOLID)
-    for radius in (0.32, 0.34, 0.36):                                      # growing at 2 m/s
+    for radius in (0.32, 0.34, 0.36):  # growing at 2 m/s
         obstacle.set_geometry(vertices * (radius / 0.3))
         obstacle.begin_step(0.01)
     assert obstacle.rebuilds == 4 and obstacle.deforming
@@ -131,7 +139,7 @@ def test_a_deforming_obstacle_pushes_at_the_speed_its_surface_moves():
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     speed = obstacle.sample(directions * 0.37)[2]
     np.testing.assert_allclose(speed, 2.0, rtol=0.05)
-    pushed = obstacle.deflect(directions * 0.36, np.zeros((30, 3)))        # still air at the surface
+    pushed = obstacle.deflect(directions * 0.36, np.zeros((30, 3)))  # still air at the surface
     np.testing.assert_allclose(np.einsum("ij,ij->i", pushed, directions), 2.0, rtol=0.05)
 
 
@@ -140,7 +148,7 @@ def test_an_obstacle_placed_by_its_transform_equals_one_built_there():
     m = np.eye(4)
     angle = 0.7
     m[:3, :3] = [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]]
-    m[:3, :3] *= [1.5, 1.0, 1.0]                                           # a scaled object
+    m[:3, :3] *= [1.5, 1.0, 1.0]  # a scaled object
     m[:3, 3] = [0.2, -0.1, 0.4]
     placed = Obstacle(vertices, triangles, transform=m, settings=SOLID)
     built = Obstacle(vertices @ m[:3, :3].T + m[:3, 3], triangles, settings=SOLID)
@@ -165,11 +173,11 @@ def test_an_obstacle_placed_by_its_transform_equals_one_built_there():
 def test_open_meshes_are_shells_of_the_thickness():
     plane = Obstacle(*shapes.plane((1.0, 1.0), (2, 2))[:2], settings=ObstacleSettings(thickness=0.03))
     assert not plane.closed
-    heights = np.array([-0.2, -0.1, -0.03, 0.03, 0.07, 0.17])             # beyond half a spacing from the sheet
+    heights = np.array([-0.2, -0.1, -0.03, 0.03, 0.07, 0.17])  # beyond half a spacing from the sheet
     phi = plane.distance(np.c_[RNG.uniform(-0.4, 0.4, (6, 2)), heights])
     np.testing.assert_allclose(phi, np.abs(heights) - 0.03, atol=1e-6)
     middle = plane.distance(np.c_[RNG.uniform(-0.4, 0.4, (20, 2)), RNG.uniform(-0.01, 0.01, 20)])
-    assert np.all(middle < 0)                                              # inside the shell
+    assert np.all(middle < 0)  # inside the shell
 
 
 # ---------------------------------------------------------------------------------------------- chain steps
@@ -177,11 +185,11 @@ def test_a_step_through_a_thin_plate_stops_under_it_and_slides():
     s = ObstacleSettings(thickness=0.0, standoff=0.01)
     plate = box_obstacle((1.0, 1.0, 0.02), (0.0, 0.0, 0.3), settings=s)
     start = np.c_[RNG.uniform(-0.3, 0.3, (100, 2)), RNG.uniform(0.1, 0.25, 100)]
-    step = np.c_[RNG.uniform(-0.1, 0.1, (100, 2)), np.full(100, 0.4)]     # straight through the plate
+    step = np.c_[RNG.uniform(-0.1, 0.1, (100, 2)), np.full(100, 0.4)]  # straight through the plate
     end = plate.constrain(start, start + step)
-    assert np.all(end[:, 2] <= 0.29 - 0.01 + 1e-6)                        # stopped below it, standoff kept
-    np.testing.assert_allclose(plate.distance(end), 0.01, atol=5e-4)          # to the tracing tolerance
-    np.testing.assert_allclose(end[:, :2], start[:, :2] + step[:, :2], atol=1e-9)   # slid: tangential kept
+    assert np.all(end[:, 2] <= 0.29 - 0.01 + 1e-6)  # stopped below it, standoff kept
+    np.testing.assert_allclose(plate.distance(end), 0.01, atol=5e-4)  # to the tracing tolerance
+    np.testing.assert_allclose(end[:, :2], start[:, :2] + step[:, :2], atol=1e-9)  # slid: tangential kept
 
 
 def test_free_steps_are_untouched_and_particles_inside_are_pushed_out():
@@ -190,7 +198,7 @@ def test_free_steps_are_untouched_and_particles_inside_are_pushed_out():
     start = start[obstacle.distance(start) > 0.3]
     end = start + RNG.normal(size=start.shape) * 0.05
     np.testing.assert_array_equal(obstacle.constrain(start, end), end)
-    inside = RNG.uniform(-0.15, 0.15, (50, 3))                             # a moving obstacle engulfed them
+    inside = RNG.uniform(-0.15, 0.15, (50, 3))  # a moving obstacle engulfed them
     out = obstacle.constrain(inside, inside + 0.01)
     assert np.all(obstacle.distance(out) >= 0.01 - 1e-3)
 
@@ -202,8 +210,11 @@ GRID = GridSpec(0.02, (-1.0, -1.0, -0.2), (1.0, 1.0, 1.0))
 
 def plate_fire(with_plate: bool, steps=96):
     source = SurfaceSource(*shapes.plane((0.5, 0.5), (4, 4))[:2], glimmers_per_step=(20, 20))
-    plate = [Obstacle(*shapes.box((1.0, 1.0, PLATE_T), (0, 0, PLATE_Z))[:2],
-                      settings=ObstacleSettings(thickness=0.0))] if with_plate else []
+    plate = (
+        [Obstacle(*shapes.box((1.0, 1.0, PLATE_T), (0, 0, PLATE_Z))[:2], settings=ObstacleSettings(thickness=0.0))]
+        if with_plate
+        else []
+    )
     sim = Simulation(FireSettings(seed=3), [source], obstacles=plate)
     for _ in range(steps):
         sim.step()
@@ -232,12 +243,12 @@ def test_a_plate_above_a_fire_keeps_the_density_below_it_and_spreads_the_flames_
             particles = sim.frame().positions.reshape(-1, 3)
             assert plate[0].distance(particles).min() >= 0.0
             over = (np.abs(particles[:, 0]) < 0.5) & (np.abs(particles[:, 1]) < 0.5) & (particles[:, 2] > PLATE_Z)
-            assert not over.any()                                          # no chain went through
+            assert not over.any()  # no chain went through
         else:
-            assert density[inside].max() > 0.5 and density[above].max() > 0.5   # the flames do reach there
+            assert density[inside].max() > 0.5 and density[above].max() > 0.5  # the flames do reach there
         radius = np.hypot(x, y)[under & (density > 0.05)]
         spread[with_plate] = np.quantile(radius, 0.9)
-    assert spread[True] > 1.25 * spread[False]                             # measured: 0.35 m → 0.48 m
+    assert spread[True] > 1.25 * spread[False]  # measured: 0.35 m → 0.48 m
 
 
 def test_the_density_shadow_holds_in_a_turned_and_moved_domain_box():
@@ -247,7 +258,7 @@ def test_the_density_shadow_holds_in_a_turned_and_moved_domain_box():
     angle = np.radians(30.0)
     box_to_world = np.eye(4)
     box_to_world[:3, :3] = [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]]
-    box_to_world[:3, :3] *= [[1.0, 1.0, 0.7]]                               # half sizes 1 × 1 × 0.7 m
+    box_to_world[:3, :3] *= [[1.0, 1.0, 0.7]]  # half sizes 1 × 1 × 0.7 m
     box_to_world[:3, 3] = (0.1, -0.05, 0.45)
     grid = GridSpec.oriented(box_to_world, 100)
     density = voxelize(sim.frame(), grid, obstacles=plate).to_dense()
@@ -283,8 +294,9 @@ def test_a_log_across_a_fire_keeps_the_density_out_of_the_log():
 
 def test_voxelize_says_when_an_obstacle_shadow_is_shorter_than_the_glimmers_reach():
     sim, plate = plate_fire(True, steps=10)
-    short = Obstacle(*shapes.box((1.0, 1.0, PLATE_T), (0, 0, PLATE_Z))[:2],
-                     settings=ObstacleSettings(thickness=0.0, shadow=0.05))
+    short = Obstacle(
+        *shapes.box((1.0, 1.0, PLATE_T), (0, 0, PLATE_Z))[:2], settings=ObstacleSettings(thickness=0.0, shadow=0.05)
+    )
     with pytest.raises(FireSettingsError, match="shadow"):
         voxelize(sim.frame(), GRID, DensitySettings(), obstacles=[short])
 
@@ -334,13 +346,16 @@ def test_a_simulation_with_an_obstacle_resumes_bit_for_bit_from_its_saved_state(
         Simulation(FireSettings(seed=9), [SurfaceSource(*shapes.plane()[:2])]).load(tmp_path / "state.npz")
 
 
-@pytest.mark.parametrize("changes,message", [
-    (dict(band=0.0), "obstacle band"),
-    (dict(permeability=1.5), "obstacle permeability"),
-    (dict(standoff=0.5), "obstacle standoff"),
-    (dict(resolution=2), "obstacle resolution"),
-    (dict(thickness=-0.1), "obstacle thickness"),
-])
+@pytest.mark.parametrize(
+    "changes,message",
+    [
+        (dict(band=0.0), "obstacle band"),
+        (dict(permeability=1.5), "obstacle permeability"),
+        (dict(standoff=0.5), "obstacle standoff"),
+        (dict(resolution=2), "obstacle resolution"),
+        (dict(thickness=-0.1), "obstacle thickness"),
+    ],
+)
 def test_bad_obstacle_settings_name_the_parameter(changes, message):
     with pytest.raises(FireSettingsError, match=message):
         ObstacleSettings(**changes)
@@ -358,22 +373,22 @@ def test_bad_obstacle_inputs_are_refused():
 
 def test_new_settings_rebuild_the_field_only_when_its_reach_or_spacing_must_change():
     obstacle = box_obstacle(settings=ObstacleSettings(thickness=0.03))
-    point = np.array([[0.0, 0.0, 0.2]])                                    # 0.1 above the top face
+    point = np.array([[0.0, 0.0, 0.2]])  # 0.1 above the top face
     obstacle.set_settings(ObstacleSettings(thickness=0.0, permeability=0.5))
     assert obstacle.rebuilds == 1
-    np.testing.assert_allclose(obstacle.distance(point), 0.1, atol=1e-6)   # the thickness applies at once
-    obstacle.set_settings(ObstacleSettings(thickness=0.03, shadow=0.5))    # a longer reach: a new field
+    np.testing.assert_allclose(obstacle.distance(point), 0.1, atol=1e-6)  # the thickness applies at once
+    obstacle.set_settings(ObstacleSettings(thickness=0.03, shadow=0.5))  # a longer reach: a new field
     assert obstacle.rebuilds == 2 and obstacle.field.exact_radius >= 0.53
 
 
 def test_impact_pressure_is_the_smoothed_impacts_and_the_gas_escapes_away_from_them():
     plate = box_obstacle((1.0, 1.0, 0.04), (0.0, 0.0, 0.3))
     pressure = plate.pressure
-    centre = np.array([[0.1, -0.05, 0.27]])                              # just under the plate
+    centre = np.array([[0.1, -0.05, 0.27]])  # just under the plate
     pressure.deposit(centre, np.array([2.0]))
     pressure.update()
     ijk = tuple(np.rint((centre[0] - pressure.origin) / pressure.spacing).astype(int))  # where it landed
-    row = pressure.pressure[ijk[0] - 4:ijk[0] + 5, ijk[1], ijk[2]]
+    row = pressure.pressure[ijk[0] - 4 : ijk[0] + 5, ijk[1], ijk[2]]
     np.testing.assert_allclose(row / row.max(), np.array([1, 8, 28, 56, 70, 56, 28, 8, 1]) / 70)  # binomial
     assert pressure.pressure.max() == 1.0
     node = pressure.origin + np.array(ijk) * pressure.spacing
@@ -381,11 +396,11 @@ def test_impact_pressure_is_the_smoothed_impacts_and_the_gas_escapes_away_from_t
     around = node + 0.15 * np.c_[np.cos(angles), np.sin(angles), np.zeros(12)]
     escape = pressure.escape(around)
     outward = (around - node)[:, :2] / 0.15
-    assert np.all(np.einsum("ij,ij->i", escape[:, :2], outward) > 0.5)    # away from the impact
+    assert np.all(np.einsum("ij,ij->i", escape[:, :2], outward) > 0.5)  # away from the impact
     assert np.all(np.linalg.norm(escape, axis=1) <= 1 + 1e-12)
-    offsets = RNG.uniform(-0.06, 0.06, (20, 3))                            # symmetric about its centre
+    offsets = RNG.uniform(-0.06, 0.06, (20, 3))  # symmetric about its centre
     np.testing.assert_allclose(pressure.escape(node + offsets), -pressure.escape(node - offsets), atol=1e-9)
-    pressure.update()                                                      # no new impacts: gone
+    pressure.update()  # no new impacts: gone
     assert not pressure.active
 
 
@@ -393,8 +408,11 @@ def test_in_still_air_flames_under_a_plate_still_spread_from_where_they_hit_it()
     spread = {}
     for with_plate in (False, True):
         source = SurfaceSource(*shapes.plane((0.5, 0.5), (4, 4))[:2], glimmers_per_step=(20, 20))
-        plate = [Obstacle(*shapes.box((1.0, 1.0, PLATE_T), (0, 0, PLATE_Z))[:2],
-                          settings=ObstacleSettings(thickness=0.0))] if with_plate else []
+        plate = (
+            [Obstacle(*shapes.box((1.0, 1.0, PLATE_T), (0, 0, PLATE_Z))[:2], settings=ObstacleSettings(thickness=0.0))]
+            if with_plate
+            else []
+        )
         settings = FireSettings(seed=3).replace(field={"noise_amplitude": 0.0}, vortices={"per_step": (0, 0)})
         sim = Simulation(settings, [source], obstacles=plate)
         for _ in range(96):

@@ -27,11 +27,17 @@ from blender_fire_addon.core.noise import PerlinNoise
 from tests.support.settings import CALM_FIELD
 
 
-def one_ring(centre=(0.2, -0.1, 0.5), axis=(0.0, 0.0, 1.0), radius=0.6, power=2.0, core=0.2, falloff=0.15,
-             reach=0.5):
+def one_ring(centre=(0.2, -0.1, 0.5), axis=(0.0, 0.0, 1.0), radius=0.6, power=2.0, core=0.2, falloff=0.15, reach=0.5):
     axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    return RingVortices(np.array([centre], float), axis[None, :], np.array([radius]), np.array([power]),
-                        np.array([core]), np.array([falloff]), np.array([reach]))
+    return RingVortices(
+        np.array([centre], float),
+        axis[None, :],
+        np.array([radius]),
+        np.array([power]),
+        np.array([core]),
+        np.array([falloff]),
+        np.array([reach]),
+    )
 
 
 def brute_force_ring(points, ring, angles=20000):
@@ -122,8 +128,11 @@ def upper_flame_series(side, periods=12, resolution=24, seed=1):
     sim = Simulation(settings, [SurfaceSource(*shapes.plane((side, side), (4, 4))[:2])])
     f = puff_frequency(settings.puffing, side)
     flames = settings.size.reference_flame_height * side
-    grid = GridSpec.from_resolution((-side / 2 - 0.6 * flames, -side / 2 - 0.6 * flames, -0.1 * flames),
-                                    (side / 2 + 0.6 * flames, side / 2 + 0.6 * flames, 1.6 * flames), resolution)
+    grid = GridSpec.from_resolution(
+        (-side / 2 - 0.6 * flames, -side / 2 - 0.6 * flames, -0.1 * flames),
+        (side / 2 + 0.6 * flames, side / 2 + 0.6 * flames, 1.6 * flames),
+        resolution,
+    )
     frames = int(round((periods + 2) / f * 24))
     settle = int(round(2 / f * 24))
     volumes = []

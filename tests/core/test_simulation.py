@@ -23,15 +23,18 @@ from tests.support.settings import AS_GIVEN, NO_PUFFING
 def busy_scene(seed=11):
     settings = FireSettings(
         seed=seed,
-        field=FieldSettings(primitives=(FlowPrimitive("VORTEX", (0, 0, 0.6), 1.0, 0.8),
-                                        FlowPrimitive("SINK", (0.3, 0, 1.0), 0.5, 0.5))),
+        field=FieldSettings(
+            primitives=(FlowPrimitive("VORTEX", (0, 0, 0.6), 1.0, 0.8), FlowPrimitive("SINK", (0.3, 0, 1.0), 0.5, 0.5))
+        ),
         vortices=VortexParticleSettings(rate=60.0),
     )
     vertices, tris, uvs = shapes.plane((1, 1), (6, 6))
     fuel = np.random.default_rng(0).random((16, 16))
     # One source emits at a rate, the other with the old count per step: both stay deterministic.
-    sources = [SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel, glimmer_rate=1200.0),
-               VolumeSource(*shapes.box((0.3, 0.3, 0.3), (0, 0, 0.2))[:2], glimmers_per_step=(2, 5))]
+    sources = [
+        SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel, glimmer_rate=1200.0),
+        VolumeSource(*shapes.box((0.3, 0.3, 0.3), (0, 0, 0.2))[:2], glimmers_per_step=(2, 5)),
+    ]
     return Simulation(settings, sources)
 
 
@@ -112,12 +115,16 @@ def test_frame_hands_out_plain_arrays_that_round_trip_through_a_file(tmp_path):
 
 @pytest.mark.parametrize("steps_per_second", [24, 96])
 def test_vortex_births_per_second_follow_the_rate_per_square_metre_whatever_the_step(steps_per_second):
-    settings = FireSettings(time_step=1.0 / steps_per_second, seed=2, size=FireSizeSettings(mode="FIXED"),
-                            vortices=VortexParticleSettings(rate=200.0, lifetime=(100.0, 100.0), max_count=10_000))
+    settings = FireSettings(
+        time_step=1.0 / steps_per_second,
+        seed=2,
+        size=FireSizeSettings(mode="FIXED"),
+        vortices=VortexParticleSettings(rate=200.0, lifetime=(100.0, 100.0), max_count=10_000),
+    )
     sim = Simulation(settings, [SurfaceSource(*shapes.plane((2.0, 1.0))[:2], glimmer_rate=0.0)])
     for _ in range(2 * steps_per_second):
         sim.step()
-    assert len(sim.vortex_particles) == pytest.approx(200.0 * 2.0 * 2, abs=4 * 800 ** 0.5)  # Poisson, ±4σ
+    assert len(sim.vortex_particles) == pytest.approx(200.0 * 2.0 * 2, abs=4 * 800**0.5)  # Poisson, ±4σ
 
 
 def test_the_old_vortex_count_per_step_is_kept_explicitly():
@@ -136,7 +143,7 @@ def test_animated_settings_take_effect_at_the_next_step():
     sim.step(windy)
     assert sim.field.settings.wind == (3.0, 0.0, 0.0)
     tips = sim.glimmers.chain[sim.glimmers.length == sim.glimmers.length.max()]
-    assert np.mean(tips[:, -1, 0] - tips[:, 0, 0]) > 0.1   # chains now lean downwind
+    assert np.mean(tips[:, -1, 0] - tips[:, 0, 0]) > 0.1  # chains now lean downwind
 
 
 def test_longer_max_length_later_grows_the_chain_capacity():
@@ -161,7 +168,7 @@ def test_a_simulation_can_start_part_way_through_a_shot():
     late = SurfaceSource(*shapes.plane()[:2], ignition_time=1.5, glimmers_per_step=(20, 20))
     sim = Simulation(FireSettings(), [late])
     sim.step()
-    assert len(sim.glimmers) == 0          # not lit at t = 1/48 s
+    assert len(sim.glimmers) == 0  # not lit at t = 1/48 s
     sim.set_clock(2.0, 96)
     sim.step()
     assert len(sim.glimmers) == 20 and sim.step_index == 97
@@ -176,7 +183,7 @@ def test_placing_a_source_moves_it_at_rest():
     sim = Simulation(FireSettings(), [src])
     sim.step()
     assert np.all(sim.glimmers.base[:, 0] > 0.85)
-    np.testing.assert_array_equal(sim.glimmers.frame_velocity, 0.0)   # placed, not moved: no virtual wind
+    np.testing.assert_array_equal(sim.glimmers.frame_velocity, 0.0)  # placed, not moved: no virtual wind
     box = VolumeSource(*shapes.box((0.2, 0.2, 0.2))[:2], glimmers_per_step=(10, 10))
     m = np.eye(4)
     m[:3, 3] = (0.0, 0.0, 3.0)
@@ -194,7 +201,7 @@ def test_a_glimmer_that_goes_non_finite_is_dropped_counted_and_never_handed_out(
     g = sim.glimmers
     rows = np.flatnonzero(g.length >= 3)[:3]
     doomed = set(g.ident[rows])
-    g.speed_multiplier[rows] = np.inf          # as an overflow anywhere in a step would leave them
+    g.speed_multiplier[rows] = np.inf  # as an overflow anywhere in a step would leave them
     sim.vortex_particles.position[0] = np.nan
     sim.step()
     assert sim.stats["non_finite_glimmers"] == 3 and sim.stats["non_finite_vortices"] == 1
@@ -211,9 +218,14 @@ def test_a_glimmer_that_goes_non_finite_is_dropped_counted_and_never_handed_out(
 def test_heavy_gas_sinks_at_most_at_the_terminal_speed():
     """Buoyancy −1000 m/s² for 5 s: every chain segment is at most h · multiplier · V long and points down."""
     glimmers = GlimmerSettings(speed_multiplier=(1.0, 1.25), chain_step=0.05)
-    settings = FireSettings(time_step=0.05, glimmers=glimmers,
-                            field=FieldSettings(buoyancy=-1000.0, buoyancy_max_speed=3.0, noise_amplitude=0.0),
-                            vortices=VortexParticleSettings(per_step=(0, 0)), size=AS_GIVEN, puffing=NO_PUFFING)
+    settings = FireSettings(
+        time_step=0.05,
+        glimmers=glimmers,
+        field=FieldSettings(buoyancy=-1000.0, buoyancy_max_speed=3.0, noise_amplitude=0.0),
+        vortices=VortexParticleSettings(per_step=(0, 0)),
+        size=AS_GIVEN,
+        puffing=NO_PUFFING,
+    )
     sim = Simulation(settings, [SurfaceSource(*shapes.plane()[:2], glimmers_per_step=(20, 20))])
     for _ in range(100):
         sim.step()
@@ -227,14 +239,18 @@ def test_ignition_and_fuel_strength_can_change_at_every_step():
     """Animated propagation time, ignition time, burn duration and fuel strength, read before every step: each
     step's births follow that step's values (band g ∈ [t − t_ign − duration, t − t_ign] / T; mass × strength)."""
     vertices, tris, uvs = shapes.plane((1.0, 1.0), (16, 16))
-    propagation = np.tile((np.arange(64) + 0.5) / 64, (4, 1))     # g = u exactly (bilinear between centres)
+    propagation = np.tile((np.arange(64) + 0.5) / 64, (4, 1))  # g = u exactly (bilinear between centres)
     src = SurfaceSource(vertices, tris, uvs=uvs, propagation_map=propagation, glimmers_per_step=(3000, 3000))
     settings = FireSettings(time_step=0.05, glimmers=GlimmerSettings(mass=(1.0, 1.0)))
     sim = Simulation(settings, [src])
     for step in range(1, 11):
         t = 0.05 * step
-        values = dict(propagation_time=1.0 - 0.05 * step, ignition_time=0.02 * step, burn_duration=0.1 + 0.02 * step,
-                      fuel_strength=0.3 + 0.05 * step)
+        values = dict(
+            propagation_time=1.0 - 0.05 * step,
+            ignition_time=0.02 * step,
+            burn_duration=0.1 + 0.02 * step,
+            fuel_strength=0.3 + 0.05 * step,
+        )
         src.set_ignition(**values)
         born_before = sim._next_ident
         sim.step()

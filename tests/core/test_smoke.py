@@ -49,8 +49,9 @@ def test_a_puff_keeps_its_smoke_and_about_its_width(sigma):
 
 def test_many_puffs_add_up_and_stay_sparse():
     rng = np.random.default_rng(3)
-    frame = SmokeFrame(rng.uniform(-0.3, 0.3, (400, 3)) + (0, 0, 1.0), rng.uniform(0.04, 0.3, 400),
-                       rng.uniform(0.1, 1.0, 400))
+    frame = SmokeFrame(
+        rng.uniform(-0.3, 0.3, (400, 3)) + (0, 0, 1.0), rng.uniform(0.04, 0.3, 400), rng.uniform(0.1, 1.0, 400)
+    )
     grid = GridSpec(0.1, (-2, -2, 0), (2, 2, 4))
     volume = voxelize_smoke(frame, grid)
     assert volume.total() == pytest.approx(frame.total(), rel=1e-3)
@@ -60,15 +61,19 @@ def test_many_puffs_add_up_and_stay_sparse():
     assert volume.tile_count < 0.5 * np.prod(-(-np.asarray(grid.shape) // 8))  # the empty box is not stored
 
 
-
 def test_puffs_land_where_they_are_in_a_placed_and_turned_domain():
     """A domain away from the origin and turned (as every preset's is: centred above its fire): the smoke grid
     is placed as the fire's, and each puff lands at its world position (against the brute-force Gaussians
     at the voxels' world centres)."""
     turn = np.radians(30.0)
-    box_to_world = np.array([[0.8 * np.cos(turn), -0.8 * np.sin(turn), 0.0, 0.3],
-                             [0.8 * np.sin(turn), 0.8 * np.cos(turn), 0.0, -0.2],
-                             [0.0, 0.0, 1.2, 1.2], [0.0, 0.0, 0.0, 1.0]])
+    box_to_world = np.array(
+        [
+            [0.8 * np.cos(turn), -0.8 * np.sin(turn), 0.0, 0.3],
+            [0.8 * np.sin(turn), 0.8 * np.cos(turn), 0.0, -0.2],
+            [0.0, 0.0, 1.2, 1.2],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
     fire_grid = GridSpec.oriented(box_to_world, 40)
     grid = smoke_grid(fire_grid, SmokeSettings(resolution_divisor=2))
     assert grid.grid_to_world == fire_grid.grid_to_world
@@ -81,8 +86,7 @@ def test_puffs_land_where_they_are_in_a_placed_and_turned_domain():
     assert np.corrcoef(smoke.ravel(), dense.ravel())[0, 1] > 0.85  # puffs narrower than its 0.12 m voxels
     ijk = np.stack(np.meshgrid(*[np.arange(n) for n in grid.shape], indexing="ij"), axis=-1)
     centre = (grid.voxel_centres(ijk) * smoke[..., None]).sum(axis=(0, 1, 2)) / smoke.sum()
-    np.testing.assert_allclose(centre, (frame.positions * frame.masses[:, None]).sum(0) / frame.masses.sum(),
-                               atol=0.02)
+    np.testing.assert_allclose(centre, (frame.positions * frame.masses[:, None]).sum(0) / frame.masses.sum(), atol=0.02)
 
 
 def test_puffs_spread_and_thin_with_age():
@@ -92,8 +96,7 @@ def test_puffs_spread_and_thin_with_age():
 
 
 def test_cooling_smoke_rises_less():
-    field = VelocityField(FieldSettings(buoyancy=9.0, buoyancy_max_speed=3.0, noise_amplitude=0.0), PerlinNoise(0),
-                          0.0)
+    field = VelocityField(FieldSettings(buoyancy=9.0, buoyancy_max_speed=3.0, noise_amplitude=0.0), PerlinNoise(0), 0.0)
     puffs = SmokePuffs()
     settings = SmokeSettings(amount=1, release_share=1.0, lifetime=(10, 10), rise=0.5, cooling_time=0.5)
     puffs.release(np.random.default_rng(0), np.zeros((2, 3)), np.ones(2), np.array([0.4, 0.4]), settings)
@@ -124,7 +127,6 @@ def test_smoke_rises_from_the_flame_tips_and_leaves_the_flames_as_they_were():
     volume = voxelize_smoke(frame, smoke_grid(GridSpec(0.05, (-2, -2, -0.5), (2, 2, 5)), SMOKY))
     assert volume.grid.voxel_size == pytest.approx(0.1)
     assert volume.total() == pytest.approx(frame.total(), rel=0.05)  # a little may have left the box
-
 
 
 def test_a_bigger_fire_makes_wider_puffs():

@@ -63,8 +63,10 @@ def expected_subtriangle_mass(areas, corner_weights, k):
     function), indexed as subtriangle_bins; 0 for codes that name no sub-triangle."""
     mass = np.zeros(len(areas) * k * k * 2)
     for t, (area, (w0, w1, w2)) in enumerate(zip(areas, corner_weights)):
+
         def mean_weight(corners, w0=w0, w1=w1, w2=w2):
             return np.mean([w0 + (w1 - w0) * a / k + (w2 - w0) * b / k for a, b in corners])
+
         for i in range(k):
             for j in range(k - i):
                 mass[((t * k + i) * k + j) * 2 + 1] = area / k**2 * mean_weight([(i, j), (i + 1, j), (i, j + 1)])
@@ -112,7 +114,7 @@ def test_volume_sampling_is_uniform_and_returns_as_many_as_asked():
     p = em.positions
     rho = np.abs(p).sum(axis=1)
     assert rho.max() <= 1 + 1e-12
-    shell = np.minimum((rho ** 3 * shells).astype(int), shells - 1)   # equal-volume shells
+    shell = np.minimum((rho**3 * shells).astype(int), shells - 1)  # equal-volume shells
     octant = (p[:, 0] > 0) * 4 + (p[:, 1] > 0) * 2 + (p[:, 2] > 0)
     observed = np.bincount(shell * 8 + octant, minlength=shells * 8)
     assert chi_square(observed, np.full(shells * 8, n / (shells * 8))) < chi_square_limit(shells * 8 - 1)
@@ -129,7 +131,7 @@ def test_a_wall_thinner_than_a_sampling_cell_still_burns_uniformly():
     n = 30000
     p = src.sample(np.random.default_rng(2), n, 0.0).positions
     assert len(p) == n
-    depth = 0.5 - np.abs(p).max(axis=1)            # distance inside the outer face
+    depth = 0.5 - np.abs(p).max(axis=1)  # distance inside the outer face
     assert depth.min() >= -1e-12 and depth.max() <= 0.01 + 1e-12
     wall = np.argmax(np.abs(p), axis=1) * 2 + (p[np.arange(n), np.argmax(np.abs(p), axis=1)] > 0)
     assert chi_square(np.bincount(wall, minlength=6), np.full(6, n / 6)) < chi_square_limit(5)
@@ -139,12 +141,14 @@ def test_fuel_decides_how_many_of_the_asked_points_burn():
     """The fuel (map × fuel_strength) is a birth probability and a mass scale: n asked, Binomial(n, fuel) born."""
     vertices, tris, uvs = shapes.plane((1.0, 1.0), (4, 4))
     n = 20000
-    for src in (SurfaceSource(vertices, tris, uvs=uvs, fuel_map=np.full((2, 2), 0.5)),
-                VolumeSource(*shapes.box()[:2], fuel_map=np.full((2, 2, 2), 0.5))):
+    for src in (
+        SurfaceSource(vertices, tris, uvs=uvs, fuel_map=np.full((2, 2), 0.5)),
+        VolumeSource(*shapes.box()[:2], fuel_map=np.full((2, 2, 2), 0.5)),
+    ):
         full = src.sample(np.random.default_rng(0), n, 0.0)
         assert abs(len(full) - n * 0.5) < 4 * np.sqrt(n * 0.25)
         np.testing.assert_allclose(full.fuel, 0.5)
-        src.set_ignition(fuel_strength=0.4)         # e.g. an animated strength, read before a step
+        src.set_ignition(fuel_strength=0.4)  # e.g. an animated strength, read before a step
         weak = src.sample(np.random.default_rng(0), n, 0.0)
         assert abs(len(weak) - n * 0.2) < 4 * np.sqrt(n * 0.16)
         np.testing.assert_allclose(weak.fuel, 0.2)
@@ -183,18 +187,17 @@ def test_the_old_count_per_step_converts_to_a_rate_of_the_same_mean():
     rate = rate_from_count_per_step((12, 20), 1 / 48, src.measure())
     src.glimmer_rate = rate
     assert src.expected_count(0.0, 1 / 48) == pytest.approx(16.0)
-    assert rate_from_count_per_step((12, 20), 1 / 48, 2.0, scale=4.0) == pytest.approx(rate * 4 ** 2.5)
+    assert rate_from_count_per_step((12, 20), 1 / 48, 2.0, scale=4.0) == pytest.approx(rate * 4**2.5)
     box = VolumeSource(*shapes.box((1.0, 2.0, 0.5))[:2], glimmers_per_step=(4, 4))
     box.glimmer_rate = rate_from_count_per_step(4, 0.01, box.measure(), dimension=3)
     assert box.expected_count(0.0, 0.01) == pytest.approx(4.0)
 
 
 def test_a_volume_rate_is_per_cubic_metre_of_the_transformed_mesh():
-    box = VolumeSource(*shapes.box((1.0, 2.0, 0.5))[:2], glimmer_rate=50.0,
-                       transform=np.diag([2.0, 1.0, 3.0, 1.0]))
+    box = VolumeSource(*shapes.box((1.0, 2.0, 0.5))[:2], glimmer_rate=50.0, transform=np.diag([2.0, 1.0, 3.0, 1.0]))
     assert box.measure() == pytest.approx(1.0 * 2.0 * 0.5 * 6.0)
     assert box.surface_area() == pytest.approx(2 * (2 * 2 + 2 * 1.5 + 2 * 1.5))  # 2×2×1.5 box in the world
-    assert box.expected_count(0.0, 0.1, scale=2.0) == pytest.approx(50.0 * 6.0 * 0.1 / 2 ** 3.5)
+    assert box.expected_count(0.0, 0.1, scale=2.0) == pytest.approx(50.0 * 6.0 * 0.1 / 2**3.5)
 
 
 def test_a_source_has_a_rate_or_a_count_per_step_not_both():
@@ -220,26 +223,27 @@ def test_the_old_count_per_step_from_a_range_or_a_function_of_time():
     src.glimmers_per_step = lambda t: 10 * t
     assert src.count_for_step(rng, 2.0, 0.01) == 20
     mean = np.mean([src.count_for_step(rng, 0.25, 0.01) for _ in range(4000)])
-    assert abs(mean - 2.5) < 0.05      # fractional counts are emitted on average
+    assert abs(mean - 2.5) < 0.05  # fractional counts are emitted on average
 
 
 def half_black_fuel():
     fuel = np.ones((4, 8))
-    fuel[:, :4] = 0.0     # u < 0.5 is black: never burns
-    fuel[:, 6:] = 0.5     # u > 0.75 burns at half
+    fuel[:, :4] = 0.0  # u < 0.5 is black: never burns
+    fuel[:, 6:] = 0.5  # u > 0.75 burns at half
     return fuel
 
 
 def test_no_glimmer_is_born_on_black_fuel_and_fuel_scales_births_and_mass():
     vertices, tris, uvs = shapes.plane((1.0, 1.0), (16, 16))
     settings = calm_settings(glimmers=GlimmerSettings(mass=(1.0, 1.0)))
-    sim = Simulation(settings, [SurfaceSource(vertices, tris, uvs=uvs, fuel_map=half_black_fuel(),
-                                              glimmers_per_step=(4000, 4000))])
+    sim = Simulation(
+        settings, [SurfaceSource(vertices, tris, uvs=uvs, fuel_map=half_black_fuel(), glimmers_per_step=(4000, 4000))]
+    )
     sim.step()
     g = sim.glimmers
     u = g.base[:, 0] + 0.5
     assert len(g) > 1000
-    assert not np.any(u < 0.5 - 1 / 16)       # bilinear blending reaches half a pixel (1/16) past the edge
+    assert not np.any(u < 0.5 - 1 / 16)  # bilinear blending reaches half a pixel (1/16) past the edge
     # Pixel centres are at u = (i + 0.5) / 8: fuel is exactly 1 between the centres of pixels 4 and 5,
     # exactly 0.5 past the centre of pixel 6.
     full, half = (u > 0.5625) & (u < 0.6875), u > 0.8125
@@ -251,23 +255,31 @@ def test_no_glimmer_is_born_on_black_fuel_and_fuel_scales_births_and_mass():
 
 def test_ignition_follows_the_propagation_map():
     vertices, tris, uvs = shapes.plane((1.0, 1.0), (16, 16))
-    propagation = np.tile(np.linspace(0, 1, 32), (4, 1))     # black at u = 0 burns first
-    src = SurfaceSource(vertices, tris, uvs=uvs, propagation_map=propagation, propagation_time=2.0,
-                        glimmers_per_step=(3000, 3000))
+    propagation = np.tile(np.linspace(0, 1, 32), (4, 1))  # black at u = 0 burns first
+    src = SurfaceSource(
+        vertices, tris, uvs=uvs, propagation_map=propagation, propagation_time=2.0, glimmers_per_step=(3000, 3000)
+    )
     rng = np.random.default_rng(0)
     fronts = []
     for t in (0.2, 0.8, 1.4, 2.0):
         u = src.sample(rng, 3000, t).positions[:, 0] + 0.5
         fronts.append(u.max())
-        assert u.max() <= t / 2.0 + 0.05       # nothing past the ignition front g = t / T
+        assert u.max() <= t / 2.0 + 0.05  # nothing past the ignition front g = t / T
     assert fronts == sorted(fronts) and fronts[0] < 0.2 and fronts[-1] > 0.9
 
 
 def test_burn_duration_makes_a_moving_front_like_the_burning_ring():
     vertices, tris, uvs = shapes.ring(0.05, 0.5, 64, 8)
     radius = np.hypot(*np.meshgrid(np.linspace(-1, 1, 64), np.linspace(-1, 1, 64)))
-    src = SurfaceSource(vertices, tris, uvs=uvs, propagation_map=np.clip(radius, 0, 1), propagation_time=1.0,
-                        burn_duration=0.2, glimmers_per_step=(4000, 4000))
+    src = SurfaceSource(
+        vertices,
+        tris,
+        uvs=uvs,
+        propagation_map=np.clip(radius, 0, 1),
+        propagation_time=1.0,
+        burn_duration=0.2,
+        glimmers_per_step=(4000, 4000),
+    )
     rng = np.random.default_rng(2)
     for t in (0.3, 0.6):
         r = np.linalg.norm(src.sample(rng, 4000, t).positions[:, :2], axis=1)
@@ -279,10 +291,10 @@ def test_ignition_can_change_between_steps():
     src = SurfaceSource(*shapes.plane()[:2], ignition_time=1.0, glimmers_per_step=(50, 50))
     rng = np.random.default_rng(0)
     assert len(src.sample(rng, 50, 0.5)) == 0
-    src.set_ignition(ignition_time=0.25)          # an animated ignition time moved earlier
+    src.set_ignition(ignition_time=0.25)  # an animated ignition time moved earlier
     assert len(src.sample(rng, 50, 0.5)) == 50
     src.set_ignition(burn_duration=0.1)
-    assert len(src.sample(rng, 50, 0.5)) == 0     # burnt out at 0.35 s
+    assert len(src.sample(rng, 50, 0.5)) == 0  # burnt out at 0.35 s
     assert src.ignition.ignition_time == 0.25
     with pytest.raises(ValueError, match="burn_duration"):
         src.set_ignition(burn_duration=-1)
@@ -301,7 +313,7 @@ def test_volume_samples_stay_inside_the_mesh():
     assert len(em) == 5000
     # The polygonal sphere's faces are at least cos(π/24)·cos(π/12)·0.5 from the centre.
     assert r.max() <= 0.5 + 1e-9
-    assert np.quantile(r, 0.5) > 0.5 * 0.5 ** (1 / 3) - 0.03   # uniform in volume: median radius ≈ 0.397
+    assert np.quantile(r, 0.5) > 0.5 * 0.5 ** (1 / 3) - 0.03  # uniform in volume: median radius ≈ 0.397
 
 
 def test_inside_test_is_exact_for_a_box():
@@ -316,12 +328,18 @@ def test_volume_fuel_and_propagation_maps_in_3d():
     vertices, tris, _ = shapes.box((1.0, 1.0, 1.0))
     fuel = np.ones((4, 4, 4))
     fuel[:2] = 0.0  # x < 0 never burns
-    src = VolumeSource(vertices, tris, fuel_map=fuel, glimmers_per_step=(2000, 2000),
-                       propagation_map=lambda p: p[:, 2] + 0.5, propagation_time=1.0)  # a gradient up Z
+    src = VolumeSource(
+        vertices,
+        tris,
+        fuel_map=fuel,
+        glimmers_per_step=(2000, 2000),
+        propagation_map=lambda p: p[:, 2] + 0.5,
+        propagation_time=1.0,
+    )  # a gradient up Z
     rng = np.random.default_rng(4)
     em = src.sample(rng, 4000, 0.5)
-    assert em.positions[:, 0].min() > -0.13          # trilinear blending reaches half a voxel (1/8)
-    assert em.positions[:, 2].max() <= 0.0 + 1e-9     # only the lower half has ignited at t = 0.5
+    assert em.positions[:, 0].min() > -0.13  # trilinear blending reaches half a voxel (1/8)
+    assert em.positions[:, 2].max() <= 0.0 + 1e-9  # only the lower half has ignited at t = 0.5
     assert len(src.sample(rng, 4000, 1.0)) > len(em)
 
 
@@ -334,8 +352,13 @@ def test_volume_source_needs_an_inside():
 def test_moving_surface_drags_attached_glimmers_and_blows_their_chains_back():
     """The paper's virtual movement: the chain is traced in the source's frame, with wind − v_source."""
     vertices, tris, _ = shapes.plane((0.2, 0.2), (1, 1))
-    glimmers = GlimmerSettings(attached_fraction=1.0, max_length=(5, 5), length_interval=(0.05, 0.05),
-                               speed_multiplier=(1.0, 1.0), chain_step=0.02)
+    glimmers = GlimmerSettings(
+        attached_fraction=1.0,
+        max_length=(5, 5),
+        length_interval=(0.05, 0.05),
+        speed_multiplier=(1.0, 1.0),
+        chain_step=0.02,
+    )
     src = SurfaceSource(vertices, tris, glimmers_per_step=(20, 20))
     sim = Simulation(calm_settings(wind=(0, 0, 1.0), glimmers=glimmers, time_step=0.01), [src])
     velocity = np.array([2.0, 0.0, 0.0])
@@ -345,10 +368,11 @@ def test_moving_surface_drags_attached_glimmers_and_blows_their_chains_back():
     g = sim.glimmers
     np.testing.assert_allclose(g.frame_velocity, np.tile(velocity, (len(g), 1)), atol=1e-9)
     # Bases ride on the moved plane.
-    assert np.all(np.abs(g.base[:, 0] - 2.0 * 0.29) <= 0.1 + 1e-9)   # 29 steps of 0.01 s at 2 m/s
+    assert np.all(np.abs(g.base[:, 0] - 2.0 * 0.29) <= 0.1 + 1e-9)  # 29 steps of 0.01 s at 2 m/s
     steps = np.diff(g.chain[g.length == 5], axis=1)
-    np.testing.assert_allclose(steps, np.broadcast_to(0.02 * (np.array([0, 0, 1.0]) - velocity), steps.shape),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        steps, np.broadcast_to(0.02 * (np.array([0, 0, 1.0]) - velocity), steps.shape), atol=1e-12
+    )
 
 
 def test_moving_volume_source_carries_its_glimmers():
@@ -389,8 +413,9 @@ def test_one_geometry_method_for_both_kinds_a_transform_or_new_vertices():
         return sim.glimmers
 
     by_matrix = run(lambda src, step: src.set_geometry(transform=rigid_motion(step)))
-    by_vertices = run(lambda src, step: src.set_geometry(vertices @ rigid_motion(step)[:3, :3].T
-                                                         + rigid_motion(step)[:3, 3]))
+    by_vertices = run(
+        lambda src, step: src.set_geometry(vertices @ rigid_motion(step)[:3, :3].T + rigid_motion(step)[:3, 3])
+    )
     np.testing.assert_allclose(by_matrix.base, by_vertices.base, atol=1e-12)
     np.testing.assert_allclose(by_matrix.frame_velocity, by_vertices.frame_velocity, atol=1e-9)
 
@@ -412,11 +437,10 @@ def test_one_geometry_method_for_both_kinds_a_transform_or_new_vertices():
 def test_a_deforming_volume_source_births_follow_the_mesh_and_anchors_follow_their_vertex():
     box, tris, _ = shapes.box((0.2, 0.2, 0.2))
     src = VolumeSource(box, tris, glimmers_per_step=(40, 40))
-    sim = Simulation(calm_settings(glimmers=GlimmerSettings(attached_fraction=1.0, length_interval=(1.0, 1.0))),
-                     [src])
+    sim = Simulation(calm_settings(glimmers=GlimmerSettings(attached_fraction=1.0, length_interval=(1.0, 1.0))), [src])
     sim.step()
     born_at_rest = sim.glimmers.base.copy()
-    stretch = np.array([3.0, 1.0, 1.0])                  # the mesh deforms: stretched along x, moved up
+    stretch = np.array([3.0, 1.0, 1.0])  # the mesh deforms: stretched along x, moved up
     lift = np.array([0.0, 0.0, 0.5])
     src.set_geometry(box * stretch + lift)
     sim.step()
@@ -425,8 +449,7 @@ def test_a_deforming_volume_source_births_follow_the_mesh_and_anchors_follow_the
     # Anchors of the first births moved with their nearest vertex... (no deformation before: vertex 0, so
     # exactly with vertex 0's displacement) ...
     shift = (box[0] * stretch + lift) - box[0]
-    np.testing.assert_allclose(g.base[first], born_at_rest[np.argsort(np.argsort(g.ident[first]))] + shift,
-                               atol=1e-12)
+    np.testing.assert_allclose(g.base[first], born_at_rest[np.argsort(np.argsort(g.ident[first]))] + shift, atol=1e-12)
     np.testing.assert_allclose(g.frame_velocity[first], np.tile(shift / 0.01, (40, 1)), atol=1e-9)
     # ... and the new births fill the stretched box.
     new = g.base[~first]
@@ -489,7 +512,7 @@ def test_new_maps_move_where_a_surface_burns():
     """A fuel map changed between steps (an image sequence's next frame) moves the births with it."""
     vertices, tris, uvs = shapes.plane((1.0, 1.0), (1, 1))
     left = np.zeros((4, 4, 1))
-    left[:, :2] = 1.0          # columns u < 0.5 burn
+    left[:, :2] = 1.0  # columns u < 0.5 burn
     src = SurfaceSource(vertices, tris, uvs=uvs, fuel_map=left, glimmers_per_step=(400, 400))
     rng = np.random.default_rng(RNG_SEED)
     # (Bilinear between pixel centres: the map fades out between u = 3/8 and 5/8, x = -1/8 … 1/8.)

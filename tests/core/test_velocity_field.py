@@ -29,7 +29,7 @@ def test_buoyancy_accelerates_then_reaches_its_terminal_speed():
     w = buoyant_speed(tau, a, v_max)
     np.testing.assert_allclose(w, v_max * (1 - np.exp(-a * tau / v_max)))
     assert w[0] == 0.0
-    np.testing.assert_allclose(w[1], a * tau[1], rtol=1e-3)   # constant acceleration at first
+    np.testing.assert_allclose(w[1], a * tau[1], rtol=1e-3)  # constant acceleration at first
     np.testing.assert_allclose(w[-1], v_max, rtol=1e-9)
     v = field(buoyancy=a, buoyancy_max_speed=v_max).velocity(RNG.random((5, 3)), tau)
     np.testing.assert_allclose(v[:, :2], 0.0)
@@ -46,7 +46,7 @@ def test_negative_buoyancy_sinks_towards_minus_the_terminal_speed():
         np.testing.assert_array_equal(down, -up)
         np.testing.assert_allclose(up, v_max * (1 - np.exp(-a * tau / v_max)), rtol=1e-12)
         assert np.all(np.isfinite(down)) and np.all(np.abs(down) <= v_max)
-        np.testing.assert_allclose(down[1], -a * tau[1], rtol=0.02)   # −a·τ at first
+        np.testing.assert_allclose(down[1], -a * tau[1], rtol=0.02)  # −a·τ at first
     np.testing.assert_allclose(buoyant_speed(1.0, -9.0, v_max), -v_max * (1 - np.exp(-3.0)))
     assert np.all(buoyant_speed(tau, 0.0, v_max) == 0.0)
     v = field(buoyancy=-1000.0, buoyancy_max_speed=v_max).velocity(RNG.random((8, 3)), tau)
@@ -74,8 +74,9 @@ def test_source_and_sink_speed_is_linear_in_distance_and_zero_beyond_the_radius(
 def vortex_case():
     axis = np.array([1.0, 1.0, 0.5])
     axis /= np.linalg.norm(axis)
-    return FlowPrimitive("VORTEX", position=(0.2, 0.1, -0.3), power=1.5, radius=2.0, axis=axis,
-                         core_radius=0.4, falloff=0.6), axis
+    return FlowPrimitive(
+        "VORTEX", position=(0.2, 0.1, -0.3), power=1.5, radius=2.0, axis=axis, core_radius=0.4, falloff=0.6
+    ), axis
 
 
 def in_plane_points(prim, axis, radii):
@@ -91,8 +92,9 @@ def test_vortex_is_solid_rotation_in_its_core_and_exponential_outside_faded_to_z
     v = field(primitives=(prim,)).velocity(points, np.zeros(len(radii)))
     tangent = np.cross(axis, u)
     speed = v @ tangent
-    expected = np.where(radii < 0.4, 1.5 * radii / 0.4,
-                        1.5 * np.exp(-(radii - 0.4) / 0.6) * np.clip((2.0 - radii) / (2.0 - 0.4), 0, 1))
+    expected = np.where(
+        radii < 0.4, 1.5 * radii / 0.4, 1.5 * np.exp(-(radii - 0.4) / 0.6) * np.clip((2.0 - radii) / (2.0 - 0.4), 0, 1)
+    )
     np.testing.assert_allclose(speed, expected, atol=1e-12)
     np.testing.assert_allclose(v - np.outer(speed, tangent), 0.0, atol=1e-12)  # purely tangential
 
@@ -113,16 +115,26 @@ def test_vortex_speed_is_continuous_for_every_core_fraction(core_fraction):
     to 0 (the fade is at least R/4 wide)."""
     radius, power, falloff = 2.0, 1.5, 0.6
     core = core_fraction * radius
-    prim = FlowPrimitive("VORTEX", position=(0.2, 0.1, -0.3), power=power, radius=radius, axis=(1.0, 1.0, 0.5),
-                         core_radius=core, falloff=falloff)
+    prim = FlowPrimitive(
+        "VORTEX",
+        position=(0.2, 0.1, -0.3),
+        power=power,
+        radius=radius,
+        axis=(1.0, 1.0, 0.5),
+        core_radius=core,
+        falloff=falloff,
+    )
     axis = np.asarray(prim.axis)
     step = radius * 1e-4
     radii = np.arange(0.0, 1.2 * radius, step)
     points, u = in_plane_points(prim, axis, radii)
     speed = field(primitives=(prim,)).velocity(points, np.zeros(len(radii))) @ np.cross(axis, u)
     width = max(radius - core, radius / 4)
-    expected = (power * np.where(radii < core, radii / core, np.exp(-(radii - core) / falloff))
-                * np.clip((radius - radii) / width, 0, 1))
+    expected = (
+        power
+        * np.where(radii < core, radii / core, np.exp(-(radii - core) / falloff))
+        * np.clip((radius - radii) / width, 0, 1)
+    )
     np.testing.assert_allclose(speed, expected, atol=1e-12)
     # Lipschitz: the profile's slope is at most P·(1/r_c + 1/λ) + P/W, so neighbours differ by at most that × step.
     slope = power * (1 / core + 1 / falloff + 1 / width)
@@ -161,9 +173,18 @@ def dense_reference(points, prims):
 
 
 def test_culled_evaluation_equals_the_sum_over_every_element():
-    prims = [FlowPrimitive(kind, position=RNG.uniform(-1, 1, 3), power=RNG.uniform(0.5, 2), radius=RNG.uniform(0.5, 1),
-                           axis=RNG.normal(size=3), core_radius=0.1, falloff=0.2)
-             for kind in ("SOURCE", "SINK", "VORTEX", "VORTEX", "SOURCE")]
+    prims = [
+        FlowPrimitive(
+            kind,
+            position=RNG.uniform(-1, 1, 3),
+            power=RNG.uniform(0.5, 2),
+            radius=RNG.uniform(0.5, 1),
+            axis=RNG.normal(size=3),
+            core_radius=0.1,
+            falloff=0.2,
+        )
+        for kind in ("SOURCE", "SINK", "VORTEX", "VORTEX", "SOURCE")
+    ]
     points = RNG.uniform(-1.5, 1.5, (400, 3))
     culled = element_velocity(points, FlowElements.from_primitives(prims))
     np.testing.assert_allclose(culled, dense_reference(points, prims), atol=1e-12)
@@ -174,7 +195,7 @@ def test_noise_is_continuous_bounded_and_seeded():
     noise = PerlinNoise(3)
     x = np.linspace(0, 20, 200001)
     values = noise(x, 0.37, 1.91)
-    assert np.abs(np.diff(values)).max() < 5e-4           # step 1e-4: no jumps
+    assert np.abs(np.diff(values)).max() < 5e-4  # step 1e-4: no jumps
     assert values.min() > -1.05 and values.max() < 1.05
     assert values.std() > 0.1
     assert np.array_equal(noise(x, 0.37, 1.91), PerlinNoise(3)(x, 0.37, 1.91))

@@ -20,13 +20,12 @@ def test_envelope_fades_in_and_out_smoothly():
     e = envelope(a)
     assert e[0] == 0.0 and abs(e[-1]) < 1e-12 and abs(e[5000] - 1.0) < 1e-12
     slope = np.diff(e) / np.diff(a)
-    assert abs(slope[0]) < 1e-2 and abs(slope[-1]) < 1e-2      # zero slope at birth and death
-    assert np.abs(np.diff(slope)).max() < 1e-2                  # no kinks
+    assert abs(slope[0]) < 1e-2 and abs(slope[-1]) < 1e-2  # zero slope at birth and death
+    assert np.abs(np.diff(slope)).max() < 1e-2  # no kinks
 
 
 def test_births_are_random_within_the_ranges_and_capped():
-    settings = VortexParticleSettings(radius=(0.1, 0.3), power_multiplier=(0.5, 2.0), lifetime=(0.2, 0.9),
-                                      max_count=30)
+    settings = VortexParticleSettings(radius=(0.1, 0.3), power_multiplier=(0.5, 2.0), lifetime=(0.2, 0.9), max_count=30)
     vp = VortexParticles()
     vp.emit(np.random.default_rng(0), np.zeros((50, 3)), settings)
     assert len(vp) == 30
@@ -52,7 +51,7 @@ def test_power_fades_with_age_and_axis_wanders_by_noise():
     axes = np.array(axes)
     np.testing.assert_allclose(np.linalg.norm(axes, axis=1), 1.0, rtol=1e-6)
     assert np.abs(axes[0] - axes[-1]).max() > 0.05
-    assert np.all(np.einsum("ij,ij->i", axes[1:], axes[:-1]) > 0.5)   # it wanders, it does not jump
+    assert np.all(np.einsum("ij,ij->i", axes[1:], axes[:-1]) > 0.5)  # it wanders, it does not jump
 
 
 def test_vortex_particles_are_carried_by_the_field_and_expire():
@@ -101,10 +100,10 @@ def test_a_separate_vortex_source_gives_birth_to_the_vortices_and_the_emitters_t
         sim.step()
     vp = sim.vortex_particles
     assert len(vp) == 20
-    assert np.all(np.abs(vp.position - [2.0, 0.0, 1.0]) <= 0.1 + 1e-9)       # inside the vortex source
+    assert np.all(np.abs(vp.position - [2.0, 0.0, 1.0]) <= 0.1 + 1e-9)  # inside the vortex source
     g = sim.glimmers
     assert len(g) == 50 and np.all(g.source == 0)
-    assert np.all(np.abs(g.base[:, :2]) <= 0.2 + 1e-9) and np.all(g.base[:, 2] == 0.0)   # on the emitter
+    assert np.all(np.abs(g.base[:, :2]) <= 0.2 + 1e-9) and np.all(g.base[:, 2] == 0.0)  # on the emitter
     # Without a vortex source, the emitters give birth to both.
     sim = Simulation(settings, [emitter])
     sim.step()

@@ -22,8 +22,12 @@ def test_new_bake_folders_are_numbered_past_every_earlier_one_and_marked(tmp_pat
     (tmp_path / "bake_0007").mkdir()
     folder, number = bake_folder.new_bake_folder(str(tmp_path), "Fire", (1, 48), after=3, fingerprint="abc")
     assert number == 8 and folder.endswith("bake_0008")
-    assert bake_folder.read_marker(folder) == {"tool": "glimmer_fire", "domain": "Fire", "frames": [1, 48],
-                                               "fingerprint": "abc"}
+    assert bake_folder.read_marker(folder) == {
+        "tool": "glimmer_fire",
+        "domain": "Fire",
+        "frames": [1, 48],
+        "fingerprint": "abc",
+    }
     again, _ = bake_folder.new_bake_folder(str(tmp_path), "Fire", (1, 48))
     assert again.endswith("bake_0009")
     assert bake_folder.domain_bake_folders(str(tmp_path), "Fire") == [folder, again]
@@ -59,15 +63,23 @@ def _fingerprint(seed=1, vertices_shift=0.0, thickness=0.06):
     vertices, triangles, _ = shapes.plane((0.5, 0.5))
     source = SurfaceSource(vertices + vertices_shift, triangles, glimmers_per_step=(5, 8))
     grid = GridSpec.from_resolution((-1, -1, 0), (1, 1, 2), 16)
-    return bake_fingerprint(Simulation(FireSettings(seed=seed), [source]), grid, np.eye(4), first_frame=1,
-                            steps_per_frame=2, density=DensitySettings(thickness=thickness),
-                            lights=LightTableSettings())
+    return bake_fingerprint(
+        Simulation(FireSettings(seed=seed), [source]),
+        grid,
+        np.eye(4),
+        first_frame=1,
+        steps_per_frame=2,
+        density=DensitySettings(thickness=thickness),
+        lights=LightTableSettings(),
+    )
 
 
 def test_the_fingerprint_follows_everything_the_bake_starts_from():
     assert _fingerprint() == _fingerprint()
-    assert len({_fingerprint(), _fingerprint(seed=2), _fingerprint(vertices_shift=0.01),
-                _fingerprint(thickness=0.05)}) == 4
+    assert (
+        len({_fingerprint(), _fingerprint(seed=2), _fingerprint(vertices_shift=0.01), _fingerprint(thickness=0.05)})
+        == 4
+    )
 
 
 def test_one_bake_runs_at_a_time():
@@ -79,7 +91,7 @@ def test_one_bake_runs_at_a_time():
     bake_state.begin(first)
     try:
         assert bake_state.is_baking() and bake_state.is_baking("Fire") and not bake_state.is_baking("Torch")
-        with pytest.raises(FireProblem, match="already running \\(domain \"Fire\"\\)"):
+        with pytest.raises(FireProblem, match='already running \\(domain "Fire"\\)'):
             bake_state.begin(second)
         bake_state.end(second)  # not the running one: nothing happens
         assert bake_state.current() is first
@@ -163,8 +175,13 @@ def test_markers_missing_foreign_or_damaged(tmp_path):
 
 
 def test_a_folder_with_only_stale_temporary_files_can_be_claimed(tmp_path):
-    for name in (".fire_0003.vdb.0a1b2c3d.tmp", ".bake.json.00ff00ff00ff.tmp", "bake.json.4242.partial",
-                 "state_0002.npz.partial", ".glimmer_write_test.123abc.tmp"):
+    for name in (
+        ".fire_0003.vdb.0a1b2c3d.tmp",
+        ".bake.json.00ff00ff00ff.tmp",
+        "bake.json.4242.partial",
+        "state_0002.npz.partial",
+        ".glimmer_write_test.123abc.tmp",
+    ):
         (tmp_path / name).write_bytes(b"x")
     bake_folder.claim_output_folder(str(tmp_path), "Fire", 1, "f1")
     assert bake_folder.read_marker(str(tmp_path))["fingerprint"] == "f1"
@@ -212,8 +229,11 @@ def test_a_folder_that_cannot_be_removed_says_so_after_removing_what_it_could(tm
         return real_remove(path)
 
     monkeypatch.setattr(os, "remove", stuck)
-    with pytest.raises(bake_folder.RemovalError, match=r"the old bake at \".*bake_0001\" could not be removed: "
-                                                       r"Permission denied"):
+    with pytest.raises(
+        bake_folder.RemovalError,
+        match=r"the old bake at \".*bake_0001\" could not be removed: "
+        r"Permission denied",
+    ):
         bake_folder.remove_bake_folder(folder)
     assert sorted(os.listdir(folder)) == ["lights_0002.npz"]
 

@@ -32,11 +32,14 @@ def test_the_marker_records_the_size_a_bake_burned_at(tmp_path):
     assert BakedSize.of_marker(bake_folder.read_marker(farm)).fire_scale == 0.7
 
 
-@pytest.mark.parametrize("marker", [
-    {},  # a bake made before markers recorded its size
-    {"metres_per_unit": "1", "domain_matrix": [[1, 0], [0, 1]], "fire_scale": -2.0},
-    {"metres_per_unit": float("nan"), "domain_matrix": np.zeros((4, 4)).tolist(), "fire_scale": True},
-])
+@pytest.mark.parametrize(
+    "marker",
+    [
+        {},  # a bake made before markers recorded its size
+        {"metres_per_unit": "1", "domain_matrix": [[1, 0], [0, 1]], "fire_scale": -2.0},
+        {"metres_per_unit": float("nan"), "domain_matrix": np.zeros((4, 4)).tolist(), "fire_scale": True},
+    ],
+)
 def test_a_marker_without_a_usable_size_shows_the_bake_at_its_files_size(marker):
     baked = BakedSize.of_marker(marker)
     assert baked == BakedSize(None, None, None)

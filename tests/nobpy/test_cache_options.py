@@ -32,14 +32,17 @@ def test_grids_are_written_in_the_engines_order_and_the_flame_always():
     assert CacheOptions().grids == ("flame", "temperature", "velocity")
 
 
-@pytest.mark.parametrize("fields, words", [
-    (dict(grids=("temperature",)), "must hold the flame grid"),
-    (dict(grids=("flame", "smoke")), "Unknown cache grid 'smoke'"),
-    (dict(clip=1.5), "Cache Clip must be between 0 and 1"),
-    (dict(state_mode="SOMETIMES"), "Unknown state file mode"),
-    (dict(state_interval=0), "needs N ≥ 1"),
-    (dict(flame_bits=0), "significant bits must be between 1 and 23"),
-])
+@pytest.mark.parametrize(
+    "fields, words",
+    [
+        (dict(grids=("temperature",)), "must hold the flame grid"),
+        (dict(grids=("flame", "smoke")), "Unknown cache grid 'smoke'"),
+        (dict(clip=1.5), "Cache Clip must be between 0 and 1"),
+        (dict(state_mode="SOMETIMES"), "Unknown state file mode"),
+        (dict(state_interval=0), "needs N ≥ 1"),
+        (dict(flame_bits=0), "significant bits must be between 1 and 23"),
+    ],
+)
 def test_bad_options_say_what_is_wrong(fields, words):
     with pytest.raises(FireProblem, match=words):
         CacheOptions(**fields)
@@ -55,8 +58,14 @@ class _Settings:
 
 def test_a_domains_settings_become_options():
     options = CacheOptions.of_domain(_Settings())
-    assert options == CacheOptions(half_float=False, flame_bits=None, grids=("flame", "velocity"), clip=0.05,
-                                   state_mode=STATE_EVERY_N, state_interval=3)
+    assert options == CacheOptions(
+        half_float=False,
+        flame_bits=None,
+        grids=("flame", "velocity"),
+        clip=0.05,
+        state_mode=STATE_EVERY_N,
+        state_interval=3,
+    )
 
 
 def test_precision_compact_rounds_the_flame_of_half_floats():
@@ -82,8 +91,9 @@ def test_temperature_and_velocity_are_written_when_something_reads_them():
 
 def test_values_rounded_to_bits_are_the_nearest_with_that_many_significant_bits():
     rng = np.random.default_rng(3)
-    values = np.concatenate([rng.random(2000, np.float32), rng.random(200, np.float32) * 1e-3,
-                             np.float32([0.0, 1.0, 0.5, 0.3125, 0.34375])])
+    values = np.concatenate(
+        [rng.random(2000, np.float32), rng.random(200, np.float32) * 1e-3, np.float32([0.0, 1.0, 0.5, 0.3125, 0.34375])]
+    )
     for bits in (1, 3, 6):
         rounded = round_to_bits(values, bits)
         assert rounded.dtype == np.float32
@@ -92,11 +102,11 @@ def test_values_rounded_to_bits_are_the_nearest_with_that_many_significant_bits(
         # ends included), the nearest.
         positive = values > 0
         _, exponent = np.frexp(values[positive])
-        candidates = np.arange(2 ** (bits - 1), 2 ** bits + 1)[None, :] * 2.0 ** (exponent[:, None] - bits)
+        candidates = np.arange(2 ** (bits - 1), 2**bits + 1)[None, :] * 2.0 ** (exponent[:, None] - bits)
         nearest = np.abs(candidates - values[positive, None].astype(np.float64)).min(axis=1)
         error = np.abs(rounded[positive] - values[positive].astype(np.float64))
         np.testing.assert_allclose(error, nearest, rtol=0, atol=1e-12)
-        assert np.all(error <= values[positive] * 2.0 ** -bits)
+        assert np.all(error <= values[positive] * 2.0**-bits)
     assert round_to_bits(values, 3)[-2:].tolist() == [0.3125, 0.375]  # 1.25·2⁻², 1.375·2⁻² rounds to even
     # Three bits leave a half float's low byte zero (what Blosc then removes), from the clip's 0.01 up.
     kept = round_to_bits(values[values >= 0.01], COMPACT_FLAME_BITS).astype(np.float16)

@@ -12,8 +12,13 @@ from blender_fire_addon.core.embers import EmberFrame
 
 def _frame(n=5, seed=0):
     rng = np.random.default_rng(seed)
-    return EmberFrame(rng.normal(size=(n, 3)), rng.normal(size=(n, 3)), rng.uniform(0, 2, n),
-                      rng.uniform(400, 1600, n), rng.uniform(0.002, 0.005, n))
+    return EmberFrame(
+        rng.normal(size=(n, 3)),
+        rng.normal(size=(n, 3)),
+        rng.uniform(0, 2, n),
+        rng.uniform(400, 1600, n),
+        rng.uniform(0.002, 0.005, n),
+    )
 
 
 def test_an_ember_file_holds_every_ember_under_its_header(tmp_path):

@@ -28,8 +28,16 @@ BPY_FREE = [
     "blender_fire_addon.preview.simulation",
     "blender_fire_addon.preview.cache",
 ]
-BLENDER_MODULES = ("import bpy", "from bpy", "import mathutils", "from mathutils", "import bmesh", "from bmesh",
-                   "import gpu", "from gpu")
+BLENDER_MODULES = (
+    "import bpy",
+    "from bpy",
+    "import mathutils",
+    "from mathutils",
+    "import bmesh",
+    "from bmesh",
+    "import gpu",
+    "from gpu",
+)
 
 
 def _module_path(name):
@@ -39,20 +47,26 @@ def _module_path(name):
 
 
 def test_no_bpy_free_module_imports_blender_at_the_top():
-    offenders = [name for name in BPY_FREE
-                 if any(line.startswith(BLENDER_MODULES) for line in _module_path(name).read_text().splitlines())]
+    offenders = [
+        name
+        for name in BPY_FREE
+        if any(line.startswith(BLENDER_MODULES) for line in _module_path(name).read_text().splitlines())
+    ]
     assert offenders == []
 
 
 def test_they_import_in_a_python_where_bpy_is_blocked():
-    code = ("import sys\n"
-            "for name in ('bpy', 'mathutils', 'bmesh', 'gpu'): sys.modules[name] = None\n"
-            f"for name in {BPY_FREE!r}: __import__(name)\n"
-            "import blender_fire_addon.core as core\n"
-            "sim = core.Simulation(core.FireSettings(), [core.SurfaceSource(*core.shapes.plane()[:2])])\n"
-            "for _ in range(10): sim.step()\n"
-            "print(len(sim.glimmers))")
-    result = subprocess.run([sys.executable, "-c", code], cwd=PACKAGE.parent, capture_output=True, text=True,
-                            timeout=120)
+    code = (
+        "import sys\n"
+        "for name in ('bpy', 'mathutils', 'bmesh', 'gpu'): sys.modules[name] = None\n"
+        f"for name in {BPY_FREE!r}: __import__(name)\n"
+        "import blender_fire_addon.core as core\n"
+        "sim = core.Simulation(core.FireSettings(), [core.SurfaceSource(*core.shapes.plane()[:2])])\n"
+        "for _ in range(10): sim.step()\n"
+        "print(len(sim.glimmers))"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=PACKAGE.parent, capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 0, result.stderr
     assert int(result.stdout.strip()) > 0

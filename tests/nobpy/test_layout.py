@@ -11,8 +11,17 @@ import pathlib
 
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "blender_fire_addon"
 
-LAYERS = {"core": 0, "scene": 1, "content": 2, "bake": 3, "preview": 3, "properties": 4, "operators": 5,
-          "panels": 5, "addon": 6}
+LAYERS = {
+    "core": 0,
+    "scene": 1,
+    "content": 2,
+    "bake": 3,
+    "preview": 3,
+    "properties": 4,
+    "operators": 5,
+    "panels": 5,
+    "addon": 6,
+}
 ALLOWED_ACROSS = {("preview", "bake.state")}
 """Imports between packages of the same layer that are allowed (module of the target named)."""
 
@@ -32,7 +41,7 @@ def _imports(path: pathlib.Path, name: str) -> set:
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.level:
             base = here if is_package else here[:-1]
-            base = base[:len(base) - (node.level - 1)] if node.level > 1 else base
+            base = base[: len(base) - (node.level - 1)] if node.level > 1 else base
             target = [*base, *(node.module.split(".") if node.module else [])]
             for alias in node.names:  # "from . import x" may name a module
                 candidate = ".".join([*target, alias.name])
@@ -66,8 +75,17 @@ def _top(module: str) -> str:
 
 def test_the_graph_sees_the_packages():
     graph = _graph()
-    assert {"core.simulation", "scene.reader", "bake.session", "preview.live", "content.material", "properties",
-            "operators.bake", "panels.physics", "addon"} <= graph.keys()
+    assert {
+        "core.simulation",
+        "scene.reader",
+        "bake.session",
+        "preview.live",
+        "content.material",
+        "properties",
+        "operators.bake",
+        "panels.physics",
+        "addon",
+    } <= graph.keys()
     assert "scene.reader" in graph["bake.session"] and "bake.state" in graph["preview.live"]
 
 
@@ -81,7 +99,7 @@ def test_no_import_cycle():
             if target not in graph:
                 continue
             if state.get(target) == "open":
-                cycles.append(stack[stack.index(target):] + [target])
+                cycles.append(stack[stack.index(target) :] + [target])
             elif target not in state:
                 visit(target, [*stack, target])
         state[node] = "done"

@@ -11,8 +11,9 @@ from tests.support.pipeline_tasks import Task, square
 
 def _run(tasks, workers):
     written, failed = [], []
-    frames = pipeline.FramePipeline(square, workers, on_written=lambda out, s: written.append(out),
-                                    on_failed=failed.append)
+    frames = pipeline.FramePipeline(
+        square, workers, on_written=lambda out, s: written.append(out), on_failed=failed.append
+    )
     for task in tasks:
         frames.submit(task)
     frames.finish()

@@ -14,8 +14,13 @@ def _engine(cache_bytes=64 << 20):
     settings = FireSettings(seed=2, time_step=1 / 48)
     surface = SourceGeometry(np.asarray(vertices, float), np.asarray(triangles, np.int64))
     inputs = StepInput(settings, [(12, 20)], [surface])
-    simulation = PreviewSimulation(settings, [SurfaceSource(vertices, triangles, glimmers_per_step=(12, 20))],
-                                   frame_start=1, steps_per_frame=2, cache_bytes=cache_bytes)
+    simulation = PreviewSimulation(
+        settings,
+        [SurfaceSource(vertices, triangles, glimmers_per_step=(12, 20))],
+        frame_start=1,
+        steps_per_frame=2,
+        cache_bytes=cache_bytes,
+    )
     return simulation, inputs
 
 
@@ -44,8 +49,9 @@ def test_a_still_emitters_arrays_are_cached_once():
     cache = StateCache(1 << 30, first_frame=0)
     vertices = np.random.default_rng(0).random((5000, 3))
     for frame in range(1, 11):
-        cache.store(frame, {"source0/vertices": vertices, "glimmers/age": np.full(100, frame / 10)},
-                    digest=b"", exact=True)
+        cache.store(
+            frame, {"source0/vertices": vertices, "glimmers/age": np.full(100, frame / 10)}, digest=b"", exact=True
+        )
     assert cache.nbytes == vertices.nbytes + 10 * 100 * 8
     with pytest.raises(ValueError):  # restored states may alias cached arrays: they must stay intact
         cache.get(3).state["glimmers/age"][0] = 1.0

@@ -17,8 +17,11 @@ def test_a_step_input_moves_every_kind_of_source_the_same_way():
     sim = Simulation(FireSettings(), [surface, volume])
     moved = np.eye(4)
     moved[:3, 3] = (0.0, 0.0, 2.0)
-    inputs = StepInput(FireSettings(), [(3, 3), (4, 4)],
-                       [SourceGeometry(plane_v + (1.0, 0.0, 0.0), plane_t), SourceGeometry(transform=moved)])
+    inputs = StepInput(
+        FireSettings(),
+        [(3, 3), (4, 4)],
+        [SourceGeometry(plane_v + (1.0, 0.0, 0.0), plane_t), SourceGeometry(transform=moved)],
+    )
     apply_step(sim, inputs)
     sim.step(inputs.settings)
     assert surface.glimmers_per_step == (3, 3) and volume.glimmers_per_step == (4, 4)
@@ -33,17 +36,21 @@ def test_equal_inputs_have_equal_digests():
         return StepInput(FireSettings(seed=seed), [counts], [SourceGeometry(vertices + shift, triangles)])
 
     assert inputs().digest() == inputs().digest()
-    assert len({inputs().digest(), inputs(shift=1e-6).digest(), inputs(counts=(3, 6)).digest(),
-                inputs(seed=1).digest()}) == 4
+    assert (
+        len({inputs().digest(), inputs(shift=1e-6).digest(), inputs(counts=(3, 6)).digest(), inputs(seed=1).digest()})
+        == 4
+    )
 
 
 def test_engine_errors_become_problems_by_class():
-    assert "has no inside to burn" in str(problem_from(NoInsideError("x has no inside"), "\"Plane\""))
-    assert str(problem_from(MeshError("no area"), "\"Plane\"")) == "\"Plane\" cannot burn: no area"
+    assert "has no inside to burn" in str(problem_from(NoInsideError("x has no inside"), '"Plane"'))
+    assert str(problem_from(MeshError("no area"), '"Plane"')) == '"Plane" cannot burn: no area'
     assert str(problem_from(FireSettingsError("thickness must be > 0"), "The density settings")) == (
-        "The density settings are out of range: thickness must be > 0")
+        "The density settings are out of range: thickness must be > 0"
+    )
     same = FireProblem("already in words")
     assert problem_from(same, "anything") is same
     assert stopped_by(OSError(28, "No space left on device"), 4) == (
-        "The bake stopped at frame 4: cannot write to the cache folder (No space left on device)")
+        "The bake stopped at frame 4: cannot write to the cache folder (No space left on device)"
+    )
     assert stopped_by(MemoryError(), 2).endswith("out of memory; lower the resolution")

@@ -50,7 +50,7 @@ def test_lights_come_back_in_scene_units():
     assert units.power_to_scene(0.1) == pytest.approx(1000.0)
     assert units.length_to_scene(0.1) == pytest.approx(10.0)
     distance_m, distance_units = 0.2, units.length_to_scene(0.2)
-    assert units.power_to_scene(0.1) / distance_units ** 2 == pytest.approx(0.1 / distance_m ** 2)
+    assert units.power_to_scene(0.1) / distance_units**2 == pytest.approx(0.1 / distance_m**2)
     assert METRES.power_to_scene(0.1) == 0.1 and METRES.to_metres((1.0, 2.0, 3.0)) == (1.0, 2.0, 3.0)
 
 

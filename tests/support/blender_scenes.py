@@ -184,10 +184,13 @@ def vdb_contents(openvdb, path):
         if grid.activeVoxelCount():
             grid.copyToArray(values, ijk=lo)
         contents[grid.name] = {
-            "class": grid.gridClass, "active": grid.activeVoxelCount(), "box": (tuple(lo), tuple(hi)),
+            "class": grid.gridClass,
+            "active": grid.activeVoxelCount(),
+            "box": (tuple(lo), tuple(hi)),
             "transform": [tuple(grid.transform.indexToWorld(p)) for p in ((0, 0, 0), (1, 2, 3))],
             "metadata": {k: v for k, v in grid.metadata.items() if not k.startswith("file_")},
-            "values": values.tobytes()}
+            "values": values.tobytes(),
+        }
     del grids
     return contents
 
@@ -216,8 +219,10 @@ def baked_grids(domain, frames):
 def same_grids(a, b):
     """Whether two baked_grids hold the same frames, grids, origins and values, bit for bit."""
     return a.keys() == b.keys() and all(
-        a[f].keys() == b[f].keys() and all(a[f][n][0] == b[f][n][0] and np.array_equal(a[f][n][1], b[f][n][1])
-                                           for n in a[f]) for f in a)
+        a[f].keys() == b[f].keys()
+        and all(a[f][n][0] == b[f][n][0] and np.array_equal(a[f][n][1], b[f][n][1]) for n in a[f])
+        for f in a
+    )
 
 
 def cancel_after(domain, frames):

@@ -21,8 +21,12 @@ def _run(*command) -> bool:
 
 
 def _can_mount() -> bool:
-    return (os.name == "posix" and os.geteuid() == 0 and shutil.which("mount") is not None
-            and os.environ.get("FIRE_TEST_NO_MOUNT") != "1")
+    return (
+        os.name == "posix"
+        and os.geteuid() == 0
+        and shutil.which("mount") is not None
+        and os.environ.get("FIRE_TEST_NO_MOUNT") != "1"
+    )
 
 
 def _unmount(path):

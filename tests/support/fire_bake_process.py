@@ -49,6 +49,7 @@ def _meet_before_writing(barrier: pathlib.Path, parties: int, party: int, state:
         def writer(path, *args, **kwargs):
             meet(path)
             return write(path, *args, **kwargs)
+
         return writer
 
     vdb_io.write_frame = synced(vdb_io.write_frame)

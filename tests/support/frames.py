@@ -14,13 +14,16 @@ def make_frame(chains, *, detached=None, ages=None, masses=None, velocities=None
     for g, chain in enumerate(chains):
         chain = np.asarray(chain, np.float32)
         positions[g, : len(chain)] = chain
-        positions[g, len(chain):] = chain[-1]
+        positions[g, len(chain) :] = chain[-1]
         if velocities is not None:
             v = np.broadcast_to(np.asarray(velocities[g], np.float32), chain.shape)
             vel[g, : len(chain)] = v
-            vel[g, len(chain):] = v[-1]
+            vel[g, len(chain) :] = v[-1]
     return GlimmerFrame(
-        time=0.0, step=0, positions=positions, velocities=vel,
+        time=0.0,
+        step=0,
+        positions=positions,
+        velocities=vel,
         lengths=np.array([len(c) for c in chains], np.int32),
         detached=np.zeros(count, bool) if detached is None else np.asarray(detached, bool),
         age_fraction=np.zeros(count, np.float32) if ages is None else np.asarray(ages, np.float32),

@@ -17,4 +17,4 @@ def square(task: Task):
     time.sleep(task.seconds)
     if task.fail:
         raise ValueError(f"frame {task.frame} cannot be written")
-    return task.frame ** 2
+    return task.frame**2

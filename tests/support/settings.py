@@ -20,8 +20,15 @@ def calm_settings(*, wind=(0.0, 0.0, 0.0), glimmers=None, time_step=0.01, seed=0
     """A field with only what the test asks for: no buoyancy, noise, vortex particles or puffing by default,
     and the settings unscaled."""
     field = FieldSettings(**{"buoyancy": 0.0, "noise_amplitude": 0.0, "wind": wind, **field_changes})
-    return FireSettings(time_step=time_step, seed=seed, glimmers=glimmers or GlimmerSettings(), field=field,
-                        vortices=NO_VORTICES, size=AS_GIVEN, puffing=NO_PUFFING)
+    return FireSettings(
+        time_step=time_step,
+        seed=seed,
+        glimmers=glimmers or GlimmerSettings(),
+        field=field,
+        vortices=NO_VORTICES,
+        size=AS_GIVEN,
+        puffing=NO_PUFFING,
+    )
 
 
 def chi_square(observed, expected) -> float:
@@ -36,4 +43,4 @@ def chi_square_limit(dof: int, z: float = 3.72) -> float:
     """Upper quantile of the chi-square distribution with ``dof`` degrees of freedom (Wilson–Hilferty; z = 3.72
     is the normal quantile for p = 1e-4, so a seeded test that passes is not passing by luck)."""
     c = 2.0 / (9.0 * dof)
-    return dof * (1.0 - c + z * c ** 0.5) ** 3
+    return dof * (1.0 - c + z * c**0.5) ** 3

@@ -23,10 +23,10 @@ def _scene_frame(phase, size=48):
     """A dark blue sky over a brown floor, with a fire gradient (red to yellow) in the middle."""
     frame = np.zeros((size, size, 3), np.float32)
     frame[: size // 2] = SKY
-    frame[size // 2:] = FLOOR
+    frame[size // 2 :] = FLOOR
     ramp = np.linspace(0, 1, size // 2)[:, None]
     fire = np.hstack([np.ones_like(ramp), 0.2 + 0.7 * ramp, 0.05 + 0.2 * ramp])
-    frame[size // 4: 3 * size // 4, size // 2 - 4 + phase: size // 2 + 4 + phase] = fire[:, None, :]
+    frame[size // 4 : 3 * size // 4, size // 2 - 4 + phase : size // 2 + 4 + phase] = fire[:, None, :]
     return frame
 
 

@@ -34,10 +34,10 @@ def test_the_fuel_map_is_a_ring_and_the_propagation_map_lights_it_at_one_point()
     propagation = _read_png(MAPS / make_preset_maps.PROPAGATION_NAME)[:, :, 0] / 255.0
     size = fuel.shape[0]
     middle = size // 2
-    assert fuel[middle, middle] == 0 and fuel[0, 0] == 0          # nothing burns inside or outside the ring
+    assert fuel[middle, middle] == 0 and fuel[0, 0] == 0  # nothing burns inside or outside the ring
     ring_column = int(size * (0.5 + make_preset_maps.RING_RADIUS))
-    assert fuel[middle, ring_column] == 1.0                      # the ring does
+    assert fuel[middle, ring_column] == 1.0  # the ring does
     on_ring = fuel > 0.5
     first = np.unravel_index(np.argmin(np.where(on_ring, propagation, 2)), fuel.shape)
     last = np.unravel_index(np.argmax(np.where(on_ring, propagation, -1)), fuel.shape)
-    assert first[1] > middle and last[1] < middle                # lit on the +U side, last on the -U side
+    assert first[1] > middle and last[1] < middle  # lit on the +U side, last on the -U side
