@@ -1,9 +1,10 @@
 # Shared set-up for the dev commands: makes the two Blender-as-a-module environments when missing.
 #   .venv    Python 3.13 + bpy 5.2.3 (Blender 5.2 LTS, numpy 2.x)
 #   .venv45  Python 3.11 + bpy 4.5.15 (Blender 4.5 LTS, numpy 1.26)
-# Each is checked by importing what it needs, so an interrupted install is repaired on the next run. Dev tools
-# installed beside bpy (dev-only, never in the extension): pytest, Pillow (the dev tools' GIFs, tools/images.py)
-# and openjd-cli (the Open Job Description runner the farm-job test uses).
+# Each is checked by importing what it needs and by a stamp of tools/dev-requirements.txt, so an interrupted
+# install is repaired and a changed pin reinstalled on the next run. Dev tools installed beside bpy (dev-only,
+# never in the extension, pinned in tools/dev-requirements.txt): pytest, Pillow (the dev tools' GIFs,
+# tools/images.py), openjd-cli (the Open Job Description runner the farm-job test uses) and ruff (tools/lint.sh).
 # Source it from bash: `source tools/env.sh; ensure_env .venv`.
 
 REPO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -29,7 +30,9 @@ ensure_env() {  # $1 = .venv or .venv45
         *) echo "unknown environment $name" >&2; return 1 ;;
     esac
     dir="$REPO_ROOT/$name"
-    if [ -x "$dir/bin/python" ] && [ -x "$dir/bin/openjd" ] \
+    local requirements="$REPO_ROOT/tools/dev-requirements.txt" stamp="$dir/.dev-requirements"
+    if [ -x "$dir/bin/python" ] && [ -x "$dir/bin/openjd" ] && [ -x "$dir/bin/ruff" ] \
+        && cmp -s "$requirements" "$stamp" \
         && "$dir/bin/python" -c 'import bpy, numpy, pytest, PIL, os; os._exit(0)' 2>/dev/null; then
         return 0
     fi
@@ -38,6 +41,6 @@ ensure_env() {  # $1 = .venv or .venv45
     python="$(_find_python "$version")" || return 1
     [ -x "$dir/bin/python" ] || "$python" -m venv "$dir"
     "$dir/bin/python" -m pip install --quiet --upgrade pip >&2
-    "$dir/bin/python" -m pip install --quiet "$bpy_pin" pytest Pillow openjd-cli >&2
-    "$dir/bin/python" -c 'import bpy, numpy, pytest, PIL, os; os._exit(0)'
+    "$dir/bin/python" -m pip install --quiet "$bpy_pin" -r "$requirements" >&2
+    "$dir/bin/python" -c 'import bpy, numpy, pytest, PIL, os; os._exit(0)' && cp "$requirements" "$stamp"
 }

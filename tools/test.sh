@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
-# The whole test suite on Blender 5.2 LTS and 4.5 LTS (sets both environments up when missing).
+# The whole test suite: the linter (tools/lint.sh), then pytest on Blender 5.2 LTS and 4.5 LTS. Sets up what
+# it needs when missing: both environments with the pinned dev tools, and Mesa's EGL for the EEVEE test (when
+# run as root on Debian; otherwise it names the packages to install).
 #   tools/test.sh                 # everything
-#   tools/test.sh tests/core -q   # extra arguments go to pytest
+#   tools/test.sh tests/core -q   # extra arguments go to pytest (the linter still runs first)
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
+source "$(dirname "$0")/headless_gl.sh"
 cd "$REPO_ROOT"
+ensure_headless_gl
 ensure_env .venv
 ensure_env .venv45
+bash tools/lint.sh
 # Blender tests fail (not skip) when bpy is missing; pytest's own exit code 5 fails a run that collects nothing.
 export FIRE_REQUIRE_BPY=1
 status=0

@@ -2,9 +2,9 @@
 and with few samples, reads as flame and its lights light the floor.
 
 Headless, EEVEE draws through Mesa's software EGL (Debian: libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1, which
-``.ci/run`` installs). Without it the bpy module crashes on its first EEVEE frame, so a child process renders
-one tiny frame first: where EEVEE cannot run, the test fails and says why, instead of taking the whole test
-run down or skipping.
+``tools/test.sh`` installs when run as root). Without it the bpy module crashes on its first EEVEE frame, so a
+child process renders one tiny frame first: where EEVEE cannot run, the test fails and says why, instead of
+taking the whole test run down or skipping.
 """
 
 import pathlib
@@ -66,7 +66,7 @@ def _require_eevee(tmp_path):
         pytest.fail(
             f"EEVEE cannot render on this machine (exit code {done.returncode}"
             f"{', a crash' if done.returncode < 0 or done.returncode > 128 else ''}): headless it needs "
-            f"Mesa's EGL — apt-get install {EGL_PACKAGES} (.ci/run does) — or a GPU driver. "
+            f"Mesa's EGL — apt-get install {EGL_PACKAGES} (tools/test.sh does, as root) — or a GPU driver. "
             f"{' | '.join(egl)}"
         )
 
