@@ -159,6 +159,12 @@ def _cylinder(radius, depth, segments=16, top_radius=None):
 def _sphere(radius, segments=12, rings=6):
     def fill(bm):
         bmesh.ops.create_uvsphere(bm, u_segments=segments, v_segments=rings, radius=radius, calc_uvs=True)
+        # create_uvsphere orders its faces differently from call to call (its vertices it keeps): sorted, the
+        # same preset gives the same emitter triangles, and so the same bake, every time it is added.
+        bm.verts.index_update()
+        n = len(bm.verts)  # a face's sorted vertex indices as one number (sort keys must be numbers)
+        bm.faces.sort(key=lambda face: sum(i * n**k for k, i in enumerate(sorted(v.index for v in face.verts))))
+        bm.faces.index_update()
 
     return fill
 
