@@ -11,7 +11,7 @@ resolution for ``--frames`` frames. Three figures per resolution, from one run:
   result), from the timings the bake keeps in its ``bake.json``: a steadier measure than the difference of
   two noisy wall times;
 * ``mantaflow``: Blender's own Quick Smoke fire at the same resolution, baked by Debian's Blender
-  (``/usr/bin/blender``, the bpy module cannot bake Mantaflow) with ``/work/shared/anchors/mantaflow_fire_bench.py``.
+  (``/usr/bin/blender``, the bpy module cannot bake Mantaflow) through ``bench/mantaflow.py``.
 
     .venv/bin/python bench/bench_blender_bake.py [--resolutions 64 128] [--frames 48] [--repeats 6]
 
@@ -22,10 +22,8 @@ median ratio of bake and core runs made one right after the other.
 import argparse
 import os
 import pathlib
-import re
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -35,6 +33,7 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
 
 import bpy  # noqa: E402
+from mantaflow import bake_mantaflow  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake import folder as bake_folder  # noqa: E402
@@ -46,8 +45,6 @@ from blender_fire_addon.core.lights import light_bounds, light_table  # noqa: E4
 from blender_fire_addon.scene import domains, engine_settings, meshes, paths  # noqa: E402
 
 CACHE = CacheOptions()  # the files a default bake writes
-MANTAFLOW_BLENDER = "/usr/bin/blender"
-MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
 
 
 def quick_fire_scene(resolution, frames, cache):
@@ -132,35 +129,6 @@ def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, fr
         )
 
 
-def time_mantaflow(resolution, frames, out):
-    if not (os.path.exists(MANTAFLOW_BLENDER) and os.path.exists(MANTAFLOW_SCRIPT)):
-        return None
-    # The bpy module points OCIO at its own colour config, which Blender 3.4 cannot read: drop it.
-    env = {k: v for k, v in os.environ.items() if k != "OCIO"}
-    result = subprocess.run(
-        [
-            MANTAFLOW_BLENDER,
-            "-b",
-            "--factory-startup",
-            "--python",
-            MANTAFLOW_SCRIPT,
-            "--",
-            str(resolution),
-            str(frames),
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=3600,
-        env=env,
-    )
-    match = re.search(r"s_per_frame=([\d.]+)", result.stdout)
-    if match is None:
-        print(f"Mantaflow bake failed (exit {result.returncode}): {result.stderr[-500:]}", file=sys.stderr)
-        return None
-    return float(match.group(1))
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resolutions", type=int, nargs="+", default=[64, 128])
@@ -184,7 +152,8 @@ def main():
                 else:
                     blender.append(time_blender_bake(domain))
                     core.append(time_core(scene, domain, args.frames, core_folder))
-            manta = None if args.no_mantaflow else time_mantaflow(resolution, args.frames, work / f"manta_{resolution}")
+            manta = None if args.no_mantaflow else bake_mantaflow(resolution, args.frames, work / f"manta_{resolution}")
+            manta = manta.seconds_per_frame if manta else None
             per_frame = [
                 statistics.median(getattr(w, key) for w in runs) / args.frames
                 for runs, key in ((blender, "wall"), (core, "wall"), (blender, "layer"), (core, "cpu"))

@@ -7,8 +7,8 @@ last ten frames alone (a grown fire: Mantaflow's is still growing in its first f
 size from the first second). Per grid: each grid of the frame files written alone, the same way, over the
 frames. Mantaflow: Blender's own Quick Smoke fire (flow type Fire + Smoke) at the same resolution and with its
 default cache settings (OpenVDB, half floats, Blosc, clip 1e-6), baked by Debian's Blender
-(``/usr/bin/blender``) with ``/work/shared/anchors/mantaflow_fire_bench.py``: its whole cache folder over the
-frames, and its files of the last ten frames.
+(``/usr/bin/blender``) through ``bench/mantaflow.py``: its whole cache folder over the frames, and its files
+of the last ten frames.
 
 ``--renders RESOLUTION:FRAME[:ZOOM]`` also renders that frame of the default bake in Cycles (the stage of
 tools/fire_render.py, its camera ZOOM times closer: 3 is a close-up in which a voxel covers several pixels)
@@ -27,7 +27,6 @@ import os
 import pathlib
 import re
 import shutil
-import subprocess
 import sys
 import tempfile
 
@@ -39,13 +38,12 @@ sys.path.insert(0, str(ROOT / "tools"))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
 
 import bpy  # noqa: E402
+from mantaflow import bake_mantaflow  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake import vdb_io  # noqa: E402
 from blender_fire_addon.scene import paths  # noqa: E402
 
-MANTAFLOW_BLENDER = "/usr/bin/blender"
-MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
 LATE_FRAMES = 10
 """A run of at least twice as many frames is also measured over its last LATE_FRAMES frames."""
 OUT = ROOT / "out" / "bench_cache_size"
@@ -141,40 +139,17 @@ def measure_bake(resolution, frames, cache, settings) -> dict:
 
 
 def measure_mantaflow(resolution, frames, out):
-    if not (os.path.exists(MANTAFLOW_BLENDER) and os.path.exists(MANTAFLOW_SCRIPT)):
+    manta = bake_mantaflow(resolution, frames, out)
+    if manta is None:
         return None
-    env = {k: v for k, v in os.environ.items() if k != "OCIO"}  # Blender 3.4 cannot read the bpy module's OCIO
-    result = subprocess.run(
-        [
-            MANTAFLOW_BLENDER,
-            "-b",
-            "--factory-startup",
-            "--python",
-            MANTAFLOW_SCRIPT,
-            "--",
-            str(resolution),
-            str(frames),
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=7200,
-        env=env,
-    )
-    match = re.search(r"cache_bytes=(\d+)", result.stdout)
-    if match is None:
-        print(f"Mantaflow bake failed (exit {result.returncode}): {result.stderr[-500:]}", file=sys.stderr)
-        return None
-    files = files_of(out)
     grids = {}
     for frame in range(1, frames + 1):
-        path = os.path.join(out, "data", f"fluid_data_{frame:04d}.vdb")
-        if os.path.exists(path):
-            for name, size in grid_bytes(path).items():
+        if manta.frame_file(frame).exists():
+            for name, size in grid_bytes(manta.frame_file(frame)).items():
                 grids[name] = grids.get(name, 0) + size
     return {
-        "per_frame": int(match.group(1)) / frames,
-        "late": window_bytes(files, frames - LATE_FRAMES + 1, frames) / LATE_FRAMES,
+        "per_frame": manta.bytes_per_frame,
+        "late": window_bytes(files_of(out), frames - LATE_FRAMES + 1, frames) / LATE_FRAMES,
         "grids": {k: v / frames for k, v in grids.items()},
     }
 

@@ -3,8 +3,8 @@
 Scene: the paper's headline case, a few hundred glimmers of about 4 particles on a sphere of radius 0.5, in
 the domain Blender's Quick Smoke makes around that sphere (object_quick_effects.py: location = bounds centre
 + (0, 0, 1), half size = half bounds + (1, 1, 2), i.e. 3 × 3 × 5 m), at the same resolutions (voxels along
-the longest side). Mantaflow runs in Debian's Blender (``/usr/bin/blender``) with
-``../shared/anchors/mantaflow_fire_bench.py``, in the same run.
+the longest side). Mantaflow runs in Debian's Blender (``/usr/bin/blender``) through
+``bench/mantaflow.py``, in the same run.
 
     .venv/bin/python bench/bench_frame.py                      # 64 and 128, with Mantaflow
     .venv/bin/python bench/bench_frame.py --extra 256 512      # also ours alone at higher resolutions
@@ -22,10 +22,8 @@ import io
 import os
 import pathlib
 import pstats
-import re
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -35,9 +33,8 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-# Importing bpy (to expose its openvdb) sets OCIO and MaterialX variables in this process; Blender 3.4
-# aborts on bpy 5.2's colour config, so Mantaflow runs with the environment as it was before.
-CLEAN_ENVIRONMENT = {k: v for k, v in os.environ.items() if k not in ("OCIO",)}
+
+from mantaflow import bake_mantaflow  # noqa: E402
 
 from blender_fire_addon.bake import vdb_io  # noqa: E402
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes  # noqa: E402
@@ -46,7 +43,6 @@ from blender_fire_addon.core.lights import LightTableSettings, light_bounds, lig
 
 FPS = 24
 SPHERE_RADIUS = 0.5
-MANTAFLOW_SCRIPT = ROOT.parent / "shared" / "anchors" / "mantaflow_fire_bench.py"
 
 
 def quick_smoke_domain(lo, hi):
@@ -155,34 +151,10 @@ def run_ours(resolution, frames, warmup, outdir):
 
 
 def run_mantaflow(resolution, frames):
-    if not MANTAFLOW_SCRIPT.exists() or shutil.which("blender") is None and not os.path.exists("/usr/bin/blender"):
-        return None, "Mantaflow anchor or /usr/bin/blender missing"
-    blender = "/usr/bin/blender" if os.path.exists("/usr/bin/blender") else shutil.which("blender")
-    cache = tempfile.mkdtemp(prefix=f"mantaflow_{resolution}_")
-    try:
-        result = subprocess.run(
-            [
-                blender,
-                "-b",
-                "--factory-startup",
-                "--python",
-                str(MANTAFLOW_SCRIPT),
-                "--",
-                str(resolution),
-                str(frames),
-                cache,
-            ],
-            capture_output=True,
-            text=True,
-            timeout=3600,
-            env=CLEAN_ENVIRONMENT,
-        )
-        found = re.search(r"s_per_frame=([0-9.]+)", result.stdout)
-        if not found:
-            return None, f"no s_per_frame in Blender's output (exit {result.returncode})"
-        return float(found.group(1)), None
-    finally:
-        shutil.rmtree(cache, ignore_errors=True)
+    """Mantaflow's seconds per frame at ``resolution``, or None (why, on stderr)."""
+    with tempfile.TemporaryDirectory(prefix=f"mantaflow_{resolution}_") as cache:
+        manta = bake_mantaflow(resolution, frames, cache)
+    return manta.seconds_per_frame if manta else None
 
 
 def profile_frames(resolution, frames, warmup, outdir, top=14):
@@ -219,9 +191,7 @@ def main():
             ours = run_ours(res, args.frames, args.warmup, outroot / f"r{res}")
             manta = None
             if res in args.resolutions and not args.no_mantaflow:
-                manta, problem = run_mantaflow(res, args.mantaflow_frames)
-                if problem:
-                    print(f"Mantaflow at {res}: {problem}", file=sys.stderr)
+                manta = run_mantaflow(res, args.mantaflow_frames)
             results.append((ours, manta))
         profile = profile_frames(args.profile, 5, args.warmup, outroot / "profile") if args.profile else ""
     finally:

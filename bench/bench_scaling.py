@@ -9,8 +9,8 @@ Sections (each bake runs in a process of its own, through the bake session a hea
 so its peak memory is its own):
 
 * ``mantaflow``: the Quick Fire scene (an icosphere of radius 0.5, the domain Quick Smoke makes), ours and
-  Blender 3.4's Mantaflow fire (``/usr/bin/blender``, /work/shared/anchors/mantaflow_fire_bench.py, run in a
-  scratch folder) at 64/128/256: seconds per frame, bytes per frame.
+  Blender 3.4's Mantaflow fire (``/usr/bin/blender``, through ``bench/mantaflow.py``) at 64/128/256: seconds
+  per frame, bytes per frame.
 * ``tempest``: the Tempest preset at 128/256/512/1024, a part of the bake (``--frames`` 30–31: frames 1–29
   are simulated first, not written), one worker: seconds per frame, active voxels, seconds per million
   active voxels (the cost follows the fire, not the box), bytes per frame, peak memory.
@@ -38,9 +38,9 @@ import sys
 import tempfile
 import time
 
+from mantaflow import bake_mantaflow
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-MANTAFLOW_BLENDER = "/usr/bin/blender"
-MANTAFLOW_SCRIPT = "/work/shared/anchors/mantaflow_fire_bench.py"
 
 
 # ---------------------------------------------------------------------------------------------- one bake
@@ -142,39 +142,6 @@ def run_bake(scene, resolution, first, last, workers, work: pathlib.Path, smoke:
     return result
 
 
-# ---------------------------------------------------------------------------------------------- Mantaflow
-def mantaflow(resolution: int, frames: int, work: pathlib.Path):
-    if not (os.path.exists(MANTAFLOW_BLENDER) and os.path.exists(MANTAFLOW_SCRIPT)):
-        return None
-    scratch = work / f"manta_{resolution}"
-    scratch.mkdir(parents=True, exist_ok=True)
-    env = {k: v for k, v in os.environ.items() if k != "OCIO"}  # Blender 3.4 cannot read bpy 5.2's colour config
-    done = subprocess.run(
-        [
-            MANTAFLOW_BLENDER,
-            "-b",
-            "--factory-startup",
-            "--python",
-            MANTAFLOW_SCRIPT,
-            "--",
-            str(resolution),
-            str(frames),
-            str(scratch / "cache"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=6 * 3600,
-        env=env,
-        cwd=scratch,
-    )  # it leaves files in its working folder
-    match = re.search(r"s_per_frame=([\d.]+) cache_bytes=(\d+)", done.stdout)
-    shutil.rmtree(scratch, ignore_errors=True)
-    if match is None:
-        print(f"Mantaflow at {resolution} failed (exit {done.returncode}): {done.stderr[-500:]}", file=sys.stderr)
-        return None
-    return float(match.group(1)), int(match.group(2)) / frames
-
-
 # ---------------------------------------------------------------------------------------------- kernel
 def kernel(resolution: int) -> dict | None:
     """Evaluations per second of the numpy kernel and of the same evaluation compiled by numba, on a Tempest
@@ -224,10 +191,14 @@ def main():
             )
             for resolution, frames in ((64, 24), (128, 24), (256, 10))[: 2 if args.quick else 3]:
                 ours = run_bake("quick", resolution, 1, frames, 0, work)
-                manta = mantaflow(resolution, frames, work)
+                manta = bake_mantaflow(resolution, frames, work / f"manta_{resolution}")
+                shutil.rmtree(work / f"manta_{resolution}", ignore_errors=True)
                 per = ours["wall"] / frames
-                manta_text = f"{manta[0]:10.3f} {manta[0] / per:6.1f}×" if manta else f"{'n/a':>10} {'':>7}"
-                manta_bytes = f"{manta[1] / 1e6:9.1f} MB" if manta else f"{'n/a':>12}"
+                if manta:
+                    manta_text = f"{manta.seconds_per_frame:10.3f} {manta.seconds_per_frame / per:6.1f}×"
+                    manta_bytes = f"{manta.bytes_per_frame / 1e6:9.1f} MB"
+                else:
+                    manta_text, manta_bytes = f"{'n/a':>10} {'':>7}", f"{'n/a':>12}"
                 print(
                     f"{resolution:>5} {frames:>6} {per:8.3f} {manta_text} {ours['bytes_per_frame'] / 1e6:8.1f} MB "
                     f"{manta_bytes} {ours['load']:5.1f}",
