@@ -34,7 +34,6 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tools"))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
 
 import bpy  # noqa: E402
@@ -191,14 +190,14 @@ def size_runs(runs, mantaflow, work):
 
 
 def _render(domain, frame, path, seed=0, zoom=1.0):
-    import fire_render
+    from tools import fire_render
 
     scene = bpy.context.scene
     fire_render.stage(scene, domain, width=320, height=240, samples=64, zoom=zoom)
     scene.cycles.use_adaptive_sampling = False  # every pixel the same samples: differences are the volume's
     scene.cycles.seed = seed
     fire_render.render_frame(scene, frame, path)
-    from images import read_png
+    from tools.images import read_png
 
     return read_png(path)
 

@@ -17,14 +17,14 @@ import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
+sys.path.insert(0, str(ROOT))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_eevee_user_"))
 
 import bpy  # noqa: E402
-import fire_render  # noqa: E402
 import numpy as np  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
+from tools import fire_render  # noqa: E402
 
 
 def _render(scene, path):

@@ -19,18 +19,17 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tools"))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
 os.environ["GLIMMER_FIRE_WORKERS"] = "1"
 
 import bpy  # noqa: E402
-from fire_render import preset_fire  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake import ember_points  # noqa: E402
 from blender_fire_addon.bake import folder as bake_folder  # noqa: E402
 from blender_fire_addon.bake.session import BakeSession  # noqa: E402
 from blender_fire_addon.core import embers as core_embers  # noqa: E402
+from tools.fire_render import preset_fire  # noqa: E402
 
 SPENT = {"embers": 0.0, "ember files": 0.0}
 

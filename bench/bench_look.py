@@ -26,7 +26,7 @@ import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
+sys.path.insert(0, str(ROOT))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_look_user_"))
 
 import bpy  # noqa: E402
@@ -187,7 +187,7 @@ def frame_flames(scene, domain, camera):
 
 
 def render_still(scene, domain, name, frame, out, zoom=1.0, sequence=1):
-    import fire_render
+    from tools import fire_render
 
     out.mkdir(parents=True, exist_ok=True)
     if name == "cube":  # Blender's default scene as it is: its camera, its light, its grey world

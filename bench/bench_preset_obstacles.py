@@ -21,15 +21,14 @@ import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tools"))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
 
 import bpy  # noqa: E402
-from fire_render import preset_fire  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
 from blender_fire_addon.bake.session import BakeSession  # noqa: E402
 from blender_fire_addon.scene.reader import SceneReader  # noqa: E402
+from tools.fire_render import preset_fire  # noqa: E402
 
 
 def overhang(frames, cache, resolution, obstacles):

@@ -22,11 +22,8 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tools"))
-sys.path.insert(0, str(ROOT / "bench"))
 
 from bench_obstacles_fields import log_mesh  # noqa: E402
-from png import write_png  # noqa: E402
 
 from blender_fire_addon.core import (  # noqa: E402
     FieldSettings,
@@ -40,6 +37,7 @@ from blender_fire_addon.core import (  # noqa: E402
     shapes,
     voxelize,
 )
+from tools.images import save_png  # noqa: E402
 
 GRID = GridSpec(0.02, (-1.0, -1.0, -0.2), (1.0, 1.0, 1.4))
 
@@ -71,7 +69,7 @@ def picture(density, obstacles, axis, path):
     for obstacle in obstacles:
         solid = (obstacle.distance(points) < 0).reshape(GRID.shape).any(axis=axis).T[::-1]
         rgb[solid] = 0.5 * rgb[solid] + [0.1, 0.15, 0.5]
-    write_png(path, np.kron(rgb, np.ones((2, 2, 1))))
+    save_png(path, np.kron(rgb, np.ones((2, 2, 1))))
 
 
 def spread_under(density, height, depth=0.08):

@@ -1,9 +1,10 @@
 """Validates and builds the extension's zip with Blender's own extension tool (blender_ext.py, shipped in the
 bpy wheel: the same code as `blender --command extension build`).
 
-    .venv/bin/python tools/build_extension.py [OUTDIR]      # default OUTDIR: out/extension
+    .venv/bin/python -m tools.build_extension [OUTDIR]      # default OUTDIR: out/extension
 
-Prints the zip's path. Install it in Blender with Edit > Preferences > Get Extensions > Install from Disk.
+Run from the repository root. Prints the zip's path. Install it in Blender with Edit > Preferences > Get
+Extensions > Install from Disk.
 What goes into the zip is set by ``[build] paths_exclude_pattern`` in blender_fire_addon/blender_manifest.toml.
 """
 

@@ -1,7 +1,9 @@
 """The demo: a campfire made with the extension's preset, baked headless with the fire_bake command, and
 rendered in Cycles — stills and an animated preview you can open.
 
-    .venv/bin/python tools/demo.py [OUTDIR]        (default out/demo; `bash tools/demo.sh` runs this)
+    .venv/bin/python -m tools.demo [OUTDIR]        (default out/demo; `bash tools/demo.sh` runs this)
+
+Run from the repository root.
 
 What it does, as an artist would from a terminal:
  1. builds the Campfire preset fire (Add > Fire > Campfire), with a floor, camera and night sky, and saves
@@ -30,7 +32,8 @@ def log(message):
 
 def build_scene(blend_path):
     import bpy
-    import fire_render
+
+    from tools import fire_render
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     bpy.context.preferences.filepaths.save_version = 0  # no campfire.blend1 beside the demo's file
@@ -55,7 +58,8 @@ def _remove_earlier_bakes(cache, domain_name):
 
 def render(blend_path, out):
     import bpy
-    import fire_render
+
+    from tools import fire_render
 
     bpy.ops.wm.open_mainfile(filepath=str(blend_path))
     scene = bpy.context.scene
@@ -79,7 +83,6 @@ def main():
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ROOT / "out" / "demo").resolve()
     out.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_demo_user_"))
-    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import blender_fire_addon
     from blender_fire_addon.bake import cli
 

@@ -6,4 +6,4 @@ set -euo pipefail
 source "$(dirname "$0")/env.sh"
 cd "$REPO_ROOT"
 ensure_env .venv
-timeout --kill-after=30 1200 .venv/bin/python tools/demo.py out/demo
+timeout --kill-after=30 1200 .venv/bin/python -m tools.demo out/demo

@@ -2,7 +2,7 @@
 preset as it is, blown by a Blender **Wind** force field, and pushed by the extension's own **Fire Source**
 Empty (the paper's flow primitive). Both stand left of the flame and push it right.
 
-    .venv/bin/python tools/field_pictures.py      (about a minute on two cores)
+    .venv/bin/python -m tools.field_pictures      (from the repository root; about a minute on two cores)
 
 Real bakes and Cycles renders, staged by tools/fire_render.py (Blender's default view), like make_pictures.py.
 """
@@ -10,7 +10,6 @@ Real bakes and Cycles renders, staged by tools/fire_render.py (Blender's default
 import math
 import os
 import pathlib
-import sys
 import tempfile
 
 import numpy as np
@@ -25,7 +24,8 @@ SOURCE_POWER, SOURCE_RADIUS = 2.0, 0.6  # m/s at the Empty, reaching 0.6 m
 
 def _torch(cache):
     import bpy
-    import fire_render
+
+    from tools import fire_render
 
     domain = fire_render.preset_fire("TORCH", FRAMES, cache)
     # A box wider to the right, where the flames are pushed (the preset's fits a flame in still air).
@@ -72,13 +72,12 @@ def _labelled(rgb, label):
 
 def main():
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
-    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import bpy
-    import fire_render
-    from images import read_png, save_png
-    from make_pictures import _halved
 
     import blender_fire_addon
+    from tools import fire_render
+    from tools.images import read_png, save_png
+    from tools.make_pictures import halved
 
     blender_fire_addon.register()
     panels = []
@@ -98,7 +97,7 @@ def main():
                 scene = bpy.context.scene
                 fire_render.stage(scene, domain, width=SIZE[0], height=SIZE[1], samples=SAMPLES)
                 still = fire_render.render_frame(scene, FRAMES, scratch / f"{name}.png")
-                panels.append(_labelled(_halved(read_png(still)), label))
+                panels.append(_labelled(halved(read_png(still)), label))
                 print(f"rendered {label}", flush=True)
         save_png(OUT, np.concatenate(panels, axis=1))
         print(f"wrote {OUT.relative_to(ROOT)}", flush=True)

@@ -1,6 +1,8 @@
 """How bright the fire's lights are against the light its volume visibly sheds, per preset fire.
 
-    .venv/bin/python tools/fire_light_balance.py [KEY:FRAMES,...]     (default: every preset, and the cube)
+    .venv/bin/python -m tools.fire_light_balance [KEY:FRAMES,...]     (default: every preset, and the cube)
+
+Run from the repository root.
 
 Each fire is baked, then its volume alone (black world, every mesh and light hidden) is rendered
 orthographically from the six axis directions. Σ red radiance × pixel area of a view is the fire's radiant
@@ -15,7 +17,6 @@ import sys
 import tempfile
 
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp())
-sys.path[:0] = [os.path.dirname(os.path.dirname(os.path.abspath(__file__)))]
 
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402

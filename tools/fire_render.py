@@ -6,14 +6,11 @@ Runs inside bpy (the bpy module or Blender) with the extension registered.
 
 import math
 import pathlib
-import sys
 
 import bpy
 from mathutils import Matrix, Vector
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-
-from images import read_png, write_gif  # noqa: E402
+from tools.images import read_png, write_gif
 
 LENS_MM = 50.0
 SENSOR_MM = 36.0

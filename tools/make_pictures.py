@@ -1,8 +1,10 @@
 """Remakes the README's pictures (docs/images/): a Cycles still of each preset fire, an animated campfire and an
 animated moving torch.
 
-    .venv/bin/python tools/make_pictures.py        (a few minutes on two cores; the Tempest bake is the slowest)
-    .venv/bin/python tools/make_pictures.py --only CAMPFIRE --gif-only    (just the animated campfire)
+    .venv/bin/python -m tools.make_pictures        (a few minutes on two cores; the Tempest bake is the slowest)
+    .venv/bin/python -m tools.make_pictures --only CAMPFIRE --gif-only    (just the animated campfire)
+
+Run from the repository root.
 
 Every picture is a real bake and render of this project: the preset fire as Add > Fire builds it, baked with
 its preset's settings, staged by tools/fire_render.py (floor, camera, night sky; Blender's default view). Stills are
@@ -12,7 +14,6 @@ rendered at twice their size and halved, which averages away most of Cycles' noi
 import argparse
 import os
 import pathlib
-import sys
 import tempfile
 
 import numpy as np
@@ -43,7 +44,8 @@ whole swing of the moving torch (there and back, its flames trailing and puffing
 
 def _bake_preset(key, frames, cache):
     import bpy
-    import fire_render
+
+    from tools import fire_render
 
     domain = fire_render.preset_fire(key, frames, cache)
     if bpy.ops.fire.bake(domain=domain.name) != {"FINISHED"}:
@@ -51,7 +53,7 @@ def _bake_preset(key, frames, cache):
     return domain
 
 
-def _halved(pixels):
+def halved(pixels):
     h, w, _ = pixels.shape
     return pixels[: h // 2 * 2, : w // 2 * 2].reshape(h // 2, 2, w // 2, 2, 3).mean(axis=(1, 3))
 
@@ -71,12 +73,11 @@ def main():
         p for p in PICTURES if (args.only is None or p[0] in args.only) and (not args.gif_only or p[0] in ANIMATED)
     ]
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
-    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import bpy
-    import fire_render
-    from images import read_png, save_png
 
     import blender_fire_addon
+    from tools import fire_render
+    from tools.images import read_png, save_png
 
     OUT.mkdir(parents=True, exist_ok=True)
     blender_fire_addon.register()
@@ -99,7 +100,7 @@ def main():
                 if not args.gif_only:
                     still = fire_render.render_frame(scene, shown, scratch / f"{key}.png")
                     path = OUT / f"{key.lower()}.png"
-                    save_png(path, _halved(read_png(still)))
+                    save_png(path, halved(read_png(still)))
                     print(f"wrote {path.relative_to(ROOT)}", flush=True)
                 if key in ANIMATED:
                     first, last = ANIMATED[key]

@@ -6,7 +6,11 @@
 
 So the fire is lit at one point of the ring and runs round both halves to meet on the far side.
 
-    python tools/make_preset_maps.py [FOLDER]     (numpy only; FOLDER defaults to the extension's maps/)
+    .venv/bin/python -m tools.make_preset_maps [FOLDER]     (from the repository root; FOLDER defaults to the
+                                                            extension's maps/)
+
+The maps are numpy arrays; Blender's image saving writes the PNGs (``tools.images.save_png``), so it runs
+with the bpy module.
 """
 
 import pathlib
@@ -14,10 +18,9 @@ import sys
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tools"))
+from tools.images import save_png
 
-from images import save_png  # noqa: E402
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 SIZE = 128
 RING_RADIUS = 0.34  # in UV units (0.5 reaches the plane's edge)

@@ -5,18 +5,15 @@ Each preset is the extension's default domain settings with the changes in ``REC
 extension's own Add Preset operator (Blender's AddPresetBase), so a shipped preset has exactly the form
 and the completeness of one an artist saves.
 
-    .venv/bin/python tools/make_presets.py
+    .venv/bin/python -m tools.make_presets      (from the repository root)
 """
 
 import os
 import pathlib
 import shutil
-import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:  # the engine's defaults (numpy only), for the recipes
-    sys.path.insert(0, str(ROOT))
 
 # Changes from the default domain settings, per preset (file stem → {property path under the domain: value}).
 # Every preset follows its fuel (Fire Size: Follow the Fuel), so scaling a preset fire's objects scales its
@@ -69,7 +66,7 @@ TEMPEST_SIZE = 2.0
 """k of the Tempest as Add › Fire makes it: its 2.4 m pile over its reference fire's 1.2 m."""
 CAMPFIRE_EMBERS = embers_at_size(CAMPFIRE_SIZE, 15.0)
 """A wood fire crackles: sparks enough that a still shows a handful over the flames (fewer are lost in a shot;
-tools/preset_render.py CAMPFIRE --embers R to judge). The candle sheds none."""
+python -m tools.preset_render CAMPFIRE --embers R to judge). The candle sheds none."""
 
 RECIPES = {
     "Candle": {

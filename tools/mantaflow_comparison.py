@@ -3,7 +3,7 @@ Quick Fire (ours) or Quick Smoke › Fire (Mantaflow), bake, render frame 48 wit
 world and view transform. Writes docs/images/default_cube_glimmer_fire.png and
 docs/images/default_cube_mantaflow.png (and a side-by-side docs/images/default_cube_comparison.png).
 
-    .venv/bin/python tools/mantaflow_comparison.py [OUTDIR]     (needs /usr/bin/blender for Mantaflow)
+    .venv/bin/python -m tools.mantaflow_comparison [OUTDIR]     (from the repository root; needs /usr/bin/blender)
 
 Mantaflow cannot bake in the bpy module (since 4.2), so it bakes in Debian's Blender (3.4) at the same
 resolution as ours; its OpenVDB frames are then shown in this Blender on a Volume object at the Mantaflow
@@ -158,7 +158,6 @@ def main():
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ROOT / "docs" / "images").resolve()
     out.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_compare_user_"))
-    sys.path[:0] = [str(ROOT)]
     with tempfile.TemporaryDirectory() as scratch:
         scratch = pathlib.Path(scratch)
         box = bake_mantaflow(scratch)

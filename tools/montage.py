@@ -1,4 +1,7 @@
-"""Side-by-side montage of PNGs (for comparing renders): tools/montage.py OUT.png A.png B.png … [--columns N]."""
+"""Side-by-side montage of PNGs (for comparing renders, e.g. bench/bench_look.py's stills):
+
+.venv/bin/python -m tools.montage OUT.png A.png B.png … [--columns N]      (from the repository root)
+"""
 
 import argparse
 import os

@@ -2,21 +2,20 @@
 do to it): the preset as Add > Fire builds it, staged by tools/fire_render.py (floor, camera, night sky;
 Blender's default view).
 
-    .venv/bin/python tools/preset_render.py OVERHANG --frames 36 --shown 24 36
-    .venv/bin/python tools/preset_render.py OVERHANG --no-obstacles      # Collision switched off
-    .venv/bin/python tools/preset_render.py CAMPFIRE --smoke 0                   # the preset without smoke
-    .venv/bin/python tools/preset_render.py CAMPFIRE --embers 40                 # more sparks than the preset's
-    .venv/bin/python tools/preset_render.py CANDLE --clip 0.01                   # the cache's Clip at 0.01
-    .venv/bin/python tools/preset_render.py OVERHANG --azimuth 90 --cutaway "Rock Face"   # its side, the rock
-                                                                                 # face cut away
+    .venv/bin/python -m tools.preset_render OVERHANG --frames 36 --shown 24 36
+    .venv/bin/python -m tools.preset_render OVERHANG --no-obstacles      # Collision switched off
+    .venv/bin/python -m tools.preset_render CAMPFIRE --smoke 0                   # the preset without smoke
+    .venv/bin/python -m tools.preset_render CAMPFIRE --embers 40                 # more sparks than the preset's
+    .venv/bin/python -m tools.preset_render CANDLE --clip 0.01                   # the cache's Clip at 0.01
+    .venv/bin/python -m tools.preset_render OVERHANG --azimuth 90 --cutaway "Rock Face"   # its side, the rock
+                                                                                # face cut away
 
-Writes out/preset_render/<preset>[_<variant>]_<frame>.png.
+Run from the repository root. Writes out/preset_render/<preset>[_<variant>]_<frame>.png.
 """
 
 import argparse
 import os
 import pathlib
-import sys
 import tempfile
 
 import numpy as np
@@ -29,7 +28,8 @@ def _bake(
     key, frames, cache, *, obstacles=True, smoke=None, embers=None, resolution=None, clip=None, light_emitters=None
 ):
     import bpy
-    import fire_render
+
+    from tools import fire_render
 
     domain = fire_render.preset_fire(key, frames, cache, resolution)
     settings = domain.fire.domain
@@ -85,11 +85,10 @@ def main():
     parser.add_argument("--out", type=pathlib.Path, default=OUT)
     args = parser.parse_args()
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_render_user_"))
-    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import bpy
-    import fire_render
 
     import blender_fire_addon
+    from tools import fire_render
 
     variant = "".join(
         [

@@ -7,7 +7,6 @@ one tiny frame first: where EEVEE cannot run, the test fails and says why, inste
 run down or skipping.
 """
 
-import pathlib
 import subprocess
 import sys
 import time
@@ -23,11 +22,7 @@ from tests.blender.test_look import (
     _glow_report,
     _render_linear,
 )
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import fire_render  # noqa: E402
+from tools import fire_render
 
 EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1"
 SIZE = (96, 72)

@@ -9,10 +9,7 @@ import subprocess
 import sys
 import zipfile
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import build_extension  # noqa: E402
+from tools import build_extension
 
 MODULE = "bl_ext.user_default.glimmer_fire"
 

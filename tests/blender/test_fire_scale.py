@@ -6,8 +6,6 @@ and glimmer thickness follow the scale, speeds and times its square root, so a f
 follow the baked fire's size (``baked_fire_scale``), and a flow primitive's reach follows its Empty's scale."""
 
 import math
-import pathlib
-import sys
 
 import bpy
 import numpy as np
@@ -17,11 +15,7 @@ from mathutils import Matrix, Vector
 from blender_fire_addon.scene import domains
 from blender_fire_addon.scene.reader import SceneReader
 from tests.support.blender_scenes import frame_path, render, world_density
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import fire_render  # noqa: E402
+from tools import fire_render
 
 pytestmark = pytest.mark.slow  # three bakes of the campfire, the largest over 114 frames
 

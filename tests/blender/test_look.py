@@ -9,8 +9,6 @@ only where bright. What the old material did wrong, and these tests catch: brigh
 
 import math
 import os
-import pathlib
-import sys
 
 import bpy
 import numpy as np
@@ -18,11 +16,7 @@ import pytest
 
 from blender_fire_addon.content import material, preset_scenes
 from tests.support.blender_scenes import frame_path, select_only, world_density
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import fire_render  # noqa: E402
+from tools import fire_render
 
 VIEWS = ("AgX", "Filmic")
 SIZE, SAMPLES = (96, 72), 8

@@ -4,7 +4,6 @@ of which builds its scene, bakes and renders visible fire."""
 import ast
 import os
 import pathlib
-import sys
 
 import bpy
 import numpy as np
@@ -13,12 +12,7 @@ import pytest
 from blender_fire_addon.content import preset_scenes, settings_presets
 from blender_fire_addon.panels.physics import FIRE_PT_domain
 from tests.support.blender_scenes import density_centroid, frame_path, render
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import fire_render  # noqa: E402
-import make_presets  # noqa: E402
+from tools import fire_render, make_presets
 
 SHIPPED = ("Candle", "Torch", "Campfire", "Burning_Ring", "Moving_Torch", "Tempest")
 
@@ -69,11 +63,11 @@ def test_a_shipped_preset_sets_every_setting_it_holds(empty_scene, stem):
 
 def test_shipped_presets_are_complete_and_follow_their_recipes(empty_scene, tmp_path):
     """Every shipped preset sets what Add Preset saves today (a new setting must be added to them), with
-    its recipe's values. If this fails, run `.venv/bin/python tools/make_presets.py`."""
+    its recipe's values. If this fails, run `.venv/bin/python -m tools.make_presets`."""
     for generated in make_presets.write_presets(tmp_path):
         shipped = _assignments(settings_presets.shipped_preset_path(generated.stem))
         fresh = _assignments(generated)
-        assert shipped.keys() == fresh.keys(), f"{generated.stem}: run tools/make_presets.py"
+        assert shipped.keys() == fresh.keys(), f"{generated.stem}: run python -m tools.make_presets"
         for path in make_presets.RECIPES[generated.stem]:
             assert shipped["domain." + path] == pytest.approx(fresh["domain." + path]), path
 

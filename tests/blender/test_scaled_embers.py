@@ -5,8 +5,6 @@ a scene at a unit scale of 0.01 (one unit a centimetre) it sheds the embers of t
 size Add › Fire makes it the Campfire sheds the embers judged on it (radius 2–5 mm)."""
 
 import math
-import pathlib
-import sys
 
 import bpy
 import numpy as np
@@ -17,11 +15,7 @@ from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake.ember_points import read_embers
 from blender_fire_addon.scene import paths
 from blender_fire_addon.scene.units import SceneUnits
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import make_presets  # noqa: E402
+from tools import make_presets
 
 pytestmark = pytest.mark.slow  # four bakes of the campfire
 

@@ -4,7 +4,6 @@ as in one modelled in metres: presets and Quick Fire come out in real size, the 
 metres, and the baked volume, the lights and the preview come back in scene units."""
 
 import pathlib
-import sys
 
 import bpy
 import numpy as np
@@ -19,11 +18,7 @@ from blender_fire_addon.scene.bake_digest import bake_digest
 from blender_fire_addon.scene.reader import SceneReader
 from blender_fire_addon.scene.units import SceneUnits, is_scaled
 from tests.support.blender_scenes import frame_path, render, select_only, world_density
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import fire_render  # noqa: E402
+from tools import fire_render
 
 SHIPPED = ("Candle", "Torch", "Campfire", "Burning_Ring", "Moving_Torch", "Tempest")
 

@@ -2,18 +2,14 @@
 blue sky blue and its brown floor brown (the fixed 8×8×4 palette it replaced made them black and olive)."""
 
 import os
-import pathlib
-import sys
 import tempfile
 
 import numpy as np
 from PIL import Image
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_images_user_"))
+from tools import images
 
-import images  # noqa: E402
+os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_images_user_"))
 
 SKY = (0.03, 0.05, 0.13)
 FLOOR = (0.23, 0.14, 0.08)

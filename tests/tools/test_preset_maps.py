@@ -3,17 +3,16 @@ remade), and they say what the preset needs: a ring of fuel, lit at one point.""
 
 import os
 import pathlib
-import sys
 import tempfile
 
 import numpy as np
 from PIL import Image
 
+from tools import make_preset_maps
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
 
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_maps_user_"))
-import make_preset_maps  # noqa: E402  (it saves the maps with Blender's image saving)
 
 MAPS = ROOT / "blender_fire_addon" / "maps"
 
@@ -26,7 +25,7 @@ def _read_png(path):
 
 def test_the_shipped_maps_are_the_scripts_output(tmp_path):
     for made in make_preset_maps.write_maps(tmp_path):
-        assert np.array_equal(_read_png(made), _read_png(MAPS / made.name)), "run tools/make_preset_maps.py"
+        assert np.array_equal(_read_png(made), _read_png(MAPS / made.name)), "run python -m tools.make_preset_maps"
 
 
 def test_the_fuel_map_is_a_ring_and_the_propagation_map_lights_it_at_one_point():
