@@ -1,28 +1,48 @@
-"""The add-on registers and unregisters cleanly, more than once, and leaves nothing behind."""
+"""The add-on registers and unregisters cleanly, more than once, and leaves nothing behind. The classes checked
+are the class lists ``register()`` iterates, and every Blender class the add-on's modules define is in them."""
+
+import importlib
+import inspect
+import pkgutil
 
 import bpy
 
+import blender_fire_addon
+from blender_fire_addon import addon as registration
 from blender_fire_addon.bake import cli
 from blender_fire_addon.content import settings_presets
 
-OPERATORS = (
-    "quick_fire",
-    "add_flow_primitive",
-    "add_material",
-    "bake",
-    "resume_bake",
-    "free_bake",
-    "add_preset_fire",
-    "load_bake",
-    "domain_preset_add",
-)
+REGISTERED_CLASSES = tuple(cls for part in registration._parts for cls in getattr(part, "classes", ()))
+OPERATORS = tuple(cls for cls in REGISTERED_CLASSES if issubclass(cls, bpy.types.Operator))
+
+
+def _defined_blender_classes():
+    """Every subclass of a Blender type defined in a module of the add-on."""
+    found = set()
+    for module_info in pkgutil.walk_packages(blender_fire_addon.__path__, "blender_fire_addon."):
+        module = importlib.import_module(module_info.name)
+        for value in vars(module).values():
+            defined_here = inspect.isclass(value) and value.__module__ == module.__name__
+            if defined_here and issubclass(value, bpy.types.bpy_struct):
+                found.add(value)
+    return found
+
+
+def _operator_callable(cls):
+    """``bpy.ops.<category>.<name>`` of the operator's bl_idname resolves to a registered operator."""
+    category, name = cls.bl_idname.split(".")
+    try:
+        getattr(getattr(bpy.ops, category), name).get_rna_type()
+        return True
+    except (AttributeError, KeyError):
+        return False
 
 
 def _state():
     return {
-        "operators": [hasattr(bpy.ops.fire, name) and _operator_exists(name) for name in OPERATORS],
+        "classes": {cls.__name__: cls.is_registered for cls in REGISTERED_CLASSES},
+        "operators": {cls.bl_idname: _operator_callable(cls) for cls in OPERATORS},
         "object_property": hasattr(bpy.types.Object, "fire"),
-        "panels": [hasattr(bpy.types, name) for name in ("FIRE_PT_fire", "FIRE_PT_bake", "FIRE_PT_sidebar")],
         "load_handlers": sum(getattr(h, "__name__", "") == "_abandon_bake_on_load" for h in bpy.app.handlers.load_pre),
         "preset_path": settings_presets.SHIPPED_PRESETS in bpy.utils.preset_paths(settings_presets.PRESET_SUBDIR),
         "add_menu": hasattr(bpy.types, "FIRE_MT_add_preset_fire"),
@@ -30,21 +50,17 @@ def _state():
     }
 
 
-def _operator_exists(name):
-    try:
-        getattr(bpy.ops.fire, name).get_rna_type()
-        return True
-    except KeyError:
-        return False
+def test_every_blender_class_the_add_on_defines_is_in_a_class_list_register_iterates():
+    assert set(REGISTERED_CLASSES) == _defined_blender_classes()
+    assert len(REGISTERED_CLASSES) == len(set(REGISTERED_CLASSES))  # none registered twice
 
 
 def test_register_unregister_twice(addon):
     registered = _state()
-    n = len(OPERATORS)
     assert registered == {
-        "operators": [True] * n,
+        "classes": {cls.__name__: True for cls in REGISTERED_CLASSES},
+        "operators": {cls.bl_idname: True for cls in OPERATORS},
         "object_property": True,
-        "panels": [True] * 3,
         "load_handlers": 1,
         "preset_path": True,
         "add_menu": True,
@@ -53,9 +69,9 @@ def test_register_unregister_twice(addon):
     for _ in range(2):
         addon.unregister()
         assert _state() == {
-            "operators": [False] * n,
+            "classes": {cls.__name__: False for cls in REGISTERED_CLASSES},
+            "operators": {cls.bl_idname: False for cls in OPERATORS},
             "object_property": False,
-            "panels": [False] * 3,
             "load_handlers": 0,
             "preset_path": False,
             "add_menu": False,
