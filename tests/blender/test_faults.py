@@ -6,7 +6,8 @@ second Ctrl+C).
 
 Processes run ``tests/support/fire_bake_process.py`` (the command's handler in a separate bpy Python). The
 full disk is a tiny tmpfs where the machine allows mounting one, else a write hook; read-only folders are
-read-only bind mounts (root) or permissions.
+read-only bind mounts where root can mount, else permissions, which root then meets too (it gives up its
+override of them meanwhile): these tests run as root and as any other user, never skipped.
 """
 
 import json
@@ -233,9 +234,7 @@ def test_frames_that_cannot_be_shown_are_a_clear_error_and_the_bake_ends(shot, t
 def test_a_read_only_output_folder_is_refused_in_one_line(shot, tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
-    with read_only(out) as how:
-        if how is None:
-            pytest.skip("no way to make a folder read-only for root here")
+    with read_only(out):
         code, err = _command(capsys, shot.blend, "--frames", "1-3", "--output", out)
     assert code == 1
     assert re.search(
@@ -254,9 +253,7 @@ def test_an_old_bake_that_cannot_be_deleted_is_a_warning_and_the_new_bake_stands
     assert bpy.ops.fire.bake(domain="Fire") == {"FINISHED"}
     # A leftover of this domain that nothing shows (a crash's): a rebake deletes it at once, if it can.
     shutil.copytree(cache / "bake_0001", cache / "bake_0007")
-    with read_only(cache / "bake_0007") as how:
-        if how is None:
-            pytest.skip("no way to make a folder read-only for root here")
+    with read_only(cache / "bake_0007"):
         capfd.readouterr()
         assert bpy.ops.fire.bake(domain="Fire") == {"FINISHED"}
         out = capfd.readouterr().out
