@@ -12,7 +12,6 @@ import pytest
 from blender_fire_addon.scene.bake_digest import bake_digest
 from blender_fire_addon.scene.force_fields import field_objects, ignored_fields
 from blender_fire_addon.scene.reader import SceneReader
-from tests.blender.test_panels import _draw_all
 from tests.support.blender_scenes import (
     add_plane,
     bake,
@@ -22,6 +21,7 @@ from tests.support.blender_scenes import (
     same_grids,
     world_density,
 )
+from tests.support.panel_drawing import draw_all
 
 FRAMES = (1, 24)
 WIND_ON = 13
@@ -203,11 +203,11 @@ def test_fields_the_fire_cannot_follow_are_named_and_left_out(empty_scene, cache
     ignored = dict(ignored_fields(scene, domain))
     assert set(ignored) == {cube, magnet}
     assert "Surface" in ignored[cube] and "Magnetic" in ignored[magnet]
-    labels = _draw_all(domain)["labels"]
+    labels = draw_all(domain)["labels"]
     assert any(cube.name in text and "not supported" in text for text in labels)
     assert any("Force fields acting on the fire: 1" == text for text in labels)
-    assert any("Ignored by the fire" in text for text in _draw_all(magnet)["labels"])
-    assert any("acts on the fire" in text for text in _draw_all(point_wind)["labels"])
+    assert any("Ignored by the fire" in text for text in draw_all(magnet)["labels"])
+    assert any("acts on the fire" in text for text in draw_all(point_wind)["labels"])
 
 
 def test_editing_a_field_marks_the_bake_outdated_but_scrubbing_its_keyframes_does_not(empty_scene, cache_dir):

@@ -14,7 +14,6 @@ from blender_fire_addon.scene.bake_digest import bake_digest
 from blender_fire_addon.scene.domains import domain_grid
 from blender_fire_addon.scene.obstacles import obstacle_objects
 from blender_fire_addon.scene.reader import SceneReader
-from tests.blender.test_panels import _draw_all
 from tests.support.blender_scenes import (
     add_keyframed_shape_key,
     add_plane,
@@ -26,6 +25,7 @@ from tests.support.blender_scenes import (
     same_grids,
     world_density,
 )
+from tests.support.panel_drawing import draw_all
 
 PLATE_Z, PLATE_SIZE = 0.3, 1.2
 FRAMES = (1, 36)
@@ -218,9 +218,9 @@ def test_the_live_preview_keeps_the_chains_under_the_plate(empty_scene, cache_di
 
 def test_the_obstacles_panel_names_them(empty_scene, cache_dir):
     domain = _fire(cache_dir, resolution=16)
-    labels = _draw_all(domain)["labels"]
+    labels = draw_all(domain)["labels"]
     assert any("No obstacles" in text for text in labels)
     plate = _plate()
-    labels = _draw_all(domain)["labels"]
+    labels = draw_all(domain)["labels"]
     assert any(text.endswith("Collision physics): 1") for text in labels) and plate.name in labels
-    assert any("obstacle to the fire" in text for text in _draw_all(plate)["labels"])
+    assert any("obstacle to the fire" in text for text in draw_all(plate)["labels"])

@@ -14,13 +14,13 @@ import time
 import bpy
 import pytest
 
-from tests.blender.test_look import (
-    _assert_reads_as_flame,
-    _displayed,
-    _fire_alone,
-    _flame_report,
-    _glow_report,
-    _render_linear,
+from tests.support.flame_look import (
+    assert_reads_as_flame,
+    displayed,
+    fire_alone,
+    flame_report,
+    glow_report,
+    render_linear,
 )
 from tools import fire_render
 
@@ -83,30 +83,30 @@ def test_eevee_renders_the_fire_and_its_lights(empty_scene, cache_dir, tmp_path)
     assert scene.render.engine == fire_render.EEVEE_ENGINE
 
     started = time.perf_counter()
-    full = _render_linear(scene, tmp_path / "eevee_full.exr")
+    full = render_linear(scene, tmp_path / "eevee_full.exr")
     seconds = time.perf_counter() - started
     lights = [ob for ob in settings.light_collection.objects if ob.type == "LIGHT"]
     for ob in lights:
         ob.hide_render = True
-    unlit = _render_linear(scene, tmp_path / "eevee_unlit.exr")
+    unlit = render_linear(scene, tmp_path / "eevee_unlit.exr")
     for ob in lights:
         ob.hide_render = False
-    _fire_alone(scene)
-    alone = _render_linear(scene, tmp_path / "eevee_fire.exr")
+    fire_alone(scene)
+    alone = render_linear(scene, tmp_path / "eevee_fire.exr")
 
-    fire_pixels = _displayed(scene, alone, "AgX")
-    flame = _flame_report(fire_pixels, fire_pixels.max(axis=2) > 0.1)
-    shown, dark = _displayed(scene, full, "AgX"), _displayed(scene, unlit, "AgX")
+    fire_pixels = displayed(scene, alone, "AgX")
+    flame = flame_report(fire_pixels, fire_pixels.max(axis=2) > 0.1)
+    shown, dark = displayed(scene, full, "AgX"), displayed(scene, unlit, "AgX")
     not_fire = fire_pixels.max(axis=2) <= 0.05
     lit = not_fire & (shown.max(axis=2) > 0.3)
-    glow = _glow_report(shown, lit)
+    glow = glow_report(shown, lit)
     print(
         f"EEVEE ({bpy.app.version_string}) {SIZE[0]}×{SIZE[1]}: {seconds:.1f} s for the first frame; "
         f"flame {flame}; glow {glow}; floor lit {shown[lit].mean() if lit.any() else 0:.3f}, "
         f"unlit {dark[lit].mean() if lit.any() else 0:.3f}"
     )
     assert fire_pixels.max() > 0.2, "EEVEE rendered no fire at all (black): is its volume shader compiled?"
-    _assert_reads_as_flame(flame, "the campfire in EEVEE")
+    assert_reads_as_flame(flame, "the campfire in EEVEE")
     # The floor round the fire glows orange from the fire's lights (not salmon-white), and goes dark without.
     assert glow["count"] >= 20, f"EEVEE: the fire's lights light almost nothing {glow}"
     assert glow["flame_hue"] >= 0.95 and glow["salmon"] <= 0.1, f"EEVEE: floor glow {glow}"

@@ -104,20 +104,20 @@ def test_a_fuel_texture_says_where_a_volume_burns(cube_domain, openvdb):
 
 def test_new_makes_a_procedural_3d_map_the_panel_edits_and_the_viewport_shows(cube_domain):
     from blender_fire_addon.panels import viewport
-    from tests.blender.test_panels import _draw_all
+    from tests.support.panel_drawing import draw_all
 
     cube, domain = cube_domain
     bpy.context.view_layer.objects.active = cube
     assert bpy.ops.fire.new_map_texture(target="FUEL") == {"FINISHED"}
     texture = cube.fire.emitter.fuel_texture
     assert texture.type == "CLOUDS" and cube.fire.emitter.show_map == "FUEL"
-    drawn = {name for name, _ in _draw_all(cube)["props"]}
+    drawn = {name for name, _ in draw_all(cube)["props"]}
     assert {"type", "noise_scale", "noise_depth", "intensity", "show_map"} <= drawn  # its settings, in our panel
 
     texture.type = "BLEND"  # a linear ramp along the object's local X: black at -X, white at +X
     texture = cube.fire.emitter.fuel_texture
     texture.progression = "LINEAR"
-    assert "progression" in {name for name, _ in _draw_all(cube)["props"]}
+    assert "progression" in {name for name, _ in draw_all(cube)["props"]}
     positions, colours = viewport.map_points(cube, "FUEL")
     assert len(positions) > 100 and positions[:, 0].min() > -0.5 and positions[:, 0].max() < 0.5
     brightness = colours[:, 0]

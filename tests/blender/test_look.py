@@ -16,6 +16,15 @@ import pytest
 
 from blender_fire_addon.content import material, preset_scenes
 from tests.support.blender_scenes import frame_path, select_only, world_density
+from tests.support.flame_look import (
+    assert_reads_as_flame,
+    displayed,
+    fire_alone,
+    flame_report,
+    glow_report,
+    hsv,
+    render_linear,
+)
 from tools import fire_render
 
 VIEWS = ("AgX", "Filmic")
@@ -34,99 +43,6 @@ PRESET_BAKES = {
 
 
 # ------------------------------------------------------------------------------------------- helpers
-def _hsv(rgb):
-    """Hue in degrees (−180, 180], red at 0; saturation and value in [0, 1]."""
-    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
-    top, bottom = rgb.max(axis=-1), rgb.min(axis=-1)
-    spread = np.maximum(top - bottom, 1e-9)
-    hue = np.where(top == r, ((g - b) / spread) % 6, np.where(top == g, (b - r) / spread + 2, (r - g) / spread + 4))
-    hue = hue * 60.0
-    saturation = np.where(top > 0, (top - bottom) / np.maximum(top, 1e-9), 0.0)
-    return np.where(hue > 180, hue - 360, hue), saturation, top
-
-
-def _render_linear(scene, path):
-    """Render the current frame; the linear scene-referred image as an EXR at ``path``."""
-    settings = scene.render.image_settings
-    settings.file_format = "OPEN_EXR"
-    scene.render.filepath = str(path)
-    bpy.ops.render.render(write_still=True)
-    return path
-
-
-def _displayed(scene, exr_path, view):
-    """(rows, columns, 3) display sRGB values of a linear EXR as ``view`` shows it (row 0 at the bottom)."""
-    scene.view_settings.view_transform = view
-    scene.view_settings.look = "None"
-    scene.view_settings.exposure = 0.0
-    scene.render.image_settings.file_format = "PNG"
-    scene.render.image_settings.color_depth = "8"
-    png = exr_path.with_name(f"{exr_path.stem}_{view}.png")
-    image = bpy.data.images.load(str(exr_path), check_existing=False)
-    image.save_render(str(png), scene=scene)
-    bpy.data.images.remove(image)
-    shown = bpy.data.images.load(str(png), check_existing=False)
-    shown.colorspace_settings.name = "Non-Color"  # the file's values as they are, not linearised
-    width, height = shown.size
-    pixels = np.empty(width * height * 4, np.float32)
-    shown.pixels.foreach_get(pixels)
-    bpy.data.images.remove(shown)
-    return pixels.reshape(height, width, 4)[:, :, :3]
-
-
-def _fire_alone(scene):
-    """Show only the fire's volume: meshes hidden from the camera, black world."""
-    for ob in scene.objects:
-        if ob.type == "MESH":
-            ob.visible_camera = False
-    scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-
-
-def _flame_report(pixels, mask):
-    hue, saturation, value = (a[mask] for a in _hsv(pixels))
-    if "FIRE_LOOK_REPORT" in os.environ:
-        print(np.histogram(hue, bins=[-180, -160, -30, -10, 0, 10, 20, 25, 30, 40, 50, 65, 180]))
-    bright = value > 0.8
-    warm = (hue >= -10) & (hue <= 65)
-    blue = (hue < -10) & (hue >= -160)  # a candle's blue base, and its violet edge to the red (200°–350°)
-    return {
-        "count": int(mask.sum()),
-        "flame_hue": float(np.mean(warm)),
-        "blue": float(np.mean(blue)),
-        "median_saturation": float(np.median(saturation)),
-        "burnt_white": float(np.mean((saturation < 0.15) & (value > 0.9))),
-        "salmon": float(np.mean(bright & (hue < 25) & (saturation < 0.75))),
-        "bright": float(np.mean(bright)),
-        "bright_hue": float(np.median(hue[bright])) if bright.any() else math.nan,
-        "red": float(np.mean(warm & (hue < 20))),
-        "orange_yellow": float(np.mean(warm & (hue >= 25))),
-    }
-
-
-def _glow_report(pixels, mask):
-    hue, saturation, value = (a[mask] for a in _hsv(pixels))
-    return {
-        "count": int(mask.sum()),
-        "flame_hue": float(np.mean((hue >= -10) & (hue <= 60))),
-        "salmon": float(np.mean((value > 0.75) & (hue < 25) & (saturation < 0.7))),
-    }
-
-
-def _assert_reads_as_flame(report, what, candle=False):
-    """A candle may show its blue base (and violet where it meets the red edge), and its small flame is
-    mostly its yellow-white core, so less saturated."""
-    assert report["count"] >= 40, f"{what}: only {report['count']} fire pixels"
-    blue_allowed = 0.3 if candle else 0.0
-    assert report["flame_hue"] + min(report["blue"], blue_allowed) >= 0.95, f"{what}: hues off flame {report}"
-    assert report["median_saturation"] >= (0.25 if candle else 0.6), f"{what}: washed out {report}"
-    assert report["burnt_white"] <= 0.03, f"{what}: burnt-white {report}"
-    assert report["salmon"] <= 0.03, f"{what}: salmon-pink {report}"
-    assert report["red"] >= 0.05, f"{what}: no red edges {report}"
-    assert report["orange_yellow"] >= 0.05, f"{what}: no orange-yellow body or core {report}"
-    if report["bright"] >= 0.02:  # bright cores are yellow-white, not pink-white
-        assert report["bright_hue"] >= 28, f"{what}: bright core not yellow {report}"
-
-
 def _frame_the_fire(scene, camera, domain):
     """Point the camera at the middle of the domain's box, from the front and a little above, the box
     filling the picture (the stage frames from the floor up, where a candle's flame is a few pixels)."""
@@ -164,23 +80,23 @@ def test_each_preset_fire_reads_as_flame_and_lights_the_floor_orange(empty_scene
     scene = empty_scene
     camera = fire_render.stage(scene, domain, width=SIZE[0], height=SIZE[1], samples=SAMPLES)
     scene.cycles.use_adaptive_sampling = False
-    full = _render_linear(scene, tmp_path / f"{key}_full.exr")  # the stage's view: the floor round the fire
-    _fire_alone(scene)
-    alone_from_stage = _render_linear(scene, tmp_path / f"{key}_fire_staged.exr")
+    full = render_linear(scene, tmp_path / f"{key}_full.exr")  # the stage's view: the floor round the fire
+    fire_alone(scene)
+    alone_from_stage = render_linear(scene, tmp_path / f"{key}_fire_staged.exr")
     _frame_the_fire(scene, camera, domain)
-    alone = _render_linear(scene, tmp_path / f"{key}_fire.exr")
+    alone = render_linear(scene, tmp_path / f"{key}_fire.exr")
     flames, glows = {}, {}
     for view in VIEWS:  # judged once all are rendered, so that a failure leaves every picture in tmp_path
-        fire_pixels = _displayed(scene, alone, view)
-        flames[view] = _flame_report(fire_pixels, fire_pixels.max(axis=2) > 0.1)
+        fire_pixels = displayed(scene, alone, view)
+        flames[view] = flame_report(fire_pixels, fire_pixels.max(axis=2) > 0.1)
         # Where the fire is not, what its lights show: the floor (and the wax) round it.
-        shown = _displayed(scene, full, view)
-        not_fire = _displayed(scene, alone_from_stage, view).max(axis=2) <= 0.05
-        glows[view] = _glow_report(shown, not_fire & (shown.max(axis=2) > 0.3))
+        shown = displayed(scene, full, view)
+        not_fire = displayed(scene, alone_from_stage, view).max(axis=2) <= 0.05
+        glows[view] = glow_report(shown, not_fire & (shown.max(axis=2) > 0.3))
     if "FIRE_LOOK_REPORT" in os.environ:
         print(key, flames, glows)
     for view in VIEWS:
-        _assert_reads_as_flame(flames[view], f"{key} under {view}", candle=key == "CANDLE")
+        assert_reads_as_flame(flames[view], f"{key} under {view}", candle=key == "CANDLE")
         if key == "CANDLE":  # its blue base shows: the bake wrote the temperature grid it reads (16 %; 0 without)
             assert flames[view]["blue"] >= 0.05, f"{key} under {view}: no blue base {flames[view]}"
         # The floor glows orange, not salmon-white (the old lights turned a third of it salmon under AgX);
@@ -208,14 +124,14 @@ def test_quick_fire_on_the_default_cube_reads_as_flame_in_the_default_scene(addo
         scene.cycles.volume_biased = True
     scene.render.resolution_x, scene.render.resolution_y = SIZE
     scene.render.resolution_percentage = 100
-    with_fire = _render_linear(scene, tmp_path / "cube_fire.exr")
+    with_fire = render_linear(scene, tmp_path / "cube_fire.exr")
     domain.hide_render = True
-    without = _render_linear(scene, tmp_path / "cube.exr")
+    without = render_linear(scene, tmp_path / "cube.exr")
     for view in VIEWS:
-        shown, plain = _displayed(scene, with_fire, view), _displayed(scene, without, view)
+        shown, plain = displayed(scene, with_fire, view), displayed(scene, without, view)
         fire = np.abs(shown - plain).max(axis=2) > 0.15  # where the fire changes the picture
         assert fire.mean() >= 0.01, f"under {view}: the fire covers {fire.mean():.1%} of the picture"
-        hue, saturation, value = (a[fire] for a in _hsv(shown))
+        hue, saturation, value = (a[fire] for a in hsv(shown))
         assert np.mean((hue >= -10) & (hue <= 65)) >= 0.95, f"under {view}: fire hue {np.median(hue):.0f}°"
         assert np.median(saturation) >= 0.6, f"under {view}: washed out, saturation {np.median(saturation):.2f}"
         assert np.mean((saturation < 0.15) & (value > 0.9)) <= 0.03, f"under {view}: burnt white"

@@ -2,33 +2,12 @@
 are greyed out while it bakes. (Headless Blender has no window to draw into, so each panel's draw() runs
 against a layout that records what it is asked to show.)"""
 
-from types import SimpleNamespace
-
 import bpy
 import pytest
 
-from blender_fire_addon import panels
 from blender_fire_addon.bake.session import BakeSession
 from tests.support.blender_scenes import add_sphere, quick_fire, select_only
-from tests.support.recording_layout import RecordingLayout
-
-
-def _draw_all(obj):
-    """Draw every Physics panel whose poll accepts ``obj`` (and the sidebar); what they showed."""
-    context = SimpleNamespace(object=obj, active_object=obj, scene=bpy.context.scene)
-    record = {"panels": []}
-    for cls in panels.classes:
-        if not issubclass(cls, bpy.types.Panel) or cls.bl_region_type == "HEADER":  # menus, the preset menu
-            continue
-        if getattr(cls, "bl_space_type", "") == "PROPERTIES" and not cls.poll(context):
-            continue
-        layout = RecordingLayout(record)
-        panel = SimpleNamespace(layout=layout, settings_enabled=getattr(cls, "settings_enabled", None))
-        if hasattr(cls, "settings_layout"):  # the panel's own method, on the stand-in panel
-            panel.settings_layout = cls.settings_layout.__get__(panel)
-        cls.draw(panel, context)
-        record["panels"].append((cls.__name__, layout.enabled))
-    return record
+from tests.support.panel_drawing import draw_all
 
 
 @pytest.fixture
@@ -42,7 +21,7 @@ def fire_scene(empty_scene, cache_dir):
 
 def test_each_role_gets_its_panels(fire_scene):
     domain, sphere, vortex = fire_scene
-    shown = {name for name, _ in _draw_all(domain)["panels"]}
+    shown = {name for name, _ in draw_all(domain)["panels"]}
     assert {
         "FIRE_PT_fire",
         "FIRE_PT_domain",
@@ -53,17 +32,17 @@ def test_each_role_gets_its_panels(fire_scene):
         "FIRE_PT_sidebar",
     } <= shown
     assert "FIRE_PT_emitter" not in shown
-    assert {"FIRE_PT_emitter", "FIRE_PT_emitter_maps"} <= {n for n, _ in _draw_all(sphere)["panels"]}
+    assert {"FIRE_PT_emitter", "FIRE_PT_emitter_maps"} <= {n for n, _ in draw_all(sphere)["panels"]}
     sphere.fire.emitter.emission = "VOLUME"
-    _draw_all(sphere)
-    flow = _draw_all(vortex)
+    draw_all(sphere)
+    flow = draw_all(vortex)
     assert "FIRE_PT_flow" in {n for n, _ in flow["panels"]}
     assert ("core_radius", True) in flow["props"]
 
 
 def test_the_look_panel_shows_the_materials_colour_ramp(fire_scene):
     domain, _, _ = fire_scene
-    record = _draw_all(domain)
+    record = draw_all(domain)
     assert record["ramps"] == ["Fire Colour"]
     assert "fire.bake" in record["operators"] and "fire.free_bake" in record["operators"]
 
@@ -72,12 +51,12 @@ def test_settings_are_greyed_out_while_baking(fire_scene):
     domain, sphere, _ = fire_scene
     session = BakeSession.start(bpy.context, domain)
     try:
-        record = _draw_all(domain)
+        record = draw_all(domain)
         greyed = dict(record["panels"])
         assert not greyed["FIRE_PT_domain"] and not greyed["FIRE_PT_domain_field"] and not greyed["FIRE_PT_lights"]
         assert record["progress"] and "fire.bake" not in record.get("operators", [])
-        assert not dict(_draw_all(sphere)["panels"])["FIRE_PT_emitter"]
+        assert not dict(draw_all(sphere)["panels"])["FIRE_PT_emitter"]
     finally:
         session.cancel()
         session.finish()
-    assert dict(_draw_all(domain)["panels"])["FIRE_PT_domain"]
+    assert dict(draw_all(domain)["panels"])["FIRE_PT_domain"]

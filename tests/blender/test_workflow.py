@@ -13,7 +13,6 @@ from blender_fire_addon.bake import vdb_io
 from blender_fire_addon.bake.session import BakeSession, can_resume
 from blender_fire_addon.scene import paths, words
 from blender_fire_addon.scene.bake_digest import bake_digest
-from tests.blender.test_panels import _draw_all
 from tests.support.blender_scenes import (
     add_sphere,
     bake,
@@ -23,6 +22,7 @@ from tests.support.blender_scenes import (
     quick_fire,
     select_only,
 )
+from tests.support.panel_drawing import draw_all
 from tests.support.recording_layout import RecordingLayout
 
 
@@ -87,7 +87,7 @@ def test_an_unsaved_file_bakes_into_a_temporary_folder_that_moves_beside_it_on_s
     temporary = paths.absolute_path(settings.bake_directory)
     assert paths.is_temporary(temporary) and os.path.isfile(bake_folder.frame_file(temporary, 3))
     assert temporary.startswith(os.path.normpath(bpy.app.tempdir))  # Blender removes it when it quits
-    labels = _draw_all(domain)["labels"]
+    labels = draw_all(domain)["labels"]
     assert any("In a temporary folder until the file is saved" in text for text in labels)
 
     blend = tmp_path / "shot" / "fire.blend"
@@ -145,7 +145,7 @@ def test_resume_continues_a_cancelled_bake_and_gives_the_full_bakes_frames(empty
     folder = paths.absolute_path(domain.fire.domain.bake_directory)
     assert [f for f in range(1, last + 1) if os.path.isfile(bake_folder.state_file(folder, f))] == [last]
     assert can_resume(bpy.context.scene, domain) and bpy.ops.fire.resume_bake.poll()
-    assert any(call[0] == "fire.resume_bake" for call in _draw_all(domain)["operator_calls"])
+    assert any(call[0] == "fire.resume_bake" for call in draw_all(domain)["operator_calls"])
 
     assert bpy.ops.fire.resume_bake(domain=domain.name) == {"FINISHED"}
     settings = domain.fire.domain
@@ -186,7 +186,7 @@ def test_edits_mark_the_bake_outdated_but_scrubbing_and_keyframes_do_not(empty_s
     scene = bpy.context.scene
 
     def outdated():
-        return any(text.startswith("Outdated") for text in _draw_all(domain)["labels"])
+        return any(text.startswith("Outdated") for text in draw_all(domain)["labels"])
 
     assert domain.fire.domain.baked_digest == bake_digest(scene, domain) and not outdated()
     for frame in (1, 3, 4):  # the animated value changes as the frame does: the bake is not outdated by it
@@ -208,7 +208,7 @@ def test_edits_mark_the_bake_outdated_but_scrubbing_and_keyframes_do_not(empty_s
         if undo is not None:
             undo()
             assert not outdated()
-    assert not any(call[0] == "fire.resume_bake" for call in _draw_all(domain).get("operator_calls", []))
+    assert not any(call[0] == "fire.resume_bake" for call in draw_all(domain).get("operator_calls", []))
 
 
 def test_free_is_greyed_out_when_nothing_is_baked(empty_scene, cache_dir):
@@ -250,7 +250,7 @@ def test_the_panel_shows_the_bakes_size_on_disk(empty_scene, cache_dir):
     bake(domain)
     folder = paths.absolute_path(domain.fire.domain.bake_directory)
     size = sum(os.path.getsize(os.path.join(folder, name)) for name in os.listdir(folder))
-    labels = _draw_all(domain)["labels"]
+    labels = draw_all(domain)["labels"]
     shown = [text for text in labels if text.startswith("Baked frames 1–3")]
     assert shown and f"{size / 1e3:.0f} KB on disk" in shown[0]
 
@@ -272,7 +272,7 @@ def test_labels_with_values_go_through_translation_whole(empty_scene, cache_dir,
     bake(domain)
     for obj in (domain, sphere):
         select_only(obj)
-        for call in _draw_all(obj)["label_calls"]:
+        for call in draw_all(obj)["label_calls"]:
             text = call.get("text", "")
             if call.get("translate", True):
                 assert "Kiln 7" not in text and not any(c.isdigit() for c in text), text
@@ -304,10 +304,10 @@ def test_a_longer_frame_range_is_not_outdated_and_resume_bakes_the_rest(empty_sc
     settings = domain.fire.domain
     assert not bpy.ops.fire.resume_bake.poll()  # baked to its end
     settings.frame_end = 6
-    assert not any(text.startswith("Outdated") for text in _draw_all(domain)["labels"])
+    assert not any(text.startswith("Outdated") for text in draw_all(domain)["labels"])
     assert bpy.ops.fire.resume_bake.poll()
     assert bpy.ops.fire.resume_bake() == {"FINISHED"}
     assert (settings.baked_frame_start, settings.baked_frame_end) == (1, 6)
     assert os.path.isfile(frame_path(domain, 6))
     settings.frame_start = 2  # a later start is another simulation
-    assert any(text.startswith("Outdated") for text in _draw_all(domain)["labels"])
+    assert any(text.startswith("Outdated") for text in draw_all(domain)["labels"])

@@ -7,7 +7,7 @@ import pytest
 
 from blender_fire_addon.core import Simulation, SurfaceSource, shapes
 from blender_fire_addon.core.validation import FireSettingsError, StateError
-from tests.core.test_simulation import busy_scene
+from tests.support.settings import busy_scene
 
 
 @pytest.fixture(scope="module")

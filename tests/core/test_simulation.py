@@ -7,7 +7,6 @@ from blender_fire_addon.core import (
     FieldSettings,
     FireSettings,
     FireSizeSettings,
-    FlowPrimitive,
     GlimmerFrame,
     GlimmerSettings,
     Simulation,
@@ -17,25 +16,7 @@ from blender_fire_addon.core import (
     shapes,
 )
 from blender_fire_addon.core.glimmers import CHAIN_FIELDS, SCALAR_FIELDS, VECTOR_FIELDS
-from tests.support.settings import AS_GIVEN, NO_PUFFING
-
-
-def busy_scene(seed=11):
-    settings = FireSettings(
-        seed=seed,
-        field=FieldSettings(
-            primitives=(FlowPrimitive("VORTEX", (0, 0, 0.6), 1.0, 0.8), FlowPrimitive("SINK", (0.3, 0, 1.0), 0.5, 0.5))
-        ),
-        vortices=VortexParticleSettings(rate=60.0),
-    )
-    vertices, tris, uvs = shapes.plane((1, 1), (6, 6))
-    fuel = np.random.default_rng(0).random((16, 16))
-    # One source emits at a rate, the other with the old count per step: both stay deterministic.
-    sources = [
-        SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel, glimmer_rate=1200.0),
-        VolumeSource(*shapes.box((0.3, 0.3, 0.3), (0, 0, 0.2))[:2], glimmers_per_step=(2, 5)),
-    ]
-    return Simulation(settings, sources)
+from tests.support.settings import AS_GIVEN, NO_PUFFING, busy_scene
 
 
 def glimmer_arrays(sim):

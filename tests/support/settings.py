@@ -1,12 +1,19 @@
 """Small scene builders shared by the core tests."""
 
+import numpy as np
+
 from blender_fire_addon.core import (
     FieldSettings,
     FireSettings,
     FireSizeSettings,
+    FlowPrimitive,
     GlimmerSettings,
     PuffSettings,
+    Simulation,
+    SurfaceSource,
+    VolumeSource,
     VortexParticleSettings,
+    shapes,
 )
 
 CALM_FIELD = FieldSettings(buoyancy=0.0, noise_amplitude=0.0)
@@ -31,10 +38,28 @@ def calm_settings(*, wind=(0.0, 0.0, 0.0), glimmers=None, time_step=0.01, seed=0
     )
 
 
+def busy_scene(seed=11) -> Simulation:
+    """A simulation with some of everything: flow primitives, vortex particles, a fuel-mapped surface source
+    and a volume source."""
+    settings = FireSettings(
+        seed=seed,
+        field=FieldSettings(
+            primitives=(FlowPrimitive("VORTEX", (0, 0, 0.6), 1.0, 0.8), FlowPrimitive("SINK", (0.3, 0, 1.0), 0.5, 0.5))
+        ),
+        vortices=VortexParticleSettings(rate=60.0),
+    )
+    vertices, tris, uvs = shapes.plane((1, 1), (6, 6))
+    fuel = np.random.default_rng(0).random((16, 16))
+    # One source emits at a rate, the other a count per step: both stay deterministic.
+    sources = [
+        SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel, glimmer_rate=1200.0),
+        VolumeSource(*shapes.box((0.3, 0.3, 0.3), (0, 0, 0.2))[:2], glimmers_per_step=(2, 5)),
+    ]
+    return Simulation(settings, sources)
+
+
 def chi_square(observed, expected) -> float:
     """Pearson's statistic Σ (O − E)² / E over bins."""
-    import numpy as np
-
     observed, expected = np.asarray(observed, float), np.asarray(expected, float)
     return float(((observed - expected) ** 2 / expected).sum())
 
