@@ -18,6 +18,7 @@ from bpy.props import (
     StringProperty,
 )
 
+from . import core
 from .bake.cache_options import (
     PRECISION_COMPACT,
     PRECISION_FULL,
@@ -34,7 +35,6 @@ from .core import (
     EmberSettings,
     FieldSettings,
     FireSettings,
-    FireSizeSettings,
     FlowPrimitive,
     GlimmerSettings,
     LightTableSettings,
@@ -49,7 +49,7 @@ from .scene.units import SceneUnits
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
-_SIZE, _PUFF = FireSizeSettings(), PuffSettings()
+_SIZE, _PUFF = core.FireSizeSettings(), PuffSettings()  # core.: a PropertyGroup below has the same name
 _D, _L, _S, _E = DensitySettings(), LightTableSettings(), SmokeSettings(), EmberSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 _CACHE = CacheOptions()
@@ -451,7 +451,7 @@ SIZE_MODE_ITEMS = (
 )
 
 
-class FireSizeProperties(bpy.types.PropertyGroup):
+class FireSizeSettings(bpy.types.PropertyGroup):
     """How big the fire is: the other settings describe a reference fire, scaled to this one (lengths in
     proportion, speeds and times as the square root: Froude similarity)."""
 
@@ -485,7 +485,7 @@ class FireSizeProperties(bpy.types.PropertyGroup):
     )
 
 
-class FirePuffProperties(bpy.types.PropertyGroup):
+class FirePuffSettings(bpy.types.PropertyGroup):
     """Puffing: a ring vortex shed near the fire's base once per period pinches the flame's top off."""
 
     strength: FloatProperty(
@@ -1090,8 +1090,8 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     glimmers: PointerProperty(type=FireGlimmerSettings)
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
-    size: PointerProperty(type=FireSizeProperties)
-    puffing: PointerProperty(type=FirePuffProperties)
+    size: PointerProperty(type=FireSizeSettings)
+    puffing: PointerProperty(type=FirePuffSettings)
     density: PointerProperty(type=FireDensitySettings)
     smoke: PointerProperty(type=FireSmokeSettings)
     embers: PointerProperty(type=FireEmberSettings)
@@ -1515,8 +1515,8 @@ classes = (
     FireGlimmerSettings,
     FireFieldSettings,
     FireVortexSettings,
-    FireSizeProperties,
-    FirePuffProperties,
+    FireSizeSettings,
+    FirePuffSettings,
     FireDensitySettings,
     FireSmokeSettings,
     FireEmberSettings,
