@@ -104,7 +104,7 @@ def time_core(scene, domain, frames, folder):
 
 
 def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, frames, folder):
-    source = SurfaceSource(mesh.vertices, mesh.triangles, glimmers_per_step=(e.glimmers_min, e.glimmers_max))
+    source = SurfaceSource(mesh.vertices, mesh.triangles, glimmer_rate=e.glimmer_rate)
     sim = Simulation(fire, [source])
     box = light_bounds(source.world_vertices(), fire, density, grid)
     for frame in range(1, frames + 1):

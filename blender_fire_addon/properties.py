@@ -54,11 +54,6 @@ _D, _L, _S, _E = DensitySettings(), LightTableSettings(), SmokeSettings(), Ember
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 _CACHE = CacheOptions()
 
-SETTINGS_VERSION = 1
-"""What a domain's settings mean. 0: made before emission rates and fire sizes, baked as they were made
-(glimmers and vortices per step, no Froude scaling, no puffing); 1: rates per m² and second, a fire size,
-puffing. New domains get the current version (``_role_changed``); files made before keep 0."""
-
 LIGHT_STRENGTH = _L.strength
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
 
@@ -319,22 +314,6 @@ class FireVortexSettings(bpy.types.PropertyGroup):
         description="Vortices born per second on each square metre of the emitters, for the reference fire "
         "(a larger fire gets larger vortices, and fewer per square metre). 0 switches the vortex "
         "field off",
-    )
-    per_step_min: IntProperty(
-        name="Vortices per Step Min",
-        default=0,
-        min=0,
-        max=10000,
-        soft_max=20,
-        description="Files made before vortex rates: fewest vortices born per simulation step",
-    )
-    per_step_max: IntProperty(
-        name="Max",
-        default=2,
-        min=0,
-        max=10000,
-        soft_max=20,
-        description="Files made before vortex rates: most vortices born per step",
     )
     strength: FloatProperty(
         name="Strength",
@@ -1079,14 +1058,6 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     )
     field_weights: PointerProperty(type=FireFieldWeights)
 
-    settings_version: IntProperty(
-        name="Settings Version",
-        default=0,
-        min=0,
-        options=READ_ONCE,
-        description="What the settings mean (see properties.SETTINGS_VERSION): files made before emission rates "
-        "and fire sizes keep 0 and bake as they did",
-    )
     glimmers: PointerProperty(type=FireGlimmerSettings)
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
@@ -1306,22 +1277,6 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         soft_max=10000,
         description="Glimmers born per second in each cubic metre inside the mesh, for the reference fire",
     )
-    glimmers_min: IntProperty(
-        name="Glimmers per Step Min",
-        default=12,
-        min=0,
-        max=100000,
-        soft_max=200,
-        description="Files made before glimmer rates: fewest glimmers born per simulation step",
-    )
-    glimmers_max: IntProperty(
-        name="Max",
-        default=20,
-        min=0,
-        max=100000,
-        soft_max=200,
-        description="Files made before glimmer rates: most glimmers born per simulation step",
-    )
 
     fuel_image: PointerProperty(
         name="Fuel Map",
@@ -1481,7 +1436,6 @@ class FireFlowSettings(bpy.types.PropertyGroup):
 def _role_changed(self, context):
     obj = self.id_data
     if self.role == "DOMAIN":
-        self.domain.settings_version = SETTINGS_VERSION  # a new domain: the settings' current meaning
         if not self.domain.cache_directory:
             self.domain.cache_directory = default_cache_directory(obj.name)
     if self.role in {"DOMAIN", "FLOW"} and not self.defaults_in_scene_units:

@@ -32,7 +32,6 @@ PRESET_VALUES = (
     "domain.resolution",
     "domain.steps_per_frame",
     "domain.max_glimmers",
-    "domain.settings_version",
     "domain.glimmers",
     "domain.field",
     "domain.vortices",

@@ -10,7 +10,7 @@ from ..core.settings import substeps_for
 from ..scene import paths
 from ..scene.bake_digest import bake_digest
 from ..scene.domains import linked_domain
-from ..scene.engine_settings import WEIGHT_NAMES, uses_rates
+from ..scene.engine_settings import WEIGHT_NAMES
 from ..scene.force_fields import field_objects, ignored_fields, why_ignored
 from ..scene.obstacles import has_collision, obstacle_objects
 from ..scene.reader import step_seconds
@@ -136,9 +136,6 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
     def draw(self, context):
         layout = self.settings_layout(context)
         d = context.object.fire.domain
-        if not uses_rates(d):
-            layout.label(text="Made before fire sizes: the settings are taken as they are", icon="INFO")
-            return
         size = d.size
         layout.prop(size, "mode")
         sub = layout.column()
@@ -157,10 +154,6 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
 class FIRE_PT_domain_puffing(DomainSubPanel, bpy.types.Panel):
     bl_label = "Puffing Rings"
     bl_parent_id = "FIRE_PT_domain_size"
-
-    @classmethod
-    def poll(cls, context):
-        return super().poll(context) and uses_rates(context.object.fire.domain)
 
     def draw(self, context):
         layout = self.settings_layout(context)
@@ -213,10 +206,7 @@ class FIRE_PT_domain_vortices(DomainSubPanel, bpy.types.Panel):
         layout = self.settings_layout(context)
         d = context.object.fire.domain
         v = d.vortices
-        if uses_rates(d):
-            layout.prop(v, "rate")
-        else:  # a file made before rates keeps its count per step
-            draw_range(layout, v, "per_step_min", "per_step_max")
+        layout.prop(v, "rate")
         layout.prop(v, "strength")
         draw_range(layout, v, "power_min", "power_max")
         draw_range(layout, v, "radius_min", "radius_max")
@@ -226,7 +216,6 @@ class FIRE_PT_domain_vortices(DomainSubPanel, bpy.types.Panel):
         layout.prop(v, "wander_rate")
         layout.prop(v, "power_variation")
         layout.prop(v, "max_count")
-        d = context.object.fire.domain
         layout.prop(d, "vortex_born_from", text="Born From")
         if d.vortex_born_from == "OBJECT":
             layout.prop(d, "vortex_source_object", text="Object")
@@ -555,10 +544,7 @@ class FIRE_PT_emitter(FirePhysicsPanel, bpy.types.Panel):
         e = context.object.fire.emitter
         layout.prop(e, "domain")
         layout.prop(e, "emission")
-        if e.domain is not None and not uses_rates(e.domain.fire.domain):  # made before rates
-            draw_range(layout, e, "glimmers_min", "glimmers_max")
-        else:
-            layout.prop(e, "volume_glimmer_rate" if e.emission == "VOLUME" else "glimmer_rate")
+        layout.prop(e, "volume_glimmer_rate" if e.emission == "VOLUME" else "glimmer_rate")
         layout.prop(e, "fuel_strength")
         col = layout.column(align=True)
         col.prop(e, "ignition_time")

@@ -28,7 +28,6 @@ ORDERED_PAIRS = (
     ("glimmers", "interval_min", "interval_max"),
     ("glimmers", "speed_min", "speed_max"),
     ("glimmers", "mass_min", "mass_max"),
-    ("vortices", "per_step_min", "per_step_max"),
     ("vortices", "power_min", "power_max"),
     ("vortices", "radius_min", "radius_max"),
     ("vortices", "lifetime_min", "lifetime_max"),
@@ -67,15 +66,6 @@ def check_setting_ranges(domain_settings):
                 f"{_label(group, low_name)} ({low:g}) is larger than its maximum ({high:g}): "
                 f"raise the maximum or lower the minimum"
             )
-
-
-def check_emitter_ranges(emitter_obj):
-    e = emitter_obj.fire.emitter
-    if e.glimmers_min > e.glimmers_max:
-        raise FireProblem(
-            f'"{emitter_obj.name}": Glimmers per Step Min ({e.glimmers_min}) is larger than '
-            f"its maximum ({e.glimmers_max})"
-        )
 
 
 def check_flow_primitive(flow_obj, metres_per_unit: float = 1.0):

@@ -45,18 +45,9 @@ def flow_primitive(flow_obj, units: SceneUnits = METRES) -> FlowPrimitive:
     )
 
 
-def uses_rates(domain_settings) -> bool:
-    """False for domains made before emission rates and fire sizes (settings version 0): they bake as they
-    were made, with counts per step, no scaling and no puffing."""
-    return domain_settings.settings_version >= 1
-
-
-def emitter_emission(obj):
-    """How many glimmers the emitter makes now: its rate per m² (m³) and second, or, under a domain made
-    before rates, its old (min, max) count per step (a tuple: ``SurfaceSource.set_emission`` tells them apart)."""
+def emitter_emission(obj) -> float:
+    """How many glimmers the emitter makes now: its rate per m² (per m³ inside a volume) and second."""
     e = obj.fire.emitter
-    if e.domain is not None and not uses_rates(e.domain.fire.domain):
-        return (e.glimmers_min, e.glimmers_max)
     return e.volume_glimmer_rate if e.emission == "VOLUME" else e.glimmer_rate
 
 
@@ -86,7 +77,6 @@ def fire_settings(
             domain_settings.puffing,
         )
     )
-    current = uses_rates(domain_settings)
     return FireSettings(
         time_step=time_step,
         seed=domain_settings.seed,
@@ -118,11 +108,9 @@ def fire_settings(
             reference_diameter=size.reference_diameter,
             reference_flame_height=size.reference_flame_height,
             flame_height=size.flame_height,
-        )
-        if current
-        else FireSizeSettings(mode="FIXED"),
+        ),
         puffing=PuffSettings(
-            strength=puff.strength if current else 0.0,
+            strength=puff.strength,
             frequency=puff.frequency,
             ring_radius=puff.ring_radius,
             core_radius=min(puff.core_radius, puff.reach),
@@ -134,7 +122,6 @@ def fire_settings(
         ),
         vortices=VortexParticleSettings(
             rate=v.rate,
-            per_step=None if current else (v.per_step_min, v.per_step_max),
             strength=v.strength,
             power_multiplier=(v.power_min, v.power_max),
             radius=(v.radius_min, v.radius_max),

@@ -57,8 +57,8 @@ class ObstacleGeometry:
 @dataclass
 class StepInput:
     settings: FireSettings
-    emissions: list  # per source: its glimmer rate (per m² or m³ and second), or an old
-    # (min, max) count per step (a tuple), as ``set_emission`` takes it
+    emissions: list  # per source: its glimmer rate (per m² or m³ and second), or a (min, max) count per step
+    # (a tuple), as ``set_emission`` takes it
     geometry: list  # per source: SourceGeometry (a surface's world mesh, a volume's transform)
     ignition: list = field(default_factory=list)  # per source: (propagation, ignition, burn duration, fuel strength)
     maps: list = field(default_factory=list)  # per source: (fuel, propagation) pixels when they changed, or None

@@ -92,7 +92,6 @@ class SceneReader:
             )
         for obj in emitter_objects:
             checks.check_emitter_type(obj)
-            checks.check_emitter_ranges(obj)
         self.emitter_objects = emitter_objects
         self.emitters = [emitter_reading(obj) for obj in emitter_objects]
         self.flow_objects = flow_objects_of(scene, domain)
@@ -191,11 +190,9 @@ class SceneReader:
             raise problem_from(exc, "The light settings") from None
 
     def read_step(self, depsgraph=None) -> StepInput:
-        """The step's inputs as the scene is now: settings, each source's glimmer counts, ignition, geometry, and
+        """The step's inputs as the scene is now: settings, each source's glimmer rate, ignition, geometry, and
         its maps when they show another image (as evaluated in ``depsgraph``, default: the view layer's)."""
         checks.check_setting_ranges(self.settings)
-        for reading in self.emitters:
-            checks.check_emitter_ranges(reading.obj)
         for obj in self.flow_objects:
             checks.check_flow_primitive(obj, self.units.metres)
         depsgraph = depsgraph or self.view_layer.depsgraph

@@ -92,13 +92,12 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
     metres. Raises FireProblem."""
     obj = reading.obj
     e = obj.fire.emitter
-    emission = emitter_emission(obj)
     common = dict(
         propagation_time=e.propagation_time,
         ignition_time=e.ignition_time,
         burn_duration=e.burn_duration,
         name=obj.name,
-        **({"glimmers_per_step": emission} if isinstance(emission, tuple) else {"glimmer_rate": emission}),
+        glimmer_rate=emitter_emission(obj),
     )
     subject = f'"{obj.name}"'
     if reading.kind == "VOLUME":

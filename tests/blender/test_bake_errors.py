@@ -127,11 +127,6 @@ def test_settings_whose_minimum_exceeds_their_maximum(sphere_domain, cache_dir):
     glimmers.length_min, glimmers.length_max = 9, 8
     with pytest.raises(RuntimeError, match=r"Chain Length Min \(9\) is larger than its maximum \(8\)"):
         bake(sphere_domain)
-    glimmers.length_min = 4
-    emitter = next(ob for ob in bpy.data.objects if ob.fire.role == "EMITTER")
-    emitter.fire.emitter.glimmers_min = 50
-    with pytest.raises(RuntimeError, match=r"Glimmers per Step Min \(50\) is larger than its maximum"):
-        bake(sphere_domain)
     _assert_nothing_written(sphere_domain, cache_dir)
 
 

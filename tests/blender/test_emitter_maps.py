@@ -11,7 +11,6 @@ from tests.support.blender_scenes import add_plane, bake, frame_path, new_image,
 def plane_domain(empty_scene, cache_dir):
     plane = add_plane(size=2.0)  # UVs: u along x from -1 (u = 0) to +1 (u = 1)
     domain = quick_fire(plane, cache_dir=cache_dir, resolution=32, frames=(1, 12))
-    plane.fire.emitter.glimmers_min, plane.fire.emitter.glimmers_max = 30, 40
     return plane, domain
 
 
@@ -64,7 +63,6 @@ def cube_domain(empty_scene, cache_dir):
     cube = bpy.context.active_object
     domain = quick_fire(cube, cache_dir=cache_dir, resolution=32, frames=(1, 8))
     cube.fire.emitter.emission = "VOLUME"
-    cube.fire.emitter.glimmers_min, cube.fire.emitter.glimmers_max = 30, 40
     return cube, domain
 
 

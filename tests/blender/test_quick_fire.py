@@ -156,7 +156,6 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     select_only(add_sphere())
     bpy.ops.fire.quick_fire()
     settings = bpy.context.active_object.fire.domain
-    assert engine_settings.uses_rates(settings)  # a new domain: rates, sizes and puffing
     ours = _flat(engine_settings.fire_settings(settings, 1 / 48, []).as_dict())
     engine = _flat(FireSettings(time_step=1 / 48).as_dict())
     assert ours.keys() == engine.keys()
@@ -172,27 +171,3 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     assert lights.cells == LightTableSettings().cells
     assert lights.strength == LightTableSettings().strength == 1  # as bright as the material glows
     assert lights.jitter == pytest.approx(LightTableSettings().jitter)
-
-
-def test_a_domain_made_before_rates_bakes_as_it_was_made(empty_scene):
-    """Settings version 0 (files made before emission rates and fire sizes): counts per step, no scaling, no
-    puffing, whatever the new properties hold; a new domain gets the current version."""
-    from blender_fire_addon.properties import SETTINGS_VERSION
-    from blender_fire_addon.scene import engine_settings
-    from blender_fire_addon.scene.sources import emitter_reading, emitter_source
-
-    sphere = add_sphere()
-    select_only(sphere)
-    bpy.ops.fire.quick_fire()
-    domain = bpy.context.active_object
-    settings = domain.fire.domain
-    assert settings.settings_version == SETTINGS_VERSION
-    assert engine_settings.emitter_emission(sphere) == pytest.approx(sphere.fire.emitter.glimmer_rate)
-    settings.settings_version = 0  # as a file saved before the property existed reads
-    sphere.fire.emitter.glimmers_min, sphere.fire.emitter.glimmers_max = 12, 20
-    settings.vortices.per_step_min, settings.vortices.per_step_max = 0, 2
-    old = engine_settings.fire_settings(settings, 1 / 48, [])
-    assert old.size.mode == "FIXED" and old.puffing.strength == 0.0 and old.vortices.per_step == (0, 2)
-    assert engine_settings.emitter_emission(sphere) == (12, 20)
-    source = emitter_source(emitter_reading(sphere), bpy.context.evaluated_depsgraph_get(), 1)
-    assert source.emission_mode == "PER_STEP" and source.glimmers_per_step == (12, 20)

@@ -52,7 +52,6 @@ def test_an_image_sequence_fuel_map_moves_the_fire_across_a_plane(empty_scene, c
     plane = add_plane(size=2.0)
     domain = quick_fire(plane, cache_dir=cache_dir, resolution=32, frames=(1, 12))
     e = plane.fire.emitter
-    e.glimmers_min, e.glimmers_max = 40, 50
     e.fuel_image = _stripe_sequence(str(tmp_path), 12)  # the stripe crosses the plane in 12 images
     e.map_frame_start = 1
     bake(domain)
@@ -116,7 +115,6 @@ def test_a_deforming_volume_emitter_burns_where_its_mesh_is(empty_scene, cache_d
     add_keyframed_shape_key(cube, "Up", lambda co: co + Vector((0.0, 0.0, 1.0)), frames=(1, 2))
     domain = quick_fire(cube, cache_dir=cache_dir, resolution=32, frames=(1, 10))
     cube.fire.emitter.emission = "VOLUME"
-    cube.fire.emitter.glimmers_min, cube.fire.emitter.glimmers_max = 30, 40
     bake(domain)
     points, values = world_density(openvdb, frame_path(domain, 10), domain)
     # The mesh rose by 1 m at frame 2: its fire burns from z = 0.7 up, none where the cube first was.

@@ -197,9 +197,10 @@ def test_edits_mark_the_bake_outdated_but_scrubbing_and_keyframes_do_not(empty_s
     assert not outdated()
 
     emitter, buoyancy = sphere.fire.emitter, field.buoyancy
+    rate = emitter.glimmer_rate
     for edit, undo in (
         (lambda: setattr(field, "buoyancy", buoyancy + 1), lambda: setattr(field, "buoyancy", buoyancy)),
-        (lambda: setattr(emitter, "glimmers_max", 40), lambda: setattr(emitter, "glimmers_max", 20)),
+        (lambda: setattr(emitter, "glimmer_rate", 2 * rate), lambda: setattr(emitter, "glimmer_rate", rate)),
         (lambda: setattr(sphere, "location", (0.5, 0, 0)), lambda: setattr(sphere, "location", (0, 0, 0))),
         (lambda: sphere.data.vertices[0].co.__setitem__(2, 2.0), None),
     ):
