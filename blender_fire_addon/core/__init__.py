@@ -62,7 +62,6 @@ from .sources import (
     SourceGeometry,
     SurfaceSource,
     VolumeSource,
-    rate_from_count_per_step,
 )
 from .validation import FireSettingsError, MeshError, NoInsideError, StateError
 from .vortex_particles import VortexParticles, envelope
@@ -136,7 +135,6 @@ __all__ = [
     "fire_diameter",
     "footprint",
     "puff_frequency",
-    "rate_from_count_per_step",
     "rate_scale",
     "ring_velocity",
     "scale_factor",

@@ -176,9 +176,8 @@ class VortexParticleSettings:
     holds as many). Births per step are Poisson-drawn from rate · area · time step: independent of the
     step. 0 switches the system off."""
     per_step: tuple | None = None
-    """The old meaning, kept for files made before rates: a (min, max) range of vortex particles born per
-    step, uniform, whatever the step and the emitters' size (``rate`` is then ignored). None: use ``rate``.
-    ``rate_from_count_per_step`` converts."""
+    """A set (min, max) range of vortex particles born per step, uniform, whatever the step and the emitters'
+    size (``rate`` is then ignored): for a known number of vortices. None: use ``rate``."""
     strength: float = 1.2
     """Tangential speed at the core edge of a vortex of multiplier 1, m/s."""
     power_multiplier: tuple = (0.5, 1.5)

@@ -180,7 +180,7 @@ class Simulation:
 
     def _vortex_count(self, s: FireSettings, dt, time) -> int:
         """Vortex particles born this step: Poisson from the rate per m² of the emitters (scaled to the
-        fire's size), or the old uniform count per step."""
+        fire's size), or uniform in the set count per step (``per_step``)."""
         v = s.vortices
         if v.per_step is not None:
             lo, hi = v.per_step

@@ -86,18 +86,6 @@ DEFAULT_VOLUME_GLIMMER_RATE = 300.0
 """Glimmers born per second per m³ inside a volume emitter, for the reference fire."""
 
 
-def rate_from_count_per_step(count, time_step, measure, *, dimension=2, scale=1.0):
-    """The rate (per second per m², or per m³ with ``dimension`` 3) that gives, on average, ``count``
-    births per step (a number or a (min, max) range, as the old *per step* settings) of ``time_step``
-    seconds on an emitter of ``measure`` m² (m³), in a fire of size ratio ``scale`` (FireSizeSettings):
-    the conversion of files made before rates. The rate form draws a Poisson count of the same mean, so
-    a converted fire has the same density, with a little more spread from step to step."""
-    mean = float(np.mean(count))
-    time_step = check_number("time_step", time_step, low=0, high=1e3, low_open=True)
-    measure = check_number("measure", measure, low=0, high=1e12, low_open=True)
-    return mean / (time_step * measure) * float(scale) ** (dimension + 0.5)
-
-
 def _check_rate(value, name):
     if callable(value):
         return value
@@ -139,9 +127,7 @@ class _EmitterBase:
     ):
         self.name = name
         if glimmer_rate is not None and glimmers_per_step is not None:
-            raise FireSettingsError(
-                f"{name}: give glimmer_rate or glimmers_per_step (the old per-step count), not both"
-            )
+            raise FireSettingsError(f"{name}: give glimmer_rate or glimmers_per_step, not both")
         if glimmers_per_step is not None:
             self.glimmers_per_step = glimmers_per_step
         else:
@@ -166,7 +152,7 @@ class _EmitterBase:
 
     @property
     def emission_mode(self) -> str:
-        """RATE: births per second per m² (m³); PER_STEP: the old absolute count per step."""
+        """RATE: births per second per m² (m³); PER_STEP: a set count per step."""
         return self._emission_mode
 
     @property
@@ -182,8 +168,9 @@ class _EmitterBase:
 
     @property
     def glimmers_per_step(self):
-        """The old meaning: an absolute (min, max) count per step, or a function of time; None in RATE mode.
-        Setting it switches to PER_STEP mode."""
+        """A set (min, max) count per step, or a function of time, whatever the step and the source's size (for
+        a known number of births; the separate vortex source emits 0); None in RATE mode. Setting it switches
+        to PER_STEP mode."""
         return self._per_step if self._emission_mode == "PER_STEP" else None
 
     @glimmers_per_step.setter
@@ -192,8 +179,8 @@ class _EmitterBase:
         self._emission_mode = "PER_STEP"
 
     def set_emission(self, emission):
-        """Set the emission from a plain value: a (min, max) pair is the old count per step, anything else
-        a rate (a number, or a function of time)."""
+        """Set the emission from a plain value: a (min, max) pair is a count per step, anything else a rate (a
+        number, or a function of time)."""
         if isinstance(emission, tuple):
             self.glimmers_per_step = emission
         else:
@@ -239,7 +226,7 @@ class _EmitterBase:
         """Glimmers to try to emit this step (candidates: ``sample`` keeps the burning ones).
 
         RATE mode: Poisson with mean ``expected_count``, so a frame's births have the same distribution
-        however many steps it holds. PER_STEP mode (the old meaning): uniform in the range, or a function of
+        however many steps it holds. PER_STEP mode: uniform in the range, or a function of
         time, whatever the step; a fractional count from a function is emitted with that probability, so a
         slow animated ramp is not stuck at whole numbers.
         """

@@ -30,7 +30,7 @@ def busy_scene(seed=11):
     )
     vertices, tris, uvs = shapes.plane((1, 1), (6, 6))
     fuel = np.random.default_rng(0).random((16, 16))
-    # One source emits at a rate, the other with the old count per step: both stay deterministic.
+    # One source emits at a rate, the other a set count per step: both stay deterministic.
     sources = [
         SurfaceSource(vertices, tris, uvs=uvs, fuel_map=fuel, glimmer_rate=1200.0),
         VolumeSource(*shapes.box((0.3, 0.3, 0.3), (0, 0, 0.2))[:2], glimmers_per_step=(2, 5)),

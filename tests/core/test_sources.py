@@ -12,7 +12,6 @@ from blender_fire_addon.core import (
     SourceGeometry,
     SurfaceSource,
     VolumeSource,
-    rate_from_count_per_step,
     shapes,
 )
 from tests.support.settings import calm_settings, chi_square, chi_square_limit
@@ -182,17 +181,6 @@ def test_births_in_a_second_do_not_depend_on_the_step_nor_on_where_the_area_is()
         assert np.std(counts) == pytest.approx(100, rel=0.5), name  # Poisson: σ = √mean
 
 
-def test_the_old_count_per_step_converts_to_a_rate_of_the_same_mean():
-    src = SurfaceSource(*shapes.plane((2.0, 1.0))[:2], glimmers_per_step=(12, 20))
-    rate = rate_from_count_per_step((12, 20), 1 / 48, src.measure())
-    src.glimmer_rate = rate
-    assert src.expected_count(0.0, 1 / 48) == pytest.approx(16.0)
-    assert rate_from_count_per_step((12, 20), 1 / 48, 2.0, scale=4.0) == pytest.approx(rate * 4**2.5)
-    box = VolumeSource(*shapes.box((1.0, 2.0, 0.5))[:2], glimmers_per_step=(4, 4))
-    box.glimmer_rate = rate_from_count_per_step(4, 0.01, box.measure(), dimension=3)
-    assert box.expected_count(0.0, 0.01) == pytest.approx(4.0)
-
-
 def test_a_volume_rate_is_per_cubic_metre_of_the_transformed_mesh():
     box = VolumeSource(*shapes.box((1.0, 2.0, 0.5))[:2], glimmer_rate=50.0, transform=np.diag([2.0, 1.0, 3.0, 1.0]))
     assert box.measure() == pytest.approx(1.0 * 2.0 * 0.5 * 6.0)
@@ -213,7 +201,7 @@ def test_a_source_has_a_rate_or_a_count_per_step_not_both():
         src.glimmer_rate = -1.0
 
 
-def test_the_old_count_per_step_from_a_range_or_a_function_of_time():
+def test_a_count_per_step_from_a_range_or_a_function_of_time():
     rng = np.random.default_rng(1)
     src = SurfaceSource(*shapes.plane()[:2], glimmers_per_step=(3, 7))
     assert src.emission_mode == "PER_STEP" and src.glimmer_rate is None
