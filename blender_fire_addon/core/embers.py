@@ -108,13 +108,6 @@ class Embers(ParticleArrays):
     FIELDS = _FIELDS
     VECTORS = _VECTORS
 
-    @classmethod
-    def checked_state(cls, state: dict, prefix: str = "") -> dict:
-        # States saved before embers followed the fire's size have no scale: theirs flew as the reference's.
-        if f"{prefix}age" in state and f"{prefix}scale" not in state:
-            state = {**state, f"{prefix}scale": np.ones(np.shape(state[f"{prefix}age"]))}
-        return super().checked_state(state, prefix)
-
     def time_scale(self) -> np.ndarray:
         """√k of each ember: its times' and speeds' factor over the reference fire's."""
         return np.sqrt(self.scale)

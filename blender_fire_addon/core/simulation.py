@@ -446,10 +446,8 @@ class Simulation:
         glimmers = Glimmers.checked_state(state, "glimmers/")
         vortices = VortexParticles.checked_state(state, "vortices/")
         source_states = [src.checked_state(state, f"source{i}/") for i, src in enumerate(sources)]
-        # States saved before smoke existed have none: no puffs.
-        smoke = SmokePuffs.checked_state(state, "smoke/") if "smoke/age" in state else SmokePuffs().state()
-        # Likewise before embers.
-        embers = Embers.checked_state(state, "embers/") if "embers/age" in state else Embers().state()
+        smoke = SmokePuffs.checked_state(state, "smoke/")
+        embers = Embers.checked_state(state, "embers/")
         rings = PuffRings.checked_state(state, "puffing/")
         if np.any(glimmers["source"] < 0) or np.any(glimmers["source"] >= len(self.sources)):
             raise StateError(
@@ -462,8 +460,6 @@ class Simulation:
             if anchors.size and (anchors.min() < 0 or anchors.max() >= count):
                 raise StateError(f"glimmers/anchor_index in the saved state is outside source {i}'s {count} triangles")
         for key in ("rng", "smoke_rng", "ember_rng"):
-            if key != "rng" and meta[key] is None:  # saved before smoke (embers) had its generator
-                continue
             trial = type(self.rng.bit_generator)(0)
             try:
                 trial.state = meta[key]  # tried on a throwaway generator first: a bad state must change nothing
@@ -485,10 +481,8 @@ class Simulation:
         self.stats.update(meta["stats"])
         self.scale = meta["scale"]
         self.rng.bit_generator.state = meta["rng"]
-        if meta["smoke_rng"] is not None:
-            self.smoke_rng.bit_generator.state = meta["smoke_rng"]
-        if meta["ember_rng"] is not None:
-            self.ember_rng.bit_generator.state = meta["ember_rng"]
+        self.smoke_rng.bit_generator.state = meta["smoke_rng"]
+        self.ember_rng.bit_generator.state = meta["ember_rng"]
 
     def _checked_meta(self, state: dict) -> dict:
         if "meta" not in state:
@@ -505,15 +499,15 @@ class Simulation:
             raise StateError(
                 f"saved state has {meta.get('source_count')} sources, this simulation has {len(self._all_sources())}"
             )
-        if meta.get("obstacle_count", 0) != len(self.obstacles):
+        if meta.get("obstacle_count") != len(self.obstacles):
             raise StateError(
-                f"saved state has {meta.get('obstacle_count', 0)} obstacles, this simulation has {len(self.obstacles)}"
+                f"saved state has {meta.get('obstacle_count')} obstacles, this simulation has {len(self.obstacles)}"
             )
         checked = {
             "rng": meta.get("rng"),
             "smoke_rng": meta.get("smoke_rng"),
             "ember_rng": meta.get("ember_rng"),
-            "stats": meta.get("stats", {}),
+            "stats": meta.get("stats"),
         }
         for key, kind in (("time", float), ("step_index", int), ("next_ident", int), ("scale", float)):
             value = meta.get(key)
@@ -525,8 +519,9 @@ class Simulation:
             ):
                 raise StateError(f"the saved state's {key} is {value!r}")
             checked[key] = kind(value)
-        if not isinstance(checked["rng"], dict):
-            raise StateError("the saved state has no random generator state")
+        for key in ("rng", "smoke_rng", "ember_rng"):
+            if not isinstance(checked[key], dict):
+                raise StateError(f"the saved state has no random generator state ({key})")
         if not isinstance(checked["stats"], dict):
             raise StateError("the saved state's stats are not a table")
         return checked

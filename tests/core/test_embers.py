@@ -190,10 +190,9 @@ def test_embers_survive_saving_and_loading_and_bad_states_are_refused(tmp_path):
         fresh.load_state_dict({**state, "embers/velocity": state["embers/velocity"][:-1]})
     with pytest.raises(StateError, match="embers/size"):
         fresh.load_state_dict({**state, "embers/size": np.full(len(state["embers/size"]), np.nan)})
+    with pytest.raises(StateError, match="the saved state has no embers/"):
+        fresh.load_state_dict({k: v for k, v in state.items() if not k.startswith("embers/")})
     assert len(fresh.embers) == 0 and fresh.step_index == 0  # refused: nothing changed
-    old = {k: v for k, v in state.items() if not k.startswith("embers/")}  # a state saved before embers
-    fresh.load_state_dict(old)
-    assert len(fresh.embers) == 0 and fresh.step_index == sim.step_index
 
 
 def test_an_ember_frame_holds_every_ember():
@@ -357,14 +356,15 @@ def test_a_simulation_sheds_embers_at_its_fire_size():
         np.testing.assert_array_equal(sim.ember_frame().sizes, sim.embers.size)
 
 
-def test_a_state_saved_before_embers_followed_the_fire_size_loads_at_the_reference_size():
+def test_a_state_without_the_embers_scale_or_with_one_of_another_length_is_refused():
     sim = _burning_plane(SPARKY)
     for _ in range(55):
         sim.step()
-    state = {k: v for k, v in sim.state_dict().items() if k != "embers/scale"}
+    state = sim.state_dict()
+    assert len(sim.embers) > 0
     copy = _burning_plane(SPARKY)
-    copy.load_state_dict(state)
-    assert len(copy.embers) == len(sim.embers) > 0
-    np.testing.assert_array_equal(copy.embers.scale, np.ones(len(sim.embers)))
+    with pytest.raises(StateError, match="the saved state has no embers/scale"):
+        copy.load_state_dict({k: v for k, v in state.items() if k != "embers/scale"})
     with pytest.raises(StateError, match="embers/scale"):
         copy.load_state_dict({**state, "embers/scale": np.ones(len(sim.embers) + 1)})
+    assert len(copy.embers) == 0 and copy.step_index == 0  # refused: nothing changed

@@ -48,11 +48,14 @@ def _corruptions(state):
     yield "meta that is not JSON", {**state, "meta": np.array("{not json")}
     yield "a bad generator state", {**state, "meta": _meta_with(state, rng=bad_rng)}
     yield "no generator state", {**state, "meta": _meta_with(state, rng=None)}
+    yield "no smoke generator state", {**state, "meta": _meta_with(state, smoke_rng=None)}
+    yield "no smoke arrays", {k: v for k, v in state.items() if not k.startswith("smoke/")}
+    yield "no obstacle count", {**state, "meta": _meta_with(state, obstacle_count=None)}
     yield "a negative step index", {**state, "meta": _meta_with(state, step_index=-3)}
     yield "another version", {**state, "meta": _meta_with(state, version=99)}
 
 
-@pytest.mark.parametrize("index", range(16))
+@pytest.mark.parametrize("index", range(19))
 def test_a_state_that_does_not_fit_is_refused_and_changes_nothing(saved, index):
     what, damaged = list(_corruptions(saved))[index]
     sim = busy_scene()
