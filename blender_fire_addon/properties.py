@@ -57,7 +57,7 @@ _CACHE = CacheOptions()
 LIGHT_STRENGTH = _L.strength
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
 
-# Numbered: a .blend stores an enum's number, and Half and Full were 0 and 1 before Compact came.
+# Numbered: a .blend stores an enum's number, which keeps its meaning once files are released.
 CACHE_PRECISION_ITEMS = (
     (
         PRECISION_COMPACT,
@@ -65,10 +65,10 @@ CACHE_PRECISION_ITEMS = (
         "16-bit floats, the flame's rounded to 3 significant bits: its grid takes about "
         "half the disk of Half's and renders the same, but in close-ups where a voxel "
         "covers several pixels (there, a faint texture in the brightest gas: use Half)",
-        2,
+        0,
     ),
-    (PRECISION_HALF, "Half", "16-bit floats (Mantaflow's default)", 0),
-    (PRECISION_FULL, "Full", "32-bit floats", 1),
+    (PRECISION_HALF, "Half", "16-bit floats (Mantaflow's default)", 1),
+    (PRECISION_FULL, "Full", "32-bit floats", 2),
 )
 CACHE_GRID_ITEMS = (
     ("DENSITY", "Heat", "All of the fire's gas, young and old, as the heat grid (the material does not read it)"),

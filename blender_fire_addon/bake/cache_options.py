@@ -33,10 +33,8 @@ in the brightest gas."""
 DEFAULT_CLIP = 0.02
 """The flame at which the fire material's colour ramp starts (``content.material.FLAME_RANGE``). The voxels under
 it, a fringe a voxel or two deep round the flames, only glow dark red and dim what is behind them a little:
-rendered in Cycles beside a bake at 0.01 (the default before), the difference is below the noise of a change of
-seed, at the stage's framing and three times closer alike (bench/bench_cache_size.py --renders), and the files
-are a tenth smaller. A bake's digest counts it as 0.01 (``scene.bake_digest.CLIP_BEFORE``), so the bakes of a
-file saved before are not marked outdated."""
+rendered in Cycles beside a bake at 0.01, the difference is below the noise of a change of seed, at the stage's
+framing and three times closer alike (bench/bench_cache_size.py --renders), and the files are a tenth smaller."""
 
 STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST = "EVERY_FRAME", "EVERY_N", "LAST"
 STATE_MODES = (STATE_EVERY_FRAME, STATE_EVERY_N, STATE_LAST)

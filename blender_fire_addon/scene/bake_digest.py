@@ -11,13 +11,9 @@ textures they read. An animated value counts by
 its keyframes, not by its value at the current frame, so scrubbing never marks a bake outdated. Not seen:
 drivers, constraints, modifiers, image pixels edited in place.
 
-Which optional grids a bake writes leaves the frames' look as it is, so the digest does not follow them all:
-the Temperature tick is not in it (a new fire material does not read the grid, so it stopped being a default;
-a bake made while it was keeps its digest), and the Compact precision counts as Half (it renders the same:
-bench/bench_cache_size.py; a bake made at Half, the default before, keeps its digest), and so does the default
-Clip count as the one before it (0.02 as 0.01: they render the same). A grid the scene reads
-now and the shown bake lacks (the temperature once the material's blue base is on, the velocity once the
-scene renders motion blur, a grid ticked since) is found by ``bake.session.missing_grids`` instead, against the
+The cache settings count as they are set (the grids ticked, the precision, the Clip). A grid the scene reads
+now and the shown bake lacks though it is not ticked (the temperature once the material's blue base is on, the
+velocity once the scene renders motion blur) is found by ``bake.session.missing_grids`` instead, against the
 grids the bake's frames hold.
 """
 
@@ -53,9 +49,6 @@ _NOT_READ = {
     "use_scene_frame_range",
 }
 """Domain settings a bake does not read for its frames (or writes itself)."""
-CLIP_BEFORE = 0.01
-"""The Clip's default before it became 0.02 (bake.cache_options.DEFAULT_CLIP): the default digests as this, so the
-bakes of a file saved before keep their digest."""
 
 _FIELD_ALIASES = (
     ("strength", "linear_drag", "guide_minimum"),
@@ -117,9 +110,8 @@ def _plain(value):
     return value
 
 
-def _add_group(digest: Digest, group, path: str, animated: set, skip=frozenset(), values=None):
-    """Every property of a PropertyGroup (its pointer groups too), except ``skip`` and animated ones;
-    ``values``: name → the value to digest instead of the property's."""
+def _add_group(digest: Digest, group, path: str, animated: set, skip=frozenset()):
+    """Every property of a PropertyGroup (its pointer groups too), except ``skip`` and animated ones."""
     for prop in group.bl_rna.properties:
         name = prop.identifier
         if name in {"rna_type", "name"} or name in skip:
@@ -128,7 +120,7 @@ def _add_group(digest: Digest, group, path: str, animated: set, skip=frozenset()
         if prop.type == "POINTER" and not isinstance(getattr(group, name), (bpy.types.ID, type(None))):
             _add_group(digest, getattr(group, name), full, animated)
         elif full not in animated:
-            digest.add(full, values[name] if values and name in values else _plain(getattr(group, name)))
+            digest.add(full, _plain(getattr(group, name)))
 
 
 def _add_texture(digest: Digest, label: str, texture):
@@ -174,19 +166,11 @@ def bake_digest(scene, domain) -> str:
     settings = domain.fire.domain
     # The first frame, not the last: a longer range leaves the baked frames right (Resume bakes the rest).
     digest.add("fps", (render.fps, render.fps_base)).add("first frame", settings.frame_range(scene)[0])
-    if metres_per_unit(scene) != 1.0:  # only then: bakes made before units were read keep their digest
-        digest.add("metres per unit", metres_per_unit(scene))
+    digest.add("metres per unit", metres_per_unit(scene))
     if render.use_motion_blur and "VELOCITY" not in settings.cache_grids:  # the bake writes velocity for it
         digest.add("motion blur", True)
     animated = _add_object(digest, domain, mesh=False)
-    # Temperature counted as ticked always (bake.session.missing_grids follows the tick), Compact as Half, the
-    # default Clip as the one before it.
-    values = {"cache_grids": _plain(set(settings.cache_grids) | {"TEMPERATURE"})}
-    if settings.cache_precision == "COMPACT":
-        values["cache_precision"] = "HALF"
-    if abs(settings.cache_clip - settings.bl_rna.properties["cache_clip"].default) < 1e-6:
-        values["cache_clip"] = float(np.float32(CLIP_BEFORE))  # as the property (a 32-bit float) holds it
-    _add_group(digest, settings, "fire.domain", animated, skip=_NOT_READ, values=values)
+    _add_group(digest, settings, "fire.domain", animated, skip=_NOT_READ)
     for obj in emitters_of(scene, domain):
         _add_object(digest, obj, mesh=True)
     for obj in flow_objects_of(scene, domain):

@@ -111,27 +111,16 @@ def test_other_nodes_that_read_the_temperature_count_too(sphere_domain):
     assert material.reads_temperature(mat)
 
 
-def test_the_digest_of_a_bake_at_the_old_cache_defaults_is_the_digest_at_the_new_ones(sphere_domain, empty_scene):
-    """Before, Temperature was ticked, the precision Half and the Clip 0.01 by default: a file made then, opened
-    now, shows its bake as it was (not outdated), though a new bake writes no temperature, rounds the flame and
-    leaves out the flame's fringe under 0.02."""
+def test_the_cache_settings_count_in_the_digest_as_they_are_set(sphere_domain, empty_scene):
+    """A bake that wrote other grids, at another precision or another Clip, is outdated."""
     settings = sphere_domain.fire.domain
     assert set(settings.cache_grids) == set() and settings.cache_precision == "COMPACT"
     assert settings.cache_clip == pytest.approx(0.02)
-    new = bake_digest(empty_scene, sphere_domain)
-    settings.cache_grids, settings.cache_precision, settings.cache_clip = {"TEMPERATURE"}, "HALF", 0.01
-    assert bake_digest(empty_scene, sphere_domain) == new
-    settings.cache_clip = 0.03
-    assert bake_digest(empty_scene, sphere_domain) != new
-    settings.cache_clip = 0.01
-    settings.cache_precision = "FULL"
-    assert bake_digest(empty_scene, sphere_domain) != new
-    settings.cache_precision, settings.cache_grids = "HALF", {"TEMPERATURE", "DENSITY"}
-    assert bake_digest(empty_scene, sphere_domain) != new
-    # A file saved then stores Half as 0 and Full as 1 (an enum's number): they read back as they were.
-    for number, precision in ((0, "HALF"), (1, "FULL")):
-        settings["cache_precision"] = number
-        assert settings.cache_precision == precision
+    digests = {bake_digest(empty_scene, sphere_domain)}
+    for name, value in (("cache_grids", {"TEMPERATURE"}), ("cache_precision", "HALF"), ("cache_clip", 0.01)):
+        setattr(settings, name, value)
+        digests.add(bake_digest(empty_scene, sphere_domain))
+    assert len(digests) == 4
 
 
 def test_frames_read_back_with_openvdb(sphere_domain, openvdb):
