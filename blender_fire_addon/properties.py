@@ -1169,8 +1169,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         default=0.0,
         min=0.0,
         options={"HIDDEN"},
-        description="The scene's unit scale (metres per unit) the shown bake was made at (0: not known, a bake "
-        "made before bakes recorded it)",
+        description="The scene's unit scale (metres per unit) the shown bake was made at (0: no bake shown)",
     )
     baked_shown_scale: FloatProperty(
         name="Shown Scale",

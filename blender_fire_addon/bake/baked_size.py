@@ -10,8 +10,8 @@ So the bake's marker records its size (``record``: the scene's metres per unit, 
 loading shows it at the size in metres it burned at: the domain's Volume and Embers ``shown_scale`` times
 their files' size about the domain's origin, s = ∛(|det B₃| / |det C₃|) (the domain's volume in m³ then over
 now: a uniform factor, so the fire keeps its upright shape in the domain's frame), and the lights where they
-light that fire (``light_positions``). A bake made before the marker recorded its size is shown as its files
-say (s = 1).
+light that fire (``light_positions``). A marker without a usable record of the size is not shown
+(``BakedSize.of_marker`` is None).
 """
 
 from __future__ import annotations
@@ -60,26 +60,26 @@ def _affine(value) -> np.ndarray | None:
 
 @dataclass(frozen=True)
 class BakedSize:
-    """What a bake's marker says of its size; None where it says nothing usable (a bake made before)."""
+    """What a bake's marker says of its size (``record``)."""
 
-    metres_per_unit: float | None
-    domain_matrix: np.ndarray | None  # (4, 4) the domain's world matrix in metres at the bake
-    fire_scale: float | None
+    metres_per_unit: float
+    domain_matrix: np.ndarray  # (4, 4) the domain's world matrix in metres at the bake
+    fire_scale: float
 
     @classmethod
-    def of_marker(cls, marker: dict) -> BakedSize:
+    def of_marker(cls, marker: dict) -> BakedSize | None:
+        """The size ``marker`` records; None when it records none, or one that cannot be used (a damaged marker)."""
         marker = marker or {}
-        return cls(
+        fields = (
             _positive(marker.get("metres_per_unit")),
             _affine(marker.get("domain_matrix")),
             _positive(marker.get("fire_scale")),
         )
+        return None if any(field is None for field in fields) else cls(*fields)
 
     def shown_scale(self, domain_matrix_now) -> float:
         """How many times its files' size the bake is shown on a domain whose world matrix in metres is now
         ``domain_matrix_now``, to keep the size in metres it burned at (module docstring)."""
-        if self.domain_matrix is None:
-            return 1.0
         now = np.asarray(domain_matrix_now, np.float64)
         scale = float(np.cbrt(abs(np.linalg.det(self.domain_matrix[:3, :3])) / abs(np.linalg.det(now[:3, :3]))))
         return 1.0 if abs(scale - 1.0) < SAME_SIZE else scale
@@ -91,9 +91,7 @@ class BakedSize:
         matrix now (as they were when nothing changed)."""
         positions = np.asarray(positions, np.float64)
         now = np.asarray(domain_matrix_now, np.float64)
-        if self.domain_matrix is None or (
-            shown_scale == 1.0 and np.allclose(now, self.domain_matrix, rtol=1e-12, atol=1e-12)
-        ):
+        if shown_scale == 1.0 and np.allclose(now, self.domain_matrix, rtol=1e-12, atol=1e-12):
             return positions
         then = np.linalg.inv(self.domain_matrix)
         local = (positions @ then[:3, :3].T + then[:3, 3]) * shown_scale

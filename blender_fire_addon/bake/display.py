@@ -44,14 +44,14 @@ class ShownBake:
     last: int
     damaged: dict = field(default_factory=dict)  # frame → why its files cannot be shown (not shown, nor after it)
     scale: float = 1.0  # how many times its files' size it is shown (baked_size)
-    baked_metres_per_unit: float | None = None  # the unit scale it was baked at (None: not recorded)
+    baked_metres_per_unit: float = 1.0  # the unit scale it was baked at
 
     def size_report(self, metres_per_unit_now: float) -> str:
         """Why the bake is shown at another size than its files' (empty when it is not)."""
         if self.scale == 1.0:
             return ""
         baked = self.baked_metres_per_unit
-        if baked is not None and abs(baked - metres_per_unit_now) > 1e-9 * baked:
+        if abs(baked - metres_per_unit_now) > 1e-9 * baked:
             why = f"it was baked at a unit scale of {baked:g}, this scene's is {metres_per_unit_now:g}"
         else:
             why = "its domain is of another size than at the bake"
@@ -212,6 +212,9 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
         raise BakeFolderProblem(
             f'"{folder}" holds the bake of the domain "{marker.get("domain")}", not of "{domain.name}"'
         )
+    baked = BakedSize.of_marker(marker)
+    if baked is None:
+        raise BakeFolderProblem(f'The bake marker in "{folder}" does not record the size the bake burned at')
     frames = baked_frames(folder)
     domain.fire.domain.baked_digest = ""  # what the frames were baked from is not known here
     if not frames:
@@ -229,12 +232,10 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
     if not settings.bake_identity and marker.get("domain_id"):
         settings.bake_identity = marker["domain_id"]  # the folder's domain, before it had an identity in this file
     # At the size in metres it burned at, in this scene's units and on the domain as it is now.
-    baked = BakedSize.of_marker(marker)
     domain_now = SceneUnits.of(scene).matrix_to_metres(matrix_array(domain.matrix_world))
     scale = baked.shown_scale(domain_now)
-    if baked.fire_scale is not None:  # the material and the lights' size follow the fire's size
-        settings.baked_fire_scale = baked.fire_scale
-    settings.baked_metres_per_unit = baked.metres_per_unit or 0.0
+    settings.baked_fire_scale = baked.fire_scale  # the material and the lights' size follow the fire's size
+    settings.baked_metres_per_unit = baked.metres_per_unit
     positions = baked.light_positions(np.stack([t["positions"] for t in tables]), domain_now, scale)
     emitters = emitters_of(scene, domain)
     show_frames(

@@ -354,6 +354,17 @@ def test_a_damaged_bake_marker_is_named_as_such(shot, first_part, tmp_path, caps
     assert code == 1 and "is damaged" in err and "not saved" in err
 
 
+def test_a_bake_marker_that_does_not_record_the_bakes_size_is_not_shown(shot, first_part, tmp_path, capsys):
+    folder = tmp_path / "parts"
+    shutil.copytree(first_part, folder)
+    marker = folder / "bake.json"
+    record = json.loads(marker.read_text())
+    del record["domain_matrix"]
+    marker.write_text(json.dumps(record))
+    code, err = _command(capsys, shot.blend, "--output", folder, "--load", "--save")
+    assert code == 1 and "does not record the size the bake burned at" in err and "not saved" in err
+
+
 def test_stale_temporary_files_do_not_refuse_a_folder(shot, tmp_path, capsys, openvdb):
     folder = tmp_path / "out"
     folder.mkdir()

@@ -35,17 +35,14 @@ def test_the_marker_records_the_size_a_bake_burned_at(tmp_path):
 @pytest.mark.parametrize(
     "marker",
     [
-        {},  # a bake made before markers recorded its size
+        {},
+        {**baked_size.record(1.0, _domain(1.0), 1.0), "fire_scale": None},
         {"metres_per_unit": "1", "domain_matrix": [[1, 0], [0, 1]], "fire_scale": -2.0},
         {"metres_per_unit": float("nan"), "domain_matrix": np.zeros((4, 4)).tolist(), "fire_scale": True},
     ],
 )
-def test_a_marker_without_a_usable_size_shows_the_bake_at_its_files_size(marker):
-    baked = BakedSize.of_marker(marker)
-    assert baked == BakedSize(None, None, None)
-    assert baked.shown_scale(_domain(0.5)) == 1.0
-    positions = np.arange(6.0).reshape(2, 3)
-    np.testing.assert_array_equal(baked.light_positions(positions, _domain(0.5), 1.0), positions)
+def test_a_marker_without_a_usable_size_records_none(marker):
+    assert BakedSize.of_marker(marker) is None
 
 
 def test_a_bake_keeps_the_size_in_metres_it_burned_at():
