@@ -36,9 +36,8 @@ TEMPORARY_PATTERN = re.compile(
     r"^\.(fire|state|lights)_-?\d+\.(vdb|npz)\.[0-9a-f]+\.tmp$"
     r"|^\.embers_-?\d+\.csv\.[0-9a-f]+\.tmp$"
     r"|^\.bake\.json\.[0-9a-f]+\.tmp$|^\.glimmer_write_test\.[0-9a-f]+\.tmp$"
-    r"|^(fire|state|lights)_-?\d+\.(vdb|npz)\.partial$|^bake\.json(\.\d+)?\.partial$"
 )
-"""A file being written, or left by a write that was interrupted (``.partial``: the names of earlier versions)."""
+"""A file being written, or left by a write that was interrupted."""
 MARKER_NAME = "bake.json"
 TOOL = "glimmer_fire"
 
@@ -240,7 +239,8 @@ def _marker(domain_name, frame_range, fingerprint, identity=None, size=None) -> 
 
 def belongs_to(marker: dict, domain_name: str, identity: str | None = None) -> bool:
     """The marker is of the domain named ``domain_name`` with ``identity``: by identity when both have one
-    (a renamed domain keeps its folders), else by name (bakes made before identities)."""
+    (a renamed domain keeps its folders), else by name (a command-line bake, which leaves the file as it is,
+    marks none when the domain has none yet)."""
     if not marker:
         return False
     if identity and marker.get("domain_id"):

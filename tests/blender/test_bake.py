@@ -48,7 +48,7 @@ def test_bake_writes_every_frame_and_the_volume_shows_them(sphere_domain, cache_
             assert os.path.isfile(path), path
     # By default only the last frame keeps its state (a cancelled bake resumes from its newest one).
     assert [os.path.isfile(bake_folder.state_file(folder, frame)) for frame in range(1, 5)] == [False] * 3 + [True]
-    assert not [name for name in os.listdir(folder) if name.endswith(".partial")]
+    assert not [name for name in os.listdir(folder) if bake_folder.TEMPORARY_PATTERN.match(name)]
     settings = sphere_domain.fire.domain
     assert (settings.baked_frame_start, settings.baked_frame_end) == (1, 4)
 

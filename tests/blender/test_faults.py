@@ -372,8 +372,6 @@ def test_stale_temporary_files_do_not_refuse_a_folder(shot, tmp_path, capsys, op
         ".fire_0001.vdb.1a2b3c4d.tmp",
         ".state_0002.npz.0badc0ffee00.tmp",
         ".bake.json.123456.tmp",
-        "bake.json.4242.partial",
-        "fire_0002.vdb.partial",
     ]
     for name in stale:
         (folder / name).write_bytes(b"half a file")

@@ -178,20 +178,18 @@ def test_a_folder_with_only_stale_temporary_files_can_be_claimed(tmp_path):
     for name in (
         ".fire_0003.vdb.0a1b2c3d.tmp",
         ".bake.json.00ff00ff00ff.tmp",
-        "bake.json.4242.partial",
-        "state_0002.npz.partial",
         ".glimmer_write_test.123abc.tmp",
     ):
         (tmp_path / name).write_bytes(b"x")
     bake_folder.claim_output_folder(str(tmp_path), "Fire", 1, "f1")
     assert bake_folder.read_marker(str(tmp_path))["fingerprint"] == "f1"
-    assert bake_folder.remove_bake_folder(str(tmp_path)) == 6 and not tmp_path.exists()
+    assert bake_folder.remove_bake_folder(str(tmp_path)) == 4 and not tmp_path.exists()
 
 
 def test_a_renamed_domain_keeps_its_folders_by_identity(tmp_path):
     folder, _ = bake_folder.new_bake_folder(str(tmp_path), "Fire", (1, 4), identity="id1")
-    legacy, _ = bake_folder.new_bake_folder(str(tmp_path), "Torch", (1, 4))  # a marker from before identities
-    assert bake_folder.domain_bake_folders(str(tmp_path), "Torch", "id1") == [folder, legacy]
+    unmarked, _ = bake_folder.new_bake_folder(str(tmp_path), "Torch", (1, 4))  # a bake of a domain with none yet
+    assert bake_folder.domain_bake_folders(str(tmp_path), "Torch", "id1") == [folder, unmarked]
     assert bake_folder.domain_bake_folders(str(tmp_path), "Fire", "id2") == []  # a copy given its own identity
     out = str(tmp_path / "farm")
     bake_folder.claim_output_folder(out, "Fire", 1, "f1", identity="id1")
