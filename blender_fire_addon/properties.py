@@ -1190,8 +1190,8 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Baked Grids",
         default="",
         options={"HIDDEN"},
-        description="The grids of the shown bake's frame files, by their names in the files, comma-separated "
-        "(empty: not known): when the scene reads one the bake lacks, the bake is outdated",
+        description="The grids of the shown bake's last frame file, by their names in the file, comma-separated: "
+        "when the scene reads one the bake lacks, the bake is outdated",
     )
     bake_identity: StringProperty(
         name="Bake Identity",

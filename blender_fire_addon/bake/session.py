@@ -642,11 +642,10 @@ def cache_options(scene, domain) -> CacheOptions:
 
 def missing_grids(scene, domain) -> list:
     """The grids (their names in the files, sorted) a bake of ``domain`` would write now that the frames of its
-    shown bake lack (``baked_grids``, the last frame's; none when those are not known: a bake loaded from a
-    folder, or made before they were kept). The smoke's grid is not among them: it follows the fire's
-    settings, which the bake's digest holds."""
+    shown bake lack (``baked_grids``, the last frame's). The smoke's grid is not among them: it follows the
+    fire's settings, which the bake's digest holds."""
     settings = domain.fire.domain
-    if not settings.has_bake or not settings.baked_grids:
+    if not settings.has_bake:
         return []
     wanted = {vdb_io.FILE_GRID_NAMES[name] for name in cache_options(scene, domain).grids}
     return sorted(wanted - set(settings.baked_grids.split(",")))
