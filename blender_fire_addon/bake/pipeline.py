@@ -18,7 +18,7 @@ comes back.
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
 bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
 for a farm node shared by several tasks), else one per core, fewer when that many frames would not fit in
-memory (``core.memory.frame_bytes``); 1 writes each frame in the caller's thread, as before.
+memory (``core.memory.frame_bytes``); 1 writes each frame in the caller's thread, with no worker.
 """
 
 from __future__ import annotations

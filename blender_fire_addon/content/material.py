@@ -227,7 +227,7 @@ def set_up_domain(domain_obj):
 
 
 def set_scene_units(mat, metres_per_unit: float):
-    """Let the smoke's extinction per metre act per scene unit (materials made before it have no such node)."""
+    """Let the smoke's extinction per metre act per scene unit (an artist's own material may have no such node)."""
     if mat is not None and mat.node_tree is not None and SCENE_UNITS_NODE in mat.node_tree.nodes:
         mat.node_tree.nodes[SCENE_UNITS_NODE].inputs[1].default_value = metres_per_unit
 
