@@ -18,6 +18,7 @@ from bpy.props import (
     StringProperty,
 )
 
+from . import core
 from .bake.cache_options import (
     PRECISION_COMPACT,
     PRECISION_FULL,
@@ -34,7 +35,6 @@ from .core import (
     EmberSettings,
     FieldSettings,
     FireSettings,
-    FireSizeSettings,
     FlowPrimitive,
     GlimmerSettings,
     LightTableSettings,
@@ -49,20 +49,15 @@ from .scene.units import SceneUnits
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
-_SIZE, _PUFF = FireSizeSettings(), PuffSettings()
+_SIZE, _PUFF = core.FireSizeSettings(), PuffSettings()  # core.: a PropertyGroup below has the same name
 _D, _L, _S, _E = DensitySettings(), LightTableSettings(), SmokeSettings(), EmberSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 _CACHE = CacheOptions()
 
-SETTINGS_VERSION = 1
-"""What a domain's settings mean. 0: made before emission rates and fire sizes, baked as they were made
-(glimmers and vortices per step, no Froude scaling, no puffing); 1: rates per m² and second, a fire size,
-puffing. New domains get the current version (``_role_changed``); files made before keep 0."""
-
 LIGHT_STRENGTH = _L.strength
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
 
-# Numbered: a .blend stores an enum's number, and Half and Full were 0 and 1 before Compact came.
+# Numbered: a .blend stores an enum's number, which keeps its meaning once files are released.
 CACHE_PRECISION_ITEMS = (
     (
         PRECISION_COMPACT,
@@ -70,10 +65,10 @@ CACHE_PRECISION_ITEMS = (
         "16-bit floats, the flame's rounded to 3 significant bits: its grid takes about "
         "half the disk of Half's and renders the same, but in close-ups where a voxel "
         "covers several pixels (there, a faint texture in the brightest gas: use Half)",
-        2,
+        0,
     ),
-    (PRECISION_HALF, "Half", "16-bit floats (Mantaflow's default)", 0),
-    (PRECISION_FULL, "Full", "32-bit floats", 1),
+    (PRECISION_HALF, "Half", "16-bit floats (Mantaflow's default)", 1),
+    (PRECISION_FULL, "Full", "32-bit floats", 2),
 )
 CACHE_GRID_ITEMS = (
     ("DENSITY", "Heat", "All of the fire's gas, young and old, as the heat grid (the material does not read it)"),
@@ -320,22 +315,6 @@ class FireVortexSettings(bpy.types.PropertyGroup):
         "(a larger fire gets larger vortices, and fewer per square metre). 0 switches the vortex "
         "field off",
     )
-    per_step_min: IntProperty(
-        name="Vortices per Step Min",
-        default=0,
-        min=0,
-        max=10000,
-        soft_max=20,
-        description="Files made before vortex rates: fewest vortices born per simulation step",
-    )
-    per_step_max: IntProperty(
-        name="Max",
-        default=2,
-        min=0,
-        max=10000,
-        soft_max=20,
-        description="Files made before vortex rates: most vortices born per step",
-    )
     strength: FloatProperty(
         name="Strength",
         default=_V.strength,
@@ -451,7 +430,7 @@ SIZE_MODE_ITEMS = (
 )
 
 
-class FireSizeProperties(bpy.types.PropertyGroup):
+class FireSizeSettings(bpy.types.PropertyGroup):
     """How big the fire is: the other settings describe a reference fire, scaled to this one (lengths in
     proportion, speeds and times as the square root: Froude similarity)."""
 
@@ -485,7 +464,7 @@ class FireSizeProperties(bpy.types.PropertyGroup):
     )
 
 
-class FirePuffProperties(bpy.types.PropertyGroup):
+class FirePuffSettings(bpy.types.PropertyGroup):
     """Puffing: a ring vortex shed near the fire's base once per period pinches the flame's top off."""
 
     strength: FloatProperty(
@@ -1079,19 +1058,11 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     )
     field_weights: PointerProperty(type=FireFieldWeights)
 
-    settings_version: IntProperty(
-        name="Settings Version",
-        default=0,
-        min=0,
-        options=READ_ONCE,
-        description="What the settings mean (see properties.SETTINGS_VERSION): files made before emission rates "
-        "and fire sizes keep 0 and bake as they did",
-    )
     glimmers: PointerProperty(type=FireGlimmerSettings)
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
-    size: PointerProperty(type=FireSizeProperties)
-    puffing: PointerProperty(type=FirePuffProperties)
+    size: PointerProperty(type=FireSizeSettings)
+    puffing: PointerProperty(type=FirePuffSettings)
     density: PointerProperty(type=FireDensitySettings)
     smoke: PointerProperty(type=FireSmokeSettings)
     embers: PointerProperty(type=FireEmberSettings)
@@ -1198,8 +1169,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         default=0.0,
         min=0.0,
         options={"HIDDEN"},
-        description="The scene's unit scale (metres per unit) the shown bake was made at (0: not known, a bake "
-        "made before bakes recorded it)",
+        description="The scene's unit scale (metres per unit) the shown bake was made at (0: no bake shown)",
     )
     baked_shown_scale: FloatProperty(
         name="Shown Scale",
@@ -1220,8 +1190,8 @@ class FireDomainSettings(bpy.types.PropertyGroup):
         name="Baked Grids",
         default="",
         options={"HIDDEN"},
-        description="The grids of the shown bake's frame files, by their names in the files, comma-separated "
-        "(empty: not known): when the scene reads one the bake lacks, the bake is outdated",
+        description="The grids of the shown bake's last frame file, by their names in the file, comma-separated: "
+        "when the scene reads one the bake lacks, the bake is outdated",
     )
     bake_identity: StringProperty(
         name="Bake Identity",
@@ -1305,22 +1275,6 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         max=1e12,
         soft_max=10000,
         description="Glimmers born per second in each cubic metre inside the mesh, for the reference fire",
-    )
-    glimmers_min: IntProperty(
-        name="Glimmers per Step Min",
-        default=12,
-        min=0,
-        max=100000,
-        soft_max=200,
-        description="Files made before glimmer rates: fewest glimmers born per simulation step",
-    )
-    glimmers_max: IntProperty(
-        name="Max",
-        default=20,
-        min=0,
-        max=100000,
-        soft_max=200,
-        description="Files made before glimmer rates: most glimmers born per simulation step",
     )
 
     fuel_image: PointerProperty(
@@ -1481,7 +1435,6 @@ class FireFlowSettings(bpy.types.PropertyGroup):
 def _role_changed(self, context):
     obj = self.id_data
     if self.role == "DOMAIN":
-        self.domain.settings_version = SETTINGS_VERSION  # a new domain: the settings' current meaning
         if not self.domain.cache_directory:
             self.domain.cache_directory = default_cache_directory(obj.name)
     if self.role in {"DOMAIN", "FLOW"} and not self.defaults_in_scene_units:
@@ -1515,8 +1468,8 @@ classes = (
     FireGlimmerSettings,
     FireFieldSettings,
     FireVortexSettings,
-    FireSizeProperties,
-    FirePuffProperties,
+    FireSizeSettings,
+    FirePuffSettings,
     FireDensitySettings,
     FireSmokeSettings,
     FireEmberSettings,
