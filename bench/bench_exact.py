@@ -23,7 +23,8 @@ from blender_fire_addon.core import (  # noqa: E402
     VolumeSource,
     shapes,
 )
-from blender_fire_addon.core.density import GridSpec, voxelize  # noqa: E402
+from blender_fire_addon.core.density import voxelize  # noqa: E402
+from blender_fire_addon.core.grid import GridSpec  # noqa: E402
 
 
 def median_ms(run, repeats):

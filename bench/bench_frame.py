@@ -41,7 +41,8 @@ CLEAN_ENVIRONMENT = {k: v for k, v in os.environ.items() if k not in ("OCIO",)}
 
 from blender_fire_addon.bake import vdb_io  # noqa: E402
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes  # noqa: E402
-from blender_fire_addon.core.density import DensitySettings, GridSpec, voxelize  # noqa: E402
+from blender_fire_addon.core.density import DensitySettings, voxelize  # noqa: E402
+from blender_fire_addon.core.grid import GridSpec  # noqa: E402
 from blender_fire_addon.core.lights import LightTableSettings, light_bounds, light_table  # noqa: E402
 
 FPS = 24

@@ -31,7 +31,8 @@ from blender_fire_addon.core import (  # noqa: E402
     scale_factor,
     shapes,
 )
-from blender_fire_addon.core.density import DensitySettings, GridSpec, voxelize  # noqa: E402
+from blender_fire_addon.core.density import DensitySettings, voxelize  # noqa: E402
+from blender_fire_addon.core.grid import GridSpec  # noqa: E402
 from blender_fire_addon.core.metrics import density_above, flame_top, flame_width, spectral_peak  # noqa: E402
 
 FPS = 24

@@ -200,9 +200,10 @@ def tempest_frame(frame=30):
 
 def compare(resolution, frame=None):
     from blender_fire_addon.core import density as D
+    from blender_fire_addon.core.grid import GridSpec
 
     glimmers, grid, settings = frame or tempest_frame()
-    grid = D.GridSpec(
+    grid = GridSpec(
         float(np.max(np.subtract(grid.domain_max, grid.domain_min))) / resolution,
         grid.domain_min,
         grid.domain_max,

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..core.density import GRID_NAMES
+from ..core.grid import GRID_NAMES
 from ..scene.problems import FireProblem
 
 REQUIRED_GRID = "flame"

@@ -33,12 +33,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core.density import GRID_NAMES, TILE, SparseVolume
+from ..core.grid import GRID_NAMES, TILE, SparseVolume
 from ..core.smoke import SmokeVolume
 from ..scene.problems import FireProblem
 
 FILE_GRID_NAMES = {"flame": "flame", "density": "heat", "temperature": "temperature", "velocity": "velocity"}
-"""The engine's grids (``core.density.GRID_NAMES``) by their names in the file."""
+"""The engine's grids (``core.grid.GRID_NAMES``) by their names in the file."""
 SMOKE_GRID = "density"
 VECTOR_GRIDS = ("velocity",)
 

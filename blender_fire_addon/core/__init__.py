@@ -1,19 +1,14 @@
 """The glimmer fire engine: pure numpy, no bpy.
 
-Import what you need from here; every public name of the engine is re-exported.
+``__all__`` is the engine's interface, importable from here: the types a fire is made of and read back as
+(settings, sources and maps, the flow and force fields, obstacles, the simulation and its frames, the grids
+(``grid``), smoke, embers and lights), its errors, and the functions the other layers call on them. The rest of
+a module (constants and helpers, e.g. ``grid.TILE``, ``density.reach_on``, ``memory``, ``metrics``, the checks in
+``validation``) is imported from the module itself.
 """
 
 from . import shapes
-from .density import (
-    GRID_NAMES,
-    DensitySettings,
-    GridSpec,
-    SparseVolume,
-    brute_force_density,
-    brute_force_fields,
-    voxelize,
-    voxelize_slabs,
-)
+from .density import DensitySettings, voxelize, voxelize_slabs
 from .embers import EmberFrame, Embers, EmberSettings
 from .fire_size import (
     Footprint,
@@ -37,6 +32,7 @@ from .flow import (
 )
 from .force_fields import FieldWeights, ForceField, ForceFieldSet
 from .frame import GlimmerFrame
+from .grid import GRID_NAMES, GridSpec, SparseVolume
 from .lights import LightSums, LightTable, LightTableSettings, blackbody_rgb, light_bounds, light_table
 from .maps import ImageMap, VolumeMap
 from .mesh_distance import MeshDistanceField
@@ -76,8 +72,6 @@ __all__ = [
     "LightTableSettings",
     "SparseVolume",
     "blackbody_rgb",
-    "brute_force_density",
-    "brute_force_fields",
     "light_bounds",
     "light_table",
     "voxelize",

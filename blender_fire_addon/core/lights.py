@@ -29,8 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .density import TILE, DensitySettings, GridSpec, SparseVolume, reach_on
+from .density import DensitySettings, reach_on
 from .flow import buoyant_speed
+from .grid import TILE, GridSpec, SparseVolume
 from .settings import FireSettings
 from .validation import FireSettingsError, check_number
 

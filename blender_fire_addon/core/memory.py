@@ -17,10 +17,11 @@ import math
 
 import numpy as np
 
-from .density import _SLAB_TILES, TILE, TILE_VOXELS, DensitySettings, GridSpec, reach_on
+from .density import SLAB_TILES, DensitySettings, reach_on
+from .grid import TILE, TILE_VOXELS, GridSpec
 
 GRID_VALUE_BYTES = {"density": 4, "flame": 4, "temperature": 4, "velocity": 12}
-"""Bytes per voxel of each grid of a frame (``density.GRID_NAMES``) in memory."""
+"""Bytes per voxel of each grid of a frame (``grid.GRID_NAMES``) in memory."""
 VDB_NODE_BYTES_PER_VOXEL = 2
 """Leaf masks and tree nodes of a frame's grids, per voxel of a touched tile (measured: 25.2 B per voxel of a
 512³ Tempest frame with all four grids, 24 B of them values)."""
@@ -72,7 +73,7 @@ def frame_bytes(grid: GridSpec, tiles: int, grids=None, smoke_divisor: int | Non
     counted over the whole domain, as smoke spreads past the flames' tiles."""
     inside = np.asarray(grid.inside_shape, np.int64)
     cross_section = int(-(-inside[1] // TILE) * -(-inside[2] // TILE))
-    slab_tiles = min(tiles, max(1, _SLAB_TILES // cross_section) * cross_section)
+    slab_tiles = min(tiles, max(1, SLAB_TILES // cross_section) * cross_section)
     smoke = (
         0
         if smoke_divisor is None

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .density import TILE, SparseVolume
+from .grid import TILE, SparseVolume
 
 
 def _voxel_centres_where(volume: SparseVolume, mask) -> np.ndarray:

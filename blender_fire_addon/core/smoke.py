@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .density import TILE, GridSpec
+from .grid import TILE, GridSpec
 from .particle_arrays import ParticleArrays
 from .validation import check_number, check_range
 
@@ -309,15 +309,3 @@ def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | 
     tiles[tiles < s.cutoff] = 0.0
     coords = np.stack(np.unravel_index(keep, counts), axis=-1) + tile_lo
     return SmokeVolume(grid, coords.astype(np.int64), tiles)
-
-
-def brute_force_smoke(frame: SmokeFrame, grid: GridSpec) -> np.ndarray:
-    """Dense reference: every voxel against every puff's exact Gaussian (tests on small grids only)."""
-    n = grid.shape
-    ijk = np.stack(np.meshgrid(*[np.arange(v) for v in n], indexing="ij"), axis=-1).reshape(-1, 3)
-    x = grid.voxel_centres(ijk)
-    out = np.zeros(len(x))
-    for p, sigma, m in zip(frame.positions, frame.sigmas, frame.masses):  # reference: a loop on purpose
-        r2 = ((x - p) ** 2).sum(axis=1)
-        out += m * np.exp(-r2 / (2 * sigma * sigma)) / (2 * math.pi * sigma * sigma) ** 1.5
-    return out.reshape(n)

@@ -7,7 +7,8 @@ import pytest
 
 from blender_fire_addon.bake import vdb_io
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
-from blender_fire_addon.core.density import DensitySettings, GridSpec, voxelize
+from blender_fire_addon.core.density import DensitySettings, voxelize
+from blender_fire_addon.core.grid import GridSpec
 from tests.support.frames import make_frame, vertical_chain
 
 

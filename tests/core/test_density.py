@@ -15,18 +15,16 @@ from blender_fire_addon.core import (
     shapes,
 )
 from blender_fire_addon.core.density import (
-    TILE,
     DensitySettings,
-    GridSpec,
-    brute_force_density,
-    brute_force_fields,
     filtered_spread2,
     reach,
     reach_on,
     voxelize,
     voxelize_slabs,
 )
+from blender_fire_addon.core.grid import TILE, GridSpec
 from tests.support.frames import make_frame, vertical_chain
+from tests.support.references import brute_force_density, brute_force_fields
 
 
 @pytest.fixture(scope="module")
@@ -365,7 +363,7 @@ def test_slabs_and_threads_give_the_same_grids(simulated_frame, monkeypatch):
     grid = GridSpec(0.01, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
     whole = voxelize(simulated_frame, grid, SMALL, chunk_voxels=4096)
     assert whole.stats["slabs"] == 1
-    monkeypatch.setattr(density, "_SLAB_TILES", 64)  # slabs one tile thick: 8 of them reach the fire
+    monkeypatch.setattr(density, "SLAB_TILES", 64)  # slabs one tile thick: 8 of them reach the fire
     one = voxelize(simulated_frame, grid, SMALL, workers=1, chunk_voxels=4096)
     two = voxelize(simulated_frame, grid, SMALL, workers=2, chunk_voxels=4096)
     assert one.stats["slabs"] >= 6 and two.stats["workers"] == 2

@@ -21,7 +21,8 @@ from blender_fire_addon.core import (
     scaled_settings,
     shapes,
 )
-from blender_fire_addon.core.density import GridSpec, voxelize
+from blender_fire_addon.core.density import voxelize
+from blender_fire_addon.core.grid import GridSpec
 
 
 def plane_source(width, depth=None, centre=(0.0, 0.0, 0.0)):

@@ -14,7 +14,8 @@ from blender_fire_addon.core import (
     VolumeSource,
     shapes,
 )
-from blender_fire_addon.core.density import DensitySettings, GridSpec, reach_on, voxelize
+from blender_fire_addon.core.density import DensitySettings, reach_on, voxelize
+from blender_fire_addon.core.grid import GridSpec
 from blender_fire_addon.core.lights import LightTableSettings, blackbody_rgb, light_bounds, light_table
 from tests.support.frames import make_frame, vertical_chain
 from tests.support.settings import calm_settings

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, memory, shapes
-from blender_fire_addon.core.density import TILE, TILE_VOXELS, DensitySettings, GridSpec, voxelize
+from blender_fire_addon.core.density import DensitySettings, voxelize
+from blender_fire_addon.core.grid import TILE, TILE_VOXELS, GridSpec
 from blender_fire_addon.core.lights import light_bounds
 
 

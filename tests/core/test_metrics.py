@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from blender_fire_addon.core.density import GridSpec, voxelize
+from blender_fire_addon.core.density import voxelize
+from blender_fire_addon.core.grid import GridSpec
 from blender_fire_addon.core.metrics import density_above, flame_top, flame_width, sides_reached, spectral_peak
 from tests.support.frames import make_frame, vertical_chain
 

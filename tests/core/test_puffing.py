@@ -21,7 +21,8 @@ from blender_fire_addon.core import (
     shapes,
     vortex_profile,
 )
-from blender_fire_addon.core.density import GridSpec, voxelize
+from blender_fire_addon.core.density import voxelize
+from blender_fire_addon.core.grid import GridSpec
 from blender_fire_addon.core.metrics import density_above, flame_top, spectral_peak
 from blender_fire_addon.core.noise import PerlinNoise
 from tests.support.settings import CALM_FIELD

@@ -21,7 +21,8 @@ from blender_fire_addon.core import (
 )
 from blender_fire_addon.core.flow import VelocityField, buoyant_speed
 from blender_fire_addon.core.noise import PerlinNoise
-from blender_fire_addon.core.smoke import SmokeFrame, SmokePuffs, brute_force_smoke, puff_mass_left, puff_sigma
+from blender_fire_addon.core.smoke import SmokeFrame, SmokePuffs, puff_mass_left, puff_sigma
+from tests.support.references import brute_force_smoke
 
 SMOKY = SmokeSettings(amount=1.0, release_share=0.2)
 
