@@ -96,7 +96,7 @@ def show_frames(
         volume.velocity_grid = "velocity"
         volume.velocity_unit = "SECOND"
     settings = domain.fire.domain
-    settings.baked_grids = ",".join(sorted(names))  # what the last frame holds (scene.bake_digest.missing_grids)
+    settings.baked_grids = ",".join(sorted(names))  # what the last frame holds (shown.missing_grids)
     settings.bake_directory = paths.stored_path(folder)
     settings.baked_frame_start = first
     settings.baked_frame_end = last

@@ -35,7 +35,6 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..content import material
 from ..core import Simulation, footprint, scale_factor, scaled_settings
 from ..core.lights import light_bounds
 from ..core.metrics import SIDES
@@ -49,9 +48,9 @@ from ..scene.words import iface, report
 from . import baked_size, display, interrupt, retention, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
-from .cache_options import CacheOptions
 from .fingerprint import bake_fingerprint
 from .job import BakeJob, fire_tiles, frame_grids
+from .shown import cache_options, resume_point
 
 CUT_OFF_SHARE = 0.1
 """A side of the box that flames reach in more than this share of a bake's frames is named in a warning: a tongue
@@ -127,7 +126,7 @@ class BakeSession:
         is written (from the worker thread when threaded: no bpy in it). ``keep_older_bakes``: leave the
         domain's earlier bake folders (a command-line bake whose .blend may not be saved still needs them).
         ``resume``: continue the domain's shown bake, cancelled before its end, from its newest saved state
-        (``frames`` and ``output`` are then found from it; see ``resume_point``)."""
+        (``frames`` and ``output`` are then found from it; see ``shown.resume_point``)."""
         if resume:
             output, frames = resume_point(context.scene, domain_obj)
         session = cls(
@@ -263,11 +262,11 @@ class BakeSession:
                     f'"{self.domain_name}" has changed since its bake: Resume would join two different '
                     f"fires. Bake it again"
                 )
-            simulation = self._resume(simulation, folder)
+            self._skip_to_saved_state(simulation, folder)
         else:
             folder = self.output
             bake_folder.claim_output_folder(folder, self.domain_name, self.frame_start, fingerprint, identity, size)
-            simulation = self._resume(simulation, folder)
+            self._skip_to_saved_state(simulation, folder)
         self.folder = folder
         metadata = {
             "tool": "glimmer_fire",
@@ -315,21 +314,21 @@ class BakeSession:
             obstacles=self.reader.new_obstacles(sources),
         )
 
-    def _resume(self, simulation, folder):
-        """Skip the steps before the part to write when ``folder`` holds the saved state of the frame just
-        before it (the folder is this bake's: ``claim_output_folder`` checked it). Otherwise they are replayed,
-        also when that state cannot be read or does not fit (``replay_reason`` says why)."""
+    def _skip_to_saved_state(self, simulation, folder):
+        """Load into ``simulation`` the saved state of the frame just before the part to write, when ``folder``
+        holds it (the folder is this bake's: ``claim_output_folder`` checked it), and skip the steps before the
+        part. Otherwise they are replayed, also when that state cannot be read or does not fit (``replay_reason``
+        says why)."""
         before = self.write_start - 1
         path = bake_folder.state_file(folder, before)
         if self.write_start == self.frame_start or not os.path.isfile(path):
-            return simulation
+            return
         problem = bake_folder.saved_state_problem(simulation, path)  # the simulation is unchanged if it fails
         if problem is not None:
             self.replay_reason = f"the saved state of frame {before} cannot be used: {problem}"
-            return simulation
+            return
         self.next_step = (before - self.frame_start + 1) * self.steps_per_frame + 1
         self.resumed_from = before
-        return simulation
 
     # ------------------------------------------------------------------ per step
     def _set_time(self, step: int):
@@ -607,57 +606,6 @@ class BakeSession:
             return []
         retention.note_made(self.domain, self.folder)
         return retention.condemn(self.domain, retention.replaced_bakes(self.domain, self.folder)).problems
-
-
-def resume_point(scene, domain) -> tuple:
-    """(folder, (first, last)) for resuming ``domain``'s shown bake: its folder, and the frames after the newest
-    one that kept its state (all of them when none did) up to the end of its range. Raises FireProblem when
-    there is nothing to resume."""
-    settings = domain.fire.domain
-    start, end = settings.frame_range(scene)
-    if not settings.has_bake:
-        raise FireProblem(f'"{domain.name}" has no bake to resume: bake it')
-    folder = paths.absolute_path(settings.bake_directory)
-    if bake_folder.marker_domain(folder) != domain.name:
-        raise FireProblem(f'The bake of "{domain.name}" in "{folder}" is gone or not its own: bake it again')
-    if settings.baked_frame_end >= end:
-        raise FireProblem(f'"{domain.name}" is baked to its last frame ({end}): there is nothing to resume')
-    saved = [
-        frame
-        for frame in range(settings.baked_frame_end, start - 1, -1)
-        if os.path.isfile(bake_folder.state_file(folder, frame))
-    ]
-    return folder, (saved[0] + 1 if saved else start, end)
-
-
-def cache_options(scene, domain) -> CacheOptions:
-    """What a bake of ``domain`` writes as the scene is now: its Cache settings, the velocity grid too when the
-    scene renders motion blur, the temperature grid too when the domain's material reads it."""
-    return CacheOptions.of_domain(
-        domain.fire.domain,
-        motion_blur=scene.render.use_motion_blur,
-        temperature=material.reads_temperature(material.domain_material(domain)),
-    )
-
-
-def missing_grids(scene, domain) -> list:
-    """The grids (their names in the files, sorted) a bake of ``domain`` would write now that the frames of its
-    shown bake lack (``baked_grids``, the last frame's; none when those are not known: a bake loaded from a
-    folder, or made before they were kept). The smoke's grid is not among them: it follows the fire's
-    settings, which the bake's digest holds."""
-    settings = domain.fire.domain
-    if not settings.has_bake or not settings.baked_grids:
-        return []
-    wanted = {vdb_io.FILE_GRID_NAMES[name] for name in cache_options(scene, domain).grids}
-    return sorted(wanted - set(settings.baked_grids.split(",")))
-
-
-def can_resume(scene, domain) -> bool:
-    try:
-        resume_point(scene, domain)
-    except FireProblem:
-        return False
-    return True
 
 
 @persistent

@@ -1,6 +1,7 @@
 import bpy
 
-from ..bake.session import BakeSession, can_resume
+from ..bake.session import BakeSession
+from ..bake.shown import can_resume
 from ..scene import paths
 from ..scene.domains import context_domain, scene_domains
 from ..scene.problems import FireProblem

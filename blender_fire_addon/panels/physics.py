@@ -4,7 +4,7 @@ import bpy
 
 from ..bake import disk_usage
 from ..bake import state as bake_state
-from ..bake.session import can_resume, missing_grids
+from ..bake.shown import can_resume, missing_grids
 from ..content import light_rig, material
 from ..core.settings import substeps_for
 from ..scene import paths

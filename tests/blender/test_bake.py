@@ -9,7 +9,8 @@ import pytest
 
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import state as bake_state
-from blender_fire_addon.bake.session import BakeSession, missing_grids
+from blender_fire_addon.bake.session import BakeSession
+from blender_fire_addon.bake.shown import missing_grids
 from blender_fire_addon.content import light_rig, material
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes
 from blender_fire_addon.scene import paths

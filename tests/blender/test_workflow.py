@@ -10,7 +10,8 @@ import pytest
 
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import vdb_io
-from blender_fire_addon.bake.session import BakeSession, can_resume
+from blender_fire_addon.bake.session import BakeSession
+from blender_fire_addon.bake.shown import can_resume
 from blender_fire_addon.scene import paths, words
 from blender_fire_addon.scene.bake_digest import bake_digest
 from tests.blender.test_panels import _draw_all
