@@ -5,5 +5,22 @@ fingerprints of bakes; showing baked frames on the domain, at the size they burn
 headless bake (``interrupt``).
 
 May import ``scene``, ``content`` and ``core``; never ``properties``, ``preview``, the operators or panels.
-``state``, ``job``, ``folder``, ``fingerprint``, ``baked_size``, ``interrupt`` and ``vdb_io`` need no bpy.
+The modules of ``BPY_FREE`` need no bpy.
 """
+
+BPY_FREE = (
+    "state",
+    "job",
+    "pipeline",
+    "folder",
+    "fingerprint",
+    "baked_size",
+    "cache_options",
+    "disk_usage",
+    "ember_points",
+    "vdb_io",
+    "interrupt",
+)
+"""The modules that import and run without bpy: the bake's worker thread (which must never call into bpy), its
+worker processes and a farm node use them (tests/nobpy/test_imports_without_bpy.py imports them with bpy
+blocked)."""

@@ -1,4 +1,4 @@
-"""The fire's operators, one per module.
+"""The fire's operators, one per module; Bake and Resume Fire Bake, one modal bake, share ``bake``.
 
 May import ``properties``, ``bake``, ``preview``, ``content``, ``scene`` and ``core``.
 """

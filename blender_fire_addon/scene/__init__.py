@@ -3,6 +3,11 @@ checks before a bake, and the one reader (``reader.SceneReader``) that both the 
 the scene with, into one step-input type (``inputs.StepInput``).
 
 May import ``core`` and bpy; never ``properties``, ``bake``, ``preview``, ``content``, the operators or panels.
-``inputs``, ``digest`` and ``problems`` need no bpy. ``units`` is the one conversion between scene units and
-the engine's metres.
+The modules of ``BPY_FREE`` need no bpy. ``units`` is the one conversion between scene units and the engine's
+metres.
 """
+
+BPY_FREE = ("inputs", "digest", "problems", "units")
+"""The modules that import and run without bpy: the hand-over types between the scene reader and the bake's worker
+or the preview's simulation, and what they need (tests/nobpy/test_imports_without_bpy.py imports them with bpy
+blocked)."""

@@ -6,28 +6,16 @@ import pathlib
 import subprocess
 import sys
 
+from blender_fire_addon import bake, preview, scene
+
 PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "blender_fire_addon"
 
 BPY_FREE = [
     "blender_fire_addon",
     *(f"blender_fire_addon.core.{p.stem}" for p in sorted((PACKAGE / "core").glob("*.py")) if p.stem != "__init__"),
-    "blender_fire_addon.scene.inputs",
-    "blender_fire_addon.scene.digest",
-    "blender_fire_addon.scene.problems",
-    "blender_fire_addon.scene.units",
-    "blender_fire_addon.bake.state",
-    "blender_fire_addon.bake.job",
-    "blender_fire_addon.bake.pipeline",
-    "blender_fire_addon.bake.folder",
-    "blender_fire_addon.bake.fingerprint",
-    "blender_fire_addon.bake.baked_size",
-    "blender_fire_addon.bake.cache_options",
-    "blender_fire_addon.bake.disk_usage",
-    "blender_fire_addon.bake.vdb_io",
-    "blender_fire_addon.bake.interrupt",
-    "blender_fire_addon.preview.simulation",
-    "blender_fire_addon.preview.cache",
+    *(f"{package.__name__}.{name}" for package in (scene, bake, preview) for name in package.BPY_FREE),
 ]
+"""The whole engine, and the modules each package of the Blender layer lists as bpy-free (its ``BPY_FREE``)."""
 BLENDER_MODULES = (
     "import bpy",
     "from bpy",
