@@ -233,11 +233,6 @@ class FramePipeline:
         self._failed = False
         self._folders: set = set()
 
-    @property
-    def in_flight(self) -> int:
-        with self._changed:
-            return len(self._order)
-
     def submit(self, task):
         """Make ``task``'s frame, or hand it to an idle worker (waiting for one)."""
         if self._failed:

@@ -84,7 +84,6 @@ def cut_off_warning(outputs) -> str | None:
 @dataclass
 class BakeOutcome:
     frames: tuple  # (first, last) finished frames, or None
-    frame_count: int
     cancelled: bool
     problem: str | None  # why the bake stopped early, for the artist
     folder: str
@@ -552,7 +551,6 @@ class BakeSession:
                     warnings.append(str(exc))
         return BakeOutcome(
             first_last,
-            len(outputs),
             self.job.cancelled and self.problem is None,
             self.problem,
             self.folder,

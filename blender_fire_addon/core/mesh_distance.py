@@ -294,7 +294,6 @@ class MeshDistanceField:
         field.shape = tuple(field.values.shape)
         field.origin = np.array(state["origin"], dtype=float)
         field._owner = np.array(state["owner"], dtype=np.int64)
-        field.pair_count = field.measured_count = 0
         field._grid = TrilinearGrid(field.values, field.origin, field.spacing)
         return field
 
@@ -329,7 +328,6 @@ class MeshDistanceField:
         winner = np.flatnonzero(distance == best[flat])
         owner = np.full(size, -1, np.int64)
         owner[flat[winner]] = tri[winner]  # ties: any of the closest triangles
-        self.pair_count = int(tri.size)
         self._propagate(owner, best, vertices, triangles, tris)
         owner[best >= self.exact_radius] = -1  # beyond the reach: no owner to hand on
         self._owner = owner
@@ -344,7 +342,6 @@ class MeshDistanceField:
         h, r = self.spacing, self.exact_radius
         n = np.asarray(self.shape)
         strides = np.array([n[1] * n[2], n[2], 1])
-        measured = 0
         fresh = np.flatnonzero(owner >= 0)
         for _ in range(4 * int(np.ceil(r / h)) + 4):
             fresh = fresh[best[fresh] < r]  # a node beyond r offers nothing: its neighbours are too
@@ -366,7 +363,6 @@ class MeshDistanceField:
                 break
             points = self.origin + np.stack(np.unravel_index(dst, self.shape), axis=1) * h
             d = point_triangle_distance(points, vertices, triangles, np.arange(dst.size), cand, tris)
-            measured += d.size
             improved = d < best[dst] - 1e-9 * h  # not rounding: equidistant triangles would trade nodes forever
             dst, cand, d = dst[improved], cand[improved], d[improved]
             if dst.size == 0:
@@ -379,7 +375,6 @@ class MeshDistanceField:
             best[dst] = d
             owner[dst] = cand
             fresh = dst
-        self.measured_count = measured
 
     def _inside(self, tris):
         """Nodes inside the closed mesh: odd number of surface crossings above them in their grid column."""

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def _grid_triangles(rows, cols, wrap_cols=False):
+def _grid_triangles(rows, cols):
     """Triangles of a (rows+1) × (cols+1) vertex grid (cols columns of quads, each split in two)."""
     stride = cols + 1
     r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")

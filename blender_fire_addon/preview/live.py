@@ -49,7 +49,6 @@ class DomainPreview:
         self.problem: str | None = None
         self.shown = None  # what the objects show: (frame, show_flow), or None (unknown)
         self.seconds = {"scene": 0.0, "simulate": 0.0, "display": 0.0}
-        self.frames_shown = 0
 
 
 _previews: dict[str, DomainPreview] = {}  # by domain name
@@ -206,7 +205,6 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
         settings.flow_object = None
         display.remove_object(flow)
     preview.shown = look
-    preview.frames_shown += 1
     preview.seconds["display"] += time.perf_counter() - t0
 
 
@@ -332,10 +330,6 @@ def remove_handlers():
     for handlers, function in _HANDLERS:
         while function in handlers:
             handlers.remove(function)
-
-
-def handlers_installed() -> bool:
-    return any(function in handlers for handlers, function in _HANDLERS)
 
 
 @persistent

@@ -72,12 +72,6 @@ def may_move(obj) -> bool:
     return False
 
 
-def emitter_sweep(scene, view_layer, domain_obj, first: int, last: int) -> np.ndarray:
-    """(N, 3) world points (scene units) the domain's emitters that may move cover over frames ``first``–``last``
-    (``moving_sweep``)."""
-    return moving_sweep(scene, view_layer, emitters_of(scene, domain_obj), first, last)
-
-
 def moving_sweep(scene, view_layer, objects, first: int, last: int) -> np.ndarray:
     """(N, 3) world points (scene units) the ``objects`` that may move cover over frames ``first``–``last``:
     every corner of their ``moving_paths``. Empty when none may move."""

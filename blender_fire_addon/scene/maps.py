@@ -92,9 +92,6 @@ def gradient_volume(axis: str, resolution: int) -> np.ndarray:
     return np.broadcast_to(ramp.reshape(shape), (resolution,) * 3).copy()
 
 
-MAP_KINDS = ("FUEL", "PROPAGATION")
-
-
 def local_bounds(obj):
     """The object's local bounding box (of its evaluated geometry), as (min, max)."""
     corners = np.array([tuple(corner) for corner in obj.bound_box], np.float64)

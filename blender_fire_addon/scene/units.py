@@ -13,7 +13,7 @@ second²) and shows metres. So, with ``units = SceneUnits.of(scene)``:
   away as W / d², d in Blender units, so a fire s times smaller in units needs 1 / s² the stored watts to
   light its set as brightly (Blender shows the stored value);
 * settings written in metres (the engine's defaults, settings presets) become scene units with
-  ``group_to_scene``, and back with ``group_to_metres`` when a preset is saved.
+  ``group_to_scene``; a saved preset writes its values back in metres (``content.settings_presets.write_preset``).
 
 Values named per m² or m³ (glimmer and vortex rates) and "at 1 m" (the puffing frequency) are metres by
 name and are never converted; nor are temperatures, times, counts and fractions.
@@ -112,9 +112,6 @@ class SceneUnits:
         """Turn a property group's lengths, velocities and accelerations from metres into scene units (the
         group's values were written in metres: defaults, a settings preset)."""
         _rescale(group, 1.0 / self.metres, recursive)
-
-    def group_to_metres(self, group, recursive: bool = True):
-        _rescale(group, self.metres, recursive)
 
 
 METRES = SceneUnits(1.0)

@@ -7,7 +7,7 @@ import pytest
 from mathutils import Vector
 
 from blender_fire_addon.content import light_rig
-from blender_fire_addon.scene.domains import emitter_sweep
+from blender_fire_addon.scene.domains import emitters_of, moving_sweep
 from tests.support.blender_scenes import (
     add_keyframed_shape_key,
     add_plane,
@@ -144,14 +144,15 @@ def test_a_bake_says_when_an_emitter_leaves_the_box(empty_scene, cache_dir, capf
 
 
 def test_the_light_box_follows_an_emitter_deformed_by_shape_keys_but_not_a_still_one(empty_scene, cache_dir):
-    """Where a bake's lights must reach (scene.domains.emitter_sweep): the deformed shape's corners over the
-    frames for an emitter whose shape keys are animated; nothing for one that cannot move."""
+    """Where a bake's lights must reach (scene.domains.moving_sweep of the domain's emitters): the deformed shape's
+    corners over the frames for an emitter whose shape keys are animated; nothing for one that cannot move."""
     plane = add_plane(size=1.0)
     domain = quick_fire(plane, cache_dir=cache_dir, resolution=24, frames=(1, 10))
     layer = bpy.context.view_layer
-    assert emitter_sweep(empty_scene, layer, domain, 1, 10).shape == (0, 3)  # a still plane: its start is enough
+    emitters = emitters_of(empty_scene, domain)
+    assert moving_sweep(empty_scene, layer, emitters, 1, 10).shape == (0, 3)  # a still plane: its start is enough
     add_keyframed_shape_key(plane, "Stretched", lambda co: co + Vector((2.0, 0.0, 0.0)), frames=(1, 10))
-    corners = emitter_sweep(empty_scene, layer, domain, 1, 10)
+    corners = moving_sweep(empty_scene, layer, emitters, 1, 10)
     assert corners[:, 0].min() == pytest.approx(-0.5, abs=1e-4) and corners[:, 0].max() == pytest.approx(2.5, abs=1e-4)
 
 
