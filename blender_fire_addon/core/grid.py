@@ -1,6 +1,6 @@
 """The fire's grids: a regular grid of cubic voxels over a box (``GridSpec``), and voxel grids stored in the 8³
-tiles the fire touches (``SparseVolume``), which the density kernel (``density.voxelize``) fills, the bake writes
-tile by tile into OpenVDB leaves (``bake.vdb_io``) and the light table and metrics read.
+tiles the fire touches (``SparseVolume``), which the density kernel fills (``density.voxelize``) and the light
+table, the metrics and the frame files read.
 
 Voxel (i, j, k) is centred at ``domain_min + (ijk + 0.5) · voxel_size`` in the grid's space: the world, or an
 oriented box's own frame (``GridSpec.grid_to_world``).
