@@ -38,7 +38,8 @@ from mantaflow import bake_mantaflow  # noqa: E402
 
 from blender_fire_addon.bake import vdb_io  # noqa: E402
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, shapes  # noqa: E402
-from blender_fire_addon.core.density import DensitySettings, GridSpec, voxelize  # noqa: E402
+from blender_fire_addon.core.density import DensitySettings, voxelize  # noqa: E402
+from blender_fire_addon.core.grid import GridSpec  # noqa: E402
 from blender_fire_addon.core.lights import LightTableSettings, light_bounds, light_table  # noqa: E402
 
 FPS = 24

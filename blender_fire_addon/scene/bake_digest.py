@@ -13,7 +13,7 @@ drivers, constraints, modifiers, image pixels edited in place.
 
 The cache settings count as they are set (the grids ticked, the precision, the Clip). A grid the scene reads
 now and the shown bake lacks though it is not ticked (the temperature once the material's blue base is on, the
-velocity once the scene renders motion blur) is found by ``bake.session.missing_grids`` instead, against the
+velocity once the scene renders motion blur) is found by ``bake.shown.missing_grids`` instead, against the
 grids the bake's frames hold.
 """
 
