@@ -39,6 +39,8 @@ TEMPORARY_PATTERN = re.compile(
     r"|^(fire|state|lights)_-?\d+\.(vdb|npz)\.partial$|^bake\.json(\.\d+)?\.partial$"
 )
 """A file being written, or left by a write that was interrupted (``.partial``: the names of earlier versions)."""
+LEASE_PATTERN = re.compile(r"^\.lease\.(?P<host>[A-Za-z0-9_-]+)\.(?P<pid>\d+)\.[0-9a-f]+$")
+"""A process's lease on the folder (bake/ownership.py): it writes there, or may still save a file showing it."""
 MARKER_NAME = "bake.json"
 TOOL = "glimmer_fire"
 
@@ -79,8 +81,9 @@ def embers_file(folder: str, frame: int) -> str:
 
 
 def is_owned_file(name: str) -> bool:
-    """A file a bake writes (its frames, states, light tables, marker and their temporary files)."""
-    return bool(FRAME_FILE_PATTERN.match(name) or TEMPORARY_PATTERN.match(name) or name == MARKER_NAME)
+    """A file a bake writes (its frames, states, light tables, marker, their temporary files and its leases)."""
+    patterns = (FRAME_FILE_PATTERN, TEMPORARY_PATTERN, LEASE_PATTERN)
+    return name == MARKER_NAME or any(pattern.match(name) for pattern in patterns)
 
 
 # ---------------------------------------------------------------------------------------------- writing

@@ -16,6 +16,12 @@ Only Blender's own bakes are condemned by a rebake: the ``bake_NNNN`` folders in
 that are the domain's (by the identity in their ``bake.json``). Free Fire Bake also condemns the folder the
 domain shows (a farm's output folder too: freeing asks for it). The ``fire_bake`` command never deletes.
 This module keeps its lists in memory; after a crash nothing is deleted (a later rebake cleans up).
+
+What other sessions and other Blenders need is in the folder itself (``ownership``): a folder is never deleted
+while a .blend saved showing it exists that this session does not know as it is on disk (*Save As* of a
+versioned file: ``shot_v1.blend`` keeps its bake when ``shot_v2.blend`` is rebaked, in any later session), nor
+while another process holds a fresh lease in it (another Blender's bake writing there, or made there and not
+yet closed). This session holds a lease on each bake it made until the file is closed.
 """
 
 import os
@@ -28,6 +34,7 @@ from bpy.app.handlers import persistent
 from ..scene import paths
 from ..scene.domains import is_fire_domain
 from . import folder as bake_folder
+from . import ownership
 
 _shown_this_session: set[str] = set()
 """Every bake folder a domain showed in this session: Undo may show it again."""
@@ -37,6 +44,8 @@ _condemned: dict[str, tuple[str, str]] = {}
 """Folder → (domain name, identity) of folders to delete once nothing can show them."""
 _made_this_session: dict[str, tuple[str, str]] = {}
 """Folder → (domain name, identity) of the bakes made in this session (an undone one is nothing's at the end)."""
+_known_on_disk: dict[str, float] = {}
+"""Normalized .blend path → its modification time as this session opened or saved it: what it shows is known."""
 
 
 def _normal(folder: str) -> str:
@@ -67,7 +76,20 @@ def note_shown(folder: str):
 def note_made(domain_obj, folder: str):
     """``folder`` is a new bake of ``domain_obj``, shown by it now."""
     note_shown(folder)
+    if _normal(folder) not in _made_this_session:
+        ownership.hold(folder)  # until the file is closed: this Blender may still save a file showing it
     _made_this_session[_normal(folder)] = (domain_obj.name, domain_obj.fire.domain.bake_identity)
+
+
+def note_moved(source: str, target: str):
+    """A bake made in this session moved from ``source`` to ``target`` (an unsaved file's first save): its lease
+    and its record follow it."""
+    owner = _made_this_session.pop(_normal(source), None)
+    if owner is not None:
+        ownership.release(source, all_holders=True)
+        ownership.hold(target)
+        _made_this_session[_normal(target)] = owner
+    note_shown(target)
 
 
 @dataclass
@@ -113,11 +135,14 @@ def replaced_bakes(domain_obj, new_folder: str | None) -> list[str]:
 
 
 def _delete(folder: str, owner) -> bool | str:
-    """Delete the folder's bake files if its marker is still the owner's: True when deleted, False when it is
-    not the owner's (left alone), or why it could not be deleted."""
+    """Delete the folder's bake files if its marker is still the owner's and nothing outside this session needs
+    it (``ownership``): True when deleted, False when it is left alone, or why it could not be deleted."""
     name, identity = owner
     if not bake_folder.belongs_to(bake_folder.read_marker(folder), name, identity):
         return False
+    if ownership.leased_elsewhere(folder) or ownership.files_that_could_show(folder, _known_on_disk):
+        return False
+    ownership.release(folder, all_holders=True)
     try:
         bake_folder.remove_bake_folder(folder)
     except bake_folder.RemovalError as exc:
@@ -129,6 +154,7 @@ def close_session():
     """The undo history is gone (a file is closed, or Blender quits): delete the condemned folders and this
     session's bakes that nothing shows. Problems go to stderr (no operator is there to report them)."""
     candidates = {**_made_this_session, **_condemned}
+    made = list(_made_this_session)
     _made_this_session.clear()
     _condemned.clear()
     if not candidates:
@@ -136,6 +162,10 @@ def close_session():
     try:
         keep = _shown_by_saved() | shown_now()
     except Exception:  # noqa: BLE001 - at exit Blender's data may be gone: then delete nothing
+        keep = None
+    for folder in made:  # the file is closed: it can no longer be saved showing them
+        ownership.release(folder)
+    if keep is None:
         return
     for folder, owner in candidates.items():
         if folder in keep:
@@ -153,21 +183,36 @@ def _on_load_pre(*_args):
     close_session()
 
 
+def _note_on_disk(blend: str, shown: set[str]):
+    """The .blend ``blend`` is on disk as the open file is now (just opened or saved), showing ``shown``."""
+    path = _normal(blend)
+    _shown_by_saved_files[path] = shown
+    try:
+        _known_on_disk[path] = os.stat(path).st_mtime
+    except OSError:
+        _known_on_disk.pop(path, None)
+
+
 @persistent
 def _on_load_post(*_args):
     shown = shown_now()
     _shown_this_session.clear()
     _shown_this_session.update(shown)
     if bpy.data.filepath:
-        _shown_by_saved_files[_normal(bpy.data.filepath)] = shown
+        _note_on_disk(bpy.data.filepath, shown)
 
 
 @persistent
-def _on_save_post(*_args):
+def _on_save_post(filepath="", *_args):
     shown = shown_now()
     _shown_this_session.update(shown)
-    if bpy.data.filepath:
-        _shown_by_saved_files[_normal(bpy.data.filepath)] = shown
+    written = filepath if isinstance(filepath, str) and filepath else bpy.data.filepath  # a copy's path too
+    if written:
+        _note_on_disk(written, shown)
+        for folder in sorted(shown):  # another session, or another Blender, must know this file shows them
+            problem = ownership.note_saved_in(folder, written)
+            if problem:
+                print(f"Glimmer Fire: {problem}", file=sys.stderr, flush=True)
 
 
 @persistent

@@ -46,7 +46,7 @@ from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
 from ..scene.words import iface, report
-from . import baked_size, display, interrupt, retention, vdb_io
+from . import baked_size, display, interrupt, ownership, retention, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
 from .cache_options import CacheOptions
@@ -291,6 +291,7 @@ class BakeSession:
         )
         if self.resuming and self.resumed_from is not None:  # its own state file follows the cache options too
             self.job.drop_state_when_passed(self.resumed_from)
+        ownership.hold(folder)  # no other Blender deletes the folder while this bake writes into it
         self.job.start()
 
     def _ensure_identity(self):
@@ -535,6 +536,7 @@ class BakeSession:
             try:
                 self._restore_frame()
             finally:
+                ownership.release(self.folder)  # a bake Blender shows is held on by retention.note_made
                 bake_state.end(self)
         self.finish_seconds = time.perf_counter() - t0
         first_last = (outputs[0].frame, outputs[-1].frame) if outputs else None
@@ -565,6 +567,7 @@ class BakeSession:
         for, and the frames it finished stay on disk."""
         self.job.cancel()
         self.job.wait()
+        ownership.release(self.folder)
         bake_state.end(self)
 
     def _find_scene_again(self) -> bool:

@@ -20,6 +20,7 @@ from ..scene import paths
 from ..scene.domains import is_fire_domain
 from ..scene.problems import FireProblem
 from . import folder as bake_folder
+from . import retention
 from . import state as bake_state
 
 
@@ -47,7 +48,9 @@ def move_bake_beside(domain, blend_path: str) -> str:
         root, domain.name, marker.get("frames", (0, 0)), fingerprint=marker.get("fingerprint")
     )
     for name in os.listdir(source):  # the marker too: it replaces the new folder's with the bake's own record
-        shutil.move(os.path.join(source, name), os.path.join(target, name))
+        if not bake_folder.LEASE_PATTERN.match(name):  # this session's lease moves by note_moved
+            shutil.move(os.path.join(source, name), os.path.join(target, name))
+    retention.note_moved(source, target)
     os.rmdir(source)
     settings.last_bake_number = max(settings.last_bake_number, number)
     relative = bpy.path.relpath(target, start=base)

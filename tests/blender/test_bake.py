@@ -211,6 +211,11 @@ def test_a_dying_fire_goes_dark(empty_scene, cache_dir, openvdb):
     assert sum(ob.data.energy for ob in light_rig.light_collection(domain).objects) == 0.0
 
 
+def _bake_files(folder):
+    """The folder's files but this Blender's lease (bake/ownership.py: held until the file is closed)."""
+    return sorted(name for name in os.listdir(folder) if not bake_folder.LEASE_PATTERN.match(name))
+
+
 def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_dir):
     left = quick_fire(add_sphere(location=(-3, 0, 0)), cache_dir=cache_dir, resolution=16, frames=(1, 2))
     right = quick_fire(add_sphere(location=(3, 0, 0)), cache_dir=cache_dir, resolution=16, frames=(1, 2))
@@ -222,10 +227,10 @@ def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_d
     right_folder = paths.absolute_path(right.fire.domain.bake_directory)
     assert left_folder != right_folder
 
-    right_files = sorted(os.listdir(right_folder))
+    right_files = _bake_files(right_folder)
     assert bpy.ops.fire.free_bake(domain=left.name) == {"FINISHED"}
     assert os.path.isdir(left_folder)  # Undo could show it again: it goes when the file is closed
-    assert sorted(os.listdir(right_folder)) == right_files  # untouched
+    assert _bake_files(right_folder) == right_files  # untouched
     assert os.path.isfile(bake_folder.frame_file(right_folder, 2)) and stranger.exists()
     assert left.data.filepath == "" and not left.fire.domain.has_bake and right.fire.domain.has_bake
     empty_scene.frame_set(2)
@@ -236,7 +241,7 @@ def test_free_bake_removes_only_that_domains_files_and_keys(empty_scene, cache_d
     assert left_light.data.energy == 0 and left_light.animation_data.action is not None
     bpy.ops.wm.read_homefile(use_empty=True)
     assert not os.path.exists(left_folder)
-    assert sorted(os.listdir(right_folder)) == right_files and stranger.exists()
+    assert _bake_files(right_folder) == right_files and stranger.exists()
 
 
 def _run_steps_until(session, frames):

@@ -94,7 +94,8 @@ def test_an_unsaved_file_bakes_into_a_temporary_folder_that_moves_beside_it_on_s
     blend.parent.mkdir()
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))  # save_pre moves the bake before the file is written
     moved = tmp_path / "shot" / "fire_cache" / "Fire" / "bake_0001"
-    assert sorted(os.listdir(moved)) == [
+    # The lease: this Blender made the bake and may still save a file showing it (bake/ownership.py).
+    assert sorted(n for n in os.listdir(moved) if not bake_folder.LEASE_PATTERN.match(n)) == [
         "bake.json",
         "fire_0001.vdb",
         "fire_0002.vdb",
