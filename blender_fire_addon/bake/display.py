@@ -22,7 +22,7 @@ from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem
 from ..scene.units import SceneUnits, metres_per_unit
 from . import folder as bake_folder
-from . import vdb_io
+from . import vdb_header, vdb_io
 from .baked_size import BakedSize
 
 _FRAME_FILE = re.compile(r"^fire_(-?\d+)\.vdb$")
@@ -158,14 +158,18 @@ def baked_frames(folder) -> list[int]:
 
 
 def frame_damage(folder: str, frame: int) -> str | None:
-    """Why frame ``frame`` of the bake in ``folder`` cannot be shown, or None: its .vdb is opened and every grid
-    read (a truncated or empty file fails there; a flipped byte inside the values may not), it must hold the
+    """Why frame ``frame`` of the bake in ``folder`` cannot be shown, or None: its .vdb's structure is checked
+    within its size first (``vdb_header``: OpenVDB would trust a truncated file's lengths and exhaust memory),
+    then it is opened and every grid read (a flipped byte inside the values may still pass), it must hold the
     fire's flame grid (the material reads it) and, when it says, be that frame; its light table must be whole."""
     path = bake_folder.frame_file(folder, frame)
     name = os.path.basename(path)
     try:
         if os.path.getsize(path) == 0:
             return f"{name} is empty"
+        broken = vdb_header.structure_problem(path)
+        if broken:
+            return f"{name} is damaged: {broken}"
         vdb = vdb_io.load_openvdb()
         grids, metadata = vdb.readAll(path)
         try:

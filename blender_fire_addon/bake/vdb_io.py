@@ -36,6 +36,7 @@ import numpy as np
 from ..core.density import GRID_NAMES, TILE, SparseVolume
 from ..core.smoke import SmokeVolume
 from ..scene.problems import FireProblem
+from . import vdb_header
 
 FILE_GRID_NAMES = {"flame": "flame", "density": "heat", "temperature": "temperature", "velocity": "velocity"}
 """The engine's grids (``core.density.GRID_NAMES``) by their names in the file."""
@@ -353,7 +354,11 @@ def _transform_matrix(transform) -> np.ndarray:
 
 def read_frame(path) -> VdbFrame:
     """Every grid of a .vdb file as a dense array over its active voxels' bounding box, with its transform
-    and metadata (for tests and tools; a renderer reads the file itself)."""
+    and metadata (for tests and tools; a renderer reads the file itself). Raises ValueError, before OpenVDB
+    reads it, when its structure reaches past its end (``vdb_header``)."""
+    broken = vdb_header.structure_problem(os.fspath(path))
+    if broken:
+        raise ValueError(f'"{os.fspath(path)}" is damaged: {broken}')
     vdb = load_openvdb()
     grids, file_metadata = vdb.readAll(os.fspath(path))
     out = {}

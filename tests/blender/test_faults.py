@@ -383,9 +383,9 @@ def test_load_names_damaged_frames_and_shows_those_before(shot, tmp_path, capsys
     code, err = _command(capsys, shot.blend, "--output", folder, "--load", "--save")
     assert code == 1
     assert re.search(
-        r"error: \"Fire\": Frames 4, 5, 7 in \".*farm\" are damaged \(fire_0004\.vdb cannot be read "
-        r"\(\w+: .*\); fire_0005\.vdb is empty; lights_0007\.npz cannot be read .*\)\. Frames 1–3 "
-        r"are shown",
+        r"error: \"Fire\": Frames 4, 5, 7 in \".*farm\" are damaged \(fire_0004\.vdb is damaged: grid 1 reaches "
+        r"past the end of the file \(\d+ of \d+ bytes\); fire_0005\.vdb is empty; lights_0007\.npz cannot be read "
+        r".*\)\. Frames 1–3 are shown",
         err,
     ), err
     assert "not saved" in err and shot.blend.read_bytes() == before
@@ -588,3 +588,32 @@ def test_lights_that_would_not_fit_in_memory_are_refused():
     ):
         checks.check_light_count((10, 10, 10), 1000, available=1e8)
     checks.check_light_count((16, 16, 16), 250, available=1e9)  # the maximum, over 250 frames: 0.6 GB
+
+
+# ------------------------------------------------------------------------------------------ issue 28
+@pytest.mark.parametrize("kept_bytes", [7, 300, "half"])
+def test_a_truncated_frame_is_named_before_openvdb_reads_it(shot, tmp_path, capsys, monkeypatch, kept_bytes):
+    # OpenVDB trusts a truncated file's lengths: one of a few hundred bytes made it allocate 24 GB.
+    folder = tmp_path / "farm"
+    shutil.copytree(shot.clean, folder)
+    frame = pathlib.Path(bake_folder.frame_file(folder, 2))
+    data = frame.read_bytes()
+    frame.write_bytes(data[: len(data) // 2 if kept_bytes == "half" else kept_bytes])
+    real = vdb_io.load_openvdb()
+
+    class NeverTheTruncatedFile:
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+        def readAll(self, path):  # noqa: N802 - OpenVDB's name
+            assert os.path.basename(path) != "fire_0002.vdb", "OpenVDB was handed the truncated file"
+            return real.readAll(path)
+
+    monkeypatch.setattr(vdb_io, "load_openvdb", NeverTheTruncatedFile)
+    code, err = _command(capsys, shot.blend, "--output", folder, "--load", "--save")
+    assert code == 1, err
+    assert re.search(
+        r"Frames? 2 in \".*farm\" (is|are) damaged \(fire_0002\.vdb is damaged: "
+        r"(it ends inside its header \(\d+ bytes\)|grid 1 reaches past the end of the file \(\d+ of \d+ bytes\))\)",
+        err,
+    ), err
