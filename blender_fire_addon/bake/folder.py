@@ -23,6 +23,7 @@ import json
 import os
 import re
 import secrets
+import shutil
 
 import numpy as np
 
@@ -131,6 +132,17 @@ def write_text(path: str, text: str):
     """Write ``text`` (UTF-8) to ``path`` atomically (see the module's docstring)."""
     data = text.encode("utf-8")
     _write_atomically(path, lambda handle: handle.write(data))
+
+
+def copy_file(source: str, target: str):
+    """Copy ``source`` to ``target`` atomically (see the module's docstring): on a full disk ``target`` is left
+    as it was, never half a file."""
+
+    def write(handle):
+        with open(source, "rb") as original:
+            shutil.copyfileobj(original, handle, 1 << 20)
+
+    _write_atomically(target, write)
 
 
 def _write_json(path: str, data: dict):

@@ -31,7 +31,7 @@ from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import state as bake_state
 from blender_fire_addon.bake.interrupt import EXIT_INTERRUPTED
 from blender_fire_addon.scene import paths
-from tests.support.blender_scenes import add_sphere, quick_fire, same_npz, vdb_contents
+from tests.support.blender_scenes import add_sphere, quick_fire, same_npz, select_only, vdb_contents
 from tests.support.faults import read_only, tiny_filesystem
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -617,3 +617,77 @@ def test_a_truncated_frame_is_named_before_openvdb_reads_it(shot, tmp_path, caps
         r"(it ends inside its header \(\d+ bytes\)|grid 1 reaches past the end of the file \(\d+ of \d+ bytes\))\)",
         err,
     ), err
+
+
+def _unsaved_bake(tmp_path):
+    """A never-saved file's bake of frames 1–3 in the temporary folder: (domain, folder, {frame file: bytes})."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sphere = add_sphere(subdivisions=1)
+    select_only(sphere)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    domain.name = "Fire"
+    settings = domain.fire.domain
+    settings.resolution, settings.use_scene_frame_range = 12, False
+    settings.frame_start, settings.frame_end = 1, 3
+    settings.cache_directory = "//fire_cache/Fire/"
+    assert bpy.ops.fire.bake(domain="Fire") == {"FINISHED"}
+    folder = paths.absolute_path(settings.bake_directory)
+    assert paths.is_temporary(folder)
+    return domain, folder, _frame_files(folder)
+
+
+def _frame_files(folder):
+    return {
+        p.name: p.read_bytes() for p in pathlib.Path(folder).iterdir() if bake_folder.FRAME_FILE_PATTERN.match(p.name)
+    }
+
+
+def _assert_still_in_the_temporary_folder(folder, files, cache, err):
+    domain = bpy.data.objects["Fire"]
+    assert paths.absolute_path(domain.fire.domain.bake_directory) == folder
+    assert os.path.normpath(bpy.path.abspath(domain.data.filepath)).startswith(folder)
+    assert _frame_files(folder) == files and len(files) == 7  # 3 frames, 3 light tables, the last state
+    assert not [p for p in cache.rglob("*") if p.is_file()], "a copy was left at the target"
+    assert f"Nothing was moved: the whole bake is still in {folder}" in err, err
+
+
+def test_an_unsaved_files_bake_that_does_not_fit_beside_it_stays_whole(tmp_path, capfd, monkeypatch, addon):
+    domain, folder, files = _unsaved_bake(tmp_path)
+    shot = tmp_path / "shot"
+    cache = shot / "fire_cache"
+    with tiny_filesystem(cache, 8 * 4096) as mounted:
+        if not mounted:
+            monkeypatch.setattr(shutil, "disk_usage", lambda _p: shutil._ntuple_diskusage(8 * 4096, 0, 8 * 4096))
+        capfd.readouterr()
+        bpy.ops.wm.save_as_mainfile(filepath=str(shot / "fire.blend"))
+        err = capfd.readouterr().err
+        assert re.search(r'could not move the bake of "Fire" beside .*fire\.blend: it needs [\d.]+ MB and only ', err)
+        _assert_still_in_the_temporary_folder(folder, files, cache, err)
+        bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_a_disk_that_fills_up_during_the_first_save_move_leaves_the_bake_whole(tmp_path, capfd, monkeypatch, addon):
+    domain, folder, files = _unsaved_bake(tmp_path)
+    shot = tmp_path / "shot"
+    cache = shot / "fire_cache"
+    # The free space said is wrong (another program filled the disk since): the copy fails half-way.
+    monkeypatch.setattr(shutil, "disk_usage", lambda _p: shutil._ntuple_diskusage(1 << 40, 0, 1 << 40))
+    with tiny_filesystem(cache, 6 * 4096) as mounted:
+        if not mounted:
+            copies = {"left": 3}
+            real = bake_folder.copy_file
+
+            def copy_file(source, target):
+                if copies["left"] <= 0:
+                    raise OSError(28, NO_SPACE)
+                copies["left"] -= 1
+                return real(source, target)
+
+            monkeypatch.setattr(bake_folder, "copy_file", copy_file)
+        capfd.readouterr()
+        bpy.ops.wm.save_as_mainfile(filepath=str(shot / "fire.blend"))
+        err = capfd.readouterr().err
+        assert f'could not move the bake of "Fire" beside {shot / "fire.blend"}: {NO_SPACE}.' in err, err
+        _assert_still_in_the_temporary_folder(folder, files, cache, err)
+        bpy.ops.wm.read_homefile(use_empty=True)
