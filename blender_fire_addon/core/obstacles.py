@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mesh_distance import MeshDistanceField, TrilinearGrid, check_mesh
-from .validation import FireSettingsError, check_number
+from .validation import FireSettingsError, StateError, check_number, state_array
 
 _TINY = 1e-12
 
@@ -609,18 +609,61 @@ class Obstacle:
         out.update({f"pressure/{k}": v for k, v in self.pressure.state().items()})
         return out
 
+    def checked_state(self, state: dict, prefix: str = "") -> dict:
+        """``state`` (as ``state()`` wrote it, keys after ``prefix``) checked and converted, ready for
+        ``set_state``: every array present and of fitting shapes, triangles naming vertices, finite transforms,
+        a deforming obstacle's field and the impact pressure readable. Raises StateError; changes nothing."""
+        sizes = {}
+        vertices = state_array(state, f"{prefix}vertices", float, ("V", 3), sizes)
+        triangles = state_array(state, f"{prefix}triangles", np.int64, ("T", 3), sizes)
+        if triangles.size and (triangles.min() < 0 or triangles.max() >= len(vertices)):
+            raise StateError(f"{prefix}triangles in the saved state name vertices the obstacle does not have")
+        out = {
+            "vertices": vertices,
+            "triangles": triangles,
+            "field_vertices": state_array(state, f"{prefix}field_vertices", float, ("V", 3), sizes),
+            "deforming": bool(state_array(state, f"{prefix}deforming", bool, (), sizes)),
+        }
+        for key in ("transform", "field_transform"):
+            try:
+                out[key] = _check_transform(state_array(state, f"{prefix}{key}", float, (4, 4), sizes), self.name)
+            except FireSettingsError as exc:
+                raise StateError(f"{prefix}{key} in the saved state cannot be used: {exc}") from None
+        if out["deforming"]:
+            field = {k[len(prefix) + 6 :]: v for k, v in state.items() if k.startswith(f"{prefix}field/")}
+            try:
+                numbers = state_array(field, "numbers", float, (5,), {})
+                state_array(field, "values", np.float32, ("X", "Y", "Z"), {})
+                state_array(field, "origin", float, (3,), {})
+                state_array(field, "owner", np.int64, ("N",), {})
+            except StateError as exc:
+                raise StateError(f"{prefix}field/: {exc}") from None
+            if numbers[0] <= 0:
+                raise StateError(f"{prefix}field/numbers in the saved state has a spacing of {numbers[0]}")
+            out["field"] = MeshDistanceField.from_state(field, self.name)
+        pressure = {k[len(prefix) + 9 :]: v for k, v in state.items() if k.startswith(f"{prefix}pressure/")}
+        pressure_keys = ("pressure", "impacts")
+        grid = {}  # both on one grid; the one rebuilt with the field takes them if it has that shape too
+        try:
+            out["pressure"] = {key: state_array(pressure, key, float, ("X", "Y", "Z"), grid) for key in pressure_keys}
+        except StateError as exc:
+            raise StateError(f"{prefix}pressure/: {exc}") from None
+        return out
+
     def restore(self, state: dict):
-        self.local_vertices = np.array(state["vertices"], dtype=float)
-        self.triangles = np.array(state["triangles"], dtype=np.int64)
-        self.transform = _check_transform(state["transform"], self.name)
+        """Continue from ``state()``'s arrays (checked first: raises StateError, changing nothing)."""
+        self.set_state(self.checked_state(state))
+
+    def set_state(self, checked: dict):
+        """Take a state from ``checked_state`` (it cannot fail)."""
+        self.local_vertices = checked["vertices"]
+        self.triangles = checked["triangles"]
+        self.transform = checked["transform"]
         self._pending_transform = self._pending_vertices = None
-        field_transform = np.array(state["field_transform"], dtype=float)
-        field_vertices = np.array(state["field_vertices"], dtype=float)
-        self.deforming = bool(state["deforming"])
+        field_transform, field_vertices = checked["field_transform"], checked["field_vertices"]
+        self.deforming = checked["deforming"]
         if self.deforming:
-            self.field = MeshDistanceField.from_state(
-                {k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("field/")}, self.name
-            )
+            self.field = checked["field"]
         elif not (
             np.array_equal(field_transform, self._field_transform)
             and np.array_equal(field_vertices, self._field_vertices)
@@ -631,7 +674,7 @@ class Obstacle:
         self._field_built(field_vertices, field_transform)
         self._rest()
         self._set_motion()
-        self.pressure.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith("pressure/")})
+        self.pressure.restore(checked["pressure"])
 
     def describe(self) -> dict:
         """Everything the obstacle is made of, as arrays and plain values (for a bake's fingerprint)."""

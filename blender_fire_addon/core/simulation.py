@@ -451,6 +451,7 @@ class Simulation:
         # Likewise before embers.
         embers = Embers.checked_state(state, "embers/") if "embers/age" in state else Embers().state()
         rings = PuffRings.checked_state(state, "puffing/")
+        obstacle_states = [ob.checked_state(state, f"obstacle{i}/") for i, ob in enumerate(self.obstacles)]
         if np.any(glimmers["source"] < 0) or np.any(glimmers["source"] >= len(self.sources)):
             raise StateError(
                 f"glimmers/source in the saved state names a source this simulation does not have "
@@ -477,8 +478,8 @@ class Simulation:
         self.puff_rings.set_state(rings)
         for src, checked in zip(sources, source_states):
             src.set_state(checked)
-        for i, obstacle in enumerate(self.obstacles):
-            obstacle.restore({k.split("/", 1)[1]: v for k, v in state.items() if k.startswith(f"obstacle{i}/")})
+        for obstacle, checked in zip(self.obstacles, obstacle_states):
+            obstacle.set_state(checked)
         self.time = meta["time"]
         self.step_index = meta["step_index"]
         self._next_ident = meta["next_ident"]
