@@ -171,17 +171,33 @@ def _reason(exc: BaseException) -> str:
     return text if len(text) < 120 else text[:117] + "…"
 
 
-def load_saved_state(simulation, path: str):
+def load_saved_state(simulation, path: str, step: int | None = None):
     """Continue ``simulation`` from the state saved at ``path``. Raises DamagedFileError when the file cannot
-    be read, StateError (from the engine) when it does not fit the simulation; either way the simulation is
+    be read, StateError (from the engine) when it does not fit the simulation or, given ``step``, was saved
+    after another step than that one (a state file under another frame's name); either way the simulation is
     left as it was, so the caller can replay instead."""
-    simulation.load_state_dict(read_npz(path))
+    state = read_npz(path)
+    if step is not None:
+        saved = _saved_step(state)
+        if saved != step:
+            raise StateError(
+                f"it was saved after simulation step {saved}, not after step {step} (the end of its frame): "
+                f"it is another frame's state"
+            )
+    simulation.load_state_dict(state)
 
 
-def saved_state_problem(simulation, path: str) -> str | None:
+def _saved_step(state: dict):
+    try:
+        return json.loads(str(state["meta"]))["step_index"]
+    except (KeyError, TypeError, ValueError):
+        return None  # load_state_dict says what is wrong with the meta
+
+
+def saved_state_problem(simulation, path: str, step: int | None = None) -> str | None:
     """``load_saved_state``, returning why the state could not be used (None when it was)."""
     try:
-        load_saved_state(simulation, path)
+        load_saved_state(simulation, path, step)
     except (DamagedFileError, StateError) as exc:
         return str(exc)
     return None

@@ -324,11 +324,13 @@ class BakeSession:
         path = bake_folder.state_file(folder, before)
         if self.write_start == self.frame_start or not os.path.isfile(path):
             return simulation
-        problem = bake_folder.saved_state_problem(simulation, path)  # the simulation is unchanged if it fails
+        steps_before = (before - self.frame_start + 1) * self.steps_per_frame
+        # The simulation is unchanged if it fails; a state saved after another step is another frame's.
+        problem = bake_folder.saved_state_problem(simulation, path, step=steps_before)
         if problem is not None:
             self.replay_reason = f"the saved state of frame {before} cannot be used: {problem}"
             return simulation
-        self.next_step = (before - self.frame_start + 1) * self.steps_per_frame + 1
+        self.next_step = steps_before + 1
         self.resumed_from = before
         return simulation
 

@@ -303,6 +303,8 @@ STATE_DAMAGE = {
     "wrong array shapes": lambda p: _rewritten_state(
         p, lambda s: s.update({"glimmers/timer": s["glimmers/timer"][:-1]})
     ),
+    # A whole state, but frame 2's under frame 3's name: resuming from it would shift every frame after it.
+    "another frame's state": lambda p: shutil.copyfile(p.replace("_0003.", "_0002."), p),
 }
 
 
