@@ -41,7 +41,15 @@ from ..core.lights import light_bounds
 from ..core.metrics import SIDES
 from ..scene import checks, paths
 from ..scene.bake_digest import bake_digest
-from ..scene.domains import domain_grid, emitters_of, frames_outside, is_fire_domain, moving_paths, path_points
+from ..scene.domains import (
+    domain_grid,
+    emitters_of,
+    frames_outside,
+    is_fire_domain,
+    moving_paths,
+    path_points,
+    still_boxes,
+)
 from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
@@ -170,6 +178,7 @@ class BakeSession:
         self.threaded = threaded
         self.resumed_from: int | None = None  # the frame whose saved state the bake started from
         self.leaving_box: dict = {}  # {emitter name: first frame its centre is outside the domain's box}
+        self.outside_box: list = []  # the still emitters whose centre is outside the domain's box
         self.replay_reason: str | None = None  # why a saved state before the part could not be used
         self.next_step = 1
         self.problem: str | None = None
@@ -213,6 +222,10 @@ class BakeSession:
         )
         # An emitter carried out of the box burns there unseen: the operator and the command say so.
         self.leaving_box = frames_outside(self.domain, moving)
+        # A still emitter outside it bakes no fire at all (often an emitter moved after its Quick Fire).
+        self.outside_box = sorted(
+            frames_outside(self.domain, still_boxes(self.view_layer, emitters_of(self.scene, self.domain)))
+        )
         swept = self.reader.units.points_to_metres(path_points(moving))
         simulation = self._new_simulation()
         scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
@@ -490,8 +503,8 @@ class BakeSession:
         return outputs[-1].frame + 1 if outputs else self.write_start
 
     def start_warnings(self) -> list:
-        """What the artist should know as the bake starts: each emitter carried out of the domain's box (its fire
-        is cut off there), in Blender's translation."""
+        """What the artist should know as the bake starts: each emitter carried out of the domain's box, and each
+        still one outside it (its fire is cut off there), in Blender's translation."""
         return [
             report(
                 '"{emitter}" leaves the fire\'s box at frame {frame}: its fire is cut off outside it. '
@@ -500,6 +513,13 @@ class BakeSession:
                 frame=frame,
             )
             for name, frame in sorted(self.leaving_box.items())
+        ] + [
+            report(
+                '"{emitter}" is outside the fire\'s box: its fire is cut off there (none of it burns when all of it is '
+                "outside). Move it into the box, or make the domain larger (Quick Fire on it fits a box around it)",
+                emitter=name,
+            )
+            for name in self.outside_box
         ]
 
     def finish(self) -> BakeOutcome:

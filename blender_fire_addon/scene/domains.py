@@ -108,6 +108,19 @@ def moving_paths(scene, view_layer, objects, first: int, last: int) -> dict:
     return {name: (frames, np.array(boxes)) for name, boxes in corners.items()}
 
 
+def still_boxes(view_layer, objects) -> dict:
+    """``moving_paths``' record for the ``objects`` that cannot move: their boxes' world corners now (frame 0)."""
+    depsgraph = view_layer.depsgraph
+    found = {}
+    for ob in objects:
+        if may_move(ob):
+            continue
+        evaluated = ob.evaluated_get(depsgraph)
+        local = np.c_[np.array([tuple(c) for c in evaluated.bound_box], np.float64), np.ones(8)]
+        found[ob.name] = (np.zeros(1, int), ((local @ matrix_array(evaluated.matrix_world).T)[:, :3])[None])
+    return found
+
+
 def frames_outside(domain_obj, paths: dict) -> dict:
     """{name: first frame}: the objects of ``moving_paths`` whose box's centre is outside the domain's box at some
     frame, and the first such frame."""
