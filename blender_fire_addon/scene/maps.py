@@ -1,11 +1,14 @@
 """Fuel and propagation maps read from Blender: images through the UV map (an image sequence frame by frame),
 3D textures and gradients over a volume emitter's local bounds, as numpy arrays for the engine."""
 
+import bisect
 import os
 import re
 
 import bpy
 import numpy as np
+
+from .problems import FireProblem
 
 VOLUME_MAP_RESOLUTION = 24
 """Cells per side of the grid a 3D texture map is sampled on (over the emitter's local bounds)."""
@@ -30,31 +33,51 @@ def image_pixels(image) -> np.ndarray:
     return buffer.reshape(height, width, channels)
 
 
-def sequence_files(image) -> list:
-    """The files of an image sequence in frame order: those beside its file named like it but for the frame
-    number (the last run of digits in the name), sorted by that number."""
+def sequence_numbered(image) -> dict:
+    """{frame number: file} of an image sequence: the files beside its file named like it but for the frame
+    number (the last run of digits in the name), in number order."""
     path = bpy.path.abspath(image.filepath, library=image.library)
     folder, name = os.path.split(os.path.normpath(path))
     stem, extension = os.path.splitext(name)
     match = re.fullmatch(r"(.*?)(\d+)", stem)
     if match is None or not os.path.isdir(folder):
-        return [path] if os.path.isfile(path) else []
+        return {0: path} if os.path.isfile(path) else {}
     pattern = re.compile(re.escape(match.group(1)) + r"(\d+)" + re.escape(extension))
-    numbered = [(int(m.group(1)), f) for f in os.listdir(folder) if (m := pattern.fullmatch(f))]
-    return [os.path.join(folder, f) for _, f in sorted(numbered)]
+    numbered = {int(m.group(1)): f for f in os.listdir(folder) if (m := pattern.fullmatch(f))}
+    return {number: os.path.join(folder, numbered[number]) for number in sorted(numbered)}
 
 
-def sequence_index(frame: int, frame_start: int, count: int, cyclic: bool) -> int:
-    """Which image of a sequence of ``count`` shows at scene ``frame``: the first at ``frame_start``, then one a
-    frame; before the start the first, after the end the last (or round again, ``cyclic``)."""
-    index = frame - frame_start
-    return index % count if cyclic else min(max(index, 0), count - 1)
+def sequence_files(image) -> list:
+    """The files of an image sequence in frame order (``sequence_numbered``)."""
+    return list(sequence_numbered(image).values())
+
+
+def sequence_file(numbered: dict, frame: int, frame_start: int, cyclic: bool) -> str:
+    """The file of a sequence (``sequence_numbered``) that shows at scene ``frame``: its first number at
+    ``frame_start``, then one number a frame, by the numbers in the names (a gap in them is not skipped over:
+    a missing number holds the image before it); before the start the first, after the end the last (or round
+    again over first…last, ``cyclic``)."""
+    numbers = list(numbered)
+    first, last = numbers[0], numbers[-1]
+    wanted = first + frame - frame_start
+    if cyclic:
+        wanted = first + (wanted - first) % (last - first + 1)
+    wanted = min(max(wanted, first), last)
+    return numbered[numbers[bisect.bisect_right(numbers, wanted) - 1]]
 
 
 def sequence_pixels(image, path) -> np.ndarray:
-    """One image of a sequence, read as Blender reads ``image`` (its colour space), as ``image_pixels``."""
-    frame_image = bpy.data.images.load(path, check_existing=False)
+    """One image of a sequence, read as Blender reads ``image`` (its colour space), as ``image_pixels``.
+    Raises FireProblem naming the file when it is empty or Blender cannot read it."""
+    if os.path.getsize(path) == 0:
+        raise FireProblem(f'The image "{path}" of the image sequence "{image.name}" is empty (0 bytes)')
     try:
+        frame_image = bpy.data.images.load(path, check_existing=False)
+    except RuntimeError as exc:
+        raise FireProblem(f'The image "{path}" of the image sequence "{image.name}" cannot be read: {exc}') from None
+    try:
+        if frame_image.size[0] == 0 or frame_image.size[1] == 0 or frame_image.channels == 0:
+            raise FireProblem(f'The image "{path}" of the image sequence "{image.name}" cannot be read (no pixels)')
         frame_image.colorspace_settings.name = image.colorspace_settings.name
         return image_pixels(frame_image)
     finally:

@@ -14,8 +14,8 @@ from .maps import (
     VOLUME_MAP_RESOLUTION,
     gradient_volume,
     image_pixels,
-    sequence_files,
-    sequence_index,
+    sequence_file,
+    sequence_numbered,
     sequence_pixels,
     texture_volume,
 )
@@ -36,9 +36,10 @@ class MapReader:
         self.images = (e.fuel_image, e.propagation_image)
         self.frame_start, self.cyclic = e.map_frame_start, e.map_cyclic
         self.files = [
-            sequence_files(image) if image is not None and image.source == "SEQUENCE" else None for image in self.images
+            sequence_numbered(image) if image is not None and image.source == "SEQUENCE" else None
+            for image in self.images
         ]
-        self.shown = [None, None]  # the sequence image each map shows
+        self.shown = [None, None]  # the sequence file each map shows
         self.pixels = [None, None]
 
     @property
@@ -57,10 +58,10 @@ class MapReader:
         for index, (image, files) in enumerate(zip(self.images, self.files)):
             if image is None:
                 continue
-            shown = 0 if files is None else sequence_index(frame, self.frame_start, len(files), self.cyclic)
+            shown = "" if files is None else sequence_file(files, frame, self.frame_start, self.cyclic)
             if shown == self.shown[index]:
                 continue
-            self.pixels[index] = image_pixels(image) if files is None else sequence_pixels(image, files[shown])
+            self.pixels[index] = image_pixels(image) if files is None else sequence_pixels(image, shown)
             self.shown[index] = shown
             changed = True
         return changed
