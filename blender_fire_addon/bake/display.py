@@ -21,8 +21,8 @@ from ..scene.domains import emitters_of
 from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem
 from ..scene.units import SceneUnits, metres_per_unit
+from . import ember_points, vdb_header, vdb_io
 from . import folder as bake_folder
-from . import vdb_header, vdb_io
 from .baked_size import BakedSize
 
 _FRAME_FILE = re.compile(r"^fire_(-?\d+)\.vdb$")
@@ -161,7 +161,8 @@ def frame_damage(folder: str, frame: int) -> str | None:
     """Why frame ``frame`` of the bake in ``folder`` cannot be shown, or None: its .vdb's structure is checked
     within its size first (``vdb_header``: OpenVDB would trust a truncated file's lengths and exhaust memory),
     then it is opened and every grid read (a flipped byte inside the values may still pass), it must hold the
-    fire's flame grid (the material reads it) and, when it says, be that frame; its light table must be whole."""
+    fire's flame grid (the material reads it) and, when it says, be that frame; its light table must be whole, and
+    so must its embers file when it has one (``ember_points.read_embers``)."""
     path = bake_folder.frame_file(folder, frame)
     name = os.path.basename(path)
     try:
@@ -196,6 +197,12 @@ def frame_damage(folder: str, frame: int) -> str | None:
     count = len(table["powers"])
     if table["positions"].shape != (count, 3) or table["colours"].shape != (count, 3):
         return f"{lights} has arrays of different lengths"
+    if _has_embers(folder, frame):
+        embers = os.path.basename(bake_folder.embers_file(folder, frame))
+        try:
+            ember_points.read_embers(bake_folder.embers_file(folder, frame))
+        except bake_folder.DamagedFileError as exc:
+            return f"{embers} cannot be read ({str(exc).split(' (', 1)[-1].rstrip(')')})"
     return None
 
 

@@ -53,8 +53,8 @@ def write_embers(path: str, frame: EmberFrame, object_matrix=None):
 
 
 def read_embers(path: str) -> dict:
-    """The columns of an ember file by name (N,) each, for tests and tools. Raises DamagedFileError when the file
-    cannot be read or is not an ember file."""
+    """The columns of an ember file by name (N,) each (loading a bake checks every frame's with it). Raises
+    DamagedFileError when the file cannot be read, is not an ember file, or holds values no bake writes."""
     try:
         with open(path, encoding="utf-8") as handle:
             header = handle.readline().strip().split(",")
@@ -67,4 +67,19 @@ def read_embers(path: str) -> dict:
     if tuple(header) != EMBER_COLUMNS or (rows.size and rows.shape[1] != len(EMBER_COLUMNS)):
         raise bake_folder.DamagedFileError(f'"{path}" is not an ember file (columns {header})')
     rows = rows.reshape(-1, len(EMBER_COLUMNS))
+    problem = _value_problem(rows)
+    if problem:
+        raise bake_folder.DamagedFileError(f'"{path}" is damaged ({problem})')
     return {name: rows[:, i] for i, name in enumerate(EMBER_COLUMNS)}
+
+
+def _value_problem(rows: np.ndarray) -> str | None:
+    """Why rows of ``EMBER_COLUMNS`` are no embers a bake writes: a value that is not finite, or a negative
+    age, temperature or size (the first such row, counted from 1 after the header)."""
+    bad = ~np.isfinite(rows)
+    for name in ("age", "temperature", "size"):
+        bad[:, EMBER_COLUMNS.index(name)] |= rows[:, EMBER_COLUMNS.index(name)] < 0
+    if not bad.any():
+        return None
+    row, column = np.argwhere(bad)[0]
+    return f"row {row + 1} has {EMBER_COLUMNS[column]} = {float(rows[row, column])!r}"

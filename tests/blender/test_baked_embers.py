@@ -235,3 +235,21 @@ def test_a_bake_saved_beside_its_file_keeps_its_embers(empty_scene, tmp_path):
     assert ember_object.input_value(modifier, ember_object.FOLDER_INPUT).startswith("//")
     columns = read_embers(bake_folder.embers_file(folder, 8))
     assert len(_evaluated_points(domain.fire.domain.embers_object, 8)["position"]) == len(columns["x"]) > 0
+
+
+def test_loading_a_bake_checks_its_ember_files_like_its_frames(empty_scene, cache_dir, tmp_path):
+    domain = _sparky(cache_dir)
+    assert bake(domain) == {"FINISHED"}
+    folder = _folder(domain)
+    path = bake_folder.embers_file(folder, 8)
+    lines = open(path).read().splitlines()
+    assert len(lines) > 2, "frame 8 has embers"
+    lines[2] = "nan," + lines[2].split(",", 1)[1]  # a position that is no number
+    with open(path, "w") as handle:
+        handle.write("\n".join(lines) + "\n")
+    with pytest.raises(
+        RuntimeError, match=r"Frames? 8.* damaged \(embers_0008\.csv cannot be read \(row 2 has x = nan\)"
+    ):
+        bpy.ops.fire.load_bake(directory=folder, domain=domain.name)
+    settings = domain.fire.domain
+    assert (settings.baked_frame_start, settings.baked_frame_end) == (1, 7)  # the good frames before it

@@ -72,3 +72,21 @@ def test_a_file_that_is_not_an_ember_file_is_one_clear_error(tmp_path):
     path.write_text("a,b\n1,2\n")
     with pytest.raises(bake_folder.DamagedFileError, match="not an ember file"):
         read_embers(str(path))
+
+
+@pytest.mark.parametrize(
+    "row,said",
+    [
+        ("nan,0,0,0,0,0,0.1,900,0.003", "row 2 has x = nan"),
+        ("0,0,inf,0,0,0,0.1,900,0.003", "row 2 has z = inf"),
+        ("0,0,0,0,0,0,0.1,900,-5", "row 2 has size = -5.0"),
+        ("0,0,0,0,0,0,-1,900,0.003", "row 2 has age = -1.0"),
+    ],
+)
+def test_values_no_bake_writes_make_an_ember_file_damaged(tmp_path, row, said):
+    path = tmp_path / "embers_0001.csv"
+    lines = ember_text(_frame(3)).splitlines()
+    lines.insert(2, row)  # after the header and one good row
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(bake_folder.DamagedFileError, match=rf"is damaged \({said}\)"):
+        read_embers(str(path))
