@@ -5,7 +5,7 @@ import numpy as np
 
 from ..core import FireSettingsError, GridSpec
 from .meshes import matrix_array
-from .problems import problem_from
+from .problems import FireProblem, problem_from
 from .units import METRES, SceneUnits
 
 UNIT_CUBE_CORNERS = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
@@ -148,10 +148,17 @@ def domain_bounds(domain_obj):
 def domain_grid(domain_obj, units: SceneUnits = METRES) -> GridSpec:
     """The engine's grid over the domain's box (its local cube [-1, 1]³, turned, scaled and placed as the domain
     is now) at its resolution, in metres: a rotated domain holds only what is inside its box. Raises
-    FireProblem."""
+    FireProblem, also for a box thinner than one voxel along an axis (no voxel's centre would lie inside it)."""
     try:
-        return GridSpec.oriented(
+        grid = GridSpec.oriented(
             units.matrix_to_metres(matrix_array(domain_obj.matrix_world)), domain_obj.fire.domain.resolution
         )
     except FireSettingsError as exc:
         raise problem_from(exc, "The domain box") from None
+    thin = [axis for axis, n in zip("XYZ", grid.inside_shape) if n < 1]
+    if thin:
+        raise FireProblem(
+            f'The domain "{domain_obj.name}" is thinner than one voxel ({grid.voxel_size:.3g} m) along '
+            f"{' and '.join(thin)}: make its box thicker there, or raise its Resolution"
+        )
+    return grid
