@@ -23,6 +23,7 @@ import json
 import os
 import re
 import secrets
+import shutil
 
 import numpy as np
 
@@ -38,6 +39,8 @@ TEMPORARY_PATTERN = re.compile(
     r"|^\.bake\.json\.[0-9a-f]+\.tmp$|^\.glimmer_write_test\.[0-9a-f]+\.tmp$"
 )
 """A file being written, or left by a write that was interrupted."""
+LEASE_PATTERN = re.compile(r"^\.lease\.(?P<host>[A-Za-z0-9_-]+)\.(?P<pid>\d+)\.[0-9a-f]+$")
+"""A process's lease on the folder (bake/ownership.py): it writes there, or may still save a file showing it."""
 MARKER_NAME = "bake.json"
 TOOL = "glimmer_fire"
 
@@ -78,8 +81,9 @@ def embers_file(folder: str, frame: int) -> str:
 
 
 def is_owned_file(name: str) -> bool:
-    """A file a bake writes (its frames, states, light tables, marker and their temporary files)."""
-    return bool(FRAME_FILE_PATTERN.match(name) or TEMPORARY_PATTERN.match(name) or name == MARKER_NAME)
+    """A file a bake writes (its frames, states, light tables, marker, their temporary files and its leases)."""
+    patterns = (FRAME_FILE_PATTERN, TEMPORARY_PATTERN, LEASE_PATTERN)
+    return name == MARKER_NAME or any(pattern.match(name) for pattern in patterns)
 
 
 # ---------------------------------------------------------------------------------------------- writing
@@ -129,6 +133,17 @@ def write_text(path: str, text: str):
     _write_atomically(path, lambda handle: handle.write(data))
 
 
+def copy_file(source: str, target: str):
+    """Copy ``source`` to ``target`` atomically (see the module's docstring): on a full disk ``target`` is left
+    as it was, never half a file."""
+
+    def write(handle):
+        with open(source, "rb") as original:
+            shutil.copyfileobj(original, handle, 1 << 20)
+
+    _write_atomically(target, write)
+
+
 def _write_json(path: str, data: dict):
     _write_atomically(path, lambda handle: json.dump(data, handle, indent=1), mode="w")
 
@@ -155,17 +170,33 @@ def _reason(exc: BaseException) -> str:
     return text if len(text) < 120 else text[:117] + "…"
 
 
-def load_saved_state(simulation, path: str):
+def load_saved_state(simulation, path: str, step: int | None = None):
     """Continue ``simulation`` from the state saved at ``path``. Raises DamagedFileError when the file cannot
-    be read, StateError (from the engine) when it does not fit the simulation; either way the simulation is
+    be read, StateError (from the engine) when it does not fit the simulation or, given ``step``, was saved
+    after another step than that one (a state file under another frame's name); either way the simulation is
     left as it was, so the caller can replay instead."""
-    simulation.load_state_dict(read_npz(path))
+    state = read_npz(path)
+    if step is not None:
+        saved = _saved_step(state)
+        if saved != step:
+            raise StateError(
+                f"it was saved after simulation step {saved}, not after step {step} (the end of its frame): "
+                f"it is another frame's state"
+            )
+    simulation.load_state_dict(state)
 
 
-def saved_state_problem(simulation, path: str) -> str | None:
+def _saved_step(state: dict):
+    try:
+        return json.loads(str(state["meta"]))["step_index"]
+    except (KeyError, TypeError, ValueError):
+        return None  # load_state_dict says what is wrong with the meta
+
+
+def saved_state_problem(simulation, path: str, step: int | None = None) -> str | None:
     """``load_saved_state``, returning why the state could not be used (None when it was)."""
     try:
-        load_saved_state(simulation, path)
+        load_saved_state(simulation, path, step)
     except (DamagedFileError, StateError) as exc:
         return str(exc)
     return None

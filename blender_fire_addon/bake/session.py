@@ -40,12 +40,20 @@ from ..core.lights import light_bounds
 from ..core.metrics import SIDES
 from ..scene import checks, paths
 from ..scene.bake_digest import bake_digest
-from ..scene.domains import domain_grid, emitters_of, frames_outside, is_fire_domain, moving_paths, path_points
+from ..scene.domains import (
+    domain_grid,
+    emitters_of,
+    frames_outside,
+    is_fire_domain,
+    moving_paths,
+    path_points,
+    still_boxes,
+)
 from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
 from ..scene.words import iface, report
-from . import baked_size, display, interrupt, retention, vdb_io
+from . import baked_size, display, interrupt, ownership, retention, vdb_io
 from . import folder as bake_folder
 from . import state as bake_state
 from .fingerprint import bake_fingerprint
@@ -168,6 +176,7 @@ class BakeSession:
         self.threaded = threaded
         self.resumed_from: int | None = None  # the frame whose saved state the bake started from
         self.leaving_box: dict = {}  # {emitter name: first frame its centre is outside the domain's box}
+        self.outside_box: list = []  # the still emitters whose centre is outside the domain's box
         self.replay_reason: str | None = None  # why a saved state before the part could not be used
         self.next_step = 1
         self.problem: str | None = None
@@ -211,6 +220,10 @@ class BakeSession:
         )
         # An emitter carried out of the box burns there unseen: the operator and the command say so.
         self.leaving_box = frames_outside(self.domain, moving)
+        # A still emitter outside it bakes no fire at all (often an emitter moved after its Quick Fire).
+        self.outside_box = sorted(
+            frames_outside(self.domain, still_boxes(self.view_layer, emitters_of(self.scene, self.domain)))
+        )
         swept = self.reader.units.points_to_metres(path_points(moving))
         simulation = self._new_simulation()
         scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
@@ -289,6 +302,7 @@ class BakeSession:
         )
         if self.resuming and self.resumed_from is not None:  # its own state file follows the cache options too
             self.job.drop_state_when_passed(self.resumed_from)
+        ownership.hold(folder)  # no other Blender deletes the folder while this bake writes into it
         self.job.start()
 
     def _ensure_identity(self):
@@ -322,11 +336,13 @@ class BakeSession:
         path = bake_folder.state_file(folder, before)
         if self.write_start == self.frame_start or not os.path.isfile(path):
             return
-        problem = bake_folder.saved_state_problem(simulation, path)  # the simulation is unchanged if it fails
+        steps_before = (before - self.frame_start + 1) * self.steps_per_frame
+        # The simulation is unchanged if it fails; a state saved after another step is another frame's.
+        problem = bake_folder.saved_state_problem(simulation, path, step=steps_before)
         if problem is not None:
             self.replay_reason = f"the saved state of frame {before} cannot be used: {problem}"
             return
-        self.next_step = (before - self.frame_start + 1) * self.steps_per_frame + 1
+        self.next_step = steps_before + 1
         self.resumed_from = before
 
     # ------------------------------------------------------------------ per step
@@ -485,8 +501,8 @@ class BakeSession:
         return outputs[-1].frame + 1 if outputs else self.write_start
 
     def start_warnings(self) -> list:
-        """What the artist should know as the bake starts: each emitter carried out of the domain's box (its fire
-        is cut off there), in Blender's translation."""
+        """What the artist should know as the bake starts: each emitter carried out of the domain's box, and each
+        still one outside it (its fire is cut off there), in Blender's translation."""
         return [
             report(
                 '"{emitter}" leaves the fire\'s box at frame {frame}: its fire is cut off outside it. '
@@ -495,6 +511,13 @@ class BakeSession:
                 frame=frame,
             )
             for name, frame in sorted(self.leaving_box.items())
+        ] + [
+            report(
+                '"{emitter}" is outside the fire\'s box: its fire is cut off there (none of it burns when all of it is '
+                "outside). Move it into the box, or make the domain larger (Quick Fire on it fits a box around it)",
+                emitter=name,
+            )
+            for name in self.outside_box
         ]
 
     def finish(self) -> BakeOutcome:
@@ -533,6 +556,7 @@ class BakeSession:
             try:
                 self._restore_frame()
             finally:
+                ownership.release(self.folder)  # a bake Blender shows is held on by retention.note_made
                 bake_state.end(self)
         self.finish_seconds = time.perf_counter() - t0
         first_last = (outputs[0].frame, outputs[-1].frame) if outputs else None
@@ -562,6 +586,7 @@ class BakeSession:
         for, and the frames it finished stay on disk."""
         self.job.cancel()
         self.job.wait()
+        ownership.release(self.folder)
         bake_state.end(self)
 
     def _find_scene_again(self) -> bool:

@@ -5,7 +5,7 @@ import numpy as np
 
 from ..core import FireSettingsError, GridSpec
 from .meshes import matrix_array
-from .problems import problem_from
+from .problems import FireProblem, problem_from
 from .units import METRES, SceneUnits
 
 UNIT_CUBE_CORNERS = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
@@ -102,6 +102,19 @@ def moving_paths(scene, view_layer, objects, first: int, last: int) -> dict:
     return {name: (frames, np.array(boxes)) for name, boxes in corners.items()}
 
 
+def still_boxes(view_layer, objects) -> dict:
+    """``moving_paths``' record for the ``objects`` that cannot move: their boxes' world corners now (frame 0)."""
+    depsgraph = view_layer.depsgraph
+    found = {}
+    for ob in objects:
+        if may_move(ob):
+            continue
+        evaluated = ob.evaluated_get(depsgraph)
+        local = np.c_[np.array([tuple(c) for c in evaluated.bound_box], np.float64), np.ones(8)]
+        found[ob.name] = (np.zeros(1, int), ((local @ matrix_array(evaluated.matrix_world).T)[:, :3])[None])
+    return found
+
+
 def frames_outside(domain_obj, paths: dict) -> dict:
     """{name: first frame}: the objects of ``moving_paths`` whose box's centre is outside the domain's box at some
     frame, and the first such frame."""
@@ -129,10 +142,17 @@ def domain_bounds(domain_obj):
 def domain_grid(domain_obj, units: SceneUnits = METRES) -> GridSpec:
     """The engine's grid over the domain's box (its local cube [-1, 1]³, turned, scaled and placed as the domain
     is now) at its resolution, in metres: a rotated domain holds only what is inside its box. Raises
-    FireProblem."""
+    FireProblem, also for a box thinner than one voxel along an axis (no voxel's centre would lie inside it)."""
     try:
-        return GridSpec.oriented(
+        grid = GridSpec.oriented(
             units.matrix_to_metres(matrix_array(domain_obj.matrix_world)), domain_obj.fire.domain.resolution
         )
     except FireSettingsError as exc:
         raise problem_from(exc, "The domain box") from None
+    thin = [axis for axis, n in zip("XYZ", grid.inside_shape) if n < 1]
+    if thin:
+        raise FireProblem(
+            f'The domain "{domain_obj.name}" is thinner than one voxel ({grid.voxel_size:.3g} m) along '
+            f"{' and '.join(thin)}: make its box thicker there, or raise its Resolution"
+        )
+    return grid

@@ -32,7 +32,7 @@ from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import state as bake_state
 from blender_fire_addon.bake.interrupt import EXIT_INTERRUPTED
 from blender_fire_addon.scene import paths
-from tests.support.blender_scenes import add_sphere, quick_fire, same_npz, vdb_contents
+from tests.support.blender_scenes import add_sphere, quick_fire, same_npz, select_only, vdb_contents
 from tests.support.faults import read_only, tiny_filesystem
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -300,6 +300,8 @@ STATE_DAMAGE = {
     "wrong array shapes": lambda p: _rewritten_state(
         p, lambda s: s.update({"glimmers/timer": s["glimmers/timer"][:-1]})
     ),
+    # A whole state, but frame 2's under frame 3's name: resuming from it would shift every frame after it.
+    "another frame's state": lambda p: shutil.copyfile(p.replace("_0003.", "_0002."), p),
 }
 
 
@@ -389,9 +391,9 @@ def test_load_names_damaged_frames_and_shows_those_before(shot, tmp_path, capsys
     code, err = _command(capsys, shot.blend, "--output", folder, "--load", "--save")
     assert code == 1
     assert re.search(
-        r"error: \"Fire\": Frames 4, 5, 7 in \".*farm\" are damaged \(fire_0004\.vdb cannot be read "
-        r"\(\w+: .*\); fire_0005\.vdb is empty; lights_0007\.npz cannot be read .*\)\. Frames 1–3 "
-        r"are shown",
+        r"error: \"Fire\": Frames 4, 5, 7 in \".*farm\" are damaged \(fire_0004\.vdb is damaged: grid 1 reaches "
+        r"past the end of the file \(\d+ of \d+ bytes\); fire_0005\.vdb is empty; lights_0007\.npz cannot be read "
+        r".*\)\. Frames 1–3 are shown",
         err,
     ), err
     assert "not saved" in err and shot.blend.read_bytes() == before
@@ -594,3 +596,106 @@ def test_lights_that_would_not_fit_in_memory_are_refused():
     ):
         checks.check_light_count((10, 10, 10), 1000, available=1e8)
     checks.check_light_count((16, 16, 16), 250, available=1e9)  # the maximum, over 250 frames: 0.6 GB
+
+
+# ------------------------------------------------------------------------------------------ issue 28
+@pytest.mark.parametrize("kept_bytes", [7, 300, "half"])
+def test_a_truncated_frame_is_named_before_openvdb_reads_it(shot, tmp_path, capsys, monkeypatch, kept_bytes):
+    # OpenVDB trusts a truncated file's lengths: one of a few hundred bytes made it allocate 24 GB.
+    folder = tmp_path / "farm"
+    shutil.copytree(shot.clean, folder)
+    frame = pathlib.Path(bake_folder.frame_file(folder, 2))
+    data = frame.read_bytes()
+    frame.write_bytes(data[: len(data) // 2 if kept_bytes == "half" else kept_bytes])
+    real = vdb_io.load_openvdb()
+
+    class NeverTheTruncatedFile:
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+        def readAll(self, path):  # noqa: N802 - OpenVDB's name
+            assert os.path.basename(path) != "fire_0002.vdb", "OpenVDB was handed the truncated file"
+            return real.readAll(path)
+
+    monkeypatch.setattr(vdb_io, "load_openvdb", NeverTheTruncatedFile)
+    code, err = _command(capsys, shot.blend, "--output", folder, "--load", "--save")
+    assert code == 1, err
+    assert re.search(
+        r"Frames? 2 in \".*farm\" (is|are) damaged \(fire_0002\.vdb is damaged: "
+        r"(it ends inside its header \(\d+ bytes\)|grid 1 reaches past the end of the file \(\d+ of \d+ bytes\))\)",
+        err,
+    ), err
+
+
+def _unsaved_bake(tmp_path):
+    """A never-saved file's bake of frames 1–3 in the temporary folder: (domain, folder, {frame file: bytes})."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sphere = add_sphere(subdivisions=1)
+    select_only(sphere)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    domain.name = "Fire"
+    settings = domain.fire.domain
+    settings.resolution, settings.use_scene_frame_range = 12, False
+    settings.frame_start, settings.frame_end = 1, 3
+    settings.cache_directory = "//fire_cache/Fire/"
+    assert bpy.ops.fire.bake(domain="Fire") == {"FINISHED"}
+    folder = paths.absolute_path(settings.bake_directory)
+    assert paths.is_temporary(folder)
+    return domain, folder, _frame_files(folder)
+
+
+def _frame_files(folder):
+    return {
+        p.name: p.read_bytes() for p in pathlib.Path(folder).iterdir() if bake_folder.FRAME_FILE_PATTERN.match(p.name)
+    }
+
+
+def _assert_still_in_the_temporary_folder(folder, files, cache, err):
+    domain = bpy.data.objects["Fire"]
+    assert paths.absolute_path(domain.fire.domain.bake_directory) == folder
+    assert os.path.normpath(bpy.path.abspath(domain.data.filepath)).startswith(folder)
+    assert _frame_files(folder) == files and len(files) == 7  # 3 frames, 3 light tables, the last state
+    assert not [p for p in cache.rglob("*") if p.is_file()], "a copy was left at the target"
+    assert f"Nothing was moved: the whole bake is still in {folder}" in err, err
+
+
+def test_an_unsaved_files_bake_that_does_not_fit_beside_it_stays_whole(tmp_path, capfd, monkeypatch, addon):
+    domain, folder, files = _unsaved_bake(tmp_path)
+    shot = tmp_path / "shot"
+    cache = shot / "fire_cache"
+    with tiny_filesystem(cache, 8 * 4096) as mounted:
+        if not mounted:
+            monkeypatch.setattr(shutil, "disk_usage", lambda _p: shutil._ntuple_diskusage(8 * 4096, 0, 8 * 4096))
+        capfd.readouterr()
+        bpy.ops.wm.save_as_mainfile(filepath=str(shot / "fire.blend"))
+        err = capfd.readouterr().err
+        assert re.search(r'could not move the bake of "Fire" beside .*fire\.blend: it needs [\d.]+ MB and only ', err)
+        _assert_still_in_the_temporary_folder(folder, files, cache, err)
+        bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_a_disk_that_fills_up_during_the_first_save_move_leaves_the_bake_whole(tmp_path, capfd, monkeypatch, addon):
+    domain, folder, files = _unsaved_bake(tmp_path)
+    shot = tmp_path / "shot"
+    cache = shot / "fire_cache"
+    # The free space said is wrong (another program filled the disk since): the copy fails half-way.
+    monkeypatch.setattr(shutil, "disk_usage", lambda _p: shutil._ntuple_diskusage(1 << 40, 0, 1 << 40))
+    with tiny_filesystem(cache, 6 * 4096) as mounted:
+        if not mounted:
+            copies = {"left": 3}
+            real = bake_folder.copy_file
+
+            def copy_file(source, target):
+                if copies["left"] <= 0:
+                    raise OSError(28, NO_SPACE)
+                copies["left"] -= 1
+                return real(source, target)
+
+            monkeypatch.setattr(bake_folder, "copy_file", copy_file)
+        capfd.readouterr()
+        bpy.ops.wm.save_as_mainfile(filepath=str(shot / "fire.blend"))
+        err = capfd.readouterr().err
+        assert f'could not move the bake of "Fire" beside {shot / "fire.blend"}: {NO_SPACE}.' in err, err
+        _assert_still_in_the_temporary_folder(folder, files, cache, err)
+        bpy.ops.wm.read_homefile(use_empty=True)
