@@ -25,26 +25,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .validation import FireSettingsError, check_number
+from .validation import FireSettingsError, check_mesh, check_number
 
 _TINY = 1e-30
-
-
-def check_mesh(vertices, triangles, name: str):
-    """(V, 3) float64 vertices and (T, 3) int64 triangles, or a FireSettingsError naming what is wrong."""
-    v = np.asarray(vertices, dtype=float)
-    t = np.asarray(triangles)
-    if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] == 0:
-        raise FireSettingsError(f"{name} vertices must be a non-empty (N, 3) array, got shape {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise FireSettingsError(f"{name} vertices hold NaN or infinite coordinates")
-    if t.ndim != 2 or t.shape[1] != 3 or t.shape[0] == 0:
-        raise FireSettingsError(f"{name} must have at least one triangle ((T, 3) indices), got shape {t.shape}")
-    if not np.issubdtype(t.dtype, np.integer):
-        raise FireSettingsError(f"{name} triangles must be integer vertex indices")
-    if t.min() < 0 or t.max() >= v.shape[0]:
-        raise FireSettingsError(f"{name} triangle indices must be in [0, {v.shape[0] - 1}]")
-    return v, t.astype(np.int64)
 
 
 def welded_triangles(vertices, triangles):

@@ -28,6 +28,7 @@ from .validation import (
     MeshError,
     NoInsideError,
     StateError,
+    check_mesh,
     check_number,
     check_range,
     state_array,
@@ -270,19 +271,7 @@ def _transformed(matrix, points):
 
 
 def _check_mesh(vertices, triangles, name):
-    v = np.asarray(vertices, dtype=float)
-    t = np.asarray(triangles)
-    if v.ndim != 2 or v.shape[1] != 3 or v.shape[0] == 0:
-        raise MeshError(f"{name} vertices must be a non-empty (N, 3) array, got shape {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise MeshError(f"{name} vertices hold NaN or infinite coordinates")
-    if t.ndim != 2 or t.shape[1] != 3 or t.shape[0] == 0:
-        raise MeshError(f"{name} must have at least one triangle ((T, 3) indices), got shape {t.shape}")
-    if not np.issubdtype(t.dtype, np.integer):
-        raise MeshError(f"{name} triangles must be integer vertex indices")
-    if t.min() < 0 or t.max() >= v.shape[0]:
-        raise MeshError(f"{name} triangle indices must be in [0, {v.shape[0] - 1}]")
-    t = t.astype(np.int64)
+    v, t = check_mesh(vertices, triangles, name, MeshError)
     if _triangle_areas(v, t).sum() <= 0:
         raise MeshError(f"{name} has no area: every triangle is degenerate")
     return v, t
