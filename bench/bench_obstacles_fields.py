@@ -38,38 +38,12 @@ from blender_fire_addon.core import (  # noqa: E402
 CLOCK = time.process_time
 
 
-def log_mesh(radius, length, segments=24, centre=(0.0, 0.0, 0.0), along="x"):
-    """A closed cylinder along X or Y."""
-    t = np.linspace(0, 2 * np.pi, segments, endpoint=False)
-    ring = np.c_[np.cos(t), np.sin(t)] * radius
-    ends = np.array([-length / 2, length / 2])
-    v = np.concatenate(
-        [
-            np.c_[np.full(segments, ends[0]), ring],
-            np.c_[np.full(segments, ends[1]), ring],
-            [[ends[0], 0, 0], [ends[1], 0, 0]],
-        ]
-    )
-    if along == "y":
-        v = v[:, [1, 0, 2]]
-    tris = []
-    for i in range(segments):
-        j = (i + 1) % segments
-        tris += [
-            [i, j, j + segments],
-            [i, j + segments, i + segments],
-            [2 * segments, j, i],
-            [2 * segments + 1, i + segments, j + segments],
-        ]
-    return v + np.asarray(centre, float), np.array(tris)
-
-
 def obstacles(count):
     made = [Obstacle(*shapes.box((1.4, 1.4, 0.05), (0, 0, 1.0))[:2], name="plate")]
     if count > 1:
         made += [
-            Obstacle(*log_mesh(0.08, 1.4, 24, (0, 0.2, 0.6)), name="log x"),
-            Obstacle(*log_mesh(0.08, 1.4, 24, (0.2, 0, 0.72), "y"), name="log y"),
+            Obstacle(*shapes.closed_cylinder(0.08, 1.4, 24, (0, 0.2, 0.6)), name="log x"),
+            Obstacle(*shapes.closed_cylinder(0.08, 1.4, 24, (0.2, 0, 0.72), "y"), name="log y"),
             Obstacle(*shapes.box((0.05, 1.4, 1.4), (0.65, 0, 0.3))[:2], name="wall +x"),
             Obstacle(*shapes.box((1.4, 0.05, 1.4), (0, -0.65, 0.3))[:2], name="wall -y"),
         ]
@@ -101,7 +75,7 @@ class Deforming:
     """A log that bends a little every step: its field is rebuilt each step."""
 
     def __init__(self):
-        self.rest, tris = log_mesh(0.08, 1.4, 24, (0, 0.2, 0.6))
+        self.rest, tris = shapes.closed_cylinder(0.08, 1.4, 24, (0, 0.2, 0.6))
         self.obstacle = Obstacle(self.rest, tris, name="bending log")
         self.step = 0
 
@@ -162,7 +136,7 @@ def bench_builds():
     print("distance field build (once per static obstacle; rigid motion reuses it):")
     meshes = {
         "plate (12 triangles)": shapes.box((1.4, 1.4, 0.05))[:2],
-        "log (96 triangles)": log_mesh(0.08, 1.4, 24),
+        "log (96 triangles)": shapes.closed_cylinder(0.08, 1.4, 24),
         "sphere (1024 triangles)": shapes.sphere(0.5, 32, 16)[:2],
         "sphere (4096 triangles)": shapes.sphere(0.5, 64, 32)[:2],
     }

@@ -23,7 +23,6 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench_obstacles_fields import log_mesh  # noqa: E402
 
 from blender_fire_addon.core import (  # noqa: E402
     FieldSettings,
@@ -104,7 +103,7 @@ def main():
     picture(under, [plate], 1, out / "plate_with.png")
 
     # Log across a fire.
-    log = Obstacle(*log_mesh(0.1, 1.2, 24, (0, 0, 0.25)), settings=ObstacleSettings(thickness=0.0))
+    log = Obstacle(*shapes.closed_cylinder(0.1, 1.2, 24, (0, 0, 0.25)), settings=ObstacleSettings(thickness=0.0))
     _, free, _, _ = fire(square(0.6), seed=5)
     sim, around, t_log, _ = fire(square(0.6), [log], seed=5)
     inside = (np.abs(x) < 0.6) & (np.hypot(y, z - 0.25) < 0.1 * np.cos(np.pi / 24))

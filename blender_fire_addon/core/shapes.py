@@ -1,6 +1,7 @@
 """The paper's parametric sources (sphere, ring, cylinder, plane) as triangle meshes with UVs.
 
-Each returns ``(vertices (V, 3), triangles (T, 3), uvs (V, 2))``, Z up, centred on ``centre``.
+Each returns ``(vertices (V, 3), triangles (T, 3), uvs (V, 2))``, Z up, centred on ``centre``; but for
+``closed_cylinder``, a log for obstacles, which has no UVs.
 """
 
 from __future__ import annotations
@@ -78,3 +79,29 @@ def box(size=(1.0, 1.0, 1.0), centre=(0.0, 0.0, 0.0)):
     )
     uvs = (verts[:, :2] / (2 * h[:2])) + 0.5
     return verts + np.asarray(centre, float), tris, uvs
+
+
+def closed_cylinder(radius, length, segments=24, centre=(0.0, 0.0, 0.0), along="x"):
+    """A log: a cylinder along X (or Y) closed by a fan round each end's centre; ``(vertices, triangles)``."""
+    t = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    ring = np.c_[np.cos(t), np.sin(t)] * radius
+    ends = np.array([-length / 2, length / 2])
+    v = np.concatenate(
+        [
+            np.c_[np.full(segments, ends[0]), ring],
+            np.c_[np.full(segments, ends[1]), ring],
+            [[ends[0], 0, 0], [ends[1], 0, 0]],
+        ]
+    )
+    if along == "y":
+        v = v[:, [1, 0, 2]]
+    tris = []
+    for i in range(segments):
+        j = (i + 1) % segments
+        tris += [
+            [i, j, j + segments],
+            [i, j + segments, i + segments],
+            [2 * segments, j, i],
+            [2 * segments + 1, i + segments, j + segments],
+        ]
+    return v + np.asarray(centre, float), np.array(tris)

@@ -25,26 +25,6 @@ def box_obstacle(size=(0.6, 0.6, 0.2), centre=(0.0, 0.0, 0.0), settings=SOLID, *
     return Obstacle(*shapes.box(size, centre)[:2], settings=settings, **kw)
 
 
-def closed_cylinder(radius, length, segments=24, centre=(0.0, 0.0, 0.0)):
-    """A log: a closed cylinder along X."""
-    t = np.linspace(0, 2 * np.pi, segments, endpoint=False)
-    ring = np.c_[np.cos(t), np.sin(t)] * radius
-    x = np.array([-length / 2, length / 2])
-    vertices = np.concatenate(
-        [np.c_[np.full(segments, x[0]), ring], np.c_[np.full(segments, x[1]), ring], [[x[0], 0, 0], [x[1], 0, 0]]]
-    )
-    tris = []
-    for i in range(segments):
-        j = (i + 1) % segments
-        tris += [
-            [i, j, j + segments],
-            [i, j + segments, i + segments],
-            [2 * segments, j, i],
-            [2 * segments + 1, i + segments, j + segments],
-        ]
-    return vertices + np.asarray(centre, float), np.array(tris)
-
-
 def surface_points(obstacle, count=400):
     """Points on the obstacle's surface (φ = 0), found by walking random points along the normal."""
     lo, hi = obstacle.world_bounds()
@@ -144,7 +124,7 @@ def test_a_deforming_obstacle_pushes_at_the_speed_its_surface_moves():
 
 
 def test_an_obstacle_placed_by_its_transform_equals_one_built_there():
-    vertices, triangles = closed_cylinder(0.1, 0.8)
+    vertices, triangles = shapes.closed_cylinder(0.1, 0.8)
     m = np.eye(4)
     angle = 0.7
     m[:3, :3] = [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]]
@@ -271,7 +251,7 @@ def test_the_density_shadow_holds_in_a_turned_and_moved_domain_box():
 
 def test_a_log_across_a_fire_keeps_the_density_out_of_the_log():
     log_centre, radius = (0.0, 0.0, 0.25), 0.1
-    log = Obstacle(*closed_cylinder(radius, 1.2, 24, log_centre), settings=ObstacleSettings(thickness=0.0))
+    log = Obstacle(*shapes.closed_cylinder(radius, 1.2, 24, log_centre), settings=ObstacleSettings(thickness=0.0))
     source = SurfaceSource(*shapes.plane((0.6, 0.6), (4, 4))[:2], glimmers_per_step=(20, 20))
     sim = Simulation(FireSettings(seed=5), [source], obstacles=[log])
     for _ in range(96):
@@ -303,7 +283,7 @@ def test_voxelize_says_when_an_obstacle_shadow_is_shorter_than_the_glimmers_reac
 
 @pytest.mark.parametrize("motion", ["moving", "deforming"])
 def test_a_simulation_with_an_obstacle_resumes_bit_for_bit_from_its_saved_state(tmp_path, motion):
-    vertices, triangles = closed_cylinder(0.08, 0.8, 16, (0, 0, 0.25))
+    vertices, triangles = shapes.closed_cylinder(0.08, 0.8, 16, (0, 0, 0.25))
 
     def scene(at_step):
         """The scene as a part of a bake would build it: the obstacle where it is at its first step."""
