@@ -2,15 +2,16 @@
 
 A particle of mass 1 without gravity gains velocity force × dt in its first step, so its velocity after one
 frame measures the force of Blender's effector at its birth place. Every case compares that with the
-engine's formula (core/force_fields.py) for the same object and field settings, read back from Blender.
+engine's formula (core/force_fields.py) for the same object, as the add-on reads it (scene/force_fields.py).
 """
 
 import bpy
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import ForceField, PerlinNoise
+from blender_fire_addon.core import PerlinNoise
 from blender_fire_addon.core.force_fields import _Evaluated, field_falloff, field_force, vortex_orbit_velocity
+from blender_fire_addon.scene.force_fields import force_field
 
 FPS = 24
 
@@ -59,34 +60,6 @@ def _field_object(kind, location, rotation, props):
     return obj
 
 
-def _engine_field(kind, obj) -> ForceField:
-    """The engine's ForceField for a Blender field object (the values the Blender layer will pass)."""
-    f = obj.field
-    names = (
-        "strength",
-        "shape",
-        "flow",
-        "falloff_type",
-        "falloff_power",
-        "use_min_distance",
-        "distance_min",
-        "use_max_distance",
-        "distance_max",
-        "use_radial_min",
-        "radial_min",
-        "use_radial_max",
-        "radial_max",
-        "radial_falloff",
-        "z_direction",
-        "use_gravity_falloff",
-        "size",
-        "use_global_coords",
-        "linear_drag",
-        "quadratic_drag",
-    )
-    return ForceField(kind, transform=np.array(obj.matrix_world), **{n: getattr(f, n) for n in names})
-
-
 def blender_forces(
     points, kind, props, *, location=(0.3, -0.2, 0.1), rotation=(0.4, 0.3, 1.1), velocity=(0.0, 0.0, 0.0)
 ):
@@ -94,7 +67,7 @@ def blender_forces(
     obj = _field_object(kind, location, rotation, props)
     (start, v0), (_, v1) = _states(scene, emitter, (1, 2))
     order = np.argmin(((start[:, None] - np.asarray(points)[None]) ** 2).sum(-1), axis=0)
-    return (v1 - v0)[order] * FPS, _engine_field(kind, obj)
+    return (v1 - v0)[order] * FPS, force_field(obj)
 
 
 POINTS = np.random.default_rng(3).uniform(-2.0, 2.0, (30, 3))
@@ -183,7 +156,7 @@ def test_plane_vortex_orbit_matches_blender_particles(inflow):
     obj = _field_object("VORTEX", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), dict(strength=1.0, inflow=inflow))
     states = _states(scene, emitter, [frames])
     location, velocity = states[-1][0][0], states[-1][1][0]
-    field = _engine_field("VORTEX", obj)
+    field = force_field(obj)
     geometry = _Evaluated(field, location[None])
     ours = vortex_orbit_velocity(geometry, np.array([1.0]), np.array([inflow]))[0]
     np.testing.assert_allclose(velocity, ours, rtol=0.02, atol=2e-3)

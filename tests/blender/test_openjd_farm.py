@@ -10,31 +10,16 @@ import subprocess
 import sys
 
 import bpy
-import numpy as np
 import pytest
 
 from blender_fire_addon.bake import cli
 from blender_fire_addon.bake import folder as bake_folder
-from tests.support.blender_scenes import add_sphere, quick_fire
+from tests.support.blender_scenes import add_sphere, quick_fire, same_npz, vdb_contents
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 TEMPLATE = ROOT / "docs" / "openjd" / "glimmer_fire_bake.yaml"
 COMMAND = ROOT / "tests" / "support" / "blender_command.py"
 OPENJD = shutil.which("openjd", path=os.path.dirname(sys.executable)) or shutil.which("openjd")
-
-
-def _contents(openvdb, path):
-    grids, metadata = openvdb.readAll(str(path))
-    out = {"file": dict(metadata)}
-    for grid in grids:
-        lo, hi = grid.evalActiveVoxelBoundingBox()
-        shape = tuple(h - l + 1 for l, h in zip(lo, hi)) if grid.activeVoxelCount() else (0, 0, 0)
-        values = np.zeros(shape + ((3,) if "vec3" in grid.valueTypeName else ()), np.float32)
-        if grid.activeVoxelCount():
-            grid.copyToArray(values, ijk=lo)
-        out[grid.name] = (tuple(lo), values.tobytes())
-    del grids
-    return out
 
 
 def test_openjd_runs_the_farm_job_and_its_parts_are_the_full_bake(empty_scene, cache_dir, tmp_path, openvdb, capsys):
@@ -90,15 +75,14 @@ def test_openjd_runs_the_farm_job_and_its_parts_are_the_full_bake(empty_scene, c
     assert "resuming from the saved state of frame 2" in log
 
     for frame in range(1, 5):
-        assert _contents(openvdb, bake_folder.frame_file(parts, frame)) == _contents(
+        assert vdb_contents(openvdb, bake_folder.frame_file(parts, frame)) == vdb_contents(
             openvdb, bake_folder.frame_file(full, frame)
         ), frame
         names = [bake_folder.lights_file]
         if os.path.exists(bake_folder.state_file(full, frame)):  # by default only the newest frame keeps its state
             names.append(bake_folder.state_file)
         for name in names:
-            a, b = bake_folder.read_npz(name(parts, frame)), bake_folder.read_npz(name(full, frame))
-            assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+            assert same_npz(name(parts, frame), name(full, frame)), (frame, name.__name__)
     assert os.path.exists(bake_folder.state_file(full, 4)) and os.path.exists(bake_folder.state_file(parts, 4))
     assert sorted(p.name for p in frames.iterdir()) == [f"f_{n:04d}.png" for n in range(1, 5)]
 
