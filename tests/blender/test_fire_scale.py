@@ -14,7 +14,7 @@ from mathutils import Matrix, Vector
 
 from blender_fire_addon.scene import domains
 from blender_fire_addon.scene.reader import SceneReader
-from tests.support.blender_scenes import frame_path, render, world_density
+from tests.support.blender_scenes import bake_frames, frame_path, render, world_density
 from tools import fire_render
 
 pytestmark = pytest.mark.slow  # three bakes of the campfire, the largest over 114 frames
@@ -58,13 +58,8 @@ def _campfire_scaled(factor, cache_dir, openvdb, tmp_path):
     domain = bpy.context.active_object
     _scale_collection(domain.users_collection[0], factor)
     frames = max(12, round(FRAMES_AT_SIZE * math.sqrt(factor)))  # the same time in the fire's own terms
+    bake_frames(domain, cache_dir, frames, RESOLUTION, cache_grids={"DENSITY"})
     settings = domain.fire.domain
-    settings.cache_directory = str(cache_dir)
-    settings.cache_grids = {"DENSITY"}
-    settings.resolution = RESOLUTION
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
-    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
     height, width, watts = _measure(domain, openvdb, frames, factor)
     light = next(ob for ob in settings.light_collection.objects if ob.type == "LIGHT")
     fire_render.stage(scene, domain, width=64, height=48, samples=16)

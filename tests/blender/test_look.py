@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from blender_fire_addon.content import material, preset_scenes
-from tests.support.blender_scenes import frame_path, select_only, world_density
+from tests.support.blender_scenes import bake_frames, frame_path, select_only, world_density
 from tests.support.flame_look import (
     assert_reads_as_flame,
     displayed,
@@ -60,13 +60,7 @@ def _frame_the_fire(scene, camera, domain):
 
 
 def _bake(domain, cache_dir, frames, resolution=None):
-    settings = domain.fire.domain
-    settings.cache_directory = str(cache_dir)
-    if resolution is not None:
-        settings.resolution = resolution
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
-    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    bake_frames(domain, cache_dir, frames, resolution)
     bpy.context.scene.frame_set(frames)
 
 

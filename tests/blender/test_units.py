@@ -17,7 +17,7 @@ from blender_fire_addon.scene import domains
 from blender_fire_addon.scene.bake_digest import bake_digest
 from blender_fire_addon.scene.reader import SceneReader
 from blender_fire_addon.scene.units import SceneUnits, is_scaled
-from tests.support.blender_scenes import frame_path, render, select_only, world_density
+from tests.support.blender_scenes import bake_frames, frame_path, render, select_only, world_density
 from tools import fire_render
 
 SHIPPED = ("Candle", "Torch", "Campfire", "Burning_Ring", "Moving_Torch", "Tempest")
@@ -26,16 +26,6 @@ SHIPPED = ("Candle", "Torch", "Campfire", "Burning_Ring", "Moving_Torch", "Tempe
 def _set_unit_scale(scene, metres_per_unit):
     scene.unit_settings.system = "METRIC"
     scene.unit_settings.scale_length = metres_per_unit
-
-
-def _bake(domain, cache_dir, frames, resolution):
-    settings = domain.fire.domain
-    settings.cache_directory = str(cache_dir)
-    settings.cache_grids = {"DENSITY"}
-    settings.resolution = resolution
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
-    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
 
 
 def _emitters_base(domain):
@@ -206,7 +196,7 @@ def _candle(scene, metres_per_unit, cache_dir, openvdb, tmp_path):
     domain = bpy.context.active_object
     candle = bpy.data.objects["Candle"]
     height = (candle.dimensions.z * metres_per_unit, candle.dimensions.x * metres_per_unit)
-    _bake(domain, cache_dir, 36, 40)
+    bake_frames(domain, cache_dir, 36, 40, cache_grids={"DENSITY"})
     frames = range(25, 37)
     flames = _flame_heights(openvdb, domain, frames, metres_per_unit)
     watts = _light_watts(domain, scene, frames, metres_per_unit)
@@ -261,7 +251,7 @@ def test_quick_fire_on_a_2_m_cube_is_the_same_fire_at_unit_scales_1_and_0_01(emp
         boxes[metres_per_unit] = np.concatenate([lo, hi]) * metres_per_unit
         folder = cache_dir / str(metres_per_unit)
         folder.mkdir()
-        _bake(domain, folder, 30, 24)
+        bake_frames(domain, folder, 30, 24, cache_grids={"DENSITY"})
         frames = range(19, 31)
         heights[metres_per_unit] = _flame_heights(openvdb, domain, frames, metres_per_unit)
         watts[metres_per_unit] = _light_watts(domain, scene, frames, metres_per_unit)

@@ -57,6 +57,20 @@ def bake(domain):
     return bpy.ops.fire.bake(domain=domain.name)
 
 
+def bake_frames(domain, cache_dir, frames, resolution=None, cache_grids=None):
+    """Bake ``domain``'s frames 1 to ``frames`` into ``cache_dir`` (at ``resolution`` and writing only
+    ``cache_grids``, where given), asserting that the bake finished."""
+    settings = domain.fire.domain
+    settings.cache_directory = str(cache_dir)
+    if cache_grids is not None:
+        settings.cache_grids = cache_grids
+    if resolution is not None:
+        settings.resolution = resolution
+    settings.use_scene_frame_range = False
+    settings.frame_start, settings.frame_end = 1, frames
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+
+
 def frame_path(domain, frame):
     from blender_fire_addon.bake import folder as bake_folder
     from blender_fire_addon.scene import paths
