@@ -82,17 +82,22 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     background.inputs["Color"].default_value = (0.02, 0.025, 0.04, 1.0)  # a dark night, so the fire lights the set
     background.inputs["Strength"].default_value = 1.0
 
+    use_cycles_on_cpu(scene, samples=samples, width=width, height=height, adaptive_sampling=True)
+    scene.render.image_settings.file_format = "PNG"
+    return camera
+
+
+def use_cycles_on_cpu(scene, *, samples, width, height, adaptive_sampling):
+    """Render ``scene`` in Cycles on the CPU, ``samples`` per pixel without denoising, ``width`` × ``height``."""
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
     scene.cycles.samples = samples
-    scene.cycles.use_adaptive_sampling = True
+    scene.cycles.use_adaptive_sampling = adaptive_sampling
     scene.cycles.use_denoising = False  # the bpy module may lack OpenImageDenoise; noise is honest anyway
     if hasattr(scene.cycles, "volume_biased"):  # Blender 5.x: without it every volume render costs seconds more
         scene.cycles.volume_biased = True
     scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
-    scene.render.image_settings.file_format = "PNG"
-    return camera
 
 
 def turn_camera(camera, domain, azimuth_degrees):

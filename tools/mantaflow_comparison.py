@@ -74,14 +74,9 @@ def bake_mantaflow(out: pathlib.Path):
 
 
 def _render(scene, path):
-    scene.render.engine = "CYCLES"
-    scene.cycles.device = "CPU"
-    scene.cycles.samples = SAMPLES
-    scene.cycles.use_denoising = False
-    if hasattr(scene.cycles, "volume_biased"):
-        scene.cycles.volume_biased = True
-    scene.render.resolution_x, scene.render.resolution_y = SIZE
-    scene.render.resolution_percentage = 100
+    from tools import fire_render
+
+    fire_render.use_cycles_on_cpu(scene, samples=SAMPLES, width=SIZE[0], height=SIZE[1], adaptive_sampling=True)
     scene.frame_set(FRAMES)
     scene.render.filepath = str(path)
     import bpy

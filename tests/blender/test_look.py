@@ -109,15 +109,7 @@ def test_quick_fire_on_the_default_cube_reads_as_flame_in_the_default_scene(addo
     assert bpy.ops.fire.quick_fire() == {"FINISHED"}
     domain = bpy.context.active_object
     _bake(domain, cache_dir, 16, resolution=40)  # Quick Fire's own emission: glimmers per m² and second
-    scene.render.engine = "CYCLES"
-    scene.cycles.device = "CPU"
-    scene.cycles.samples = SAMPLES
-    scene.cycles.use_adaptive_sampling = False
-    scene.cycles.use_denoising = False
-    if hasattr(scene.cycles, "volume_biased"):
-        scene.cycles.volume_biased = True
-    scene.render.resolution_x, scene.render.resolution_y = SIZE
-    scene.render.resolution_percentage = 100
+    fire_render.use_cycles_on_cpu(scene, samples=SAMPLES, width=SIZE[0], height=SIZE[1], adaptive_sampling=False)
     with_fire = render_linear(scene, tmp_path / "cube_fire.exr")
     domain.hide_render = True
     without = render_linear(scene, tmp_path / "cube.exr")

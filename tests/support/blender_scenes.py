@@ -5,6 +5,8 @@ import math
 import bpy
 import numpy as np
 
+from tools import fire_render
+
 
 def add_sphere(radius=0.5, location=(0.0, 0.0, 0.0), subdivisions=2):
     bpy.ops.mesh.primitive_ico_sphere_add(radius=radius, location=location, subdivisions=subdivisions)
@@ -141,15 +143,7 @@ def set_up_render(scene, size=64, samples=16):
     if bpy.app.version < (5, 0, 0):
         scene.world.use_nodes = True
     scene.world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
-    scene.render.engine = "CYCLES"
-    scene.cycles.device = "CPU"
-    scene.cycles.samples = samples
-    scene.cycles.use_denoising = False
-    scene.cycles.use_adaptive_sampling = False
-    if hasattr(scene.cycles, "volume_biased"):  # 5.x: without it every volume render costs ~3 s
-        scene.cycles.volume_biased = True
-    scene.render.resolution_x = scene.render.resolution_y = size
-    scene.render.resolution_percentage = 100
+    fire_render.use_cycles_on_cpu(scene, samples=samples, width=size, height=size, adaptive_sampling=False)
     scene.view_settings.view_transform = "Standard"
     scene.render.image_settings.file_format = "PNG"
     return floor, camera
