@@ -19,6 +19,8 @@ import sys
 import tempfile
 import time
 
+from tools.blender_script import add_on_registered, exit_skipping_teardown
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FRAMES = (1, 48)  # two seconds at 24 fps
 STILLS = (12, 24, 36, 48)
@@ -83,12 +85,10 @@ def main():
     out = pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else ROOT / "out" / "demo").resolve()
     out.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_demo_user_"))
-    import blender_fire_addon
     from blender_fire_addon.bake import cli
 
     started = time.perf_counter()
-    blender_fire_addon.register()
-    try:
+    with add_on_registered():
         blend = out / "campfire.blend"
         domain = build_scene(blend)
         log(f"saved {blend}")
@@ -99,14 +99,9 @@ def main():
             log(f"the bake failed (exit {code})")
             return code
         render(blend, out)
-    finally:
-        blender_fire_addon.unregister()
     log(f"done in {time.perf_counter() - started:.0f} s: open {out / 'campfire.gif'} and the PNGs beside it")
     return 0
 
 
 if __name__ == "__main__":
-    status = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(status)  # skip bpy's slow teardown
+    exit_skipping_teardown(main())

@@ -14,6 +14,8 @@ import tempfile
 
 import numpy as np
 
+from tools.blender_script import add_on_registered, exit_skipping_teardown
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "images" / "fields_side_by_side.png"
 FRAMES = 30
@@ -74,14 +76,12 @@ def main():
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
     import bpy
 
-    import blender_fire_addon
     from tools import fire_render
     from tools.images import read_png, save_png
     from tools.make_pictures import halved
 
-    blender_fire_addon.register()
     panels = []
-    try:
+    with add_on_registered():
         with tempfile.TemporaryDirectory() as scratch:
             scratch = pathlib.Path(scratch)
             for name, label, push in (
@@ -101,11 +101,9 @@ def main():
                 print(f"rendered {label}", flush=True)
         save_png(OUT, np.concatenate(panels, axis=1))
         print(f"wrote {OUT.relative_to(ROOT)}", flush=True)
-    finally:
-        blender_fire_addon.unregister()
 
 
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
-    os._exit(0)  # skip bpy's slow teardown
+    exit_skipping_teardown()

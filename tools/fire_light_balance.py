@@ -22,7 +22,7 @@ import bpy  # noqa: E402
 import numpy as np  # noqa: E402
 from mathutils import Vector  # noqa: E402
 
-import blender_fire_addon  # noqa: E402
+from tools.blender_script import add_on_registered  # noqa: E402
 
 VIEW_PIXELS = 96
 VIEWS = (  # (direction from the fire to the camera, camera rotation)
@@ -110,8 +110,5 @@ def main(fires):
 
 
 if __name__ == "__main__":
-    blender_fire_addon.register()
-    try:
+    with add_on_registered():
         main(sys.argv[1] if len(sys.argv) > 1 else DEFAULT_FIRES)
-    finally:
-        blender_fire_addon.unregister()

@@ -18,6 +18,8 @@ import tempfile
 
 import numpy as np
 
+from tools.blender_script import add_on_registered, exit_skipping_teardown
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "images"
 
@@ -75,13 +77,11 @@ def main():
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
     import bpy
 
-    import blender_fire_addon
     from tools import fire_render
     from tools.images import read_png, save_png
 
     OUT.mkdir(parents=True, exist_ok=True)
-    blender_fire_addon.register()
-    try:
+    with add_on_registered():
         with tempfile.TemporaryDirectory() as scratch:
             scratch = pathlib.Path(scratch)
             for key, frames, shown in wanted:
@@ -112,11 +112,9 @@ def main():
                     ]
                     gif = fire_render.write_preview_gif(pngs, OUT / f"{key.lower()}.gif", fps=24 // GIF_STEP)
                     print(f"wrote {gif.relative_to(ROOT)}", flush=True)
-    finally:
-        blender_fire_addon.unregister()
 
 
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
-    os._exit(0)  # skip bpy's slow teardown
+    exit_skipping_teardown()

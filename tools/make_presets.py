@@ -13,6 +13,8 @@ import pathlib
 import shutil
 import tempfile
 
+from tools.blender_script import add_on_registered, exit_skipping_teardown
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 # Changes from the default domain settings, per preset (file stem → {property path under the domain: value}).
@@ -231,18 +233,14 @@ def main():
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_user_"))
     import bpy
 
-    import blender_fire_addon
     from blender_fire_addon.content import settings_presets
 
-    blender_fire_addon.register()
-    try:
+    with add_on_registered():
         bpy.ops.wm.read_factory_settings(use_empty=True)
         for path in write_presets(settings_presets.SHIPPED_PRESETS):
             print(f"wrote {path.relative_to(ROOT)}")
-    finally:
-        blender_fire_addon.unregister()
 
 
 if __name__ == "__main__":
     main()
-    os._exit(0)  # skip bpy's slow teardown
+    exit_skipping_teardown()

@@ -17,6 +17,8 @@ import subprocess
 import sys
 import tempfile
 
+from tools.blender_script import add_on_registered, exit_skipping_teardown
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RESOLUTION = 64
 FRAMES = 48
@@ -156,21 +158,14 @@ def main():
     with tempfile.TemporaryDirectory() as scratch:
         scratch = pathlib.Path(scratch)
         box = bake_mantaflow(scratch)
-        import blender_fire_addon
-
-        blender_fire_addon.register()
-        try:
+        with add_on_registered():
             ours, theirs = out / "default_cube_glimmer_fire.png", out / "default_cube_mantaflow.png"
             render_ours(ours, scratch / "fire_cache")
             render_mantaflow(theirs, scratch, box)
             side_by_side(ours, theirs, out / "default_cube_comparison.png")
-        finally:
-            blender_fire_addon.unregister()
     print(f"wrote {out / 'default_cube_comparison.png'}")
     return 0
 
 
 if __name__ == "__main__":
-    status = main()
-    sys.stdout.flush()
-    os._exit(status)
+    exit_skipping_teardown(main())

@@ -5,10 +5,11 @@
 
 import argparse
 import os
-import sys
 
 import bpy
 import numpy as np
+
+from tools.blender_script import exit_skipping_teardown
 
 
 def load(path):
@@ -44,5 +45,4 @@ def main():
 
 if __name__ == "__main__":
     main()
-    sys.stdout.flush()
-    os._exit(0)
+    exit_skipping_teardown()

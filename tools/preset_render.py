@@ -20,6 +20,8 @@ import tempfile
 
 import numpy as np
 
+from tools.blender_script import add_on_registered, exit_skipping_teardown
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "out" / "preset_render"
 
@@ -87,7 +89,6 @@ def main():
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_render_user_"))
     import bpy
 
-    import blender_fire_addon
     from tools import fire_render
 
     variant = "".join(
@@ -102,8 +103,7 @@ def main():
         ]
     )
     args.out.mkdir(parents=True, exist_ok=True)
-    blender_fire_addon.register()
-    try:
+    with add_on_registered():
         with tempfile.TemporaryDirectory() as scratch:
             domain = _bake(
                 args.preset,
@@ -134,11 +134,9 @@ def main():
                 path = args.out / f"{args.preset.lower()}{variant}_{frame:04d}.png"
                 fire_render.render_frame(scene, frame, path)
                 print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}", flush=True)
-    finally:
-        blender_fire_addon.unregister()
 
 
 if __name__ == "__main__":
     np.seterr(all="ignore")
     main()
-    os._exit(0)  # skip bpy's slow teardown
+    exit_skipping_teardown()
