@@ -48,6 +48,8 @@ CACHE = CacheOptions()  # the files a default bake writes
 
 
 def quick_fire_scene(resolution, frames, cache):
+    """The scene both bake benchmarks measure: an icosphere of radius 0.5 under Quick Fire, frames 1 to
+    ``frames`` at ``resolution``, baking into ``cache``. Returns (scene, domain)."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, frames

@@ -37,6 +37,7 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
 
 import bpy  # noqa: E402
+from bench_blender_bake import quick_fire_scene  # noqa: E402
 from mantaflow import bake_mantaflow  # noqa: E402
 
 import blender_fire_addon  # noqa: E402
@@ -102,14 +103,7 @@ def grid_bytes(path) -> dict:
 
 
 def quick_fire(resolution, frames, cache, settings):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    scene = bpy.context.scene
-    scene.frame_start, scene.frame_end = 1, frames
-    bpy.ops.mesh.primitive_ico_sphere_add(radius=0.5)
-    bpy.ops.fire.quick_fire()
-    domain = bpy.context.active_object
-    domain.fire.domain.resolution = resolution
-    domain.fire.domain.cache_directory = str(cache)
+    _, domain = quick_fire_scene(resolution, frames, cache)
     for name, value in settings.items():
         setattr(domain.fire.domain, name, value)
     assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
