@@ -97,18 +97,37 @@ def _xyz(tree, names, location):
     return combine
 
 
-def ember_node_group():
-    tree = bpy.data.node_groups.get(NODE_GROUP_NAME)
+def geometry_node_group(name, inputs, add_nodes):
+    """The file's Geometry Nodes group ``name``, else a new one: a Geometry input, then ``inputs`` (each
+    (name, socket type, {socket attribute: value})), a Geometry output, and the nodes ``add_nodes(tree)`` adds."""
+    tree = bpy.data.node_groups.get(name)
     if tree is not None:
         return tree
-    tree = bpy.data.node_groups.new(NODE_GROUP_NAME, "GeometryNodeTree")
+    tree = bpy.data.node_groups.new(name, "GeometryNodeTree")
     face = tree.interface
     face.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    face.new_socket(FOLDER_INPUT, in_out="INPUT", socket_type="NodeSocketString")
-    first = face.new_socket(FIRST_INPUT, in_out="INPUT", socket_type="NodeSocketInt")
-    last = face.new_socket(LAST_INPUT, in_out="INPUT", socket_type="NodeSocketInt")
-    first.default_value, last.default_value = 1, 1
+    for input_name, socket_type, values in inputs:
+        socket = face.new_socket(input_name, in_out="INPUT", socket_type=socket_type)
+        for attribute, value in values.items():
+            setattr(socket, attribute, value)
     face.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    add_nodes(tree)
+    return tree
+
+
+def ember_node_group():
+    return geometry_node_group(
+        NODE_GROUP_NAME,
+        (
+            (FOLDER_INPUT, "NodeSocketString", {}),
+            (FIRST_INPUT, "NodeSocketInt", {"default_value": 1}),
+            (LAST_INPUT, "NodeSocketInt", {"default_value": 1}),
+        ),
+        _add_ember_nodes,
+    )
+
+
+def _add_ember_nodes(tree):
     link = tree.links.new
     group_in = _node(tree, "NodeGroupInput", (-1400, 0))
     time = _node(tree, "GeometryNodeInputSceneTime", (-1400, 300))
@@ -156,7 +175,6 @@ def ember_node_group():
     link(radius.outputs[0], material.inputs["Geometry"])
     group_out = _node(tree, "NodeGroupOutput", (1200, 200))
     link(material.outputs[0], group_out.inputs[0])
-    return tree
 
 
 def _input_id(tree, name):

@@ -5,24 +5,20 @@ Embers object (parented to the domain with no offset) scaled as much; all about 
 files' size there is no modifier, and the Embers object is at scale 1.
 """
 
-import bpy
 
-from .embers import input_value, set_input
+from .embers import geometry_node_group, input_value, set_input
 
 MODIFIER_NAME = NODE_GROUP_NAME = "Glimmer Baked Size"
 SCALE_INPUT = "Scale"
 
 
 def _node_group():
-    tree = bpy.data.node_groups.get(NODE_GROUP_NAME)
-    if tree is not None:
-        return tree
-    tree = bpy.data.node_groups.new(NODE_GROUP_NAME, "GeometryNodeTree")
-    face = tree.interface
-    face.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
-    scale = face.new_socket(SCALE_INPUT, in_out="INPUT", socket_type="NodeSocketFloat")
-    scale.default_value, scale.min_value = 1.0, 1e-9
-    face.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    return geometry_node_group(
+        NODE_GROUP_NAME, ((SCALE_INPUT, "NodeSocketFloat", {"default_value": 1.0, "min_value": 1e-9}),), _add_nodes
+    )
+
+
+def _add_nodes(tree):
     group_in = tree.nodes.new("NodeGroupInput")
     group_in.location = (-300, 0)
     transform = tree.nodes.new("GeometryNodeTransform")
@@ -31,7 +27,6 @@ def _node_group():
     tree.links.new(group_in.outputs["Geometry"], transform.inputs["Geometry"])
     tree.links.new(group_in.outputs[SCALE_INPUT], transform.inputs["Scale"])  # a float: the same on every axis
     tree.links.new(transform.outputs["Geometry"], group_out.inputs["Geometry"])
-    return tree
 
 
 def _has_scale_input(modifier) -> bool:
