@@ -1,7 +1,7 @@
 import bpy
 
 from ..scene.words import report
-from .new_map_texture import TARGETS
+from .new_map_texture import EmitterMapOperator
 
 
 def show_in_texture_properties(screen, texture) -> bool:
@@ -24,19 +24,12 @@ def show_in_texture_properties(screen, texture) -> bool:
     return True
 
 
-class FIRE_OT_edit_map_texture(bpy.types.Operator):
+class FIRE_OT_edit_map_texture(EmitterMapOperator, bpy.types.Operator):
     """Show the emitter's 3D map texture in the Texture properties (pinned there: unpin to go back)"""
 
     bl_idname = "fire.edit_map_texture"
     bl_label = "Edit Fire Map in Texture Properties"
     bl_options = {"REGISTER"}
-
-    target: bpy.props.EnumProperty(name="Map", items=TARGETS, default="FUEL")
-
-    @classmethod
-    def poll(cls, context):
-        ob = context.object
-        return ob is not None and ob.fire.role == "EMITTER"
 
     def execute(self, context):
         emitter = context.object.fire.emitter

@@ -9,13 +9,8 @@ TARGETS = (
 )
 
 
-class FIRE_OT_new_map_texture(bpy.types.Operator):
-    """Give the volume emitter a new procedural 3D texture as its fuel or propagation map (Clouds; change its
-    type and settings in the emitter's panel)"""
-
-    bl_idname = "fire.new_map_texture"
-    bl_label = "New Fire Map Texture"
-    bl_options = {"REGISTER", "UNDO"}
+class EmitterMapOperator:
+    """What the map texture operators share: which of the active emitter's maps they act on."""
 
     target: bpy.props.EnumProperty(name="Map", items=TARGETS, default="FUEL")
 
@@ -23,6 +18,15 @@ class FIRE_OT_new_map_texture(bpy.types.Operator):
     def poll(cls, context):
         ob = context.object
         return ob is not None and ob.fire.role == "EMITTER"
+
+
+class FIRE_OT_new_map_texture(EmitterMapOperator, bpy.types.Operator):
+    """Give the volume emitter a new procedural 3D texture as its fuel or propagation map (Clouds; change its
+    type and settings in the emitter's panel)"""
+
+    bl_idname = "fire.new_map_texture"
+    bl_label = "New Fire Map Texture"
+    bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
         ob = context.object
