@@ -7,6 +7,7 @@ from ..content import light_rig, shown_size
 from ..scene import paths
 from ..scene.domains import context_domain
 from ..scene.words import report
+from .domain_operand import domain_name_property, idle_domain
 
 
 class FIRE_OT_free_bake(bpy.types.Operator):
@@ -17,12 +18,7 @@ class FIRE_OT_free_bake(bpy.types.Operator):
     bl_label = "Free Fire Bake"
     bl_options = {"REGISTER", "UNDO"}
 
-    domain: bpy.props.StringProperty(
-        name="Domain",
-        default="",
-        options={"SKIP_SAVE"},
-        description="Name of the fire domain (empty: the active object's domain)",
-    )
+    domain: domain_name_property()
 
     @classmethod
     def poll(cls, context):
@@ -31,14 +27,13 @@ class FIRE_OT_free_bake(bpy.types.Operator):
         return domain is not None and domain.fire.domain.has_bake and not bake_state.is_baking(domain.name)
 
     def execute(self, context):
-        domain = context_domain(context, self.domain)
+        domain = idle_domain(
+            self,
+            context,
+            no_domain="Select the fire domain whose bake to free",
+            baking='"{domain}" is baking: cancel the bake (Esc) before freeing it',
+        )
         if domain is None:
-            self.report({"ERROR"}, report("Select the fire domain whose bake to free"))
-            return {"CANCELLED"}
-        if bake_state.is_baking(domain.name):
-            self.report(
-                {"ERROR"}, report('"{domain}" is baking: cancel the bake (Esc) before freeing it', domain=domain.name)
-            )
             return {"CANCELLED"}
         settings = domain.fire.domain
         folders = retention.replaced_bakes(domain, None)

@@ -3,11 +3,11 @@ import os
 import bpy
 
 from ..bake import display, retention
-from ..bake import state as bake_state
 from ..scene.domains import context_domain
 from ..scene.problems import FireProblem
 from ..scene.units import metres_per_unit
 from ..scene.words import report
+from .domain_operand import domain_name_property, idle_domain
 
 
 class FIRE_OT_load_bake(bpy.types.Operator):
@@ -22,12 +22,7 @@ class FIRE_OT_load_bake(bpy.types.Operator):
     directory: bpy.props.StringProperty(
         name="Bake Folder", subtype="DIR_PATH", description="The folder holding the bake's fire_####.vdb frames"
     )
-    domain: bpy.props.StringProperty(
-        name="Domain",
-        default="",
-        options={"SKIP_SAVE"},
-        description="Name of the fire domain (empty: the active object's domain)",
-    )
+    domain: domain_name_property()
 
     @classmethod
     def poll(cls, context):
@@ -38,14 +33,13 @@ class FIRE_OT_load_bake(bpy.types.Operator):
         return {"RUNNING_MODAL"}
 
     def execute(self, context):
-        domain = context_domain(context, self.domain)
+        domain = idle_domain(
+            self,
+            context,
+            no_domain="Select the fire domain to show the frames on",
+            baking='"{domain}" is baking: wait for the bake or cancel it (Esc)',
+        )
         if domain is None:
-            self.report({"ERROR"}, report("Select the fire domain to show the frames on"))
-            return {"CANCELLED"}
-        if bake_state.is_baking(domain.name):
-            self.report(
-                {"ERROR"}, report('"{domain}" is baking: wait for the bake or cancel it (Esc)', domain=domain.name)
-            )
             return {"CANCELLED"}
         folder = os.path.normpath(bpy.path.abspath(self.directory))
         try:
