@@ -55,27 +55,23 @@ def test_every_blender_class_the_add_on_defines_is_in_a_class_list_register_iter
     assert len(REGISTERED_CLASSES) == len(set(REGISTERED_CLASSES))  # none registered twice
 
 
-def test_register_unregister_twice(addon):
-    registered = _state()
-    assert registered == {
-        "classes": {cls.__name__: True for cls in REGISTERED_CLASSES},
-        "operators": {cls.bl_idname: True for cls in OPERATORS},
-        "object_property": True,
-        "load_handlers": 1,
-        "preset_path": True,
-        "add_menu": True,
-        "cli_command": True,
+def _state_when(registered: bool) -> dict:
+    """What _state() reads with the add-on registered, or not."""
+    return {
+        "classes": {cls.__name__: registered for cls in REGISTERED_CLASSES},
+        "operators": {cls.bl_idname: registered for cls in OPERATORS},
+        "object_property": registered,
+        "load_handlers": int(registered),
+        "preset_path": registered,
+        "add_menu": registered,
+        "cli_command": registered,
     }
+
+
+def test_register_unregister_twice(addon):
+    assert _state() == _state_when(registered=True)
     for _ in range(2):
         addon.unregister()
-        assert _state() == {
-            "classes": {cls.__name__: False for cls in REGISTERED_CLASSES},
-            "operators": {cls.bl_idname: False for cls in OPERATORS},
-            "object_property": False,
-            "load_handlers": 0,
-            "preset_path": False,
-            "add_menu": False,
-            "cli_command": False,
-        }
+        assert _state() == _state_when(registered=False)
         addon.register()
-        assert _state() == registered
+        assert _state() == _state_when(registered=True)
