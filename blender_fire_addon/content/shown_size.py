@@ -5,7 +5,6 @@ Embers object (parented to the domain with no offset) scaled as much; all about 
 files' size there is no modifier, and the Embers object is at scale 1.
 """
 
-
 from .embers import geometry_node_group, input_value, set_input
 
 MODIFIER_NAME = NODE_GROUP_NAME = "Glimmer Baked Size"
