@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from blender_fire_addon.content import material, preset_scenes
-from tests.support.blender_scenes import frame_path, select_only, world_density
+from tests.support.blender_scenes import bake_frames, frame_path, select_only, world_density
 from tests.support.flame_look import (
     assert_reads_as_flame,
     displayed,
@@ -60,13 +60,7 @@ def _frame_the_fire(scene, camera, domain):
 
 
 def _bake(domain, cache_dir, frames, resolution=None):
-    settings = domain.fire.domain
-    settings.cache_directory = str(cache_dir)
-    if resolution is not None:
-        settings.resolution = resolution
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
-    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    bake_frames(domain, cache_dir, frames, resolution)
     bpy.context.scene.frame_set(frames)
 
 
@@ -115,15 +109,7 @@ def test_quick_fire_on_the_default_cube_reads_as_flame_in_the_default_scene(addo
     assert bpy.ops.fire.quick_fire() == {"FINISHED"}
     domain = bpy.context.active_object
     _bake(domain, cache_dir, 16, resolution=40)  # Quick Fire's own emission: glimmers per m² and second
-    scene.render.engine = "CYCLES"
-    scene.cycles.device = "CPU"
-    scene.cycles.samples = SAMPLES
-    scene.cycles.use_adaptive_sampling = False
-    scene.cycles.use_denoising = False
-    if hasattr(scene.cycles, "volume_biased"):
-        scene.cycles.volume_biased = True
-    scene.render.resolution_x, scene.render.resolution_y = SIZE
-    scene.render.resolution_percentage = 100
+    fire_render.use_cycles_on_cpu(scene, samples=SAMPLES, width=SIZE[0], height=SIZE[1], adaptive_sampling=False)
     with_fire = render_linear(scene, tmp_path / "cube_fire.exr")
     domain.hide_render = True
     without = render_linear(scene, tmp_path / "cube.exr")
