@@ -28,7 +28,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import secrets
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +35,7 @@ import numpy as np
 from ..core.grid import GRID_NAMES, TILE, SparseVolume
 from ..core.smoke import SmokeVolume
 from ..scene.problems import FireProblem
+from . import folder as bake_folder
 from . import vdb_header
 
 FILE_GRID_NAMES = {"flame": "flame", "density": "heat", "temperature": "temperature", "velocity": "velocity"}
@@ -252,19 +252,6 @@ def _write_file(vdb, path, grids, metadata):
     vdb.write(path, grids, metadata=metadata)
 
 
-def _reserve_temporary(folder, name) -> str:
-    """Create an empty, uniquely named hidden file beside the target (same file system, so the final rename
-    is atomic), with the normal permissions of a new file (mkstemp's would be owner-only)."""
-    for _ in range(100):
-        candidate = os.path.join(folder, f".{name}.{secrets.token_hex(4)}.tmp")
-        try:
-            os.close(os.open(candidate, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-            return candidate
-        except FileExistsError:
-            continue
-    raise FileExistsError(f"could not create a temporary file in {folder}")
-
-
 def write_frame(
     path,
     volume: SparseVolume,
@@ -306,7 +293,7 @@ def write_frame(
         grids.append(_make_smoke_grid(vdb, smoke, object_matrix))
     for grid in grids:
         grid.saveFloatAsHalf = bool(half_float)
-    temporary = _reserve_temporary(folder, os.path.basename(path))
+    temporary = bake_folder.temporary_path(path)
     try:
         _write_file(vdb, temporary, grids, meta)
         os.replace(temporary, path)

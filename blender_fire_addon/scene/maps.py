@@ -121,23 +121,27 @@ def local_bounds(obj):
     return corners.min(axis=0), corners.max(axis=0)
 
 
+def volume_map_values(emitter, kind: str, lo, hi, resolution: int = VOLUME_MAP_RESOLUTION):
+    """A volume emitter's fuel (``kind`` "FUEL") or propagation ("PROPAGATION") map sampled on a
+    ``resolution``³ grid over the local box ``lo``–``hi``, or None when the emitter has no such map."""
+    if kind == "FUEL":
+        return None if emitter.fuel_texture is None else texture_volume(emitter.fuel_texture, lo, hi, resolution)
+    if emitter.propagation_mode == "GRADIENT":
+        return gradient_volume(emitter.propagation_axis, resolution)
+    if emitter.propagation_mode == "TEXTURE" and emitter.propagation_texture is not None:
+        return texture_volume(emitter.propagation_texture, lo, hi, resolution)
+    return None
+
+
 def volume_emitter_map(obj, kind: str, resolution: int = VOLUME_MAP_RESOLUTION):
     """A volume emitter's 3D fuel or propagation map as the bake samples it (over the object's local bounds):
     (cell centres in world space (n³, 3), values (n³,)), or None when it has no such map. Propagation values
     are 0 where the fire starts and 1 after its propagation time."""
-    e = obj.fire.emitter
     lo, hi = local_bounds(obj)
     if np.any(hi - lo <= 0):
         return None
-    if kind == "FUEL":
-        if e.fuel_texture is None:
-            return None
-        values = texture_volume(e.fuel_texture, lo, hi, resolution)
-    elif e.propagation_mode == "GRADIENT":
-        values = gradient_volume(e.propagation_axis, resolution)
-    elif e.propagation_mode == "TEXTURE" and e.propagation_texture is not None:
-        values = texture_volume(e.propagation_texture, lo, hi, resolution)
-    else:
+    values = volume_map_values(obj.fire.emitter, kind, lo, hi, resolution)
+    if values is None:
         return None
     local = local_grid_points(lo, hi, resolution).reshape(-1, 3)
     matrix = np.array(obj.matrix_world, np.float64)

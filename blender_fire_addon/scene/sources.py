@@ -10,15 +10,7 @@ import numpy as np
 from ..core import FireSettingsError, SourceGeometry, SurfaceSource, VolumeSource
 from . import checks
 from .engine_settings import emitter_emission
-from .maps import (
-    VOLUME_MAP_RESOLUTION,
-    gradient_volume,
-    image_pixels,
-    sequence_file,
-    sequence_numbered,
-    sequence_pixels,
-    texture_volume,
-)
+from .maps import image_pixels, sequence_file, sequence_numbered, sequence_pixels, volume_map_values
 from .meshes import evaluated_mesh, matrix_array
 from .problems import FireProblem, problem_from
 from .units import METRES, SceneUnits
@@ -105,13 +97,8 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
         mesh = evaluated_mesh(obj, depsgraph, world=False)
         checks.check_has_faces(obj, len(mesh.triangles))
         lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
-        fuel = prop = None
-        if e.fuel_texture is not None:
-            fuel = texture_volume(e.fuel_texture, lo, hi, VOLUME_MAP_RESOLUTION)
-        if e.propagation_mode == "GRADIENT":
-            prop = gradient_volume(e.propagation_axis, VOLUME_MAP_RESOLUTION)
-        elif e.propagation_mode == "TEXTURE" and e.propagation_texture is not None:
-            prop = texture_volume(e.propagation_texture, lo, hi, VOLUME_MAP_RESOLUTION)
+        fuel = volume_map_values(e, "FUEL", lo, hi)
+        prop = volume_map_values(e, "PROPAGATION", lo, hi)
         try:
             source = VolumeSource(
                 mesh.vertices,
