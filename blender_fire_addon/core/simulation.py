@@ -41,7 +41,7 @@ from .obstacles import Obstacle, constrain_all
 from .puffing import PuffRings
 from .settings import FireSettings
 from .smoke import SmokeFrame, SmokePuffs
-from .sources import SurfaceSource, VolumeSource
+from .sources import SurfaceSource, VolumeSource, sample_at_most
 from .validation import FireSettingsError, StateError
 from .vortex_particles import VortexParticles
 
@@ -165,8 +165,9 @@ class Simulation:
             self.stats["non_finite_vortices"] += vp.drop_non_finite()
         if count is None:
             count = self._vortex_count(s, dt, t1)
-        if count:
-            vp.emit(self.rng, self._vortex_birth_points(count, t1, s.vortices.per_step is None), s.vortices)
+        room = max(s.vortices.max_count - len(vp), 0)
+        if count and room:
+            vp.emit(self.rng, self._vortex_birth_points(count, room, t1, s.vortices.per_step is None), s.vortices)
         rings = self.puff_rings
         if len(rings):  # rings rise with the plume: the wind plus the buoyant speed of gas as old as they are
             rise = np.zeros((len(rings), 3))
@@ -191,14 +192,18 @@ class Simulation:
         area = sum(src.surface_area() for src in emitters)
         return int(self.rng.poisson(v.rate * area * dt * rate_scale(self.scale, 2)))
 
-    def _vortex_birth_points(self, count, time, by_area):
-        """Birth points on the emitters (kept where they burn): shared by area (rate), or evenly (per step)."""
+    def _vortex_birth_points(self, count, limit, time, by_area):
+        """Birth points of ``count`` candidates on the emitters (kept where they burn), at most ``limit``:
+        shared by area (rate), or evenly (per step)."""
         emitters = [self.vortex_source] if self.vortex_source is not None else self.sources
         if not emitters:
             return np.zeros((0, 3))
         share = np.array([src.surface_area() for src in emitters]) if by_area else np.ones(len(emitters))
         per_source = self.rng.multinomial(count, share / share.sum())
-        points = [src.sample(self.rng, int(k), time).positions for src, k in zip(emitters, per_source)]
+        if len(emitters) > 1 and count > limit:
+            # Each emitter's share of the cap, not the first emitter's candidates filling it.
+            per_source = np.minimum(per_source, self.rng.multinomial(limit, share / share.sum()))
+        points = [sample_at_most(src, self.rng, int(k), limit, time).positions for src, k in zip(emitters, per_source)]
         return np.concatenate(points)
 
     def _update_glimmers(self, s: FireSettings, dt, t1, counts=None, first_substep=True):
@@ -277,13 +282,15 @@ class Simulation:
         )
 
     def _births(self, s: FireSettings, time, live, counts=None) -> dict:
-        """Newborn rows from every source: ``counts[i]`` candidates from source i (None: its count_for_step)."""
+        """Newborn rows from every source: ``counts[i]`` candidates from source i (None: its count_for_step),
+        at most the room ``max_glimmers`` leaves beside the ``live`` glimmers, the first sources first."""
         gs = s.glimmers
         rows = {name: [] for name in (*SCALAR_FIELDS, *VECTOR_FIELDS)}
         room = max(s.max_glimmers - live, 0)
         for i, src in enumerate(self.sources):
             count = src.count_for_step(self.rng, time, s.time_step, self.scale) if counts is None else int(counts[i])
-            em = src.sample(self.rng, count, time)
+            # The cap bounds what is drawn, not only what is kept: a rate far past it costs the cap's memory.
+            em = sample_at_most(src, self.rng, count, room, time)
             n = len(em)
             if n == 0:
                 continue
@@ -294,11 +301,7 @@ class Simulation:
                 "speed_multiplier": self.rng.uniform(*gs.speed_multiplier, n),
                 "mass": self.rng.uniform(*gs.mass, n) * em.fuel,
             }
-            n = min(n, room)
             room -= n
-            if n == 0:
-                continue
-            attrs = {k: v[:n] for k, v in attrs.items()}
             attrs.update(
                 ident=np.arange(self._next_ident, self._next_ident + n, dtype=np.int64),
                 change_count=np.zeros(n, np.int32),
@@ -306,12 +309,12 @@ class Simulation:
                 age=np.zeros(n),
                 detached=np.zeros(n, bool),
                 source=np.full(n, i, np.int32),
-                anchor_index=em.anchor_index[:n],
+                anchor_index=em.anchor_index,
                 rise_time=np.zeros(n),
                 scale=np.full(n, self.scale),
-                anchor_coords=em.anchor_coords[:n],
-                base=em.positions[:n],
-                frame_velocity=src.anchor_velocities(em.anchor_index[:n], em.anchor_coords[:n]),
+                anchor_coords=em.anchor_coords,
+                base=em.positions,
+                frame_velocity=src.anchor_velocities(em.anchor_index, em.anchor_coords),
             )
             self._next_ident += n
             for name in rows:

@@ -50,6 +50,47 @@ class Emission:
     def __len__(self):
         return self.positions.shape[0]
 
+    @classmethod
+    def joined(cls, parts) -> Emission:
+        """The births of ``parts`` one after another."""
+        if not parts:
+            return cls.empty()
+        if len(parts) == 1:
+            return parts[0]
+        return cls(*(np.concatenate([getattr(p, name) for p in parts]) for name in _EMISSION_ARRAYS))
+
+    def first(self, n: int) -> Emission:
+        """The first ``n`` births."""
+        return self if n >= len(self) else Emission(*(getattr(self, name)[:n] for name in _EMISSION_ARRAYS))
+
+
+_EMISSION_ARRAYS = ("positions", "anchor_index", "anchor_coords", "fuel")
+
+MIN_CANDIDATE_ROUND = 4096
+"""Fewest candidates a round of ``sample_at_most`` draws, so a nearly full cap is not filled one at a time."""
+MAX_CANDIDATE_ROUNDS = 8
+"""Most rounds ``sample_at_most`` draws: a source that burns almost nowhere gives fewer births at the cap
+instead of drawing its huge count round after round."""
+
+
+def sample_at_most(source, rng, candidates: int, limit: int, time) -> Emission:
+    """The births of ``candidates`` candidates of ``source.sample``, at most ``limit`` of them: the first
+    ``limit`` births, drawn in rounds of at most max(``limit``, MIN_CANDIDATE_ROUND) candidates, so a count
+    far past a cap costs the cap's memory and time, never the count's. Each candidate is born on its own, so
+    those are distributed as the first ``limit`` of all the candidates' births; a count within the limit is
+    one round, ``source.sample(rng, candidates, time)`` itself. After MAX_CANDIDATE_ROUNDS rounds it stops,
+    with fewer births than the limit (a source that keeps only a sliver of its candidates)."""
+    parts, born, drawn = [], 0, 0
+    for _ in range(MAX_CANDIDATE_ROUNDS):
+        if drawn >= candidates or born >= limit:
+            break
+        batch = min(candidates - drawn, max(limit - born, MIN_CANDIDATE_ROUND))
+        emission = source.sample(rng, batch, time).first(limit - born)
+        drawn += batch
+        born += len(emission)
+        parts.append(emission)
+    return Emission.joined(parts)
+
 
 @dataclass
 class SourceGeometry:

@@ -1,0 +1,77 @@
+"""Max Glimmers and the vortex cap bound what a step draws, not only what it keeps (issue 28, finding 6): a rate
+far past a cap costs the cap's memory and time, never the rate's."""
+
+import time
+import tracemalloc
+
+import numpy as np
+
+from blender_fire_addon.core import Simulation, SurfaceSource, VortexParticleSettings, shapes
+from blender_fire_addon.core.sources import MIN_CANDIDATE_ROUND, sample_at_most
+from tests.support.settings import calm_settings
+
+SMALL_PLANE = shapes.plane((0.1, 0.1), (1, 1))[:2]
+"""0.01 m²: a rate of 1e9 per m² makes about 2·10⁵ candidates a step of 1/48 s."""
+
+
+def recording_draws(source):
+    """``source`` whose ``sample`` records how many candidates each call was asked for."""
+    asked = []
+    sample = source.sample
+
+    def counted(rng, n, time):
+        asked.append(int(n))
+        return sample(rng, n, time)
+
+    source.sample = counted
+    return asked
+
+
+def stepped(sim, steps=2):
+    """(peak bytes Python allocated, seconds) over ``steps`` steps of ``sim``."""
+    tracemalloc.start()
+    started = time.perf_counter()
+    try:
+        for _ in range(steps):
+            sim.step()
+        return tracemalloc.get_traced_memory()[1], time.perf_counter() - started
+    finally:
+        tracemalloc.stop()
+
+
+def test_a_glimmer_rate_far_past_max_glimmers_draws_at_most_the_cap():
+    source = SurfaceSource(*SMALL_PLANE, glimmer_rate=1e9)
+    asked = recording_draws(source)
+    sim = Simulation(calm_settings(time_step=1 / 48).replace(max_glimmers=100), [source])
+    peak, seconds = stepped(sim)
+    assert len(sim.glimmers) == 100
+    assert max(asked) <= MIN_CANDIDATE_ROUND  # not the 2·10⁵ the rate asks for
+    assert peak < 8 * 2**20 and seconds < 5.0
+
+
+def test_a_vortex_rate_far_past_the_vortex_cap_draws_at_most_the_cap():
+    source = SurfaceSource(*SMALL_PLANE, glimmers_per_step=(0, 0))
+    asked = recording_draws(source)
+    vortices = VortexParticleSettings(rate=1e9, max_count=50)
+    sim = Simulation(calm_settings(time_step=1 / 48).replace(vortices=vortices), [source])
+    peak, seconds = stepped(sim)
+    assert len(sim.vortex_particles) == 50
+    assert max(asked) <= MIN_CANDIDATE_ROUND
+    assert peak < 8 * 2**20 and seconds < 5.0
+
+
+def test_births_within_the_cap_are_one_draw_of_the_whole_count():
+    """A step that fits under the cap draws exactly as it did before the cap bounded its draws."""
+    source = SurfaceSource(*SMALL_PLANE, glimmers_per_step=(0, 0))
+    direct = source.sample(np.random.default_rng(4), 300, 0.0)
+    capped = sample_at_most(source, np.random.default_rng(4), 300, 1000, 0.0)
+    np.testing.assert_array_equal(direct.positions, capped.positions)
+
+
+def test_a_source_that_burns_sparsely_still_fills_the_cap_from_later_rounds():
+    """Candidates are drawn round after round until the cap is reached: with a quarter of them born, a cap
+    larger than a round's births is still filled."""
+    source = SurfaceSource(*SMALL_PLANE, glimmers_per_step=(0, 0))
+    source.set_ignition(fuel_strength=0.25)
+    born = sample_at_most(source, np.random.default_rng(5), 10**7, 2000, 0.0)
+    assert len(born) == 2000
