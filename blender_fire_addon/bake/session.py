@@ -35,7 +35,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..core import Simulation, footprint, scale_factor, scaled_settings
+from ..core import Simulation, footprint, memory, scale_factor, scaled_settings
 from ..core.lights import light_bounds
 from ..core.metrics import SIDES
 from ..scene import checks, paths
@@ -239,6 +239,10 @@ class BakeSession:
             self.grid,
             fire_tiles(simulation, self.grid, lights_box, self.reader.density_settings()),
             *frame_grids(self.cache, simulation),
+            obstacles=self.reader.obstacle_memory,
+            light_bytes=memory.light_bytes(
+                math.prod(self.reader.light_settings().cells), self.frame_end - self.write_start + 1
+            ),
         )
         self.digest = bake_digest(self.scene, self.domain)
         object_matrix = self.reader.units.matrix_to_metres(matrix_array(self.domain.matrix_world))  # the grid's space

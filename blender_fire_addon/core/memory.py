@@ -9,6 +9,10 @@ the box the fire can reach from its emitters (``lights.light_bounds``: the emitt
 reach and the tallest chain the mean field straightens), and at most the tiles the capped number of
 glimmers can cover; both inside the domain. Turbulence, vortices and flares carry some fire past that box,
 so the estimate is generous on the rest: every tile is counted whole, with its OpenVDB node overhead.
+
+Beside the frames, a bake holds its obstacles' distance fields (``obstacle_bytes``: a build's peak follows
+the mesh's triangles, the field's nodes and the (node, triangle) pairs it measures first) and, in Blender,
+its keyframed lights (``light_bytes``).
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ import numpy as np
 
 from .density import SLAB_TILES, DensitySettings, reach_on
 from .grid import TILE, TILE_VOXELS, GridSpec
+from .mesh_distance import grid_box, seed_pair_count
+from .obstacles import ObstacleSettings, field_spacing
 
 GRID_VALUE_BYTES = {"density": 4, "flame": 4, "temperature": 4, "velocity": 12}
 """Bytes per voxel of each grid of a frame (``grid.GRID_NAMES``) in memory."""
@@ -58,6 +64,46 @@ def touched_tiles(
         capsule = math.pi * radius**2 * chain_length + 4.0 / 3.0 * math.pi * radius**3
         tiles = min(tiles, int(max_glimmers * math.ceil(capsule / tile_m**3)))
     return tiles
+
+
+OBSTACLE_TRIANGLE_BYTES = 1200
+"""Peak bytes of a distance field's build per triangle of its mesh (its per-triangle constants, the test for
+a closed mesh)."""
+OBSTACLE_NODE_BYTES = 40
+"""Peak bytes of a build per node of the field (distances, closest triangles, the inside test's counts)."""
+OBSTACLE_PAIR_BYTES = 200
+"""Peak bytes of a build per (node, triangle) pair it measures first (their indices, points, distances).
+The three measured with tracemalloc on sheets, spheres and boxes of 12 to 10⁶ triangles and up to 1.8·10⁷
+nodes: the estimate is 1.0 to 2.0 times the peak (a 10⁶-triangle sheet: 3.2 GB estimated, 2.2 GB measured
+by the process's peak)."""
+
+
+def obstacle_bytes(vertices, triangles, transform=None, settings: ObstacleSettings | None = None, deforming=False):
+    """Peak bytes of building the distance field of an obstacle (``core.obstacles.Obstacle``'s arguments:
+    local ``vertices`` (V, 3), ``triangles`` (T, 3), a 4×4 ``transform``); a deforming one is rebuilt every
+    step, and its density shadow reaches farther: that longer field is counted."""
+    settings = settings or ObstacleSettings()
+    v = np.asarray(vertices, np.float64)
+    t = np.asarray(triangles, np.int64)
+    if transform is not None:
+        m = np.asarray(transform, np.float64)
+        v = v @ m[:3, :3].T + m[:3, 3]
+    spacing = field_spacing(settings, v, deforming)
+    origin, shape = grid_box(v, spacing, settings.reach, 2 * spacing if deforming else 0.0)
+    nodes = math.prod(shape)
+    pairs = seed_pair_count(v, t, origin, shape, spacing)
+    return int(len(t) * OBSTACLE_TRIANGLE_BYTES + nodes * OBSTACLE_NODE_BYTES + pairs * OBSTACLE_PAIR_BYTES)
+
+
+LIGHT_BYTES = 22_000
+"""Memory of one keyframed light in Blender (object, light data, two actions, seven F-curves), measured."""
+LIGHT_FRAME_BYTES = 500
+"""Memory of one light's seven keyframes at one frame in Blender, measured."""
+
+
+def light_bytes(light_count: int, frames: int) -> int:
+    """Estimated memory of ``light_count`` lights keyframed over ``frames`` frames."""
+    return int(light_count) * (LIGHT_BYTES + int(frames) * LIGHT_FRAME_BYTES)
 
 
 def vdb_bytes_per_voxel(grids=None) -> int:

@@ -72,6 +72,30 @@ def is_closed(vertices, triangles) -> bool:
     return bool(np.all(counts == 2))
 
 
+def grid_box(vertices, spacing: float, exact_radius: float, margin: float = 0.0):
+    """(origin (3,), shape) of the nodes a field of ``vertices`` is sampled on: their bounding box grown by
+    ``exact_radius``, one node and ``margin``."""
+    lo = vertices.min(axis=0) - exact_radius - spacing - margin
+    hi = vertices.max(axis=0) + exact_radius + spacing + margin
+    return lo, tuple(int(n) for n in np.ceil((hi - lo) / spacing).astype(np.int64) + 1)
+
+
+def _seed_boxes(lo, hi, origin, shape, spacing):
+    """First and last node (T, 3) of each triangle's bounding box (``lo``, ``hi``: (T, 3)) grown by one
+    spacing: the nodes that measure their distance to it first."""
+    first = np.maximum(np.ceil((lo - spacing - origin) / spacing), 0).astype(np.int64)
+    last = np.minimum(np.floor((hi + spacing - origin) / spacing), np.asarray(shape) - 1).astype(np.int64)
+    return first, last
+
+
+def seed_pair_count(vertices, triangles, origin, shape, spacing: float) -> int:
+    """How many (node, triangle) pairs a build measures first (see MeshDistanceField._unsigned): what its
+    memory follows, with the triangles and the nodes."""
+    corners = vertices[triangles]
+    first, last = _seed_boxes(corners.min(axis=1), corners.max(axis=1), origin, shape, spacing)
+    return int(np.prod(np.maximum(last - first + 1, 0), axis=1).sum())
+
+
 class _Triangles:
     """Per-triangle constants of the distance computation, as (3, T) rows."""
 
@@ -233,9 +257,7 @@ class MeshDistanceField:
             self.origin, self.shape = _previous.origin, _previous.shape
         else:
             self.closed = is_closed(vertices, triangles)
-            lo = vertices.min(axis=0) - self.exact_radius - h - self.margin
-            hi = vertices.max(axis=0) + self.exact_radius + h + self.margin
-            self.shape = tuple(int(n) for n in np.ceil((hi - lo) / h).astype(np.int64) + 1)
+            lo, self.shape = grid_box(vertices, h, self.exact_radius, self.margin)
             if int(np.prod([float(n) for n in self.shape])) > 64_000_000:
                 raise FireSettingsError(
                     f"{name}: the distance grid would have {self.shape} nodes; use a larger "
@@ -318,8 +340,7 @@ class MeshDistanceField:
             tri = previous._owner[flat]
             node = np.stack(np.unravel_index(flat, self.shape), axis=1)
         else:
-            first = np.maximum(np.ceil((tris.lo.T - h - self.origin) / h), 0).astype(np.int64)
-            last = np.minimum(np.floor((tris.hi.T + h - self.origin) / h), n - 1).astype(np.int64)
+            first, last = _seed_boxes(tris.lo.T, tris.hi.T, self.origin, self.shape, h)
             tri, node = _enumerate_boxes(first, last)
             flat = (node[:, 0] * n[1] + node[:, 1]) * n[2] + node[:, 2]
         distance = point_triangle_distance(self.origin + node * h, vertices, triangles, np.arange(len(tri)), tri, tris)

@@ -122,6 +122,17 @@ class SurfaceSample:
         return phi[rows], normal[rows]
 
 
+def field_spacing(settings: ObstacleSettings, world_vertices, deforming: bool = False) -> float:
+    """Node spacing of the distance field of an obstacle whose mesh is at ``world_vertices`` (see
+    ObstacleSettings.spacing)."""
+    if settings.spacing > 0:
+        return settings.spacing
+    if deforming:  # rebuilt every step: as coarse as still resolves the band
+        return settings.band / 2
+    longest = float(np.ptp(world_vertices, axis=0).max())
+    return min(max(longest, settings.band) / settings.resolution, settings.band / 2)
+
+
 def _check_transform(matrix, name):
     m = np.asarray(matrix, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
@@ -257,13 +268,7 @@ class Obstacle:
         return self.local_vertices @ self.transform[:3, :3].T + self.transform[:3, 3]
 
     def _spacing(self, world, deforming=False):
-        s = self.settings
-        if s.spacing > 0:
-            return s.spacing
-        if deforming:  # rebuilt every step: as coarse as still resolves the band
-            return s.band / 2
-        longest = float(np.ptp(world, axis=0).max())
-        return min(max(longest, s.band) / s.resolution, s.band / 2)
+        return field_spacing(self.settings, world, deforming)
 
     def _build(self, deforming: bool = False):
         """A new field of the mesh as it is now in world space; the field's frame is the world now.

@@ -16,10 +16,6 @@ MAX_LIGHTS = 4096
 """Most point lights a bake makes and keyframes: 4096 lights over 250 frames take about 10 s and 0.6 GB in
 Blender 5.2 (``bench/bench_light_rig.py``); the 64 × 64 × 64 the Lights setting allows per axis would need
 over 30 GB."""
-LIGHT_BYTES = 22_000
-"""Memory of one keyframed light (object, light data, two actions, seven F-curves), measured."""
-LIGHT_FRAME_BYTES = 500
-"""Memory of one light's seven keyframes at one frame, measured."""
 
 
 # (settings group path, min property, max property) pairs that must be ordered.
@@ -137,11 +133,6 @@ def available_memory_bytes():
     return memory.available_bytes()
 
 
-def light_memory_bytes(light_count: int, frames: int) -> int:
-    """Estimated memory of ``light_count`` lights keyframed over ``frames`` frames."""
-    return int(light_count) * (LIGHT_BYTES + int(frames) * LIGHT_FRAME_BYTES)
-
-
 def check_light_count(cells, frames: int, available=None):
     """The bake's lights (``cells``: lights along x, y, z, or a count) over ``frames`` frames are few enough for
     Blender to make and keyframe in seconds, and fit in memory."""
@@ -152,7 +143,7 @@ def check_light_count(cells, frames: int, available=None):
         for n in cells:
             count *= int(n)
         what = f"Lights {' × '.join(str(int(n)) for n in cells)} ({count:,} point lights)"
-    needed = light_memory_bytes(count, frames)
+    needed = memory.light_bytes(count, frames)
     if count > MAX_LIGHTS:
         raise FireProblem(
             f"{what} are more than the {MAX_LIGHTS:,} a bake makes (over {frames} frames they would "
@@ -166,16 +157,52 @@ def check_light_count(cells, frames: int, available=None):
         )
 
 
-def check_memory(resolution: int, grid, tiles: int, grids=None, smoke_divisor=None, available=None):
-    """A frame of the fire (``tiles``: the 8³ tiles it can touch, ``core.memory.touched_tiles``; ``grids`` and
-    ``smoke_divisor``: what it holds, ``core.memory.frame_bytes``) must fit in the memory that is free:
-    otherwise the bake does not start."""
-    needed = memory.frame_bytes(grid, tiles, grids, smoke_divisor)
+def _obstacles_text(obstacles) -> str:
+    """The obstacles of ``obstacles`` ((name, faces, bytes) each) in words, the largest first."""
+    largest = sorted(obstacles, key=lambda o: -o[2])
+    named = ", ".join(f'"{name}" ({faces:,} faces, {size / 1e9:.1f} GB)' for name, faces, size in largest[:3])
+    more = f" and {len(largest) - 3} more" if len(largest) > 3 else ""
+    return f"the obstacle{'s' if len(largest) > 1 else ''} {named}{more}"
+
+
+def check_obstacle_memory(obstacles, available=None):
+    """Building the obstacles' distance fields (``obstacles``: (name, faces, bytes) each,
+    ``core.memory.obstacle_bytes``) must fit in the memory that is free: otherwise none is built."""
+    needed = sum(size for _, _, size in obstacles)
     available = available_memory_bytes() if available is None else available
     if available is not None and needed > available:
-        shape = " × ".join(str(n) for n in grid.shape)
+        named = _obstacles_text(obstacles)
         raise FireProblem(
-            f"Resolution {resolution} needs up to {needed / 1e9:.1f} GB of memory per frame (the fire "
-            f"can reach {tiles} tiles of 8³ voxels of the domain's {shape}), but only "
-            f"{available / 1e9:.1f} GB is free: lower the resolution"
+            f"{named[0].upper()}{named[1:]} {'need' if len(obstacles) > 1 else 'needs'} about "
+            f"{needed / 1e9:.1f} GB of memory to build, but only {available / 1e9:.1f} GB is free: use a "
+            f"simpler mesh for the Collision (a Decimate, or a low-poly stand-in) or switch its Collision off"
         )
+
+
+def check_memory(
+    resolution: int, grid, tiles: int, grids=None, smoke_divisor=None, available=None, obstacles=(), light_bytes=0
+):
+    """A frame of the fire (``tiles``: the 8³ tiles it can touch, ``core.memory.touched_tiles``; ``grids`` and
+    ``smoke_divisor``: what it holds, ``core.memory.frame_bytes``), with the obstacles' fields (``obstacles``:
+    (name, faces, bytes) each) and the lights (``light_bytes``), must fit in the memory that is free: otherwise
+    the bake does not start."""
+    frame = memory.frame_bytes(grid, tiles, grids, smoke_divisor)
+    others = sum(size for _, _, size in obstacles) + int(light_bytes)
+    needed = frame + others
+    available = available_memory_bytes() if available is None else available
+    if available is None or needed <= available:
+        return
+    shape = " × ".join(str(n) for n in grid.shape)
+    frame_text = (
+        f"Resolution {resolution} needs up to {frame / 1e9:.1f} GB of memory per frame (the fire can reach "
+        f"{tiles} tiles of 8³ voxels of the domain's {shape})"
+    )
+    if not others:
+        raise FireProblem(f"{frame_text}, but only {available / 1e9:.1f} GB is free: lower the resolution")
+    parts = [_obstacles_text(obstacles)] if obstacles else []
+    if light_bytes:
+        parts.append(f"the lights {light_bytes / 1e9:.1f} GB")
+    raise FireProblem(
+        f"{frame_text} and {' and '.join(parts)}: {needed / 1e9:.1f} GB in all, but only "
+        f"{available / 1e9:.1f} GB is free: lower the resolution, simplify the obstacles or lower the Lights"
+    )

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core import FireSettingsError, Obstacle, ObstacleSettings
+from ..core import FireSettingsError, Obstacle, ObstacleSettings, memory
 from ..core.density import reach_on
 from .inputs import ObstacleGeometry
 from .meshes import evaluated_mesh, matrix_array
@@ -126,22 +126,43 @@ def _mesh(reading: ObstacleReading, depsgraph):
     return vertices, triangles
 
 
-def new_obstacle(
-    reading: ObstacleReading, depsgraph, settings: ObstacleSettings, units: SceneUnits = METRES
-) -> Obstacle:
-    """The engine's obstacle for ``reading``'s object as it is evaluated now (its local mesh placed in metres)."""
-    obj = reading.obj
-    vertices, triangles = _mesh(reading, depsgraph)
-    try:
-        return Obstacle(
-            vertices,
-            triangles,
-            transform=units.matrix_to_metres(matrix_array(obj.evaluated_get(depsgraph).matrix_world)),
-            settings=settings,
-            name=obj.name,
+@dataclass
+class ObstacleMesh:
+    """What an obstacle is built from, read from the scene: its local mesh, placed in metres by ``transform``,
+    and the engine's settings for it."""
+
+    reading: ObstacleReading
+    vertices: np.ndarray
+    triangles: np.ndarray
+    transform: np.ndarray
+    settings: ObstacleSettings
+
+    @property
+    def name(self) -> str:
+        return self.reading.obj.name
+
+    def memory_bytes(self) -> int:
+        """Peak memory of building its distance field (``core.memory.obstacle_bytes``)."""
+        return memory.obstacle_bytes(
+            self.vertices, self.triangles, self.transform, self.settings, deforming=self.reading.deforming
         )
+
+
+def obstacle_mesh(
+    reading: ObstacleReading, depsgraph, settings: ObstacleSettings, units: SceneUnits = METRES
+) -> ObstacleMesh:
+    """``reading``'s object as it is evaluated now, ready to build (``new_obstacle``)."""
+    vertices, triangles = _mesh(reading, depsgraph)
+    transform = units.matrix_to_metres(matrix_array(reading.obj.evaluated_get(depsgraph).matrix_world))
+    return ObstacleMesh(reading, vertices, triangles, transform, settings)
+
+
+def new_obstacle(mesh: ObstacleMesh) -> Obstacle:
+    """The engine's obstacle for ``mesh`` (``obstacle_mesh``)."""
+    try:
+        return Obstacle(mesh.vertices, mesh.triangles, transform=mesh.transform, settings=mesh.settings, name=mesh.name)
     except FireSettingsError as exc:
-        raise problem_from(exc, f'The obstacle "{obj.name}"') from None
+        raise problem_from(exc, f'The obstacle "{mesh.name}"') from None
 
 
 def obstacle_geometry(reading: ObstacleReading, depsgraph, units: SceneUnits = METRES) -> ObstacleGeometry:

@@ -20,7 +20,14 @@ from .domains import domain_grid, emitters_of, flow_objects_of
 from .force_fields import field_objects, force_field
 from .inputs import StepInput
 from .meshes import matrix_array
-from .obstacles import new_obstacle, obstacle_geometry, obstacle_objects, obstacle_reading, obstacle_settings
+from .obstacles import (
+    new_obstacle,
+    obstacle_geometry,
+    obstacle_mesh,
+    obstacle_objects,
+    obstacle_reading,
+    obstacle_settings,
+)
 from .obstacles import structure_key as obstacle_key
 from .problems import FireProblem, problem_from
 from .sources import emitter_geometry, emitter_ignition, emitter_reading, emitter_source, merged_surface
@@ -83,6 +90,8 @@ class SceneReader:
         self.settings = domain.fire.domain
         self.units = SceneUnits.of(scene)  # everything handed to the engine is in metres
         self.time_step = step_seconds(scene, self.settings.steps_per_frame)
+        self.obstacle_memory: list = []
+        """(name, faces, bytes) of each obstacle the last ``new_obstacles`` built: its field's peak memory."""
         checks.check_setting_ranges(self.settings)
         emitter_objects = emitters_of(scene, domain)
         if not emitter_objects:
@@ -141,12 +150,16 @@ class SceneReader:
         scale = scale_factor(settings.size, footprint(sources)) if sources else 1.0
         scaled, density = scaled_settings(settings, scale), self.density_settings()
         voxel_size = domain_grid(self.domain, self.units).voxel_size
-        return [
-            new_obstacle(
+        meshes = [
+            obstacle_mesh(
                 r, depsgraph, obstacle_settings(r.obj, scaled, density, voxel_size, scale, self.units), self.units
             )
             for r in self.obstacles
         ]
+        # Checked before any field is built: a mesh of millions of faces would take the memory first.
+        self.obstacle_memory = [(mesh.name, len(mesh.triangles), mesh.memory_bytes()) for mesh in meshes]
+        checks.check_obstacle_memory(self.obstacle_memory)
+        return [new_obstacle(mesh) for mesh in meshes]
 
     def new_vortex_source(self, depsgraph=None):
         """The surface vortex particles are born on, when it is not the emitters' (else None)."""

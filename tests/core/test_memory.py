@@ -1,10 +1,13 @@
 """A frame's memory estimate (core.memory): the tiles the fire can touch, bounded by the domain, the fire's
-box and the glimmer cap — and never below what a real frame touches inside that box."""
+box and the glimmer cap — and never below what a real frame touches inside that box; an obstacle's, never
+below what building its distance field takes."""
+
+import tracemalloc
 
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, memory, shapes
+from blender_fire_addon.core import FireSettings, Obstacle, ObstacleSettings, Simulation, SurfaceSource, memory, shapes
 from blender_fire_addon.core.density import DensitySettings, voxelize
 from blender_fire_addon.core.grid import TILE, TILE_VOXELS, GridSpec
 from blender_fire_addon.core.lights import light_bounds
@@ -62,3 +65,37 @@ def test_a_frame_needs_memory_for_the_grids_it_holds():
     assert memory.frame_bytes(grid, tiles, ("flame", "temperature", "velocity")) - default == tiles * TILE_VOXELS * 12
     smoky = memory.frame_bytes(grid, tiles, ("flame", "temperature"), smoke_divisor=2)
     assert smoky - default == int(np.prod(grid.inside_shape)) // 8 * 6
+
+
+def _sheet(quads):
+    """A bumpy open sheet 2 m across of quads × quads squares (2·quads² triangles)."""
+    x, y = np.meshgrid(np.linspace(-1, 1, quads + 1), np.linspace(-1, 1, quads + 1), indexing="ij")
+    vertices = np.stack([x.ravel(), y.ravel(), (0.05 * np.sin(7 * x) * np.cos(5 * y)).ravel()], axis=1)
+    corner = (np.arange(quads)[:, None] * (quads + 1) + np.arange(quads)[None, :]).ravel()
+    triangles = np.concatenate(
+        [
+            np.stack([corner, corner + quads + 1, corner + 1], 1),
+            np.stack([corner + 1, corner + quads + 1, corner + quads + 2], 1),
+        ]
+    )
+    return vertices, triangles
+
+
+@pytest.mark.parametrize(
+    "mesh, settings",
+    [
+        (_sheet(100), ObstacleSettings(band=0.1, shadow=0.3)),  # many small triangles
+        (shapes.sphere(1.0, 64, 32)[:2], ObstacleSettings(band=0.1, shadow=0.3, resolution=80)),  # closed
+        (shapes.box((1.0, 1.0, 1.0))[:2], ObstacleSettings(band=0.1, shadow=0.3, resolution=60)),  # nodes, few faces
+    ],
+)
+def test_an_obstacles_estimate_covers_its_builds_peak_without_doubling_it(mesh, settings):
+    vertices, triangles = mesh
+    estimate = memory.obstacle_bytes(vertices, triangles, settings=settings)
+    tracemalloc.start()
+    try:
+        Obstacle(vertices, triangles, settings=settings)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak <= estimate <= 2.5 * peak
