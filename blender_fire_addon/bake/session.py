@@ -35,7 +35,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
-from ..core import Simulation, footprint, memory, scale_factor, scaled_settings
+from ..core import Simulation, footprint, memory, scale_factor
 from ..core.lights import light_bounds
 from ..core.metrics import SIDES
 from ..scene import checks, paths
@@ -229,7 +229,7 @@ class BakeSession:
         scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
         lights_box = light_bounds(
             np.concatenate([src.world_vertices() for src in simulation.sources] + [swept]),
-            scaled_settings(simulation.settings, scale),
+            self.reader.scaled_settings(simulation.settings, scale),
             self.reader.density_settings(),
             self.grid,
             scale,

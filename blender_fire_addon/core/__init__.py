@@ -59,7 +59,7 @@ from .sources import (
     SurfaceSource,
     VolumeSource,
 )
-from .validation import FireSettingsError, MeshError, NoInsideError, StateError
+from .validation import FireSettingsError, MeshError, NoInsideError, ScaledSettingsError, StateError
 from .vortex_particles import VortexParticles, envelope
 
 __all__ = [
@@ -79,6 +79,7 @@ __all__ = [
     "FieldSettings",
     "FireSettings",
     "FireSettingsError",
+    "ScaledSettingsError",
     "FlowPrimitive",
     "GlimmerFrame",
     "GlimmerSettings",

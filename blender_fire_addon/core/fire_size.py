@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .settings import FireSettings, FireSizeSettings
-from .validation import FireSettingsError
+from .validation import FireSettingsError, ScaledSettingsError
 
 
 @dataclass(frozen=True)
@@ -87,37 +87,61 @@ def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
     if k == 1.0:
         return settings
     length, speed, time = k, np.sqrt(k), np.sqrt(k)
-    g, f, v = settings.glimmers, settings.field, settings.vortices
-    return replace(
-        settings,
-        glimmers=replace(
-            g,
-            length_interval=tuple(x * time for x in g.length_interval),
-            chain_step=g.chain_step * time,
-            flare_drag_time=g.flare_drag_time * time,
-        ),
-        field=replace(
-            f,
-            buoyancy_max_speed=f.buoyancy_max_speed * speed,
-            noise_amplitude=f.noise_amplitude * speed,
-            noise_scale=f.noise_scale * length,
-            noise_rate=f.noise_rate / time,
-        ),
-        vortices=replace(
-            v,
-            strength=v.strength * speed,
-            radius=tuple(x * length for x in v.radius),
-            lifetime=tuple(x * time for x in v.lifetime),
-            wander_rate=v.wander_rate / time,
-        ),
-        puffing=replace(settings.puffing, strength=settings.puffing.strength * speed),
-        smoke=replace(
-            settings.smoke,
-            size=settings.smoke.size * length,
-            lifetime=tuple(x * time for x in settings.smoke.lifetime),
-            cooling_time=settings.smoke.cooling_time * time,
-        ),
-    )
+    g, f, v, p, sm = settings.glimmers, settings.field, settings.vortices, settings.puffing, settings.smoke
+    changes = {
+        "glimmers": {
+            "length_interval": tuple(x * time for x in g.length_interval),
+            "chain_step": g.chain_step * time,
+            "flare_drag_time": g.flare_drag_time * time,
+        },
+        "field": {
+            "buoyancy_max_speed": f.buoyancy_max_speed * speed,
+            "noise_amplitude": f.noise_amplitude * speed,
+            "noise_scale": f.noise_scale * length,
+            "noise_rate": f.noise_rate / time,
+        },
+        "vortices": {
+            "strength": v.strength * speed,
+            "radius": tuple(x * length for x in v.radius),
+            "lifetime": tuple(x * time for x in v.lifetime),
+            "wander_rate": v.wander_rate / time,
+        },
+        "puffing": {"strength": p.strength * speed},
+        "smoke": {
+            "size": sm.size * length,
+            "lifetime": tuple(x * time for x in sm.lifetime),
+            "cooling_time": sm.cooling_time * time,
+        },
+    }
+    return replace(settings, **{group: _scaled_group(settings, group, values, k) for group, values in changes.items()})
+
+
+def _scaled_group(settings: FireSettings, group: str, values: dict, k: float):
+    """``settings.<group>`` with ``values``; when one leaves its range, it is found and named."""
+    original = getattr(settings, group)
+    try:
+        return replace(original, **values)
+    except FireSettingsError:
+        pass
+    for name, scaled in values.items():
+        try:
+            replace(original, **{name: scaled})
+        except FireSettingsError as exc:
+            value = getattr(original, name)
+            raise ScaledSettingsError(
+                f"{group}.{name} {_shown(value)} becomes {_shown(scaled)} for a fire {k:.3g} times the size its "
+                f"settings describe, outside its range ({exc})",
+                group,
+                name,
+                value,
+                scaled,
+                k,
+            ) from None
+    return replace(original, **values)  # only together out of range (a scaled pair): raises as it is
+
+
+def _shown(value) -> str:
+    return f"({', '.join(f'{x:.3g}' for x in value)})" if isinstance(value, tuple) else f"{value:.3g}"
 
 
 def rate_scale(k: float, dimension: int) -> float:

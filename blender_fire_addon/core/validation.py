@@ -19,6 +19,16 @@ class NoInsideError(MeshError):
     """A volume source's mesh encloses nothing: it is open, or flat."""
 
 
+class ScaledSettingsError(FireSettingsError):
+    """A setting, valid as given, leaves its range once scaled to the fire's size (fire_size.scaled_settings).
+    ``group`` and ``name`` say which (``FireSettings.<group>.<name>``), ``value`` what it was, ``scaled`` what it
+    became, ``scale`` the fire's k."""
+
+    def __init__(self, message: str, group: str, name: str, value, scaled, scale: float):
+        super().__init__(message)
+        self.group, self.name, self.value, self.scaled, self.scale = group, name, value, scaled, scale
+
+
 class StateError(FireSettingsError):
     """A saved simulation state does not fit the simulation it is loaded into."""
 

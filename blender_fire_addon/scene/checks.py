@@ -64,6 +64,25 @@ def check_setting_ranges(domain_settings):
             )
 
 
+def scaled_setting_problem(error, domain_settings) -> FireProblem:
+    """``error`` (``core.ScaledSettingsError``: a setting leaving its range once scaled to the fire's size) in
+    the words of the domain's panels: the setting's label, what it became, and the size that made it so."""
+    props = getattr(domain_settings, error.group).bl_rna.properties
+    prop = next((n for n in (error.name, f"{error.name}_min") if n in props), None)
+    label = props[prop].name if prop else error.name.replace("_", " ")
+    size = domain_settings.size
+    mode = size.bl_rna.properties["mode"].enum_items[size.mode].name
+
+    def shown(value):
+        return " … ".join(f"{x:.3g}" for x in value) if isinstance(value, tuple) else f"{value:.3g}"
+
+    return FireProblem(
+        f"{label} ({shown(error.value)}) becomes {shown(error.scaled)} for this fire, {error.scale:.3g} times the "
+        f"size its settings describe (Fire Size: {mode}), which the simulation cannot take: change {label}, "
+        f"or the Fire Size settings"
+    )
+
+
 def check_flow_primitive(flow_obj, metres_per_unit: float = 1.0):
     f = flow_obj.fire.flow
     if f.kind == "VORTEX" and f.core_radius >= f.radius:

@@ -13,7 +13,15 @@ preview reads the frame it shows. Animated values are checked at every read: a k
 of range part-way. Every problem is a ``FireProblem`` in the artist's words.
 """
 
-from ..core import FireSettingsError, SourceGeometry, SurfaceSource, footprint, scale_factor, scaled_settings
+from ..core import (
+    FireSettingsError,
+    ScaledSettingsError,
+    SourceGeometry,
+    SurfaceSource,
+    footprint,
+    scale_factor,
+    scaled_settings,
+)
 from . import checks, engine_settings
 from .digest import Digest
 from .domains import domain_grid, emitters_of, flow_objects_of
@@ -148,7 +156,7 @@ class SceneReader:
         depsgraph = depsgraph or self.view_layer.depsgraph
         settings = self.fire_settings()
         scale = scale_factor(settings.size, footprint(sources)) if sources else 1.0
-        scaled, density = scaled_settings(settings, scale), self.density_settings()
+        scaled, density = self.scaled_settings(settings, scale), self.density_settings()
         voxel_size = domain_grid(self.domain, self.units).voxel_size
         meshes = [
             obstacle_mesh(
@@ -160,6 +168,13 @@ class SceneReader:
         self.obstacle_memory = [(mesh.name, len(mesh.triangles), mesh.memory_bytes()) for mesh in meshes]
         checks.check_obstacle_memory(self.obstacle_memory)
         return [new_obstacle(mesh) for mesh in meshes]
+
+    def scaled_settings(self, settings, scale: float):
+        """``settings`` at the fire's size (``core.scaled_settings``); one leaving its range there is named."""
+        try:
+            return scaled_settings(settings, scale)
+        except ScaledSettingsError as exc:
+            raise checks.scaled_setting_problem(exc, self.settings) from None
 
     def new_vortex_source(self, depsgraph=None):
         """The surface vortex particles are born on, when it is not the emitters' (else None)."""
