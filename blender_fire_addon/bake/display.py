@@ -21,8 +21,10 @@ from ..scene.domains import emitters_of
 from ..scene.meshes import matrix_array
 from ..scene.problems import FireProblem
 from ..scene.units import SceneUnits, metres_per_unit
+from ..scene.words import report
 from . import ember_points, vdb_header, vdb_io
 from . import folder as bake_folder
+from . import identity as bake_identity
 from .baked_size import BakedSize
 
 _FRAME_FILE = re.compile(r"^fire_(-?\d+)\.vdb$")
@@ -219,9 +221,26 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
     if marker is None:
         raise BakeFolderProblem(f'"{folder}" is not a Glimmer Fire bake folder (it has no bake.json)')
     settings = domain.fire.domain
-    if not bake_folder.belongs_to(marker, domain.name, settings.bake_identity):
+    recorded = marker.get("domain_id")
+    if not (
+        bake_identity.is_own(domain, recorded) or bake_folder.belongs_to(marker, domain.name, settings.bake_identity)
+    ):
+        if marker.get("domain") == domain.name:  # the same name, another identity
+            raise BakeFolderProblem(
+                report(
+                    '"{folder}" holds the bake of another domain named "{domain}" (in another file, or a copy '
+                    "of this domain that was baked)",
+                    folder=folder,
+                    domain=domain.name,
+                )
+            )
         raise BakeFolderProblem(
-            f'"{folder}" holds the bake of the domain "{marker.get("domain")}", not of "{domain.name}"'
+            report(
+                '"{folder}" holds the bake of the domain "{other}", not of "{domain}"',
+                folder=folder,
+                other=marker.get("domain"),
+                domain=domain.name,
+            )
         )
     baked = BakedSize.of_marker(marker)
     if baked is None:
@@ -242,6 +261,7 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
     checks.check_light_count(sizes.pop(), len(good))
     if not settings.bake_identity and marker.get("domain_id"):
         settings.bake_identity = marker["domain_id"]  # the folder's domain, before it had an identity in this file
+    bake_identity.note(domain)
     # At the size in metres it burned at, in this scene's units and on the domain as it is now.
     domain_now = SceneUnits.of(scene).matrix_to_metres(matrix_array(domain.matrix_world))
     scale = baked.shown_scale(domain_now)

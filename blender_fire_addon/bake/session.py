@@ -27,7 +27,6 @@ scene to the newest, as Mantaflow's bake does; the lights are keyframed when it 
 
 import math
 import os
-import secrets
 import time
 from dataclasses import dataclass
 
@@ -55,6 +54,7 @@ from ..scene.reader import SceneReader
 from ..scene.words import iface, report
 from . import baked_size, display, interrupt, ownership, retention, vdb_io
 from . import folder as bake_folder
+from . import identity as bake_identity
 from . import state as bake_state
 from .fingerprint import bake_fingerprint
 from .job import BakeJob, fire_tiles, frame_grids
@@ -205,7 +205,7 @@ class BakeSession:
         self.grid = domain_grid(self.domain, self.reader.units)
         checks.check_light_count(self.reader.light_settings().cells, self.frame_end - self.write_start + 1)
         if not self.keep_older_bakes:  # a bake that changes the file (the command's files may stay unsaved)
-            self._ensure_identity()
+            bake_identity.ensure(self.domain)
             if not self.settings.cache_directory:  # the default follows the name: fixed now, a rename keeps it
                 self.settings.cache_directory = paths.cache_directory_setting(self.domain)
         identity = self.settings.bake_identity or None
@@ -308,16 +308,6 @@ class BakeSession:
             self.job.drop_state_when_passed(self.resumed_from)
         ownership.hold(folder)  # no other Blender deletes the folder while this bake writes into it
         self.job.start()
-
-    def _ensure_identity(self):
-        """Give the domain an identity of its own for its bake folders' markers (kept through a rename). A copy
-        of a domain (Shift+D) starts with its original's: the one baked gets a new one."""
-        mine = self.settings.bake_identity
-        if mine and not any(
-            ob != self.domain and is_fire_domain(ob) and ob.fire.domain.bake_identity == mine for ob in bpy.data.objects
-        ):
-            return
-        self.settings.bake_identity = secrets.token_hex(8)
 
     def _new_simulation(self) -> Simulation:
         """The simulation as it starts (scene time: the frame before the first), its sources and obstacles read
