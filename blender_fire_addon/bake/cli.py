@@ -3,8 +3,9 @@
     blender -c fire_bake scene.blend --domain Fire --frames 41-80 --output /farm/fire/
 
 It opens the file, bakes with the settings saved in it and writes progress and problems to stderr. Exit
-codes: 0 when every bake finished, 1 when one failed or was cancelled (or ``--load`` found damaged frames),
-2 for a usage error (bad arguments, no such file, domain or ``--load`` folder), 130 after a second Ctrl+C
+codes: 0 when every bake finished, 1 when one failed or was cancelled (or ``--load`` found damaged frames or
+could not show them), 2 for a usage error (bad arguments, no such file, domain or ``--load`` folder, or a
+``--load`` folder that holds no bake: no bake.json or no frames), 130 after a second Ctrl+C
 (``interrupt``). Registered with ``bpy.utils.register_cli_command`` (Blender 4.2+); ``main`` is the handler
 and takes the arguments after the command's name.
 """
@@ -51,9 +52,10 @@ examples:
 
 exit status:
   {EXIT_DONE}    every bake finished
-  {EXIT_FAILED}    a bake failed or was cancelled (the first Ctrl+C), or --load found damaged frames; the reason
-       is on stderr, and with --save the file is left as it was
-  {EXIT_USAGE}    a usage error: bad arguments, no such file, domain or --load folder
+  {EXIT_FAILED}    a bake failed or was cancelled (the first Ctrl+C), or --load found damaged frames or could
+       not show them; the reason is on stderr, and with --save the file is left as it was
+  {EXIT_USAGE}    a usage error: bad arguments, no such file, domain or --load folder, or a --load folder
+       that holds no bake (no bake.json or no frames)
   {EXIT_INTERRUPTED}  stopped at once by a second Ctrl+C (the frames written before are whole)"""
 
 
@@ -255,24 +257,24 @@ def _bake(domain, frames, output) -> bool:
     return False
 
 
-def _load(scene, domain, folder) -> int:
-    """``--load``: show the folder's frames on the domain; the exit code."""
+def _load(scene, domain, folder) -> tuple[int, str]:
+    """``--load``: show the folder's frames on the domain; the exit code, and why the file is not saved."""
     try:
         shown = display.show_bake_folder(scene, domain, folder)
-    except display.MissingFolderProblem as exc:
+    except (display.MissingFolderProblem, display.NotABakeProblem) as exc:
         _say(f'error: "{domain.name}": {exc}')
-        return EXIT_USAGE
+        return EXIT_USAGE, ""  # run stops here: nothing to save
     except FireProblem as exc:
         _say(f'error: "{domain.name}": {exc}')
-        return EXIT_FAILED
+        return EXIT_FAILED, "the frames cannot be shown"
     if shown.damaged:
         _say(f'error: "{domain.name}": {shown.damage_report(folder)}')
-        return EXIT_FAILED
+        return EXIT_FAILED, "frames are damaged"
     resized = shown.size_report(metres_per_unit(scene))
     _say(
         f'"{domain.name}": shows frames {shown.first}–{shown.last} from {folder}' + (f", {resized}" if resized else "")
     )
-    return EXIT_DONE
+    return EXIT_DONE, ""
 
 
 def run(argv) -> int:
@@ -293,9 +295,9 @@ def run(argv) -> int:
         return EXIT_USAGE
 
     output = os.path.normpath(bpy.path.abspath(args.output)) if args.output else None
-    ok = True
+    ok, not_saved_because = True, "a bake failed"
     if args.load:
-        code = _load(scene, domains[0], output)
+        code, not_saved_because = _load(scene, domains[0], output)
         if code == EXIT_USAGE:
             return code
         ok = code == EXIT_DONE
@@ -303,10 +305,7 @@ def run(argv) -> int:
         for domain in domains:
             ok = _bake(domain, args.frames, output) and ok
     if args.save and not ok:
-        _say(
-            f"not saved: {bpy.data.filepath} is left as it was, as "
-            f"{'frames are damaged' if args.load else 'a bake failed'}"
-        )
+        _say(f"not saved: {bpy.data.filepath} is left as it was, as {not_saved_because}")
     elif args.save:
         try:
             bpy.ops.wm.save_mainfile()

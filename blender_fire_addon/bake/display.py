@@ -40,6 +40,10 @@ class MissingFolderProblem(BakeFolderProblem):
     """The folder does not exist (the command calls it a usage error)."""
 
 
+class NotABakeProblem(BakeFolderProblem):
+    """The folder holds no bake: no bake marker, or no frames (the command calls it a usage error)."""
+
+
 @dataclass
 class ShownBake:
     first: int
@@ -219,7 +223,14 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
     except bake_folder.DamagedMarkerError as exc:
         raise BakeFolderProblem(str(exc)) from None
     if marker is None:
-        raise BakeFolderProblem(f'"{folder}" is not a Glimmer Fire bake folder (it has no bake.json)')
+        raise NotABakeProblem(
+            report('"{folder}" is not a Glimmer Fire bake folder (it has no bake.json)', folder=folder)
+        )
+    frames = baked_frames(folder)
+    if not frames:
+        raise NotABakeProblem(
+            report('"{folder}" is not a bake folder yet: it holds no baked frames (fire_####.vdb)', folder=folder)
+        )
     settings = domain.fire.domain
     recorded = marker.get("domain_id")
     if not (
@@ -245,10 +256,7 @@ def show_bake_folder(scene, domain, folder) -> ShownBake:
     baked = BakedSize.of_marker(marker)
     if baked is None:
         raise BakeFolderProblem(f'The bake marker in "{folder}" does not record the size the bake burned at')
-    frames = baked_frames(folder)
     domain.fire.domain.baked_digest = ""  # what the frames were baked from is not known here
-    if not frames:
-        raise BakeFolderProblem(f'"{folder}" holds no baked frames')
     damaged = {f: why for f in frames if (why := frame_damage(folder, f)) is not None}
     good = [f for f in frames if f < min(damaged)] if damaged else frames
     if not good:

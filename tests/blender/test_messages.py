@@ -10,7 +10,7 @@ import os
 import bpy
 import pytest
 
-from blender_fire_addon.bake import display
+from blender_fire_addon.bake import cli, display
 from tests.support.blender_scenes import add_sphere, quick_fire
 
 
@@ -49,3 +49,38 @@ def test_another_domains_bake_of_the_same_name_is_named_as_such(domain, cache_di
         display.show_bake_folder(bpy.context.scene, bpy.data.objects["Fire"], str(folder))
     assert 'another domain named "Fire"' in str(refused.value)
     assert 'not of "Fire"' not in str(refused.value)
+
+
+@pytest.fixture(scope="module")
+def shot(addon, tmp_path_factory):
+    """A saved .blend with the domain "Fire", resolution 12, frames 1–8."""
+    base = tmp_path_factory.mktemp("messages")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    domain = quick_fire(add_sphere(subdivisions=1), cache_dir=base / "cache", resolution=12, frames=(1, 8))
+    domain.name = "Fire"
+    blend = base / "shot.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    return blend
+
+
+def _command(capsys, *argv):
+    """The command's exit code and its stderr."""
+    code = cli.main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert "Traceback" not in err, err
+    return code, err
+
+
+@pytest.mark.parametrize("holds", ["nothing", "other files", "a marker only"])
+def test_load_on_a_folder_that_is_no_bake_says_so_as_a_usage_error(shot, tmp_path, capsys, holds):
+    folder = tmp_path / "not_a_bake"
+    folder.mkdir()
+    if holds == "other files":
+        (folder / "notes.txt").write_text("the render's notes")
+    if holds == "a marker only":  # a farm's folder before its parts wrote a frame
+        (folder / "bake.json").write_text(json.dumps({"tool": "glimmer_fire", "domain": "Fire", "frames": [1]}))
+    code, err = _command(capsys, shot, "--domain", "Fire", "--output", folder, "--load", "--save")
+    assert code == cli.EXIT_USAGE, err
+    said = "no bake.json" if holds != "a marker only" else "holds no baked frames"
+    assert said in err and "not a" in err and "bake folder" in err, err
+    assert "damaged" not in err, err
