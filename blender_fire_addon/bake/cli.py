@@ -14,6 +14,7 @@ import argparse
 import os
 import re
 import sys
+import time
 
 import bpy
 
@@ -28,6 +29,9 @@ from .session import BakeSession
 COMMAND = "fire_bake"
 PROG = f"blender -c {COMMAND}"
 EXIT_DONE, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+REPLAY_REPORT_SECONDS = 10.0
+"""How often a part that simulates the frames before it says how far it is (a part far past the start replays
+for hours)."""
 
 DESCRIPTION = """\
 Bake Glimmer Fire domains of a .blend file, with the settings saved in it.
@@ -209,6 +213,18 @@ def _bake(domain, frames, output) -> bool:
             f"{frame_output.glimmers} glimmers)"
         )
 
+    replay_reported = [time.monotonic()]
+
+    def report_replay(replayed, to_replay):
+        now = time.monotonic()
+        if now - replay_reported[0] < REPLAY_REPORT_SECONDS and replayed < to_replay:
+            return
+        replay_reported[0] = now
+        _say(
+            f'"{name}": simulated frame {start + replayed - 1} of {start}–{first - 1} first (not written, '
+            f"{replayed / to_replay:.0%})"
+        )
+
     try:
         session = BakeSession.start(
             bpy.context,
@@ -217,6 +233,7 @@ def _bake(domain, frames, output) -> bool:
             frames=(first, last),
             output=output,
             on_frame=report_frame,
+            on_replay=report_replay,
             keep_older_bakes=True,
         )
     except FireProblem as exc:

@@ -119,6 +119,7 @@ class BakeSession:
         frames=None,
         output: str | None = None,
         on_frame=None,
+        on_replay=None,
         keep_older_bakes: bool = False,
         resume: bool = False,
     ) -> "BakeSession":
@@ -130,7 +131,9 @@ class BakeSession:
         last) frames to write, a part of the bake or beyond its end (default: the domain's frame range).
         ``output``: an absolute folder to write into, shared by the parts of one bake (default: a new
         ``bake_NNNN`` folder in the domain's cache folder). ``on_frame(FrameOutput)`` is called as each frame
-        is written (from the worker thread when threaded: no bpy in it). ``keep_older_bakes``: leave the
+        is written (from the worker thread when threaded: no bpy in it). ``on_replay(replayed, to_replay)`` is
+        called on this thread as each frame before a part is handed to the engine, to be simulated without being
+        written (done at once when not threaded). ``keep_older_bakes``: leave the
         domain's earlier bake folders (a command-line bake whose .blend may not be saved still needs them).
         ``resume``: continue the domain's shown bake, cancelled before its end, from its newest saved state
         (``frames`` and ``output`` are then found from it; see ``shown.resume_point``)."""
@@ -146,6 +149,7 @@ class BakeSession:
             keep_older_bakes=keep_older_bakes or resume,
         )
         session.resuming = resume
+        session.on_replay = on_replay
         # Running from its first frame change on: frame-change handlers (the live preview) keep out of a bake.
         bake_state.begin(session)
         try:
@@ -172,6 +176,7 @@ class BakeSession:
         self.total_steps = (self.frame_end - self.frame_start + 1) * self.steps_per_frame
         self.output = output
         self.on_frame = on_frame
+        self.on_replay = None  # see start
         self.keep_older_bakes = keep_older_bakes or output is not None
         self.threaded = threaded
         self.resumed_from: int | None = None  # the frame whose saved state the bake started from
@@ -392,6 +397,8 @@ class BakeSession:
                 if not self.job.submit(inputs, timeout=1.0):
                     return  # the worker has stopped; finish() reports why
                 self.next_step += 1
+                if self.on_replay is not None and (self.next_step - 1) % self.steps_per_frame == 0:
+                    self._tell_replay()  # the step handed over was a frame's last
                 if time_budget is not None and clock() - t0 >= time_budget:
                     break
             if self.all_gathered:
@@ -406,6 +413,21 @@ class BakeSession:
                 f"was deleted or undone while baking"
             )
             self.job.close()
+
+    @property
+    def frames_to_replay(self) -> int:
+        """Frames before the part that the bake simulates without writing them (none when it resumed)."""
+        return 0 if self.resumed_from is not None else self.write_start - self.frame_start
+
+    @property
+    def frames_replayed(self) -> int:
+        """Frames before the part the engine has simulated so far."""
+        return min(self.job.steps_done // self.steps_per_frame, self.frames_to_replay)
+
+    def _tell_replay(self):
+        replayed = (self.next_step - 1) // self.steps_per_frame
+        if replayed <= self.frames_to_replay:
+            self.on_replay(replayed, self.frames_to_replay)
 
     def run(self) -> BakeOutcome:
         """Bake to the end (headless, scripts), then finish. Ctrl+C stops it like Esc: frames are kept (a
@@ -452,8 +474,24 @@ class BakeSession:
     def frames_done(self) -> int:
         return len(self.job.outputs)
 
+    def _replay_text(self) -> str | None:
+        """What the bake has done while it still simulates the frames before its part, else None."""
+        if self.frames_replayed >= self.frames_to_replay:
+            return None
+        return iface(
+            'Baking fire "{domain}": simulating frame {frame} of {first}–{last} first, not written ({percent})',
+            domain=self.domain_name,
+            frame=self.frame_start + self.frames_replayed,
+            first=self.frame_start,
+            last=self.write_start - 1,
+            percent=f"{self.progress:.0%}",
+        )
+
     def progress_text(self) -> str:
         """What the bake has done, for a progress bar."""
+        replaying = self._replay_text()
+        if replaying is not None:
+            return replaying
         frames = self.frame_end - self.write_start + 1
         return iface(
             'Baking fire "{domain}": frame {done} of {total} ({percent})',
@@ -465,6 +503,9 @@ class BakeSession:
 
     def status_text(self) -> str:
         """The progress and how to stop it, for the status bar."""
+        replaying = self._replay_text()
+        if replaying is not None:
+            return replaying + iface(" — Esc to cancel")
         frames = self.frame_end - self.write_start + 1
         return iface(
             'Baking fire "{domain}": frame {done} of {total} ({percent}) — Esc to cancel',

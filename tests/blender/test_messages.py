@@ -84,3 +84,30 @@ def test_load_on_a_folder_that_is_no_bake_says_so_as_a_usage_error(shot, tmp_pat
     said = "no bake.json" if holds != "a marker only" else "holds no baked frames"
     assert said in err and "not a" in err and "bake folder" in err, err
     assert "damaged" not in err, err
+
+
+def test_a_part_past_the_start_says_how_far_its_replay_is(shot, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(cli, "REPLAY_REPORT_SECONDS", 0.0)  # every replayed frame: a small replay shows each
+    code, err = _command(capsys, shot, "--domain", "Fire", "--frames", "6-6", "--output", tmp_path / "part")
+    assert code == cli.EXIT_DONE, err
+    lines = [line for line in err.splitlines() if "simulated frame" in line]
+    assert lines == [
+        f'fire_bake: "Fire": simulated frame {f} of 1–5 first (not written, {f / 5:.0%})' for f in range(1, 6)
+    ]
+    assert err.index("simulated frame 5") < err.index("frame 6 written")
+
+
+def test_the_modal_bakes_progress_says_it_replays(shot, tmp_path):
+    from blender_fire_addon.bake.session import BakeSession
+
+    bpy.ops.wm.open_mainfile(filepath=str(shot))
+    domain = bpy.data.objects["Fire"]
+    session = BakeSession.start(bpy.context, domain, threaded=False, frames=(6, 6), output=str(tmp_path / "part"))
+    assert session.progress_text() == 'Baking fire "Fire": simulating frame 1 of 1–5 first, not written (0%)'
+    assert session.status_text().endswith("not written (0%) — Esc to cancel")
+    for _ in range(3 * domain.fire.domain.steps_per_frame):  # three frames replayed, a step at a time
+        session.gather(time_budget=0.0)
+    assert "simulating frame 4 of 1–5 first" in session.progress_text()
+    outcome = session.run()
+    assert outcome.complete
+    assert session.progress_text().startswith('Baking fire "Fire": frame 1 of 1')
