@@ -19,6 +19,7 @@ temporary name. A temporary file left by a crash is never taken for a frame; fre
 """
 
 import io
+import itertools
 import json
 import os
 import re
@@ -217,6 +218,11 @@ def check_writable(folder: str):
         raise BakeFolderError(f'Cannot write to the cache folder "{folder}": {exc.strerror or exc}') from None
 
 
+MAX_BAKE_NUMBER = 2**31 - 1
+"""The largest bake_NNNN number: the domain keeps its last one in an integer property, which Blender holds in 32
+bits."""
+
+
 def _numbers(root: str):
     try:
         names = os.listdir(root)
@@ -236,20 +242,23 @@ def new_bake_folder(
 ) -> tuple[str, int]:
     """Make the next unused ``bake_NNNN`` under ``root`` (numbered above ``after`` and every existing one),
     marked as ``domain_name``'s (``size``: the marker's record of the bake's size, ``baked_size.record``).
-    Returns (folder, number)."""
+    Past MAX_BAKE_NUMBER the numbering starts again at the lowest number that is free (no such folder, and none
+    made in this session, whose frames Blender may still cache). Returns (folder, number)."""
     check_writable(root)
-    number = max([after, *_numbers(root)], default=0) + 1
-    while True:
+    highest = min(max([after, *_numbers(root)], default=0), MAX_BAKE_NUMBER)
+    for number in itertools.chain(range(highest + 1, MAX_BAKE_NUMBER + 1), range(1, highest + 1)):
         folder = os.path.join(root, f"bake_{number:04d}")
-        if os.path.normpath(folder) not in _used_this_session:
-            try:
-                os.mkdir(folder)  # fails when another Blender made it first: take the next number
-                break
-            except FileExistsError:
-                pass
-            except OSError as exc:
-                raise BakeFolderError(f'Cannot create the bake folder "{folder}": {exc.strerror or exc}') from None
-        number += 1
+        if os.path.normpath(folder) in _used_this_session:
+            continue
+        try:
+            os.mkdir(folder)  # fails when another Blender made it first: take the next number
+            break
+        except FileExistsError:
+            pass
+        except OSError as exc:
+            raise BakeFolderError(f'Cannot create the bake folder "{folder}": {exc.strerror or exc}') from None
+    else:
+        raise BakeFolderError(f'Every bake folder number is taken in "{root}": delete old bake folders')
     _used_this_session.add(os.path.normpath(folder))
     try:
         _write_json(os.path.join(folder, MARKER_NAME), _marker(domain_name, frame_range, fingerprint, identity, size))

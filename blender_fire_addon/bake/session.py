@@ -183,6 +183,7 @@ class BakeSession:
         self.leaving_box: dict = {}  # {emitter name: first frame its centre is outside the domain's box}
         self.outside_box: list = []  # the still emitters whose centre is outside the domain's box
         self.replay_reason: str | None = None  # why a saved state before the part could not be used
+        self.numbering_restarted = False  # the bake counter was at its largest: this folder has a low number again
         self.next_step = 1
         self.problem: str | None = None
         self.started = time.perf_counter()
@@ -275,6 +276,7 @@ class BakeSession:
                 identity=identity,
                 size=size,
             )
+            self.numbering_restarted = number <= self.settings.last_bake_number
             self.settings.last_bake_number = number
         elif self.resuming:
             folder = self.output
@@ -536,24 +538,38 @@ class BakeSession:
         return outputs[-1].frame + 1 if outputs else self.write_start
 
     def start_warnings(self) -> list:
-        """What the artist should know as the bake starts: each emitter carried out of the domain's box, and each
-        still one outside it (its fire is cut off there), in Blender's translation."""
-        return [
-            report(
-                '"{emitter}" leaves the fire\'s box at frame {frame}: its fire is cut off outside it. '
-                "Make the domain larger (Quick Fire on a moving mesh spans its path)",
-                emitter=name,
-                frame=frame,
+        """What the artist should know as the bake starts: bake folder numbers starting again, each emitter carried
+        out of the domain's box, and each still one outside it (its fire is cut off there), in Blender's
+        translation."""
+        warnings = []
+        if self.numbering_restarted:
+            warnings.append(
+                report(
+                    "The bake counter (Last Bake Number) was at its largest, {largest}: the numbering starts again "
+                    'at the lowest free number, "{folder}"',
+                    largest=bake_folder.MAX_BAKE_NUMBER,
+                    folder=os.path.basename(self.folder),
+                )
             )
-            for name, frame in sorted(self.leaving_box.items())
-        ] + [
-            report(
-                '"{emitter}" is outside the fire\'s box: its fire is cut off there (none of it burns when all of it is '
-                "outside). Move it into the box, or make the domain larger (Quick Fire on it fits a box around it)",
-                emitter=name,
+        for name, frame in sorted(self.leaving_box.items()):
+            warnings.append(
+                report(
+                    '"{emitter}" leaves the fire\'s box at frame {frame}: its fire is cut off outside it. '
+                    "Make the domain larger (Quick Fire on a moving mesh spans its path)",
+                    emitter=name,
+                    frame=frame,
+                )
             )
-            for name in self.outside_box
-        ]
+        for name in self.outside_box:
+            warnings.append(
+                report(
+                    '"{emitter}" is outside the fire\'s box: its fire is cut off there (none of it burns when all of '
+                    "it is outside). Move it into the box, or make the domain larger (Quick Fire on it fits a box "
+                    "around it)",
+                    emitter=name,
+                )
+            )
+        return warnings
 
     def finish(self) -> BakeOutcome:
         """End the worker (if still running) and show what it finished. Safe to call once.

@@ -111,3 +111,27 @@ def test_the_modal_bakes_progress_says_it_replays(shot, tmp_path):
     outcome = session.run()
     assert outcome.complete
     assert session.progress_text().startswith('Baking fire "Fire": frame 1 of 1')
+
+
+def test_bakes_after_the_bake_counters_largest_number_start_the_numbering_again(domain, cache_dir, capsys):
+    domain.fire.domain.last_bake_number = 2**31 - 1  # the largest Blender's property holds
+    assert bpy.ops.fire.bake(domain="Fire") == {"FINISHED"}
+    assert "numbering starts again" in capsys.readouterr().out
+    assert domain.fire.domain.last_bake_number == 1
+    assert bpy.ops.fire.bake(domain="Fire") == {"FINISHED"}
+    assert domain.fire.domain.last_bake_number == 2
+    assert sorted(p.name for p in cache_dir.iterdir()) == ["bake_0001", "bake_0002"]
+
+
+def test_a_command_bake_at_the_bake_counters_largest_number_takes_the_lowest_free_one(tmp_path, capsys, addon):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    domain = quick_fire(add_sphere(subdivisions=1), cache_dir=tmp_path / "cache", resolution=12, frames=(1, 1))
+    domain.name = "Fire"
+    domain.fire.domain.last_bake_number = 2**31 - 1
+    blend = tmp_path / "counter.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    (tmp_path / "cache" / "bake_0001").mkdir(parents=True)  # a folder of another bake
+    code, err = _command(capsys, blend)
+    assert code == cli.EXIT_DONE, err
+    assert 'numbering starts again at the lowest free number, "bake_0002"' in err, err
+    assert (tmp_path / "cache" / "bake_0002" / "fire_0001.vdb").is_file()
