@@ -28,6 +28,7 @@ from blender_fire_addon.core import (  # noqa: E402
     ForceField,
     GridSpec,
     Obstacle,
+    ObstacleSettings,
     Simulation,
     shapes,
     voxelize,
@@ -38,14 +39,19 @@ from blender_fire_addon.core import (  # noqa: E402
 CLOCK = time.process_time
 
 
+# As the add-on sets it for bench_voxelize's grid (128 voxels over 2.2 m): 1.5 times the glimmers' reach there
+# (0.33 m), which the density shadow needs (core.obstacles refuses a shorter one).
+SETTINGS = ObstacleSettings(shadow=0.5)
+
+
 def obstacles(count):
-    made = [Obstacle(*shapes.box((1.4, 1.4, 0.05), (0, 0, 1.0))[:2], name="plate")]
+    made = [Obstacle(*shapes.box((1.4, 1.4, 0.05), (0, 0, 1.0))[:2], settings=SETTINGS, name="plate")]
     if count > 1:
         made += [
-            Obstacle(*shapes.closed_cylinder(0.08, 1.4, 24, (0, 0.2, 0.6)), name="log x"),
-            Obstacle(*shapes.closed_cylinder(0.08, 1.4, 24, (0.2, 0, 0.72), "y"), name="log y"),
-            Obstacle(*shapes.box((0.05, 1.4, 1.4), (0.65, 0, 0.3))[:2], name="wall +x"),
-            Obstacle(*shapes.box((1.4, 0.05, 1.4), (0, -0.65, 0.3))[:2], name="wall -y"),
+            Obstacle(*shapes.closed_cylinder(0.08, 1.4, 24, (0, 0.2, 0.6)), settings=SETTINGS, name="log x"),
+            Obstacle(*shapes.closed_cylinder(0.08, 1.4, 24, (0.2, 0, 0.72), "y"), settings=SETTINGS, name="log y"),
+            Obstacle(*shapes.box((0.05, 1.4, 1.4), (0.65, 0, 0.3))[:2], settings=SETTINGS, name="wall +x"),
+            Obstacle(*shapes.box((1.4, 0.05, 1.4), (0, -0.65, 0.3))[:2], settings=SETTINGS, name="wall -y"),
         ]
     return made[:count]
 
