@@ -216,12 +216,19 @@ def check_memory(
         f"Resolution {resolution} needs up to {frame / 1e9:.1f} GB of memory per frame (the fire can reach "
         f"{tiles} tiles of 8³ voxels of the domain's {shape})"
     )
-    if not others:
+    # Only what the message can show (0.1 GB or more) is named: "the lights 0.0 GB" would only confuse.
+    obstacles = [o for o in obstacles if o[2] >= 0.05e9]
+    light_bytes = light_bytes if light_bytes >= 0.05e9 else 0
+    if not obstacles and not light_bytes:
         raise FireProblem(f"{frame_text}, but only {available / 1e9:.1f} GB is free: lower the resolution")
-    parts = [_obstacles_text(obstacles)] if obstacles else []
+    parts, remedies = [], ["lower the resolution"]
+    if obstacles:
+        parts.append(_obstacles_text(obstacles))
+        remedies.append("simplify the obstacles")
     if light_bytes:
         parts.append(f"the lights {light_bytes / 1e9:.1f} GB")
+        remedies.append("lower the Lights")
     raise FireProblem(
         f"{frame_text} and {' and '.join(parts)}: {needed / 1e9:.1f} GB in all, but only "
-        f"{available / 1e9:.1f} GB is free: lower the resolution, simplify the obstacles or lower the Lights"
+        f"{available / 1e9:.1f} GB is free: {', '.join(remedies[:-1])} or {remedies[-1]}"
     )

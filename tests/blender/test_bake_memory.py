@@ -51,3 +51,13 @@ def test_the_frame_check_counts_the_obstacles_and_the_lights():
         )
     with pytest.raises(FireProblem, match=r"and the lights .* GB: .* GB in all"):
         checks.check_memory(24, grid, tiles, available=frame + lights - 1, light_bytes=lights)
+
+
+def test_what_rounds_to_nothing_is_not_named():
+    """A few lights beside a frame that does not fit: the message speaks of the frame only (not of "the lights
+    0.0 GB")."""
+    grid = GridSpec.from_resolution((0.0, 0.0, 0.0), (1.2, 1.2, 1.2), 24)
+    frame = memory.frame_bytes(grid, 27)
+    with pytest.raises(FireProblem) as refused:
+        checks.check_memory(24, grid, 27, available=frame - 1, light_bytes=memory.light_bytes(12, 6))
+    assert "lights" not in str(refused.value) and str(refused.value).endswith("is free: lower the resolution")
