@@ -7,6 +7,7 @@ top of density > 0.1 above the emitter's top, the width of that region, live gli
 the upper flame's 0.3–6 Hz density power within ±25 % of 1.5/√D.
 
     .venv/bin/python bench/bench_look_core.py plane:1 cube --seconds 8
+    .venv/bin/python bench/bench_look_core.py plane:1 --resolution 128 --detail 0 0.9   # the detail's cost
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import pathlib
 import statistics
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -107,18 +109,27 @@ def main(argv=None, settings=None, density=None):
     parser.add_argument("--settle", type=float, default=1.0)
     parser.add_argument("--resolution", type=int, default=64)
     parser.add_argument("--steps-per-frame", type=int, default=2)
+    parser.add_argument(
+        "--detail",
+        type=float,
+        nargs="+",
+        help="DensitySettings.detail values to run each scene with, side by side in this run (the add-on's "
+        "domains use properties.FLAME_DETAIL; 0 is the fire without it)",
+    )
     args = parser.parse_args(argv)
     settings = settings or FireSettings()
     density = density or DensitySettings()
+    variants = [replace(density, detail=d) for d in args.detail] if args.detail else [density]
     rows = []
-    for name in args.scenes:
-        r = run(name, args.seconds, args.settle, args.resolution, settings, density, args.steps_per_frame)
+    for name, variant in ((n, v) for n in args.scenes for v in variants):
+        r = run(name, args.seconds, args.settle, args.resolution, settings, variant, args.steps_per_frame)
         rows.append(r)
         print(
-            f"{r['scene']:>11} k {r['k']:5.2f} grid {str(r['shape']):>15}  above top {r['top']:6.3f} m  "
-            f"width {r['width']:6.3f} m  glimmers {r['glimmers']:6.0f}  step {r['step'] * 1e3:6.1f} ms  "
-            f"voxelize {r['voxelize'] * 1e3:6.1f} ms  puff {r['target']:.2f} Hz: peak {r['peak']:.2f} Hz, "
-            f"{r['share']:.0%} within ±25 %",
+            f"{r['scene']:>11} detail {variant.detail:4.2f} k {r['k']:5.2f} grid {str(r['shape']):>15}  "
+            f"above top {r['top']:6.3f} m  width {r['width']:6.3f} m  glimmers {r['glimmers']:6.0f}  "
+            f"step {r['step'] * 1e3:6.1f} ms  voxelize {r['voxelize'] * 1e3:6.1f} ms  "
+            f"frame {(r['step'] + r['voxelize']) * 1e3:6.1f} ms  puff {r['target']:.2f} Hz: "
+            f"peak {r['peak']:.2f} Hz, {r['share']:.0%} within ±25 %",
             flush=True,
         )
     return rows

@@ -61,6 +61,8 @@ puffing. New domains get the current version (``_role_changed``); files made bef
 
 LIGHT_STRENGTH = _L.strength
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
+FLAME_DETAIL = 0.9
+"""The domains' detail strength (DensitySettings.detail, 0 in the core: the paper's smooth glimmers)."""
 
 # Numbered: a .blend stores an enum's number, and Half and Full were 0 and 1 before Compact came.
 CACHE_PRECISION_ITEMS = (
@@ -659,6 +661,16 @@ class FireDensitySettings(bpy.types.PropertyGroup):
         "version of the same fire instead of flickering; glimmers wider than a few voxels are "
         "left as they are, and the fire's total density is kept. 0 samples the glimmers as they "
         "are",
+    )
+    detail: FloatProperty(
+        name="Detail",
+        default=FLAME_DETAIL,
+        min=0,
+        max=10,
+        soft_max=2,
+        description="Wrinkles and thin sheets inside each flame tongue, carried with it: the finer the "
+        "Resolution, the finer the detail a bake shows (octaves the grid cannot hold are left out). 0: smooth "
+        "tongues",
     )
 
 

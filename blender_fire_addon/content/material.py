@@ -3,8 +3,14 @@
     flame grid ─ Map Range "Fire Threshold" ─ Color Ramp "Fire Colour" ───────────────┐
         │                                                                   Mix "Fire Blue" ─ emission colour
         │   near "Fire Blue Base"'s object × youth (temperature grid) × thin ─┘
-        └─ × "Fire Density" ÷ glimmer thickness = σ (per metre) ─┬─ density (absorbs, neutral, no scatter)
-                                                                  └─ × "Fire Brightness" ─ emission strength
+        └─ × "Fire Density" ÷ glimmer thickness × "Fire Sheet" = σ ─┬─ density (absorbs, neutral, no scatter)
+                                                                     └─ × "Fire Brightness" ─ emission strength
+
+σ is stepped at the flame sheet's edge ("Fire Sheet", SHEET_EDGE): thin gas keeps only HALO of its glow and
+opacity, a faint transparent veil of dark red, and the flame proper starts abruptly there, as soot glows in
+a thin zone and stops (issue 23: a tongue's edge is sharp however soft the tongue). The step is a smoothstep
+of the grid's interpolated flame, so it is anti-aliased, not stair-stepped at the voxels; the detail inside
+each glimmer (core/flame_detail.py) folds that edge into licks and sheets.
 
 The gas emits σ · B · colour per metre and absorbs σ per metre, so a ray's radiance builds up as the flame
 thickens and levels off at B · colour where the flame is opaque (a thick flame glows like a surface at its
@@ -48,6 +54,7 @@ VOLUME_NODE = "Fire Volume"
 SMOKE_DENSITY_NODE = "Smoke Density"
 SMOKE_VOLUME_NODE = "Smoke Volume"
 SCENE_UNITS_NODE = "Metres per Unit"
+SHEET_NODE = "Fire Sheet"
 
 TEMPERATURE_GRID = "temperature"
 """The temperature grid's name in the frame files (bake/vdb_io.py), as Cycles' Attribute node reads it."""
@@ -74,6 +81,10 @@ BRIGHTNESS = 6.0
 """Radiance of an opaque core (linear): under AgX a pale yellow, under Filmic a full yellow."""
 OPACITY = 2.0
 """Optical depth per glimmer thickness of fully young gas (flame 1)."""
+SHEET_EDGE = (0.1, 0.2)
+"""Flame density over which a flame sheet's glow and opacity rise from HALO to full (a smoothstep)."""
+HALO = 0.3
+"""Share of the glow and opacity thin gas below SHEET_EDGE keeps: a faint, transparent dark-red veil."""
 BLUE_COLOUR = (0.01, 0.03, 0.15, 1.0)
 """Emission colour of the thin young gas at a candle's base (relative, like the ramp's): a faint blue."""
 BLUE_IN_CORE = 0.6
@@ -181,7 +192,8 @@ def new_fire_material(name: str = MATERIAL_NAME):
     t.links.new(ramp.outputs["Color"], blue.inputs["A"])
 
     opacity = t.math(DENSITY_NODE, "MULTIPLY", flame.outputs["Fac"], OPACITY, 1, 0.8)
-    sigma = t.math("Per Unit", "DIVIDE", opacity.outputs["Value"], thickness.outputs["Value"], 2, 1.0)
+    per_unit = t.math("Per Unit", "DIVIDE", opacity.outputs["Value"], thickness.outputs["Value"], 2, 1.0)
+    sigma = _flame_sheet(t, flame.outputs["Fac"], per_unit.outputs["Value"])
     brightness = t.math(BRIGHTNESS_NODE, "MULTIPLY", sigma.outputs["Value"], BRIGHTNESS, 3, 0.8)
 
     volume = t.node("ShaderNodeVolumePrincipled", VOLUME_NODE, 5.4, 0)
@@ -211,6 +223,18 @@ def new_fire_material(name: str = MATERIAL_NAME):
     output = t.node("ShaderNodeOutputMaterial", "Material Output", 7.4, 0)
     t.links.new(both.outputs["Shader"], output.inputs["Volume"])
     return mat
+
+
+def _flame_sheet(t, flame, sigma):
+    """σ × the flame sheet's step: thin gas below SHEET_EDGE keeps HALO of its glow and opacity (a faint,
+    transparent dark-red veil), gas above it all of them, with a smoothstep between (anti-aliased: the grid's
+    interpolated flame crosses it inside a voxel, so the edge is sharp but not stair-stepped)."""
+    sheet = t.node("ShaderNodeMapRange", SHEET_NODE, 1.6, 1.6, clamp=True, interpolation_type="SMOOTHSTEP")
+    sheet.inputs["From Min"].default_value, sheet.inputs["From Max"].default_value = SHEET_EDGE
+    t.links.new(flame, sheet.inputs["Value"])
+    share = t.math("Sheet Share", "MULTIPLY_ADD", sheet.outputs["Result"], 1.0 - HALO, 2.4, 1.6)
+    share.inputs[2].default_value = HALO
+    return t.math("Sheet Sigma", "MULTIPLY", sigma, share.outputs["Value"], 2.8, 1.0)
 
 
 def set_up_domain(domain_obj):

@@ -54,6 +54,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from . import flame_detail
 from .frame import GlimmerFrame
 from .obstacles import ObstacleShadow
 from .validation import FireSettingsError, check_number, check_range, check_vector
@@ -107,6 +108,15 @@ class DensitySettings:
     and a tongue keeps its taper). Its amplitude is scaled by x / spread², which keeps the density summed
     across the chain: a coarse grid shows a softer version of the same fire, with the same light. 0
     switches it off."""
+    detail: float = 0.0
+    """Strength of the detail below a glimmer's width (core/flame_detail.py): wrinkles and sheets carried in
+    each glimmer's own frame, as many octaves as the grid resolves, so a finer grid shows finer flames. 0
+    (the default here; the add-on's domains use more): smooth tubes, the paper's glimmers."""
+    detail_size: float = 1.5
+    """Wavelength of the coarsest detail across a glimmer, in glimmer thicknesses."""
+    detail_rise: float = 0.08
+    """Seconds the detail takes to climb one chain segment (the chain step of the reference fire: it climbs
+    with the gas)."""
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -125,6 +135,9 @@ class DensitySettings:
         set_(self, "temperature_range", check_range("temperature_range", self.temperature_range, low=0, high=1e5))
         set_(self, "voxel_filter", check_number("voxel_filter", self.voxel_filter, low=0, high=10))
         set_(self, "age_along_chain", check_number("age_along_chain", self.age_along_chain, low=0, high=1))
+        set_(self, "detail", check_number("detail", self.detail, low=0, high=10))
+        set_(self, "detail_size", check_number("detail_size", self.detail_size, low=0, high=100, low_open=True))
+        set_(self, "detail_rise", check_number("detail_rise", self.detail_rise, low=0, high=100, low_open=True))
 
 
 @dataclass(frozen=True)
@@ -419,6 +432,11 @@ class _Glimmers:
     vel_delta: np.ndarray  # (G, S, 3) velocity change along each segment
     box_origin: np.ndarray  # (G, 3) int64 first voxel of the glimmer's evaluation box
     box_shape: np.ndarray  # (G, 3) int64 voxels per axis of that box
+    detail: float = 0.0  # DensitySettings.detail (0: no flame_detail factor)
+    detail_wavelength: np.ndarray | None = None  # (G,) float32 metres, octave 0 (flame_detail)
+    detail_phase: np.ndarray | None = None  # (OCTAVES · WAVES, G) float32 the glimmers' phases
+    detail_weight: np.ndarray | None = None  # (OCTAVES, G) float32 their octaves' a_o on this grid
+    max_amplitude: float = 1.0  # DensitySettings.max_amplitude: a glimmer's d after the detail factor
 
 
 def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float = 0.0):
@@ -520,7 +538,25 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
         vel_delta=(v_end[sel] - v_start[sel]).astype(f32),
         box_origin=first,
         box_shape=shape,
+        **_detail_fields(frame, s, sel, h),
     )
+
+
+def _detail_fields(frame: GlimmerFrame, s: DensitySettings, sel, voxel_size: float) -> dict:
+    """_Glimmers' flame_detail fields for the frame's glimmers ``sel`` (none when the detail is off)."""
+    if s.detail <= 0:
+        return {}
+    scale = np.asarray(frame.scale, np.float64)[sel]
+    wavelength = s.detail_size * s.thickness * scale
+    base = np.asarray(frame.positions, np.float64)[sel][:, 0]
+    phases = flame_detail.glimmer_phases(base, wavelength, scale, float(frame.time), s.detail_rise)
+    return {
+        "detail": s.detail,
+        "detail_wavelength": wavelength.astype(np.float32),
+        "detail_phase": np.ascontiguousarray(phases.T).astype(np.float32),
+        "detail_weight": flame_detail.octave_weights(wavelength, voxel_size).astype(np.float32),
+        "max_amplitude": s.max_amplitude,
+    }
 
 
 # ---------------------------------------------------------------------------------------------- brick pairs
@@ -884,6 +920,20 @@ def _evaluate(
     along = kt - seg
     seg = seg.astype(np.int64)
     at = (rows * segments).take(pair) + seg
+    if g.detail > 0:
+        near = np.flatnonzero(d >= f32(flame_detail.FLOOR))  # the glimmers' faint outskirts get none
+        if near.size:
+            m = _detail_at_hits(
+                g,
+                grid,
+                rows.take(pair.take(near)),
+                at.take(near),
+                along.take(near),
+                kt.take(near),
+                brick_origin.take(pair.take(near), axis=0),
+                in_brick.take(near),
+            )
+            d[near] = np.minimum(d.take(near) * flame_detail.fade_in(d.take(near), m, f32), f32(g.max_amplitude))
     weights = np.empty((len(_Contributions.CHANNELS), pair.size), f32)
     np.negative(np.log1p(-d), out=weights[0])
     d *= youth
@@ -905,6 +955,34 @@ def _evaluate(
         seen = shadow.visible(bins + tiles.start * TILE_VOXELS, closest)
         bins, weights = bins[seen], weights[:, seen]
     out.add(tiles, bins, weights)
+
+
+def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, in_brick):
+    """flame_detail's factor at evaluated voxels: glimmer rows ``rows``, closest segments ``at`` (flat) at
+    ``along`` ∈ [0, 1] on them, ``kt`` along the chain, in bricks whose first voxels are ``origin`` (H, 3),
+    ``in_brick`` the voxel in the brick's (i, j, k) order."""
+    h = grid.voxel_size
+    dmin = np.asarray(grid.domain_min)
+    local = (in_brick >> 4, (in_brick >> 2) & 3, in_brick & 3)
+    start = g.seg_start.reshape(-1, 3)
+    direction = g.seg_dir.reshape(-1, 3)
+    offset = [
+        (
+            dmin[a] + (origin[:, a] + local[a] + 0.5) * h - start[:, a].take(at) - along * direction[:, a].take(at)
+        ).astype(np.float32)
+        for a in range(3)
+    ]
+    used = [o for o in range(flame_detail.OCTAVES) if g.detail_weight[o].any()]
+    waves = flame_detail.WAVES
+    phases = [None] * (flame_detail.OCTAVES * waves)
+    weights = [None] * flame_detail.OCTAVES
+    for o in used:  # only the octaves this grid resolves are gathered
+        weights[o] = g.detail_weight[o].take(rows)
+        for w in range(waves):
+            phases[o * waves + w] = g.detail_phase[o * waves + w].take(rows)
+    share = kt / g.n_segments.take(rows).astype(np.float32)
+    wavelength = g.detail_wavelength.take(rows)
+    return flame_detail.factor(offset, kt, share, wavelength, phases, weights, g.detail, np.float32)
 
 
 def _finish(grid, coords, sums, s: DensitySettings, stats) -> SparseVolume:
@@ -1121,6 +1199,7 @@ def brute_force_fields(
         best_r2 = np.full(len(x), np.inf)
         best_s = np.zeros(len(x))
         best_v = np.zeros((len(x), 3))
+        best_point = np.zeros((len(x), 3))
         for k in range(n_seg):
             a = p[k]
             b = p[k + 1] if length > 1 else p[k]
@@ -1134,6 +1213,7 @@ def brute_force_fields(
             best_s[closer] = (k + t[closer]) / n_seg
             vb = v[k + 1] if length > 1 else v[k]
             best_v[closer] = v[k] + t[closer, None] * (vb - v[k])
+            best_point[closer] = a + t[closer, None] * u
         if length == 1:
             width = np.ones(len(x))
         elif frame.detached[gi]:
@@ -1148,6 +1228,15 @@ def brute_force_fields(
         if apply_cutoff:
             d[d < s.cutoff] = 0.0
         d[~in_box] = 0.0
+        if s.detail > 0:  # flame_detail's wrinkles, in the glimmer's own frame
+            size = s.detail_size * s.thickness * float(frame.scale[gi])
+            phases = flame_detail.glimmer_phases(p[:1], [size], frame.scale[gi : gi + 1], frame.time, s.detail_rise)
+            wavelength = np.full(len(x), size)
+            offset = (x - best_point).T
+            weights = flame_detail.octave_weights(wavelength, grid.voxel_size)
+            m = flame_detail.factor(offset, best_s * n_seg, best_s, wavelength, phases.T, weights, s.detail)
+            m = np.where(d >= flame_detail.FLOOR, flame_detail.fade_in(d, m), 1.0)
+            d = np.minimum(d * m, s.max_amplitude)
         youth = (1 - age) * (1 - s.age_along_chain * best_s)
         survive *= 1 - d
         survive_flame *= 1 - d * youth

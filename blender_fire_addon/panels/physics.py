@@ -307,6 +307,7 @@ class FIRE_PT_domain_density(DomainSubPanel, bpy.types.Panel):
         draw_range(layout, d, "temperature_old", "temperature_young")
         layout.prop(d, "age_along_chain")
         layout.prop(d, "voxel_filter")
+        layout.prop(d, "detail")
 
 
 class FIRE_PT_domain_smoke(DomainSubPanel, bpy.types.Panel):

@@ -181,6 +181,7 @@ def density_settings(domain_settings, units: SceneUnits = METRES) -> DensitySett
         temperature_range=(d.temperature_old, d.temperature_young),
         voxel_filter=d.voxel_filter,
         age_along_chain=d.age_along_chain,
+        detail=d.detail,
     )
 
 

@@ -68,6 +68,7 @@ domain.density.temperature_old = 800.0
 domain.density.temperature_young = 2000.0
 domain.density.age_along_chain = 0.0
 domain.density.voxel_filter = 0.5
+domain.density.detail = 0.8999999761581421
 domain.smoke.name = ''
 domain.smoke.amount = 0.0
 domain.smoke.lifetime_min = 2.0

@@ -1,0 +1,125 @@
+"""Detail below a glimmer's width (issue 23): wrinkles and sheets carried in each glimmer's own frame.
+
+A glimmer's density is a smooth Gaussian tube; real flames are made of thin luminous sheets, folded and
+wrinkled. Each glimmer's density is multiplied by
+
+    m(x) = max(0, 1 + detail · (1 + TIP_GROWTH · (2s − 1)) · Σ_o a_o · (1/√W) · Σ_w sin(k_ow · r + 2π c_o · kt − ω_o t))
+
+* r = b + x − p: p the chain's closest point to x, b the chain's first particle (its base). So the pattern
+  is across the tongue and moves and sways with it, as if the chain were straightened back onto its base,
+  instead of standing in the world while the flame moves through it; and neighbouring glimmers, which
+  overlap, see the same pattern where they overlap (their r agree), so it survives their sum and splits
+  the fire's sheets, not only single glimmers; kt is where x projects along the chain
+  in segments (k + t for segment k), s the same as a share of the chain (0 at the base, 1 at the tip): the
+  detail is strongest at the tips, where tongues break into narrower flamelets.
+* Octave o has the transverse wavelength λ_o = λ / 2^o, λ = detail_size × the glimmer's thickness; k_ow are
+  fixed directions of that length, c_o = CYCLES_PER_SEGMENT · 2^o cycles along the chain (longer along
+  the flow than across it: streaks and folds along the tongue).
+* φ_ow = k_ow · b − 2π c_o · t / T (computed per glimmer in float64, the voxels add k_ow · (x − p)), with T
+  = ``detail_rise`` × √(glimmer scale): the pattern climbs the chain by one segment per T seconds, as the gas
+  does (a segment is what the gas travels in a chain step), continuously in time: no popping.
+* a_o = 2^−o × resolved_o: octaves the grid cannot hold are left out, faded in from 2 to 4 voxels per
+  wavelength (below 2 they would alias into noise that flickers). So a finer grid resolves more octaves:
+  *Resolution* buys detail, as Mantaflow's Noise upres does, and the coarse octaves stay as they were.
+
+The mean of m is about 1, so a glimmer's total density, its light and its flame's height stay as they were.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+OCTAVES = 4
+"""Most octaves of detail (the finest need a fine grid; each costs two sines per evaluated voxel)."""
+WAVES = 2
+"""Waves per octave."""
+TIP_GROWTH = 0.5
+"""The detail's strength grows along the chain from 1 − TIP_GROWTH at the base to 1 + TIP_GROWTH at the tip."""
+CYCLES_PER_SEGMENT = 0.2
+"""Along-chain cycles of octave 0 per chain segment."""
+FLOOR = 0.02
+"""A glimmer's density below which it gets no detail (``fade_in``): saves evaluating it on its faint tail."""
+
+
+def _directions():
+    """(OCTAVES, WAVES, 3) unit vectors, fixed: spread over the sphere (a golden-angle spiral)."""
+    count = OCTAVES * WAVES
+    i = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * i / count
+    angle = math.pi * (3.0 - math.sqrt(5.0)) * i
+    ring = np.sqrt(1.0 - z * z)
+    return np.stack([ring * np.cos(angle), ring * np.sin(angle), z], axis=-1).reshape(OCTAVES, WAVES, 3)
+
+
+DIRECTIONS = _directions()
+
+
+def glimmer_phases(base, wavelength, scale, time: float, rise: float) -> np.ndarray:
+    """(G, OCTAVES · WAVES) float64 phases φ_ow in [0, 2π) of glimmers whose chains start at ``base`` (G, 3),
+    of octave-0 ``wavelength`` (G,) metres and fire ``scale`` (G,), at ``time``: k_ow · base − 2π c_o t / T."""
+    base = np.asarray(base, np.float64)
+    wavelength = np.asarray(wavelength, np.float64)
+    period = rise * np.sqrt(np.maximum(np.asarray(scale, np.float64), 1e-6))  # s per segment (Froude: √ size)
+    phases = np.empty((len(wavelength), OCTAVES * WAVES))
+    for o in range(OCTAVES):
+        climb = (CYCLES_PER_SEGMENT * 2**o) * time / period  # cycles climbed so far
+        for w in range(WAVES):
+            cycles = (base @ (DIRECTIONS[o, w] * 2**o)) / wavelength - climb  # float64, then mod 1
+            phases[:, o * WAVES + w] = 2.0 * math.pi * np.mod(cycles, 1.0)
+    return phases
+
+
+def octave_weights(wavelength, voxel_size: float) -> np.ndarray:
+    """(OCTAVES, …) a_o for glimmers of detail ``wavelength`` (metres, octave 0): 2^−o, faded in from 2 to 4
+    voxels per wavelength of the octave."""
+    wavelength = np.asarray(wavelength)
+    per_octave = wavelength[None] / (voxel_size * 2.0 ** np.arange(OCTAVES).reshape((-1,) + (1,) * wavelength.ndim))
+    resolved = np.clip(per_octave * 0.5 - 1.0, 0.0, 1.0)
+    resolved = resolved * resolved * (3.0 - 2.0 * resolved)  # smoothstep: no kink as a grid gets finer
+    return resolved * 0.5 ** np.arange(OCTAVES).reshape((-1,) + (1,) * wavelength.ndim)
+
+
+def factor(offset, kt, along, wavelength, phases, weights, detail: float, dtype=np.float64) -> np.ndarray:
+    """m at points: ``offset`` (3, N) x − p from the chain's closest point (metres), ``kt`` (N,) along the chain
+    in segments, ``along`` (N,) the same as a share of the chain (0 base … 1 tip), ``wavelength`` (N,) the
+    glimmer's octave-0 wavelength, ``phases`` (OCTAVES · WAVES, N) its φ_ow (rows of skipped octaves unread),
+    ``weights`` (OCTAVES, N) its a_o (``octave_weights``; an octave that is 0 everywhere is skipped)."""
+    total = np.zeros(np.shape(kt), dtype)
+    arg = np.empty(np.shape(kt), dtype)
+    inverse_wavelength = (2.0 * math.pi / np.asarray(wavelength)).astype(dtype)
+    for o in range(OCTAVES):
+        if weights[o] is None or not np.any(weights[o]):
+            continue
+        up_chain = (2.0 * math.pi * CYCLES_PER_SEGMENT * 2**o) * np.asarray(kt, dtype)
+        octave = np.zeros(np.shape(kt), dtype)
+        for w in range(WAVES):
+            kx, ky, kz = DIRECTIONS[o, w] * 2**o
+            np.multiply(offset[0], dtype(kx), out=arg)
+            arg += offset[1] * dtype(ky)
+            arg += offset[2] * dtype(kz)
+            arg *= inverse_wavelength
+            arg += up_chain
+            arg += phases[o * WAVES + w]
+            np.sin(arg, out=arg)
+            octave += arg
+        octave *= np.asarray(weights[o], dtype)
+        total += octave
+    # Stronger towards the tip (TIP_GROWTH), where tongues break into flamelets; the same on average.
+    total *= dtype(1.0 - TIP_GROWTH) + dtype(2.0 * TIP_GROWTH) * np.asarray(along, dtype)
+    total *= dtype(detail / math.sqrt(WAVES))
+    total += dtype(1.0)
+    np.maximum(total, dtype(0.0), out=total)
+    return total
+
+
+def fade_in(d, factor_values, dtype=np.float64):
+    """1 + (m − 1) · clip(d / FLOOR − 1, 0, 1): no detail where a glimmer's density d is under FLOOR (its faint
+    outskirts, most of its voxels, which no render tells apart), all of it from 2 · FLOOR, continuous between."""
+    blend = np.asarray(d, dtype) * dtype(1.0 / FLOOR) - dtype(1.0)
+    np.clip(blend, dtype(0.0), dtype(1.0), out=blend)
+    factor_values = factor_values - dtype(1.0)
+    factor_values *= blend
+    factor_values += dtype(1.0)
+    return factor_values
