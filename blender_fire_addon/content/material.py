@@ -83,7 +83,7 @@ OPACITY = 2.0
 """Optical depth per glimmer thickness of fully young gas (flame 1)."""
 SHEET_EDGE = (0.1, 0.2)
 """Flame density over which a flame sheet's glow and opacity rise from HALO to full (a smoothstep)."""
-HALO = 0.3
+HALO = 0.5
 """Share of the glow and opacity thin gas below SHEET_EDGE keeps: a faint, transparent dark-red veil."""
 BLUE_COLOUR = (0.01, 0.03, 0.15, 1.0)
 """Emission colour of the thin young gas at a candle's base (relative, like the ramp's): a faint blue."""
