@@ -56,6 +56,8 @@ _CACHE = CacheOptions()
 
 LIGHT_STRENGTH = _L.strength
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
+FLAME_DETAIL = 0.9
+"""The domains' detail strength (DensitySettings.detail, 0 in the core: the paper's smooth glimmers)."""
 
 # Numbered: a .blend stores an enum's number, which keeps its meaning once files are released.
 CACHE_PRECISION_ITEMS = (
@@ -638,6 +640,16 @@ class FireDensitySettings(bpy.types.PropertyGroup):
         "version of the same fire instead of flickering; glimmers wider than a few voxels are "
         "left as they are, and the fire's total density is kept. 0 samples the glimmers as they "
         "are",
+    )
+    detail: FloatProperty(
+        name="Detail",
+        default=FLAME_DETAIL,
+        min=0,
+        max=10,
+        soft_max=2,
+        description="Wrinkles and thin sheets inside each flame tongue, carried with it: the finer the "
+        "Resolution, the finer the detail a bake shows (octaves the grid cannot hold are left out). 0: smooth "
+        "tongues",
     )
 
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from blender_fire_addon.core import DensitySettings, GlimmerFrame, GridSpec, SmokeFrame
+from blender_fire_addon.core import DensitySettings, GlimmerFrame, GridSpec, SmokeFrame, flame_detail
 
 
 def brute_force_fields(
@@ -45,6 +45,7 @@ def brute_force_fields(
         best_r2 = np.full(len(x), np.inf)
         best_s = np.zeros(len(x))
         best_v = np.zeros((len(x), 3))
+        best_point = np.zeros((len(x), 3))
         for k in range(n_seg):
             a = p[k]
             b = p[k + 1] if length > 1 else p[k]
@@ -58,6 +59,7 @@ def brute_force_fields(
             best_s[closer] = (k + t[closer]) / n_seg
             vb = v[k + 1] if length > 1 else v[k]
             best_v[closer] = v[k] + t[closer, None] * (vb - v[k])
+            best_point[closer] = a + t[closer, None] * u
         if length == 1:
             width = np.ones(len(x))
         elif frame.detached[gi]:
@@ -72,6 +74,15 @@ def brute_force_fields(
         if apply_cutoff:
             d[d < s.cutoff] = 0.0
         d[~in_box] = 0.0
+        if s.detail > 0:  # flame_detail's wrinkles, in the glimmer's own frame
+            size = s.detail_size * s.thickness * float(frame.scale[gi])
+            phases = flame_detail.glimmer_phases(p[:1], [size], frame.scale[gi : gi + 1], frame.time, s.detail_rise)
+            wavelength = np.full(len(x), size)
+            offset = (x - best_point).T
+            weights = flame_detail.octave_weights(wavelength, grid.voxel_size)
+            m = flame_detail.factor(offset, best_s * n_seg, best_s, wavelength, phases.T, weights, s.detail)
+            m = np.where(d >= flame_detail.FLOOR, flame_detail.fade_in(d, m), 1.0)
+            d = np.minimum(d * m, s.max_amplitude)
         youth = (1 - age) * (1 - s.age_along_chain * best_s)
         survive *= 1 - d
         survive_flame *= 1 - d * youth
