@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, flame_detail, shapes
-from blender_fire_addon.core.density import DensitySettings, GridSpec, brute_force_fields, voxelize
+from blender_fire_addon.core.density import DensitySettings, voxelize
+from blender_fire_addon.core.grid import GridSpec
 from blender_fire_addon.core.settings import FireSizeSettings
+from tests.support.references import brute_force_fields
 
 DETAILED = DensitySettings(thickness=0.05, detail=0.9, detail_size=2.0)
 
