@@ -4,9 +4,9 @@ An orthographic camera from the front (-Y) whose frame height is ``FLAME_MARGIN`
 height (the baked frame's flame grid above twice the material's threshold), centred on it; a dark world, no
 floor; Cycles on the CPU. The burning objects stay (one sees the logs through the base).
 
-    .venv/bin/python tools/hero_render.py CAMPFIRE                      # its own resolution, 640 × 360
-    .venv/bin/python tools/hero_render.py TORCH --size 1280 720 --samples 64 --resolution 112
-    .venv/bin/python tools/hero_render.py CAMPFIRE --size 1280 720 --samples 32 --readme   # the README's
+    .venv/bin/python -m tools.hero_render CAMPFIRE                      # its own resolution, 640 × 360
+    .venv/bin/python -m tools.hero_render TORCH --size 1280 720 --samples 64 --resolution 112
+    .venv/bin/python -m tools.hero_render CAMPFIRE --size 1280 720 --samples 20 --readme   # the README's
 
 Writes out/hero_render/<preset>_r<resolution>_<frame>.png (--readme: docs/images/<preset>_hero.png) and
 prints the hero measures (tests/support/hero_look.py). Runs inside bpy (``main`` registers the extension).
@@ -15,7 +15,6 @@ prints the hero measures (tests/support/hero_look.py). Runs inside bpy (``main``
 import argparse
 import os
 import pathlib
-import sys
 import tempfile
 
 import numpy as np
@@ -95,7 +94,8 @@ def hero_stage(scene, domain, frame, *, width=640, height=360, samples=32):
 def bake_preset(key, cache, *, frames=FRAMES, resolution=None):
     """The preset fire as Add > Fire builds it, baked at ``resolution`` (or its own) into ``cache``."""
     import bpy
-    import fire_render
+
+    from tools import fire_render
 
     domain = fire_render.preset_fire(key, frames, cache, resolution)
     if bpy.ops.fire.bake(domain=domain.name) != {"FINISHED"}:
@@ -107,7 +107,8 @@ def render_hero(scene, domain, frame, path, **stage):
     """Stage and render the hero shot of ``frame`` to ``path``; its display pixels (rows, columns, 3), row
     0 at the top."""
     import bpy
-    from images import read_png
+
+    from tools.images import read_png
 
     hero_stage(scene, domain, frame, **stage)
     scene.frame_set(frame)
@@ -129,15 +130,13 @@ def main():
     )
     args = parser.parse_args()
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_hero_user_"))
-    sys.path[:0] = [str(ROOT), str(ROOT / "tools")]
     import bpy
 
-    import blender_fire_addon
     from tests.support import hero_look
+    from tools.blender_script import add_on_registered
 
     args.out.mkdir(parents=True, exist_ok=True)
-    blender_fire_addon.register()
-    try:
+    with add_on_registered():
         with tempfile.TemporaryDirectory() as scratch:
             for resolution in args.resolution or [None]:
                 domain = bake_preset(
@@ -158,11 +157,11 @@ def main():
                 )
                 print(f"wrote {path}", flush=True)
                 print(hero_look.measure(hero_look.luminance(pixels)), flush=True)
-    finally:
-        blender_fire_addon.unregister()
 
 
 if __name__ == "__main__":
+    from tools.blender_script import exit_skipping_teardown
+
     np.seterr(all="ignore")
     main()
-    os._exit(0)  # skip bpy's slow teardown
+    exit_skipping_teardown()

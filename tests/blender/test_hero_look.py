@@ -9,19 +9,12 @@ Measured before issue 23 (the smooth material, no detail), the Campfire at 16 sa
 tongues; now see the asserts.
 """
 
-import pathlib
-import sys
-
 import bpy
 import numpy as np
 import pytest
 
 from tests.support import hero_look
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
-
-import hero_render  # noqa: E402
+from tools import hero_render
 
 SIZE, SAMPLES = (640, 360), 16
 FRAMES = 36
