@@ -1,0 +1,249 @@
+"""A fast approximation of the fire's density for the live preview's volume (no bpy): ``preview_volume``.
+
+The bake's voxelizer (``density.voxelize``) takes each voxel's distance to every glimmer chain it can reach;
+exact, but at a preview's coarse grid most of its time is bookkeeping (Campfire at 48 voxels across: 40 ms,
+more than a frame of playback may take). Here each chain is drawn as a row of Gaussian blobs instead:
+
+* points every ``SPACING`` voxels along the chain, each carrying the chain's density over its length, and
+  one more blob's length past each end (√(2π)/2 spreads: the mass of the bake's round end caps);
+* splatted trilinearly into a dense grid per spread level (spreads a factor √2 apart; a point between two
+  levels shares its mass between them), each level blurred once with a separable Gaussian (three small
+  matrix products);
+* what is summed is each glimmer's optical depth −ln(1 − d), as the bake sums it, with the amplitude that
+  gives the same depth integrated across the chain: Li₂(A) for a peak A (∫ −ln(1 − A e^(−r²/2σ²)) d²r =
+  2πσ² Li₂(A)); density and flame are 1 − exp(−Σ).
+
+The width profile, age, fire size, the grid's prefilter (``DensitySettings.voxel_filter``) and the youth along
+the chain are the bake's. What differs: a chain's bends and joints are blurred rather than exact, the profile
+across a chain is a mixture of two Gaussians near a level's edge, there is no velocity grid, and obstacles do
+not shadow the density. tests/core/test_preview_density.py bounds the difference to the bake's grids.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .density import DensitySettings, filtered_spread2
+from .frame import GlimmerFrame
+from .grid import TILE, GridSpec, SparseVolume
+
+SPACING = 0.5
+"""Voxels between the blobs along a chain: below the smallest spread (half a voxel with the prefilter), so
+the row sums to a smooth tube."""
+LEVEL_RATIO = math.sqrt(2.0)
+"""Spread of one blur level over the one below it."""
+KERNEL_REACH = 3.5
+"""Blur kernels are cut off this many spreads from their centre (e^(−3.5²/2) ≈ 0.2 %)."""
+_CAP = math.sqrt(2.0 * math.pi) / 2.0
+"""Spreads a chain is extended past each end: a round cap's mass is a tube of that length's."""
+_TRILINEAR_VARIANCE = 1.0 / 6.0
+"""Variance (voxels²) a trilinear splat adds on average, taken off the blur's."""
+_DILOG_X = np.linspace(0.0, 1.0, 2049)
+_DILOG_TERMS = np.arange(1, 4000, dtype=np.float64)
+_DILOG_Y = np.append((_DILOG_X[:-1, None] ** _DILOG_TERMS / _DILOG_TERMS**2).sum(axis=1), np.pi**2 / 6)
+"""Li₂ tabulated on [0, 1] (its series, the terms kept reach 1e-6 below x = 0.999; Li₂(1) = π²/6)."""
+
+
+def dilogarithm(values) -> np.ndarray:
+    """Li₂(x) = Σ xᵏ/k² for x in [0, 1], interpolated from a table (to about 1e-4)."""
+    return np.interp(np.asarray(values, np.float64), _DILOG_X, _DILOG_Y)
+
+
+def _samples(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
+    """The blobs of every glimmer: positions (N, 3) in voxel units (voxel i's centre at i), spreads (N,) in
+    voxels, and per blob its optical-depth mass for density and for flame, and the flame's youth weight."""
+    h = grid.voxel_size
+    age = np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
+    amplitude = np.clip(
+        s.amplitude * np.asarray(frame.mass, np.float64) * (1.0 - s.amplitude_fade * age), 0.0, s.max_amplitude
+    )
+    sigma = s.sigma * s.thickness * (1.0 + s.sigma_growth * age) * np.asarray(frame.scale, np.float64) / h
+    lengths = np.asarray(frame.lengths, np.int64)
+    n_segments = np.maximum(lengths - 1, 1)
+    point = lengths <= 1
+    detached = np.asarray(frame.detached, bool)
+    alpha = np.where(point, 0.0, np.where(detached, 2.0, 1.0))
+    beta = np.where(point, 0.0, np.where(detached, 1.0, 0.0))
+    youth = 1.0 - age
+
+    positions = np.asarray(frame.positions, np.float64)
+    g_count, p_count = positions.shape[:2]
+    voxel = (grid.to_grid(positions.reshape(-1, 3)) - np.asarray(grid.domain_min)) / h - 0.5
+    voxel = voxel.reshape(g_count, p_count, 3)
+    live = (amplitude >= s.cutoff) & (lengths >= 1)
+
+    # Lines: each segment k of a chain, and a cap before particle 0 and after the last, as (glimmer, start,
+    # vector, s at start, s at end) rows; a point glimmer is one blob of its own.
+    segs = max(p_count - 1, 1)
+    k = np.arange(segs)
+    in_use = (k[None, :] < (lengths - 1)[:, None]) & live[:, None] & ~point[:, None]
+    g_rows, k_rows = np.nonzero(in_use)
+    start = voxel[g_rows, k_rows]
+    vector = voxel[g_rows, k_rows + 1] - start
+    s0 = k_rows / n_segments[g_rows]
+    s1 = (k_rows + 1) / n_segments[g_rows]
+    chains = np.flatnonzero(live & ~point)
+    first_dir = voxel[chains, 1] - voxel[chains, 0]
+    last = lengths[chains] - 1
+    last_dir = voxel[chains, last] - voxel[chains, last - 1]
+    caps = []
+    for direction, origin, s_end, sign in (
+        (first_dir, voxel[chains, 0], 0.0, -1.0),
+        (last_dir, voxel[chains, last], 1.0, 1.0),
+    ):
+        norm = np.linalg.norm(direction, axis=1)
+        spread = np.sqrt(
+            filtered_spread2((sigma[chains] * _width(s_end, alpha[chains], beta[chains], s)) ** 2, s.voxel_filter**2)
+        )
+        unit = np.where(norm[:, None] > 1e-9, direction / np.maximum(norm, 1e-9)[:, None], 0.0)
+        length = np.where(norm > 1e-9, _CAP * spread, 0.0)
+        caps.append((chains, origin, sign * unit * length[:, None], np.full(len(chains), s_end)))
+    lines = [(g_rows, start, vector, s0, s1)] + [(g, o, v, e, e) for g, o, v, e in caps]
+    g_all = np.concatenate([line[0] for line in lines])
+    start_all = np.concatenate([line[1] for line in lines])
+    vector_all = np.concatenate([line[2] for line in lines])
+    s0_all = np.concatenate([line[3] for line in lines])
+    s1_all = np.concatenate([line[4] for line in lines])
+
+    length = np.linalg.norm(vector_all, axis=1)
+    counts = np.where(length > 0, np.ceil(length / SPACING), 0).astype(np.int64)
+    row = np.repeat(np.arange(len(counts)), counts)
+    offsets = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    t = (offsets + 0.5) / np.maximum(counts[row], 1)
+    g = g_all[row]
+    pos = start_all[row] + t[:, None] * vector_all[row]
+    along = s0_all[row] + t * (s1_all[row] - s0_all[row])
+    step = length[row] / np.maximum(counts[row], 1)  # voxels of chain each blob stands for
+    x = (sigma[g] * _width(along, alpha[g], beta[g], s)) ** 2
+    spread2 = filtered_spread2(x, s.voxel_filter**2)
+    peak = amplitude[g] * x / spread2  # the bake's filtered peak: same density summed across the chain
+    blob_youth = youth[g] * (1.0 - s.age_along_chain * along)
+    cross = 2.0 * np.pi * spread2 * step  # a blob's share of a tube of unit depth
+    mass_density = dilogarithm(peak) * cross
+    mass_flame = dilogarithm(peak * blob_youth) * cross
+
+    points = np.flatnonzero(live & point)
+    if len(points):
+        spread2_p = filtered_spread2(sigma[points] ** 2, s.voxel_filter**2)
+        peak_p = amplitude[points] * sigma[points] ** 2 / spread2_p
+        volume = (2.0 * np.pi * spread2_p) ** 1.5
+        pos = np.concatenate([pos, voxel[points, 0]])
+        spread2 = np.concatenate([spread2, spread2_p])
+        mass_density = np.concatenate([mass_density, dilogarithm(peak_p) * volume])
+        mass_flame = np.concatenate([mass_flame, dilogarithm(peak_p * youth[points]) * volume])
+        blob_youth = np.concatenate([blob_youth, youth[points]])
+    return pos, np.sqrt(spread2), mass_density, mass_flame, mass_density * blob_youth
+
+
+def _width(along, alpha, beta, s: DensitySettings):
+    """The bake's width profile w = 1 − (1 − narrow_width)·|α s − β|."""
+    return 1.0 - (1.0 - s.narrow_width) * np.abs(alpha * along - beta)
+
+
+def _kernel(n: int, spread: float) -> np.ndarray:
+    """(n, n) Gaussian blur along one axis (a banded matrix, each column summing to 1 away from the ends)."""
+    sigma = math.sqrt(max(spread * spread - _TRILINEAR_VARIANCE, 0.04))
+    reach = int(math.ceil(KERNEL_REACH * sigma))
+    taps = np.exp(-0.5 * (np.arange(-reach, reach + 1) / sigma) ** 2)
+    taps /= taps.sum()
+    offset = np.arange(n)[:, None] - np.arange(n)[None, :]
+    return np.where(np.abs(offset) <= reach, taps[np.clip(offset + reach, 0, 2 * reach)], 0.0).astype(np.float32)
+
+
+def _splat(values, pos, lo, shape):
+    """Trilinear splat of (C, N) ``values`` at voxel positions ``pos`` (N, 3) into a (C, *shape) grid whose
+    voxel 0 is ``lo``; corners outside the grid are dropped."""
+    base = np.floor(pos).astype(np.int64) - lo
+    frac = pos - np.floor(pos)
+    corners = np.array(list(np.ndindex(2, 2, 2)))  # (8, 3)
+    ijk = base[None] + corners[:, None]  # (8, N, 3)
+    weight = np.where(corners[:, None].astype(bool), frac[None], 1.0 - frac[None]).prod(axis=2)  # (8, N)
+    inside = np.all((ijk >= 0) & (ijk < np.asarray(shape)), axis=2)
+    strides = np.array([shape[1] * shape[2], shape[2], 1])
+    flat = (ijk[inside] @ strides).ravel()
+    size = int(np.prod(shape))
+    out = np.empty((values.shape[0], size), np.float32)
+    for channel in range(values.shape[0]):
+        out[channel] = np.bincount(flat, (weight * values[channel][None])[inside], minlength=size)
+    return out.reshape(values.shape[0], *shape)
+
+
+def preview_volume(
+    frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *, temperature: bool = False
+) -> SparseVolume:
+    """The frame's density and flame on ``grid`` (and, with ``temperature``, its temperature grid), an
+    approximation of ``density.voxelize`` made for coarse grids (see the module's docstring). No velocity
+    (zeros). Voxels whose density is below the settings' cutoff are empty, as in the bake."""
+    s = settings or DensitySettings()
+    inside = np.asarray(grid.inside_shape)
+    if len(frame) == 0:
+        return SparseVolume.empty(grid)
+    pos, spread, mass_density, mass_flame, mass_youth = _samples(frame, grid, s)
+    channels = np.stack([mass_density, mass_flame] + ([mass_youth] if temperature else []))
+    sums = np.zeros((len(channels), *inside), np.float32)
+    if len(pos):
+        smallest = float(spread.min())
+        level_f = np.log(spread / smallest) / math.log(LEVEL_RATIO)
+        level = np.floor(level_f).astype(np.int64)
+        share = level_f - level  # of the mass that goes to the level above
+        for lv in range(int(level.max()) + 2):
+            weight = np.where(level == lv, 1.0 - share, 0.0) + np.where(level == lv - 1, share, 0.0)
+            used = weight > 0
+            if not used.any():
+                continue
+            sigma = smallest * LEVEL_RATIO**lv
+            margin = int(math.ceil(KERNEL_REACH * sigma)) + 1
+            lo = np.maximum(np.floor(pos[used].min(axis=0)).astype(np.int64) - margin, 0)
+            hi = np.minimum(np.ceil(pos[used].max(axis=0)).astype(np.int64) + margin + 1, inside)
+            if np.any(hi <= lo):
+                continue
+            shape = tuple(int(v) for v in hi - lo)
+            block = _splat(channels[:, used] * weight[used], pos[used], lo, shape)
+            # Separable blur: along z, y, then x, each as a stack of small matrix products (one large product
+            # would let a threaded BLAS fight the other core's work: 50× slower on a busy machine).
+            block = block @ _kernel(shape[2], sigma).T
+            block = _kernel(shape[1], sigma) @ block
+            block = (_kernel(shape[0], sigma) @ block.transpose(0, 2, 1, 3)).transpose(0, 2, 1, 3)
+            sums[:, lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] += block
+    np.maximum(sums, 0.0, out=sums)
+    density = -np.expm1(-sums[0])
+    flame = np.minimum(-np.expm1(-sums[1]), density)
+    empty = density < s.cutoff
+    density[empty] = 0.0
+    flame[empty] = 0.0
+    grids = {"density": density, "flame": flame}
+    if temperature:
+        t_old, t_young = s.temperature_range
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mean_youth = np.clip(np.where(empty, 0.0, sums[2] / sums[0]), 0.0, 1.0)
+        grids["temperature"] = np.where(empty, 0.0, t_old + (t_young - t_old) * mean_youth).astype(np.float32)
+    return _tiled(grid, grids)
+
+
+def _tiled(grid: GridSpec, grids: dict) -> SparseVolume:
+    """Dense (inside_shape) grids → a SparseVolume of the tiles holding any density."""
+    shape = np.asarray(grids["density"].shape)
+    tiles = -(-shape // TILE)
+    padded = tuple(int(v) for v in tiles * TILE)
+
+    def as_tiles(values):
+        full = np.zeros(padded, np.float32)
+        full[: shape[0], : shape[1], : shape[2]] = values
+        t = full.reshape(tiles[0], TILE, tiles[1], TILE, tiles[2], TILE).transpose(0, 2, 4, 1, 3, 5)
+        return t.reshape(-1, TILE, TILE, TILE)
+
+    density = as_tiles(grids["density"])
+    kept = np.flatnonzero(density.reshape(len(density), -1).max(axis=1) > 0)
+    coords = np.stack(np.unravel_index(kept, tuple(int(v) for v in tiles)), axis=1).astype(np.int64)
+    flame = as_tiles(grids["flame"])[kept]
+    temperature = as_tiles(grids["temperature"])[kept] if "temperature" in grids else np.zeros_like(flame)
+    return SparseVolume(
+        grid,
+        coords,
+        np.ascontiguousarray(density[kept]),
+        np.ascontiguousarray(flame),
+        np.ascontiguousarray(temperature),
+        np.zeros((len(kept), TILE, TILE, TILE, 3), np.float32),
+    )
