@@ -6,9 +6,9 @@ more than a frame of playback may take). Here each chain is drawn as a row of Ga
 
 * points every ``SPACING`` voxels along the chain, each carrying the chain's density over its length, and
   one more blob's length past each end (√(2π)/2 spreads: the mass of the bake's round end caps);
-* splatted trilinearly into a dense grid per spread level (spreads a factor √2 apart; a point between two
-  levels shares its mass between them), each level blurred once with a separable Gaussian (three small
-  matrix products);
+* splatted trilinearly, per spread level (spreads a factor 2^(2/3) apart; a blob between two levels shares its
+  mass between them so that the mixture has the blob's variance), into a dense block over that level's blobs,
+  each block blurred once with a separable Gaussian (three stacks of small matrix products);
 * what is summed is each glimmer's optical depth −ln(1 − d), as the bake sums it, with the amplitude that
   gives the same depth integrated across the chain: Li₂(A) for a peak A (∫ −ln(1 − A e^(−r²/2σ²)) d²r =
   2πσ² Li₂(A)); density and flame are 1 − exp(−Σ).
@@ -32,8 +32,9 @@ from .grid import TILE, GridSpec, SparseVolume
 SPACING = 0.5
 """Voxels between the blobs along a chain: below the smallest spread (half a voxel with the prefilter), so
 the row sums to a smooth tube."""
-LEVEL_RATIO = math.sqrt(2.0)
-"""Spread of one blur level over the one below it."""
+LEVEL_RATIO = 2.0 ** (2 / 3)
+"""Spread of one blur level over the one below it (√2 is a little closer to the bake and slower, 2 faster and
+further off: tests/core/test_preview_density.py)."""
 KERNEL_REACH = 3.5
 """Blur kernels are cut off this many spreads from their centre (e^(−3.5²/2) ≈ 0.2 %)."""
 _CAP = math.sqrt(2.0 * math.pi) / 2.0
@@ -152,22 +153,48 @@ def _kernel(n: int, spread: float) -> np.ndarray:
     return np.where(np.abs(offset) <= reach, taps[np.clip(offset + reach, 0, 2 * reach)], 0.0).astype(np.float32)
 
 
-def _splat(values, pos, lo, shape):
-    """Trilinear splat of (C, N) ``values`` at voxel positions ``pos`` (N, 3) into a (C, *shape) grid whose
-    voxel 0 is ``lo``; corners outside the grid are dropped."""
-    base = np.floor(pos).astype(np.int64) - lo
-    frac = pos - np.floor(pos)
-    corners = np.array(list(np.ndindex(2, 2, 2)))  # (8, 3)
-    ijk = base[None] + corners[:, None]  # (8, N, 3)
-    weight = np.where(corners[:, None].astype(bool), frac[None], 1.0 - frac[None]).prod(axis=2)  # (8, N)
-    inside = np.all((ijk >= 0) & (ijk < np.asarray(shape)), axis=2)
-    strides = np.array([shape[1] * shape[2], shape[2], 1])
-    flat = (ijk[inside] @ strides).ravel()
+def _splat(channels, pos, shape):
+    """Trilinear splat of (C, N) ``channels`` at voxel positions ``pos`` (N, 3, each at least 0 and below
+    ``shape`` − 1) into a (C, *shape) grid."""
+    base = np.floor(pos)
+    frac = pos - base
+    base = base.astype(np.int64)
+    w = np.stack([1.0 - frac, frac])  # (2, N, 3): per axis, the lower and the upper voxel's weight
+    weight = (w[:, None, None, :, 0] * w[None, :, None, :, 1] * w[None, None, :, :, 2]).reshape(8, -1)
+    corner = (np.arange(2)[:, None, None] * shape[1] + np.arange(2)[None, :, None]) * shape[2]
+    corner = (corner + np.arange(2)[None, None, :]).reshape(8, 1)
+    bins = ((base[:, 0] * shape[1] + base[:, 1]) * shape[2] + base[:, 2] + corner).ravel()  # (8·N,)
     size = int(np.prod(shape))
-    out = np.empty((values.shape[0], size), np.float32)
-    for channel in range(values.shape[0]):
-        out[channel] = np.bincount(flat, (weight * values[channel][None])[inside], minlength=size)
-    return out.reshape(values.shape[0], *shape)
+    out = np.empty((len(channels), size), np.float32)
+    for c, values in enumerate(channels):
+        out[c] = np.bincount(bins, (weight * values).ravel(), minlength=size)
+    return out.reshape(len(channels), *shape)
+
+
+def _blur_level(channels, pos, sigma: float, sums):
+    """Splat the blobs ``pos`` (N, 3) of one spread level, carrying (C, N) ``channels``, over their box grown by
+    the kernel's reach (and within that reach of the grid), blur it, and add what falls inside the grid to
+    ``sums`` (C, *inside_shape)."""
+    inside = np.asarray(sums.shape[1:])
+    margin = int(math.ceil(KERNEL_REACH * sigma)) + 1
+    lo = np.maximum(np.floor(pos.min(axis=0)).astype(np.int64) - margin, -margin)
+    hi = np.minimum(np.floor(pos.max(axis=0)).astype(np.int64) + margin + 2, inside + margin)
+    near = np.all((pos >= lo) & (pos < hi - 1), axis=1)  # farther out, no tail reaches back in
+    if np.any(hi <= lo) or not near.any():
+        return
+    shape = tuple(int(v) for v in hi - lo)
+    block = _splat(channels[:, near], pos[near] - lo, shape)
+    # Separable blur: along z, y, then x, each as a stack of small matrix products (one large product would
+    # let a threaded BLAS fight the other core's work: 50× slower on a busy machine).
+    block = block @ _kernel(shape[2], sigma).T
+    block = _kernel(shape[1], sigma) @ block
+    block = (_kernel(shape[0], sigma) @ block.transpose(0, 2, 1, 3)).transpose(0, 2, 1, 3)
+    a, b = np.maximum(lo, 0), np.minimum(hi, inside)  # the grid's voxels the block covers
+    if np.any(b <= a):
+        return
+    sums[:, a[0] : b[0], a[1] : b[1], a[2] : b[2]] += block[
+        :, a[0] - lo[0] : b[0] - lo[0], a[1] - lo[1] : b[1] - lo[1], a[2] - lo[2] : b[2] - lo[2]
+    ]
 
 
 def preview_volume(
@@ -187,26 +214,14 @@ def preview_volume(
         smallest = float(spread.min())
         level_f = np.log(spread / smallest) / math.log(LEVEL_RATIO)
         level = np.floor(level_f).astype(np.int64)
-        share = level_f - level  # of the mass that goes to the level above
+        # The share of its mass a blob gives the level above: the mixture's variance is the blob's.
+        share = (LEVEL_RATIO ** (2 * (level_f - level)) - 1.0) / (LEVEL_RATIO**2 - 1.0)
         for lv in range(int(level.max()) + 2):
-            weight = np.where(level == lv, 1.0 - share, 0.0) + np.where(level == lv - 1, share, 0.0)
-            used = weight > 0
-            if not used.any():
-                continue
-            sigma = smallest * LEVEL_RATIO**lv
-            margin = int(math.ceil(KERNEL_REACH * sigma)) + 1
-            lo = np.maximum(np.floor(pos[used].min(axis=0)).astype(np.int64) - margin, 0)
-            hi = np.minimum(np.ceil(pos[used].max(axis=0)).astype(np.int64) + margin + 1, inside)
-            if np.any(hi <= lo):
-                continue
-            shape = tuple(int(v) for v in hi - lo)
-            block = _splat(channels[:, used] * weight[used], pos[used], lo, shape)
-            # Separable blur: along z, y, then x, each as a stack of small matrix products (one large product
-            # would let a threaded BLAS fight the other core's work: 50× slower on a busy machine).
-            block = block @ _kernel(shape[2], sigma).T
-            block = _kernel(shape[1], sigma) @ block
-            block = (_kernel(shape[0], sigma) @ block.transpose(0, 2, 1, 3)).transpose(0, 2, 1, 3)
-            sums[:, lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] += block
+            lower, upper = np.flatnonzero(level == lv), np.flatnonzero((level == lv - 1) & (share > 0))
+            rows = np.concatenate([lower, upper])
+            if len(rows):
+                weight = np.concatenate([1.0 - share[lower], share[upper]])
+                _blur_level(channels[:, rows] * weight, pos[rows], smallest * LEVEL_RATIO**lv, sums)
     np.maximum(sums, 0.0, out=sums)
     density = -np.expm1(-sums[0])
     flame = np.minimum(-np.expm1(-sums[1]), density)
