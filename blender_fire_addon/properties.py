@@ -931,6 +931,33 @@ class FirePreviewSettings(bpy.types.PropertyGroup):
         update=preview_callbacks.preview_display_changed,
         description="Also show flow lines around the flow primitives: the path the gas takes from there",
     )
+    display: EnumProperty(
+        name="Show",
+        items=(
+            ("CHAINS", "Chains", "The glimmer chains (and smoke puffs) as curves: the fastest"),
+            (
+                "VOLUME",
+                "Volume",
+                "The fire as a volume with the domain's material at the Preview Resolution, so Material "
+                "Preview and Rendered modes show it about as the bake will look, only coarser",
+            ),
+        ),
+        default="CHAINS",
+        options=set(),
+        update=preview_callbacks.preview_display_changed,
+        description="What the preview shows while you scrub or play",
+    )
+    resolution: IntProperty(
+        name="Preview Resolution",
+        default=48,
+        min=8,
+        max=256,
+        soft_max=128,
+        options=set(),
+        update=preview_callbacks.preview_display_changed,
+        description="Voxels along the longest side of the domain box for the volume preview (its own, coarser "
+        "than the bake's: 48-64 keeps up with playback)",
+    )
     cache_limit: IntProperty(
         name="Cache Memory",
         default=256,
@@ -965,6 +992,13 @@ class FirePreviewSettings(bpy.types.PropertyGroup):
         type=bpy.types.Object,
         options=set(),
         description="The Curves object showing the flow lines",
+    )
+    volume_object: PointerProperty(
+        name="Volume Preview Object",
+        type=bpy.types.Object,
+        options=set(),
+        description="The Volume object showing the fire at the Preview Resolution (made for the session: its "
+        "files are temporary)",
     )
 
 

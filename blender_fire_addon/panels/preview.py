@@ -41,6 +41,9 @@ class FIRE_PT_preview(FirePhysicsPanel, bpy.types.Panel):
         preview = domain.fire.domain.preview
         col = layout.column()
         col.active = preview.enabled
+        col.row().prop(preview, "display", expand=True)
+        if preview.display == "VOLUME":
+            col.prop(preview, "resolution")
         col.prop(preview, "show_flow")
         col.prop(preview, "cache_limit", text="Cache Memory (MB)")
         if preview.enabled:

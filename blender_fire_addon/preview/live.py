@@ -28,12 +28,13 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..bake import state as bake_state
+from ..content import material
 from ..scene.domains import is_fire_domain
 from ..scene.problems import FireProblem
 from ..scene.reader import SceneReader, structure_digest
 from ..scene.units import SceneUnits
 from ..scene.words import iface
-from . import display
+from . import display, volume
 from .simulation import PreviewSimulation, flow_seeds
 
 MEGABYTE = 1 << 20
@@ -47,8 +48,11 @@ class DomainPreview:
         self.structure = structure
         self.simulation: PreviewSimulation | None = None  # None: the scene could not be read (see problem)
         self.problem: str | None = None
-        self.shown = None  # what the objects show: (frame, show_flow), or None (unknown)
-        self.seconds = {"scene": 0.0, "simulate": 0.0, "display": 0.0}
+        self.shown = None  # what the objects show: (frame, show_flow, the volume's look), or None (unknown)
+        # Seconds spent: reading the scene, the engine, the Curves; the volume's density and smoke (``volume``)
+        # and handing them to Blender (writing the file, reloading the Volume: ``handover``).
+        self.seconds = {"scene": 0.0, "simulate": 0.0, "display": 0.0, "volume": 0.0, "handover": 0.0}
+        self.writer: volume.VolumeWriter | None = None  # the volume's files (while it shows one)
 
 
 _previews: dict[str, DomainPreview] = {}  # by domain name
@@ -77,14 +81,29 @@ def status(domain):
     if preview.simulation is None:
         return None
     cache = preview.simulation.cache
-    limit = domain.fire.domain.preview.cache_limit
-    return iface(
+    settings = domain.fire.domain
+    limit = settings.preview.cache_limit
+    text = iface(
         "{glimmers} glimmers, {frames} frames cached ({used} of {limit} MB)",
         glimmers=len(preview.simulation.sim.glimmers),
         frames=len(cache),
         used=f"{cache.nbytes / MEGABYTE:.1f}",
         limit=limit,
-    ), False
+    )
+    if shows_volume(domain):
+        if settings.has_bake:
+            return iface("The domain shows its bake: free it to see the volume preview"), False
+        text += iface(
+            "; a preview volume at {resolution} voxels (coarser and smoothed: bake for the real look)",
+            resolution=settings.preview.resolution,
+        )
+    return text, False
+
+
+def shows_volume(domain) -> bool:
+    """Whether the domain's preview is to show the volume (and not the chains)."""
+    preview = domain.fire.domain.preview
+    return preview.enabled and preview.display == "VOLUME"
 
 
 def _busy() -> bool:
@@ -148,6 +167,7 @@ def refresh_domain(scene, domain, depsgraph):
                 _show(scene, domain, preview, None, None, ("outside", show_flow))
             return
         inputs = reader.read_step(depsgraph)
+        volume_look = _volume_look(scene, domain, reader)
         t1 = clock()
         changed = preview.simulation.go_to(frame, inputs)
         t2 = clock()
@@ -163,9 +183,26 @@ def refresh_domain(scene, domain, depsgraph):
         _previews.pop(domain.name, None)  # never step on from a half-done state
         raise
     _set_problem(preview, None)
-    look = (frame, show_flow)
+    look = (frame, show_flow, volume_look)
     if changed or preview.shown != look:
         _show(scene, domain, preview, preview.simulation, inputs, look)
+
+
+def _volume_look(scene, domain, reader):
+    """What the volume shown depends on besides the simulation (None: no volume): its grid, the density settings,
+    whether the material reads the temperature, whether the domain shows a bake. A change here writes the frame's
+    volume again without simulating it anew."""
+    settings = domain.fire.domain
+    if not shows_volume(domain) or settings.has_bake:
+        return None
+    mat = material.domain_material(domain)
+    return (
+        settings.preview.resolution,
+        reader.density_settings(),
+        tuple(map(tuple, domain.matrix_world)),
+        material.reads_temperature(mat),
+        SceneUnits.of(scene).metres,
+    )
 
 
 def _set_problem(preview: DomainPreview, problem: str | None):
@@ -180,15 +217,24 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
     t0 = time.perf_counter()
     units = SceneUnits.of(scene)
     settings = domain.fire.domain.preview
-    chains = settings.object or _adopt(scene, domain, "CHAINS")
-    if simulation is None:
-        display.write_curves(chains, np.zeros(0, np.int32), np.zeros((0, 3)))
+    volume_look = look[2] if len(look) > 2 else None
+    if shows_volume(domain):
+        _show_strokes(scene, domain, "CHAINS", None)
+        _show_strokes(scene, domain, "SMOKE", None)
+        t1 = time.perf_counter()
+        _show_volume(scene, domain, preview, simulation if volume_look is not None else None, volume_look)
+        t0 += time.perf_counter() - t1  # the volume's time is counted apart
     else:
-        frame = simulation.sim.frame()
-        display.write_curves(
-            chains, frame.lengths, units.points_to_scene(display.chain_points(frame.positions, frame.lengths))
-        )
-    _show_smoke(scene, domain, simulation, units)
+        _remove_volume(domain, preview)
+        chains = settings.object or _adopt(scene, domain, "CHAINS")
+        if simulation is None:
+            display.write_curves(chains, np.zeros(0, np.int32), np.zeros((0, 3)))
+        else:
+            frame = simulation.sim.frame()
+            display.write_curves(
+                chains, frame.lengths, units.points_to_scene(display.chain_points(frame.positions, frame.lengths))
+            )
+        _show_smoke(scene, domain, simulation, units)
     _show_embers(scene, domain, simulation, units)
     flow = settings.flow_object
     if settings.show_flow:
@@ -206,6 +252,53 @@ def _show(scene, domain, preview: DomainPreview, simulation, inputs, look):
         display.remove_object(flow)
     preview.shown = look
     preview.seconds["display"] += time.perf_counter() - t0
+
+
+def _show_volume(scene, domain, preview: DomainPreview, simulation, volume_look):
+    """The frame's fire (and smoke) on the domain's preview Volume; ``simulation`` None: the object goes (a problem,
+    outside the frame range, or the domain shows its bake)."""
+    settings = domain.fire.domain.preview
+    if simulation is None:
+        _remove_volume(domain, preview)
+        return
+    clock = time.perf_counter
+    t0 = clock()
+    resolution, density, _matrix, temperature, metres = volume_look
+    units = SceneUnits.of(scene)
+    sim = simulation.sim
+    fire, smoke = volume.make_volume(
+        sim, volume.preview_grid(domain, units, resolution), density, temperature=temperature
+    )
+    t1 = clock()
+    if preview.writer is None:
+        preview.writer = volume.VolumeWriter(domain.name)
+    object_matrix = units.matrix_to_metres(np.array(domain.matrix_world))
+    path = volume.write_volume(preview.writer, fire, smoke, object_matrix, temperature=temperature)
+    obj = settings.volume_object
+    if obj is None:
+        obj = settings.volume_object = volume.new_object(domain, scene)
+    volume.show_file(obj, domain, path, sim.scale, metres)
+    preview.writer.drop_old()
+    preview.seconds["volume"] += t1 - t0
+    preview.seconds["handover"] += clock() - t1
+
+
+def _remove_volume(domain, preview: DomainPreview | None):
+    """The domain's preview Volume and its files, if it has them."""
+    settings = domain.fire.domain.preview
+    obj = settings.volume_object
+    if obj is not None:
+        settings.volume_object = None  # the pointer is a user: clear it before removing
+        volume.remove_object(obj)
+    if preview is not None and preview.writer is not None:
+        preview.writer.remove_all()
+        preview.writer = None
+
+
+def _drop_folder_when_unused():
+    """The temporary folder goes once no domain shows a volume preview."""
+    if not any(shows_volume(d) for scene in bpy.data.scenes for d in previewing_domains(scene)):
+        volume.remove_folder()
 
 
 def _show_smoke(scene, domain, simulation, units: SceneUnits):
@@ -262,23 +355,25 @@ def preview_toggled(domain, context):
         if domain.name in context.scene.objects and not _busy():
             refresh_domain(context.scene, domain, context.evaluated_depsgraph_get())
         return
-    _previews.pop(domain.name, None)
+    _remove_volume(domain, _previews.pop(domain.name, None))
     for attribute in _POINTERS.values():
         obj = getattr(settings, attribute)
         if obj is not None:
             setattr(settings, attribute, None)  # the pointer is a user: clear it before removing
             display.remove_object(obj)
+    _drop_folder_when_unused()
     if not any_domain_previews():
         remove_handlers()
 
 
 def display_changed(domain, context):
-    """``show_flow`` changed: show (or drop) the flow lines now."""
+    """``show_flow``, ``display`` or the Preview Resolution changed: show the frame so now."""
     preview = preview_of(domain)
     if preview is not None and domain.fire.domain.preview.enabled and not _busy():
         preview.shown = None
         if domain.name in context.scene.objects:
             refresh_domain(context.scene, domain, context.evaluated_depsgraph_get())
+    _drop_folder_when_unused()
 
 
 def cache_limit_changed(domain):
@@ -333,8 +428,34 @@ def remove_handlers():
 
 
 @persistent
+def _on_save_pre(*_args):
+    # The .blend keeps no path into this session's temporary folder (the file is opened again without it).
+    volume.forget_files(_volume_objects())
+
+
+@persistent
+def _on_save_post(*_args):
+    for preview in _previews.values():
+        preview.shown = None  # show the frame's volume again
+    if any_domain_previews() and not _busy():
+        refresh(bpy.context.scene)
+
+
+def _volume_objects() -> list:
+    return [
+        ob.fire.domain.preview.volume_object
+        for ob in bpy.data.objects
+        if is_fire_domain(ob) and ob.fire.domain.preview.volume_object is not None
+    ]
+
+
+@persistent
 def _on_load_pre(*_args):
+    for preview in _previews.values():
+        if preview.writer is not None:
+            preview.writer.remove_all()
     _previews.clear()  # their objects belong to the file being closed
+    volume.remove_folder()
 
 
 @persistent
@@ -347,16 +468,28 @@ def _on_load_post(*_args):
         remove_handlers()
 
 
+_FILE_HANDLERS = (
+    (bpy.app.handlers.load_pre, _on_load_pre),
+    (bpy.app.handlers.load_post, _on_load_post),
+    (bpy.app.handlers.save_pre, _on_save_pre),
+    (bpy.app.handlers.save_post, _on_save_post),
+)
+
+
 def register():
-    bpy.app.handlers.load_pre.append(_on_load_pre)
-    bpy.app.handlers.load_post.append(_on_load_post)
+    for handlers, function in _FILE_HANDLERS:
+        handlers.append(function)
     if any_domain_previews():  # enabled in a file that already previews
         install_handlers()
 
 
 def unregister():
     remove_handlers()
-    for handlers, function in ((bpy.app.handlers.load_pre, _on_load_pre), (bpy.app.handlers.load_post, _on_load_post)):
+    for handlers, function in _FILE_HANDLERS:
         while function in handlers:
             handlers.remove(function)
+    for preview in _previews.values():
+        if preview.writer is not None:
+            preview.writer.remove_all()
     _previews.clear()
+    volume.remove_folder()

@@ -2,8 +2,8 @@
 
     addon → operators, panels → properties → preview, bake → content → scene → core
 
-(the preview may ask ``bake.state`` whether a bake runs, nothing else of the bake). Imports inside functions
-count too: a deferred import is still a dependency.
+(the preview may ask ``bake.state`` whether a bake runs and write its volume with ``bake.vdb_io``, nothing
+else of the bake). Imports inside functions count too: a deferred import is still a dependency.
 """
 
 import ast
@@ -22,7 +22,7 @@ LAYERS = {
     "panels": 5,
     "addon": 6,
 }
-ALLOWED_ACROSS = {("preview", "bake.state")}
+ALLOWED_ACROSS = {("preview", "bake.state"), ("preview", "bake.vdb_io")}
 """Imports between packages of the same layer that are allowed (module of the target named)."""
 
 
