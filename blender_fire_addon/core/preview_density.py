@@ -200,13 +200,21 @@ def _blur_level(channels, pos, sigma: float, sums):
 def preview_volume(
     frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *, temperature: bool = False
 ) -> SparseVolume:
-    """The frame's density and flame on ``grid`` (and, with ``temperature``, its temperature grid), an
-    approximation of ``density.voxelize`` made for coarse grids (see the module's docstring). No velocity
-    (zeros). Voxels whose density is below the settings' cutoff are empty, as in the bake."""
-    s = settings or DensitySettings()
-    inside = np.asarray(grid.inside_shape)
+    """``preview_grids`` stored in tiles, as ``density.voxelize`` stores its grids (velocity all zeros)."""
     if len(frame) == 0:
         return SparseVolume.empty(grid)
+    return _tiled(grid, preview_grids(frame, grid, settings, temperature=temperature))
+
+
+def preview_grids(
+    frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *, temperature: bool = False
+) -> dict:
+    """The frame's ``density`` and ``flame`` on ``grid`` (and, with ``temperature``, its ``temperature``) as dense
+    float32 arrays of ``grid.inside_shape``: an approximation of ``density.voxelize`` made for coarse grids (see
+    the module's docstring), without velocity. Voxels whose density is below the settings' cutoff are 0, as in
+    the bake."""
+    s = settings or DensitySettings()
+    inside = np.asarray(grid.inside_shape)
     pos, spread, mass_density, mass_flame, mass_youth = _samples(frame, grid, s)
     channels = np.stack([mass_density, mass_flame] + ([mass_youth] if temperature else []))
     sums = np.zeros((len(channels), *inside), np.float32)
@@ -234,7 +242,7 @@ def preview_volume(
         with np.errstate(divide="ignore", invalid="ignore"):
             mean_youth = np.clip(np.where(empty, 0.0, sums[2] / sums[0]), 0.0, 1.0)
         grids["temperature"] = np.where(empty, 0.0, t_old + (t_young - t_old) * mean_youth).astype(np.float32)
-    return _tiled(grid, grids)
+    return grids
 
 
 def _tiled(grid: GridSpec, grids: dict) -> SparseVolume:

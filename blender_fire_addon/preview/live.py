@@ -266,14 +266,13 @@ def _show_volume(scene, domain, preview: DomainPreview, simulation, volume_look)
     resolution, density, _matrix, temperature, metres = volume_look
     units = SceneUnits.of(scene)
     sim = simulation.sim
-    fire, smoke = volume.make_volume(
-        sim, volume.preview_grid(domain, units, resolution), density, temperature=temperature
-    )
+    grid = volume.preview_grid(domain, units, resolution)
+    fire, smoke = volume.make_volume(sim, grid, density, temperature=temperature)
     t1 = clock()
     if preview.writer is None:
         preview.writer = volume.VolumeWriter(domain.name)
     object_matrix = units.matrix_to_metres(np.array(domain.matrix_world))
-    path = volume.write_volume(preview.writer, fire, smoke, object_matrix, temperature=temperature)
+    path = volume.write_volume(preview.writer, grid, fire, smoke, object_matrix)
     obj = settings.volume_object
     if obj is None:
         obj = settings.volume_object = volume.new_object(domain, scene)

@@ -3,9 +3,9 @@ domain's material, so the viewport's Material Preview and Rendered modes (EEVEE 
 as its bake will look.
 
 Per frame shown: the engine's glimmers → ``core.preview_density`` (the fast approximation of the bake's density
-on the preview's own grid) and the smoke → ``core.voxelize_smoke``; both written as one small .vdb by the bake's
-own writer (``bake.vdb_io``: the same grid names and the same space, the domain's) into a temporary folder of the
-session, which the Volume reloads. Writing a file was chosen by measurement: neither Blender 4.5 nor 5.2 lets
+on the preview's own grid) and the smoke → ``core.voxelize_smoke`` (the bake's); both written as one small .vdb
+with the bake's grid names and space (``bake.vdb_io``'s) into a temporary folder of the session, which the Volume
+reloads. Writing a file was chosen by measurement: neither Blender 4.5 nor 5.2 lets
 Python fill a Volume's grids, and a Geometry Nodes Points to Volume from the chains has no flame-versus-density,
 no width profile along a chain and no smoke (see the README's benchmark).
 
@@ -26,7 +26,8 @@ import numpy as np
 from ..bake import vdb_io
 from ..content import material
 from ..core import GridSpec, smoke_grid, voxelize_smoke
-from ..core.preview_density import preview_volume
+from ..core.grid import TILE
+from ..core.preview_density import preview_grids
 from ..scene.meshes import matrix_array
 from . import display
 
@@ -111,21 +112,54 @@ def preview_grid(domain, units, resolution: int) -> GridSpec:
 
 
 def make_volume(sim, grid: GridSpec, density, *, temperature: bool):
-    """(fire SparseVolume, smoke SmokeVolume or None) of the simulation's current frame on ``grid``."""
-    fire = preview_volume(sim.frame(), grid, density, temperature=temperature)
+    """(fire grids, smoke or None) of the simulation's current frame on ``grid``: ``preview_grids``' dense arrays,
+    and the smoke's SmokeVolume on its own coarser grid, as the bake makes it."""
+    fire = preview_grids(sim.frame(), grid, density, temperature=temperature)
     smoke = None
     if sim.settings.smoke.enabled:
         smoke = voxelize_smoke(sim.smoke_frame(), smoke_grid(grid, sim.settings.smoke), sim.settings.smoke)
     return fire, smoke
 
 
-def write_volume(writer: VolumeWriter, fire, smoke, object_matrix, *, temperature: bool) -> str:
-    """Write the frame's grids (flame, the heat, the smoke's density, the temperature when asked) to a new file."""
+def write_volume(writer: VolumeWriter, grid: GridSpec, fire: dict, smoke, object_matrix) -> str:
+    """Write the frame's grids to a new file, named and placed as a bake's (``bake.vdb_io``: ``flame``, ``heat``
+    for the fire's density, ``temperature``, the smoke's ``density``; voxel index to the preview object's space,
+    ``object_matrix`` its world matrix in metres). Each grid goes in with one dense copy (the bake's writer
+    copies tile runs and rounds to half floats: twice the time for a file this small)."""
+    vdb = vdb_io.load_openvdb()
+    inverse = np.linalg.inv(np.asarray(object_matrix, np.float64))
+
+    def new_grid(name, values, spec, origin=(0, 0, 0)):
+        out = vdb.FloatGrid()
+        out.name = name
+        out.gridClass = vdb.GridClass.FOG_VOLUME
+        out.transform = vdb.createLinearTransform((inverse @ spec.index_to_world()).T.tolist())
+        out.copyFromArray(np.ascontiguousarray(values, np.float32), ijk=tuple(int(v) for v in origin), tolerance=0.0)
+        return out
+
+    names = {"flame": "flame", "density": vdb_io.FILE_GRID_NAMES["density"], "temperature": "temperature"}
+    grids = [new_grid(names[key], values, grid) for key, values in fire.items()]
+    if smoke is not None and smoke.tile_count:
+        origin, dense = _smoke_block(smoke)
+        grids.append(new_grid(vdb_io.SMOKE_GRID, dense, smoke.grid, origin))
     path = writer.next_path()
-    grids = ("flame", "density", "temperature") if temperature else ("flame", "density")
-    vdb_io.write_frame(path, fire, object_matrix=object_matrix, grids=grids, smoke=smoke, half_float=True)
+    try:
+        vdb.write(path, grids)
+    finally:
+        del grids  # free the grids now (nanobind warns about openvdb objects alive at exit)
     writer.written.append(path)
     return path
+
+
+def _smoke_block(smoke):
+    """(first voxel, dense array) over the smoke's tiles' box."""
+    lo = smoke.tile_coords.min(axis=0)
+    counts = smoke.tile_coords.max(axis=0) - lo + 1
+    dense = np.zeros((*(int(c) for c in counts), TILE, TILE, TILE), np.float32)
+    i, j, k = (smoke.tile_coords - lo).T
+    dense[i, j, k] = smoke.density
+    dense = dense.transpose(0, 3, 1, 4, 2, 5).reshape(*(int(c) * TILE for c in counts))
+    return lo * TILE, dense
 
 
 def show_file(obj, domain, path: str, fire_scale: float, metres_per_unit: float):

@@ -6,7 +6,7 @@ import pytest
 from blender_fire_addon.core import FireSettings, FireSizeSettings, GlimmerFrame, Simulation, SurfaceSource, shapes
 from blender_fire_addon.core.density import DensitySettings, voxelize
 from blender_fire_addon.core.grid import GridSpec
-from blender_fire_addon.core.preview_density import dilogarithm, preview_volume
+from blender_fire_addon.core.preview_density import dilogarithm, preview_grids, preview_volume
 
 SETTINGS = DensitySettings(thickness=0.1)
 
@@ -70,6 +70,8 @@ def test_an_empty_frame_and_point_glimmers(frame):
     grid = _grid(32)
     empty = GlimmerFrame(**{k: (v[:0] if isinstance(v, np.ndarray) else v) for k, v in vars(frame).items()})
     assert preview_volume(empty, grid, SETTINGS).tile_count == 0
+    grids = preview_grids(empty, grid, SETTINGS)
+    assert grids["density"].shape == grid.inside_shape and not grids["density"].any() and not grids["flame"].any()
     points = GlimmerFrame(**{**vars(frame), "lengths": np.ones_like(frame.lengths)})
     baked, preview = voxelize(points, grid, SETTINGS), preview_volume(points, grid, SETTINGS)
     assert preview.density.sum() == pytest.approx(baked.density.sum(), rel=0.1)
