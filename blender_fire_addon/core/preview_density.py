@@ -1,4 +1,5 @@
-"""A fast approximation of the fire's density for the live preview's volume (no bpy): ``preview_volume``.
+"""A fast approximation of the fire's density for the live preview's volume (no bpy): ``preview_grids`` (and
+``preview_volume``, the same in tiles), and of its smoke: ``preview_smoke``.
 
 The bake's voxelizer (``density.voxelize``) takes each voxel's distance to every glimmer chain it can reach;
 exact, but at a preview's coarse grid most of its time is bookkeeping (Campfire at 48 voxels across: 40 ms,
@@ -16,11 +17,14 @@ more than a frame of playback may take). Here each chain is drawn as a row of Ga
 The width profile, age, fire size, the grid's prefilter (``DensitySettings.voxel_filter``) and the youth along
 the chain are the bake's. What differs: a chain's bends and joints are blurred rather than exact, the profile
 across a chain is a mixture of two Gaussians near a level's edge, there is no velocity grid, and obstacles do
-not shadow the density. tests/core/test_preview_density.py bounds the difference to the bake's grids.
+not shadow the density. The smoke's puffs are Gaussian blobs already: they go through the same levels onto the
+smoke's grid (the bake deposits each puff level on a lattice of its own and reads it back). tests/core/
+test_preview_density.py bounds the difference to the bake's grids.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -28,6 +32,7 @@ import numpy as np
 from .density import DensitySettings, filtered_spread2
 from .frame import GlimmerFrame
 from .grid import TILE, GridSpec, SparseVolume
+from .smoke import SmokeFrame, SmokeSettings
 
 SPACING = 0.5
 """Voxels between the blobs along a chain: below the smallest spread (half a voxel with the prefilter), so
@@ -143,14 +148,18 @@ def _width(along, alpha, beta, s: DensitySettings):
     return 1.0 - (1.0 - s.narrow_width) * np.abs(alpha * along - beta)
 
 
+@functools.lru_cache(maxsize=512)
 def _kernel(n: int, spread: float) -> np.ndarray:
-    """(n, n) Gaussian blur along one axis (a banded matrix, each column summing to 1 away from the ends)."""
+    """(n, n) Gaussian blur along one axis (a banded matrix, each column summing to 1 away from the ends). Cached:
+    the levels' spreads repeat from frame to frame, and so do most blocks' sizes (read only)."""
     sigma = math.sqrt(max(spread * spread - _TRILINEAR_VARIANCE, 0.04))
     reach = int(math.ceil(KERNEL_REACH * sigma))
     taps = np.exp(-0.5 * (np.arange(-reach, reach + 1) / sigma) ** 2)
     taps /= taps.sum()
     offset = np.arange(n)[:, None] - np.arange(n)[None, :]
-    return np.where(np.abs(offset) <= reach, taps[np.clip(offset + reach, 0, 2 * reach)], 0.0).astype(np.float32)
+    matrix = np.where(np.abs(offset) <= reach, taps[np.clip(offset + reach, 0, 2 * reach)], 0.0).astype(np.float32)
+    matrix.flags.writeable = False
+    return matrix
 
 
 def _splat(channels, pos, shape):
@@ -197,6 +206,48 @@ def _blur_level(channels, pos, sigma: float, sums):
     ]
 
 
+def _blob_sums(pos, spread, channels, shape, floor: float = 0.0):
+    """(C, *shape) sums of Gaussian blobs at voxel positions ``pos`` (N, 3; voxel i's centre at i) with spreads
+    ``spread`` (N,) in voxels, carrying (C, N) ``channels`` (each blob's total in a channel): per spread level,
+    splatted and blurred. The levels start at ``floor`` when no blob is narrower (the same levels frame after
+    frame, so their blur matrices are reused), else at the narrowest blob."""
+    sums = np.zeros((len(channels), *(int(v) for v in shape)), np.float32)
+    if len(pos) == 0:
+        return sums
+    smallest = float(spread.min())
+    base = floor if 0 < floor <= smallest else smallest
+    level_f = np.log(spread / base) / math.log(LEVEL_RATIO)
+    level = np.floor(level_f).astype(np.int64)
+    # The share of its mass a blob gives the level above: the mixture's variance is the blob's.
+    share = (LEVEL_RATIO ** (2 * (level_f - level)) - 1.0) / (LEVEL_RATIO**2 - 1.0)
+    for lv in range(int(level.min()), int(level.max()) + 2):
+        lower, upper = np.flatnonzero(level == lv), np.flatnonzero((level == lv - 1) & (share > 0))
+        rows = np.concatenate([lower, upper])
+        if len(rows):
+            weight = np.concatenate([1.0 - share[lower], share[upper]])
+            _blur_level(channels[:, rows] * weight, pos[rows], base * LEVEL_RATIO**lv, sums)
+    return sums
+
+
+SMOKE_FLOOR = math.sqrt(4.0 / 3.0)
+"""Narrowest smoke puff on its grid, in voxels: the bake's smoke is never narrower (core/smoke.py: a puff's cell
+is at least a voxel, blurred by a binomial of one cell and read back trilinearly)."""
+
+
+def preview_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | None = None) -> np.ndarray:
+    """The smoke's density (``core.smoke.voxelize_smoke``'s, approximated as the fire's is) as a dense float32
+    array of ``grid.shape`` (the smoke's own grid, ``smoke_grid``); below the settings' cutoff it is 0."""
+    s = settings or SmokeSettings()
+    live = np.flatnonzero((frame.masses > 0) & np.all(np.isfinite(frame.positions), axis=1))
+    h = grid.voxel_size
+    pos = (grid.to_grid(frame.positions[live]) - np.asarray(grid.domain_min)) / h - 0.5
+    spread = np.maximum(np.asarray(frame.sigmas, np.float64)[live] / h, SMOKE_FLOOR)
+    mass = np.asarray(frame.masses, np.float64)[live] / h**3  # mass → density per voxel
+    density = _blob_sums(pos, spread, mass[None], grid.shape, SMOKE_FLOOR)[0]
+    density[density < s.cutoff] = 0.0
+    return density
+
+
 def preview_volume(
     frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, *, temperature: bool = False
 ) -> SparseVolume:
@@ -217,19 +268,7 @@ def preview_grids(
     inside = np.asarray(grid.inside_shape)
     pos, spread, mass_density, mass_flame, mass_youth = _samples(frame, grid, s)
     channels = np.stack([mass_density, mass_flame] + ([mass_youth] if temperature else []))
-    sums = np.zeros((len(channels), *inside), np.float32)
-    if len(pos):
-        smallest = float(spread.min())
-        level_f = np.log(spread / smallest) / math.log(LEVEL_RATIO)
-        level = np.floor(level_f).astype(np.int64)
-        # The share of its mass a blob gives the level above: the mixture's variance is the blob's.
-        share = (LEVEL_RATIO ** (2 * (level_f - level)) - 1.0) / (LEVEL_RATIO**2 - 1.0)
-        for lv in range(int(level.max()) + 2):
-            lower, upper = np.flatnonzero(level == lv), np.flatnonzero((level == lv - 1) & (share > 0))
-            rows = np.concatenate([lower, upper])
-            if len(rows):
-                weight = np.concatenate([1.0 - share[lower], share[upper]])
-                _blur_level(channels[:, rows] * weight, pos[rows], smallest * LEVEL_RATIO**lv, sums)
+    sums = _blob_sums(pos, spread, channels, inside, s.voxel_filter)
     np.maximum(sums, 0.0, out=sums)
     density = -np.expm1(-sums[0])
     flame = np.minimum(-np.expm1(-sums[1]), density)

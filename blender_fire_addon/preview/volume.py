@@ -3,7 +3,7 @@ domain's material, so the viewport's Material Preview and Rendered modes (EEVEE 
 as its bake will look.
 
 Per frame shown: the engine's glimmers → ``core.preview_density`` (the fast approximation of the bake's density
-on the preview's own grid) and the smoke → ``core.voxelize_smoke`` (the bake's); both written as one small .vdb
+on the preview's own grid, and its smoke on the smoke's coarser grid); both written as one small .vdb
 with the bake's grid names and space (``bake.vdb_io``'s) into a temporary folder of the session, which the Volume
 reloads. Writing a file was chosen by measurement: neither Blender 4.5 nor 5.2 lets
 Python fill a Volume's grids, and a Geometry Nodes Points to Volume from the chains has no flame-versus-density,
@@ -25,9 +25,8 @@ import numpy as np
 
 from ..bake import vdb_io
 from ..content import material
-from ..core import GridSpec, smoke_grid, voxelize_smoke
-from ..core.grid import TILE
-from ..core.preview_density import preview_grids
+from ..core import GridSpec, smoke_grid
+from ..core.preview_density import preview_grids, preview_smoke
 from ..scene.meshes import matrix_array
 from . import display
 
@@ -112,12 +111,13 @@ def preview_grid(domain, units, resolution: int) -> GridSpec:
 
 
 def make_volume(sim, grid: GridSpec, density, *, temperature: bool):
-    """(fire grids, smoke or None) of the simulation's current frame on ``grid``: ``preview_grids``' dense arrays,
-    and the smoke's SmokeVolume on its own coarser grid, as the bake makes it."""
+    """(fire grids, (smoke grid, smoke density) or None) of the simulation's current frame on ``grid``:
+    ``preview_grids``' and ``preview_smoke``'s dense arrays, the smoke on its own coarser grid as the bake's."""
     fire = preview_grids(sim.frame(), grid, density, temperature=temperature)
     smoke = None
     if sim.settings.smoke.enabled:
-        smoke = voxelize_smoke(sim.smoke_frame(), smoke_grid(grid, sim.settings.smoke), sim.settings.smoke)
+        spec = smoke_grid(grid, sim.settings.smoke)
+        smoke = (spec, preview_smoke(sim.smoke_frame(), spec, sim.settings.smoke))
     return fire, smoke
 
 
@@ -139,9 +139,8 @@ def write_volume(writer: VolumeWriter, grid: GridSpec, fire: dict, smoke, object
 
     names = {"flame": "flame", "density": vdb_io.FILE_GRID_NAMES["density"], "temperature": "temperature"}
     grids = [new_grid(names[key], values, grid) for key, values in fire.items()]
-    if smoke is not None and smoke.tile_count:
-        origin, dense = _smoke_block(smoke)
-        grids.append(new_grid(vdb_io.SMOKE_GRID, dense, smoke.grid, origin))
+    if smoke is not None:
+        grids.append(new_grid(vdb_io.SMOKE_GRID, smoke[1], smoke[0]))
     path = writer.next_path()
     try:
         vdb.write(path, grids)
@@ -149,17 +148,6 @@ def write_volume(writer: VolumeWriter, grid: GridSpec, fire: dict, smoke, object
         del grids  # free the grids now (nanobind warns about openvdb objects alive at exit)
     writer.written.append(path)
     return path
-
-
-def _smoke_block(smoke):
-    """(first voxel, dense array) over the smoke's tiles' box."""
-    lo = smoke.tile_coords.min(axis=0)
-    counts = smoke.tile_coords.max(axis=0) - lo + 1
-    dense = np.zeros((*(int(c) for c in counts), TILE, TILE, TILE), np.float32)
-    i, j, k = (smoke.tile_coords - lo).T
-    dense[i, j, k] = smoke.density
-    dense = dense.transpose(0, 3, 1, 4, 2, 5).reshape(*(int(c) * TILE for c in counts))
-    return lo * TILE, dense
 
 
 def show_file(obj, domain, path: str, fire_scale: float, metres_per_unit: float):

@@ -3,10 +3,20 @@
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import FireSettings, FireSizeSettings, GlimmerFrame, Simulation, SurfaceSource, shapes
+from blender_fire_addon.core import (
+    FireSettings,
+    FireSizeSettings,
+    GlimmerFrame,
+    Simulation,
+    SmokeSettings,
+    SurfaceSource,
+    shapes,
+    smoke_grid,
+    voxelize_smoke,
+)
 from blender_fire_addon.core.density import DensitySettings, voxelize
 from blender_fire_addon.core.grid import GridSpec
-from blender_fire_addon.core.preview_density import dilogarithm, preview_grids, preview_volume
+from blender_fire_addon.core.preview_density import dilogarithm, preview_grids, preview_smoke, preview_volume
 
 SETTINGS = DensitySettings(thickness=0.1)
 
@@ -75,3 +85,24 @@ def test_an_empty_frame_and_point_glimmers(frame):
     points = GlimmerFrame(**{**vars(frame), "lengths": np.ones_like(frame.lengths)})
     baked, preview = voxelize(points, grid, SETTINGS), preview_volume(points, grid, SETTINGS)
     assert preview.density.sum() == pytest.approx(baked.density.sum(), rel=0.1)
+
+
+def test_the_preview_smoke_is_close_to_the_bakes():
+    sim = Simulation(
+        FireSettings(seed=3, size=FireSizeSettings(mode="FIXED"), smoke=SmokeSettings(amount=1.0)),
+        [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))],
+    )
+    for _ in range(60):
+        sim.step()
+    puffs = sim.smoke_frame()
+    assert len(puffs.masses) > 20
+    box = np.diag([0.8, 0.8, 1.5, 1.0])  # room for all of the smoke: at the box's sides each cuts it differently
+    box[2, 3] = 1.2
+    for resolution in (48, 64):
+        grid = smoke_grid(GridSpec.oriented(box, resolution), sim.settings.smoke)
+        baked = voxelize_smoke(puffs, grid, sim.settings.smoke).to_dense()
+        preview = preview_smoke(puffs, grid, sim.settings.smoke)
+        assert preview.shape == baked.shape == grid.shape
+        assert preview.sum() == pytest.approx(baked.sum(), rel=0.06)
+        assert np.abs(preview - baked).mean() < 0.15 * baked.mean()
+        assert np.all((preview == 0) | (preview >= sim.settings.smoke.cutoff))
