@@ -9,7 +9,8 @@ more than a frame of playback may take). Here each chain is drawn as a row of Ga
   one more blob's length past each end (√(2π)/2 spreads: the mass of the bake's round end caps);
 * splatted trilinearly, per spread level (spreads a factor 2^(2/3) apart; a blob between two levels shares its
   mass between them so that the mixture has the blob's variance), into a dense block over that level's blobs,
-  each block blurred once with a separable Gaussian (three stacks of small matrix products);
+  each block blurred once with a separable Gaussian (three stacks of small matrix products; the wide levels at
+  half the resolution, interpolated back);
 * what is summed is each glimmer's optical depth −ln(1 − d), as the bake sums it, with the amplitude that
   gives the same depth integrated across the chain: Li₂(A) for a peak A (∫ −ln(1 − A e^(−r²/2σ²)) d²r =
   2πσ² Li₂(A)); density and flame are 1 − exp(−Σ).
@@ -42,6 +43,11 @@ LEVEL_RATIO = 2.0 ** (2 / 3)
 further off: tests/core/test_preview_density.py)."""
 KERNEL_REACH = 3.5
 """Blur kernels are cut off this many spreads from their centre (e^(−3.5²/2) ≈ 0.2 %)."""
+HALF_RESOLUTION_FROM = 1.8
+"""Levels at least this wide (voxels) are splatted and blurred at half the resolution and interpolated back: an
+eighth of the voxels. The half-resolution splat and the interpolation add about 1.15 voxels of spread of their
+own, tent-shaped: from 1.8 on that changes the profile little (from 1.2 on, the mean difference to the bake per
+voxel grows from 7 to 9 %)."""
 _CAP = math.sqrt(2.0 * math.pi) / 2.0
 """Spreads a chain is extended past each end: a round cap's mass is a tube of that length's."""
 _TRILINEAR_VARIANCE = 1.0 / 6.0
@@ -162,6 +168,23 @@ def _kernel(n: int, spread: float) -> np.ndarray:
     return matrix
 
 
+@functools.lru_cache(maxsize=512)
+def _upsampling_kernel(n: int, m: int, spread: float) -> np.ndarray:
+    """(n, m) blur on a grid of half the resolution (``m`` voxels of two, voxel j centred at full voxel 2j − ½) and
+    back up to ``n`` full voxels by linear interpolation: together a Gaussian of ``spread`` full voxels, less the
+    half-resolution splat's own spread. Read only."""
+    # The splat and the interpolation each add 4/6 voxel² (a tent two voxels wide); the blur makes up the rest.
+    blur = _kernel(m, math.sqrt(max(spread * spread - 4.0 / 6.0, 0.0)) / 2.0)
+    u = (np.arange(n) + 0.5) / 2.0
+    low = np.floor(u).astype(np.int64)
+    up = np.zeros((n, m), np.float32)
+    up[np.arange(n), low] = 1.0 - (u - low)
+    up[np.arange(n), low + 1] = u - low
+    matrix = np.ascontiguousarray((up @ blur) / np.float32(2.0))  # half voxels hold two voxels' worth per axis
+    matrix.flags.writeable = False
+    return matrix
+
+
 def _splat(channels, pos, shape):
     """Trilinear splat of (C, N) ``channels`` at voxel positions ``pos`` (N, 3, each at least 0 and below
     ``shape`` − 1) into a (C, *shape) grid."""
@@ -192,12 +215,18 @@ def _blur_level(channels, pos, sigma: float, sums):
     if np.any(hi <= lo) or not near.any():
         return
     shape = tuple(int(v) for v in hi - lo)
-    block = _splat(channels[:, near], pos[near] - lo, shape)
+    if sigma >= HALF_RESOLUTION_FROM:  # splat and blur at half the resolution, then interpolate back up
+        half = tuple(n // 2 + 2 for n in shape)
+        block = _splat(channels[:, near], (pos[near] - lo + 0.5) / 2.0, half)
+        matrices = [_upsampling_kernel(n, m, sigma) for n, m in zip(shape, half)]
+    else:
+        block = _splat(channels[:, near], pos[near] - lo, shape)
+        matrices = [_kernel(n, sigma) for n in shape]
     # Separable blur: along z, y, then x, each as a stack of small matrix products (one large product would
     # let a threaded BLAS fight the other core's work: 50× slower on a busy machine).
-    block = block @ _kernel(shape[2], sigma).T
-    block = _kernel(shape[1], sigma) @ block
-    block = (_kernel(shape[0], sigma) @ block.transpose(0, 2, 1, 3)).transpose(0, 2, 1, 3)
+    block = block @ matrices[2].T
+    block = matrices[1] @ block
+    block = (matrices[0] @ block.transpose(0, 2, 1, 3)).transpose(0, 2, 1, 3)
     a, b = np.maximum(lo, 0), np.minimum(hi, inside)  # the grid's voxels the block covers
     if np.any(b <= a):
         return
