@@ -138,7 +138,9 @@ def refresh(scene, depsgraph=None):
         refresh_domain(scene, domain, depsgraph)
     names = {d.name for d in domains}
     for name in [n for n in _previews if n not in names and not _previews_elsewhere(n, scene)]:
-        del _previews[name]  # renamed, deleted or switched off without its callback (e.g. by an undo)
+        gone = _previews.pop(name)  # renamed, deleted or switched off without its callback (e.g. by an undo)
+        if gone.writer is not None:
+            gone.writer.remove_all()
 
 
 def _previews_elsewhere(name, scene) -> bool:
