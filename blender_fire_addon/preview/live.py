@@ -1,8 +1,10 @@
-"""The live preview: a domain's glimmer chains in the viewport while the artist scrubs or plays, before
-any bake (Physics tab › Fire › Live Preview).
+"""The live preview: a domain's glimmer chains, or its fire as a volume (``volume``), in the viewport while the
+artist scrubs or plays, before any bake (Physics tab › Fire › Live Preview).
 
 Each previewing domain has a ``PreviewSimulation`` (the engine, stepped to the frame shown, with a cache of
-states) and a Curves object showing its chains. Two handlers drive it, installed only while some domain
+states) and a Curves object showing its chains, or a Volume object showing its fire at the Preview Resolution
+(nothing while the domain shows its bake; an animation render does not step it either: bake for that). Two
+handlers drive it, installed only while some domain
 previews, both ``@persistent`` (they survive loading a file) and both idle while a bake or a render runs
 (the bake sets frames for its own steps; it must see the scene untouched):
 
@@ -10,8 +12,9 @@ previews, both ``@persistent`` (they survive loading a file) and both idle while
 * ``depsgraph_update_post``: something changed (a setting edited in the interface, an emitter moved or
   edited, an undo): read the scene at the current frame again; if what the simulation reads differs from
   what the shown frame was simulated with, every cached state is stale and the frame is simulated anew.
-  The preview's own edits (its Curves) also come back as updates: those are recognised and ignored, so
-  showing a frame never triggers another one.
+  The preview's own edits (its Curves and its Volume) also come back as updates: those are recognised and
+  ignored, so showing a frame never triggers another one. Edits to the domain's material need nothing: the
+  Volume shares it; a density setting or the Preview Resolution makes the frame's volume again, unsimulated.
 
 Python property assignments do not update the depsgraph: a script that changes settings and wants the
 preview to follow without a frame change calls ``refresh(scene)``.
