@@ -105,7 +105,11 @@ def test_the_volume_preview_renders_as_its_bake_does(empty_scene, cache_dir, tmp
 
 
 def _files_in(folder):
-    return sorted(os.listdir(folder)) if folder and os.path.isdir(folder) else []
+    """The folder's files but the bake's leases (bake/ownership.py: this Blender's lease on the bake it made
+    lasts until its file is closed, so reopening the file drops it)."""
+    if not folder or not os.path.isdir(folder):
+        return []
+    return sorted(name for name in os.listdir(folder) if not bake_folder.LEASE_PATTERN.match(name))
 
 
 def test_look_edits_show_without_simulating_again(empty_scene, cache_dir):
