@@ -151,6 +151,7 @@ def _flat(settings):
 
 def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     from blender_fire_addon.core import DensitySettings, FireSettings, LightTableSettings
+    from blender_fire_addon.properties import FLAME_DETAIL
     from blender_fire_addon.scene import engine_settings
 
     select_only(add_sphere())
@@ -165,7 +166,10 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
         else:
             assert ours[name] == value, name
     density = engine_settings.density_settings(settings)
-    for name in DensitySettings.__dataclass_fields__:
+    # The one difference on purpose: the engine's glimmers are the paper's smooth ones (detail 0); a domain
+    # starts with the close-up detail on (properties.FLAME_DETAIL).
+    assert DensitySettings().detail == 0 < FLAME_DETAIL == pytest.approx(density.detail)
+    for name in set(DensitySettings.__dataclass_fields__) - {"detail"}:
         assert getattr(density, name) == pytest.approx(getattr(DensitySettings(), name), rel=1e-6), name
     lights = engine_settings.light_settings(settings)
     assert lights.cells == LightTableSettings().cells
