@@ -20,7 +20,13 @@ def preset_fire(key, frames, cache, resolution=None):
     """A factory-empty scene with the preset fire ``key`` as Add > Fire builds it, set to bake frames 1–``frames``
     into the folder ``cache`` (at ``resolution``, or the preset's). Returns its domain."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.fire.add_preset_fire(preset=key)
+    return add_preset_fire(key, frames, cache, resolution)
+
+
+def add_preset_fire(key, frames, cache, resolution=None):
+    """The preset fire ``key`` added to the scene as Add > Fire builds it, set as ``preset_fire`` sets it."""
+    if bpy.ops.fire.add_preset_fire(preset=key) != {"FINISHED"}:
+        raise RuntimeError(f"Add > Fire could not add the {key} preset")
     domain = bpy.context.active_object
     settings = domain.fire.domain
     settings.cache_directory = str(cache)
@@ -74,17 +80,23 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     scene.collection.objects.link(camera)
     scene.camera = camera
 
+    dark_world(scene, strength=1.0)
+
+    use_cycles_on_cpu(scene, samples=samples, width=width, height=height, adaptive_sampling=True)
+    scene.render.image_settings.file_format = "PNG"
+    return camera
+
+
+def dark_world(scene, *, strength):
+    """A dark night blue world (made when the scene has none), so that the fire lights the set; ``strength``: its
+    Background strength."""
     if scene.world is None:
         scene.world = bpy.data.worlds.new("Stage World")
     if bpy.app.version < (5, 0, 0):
         scene.world.use_nodes = True
     background = scene.world.node_tree.nodes["Background"]
-    background.inputs["Color"].default_value = (0.02, 0.025, 0.04, 1.0)  # a dark night, so the fire lights the set
-    background.inputs["Strength"].default_value = 1.0
-
-    use_cycles_on_cpu(scene, samples=samples, width=width, height=height, adaptive_sampling=True)
-    scene.render.image_settings.file_format = "PNG"
-    return camera
+    background.inputs["Color"].default_value = (0.02, 0.025, 0.04, 1.0)
+    background.inputs["Strength"].default_value = strength
 
 
 def use_cycles_on_cpu(scene, *, samples, width, height, adaptive_sampling):

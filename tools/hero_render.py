@@ -50,6 +50,8 @@ def hero_stage(scene, domain, frame, *, width=640, height=360, samples=32):
     import bpy
     from mathutils import Vector
 
+    from tools import fire_render
+
     lo, hi = visible_flame_bounds(domain, frame)
     aspect = width / height
     frame_height = max(FLAME_MARGIN * (hi[2] - lo[2]), 1.05 * (hi[0] - lo[0]) / aspect)
@@ -66,23 +68,8 @@ def hero_stage(scene, domain, frame, *, width=640, height=360, samples=32):
     scene.collection.objects.link(camera)
     scene.camera = camera
 
-    if scene.world is None:
-        scene.world = bpy.data.worlds.new("Hero World")
-    if bpy.app.version < (5, 0, 0):
-        scene.world.use_nodes = True
-    background = scene.world.node_tree.nodes["Background"]
-    background.inputs["Color"].default_value = (0.02, 0.025, 0.04, 1.0)
-    background.inputs["Strength"].default_value = 0.2  # a dark night: the flames alone light the picture
-
-    scene.render.engine = "CYCLES"
-    scene.cycles.device = "CPU"
-    scene.cycles.samples = samples
-    scene.cycles.use_adaptive_sampling = False
-    scene.cycles.use_denoising = False
-    if hasattr(scene.cycles, "volume_biased"):
-        scene.cycles.volume_biased = True
-    scene.render.resolution_x, scene.render.resolution_y = width, height
-    scene.render.resolution_percentage = 100
+    fire_render.dark_world(scene, strength=0.2)  # darker than the stage's: the flames alone light the picture
+    fire_render.use_cycles_on_cpu(scene, samples=samples, width=width, height=height, adaptive_sampling=False)
     scene.render.image_settings.file_format = "PNG"
     scene.render.image_settings.color_depth = "8"
     scene.view_settings.view_transform = "AgX"

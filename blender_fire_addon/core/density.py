@@ -174,9 +174,9 @@ class _Glimmers:
     max_amplitude: float = 1.0  # DensitySettings.max_amplitude: a glimmer's d after the detail factor
 
 
-def _glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float = 0.0):
+def glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float = 0.0):
     """Amplitude, σ (metres, before the width profile), profile and reach (at the widest point, prefilter
-    included) of every glimmer of the frame."""
+    included) of every glimmer of the frame; the volume preview's blobs (core/preview_density.py) share them."""
     age = np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
     amplitude = np.clip(
         s.amplitude * np.asarray(frame.mass, np.float64) * (1.0 - s.amplitude_fade * age), 0.0, s.max_amplitude
@@ -215,7 +215,7 @@ def _segment_width_max(n_segments, alpha, beta, q, count):
 
 def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     filter_m = s.voxel_filter * grid.voxel_size
-    amplitude, sigma_m, n_segments, point, alpha, beta, reach = _glimmer_parameters(frame, s, filter_m)
+    amplitude, sigma_m, n_segments, point, alpha, beta, reach = glimmer_parameters(frame, s, filter_m)
     start, end = _segments(frame)
     count = start.shape[1]
     valid = np.arange(count)[None, :] < n_segments[:, None]
@@ -831,7 +831,7 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
     reach = 0.0
     if obstacles:
         # How far this frame's glimmers reach (old ones are wide but faint): the shadow must see that far.
-        reaches = _glimmer_parameters(frame, settings, settings.voxel_filter * grid.voxel_size)[-1]
+        reaches = glimmer_parameters(frame, settings, settings.voxel_filter * grid.voxel_size)[-1]
         reach = float(np.max(reaches[g.index]))
     first_tile = int(g.box_origin[:, 0].min()) >> _TILE_SHIFT
     last_tile = int((g.box_origin[:, 0] + g.box_shape[:, 0] - 1).max()) >> _TILE_SHIFT

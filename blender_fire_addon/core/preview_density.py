@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .density import DensitySettings, filtered_spread2
+from .density import DensitySettings, filtered_spread2, glimmer_parameters
 from .frame import GlimmerFrame
 from .grid import TILE, GridSpec, SparseVolume
 from .smoke import SmokeFrame, SmokeSettings
@@ -67,18 +67,10 @@ def _samples(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     """The blobs of every glimmer: positions (N, 3) in voxel units (voxel i's centre at i), spreads (N,) in
     voxels, and per blob its optical-depth mass for density and for flame, and the flame's youth weight."""
     h = grid.voxel_size
-    age = np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
-    amplitude = np.clip(
-        s.amplitude * np.asarray(frame.mass, np.float64) * (1.0 - s.amplitude_fade * age), 0.0, s.max_amplitude
-    )
-    sigma = s.sigma * s.thickness * (1.0 + s.sigma_growth * age) * np.asarray(frame.scale, np.float64) / h
+    amplitude, sigma_m, n_segments, point, alpha, beta, _ = glimmer_parameters(frame, s)
+    sigma = sigma_m / h
     lengths = np.asarray(frame.lengths, np.int64)
-    n_segments = np.maximum(lengths - 1, 1)
-    point = lengths <= 1
-    detached = np.asarray(frame.detached, bool)
-    alpha = np.where(point, 0.0, np.where(detached, 2.0, 1.0))
-    beta = np.where(point, 0.0, np.where(detached, 1.0, 0.0))
-    youth = 1.0 - age
+    youth = 1.0 - np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
 
     positions = np.asarray(frame.positions, np.float64)
     g_count, p_count = positions.shape[:2]

@@ -55,10 +55,16 @@ def new_object(domain, kind, scene):
     obj.hide_render = True
     obj.hide_select = True  # its points are world positions: moving it would misplace them
     obj.show_in_front = True
+    link_beside(scene, domain, obj)
+    return obj
+
+
+def link_beside(scene, domain, obj):
+    """Link a preview object into a collection of ``scene`` that holds the domain (the scene's own when none
+    does), so it shows and hides with the domain."""
     shown = {scene.collection, *scene.collection.children_recursive}
     collection = next((c for c in domain.users_collection if c in shown), scene.collection)
     collection.objects.link(obj)
-    return obj
 
 
 def remove_object(obj):

@@ -62,9 +62,7 @@ def new_object(domain, scene):
     obj[display.MARKER] = True
     obj.hide_select = True  # it follows the domain: moving it would misplace the fire
     obj.visible_diffuse = obj.visible_shadow = False  # as the domain (material.set_up_domain says why)
-    shown = {scene.collection, *scene.collection.children_recursive}
-    collection = next((c for c in domain.users_collection if c in shown), scene.collection)
-    collection.objects.link(obj)
+    display.link_beside(scene, domain, obj)
     return obj
 
 

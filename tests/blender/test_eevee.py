@@ -7,13 +7,11 @@ child process renders one tiny frame first: where EEVEE cannot run, the test fai
 taking the whole test run down or skipping.
 """
 
-import subprocess
-import sys
 import time
 
 import bpy
-import pytest
 
+from tests.support.eevee import require_eevee
 from tests.support.flame_look import (
     assert_reads_as_flame,
     displayed,
@@ -24,57 +22,13 @@ from tests.support.flame_look import (
 )
 from tools import fire_render
 
-EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1"
 SIZE = (96, 72)
 FRAMES, RESOLUTION = 24, 48  # as the Cycles look test's campfire
 
-_PROBE = """
-import os, sys
-import bpy
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = sys.argv[1]
-camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
-scene.collection.objects.link(camera)
-scene.camera = camera
-scene.render.resolution_x = scene.render.resolution_y = 8
-scene.render.filepath = sys.argv[2]
-bpy.ops.render.render(write_still=True)
-os._exit(0 if os.path.isfile(sys.argv[2]) else 3)
-"""
-
-
-def _require_eevee(tmp_path):
-    """Fail, naming what is missing, unless a child process can render an EEVEE frame."""
-    path = tmp_path / "probe.png"
-    try:
-        done = subprocess.run(
-            [sys.executable, "-c", _PROBE, fire_render.EEVEE_ENGINE, str(path)],
-            capture_output=True,
-            text=True,
-            timeout=600,
-        )
-    except subprocess.TimeoutExpired:
-        pytest.fail("EEVEE did not render an 8×8 frame within 10 minutes")
-    if done.returncode != 0 or not path.is_file():
-        egl = [line for line in (done.stdout + done.stderr).splitlines() if "EGL" in line][-3:]
-        pytest.fail(
-            f"EEVEE cannot render on this machine (exit code {done.returncode}"
-            f"{', a crash' if done.returncode < 0 or done.returncode > 128 else ''}): headless it needs "
-            f"Mesa's EGL — apt-get install {EGL_PACKAGES} (tools/test.sh does, as root) — or a GPU driver. "
-            f"{' | '.join(egl)}"
-        )
-
 
 def test_eevee_renders_the_fire_and_its_lights(empty_scene, cache_dir, tmp_path):
-    _require_eevee(tmp_path)
-    assert bpy.ops.fire.add_preset_fire(preset="CAMPFIRE") == {"FINISHED"}
-    domain = bpy.context.active_object
-    settings = domain.fire.domain
-    settings.cache_directory = str(cache_dir)
-    settings.resolution = RESOLUTION
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, FRAMES
+    require_eevee(tmp_path)
+    domain = fire_render.add_preset_fire("CAMPFIRE", FRAMES, cache_dir, RESOLUTION)
     assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
     scene = empty_scene
     scene.frame_set(FRAMES)
@@ -85,7 +39,7 @@ def test_eevee_renders_the_fire_and_its_lights(empty_scene, cache_dir, tmp_path)
     started = time.perf_counter()
     full = render_linear(scene, tmp_path / "eevee_full.exr")
     seconds = time.perf_counter() - started
-    lights = [ob for ob in settings.light_collection.objects if ob.type == "LIGHT"]
+    lights = [ob for ob in domain.fire.domain.light_collection.objects if ob.type == "LIGHT"]
     for ob in lights:
         ob.hide_render = True
     unlit = render_linear(scene, tmp_path / "eevee_unlit.exr")

@@ -13,7 +13,7 @@ from blender_fire_addon.preview import display as preview_display
 from blender_fire_addon.preview import live
 from blender_fire_addon.preview import volume as preview_volume
 from blender_fire_addon.scene import paths
-from tests.blender.test_eevee import _require_eevee
+from tests.support.eevee import require_eevee
 from tests.support.flame_look import displayed, fire_alone, render_linear
 from tools import fire_render
 
@@ -26,13 +26,8 @@ on 5.2 at frame 12 of the Campfire at 32 voxels: EEVEE 0.006, Cycles 0.008, wher
 
 
 def _campfire(scene, cache_dir, frames=FRAMES):
-    assert bpy.ops.fire.add_preset_fire(preset="CAMPFIRE") == {"FINISHED"}
-    domain = bpy.context.active_object
+    domain = fire_render.add_preset_fire("CAMPFIRE", frames, cache_dir, RESOLUTION)
     settings = domain.fire.domain
-    settings.cache_directory = str(cache_dir)
-    settings.resolution = RESOLUTION
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frames
     settings.preview.display = "VOLUME"
     settings.preview.resolution = RESOLUTION
     scene.frame_set(1)
@@ -70,7 +65,7 @@ def _render(scene, domain, engine, path):
 
 
 def test_the_volume_preview_renders_as_its_bake_does(empty_scene, cache_dir, tmp_path):
-    _require_eevee(tmp_path)
+    require_eevee(tmp_path)
     scene = empty_scene
     domain = _campfire(scene, cache_dir)
     settings = domain.fire.domain
