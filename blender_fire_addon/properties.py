@@ -42,6 +42,7 @@ from .core import (
     SmokeSettings,
     VortexParticleSettings,
 )
+from .core.artist_controls import CONTROL_RANGE as ARTIST_RANGE
 from .preview import callbacks as preview_callbacks
 from .scene.domains import is_fire_domain
 from .scene.paths import default_cache_directory
@@ -53,6 +54,7 @@ _SIZE, _PUFF = core.FireSizeSettings(), PuffSettings()  # core.: a PropertyGroup
 _D, _L, _S, _E = DensitySettings(), LightTableSettings(), SmokeSettings(), EmberSettings()
 _FIRE, _PRIMITIVE = FireSettings(), FlowPrimitive("VORTEX")
 _CACHE = CacheOptions()
+_ARTIST_MAX = ARTIST_RANGE[1]
 
 LIGHT_STRENGTH = _L.strength
 """Watts per m³ of fire density, balanced against the fire material's brightness (see LightTableSettings)."""
@@ -1014,6 +1016,61 @@ class FirePreviewSettings(bpy.types.PropertyGroup):
     )
 
 
+class FireArtistControls(bpy.types.PropertyGroup):
+    """The artist's controls at the top of the domain's panel: factors on the paper's parameters, neutral at 1
+    (the mapping: core/artist_controls.py). Animatable."""
+
+    flame_height: FloatProperty(
+        name="Flame Height",
+        default=1.0,
+        min=0.01,
+        max=_ARTIST_MAX,
+        soft_min=0.25,
+        soft_max=3.0,
+        description="Taller or shorter flame tongues: a factor on the glimmers' Chain Step (Advanced › Glimmers). "
+        "With Fire Size › Flame Height, the flames are this times the height asked there",
+    )
+    wildness: FloatProperty(
+        name="Wildness",
+        default=1.0,
+        min=0.0,
+        max=_ARTIST_MAX,
+        soft_max=3.0,
+        description="A calm or a wild fire: a factor on the turbulence, the vortex particles and the puffing, "
+        "and more flares and more varied glimmer speeds (0: still air of the fire's own making)",
+    )
+    flame_density: FloatProperty(
+        name="Flame Density",
+        default=1.0,
+        min=0.0,
+        max=_ARTIST_MAX,
+        soft_max=3.0,
+        description="A thin or a full fire: a factor on every emitter's glimmers per second (more tongues, a "
+        "slower bake)",
+    )
+    temperature: FloatProperty(
+        name="Temperature",
+        default=1.0,
+        min=0.0,
+        max=_ARTIST_MAX,
+        soft_min=0.5,
+        soft_max=2.0,
+        description="A cooler, redder or a hotter, yellower fire: its young gas is denser and stays young "
+        "further up the flame, so more of it climbs the colour ramp; the kelvins for Blackbody and Blue Base "
+        "scale too",
+    )
+    flicker_speed: FloatProperty(
+        name="Flicker Speed",
+        default=1.0,
+        min=0.05,
+        max=_ARTIST_MAX,
+        soft_min=0.25,
+        soft_max=4.0,
+        description="A lazy or a nervous fire: a factor on how fast the glimmers grow and shrink, the "
+        "turbulence changes and the fire puffs",
+    )
+
+
 class FireDomainSettings(bpy.types.PropertyGroup):
     """The fire domain: its box, its simulation settings, its cache and its baked frames."""
 
@@ -1104,6 +1161,7 @@ class FireDomainSettings(bpy.types.PropertyGroup):
     )
     field_weights: PointerProperty(type=FireFieldWeights)
 
+    artist: PointerProperty(type=FireArtistControls)
     glimmers: PointerProperty(type=FireGlimmerSettings)
     field: PointerProperty(type=FireFieldSettings)
     vortices: PointerProperty(type=FireVortexSettings)
@@ -1522,6 +1580,7 @@ classes = (
     FireLightSettings,
     FireFieldWeights,
     FirePreviewSettings,
+    FireArtistControls,
     FireDomainSettings,
     FireEmitterSettings,
     FireFlowSettings,

@@ -32,6 +32,7 @@ PRESET_VALUES = (
     "domain.resolution",
     "domain.steps_per_frame",
     "domain.max_glimmers",
+    "domain.artist",
     "domain.glimmers",
     "domain.field",
     "domain.vortices",

@@ -17,6 +17,7 @@ from ..core import (
     PuffSettings,
     SmokeSettings,
     VortexParticleSettings,
+    artist_controls,
 )
 from .meshes import matrix_array
 from .units import METRES, SceneUnits
@@ -46,9 +47,26 @@ def flow_primitive(flow_obj, units: SceneUnits = METRES) -> FlowPrimitive:
 
 
 def emitter_emission(obj) -> float:
-    """How many glimmers the emitter makes now: its rate per m² (per m³ inside a volume) and second."""
+    """How many glimmers the emitter makes now: its rate per m² (per m³ inside a volume) and second, times its
+    domain's Flame Density (the artist's controls)."""
     e = obj.fire.emitter
-    return e.volume_glimmer_rate if e.emission == "VOLUME" else e.glimmer_rate
+    rate = e.volume_glimmer_rate if e.emission == "VOLUME" else e.glimmer_rate
+    domain = e.domain
+    if domain is None or domain.fire.role != "DOMAIN":
+        return rate
+    return rate * artist_controls.emission_factor(artist_settings(domain.fire.domain))
+
+
+def artist_settings(domain_settings) -> artist_controls.ArtistControls:
+    """The domain's artist controls now (core/artist_controls.py: how they act on the paper's parameters)."""
+    a = domain_settings.artist
+    return artist_controls.ArtistControls(
+        flame_height=a.flame_height,
+        wildness=a.wildness,
+        flame_density=a.flame_density,
+        temperature=a.temperature,
+        flicker_speed=a.flicker_speed,
+    )
 
 
 WEIGHT_NAMES = ("all", "wind", "force", "vortex", "turbulence", "drag")
@@ -64,7 +82,8 @@ def fire_settings(
     domain_settings, time_step: float, primitives, units: SceneUnits = METRES, force_fields=()
 ) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now, with the flow primitives
-    and Blender's force fields of this step (both already in metres)."""
+    and Blender's force fields of this step (both already in metres), the artist's controls applied on top of the
+    paper's parameters (core/artist_controls.py)."""
     g, f, v, sm, em, size, puff = (
         units.in_metres(group)
         for group in (
@@ -77,7 +96,7 @@ def fire_settings(
             domain_settings.puffing,
         )
     )
-    return FireSettings(
+    settings = FireSettings(
         time_step=time_step,
         seed=domain_settings.seed,
         max_glimmers=domain_settings.max_glimmers,
@@ -154,11 +173,12 @@ def fire_settings(
             max_count=em.max_count,
         ),
     )
+    return artist_controls.fire_settings(settings, artist_settings(domain_settings))
 
 
 def density_settings(domain_settings, units: SceneUnits = METRES) -> DensitySettings:
     d = units.in_metres(domain_settings.density)
-    return DensitySettings(
+    density = DensitySettings(
         thickness=d.thickness,
         narrow_width=d.narrow_width,
         sigma=d.sigma,
@@ -170,6 +190,7 @@ def density_settings(domain_settings, units: SceneUnits = METRES) -> DensitySett
         age_along_chain=d.age_along_chain,
         detail=d.detail,
     )
+    return artist_controls.density_settings(density, artist_settings(domain_settings))
 
 
 def light_settings(domain_settings) -> LightTableSettings:

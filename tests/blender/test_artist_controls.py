@@ -1,0 +1,90 @@
+"""The domain's artist controls reach the engine on top of the paper's parameters (which still act when
+changed under Advanced), are animatable, are set by the settings presets, and change a bake as their names
+say: a taller Flame Height bakes taller flames, a higher Flame Density more flame."""
+
+import bpy
+import numpy as np
+import pytest
+
+from blender_fire_addon.content import settings_presets
+from blender_fire_addon.scene.reader import SceneReader
+from tests.support.blender_scenes import add_sphere, frame_path, quick_fire, world_density
+
+CONTROLS = ("flame_height", "wildness", "flame_density", "temperature", "flicker_speed")
+
+
+@pytest.fixture
+def domain(empty_scene, cache_dir):
+    return quick_fire(add_sphere(radius=0.3), cache_dir=cache_dir, resolution=24, frames=(1, 18), seed=3)
+
+
+def _step(domain):
+    return SceneReader(bpy.context.scene, bpy.context.view_layer, domain).read_step()
+
+
+def test_the_controls_multiply_the_papers_parameters_as_they_are_under_advanced(domain):
+    settings = domain.fire.domain
+    settings.glimmers.chain_step = 0.1  # changed under Advanced
+    before = _step(domain)
+    assert before.settings.glimmers.chain_step == pytest.approx(0.1)
+    a = settings.artist
+    a.flame_height, a.wildness, a.flame_density, a.flicker_speed = 1.5, 2.0, 3.0, 2.0
+    after = _step(domain)
+    g0, g1 = before.settings.glimmers, after.settings.glimmers
+    assert g1.chain_step == pytest.approx(0.15)
+    assert after.settings.field.noise_amplitude == pytest.approx(2 * before.settings.field.noise_amplitude)
+    assert g1.length_interval == pytest.approx(tuple(x / 2 for x in g0.length_interval))
+    assert after.emissions == pytest.approx([3 * e for e in before.emissions])
+    a.temperature = 1.5
+    reader = SceneReader(bpy.context.scene, bpy.context.view_layer, domain)
+    t_old, t_young = settings.density.temperature_old, settings.density.temperature_young
+    assert reader.density_settings().temperature_range == pytest.approx((1.5 * t_old, 1.5 * t_young))
+
+
+def test_the_controls_are_animatable_and_read_at_each_frame(domain):
+    a = domain.fire.domain.artist
+    for name in CONTROLS:
+        assert a.bl_rna.properties[name].is_animatable, name
+    a.flame_height = 1.0
+    a.keyframe_insert("flame_height", frame=1)
+    a.flame_height = 2.0
+    a.keyframe_insert("flame_height", frame=10)
+    scene = bpy.context.scene
+    steps = []
+    for frame in (1, 10):
+        scene.frame_set(frame)
+        steps.append(_step(domain).settings.glimmers.chain_step)
+    assert steps[1] == pytest.approx(2 * steps[0])
+
+
+def test_loading_a_settings_preset_sets_the_artist_controls(domain):
+    domain.fire.domain.artist.wildness = 3.0
+    settings_presets.load_preset(bpy.context, domain, settings_presets.shipped_preset_path("Campfire"))
+    assert domain.fire.domain.artist.wildness == 1.0
+
+
+def _flame(domain, openvdb, frames=(12, 15, 18)):
+    """(the flames' 95th-percentile height above the domain's bottom, the flame summed) over some frames."""
+    heights, totals = [], []
+    bottom = domain.matrix_world.translation.z - domain.scale.z
+    for frame in frames:
+        points, flame = world_density(openvdb, frame_path(domain, frame), domain, "flame")
+        lit = flame > 0.1
+        heights.append(np.percentile(points[lit, 2], 95) - bottom)
+        totals.append(flame.sum())
+    return float(np.mean(heights)), float(np.mean(totals))
+
+
+def test_a_taller_flame_height_and_a_denser_fire_bake_as_they_say(domain, openvdb):
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    height, total = _flame(domain, openvdb)
+    domain.fire.domain.artist.flame_height = 1.6
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    taller, _ = _flame(domain, openvdb)
+    domain.fire.domain.artist.flame_height = 1.0
+    domain.fire.domain.artist.flame_density = 2.5
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    _, denser = _flame(domain, openvdb)
+    print(f"flame height {height:.3f} → {taller:.3f} m; flame summed {total:.0f} → {denser:.0f}")
+    assert taller > 1.2 * height
+    assert denser > 1.3 * total
