@@ -12,6 +12,18 @@ from ..content.preset_scenes import PRESET_FIRES
 from .sidebar import FLOW_PRIMITIVE_BUTTONS
 
 FLOW_MENU_TEXT = {"SOURCE": "Fire Source", "SINK": "Fire Sink", "VORTEX": "Fire Vortex"}
+PRESET_FIRE_ICONS = {
+    "CANDLE": "LIGHT_POINT",
+    "TORCH": "LIGHT_SPOT",
+    "CAMPFIRE": "PARTICLES",
+    "BURNING_RING": "MESH_CIRCLE",
+    "MOVING_TORCH": "ANIM",
+    "TEMPEST": "FORCE_WIND",
+    "OVERHANG": "MESH_CUBE",
+}
+"""Each preset fire's icon in Add › Fire (the flow primitives have their own: sidebar.FLOW_PRIMITIVE_BUTTONS)."""
+PRESET_FIRE_ICON = "OUTLINER_OB_FORCE_FIELD"
+"""The icon of a preset fire not in PRESET_FIRE_ICONS."""
 
 
 def draw_flow_primitives(layout):
@@ -27,7 +39,8 @@ class FIRE_MT_add_preset_fire(bpy.types.Menu):
         layout = self.layout
         layout.operator_context = "EXEC_REGION_WIN"
         for preset in PRESET_FIRES:
-            layout.operator("fire.add_preset_fire", text=preset.label).preset = preset.key
+            icon = PRESET_FIRE_ICONS.get(preset.key, PRESET_FIRE_ICON)
+            layout.operator("fire.add_preset_fire", text=preset.label, icon=icon).preset = preset.key
         layout.separator()
         draw_flow_primitives(layout)
 

@@ -18,6 +18,14 @@ from ..scene.units import metres_per_unit
 from ..scene.words import iface
 from .presets import FIRE_PT_domain_presets
 
+ROLE_OBJECT_TYPES = {"DOMAIN": "VOLUME", "EMITTER": "MESH", "FLOW": "EMPTY"}
+"""The object type each fire role takes (Physics › Fire offers an object only its own)."""
+UNBURNABLE_TYPES = {"CURVE", "SURFACE", "FONT", "META", "POINTCLOUD", "CURVES"}
+"""Types with a surface that cannot burn yet: their Fire panel says how to make them burn (convert to a mesh)."""
+FIRE_OBJECT_TYPES = set(ROLE_OBJECT_TYPES.values()) | UNBURNABLE_TYPES
+"""The object types the Fire panel shows for (not cameras, lights, armatures…, as Blender's physics panels)."""
+ROLE_ICONS = {"DOMAIN": "VOLUME_DATA", "EMITTER": "MESH_DATA", "FLOW": "FORCE_FORCE"}
+
 
 class FirePhysicsPanel:
     bl_space_type = "PROPERTIES"
@@ -29,7 +37,7 @@ class FirePhysicsPanel:
     @classmethod
     def poll(cls, context):
         ob = context.object
-        if ob is None:
+        if ob is None or ob.type not in FIRE_OBJECT_TYPES:
             return False
         return cls.role is None or ob.fire.role == cls.role
 
@@ -66,6 +74,13 @@ def draw_substeps_note(layout, domain, scene):
         )
 
 
+def draw_needs(layout, active: bool, text: str):
+    """Grey out what follows when the switch it needs is off (``active``), and say which switch that is."""
+    layout.active = active
+    if not active:
+        layout.label(text=text, icon="INFO")
+
+
 def draw_range(layout, group, low, high, text=None):
     col = layout.column(align=True)
     col.prop(group, low, text=text)
@@ -77,22 +92,9 @@ class FIRE_PT_fire(FirePhysicsPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        layout.use_property_split = True
         ob = context.object
         layout.enabled = self.settings_enabled(context)
-        layout.prop(ob.fire, "role")
-        role = ob.fire.role
-        wanted = {"DOMAIN": {"VOLUME"}, "EMITTER": {"MESH"}, "FLOW": None}.get(role)
-        if wanted and ob.type not in wanted:
-            box = layout.box()
-            box.alert = True
-            box.label(
-                text={
-                    "DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
-                    "EMITTER": "Only mesh objects can burn",
-                }[role],
-                icon="ERROR",
-            )
+        draw_role_buttons(layout, ob)
         if has_collision(ob):
             layout.label(text="An obstacle to the fire (its Collision physics)", icon="MOD_PHYSICS")
         if ob.field is not None and ob.field.type != "NONE":
@@ -101,6 +103,42 @@ class FIRE_PT_fire(FirePhysicsPanel, bpy.types.Panel):
                 layout.label(text="This force field acts on the fire", icon="FORCE_WIND")
             else:
                 layout.label(text=iface("Ignored by the fire: {reason}", reason=reason), translate=False, icon="INFO")
+
+
+def draw_role_buttons(layout, ob):
+    """As Blender's physics buttons: the role this object's type can take, a button that turns it on, and once
+    on, its name with an X that turns it off (the Fire Type set back to None)."""
+    role = ob.fire.role
+    if role != "NONE":
+        row = layout.row(align=True)
+        row.label(text=ob.fire.bl_rna.properties["role"].enum_items[role].name, icon=ROLE_ICONS[role])
+        row.prop_enum(ob.fire, "role", "NONE", text="", icon="X")
+        if ob.type != ROLE_OBJECT_TYPES[role]:
+            box = layout.box()
+            box.alert = True
+            box.label(
+                text={
+                    "DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
+                    "EMITTER": "Only mesh objects can burn",
+                    "FLOW": "A flow primitive must be an Empty",
+                }[role],
+                icon="ERROR",
+            )
+        return
+    roles = [r for r, kind in ROLE_OBJECT_TYPES.items() if kind == ob.type]
+    if not roles:
+        layout.label(
+            text=iface(
+                "A {kind} object cannot burn: convert it to a mesh (Object › Convert › Mesh)",
+                kind=ob.type.replace("_", " ").title(),
+            ),
+            translate=False,
+            icon="INFO",
+        )
+        return
+    for r in roles:
+        layout.prop_enum(ob.fire, "role", r, icon=ROLE_ICONS[r])
+    layout.label(text="A Volume is a fire's domain, a mesh burns, an Empty pushes the flames", icon="INFO")
 
 
 # --------------------------------------------------------------------------------------------- domain
@@ -115,6 +153,8 @@ class FIRE_PT_domain(FirePhysicsPanel, bpy.types.Panel):
     def draw(self, context):
         layout = self.settings_layout(context)
         d = context.object.fire.domain
+        draw_artist_controls(layout, d)
+        layout.separator()
         layout.prop(d, "resolution")
         col = layout.column()
         col.prop(d, "use_scene_frame_range")
@@ -128,9 +168,32 @@ class FIRE_PT_domain(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(d, "show_domain_box")
 
 
+def draw_artist_controls(layout, d):
+    """The artist's controls (factors on the paper's parameters under Advanced: core/artist_controls.py)."""
+    a = d.artist
+    col = layout.column(align=True)
+    col.prop(a, "flame_height")
+    col.prop(a, "wildness")
+    col.prop(a, "flame_density")
+    col = layout.column(align=True)
+    col.prop(d.smoke, "amount", text="Smoke")
+    col.prop(a, "temperature")
+    col.prop(a, "flicker_speed")
+
+
+class FIRE_PT_domain_advanced(DomainSubPanel, bpy.types.Panel):
+    """The paper's parameters, which the artist's controls of the Domain panel multiply."""
+
+    bl_label = "Advanced"
+    bl_parent_id = "FIRE_PT_fire"
+
+    def draw(self, _context):
+        self.layout.label(text="The model's own parameters: the Domain panel's controls multiply them", icon="INFO")
+
+
 class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
     bl_label = "Fire Size"
-    bl_parent_id = "FIRE_PT_domain"
+    bl_parent_id = "FIRE_PT_domain_advanced"
     role = "DOMAIN"
 
     def draw(self, context):
@@ -140,10 +203,10 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(size, "mode")
         sub = layout.column()
         sub.active = size.mode == "FLAME_HEIGHT"
-        sub.prop(size, "flame_height")
+        sub.prop(size, "flame_height", text="Asked Height")
         col = layout.column(align=True)
         col.prop(size, "reference_diameter")
-        col.prop(size, "reference_flame_height", text="Flame Height")
+        col.prop(size, "reference_flame_height", text="Reference Height")
         p = d.puffing
         col = layout.column(align=True)
         col.prop(p, "strength")
@@ -153,7 +216,7 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
 
 class FIRE_PT_domain_puffing(DomainSubPanel, bpy.types.Panel):
     bl_label = "Puffing Rings"
-    bl_parent_id = "FIRE_PT_domain_size"
+    bl_parent_id = "FIRE_PT_domain_advanced"
 
     def draw(self, context):
         layout = self.settings_layout(context)
@@ -164,7 +227,7 @@ class FIRE_PT_domain_puffing(DomainSubPanel, bpy.types.Panel):
 
 class FIRE_PT_domain_glimmers(DomainSubPanel, bpy.types.Panel):
     bl_label = "Glimmers"
-    bl_parent_id = "FIRE_PT_domain"
+    bl_parent_id = "FIRE_PT_domain_advanced"
 
     def draw(self, context):
         layout = self.settings_layout(context)
@@ -182,7 +245,7 @@ class FIRE_PT_domain_glimmers(DomainSubPanel, bpy.types.Panel):
 
 class FIRE_PT_domain_field(FirePhysicsPanel, bpy.types.Panel):
     bl_label = "Flow"
-    bl_parent_id = "FIRE_PT_domain"
+    bl_parent_id = "FIRE_PT_domain_advanced"
     role = "DOMAIN"
 
     def draw(self, context):
@@ -200,7 +263,7 @@ class FIRE_PT_domain_field(FirePhysicsPanel, bpy.types.Panel):
 
 class FIRE_PT_domain_vortices(DomainSubPanel, bpy.types.Panel):
     bl_label = "Vortex Particles"
-    bl_parent_id = "FIRE_PT_domain"
+    bl_parent_id = "FIRE_PT_domain_advanced"
 
     def draw(self, context):
         layout = self.settings_layout(context)
@@ -282,7 +345,7 @@ class FIRE_PT_domain_field_weights(DomainSubPanel, bpy.types.Panel):
 
 class FIRE_PT_domain_density(DomainSubPanel, bpy.types.Panel):
     bl_label = "Density"
-    bl_parent_id = "FIRE_PT_domain"
+    bl_parent_id = "FIRE_PT_domain_advanced"
 
     def draw(self, context):
         layout = self.settings_layout(context)
@@ -293,7 +356,10 @@ class FIRE_PT_domain_density(DomainSubPanel, bpy.types.Panel):
         layout.prop(d, "sigma_growth")
         layout.prop(d, "amplitude")
         layout.prop(d, "amplitude_fade")
-        draw_range(layout, d, "temperature_old", "temperature_young")
+        col = layout.column()
+        reads = material.reads_temperature(material.domain_material(context.object))
+        draw_needs(col, reads, "Temperature Old / Young need Blackbody or a Blue Base (Look)")
+        draw_range(col, d, "temperature_old", "temperature_young")
         layout.prop(d, "age_along_chain")
         layout.prop(d, "voxel_filter")
         layout.prop(d, "detail")
@@ -301,14 +367,13 @@ class FIRE_PT_domain_density(DomainSubPanel, bpy.types.Panel):
 
 class FIRE_PT_domain_smoke(DomainSubPanel, bpy.types.Panel):
     bl_label = "Smoke"
-    bl_parent_id = "FIRE_PT_domain"
+    bl_parent_id = "FIRE_PT_domain_advanced"
 
     def draw(self, context):
         layout = self.settings_layout(context)
         sm = context.object.fire.domain.smoke
-        layout.prop(sm, "amount")
         col = layout.column()
-        col.active = sm.amount > 0
+        draw_needs(col, sm.amount > 0, "These shape the smoke: raise Smoke (Domain panel) first")
         draw_range(col, sm, "lifetime_min", "lifetime_max")
         col.prop(sm, "rise")
         col.prop(sm, "cooling_time")
@@ -328,7 +393,7 @@ class FIRE_PT_domain_embers(DomainSubPanel, bpy.types.Panel):
         em = domain.embers
         layout.prop(em, "rate", text="Embers per Second")
         col = layout.column()
-        col.active = em.rate > 0
+        draw_needs(col, em.rate > 0, "These shape the embers: raise Embers per Second first")
         draw_range(col, em, "lifetime_min", "lifetime_max")
         col.prop(em, "kick")
         col.prop(em, "drag_time")
@@ -491,8 +556,11 @@ class FIRE_PT_look(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(nodes[material.DENSITY_NODE].inputs[1], "default_value", text="Opacity")
         if material.BLUE_BASE_NODE in nodes and material.BLUE_HEIGHT_NODE in nodes:
             col = layout.column(align=True)
-            col.prop(nodes[material.BLUE_BASE_NODE], "object", text="Blue Base")
-            col.prop(nodes[material.BLUE_HEIGHT_NODE].inputs["To Max"], "default_value", text="Blue")
+            base = nodes[material.BLUE_BASE_NODE]
+            col.prop(base, "object", text="Blue Base")
+            sub = col.column(align=True)
+            draw_needs(sub, base.object is not None, "Blue needs a Blue Base object (e.g. a candle's wick)")
+            sub.prop(nodes[material.BLUE_HEIGHT_NODE].inputs["To Max"], "default_value", text="Blue")
         if material.VOLUME_NODE in nodes:
             volume = nodes[material.VOLUME_NODE]
             layout.prop(volume.inputs["Color"], "default_value", text="Scatter Colour")
@@ -636,20 +704,21 @@ class FIRE_PT_flow(FirePhysicsPanel, bpy.types.Panel):
 classes = (
     FIRE_PT_fire,
     FIRE_PT_domain,
-    FIRE_PT_domain_size,
-    FIRE_PT_domain_puffing,
-    FIRE_PT_domain_glimmers,
-    FIRE_PT_domain_field,
-    FIRE_PT_domain_vortices,
     FIRE_PT_domain_obstacles,
     FIRE_PT_domain_field_weights,
-    FIRE_PT_domain_density,
-    FIRE_PT_domain_smoke,
     FIRE_PT_domain_embers,
     FIRE_PT_bake,
     FIRE_PT_bake_cache,
     FIRE_PT_look,
     FIRE_PT_lights,
+    FIRE_PT_domain_advanced,  # the paper's parameters, closed: the Domain panel's controls multiply them
+    FIRE_PT_domain_size,
+    FIRE_PT_domain_puffing,
+    FIRE_PT_domain_glimmers,
+    FIRE_PT_domain_field,
+    FIRE_PT_domain_vortices,
+    FIRE_PT_domain_density,
+    FIRE_PT_domain_smoke,
     FIRE_PT_emitter,
     FIRE_PT_emitter_maps,
     FIRE_PT_flow,

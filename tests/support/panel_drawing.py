@@ -9,6 +9,34 @@ from blender_fire_addon import panels
 from tests.support.recording_layout import RecordingLayout
 
 
+def panel_depth(cls) -> int:
+    """How many panels ``cls`` is nested in (0: a top-level panel), by its bl_parent_id chain."""
+    by_name = {c.__name__: c for c in panels.classes}
+    depth = 0
+    while getattr(cls, "bl_parent_id", ""):
+        cls, depth = by_name[cls.bl_parent_id], depth + 1
+    return depth
+
+
+def draw_each(obj) -> dict:
+    """Each Physics panel whose poll accepts ``obj`` drawn alone: {panel class name: what it showed}."""
+    context = SimpleNamespace(object=obj, active_object=obj, scene=bpy.context.scene)
+    drawn = {}
+    for cls in panels.classes:
+        if getattr(cls, "bl_space_type", "") != "PROPERTIES" or cls.bl_region_type == "HEADER":
+            continue
+        if not cls.poll(context):
+            continue
+        record = {}
+        layout = RecordingLayout(record)
+        panel = SimpleNamespace(layout=layout, settings_enabled=getattr(cls, "settings_enabled", None))
+        if hasattr(cls, "settings_layout"):
+            panel.settings_layout = cls.settings_layout.__get__(panel)
+        cls.draw(panel, context)
+        drawn[cls.__name__] = record
+    return drawn
+
+
 def draw_all(obj):
     """Draw every Physics panel whose poll accepts ``obj`` (and the sidebar); what they showed."""
     context = SimpleNamespace(object=obj, active_object=obj, scene=bpy.context.scene)

@@ -20,6 +20,7 @@ class RecordingLayout:
     def _sub(self, *args, **kwargs):
         sub = RecordingLayout(self.record)
         sub.enabled = self.enabled
+        sub.active = self.active
         self.record.setdefault("layouts", []).append(sub)
         return sub
 
@@ -28,6 +29,16 @@ class RecordingLayout:
     def prop(self, data, name, **kwargs):
         assert name in data.bl_rna.properties, f"{type(data).__name__} has no property {name!r}"
         self.record.setdefault("props", []).append((name, self.enabled))
+        shown = kwargs.get("text")
+        if shown is None:  # no text (or None): Blender shows the property's name
+            shown = data.bl_rna.properties[name].name
+        self.record.setdefault("shown", []).append((shown, name, self.active))
+
+    def prop_enum(self, data, name, value, **kwargs):
+        prop = data.bl_rna.properties[name]
+        assert value in prop.enum_items, f"{name} has no item {value!r}"
+        self.record.setdefault("props", []).append((name, self.enabled))
+        self.record.setdefault("enum_buttons", []).append((name, value))
 
     def prop_search(self, data, name, search_data, search_name, **kwargs):
         assert name in data.bl_rna.properties and search_name in search_data.bl_rna.properties
