@@ -1,5 +1,7 @@
-"""A new fire domain around emitters, ready to bake: the Volume object with its role and cache folder, the
-fire material, and its lights (used by Quick Fire and the preset fires)."""
+"""A new fire domain around emitters, ready to bake: the Volume object with its role and cache folder and the
+fire material (used by Quick Fire and the preset fires). Its lights are made when it is first baked
+(``light_rig.keyframe_lights``), as Quick Smoke adds only a domain: a scene set on fire keeps its own lights until
+then. A preset fire, a whole small set, makes them at once (``update_lights``)."""
 
 import bpy
 
@@ -22,7 +24,6 @@ def new_domain(context, collection, name, location, scale, emitters):
     for ob in emitters:
         ob.fire.role = "EMITTER"
         ob.fire.emitter.domain = domain
-    update_lights(context, domain, emitters)
     return domain
 
 

@@ -9,7 +9,7 @@ from blender_fire_addon.content import light_rig, material
 from blender_fire_addon.core import FireSizeSettings, bounds_diameter, expected_flame_height
 from blender_fire_addon.operators.quick_fire import ROOM_ABOVE, ROOM_BELOW, ROOM_ROUND
 from blender_fire_addon.scene.domains import domain_bounds
-from tests.support.blender_scenes import add_plane, add_sphere, select_only
+from tests.support.blender_scenes import add_plane, add_sphere, bake, select_only
 
 
 def _check_domain(domain, emitters):
@@ -40,6 +40,11 @@ def _check_domain(domain, emitters):
     }
     # The material's density is per world metre, and the fire lights the set through its lights only.
     assert domain.data.render.space == "WORLD" and not domain.visible_diffuse and not domain.visible_shadow
+    # No lights until the fire is baked (as Quick Smoke adds only a domain): the bake makes them.
+    assert light_rig.light_collection(domain) is None
+    settings = domain.fire.domain
+    settings.resolution, settings.use_scene_frame_range, settings.frame_start, settings.frame_end = 16, False, 1, 2
+    bake(domain)
     lights = light_rig.light_collection(domain)
     assert lights is not None and len(lights.objects) == 12
     assert all(ob.type == "LIGHT" and ob.data.type == "POINT" for ob in lights.objects)
@@ -175,3 +180,28 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     assert lights.cells == LightTableSettings().cells
     assert lights.strength == LightTableSettings().strength == 1  # as bright as the material glows
     assert lights.jitter == pytest.approx(LightTableSettings().jitter)
+
+
+def test_quick_fire_leaves_the_scenes_lights_as_they_are_until_the_bake(empty_scene, cache_dir):
+    """Blender's default scene: a cube and a light. Quick Fire adds a domain and no light; the bake adds the
+    fire's lights, in their own collection."""
+    scene = bpy.context.scene
+    lamp = bpy.data.objects.new("Light", bpy.data.lights.new("Light", "POINT"))
+    scene.collection.objects.link(lamp)
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+
+    def light_count():
+        return sum(ob.type == "LIGHT" for ob in scene.objects)
+
+    before, collections = light_count(), len(bpy.data.collections)
+    select_only(cube)
+    assert bpy.ops.fire.quick_fire() == {"FINISHED"}
+    domain = bpy.context.active_object
+    assert light_count() == before and len(bpy.data.collections) == collections
+    settings = domain.fire.domain
+    settings.cache_directory, settings.resolution = str(cache_dir), 16
+    settings.use_scene_frame_range, settings.frame_start, settings.frame_end = False, 1, 2
+    bake(domain)
+    assert light_count() == before + 12
+    assert light_rig.light_collection(domain).name == "Fire Lights"
