@@ -3,6 +3,7 @@ from mathutils import Vector
 
 from ..content import domain as domain_setup
 from ..core import FireSizeSettings, bounds_diameter, expected_flame_height
+from ..scene.camera_view import camera_warnings
 from ..scene.domains import moving_sweep
 from ..scene.units import SceneUnits
 from ..scene.words import report
@@ -109,4 +110,6 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         if skipped:
             names = ", ".join(f'"{ob.name}"' for ob in skipped[:4]) + (" …" if len(skipped) > 4 else "")
             self.report({"WARNING"}, report("Only meshes with faces can burn; skipped {names}", names=names))
+        for warning in camera_warnings(context.scene, domain):
+            self.report({"WARNING"}, warning)
         return {"FINISHED"}

@@ -9,6 +9,7 @@ from ..content import light_rig, material
 from ..core.settings import substeps_for
 from ..scene import paths
 from ..scene.bake_digest import bake_digest
+from ..scene.camera_view import camera_warnings
 from ..scene.domains import linked_domain
 from ..scene.engine_settings import WEIGHT_NAMES
 from ..scene.force_fields import field_objects, ignored_fields, why_ignored
@@ -153,6 +154,7 @@ class FIRE_PT_domain(FirePhysicsPanel, bpy.types.Panel):
     def draw(self, context):
         layout = self.settings_layout(context)
         d = context.object.fire.domain
+        draw_camera_warnings(layout, context.scene, context.object)
         draw_artist_controls(layout, d)
         layout.separator()
         layout.prop(d, "resolution")
@@ -166,6 +168,16 @@ class FIRE_PT_domain(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(d, "seed")
         layout.prop(d, "max_glimmers")
         layout.prop(d, "show_domain_box")
+
+
+def draw_camera_warnings(layout, scene, domain):
+    """Say when the scene's camera cannot see the fire (too small, cut by its Clip Start: scene.camera_view)."""
+    warnings = camera_warnings(scene, domain, words=iface)
+    if warnings:
+        box = layout.box()
+        box.alert = True
+        for text in warnings:
+            box.label(text=text, translate=False, icon="CAMERA_DATA")
 
 
 def draw_artist_controls(layout, d):
