@@ -11,6 +11,7 @@ from ..scene import paths
 from ..scene.bake_digest import bake_digest
 from ..scene.camera_view import camera_warnings
 from ..scene.domains import linked_domain
+from ..scene.emission_shown import emitter_now
 from ..scene.engine_settings import WEIGHT_NAMES
 from ..scene.force_fields import field_objects, ignored_fields, why_ignored
 from ..scene.obstacles import has_collision, obstacle_objects
@@ -626,10 +627,29 @@ class FIRE_PT_emitter(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(e, "domain")
         layout.prop(e, "emission")
         layout.prop(e, "volume_glimmer_rate" if e.emission == "VOLUME" else "glimmer_rate")
+        draw_emission_now(layout, context.scene, context.object)
         layout.prop(e, "fuel_strength")
         col = layout.column(align=True)
         col.prop(e, "ignition_time")
         col.prop(e, "burn_duration")
+
+
+def draw_emission_now(layout, scene, emitter):
+    """What the emitter's rate, set for the reference fire, makes in this fire (scene.emission_shown)."""
+    now = emitter_now(scene, emitter)
+    if now is None:
+        return
+    total, rate, k = now
+    per = "m³" if emitter.fire.emitter.emission == "VOLUME" else "m²"
+    text = iface(
+        "In this fire ({k}× its reference): {rate} per {per} and second", k=f"{k:.3g}", rate=f"{rate:.4g}", per=per
+    )
+    col = layout.column(align=True)
+    col.label(text=text, translate=False, icon="INFO")
+    if total is not None:
+        col.label(
+            text=iface("About {total} glimmers a second while it all burns", total=f"{total:.4g}"), translate=False
+        )
 
 
 class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
