@@ -20,11 +20,11 @@ from ..scene.units import metres_per_unit
 from ..scene.words import iface
 from .presets import FIRE_PT_domain_presets
 
-ROLE_OBJECT_TYPES = {"DOMAIN": "VOLUME", "EMITTER": "MESH", "FLOW": "EMPTY"}
-"""The object type each fire role takes (Physics › Fire offers an object only its own)."""
+ROLE_OBJECT_TYPES = {"DOMAIN": {"VOLUME"}, "EMITTER": {"MESH"}, "FLOW": {"EMPTY"}}
+"""The object types each fire role takes (Physics › Fire offers an object only its own; a new role goes here)."""
 UNBURNABLE_TYPES = {"CURVE", "SURFACE", "FONT", "META", "POINTCLOUD", "CURVES"}
 """Types with a surface that cannot burn yet: their Fire panel says how to make them burn (convert to a mesh)."""
-FIRE_OBJECT_TYPES = set(ROLE_OBJECT_TYPES.values()) | UNBURNABLE_TYPES
+FIRE_OBJECT_TYPES = set().union(*ROLE_OBJECT_TYPES.values()) | UNBURNABLE_TYPES
 """The object types the Fire panel shows for (not cameras, lights, armatures…, as Blender's physics panels)."""
 ROLE_ICONS = {"DOMAIN": "VOLUME_DATA", "EMITTER": "MESH_DATA", "FLOW": "FORCE_FORCE"}
 
@@ -113,9 +113,9 @@ def draw_role_buttons(layout, ob):
     role = ob.fire.role
     if role != "NONE":
         row = layout.row(align=True)
-        row.label(text=ob.fire.bl_rna.properties["role"].enum_items[role].name, icon=ROLE_ICONS[role])
+        row.label(text=ob.fire.bl_rna.properties["role"].enum_items[role].name, icon=ROLE_ICONS.get(role, "NONE"))
         row.prop_enum(ob.fire, "role", "NONE", text="", icon="X")
-        if ob.type != ROLE_OBJECT_TYPES[role]:
+        if ob.type not in ROLE_OBJECT_TYPES.get(role, {ob.type}):
             box = layout.box()
             box.alert = True
             box.label(
@@ -123,11 +123,11 @@ def draw_role_buttons(layout, ob):
                     "DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
                     "EMITTER": "Only mesh objects can burn",
                     "FLOW": "A flow primitive must be an Empty",
-                }[role],
+                }.get(role, "This object cannot take this role"),
                 icon="ERROR",
             )
         return
-    roles = [r for r, kind in ROLE_OBJECT_TYPES.items() if kind == ob.type]
+    roles = [r for r, kinds in ROLE_OBJECT_TYPES.items() if ob.type in kinds]
     if not roles:
         layout.label(
             text=iface(
@@ -139,7 +139,7 @@ def draw_role_buttons(layout, ob):
         )
         return
     for r in roles:
-        layout.prop_enum(ob.fire, "role", r, icon=ROLE_ICONS[r])
+        layout.prop_enum(ob.fire, "role", r, icon=ROLE_ICONS.get(r, "NONE"))
     layout.label(text="A Volume is a fire's domain, a mesh burns, an Empty pushes the flames", icon="INFO")
 
 
