@@ -119,3 +119,65 @@ def test_the_emitter_panel_counts_the_glimmers_of_this_fire_as_the_engine_makes_
     assert per_second == pytest.approx(total, rel=0.1)
     drawn = " ".join(draw_each(sphere)["FIRE_PT_emitter"]["labels"])
     assert "glimmers a second" in drawn and f"{k:.3g}×" in drawn
+
+
+FRAMES_MEASURED = tuple(range(12, 19))
+
+
+def _frames(domain, openvdb, name="flame"):
+    return [world_density(openvdb, frame_path(domain, f), domain, name) for f in FRAMES_MEASURED]
+
+
+def _sideways_spread(frames) -> float:
+    """The flame-weighted RMS horizontal distance from the fire's axis (its mean centre over the frames)."""
+    points = np.concatenate([p for p, _ in frames])
+    weights = np.concatenate([v for _, v in frames])
+    centre = np.average(points[:, :2], axis=0, weights=weights)
+    return float(np.sqrt(np.average(((points[:, :2] - centre) ** 2).sum(axis=1), weights=weights)))
+
+
+def _mean_glow(frames) -> float:
+    values = np.concatenate([v for _, v in frames])
+    return float(values[values > 0.02].mean())
+
+
+def _change_per_frame(frames, voxel: float) -> float:
+    """Σ|flame(t+1) − flame(t)| / Σ flame over consecutive frames: how much the fire changes from frame to frame."""
+    changed, total = 0.0, 0.0
+    grids = [dict(zip(map(tuple, np.round(p / voxel).astype(int)), v, strict=True)) for p, v in frames]
+    for before, after in zip(grids, grids[1:], strict=False):
+        keys = before.keys() | after.keys()
+        changed += sum(abs(after.get(k, 0.0) - before.get(k, 0.0)) for k in keys)
+        total += sum(before.values())
+    return changed / total
+
+
+def test_wildness_temperature_flicker_speed_and_smoke_bake_as_they_say(domain, openvdb):
+    settings = domain.fire.domain
+    voxel = 2 * max(domain.scale) / settings.resolution
+    baked = {}
+    for name, path, value in (
+        ("default", None, None),
+        ("wild", "wildness", 2.5),
+        ("hot", "temperature", 1.5),
+        ("quick", "flicker_speed", 2.5),
+    ):
+        if path is not None:
+            setattr(settings.artist, path, value)
+        assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+        baked[name] = _frames(domain, openvdb)
+        if path is not None:
+            setattr(settings.artist, path, 1.0)
+    settings.smoke.amount = 1.0
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+    smoke = sum(v.sum() for _, v in _frames(domain, openvdb, "density"))
+    spread = {k: _sideways_spread(baked[k]) for k in ("default", "wild")}
+    glow = {k: _mean_glow(baked[k]) for k in ("default", "hot")}
+    change = {k: _change_per_frame(baked[k], voxel) for k in ("default", "wild", "quick")}
+    print(f"sideways spread {spread}, mean glow {glow}, change per frame {change}, smoke {smoke:.1f}")
+    # Wilder: the flames reach further sideways and churn more from frame to frame (a 0.6 m sphere's fire, whose
+    # width the sphere mostly sets).
+    assert spread["wild"] > 1.06 * spread["default"] and change["wild"] > 1.2 * change["default"]
+    assert glow["hot"] > 1.15 * glow["default"]
+    assert change["quick"] > 1.2 * change["default"]
+    assert smoke > 0  # Quick Fire's 0 makes none (its frames hold no smoke grid at all)
