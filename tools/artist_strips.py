@@ -2,11 +2,13 @@
 low, at its default and high, the rest as they are. Flicker Speed's strip shows two frames a twelfth of a second
 apart at each value (a still cannot show a speed: the faster fire changes more between them).
 
-    .venv/bin/python -m tools.artist_strips      (from the repository root; a few minutes on two cores)
+    .venv/bin/python -m tools.artist_strips [--only flicker_speed …]   (from the repository root; about 20
+    minutes on two shared cores)
 
 Real bakes and Cycles renders, staged by tools/fire_render.py (Blender's default view), like field_pictures.py.
 """
 
+import argparse
 import os
 import pathlib
 import tempfile
@@ -78,6 +80,9 @@ def _render(scratch, name, path, value, frames):
 
 
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="+", choices=[stem for stem, *_ in STRIPS], help="render only these strips")
+    only = parser.parse_args().only
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_pictures_user_"))
     from tools.images import save_png
 
@@ -86,6 +91,8 @@ def main():
             scratch = pathlib.Path(scratch)
             default = None
             for stem, path, label, values in STRIPS:
+                if only and stem not in only:
+                    continue
                 flicker = stem == "flicker_speed"
                 frames = (FRAMES - FLICKER_GAP, FRAMES) if flicker else (FRAMES,)
                 panels = []

@@ -22,7 +22,9 @@ Each control, its goal, and the paper's parameters it multiplies by its factor f
   stays young further up the flame), ``density.temperature_range`` (the kelvins a Blackbody reads; the material's
   Blue Base reads the youth against the domain's own range, so a hotter fire's base is bluer).
 * **Flicker Speed** (a lazy or a nervous fire): ``glimmers.length_interval`` ÷ f, ``field.noise_rate``,
-  ``puffing.frequency``, ``vortices.wander_rate``.
+  ``puffing.frequency``, ``vortices.wander_rate``; and the emitters' glimmer rates × f: a glimmer lives a number
+  of growth intervals, so quicker glimmers live 1/f as long, and f times as many are born to keep as many alive
+  (the same fire, only quicker, not a thinner one).
 
 Smoke, the sixth control in the panel, is the smoke's amount itself (``SmokeSettings.amount``: 0 none, 1 a sooty
 wood fire's plume): it needs no mapping, and a factor on a Quick Fire's 0 would do nothing.
@@ -113,5 +115,6 @@ def density_settings(density: DensitySettings, controls: ArtistControls) -> Dens
 
 
 def emission_factor(controls: ArtistControls) -> float:
-    """The factor on every emitter's glimmer rate (Flame Density)."""
-    return controls.flame_density
+    """The factor on every emitter's glimmer rate: Flame Density, times Flicker Speed (which shortens the glimmers'
+    lives by as much: the module's table)."""
+    return controls.flame_density * controls.flicker_speed

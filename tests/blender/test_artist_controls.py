@@ -35,7 +35,7 @@ def test_the_controls_multiply_the_papers_parameters_as_they_are_under_advanced(
     assert g1.chain_step == pytest.approx(0.15)
     assert after.settings.field.noise_amplitude == pytest.approx(2 * before.settings.field.noise_amplitude)
     assert g1.length_interval == pytest.approx(tuple(x / 2 for x in g0.length_interval))
-    assert after.emissions == pytest.approx([3 * e for e in before.emissions])
+    assert after.emissions == pytest.approx([3 * 2 * e for e in before.emissions])  # Flicker Speed keeps as many alive
     a.temperature = 1.5
     reader = SceneReader(bpy.context.scene, bpy.context.view_layer, domain)
     t_old, t_young = settings.density.temperature_old, settings.density.temperature_young

@@ -32,15 +32,15 @@ RAMP_START = 0.02
 is how far up the ramp, from dark red towards the yellow-white core, the fire's glow sits."""
 
 
-def run(controls: ArtistControls, settings: FireSettings = BASE):
+def run(controls: ArtistControls, settings: FireSettings = BASE, rate: float = RATE, steps: int = STEPS):
     """The frames of the last MEASURED steps of a 0.5 m plane burning under ``controls``."""
-    source = SurfaceSource(*shapes.plane((0.5, 0.5), (4, 4))[:2], glimmer_rate=RATE * emission_factor(controls))
+    source = SurfaceSource(*shapes.plane((0.5, 0.5), (4, 4))[:2], glimmer_rate=rate * emission_factor(controls))
     stepped = fire_settings(settings, controls)
     sim = Simulation(stepped, [source])
     frames = []
-    for i in range(STEPS):
+    for i in range(steps):
         sim.step()
-        if i >= STEPS - MEASURED:
+        if i >= steps - MEASURED:
             frames.append(sim.frame())
     return sim, frames
 
@@ -138,6 +138,13 @@ def test_flicker_speed_makes_the_glimmers_change_faster():
     rate = length_changes_per_second(default, step)
     assert length_changes_per_second(fast, step) > 1.6 * rate
     assert length_changes_per_second(slow, step) < 0.65 * rate
+    # The same fire, only quicker: about as many glimmers alive (quicker ones live shorter, more are born), once
+    # the slow fire's longer-lived glimmers have all been born (2 s).
+    alive = [
+        np.mean([len(f) for f in run(ArtistControls(flicker_speed=speed), rate=4 * RATE, steps=96)[1]])
+        for speed in (0.5, 1.0, 2.0)
+    ]
+    assert alive[0] == pytest.approx(alive[1], rel=0.2) and alive[2] == pytest.approx(alive[1], rel=0.2), alive
     faster = fire_settings(BASE, ArtistControls(flicker_speed=2.0))
     assert faster.puffing.frequency == pytest.approx(2 * BASE.puffing.frequency)
     assert faster.field.noise_rate == pytest.approx(2 * BASE.field.noise_rate)
