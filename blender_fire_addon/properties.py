@@ -46,6 +46,7 @@ from .preview import callbacks as preview_callbacks
 from .scene.domains import is_fire_domain
 from .scene.paths import default_cache_directory
 from .scene.units import SceneUnits
+from .source_properties import FireVertexMapSettings
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
@@ -1418,6 +1419,7 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         description="How strongly the whole emitter burns (a fuel map laid evenly over it): animate it to let "
         "the fire die down or flare up",
     )
+    vertex_maps: PointerProperty(type=FireVertexMapSettings, name="Fuel and Propagation from the Mesh")
 
 
 # ------------------------------------------------------------------------------------------ flow primitive
@@ -1523,6 +1525,7 @@ classes = (
     FireFieldWeights,
     FirePreviewSettings,
     FireDomainSettings,
+    FireVertexMapSettings,
     FireEmitterSettings,
     FireFlowSettings,
     FireObjectSettings,

@@ -33,6 +33,7 @@ from .validation import (
     check_range,
     state_array,
 )
+from .vertex_maps import VertexMaps
 
 
 @dataclass
@@ -253,6 +254,8 @@ class _EmitterBase:
         for name in ("uvs", "vertex_weights"):
             if getattr(self, name, None) is not None:
                 content[name] = plain(getattr(self, name))
+        if getattr(self, "vertex_maps", None) is not None:
+            content.update({f"vertex_maps/{k}": v for k, v in self.vertex_maps.describe().items()})
         return content
 
     def expected_count(self, time, time_step, scale=1.0) -> float:
@@ -358,6 +361,7 @@ class SurfaceSource(_EmitterBase):
         if (self.fuel_map is not None or self.propagation_map is not None) and self.uvs is None:
             raise FireSettingsError(f"{name}: a fuel or propagation map needs UV coordinates")
         self.vertex_weights = vertex_weights
+        self.vertex_maps = None  # per-vertex fuel and propagation (set_vertex_maps)
         self.vertex_velocities = np.zeros_like(self.vertices)
         self._pending = None
         self.topology_changed = False
@@ -395,6 +399,12 @@ class SurfaceSource(_EmitterBase):
         if (fuel is not None or propagation is not None) and self.uvs is None:
             raise FireSettingsError(f"{self.name}: a fuel or propagation map needs UV coordinates")
         self.fuel_map, self.propagation_map = fuel, propagation
+
+    def set_vertex_maps(self, fuel=None, propagation=None):
+        """Per-vertex fuel and propagation values (None: none), e.g. a vertex group's weights read with each
+        step's mesh (core.vertex_maps); the next ``sample`` lays them over the image maps."""
+        maps = VertexMaps(fuel, propagation, self.name)
+        self.vertex_maps = None if maps.empty else maps
 
     def geometry(self) -> SourceGeometry:
         """Where the source is now: its world mesh."""
@@ -491,6 +501,9 @@ class SurfaceSource(_EmitterBase):
                 fuel = np.clip(self.fuel_map.sample(uv), 0.0, 1.0)
             if self.propagation_map is not None:
                 propagation = self.propagation_map.sample(uv)
+        if self.vertex_maps is not None:
+            self.vertex_maps.check(len(self.vertices))
+            fuel, propagation = self.vertex_maps.apply(self.triangles[tri], bary, fuel, propagation)
         keep, fuel = self._births(rng, fuel, propagation, time)
         tri, bary = tri[keep], bary[keep]
         return Emission(self.anchor_positions(tri, bary), tri.astype(np.int64), bary, fuel[keep])

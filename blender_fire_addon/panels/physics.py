@@ -16,6 +16,7 @@ from ..scene.obstacles import has_collision, obstacle_objects
 from ..scene.reader import step_seconds
 from ..scene.units import metres_per_unit
 from ..scene.words import iface
+from .emitter_sources import draw_vertex_maps
 from .presets import FIRE_PT_domain_presets
 
 
@@ -566,12 +567,13 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
             layout.template_ID(e, "propagation_image", open="image.open", text="Propagation Map")
             if ob.type == "MESH":
                 layout.prop_search(e, "uv_map", ob.data, "uv_layers", text="UV Map")
+            draw_vertex_maps(layout, ob, e)
             if any(image is not None and image.source == "SEQUENCE" for image in (e.fuel_image, e.propagation_image)):
                 col = layout.column(align=True)
                 col.prop(e, "map_frame_start")
                 col.prop(e, "map_cyclic")
             col = layout.column()
-            col.active = e.propagation_image is not None
+            col.active = e.propagation_image is not None or e.vertex_maps.propagation_from != "NONE"
             col.prop(e, "propagation_time")
         else:
             draw_map_texture(layout, e, "fuel_texture", "FUEL", "Fuel Texture")

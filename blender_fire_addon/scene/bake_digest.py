@@ -25,6 +25,7 @@ from .domains import emitters_of, flow_objects_of
 from .force_fields import field_objects
 from .obstacles import obstacle_objects
 from .units import metres_per_unit
+from .vertex_maps import vertex_map_digest_values
 
 _NOT_READ = {
     "preview",
@@ -156,6 +157,7 @@ def _add_object(digest: Digest, obj, *, mesh: bool):
         coordinates = np.empty(len(vertices) * 3, np.float32)
         vertices.foreach_get("co", coordinates)
         digest.add("vertices", coordinates).add("faces", len(obj.data.polygons))
+        digest.add("vertex maps", vertex_map_digest_values(obj))
     return animated
 
 

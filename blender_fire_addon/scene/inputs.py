@@ -69,6 +69,7 @@ class StepInput:
     lights: LightTableSettings | None = None
     grid: GridSpec | None = None  # the frame's grid: the domain's box where it is at that frame
     domain_matrix: np.ndarray | None = None  # the domain's world matrix at that frame (the file's space)
+    vertex_maps: list = field(default_factory=list)  # per source: (fuel, propagation) per vertex, or None
 
     def digest(self) -> bytes:
         """Equal for equal inputs (the preview compares frames by it)."""
@@ -78,6 +79,8 @@ class StepInput:
             digest.add(f"geometry{index}", geometry.arrays())
         for index, maps in enumerate(self.maps):
             digest.add(f"maps{index}", [m for m in maps if m is not None] if maps is not None else None)
+        for index, values in enumerate(self.vertex_maps):
+            digest.add(f"vertex_maps{index}", [v for v in values if v is not None] if values is not None else None)
         if self.vortex_geometry is not None:
             digest.add("vortex_geometry", self.vortex_geometry.arrays())
         for index, obstacle in enumerate(self.obstacles):
@@ -86,14 +89,17 @@ class StepInput:
 
 
 def apply_step(simulation, inputs: StepInput, *, geometry: bool = True):
-    """Hand the step's emissions, ignition, maps and (unless ``geometry`` is False: the caller moves the sources
-    and obstacles itself) geometry to the simulation's sources and obstacles, before ``simulation.step``."""
+    """Hand the step's emissions, ignition, maps (per vertex too) and (unless ``geometry`` is False: the caller
+    moves the sources and obstacles itself) geometry to the simulation's sources and obstacles, before
+    ``simulation.step``."""
     for index, (source, emission) in enumerate(zip(simulation.sources, inputs.emissions)):
         source.set_emission(emission)
         if inputs.ignition:
             source.set_ignition(*inputs.ignition[index])
         if inputs.maps and inputs.maps[index] is not None:
             source.set_maps(*inputs.maps[index])
+        if inputs.vertex_maps and inputs.vertex_maps[index] is not None:
+            source.set_vertex_maps(*inputs.vertex_maps[index])
         if geometry:
             inputs.geometry[index].move(source)
     if geometry and inputs.vortex_geometry is not None and simulation.vortex_source is not None:

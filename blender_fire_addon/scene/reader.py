@@ -40,6 +40,7 @@ from .obstacles import structure_key as obstacle_key
 from .problems import FireProblem, problem_from
 from .sources import emitter_geometry, emitter_ignition, emitter_reading, emitter_source, merged_surface
 from .units import SceneUnits, metres_per_unit
+from .vertex_maps import vertex_map_values
 
 
 def frames_per_second(scene) -> float:
@@ -76,6 +77,10 @@ def structure_digest(scene, domain) -> bytes:
                 e.propagation_axis,
                 e.map_frame_start,
                 e.map_cyclic,
+                tuple(
+                    getattr(e.vertex_maps, n)
+                    for n in ("fuel_from", "fuel_name", "propagation_from", "propagation_name")
+                ),
             ),
         )
     source = {
@@ -237,6 +242,7 @@ class SceneReader:
             maps=maps,
             vortex_geometry=vortex_geometry,
             obstacles=[obstacle_geometry(r, depsgraph, self.units) for r in self.obstacles],
+            vertex_maps=[vertex_map_values(r.obj, depsgraph, r.vertex_maps) for r in self.emitters],
         )
 
     def read_frame(self, inputs: StepInput, frame: int):

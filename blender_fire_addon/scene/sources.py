@@ -14,6 +14,7 @@ from .maps import image_pixels, sequence_file, sequence_numbered, sequence_pixel
 from .meshes import evaluated_mesh, matrix_array
 from .problems import FireProblem, problem_from
 from .units import METRES, SceneUnits
+from .vertex_maps import vertex_map_values, wanted_maps
 
 MAP_LABELS = ("fuel map", "propagation map")
 
@@ -68,16 +69,19 @@ class EmitterReading:
     uv_map: str | None  # UV map read with the mesh (None: no image maps, or a volume)
     maps: MapReader | None = None  # a surface's image maps
     sequences: bool = field(default=False)  # a map is an image sequence: read it at every step
+    vertex_maps: tuple = ()  # the fuel and propagation read from the mesh (scene.vertex_maps.wanted_maps)
 
 
 def emitter_reading(obj) -> EmitterReading:
     e = obj.fire.emitter
+    vertex_maps = wanted_maps(obj)
     if e.emission == "VOLUME":
         return EmitterReading(obj, "VOLUME", None)
     maps = MapReader(obj)
     if not maps.has_maps:
-        return EmitterReading(obj, "SURFACE", None)
-    return EmitterReading(obj, "SURFACE", e.uv_map, maps, any(f is not None for f in maps.files))
+        return EmitterReading(obj, "SURFACE", None, vertex_maps=vertex_maps)
+    sequences = any(f is not None for f in maps.files)
+    return EmitterReading(obj, "SURFACE", e.uv_map, maps, sequences, vertex_maps=vertex_maps)
 
 
 def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneUnits = METRES):
@@ -127,6 +131,8 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
                 propagation_map=prop,
                 **common,
             )
+            if reading.vertex_maps:
+                source.set_vertex_maps(*vertex_map_values(obj, depsgraph, reading.vertex_maps))
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
     try:
