@@ -4,6 +4,7 @@ from mathutils import Vector
 from ..content import domain as domain_setup
 from ..core import FireSizeSettings, bounds_diameter, expected_flame_height
 from ..scene.domains import moving_sweep
+from ..scene.surfaces import evaluated_face_count
 from ..scene.units import SceneUnits
 from ..scene.words import report
 
@@ -53,23 +54,27 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
 
     def execute(self, context):
         selected = list(context.selected_objects)
-        meshes = [ob for ob in selected if ob.type == "MESH" and len(ob.data.polygons) > 0]
+        # Anything that evaluates to faces burns: meshes, bevelled or extruded curves, text, Geometry Nodes output.
+        depsgraph = context.evaluated_depsgraph_get()
+        meshes = [ob for ob in selected if evaluated_face_count(ob, depsgraph) > 0]
         skipped = [ob for ob in selected if ob not in meshes]
         if not meshes:
             if len(skipped) == 1:
                 self.report(
-                    {"ERROR"}, report('Nothing to set on fire: "{name}" is not a mesh with faces', name=skipped[0].name)
+                    {"ERROR"}, report('Nothing to set on fire: "{name}" has no faces to burn', name=skipped[0].name)
                 )
             elif skipped:
                 self.report(
                     {"ERROR"},
                     report(
-                        "Nothing to set on fire: {names} are not meshes with faces",
+                        "Nothing to set on fire: {names} have no faces to burn",
                         names=", ".join(f'"{ob.name}"' for ob in skipped[:4]),
                     ),
                 )
             else:
-                self.report({"ERROR"}, report("Select at least one mesh object to set on fire"))
+                self.report(
+                    {"ERROR"}, report("Select at least one object with faces (a mesh, curve or text) to set on fire")
+                )
             return {"CANCELLED"}
 
         lo, hi = _world_bounds(meshes)
@@ -108,5 +113,5 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
             )
         if skipped:
             names = ", ".join(f'"{ob.name}"' for ob in skipped[:4]) + (" …" if len(skipped) > 4 else "")
-            self.report({"WARNING"}, report("Only meshes with faces can burn; skipped {names}", names=names))
+            self.report({"WARNING"}, report("Only objects with faces can burn; skipped {names}", names=names))
         return {"FINISHED"}

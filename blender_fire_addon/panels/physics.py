@@ -14,6 +14,7 @@ from ..scene.engine_settings import WEIGHT_NAMES
 from ..scene.force_fields import field_objects, ignored_fields, why_ignored
 from ..scene.obstacles import has_collision, obstacle_objects
 from ..scene.reader import step_seconds
+from ..scene.surfaces import SURFACE_TYPES
 from ..scene.units import metres_per_unit
 from ..scene.words import iface
 from .emitter_sources import draw_vertex_maps
@@ -83,14 +84,14 @@ class FIRE_PT_fire(FirePhysicsPanel, bpy.types.Panel):
         layout.enabled = self.settings_enabled(context)
         layout.prop(ob.fire, "role")
         role = ob.fire.role
-        wanted = {"DOMAIN": {"VOLUME"}, "EMITTER": {"MESH"}, "FLOW": None}.get(role)
+        wanted = {"DOMAIN": {"VOLUME"}, "EMITTER": SURFACE_TYPES, "FLOW": None}.get(role)
         if wanted and ob.type not in wanted:
             box = layout.box()
             box.alert = True
             box.label(
                 text={
                     "DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
-                    "EMITTER": "Only mesh objects can burn",
+                    "EMITTER": "Only meshes, curves, text, surfaces and metaballs can burn",
                 }[role],
                 icon="ERROR",
             )

@@ -24,6 +24,7 @@ from .digest import Digest
 from .domains import emitters_of, flow_objects_of
 from .force_fields import field_objects
 from .obstacles import obstacle_objects
+from .surfaces import curve_digest_values
 from .units import metres_per_unit
 from .vertex_maps import vertex_map_digest_values
 
@@ -157,7 +158,11 @@ def _add_object(digest: Digest, obj, *, mesh: bool):
         coordinates = np.empty(len(vertices) * 3, np.float32)
         vertices.foreach_get("co", coordinates)
         digest.add("vertices", coordinates).add("faces", len(obj.data.polygons))
-        digest.add("vertex maps", vertex_map_digest_values(obj))
+        vertex_maps = vertex_map_digest_values(obj)
+        if vertex_maps:  # only an emitter that reads them: other digests stay as they were
+            digest.add("vertex maps", vertex_maps)
+    if mesh and obj.type in {"CURVE", "FONT", "SURFACE"}:
+        digest.add("curve", curve_digest_values(obj))
     return animated
 
 

@@ -8,6 +8,7 @@ import bpy
 from ..core import memory
 from .maps import sequence_files
 from .problems import FireProblem
+from .surfaces import can_burn, faceless_problem, type_problem
 
 MAX_FRAME = 1048574
 """Blender's last frame (``MAXFRAME``): a frame past it can be neither shown nor rendered."""
@@ -93,19 +94,14 @@ def check_flow_primitive(flow_obj, metres_per_unit: float = 1.0):
 
 
 def check_emitter_type(obj):
-    if obj.type != "MESH":
-        kind = obj.type.replace("_", " ").title()
-        raise FireProblem(
-            f'"{obj.name}" is a {kind} object, not a mesh: only meshes can burn. '
-            f"Convert it to a mesh, or set its Fire Type to None"
-        )
+    """``obj`` is of a type that can burn: one Blender evaluates to a surface (``surfaces.SURFACE_TYPES``)."""
+    if not can_burn(obj):
+        raise type_problem(obj)
 
 
 def check_has_faces(obj, triangle_count: int):
     if triangle_count == 0:
-        raise FireProblem(
-            f'"{obj.name}" has no faces to burn (only vertices or edges): give it faces, or set its Fire Type to None'
-        )
+        raise faceless_problem(obj)
 
 
 def check_uv_map(obj, mesh, map_label: str, image):

@@ -23,11 +23,20 @@ def _emitter(obj, domain):
     return obj
 
 
-def test_a_non_mesh_emitter(sphere_domain, cache_dir):
+def test_an_emitter_without_a_surface(sphere_domain, cache_dir):
+    bpy.ops.object.camera_add()
+    camera = _emitter(bpy.context.active_object, sphere_domain)
+    camera.name = "Lens"
+    with pytest.raises(RuntimeError, match='"Lens" is a Camera object, which has no surface to burn: only meshes'):
+        bake(sphere_domain)
+    _assert_nothing_written(sphere_domain, cache_dir)
+
+
+def test_a_curve_without_bevel_or_extrusion(sphere_domain, cache_dir):
     bpy.ops.curve.primitive_bezier_circle_add()
     curve = _emitter(bpy.context.active_object, sphere_domain)
     curve.name = "Circle"
-    with pytest.raises(RuntimeError, match='"Circle" is a Curve object, not a mesh: only meshes can burn'):
+    with pytest.raises(RuntimeError, match='"Circle" is a curve without faces to burn: give it a Bevel Depth'):
         bake(sphere_domain)
     _assert_nothing_written(sphere_domain, cache_dir)
 

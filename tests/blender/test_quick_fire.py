@@ -105,10 +105,12 @@ def test_quick_fire_reports_what_it_cannot_burn(empty_scene):
     empty = bpy.context.active_object
     select_only(empty)
     domains = len(bpy.data.volumes)
-    with pytest.raises(RuntimeError, match='Nothing to set on fire: "Empty" is not a mesh with faces'):
+    with pytest.raises(RuntimeError, match='Nothing to set on fire: "Empty" has no faces to burn'):
         bpy.ops.fire.quick_fire()
     select_only()
-    with pytest.raises(RuntimeError, match="Select at least one mesh object to set on fire"):
+    with pytest.raises(
+        RuntimeError, match=r"Select at least one object with faces \(a mesh, curve or text\) to set on fire"
+    ):
         bpy.ops.fire.quick_fire()
     assert len(bpy.data.volumes) == domains
 
