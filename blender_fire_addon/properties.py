@@ -105,7 +105,7 @@ BLEND_RELATIVE_PATH = {"PATH_SUPPORTS_BLEND_RELATIVE"}
 ROLE_ITEMS = (
     ("NONE", "None", "Not part of a fire"),
     ("DOMAIN", "Domain", "A Volume object: the box the fire lives in, its settings and its baked frames"),
-    ("EMITTER", "Emitter", "An object that burns (a mesh, curve, text…): glimmers are born on its surface or inside it"),
+    ("EMITTER", "Emitter", "An object that burns (a mesh, curve, text…): glimmers are born on its surface or in it"),
     ("FLOW", "Flow Primitive", "An Empty that pushes the flames: a source, a sink or a vortex (axis: local Z)"),
 )
 
