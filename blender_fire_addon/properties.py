@@ -46,7 +46,7 @@ from .preview import callbacks as preview_callbacks
 from .scene.domains import is_fire_domain
 from .scene.paths import default_cache_directory
 from .scene.units import SceneUnits
-from .source_properties import FireVertexMapSettings
+from .source_properties import FireJetSettings, FireVertexMapSettings
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
@@ -1420,6 +1420,7 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         "the fire die down or flare up",
     )
     vertex_maps: PointerProperty(type=FireVertexMapSettings, name="Fuel and Propagation from the Mesh")
+    jet: PointerProperty(type=FireJetSettings, name="Jet")
 
 
 # ------------------------------------------------------------------------------------------ flow primitive
@@ -1526,6 +1527,7 @@ classes = (
     FirePreviewSettings,
     FireDomainSettings,
     FireVertexMapSettings,
+    FireJetSettings,
     FireEmitterSettings,
     FireFlowSettings,
     FireObjectSettings,

@@ -1,9 +1,10 @@
 """An emitter's settings for the Blender ways of shaping a fire besides its images and textures: fuel and
-propagation from a vertex group or a mesh attribute (weight paint, Vertex Weight modifiers, Geometry Nodes).
-Hooked into the emitter's settings (``properties.FireEmitterSettings``) by one PointerProperty each."""
+propagation from a vertex group or a mesh attribute (weight paint, Vertex Weight modifiers, Geometry Nodes),
+and its jet (initial velocity, as Mantaflow's flow objects have). Hooked into the emitter's settings
+(``properties.FireEmitterSettings``) by one PointerProperty each."""
 
 import bpy
-from bpy.props import EnumProperty, StringProperty
+from bpy.props import EnumProperty, FloatProperty, FloatVectorProperty, StringProperty
 
 READ_ONCE = set()  # read once when a bake starts: not animatable (the values they name are read every step)
 
@@ -57,4 +58,55 @@ class FireVertexMapSettings(bpy.types.PropertyGroup):
     )
 
 
-classes = (FireVertexMapSettings,)
+JET_SPACE_ITEMS = (
+    ("OBJECT", "Object", "The vector turns with the emitter (its local axes)", 0),
+    ("WORLD", "World", "The vector is along the world's axes, however the emitter turns", 1),
+)
+
+
+class FireJetSettings(bpy.types.PropertyGroup):
+    """Gas leaving the emitter with a velocity of its own, then following the air (core.jets); animatable."""
+
+    normal_speed: FloatProperty(
+        name="Along Normal",
+        default=0.0,
+        soft_min=-20,
+        soft_max=20,
+        min=-1e4,
+        max=1e4,
+        unit="VELOCITY",
+        description="Speed the gas leaves the surface at along its normal (negative: into it); a surface "
+        "emitter only. Mantaflow's Initial Velocity Normal",
+    )
+    motion_factor: FloatProperty(
+        name="Emitter Motion",
+        default=0.0,
+        soft_min=-2,
+        soft_max=2,
+        min=-100,
+        max=100,
+        description="Share of the emitter's own velocity the gas leaves with (1: thrown along with it, so its "
+        "flames trail less). Mantaflow's Initial Velocity Source",
+    )
+    velocity: FloatVectorProperty(
+        name="Velocity",
+        size=3,
+        default=(0.0, 0.0, 0.0),
+        soft_min=-20,
+        soft_max=20,
+        min=-1e4,
+        max=1e4,
+        subtype="VELOCITY",
+        unit="VELOCITY",
+        description="A velocity every point of the emitter gives its gas, in the emitter's or the world's axes",
+    )
+    space: EnumProperty(
+        name="Space",
+        items=JET_SPACE_ITEMS,
+        default="OBJECT",
+        options=READ_ONCE,
+        description="Whose axes the velocity is along",
+    )
+
+
+classes = (FireVertexMapSettings, FireJetSettings)

@@ -28,7 +28,7 @@ SCALAR_FIELDS = {
     "rise_time": np.float64,  # seconds the base has been rising (0 while attached)
     "scale": np.float64,  # size of the fire at the glimmer's birth, as a multiple of the reference
 }
-VECTOR_FIELDS = ("anchor_coords", "base", "frame_velocity")
+VECTOR_FIELDS = ("anchor_coords", "base", "frame_velocity", "jet_velocity")  # jet_velocity: core.jets
 CHAIN_FIELDS = ("chain", "chain_velocity")
 
 

@@ -36,6 +36,7 @@ from .fire_size import fire_diameter, footprint, rate_scale, scale_factor, scale
 from .flow import VelocityField, buoyant_speed
 from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
+from .jets import fade, jet_velocities, refresh_attached, source_jet
 from .noise import PerlinNoise
 from .obstacles import Obstacle, constrain_all
 from .puffing import PuffRings
@@ -45,7 +46,7 @@ from .sources import SurfaceSource, VolumeSource, sample_at_most
 from .validation import FireSettingsError, StateError
 from .vortex_particles import VortexParticles
 
-STATE_VERSION = 2
+STATE_VERSION = 3  # 3: glimmers carry their jet (core.jets)
 
 
 class Simulation:
@@ -228,6 +229,7 @@ class Simulation:
             if rows.size:
                 g.base[rows] = src.anchor_positions(g.anchor_index[rows], g.anchor_coords[rows])
                 g.frame_velocity[rows] = src.anchor_velocities(g.anchor_index[rows], g.anchor_coords[rows])
+        refresh_attached(g, self.sources, attached)
 
         # Detached bases drift with the air (explicit Euler: the field at the old base, from the last trace),
         # scaled by their speed multiplier and the global base-speed coefficient. They forget the emitter's
@@ -237,8 +239,10 @@ class Simulation:
             frame_v = g.frame_velocity[d]
             air = g.chain_velocity[d, 0]
             moved = g.base[d] + dt * (frame_v + gs.base_speed * g.speed_multiplier[d, None] * (air - frame_v))
+            moved += dt * g.jet_velocity[d]  # a flare keeps its jet while it fades (core.jets)
             g.base[d] = constrain_all(self.obstacles, g.base[d], moved) if self.obstacles else moved
             g.frame_velocity[d] *= np.exp(-dt / gs.flare_drag_time)
+            g.jet_velocity[d] *= np.exp(-dt / gs.flare_drag_time)
             g.rise_time[d] += dt
 
         g.append_and_compact(self._births(s, t1, len(g) - int(dead.sum()), counts), ~dead)
@@ -315,6 +319,7 @@ class Simulation:
                 anchor_coords=em.anchor_coords,
                 base=em.positions,
                 frame_velocity=src.anchor_velocities(em.anchor_index, em.anchor_coords),
+                jet_velocity=jet_velocities(src, em.anchor_index, em.anchor_coords),
             )
             self._next_ident += n
             for name in rows:
@@ -341,7 +346,8 @@ class Simulation:
             g.chain_velocity[:, 0] = field.velocity(g.base, g.rise_time + h)
 
     def _trace_chains(self, field: VelocityField, h):
-        """Re-trace every chain from its base by explicit Euler: p[k+1] = p[k] + h·m·(v(p[k]) − v_frame).
+        """Re-trace every chain from its base by explicit Euler: p[k+1] = p[k] + h·m·(v(p[k]) − v_frame), the gas's
+        v the air's plus the glimmer's jet faded to the particle's age (core.jets).
 
         Rows are sorted longest first, so level k works on the prefix of rows that have particle k + 1.
         """
@@ -356,6 +362,8 @@ class Simulation:
         rows_with = np.searchsorted(neg_len, -np.arange(cap + 1), side="left")
         mult = g.speed_multiplier[:, None]
         frame_v = g.frame_velocity
+        jets = any(source_jet(src) is not None for src in self.sources) or np.any(g.jet_velocity)
+        jet_fade_time = self.effective_settings.glimmers.flare_drag_time
         chain[:, 0] = g.base
         for k in range(cap):
             have = rows_with[k]
@@ -363,6 +371,8 @@ class Simulation:
             evaluate = have if k == 0 else need_next
             if evaluate:
                 v = field.velocity(chain[:evaluate, k], g.rise_time[:evaluate] + (k + 1) * h)
+                if jets:
+                    v = v + g.jet_velocity[:evaluate] * fade((k + 1) * h, jet_fade_time)
                 chain_v[:evaluate, k] = v
                 if need_next:
                     chain[:need_next, k + 1] = chain[:need_next, k] + h * mult[:need_next] * (

@@ -6,9 +6,16 @@ May import ``properties``, ``bake``, ``preview``, ``content``, ``scene`` and ``c
 
 import bpy
 
-from . import menus, physics, presets, preview, sidebar, viewport
+from . import emitter_jet, menus, physics, presets, preview, sidebar, viewport
 
-classes = (*presets.classes, *physics.classes, *preview.classes, *sidebar.classes, *menus.classes)
+classes = (
+    *presets.classes,
+    *physics.classes,
+    *emitter_jet.classes,
+    *preview.classes,
+    *sidebar.classes,
+    *menus.classes,
+)
 
 
 def register():

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core import DensitySettings, FireSettings, GridSpec, LightTableSettings, SourceGeometry
+from ..core.jets import set_jet
 from .digest import Digest
 
 
@@ -70,6 +71,7 @@ class StepInput:
     grid: GridSpec | None = None  # the frame's grid: the domain's box where it is at that frame
     domain_matrix: np.ndarray | None = None  # the domain's world matrix at that frame (the file's space)
     vertex_maps: list = field(default_factory=list)  # per source: (fuel, propagation) per vertex, or None
+    jets: list = field(default_factory=list)  # per source: its core.jets.Jet now, or None
 
     def digest(self) -> bytes:
         """Equal for equal inputs (the preview compares frames by it)."""
@@ -81,6 +83,7 @@ class StepInput:
             digest.add(f"maps{index}", [m for m in maps if m is not None] if maps is not None else None)
         for index, values in enumerate(self.vertex_maps):
             digest.add(f"vertex_maps{index}", [v for v in values if v is not None] if values is not None else None)
+        digest.add("jets", self.jets)
         if self.vortex_geometry is not None:
             digest.add("vortex_geometry", self.vortex_geometry.arrays())
         for index, obstacle in enumerate(self.obstacles):
@@ -100,6 +103,8 @@ def apply_step(simulation, inputs: StepInput, *, geometry: bool = True):
             source.set_maps(*inputs.maps[index])
         if inputs.vertex_maps and inputs.vertex_maps[index] is not None:
             source.set_vertex_maps(*inputs.vertex_maps[index])
+        if inputs.jets:
+            set_jet(source, inputs.jets[index])
         if geometry:
             inputs.geometry[index].move(source)
     if geometry and inputs.vortex_geometry is not None and simulation.vortex_source is not None:

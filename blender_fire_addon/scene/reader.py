@@ -27,6 +27,7 @@ from .digest import Digest
 from .domains import domain_grid, emitters_of, flow_objects_of
 from .force_fields import field_objects, force_field
 from .inputs import StepInput
+from .jets import emitter_jet
 from .meshes import matrix_array
 from .obstacles import (
     new_obstacle,
@@ -243,6 +244,7 @@ class SceneReader:
             vortex_geometry=vortex_geometry,
             obstacles=[obstacle_geometry(r, depsgraph, self.units) for r in self.obstacles],
             vertex_maps=[vertex_map_values(r.obj, depsgraph, r.vertex_maps) for r in self.emitters],
+            jets=[emitter_jet(r.obj, self.units) for r in self.emitters],
         )
 
     def read_frame(self, inputs: StepInput, frame: int):

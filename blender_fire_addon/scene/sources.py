@@ -8,8 +8,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core import FireSettingsError, SourceGeometry, SurfaceSource, VolumeSource
+from ..core.jets import set_jet
 from . import checks
 from .engine_settings import emitter_emission
+from .jets import emitter_jet
 from .maps import image_pixels, sequence_file, sequence_numbered, sequence_pixels, volume_map_values
 from .meshes import evaluated_mesh, matrix_array
 from .problems import FireProblem, problem_from
@@ -137,6 +139,7 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
             raise problem_from(exc, subject) from None
     try:
         source.set_ignition(fuel_strength=e.fuel_strength)
+        set_jet(source, emitter_jet(obj, units))
     except FireSettingsError as exc:
         raise problem_from(exc, subject) from None
     return source
