@@ -38,6 +38,7 @@ from .maps import ImageMap, VolumeMap
 from .mesh_distance import MeshDistanceField
 from .noise import PerlinNoise, turbulence
 from .obstacles import Obstacle, ObstacleSettings
+from .point_sources import PointGeometry, PointSource
 from .puffing import PuffRings, puff_frequency
 from .settings import (
     FieldSettings,
@@ -99,6 +100,8 @@ __all__ = [
     "SmokeSettings",
     "SmokeVolume",
     "SurfaceSource",
+    "PointGeometry",
+    "PointSource",
     "FlowElements",
     "VelocityField",
     "VolumeMap",

@@ -72,13 +72,17 @@ def triangle_normals(source, triangles) -> np.ndarray:
 
 
 def jet_velocities(source, index, coords) -> np.ndarray:
-    """(n, 3) the jet's velocity at anchors (``index``, ``coords``) of ``source`` now; zeros without a jet."""
+    """(n, 3) the jet's velocity at anchors (``index``, ``coords``) of ``source`` now; zeros without a jet. A point
+    source's normal is outward from each point."""
     out = np.zeros((len(index), 3))
     jet = source_jet(source)
     if jet is None or len(index) == 0:
         return out
     out += np.asarray(jet.velocity)
-    if jet.normal_speed:
+    if jet.normal_speed and source.kind == "POINTS":  # a point's ball: outward from its centre
+        length = np.linalg.norm(coords, axis=1, keepdims=True)
+        out += jet.normal_speed * np.divide(coords, length, out=np.zeros_like(coords), where=length > 0)
+    elif jet.normal_speed:
         out += jet.normal_speed * triangle_normals(source, index)
     if jet.motion_factor:
         out += jet.motion_factor * source.anchor_velocities(index, coords)

@@ -39,6 +39,7 @@ from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .jets import fade, jet_velocities, refresh_attached, source_jet
 from .noise import PerlinNoise
 from .obstacles import Obstacle, constrain_all
+from .point_sources import PointSource
 from .puffing import PuffRings
 from .settings import FireSettings
 from .smoke import SmokeFrame, SmokePuffs
@@ -55,8 +56,10 @@ class Simulation:
             raise FireSettingsError(f"settings must be a FireSettings, got {type(settings).__name__}")
         sources = list(sources)
         for src in [*sources, *([vortex_source] if vortex_source is not None else [])]:
-            if not isinstance(src, (SurfaceSource, VolumeSource)):
-                raise FireSettingsError(f"sources must be SurfaceSource or VolumeSource, got {type(src).__name__}")
+            if not isinstance(src, (SurfaceSource, VolumeSource, PointSource)):
+                raise FireSettingsError(
+                    f"sources must be SurfaceSource, VolumeSource or PointSource, got {type(src).__name__}"
+                )
         obstacles = list(obstacles)
         for obstacle in obstacles:
             if not isinstance(obstacle, Obstacle):
@@ -219,6 +222,9 @@ class Simulation:
         for i, src in enumerate(self.sources):
             if src.topology_changed and first_substep:  # anchors are void: let this source's glimmers go
                 detaching |= (g.source == i) & ~g.detached
+            elif first_substep and isinstance(src, PointSource):  # a particle died: its glimmers let go
+                rows = np.flatnonzero((g.source == i) & ~g.detached)
+                detaching[rows] |= src.dead_anchors(g.anchor_index[rows])
         g.detached |= detaching
 
         # Attached bases follow their anchor on the (possibly moving) source; the chain is traced in the
