@@ -46,7 +46,7 @@ from .preview import callbacks as preview_callbacks
 from .scene.domains import is_fire_domain
 from .scene.paths import default_cache_directory
 from .scene.units import SceneUnits
-from .source_properties import FireJetSettings, FireVertexMapSettings
+from .source_properties import FireJetSettings, FirePointSettings, FireVertexMapSettings
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
@@ -1269,6 +1269,12 @@ class FireDomainSettings(bpy.types.PropertyGroup):
 EMISSION_ITEMS = (
     ("SURFACE", "Surface", "Glimmers are born on the mesh's surface"),
     ("VOLUME", "Volume", "Glimmers are born inside the closed mesh"),
+    ("PARTICLES", "Particles", "Glimmers are born on the alive particles of the object's particle system"),
+    (
+        "POINTS",
+        "Points",
+        "Glimmers are born on the evaluated points: a point cloud's (Geometry Nodes), or the vertices",
+    ),
 )
 
 PROPAGATION_3D_ITEMS = (
@@ -1421,6 +1427,7 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
     )
     vertex_maps: PointerProperty(type=FireVertexMapSettings, name="Fuel and Propagation from the Mesh")
     jet: PointerProperty(type=FireJetSettings, name="Jet")
+    points: PointerProperty(type=FirePointSettings, name="Points")
 
 
 # ------------------------------------------------------------------------------------------ flow primitive
@@ -1528,6 +1535,7 @@ classes = (
     FireDomainSettings,
     FireVertexMapSettings,
     FireJetSettings,
+    FirePointSettings,
     FireEmitterSettings,
     FireFlowSettings,
     FireObjectSettings,

@@ -109,4 +109,34 @@ class FireJetSettings(bpy.types.PropertyGroup):
     )
 
 
-classes = (FireVertexMapSettings, FireJetSettings)
+class FirePointSettings(bpy.types.PropertyGroup):
+    """An emitter whose fire is born on points: its particle system's alive particles, or its evaluated points
+    (a point cloud's, e.g. Geometry Nodes', or a mesh's vertices), each a small burning ball."""
+
+    particle_system: StringProperty(
+        name="Particle System",
+        default="",
+        options=READ_ONCE,
+        description="The emitter particle system whose alive particles burn (empty: the object's first)",
+    )
+    size_scale: FloatProperty(
+        name="Size Scale",
+        default=1.0,
+        min=0.0,
+        max=1e4,
+        soft_max=10,
+        description="Each point's burning ball is its size (a particle's Size, a point's radius) times this",
+    )
+    radius: FloatProperty(
+        name="Point Radius",
+        default=0.05,
+        min=0.0,
+        max=1e5,
+        soft_max=1,
+        unit="LENGTH",
+        description="Radius of the burning ball round points that have no radius of their own (a mesh's "
+        "vertices), before the Size Scale",
+    )
+
+
+classes = (FireVertexMapSettings, FireJetSettings, FirePointSettings)

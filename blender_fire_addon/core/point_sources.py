@@ -81,8 +81,7 @@ class PointSource(_EmitterBase):
         self.topology_changed = False
         self._adopt(positions, velocities, radii, alive)
         self.lost = np.zeros(len(self.positions), bool)
-        if velocities is None:
-            self.velocities = np.zeros_like(self.positions)
+        self.velocities = np.zeros_like(self.positions) if self.given_velocities is None else self.given_velocities
 
     # ------------------------------------------------------------------ geometry
     def _adopt(self, positions, velocities, radii, alive):
@@ -159,8 +158,11 @@ class PointSource(_EmitterBase):
         return self.lost[index] | ~self.alive[index]
 
     def world_vertices(self):
-        """The alive points (all of them when none is), world metres (the fire's footprint)."""
-        return self.positions[self.alive] if self.alive.any() else self.positions
+        """Opposite corners of the alive points' balls' boxes (of all the points' when none is alive), world
+        metres: the fire's footprint is their extent, at least a ball across."""
+        rows = self.alive if self.alive.any() else slice(None)
+        centres, radii = self.positions[rows], self.radii[rows, None]
+        return np.concatenate([centres - radii, centres + radii])
 
     def measure(self) -> float:
         """The alive balls' surface, m² (what the rate is per)."""

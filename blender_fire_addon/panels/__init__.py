@@ -6,12 +6,12 @@ May import ``properties``, ``bake``, ``preview``, ``content``, ``scene`` and ``c
 
 import bpy
 
-from . import emitter_jet, menus, physics, presets, preview, sidebar, viewport
+from . import emitter_subpanels, menus, physics, presets, preview, sidebar, viewport
 
 classes = (
     *presets.classes,
     *physics.classes,
-    *emitter_jet.classes,
+    *emitter_subpanels.classes,
     *preview.classes,
     *sidebar.classes,
     *menus.classes,

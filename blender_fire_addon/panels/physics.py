@@ -559,6 +559,10 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
     bl_parent_id = "FIRE_PT_emitter"
     role = "EMITTER"
 
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.object.fire.emitter.emission in {"SURFACE", "VOLUME"}
+
     def draw(self, context):
         layout = self.settings_layout(context)
         ob = context.object

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from ..core import FireSettings, Simulation, SourceGeometry, VelocityField
+from ..core import FireSettings, PointGeometry, Simulation, SourceGeometry, VelocityField
 from ..scene.inputs import ObstacleGeometry, StepInput, apply_step
 from .cache import CachedState, StateCache
 
@@ -206,6 +206,8 @@ def _motion_plan(source, geometry: SourceGeometry):
     """How a source moves during a run of steps: a function (source, step, fraction) that sets its geometry
     for the step, interpolated from where the source is now to ``geometry``: its vertices (same topology) and
     its transform."""
+    if isinstance(geometry, PointGeometry):
+        return _points_plan(source, geometry)
     now = source.geometry()
     if geometry.vertices is not None and (
         geometry.vertices.shape != now.vertices.shape
@@ -227,6 +229,21 @@ def _motion_plan(source, geometry: SourceGeometry):
 
     vertices, transform = between(now.vertices, geometry.vertices), between(now.transform, geometry.transform)
     return lambda src, _step, fraction: src.set_geometry(vertices(fraction), transform=transform(fraction))
+
+
+def _points_plan(source, geometry: PointGeometry):
+    """``_motion_plan`` of a point source: its points move evenly to ``geometry``'s (the same number of them), or
+    jump there at the first step (another number: the anchors are void anyway), alive and sized as there."""
+    start, end = source.positions, geometry.vertices
+    same = start.shape == end.shape
+
+    def plan(src, step, fraction):
+        if not same and step > 1:
+            return
+        positions = end if not same or fraction == 1 else start + (end - start) * fraction
+        PointGeometry(positions, velocities=geometry.velocities, radii=geometry.radii, alive=geometry.alive).move(src)
+
+    return plan
 
 
 def _obstacle_plan(obstacle, place: ObstacleGeometry):

@@ -24,6 +24,7 @@ from .digest import Digest
 from .domains import emitters_of, flow_objects_of
 from .force_fields import field_objects
 from .obstacles import obstacle_objects
+from .point_sources import particle_digest_values
 from .surfaces import curve_digest_values
 from .units import metres_per_unit
 from .vertex_maps import vertex_map_digest_values
@@ -163,6 +164,9 @@ def _add_object(digest: Digest, obj, *, mesh: bool):
             digest.add("vertex maps", vertex_maps)
     if mesh and obj.type in {"CURVE", "FONT", "SURFACE"}:
         digest.add("curve", curve_digest_values(obj))
+    particles = particle_digest_values(obj) if mesh else ()
+    if particles:
+        digest.add("particles", particles)
     return animated
 
 

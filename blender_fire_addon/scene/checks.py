@@ -94,7 +94,10 @@ def check_flow_primitive(flow_obj, metres_per_unit: float = 1.0):
 
 
 def check_emitter_type(obj):
-    """``obj`` is of a type that can burn: one Blender evaluates to a surface (``surfaces.SURFACE_TYPES``)."""
+    """``obj`` is of a type that can burn: one Blender evaluates to a surface (``surfaces.SURFACE_TYPES``), or a
+    point cloud whose points burn."""
+    if obj.type == "POINTCLOUD" and obj.fire.emitter.emission == "POINTS":
+        return
     if not can_burn(obj):
         raise type_problem(obj)
 

@@ -38,6 +38,7 @@ from .obstacles import (
     obstacle_settings,
 )
 from .obstacles import structure_key as obstacle_key
+from .point_sources import check_points_emitter
 from .problems import FireProblem, problem_from
 from .sources import emitter_geometry, emitter_ignition, emitter_reading, emitter_source, merged_surface
 from .units import SceneUnits, metres_per_unit
@@ -114,6 +115,7 @@ class SceneReader:
                 f"set a mesh's Fire Type to Emitter with this domain"
             )
         for obj in emitter_objects:
+            check_points_emitter(obj, self.settings.frame_range(scene))
             checks.check_emitter_type(obj)
         self.emitter_objects = emitter_objects
         self.emitters = [emitter_reading(obj) for obj in emitter_objects]

@@ -14,6 +14,7 @@ from .engine_settings import emitter_emission
 from .jets import emitter_jet
 from .maps import image_pixels, sequence_file, sequence_numbered, sequence_pixels, volume_map_values
 from .meshes import evaluated_mesh, matrix_array
+from .point_sources import POINT_EMISSIONS, point_geometry, point_source
 from .problems import FireProblem, problem_from
 from .units import METRES, SceneUnits
 from .vertex_maps import vertex_map_values, wanted_maps
@@ -77,6 +78,8 @@ class EmitterReading:
 def emitter_reading(obj) -> EmitterReading:
     e = obj.fire.emitter
     vertex_maps = wanted_maps(obj)
+    if e.emission in POINT_EMISSIONS:
+        return EmitterReading(obj, e.emission, None)
     if e.emission == "VOLUME":
         return EmitterReading(obj, "VOLUME", None)
     maps = MapReader(obj)
@@ -99,7 +102,9 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
         glimmer_rate=emitter_emission(obj),
     )
     subject = f'"{obj.name}"'
-    if reading.kind == "VOLUME":
+    if reading.kind in POINT_EMISSIONS:
+        source = point_source(obj, depsgraph, units, common)
+    elif reading.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)
         checks.check_has_faces(obj, len(mesh.triangles))
         lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
@@ -149,6 +154,8 @@ def emitter_geometry(emitter: EmitterReading, depsgraph, units: SceneUnits = MET
     """Where the emitter is now, in metres: its evaluated world mesh (surface), or its evaluated local mesh and
     world transform (volume: it may deform as well as move)."""
     obj = emitter.obj
+    if emitter.kind in POINT_EMISSIONS:
+        return point_geometry(obj, depsgraph, units)
     evaluated = obj.evaluated_get(depsgraph)
     if emitter.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)

@@ -25,7 +25,7 @@ def wanted_maps(obj) -> tuple:
         if source == "NONE":
             continue
         what = "vertex group" if source == "VERTEX_GROUP" else "attribute"
-        if obj.fire.emitter.emission == "VOLUME":
+        if obj.fire.emitter.emission != "SURFACE":
             raise FireProblem(
                 f'"{obj.name}" reads its {kind} from a {what}, which only a surface emitter can: set Emit From '
                 f"to Surface, or {kind.title()} From to None"

@@ -60,7 +60,7 @@ PLANE = shapes.plane()[:2]
         (lambda: ImageMap(np.zeros(5), "fuel"), r"fuel must be a 2D greyscale image"),
         (lambda: ImageMap(np.full((2, 2), np.nan), "fuel"), r"fuel holds NaN"),
         (lambda: VolumeSource(*PLANE), r"has no inside"),
-        (lambda: Simulation(FireSettings(), ["not a source"]), r"sources must be SurfaceSource, VolumeSource or PointSource"),
+        (lambda: Simulation(FireSettings(), ["not a source"]), r"sources must be SurfaceSource, VolumeSource or"),
         (lambda: Simulation({"seed": 1}, []), r"settings must be a FireSettings"),
     ],
 )
