@@ -192,6 +192,16 @@ class PointSource(_EmitterBase):
     def anchor_velocities(self, index, coords):
         return self.velocities[index]
 
+    def describe(self) -> dict:
+        """As every source's (``_EmitterBase.describe``), but of the alive points only: where a particle is
+        before its birth or after its death is not part of the fire (Blender may place it anew)."""
+        content = super().describe()
+        alive = self.alive
+        for name in ("positions", "velocities", "radii"):
+            content[f"state/{name}"] = getattr(self, name)[alive]
+        content["state/alive"] = np.flatnonzero(alive)
+        return content
+
     # ------------------------------------------------------------------ state
     def state(self) -> dict:
         return {

@@ -142,3 +142,49 @@ def test_changed_particle_settings_outdate_the_bake(moving_emitter, cache_dir):
     before = bake_digest(scene, domain)
     plane.particle_systems[0].settings.lifetime = 9
     assert bake_digest(scene, domain) != before
+
+
+def test_a_resumed_bake_of_particles_weights_and_jets_is_the_uninterrupted_one(empty_scene, cache_dir):
+    from tests.support.blender_scenes import baked_grids, cancel_after, same_grids
+
+    empty_scene.frame_end = 12
+    sparks = add_plane(size=0.3, location=(-0.3, 0.0, 0.0))
+    _particles(sparks, count=120, frames=(1, 12), lifetime=6, normal=0.3)
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=6, y_subdivisions=6, size=0.4, location=(0.3, 0.0, 0.0))
+    burner = bpy.context.active_object
+    group = burner.vertex_groups.new(name="Fuel")
+    group.add([v.index for v in burner.data.vertices if v.co.x > 0], 1.0, "REPLACE")
+    domain = quick_fire(sparks, burner, cache_dir=cache_dir, resolution=20, frames=(1, 12))
+    sparks.fire.emitter.emission = "PARTICLES"
+    sparks.fire.emitter.glimmer_rate = 600.0
+    burner.fire.emitter.vertex_maps.fuel_from, burner.fire.emitter.vertex_maps.fuel_name = "VERTEX_GROUP", "Fuel"
+    burner.fire.emitter.jet.velocity = (0.5, 0.0, 0.0)
+    # Blender's particles at a sub-frame depend on which frames it evaluated before, unless their cache is
+    # baked: baked, a resumed fire (or a farm's part) reads the particles the uninterrupted one read.
+    with bpy.context.temp_override(scene=empty_scene):
+        assert bpy.ops.ptcache.bake_all(bake=True) == {"FINISHED"}
+    outcome = cancel_after(domain, 4)
+    last = outcome.frames[1]
+    assert outcome.cancelled and last < 12
+    assert bpy.ops.fire.resume_bake(domain=domain.name) == {"FINISHED"}
+    resumed = baked_grids(domain, (last + 1, 12))
+    assert bake(domain) == {"FINISHED"}
+    assert same_grids(baked_grids(domain, (last + 1, 12)), resumed)
+
+
+def test_the_preview_burns_particles(empty_scene, cache_dir):
+    from blender_fire_addon.preview import live
+
+    plane = add_plane(size=0.4)
+    _particles(plane, count=100, frames=(1, 20), lifetime=10)
+    domain = quick_fire(plane, cache_dir=cache_dir, resolution=16, frames=(1, 20))
+    plane.fire.emitter.emission = "PARTICLES"
+    plane.fire.emitter.glimmer_rate = 1000.0
+    empty_scene.frame_set(1)
+    domain.fire.domain.preview.enabled = True
+    for frame in range(2, 9):
+        empty_scene.frame_set(frame)
+    sim = live.preview_of(domain).simulation.sim
+    assert sim.sources[0].kind == "POINTS" and sim.sources[0].alive.sum() > 10
+    assert len(sim.glimmers) > 0
+    domain.fire.domain.preview.enabled = False
