@@ -11,6 +11,7 @@ from .add_preset_fire import FIRE_OT_add_preset_fire
 from .bake import FIRE_OT_bake, FIRE_OT_resume_bake
 from .domain_preset import FIRE_OT_domain_preset_add
 from .edit_map_texture import FIRE_OT_edit_map_texture
+from .flame_colour import FIRE_OT_flame_colour
 from .free_bake import FIRE_OT_free_bake
 from .load_bake import FIRE_OT_load_bake
 from .new_map_texture import FIRE_OT_new_map_texture
@@ -28,6 +29,7 @@ classes = (
     FIRE_OT_new_map_texture,
     FIRE_OT_edit_map_texture,
     FIRE_OT_domain_preset_add,
+    FIRE_OT_flame_colour,
 )
 
 

@@ -1,5 +1,7 @@
-"""The emitter panel's rows for the Blender ways of shaping a fire: fuel and propagation from a vertex group or
-an attribute of the mesh (``source_properties``)."""
+"""The panels' rows for the Blender ways of making fire: an emitter's fuel and propagation from a vertex group or
+an attribute of the mesh (``source_properties``), and the Look panel's flame colour (``content.flame_colour``)."""
+
+from ..content import flame_colour
 
 
 def draw_vertex_maps(layout, obj, emitter):
@@ -16,3 +18,12 @@ def draw_vertex_maps(layout, obj, emitter):
             col.prop_search(settings, f"{kind}_name", obj.data, "attributes", text="Attribute")
         elif source == "ATTRIBUTE":
             col.prop(settings, f"{kind}_name", text="Attribute")
+
+
+def draw_flame_colour(layout, domain, mat):
+    """Wood / Premixed Gas buttons: the one the material's ramp holds is shown pressed."""
+    shown = flame_colour.flame_colour(mat)
+    row = layout.row(align=True)
+    for key, label, _ in flame_colour.FLAME_COLOUR_ITEMS:
+        op = row.operator("fire.flame_colour", text=label, depress=shown == key)
+        op.colour, op.domain = key, domain.name

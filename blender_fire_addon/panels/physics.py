@@ -17,7 +17,7 @@ from ..scene.reader import step_seconds
 from ..scene.surfaces import SURFACE_TYPES
 from ..scene.units import metres_per_unit
 from ..scene.words import iface
-from .emitter_sources import draw_vertex_maps
+from .emitter_sources import draw_flame_colour, draw_vertex_maps
 from .presets import FIRE_PT_domain_presets
 
 
@@ -481,6 +481,7 @@ class FIRE_PT_look(FirePhysicsPanel, bpy.types.Panel):
             layout.operator("fire.add_material", icon="MATERIAL")
             return
         if material.COLOUR_NODE in nodes:
+            draw_flame_colour(layout, domain, mat)
             layout.template_color_ramp(nodes[material.COLOUR_NODE], "color_ramp", expand=True)
         col = layout.column(align=True)
         if material.THRESHOLD_NODE in nodes:
