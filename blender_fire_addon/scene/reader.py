@@ -245,7 +245,7 @@ class SceneReader:
             maps=maps,
             vortex_geometry=vortex_geometry,
             obstacles=[obstacle_geometry(r, depsgraph, self.units) for r in self.obstacles],
-            vertex_maps=[vertex_map_values(r.obj, depsgraph, r.vertex_maps) for r in self.emitters],
+            vertex_maps=[vertex_map_values(r.obj, depsgraph, r.vertex_maps, r.vertex_values) for r in self.emitters],
             jets=[emitter_jet(r.obj, self.units) for r in self.emitters],
         )
 

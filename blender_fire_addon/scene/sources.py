@@ -73,6 +73,7 @@ class EmitterReading:
     maps: MapReader | None = None  # a surface's image maps
     sequences: bool = field(default=False)  # a map is an image sequence: read it at every step
     vertex_maps: tuple = ()  # the fuel and propagation read from the mesh (scene.vertex_maps.wanted_maps)
+    vertex_values: dict = field(default_factory=dict)  # what vertex_map_values keeps between steps
 
 
 def emitter_reading(obj) -> EmitterReading:
@@ -139,7 +140,7 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
                 **common,
             )
             if reading.vertex_maps:
-                source.set_vertex_maps(*vertex_map_values(obj, depsgraph, reading.vertex_maps))
+                source.set_vertex_maps(*vertex_map_values(obj, depsgraph, reading.vertex_maps, reading.vertex_values))
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
     try:

@@ -103,12 +103,18 @@ def _to_vertices(obj, mesh, name: str, domain: str, values: np.ndarray) -> np.nd
     return np.divide(sums, corners, out=np.zeros(count), where=corners > 0)
 
 
-def vertex_map_values(obj, depsgraph, wanted: tuple):
+def vertex_map_values(obj, depsgraph, wanted: tuple, kept: dict | None = None):
     """(fuel, propagation) per vertex of ``obj``'s evaluated mesh (each None when not read from it), or None
     when it reads neither (``wanted``: ``wanted_maps(obj)``). The vertices are those ``meshes.evaluated_mesh``
-    reads, in its order. Raises FireProblem."""
+    reads, in its order. Raises FireProblem.
+
+    ``kept``: a dict the caller keeps between steps. An object without modifiers cannot change its weights or
+    attributes during a bake (they are not animatable; only modifiers and Geometry Nodes change them), so its
+    values are read once into it and handed out again: a vertex group is read vertex by vertex."""
     if not wanted:
         return None
+    if kept is not None and "values" in kept and len(obj.modifiers) == 0:
+        return kept["values"]
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
     try:
@@ -118,6 +124,8 @@ def vertex_map_values(obj, depsgraph, wanted: tuple):
                 values[kind] = _group_weights(obj, evaluated, mesh, name)
             else:
                 values[kind] = _attribute_values(obj, mesh, name)
+        if kept is not None:
+            kept["values"] = (values["fuel"], values["propagation"])
         return values["fuel"], values["propagation"]
     finally:
         evaluated.to_mesh_clear()
