@@ -32,8 +32,9 @@ PICTURES = (
     ("MOVING_TORCH", 73, 30),  # mid-swing, flames trailing (a whole swing baked, for its animation)
     ("TEMPEST", 48, 48),
     ("OVERHANG", 36, 36),
+    ("GAS_BURNER", 24, 24),
 )
-STAGING = {"OVERHANG": dict(elevation_degrees=4.0, zoom=0.9)}
+STAGING = {"OVERHANG": dict(elevation_degrees=4.0, zoom=0.9), "GAS_BURNER": dict(elevation_degrees=25.0)}
 AZIMUTH = {"OVERHANG": 35.0}
 """Cameras other than the stage's: the overhang from low and to one side, to see the flames meet its underside
 and curl out round its edge."""

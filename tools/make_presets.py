@@ -154,6 +154,25 @@ RECIPES = {
         **WOOD_SMOKE,
         "lights.cells": (3, 2, 2),  # a row under the overhang, a row in front of and above it
     },
+    "Gas_Burner": {
+        # A gas stove's ring of small jets (issue 25): premixed gas leaves each port at 1.2 m/s (the ports'
+        # Jet) and burns in a short bright cone, attached, calm, clean (no smoke, no embers, no puffing).
+        "resolution": 64,
+        "size.reference_diameter": 0.17,  # the ring as Add › Fire makes it: its cones 2–4 cm
+        "size.reference_flame_height": 0.05,
+        "glimmers.length_min": 5,
+        "glimmers.length_max": 7,
+        "glimmers.attached_fraction": 1.0,
+        "glimmers.chain_step": 0.008,
+        "glimmers.flare_drag_time": 0.03,  # the jet's cone: it fades over 3 cm at 1.2 m/s
+        "field.buoyancy": 4.0,
+        "field.noise_amplitude": 0.05,
+        "field.noise_scale": 0.02,
+        "vortices.rate": 0.0,
+        "puffing.strength": 0.0,
+        "density.thickness": 0.005,
+        "lights.cells": (1, 1, 1),
+    },
     "Tempest": {
         "resolution": 70,  # voxels of 9.4 cm along its 6.6 m box, as before in its 6 m one
         "size.reference_diameter": 1.2,  # flames of a 2 m fire on the 2.4 m pile, bent by the wind

@@ -22,7 +22,7 @@ from mathutils import Vector
 
 from ..scene.units import SceneUnits
 from . import domain as domain_setup
-from . import material, settings_presets
+from . import flame_colour, material, settings_presets
 
 MAPS_FOLDER = os.path.join(settings_presets.EXTENSION_ROOT, "maps")
 RING_FUEL_MAP = os.path.join(MAPS_FOLDER, "burning_ring_fuel.png")
@@ -35,6 +35,8 @@ CANDLE_RATE = 3.0e6
 CAMPFIRE_RATE = RING_RATE = 150.0
 TORCH_RATE = 300.0
 TEMPEST_RATE = 400.0
+GAS_PORT_RATE = 2.0e5  # per m² of its small ports: a few hundred glimmers a second round the ring
+GAS_PORTS, GAS_RING_RADIUS, GAS_JET_SPEED = 12, 0.08, 1.2
 """Glimmers per m² and second of the other fires, for their reference fires (the settings presets)."""
 
 OVERHANG_HEIGHT = 0.42
@@ -353,6 +355,31 @@ class PresetFire:
     build: Callable
 
 
+def _gas_burner(b: _Builder):
+    """A gas stove's burner: a dark cap with a ring of small ports, each blowing premixed gas outward and up
+    (its Jet, along the port's normals), burning blue (Flame Colour: Premixed Gas)."""
+    b.mesh(
+        "Burner Cap",
+        _cylinder(GAS_RING_RADIUS + 0.01, 0.03, segments=32),
+        location=(0, 0, 0.015),
+        colour=(0.05, 0.05, 0.055),
+    )
+    ports = []
+    for index in range(GAS_PORTS):
+        angle = 2 * math.pi * index / GAS_PORTS
+        location = (GAS_RING_RADIUS * math.cos(angle), GAS_RING_RADIUS * math.sin(angle), 0.031)
+        port = b.mesh(
+            f"Burner Port {index + 1:02d}", _cylinder(0.005, 0.002, segments=8), location=location, emits=GAS_PORT_RATE
+        )
+        port.hide_render = True  # the gas, not the port, is seen
+        ports.append(port)
+    domain = b.domain("Gas Burner Fire", (0, 0, 0.07), (0.14, 0.14, 0.06), "Gas_Burner")
+    for port in ports:
+        port.fire.emitter.jet.normal_speed = GAS_JET_SPEED * b.unit
+    flame_colour.set_flame_colour(material.domain_material(domain), "PREMIXED")
+    return domain
+
+
 PRESET_FIRES = (
     PresetFire("CANDLE", "Candle", "A candle's small, calm flame (10 cm candle)", _candle),
     PresetFire("TORCH", "Torch", "A hand torch's flame (0.7 m torch)", _torch),
@@ -382,6 +409,12 @@ PRESET_FIRES = (
         "A campfire under a stone overhang (obstacles: Collision physics): its flames meet the rock, "
         "spread under it and curl out round its edge",
         _overhang,
+    ),
+    PresetFire(
+        "GAS_BURNER",
+        "Gas Burner",
+        "A gas stove's ring of small blue jets: premixed gas blown out of its ports, burning in short cones",
+        _gas_burner,
     ),
 )
 PRESET_ITEMS = tuple((p.key, p.label, p.description) for p in PRESET_FIRES)

@@ -57,3 +57,23 @@ def test_wood_is_the_default_and_comes_back(burner):
     assert flame_colour.flame_colour(mat) == "WOOD"
     mat.node_tree.nodes[material.COLOUR_NODE].color_ramp.elements[0].color = (1, 0, 1, 1)  # the artist's own
     assert flame_colour.flame_colour(mat) is None
+
+
+def test_the_gas_burner_preset_burns_in_short_blue_cones(empty_scene, cache_dir, tmp_path, openvdb):
+    from tests.support.blender_scenes import bake_frames, frame_path, world_density
+
+    assert bpy.ops.fire.add_preset_fire(preset="GAS_BURNER") == {"FINISHED"}
+    domain = bpy.context.active_object
+    bake_frames(domain, cache_dir, 12, resolution=48)
+    points, density = world_density(openvdb, frame_path(domain, 12), domain)
+    assert density.sum() > 0
+    radius = np.hypot(points[:, 0], points[:, 1])
+    ring = (radius > 0.05) & (radius < 0.13)
+    assert density[ring].sum() > 0.8 * density.sum()  # round the ring of ports, none in the middle
+    height = np.average(points[:, 2], weights=density) - 0.031
+    assert 0.0 < height < 0.05, height  # short cones over the ports
+    empty_scene.frame_set(12)
+    fire_render.stage(empty_scene, domain, width=64, height=48, samples=8)
+    hues = _hues(render(empty_scene, tmp_path / "burner.png"), brightest=0.2)
+    assert len(hues) > 10
+    assert np.mean((hues > 180) & (hues < 260)) > 0.8, np.median(hues)

@@ -64,8 +64,13 @@ def _bake(domain, cache_dir, frames, resolution=None):
     bpy.context.scene.frame_set(frames)
 
 
+BLUE_PRESETS = {"GAS_BURNER"}
+"""Presets whose premixed gas burns blue (Flame Colour): not judged by a wood fire's colours here, but by their
+blue in test_blue_flames.py."""
+
+
 # --------------------------------------------------------------------------------------------- tests
-@pytest.mark.parametrize("key", [p.key for p in preset_scenes.PRESET_FIRES])
+@pytest.mark.parametrize("key", [p.key for p in preset_scenes.PRESET_FIRES if p.key not in BLUE_PRESETS])
 def test_each_preset_fire_reads_as_flame_and_lights_the_floor_orange(empty_scene, cache_dir, tmp_path, key):
     assert bpy.ops.fire.add_preset_fire(preset=key) == {"FINISHED"}
     domain = bpy.context.active_object

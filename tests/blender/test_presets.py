@@ -14,7 +14,7 @@ from blender_fire_addon.panels.physics import FIRE_PT_domain
 from tests.support.blender_scenes import density_centroid, frame_path, render
 from tools import fire_render, make_presets
 
-SHIPPED = ("Candle", "Torch", "Campfire", "Burning_Ring", "Moving_Torch", "Tempest")
+SHIPPED = ("Candle", "Torch", "Campfire", "Burning_Ring", "Moving_Torch", "Tempest", "Gas_Burner")
 
 
 def _new_domain(name="Fire"):
@@ -157,8 +157,11 @@ def test_each_preset_fire_bakes_and_renders_visible_fire(empty_scene, cache_dir,
     fire_render.stage(empty_scene, domain, width=64, height=64, samples=16)
     empty_scene.frame_set(frames)
     pixels = render(empty_scene, tmp_path / f"{key}.png")
-    fire = pixels[(pixels.max(axis=2) > 0.35) & (pixels[:, :, 0] > pixels[:, :, 2] + 0.1)]
-    assert len(fire) >= 12, f"{key}: only {len(fire)} bright, warm pixels"
+    warm = pixels[:, :, 0] > pixels[:, :, 2] + 0.1
+    if key == "GAS_BURNER":  # premixed gas burns blue (Flame Colour)
+        warm = pixels[:, :, 2] > pixels[:, :, 0] + 0.1
+    fire = pixels[(pixels.max(axis=2) > 0.35) & warm]
+    assert len(fire) >= 12, f"{key}: only {len(fire)} bright, warm (or, for gas, blue) pixels"
 
 
 def test_the_burning_ring_is_lit_at_one_point_and_its_maps_travel_with_the_file(empty_scene, cache_dir, openvdb):
