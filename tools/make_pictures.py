@@ -33,6 +33,7 @@ PICTURES = (
     ("TEMPEST", 48, 48),
     ("OVERHANG", 36, 36),
     ("GAS_BURNER", 24, 24),
+    ("FIRE_TRAIL", 36, 36),  # the source two thirds of the way across, its trail behind it
 )
 STAGING = {"OVERHANG": dict(elevation_degrees=4.0, zoom=0.9), "GAS_BURNER": dict(elevation_degrees=25.0)}
 AZIMUTH = {"OVERHANG": 35.0}

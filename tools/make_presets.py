@@ -173,6 +173,19 @@ RECIPES = {
         "density.thickness": 0.005,
         "lights.cells": (1, 1, 1),
     },
+    "Fire_Trail": {
+        # Burning debris thrown off a moving source (issue 25): each particle a small ball of fire. Its fire is
+        # sized by its flames (Flame Height), not by the trail's length, which grows and shrinks as it flies.
+        "resolution": 72,
+        "steps_per_frame": 2,
+        "size.mode": "FLAME_HEIGHT",
+        "size.flame_height": 0.2,
+        "glimmers.attached_fraction": 0.6,
+        "puffing.strength": 0.0,
+        **WOOD_SMOKE,
+        "lights.cells": (3, 1, 1),
+        "lights.strength": 2.0,
+    },
     "Tempest": {
         "resolution": 70,  # voxels of 9.4 cm along its 6.6 m box, as before in its 6 m one
         "size.reference_diameter": 1.2,  # flames of a 2 m fire on the 2.4 m pile, bent by the wind

@@ -355,6 +355,30 @@ class PresetFire:
     build: Callable
 
 
+TRAIL_RATE = 300.0  # per m² of the particles' balls
+TRAIL_FRAMES = 48  # the source crosses 1.8 m in two seconds
+
+
+def _fire_trail(b: _Builder):
+    """A source flying across 1.8 m at 1 m above the ground, shedding burning debris: its particles sink and
+    trail fire behind it, and each one's fire goes out as it dies (Emit From: Particles)."""
+    source = b.mesh("Trail Source", _sphere(0.04), location=(-0.9, 0, 1.0), colour=(0.1, 0.07, 0.05), emits=TRAIL_RATE)
+    for frame, x in ((1, -0.9), (TRAIL_FRAMES, 0.9)):
+        source.location.x = (x * b.unit) + b.origin.x
+        source.keyframe_insert("location", index=0, frame=frame)
+    source.modifiers.new("Burning Debris", "PARTICLE_SYSTEM")
+    debris = source.particle_systems[0].settings
+    debris.name = "Burning Debris"
+    debris.count, debris.frame_start, debris.frame_end = 300, 1, TRAIL_FRAMES
+    debris.lifetime, debris.lifetime_random = 14, 0.5
+    debris.normal_factor, debris.object_align_factor[2] = 0.4 * b.unit, 0.0
+    debris.particle_size, debris.size_random = 0.025 * b.unit, 0.5
+    debris.effector_weights.gravity = 0.1  # light debris, held up by the air: it sinks, it does not drop
+    domain = b.domain("Fire Trail Fire", (0, 0, 0.8), (1.35, 0.45, 0.8), "Fire_Trail")
+    source.fire.emitter.emission = "PARTICLES"
+    return domain
+
+
 def _gas_burner(b: _Builder):
     """A gas stove's burner: a dark cap with a ring of small ports, each blowing premixed gas outward and up
     (its Jet, along the port's normals), burning blue (Flame Colour: Premixed Gas)."""
@@ -409,6 +433,13 @@ PRESET_FIRES = (
         "A campfire under a stone overhang (obstacles: Collision physics): its flames meet the rock, "
         "spread under it and curl out round its edge",
         _overhang,
+    ),
+    PresetFire(
+        "FIRE_TRAIL",
+        "Fire Trail",
+        "A burning source flying across the set, shedding burning debris: its fire trails, falls and burns out "
+        "(particles as emitters)",
+        _fire_trail,
     ),
     PresetFire(
         "GAS_BURNER",
