@@ -42,15 +42,20 @@ class PointGeometry(SourceGeometry):
     velocities: np.ndarray | None = None
     radii: np.ndarray | None = None
     alive: np.ndarray | None = None
+    fuel: np.ndarray | None = None  # (P,) how much each point burns, or None (all of it)
+    propagation: np.ndarray | None = None  # (P,) when each point ignites (× the propagation time), or None
 
     def arrays(self) -> tuple:
-        return tuple(a for a in (self.vertices, self.velocities, self.radii, self.alive) if a is not None)
+        named = (self.vertices, self.velocities, self.radii, self.alive, self.fuel, self.propagation)
+        return tuple(a for a in named if a is not None)
 
     def move(self, source):
         source.set_points(self.vertices, self.velocities, self.radii, self.alive)
+        source.set_point_maps(self.fuel, self.propagation)
 
     def put(self, source):
         source.place_points(self.vertices, self.velocities, self.radii, self.alive)
+        source.set_point_maps(self.fuel, self.propagation)
 
 
 class PointSource(_EmitterBase):
@@ -77,6 +82,7 @@ class PointSource(_EmitterBase):
             glimmer_rate, glimmers_per_step, DEFAULT_GLIMMER_RATE, propagation_time, ignition_time, burn_duration, name
         )
         self.fuel_map = self.propagation_map = None  # points carry no image maps (describe() asks)
+        self.point_fuel = self.point_propagation = None  # per point (set_point_maps)
         self._pending = None
         self.topology_changed = False
         self._adopt(positions, velocities, radii, alive)
@@ -152,6 +158,22 @@ class PointSource(_EmitterBase):
         else:
             self.velocities = (self.positions - old_positions) / dt
 
+    def set_point_maps(self, fuel=None, propagation=None):
+        """Per-point fuel in [0, 1] (how much each burns: birth probability and mass) and propagation values
+        (each ignites at ignition_time + value × propagation_time), e.g. point attributes; None: none. Read
+        with the points they belong to (their number is checked when they are sampled)."""
+        self.point_fuel = None if fuel is None else np.clip(_points(self.name, fuel, len(fuel), 0, "fuel"), 0, 1)
+        self.point_propagation = (
+            None if propagation is None else _points(self.name, propagation, len(propagation), 0, "propagation")
+        )
+
+    def _point_values(self, values, label, point, default):
+        if values is None:
+            return default
+        if len(values) != len(self.positions):
+            raise FireSettingsError(f"{self.name} has {len(values)} {label} values for {len(self.positions)} points")
+        return values[point]
+
     def dead_anchors(self, index) -> np.ndarray:
         """Which anchors (point indices) are on a point that stopped being alive this step."""
         index = np.asarray(index, np.int64)
@@ -173,8 +195,8 @@ class PointSource(_EmitterBase):
 
     # ------------------------------------------------------------------ sampling
     def sample(self, rng, n, time):
-        """``n`` candidates on the alive balls' surfaces, by area; each born with probability fuel_strength ×
-        burning."""
+        """``n`` candidates on the alive balls' surfaces, by area; each born with probability its point's fuel ×
+        fuel_strength × burning (its point's propagation value delaying the ignition)."""
         if n <= 0 or not self._areas.sum() > 0:
             return Emission.empty()
         cdf = np.cumsum(self._areas)
@@ -182,7 +204,9 @@ class PointSource(_EmitterBase):
         direction = rng.standard_normal((n, 3))
         direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
         offset = direction * self.radii[point, None]
-        keep, fuel = self._births(rng, np.ones(n), np.zeros(n), time)
+        fuel = self._point_values(self.point_fuel, "fuel", point, np.ones(n))
+        propagation = self._point_values(self.point_propagation, "propagation", point, np.zeros(n))
+        keep, fuel = self._births(rng, fuel, propagation, time)
         point, offset = point[keep], offset[keep]
         return Emission(self.positions[point] + offset, point.astype(np.int64), offset, fuel[keep])
 
@@ -200,6 +224,10 @@ class PointSource(_EmitterBase):
         for name in ("positions", "velocities", "radii"):
             content[f"state/{name}"] = getattr(self, name)[alive]
         content["state/alive"] = np.flatnonzero(alive)
+        for name in ("point_fuel", "point_propagation"):
+            values = getattr(self, name)
+            if values is not None and len(values) == len(alive):
+                content[name] = values[alive]
         return content
 
     # ------------------------------------------------------------------ state

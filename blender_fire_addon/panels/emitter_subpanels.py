@@ -46,6 +46,15 @@ class FIRE_PT_emitter_points(FirePhysicsPanel, bpy.types.Panel):
         else:
             layout.prop(points, "radius")
         layout.prop(points, "size_scale")
+        if ob.fire.emitter.emission == "POINTS":  # point attributes: each point's fuel and ignition
+            maps = ob.fire.emitter.vertex_maps
+            for kind in ("fuel", "propagation"):
+                col = layout.column(align=True)
+                col.prop(maps, f"{kind}_from")
+                if getattr(maps, f"{kind}_from") != "NONE":
+                    col.prop(maps, f"{kind}_name", text="Attribute")
+            if maps.propagation_from != "NONE":
+                layout.prop(ob.fire.emitter, "propagation_time")
 
 
 classes = (FIRE_PT_emitter_points, FIRE_PT_emitter_jet)

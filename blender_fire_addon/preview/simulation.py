@@ -241,7 +241,14 @@ def _points_plan(source, geometry: PointGeometry):
         if not same and step > 1:
             return
         positions = end if not same or fraction == 1 else start + (end - start) * fraction
-        PointGeometry(positions, velocities=geometry.velocities, radii=geometry.radii, alive=geometry.alive).move(src)
+        PointGeometry(
+            positions,
+            velocities=geometry.velocities,
+            radii=geometry.radii,
+            alive=geometry.alive,
+            fuel=geometry.fuel,
+            propagation=geometry.propagation,
+        ).move(src)
 
     return plan
 

@@ -12,6 +12,7 @@ from ..core import FireSettingsError, PointGeometry, PointSource
 from .meshes import matrix_array
 from .problems import FireProblem, problem_from
 from .units import SceneUnits
+from .vertex_maps import wanted_maps
 
 POINT_EMISSIONS = {"PARTICLES", "POINTS"}
 
@@ -92,9 +93,23 @@ def _attribute(attributes, name, width, count):
     return values.reshape(-1, width).astype(np.float64) if width == 3 else values.astype(np.float64)
 
 
-def _points(obj, evaluated, radius: float, scale: float):
-    """World positions, velocities (or None), radii of the evaluated points: the point cloud's, else the
-    mesh's vertices."""
+def _point_attributes(obj, attributes, count, wanted) -> dict:
+    """{kind: values (count,)} of the point attributes ``wanted`` (``vertex_maps.wanted_maps``) names."""
+    found = {}
+    for kind, _source, name in wanted:
+        values = _attribute(attributes, name, 1, count)
+        if values is None:
+            names = ", ".join(f'"{a.name}"' for a in attributes if not a.name.startswith(".")) or "none"
+            raise FireProblem(
+                f'"{obj.name}" has no point attribute "{name}" to read its {kind} from (its points have {names})'
+            )
+        found[kind] = values
+    return found
+
+
+def _points(obj, evaluated, radius: float, scale: float, wanted=()):
+    """World positions, velocities (or None), radii, alive and {kind: values} of the evaluated points: the
+    point cloud's, else the mesh's vertices."""
     cloud = geometry = None
     if obj.type == "POINTCLOUD":
         cloud = evaluated.data
@@ -107,6 +122,7 @@ def _points(obj, evaluated, radius: float, scale: float):
         local = _attribute(cloud.attributes, "position", 3, count)
         velocity = _attribute(cloud.attributes, "velocity", 3, count)
         radii = _attribute(cloud.attributes, "radius", 1, count)
+        maps = _point_attributes(obj, cloud.attributes, count, wanted)
     else:
         mesh = evaluated.to_mesh()
         try:
@@ -116,6 +132,7 @@ def _points(obj, evaluated, radius: float, scale: float):
             local = co.reshape(-1, 3).astype(np.float64)
             velocity = _attribute(mesh.attributes, "velocity", 3, count)
             radii = _attribute(mesh.attributes, "radius", 1, count)
+            maps = _point_attributes(obj, mesh.attributes, count, wanted)
         finally:
             evaluated.to_mesh_clear()
     if count == 0:
@@ -124,7 +141,7 @@ def _points(obj, evaluated, radius: float, scale: float):
     if velocity is not None:
         velocity = velocity @ matrix[:3, :3].T
     radii = np.full(count, radius) if radii is None else radii * _mean_scale(matrix)
-    return world, velocity, radii * scale, np.ones(count, bool)
+    return world, velocity, radii * scale, np.ones(count, bool), maps
 
 
 def _mean_scale(matrix) -> float:
@@ -135,16 +152,21 @@ def point_geometry(obj, depsgraph, units: SceneUnits) -> PointGeometry:
     """Where the emitter's points are now, in metres. Raises FireProblem."""
     settings = obj.fire.emitter.points
     evaluated = obj.evaluated_get(depsgraph)
+    maps = {}
     if obj.fire.emitter.emission == "PARTICLES":
         # Particle locations are world space already, their velocities world units per second.
         positions, velocities, radii, alive = _particles(obj, evaluated, settings.size_scale)
     else:
-        positions, velocities, radii, alive = _points(obj, evaluated, settings.radius, settings.size_scale)
+        positions, velocities, radii, alive, maps = _points(
+            obj, evaluated, settings.radius, settings.size_scale, wanted_maps(obj)
+        )
     return PointGeometry(
         units.points_to_metres(positions),
         velocities=None if velocities is None else units.points_to_metres(velocities),
         radii=radii * units.metres,
         alive=alive,
+        fuel=maps.get("fuel"),
+        propagation=maps.get("propagation"),
     )
 
 
@@ -152,9 +174,11 @@ def point_source(obj, depsgraph, units: SceneUnits, common: dict) -> PointSource
     """The engine's source for a points emitter as it is evaluated now. Raises FireProblem."""
     geometry = point_geometry(obj, depsgraph, units)
     try:
-        return PointSource(
+        source = PointSource(
             geometry.vertices, geometry.radii, alive=geometry.alive, velocities=geometry.velocities, **common
         )
+        source.set_point_maps(geometry.fuel, geometry.propagation)
+        return source
     except FireSettingsError as exc:
         raise problem_from(exc, f'"{obj.name}"') from None
 

@@ -25,10 +25,12 @@ def wanted_maps(obj) -> tuple:
         if source == "NONE":
             continue
         what = "vertex group" if source == "VERTEX_GROUP" else "attribute"
-        if obj.fire.emitter.emission != "SURFACE":
+        if obj.fire.emitter.emission == "POINTS" and source == "ATTRIBUTE":
+            pass  # a point attribute: each point's own (scene.point_sources)
+        elif obj.fire.emitter.emission != "SURFACE":
             raise FireProblem(
-                f'"{obj.name}" reads its {kind} from a {what}, which only a surface emitter can: set Emit From '
-                f"to Surface, or {kind.title()} From to None"
+                f'"{obj.name}" reads its {kind} from a {what}, which only a surface emitter (or points, from an '
+                f"attribute) can: set Emit From to Surface, or {kind.title()} From to None"
             )
         if not name:
             raise FireProblem(

@@ -188,3 +188,35 @@ def test_the_preview_burns_particles(empty_scene, cache_dir):
     assert sim.sources[0].kind == "POINTS" and sim.sources[0].alive.sum() > 10
     assert len(sim.glimmers) > 0
     domain.fire.domain.preview.enabled = False
+
+
+def test_points_burn_by_their_fuel_attribute(empty_scene, cache_dir, openvdb):
+    cloud = _geometry_nodes_points()
+    group = cloud.modifiers[0].node_group
+    points, output = group.nodes["Mesh to Points"], group.nodes["Group Output"]
+    store = group.nodes.new("GeometryNodeStoreNamedAttribute")
+    store.data_type, store.domain = "FLOAT", "POINT"
+    store.inputs["Name"].default_value = "fuel"
+    position = group.nodes.new("GeometryNodeInputPosition")
+    axes = group.nodes.new("ShaderNodeSeparateXYZ")
+    right = group.nodes.new("ShaderNodeMath")
+    right.operation = "GREATER_THAN"
+    right.inputs[1].default_value = 0.0
+    group.links.new(position.outputs[0], axes.inputs[0])
+    group.links.new(axes.outputs["X"], right.inputs[0])
+    group.links.new(points.outputs["Points"], store.inputs["Geometry"])
+    group.links.new(right.outputs[0], store.inputs["Value"])
+    group.links.new(store.outputs["Geometry"], output.inputs[0])
+    anchor = add_plane(size=0.6)
+    domain = quick_fire(anchor, cache_dir=cache_dir, resolution=32, frames=(1, 8))
+    anchor.fire.role = "NONE"
+    cloud.fire.role, cloud.fire.emitter.domain, cloud.fire.emitter.emission = "EMITTER", domain, "POINTS"
+    cloud.fire.emitter.vertex_maps.fuel_from, cloud.fire.emitter.vertex_maps.fuel_name = "ATTRIBUTE", "fuel"
+    assert bake(domain) == {"FINISHED"}
+    where, density = world_density(openvdb, frame_path(domain, 8), domain)
+    low = where[:, 2] < 0.15
+    assert density[low].sum() > 0
+    assert density[low & (where[:, 0] < -0.1)].sum() < 0.02 * density[low].sum()  # the unfuelled half
+    cloud.fire.emitter.vertex_maps.fuel_name = "heat"
+    with pytest.raises(RuntimeError, match='has no point attribute "heat" to read its fuel from'):
+        bake(domain)

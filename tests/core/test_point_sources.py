@@ -120,3 +120,19 @@ def test_bad_points_are_refused():
         PointSource(positions, np.ones(4))
     with pytest.raises(FireSettingsError, match="finite"):
         PointSource(np.full((5, 3), np.nan), radii)
+
+
+def test_points_carry_their_fuel_and_ignition():
+    positions, radii = cloud(20)
+    src = PointSource(positions, radii, propagation_time=1.0)
+    fuel = np.zeros(20)
+    fuel[:10] = 1.0
+    propagation = np.where(np.arange(20) < 5, 0.0, 2.0)  # the first five at once, the rest after 2 s
+    src.set_point_maps(fuel, propagation)
+    early = src.sample(np.random.default_rng(0), 5000, 0.5)
+    assert set(np.unique(early.anchor_index)) <= set(range(5))
+    late = src.sample(np.random.default_rng(1), 5000, 2.5)
+    assert set(np.unique(late.anchor_index)) == set(range(10))  # the unfuelled half never burns
+    src.set_point_maps(np.ones(3))
+    with pytest.raises(FireSettingsError, match="3 fuel values for 20 points"):
+        src.sample(np.random.default_rng(2), 10, 0.0)
