@@ -84,14 +84,15 @@ class FIRE_PT_fire(FirePhysicsPanel, bpy.types.Panel):
         layout.enabled = self.settings_enabled(context)
         layout.prop(ob.fire, "role")
         role = ob.fire.role
-        wanted = {"DOMAIN": {"VOLUME"}, "EMITTER": SURFACE_TYPES, "FLOW": None}.get(role)
+        burns = SURFACE_TYPES | ({"POINTCLOUD"} if ob.fire.emitter.emission == "POINTS" else set())
+        wanted = {"DOMAIN": {"VOLUME"}, "EMITTER": burns, "FLOW": None}.get(role)
         if wanted and ob.type not in wanted:
             box = layout.box()
             box.alert = True
             box.label(
                 text={
                     "DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
-                    "EMITTER": "Only meshes, curves, text, surfaces and metaballs can burn",
+                    "EMITTER": "Only meshes, curves, text, surfaces, metaballs (and points) burn",
                 }[role],
                 icon="ERROR",
             )
