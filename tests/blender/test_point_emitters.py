@@ -220,3 +220,47 @@ def test_points_burn_by_their_fuel_attribute(empty_scene, cache_dir, openvdb):
     cloud.fire.emitter.vertex_maps.fuel_name = "heat"
     with pytest.raises(RuntimeError, match='has no point attribute "heat" to read its fuel from'):
         bake(domain)
+
+
+def test_a_farms_parts_of_a_particle_fire_write_the_full_bakes_frames(
+    empty_scene, cache_dir, tmp_path, capsys, openvdb
+):
+    import pathlib
+
+    from blender_fire_addon.bake import cli
+    from blender_fire_addon.bake import folder as bake_folder
+    from tests.support.blender_scenes import vdb_contents
+
+    empty_scene.frame_end = 8
+    plane = add_plane(size=0.3)
+    plane.location.x = -0.2
+    plane.keyframe_insert("location", index=0, frame=1)
+    plane.location.x = 0.2
+    plane.keyframe_insert("location", index=0, frame=8)
+    _particles(plane, count=150, frames=(1, 8), lifetime=5, normal=0.3)
+    domain = quick_fire(plane, cache_dir=cache_dir, resolution=20, frames=(1, 8))
+    plane.fire.emitter.emission = "PARTICLES"
+    plane.fire.emitter.glimmer_rate = 600.0
+    domain.fire.domain.state_files = "EVERY_FRAME"
+    with bpy.context.temp_override(scene=empty_scene):  # baked: every process reads the same particles
+        assert bpy.ops.ptcache.bake_all(bake=True) == {"FINISHED"}
+    blend = tmp_path / "sparks.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    full, parts = tmp_path / "full", tmp_path / "parts"
+
+    def run(*argv):
+        code = cli.main([str(a) for a in argv])
+        return code, capsys.readouterr()[1]
+
+    assert run(blend, "--output", full)[0] == 0
+    code, err = run(blend, "--frames", "5-6", "--output", parts)  # replays frames 1-4 first
+    assert code == 0, err
+    assert run(blend, "--frames", "1-4", "--output", parts)[0] == 0
+    code, err = run(blend, "--frames", "7-8", "--output", parts)  # resumes from frame 6's state
+    assert code == 0 and "resuming from the saved state of frame 6" in err
+    for frame in range(1, 9):
+        assert vdb_contents(openvdb, bake_folder.frame_file(parts, frame)) == vdb_contents(
+            openvdb, bake_folder.frame_file(full, frame)
+        ), frame
+    assert len(sorted(pathlib.Path(parts).glob("fire_*.vdb"))) == 8
+    assert total_density(openvdb, bake_folder.frame_file(full, 8)) > 0  # a fire, not empty frames, compared
