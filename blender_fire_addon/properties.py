@@ -47,6 +47,7 @@ from .preview import callbacks as preview_callbacks
 from .scene.domains import is_fire_domain
 from .scene.paths import default_cache_directory
 from .scene.units import SceneUnits
+from .source_properties import FireJetSettings, FirePointSettings, FireVertexMapSettings
 
 # Defaults come from the engine's settings, so the extension and the engine never disagree.
 _G, _F, _V = GlimmerSettings(), FieldSettings(), VortexParticleSettings()
@@ -106,7 +107,7 @@ BLEND_RELATIVE_PATH = {"PATH_SUPPORTS_BLEND_RELATIVE"}
 ROLE_ITEMS = (
     ("NONE", "None", "Not part of a fire"),
     ("DOMAIN", "Domain", "A Volume object: the box the fire lives in, its settings and its baked frames"),
-    ("EMITTER", "Emitter", "A mesh that burns: glimmers are born on its surface or inside it"),
+    ("EMITTER", "Emitter", "An object that burns (a mesh, curve, text…): glimmers are born on its surface or in it"),
     ("FLOW", "Flow Primitive", "An Empty that pushes the flames: a source, a sink or a vortex (axis: local Z)"),
 )
 
@@ -1326,6 +1327,12 @@ class FireDomainSettings(bpy.types.PropertyGroup):
 EMISSION_ITEMS = (
     ("SURFACE", "Surface", "Glimmers are born on the mesh's surface"),
     ("VOLUME", "Volume", "Glimmers are born inside the closed mesh"),
+    ("PARTICLES", "Particles", "Glimmers are born on the alive particles of the object's particle system"),
+    (
+        "POINTS",
+        "Points",
+        "Glimmers are born on the evaluated points: a point cloud's (Geometry Nodes), or the vertices",
+    ),
 )
 
 PROPAGATION_3D_ITEMS = (
@@ -1476,6 +1483,9 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         description="How strongly the whole emitter burns (a fuel map laid evenly over it): animate it to let "
         "the fire die down or flare up",
     )
+    vertex_maps: PointerProperty(type=FireVertexMapSettings, name="Fuel and Propagation from the Mesh")
+    jet: PointerProperty(type=FireJetSettings, name="Jet")
+    points: PointerProperty(type=FirePointSettings, name="Points")
 
 
 # ------------------------------------------------------------------------------------------ flow primitive
@@ -1582,6 +1592,9 @@ classes = (
     FirePreviewSettings,
     FireArtistControls,
     FireDomainSettings,
+    FireVertexMapSettings,
+    FireJetSettings,
+    FirePointSettings,
     FireEmitterSettings,
     FireFlowSettings,
     FireObjectSettings,

@@ -16,14 +16,16 @@ from ..scene.engine_settings import WEIGHT_NAMES
 from ..scene.force_fields import field_objects, ignored_fields, why_ignored
 from ..scene.obstacles import has_collision, obstacle_objects
 from ..scene.reader import step_seconds
+from ..scene.surfaces import SURFACE_TYPES
 from ..scene.units import metres_per_unit
 from ..scene.words import iface
+from .emitter_sources import draw_flame_colour, draw_vertex_maps
 from .presets import FIRE_PT_domain_presets
 
-ROLE_OBJECT_TYPES = {"DOMAIN": {"VOLUME"}, "EMITTER": {"MESH"}, "FLOW": {"EMPTY"}}
+ROLE_OBJECT_TYPES = {"DOMAIN": {"VOLUME"}, "EMITTER": SURFACE_TYPES | {"POINTCLOUD"}, "FLOW": {"EMPTY"}}
 """The object types each fire role takes (Physics › Fire offers an object only its own; a new role goes here)."""
-UNBURNABLE_TYPES = {"CURVE", "SURFACE", "FONT", "META", "POINTCLOUD", "CURVES"}
-"""Types with a surface that cannot burn yet: their Fire panel says how to make them burn (convert to a mesh)."""
+UNBURNABLE_TYPES = {"CURVES"}
+"""Types that cannot burn yet (hair curves): their Fire panel says how to make them burn (convert to a mesh)."""
 FIRE_OBJECT_TYPES = set().union(*ROLE_OBJECT_TYPES.values()) | UNBURNABLE_TYPES
 """The object types the Fire panel shows for (not cameras, lights, armatures…, as Blender's physics panels)."""
 ROLE_ICONS = {"DOMAIN": "VOLUME_DATA", "EMITTER": "MESH_DATA", "FLOW": "FORCE_FORCE"}
@@ -107,6 +109,14 @@ class FIRE_PT_fire(FirePhysicsPanel, bpy.types.Panel):
                 layout.label(text=iface("Ignored by the fire: {reason}", reason=reason), translate=False, icon="INFO")
 
 
+def role_types(ob, role):
+    """The object types ``role`` takes on ``ob``: a point cloud burns only as points (Emit From: Points)."""
+    kinds = ROLE_OBJECT_TYPES.get(role, {ob.type})
+    if role == "EMITTER" and ob.fire.emitter.emission != "POINTS":
+        kinds = kinds - {"POINTCLOUD"}
+    return kinds
+
+
 def draw_role_buttons(layout, ob):
     """As Blender's physics buttons: the role this object's type can take, a button that turns it on, and once
     on, its name with an X that turns it off (the Fire Type set back to None)."""
@@ -115,13 +125,13 @@ def draw_role_buttons(layout, ob):
         row = layout.row(align=True)
         row.label(text=ob.fire.bl_rna.properties["role"].enum_items[role].name, icon=ROLE_ICONS.get(role, "NONE"))
         row.prop_enum(ob.fire, "role", "NONE", text="", icon="X")
-        if ob.type not in ROLE_OBJECT_TYPES.get(role, {ob.type}):
+        if ob.type not in role_types(ob, role):
             box = layout.box()
             box.alert = True
             box.label(
                 text={
                     "DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
-                    "EMITTER": "Only mesh objects can burn",
+                    "EMITTER": "Only meshes, curves, text, surfaces, metaballs (and points) burn",
                     "FLOW": "A flow primitive must be an Empty",
                 }.get(role, "This object cannot take this role"),
                 icon="ERROR",
@@ -557,6 +567,7 @@ class FIRE_PT_look(FirePhysicsPanel, bpy.types.Panel):
             layout.operator("fire.add_material", icon="MATERIAL")
             return
         if material.COLOUR_NODE in nodes:
+            draw_flame_colour(layout, domain, mat)
             layout.template_color_ramp(nodes[material.COLOUR_NODE], "color_ramp", expand=True)
         col = layout.column(align=True)
         if material.THRESHOLD_NODE in nodes:
@@ -657,6 +668,10 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
     bl_parent_id = "FIRE_PT_emitter"
     role = "EMITTER"
 
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.object.fire.emitter.emission in {"SURFACE", "VOLUME"}
+
     def draw(self, context):
         layout = self.settings_layout(context)
         ob = context.object
@@ -666,12 +681,13 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
             layout.template_ID(e, "propagation_image", open="image.open", text="Propagation Map")
             if ob.type == "MESH":
                 layout.prop_search(e, "uv_map", ob.data, "uv_layers", text="UV Map")
+            draw_vertex_maps(layout, ob, e)
             if any(image is not None and image.source == "SEQUENCE" for image in (e.fuel_image, e.propagation_image)):
                 col = layout.column(align=True)
                 col.prop(e, "map_frame_start")
                 col.prop(e, "map_cyclic")
             col = layout.column()
-            col.active = e.propagation_image is not None
+            col.active = e.propagation_image is not None or e.vertex_maps.propagation_from != "NONE"
             col.prop(e, "propagation_time")
         else:
             draw_map_texture(layout, e, "fuel_texture", "FUEL", "Fuel Texture")

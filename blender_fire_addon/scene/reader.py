@@ -27,6 +27,7 @@ from .digest import Digest
 from .domains import domain_grid, emitters_of, flow_objects_of
 from .force_fields import field_objects, force_field
 from .inputs import StepInput
+from .jets import emitter_jet
 from .meshes import matrix_array
 from .obstacles import (
     new_obstacle,
@@ -37,9 +38,11 @@ from .obstacles import (
     obstacle_settings,
 )
 from .obstacles import structure_key as obstacle_key
+from .point_sources import check_points_emitter
 from .problems import FireProblem, problem_from
 from .sources import emitter_geometry, emitter_ignition, emitter_reading, emitter_source, merged_surface
 from .units import SceneUnits, metres_per_unit
+from .vertex_maps import vertex_map_values
 
 
 def frames_per_second(scene) -> float:
@@ -76,6 +79,10 @@ def structure_digest(scene, domain) -> bytes:
                 e.propagation_axis,
                 e.map_frame_start,
                 e.map_cyclic,
+                tuple(
+                    getattr(e.vertex_maps, n)
+                    for n in ("fuel_from", "fuel_name", "propagation_from", "propagation_name")
+                ),
             ),
         )
     source = {
@@ -108,6 +115,7 @@ class SceneReader:
                 f"set a mesh's Fire Type to Emitter with this domain"
             )
         for obj in emitter_objects:
+            check_points_emitter(obj, self.settings.frame_range(scene))
             checks.check_emitter_type(obj)
         self.emitter_objects = emitter_objects
         self.emitters = [emitter_reading(obj) for obj in emitter_objects]
@@ -237,6 +245,8 @@ class SceneReader:
             maps=maps,
             vortex_geometry=vortex_geometry,
             obstacles=[obstacle_geometry(r, depsgraph, self.units) for r in self.obstacles],
+            vertex_maps=[vertex_map_values(r.obj, depsgraph, r.vertex_maps, r.vertex_values) for r in self.emitters],
+            jets=[emitter_jet(r.obj, self.units) for r in self.emitters],
         )
 
     def read_frame(self, inputs: StepInput, frame: int):

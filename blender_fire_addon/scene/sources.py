@@ -8,12 +8,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core import FireSettingsError, SourceGeometry, SurfaceSource, VolumeSource
+from ..core.jets import set_jet
 from . import checks
 from .engine_settings import emitter_emission
+from .jets import emitter_jet
 from .maps import image_pixels, sequence_file, sequence_numbered, sequence_pixels, volume_map_values
 from .meshes import evaluated_mesh, matrix_array
+from .point_sources import POINT_EMISSIONS, point_geometry, point_source
 from .problems import FireProblem, problem_from
 from .units import METRES, SceneUnits
+from .vertex_maps import vertex_map_values, wanted_maps
 
 MAP_LABELS = ("fuel map", "propagation map")
 
@@ -68,16 +72,22 @@ class EmitterReading:
     uv_map: str | None  # UV map read with the mesh (None: no image maps, or a volume)
     maps: MapReader | None = None  # a surface's image maps
     sequences: bool = field(default=False)  # a map is an image sequence: read it at every step
+    vertex_maps: tuple = ()  # the fuel and propagation read from the mesh (scene.vertex_maps.wanted_maps)
+    vertex_values: dict = field(default_factory=dict)  # what vertex_map_values keeps between steps
 
 
 def emitter_reading(obj) -> EmitterReading:
     e = obj.fire.emitter
+    vertex_maps = wanted_maps(obj)
+    if e.emission in POINT_EMISSIONS:
+        return EmitterReading(obj, e.emission, None)
     if e.emission == "VOLUME":
         return EmitterReading(obj, "VOLUME", None)
     maps = MapReader(obj)
     if not maps.has_maps:
-        return EmitterReading(obj, "SURFACE", None)
-    return EmitterReading(obj, "SURFACE", e.uv_map, maps, any(f is not None for f in maps.files))
+        return EmitterReading(obj, "SURFACE", None, vertex_maps=vertex_maps)
+    sequences = any(f is not None for f in maps.files)
+    return EmitterReading(obj, "SURFACE", e.uv_map, maps, sequences, vertex_maps=vertex_maps)
 
 
 def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneUnits = METRES):
@@ -93,7 +103,9 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
         glimmer_rate=emitter_emission(obj),
     )
     subject = f'"{obj.name}"'
-    if reading.kind == "VOLUME":
+    if reading.kind in POINT_EMISSIONS:
+        source = point_source(obj, depsgraph, units, common)
+    elif reading.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)
         checks.check_has_faces(obj, len(mesh.triangles))
         lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
@@ -127,10 +139,13 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
                 propagation_map=prop,
                 **common,
             )
+            if reading.vertex_maps:
+                source.set_vertex_maps(*vertex_map_values(obj, depsgraph, reading.vertex_maps, reading.vertex_values))
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
     try:
         source.set_ignition(fuel_strength=e.fuel_strength)
+        set_jet(source, emitter_jet(obj, units))
     except FireSettingsError as exc:
         raise problem_from(exc, subject) from None
     return source
@@ -140,6 +155,8 @@ def emitter_geometry(emitter: EmitterReading, depsgraph, units: SceneUnits = MET
     """Where the emitter is now, in metres: its evaluated world mesh (surface), or its evaluated local mesh and
     world transform (volume: it may deform as well as move)."""
     obj = emitter.obj
+    if emitter.kind in POINT_EMISSIONS:
+        return point_geometry(obj, depsgraph, units)
     evaluated = obj.evaluated_get(depsgraph)
     if emitter.kind == "VOLUME":
         mesh = evaluated_mesh(obj, depsgraph, world=False)

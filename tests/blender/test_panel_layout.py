@@ -60,7 +60,10 @@ def test_a_role_is_turned_on_by_a_button_for_its_object_type_and_off_by_an_x(fir
         assert draw_each(obj)["FIRE_PT_fire"]["enum_buttons"] == [("role", "NONE")]  # the X
     curve = bpy.data.objects.new("Curve", bpy.data.curves.new("Curve", "CURVE"))
     bpy.context.scene.collection.objects.link(curve)
-    shown = draw_each(curve)["FIRE_PT_fire"]
+    assert draw_each(curve)["FIRE_PT_fire"]["enum_buttons"] == [("role", "EMITTER")]  # it burns once it has faces
+    hair = bpy.data.objects.new("Hair", bpy.data.hair_curves.new("Hair"))
+    bpy.context.scene.collection.objects.link(hair)
+    shown = draw_each(hair)["FIRE_PT_fire"]
     assert "enum_buttons" not in shown and any("convert it to a mesh" in t for t in shown["labels"])
 
 
