@@ -59,6 +59,7 @@ from .sources import (
     SurfaceSource,
     VolumeSource,
 )
+from .spread import SpreadError, SpreadSettings, SurfaceBurn, SurfaceFront, arrival_times, burn_level
 from .validation import FireSettingsError, MeshError, NoInsideError, ScaledSettingsError, StateError
 from .vortex_particles import VortexParticles, envelope
 
@@ -136,4 +137,10 @@ __all__ = [
     "scaled_settings",
     "bounds_diameter",
     "expected_flame_height",
+    "SpreadError",
+    "SpreadSettings",
+    "SurfaceBurn",
+    "SurfaceFront",
+    "arrival_times",
+    "burn_level",
 ]

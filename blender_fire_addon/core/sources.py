@@ -250,6 +250,8 @@ class _EmitterBase:
         for name in ("fuel_map", "propagation_map"):
             if getattr(self, name) is not None:
                 content.update({f"{name}/{k}": v for k, v in getattr(self, name).describe().items()})
+        if getattr(self, "burn", None) is not None:
+            content.update(self.burn.describe())
         for name in ("uvs", "vertex_weights"):
             if getattr(self, name, None) is not None:
                 content[name] = plain(getattr(self, name))
@@ -387,6 +389,19 @@ class SurfaceSource(_EmitterBase):
         """
         self._pending = (vertices, triangles, uvs, transform)
 
+    burn = None
+    """A ``spread.SurfaceBurn`` (when each vertex caught, how long it burns) when the fire spreads over this
+    surface by itself: it then says where and how strongly it burns instead of the burn duration."""
+
+    def set_burn(self, burn):
+        """Let the fire spread over this surface by itself (a ``spread.SurfaceBurn`` for its vertices), or not
+        (None)."""
+        if burn is not None and len(burn.arrival) != len(self.vertices):
+            raise FireSettingsError(
+                f"{self.name}: {len(burn.arrival)} arrival times for a mesh of {len(self.vertices)} vertices"
+            )
+        self.burn = burn
+
     def set_maps(self, fuel_map, propagation_map):
         """New fuel and propagation maps (None: none), e.g. the frame of an image sequence; the next ``sample``
         reads them (the paper's time-dependent base distribution)."""
@@ -491,7 +506,17 @@ class SurfaceSource(_EmitterBase):
                 fuel = np.clip(self.fuel_map.sample(uv), 0.0, 1.0)
             if self.propagation_map is not None:
                 propagation = self.propagation_map.sample(uv)
-        keep, fuel = self._births(rng, fuel, propagation, time)
+        if self.burn is None:
+            keep, fuel = self._births(rng, fuel, propagation, time)
+        else:  # a fire that spreads by itself: each point burns from when the front reached it
+            if len(self.burn.arrival) != len(self.vertices):
+                raise FireSettingsError(
+                    f"{self.name} changed its vertices during the bake: a fire spreading over it needs the same "
+                    f"mesh throughout (deform it, do not remesh it)"
+                )
+            level = self.burn.level(self.triangles[tri], bary, fuel, self.ignition, propagation, time)
+            fuel = fuel * self.ignition.fuel_strength
+            keep = rng.random(n) < fuel * level
         tri, bary = tri[keep], bary[keep]
         return Emission(self.anchor_positions(tri, bary), tri.astype(np.int64), bary, fuel[keep])
 

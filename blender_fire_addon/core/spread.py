@@ -310,3 +310,60 @@ def arrival_times(vertices, triangles, ignitions, settings: SpreadSettings, name
     for point, time, radius in ignitions:
         front.ignite(point, time, radius)
     return front.spread()
+
+
+RISE_SHARE = 0.15
+"""Share of a point's burn time its flames take to grow to full emission."""
+FALL_SHARE = 0.4
+"""Share of a point's burn time, at its end, over which its flames die down to nothing."""
+NEVER = 1e30
+"""Arrival time of a point no front reaches, finite so that it interpolates across a triangle."""
+
+
+def _smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def burn_level(since, duration):
+    """How strongly a point burns (0 … 1) ``since`` seconds after it caught, for ``duration`` seconds in all:
+    growing over the first RISE_SHARE of it, full, then dying down over the last FALL_SHARE (smoothly, never
+    switched on or off); 0 before it caught, after it burnt out, and where ``duration`` is 0."""
+    since = np.asarray(since, float)
+    duration = np.asarray(duration, float)
+    safe = np.where(duration > 0, duration, 1.0)
+    u = since / safe
+    level = np.minimum(_smoothstep(u / RISE_SHARE), _smoothstep((1.0 - u) / FALL_SHARE))
+    return np.where((duration > 0) & (u > 0) & (u < 1), level, 0.0)
+
+
+@dataclass
+class SurfaceBurn:
+    """When each vertex of a surface source caught (``arrival``, (V,) s, ``inf`` never) and how long a point
+    of full fuel burns (``burn_time`` s; a point burns for burn_time × its fuel). A point between vertices
+    caught at the barycentric mix of its corners' times; it burns from then, but never before the source's
+    own ignition time + g · propagation time (its propagation map still delays it)."""
+
+    arrival: np.ndarray
+    burn_time: float
+
+    def __post_init__(self):
+        self.arrival = np.asarray(self.arrival, float)
+        if self.arrival.ndim != 1 or np.any(np.isnan(self.arrival)):
+            raise FireSettingsError(f"arrival times must be (V,) numbers, got shape {self.arrival.shape}")
+        self.burn_time = check_number("burn_time", self.burn_time, low=1e-3, high=1e6)
+        self._finite = np.where(np.isfinite(self.arrival), self.arrival, NEVER)
+
+    def caught(self, corners, bary):
+        """When points (``corners`` (n, 3) vertex ids, ``bary`` (n, 3)) caught, s."""
+        t = self._finite
+        return t[corners[:, 0]] * bary[:, 0] + t[corners[:, 1]] * bary[:, 1] + t[corners[:, 2]] * bary[:, 2]
+
+    def level(self, corners, bary, fuel, ignition, propagation, time):
+        """How strongly these points burn at ``time`` (0 … 1), for their fuel (``fuel``, the fuel map's
+        value) and the source's ``ignition`` (``sources._Ignition``) and propagation values."""
+        start = np.maximum(self.caught(corners, bary), ignition.ignition_time + propagation * ignition.propagation_time)
+        return burn_level(time - start, self.burn_time * fuel)
+
+    def describe(self) -> dict:
+        return {"spread/arrival": self.arrival, "spread/burn_time": self.burn_time}
