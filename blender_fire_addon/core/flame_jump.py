@@ -1,0 +1,200 @@
+"""A fire that spreads over several surfaces and jumps between them: when every vertex of every spreading
+surface catches, from ignition points, its own flame front (core/spread.py) and the flames of the others.
+
+A burning point's flames reach the points of another surface above it up to the flame height, and to the
+side (and a little below: radiation, licking) as far as that surface's Jump Distance: inside the region
+
+    ρ = √((horizontal / jump)² + (up⁺ / flame height)² + (up⁻ / jump)²) ≤ 1,
+
+a point catches JUMP_DELAY·ρ seconds after the burning point did (the nearer, the sooner: the flame must
+heat it first), while that point still burns (the delay is less than its burn time), unless a Collision
+obstacle lies on the straight line between them. A surface that caught so spreads from there by itself,
+and may pass the fire on again: the rounds repeat until no time falls.
+
+Burning points are taken per cell of a quarter of the reach (the earliest in each), so the cost is the
+targets' vertices times the cells that burn nearby, not times every vertex.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .spread import SpreadError, SpreadSettings, SurfaceFront
+
+JUMP_DELAY = 1.0
+"""Seconds a point at the edge of a flame's reach takes to catch from it (nearer ones sooner)."""
+_CELLS_PER_REACH = 4
+_PAIR_CHUNK = 1 << 21
+
+
+@dataclass
+class SpreadingSurface:
+    """One emitter's surface for ``spread_fire``, world space, metres.
+
+    ``spreads``: its front moves by itself (``settings``) and it catches from the others; a surface that does
+    not spread still passes its fire on: it burns from ``start`` s everywhere. ``burn_time`` s: how long a
+    point burns (its flames reach others only meanwhile; 0: until the end). ``jump_distance`` m: how far
+    to the side flames reach this surface from another's; ``flame_height`` m: how high its own flames reach.
+    """
+
+    name: str
+    vertices: np.ndarray
+    triangles: np.ndarray
+    settings: SpreadSettings | None = None
+    spreads: bool = True
+    start: float = 0.0
+    burn_time: float = 0.0
+    jump_distance: float = 0.0
+    flame_height: float = 0.0
+    front: SurfaceFront | None = field(default=None, repr=False)
+
+
+@dataclass
+class Ignition:
+    """Where and when the fire is lit: every spreading surface within ``radius`` m of ``point`` catches there
+    at ``time`` s."""
+
+    name: str
+    point: tuple
+    time: float
+    radius: float
+
+
+def spread_fire(surfaces, ignitions, obstacles=(), up=(0.0, 0.0, 1.0), max_rounds=None) -> list:
+    """When each vertex of each surface catches: a list of (V,) arrays, s (``inf`` never), one per surface.
+    ``obstacles``: (vertices, triangles) world meshes that block flames. Raises SpreadError for an ignition
+    that reaches no spreading surface."""
+    up = np.asarray(up, float)
+    up = up / np.linalg.norm(up)
+    spreading = [s for s in surfaces if s.spreads]
+    for s in spreading:
+        s.front = SurfaceFront(s.vertices, s.triangles, s.settings, s.name)
+    for ignition in ignitions:
+        lit = [s.front.ignite(ignition.point, ignition.time, ignition.radius) for s in spreading]
+        if not any(lit):
+            raise SpreadError(
+                f'The ignition "{ignition.name}" is not on any emitter that spreads fire: move it onto one '
+                f"(within {ignition.radius:.3g} m of its surface) or turn Spread on for the emitter it touches"
+            )
+    arrival = []
+    for s in surfaces:
+        if s.spreads:
+            arrival.append(s.front.spread())
+        else:
+            arrival.append(np.full(len(s.vertices), float(s.start)))
+    blockers = [_Blocker(*mesh) for mesh in obstacles]
+    rounds = max_rounds or 4 * len(surfaces) + 4
+    for _ in range(rounds):
+        caught_more = False
+        for j, target in enumerate(surfaces):
+            if not target.spreads or target.jump_distance <= 0:
+                continue
+            caught = False
+            for i, burning in enumerate(surfaces):
+                if i == j:
+                    continue
+                times = _jump_times(burning, arrival[i], target, up, blockers)
+                better = times < arrival[j]
+                if better.any():
+                    target.front.seed(np.flatnonzero(better), times[better])
+                    caught = True
+            if caught:
+                arrival[j] = target.front.spread()
+                caught_more = True
+        if not caught_more:
+            break
+    return arrival
+
+
+def _burning_cells(vertices, times, cell):
+    """The earliest-burning vertex of each cell of size ``cell`` among those that burn: (points, times)."""
+    burns = np.isfinite(times)
+    points, times = vertices[burns], times[burns]
+    if len(points) == 0:
+        return points, times
+    keys = np.floor(points / cell).astype(np.int64)
+    order = np.lexsort((times, keys[:, 2], keys[:, 1], keys[:, 0]))
+    keys = keys[order]
+    first = np.ones(len(order), bool)
+    first[1:] = np.any(keys[1:] != keys[:-1], axis=1)
+    rows = order[first]
+    return points[rows], times[rows]
+
+
+def _jump_times(burning, burning_times, target, up, blockers):
+    """When each vertex of ``target`` catches from the flames of ``burning`` (inf: never)."""
+    jump, height = target.jump_distance, max(burning.flame_height, 0.0)
+    out = np.full(len(target.vertices), np.inf)
+    reach = max(jump, height)
+    points, times = _burning_cells(burning.vertices, burning_times, reach / _CELLS_PER_REACH)
+    if len(points) == 0:
+        return out
+    lo, hi = points.min(axis=0) - reach, points.max(axis=0) + reach
+    near = np.flatnonzero(np.all((target.vertices >= lo) & (target.vertices <= hi), axis=1))
+    if near.size == 0:
+        return out
+    targets = target.vertices[near]
+    rows = max(1, _PAIR_CHUNK // len(points))
+    for first in range(0, len(targets), rows):
+        q = targets[first : first + rows]
+        d = q[:, None, :] - points[None, :, :]  # (n, m, 3)
+        rise = d @ up
+        across = np.linalg.norm(d - rise[..., None] * up, axis=-1)
+        above = np.maximum(rise, 0.0) / max(height, 1e-9)
+        below = np.maximum(-rise, 0.0) / jump
+        rho = np.sqrt((across / jump) ** 2 + above**2 + below**2)
+        delay = JUMP_DELAY * rho
+        ok = rho <= 1.0
+        if burning.burn_time > 0:
+            ok &= delay < burning.burn_time
+        qi, pi = np.nonzero(ok)
+        if qi.size == 0:
+            continue
+        caught = times[pi] + delay[qi, pi]
+        for blocker in blockers:
+            clear = ~blocker.blocks(points[pi], q[qi])
+            qi, pi, caught = qi[clear], pi[clear], caught[clear]
+        best = np.full(len(q), np.inf)
+        np.minimum.at(best, qi, caught)
+        out[near[first : first + rows]] = best
+    return out
+
+
+class _Blocker:
+    """An obstacle's triangles, for whether a straight segment crosses one (Möller–Trumbore)."""
+
+    def __init__(self, vertices, triangles):
+        v = np.asarray(vertices, float)
+        t = np.asarray(triangles, np.int64)
+        self.a = v[t[:, 0]]
+        self.e1 = v[t[:, 1]] - self.a
+        self.e2 = v[t[:, 2]] - self.a
+        corners = v[t]
+        self.lo, self.hi = corners.min(axis=1), corners.max(axis=1)
+
+    def blocks(self, starts, ends, chunk=1 << 21):
+        """(n,) True where the segment starts[k] → ends[k] crosses a triangle."""
+        out = np.zeros(len(starts), bool)
+        if len(self.a) == 0 or len(starts) == 0:
+            return out
+        seg_lo, seg_hi = np.minimum(starts, ends), np.maximum(starts, ends)
+        near = np.flatnonzero(np.all((seg_hi >= self.lo.min(axis=0)) & (seg_lo <= self.hi.max(axis=0)), axis=1))
+        rows = max(1, chunk // len(self.a))
+        for first in range(0, len(near), rows):
+            k = near[first : first + rows]
+            o = starts[k][:, None, :]
+            d = (ends[k] - starts[k])[:, None, :]
+            p = np.cross(d, self.e2[None])
+            det = np.einsum("nmi,mi->nm", p, self.e1)
+            valid = np.abs(det) > 1e-14
+            inv = 1.0 / np.where(valid, det, 1.0)
+            s = o - self.a[None]
+            u = np.einsum("nmi,nmi->nm", s, p) * inv
+            qv = np.cross(s, self.e1[None])
+            v = np.einsum("nmi,nmi->nm", d, qv) * inv
+            t = np.einsum("mi,nmi->nm", self.e2, qv) * inv
+            hit = valid & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-9) & (t < 1 - 1e-9)
+            out[k] = hit.any(axis=1)
+        return out
