@@ -106,6 +106,7 @@ ROLE_ITEMS = (
     ("DOMAIN", "Domain", "A Volume object: the box the fire lives in, its settings and its baked frames"),
     ("EMITTER", "Emitter", "A mesh that burns: glimmers are born on its surface or inside it"),
     ("FLOW", "Flow Primitive", "An Empty that pushes the flames: a source, a sink or a vortex (axis: local Z)"),
+    ("IGNITION", "Ignition", "An Empty that lights the emitters it touches that spread fire, at its Lit At time"),
 )
 
 FLOW_KIND_ITEMS = (
@@ -1293,6 +1294,104 @@ SHOW_MAP_ITEMS = (
 )
 
 
+# ------------------------------------------------------------------------------- fire that spreads
+class FireSpreadSettings(bpy.types.PropertyGroup):
+    """An emitter the fire spreads over by itself, from ignitions and from other emitters' flames (read once
+    per bake: the flame front is computed when the bake starts)."""
+
+    use_spread: BoolProperty(
+        name="Spread",
+        default=False,
+        options=READ_ONCE,
+        description="The fire spreads over this emitter by itself, from the Ignition Empties on it and from "
+        "the flames of other emitters, and each point burns out after its Burn Time (instead of the "
+        "Burn Duration). Its propagation map still delays it",
+    )
+    speed: FloatProperty(
+        name="Spread Speed",
+        default=core.spread.DEFAULT_SPREAD_SPEED,
+        min=0,
+        max=1e3 * UNIT_ROOM,
+        soft_max=1,
+        precision=3,
+        unit="VELOCITY",
+        options=READ_ONCE,
+        description="How fast the flame front creeps sideways and over a floor (the fuel's: thin paper and "
+        "cloth are fast, thick wood slow); up a wall it runs Upward Factor times faster, down slowest",
+    )
+    upward_factor: FloatProperty(
+        name="Upward Factor",
+        default=core.spread.DEFAULT_UPWARD_FACTOR,
+        min=1,
+        max=100,
+        options=READ_ONCE,
+        description="How many times faster the front climbs straight up a vertical surface than it creeps "
+        "sideways (the flames heat the fuel above them: 10 to 100 in real fires)",
+    )
+    burn_time: FloatProperty(
+        name="Burn Time",
+        default=core.spread.DEFAULT_BURN_TIME,
+        min=0.01,
+        max=1e6,
+        soft_max=60,
+        unit="TIME_ABSOLUTE",
+        options=READ_ONCE,
+        description="How long a point burns once the front reaches it (times its fuel map's value): its "
+        "flames grow, hold and die down, leaving char",
+    )
+    jump_distance: FloatProperty(
+        name="Jump Distance",
+        default=core.spread.DEFAULT_JUMP_DISTANCE,
+        min=0,
+        max=1e3 * UNIT_ROOM,
+        soft_max=2,
+        unit="LENGTH",
+        options=READ_ONCE,
+        description="How far to the side another emitter's flames reach this one to set it alight (above "
+        "a burning point they reach as high as its flames). 0: it catches only from its ignitions",
+    )
+
+
+def _show_ignition_radius(self, _context):
+    obj = self.id_data
+    if isinstance(obj, bpy.types.Object) and obj.type == "EMPTY":
+        obj.empty_display_size = max(self.radius, 1e-3)
+
+
+class FireIgnitionSettings(bpy.types.PropertyGroup):
+    """An Empty that lights the spreading emitters it touches."""
+
+    domain: PointerProperty(
+        name="Domain",
+        type=bpy.types.Object,
+        poll=_poll_domain,
+        options=READ_ONCE,
+        description="The fire domain whose emitters this ignition lights",
+    )
+    lit_time: FloatProperty(
+        name="Lit At",
+        default=0.0,
+        min=-1e6,
+        max=1e6,
+        soft_min=0,
+        soft_max=30,
+        unit="TIME_ABSOLUTE",
+        options=READ_ONCE,
+        description="When it lights the emitters it touches, in seconds from the bake's start",
+    )
+    radius: FloatProperty(
+        name="Radius",
+        default=0.05,
+        min=0,
+        max=1e3 * UNIT_ROOM,
+        soft_max=1,
+        unit="LENGTH",
+        update=_show_ignition_radius,
+        options=READ_ONCE,
+        description="It lights every spreading emitter's surface within this distance of its centre",
+    )
+
+
 class FireEmitterSettings(bpy.types.PropertyGroup):
     """A burning mesh: where, how much and when glimmers are born."""
 
@@ -1418,6 +1517,7 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         description="How strongly the whole emitter burns (a fuel map laid evenly over it): animate it to let "
         "the fire die down or flare up",
     )
+    spread: PointerProperty(type=FireSpreadSettings)
 
 
 # ------------------------------------------------------------------------------------------ flow primitive
@@ -1501,6 +1601,7 @@ class FireObjectSettings(bpy.types.PropertyGroup):
     domain: PointerProperty(type=FireDomainSettings)
     emitter: PointerProperty(type=FireEmitterSettings)
     flow: PointerProperty(type=FireFlowSettings)
+    ignition: PointerProperty(type=FireIgnitionSettings)
     defaults_in_scene_units: BoolProperty(
         name="Defaults in Scene Units",
         default=False,
@@ -1523,6 +1624,8 @@ classes = (
     FireFieldWeights,
     FirePreviewSettings,
     FireDomainSettings,
+    FireSpreadSettings,
+    FireIgnitionSettings,
     FireEmitterSettings,
     FireFlowSettings,
     FireObjectSettings,

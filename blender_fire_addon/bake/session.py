@@ -34,6 +34,7 @@ import bpy
 import numpy as np
 from bpy.app.handlers import persistent
 
+from ..content.char import write_bake_char
 from ..core import Simulation, footprint, memory, scale_factor
 from ..core.lights import light_bounds
 from ..core.metrics import SIDES
@@ -181,6 +182,7 @@ class BakeSession:
         self.threaded = threaded
         self.resumed_from: int | None = None  # the frame whose saved state the bake started from
         self.leaving_box: dict = {}  # {emitter name: first frame its centre is outside the domain's box}
+        self.no_char: list = []  # spreading emitters whose char could not be written (a modifier changes them)
         self.outside_box: list = []  # the still emitters whose centre is outside the domain's box
         self.replay_reason: str | None = None  # why a saved state before the part could not be used
         self.numbering_restarted = False  # the bake counter was at its largest: this folder has a low number again
@@ -313,6 +315,8 @@ class BakeSession:
         )
         if self.resuming and self.resumed_from is not None:  # its own state file follows the cache options too
             self.job.drop_state_when_passed(self.resumed_from)
+        # A spreading fire's char: when each point caught, on the emitters' meshes (the same in every part).
+        self.no_char = write_bake_char(self.reader.emitter_objects, simulation.sources, self._seconds_before_start())
         ownership.hold(folder)  # no other Blender deletes the folder while this bake writes into it
         self.job.start()
 
@@ -327,6 +331,11 @@ class BakeSession:
             vortex_source=self.reader.new_vortex_source(),
             obstacles=self.reader.new_obstacles(sources),
         )
+
+    def _seconds_before_start(self) -> float:
+        """Scene seconds (frame / fps) where the simulation's time is 0: the frame before the first."""
+        render = self.scene.render
+        return (self.frame_start - 1) * render.fps_base / render.fps
 
     def _skip_to_saved_state(self, simulation, folder):
         """Load into ``simulation`` the saved state of the frame just before the part to write, when ``folder``
@@ -566,6 +575,14 @@ class BakeSession:
                     '"{emitter}" is outside the fire\'s box: its fire is cut off there (none of it burns when all of '
                     "it is outside). Move it into the box, or make the domain larger (Quick Fire on it fits a box "
                     "around it)",
+                    emitter=name,
+                )
+            )
+        for name in self.no_char:
+            warnings.append(
+                report(
+                    '"{emitter}" spreads fire, but a modifier changes its vertices: its char attributes are not '
+                    "written (apply the modifier to char it)",
                     emitter=name,
                 )
             )

@@ -33,6 +33,12 @@ DEFAULT_UPWARD_FACTOR = 20.0
 low end so that a sideways creep still shows within a shot."""
 DEFAULT_DOWNWARD_FACTOR = 0.5
 """Downward over sideways spread: opposed spread, the slowest (the flame leans away from the fuel below)."""
+DEFAULT_SPREAD_SPEED = 0.05
+"""m/s sideways: a thin fuel's (cloth, card), quick enough to see in a shot; thick wood is 100 times slower."""
+DEFAULT_BURN_TIME = 4.0
+"""Seconds a point of full fuel burns once the front reaches it."""
+DEFAULT_JUMP_DISTANCE = 0.15
+"""m to the side another emitter's flames reach to set an emitter alight."""
 WIND_SHARE = 0.1
 """Share of the wind along a surface the front is pushed by: wind-driven fires run at roughly a tenth of
 the wind speed (fire-facts, the "10 % rule")."""

@@ -6,6 +6,7 @@ May import ``properties``, ``bake``, ``preview``, ``content``, ``scene`` and ``c
 import bpy
 
 from .add_flow_primitive import FIRE_OT_add_flow_primitive
+from .add_ignition import FIRE_OT_add_ignition
 from .add_material import FIRE_OT_add_material
 from .add_preset_fire import FIRE_OT_add_preset_fire
 from .bake import FIRE_OT_bake, FIRE_OT_resume_bake
@@ -19,6 +20,7 @@ from .quick_fire import FIRE_OT_quick_fire
 classes = (
     FIRE_OT_quick_fire,
     FIRE_OT_add_flow_primitive,
+    FIRE_OT_add_ignition,
     FIRE_OT_add_material,
     FIRE_OT_add_preset_fire,
     FIRE_OT_bake,

@@ -1,9 +1,9 @@
 """Menu entries, where an artist looks for a physics tool, and where F3 (menu search) finds them:
 
 * *Object › Quick Effects › Quick Fire*, beside Quick Smoke;
-* *Object › Fire ›* Quick Fire, Bake Fire, Resume, Free, Load Baked Fire Frames and the flow primitives (as Object ›
-  Rigid Body holds its bake);
-* *Add › Fire ›* the preset fires, then Fire Source / Sink / Vortex.
+* *Object › Fire ›* Quick Fire, Bake Fire, Resume, Free, Load Baked Fire Frames, the flow primitives and the
+  Fire Ignition (as Object › Rigid Body holds its bake);
+* *Add › Fire ›* the preset fires, then Fire Source / Sink / Vortex and Fire Ignition.
 """
 
 import bpy
@@ -17,6 +17,7 @@ FLOW_MENU_TEXT = {"SOURCE": "Fire Source", "SINK": "Fire Sink", "VORTEX": "Fire 
 def draw_flow_primitives(layout):
     for kind, _text, icon in FLOW_PRIMITIVE_BUTTONS:
         layout.operator("fire.add_flow_primitive", text=FLOW_MENU_TEXT[kind], icon=icon).kind = kind
+    layout.operator("fire.add_ignition", text="Fire Ignition", icon="LIGHT_POINT")
 
 
 class FIRE_MT_add_preset_fire(bpy.types.Menu):

@@ -14,6 +14,7 @@ from ..scene.engine_settings import WEIGHT_NAMES
 from ..scene.force_fields import field_objects, ignored_fields, why_ignored
 from ..scene.obstacles import has_collision, obstacle_objects
 from ..scene.reader import step_seconds
+from ..scene.spread import ignition_objects
 from ..scene.units import metres_per_unit
 from ..scene.words import iface
 from .presets import FIRE_PT_domain_presets
@@ -586,6 +587,31 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(e, "show_map")
 
 
+class FIRE_PT_emitter_spread(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Spread"
+    bl_parent_id = "FIRE_PT_emitter"
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "EMITTER"
+
+    def draw_header(self, context):
+        self.layout.enabled = self.settings_enabled(context)
+        self.layout.prop(context.object.fire.emitter.spread, "use_spread", text="")
+
+    def draw(self, context):
+        layout = self.settings_layout(context)
+        e = context.object.fire.emitter
+        s = e.spread
+        layout.active = s.use_spread
+        if e.emission == "VOLUME":
+            layout.label(text="Fire spreads over surfaces: set Emit From to Surface", icon="ERROR")
+        layout.prop(s, "speed")
+        layout.prop(s, "upward_factor")
+        layout.prop(s, "burn_time")
+        layout.prop(s, "jump_distance")
+        if s.use_spread and not ignition_objects(context.scene, e.domain):
+            layout.label(text="Add › Fire › Fire Ignition lights it, or another emitter's flames", icon="INFO")
+
+
 _TEXTURE_BASE = {prop.identifier for prop in bpy.types.Texture.bl_rna.properties}
 
 
@@ -633,6 +659,20 @@ class FIRE_PT_flow(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(f, "falloff")
 
 
+# ------------------------------------------------------------------------------------------ ignition
+class FIRE_PT_ignition(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Ignition"
+    bl_parent_id = "FIRE_PT_fire"
+    role = "IGNITION"
+
+    def draw(self, context):
+        layout = self.settings_layout(context)
+        i = context.object.fire.ignition
+        layout.prop(i, "domain")
+        layout.prop(i, "lit_time")
+        layout.prop(i, "radius")
+
+
 classes = (
     FIRE_PT_fire,
     FIRE_PT_domain,
@@ -652,5 +692,7 @@ classes = (
     FIRE_PT_lights,
     FIRE_PT_emitter,
     FIRE_PT_emitter_maps,
+    FIRE_PT_emitter_spread,
     FIRE_PT_flow,
+    FIRE_PT_ignition,
 )

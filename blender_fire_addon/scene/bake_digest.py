@@ -24,6 +24,7 @@ from .digest import Digest
 from .domains import emitters_of, flow_objects_of
 from .force_fields import field_objects
 from .obstacles import obstacle_objects
+from .spread import ignition_objects
 from .units import metres_per_unit
 
 _NOT_READ = {
@@ -175,6 +176,9 @@ def bake_digest(scene, domain) -> str:
         _add_object(digest, obj, mesh=True)
     for obj in flow_objects_of(scene, domain):
         _add_object(digest, obj, mesh=False)
+    for obj in ignition_objects(scene, domain):
+        animated = _add_object(digest, obj, mesh=False)
+        _add_group(digest, obj.fire.ignition, "fire.ignition", animated)
     for obj in obstacle_objects(scene, domain):
         animated = _add_object(digest, obj, mesh=True)
         _add_group(digest, obj.collision, "collision", animated)

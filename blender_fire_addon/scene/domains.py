@@ -16,7 +16,7 @@ def is_fire_domain(obj) -> bool:
 
 
 def linked_domain(obj):
-    """The domain ``obj`` is, or belongs to (as an emitter or flow primitive), or None."""
+    """The domain ``obj`` is, or belongs to (as an emitter, flow primitive or ignition), or None."""
     if obj is None:
         return None
     if is_fire_domain(obj):
@@ -26,6 +26,8 @@ def linked_domain(obj):
         return obj.fire.emitter.domain
     if role == "FLOW" and is_fire_domain(obj.fire.flow.domain):
         return obj.fire.flow.domain
+    if role == "IGNITION" and is_fire_domain(obj.fire.ignition.domain):
+        return obj.fire.ignition.domain
     return None
 
 

@@ -39,6 +39,7 @@ from .obstacles import (
 from .obstacles import structure_key as obstacle_key
 from .problems import FireProblem, problem_from
 from .sources import emitter_geometry, emitter_ignition, emitter_reading, emitter_source, merged_surface
+from .spread import apply_spread, ignition_objects
 from .units import SceneUnits, metres_per_unit
 
 
@@ -85,6 +86,12 @@ def structure_digest(scene, domain) -> bytes:
     digest.add("vortex source", (settings.vortex_born_from, source.get(settings.vortex_born_from, "")))
     for ob in obstacle_objects(scene, domain):
         digest.add("obstacle", obstacle_key(ob))
+    for ob in ignition_objects(scene, domain):  # the flame front is computed when the sources are built
+        i = ob.fire.ignition
+        digest.add("ignition", (ob.name, tuple(ob.matrix_world.translation), i.lit_time, i.radius))
+    for ob in emitters_of(scene, domain):
+        s = ob.fire.emitter.spread
+        digest.add("spread", (s.use_spread, s.speed, s.upward_factor, s.burn_time, s.jump_distance))
     return digest.digest()
 
 
@@ -146,7 +153,9 @@ class SceneReader:
         default: the view layer's), one per emitter in the reader's order."""
         depsgraph = depsgraph or self.view_layer.depsgraph
         frame = self.scene.frame_current
-        return [emitter_source(reading, depsgraph, frame, self.units) for reading in self.emitters]
+        sources = [emitter_source(reading, depsgraph, frame, self.units) for reading in self.emitters]
+        apply_spread(self, sources, depsgraph)  # the flame front of emitters that spread fire by themselves
+        return sources
 
     def new_obstacles(self, sources, depsgraph=None) -> list:
         """The engine's obstacles, one per obstacle object in the reader's order, as the scene is evaluated now,

@@ -1,0 +1,105 @@
+"""Fire that spreads by itself: the scene's Ignition Empties and spreading emitters as the engine's flame
+front (core/spread.py, core/flame_jump.py), computed once when a fire's sources are built (the bake's first
+step, the preview's start: the same in every part of a bake), and each spreading surface told when its
+points catch. Main thread only."""
+
+import numpy as np
+
+from ..core import SpreadError, SpreadSettings, SurfaceBurn, footprint, scale_factor
+from ..core.flame_jump import Ignition, SpreadingSurface, spread_fire
+from .meshes import evaluated_mesh
+from .problems import FireProblem
+
+UP = (0.0, 0.0, 1.0)
+"""The world's up along which fire climbs fastest (Blender's Z, against gravity)."""
+
+
+def ignition_objects(scene, domain_obj) -> list:
+    """The domain's Ignition Empties in the scene, by name."""
+    found = [ob for ob in scene.objects if ob.fire.role == "IGNITION" and ob.fire.ignition.domain == domain_obj]
+    return sorted(found, key=lambda ob: ob.name)
+
+
+def spreads(obj) -> bool:
+    return obj.fire.emitter.spread.use_spread
+
+
+def _spread_settings(obj, metres: float, wind) -> SpreadSettings:
+    s = obj.fire.emitter.spread
+    try:
+        return SpreadSettings(s.speed * metres, upward_factor=s.upward_factor, up=UP, wind=wind)
+    except SpreadError as exc:
+        raise FireProblem(f'"{obj.name}": {exc}') from None
+
+
+def apply_spread(reader, sources, depsgraph):
+    """Tell each spreading emitter's source (``sources``, in the reader's order) when its points catch, from
+    the domain's ignitions and the other emitters' flames (Collision obstacles block them). Raises
+    FireProblem for an ignition off every spreading emitter, a spreading volume emitter, a speed of 0."""
+    objects = [r.obj for r in reader.emitters]
+    ignitions = ignition_objects(reader.scene, reader.domain)
+    if not any(spreads(obj) for obj in objects):
+        if ignitions:
+            raise FireProblem(
+                f'The ignition "{ignitions[0].name}" lights nothing: no emitter of "{reader.domain_name}" has '
+                f"Spread on (Physics › Fire › Emitter › Spread)"
+            )
+        return
+    for reading in reader.emitters:
+        if spreads(reading.obj) and reading.kind == "VOLUME":
+            raise FireProblem(
+                f'"{reading.obj.name}" spreads fire but emits from its volume: fire spreads over surfaces (set '
+                f"Emit From to Surface, or turn Spread off)"
+            )
+    units = reader.units
+    settings = reader.fire_settings()
+    scale = scale_factor(settings.size, footprint(sources))
+    flame_height = settings.size.reference_flame_height * scale
+    wind = tuple(settings.field.wind)
+    surfaces = []
+    for reading, source in zip(reader.emitters, sources):
+        if reading.kind != "SURFACE":
+            continue
+        obj, e = reading.obj, reading.obj.fire.emitter
+        if spreads(obj):
+            surface = SpreadingSurface(
+                obj.name,
+                source.vertices,
+                source.triangles,
+                settings=_spread_settings(obj, units.metres, wind),
+                burn_time=e.spread.burn_time,
+                jump_distance=e.spread.jump_distance * units.metres,
+                flame_height=flame_height,
+            )
+        else:  # burns as it always did, and passes its fire on to the spreading ones
+            surface = SpreadingSurface(
+                obj.name,
+                source.vertices,
+                source.triangles,
+                spreads=False,
+                start=e.ignition_time,
+                burn_time=e.burn_duration,
+                flame_height=flame_height,
+            )
+        surfaces.append((source, surface))
+    lights = [
+        Ignition(
+            ob.name,
+            tuple(units.points_to_metres(np.array([ob.matrix_world.translation]))[0]),
+            ob.fire.ignition.lit_time,
+            ob.fire.ignition.radius * units.metres * max(ob.matrix_world.to_scale()),
+        )
+        for ob in ignitions
+    ]
+    obstacles = []
+    for r in reader.obstacles:
+        mesh = evaluated_mesh(r.obj, depsgraph, world=True)
+        if len(mesh.triangles):
+            obstacles.append((units.points_to_metres(mesh.vertices), mesh.triangles))
+    try:
+        arrival = spread_fire([s for _, s in surfaces], lights, obstacles, up=UP)
+    except SpreadError as exc:
+        raise FireProblem(str(exc)) from None
+    for (source, surface), times in zip(surfaces, arrival):
+        if surface.spreads:
+            source.set_burn(SurfaceBurn(times, surface.burn_time))
