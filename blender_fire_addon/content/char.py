@@ -194,9 +194,9 @@ def add_char_to_material(obj):
     material = obj.active_material
     if material is None:
         material = bpy.data.materials.new(f"{obj.name} Char")
-        material.use_nodes = True
         obj.data.materials.append(material)
-    material.use_nodes = True
+    if bpy.app.version < (5, 0, 0):  # always on from 5.0
+        material.use_nodes = True
     tree = material.node_tree
     if CHAR_NODE in tree.nodes:
         return material

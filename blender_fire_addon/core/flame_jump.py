@@ -23,8 +23,9 @@ import numpy as np
 
 from .spread import SpreadError, SpreadSettings, SurfaceFront
 
-JUMP_DELAY = 1.0
-"""Seconds a point at the edge of a flame's reach takes to catch from it (nearer ones sooner)."""
+JUMP_DELAY = 0.5
+"""Seconds a point at the edge of a flame's reach takes to catch from it (nearer ones sooner): a short
+burn's flames (less than this) pass the fire on only to what is near them."""
 _CELLS_PER_REACH = 4
 _PAIR_CHUNK = 1 << 21
 

@@ -64,7 +64,7 @@ def test_flames_reach_higher_than_to_the_side():
     above.vertices = above.vertices + [0.0, 0.0, 0.4]
     a, b = spread_fire([first, above], LIGHT)
     assert np.isfinite(b).all()
-    assert b.min() > 0.5 / SPEED  # once the fire under it burns
+    assert b.min() > (0.5 - 0.3) / SPEED  # once the fire within reach of it burns
 
 
 def test_an_emitter_that_does_not_spread_passes_its_fire_on():

@@ -1,0 +1,188 @@
+"""Fire that spreads by itself, baked: an Ignition Empty on a spreading emitter lights it, the front climbs
+and creeps, each point burns out after its Burn Time and chars (the bake's attributes, the Fire Char
+modifier), a second emitter catches across a gap, bad input is named, and farm parts equal one bake."""
+
+import pathlib
+
+import bpy
+import numpy as np
+import pytest
+
+from blender_fire_addon.bake import cli
+from blender_fire_addon.bake import folder as bake_folder
+from blender_fire_addon.content import char
+from tests.support.blender_scenes import quick_fire, same_npz, select_only, vdb_contents, world_density
+
+FPS = 24
+
+
+def vertical_plate(name="Plate", size=1.0, cuts=20, x=0.0):
+    """A square plate standing in the XZ plane, its bottom edge on z = 0, subdivided ``cuts`` times."""
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=cuts, y_subdivisions=cuts, size=size, location=(x, 0.0, size / 2))
+    plate = bpy.context.active_object
+    plate.name = name
+    plate.rotation_euler = (np.pi / 2, 0.0, 0.0)
+    bpy.ops.object.transform_apply(rotation=True)
+    return plate
+
+
+def spreading(obj, speed=0.1, burn_time=0.5, upward_factor=20.0, jump_distance=0.15):
+    s = obj.fire.emitter.spread
+    s.use_spread, s.speed, s.burn_time, s.upward_factor, s.jump_distance = (
+        True,
+        speed,
+        burn_time,
+        upward_factor,
+        jump_distance,
+    )
+
+
+def add_ignition(domain, location, lit_time=0.0, radius=0.03):
+    bpy.context.scene.cursor.location = location
+    select_only(domain)
+    assert bpy.ops.fire.add_ignition() == {"FINISHED"}
+    ignition = bpy.context.active_object
+    ignition.fire.ignition.lit_time = lit_time
+    ignition.fire.ignition.radius = radius
+    return ignition
+
+
+def burnt_at(obj, frame, point):
+    """The Fire Char modifier's ``fire_burnt`` at the vertex nearest ``point``, at ``frame``."""
+    bpy.context.scene.frame_set(frame)
+    mesh = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    burnt = np.zeros(len(mesh.vertices), np.float32)
+    mesh.attributes[char.BURNT_ATTRIBUTE].data.foreach_get("value", burnt)
+    positions = np.array([obj.matrix_world @ v.co for v in mesh.vertices])
+    return float(burnt[np.argmin(np.linalg.norm(positions - point, axis=1))])
+
+
+def flame_in(openvdb, domain, frame, lo, hi):
+    points, values = world_density(openvdb, str(bake_folder_of(domain, frame)), domain)
+    inside = np.all((points >= lo) & (points <= hi), axis=1)
+    return float(values[inside].sum())
+
+
+def bake_folder_of(domain, frame):
+    from blender_fire_addon.scene import paths
+
+    return bake_folder.frame_file(paths.absolute_path(domain.fire.domain.bake_directory), frame)
+
+
+def test_a_lit_plate_spreads_burns_out_and_chars(empty_scene, cache_dir, openvdb):
+    plate = vertical_plate()
+    domain = quick_fire(plate, cache_dir=cache_dir, resolution=32, frames=(1, 36))
+    spreading(plate)
+    add_ignition(domain, (0.0, 0.0, 0.0))
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}
+
+    # The front climbs 2 m/s (0.1 m/s × 20) and creeps 0.1 m/s sideways: by frame 12 (0.5 s) the flames are
+    # up the middle, none at the plate's far sides.
+    middle = flame_in(openvdb, domain, 12, (-0.15, -0.5, 0.0), (0.15, 0.5, 1.5))
+    sides = flame_in(openvdb, domain, 12, (-0.6, -0.5, 0.0), (-0.35, 0.5, 0.5))
+    sides += flame_in(openvdb, domain, 12, (0.35, -0.5, 0.0), (0.6, 0.5, 0.5))
+    assert middle > 0 and sides == 0
+    # The bottom centre caught at once and burnt out after its 0.5 s: its flames grow, then die down to
+    # nothing behind the front (frames 18-22, 0.75-0.9 s; its neighbours' flames come by later).
+    low = [flame_in(openvdb, domain, f, (-0.03, -0.5, 0.0), (0.03, 0.5, 0.05)) for f in range(1, 37)]
+    peak = int(np.argmax(low))
+    assert low[peak] > 0 and peak < 12
+    assert max(low[17:22]) == 0.0
+
+    # Char: the attributes are on the mesh, and the modifier's burnt goes 0 → 1 at the bottom centre (lit at
+    # 0 s: frame 0 is the simulation's start, 1 / FPS s before frame 1), 0 where the front has not come.
+    attributes = plate.data.attributes
+    assert char.IGNITION_ATTRIBUTE in attributes and char.BURN_ATTRIBUTE in attributes
+    bottom = (0.0, 0.0, 0.0)
+    assert burnt_at(plate, 0, bottom) == pytest.approx(0.0, abs=1e-6)
+    assert burnt_at(plate, 6, bottom) == pytest.approx(6 / FPS / 0.5, abs=0.02)
+    assert burnt_at(plate, 13, bottom) == pytest.approx(1.0)
+    assert burnt_at(plate, 36, (0.5, 0.0, 0.0)) == 0.0  # 5 s of sideways creep away
+    assert char.CHAR_NODE in plate.active_material.node_tree.nodes
+
+
+def test_a_second_emitter_catches_across_a_gap_but_not_through_a_wall(empty_scene, cache_dir):
+    from blender_fire_addon.scene.reader import SceneReader
+
+    first = vertical_plate("First", size=0.5, cuts=10, x=0.0)
+    second = vertical_plate("Second", size=0.5, cuts=10, x=0.6)  # a 10 cm gap beside it
+    domain = quick_fire(first, second, cache_dir=cache_dir, resolution=16, frames=(1, 4))
+    spreading(first, speed=0.2, burn_time=2.0)
+    spreading(second, speed=0.2, jump_distance=0.2)
+    add_ignition(domain, (0.0, 0.0, 0.0))
+
+    def caught():
+        reader = SceneReader(bpy.context.scene, bpy.context.view_layer, domain)
+        return [s.burn.arrival for s in reader.new_sources()]
+
+    first_times, second_times = caught()
+    # It catches, but only once the first burns within its reach (the first's points within 0.2 m of it).
+    near = np.array([(first.matrix_world @ v.co).x >= 0.35 - 0.2 - 1e-6 for v in first.data.vertices])
+    assert first_times.min() == 0.0 and np.isfinite(second_times).all()
+    assert second_times.min() > first_times[near].min()
+    # A wall with Collision physics between them, across the gap.
+    bpy.ops.mesh.primitive_plane_add(size=2.0, location=(0.3, 0.0, 0.5), rotation=(0.0, np.pi / 2, 0.0))
+    wall = bpy.context.active_object
+    bpy.ops.object.modifier_add(type="COLLISION")
+    assert np.isinf(caught()[1]).all()
+    bpy.data.objects.remove(wall)
+    # Farther than its jump distance.
+    assert np.isfinite(caught()[1]).all()
+    second.fire.emitter.spread.jump_distance = 0.05
+    assert np.isinf(caught()[1]).all()
+
+
+def test_bad_spread_input_is_named(empty_scene, cache_dir):
+    plate = vertical_plate()
+    domain = quick_fire(plate, cache_dir=cache_dir, resolution=12, frames=(1, 2))
+    ignition = add_ignition(domain, (0.0, 0.0, 0.0))
+    select_only(domain)
+    with pytest.raises(RuntimeError, match=r'"Fire Ignition" lights nothing: no emitter .* has Spread on'):
+        bpy.ops.fire.bake(domain=domain.name)
+    spreading(plate)
+    ignition.location = (0.0, 0.0, 3.0)  # far off the plate
+    with pytest.raises(RuntimeError, match=r'"Fire Ignition" is not on any emitter that spreads fire'):
+        bpy.ops.fire.bake(domain=domain.name)
+    ignition.location = (0.0, 0.0, 0.0)
+    plate.fire.emitter.spread.speed = 0.0
+    with pytest.raises(RuntimeError, match=r'"Plate": the Spread Speed must be more than 0'):
+        bpy.ops.fire.bake(domain=domain.name)
+    assert not plate.data.attributes.get(char.IGNITION_ATTRIBUTE)  # nothing written by a failed bake
+
+
+def test_parts_of_a_spreading_bake_equal_one_bake(empty_scene, cache_dir, tmp_path, capsys, openvdb):
+    first = vertical_plate("First", size=0.5, cuts=10, x=0.0)
+    second = vertical_plate("Second", size=0.5, cuts=10, x=0.6)
+    domain = quick_fire(first, second, cache_dir=cache_dir, resolution=16, frames=(1, 6))
+    domain.name = "Fire"
+    domain.fire.domain.state_files = "EVERY_FRAME"
+    spreading(first, speed=0.4, burn_time=0.3)
+    spreading(second, speed=0.4, jump_distance=0.2)
+    add_ignition(domain, (0.0, 0.0, 0.0))
+    blend = tmp_path / "spread.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    full, parts = tmp_path / "full", tmp_path / "parts"
+    assert cli.main([str(blend), "--output", str(full)]) == 0
+    assert cli.main([str(blend), "--frames", "4-6", "--output", str(parts)]) == 0  # replays 1-3 first
+    assert cli.main([str(blend), "--frames", "1-3", "--output", str(parts)]) == 0
+    capsys.readouterr()
+    for frame in range(1, 7):
+        assert vdb_contents(openvdb, bake_folder.frame_file(parts, frame)) == vdb_contents(
+            openvdb, bake_folder.frame_file(full, frame)
+        ), frame
+        assert same_npz(bake_folder.state_file(parts, frame), bake_folder.state_file(full, frame)), frame
+    # The char attributes each part writes are the full bake's.
+    written = {}
+    for argv in ([str(blend), "--output", str(tmp_path / "again")], [str(blend), "--frames", "4-6", "--output"]):
+        if argv[-1] == "--output":
+            argv.append(str(tmp_path / "part_again"))
+        assert cli.main([*argv, "--save"]) == 0
+        bpy.ops.wm.open_mainfile(filepath=str(blend))
+        written[len(written)] = {
+            name: np.array([d.value for d in bpy.data.objects[name].data.attributes[char.IGNITION_ATTRIBUTE].data])
+            for name in ("First", "Second")
+        }
+    for name in ("First", "Second"):
+        np.testing.assert_array_equal(written[0][name], written[1][name])
+        assert np.all(written[0][name] < char.NEVER)  # both caught
+    assert pathlib.Path(full).is_dir()
