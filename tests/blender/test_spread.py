@@ -186,3 +186,44 @@ def test_parts_of_a_spreading_bake_equal_one_bake(empty_scene, cache_dir, tmp_pa
         np.testing.assert_array_equal(written[0][name], written[1][name])
         assert np.all(written[0][name] < char.NEVER)  # both caught
     assert pathlib.Path(full).is_dir()
+
+
+def test_a_cycles_render_of_the_charred_surface_is_darker_where_it_burnt(empty_scene, cache_dir, tmp_path):
+    from tests.support.blender_scenes import render
+    from tools import fire_render
+
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=40, y_subdivisions=8, size=1.0, location=(0.0, 0.0, 0.0))
+    board = bpy.context.active_object
+    board.scale = (1.0, 0.25, 1.0)
+    bpy.ops.object.transform_apply(scale=True)
+    domain = quick_fire(board, cache_dir=cache_dir, resolution=12, frames=(1, 2))
+    spreading(board, speed=0.5, burn_time=0.3)
+    add_ignition(domain, (-0.5, 0.0, 0.0))
+    assert bpy.ops.fire.bake(domain=domain.name) == {"FINISHED"}  # writes the char
+    scene = bpy.context.scene
+    for ob in scene.objects:
+        ob.hide_render = ob is not board
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    sun.data.energy = 0.3  # the unburnt wood mid-grey, not white
+    scene.collection.objects.link(sun)
+    camera = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    camera.data.type = "ORTHO"
+    camera.data.ortho_scale = 1.1
+    camera.location = (0.0, 0.0, 2.0)
+    scene.collection.objects.link(camera)
+    scene.camera = camera
+    fire_render.use_cycles_on_cpu(scene, samples=8, width=64, height=32, adaptive_sampling=False)
+    scene.render.resolution_y = 16
+    scene.view_settings.view_transform = "Standard"
+    scene.render.image_settings.file_format = "PNG"
+    # At 1 s the front has run 0.5 m from the left end: the left end burnt out (black), the right end not reached
+    # (the front between them glows).
+    scene.frame_set(FPS)
+    pixels = render(scene, tmp_path / "char.png").mean(axis=2)
+    columns = pixels.shape[1]
+    left, right = pixels[:, 4 : columns // 4].mean(), pixels[:, 3 * columns // 4 : -4].mean()
+    assert 0.1 < right < 0.9 and left < 0.5 * right  # display values: 0.4 is a fifth of the light
+    scene.frame_set(1)  # before it burnt: both ends alike
+    pixels = render(scene, tmp_path / "before.png").mean(axis=2)
+    left, right = pixels[:, 4 : columns // 4].mean(), pixels[:, 3 * columns // 4 : -4].mean()
+    assert left == pytest.approx(right, rel=0.15)
