@@ -345,6 +345,58 @@ def _tempest(b: _Builder):
     return domain
 
 
+PLANK_COUNT = 3
+PLANK_WIDTH = 0.22
+PLANK_HEIGHT = 0.6
+PLANK_GAP = 0.07
+"""Three planks standing in a row a hand's breadth apart: the fire climbs the first from its lit corner, creeps
+across it, jumps the gap to the next (its Jump Distance is wider than the gap) and burns out behind."""
+PLANK_SPREAD_SPEED = 0.15
+"""m/s sideways (a dry, thin board: a plank crossed in about 1.5 s, up it 20 times faster)."""
+PLANK_BURN_TIME = 1.5
+
+
+def _subdivided_box(size, cuts):
+    """A box of ``size`` whose faces are grids of about ``cuts`` squares along its longest side: a flame
+    front needs vertices to run over."""
+
+    def fill(bm):
+        bmesh.ops.create_cube(bm, size=1.0, calc_uvs=True)
+        bmesh.ops.scale(bm, vec=size, verts=bm.verts)
+        bmesh.ops.subdivide_edges(bm, edges=bm.edges[:], cuts=cuts, use_grid_fill=True)
+
+    return fill
+
+
+def _planks(b: _Builder):
+    thickness = 0.02
+    pitch = PLANK_WIDTH + PLANK_GAP
+    planks = [
+        b.mesh(
+            f"Plank {index + 1}",
+            _subdivided_box((PLANK_WIDTH, thickness, PLANK_HEIGHT), 16),
+            location=(index * pitch, 0, PLANK_HEIGHT / 2),
+            colour=(0.45, 0.3, 0.17),
+            emits=CAMPFIRE_RATE,
+        )
+        for index in range(PLANK_COUNT)
+    ]
+    middle = (PLANK_COUNT - 1) * pitch / 2
+    domain = b.domain("Planks Fire", (middle, 0, 0.75), (middle + 0.45, 0.4, 0.75), "Campfire")
+    for plank in planks:
+        spread = plank.fire.emitter.spread
+        spread.use_spread = True
+        spread.speed = PLANK_SPREAD_SPEED * b.unit  # a speed
+        spread.burn_time = PLANK_BURN_TIME
+        spread.jump_distance = 2 * PLANK_GAP * b.unit  # a length
+    # Lit at the first plank's outer bottom corner, on its front.
+    match = b.empty("Planks Ignition", (-PLANK_WIDTH / 2, -thickness / 2, 0.02), "SPHERE", 0.05)
+    match.fire.role = "IGNITION"
+    match.fire.ignition.domain = domain
+    match.fire.ignition.radius = 0.05 * b.unit
+    return domain
+
+
 @dataclass(frozen=True)
 class PresetFire:
     key: str
@@ -382,6 +434,13 @@ PRESET_FIRES = (
         "A campfire under a stone overhang (obstacles: Collision physics): its flames meet the rock, "
         "spread under it and curl out round its edge",
         _overhang,
+    ),
+    PresetFire(
+        "PLANKS",
+        "Row of Planks",
+        "Three planks standing in a row, lit at one corner: the fire climbs, creeps across, jumps to the next "
+        "plank, burns out behind and leaves char (Spread)",
+        _planks,
     ),
 )
 PRESET_ITEMS = tuple((p.key, p.label, p.description) for p in PRESET_FIRES)

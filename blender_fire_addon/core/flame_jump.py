@@ -11,8 +11,8 @@ heat it first), while that point still burns (the delay is less than its burn ti
 obstacle lies on the straight line between them. A surface that caught so spreads from there by itself,
 and may pass the fire on again: the rounds repeat until no time falls.
 
-Burning points are taken per cell of a quarter of the reach (the earliest in each), so the cost is the
-targets' vertices times the cells that burn nearby, not times every vertex.
+Burning points are taken per cell of a quarter of the shorter reach (the earliest in each), so the cost is
+the targets' vertices times the cells that burn nearby, not times every vertex.
 """
 
 from __future__ import annotations
@@ -87,14 +87,16 @@ def spread_fire(surfaces, ignitions, obstacles=(), up=(0.0, 0.0, 1.0), max_round
             arrival.append(np.full(len(s.vertices), float(s.start)))
     blockers = [_Blocker(*mesh) for mesh in obstacles]
     rounds = max_rounds or 4 * len(surfaces) + 4
+    changed = set(range(len(surfaces)))  # surfaces whose times fell last round: only their flames are new
     for _ in range(rounds):
         caught_more = False
+        newly = set()
         for j, target in enumerate(surfaces):
             if not target.spreads or target.jump_distance <= 0:
                 continue
             caught = False
             for i, burning in enumerate(surfaces):
-                if i == j:
+                if i == j or i not in changed:
                     continue
                 times = _jump_times(burning, arrival[i], target, up, blockers)
                 better = times < arrival[j]
@@ -104,8 +106,10 @@ def spread_fire(surfaces, ignitions, obstacles=(), up=(0.0, 0.0, 1.0), max_round
             if caught:
                 arrival[j] = target.front.spread()
                 caught_more = True
+                newly.add(j)
         if not caught_more:
             break
+        changed = newly
     return arrival
 
 
@@ -129,7 +133,10 @@ def _jump_times(burning, burning_times, target, up, blockers):
     jump, height = target.jump_distance, max(burning.flame_height, 0.0)
     out = np.full(len(target.vertices), np.inf)
     reach = max(jump, height)
-    points, times = _burning_cells(burning.vertices, burning_times, reach / _CELLS_PER_REACH)
+    # Cells of a quarter of the shorter reach (the sideways one, mostly): a cell's earliest point stands for
+    # the others within a small share of where the flames reach.
+    cell = max(min(jump, height) if height > 0 else jump, 1e-6) / _CELLS_PER_REACH
+    points, times = _burning_cells(burning.vertices, burning_times, cell)
     if len(points) == 0:
         return out
     lo, hi = points.min(axis=0) - reach, points.max(axis=0) + reach

@@ -39,6 +39,7 @@ PRESET_BAKES = {
     "MOVING_TORCH": (20, 56),
     "TEMPEST": (12, 40),
     "OVERHANG": (24, 48),
+    "PLANKS": (24, 48),
 }
 
 

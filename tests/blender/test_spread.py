@@ -2,8 +2,6 @@
 and creeps, each point burns out after its Burn Time and chars (the bake's attributes, the Fire Char
 modifier), a second emitter catches across a gap, bad input is named, and farm parts equal one bake."""
 
-import pathlib
-
 import bpy
 import numpy as np
 import pytest
@@ -14,6 +12,7 @@ from blender_fire_addon.content import char
 from tests.support.blender_scenes import quick_fire, same_npz, select_only, vdb_contents, world_density
 
 FPS = 24
+PLANKS = ("Plank 1", "Plank 2", "Plank 3")
 
 
 def vertical_plate(name="Plate", size=1.0, cuts=20, x=0.0):
@@ -150,15 +149,15 @@ def test_bad_spread_input_is_named(empty_scene, cache_dir):
     assert not plate.data.attributes.get(char.IGNITION_ATTRIBUTE)  # nothing written by a failed bake
 
 
-def test_parts_of_a_spreading_bake_equal_one_bake(empty_scene, cache_dir, tmp_path, capsys, openvdb):
-    first = vertical_plate("First", size=0.5, cuts=10, x=0.0)
-    second = vertical_plate("Second", size=0.5, cuts=10, x=0.6)
-    domain = quick_fire(first, second, cache_dir=cache_dir, resolution=16, frames=(1, 6))
+def test_parts_of_the_spreading_preset_equal_one_bake(empty_scene, cache_dir, tmp_path, capsys, openvdb):
+    assert bpy.ops.fire.add_preset_fire(preset="PLANKS") == {"FINISHED"}
+    domain = bpy.context.active_object
     domain.name = "Fire"
-    domain.fire.domain.state_files = "EVERY_FRAME"
-    spreading(first, speed=0.4, burn_time=0.3)
-    spreading(second, speed=0.4, jump_distance=0.2)
-    add_ignition(domain, (0.0, 0.0, 0.0))
+    settings = domain.fire.domain
+    settings.resolution, settings.use_scene_frame_range = 24, False
+    settings.frame_start, settings.frame_end = 1, 6
+    settings.state_files = "EVERY_FRAME"
+    settings.cache_directory = str(cache_dir)
     blend = tmp_path / "spread.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     full, parts = tmp_path / "full", tmp_path / "parts"
@@ -171,21 +170,16 @@ def test_parts_of_a_spreading_bake_equal_one_bake(empty_scene, cache_dir, tmp_pa
             openvdb, bake_folder.frame_file(full, frame)
         ), frame
         assert same_npz(bake_folder.state_file(parts, frame), bake_folder.state_file(full, frame)), frame
-    # The char attributes each part writes are the full bake's.
-    written = {}
-    for argv in ([str(blend), "--output", str(tmp_path / "again")], [str(blend), "--frames", "4-6", "--output"]):
-        if argv[-1] == "--output":
-            argv.append(str(tmp_path / "part_again"))
-        assert cli.main([*argv, "--save"]) == 0
+    # The char attributes a part writes (and saves) are the full bake's.
+    written = []
+    for part in (["--output", tmp_path / "saved_full"], ["--frames", "4-6", "--output", tmp_path / "saved_part"]):
+        assert cli.main([str(blend), *map(str, part), "--save"]) == 0
         bpy.ops.wm.open_mainfile(filepath=str(blend))
-        written[len(written)] = {
-            name: np.array([d.value for d in bpy.data.objects[name].data.attributes[char.IGNITION_ATTRIBUTE].data])
-            for name in ("First", "Second")
-        }
-    for name in ("First", "Second"):
+        attributes = {name: bpy.data.objects[name].data.attributes[char.IGNITION_ATTRIBUTE] for name in PLANKS}
+        written.append({name: np.array([d.value for d in a.data]) for name, a in attributes.items()})
+    for name in PLANKS:
         np.testing.assert_array_equal(written[0][name], written[1][name])
-        assert np.all(written[0][name] < char.NEVER)  # both caught
-    assert pathlib.Path(full).is_dir()
+        assert np.all(written[0][name] < char.NEVER)  # every plank catches
 
 
 def test_a_cycles_render_of_the_charred_surface_is_darker_where_it_burnt(empty_scene, cache_dir, tmp_path):

@@ -30,8 +30,10 @@ LIGHT = [Ignition("match", (0.0, 0.0, 0.0), 0.0, 0.01)]  # the first plank's far
 def test_second_plank_catches_across_a_small_gap_after_the_first_burns_there():
     first, second = plank(0.0, "first"), plank(1.1, "second")  # a 10 cm gap
     a, b = spread_fire([first, second], LIGHT)
+    middle = a[np.argmin(np.linalg.norm(first.vertices - [0.5, 0.0, 0.0], axis=1))]
+    assert middle == pytest.approx(0.5 / SPEED, rel=0.01)  # its own front
     near_end = a[np.argmin(np.linalg.norm(first.vertices - [1.0, 0.0, 0.0], axis=1))]
-    assert near_end == pytest.approx(1.0 / SPEED, rel=0.01)
+    assert near_end <= 1.0 / SPEED + 1e-9  # its own front, or the second's flames a little sooner
     start = b.min()
     # Not before the first burns within its 0.3 m reach (from x = 0.8 m), and no later than the first's end
     # plus the delay of the 10 cm gap (a third of the reach); sooner from farther back, which burns earlier.
