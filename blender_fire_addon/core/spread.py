@@ -227,6 +227,7 @@ class SurfaceFront:
         a, b, c = (self.vertices[self.triangles[:, i]] for i in range(3))
         q = _closest_on_triangles(p, a, b, c)
         d = np.linalg.norm(q - p, axis=1)
+        d[~self.metric.flat | np.isnan(d)] = np.inf  # degenerate triangles (a pole's) have no nearest point
         row = int(np.argmin(d))
         return float(d[row]), row, q[row]
 
@@ -277,7 +278,8 @@ def _size(vertices):
 
 
 def _closest_on_triangles(p, a, b, c):
-    """The closest point to ``p`` (3,) on each triangle (a, b, c rows): Ericson's region test, vectorised."""
+    """The closest point to ``p`` (3,) on each triangle (a, b, c rows): Ericson's region test, vectorised (NaN
+    for a degenerate triangle)."""
     ab, ac, ap = b - a, c - a, p - a
     d1, d2 = np.einsum("ij,ij->i", ab, ap), np.einsum("ij,ij->i", ac, ap)
     bp = p - b

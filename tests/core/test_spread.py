@@ -156,3 +156,14 @@ def test_100k_faces_are_quick_enough_to_finish():
     front.spread()
     assert len(triangles) > 100_000
     assert front.iterations < 3 * 224
+
+
+def test_over_a_curved_surface_the_front_follows_great_circles():
+    """A sphere lit on its equator: the far side catches after half a great circle (π r), not the diameter."""
+    vertices, triangles = welded(*shapes.sphere(0.5, segments=96, rings=48)[:2])  # degenerate pole triangles too
+    settings = SpreadSettings(SPEED, upward_factor=1.0, downward_factor=1.0)
+    times = arrival_times(vertices, triangles, [((0.5, 0.0, 0.0), 0.0, 0.0)], settings)
+    far = np.argmin(np.linalg.norm(vertices - [-0.5, 0.0, 0.0], axis=1))
+    pole = np.argmin(np.linalg.norm(vertices - [0.0, 0.0, 0.5], axis=1))
+    assert times[far] * SPEED == pytest.approx(np.pi * 0.5, rel=0.03)
+    assert times[pole] * SPEED == pytest.approx(np.pi * 0.25, rel=0.03)
