@@ -221,3 +221,26 @@ def test_a_cycles_render_of_the_charred_surface_is_darker_where_it_burnt(empty_s
     pixels = render(scene, tmp_path / "before.png").mean(axis=2)
     left, right = pixels[:, 4 : columns // 4].mean(), pixels[:, 3 * columns // 4 : -4].mean()
     assert left == pytest.approx(right, rel=0.15)
+
+
+def test_the_live_preview_shows_the_front_while_scrubbing(empty_scene, cache_dir):
+    from blender_fire_addon.preview import display as preview_display
+
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=40, y_subdivisions=8, size=1.0)
+    board = bpy.context.active_object
+    board.scale = (2.0, 0.25, 1.0)  # 2 m long, lying on the floor
+    bpy.ops.object.transform_apply(scale=True)
+    domain = quick_fire(board, cache_dir=cache_dir, resolution=16, frames=(1, 48))
+    spreading(board, speed=0.5, burn_time=5.0)
+    add_ignition(domain, (-1.0, 0.0, 0.0))
+    scene = bpy.context.scene
+    scene.frame_set(1)
+    domain.fire.domain.preview.enabled = True
+    reach = {}
+    for frame in (12, 24, 48):  # the front at 0.25 m, 0.5 m, 1 m from the lit end after ½, 1, 2 s
+        scene.frame_set(frame)
+        points = preview_display.curve_points(domain.fire.domain.preview.object)
+        assert len(points) > 0
+        reach[frame] = float(np.max(np.array(points)[:, 0]))
+    assert reach[12] < reach[24] < reach[48]
+    assert reach[12] < -1.0 + 0.5 and reach[48] < -1.0 + 1.0 + 0.3  # none ahead of the front (flames lean)
