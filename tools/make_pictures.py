@@ -32,6 +32,7 @@ PICTURES = (
     ("MOVING_TORCH", 73, 30),  # mid-swing, flames trailing (a whole swing baked, for its animation)
     ("TEMPEST", 48, 48),
     ("OVERHANG", 36, 36),
+    ("PLANKS", 96, 56),  # the first plank charred, the second burning, the third catching
 )
 STAGING = {"OVERHANG": dict(elevation_degrees=4.0, zoom=0.9)}
 AZIMUTH = {"OVERHANG": 35.0}
@@ -39,9 +40,10 @@ AZIMUTH = {"OVERHANG": 35.0}
 and curl out round its edge."""
 STILL_SIZE, STILL_SAMPLES = (720, 540), 20  # halved to 360 × 270
 GIF_SIZE, GIF_SAMPLES, GIF_STEP = (240, 180), 12, 2
-ANIMATED = {"CAMPFIRE": (1, 48), "MOVING_TORCH": (1, 72)}
+ANIMATED = {"CAMPFIRE": (1, 48), "MOVING_TORCH": (1, 72), "PLANKS": (1, 96)}
 """Presets also shown animated, and the frames shown (every GIF_STEP-th): the campfire's first two seconds, one
-whole swing of the moving torch (there and back, its flames trailing and puffing)."""
+whole swing of the moving torch (there and back, its flames trailing and puffing), the row of planks' first four
+seconds (the fire spreading, jumping and charring)."""
 
 
 def _bake_preset(key, frames, cache):

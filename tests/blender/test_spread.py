@@ -244,3 +244,19 @@ def test_the_live_preview_shows_the_front_while_scrubbing(empty_scene, cache_dir
         reach[frame] = float(np.max(np.array(points)[:, 0]))
     assert reach[12] < reach[24] < reach[48]
     assert reach[12] < -1.0 + 0.5 and reach[48] < -1.0 + 1.0 + 0.3  # none ahead of the front (flames lean)
+
+
+def test_the_front_is_the_same_in_a_scene_modelled_in_centimetres(empty_scene, cache_dir):
+    from blender_fire_addon.scene.reader import SceneReader
+
+    def front(unit):
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        scene = bpy.context.scene
+        scene.unit_settings.system, scene.unit_settings.scale_length = "METRIC", 1.0 / unit
+        plate = vertical_plate(size=0.5 * unit, cuts=10)
+        domain = quick_fire(plate, cache_dir=cache_dir, resolution=12, frames=(1, 2))
+        spreading(plate, speed=0.1 * unit)  # 10 cm/s in either scene
+        add_ignition(domain, (0.0, 0.0, 0.0), radius=0.02 * unit)
+        return SceneReader(scene, bpy.context.view_layer, domain).new_sources()[0].burn.arrival
+
+    np.testing.assert_allclose(front(100.0), front(1.0), rtol=1e-5, atol=1e-6)
