@@ -5,7 +5,7 @@ points catch. Main thread only."""
 
 import numpy as np
 
-from ..core import SpreadError, SpreadSettings, SurfaceBurn, footprint, scale_factor
+from ..core import FireSettingsError, SpreadError, SpreadSettings, SurfaceBurn, footprint, scale_factor
 from ..core.flame_jump import Ignition, SpreadingSurface, spread_fire
 from .meshes import evaluated_mesh
 from .problems import FireProblem
@@ -28,7 +28,7 @@ def _spread_settings(obj, metres: float, wind) -> SpreadSettings:
     s = obj.fire.emitter.spread
     try:
         return SpreadSettings(s.speed * metres, upward_factor=s.upward_factor, up=UP, wind=wind)
-    except SpreadError as exc:
+    except FireSettingsError as exc:  # a SpreadError (a speed of 0) says what to do; a range names the value
         raise FireProblem(f'"{obj.name}": {exc}') from None
 
 

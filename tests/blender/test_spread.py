@@ -260,3 +260,25 @@ def test_the_front_is_the_same_in_a_scene_modelled_in_centimetres(empty_scene, c
         return SceneReader(scene, bpy.context.view_layer, domain).new_sources()[0].burn.arrival
 
     np.testing.assert_allclose(front(100.0), front(1.0), rtol=1e-5, atol=1e-6)
+
+
+def test_every_hard_limit_of_the_spread_settings_bakes_or_is_refused_with_a_message(empty_scene, cache_dir):
+    plate = vertical_plate(size=0.5, cuts=6)
+    domain = quick_fire(plate, cache_dir=cache_dir, resolution=8, frames=(1, 1))
+    spreading(plate)
+    ignition = add_ignition(domain, (0.0, 0.0, 0.0))
+    tracebacks = []
+    for group in (plate.fire.emitter.spread, ignition.fire.ignition):
+        for prop in group.bl_rna.properties:
+            if prop.type not in {"FLOAT", "INT"} or prop.is_readonly:
+                continue
+            for value in (prop.hard_min, prop.hard_max):
+                before = getattr(group, prop.identifier)
+                setattr(group, prop.identifier, value)
+                try:
+                    bpy.ops.fire.bake(domain=domain.name)
+                except RuntimeError as exc:
+                    if "Traceback" in str(exc):
+                        tracebacks.append(f"{prop.identifier} = {value:g}: {str(exc).splitlines()[-2:]}")
+                setattr(group, prop.identifier, before)
+    assert not tracebacks, "\n".join(tracebacks)
