@@ -74,7 +74,8 @@ def test_vertical_plate_runs_upward_factor_times_faster_up_than_sideways():
     top = np.argmin(np.linalg.norm(vertices - [0.0, 0.0, 0.5], axis=1))
     beside = np.argmin(np.linalg.norm(vertices - [0.5, 0.0, 0.0], axis=1))
     assert (times[beside] - 2.0) >= DEFAULT_UPWARD_FACTOR * (times[top] - 2.0) * 0.999
-    # Everywhere the front comes no sooner than the exact one (a straight line at the plate's own speeds).
+    # Everywhere the front comes no sooner than the exact one (a straight line at the plate's own speeds), and
+    # on average a few percent later (the front crosses each triangle from one edge).
     front = SurfaceFront(vertices, triangles, settings)
     exact = 2.0 + front.metric.travel_time(np.zeros(len(vertices), np.int64), vertices)
     assert np.all(times >= exact - 1e-9)
@@ -167,3 +168,16 @@ def test_over_a_curved_surface_the_front_follows_great_circles():
     pole = np.argmin(np.linalg.norm(vertices - [0.0, 0.0, 0.5], axis=1))
     assert times[far] * SPEED == pytest.approx(np.pi * 0.5, rel=0.03)
     assert times[pole] * SPEED == pytest.approx(np.pi * 0.25, rel=0.03)
+
+
+def test_over_a_flat_l_shape_the_front_goes_round_its_inner_corner():
+    """Never across the missing quarter of an L: round its inner corner."""
+    vertices, triangles, _ = shapes.plane((1.0, 1.0), (40, 40))
+    centres = vertices[triangles].mean(axis=1)
+    triangles = triangles[~((centres[:, 0] > 0) & (centres[:, 1] > 0))]
+    times = arrival_times(vertices, triangles, [((0.45, -0.1, 0.0), 0.0, 0.0)], SpreadSettings(SPEED))
+    target = np.argmin(np.linalg.norm(vertices - [-0.1, 0.45, 0.0], axis=1))
+    round_the_corner = 2 * np.hypot(0.45, 0.1)  # via (0, 0); straight across the gap would be 0.78 m
+    assert times[target] * SPEED == pytest.approx(round_the_corner, rel=0.03)
+    visible = np.argmin(np.linalg.norm(vertices - [-0.4, -0.4, 0.0], axis=1))
+    assert times[visible] * SPEED == pytest.approx(np.hypot(0.85, 0.3), rel=0.03)  # in a straight line
