@@ -9,9 +9,10 @@ it never does), and ``fire_burn_time``, how long it burns. A Geometry Nodes modi
     burnt = clamp((scene time − fire_ignition_time) / fire_burn_time, 0, 1)    0 unburnt … 1 burnt out,
 
 so it follows the timeline at render time and in the viewport, with no keyframes and no driver (Scene Time
-is a Geometry Nodes node in 4.5 and 5.2; shaders have none). The shader group ``CHAR_SHADER_GROUP`` reads ``fire_burnt``: its Color is the surface's own colour blackening to char as
-the point burns (black from half its burn time), its Emission the glow of the front (strongest just after
-the point caught, dying as it burns out). The emitter's material gets it between its colour and its
+is a Geometry Nodes node in 4.5 and 5.2; shaders have none). The shader group ``CHAR_SHADER_GROUP`` reads
+``fire_burnt``: its Color is the surface's own colour blackening to char as the point burns (black from
+half its burn time), its Emission the glow of the front (strongest just after the point caught, dying as it
+burns out). The emitter's material gets it between its colour and its
 Principled BSDF (``add_char_to_material``), or a material of its own when it has none.
 """
 
