@@ -1,9 +1,9 @@
 """Menu entries, where an artist looks for a physics tool, and where F3 (menu search) finds them:
 
 * *Object › Quick Effects › Quick Fire*, beside Quick Smoke;
-* *Object › Fire ›* Quick Fire, Bake Fire, Resume, Free, Load Baked Fire Frames and the flow primitives (as Object ›
-  Rigid Body holds its bake);
-* *Add › Fire ›* the preset fires, then Fire Source / Sink / Vortex.
+* *Object › Fire ›* Quick Fire, Bake Fire, Resume, Free, Load Baked Fire Frames, the flow primitives and the
+  Fire Ignition (as Object › Rigid Body holds its bake);
+* *Add › Fire ›* the preset fires, then Fire Source / Sink / Vortex and Fire Ignition.
 """
 
 import bpy
@@ -20,15 +20,21 @@ PRESET_FIRE_ICONS = {
     "MOVING_TORCH": "ANIM",
     "TEMPEST": "FORCE_WIND",
     "OVERHANG": "MESH_CUBE",
+    "FIRE_TRAIL": "PARTICLE_DATA",
+    "GAS_BURNER": "MESH_TORUS",
+    "PLANKS": "MESH_PLANE",
 }
 """Each preset fire's icon in Add › Fire (the flow primitives have their own: sidebar.FLOW_PRIMITIVE_BUTTONS)."""
 PRESET_FIRE_ICON = "OUTLINER_OB_FORCE_FIELD"
 """The icon of a preset fire not in PRESET_FIRE_ICONS."""
+IGNITION_ICON = "LIGHT_SUN"
+"""Add › Fire › Fire Ignition's icon (and the Ignition role's in Physics › Fire)."""
 
 
 def draw_flow_primitives(layout):
     for kind, _text, icon in FLOW_PRIMITIVE_BUTTONS:
         layout.operator("fire.add_flow_primitive", text=FLOW_MENU_TEXT[kind], icon=icon).kind = kind
+    layout.operator("fire.add_ignition", text="Fire Ignition", icon=IGNITION_ICON)
 
 
 class FIRE_MT_add_preset_fire(bpy.types.Menu):

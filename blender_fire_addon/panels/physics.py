@@ -16,19 +16,25 @@ from ..scene.engine_settings import WEIGHT_NAMES
 from ..scene.force_fields import field_objects, ignored_fields, why_ignored
 from ..scene.obstacles import has_collision, obstacle_objects
 from ..scene.reader import step_seconds
+from ..scene.spread import ignition_objects
 from ..scene.surfaces import SURFACE_TYPES
 from ..scene.units import metres_per_unit
 from ..scene.words import iface
 from .emitter_sources import draw_flame_colour, draw_vertex_maps
 from .presets import FIRE_PT_domain_presets
 
-ROLE_OBJECT_TYPES = {"DOMAIN": {"VOLUME"}, "EMITTER": SURFACE_TYPES | {"POINTCLOUD"}, "FLOW": {"EMPTY"}}
+ROLE_OBJECT_TYPES = {
+    "DOMAIN": {"VOLUME"},
+    "EMITTER": SURFACE_TYPES | {"POINTCLOUD"},
+    "FLOW": {"EMPTY"},
+    "IGNITION": {"EMPTY"},
+}
 """The object types each fire role takes (Physics › Fire offers an object only its own; a new role goes here)."""
 UNBURNABLE_TYPES = {"CURVES"}
 """Types that cannot burn yet (hair curves): their Fire panel says how to make them burn (convert to a mesh)."""
 FIRE_OBJECT_TYPES = set().union(*ROLE_OBJECT_TYPES.values()) | UNBURNABLE_TYPES
 """The object types the Fire panel shows for (not cameras, lights, armatures…, as Blender's physics panels)."""
-ROLE_ICONS = {"DOMAIN": "VOLUME_DATA", "EMITTER": "MESH_DATA", "FLOW": "FORCE_FORCE"}
+ROLE_ICONS = {"DOMAIN": "VOLUME_DATA", "EMITTER": "MESH_DATA", "FLOW": "FORCE_FORCE", "IGNITION": "LIGHT_SUN"}
 
 
 class FirePhysicsPanel:
@@ -133,6 +139,7 @@ def draw_role_buttons(layout, ob):
                     "DOMAIN": "A fire domain must be a Volume object (use Quick Fire)",
                     "EMITTER": "Only meshes, curves, text, surfaces, metaballs (and points) burn",
                     "FLOW": "A flow primitive must be an Empty",
+                    "IGNITION": "An ignition must be an Empty",
                 }.get(role, "This object cannot take this role"),
                 icon="ERROR",
             )
@@ -702,6 +709,31 @@ class FIRE_PT_emitter_maps(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(e, "show_map")
 
 
+class FIRE_PT_emitter_spread(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Spread"
+    bl_parent_id = "FIRE_PT_emitter"
+    bl_options = {"DEFAULT_CLOSED"}
+    role = "EMITTER"
+
+    def draw_header(self, context):
+        self.layout.enabled = self.settings_enabled(context)
+        self.layout.prop(context.object.fire.emitter.spread, "use_spread", text="")
+
+    def draw(self, context):
+        layout = self.settings_layout(context)
+        e = context.object.fire.emitter
+        s = e.spread
+        layout.active = s.use_spread
+        if e.emission == "VOLUME":
+            layout.label(text="Fire spreads over surfaces: set Emit From to Surface", icon="ERROR")
+        layout.prop(s, "speed")
+        layout.prop(s, "upward_factor")
+        layout.prop(s, "burn_time")
+        layout.prop(s, "jump_distance")
+        if s.use_spread and not ignition_objects(context.scene, e.domain):
+            layout.label(text="Add › Fire › Fire Ignition lights it, or another emitter's flames", icon="INFO")
+
+
 _TEXTURE_BASE = {prop.identifier for prop in bpy.types.Texture.bl_rna.properties}
 
 
@@ -749,6 +781,20 @@ class FIRE_PT_flow(FirePhysicsPanel, bpy.types.Panel):
             layout.prop(f, "falloff")
 
 
+# ------------------------------------------------------------------------------------------ ignition
+class FIRE_PT_ignition(FirePhysicsPanel, bpy.types.Panel):
+    bl_label = "Ignition"
+    bl_parent_id = "FIRE_PT_fire"
+    role = "IGNITION"
+
+    def draw(self, context):
+        layout = self.settings_layout(context)
+        i = context.object.fire.ignition
+        layout.prop(i, "domain")
+        layout.prop(i, "lit_time")
+        layout.prop(i, "radius")
+
+
 classes = (
     FIRE_PT_fire,
     FIRE_PT_domain,
@@ -769,5 +815,7 @@ classes = (
     FIRE_PT_domain_smoke,
     FIRE_PT_emitter,
     FIRE_PT_emitter_maps,
+    FIRE_PT_emitter_spread,
     FIRE_PT_flow,
+    FIRE_PT_ignition,
 )

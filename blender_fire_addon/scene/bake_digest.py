@@ -25,6 +25,7 @@ from .domains import emitters_of, flow_objects_of
 from .force_fields import field_objects
 from .obstacles import obstacle_objects
 from .point_sources import particle_digest_values
+from .spread import ignition_objects
 from .surfaces import curve_digest_values
 from .units import metres_per_unit
 from .vertex_maps import vertex_map_digest_values
@@ -186,6 +187,9 @@ def bake_digest(scene, domain) -> str:
         _add_object(digest, obj, mesh=True)
     for obj in flow_objects_of(scene, domain):
         _add_object(digest, obj, mesh=False)
+    for obj in ignition_objects(scene, domain):
+        animated = _add_object(digest, obj, mesh=False)
+        _add_group(digest, obj.fire.ignition, "fire.ignition", animated)
     for obj in obstacle_objects(scene, domain):
         animated = _add_object(digest, obj, mesh=True)
         _add_group(digest, obj.collision, "collision", animated)

@@ -40,6 +40,7 @@ PRESET_BAKES = {
     "TEMPEST": (12, 40),
     "OVERHANG": (24, 48),
     "FIRE_TRAIL": (24, 48),
+    "PLANKS": (24, 48),
 }
 
 

@@ -55,7 +55,7 @@ def test_a_role_is_turned_on_by_a_button_for_its_object_type_and_off_by_an_x(fir
     assert draw_each(mesh)["FIRE_PT_fire"]["enum_buttons"] == [("role", "EMITTER")]
     empty = bpy.data.objects.new("Empty", None)
     bpy.context.scene.collection.objects.link(empty)
-    assert draw_each(empty)["FIRE_PT_fire"]["enum_buttons"] == [("role", "FLOW")]
+    assert draw_each(empty)["FIRE_PT_fire"]["enum_buttons"] == [("role", "FLOW"), ("role", "IGNITION")]
     for obj in (domain, sphere, vortex):
         assert draw_each(obj)["FIRE_PT_fire"]["enum_buttons"] == [("role", "NONE")]  # the X
     curve = bpy.data.objects.new("Curve", bpy.data.curves.new("Curve", "CURVE"))
@@ -118,11 +118,15 @@ def test_controls_that_need_another_switch_are_greyed_out_with_a_line_naming_it(
 def test_the_add_fire_menu_gives_each_entry_its_own_icon_and_settings_presets_are_named_apart(addon):
     from blender_fire_addon.content import settings_presets
     from blender_fire_addon.content.preset_scenes import PRESET_FIRES
-    from blender_fire_addon.panels.menus import PRESET_FIRE_ICONS
+    from blender_fire_addon.panels.menus import IGNITION_ICON, PRESET_FIRE_ICONS
     from blender_fire_addon.panels.presets import shown_name
     from blender_fire_addon.panels.sidebar import FLOW_PRIMITIVE_BUTTONS
 
-    icons = [PRESET_FIRE_ICONS[p.key] for p in PRESET_FIRES] + [icon for _, _, icon in FLOW_PRIMITIVE_BUTTONS]
+    icons = (
+        [PRESET_FIRE_ICONS[p.key] for p in PRESET_FIRES]
+        + [icon for _, _, icon in FLOW_PRIMITIVE_BUTTONS]
+        + [IGNITION_ICON]
+    )
     assert len(set(icons)) == len(icons)
     fire_names = {p.label for p in PRESET_FIRES}
     assert shown_name(settings_presets.shipped_preset_path("Candle")) == "Candle Settings"
