@@ -64,6 +64,56 @@ def edge_climb(row_lum, peak_percentile: float = 90.0, smoothing: int = 3) -> di
     }
 
 
+def _outer_rise(lum, first: int, peak: float, significant: float, flat: float, knee: int):
+    """(10 %, 90 %) indices of the rise that starts at ``first`` and runs along ``lum``: up to the first point,
+    once the luminance has reached ``significant`` × ``peak``, from which it gains less than ``flat`` ×
+    ``peak`` over the next ``knee`` pixels (the edge's top: the curve levels off or dips there), the 10 % and
+    90 % taken between the base level before ``first`` and that top."""
+    base = float(lum[: first + 1].min())
+    top = base
+    stop = len(lum)
+    for i in range(first, len(lum)):  # one row of a picture: a plain walk is quick here
+        top = max(top, float(lum[i]))
+        ahead = float(lum[min(i + knee, len(lum) - 1)])
+        if top >= significant * peak and ahead - float(lum[i]) < flat * peak:
+            stop = i + 1
+            break
+    run = lum[first:stop]
+    top = float(run.max())
+    low = first + int(np.argmax(run >= base + 0.1 * (top - base)))
+    high = first + int(np.argmax(run >= base + 0.9 * (top - base)))
+    return low, high
+
+
+def edge_rise(row_lum, smoothing: int = 3, significant: float = 0.5, flat: float = 0.05, knee: float = 0.05) -> dict:
+    """The 10–90 % rise of each outer edge of one row to the level that edge itself climbs to (an edge spread
+    measure), as shares of the flame's width on the row (the same width as ``edge_climb``'s).
+
+    ``edge_climb`` climbs to 90 % of the row's peak, so a crisp edge in front of a dimmer shoulder (a side
+    tongue, a gradient across the body) counts as soft there; here the rise ends at the edge's own top: once
+    at ``significant`` × the row's peak or above, the first point from which the luminance gains less than
+    ``flat`` × the peak over the next ``knee`` × the flame's width (it levels off or dips). Dimmer tops before
+    it stay inside the rise, so a dim shoulder still counts as soft. A diagnosis beside ``edge_climb`` (what
+    part of the softness is the edge's, what part the brightness across the fire's), not the issue's
+    criterion."""
+    lum = _smoothed(np.asarray(row_lum, np.float64), smoothing)
+    lit = lum > 0.1 * lum.max()
+    if lit.sum() < 4:
+        return {"width": 0, "left": np.nan, "right": np.nan}
+    peak = np.percentile(lum[lit], 90.0)
+    above_low = np.flatnonzero(lum >= 0.1 * peak)
+    first, last = int(above_low[0]), int(above_low[-1])
+    width = last - first + 1
+    pixels = max(2, int(round(knee * width)))
+    left = _outer_rise(lum, first, peak, significant, flat, pixels)
+    right = _outer_rise(lum[::-1], len(lum) - 1 - last, peak, significant, flat, pixels)
+    return {
+        "width": int(width),
+        "left": float((left[1] - left[0]) / width),
+        "right": float((right[1] - right[0]) / width),
+    }
+
+
 def top_profile(mask) -> np.ndarray:
     """Per column, the height (pixels above the picture's bottom) of the highest flame pixel; 0 where none."""
     rows = mask.shape[0]
@@ -132,13 +182,15 @@ def edge_density(lum, mask, levels=(0.2, 0.4, 0.6)) -> float:
 
 
 def measure(lum, shares=(0.3, 0.45, 0.6)) -> dict:
-    """Every measure of one picture: edges on the rows at ``shares`` of the flame's height, the tongues along
-    its top, fine detail (band power at 2–8 % of the flame's height, edge density)."""
+    """Every measure of one picture: edges on the rows at ``shares`` of the flame's height (the climb to the
+    row's peak, ``edge_climb``, and each edge's own rise, ``edge_rise``), the tongues along its top, fine
+    detail (band power at 2–8 % of the flame's height, edge density)."""
     mask = flame_mask(lum)
     rows = flame_rows(mask, shares)
     return {
         "rows": rows,
         "edges": [edge_climb(lum[r]) for r in rows],
+        "edge_rises": [edge_rise(lum[r]) for r in rows],
         "tongues": tongues(mask),
         "detail_power": band_power(lum, mask, 0.02, 0.08),
         "edge_density": edge_density(lum, mask),
