@@ -92,10 +92,10 @@ def edge_rise(row_lum, smoothing: int = 3, significant: float = 0.5, flat: float
     ``edge_climb`` climbs to 90 % of the row's peak, so a crisp edge in front of a dimmer shoulder (a side
     tongue, a gradient across the body) counts as soft there; here the rise ends at the edge's own top: once
     at ``significant`` × the row's peak or above, the first point from which the luminance gains less than
-    ``flat`` × the peak over the next ``knee`` × the flame's width (it levels off or dips). Dimmer tops before
-    it stay inside the rise, so a dim shoulder still counts as soft. A diagnosis beside ``edge_climb`` (what
-    part of the softness is the edge's, what part the brightness across the fire's), not the issue's
-    criterion."""
+    ``flat`` × the peak over the next ``knee`` × the flame's width (it levels off or dips). Tops below
+    ``significant`` × the peak stay inside the rise, so a dim shoulder still counts as soft. A diagnosis
+    beside ``edge_climb`` (what part of the softness is the edge's, what part the brightness across the
+    fire's), not the issue's criterion."""
     lum = _smoothed(np.asarray(row_lum, np.float64), smoothing)
     lit = lum > 0.1 * lum.max()
     if lit.sum() < 4:
