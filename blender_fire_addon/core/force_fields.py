@@ -12,9 +12,9 @@ effectors (BKE_effect.h / effect.cc), checked against Blender's own particles (t
   SPHERE ff(d); TUBE ff(|h|)·ff_radial(r); CONE ff(|h|)·ff_radial(angle between v and z, degrees).
   z_direction POSITIVE (NEGATIVE) keeps only h ≥ 0 (h ≤ 0). The engine's per-type weights multiply it
   (Mantaflow's Field Weights: f = weight_all · weight_type · falloff).
-* forces per unit mass: Wind s·f·z; Force s·f·offset/d (times d⁻² with Gravitation); Vortex of POINT shape
-  s·f·d·unit(z × v); Turbulence s·f·noise(p / size) with p = x (Global) or v + z (the object's frame),
-  three octaves of noise in [−1, 1] per axis; Drag −f·(linear_drag·|u| + quadratic_drag)·u for gas velocity
+* forces per unit mass: Wind s·f·z; Force s·f·offset/d (times d⁻² with Gravitation, softened: see below);
+  Vortex of POINT shape s·f·d·unit(z × v); Turbulence s·f·noise(p / size) with p = x (Global) or v + z (the
+  object's frame), three octaves of noise in [−1, 1] per axis; Drag −f·(linear_drag·|u| + quadratic_drag)·u for gas velocity
   u (so Blender's "linear" coefficient multiplies the speed squared and its "quadratic" one the speed: that
   is what Blender's particles do, measured in tests/blender; both are clamped to 2, as Blender does).
 
@@ -31,6 +31,16 @@ gas velocity u₀ from every other term to the speed s where the gas, pulled tow
 (T = force_response_time: Blender gives Drag no flow), is held by the drag: T·(A s² + B s) = |u₀| − s
 (A, B the drag's speed² and speed coefficients times f). ``flow`` must be ≥ 0 here: a negative one would
 accelerate the air without bound.
+
+Bounded near the centre. Every kind but one is bounded by its strength where it acts (Wind, Force, Turbulence:
+|s|·T per axis; a Vortex by |s|·T·d or its orbit ω·r, zero on its axis; Drag only slows). Blender's Gravitation
+is not: s/d² grows without end towards the centre (Blender sets it to 0 only within 1e-7), and a chain traced
+in explicit Euler steps through such an attractor is flung kilometres away. So here Gravitation is the field
+of a uniform ball of radius r_c instead of a point, s·d/r_c³ inside it (zero at the centre, continuous at
+r_c) and exactly Blender's s/d² outside: r_c is the field's Min Distance when that is on (and not 0), else
+GRAVITATION_CORE_RADIUS; the field's speed is then at most |s|·T/r_c². (Measured: strength −5 at 0.6 m above
+a 1 m fire, a point attractor flung gas at 5.7·10³ m/s, 440 m off within 2 s; with the 0.5 m ball, at most
+21.5 m/s and 2 m.)
 
 Not modelled: Blender's per-evaluation strength ``noise`` (white noise would make chains jagged), the
 SURFACE and POINTS shapes, absorption by collision objects, texture, magnetic, harmonic, charge,
@@ -52,6 +62,9 @@ FALLOFF_TYPES = ("SPHERE", "TUBE", "CONE")
 Z_DIRECTIONS = ("BOTH", "POSITIVE", "NEGATIVE")
 TURBULENCE_OCTAVES = 3  # Blender's turbulence field: octaves 0, 1, 2 (amplitudes 1, ½, ¼, normalised)
 DRAG_CLAMP = 2.0  # Blender clamps both drag coefficients to 2
+GRAVITATION_CORE_RADIUS = 0.5
+"""Metres: a Gravitation Force is the field of a ball of this radius (or of its Min Distance) inside it (module
+docstring): the chains' Euler steps through it stay short, instead of flinging the gas away from a point."""
 _IDENTITY = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
 _TINY = 1e-12
 _NOISE_OFFSET = np.array([101.37, -57.13, 211.71])
@@ -239,8 +252,8 @@ def field_force(field: ForceField, geometry: _Evaluated, falloff, noise: PerlinN
         return s[:, None] * geometry.z
     if field.kind == "FORCE":
         unit, d = _unit(geometry.offset)
-        if field.use_gravity_falloff:
-            s = np.where(d < 1e-7, 0.0, s / np.maximum(d, 1e-7) ** 2)
+        if field.use_gravity_falloff:  # s/d² outside the core ball, s·d/r_c³ inside (module docstring)
+            s = s * d / np.maximum(d, gravitation_core_radius(field)) ** 3
         return s[:, None] * unit
     if field.kind == "VORTEX":
         unit, _ = _unit(np.cross(geometry.z, geometry.offset))
@@ -252,6 +265,11 @@ def field_force(field: ForceField, geometry: _Evaluated, falloff, noise: PerlinN
         values = noise.vector_of_coordinates((coords / size + _NOISE_OFFSET).T, TURBULENCE_OCTAVES).T
         return s[:, None] * values
     raise FireSettingsError(f"{field.kind} fields have no force of this form")
+
+
+def gravitation_core_radius(field: ForceField) -> float:
+    """r_c of a Gravitation Force: its Min Distance when on (and not 0), else GRAVITATION_CORE_RADIUS."""
+    return field.distance_min if field.use_min_distance and field.distance_min > 0 else GRAVITATION_CORE_RADIUS
 
 
 def vortex_orbit_velocity(geometry: _Evaluated, omega, inflow):

@@ -12,13 +12,18 @@ import pytest
 from blender_fire_addon.core import (
     FieldSettings,
     FieldWeights,
+    FireSettings,
     FireSettingsError,
     ForceField,
     ForceFieldSet,
     PerlinNoise,
+    Simulation,
+    SurfaceSource,
     VelocityField,
+    shapes,
 )
-from blender_fire_addon.core.force_fields import drag_factor
+from blender_fire_addon.core.force_fields import GRAVITATION_CORE_RADIUS, drag_factor, gravitation_core_radius
+from tests.support.settings import NO_PUFFING, NO_VORTICES
 
 RNG = np.random.default_rng(21)
 NOISE = PerlinNoise(4)
@@ -93,8 +98,9 @@ def reference_velocity(f: ForceField, x, weight=1.0, response_time=1.0):
         return time * s * z
     if f.kind == "FORCE":
         d = np.linalg.norm(offset)
-        if f.use_gravity_falloff:
-            s = s / d**2
+        if f.use_gravity_falloff:  # Blender's s/d² outside the core ball, s·d/r_c³ inside it
+            core = f.distance_min if f.use_min_distance and f.distance_min > 0 else GRAVITATION_CORE_RADIUS
+            s = s / d**2 if d >= core else s * d / core**3
         return time * s * offset / d
     if f.kind == "VORTEX" and f.shape == "POINT":
         spin = np.cross(z, offset)
@@ -142,6 +148,7 @@ CASES = [
         radial_falloff=1.0,
     ),
     ForceField("FORCE", matrix(), strength=1.0, use_gravity_falloff=True, z_direction="POSITIVE"),
+    ForceField("FORCE", matrix(), strength=-1.0, use_gravity_falloff=True, use_min_distance=True, distance_min=1.2),
     ForceField("VORTEX", matrix(), strength=1.2, shape="POINT", falloff_power=1.0, z_direction="NEGATIVE"),
     ForceField("VORTEX", matrix(), strength=1.2),
     ForceField("VORTEX", matrix(), strength=0.7, flow=1.5, falloff_type="TUBE", use_radial_max=True, radial_max=1.2),
@@ -255,3 +262,59 @@ def test_bad_weights_and_settings_name_the_parameter():
         FieldSettings(force_response_time=0.0)
     with pytest.raises(FireSettingsError, match="field_weights must be a FieldWeights"):
         FieldSettings(field_weights={"all": 1.0})
+
+
+def _field_speed_bound(field: ForceField, points):
+    """The most speed ``field`` (response time 1) may add at each point: its strength where it acts, times the
+    distance for a vortex, |s|/r_c² for Gravitation (the module docstring's bounds)."""
+    s = abs(field.strength)
+    distance_from_centre = np.linalg.norm(points - field.matrix[:3, 3], axis=1)
+    if field.kind == "FORCE" and field.use_gravity_falloff:
+        return np.full(len(points), s / gravitation_core_radius(field) ** 2)
+    if field.kind == "VORTEX":
+        return s * distance_from_centre
+    if field.kind == "TURBULENCE":
+        return np.full(len(points), s * math.sqrt(3.0))
+    if field.kind == "DRAG":
+        return np.zeros(len(points))
+    return np.full(len(points), s)
+
+
+NEAR_A_FIRE = [
+    ForceField("FORCE", matrix((0, 0, 0.6), (0, 0, 0)), strength=-5.0, use_gravity_falloff=True),
+    ForceField("FORCE", matrix((0, 0, 0.6), (0, 0, 0)), strength=5.0, use_gravity_falloff=True),
+    ForceField(
+        "FORCE",
+        matrix((0, 0, 0.6), (0, 0, 0)),
+        strength=-2.0,
+        use_gravity_falloff=True,
+        use_min_distance=True,
+        distance_min=0.3,
+    ),
+    ForceField("FORCE", matrix((0, 0, 0.6), (0, 0, 0)), strength=-5.0),
+    ForceField("WIND", matrix((0, 0, 0.6), (0.3, 0, 0)), strength=-5.0, shape="POINT", falloff_power=2.0),
+    ForceField("VORTEX", matrix((0, 0, 0.6), (0, 0, 0)), strength=-5.0),
+    ForceField("VORTEX", matrix((0, 0, 0.6), (0, 0, 0)), strength=5.0, shape="POINT"),
+    ForceField("TURBULENCE", matrix((0, 0, 0.6), (0, 0, 0)), strength=5.0, size=0.3),
+    ForceField("DRAG", matrix((0, 0, 0.6), (0, 0, 0)), linear_drag=2.0, quadratic_drag=2.0),
+]
+
+
+@pytest.mark.parametrize("field", NEAR_A_FIRE, ids=[f"{f.kind}-{i}" for i, f in enumerate(NEAR_A_FIRE)])
+def test_no_particle_outruns_a_field_near_its_centre(field):
+    """Each kind 0.6 m above a 1 m fire, strength ±5 (the reported case: a Gravitation Force of −5 flung gas at
+    1.7·10⁵ m/s, 14 km away): every particle's speed stays within the fire's own (rising speed, noise) plus the
+    field's bound at that particle, and every particle within a few metres of the fire."""
+    settings = FireSettings(
+        seed=2, field=FieldSettings(force_fields=(field,)), vortices=NO_VORTICES, puffing=NO_PUFFING
+    )
+    sim = Simulation(settings, [SurfaceSource(*shapes.plane((1.0, 1.0), (4, 4))[:2], glimmer_rate=400.0)])
+    fire_speed = settings.field.buoyancy_max_speed + math.sqrt(3.0) * settings.field.noise_amplitude
+    for step in range(96):
+        sim.step()
+        g = sim.glimmers
+        points = g.chain[: len(g)].reshape(-1, 3)
+        speeds = np.linalg.norm(g.chain_velocity[: len(g)].reshape(-1, 3), axis=1)
+        assert np.all(speeds <= fire_speed + _field_speed_bound(field, points) + 1e-6), step
+        assert np.abs(points).max() < 4.0, step
+    assert len(sim.glimmers) > 50
