@@ -12,11 +12,11 @@ effectors (BKE_effect.h / effect.cc), checked against Blender's own particles (t
   SPHERE ff(d); TUBE ff(|h|)·ff_radial(r); CONE ff(|h|)·ff_radial(angle between v and z, degrees).
   z_direction POSITIVE (NEGATIVE) keeps only h ≥ 0 (h ≤ 0). The engine's per-type weights multiply it
   (Mantaflow's Field Weights: f = weight_all · weight_type · falloff).
-* forces per unit mass: Wind s·f·z; Force s·f·offset/d (times d⁻² with Gravitation, softened: see below);
-  Vortex of POINT shape s·f·d·unit(z × v); Turbulence s·f·noise(p / size) with p = x (Global) or v + z (the
-  object's frame), three octaves of noise in [−1, 1] per axis; Drag −f·(linear_drag·|u| + quadratic_drag)·u
-  for gas velocity u (so Blender's "linear" coefficient multiplies the speed squared and its "quadratic" one the speed: that
-  is what Blender's particles do, measured in tests/blender; both are clamped to 2, as Blender does).
+* forces per unit mass: Wind s·f·z; Force s·f·offset/d (times d⁻² with Gravitation, softened: see below); Vortex
+  of POINT shape s·f·d·unit(z × v); Turbulence s·f·noise(p / size) with p = x (Global) or v + z (the object's
+  frame), three octaves of noise in [−1, 1] per axis; Drag −f·(linear_drag·|u| + quadratic_drag)·u for gas
+  velocity u (so Blender's "linear" coefficient multiplies the speed squared and its "quadratic" one the speed:
+  that is what Blender's particles do, measured in tests/blender; both are clamped to 2, as Blender does).
 
 From force to velocity. The fire's field is a velocity field (chains are traced along it), Blender's fields
 are forces. A steady force F acting on the air against a drag of rate 1/T drives it to the velocity T·F,
