@@ -283,14 +283,21 @@ class Simulation:
 
     def _births(self, s: FireSettings, time, live, counts=None) -> dict:
         """Newborn rows from every source: ``counts[i]`` candidates from source i (None: its count_for_step),
-        at most the room ``max_glimmers`` leaves beside the ``live`` glimmers, the first sources first."""
+        at most the room ``max_glimmers`` leaves beside the ``live`` glimmers, shared by the sources' emission
+        rates (``_room_shares``)."""
         gs = s.glimmers
         rows = {name: [] for name in (*SCALAR_FIELDS, *VECTOR_FIELDS)}
         room = max(s.max_glimmers - live, 0)
+        weights = self._emission_weights(s, time, counts)
+        weight_left = float(weights.sum())
         for i, src in enumerate(self.sources):
             count = src.count_for_step(self.rng, time, s.time_step, self.scale) if counts is None else int(counts[i])
+            # Each source's share of the room left, by its emission rate among the sources still to come (what
+            # one leaves unused passes on), not the first sources' candidates filling the cap.
+            limit = room if weight_left <= 0 else min(room, int(np.ceil(room * weights[i] / weight_left)))
+            weight_left -= weights[i]
             # The cap bounds what is drawn, not only what is kept: a rate far past it costs the cap's memory.
-            em = sample_at_most(src, self.rng, count, room, time)
+            em = sample_at_most(src, self.rng, count, limit, time)
             n = len(em)
             if n == 0:
                 continue
@@ -331,6 +338,22 @@ class Simulation:
         out["chain"] = np.repeat(out["base"][:, None, :], cap, axis=1)
         out["chain_velocity"] = np.zeros((len(out["age"]), cap, 3))
         return out
+
+    def _emission_weights(self, s: FireSettings, time, counts=None) -> np.ndarray:
+        """Each source's weight in sharing the glimmer cap: its candidates of this (sub)step when they are drawn
+        already (``counts``), else its expected candidates (rate · area · step, or the middle of its count per
+        step). Read before any count is drawn, so a step within the cap draws exactly as it always did."""
+        if counts is not None:
+            return np.asarray(counts, float)
+        weights = []
+        for src in self.sources:
+            if src.emission_mode == "RATE":
+                weights.append(src.expected_count(time, s.time_step, self.scale))
+                continue
+            value = src.glimmers_per_step
+            value = value(time) if callable(value) else value
+            weights.append(float(np.mean(value)))
+        return np.asarray(weights, float)
 
     def _trace_bases(self, field: VelocityField, h):
         """The field at every base only (level 0 of the trace): all a sub-step before the last needs, for the

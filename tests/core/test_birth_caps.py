@@ -5,6 +5,7 @@ import time
 import tracemalloc
 
 import numpy as np
+import pytest
 
 from blender_fire_addon.core import Simulation, SurfaceSource, VortexParticleSettings, shapes
 from blender_fire_addon.core.sources import MIN_CANDIDATE_ROUND, sample_at_most
@@ -75,3 +76,37 @@ def test_a_source_that_burns_sparsely_still_fills_the_cap_from_later_rounds():
     source.set_ignition(fuel_strength=0.25)
     born = sample_at_most(source, np.random.default_rng(5), 10**7, 2000, 0.0)
     assert len(born) == 2000
+
+
+def _live_per_source(rates, max_glimmers=300, steps=96):
+    """Live glimmers of each of two 1 m planes side by side (their rates per m² and second) after ``steps``
+    steps under ``max_glimmers``."""
+    plane = shapes.plane((1.0, 1.0), (2, 2))[:2]
+    sources = [
+        SurfaceSource(plane[0] + [1.5 * i, 0.0, 0.0], plane[1], glimmer_rate=rate) for i, rate in enumerate(rates)
+    ]
+    sim = Simulation(calm_settings(time_step=1 / 48).replace(max_glimmers=max_glimmers), sources)
+    counts = []
+    for step in range(steps):
+        sim.step()
+        if step >= steps // 2:
+            counts.append(np.bincount(sim.glimmers.source[: len(sim.glimmers)], minlength=len(rates)))
+    return np.mean(counts, axis=0), sim
+
+
+def test_the_glimmer_cap_is_shared_by_the_sources_emission_rates():
+    """Two fires in one domain, each asking for more than the cap: both keep burning, in proportion to their
+    rates (before, the first source took every slot the dying glimmers freed and the second went out)."""
+    for rates, share in (((3000.0, 3000.0), 0.5), ((2000.0, 4000.0), 2 / 3)):
+        live, sim = _live_per_source(rates)
+        assert live.sum() > 0.9 * 300  # the cap is reached
+        assert live[1] / live.sum() == pytest.approx(share, abs=0.08), live
+
+
+def test_within_the_cap_the_sources_draw_as_they_always_did():
+    """Far under the cap the shares never bind: the same glimmers as with no cap to speak of."""
+    _, sim = _live_per_source((300.0, 600.0), max_glimmers=10**6, steps=20)
+    _, ref_sim = _live_per_source((300.0, 600.0), max_glimmers=10**7, steps=20)
+    np.testing.assert_array_equal(
+        sim.glimmers.base[: len(sim.glimmers)], ref_sim.glimmers.base[: len(ref_sim.glimmers)]
+    )
