@@ -42,12 +42,14 @@ def test_power_fades_with_age_and_axis_wanders_by_noise():
     vp.power_multiplier[:] = 1.0
     noise = PerlinNoise(0)
     powers, axes = [], []
-    for age in np.linspace(0.0, 1.0, 11):
+    # Finely sampled: 0.0075 noise cells apart (a tenth of a life is 0.3 cells, over which the axis may turn
+    # round where the noise vector is small: 39 seeds in 40 of either noise pass at this spacing, 1 at a tenth).
+    for age in np.linspace(0.0, 1.0, 401):
         vp.age[:] = age
         el = vp.flow_elements(settings, noise)
         powers.append(el.powers[0])
         axes.append(el.axes[0])
-    np.testing.assert_allclose(powers, 2.0 * envelope(np.linspace(0, 1, 11)), atol=1e-12)
+    np.testing.assert_allclose(powers, 2.0 * envelope(np.linspace(0, 1, 401)), atol=1e-12)
     axes = np.array(axes)
     np.testing.assert_allclose(np.linalg.norm(axes, axis=1), 1.0, rtol=1e-6)
     assert np.abs(axes[0] - axes[-1]).max() > 0.05
