@@ -4,6 +4,7 @@
 * ``flame_width``: the extent of those voxels along a horizontal axis;
 * ``density_above``: ∫ D dV above a height (the upper flame's density, whose pulsing is the puffing);
 * ``spectral_peak``: the strongest frequency of a series and the share of a band's power near a frequency;
+* ``band_amplitude``: how much a series pulses near a frequency, as a fraction of its mean;
 * ``sides_reached``: the sides of the box whose outermost voxels hold flame (a fire cut off by its box).
 """
 
@@ -66,6 +67,21 @@ def spectral_peak(series, sample_rate: float, target: float, band=(0.3, 6.0), to
         return float("nan"), 0.0
     near = in_band & (np.abs(freq - target) <= tolerance * target)
     return float(freq[in_band][np.argmax(power[in_band])]), float(power[near].sum() / total)
+
+
+def band_amplitude(series, sample_rate: float, target: float, tolerance: float = 0.25) -> float:
+    """rms of the part of ``series`` within ±``tolerance`` × target of ``target`` Hz (its Fourier components
+    there, the rest set to zero), over the series' mean: 0.3 is a pulse of about ±0.42 × the mean."""
+    x = np.asarray(series, np.float64)
+    if x.ndim != 1 or x.size < 8:
+        raise ValueError(f"band_amplitude needs a 1-D series of at least 8 samples, got shape {x.shape}")
+    mean = x.mean()
+    if mean <= 0:
+        return 0.0
+    spectrum = np.fft.rfft(x - mean)
+    freq = np.fft.rfftfreq(x.size, 1.0 / sample_rate)
+    spectrum[np.abs(freq - target) > tolerance * target] = 0.0
+    return float(np.fft.irfft(spectrum, x.size).std() / mean)
 
 
 SIDES = ("-X", "+X", "-Y", "+Y", "-Z", "+Z")

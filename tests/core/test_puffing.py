@@ -1,5 +1,6 @@
 """Puffing: the ring vortex element against a brute-force geometric construction, the rings' shedding and
-rise, and the spectrum of the upper flame: one clear peak at 1.5/√D for fires of 0.25, 1 and 4 m."""
+rise, and the spectrum of the upper flame: one clear peak at 1.5/√D for fires of 0.25, 1 and 4 m, which the
+same fires with puffing off do not show."""
 
 import math
 
@@ -23,7 +24,7 @@ from blender_fire_addon.core import (
 )
 from blender_fire_addon.core.density import voxelize
 from blender_fire_addon.core.grid import GridSpec
-from blender_fire_addon.core.metrics import density_above, flame_top, spectral_peak
+from blender_fire_addon.core.metrics import band_amplitude, density_above, flame_top, spectral_peak
 from blender_fire_addon.core.noise import PerlinNoise
 from tests.support.settings import CALM_FIELD
 
@@ -122,10 +123,13 @@ def test_rings_are_shed_once_per_period_at_the_fire_and_rise_with_the_plume():
     assert math.isnan(rings.next_shedding)
 
 
-def upper_flame_series(side, periods=12, resolution=24, seed=1):
+def upper_flame_series(side, periods=12, resolution=24, seed=1, puffing=True):
     """The upper flame's density (above half the median flame top) per frame at 24 fps, after two periods of
-    settling, of the default fire on a ``side`` m plane; and its puffing frequency."""
+    settling, of the default fire on a ``side`` m plane (``puffing`` False: with puffing off); and its puffing
+    frequency."""
     settings = FireSettings(seed=seed)
+    if not puffing:
+        settings = settings.replace(puffing={"strength": 0.0})
     sim = Simulation(settings, [SurfaceSource(*shapes.plane((side, side), (4, 4))[:2])])
     f = puff_frequency(settings.puffing, side)
     flames = settings.size.reference_flame_height * side
@@ -146,6 +150,19 @@ def upper_flame_series(side, periods=12, resolution=24, seed=1):
     return np.array([density_above(v, 0.5 * top) for v in volumes]), f, top
 
 
+PULSE = 0.25
+"""Least rms pulse of the upper flame within ±25 % of f, over its mean. Measured (seed 1, 24 voxels): 0.39,
+0.45 and 0.35 at 0.25, 1 and 4 m with puffing; 0.11, 0.12 and 0.12 with puffing off, whose start-up ringing
+still put a peak near 1.5 Hz at 1 m, enough for the peak and share alone (share 0.44–0.5)."""
+
+
+def puffs_at(series, f):
+    """Whether ``series`` (24 fps) puffs at ``f``: its strongest 0.3–6 Hz bin within ±25 % of f, most of that
+    band's power near f, and a pulse there of at least PULSE of its mean."""
+    peak, share = spectral_peak(series, 24.0, f)
+    return abs(peak - f) <= 0.25 * f and share > 0.5 and band_amplitude(series, 24.0, f) >= PULSE
+
+
 @pytest.mark.parametrize("side", [0.25, 1.0, 4.0])
 def test_the_upper_flame_puffs_at_one_and_a_half_over_root_d(side):
     series, f, top = upper_flame_series(side)
@@ -153,3 +170,12 @@ def test_the_upper_flame_puffs_at_one_and_a_half_over_root_d(side):
     peak, share = spectral_peak(series, 24.0, f)
     assert abs(peak - f) <= 0.25 * f
     assert share > 0.5  # most of the 0.3–6 Hz power within ±25 % of f
+    assert band_amplitude(series, 24.0, f) >= PULSE
+    assert puffs_at(series, f)
+
+
+@pytest.mark.parametrize("side", [0.25, 1.0, 4.0])
+def test_with_puffing_off_the_test_above_fails(side):
+    """The puffing test can fail: the same fires with puffing off do not pass it at any size."""
+    series, f, _ = upper_flame_series(side, puffing=False)
+    assert not puffs_at(series, f)
