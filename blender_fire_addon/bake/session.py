@@ -232,7 +232,9 @@ class BakeSession:
         )
         swept = self.reader.units.points_to_metres(path_points(moving))
         simulation = self._new_simulation()
-        scale = self.fire_scale = scale_factor(simulation.settings.size, footprint(simulation.sources))
+        scale = self.fire_scale = scale_factor(
+            simulation.settings.size, footprint(simulation.sources, simulation.settings.field.up)
+        )
         lights_box = light_bounds(
             np.concatenate([src.world_vertices() for src in simulation.sources] + [swept]),
             self.reader.scaled_settings(simulation.settings, scale),

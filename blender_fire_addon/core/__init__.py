@@ -32,6 +32,7 @@ from .flow import (
 )
 from .force_fields import FieldWeights, ForceField, ForceFieldSet
 from .frame import GlimmerFrame
+from .gravity import STANDARD_GRAVITY, gravity_ratio, under_gravity
 from .grid import GRID_NAMES, GridSpec, SparseVolume
 from .lights import LightSums, LightTable, LightTableSettings, blackbody_rgb, light_bounds, light_table
 from .maps import ImageMap, VolumeMap
@@ -129,6 +130,9 @@ __all__ = [
     "RingVortices",
     "fire_diameter",
     "footprint",
+    "under_gravity",
+    "gravity_ratio",
+    "STANDARD_GRAVITY",
     "puff_frequency",
     "rate_scale",
     "ring_velocity",

@@ -8,13 +8,13 @@ gas, mass · scale³), at a random particle of its chain, with the air's velocit
 
 Motion: an ember is a heavy particle dragged towards the air it is in, u (the VelocityField at its place):
 
-    dv/dt = (u + w − v) / τ,   dx/dt = v,   w = (0, 0, −fall_speed)
+    dv/dt = (u + w − v) / τ,   dx/dt = v,   w = −fall_speed · up
 
-τ = ``drag_time``; w is its falling speed in still air (gravity balanced by drag: fall_speed = g·τ). The air
-an ember feels has the fire's buoyant rise times exp(−age / cooling_time): a hot ember rides the plume it
-was born in, a cool one has left it and falls through air that only the wind and the turbulence move. Each
-step integrates the equation exactly for the air frozen over the step (taken at the ember's place, at the
-step's middle in time; stable for any τ):
+τ = ``drag_time``; w is its falling speed in still air (gravity balanced by drag: fall_speed = g·τ; ``up`` is
+against the scene's gravity, which scales the fall speed: gravity.py). The air an ember feels has the fire's
+buoyant rise times exp(−age / cooling_time): a hot ember rides the plume it was born in, a cool one has left
+it and falls through air that only the wind and the turbulence move. Each step integrates the equation exactly
+for the air frozen over the step (taken at the ember's place, at the step's middle in time; stable for any τ):
 
     v₁ = (u + w) + (v₀ − u − w)·e,   x₁ = x₀ + (u + w)·dt + (v₀ − u − w)·τ·(1 − e),   e = exp(−dt / τ)
 
@@ -167,7 +167,7 @@ class Embers(ParticleArrays):
         air = field.velocity(
             self.position, self.rise_time + half, include_vortex_particles=True, buoyancy_scale=buoyancy
         )
-        air[:, 2] -= settings.fall_speed * time_scale
+        air -= (settings.fall_speed * time_scale)[:, None] * field.up  # falling along the scene's gravity
         decay = np.exp(-dt / drag_time)
         slip = self.velocity - air
         moved = self.position + air * dt + slip * (drag_time * (1.0 - decay))[:, None]

@@ -15,6 +15,7 @@ they are.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -25,32 +26,119 @@ from .validation import FireSettingsError, ScaledSettingsError
 
 @dataclass(frozen=True)
 class Footprint:
-    """Where the fire stands: the emitters' horizontal extent now."""
+    """Where the fire stands: the emitters' horizontal extent now (horizontal: across ``up``)."""
 
-    centre: np.ndarray  # (3,) world: centre of the horizontal bounding box, at the lowest point's height
-    lowest: float  # world z of the emitters' lowest point
+    centre: np.ndarray  # (3,) world: centre of the footprint's rectangle, at the lowest point's height
+    lowest: float  # height of the emitters' lowest point along up (world z when up is +Z)
     diameter: float  # D, metres (see footprint)
 
 
-def footprint(sources) -> Footprint:
-    """The fire's footprint from its sources' geometry now.
+def footprint(sources, up=(0.0, 0.0, 1.0)) -> Footprint:
+    """The fire's footprint from its sources' geometry now, seen along ``up`` (against gravity).
 
-    D is the geometric mean of the horizontal bounding box's sides, √(w_x · w_y): the side of a square, the
-    diameter of a disc. Each side counts as at least a quarter of the longer one, so a vertical emitter (a
-    wall, a log on end) gets a size from its width instead of none.
+    D is the geometric mean of the sides of the smallest rectangle round the emitters' horizontal outline,
+    √(w₁ · w₂): the side of a square, the diameter of a disc. The rectangle turns with the emitters, so D does
+    not change when they turn about the up axis or move (a world-axis box made a 1 × 0.2 m plane turned 45°
+    a fire 1.7 times as large). Each side counts as at least a quarter of the longer one, so a vertical
+    emitter (a wall, a log on end) gets a size from its width instead of none.
     """
     sources = list(sources)
     if not sources:
         raise FireSettingsError("a fire's footprint needs at least one source")
     points = np.concatenate([np.asarray(src.world_vertices(), float).reshape(-1, 3) for src in sources])
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
-    return Footprint(centre=centre, lowest=float(lo[2]), diameter=bounds_diameter(lo, hi))
+    # Still emitters have the same footprint every step: the last one is kept for the same points and up.
+    key = hashlib.blake2b(points.tobytes() + np.asarray(up, float).tobytes(), digest_size=16).digest()
+    last = _LAST.get("footprint")
+    if last is not None and last[0] == key:
+        return last[1]
+    up, across = _horizontal_basis(up)
+    heights = points @ up
+    lowest = float(heights.min())
+    flat = points @ across.T  # (N, 2) horizontal coordinates
+    angle, sides, middle = smallest_rectangle(flat)
+    centre = middle @ across + lowest * up
+    found = Footprint(centre=centre, lowest=lowest, diameter=sides_diameter(sides))
+    _LAST["footprint"] = (key, found)
+    return found
+
+
+_LAST = {}
+"""The last footprint and its key: one assignment, so concurrent callers at worst compute it again."""
+
+
+def _horizontal_basis(up):
+    """The unit up vector and two unit vectors across it (rows of a (2, 3) array)."""
+    up = np.asarray(up, float)
+    up = up / np.linalg.norm(up)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(up[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    first = helper - (helper @ up) * up
+    first /= np.linalg.norm(first)
+    return up, np.stack([first, np.cross(up, first)])
+
+
+_COARSE_ANGLES = np.radians(np.arange(0.0, 90.0, 0.5))
+_REFINEMENTS = (np.radians(np.linspace(-0.5, 0.5, 201)), np.radians(np.linspace(-0.005, 0.005, 201)))
+
+
+def smallest_rectangle(flat):
+    """(angle, (w₁, w₂), centre) of the smallest-area rectangle round 2-D points (N, 2): its first side's
+    angle from the first axis, radians, its sides, and its centre in the points' coordinates. Found over the
+    outline's points only, on a half-degree grid of angles refined to 0.005° (the area's error is then of the
+    order of 10⁻⁸ of it)."""
+    outline = _outline_candidates(flat)
+
+    def widths(angles):
+        c, s = np.cos(angles), np.sin(angles)
+        a = outline @ np.stack([c, s])  # (M, K) along the first side
+        b = outline @ np.stack([-s, c])  # along the second
+        return a.min(axis=0), a.max(axis=0), b.min(axis=0), b.max(axis=0)
+
+    def best(angles):
+        a_lo, a_hi, b_lo, b_hi = widths(angles)
+        return angles[np.argmin((a_hi - a_lo) * (b_hi - b_lo) + 1e-12 * (a_hi - a_lo))]
+
+    angle = best(_COARSE_ANGLES)
+    for refinement in _REFINEMENTS:
+        angle = best(angle + refinement)
+    angle = float(angle % (np.pi / 2))
+    a_lo, a_hi, b_lo, b_hi = (float(v[0]) for v in widths(np.array([angle])))
+    c, s = np.cos(angle), np.sin(angle)
+    middle_a, middle_b = (a_lo + a_hi) / 2, (b_lo + b_hi) / 2
+    centre = np.array([middle_a * c - middle_b * s, middle_a * s + middle_b * c])
+    return angle, (a_hi - a_lo, b_hi - b_lo), centre
+
+
+_OCTAGON = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]], float)
+
+
+def _outline_candidates(flat):
+    """The points that may lie on the outline: those not strictly inside the octagon of the extreme points
+    along eight directions (Akl and Toussaint's filter), so a dense mesh costs its outline, not its vertices."""
+    flat = np.asarray(flat, float)
+    if flat.shape[0] <= 16:
+        return flat
+    rows = np.ascontiguousarray(flat.T)  # (2, N): reductions along contiguous rows are the fast ones
+    corners = flat[np.argmax(_OCTAGON @ rows, axis=1)]  # (8, 2), counter-clockwise
+    edges = np.roll(corners, -1, axis=0) - corners
+    # edge × (point − corner) for every edge and point, as one product: (−e_y, e_x) · point − corner × edge.
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)  # (8, 2)
+    cross = normals @ rows
+    cross -= np.einsum("ij,ij->i", normals, corners)[:, None]
+    scale = np.abs(flat).max() + 1.0
+    degenerate = np.einsum("ij,ij->i", edges, edges) <= (1e-12 * scale) ** 2  # two directions, one extreme point
+    cross[degenerate] = np.inf
+    inside = np.all(cross > 1e-9 * scale * scale, axis=0)
+    return flat[~inside]
 
 
 def bounds_diameter(lo, hi) -> float:
     """D of a fire whose emitters fill the box lo … hi (see ``footprint``), metres."""
-    sides = np.asarray(hi, float)[:2] - np.asarray(lo, float)[:2]
+    return sides_diameter(np.asarray(hi, float)[:2] - np.asarray(lo, float)[:2])
+
+
+def sides_diameter(sides) -> float:
+    """D of a footprint whose rectangle has these two sides (see ``footprint``), metres."""
+    sides = np.asarray(sides, float)
     sides = np.maximum(sides, 0.25 * sides.max())
     return max(float(np.sqrt(sides[0] * sides[1])), 1e-6)
 

@@ -5,6 +5,7 @@ v(x, τ, t) = buoyancy(τ) + wind + Σ flow elements (sources, sinks, vortices, 
 then deflected near obstacles (obstacles.py).
 
 τ is the "rise time" of the gas at x: how long it has been rising since it left the burning surface.
+Buoyancy acts along FieldSettings.up, against the scene's gravity (gravity.py scales it to its strength).
 Buoyancy is an acceleration, so the buoyant speed grows with τ until drag balances it at a terminal speed:
     w(τ) = sign(a) · V · (1 − exp(−|a|·τ / V))        (a = buoyancy, V = buoyancy_max_speed)
 which is a·τ for small τ, as a constant acceleration gives, and odd in a: heavy gas (a < 0) sinks towards
@@ -245,6 +246,8 @@ class VelocityField:
         self.noise = noise
         self.time = time
         self.wind = np.asarray(settings.wind, dtype=float)
+        self.up = np.asarray(settings.up, dtype=float)
+        self._up_is_z = settings.up == (0.0, 0.0, 1.0)
         self.primitives = FlowElements.from_primitives(settings.primitives)
         self.vortex_particles = vortex_particles if vortex_particles is not None else FlowElements.empty()
         self._all_elements = self.primitives.concatenate(self.vortex_particles)
@@ -267,7 +270,12 @@ class VelocityField:
         v += self.wind
         if s.buoyancy != 0.0:
             rise = buoyant_speed(rise_time, s.buoyancy, s.buoyancy_max_speed)
-            v[:, 2] += rise if buoyancy_scale is None else rise * buoyancy_scale
+            if buoyancy_scale is not None:
+                rise = rise * buoyancy_scale
+            if self._up_is_z:
+                v[:, 2] += rise
+            else:  # against the scene's gravity (gravity.py)
+                v += rise[:, None] * self.up
         elements = self._all_elements if include_vortex_particles else self.primitives
         if len(elements):
             v += element_velocity(points, elements)

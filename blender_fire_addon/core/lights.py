@@ -113,7 +113,7 @@ def light_bounds(
     ``fire``: the settings at the bake's start, scaled to the fire's size ``scale`` (``scaled_settings``, k of
     FireSizeSettings: its glimmers are k times as thick). The box is the points' bounding box grown by the density
     reach of the heaviest glimmer on every side, and by the tip of the longest, fastest attached chain in
-    the mean field: h · m_max · Σₖ (wind + w(τₖ) ẑ) over its L_max − 1 segments, τₖ = (k + 1) h, w the
+    the mean field: h · m_max · Σₖ (wind + w(τₖ) up) over its L_max − 1 segments, τₖ = (k + 1) h, w the
     buoyant speed — towards where it points. Clipped to the grid's box (the domain itself when the emitters
     lie outside it).
     """
@@ -129,7 +129,7 @@ def light_bounds(
         * g.speed_multiplier[1]
         * (
             len(tau) * np.asarray(f.wind, np.float64)
-            + np.array([0.0, 0.0, buoyant_speed(tau, f.buoyancy, f.buoyancy_max_speed).sum()])
+            + buoyant_speed(tau, f.buoyancy, f.buoyancy_max_speed).sum() * np.asarray(f.up, np.float64)
         )
     )
     chain = grid.to_grid(chain) - grid.to_grid(np.zeros(3))  # a direction: rotated only

@@ -46,10 +46,10 @@ class PuffRings(ParticleArrays):
         self.position += dt * velocities
         self.keep(self.age < self.lifetime - 1e-9)
 
-    def shed(self, rng, time: float, settings: PuffSettings, fire: Footprint, diameter: float):
+    def shed(self, rng, time: float, settings: PuffSettings, fire: Footprint, diameter: float, up=(0.0, 0.0, 1.0)):
         """Shed the rings due by ``time`` (one per period, each shifted by the jitter) at ``fire``'s
-        footprint, for a fire ``diameter`` across (the scaled settings' size). No strength: none, and the
-        clock restarts when puffing comes back."""
+        footprint, for a fire ``diameter`` across (the scaled settings' size), ``birth_height`` × D above it
+        along ``up`` (against gravity). No strength: none, and the clock restarts when puffing comes back."""
         if settings.strength == 0:
             self.next_shedding = math.nan
             return
@@ -63,7 +63,7 @@ class PuffRings(ParticleArrays):
         if not births:
             return
         n = len(births)
-        centre = fire.centre + np.array([0.0, 0.0, settings.birth_height * diameter])
+        centre = fire.centre + settings.birth_height * diameter * np.asarray(up, float)
         new = {
             "position": np.repeat(centre[None, :], n, axis=0),
             "age": np.asarray(births, float),
@@ -73,15 +73,16 @@ class PuffRings(ParticleArrays):
         }
         self.append(new)
 
-    def elements(self, settings: PuffSettings) -> RingVortices:
-        """The ring vortices now: vertical axes, strength faded in and out over each ring's life."""
+    def elements(self, settings: PuffSettings, up=(0.0, 0.0, 1.0)) -> RingVortices:
+        """The ring vortices now: axes along ``up`` (against gravity), strength faded in and out over each
+        ring's life."""
         n = len(self)
         if n == 0:
             return RingVortices.empty()
         r = self.ring_radius
         return RingVortices(
             self.position.copy(),
-            np.tile([0.0, 0.0, 1.0], (n, 1)),
+            np.tile(np.asarray(up, float), (n, 1)),
             r.copy(),
             self.power * envelope(self.age / self.lifetime),
             r * settings.core_radius,

@@ -132,6 +132,9 @@ class FieldSettings:
     """How much each kind of force field acts (Mantaflow's Field Weights)."""
     force_response_time: float = 1.0
     """Seconds: a force field of flow 0 moves the gas at this time × its force (force_fields.py)."""
+    gravity: tuple = (0.0, 0.0, -9.81)
+    """The scene's gravity, m/s² (Blender's Scene › Gravity; zero when it is off): hot gas rises against it,
+    with buoyancy in proportion to its strength over 9.81 (core/gravity.py)."""
 
     def __post_init__(self):
         _normalise(self, "buoyancy", check_number("buoyancy", self.buoyancy, low=-1e3, high=1e3))
@@ -164,6 +167,13 @@ class FieldSettings:
             "force_response_time",
             check_number("force_response_time", self.force_response_time, low=0, high=1e3, low_open=True),
         )
+        _normalise(self, "gravity", check_vector("gravity", self.gravity))
+
+    @property
+    def up(self) -> tuple:
+        """The unit direction hot gas rises along: against gravity (+Z when there is none)."""
+        norm = math.sqrt(sum(g * g for g in self.gravity))
+        return tuple(-g / norm for g in self.gravity) if norm > 0 else (0.0, 0.0, 1.0)
 
 
 @dataclass(frozen=True)

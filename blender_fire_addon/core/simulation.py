@@ -36,6 +36,7 @@ from .fire_size import fire_diameter, footprint, rate_scale, scale_factor, scale
 from .flow import VelocityField, buoyant_speed
 from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
+from .gravity import under_gravity
 from .noise import PerlinNoise
 from .obstacles import Obstacle, constrain_all
 from .puffing import PuffRings
@@ -102,10 +103,11 @@ class Simulation:
             obstacle.begin_step(dt)
         self.glimmers.ensure_capacity(s.glimmers.max_length[1])
 
-        # The fire's size over the reference fire's (FireSizeSettings): every sub-step uses the scaled settings.
-        fire = footprint(self.sources) if self.sources else None
+        # The fire's size over the reference fire's (FireSizeSettings), under the scene's gravity (gravity.py):
+        # every sub-step uses the scaled settings.
+        fire = footprint(self.sources, s.field.up) if self.sources else None
         self.scale = scale_factor(s.size, fire)
-        scaled = self.effective_settings = scaled_settings(s, self.scale)
+        scaled = self.effective_settings = scaled_settings(under_gravity(s), self.scale)
         n = scaled.substeps
         births = vortex_births = [None]  # one step: counts are drawn where they are used, as they always were
         if n > 1:  # the step's counts, spread over its sub-steps
@@ -170,13 +172,18 @@ class Simulation:
             vp.emit(self.rng, self._vortex_birth_points(count, room, t1, s.vortices.per_step is None), s.vortices)
         rings = self.puff_rings
         if len(rings):  # rings rise with the plume: the wind plus the buoyant speed of gas as old as they are
-            rise = np.zeros((len(rings), 3))
-            rise[:, 2] = buoyant_speed(rings.age, s.field.buoyancy, s.field.buoyancy_max_speed)
+            up = np.asarray(s.field.up)
+            rise = buoyant_speed(rings.age, s.field.buoyancy, s.field.buoyancy_max_speed)[:, None] * up
             rings.advance(dt, rise + np.asarray(s.field.wind))
         if fire is not None:
-            rings.shed(self.rng, t1, s.puffing, fire, fire_diameter(s, self.scale))
+            rings.shed(self.rng, t1, s.puffing, fire, fire_diameter(s, self.scale), s.field.up)
         return VelocityField(
-            s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise), rings.elements(s.puffing), self.obstacles
+            s.field,
+            self.noise,
+            t1,
+            vp.flow_elements(s.vortices, self.noise),
+            rings.elements(s.puffing, s.field.up),
+            self.obstacles,
         )
 
     def _vortex_count(self, s: FireSettings, dt, time) -> int:

@@ -167,6 +167,7 @@ def bake_digest(scene, domain) -> str:
     # The first frame, not the last: a longer range leaves the baked frames right (Resume bakes the rest).
     digest.add("fps", (render.fps, render.fps_base)).add("first frame", settings.frame_range(scene)[0])
     digest.add("metres per unit", metres_per_unit(scene))
+    digest.add("gravity", (scene.use_gravity, tuple(scene.gravity)))  # the fire rises against it
     if render.use_motion_blur and "VELOCITY" not in settings.cache_grids:  # the bake writes velocity for it
         digest.add("motion blur", True)
     animated = _add_object(digest, domain, mesh=False)

@@ -60,11 +60,24 @@ def field_weights(domain_settings) -> FieldWeights:
     return FieldWeights(**{name: getattr(w, name) for name in WEIGHT_NAMES})
 
 
+def scene_gravity(scene, units: SceneUnits = METRES) -> tuple:
+    """The scene's gravity in m/s² (Scene › Gravity), zero when the scene's gravity is off: what the fire rises
+    against (core/gravity.py), as Blender's particles and Mantaflow's smoke fall along it."""
+    if not scene.use_gravity:
+        return (0.0, 0.0, 0.0)
+    return tuple(float(g) for g in units.to_metres(np.array(scene.gravity, dtype=float)))
+
+
 def fire_settings(
-    domain_settings, time_step: float, primitives, units: SceneUnits = METRES, force_fields=()
+    domain_settings,
+    time_step: float,
+    primitives,
+    units: SceneUnits = METRES,
+    force_fields=(),
+    gravity=(0.0, 0.0, -9.81),
 ) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now, with the flow primitives
-    and Blender's force fields of this step (both already in metres)."""
+    and Blender's force fields of this step (both already in metres) and the scene's gravity (scene_gravity)."""
     g, f, v, sm, em, size, puff = (
         units.in_metres(group)
         for group in (
@@ -102,6 +115,7 @@ def fire_settings(
             primitives=tuple(primitives),
             force_fields=tuple(force_fields),
             field_weights=field_weights(domain_settings),
+            gravity=tuple(gravity),
         ),
         size=FireSizeSettings(
             mode=size.mode,

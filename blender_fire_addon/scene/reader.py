@@ -21,6 +21,7 @@ from ..core import (
     footprint,
     scale_factor,
     scaled_settings,
+    under_gravity,
 )
 from . import checks, engine_settings
 from .digest import Digest
@@ -155,7 +156,7 @@ class SceneReader:
             return []
         depsgraph = depsgraph or self.view_layer.depsgraph
         settings = self.fire_settings()
-        scale = scale_factor(settings.size, footprint(sources)) if sources else 1.0
+        scale = scale_factor(settings.size, footprint(sources, settings.field.up)) if sources else 1.0
         scaled, density = self.scaled_settings(settings, scale), self.density_settings()
         voxel_size = domain_grid(self.domain, self.units).voxel_size
         meshes = [
@@ -172,7 +173,7 @@ class SceneReader:
     def scaled_settings(self, settings, scale: float):
         """``settings`` at the fire's size (``core.scaled_settings``); one leaving its range there is named."""
         try:
-            return scaled_settings(settings, scale)
+            return scaled_settings(under_gravity(settings), scale)  # as the simulation does
         except ScaledSettingsError as exc:
             raise checks.scaled_setting_problem(exc, self.settings) from None
 
@@ -200,7 +201,12 @@ class SceneReader:
         try:
             primitives = [engine_settings.flow_primitive(ob, self.units) for ob in self.flow_objects]
             return engine_settings.fire_settings(
-                self.settings, self.time_step, primitives, self.units, force_fields=fields
+                self.settings,
+                self.time_step,
+                primitives,
+                self.units,
+                force_fields=fields,
+                gravity=engine_settings.scene_gravity(self.scene, self.units),
             )
         except FireSettingsError as exc:
             raise problem_from(exc, "The fire settings") from None

@@ -33,7 +33,7 @@ def test_footprint_is_the_side_of_a_square_the_diameter_of_a_disc_and_the_mean_o
     assert footprint([plane_source(1.0)]).diameter == pytest.approx(1.0)
     assert footprint([plane_source(2.0, 0.5)]).diameter == pytest.approx(1.0)
     disc = SurfaceSource(*shapes.ring(0.0, 0.7, segments=64)[:2])
-    assert footprint([disc]).diameter == pytest.approx(1.4, rel=1e-3)
+    assert footprint([disc]).diameter == pytest.approx(1.4 * math.cos(math.pi / 64), rel=1e-5)  # across flats
     fire = footprint([plane_source(1.0, centre=(3.0, -1.0, 0.5)), plane_source(1.0, centre=(3.0, -1.0, 1.5))])
     np.testing.assert_allclose(fire.centre, [3.0, -1.0, 0.5])
     assert fire.lowest == pytest.approx(0.5)
@@ -118,3 +118,57 @@ def test_a_larger_fire_holds_as_many_glimmers_and_a_fixed_size_does_not_scale():
     sim = Simulation(fixed, [plane_source(4.0)])
     sim.step()
     assert sim.scale == 1.0 and sim.effective_settings is fixed
+
+
+def _turned(angle, axis=2):
+    """A 4×4 rotation by ``angle`` radians about world ``axis``, moved off the origin."""
+    c, s = math.cos(angle), math.sin(angle)
+    i, j = [a for a in range(3) if a != axis]
+    m = np.eye(4)
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    m[:3, 3] = (0.7, -1.3, 0.2)
+    return m
+
+
+def test_turning_an_emitter_about_the_up_axis_leaves_the_fire_size():
+    """A 1 × 0.2 m plane turned about Z: D = √(1 · 0.25) (its depth counts as a quarter of its length) at every
+    angle (the world-axis box made it 0.5 → 0.85 m at 45°, flames 0.61 → 1.08 m), and one D at every angle for a
+    star of logs, the Campfire's shape."""
+    vertices, triangles, _ = shapes.plane((1.0, 0.2), (8, 2))
+    logs = [shapes.box((1.0, 0.12, 0.12), (0.0, 0.0, 0.06)) for _ in range(5)]
+    star_vertices = np.concatenate(
+        [(log[0] - [0.3, 0.0, 0.0]) @ _turned(2 * math.pi * i / 5)[:3, :3].T for i, log in enumerate(logs)]
+    )
+    star_triangles = np.concatenate([log[1] + 8 * i for i, log in enumerate(logs)])
+    for verts, tris, expected in ((vertices, triangles, 0.5), (star_vertices, star_triangles, None)):
+        sizes = []
+        for angle in np.radians(np.arange(0.0, 181.0, 7.5)):
+            source = SurfaceSource(verts, tris)
+            source.place(transform=_turned(angle))
+            sizes.append(footprint([source]).diameter)
+        np.testing.assert_allclose(sizes, sizes[0], rtol=1e-6)
+        if expected is not None:
+            assert sizes[0] == pytest.approx(expected, rel=1e-6)
+
+
+def test_the_fire_size_stays_as_the_emitter_spins_and_moves_and_follows_its_shape():
+    """Over a bake of an emitter that spins about Z and travels, k does not change (it was recomputed from the
+    world-axis box every step, so it pulsed twice a turn); scaled ×2, the same emitter makes a fire twice as
+    large."""
+    vertices, triangles, _ = shapes.plane((1.0, 0.2), (8, 2))
+    source = SurfaceSource(vertices, triangles)
+    source.place(transform=_turned(0.0))
+    sim = Simulation(FireSettings(seed=1), [source])
+    scales = []
+    for step in range(48):
+        m = _turned(step * 0.2)
+        m[:3, 3] += (0.05 * step, 0.0, 0.0)
+        source.set_geometry(transform=m)
+        sim.step()
+        scales.append(sim.scale)
+    np.testing.assert_allclose(scales, 0.5, rtol=1e-6)
+    larger = _turned(0.3)
+    larger[:3, :3] *= 2.0
+    source.set_geometry(transform=larger)
+    sim.step()
+    assert sim.scale == pytest.approx(1.0, rel=1e-6)
