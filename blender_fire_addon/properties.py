@@ -464,6 +464,16 @@ class FireSizeSettings(bpy.types.PropertyGroup):
         unit="LENGTH",
         description="Mean flame height of that reference fire (turns a Flame Height into a size)",
     )
+    heat_release: FloatProperty(
+        name="Heat Release",
+        default=_SIZE.heat_release,
+        min=0,
+        max=1e5,
+        soft_max=2000,
+        description="The fuel's heat release per m² in kW (wood, pools: 500–1000). Following the fuel, the "
+        "flame height follows Heskestad's law across sizes: small fires relatively taller, large ones relatively "
+        "shorter. 0: flames in proportion to the fire's width",
+    )
 
 
 class FirePuffSettings(bpy.types.PropertyGroup):

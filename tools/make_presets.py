@@ -61,17 +61,25 @@ def embers_at_size(k: float, rate: float) -> dict:
     }
 
 
-CAMPFIRE_SIZE = 0.696
-"""k of the Campfire as Add › Fire makes it: its logs are 0.696 m across (fire_size.footprint) and its settings
-are the reference fire's, 1 m across."""
-TEMPEST_SIZE = 2.0
-"""k of the Tempest as Add › Fire makes it: its 2.4 m pile over its reference fire's 1.2 m."""
+CAMPFIRE_SIZE = 0.695
+"""k of the Campfire as Add › Fire makes it: its logs are 0.695 m across (fire_size.footprint: the smallest
+rectangle round their outline; 0.696 by the world-axis box before issue 27) and its settings are the reference
+fire's, 1 m across."""
+TEMPEST_SIZE = 1.983
+"""k of the Tempest as Add › Fire makes it: its 2.38 m pile (the smallest rectangle round it; 2.4 m by the
+world-axis box before issue 27) over its reference fire's 1.2 m."""
 CAMPFIRE_EMBERS = embers_at_size(CAMPFIRE_SIZE, 15.0)
 """A wood fire crackles: sparks enough that a still shows a handful over the flames (fewer are lost in a shot;
 python -m tools.preset_render CAMPFIRE --embers R to judge). The candle sheds none."""
 
+AS_TUNED = {"size.heat_release": 0.0}
+"""Each preset's flames were tuned at its own size, with heights in proportion to its reference fire (Froude
+similarity alone): no heat release, so a preset fire scaled up or down keeps its proportions (and its look
+tests), while the default fuel of a new domain follows Heskestad's law across sizes (issue 27)."""
+
 RECIPES = {
     "Candle": {
+        **AS_TUNED,
         # A teardrop 1–1.5 cm wide and 3–5 cm tall from a source round the wick's tip: every glimmer stays
         # attached (no flares), slow buoyant gas, a breath of turbulence, no vortices and no puffing.
         "resolution": 48,
@@ -103,6 +111,7 @@ RECIPES = {
         "lights.strength": 8.0,
     },
     "Torch": {
+        **AS_TUNED,
         "resolution": 56,
         "size.reference_diameter": 0.3,  # flames of a 0.3 m fire (45 cm) on the 9 cm head,
         **TORCH_PUFFING,  # puffing as that fire
@@ -112,6 +121,7 @@ RECIPES = {
         "lights.strength": 2.0,  # an artist's choice: a torch lights the ground it stands on, 1.3 m below
     },
     "Campfire": {
+        **AS_TUNED,
         "resolution": 72,
         "field.noise_octaves": 2,
         **WOOD_SMOKE,
@@ -119,6 +129,7 @@ RECIPES = {
         "lights.cells": (2, 2, 3),
     },
     "Burning_Ring": {
+        **AS_TUNED,
         "resolution": 80,
         "size.reference_diameter": 6.0,  # the 2 m plane burns only along a thin ring: flames about 0.5 m
         "puffing.strength": 0.0,  # the ring is a line of fire, not a pool: no rings round the whole plane
@@ -128,6 +139,7 @@ RECIPES = {
         "lights.light_emitters": True,
     },
     "Moving_Torch": {
+        **AS_TUNED,
         "resolution": 80,
         "steps_per_frame": 3,  # the torch moves fast: finer steps keep its trail smooth
         "size.reference_diameter": 0.3,
@@ -148,6 +160,7 @@ RECIPES = {
         "lights.strength": 2.0,  # as the torch
     },
     "Overhang": {
+        **AS_TUNED,
         # The campfire, under rock: its flames spread in a sheet under the overhang.
         "resolution": 80,
         "field.noise_octaves": 2,
@@ -155,6 +168,7 @@ RECIPES = {
         "lights.cells": (3, 2, 2),  # a row under the overhang, a row in front of and above it
     },
     "Tempest": {
+        **AS_TUNED,
         "resolution": 70,  # voxels of 9.4 cm along its 6.6 m box, as before in its 6 m one
         "size.reference_diameter": 1.2,  # flames of a 2 m fire on the 2.4 m pile, bent by the wind
         "glimmers.attached_fraction": 0.2,

@@ -6,6 +6,10 @@ its flames are k times taller, it moves √k times faster and it puffs √k time
 measured on real fires). ``scaled_settings`` applies that to every length, speed and time of the settings;
 ``scale_factor`` finds k from the emitters' size (``footprint``) or from an asked-for flame height.
 
+Heights, though, follow Heskestad's law when the fuel has a heat release (FireSizeSettings.heat_release): a
+fire of one fuel k times wider has flames L(k·D)/L(D) times taller, not k times (``height_stretch``): its
+rise is stretched by that ratio over k.
+
 Emission rates per m² (m³) scale by k^−2.5 (k^−3.5): a fire k times larger holds as many glimmers, each
 k times larger, so its cost does not grow with its size. Glimmer thickness scales with the glimmers
 themselves (each keeps the k of its birth, ``GlimmerFrame.scale``), so voxelizing needs no setting. Embers
@@ -146,7 +150,40 @@ def sides_diameter(sides) -> float:
 def expected_flame_height(size: FireSizeSettings, diameter: float) -> float:
     """The mean flame height the settings give a fire ``diameter`` across, metres (for sizing a domain)."""
     fire = Footprint(centre=np.zeros(3), lowest=0.0, diameter=diameter)
-    return size.reference_flame_height * scale_factor(size, fire)
+    k = scale_factor(size, fire)
+    return size.reference_flame_height * k * height_stretch(size, k)
+
+
+RISE_RESPONSE = 0.57
+"""How the visible flame top (density > 0.1) follows a stretch s of the fire's rise: about as s^0.57, since the
+same gas spread higher is thinner and fades below the threshold sooner. Measured on the default fire (32 voxels,
+seed 5, tops relative to the 1 m fire's; Heskestad's ratios at 500 kW/m² are 0.383 and 2.40): stretching by e
+itself gave 0.30 at 0.25 m and 3.29 at 4 m; by e^(1/0.57), 0.404 and 2.39 (Froude alone: 0.25 and 4)."""
+MAX_RISE_STRETCH = 50.0
+"""Largest rise stretch (a fire of the default fuel a millimetre across would ask for about 80)."""
+
+HESKESTAD_MIN_RATIO = 0.1
+"""Least L/D taken from Heskestad's law: beyond about 100 m at 500 kW/m² its L would go to 0 and below."""
+
+
+def heskestad_height(diameter, heat_release: float):
+    """Mean flame height of a fire ``diameter`` m across burning ``heat_release`` kW per m² of its footprint,
+    metres: L = 0.235 Q^(2/5) − 1.02 D, Q = heat_release · π D²/4 kW (Heskestad 1983), at least
+    HESKESTAD_MIN_RATIO · D."""
+    d = np.asarray(diameter, float)
+    q = heat_release * np.pi * d * d / 4.0
+    return np.maximum(0.235 * q**0.4 - 1.02 * d, HESKESTAD_MIN_RATIO * d)
+
+
+def height_stretch(size: FireSizeSettings, k: float) -> float:
+    """e: the fire's flame height over what Froude similarity alone gives it, L(D)/L(D_ref)/k for a fire that
+    follows its fuel with a heat release (D = k · D_ref, L Heskestad's); 1 otherwise (a Flame Height asked
+    for, the settings as set, or heat release 0)."""
+    if size.mode != "FUEL" or size.heat_release == 0 or k == 1.0:
+        return 1.0
+    reference = size.reference_diameter
+    ratio = heskestad_height(k * reference, size.heat_release) / heskestad_height(reference, size.heat_release)
+    return float(ratio) / k
 
 
 def scale_factor(size: FireSizeSettings, fire_footprint: Footprint | None) -> float:
@@ -176,6 +213,10 @@ def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
         return settings
     length, speed, time = k, np.sqrt(k), np.sqrt(k)
     g, f, v, p, sm = settings.glimmers, settings.field, settings.vortices, settings.puffing, settings.smoke
+    # Heskestad's flame height (height_stretch e): the fire's own motion along up stretched (FieldSettings.rise_
+    # stretch), so chains, flares and puffing rings reach higher or lower in the same time, while widths and times
+    # stay as Froude's; by e^(1/RISE_RESPONSE), as the visible top follows the stretch less than in proportion.
+    stretch = min(height_stretch(settings.size, k) ** (1.0 / RISE_RESPONSE), MAX_RISE_STRETCH)
     changes = {
         "glimmers": {
             "length_interval": tuple(x * time for x in g.length_interval),
@@ -183,6 +224,7 @@ def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
             "flare_drag_time": g.flare_drag_time * time,
         },
         "field": {
+            "rise_stretch": f.rise_stretch * stretch,
             "buoyancy_max_speed": f.buoyancy_max_speed * speed,
             "noise_amplitude": f.noise_amplitude * speed,
             "noise_scale": f.noise_scale * length,

@@ -5,6 +5,9 @@ v(x, τ, t) = buoyancy(τ) + wind + Σ flow elements (sources, sinks, vortices, 
 then deflected near obstacles (obstacles.py).
 
 τ is the "rise time" of the gas at x: how long it has been rising since it left the burning surface.
+The fire's own terms (buoyancy, turbulence, vortex particles, puffing rings) have their part along up
+multiplied by FieldSettings.rise_stretch (Heskestad's flame heights, fire_size.py); the scene's wind,
+primitives and fields are never stretched.
 Buoyancy acts along FieldSettings.up, against the scene's gravity (gravity.py scales it to its strength).
 Buoyancy is an acceleration, so the buoyant speed grows with τ until drag balances it at a terminal speed:
     w(τ) = sign(a) · V · (1 − exp(−|a|·τ / V))        (a = buoyancy, V = buoyancy_max_speed)
@@ -276,11 +279,24 @@ class VelocityField:
                 v[:, 2] += rise
             else:  # against the scene's gravity (gravity.py)
                 v += rise[:, None] * self.up
-        elements = self._all_elements if include_vortex_particles else self.primitives
-        if len(elements):
-            v += element_velocity(points, elements)
-        if include_vortex_particles and len(self.rings):
-            v += ring_velocity(points, self.rings)
+        stretch = s.rise_stretch
+        if stretch != 1.0:  # the fire's own motion (not the scene's wind, primitives, fields) stretched along up
+            if include_vortex_particles:
+                if len(self.vortex_particles):
+                    v += element_velocity(points, self.vortex_particles)
+                if len(self.rings):
+                    v += ring_velocity(points, self.rings)
+            v -= self.wind
+            v += (stretch - 1.0) * (v @ self.up)[:, None] * self.up
+            v += self.wind
+            if len(self.primitives):
+                v += element_velocity(points, self.primitives)
+        else:
+            elements = self._all_elements if include_vortex_particles else self.primitives
+            if len(elements):
+                v += element_velocity(points, elements)
+            if include_vortex_particles and len(self.rings):
+                v += ring_velocity(points, self.rings)
         if len(self.force_fields):
             v = self.force_fields.velocity(points, v)
         if self.obstacles:

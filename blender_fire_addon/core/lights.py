@@ -129,7 +129,7 @@ def light_bounds(
         * g.speed_multiplier[1]
         * (
             len(tau) * np.asarray(f.wind, np.float64)
-            + buoyant_speed(tau, f.buoyancy, f.buoyancy_max_speed).sum() * np.asarray(f.up, np.float64)
+            + buoyant_speed(tau, f.buoyancy, f.buoyancy_max_speed).sum() * f.rise_stretch * np.asarray(f.up, np.float64)
         )
     )
     chain = grid.to_grid(chain) - grid.to_grid(np.zeros(3))  # a direction: rotated only

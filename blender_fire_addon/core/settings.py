@@ -132,6 +132,9 @@ class FieldSettings:
     """How much each kind of force field acts (Mantaflow's Field Weights)."""
     force_response_time: float = 1.0
     """Seconds: a force field of flow 0 moves the gas at this time × its force (force_fields.py)."""
+    rise_stretch: float = 1.0
+    """Factor on the fire's own motion along up (buoyancy, turbulence, vortex particles, puffing rings; not the
+    wind, primitives or fields): fire_size.scaled_settings sets it for Heskestad's flame heights."""
     gravity: tuple = (0.0, 0.0, -9.81)
     """The scene's gravity, m/s² (Blender's Scene › Gravity; zero when it is off): hot gas rises against it,
     with buoyancy in proportion to its strength over 9.81 (core/gravity.py)."""
@@ -168,6 +171,9 @@ class FieldSettings:
             check_number("force_response_time", self.force_response_time, low=0, high=1e3, low_open=True),
         )
         _normalise(self, "gravity", check_vector("gravity", self.gravity))
+        _normalise(
+            self, "rise_stretch", check_number("rise_stretch", self.rise_stretch, low=0, high=100, low_open=True)
+        )
 
     @property
     def up(self) -> tuple:
@@ -257,6 +263,11 @@ class FireSizeSettings:
     """Mean flame height of that reference fire, metres (measured: it turns a Flame Height into k)."""
     flame_height: float = 1.5
     """The flame height asked for in FLAME_HEIGHT mode, metres."""
+    heat_release: float = 500.0
+    """The fuel's heat release per m² of its footprint, kW/m² (fire_size.heskestad_height; a pool fire or wood
+    pile burns at 500–1000). Following the fuel, flame heights follow Heskestad's law across sizes with it:
+    small fires are relatively taller, large ones relatively shorter. 0: flames in proportion to the fire
+    (Froude similarity alone)."""
 
     def __post_init__(self):
         check_choice("size mode", self.mode, SIZE_MODES)
@@ -273,6 +284,7 @@ class FireSizeSettings:
         _normalise(
             self, "flame_height", check_number("flame_height", self.flame_height, low=0, high=1e4, low_open=True)
         )
+        _normalise(self, "heat_release", check_number("heat_release", self.heat_release, low=0, high=1e5))
 
 
 @dataclass(frozen=True)

@@ -173,7 +173,8 @@ class Simulation:
         rings = self.puff_rings
         if len(rings):  # rings rise with the plume: the wind plus the buoyant speed of gas as old as they are
             up = np.asarray(s.field.up)
-            rise = buoyant_speed(rings.age, s.field.buoyancy, s.field.buoyancy_max_speed)[:, None] * up
+            rise = buoyant_speed(rings.age, s.field.buoyancy, s.field.buoyancy_max_speed) * s.field.rise_stretch
+            rise = rise[:, None] * up
             rings.advance(dt, rise + np.asarray(s.field.wind))
         if fire is not None:
             rings.shed(self.rng, t1, s.puffing, fire, fire_diameter(s, self.scale), s.field.up)

@@ -144,6 +144,7 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
         col = layout.column(align=True)
         col.prop(size, "reference_diameter")
         col.prop(size, "reference_flame_height", text="Flame Height")
+        layout.prop(size, "heat_release")
         p = d.puffing
         col = layout.column(align=True)
         col.prop(p, "strength")

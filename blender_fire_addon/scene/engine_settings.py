@@ -122,6 +122,7 @@ def fire_settings(
             reference_diameter=size.reference_diameter,
             reference_flame_height=size.reference_flame_height,
             flame_height=size.flame_height,
+            heat_release=size.heat_release,
         ),
         puffing=PuffSettings(
             strength=puff.strength,

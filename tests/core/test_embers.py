@@ -233,7 +233,8 @@ def _shed_and_fly(k, settings, steps=60, seed=11):
             noise_scale=0.3,
             noise_rate=1.5,
             wind=(0.0, 0.0, 0.0),
-        )
+        ),
+        size=FireSizeSettings(heat_release=0.0),  # Froude similarity alone (no Heskestad heights)
     )
     field_settings = scaled_settings(fire, k).field
     noise = PerlinNoise(4)

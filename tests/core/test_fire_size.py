@@ -22,7 +22,9 @@ from blender_fire_addon.core import (
     shapes,
 )
 from blender_fire_addon.core.density import voxelize
+from blender_fire_addon.core.fire_size import RISE_RESPONSE, heskestad_height
 from blender_fire_addon.core.grid import GridSpec
+from blender_fire_addon.core.metrics import flame_top
 
 
 def plane_source(width, depth=None, centre=(0.0, 0.0, 0.0)):
@@ -56,12 +58,14 @@ def test_scale_factor_follows_the_fuel_a_flame_height_or_nothing():
     asked = FireSizeSettings(mode="FLAME_HEIGHT", reference_flame_height=1.5, flame_height=6.0)
     assert scale_factor(asked, fire) == pytest.approx(4.0)
     assert scale_factor(FireSizeSettings(mode="FIXED"), fire) == 1.0
-    assert expected_flame_height(FireSizeSettings(reference_flame_height=1.5), 2.0) == pytest.approx(3.0)
+    froude = FireSizeSettings(reference_flame_height=1.5, heat_release=0.0)
+    assert expected_flame_height(froude, 2.0) == pytest.approx(3.0)
 
 
 def test_scaled_settings_scale_lengths_by_k_and_speeds_and_times_by_its_root():
     wind, primitive = (1.0, 0.5, 0.0), FlowPrimitive("VORTEX", (0, 0, 1), 2.0, 0.8)
-    s = FireSettings(field=FieldSettings(wind=wind, primitives=(primitive,)))
+    froude = FireSizeSettings(heat_release=0.0)  # flames in proportion (Heskestad's heights: below)
+    s = FireSettings(field=FieldSettings(wind=wind, primitives=(primitive,)), size=froude)
     k = 9.0
     big = scaled_settings(s, k)
     g, f, v, p = s.glimmers, s.field, s.vortices, s.puffing
@@ -86,7 +90,12 @@ def test_scaled_settings_scale_lengths_by_k_and_speeds_and_times_by_its_root():
 
 def _fire(k, steps=40):
     """A plane fire k metres wide, stepped √k/48 s at a time: the same fire as k = 1, if similarity holds."""
-    settings = FireSettings(time_step=math.sqrt(k) / 48, seed=3, vortices=VortexParticleSettings(rate=40.0))
+    settings = FireSettings(
+        time_step=math.sqrt(k) / 48,
+        seed=3,
+        vortices=VortexParticleSettings(rate=40.0),
+        size=FireSizeSettings(heat_release=0.0),  # Froude similarity alone
+    )
     sim = Simulation(settings, [plane_source(k)])
     for _ in range(steps):
         sim.step()
@@ -172,3 +181,46 @@ def test_the_fire_size_stays_as_the_emitter_spins_and_moves_and_follows_its_shap
     source.set_geometry(transform=larger)
     sim.step()
     assert sim.scale == pytest.approx(1.0, rel=1e-6)
+
+
+def test_heskestads_flame_height_and_the_stretch_that_follows_it():
+    """L = 0.235 Q^(2/5) − 1.02 D, written out at the fire-facts figures: a 1 m pool at 500 kW/m² has flames
+    about 1.5 m tall; at 750 kW/m² (wood-like) L/D is 3.0 at 0.25 m, 2.0 at 1 m and 1.3 at 4 m."""
+    assert heskestad_height(1.0, 500.0) == pytest.approx(1.54, abs=0.01)
+    for d, ratio in ((0.25, 3.0), (1.0, 2.0), (4.0, 1.3)):
+        assert heskestad_height(d, 750.0) / d == pytest.approx(ratio, abs=0.06)
+    size = FireSizeSettings()  # 1 m reference, 500 kW/m²
+    for k in (0.25, 4.0):
+        expected = heskestad_height(k, 500.0) / heskestad_height(1.0, 500.0)
+        assert expected_flame_height(size, k) == pytest.approx(1.5 * expected)
+        scaled = scaled_settings(FireSettings(), k)
+        assert scaled.field.rise_stretch == pytest.approx((expected / k) ** (1.0 / RISE_RESPONSE))
+        assert scaled.field.buoyancy_max_speed == pytest.approx(3.0 * math.sqrt(k))
+    assert expected_flame_height(FireSizeSettings(heat_release=0.0), 4.0) == pytest.approx(6.0)
+    asked = FireSizeSettings(mode="FLAME_HEIGHT", flame_height=3.0)
+    assert scaled_settings(FireSettings(size=asked), 2.0).field.rise_stretch == 1.0  # the asked height is kept
+
+
+def _mean_top(side, seconds=4.0, resolution=32):
+    """Median flame top (density > 0.1) of the default fire on a ``side`` m plane, above the plane, sampled at
+    12 fps over the last half of ``seconds`` × √side of its life (its own time)."""
+    settings = FireSettings(seed=5)
+    sim = Simulation(settings, [plane_source(side)])
+    flames = heskestad_height(side, 500.0)
+    grid = GridSpec.from_resolution((-side, -side, -0.1 * flames), (side, side, 2.5 * flames), resolution)
+    steps = int(round(seconds * math.sqrt(side) * 48))
+    tops = []
+    for step in range(steps):
+        sim.step()
+        if step >= steps // 2 and step % 4 == 0:
+            tops.append(flame_top(voxelize(sim.frame(), grid)))
+    return float(np.nanmedian(tops))
+
+
+def test_flame_heights_follow_heskestad_across_sizes():
+    """The default fuel's fires of 0.25, 1 and 4 m: their flame tops relative to the 1 m fire's follow
+    Heskestad's L(D)/L(1 m) (0.38 and 2.40 at 500 kW/m²) within 15 %, not D (0.25 and 4: Froude alone)."""
+    one = _mean_top(1.0)
+    for side in (0.25, 4.0):
+        expected = heskestad_height(side, 500.0) / heskestad_height(1.0, 500.0)
+        assert _mean_top(side) / one == pytest.approx(expected, rel=0.15), side

@@ -44,6 +44,7 @@ domain.size.mode = 'FUEL'
 domain.size.flame_height = 1.5
 domain.size.reference_diameter = 0.004000000189989805
 domain.size.reference_flame_height = 0.03500000014901161
+domain.size.heat_release = 0.0
 domain.puffing.name = ''
 domain.puffing.strength = 0.0
 domain.puffing.frequency = 1.5

@@ -44,6 +44,7 @@ domain.size.mode = 'FUEL'
 domain.size.flame_height = 1.5
 domain.size.reference_diameter = 0.30000001192092896
 domain.size.reference_flame_height = 1.5
+domain.size.heat_release = 0.0
 domain.puffing.name = ''
 domain.puffing.strength = 7.0
 domain.puffing.frequency = 0.8215838074684143

@@ -44,6 +44,7 @@ domain.size.mode = 'FUEL'
 domain.size.flame_height = 1.5
 domain.size.reference_diameter = 1.0
 domain.size.reference_flame_height = 1.5
+domain.size.heat_release = 0.0
 domain.puffing.name = ''
 domain.puffing.strength = 3.0
 domain.puffing.frequency = 1.5
