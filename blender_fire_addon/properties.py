@@ -554,6 +554,15 @@ class FirePuffSettings(bpy.types.PropertyGroup):
         subtype="FACTOR",
         description="Random shift of each puff, as a share of the period",
     )
+    draught: FloatProperty(
+        name="Draught Flicker",
+        default=_PUFF.draught,
+        min=0,
+        max=1000,
+        soft_max=10,
+        description="Swirl speed added per m/s of draught across the fire (the wind and the force fields), so "
+        "a flame steady in still air flickers when disturbed, as a candle does (0: the draught does not matter)",
+    )
 
 
 class FireDensitySettings(bpy.types.PropertyGroup):

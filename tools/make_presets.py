@@ -98,7 +98,13 @@ RECIPES = {
         "field.noise_scale": 0.015,
         "field.noise_rate": 1.0,
         "vortices.rate": 0.0,
-        "puffing.strength": 0.0,
+        "puffing.strength": 0.0,  # steady in still air
+        # Disturbed, it flickers at about 10 Hz (real candles: about 10 Hz in a draught): 3 m/s of swirl per m/s
+        # of draught in rings as wide as the flame (2.5 D) shed 2 D up the 4 mm wick's flame, at 10 Hz there.
+        "puffing.draught": 3.0,
+        "puffing.frequency": 10.0 * 0.00386**0.5,
+        "puffing.ring_radius": 2.5,
+        "puffing.birth_height": 2.0,
         "density.thickness": 0.004,
         "density.sigma_growth": 0.3,
         "density.narrow_width": 0.25,

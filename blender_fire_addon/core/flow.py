@@ -232,6 +232,16 @@ def ring_velocity(points, rings: RingVortices):
     return out
 
 
+def draught_speed(settings: FieldSettings, fire, noise: PerlinNoise) -> float:
+    """m/s of draught across a fire: the speed of the wind and Blender's force fields at its footprint's centre
+    (``fire``, a fire_size.Footprint), the air that disturbs it (not its own buoyancy, turbulence or swirls)."""
+    air = np.asarray(settings.wind, dtype=float)[None, :]
+    if settings.force_fields:
+        fields = ForceFieldSet(settings.force_fields, settings.field_weights, settings.force_response_time, noise)
+        air = fields.velocity(np.asarray(fire.centre, dtype=float)[None, :], air)
+    return float(np.linalg.norm(air))
+
+
 class VelocityField:
     """The field of one step: settings, time, vortex particles and puffing rings fixed; evaluated at any
     points."""

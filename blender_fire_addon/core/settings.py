@@ -312,6 +312,10 @@ class PuffSettings:
     """A ring's life, in periods (its strength fades in and out over it)."""
     jitter: float = 0.1
     """Random shift of each shedding time, as a fraction of the period (uniform ±)."""
+    draught: float = 0.0
+    """Swirl speed added to ``strength`` per m/s of draught across the fire (the wind and Blender's force
+    fields at its footprint), so a flame steady in still air flickers when disturbed, as a candle does at
+    about 10 Hz (simulation.draught_speed); 0: the draught does not change the puffing."""
 
     def __post_init__(self):
         _normalise(self, "strength", check_number("puff strength", self.strength, low=0, high=1e4))
@@ -329,6 +333,7 @@ class PuffSettings:
         _normalise(self, "birth_height", check_number("puff birth_height", self.birth_height, low=-100, high=100))
         _normalise(self, "lifetime", check_number("puff lifetime", self.lifetime, low=0, high=100, low_open=True))
         _normalise(self, "jitter", check_number("puff jitter", self.jitter, low=0, high=0.5))
+        _normalise(self, "draught", check_number("puff draught", self.draught, low=0, high=1e3))
 
 
 _GROUPS = (

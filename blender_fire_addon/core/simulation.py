@@ -28,12 +28,13 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from .embers import EmberFrame, Embers
 from .fire_size import fire_diameter, footprint, rate_scale, scale_factor, scaled_settings
-from .flow import VelocityField, buoyant_speed
+from .flow import VelocityField, buoyant_speed, draught_speed
 from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .gravity import under_gravity
@@ -177,7 +178,11 @@ class Simulation:
             rise = rise[:, None] * up
             rings.advance(dt, rise + np.asarray(s.field.wind))
         if fire is not None:
-            rings.shed(self.rng, t1, s.puffing, fire, fire_diameter(s, self.scale), s.field.up)
+            puffing = s.puffing
+            if puffing.draught:  # disturbed, a flame flickers (PuffSettings.draught)
+                disturbed = puffing.strength + puffing.draught * draught_speed(s.field, fire, self.noise)
+                puffing = replace(puffing, strength=disturbed)
+            rings.shed(self.rng, t1, puffing, fire, fire_diameter(s, self.scale), s.field.up)
         return VelocityField(
             s.field,
             self.noise,

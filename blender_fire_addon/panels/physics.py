@@ -150,6 +150,7 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
         col.prop(p, "strength")
         col.prop(p, "frequency")
         col.prop(p, "jitter")
+        col.prop(p, "draught")
 
 
 class FIRE_PT_domain_puffing(DomainSubPanel, bpy.types.Panel):

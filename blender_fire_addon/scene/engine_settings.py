@@ -60,12 +60,15 @@ def field_weights(domain_settings) -> FieldWeights:
     return FieldWeights(**{name: getattr(w, name) for name in WEIGHT_NAMES})
 
 
-def scene_gravity(scene, units: SceneUnits = METRES) -> tuple:
-    """The scene's gravity in m/s² (Scene › Gravity), zero when the scene's gravity is off: what the fire rises
-    against (core/gravity.py), as Blender's particles and Mantaflow's smoke fall along it."""
+def scene_gravity(scene) -> tuple:
+    """The scene's gravity (Scene › Gravity), zero when the scene's gravity is off: what the fire rises against
+    (core/gravity.py), as Blender's particles and Mantaflow's smoke fall along it. Its numbers are taken as m/s²
+    whatever the unit scale: Blender keeps its default −9.81 when the scale changes, and a scene modelled in
+    centimetres with it is meant to stand under the Earth's gravity (measured against it in metres, 0.0981 m/s²,
+    a candle there would barely rise)."""
     if not scene.use_gravity:
         return (0.0, 0.0, 0.0)
-    return tuple(float(g) for g in units.to_metres(np.array(scene.gravity, dtype=float)))
+    return tuple(float(g) for g in scene.gravity)
 
 
 def fire_settings(
@@ -134,6 +137,7 @@ def fire_settings(
             birth_height=puff.birth_height,
             lifetime=puff.lifetime,
             jitter=puff.jitter,
+            draught=puff.draught,
         ),
         vortices=VortexParticleSettings(
             rate=v.rate,

@@ -206,7 +206,7 @@ class SceneReader:
                 primitives,
                 self.units,
                 force_fields=fields,
-                gravity=engine_settings.scene_gravity(self.scene, self.units),
+                gravity=engine_settings.scene_gravity(self.scene),
             )
         except FireSettingsError as exc:
             raise problem_from(exc, "The fire settings") from None

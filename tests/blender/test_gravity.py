@@ -32,6 +32,9 @@ def test_the_engine_reads_the_scenes_gravity(plane_fire):
     field = _reader(plane_fire).fire_settings().field
     np.testing.assert_allclose(field.gravity, (4.0, 0.0, -3.0), rtol=1e-6)
     np.testing.assert_allclose(field.up, (-0.8, 0.0, 0.6), rtol=1e-6)
+    scene.gravity = (0.0, 0.0, -9.81)
+    scene.unit_settings.scale_length = 0.01  # modelled in centimetres: Blender's default still means the Earth's
+    np.testing.assert_allclose(_reader(plane_fire).fire_settings().field.gravity, (0.0, 0.0, -9.81), rtol=1e-6)
     scene.use_gravity = False
     assert _reader(plane_fire).fire_settings().field.gravity == (0.0, 0.0, 0.0)
 

@@ -55,6 +55,7 @@ domain.puffing.reach = 0.8999999761581421
 domain.puffing.birth_height = 0.3333333432674408
 domain.puffing.lifetime = 1.0
 domain.puffing.jitter = 0.10000000149011612
+domain.puffing.draught = 0.0
 domain.density.name = ''
 domain.density.thickness = 0.15000000596046448
 domain.density.narrow_width = 0.30000001192092896
