@@ -74,8 +74,8 @@ python -m tools.preset_render CAMPFIRE --embers R to judge). The candle sheds no
 
 AS_TUNED = {"size.heat_release": 0.0}
 """Each preset's flames were tuned at its own size, with heights in proportion to its reference fire (Froude
-similarity alone): no heat release, so a preset fire scaled up or down keeps its proportions (and its look
-tests), while the default fuel of a new domain follows Heskestad's law across sizes (issue 27)."""
+similarity alone): no heat release (Heskestad's heights, core/fire_size.py), so a preset fire scaled up or down
+keeps its proportions and its look tests. Written out, as the domain's default may change."""
 
 RECIPES = {
     "Candle": {

@@ -263,11 +263,12 @@ class FireSizeSettings:
     """Mean flame height of that reference fire, metres (measured: it turns a Flame Height into k)."""
     flame_height: float = 1.5
     """The flame height asked for in FLAME_HEIGHT mode, metres."""
-    heat_release: float = 500.0
+    heat_release: float = 0.0
     """The fuel's heat release per m² of its footprint, kW/m² (fire_size.heskestad_height; a pool fire or wood
     pile burns at 500–1000). Following the fuel, flame heights follow Heskestad's law across sizes with it:
-    small fires are relatively taller, large ones relatively shorter. 0: flames in proportion to the fire
-    (Froude similarity alone)."""
+    small fires are relatively taller, large ones relatively shorter. 0 (the default): flames in proportion to
+    the fire (Froude similarity alone). Not the default yet: at 500 the Quick Fire cube's flames (2 m, k = 2)
+    fell from 2.08 to 1.19 m above it, under the first-click yardstick (tests/blender/test_look.py)."""
 
     def __post_init__(self):
         check_choice("size mode", self.mode, SIZE_MODES)

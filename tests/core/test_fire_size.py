@@ -189,22 +189,22 @@ def test_heskestads_flame_height_and_the_stretch_that_follows_it():
     assert heskestad_height(1.0, 500.0) == pytest.approx(1.54, abs=0.01)
     for d, ratio in ((0.25, 3.0), (1.0, 2.0), (4.0, 1.3)):
         assert heskestad_height(d, 750.0) / d == pytest.approx(ratio, abs=0.06)
-    size = FireSizeSettings()  # 1 m reference, 500 kW/m²
+    size = FireSizeSettings(heat_release=500.0)  # 1 m reference
     for k in (0.25, 4.0):
         expected = heskestad_height(k, 500.0) / heskestad_height(1.0, 500.0)
         assert expected_flame_height(size, k) == pytest.approx(1.5 * expected)
-        scaled = scaled_settings(FireSettings(), k)
+        scaled = scaled_settings(FireSettings(size=size), k)
         assert scaled.field.rise_stretch == pytest.approx((expected / k) ** (1.0 / RISE_RESPONSE))
         assert scaled.field.buoyancy_max_speed == pytest.approx(3.0 * math.sqrt(k))
-    assert expected_flame_height(FireSizeSettings(heat_release=0.0), 4.0) == pytest.approx(6.0)
+    assert expected_flame_height(FireSizeSettings(), 4.0) == pytest.approx(6.0)  # heat release 0: Froude
     asked = FireSizeSettings(mode="FLAME_HEIGHT", flame_height=3.0)
     assert scaled_settings(FireSettings(size=asked), 2.0).field.rise_stretch == 1.0  # the asked height is kept
 
 
 def _mean_top(side, seconds=4.0, resolution=32):
-    """Median flame top (density > 0.1) of the default fire on a ``side`` m plane, above the plane, sampled at
-    12 fps over the last half of ``seconds`` × √side of its life (its own time)."""
-    settings = FireSettings(seed=5)
+    """Median flame top (density > 0.1) of the default fire burning a fuel of 500 kW/m² on a ``side`` m plane,
+    above the plane, sampled at 12 fps over the last half of ``seconds`` × √side of its life (its own time)."""
+    settings = FireSettings(seed=5, size=FireSizeSettings(heat_release=500.0))
     sim = Simulation(settings, [plane_source(side)])
     flames = heskestad_height(side, 500.0)
     grid = GridSpec.from_resolution((-side, -side, -0.1 * flames), (side, side, 2.5 * flames), resolution)
@@ -218,7 +218,7 @@ def _mean_top(side, seconds=4.0, resolution=32):
 
 
 def test_flame_heights_follow_heskestad_across_sizes():
-    """The default fuel's fires of 0.25, 1 and 4 m: their flame tops relative to the 1 m fire's follow
+    """Fires of 0.25, 1 and 4 m of a 500 kW/m² fuel: their flame tops relative to the 1 m fire's follow
     Heskestad's L(D)/L(1 m) (0.38 and 2.40 at 500 kW/m²) within 15 %, not D (0.25 and 4: Froude alone)."""
     one = _mean_top(1.0)
     for side in (0.25, 4.0):

@@ -23,7 +23,6 @@ from blender_fire_addon.core import (
     vortex_profile,
 )
 from blender_fire_addon.core.density import voxelize
-from blender_fire_addon.core.fire_size import heskestad_height
 from blender_fire_addon.core.grid import GridSpec
 from blender_fire_addon.core.metrics import band_amplitude, density_above, flame_top, spectral_peak
 from blender_fire_addon.core.noise import PerlinNoise
@@ -133,7 +132,7 @@ def upper_flame_series(side, periods=12, resolution=24, seed=1, puffing=True):
         settings = settings.replace(puffing={"strength": 0.0})
     sim = Simulation(settings, [SurfaceSource(*shapes.plane((side, side), (4, 4))[:2])])
     f = puff_frequency(settings.puffing, side)
-    flames = settings.size.reference_flame_height * side  # the box: Heskestad's flames at 0.25 to 4 m fit in it
+    flames = settings.size.reference_flame_height * side
     grid = GridSpec.from_resolution(
         (-side / 2 - 0.6 * flames, -side / 2 - 0.6 * flames, -0.1 * flames),
         (side / 2 + 0.6 * flames, side / 2 + 0.6 * flames, 1.6 * flames),
@@ -167,10 +166,7 @@ def puffs_at(series, f):
 @pytest.mark.parametrize("side", [0.25, 1.0, 4.0])
 def test_the_upper_flame_puffs_at_one_and_a_half_over_root_d(side):
     series, f, top = upper_flame_series(side)
-    # Flames as tall as Heskestad's mean height at the default fuel's 500 kW/m² (1.54 m at 1 m, L/D 2.4 at 0.25 m,
-    # 0.92 at 4 m), the visible top (density > 0.1, 24 voxels) a little below it.
-    flames = heskestad_height(side, 500.0)
-    assert 0.55 * flames < top < 1.3 * flames
+    assert 1.0 * side < top < 2.2 * side  # flames 1–2 fire widths tall (Heskestad: 1.5–2.4 m at 1 m)
     peak, share = spectral_peak(series, 24.0, f)
     assert abs(peak - f) <= 0.25 * f
     assert share > 0.5  # most of the 0.3–6 Hz power within ±25 % of f
