@@ -152,7 +152,7 @@ def upper_flame_series(side, periods=12, resolution=24, seed=1, puffing=True):
 
 PULSE = 0.25
 """Least rms pulse of the upper flame within ±25 % of f, over its mean. Measured (seed 1, 24 voxels): 0.39,
-0.45 and 0.35 at 0.25, 1 and 4 m with puffing; 0.11, 0.12 and 0.12 with puffing off, whose start-up ringing
+0.45 and 0.35 at 0.25, 1 and 4 m with puffing; 0.11, 0.12 and 0.10 with puffing off, whose start-up ringing
 still put a peak near 1.5 Hz at 1 m, enough for the peak and share alone (share 0.44–0.5)."""
 
 
