@@ -192,6 +192,9 @@ RECIPES = {
         "smoke.amount": 0.35,  # less than the others': its tall flames would show the plume's puffs in front
         **embers_at_size(TEMPEST_SIZE, 25.0),  # the storm tears more sparks off its bigger pile
         "lights.cells": (3, 3, 3),
+        # Dimmer than the others (1): its big fire over-brightens the floor near its base to a pale salmon
+        # under bpy 4.5 (0.1039 of the glow's pixels with the hashed noise of issue 27, the look test allows 0.1).
+        "lights.strength": 0.75,
     },
 }
 

@@ -93,6 +93,6 @@ domain.embers.size_max = 0.002521432237699628
 domain.embers.max_count = 5000
 domain.lights.name = ''
 domain.lights.cells = (3, 3, 3)
-domain.lights.strength = 1.0
+domain.lights.strength = 0.75
 domain.lights.light_emitters = False
 domain.lights.jitter = 0.10000000149011612
