@@ -6,7 +6,7 @@ settings describe the fire under standard gravity (9.81 m/s²); under gravity r 
 similarity at a fixed size (speeds ∝ √(g·D), times ∝ √(D/g)):
 
 * buoyancy (an acceleration) × r, the rising speed × √r, and the chain step × 1/√r, so a chain of a given
-  length reaches as high (the flames keep their height);
+  length reaches about as high (measured: the flames 0.8 times as high at r = 0.2, tests/core/test_gravity.py);
 * puffing (the buoyant ring vortex) √r times as fast and as strong;
 * embers fall r times as fast (fall speed = g · drag time).
 
