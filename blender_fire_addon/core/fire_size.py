@@ -6,6 +6,10 @@ its flames are k times taller, it moves √k times faster and it puffs √k time
 measured on real fires). ``scaled_settings`` applies that to every length, speed and time of the settings;
 ``scale_factor`` finds k from the emitters' size (``footprint``) or from an asked-for flame height.
 
+Heights, though, follow Heskestad's law when the fuel has a heat release (FireSizeSettings.heat_release): a
+fire of one fuel k times wider has flames L(k·D)/L(D) times taller, not k times (``height_stretch``): its
+rise is stretched by that ratio over k.
+
 Emission rates per m² (m³) scale by k^−2.5 (k^−3.5): a fire k times larger holds as many glimmers, each
 k times larger, so its cost does not grow with its size. Glimmer thickness scales with the glimmers
 themselves (each keeps the k of its birth, ``GlimmerFrame.scale``), so voxelizing needs no setting. Embers
@@ -15,6 +19,7 @@ they are.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -25,32 +30,119 @@ from .validation import FireSettingsError, ScaledSettingsError
 
 @dataclass(frozen=True)
 class Footprint:
-    """Where the fire stands: the emitters' horizontal extent now."""
+    """Where the fire stands: the emitters' horizontal extent now (horizontal: across ``up``)."""
 
-    centre: np.ndarray  # (3,) world: centre of the horizontal bounding box, at the lowest point's height
-    lowest: float  # world z of the emitters' lowest point
+    centre: np.ndarray  # (3,) world: centre of the footprint's rectangle, at the lowest point's height
+    lowest: float  # height of the emitters' lowest point along up (world z when up is +Z)
     diameter: float  # D, metres (see footprint)
 
 
-def footprint(sources) -> Footprint:
-    """The fire's footprint from its sources' geometry now.
+def footprint(sources, up=(0.0, 0.0, 1.0)) -> Footprint:
+    """The fire's footprint from its sources' geometry now, seen along ``up`` (against gravity).
 
-    D is the geometric mean of the horizontal bounding box's sides, √(w_x · w_y): the side of a square, the
-    diameter of a disc. Each side counts as at least a quarter of the longer one, so a vertical emitter (a
-    wall, a log on end) gets a size from its width instead of none.
+    D is the geometric mean of the sides of the smallest rectangle round the emitters' horizontal outline,
+    √(w₁ · w₂): the side of a square, the diameter of a disc. The rectangle turns with the emitters, so D does
+    not change when they turn about the up axis or move (a world-axis box made a 1 × 0.2 m plane turned 45°
+    a fire 1.7 times as large). Each side counts as at least a quarter of the longer one, so a vertical
+    emitter (a wall, a log on end) gets a size from its width instead of none.
     """
     sources = list(sources)
     if not sources:
         raise FireSettingsError("a fire's footprint needs at least one source")
     points = np.concatenate([np.asarray(src.world_vertices(), float).reshape(-1, 3) for src in sources])
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    centre = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
-    return Footprint(centre=centre, lowest=float(lo[2]), diameter=bounds_diameter(lo, hi))
+    # Still emitters have the same footprint every step: the last one is kept for the same points and up.
+    key = hashlib.blake2b(points.tobytes() + np.asarray(up, float).tobytes(), digest_size=16).digest()
+    last = _LAST.get("footprint")
+    if last is not None and last[0] == key:
+        return last[1]
+    up, across = _horizontal_basis(up)
+    heights = points @ up
+    lowest = float(heights.min())
+    flat = points @ across.T  # (N, 2) horizontal coordinates
+    angle, sides, middle = smallest_rectangle(flat)
+    centre = middle @ across + lowest * up
+    found = Footprint(centre=centre, lowest=lowest, diameter=sides_diameter(sides))
+    _LAST["footprint"] = (key, found)
+    return found
+
+
+_LAST = {}
+"""The last footprint and its key: one assignment, so concurrent callers at worst compute it again."""
+
+
+def _horizontal_basis(up):
+    """The unit up vector and two unit vectors across it (rows of a (2, 3) array)."""
+    up = np.asarray(up, float)
+    up = up / np.linalg.norm(up)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(up[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    first = helper - (helper @ up) * up
+    first /= np.linalg.norm(first)
+    return up, np.stack([first, np.cross(up, first)])
+
+
+_COARSE_ANGLES = np.radians(np.arange(0.0, 90.0, 0.5))
+_REFINEMENTS = (np.radians(np.linspace(-0.5, 0.5, 201)), np.radians(np.linspace(-0.005, 0.005, 201)))
+
+
+def smallest_rectangle(flat):
+    """(angle, (w₁, w₂), centre) of the smallest-area rectangle round 2-D points (N, 2): its first side's
+    angle from the first axis, radians, its sides, and its centre in the points' coordinates. Found over the
+    outline's points only, on a half-degree grid of angles refined to 0.005° (the area's error is then of the
+    order of 10⁻⁸ of it)."""
+    outline = _outline_candidates(flat)
+
+    def widths(angles):
+        c, s = np.cos(angles), np.sin(angles)
+        a = outline @ np.stack([c, s])  # (M, K) along the first side
+        b = outline @ np.stack([-s, c])  # along the second
+        return a.min(axis=0), a.max(axis=0), b.min(axis=0), b.max(axis=0)
+
+    def best(angles):
+        a_lo, a_hi, b_lo, b_hi = widths(angles)
+        return angles[np.argmin((a_hi - a_lo) * (b_hi - b_lo) + 1e-12 * (a_hi - a_lo))]
+
+    angle = best(_COARSE_ANGLES)
+    for refinement in _REFINEMENTS:
+        angle = best(angle + refinement)
+    angle = float(angle % (np.pi / 2))
+    a_lo, a_hi, b_lo, b_hi = (float(v[0]) for v in widths(np.array([angle])))
+    c, s = np.cos(angle), np.sin(angle)
+    middle_a, middle_b = (a_lo + a_hi) / 2, (b_lo + b_hi) / 2
+    centre = np.array([middle_a * c - middle_b * s, middle_a * s + middle_b * c])
+    return angle, (a_hi - a_lo, b_hi - b_lo), centre
+
+
+_OCTAGON = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]], float)
+
+
+def _outline_candidates(flat):
+    """The points that may lie on the outline: those not strictly inside the octagon of the extreme points
+    along eight directions (Akl and Toussaint's filter), so a dense mesh costs its outline, not its vertices."""
+    flat = np.asarray(flat, float)
+    if flat.shape[0] <= 16:
+        return flat
+    rows = np.ascontiguousarray(flat.T)  # (2, N): reductions along contiguous rows are the fast ones
+    corners = flat[np.argmax(_OCTAGON @ rows, axis=1)]  # (8, 2), counter-clockwise
+    edges = np.roll(corners, -1, axis=0) - corners
+    # edge × (point − corner) for every edge and point, as one product: (−e_y, e_x) · point − corner × edge.
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)  # (8, 2)
+    cross = normals @ rows
+    cross -= np.einsum("ij,ij->i", normals, corners)[:, None]
+    scale = np.abs(flat).max() + 1.0
+    degenerate = np.einsum("ij,ij->i", edges, edges) <= (1e-12 * scale) ** 2  # two directions, one extreme point
+    cross[degenerate] = np.inf
+    inside = np.all(cross > 1e-9 * scale * scale, axis=0)
+    return flat[~inside]
 
 
 def bounds_diameter(lo, hi) -> float:
     """D of a fire whose emitters fill the box lo … hi (see ``footprint``), metres."""
-    sides = np.asarray(hi, float)[:2] - np.asarray(lo, float)[:2]
+    return sides_diameter(np.asarray(hi, float)[:2] - np.asarray(lo, float)[:2])
+
+
+def sides_diameter(sides) -> float:
+    """D of a footprint whose rectangle has these two sides (see ``footprint``), metres."""
+    sides = np.asarray(sides, float)
     sides = np.maximum(sides, 0.25 * sides.max())
     return max(float(np.sqrt(sides[0] * sides[1])), 1e-6)
 
@@ -58,7 +150,40 @@ def bounds_diameter(lo, hi) -> float:
 def expected_flame_height(size: FireSizeSettings, diameter: float) -> float:
     """The mean flame height the settings give a fire ``diameter`` across, metres (for sizing a domain)."""
     fire = Footprint(centre=np.zeros(3), lowest=0.0, diameter=diameter)
-    return size.reference_flame_height * scale_factor(size, fire)
+    k = scale_factor(size, fire)
+    return size.reference_flame_height * k * height_stretch(size, k)
+
+
+RISE_RESPONSE = 0.57
+"""How the visible flame top (density > 0.1) follows a stretch s of the fire's rise: about as s^0.57, since the
+same gas spread higher is thinner and fades below the threshold sooner. Measured on the default fire (32 voxels,
+seed 5, tops relative to the 1 m fire's; Heskestad's ratios at 500 kW/m² are 0.383 and 2.40): stretching by e
+itself gave 0.30 at 0.25 m and 3.29 at 4 m; by e^(1/0.57), 0.404 and 2.39 (Froude alone: 0.25 and 4)."""
+MAX_RISE_STRETCH = 50.0
+"""Largest rise stretch (a fire of the default fuel a millimetre across would ask for about 80)."""
+
+HESKESTAD_MIN_RATIO = 0.1
+"""Least L/D taken from Heskestad's law: beyond about 100 m at 500 kW/m² its L would go to 0 and below."""
+
+
+def heskestad_height(diameter, heat_release: float):
+    """Mean flame height of a fire ``diameter`` m across burning ``heat_release`` kW per m² of its footprint,
+    metres: L = 0.235 Q^(2/5) − 1.02 D, Q = heat_release · π D²/4 kW (Heskestad 1983), at least
+    HESKESTAD_MIN_RATIO · D."""
+    d = np.asarray(diameter, float)
+    q = heat_release * np.pi * d * d / 4.0
+    return np.maximum(0.235 * q**0.4 - 1.02 * d, HESKESTAD_MIN_RATIO * d)
+
+
+def height_stretch(size: FireSizeSettings, k: float) -> float:
+    """e: the fire's flame height over what Froude similarity alone gives it, L(D)/L(D_ref)/k for a fire that
+    follows its fuel with a heat release (D = k · D_ref, L Heskestad's); 1 otherwise (a Flame Height asked
+    for, the settings as set, or heat release 0)."""
+    if size.mode != "FUEL" or size.heat_release == 0 or k == 1.0:
+        return 1.0
+    reference = size.reference_diameter
+    ratio = heskestad_height(k * reference, size.heat_release) / heskestad_height(reference, size.heat_release)
+    return float(ratio) / k
 
 
 def scale_factor(size: FireSizeSettings, fire_footprint: Footprint | None) -> float:
@@ -88,6 +213,10 @@ def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
         return settings
     length, speed, time = k, np.sqrt(k), np.sqrt(k)
     g, f, v, p, sm = settings.glimmers, settings.field, settings.vortices, settings.puffing, settings.smoke
+    # Heskestad's flame height (height_stretch e): the fire's own motion along up stretched (FieldSettings.rise_
+    # stretch), so chains, flares and puffing rings reach higher or lower in the same time, while widths and times
+    # stay as Froude's; by e^(1/RISE_RESPONSE), as the visible top follows the stretch less than in proportion.
+    stretch = min(height_stretch(settings.size, k) ** (1.0 / RISE_RESPONSE), MAX_RISE_STRETCH)
     changes = {
         "glimmers": {
             "length_interval": tuple(x * time for x in g.length_interval),
@@ -95,6 +224,7 @@ def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
             "flare_drag_time": g.flare_drag_time * time,
         },
         "field": {
+            "rise_stretch": f.rise_stretch * stretch,
             "buoyancy_max_speed": f.buoyancy_max_speed * speed,
             "noise_amplitude": f.noise_amplitude * speed,
             "noise_scale": f.noise_scale * length,

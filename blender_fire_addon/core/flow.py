@@ -5,6 +5,10 @@ v(x, τ, t) = buoyancy(τ) + wind + Σ flow elements (sources, sinks, vortices, 
 then deflected near obstacles (obstacles.py).
 
 τ is the "rise time" of the gas at x: how long it has been rising since it left the burning surface.
+The fire's own terms (buoyancy, turbulence, vortex particles, puffing rings) have their part along up
+multiplied by FieldSettings.rise_stretch (Heskestad's flame heights, fire_size.py); the scene's wind,
+primitives and fields are never stretched.
+Buoyancy acts along FieldSettings.up, against the scene's gravity (gravity.py scales it to its strength).
 Buoyancy is an acceleration, so the buoyant speed grows with τ until drag balances it at a terminal speed:
     w(τ) = sign(a) · V · (1 − exp(−|a|·τ / V))        (a = buoyancy, V = buoyancy_max_speed)
 which is a·τ for small τ, as a constant acceleration gives, and odd in a: heavy gas (a < 0) sinks towards
@@ -228,6 +232,16 @@ def ring_velocity(points, rings: RingVortices):
     return out
 
 
+def draught_speed(settings: FieldSettings, fire, noise: PerlinNoise) -> float:
+    """m/s of draught across a fire: the speed of the wind and Blender's force fields at its footprint's centre
+    (``fire``, a fire_size.Footprint), the air that disturbs it (not its own buoyancy, turbulence or swirls)."""
+    air = np.asarray(settings.wind, dtype=float)[None, :]
+    if settings.force_fields:
+        fields = ForceFieldSet(settings.force_fields, settings.field_weights, settings.force_response_time, noise)
+        air = fields.velocity(np.asarray(fire.centre, dtype=float)[None, :], air)
+    return float(np.linalg.norm(air))
+
+
 class VelocityField:
     """The field of one step: settings, time, vortex particles and puffing rings fixed; evaluated at any
     points."""
@@ -245,6 +259,8 @@ class VelocityField:
         self.noise = noise
         self.time = time
         self.wind = np.asarray(settings.wind, dtype=float)
+        self.up = np.asarray(settings.up, dtype=float)
+        self._up_is_z = settings.up == (0.0, 0.0, 1.0)
         self.primitives = FlowElements.from_primitives(settings.primitives)
         self.vortex_particles = vortex_particles if vortex_particles is not None else FlowElements.empty()
         self._all_elements = self.primitives.concatenate(self.vortex_particles)
@@ -267,12 +283,30 @@ class VelocityField:
         v += self.wind
         if s.buoyancy != 0.0:
             rise = buoyant_speed(rise_time, s.buoyancy, s.buoyancy_max_speed)
-            v[:, 2] += rise if buoyancy_scale is None else rise * buoyancy_scale
-        elements = self._all_elements if include_vortex_particles else self.primitives
-        if len(elements):
-            v += element_velocity(points, elements)
-        if include_vortex_particles and len(self.rings):
-            v += ring_velocity(points, self.rings)
+            if buoyancy_scale is not None:
+                rise = rise * buoyancy_scale
+            if self._up_is_z:
+                v[:, 2] += rise
+            else:  # against the scene's gravity (gravity.py)
+                v += rise[:, None] * self.up
+        stretch = s.rise_stretch
+        if stretch != 1.0:  # the fire's own motion (not the scene's wind, primitives, fields) stretched along up
+            if include_vortex_particles:
+                if len(self.vortex_particles):
+                    v += element_velocity(points, self.vortex_particles)
+                if len(self.rings):
+                    v += ring_velocity(points, self.rings)
+            v -= self.wind
+            v += (stretch - 1.0) * (v @ self.up)[:, None] * self.up
+            v += self.wind
+            if len(self.primitives):
+                v += element_velocity(points, self.primitives)
+        else:
+            elements = self._all_elements if include_vortex_particles else self.primitives
+            if len(elements):
+                v += element_velocity(points, elements)
+            if include_vortex_particles and len(self.rings):
+                v += ring_velocity(points, self.rings)
         if len(self.force_fields):
             v = self.force_fields.velocity(points, v)
         if self.obstacles:

@@ -132,6 +132,12 @@ class FieldSettings:
     """How much each kind of force field acts (Mantaflow's Field Weights)."""
     force_response_time: float = 1.0
     """Seconds: a force field of flow 0 moves the gas at this time × its force (force_fields.py)."""
+    rise_stretch: float = 1.0
+    """Factor on the fire's own motion along up (buoyancy, turbulence, vortex particles, puffing rings; not the
+    wind, primitives or fields): fire_size.scaled_settings sets it for Heskestad's flame heights."""
+    gravity: tuple = (0.0, 0.0, -9.81)
+    """The scene's gravity, m/s² (Blender's Scene › Gravity; zero when it is off): hot gas rises against it,
+    with buoyancy in proportion to its strength over 9.81 (core/gravity.py)."""
 
     def __post_init__(self):
         _normalise(self, "buoyancy", check_number("buoyancy", self.buoyancy, low=-1e3, high=1e3))
@@ -164,6 +170,16 @@ class FieldSettings:
             "force_response_time",
             check_number("force_response_time", self.force_response_time, low=0, high=1e3, low_open=True),
         )
+        _normalise(self, "gravity", check_vector("gravity", self.gravity))
+        _normalise(
+            self, "rise_stretch", check_number("rise_stretch", self.rise_stretch, low=0, high=100, low_open=True)
+        )
+
+    @property
+    def up(self) -> tuple:
+        """The unit direction hot gas rises along: against gravity (+Z when there is none)."""
+        norm = math.sqrt(sum(g * g for g in self.gravity))
+        return tuple(-g / norm for g in self.gravity) if norm > 0 else (0.0, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -247,6 +263,12 @@ class FireSizeSettings:
     """Mean flame height of that reference fire, metres (measured: it turns a Flame Height into k)."""
     flame_height: float = 1.5
     """The flame height asked for in FLAME_HEIGHT mode, metres."""
+    heat_release: float = 0.0
+    """The fuel's heat release per m² of its footprint, kW/m² (fire_size.heskestad_height; a pool fire or wood
+    pile burns at 500–1000). Following the fuel, flame heights follow Heskestad's law across sizes with it:
+    small fires are relatively taller, large ones relatively shorter. 0 (the default): flames in proportion to
+    the fire (Froude similarity alone). Not the default yet: at 500 the Quick Fire cube's flames (2 m, k = 2)
+    fell from 2.08 to 1.19 m above it, under the first-click yardstick (tests/blender/test_look.py)."""
 
     def __post_init__(self):
         check_choice("size mode", self.mode, SIZE_MODES)
@@ -263,6 +285,7 @@ class FireSizeSettings:
         _normalise(
             self, "flame_height", check_number("flame_height", self.flame_height, low=0, high=1e4, low_open=True)
         )
+        _normalise(self, "heat_release", check_number("heat_release", self.heat_release, low=0, high=1e5))
 
 
 @dataclass(frozen=True)
@@ -290,6 +313,10 @@ class PuffSettings:
     """A ring's life, in periods (its strength fades in and out over it)."""
     jitter: float = 0.1
     """Random shift of each shedding time, as a fraction of the period (uniform ±)."""
+    draught: float = 0.0
+    """Swirl speed added to ``strength`` per m/s of draught across the fire (the wind and Blender's force
+    fields at its footprint), so a flame steady in still air flickers when disturbed, as a candle does at
+    about 10 Hz (simulation.draught_speed); 0: the draught does not change the puffing."""
 
     def __post_init__(self):
         _normalise(self, "strength", check_number("puff strength", self.strength, low=0, high=1e4))
@@ -307,6 +334,7 @@ class PuffSettings:
         _normalise(self, "birth_height", check_number("puff birth_height", self.birth_height, low=-100, high=100))
         _normalise(self, "lifetime", check_number("puff lifetime", self.lifetime, low=0, high=100, low_open=True))
         _normalise(self, "jitter", check_number("puff jitter", self.jitter, low=0, high=0.5))
+        _normalise(self, "draught", check_number("puff draught", self.draught, low=0, high=1e3))
 
 
 _GROUPS = (

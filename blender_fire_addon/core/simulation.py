@@ -28,14 +28,16 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from .embers import EmberFrame, Embers
 from .fire_size import fire_diameter, footprint, rate_scale, scale_factor, scaled_settings
-from .flow import VelocityField, buoyant_speed
+from .flow import VelocityField, buoyant_speed, draught_speed
 from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
+from .gravity import under_gravity
 from .jets import fade, jet_velocities, refresh_attached, source_jet
 from .noise import PerlinNoise
 from .obstacles import Obstacle, constrain_all
@@ -106,10 +108,11 @@ class Simulation:
             obstacle.begin_step(dt)
         self.glimmers.ensure_capacity(s.glimmers.max_length[1])
 
-        # The fire's size over the reference fire's (FireSizeSettings): every sub-step uses the scaled settings.
-        fire = footprint(self.sources) if self.sources else None
+        # The fire's size over the reference fire's (FireSizeSettings), under the scene's gravity (gravity.py):
+        # every sub-step uses the scaled settings.
+        fire = footprint(self.sources, s.field.up) if self.sources else None
         self.scale = scale_factor(s.size, fire)
-        scaled = self.effective_settings = scaled_settings(s, self.scale)
+        scaled = self.effective_settings = scaled_settings(under_gravity(s), self.scale)
         n = scaled.substeps
         births = vortex_births = [None]  # one step: counts are drawn where they are used, as they always were
         if n > 1:  # the step's counts, spread over its sub-steps
@@ -174,13 +177,23 @@ class Simulation:
             vp.emit(self.rng, self._vortex_birth_points(count, room, t1, s.vortices.per_step is None), s.vortices)
         rings = self.puff_rings
         if len(rings):  # rings rise with the plume: the wind plus the buoyant speed of gas as old as they are
-            rise = np.zeros((len(rings), 3))
-            rise[:, 2] = buoyant_speed(rings.age, s.field.buoyancy, s.field.buoyancy_max_speed)
+            up = np.asarray(s.field.up)
+            rise = buoyant_speed(rings.age, s.field.buoyancy, s.field.buoyancy_max_speed) * s.field.rise_stretch
+            rise = rise[:, None] * up
             rings.advance(dt, rise + np.asarray(s.field.wind))
         if fire is not None:
-            rings.shed(self.rng, t1, s.puffing, fire, fire_diameter(s, self.scale))
+            puffing = s.puffing
+            if puffing.draught:  # disturbed, a flame flickers (PuffSettings.draught)
+                disturbed = puffing.strength + puffing.draught * draught_speed(s.field, fire, self.noise)
+                puffing = replace(puffing, strength=disturbed)
+            rings.shed(self.rng, t1, puffing, fire, fire_diameter(s, self.scale), s.field.up)
         return VelocityField(
-            s.field, self.noise, t1, vp.flow_elements(s.vortices, self.noise), rings.elements(s.puffing), self.obstacles
+            s.field,
+            self.noise,
+            t1,
+            vp.flow_elements(s.vortices, self.noise),
+            rings.elements(s.puffing, s.field.up),
+            self.obstacles,
         )
 
     def _vortex_count(self, s: FireSettings, dt, time) -> int:
@@ -293,14 +306,21 @@ class Simulation:
 
     def _births(self, s: FireSettings, time, live, counts=None) -> dict:
         """Newborn rows from every source: ``counts[i]`` candidates from source i (None: its count_for_step),
-        at most the room ``max_glimmers`` leaves beside the ``live`` glimmers, the first sources first."""
+        at most the room ``max_glimmers`` leaves beside the ``live`` glimmers, shared by the sources' emission
+        rates (``_room_shares``)."""
         gs = s.glimmers
         rows = {name: [] for name in (*SCALAR_FIELDS, *VECTOR_FIELDS)}
         room = max(s.max_glimmers - live, 0)
+        weights = self._emission_weights(s, time, counts)
+        weight_left = float(weights.sum())
         for i, src in enumerate(self.sources):
             count = src.count_for_step(self.rng, time, s.time_step, self.scale) if counts is None else int(counts[i])
+            # Each source's share of the room left, by its emission rate among the sources still to come (what
+            # one leaves unused passes on), not the first sources' candidates filling the cap.
+            limit = room if weight_left <= 0 else min(room, int(np.ceil(room * weights[i] / weight_left)))
+            weight_left -= weights[i]
             # The cap bounds what is drawn, not only what is kept: a rate far past it costs the cap's memory.
-            em = sample_at_most(src, self.rng, count, room, time)
+            em = sample_at_most(src, self.rng, count, limit, time)
             n = len(em)
             if n == 0:
                 continue
@@ -342,6 +362,22 @@ class Simulation:
         out["chain"] = np.repeat(out["base"][:, None, :], cap, axis=1)
         out["chain_velocity"] = np.zeros((len(out["age"]), cap, 3))
         return out
+
+    def _emission_weights(self, s: FireSettings, time, counts=None) -> np.ndarray:
+        """Each source's weight in sharing the glimmer cap: its candidates of this (sub)step when they are drawn
+        already (``counts``), else its expected candidates (rate · area · step, or the middle of its count per
+        step). Read before any count is drawn, so a step within the cap draws exactly as it always did."""
+        if counts is not None:
+            return np.asarray(counts, float)
+        weights = []
+        for src in self.sources:
+            if src.emission_mode == "RATE":
+                weights.append(src.expected_count(time, s.time_step, self.scale))
+                continue
+            value = src.glimmers_per_step
+            value = value(time) if callable(value) else value
+            weights.append(float(np.mean(value)))
+        return np.asarray(weights, float)
 
     def _trace_bases(self, field: VelocityField, h):
         """The field at every base only (level 0 of the trace): all a sub-step before the last needs, for the

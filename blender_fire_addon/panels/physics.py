@@ -237,11 +237,13 @@ class FIRE_PT_domain_size(FirePhysicsPanel, bpy.types.Panel):
         col = layout.column(align=True)
         col.prop(size, "reference_diameter")
         col.prop(size, "reference_flame_height", text="Reference Height")
+        layout.prop(size, "heat_release")
         p = d.puffing
         col = layout.column(align=True)
         col.prop(p, "strength")
         col.prop(p, "frequency")
         col.prop(p, "jitter")
+        col.prop(p, "draught")
 
 
 class FIRE_PT_domain_puffing(DomainSubPanel, bpy.types.Panel):

@@ -78,12 +78,28 @@ def field_weights(domain_settings) -> FieldWeights:
     return FieldWeights(**{name: getattr(w, name) for name in WEIGHT_NAMES})
 
 
+def scene_gravity(scene) -> tuple:
+    """The scene's gravity (Scene › Gravity), zero when the scene's gravity is off: what the fire rises against
+    (core/gravity.py), as Blender's particles and Mantaflow's smoke fall along it. Its numbers are taken as m/s²
+    whatever the unit scale: Blender keeps its default −9.81 when the scale changes, and a scene modelled in
+    centimetres with it is meant to stand under the Earth's gravity (measured against it in metres, 0.0981 m/s²,
+    a candle there would barely rise)."""
+    if not scene.use_gravity:
+        return (0.0, 0.0, 0.0)
+    return tuple(float(g) for g in scene.gravity)
+
+
 def fire_settings(
-    domain_settings, time_step: float, primitives, units: SceneUnits = METRES, force_fields=()
+    domain_settings,
+    time_step: float,
+    primitives,
+    units: SceneUnits = METRES,
+    force_fields=(),
+    gravity=(0.0, 0.0, -9.81),
 ) -> FireSettings:
     """The engine's settings from the domain's (animated) properties as they are now, with the flow primitives
-    and Blender's force fields of this step (both already in metres), the artist's controls applied on top of the
-    paper's parameters (core/artist_controls.py)."""
+    and Blender's force fields of this step (both already in metres) and the scene's gravity (scene_gravity), the
+    artist's controls applied on top of the paper's parameters (core/artist_controls.py)."""
     g, f, v, sm, em, size, puff = (
         units.in_metres(group)
         for group in (
@@ -121,12 +137,14 @@ def fire_settings(
             primitives=tuple(primitives),
             force_fields=tuple(force_fields),
             field_weights=field_weights(domain_settings),
+            gravity=tuple(gravity),
         ),
         size=FireSizeSettings(
             mode=size.mode,
             reference_diameter=size.reference_diameter,
             reference_flame_height=size.reference_flame_height,
             flame_height=size.flame_height,
+            heat_release=size.heat_release,
         ),
         puffing=PuffSettings(
             strength=puff.strength,
@@ -138,6 +156,7 @@ def fire_settings(
             birth_height=puff.birth_height,
             lifetime=puff.lifetime,
             jitter=puff.jitter,
+            draught=puff.draught,
         ),
         vortices=VortexParticleSettings(
             rate=v.rate,
