@@ -50,6 +50,7 @@ from ..scene.domains import (
     still_boxes,
 )
 from ..scene.meshes import matrix_array
+from ..scene.point_sources import unbaked_particle_emitters
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
 from ..scene.words import iface, report
@@ -182,6 +183,7 @@ class BakeSession:
         self.threaded = threaded
         self.resumed_from: int | None = None  # the frame whose saved state the bake started from
         self.leaving_box: dict = {}  # {emitter name: first frame its centre is outside the domain's box}
+        self.unbaked_particles: list = []  # particle emitters whose particle cache is not baked
         self.no_char: list = []  # spreading emitters whose char could not be written (a modifier changes them)
         self.outside_box: list = []  # the still emitters whose centre is outside the domain's box
         self.replay_reason: str | None = None  # why a saved state before the part could not be used
@@ -232,6 +234,7 @@ class BakeSession:
         self.outside_box = sorted(
             frames_outside(self.domain, still_boxes(self.view_layer, emitters_of(self.scene, self.domain)))
         )
+        self.unbaked_particles = unbaked_particle_emitters(emitters_of(self.scene, self.domain))
         swept = self.reader.units.points_to_metres(path_points(moving))
         simulation = self._new_simulation()
         scale = self.fire_scale = scale_factor(
@@ -550,8 +553,8 @@ class BakeSession:
 
     def start_warnings(self) -> list:
         """What the artist should know as the bake starts: bake folder numbers starting again, each emitter carried
-        out of the domain's box, and each still one outside it (its fire is cut off there), in Blender's
-        translation."""
+        out of the domain's box, and each still one outside it (its fire is cut off there), particles without a baked
+        cache, emitters that cannot char, in Blender's translation."""
         warnings = []
         if self.numbering_restarted:
             warnings.append(
@@ -577,6 +580,14 @@ class BakeSession:
                     '"{emitter}" is outside the fire\'s box: its fire is cut off there (none of it burns when all of '
                     "it is outside). Move it into the box, or make the domain larger (Quick Fire on it fits a box "
                     "around it)",
+                    emitter=name,
+                )
+            )
+        for name in self.unbaked_particles:
+            warnings.append(
+                report(
+                    '"{emitter}" burns particles whose cache is not baked: a Resume or a farm part may continue a '
+                    "slightly different fire than one bake. Bake the particle cache first (Particles › Cache › Bake)",
                     emitter=name,
                 )
             )

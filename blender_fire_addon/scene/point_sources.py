@@ -37,6 +37,23 @@ def particle_system(obj, evaluated=None):
     return system
 
 
+def unbaked_particle_emitters(emitters) -> list:
+    """Names of the ``emitters`` that burn particles whose cache is not baked. Blender places such particles by
+    the frames it evaluated before, so a Resume or a farm part (which starts mid-range) may continue a slightly
+    different fire than one bake; with the cache baked (Particles › Cache › Bake) they match bit for bit."""
+    names = []
+    for obj in emitters:
+        if obj.fire.emitter.emission != "PARTICLES" or len(obj.particle_systems) == 0:
+            continue
+        try:
+            system = particle_system(obj)
+        except FireProblem:
+            continue  # the bake's own check names it
+        if not system.point_cache.is_baked:
+            names.append(obj.name)
+    return sorted(names)
+
+
 def check_points_emitter(obj, frame_range):
     """Before a bake: the emitter's points can burn over ``frame_range`` (first, last). Raises FireProblem."""
     emission = obj.fire.emitter.emission

@@ -242,17 +242,22 @@ def test_a_farms_parts_of_a_particle_fire_write_the_full_bakes_frames(
     plane.fire.emitter.emission = "PARTICLES"
     plane.fire.emitter.glimmer_rate = 600.0
     domain.fire.domain.state_files = "EVERY_FRAME"
-    with bpy.context.temp_override(scene=empty_scene):  # baked: every process reads the same particles
-        assert bpy.ops.ptcache.bake_all(bake=True) == {"FINISHED"}
     blend = tmp_path / "sparks.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
-    full, parts = tmp_path / "full", tmp_path / "parts"
+    full, parts, unbaked = tmp_path / "full", tmp_path / "parts", tmp_path / "unbaked"
 
     def run(*argv):
         code = cli.main([str(a) for a in argv])
         return code, capsys.readouterr()[1]
 
-    assert run(blend, "--output", full)[0] == 0
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    code, err = run(blend, "--frames", "1-2", "--output", unbaked)  # the particles' cache not baked: told so
+    assert code == 0 and f'"{plane.name}" burns particles whose cache is not baked' in err, err
+    with bpy.context.temp_override(scene=empty_scene):  # baked: every process reads the same particles
+        assert bpy.ops.ptcache.bake_all(bake=True) == {"FINISHED"}
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+
+    code, err = run(blend, "--output", full)
+    assert code == 0 and "cache is not baked" not in err, err
     code, err = run(blend, "--frames", "5-6", "--output", parts)  # replays frames 1-4 first
     assert code == 0, err
     assert run(blend, "--frames", "1-4", "--output", parts)[0] == 0
