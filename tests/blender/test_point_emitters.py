@@ -249,10 +249,12 @@ def test_a_farms_parts_of_a_particle_fire_write_the_full_bakes_frames(
         code = cli.main([str(a) for a in argv])
         return code, capsys.readouterr()[1]
 
+    name = plane.name
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     code, err = run(blend, "--frames", "1-2", "--output", unbaked)  # the particles' cache not baked: told so
-    assert code == 0 and f'"{plane.name}" burns particles whose cache is not baked' in err, err
-    with bpy.context.temp_override(scene=empty_scene):  # baked: every process reads the same particles
+    assert code == 0 and f'"{name}" burns particles whose cache is not baked' in err, err
+    bpy.ops.wm.open_mainfile(filepath=str(blend))  # the command loaded the file: its scene is the one baked
+    with bpy.context.temp_override(scene=bpy.context.scene):  # baked: every process reads the same particles
         assert bpy.ops.ptcache.bake_all(bake=True) == {"FINISHED"}
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
 
