@@ -46,6 +46,7 @@ def _world_bounds(objects):
 
 def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees=15.0, zoom=1.0):
     """Floor, camera, world and Cycles settings for rendering ``domain``'s fire. Returns the camera."""
+    from blender_fire_addon.content.stage import grey_material
     from blender_fire_addon.scene.domains import domain_bounds
 
     box_lo, box_hi = (Vector(v) for v in domain_bounds(domain))  # the box, not the baked grid's bounds
@@ -58,7 +59,7 @@ def stage(scene, domain, *, width=480, height=360, samples=32, elevation_degrees
     floor = bpy.data.objects.new("Stage Floor", floor_mesh)
     centre = (box_lo + box_hi) / 2
     floor.location = (centre.x, centre.y, floor_z)
-    floor_mesh.materials.append(_grey_material("Stage Floor", 0.35))
+    floor_mesh.materials.append(grey_material("Stage Floor", 0.35))
     scene.collection.objects.link(floor)
 
     # The camera looks at the middle of the fire's box (from the floor up) from the front (-Y), a little
@@ -152,21 +153,6 @@ def use_eevee(scene, domain, *, samples=8, volume_steps=128):
     reach = (hi - lo).length / 2
     eevee.volumetric_start = max(distance - reach, distance / 100)
     eevee.volumetric_end = distance + reach
-
-
-def _grey_material(name, value):
-    mat = bpy.data.materials.new(name)
-    if bpy.app.version < (5, 0, 0):
-        mat.use_nodes = True
-    # Built, not taken from the default tree: Blender 4.5 makes that a Principled Volume when the active
-    # object is a volume (a fire domain), and the floor would vanish.
-    tree = mat.node_tree
-    tree.nodes.clear()
-    shader = tree.nodes.new("ShaderNodeBsdfPrincipled")
-    shader.inputs["Base Color"].default_value = (value, value, value, 1.0)
-    shader.inputs["Roughness"].default_value = 0.9
-    tree.links.new(shader.outputs["BSDF"], tree.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
-    return mat
 
 
 def render_frame(scene, frame, path):

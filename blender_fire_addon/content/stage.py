@@ -35,20 +35,22 @@ def dark_world(scene):
     return world
 
 
-def _floor_material():
-    mat = bpy.data.materials.get(FLOOR_NAME)
-    if mat is not None:
-        return mat
-    mat = bpy.data.materials.new(FLOOR_NAME)
+def grey_material(name, value):
+    """A new matte grey material ``name`` of grey ``value`` (the stage's floor, and the dev tools' stages)."""
+    mat = bpy.data.materials.new(name)
     if bpy.app.version < (5, 0, 0):
         mat.use_nodes = True
     tree = mat.node_tree  # built, not the default tree: Blender 4.5 makes that a volume for a volume's material
     tree.nodes.clear()
     shader = tree.nodes.new("ShaderNodeBsdfPrincipled")
-    shader.inputs["Base Color"].default_value = (FLOOR_GREY, FLOOR_GREY, FLOOR_GREY, 1.0)
+    shader.inputs["Base Color"].default_value = (value, value, value, 1.0)
     shader.inputs["Roughness"].default_value = 0.9
     tree.links.new(shader.outputs["BSDF"], tree.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
     return mat
+
+
+def _floor_material():
+    return bpy.data.materials.get(FLOOR_NAME) or grey_material(FLOOR_NAME, FLOOR_GREY)
 
 
 def add_floor(collection, lo, hi):

@@ -13,6 +13,20 @@ DESCRIPTIONS = {
 NAMES = {"SOURCE": "Fire Source", "SINK": "Fire Sink", "VORTEX": "Fire Vortex"}
 
 
+def add_fire_empty(context, name: str, display_type: str):
+    """A new Empty ``name`` at the 3D cursor in the active collection, selected and active alone (a flow
+    primitive's or an ignition's object, its role still to set)."""
+    empty = bpy.data.objects.new(name, None)
+    empty.empty_display_type = display_type
+    empty.location = context.scene.cursor.location
+    context.collection.objects.link(empty)
+    for ob in context.selected_objects:
+        ob.select_set(False)
+    empty.select_set(True)
+    context.view_layer.objects.active = empty
+    return empty
+
+
 class FIRE_OT_add_flow_primitive(bpy.types.Operator):
     """Add a fire source, sink or vortex at the 3D cursor, acting in the active fire domain (vortex axis: local
     Z)"""
@@ -38,17 +52,10 @@ class FIRE_OT_add_flow_primitive(bpy.types.Operator):
                 {"ERROR"}, report("Select a fire domain (or one of its emitters) first, or make one with Quick Fire")
             )
             return {"CANCELLED"}
-        empty = bpy.data.objects.new(NAMES[self.kind], None)
-        empty.empty_display_type = "SINGLE_ARROW" if self.kind == "VORTEX" else "SPHERE"
-        empty.location = context.scene.cursor.location
-        context.collection.objects.link(empty)
+        empty = add_fire_empty(context, NAMES[self.kind], "SINGLE_ARROW" if self.kind == "VORTEX" else "SPHERE")
         flow = empty.fire.flow
         empty.fire.role = "FLOW"
         flow.kind = self.kind
         flow.domain = domain
         empty.empty_display_size = flow.radius
-        for ob in context.selected_objects:
-            ob.select_set(False)
-        empty.select_set(True)
-        context.view_layer.objects.active = empty
         return {"FINISHED"}

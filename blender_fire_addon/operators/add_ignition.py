@@ -2,6 +2,7 @@ import bpy
 
 from ..scene.domains import context_domain
 from ..scene.words import report
+from .add_flow_primitive import add_fire_empty
 
 
 class FIRE_OT_add_ignition(bpy.types.Operator):
@@ -23,16 +24,9 @@ class FIRE_OT_add_ignition(bpy.types.Operator):
                 {"ERROR"}, report("Select a fire domain (or one of its emitters) first, or make one with Quick Fire")
             )
             return {"CANCELLED"}
-        empty = bpy.data.objects.new("Fire Ignition", None)
-        empty.empty_display_type = "SPHERE"
-        empty.location = context.scene.cursor.location
-        context.collection.objects.link(empty)
+        empty = add_fire_empty(context, "Fire Ignition", "SPHERE")
         empty.fire.role = "IGNITION"
         ignition = empty.fire.ignition
         ignition.domain = domain
         empty.empty_display_size = ignition.radius
-        for ob in context.selected_objects:
-            ob.select_set(False)
-        empty.select_set(True)
-        context.view_layer.objects.active = empty
         return {"FINISHED"}
