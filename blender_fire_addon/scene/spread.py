@@ -10,9 +10,6 @@ from ..core.flame_jump import Ignition, SpreadingSurface, spread_fire
 from .meshes import evaluated_mesh
 from .problems import FireProblem
 
-UP = (0.0, 0.0, 1.0)
-"""The world's up along which fire climbs fastest (Blender's Z, against gravity)."""
-
 
 def ignition_objects(scene, domain_obj) -> list:
     """The domain's Ignition Empties in the scene, by name."""
@@ -24,10 +21,10 @@ def spreads(obj) -> bool:
     return obj.fire.emitter.spread.use_spread
 
 
-def _spread_settings(obj, metres: float, wind) -> SpreadSettings:
+def _spread_settings(obj, metres: float, wind, up) -> SpreadSettings:
     s = obj.fire.emitter.spread
     try:
-        return SpreadSettings(s.speed * metres, upward_factor=s.upward_factor, up=UP, wind=wind)
+        return SpreadSettings(s.speed * metres, upward_factor=s.upward_factor, up=up, wind=wind)
     except FireSettingsError as exc:  # a SpreadError (a speed of 0) says what to do; a range names the value
         raise FireProblem(f'"{obj.name}": {exc}') from None
 
@@ -53,7 +50,8 @@ def apply_spread(reader, sources, depsgraph):
             )
     units = reader.units
     settings = reader.fire_settings()
-    scale = scale_factor(settings.size, footprint(sources))
+    up = settings.field.up  # fire climbs fastest against the scene's gravity (+Z when it is off)
+    scale = scale_factor(settings.size, footprint(sources, up))
     flame_height = settings.size.reference_flame_height * scale
     wind = tuple(settings.field.wind)
     surfaces = []
@@ -66,7 +64,7 @@ def apply_spread(reader, sources, depsgraph):
                 obj.name,
                 source.vertices,
                 source.triangles,
-                settings=_spread_settings(obj, units.metres, wind),
+                settings=_spread_settings(obj, units.metres, wind, up),
                 burn_time=e.spread.burn_time,
                 jump_distance=e.spread.jump_distance * units.metres,
                 flame_height=flame_height,
@@ -97,7 +95,7 @@ def apply_spread(reader, sources, depsgraph):
         if len(mesh.triangles):
             obstacles.append((units.points_to_metres(mesh.vertices), mesh.triangles))
     try:
-        arrival = spread_fire([s for _, s in surfaces], lights, obstacles, up=UP)
+        arrival = spread_fire([s for _, s in surfaces], lights, obstacles, up=up)
     except SpreadError as exc:
         raise FireProblem(str(exc)) from None
     for (source, surface), times in zip(surfaces, arrival):

@@ -262,6 +262,27 @@ def test_the_front_is_the_same_in_a_scene_modelled_in_centimetres(empty_scene, c
     np.testing.assert_allclose(front(100.0), front(1.0), rtol=1e-5, atol=1e-6)
 
 
+def test_the_front_climbs_against_the_scenes_gravity(empty_scene, cache_dir):
+    """Scene › Gravity turned upside down: a plate lit at its middle catches fastest towards its world bottom."""
+    from blender_fire_addon.scene.reader import SceneReader
+
+    plate = vertical_plate(size=0.6, cuts=12)
+    domain = quick_fire(plate, cache_dir=cache_dir, resolution=12, frames=(1, 2))
+    spreading(plate, speed=0.05)
+    add_ignition(domain, (0.0, 0.0, 0.3), radius=0.03)
+    world = np.array([plate.matrix_world @ v.co for v in plate.data.vertices])
+    top, bottom = (int(np.argmin(np.linalg.norm(world - (0.0, 0.0, z), axis=1))) for z in (0.6, 0.0))
+
+    def arrival():
+        return SceneReader(empty_scene, bpy.context.view_layer, domain).new_sources()[0].burn.arrival
+
+    upright = arrival()
+    empty_scene.gravity = (0.0, 0.0, 9.81)
+    turned = arrival()
+    assert upright[top] * 5 < upright[bottom], upright[[top, bottom]]
+    assert turned[bottom] * 5 < turned[top], turned[[top, bottom]]
+
+
 def test_every_hard_limit_of_the_spread_settings_bakes_or_is_refused_with_a_message(empty_scene, cache_dir):
     plate = vertical_plate(size=0.5, cuts=6)
     domain = quick_fire(plate, cache_dir=cache_dir, resolution=8, frames=(1, 1))
