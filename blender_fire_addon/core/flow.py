@@ -232,14 +232,21 @@ def ring_velocity(points, rings: RingVortices):
     return out
 
 
-def draught_speed(settings: FieldSettings, fire, noise: PerlinNoise) -> float:
-    """m/s of draught across a fire: the speed of the wind and Blender's force fields at its footprint's centre
-    (``fire``, a fire_size.Footprint), the air that disturbs it (not its own buoyancy, turbulence or swirls)."""
-    air = np.asarray(settings.wind, dtype=float)[None, :]
+def air_velocity(settings: FieldSettings, points, noise: PerlinNoise) -> np.ndarray:
+    """m/s of the air at ``points`` (N, 3): the wind and Blender's force fields, the air that carries and
+    disturbs a fire (not its own buoyancy, turbulence or swirls)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    air = np.broadcast_to(np.asarray(settings.wind, dtype=float), points.shape).copy()
     if settings.force_fields:
         fields = ForceFieldSet(settings.force_fields, settings.field_weights, settings.force_response_time, noise)
-        air = fields.velocity(np.asarray(fire.centre, dtype=float)[None, :], air)
-    return float(np.linalg.norm(air))
+        air = fields.velocity(points, air)
+    return air
+
+
+def draught_speed(settings: FieldSettings, fire, noise: PerlinNoise) -> float:
+    """m/s of draught across a fire: the speed of the air (``air_velocity``) at its footprint's centre
+    (``fire``, a fire_size.Footprint)."""
+    return float(np.linalg.norm(air_velocity(settings, [fire.centre], noise)[0]))
 
 
 class VelocityField:

@@ -7,6 +7,8 @@ import numpy as np
 
 from ..core import FireSettingsError, SpreadError, SpreadSettings, SurfaceBurn, footprint, scale_factor
 from ..core.flame_jump import Ignition, SpreadingSurface, spread_fire
+from ..core.flow import air_velocity
+from ..core.noise import PerlinNoise
 from .meshes import evaluated_mesh
 from .problems import FireProblem
 
@@ -53,13 +55,15 @@ def apply_spread(reader, sources, depsgraph):
     up = settings.field.up  # fire climbs fastest against the scene's gravity (+Z when it is off)
     scale = scale_factor(settings.size, footprint(sources, up))
     flame_height = settings.size.reference_flame_height * scale
-    wind = tuple(settings.field.wind)
+    noise = PerlinNoise(settings.seed)  # the simulation's own, for a Turbulence field's share
     surfaces = []
     for reading, source in zip(reader.emitters, sources):
         if reading.kind != "SURFACE":
             continue
         obj, e = reading.obj, reading.obj.fire.emitter
         if spreads(obj):
+            # The air at the emitter's middle pushes its front: the domain's wind and Blender's fields (Wind…).
+            wind = tuple(air_velocity(settings.field, [np.mean(source.vertices, axis=0)], noise)[0])
             surface = SpreadingSurface(
                 obj.name,
                 source.vertices,

@@ -283,6 +283,31 @@ def test_the_front_climbs_against_the_scenes_gravity(empty_scene, cache_dir):
     assert turned[bottom] * 5 < turned[top], turned[[top, bottom]]
 
 
+def test_a_blender_wind_field_pushes_the_front_downwind(empty_scene, cache_dir):
+    """A floor lit at its centre spreads evenly; a Wind field blowing along +X makes it reach the +X edge first."""
+    import math
+
+    from blender_fire_addon.scene.reader import SceneReader
+
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=16, y_subdivisions=16, size=1.0)
+    floor = bpy.context.active_object
+    domain = quick_fire(floor, cache_dir=cache_dir, resolution=12, frames=(1, 2))
+    spreading(floor, speed=0.05)
+    add_ignition(domain, (0.0, 0.0, 0.0), radius=0.03)
+    world = np.array([floor.matrix_world @ v.co for v in floor.data.vertices])
+    east, west = (int(np.argmin(np.linalg.norm(world - (x, 0.0, 0.0), axis=1))) for x in (0.5, -0.5))
+
+    def arrival():
+        return SceneReader(empty_scene, bpy.context.view_layer, domain).new_sources()[0].burn.arrival
+
+    still = arrival()
+    np.testing.assert_allclose(still[east], still[west], rtol=0.05)
+    bpy.ops.object.effector_add(type="WIND", location=(-2.0, 0.0, 0.0), rotation=(0.0, math.pi / 2, 0.0))
+    bpy.context.active_object.field.strength = 5.0
+    windy = arrival()
+    assert windy[east] < 0.8 * windy[west], windy[[east, west]]
+
+
 def test_every_hard_limit_of_the_spread_settings_bakes_or_is_refused_with_a_message(empty_scene, cache_dir):
     plate = vertical_plate(size=0.5, cuts=6)
     domain = quick_fire(plate, cache_dir=cache_dir, resolution=8, frames=(1, 1))
