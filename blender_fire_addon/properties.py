@@ -1434,6 +1434,13 @@ class FireSpreadSettings(bpy.types.PropertyGroup):
         description="How far to the side another emitter's flames reach this one to set it alight (above "
         "a burning point they reach as high as its flames). 0: it catches only from its ignitions",
     )
+    ignite_group: StringProperty(
+        name="Ignite Group",
+        default="",
+        options=READ_ONCE,
+        description="A vertex group whose vertices (weight 0.5 or more) catch at the emitter's Ignition Time, "
+        "where the fire starts beside the Ignition Empties on it (empty: none)",
+    )
 
 
 def _show_ignition_radius(self, _context):

@@ -38,6 +38,7 @@ class SpreadingSurface:
     not spread still passes its fire on: it burns from ``start`` s everywhere. ``burn_time`` s: how long a
     point burns (its flames reach others only meanwhile; 0: until the end). ``jump_distance`` m: how far
     to the side flames reach this surface from another's; ``flame_height`` m: how high its own flames reach.
+    ``seeds``: (vertex indices, times s) that catch by themselves, beside the ignitions (a vertex group lit).
     """
 
     name: str
@@ -49,6 +50,7 @@ class SpreadingSurface:
     burn_time: float = 0.0
     jump_distance: float = 0.0
     flame_height: float = 0.0
+    seeds: tuple | None = None
     front: SurfaceFront | None = field(default=None, repr=False)
 
 
@@ -72,6 +74,8 @@ def spread_fire(surfaces, ignitions, obstacles=(), up=(0.0, 0.0, 1.0), max_round
     spreading = [s for s in surfaces if s.spreads]
     for s in spreading:
         s.front = SurfaceFront(s.vertices, s.triangles, s.settings, s.name)
+        if s.seeds is not None:
+            s.front.seed(*s.seeds)
     for ignition in ignitions:
         lit = [s.front.ignite(ignition.point, ignition.time, ignition.radius) for s in spreading]
         if not any(lit):

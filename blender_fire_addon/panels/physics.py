@@ -732,7 +732,8 @@ class FIRE_PT_emitter_spread(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(s, "upward_factor")
         layout.prop(s, "burn_time")
         layout.prop(s, "jump_distance")
-        if s.use_spread and not ignition_objects(context.scene, e.domain):
+        layout.prop_search(s, "ignite_group", context.object, "vertex_groups")
+        if s.use_spread and not s.ignite_group and not ignition_objects(context.scene, e.domain):
             layout.label(text="Add › Fire › Fire Ignition lights it, or another emitter's flames", icon="INFO")
 
 

@@ -11,6 +11,10 @@ from ..core.flow import air_velocity
 from ..core.noise import PerlinNoise
 from .meshes import evaluated_mesh
 from .problems import FireProblem
+from .vertex_maps import group_weights
+
+IGNITE_WEIGHT = 0.5
+"""A vertex of an emitter's Ignite Group catches at its Ignition Time from this weight up."""
 
 
 def ignition_objects(scene, domain_obj) -> list:
@@ -29,6 +33,22 @@ def _spread_settings(obj, metres: float, wind, up) -> SpreadSettings:
         return SpreadSettings(s.speed * metres, upward_factor=s.upward_factor, up=up, wind=wind)
     except FireSettingsError as exc:  # a SpreadError (a speed of 0) says what to do; a range names the value
         raise FireProblem(f'"{obj.name}": {exc}') from None
+
+
+def _lit_group(obj, depsgraph, vertex_count):
+    """(vertices, times) of the emitter's Ignite Group, lit at its Ignition Time; None without one."""
+    e = obj.fire.emitter
+    name = e.spread.ignite_group
+    if not name:
+        return None
+    weights = group_weights(obj, depsgraph, name)
+    lit = np.flatnonzero(weights >= IGNITE_WEIGHT)
+    if len(weights) != vertex_count or len(lit) == 0:
+        raise FireProblem(
+            f'The Ignite Group "{name}" of "{obj.name}" has no vertex of weight {IGNITE_WEIGHT:g} or more: '
+            f"paint where the fire starts, or clear the Ignite Group"
+        )
+    return lit, np.full(len(lit), float(e.ignition_time))
 
 
 def apply_spread(reader, sources, depsgraph):
@@ -68,6 +88,7 @@ def apply_spread(reader, sources, depsgraph):
                 obj.name,
                 source.vertices,
                 source.triangles,
+                seeds=_lit_group(obj, depsgraph, len(source.vertices)),
                 settings=_spread_settings(obj, units.metres, wind, up),
                 burn_time=e.spread.burn_time,
                 jump_distance=e.spread.jump_distance * units.metres,

@@ -58,6 +58,17 @@ def _group_weights(obj, evaluated, mesh, name: str) -> np.ndarray:
     return weights
 
 
+def group_weights(obj, depsgraph, name: str) -> np.ndarray:
+    """The weights of ``obj``'s vertex group ``name`` per vertex of its evaluated mesh (in the order
+    ``meshes.evaluated_mesh`` reads), 0 where a vertex is not in it. Raises FireProblem when it has no such group."""
+    evaluated = obj.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    try:
+        return _group_weights(obj, evaluated, mesh, name)
+    finally:
+        evaluated.to_mesh_clear()
+
+
 def _attribute_values(obj, mesh, name: str) -> np.ndarray:
     attribute = mesh.attributes.get(name)
     if attribute is None:
@@ -135,7 +146,7 @@ def vertex_map_values(obj, depsgraph, wanted: tuple, kept: dict | None = None):
 
 def vertex_map_digest_values(obj) -> tuple:
     """What a bake reads of ``obj``'s own (unevaluated) mesh for its vertex maps, for *Outdated*: the named
-    groups' weights and attributes' values. Never raises."""
+    groups' weights and attributes' values, and its spread's Ignite Group. Never raises."""
     if obj.type != "MESH" or obj.fire.role != "EMITTER":
         return ()
     out = []
@@ -149,4 +160,10 @@ def vertex_map_digest_values(obj) -> tuple:
                 out.append((kind, _attribute_values(obj, obj.data, name)))
         except FireProblem:
             out.append((kind, None))  # missing: the bake will say so
+    ignite = obj.fire.emitter.spread.ignite_group
+    if obj.fire.emitter.spread.use_spread and ignite:  # where the fire starts (scene.spread)
+        try:
+            out.append(("ignite", _group_weights(obj, obj, obj.data, ignite)))
+        except FireProblem:
+            out.append(("ignite", None))
     return tuple(out)

@@ -308,6 +308,42 @@ def test_a_blender_wind_field_pushes_the_front_downwind(empty_scene, cache_dir):
     assert windy[east] < 0.8 * windy[west], windy[[east, west]]
 
 
+def test_a_painted_vertex_group_lights_the_fire_where_it_is_painted(empty_scene, cache_dir):
+    """No Ignition Empty: the emitter's Ignite Group catches at its Ignition Time, and the front spreads from it."""
+    from blender_fire_addon.scene.problems import FireProblem
+    from blender_fire_addon.scene.reader import SceneReader
+
+    plate = vertical_plate(size=0.6, cuts=12)
+    domain = quick_fire(plate, cache_dir=cache_dir, resolution=12, frames=(1, 2))
+    spreading(plate, speed=0.05)
+    plate.fire.emitter.ignition_time = 0.25
+    world = np.array([plate.matrix_world @ v.co for v in plate.data.vertices])
+    painted = np.flatnonzero(world[:, 0] > 0.29)  # the right edge
+    group = plate.vertex_groups.new(name="Lit")
+    group.add([int(i) for i in painted], 1.0, "REPLACE")
+    bpy.context.view_layer.update()  # the evaluated mesh with its new group, as a bake's frame change makes it
+    reader = SceneReader(empty_scene, bpy.context.view_layer, domain)
+    plate.fire.emitter.spread.ignite_group = "Missing"
+    with pytest.raises(FireProblem, match='no vertex group "Missing"'):
+        reader.new_sources()
+    plate.fire.emitter.spread.ignite_group = "Lit"
+    arrival = reader.new_sources()[0].burn.arrival
+    np.testing.assert_allclose(arrival[painted], 0.25)
+    left = world[:, 0] < -0.29
+    assert np.all(arrival[~np.isin(np.arange(len(world)), painted)] > 0.25)
+    # The left edge's bottom is 0.6 m sideways from the right edge's bottom: about 12 s at 5 cm/s.
+    bottom_left = int(np.argmin(np.linalg.norm(world - (-0.3, 0.0, 0.0), axis=1)))
+    assert left[bottom_left] and 0.25 + 0.6 / 0.05 * 0.9 < arrival[bottom_left] < 0.25 + 0.6 / 0.05 * 1.2
+    from blender_fire_addon.scene.bake_digest import bake_digest
+
+    before = bake_digest(empty_scene, domain)
+    group.remove([int(i) for i in painted])
+    assert bake_digest(empty_scene, domain) != before  # repainted where it starts: the bake is Outdated
+    bpy.context.view_layer.update()
+    with pytest.raises(FireProblem, match="has no vertex of weight 0.5"):
+        reader.new_sources()
+
+
 def test_every_hard_limit_of_the_spread_settings_bakes_or_is_refused_with_a_message(empty_scene, cache_dir):
     plate = vertical_plate(size=0.5, cuts=6)
     domain = quick_fire(plate, cache_dir=cache_dir, resolution=8, frames=(1, 1))
