@@ -16,6 +16,7 @@ from .fire_size import (
     expected_flame_height,
     fire_diameter,
     footprint,
+    footprint_of_points,
     rate_scale,
     scale_factor,
     scaled_settings,
@@ -49,6 +50,7 @@ from .settings import (
     GlimmerSettings,
     PuffSettings,
     VortexParticleSettings,
+    up_from_gravity,
 )
 from .simulation import Simulation
 from .smoke import SmokeFrame, SmokePuffs, SmokeSettings, SmokeVolume, smoke_grid, voxelize_smoke
@@ -134,6 +136,8 @@ __all__ = [
     "RingVortices",
     "fire_diameter",
     "footprint",
+    "footprint_of_points",
+    "up_from_gravity",
     "under_gravity",
     "gravity_ratio",
     "STANDARD_GRAVITY",

@@ -50,6 +50,12 @@ def footprint(sources, up=(0.0, 0.0, 1.0)) -> Footprint:
     if not sources:
         raise FireSettingsError("a fire's footprint needs at least one source")
     points = np.concatenate([np.asarray(src.world_vertices(), float).reshape(-1, 3) for src in sources])
+    return footprint_of_points(points, up)
+
+
+def footprint_of_points(points, up=(0.0, 0.0, 1.0)) -> Footprint:
+    """``footprint`` of world points (N, 3), metres: the emitters' vertices."""
+    points = np.asarray(points, float).reshape(-1, 3)
     # Still emitters have the same footprint every step: the last one is kept for the same points and up.
     key = hashlib.blake2b(points.tobytes() + np.asarray(up, float).tobytes(), digest_size=16).digest()
     last = _LAST.get("footprint")

@@ -28,8 +28,11 @@ STANDARD_GRAVITY = 9.81
 
 
 def gravity_ratio(settings: FireSettings) -> float:
-    """r: the scene's gravity over STANDARD_GRAVITY."""
-    return math.sqrt(sum(g * g for g in settings.field.gravity)) / STANDARD_GRAVITY
+    """r: the scene's gravity over STANDARD_GRAVITY. Blender stores gravity in single precision, so its default
+    −9.81 reads 9.8100004…: within a millionth of standard counts as standard (a setting at its limit stays in
+    range under the default gravity)."""
+    r = math.sqrt(sum(g * g for g in settings.field.gravity)) / STANDARD_GRAVITY
+    return 1.0 if abs(r - 1.0) < 1e-6 else r
 
 
 def under_gravity(settings: FireSettings) -> FireSettings:

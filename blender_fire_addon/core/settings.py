@@ -106,6 +106,12 @@ class FlowPrimitive:
         _normalise(self, "falloff", check_number("vortex falloff", self.falloff, low=0, high=1e5, low_open=True))
 
 
+def up_from_gravity(gravity) -> tuple:
+    """The unit direction hot gas rises along under ``gravity`` (m/s², a 3-vector): against it, +Z without."""
+    norm = math.sqrt(sum(g * g for g in gravity))
+    return tuple(-g / norm for g in gravity) if norm > 0 else (0.0, 0.0, 1.0)
+
+
 @dataclass(frozen=True)
 class FieldSettings:
     """The velocity field's global parts (paper §3.3)."""
@@ -178,8 +184,7 @@ class FieldSettings:
     @property
     def up(self) -> tuple:
         """The unit direction hot gas rises along: against gravity (+Z when there is none)."""
-        norm = math.sqrt(sum(g * g for g in self.gravity))
-        return tuple(-g / norm for g in self.gravity) if norm > 0 else (0.0, 0.0, 1.0)
+        return up_from_gravity(self.gravity)
 
 
 @dataclass(frozen=True)

@@ -7,20 +7,29 @@ reads what that makes here: the glimmers a second this emitter gives now, and it
 import numpy as np
 from mathutils import Vector
 
-from ..core import bounds_diameter, rate_scale
+from ..core import footprint_of_points, rate_scale, up_from_gravity
 from .domains import emitters_of
-from .engine_settings import emitter_emission
+from .engine_settings import emitter_emission, scene_gravity
 from .units import SceneUnits
 
 
-def _world_bounds(objects):
-    corners = np.array([ob.matrix_world @ Vector(c) for ob in objects for c in ob.bound_box], float)
-    return corners.min(axis=0), corners.max(axis=0)
+def _world_points(objects):
+    """The objects' vertices as modelled (a mesh's), or their bounding boxes' corners, in world space."""
+    points = []
+    for ob in objects:
+        if ob.type == "MESH" and len(ob.data.vertices):
+            local = np.empty(3 * len(ob.data.vertices), np.float32)
+            ob.data.vertices.foreach_get("co", local)
+            m = np.array(ob.matrix_world, float)
+            points.append(local.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3])
+        else:
+            points.append(np.array([ob.matrix_world @ Vector(c) for c in ob.bound_box], float))
+    return np.concatenate(points)
 
 
 def fire_scale(scene, domain) -> float:
-    """k: how many times its reference fire the domain's fire is now (core.scale_factor on its emitters'
-    bounds; 1 when it has none)."""
+    """k: how many times its reference fire the domain's fire is now (the engine's footprint across the scene's
+    gravity, of its emitters as modelled; 1 when it has none)."""
     units = SceneUnits.of(scene)
     size = units.in_metres(domain.fire.domain.size)
     emitters = emitters_of(scene, domain)
@@ -28,8 +37,9 @@ def fire_scale(scene, domain) -> float:
         return 1.0
     if size.mode == "FLAME_HEIGHT":
         return size.flame_height / size.reference_flame_height
-    lo, hi = _world_bounds(emitters)
-    return bounds_diameter(units.to_metres(lo), units.to_metres(hi)) / size.reference_diameter
+    points = units.points_to_metres(_world_points(emitters))
+    up = up_from_gravity(scene_gravity(scene))
+    return footprint_of_points(points, up).diameter / size.reference_diameter
 
 
 def surface_area(obj, scene) -> float:
