@@ -13,6 +13,17 @@ DESCRIPTIONS = {
 NAMES = {"SOURCE": "Fire Source", "SINK": "Fire Sink", "VORTEX": "Fire Vortex"}
 
 
+def active_domain_or_report(operator, context):
+    """The fire domain the new Empty acts in (the active one, or the active emitter's); None after telling the
+    artist how to get one."""
+    domain = context_domain(context)
+    if domain is None:
+        operator.report(
+            {"ERROR"}, report("Select a fire domain (or one of its emitters) first, or make one with Quick Fire")
+        )
+    return domain
+
+
 def add_fire_empty(context, name: str, display_type: str):
     """A new Empty ``name`` at the 3D cursor in the active collection, selected and active alone (a flow
     primitive's or an ignition's object, its role still to set)."""
@@ -46,11 +57,8 @@ class FIRE_OT_add_flow_primitive(bpy.types.Operator):
         return bpy.app.translations.pgettext_tip(DESCRIPTIONS[properties.kind])
 
     def execute(self, context):
-        domain = context_domain(context)
+        domain = active_domain_or_report(self, context)
         if domain is None:
-            self.report(
-                {"ERROR"}, report("Select a fire domain (or one of its emitters) first, or make one with Quick Fire")
-            )
             return {"CANCELLED"}
         empty = add_fire_empty(context, NAMES[self.kind], "SINGLE_ARROW" if self.kind == "VORTEX" else "SPHERE")
         flow = empty.fire.flow

@@ -1,8 +1,6 @@
 import bpy
 
-from ..scene.domains import context_domain
-from ..scene.words import report
-from .add_flow_primitive import add_fire_empty
+from .add_flow_primitive import active_domain_or_report, add_fire_empty
 
 
 class FIRE_OT_add_ignition(bpy.types.Operator):
@@ -18,11 +16,8 @@ class FIRE_OT_add_ignition(bpy.types.Operator):
         return context.mode == "OBJECT"
 
     def execute(self, context):
-        domain = context_domain(context)
+        domain = active_domain_or_report(self, context)
         if domain is None:
-            self.report(
-                {"ERROR"}, report("Select a fire domain (or one of its emitters) first, or make one with Quick Fire")
-            )
             return {"CANCELLED"}
         empty = add_fire_empty(context, "Fire Ignition", "SPHERE")
         empty.fire.role = "IGNITION"

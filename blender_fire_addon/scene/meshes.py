@@ -17,6 +17,13 @@ class MeshArrays:
     corner_uvs: np.ndarray | None  # (T, 3, 2) float64, when asked for
 
 
+def vertex_positions(mesh) -> np.ndarray:
+    """A Blender mesh's vertex positions (V, 3) in its own space, float64, read in one call."""
+    co = np.empty(len(mesh.vertices) * 3, np.float32)
+    mesh.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3).astype(np.float64)
+
+
 def evaluated_mesh(obj, depsgraph, *, world: bool, uv_map: str | None = None) -> MeshArrays:
     """The object's mesh with modifiers as evaluated now, triangulated.
 
@@ -25,10 +32,7 @@ def evaluated_mesh(obj, depsgraph, *, world: bool, uv_map: str | None = None) ->
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
     try:
-        n_vertices = len(mesh.vertices)
-        co = np.empty(n_vertices * 3, np.float32)
-        mesh.vertices.foreach_get("co", co)
-        vertices = co.reshape(-1, 3).astype(np.float64)
+        vertices = vertex_positions(mesh)
         if world:
             m = matrix_array(evaluated.matrix_world)
             vertices = vertices @ m[:3, :3].T + m[:3, 3]

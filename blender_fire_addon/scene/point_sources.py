@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 
 from ..core import FireSettingsError, PointGeometry, PointSource
-from .meshes import matrix_array
+from .meshes import matrix_array, vertex_positions
 from .problems import FireProblem, problem_from
 from .units import SceneUnits
 from .vertex_maps import wanted_maps
@@ -144,9 +144,7 @@ def _points(obj, evaluated, radius: float, scale: float, wanted=()):
         mesh = evaluated.to_mesh()
         try:
             count = len(mesh.vertices)
-            co = np.empty(count * 3, np.float32)
-            mesh.vertices.foreach_get("co", co)
-            local = co.reshape(-1, 3).astype(np.float64)
+            local = vertex_positions(mesh)
             velocity = _attribute(mesh.attributes, "velocity", 3, count)
             radii = _attribute(mesh.attributes, "radius", 1, count)
             maps = _point_attributes(obj, mesh.attributes, count, wanted)
