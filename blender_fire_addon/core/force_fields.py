@@ -261,8 +261,11 @@ def field_force(field: ForceField, geometry: _Evaluated, falloff, noise: PerlinN
     if field.kind == "TURBULENCE":
         coords = geometry.v + geometry.origin if field.use_global_coords else geometry.v + geometry.z
         size = field.size if field.size > 0 else 1.0
-        # Read far from where the fire's own turbulence reads the same noise, so the two do not correlate.
-        values = noise.vector_of_coordinates((coords / size + _NOISE_OFFSET).T, TURBULENCE_OCTAVES).T
+        # Read far from where the fire's own turbulence reads the same noise, so the two do not correlate; no
+        # repeat every 256 sizes, and the table's own noise within 128 of them of the field (noise.py).
+        values = noise.vector_of_coordinates(
+            (coords / size + _NOISE_OFFSET).T, TURBULENCE_OCTAVES, period_centre=_NOISE_OFFSET
+        ).T
         return s[:, None] * values
     raise FireSettingsError(f"{field.kind} fields have no force of this form")
 

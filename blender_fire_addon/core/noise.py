@@ -2,6 +2,17 @@
 
 Turbulence moves through the noise field in time by shifting the Z argument (paper §3.3: "modifying the
 y coordinate of noise function argument by a value proportional to simulation time"; Z is up here).
+
+Perlin's 256-entry table repeats the noise every 256 lattice cells along each axis (every 64 m and every
+256 / rate = 170.7 s of the fire's turbulence at the defaults). Given a ``period_centre``, the noise does not
+repeat: the lattice is cut into blocks of 256 cells (of the first octave). In the block round the centre
+(index 0 along every axis, from 128 cells before it to 128 after) each corner takes its gradient from the
+table as before, so every point whose cell lies within it is the periodic noise bit for bit and bakes there read
+what they always read (the coordinates stay float32, as before, for that). A corner in
+any other block takes one of the same 16 gradients by a 32-bit hash of its whole coordinates and the seed (a
+spatial hash with a multiply-xorshift finish), which repeats only after 2³² cells: another realisation with
+Perlin's gradients, fade, amplitude and spectrum. A corner's gradient depends only on its own lattice
+coordinates, so the noise stays continuous where blocks meet.
 """
 
 from __future__ import annotations
@@ -33,9 +44,43 @@ _GRADIENTS = np.array(
 # whole numbers, they leave the fractional coordinates (and their fade weights) shared by all channels.
 _CHANNEL_OFFSETS = np.array([[0, 0, 0], [71, 13, 37], [29, 91, 53], [113, 47, 5]], dtype=np.int32)
 
+PERIOD_CELLS = 256
+"""Lattice cells the permutation table repeats over along each axis; also the length of a block."""
+_PERIOD_BITS = 8
+# Odd 32-bit multipliers of the corner hash, one per axis (large primes, as in Teschner et al.'s spatial hash),
+# then a xor-shift and multiply (Wellons' "lowbias32" finish) so that the top 4 bits, the gradient's index,
+# depend on every bit of the three coordinates.
+_AXIS_PRIMES = (np.uint32(0x9E3779B1), np.uint32(0x85EBCA77), np.uint32(0xC2B2AE3D))
+_AVALANCHE = np.uint32(0x846CA68B)
+_TABLE_CORNERS = 16  # where the gradients by perm index start in PerlinNoise's gradient tables
+
 
 def _fade(t):
     return t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+
+
+def _blocks_beyond_0(coords, octaves, period_centre):
+    """(start (3, O·N), bits (O·N,)) of each point's block 0 for ``_chunk``; None when every corner is in it.
+
+    Octave o's lattice has 2^o times the cells, so its blocks are 2^o times as long and span the same metres.
+    """
+    shift = np.arange(octaves, dtype=np.int32)
+    centre = np.round(np.asarray(period_centre, dtype=np.float64)).astype(np.int32)[:, None]
+    start = (centre - PERIOD_CELLS // 2) << shift  # (3, O)
+    length = np.int32(PERIOD_CELLS) << shift
+    by_octave = coords.reshape(3, octaves, -1)
+    # Both corners in block 0: start ≤ cell and cell + 1 < start + length, i.e. start ≤ x < start + length − 1.
+    inside = (by_octave >= start[:, :, None]) & (by_octave < (start + length - 1)[:, :, None])
+    if inside.all():
+        return None
+    n = by_octave.shape[2]
+    return np.repeat(start, n, axis=1), np.repeat(_PERIOD_BITS + shift, n)
+
+
+def _block_of_corners(cell, blocks):
+    """Block index (3, 2, n) of the two corners along each axis of the (3, n) int32 cells."""
+    start, bits = blocks
+    return (np.stack([cell, cell + 1], axis=1) - start[:, None, :]) >> bits
 
 
 class PerlinNoise:
@@ -49,7 +94,11 @@ class PerlinNoise:
     def __init__(self, seed: int = 0):
         perm = np.random.default_rng(np.random.SeedSequence([int(seed), 0x9E37])).permutation(256)
         self.perm = np.concatenate([perm, perm, perm[:2]]).astype(np.int32)
-        gradients = _GRADIENTS[self.perm & 15].astype(np.float32)
+        key = np.random.default_rng(np.random.SeedSequence([int(seed), 0x7F4A])).integers(0, 2**32, dtype=np.uint64)
+        self._key = np.uint32(key)  # the seed's 32 bits in the hash of corners beyond block 0
+        # Gradient tables indexed by a corner: the 16 gradients themselves (hashed corners), then by perm index
+        # from _TABLE_CORNERS on (table corners).
+        gradients = np.concatenate([_GRADIENTS, _GRADIENTS[self.perm & 15]]).astype(np.float32)
         self._gx, self._gy, self._gz = (np.ascontiguousarray(gradients[:, i]) for i in range(3))
 
     def __call__(self, x, y, z):
@@ -63,41 +112,53 @@ class PerlinNoise:
         """Three uncorrelated noise channels at (N, 3) points, summed over octaves -> (N, 3) float32."""
         return self.vector_of_coordinates(np.asarray(points, dtype=np.float32).T, octaves).T
 
-    def vector_of_coordinates(self, coords, octaves: int = 1, channels: int = 3):
-        """Like ``vector`` for coordinates given as (3, N) rows; returns (channels, N), up to 4 channels."""
+    def vector_of_coordinates(self, coords, octaves: int = 1, channels: int = 3, period_centre=None):
+        """Like ``vector`` for coordinates given as (3, N) rows; returns (channels, N), up to 4 channels.
+
+        ``period_centre`` (3 lattice coordinates): no repeat, and the table's own noise within 128 cells of it
+        (module docstring); None keeps the table's repeat every 256 cells.
+        """
         coords = np.asarray(coords, dtype=np.float32)
         n = coords.shape[1]
         if octaves > 1:  # every octave in the same call, to pay numpy's per-call cost once
             freq = 2.0 ** np.arange(octaves, dtype=np.float32)
             coords = (coords[:, None, :] * freq[None, :, None]).reshape(3, -1)
-        values = self._channels(coords, _CHANNEL_OFFSETS[:channels])  # (channels, O·N)
+        blocks = None if period_centre is None else _blocks_beyond_0(coords, octaves, period_centre)
+        values = self._channels(coords, _CHANNEL_OFFSETS[:channels], blocks)  # (channels, O·N)
         if octaves > 1:
             weights = 0.5 ** np.arange(octaves, dtype=np.float32)
             values = np.tensordot(values.reshape(channels, octaves, n), weights / weights.sum(), axes=([1], [0]))
         return values
 
-    def _channels(self, coords, offsets):
+    def _channels(self, coords, offsets, blocks=None):
         n = coords.shape[1]
         if n <= self._CHUNK:
-            return self._chunk(coords, offsets)
+            return self._chunk(coords, offsets, blocks)
         out = np.empty((offsets.shape[0], n), np.float32)
         for s in range(0, n, self._CHUNK):
             e = s + self._CHUNK
-            out[:, s:e] = self._chunk(coords[:, s:e], offsets)
+            part = None if blocks is None else (blocks[0][:, s:e], blocks[1][s:e])
+            out[:, s:e] = self._chunk(coords[:, s:e], offsets, part)
         return out
 
-    def _chunk(self, coords, offsets):
-        """Noise of each lattice offset (C, 3) at the n points of (3, n) coordinates -> (C, n)."""
+    def _chunk(self, coords, offsets, blocks=None):
+        """Noise of each lattice offset (C, 3) at the n points of (3, n) coordinates -> (C, n).
+
+        ``blocks``: (start (3, n), bits (n,)) of each point's block 0, or None for the table's repeat.
+        """
         cell = np.floor(coords)
         f = coords - cell
-        lattice = (cell.astype(np.int32)[:, None, :] + offsets.T[:, :, None]) & 255  # (3, C, n)
-        ix, iy, iz = lattice
-        perm = self.perm
-        a = perm[np.stack([ix, ix + 1])]  # (2, C, n)       hashes of x
-        a += iy
-        b = perm[np.stack([a, a + 1], axis=1)]  # (2, 2, C, n)    hashes of x, y
-        b += iz
-        corner = np.stack([b, b + 1], axis=2)  # (2, 2, 2, C, n) perm index of each lattice corner
+        cell = cell.astype(np.int32)
+        corner = None
+        if blocks is not None:
+            block = _block_of_corners(cell, blocks) != 0  # (3, 2, n)
+            if block.any():
+                beyond = block[0][:, None, None] | block[1][None, :, None] | block[2][None, None, :]  # (2, 2, 2, n)
+                corner = self._hashed_corners(cell, offsets)
+                if not beyond.all():
+                    corner = np.where(beyond[:, :, :, None], corner, self._table_corners(cell, offsets))
+        if corner is None:  # every corner in block 0, or the repeating noise
+            corner = self._table_corners(cell, offsets)
         # Gradient · offset from each corner; along each axis the offset is f (corner 0) or f − 1 (corner 1).
         offset = np.stack([f, f - 1.0])  # (2, 3, n)
         dot = np.take(self._gx, corner)
@@ -122,12 +183,45 @@ class PerlinNoise:
         out += e[0]
         return out
 
+    def _table_corners(self, cell, offsets):
+        """Gradient-table index (2, 2, 2, C, n) of each corner: _TABLE_CORNERS + the table's perm[perm[x] + y] + z."""
+        lattice = (cell[:, None, :] + offsets.T[:, :, None]) & 255  # (3, C, n)
+        ix, iy, iz = lattice
+        perm = self.perm
+        a = perm[np.stack([ix, ix + 1])]  # (2, C, n)       hashes of x
+        a += iy
+        b = perm[np.stack([a, a + 1], axis=1)]  # (2, 2, C, n)    hashes of x, y
+        b += iz + _TABLE_CORNERS
+        return np.stack([b, b + 1], axis=2)  # (2, 2, 2, C, n)
+
+    def _hashed_corners(self, cell, offsets):
+        """Gradient-table index (2, 2, 2, C, n) of each corner from a hash of its whole coordinates and the seed."""
+        # Coordinates modulo 2³² (two's complement: negative cells hash as well as positive ones).
+        lattice = (cell[:, None, :] + offsets.T[:, :, None]).astype(np.uint32)  # (3, C, n)
+        one, fifteen = np.uint32(1), np.uint32(15)
+        hx, hy, hz = (np.stack([i, i + one]) * prime for i, prime in zip(lattice, _AXIS_PRIMES))  # (2, C, n)
+        hx ^= self._key
+        hz ^= hz >> fifteen
+        # x and y mixed fully on the 4 columns, z joined with one more multiply on the 8 corners (the fewest
+        # passes over the biggest arrays); the top 4 bits pick one of the 16 gradients.
+        h = hx[:, None] ^ hy[None, :]  # (2, 2, C, n)
+        h ^= h >> fifteen
+        h *= _AVALANCHE
+        h = h[:, :, None] ^ hz[None, None, :]  # (2, 2, 2, C, n)
+        h *= _AVALANCHE
+        h >>= np.uint32(28)
+        return h.view(np.int32)
+
+
+_ORIGIN = (0, 0, 0)
+
 
 def turbulence(noise: PerlinNoise, points, time: float, amplitude: float, scale: float, rate: float, octaves: int = 1):
     """Turbulent velocity at (N, 3) points: amplitude · noise(x/scale, y/scale, z/scale − rate·time).
 
     Moving the Z argument by rate·time makes the pattern travel upward at rate·scale m/s, so eddies
-    rise with the flames instead of flickering in place.
+    rise with the flames instead of flickering in place. It does not repeat: within 128 cells (128·scale
+    metres and 128 / rate seconds) of the origin and time 0 it is the table's noise, beyond that other blocks'.
     """
     points = np.asarray(points, dtype=float)
     out = np.zeros(points.shape)
@@ -136,5 +230,5 @@ def turbulence(noise: PerlinNoise, points, time: float, amplitude: float, scale:
     coords = points.T * np.float32(1.0 / scale)
     coords = coords.astype(np.float32)
     coords[2] -= np.float32(rate * time)
-    np.multiply(noise.vector_of_coordinates(coords, octaves).T, amplitude, out=out)
+    np.multiply(noise.vector_of_coordinates(coords, octaves, period_centre=_ORIGIN).T, amplitude, out=out)
     return out
