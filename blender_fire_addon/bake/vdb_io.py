@@ -165,12 +165,17 @@ def _runs(tile_coords):
 
 
 def _fill(grid, values, tile_coords, order, starts, lengths):
-    """Copy tile arrays into an OpenVDB grid, one contiguous (8, 8, 8·n) block per run of tiles."""
-    for first, n in zip(starts, lengths):  # one call per run of tiles, not per voxel
-        rows = order[first : first + n]
-        block = values[rows]  # (n, 8, 8, 8[, 3]) → (8, 8, 8·n[, 3]): tile n's k-slab follows tile n − 1's
-        block = np.ascontiguousarray(np.moveaxis(block, 0, 2).reshape(TILE, TILE, TILE * n, *values.shape[4:]))
-        i, j, k = (int(v) for v in tile_coords[rows[0]] * TILE)
+    """Copy tile arrays into an OpenVDB grid, one contiguous (8, 8, 8·n) block per run of tiles, each voxel
+    copied once on the way (tiles already in order, as voxelize makes them, are read in place)."""
+    in_order = bool(np.all(order[1:] > order[:-1]))
+    vector = values.shape[4:]
+    axes = (1, 2, 0, 3, 4)[: values.ndim]
+    for first, n in zip(starts.tolist(), lengths.tolist()):  # one call per run of tiles, not per voxel
+        tiles = values[order[first] : order[first] + n] if in_order else values[order[first : first + n]]
+        # (n, 8, 8, 8[, 3]) → (8, 8, 8·n[, 3]): tile n's k-slab follows tile n − 1's
+        block = np.empty((TILE, TILE, TILE * n, *vector), values.dtype)
+        block.reshape(TILE, TILE, n, TILE, *vector)[...] = tiles.transpose(axes)
+        i, j, k = (int(v) for v in tile_coords[order[first]] * TILE)
         grid.copyFromArray(block, ijk=(i, j, k))
 
 
@@ -212,17 +217,17 @@ def _make_grids(vdb, volume, object_matrix, names, clip, flame_bits=None):
             raise ValueError("the pieces of a frame must share one grid")
         tile_coords = piece.tile_coords
         values = {name: getattr(piece, name) for name in names}
-        if clip > 0:
+        if clip > 0:  # the kept tiles copied once, then cleared in place
             empty = piece.density < clip
-            values = {
-                name: np.where(empty[..., None] if name in VECTOR_GRIDS else empty, np.float32(0), v)
-                for name, v in values.items()
-            }
             kept = ~np.all(empty, axis=(1, 2, 3))
             tile_coords = tile_coords[kept]
+            empty = empty[kept]
             values = {name: v[kept] for name, v in values.items()}
+            for v in values.values():
+                v[empty] = 0
             if "flame" in values:  # the flame is at most the density: only more voxels go
-                values["flame"] = np.where(values["flame"] < clip, np.float32(0), values["flame"])
+                flame = values["flame"]
+                flame[flame < clip] = 0
         if flame_bits is not None and "flame" in values:
             values["flame"] = round_to_bits(values["flame"], flame_bits)
         order = np.lexsort((tile_coords[:, 2], tile_coords[:, 1], tile_coords[:, 0]))
