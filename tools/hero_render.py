@@ -7,9 +7,15 @@ floor; Cycles on the CPU. The burning objects stay (one sees the logs through th
     .venv/bin/python -m tools.hero_render CAMPFIRE                      # its own resolution, 640 × 360
     .venv/bin/python -m tools.hero_render TORCH --size 1280 720 --samples 64 --resolution 112
     .venv/bin/python -m tools.hero_render CAMPFIRE --size 1280 720 --samples 20 --readme   # the README's
+    .venv/bin/python -m tools.hero_render CAMPFIRE --keep out/hero_bakes       # bake once, keep the scene
+    .venv/bin/python -m tools.hero_render CAMPFIRE --rerender out/hero_bakes/campfire_r72.blend --samples 16
 
 Writes out/hero_render/<preset>_r<resolution>_<frame>.png (--readme: docs/images/<preset>_hero.png) and
-prints the hero measures (tests/support/hero_look.py). Runs inside bpy (``main`` registers the extension).
+prints the hero measures (tests/support/hero_look.py). ``--keep`` saves the staged, baked scene and its cache
+in a folder; ``--rerender`` opens such a scene, gives its domain a new fire material from
+content/material.py as it is now, and renders it again: a change to the material (its ramp, its sheet step,
+its opacity) is judged on the same bake in seconds, without baking again. Runs inside bpy (``main``
+registers the extension).
 """
 
 import argparse
@@ -104,6 +110,31 @@ def render_hero(scene, domain, frame, path, **stage):
     return read_png(path)
 
 
+def rerender_with_current_material(blend, path, *, width, height, samples):
+    """Open the hero scene saved by ``--keep`` (``blend``), give its fire domain a new fire material (as
+    content/material.py builds it now), render its hero frame to ``path`` without the embers (as test_hero_look
+    measures it); its display pixels."""
+    import bpy
+
+    from blender_fire_addon.content import material
+    from tools.images import read_png
+
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    scene = bpy.context.scene
+    domains = [ob for ob in scene.objects if ob.type == "VOLUME" and material.domain_material(ob) is not None]
+    if len(domains) != 1:
+        raise RuntimeError(f"{blend} holds {len(domains)} fire domains, not one (save it with --keep)")
+    domains[0].data.materials[0] = material.new_fire_material()
+    for ob in scene.objects:  # sparks are no flame: out of the measured picture, as in test_hero_look
+        if ob.name.endswith("Embers"):
+            ob.hide_render = True
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    scene.cycles.samples = samples
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    return read_png(path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("preset")
@@ -115,6 +146,8 @@ def main():
     parser.add_argument(
         "--readme", action="store_true", help="write the README's close-up, docs/images/<preset>_hero.png"
     )
+    parser.add_argument("--keep", type=pathlib.Path, help="save the baked, staged scene and its cache here")
+    parser.add_argument("--rerender", type=pathlib.Path, help="a scene saved by --keep: render it again")
     args = parser.parse_args()
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_fire_hero_user_"))
     import bpy
@@ -124,7 +157,18 @@ def main():
 
     args.out.mkdir(parents=True, exist_ok=True)
     with add_on_registered():
+        if args.rerender is not None:
+            path = args.out / f"{args.rerender.stem}_rerendered.png"
+            pixels = rerender_with_current_material(
+                args.rerender, path, width=args.size[0], height=args.size[1], samples=args.samples
+            )
+            print(f"wrote {path}", flush=True)
+            print(hero_look.measure(hero_look.luminance(pixels)), flush=True)
+            return
         with tempfile.TemporaryDirectory() as scratch:
+            if args.keep is not None:
+                args.keep.mkdir(parents=True, exist_ok=True)
+                scratch = str(args.keep.resolve())
             for resolution in args.resolution or [None]:
                 domain = bake_preset(
                     args.preset, pathlib.Path(scratch) / str(resolution), frames=args.frames, resolution=resolution
@@ -144,6 +188,10 @@ def main():
                 )
                 print(f"wrote {path}", flush=True)
                 print(hero_look.measure(hero_look.luminance(pixels)), flush=True)
+                if args.keep is not None:
+                    kept = args.keep.resolve() / f"{args.preset.lower()}_r{resolution}.blend"
+                    bpy.ops.wm.save_as_mainfile(filepath=str(kept), copy=True)
+                    print(f"kept {kept}", flush=True)
 
 
 if __name__ == "__main__":
