@@ -8,7 +8,12 @@ step time beside the same fire lit everywhere at once.
   Campfire's glimmer rate, 48 steps a second, over ``--seconds`` seconds: lit everywhere from the start, and
   spreading from its bottom centre (Spread Speed 0.1 m/s, Burn Time 1.5 s). The spreading fire samples as
   many candidates per step (it draws over the whole surface, then keeps the burning ones), so its extra
-  cost is the arrival time interpolated at each candidate; fewer points burn, so it has fewer glimmers.
+  cost is the arrival time interpolated at each candidate and the front's checks at each step's end
+  (core.live_spread: deformation, flares, taller flames); fewer points burn, so it has fewer glimmers;
+* ``flares``: ``core.flare_ignition``'s test of one step's flares against the same 100 352-face plate not yet
+  alight (``--flares`` flares inside its box grown by the reach, none touching it: the test's whole cost,
+  every triangle still open; the vertices filed by cell at the first step), and a step where one touches it
+  (the catch: its front spread from there).
 
     .venv/bin/python bench/bench_spread.py [--repeats 5] [--seconds 3]
 """
@@ -27,12 +32,12 @@ from blender_fire_addon.core import (  # noqa: E402
     FireSettings,
     Simulation,
     SpreadSettings,
-    SurfaceBurn,
     SurfaceFront,
     SurfaceSource,
-    arrival_times,
     shapes,
 )
+from blender_fire_addon.core.flame_jump import Ignition, SpreadingFire, SpreadingSurface  # noqa: E402
+from blender_fire_addon.core.live_spread import LiveSpread  # noqa: E402
 
 
 def welded(vertices, triangles):
@@ -60,9 +65,11 @@ def spreading_plate(spread: bool):
     vertices, triangles, _ = shapes.plane((1.0, 1.0), (40, 40))
     vertices = vertical(vertices)
     source = SurfaceSource(vertices, triangles, glimmer_rate=150.0)
-    if spread:
-        arrival = arrival_times(vertices, triangles, [((0.0, 0.0, 0.0), 0.0, 0.02)], SpreadSettings(0.1))
-        source.set_burn(SurfaceBurn(arrival, burn_time=1.5))
+    if spread:  # as a bake has it: the front checked each step (deformation, flares, taller flames)
+        surface = SpreadingSurface(
+            "plate", vertices, triangles, settings=SpreadSettings(0.1), burn_time=1.5, jump_distance=0.15
+        )
+        LiveSpread(SpreadingFire([surface], [Ignition("ignition", (0.0, 0.0, 0.0), 0.0, 0.02)]), [source]).attach()
     return Simulation(FireSettings(seed=3, time_step=1 / 48), [source])
 
 
@@ -77,10 +84,42 @@ def time_steps(spread: bool, seconds: float):
     return statistics.median(times[24:]), float(np.mean(live[24:]))
 
 
+def time_flares(vertices, triangles, count, repeats):
+    """(test, catch) seconds: ``count`` flares near the plate's corners, out of its 10 cm reach; then one
+    touching its middle."""
+    source = SurfaceSource(vertices, triangles)
+    surface = SpreadingSurface(
+        "plate", vertices, triangles, settings=SpreadSettings(0.1), burn_time=4.0, jump_distance=0.1
+    )
+    rng = np.random.default_rng(0)
+    corners = rng.choice([-0.58, 0.58], size=(count, 2)) + rng.uniform(-0.005, 0.005, (count, 2))
+    far = np.column_stack([corners, rng.uniform(-0.01, 0.01, count)])
+
+    class Flares:
+        def __init__(self, points):
+            self.base, n = np.asarray(points, float), len(points)
+            self.detached, self.length, self.source = np.ones(n, bool), np.full(n, 3), np.full(n, 1, np.int32)
+
+    tests, catches = [], []
+    for _ in range(repeats):
+        flares = LiveSpread(SpreadingFire([surface], []), [source])
+        flares.attach()
+        flares.step(Flares(far), [source], 1.0)  # born at another source (1); the first files the vertices
+        start = time.perf_counter()
+        flares.step(Flares(far), [source], 1.0)
+        tests.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        flares.step(Flares([(0.0, 0.0, 0.05)]), [source], 1.0)
+        catches.append(time.perf_counter() - start)
+        assert flares.catches == 1
+    return statistics.median(tests), statistics.median(catches)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=3.0)
+    parser.add_argument("--flares", type=int, default=300)
     args = parser.parse_args()
 
     plate_v, plate_t, _ = shapes.plane((1.0, 1.0), (224, 224))
@@ -92,6 +131,10 @@ def main():
     ):
         seconds, rounds = time_front(vertices, triangles, point, args.repeats)
         print(f"front  {label:17s} {len(triangles):7d} faces  {seconds:6.2f} s  ({rounds} rounds)")
+
+    test, catch = time_flares(plate_v, plate_t, args.flares, args.repeats)
+    print(f"flares {args.flares} near, none touching {len(plate_t):7d} faces  {test * 1e3:6.1f} ms a step")
+    print(f"flares one touching (its catch)  {len(plate_t):7d} faces  {catch:6.2f} s")
 
     lit, lit_live = time_steps(False, args.seconds)
     spreading, spreading_live = time_steps(True, args.seconds)

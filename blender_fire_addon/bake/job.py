@@ -96,6 +96,8 @@ class BakeJob:
         self._progress = threading.Condition(self._lock)
         self._wake_at: int | None = None  # pending-step count a waiting main thread wants to hear about
         self._outputs: list[FrameOutput] = []
+        self.capped_frames: list[int] = []  # frames whose steps met the glimmer cap (births turned away)
+        self._capped_births = simulation.capped_births
         self.error: BaseException | None = None
         self.steps_submitted = 0
         self.steps_done = 0
@@ -265,6 +267,10 @@ class BakeJob:
         t0 = clock()
         frame = self.simulation.frame()
         sim = self.simulation
+        if sim.capped_births > self._capped_births:
+            self._capped_births = sim.capped_births
+            with self._lock:
+                self.capped_frames.append(int(step.frame))
         self._writes_embers = self._writes_embers or sim.settings.embers.enabled or len(sim.embers) > 0
         task = FrameTask(
             frame=int(step.frame),

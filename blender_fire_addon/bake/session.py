@@ -91,6 +91,21 @@ def cut_off_warning(outputs) -> str | None:
     )
 
 
+def glimmer_cap_warning(capped_frames, frames: int) -> str | None:
+    """The warning for a bake whose glimmers met Max Glimmers in ``capped_frames`` (frame numbers) of its
+    ``frames``, or None: a clause, as it follows "Fire baked: frames …;" in the report. Births past the cap are
+    skipped, so the fire is thinner there than its emitters' rates ask."""
+    if not capped_frames:
+        return None
+    return report(
+        "the glimmers met Max Glimmers in {count} of {frames} frames, from frame {first}: the fire is thinner than "
+        "its emitters' rates ask (lower a rate, press Rate for This Size on a scaled emitter, or raise Max Glimmers)",
+        count=len(capped_frames),
+        frames=frames,
+        first=capped_frames[0],
+    )
+
+
 @dataclass
 class BakeOutcome:
     frames: tuple  # (first, last) finished frames, or None
@@ -185,6 +200,7 @@ class BakeSession:
         self.leaving_box: dict = {}  # {emitter name: first frame its centre is outside the domain's box}
         self.unbaked_particles: list = []  # particle emitters whose particle cache is not baked
         self.no_char: list = []  # spreading emitters whose char could not be written (a modifier changes them)
+        self._char_sources: list = []  # the simulation's sources, whose burns the char shows
         self.outside_box: list = []  # the still emitters whose centre is outside the domain's box
         self.replay_reason: str | None = None  # why a saved state before the part could not be used
         self.numbering_restarted = False  # the bake counter was at its largest: this folder has a low number again
@@ -322,6 +338,7 @@ class BakeSession:
             self.job.drop_state_when_passed(self.resumed_from)
         # A spreading fire's char: when each point caught, on the emitters' meshes (the same in every part).
         self.no_char = write_bake_char(self.reader.emitter_objects, simulation.sources, self._seconds_before_start())
+        self._char_sources = simulation.sources  # written again at the end: flares may have lit more sooner
         ownership.hold(folder)  # no other Blender deletes the folder while this bake writes into it
         self.job.start()
 
@@ -622,12 +639,19 @@ class BakeSession:
                 cut_off = cut_off_warning(outputs)
                 if cut_off:
                     warnings.append(cut_off)
+                capped = glimmer_cap_warning(self.job.capped_frames, len(outputs))
+                if capped:
+                    warnings.append(capped)
                 try:
                     warnings += self._show_frames(outputs)
                 except Exception as exc:  # noqa: BLE001 - the frames are on disk: say so, never a traceback
                     self.problem = self.problem or (
                         f"The frames could not be shown on the domain ({type(exc).__name__}: {exc})"
                     )
+                try:  # the char as the fire ended: flares light surfaces sooner as it burns
+                    write_bake_char(self.reader.emitter_objects, self._char_sources, self._seconds_before_start())
+                except ReferenceError:
+                    pass  # an emitter undone or deleted while baking keeps the char written as the bake started
             elif self.output is None:  # a shared output folder may hold other parts' frames
                 try:
                     bake_folder.remove_bake_folder(self.folder)

@@ -1,7 +1,8 @@
 """A fire that spreads over several surfaces and jumps between them: when every vertex of every spreading
 surface catches, from ignition points, its own flame front (core/spread.py) and the flames of the others.
 
-A burning point's flames reach the points of another surface above it up to the flame height, and to the
+A burning point's flames reach the points of another surface above it up to the flame height (the expected
+one, or the simulated flames' where they stood taller: ``SpreadingSurface.flame_heights``), and to the
 side (and a little below: radiation, licking) as far as that surface's Jump Distance: inside the region
 
     ρ = √((horizontal / jump)² + (up⁺ / flame height)² + (up⁻ / jump)²) ≤ 1,
@@ -21,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .front_deformation import refront
 from .spread import SpreadError, SpreadSettings, SurfaceFront
 
 JUMP_DELAY = 0.5
@@ -52,6 +54,9 @@ class SpreadingSurface:
     flame_height: float = 0.0
     seeds: tuple | None = None
     front: SurfaceFront | None = field(default=None, repr=False)
+    flame_heights: np.ndarray | None = field(default=None, repr=False)
+    """(V,) m: how high the simulated flames have stood over each vertex so far (core/live_spread.py); a
+    vertex's flames reach as high as the taller of that and ``flame_height``. None: ``flame_height``."""
 
 
 @dataclass
@@ -69,80 +74,139 @@ def spread_fire(surfaces, ignitions, obstacles=(), up=(0.0, 0.0, 1.0), max_round
     """When each vertex of each surface catches: a list of (V,) arrays, s (``inf`` never), one per surface.
     ``obstacles``: (vertices, triangles) world meshes that block flames. Raises SpreadError for an ignition
     that reaches no spreading surface."""
-    up = np.asarray(up, float)
-    up = up / np.linalg.norm(up)
-    spreading = [s for s in surfaces if s.spreads]
-    for s in spreading:
-        s.front = SurfaceFront(s.vertices, s.triangles, s.settings, s.name)
-        if s.seeds is not None:
-            s.front.seed(*s.seeds)
-    for ignition in ignitions:
-        lit = [s.front.ignite(ignition.point, ignition.time, ignition.radius) for s in spreading]
-        if not any(lit):
-            raise SpreadError(
-                f'The ignition "{ignition.name}" is not on any emitter that spreads fire: move it onto one '
-                f"(within {ignition.radius:.3g} m of its surface) or turn Spread on for the emitter it touches"
-            )
-    arrival = []
-    for s in surfaces:
-        if s.spreads:
-            arrival.append(s.front.spread())
-        else:
-            arrival.append(np.full(len(s.vertices), float(s.start)))
-    blockers = [_Blocker(*mesh) for mesh in obstacles]
-    rounds = max_rounds or 4 * len(surfaces) + 4
-    changed = set(range(len(surfaces)))  # surfaces whose times fell last round: only their flames are new
-    for _ in range(rounds):
-        caught_more = False
-        newly = set()
-        for j, target in enumerate(surfaces):
-            if not target.spreads or target.jump_distance <= 0:
-                continue
-            caught = False
-            for i, burning in enumerate(surfaces):
-                if i == j or i not in changed:
+    return SpreadingFire(surfaces, ignitions, obstacles, up, max_rounds).arrival
+
+
+class SpreadingFire:
+    """``spread_fire`` kept: its fronts, so that later catches (``catch``: a flare touching a surface during
+    the simulation, core/flare_ignition.py) spread from where they land and jump on as the first ones did.
+    ``arrival``: (V,) s per surface, ``inf`` never."""
+
+    def __init__(self, surfaces, ignitions, obstacles=(), up=(0.0, 0.0, 1.0), max_rounds=None):
+        up = np.asarray(up, float)
+        self.up = up / np.linalg.norm(up)
+        self.surfaces = list(surfaces)
+        self.max_rounds = max_rounds
+        spreading = [s for s in self.surfaces if s.spreads]
+        for s in spreading:
+            s.front = SurfaceFront(s.vertices, s.triangles, s.settings, s.name)
+            if s.seeds is not None:
+                s.front.seed(*s.seeds)
+        for ignition in ignitions:
+            lit = [s.front.ignite(ignition.point, ignition.time, ignition.radius) for s in spreading]
+            if not any(lit):
+                raise SpreadError(
+                    f'The ignition "{ignition.name}" is not on any emitter that spreads fire: move it onto one '
+                    f"(within {ignition.radius:.3g} m of its surface) or turn Spread on for the emitter it touches"
+                )
+        self.arrival = []
+        for s in self.surfaces:
+            if s.spreads:
+                self.arrival.append(s.front.spread())
+            else:
+                self.arrival.append(np.full(len(s.vertices), float(s.start)))
+        self.blockers = [_Blocker(*mesh) for mesh in obstacles]
+        self._jump(set(range(len(self.surfaces))))
+
+    def catch(self, index, vertex_ids, times, origins=None) -> set:
+        """Surface ``index``'s vertices catch at these times (where that is sooner; ``origins``: when the fire
+        they belong to caught, for a growing front): its front spreads from them and the fire jumps on. The
+        surfaces whose times fell."""
+        target = self.surfaces[index]
+        vertex_ids, times = np.asarray(vertex_ids, np.int64), np.asarray(times, float)
+        origins = times if origins is None else np.asarray(origins, float)
+        sooner = times < self.arrival[index][vertex_ids]
+        if not target.spreads or not sooner.any():
+            return set()
+        target.front.seed(vertex_ids[sooner], times[sooner], origins[sooner])
+        self.arrival[index] = target.front.spread()
+        return {index} | self._jump({index})
+
+    def refront(self, index, vertices, time: float) -> set:
+        """Surface ``index`` deformed (its vertices now ``vertices``): its front made again at ``time``
+        (``front_deformation.refront``), and the fire jumps on from it. The surfaces whose times changed."""
+        surface = self.surfaces[index]
+        surface.front = refront(surface.front, np.asarray(vertices, float), time)
+        surface.vertices = surface.front.vertices
+        self.arrival[index] = surface.front.arrival
+        return {index} | self._jump({index})
+
+    def jump_from(self, index, not_before: float) -> set:
+        """The fire jumps on from surface ``index`` again (its flames stood taller: ``flame_heights``), none
+        catching before ``not_before`` s. The surfaces whose times fell."""
+        return self._jump({index}, not_before)
+
+    def set_front_state(self, index, state: dict):
+        """Surface ``index``'s front as saved (``SurfaceFront.state``, a resumed simulation's): it continues
+        from there."""
+        surface = self.surfaces[index]
+        if "vertices" in state:  # made again over a deformed shape before it was saved
+            surface.front = SurfaceFront(state["vertices"], surface.triangles, surface.settings, surface.name)
+            surface.vertices = surface.front.vertices
+        surface.front.set_state(state)
+        self.arrival[index] = surface.front.arrival
+
+    def _jump(self, changed, not_before: float = -np.inf) -> set:
+        """Jumps from the surfaces in ``changed`` (their times fell), round after round, none catching before
+        ``not_before`` s; the surfaces whose times fell."""
+        surfaces, arrival = self.surfaces, self.arrival
+        rounds = self.max_rounds or 4 * len(surfaces) + 4
+        fell = set()
+        for _ in range(rounds):
+            newly = set()
+            for j, target in enumerate(surfaces):
+                if not target.spreads or target.jump_distance <= 0:
                     continue
-                times = _jump_times(burning, arrival[i], target, up, blockers)
-                better = times < arrival[j]
-                if better.any():
-                    target.front.seed(np.flatnonzero(better), times[better])
-                    caught = True
-            if caught:
-                arrival[j] = target.front.spread()
-                caught_more = True
-                newly.add(j)
-        if not caught_more:
-            break
-        changed = newly
-    return arrival
+                caught = False
+                for i, burning in enumerate(surfaces):
+                    if i == j or i not in changed:
+                        continue
+                    times = _jump_times(burning, arrival[i], target, self.up, self.blockers, not_before)
+                    better = times < arrival[j]
+                    if better.any():
+                        target.front.seed(np.flatnonzero(better), times[better])
+                        caught = True
+                if caught:
+                    arrival[j] = target.front.spread()
+                    newly.add(j)
+            if not newly:
+                break
+            fell |= newly
+            changed = newly
+        return fell
 
 
-def _burning_cells(vertices, times, cell):
-    """The earliest-burning vertex of each cell of size ``cell`` among those that burn: (points, times)."""
+def _burning_cells(vertices, times, cell, heights):
+    """The earliest-burning vertex of each cell of size ``cell`` among those that burn: (points, times, the
+    tallest of ``heights`` (per vertex) in the cell)."""
     burns = np.isfinite(times)
-    points, times = vertices[burns], times[burns]
+    points, times, heights = vertices[burns], times[burns], heights[burns]
     if len(points) == 0:
-        return points, times
+        return points, times, heights
     keys = np.floor(points / cell).astype(np.int64)
     order = np.lexsort((times, keys[:, 2], keys[:, 1], keys[:, 0]))
     keys = keys[order]
     first = np.ones(len(order), bool)
     first[1:] = np.any(keys[1:] != keys[:-1], axis=1)
     rows = order[first]
-    return points[rows], times[rows]
+    tallest = np.maximum.reduceat(heights[order], np.flatnonzero(first))
+    return points[rows], times[rows], tallest
 
 
-def _jump_times(burning, burning_times, target, up, blockers):
+def _jump_times(burning, burning_times, target, up, blockers, not_before=-np.inf):
     """When each vertex of ``target`` catches from the flames of ``burning`` (inf: never)."""
     jump, height = target.jump_distance, max(burning.flame_height, 0.0)
     out = np.full(len(target.vertices), np.inf)
-    reach = max(jump, height)
     # Cells of a quarter of the shorter reach (the sideways one, mostly): a cell's earliest point stands for
     # the others within a small share of where the flames reach.
     cell = max(min(jump, height) if height > 0 else jump, 1e-6) / _CELLS_PER_REACH
-    points, times = _burning_cells(burning.vertices, burning_times, cell)
+    heights = np.full(len(burning.vertices), height)
+    if burning.flame_heights is not None:  # taller where the simulated flames stood taller
+        heights = np.maximum(heights, burning.flame_heights)
+    points, times, heights = _burning_cells(burning.vertices, burning_times, cell, heights)
     if len(points) == 0:
         return out
+    reach = max(jump, float(heights.max()))
     lo, hi = points.min(axis=0) - reach, points.max(axis=0) + reach
     near = np.flatnonzero(np.all((target.vertices >= lo) & (target.vertices <= hi), axis=1))
     if near.size == 0:
@@ -154,7 +218,7 @@ def _jump_times(burning, burning_times, target, up, blockers):
         d = q[:, None, :] - points[None, :, :]  # (n, m, 3)
         rise = d @ up
         across = np.linalg.norm(d - rise[..., None] * up, axis=-1)
-        above = np.maximum(rise, 0.0) / max(height, 1e-9)
+        above = np.maximum(rise, 0.0) / np.maximum(heights, 1e-9)[None, :]
         below = np.maximum(-rise, 0.0) / jump
         rho = np.sqrt((across / jump) ** 2 + above**2 + below**2)
         delay = JUMP_DELAY * rho
@@ -164,7 +228,7 @@ def _jump_times(burning, burning_times, target, up, blockers):
         qi, pi = np.nonzero(ok)
         if qi.size == 0:
             continue
-        caught = times[pi] + delay[qi, pi]
+        caught = np.maximum(times[pi] + delay[qi, pi], not_before)
         for blocker in blockers:
             clear = ~blocker.blocks(points[pi], q[qi])
             qi, pi, caught = qi[clear], pi[clear], caught[clear]

@@ -39,6 +39,7 @@ from .frame import GlimmerFrame
 from .glimmers import SCALAR_FIELDS, VECTOR_FIELDS, Glimmers
 from .gravity import under_gravity
 from .jets import fade, jet_velocities, refresh_attached, source_jet
+from .live_spread import live_spread_of
 from .noise import PerlinNoise
 from .obstacles import Obstacle, constrain_all
 from .point_sources import PointSource
@@ -80,6 +81,9 @@ class Simulation:
         self.smoke = SmokePuffs()
         self.embers = Embers()
         self.puff_rings = PuffRings()
+        self.live_spread = live_spread_of(sources)
+        """A spreading fire's fronts as it runs: flares lighting emitters, deformed ones made again
+        (core/live_spread.py); None."""
         self.scale = 1.0
         """k of the last step: the fire's size over the reference fire's (FireSizeSettings)."""
         self.effective_settings = settings
@@ -87,6 +91,9 @@ class Simulation:
         self.time = 0.0
         self.step_index = 0
         self._next_ident = 0
+        self.capped_births = 0
+        """Birth candidates the glimmer cap (``max_glimmers``) has turned away since the simulation was made (or
+        loaded): a count for the artist's warning, not part of the saved state."""
         self.field: VelocityField | None = None
         self.stats = {"substeps": 1, "non_finite_glimmers": 0, "non_finite_vortices": 0}
         """``substeps``: sub-steps of the last step; ``non_finite_glimmers`` / ``non_finite_vortices``: how
@@ -142,6 +149,8 @@ class Simulation:
                 if scaled.embers.enabled:
                     self._shed_embers(scaled, dt)
         self._drop_non_finite()
+        if self.live_spread is not None:  # deformed fronts made again; the flares light what they reach
+            self.live_spread.step(self.glimmers, self.sources, t1)
         self.stats["substeps"] = n
         self.time = t1
         self.step_index += 1
@@ -322,6 +331,8 @@ class Simulation:
             # The cap bounds what is drawn, not only what is kept: a rate far past it costs the cap's memory.
             em = sample_at_most(src, self.rng, count, limit, time)
             n = len(em)
+            if count > limit and n == limit:  # candidates were left when the cap's share ran out
+                self.capped_births += count - limit
             if n == 0:
                 continue
             attrs = {
@@ -473,6 +484,8 @@ class Simulation:
             out.update({f"source{i}/{k}": v for k, v in src.state().items()})
         for i, obstacle in enumerate(self.obstacles):
             out.update({f"obstacle{i}/{k}": v for k, v in obstacle.state().items()})
+        if self.live_spread is not None:
+            out.update({f"spread/{k}": v for k, v in self.live_spread.state().items()})
         out["meta"] = np.array(
             json.dumps(
                 {
@@ -505,6 +518,7 @@ class Simulation:
         embers = Embers.checked_state(state, "embers/")
         rings = PuffRings.checked_state(state, "puffing/")
         obstacle_states = [ob.checked_state(state, f"obstacle{i}/") for i, ob in enumerate(self.obstacles)]
+        spread = self.live_spread.checked_state(state, "spread/") if self.live_spread is not None else None
         if np.any(glimmers["source"] < 0) or np.any(glimmers["source"] >= len(self.sources)):
             raise StateError(
                 f"glimmers/source in the saved state names a source this simulation does not have "
@@ -531,6 +545,8 @@ class Simulation:
             src.set_state(checked)
         for obstacle, checked in zip(self.obstacles, obstacle_states):
             obstacle.set_state(checked)
+        if spread is not None:
+            self.live_spread.set_state(spread)
         self.time = meta["time"]
         self.step_index = meta["step_index"]
         self._next_ident = meta["next_ident"]

@@ -22,10 +22,11 @@ a part no ignition reaches keeps ``inf`` (it may still catch from another burnin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .spread_growth import FrontGrowth
 from .validation import FireSettingsError, check_number
 
 DEFAULT_UPWARD_FACTOR = 20.0
@@ -45,6 +46,8 @@ the wind speed (fire-facts, the "10 % rule")."""
 _MAX_DRIFT = 0.95
 """Most the wind may push the front, as a share of its speed against the wind (|g| < 1): it still creeps
 upwind."""
+DEFAULT_GROWTH_LENGTH = 0.1
+"""m the front runs before its speed has doubled, when it speeds up (``SpreadSettings.max_speedup`` > 1)."""
 _RELATIVE_TOLERANCE = 1e-9
 """A vertex whose time falls by less than this share is settled (floating-point noise, not progress)."""
 
@@ -60,7 +63,8 @@ class SpreadSettings:
     ``speed``: m/s sideways on a wall, and every way on a floor (the fuel's opposed spread rate);
     ``upward_factor``: straight up a vertical surface, over ``speed``; ``downward_factor``: straight down;
     ``up``: the world's up (against gravity), unit vector; ``wind``: m/s in the world, of which WIND_SHARE
-    along the surface pushes the front.
+    along the surface pushes the front; ``max_speedup``: how many times faster the front may run as its flames
+    grow (1: never faster), ``growth_length``: m it runs before its speed has doubled (core/spread_growth.py).
     """
 
     speed: float
@@ -68,6 +72,8 @@ class SpreadSettings:
     downward_factor: float = DEFAULT_DOWNWARD_FACTOR
     up: tuple = (0.0, 0.0, 1.0)
     wind: tuple = (0.0, 0.0, 0.0)
+    max_speedup: float = 1.0
+    growth_length: float = DEFAULT_GROWTH_LENGTH
 
     def __post_init__(self):
         if not np.isfinite(self.speed) or self.speed <= 0:
@@ -75,6 +81,8 @@ class SpreadSettings:
         check_number("speed", self.speed, low=0, high=1e3)
         check_number("upward_factor", self.upward_factor, low=1, high=1e3)
         check_number("downward_factor", self.downward_factor, low=1e-3, high=1)
+        check_number("max_speedup", self.max_speedup, low=1, high=1e3)
+        check_number("growth_length", self.growth_length, low=1e-4, high=1e3)
         up = np.asarray(self.up, float)
         if up.shape != (3,) or not np.all(np.isfinite(up)) or np.linalg.norm(up) < 1e-9:
             raise FireSettingsError(f"up must be a non-zero 3-vector, got {self.up}")
@@ -110,6 +118,7 @@ class _TriangleMetric:
         minor = major / np.sqrt(upward * downward)
         speed = settings.speed
         self.inverse_axes = np.stack([1.0 / (major * speed), 1.0 / (minor * speed)], axis=1)  # (T, 2)
+        self.fastest = float(np.max((major + offset)[self.flat], initial=1.0)) * speed  # m/s, up the steepest
         self.frame = np.stack([along, across], axis=1)  # (T, 2, 3)
         wind = WIND_SHARE * np.asarray(settings.wind, float)
         drift = np.stack([offset * speed + along @ wind, across @ wind], axis=1)
@@ -138,10 +147,11 @@ class _TriangleMetric:
         return (root - np.einsum("ij,ij->i", e, self.g[rows])) / self.k[rows]
 
 
-def _corner_updates(metric, vertices, triangles, rows, times):
-    """For triangles ``rows``, each corner's time from the other two: (3n,) vertex ids and candidate times."""
+def _corner_updates(metric, vertices, triangles, rows, times, origin=None):
+    """For triangles ``rows``, each corner's time from the other two: (3n,) vertex ids and candidate times
+    (and, given each vertex's ``origin``, the origin of the corner the candidate came from most)."""
     tri = triangles[rows]
-    ids, candidates = [], []
+    ids, candidates, origins = [], [], []
     for corner in range(3):
         c, a, b = tri[:, corner], tri[:, (corner + 1) % 3], tri[:, (corner + 2) % 3]
         ta, tb = times[a], times[b]
@@ -174,6 +184,12 @@ def _corner_updates(metric, vertices, triangles, rows, times):
         keep = metric.flat[rows]
         ids.append(c[keep])
         candidates.append(best[keep])
+        if origin is not None:
+            nearer = np.where(lam >= 0.5, origin[a], origin[b])  # P = B + λ(A − B)
+            came = np.where(best == from_a, origin[a], np.where(best == from_b, origin[b], nearer))
+            origins.append(came[keep])
+    if origin is not None:
+        return np.concatenate(ids), np.concatenate(candidates), np.concatenate(origins)
     return np.concatenate(ids), np.concatenate(candidates)
 
 
@@ -217,9 +233,18 @@ class SurfaceFront:
         self.settings = settings
         self.metric = _TriangleMetric(self.vertices, self.triangles, settings)
         self.incidence = _Incidence(self.triangles, len(self.vertices))
-        self.arrival = np.full(len(self.vertices), np.inf)
+        self.growth = FrontGrowth.of(settings, self.metric.fastest)
+        self.base = np.full(len(self.vertices), np.inf)
+        """Times at the speeds set (the relaxed field); ``arrival`` is the same array unless the front speeds
+        up as it grows (``growth``): then arrival = origin + growth.elapsed(base − origin)."""
+        self.arrival = self.base if self.growth is None else self.base.copy()
+        self.origin = np.zeros(len(self.vertices)) if self.growth is not None else None
+        """When the seed each vertex's front came from caught (a growing front's clock starts there)."""
         self._changed = np.zeros(len(self.vertices), bool)
         self.iterations = 0
+        self.seeds = (np.zeros(0, np.int64), np.zeros(0), np.zeros(0))
+        """Every seed so far, (vertex ids, times, origins): a front made again over a deformed surface
+        (core/front_deformation.py) is seeded again from those still to come."""
 
     def nearest_point(self, point):
         """The surface's nearest point to ``point``: (distance, triangle, point)."""
@@ -241,36 +266,85 @@ class SurfaceFront:
         corners = self.triangles[row]
         rows = np.full(3, row)
         times = time + self.metric.travel_time(rows, self.vertices[corners] - nearest)
-        self.seed(corners, times)
+        self.seed(corners, times, origins=time)
         close = np.flatnonzero(np.linalg.norm(self.vertices - np.asarray(point, float), axis=1) <= radius)
         self.seed(close, np.full(len(close), float(time)))
         return True
 
-    def seed(self, vertex_ids, times):
-        """These vertices catch at these times (or earlier, when they already do)."""
+    def seed(self, vertex_ids, times, origins=None):
+        """These vertices catch at these times (or earlier, when they already do). A growing front's times
+        are at the set speeds from ``origins``, when the fire they belong to caught (default: the times)."""
         vertex_ids = np.asarray(vertex_ids, np.int64)
         times = np.asarray(times, float)
-        before = self.arrival[vertex_ids].copy()
-        np.minimum.at(self.arrival, vertex_ids, times)
-        self._changed[vertex_ids[self.arrival[vertex_ids] < before]] = True
+        kept = times if origins is None else np.broadcast_to(np.asarray(origins, float), times.shape)
+        self.seeds = tuple(np.concatenate([old, new]) for old, new in zip(self.seeds, (vertex_ids, times, kept)))
+        if self.growth is None:
+            before = self.arrival[vertex_ids].copy()
+            np.minimum.at(self.arrival, vertex_ids, times)
+            self._changed[vertex_ids[self.arrival[vertex_ids] < before]] = True
+            return
+        # A seed starts a fire of its own, small, its clock from ``origins`` (its own time when not given: an
+        # ignition's corners run on the ignition's clock).
+        origins = times if origins is None else np.broadcast_to(np.asarray(origins, float), times.shape)
+        real = self.growth.arrival(times, origins)
+        order = np.lexsort((real, vertex_ids))  # per vertex its soonest seed
+        first = np.r_[True, vertex_ids[order][1:] != vertex_ids[order][:-1]]
+        pick = order[first]
+        ids = vertex_ids[pick]
+        sooner = real[pick] < self.arrival[ids]
+        ids, pick = ids[sooner], pick[sooner]
+        self.base[ids], self.origin[ids], self.arrival[ids] = times[pick], origins[pick], real[pick]
+        self._changed[ids] = True
 
     def spread(self, max_iterations=100_000):
         """Relax the times until none falls (see the module docstring); returns ``arrival``."""
         active = np.flatnonzero(self._changed)
         self._changed[:] = False
+        rounds = 0  # per call: a resumed front must settle as the uninterrupted one does
         while active.size:
             self.iterations += 1
-            if self.iterations > max_iterations:
+            rounds += 1
+            if rounds > max_iterations:
                 raise SpreadError(f"{self.name}: the flame front did not settle in {max_iterations} rounds")
             rows = self.incidence.around(active)
-            ids, candidates = _corner_updates(self.metric, self.vertices, self.triangles, rows, self.arrival)
-            before = self.arrival.copy()
-            np.minimum.at(self.arrival, ids, candidates)
+            base = self.base
+            if self.growth is None:
+                ids, candidates = _corner_updates(self.metric, self.vertices, self.triangles, rows, base)
+            else:
+                ids, candidates, origins = _corner_updates(
+                    self.metric, self.vertices, self.triangles, rows, base, self.origin
+                )
+            before = base.copy()
+            np.minimum.at(base, ids, candidates)
+            if self.growth is not None:  # a vertex whose time fell takes the origin it came from
+                won = (candidates == base[ids]) & (candidates < before[ids])
+                self.origin[ids[won]] = origins[won]
             settled = np.where(np.isfinite(before), before, 0.0)
             settled -= _RELATIVE_TOLERANCE * np.abs(settled)
-            fell = (self.arrival < settled) | (np.isinf(before) & np.isfinite(self.arrival))
+            fell = (base < settled) | (np.isinf(before) & np.isfinite(base))
             active = np.flatnonzero(fell)
+        if self.growth is not None:
+            self.arrival[:] = self.growth.arrival(self.base, self.origin)
         return self.arrival
+
+    def state(self) -> dict:
+        """What a resumed front continues from: its times (and a growing front's base times and origins),
+        and its seeds."""
+        out = {"arrival": self.arrival.copy()}
+        if self.growth is not None:
+            out.update(base=self.base.copy(), origin=self.origin.copy())
+        out.update(seed_ids=self.seeds[0].copy(), seed_times=self.seeds[1].copy(), seed_origins=self.seeds[2].copy())
+        return out
+
+    def set_state(self, state: dict):
+        """Continue from ``state`` (``state()``'s, checked by the caller: one number per vertex, seeds of
+        this mesh's vertices)."""
+        if self.growth is None:
+            self.arrival[:] = state["arrival"]
+        else:
+            self.arrival[:], self.base[:], self.origin[:] = state["arrival"], state["base"], state["origin"]
+        self.seeds = (state["seed_ids"], state["seed_times"], state["seed_origins"])
+        self._changed[:] = False
 
 
 def _size(vertices):
@@ -354,6 +428,9 @@ class SurfaceBurn:
 
     arrival: np.ndarray
     burn_time: float
+    live: object = field(default=None, repr=False, compare=False)
+    """The ``live_spread.LiveSpread`` that may change these times as the simulation runs (flares, a deformed
+    surface; None: they stay as computed)."""
 
     def __post_init__(self):
         self.arrival = np.asarray(self.arrival, float)

@@ -32,9 +32,10 @@ from bpy.app.handlers import persistent
 
 from ..bake import state as bake_state
 from ..content import material
+from ..content.char import write_bake_char
 from ..scene.domains import is_fire_domain
 from ..scene.problems import FireProblem
-from ..scene.reader import SceneReader, structure_digest
+from ..scene.reader import SceneReader, frames_per_second, structure_digest
 from ..scene.units import SceneUnits
 from ..scene.words import iface
 from . import display, volume
@@ -120,6 +121,9 @@ def _build(reader: SceneReader, depsgraph, preview: DomainPreview):
     start)."""
     scene, settings = reader.scene, reader.settings
     sources = reader.new_sources(depsgraph)
+    if not settings.has_bake:  # a spreading fire's char before any bake (a bake writes its own)
+        first = settings.frame_range(scene)[0]
+        write_bake_char(reader.emitter_objects, sources, (first - 1) / frames_per_second(scene))
     preview.simulation = PreviewSimulation(
         reader.fire_settings(),
         sources,

@@ -20,6 +20,7 @@ grids the bake's frames hold.
 import bpy
 import numpy as np
 
+from .animation import fcurves_of
 from .digest import Digest
 from .domains import emitters_of, flow_objects_of
 from .force_fields import field_objects
@@ -77,24 +78,10 @@ _TRANSFORM = (
 )
 
 
-def _fcurves(id_data) -> list:
-    animation = getattr(id_data, "animation_data", None)
-    action = animation.action if animation is not None else None
-    if action is None:
-        return []
-    slot = getattr(animation, "action_slot", None)
-    if slot is not None and hasattr(action, "layers"):  # Blender 4.4+: slotted actions
-        from bpy_extras import anim_utils
-
-        bag = anim_utils.action_get_channelbag_for_slot(action, slot)
-        return list(bag.fcurves) if bag is not None else []
-    return list(getattr(action, "fcurves", ()))
-
-
 def _add_animation(digest: Digest, id_data) -> set:
     """The keyframes of ``id_data``'s action into ``digest``; the animated data paths."""
     animated = set()
-    for curve in sorted(_fcurves(id_data), key=lambda c: (c.data_path, c.array_index)):
+    for curve in sorted(fcurves_of(id_data), key=lambda c: (c.data_path, c.array_index)):
         points = curve.keyframe_points
         for name in ("co", "handle_left", "handle_right"):
             values = np.empty(len(points) * 2, np.float32)

@@ -27,6 +27,7 @@ from . import checks, engine_settings
 from .digest import Digest
 from .domains import domain_grid, emitters_of, flow_objects_of
 from .force_fields import field_objects, force_field
+from .ignition_times import ignition_lit_time
 from .inputs import StepInput
 from .jets import emitter_jet
 from .meshes import matrix_array
@@ -96,10 +97,15 @@ def structure_digest(scene, domain) -> bytes:
         digest.add("obstacle", obstacle_key(ob))
     for ob in ignition_objects(scene, domain):  # the flame front is computed when the sources are built
         i = ob.fire.ignition
-        digest.add("ignition", (ob.name, tuple(ob.matrix_world.translation), i.lit_time, i.radius))
+        try:  # when it lights over the bake's range, not Lit At now: scrubbing a keyframed one keeps the preview
+            lit = ignition_lit_time(ob, scene, settings, step_seconds(scene, settings.steps_per_frame))
+        except FireProblem as exc:
+            lit = str(exc)
+        digest.add("ignition", (ob.name, tuple(ob.matrix_world.translation), lit, i.radius))
     for ob in emitters_of(scene, domain):
         s = ob.fire.emitter.spread
         digest.add("spread", (s.use_spread, s.speed, s.upward_factor, s.burn_time, s.jump_distance))
+        digest.add("spread growth", (s.max_speedup, s.growth_length))
     return digest.digest()
 
 

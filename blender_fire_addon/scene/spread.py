@@ -5,10 +5,12 @@ points catch. Main thread only."""
 
 import numpy as np
 
-from ..core import FireSettingsError, SpreadError, SpreadSettings, SurfaceBurn, footprint, scale_factor
-from ..core.flame_jump import Ignition, SpreadingSurface, spread_fire
+from ..core import FireSettingsError, SpreadError, SpreadSettings, footprint, scale_factor
+from ..core.flame_jump import Ignition, SpreadingFire, SpreadingSurface
 from ..core.flow import air_velocity
+from ..core.live_spread import LiveSpread
 from ..core.noise import PerlinNoise
+from .ignition_times import ignition_lit_time
 from .meshes import evaluated_mesh
 from .problems import FireProblem
 from .vertex_maps import group_weights
@@ -30,7 +32,14 @@ def spreads(obj) -> bool:
 def _spread_settings(obj, metres: float, wind, up) -> SpreadSettings:
     s = obj.fire.emitter.spread
     try:
-        return SpreadSettings(s.speed * metres, upward_factor=s.upward_factor, up=up, wind=wind)
+        return SpreadSettings(
+            s.speed * metres,
+            upward_factor=s.upward_factor,
+            up=up,
+            wind=wind,
+            max_speedup=s.max_speedup,
+            growth_length=s.growth_length * metres,
+        )
     except FireSettingsError as exc:  # a SpreadError (a speed of 0) says what to do; a range names the value
         raise FireProblem(f'"{obj.name}": {exc}') from None
 
@@ -105,24 +114,27 @@ def apply_spread(reader, sources, depsgraph):
                 flame_height=flame_height,
             )
         surfaces.append((source, surface))
-    lights = [
-        Ignition(
-            ob.name,
-            tuple(units.points_to_metres(np.array([ob.matrix_world.translation]))[0]),
-            ob.fire.ignition.lit_time,
-            ob.fire.ignition.radius * units.metres * max(ob.matrix_world.to_scale()),
+    lights = []
+    for ob in ignitions:  # where it is as the bake starts; when: its Lit and Lit At over the bake's range
+        lit_time = ignition_lit_time(ob, reader.scene, reader.settings, reader.time_step)
+        if lit_time is None:
+            continue  # not lit before the bake's end
+        lights.append(
+            Ignition(
+                ob.name,
+                tuple(units.points_to_metres(np.array([ob.matrix_world.translation]))[0]),
+                lit_time,
+                ob.fire.ignition.radius * units.metres * max(ob.matrix_world.to_scale()),
+            )
         )
-        for ob in ignitions
-    ]
     obstacles = []
     for r in reader.obstacles:
         mesh = evaluated_mesh(r.obj, depsgraph, world=True)
         if len(mesh.triangles):
             obstacles.append((units.points_to_metres(mesh.vertices), mesh.triangles))
     try:
-        arrival = spread_fire([s for _, s in surfaces], lights, obstacles, up=up)
+        fire = SpreadingFire([s for _, s in surfaces], lights, obstacles, up=up)
     except SpreadError as exc:
         raise FireProblem(str(exc)) from None
-    for (source, surface), times in zip(surfaces, arrival):
-        if surface.spreads:
-            source.set_burn(SurfaceBurn(times, surface.burn_time))
+    # As it burns, flares light others and a deformed emitter's front is made again.
+    LiveSpread(fire, [source for source, _ in surfaces]).attach()

@@ -377,6 +377,20 @@ def test_a_threaded_bake_and_an_inline_bake_write_the_same_frames(sphere_domain,
     assert all(np.array_equal(a, b) for a, b in zip(inline, threaded))
 
 
+def test_a_bake_says_when_its_glimmers_meet_max_glimmers(empty_scene, cache_dir, capfd):
+    """A fire whose rates ask more glimmers than Max Glimmers leaves room for is thinner than asked: the bake's
+    report says so, and in how many frames (a fire within the cap says nothing)."""
+    sphere = add_sphere(radius=0.3)
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 6))
+    capfd.readouterr()
+    assert bake(domain) == {"FINISHED"}
+    assert "Max Glimmers" not in capfd.readouterr().out
+    domain.fire.domain.max_glimmers = 20
+    assert bake(domain) == {"FINISHED"}
+    out = capfd.readouterr().out
+    assert re.search(r"Warning: Fire baked: frames 1–6; .*the glimmers met Max Glimmers in \d of 6 frames", out), out
+
+
 def test_a_bake_says_when_the_flames_reach_the_side_of_the_box(empty_scene, cache_dir, capfd):
     """Quick Fire's box holds its flames; blown by a gale they leave it at +X, and the bake's report says where
     and how often (its frames are written all the same)."""

@@ -76,9 +76,9 @@ def test_a_keyframed_wind_bends_the_flames_from_its_keyframe_on(empty_scene, cac
 
 def _constant_keys(obj):
     """Constant interpolation on every keyframe of ``obj`` (Blender 4.4+ keeps them in slotted actions)."""
-    from blender_fire_addon.scene.bake_digest import _fcurves
+    from blender_fire_addon.scene.animation import fcurves_of
 
-    for curve in _fcurves(obj):
+    for curve in fcurves_of(obj):
         for point in curve.keyframe_points:
             point.interpolation = "CONSTANT"
 

@@ -182,10 +182,9 @@ def test_parts_of_the_spreading_preset_equal_one_bake(empty_scene, cache_dir, tm
         assert np.all(written[0][name] < char.NEVER)  # every plank catches
 
 
-def test_a_cycles_render_of_the_charred_surface_is_darker_where_it_burnt(empty_scene, cache_dir, tmp_path):
-    from tests.support.blender_scenes import render
-    from tools import fire_render
-
+def charred_board(cache_dir):
+    """A 1 m board lit at its left end, baked (which writes its char), alone in the render under a dim sun,
+    seen from above by an orthographic camera; the scene."""
     bpy.ops.mesh.primitive_grid_add(x_subdivisions=40, y_subdivisions=8, size=1.0, location=(0.0, 0.0, 0.0))
     board = bpy.context.active_object
     board.scale = (1.0, 0.25, 1.0)
@@ -206,12 +205,17 @@ def test_a_cycles_render_of_the_charred_surface_is_darker_where_it_burnt(empty_s
     camera.location = (0.0, 0.0, 2.0)
     scene.collection.objects.link(camera)
     scene.camera = camera
-    fire_render.use_cycles_on_cpu(scene, samples=8, width=64, height=32, adaptive_sampling=False)
-    scene.render.resolution_y = 16
+    return scene
+
+
+def assert_darker_where_it_burnt(scene, tmp_path):
+    """Rendered (the engine as set, 64 × 16 px): at 1 s the front has run 0.5 m from the left end, the left end
+    burnt out (black), the right end not reached (the front between them glows); at frame 1 both ends alike."""
+    from tests.support.blender_scenes import render
+
+    scene.render.resolution_x, scene.render.resolution_y = 64, 16
     scene.view_settings.view_transform = "Standard"
     scene.render.image_settings.file_format = "PNG"
-    # At 1 s the front has run 0.5 m from the left end: the left end burnt out (black), the right end not reached
-    # (the front between them glows).
     scene.frame_set(FPS)
     pixels = render(scene, tmp_path / "char.png").mean(axis=2)
     columns = pixels.shape[1]
@@ -221,6 +225,14 @@ def test_a_cycles_render_of_the_charred_surface_is_darker_where_it_burnt(empty_s
     pixels = render(scene, tmp_path / "before.png").mean(axis=2)
     left, right = pixels[:, 4 : columns // 4].mean(), pixels[:, 3 * columns // 4 : -4].mean()
     assert left == pytest.approx(right, rel=0.15)
+
+
+def test_a_cycles_render_of_the_charred_surface_is_darker_where_it_burnt(empty_scene, cache_dir, tmp_path):
+    from tools import fire_render
+
+    scene = charred_board(cache_dir)
+    fire_render.use_cycles_on_cpu(scene, samples=8, width=64, height=32, adaptive_sampling=False)
+    assert_darker_where_it_burnt(scene, tmp_path)
 
 
 def test_the_live_preview_shows_the_front_while_scrubbing(empty_scene, cache_dir):
@@ -249,17 +261,22 @@ def test_the_live_preview_shows_the_front_while_scrubbing(empty_scene, cache_dir
 def test_the_front_is_the_same_in_a_scene_modelled_in_centimetres(empty_scene, cache_dir):
     from blender_fire_addon.scene.reader import SceneReader
 
-    def front(unit):
+    def front(unit, speedup=1.0):
         bpy.ops.wm.read_factory_settings(use_empty=True)
         scene = bpy.context.scene
         scene.unit_settings.system, scene.unit_settings.scale_length = "METRIC", 1.0 / unit
         plate = vertical_plate(size=0.5 * unit, cuts=10)
         domain = quick_fire(plate, cache_dir=cache_dir, resolution=12, frames=(1, 2))
         spreading(plate, speed=0.1 * unit)  # 10 cm/s in either scene
+        plate.fire.emitter.spread.max_speedup = speedup
+        plate.fire.emitter.spread.growth_length = 0.05 * unit  # 5 cm in either scene
         add_ignition(domain, (0.0, 0.0, 0.0), radius=0.02 * unit)
         return SceneReader(scene, bpy.context.view_layer, domain).new_sources()[0].burn.arrival
 
     np.testing.assert_allclose(front(100.0), front(1.0), rtol=1e-5, atol=1e-6)
+    growing = front(100.0, speedup=3.0)
+    np.testing.assert_allclose(growing, front(1.0, speedup=3.0), rtol=1e-5, atol=1e-6)
+    assert np.all(growing <= front(1.0) + 1e-9) and growing.max() < 0.8 * front(1.0).max()  # it sped up
 
 
 def test_the_front_climbs_against_the_scenes_gravity(empty_scene, cache_dir):

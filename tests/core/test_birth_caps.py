@@ -48,6 +48,7 @@ def test_a_glimmer_rate_far_past_max_glimmers_draws_at_most_the_cap():
     assert len(sim.glimmers) == 100
     assert max(asked) <= MIN_CANDIDATE_ROUND  # not the 2·10⁵ the rate asks for
     assert peak < 8 * 2**20 and seconds < 5.0
+    assert sim.capped_births > 0  # what the bake's Max Glimmers warning counts
 
 
 def test_a_vortex_rate_far_past_the_vortex_cap_draws_at_most_the_cap():
@@ -110,3 +111,12 @@ def test_within_the_cap_the_sources_draw_as_they_always_did():
     np.testing.assert_array_equal(
         sim.glimmers.base[: len(sim.glimmers)], ref_sim.glimmers.base[: len(ref_sim.glimmers)]
     )
+
+
+def test_a_simulation_counts_the_births_the_cap_turns_away_and_none_under_it():
+    """``capped_births``, behind the bake's Max Glimmers warning: 0 while the rates fit under the cap, and growing
+    once they ask more than it leaves room for."""
+    _, sim = _live_per_source((300.0, 600.0), max_glimmers=10**6, steps=20)
+    assert sim.capped_births == 0
+    _, sim = _live_per_source((3000.0, 3000.0))
+    assert sim.capped_births > 0
