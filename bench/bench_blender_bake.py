@@ -104,6 +104,7 @@ def time_core(scene, domain, frames, folder):
 
 def _core_bake(mesh, e, fire, density, lights, grid, matrix, steps_per_frame, frames, folder):
     source = SurfaceSource(mesh.vertices, mesh.triangles, glimmer_rate=e.glimmer_rate)
+    source.fire_size_scales_rate = False  # the emitter's rate is this fire's, as in the extension's bake
     sim = Simulation(fire, [source])
     box = light_bounds(source.world_vertices(), fire, density, grid)
     for frame in range(1, frames + 1):

@@ -3,7 +3,9 @@ PropertyGroups only; their update callbacks live with what they update (``previe
 
 ``Object.fire.role`` says what an object is to the fire (a domain, an emitter or a flow primitive) and the
 matching sub-group holds its settings. Values an artist would animate are animatable, and the bake reads
-them at every step's time; values read once per bake (image maps, ignition times, resolution) are not.
+them at every step's time; values read once per bake (image maps, ignition times, resolution) are not. An
+Ignition Empty's Lit and Lit At are animatable too: their keyframes are read over the bake's range as it starts
+(``scene.ignition_times``).
 """
 
 import bpy
@@ -1434,6 +1436,28 @@ class FireSpreadSettings(bpy.types.PropertyGroup):
         description="How far to the side another emitter's flames reach this one to set it alight (above "
         "a burning point they reach as high as its flames). 0: it catches only from its ignitions",
     )
+    max_speedup: FloatProperty(
+        name="Max Speed-Up",
+        default=1.0,
+        min=1,
+        max=100,
+        soft_max=10,
+        options=READ_ONCE,
+        description="How many times faster the front may run as its flames grow: its speed rises with the "
+        "distance it has run (doubled after the Growth Length) up to this many times the Spread Speed. "
+        "1: it keeps its speed",
+    )
+    growth_length: FloatProperty(
+        name="Growth Length",
+        default=core.spread.DEFAULT_GROWTH_LENGTH,
+        min=1e-4,
+        max=1e3 * UNIT_ROOM,
+        soft_max=2,
+        unit="LENGTH",
+        options=READ_ONCE,
+        description="How far the front runs from where it caught before its speed has doubled (with Max "
+        "Speed-Up above 1): short, a fire that takes hold at once; long, one that creeps a while first",
+    )
     ignite_group: StringProperty(
         name="Ignite Group",
         default="",
@@ -1467,8 +1491,14 @@ class FireIgnitionSettings(bpy.types.PropertyGroup):
         soft_min=0,
         soft_max=30,
         unit="TIME_ABSOLUTE",
-        options=READ_ONCE,
-        description="When it lights the emitters it touches, in seconds from the bake's start",
+        description="When it lights the emitters it touches, in seconds from the bake's start (keyframable: "
+        "it lights at the first moment the bake's time has reached Lit At while Lit is on)",
+    )
+    use_lit: BoolProperty(
+        name="Lit",
+        default=True,
+        description="It lights the emitters it touches once the time reaches Lit At (keyframe it off, then on at "
+        "the frame the fire should start; off all through the bake: it never lights)",
     )
     radius: FloatProperty(
         name="Radius",
@@ -1500,9 +1530,10 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         min=0,
         max=1e12,
         soft_max=5000,
-        description="Glimmers born per second on each square metre of burning surface, for the reference fire "
-        "(a larger fire gets larger glimmers, and fewer per square metre). Animate it to grow or "
-        "starve the fire",
+        description="Glimmers born each second on each square metre of this emitter's burning surface, in this "
+        "fire as it is (times the domain's Flame Density). Quick Fire and Add › Fire set it for the fire's size; "
+        "it stays as set when the emitter is scaled (a larger fire has larger glimmers: Match Fire Size sets "
+        "the rate that keeps the look). Animate it to grow or starve the fire",
     )
     volume_glimmer_rate: FloatProperty(
         name="Glimmers per m³ and Second",
@@ -1510,7 +1541,8 @@ class FireEmitterSettings(bpy.types.PropertyGroup):
         min=0,
         max=1e12,
         soft_max=10000,
-        description="Glimmers born per second in each cubic metre inside the mesh, for the reference fire",
+        description="Glimmers born each second in each cubic metre inside the mesh, in this fire as it is "
+        "(times the domain's Flame Density)",
     )
 
     fuel_image: PointerProperty(

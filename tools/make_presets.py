@@ -3,7 +3,9 @@
 
 Each preset is the extension's default domain settings with the changes in ``RECIPES``, saved by the
 extension's own Add Preset operator (Blender's AddPresetBase), so a shipped preset has exactly the form
-and the completeness of one an artist saves.
+and the completeness of one an artist saves. The recipes are written with the paper's parameters; each is saved
+re-expressed through the artist controls (content/artist_presets: its Flame Height, Wildness, Temperature …
+over the default domain's, the remainder under Advanced), which give the engine the same settings.
 
     .venv/bin/python -m tools.make_presets      (from the repository root)
 """
@@ -250,7 +252,7 @@ def write_presets(folder):
     Add Preset operator saves there first."""
     import bpy
 
-    from blender_fire_addon.content import settings_presets
+    from blender_fire_addon.content import artist_presets, settings_presets
 
     folder = pathlib.Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -260,6 +262,9 @@ def write_presets(folder):
     # The shipped presets are unregistered meanwhile: Add Preset refuses a name that exists anywhere.
     bpy.utils.unregister_preset_path(settings_presets.EXTENSION_ROOT)
     written = []
+    default = bpy.data.objects.new("Preset Default", bpy.data.volumes.new("Preset Default"))
+    bpy.context.scene.collection.objects.link(default)
+    default.fire.role = "DOMAIN"  # what the artist controls say a preset differs from
     try:
         for stem, recipe in RECIPES.items():
             saved = user_folder / f"{stem}.py"
@@ -270,6 +275,7 @@ def write_presets(folder):
             bpy.context.scene.collection.objects.link(domain)
             domain.fire.role = "DOMAIN"
             apply_recipe(domain.fire.domain, recipe)
+            artist_presets.express_through_artist(domain.fire.domain, default.fire.domain, bpy.context.scene)
             with bpy.context.temp_override(object=domain, active_object=domain):
                 result = bpy.ops.fire.domain_preset_add(name=display_name(stem))
             bpy.data.objects.remove(domain)
@@ -280,6 +286,9 @@ def write_presets(folder):
             shutil.move(saved, target)
             written.append(target)
     finally:
+        volume = default.data
+        bpy.data.objects.remove(default)
+        bpy.data.volumes.remove(volume)
         bpy.utils.register_preset_path(settings_presets.EXTENSION_ROOT)
     return written
 

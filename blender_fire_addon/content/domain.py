@@ -5,6 +5,7 @@ then. A preset fire, a whole small set, makes them at once (``update_lights``)."
 
 import bpy
 
+from ..scene import emission_shown
 from ..scene.engine_settings import lights_per_frame
 from ..scene.paths import default_cache_directory
 from . import light_rig, material
@@ -12,7 +13,8 @@ from . import light_rig, material
 
 def new_domain(context, collection, name, location, scale, emitters):
     """A domain box centred at ``location`` with half-sizes ``scale`` (the Volume's local cube is [-1, 1]³),
-    linked into ``collection``; ``emitters`` (meshes) become its emitters."""
+    linked into ``collection``; ``emitters`` (meshes) become its emitters, each burning the default rate for the
+    fire's size (scene/emission_shown: the reference fire's look, at any size)."""
     volume = bpy.data.volumes.new(name)
     domain = bpy.data.objects.new(name, volume)
     collection.objects.link(domain)
@@ -24,6 +26,7 @@ def new_domain(context, collection, name, location, scale, emitters):
     for ob in emitters:
         ob.fire.role = "EMITTER"
         ob.fire.emitter.domain = domain
+    emission_shown.set_rates_for_size(context, domain, [(ob, None) for ob in emitters])
     return domain
 
 

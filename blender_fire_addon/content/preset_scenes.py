@@ -20,6 +20,7 @@ import bmesh
 import bpy
 from mathutils import Vector
 
+from ..scene import emission_shown
 from ..scene.units import SceneUnits
 from . import domain as domain_setup
 from . import flame_colour, material, settings_presets
@@ -68,8 +69,8 @@ class _Builder:
         self.emitters = []
 
     def mesh(self, name, fill, location=(0, 0, 0), rotation=(0, 0, 0), colour=None, emits=None, parent=None):
-        """A mesh object made by ``fill(bm)``; ``emits``: its glimmer rate (per m² and second, for the
-        preset's reference fire) if it burns."""
+        """A mesh object made by ``fill(bm)``; ``emits``: its glimmer rate if it burns (per m² and second, for the
+        preset's reference fire: ``domain`` sets this fire's)."""
         bm = bmesh.new()
         bm.loops.layers.uv.new("UVMap")
         fill(bm)
@@ -110,8 +111,8 @@ class _Builder:
         )
         settings_presets.load_preset(self.context, domain, settings_presets.shipped_preset_path(settings_preset))
         domain_setup.update_lights(self.context, domain, meshes)  # the preset sets the light table's size
-        for ob, rate in self.emitters:
-            ob.fire.emitter.glimmer_rate = rate
+        # The rates for the fire as built (its settings' reference fire scaled to it): as a bake finds its size.
+        emission_shown.set_rates_for_size(self.context, domain, self.emitters)
         return domain
 
     def flow(self, name, domain, kind, location, power, radius, rotation=(0, 0, 0), core_radius=None):

@@ -31,10 +31,15 @@ wood fire's plume): it needs no mapping, and a factor on a Quick Fire's 0 would 
 
 Values a factor would push out of their range are clamped to it (an attached share ≤ 1, an age along the chain
 ≤ 1, a speed multiplier ≥ 0); the others are checked by the settings' own validation as usual.
+
+The other way round, ``controls_for`` and ``paper_settings`` express a fire made with the paper's parameters (a
+shipped preset, tools/make_presets) through the controls: the factors that say how it differs from the default
+fire, and the paper-level remainder under *Advanced* with which the controls give the engine the same settings.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 
 from .density import DensitySettings
@@ -118,3 +123,98 @@ def emission_factor(controls: ArtistControls) -> float:
     """The factor on every emitter's glimmer rate: Flame Density, times Flicker Speed (which shortens the glimmers'
     lives by as much: the module's table)."""
     return controls.flame_density * controls.flicker_speed
+
+
+def _shown(value: float) -> float:
+    """A factor as an artist reads it: three significant digits."""
+    return float(f"{value:.3g}")
+
+
+def _ratio(value: float, default: float) -> float | None:
+    return value / default if value > 0 and default > 0 else None
+
+
+def _geometric_mean(ratios) -> float:
+    ratios = [r for r in ratios if r is not None]
+    return math.exp(sum(math.log(r) for r in ratios) / len(ratios)) if ratios else 1.0
+
+
+def controls_for(
+    settings: FireSettings, density: DensitySettings, default: FireSettings, default_density: DensitySettings
+) -> ArtistControls:
+    """The factors that say how ``settings`` and ``density`` (paper-level, the controls at 1) differ from the
+    default ones, each read from the paper's parameters it drives (the module's table), three digits:
+
+    * Flame Height: the chain step over the default's.
+    * Wildness: the geometric mean of the turbulence's amplitude, the vortices' strength (when there are any) and
+      the puffing's (when it puffs), each over the default's, where both are above 0.
+    * Temperature: the young gas's kelvins over the default's.
+    * Flicker Speed: the default's growth intervals over these (geometric mean of both ends).
+    * Flame Density: 1 / Flicker Speed (not rounded), so the emitters' births stay as they were (their rates
+      are their own).
+
+    Each is kept where ``paper_settings`` can carry the rest exactly: Wildness no lower than a speed range's half
+    width over its middle (its remainder's range would cross 0), Temperature no higher than 1 / the ageing along
+    the chain (its remainder's would pass 1); and within CONTROL_RANGE."""
+    low, high = 0.01, CONTROL_RANGE[1]
+    g, d = settings.glimmers, default.glimmers
+
+    def bounded(value, floor=low, ceiling=high):
+        return min(max(_shown(value), floor), ceiling)
+
+    height = bounded(g.chain_step / d.chain_step)
+    flicker = bounded(_geometric_mean(a / b for a, b in zip(d.length_interval, g.length_interval)))
+    wild_ratios = [_ratio(settings.field.noise_amplitude, default.field.noise_amplitude)]
+    if settings.vortices.rate > 0:
+        wild_ratios.append(_ratio(settings.vortices.strength, default.vortices.strength))
+    wild_ratios.append(_ratio(settings.puffing.strength, default.puffing.strength))
+    lo, hi = g.speed_multiplier
+    calmest = (hi - lo) / (hi + lo) if hi > 0 else 0.0  # half width over middle
+    # Three decimals, rounded up (past the float32 properties' rounding): the remainder's range stays ≥ 0.
+    calmest = math.ceil(calmest * 1000 - 1e-4) / 1000
+    wildness = bounded(_geometric_mean(wild_ratios), floor=max(low, calmest))
+    hottest = high if density.age_along_chain <= 0 else math.floor(1000 / density.age_along_chain + 1e-4) / 1000
+    young, default_young = density.temperature_range[1], default_density.temperature_range[1]
+    temperature = bounded(_ratio(young, default_young) or 1.0, ceiling=min(high, hottest))
+    return ArtistControls(
+        flame_height=height,
+        wildness=wildness,
+        flame_density=1.0 / flicker,
+        temperature=temperature,
+        flicker_speed=flicker,
+    )
+
+
+def _unspread(pair: tuple, factor: float) -> tuple:
+    """The (min, max) range that ``_spread`` by ``factor`` turns into ``pair`` (its min kept ≥ 0)."""
+    middle, half = (pair[0] + pair[1]) / 2, (pair[1] - pair[0]) / 2
+    return (max(0.0, middle - half / factor), middle + half / factor)
+
+
+def paper_settings(
+    settings: FireSettings, density: DensitySettings, controls: ArtistControls
+) -> tuple[FireSettings, DensitySettings]:
+    """The paper-level settings that ``controls`` turn into ``settings`` and ``density`` (``fire_settings``,
+    ``density_settings``: the inverse of both, exact within rounding for factors from ``controls_for``)."""
+    if controls.neutral:
+        return settings, density
+    g, f, v, p = settings.glimmers, settings.field, settings.vortices, settings.puffing
+    h, w, speed, t = controls.flame_height, controls.wildness, controls.flicker_speed, controls.temperature
+    paper = settings.replace(
+        glimmers={
+            "chain_step": g.chain_step / h,
+            "speed_multiplier": _unspread(g.speed_multiplier, w),
+            "attached_fraction": g.attached_fraction ** (1.0 / w),
+            "length_interval": tuple(x * speed for x in g.length_interval),
+        },
+        field={"noise_amplitude": f.noise_amplitude / w, "noise_rate": f.noise_rate / speed},
+        vortices={"strength": v.strength / w, "wander_rate": v.wander_rate / speed},
+        puffing={"strength": p.strength / w, "frequency": p.frequency / speed},
+    )
+    paper_density = replace(
+        density,
+        amplitude=density.amplitude / t,
+        age_along_chain=density.age_along_chain * t,
+        temperature_range=tuple(x / t for x in density.temperature_range),
+    )
+    return paper, paper_density

@@ -272,8 +272,10 @@ class FireSizeSettings:
     """The fuel's heat release per m² of its footprint, kW/m² (fire_size.heskestad_height; a pool fire or wood
     pile burns at 500–1000). Following the fuel, flame heights follow Heskestad's law across sizes with it:
     small fires are relatively taller, large ones relatively shorter. 0 (the default): flames in proportion to
-    the fire (Froude similarity alone). Not the default yet: at 500 the Quick Fire cube's flames (2 m, k = 2)
-    fell from 2.08 to 1.19 m above it, under the first-click yardstick (tests/blender/test_look.py)."""
+    the fire (Froude similarity alone). Not the default: no heat release meets the first-click yardstick
+    (tests/blender/test_look.py, flames 2 m above the 2 m Quick Fire cube). Heskestad gives a 2 m fire at most
+    1.74 times a 1 m fire's flames (0.78 of Froude's 2 at 500), the cube follows that from its base, and its
+    flames above its top fall from 2.08 to 1.19 m at 500 (at most about 1.6 m as Q grows without end)."""
 
     def __post_init__(self):
         check_choice("size mode", self.mode, SIZE_MODES)

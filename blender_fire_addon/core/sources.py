@@ -164,6 +164,10 @@ class _Ignition:
 
 class _EmitterBase:
     rate_dimension = 2  # a surface's rate is per m², a volume's per m³
+    fire_size_scales_rate = True
+    """RATE mode: True, the rate is the reference fire's, and a fire k times its size gets k^−(d+½) of it
+    (``expected_count``); False, the rate is this fire's own, born as set whatever the fire's size (the Blender
+    side's emitters: the rate an artist sets is what this fire gets)."""
 
     def __init__(
         self, glimmer_rate, glimmers_per_step, default_rate, propagation_time, ignition_time, burn_duration, name
@@ -200,8 +204,9 @@ class _EmitterBase:
 
     @property
     def glimmer_rate(self):
-        """Glimmers per second per m² of burning surface (per m³ of a volume), for the reference fire: a
-        number or a function of time. None in PER_STEP mode. Setting it switches to RATE mode."""
+        """Glimmers per second per m² of burning surface (per m³ of a volume), for the reference fire (this
+        fire's own when ``fire_size_scales_rate`` is False): a number or a function of time. None in PER_STEP
+        mode. Setting it switches to RATE mode."""
         return self._rate if self._emission_mode == "RATE" else None
 
     @glimmer_rate.setter
@@ -246,6 +251,7 @@ class _EmitterBase:
             "ignition_time": self.ignition.ignition_time,
             "burn_duration": self.ignition.burn_duration,
             "fuel_strength": self.ignition.fuel_strength,
+            "fire_size_scales_rate": self.fire_size_scales_rate,
         }
         content.update({f"state/{k}": v for k, v in self.state().items()})
         for name in ("fuel_map", "propagation_map"):
@@ -264,10 +270,12 @@ class _EmitterBase:
         """Mean births of a step of ``time_step`` seconds at ``time`` in RATE mode, before the fuel and
         ignition (``sample`` keeps a candidate with probability fuel × burning): rate · measure · time step
         · scale^−(d + ½), d = 2 for a surface, 3 for a volume (Froude similarity: the same number of glimmers,
-        k times larger, live √k times longer)."""
+        k times larger, live √k times longer); without the last factor when the rate is this fire's own
+        (``fire_size_scales_rate``)."""
         rate = self._rate(time) if callable(self._rate) else self._rate
         rate = check_number(f"{self.name} glimmer_rate({time:g})", rate, low=0, high=1e12)
-        return rate * self.measure() * time_step * float(scale) ** -(self.rate_dimension + 0.5)
+        count = rate * self.measure() * time_step
+        return count * float(scale) ** -(self.rate_dimension + 0.5) if self.fire_size_scales_rate else count
 
     def count_for_step(self, rng, time, time_step, scale=1.0) -> int:
         """Glimmers to try to emit this step (candidates: ``sample`` keeps the burning ones).

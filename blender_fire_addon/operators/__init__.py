@@ -17,6 +17,7 @@ from .free_bake import FIRE_OT_free_bake
 from .load_bake import FIRE_OT_load_bake
 from .new_map_texture import FIRE_OT_new_map_texture
 from .quick_fire import FIRE_OT_quick_fire
+from .rate_for_size import FIRE_OT_rate_for_size
 
 classes = (
     FIRE_OT_quick_fire,
@@ -32,6 +33,7 @@ classes = (
     FIRE_OT_edit_map_texture,
     FIRE_OT_domain_preset_add,
     FIRE_OT_flame_colour,
+    FIRE_OT_rate_for_size,
 )
 
 

@@ -646,7 +646,9 @@ class FIRE_PT_emitter(FirePhysicsPanel, bpy.types.Panel):
         e = context.object.fire.emitter
         layout.prop(e, "domain")
         layout.prop(e, "emission")
-        layout.prop(e, "volume_glimmer_rate" if e.emission == "VOLUME" else "glimmer_rate")
+        row = layout.row(align=True)
+        row.prop(e, "volume_glimmer_rate" if e.emission == "VOLUME" else "glimmer_rate")
+        row.operator("fire.rate_for_size", text="", icon="FILE_REFRESH")
         draw_emission_now(layout, context.scene, context.object)
         layout.prop(e, "fuel_strength")
         col = layout.column(align=True)
@@ -655,20 +657,24 @@ class FIRE_PT_emitter(FirePhysicsPanel, bpy.types.Panel):
 
 
 def draw_emission_now(layout, scene, emitter):
-    """What the emitter's rate, set for the reference fire, makes in this fire (scene.emission_shown)."""
+    """What the emitter's rate, this fire's own, makes with the domain's Flame Density and its Fuel Strength
+    (scene.emission_shown)."""
     now = emitter_now(scene, emitter)
     if now is None:
         return
-    total, rate, k = now
-    per = "m³" if emitter.fire.emitter.emission == "VOLUME" else "m²"
-    text = iface(
-        "In this fire ({k}× its reference): {rate} per {per} and second", k=f"{k:.3g}", rate=f"{rate:.4g}", per=per
-    )
+    total, rate = now
+    e = emitter.fire.emitter
+    volume = e.emission == "VOLUME"
     col = layout.column(align=True)
-    col.label(text=text, translate=False, icon="INFO")
+    if abs(rate - (e.volume_glimmer_rate if volume else e.glimmer_rate)) > 1e-6 * max(rate, 1.0):
+        per = "m³" if volume else "m²"
+        text = iface("With Flame Density and Fuel Strength: {rate} per {per} and second", rate=f"{rate:.4g}", per=per)
+        col.label(text=text, translate=False, icon="INFO")
     if total is not None:
         col.label(
-            text=iface("About {total} glimmers a second while it all burns", total=f"{total:.4g}"), translate=False
+            text=iface("About {total} glimmers a second while it all burns", total=f"{total:.4g}"),
+            translate=False,
+            icon="INFO",
         )
 
 
@@ -732,6 +738,10 @@ class FIRE_PT_emitter_spread(FirePhysicsPanel, bpy.types.Panel):
         layout.prop(s, "upward_factor")
         layout.prop(s, "burn_time")
         layout.prop(s, "jump_distance")
+        layout.prop(s, "max_speedup")
+        row = layout.row()
+        row.active = s.max_speedup > 1
+        row.prop(s, "growth_length")
         layout.prop_search(s, "ignite_group", context.object, "vertex_groups")
         if s.use_spread and not s.ignite_group and not ignition_objects(context.scene, e.domain):
             layout.label(text="Add › Fire › Fire Ignition lights it, or another emitter's flames", icon="INFO")
@@ -794,6 +804,7 @@ class FIRE_PT_ignition(FirePhysicsPanel, bpy.types.Panel):
         layout = self.settings_layout(context)
         i = context.object.fire.ignition
         layout.prop(i, "domain")
+        layout.prop(i, "use_lit")
         layout.prop(i, "lit_time")
         layout.prop(i, "radius")
 

@@ -143,6 +143,7 @@ def emitter_source(reading: EmitterReading, depsgraph, frame: int, units: SceneU
                 source.set_vertex_maps(*vertex_map_values(obj, depsgraph, reading.vertex_maps, reading.vertex_values))
         except FireSettingsError as exc:
             raise problem_from(exc, subject) from None
+    source.fire_size_scales_rate = False  # the emitter's rate is this fire's (its property says so)
     try:
         source.set_ignition(fuel_strength=e.fuel_strength)
         set_jet(source, emitter_jet(obj, units))

@@ -9,7 +9,6 @@ import pytest
 from blender_fire_addon.content import settings_presets
 from blender_fire_addon.scene.reader import SceneReader
 from tests.support.blender_scenes import add_sphere, frame_path, quick_fire, world_density
-from tests.support.panel_drawing import draw_each
 
 CONTROLS = ("flame_height", "wildness", "flame_density", "temperature", "flicker_speed")
 
@@ -89,36 +88,6 @@ def test_a_taller_flame_height_and_a_denser_fire_bake_as_they_say(domain, openvd
     print(f"flame height {height:.3f} → {taller:.3f} m; flame summed {total:.0f} → {denser:.0f}")
     assert taller > 1.2 * height
     assert denser > 1.3 * total
-
-
-def test_the_emitter_panel_counts_the_glimmers_of_this_fire_as_the_engine_makes_them(empty_scene, cache_dir):
-    """Its rate is set for the reference fire; the panel says what it makes in this one: a 2 m sphere's fire is
-    about twice its reference, so it burns 2^−2.5 as many glimmers per m², and the engine births that many."""
-    from blender_fire_addon.core import Simulation, footprint, scale_factor
-    from blender_fire_addon.scene.emission_shown import emitter_now
-
-    sphere = add_sphere(radius=1.0, subdivisions=3)
-    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=16, frames=(1, 4))
-    domain.fire.domain.artist.flame_density = 1.5
-    total, rate, k = emitter_now(bpy.context.scene, sphere)
-    reader = SceneReader(bpy.context.scene, bpy.context.view_layer, domain)
-    sources = reader.new_sources()
-    step = reader.read_step()
-    assert k == pytest.approx(scale_factor(step.settings.size, footprint(sources)), rel=1e-3)
-    assert rate == pytest.approx(1.5 * sphere.fire.emitter.glimmer_rate * k**-2.5, rel=1e-3)
-    for source, emission in zip(sources, step.emissions, strict=True):
-        source.glimmer_rate = emission
-    sim = Simulation(step.settings, sources)
-    born, steps = 0, 48
-    for _ in range(steps):
-        before = set(sim.frame().ident.tolist())
-        sim.step()
-        born += len(set(sim.frame().ident.tolist()) - before)
-    per_second = born / (steps * step.settings.time_step)
-    print(f"shown {total:.0f} glimmers a second, the engine's {per_second:.0f} (k {k:.3f})")
-    assert per_second == pytest.approx(total, rel=0.1)
-    drawn = " ".join(draw_each(sphere)["FIRE_PT_emitter"]["labels"])
-    assert "glimmers a second" in drawn and f"{k:.3g}×" in drawn
 
 
 FRAMES_MEASURED = tuple(range(12, 19))

@@ -1,5 +1,7 @@
 """Scaling a fire scales it: a preset fire's collection scaled by 10 or by 0.1 (its emitters, domain and flow
-primitives together) makes the same fire 10 or 0.1 times the size. Following the Fuel (every preset), the
+primitives together), its emitters' rates set for the new size (Rate for This Size: an emitter's rate is this
+fire's own, and stays as set when it is scaled), makes the same fire 10 or 0.1 times the size. Following the
+Fuel (every preset), the
 bake sizes the fire by its emitters' footprint (Froude similarity, ``core.fire_size``): flame height, width
 and glimmer thickness follow the scale, speeds and times its square root, so a fire 10 times larger develops
 √10 times slower and is compared at the same time in its own terms. The fire material and the lights' size
@@ -12,10 +14,12 @@ import numpy as np
 import pytest
 from mathutils import Matrix, Vector
 
+from blender_fire_addon.core import DEFAULT_GLIMMER_RATE
 from blender_fire_addon.scene import domains
 from blender_fire_addon.scene.reader import SceneReader
 from tests.support.blender_scenes import bake_frames, frame_path, render, world_density
 from tools import fire_render
+from tools.make_presets import CAMPFIRE_SIZE
 
 pytestmark = pytest.mark.slow  # three bakes of the campfire, the largest over 114 frames
 
@@ -57,6 +61,11 @@ def _campfire_scaled(factor, cache_dir, openvdb, tmp_path):
     assert bpy.ops.fire.add_preset_fire(preset="CAMPFIRE") == {"FINISHED"}
     domain = bpy.context.active_object
     _scale_collection(domain.users_collection[0], factor)
+    for emitter in domains.emitters_of(scene, domain):
+        assert emitter.fire.emitter.glimmer_rate == pytest.approx(DEFAULT_GLIMMER_RATE * CAMPFIRE_SIZE**-2.5, rel=5e-3)
+        bpy.context.view_layer.objects.active = emitter
+        assert bpy.ops.fire.rate_for_size() == {"FINISHED"}  # the Campfire's rate is the default's
+    bpy.context.view_layer.objects.active = domain
     frames = max(12, round(FRAMES_AT_SIZE * math.sqrt(factor)))  # the same time in the fire's own terms
     bake_frames(domain, cache_dir, frames, RESOLUTION, cache_grids={"DENSITY"})
     settings = domain.fire.domain

@@ -101,6 +101,8 @@ def test_a_geometry_nodes_point_cloud_emits(empty_scene, cache_dir, openvdb):
     cloud.fire.role = "EMITTER"
     cloud.fire.emitter.domain = domain
     cloud.fire.emitter.emission = "POINTS"
+    bpy.context.view_layer.objects.active = cloud
+    assert bpy.ops.fire.rate_for_size() == {"FINISHED"}  # its role set by hand: the default's rate for its size
     assert bake(domain) == {"FINISHED"}
     points, density = world_density(openvdb, frame_path(domain, 8), domain)
     assert density.sum() > 0

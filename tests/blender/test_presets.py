@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 
-from blender_fire_addon.content import preset_scenes, settings_presets
+from blender_fire_addon.content import artist_presets, preset_scenes, settings_presets
 from blender_fire_addon.panels.physics import FIRE_PT_domain
 from tests.support.blender_scenes import density_centroid, frame_path, render
 from tools import fire_render, make_presets
@@ -58,6 +58,8 @@ def test_a_shipped_preset_sets_every_setting_it_holds(empty_scene, stem):
         expected = value if isinstance(value, str) else pytest.approx(value, rel=1e-6)
         assert _value(settings, path) == expected, path
     for path, value in make_presets.RECIPES[stem].items():
+        if path in artist_presets.FIRE_PATHS or path in artist_presets.DENSITY_PATHS:
+            continue  # re-expressed through the artist controls (test_preset_artist_layer)
         assert _value(settings, "domain." + path) == pytest.approx(value, rel=1e-6), path
 
 

@@ -13,7 +13,7 @@ from mathutils import Matrix
 
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake.ember_points import read_embers
-from blender_fire_addon.scene import paths
+from blender_fire_addon.scene import domains, paths
 from blender_fire_addon.scene.units import SceneUnits
 from tools import make_presets
 
@@ -47,6 +47,10 @@ def _campfire(cache_dir, *, factor=1.0, metres_per_unit=1.0, flame_height_scale=
         settings.size.flame_height = (
             settings.size.reference_flame_height * make_presets.CAMPFIRE_SIZE * flame_height_scale
         )
+    for emitter in domains.emitters_of(scene, domain):  # its glimmers' rate for its new size, as the embers'
+        bpy.context.view_layer.objects.active = emitter
+        assert bpy.ops.fire.rate_for_size() == {"FINISHED"}  # the Campfire's rate is the default's
+    bpy.context.view_layer.objects.active = domain
     k = make_presets.CAMPFIRE_SIZE * factor * (flame_height_scale or 1.0)
     frames = round(FRAMES_AT_SIZE * math.sqrt(k / make_presets.CAMPFIRE_SIZE))
     settings.embers.rate *= RATE

@@ -1,4 +1,6 @@
-"""Small scene builders shared by the core tests."""
+"""Small scene builders shared by the core tests, and a comparison of settings."""
+
+from dataclasses import fields, is_dataclass
 
 import numpy as np
 
@@ -69,3 +71,15 @@ def chi_square_limit(dof: int, z: float = 3.72) -> float:
     is the normal quantile for p = 1e-4, so a seeded test that passes is not passing by luck)."""
     c = 2.0 / (9.0 * dof)
     return dof * (1.0 - c + z * c**0.5) ** 3
+
+
+def assert_same_settings(a, b, path="settings", rtol=1e-9, atol=1e-12):
+    """Every number of two settings dataclasses equal within ``rtol``/``atol`` (a property's float32 rounding,
+    say), everything else equal."""
+    if is_dataclass(a):
+        for f in fields(a):
+            assert_same_settings(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}", rtol, atol)
+    elif isinstance(a, (int, float, tuple)) and not isinstance(a, bool) and np.asarray(a).dtype.kind in "if":
+        assert np.allclose(a, b, rtol=rtol, atol=atol), f"{path}: {a} != {b}"
+    else:
+        assert a == b, path
