@@ -18,7 +18,9 @@ For each scene and resolution, two processes of their own:
 
 Prints: resolution, the estimate (``memory.frame_bytes`` of ``memory.touched_tiles``, as ``session`` computes
 it), the measured peak, their ratio, the tiles estimated and the tiles the frame really filled (8³ tiles the
-voxelizer made, and the leaves of the written flame grid). Memory does not depend on the machine's load;
+voxelizer made, and the leaves of the written flame grid), and for a smoking fire the peaks of its two phases
+(``core.memory``'s docstring: voxelizing the smoke, then the fire's slabs and grids; the process's peak is
+reset between them). Memory does not depend on the machine's load;
 wall times do (printed for information only).
 """
 
@@ -117,14 +119,15 @@ def estimate(record) -> dict:
     from blender_fire_addon.core import memory
 
     fire, grid = record["fire"], record["grid"]
-    tiles = memory.touched_tiles(grid, record["fire_box"], fire.max_glimmers, record["density"], memory.chain_length(fire))
+    chain = memory.chain_length(fire)
+    tiles = memory.touched_tiles(grid, record["fire_box"], fire.max_glimmers, record["density"], chain)
     return {
         "tiles": tiles,
         "bytes": memory.frame_bytes(grid, tiles, record["grids"], record["smoke_divisor"]),
     }
 
 
-def measure(path: str, keep_tiles: str | None = None) -> dict:
+def measure(path: str) -> dict:
     sys.path.insert(0, str(ROOT))
     from blender_fire_addon.bake import job, vdb_io
 
@@ -134,15 +137,29 @@ def measure(path: str, keep_tiles: str | None = None) -> dict:
     task = record["task"]
     folder = tempfile.mkdtemp(prefix="glimmer_memory_frame_")
     task.folder = folder
-    filled = {"tiles": 0}
+    filled = {"tiles": 0, "slab": 0}
     real_slabs = job.voxelize_slabs
 
     def voxelize_slabs(*args, **kwargs):  # counts the tiles the frame fills, slab by slab (no copy)
         for piece in real_slabs(*args, **kwargs):
             filled["tiles"] += piece.tile_count
+            filled["slab"] = max(filled["slab"], piece.tile_count)
             yield piece
 
     job.voxelize_slabs = voxelize_slabs
+    phases = {}
+    real_smoke = job.voxelize_smoke
+
+    def voxelize_smoke(*args, **kwargs):  # the smoke phase's peak, then the fire phase's from there on
+        smoke = real_smoke(*args, **kwargs)
+        phases["smoke"] = _status("VmHWM")
+        phases["smoke_tiles"] = smoke.tile_count
+        if reset:
+            with open("/proc/self/clear_refs", "w") as handle:
+                handle.write("5")
+        return smoke
+
+    job.voxelize_smoke = voxelize_smoke
     reset = True
     try:
         with open("/proc/self/clear_refs", "w") as handle:
@@ -156,6 +173,9 @@ def measure(path: str, keep_tiles: str | None = None) -> dict:
     peak = _status("VmHWM") if reset else None
     if peak is None:
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    elif "smoke" in phases:
+        phases["fire"] = peak
+        peak = max(peak, phases["smoke"])
     flame = openvdb.read(str(output.vdb_path), "flame")
     result = {
         "scene": record["scene"],
@@ -166,8 +186,12 @@ def measure(path: str, keep_tiles: str | None = None) -> dict:
         "before": before,
         "peak": peak,
         "peak_reset": reset,
+        "smoke_phase": phases.get("smoke"),
+        "fire_phase": phases.get("fire"),
         "seconds": seconds,
         "filled_tiles": filled["tiles"],
+        "largest_slab_tiles": filled["slab"],
+        "smoke_tiles": phases.get("smoke_tiles"),
         "flame_leaves": int(flame.leafCount()),
         "active_voxels": int(flame.activeVoxelCount()),
         "file_bytes": sum(os.path.getsize(p) for p in glob.glob(os.path.join(folder, "*"))),
@@ -179,6 +203,10 @@ def measure(path: str, keep_tiles: str | None = None) -> dict:
 
 
 # ---------------------------------------------------------------------------------------------- driver
+def gb(value):
+    return "-" if value is None else f"{value / 1e9:.2f} GB"
+
+
 def _run(args, timeout=3 * 3600) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, __file__, *args], capture_output=True, text=True, timeout=timeout)
 
@@ -189,7 +217,8 @@ def openvdb_path() -> str | None:
         [
             sys.executable,
             "-c",
-            "import bpy; bpy.utils.expose_bundled_modules(); import openvdb, os; print(os.path.dirname(openvdb.__file__))",
+            "import bpy; bpy.utils.expose_bundled_modules(); import openvdb, os; "
+            "print(os.path.dirname(openvdb.__file__))",
         ],
         capture_output=True,
         text=True,
@@ -238,7 +267,8 @@ def main():
     print(f"machine: {os.cpu_count()} cores; load average at the start {os.getloadavg()}", flush=True)
     print(
         f"{'scene':>8} {'res':>5} {'domain':>14} {'grids':>18} {'estimate':>9} {'peak':>8} {'ratio':>6} "
-        f"{'tiles est.':>10} {'tiles filled':>12} {'leaves':>8} {'baseline':>8} {'s':>6}",
+        f"{'tiles est.':>10} {'tiles filled':>12} {'leaves':>8} {'baseline':>8} {'smoke ph.':>9} {'fire ph.':>8} "
+        f"{'s':>6}",
         flush=True,
     )
     rows = []
@@ -251,7 +281,8 @@ def main():
                     f"{scene:>8} {resolution:>5} {'×'.join(map(str, r['shape'])):>14} "
                     f"{','.join(r['grids'] or ['all']):>18} {r['estimate_bytes'] / 1e9:7.2f} GB "
                     f"{r['peak'] / 1e9:5.2f} GB {r['estimate_bytes'] / r['peak']:5.2f}× {r['estimate_tiles']:>10,} "
-                    f"{r['filled_tiles']:>12,} {r['flame_leaves']:>8,} {r['before'] / 1e9:5.2f} GB {r['seconds']:6.1f}"
+                    f"{r['filled_tiles']:>12,} {r['flame_leaves']:>8,} {r['before'] / 1e9:5.2f} GB "
+                    f"{gb(r['smoke_phase']):>9} {gb(r['fire_phase']):>8} {r['seconds']:6.1f}"
                     + ("" if r["peak_reset"] else "  (peak: ru_maxrss)"),
                     flush=True,
                 )

@@ -1,14 +1,30 @@
 """How much memory one frame of a bake needs, estimated before the bake starts (no bpy).
 
-A frame is voxelized slab by slab (``density.voxelize_slabs``) and each slab goes straight into the frame's
-OpenVDB grids, so the frame's memory is those grids — 4 bytes per voxel of every 8³ tile the fire touches
-for each float grid the cache writes, 12 for the velocity vector, and the trees' nodes (float32 in memory,
-whatever the files' precision) — plus one slab's working arrays, which
-are bounded whatever the grid. What the fire touches is estimated, not the dense box: at most the tiles of
-the box the fire can reach from its emitters (``lights.light_bounds``: the emitters grown by a glimmer's
-reach and the tallest chain the mean field straightens), and at most the tiles the capped number of
-glimmers can cover; both inside the domain. Turbulence, vortices and flares carry some fire past that box,
-so the estimate is generous on the rest: every tile is counted whole, with its OpenVDB node overhead.
+A frame is made in two phases, one after the other, in one process (a worker of ``bake/pipeline.py``):
+
+* a smoking fire's smoke first (``smoke.voxelize_smoke``): its puffs are deposited and blurred on coarse grids,
+  a level of puff sizes at a time, read back a few planes at a time and summed on a dense float32 grid over the
+  box the smoke covers, on the smoke's coarser grid; only the tiles that hold smoke are kept. Smoke spreads past
+  the flames, so that box is counted as the whole domain (``SMOKE_VOXELIZE_BYTES`` per voxel of the smoke's
+  grid, and ``SMOKE_READ_BYTES``);
+* then the fire, slab by slab (``density.voxelize_slabs``), each slab going straight into the frame's OpenVDB
+  grids, so its memory is those grids — 4 bytes per voxel of every 8³ tile the fire touches for each float
+  grid the cache writes, 12 for the velocity vector, and the trees' nodes (float32 in memory, whatever the
+  files' precision) — plus one slab's working arrays, which are bounded whatever the grid, plus the smoke's
+  kept tiles.
+
+The frame's peak is the larger of the two phases, over what the worker holds before it starts (``FIXED_BYTES``).
+Measured with ``bench/bench_memory.py`` (the README's memory table): at resolution 1024 the Tempest's smoke
+phase was 3.4 GB when every level of puff sizes was read back whole and held until the sum, against 0.74 GB for
+its fire phase.
+
+What the fire touches is estimated, not the dense box: at most the tiles of the box the fire can reach from its
+emitters (``lights.light_bounds``: the emitters grown by a glimmer's reach and the tallest chain the mean field
+straightens), and at most the tiles the capped number of glimmers can cover; both inside the domain.
+Turbulence, vortices and flares carry some fire past that box, so the estimate is generous on the rest: every
+tile is counted whole, with its OpenVDB node overhead. A fire fills only part of that box (the Tempest about a
+third of it at 256 to 1024), so the fire phase is over-estimated by about that much: what a frame really fills
+is known only once it is made.
 
 Beside the frames, a bake holds its obstacles' distance fields (``obstacle_bytes``: a build's peak follows
 the mesh's triangles, the field's nodes and the (node, triangle) pairs it measures first) and, in Blender,
@@ -36,8 +52,20 @@ VDB_BYTES_PER_VOXEL = sum(GRID_VALUE_BYTES.values()) + VDB_NODE_BYTES_PER_VOXEL
 SLAB_BYTES_PER_VOXEL = 80
 """Bytes per voxel of one slab while it is made: six float32 sums (24 B), the finished tiles (24 B), and
 copies on the way into OpenVDB."""
-FIXED_BYTES = 300 * 2**20
-"""The rest of a frame's work: the glimmers, their (glimmer, brick) pairs, the state and light table."""
+FIXED_BYTES = 128 * 2**20
+"""What a frame's process holds before the frame's work: Python, numpy, OpenVDB and this package, and the frame's
+glimmers, state and light table (measured: 66–71 MB resident in a worker-like process holding a Tempest
+frame's task, ``bench/bench_memory.py``; the rest is room for bigger fires' glimmers)."""
+SMOKE_VOXELIZE_BYTES = 14
+"""Peak bytes of voxelizing a frame's smoke per voxel of the smoke's grid over the whole domain: the dense sum
+(4), its copy in tile order (4), the kept tiles (at most 4) and their mask (1). Measured with
+``bench/bench_memory.py`` on the Tempest's smoke (resolution divisor 2) by the process's peak over its resident
+size before, and with tracemalloc in ``tests/core/test_frame_memory_phases.py`` on smoke that fills the domain
+with puffs of every size: see the README's memory table."""
+SMOKE_READ_BYTES = 64 * 2**20
+"""Beside those, the smoke's read-back a few x-planes at a time (``smoke.READ_VOXELS`` voxels of float64
+temporaries, about 40 bytes each: 42 MB) and its levels' coarse grids (a few MB: their cells are at least a
+puff's σ)."""
 
 
 def touched_tiles(
@@ -116,21 +144,19 @@ def vdb_bytes_per_voxel(grids=None) -> int:
 def frame_bytes(grid: GridSpec, tiles: int, grids=None, smoke_divisor: int | None = None) -> int:
     """Peak bytes of one frame's work when the fire touches ``tiles`` tiles of ``grid`` and its files hold
     ``grids`` (None: every grid); a smoking fire's smoke grid (voxels ``smoke_divisor`` times the fire's) is
-    counted over the whole domain, as smoke spreads past the flames' tiles."""
+    counted over the whole domain, as smoke spreads past the flames' tiles: the larger of voxelizing the smoke
+    and of making the fire's grids beside the smoke's (module docstring), with what the process holds first."""
     inside = np.asarray(grid.inside_shape, np.int64)
     cross_section = int(-(-inside[1] // TILE) * -(-inside[2] // TILE))
     slab_tiles = min(tiles, max(1, SLAB_TILES // cross_section) * cross_section)
-    smoke = (
-        0
-        if smoke_divisor is None
-        else int(np.prod(inside)) // smoke_divisor**3 * (GRID_VALUE_BYTES["density"] + VDB_NODE_BYTES_PER_VOXEL)
-    )
-    return int(
+    smoke_voxels = 0 if smoke_divisor is None else int(np.prod(inside)) // smoke_divisor**3
+    smoke_phase = 0 if smoke_divisor is None else smoke_voxels * SMOKE_VOXELIZE_BYTES + SMOKE_READ_BYTES
+    fire_phase = (
         tiles * TILE_VOXELS * vdb_bytes_per_voxel(grids)
         + slab_tiles * TILE_VOXELS * SLAB_BYTES_PER_VOXEL
-        + smoke
-        + FIXED_BYTES
+        + smoke_voxels * (GRID_VALUE_BYTES["density"] + VDB_NODE_BYTES_PER_VOXEL)
     )
+    return int(max(smoke_phase, fire_phase) + FIXED_BYTES)
 
 
 def chain_length(fire) -> float:

@@ -250,6 +250,9 @@ def _read_on_lattice(values, origin, cell, axes):
 # tent of variance cell²/6, the binomial filter cell², so a puff comes out with σ² = (4/3)·cell².
 _CELL_PER_SIGMA = 1.0 / math.sqrt(4.0 / 3.0)
 _LEVELS_PER_OCTAVE = 2
+READ_VOXELS = 1 << 20
+"""Voxels of the smoke's grid a level is read back on at a time, whole x-planes (at least one): its float64
+temporaries, about 40 bytes a voxel, stay near 40 MB however big the grid (``core.memory.SMOKE_READ_BYTES``)."""
 
 
 def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | None = None) -> SmokeVolume:
@@ -269,6 +272,10 @@ def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | 
     dmax = dmin + n * h
     cells = np.maximum(sigmas * _CELL_PER_SIGMA, h)
     levels = np.floor(np.log2(cells / h) * _LEVELS_PER_OCTAVE + 0.5).astype(np.int64)
+    # Each level's box first (cheap), then the levels one at a time, each added to the sum as it is read back a
+    # few x-planes at a time (READ_VOXELS): the float64 read-back of a whole level (about 40 bytes a voxel) is
+    # never held, however many levels (core.memory.SMOKE_VOXELIZE_BYTES). The sum is the same, bit for bit:
+    # the same values added in the same order.
     parts = []
     for level in np.unique(levels):  # a handful of levels
         rows = np.flatnonzero(levels == level)
@@ -280,28 +287,34 @@ def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | 
             continue
         origin = lo
         shape = tuple(int(v) for v in np.maximum(np.ceil((hi - lo) / cell), 1))
-        coarse = _deposit(positions[rows], masses[rows], origin, cell, shape) / cell**3  # mass → density
-        for axis in range(3):
-            coarse = _blur(coarse, axis)
         # Read back on the grid's voxels inside the level's box (widened by the blur's reach).
         box_lo, box_hi = origin - 2 * cell, origin + (np.asarray(shape) + 2) * cell
         a = np.clip(np.floor((box_lo - dmin) / h).astype(np.int64), 0, n)
         b = np.clip(np.ceil((box_hi - dmin) / h).astype(np.int64), 0, n)
         if np.any(b <= a):
             continue
-        axes = [dmin[k] + (np.arange(a[k], b[k]) + 0.5) * h for k in range(3)]
-        parts.append((a, b, _read_on_lattice(np.pad(coarse, 2), origin - 2 * cell, cell, axes)))
+        parts.append((rows, cell, origin, shape, a, b))
     if not parts:
         return empty
-    tile_lo = np.min([p[0] for p in parts], axis=0) // TILE
-    tile_hi = -(-np.max([p[1] for p in parts], axis=0) // TILE)
+    tile_lo = np.min([p[4] for p in parts], axis=0) // TILE
+    tile_hi = -(-np.max([p[5] for p in parts], axis=0) // TILE)
     counts = tuple(int(v) for v in tile_hi - tile_lo)
     dense = np.zeros(tuple(c * TILE for c in counts), np.float32)
     start = tile_lo * TILE
-    for a, b, values in parts:
-        dense[
-            a[0] - start[0] : b[0] - start[0], a[1] - start[1] : b[1] - start[1], a[2] - start[2] : b[2] - start[2]
-        ] += values
+    for rows, cell, origin, shape, a, b in parts:
+        coarse = _deposit(positions[rows], masses[rows], origin, cell, shape) / cell**3  # mass → density
+        for axis in range(3):
+            coarse = _blur(coarse, axis)
+        coarse = np.pad(coarse, 2)
+        axes = [dmin[k] + (np.arange(a[k], b[k]) + 0.5) * h for k in range(3)]
+        planes = max(1, READ_VOXELS // (axes[1].size * axes[2].size))
+        for x in range(0, axes[0].size, planes):  # a voxel's value does not depend on the planes read with it
+            values = _read_on_lattice(coarse, origin - 2 * cell, cell, [axes[0][x : x + planes], axes[1], axes[2]])
+            i = a[0] + x - start[0]
+            dense[i : i + values.shape[0], a[1] - start[1] : b[1] - start[1], a[2] - start[2] : b[2] - start[2]] += (
+                values
+            )
+        del coarse
     tiles = dense.reshape(counts[0], TILE, counts[1], TILE, counts[2], TILE).transpose(0, 2, 4, 1, 3, 5)
     tiles = tiles.reshape(-1, TILE, TILE, TILE)
     keep = np.flatnonzero(tiles.max(axis=(1, 2, 3)) >= s.cutoff)
