@@ -49,9 +49,11 @@ VDB_NODE_BYTES_PER_VOXEL = 2
 512³ Tempest frame with all four grids, 24 B of them values)."""
 VDB_BYTES_PER_VOXEL = sum(GRID_VALUE_BYTES.values()) + VDB_NODE_BYTES_PER_VOXEL
 """Bytes per voxel of a touched tile when every grid is written."""
-SLAB_BYTES_PER_VOXEL = 80
-"""Bytes per voxel of one slab while it is made: six float32 sums (24 B), the finished tiles (24 B), and
-copies on the way into OpenVDB."""
+SLAB_BYTES_PER_VOXEL = 112
+"""Bytes per voxel of one slab while it is made: six float32 sums (24 B), the finished tiles (24 B), the
+(glimmer, brick) pairs, and copies on the way into OpenVDB. Measured with ``bench/bench_memory.py`` (the fire
+phase's peak less what the process held before, the smoke's kept tiles and the flame grid, over the largest
+slab's filled tiles): 85 and 111 bytes per voxel for the Tempest at 256 and 512 (it was 80)."""
 FIXED_BYTES = 128 * 2**20
 """What a frame's process holds before the frame's work: Python, numpy, OpenVDB and this package, and the frame's
 glimmers, state and light table (measured: 66–71 MB resident in a worker-like process holding a Tempest
