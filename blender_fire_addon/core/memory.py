@@ -15,16 +15,16 @@ A frame is made in two phases, one after the other, in one process (a worker of 
 
 The frame's peak is the larger of the two phases, over what the worker holds before it starts (``FIXED_BYTES``).
 Measured with ``bench/bench_memory.py`` (the README's memory table): at resolution 1024 the Tempest's smoke
-phase was 3.4 GB when every level of puff sizes was read back whole and held until the sum, against 0.74 GB for
-its fire phase.
+phase was 3.4 GB when every level of puff sizes was read back whole and held until the sum, and is 0.95 GB now,
+against 0.74 GB for its fire phase.
 
 What the fire touches is estimated, not the dense box: at most the tiles of the box the fire can reach from its
 emitters (``lights.light_bounds``: the emitters grown by a glimmer's reach and the tallest chain the mean field
 straightens), and at most the tiles the capped number of glimmers can cover; both inside the domain.
 Turbulence, vortices and flares carry some fire past that box, so the estimate is generous on the rest: every
-tile is counted whole, with its OpenVDB node overhead. A fire fills only part of that box (the Tempest about a
-third of it at 256 to 1024), so the fire phase is over-estimated by about that much: what a frame really fills
-is known only once it is made.
+tile is counted whole, with its OpenVDB node overhead. A fire fills only part of that box (the Tempest and the
+Quick Fire sphere 27–34 % of its tiles at 256 to 1024), so the fire phase is over-estimated by about that much
+(3–5 times the measured peak): what a frame really fills is known only once its glimmers are there.
 
 Beside the frames, a bake holds its obstacles' distance fields (``obstacle_bytes``: a build's peak follows
 the mesh's triangles, the field's nodes and the (node, triangle) pairs it measures first) and, in Blender,
@@ -62,8 +62,9 @@ SMOKE_VOXELIZE_BYTES = 14
 """Peak bytes of voxelizing a frame's smoke per voxel of the smoke's grid over the whole domain: the dense sum
 (4), its copy in tile order (4), the kept tiles (at most 4) and their mask (1). Measured with
 ``bench/bench_memory.py`` on the Tempest's smoke (resolution divisor 2) by the process's peak over its resident
-size before, and with tracemalloc in ``tests/core/test_frame_memory_phases.py`` on smoke that fills the domain
-with puffs of every size: see the README's memory table."""
+size before — (0.95 GB − 0.07 GB before − the read-back's 0.04 GB) / 96.5 million voxels, about 9 bytes, at
+resolution 1024 — and with tracemalloc in ``tests/core/test_frame_memory_phases.py`` on smoke that fills the
+domain with puffs of every size (about 7 bytes beside the read-back at 512)."""
 SMOKE_READ_BYTES = 64 * 2**20
 """Beside those, the smoke's read-back a few x-planes at a time (``smoke.READ_VOXELS`` voxels of float64
 temporaries, about 40 bytes each: 42 MB) and its levels' coarse grids (a few MB: their cells are at least a
