@@ -6,13 +6,16 @@
         └─ × "Fire Density" ÷ glimmer thickness × "Fire Sheet" = σ ─┬─ density (absorbs, neutral, no scatter)
                                                                      └─ × "Fire Brightness" ─ emission strength
 
-σ is stepped at the flame sheet's edge ("Fire Sheet", SHEET_EDGE): thin gas keeps only HALO of its glow and
-opacity, a faint transparent veil of dark red, and the flame proper starts abruptly there, as soot glows in
-a thin zone and stops (issue 23: a tongue's edge is sharp however soft the tongue). The step is a smoothstep
+σ is stepped at the flame sheet's edge ("Fire Sheet", SHEET_EDGE): thin gas keeps only HALO of its opacity
+and GLOW_HALO of its glow, a faint transparent veil of dark red, and the flame proper starts abruptly there,
+as soot glows in a thin zone and stops (issue 23: a tongue's edge is sharp however soft the tongue). The glow
+per unit of flame is strongest in that sheet and falls to RIM_CORE of it in the dense gas inside ("Sheet
+Rim", RIM), while the opacity does not: the fire is lit by luminous sheets round its tongues, folds show in
+the core where sheets overlap, and the core stays as translucent as before (the logs show through it). The step is a smoothstep
 of the grid's interpolated flame, so it is anti-aliased, not stair-stepped at the voxels; the detail inside
 each glimmer (core/flame_detail.py) folds that edge into licks and sheets.
 
-The gas emits σ · B · colour per metre and absorbs σ per metre, so a ray's radiance builds up as the flame
+The gas emits glow · B · colour per metre and absorbs σ per metre (glow = σ in the sheet), so a ray's radiance builds up as the flame
 thickens and levels off at B · colour where the flame is opaque (a thick flame glows like a surface at its
 temperature, as a black body does). That keeps the look the same however many glimmers overlap: dense,
 young gas reaches the ramp's pale yellow and stops there instead of burning out to white, thin edges stay
@@ -69,22 +72,32 @@ DOMAIN_TEMPERATURE_YOUNG = "fire.domain.density.temperature_young"
 # orange in the body, then a steep climb to the core's pale yellow, which AgX shows as yellow-white.
 COLOUR_STOPS = (
     (0.0, (0.02, 0.0007, 0.0, 1.0)),
-    (0.25, (0.06, 0.005, 0.0007, 1.0)),
-    (0.5, (0.135, 0.02, 0.0, 1.0)),
-    (0.72, (0.25, 0.07, 0.002, 1.0)),
-    (0.87, (0.5, 0.25, 0.02, 1.0)),
-    (1.0, (1.0, 0.64, 0.06, 1.0)),
+    (0.25, (0.07, 0.005, 0.0005, 1.0)),
+    (0.5, (0.16, 0.022, 0.0, 1.0)),
+    (0.72, (0.3, 0.075, 0.001, 1.0)),
+    (0.87, (0.55, 0.24, 0.01, 1.0)),
+    (1.0, (1.0, 0.58, 0.04, 1.0)),
 )
-FLAME_RANGE = (0.02, 0.6)
-"""Flame density where the ramp starts and where it reaches the core's colour."""
-BRIGHTNESS = 6.0
-"""Radiance of an opaque core (linear): under AgX a pale yellow, under Filmic a full yellow."""
+FLAME_RANGE = (0.02, 0.45)
+"""Flame density where the ramp starts and where it reaches the core's colour (issue 23: reached sooner than
+at 0.6, so a tongue's body is its bright colour right behind its edge instead of a wide orange glow)."""
+BRIGHTNESS = 5.1
+"""Radiance of an opaque flame sheet (linear; its glow over its opacity is GLOW_HALO … 1 … RIM_CORE of this):
+under AgX a pale yellow, under Filmic a full yellow."""
 OPACITY = 2.0
 """Optical depth per glimmer thickness of fully young gas (flame 1)."""
-SHEET_EDGE = (0.1, 0.2)
-"""Flame density over which a flame sheet's glow and opacity rise from HALO to full (a smoothstep)."""
-HALO = 0.5
-"""Share of the glow and opacity thin gas below SHEET_EDGE keeps: a faint, transparent dark-red veil."""
+SHEET_EDGE = (0.12, 0.2)
+"""Flame density over which a flame sheet's glow and opacity rise from their halo shares to full (a smoothstep)."""
+HALO = 0.15
+"""Share of the opacity thin gas below SHEET_EDGE keeps: a faint, transparent dark-red veil."""
+GLOW_HALO = 0.1
+"""Share of the glow thin gas below SHEET_EDGE keeps (less than its opacity's: the veil is dimmer than the sheet)."""
+RIM = (0.2, 0.5)
+"""Flame density over which the glow per unit of flame falls from the sheet's full glow to RIM_CORE of it (a
+smoothstep): the luminous zone is the flame sheet itself, just inside its edge, as soot glows in a thin zone."""
+RIM_CORE = 0.35
+"""Share of the sheet's glow per unit of flame that the dense gas inside keeps (its opacity stays full): the
+core is lit by the sheets it is folded of, brighter where they overlap, and stays translucent."""
 BLUE_COLOUR = (0.01, 0.03, 0.15, 1.0)
 """Emission colour of the thin young gas at a candle's base (relative, like the ramp's): a faint blue."""
 BLUE_IN_CORE = 0.6
@@ -193,8 +206,8 @@ def new_fire_material(name: str = MATERIAL_NAME):
 
     opacity = t.math(DENSITY_NODE, "MULTIPLY", flame.outputs["Fac"], OPACITY, 1, 0.8)
     per_unit = t.math("Per Unit", "DIVIDE", opacity.outputs["Value"], thickness.outputs["Value"], 2, 1.0)
-    sigma = _flame_sheet(t, flame.outputs["Fac"], per_unit.outputs["Value"])
-    brightness = t.math(BRIGHTNESS_NODE, "MULTIPLY", sigma.outputs["Value"], BRIGHTNESS, 3, 0.8)
+    sigma, glow = _flame_sheet(t, flame.outputs["Fac"], per_unit.outputs["Value"])
+    brightness = t.math(BRIGHTNESS_NODE, "MULTIPLY", glow.outputs["Value"], BRIGHTNESS, 3, 0.8)
 
     volume = t.node("ShaderNodeVolumePrincipled", VOLUME_NODE, 5.4, 0)
     volume.inputs["Density Attribute"].default_value = ""  # density comes from σ instead
@@ -226,15 +239,27 @@ def new_fire_material(name: str = MATERIAL_NAME):
 
 
 def _flame_sheet(t, flame, sigma):
-    """σ × the flame sheet's step: thin gas below SHEET_EDGE keeps HALO of its glow and opacity (a faint,
-    transparent dark-red veil), gas above it all of them, with a smoothstep between (anti-aliased: the grid's
-    interpolated flame crosses it inside a voxel, so the edge is sharp but not stair-stepped)."""
+    """(opacity σ, glow) from σ and the flame sheet's step: thin gas below SHEET_EDGE keeps HALO of its opacity
+    and GLOW_HALO of its glow (a faint, transparent dark-red veil), gas above it all of them, with a smoothstep
+    between (anti-aliased: the grid's interpolated flame crosses it inside a voxel, so the edge is sharp but
+    not stair-stepped). The glow is brightest in the sheet just inside that edge and falls to RIM_CORE of it
+    per unit of flame in the dense gas (RIM, a smoothstep): a luminous sheet round each tongue, so its edge
+    is bright right where it starts while its opacity, and so how much of the logs it hides, stays σ's."""
     sheet = t.node("ShaderNodeMapRange", SHEET_NODE, 1.6, 1.6, clamp=True, interpolation_type="SMOOTHSTEP")
     sheet.inputs["From Min"].default_value, sheet.inputs["From Max"].default_value = SHEET_EDGE
     t.links.new(flame, sheet.inputs["Value"])
     share = t.math("Sheet Share", "MULTIPLY_ADD", sheet.outputs["Result"], 1.0 - HALO, 2.4, 1.6)
     share.inputs[2].default_value = HALO
-    return t.math("Sheet Sigma", "MULTIPLY", sigma, share.outputs["Value"], 2.8, 1.0)
+    opacity = t.math("Sheet Sigma", "MULTIPLY", sigma, share.outputs["Value"], 2.8, 1.0)
+    glow_share = t.math("Glow Share", "MULTIPLY_ADD", sheet.outputs["Result"], 1.0 - GLOW_HALO, 2.4, 2.0)
+    glow_share.inputs[2].default_value = GLOW_HALO
+    rim = t.node("ShaderNodeMapRange", "Sheet Rim", 1.6, 2.4, clamp=True, interpolation_type="SMOOTHSTEP")
+    rim.inputs["From Min"].default_value, rim.inputs["From Max"].default_value = RIM
+    rim.inputs["To Min"].default_value, rim.inputs["To Max"].default_value = 1.0, RIM_CORE
+    t.links.new(flame, rim.inputs["Value"])
+    rim_share = t.math("Rim Share", "MULTIPLY", glow_share.outputs["Value"], rim.outputs["Result"], 2.4, 2.4)
+    glow = t.math("Sheet Glow", "MULTIPLY", sigma, rim_share.outputs["Value"], 2.8, 2.0)
+    return opacity, glow
 
 
 def set_up_domain(domain_obj):
