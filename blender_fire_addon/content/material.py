@@ -11,12 +11,12 @@ and GLOW_HALO of its glow, a faint transparent veil of dark red, and the flame p
 as soot glows in a thin zone and stops (issue 23: a tongue's edge is sharp however soft the tongue). The glow
 per unit of flame is strongest in that sheet and falls to RIM_CORE of it in the dense gas inside ("Sheet
 Rim", RIM), while the opacity does not: the fire is lit by luminous sheets round its tongues, folds show in
-the core where sheets overlap, and the core stays as translucent as before (the logs show through it). The step is a smoothstep
-of the grid's interpolated flame, so it is anti-aliased, not stair-stepped at the voxels; the detail inside
-each glimmer (core/flame_detail.py) folds that edge into licks and sheets.
+the core where sheets overlap, and the core stays as translucent as before (the logs show through it). The
+step is a smoothstep of the grid's interpolated flame, so it is anti-aliased, not stair-stepped at the voxels;
+the detail inside each glimmer (core/flame_detail.py) folds that edge into licks and sheets.
 
-The gas emits glow · B · colour per metre and absorbs σ per metre (glow = σ in the sheet), so a ray's radiance builds up as the flame
-thickens and levels off at B · colour where the flame is opaque (a thick flame glows like a surface at its
+The gas emits glow · B · colour per metre and absorbs σ per metre (glow = σ in the sheet), so a ray's
+radiance builds up as the flame thickens and levels off at about B · colour where the flame is opaque (a thick flame glows like a surface at its
 temperature, as a black body does). That keeps the look the same however many glimmers overlap: dense,
 young gas reaches the ramp's pale yellow and stops there instead of burning out to white, thin edges stay
 dim and red, old gas (little ``flame``) fades to transparent tips.
