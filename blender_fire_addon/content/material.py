@@ -16,10 +16,10 @@ step is a smoothstep of the grid's interpolated flame, so it is anti-aliased, no
 the detail inside each glimmer (core/flame_detail.py) folds that edge into licks and sheets.
 
 The gas emits glow · B · colour per metre and absorbs σ per metre (glow = σ in the sheet), so a ray's
-radiance builds up as the flame thickens and levels off at about B · colour where the flame is opaque (a thick flame glows like a surface at its
-temperature, as a black body does). That keeps the look the same however many glimmers overlap: dense,
-young gas reaches the ramp's pale yellow and stops there instead of burning out to white, thin edges stay
-dim and red, old gas (little ``flame``) fades to transparent tips.
+radiance builds up as the flame thickens and levels off at about B · colour where the flame is opaque
+(a thick flame glows like a surface at its temperature, as a black body does). That keeps the look the same
+however many glimmers overlap: dense, young gas reaches the ramp's pale yellow and stops there instead of
+burning out to white, thin edges stay dim and red, old gas (little ``flame``) fades to transparent tips.
 
 σ is Density × flame / thickness, the thickness the glimmers have: the domain's (``fire.domain.density.thickness``,
 through an Object attribute) times the size of the baked fire over the reference fire's
