@@ -75,12 +75,13 @@ COLOUR_STOPS = (
     (0.25, (0.07, 0.005, 0.0005, 1.0)),
     (0.5, (0.16, 0.022, 0.0, 1.0)),
     (0.72, (0.3, 0.075, 0.001, 1.0)),
-    (0.87, (0.55, 0.24, 0.01, 1.0)),
-    (1.0, (1.0, 0.58, 0.04, 1.0)),
+    (0.87, (0.55, 0.19, 0.003, 1.0)),
+    (1.0, (1.0, 0.52, 0.012, 1.0)),
 )
-FLAME_RANGE = (0.02, 0.45)
+FLAME_RANGE = (0.02, 0.47)
 """Flame density where the ramp starts and where it reaches the core's colour (issue 23: reached sooner than
-at 0.6, so a tongue's body is its bright colour right behind its edge instead of a wide orange glow)."""
+at 0.6, so a tongue's body is its bright colour right behind its edge instead of a wide orange glow; sooner
+still washes the small pictures out)."""
 BRIGHTNESS = 5.1
 """Radiance of an opaque flame sheet (linear; its glow over its opacity is GLOW_HALO … 1 … RIM_CORE of this):
 under AgX a pale yellow, under Filmic a full yellow."""

@@ -44,7 +44,13 @@ def test_the_flames_have_crisp_edges_and_tongues_in_a_hero_framing(empty_scene, 
     # 0.28/0.49 (median 0.31; with Detail 0, 0.32: the climb to the row's peak counts every dimmer side tongue
     # as a soft edge, hero_look.edge_rise), the Torch median 0.17 (4.5: 0.17, one dim lick's edge 0.55). So
     # only a much softer fire fails the median; the tongues below are what Detail buys (1 with Detail 0).
-    assert np.median(climbs) <= 0.34, f"{key}: soft edges {report['edges']}"
+    # With the luminous flame sheet (content/material.py: GLOW_HALO, RIM, the ramp's core colour at flame 0.47),
+    # measured the same way on the same bakes (5.2): the Campfire 0.14/0.15, 0.13/0.31, 0.29/0.41 (median 0.22,
+    # max 0.41; 0.31 and 0.50 before), the Torch median 0.15 (0.17 before; one dim lick's edge still 0.66).
+    # The limits leave room for render noise and the other Blender, and fail the softer material of before.
+    assert np.median(climbs) <= 0.26, f"{key}: soft edges {report['edges']}"
+    if key == "CAMPFIRE":
+        assert max(climbs) <= 0.46, f"{key}: a soft edge {report['edges']}"
     if key == "CAMPFIRE":
         assert len(report["tongues"]) >= 3, f"{key}: tongues at columns {report['tongues']}"
 
