@@ -91,8 +91,9 @@ SHEET_EDGE = (0.12, 0.2)
 """Flame density over which a flame sheet's glow and opacity rise from their halo shares to full (a smoothstep)."""
 HALO = 0.15
 """Share of the opacity thin gas below SHEET_EDGE keeps: a faint, transparent dark-red veil."""
-GLOW_HALO = 0.1
-"""Share of the glow thin gas below SHEET_EDGE keeps (less than its opacity's: the veil is dimmer than the sheet)."""
+GLOW_HALO = 0.2
+"""Share of the glow thin gas below SHEET_EDGE keeps: the veil is much dimmer than the sheet (0.1 leaves the
+floor right round the Planks looking salmon-lit in the look test, as the veil no longer covers it)."""
 RIM = (0.2, 0.5)
 """Flame density over which the glow per unit of flame falls from the sheet's full glow to RIM_CORE of it (a
 smoothstep): the luminous zone is the flame sheet itself, just inside its edge, as soot glows in a thin zone."""
