@@ -82,7 +82,7 @@ FLAME_RANGE = (0.02, 0.47)
 """Flame density where the ramp starts and where it reaches the core's colour (issue 23: reached sooner than
 at 0.6, so a tongue's body is its bright colour right behind its edge instead of a wide orange glow; sooner
 still washes the small pictures out)."""
-BRIGHTNESS = 6.0
+BRIGHTNESS = 5.1
 """Radiance of an opaque flame sheet (linear; its glow over its opacity is GLOW_HALO … 1 … RIM_CORE of this):
 under AgX a pale yellow, under Filmic a full yellow."""
 OPACITY = 2.0
@@ -97,7 +97,7 @@ floor right round the Planks looking salmon-lit in the look test, as the veil no
 RIM = (0.2, 0.5)
 """Flame density over which the glow per unit of flame falls from the sheet's full glow to RIM_CORE of it (a
 smoothstep): the luminous zone is the flame sheet itself, just inside its edge, as soot glows in a thin zone."""
-RIM_CORE = 0.5
+RIM_CORE = 0.35
 """Share of the sheet's glow per unit of flame that the dense gas inside keeps (its opacity stays full): the
 core is lit by the sheets it is folded of, brighter where they overlap, and stays translucent."""
 BLUE_COLOUR = (0.01, 0.03, 0.15, 1.0)

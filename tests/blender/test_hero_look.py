@@ -47,8 +47,6 @@ def test_the_flames_have_crisp_edges_and_tongues_in_a_hero_framing(empty_scene, 
     # With the luminous flame sheet (content/material.py: GLOW_HALO, RIM, the ramp's core colour at flame 0.47),
     # measured the same way on the same bakes (5.2): the Campfire 0.14/0.15, 0.13/0.31, 0.29/0.41 (median 0.22,
     # max 0.41; 0.31 and 0.50 before), the Torch median 0.15 (0.17 before; one dim lick's edge still 0.66).
-    # With the sheet's core glow at 0.5 and Brightness 6 (as main's), at 1280 × 720: the Campfire median 0.22,
-    # max 0.41, the Torch median 0.17.
     # The limits leave room for render noise and the other Blender, and fail the softer material of before.
     assert np.median(climbs) <= 0.26, f"{key}: soft edges {report['edges']}"
     if key == "CAMPFIRE":
