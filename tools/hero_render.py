@@ -174,6 +174,10 @@ def main():
                     args.preset, pathlib.Path(scratch) / str(resolution), frames=args.frames, resolution=resolution
                 )
                 resolution = domain.fire.domain.resolution
+                if not args.readme:  # sparks are no flame: out of the measured picture, as in test_hero_look
+                    for ob in bpy.context.scene.objects:
+                        if ob.name.endswith("Embers"):
+                            ob.hide_render = True
                 path = args.out / f"{args.preset.lower()}_r{resolution}_{args.frames:04d}.png"
                 if args.readme:
                     path = README_IMAGES / f"{args.preset.lower()}_hero.png"
