@@ -50,27 +50,14 @@ def capture(scene: str, resolution: int, frame: int, path: str):
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
     os.environ["GLIMMER_FIRE_WORKERS"] = "1"
     import bpy
+    from bench_scenes import staged_domain
 
-    import blender_fire_addon
     from blender_fire_addon.bake import session as bake_session
     from blender_fire_addon.bake.session import BakeSession
     from blender_fire_addon.scene import checks
 
-    blender_fire_addon.register()
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    if scene == "quick":
-        bpy.context.scene.frame_start, bpy.context.scene.frame_end = 1, frame
-        bpy.ops.mesh.primitive_ico_sphere_add(radius=0.5)
-        bpy.ops.fire.quick_fire()
-    else:
-        bpy.ops.fire.add_preset_fire(preset=scene.upper())
-    domain = next(o for o in bpy.context.scene.objects if o.fire.role == "DOMAIN")
-    settings = domain.fire.domain
-    settings.resolution = resolution
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, frame
     folder = tempfile.mkdtemp(prefix="glimmer_memory_capture_")
-    settings.cache_directory = folder
+    domain = staged_domain(scene, resolution, frame, folder)
 
     record = {"scene": scene, "resolution": resolution, "frame": frame}
     real_tiles, real_check, real_bounds = bake_session.fire_tiles, checks.check_memory, bake_session.light_bounds

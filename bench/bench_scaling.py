@@ -54,25 +54,14 @@ def one_bake(
     if workers:  # 0: as the bake chooses (one per core, one for a small fire)
         os.environ["GLIMMER_FIRE_WORKERS"] = str(workers)
     import bpy
+    from bench_scenes import staged_domain
 
     import blender_fire_addon
     from blender_fire_addon.bake import vdb_io
     from blender_fire_addon.bake.session import BakeSession
 
-    blender_fire_addon.register()
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    if scene == "quick":
-        bpy.context.scene.frame_start, bpy.context.scene.frame_end = 1, last
-        bpy.ops.mesh.primitive_ico_sphere_add(radius=0.5)
-        bpy.ops.fire.quick_fire()
-    else:
-        bpy.ops.fire.add_preset_fire(preset=scene.upper())
-    domain = next(o for o in bpy.context.scene.objects if o.fire.role == "DOMAIN")
+    domain = staged_domain(scene, resolution, last, folder)
     settings = domain.fire.domain
-    settings.resolution = resolution
-    settings.use_scene_frame_range = False
-    settings.frame_start, settings.frame_end = 1, last
-    settings.cache_directory = folder
     if smoke is not None:
         settings.smoke.amount = smoke
     frames = []
