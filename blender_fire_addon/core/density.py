@@ -100,9 +100,11 @@ class DensitySettings:
     (flicker and jump between voxel centres). With f = voxel_filter · voxel size and x = (σ·w)², a
     glimmer's spread becomes √(x + f⁴ / (x + f²)): f for a glimmer of no width, (σ·w) widened by under 1 %
     once it is 3 f wide (a smooth max of σ·w and f, so only glimmers thinner than the grid are smoothed
-    and a tongue keeps its taper). Its amplitude is scaled by x / spread², which keeps the density summed
-    across the chain: a coarse grid shows a softer version of the same fire, with the same light. 0
-    switches it off."""
+    and a tongue keeps its taper). The glimmer's whole amplitude is scaled by one factor, the mean of x over
+    the mean of spread² along its chain (``filtered_share``), which keeps the density it makes in all: a
+    coarse grid shows a softer version of the same fire, with the same light, and as tall, since its thin
+    tips keep the peak of the rest of the glimmer (scaled point by point, by x / spread², they fell under
+    the visible density and the top dropped with the grid). 0 switches it off."""
     detail: float = 0.0
     """Strength of the detail below a glimmer's width (core/flame_detail.py): wrinkles and sheets carried in
     each glimmer's own frame, as many octaves as the grid resolves, so a finer grid shows finer flames. 0
@@ -143,6 +145,54 @@ def filtered_spread2(spread2, filter2):
     return spread2 + filter2 * filter2 / (spread2 + filter2)
 
 
+PEAK_KEPT_BELOW = 1.5
+"""A glimmer whose σ (its widest, before the width profile) is at most this many filters f (DensitySettings.
+voxel_filter: f is half a voxel by default) keeps its peak all along its chain on the grid (``peak_kept``)."""
+PEAK_KEPT_UNTIL = 3.0
+"""… and from this many filters on, the prefilter scales it point by point (x / S) as it did before issue 27:
+such a glimmer is smoothed only at its tip, which stays above the visible density anyway."""
+
+
+def peak_kept(sigma_m, filter_m: float):
+    """μ ∈ [0, 1] per glimmer of σ ``sigma_m`` (metres) under a prefilter of ``filter_m`` metres: how much of
+    its peak it keeps where the prefilter widens it. On the grid its density at width w is A · share · (x + μ
+    r) / S · exp(−r²/2S), x = σ²w², r = f⁴/(x + f²), S = x + r (``filtered_share``): μ = 0 scales it point by
+    point, x / S, which keeps the density across the chain but leaves a glimmer thinner than the grid with
+    thin tips under the visible density, so the visible top fell with the Resolution (issue 27: 0.79 of its
+    128-voxel height at 32); μ = 1 keeps the same peak to its tip and scales the whole glimmer instead. 1 up
+    to PEAK_KEPT_BELOW filters, 0 from PEAK_KEPT_UNTIL, smooth between; 0 with the filter off."""
+    sigma_m = np.asarray(sigma_m, np.float64)
+    if filter_m <= 0:
+        return np.zeros_like(sigma_m)
+    t = np.clip((PEAK_KEPT_UNTIL - sigma_m / filter_m) / (PEAK_KEPT_UNTIL - PEAK_KEPT_BELOW), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def filtered_share(sigma2, filter2, narrow_width: float, profiled, kept=0.0):
+    """The share of its amplitude a glimmer of squared σ ``sigma2`` keeps under the prefilter f² =
+    ``filter2`` (DensitySettings.voxel_filter) with ``kept`` μ of its peak (``peak_kept``): ∫ x ds / ∫ (x +
+    μ r) ds along its chain, x = σ²w², r = f⁴/(x + f²), so that its density summed over the whole glimmer,
+    A · share · 2π ∫ (x + μ r) ds, is the unfiltered 2π A ∫ x ds (at μ = 0 the share is 1 and x / S keeps
+    it point by point). ``profiled`` (G,) bool: the glimmer has the width profile (a chain; a point glimmer
+    has w = 1). Along a chain w runs linearly over [1 − q, 1], q = 1 − narrow_width (once, or down and back
+    for a detached one), so the means over s are means over w, in closed form: ∫ f⁴ / (σ²w² + f²) dw =
+    (f³/σ) atan(σw/f). 1 where the filter is off."""
+    sigma2 = np.asarray(sigma2, np.float64)
+    if filter2 <= 0:
+        return np.ones_like(sigma2)
+    kept = np.asarray(kept, np.float64)
+    q = 1.0 - narrow_width
+    f = math.sqrt(filter2)
+    sigma = np.sqrt(sigma2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        plain = sigma2 / (sigma2 + kept * (filtered_spread2(sigma2, filter2) - sigma2))  # w = 1 throughout
+        if q > 0:
+            mean_x = sigma2 * (1.0 - (1.0 - q) ** 3) / (3.0 * q)
+            mean_rest = filter2 * f / (q * sigma) * (np.arctan(sigma / f) - np.arctan(sigma * (1.0 - q) / f))
+            plain = np.where(np.asarray(profiled, bool), mean_x / (mean_x + kept * mean_rest), plain)
+    return np.where(sigma2 > 0, plain, np.where(kept > 0, 0.0, 1.0))
+
+
 # ---------------------------------------------------------------------------------------------- glimmers
 @dataclass
 class _Glimmers:
@@ -160,6 +210,7 @@ class _Glimmers:
     sigma2: np.ndarray  # (G,) (σ · thickness)² in m², before the width profile
     profile_scale: np.ndarray  # (G,) α/n_segments: |α s − β| = |kt · α/n − β| with kt = k + t
     profile_offset: np.ndarray  # (G,) β
+    peak_kept: np.ndarray  # (G,) float32 μ: the prefilter scales d by μ + (1 − μ) x / S (see peak_kept)
     narrowing: np.float32  # q = 1 − narrow_width: w = 1 − q |α s − β|
     youth: np.ndarray  # (G,) 1 − age_fraction
     youth_loss: np.ndarray  # (G,) age_along_chain / n_segments: youth × (1 − youth_loss · kt) along the chain
@@ -175,8 +226,10 @@ class _Glimmers:
 
 
 def glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float = 0.0):
-    """Amplitude, σ (metres, before the width profile), profile and reach (at the widest point, prefilter
-    included) of every glimmer of the frame; the volume preview's blobs (core/preview_density.py) share them."""
+    """Amplitude (the prefilter's share, ``filtered_share`` at ``peak_kept``, included for a filter of
+    ``filter_m`` metres), σ (metres, before the width profile), profile and reach (at the widest point,
+    prefilter included) of every glimmer of the frame; the volume preview's blobs (core/preview_density.py)
+    share them."""
     age = np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
     amplitude = np.clip(
         s.amplitude * np.asarray(frame.mass, np.float64) * (1.0 - s.amplitude_fade * age), 0.0, s.max_amplitude
@@ -188,6 +241,9 @@ def glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float 
     detached = np.asarray(frame.detached, bool)
     alpha = np.where(point, 0.0, np.where(detached, 2.0, 1.0))
     beta = np.where(point, 0.0, np.where(detached, 1.0, 0.0))
+    amplitude = amplitude * filtered_share(
+        sigma_m**2, filter_m**2, s.narrow_width, alpha > 0, peak_kept(sigma_m, filter_m)
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
         reach = np.sqrt(filtered_spread2(sigma_m**2, filter_m**2)) * np.sqrt(
             2.0 * np.log(np.maximum(amplitude, s.cutoff) / s.cutoff)
@@ -223,7 +279,7 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
 
     # Each segment's reach: σ at its widest point on the segment, prefilter included — beyond it d < cutoff.
     # The glimmer's box is the union of the segments' bounding boxes grown by their reach. The filtered
-    # spread grows with σ·w and the filter's amplitude share is at most 1, so this bounds it.
+    # spread grows with σ·w and the amplitude (its filtered_share included) is the same all along, so this bounds it.
     width_max = _segment_width_max(n_segments, alpha, beta, 1.0 - s.narrow_width, count)
     with np.errstate(divide="ignore", invalid="ignore"):
         widest = (
@@ -266,6 +322,7 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
         sigma2=(sigma_m[sel] ** 2).astype(f32),
         profile_scale=(alpha[sel] / n_segments[sel]).astype(f32),
         profile_offset=beta[sel].astype(f32),
+        peak_kept=peak_kept(sigma_m[sel], filter_m).astype(f32),
         narrowing=np.float32(1.0 - s.narrow_width),
         youth=(1.0 - np.clip(np.asarray(frame.age_fraction, np.float64)[sel], 0, 1)).astype(f32),
         youth_loss=(s.age_along_chain / n_segments[sel]).astype(f32),
@@ -607,7 +664,8 @@ def _evaluate(
     np.maximum(best, 0.0, out=best)  # rounding can leave −ε on the chain itself
 
     # Width profile w = 1 − q |α s − β|, s = kt / n; with the prefilter f (DensitySettings.voxel_filter),
-    # x = σ²w² and S = x + f⁴/(x + f²):  d = A · x / S · exp(−r² / (2 S)).
+    # x = σ²w² and S = x + f⁴/(x + f²):  d = A · (μ + (1 − μ) x / S) · exp(−r² / (2 S)), A with the glimmer's
+    # filtered_share and μ its peak_kept.
     q = g.narrowing
     np.multiply(best_kt, g.profile_scale[rows], out=tmp)
     tmp -= g.profile_offset[rows]
@@ -620,7 +678,10 @@ def _evaluate(
         np.add(tmp, f32(filter2), out=t)  # x + f²
         np.divide(f32(filter2 * filter2), t, out=t)  # f⁴ / (x + f²)
         t += tmp  # S
-        np.divide(tmp, t, out=tmp)  # the amplitude's share left after filtering
+        np.divide(tmp, t, out=tmp)  # x / S
+        mu = g.peak_kept[rows]
+        tmp *= f32(1.0) - mu
+        tmp += mu  # the amplitude's share left after filtering: μ + (1 − μ) x / S
         np.divide(best, t, out=t)
         t *= f32(-0.5)
         np.exp(t, out=t)

@@ -160,11 +160,13 @@ def expected_flame_height(size: FireSizeSettings, diameter: float) -> float:
     return size.reference_flame_height * k * height_stretch(size, k)
 
 
-RISE_RESPONSE = 0.57
-"""How the visible flame top (density > 0.1) follows a stretch s of the fire's rise: about as s^0.57, since the
+RISE_RESPONSE = 0.75
+"""How the visible flame top (density > 0.1) follows a stretch s of the fire's rise: about as s^0.75, since the
 same gas spread higher is thinner and fades below the threshold sooner. Measured on the default fire (32 voxels,
-seed 5, tops relative to the 1 m fire's; Heskestad's ratios at 500 kW/m² are 0.383 and 2.40): stretching by e
-itself gave 0.30 at 0.25 m and 3.29 at 4 m; by e^(1/0.57), 0.404 and 2.39 (Froude alone: 0.25 and 4)."""
+seed 5, tops relative to the 1 m fire's; Heskestad's ratios at 500 kW/m² are 0.383 and 2.39): stretching by e
+itself gave 0.32 at 0.25 m and 2.59 at 4 m; by e^(1/0.75), 0.383 and 2.29 (a voxel of the 32 under 2.39; 0.76
+gives 0.367 and 2.39, a voxel under at 0.25 m; Froude alone: 0.25 and 4). 0.57 before issue 27's prefilter,
+which keeps a thin glimmer's peak to its tip (density.peak_kept): the tops then fell more with the stretch."""
 MAX_RISE_STRETCH = 50.0
 """Largest rise stretch (a fire of the default fuel a millimetre across would ask for about 80)."""
 

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from .density import DensitySettings, filtered_spread2, glimmer_parameters
+from .density import DensitySettings, filtered_spread2, glimmer_parameters, peak_kept
 from .frame import GlimmerFrame
 from .grid import TILE, GridSpec, SparseVolume
 from .smoke import SmokeFrame, SmokeSettings
@@ -67,8 +67,10 @@ def _samples(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     """The blobs of every glimmer: positions (N, 3) in voxel units (voxel i's centre at i), spreads (N,) in
     voxels, and per blob its optical-depth mass for density and for flame, and the flame's youth weight."""
     h = grid.voxel_size
-    amplitude, sigma_m, n_segments, point, alpha, beta, _ = glimmer_parameters(frame, s)
+    # The amplitude with the bake's prefilter share (density.filtered_share at peak_kept, the same μ below).
+    amplitude, sigma_m, n_segments, point, alpha, beta, _ = glimmer_parameters(frame, s, s.voxel_filter * h)
     sigma = sigma_m / h
+    kept = peak_kept(sigma, s.voxel_filter)
     lengths = np.asarray(frame.lengths, np.int64)
     youth = 1.0 - np.clip(np.asarray(frame.age_fraction, np.float64), 0.0, 1.0)
 
@@ -122,7 +124,8 @@ def _samples(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     step = length[row] / np.maximum(counts[row], 1)  # voxels of chain each blob stands for
     x = (sigma[g] * _width(along, alpha[g], beta[g], s)) ** 2
     spread2 = filtered_spread2(x, s.voxel_filter**2)
-    peak = amplitude[g] * x / spread2  # the bake's filtered peak: same density summed across the chain
+    # The bake's filtered peak: the glimmer's density kept in all (density.filtered_share, peak_kept).
+    peak = amplitude[g] * (kept[g] + (1.0 - kept[g]) * x / spread2)
     blob_youth = youth[g] * (1.0 - s.age_along_chain * along)
     cross = 2.0 * np.pi * spread2 * step  # a blob's share of a tube of unit depth
     mass_density = dilogarithm(peak) * cross
@@ -131,7 +134,7 @@ def _samples(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
     points = np.flatnonzero(live & point)
     if len(points):
         spread2_p = filtered_spread2(sigma[points] ** 2, s.voxel_filter**2)
-        peak_p = amplitude[points] * sigma[points] ** 2 / spread2_p
+        peak_p = amplitude[points] * (kept[points] + (1.0 - kept[points]) * sigma[points] ** 2 / spread2_p)
         volume = (2.0 * np.pi * spread2_p) ** 1.5
         pos = np.concatenate([pos, voxel[points, 0]])
         spread2 = np.concatenate([spread2, spread2_p])

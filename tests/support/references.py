@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from blender_fire_addon.core import DensitySettings, GlimmerFrame, GridSpec, SmokeFrame, flame_detail
+from blender_fire_addon.core.density import peak_kept
 
 
 def brute_force_fields(
@@ -69,8 +70,18 @@ def brute_force_fields(
         spread2 = (sigma * width) ** 2  # the glimmer's own σ²w²
         f2 = (s.voxel_filter * grid.voxel_size) ** 2
         filtered2 = spread2 + f2 * f2 / (spread2 + f2) if f2 > 0 else spread2
-        with np.errstate(divide="ignore", invalid="ignore"):  # a zero-width tip (narrow_width 0) adds nothing
-            d = np.where(spread2 > 0, amplitude * spread2 / filtered2 * np.exp(-best_r2 / (2 * filtered2)), 0.0)
+        # The prefilter: μ of the peak kept (density.peak_kept), and the share of the amplitude that keeps the
+        # glimmer's density, one for the whole glimmer: ∫ σ²w² ds / ∫ (σ²w² + μ r) ds along the chain, summed on
+        # a fine grid of s (density.filtered_share has it in closed form).
+        mu = float(peak_kept(sigma, s.voxel_filter * grid.voxel_size))
+        along = (np.arange(20000) + 0.5) / 20000
+        profile = np.abs(2 * along - 1) if frame.detached[gi] else along
+        w_along = np.ones_like(along) if length == 1 else 1 - q * profile
+        x_along = (sigma * w_along) ** 2
+        share = x_along.sum() / (x_along + mu * f2 * f2 / (x_along + f2)).sum() if f2 > 0 else 1.0
+        with np.errstate(divide="ignore", invalid="ignore"):  # a zero-width tip (narrow_width 0, μ 0) adds nothing
+            kept = mu + (1 - mu) * spread2 / filtered2
+            d = np.where(filtered2 > 0, amplitude * share * kept * np.exp(-best_r2 / (2 * filtered2)), 0.0)
         if apply_cutoff:
             d[d < s.cutoff] = 0.0
         d[~in_box] = 0.0
