@@ -40,6 +40,7 @@ def pair_kernel(
     sigma2,
     profile_scale,
     profile_offset,
+    peak_kept,
     q,
     youth,
     vel_start,
@@ -112,9 +113,11 @@ def pair_kernel(
             b2 = max(b2, np.float32(0.0))
             w = np.float32(1.0) - q * abs(kt * profile_scale[g] - profile_offset[g])
             sw = w * w * sigma2[g]
-            # the voxel prefilter (DensitySettings.voxel_filter): spread S = x + f⁴ / (x + f²), share x / S
+            # the voxel prefilter (DensitySettings.voxel_filter): spread S = x + f⁴ / (x + f²), share
+            # μ + (1 − μ) x / S (μ the glimmer's density.peak_kept)
             tot = sw + np.float32(filter2 * filter2) / (sw + np.float32(filter2)) if filter2 > 0 else sw
-            d = amplitude[g] * (sw / tot) * math.exp(np.float32(-0.5) * b2 / tot)
+            mu = peak_kept[g] if filter2 > 0 else np.float32(0.0)
+            d = amplitude[g] * (mu + (np.float32(1.0) - mu) * (sw / tot)) * math.exp(np.float32(-0.5) * b2 / tot)
             if d < cutoff:
                 continue
             contributions += 1
@@ -152,6 +155,7 @@ def run_numba(pairs, g, grid, settings):
         g.sigma2,
         g.profile_scale,
         g.profile_offset,
+        g.peak_kept,
         g.narrowing,
         g.youth,
         g.vel_start,
