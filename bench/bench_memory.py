@@ -147,6 +147,17 @@ def measure(path: str) -> dict:
         return smoke
 
     job.voxelize_smoke = voxelize_smoke
+    # The per-frame estimate (core.memory.frame_estimate, as the bake's pipeline makes it before sending the
+    # frame), before the peak is reset: what it allocates is not the frame's.
+    from blender_fire_addon.core import memory
+
+    started = time.perf_counter()
+    content = memory.frame_content(
+        task.glimmers, task.grid, task.density, task.cache.clip, task.smoke, task.smoke_settings
+    )
+    task_bytes = len(pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL))
+    frame_estimate = memory.content_bytes(task.grid, grids=task.cache.grids, task_bytes=task_bytes, **content)
+    estimate_seconds = time.perf_counter() - started
     reset = True
     try:
         with open("/proc/self/clear_refs", "w") as handle:
@@ -183,6 +194,10 @@ def measure(path: str) -> dict:
         "active_voxels": int(flame.activeVoxelCount()),
         "file_bytes": sum(os.path.getsize(p) for p in glob.glob(os.path.join(folder, "*"))),
         "check_tiles": record["check_tiles"],
+        "frame_estimate": frame_estimate,
+        "frame_estimate_seconds": estimate_seconds,
+        "task_bytes": task_bytes,
+        **{f"content_{k}": v for k, v in content.items()},
         **{f"estimate_{k}": v for k, v in estimate(record).items()},
     }
     shutil.rmtree(folder, ignore_errors=True)
@@ -254,6 +269,7 @@ def main():
     print(f"machine: {os.cpu_count()} cores; load average at the start {os.getloadavg()}", flush=True)
     print(
         f"{'scene':>8} {'res':>5} {'domain':>14} {'grids':>18} {'estimate':>9} {'peak':>8} {'ratio':>6} "
+        f"{'frame est.':>10} {'ratio':>6} {'reached':>8} "
         f"{'tiles est.':>10} {'tiles filled':>12} {'leaves':>8} {'baseline':>8} {'smoke ph.':>9} {'fire ph.':>8} "
         f"{'s':>6}",
         flush=True,
@@ -267,7 +283,9 @@ def main():
                 print(
                     f"{scene:>8} {resolution:>5} {'×'.join(map(str, r['shape'])):>14} "
                     f"{','.join(r['grids'] or ['all']):>18} {r['estimate_bytes'] / 1e9:7.2f} GB "
-                    f"{r['peak'] / 1e9:5.2f} GB {r['estimate_bytes'] / r['peak']:5.2f}× {r['estimate_tiles']:>10,} "
+                    f"{r['peak'] / 1e9:5.2f} GB {r['estimate_bytes'] / r['peak']:5.2f}× "
+                    f"{r['frame_estimate'] / 1e9:7.2f} GB {r['frame_estimate'] / r['peak']:5.2f}× "
+                    f"{r['content_tiles']:>8,} {r['estimate_tiles']:>10,} "
                     f"{r['filled_tiles']:>12,} {r['flame_leaves']:>8,} {r['before'] / 1e9:5.2f} GB "
                     f"{gb(r['smoke_phase']):>9} {gb(r['fire_phase']):>8} {r['seconds']:6.1f}"
                     + ("" if r["peak_reset"] else "  (peak: ru_maxrss)"),

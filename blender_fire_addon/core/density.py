@@ -378,16 +378,11 @@ def _first_and_count(candidate):
     return first, last - first + 1
 
 
-def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 15):
-    """The slab's pairs, or None when no glimmer reaches it.
-
-    Candidates are the tiles of each glimmer's box. Every voxel of a tile (a brick) is between near_k and
-    far_k from segment k (``_bounds``). A tile is kept when near_k ≤ reach_k for some k (elsewhere each
-    voxel's closest segment is beyond its reach: d < cutoff), with the run of segments k for which
-    near_k ≤ min_j far_j (the others are never the closest). Then each of its bricks, against the tile's
-    run: the same test gives the brick's run, and the brick is kept when one of its run's segments can reach
-    it (near_k ≤ reach_k): exact, not an approximation.
-    """
+def _tiles(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 15, cutoff: float | None = None):
+    """The tile stage of ``_pairs``: the (glimmer row, tile, first segment, segment run) of every tile of the
+    slab some segment of the glimmer can reach, or None when no glimmer's box meets the slab. With ``cutoff``
+    (the settings' cutoff), also each pair's bound of the glimmer's d in the tile, before the detail: the
+    Gaussian of its widest width A·exp(−near²/2σ²) = A·(cutoff/A)^((near/reach)²) at the nearest distance."""
     t_first = g.box_origin >> _TILE_SHIFT
     t_last = (g.box_origin + g.box_shape - 1) >> _TILE_SHIFT
     t_first[:, 0] = np.maximum(t_first[:, 0], slab[0])
@@ -436,9 +431,40 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         keep = np.logical_or.reduce(near <= reach.take(at), axis=0)
         far = far[:, keep].min(axis=0)
         first, runs = _first_and_count(near[:, keep] <= far * (1 + 1e-6) + 1e-9 * h)
-        tile_parts.append((rows[keep], tiles[keep], first, runs))
+        part = [rows[keep], tiles[keep], first, runs]
+        if cutoff is not None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.maximum(near[:, keep], 0.0) / reach.take(at)[:, keep]
+            ratio = np.where(np.isfinite(ratio) & (ratio >= 0), ratio, np.inf).min(axis=0)
+            amplitude = g.amplitude[rows[keep]].astype(np.float64)
+            part.append(amplitude * (cutoff / amplitude) ** np.minimum(ratio, 1.0) ** 2)
+        tile_parts.append(tuple(part))
         begin = stop
-    rows, tiles, first, runs = (np.concatenate([p[i] for p in tile_parts]) for i in range(4))
+    return tuple(np.concatenate([p[i] for p in tile_parts]) for i in range(len(tile_parts[0])))
+
+
+def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 15):
+    """The slab's pairs, or None when no glimmer reaches it.
+
+    Candidates are the tiles of each glimmer's box. Every voxel of a tile (a brick) is between near_k and
+    far_k from segment k (``_bounds``). A tile is kept when near_k ≤ reach_k for some k (elsewhere each
+    voxel's closest segment is beyond its reach: d < cutoff), with the run of segments k for which
+    near_k ≤ min_j far_j (the others are never the closest). Then each of its bricks, against the tile's
+    run: the same test gives the brick's run, and the brick is kept when one of its run's segments can reach
+    it (near_k ≤ reach_k): exact, not an approximation.
+    """
+    stage = _tiles(g, grid, slab, candidates_per_chunk)
+    if stage is None:
+        return None
+    rows, tiles, first, runs = stage
+    h = grid.voxel_size
+    dmin = np.asarray(grid.domain_min)
+    count = g.seg_mid.shape[1]
+    start = g.seg_start.reshape(-1, 3).T
+    direction = g.seg_dir.reshape(-1, 3).T
+    with np.errstate(divide="ignore"):
+        inv_len2 = np.where(g.seg_len2 > 0, 1.0 / g.seg_len2.astype(np.float64), 0.0).reshape(-1)
+    reach = (g.seg_reach * (1 + 1e-6)).reshape(-1)  # −inf past a glimmer's last segment: never kept
 
     # The kept tiles' bricks, grouped by the tile's run (its segments gathered once for its 8 bricks).
     offsets = ((_BRICK_ORIGIN + 0.5 * BRICK) * h).T[:, :, None]  # (3, 8, 1)
@@ -482,6 +508,44 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         runs.astype(np.int32),
         coords.astype(np.int64),
     )
+
+
+def reached_tiles(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, clip: float = 0.0):
+    """What a frame's voxelizing will hold, per slab (``_slabs``), known before it is made: the tile stage of
+    ``_pairs`` alone, no voxel evaluated (``core.memory.frame_content``). An (S, 3) array: the 8³ tiles some
+    glimmer can reach (the bricks' stage and the obstacles' shadow keep fewer), the (glimmer, tile) pairs, and
+    at most the tiles whose density can reach ``clip`` (a file's ``CacheOptions.clip``; 0: every reached
+    tile): where the sum of the glimmers' bounds (``_tiles``) reaches it (D = 1 − ∏(1 − dᵢ) ≤ Σ dᵢ; a glimmer
+    whose bound reaches the detail's floor counts as max_amplitude, as its detail may raise it that far)."""
+    settings = settings or DensitySettings()
+    slabs = _slabs(grid)
+    counts = np.zeros((len(slabs), 3), np.int64)
+    if len(frame) == 0 or min(grid.inside_shape) == 0:
+        return counts
+    if grid.grid_to_world is not None:
+        frame = replace(frame, positions=grid.to_grid(frame.positions))
+    g = _prepare(frame, grid, settings)
+    if g.index.size == 0:
+        return counts
+    first_tile = int(g.box_origin[:, 0].min()) >> _TILE_SHIFT
+    last_tile = int((g.box_origin[:, 0] + g.box_shape[:, 0] - 1).max()) >> _TILE_SHIFT
+    for number, slab in enumerate(slabs):
+        if slab[1] <= first_tile or slab[0] > last_tile:
+            continue
+        stage = _tiles(g, grid, slab, cutoff=settings.cutoff if clip > 0 else None)
+        if stage is None or stage[1].size == 0:
+            continue
+        tiles = stage[1]
+        key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
+        unique, which = np.unique(key, return_inverse=True)
+        kept = unique.size
+        if clip > 0:
+            bound = stage[4]
+            if g.detail > 0:
+                bound = np.where(bound >= flame_detail.FLOOR, max(g.max_amplitude, 1.0), bound)
+            kept = int(np.count_nonzero(np.bincount(which.reshape(-1), bound, unique.size) >= clip * (1 - 1e-6)))
+        counts[number] = unique.size, tiles.shape[0], kept
+    return counts
 
 
 # ---------------------------------------------------------------------------------------------- evaluation

@@ -37,10 +37,11 @@ import math
 
 import numpy as np
 
-from .density import SLAB_TILES, DensitySettings, reach_on
+from .density import SLAB_TILES, DensitySettings, reach_on, reached_tiles
 from .grid import TILE, TILE_VOXELS, GridSpec
 from .mesh_distance import grid_box, seed_pair_count
 from .obstacles import ObstacleSettings, field_spacing
+from .smoke import smoke_extent, smoke_grid
 
 GRID_VALUE_BYTES = {"density": 4, "flame": 4, "temperature": 4, "velocity": 12}
 """Bytes per voxel of each grid of a frame (``grid.GRID_NAMES``) in memory."""
@@ -160,6 +161,102 @@ def frame_bytes(grid: GridSpec, tiles: int, grids=None, smoke_divisor: int | Non
         + smoke_voxels * (GRID_VALUE_BYTES["density"] + VDB_NODE_BYTES_PER_VOXEL)
     )
     return int(max(smoke_phase, fire_phase) + FIXED_BYTES)
+
+
+PROCESS_BYTES = 80 * 2**20
+"""What a worker process holds before a frame, the frame's task aside: Python, numpy, OpenVDB and this package
+(measured: 66–87 MB resident with a Tempest frame's task of 0.6 MB, ``bench/bench_memory.py``)."""
+GRID_NODE_BYTES = 1
+"""Per voxel of a written tile and per grid, an OpenVDB leaf's mask and its share of the tree's nodes (measured:
+a float grid of 60,000 leaves scattered over a 1024³ box takes 4.81 bytes a voxel, 4 of them values)."""
+SLAB_VOXEL_BYTES = 48
+"""Bytes per voxel of the tiles a slab's glimmers reach, while the slab is voxelized (numpy: the six float32
+sums, the finished grids, the evaluation's chunks) and, with ``SLAB_PAIR_BYTES``, the pairs. Measured with
+tracemalloc (``tests/core/test_frame_content_memory.py``): 56–62 bytes a voxel in all at 7–21 glimmers a
+tile, where the pairs' share is small."""
+SLAB_PAIR_BYTES = 960
+"""Bytes per (glimmer, tile) pair of a slab's tile stage (``density.reached_tiles``): the tile's bricks' pairs
+(up to 8, each with its run of segments, sorted and gathered) and the evaluation's share. Measured with
+tracemalloc: 1,000 bytes a pair where 286 glimmers share a tile and every brick is kept."""
+SLAB_WRITE_BYTES = 28
+"""Bytes per voxel of a slab's reached tiles while its grids go into OpenVDB (the clipped copies of the kept
+tiles, the flame's rounding, the arrays handed to OpenVDB): the rest of a worker's peak over what tracemalloc
+sees, from ``bench/bench_memory.py`` (the Tempest and the Quick Fire sphere at 256 to 1024)."""
+SMOKE_DENSE_BYTES = 8
+"""Bytes per voxel of the dense sum ``smoke.voxelize_smoke`` allocates over its levels' boxes: the float32 sum
+(4) and its copy in tile order (4)."""
+SMOKE_KEPT_BYTES = 5
+"""Bytes per voxel of the smoke's kept tiles while they are cut from the sum: the float32 tiles (4) and the
+mask that zeroes what is below the cutoff (1)."""
+
+
+def content_bytes(
+    grid: GridSpec,
+    tiles: int,
+    slab_tiles: int,
+    slab_pairs: int = 0,
+    grids=None,
+    smoke_dense: int = 0,
+    smoke_tiles: int = 0,
+    task_bytes: int = 0,
+    smoking: bool = False,
+) -> int:
+    """Peak bytes of one frame whose content is known: its files' grids hold at most ``tiles`` tiles of ``grid``
+    (``grids``: their names, None: every grid); its largest slab's glimmers reach ``slab_tiles`` tiles in
+    ``slab_pairs`` (glimmer, tile) pairs; a smoking fire's smoke sums ``smoke_dense`` voxels of the smoke's grid
+    and keeps at most ``smoke_tiles`` of its tiles; its task (as a worker is sent it, pickled) is ``task_bytes``
+    long. The two phases of the module docstring, each counted from what it allocates, over what the process
+    holds first (the task twice: its message and its arrays)."""
+    names = list(GRID_VALUE_BYTES) if grids is None else list(grids)
+    per_voxel = sum(GRID_VALUE_BYTES[name] for name in names) + GRID_NODE_BYTES * len(names)
+    kept = smoke_tiles * TILE_VOXELS
+    smoke_phase = 0
+    if smoking:
+        smoke_phase = smoke_dense * SMOKE_DENSE_BYTES + kept * SMOKE_KEPT_BYTES + SMOKE_READ_BYTES
+    fire_phase = (
+        tiles * TILE_VOXELS * per_voxel
+        + slab_tiles * TILE_VOXELS * (SLAB_VOXEL_BYTES + SLAB_WRITE_BYTES)
+        + slab_pairs * SLAB_PAIR_BYTES
+        + kept * (GRID_VALUE_BYTES["density"] + GRID_NODE_BYTES)
+    )
+    return int(max(smoke_phase, fire_phase) + PROCESS_BYTES + 2 * task_bytes)
+
+
+def frame_content(glimmers, grid: GridSpec, density=None, clip: float = 0.0, smoke=None, smoke_settings=None) -> dict:
+    """What one frame will hold, from its glimmers and smoke (cheap: the tile stage of the density's pairs and
+    the smoke's puff boxes, no voxel evaluated; ``density.reached_tiles``, ``smoke.smoke_extent``):
+    ``content_bytes``' keyword arguments but ``grids`` and ``task_bytes``. ``clip``: the files' ``clip``
+    (``CacheOptions``): the tiles it empties are not written."""
+    per_slab = reached_tiles(glimmers, grid, density, clip)
+    slab = per_slab[:, 0] * TILE_VOXELS * (SLAB_VOXEL_BYTES + SLAB_WRITE_BYTES) + per_slab[:, 1] * SLAB_PAIR_BYTES
+    largest = int(np.argmax(slab)) if len(slab) else 0
+    content = {
+        "tiles": int(per_slab[:, 2].sum() if clip > 0 else per_slab[:, 0].sum()),
+        "slab_tiles": int(per_slab[largest, 0]) if len(slab) else 0,
+        "slab_pairs": int(per_slab[largest, 1]) if len(slab) else 0,
+        "smoking": smoke is not None,
+    }
+    if smoke is not None:
+        content["smoke_dense"], content["smoke_tiles"] = smoke_extent(smoke, smoke_grid(grid, smoke_settings))
+    return content
+
+
+def frame_estimate(
+    glimmers,
+    grid: GridSpec,
+    density=None,
+    grids=None,
+    clip: float = 0.0,
+    smoke=None,
+    smoke_settings=None,
+    task_bytes: int = 0,
+) -> int:
+    """Peak bytes of making and writing one frame, from what it really holds (``frame_content``): within 1.5
+    times the measured peak for the Tempest and the Quick Fire sphere at 256 to 1024, where ``frame_bytes``
+    (the box the fire can reach, for refusing a bake before it starts) is 3 to 5 times it. Known only once the
+    frame's glimmers exist."""
+    content = frame_content(glimmers, grid, density, clip, smoke, smoke_settings)
+    return content_bytes(grid, grids=grids, task_bytes=task_bytes, **content)
 
 
 def chain_length(fire) -> float:

@@ -255,16 +255,9 @@ READ_VOXELS = 1 << 20
 temporaries, about 40 bytes a voxel, stay near 40 MB however big the grid (``core.memory.SMOKE_READ_BYTES``)."""
 
 
-def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | None = None) -> SmokeVolume:
-    """The smoke density of ``frame`` on ``grid`` (``smoke_grid`` gives the smoke's own coarse grid).
-
-    ∫ smoke dV is kept (but for what leaves the grid); each puff's σ comes out within 19 % (half an octave
-    of levels), and never below the level grid's resolution (about the grid's voxel)."""
-    s = settings or SmokeSettings()
-    empty = SmokeVolume(grid, np.zeros((0, 3), np.int64), np.zeros((0, TILE, TILE, TILE), np.float32))
-    live = np.flatnonzero((frame.masses > 0) & np.all(np.isfinite(frame.positions), axis=1))
-    if live.size == 0:
-        return empty
+def _level_parts(frame: SmokeFrame, grid: GridSpec, live):
+    """The live puffs' positions in the grid's space, their masses, and per level of puff sizes (a handful):
+    (rows, cell, the level grid's origin and shape, the grid's voxels [a, b) it is read back on)."""
     # Puffs are in the world; the grid's box in its own space (a domain placed and turned as the artist put it).
     positions, sigmas, masses = grid.to_grid(frame.positions[live]), frame.sigmas[live], frame.masses[live]
     h = grid.voxel_size
@@ -294,8 +287,61 @@ def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | 
         if np.any(b <= a):
             continue
         parts.append((rows, cell, origin, shape, a, b))
+    return positions, masses, parts
+
+
+def smoke_extent(frame: SmokeFrame, grid: GridSpec) -> tuple[int, int]:
+    """What voxelizing ``frame`` on ``grid`` will hold, known before it is done (cheap: no level is deposited):
+    (voxels of the dense sum ``voxelize_smoke`` allocates — the levels' boxes, whole tiles —, at most the tiles
+    it keeps: those some puff's support meets). A puff reaches 4 cells of its level (the deposit's cell, the
+    blur's 2, the read-back's 1) and no farther, so the second is an upper bound (``core.memory``)."""
+    live = np.flatnonzero((frame.masses > 0) & np.all(np.isfinite(frame.positions), axis=1))
+    if live.size == 0:
+        return 0, 0
+    positions, _, parts = _level_parts(frame, grid, live)
+    if not parts:
+        return 0, 0
+    tile_lo = np.min([p[4] for p in parts], axis=0) // TILE
+    tile_hi = -(-np.max([p[5] for p in parts], axis=0) // TILE)
+    dense = int(np.prod(tile_hi - tile_lo)) * TILE**3
+    h, dmin = grid.voxel_size, np.asarray(grid.domain_min)
+    counts = -(-np.asarray(grid.shape) // TILE)
+    rows = np.concatenate([p[0] for p in parts])
+    reach = np.concatenate([np.full(p[0].size, 4.0 * p[1]) for p in parts])[:, None]
+    at = positions[rows]
+    lo = np.clip(np.floor((at - reach - dmin) / h).astype(np.int64) // TILE, 0, counts - 1)
+    hi = np.clip(np.floor((at + reach - dmin) / h).astype(np.int64) // TILE, 0, counts - 1)
+    return dense, box_union_tiles(lo, hi, counts)
+
+
+def box_union_tiles(lo, hi, counts) -> int:
+    """Tiles of a (counts) lattice in the union of the boxes [lo, hi] (inclusive tile coordinates, (N, 3)): a
+    difference array, summed along each axis (no loop over the boxes)."""
+    counts = tuple(int(c) for c in counts)
+    marks = np.zeros(tuple(c + 1 for c in counts), np.int32)
+    for corner in range(8):
+        side = [(corner >> 2) & 1, (corner >> 1) & 1, corner & 1]
+        index = tuple(np.where(side[a], hi[:, a] + 1, lo[:, a]) for a in range(3))
+        np.add.at(marks, index, -1 if sum(side) % 2 else 1)
+    covered = marks.cumsum(0).cumsum(1).cumsum(2)[: counts[0], : counts[1], : counts[2]]
+    return int(np.count_nonzero(covered))
+
+
+def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | None = None) -> SmokeVolume:
+    """The smoke density of ``frame`` on ``grid`` (``smoke_grid`` gives the smoke's own coarse grid).
+
+    ∫ smoke dV is kept (but for what leaves the grid); each puff's σ comes out within 19 % (half an octave
+    of levels), and never below the level grid's resolution (about the grid's voxel)."""
+    s = settings or SmokeSettings()
+    empty = SmokeVolume(grid, np.zeros((0, 3), np.int64), np.zeros((0, TILE, TILE, TILE), np.float32))
+    live = np.flatnonzero((frame.masses > 0) & np.all(np.isfinite(frame.positions), axis=1))
+    if live.size == 0:
+        return empty
+    positions, masses, parts = _level_parts(frame, grid, live)
     if not parts:
         return empty
+    h = grid.voxel_size
+    dmin = np.asarray(grid.domain_min)
     tile_lo = np.min([p[4] for p in parts], axis=0) // TILE
     tile_hi = -(-np.max([p[5] for p in parts], axis=0) // TILE)
     counts = tuple(int(v) for v in tile_hi - tile_lo)
