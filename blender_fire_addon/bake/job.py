@@ -121,6 +121,7 @@ class BakeJob:
             tiles=tiles,
             frame_bytes=memory.frame_bytes(grid, tiles, *frame_grids(self.cache, simulation)),
             available=memory.available_bytes(),
+            estimate=frame_estimate,
         )
 
     # ------------------------------------------------------------------ main-thread API
@@ -431,6 +432,20 @@ def frame_grids(cache: CacheOptions, simulation: Simulation) -> tuple:
     voxel size in fire voxels (None: the fire does not smoke)."""
     smoke = simulation.settings.smoke
     return cache.grids, (smoke.resolution_divisor if smoke.enabled else None)
+
+
+def frame_estimate(task: FrameTask, task_bytes: int = 0) -> int:
+    """Peak bytes of making ``task``'s frame (``core.memory.frame_estimate``), from its glimmers and smoke."""
+    return memory.frame_estimate(
+        task.glimmers,
+        task.grid,
+        task.density,
+        task.cache.grids,
+        task.cache.clip,
+        task.smoke,
+        task.smoke_settings,
+        task_bytes=task_bytes,
+    )
 
 
 def fire_tiles(simulation: Simulation, grid: GridSpec, fire_box=None, density=None) -> int:

@@ -18,7 +18,10 @@ comes back.
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
 bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
 for a farm node shared by several tasks), else one per core, fewer when that many frames would not fit in
-memory (``core.memory.frame_bytes``); 1 writes each frame in the caller's thread, with no worker.
+memory; 1 writes each frame in the caller's thread, with no worker. The memory is first counted from the box the
+fire can reach (``core.memory.frame_bytes``); when that would allow fewer workers, from the frames themselves
+(``core.memory.frame_estimate``, about a third of it): the first frame's estimate sets how many workers start, and
+a frame is handed out only when it fits beside the frames in flight.
 """
 
 from __future__ import annotations
@@ -184,6 +187,7 @@ class _Worker:
             ),
         )
         self.frame = None  # the frame being made, or None when idle
+        self.need = 0  # that frame's estimated peak (FramePipeline's estimate), 0 when not estimated
         self.on_answer = on_answer
         self.reader = threading.Thread(target=self._read, name="glimmer-fire-frames", daemon=True)
         self.reader.start()
@@ -220,10 +224,30 @@ class FramePipeline:
     first frame that failed — no frame after it is reported."""
 
     def __init__(
-        self, write, workers: int | None = None, *, on_written, on_failed, frame_bytes=None, available=None, tiles=None
+        self,
+        write,
+        workers: int | None = None,
+        *,
+        on_written,
+        on_failed,
+        frame_bytes=None,
+        available=None,
+        tiles=None,
+        estimate=None,
     ):
         self.write = write
         self.workers = worker_count(workers, frame_bytes, available, tiles)
+        # ``estimate(task, task_bytes)``: a frame's own peak (core.memory.frame_estimate). When the box the fire
+        # can reach (``frame_bytes``) lets fewer workers run than the cores, the frames' real content decides:
+        # the first frame's estimate how many workers start, and each frame is handed out only when the frames
+        # in flight and it fit in ``available``.
+        self._estimate = None
+        self._available = available
+        if estimate is not None and frame_bytes and available:
+            uncapped = worker_count(workers, None, None, tiles)
+            if uncapped > self.workers:
+                self.workers, self._estimate = uncapped, estimate
+        self.estimates: dict = {}  # frame → the estimate it was handed out with (frames estimated only)
         self.on_written = on_written
         self.on_failed = on_failed
         self._workers: list[_Worker] = []
@@ -248,16 +272,36 @@ class FramePipeline:
             self.on_written(output, time.perf_counter() - started)
             return
         payload = pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)  # now: the simulation steps on
+        need = 0
+        if self._estimate is not None:
+            need = int(self._estimate(task, len(payload)))
+            self.estimates[task.frame] = need
+            if not self._workers:  # the first frame: as many workers as frames like it fit
+                self.workers = min(self.workers, max(1, int(self._available // max(need, 1))))
+                if self.workers == 1:
+                    self._estimate = None
+                    self.submit(task)
+                    return
         if not self._workers:
             python = python_executable()
             self._workers = [_Worker(python, self.write, self._answer) for _ in range(self.workers)]
         self._folders.add(task.folder)
         with self._changed:
-            self._changed.wait_for(lambda: self._failed or any(w.frame is None for w in self._workers))
+
+            def ready():  # an idle worker, and room for this frame beside those in flight (always for one alone)
+                if not any(w.frame is None for w in self._workers):
+                    return False
+                if self._estimate is None:
+                    return True
+                busy = [w.need for w in self._workers if w.frame is not None]
+                return not busy or sum(busy) + need <= self._available
+
+            self._changed.wait_for(lambda: self._failed or ready())
             if self._failed:
                 return
             worker = next(w for w in self._workers if w.frame is None)
             self._order.append(task.frame)
+            worker.need = need
             worker.send(task.frame, payload)
 
     def _answer(self, worker: _Worker, answer):

@@ -1,4 +1,4 @@
-"""How much memory one frame of a bake needs, estimated before the bake starts (no bpy).
+"""How much memory one frame of a bake needs, estimated before the bake starts and again from each frame (no bpy).
 
 A frame is made in two phases, one after the other, in one process (a worker of ``bake/pipeline.py``):
 
@@ -24,7 +24,12 @@ straightens), and at most the tiles the capped number of glimmers can cover; bot
 Turbulence, vortices and flares carry some fire past that box, so the estimate is generous on the rest: every
 tile is counted whole, with its OpenVDB node overhead. A fire fills only part of that box (the Tempest and the
 Quick Fire sphere 27–34 % of its tiles at 256 to 1024), so the fire phase is over-estimated by about that much
-(3–5 times the measured peak): what a frame really fills is known only once its glimmers are there.
+(3–5 times the measured peak): what a frame really fills is known only once its glimmers are there. That
+estimate (``frame_bytes``) refuses a bake before it starts. Once a frame's glimmers exist, ``frame_estimate``
+counts what it really holds — the tiles its glimmers reach (the tile stage of the density's pairs), at most those
+the files' clip keeps, its largest slab's tiles and (glimmer, tile) pairs, the smoke's dense box and the tiles its
+puffs reach — at 1.08–1.42 times the measured peak for those fires at 256 to 1024, never below it
+(``bench/bench_memory.py``); the bake's pipeline counts its workers by it.
 
 Beside the frames, a bake holds its obstacles' distance fields (``obstacle_bytes``: a build's peak follows
 the mesh's triangles, the field's nodes and the (node, triangle) pairs it measures first) and, in Blender,

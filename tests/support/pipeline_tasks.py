@@ -18,3 +18,12 @@ def square(task: Task):
     if task.fail:
         raise ValueError(f"frame {task.frame} cannot be written")
     return task.frame**2
+
+
+def timed(task: Task):
+    """``square``, noting when the frame was made (its start and end, in ``task.folder``/time_<frame>.txt)."""
+    started = time.time()
+    answer = square(task)
+    with open(f"{task.folder}/time_{task.frame}.txt", "w") as handle:
+        handle.write(f"{started} {time.time()}")
+    return answer
