@@ -476,9 +476,10 @@ class FireSizeSettings(bpy.types.PropertyGroup):
         min=0,
         max=1e5,
         soft_max=2000,
-        description="The fuel's heat release per m² in kW (wood, pools: 500–1000). Following the fuel, the "
-        "flame height follows Heskestad's law across sizes: small fires relatively taller, large ones relatively "
-        "shorter. 0: flames in proportion to the fire's width",
+        description="The fuel's heat release per m² of its footprint in kW (wood, pools: 500–1000); its sides "
+        "(faces facing sideways) add a fifth of it per m². Following the fuel, the flame height follows "
+        "Heskestad's law across sizes: small fires relatively taller, large ones relatively shorter, a solid "
+        "taller than a plane. 0: flames in proportion to the fire's width",
     )
 
 

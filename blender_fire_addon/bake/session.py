@@ -253,12 +253,11 @@ class BakeSession:
         self.unbaked_particles = unbaked_particle_emitters(emitters_of(self.scene, self.domain))
         swept = self.reader.units.points_to_metres(path_points(moving))
         simulation = self._new_simulation()
-        scale = self.fire_scale = scale_factor(
-            simulation.settings.size, footprint(simulation.sources, simulation.settings.field.up)
-        )
+        fire = footprint(simulation.sources, simulation.settings.field.up)
+        scale = self.fire_scale = scale_factor(simulation.settings.size, fire)
         lights_box = light_bounds(
             np.concatenate([src.world_vertices() for src in simulation.sources] + [swept]),
-            self.reader.scaled_settings(simulation.settings, scale),
+            self.reader.scaled_settings(simulation.settings, scale, fire.walls),
             self.reader.density_settings(),
             self.grid,
             scale,

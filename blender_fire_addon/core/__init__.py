@@ -20,6 +20,7 @@ from .fire_size import (
     rate_scale,
     scale_factor,
     scaled_settings,
+    wall_area,
 )
 from .flow import (
     FlowElements,
@@ -148,6 +149,7 @@ __all__ = [
     "scaled_settings",
     "bounds_diameter",
     "expected_flame_height",
+    "wall_area",
     "SpreadError",
     "SpreadSettings",
     "SurfaceBurn",

@@ -6,9 +6,11 @@ its flames are k times taller, it moves √k times faster and it puffs √k time
 measured on real fires). ``scaled_settings`` applies that to every length, speed and time of the settings;
 ``scale_factor`` finds k from the emitters' size (``footprint``) or from an asked-for flame height.
 
-Heights, though, follow Heskestad's law when the fuel has a heat release (FireSizeSettings.heat_release): a
-fire of one fuel k times wider has flames L(k·D)/L(D) times taller, not k times (``height_stretch``): its
-rise is stretched by that ratio over k.
+Heights, though, follow Heskestad's law when the fuel has a heat release (FireSizeSettings.heat_release, 500
+kW/m² by default): a fire of one fuel k times wider has flames L(k·D)/L(D) times taller, not k times
+(``height_stretch``): its rise is stretched by that ratio over k. The heat release counts the fuel's burning
+surface, not only its footprint: a solid burns on its sides as well as its top (``fire_heat_release``,
+WALL_SHARE), so a cube's flames stand taller than a plane's of the same footprint.
 
 Emission rates per m² (m³) scale by k^−2.5 (k^−3.5): a fire k times larger holds as many glimmers, each
 k times larger, so its cost does not grow with its size. Glimmer thickness scales with the glimmers
@@ -35,6 +37,7 @@ class Footprint:
     centre: np.ndarray  # (3,) world: centre of the footprint's rectangle, at the lowest point's height
     lowest: float  # height of the emitters' lowest point along up (world z when up is +Z)
     diameter: float  # D, metres (see footprint)
+    walls: float = 0.0  # m² of the emitters' faces that face sideways (see wall_area)
 
 
 def footprint(sources, up=(0.0, 0.0, 1.0)) -> Footprint:
@@ -50,7 +53,33 @@ def footprint(sources, up=(0.0, 0.0, 1.0)) -> Footprint:
     if not sources:
         raise FireSettingsError("a fire's footprint needs at least one source")
     points = np.concatenate([np.asarray(src.world_vertices(), float).reshape(-1, 3) for src in sources])
-    return footprint_of_points(points, up)
+    walls = sum(_source_walls(src, up) for src in sources)
+    return replace(footprint_of_points(points, up), walls=walls)
+
+
+def _source_walls(source, up) -> float:
+    """``wall_area`` of one source's mesh now (0 for one without faces: particles, points)."""
+    triangles = getattr(source, "triangles", None)
+    if triangles is None or len(triangles) == 0:
+        return 0.0
+    return wall_area(source.world_vertices(), triangles, up)
+
+
+def wall_area(vertices, triangles, up=(0.0, 0.0, 1.0)) -> float:
+    """m² of a mesh's faces that face sideways (its walls), each face counted by the sine of its tilt from the
+    horizontal: a wall in full, a floor or a roof not at all (a cube of side a: 4a²; a flat plane: 0; a sphere
+    of radius r: π² r²). Unchanged when the mesh turns about ``up`` or moves; tilting it changes it."""
+    v = np.asarray(vertices, float).reshape(-1, 3)
+    t = np.asarray(triangles, np.int64).reshape(-1, 3)
+    if len(t) == 0:
+        return 0.0
+    up = np.asarray(up, float)
+    up = up / np.linalg.norm(up)
+    a = v[t[:, 0]]
+    doubled = np.cross(v[t[:, 1]] - a, v[t[:, 2]] - a)  # 2 × area along the face's normal
+    total = np.linalg.norm(doubled, axis=1)
+    along = doubled @ up
+    return float(0.5 * np.sqrt(np.maximum(total * total - along * along, 0.0)).sum())
 
 
 def footprint_of_points(points, up=(0.0, 0.0, 1.0)) -> Footprint:
@@ -153,11 +182,12 @@ def sides_diameter(sides) -> float:
     return max(float(np.sqrt(sides[0] * sides[1])), 1e-6)
 
 
-def expected_flame_height(size: FireSizeSettings, diameter: float) -> float:
-    """The mean flame height the settings give a fire ``diameter`` across, metres (for sizing a domain)."""
-    fire = Footprint(centre=np.zeros(3), lowest=0.0, diameter=diameter)
+def expected_flame_height(size: FireSizeSettings, diameter: float, walls: float = 0.0) -> float:
+    """The mean flame height the settings give a fire ``diameter`` across whose emitters have ``walls`` m² of
+    faces facing sideways (``wall_area``), metres (for sizing a domain)."""
+    fire = Footprint(centre=np.zeros(3), lowest=0.0, diameter=diameter, walls=walls)
     k = scale_factor(size, fire)
-    return size.reference_flame_height * k * height_stretch(size, k)
+    return size.reference_flame_height * k * height_stretch(size, k, walls)
 
 
 RISE_RESPONSE = 0.57
@@ -171,25 +201,42 @@ MAX_RISE_STRETCH = 50.0
 HESKESTAD_MIN_RATIO = 0.1
 """Least L/D taken from Heskestad's law: beyond about 100 m at 500 kW/m² its L would go to 0 and below."""
 
+WALL_SHARE = 0.2
+"""What a m² of the fuel's walls (faces that face sideways, ``wall_area``) releases, as a share of the heat
+release per m² of its footprint: 100 kW/m² at the default 500, the low end of wood's 100–200 kW per m² of
+exposed surface (a pool or a bed of fuel burns 500–1000 per m² of its footprint, a solid's sides less: the
+flame leans off them). Chosen so that a solid stands its flames taller than a plane of its footprint by what
+its sides add: Blender's default 2 m cube 3.2 MW in all, flames 1.25 times Froude's from its base; a 1 m plane
+0.39 MW, 1.54 m, the reference fire."""
 
-def heskestad_height(diameter, heat_release: float):
-    """Mean flame height of a fire ``diameter`` m across burning ``heat_release`` kW per m² of its footprint,
-    metres: L = 0.235 Q^(2/5) − 1.02 D, Q = heat_release · π D²/4 kW (Heskestad 1983), at least
-    HESKESTAD_MIN_RATIO · D."""
+
+def fire_heat_release(heat_release: float, diameter, walls=0.0):
+    """Q, kW, of a fire ``diameter`` m across (its footprint taken as a disc, π D²/4, as Heskestad's pools)
+    with ``walls`` m² of faces facing sideways, of a fuel releasing ``heat_release`` kW per m² of footprint:
+    Q = heat_release · (π D²/4 + WALL_SHARE · walls)."""
     d = np.asarray(diameter, float)
-    q = heat_release * np.pi * d * d / 4.0
+    return heat_release * (np.pi * d * d / 4.0 + WALL_SHARE * np.asarray(walls, float))
+
+
+def heskestad_height(diameter, heat_release: float, walls=0.0):
+    """Mean flame height of a fire ``diameter`` m across burning ``heat_release`` kW per m² of its footprint
+    (and WALL_SHARE of it per m² of its ``walls``), metres: L = 0.235 Q^(2/5) − 1.02 D, Q = fire_heat_release
+    kW (Heskestad 1983), at least HESKESTAD_MIN_RATIO · D."""
+    d = np.asarray(diameter, float)
+    q = fire_heat_release(heat_release, d, walls)
     return np.maximum(0.235 * q**0.4 - 1.02 * d, HESKESTAD_MIN_RATIO * d)
 
 
-def height_stretch(size: FireSizeSettings, k: float) -> float:
-    """e: the fire's flame height over what Froude similarity alone gives it, L(D)/L(D_ref)/k for a fire that
-    follows its fuel with a heat release (D = k · D_ref, L Heskestad's); 1 otherwise (a Flame Height asked
-    for, the settings as set, or heat release 0)."""
-    if size.mode != "FUEL" or size.heat_release == 0 or k == 1.0:
+def height_stretch(size: FireSizeSettings, k: float, walls: float = 0.0) -> float:
+    """e: the fire's flame height over what Froude similarity alone gives it, L(D, walls)/L(D_ref)/k for a fire
+    that follows its fuel with a heat release (D = k · D_ref, ``walls`` m² of its emitters' sideways faces, L
+    Heskestad's; the reference fire is flat: a plane D_ref across); 1 otherwise (a Flame Height asked for, the
+    settings as set, or heat release 0)."""
+    if size.mode != "FUEL" or size.heat_release == 0 or (k == 1.0 and walls == 0.0):
         return 1.0
     reference = size.reference_diameter
-    ratio = heskestad_height(k * reference, size.heat_release) / heskestad_height(reference, size.heat_release)
-    return float(ratio) / k
+    height = heskestad_height(k * reference, size.heat_release, walls)
+    return float(height / heskestad_height(reference, size.heat_release)) / k
 
 
 def scale_factor(size: FireSizeSettings, fire_footprint: Footprint | None) -> float:
@@ -208,21 +255,26 @@ def fire_diameter(settings: FireSettings, k: float) -> float:
     return k * settings.size.reference_diameter
 
 
-def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
-    """The settings of a fire k times the reference fire's size (Froude similarity, module docstring).
+def scaled_settings(settings: FireSettings, k: float, walls: float = 0.0) -> FireSettings:
+    """The settings of a fire k times the reference fire's size (Froude similarity, module docstring), whose
+    emitters have ``walls`` m² of faces facing sideways (``Footprint.walls``: they add to its heat release).
 
     Unchanged: counts and fractions, buoyancy (an acceleration), wind and flow primitives (the scene's
     own), the simulation step, the seed. Emission rates are scaled where they are used (births per step), and
     the embers' settings by each ember at its birth (core/embers.py).
     """
-    if k == 1.0:
-        return settings
-    length, speed, time = k, np.sqrt(k), np.sqrt(k)
-    g, f, v, p, sm = settings.glimmers, settings.field, settings.vortices, settings.puffing, settings.smoke
     # Heskestad's flame height (height_stretch e): the fire's own motion along up stretched (FieldSettings.rise_
     # stretch), so chains, flares and puffing rings reach higher or lower in the same time, while widths and times
     # stay as Froude's; by e^(1/RISE_RESPONSE), as the visible top follows the stretch less than in proportion.
-    stretch = min(height_stretch(settings.size, k) ** (1.0 / RISE_RESPONSE), MAX_RISE_STRETCH)
+    # A rise stretched up (a small fire, a solid's) stretches the puffing rings' swirl with it, so that they still
+    # pinch its faster gas (unstretched, a 0.25 m fire's upper-flame pulse fell to 0.23–0.26 of its mean, under
+    # tests/core/test_puffing.py's 0.25); a shortened one (a large fire) keeps them as strong: weakened with it,
+    # a 4 m fire's flames fell to 0.81 of Heskestad's (RISE_RESPONSE was measured with them as strong).
+    stretch = min(height_stretch(settings.size, k, walls) ** (1.0 / RISE_RESPONSE), MAX_RISE_STRETCH)
+    if k == 1.0 and stretch == 1.0:
+        return settings
+    length, speed, time = k, np.sqrt(k), np.sqrt(k)
+    g, f, v, p, sm = settings.glimmers, settings.field, settings.vortices, settings.puffing, settings.smoke
     changes = {
         "glimmers": {
             "length_interval": tuple(x * time for x in g.length_interval),
@@ -242,7 +294,7 @@ def scaled_settings(settings: FireSettings, k: float) -> FireSettings:
             "lifetime": tuple(x * time for x in v.lifetime),
             "wander_rate": v.wander_rate / time,
         },
-        "puffing": {"strength": p.strength * speed},
+        "puffing": {"strength": p.strength * speed * max(stretch, 1.0)},
         "smoke": {
             "size": sm.size * length,
             "lifetime": tuple(x * time for x in sm.lifetime),

@@ -268,14 +268,14 @@ class FireSizeSettings:
     """Mean flame height of that reference fire, metres (measured: it turns a Flame Height into k)."""
     flame_height: float = 1.5
     """The flame height asked for in FLAME_HEIGHT mode, metres."""
-    heat_release: float = 0.0
+    heat_release: float = 500.0
     """The fuel's heat release per m² of its footprint, kW/m² (fire_size.heskestad_height; a pool fire or wood
-    pile burns at 500–1000). Following the fuel, flame heights follow Heskestad's law across sizes with it:
-    small fires are relatively taller, large ones relatively shorter. 0 (the default): flames in proportion to
-    the fire (Froude similarity alone). Not the default: no heat release meets the first-click yardstick
-    (tests/blender/test_look.py, flames 2 m above the 2 m Quick Fire cube). Heskestad gives a 2 m fire at most
-    1.74 times a 1 m fire's flames (0.78 of Froude's 2 at 500), the cube follows that from its base, and its
-    flames above its top fall from 2.08 to 1.19 m at 500 (at most about 1.6 m as Q grows without end)."""
+    pile burns at 500–1000; its walls, the emitters' faces that face sideways, add fire_size.WALL_SHARE of it per
+    m²). Following the fuel, flame heights follow Heskestad's law across sizes with it: small fires are
+    relatively taller, large ones relatively shorter, a solid taller than a plane of its footprint. 500 (the
+    default): a 1 m plane's flames 1.54 m, the reference fire's 1.5; Blender's 2 m default cube's 1.25 times
+    Froude's from its base (its sides burn too), so they stand more than a cube height above it. 0: flames in
+    proportion to the fire (Froude similarity alone), as the presets keep their tuned proportions."""
 
     def __post_init__(self):
         check_choice("size mode", self.mode, SIZE_MODES)

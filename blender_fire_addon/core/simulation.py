@@ -119,7 +119,8 @@ class Simulation:
         # every sub-step uses the scaled settings.
         fire = footprint(self.sources, s.field.up) if self.sources else None
         self.scale = scale_factor(s.size, fire)
-        scaled = self.effective_settings = scaled_settings(under_gravity(s), self.scale)
+        walls = fire.walls if fire is not None else 0.0  # a solid's sides add to its heat release
+        scaled = self.effective_settings = scaled_settings(under_gravity(s), self.scale, walls)
         n = scaled.substeps
         births = vortex_births = [None]  # one step: counts are drawn where they are used, as they always were
         if n > 1:  # the step's counts, spread over its sub-steps

@@ -2,9 +2,10 @@ import bpy
 from mathutils import Vector
 
 from ..content import domain as domain_setup
-from ..core import FireSizeSettings, bounds_diameter, expected_flame_height
+from ..core import FireSizeSettings, bounds_diameter, expected_flame_height, wall_area
 from ..scene.camera_view import camera_warnings
 from ..scene.domains import moving_sweep
+from ..scene.sources import merged_surface
 from ..scene.surfaces import evaluated_face_count
 from ..scene.units import SceneUnits
 from ..scene.words import report
@@ -88,7 +89,10 @@ class FIRE_OT_quick_fire(bpy.types.Operator):
         moved = _sweep_bounds(context, meshes)
         if moved is not None:
             lo, hi = Vector(map(min, lo, moved[0])), Vector(map(max, hi, moved[1]))
-        flames = units.length_to_scene(expected_flame_height(FireSizeSettings(), diameter))
+        # A solid burns on its sides too (a new domain's Heat Release counts them: FireSizeSettings).
+        surface = merged_surface(meshes, depsgraph, units)
+        walls = wall_area(*surface) if surface is not None else 0.0
+        flames = units.length_to_scene(expected_flame_height(FireSizeSettings(), diameter, walls))
         bottom, top = lo.z - ROOM_BELOW * flames, hi.z + ROOM_ABOVE * flames
         centre = Vector(((lo.x + hi.x) / 2, (lo.y + hi.y) / 2, (bottom + top) / 2))
         half = Vector(

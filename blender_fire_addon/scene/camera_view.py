@@ -6,6 +6,7 @@ The fire is judged by the box its flames will fill: its emitters' bounds, raised
 give a fire that size (Fire Size, times the Flame Height control), so the warning holds before a bake too.
 """
 
+import numpy as np
 from bpy_extras.object_utils import world_to_camera_view
 from mathutils import Vector
 
@@ -34,10 +35,22 @@ def fire_box(scene, domain):
         reference_diameter=size.reference_diameter,
         reference_flame_height=size.reference_flame_height,
         flame_height=size.flame_height,
+        heat_release=size.heat_release,
     )
-    flames = expected_flame_height(settings, bounds_diameter(units.to_metres(lo), units.to_metres(hi)))
+    # The emitters' sides, from their boxes (cheap enough for a panel): a solid's sides add to its heat release.
+    walls = sum(
+        _box_walls(units.points_to_metres([ob.matrix_world @ Vector(c) for c in ob.bound_box])) for ob in emitters
+    )
+    flames = expected_flame_height(settings, bounds_diameter(units.to_metres(lo), units.to_metres(hi)), walls)
     hi.z += units.length_to_scene(flames * domain.fire.domain.artist.flame_height)
     return lo, hi
+
+
+def _box_walls(corners) -> float:
+    """m² of the side walls of the world box round ``corners`` (N, 3), metres: 2 (w + d) h."""
+    corners = np.asarray(corners, float)
+    w, d, h = corners.max(axis=0) - corners.min(axis=0)
+    return float(2.0 * (w + d) * h)
 
 
 def camera_warnings(scene, domain, words=report) -> list:

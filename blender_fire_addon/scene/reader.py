@@ -179,8 +179,10 @@ class SceneReader:
             return []
         depsgraph = depsgraph or self.view_layer.depsgraph
         settings = self.fire_settings()
-        scale = scale_factor(settings.size, footprint(sources, settings.field.up)) if sources else 1.0
-        scaled, density = self.scaled_settings(settings, scale), self.density_settings()
+        fire = footprint(sources, settings.field.up) if sources else None
+        scale = scale_factor(settings.size, fire) if fire is not None else 1.0
+        walls = fire.walls if fire is not None else 0.0
+        scaled, density = self.scaled_settings(settings, scale, walls), self.density_settings()
         voxel_size = domain_grid(self.domain, self.units).voxel_size
         meshes = [
             obstacle_mesh(
@@ -193,10 +195,11 @@ class SceneReader:
         checks.check_obstacle_memory(self.obstacle_memory)
         return [new_obstacle(mesh) for mesh in meshes]
 
-    def scaled_settings(self, settings, scale: float):
-        """``settings`` at the fire's size (``core.scaled_settings``); one leaving its range there is named."""
+    def scaled_settings(self, settings, scale: float, walls: float = 0.0):
+        """``settings`` at the fire's size (``core.scaled_settings``, ``walls`` the emitters' sideways faces, m²);
+        one leaving its range there is named."""
         try:
-            return scaled_settings(under_gravity(settings), scale)  # as the simulation does
+            return scaled_settings(under_gravity(settings), scale, walls)  # as the simulation does
         except ScaledSettingsError as exc:
             raise checks.scaled_setting_problem(exc, self.settings) from None
 

@@ -6,10 +6,16 @@ import pytest
 from mathutils import Vector
 
 from blender_fire_addon.content import light_rig, material
-from blender_fire_addon.core import FireSizeSettings, bounds_diameter, expected_flame_height
+from blender_fire_addon.core import FireSizeSettings, bounds_diameter, expected_flame_height, wall_area
 from blender_fire_addon.operators.quick_fire import ROOM_ABOVE, ROOM_BELOW, ROOM_ROUND
 from blender_fire_addon.scene.domains import domain_bounds
+from blender_fire_addon.scene.sources import merged_surface
 from tests.support.blender_scenes import add_plane, add_sphere, bake, select_only
+
+
+def _walls(emitters):
+    """m² of the emitters' sideways faces (core.wall_area): a solid's sides add to a new fire's heat release."""
+    return wall_area(*merged_surface(emitters, bpy.context.evaluated_depsgraph_get()))
 
 
 def _check_domain(domain, emitters):
@@ -21,7 +27,7 @@ def _check_domain(domain, emitters):
     corners = np.array([ob.matrix_world @ Vector(c) for ob in emitters for c in ob.bound_box])
     low, high = corners.min(axis=0), corners.max(axis=0)
     # The box holds every emitter with room round them for the flames of a fire their size, and more above.
-    flames = expected_flame_height(FireSizeSettings(), bounds_diameter(low, high))
+    flames = expected_flame_height(FireSizeSettings(), bounds_diameter(low, high), _walls(emitters))
     np.testing.assert_allclose(lo, low - flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_BELOW]), atol=1e-4)
     np.testing.assert_allclose(hi, high + flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_ABOVE]), atol=1e-4)
     mat = material.domain_material(domain)
@@ -93,7 +99,9 @@ def test_quick_fire_on_a_moving_mesh_spans_its_path(empty_scene):
     lo, hi = domain_bounds(domain)
     box = np.array([tuple(c) for c in sphere.bound_box])  # the sphere's own box, at x = 0 and at x = 2
     low, high = box.min(axis=0), box.max(axis=0) + [2.0, 0.0, 0.0]
-    flames = expected_flame_height(FireSizeSettings(), bounds_diameter(box.min(axis=0), box.max(axis=0)))
+    flames = expected_flame_height(
+        FireSizeSettings(), bounds_diameter(box.min(axis=0), box.max(axis=0)), _walls([sphere])
+    )
     np.testing.assert_allclose(lo, low - flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_BELOW]), atol=1e-4)
     np.testing.assert_allclose(hi, high + flames * np.array([ROOM_ROUND, ROOM_ROUND, ROOM_ABOVE]), atol=1e-4)
 

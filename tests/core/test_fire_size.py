@@ -196,7 +196,7 @@ def test_heskestads_flame_height_and_the_stretch_that_follows_it():
         scaled = scaled_settings(FireSettings(size=size), k)
         assert scaled.field.rise_stretch == pytest.approx((expected / k) ** (1.0 / RISE_RESPONSE))
         assert scaled.field.buoyancy_max_speed == pytest.approx(3.0 * math.sqrt(k))
-    assert expected_flame_height(FireSizeSettings(), 4.0) == pytest.approx(6.0)  # heat release 0: Froude
+    assert expected_flame_height(FireSizeSettings(heat_release=0.0), 4.0) == pytest.approx(6.0)  # 0: Froude
     asked = FireSizeSettings(mode="FLAME_HEIGHT", flame_height=3.0)
     assert scaled_settings(FireSettings(size=asked), 2.0).field.rise_stretch == 1.0  # the asked height is kept
 

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import FireSettings, Simulation, SpreadSettings, SurfaceSource, shapes
+from blender_fire_addon.core import FireSettings, FireSizeSettings, Simulation, SpreadSettings, SurfaceSource, shapes
 from blender_fire_addon.core.flame_jump import JUMP_DELAY, SpreadingFire, SpreadingSurface
 from blender_fire_addon.core.live_spread import LiveSpread
 
@@ -73,6 +73,11 @@ def test_no_catch_beyond_the_reach_from_its_own_flares_or_without_a_reach():
     assert np.isinf(plate.burn.arrival).all()
 
 
+FROUDE = FireSizeSettings(heat_release=0.0)
+"""The burner's flames in proportion to its size, as the test's plate was placed above them (the default fuel's
+Heskestad heights stretch the small burner's rise, and its flares reach the plate before the state is saved)."""
+
+
 def run(sim, steps):
     for _ in range(steps):
         sim.step()
@@ -80,7 +85,7 @@ def run(sim, steps):
 
 def test_a_burners_flares_light_a_plate_above_its_flames_and_a_resume_catches_the_same():
     burner, plate, flares = burner_and_plate()
-    sim = Simulation(FireSettings(seed=1, time_step=1 / 48), [burner, plate])
+    sim = Simulation(FireSettings(seed=1, time_step=1 / 48, size=FROUDE), [burner, plate])
     assert sim.live_spread is flares
     run(sim, 40)
     saved = {k: np.array(v, copy=True) for k, v in sim.state_dict().items()}  # as a bake's file holds it
@@ -89,7 +94,7 @@ def test_a_burners_flares_light_a_plate_above_its_flames_and_a_resume_catches_th
     assert plate.burn.arrival.min() > 40 / 48  # none before the flares rose to it
 
     burner2, plate2, flares2 = burner_and_plate()
-    resumed = Simulation(FireSettings(seed=1, time_step=1 / 48), [burner2, plate2])
+    resumed = Simulation(FireSettings(seed=1, time_step=1 / 48, size=FROUDE), [burner2, plate2])
     resumed.load_state_dict(saved)
     run(resumed, 56)
     np.testing.assert_array_equal(plate2.burn.arrival, plate.burn.arrival)
@@ -98,7 +103,7 @@ def test_a_burners_flares_light_a_plate_above_its_flames_and_a_resume_catches_th
 
     # Without a reach the flares light nothing: the plate never burns.
     burner3, plate3, _ = burner_and_plate(jump_distance=0.0)
-    alone = Simulation(FireSettings(seed=1, time_step=1 / 48), [burner3, plate3])
+    alone = Simulation(FireSettings(seed=1, time_step=1 / 48, size=FROUDE), [burner3, plate3])
     run(alone, 96)
     assert np.isinf(plate3.burn.arrival).all()
 

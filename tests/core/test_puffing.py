@@ -17,6 +17,7 @@ from blender_fire_addon.core import (
     SurfaceSource,
     VelocityField,
     buoyant_speed,
+    expected_flame_height,
     puff_frequency,
     ring_velocity,
     shapes,
@@ -132,7 +133,7 @@ def upper_flame_series(side, periods=12, resolution=24, seed=1, puffing=True):
         settings = settings.replace(puffing={"strength": 0.0})
     sim = Simulation(settings, [SurfaceSource(*shapes.plane((side, side), (4, 4))[:2])])
     f = puff_frequency(settings.puffing, side)
-    flames = settings.size.reference_flame_height * side
+    flames = expected_flame_height(settings.size, side)  # the default fuel's (Heskestad's) height, not 1.5 × side
     grid = GridSpec.from_resolution(
         (-side / 2 - 0.6 * flames, -side / 2 - 0.6 * flames, -0.1 * flames),
         (side / 2 + 0.6 * flames, side / 2 + 0.6 * flames, 1.6 * flames),
@@ -166,7 +167,10 @@ def puffs_at(series, f):
 @pytest.mark.parametrize("side", [0.25, 1.0, 4.0])
 def test_the_upper_flame_puffs_at_one_and_a_half_over_root_d(side):
     series, f, top = upper_flame_series(side)
-    assert 1.0 * side < top < 2.2 * side  # flames 1–2 fire widths tall (Heskestad: 1.5–2.4 m at 1 m)
+    # Flames 1–2 fire widths tall at 1 m (Heskestad: 1.5–2.4 m); at other sizes the same share of the default
+    # fuel's height (Heskestad's: 2.3 widths at 0.25 m, 0.9 at 4 m), 1/1.5 to 2.2/1.5 of it.
+    flames = expected_flame_height(FireSettings().size, side)
+    assert flames / 1.5 < top < flames * 2.2 / 1.5
     peak, share = spectral_peak(series, 24.0, f)
     assert abs(peak - f) <= 0.25 * f
     assert share > 0.5  # most of the 0.3–6 Hz power within ±25 % of f
