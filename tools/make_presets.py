@@ -176,6 +176,7 @@ RECIPES = {
         "lights.cells": (3, 2, 2),  # a row under the overhang, a row in front of and above it
     },
     "Gas_Burner": {
+        **AS_TUNED,
         # A gas stove's ring of small jets (issue 25): premixed gas leaves each port at 1.2 m/s (the ports'
         # Jet) and burns in a short bright cone, attached, calm, clean (no smoke, no embers, no puffing).
         "resolution": 64,
@@ -195,6 +196,7 @@ RECIPES = {
         "lights.cells": (1, 1, 1),
     },
     "Fire_Trail": {
+        **AS_TUNED,
         # Burning debris thrown off a moving source (issue 25): each particle a small ball of fire. Its fire is
         # sized by its flames (Flame Height), not by the trail's length, which grows and shrinks as it flies.
         "resolution": 72,

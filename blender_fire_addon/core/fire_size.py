@@ -52,17 +52,21 @@ def footprint(sources, up=(0.0, 0.0, 1.0)) -> Footprint:
     sources = list(sources)
     if not sources:
         raise FireSettingsError("a fire's footprint needs at least one source")
-    points = np.concatenate([np.asarray(src.world_vertices(), float).reshape(-1, 3) for src in sources])
-    walls = sum(_source_walls(src, up) for src in sources)
-    return replace(footprint_of_points(points, up), walls=walls)
-
-
-def _source_walls(source, up) -> float:
-    """``wall_area`` of one source's mesh now (0 for one without faces: particles, points)."""
-    triangles = getattr(source, "triangles", None)
-    if triangles is None or len(triangles) == 0:
-        return 0.0
-    return wall_area(source.world_vertices(), triangles, up)
+    worlds = [np.asarray(src.world_vertices(), float).reshape(-1, 3) for src in sources]
+    points = np.concatenate(worlds)
+    key = _points_key(points, up)
+    found = _footprint_keyed(points, up, key)
+    # The walls of still emitters are the same every step too: kept for the same points, up and triangle arrays
+    # (held by the cache, so their ids stay theirs), as a dense mesh's would cost a cross product every step.
+    meshes = [getattr(src, "triangles", None) for src in sources]
+    walls_key = (key, tuple(id(t) for t in meshes))
+    last = _LAST.get("walls")
+    if last is not None and last[0] == walls_key:
+        walls = last[1]
+    else:
+        walls = sum(wall_area(w, t, up) for w, t in zip(worlds, meshes) if t is not None and len(t))
+        _LAST["walls"] = (walls_key, walls, meshes)
+    return replace(found, walls=float(walls))
 
 
 def wall_area(vertices, triangles, up=(0.0, 0.0, 1.0)) -> float:
@@ -85,8 +89,15 @@ def wall_area(vertices, triangles, up=(0.0, 0.0, 1.0)) -> float:
 def footprint_of_points(points, up=(0.0, 0.0, 1.0)) -> Footprint:
     """``footprint`` of world points (N, 3), metres: the emitters' vertices."""
     points = np.asarray(points, float).reshape(-1, 3)
+    return _footprint_keyed(points, up, _points_key(points, up))
+
+
+def _points_key(points, up) -> bytes:
+    return hashlib.blake2b(points.tobytes() + np.asarray(up, float).tobytes(), digest_size=16).digest()
+
+
+def _footprint_keyed(points, up, key) -> Footprint:
     # Still emitters have the same footprint every step: the last one is kept for the same points and up.
-    key = hashlib.blake2b(points.tobytes() + np.asarray(up, float).tobytes(), digest_size=16).digest()
     last = _LAST.get("footprint")
     if last is not None and last[0] == key:
         return last[1]

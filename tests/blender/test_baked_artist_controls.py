@@ -123,6 +123,10 @@ def _change_per_frame(frames, voxel: float) -> float:
 
 def test_wildness_temperature_flicker_speed_and_smoke_bake_as_they_say(domain, openvdb):
     settings = domain.fire.domain
+    # The fire the controls' effects were measured on: flames in proportion (Froude). The default fuel's sphere
+    # burns on its sides too and rises 2.2 times as fast, so it churns less from frame to frame (Wildness 2.5:
+    # 1.17 times the default's change, not 1.2).
+    settings.size.heat_release = 0.0
     voxel = 2 * max(domain.scale) / settings.resolution
     baked = {}
     for name, path, value in (

@@ -30,6 +30,12 @@ def wall(empty_scene, cache_dir):
     plane = add_plane(size=1.0, location=(0.0, 0.0, 0.6))
     plane.rotation_euler = (0.0, math.radians(90.0), 0.0)  # the normal +z turns to +x
     domain = quick_fire(plane, cache_dir=cache_dir, resolution=40, frames=(1, 18))
+    # The fire the jet's speeds were measured on: flames in proportion to its size (Froude), in the box Quick Fire
+    # gives them (0.75 m flames). The default fuel counts the wall's face as burning sides (Heskestad, core/
+    # fire_size.py WALL_SHARE): 1.4 m flames rising 3 times as fast, which outrun a 2 m/s jet near the wall and
+    # carry the gas up before it mixes behind the wall, in a box half as large again (coarser voxels at 40).
+    domain.fire.domain.size.heat_release = 0.0
+    domain.location, domain.scale = (0.0, 0.0, 1.1625), (0.45, 0.95, 1.1375)
     domain.scale.x *= 2.0  # room for the jet
     domain.fire.domain.cache_grids = {"VELOCITY"}
     return plane, domain

@@ -114,6 +114,18 @@ def test_the_simulation_takes_the_walls_constant_over_a_still_bake():
         stretches.append(sim.effective_settings.field.rise_stretch)
     expected = (expected_flame_height(FireSizeSettings(), 2.0, 16.0) / 3.0) ** (1.0 / RISE_RESPONSE)
     np.testing.assert_allclose(stretches, expected)
+    # Its shape changes (twice as tall): the walls do, and with them the rise; turned about z, they do not.
+    source = sim.sources[0]
+    source.set_geometry(transform=np.diag([1.0, 1.0, 2.0, 1.0]))
+    sim.step()
+    assert footprint(sim.sources).walls == pytest.approx(32.0)
+    taller = (expected_flame_height(FireSizeSettings(), 2.0, 32.0) / 3.0) ** (1.0 / RISE_RESPONSE)
+    assert sim.effective_settings.field.rise_stretch == pytest.approx(taller)
+    turn = np.eye(4)
+    turn[:3, :3] = _turned(np.diag([1.0, 1.0, 2.0]), 40.0)
+    source.set_geometry(transform=turn)
+    sim.step()
+    assert sim.effective_settings.field.rise_stretch == pytest.approx(taller)
 
 
 def _median_top(side, seconds=4.0, resolution=32):
