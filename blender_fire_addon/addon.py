@@ -1,12 +1,12 @@
 """The Blender side of Glimmer Fire: registers properties, operators, panels, handlers and the command, in
 that order, and undoes them in reverse."""
 
-from . import operators, panels, properties
+from . import operators, panels, properties, versioning
 from .bake import cli, retention, session, unsaved
 from .content import settings_presets
 from .preview import live
 
-_parts = (properties, operators, settings_presets, panels, live, session, retention, unsaved, cli)
+_parts = (properties, versioning, operators, settings_presets, panels, live, session, retention, unsaved, cli)
 
 
 def register():

@@ -20,7 +20,7 @@ from bpy.props import (
     StringProperty,
 )
 
-from . import core
+from . import core, versioning
 from .bake.cache_options import (
     PRECISION_COMPACT,
     PRECISION_FULL,
@@ -1707,6 +1707,8 @@ class FireFlowSettings(bpy.types.PropertyGroup):
 # --------------------------------------------------------------------------------------------- object
 def _role_changed(self, context):
     obj = self.id_data
+    if self.role != "NONE" and not self.is_property_set("defaults_version"):
+        self.defaults_version = versioning.DEFAULTS_VERSION  # made now: today's defaults (see versioning)
     if self.role == "DOMAIN":
         if not self.domain.cache_directory:
             self.domain.cache_directory = default_cache_directory(obj.name)
@@ -1735,6 +1737,14 @@ class FireObjectSettings(bpy.types.PropertyGroup):
         options={"HIDDEN"},
         description="The domain's or flow primitive's default lengths and speeds were turned into the scene's "
         "units when it got its role",
+    )
+    defaults_version: IntProperty(
+        name="Defaults Version",
+        default=0,
+        min=0,
+        options={"HIDDEN"},
+        description="The add-on's defaults this object was made with (0: before versions were kept); a file "
+        "loaded gives an older object its old defaults back where it never set them",
     )
 
 

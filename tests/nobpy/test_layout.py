@@ -1,6 +1,6 @@
 """The Blender layer's dependencies run one way, and no imports go round in a circle.
 
-    addon → operators, panels → properties → preview, bake → content → scene → core
+    addon → operators, panels → properties → preview, bake, versioning → content → scene → core
 
 (the preview may ask ``bake.state`` whether a bake runs and write its volume with ``bake.vdb_io``, nothing
 else of the bake). Imports inside functions count too: a deferred import is still a dependency.
@@ -17,6 +17,7 @@ LAYERS = {
     "content": 2,
     "bake": 3,
     "preview": 3,
+    "versioning": 3,
     "properties": 4,
     "operators": 5,
     "panels": 5,
