@@ -134,7 +134,8 @@ def test_quick_fire_on_the_default_cube_rises_a_cube_height_above_it(addon, cach
     """Issue 10: on the default cube (2 m) the flames rise at least one cube height above its top, as
     Mantaflow's Quick Smoke Fire does and as a fire that size would (Heskestad: flames 1.5 times its width).
     The flame's top in a frame: where its visible flame (twice the density at which the material's ramp starts)
-    ends, the 99.5th percentile of its heights; the median over the second second. Measured: 2.08 m above."""
+    ends, the 99.5th percentile of its heights; the median over the second second. Measured: 2.94 m above with
+    the default fuel (Heat Release 500, issue 27), 2.08 m in proportion to its width (Heat Release 0)."""
     bpy.ops.wm.read_homefile(use_factory_startup=True)
     cube = bpy.data.objects["Cube"]
     select_only(cube)
