@@ -207,6 +207,9 @@ def compare(resolution, frame=None):
     from blender_fire_addon.core.grid import GridSpec
 
     glimmers, grid, settings = frame or tempest_frame()
+    # The compiled port is the Gaussian kernel alone: both sides run without the detail inside each glimmer
+    # (core/flame_detail.py, the Tempest's Detail 0.9), which it does not evaluate.
+    settings = replace(settings, detail=0.0)
     grid = GridSpec(
         float(np.max(np.subtract(grid.domain_max, grid.domain_min))) / resolution,
         grid.domain_min,
