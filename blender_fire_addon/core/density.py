@@ -435,6 +435,18 @@ def _first_and_count(candidate):
     return first, last - first + 1
 
 
+def _flat_segments(g: _Glimmers):
+    """Per segment, flat (glimmer · S + segment): start and direction (3, G · S), 1 / length², and reach
+    (slightly grown, so a segment's own bound keeps it; −inf past a glimmer's last segment: never kept); the
+    tile and brick stages gather them into (segments, pairs) arrays."""
+    start = g.seg_start.reshape(-1, 3).T
+    direction = g.seg_dir.reshape(-1, 3).T
+    with np.errstate(divide="ignore"):
+        inv_len2 = np.where(g.seg_len2 > 0, 1.0 / g.seg_len2.astype(np.float64), 0.0).reshape(-1)
+    reach = (g.seg_reach * (1 + 1e-6)).reshape(-1)
+    return start, direction, inv_len2, reach
+
+
 def _tiles(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 15, cutoff: float | None = None):
     """The tile stage of ``_pairs``: the (glimmer row, tile, first segment, segment run) of every tile of the
     slab some segment of the glimmer can reach, or None when no glimmer's box meets the slab. With ``cutoff``
@@ -453,12 +465,7 @@ def _tiles(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
     count = g.seg_mid.shape[1]
-    # Per segment, flat (glimmer · S + segment), per component: gathered into (segments, pairs) arrays.
-    start = g.seg_start.reshape(-1, 3).T
-    direction = g.seg_dir.reshape(-1, 3).T
-    with np.errstate(divide="ignore"):
-        inv_len2 = np.where(g.seg_len2 > 0, 1.0 / g.seg_len2.astype(np.float64), 0.0).reshape(-1)
-    reach = (g.seg_reach * (1 + 1e-6)).reshape(-1)  # −inf past a glimmer's last segment: never kept
+    start, direction, inv_len2, reach = _flat_segments(g)
     ends = np.cumsum(per_glimmer)
     tile_parts = []
     begin = 0
@@ -517,11 +524,7 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
     count = g.seg_mid.shape[1]
-    start = g.seg_start.reshape(-1, 3).T
-    direction = g.seg_dir.reshape(-1, 3).T
-    with np.errstate(divide="ignore"):
-        inv_len2 = np.where(g.seg_len2 > 0, 1.0 / g.seg_len2.astype(np.float64), 0.0).reshape(-1)
-    reach = (g.seg_reach * (1 + 1e-6)).reshape(-1)  # −inf past a glimmer's last segment: never kept
+    start, direction, inv_len2, reach = _flat_segments(g)
 
     # The kept tiles' bricks, grouped by the tile's run (its segments gathered once for its 8 bricks).
     offsets = ((_BRICK_ORIGIN + 0.5 * BRICK) * h).T[:, :, None]  # (3, 8, 1)

@@ -19,10 +19,8 @@ from blender_fire_addon.core import (
     shapes,
     wall_area,
 )
-from blender_fire_addon.core.density import voxelize
 from blender_fire_addon.core.fire_size import RISE_RESPONSE, WALL_SHARE, fire_heat_release, heskestad_height
-from blender_fire_addon.core.grid import GridSpec
-from blender_fire_addon.core.metrics import flame_top
+from tests.support.plane_fire_tops import median_flame_top
 
 
 def _turned(points, degrees, axis="z"):
@@ -128,20 +126,10 @@ def test_the_simulation_takes_the_walls_constant_over_a_still_bake():
     assert sim.effective_settings.field.rise_stretch == pytest.approx(taller)
 
 
-def _median_top(side, seconds=4.0, resolution=32):
-    """Median flame top (density > 0.1) of the default fire (new settings) on a ``side`` m plane, sampled at
-    12 fps over the last half of ``seconds`` × √side of its life."""
+def _median_top(side):
+    """Median flame top of the default fire (new settings) on a ``side`` m plane."""
     settings = FireSettings(seed=5)
-    sim = Simulation(settings, [SurfaceSource(*shapes.plane((side, side), (4, 4))[:2])])
-    flames = expected_flame_height(settings.size, side)
-    grid = GridSpec.from_resolution((-side, -side, -0.1 * flames), (side, side, 2.5 * flames), resolution)
-    steps = int(round(seconds * math.sqrt(side) * 48))
-    tops = []
-    for step in range(steps):
-        sim.step()
-        if step >= steps // 2 and step % 4 == 0:
-            tops.append(flame_top(voxelize(sim.frame(), grid)))
-    return float(np.nanmedian(tops))
+    return median_flame_top(settings, side, expected_flame_height(settings.size, side))
 
 
 def test_the_default_fires_flames_follow_heskestad_across_sizes():

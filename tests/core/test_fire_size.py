@@ -24,7 +24,7 @@ from blender_fire_addon.core import (
 from blender_fire_addon.core.density import voxelize
 from blender_fire_addon.core.fire_size import RISE_RESPONSE, heskestad_height
 from blender_fire_addon.core.grid import GridSpec
-from blender_fire_addon.core.metrics import flame_top
+from tests.support.plane_fire_tops import median_flame_top
 
 
 def plane_source(width, depth=None, centre=(0.0, 0.0, 0.0)):
@@ -201,20 +201,10 @@ def test_heskestads_flame_height_and_the_stretch_that_follows_it():
     assert scaled_settings(FireSettings(size=asked), 2.0).field.rise_stretch == 1.0  # the asked height is kept
 
 
-def _mean_top(side, seconds=4.0, resolution=32):
-    """Median flame top (density > 0.1) of the default fire burning a fuel of 500 kW/m² on a ``side`` m plane,
-    above the plane, sampled at 12 fps over the last half of ``seconds`` × √side of its life (its own time)."""
+def _mean_top(side):
+    """Median flame top of the default fire burning a fuel of 500 kW/m² on a ``side`` m plane."""
     settings = FireSettings(seed=5, size=FireSizeSettings(heat_release=500.0))
-    sim = Simulation(settings, [plane_source(side)])
-    flames = heskestad_height(side, 500.0)
-    grid = GridSpec.from_resolution((-side, -side, -0.1 * flames), (side, side, 2.5 * flames), resolution)
-    steps = int(round(seconds * math.sqrt(side) * 48))
-    tops = []
-    for step in range(steps):
-        sim.step()
-        if step >= steps // 2 and step % 4 == 0:
-            tops.append(flame_top(voxelize(sim.frame(), grid)))
-    return float(np.nanmedian(tops))
+    return median_flame_top(settings, side, heskestad_height(side, 500.0))
 
 
 def test_flame_heights_follow_heskestad_across_sizes():
