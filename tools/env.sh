@@ -5,6 +5,8 @@
 # install is repaired and a changed pin reinstalled on the next run. Dev tools installed beside bpy (dev-only,
 # never in the extension, pinned in tools/dev-requirements.txt): pytest, Pillow (the dev tools' GIFs,
 # tools/images.py), openjd-cli (the Open Job Description runner the farm-job test uses) and ruff (tools/lint.sh).
+# Also installed: the packages the extension bundles as wheels (tools/bundled-wheels.txt: numba, llvmlite), at the
+# same pins, so the tests run the compiled kernel users get.
 # Source it from bash: `source tools/env.sh; ensure_env .venv`.
 
 REPO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,10 +32,11 @@ ensure_env() {  # $1 = .venv or .venv45
         *) echo "unknown environment $name" >&2; return 1 ;;
     esac
     dir="$REPO_ROOT/$name"
-    local requirements="$REPO_ROOT/tools/dev-requirements.txt" stamp="$dir/.dev-requirements"
+    local requirements="$REPO_ROOT/tools/dev-requirements.txt" bundled="$REPO_ROOT/tools/bundled-wheels.txt"
+    local stamp="$dir/.dev-requirements"
     if [ -x "$dir/bin/python" ] && [ -x "$dir/bin/openjd" ] && [ -x "$dir/bin/ruff" ] \
-        && cmp -s "$requirements" "$stamp" \
-        && "$dir/bin/python" -c 'import bpy, numpy, pytest, PIL, os; os._exit(0)' 2>/dev/null; then
+        && cat "$requirements" "$bundled" | cmp -s - "$stamp" \
+        && "$dir/bin/python" -c 'import bpy, numpy, numba, pytest, PIL, os; os._exit(0)' 2>/dev/null; then
         return 0
     fi
     echo "setting up $name (Python $version, $bpy_pin; the wheel is ~400 MB, pip caches it)" >&2
@@ -41,6 +44,7 @@ ensure_env() {  # $1 = .venv or .venv45
     python="$(_find_python "$version")" || return 1
     [ -x "$dir/bin/python" ] || "$python" -m venv "$dir"
     "$dir/bin/python" -m pip install --quiet --upgrade pip >&2
-    "$dir/bin/python" -m pip install --quiet "$bpy_pin" -r "$requirements" >&2
-    "$dir/bin/python" -c 'import bpy, numpy, pytest, PIL, os; os._exit(0)' && cp "$requirements" "$stamp"
+    "$dir/bin/python" -m pip install --quiet "$bpy_pin" -r "$requirements" -r "$bundled" >&2
+    "$dir/bin/python" -c 'import bpy, numpy, numba, pytest, PIL, os; os._exit(0)' \
+        && cat "$requirements" "$bundled" >"$stamp"
 }
