@@ -79,10 +79,13 @@ def validate(source=SOURCE):
     return _run("validate", source)
 
 
-def _built_zips(output) -> list[pathlib.Path]:
-    zips = [pathlib.Path(line.split('"')[1]) for line in output.splitlines() if line.startswith("created:")]
-    if not zips:
-        raise RuntimeError(f"blender_ext.py build made no zip:\n{output}")
+def _built_zips(output, out_dir) -> list[pathlib.Path]:
+    """The zips a ``blender_ext.py build`` made, by its ``building: NAME`` lines (it prints ``created:`` for the
+    last one only)."""
+    names = [line.partition(":")[2].strip() for line in output.splitlines() if line.startswith("building:")]
+    zips = [pathlib.Path(out_dir) / name for name in names]
+    if not zips or not all(path.is_file() for path in zips):
+        raise RuntimeError(f"blender_ext.py build made no zip, or not the ones it names:\n{output}")
     return zips
 
 
@@ -91,7 +94,7 @@ def build(out_dir) -> pathlib.Path:
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)  # blender_ext.py wants it to exist
     validate()
-    return _built_zips(_run("build", "--source-dir", SOURCE, "--output-dir", out_dir))[-1]
+    return _built_zips(_run("build", "--source-dir", SOURCE, "--output-dir", out_dir), out_dir)[-1]
 
 
 def pinned_requirements() -> list[str]:
@@ -166,7 +169,7 @@ def build_platforms(out_dir, platforms=tuple(WHEEL_PLATFORMS), cache=WHEEL_CACHE
         manifest.write_text(_staged_manifest(manifest.read_text(), wheels, platforms))
         validate(stage)
         output = _run("build", "--source-dir", stage, "--output-dir", out_dir, "--split-platforms")
-    return _built_zips(output)
+    return _built_zips(output, out_dir)
 
 
 def main(argv=None):
