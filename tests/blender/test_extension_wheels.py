@@ -1,8 +1,8 @@
-"""The per-platform zip as an artist on Linux gets it: tools/build_extension builds the linux-x64 zip with
-the pinned numba and llvmlite wheels (downloaded by pip into out/wheel-cache: its own cache, else PyPI), a
-fresh Blender (another Python process, its user folder in a scratch directory) installs it from disk and
-enables it, Blender unpacks the wheels of its own Python into the extensions' site-packages, and the numba
-found there imports and compiles in that Blender."""
+"""The per-platform zip as an artist on Linux gets it: tools/build_extension builds the linux-x64 zip with the
+pinned numba and llvmlite wheels (downloaded by pip: from its own cache, else PyPI), a fresh Blender (another
+Python process, its user folder in a scratch directory) installs it from disk and enables it, Blender unpacks
+the wheels of its own Python into the extensions' site-packages, and the numba found there imports and
+compiles in that Blender."""
 
 import json
 import os
@@ -87,7 +87,8 @@ def test_the_staged_manifest_lists_the_wheels_and_platforms_at_its_top_level():
 
 @pytest.mark.skipif(sysconfig.get_platform() != "linux-x86_64", reason="the installed wheels are linux-x64's")
 def test_the_linux_zip_installs_its_pythons_wheels_and_the_bundled_numba_compiles(tmp_path):
-    (zip_path,) = build_extension.build_platforms(tmp_path / "dist", ["linux-x64"])
+    # Its own download folder, so no earlier run's files stand in: pip's cache (or PyPI) supplies the wheels.
+    (zip_path,) = build_extension.build_platforms(tmp_path / "dist", ["linux-x64"], cache=tmp_path / "wheels")
     assert zip_path.name == "glimmer_fire-0.1.0-linux_x64.zip"
     with zipfile.ZipFile(zip_path) as archive:
         names = archive.namelist()
