@@ -183,7 +183,7 @@ def main(argv=None):
     if not args.platform:
         zips.append(build(args.out_dir))
     if not args.no_wheels:
-        zips += build_platforms(args.out_dir, tuple(args.platform or WHEEL_PLATFORMS))
+        zips += build_platforms(args.out_dir, tuple(dict.fromkeys(args.platform or WHEEL_PLATFORMS)))
     for path in zips:
         print(f"{path}  {path.stat().st_size / 1e6:.1f} MB")
 
