@@ -373,7 +373,14 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
 
     def pieces():  # each slab goes into the light table as it goes into the file
         written = False
-        for piece in voxelize_slabs(task.glimmers, task.grid, task.density, stats=stats, obstacles=task.obstacles):
+        for piece in voxelize_slabs(
+            task.glimmers,
+            task.grid,
+            task.density,
+            stats=stats,
+            obstacles=task.obstacles,
+            velocity="velocity" in task.cache.grids,  # only the file uses it (the lights do not)
+        ):
             lights.add(piece)
             sides.update(sides_reached(piece))
             written = True

@@ -847,8 +847,9 @@ def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, i
     return flame_detail.factor(offset, kt, share, wavelength, phases, weights, g.detail, np.float32)
 
 
-def _finish(grid, coords, sums, s: DensitySettings, stats) -> SparseVolume:
-    """Per-voxel sums of a slab's tiles → grids, keeping only tiles some glimmer reached."""
+def _finish(grid, coords, sums, s: DensitySettings, stats, velocity: bool = True) -> SparseVolume:
+    """Per-voxel sums of a slab's tiles → grids, keeping only tiles some glimmer reached. ``velocity`` False:
+    no velocity grid (None), for a frame whose file has none (a quarter of this work, and its memory, saved)."""
     if sums is None:
         return SparseVolume.empty(grid, stats)
     per_tile = sums
@@ -865,9 +866,11 @@ def _finish(grid, coords, sums, s: DensitySettings, stats) -> SparseVolume:
     temperature = weighted_youth * inverse
     temperature *= np.float32(t_young - t_old)
     np.add(temperature, np.float32(t_old), out=temperature, where=reached)
-    velocity = np.empty((*shape, 3), np.float32)
-    for c in range(3):
-        np.multiply(kept(3 + c), inverse, out=velocity[..., c])
+    velocities = None
+    if velocity:
+        velocities = np.empty((*shape, 3), np.float32)
+        for c in range(3):
+            np.multiply(kept(3 + c), inverse, out=velocities[..., c])
     density = -np.expm1(-weight)
     flame = -np.expm1(-neg_log_flame)
     return SparseVolume(
@@ -876,13 +879,20 @@ def _finish(grid, coords, sums, s: DensitySettings, stats) -> SparseVolume:
         density=density,
         flame=flame,
         temperature=temperature,
-        velocity=velocity,
+        velocity=velocities,
         stats=stats,
     )
 
 
 def _voxelize_slab(
-    g: _Glimmers, grid: GridSpec, settings: DensitySettings, slab, chunk_voxels: int, obstacles=(), reach: float = 0.0
+    g: _Glimmers,
+    grid: GridSpec,
+    settings: DensitySettings,
+    slab,
+    chunk_voxels: int,
+    obstacles=(),
+    reach: float = 0.0,
+    velocity: bool = True,
 ):
     """One slab's SparseVolume and its counts: (volume, tiles evaluated, evaluations, contributions, voxels
     the obstacles' shadow test covered)."""
@@ -900,7 +910,7 @@ def _voxelize_slab(
     for c in range(0, order.size, per_chunk):
         _evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
     return (
-        _finish(grid, pairs.coords, acc.sums, settings, {}),
+        _finish(grid, pairs.coords, acc.sums, settings, {}, velocity),
         len(pairs.coords),
         pairs.evaluations,
         acc.total,
@@ -917,11 +927,13 @@ def voxelize_slabs(
     chunk_voxels: int = 1 << 18,
     obstacles=(),
     stats: dict | None = None,
+    velocity: bool = True,
 ):
     """``voxelize``, one slab at a time: an iterator of SparseVolumes holding the tiles of consecutive slabs
     along x, in order (each tile in exactly one), so a frame of any size can be written while only a slab's
     sums and grids are in memory. Their tiles, concatenated, are ``voxelize``'s, bit for bit. ``stats``, a
-    dict, is filled in as the slabs are made (see ``SparseVolume.stats``). Arguments as for ``voxelize``."""
+    dict, is filled in as the slabs are made (see ``SparseVolume.stats``). ``velocity`` False: the volumes'
+    velocity is None (not made: for a file without the velocity grid). Arguments as for ``voxelize``."""
     settings = settings or DensitySettings()
     if not isinstance(settings, DensitySettings):
         raise FireSettingsError(f"settings must be a DensitySettings, got {type(settings).__name__}")
@@ -929,10 +941,11 @@ def voxelize_slabs(
         raise FireSettingsError(f"grid must be a GridSpec, got {type(grid).__name__}")
     chunk_voxels = check_number("chunk_voxels", chunk_voxels, low=512, high=1 << 30, integer=True)
     workers = check_number("workers", workers, low=1, high=256, integer=True)
-    return _slab_volumes(frame, grid, settings, workers, chunk_voxels, list(obstacles), {} if stats is None else stats)
+    stats = {} if stats is None else stats
+    return _slab_volumes(frame, grid, settings, workers, chunk_voxels, list(obstacles), stats, bool(velocity))
 
 
-def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats):
+def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats, velocity=True):
     clock = time.perf_counter
     t0 = clock()
     stats.update(
@@ -970,7 +983,7 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
 
     def run(slab):
         start = clock()
-        return _voxelize_slab(g, grid, settings, slab, chunk_voxels, obstacles, reach), clock() - start
+        return _voxelize_slab(g, grid, settings, slab, chunk_voxels, obstacles, reach, velocity), clock() - start
 
     pool = ThreadPoolExecutor(workers) if workers > 1 else None
     try:  # slabs are independent: threads give the same grids, bit for bit, as one

@@ -184,7 +184,7 @@ class SparseVolume:
     density: np.ndarray  # (T, 8, 8, 8) float32, in [0, 1)
     flame: np.ndarray  # (T, 8, 8, 8) float32, in [0, density]
     temperature: np.ndarray  # (T, 8, 8, 8) float32, Kelvin (0 where density is 0)
-    velocity: np.ndarray  # (T, 8, 8, 8, 3) float32, m/s
+    velocity: np.ndarray | None  # (T, 8, 8, 8, 3) float32, m/s; None when not made (voxelize_slabs' velocity)
     stats: dict = field(default_factory=dict)
     """How the voxelization went: glimmers, evaluations, contributions, seconds per phase."""
 
@@ -209,11 +209,12 @@ class SparseVolume:
             return cls.empty(grid, stats)
         if len(pieces) == 1:
             return replace(pieces[0], stats=stats if stats is not None else pieces[0].stats)
-        return cls(
-            grid,
-            *(np.concatenate([getattr(p, name) for p in pieces]) for name in ("tile_coords", *GRID_NAMES)),
-            stats=stats or {},
-        )
+
+        def joined(name):
+            arrays = [getattr(p, name) for p in pieces]
+            return None if any(a is None for a in arrays) else np.concatenate(arrays)
+
+        return cls(grid, *(joined(name) for name in ("tile_coords", *GRID_NAMES)), stats=stats or {})
 
     @property
     def tile_count(self) -> int:
@@ -226,7 +227,8 @@ class SparseVolume:
     @property
     def nbytes(self) -> int:
         """Bytes held by the grids: what a frame costs in memory."""
-        return sum(a.nbytes for a in (self.tile_coords, self.density, self.flame, self.temperature, self.velocity))
+        arrays = (self.tile_coords, self.density, self.flame, self.temperature, self.velocity)
+        return sum(a.nbytes for a in arrays if a is not None)
 
     def grids(self) -> dict:
         return {name: getattr(self, name) for name in GRID_NAMES}

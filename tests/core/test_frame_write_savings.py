@@ -1,0 +1,80 @@
+"""What a frame's write path leaves out to save time stays out of the result (issue 29): a volume made without
+its velocity grid has the other grids bit for bit, and the smoke's kept tiles, gathered from its dense sum,
+are the tiles of the whole box put in tile order and then chosen."""
+
+import numpy as np
+
+from blender_fire_addon.core import (
+    DensitySettings,
+    FireSettings,
+    GridSpec,
+    Simulation,
+    SmokeSettings,
+    SurfaceSource,
+    shapes,
+    smoke_grid,
+    voxelize,
+    voxelize_slabs,
+    voxelize_smoke,
+)
+from blender_fire_addon.core.grid import TILE, SparseVolume
+from blender_fire_addon.core.smoke import SmokeFrame
+
+
+def _fire_frame(steps=30):
+    vertices, triangles, _ = shapes.sphere(0.3)
+    sim = Simulation(FireSettings(seed=5), [SurfaceSource(vertices, triangles, glimmers_per_step=(6, 8))])
+    for _ in range(steps):
+        sim.step()
+    return sim.frame()
+
+
+def test_a_volume_without_velocity_has_the_other_grids_bit_for_bit():
+    frame = _fire_frame()
+    grid = GridSpec(0.03, (-0.8, -0.8, -0.3), (0.8, 0.8, 2.2))
+    settings = DensitySettings()
+    full = list(voxelize_slabs(frame, grid, settings))
+    lean = list(voxelize_slabs(frame, grid, settings, velocity=False))
+    assert len(full) == len(lean) > 0
+    for a, b in zip(full, lean):
+        assert b.velocity is None and a.velocity is not None
+        for name in ("tile_coords", "density", "flame", "temperature"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        assert b.nbytes == a.nbytes - a.velocity.nbytes
+    joined = SparseVolume.concatenate(grid, lean)
+    assert joined.velocity is None
+    whole = voxelize(frame, grid, settings)
+    assert np.array_equal(joined.density, whole.density) and np.array_equal(joined.flame, whole.flame)
+
+
+def _smoke_tiles_of_the_whole_box(frame, grid, settings):
+    """voxelize_smoke's tiles as it chose them before: every tile of the dense sum put in tile order, then the
+    kept ones picked (the dense sum rebuilt from the tiles of a volume with the lowest cutoff: what it drops is below
+    the real cutoff, so it would go anyway)."""
+    everything = voxelize_smoke(frame, grid, SmokeSettings(amount=1.0, cutoff=1e-9))
+    lo = everything.tile_coords.min(axis=0)
+    counts = everything.tile_coords.max(axis=0) - lo + 1
+    dense = np.zeros(tuple(int(c) * TILE for c in counts), np.float32)
+    for (i, j, k), values in zip((everything.tile_coords - lo) * TILE, everything.density):
+        dense[i : i + TILE, j : j + TILE, k : k + TILE] = values
+    tiles = dense.reshape(counts[0], TILE, counts[1], TILE, counts[2], TILE).transpose(0, 2, 4, 1, 3, 5)
+    tiles = tiles.reshape(-1, TILE, TILE, TILE)
+    keep = np.flatnonzero(tiles.max(axis=(1, 2, 3)) >= settings.cutoff)
+    tiles = np.ascontiguousarray(tiles[keep])
+    tiles[tiles < settings.cutoff] = 0.0
+    return np.stack(np.unravel_index(keep, tuple(counts)), axis=-1) + lo, tiles
+
+
+def test_the_smokes_kept_tiles_are_those_of_the_whole_box_in_tile_order():
+    rng = np.random.default_rng(11)
+    frame = SmokeFrame(
+        rng.uniform(-0.4, 0.4, (300, 3)) + (0, 0, 1.2), rng.uniform(0.03, 0.3, 300), rng.uniform(0.05, 1.0, 300)
+    )
+    settings = SmokeSettings(amount=1.0)
+    grid = smoke_grid(GridSpec(0.04, (-1.2, -1.1, 0.0), (1.3, 1.2, 3.0)), settings)
+    volume = voxelize_smoke(frame, grid, settings)
+    coords, tiles = _smoke_tiles_of_the_whole_box(frame, grid, settings)
+    assert 0 < volume.tile_count < np.prod(-(-np.asarray(grid.shape) // TILE))
+    assert np.array_equal(volume.tile_coords, coords)
+    assert np.array_equal(volume.density, tiles)
+    assert volume.density.flags.c_contiguous and volume.tile_coords.dtype == np.int64
