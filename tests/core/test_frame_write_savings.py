@@ -1,6 +1,7 @@
 """What a frame's write path leaves out to save time stays out of the result (issue 29): a volume made without
-its velocity grid has the other grids bit for bit, and the smoke's kept tiles, gathered from its dense sum,
-are the tiles of the whole box put in tile order and then chosen."""
+its velocity grid has the other grids bit for bit, the smoke's kept tiles, gathered from its dense sum, are the
+tiles of the whole box put in tile order and then chosen, and the light table's sums, taken a whole tile at a
+time where a tile lies in one cell, are those of every voxel summed into its cell."""
 
 import numpy as np
 
@@ -18,6 +19,7 @@ from blender_fire_addon.core import (
     voxelize_smoke,
 )
 from blender_fire_addon.core.grid import TILE, SparseVolume
+from blender_fire_addon.core.lights import LightSums, LightTableSettings
 from blender_fire_addon.core.smoke import SmokeFrame
 
 
@@ -78,3 +80,36 @@ def test_the_smokes_kept_tiles_are_those_of_the_whole_box_in_tile_order():
     assert np.array_equal(volume.tile_coords, coords)
     assert np.array_equal(volume.density, tiles)
     assert volume.density.flags.c_contiguous and volume.tile_coords.dtype == np.int64
+
+
+def _voxel_by_voxel(volume, sums: LightSums):
+    """(mass, glowing, heat) of ``volume`` summed voxel by voxel into the cells of ``sums`` (the reference)."""
+    grid, count = volume.grid, sums.settings.light_count
+    ijk = np.stack(np.meshgrid(*[np.arange(TILE)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+    voxels = (volume.tile_coords[:, None, :] * TILE + ijk[None]).reshape(-1, 3)
+    centres = np.asarray(grid.domain_min) + (voxels + 0.5) * grid.voxel_size
+    cell = np.clip(np.floor((centres - sums.lo) / sums.cell_size), 0, np.asarray(sums.settings.cells) - 1).astype(int)
+    index = np.ravel_multi_index(tuple(cell.T), sums.settings.cells)
+    d, f, t = (getattr(volume, name).reshape(-1) for name in ("density", "flame", "temperature"))
+    return [np.bincount(index, w.astype(np.float64), count) * grid.voxel_volume for w in (d, f, d * t)]
+
+
+def test_the_light_sums_by_whole_tiles_are_those_of_every_voxel():
+    frame = _fire_frame()
+    grid = GridSpec(0.015, (-0.8, -0.8, -0.3), (0.8, 0.8, 2.2))
+    volume = voxelize(frame, grid, DensitySettings())
+    settings = LightTableSettings(cells=(3, 4, 5))  # cells of odd sizes: many tiles straddle two or more
+    bounds = (np.array([-0.5, -0.45, 0.0]), np.array([0.55, 0.5, 1.9]))
+    sums = LightSums(grid, settings, bounds=bounds, flame_thickness=0.05)
+    for piece in voxelize_slabs(frame, grid, DensitySettings()):
+        sums.add(piece)
+    cells = [sums.lo[a] + np.arange(settings.cells[a] + 1) * sums.cell_size[a] for a in range(3)]
+    straddle = np.zeros(volume.tile_count, bool)
+    for a in range(3):
+        lo = np.asarray(grid.domain_min)[a] + volume.tile_coords[:, a] * TILE * grid.voxel_size
+        hi = lo + TILE * grid.voxel_size
+        straddle |= np.any((cells[a][1:-1, None] > lo) & (cells[a][1:-1, None] < hi), axis=0)
+    assert 0 < np.count_nonzero(straddle) < volume.tile_count  # both kinds of tile are summed
+    for name, expected in zip(("mass", "glowing", "heat"), _voxel_by_voxel(volume, sums)):
+        assert np.count_nonzero(expected) > settings.light_count // 2
+        np.testing.assert_allclose(getattr(sums, name), expected, rtol=1e-12, atol=0, err_msg=name)
