@@ -212,10 +212,10 @@ class LightSums:
         whole = np.all([c[:, 0] == c[:, -1] for c in axis_cells], axis=0)  # cells only grow along an axis
         cell = (axis_cells[0][:, 0] * cells[1] + axis_cells[1][:, 0]) * cells[2] + axis_cells[2][:, 0]
         parts = {"mass": density, "glowing": flame, "heat": heat}
-        sums = {
-            name: np.bincount(cell[whole], values[whole].sum(axis=1, dtype=np.float64), count)
-            for name, values in parts.items()
-        }
+        sums = {name: np.zeros(count) for name in parts}  # (bincount of nothing is int64: += keeps float64)
+        if whole.any():
+            for name, values in parts.items():
+                sums[name] += np.bincount(cell[whole], values[whole].sum(axis=1, dtype=np.float64), count)
         split = np.flatnonzero(~whole)
         if split.size:
             a, b, c = (axis_cells[axis][split] for axis in range(3))

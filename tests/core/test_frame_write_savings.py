@@ -82,16 +82,21 @@ def test_the_smokes_kept_tiles_are_those_of_the_whole_box_in_tile_order():
     assert volume.density.flags.c_contiguous and volume.tile_coords.dtype == np.int64
 
 
-def _voxel_by_voxel(volume, sums: LightSums):
-    """(mass, glowing, heat) of ``volume`` summed voxel by voxel into the cells of ``sums`` (the reference)."""
-    grid, count = volume.grid, sums.settings.light_count
+def _voxel_cells(volume, sums: LightSums):
+    """(T, 512) the cell of each voxel of ``volume``'s tiles in the light table of ``sums``, from its centre."""
+    grid = volume.grid
     ijk = np.stack(np.meshgrid(*[np.arange(TILE)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
-    voxels = (volume.tile_coords[:, None, :] * TILE + ijk[None]).reshape(-1, 3)
+    voxels = volume.tile_coords[:, None, :] * TILE + ijk[None]
     centres = np.asarray(grid.domain_min) + (voxels + 0.5) * grid.voxel_size
     cell = np.clip(np.floor((centres - sums.lo) / sums.cell_size), 0, np.asarray(sums.settings.cells) - 1).astype(int)
-    index = np.ravel_multi_index(tuple(cell.T), sums.settings.cells)
+    return np.ravel_multi_index(tuple(np.moveaxis(cell, -1, 0)), sums.settings.cells)
+
+
+def _voxel_by_voxel(volume, sums: LightSums):
+    """(mass, glowing, heat) of ``volume`` summed voxel by voxel into the cells of ``sums`` (the reference)."""
+    index, count = _voxel_cells(volume, sums).reshape(-1), sums.settings.light_count
     d, f, t = (getattr(volume, name).reshape(-1) for name in ("density", "flame", "temperature"))
-    return [np.bincount(index, w.astype(np.float64), count) * grid.voxel_volume for w in (d, f, d * t)]
+    return [np.bincount(index, w.astype(np.float64), count) * volume.grid.voxel_volume for w in (d, f, d * t)]
 
 
 def test_the_light_sums_by_whole_tiles_are_those_of_every_voxel():
@@ -103,13 +108,17 @@ def test_the_light_sums_by_whole_tiles_are_those_of_every_voxel():
     sums = LightSums(grid, settings, bounds=bounds, flame_thickness=0.05)
     for piece in voxelize_slabs(frame, grid, DensitySettings()):
         sums.add(piece)
-    cells = [sums.lo[a] + np.arange(settings.cells[a] + 1) * sums.cell_size[a] for a in range(3)]
-    straddle = np.zeros(volume.tile_count, bool)
-    for a in range(3):
-        lo = np.asarray(grid.domain_min)[a] + volume.tile_coords[:, a] * TILE * grid.voxel_size
-        hi = lo + TILE * grid.voxel_size
-        straddle |= np.any((cells[a][1:-1, None] > lo) & (cells[a][1:-1, None] < hi), axis=0)
+    cells = _voxel_cells(volume, sums)
+    straddle = cells.min(axis=1) != cells.max(axis=1)
     assert 0 < np.count_nonzero(straddle) < volume.tile_count  # both kinds of tile are summed
     for name, expected in zip(("mass", "glowing", "heat"), _voxel_by_voxel(volume, sums)):
         assert np.count_nonzero(expected) > settings.light_count // 2
         np.testing.assert_allclose(getattr(sums, name), expected, rtol=1e-12, atol=0, err_msg=name)
+    # A piece of straddling tiles only, one of tiles in one cell only, and an empty one.
+    for tiles in (straddle, ~straddle, np.zeros_like(straddle)):
+        names = ("tile_coords", "density", "flame", "temperature", "velocity")
+        piece = SparseVolume(grid, *(getattr(volume, name)[tiles] for name in names))
+        alone = LightSums(grid, settings, bounds=bounds, flame_thickness=0.05).add(piece)
+        for name, expected in zip(("mass", "glowing", "heat"), _voxel_by_voxel(piece, alone)):
+            assert getattr(alone, name).dtype == np.float64
+            np.testing.assert_allclose(getattr(alone, name), expected, rtol=1e-12, atol=0, err_msg=name)
