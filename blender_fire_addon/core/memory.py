@@ -189,7 +189,9 @@ tiles, the flame's rounding, the arrays handed to OpenVDB): the rest of a worker
 sees, from ``bench/bench_memory.py`` (the Tempest and the Quick Fire sphere at 256 to 1024)."""
 SMOKE_DENSE_BYTES = 8
 """Bytes per voxel of the dense sum ``smoke.voxelize_smoke`` allocates over its levels' boxes: the float32 sum
-(4) and its copy in tile order (4)."""
+(4) and what was its copy in tile order (4). ``voxelize_smoke`` no longer makes that copy (it takes the tiles'
+maxima in place, 0.5 bytes a voxel, and gathers only the kept tiles, ``SMOKE_KEPT_BYTES``), so about 3.5 of these
+are a margin until the smoke phase is measured again (``bench/bench_memory.py``)."""
 SMOKE_KEPT_BYTES = 5
 """Bytes per voxel of the smoke's kept tiles while they are cut from the sum: the float32 tiles (4) and the
 mask that zeroes what is below the cutoff (1)."""
