@@ -235,7 +235,15 @@ def _make_grids(vdb, volume, object_matrix, names, clip, flame_bits=None):
         for name, grid in zip(names, grids):
             if name == "velocity" and linear_inverse is not None:
                 values[name] = (values[name] @ linear_inverse.T).astype(np.float32)
-            _fill(grid, values[name], tile_coords, order, starts, lengths)
+            grid_order, grid_starts, grid_lengths = order, starts, lengths
+            if name == "flame" and clip > 0 and len(tile_coords):
+                # Tiles whose flame the clip cleared (a third of a 1024 Tempest's) hold no voxel of the grid:
+                # OpenVDB makes no leaf of them, so they are not copied in at all (the same grid).
+                live = values[name].reshape(len(tile_coords), -1).any(axis=1)
+                if not live.all():
+                    grid_order = order[live[order]]
+                    grid_starts, grid_lengths = _runs(tile_coords[grid_order])
+            _fill(grid, values[name], tile_coords, grid_order, grid_starts, grid_lengths)
         piece = next(pieces, None)
     return grids
 
