@@ -54,7 +54,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import flame_detail
+from . import density_compiled, flame_detail
 from .frame import GlimmerFrame
 from .grid import TILE, TILE_VOXELS, GridSpec, SparseVolume
 from .obstacles import ObstacleShadow
@@ -847,6 +847,87 @@ def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, i
     return flame_detail.factor(offset, kt, share, wavelength, phases, weights, g.detail, np.float32)
 
 
+def _compiled_order(pairs: _Pairs, order, per_chunk: int):
+    """The pairs in the order ``_evaluate`` adds their contributions: chunks of ``per_chunk`` of the tile
+    order ``order``, each sorted by its runs, longest first (stable). Summed in this order, the compiled
+    kernel's float32 sums are added term for term as numpy's are."""
+    chunk_of = np.arange(order.size) // per_chunk
+    return order[np.lexsort((-pairs.count[order].astype(np.int64), chunk_of))]
+
+
+def _segment_slopes(g: _Glimmers):
+    """u / |u|² per segment (G, S, 3), 0 for a point, float64: as ``_evaluate`` forms them."""
+    len2_64 = np.einsum("gsi,gsi->gs", g.seg_dir, g.seg_dir).reshape(-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slopes = g.seg_dir.reshape(-1, 3).T * np.where(len2_64 > 0, 1.0 / len2_64, 0.0)
+    return np.ascontiguousarray(slopes.T).reshape(g.seg_dir.shape)
+
+
+def _detail_arguments(g: _Glimmers):
+    """The compiled kernel's flame_detail arguments, as flame_detail.factor and fade_in form them in float32."""
+    f32 = np.float32
+    octaves, waves = flame_detail.OCTAVES, flame_detail.WAVES
+    wave_vectors = (flame_detail.DIRECTIONS * (2.0 ** np.arange(octaves))[:, None, None]).astype(f32)
+    chain_cycles = np.array([f32(2.0 * math.pi * flame_detail.CYCLES_PER_SEGMENT * 2**o) for o in range(octaves)])
+    tip = (f32(1.0 - flame_detail.TIP_GROWTH), f32(2.0 * flame_detail.TIP_GROWTH))
+    if g.detail <= 0:
+        empty = np.empty((octaves, 0), f32)
+        return (False, f32(0), f32(0), f32(0), f32(0), np.empty(0, f32), np.empty((octaves * waves, 0), f32), empty,
+                wave_vectors, chain_cycles, *tip)  # fmt: skip
+    return (
+        True,
+        f32(g.detail / math.sqrt(waves)),
+        f32(flame_detail.FLOOR),
+        f32(1.0 / flame_detail.FLOOR),
+        f32(g.max_amplitude),
+        (2.0 * math.pi / np.asarray(g.detail_wavelength)).astype(f32),
+        np.ascontiguousarray(g.detail_phase, f32),
+        np.ascontiguousarray(g.detail_weight, f32),
+        wave_vectors,
+        chain_cycles,
+        *tip,
+    )
+
+
+def _evaluate_compiled(kernel, pairs: _Pairs, order, g: _Glimmers, grid: GridSpec, settings, out: _Contributions):
+    """``_evaluate`` for all of a slab's pairs at once, by the compiled kernel (core/density_compiled.py)."""
+    c = np.ascontiguousarray
+    out.total += kernel(
+        c(order, np.int64),
+        c(pairs.rows, np.int32),
+        c(pairs.tile, np.int32),
+        c(pairs.brick, np.uint8),
+        c(pairs.first, np.int32),
+        c(pairs.count, np.int32),
+        c(pairs.coords, np.int64),
+        c(_BRICK_ORIGIN, np.int64),
+        c(_BRICK_VOXEL_IN_TILE, np.int64),
+        c(g.seg_mid, np.float64),
+        _segment_slopes(g),
+        c(g.seg_len2, np.float32),
+        c(g.seg_start, np.float64),
+        c(g.seg_dir, np.float64),
+        c(g.n_segments, np.int64),
+        c(g.amplitude, np.float32),
+        c(g.sigma2, np.float32),
+        c(g.profile_scale, np.float32),
+        c(g.profile_offset, np.float32),
+        c(g.peak_kept, np.float32),
+        np.float32(g.narrowing),
+        c(g.youth, np.float32),
+        c(g.youth_loss, np.float32),
+        c(g.vel_start, np.float32),
+        c(g.vel_delta, np.float32),
+        c(grid.domain_min, np.float64),
+        float(grid.voxel_size),
+        c(grid.inside_shape, np.int64),
+        np.float32(settings.cutoff),
+        float((settings.voxel_filter * grid.voxel_size) ** 2),
+        *_detail_arguments(g),
+        out.sums,
+    )
+
+
 def _finish(grid, coords, sums, s: DensitySettings, stats) -> SparseVolume:
     """Per-voxel sums of a slab's tiles → grids, keeping only tiles some glimmer reached."""
     if sums is None:
@@ -897,8 +978,12 @@ def _voxelize_slab(
     filter2 = (settings.voxel_filter * grid.voxel_size) ** 2
     per_chunk = max(1, chunk_voxels // BRICK_VOXELS)
     order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
-    for c in range(0, order.size, per_chunk):
-        _evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
+    compiled = density_compiled.slab_kernel() if shadow is None else None  # the obstacles' shadow: numpy
+    if compiled is not None:
+        _evaluate_compiled(compiled, pairs, _compiled_order(pairs, order, per_chunk), g, grid, settings, acc)
+    else:
+        for c in range(0, order.size, per_chunk):
+            _evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
     return (
         _finish(grid, pairs.coords, acc.sums, settings, {}),
         len(pairs.coords),
