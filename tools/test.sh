@@ -14,6 +14,8 @@ ensure_env .venv45
 bash tools/lint.sh
 # Blender tests fail (not skip) when bpy is missing; pytest's own exit code 5 fails a run that collects nothing.
 export FIRE_REQUIRE_BPY=1
+# The compiled density kernel's tests fail (not skip) when numba is missing: both environments bundle it.
+export FIRE_REQUIRE_NUMBA=1
 status=0
 for env in .venv .venv45; do
     echo "=== pytest on $("$env/bin/python" -c 'import bpy, os; print("Blender", bpy.app.version_string); os._exit(0)') ($env)"

@@ -1030,6 +1030,7 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
             "box_tiles": 0,
             "shadow_voxels": 0,
             "workers": 1,
+            "kernel": "numpy",
             "seconds": {"prepare": 0.0, "evaluate": 0.0},
         }
     )
@@ -1051,6 +1052,8 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
     slabs = [s for s in _slabs(grid) if s[1] > first_tile and s[0] <= last_tile]
     workers = max(1, min(workers, len(slabs)))
     stats["workers"] = workers
+    if not obstacles:  # chosen (and compiled, once per process) before the threads start
+        stats["kernel"] = density_compiled.kernel_name()
     stats["seconds"]["prepare"] = clock() - t0
 
     def run(slab):

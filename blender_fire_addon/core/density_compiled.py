@@ -21,6 +21,7 @@ compiles it before it starts them (``bake/pipeline.py``).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
@@ -315,7 +316,7 @@ def _evaluate_slab(
 
 
 _lock = threading.Lock()
-_state = {"chosen": None, "kernel": None, "message": None, "seconds": None}
+_state = {"chosen": None, "kernel": None, "message": None, "seconds": None, "from_cache": None, "cache_dir": None}
 
 
 def _cache_ready(numba) -> str:
@@ -337,11 +338,40 @@ def _compile():
 
     global _sines
     cache_dir = _cache_ready(numba)
-    _sines = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(_sines_python)
-    compiled = numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)(_evaluate_slab)
     started = time.perf_counter()
-    _warm(compiled)
+    with _compile_lock(cache_dir):  # one process compiles, the others then load what it cached
+        _sines = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(_sines_python)
+        compiled = numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)(_evaluate_slab)
+        _warm(compiled)
+    _state["from_cache"] = bool(sum(compiled.stats.cache_hits.values()))
     return compiled, time.perf_counter() - started, cache_dir
+
+
+@contextlib.contextmanager
+def _compile_lock(cache_dir: str):
+    """An exclusive lock on a file in the cache folder while this process compiles or loads the kernel: the
+    bake's worker processes (and farm tasks sharing a machine) start together, and without it each would
+    compile it (2 s) before the first had cached it. Where the lock cannot be taken, each goes on alone."""
+    try:
+        handle = open(os.path.join(cache_dir, "glimmer_fire_compile.lock"), "a+b")
+    except OSError:
+        yield
+        return
+    try:
+        try:
+            if os.name == "nt":
+                import msvcrt
+
+                msvcrt.locking(handle.fileno(), msvcrt.LK_LOCK, 1)
+            else:
+                import fcntl
+
+                fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        handle.close()  # closing releases the lock
 
 
 def _warm(compiled):
@@ -380,7 +410,7 @@ def slab_kernel():
         if _state["chosen"] is None:
             try:
                 kernel, seconds, cache_dir = _compile()
-                _state.update(chosen="compiled", kernel=kernel, seconds=seconds, message=cache_dir)
+                _state.update(chosen="compiled", kernel=kernel, seconds=seconds, cache_dir=cache_dir)
             except Exception as exc:  # noqa: BLE001 - any failure of numba means numpy, said once
                 if wanted == "compiled":
                     raise RuntimeError(f"{KERNEL_VARIABLE}=compiled, but the compiled density kernel failed") from exc
@@ -399,5 +429,17 @@ def kernel_name() -> str:
 
 
 def load_seconds():
-    """Seconds the compile (or the load from numba's cache) took in this process; None before or without it."""
+    """Seconds the compile (or the load from numba's cache, waits for another process's compile included) took
+    in this process; None before or without it."""
     return _state["seconds"]
+
+
+def cache_folder():
+    """The folder numba caches the kernel in for this process (None before it is loaded, or without numba)."""
+    return _state["cache_dir"]
+
+
+def loaded_from_cache():
+    """True when this process loaded the kernel from numba's cache, False when it compiled it, None when it has
+    not (yet) loaded it."""
+    return _state["from_cache"]

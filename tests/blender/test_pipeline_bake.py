@@ -8,17 +8,20 @@ from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import pipeline
 from blender_fire_addon.bake.session import BakeSession
 from tests.support.blender_scenes import add_sphere, quick_fire
+from tests.support.kernels import require_numba, use_kernel
 
 
-def _bake(cache_dir, workers, monkeypatch):
+def _bake(cache_dir, workers, monkeypatch, kernel=None):
     monkeypatch.setenv(pipeline.WORKERS_VARIABLE, str(workers))
+    if kernel:
+        use_kernel(monkeypatch, kernel)  # the worker processes inherit it
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sphere = add_sphere(radius=0.4)
     sphere.location = (0.0, 0.0, 0.0)
     sphere.keyframe_insert("location", frame=1)
     sphere.location = (0.5, 0.0, 0.2)
     sphere.keyframe_insert("location", frame=6)
-    domain = quick_fire(sphere, cache_dir=cache_dir / str(workers), resolution=24, frames=(1, 6), seed=3)
+    domain = quick_fire(sphere, cache_dir=cache_dir / f"{workers}{kernel or ''}", resolution=24, frames=(1, 6), seed=3)
     domain.fire.domain.state_files = "EVERY_FRAME"  # every frame's state compared
     domain.fire.domain.smoke.amount = 1.0  # the smoke grid is written by the workers too
     domain.fire.domain.embers.rate = 400.0  # and the ember files
@@ -69,3 +72,17 @@ def test_worker_processes_write_the_single_core_bake_bit_for_bit(addon, cache_di
                 assert a.read() == b.read(), (workers, frame)
     with open(bake_folder.embers_file(single, 6)) as embers:
         assert len(embers.readlines()) > 1  # some embers to compare
+
+
+def test_worker_processes_with_the_compiled_kernel_write_the_single_core_bake_bit_for_bit(
+    addon, cache_dir, openvdb, monkeypatch
+):
+    """The compiled density kernel forced (core/density_compiled.py: a failure raises, no silent numpy), in
+    the bake's thread and in two worker processes: the same files, bit for bit."""
+    require_numba()
+    single = _bake(cache_dir, 1, monkeypatch, kernel="compiled")
+    parallel = _bake(cache_dir, 2, monkeypatch, kernel="compiled")
+    for frame in range(1, 7):
+        assert _grids(openvdb, bake_folder.frame_file(single, frame)) == _grids(
+            openvdb, bake_folder.frame_file(parallel, frame)
+        ), frame
