@@ -105,8 +105,11 @@ def one_bake(
     return result
 
 
-def run_bake(scene, resolution, first, last, workers, work: pathlib.Path, smoke: float | None = None) -> dict:
-    """``one_bake`` in a fresh process (its memory and its worker processes are its own); its folder removed."""
+def run_bake(
+    scene, resolution, first, last, workers, work: pathlib.Path, smoke: float | None = None, kernel: str | None = None
+) -> dict:
+    """``one_bake`` in a fresh process (its memory and its worker processes are its own); its folder removed.
+    ``kernel``: the density kernel forced (GLIMMER_FIRE_KERNEL, core/density_compiled.py; None: as it chooses)."""
     folder = work / f"{scene}_{resolution}_{workers}_{time.monotonic_ns()}"
     command = [
         sys.executable,
@@ -121,7 +124,8 @@ def run_bake(scene, resolution, first, last, workers, work: pathlib.Path, smoke:
         "-" if smoke is None else str(smoke),
     ]
     load = os.getloadavg()[0]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=6 * 3600)
+    env = {**os.environ, "GLIMMER_FIRE_KERNEL": kernel} if kernel else None
+    done = subprocess.run(command, capture_output=True, text=True, timeout=6 * 3600, env=env)
     shutil.rmtree(folder, ignore_errors=True)
     match = re.search(r"^RESULT (.*)$", done.stdout, re.MULTILINE)
     if match is None:
@@ -154,6 +158,13 @@ def main():
     parser.add_argument("--quick", action="store_true", help="smaller resolutions, fewer frames")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each side of the 1-against-2 comparison")
     parser.add_argument("--tempest", type=int, nargs="+", help="the Tempest's resolutions (default 128 … 1024)")
+    parser.add_argument(
+        "--kernels",
+        nargs="+",
+        choices=("numpy", "compiled"),
+        help="density kernels to bake ours with, interleaved per resolution (mantaflow, tempest; default: the one "
+        "the bake chooses)",
+    )
     parser.add_argument("--one", nargs=7, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
@@ -175,41 +186,46 @@ def main():
             )
             print(
                 f"{'res':>5} {'frames':>6} {'ours':>8} {'mantaflow':>10} {'ratio':>7} {'our bytes':>11} "
-                f"{'manta bytes':>12} {'load':>5}",
+                f"{'manta bytes':>12} {'load':>5} kernel",
                 flush=True,
             )
             for resolution, frames in ((64, 24), (128, 24), (256, 10))[: 2 if args.quick else 3]:
-                ours = run_bake("quick", resolution, 1, frames, 0, work)
+                kernels = args.kernels or [None]
+                ours = {k: run_bake("quick", resolution, 1, frames, 0, work, kernel=k) for k in kernels[:1]}
                 manta = bake_mantaflow(resolution, frames, work / f"manta_{resolution}")
                 shutil.rmtree(work / f"manta_{resolution}", ignore_errors=True)
-                per = ours["wall"] / frames
-                if manta:
-                    manta_text = f"{manta.seconds_per_frame:10.3f} {manta.seconds_per_frame / per:6.1f}×"
-                    manta_bytes = f"{manta.bytes_per_frame / 1e6:9.1f} MB"
-                else:
-                    manta_text, manta_bytes = f"{'n/a':>10} {'':>7}", f"{'n/a':>12}"
-                print(
-                    f"{resolution:>5} {frames:>6} {per:8.3f} {manta_text} {ours['bytes_per_frame'] / 1e6:8.1f} MB "
-                    f"{manta_bytes} {ours['load']:5.1f}",
-                    flush=True,
-                )
+                ours.update({k: run_bake("quick", resolution, 1, frames, 0, work, kernel=k) for k in kernels[1:]})
+                for k in kernels:
+                    per = ours[k]["wall"] / frames
+                    if manta:
+                        manta_text = f"{manta.seconds_per_frame:10.3f} {manta.seconds_per_frame / per:6.1f}×"
+                        manta_bytes = f"{manta.bytes_per_frame / 1e6:9.1f} MB"
+                    else:
+                        manta_text, manta_bytes = f"{'n/a':>10} {'':>7}", f"{'n/a':>12}"
+                    print(
+                        f"{resolution:>5} {frames:>6} {per:8.3f} {manta_text} "
+                        f"{ours[k]['bytes_per_frame'] / 1e6:8.1f} MB {manta_bytes} {ours[k]['load']:5.1f} {k or ''}",
+                        flush=True,
+                    )
         if "tempest" in sections:
             print("\n## Tempest preset, frames 30-31 (after 29 simulated), one worker")
             print(
                 f"{'res':>5} {'domain':>16} {'s/frame':>8} {'active voxels':>14} {'s per M active':>15} "
-                f"{'bytes/frame':>12} {'peak memory':>12} {'load':>5}",
+                f"{'bytes/frame':>12} {'peak memory':>12} {'load':>5} kernel",
                 flush=True,
             )
             for resolution in args.tempest or ((128, 256) if args.quick else (128, 256, 512, 1024)):
                 last = 30 if resolution >= 1024 else 31
-                r = run_bake("tempest", resolution, 30, last, 1, work)
-                shape = "×".join(str(n) for n in r["shape"])
-                print(
-                    f"{resolution:>5} {shape:>16} {r['seconds_per_frame']:8.2f} {r['active_voxels']:>14,} "
-                    f"{r['seconds_per_frame'] / r['active_voxels'] * 1e6:15.3f} {r['bytes_per_frame'] / 1e6:9.1f} MB "
-                    f"{gb(max(r['peak_rss'], r['peak_rss_children'])):>12} {r['load']:5.1f}",
-                    flush=True,
-                )
+                for k in args.kernels or [None]:
+                    r = run_bake("tempest", resolution, 30, last, 1, work, kernel=k)
+                    shape = "×".join(str(n) for n in r["shape"])
+                    print(
+                        f"{resolution:>5} {shape:>16} {r['seconds_per_frame']:8.2f} {r['active_voxels']:>14,} "
+                        f"{r['seconds_per_frame'] / r['active_voxels'] * 1e6:15.3f} "
+                        f"{r['bytes_per_frame'] / 1e6:9.1f} MB {gb(max(r['peak_rss'], r['peak_rss_children'])):>12} "
+                        f"{r['load']:5.1f} {k or ''}",
+                        flush=True,
+                    )
         if "cores" in sections:
             resolution = 128 if args.quick else 192
             print(f"\n## One core against two: Tempest at {resolution}, frames 1-24, runs interleaved")

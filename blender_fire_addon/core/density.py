@@ -556,18 +556,69 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         return None
     order = np.argsort(pick, kind="stable")  # the tile pairs' order, bricks in order within each
     pick, brick, first, runs = pick[order], brick[order], first[order], runs[order]
-    tiles = tiles[pick]
+    return _tile_pairs(rows[pick], tiles[pick], brick, first, runs)
+
+
+def _tile_pairs(rows, tiles, brick, first, runs) -> _Pairs:
+    """_Pairs from pairs in ``_pairs``' order, their tiles (P, 3) numbered compactly in (i, j, k) order."""
     key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
     unique, tile = np.unique(key, return_inverse=True)
     coords = np.stack([unique >> 42, (unique >> 21) & ((1 << 21) - 1), unique & ((1 << 21) - 1)], axis=-1)
     return _Pairs(
-        rows[pick].astype(np.int32),
+        rows.astype(np.int32),
         tile.reshape(-1).astype(np.int32),
         brick.astype(np.uint8),
         first.astype(np.int32),
         runs.astype(np.int32),
         coords.astype(np.int64),
     )
+
+
+def _pairs_compiled(plan, g: _Glimmers, grid: GridSpec, slab):
+    """``_pairs``, the same pairs in the same order, made by the compiled planner (core/density_compiled.py)."""
+    t_first = g.box_origin >> _TILE_SHIFT
+    t_last = (g.box_origin + g.box_shape - 1) >> _TILE_SHIFT
+    inside = np.flatnonzero(
+        (np.minimum(t_last[:, 0], slab[1] - 1) >= np.maximum(t_first[:, 0], slab[0]))
+        & np.all(t_last[:, 1:] >= t_first[:, 1:], axis=1)
+    )
+    if inside.size == 0:
+        return None
+    inside = inside[np.argsort(g.n_segments[inside], kind="stable")]  # _tiles' order
+    _, _, inv_len2, reach = _flat_segments(g)
+    shape = g.seg_len2.shape
+    c = np.ascontiguousarray
+    arguments = (
+        c(inside, np.int64),
+        c(g.box_origin, np.int64),
+        c(g.box_shape, np.int64),
+        int(slab[0]),
+        int(slab[1]),
+        c(g.n_segments, np.int64),
+        c(g.seg_start, np.float64),
+        c(g.seg_dir, np.float64),
+        c(inv_len2.reshape(shape), np.float64),
+        c(reach.reshape(shape), np.float64),
+        c(grid.domain_min, np.float64),
+        float(grid.voxel_size),
+        c(_BRICK_ORIGIN, np.int64),
+    )
+    capacity = max(1 << 14, 2 * int(g.n_segments[inside].size) * _BRICKS_PER_TILE)
+    while True:
+        out = (
+            np.empty(capacity, np.int32),
+            np.empty((capacity, 3), np.int64),
+            np.empty(capacity, np.uint8),
+            np.empty(capacity, np.int32),
+            np.empty(capacity, np.int32),
+        )
+        made = plan(*arguments, *out)
+        if made >= 0:
+            break
+        capacity *= 4
+    if made == 0:
+        return None
+    return _tile_pairs(*(a[:made] for a in out))
 
 
 def reached_tiles(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, clip: float = 0.0):
@@ -967,7 +1018,8 @@ def _voxelize_slab(
 ):
     """One slab's SparseVolume and its counts: (volume, tiles evaluated, evaluations, contributions, voxels
     the obstacles' shadow test covered)."""
-    pairs = _pairs(g, grid, slab)
+    kernels = density_compiled.slab_kernel()
+    pairs = _pairs(g, grid, slab) if kernels is None else _pairs_compiled(kernels.plan, g, grid, slab)
     if pairs is None:
         return SparseVolume.empty(grid, {}), 0, 0, 0, 0
     shadow = None
@@ -978,9 +1030,8 @@ def _voxelize_slab(
     filter2 = (settings.voxel_filter * grid.voxel_size) ** 2
     per_chunk = max(1, chunk_voxels // BRICK_VOXELS)
     order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
-    compiled = density_compiled.slab_kernel() if shadow is None else None  # the obstacles' shadow: numpy
-    if compiled is not None:
-        _evaluate_compiled(compiled, pairs, _compiled_order(pairs, order, per_chunk), g, grid, settings, acc)
+    if kernels is not None and shadow is None:  # the obstacles' shadow test is numpy's
+        _evaluate_compiled(kernels.evaluate, pairs, _compiled_order(pairs, order, per_chunk), g, grid, settings, acc)
     else:
         for c in range(0, order.size, per_chunk):
             _evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)

@@ -28,6 +28,7 @@ import sys
 import tempfile
 import threading
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -73,6 +74,43 @@ def _sines_python(values, count):
         values[n] = np.float32(r + r * r2 * p)
 
 
+_LOG_TERMS = tuple(2.0 / (2 * n + 1) for n in range(10))
+"""log m = 2 atanh s = Σ 2 s^(2n+1) / (2n + 1), s = (m − 1) / (m + 1): to s¹⁹, within 10⁻¹⁵ of log m for m in
+[√½, √2) (|s| ≤ 0.172)."""
+_LN2 = math.log(2.0)
+
+
+def _logs_python(values, bits, count):
+    """log of ``values[:count]`` in place (float64, positive and normal): the exponent and the mantissa from
+    the bits (``bits`` is ``values`` viewed as int64), the mantissa to [√½, √2), then the series; straight-line
+    arithmetic, so LLVM vectorises both loops (libm's log is a call per value)."""
+    t0, t1, t2, t3, t4, t5, t6, t7, t8, t9 = _LOG_TERMS
+    exponents = np.empty(count, np.float64)
+    for n in range(count):
+        b = bits[n]
+        e = (b >> 52) - 1023
+        mantissa = (b & 0xFFFFFFFFFFFFF) | 0x3FF0000000000000  # m in [1, 2)
+        high = mantissa > 0x3FF6A09E667F3BCD  # m > √2: use m / 2 and e + 1
+        bits[n] = mantissa - (0x0010000000000000 if high else 0)
+        exponents[n] = np.float64(e + (1 if high else 0))
+    for n in range(count):
+        m = values[n]
+        s = (m - 1.0) / (m + 1.0)
+        s2 = s * s
+        p = t9
+        p = p * s2 + t8
+        p = p * s2 + t7
+        p = p * s2 + t6
+        p = p * s2 + t5
+        p = p * s2 + t4
+        p = p * s2 + t3
+        p = p * s2 + t2
+        p = p * s2 + t1
+        p = p * s2 + t0
+        values[n] = exponents[n] * _LN2 + s * p
+
+
+_logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _sines = _sines_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 
 
@@ -136,6 +174,9 @@ def _evaluate_slab(
     hit_d = np.empty(64, np.float32)
     hit_seg = np.empty(64, np.int64)
     hit_along = np.empty(64, np.float32)
+    hit_young = np.empty(64, np.float32)
+    logs = np.empty(128, np.float64)
+    log_bits = logs.view(np.int64)
     detailed_hit = np.empty(64, np.int64)
     used_octave = np.empty(detail_weight.shape[0], np.int64)
     sines = np.empty(64 * detail_weight.shape[0] * wave_vectors.shape[1], np.float32)
@@ -199,6 +240,8 @@ def _evaluate_slab(
         s2 = sigma2[g]
         mu = peak_kept[g]
         a = amplitude[g]
+        # Below this exponent d < cutoff whatever the share (≤ 1) and exp's rounding: no exp needed there.
+        hopeless = math.log(np.float64(cutoff) / np.float64(a)) - 1e-4
         hits = 0
         for v in range(64):
             kt = best_kt[v]
@@ -220,10 +263,14 @@ def _evaluate_slab(
                 share = share + mu
                 e = r2 / spread
                 e = e * _MINUS_HALF
+                if e < hopeless:
+                    continue
                 d = math.exp(e) * share
             else:
                 e = r2 / x
                 e = e * _MINUS_HALF
+                if e < hopeless:
+                    continue
                 d = math.exp(e)
             d = d * a
             if d >= cutoff:
@@ -295,16 +342,21 @@ def _evaluate_slab(
                 hit_d[n] = min(d * fade, max_amplitude)
         yg = youth[g]
         loss = youth_loss[g]
+        for n in range(hits):  # −log1p(−d) as −log(1 − d) in float64 (1 − d is exact there for a float32 d)
+            d = hit_d[n]
+            young = yg * (_ONE - loss * best_kt[hit_voxel[n]])
+            hit_young[n] = young
+            logs[n] = 1.0 - np.float64(d)
+            logs[64 + n] = 1.0 - np.float64(d * young)
+        _logs(logs[:hits], log_bits[:hits], hits)
+        _logs(logs[64 : 64 + hits], log_bits[64 : 64 + hits], hits)
         for n in range(hits):
             v = hit_voxel[n]
-            d = hit_d[n]
             seg = hit_seg[n]
             along = hit_along[n]
-            young = yg * (_ONE - loss * best_kt[v])
-            # −log1p(−d) as −log(1 − d) in float64: 1 − d is exact there for a float32 d, and log is three
-            # times as fast as log1pf (the same value to float32 rounding).
-            w0 = np.float32(-math.log(1.0 - np.float64(d)))
-            w1 = np.float32(-math.log(1.0 - np.float64(d * young)))
+            young = hit_young[n]
+            w0 = np.float32(-logs[n])
+            w1 = np.float32(-logs[64 + n])
             at = voxel_in_tile[v, b]
             sums[0, t_index, at] += w0
             sums[1, t_index, at] += w1
@@ -313,6 +365,153 @@ def _evaluate_slab(
                 velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
                 sums[3 + c, t_index, at] += w0 * velocity
     return contributions
+
+
+def _bound_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2, half):
+    """density._bounds for one point and one segment: (near, far), in its float64 steps."""
+    ox = px - sx
+    oy = py - sy
+    oz = pz - sz
+    along = ox * ux
+    along = along + oy * uy
+    along = along + oz * uz
+    along = along * inverse_length2
+    along = min(max(along, 0.0), 1.0)
+    ox = ox - along * ux
+    oy = oy - along * uy
+    oz = oz - along * uz
+    l1 = abs(ox)
+    l1 = l1 + abs(oy)
+    l1 = l1 + abs(oz)
+    square = ox * ox
+    square = square + oy * oy
+    square = square + oz * oz
+    far = math.sqrt(square + (2.0 * half) * l1 + 3.0 * half * half)
+    distance = math.sqrt(square)
+    slope = l1 / distance
+    if not slope <= _SQRT3:  # np.fmin(l1 / D, √3): also 0 / 0 and x / 0
+        slope = _SQRT3
+    return distance - half * slope, far
+
+
+_SQRT3 = math.sqrt(3.0)
+_bound = _bound_python  # replaced by its compiled version before _plan_slab is compiled
+
+
+def _plan_slab(
+    glimmers,
+    box_origin,
+    box_shape,
+    slab_start,
+    slab_stop,
+    n_segments,
+    seg_start,
+    seg_dir,
+    inverse_length2,
+    reach,
+    dmin,
+    h,
+    brick_origin,
+    out_rows,
+    out_tile,
+    out_brick,
+    out_first,
+    out_count,
+):
+    """density._pairs' tile and brick stages for the slab's glimmers ``glimmers`` (in _tiles' order): the
+    (glimmer, tile, brick, first segment, run) pairs into the ``out_`` arrays, in the order ``_pairs`` returns
+    them. Returns how many, or −1 when the arrays are too short (the caller grows them and asks again)."""
+    tile_half = 0.5 * (8 - 1) * h
+    brick_half = 0.5 * (4 - 1) * h
+    segments = seg_start.shape[1]
+    near = np.empty(segments, np.float64)
+    far = np.empty(segments, np.float64)
+    brick_near = np.empty(segments, np.float64)
+    brick_far = np.empty(segments, np.float64)
+    made = 0
+    capacity = out_rows.shape[0]
+    for n in range(glimmers.shape[0]):
+        g = glimmers[n]
+        lo0 = max(box_origin[g, 0] >> 3, slab_start)
+        hi0 = min((box_origin[g, 0] + box_shape[g, 0] - 1) >> 3, slab_stop - 1)
+        lo1 = box_origin[g, 1] >> 3
+        hi1 = (box_origin[g, 1] + box_shape[g, 1] - 1) >> 3
+        lo2 = box_origin[g, 2] >> 3
+        hi2 = (box_origin[g, 2] + box_shape[g, 2] - 1) >> 3
+        count = n_segments[g]
+        for t0 in range(lo0, hi0 + 1):
+            for t1 in range(lo1, hi1 + 1):
+                for t2 in range(lo2, hi2 + 1):
+                    c0 = dmin[0] + (t0 * 8 + 4.0) * h
+                    c1 = dmin[1] + (t1 * 8 + 4.0) * h
+                    c2 = dmin[2] + (t2 * 8 + 4.0) * h
+                    kept = False
+                    far_min = math.inf
+                    for k in range(count):
+                        a, b = _bound(
+                            c0, c1, c2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
+                            seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k], tile_half,
+                        )  # fmt: skip
+                        if math.isinf(reach[g, k]):
+                            a = math.inf
+                            b = math.inf
+                        near[k] = a
+                        far[k] = b
+                        if a <= reach[g, k]:
+                            kept = True
+                        far_min = min(far_min, b)
+                    if not kept:
+                        continue
+                    limit = far_min * (1 + 1e-6) + 1e-9 * h
+                    first = -1
+                    last = -1
+                    for k in range(count):
+                        if near[k] <= limit:
+                            if first < 0:
+                                first = k
+                            last = k
+                    # The tile's bricks, against the tile's run.
+                    corner0 = dmin[0] + t0 * (8 * h)
+                    corner1 = dmin[1] + t1 * (8 * h)
+                    corner2 = dmin[2] + t2 * (8 * h)
+                    for brick in range(8):
+                        b0 = corner0 + (brick_origin[brick, 0] + 2.0) * h
+                        b1 = corner1 + (brick_origin[brick, 1] + 2.0) * h
+                        b2 = corner2 + (brick_origin[brick, 2] + 2.0) * h
+                        brick_far_min = math.inf
+                        for k in range(first, last + 1):
+                            a, b = _bound(
+                                b0, b1, b2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
+                                seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k],
+                                brick_half,
+                            )  # fmt: skip
+                            brick_near[k] = a
+                            brick_far[k] = b
+                            brick_far_min = min(brick_far_min, b)
+                        brick_limit = brick_far_min * (1 + 1e-6) + 1e-9 * h
+                        reached = False
+                        run_first = -1
+                        run_last = -1
+                        for k in range(first, last + 1):
+                            if brick_near[k] <= brick_limit:
+                                if run_first < 0:
+                                    run_first = k
+                                run_last = k
+                                if brick_near[k] <= reach[g, k]:
+                                    reached = True
+                        if not reached:
+                            continue
+                        if made == capacity:
+                            return -1
+                        out_rows[made] = g
+                        out_tile[made, 0] = t0
+                        out_tile[made, 1] = t1
+                        out_tile[made, 2] = t2
+                        out_brick[made] = brick
+                        out_first[made] = run_first
+                        out_count[made] = run_last - run_first + 1
+                        made += 1
+    return made
 
 
 _lock = threading.Lock()
@@ -333,18 +532,30 @@ def _cache_ready(numba) -> str:
     return CACHE_FALLBACK
 
 
+@dataclass(frozen=True)
+class Kernels:
+    """The compiled functions ``density`` calls (``_evaluate_slab`` and ``_plan_slab``, compiled)."""
+
+    evaluate: object
+    plan: object
+
+
 def _compile():
     import numba
 
-    global _sines
+    global _sines, _bound, _logs
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     with _compile_lock(cache_dir):  # one process compiles, the others then load what it cached
-        _sines = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(_sines_python)
-        compiled = numba.njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)(_evaluate_slab)
-        _warm(compiled)
-    _state["from_cache"] = bool(sum(compiled.stats.cache_hits.values()))
-    return compiled, time.perf_counter() - started, cache_dir
+        options = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
+        _sines = numba.njit(inline="always", **options)(_sines_python)
+        _logs = numba.njit(inline="always", **options)(_logs_python)
+        _bound = numba.njit(inline="always", **options)(_bound_python)
+        compiled = numba.njit(**options)(_evaluate_slab)
+        planner = numba.njit(**options)(_plan_slab)
+        _warm(compiled, planner)
+    _state["from_cache"] = all(sum(f.stats.cache_hits.values()) for f in (compiled, planner))
+    return Kernels(compiled, planner), time.perf_counter() - started, cache_dir
 
 
 @contextlib.contextmanager
@@ -374,8 +585,8 @@ def _compile_lock(cache_dir: str):
         handle.close()  # closing releases the lock
 
 
-def _warm(compiled):
-    """Compile (or load from the cache) the one signature ``density`` calls it with, on an empty slab."""
+def _warm(compiled, planner):
+    """Compile (or load from the cache) the one signature ``density`` calls each with, on an empty slab."""
     i32, i64, f32, f64 = np.int32, np.int64, np.float32, np.float64
     e = np.empty
     compiled(
@@ -389,6 +600,11 @@ def _warm(compiled):
         e(1, f32), f32(0), f32(0),
         e((6, 0, 512), f32),
     )  # fmt: skip
+    planner(
+        e(0, i64), e((0, 3), i64), e((0, 3), i64), 0, 0, e(0, i64), e((0, 1, 3), f64), e((0, 1, 3), f64),
+        e((0, 1), f64), e((0, 1), f64), e(3, f64), 1.0, e((8, 3), i64),
+        e(0, i32), e((0, 3), i64), e(0, np.uint8), e(0, i32), e(0, i32),
+    )  # fmt: skip
 
 
 def _wanted() -> str:
@@ -398,8 +614,8 @@ def _wanted() -> str:
     raise ValueError(f"{KERNEL_VARIABLE} must be 'compiled' or 'numpy', got {text!r}")
 
 
-def slab_kernel():
-    """The compiled slab kernel, or None for numpy (see the module's docstring). Decided once per process and
+def slab_kernel() -> Kernels | None:
+    """The compiled slab kernels, or None for numpy (see the module's docstring). Decided once per process and
     remembered; thread-safe (the first caller compiles, the others wait)."""
     wanted = _wanted()
     if wanted == "numpy":

@@ -238,3 +238,40 @@ def test_a_read_only_package_still_caches_the_compiled_kernel(tmp_path):
     assert [r[3] for r in runs] == ["False", "True"]  # compiled once, then loaded from the cache
     assert runs[1][4].startswith(str(temporary)), runs[1]
     assert not any(p.name == "__pycache__" for p in (package / "blender_fire_addon" / "core").iterdir())
+
+
+@pytest.mark.parametrize("voxel", [0.03, 0.01, 0.006])
+def test_the_compiled_planner_makes_numpy_s_pairs(frame, voxel, monkeypatch):
+    """The (glimmer, brick) pairs and their runs of segments: the same arrays, in the same order."""
+    require_numba()
+    use_kernel(monkeypatch, "compiled")
+    kernels = compiled_kernel.slab_kernel()
+    grid = GridSpec(voxel, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))
+    g = density._prepare(frame, grid, SETTINGS["detail and youth loss"])
+    monkeypatch.setattr(density, "SLAB_TILES", 16)  # slabs one tile thick, the fire's edges among them
+    slabs = density._slabs(grid)
+    assert len(slabs) >= 2
+    for slab in slabs:
+        reference = density._pairs(g, grid, slab)
+        fast = density._pairs_compiled(kernels.plan, g, grid, slab)
+        assert (reference is None) == (fast is None)
+        if reference is not None:
+            for name in ("rows", "tile", "brick", "first", "count", "coords"):
+                assert np.array_equal(getattr(reference, name), getattr(fast, name)), name
+
+
+def test_the_compiled_logs_and_sines_are_within_float32_rounding():
+    require_numba()
+    compiled_kernel.slab_kernel()
+    import numba
+
+    logs = numba.njit(compiled_kernel._logs_python)
+    sines = numba.njit(compiled_kernel._sines_python)
+    x = np.concatenate([np.linspace(0.005, 1.0, 100_001), 1.0 - np.geomspace(1e-7, 0.5, 1001)])
+    values = x.copy()
+    logs(values, values.view(np.int64), values.size)
+    assert np.max(np.abs(values - np.log(x)) / np.maximum(np.abs(np.log(x)), 1e-300)) < 1e-13
+    angles = np.linspace(-400.0, 400.0, 200_001).astype(np.float32)
+    out = angles.copy()
+    sines(out, out.size)
+    assert np.max(np.abs(out - np.sin(angles.astype(np.float64)))) < 1.2e-7  # float32 spacing near 1: 6e-8
