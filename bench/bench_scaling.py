@@ -19,8 +19,8 @@ so its peak memory is its own):
   rerun this on a quiet one.
 * ``smoke``: the Campfire preset at 128 with Smoke 1 and with smoke off (Smoke 0), runs interleaved, one
   worker: what the smoke costs per frame (issue 11 asks at most 1.5× the smokeless frame).
-* ``kernel``: voxel–segment evaluations per second of the numpy density kernel against a compiled
-  (numba) version of the same evaluation (needs ``pip install numba``; bench only, never the extension).
+* ``kernel``: voxel–segment evaluations per second of the numpy density kernel against the compiled one
+  (``core/density_compiled.py``, numba; ``bench/density_numba.py``), planning and evaluation, detail on.
 """
 
 from __future__ import annotations
@@ -137,8 +137,8 @@ def run_bake(
 
 # ---------------------------------------------------------------------------------------------- kernel
 def kernel(resolution: int) -> dict | None:
-    """Evaluations per second of the numpy kernel and of the same evaluation compiled by numba, on a Tempest
-    frame (frame 30's glimmers, simulated without Blender from a bake's saved state)."""
+    """Evaluations per second of the numpy kernel and of the compiled one (core/density_compiled.py), on a
+    Tempest frame (frame 30's glimmers)."""
     try:
         sys.path[:0] = [str(ROOT), str(ROOT / "bench")]
         import density_numba
@@ -278,7 +278,7 @@ def main():
                     print(f"  {k['error']}")
                     break
                 print(
-                    f"{resolution:>5}: numpy {k['numpy']:.3g}/s, numba {k['numba']:.3g}/s: numba is "
+                    f"{resolution:>5}: numpy {k['numpy']:.3g}/s, compiled {k['numba']:.3g}/s: compiled is "
                     f"{k['numba'] / k['numpy']:.1f}× faster ({k['evaluations']:.3g} evaluations; the "
                     f"kernel before issue 15 needed {k['old_evaluations']:.3g} for the same frame)",
                     flush=True,

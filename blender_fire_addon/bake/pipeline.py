@@ -15,6 +15,11 @@ the Python bundled beside it) and this process's ``sys.path``, so it imports num
 simulation's arrays change with the next step), and the worker writes its files itself: only the light table
 comes back.
 
+The compiled density kernel (``core/density_compiled.py``) releases the GIL, but OpenVDB and the rest of a
+frame do not, so processes stay. Each worker loads the kernel once, from numba's cache (about 0.45 s: numba's
+import and the load); the first bake on a machine compiles it once (about 2 s), the other workers waiting on
+a lock for it rather than compiling it too.
+
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
 bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
 for a farm node shared by several tasks), else one per core, fewer when that many frames would not fit in

@@ -1,4 +1,5 @@
-"""The glimmer fire engine: pure numpy, no bpy.
+"""The glimmer fire engine: pure numpy, no bpy (the density kernel also has a compiled version,
+``density_compiled``, which imports numba only when a frame is first voxelized, and falls back to numpy).
 
 ``__all__`` is the engine's interface, importable from here: the types a fire is made of and read back as
 (settings, sources and maps, the flow and force fields, obstacles, the simulation and its frames, the grids

@@ -24,6 +24,12 @@ the closest one, so cost and memory follow the fire, not the domain. The grid is
 (``voxelize_slabs``) that are evaluated and handed on one by one, so a frame's working memory is bounded
 whatever the resolution.
 
+Two kernels make the same grids: the numpy one here (the reference, vectorised over pairs), and the same
+planning and evaluation in compiled loops (``core/density_compiled.py``, numba), used where numba imports
+and compiles (``GLIMMER_FIRE_KERNEL`` forces either): its grids differ from numpy's only by float rounding in
+exp, log and sin (within 10⁻⁶ of each grid's largest value, tests/core/test_density_compiled.py), with the same
+tiles and counts. Frames with obstacles keep the numpy evaluation (the shadow test works on its hits).
+
 Grids written besides ``density`` (all float32). "Density-weighted" means weighted by each glimmer's share
 of the optical depth, wᵢ = −ln(1 − dᵢ) (≈ dᵢ; Σ wᵢ = −ln(1 − D)):
 
