@@ -609,19 +609,23 @@ def _pairs_compiled(plan, g: _Glimmers, grid: GridSpec, slab):
         float(grid.voxel_size),
         c(_BRICK_ORIGIN, np.int64),
     )
-    capacity = max(1 << 14, 2 * int(g.n_segments[inside].size) * _BRICKS_PER_TILE)
-    while True:
-        out = (
-            np.empty(capacity, np.int32),
-            np.empty((capacity, 3), np.int64),
-            np.empty(capacity, np.uint8),
-            np.empty(capacity, np.int32),
-            np.empty(capacity, np.int32),
+    capacity = 1 << 16  # most slabs' pairs fit; more are counted first, then made into arrays of their size
+
+    def arrays(size):
+        return (
+            np.empty(size, np.int32),
+            np.empty((size, 3), np.int64),
+            np.empty(size, np.uint8),
+            np.empty(size, np.int32),
+            np.empty(size, np.int32),
         )
-        made = plan(*arguments, *out)
-        if made >= 0:
-            break
-        capacity *= 4
+
+    out = arrays(capacity)
+    made = plan(*arguments, *out)
+    if made > capacity:
+        del out
+        out = arrays(made)
+        plan(*arguments, *out)
     if made == 0:
         return None
     return _tile_pairs(*(a[:made] for a in out))

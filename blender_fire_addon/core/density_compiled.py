@@ -22,6 +22,7 @@ compiles it before it starts them (``bake/pipeline.py``).
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import math
 import os
 import sys
@@ -420,7 +421,8 @@ def _plan_slab(
 ):
     """density._pairs' tile and brick stages for the slab's glimmers ``glimmers`` (in _tiles' order): the
     (glimmer, tile, brick, first segment, run) pairs into the ``out_`` arrays, in the order ``_pairs`` returns
-    them. Returns how many, or −1 when the arrays are too short (the caller grows them and asks again)."""
+    them. Returns how many there are: when that is more than the arrays hold, only the first fit (the caller
+    makes arrays of that size and asks again)."""
     tile_half = 0.5 * (8 - 1) * h
     brick_half = 0.5 * (4 - 1) * h
     segments = seg_start.shape[1]
@@ -501,15 +503,14 @@ def _plan_slab(
                                     reached = True
                         if not reached:
                             continue
-                        if made == capacity:
-                            return -1
-                        out_rows[made] = g
-                        out_tile[made, 0] = t0
-                        out_tile[made, 1] = t1
-                        out_tile[made, 2] = t2
-                        out_brick[made] = brick
-                        out_first[made] = run_first
-                        out_count[made] = run_last - run_first + 1
+                        if made < capacity:
+                            out_rows[made] = g
+                            out_tile[made, 0] = t0
+                            out_tile[made, 1] = t1
+                            out_tile[made, 2] = t2
+                            out_brick[made] = brick
+                            out_first[made] = run_first
+                            out_count[made] = run_last - run_first + 1
                         made += 1
     return made
 
@@ -637,6 +638,17 @@ def slab_kernel() -> Kernels | None:
                 print(message, file=sys.stderr, flush=True)
                 _state.update(chosen="numpy", kernel=None, message=message)
         return _state["kernel"]
+
+
+def expected_kernel() -> str:
+    """'compiled' or 'numpy': the kernel a process with this environment voxelizes with, known without importing
+    numba (the bake's memory estimate asks it in Blender's process for its workers): the one chosen if this
+    process has chosen, else numpy where forced or where numba is not installed, else compiled."""
+    if _wanted() == "numpy":
+        return "numpy"
+    if _state["chosen"] is not None:
+        return _state["chosen"]
+    return "compiled" if importlib.util.find_spec("numba") is not None else "numpy"
 
 
 def kernel_name() -> str:

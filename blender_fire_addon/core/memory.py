@@ -42,6 +42,7 @@ import math
 
 import numpy as np
 
+from . import density_compiled
 from .density import SLAB_TILES, DensitySettings, reach_on, reached_tiles
 from .grid import TILE, TILE_VOXELS, GridSpec
 from .mesh_distance import grid_box, seed_pair_count
@@ -183,6 +184,19 @@ SLAB_PAIR_BYTES = 960
 """Bytes per (glimmer, tile) pair of a slab's tile stage (``density.reached_tiles``): the tile's bricks' pairs
 (up to 8, each with its run of segments, sorted and gathered) and the evaluation's share. Measured with
 tracemalloc: 1,000 bytes a pair where 286 glimmers share a tile and every brick is kept."""
+SLAB_PAIR_BYTES_COMPILED = 450
+"""``SLAB_PAIR_BYTES`` where the compiled density kernel runs (core/density_compiled.py): its planner makes each
+brick's pair in place, with none of numpy's broadcast temporaries. Measured with tracemalloc (tests/core/
+test_frame_content_memory.py): 207 bytes a pair over the tiles' term where 286 glimmers share a tile (numpy:
+700), 420 on the diagonal fire, where this term also carries what the tiles' term leaves out (numpy the same)."""
+
+
+def slab_pair_bytes() -> int:
+    """Bytes per (glimmer, tile) pair for the density kernel this environment voxelizes with
+    (``density_compiled.expected_kernel``: known without importing numba)."""
+    return SLAB_PAIR_BYTES_COMPILED if density_compiled.expected_kernel() == "compiled" else SLAB_PAIR_BYTES
+
+
 SLAB_WRITE_BYTES = 28
 """Bytes per voxel of a slab's reached tiles while its grids go into OpenVDB (the clipped copies of the kept
 tiles, the flame's rounding, the arrays handed to OpenVDB): the rest of a worker's peak over what tracemalloc
@@ -221,7 +235,7 @@ def content_bytes(
     fire_phase = (
         tiles * TILE_VOXELS * per_voxel
         + slab_tiles * TILE_VOXELS * (SLAB_VOXEL_BYTES + SLAB_WRITE_BYTES)
-        + slab_pairs * SLAB_PAIR_BYTES
+        + slab_pairs * slab_pair_bytes()
         + kept * (GRID_VALUE_BYTES["density"] + GRID_NODE_BYTES)
     )
     return int(max(smoke_phase, fire_phase) + PROCESS_BYTES + 2 * task_bytes)
@@ -233,7 +247,7 @@ def frame_content(glimmers, grid: GridSpec, density=None, clip: float = 0.0, smo
     ``content_bytes``' keyword arguments but ``grids`` and ``task_bytes``. ``clip``: the files' ``clip``
     (``CacheOptions``): the tiles it empties are not written."""
     per_slab = reached_tiles(glimmers, grid, density, clip)
-    slab = per_slab[:, 0] * TILE_VOXELS * (SLAB_VOXEL_BYTES + SLAB_WRITE_BYTES) + per_slab[:, 1] * SLAB_PAIR_BYTES
+    slab = per_slab[:, 0] * TILE_VOXELS * (SLAB_VOXEL_BYTES + SLAB_WRITE_BYTES) + per_slab[:, 1] * slab_pair_bytes()
     largest = int(np.argmax(slab)) if len(slab) else 0
     content = {
         "tiles": int(per_slab[:, 2].sum() if clip > 0 else per_slab[:, 0].sum()),

@@ -8,7 +8,7 @@ import tracemalloc
 import numpy as np
 from support.frames import make_frame
 
-from blender_fire_addon.core import DensitySettings, memory, voxelize, voxelize_slabs
+from blender_fire_addon.core import DensitySettings, density_compiled, memory, voxelize, voxelize_slabs
 from blender_fire_addon.core.density import reach_on, reached_tiles
 from blender_fire_addon.core.grid import TILE_VOXELS, GridSpec
 from blender_fire_addon.core.smoke import (
@@ -35,6 +35,7 @@ def _diagonal_fire(count=80, particles=6):
 def _voxelizing_peak(frame, grid, settings):
     """tracemalloc's peak of voxelizing the frame slab by slab while its flame values are kept (what the file's
     flame grid holds), and the tiles filled."""
+    density_compiled.slab_kernel()  # the compiled kernel's loading (once per process) is not the frame's memory
     tracemalloc.start()
     try:
         kept = []
@@ -58,7 +59,7 @@ def test_the_frame_estimate_follows_the_tiles_the_fire_fills_not_its_box():
     voxelizing = (
         content["tiles"] * TILE_VOXELS * memory.GRID_VALUE_BYTES["flame"]
         + content["slab_tiles"] * TILE_VOXELS * memory.SLAB_VOXEL_BYTES
-        + content["slab_pairs"] * memory.SLAB_PAIR_BYTES
+        + content["slab_pairs"] * memory.slab_pair_bytes()
     )
     assert peak <= voxelizing <= 1.5 * peak
     # The whole frame: the process, and OpenVDB's share on top (not seen by tracemalloc).
@@ -88,11 +89,15 @@ def test_overlapping_glimmers_are_counted_by_their_pairs():
     voxelizing = (
         content["tiles"] * TILE_VOXELS * memory.GRID_VALUE_BYTES["flame"]
         + content["slab_tiles"] * TILE_VOXELS * memory.SLAB_VOXEL_BYTES
-        + content["slab_pairs"] * memory.SLAB_PAIR_BYTES
+        + content["slab_pairs"] * memory.slab_pair_bytes()
     )
     assert content["slab_pairs"] > 50 * content["slab_tiles"]  # crowded tiles
     assert peak <= voxelizing <= 1.5 * peak
-    assert content["slab_tiles"] * TILE_VOXELS * memory.SLAB_VOXEL_BYTES < 0.5 * peak  # tiles alone: far under
+    tiles_alone = content["slab_tiles"] * TILE_VOXELS * memory.SLAB_VOXEL_BYTES
+    if density_compiled.expected_kernel() == "numpy":
+        assert tiles_alone < 0.5 * peak  # tiles alone: far under
+    else:  # the compiled kernel's pairs take a third of numpy's (memory.SLAB_PAIR_BYTES_COMPILED): still short
+        assert tiles_alone < 0.6 * peak
 
 
 def test_the_clipped_tiles_bound_the_tiles_a_file_keeps():
