@@ -1,12 +1,14 @@
-"""The density kernel compiled (issue 29): ``density._evaluate``'s work for a whole slab, in loops numba compiles.
+"""The density kernel compiled (issue 29): ``density._pairs``' planning (``_plan_slab``) and ``density._evaluate``'s
+work (``_evaluate_slab``) for a whole slab, in loops numba compiles.
 
 ``core.density`` stays the reference and the fallback: this module imports numba only when a frame is first
 voxelized (``slab_kernel``), never when the engine is imported, so Blender's start-up and a Python with numpy
 alone never load it. The loops are the numpy kernel's arithmetic, operation for operation in the same float32
 and float64 steps (no fastmath: LLVM neither reorders nor fuses them), and each slab's pairs are evaluated in
 the order the numpy kernel adds them (``density._compiled_order``), so the sums are added in the same order:
-the grids differ from numpy's only where the two libraries' exp, log1p and sin round differently (an ulp or
-two), and are the same bit for bit whatever the threads or the worker processes, as numpy's are.
+the grids differ from numpy's only where exp, log1p and sin round differently (libm's exp and this module's
+float64 series for log and sin, ``_logs`` and ``_sines``, against numpy's float32 functions: an ulp or two),
+and are the same bit for bit whatever the threads or the worker processes, as numpy's are.
 
 Which kernel: ``GLIMMER_FIRE_KERNEL`` = ``compiled`` or ``numpy`` forces one; unset, the compiled one when
 numba imports and compiles, numpy otherwise. A failed import or compile prints one message and the bake goes on
@@ -15,8 +17,9 @@ with numpy (forced ``compiled``, it raises instead, so a test or a farm that ask
 Compiling takes seconds; numba's cache (``cache=True``) keeps the machine code for later processes. It goes
 beside this file (``__pycache__``) when that folder is writable, else in numba's user-wide cache, else in
 ``CACHE_FALLBACK`` under the system's temporary folder (``_cache_ready``), so an extension installed read-only
-still compiles once per machine, not per process. The bake's worker processes load it from there: the bake
-compiles it before it starts them (``bake/pipeline.py``).
+still compiles once per machine, not per process. The bake's worker processes (fresh Pythons, not forks:
+``bake/pipeline.py``) each load it from there; processes starting together take a lock in that folder while
+they compile or load (``_compile_lock``), so the first compiles and the others load what it cached.
 """
 
 from __future__ import annotations
