@@ -24,6 +24,12 @@ the closest one, so cost and memory follow the fire, not the domain. The grid is
 (``voxelize_slabs``) that are evaluated and handed on one by one, so a frame's working memory is bounded
 whatever the resolution.
 
+Two kernels make the same grids: the numpy one here (the reference, vectorised over pairs), and the same
+planning and evaluation in compiled loops (``core/density_compiled.py``, numba), used where numba imports
+and compiles (``GLIMMER_FIRE_KERNEL`` forces either): its grids differ from numpy's only by float rounding in
+exp, log and sin (within 10⁻⁶ of each grid's largest value, tests/core/test_density_compiled.py), with the same
+tiles and counts. Frames with obstacles keep the numpy evaluation (the shadow test works on its hits).
+
 Grids written besides ``density`` (all float32). "Density-weighted" means weighted by each glimmer's share
 of the optical depth, wᵢ = −ln(1 − dᵢ) (≈ dᵢ; Σ wᵢ = −ln(1 − D)):
 
@@ -54,7 +60,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import flame_detail
+from . import density_compiled, flame_detail
 from .frame import GlimmerFrame
 from .grid import TILE, TILE_VOXELS, GridSpec, SparseVolume
 from .obstacles import ObstacleShadow
@@ -556,18 +562,73 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
         return None
     order = np.argsort(pick, kind="stable")  # the tile pairs' order, bricks in order within each
     pick, brick, first, runs = pick[order], brick[order], first[order], runs[order]
-    tiles = tiles[pick]
+    return _tile_pairs(rows[pick], tiles[pick], brick, first, runs)
+
+
+def _tile_pairs(rows, tiles, brick, first, runs) -> _Pairs:
+    """_Pairs from pairs in ``_pairs``' order, their tiles (P, 3) numbered compactly in (i, j, k) order."""
     key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
     unique, tile = np.unique(key, return_inverse=True)
     coords = np.stack([unique >> 42, (unique >> 21) & ((1 << 21) - 1), unique & ((1 << 21) - 1)], axis=-1)
     return _Pairs(
-        rows[pick].astype(np.int32),
+        rows.astype(np.int32),
         tile.reshape(-1).astype(np.int32),
         brick.astype(np.uint8),
         first.astype(np.int32),
         runs.astype(np.int32),
         coords.astype(np.int64),
     )
+
+
+def _pairs_compiled(plan, g: _Glimmers, grid: GridSpec, slab):
+    """``_pairs``, the same pairs in the same order, made by the compiled planner (core/density_compiled.py)."""
+    t_first = g.box_origin >> _TILE_SHIFT
+    t_last = (g.box_origin + g.box_shape - 1) >> _TILE_SHIFT
+    inside = np.flatnonzero(
+        (np.minimum(t_last[:, 0], slab[1] - 1) >= np.maximum(t_first[:, 0], slab[0]))
+        & np.all(t_last[:, 1:] >= t_first[:, 1:], axis=1)
+    )
+    if inside.size == 0:
+        return None
+    inside = inside[np.argsort(g.n_segments[inside], kind="stable")]  # _tiles' order
+    _, _, inv_len2, reach = _flat_segments(g)
+    shape = g.seg_len2.shape
+    c = np.ascontiguousarray
+    arguments = (
+        c(inside, np.int64),
+        c(g.box_origin, np.int64),
+        c(g.box_shape, np.int64),
+        int(slab[0]),
+        int(slab[1]),
+        c(g.n_segments, np.int64),
+        c(g.seg_start, np.float64),
+        c(g.seg_dir, np.float64),
+        c(inv_len2.reshape(shape), np.float64),
+        c(reach.reshape(shape), np.float64),
+        c(grid.domain_min, np.float64),
+        float(grid.voxel_size),
+        c(_BRICK_ORIGIN, np.int64),
+    )
+    capacity = 1 << 16  # most slabs' pairs fit; more are counted first, then made into arrays of their size
+
+    def arrays(size):
+        return (
+            np.empty(size, np.int32),
+            np.empty((size, 3), np.int64),
+            np.empty(size, np.uint8),
+            np.empty(size, np.int32),
+            np.empty(size, np.int32),
+        )
+
+    out = arrays(capacity)
+    made = plan(*arguments, *out)
+    if made > capacity:
+        del out
+        out = arrays(made)
+        plan(*arguments, *out)
+    if made == 0:
+        return None
+    return _tile_pairs(*(a[:made] for a in out))
 
 
 def reached_tiles(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, clip: float = 0.0):
@@ -847,6 +908,87 @@ def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, i
     return flame_detail.factor(offset, kt, share, wavelength, phases, weights, g.detail, np.float32)
 
 
+def _compiled_order(pairs: _Pairs, order, per_chunk: int):
+    """The pairs in the order ``_evaluate`` adds their contributions: chunks of ``per_chunk`` of the tile
+    order ``order``, each sorted by its runs, longest first (stable). Summed in this order, the compiled
+    kernel's float32 sums are added term for term as numpy's are."""
+    chunk_of = np.arange(order.size) // per_chunk
+    return order[np.lexsort((-pairs.count[order].astype(np.int64), chunk_of))]
+
+
+def _segment_slopes(g: _Glimmers):
+    """u / |u|² per segment (G, S, 3), 0 for a point, float64: as ``_evaluate`` forms them."""
+    len2_64 = np.einsum("gsi,gsi->gs", g.seg_dir, g.seg_dir).reshape(-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slopes = g.seg_dir.reshape(-1, 3).T * np.where(len2_64 > 0, 1.0 / len2_64, 0.0)
+    return np.ascontiguousarray(slopes.T).reshape(g.seg_dir.shape)
+
+
+def _detail_arguments(g: _Glimmers):
+    """The compiled kernel's flame_detail arguments, as flame_detail.factor and fade_in form them in float32."""
+    f32 = np.float32
+    octaves, waves = flame_detail.OCTAVES, flame_detail.WAVES
+    wave_vectors = (flame_detail.DIRECTIONS * (2.0 ** np.arange(octaves))[:, None, None]).astype(f32)
+    chain_cycles = np.array([f32(2.0 * math.pi * flame_detail.CYCLES_PER_SEGMENT * 2**o) for o in range(octaves)])
+    tip = (f32(1.0 - flame_detail.TIP_GROWTH), f32(2.0 * flame_detail.TIP_GROWTH))
+    if g.detail <= 0:
+        empty = np.empty((octaves, 0), f32)
+        return (False, f32(0), f32(0), f32(0), f32(0), np.empty(0, f32), np.empty((octaves * waves, 0), f32), empty,
+                wave_vectors, chain_cycles, *tip)  # fmt: skip
+    return (
+        True,
+        f32(g.detail / math.sqrt(waves)),
+        f32(flame_detail.FLOOR),
+        f32(1.0 / flame_detail.FLOOR),
+        f32(g.max_amplitude),
+        (2.0 * math.pi / np.asarray(g.detail_wavelength)).astype(f32),
+        np.ascontiguousarray(g.detail_phase, f32),
+        np.ascontiguousarray(g.detail_weight, f32),
+        wave_vectors,
+        chain_cycles,
+        *tip,
+    )
+
+
+def _evaluate_compiled(kernel, pairs: _Pairs, order, g: _Glimmers, grid: GridSpec, settings, out: _Contributions):
+    """``_evaluate`` for all of a slab's pairs at once, by the compiled kernel (core/density_compiled.py)."""
+    c = np.ascontiguousarray
+    out.total += kernel(
+        c(order, np.int64),
+        c(pairs.rows, np.int32),
+        c(pairs.tile, np.int32),
+        c(pairs.brick, np.uint8),
+        c(pairs.first, np.int32),
+        c(pairs.count, np.int32),
+        c(pairs.coords, np.int64),
+        c(_BRICK_ORIGIN, np.int64),
+        c(_BRICK_VOXEL_IN_TILE, np.int64),
+        c(g.seg_mid, np.float64),
+        _segment_slopes(g),
+        c(g.seg_len2, np.float32),
+        c(g.seg_start, np.float64),
+        c(g.seg_dir, np.float64),
+        c(g.n_segments, np.int64),
+        c(g.amplitude, np.float32),
+        c(g.sigma2, np.float32),
+        c(g.profile_scale, np.float32),
+        c(g.profile_offset, np.float32),
+        c(g.peak_kept, np.float32),
+        np.float32(g.narrowing),
+        c(g.youth, np.float32),
+        c(g.youth_loss, np.float32),
+        c(g.vel_start, np.float32),
+        c(g.vel_delta, np.float32),
+        c(grid.domain_min, np.float64),
+        float(grid.voxel_size),
+        c(grid.inside_shape, np.int64),
+        np.float32(settings.cutoff),
+        float((settings.voxel_filter * grid.voxel_size) ** 2),
+        *_detail_arguments(g),
+        out.sums,
+    )
+
+
 def _finish(grid, coords, sums, s: DensitySettings, stats, velocity: bool = True) -> SparseVolume:
     """Per-voxel sums of a slab's tiles → grids, keeping only tiles some glimmer reached. ``velocity`` False:
     no velocity grid (None), for a frame whose file has none (a quarter of this work, and its memory, saved)."""
@@ -896,7 +1038,8 @@ def _voxelize_slab(
 ):
     """One slab's SparseVolume and its counts: (volume, tiles evaluated, evaluations, contributions, voxels
     the obstacles' shadow test covered)."""
-    pairs = _pairs(g, grid, slab)
+    kernels = density_compiled.slab_kernel()
+    pairs = _pairs(g, grid, slab) if kernels is None else _pairs_compiled(kernels.plan, g, grid, slab)
     if pairs is None:
         return SparseVolume.empty(grid, {}), 0, 0, 0, 0
     shadow = None
@@ -907,8 +1050,11 @@ def _voxelize_slab(
     filter2 = (settings.voxel_filter * grid.voxel_size) ** 2
     per_chunk = max(1, chunk_voxels // BRICK_VOXELS)
     order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
-    for c in range(0, order.size, per_chunk):
-        _evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
+    if kernels is not None and shadow is None:  # the obstacles' shadow test is numpy's
+        _evaluate_compiled(kernels.evaluate, pairs, _compiled_order(pairs, order, per_chunk), g, grid, settings, acc)
+    else:
+        for c in range(0, order.size, per_chunk):
+            _evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
     return (
         _finish(grid, pairs.coords, acc.sums, settings, {}, velocity),
         len(pairs.coords),
@@ -958,6 +1104,7 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
             "box_tiles": 0,
             "shadow_voxels": 0,
             "workers": 1,
+            "kernel": "numpy",
             "seconds": {"prepare": 0.0, "evaluate": 0.0},
         }
     )
@@ -979,6 +1126,8 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
     slabs = [s for s in _slabs(grid) if s[1] > first_tile and s[0] <= last_tile]
     workers = max(1, min(workers, len(slabs)))
     stats["workers"] = workers
+    if not obstacles:  # chosen (and compiled, once per process) before the threads start
+        stats["kernel"] = density_compiled.kernel_name()
     stats["seconds"]["prepare"] = clock() - t0
 
     def run(slab):

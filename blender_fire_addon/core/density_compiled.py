@@ -1,0 +1,676 @@
+"""The density kernel compiled (issue 29): ``density._pairs``' planning (``_plan_slab``) and ``density._evaluate``'s
+work (``_evaluate_slab``) for a whole slab, in loops numba compiles.
+
+``core.density`` stays the reference and the fallback: this module imports numba only when a frame is first
+voxelized (``slab_kernel``), never when the engine is imported, so Blender's start-up and a Python with numpy
+alone never load it. The loops are the numpy kernel's arithmetic, operation for operation in the same float32
+and float64 steps (no fastmath: LLVM neither reorders nor fuses them), and each slab's pairs are evaluated in
+the order the numpy kernel adds them (``density._compiled_order``), so the sums are added in the same order:
+the grids differ from numpy's only where exp, log1p and sin round differently (libm's exp and this module's
+float64 series for log and sin, ``_logs`` and ``_sines``, against numpy's float32 functions: an ulp or two),
+and are the same bit for bit whatever the threads or the worker processes, as numpy's are.
+
+Which kernel: ``GLIMMER_FIRE_KERNEL`` = ``compiled`` or ``numpy`` forces one; unset, the compiled one when
+numba imports and compiles, numpy otherwise. A failed import or compile prints one message and the bake goes on
+with numpy (forced ``compiled``, it raises instead, so a test or a farm that asks for it knows).
+
+Compiling takes seconds; numba's cache (``cache=True``) keeps the machine code for later processes. It goes
+beside this file (``__pycache__``) when that folder is writable, else in numba's user-wide cache, else in
+``CACHE_FALLBACK`` under the system's temporary folder (``_cache_ready``), so an extension installed read-only
+still compiles once per machine, not per process. The bake's worker processes (fresh Pythons, not forks:
+``bake/pipeline.py``) each load it from there; processes starting together take a lock in that folder while
+they compile or load (``_compile_lock``), so the first compiles and the others load what it cached.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import math
+import os
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+KERNEL_VARIABLE = "GLIMMER_FIRE_KERNEL"
+"""Environment variable: ``compiled`` or ``numpy`` forces that density kernel (unset or empty: compiled when
+numba is there)."""
+CACHE_FALLBACK = os.path.join(tempfile.gettempdir(), "glimmer_fire_numba_cache")
+"""numba's cache folder when neither the package's folder nor numba's user-wide cache is writable."""
+
+_F32 = np.float32
+_ZERO = _F32(0.0)
+_ONE = _F32(1.0)
+_HALF = _F32(0.5)
+_MINUS_HALF = _F32(-0.5)
+_MINUS_TWO = _F32(-2.0)
+_CLAMP_BIAS = _F32(1 + 2e-6)  # density._CLAMP_BIAS (checked equal by the tests)
+
+
+_TWO_PI = 2.0 * math.pi
+_SINE_TERMS = tuple((-1.0) ** n / math.factorial(2 * n + 1) for n in range(1, 10))
+"""sin r = r (1 + r² (c₁ + r² (c₂ + …))), Taylor's coefficients to r¹⁹: within 3·10⁻⁸ of sin on [−π, π] (in
+float64; the result is rounded to float32, whose spacing near 1 is 6·10⁻⁸)."""
+
+
+def _sines_python(values, count):
+    """sin of ``values[:count]`` in place (float32 in and out, float64 inside): reduced to [−π, π] by whole
+    turns, then the polynomial; straight-line arithmetic, so LLVM vectorises the loop (libm's sinf is a call
+    per value, four times slower here)."""
+    c1, c2, c3, c4, c5, c6, c7, c8, c9 = _SINE_TERMS
+    for n in range(count):
+        x = np.float64(values[n])
+        r = x - np.floor(x * (1.0 / _TWO_PI) + 0.5) * _TWO_PI
+        r2 = r * r
+        p = c9
+        p = p * r2 + c8
+        p = p * r2 + c7
+        p = p * r2 + c6
+        p = p * r2 + c5
+        p = p * r2 + c4
+        p = p * r2 + c3
+        p = p * r2 + c2
+        p = p * r2 + c1
+        values[n] = np.float32(r + r * r2 * p)
+
+
+_LOG_TERMS = tuple(2.0 / (2 * n + 1) for n in range(10))
+"""log m = 2 atanh s = Σ 2 s^(2n+1) / (2n + 1), s = (m − 1) / (m + 1): to s¹⁹, within 10⁻¹⁵ of log m for m in
+[√½, √2) (|s| ≤ 0.172)."""
+_LN2 = math.log(2.0)
+
+
+def _logs_python(values, bits, count):
+    """log of ``values[:count]`` in place (float64, positive and normal): the exponent and the mantissa from
+    the bits (``bits`` is ``values`` viewed as int64), the mantissa to [√½, √2), then the series; straight-line
+    arithmetic, so LLVM vectorises both loops (libm's log is a call per value)."""
+    t0, t1, t2, t3, t4, t5, t6, t7, t8, t9 = _LOG_TERMS
+    exponents = np.empty(count, np.float64)
+    for n in range(count):
+        b = bits[n]
+        e = (b >> 52) - 1023
+        mantissa = (b & 0xFFFFFFFFFFFFF) | 0x3FF0000000000000  # m in [1, 2)
+        high = mantissa > 0x3FF6A09E667F3BCD  # m > √2: use m / 2 and e + 1
+        bits[n] = mantissa - (0x0010000000000000 if high else 0)
+        exponents[n] = np.float64(e + (1 if high else 0))
+    for n in range(count):
+        m = values[n]
+        s = (m - 1.0) / (m + 1.0)
+        s2 = s * s
+        p = t9
+        p = p * s2 + t8
+        p = p * s2 + t7
+        p = p * s2 + t6
+        p = p * s2 + t5
+        p = p * s2 + t4
+        p = p * s2 + t3
+        p = p * s2 + t2
+        p = p * s2 + t1
+        p = p * s2 + t0
+        values[n] = exponents[n] * _LN2 + s * p
+
+
+_logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
+_sines = _sines_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
+
+
+def _evaluate_slab(
+    order,
+    rows,
+    tile,
+    brick,
+    first,
+    count,
+    coords,
+    brick_origin,
+    voxel_in_tile,
+    seg_mid,
+    slopes,
+    len2,
+    seg_start,
+    seg_dir,
+    n_segments,
+    amplitude,
+    sigma2,
+    profile_scale,
+    profile_offset,
+    peak_kept,
+    narrowing,
+    youth,
+    youth_loss,
+    vel_start,
+    vel_delta,
+    dmin,
+    h,
+    limit,
+    cutoff,
+    filter2,
+    detail_on,
+    detail_strength,
+    detail_floor,
+    inverse_floor,
+    max_amplitude,
+    inverse_wavelength,
+    detail_phase,
+    detail_weight,
+    wave_vectors,
+    chain_cycles,
+    tip_base,
+    tip_growth,
+    sums,
+):
+    """Every pair of the slab, in ``order``: the closest segment of its run to each voxel of its brick, the
+    glimmer's d there (width profile, prefilter, cutoff, detail), its six weights added into ``sums`` (6, T,
+    512). Returns the contributions (voxels a glimmer reached). The arithmetic mirrors ``density._evaluate``
+    and ``flame_detail.factor``/``fade_in`` step by step; the comments name the numpy lines they stand for."""
+    contributions = 0
+    best = np.empty(64, np.float32)
+    best_kt = np.empty(64, np.float32)
+    sq = np.empty((3, 4), np.float32)
+    pr = np.empty((3, 4), np.float32)
+    sq_yz = np.empty(16, np.float32)
+    pr_yz = np.empty(16, np.float32)
+    hit_voxel = np.empty(64, np.int64)
+    hit_d = np.empty(64, np.float32)
+    hit_seg = np.empty(64, np.int64)
+    hit_along = np.empty(64, np.float32)
+    hit_young = np.empty(64, np.float32)
+    logs = np.empty(128, np.float64)
+    log_bits = logs.view(np.int64)
+    detailed_hit = np.empty(64, np.int64)
+    used_octave = np.empty(detail_weight.shape[0], np.int64)
+    sines = np.empty(64 * detail_weight.shape[0] * wave_vectors.shape[1], np.float32)
+    octaves = detail_weight.shape[0]
+    waves = wave_vectors.shape[1]
+    filtered = filter2 > 0.0
+    filter2_32 = np.float32(filter2)
+    filter4_32 = np.float32(filter2 * filter2)
+    q = -narrowing
+    for p in range(order.shape[0]):
+        pair = order[p]
+        g = rows[pair]
+        b = brick[pair]
+        t_index = tile[pair]
+        o0 = coords[t_index, 0] * 8 + brick_origin[b, 0]
+        o1 = coords[t_index, 1] * 8 + brick_origin[b, 1]
+        o2 = coords[t_index, 2] * 8 + brick_origin[b, 2]
+        for level in range(count[pair]):
+            s = first[pair] + level
+            for i in range(4):  # per axis: |x − m|² (inf past the box) and the projection τ, float64 → float32
+                o = dmin[0] + (o0 + i + 0.5) * h - seg_mid[g, s, 0]
+                sq[0, i] = np.float32(o * o + (math.inf if o0 + i >= limit[0] else 0.0))
+                pr[0, i] = np.float32(o * slopes[g, s, 0])
+                o = dmin[1] + (o1 + i + 0.5) * h - seg_mid[g, s, 1]
+                sq[1, i] = np.float32(o * o + (math.inf if o1 + i >= limit[1] else 0.0))
+                pr[1, i] = np.float32(o * slopes[g, s, 1])
+                o = dmin[2] + (o2 + i + 0.5) * h - seg_mid[g, s, 2]
+                sq[2, i] = np.float32(o * o + (math.inf if o2 + i >= limit[2] else 0.0))
+                pr[2, i] = np.float32(o * slopes[g, s, 2])
+            for j in range(4):
+                for k in range(4):
+                    sq_yz[j * 4 + k] = sq[1, j] + sq[2, k]
+                    pr_yz[j * 4 + k] = pr[1, j] + pr[2, k]
+            l2 = len2[g, s]
+            kt_segment = np.float32(s + 0.5)
+            for i in range(4):
+                sx = sq[0, i]
+                px = pr[0, i]
+                for jk in range(16):
+                    v = i * 16 + jk
+                    dd = sx + sq_yz[jk]
+                    t_raw = px + pr_yz[jk]
+                    t = min(max(t_raw, _MINUS_HALF), _HALF)
+                    r2 = t_raw * _MINUS_TWO
+                    r2 = r2 + t
+                    r2 = r2 * t
+                    r2 = r2 * l2
+                    r2 = r2 + dd
+                    if t != t_raw:  # clamped: competes at r² · (1 + ε) (see density._evaluate)
+                        r2 = r2 * _CLAMP_BIAS
+                    if level == 0:
+                        best[v] = r2
+                        best_kt[v] = t + kt_segment
+                    elif r2 < best[v]:
+                        best[v] = r2
+                        best_kt[v] = t + kt_segment
+        # Per voxel: width profile, prefilter, cutoff: the hits, in voxel order (numpy's order within a pair).
+        segments_here = n_segments[g]
+        scale = profile_scale[g]
+        offset = profile_offset[g]
+        s2 = sigma2[g]
+        mu = peak_kept[g]
+        a = amplitude[g]
+        # Below this exponent d < cutoff whatever the share (≤ 1) and exp's rounding: no exp needed there.
+        hopeless = math.log(np.float64(cutoff) / np.float64(a)) - 1e-4
+        hits = 0
+        for v in range(64):
+            kt = best_kt[v]
+            r2 = best[v]
+            if np.float32(int(kt)) == kt:  # the winner clamped to a segment end: undo its 1 + ε
+                r2 = r2 / _CLAMP_BIAS
+            r2 = max(r2, _ZERO)
+            w = abs(kt * scale - offset)
+            w = w * q
+            w = w + _ONE
+            x = w * w
+            x = x * s2
+            if filtered:
+                spread = x + filter2_32
+                spread = filter4_32 / spread
+                spread = spread + x
+                share = x / spread
+                share = share * (_ONE - mu)
+                share = share + mu
+                e = r2 / spread
+                e = e * _MINUS_HALF
+                if e < hopeless:
+                    continue
+                d = math.exp(e) * share
+            else:
+                e = r2 / x
+                e = e * _MINUS_HALF
+                if e < hopeless:
+                    continue
+                d = math.exp(e)
+            d = d * a
+            if d >= cutoff:
+                hit_voxel[hits] = v
+                hit_d[hits] = d
+                seg_f = min(np.float32(int(kt)), np.float32(segments_here - 1))  # floor: kt ≥ 0
+                hit_seg[hits] = int(seg_f)
+                hit_along[hits] = kt - seg_f
+                hits += 1
+        contributions += hits
+        if detail_on and hits:
+            # flame_detail.factor where d reaches its floor: the waves' arguments first (float32, as numpy),
+            # then their sines in one loop LLVM vectorises (``_sines``), then each voxel's factor.
+            used = 0
+            for o in range(octaves):
+                if detail_weight[o, g] != 0:  # octaves this glimmer's grid does not resolve add nothing
+                    used_octave[used] = o
+                    used += 1
+            per_voxel = used * waves
+            inverse = inverse_wavelength[g]
+            detailed = 0
+            for n in range(hits):
+                if hit_d[n] < detail_floor:
+                    continue
+                v = hit_voxel[n]
+                seg = hit_seg[n]
+                along = hit_along[n]
+                kt = best_kt[v]
+                vj = (v >> 2) & 3
+                ox = np.float32(dmin[0] + (o0 + (v >> 4) + 0.5) * h - seg_start[g, seg, 0] - along * seg_dir[g, seg, 0])
+                oy = np.float32(dmin[1] + (o1 + vj + 0.5) * h - seg_start[g, seg, 1] - along * seg_dir[g, seg, 1])
+                oz = np.float32(dmin[2] + (o2 + (v & 3) + 0.5) * h - seg_start[g, seg, 2] - along * seg_dir[g, seg, 2])
+                base = detailed * per_voxel
+                for u in range(used):
+                    o = used_octave[u]
+                    up_chain = chain_cycles[o] * kt
+                    for wave in range(waves):
+                        arg = ox * wave_vectors[o, wave, 0]
+                        arg = arg + oy * wave_vectors[o, wave, 1]
+                        arg = arg + oz * wave_vectors[o, wave, 2]
+                        arg = arg * inverse
+                        arg = arg + up_chain
+                        arg = arg + detail_phase[o * waves + wave, g]
+                        sines[base + u * waves + wave] = arg
+                detailed_hit[detailed] = n
+                detailed += 1
+            _sines(sines, detailed * per_voxel)
+            chain_length = np.float32(segments_here)
+            for m in range(detailed):
+                n = detailed_hit[m]
+                d = hit_d[n]
+                total = _ZERO
+                base = m * per_voxel
+                for u in range(used):
+                    octave = _ZERO
+                    for wave in range(waves):
+                        octave = octave + sines[base + u * waves + wave]
+                    total = total + octave * detail_weight[used_octave[u], g]
+                chain_share = best_kt[hit_voxel[n]] / chain_length
+                total = total * (tip_base + tip_growth * chain_share)
+                total = total * detail_strength
+                total = total + _ONE
+                total = max(total, _ZERO)
+                blend = d * inverse_floor - _ONE  # flame_detail.fade_in
+                blend = min(max(blend, _ZERO), _ONE)
+                fade = total - _ONE
+                fade = fade * blend
+                fade = fade + _ONE
+                hit_d[n] = min(d * fade, max_amplitude)
+        yg = youth[g]
+        loss = youth_loss[g]
+        for n in range(hits):  # −log1p(−d) as −log(1 − d) in float64 (1 − d is exact there for a float32 d)
+            d = hit_d[n]
+            young = yg * (_ONE - loss * best_kt[hit_voxel[n]])
+            hit_young[n] = young
+            logs[n] = 1.0 - np.float64(d)
+            logs[64 + n] = 1.0 - np.float64(d * young)
+        _logs(logs[:hits], log_bits[:hits], hits)
+        _logs(logs[64 : 64 + hits], log_bits[64 : 64 + hits], hits)
+        for n in range(hits):
+            v = hit_voxel[n]
+            seg = hit_seg[n]
+            along = hit_along[n]
+            young = hit_young[n]
+            w0 = np.float32(-logs[n])
+            w1 = np.float32(-logs[64 + n])
+            at = voxel_in_tile[v, b]
+            sums[0, t_index, at] += w0
+            sums[1, t_index, at] += w1
+            sums[2, t_index, at] += w0 * young
+            for c in range(3):
+                velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
+                sums[3 + c, t_index, at] += w0 * velocity
+    return contributions
+
+
+def _bound_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2, half):
+    """density._bounds for one point and one segment: (near, far), in its float64 steps."""
+    ox = px - sx
+    oy = py - sy
+    oz = pz - sz
+    along = ox * ux
+    along = along + oy * uy
+    along = along + oz * uz
+    along = along * inverse_length2
+    along = min(max(along, 0.0), 1.0)
+    ox = ox - along * ux
+    oy = oy - along * uy
+    oz = oz - along * uz
+    l1 = abs(ox)
+    l1 = l1 + abs(oy)
+    l1 = l1 + abs(oz)
+    square = ox * ox
+    square = square + oy * oy
+    square = square + oz * oz
+    far = math.sqrt(square + (2.0 * half) * l1 + 3.0 * half * half)
+    distance = math.sqrt(square)
+    slope = l1 / distance
+    if not slope <= _SQRT3:  # np.fmin(l1 / D, √3): also 0 / 0 and x / 0
+        slope = _SQRT3
+    return distance - half * slope, far
+
+
+_SQRT3 = math.sqrt(3.0)
+_bound = _bound_python  # replaced by its compiled version before _plan_slab is compiled
+
+
+def _plan_slab(
+    glimmers,
+    box_origin,
+    box_shape,
+    slab_start,
+    slab_stop,
+    n_segments,
+    seg_start,
+    seg_dir,
+    inverse_length2,
+    reach,
+    dmin,
+    h,
+    brick_origin,
+    out_rows,
+    out_tile,
+    out_brick,
+    out_first,
+    out_count,
+):
+    """density._pairs' tile and brick stages for the slab's glimmers ``glimmers`` (in _tiles' order): the
+    (glimmer, tile, brick, first segment, run) pairs into the ``out_`` arrays, in the order ``_pairs`` returns
+    them. Returns how many there are: when that is more than the arrays hold, only the first fit (the caller
+    makes arrays of that size and asks again)."""
+    tile_half = 0.5 * (8 - 1) * h
+    brick_half = 0.5 * (4 - 1) * h
+    segments = seg_start.shape[1]
+    near = np.empty(segments, np.float64)
+    far = np.empty(segments, np.float64)
+    brick_near = np.empty(segments, np.float64)
+    brick_far = np.empty(segments, np.float64)
+    made = 0
+    capacity = out_rows.shape[0]
+    for n in range(glimmers.shape[0]):
+        g = glimmers[n]
+        lo0 = max(box_origin[g, 0] >> 3, slab_start)
+        hi0 = min((box_origin[g, 0] + box_shape[g, 0] - 1) >> 3, slab_stop - 1)
+        lo1 = box_origin[g, 1] >> 3
+        hi1 = (box_origin[g, 1] + box_shape[g, 1] - 1) >> 3
+        lo2 = box_origin[g, 2] >> 3
+        hi2 = (box_origin[g, 2] + box_shape[g, 2] - 1) >> 3
+        count = n_segments[g]
+        for t0 in range(lo0, hi0 + 1):
+            for t1 in range(lo1, hi1 + 1):
+                for t2 in range(lo2, hi2 + 1):
+                    c0 = dmin[0] + (t0 * 8 + 4.0) * h
+                    c1 = dmin[1] + (t1 * 8 + 4.0) * h
+                    c2 = dmin[2] + (t2 * 8 + 4.0) * h
+                    kept = False
+                    far_min = math.inf
+                    for k in range(count):
+                        a, b = _bound(
+                            c0, c1, c2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
+                            seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k], tile_half,
+                        )  # fmt: skip
+                        if math.isinf(reach[g, k]):
+                            a = math.inf
+                            b = math.inf
+                        near[k] = a
+                        far[k] = b
+                        if a <= reach[g, k]:
+                            kept = True
+                        far_min = min(far_min, b)
+                    if not kept:
+                        continue
+                    limit = far_min * (1 + 1e-6) + 1e-9 * h
+                    first = -1
+                    last = -1
+                    for k in range(count):
+                        if near[k] <= limit:
+                            if first < 0:
+                                first = k
+                            last = k
+                    # The tile's bricks, against the tile's run.
+                    corner0 = dmin[0] + t0 * (8 * h)
+                    corner1 = dmin[1] + t1 * (8 * h)
+                    corner2 = dmin[2] + t2 * (8 * h)
+                    for brick in range(8):
+                        b0 = corner0 + (brick_origin[brick, 0] + 2.0) * h
+                        b1 = corner1 + (brick_origin[brick, 1] + 2.0) * h
+                        b2 = corner2 + (brick_origin[brick, 2] + 2.0) * h
+                        brick_far_min = math.inf
+                        for k in range(first, last + 1):
+                            a, b = _bound(
+                                b0, b1, b2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
+                                seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k],
+                                brick_half,
+                            )  # fmt: skip
+                            brick_near[k] = a
+                            brick_far[k] = b
+                            brick_far_min = min(brick_far_min, b)
+                        brick_limit = brick_far_min * (1 + 1e-6) + 1e-9 * h
+                        reached = False
+                        run_first = -1
+                        run_last = -1
+                        for k in range(first, last + 1):
+                            if brick_near[k] <= brick_limit:
+                                if run_first < 0:
+                                    run_first = k
+                                run_last = k
+                                if brick_near[k] <= reach[g, k]:
+                                    reached = True
+                        if not reached:
+                            continue
+                        if made < capacity:
+                            out_rows[made] = g
+                            out_tile[made, 0] = t0
+                            out_tile[made, 1] = t1
+                            out_tile[made, 2] = t2
+                            out_brick[made] = brick
+                            out_first[made] = run_first
+                            out_count[made] = run_last - run_first + 1
+                        made += 1
+    return made
+
+
+_lock = threading.Lock()
+_state = {"chosen": None, "kernel": None, "message": None, "seconds": None, "from_cache": None, "cache_dir": None}
+
+
+def _cache_ready(numba) -> str:
+    """Where numba's cache for this module goes: numba's own choice (NUMBA_CACHE_DIR, else beside this file,
+    else its user-wide cache) when one is writable, else CACHE_FALLBACK (set through numba.config)."""
+    from numba.core import caching
+
+    for locator in (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator, caching.UserWideCacheLocator):
+        found = locator.from_function(_evaluate_slab, __file__)  # None unless its folder is writable
+        if found is not None:
+            return found.get_cache_path()
+    os.makedirs(CACHE_FALLBACK, exist_ok=True)
+    numba.config.CACHE_DIR = CACHE_FALLBACK
+    return CACHE_FALLBACK
+
+
+@dataclass(frozen=True)
+class Kernels:
+    """The compiled functions ``density`` calls (``_evaluate_slab`` and ``_plan_slab``, compiled)."""
+
+    evaluate: object
+    plan: object
+
+
+def _compile():
+    import numba
+
+    global _sines, _bound, _logs
+    cache_dir = _cache_ready(numba)
+    started = time.perf_counter()
+    with _compile_lock(cache_dir):  # one process compiles, the others then load what it cached
+        options = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
+        _sines = numba.njit(inline="always", **options)(_sines_python)
+        _logs = numba.njit(inline="always", **options)(_logs_python)
+        _bound = numba.njit(inline="always", **options)(_bound_python)
+        compiled = numba.njit(**options)(_evaluate_slab)
+        planner = numba.njit(**options)(_plan_slab)
+        _warm(compiled, planner)
+    _state["from_cache"] = all(sum(f.stats.cache_hits.values()) for f in (compiled, planner))
+    return Kernels(compiled, planner), time.perf_counter() - started, cache_dir
+
+
+@contextlib.contextmanager
+def _compile_lock(cache_dir: str):
+    """An exclusive lock on a file in the cache folder while this process compiles or loads the kernel: the
+    bake's worker processes (and farm tasks sharing a machine) start together, and without it each would
+    compile it (2 s) before the first had cached it. Where the lock cannot be taken, each goes on alone."""
+    try:
+        handle = open(os.path.join(cache_dir, "glimmer_fire_compile.lock"), "a+b")
+    except OSError:
+        yield
+        return
+    try:
+        try:
+            if os.name == "nt":
+                import msvcrt
+
+                msvcrt.locking(handle.fileno(), msvcrt.LK_LOCK, 1)
+            else:
+                import fcntl
+
+                fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        handle.close()  # closing releases the lock
+
+
+def _warm(compiled, planner):
+    """Compile (or load from the cache) the one signature ``density`` calls each with, on an empty slab."""
+    i32, i64, f32, f64 = np.int32, np.int64, np.float32, np.float64
+    e = np.empty
+    compiled(
+        e(0, i64), e(0, i32), e(0, i32), e(0, np.uint8), e(0, i32), e(0, i32), e((0, 3), i64),
+        e((8, 3), i64), e((64, 8), i64),
+        e((0, 1, 3), f64), e((0, 1, 3), f64), e((0, 1), f32), e((0, 1, 3), f64), e((0, 1, 3), f64),
+        e(0, i64), e(0, f32), e(0, f32), e(0, f32), e(0, f32), e(0, f32), f32(0), e(0, f32), e(0, f32),
+        e((0, 1, 3), f32), e((0, 1, 3), f32),
+        e(3, f64), 1.0, e(3, i64), f32(0), 0.0,
+        False, f32(0), f32(0), f32(0), f32(0), e(0, f32), e((1, 0), f32), e((1, 0), f32), e((1, 1, 3), f32),
+        e(1, f32), f32(0), f32(0),
+        e((6, 0, 512), f32),
+    )  # fmt: skip
+    planner(
+        e(0, i64), e((0, 3), i64), e((0, 3), i64), 0, 0, e(0, i64), e((0, 1, 3), f64), e((0, 1, 3), f64),
+        e((0, 1), f64), e((0, 1), f64), e(3, f64), 1.0, e((8, 3), i64),
+        e(0, i32), e((0, 3), i64), e(0, np.uint8), e(0, i32), e(0, i32),
+    )  # fmt: skip
+
+
+def _wanted() -> str:
+    text = os.environ.get(KERNEL_VARIABLE, "").strip().lower()
+    if text in ("", "compiled", "numpy"):
+        return text
+    raise ValueError(f"{KERNEL_VARIABLE} must be 'compiled' or 'numpy', got {text!r}")
+
+
+def slab_kernel() -> Kernels | None:
+    """The compiled slab kernels, or None for numpy (see the module's docstring). Decided once per process and
+    remembered; thread-safe (the first caller compiles, the others wait)."""
+    wanted = _wanted()
+    if wanted == "numpy":
+        return None
+    with _lock:
+        if _state["chosen"] == "numpy" and wanted == "compiled":
+            raise RuntimeError(f"{KERNEL_VARIABLE}=compiled, but the compiled kernel failed: {_state['message']}")
+        if _state["chosen"] is None:
+            try:
+                kernel, seconds, cache_dir = _compile()
+                _state.update(chosen="compiled", kernel=kernel, seconds=seconds, cache_dir=cache_dir)
+            except Exception as exc:  # noqa: BLE001 - any failure of numba means numpy, said once
+                if wanted == "compiled":
+                    raise RuntimeError(f"{KERNEL_VARIABLE}=compiled, but the compiled density kernel failed") from exc
+                message = (
+                    f"Glimmer Fire: the compiled density kernel is not available ({type(exc).__name__}: {exc}); "
+                    "voxelizing with numpy (the same grids, slower)"
+                )
+                print(message, file=sys.stderr, flush=True)
+                _state.update(chosen="numpy", kernel=None, message=message)
+        return _state["kernel"]
+
+
+def expected_kernel() -> str:
+    """'compiled' or 'numpy': the kernel a process with this environment voxelizes with, known without importing
+    numba (the bake's memory estimate asks it in Blender's process for its workers): the one chosen if this
+    process has chosen, else numpy where forced or where numba is not installed, else compiled."""
+    if _wanted() == "numpy":
+        return "numpy"
+    if _state["chosen"] is not None:
+        return _state["chosen"]
+    return "compiled" if importlib.util.find_spec("numba") is not None else "numpy"
+
+
+def kernel_name() -> str:
+    """'compiled' or 'numpy': the kernel this process voxelizes with (choosing it, and compiling, if not yet)."""
+    return "numpy" if slab_kernel() is None else "compiled"
+
+
+def load_seconds():
+    """Seconds the compile (or the load from numba's cache, waits for another process's compile included) took
+    in this process; None before or without it."""
+    return _state["seconds"]
+
+
+def cache_folder():
+    """The folder numba caches the kernel in for this process (None before it is loaded, or without numba)."""
+    return _state["cache_dir"]
+
+
+def loaded_from_cache():
+    """True when this process loaded the kernel from numba's cache, False when it compiled it, None when it has
+    not (yet) loaded it."""
+    return _state["from_cache"]
