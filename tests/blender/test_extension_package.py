@@ -2,13 +2,10 @@
 Blender (another Python process, its user folder in a scratch directory) installs it from disk, enables it,
 and bakes with it — a preset fire through the Bake operator and a part of a bake through the command."""
 
-import json
-import os
 import pathlib
-import subprocess
-import sys
 import zipfile
 
+from tests.support import fresh_blender
 from tools import build_extension
 
 MODULE = "bl_ext.user_default.glimmer_fire"
@@ -63,19 +60,9 @@ def test_the_built_zip_installs_from_disk_enables_and_bakes(tmp_path):
 
     work = tmp_path / "work"
     work.mkdir()
-    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
-    env.pop("PYTHONPATH", None)  # only the installed copy may be found, not the repository's
-    result = subprocess.run(
-        [sys.executable, "-c", INSTALL_AND_BAKE, str(zip_path), str(work), MODULE],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
+    report = fresh_blender.run_for_report(
+        INSTALL_AND_BAKE, str(zip_path), str(work), MODULE, user_folder=tmp_path / "user", cwd=tmp_path
     )
-    lines = [line for line in result.stdout.splitlines() if line.startswith("REPORT ")]
-    assert result.returncode == 0 and lines, result.stdout + result.stderr
-    report = json.loads(lines[-1][len("REPORT ") :])
     installed = tmp_path / "user" / "extensions" / "user_default" / "glimmer_fire"
     assert report["install"] == ["FINISHED"] and report["enabled"]
     assert pathlib.Path(report["folder"]) == installed

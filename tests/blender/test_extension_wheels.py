@@ -5,9 +5,7 @@ the wheels of its own Python into the extensions' site-packages, and the numba f
 compiles in that Blender."""
 
 import json
-import os
 import pathlib
-import subprocess
 import sys
 import sysconfig
 import tomllib
@@ -15,6 +13,7 @@ import zipfile
 
 import pytest
 
+from tests.support import fresh_blender
 from tools import build_extension
 
 MODULE = "bl_ext.user_default.glimmer_fire"
@@ -105,19 +104,9 @@ def test_the_linux_zip_installs_its_pythons_wheels_and_the_bundled_numba_compile
     assert generated["platforms"] == ["linux-x64"] and len(generated["wheels"]) == len(expected)
     assert "core/simulation.py" in names and not [n for n in names if "__pycache__" in n or n.startswith(".")]
 
-    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
-    env.pop("PYTHONPATH", None)  # only the installed copy may be found, not the repository's
-    result = subprocess.run(
-        [sys.executable, "-c", INSTALL_AND_IMPORT, str(zip_path), MODULE, IMPORT_BUNDLED_NUMBA],
-        cwd=tmp_path,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
+    report = fresh_blender.run_for_report(
+        INSTALL_AND_IMPORT, str(zip_path), MODULE, IMPORT_BUNDLED_NUMBA, user_folder=tmp_path / "user", cwd=tmp_path
     )
-    lines = [line for line in result.stdout.splitlines() if line.startswith("REPORT ")]
-    assert result.returncode == 0 and lines, result.stdout + result.stderr
-    report = json.loads(lines[-1][len("REPORT ") :])
     print(
         f"zip {zip_path.stat().st_size / 1e6:.1f} MB; install {report['install_seconds']:.1f} s; "
         f"unpacked wheels {report['site_bytes'] / 1e6:.0f} MB"

@@ -5,14 +5,9 @@ import numpy as np
 import pytest
 
 from blender_fire_addon.core import (
-    FireSettings,
     FireSettingsError,
-    FireSizeSettings,
     GlimmerFrame,
-    Simulation,
-    SurfaceSource,
     density,
-    shapes,
 )
 from blender_fire_addon.core.density import (
     DensitySettings,
@@ -23,19 +18,13 @@ from blender_fire_addon.core.density import (
     voxelize_slabs,
 )
 from blender_fire_addon.core.grid import TILE, GridSpec
-from tests.support.frames import make_frame, vertical_chain
+from tests.support.frames import awkward_frame, make_frame, simulated_sphere_frame, vertical_chain
 from tests.support.references import brute_force_density, brute_force_fields
 
 
 @pytest.fixture(scope="module")
 def simulated_frame():
-    sim = Simulation(
-        FireSettings(seed=11, size=FireSizeSettings(mode="FIXED")),
-        [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))],
-    )
-    for _ in range(30):
-        sim.step()
-    frame = sim.frame()
+    frame = simulated_sphere_frame(seed=11, steps=30)
     assert len(frame) > 40 and len(set(frame.lengths.tolist())) >= 4 and frame.detached.any()
     return frame
 
@@ -59,22 +48,7 @@ def test_voxelize_matches_brute_force_on_a_simulated_frame(simulated_frame):
 
 
 def test_voxelize_matches_brute_force_on_awkward_glimmers():
-    chains = [
-        [[0.0, 0.0, 0.0]],  # a point glimmer
-        [[0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.12, 0.01, 0.08]],  # a zero-length first segment
-        [[-0.1, 0.05, 0.0], [-0.05, 0.05, 0.05], [-0.1, 0.05, 0.1], [-0.05, 0.06, 0.15]],  # zig-zag (joints)
-        [[0.25, 0.0, 0.0], [0.33, 0.0, 0.05]],  # partly outside the domain
-        [[2.0, 2.0, 2.0], [2.0, 2.0, 2.1]],  # wholly outside
-        vertical_chain(0.0, -0.1, 0.0, 0.2, 6),  # long and straight, detached
-    ]
-    frame = make_frame(
-        chains,
-        detached=[False, True, False, False, False, True],
-        ages=[0.0, 0.3, 0.6, 0.2, 0.0, 0.9],
-        masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
-        velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)],
-        scales=[1.0, 0.5, 1.5, 1.0, 1.0, 0.8],
-    )  # glimmers of fires of several sizes
+    frame = awkward_frame()
     ageing = DensitySettings(thickness=0.05, age_along_chain=0.7)  # older gas downstream
     for voxel, settings in ((0.015, SMALL), (0.04, SMALL), (0.015, ageing)):  # the prefilter: slight, then most
         grid = GridSpec(voxel, (-0.2, -0.2, -0.1), (0.3, 0.15, 0.3))

@@ -10,12 +10,12 @@ import sys
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import FireSettings, FireSizeSettings, Simulation, SurfaceSource, density, shapes
+from blender_fire_addon.core import density, shapes
 from blender_fire_addon.core import density_compiled as compiled_kernel
 from blender_fire_addon.core.density import DensitySettings, voxelize
 from blender_fire_addon.core.grid import GridSpec
 from tests.support.faults import read_only
-from tests.support.frames import make_frame, vertical_chain
+from tests.support.frames import awkward_frame, simulated_sphere_frame
 from tests.support.kernels import require_numba, use_kernel
 
 GRIDS = ("density", "flame", "temperature", "velocity")
@@ -27,36 +27,9 @@ differently (measured: at most 1.8e-7 on density and flame, 7.6e-7 on temperatur
 
 @pytest.fixture(scope="module")
 def frame():
-    sim = Simulation(
-        FireSettings(seed=5, size=FireSizeSettings(mode="FIXED")),
-        [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))],
-    )
-    for _ in range(30):
-        sim.step()
-    frame = sim.frame()
+    frame = simulated_sphere_frame(seed=5, steps=30)
     assert len(frame) > 40 and frame.detached.any()  # flares (detached glimmers) among them
     return frame
-
-
-def awkward_frame():
-    """Glimmers at the kernel's edge cases: a point, a zero-length segment, joints, partly outside the box,
-    wholly outside it, detached; several ages, masses and fire sizes."""
-    chains = [
-        [[0.0, 0.0, 0.0]],
-        [[0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.12, 0.01, 0.08]],
-        [[-0.1, 0.05, 0.0], [-0.05, 0.05, 0.05], [-0.1, 0.05, 0.1], [-0.05, 0.06, 0.15]],
-        [[0.25, 0.0, 0.0], [0.33, 0.0, 0.05]],
-        [[2.0, 2.0, 2.0], [2.0, 2.0, 2.1]],
-        vertical_chain(0.0, -0.1, 0.0, 0.2, 6),
-    ]
-    return make_frame(
-        chains,
-        detached=[False, True, False, False, False, True],
-        ages=[0.0, 0.3, 0.6, 0.2, 0.0, 0.9],
-        masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
-        velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)],
-        scales=[1.0, 0.5, 1.5, 1.0, 1.0, 0.8],
-    )
 
 
 def both(frame, grid, settings, monkeypatch, **options):

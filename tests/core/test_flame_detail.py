@@ -6,10 +6,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import FireSettings, Simulation, SurfaceSource, flame_detail, shapes
+from blender_fire_addon.core import flame_detail
 from blender_fire_addon.core.density import DensitySettings, voxelize
 from blender_fire_addon.core.grid import GridSpec
-from blender_fire_addon.core.settings import FireSizeSettings
+from tests.support.frames import simulated_sphere_frame
 from tests.support.references import brute_force_fields
 
 DETAILED = DensitySettings(thickness=0.05, detail=0.9, detail_size=2.0)
@@ -17,13 +17,7 @@ DETAILED = DensitySettings(thickness=0.05, detail=0.9, detail_size=2.0)
 
 @pytest.fixture(scope="module")
 def frame():
-    sim = Simulation(
-        FireSettings(seed=5, size=FireSizeSettings(mode="FIXED")),
-        [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))],
-    )
-    for _ in range(30):
-        sim.step()
-    return sim.frame()
+    return simulated_sphere_frame(seed=5, steps=30)
 
 
 GRID = GridSpec(0.02, (-0.3, -0.3, -0.25), (0.3, 0.3, 0.5))

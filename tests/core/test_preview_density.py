@@ -17,19 +17,14 @@ from blender_fire_addon.core import (
 from blender_fire_addon.core.density import DensitySettings, voxelize
 from blender_fire_addon.core.grid import GridSpec
 from blender_fire_addon.core.preview_density import dilogarithm, preview_grids, preview_smoke, preview_volume
+from tests.support.frames import simulated_sphere_frame
 
 SETTINGS = DensitySettings(thickness=0.1)
 
 
 @pytest.fixture(scope="module")
 def frame():
-    sim = Simulation(
-        FireSettings(seed=5, size=FireSizeSettings(mode="FIXED")),
-        [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))],
-    )
-    for _ in range(40):
-        sim.step()
-    frame = sim.frame()
+    frame = simulated_sphere_frame(seed=5, steps=40)
     assert len(frame) > 60 and frame.detached.any()
     return frame
 

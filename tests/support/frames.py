@@ -36,3 +36,38 @@ def make_frame(chains, *, detached=None, ages=None, masses=None, velocities=None
 def vertical_chain(x=0.0, y=0.0, z0=0.0, length=0.4, particles=5):
     z = np.linspace(z0, z0 + length, particles)
     return np.stack([np.full_like(z, x), np.full_like(z, y), z], axis=-1)
+
+
+def simulated_sphere_frame(seed: int, steps: int) -> GlimmerFrame:
+    """The frame after ``steps`` steps of a fire on a sphere of radius 0.15 (3–5 glimmers a step, fixed size, the
+    given seed): real chains of many lengths, with flares among them, for the density tests."""
+    from blender_fire_addon.core import FireSettings, FireSizeSettings, Simulation, SurfaceSource, shapes
+
+    sim = Simulation(
+        FireSettings(seed=seed, size=FireSizeSettings(mode="FIXED")),
+        [SurfaceSource(*shapes.sphere(0.15)[:2], glimmers_per_step=(3, 5))],
+    )
+    for _ in range(steps):
+        sim.step()
+    return sim.frame()
+
+
+def awkward_frame() -> GlimmerFrame:
+    """Glimmers at the density kernel's edge cases: a point, a zero-length segment, joints, partly outside the
+    box, wholly outside it, detached; several ages, masses and fire sizes."""
+    chains = [
+        [[0.0, 0.0, 0.0]],  # a point glimmer
+        [[0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.12, 0.01, 0.08]],  # a zero-length first segment
+        [[-0.1, 0.05, 0.0], [-0.05, 0.05, 0.05], [-0.1, 0.05, 0.1], [-0.05, 0.06, 0.15]],  # zig-zag (joints)
+        [[0.25, 0.0, 0.0], [0.33, 0.0, 0.05]],  # partly outside the domain
+        [[2.0, 2.0, 2.0], [2.0, 2.0, 2.1]],  # wholly outside
+        vertical_chain(0.0, -0.1, 0.0, 0.2, 6),  # long and straight, detached
+    ]
+    return make_frame(
+        chains,
+        detached=[False, True, False, False, False, True],
+        ages=[0.0, 0.3, 0.6, 0.2, 0.0, 0.9],
+        masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
+        velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)],
+        scales=[1.0, 0.5, 1.5, 1.0, 1.0, 0.8],  # glimmers of fires of several sizes
+    )
