@@ -35,6 +35,7 @@ from ..core import (
     LightSums,
     Simulation,
     SparseVolume,
+    density_compiled,
     memory,
     smoke_grid,
     voxelize_slabs,
@@ -82,6 +83,7 @@ class BakeJob:
         cache: CacheOptions | None = None,
         frame_range: tuple | None = None,
         workers: int | None = None,
+        frames_to_write: int | None = None,
     ):
         self.simulation = simulation
         self.grid = grid
@@ -122,10 +124,13 @@ class BakeJob:
             frame_bytes=memory.frame_bytes(grid, tiles, *frame_grids(self.cache, simulation)),
             available=memory.available_bytes(),
             estimate=frame_estimate,
+            warm=warm_worker,
+            frames=frames_to_write,  # a short bake of a small fire is written here (pipeline.SMALL_BAKE_TILE_FRAMES)
         )
 
     # ------------------------------------------------------------------ main-thread API
     def start(self):
+        self._frames.start()  # the worker processes start while the first frames are simulated
         if self.threaded:
             self._thread.start()
 
@@ -432,6 +437,14 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
         seconds,
         frozenset(sides),
     )
+
+
+def warm_worker():
+    """What a worker process loads before its first frame (``pipeline.FramePipeline``'s ``warm``): OpenVDB and the
+    density kernel (numba's import and its cache: about half a second), while the bake's first frames are still
+    being simulated."""
+    vdb_io.load_openvdb()
+    density_compiled.slab_kernel()
 
 
 def frame_grids(cache: CacheOptions, simulation: Simulation) -> tuple:

@@ -18,7 +18,13 @@ comes back.
 The compiled density kernel (``core/density_compiled.py``) releases the GIL, but OpenVDB and the rest of a
 frame do not, so processes stay. Each worker loads the kernel once, from numba's cache (about 0.45 s: numba's
 import and the load); the first bake on a machine compiles it once (about 2 s), the other workers waiting on
-a lock for it rather than compiling it too.
+a lock for it rather than compiling it too (with the cache there, they load it side by side).
+
+A worker's start (a Python, numpy, OpenVDB, this package, the kernel: about a second of a core) is a bake's
+fixed cost, so: the workers start as the bake does (``start``, from ``BakeJob.start``) and load all of it at once
+(``warm``), while the first frames are simulated; each tells it is ready before its first frame; when the bake is
+done with it, it ends with ``os._exit`` (the interpreter's teardown of numba and OpenVDB took half a second,
+which the bake waited for); and a short bake of a small fire (SMALL_BAKE_TILE_FRAMES) starts none.
 
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
 bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
@@ -62,12 +68,24 @@ SMALL_FRAME_TILES = 512
 (about half a second each) would cost more than they save, so its frames are written in the bake's thread."""
 
 
+SMALL_BAKE_TILE_FRAMES = 100_000
+"""A bake whose frames to write times the tiles its fire can touch is under this is done in a few seconds of a core
+(about 2–7·10⁻⁵ s per tile and frame, measured on Quick Fire at 128 and 256 and the Tempest at 192): a second
+worker, which costs about a second to start, saves less than that, so it is written in the bake's thread (Quick
+Fire at 128 over 24 frames is 25 000, at 256 over 10 frames 65 000; the Tempest at 192 over 24 frames 185 000)."""
+
+
 def worker_count(
-    requested: int | None = None, frame_bytes: int | None = None, available: int | None = None, tiles: int | None = None
+    requested: int | None = None,
+    frame_bytes: int | None = None,
+    available: int | None = None,
+    tiles: int | None = None,
+    frames: int | None = None,
 ) -> int:
     """Workers for a bake: ``requested``, else $GLIMMER_FIRE_WORKERS, else one per core (one for a fire that
-    can touch fewer than SMALL_FRAME_TILES ``tiles``); at most as many as frames of ``frame_bytes`` fit in
-    ``available`` bytes (the memory left besides this process)."""
+    can touch fewer than SMALL_FRAME_TILES ``tiles``, or a bake of ``frames`` whose tiles × frames is under
+    SMALL_BAKE_TILE_FRAMES); at most as many as frames of ``frame_bytes`` fit in ``available`` bytes (the memory
+    left besides this process)."""
     if requested is None:
         text = os.environ.get(WORKERS_VARIABLE, "").strip()
         if text:
@@ -77,8 +95,9 @@ def worker_count(
                 raise ValueError(f"{WORKERS_VARIABLE} must be a whole number of workers >= 1, got {text!r}") from None
     if requested is not None and requested < 1:
         raise ValueError(f"workers must be >= 1, got {requested}")
-    if requested is None and tiles is not None and tiles < SMALL_FRAME_TILES:
-        requested = 1
+    if requested is None and tiles is not None:
+        if tiles < SMALL_FRAME_TILES or (frames is not None and tiles * frames < SMALL_BAKE_TILE_FRAMES):
+            requested = 1
     count = requested if requested is not None else cpu_count()
     if frame_bytes and available:
         count = min(count, max(1, int(available // frame_bytes)))
@@ -158,10 +177,19 @@ def serve():
             sys.modules[name] = module
     module = importlib.import_module(setup["module"])
     write = getattr(module, setup["function"])
+    started = time.perf_counter()
+    if setup.get("warm"):  # load now what the first frame would (OpenVDB, the density kernel), while the bake starts
+        warm_module, warm_function = setup["warm"]
+        getattr(importlib.import_module(warm_module), warm_function)()
+    _send(outbox, pickle.dumps(("ready", None, time.perf_counter() - started)))
     while True:
         message = _receive(inbox)
         if message is None:
-            return
+            # The bake is done with this worker and every answer is sent: end without the interpreter's teardown
+            # (numba's and OpenVDB's took about half a second, which the bake waited for).
+            outbox.close()
+            sys.stderr.flush()
+            os._exit(0)
         started = time.perf_counter()
         try:
             task = pickle.loads(message)
@@ -173,7 +201,7 @@ def serve():
 
 # ---------------------------------------------------------------------------------------------- bake side
 class _Worker:
-    def __init__(self, python: str, write, on_answer):
+    def __init__(self, python: str, write, warm, on_answer):
         self.process = subprocess.Popen(
             [python, "-c", _BOOT, os.path.dirname(_PACKAGE_DIR), os.path.abspath(__file__)],
             stdin=subprocess.PIPE,
@@ -188,11 +216,13 @@ class _Worker:
                     "package_dir": _PACKAGE_DIR,
                     "module": write.__module__,
                     "function": write.__name__,
+                    "warm": None if warm is None else (warm.__module__, warm.__name__),
                 }
             ),
         )
         self.frame = None  # the frame being made, or None when idle
         self.need = 0  # that frame's estimated peak (FramePipeline's estimate), 0 when not estimated
+        self.ready = False  # set up and warmed: a frame sent now starts at once
         self.on_answer = on_answer
         self.reader = threading.Thread(target=self._read, name="glimmer-fire-frames", daemon=True)
         self.reader.start()
@@ -239,9 +269,12 @@ class FramePipeline:
         available=None,
         tiles=None,
         estimate=None,
+        warm=None,
+        frames=None,
     ):
         self.write = write
-        self.workers = worker_count(workers, frame_bytes, available, tiles)
+        self.warm = warm  # ``warm()``: run by each worker process as it starts (job.warm_worker), or None
+        self.workers = worker_count(workers, frame_bytes, available, tiles, frames)
         # ``estimate(task, task_bytes)``: a frame's own peak (core.memory.frame_estimate). When the box the fire
         # can reach (``frame_bytes``) lets fewer workers run than the cores, the frames' real content decides:
         # the first frame's estimate how many workers start, and each frame is handed out only when the frames
@@ -249,7 +282,7 @@ class FramePipeline:
         self._estimate = None
         self._available = available
         if estimate is not None and frame_bytes and available:
-            uncapped = worker_count(workers, None, None, tiles)
+            uncapped = worker_count(workers, None, None, tiles, frames)
             if uncapped > self.workers:
                 self.workers, self._estimate = uncapped, estimate
         self.estimates: dict = {}  # frame → the estimate it was handed out with (frames estimated only)
@@ -261,6 +294,22 @@ class FramePipeline:
         self._answers: dict = {}  # frame → ("ok", output, seconds) / ("error", exc, traceback)
         self._failed = False
         self._folders: set = set()
+        self._started = False  # the worker processes have been started (they are started once)
+
+    def start(self):
+        """Start the worker processes now, as the bake starts, so that their start (a Python, numpy, OpenVDB,
+        this package and the density kernel: about a second of a core each) overlaps the first frames'
+        simulation instead of following it. Not when the memory decides the count from the first frame
+        (``estimate``): they start with it, as many as fit. Nothing with one worker."""
+        if self.workers > 1 and self._estimate is None and not self._failed:
+            self._start_workers()
+
+    def _start_workers(self):
+        if self._started:
+            return
+        self._started = True
+        python = python_executable()
+        self._workers = [_Worker(python, self.write, self.warm, self._answer) for _ in range(self.workers)]
 
     def submit(self, task):
         """Make ``task``'s frame, or hand it to an idle worker (waiting for one)."""
@@ -281,19 +330,19 @@ class FramePipeline:
         if self._estimate is not None:
             need = int(self._estimate(task, len(payload)))
             self.estimates[task.frame] = need
-            if not self._workers:  # the first frame: as many workers as frames like it fit
+            if not self._started:  # the first frame: as many workers as frames like it fit
                 self.workers = min(self.workers, max(1, int(self._available // max(need, 1))))
                 if self.workers == 1:
                     self._estimate = None
                     self.submit(task)
                     return
-        if not self._workers:
-            python = python_executable()
-            self._workers = [_Worker(python, self.write, self._answer) for _ in range(self.workers)]
+        self._start_workers()
         self._folders.add(task.folder)
         with self._changed:
 
             def ready():  # an idle worker, and room for this frame beside those in flight (always for one alone)
+                if not self._workers:  # all ended before being sent a frame (they could not start)
+                    return True
                 if not any(w.frame is None for w in self._workers):
                     return False
                 if self._estimate is None:
@@ -304,13 +353,27 @@ class FramePipeline:
             self._changed.wait_for(lambda: self._failed or ready())
             if self._failed:
                 return
-            worker = next(w for w in self._workers if w.frame is None)
-            self._order.append(task.frame)
-            worker.need = need
-            worker.send(task.frame, payload)
+            if not self._workers:
+                self._failed = True
+                failed = WorkerError(
+                    "the bake's worker processes ended as they started (see the console; set GLIMMER_FIRE_WORKERS=1 "
+                    "to write the frames in Blender's process)"
+                )
+            else:
+                failed = None
+                worker = next(w for w in self._workers if w.frame is None)
+                self._order.append(task.frame)
+                worker.need = need
+                worker.send(task.frame, payload)
+        if failed is not None:
+            self.on_failed(failed)
 
     def _answer(self, worker: _Worker, answer):
         with self._changed:
+            if answer is not None and answer[0] == "ready":
+                worker.ready = True
+                self._changed.notify_all()
+                return
             frame, worker.frame = worker.frame, None
             if answer is None and worker in self._workers:  # the process ended
                 self._workers.remove(worker)

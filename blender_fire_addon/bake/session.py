@@ -332,6 +332,7 @@ class BakeSession:
             light_bounds=lights_box,
             cache=self.cache,
             frame_range=(self.frame_start, self.frame_end),
+            frames_to_write=self.frame_end - self.write_start + 1,
         )
         if self.resuming and self.resumed_from is not None:  # its own state file follows the cache options too
             self.job.drop_state_when_passed(self.resumed_from)

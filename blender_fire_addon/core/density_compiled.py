@@ -25,6 +25,7 @@ they compile or load (``_compile_lock``), so the first compiles and the others l
 from __future__ import annotations
 
 import contextlib
+import glob
 import importlib.util
 import math
 import os
@@ -550,7 +551,9 @@ def _compile():
     global _sines, _bound, _logs
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
-    with _compile_lock(cache_dir):  # one process compiles, the others then load what it cached
+    # One process compiles, the others then load what it cached; with the cache already there, each loads at once
+    # (the bake's workers start together: waiting on each other's load cost the second one about 0.2 s).
+    with _compile_lock(cache_dir) if _cache_cold(cache_dir) else contextlib.nullcontext():
         options = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
         _sines = numba.njit(inline="always", **options)(_sines_python)
         _logs = numba.njit(inline="always", **options)(_logs_python)
@@ -560,6 +563,21 @@ def _compile():
         _warm(compiled, planner)
     _state["from_cache"] = all(sum(f.stats.cache_hits.values()) for f in (compiled, planner))
     return Kernels(compiled, planner), time.perf_counter() - started, cache_dir
+
+
+def _cache_cold(cache_dir: str) -> bool:
+    """True unless numba's cache in ``cache_dir`` holds an index of both kernels newer than this file (numba
+    drops an index older than its source). A wrong guess costs time only: two processes may compile at once."""
+    stem = os.path.splitext(os.path.basename(__file__))[0]
+    try:
+        source = os.stat(__file__).st_mtime
+        for function in (_evaluate_slab, _plan_slab):
+            indexes = glob.glob(os.path.join(glob.escape(cache_dir), f"{stem}.{function.__name__}-*.nbi"))
+            if not any(os.stat(index).st_mtime >= source for index in indexes):
+                return True
+    except OSError:
+        return True
+    return False
 
 
 @contextlib.contextmanager

@@ -6,6 +6,7 @@ import os
 import pytest
 
 from blender_fire_addon.bake import pipeline
+from tests.support import pipeline_tasks
 from tests.support.pipeline_tasks import Task, square
 
 
@@ -54,6 +55,9 @@ def test_worker_count(monkeypatch):
     assert pipeline.worker_count(8, frame_bytes=9 << 30, available=5 << 30) == 1
     assert pipeline.worker_count(tiles=100) == 1 and pipeline.worker_count(tiles=10_000) == pipeline.cpu_count()
     assert pipeline.worker_count(2, tiles=100) == 2  # asked for: even for a small fire
+    # A short bake of a small fire (Quick Fire at 128 over 24 frames) is done before a second worker pays off.
+    assert pipeline.worker_count(tiles=1024, frames=24) == 1 and pipeline.worker_count(2, tiles=1024, frames=24) == 2
+    assert pipeline.worker_count(tiles=7728, frames=24) == pipeline.cpu_count()  # the Tempest at 192
     monkeypatch.setenv(pipeline.WORKERS_VARIABLE, "5")
     assert pipeline.worker_count() == 5
     for bad in ("0", "two"):
@@ -65,3 +69,33 @@ def test_worker_count(monkeypatch):
 def test_the_workers_python_is_a_python():
     python = pipeline.python_executable()
     assert python is not None and "python" in os.path.basename(python).lower()
+
+
+def test_workers_start_with_the_bake_and_end_at_once_when_it_is_done(tmp_path):
+    """``start`` starts the worker processes (and their warm-up) before the first frame is simulated; once the
+    frames are made they end without a teardown the bake would wait for."""
+    written = []
+    frames = pipeline.FramePipeline(
+        square, 2, on_written=lambda out, s: written.append(out), on_failed=print, warm=pipeline_tasks.timed_warm
+    )
+    frames.start()
+    processes = [w.process for w in frames._workers]
+    assert len(processes) == 2
+    with frames._changed:
+        assert frames._changed.wait_for(lambda: all(w.ready for w in frames._workers), timeout=60)
+    for task in [Task(f, str(tmp_path)) for f in range(1, 5)]:
+        frames.submit(task)
+    frames.finish()
+    assert written == [1, 4, 9, 16]
+    assert [p.returncode for p in processes] == [0, 0]
+
+
+def test_workers_that_cannot_start_fail_the_bake_instead_of_hanging_it(tmp_path):
+    failed = []
+    frames = pipeline.FramePipeline(
+        square, 2, on_written=print, on_failed=failed.append, warm=pipeline_tasks.warm_fails
+    )
+    frames.start()
+    frames.submit(Task(1, str(tmp_path)))
+    frames.finish()
+    assert len(failed) == 1 and isinstance(failed[0], pipeline.WorkerError)

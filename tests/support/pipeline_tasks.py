@@ -27,3 +27,13 @@ def timed(task: Task):
     with open(f"{task.folder}/time_{task.frame}.txt", "w") as handle:
         handle.write(f"{started} {time.time()}")
     return answer
+
+
+def warm_fails():
+    """A worker's warm-up that fails (as a worker that cannot import what it needs)."""
+    raise ImportError("this worker cannot start")
+
+
+def timed_warm():
+    """A worker's warm-up that takes a moment (as loading the density kernel does)."""
+    time.sleep(0.2)
