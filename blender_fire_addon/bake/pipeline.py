@@ -24,7 +24,10 @@ A worker's start (a Python, numpy, OpenVDB, this package, the kernel: about a se
 fixed cost, so: the workers start as the bake does (``start``, from ``BakeJob.start``) and load all of it at once
 (``warm``), while the first frames are simulated; each tells it is ready before its first frame; when the bake is
 done with it, it ends with ``os._exit`` (the interpreter's teardown of numba and OpenVDB took half a second,
-which the bake waited for); and a short bake of a small fire (SMALL_BAKE_TILE_FRAMES) starts none.
+which the bake waited for); a short bake of a small fire (SMALL_BAKE_TILE_FRAMES) starts none; and a finished
+bake keeps its idle workers for the next bake in this process (``_keep``: an artist baking again), if that bake
+has the same Python, code, paths and environment; they end with the add-on's unregister or the process's exit,
+and a cancelled or failed bake kills its workers, never keeping them.
 
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
 bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
@@ -37,6 +40,7 @@ a frame is handed out only when it fits beside the frames in flight.
 
 from __future__ import annotations
 
+import atexit
 import glob
 import os
 import pickle
@@ -48,6 +52,8 @@ import time
 from collections import deque
 
 WORKERS_VARIABLE = "GLIMMER_FIRE_WORKERS"
+KEEP_WORKERS = True
+"""A finished bake's workers stay, idle, for the next bake in this process (``_keep``)."""
 _PACKAGE = __name__.rsplit(".", 2)[0]  # this package's name: blender_fire_addon, or bl_ext.….glimmer_fire
 _PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -200,8 +206,61 @@ def serve():
 
 
 # ---------------------------------------------------------------------------------------------- bake side
+_pool: list = []  # idle workers a finished bake left for the next one in this process (same key), see _keep
+_pool_lock = threading.Lock()
+
+
+def _pool_key(python, write, warm) -> tuple:
+    """What a kept worker must share with the bake that takes it: its Python, code, paths and environment (a
+    changed GLIMMER_FIRE_KERNEL or GLIMMER_FIRE_WORKERS, a new sys.path: a fresh worker)."""
+    warmed = None if warm is None else (warm.__module__, warm.__name__)
+    return (python, write.__module__, write.__name__, warmed, tuple(sys.path), tuple(sorted(os.environ.items())))
+
+
+def _take_kept(key, count: int) -> list:
+    """Up to ``count`` kept workers with ``key`` (still running); the others kept are ended."""
+    with _pool_lock:
+        kept, _pool[:] = list(_pool), []
+    taken = []
+    for worker in kept:
+        if worker.key == key and worker.process.poll() is None and len(taken) < count:
+            taken.append(worker)
+        else:
+            worker.stop()
+    return taken
+
+
+def _keep(workers):
+    """Keep idle ``workers`` for the next bake in this process (an artist baking again skips their start); they
+    are ended by ``release_kept_workers`` (the add-on's unregister, the process's exit), or by a bake that cannot
+    use them (``_take_kept``)."""
+    with _pool_lock:
+        for worker in workers:
+            worker.on_answer = _kept_answer
+        _pool.extend(workers)
+
+
+def _kept_answer(worker, answer):
+    if answer is None:  # a kept worker that ended (killed from outside): forget it
+        with _pool_lock:
+            if worker in _pool:
+                _pool.remove(worker)
+
+
+def release_kept_workers():
+    """End the workers kept for the next bake (the add-on's unregister; the process's exit)."""
+    with _pool_lock:
+        kept, _pool[:] = list(_pool), []
+    for worker in kept:
+        worker.stop()
+
+
+atexit.register(release_kept_workers)
+
+
 class _Worker:
     def __init__(self, python: str, write, warm, on_answer):
+        self.key = _pool_key(python, write, warm)
         self.process = subprocess.Popen(
             [python, "-c", _BOOT, os.path.dirname(_PACKAGE_DIR), os.path.abspath(__file__)],
             stdin=subprocess.PIPE,
@@ -309,7 +368,11 @@ class FramePipeline:
             return
         self._started = True
         python = python_executable()
-        self._workers = [_Worker(python, self.write, self.warm, self._answer) for _ in range(self.workers)]
+        kept = _take_kept(_pool_key(python, self.write, self.warm), self.workers) if KEEP_WORKERS else []
+        for worker in kept:
+            worker.on_answer = self._answer
+        fresh = [_Worker(python, self.write, self.warm, self._answer) for _ in range(self.workers - len(kept))]
+        self._workers = kept + fresh
 
     def submit(self, task):
         """Make ``task``'s frame, or hand it to an idle worker (waiting for one)."""
@@ -446,5 +509,9 @@ class FramePipeline:
 
     def _end(self, kill: bool):
         workers, self._workers = self._workers, []
+        if not kill and KEEP_WORKERS:  # a bake that finished: its idle workers wait for the next one
+            idle = [w for w in workers if w.frame is None and w.process.poll() is None]
+            _keep(idle)
+            workers = [w for w in workers if w not in idle]
         for worker in workers:
             worker.stop(kill=kill)

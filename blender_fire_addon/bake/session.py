@@ -54,7 +54,7 @@ from ..scene.point_sources import unbaked_particle_emitters
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
 from ..scene.words import iface, report
-from . import baked_size, display, interrupt, ownership, retention, vdb_io
+from . import baked_size, display, interrupt, ownership, pipeline, retention, vdb_io
 from . import folder as bake_folder
 from . import identity as bake_identity
 from . import state as bake_state
@@ -756,3 +756,4 @@ def unregister():
     while _abandon_bake_on_load in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(_abandon_bake_on_load)
     abandon_running_bake()
+    pipeline.release_kept_workers()  # the workers kept for the next bake run this add-on's code: they end with it

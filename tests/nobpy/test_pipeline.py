@@ -2,6 +2,7 @@
 frame stops the reports at it, and the worker count follows the cores, the environment and the memory."""
 
 import os
+import time
 
 import pytest
 
@@ -71,9 +72,9 @@ def test_the_workers_python_is_a_python():
     assert python is not None and "python" in os.path.basename(python).lower()
 
 
-def test_workers_start_with_the_bake_and_end_at_once_when_it_is_done(tmp_path):
-    """``start`` starts the worker processes (and their warm-up) before the first frame is simulated; once the
-    frames are made they end without a teardown the bake would wait for."""
+def test_workers_start_with_the_bake_wait_for_the_next_and_end_at_once_when_released(tmp_path):
+    """``start`` starts the worker processes (and their warm-up) before the first frame is simulated; a finished
+    bake keeps them, idle, for the next one alike; released, they end without a teardown to wait for."""
     written = []
     frames = pipeline.FramePipeline(
         square, 2, on_written=lambda out, s: written.append(out), on_failed=print, warm=pipeline_tasks.timed_warm
@@ -87,7 +88,24 @@ def test_workers_start_with_the_bake_and_end_at_once_when_it_is_done(tmp_path):
         frames.submit(task)
     frames.finish()
     assert written == [1, 4, 9, 16]
-    assert [p.returncode for p in processes] == [0, 0]
+    assert all(p.poll() is None for p in processes)  # kept for the next bake
+    again = pipeline.FramePipeline(
+        square, 2, on_written=lambda out, s: written.append(out), on_failed=print, warm=pipeline_tasks.timed_warm
+    )
+    again.start()
+    assert [w.process for w in again._workers] == processes
+    again.submit(Task(5, str(tmp_path)))
+    again.finish()
+    assert written[-1] == 25
+    other = pipeline.FramePipeline(pipeline_tasks.timed, 2, on_written=print, on_failed=print)
+    other.start()  # another writer cannot use them: they end, and it starts its own
+    assert all(p.poll() is not None for p in processes) and not set(w.process for w in other._workers) & set(processes)
+    theirs = [w.process for w in other._workers]
+    other.abort()  # a cancelled bake's workers are killed, never kept
+    assert len(theirs) == 2 and all(p.poll() is not None for p in theirs) and not pipeline._pool
+    started = time.perf_counter()
+    pipeline.release_kept_workers()
+    assert [p.returncode for p in processes] == [0, 0] and time.perf_counter() - started < 5
 
 
 def test_workers_that_cannot_start_fail_the_bake_instead_of_hanging_it(tmp_path):
