@@ -11,7 +11,7 @@ from tests.support.blender_scenes import add_sphere, quick_fire
 from tests.support.kernels import require_numba, use_kernel
 
 
-def _bake(cache_dir, workers, monkeypatch, kernel=None):
+def _bake(cache_dir, workers, monkeypatch, kernel=None, seed=3):
     monkeypatch.setenv(pipeline.WORKERS_VARIABLE, str(workers))
     if kernel:
         use_kernel(monkeypatch, kernel)  # the worker processes inherit it
@@ -21,7 +21,9 @@ def _bake(cache_dir, workers, monkeypatch, kernel=None):
     sphere.keyframe_insert("location", frame=1)
     sphere.location = (0.5, 0.0, 0.2)
     sphere.keyframe_insert("location", frame=6)
-    domain = quick_fire(sphere, cache_dir=cache_dir / f"{workers}{kernel or ''}", resolution=24, frames=(1, 6), seed=3)
+    domain = quick_fire(
+        sphere, cache_dir=cache_dir / f"{workers}{kernel or ''}", resolution=24, frames=(1, 6), seed=seed
+    )
     domain.fire.domain.state_files = "EVERY_FRAME"  # every frame's state compared
     domain.fire.domain.smoke.amount = 1.0  # the smoke grid is written by the workers too
     domain.fire.domain.embers.rate = 400.0  # and the ember files
@@ -86,3 +88,25 @@ def test_worker_processes_with_the_compiled_kernel_write_the_single_core_bake_bi
         assert _grids(openvdb, bake_folder.frame_file(single, frame)) == _grids(
             openvdb, bake_folder.frame_file(parallel, frame)
         ), frame
+
+
+def test_workers_kept_from_a_bake_write_a_later_bake_as_fresh_workers_do(addon, cache_dir, openvdb, monkeypatch):
+    """A finished bake leaves its idle workers for the next one in the same Blender (pipeline._keep): after baking
+    another fire, the same processes write the bake bit for bit as fresh ones did (no state kept between bakes)."""
+    pipeline.release_kept_workers()
+    fresh = _bake(cache_dir, 2, monkeypatch)
+    kept = sorted(w.process.pid for w in pipeline._pool)
+    assert len(kept) == 2
+    _bake(cache_dir, 2, monkeypatch, seed=8)  # another fire in between, by the same workers
+    again = _bake(cache_dir, 2, monkeypatch)
+    assert sorted(w.process.pid for w in pipeline._pool) == kept and again != fresh
+    for frame in range(1, 7):
+        assert _grids(openvdb, bake_folder.frame_file(fresh, frame)) == _grids(
+            openvdb, bake_folder.frame_file(again, frame)
+        ), frame
+        for name in (bake_folder.state_file, bake_folder.lights_file):
+            a, b = bake_folder.read_npz(name(fresh, frame)), bake_folder.read_npz(name(again, frame))
+            assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a), frame
+    processes = [w.process for w in pipeline._pool]
+    pipeline.release_kept_workers()
+    assert all(p.poll() is not None for p in processes)
