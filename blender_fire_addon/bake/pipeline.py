@@ -25,8 +25,8 @@ fixed cost, so: the workers start as the bake does (``start``, from ``BakeJob.st
 (``warm``), while the first frames are simulated; each tells it is ready before its first frame; when the bake is
 done with it, it ends with ``os._exit`` (the interpreter's teardown of numba and OpenVDB took half a second,
 which the bake waited for); a short bake of a small fire (SMALL_BAKE_TILE_FRAMES) starts none; and a finished
-bake keeps its idle workers for the next bake in this process (``_keep``: an artist baking again), if that bake
-has the same Python, code, paths and environment; they end with the add-on's unregister or the process's exit,
+bake of frames that are not big (KEEP_FRAME_BYTES) keeps its idle workers for the next bake in this process
+(``_keep``: an artist baking again), if that bake has the same Python, code, paths and environment; they end with the add-on's unregister or the process's exit,
 and a cancelled or failed bake kills its workers, never keeping them.
 
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
@@ -54,6 +54,11 @@ from collections import deque
 WORKERS_VARIABLE = "GLIMMER_FIRE_WORKERS"
 KEEP_WORKERS = True
 """A finished bake's workers stay, idle, for the next bake in this process (``_keep``)."""
+KEEP_FRAME_BYTES = 3 << 29
+"""Workers are kept only after a bake whose frames the box estimate (``frame_bytes``) puts under this (1.5 GiB: the
+Tempest at 512 and below, not at 1024): a worker idles holding part of its biggest frame's memory (measured after
+the Tempest's frames 30–31 at 256: 276 MB resident against 178 MB fresh), and a bake of big frames takes minutes,
+in which a second of start is lost anyway."""
 _PACKAGE = __name__.rsplit(".", 2)[0]  # this package's name: blender_fire_addon, or bl_ext.….glimmer_fire
 _PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -340,6 +345,7 @@ class FramePipeline:
         # in flight and it fit in ``available``.
         self._estimate = None
         self._available = available
+        self._frame_bytes = frame_bytes
         if estimate is not None and frame_bytes and available:
             uncapped = worker_count(workers, None, None, tiles, frames)
             if uncapped > self.workers:
@@ -509,7 +515,7 @@ class FramePipeline:
 
     def _end(self, kill: bool):
         workers, self._workers = self._workers, []
-        if not kill and KEEP_WORKERS:  # a bake that finished: its idle workers wait for the next one
+        if not kill and KEEP_WORKERS and (self._frame_bytes or 0) < KEEP_FRAME_BYTES:  # idle, for the next bake
             idle = [w for w in workers if w.frame is None and w.process.poll() is None]
             _keep(idle)
             workers = [w for w in workers if w not in idle]

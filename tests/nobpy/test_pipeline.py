@@ -98,14 +98,25 @@ def test_workers_start_with_the_bake_wait_for_the_next_and_end_at_once_when_rele
     again.finish()
     assert written[-1] == 25
     other = pipeline.FramePipeline(pipeline_tasks.timed, 2, on_written=print, on_failed=print)
-    other.start()  # another writer cannot use them: they end, and it starts its own
-    assert all(p.poll() is not None for p in processes) and not set(w.process for w in other._workers) & set(processes)
+    started = time.perf_counter()
+    other.start()  # another writer cannot use them: they end (at once: no teardown), and it starts its own
+    assert [p.returncode for p in processes] == [0, 0] and time.perf_counter() - started < 5
+    assert not set(w.process for w in other._workers) & set(processes)
     theirs = [w.process for w in other._workers]
     other.abort()  # a cancelled bake's workers are killed, never kept
     assert len(theirs) == 2 and all(p.poll() is not None for p in theirs) and not pipeline._pool
-    started = time.perf_counter()
-    pipeline.release_kept_workers()
-    assert [p.returncode for p in processes] == [0, 0] and time.perf_counter() - started < 5
+    big = pipeline.FramePipeline(square, 2, on_written=print, on_failed=print, frame_bytes=pipeline.KEEP_FRAME_BYTES)
+    big.start()
+    bigs = [w.process for w in big._workers]
+    big.finish()  # frames as big as a 1024³ Tempest's: its workers end with the bake
+    assert len(bigs) == 2 and all(p.poll() is not None for p in bigs) and not pipeline._pool
+    small = pipeline.FramePipeline(square, 2, on_written=print, on_failed=print)
+    small.start()
+    small.finish()
+    kept = [w.process for w in pipeline._pool]
+    assert len(kept) == 2 and all(p.poll() is None for p in kept)
+    pipeline.release_kept_workers()  # the add-on's unregister
+    assert [p.returncode for p in kept] == [0, 0] and not pipeline._pool
 
 
 def test_workers_that_cannot_start_fail_the_bake_instead_of_hanging_it(tmp_path):
