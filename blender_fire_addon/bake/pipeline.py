@@ -26,8 +26,9 @@ fixed cost, so: the workers start as the bake does (``start``, from ``BakeJob.st
 done with it, it ends with ``os._exit`` (the interpreter's teardown of numba and OpenVDB took half a second,
 which the bake waited for); a short bake of a small fire (SMALL_BAKE_TILE_FRAMES) starts none; and a finished
 bake of frames that are not big (KEEP_FRAME_BYTES) keeps its idle workers for the next bake in this process
-(``_keep``: an artist baking again), if that bake has the same Python, code, paths and environment; they end with the add-on's unregister or the process's exit,
-and a cancelled or failed bake kills its workers, never keeping them.
+(``_keep``: an artist baking again), if that bake has the same Python, code, paths and environment; they end
+with the add-on's unregister or the process's exit, and a cancelled or failed bake kills its workers, never
+keeping them.
 
 Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
 bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
