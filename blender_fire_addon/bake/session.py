@@ -54,7 +54,7 @@ from ..scene.point_sources import unbaked_particle_emitters
 from ..scene.problems import FireProblem, stopped_by
 from ..scene.reader import SceneReader
 from ..scene.words import iface, report
-from . import baked_size, display, interrupt, ownership, retention, vdb_io
+from . import baked_size, display, interrupt, ownership, pipeline, retention, vdb_io
 from . import folder as bake_folder
 from . import identity as bake_identity
 from . import state as bake_state
@@ -332,6 +332,7 @@ class BakeSession:
             light_bounds=lights_box,
             cache=self.cache,
             frame_range=(self.frame_start, self.frame_end),
+            frames_to_write=self.frame_end - self.write_start + 1,
         )
         if self.resuming and self.resumed_from is not None:  # its own state file follows the cache options too
             self.job.drop_state_when_passed(self.resumed_from)
@@ -755,3 +756,4 @@ def unregister():
     while _abandon_bake_on_load in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(_abandon_bake_on_load)
     abandon_running_bake()
+    pipeline.release_kept_workers()  # the workers kept for the next bake run this add-on's code: they end with it

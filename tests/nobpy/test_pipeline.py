@@ -2,10 +2,12 @@
 frame stops the reports at it, and the worker count follows the cores, the environment and the memory."""
 
 import os
+import time
 
 import pytest
 
 from blender_fire_addon.bake import pipeline
+from tests.support import pipeline_tasks
 from tests.support.pipeline_tasks import Task, square
 
 
@@ -54,6 +56,9 @@ def test_worker_count(monkeypatch):
     assert pipeline.worker_count(8, frame_bytes=9 << 30, available=5 << 30) == 1
     assert pipeline.worker_count(tiles=100) == 1 and pipeline.worker_count(tiles=10_000) == pipeline.cpu_count()
     assert pipeline.worker_count(2, tiles=100) == 2  # asked for: even for a small fire
+    # A short bake of a small fire (Quick Fire at 128 over 24 frames) is done before a second worker pays off.
+    assert pipeline.worker_count(tiles=1024, frames=24) == 1 and pipeline.worker_count(2, tiles=1024, frames=24) == 2
+    assert pipeline.worker_count(tiles=7728, frames=24) == pipeline.cpu_count()  # the Tempest at 192
     monkeypatch.setenv(pipeline.WORKERS_VARIABLE, "5")
     assert pipeline.worker_count() == 5
     for bad in ("0", "two"):
@@ -65,3 +70,61 @@ def test_worker_count(monkeypatch):
 def test_the_workers_python_is_a_python():
     python = pipeline.python_executable()
     assert python is not None and "python" in os.path.basename(python).lower()
+
+
+def test_workers_start_with_the_bake_wait_for_the_next_and_end_at_once_when_released(tmp_path):
+    """``start`` starts the worker processes (and their warm-up) before the first frame is simulated; a finished
+    bake keeps them, idle, for the next one alike; released, they end without a teardown to wait for."""
+    written = []
+    frames = pipeline.FramePipeline(
+        square, 2, on_written=lambda out, s: written.append(out), on_failed=print, warm=pipeline_tasks.timed_warm
+    )
+    frames.start()
+    processes = [w.process for w in frames._workers]
+    assert len(processes) == 2
+    with frames._changed:
+        assert frames._changed.wait_for(lambda: all(w.ready for w in frames._workers), timeout=60)
+    for task in [Task(f, str(tmp_path)) for f in range(1, 5)]:
+        frames.submit(task)
+    frames.finish()
+    assert written == [1, 4, 9, 16]
+    assert all(p.poll() is None for p in processes)  # kept for the next bake
+    again = pipeline.FramePipeline(
+        square, 2, on_written=lambda out, s: written.append(out), on_failed=print, warm=pipeline_tasks.timed_warm
+    )
+    again.start()
+    assert [w.process for w in again._workers] == processes
+    again.submit(Task(5, str(tmp_path)))
+    again.finish()
+    assert written[-1] == 25
+    other = pipeline.FramePipeline(pipeline_tasks.timed, 2, on_written=print, on_failed=print)
+    started = time.perf_counter()
+    other.start()  # another writer cannot use them: they end (at once: no teardown), and it starts its own
+    assert [p.returncode for p in processes] == [0, 0] and time.perf_counter() - started < 5
+    assert not set(w.process for w in other._workers) & set(processes)
+    theirs = [w.process for w in other._workers]
+    other.abort()  # a cancelled bake's workers are killed, never kept
+    assert len(theirs) == 2 and all(p.poll() is not None for p in theirs) and not pipeline._pool
+    big = pipeline.FramePipeline(square, 2, on_written=print, on_failed=print, frame_bytes=pipeline.KEEP_FRAME_BYTES)
+    big.start()
+    bigs = [w.process for w in big._workers]
+    big.finish()  # frames as big as a 1024³ Tempest's: its workers end with the bake
+    assert len(bigs) == 2 and all(p.poll() is not None for p in bigs) and not pipeline._pool
+    small = pipeline.FramePipeline(square, 2, on_written=print, on_failed=print)
+    small.start()
+    small.finish()
+    kept = [w.process for w in pipeline._pool]
+    assert len(kept) == 2 and all(p.poll() is None for p in kept)
+    pipeline.release_kept_workers()  # the add-on's unregister
+    assert [p.returncode for p in kept] == [0, 0] and not pipeline._pool
+
+
+def test_workers_that_cannot_start_fail_the_bake_instead_of_hanging_it(tmp_path):
+    failed = []
+    frames = pipeline.FramePipeline(
+        square, 2, on_written=print, on_failed=failed.append, warm=pipeline_tasks.warm_fails
+    )
+    frames.start()
+    frames.submit(Task(1, str(tmp_path)))
+    frames.finish()
+    assert len(failed) == 1 and isinstance(failed[0], pipeline.WorkerError)
