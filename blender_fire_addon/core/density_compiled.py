@@ -170,6 +170,8 @@ def _evaluate_slab(
     contributions = 0
     best = np.empty(64, np.float32)
     best_kt = np.empty(64, np.float32)
+    exponent = np.empty(64, np.float32)
+    shares = np.empty(64, np.float32)
     sq = np.empty((3, 4), np.float32)
     pr = np.empty((3, 4), np.float32)
     sq_yz = np.empty(16, np.float32)
@@ -246,19 +248,16 @@ def _evaluate_slab(
         a = amplitude[g]
         # Below this exponent d < cutoff whatever the share (≤ 1) and exp's rounding: no exp needed there.
         hopeless = math.log(np.float64(cutoff) / np.float64(a)) - 1e-4
-        hits = 0
-        for v in range(64):
-            kt = best_kt[v]
-            r2 = best[v]
-            if np.float32(int(kt)) == kt:  # the winner clamped to a segment end: undo its 1 + ε
-                r2 = r2 / _CLAMP_BIAS
-            r2 = max(r2, _ZERO)
-            w = abs(kt * scale - offset)
-            w = w * q
-            w = w + _ONE
-            x = w * w
-            x = x * s2
-            if filtered:
+        # Two passes: every voxel's exponent and share in straight-line float32 arithmetic (no branch, so LLVM
+        # vectorises it), then exp and the cutoff for those the exponent lets reach it.
+        if filtered:
+            for v in range(64):
+                kt = best_kt[v]
+                r2 = best[v]
+                clamped = np.float32(int(kt)) == kt  # the winner clamped to a segment end: undo its 1 + ε
+                r2 = r2 / _CLAMP_BIAS if clamped else r2
+                r2 = max(r2, _ZERO)
+                x = _profile_width2(kt, scale, offset, q, s2)
                 spread = x + filter2_32
                 spread = filter4_32 / spread
                 spread = spread + x
@@ -266,18 +265,28 @@ def _evaluate_slab(
                 share = share * (_ONE - mu)
                 share = share + mu
                 e = r2 / spread
-                e = e * _MINUS_HALF
-                if e < hopeless:
-                    continue
-                d = math.exp(e) * share
-            else:
+                exponent[v] = e * _MINUS_HALF
+                shares[v] = share
+        else:
+            for v in range(64):
+                kt = best_kt[v]
+                r2 = best[v]
+                clamped = np.float32(int(kt)) == kt
+                r2 = r2 / _CLAMP_BIAS if clamped else r2
+                r2 = max(r2, _ZERO)
+                x = _profile_width2(kt, scale, offset, q, s2)
                 e = r2 / x
-                e = e * _MINUS_HALF
-                if e < hopeless:
-                    continue
-                d = math.exp(e)
+                exponent[v] = e * _MINUS_HALF
+                shares[v] = _ONE  # exp(e) · 1 is exp(e): the same d as numpy's unfiltered one
+        hits = 0
+        for v in range(64):
+            e = exponent[v]
+            if e < hopeless:
+                continue
+            d = math.exp(e) * shares[v]
             d = d * a
             if d >= cutoff:
+                kt = best_kt[v]
                 hit_voxel[hits] = v
                 hit_d[hits] = d
                 seg_f = min(np.float32(int(kt)), np.float32(segments_here - 1))  # floor: kt ≥ 0
@@ -371,6 +380,15 @@ def _evaluate_slab(
     return contributions
 
 
+def _profile_width2_python(kt, scale, offset, q, sigma2):
+    """The width profile's x = (w σ)² at kt along the chain (float32, density._evaluate's steps)."""
+    w = abs(kt * scale - offset)
+    w = w * q
+    w = w + _ONE
+    x = w * w
+    return x * sigma2
+
+
 def _bound_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2, half):
     """density._bounds for one point and one segment: (near, far), in its float64 steps."""
     ox = px - sx
@@ -399,6 +417,7 @@ def _bound_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2, half):
 
 
 _SQRT3 = math.sqrt(3.0)
+_profile_width2 = _profile_width2_python  # replaced by its compiled version before _evaluate_slab is compiled
 _bound = _bound_python  # replaced by its compiled version before _plan_slab is compiled
 
 
@@ -547,7 +566,7 @@ class Kernels:
 def _compile():
     import numba
 
-    global _sines, _bound, _logs
+    global _sines, _bound, _logs, _profile_width2
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     with _compile_lock(cache_dir):  # one process compiles, the others then load what it cached
@@ -555,6 +574,7 @@ def _compile():
         _sines = numba.njit(inline="always", **options)(_sines_python)
         _logs = numba.njit(inline="always", **options)(_logs_python)
         _bound = numba.njit(inline="always", **options)(_bound_python)
+        _profile_width2 = numba.njit(inline="always", **options)(_profile_width2_python)
         compiled = numba.njit(**options)(_evaluate_slab)
         planner = numba.njit(**options)(_plan_slab)
         _warm(compiled, planner)
