@@ -184,6 +184,11 @@ def _evaluate_slab(
     logs = np.empty(128, np.float64)
     log_bits = logs.view(np.int64)
     detailed_hit = np.empty(64, np.int64)
+    detail_x = np.empty(64, np.float32)
+    detail_y = np.empty(64, np.float32)
+    detail_z = np.empty(64, np.float32)
+    detail_kt = np.empty(64, np.float32)
+    detail_total = np.empty(64, np.float32)
     used_octave = np.empty(detail_weight.shape[0], np.int64)
     sines = np.empty(64 * detail_weight.shape[0] * wave_vectors.shape[1], np.float32)
     octaves = detail_weight.shape[0]
@@ -295,8 +300,9 @@ def _evaluate_slab(
                 hits += 1
         contributions += hits
         if detail_on and hits:
-            # flame_detail.factor where d reaches its floor: the waves' arguments first (float32, as numpy),
-            # then their sines in one loop LLVM vectorises (``_sines``), then each voxel's factor.
+            # flame_detail.factor where d reaches its floor. Each hit's offset from the chain first; then per
+            # wave (its constants read once per pair) the arguments of all those hits (float32, as numpy), their
+            # sines (``_sines``) and the sums, in loops over the hits that LLVM vectorises; then the fade.
             used = 0
             for o in range(octaves):
                 if detail_weight[o, g] != 0:  # octaves this glimmer's grid does not resolve add nothing
@@ -311,38 +317,49 @@ def _evaluate_slab(
                 v = hit_voxel[n]
                 seg = hit_seg[n]
                 along = hit_along[n]
-                kt = best_kt[v]
                 vj = (v >> 2) & 3
                 ox = np.float32(dmin[0] + (o0 + (v >> 4) + 0.5) * h - seg_start[g, seg, 0] - along * seg_dir[g, seg, 0])
                 oy = np.float32(dmin[1] + (o1 + vj + 0.5) * h - seg_start[g, seg, 1] - along * seg_dir[g, seg, 1])
                 oz = np.float32(dmin[2] + (o2 + (v & 3) + 0.5) * h - seg_start[g, seg, 2] - along * seg_dir[g, seg, 2])
-                base = detailed * per_voxel
-                for u in range(used):
-                    o = used_octave[u]
-                    up_chain = chain_cycles[o] * kt
-                    for wave in range(waves):
-                        arg = ox * wave_vectors[o, wave, 0]
-                        arg = arg + oy * wave_vectors[o, wave, 1]
-                        arg = arg + oz * wave_vectors[o, wave, 2]
-                        arg = arg * inverse
-                        arg = arg + up_chain
-                        arg = arg + detail_phase[o * waves + wave, g]
-                        sines[base + u * waves + wave] = arg
+                detail_x[detailed] = ox
+                detail_y[detailed] = oy
+                detail_z[detailed] = oz
+                detail_kt[detailed] = best_kt[v]
                 detailed_hit[detailed] = n
                 detailed += 1
+            for u in range(used):
+                o = used_octave[u]
+                cycles = chain_cycles[o]
+                for wave in range(waves):
+                    kx = wave_vectors[o, wave, 0]
+                    ky = wave_vectors[o, wave, 1]
+                    kz = wave_vectors[o, wave, 2]
+                    phase = detail_phase[o * waves + wave, g]
+                    base = (u * waves + wave) * detailed
+                    for m in range(detailed):
+                        arg = detail_x[m] * kx
+                        arg = arg + detail_y[m] * ky
+                        arg = arg + detail_z[m] * kz
+                        arg = arg * inverse
+                        arg = arg + cycles * detail_kt[m]
+                        arg = arg + phase
+                        sines[base + m] = arg
             _sines(sines, detailed * per_voxel)
             chain_length = np.float32(segments_here)
             for m in range(detailed):
-                n = detailed_hit[m]
-                d = hit_d[n]
-                total = _ZERO
-                base = m * per_voxel
-                for u in range(used):
+                detail_total[m] = _ZERO
+            for u in range(used):
+                weight = detail_weight[used_octave[u], g]
+                for m in range(detailed):
                     octave = _ZERO
                     for wave in range(waves):
-                        octave = octave + sines[base + u * waves + wave]
-                    total = total + octave * detail_weight[used_octave[u], g]
-                chain_share = best_kt[hit_voxel[n]] / chain_length
+                        octave = octave + sines[(u * waves + wave) * detailed + m]
+                    detail_total[m] = detail_total[m] + octave * weight
+            for m in range(detailed):
+                n = detailed_hit[m]
+                d = hit_d[n]
+                total = detail_total[m]
+                chain_share = detail_kt[m] / chain_length
                 total = total * (tip_base + tip_growth * chain_share)
                 total = total * detail_strength
                 total = total + _ONE
