@@ -183,16 +183,7 @@ def _evaluate_slab(
     hit_young = np.empty(64, np.float32)
     logs = np.empty(128, np.float64)
     log_bits = logs.view(np.int64)
-    detailed_hit = np.empty(64, np.int64)
-    detail_x = np.empty(64, np.float32)
-    detail_y = np.empty(64, np.float32)
-    detail_z = np.empty(64, np.float32)
-    detail_kt = np.empty(64, np.float32)
-    detail_total = np.empty(64, np.float32)
-    used_octave = np.empty(detail_weight.shape[0], np.int64)
-    sines = np.empty(64 * detail_weight.shape[0] * wave_vectors.shape[1], np.float32)
-    octaves = detail_weight.shape[0]
-    waves = wave_vectors.shape[1]
+    detail_scratch = _detail_scratch(detail_weight.shape[0], wave_vectors.shape[1])
     filtered = filter2 > 0.0
     filter2_32 = np.float32(filter2)
     filter4_32 = np.float32(filter2 * filter2)
@@ -300,76 +291,11 @@ def _evaluate_slab(
                 hits += 1
         contributions += hits
         if detail_on and hits:
-            # flame_detail.factor where d reaches its floor. Each hit's offset from the chain first; then per
-            # wave (its constants read once per pair) the arguments of all those hits (float32, as numpy), their
-            # sines (``_sines``) and the sums, in loops over the hits that LLVM vectorises; then the fade.
-            used = 0
-            for o in range(octaves):
-                if detail_weight[o, g] != 0:  # octaves this glimmer's grid does not resolve add nothing
-                    used_octave[used] = o
-                    used += 1
-            per_voxel = used * waves
-            inverse = inverse_wavelength[g]
-            detailed = 0
-            for n in range(hits):
-                if hit_d[n] < detail_floor:
-                    continue
-                v = hit_voxel[n]
-                seg = hit_seg[n]
-                along = hit_along[n]
-                vj = (v >> 2) & 3
-                ox = np.float32(dmin[0] + (o0 + (v >> 4) + 0.5) * h - seg_start[g, seg, 0] - along * seg_dir[g, seg, 0])
-                oy = np.float32(dmin[1] + (o1 + vj + 0.5) * h - seg_start[g, seg, 1] - along * seg_dir[g, seg, 1])
-                oz = np.float32(dmin[2] + (o2 + (v & 3) + 0.5) * h - seg_start[g, seg, 2] - along * seg_dir[g, seg, 2])
-                detail_x[detailed] = ox
-                detail_y[detailed] = oy
-                detail_z[detailed] = oz
-                detail_kt[detailed] = best_kt[v]
-                detailed_hit[detailed] = n
-                detailed += 1
-            for u in range(used):
-                o = used_octave[u]
-                cycles = chain_cycles[o]
-                for wave in range(waves):
-                    kx = wave_vectors[o, wave, 0]
-                    ky = wave_vectors[o, wave, 1]
-                    kz = wave_vectors[o, wave, 2]
-                    phase = detail_phase[o * waves + wave, g]
-                    base = (u * waves + wave) * detailed
-                    for m in range(detailed):
-                        arg = detail_x[m] * kx
-                        arg = arg + detail_y[m] * ky
-                        arg = arg + detail_z[m] * kz
-                        arg = arg * inverse
-                        arg = arg + cycles * detail_kt[m]
-                        arg = arg + phase
-                        sines[base + m] = arg
-            _sines(sines, detailed * per_voxel)
-            chain_length = np.float32(segments_here)
-            for m in range(detailed):
-                detail_total[m] = _ZERO
-            for u in range(used):
-                weight = detail_weight[used_octave[u], g]
-                for m in range(detailed):
-                    octave = _ZERO
-                    for wave in range(waves):
-                        octave = octave + sines[(u * waves + wave) * detailed + m]
-                    detail_total[m] = detail_total[m] + octave * weight
-            for m in range(detailed):
-                n = detailed_hit[m]
-                d = hit_d[n]
-                total = detail_total[m]
-                chain_share = detail_kt[m] / chain_length
-                total = total * (tip_base + tip_growth * chain_share)
-                total = total * detail_strength
-                total = total + _ONE
-                total = max(total, _ZERO)
-                blend = d * inverse_floor - _ONE  # flame_detail.fade_in
-                blend = min(max(blend, _ZERO), _ONE)
-                fade = total - _ONE
-                fade = fade * blend
-                fade = fade + _ONE
-                hit_d[n] = min(d * fade, max_amplitude)
+            _detail(
+                hits, hit_voxel, hit_d, hit_seg, hit_along, best_kt, g, o0, o1, o2, dmin, h, seg_start, seg_dir,
+                segments_here, detail_strength, detail_floor, inverse_floor, max_amplitude, inverse_wavelength,
+                detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth, detail_scratch,
+            )  # fmt: skip
         yg = youth[g]
         loss = youth_loss[g]
         for n in range(hits):  # −log1p(−d) as −log(1 − d) in float64 (1 − d is exact there for a float32 d)
@@ -395,6 +321,102 @@ def _evaluate_slab(
                 velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
                 sums[3 + c, t_index, at] += w0 * velocity
     return contributions
+
+
+def _detail_python(
+    hits, hit_voxel, hit_d, hit_seg, hit_along, best_kt, g, o0, o1, o2, dmin, h, seg_start, seg_dir,
+    segments_here, detail_strength, detail_floor, inverse_floor, max_amplitude, inverse_wavelength,
+    detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth, scratch,
+):  # fmt: skip
+    """flame_detail.factor and fade_in for one pair's hits (``hit_d[:hits]`` multiplied in place), where d
+    reaches the detail's floor; ``scratch`` is ``_detail_scratch``'s. The per-voxel detail factor, in one place."""
+    used_octave, detailed_hit, detail_x, detail_y, detail_z, detail_kt, detail_total, sines = scratch
+    octaves = detail_weight.shape[0]
+    waves = wave_vectors.shape[1]
+    # Each hit's offset from the chain first; then per wave (its constants read once per pair) the arguments
+    # of all those hits (float32, as numpy), their sines (``_sines``) and the sums, in loops over the hits that
+    # LLVM vectorises; then the fade.
+    used = 0
+    for o in range(octaves):
+        if detail_weight[o, g] != 0:  # octaves this glimmer's grid does not resolve add nothing
+            used_octave[used] = o
+            used += 1
+    per_voxel = used * waves
+    inverse = inverse_wavelength[g]
+    detailed = 0
+    for n in range(hits):
+        if hit_d[n] < detail_floor:
+            continue
+        v = hit_voxel[n]
+        seg = hit_seg[n]
+        along = hit_along[n]
+        vj = (v >> 2) & 3
+        ox = np.float32(dmin[0] + (o0 + (v >> 4) + 0.5) * h - seg_start[g, seg, 0] - along * seg_dir[g, seg, 0])
+        oy = np.float32(dmin[1] + (o1 + vj + 0.5) * h - seg_start[g, seg, 1] - along * seg_dir[g, seg, 1])
+        oz = np.float32(dmin[2] + (o2 + (v & 3) + 0.5) * h - seg_start[g, seg, 2] - along * seg_dir[g, seg, 2])
+        detail_x[detailed] = ox
+        detail_y[detailed] = oy
+        detail_z[detailed] = oz
+        detail_kt[detailed] = best_kt[v]
+        detailed_hit[detailed] = n
+        detailed += 1
+    for u in range(used):
+        o = used_octave[u]
+        cycles = chain_cycles[o]
+        for wave in range(waves):
+            kx = wave_vectors[o, wave, 0]
+            ky = wave_vectors[o, wave, 1]
+            kz = wave_vectors[o, wave, 2]
+            phase = detail_phase[o * waves + wave, g]
+            base = (u * waves + wave) * detailed
+            for m in range(detailed):
+                arg = detail_x[m] * kx
+                arg = arg + detail_y[m] * ky
+                arg = arg + detail_z[m] * kz
+                arg = arg * inverse
+                arg = arg + cycles * detail_kt[m]
+                arg = arg + phase
+                sines[base + m] = arg
+    _sines(sines, detailed * per_voxel)
+    chain_length = np.float32(segments_here)
+    for m in range(detailed):
+        detail_total[m] = _ZERO
+    for u in range(used):
+        weight = detail_weight[used_octave[u], g]
+        for m in range(detailed):
+            octave = _ZERO
+            for wave in range(waves):
+                octave = octave + sines[(u * waves + wave) * detailed + m]
+            detail_total[m] = detail_total[m] + octave * weight
+    for m in range(detailed):
+        n = detailed_hit[m]
+        d = hit_d[n]
+        total = detail_total[m]
+        chain_share = detail_kt[m] / chain_length
+        total = total * (tip_base + tip_growth * chain_share)
+        total = total * detail_strength
+        total = total + _ONE
+        total = max(total, _ZERO)
+        blend = d * inverse_floor - _ONE  # flame_detail.fade_in
+        blend = min(max(blend, _ZERO), _ONE)
+        fade = total - _ONE
+        fade = fade * blend
+        fade = fade + _ONE
+        hit_d[n] = min(d * fade, max_amplitude)
+
+
+def _detail_scratch_python(octaves, waves):
+    """The arrays ``_detail`` works in, made once per slab."""
+    return (
+        np.empty(octaves, np.int64),
+        np.empty(64, np.int64),
+        np.empty(64, np.float32),
+        np.empty(64, np.float32),
+        np.empty(64, np.float32),
+        np.empty(64, np.float32),
+        np.empty(64, np.float32),
+        np.empty(64 * octaves * waves, np.float32),
+    )
 
 
 def _profile_width2_python(kt, scale, offset, q, sigma2):
@@ -434,6 +456,8 @@ def _bound_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2, half):
 
 
 _SQRT3 = math.sqrt(3.0)
+_detail_scratch = _detail_scratch_python  # replaced by its compiled version before _evaluate_slab is compiled
+_detail = _detail_python  # replaced by its compiled version before _evaluate_slab is compiled
 _profile_width2 = _profile_width2_python  # replaced by its compiled version before _evaluate_slab is compiled
 _bound = _bound_python  # replaced by its compiled version before _plan_slab is compiled
 
@@ -583,7 +607,7 @@ class Kernels:
 def _compile():
     import numba
 
-    global _sines, _bound, _logs, _profile_width2
+    global _sines, _bound, _logs, _profile_width2, _detail, _detail_scratch
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     with _compile_lock(cache_dir):  # one process compiles, the others then load what it cached
@@ -592,6 +616,8 @@ def _compile():
         _logs = numba.njit(inline="always", **options)(_logs_python)
         _bound = numba.njit(inline="always", **options)(_bound_python)
         _profile_width2 = numba.njit(inline="always", **options)(_profile_width2_python)
+        _detail = numba.njit(inline="always", **options)(_detail_python)
+        _detail_scratch = numba.njit(inline="always", **options)(_detail_scratch_python)
         compiled = numba.njit(**options)(_evaluate_slab)
         planner = numba.njit(**options)(_plan_slab)
         _warm(compiled, planner)
