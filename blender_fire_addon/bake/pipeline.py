@@ -357,6 +357,8 @@ class FramePipeline:
         self._workers: list[_Worker] = []
         self._changed = threading.Condition()
         self._order: deque = deque()  # frames submitted and not yet reported, in order
+        self._reports: deque = deque()  # answers taken in frame order, to hand to on_written/on_failed
+        self._delivering = False  # a reader thread is handing them over (one at a time: in order)
         self._answers: dict = {}  # frame → ("ok", output, seconds) / ("error", exc, traceback)
         self._failed = False
         self._folders: set = set()
@@ -460,29 +462,54 @@ class FramePipeline:
                     "",
                 )
             self._answers[frame] = answer
-            ready = []
             while self._order and self._order[0] in self._answers and not self._failed:
                 head = self._order.popleft()
                 result = self._answers.pop(head)
+                self._reports.append(result)
                 if result[0] == "error":
                     self._failed = True
-                    ready.append(result)
                     break
-                ready.append(result)
             self._changed.notify_all()
-        for kind, value, extra in ready:  # outside the lock: the callbacks may take the job's lock
-            if kind == "ok":
-                self.on_written(value, extra)
-            else:
-                if extra:
-                    print(extra, file=sys.stderr, flush=True)
-                self.on_failed(value)
+            if self._delivering:  # another reader thread is handing over: it takes these too, after its own
+                return
+            self._delivering = True
+        self._deliver()
+
+    def _deliver(self):
+        """Hand the queued answers to on_written/on_failed in frame order, outside the lock (the callbacks may
+        take the job's lock); one reader thread at a time, so two workers' frames are never reported crossed."""
+        try:
+            while True:
+                with self._changed:
+                    if not self._reports:
+                        self._delivering = False
+                        self._changed.notify_all()
+                        return
+                    kind, value, extra = self._reports.popleft()
+                if kind == "ok":
+                    self.on_written(value, extra)
+                else:
+                    if extra:
+                        print(extra, file=sys.stderr, flush=True)
+                    self.on_failed(value)
+        except BaseException:
+            with self._changed:
+                self._delivering = False
+                self._changed.notify_all()
+            raise
 
     def finish(self):
-        """Wait for the frames being made, then end the workers. After a failed frame, the frames made after
-        it are removed (a bake's frames are always one run from its first)."""
+        """Wait for the frames being made and reported (their ``on_written`` returned: a kept worker's reader
+        thread is not joined), then end the workers. After a failed frame, the frames made after it are removed (a
+        bake's frames are always one run from its first)."""
         with self._changed:
-            self._changed.wait_for(lambda: not self._order or self._failed or not self._workers)
+            self._changed.wait_for(
+                lambda: (
+                    (not self._order and not self._reports and not self._delivering)
+                    or self._failed
+                    or not self._workers
+                )
+            )
         if self._failed:
             self.abort()
         else:

@@ -28,6 +28,25 @@ def test_workers_answer_in_frame_order_though_later_frames_finish_first(tmp_path
     assert _run(tasks, 1) == ([f * f for f in range(1, 7)], [])  # the single-core path: in this thread
 
 
+def test_finish_returns_only_once_every_frame_is_reported(tmp_path):
+    """A frame's ``on_written`` runs on a worker's reader thread; workers kept for the next bake are not joined,
+    so ``finish`` itself must wait for the last report (the bake then sets its frame range and lights from them)."""
+    written = []
+
+    def slow_report(out, seconds):
+        time.sleep(0.5)
+        written.append(out)
+
+    frames = pipeline.FramePipeline(square, 2, on_written=slow_report, on_failed=print)
+    try:
+        for frame in range(1, 4):
+            frames.submit(Task(frame, str(tmp_path)))
+        frames.finish()
+        assert written == [1, 4, 9]
+    finally:
+        pipeline.release_kept_workers()
+
+
 def test_a_failed_frame_is_reported_once_and_nothing_after_it(tmp_path):
     tasks = [Task(f, str(tmp_path), fail=f == 3) for f in range(1, 6)]
     for workers in (1, 2):
