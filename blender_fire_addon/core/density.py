@@ -226,7 +226,7 @@ class _Glimmers:
     box_shape: np.ndarray  # (G, 3) int64 voxels per axis of that box
     detail: float = 0.0  # DensitySettings.detail (0: no flame_detail factor)
     detail_wavelength: np.ndarray | None = None  # (G,) float32 metres, octave 0 (flame_detail)
-    detail_phase: np.ndarray | None = None  # (OCTAVES · WAVES, G) float32 the glimmers' phases
+    detail_phase: np.ndarray | None = None  # (OCTAVES · WAVES + SPLIT_WAVES, G) float32 the glimmers' phases
     detail_weight: np.ndarray | None = None  # (OCTAVES, G) float32 their octaves' a_o on this grid
     max_amplitude: float = 1.0  # DensitySettings.max_amplitude: a glimmer's d after the detail factor
 
@@ -881,9 +881,9 @@ def _evaluate(
 
 
 def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, in_brick):
-    """flame_detail's factor at evaluated voxels: glimmer rows ``rows``, closest segments ``at`` (flat) at
-    ``along`` ∈ [0, 1] on them, ``kt`` along the chain, in bricks whose first voxels are ``origin`` (H, 3),
-    ``in_brick`` the voxel in the brick's (i, j, k) order."""
+    """flame_detail's factors (the wrinkles times the split) at evaluated voxels: glimmer rows ``rows``,
+    closest segments ``at`` (flat) at ``along`` ∈ [0, 1] on them, ``kt`` along the chain, in bricks whose
+    first voxels are ``origin`` (H, 3), ``in_brick`` the voxel in the brick's (i, j, k) order."""
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
     local = (in_brick >> 4, (in_brick >> 2) & 3, in_brick & 3)
@@ -903,9 +903,23 @@ def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, i
         weights[o] = g.detail_weight[o].take(rows)
         for w in range(waves):
             phases[o * waves + w] = g.detail_phase[o * waves + w].take(rows)
+    phases += [g.detail_phase[len(phases) + j].take(rows) for j in range(flame_detail.SPLIT_WAVES)]
     share = kt / g.n_segments.take(rows).astype(np.float32)
     wavelength = g.detail_wavelength.take(rows)
-    return flame_detail.factor(offset, kt, share, wavelength, phases, weights, g.detail, np.float32)
+    m = flame_detail.factor(offset, kt, share, wavelength, phases, weights, g.detail, np.float32)
+    loose = g.profile_offset.take(rows) > 0  # β = 1: a detached glimmer (a flare)
+    follow = flame_detail.SPLIT_FOLLOW  # the split's pattern at x − γ p (flame_detail.split), float64 first
+    point = [
+        (
+            dmin[a]
+            + (origin[:, a] + local[a] + 0.5) * h
+            - follow * (start[:, a].take(at) + along * direction[:, a].take(at))
+        ).astype(np.float32)
+        for a in range(2)
+    ]
+    age = np.float32(1.0) - g.youth.take(rows)  # the glimmer's age fraction (youth is 1 − it)
+    m *= flame_detail.split(point, share, wavelength, phases, g.detail, np.float32, loose, age)
+    return m
 
 
 def _compiled_order(pairs: _Pairs, order, per_chunk: int):
@@ -950,6 +964,31 @@ def _detail_arguments(g: _Glimmers):
     )
 
 
+def _split_arguments(g: _Glimmers):
+    """The compiled kernel's flame_detail.split arguments: its constants (float64; the kernel rounds them to
+    float32 where ``split`` does), its waves' horizontal directions (SPLIT_WAVES, 2) and the glimmers' octave-0
+    wavelengths."""
+    f32 = np.float32
+    fd = flame_detail
+    constants = np.array(
+        [
+            fd.SPLIT * min(1.0, g.detail),
+            fd.SPLIT_FROM,
+            1.0 / (1.0 - fd.SPLIT_FROM),
+            fd.SPLIT_LAMINAR[0],
+            1.0 / (fd.SPLIT_LAMINAR[1] - fd.SPLIT_LAMINAR[0]),
+            fd.SPLIT_OLD[0],
+            1.0 / (fd.SPLIT_OLD[1] - fd.SPLIT_OLD[0]),
+            1.0 / fd.SPLIT_SIZE,
+            fd.SPLIT_FOLLOW,
+        ],
+        np.float64,
+    )
+    directions = np.ascontiguousarray(fd.SPLIT_DIRECTIONS[:, :2], f32)
+    wavelength = np.empty(0, f32) if g.detail <= 0 else np.ascontiguousarray(g.detail_wavelength, f32)
+    return constants, directions, wavelength
+
+
 def _evaluate_compiled(kernel, pairs: _Pairs, order, g: _Glimmers, grid: GridSpec, settings, out: _Contributions):
     """``_evaluate`` for all of a slab's pairs at once, by the compiled kernel (core/density_compiled.py)."""
     c = np.ascontiguousarray
@@ -985,6 +1024,7 @@ def _evaluate_compiled(kernel, pairs: _Pairs, order, g: _Glimmers, grid: GridSpe
         np.float32(settings.cutoff),
         float((settings.voxel_filter * grid.voxel_size) ** 2),
         *_detail_arguments(g),
+        *_split_arguments(g),
         out.sums,
     )
 

@@ -114,8 +114,45 @@ def _logs_python(values, bits, count):
         values[n] = exponents[n] * _LN2 + s * p
 
 
+def _split_python(x, y, start, direction, along, share, wavelength, inverse, phase, loose, age, c, k):
+    """``flame_detail.split`` at one voxel: its centre's ``x`` and ``y`` (float64 metres), its glimmer's
+    closest point ``start`` + ``along`` · ``direction`` ((3,) float64 each), ``share`` of the chain, octave 0's
+    ``wavelength`` and 2π / it (``inverse``), the split's phases ``phase`` (SPLIT_WAVES,), ``loose`` (a flare),
+    ``age`` (float32); ``c`` its constants (float64, each rounded to float32 where numpy's ``split`` does) and
+    ``k`` (SPLIT_WAVES, 2) its waves' directions (float32), as ``density._split_arguments`` makes them. The same
+    float32 steps as numpy's, in its order (the point in float64 first)."""
+    follow = c[8]
+    px = np.float32(x - follow * (start[0] + along * direction[0]))
+    py = np.float32(y - follow * (start[1] + along * direction[1]))
+    ramp = (share - np.float32(c[1])) * np.float32(c[2])
+    ramp = min(max(ramp, _ZERO), _ONE)
+    ramp = ramp * ramp * (_F32(3.0) - _F32(2.0) * ramp)
+    if loose:
+        ramp = _ONE
+    ramp = ramp * np.float32(c[0])
+    turbulent = (wavelength - np.float32(c[3])) * np.float32(c[4])
+    turbulent = min(max(turbulent, _ZERO), _ONE)
+    ramp = ramp * (turbulent * turbulent * (_F32(3.0) - _F32(2.0) * turbulent))
+    old = (age - np.float32(c[5])) * np.float32(c[6])
+    old = min(max(old, _ZERO), _ONE)
+    ramp = ramp * (_ONE - old * old * (_F32(3.0) - _F32(2.0) * old))
+    inverse_split = inverse * np.float32(c[7])
+    total = _ONE
+    for j in range(k.shape[0]):
+        arg = px * k[j, 0]
+        arg = arg + py * k[j, 1]
+        arg = arg * inverse_split
+        arg = arg + phase[j]
+        arg = np.float32(math.cos(arg))
+        arg = arg * ramp
+        arg = arg + _ONE
+        total = total * arg
+    return total
+
+
 _logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _sines = _sines_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
+_split = _split_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 
 
 def _evaluate_slab(
@@ -161,6 +198,9 @@ def _evaluate_slab(
     chain_cycles,
     tip_base,
     tip_growth,
+    split_constants,
+    split_directions,
+    wavelength,
     sums,
 ):
     """Every pair of the slab, in ``order``: the closest segment of its run to each voxel of its brick, the
@@ -338,6 +378,26 @@ def _evaluate_slab(
                 total = total * detail_strength
                 total = total + _ONE
                 total = max(total, _ZERO)
+                v = hit_voxel[n]
+                seg = hit_seg[n]
+                total = (
+                    total
+                    * _split(  # flame_detail.split, the tongues' upper parts into licks
+                        dmin[0] + (o0 + (v >> 4) + 0.5) * h,
+                        dmin[1] + (o1 + ((v >> 2) & 3) + 0.5) * h,
+                        seg_start[g, seg],
+                        seg_dir[g, seg],
+                        hit_along[n],
+                        chain_share,
+                        wavelength[g],
+                        inverse,
+                        detail_phase[octaves * waves :, g],
+                        profile_offset[g] > 0,
+                        _ONE - youth[g],
+                        split_constants,
+                        split_directions,
+                    )
+                )
                 blend = d * inverse_floor - _ONE  # flame_detail.fade_in
                 blend = min(max(blend, _ZERO), _ONE)
                 fade = total - _ONE
@@ -547,7 +607,7 @@ class Kernels:
 def _compile():
     import numba
 
-    global _sines, _bound, _logs
+    global _sines, _bound, _logs, _split
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     with _compile_lock(cache_dir):  # one process compiles, the others then load what it cached
@@ -555,6 +615,7 @@ def _compile():
         _sines = numba.njit(inline="always", **options)(_sines_python)
         _logs = numba.njit(inline="always", **options)(_logs_python)
         _bound = numba.njit(inline="always", **options)(_bound_python)
+        _split = numba.njit(inline="always", **options)(_split_python)
         compiled = numba.njit(**options)(_evaluate_slab)
         planner = numba.njit(**options)(_plan_slab)
         _warm(compiled, planner)
@@ -601,7 +662,7 @@ def _warm(compiled, planner):
         e((0, 1, 3), f32), e((0, 1, 3), f32),
         e(3, f64), 1.0, e(3, i64), f32(0), 0.0,
         False, f32(0), f32(0), f32(0), f32(0), e(0, f32), e((1, 0), f32), e((1, 0), f32), e((1, 1, 3), f32),
-        e(1, f32), f32(0), f32(0),
+        e(1, f32), f32(0), f32(0), e(9, f64), e((2, 2), f32), e(0, f32),
         e((6, 0, 512), f32),
     )  # fmt: skip
     planner(

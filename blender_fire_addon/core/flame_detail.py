@@ -41,6 +41,35 @@ CYCLES_PER_SEGMENT = 0.2
 """Along-chain cycles of octave 0 per chain segment."""
 FLOOR = 0.02
 """A glimmer's density below which it gets no detail (``fade_in``): saves evaluating it on its faint tail."""
+SPLIT = 1.0
+"""Strength of the split of the tongues' upper parts into separate licks (at Detail ≥ 1; less below)."""
+SPLIT_FROM = 0.2
+"""Share of the chain from which the split sets in (smoothly, full at the tip)."""
+SPLIT_LAMINAR = (0.02, 0.06)
+"""Octave-0 detail wavelengths (metres, ``detail_size`` × thickness × scale) over which the split fades in
+(a smoothstep): small flames are laminar and stay whole (a candle's, 6 mm, does not split at all), larger
+ones are turbulent and break into licks (a campfire's, 0.16 m, fully)."""
+SPLIT_OLD = (0.4, 0.8)
+"""Age fractions over which a glimmer's split fades out again (a smoothstep): old, thin gas high above the
+flames stays a whole, dim veil; split, its faint remains were gathered into columns bright enough to show
+as stray wisps and specks above the fire (which moved the hero framing's measured rows)."""
+SPLIT_FOLLOW = 0.5
+"""How much of a chain's sideways sway (p − b, its closest point from its base) the split's pattern follows:
+1 all of it, as the wrinkles do; 0 none, the licks then stand in the world and only drift (SPLIT_DRIFT). The
+chains that overlap at a flame's top have swayed differently; a pattern that followed each one all the way
+disagreed between them, and their sum filled the gaps back in (the Campfire's top stayed two broad lobes in
+the hero framing, 3–4 tongues; half: 5–8, tests/blender/test_hero_look.py)."""
+SPLIT_SIZE = 0.6
+"""Wavelength of the split across the flow, in octave-0 wavelengths (``detail_size`` × thickness)."""
+SPLIT_ANGLES = (math.radians(0.0), math.radians(90.0))
+"""Horizontal directions of the split's waves (from the world's x axis): a square lattice of columns of gas.
+From the front or the side one of the waves stands across the view, so the gaps between columns run through
+the whole fire and its top breaks into licks; from a diagonal only their product's cross term survives the
+view's depth (half the contrast, at 1/√2 of the wavelength). Waves at ±30° gave that half contrast from the
+front, and fewer tongues there."""
+SPLIT_DRIFT = 25.0
+"""Rises (``detail_rise``, seconds per chain segment) the split's pattern takes to drift one wavelength
+sideways: the licks wander slowly, continuously, as a campfire's tongues do."""
 
 
 def _directions():
@@ -54,20 +83,29 @@ def _directions():
 
 
 DIRECTIONS = _directions()
+SPLIT_DIRECTIONS = np.array([[math.cos(a), math.sin(a), 0.0] for a in SPLIT_ANGLES])
+"""(SPLIT_WAVES, 3) unit vectors of the split's waves."""
+SPLIT_WAVES = len(SPLIT_ANGLES)
 
 
 def glimmer_phases(base, wavelength, scale, time: float, rise: float) -> np.ndarray:
-    """(G, OCTAVES · WAVES) float64 phases φ_ow in [0, 2π) of glimmers whose chains start at ``base`` (G, 3),
-    of octave-0 ``wavelength`` (G,) metres and fire ``scale`` (G,), at ``time``: k_ow · base − 2π c_o t / T."""
+    """(G, OCTAVES · WAVES + SPLIT_WAVES) float64 phases φ_ow in [0, 2π) of glimmers whose chains start at
+    ``base`` (G, 3), of octave-0 ``wavelength`` (G,) metres and fire ``scale`` (G,), at ``time``:
+    k_ow · base − 2π c_o t / T; then the split's waves, γ k_j · base − 2π t / (SPLIT_DRIFT T) + π/2, γ = SPLIT_FOLLOW
+    (the π/2: the world's origin, where fires are often centred, on neither a lick nor a gap)."""
     base = np.asarray(base, np.float64)
     wavelength = np.asarray(wavelength, np.float64)
     period = rise * np.sqrt(np.maximum(np.asarray(scale, np.float64), 1e-6))  # s per segment (Froude: √ size)
-    phases = np.empty((len(wavelength), OCTAVES * WAVES))
+    phases = np.empty((len(wavelength), OCTAVES * WAVES + SPLIT_WAVES))
     for o in range(OCTAVES):
         climb = (CYCLES_PER_SEGMENT * 2**o) * time / period  # cycles climbed so far
         for w in range(WAVES):
             cycles = (base @ (DIRECTIONS[o, w] * 2**o)) / wavelength - climb  # float64, then mod 1
             phases[:, o * WAVES + w] = 2.0 * math.pi * np.mod(cycles, 1.0)
+    drift = time / (SPLIT_DRIFT * period)
+    for j in range(SPLIT_WAVES):  # the split's waves follow SPLIT_FOLLOW of the chain's sway (``split``)
+        cycles = SPLIT_FOLLOW * (base @ SPLIT_DIRECTIONS[j]) / (SPLIT_SIZE * wavelength) - drift + 0.25
+        phases[:, OCTAVES * WAVES + j] = 2.0 * math.pi * np.mod(cycles, 1.0)
     return phases
 
 
@@ -123,3 +161,48 @@ def fade_in(d, factor_values, dtype=np.float64):
     factor_values *= blend
     factor_values += dtype(1.0)
     return factor_values
+
+
+def split(point, along, wavelength, phases, detail: float, dtype=np.float64, loose=None, age=None) -> np.ndarray:
+    """The split of the tongues' upper parts into licks, Π_j (1 + g cos(k_j · (x − γ (p − b)) + ψ_j)), γ =
+    SPLIT_FOLLOW, at points given as ``point`` (2, N) x − γ p (metres, x the point, p its chain's closest point,
+    b the chain's base; only x and y: the waves are horizontal), ``along`` (N,) the share of the chain (0 base …
+    1 tip), ``wavelength`` (N,) octave 0's, ``phases`` as ``factor``'s rows (the split's are the last
+    SPLIT_WAVES: γ k_j · b − 2π t / (SPLIT_DRIFT T) + π/2), ``loose`` (N,) True where the glimmer is detached (a
+    flare: split all along, not only towards its tip), ``age`` (N,) the glimmer's age fraction.
+    |k_j| = 2π / (SPLIT_SIZE · wavelength); g = SPLIT · min(1, detail) · smoothstep(SPLIT_FROM … 1 of ``along``)
+    · smoothstep(SPLIT_LAMINAR of ``wavelength``) · (1 − smoothstep(SPLIT_OLD of ``age``)). It multiplies
+    ``factor`` (and fades in with it, ``fade_in``). Its mean is 1 (its two waves are perpendicular) and it is
+    never below 0, so it keeps the fire's density without a clip. ``density_compiled._split_python`` is the
+    same arithmetic for one voxel."""
+    total = np.ones(np.shape(along), dtype)
+    arg = np.empty(np.shape(along), dtype)
+    inverse_wavelength = (2.0 * math.pi / np.asarray(wavelength)).astype(dtype)
+    ramp = np.clip((np.asarray(along, dtype) - dtype(SPLIT_FROM)) * dtype(1.0 / (1.0 - SPLIT_FROM)), 0.0, 1.0)
+    ramp = ramp * ramp * (dtype(3.0) - dtype(2.0) * ramp)
+    if loose is not None:
+        ramp = np.where(loose, dtype(1.0), ramp)
+    ramp *= dtype(SPLIT * min(1.0, detail))
+    turbulent = np.clip(
+        (np.asarray(wavelength, dtype) - dtype(SPLIT_LAMINAR[0])) * dtype(1.0 / (SPLIT_LAMINAR[1] - SPLIT_LAMINAR[0])),
+        0.0,
+        1.0,
+    )
+    ramp *= turbulent * turbulent * (dtype(3.0) - dtype(2.0) * turbulent)
+    if age is not None:
+        old = np.clip(
+            (np.asarray(age, dtype) - dtype(SPLIT_OLD[0])) * dtype(1.0 / (SPLIT_OLD[1] - SPLIT_OLD[0])), 0.0, 1.0
+        )
+        ramp *= dtype(1.0) - old * old * (dtype(3.0) - dtype(2.0) * old)
+    inverse_split = inverse_wavelength * dtype(1.0 / SPLIT_SIZE)
+    for j in range(SPLIT_WAVES):
+        kx, ky, kz = SPLIT_DIRECTIONS[j]
+        np.multiply(point[0], dtype(kx), out=arg)
+        arg += point[1] * dtype(ky)
+        arg *= inverse_split
+        arg += phases[OCTAVES * WAVES + j]
+        np.cos(arg, out=arg)
+        arg *= ramp
+        arg += dtype(1.0)
+        total *= arg
+    return total

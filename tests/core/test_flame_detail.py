@@ -54,3 +54,40 @@ def test_the_detail_moves_on_continuously_in_time(frame):
     soon = voxelize(replace(frame, time=frame.time + 0.01), GRID, DETAILED).to_dense("flame")
     later = voxelize(replace(frame, time=frame.time + 1.0), GRID, DETAILED).to_dense("flame")
     assert np.abs(soon - flame).mean() < 0.1 * np.abs(later - flame).mean()
+
+
+def test_the_split_breaks_the_tips_into_licks_and_leaves_the_base_whole():
+    """The split is 1 at the base; across the tip it falls near 0 between licks and rises above 1.5 on them,
+    1 on average."""
+    wavelength = 0.2
+    size = flame_detail.SPLIT_SIZE * wavelength
+    x, y = np.meshgrid(np.linspace(0, 8 * size, 161)[:-1], np.linspace(0, 8 * size, 161)[:-1])
+    offset = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    phases = flame_detail.glimmer_phases(np.zeros((1, 3)), [wavelength], [1.0], 0.0, 0.08)[0]
+    rows = [np.full(x.size, p) for p in phases]
+
+    def split(along):
+        return flame_detail.split(offset, np.full(x.size, along), np.full(x.size, wavelength), rows, 1.0)
+
+    np.testing.assert_allclose(split(0.0), 1.0)
+    tip = split(1.0)
+    assert tip.min() < 0.1 and tip.max() > 1.5
+    assert abs(tip.mean() - 1.0) < 0.05
+
+
+def test_a_laminar_flame_does_not_split_and_a_seen_from_the_front_split_cuts_through_the_fire():
+    """A candle's glimmers (6 mm detail wavelength) are left whole; a campfire's, seen along y (the hero
+    framing's view), show gaps that run through the fire's whole depth: the split's projection along y
+    falls near 0 between the licks."""
+    size = flame_detail.SPLIT_SIZE * 0.15
+    x, y = np.meshgrid(np.linspace(0, 4 * size, 81)[:-1], np.linspace(0, 4 * size, 81)[:-1])  # rows: y
+    point = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    for wavelength, whole in ((0.006, True), (0.15, False)):
+        phases = flame_detail.glimmer_phases(np.zeros((1, 3)), [wavelength], [1.0], 0.0, 0.08)[0]
+        rows = [np.full(x.size, p) for p in phases]
+        tip = flame_detail.split(point, np.ones(x.size), np.full(x.size, wavelength), rows, 1.0)
+        if whole:
+            np.testing.assert_array_equal(tip, 1.0)
+        else:
+            through = tip.reshape(x.shape).mean(axis=0)  # along y, per column x
+            assert through.min() < 1.0 - 0.8 * flame_detail.SPLIT and through.max() > 1.0 + 0.8 * flame_detail.SPLIT

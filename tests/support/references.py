@@ -92,6 +92,11 @@ def brute_force_fields(
             offset = (x - best_point).T
             weights = flame_detail.octave_weights(wavelength, grid.voxel_size)
             m = flame_detail.factor(offset, best_s * n_seg, best_s, wavelength, phases.T, weights, s.detail)
+            loose = np.full(len(x), bool(frame.detached[gi]) and length > 1)
+            point = (x - flame_detail.SPLIT_FOLLOW * best_point).T
+            m *= flame_detail.split(
+                point, best_s, wavelength, phases.T, s.detail, loose=loose, age=np.full(len(x), age)
+            )
             m = np.where(d >= flame_detail.FLOOR, flame_detail.fade_in(d, m), 1.0)
             d = np.minimum(d * m, s.max_amplitude)
         youth = (1 - age) * (1 - s.age_along_chain * best_s)
