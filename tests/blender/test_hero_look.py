@@ -52,7 +52,7 @@ def test_the_flames_have_crisp_edges_and_tongues_in_a_hero_framing(empty_scene, 
     if key == "CAMPFIRE":
         assert max(climbs) <= 0.46, f"{key}: a soft edge {report['edges']}"
     if key == "CAMPFIRE":
-        assert len(report["tongues"]) >= 3, f"{key}: tongues at columns {report['tongues']}"
+        assert len(report["tongues"]) >= 4, f"{key}: tongues at columns {report['tongues']}"
 
 
 def test_twice_the_resolution_shows_more_detail(empty_scene, cache_dir, tmp_path):

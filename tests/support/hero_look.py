@@ -26,10 +26,19 @@ def flame_mask(lum, visible: float = VISIBLE) -> np.ndarray:
     return lum > visible * peak
 
 
+FLAME_ROW_PIXELS = 3
+"""Adjacent flame pixels a row must hold to count towards the flame's height (``flame_rows``): a wisp one or
+two pixels wide rising from a tongue's tip (faint gas above it, just over VISIBLE) is no flame's top."""
+
+
 def flame_rows(mask, shares=(0.3, 0.45, 0.6)) -> list:
     """Rows at ``shares`` of the visible flame's height above its bottom (the lowest and highest rows holding
-    flame pixels)."""
-    rows = np.flatnonzero(mask.any(axis=1))
+    a run of at least FLAME_ROW_PIXELS adjacent flame pixels)."""
+    mask = np.asarray(mask, bool)
+    run = mask[:, FLAME_ROW_PIXELS - 1 :].copy()
+    for shift in range(1, FLAME_ROW_PIXELS):
+        run &= mask[:, FLAME_ROW_PIXELS - 1 - shift : mask.shape[1] - shift]
+    rows = np.flatnonzero(run.any(axis=1))
     top, bottom = rows.min(), rows.max()
     return [int(round(bottom - s * (bottom - top))) for s in shares]
 

@@ -37,3 +37,14 @@ def test_sample_noise_does_not_end_a_soft_rise_early():
     row = _row(np.linspace(0.02, 1.0, 40) + rng.uniform(-0.01, 0.01, 40), np.ones(40))
     rise = hero_look.edge_rise(row, smoothing=1)
     assert rise["left"] >= 0.3, rise
+
+
+def test_a_one_pixel_wisp_above_the_flame_does_not_move_its_rows():
+    mask = np.zeros((100, 80), bool)
+    mask[40:90, 20:60] = True  # the flame: rows 40–89
+    rows = hero_look.flame_rows(mask)
+    mask[5:40, 33] = True  # a faint wisp one pixel wide rising from its top to near the picture's
+    mask[10:40, 47:49] = True  # and one two pixels wide beside it, on the same rows
+    assert hero_look.flame_rows(mask) == rows == [round(89 - s * 49) for s in (0.3, 0.45, 0.6)]
+    mask[30:40, 30:33] = True  # three pixels wide: flame, the top moves up to it
+    assert hero_look.flame_rows(mask)[2] < rows[2]
