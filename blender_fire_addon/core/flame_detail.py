@@ -45,10 +45,13 @@ SPLIT = 1.0
 """Strength of the split of the tongues' upper parts into separate licks (at Detail ≥ 1; less below)."""
 SPLIT_FROM = 0.2
 """Share of the chain from which the split sets in (smoothly, full at the tip)."""
-SPLIT_LAMINAR = (0.02, 0.06)
+SPLIT_LAMINAR = (0.07, 0.12)
 """Octave-0 detail wavelengths (metres, ``detail_size`` × thickness × scale) over which the split fades in
-(a smoothstep): small flames are laminar and stay whole (a candle's, 6 mm, does not split at all), larger
-ones are turbulent and break into licks (a campfire's, 0.16 m, fully)."""
+(a smoothstep): small flames are laminar or transitional and stay whole (a candle's, 6 mm, and a torch's,
+0.066 m at its fire scale 0.29, do not split at all), larger ones are turbulent and break into licks (a
+campfire's, 0.16 m, fully; at the presets' thickness the fade spans fires of about 0.3–0.5 m). Split from
+0.02 m up, the Torch's upper flame swelled and shrank as its narrow column moved through the licks, and its
+puffing lost the spectral share tests/blender/test_baked_puffing.py asks for (48 %, main 58 %)."""
 SPLIT_OLD = (0.4, 0.8)
 """Age fractions over which a glimmer's split fades out again (a smoothstep): old, thin gas high above the
 flames stays a whole, dim veil; split, its faint remains were gathered into columns bright enough to show
