@@ -227,6 +227,7 @@ class _Glimmers:
     detail: float = 0.0  # DensitySettings.detail (0: no flame_detail factor)
     detail_wavelength: np.ndarray | None = None  # (G,) float32 metres, octave 0 (flame_detail)
     detail_phase: np.ndarray | None = None  # (OCTAVES · WAVES + SPLIT_WAVES, G) float32 the glimmers' phases
+    split_directions: np.ndarray | None = None  # (SPLIT_WAVES, 3) float64 the split's waves in the grid's space
     detail_weight: np.ndarray | None = None  # (OCTAVES, G) float32 their octaves' a_o on this grid
     max_amplitude: float = 1.0  # DensitySettings.max_amplitude: a glimmer's d after the detail factor
 
@@ -336,23 +337,25 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
         vel_delta=(v_end[sel] - v_start[sel]).astype(f32),
         box_origin=first,
         box_shape=shape,
-        **_detail_fields(frame, s, sel, h),
+        **_detail_fields(frame, s, sel, grid),
     )
 
 
-def _detail_fields(frame: GlimmerFrame, s: DensitySettings, sel, voxel_size: float) -> dict:
-    """_Glimmers' flame_detail fields for the frame's glimmers ``sel`` (none when the detail is off)."""
+def _detail_fields(frame: GlimmerFrame, s: DensitySettings, sel, grid: GridSpec) -> dict:
+    """_Glimmers' flame_detail fields for the frame's glimmers ``sel`` (none when the detail is off), on
+    ``grid`` (the split's lattice stands in the world: flame_detail.split_frame)."""
     if s.detail <= 0:
         return {}
     scale = np.asarray(frame.scale, np.float64)[sel]
     wavelength = s.detail_size * s.thickness * scale
     base = np.asarray(frame.positions, np.float64)[sel][:, 0]
-    phases = flame_detail.glimmer_phases(base, wavelength, scale, float(frame.time), s.detail_rise)
+    phases = flame_detail.glimmer_phases(base, wavelength, scale, float(frame.time), s.detail_rise, grid.grid_to_world)
     return {
         "detail": s.detail,
         "detail_wavelength": wavelength.astype(np.float32),
         "detail_phase": np.ascontiguousarray(phases.T).astype(np.float32),
-        "detail_weight": flame_detail.octave_weights(wavelength, voxel_size).astype(np.float32),
+        "split_directions": flame_detail.split_frame(grid.grid_to_world)[0],
+        "detail_weight": flame_detail.octave_weights(wavelength, grid.voxel_size).astype(np.float32),
         "max_amplitude": s.max_amplitude,
     }
 
@@ -915,10 +918,10 @@ def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, i
             + (origin[:, a] + local[a] + 0.5) * h
             - follow * (start[:, a].take(at) + along * direction[:, a].take(at))
         ).astype(np.float32)
-        for a in range(2)
+        for a in range(3)
     ]
     age = np.float32(1.0) - g.youth.take(rows)  # the glimmer's age fraction (youth is 1 − it)
-    m *= flame_detail.split(point, share, wavelength, phases, g.detail, np.float32, loose, age)
+    m *= flame_detail.split(point, share, wavelength, phases, g.detail, np.float32, loose, age, g.split_directions)
     return m
 
 
@@ -966,8 +969,8 @@ def _detail_arguments(g: _Glimmers):
 
 def _split_arguments(g: _Glimmers):
     """The compiled kernel's flame_detail.split arguments: its constants (float64; the kernel rounds them to
-    float32 where ``split`` does), its waves' horizontal directions (SPLIT_WAVES, 2) and the glimmers' octave-0
-    wavelengths."""
+    float32 where ``split`` does), its waves' directions in the grid's space (SPLIT_WAVES, 3) and the glimmers'
+    octave-0 wavelengths."""
     f32 = np.float32
     fd = flame_detail
     constants = np.array(
@@ -984,7 +987,7 @@ def _split_arguments(g: _Glimmers):
         ],
         np.float64,
     )
-    directions = np.ascontiguousarray(fd.SPLIT_DIRECTIONS[:, :2], f32)
+    directions = np.ascontiguousarray(fd.SPLIT_DIRECTIONS if g.detail <= 0 else g.split_directions, f32)
     wavelength = np.empty(0, f32) if g.detail <= 0 else np.ascontiguousarray(g.detail_wavelength, f32)
     return constants, directions, wavelength
 

@@ -115,16 +115,17 @@ def _logs_python(values, bits, count):
         values[n] = exponents[n] * _LN2 + s * p
 
 
-def _split_python(x, y, start, direction, along, share, wavelength, inverse, phase, loose, age, c, k):
-    """``flame_detail.split`` at one voxel: its centre's ``x`` and ``y`` (float64 metres), its glimmer's
+def _split_python(x, y, z, start, direction, along, share, wavelength, inverse, phase, loose, age, c, k):
+    """``flame_detail.split`` at one voxel: its centre ``x``, ``y``, ``z`` (float64 metres), its glimmer's
     closest point ``start`` + ``along`` · ``direction`` ((3,) float64 each), ``share`` of the chain, octave 0's
     ``wavelength`` and 2π / it (``inverse``), the split's phases ``phase`` (SPLIT_WAVES,), ``loose`` (a flare),
     ``age`` (float32); ``c`` its constants (float64, each rounded to float32 where numpy's ``split`` does) and
-    ``k`` (SPLIT_WAVES, 2) its waves' directions (float32), as ``density._split_arguments`` makes them. The same
-    float32 steps as numpy's, in its order (the point in float64 first)."""
+    ``k`` (SPLIT_WAVES, 3) its waves' directions in the grid's space (float32), as ``density._split_arguments``
+    makes them. The same float32 steps as numpy's, in its order (the point in float64 first)."""
     follow = c[8]
     px = np.float32(x - follow * (start[0] + along * direction[0]))
     py = np.float32(y - follow * (start[1] + along * direction[1]))
+    pz = np.float32(z - follow * (start[2] + along * direction[2]))
     ramp = (share - np.float32(c[1])) * np.float32(c[2])
     ramp = min(max(ramp, _ZERO), _ONE)
     ramp = ramp * ramp * (_F32(3.0) - _F32(2.0) * ramp)
@@ -142,6 +143,7 @@ def _split_python(x, y, start, direction, along, share, wavelength, inverse, pha
     for j in range(k.shape[0]):
         arg = px * k[j, 0]
         arg = arg + py * k[j, 1]
+        arg = arg + pz * k[j, 2]
         arg = arg * inverse_split
         arg = arg + phase[j]
         arg = np.float32(math.cos(arg))
@@ -451,6 +453,7 @@ def _detail_python(
             * _split(  # flame_detail.split, the tongues' upper parts into licks
                 dmin[0] + (o0 + (v >> 4) + 0.5) * h,
                 dmin[1] + (o1 + ((v >> 2) & 3) + 0.5) * h,
+                dmin[2] + (o2 + (v & 3) + 0.5) * h,
                 seg_start[g, seg],
                 seg_dir[g, seg],
                 hit_along[n],
@@ -749,7 +752,7 @@ def _warm(compiled, planner):
         e((0, 1, 3), f32), e((0, 1, 3), f32),
         e(3, f64), 1.0, e(3, i64), f32(0), 0.0,
         False, f32(0), f32(0), f32(0), f32(0), e(0, f32), e((1, 0), f32), e((1, 0), f32), e((1, 1, 3), f32),
-        e(1, f32), f32(0), f32(0), e(9, f64), e((2, 2), f32), e(0, f32),
+        e(1, f32), f32(0), f32(0), e(9, f64), e((2, 3), f32), e(0, f32),
         e((6, 0, 512), f32),
     )  # fmt: skip
     planner(

@@ -87,15 +87,28 @@ def _directions():
 
 DIRECTIONS = _directions()
 SPLIT_DIRECTIONS = np.array([[math.cos(a), math.sin(a), 0.0] for a in SPLIT_ANGLES])
-"""(SPLIT_WAVES, 3) unit vectors of the split's waves."""
+"""(SPLIT_WAVES, 3) unit vectors of the split's waves, in the world."""
 SPLIT_WAVES = len(SPLIT_ANGLES)
 
 
-def glimmer_phases(base, wavelength, scale, time: float, rise: float) -> np.ndarray:
+def split_frame(grid_to_world=None) -> tuple[np.ndarray, np.ndarray]:
+    """The split's waves in a grid's own space: (SPLIT_WAVES, 3) directions v_j = Rᵀ u_j and (SPLIT_WAVES,)
+    offsets u_j · t metres, for ``grid_to_world`` (4×4, rotation R and translation t; None: the world). The
+    lattice stands in the world: u_j · (X − γ (P − B)) for world points X = R x + t (P, B likewise) is
+    v_j · (x − γ (p − b)) + u_j · t, so a turned or moved domain shows the same licks where the fire burns
+    (the wrinkles follow each chain and need no such care; the split is only half tied to its chain)."""
+    if grid_to_world is None:
+        return SPLIT_DIRECTIONS, np.zeros(SPLIT_WAVES)
+    m = np.asarray(grid_to_world, np.float64)
+    return SPLIT_DIRECTIONS @ m[:3, :3], SPLIT_DIRECTIONS @ m[:3, 3]
+
+
+def glimmer_phases(base, wavelength, scale, time: float, rise: float, grid_to_world=None) -> np.ndarray:
     """(G, OCTAVES · WAVES + SPLIT_WAVES) float64 phases φ_ow in [0, 2π) of glimmers whose chains start at
-    ``base`` (G, 3), of octave-0 ``wavelength`` (G,) metres and fire ``scale`` (G,), at ``time``:
-    k_ow · base − 2π c_o t / T; then the split's waves, γ k_j · base − 2π t / (SPLIT_DRIFT T) + π/2, γ = SPLIT_FOLLOW
-    (the π/2: the world's origin, where fires are often centred, on neither a lick nor a gap)."""
+    ``base`` (G, 3, in the grid's own space), of octave-0 ``wavelength`` (G,) metres and fire ``scale`` (G,), at
+    ``time``: k_ow · base − 2π c_o t / T; then the split's waves, |k| (γ v_j · base + u_j · t) − 2π t /
+    (SPLIT_DRIFT T) + π/2, γ = SPLIT_FOLLOW, v_j and u_j · t ``split_frame``'s for ``grid_to_world`` (the π/2:
+    the world's origin, where fires are often centred, on neither a lick nor a gap)."""
     base = np.asarray(base, np.float64)
     wavelength = np.asarray(wavelength, np.float64)
     period = rise * np.sqrt(np.maximum(np.asarray(scale, np.float64), 1e-6))  # s per segment (Froude: √ size)
@@ -106,8 +119,9 @@ def glimmer_phases(base, wavelength, scale, time: float, rise: float) -> np.ndar
             cycles = (base @ (DIRECTIONS[o, w] * 2**o)) / wavelength - climb  # float64, then mod 1
             phases[:, o * WAVES + w] = 2.0 * math.pi * np.mod(cycles, 1.0)
     drift = time / (SPLIT_DRIFT * period)
+    directions, shift = split_frame(grid_to_world)
     for j in range(SPLIT_WAVES):  # the split's waves follow SPLIT_FOLLOW of the chain's sway (``split``)
-        cycles = SPLIT_FOLLOW * (base @ SPLIT_DIRECTIONS[j]) / (SPLIT_SIZE * wavelength) - drift + 0.25
+        cycles = (SPLIT_FOLLOW * (base @ directions[j]) + shift[j]) / (SPLIT_SIZE * wavelength) - drift + 0.25
         phases[:, OCTAVES * WAVES + j] = 2.0 * math.pi * np.mod(cycles, 1.0)
     return phases
 
@@ -166,13 +180,17 @@ def fade_in(d, factor_values, dtype=np.float64):
     return factor_values
 
 
-def split(point, along, wavelength, phases, detail: float, dtype=np.float64, loose=None, age=None) -> np.ndarray:
+def split(
+    point, along, wavelength, phases, detail: float, dtype=np.float64, loose=None, age=None, directions=None
+) -> np.ndarray:
     """The split of the tongues' upper parts into licks, Π_j (1 + g cos(k_j · (x − γ (p − b)) + ψ_j)), γ =
-    SPLIT_FOLLOW, at points given as ``point`` (2, N) x − γ p (metres, x the point, p its chain's closest point,
-    b the chain's base; only x and y: the waves are horizontal), ``along`` (N,) the share of the chain (0 base …
-    1 tip), ``wavelength`` (N,) octave 0's, ``phases`` as ``factor``'s rows (the split's are the last
-    SPLIT_WAVES: γ k_j · b − 2π t / (SPLIT_DRIFT T) + π/2), ``loose`` (N,) True where the glimmer is detached (a
-    flare: split all along, not only towards its tip), ``age`` (N,) the glimmer's age fraction.
+    SPLIT_FOLLOW, at points given as ``point`` (3, N) x − γ p (metres, x the point, p its chain's closest point,
+    b the chain's base, in the grid's own space), ``along`` (N,) the share of the chain (0 base … 1 tip),
+    ``wavelength`` (N,) octave 0's, ``phases`` as ``factor``'s rows (the split's are the last SPLIT_WAVES:
+    |k| (γ v_j · b + u_j · t) − 2π t / (SPLIT_DRIFT T) + π/2, ``glimmer_phases``), ``loose`` (N,) True where the
+    glimmer is detached (a flare: split all along, not only towards its tip), ``age`` (N,) the glimmer's age
+    fraction, ``directions`` (SPLIT_WAVES, 3) the waves' v_j in the grid's space (``split_frame``; None: the
+    world's, SPLIT_DIRECTIONS). k_j = |k| v_j: the waves are horizontal in the world.
     |k_j| = 2π / (SPLIT_SIZE · wavelength); g = SPLIT · min(1, detail) · smoothstep(SPLIT_FROM … 1 of ``along``)
     · smoothstep(SPLIT_LAMINAR of ``wavelength``) · (1 − smoothstep(SPLIT_OLD of ``age``)). It multiplies
     ``factor`` (and fades in with it, ``fade_in``). Its mean is 1 (its two waves are perpendicular) and it is
@@ -199,9 +217,10 @@ def split(point, along, wavelength, phases, detail: float, dtype=np.float64, loo
         ramp *= dtype(1.0) - old * old * (dtype(3.0) - dtype(2.0) * old)
     inverse_split = inverse_wavelength * dtype(1.0 / SPLIT_SIZE)
     for j in range(SPLIT_WAVES):
-        kx, ky, kz = SPLIT_DIRECTIONS[j]
+        kx, ky, kz = SPLIT_DIRECTIONS[j] if directions is None else directions[j]
         np.multiply(point[0], dtype(kx), out=arg)
         arg += point[1] * dtype(ky)
+        arg += point[2] * dtype(kz)
         arg *= inverse_split
         arg += phases[OCTAVES * WAVES + j]
         np.cos(arg, out=arg)
