@@ -921,7 +921,7 @@ def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, i
         for a in range(3)
     ]
     age = np.float32(1.0) - g.youth.take(rows)  # the glimmer's age fraction (youth is 1 − it)
-    m *= flame_detail.split(point, share, wavelength, phases, g.detail, np.float32, loose, age, g.split_directions)
+    m *= flame_detail.split(point, share, wavelength, phases, g.detail, np.float32, loose, age, g.split_directions, h)
     return m
 
 
@@ -967,10 +967,10 @@ def _detail_arguments(g: _Glimmers):
     )
 
 
-def _split_arguments(g: _Glimmers):
-    """The compiled kernel's flame_detail.split arguments: its constants (float64; the kernel rounds them to
-    float32 where ``split`` does), its waves' directions in the grid's space (SPLIT_WAVES, 3) and the glimmers'
-    octave-0 wavelengths."""
+def _split_arguments(g: _Glimmers, voxel_size: float):
+    """The compiled kernel's flame_detail.split arguments on a grid of ``voxel_size``: its constants (float64;
+    the kernel rounds them to float32 where ``split`` does), its waves' directions in the grid's space
+    (SPLIT_WAVES, 3) and the glimmers' octave-0 wavelengths."""
     f32 = np.float32
     fd = flame_detail
     constants = np.array(
@@ -984,6 +984,9 @@ def _split_arguments(g: _Glimmers):
             1.0 / (fd.SPLIT_OLD[1] - fd.SPLIT_OLD[0]),
             1.0 / fd.SPLIT_SIZE,
             fd.SPLIT_FOLLOW,
+            fd.SPLIT_RESOLVED[0],
+            1.0 / (fd.SPLIT_RESOLVED[1] - fd.SPLIT_RESOLVED[0]),
+            fd.SPLIT_SIZE / voxel_size,
         ],
         np.float64,
     )
@@ -1027,7 +1030,7 @@ def _evaluate_compiled(kernel, pairs: _Pairs, order, g: _Glimmers, grid: GridSpe
         np.float32(settings.cutoff),
         float((settings.voxel_filter * grid.voxel_size) ** 2),
         *_detail_arguments(g),
-        *_split_arguments(g),
+        *_split_arguments(g, grid.voxel_size),
         out.sums,
     )
 

@@ -135,6 +135,10 @@ def _split_python(x, y, z, start, direction, along, share, wavelength, inverse, 
     turbulent = (wavelength - np.float32(c[3])) * np.float32(c[4])
     turbulent = min(max(turbulent, _ZERO), _ONE)
     ramp = ramp * (turbulent * turbulent * (_F32(3.0) - _F32(2.0) * turbulent))
+    resolved = wavelength * np.float32(c[11])  # voxels per split wavelength
+    resolved = (resolved - np.float32(c[9])) * np.float32(c[10])
+    resolved = min(max(resolved, _ZERO), _ONE)
+    ramp = ramp * (resolved * resolved * (_F32(3.0) - _F32(2.0) * resolved))
     old = (age - np.float32(c[5])) * np.float32(c[6])
     old = min(max(old, _ZERO), _ONE)
     ramp = ramp * (_ONE - old * old * (_F32(3.0) - _F32(2.0) * old))
@@ -752,7 +756,7 @@ def _warm(compiled, planner):
         e((0, 1, 3), f32), e((0, 1, 3), f32),
         e(3, f64), 1.0, e(3, i64), f32(0), 0.0,
         False, f32(0), f32(0), f32(0), f32(0), e(0, f32), e((1, 0), f32), e((1, 0), f32), e((1, 1, 3), f32),
-        e(1, f32), f32(0), f32(0), e(9, f64), e((2, 3), f32), e(0, f32),
+        e(1, f32), f32(0), f32(0), e(12, f64), e((2, 3), f32), e(0, f32),
         e((6, 0, 512), f32),
     )  # fmt: skip
     planner(

@@ -64,6 +64,11 @@ disagreed between them, and their sum filled the gaps back in (the Campfire's to
 the hero framing, 3–4 tongues; half: 5–8, tests/blender/test_hero_look.py)."""
 SPLIT_SIZE = 0.6
 """Wavelength of the split across the flow, in octave-0 wavelengths (``detail_size`` × thickness)."""
+SPLIT_RESOLVED = (2.0, 3.0)
+"""Voxels per split wavelength over which the split fades in (a smoothstep), as the wrinkles' octaves do
+(``octave_weights``): on a grid too coarse for it, its lattice aliased into a slow beat across the voxels that
+moved with them (Quick Fire at 32, 0.96 voxels a wavelength: a turned domain held 10 % less density,
+tests/blender/test_bake.py). The Campfire at its resolution, 3.5, splits fully."""
 SPLIT_ANGLES = (math.radians(0.0), math.radians(90.0))
 """Horizontal directions of the split's waves (from the world's x axis): a square lattice of columns of gas.
 From the front or the side one of the waves stands across the view, so the gaps between columns run through
@@ -181,7 +186,16 @@ def fade_in(d, factor_values, dtype=np.float64):
 
 
 def split(
-    point, along, wavelength, phases, detail: float, dtype=np.float64, loose=None, age=None, directions=None
+    point,
+    along,
+    wavelength,
+    phases,
+    detail: float,
+    dtype=np.float64,
+    loose=None,
+    age=None,
+    directions=None,
+    voxel_size=None,
 ) -> np.ndarray:
     """The split of the tongues' upper parts into licks, Π_j (1 + g cos(k_j · (x − γ (p − b)) + ψ_j)), γ =
     SPLIT_FOLLOW, at points given as ``point`` (3, N) x − γ p (metres, x the point, p its chain's closest point,
@@ -190,9 +204,11 @@ def split(
     |k| (γ v_j · b + u_j · t) − 2π t / (SPLIT_DRIFT T) + π/2, ``glimmer_phases``), ``loose`` (N,) True where the
     glimmer is detached (a flare: split all along, not only towards its tip), ``age`` (N,) the glimmer's age
     fraction, ``directions`` (SPLIT_WAVES, 3) the waves' v_j in the grid's space (``split_frame``; None: the
-    world's, SPLIT_DIRECTIONS). k_j = |k| v_j: the waves are horizontal in the world.
+    world's, SPLIT_DIRECTIONS), ``voxel_size`` the grid's (None: no fade for resolution). k_j = |k| v_j: the
+    waves are horizontal in the world.
     |k_j| = 2π / (SPLIT_SIZE · wavelength); g = SPLIT · min(1, detail) · smoothstep(SPLIT_FROM … 1 of ``along``)
-    · smoothstep(SPLIT_LAMINAR of ``wavelength``) · (1 − smoothstep(SPLIT_OLD of ``age``)). It multiplies
+    · smoothstep(SPLIT_LAMINAR of ``wavelength``) · smoothstep(SPLIT_RESOLVED of SPLIT_SIZE · ``wavelength`` /
+    ``voxel_size``) · (1 − smoothstep(SPLIT_OLD of ``age``)). It multiplies
     ``factor`` (and fades in with it, ``fade_in``). Its mean is 1 (its two waves are perpendicular) and it is
     never below 0, so it keeps the fire's density without a clip. ``density_compiled._split_python`` is the
     same arithmetic for one voxel."""
@@ -210,6 +226,12 @@ def split(
         1.0,
     )
     ramp *= turbulent * turbulent * (dtype(3.0) - dtype(2.0) * turbulent)
+    if voxel_size is not None:
+        per = np.asarray(wavelength, dtype) * dtype(SPLIT_SIZE / voxel_size)  # voxels per split wavelength
+        resolved = np.clip(
+            (per - dtype(SPLIT_RESOLVED[0])) * dtype(1.0 / (SPLIT_RESOLVED[1] - SPLIT_RESOLVED[0])), 0.0, 1.0
+        )
+        ramp *= resolved * resolved * (dtype(3.0) - dtype(2.0) * resolved)
     if age is not None:
         old = np.clip(
             (np.asarray(age, dtype) - dtype(SPLIT_OLD[0])) * dtype(1.0 / (SPLIT_OLD[1] - SPLIT_OLD[0])), 0.0, 1.0

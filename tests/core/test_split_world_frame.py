@@ -76,3 +76,20 @@ def test_a_turned_or_moved_grid_shows_the_split_where_the_world_grid_does(frame,
     assert world.max() > 0.5 and (world > 0.01).sum() > 5000
     worst = float(np.abs(turned - world).max())
     assert worst <= BOUND, worst
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "compiled"])
+def test_a_grid_too_coarse_for_the_split_leaves_it_out(frame, kernel, monkeypatch):
+    """Below SPLIT_RESOLVED[0] voxels per split wavelength the split is off (its lattice would alias into a beat
+    across the voxels, which moved with a turned domain), above SPLIT_RESOLVED[1] fully on."""
+    if kernel == "compiled":
+        require_numba()
+    use_kernel(monkeypatch, kernel)
+    split_wavelength = flame_detail.SPLIT_SIZE * SPLIT_ON.detail_size * SPLIT_ON.thickness  # the frame's scale is 1
+    for per_wavelength, off in ((1.5, True), (4.0, False)):
+        grid = GridSpec(split_wavelength / per_wavelength, tuple(WORLD_MIN), tuple(WORLD_MAX))
+        split = voxelize(frame, grid, SPLIT_ON).to_dense("density")
+        with monkeypatch.context() as whole:
+            whole.setattr(flame_detail, "SPLIT", 0.0)
+            unsplit = voxelize(frame, grid, SPLIT_ON).to_dense("density")
+        assert np.array_equal(split, unsplit) == off

@@ -95,7 +95,14 @@ def brute_force_fields(
             loose = np.full(len(x), bool(frame.detached[gi]) and length > 1)
             point = (x - flame_detail.SPLIT_FOLLOW * best_point).T
             m *= flame_detail.split(
-                point, best_s, wavelength, phases.T, s.detail, loose=loose, age=np.full(len(x), age)
+                point,
+                best_s,
+                wavelength,
+                phases.T,
+                s.detail,
+                loose=loose,
+                age=np.full(len(x), age),
+                voxel_size=grid.voxel_size,
             )
             m = np.where(d >= flame_detail.FLOOR, flame_detail.fade_in(d, m), 1.0)
             d = np.minimum(d * m, s.max_amplitude)
