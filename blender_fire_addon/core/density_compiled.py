@@ -115,8 +115,51 @@ def _logs_python(values, bits, count):
         values[n] = exponents[n] * _LN2 + s * p
 
 
+def _split_python(x, y, z, start, direction, along, share, wavelength, inverse, phase, loose, age, c, k):
+    """``flame_detail.split`` at one voxel: its centre ``x``, ``y``, ``z`` (float64 metres), its glimmer's
+    closest point ``start`` + ``along`` · ``direction`` ((3,) float64 each), ``share`` of the chain, octave 0's
+    ``wavelength`` and 2π / it (``inverse``), the split's phases ``phase`` (SPLIT_WAVES,), ``loose`` (a flare),
+    ``age`` (float32); ``c`` its constants (float64, each rounded to float32 where numpy's ``split`` does) and
+    ``k`` (SPLIT_WAVES, 3) its waves' directions in the grid's space (float32), as ``density._split_arguments``
+    makes them. The same float32 steps as numpy's, in its order (the point in float64 first)."""
+    follow = c[8]
+    px = np.float32(x - follow * (start[0] + along * direction[0]))
+    py = np.float32(y - follow * (start[1] + along * direction[1]))
+    pz = np.float32(z - follow * (start[2] + along * direction[2]))
+    ramp = (share - np.float32(c[1])) * np.float32(c[2])
+    ramp = min(max(ramp, _ZERO), _ONE)
+    ramp = ramp * ramp * (_F32(3.0) - _F32(2.0) * ramp)
+    if loose:
+        ramp = _ONE
+    ramp = ramp * np.float32(c[0])
+    turbulent = (wavelength - np.float32(c[3])) * np.float32(c[4])
+    turbulent = min(max(turbulent, _ZERO), _ONE)
+    ramp = ramp * (turbulent * turbulent * (_F32(3.0) - _F32(2.0) * turbulent))
+    resolved = wavelength * np.float32(c[11])  # voxels per split wavelength
+    resolved = (resolved - np.float32(c[9])) * np.float32(c[10])
+    resolved = min(max(resolved, _ZERO), _ONE)
+    ramp = ramp * (resolved * resolved * (_F32(3.0) - _F32(2.0) * resolved))
+    old = (age - np.float32(c[5])) * np.float32(c[6])
+    old = min(max(old, _ZERO), _ONE)
+    ramp = ramp * (_ONE - old * old * (_F32(3.0) - _F32(2.0) * old))
+    inverse_split = inverse * np.float32(c[7])
+    total = _ONE
+    for j in range(k.shape[0]):
+        arg = px * k[j, 0]
+        arg = arg + py * k[j, 1]
+        arg = arg + pz * k[j, 2]
+        arg = arg * inverse_split
+        arg = arg + phase[j]
+        arg = np.float32(math.cos(arg))
+        arg = arg * ramp
+        arg = arg + _ONE
+        total = total * arg
+    return total
+
+
 _logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _sines = _sines_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
+_split = _split_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 
 
 def _evaluate_slab(
@@ -162,6 +205,9 @@ def _evaluate_slab(
     chain_cycles,
     tip_base,
     tip_growth,
+    split_constants,
+    split_directions,
+    wavelength,
     sums,
 ):
     """Every pair of the slab, in ``order``: the closest segment of its run to each voxel of its brick, the
@@ -291,11 +337,12 @@ def _evaluate_slab(
                 hit_along[hits] = kt - seg_f
                 hits += 1
         contributions += hits
-        if detail_on and hits:
+        if detail_on and hits:  # the split's arguments in one tuple: past 30, CPython calls by *args (not inlined)
             _detail(
                 hits, hit_voxel, hit_d, hit_seg, hit_along, best_kt, g, o0, o1, o2, dmin, h, seg_start, seg_dir,
                 segments_here, detail_strength, detail_floor, inverse_floor, max_amplitude, inverse_wavelength,
                 detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth, detail_scratch,
+                (split_constants, split_directions, wavelength, profile_offset[g] > 0, _ONE - youth[g]),
             )  # fmt: skip
         yg = youth[g]
         loss = youth_loss[g]
@@ -328,9 +375,14 @@ def _detail_python(
     hits, hit_voxel, hit_d, hit_seg, hit_along, best_kt, g, o0, o1, o2, dmin, h, seg_start, seg_dir,
     segments_here, detail_strength, detail_floor, inverse_floor, max_amplitude, inverse_wavelength,
     detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth, scratch,
+    split,
 ):  # fmt: skip
-    """flame_detail.factor and fade_in for one pair's hits (``hit_d[:hits]`` multiplied in place), where d
-    reaches the detail's floor; ``scratch`` is ``_detail_scratch``'s. The per-voxel detail factor, in one place."""
+    """flame_detail.factor times flame_detail.split, and fade_in, for one pair's hits (``hit_d[:hits]``
+    multiplied in place), where d reaches the detail's floor; ``scratch`` is ``_detail_scratch``'s; ``split``
+    the split's constants, its waves' directions and the glimmers' octave-0 wavelengths (as
+    ``density._split_arguments`` makes them), whether the glimmer is a flare and its age fraction (float32).
+    The per-voxel detail factor, in one place."""
+    split_constants, split_directions, wavelength, loose, age = split
     used_octave, detailed_hit, detail_x, detail_y, detail_z, detail_kt, detail_total, sines = scratch
     octaves = detail_weight.shape[0]
     waves = wave_vectors.shape[1]
@@ -398,6 +450,27 @@ def _detail_python(
         total = total * detail_strength
         total = total + _ONE
         total = max(total, _ZERO)
+        v = hit_voxel[n]
+        seg = hit_seg[n]
+        total = (
+            total
+            * _split(  # flame_detail.split, the tongues' upper parts into licks
+                dmin[0] + (o0 + (v >> 4) + 0.5) * h,
+                dmin[1] + (o1 + ((v >> 2) & 3) + 0.5) * h,
+                dmin[2] + (o2 + (v & 3) + 0.5) * h,
+                seg_start[g, seg],
+                seg_dir[g, seg],
+                hit_along[n],
+                chain_share,
+                wavelength[g],
+                inverse,
+                detail_phase[octaves * waves :, g],
+                loose,
+                age,
+                split_constants,
+                split_directions,
+            )
+        )
         blend = d * inverse_floor - _ONE  # flame_detail.fade_in
         blend = min(max(blend, _ZERO), _ONE)
         fade = total - _ONE
@@ -608,7 +681,7 @@ class Kernels:
 def _compile():
     import numba
 
-    global _sines, _bound, _logs, _profile_width2, _detail, _detail_scratch
+    global _sines, _bound, _logs, _profile_width2, _detail, _detail_scratch, _split
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     # One process compiles, the others then load what it cached; with the cache already there, each loads at once
@@ -618,6 +691,7 @@ def _compile():
         _sines = numba.njit(inline="always", **options)(_sines_python)
         _logs = numba.njit(inline="always", **options)(_logs_python)
         _bound = numba.njit(inline="always", **options)(_bound_python)
+        _split = numba.njit(inline="always", **options)(_split_python)
         _profile_width2 = numba.njit(inline="always", **options)(_profile_width2_python)
         _detail = numba.njit(inline="always", **options)(_detail_python)
         _detail_scratch = numba.njit(inline="always", **options)(_detail_scratch_python)
@@ -682,7 +756,7 @@ def _warm(compiled, planner):
         e((0, 1, 3), f32), e((0, 1, 3), f32),
         e(3, f64), 1.0, e(3, i64), f32(0), 0.0,
         False, f32(0), f32(0), f32(0), f32(0), e(0, f32), e((1, 0), f32), e((1, 0), f32), e((1, 1, 3), f32),
-        e(1, f32), f32(0), f32(0),
+        e(1, f32), f32(0), f32(0), e(12, f64), e((2, 3), f32), e(0, f32),
         e((6, 0, 512), f32),
     )  # fmt: skip
     planner(
