@@ -28,7 +28,8 @@ Quick Fire sphere 27–34 % of its tiles at 256 to 1024), so the fire phase is o
 estimate (``frame_bytes``) refuses a bake before it starts. Once a frame's glimmers exist, ``frame_estimate``
 counts what it really holds — the tiles its glimmers reach (the tile stage of the density's pairs), at most those
 the files' clip keeps, its largest slab's tiles and (glimmer, tile) pairs, the smoke's dense box and the tiles its
-puffs reach — at 1.08–1.42 times the measured peak for those fires at 256 to 1024, never below it
+puffs reach, and the compiled kernel's runtime — at 1.17–1.43 times the measured peak for those fires at 256 to
+1024, never below it
 (``bench/bench_memory.py``); the bake's pipeline counts its workers by it.
 
 Beside the frames, a bake holds its obstacles' distance fields (``obstacle_bytes``: a build's peak follows
@@ -65,6 +66,18 @@ FIXED_BYTES = 128 * 2**20
 """What a frame's process holds before the frame's work: Python, numpy, OpenVDB and this package, and the frame's
 glimmers, state and light table (measured: 66–71 MB resident in a worker-like process holding a Tempest
 frame's task, ``bench/bench_memory.py``; the rest is room for bigger fires' glimmers)."""
+COMPILED_KERNEL_BYTES = 112 * 2**20
+"""What a process holds beside those once the compiled density kernel is loaded (core/density_compiled.py:
+numba, llvmlite and the kernels' machine code; a bake's worker loads it as it starts). Measured: 106 MB resident
+over a process holding numpy and the core, loading the kernel from numba's cache."""
+
+
+def kernel_bytes() -> int:
+    """``COMPILED_KERNEL_BYTES`` where the compiled density kernel runs, else 0 (``density_compiled.
+    expected_kernel``: known without importing numba)."""
+    return COMPILED_KERNEL_BYTES if density_compiled.expected_kernel() == "compiled" else 0
+
+
 SMOKE_VOXELIZE_BYTES = 14
 """Peak bytes of voxelizing a frame's smoke per voxel of the smoke's grid over the whole domain: the dense sum
 (4), its copy in tile order (4), the kept tiles (at most 4) and their mask (1). Measured with
@@ -166,7 +179,7 @@ def frame_bytes(grid: GridSpec, tiles: int, grids=None, smoke_divisor: int | Non
         + slab_tiles * TILE_VOXELS * SLAB_BYTES_PER_VOXEL
         + smoke_voxels * (GRID_VALUE_BYTES["density"] + VDB_NODE_BYTES_PER_VOXEL)
     )
-    return int(max(smoke_phase, fire_phase) + FIXED_BYTES)
+    return int(max(smoke_phase, fire_phase) + FIXED_BYTES + kernel_bytes())
 
 
 PROCESS_BYTES = 80 * 2**20
@@ -240,7 +253,7 @@ def content_bytes(
         + slab_pairs * slab_pair_bytes()
         + kept * (GRID_VALUE_BYTES["density"] + GRID_NODE_BYTES)
     )
-    return int(max(smoke_phase, fire_phase) + PROCESS_BYTES + 2 * task_bytes)
+    return int(max(smoke_phase, fire_phase) + PROCESS_BYTES + kernel_bytes() + 2 * task_bytes)
 
 
 def frame_content(glimmers, grid: GridSpec, density=None, clip: float = 0.0, smoke=None, smoke_settings=None) -> dict:

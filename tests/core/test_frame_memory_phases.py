@@ -31,6 +31,7 @@ def test_the_smoke_phase_covers_voxelizing_smoke_that_fills_the_domain_without_d
     assert volume.tile_count > 0.8 * np.prod([-(-n // 8) for n in smoke_grid(grid, settings).shape])  # it fills
     # The smoke phase alone (one tile of fire: the fire phase is nothing beside it).
     estimate = memory.frame_bytes(grid, 1, ("flame",), settings.resolution_divisor) - memory.FIXED_BYTES
+    estimate -= memory.kernel_bytes()
     assert peak <= estimate <= 2 * peak
 
 
@@ -38,9 +39,10 @@ def test_a_frame_needs_the_larger_of_its_smoke_and_its_fire():
     grid = GridSpec.from_resolution((-1, -1, -1), (1, 1, 2), 384)
     smoke_voxels = int(np.prod(grid.inside_shape)) // 2**3
     small_fire = memory.frame_bytes(grid, 10, ("flame",), 2)
-    assert small_fire == memory.FIXED_BYTES + smoke_voxels * memory.SMOKE_VOXELIZE_BYTES + memory.SMOKE_READ_BYTES
+    held = memory.FIXED_BYTES + memory.kernel_bytes()
+    assert small_fire == held + smoke_voxels * memory.SMOKE_VOXELIZE_BYTES + memory.SMOKE_READ_BYTES
     tiles = 400_000
     big_fire = memory.frame_bytes(grid, tiles, ("flame",), 2)
     without_smoke = memory.frame_bytes(grid, tiles, ("flame",))
     assert big_fire - without_smoke == smoke_voxels * 6  # the fire's phase, beside the smoke's kept grid
-    assert big_fire > small_fire and without_smoke - memory.FIXED_BYTES > tiles * TILE_VOXELS * 6
+    assert big_fire > small_fire and without_smoke - held > tiles * TILE_VOXELS * 6

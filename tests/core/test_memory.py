@@ -7,7 +7,16 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from blender_fire_addon.core import FireSettings, Obstacle, ObstacleSettings, Simulation, SurfaceSource, memory, shapes
+from blender_fire_addon.core import (
+    FireSettings,
+    Obstacle,
+    ObstacleSettings,
+    Simulation,
+    SurfaceSource,
+    density_compiled,
+    memory,
+    shapes,
+)
 from blender_fire_addon.core.density import DensitySettings, voxelize
 from blender_fire_addon.core.grid import TILE, TILE_VOXELS, GridSpec
 from blender_fire_addon.core.lights import light_bounds
@@ -27,7 +36,7 @@ def test_touched_tiles_are_bounded_by_the_domain_the_fire_box_and_the_glimmer_ca
 def test_frame_bytes_follow_the_tiles_with_a_bounded_slab():
     grid = GridSpec.from_resolution((-1, -1, -1), (1, 1, 3), 1024)
     small = memory.frame_bytes(grid, 1_000)
-    assert small < memory.FIXED_BYTES + 1_000 * TILE_VOXELS * 200
+    assert small < memory.FIXED_BYTES + memory.kernel_bytes() + 1_000 * TILE_VOXELS * 200
     big, bigger = memory.frame_bytes(grid, 100_000), memory.frame_bytes(grid, 200_000)
     assert bigger - big == 100_000 * TILE_VOXELS * memory.VDB_BYTES_PER_VOXEL  # past one slab: the grids alone
 
@@ -99,3 +108,18 @@ def test_an_obstacles_estimate_covers_its_builds_peak_without_doubling_it(mesh, 
     finally:
         tracemalloc.stop()
     assert peak <= estimate <= 2.5 * peak
+
+
+def test_the_compiled_kernel_s_runtime_is_counted_where_it_runs(monkeypatch):
+    """A worker that voxelizes with the compiled kernel holds numba's runtime and the kernels' code beside
+    the frame (about 0.1 GB); one forced to numpy does not."""
+    grid = GridSpec.from_resolution((-1, -1, -1), (1, 1, 3), 256)
+    monkeypatch.setenv(density_compiled.KERNEL_VARIABLE, "numpy")
+    assert memory.kernel_bytes() == 0
+    numpy_box, numpy_frame = memory.frame_bytes(grid, 1_000), memory.content_bytes(grid, 1_000, 100)
+    monkeypatch.setenv(density_compiled.KERNEL_VARIABLE, "compiled")
+    if density_compiled.expected_kernel() != "compiled":
+        pytest.skip("numba is not installed here")
+    assert memory.kernel_bytes() == memory.COMPILED_KERNEL_BYTES > 0
+    assert memory.frame_bytes(grid, 1_000) - numpy_box == memory.COMPILED_KERNEL_BYTES
+    assert memory.content_bytes(grid, 1_000, 100) - numpy_frame == memory.COMPILED_KERNEL_BYTES  # no pairs given
