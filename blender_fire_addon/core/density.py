@@ -685,16 +685,18 @@ class _Contributions:
 
     CHANNELS = ("neg_log_density", "neg_log_flame", "weighted_youth", "vx", "vy", "vz")
 
-    def __init__(self, tile_count: int):
-        # float32 sums: a voxel gathers a handful of terms, each known to ~1e-7
-        self.sums = np.zeros((len(self.CHANNELS), tile_count, TILE_VOXELS), np.float32)
+    def __init__(self, tile_count: int, velocity: bool = True):
+        # float32 sums: a voxel gathers a handful of terms, each known to ~1e-7. Without ``velocity`` only the
+        # first three channels (a file without the velocity grid: the kernels then skip the velocity's work).
+        channels = len(self.CHANNELS) if velocity else 3
+        self.sums = np.zeros((channels, tile_count, TILE_VOXELS), np.float32)
         self.total = 0
 
     def add(self, tiles: slice, bins, weights):
         """``weights`` (channels, hits) of voxels ``bins`` (tile − tiles.start) · 512 + index in the tile, in
         the range of tiles ``tiles``."""
         self.total += bins.size
-        for c in range(len(self.CHANNELS)):  # one channel at a time, into a small, cache-resident range
+        for c in range(self.sums.shape[0]):  # one channel at a time, into a small, cache-resident range
             np.add.at(self.sums[c, tiles].reshape(-1), bins, weights[c])  # unbuffered: repeated bins add up
 
 
@@ -860,12 +862,13 @@ def _evaluate(
                 in_brick.take(near),
             )
             d[near] = np.minimum(d.take(near) * flame_detail.fade_in(d.take(near), m, f32), f32(g.max_amplitude))
-    weights = np.empty((len(_Contributions.CHANNELS), pair.size), f32)
+    channels = out.sums.shape[0]  # 3: no velocity sums (``_Contributions``)
+    weights = np.empty((channels, pair.size), f32)
     np.negative(np.log1p(-d), out=weights[0])
     d *= youth
     np.negative(np.log1p(-d), out=weights[1])
     np.multiply(weights[0], youth, out=weights[2])
-    for c in range(3):
+    for c in range(channels - 3):
         v = g.vel_start[:, :, c].reshape(-1).take(at)
         v += along * g.vel_delta[:, :, c].reshape(-1).take(at)
         np.multiply(weights[0], v, out=weights[3 + c])
@@ -1043,9 +1046,10 @@ def _finish(grid, coords, sums, s: DensitySettings, stats, velocity: bool = True
     per_tile = sums
     keep = np.flatnonzero(per_tile[0].any(axis=1))
     shape = (keep.size, TILE, TILE, TILE)
+    every = keep.size == per_tile.shape[1]
 
     def kept(channel):  # the kept tiles of one channel (copied one channel at a time, to keep the peak low)
-        return per_tile[channel, keep].reshape(shape)
+        return per_tile[channel].reshape(shape) if every else per_tile[channel, keep].reshape(shape)
 
     weight, neg_log_flame, weighted_youth = kept(0), kept(1), kept(2)
     reached = weight > 0
@@ -1059,8 +1063,12 @@ def _finish(grid, coords, sums, s: DensitySettings, stats, velocity: bool = True
         velocities = np.empty((*shape, 3), np.float32)
         for c in range(3):
             np.multiply(kept(3 + c), inverse, out=velocities[..., c])
-    density = -np.expm1(-weight)
-    flame = -np.expm1(-neg_log_flame)
+    density = np.negative(weight)  # 1 − exp(−Σ), in place
+    np.expm1(density, out=density)
+    np.negative(density, out=density)
+    flame = np.negative(neg_log_flame)
+    np.expm1(flame, out=flame)
+    np.negative(flame, out=flame)
     return SparseVolume(
         grid=grid,
         tile_coords=coords[keep],
@@ -1092,7 +1100,7 @@ def _voxelize_slab(
     if obstacles:
         shadow = ObstacleShadow(obstacles, grid, pairs.coords, TILE, reach)
         shadow.use_segments(g.seg_mid, g.seg_dir)
-    acc = _Contributions(len(pairs.coords))
+    acc = _Contributions(len(pairs.coords), velocity)
     filter2 = (settings.voxel_filter * grid.voxel_size) ** 2
     per_chunk = max(1, chunk_voxels // BRICK_VOXELS)
     order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles

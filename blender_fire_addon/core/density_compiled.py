@@ -58,13 +58,13 @@ _SINE_TERMS = tuple((-1.0) ** n / math.factorial(2 * n + 1) for n in range(1, 10
 float64; the result is rounded to float32, whose spacing near 1 is 6·10⁻⁸)."""
 
 
-def _sines_python(values, count):
-    """sin of ``values[:count]`` in place (float32 in and out, float64 inside): reduced to [−π, π] by whole
-    turns, then the polynomial; straight-line arithmetic, so LLVM vectorises the loop (libm's sinf is a call
-    per value, four times slower here)."""
+def _sines_python(values, count, shift=0.0):
+    """sin of ``values[:count]`` + ``shift`` in place (float32 in and out, float64 inside, the shift added in
+    float64: π/2 makes them cosines): reduced to [−π, π] by whole turns, then the polynomial; straight-line
+    arithmetic, so LLVM vectorises the loop (libm's sinf is a call per value, four times slower here)."""
     c1, c2, c3, c4, c5, c6, c7, c8, c9 = _SINE_TERMS
     for n in range(count):
-        x = np.float64(values[n])
+        x = np.float64(values[n]) + shift
         r = x - np.floor(x * (1.0 / _TWO_PI) + 0.5) * _TWO_PI
         r2 = r * r
         p = c9
@@ -115,51 +115,84 @@ def _logs_python(values, bits, count):
         values[n] = exponents[n] * _LN2 + s * p
 
 
-def _split_python(x, y, z, start, direction, along, share, wavelength, inverse, phase, loose, age, c, k):
-    """``flame_detail.split`` at one voxel: its centre ``x``, ``y``, ``z`` (float64 metres), its glimmer's
-    closest point ``start`` + ``along`` · ``direction`` ((3,) float64 each), ``share`` of the chain, octave 0's
-    ``wavelength`` and 2π / it (``inverse``), the split's phases ``phase`` (SPLIT_WAVES,), ``loose`` (a flare),
-    ``age`` (float32); ``c`` its constants (float64, each rounded to float32 where numpy's ``split`` does) and
-    ``k`` (SPLIT_WAVES, 3) its waves' directions in the grid's space (float32), as ``density._split_arguments``
-    makes them. The same float32 steps as numpy's, in its order (the point in float64 first)."""
-    follow = c[8]
-    px = np.float32(x - follow * (start[0] + along * direction[0]))
-    py = np.float32(y - follow * (start[1] + along * direction[1]))
-    pz = np.float32(z - follow * (start[2] + along * direction[2]))
-    ramp = (share - np.float32(c[1])) * np.float32(c[2])
-    ramp = min(max(ramp, _ZERO), _ONE)
-    ramp = ramp * ramp * (_F32(3.0) - _F32(2.0) * ramp)
-    if loose:
-        ramp = _ONE
-    ramp = ramp * np.float32(c[0])
+_HALF_PI = 0.5 * math.pi
+
+
+def _split_strength_python(c, wavelength, age):
+    """The glimmer's own factors of ``flame_detail.split``'s ramp g, float32, in numpy's steps: (strength,
+    turbulent, resolved, kept) for its octave-0 ``wavelength`` and ``age`` fraction; ``c`` the split's constants
+    (float64, as ``density._split_arguments`` makes them). Where one is 0 every 1 + g cos of the glimmer is 1."""
     turbulent = (wavelength - np.float32(c[3])) * np.float32(c[4])
     turbulent = min(max(turbulent, _ZERO), _ONE)
-    ramp = ramp * (turbulent * turbulent * (_F32(3.0) - _F32(2.0) * turbulent))
+    turbulent = turbulent * turbulent * (_F32(3.0) - _F32(2.0) * turbulent)
     resolved = wavelength * np.float32(c[11])  # voxels per split wavelength
     resolved = (resolved - np.float32(c[9])) * np.float32(c[10])
     resolved = min(max(resolved, _ZERO), _ONE)
-    ramp = ramp * (resolved * resolved * (_F32(3.0) - _F32(2.0) * resolved))
+    resolved = resolved * resolved * (_F32(3.0) - _F32(2.0) * resolved)
     old = (age - np.float32(c[5])) * np.float32(c[6])
     old = min(max(old, _ZERO), _ONE)
-    ramp = ramp * (_ONE - old * old * (_F32(3.0) - _F32(2.0) * old))
+    kept = _ONE - old * old * (_F32(3.0) - _F32(2.0) * old)
+    return np.float32(c[0]), turbulent, resolved, kept
+
+
+def _split_python(
+    detailed, detail_kt, chain_length, split_x, split_y, split_z, loose, strength, inverse, phase, g, c, k, ramps,
+    arguments, factors,
+):  # fmt: skip
+    """``flame_detail.split``, Π_j (1 + g cos(k_j · p + ψ_j)), at a pair's ``detailed`` hits into
+    ``factors[:detailed]`` (float32): their points p = x − γ (closest point) in ``split_x``, ``split_y``,
+    ``split_z`` (float32, formed in float64 as numpy's), ``detail_kt`` along the chain of ``chain_length``
+    segments, ``loose`` (a flare), ``strength`` the glimmer's factors of g (``_split_strength``), ``inverse`` 2π /
+    octave 0's wavelength, ``phase`` the glimmers' phases (the split's rows are the last SPLIT_WAVES, column
+    ``g``), ``c`` the split's constants and ``k`` its waves' directions in the grid's space (float32, as
+    ``density._split_arguments`` makes them). The same float32 steps as numpy's, in its order, but for the
+    cosines: all the pair's at once (``_sines`` shifted by π/2), in loops over the hits that LLVM vectorises;
+    numpy's float32 cos rounds within an ulp of them."""
+    share_from = np.float32(c[1])
+    share_scale = np.float32(c[2])
+    power, turbulent, resolved, kept = strength
+    for m in range(detailed):
+        share = detail_kt[m] / chain_length
+        ramp = (share - share_from) * share_scale
+        ramp = min(max(ramp, _ZERO), _ONE)
+        ramp = ramp * ramp * (_F32(3.0) - _F32(2.0) * ramp)
+        ramp = _ONE if loose else ramp
+        ramp = ramp * power
+        ramp = ramp * turbulent
+        ramp = ramp * resolved
+        ramp = ramp * kept
+        ramps[m] = ramp
     inverse_split = inverse * np.float32(c[7])
-    total = _ONE
-    for j in range(k.shape[0]):
-        arg = px * k[j, 0]
-        arg = arg + py * k[j, 1]
-        arg = arg + pz * k[j, 2]
-        arg = arg * inverse_split
-        arg = arg + phase[j]
-        arg = np.float32(math.cos(arg))
-        arg = arg * ramp
-        arg = arg + _ONE
-        total = total * arg
-    return total
+    waves = k.shape[0]
+    first = phase.shape[0] - waves
+    for j in range(waves):
+        kx = k[j, 0]
+        ky = k[j, 1]
+        kz = k[j, 2]
+        shift = phase[first + j, g]
+        base = j * detailed
+        for m in range(detailed):
+            arg = split_x[m] * kx
+            arg = arg + split_y[m] * ky
+            arg = arg + split_z[m] * kz
+            arg = arg * inverse_split
+            arg = arg + shift
+            arguments[base + m] = arg
+    _sines(arguments, detailed * waves, _HALF_PI)  # cos
+    for m in range(detailed):
+        ramp = ramps[m]
+        total = _ONE
+        for j in range(waves):
+            arg = arguments[j * detailed + m] * ramp
+            arg = arg + _ONE
+            total = total * arg
+        factors[m] = total
 
 
 _logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _sines = _sines_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _split = _split_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
+_split_strength = _split_strength_python  # replaced by its compiled version before _evaluate_slab is compiled
 
 
 def _evaluate_slab(
@@ -212,8 +245,9 @@ def _evaluate_slab(
 ):
     """Every pair of the slab, in ``order``: the closest segment of its run to each voxel of its brick, the
     glimmer's d there (width profile, prefilter, cutoff, detail), its six weights added into ``sums`` (6, T,
-    512). Returns the contributions (voxels a glimmer reached). The arithmetic mirrors ``density._evaluate``
-    and ``flame_detail.factor``/``fade_in`` step by step; the comments name the numpy lines they stand for."""
+    512; or its first three into (3, T, 512), for a frame without velocity). Returns the contributions (voxels a
+    glimmer reached). The arithmetic mirrors ``density._evaluate`` and ``flame_detail.factor``/``fade_in`` step
+    by step; the comments name the numpy lines they stand for."""
     contributions = 0
     best = np.empty(64, np.float32)
     best_kt = np.empty(64, np.float32)
@@ -230,8 +264,9 @@ def _evaluate_slab(
     hit_young = np.empty(64, np.float32)
     logs = np.empty(128, np.float64)
     log_bits = logs.view(np.int64)
-    detail_scratch = _detail_scratch(detail_weight.shape[0], wave_vectors.shape[1])
+    detail_scratch = _detail_scratch(detail_weight.shape[0], wave_vectors.shape[1], split_directions.shape[0])
     filtered = filter2 > 0.0
+    velocity_sums = sums.shape[0] > 3  # three channels only: a frame whose file has no velocity grid
     filter2_32 = np.float32(filter2)
     filter4_32 = np.float32(filter2 * filter2)
     q = -narrowing
@@ -365,9 +400,10 @@ def _evaluate_slab(
             sums[0, t_index, at] += w0
             sums[1, t_index, at] += w1
             sums[2, t_index, at] += w0 * young
-            for c in range(3):
-                velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
-                sums[3 + c, t_index, at] += w0 * velocity
+            if velocity_sums:
+                for c in range(3):
+                    velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
+                    sums[3 + c, t_index, at] += w0 * velocity
     return contributions
 
 
@@ -382,13 +418,18 @@ def _detail_python(
     the split's constants, its waves' directions and the glimmers' octave-0 wavelengths (as
     ``density._split_arguments`` makes them), whether the glimmer is a flare and its age fraction (float32).
     The per-voxel detail factor, in one place."""
+    used_octave, detailed_hit, detail_x, detail_y, detail_z, detail_kt, detail_total, sines = scratch[0]
+    split_x, split_y, split_z, detail_d, ramps, arguments, split_factor = scratch[1]
     split_constants, split_directions, wavelength, loose, age = split
-    used_octave, detailed_hit, detail_x, detail_y, detail_z, detail_kt, detail_total, sines = scratch
     octaves = detail_weight.shape[0]
     waves = wave_vectors.shape[1]
-    # Each hit's offset from the chain first; then per wave (its constants read once per pair) the arguments
-    # of all those hits (float32, as numpy), their sines (``_sines``) and the sums, in loops over the hits that
-    # LLVM vectorises; then the fade.
+    strength = _split_strength(split_constants, wavelength[g], age)
+    # The glimmer's split is off (each of its 1 + g cos is 1) where one of its ramp's own factors is 0.
+    splitting = strength[0] != _ZERO and strength[1] != _ZERO and strength[2] != _ZERO and strength[3] != _ZERO
+    follow = split_constants[8]
+    # Each hit's offset from the chain first (and the split's point); then per wave (its constants read once per
+    # pair) the arguments of all those hits (float32, as numpy), their sines (``_sines``) and the sums, in loops
+    # over the hits that LLVM vectorises; then the split (``_split``), the fade, and the hits' d.
     used = 0
     for o in range(octaves):
         if detail_weight[o, g] != 0:  # octaves this glimmer's grid does not resolve add nothing
@@ -403,14 +444,24 @@ def _detail_python(
         v = hit_voxel[n]
         seg = hit_seg[n]
         along = hit_along[n]
-        vj = (v >> 2) & 3
-        ox = np.float32(dmin[0] + (o0 + (v >> 4) + 0.5) * h - seg_start[g, seg, 0] - along * seg_dir[g, seg, 0])
-        oy = np.float32(dmin[1] + (o1 + vj + 0.5) * h - seg_start[g, seg, 1] - along * seg_dir[g, seg, 1])
-        oz = np.float32(dmin[2] + (o2 + (v & 3) + 0.5) * h - seg_start[g, seg, 2] - along * seg_dir[g, seg, 2])
-        detail_x[detailed] = ox
-        detail_y[detailed] = oy
-        detail_z[detailed] = oz
+        x = dmin[0] + (o0 + (v >> 4) + 0.5) * h  # the voxel's centre
+        y = dmin[1] + (o1 + ((v >> 2) & 3) + 0.5) * h
+        z = dmin[2] + (o2 + (v & 3) + 0.5) * h
+        sx = seg_start[g, seg, 0]
+        sy = seg_start[g, seg, 1]
+        sz = seg_start[g, seg, 2]
+        ux = seg_dir[g, seg, 0]
+        uy = seg_dir[g, seg, 1]
+        uz = seg_dir[g, seg, 2]
+        detail_x[detailed] = np.float32(x - sx - along * ux)
+        detail_y[detailed] = np.float32(y - sy - along * uy)
+        detail_z[detailed] = np.float32(z - sz - along * uz)
+        if splitting:  # x − γ p, the split's point (flame_detail.split)
+            split_x[detailed] = np.float32(x - follow * (sx + along * ux))
+            split_y[detailed] = np.float32(y - follow * (sy + along * uy))
+            split_z[detailed] = np.float32(z - follow * (sz + along * uz))
         detail_kt[detailed] = best_kt[v]
+        detail_d[detailed] = hit_d[n]
         detailed_hit[detailed] = n
         detailed += 1
     for u in range(used):
@@ -430,7 +481,7 @@ def _detail_python(
                 arg = arg + cycles * detail_kt[m]
                 arg = arg + phase
                 sines[base + m] = arg
-    _sines(sines, detailed * per_voxel)
+    _sines(sines, detailed * per_voxel, 0.0)
     chain_length = np.float32(segments_here)
     for m in range(detailed):
         detail_total[m] = _ZERO
@@ -441,47 +492,36 @@ def _detail_python(
             for wave in range(waves):
                 octave = octave + sines[(u * waves + wave) * detailed + m]
             detail_total[m] = detail_total[m] + octave * weight
+    if splitting:  # flame_detail.split, the tongues' upper parts into licks
+        _split(
+            detailed, detail_kt, chain_length, split_x, split_y, split_z, loose, strength, inverse, detail_phase, g,
+            split_constants, split_directions, ramps, arguments, split_factor,
+        )  # fmt: skip
+    else:
+        for m in range(detailed):
+            split_factor[m] = _ONE
     for m in range(detailed):
-        n = detailed_hit[m]
-        d = hit_d[n]
+        d = detail_d[m]
         total = detail_total[m]
         chain_share = detail_kt[m] / chain_length
         total = total * (tip_base + tip_growth * chain_share)
         total = total * detail_strength
         total = total + _ONE
         total = max(total, _ZERO)
-        v = hit_voxel[n]
-        seg = hit_seg[n]
-        total = (
-            total
-            * _split(  # flame_detail.split, the tongues' upper parts into licks
-                dmin[0] + (o0 + (v >> 4) + 0.5) * h,
-                dmin[1] + (o1 + ((v >> 2) & 3) + 0.5) * h,
-                dmin[2] + (o2 + (v & 3) + 0.5) * h,
-                seg_start[g, seg],
-                seg_dir[g, seg],
-                hit_along[n],
-                chain_share,
-                wavelength[g],
-                inverse,
-                detail_phase[octaves * waves :, g],
-                loose,
-                age,
-                split_constants,
-                split_directions,
-            )
-        )
+        total = total * split_factor[m]
         blend = d * inverse_floor - _ONE  # flame_detail.fade_in
         blend = min(max(blend, _ZERO), _ONE)
         fade = total - _ONE
         fade = fade * blend
         fade = fade + _ONE
-        hit_d[n] = min(d * fade, max_amplitude)
+        detail_total[m] = min(d * fade, max_amplitude)
+    for m in range(detailed):
+        hit_d[detailed_hit[m]] = detail_total[m]
 
 
-def _detail_scratch_python(octaves, waves):
-    """The arrays ``_detail`` works in, made once per slab."""
-    return (
+def _detail_scratch_python(octaves, waves, split_waves):
+    """The arrays ``_detail`` works in, made once per slab: the wrinkles' and the split's (``_split``'s)."""
+    wrinkles = (
         np.empty(octaves, np.int64),
         np.empty(64, np.int64),
         np.empty(64, np.float32),
@@ -491,6 +531,17 @@ def _detail_scratch_python(octaves, waves):
         np.empty(64, np.float32),
         np.empty(64 * octaves * waves, np.float32),
     )
+    f32 = np.float32
+    split = (
+        np.empty(64, f32),
+        np.empty(64, f32),
+        np.empty(64, f32),
+        np.empty(64, f32),
+        np.empty(64, f32),
+        np.empty(64 * split_waves, f32),
+        np.empty(64, f32),
+    )
+    return wrinkles, split
 
 
 def _profile_width2_python(kt, scale, offset, q, sigma2):
@@ -681,7 +732,7 @@ class Kernels:
 def _compile():
     import numba
 
-    global _sines, _bound, _logs, _profile_width2, _detail, _detail_scratch, _split
+    global _sines, _bound, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     # One process compiles, the others then load what it cached; with the cache already there, each loads at once
@@ -692,6 +743,7 @@ def _compile():
         _logs = numba.njit(inline="always", **options)(_logs_python)
         _bound = numba.njit(inline="always", **options)(_bound_python)
         _split = numba.njit(inline="always", **options)(_split_python)
+        _split_strength = numba.njit(inline="always", **options)(_split_strength_python)
         _profile_width2 = numba.njit(inline="always", **options)(_profile_width2_python)
         _detail = numba.njit(inline="always", **options)(_detail_python)
         _detail_scratch = numba.njit(inline="always", **options)(_detail_scratch_python)
