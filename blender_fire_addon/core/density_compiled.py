@@ -386,16 +386,15 @@ def _evaluate_slab(
             young = yg * (_ONE - loss * best_kt[hit_voxel[n]])
             hit_young[n] = young
             logs[n] = 1.0 - np.float64(d)
-            logs[64 + n] = 1.0 - np.float64(d * young)
-        _logs(logs[:hits], log_bits[:hits], hits)
-        _logs(logs[64 : 64 + hits], log_bits[64 : 64 + hits], hits)
+            logs[hits + n] = 1.0 - np.float64(d * young)
+        _logs(logs, log_bits, 2 * hits)  # both logs of every hit in one vectorised pass
         for n in range(hits):
             v = hit_voxel[n]
             seg = hit_seg[n]
             along = hit_along[n]
             young = hit_young[n]
             w0 = np.float32(-logs[n])
-            w1 = np.float32(-logs[64 + n])
+            w1 = np.float32(-logs[hits + n])
             at = voxel_in_tile[v, b]
             sums[0, t_index, at] += w0
             sums[1, t_index, at] += w1
@@ -553,8 +552,9 @@ def _profile_width2_python(kt, scale, offset, q, sigma2):
     return x * sigma2
 
 
-def _bound_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2, half):
-    """density._bounds for one point and one segment: (near, far), in its float64 steps."""
+def _offset_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2):
+    """density._bounds' first steps for one point and one segment: (square, l1) of the offset v from the
+    segment's closest point, |v|² and |v|₁, in its float64 steps."""
     ox = px - sx
     oy = py - sy
     oz = pz - sz
@@ -572,6 +572,11 @@ def _bound_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2, half):
     square = ox * ox
     square = square + oy * oy
     square = square + oz * oz
+    return square, l1
+
+
+def _near_far_python(square, l1, half):
+    """density._bounds' (near, far) from ``_offset``'s (square, l1), in its float64 steps."""
     far = math.sqrt(square + (2.0 * half) * l1 + 3.0 * half * half)
     distance = math.sqrt(square)
     slope = l1 / distance
@@ -580,11 +585,21 @@ def _bound_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2, half):
     return distance - half * slope, far
 
 
+def _beyond_python(square, reach, half):
+    """True when the cube of half side ``half`` around a point whose squared distance to a segment is
+    ``square`` is surely beyond ``reach`` of it: its near bound D − half·min(|v|₁/D, √3) ≥ D − half·√3 is then
+    above ``reach`` (a margin of 10⁻⁹ over float rounding), so the exact bound (two square roots) need not be
+    taken to know. False for an infinite or NaN reach (the exact test decides)."""
+    return square > ((reach + half * _SQRT3) * (1.0 + 1e-9)) ** 2
+
+
 _SQRT3 = math.sqrt(3.0)
 _detail_scratch = _detail_scratch_python  # replaced by its compiled version before _evaluate_slab is compiled
 _detail = _detail_python  # replaced by its compiled version before _evaluate_slab is compiled
 _profile_width2 = _profile_width2_python  # replaced by its compiled version before _evaluate_slab is compiled
-_bound = _bound_python  # replaced by its compiled version before _plan_slab is compiled
+_offset = _offset_python  # replaced by its compiled version before _plan_slab is compiled
+_near_far = _near_far_python  # replaced by its compiled version before _plan_slab is compiled
+_beyond = _beyond_python  # replaced by its compiled version before _plan_slab is compiled
 
 
 def _plan_slab(
@@ -618,6 +633,8 @@ def _plan_slab(
     far = np.empty(segments, np.float64)
     brick_near = np.empty(segments, np.float64)
     brick_far = np.empty(segments, np.float64)
+    squares = np.empty(segments, np.float64)
+    l1s = np.empty(segments, np.float64)
     made = 0
     capacity = out_rows.shape[0]
     for n in range(glimmers.shape[0]):
@@ -635,13 +652,22 @@ def _plan_slab(
                     c0 = dmin[0] + (t0 * 8 + 4.0) * h
                     c1 = dmin[1] + (t1 * 8 + 4.0) * h
                     c2 = dmin[2] + (t2 * 8 + 4.0) * h
+                    close = False  # some segment may reach the tile (else it is not kept: no square root)
+                    for k in range(count):
+                        square, l1 = _offset(
+                            c0, c1, c2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
+                            seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k],
+                        )  # fmt: skip
+                        squares[k] = square
+                        l1s[k] = l1
+                        if not _beyond(square, reach[g, k], tile_half):
+                            close = True
+                    if not close:
+                        continue
                     kept = False
                     far_min = math.inf
                     for k in range(count):
-                        a, b = _bound(
-                            c0, c1, c2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
-                            seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k], tile_half,
-                        )  # fmt: skip
+                        a, b = _near_far(squares[k], l1s[k], tile_half)
                         if math.isinf(reach[g, k]):
                             a = math.inf
                             b = math.inf
@@ -668,13 +694,21 @@ def _plan_slab(
                         b0 = corner0 + (brick_origin[brick, 0] + 2.0) * h
                         b1 = corner1 + (brick_origin[brick, 1] + 2.0) * h
                         b2 = corner2 + (brick_origin[brick, 2] + 2.0) * h
-                        brick_far_min = math.inf
+                        close = False  # some segment of the tile's run may reach the brick
                         for k in range(first, last + 1):
-                            a, b = _bound(
+                            square, l1 = _offset(
                                 b0, b1, b2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
                                 seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k],
-                                brick_half,
                             )  # fmt: skip
+                            squares[k] = square
+                            l1s[k] = l1
+                            if not _beyond(square, reach[g, k], brick_half):
+                                close = True
+                        if not close:  # no segment of its run reaches it (the run is within first … last)
+                            continue
+                        brick_far_min = math.inf
+                        for k in range(first, last + 1):
+                            a, b = _near_far(squares[k], l1s[k], brick_half)
                             brick_near[k] = a
                             brick_far[k] = b
                             brick_far_min = min(brick_far_min, b)
@@ -732,7 +766,8 @@ class Kernels:
 def _compile():
     import numba
 
-    global _sines, _bound, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength
+    global _sines, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength  # the kernel's
+    global _offset, _near_far, _beyond  # the planner's
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     # One process compiles, the others then load what it cached; with the cache already there, each loads at once
@@ -741,7 +776,9 @@ def _compile():
         options = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
         _sines = numba.njit(inline="always", **options)(_sines_python)
         _logs = numba.njit(inline="always", **options)(_logs_python)
-        _bound = numba.njit(inline="always", **options)(_bound_python)
+        _offset = numba.njit(inline="always", **options)(_offset_python)
+        _near_far = numba.njit(inline="always", **options)(_near_far_python)
+        _beyond = numba.njit(inline="always", **options)(_beyond_python)
         _split = numba.njit(inline="always", **options)(_split_python)
         _split_strength = numba.njit(inline="always", **options)(_split_strength_python)
         _profile_width2 = numba.njit(inline="always", **options)(_profile_width2_python)
