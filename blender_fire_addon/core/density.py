@@ -1046,10 +1046,9 @@ def _finish(grid, coords, sums, s: DensitySettings, stats, velocity: bool = True
     per_tile = sums
     keep = np.flatnonzero(per_tile[0].any(axis=1))
     shape = (keep.size, TILE, TILE, TILE)
-    every = keep.size == per_tile.shape[1]
 
     def kept(channel):  # the kept tiles of one channel (copied one channel at a time, to keep the peak low)
-        return per_tile[channel].reshape(shape) if every else per_tile[channel, keep].reshape(shape)
+        return per_tile[channel, keep].reshape(shape)
 
     weight, neg_log_flame, weighted_youth = kept(0), kept(1), kept(2)
     reached = weight > 0
@@ -1063,12 +1062,8 @@ def _finish(grid, coords, sums, s: DensitySettings, stats, velocity: bool = True
         velocities = np.empty((*shape, 3), np.float32)
         for c in range(3):
             np.multiply(kept(3 + c), inverse, out=velocities[..., c])
-    density = np.negative(weight)  # 1 − exp(−Σ), in place
-    np.expm1(density, out=density)
-    np.negative(density, out=density)
-    flame = np.negative(neg_log_flame)
-    np.expm1(flame, out=flame)
-    np.negative(flame, out=flame)
+    density = -np.expm1(-weight)
+    flame = -np.expm1(-neg_log_flame)
     return SparseVolume(
         grid=grid,
         tile_coords=coords[keep],
