@@ -6,8 +6,9 @@ voxelized (``slab_kernel``), never when the engine is imported, so Blender's sta
 alone never load it. The loops are the numpy kernel's arithmetic, operation for operation in the same float32
 and float64 steps (no fastmath: LLVM neither reorders nor fuses them), and each slab's pairs are evaluated in
 the order the numpy kernel adds them (``density._compiled_order``), so the sums are added in the same order:
-the grids differ from numpy's only where exp, log1p and sin round differently (libm's exp and this module's
-float64 series for log and sin, ``_logs`` and ``_sines``, against numpy's float32 functions: an ulp or two),
+the grids differ from numpy's only where exp, log1p, sin and cos round differently (libm's exp and this module's
+float64 series for log and sin, ``_logs`` and ``_sines``, the split's cosines as sines shifted by π/2, against
+numpy's float32 functions: an ulp or two),
 and are the same bit for bit whatever the threads or the worker processes, as numpy's are.
 
 Which kernel: ``GLIMMER_FIRE_KERNEL`` = ``compiled`` or ``numpy`` forces one; unset, the compiled one when
