@@ -87,6 +87,56 @@ worker, which costs about a second to start, saves less than that, so it is writ
 Fire at 128 over 24 frames is 25 000, at 256 over 10 frames 65 000; the Tempest at 192 over 24 frames 185 000)."""
 
 
+WRITER_THREADS = 2
+"""Threads that write a small bake's frames in the bake's own process (``writer_threads``), at most one per core."""
+
+
+def _requested(requested: int | None) -> int | None:
+    """``requested``, else $GLIMMER_FIRE_WORKERS as a number, else None; checked (at least 1)."""
+    if requested is None:
+        text = os.environ.get(WORKERS_VARIABLE, "").strip()
+        if text:
+            try:
+                requested = int(text)
+            except ValueError:
+                raise ValueError(f"{WORKERS_VARIABLE} must be a whole number of workers >= 1, got {text!r}") from None
+    if requested is not None and requested < 1:
+        raise ValueError(f"workers must be >= 1, got {requested}")
+    return requested
+
+
+def _small(tiles: int | None, frames: int | None) -> bool:
+    """A fire that can touch fewer than SMALL_FRAME_TILES tiles, or a bake whose tiles × frames is under
+    SMALL_BAKE_TILE_FRAMES: its frames are written in the bake's process."""
+    if tiles is None:
+        return False
+    return tiles < SMALL_FRAME_TILES or (frames is not None and tiles * frames < SMALL_BAKE_TILE_FRAMES)
+
+
+def writer_threads(
+    requested: int | None = None,
+    frame_bytes: int | None = None,
+    available: int | None = None,
+    tiles: int | None = None,
+    frames: int | None = None,
+) -> int:
+    """Threads of the bake's own process that write a small bake's frames (``worker_count`` is 1 for it), side
+    by side and beside the simulation: WRITER_THREADS, at most one per core and as many frames as fit in
+    ``available`` bytes; 0 (each frame written in the caller's thread, as it ends) when the workers are asked for
+    (``requested``, $GLIMMER_FIRE_WORKERS: 1 means one core), on one core, or for a bake that is not small.
+
+    Threads, not processes, for these: a worker process costs about a second of a core to start, more than a
+    small bake's frames take. The density kernel releases the GIL (``core.density_compiled``: nogil) and
+    takes most of a small frame's time, so two frames are voxelized at once while the bake's thread simulates
+    the next; the rest of a frame (numpy's small calls, OpenVDB's) takes turns under the GIL."""
+    if _requested(requested) is not None or not _small(tiles, frames):
+        return 0
+    count = min(WRITER_THREADS, cpu_count())
+    if frame_bytes and available:
+        count = min(count, int(available // frame_bytes))
+    return count if count > 1 else 0
+
+
 def worker_count(
     requested: int | None = None,
     frame_bytes: int | None = None,
@@ -98,18 +148,9 @@ def worker_count(
     can touch fewer than SMALL_FRAME_TILES ``tiles``, or a bake of ``frames`` whose tiles × frames is under
     SMALL_BAKE_TILE_FRAMES); at most as many as frames of ``frame_bytes`` fit in ``available`` bytes (the memory
     left besides this process)."""
-    if requested is None:
-        text = os.environ.get(WORKERS_VARIABLE, "").strip()
-        if text:
-            try:
-                requested = int(text)
-            except ValueError:
-                raise ValueError(f"{WORKERS_VARIABLE} must be a whole number of workers >= 1, got {text!r}") from None
-    if requested is not None and requested < 1:
-        raise ValueError(f"workers must be >= 1, got {requested}")
-    if requested is None and tiles is not None:
-        if tiles < SMALL_FRAME_TILES or (frames is not None and tiles * frames < SMALL_BAKE_TILE_FRAMES):
-            requested = 1
+    requested = _requested(requested)
+    if requested is None and _small(tiles, frames):
+        requested = 1
     count = requested if requested is not None else cpu_count()
     if frame_bytes and available:
         count = min(count, max(1, int(available // frame_bytes)))
@@ -317,11 +358,60 @@ class _Worker:
         self.process.stdout.close()
 
 
+class _ThreadWriter:
+    """A frame writer in the bake's own process (``writer_threads``): a thread that makes each frame it is sent
+    with ``write`` and answers as a worker process does (``_Worker``)."""
+
+    def __init__(self, write, on_answer):
+        self.write = write
+        self.frame = None  # the frame being made, or None when idle
+        self.need = 0
+        self.ready = True
+        self.on_answer = on_answer
+        self._inbox: deque = deque()
+        self._wake = threading.Condition()
+        self.thread = threading.Thread(target=self._run, name="glimmer-fire-writer", daemon=True)
+        self.thread.start()
+
+    def send(self, frame: int, task):
+        self.frame = frame
+        with self._wake:
+            self._inbox.append(task)
+            self._wake.notify()
+
+    def _run(self):
+        import traceback
+
+        while True:
+            with self._wake:
+                self._wake.wait_for(lambda: self._inbox)
+                task = self._inbox.popleft()
+            if task is None:
+                return
+            started = time.perf_counter()
+            try:
+                answer = ("ok", self.write(task), time.perf_counter() - started)
+            except BaseException as exc:  # noqa: BLE001 - every failure goes back to the bake, which reports it
+                answer = ("error", exc, traceback.format_exc())
+            del task  # the frame's glimmers and state go now, not when the next frame comes
+            self.on_answer(self, answer)
+
+    def stop(self, wait=True):
+        """End the thread once the frame it is making is made (a thread cannot be killed: after an abort the
+        pipeline drops that frame's answer); ``wait``: until then."""
+        with self._wake:
+            self._inbox.append(None)
+            self._wake.notify()
+        if wait and self.thread is not threading.current_thread():
+            self.thread.join()
+
+
 class FramePipeline:
-    """Makes a bake's frames with ``write(task) -> output`` (``job.write_frame_files``): in the caller's
-    thread with one worker, else in ``workers`` processes. ``on_written(output, seconds)`` is called for each
-    frame, in the order submitted (from a reader thread with processes); ``on_failed(error)`` once, for the
-    first frame that failed — no frame after it is reported."""
+    """Makes a bake's frames with ``write(task) -> output`` (``job.write_frame_files``): in ``workers``
+    processes, or with one worker in ``threads`` writer threads of this process (a small bake,
+    ``writer_threads``), or in the caller's thread when there are none. ``on_written(output, seconds)`` is
+    called for each frame, in the order submitted (from a reader or writer thread); ``on_failed(error)`` once,
+    for the first frame that failed — no frame after it is reported."""
 
     def __init__(
         self,
@@ -351,6 +441,8 @@ class FramePipeline:
             uncapped = worker_count(workers, None, None, tiles, frames)
             if uncapped > self.workers:
                 self.workers, self._estimate = uncapped, estimate
+        # A small bake, one worker: its frames written by threads of this process, or in the caller's thread.
+        self.threads = writer_threads(workers, frame_bytes, available, tiles, frames) if self.workers == 1 else 0
         self.estimates: dict = {}  # frame → the estimate it was handed out with (frames estimated only)
         self.on_written = on_written
         self.on_failed = on_failed
@@ -376,6 +468,9 @@ class FramePipeline:
         if self._started:
             return
         self._started = True
+        if self.threads:
+            self._workers = [_ThreadWriter(self.write, self._answer) for _ in range(self.threads)]
+            return
         python = python_executable()
         kept = _take_kept(_pool_key(python, self.write, self.warm), self.workers) if KEEP_WORKERS else []
         for worker in kept:
@@ -387,7 +482,7 @@ class FramePipeline:
         """Make ``task``'s frame, or hand it to an idle worker (waiting for one)."""
         if self._failed:
             return
-        if self.workers == 1:
+        if self.workers == 1 and not self.threads:
             started = time.perf_counter()
             try:
                 output = self.write(task)
@@ -398,6 +493,8 @@ class FramePipeline:
             self.on_written(output, time.perf_counter() - started)
             return
         payload = pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)  # now: the simulation steps on
+        if self.threads:  # the frame as a worker process would get it: nothing shared with the simulation
+            payload = pickle.loads(payload)
         need = 0
         if self._estimate is not None:
             need = int(self._estimate(task, len(payload)))
@@ -450,6 +547,8 @@ class FramePipeline:
             if answer is None and worker in self._workers:  # the process ended
                 self._workers.remove(worker)
             if frame is None or frame not in self._order:  # idle, or a frame dropped by abort
+                if frame is not None and self.threads and self._failed:  # made after abort stopped waiting
+                    self._remove_frame_files(frame)
                 self._changed.notify_all()
                 return
             if answer is None:
@@ -517,32 +616,42 @@ class FramePipeline:
 
     def abort(self):
         """End the workers now (a cancelled bake): frames not yet reported are dropped, with their files, so
-        the frames on disk are the ones reported."""
+        the frames on disk are the ones reported. Writer threads finish the frame they are making first (a
+        frame's worth of a small bake); called while this thread holds the pipeline's lock (Ctrl+C's handler
+        inside ``submit``), it does not wait for them, and each removes its dropped frame's files itself."""
+        wait = not self._changed._is_owned()  # a writer thread's answer needs the lock to end
         with self._changed:
             self._failed = True
             dropped = list(self._order) + [w.frame for w in self._workers if w.frame is not None]
             self._order.clear()
             self._answers.clear()
             self._changed.notify_all()
-        self._end(kill=True)
-        for folder in self._folders:
-            for frame in sorted(set(dropped)):
-                for pattern in (
-                    f"fire_{frame:04d}.vdb",
-                    f".fire_{frame:04d}.vdb.*.tmp",
-                    f"state_{frame:04d}.npz*",
-                    f"lights_{frame:04d}.npz*",
-                    f"embers_{frame:04d}.csv",
-                    f".embers_{frame:04d}.csv.*.tmp",
-                ):
-                    for path in glob.glob(os.path.join(glob.escape(folder), pattern)):
-                        try:
-                            os.remove(path)
-                        except OSError:
-                            pass
+        self._end(kill=True, wait=wait)
+        for frame in sorted(set(dropped)):
+            self._remove_frame_files(frame)
 
-    def _end(self, kill: bool):
+    def _remove_frame_files(self, frame: int):
+        for folder in self._folders:
+            for pattern in (
+                f"fire_{frame:04d}.vdb",
+                f".fire_{frame:04d}.vdb.*.tmp",
+                f"state_{frame:04d}.npz*",
+                f"lights_{frame:04d}.npz*",
+                f"embers_{frame:04d}.csv",
+                f".embers_{frame:04d}.csv.*.tmp",
+            ):
+                for path in glob.glob(os.path.join(glob.escape(folder), pattern)):
+                    try:
+                        os.remove(path)
+                    except OSError:
+                        pass
+
+    def _end(self, kill: bool, wait: bool = True):
         workers, self._workers = self._workers, []
+        if self.threads:  # writer threads: never kept (starting one costs nothing)
+            for writer in workers:
+                writer.stop(wait=wait)
+            return
         if not kill and KEEP_WORKERS and (self._frame_bytes or 0) < KEEP_FRAME_BYTES:  # idle, for the next bake
             idle = [w for w in workers if w.frame is None and w.process.poll() is None]
             _keep(idle)
