@@ -7,6 +7,7 @@ import os
 import re
 
 import bpy
+
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import pipeline, vdb_io
 from blender_fire_addon.bake.session import BakeSession
