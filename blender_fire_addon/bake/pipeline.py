@@ -16,7 +16,10 @@ simulation's arrays change with the next step), and the worker writes its files 
 comes back.
 
 The compiled density kernel (``core/density_compiled.py``) releases the GIL, but OpenVDB and the rest of a
-frame do not, so processes stay. Each worker loads the kernel once, from numba's cache (about 0.45 s: numba's
+frame do not, so processes stay for bakes that are not small. A small bake (``SMALL_BAKE_TILE_FRAMES``), which
+starts no worker process, is written by two threads of the bake's own process instead (``writer_threads``): its
+frames are mostly the kernel's time, which two threads spend side by side, and nothing is started or loaded
+twice. Each worker loads the kernel once, from numba's cache (about 0.45 s: numba's
 import and the load); the first bake on a machine compiles it once (about 2 s), the other workers waiting on
 a lock for it rather than compiling it too (with the cache there, they load it side by side).
 
@@ -30,10 +33,10 @@ bake of frames that are not big (KEEP_FRAME_BYTES) keeps its idle workers for th
 with the add-on's unregister or the process's exit, and a cancelled or failed bake kills its workers, never
 keeping them.
 
-Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
+Every frame is made by one worker (or writer thread) alone, with the same code as a single-core bake, so the files are the same
 bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
 for a farm node shared by several tasks), else one per core, fewer when that many frames would not fit in
-memory; 1 writes each frame in the caller's thread, with no worker. The memory is first counted from the box the
+memory; 1 asked for writes each frame in the caller's thread, with no worker and no writer thread. The memory is first counted from the box the
 fire can reach (``core.memory.frame_bytes``); when that would allow fewer workers, from the frames themselves
 (``core.memory.frame_estimate``, about a third of it): the first frame's estimate sets how many workers start, and
 a frame is handed out only when it fits beside the frames in flight.
@@ -77,13 +80,14 @@ def cpu_count() -> int:
 
 SMALL_FRAME_TILES = 512
 """A fire that can touch fewer tiles than this makes a frame in milliseconds: starting worker processes
-(about half a second each) would cost more than they save, so its frames are written in the bake's thread."""
+(about half a second each) would cost more than they save, so its frames are written in the bake's process
+(``writer_threads``)."""
 
 
 SMALL_BAKE_TILE_FRAMES = 100_000
 """A bake whose frames to write times the tiles its fire can touch is under this is done in a few seconds of a core
 (about 2–7·10⁻⁵ s per tile and frame, measured on Quick Fire at 128 and 256 and the Tempest at 192): a second
-worker, which costs about a second to start, saves less than that, so it is written in the bake's thread (Quick
+worker, which costs about a second to start, saves less than that, so it is written in the bake's process (Quick
 Fire at 128 over 24 frames is 25 000, at 256 over 10 frames 65 000; the Tempest at 192 over 24 frames 185 000)."""
 
 
@@ -380,8 +384,6 @@ class _ThreadWriter:
             self._wake.notify()
 
     def _run(self):
-        import traceback
-
         while True:
             with self._wake:
                 self._wake.wait_for(lambda: self._inbox)
@@ -392,7 +394,7 @@ class _ThreadWriter:
             try:
                 answer = ("ok", self.write(task), time.perf_counter() - started)
             except BaseException as exc:  # noqa: BLE001 - every failure goes back to the bake, which reports it
-                answer = ("error", exc, traceback.format_exc())
+                answer = ("error", exc, "")  # the exception as raised (no worker's traceback text to print)
             del task  # the frame's glimmers and state go now, not when the next frame comes
             self.on_answer(self, answer)
 
@@ -616,10 +618,19 @@ class FramePipeline:
 
     def abort(self):
         """End the workers now (a cancelled bake): frames not yet reported are dropped, with their files, so
-        the frames on disk are the ones reported. Writer threads finish the frame they are making first (a
-        frame's worth of a small bake); called while this thread holds the pipeline's lock (Ctrl+C's handler
-        inside ``submit``), it does not wait for them, and each removes its dropped frame's files itself."""
+        the frames on disk are the ones reported. Writer threads cannot be killed: the frames they are making
+        are finished and reported first (a small bake's frame takes milliseconds), as the caller's thread would
+        have finished them — a cancel stops at the next step. Called where that cannot be waited for (from a writer
+        thread, in a report; or by Ctrl+C's handler while this thread holds the pipeline's lock, which a writer's
+        answer needs), their frames are dropped with their files (the other writers ended first, in a report; not
+        waited for, holding the lock: each writer then removes its frame's files itself)."""
         wait = not self._changed._is_owned()  # a writer thread's answer needs the lock to end
+        writer = any(w.thread is threading.current_thread() for w in self._workers if isinstance(w, _ThreadWriter))
+        if self.threads and wait and not writer:
+            with self._changed:
+                self._changed.wait_for(
+                    lambda: (not self._order and not self._reports and not self._delivering) or self._failed
+                )
         with self._changed:
             self._failed = True
             dropped = list(self._order) + [w.frame for w in self._workers if w.frame is not None]

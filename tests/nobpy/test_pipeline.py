@@ -186,26 +186,21 @@ def test_a_failed_frame_of_the_writer_threads_is_reported_once_and_nothing_after
     assert len(failed) == 1 and isinstance(failed[0], ValueError) and "frame 3" in str(failed[0])
 
 
-def test_abort_keeps_the_writer_threads_reported_frames_and_drops_the_one_in_flight(tmp_path, monkeypatch):
-    """A cancelled small bake: the frames reported stay, the one being made is finished (a thread cannot be
-    killed) and dropped with its files, so the frames on disk are the ones reported."""
+def test_abort_of_the_writer_threads_finishes_and_reports_the_frames_in_flight(tmp_path, monkeypatch):
+    """A cancelled small bake: a thread cannot be killed, so the frames being made are finished and reported (a
+    cancel stops at the next step, as in the caller's thread), and the threads end."""
     monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
     monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
     written, failed = [], []
     frames = _small_pipeline(written, failed)
     frames.submit(Task(1, str(tmp_path)))
-    with frames._changed:
-        assert frames._changed.wait_for(lambda: written == [1], timeout=30)
     frames.submit(Task(2, str(tmp_path), seconds=0.5))
-    leftovers = [tmp_path / ".fire_0002.vdb.1234abcd.tmp", tmp_path / "fire_0002.vdb", tmp_path / "state_0002.npz"]
-    for path in leftovers:
-        path.write_bytes(b"half a file")
-    kept = tmp_path / "fire_0001.vdb"
-    kept.write_bytes(b"frame 1")
+    frames.submit(Task(3, str(tmp_path), seconds=0.2))  # waits for a writer: frame 1's
     frames.abort()
-    assert written == [1] and failed == [] and kept.exists()
-    assert not any(path.exists() for path in leftovers)
+    assert written == [1, 4, 9] and failed == []
     assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
+    frames.submit(Task(4, str(tmp_path)))  # nothing after the abort
+    assert written == [1, 4, 9]
 
 
 def test_writer_threads_only_for_a_small_bake_not_asked_for_and_on_more_than_one_core(monkeypatch):
