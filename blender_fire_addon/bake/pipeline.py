@@ -33,12 +33,13 @@ bake of frames that are not big (KEEP_FRAME_BYTES) keeps its idle workers for th
 with the add-on's unregister or the process's exit, and a cancelled or failed bake kills its workers, never
 keeping them.
 
-Every frame is made by one worker (or writer thread) alone, with the same code as a single-core bake, so the files are the same
-bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
-for a farm node shared by several tasks), else one per core, fewer when that many frames would not fit in
-memory; 1 asked for writes each frame in the caller's thread, with no worker and no writer thread. The memory is first counted from the box the
-fire can reach (``core.memory.frame_bytes``); when that would allow fewer workers, from the frames themselves
-(``core.memory.frame_estimate``, about a third of it): the first frame's estimate sets how many workers start, and
+Every frame is made by one worker (or writer thread) alone, with the same code as a single-core bake, so the
+files are the same bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment
+variable, e.g. for a farm node shared by several tasks), else one per core, fewer when that many frames would not
+fit in memory; 1 asked for writes each frame in the caller's thread, with no worker and no writer thread. The
+memory is first counted from the box the fire can reach (``core.memory.frame_bytes``); when that would allow
+fewer workers, from the frames themselves (``core.memory.frame_estimate``, about a third of it): the first
+frame's estimate sets how many workers start, and
 a frame is handed out only when it fits beside the frames in flight.
 """
 
