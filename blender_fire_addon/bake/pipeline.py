@@ -39,8 +39,8 @@ variable, e.g. for a farm node shared by several tasks), else one per core, fewe
 fit in memory; 1 asked for writes each frame in the caller's thread, with no worker and no writer thread. The
 memory is first counted from the box the fire can reach (``core.memory.frame_bytes``); when that would allow
 fewer workers, from the frames themselves (``core.memory.frame_estimate``, about a third of it): the first
-frame's estimate sets how many workers start, and
-a frame is handed out only when it fits beside the frames in flight.
+frame's estimate sets how many workers start, and a frame is handed out only when it fits beside the frames in
+flight.
 """
 
 from __future__ import annotations
