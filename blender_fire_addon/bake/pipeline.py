@@ -401,8 +401,10 @@ class _ThreadWriter:
 
     def stop(self, wait=True):
         """End the thread once the frame it is making is made (a thread cannot be killed: after an abort the
-        pipeline drops that frame's answer); ``wait``: until then."""
+        pipeline drops that frame's answer); ``wait``: until then. A frame sent and not yet begun is not made
+        (one sent while this thread was reporting the frame before it: stopped from that report)."""
         with self._wake:
+            self._inbox.clear()
             self._inbox.append(None)
             self._wake.notify()
         if wait and self.thread is not threading.current_thread():
@@ -452,7 +454,7 @@ class FramePipeline:
         self._workers: list[_Worker] = []
         self._changed = threading.Condition()
         self._order: deque = deque()  # frames submitted and not yet reported, in order
-        self._reports: deque = deque()  # answers taken in frame order, to hand to on_written/on_failed
+        self._reports: deque = deque()  # (frame, answer) taken in frame order, to hand to on_written/on_failed
         self._delivering = False  # a reader thread is handing them over (one at a time: in order)
         self._answers: dict = {}  # frame → ("ok", output, seconds) / ("error", exc, traceback)
         self._failed = False
@@ -567,7 +569,7 @@ class FramePipeline:
             while self._order and self._order[0] in self._answers and not self._failed:
                 head = self._order.popleft()
                 result = self._answers.pop(head)
-                self._reports.append(result)
+                self._reports.append((head, result))
                 if result[0] == "error":
                     self._failed = True
                     break
@@ -587,7 +589,7 @@ class FramePipeline:
                         self._delivering = False
                         self._changed.notify_all()
                         return
-                    kind, value, extra = self._reports.popleft()
+                    _, (kind, value, extra) = self._reports.popleft()
                 if kind == "ok":
                     self.on_written(value, extra)
                 else:
@@ -635,6 +637,10 @@ class FramePipeline:
         with self._changed:
             self._failed = True
             dropped = list(self._order) + [w.frame for w in self._workers if w.frame is not None]
+            # Frames taken in order but not yet handed over go too (reported after this returned, the bake would
+            # not show them); a failure still waiting to be reported is kept.
+            dropped += [frame for frame, answer in self._reports if answer[0] == "ok"]
+            self._reports = deque(report for report in self._reports if report[1][0] != "ok")
             self._order.clear()
             self._answers.clear()
             self._changed.notify_all()
