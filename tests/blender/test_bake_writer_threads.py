@@ -5,13 +5,22 @@ keeps exactly the frames it reported, each whole and readable."""
 import glob
 import os
 import re
+import threading
 
 import bpy
+import pytest
 
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import pipeline, vdb_io
 from blender_fire_addon.bake.session import BakeSession
 from tests.support.blender_scenes import add_sphere, quick_fire
+
+
+@pytest.fixture(autouse=True)
+def no_writer_thread_left():
+    """Every bake ends its writer threads, whether it finished, failed or was cancelled."""
+    yield
+    assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
 
 
 def _domain(cache_dir, name):
