@@ -19,8 +19,8 @@ The compiled density kernel (``core/density_compiled.py``) releases the GIL, but
 frame do not, so processes stay for bakes that are not small. A small bake (``SMALL_BAKE_TILE_FRAMES``), which
 starts no worker process, is written by two threads of the bake's own process instead (``writer_threads``): its
 frames are mostly the kernel's time, which two threads spend side by side, and nothing is started or loaded
-twice. Each worker loads the kernel once, from numba's cache (about 0.45 s: numba's
-import and the load); the first bake on a machine compiles it once (about 2 s), the other workers waiting on
+twice. Each worker loads the kernel once, from numba's cache (about 0.4 s: numba's
+import and the load); the first bake on a machine compiles it once (about 3.5 s), the other workers waiting on
 a lock for it rather than compiling it too (with the cache there, they load it side by side).
 
 A worker's start (a Python, numpy, OpenVDB, this package, the kernel: about a second of a core) is a bake's
