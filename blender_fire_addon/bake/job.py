@@ -151,7 +151,8 @@ class BakeJob:
         return True
 
     def close(self):
-        """No more steps: the worker ends after the queued ones (an inline job: once its frames are written)."""
+        """No more steps: the worker ends after the queued ones (an inline job: once its frames are written, also
+        after an error stopped it: its worker processes end here)."""
         if self._closed:
             return
         self._closed = True

@@ -357,8 +357,9 @@ class FramePipeline:
         self._workers: list[_Worker] = []
         self._changed = threading.Condition()
         self._order: deque = deque()  # frames submitted and not yet reported, in order
-        self._reports: deque = deque()  # answers taken in frame order, to hand to on_written/on_failed
+        self._reports: deque = deque()  # (frame, answer) taken in frame order, to hand to on_written/on_failed
         self._delivering = False  # a reader thread is handing them over (one at a time: in order)
+        self._deliverer: int | None = None  # that thread's ident (an abort from its own callback cannot wait for it)
         self._answers: dict = {}  # frame → ("ok", output, seconds) / ("error", exc, traceback)
         self._failed = False
         self._folders: set = set()
@@ -465,7 +466,7 @@ class FramePipeline:
             while self._order and self._order[0] in self._answers and not self._failed:
                 head = self._order.popleft()
                 result = self._answers.pop(head)
-                self._reports.append(result)
+                self._reports.append((head, result))
                 if result[0] == "error":
                     self._failed = True
                     break
@@ -473,6 +474,7 @@ class FramePipeline:
             if self._delivering:  # another reader thread is handing over: it takes these too, after its own
                 return
             self._delivering = True
+            self._deliverer = threading.get_ident()
         self._deliver()
 
     def _deliver(self):
@@ -483,9 +485,10 @@ class FramePipeline:
                 with self._changed:
                     if not self._reports:
                         self._delivering = False
+                        self._deliverer = None
                         self._changed.notify_all()
                         return
-                    kind, value, extra = self._reports.popleft()
+                    _, (kind, value, extra) = self._reports.popleft()
                 if kind == "ok":
                     self.on_written(value, extra)
                 else:
@@ -495,6 +498,7 @@ class FramePipeline:
         except BaseException:
             with self._changed:
                 self._delivering = False
+                self._deliverer = None
                 self._changed.notify_all()
             raise
 
@@ -517,13 +521,19 @@ class FramePipeline:
 
     def abort(self):
         """End the workers now (a cancelled bake): frames not yet reported are dropped, with their files, so
-        the frames on disk are the ones reported."""
+        the frames on disk are the ones reported. A frame another thread is reporting as this is called is
+        reported (its ``on_written`` has begun): this returns once that report has, and nothing is reported after."""
         with self._changed:
             self._failed = True
             dropped = list(self._order) + [w.frame for w in self._workers if w.frame is not None]
+            # Frames taken in order but not yet handed over go too (reported after this returned, the bake would
+            # not show them though their files stayed); a failure still waiting to be reported is kept.
+            dropped += [frame for frame, answer in self._reports if answer[0] == "ok"]
+            self._reports = deque(report for report in self._reports if report[1][0] != "ok")
             self._order.clear()
             self._answers.clear()
             self._changed.notify_all()
+            self._changed.wait_for(lambda: not self._delivering or self._deliverer == threading.get_ident())
         self._end(kill=True)
         for folder in self._folders:
             for frame in sorted(set(dropped)):

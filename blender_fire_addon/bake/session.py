@@ -627,7 +627,7 @@ class BakeSession:
         t0 = time.perf_counter()
         outputs, warnings = [], []
         try:
-            if self.job.is_running:
+            if self.job.is_running or not self.job.threaded:  # an inline job stopped by an error: its frames end too
                 self.job.close()
                 self.job.wait()
             outputs = self.job.outputs

@@ -6,6 +6,7 @@ import numpy as np
 
 from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import pipeline
+from blender_fire_addon.bake.job import BakeJob
 from blender_fire_addon.bake.session import BakeSession
 from tests.support.blender_scenes import add_sphere, quick_fire
 from tests.support.kernels import require_numba, use_kernel
@@ -110,3 +111,36 @@ def test_workers_kept_from_a_bake_write_a_later_bake_as_fresh_workers_do(addon, 
     processes = [w.process for w in pipeline._pool]
     pipeline.release_kept_workers()
     assert all(p.poll() is not None for p in processes)
+
+
+def test_an_inline_bake_stopped_by_an_error_ends_its_worker_processes(addon, cache_dir, monkeypatch):
+    """A headless bake (the engine inline) whose step fails keeps the frames before it, and its pipeline ends
+    there: its workers are ended or kept idle for the next bake, never left running with the bake gone."""
+    pipeline.release_kept_workers()
+    monkeypatch.setenv(pipeline.WORKERS_VARIABLE, "2")
+    started = []
+
+    class RecordedWorker(pipeline._Worker):
+        def __init__(self, *args):
+            super().__init__(*args)
+            started.append(self)
+
+    monkeypatch.setattr(pipeline, "_Worker", RecordedWorker)
+    step = BakeJob._step
+
+    def failing_step(job, step_input):
+        if step_input.frame == 4:
+            raise RuntimeError("the step of frame 4 failed")
+        step(job, step_input)
+
+    monkeypatch.setattr(BakeJob, "_step", failing_step)
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    domain = quick_fire(add_sphere(radius=0.4), cache_dir=cache_dir, resolution=24, frames=(1, 6), seed=3)
+    session = BakeSession.start(bpy.context, domain, threaded=False)
+    try:
+        outcome = session.run()
+        assert not outcome.complete and outcome.frames == (1, 3), outcome
+        assert len(started) == 2 and session.job._frames._workers == []  # the pipeline ended: none left to it
+        assert all(w.process.poll() is not None or w in pipeline._pool for w in started)
+    finally:
+        pipeline.release_kept_workers()

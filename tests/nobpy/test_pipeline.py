@@ -2,6 +2,7 @@
 frame stops the reports at it, and the worker count follows the cores, the environment and the memory."""
 
 import os
+import threading
 import time
 
 import pytest
@@ -65,6 +66,45 @@ def test_abort_drops_the_frames_in_flight_and_their_files(tmp_path):
         path.write_bytes(b"half a file")
     frames.abort()
     assert written in ([], [1]) and not any(path.exists() for path in leftovers)
+
+
+def test_abort_waits_for_the_frame_being_reported_and_drops_those_queued_behind_it(tmp_path):
+    """Frame 1's report is under way on a reader thread while frame 2's answer waits behind it: an abort from
+    another thread returns once frame 1's report has (it is reported, its files stay), and drops frame 2 with
+    its files (it is never reported), so the frames on disk are exactly the ones reported."""
+    reporting, release, aborted = threading.Event(), threading.Event(), threading.Event()
+    reports = []
+
+    def report(out, seconds):
+        if out == 1:
+            reporting.set()
+            release.wait(30)
+        reports.append((out, aborted.is_set()))
+
+    frames = pipeline.FramePipeline(square, 2, on_written=report, on_failed=print)
+    frames.submit(Task(1, str(tmp_path)))
+    frames.submit(Task(2, str(tmp_path)))
+    assert reporting.wait(30)
+    deadline = time.monotonic() + 30
+    while not frames._reports and time.monotonic() < deadline:  # frame 2 answered, queued behind frame 1
+        time.sleep(0.01)
+    assert [frame for frame, _ in frames._reports] == [2]
+    kept, dropped = tmp_path / "fire_0001.vdb", tmp_path / "fire_0002.vdb"
+    for path in (kept, dropped):
+        path.write_bytes(b"a frame")
+
+    def abort():
+        frames.abort()
+        aborted.set()
+
+    aborting = threading.Thread(target=abort)
+    aborting.start()
+    time.sleep(0.3)
+    assert not aborted.is_set()  # it waits for frame 1's report
+    release.set()
+    aborting.join(30)
+    assert aborted.is_set() and reports == [(1, False)]
+    assert kept.exists() and not dropped.exists()
 
 
 def test_worker_count(monkeypatch):
