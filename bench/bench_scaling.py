@@ -45,10 +45,19 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 # ---------------------------------------------------------------------------------------------- one bake
 def one_bake(
-    scene: str, resolution: int, first: int, last: int, workers: int, folder: str, smoke: float | None = None
+    scene: str,
+    resolution: int,
+    first: int,
+    last: int,
+    workers: int,
+    folder: str,
+    smoke: float | None = None,
+    later: bool = False,
 ) -> dict:
     """Bake frames first–last (the simulation starts at frame 1) in this process; a dict of what it took.
-    ``smoke``: the domain's Smoke amount (None: as the scene has it)."""
+    ``smoke``: the domain's Smoke amount (None: as the scene has it). ``later``: time an artist's next bake in the
+    same Blender: a small bake of the scene (32, frames 1–2) runs first, untimed, so what a session's first bake
+    loads once (the compiled kernel, the bake's modules) is loaded."""
     sys.path.insert(0, str(ROOT))
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="glimmer_bench_user_"))
     if workers:  # 0: as the bake chooses (one per core, one for a small fire)
@@ -60,6 +69,14 @@ def one_bake(
     from blender_fire_addon.bake import vdb_io
     from blender_fire_addon.bake.session import BakeSession
 
+    if later:
+        warm_folder = folder + "_first"
+        first_bake = BakeSession.start(
+            bpy.context, staged_domain(scene, 32, 2, warm_folder), threaded=False, frames=(1, 2), output=warm_folder
+        ).run()
+        assert first_bake.complete, first_bake
+        blender_fire_addon.unregister()  # staged_domain registers it again for the timed scene
+        shutil.rmtree(warm_folder, ignore_errors=True)
     domain = staged_domain(scene, resolution, last, folder)
     settings = domain.fire.domain
     if smoke is not None:
@@ -106,10 +123,19 @@ def one_bake(
 
 
 def run_bake(
-    scene, resolution, first, last, workers, work: pathlib.Path, smoke: float | None = None, kernel: str | None = None
+    scene,
+    resolution,
+    first,
+    last,
+    workers,
+    work: pathlib.Path,
+    smoke: float | None = None,
+    kernel: str | None = None,
+    later: bool = False,
 ) -> dict:
     """``one_bake`` in a fresh process (its memory and its worker processes are its own); its folder removed.
-    ``kernel``: the density kernel forced (GLIMMER_FIRE_KERNEL, core/density_compiled.py; None: as it chooses)."""
+    ``kernel``: the density kernel forced (GLIMMER_FIRE_KERNEL, core/density_compiled.py; None: as it chooses).
+    ``later``: a later bake of that process (``one_bake``)."""
     folder = work / f"{scene}_{resolution}_{workers}_{time.monotonic_ns()}"
     command = [
         sys.executable,
@@ -122,6 +148,7 @@ def run_bake(
         str(workers),
         str(folder),
         "-" if smoke is None else str(smoke),
+        "later" if later else "first",
     ]
     load = os.getloadavg()[0]
     env = {**os.environ, "GLIMMER_FIRE_KERNEL": kernel} if kernel else None
@@ -165,12 +192,25 @@ def main():
         help="density kernels to bake ours with, interleaved per resolution (mantaflow, tempest; default: the one "
         "the bake chooses)",
     )
-    parser.add_argument("--one", nargs=7, help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--later",
+        action="store_true",
+        help="mantaflow: also time a later bake in the same Blender, ours and Mantaflow's (each process bakes a "
+        "small fire first, untimed), as an artist iterating does",
+    )
+    parser.add_argument("--one", nargs=8, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
-        scene, resolution, first, last, workers, folder, smoke = args.one
+        scene, resolution, first, last, workers, folder, smoke, order = args.one
         result = one_bake(
-            scene, int(resolution), int(first), int(last), int(workers), folder, None if smoke == "-" else float(smoke)
+            scene,
+            int(resolution),
+            int(first),
+            int(last),
+            int(workers),
+            folder,
+            None if smoke == "-" else float(smoke),
+            later=order == "later",
         )
         print("RESULT " + json.dumps(result), flush=True)
         os._exit(0)  # skip interpreter teardown (openvdb/nanobind leak warnings)
@@ -207,6 +247,23 @@ def main():
                         f"{ours[k]['bytes_per_frame'] / 1e6:8.1f} MB {manta_bytes} {ours[k]['load']:5.1f} {k or ''}",
                         flush=True,
                     )
+            if args.later:
+                print(
+                    "\n## The same, a later bake in the same Blender (each side's process baked a small fire first, "
+                    "untimed: its one-time loads paid, as when an artist bakes again)"
+                )
+                print(f"{'res':>5} {'frames':>6} {'ours':>8} {'mantaflow':>10} {'ratio':>7} {'load':>5}", flush=True)
+                for resolution, frames in ((64, 24), (128, 24), (256, 10))[: 2 if args.quick else 3]:
+                    ours = run_bake("quick", resolution, 1, frames, 0, work, later=True)
+                    manta = bake_mantaflow(resolution, frames, work / f"manta_{resolution}", later=True)
+                    shutil.rmtree(work / f"manta_{resolution}", ignore_errors=True)
+                    per = ours["wall"] / frames
+                    manta_text = (
+                        f"{manta.seconds_per_frame:10.3f} {manta.seconds_per_frame / per:6.1f}×"
+                        if manta
+                        else f"{'n/a':>10} {'':>7}"
+                    )
+                    print(f"{resolution:>5} {frames:>6} {per:8.3f} {manta_text} {ours['load']:5.1f}", flush=True)
         if "tempest" in sections:
             print("\n## Tempest preset, frames 30-31 (after 29 simulated), one worker")
             print(

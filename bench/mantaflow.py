@@ -43,9 +43,12 @@ class MantaflowBake:
         return self.cache / "data" / f"fluid_data_{frame:04d}.vdb"
 
 
-def bake_mantaflow(resolution: int, frames: int, cache, timeout: float = 6 * 3600) -> MantaflowBake | None:
+def bake_mantaflow(
+    resolution: int, frames: int, cache, timeout: float = 6 * 3600, later: bool = False
+) -> MantaflowBake | None:
     """Bake Mantaflow's fire at ``resolution`` for frames 1–``frames`` into the folder ``cache`` (left for the
-    caller to read and remove). None when it cannot run here or fails; why, on stderr."""
+    caller to read and remove). None when it cannot run here or fails; why, on stderr. ``later``: time a later
+    bake of that Blender (a small one, 32 for 2 frames, baked first and untimed)."""
     if not BLENDER.exists():
         print(f"Mantaflow: no {BLENDER} (Debian: apt-get install blender)", file=sys.stderr)
         return None
@@ -64,6 +67,7 @@ def bake_mantaflow(resolution: int, frames: int, cache, timeout: float = 6 * 360
                 str(resolution),
                 str(frames),
                 str(cache),
+                *(["later"] if later else []),
             ],
             capture_output=True,
             text=True,

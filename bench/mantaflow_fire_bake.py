@@ -1,6 +1,6 @@
 """Runs inside Debian's Blender 3.4 (not the bpy module): Blender's own Mantaflow fire, baked headless and timed.
 
-    /usr/bin/blender -b --factory-startup --python bench/mantaflow_fire_bake.py -- RESOLUTION FRAMES CACHE
+    /usr/bin/blender -b --factory-startup --python bench/mantaflow_fire_bake.py -- RESOLUTION FRAMES CACHE [later]
 
 The benchmarks run it through ``bench/mantaflow.py``; the bpy module cannot bake Mantaflow headless since 4.2
 (``LevelsetGrid.setConst`` is missing there). Scene: an icosphere of radius 0.5 at the origin made a flow by
@@ -8,11 +8,14 @@ Quick Smoke, its flow type set to Fire + Smoke; the domain Quick Smoke makes aro
 along its longest side, frames 1–FRAMES cached as OpenVDB in the folder CACHE. The SMOKE style then Fire +
 Smoke (not Quick Smoke's FIRE style) keeps the domain's noise upres off: the simulation alone at that
 resolution, as our bake's resolution means. The bake (``fluid.bake_all``) is timed alone; prints one line,
-``MANTAFLOW_BAKE {json}``: resolution, frames, seconds, cache_bytes (every file in CACHE).
+``MANTAFLOW_BAKE {json}``: resolution, frames, seconds, cache_bytes (every file in CACHE). ``later``: the same
+scene at 32 for 2 frames is baked first, untimed (into CACHE_first, removed), so the timed bake is a later one of
+this Blender, as an artist's next bake is.
 """
 
 import json
 import os
+import shutil
 import sys
 import time
 
@@ -48,6 +51,11 @@ def folder_bytes(folder):
 
 def main(argv):
     resolution, frames, cache = int(argv[0]), int(argv[1]), os.path.abspath(argv[2])
+    if argv[3:] == ["later"]:
+        first = quick_smoke_fire(32, 2, cache + "_first")
+        with bpy.context.temp_override(object=first, active_object=first, scene=bpy.context.scene):
+            bpy.ops.fluid.bake_all()
+        shutil.rmtree(cache + "_first", ignore_errors=True)
     domain = quick_smoke_fire(resolution, frames, cache)
     with bpy.context.temp_override(object=domain, active_object=domain, scene=bpy.context.scene):
         started = time.perf_counter()
