@@ -137,71 +137,63 @@ def _split_strength_python(c, wavelength, age):
 
 
 def _split_python(
-    count, split_hit, detail_kt, detail_length, detail_inverse, split_glimmer, split_x, split_y, split_z, loose,
-    strengths, phase, c, k, ramps, arguments, factors,
+    detailed, detail_kt, chain_length, split_x, split_y, split_z, loose, strength, inverse, phase, g, c, k, ramps,
+    arguments, factors,
 ):  # fmt: skip
-    """``flame_detail.split``, Π_j (1 + g cos(k_j · p + ψ_j)), at ``count`` detailed hits of a buffer (many
-    pairs', many glimmers'): hit m is detailed hit ``split_hit[m]`` (its ``detail_kt``, its chain's
-    ``detail_length`` in segments and its glimmer's 2π / octave 0's wavelength ``detail_inverse``), of glimmer
-    ``split_glimmer[m]``; its factor goes into ``factors[split_hit[m]]`` (float32). Its point p = x − γ (closest
-    point) is in ``split_x``, ``split_y``, ``split_z`` (float32, formed in float64 as numpy's); ``loose`` (a flare)
-    and ``strengths`` (``_split_strength``'s four factors of g) are per glimmer, ``phase`` the glimmers' phases
-    (the split's rows are the last SPLIT_WAVES), ``c`` the split's constants and ``k`` its waves' directions in
-    the grid's space (float32, as ``density._split_arguments`` makes them). The same float32 steps as numpy's,
-    in its order, but for the cosines: all the buffer's at once (``_sines`` shifted by π/2), in loops over the
-    hits that LLVM vectorises; numpy's float32 cos rounds within an ulp of them."""
+    """``flame_detail.split``, Π_j (1 + g cos(k_j · p + ψ_j)), at a pair's ``detailed`` hits into
+    ``factors[:detailed]`` (float32): their points p = x − γ (closest point) in ``split_x``, ``split_y``,
+    ``split_z`` (float32, formed in float64 as numpy's), ``detail_kt`` along the chain of ``chain_length``
+    segments, ``loose`` (a flare), ``strength`` the glimmer's factors of g (``_split_strength``), ``inverse`` 2π /
+    octave 0's wavelength, ``phase`` the glimmers' phases (the split's rows are the last SPLIT_WAVES, column
+    ``g``), ``c`` the split's constants and ``k`` its waves' directions in the grid's space (float32, as
+    ``density._split_arguments`` makes them). The same float32 steps as numpy's, in its order, but for the
+    cosines: all the pair's at once (``_sines`` shifted by π/2), in loops over the hits that LLVM vectorises;
+    numpy's float32 cos rounds within an ulp of them."""
     share_from = np.float32(c[1])
     share_scale = np.float32(c[2])
-    for m in range(count):
-        i = split_hit[m]
-        s = split_glimmer[m]
-        share = detail_kt[i] / detail_length[i]
+    power, turbulent, resolved, kept = strength
+    for m in range(detailed):
+        share = detail_kt[m] / chain_length
         ramp = (share - share_from) * share_scale
         ramp = min(max(ramp, _ZERO), _ONE)
         ramp = ramp * ramp * (_F32(3.0) - _F32(2.0) * ramp)
-        ramp = _ONE if loose[s] else ramp
-        ramp = ramp * strengths[s, 0]
-        ramp = ramp * strengths[s, 1]
-        ramp = ramp * strengths[s, 2]
-        ramp = ramp * strengths[s, 3]
+        ramp = _ONE if loose else ramp
+        ramp = ramp * power
+        ramp = ramp * turbulent
+        ramp = ramp * resolved
+        ramp = ramp * kept
         ramps[m] = ramp
-    size = np.float32(c[7])
+    inverse_split = inverse * np.float32(c[7])
     waves = k.shape[0]
     first = phase.shape[0] - waves
     for j in range(waves):
         kx = k[j, 0]
         ky = k[j, 1]
         kz = k[j, 2]
-        base = j * count
-        for m in range(count):
-            inverse_split = detail_inverse[split_hit[m]] * size
+        shift = phase[first + j, g]
+        base = j * detailed
+        for m in range(detailed):
             arg = split_x[m] * kx
             arg = arg + split_y[m] * ky
             arg = arg + split_z[m] * kz
             arg = arg * inverse_split
-            arg = arg + phase[first + j, split_glimmer[m]]
+            arg = arg + shift
             arguments[base + m] = arg
-    _sines(arguments, count * waves, _HALF_PI)  # cos
-    for m in range(count):
+    _sines(arguments, detailed * waves, _HALF_PI)  # cos
+    for m in range(detailed):
         ramp = ramps[m]
         total = _ONE
         for j in range(waves):
-            arg = arguments[j * count + m] * ramp
+            arg = arguments[j * detailed + m] * ramp
             arg = arg + _ONE
             total = total * arg
-        factors[split_hit[m]] = total
+        factors[m] = total
 
 
 _logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _sines = _sines_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _split = _split_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _split_strength = _split_strength_python  # replaced by its compiled version before _evaluate_slab is compiled
-
-HIT_BUFFER = 4096
-"""Hits (voxels a glimmer reached) the compiled kernel collects, over consecutive pairs, before it details,
-logs and adds them in one pass (``_add_hits``): a pair has 20–40, so loops over one pair's hits were mostly
-their vectorised prologue and remainder. A pair adds at most 64: the buffer is passed on once fewer than 64 are
-free. Its arrays, about 0.3 kB a hit, are made once per slab (about 1.3 MB)."""
 
 
 def _evaluate_slab(
@@ -256,8 +248,7 @@ def _evaluate_slab(
     glimmer's d there (width profile, prefilter, cutoff, detail), its six weights added into ``sums`` (6, T,
     512; or its first three into (3, T, 512), for a frame without velocity). Returns the contributions (voxels a
     glimmer reached). The arithmetic mirrors ``density._evaluate`` and ``flame_detail.factor``/``fade_in`` step
-    by step; the comments name the numpy lines they stand for. The hits of consecutive pairs are collected
-    (``HIT_BUFFER``) and detailed, logged and added per buffer, in the pairs' order (``_add_hits``)."""
+    by step; the comments name the numpy lines they stand for."""
     contributions = 0
     best = np.empty(64, np.float32)
     best_kt = np.empty(64, np.float32)
@@ -267,35 +258,19 @@ def _evaluate_slab(
     pr = np.empty((3, 4), np.float32)
     sq_yz = np.empty(16, np.float32)
     pr_yz = np.empty(16, np.float32)
-    capacity = HIT_BUFFER
-    hit_d = np.empty(capacity, np.float32)
-    hit_kt = np.empty(capacity, np.float32)
-    hit_seg = np.empty(capacity, np.int64)
-    hit_along = np.empty(capacity, np.float32)
-    hit_glimmer = np.empty(capacity, np.int64)
-    hit_tile = np.empty(capacity, np.int64)
-    hit_at = np.empty(capacity, np.int64)
-    hit_x = np.empty(capacity, np.float64)  # the hit voxel's centre (the detail's)
-    hit_y = np.empty(capacity, np.float64)
-    hit_z = np.empty(capacity, np.float64)
-    hit_young = np.empty(capacity, np.float32)
-    logs = np.empty(2 * capacity, np.float64)
+    hit_voxel = np.empty(64, np.int64)
+    hit_d = np.empty(64, np.float32)
+    hit_seg = np.empty(64, np.int64)
+    hit_along = np.empty(64, np.float32)
+    hit_young = np.empty(64, np.float32)
+    logs = np.empty(128, np.float64)
     log_bits = logs.view(np.int64)
-    buffer = (hit_d, hit_kt, hit_seg, hit_along, hit_glimmer, hit_tile, hit_at, hit_x, hit_y, hit_z)
-    detail_scratch = _detail_scratch(capacity, detail_weight.shape[0], wave_vectors.shape[1], split_directions.shape[0])
-    glimmer_split = _glimmer_split(detail_on, split_constants, wavelength, youth, profile_offset, detail_weight)
-    # the split's arguments in one tuple: past 30, CPython calls by *args (not inlined)
-    strengths, splitting, loose, used_octave, used = glimmer_split
-    detail = (
-        seg_start, seg_dir, n_segments, detail_strength, detail_floor, inverse_floor, max_amplitude,
-        inverse_wavelength, detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth,
-        detail_scratch, (split_constants, split_directions, strengths, splitting, loose, used_octave, used),
-    )  # fmt: skip
+    detail_scratch = _detail_scratch(detail_weight.shape[0], wave_vectors.shape[1], split_directions.shape[0])
     filtered = filter2 > 0.0
+    velocity_sums = sums.shape[0] > 3  # three channels only: a frame whose file has no velocity grid
     filter2_32 = np.float32(filter2)
     filter4_32 = np.float32(filter2 * filter2)
     q = -narrowing
-    held = 0  # hits in the buffer
     for p in range(order.shape[0]):
         pair = order[p]
         g = rows[pair]
@@ -382,7 +357,7 @@ def _evaluate_slab(
                 e = r2 / x
                 exponent[v] = e * _MINUS_HALF
                 shares[v] = _ONE  # exp(e) · 1 is exp(e): the same d as numpy's unfiltered one
-        hits = held
+        hits = 0
         for v in range(64):
             e = exponent[v]
             if e < hopeless:
@@ -391,131 +366,87 @@ def _evaluate_slab(
             d = d * a
             if d >= cutoff:
                 kt = best_kt[v]
-                hit_d[held] = d
-                hit_kt[held] = kt
+                hit_voxel[hits] = v
+                hit_d[hits] = d
                 seg_f = min(np.float32(int(kt)), np.float32(segments_here - 1))  # floor: kt ≥ 0
-                hit_seg[held] = int(seg_f)
-                hit_along[held] = kt - seg_f
-                hit_glimmer[held] = g
-                hit_tile[held] = t_index
-                hit_at[held] = voxel_in_tile[v, b]
-                hit_x[held] = dmin[0] + (o0 + (v >> 4) + 0.5) * h
-                hit_y[held] = dmin[1] + (o1 + ((v >> 2) & 3) + 0.5) * h
-                hit_z[held] = dmin[2] + (o2 + (v & 3) + 0.5) * h
-                held += 1
-        contributions += held - hits
-        if held > capacity - 64:  # the next pair's hits might not fit
-            _add_hits(held, buffer, hit_young, logs, log_bits, youth, youth_loss, vel_start, vel_delta, detail_on,
-                      detail, sums)  # fmt: skip
-            held = 0
-    if held:
-        _add_hits(held, buffer, hit_young, logs, log_bits, youth, youth_loss, vel_start, vel_delta, detail_on, detail,
-                  sums)  # fmt: skip
+                hit_seg[hits] = int(seg_f)
+                hit_along[hits] = kt - seg_f
+                hits += 1
+        contributions += hits
+        if detail_on and hits:  # the split's arguments in one tuple: past 30, CPython calls by *args (not inlined)
+            _detail(
+                hits, hit_voxel, hit_d, hit_seg, hit_along, best_kt, g, o0, o1, o2, dmin, h, seg_start, seg_dir,
+                segments_here, detail_strength, detail_floor, inverse_floor, max_amplitude, inverse_wavelength,
+                detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth, detail_scratch,
+                (split_constants, split_directions, wavelength, profile_offset[g] > 0, _ONE - youth[g]),
+            )  # fmt: skip
+        yg = youth[g]
+        loss = youth_loss[g]
+        for n in range(hits):  # −log1p(−d) as −log(1 − d) in float64 (1 − d is exact there for a float32 d)
+            d = hit_d[n]
+            young = yg * (_ONE - loss * best_kt[hit_voxel[n]])
+            hit_young[n] = young
+            logs[n] = 1.0 - np.float64(d)
+            logs[hits + n] = 1.0 - np.float64(d * young)
+        _logs(logs, log_bits, 2 * hits)  # both logs of every hit in one vectorised pass
+        for n in range(hits):
+            v = hit_voxel[n]
+            seg = hit_seg[n]
+            along = hit_along[n]
+            young = hit_young[n]
+            w0 = np.float32(-logs[n])
+            w1 = np.float32(-logs[hits + n])
+            at = voxel_in_tile[v, b]
+            sums[0, t_index, at] += w0
+            sums[1, t_index, at] += w1
+            sums[2, t_index, at] += w0 * young
+            if velocity_sums:
+                for c in range(3):
+                    velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
+                    sums[3 + c, t_index, at] += w0 * velocity
     return contributions
 
 
-def _add_hits_python(
-    held, buffer, hit_young, logs, log_bits, youth, youth_loss, vel_start, vel_delta, detail_on, detail, sums
-):
-    """The buffer's ``held`` hits (``_evaluate_slab``'s) detailed (``_detail``), then their six weights (three
-    without velocity) added into ``sums`` in the buffer's order (the pairs', so the float32 sums are added term
-    for term as before the buffer, and as numpy adds them)."""
-    hit_d, hit_kt, hit_seg, hit_along, hit_glimmer, hit_tile, hit_at, hit_x, hit_y, hit_z = buffer
-    if detail_on:
-        (seg_start, seg_dir, n_segments, detail_strength, detail_floor, inverse_floor, max_amplitude,
-         inverse_wavelength, detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth,
-         scratch, split) = detail  # fmt: skip
-        _detail(
-            held, buffer, seg_start, seg_dir, n_segments, detail_strength, detail_floor, inverse_floor,
-            max_amplitude, inverse_wavelength, detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base,
-            tip_growth, scratch, split,
-        )  # fmt: skip
-    velocity_sums = sums.shape[0] > 3  # three channels only: a frame whose file has no velocity grid
-    for n in range(held):  # −log1p(−d) as −log(1 − d) in float64 (1 − d is exact there for a float32 d)
-        d = hit_d[n]
-        g = hit_glimmer[n]
-        young = youth[g] * (_ONE - youth_loss[g] * hit_kt[n])
-        hit_young[n] = young
-        logs[n] = 1.0 - np.float64(d)
-        logs[held + n] = 1.0 - np.float64(d * young)
-    _logs(logs, log_bits, 2 * held)  # both logs of every hit in one vectorised pass
-    for n in range(held):
-        young = hit_young[n]
-        w0 = np.float32(-logs[n])
-        w1 = np.float32(-logs[held + n])
-        t_index = hit_tile[n]
-        at = hit_at[n]
-        sums[0, t_index, at] += w0
-        sums[1, t_index, at] += w1
-        sums[2, t_index, at] += w0 * young
-        if velocity_sums:
-            g = hit_glimmer[n]
-            seg = hit_seg[n]
-            along = hit_along[n]
-            for c in range(3):
-                velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
-                sums[3 + c, t_index, at] += w0 * velocity
-
-
-def _glimmer_split_python(detail_on, split_constants, wavelength, youth, profile_offset, detail_weight):
-    """Per glimmer, what its split and its wrinkles need (``_detail``): the four factors of its split's ramp
-    (``_split_strength``, float32), whether it splits at all (each 1 + g cos of a glimmer is 1 where one of
-    them is 0), whether it is a flare; and the octaves some glimmer's grid resolves (numpy's ``used``) and how
-    many. Nothing without the detail."""
-    glimmers = youth.shape[0] if detail_on else 0
-    strengths = np.empty((glimmers, 4), np.float32)
-    splitting = np.zeros(glimmers, np.bool_)
-    loose = np.zeros(glimmers, np.bool_)
-    for s in range(glimmers):
-        strength = _split_strength(split_constants, wavelength[s], _ONE - youth[s])
-        for f in range(4):
-            strengths[s, f] = strength[f]
-        splitting[s] = strength[0] != _ZERO and strength[1] != _ZERO and strength[2] != _ZERO and strength[3] != _ZERO
-        loose[s] = profile_offset[s] > 0
-    octaves = detail_weight.shape[0]
-    used_octave = np.empty(octaves, np.int64)
-    used = 0
-    for o in range(octaves):
-        for s in range(glimmers):
-            if detail_weight[o, s] != 0:
-                used_octave[used] = o
-                used += 1
-                break
-    return strengths, splitting, loose, used_octave, used
-
-
 def _detail_python(
-    count, buffer, seg_start, seg_dir, n_segments, detail_strength, detail_floor, inverse_floor, max_amplitude,
-    inverse_wavelength, detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth, scratch,
+    hits, hit_voxel, hit_d, hit_seg, hit_along, best_kt, g, o0, o1, o2, dmin, h, seg_start, seg_dir,
+    segments_here, detail_strength, detail_floor, inverse_floor, max_amplitude, inverse_wavelength,
+    detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth, scratch,
     split,
 ):  # fmt: skip
-    """flame_detail.factor times flame_detail.split, and fade_in, for a buffer's ``count`` hits (many pairs',
-    many glimmers': ``_evaluate_slab``'s buffer, their d multiplied in place) where d reaches the detail's floor;
-    ``scratch`` is ``_detail_scratch``'s; ``split`` the split's constants and its waves' directions (as
-    ``density._split_arguments`` makes them) and ``_glimmer_split``'s. The octaves some glimmer of the frame
-    resolves are evaluated for every hit, as numpy's ``_detail_at_hits`` does: a glimmer's octave of weight 0
-    adds ±0 to its sum, which leaves it as it was. The per-voxel detail factor, in one place."""
-    hit_d, hit_kt, hit_seg, hit_along, hit_glimmer, hit_tile, hit_at, hit_x, hit_y, hit_z = buffer
-    detailed_hit, detail_glimmer, detail_x, detail_y, detail_z, detail_kt, detail_length, detail_inverse = scratch[0]
-    detail_d, detail_total, sines = scratch[1]
-    split_hit, split_glimmer, split_x, split_y, split_z, ramps, arguments, split_factor = scratch[2]
-    split_constants, split_directions, strengths, splitting, loose, used_octave, used = split
+    """flame_detail.factor times flame_detail.split, and fade_in, for one pair's hits (``hit_d[:hits]``
+    multiplied in place), where d reaches the detail's floor; ``scratch`` is ``_detail_scratch``'s; ``split``
+    the split's constants, its waves' directions and the glimmers' octave-0 wavelengths (as
+    ``density._split_arguments`` makes them), whether the glimmer is a flare and its age fraction (float32).
+    The per-voxel detail factor, in one place."""
+    used_octave, detailed_hit, detail_x, detail_y, detail_z, detail_kt, detail_total, sines = scratch[0]
+    split_x, split_y, split_z, detail_d, ramps, arguments, split_factor = scratch[1]
+    split_constants, split_directions, wavelength, loose, age = split
+    octaves = detail_weight.shape[0]
     waves = wave_vectors.shape[1]
+    strength = _split_strength(split_constants, wavelength[g], age)
+    # The glimmer's split is off (each of its 1 + g cos is 1) where one of its ramp's own factors is 0.
+    splitting = strength[0] != _ZERO and strength[1] != _ZERO and strength[2] != _ZERO and strength[3] != _ZERO
     follow = split_constants[8]
-    # Each hit's offset from the chain first (and the split's point, for a glimmer that splits); then per wave
-    # the arguments of all those hits (float32, as numpy), their sines (``_sines``) and the sums, in loops over
-    # the hits that LLVM vectorises; then the split (``_split``), the fade, and the hits' d.
+    # Each hit's offset from the chain first (and the split's point); then per wave (its constants read once per
+    # pair) the arguments of all those hits (float32, as numpy), their sines (``_sines``) and the sums, in loops
+    # over the hits that LLVM vectorises; then the split (``_split``), the fade, and the hits' d.
+    used = 0
+    for o in range(octaves):
+        if detail_weight[o, g] != 0:  # octaves this glimmer's grid does not resolve add nothing
+            used_octave[used] = o
+            used += 1
+    per_voxel = used * waves
+    inverse = inverse_wavelength[g]
     detailed = 0
-    splits = 0
-    for n in range(count):
+    for n in range(hits):
         if hit_d[n] < detail_floor:
             continue
-        g = hit_glimmer[n]
+        v = hit_voxel[n]
         seg = hit_seg[n]
         along = hit_along[n]
-        x = hit_x[n]  # the voxel's centre
-        y = hit_y[n]
-        z = hit_z[n]
+        x = dmin[0] + (o0 + (v >> 4) + 0.5) * h  # the voxel's centre
+        y = dmin[1] + (o1 + ((v >> 2) & 3) + 0.5) * h
+        z = dmin[2] + (o2 + (v & 3) + 0.5) * h
         sx = seg_start[g, seg, 0]
         sy = seg_start[g, seg, 1]
         sz = seg_start[g, seg, 2]
@@ -525,21 +456,14 @@ def _detail_python(
         detail_x[detailed] = np.float32(x - sx - along * ux)
         detail_y[detailed] = np.float32(y - sy - along * uy)
         detail_z[detailed] = np.float32(z - sz - along * uz)
-        if splitting[g]:  # x − γ p, the split's point (flame_detail.split)
-            split_x[splits] = np.float32(x - follow * (sx + along * ux))
-            split_y[splits] = np.float32(y - follow * (sy + along * uy))
-            split_z[splits] = np.float32(z - follow * (sz + along * uz))
-            split_hit[splits] = detailed
-            split_glimmer[splits] = g
-            splits += 1
-        detail_kt[detailed] = hit_kt[n]
-        detail_length[detailed] = np.float32(n_segments[g])
-        detail_inverse[detailed] = inverse_wavelength[g]
-        detail_glimmer[detailed] = g
+        if splitting:  # x − γ p, the split's point (flame_detail.split)
+            split_x[detailed] = np.float32(x - follow * (sx + along * ux))
+            split_y[detailed] = np.float32(y - follow * (sy + along * uy))
+            split_z[detailed] = np.float32(z - follow * (sz + along * uz))
+        detail_kt[detailed] = best_kt[v]
         detail_d[detailed] = hit_d[n]
         detailed_hit[detailed] = n
         detailed += 1
-    per_voxel = used * waves
     for u in range(used):
         o = used_octave[u]
         cycles = chain_cycles[o]
@@ -547,36 +471,39 @@ def _detail_python(
             kx = wave_vectors[o, wave, 0]
             ky = wave_vectors[o, wave, 1]
             kz = wave_vectors[o, wave, 2]
-            row = o * waves + wave
+            phase = detail_phase[o * waves + wave, g]
             base = (u * waves + wave) * detailed
             for m in range(detailed):
                 arg = detail_x[m] * kx
                 arg = arg + detail_y[m] * ky
                 arg = arg + detail_z[m] * kz
-                arg = arg * detail_inverse[m]
+                arg = arg * inverse
                 arg = arg + cycles * detail_kt[m]
-                arg = arg + detail_phase[row, detail_glimmer[m]]
+                arg = arg + phase
                 sines[base + m] = arg
     _sines(sines, detailed * per_voxel, 0.0)
+    chain_length = np.float32(segments_here)
     for m in range(detailed):
         detail_total[m] = _ZERO
-        split_factor[m] = _ONE
     for u in range(used):
-        o = used_octave[u]
+        weight = detail_weight[used_octave[u], g]
         for m in range(detailed):
             octave = _ZERO
             for wave in range(waves):
                 octave = octave + sines[(u * waves + wave) * detailed + m]
-            detail_total[m] = detail_total[m] + octave * detail_weight[o, detail_glimmer[m]]
-    if splits:  # flame_detail.split, the tongues' upper parts into licks
+            detail_total[m] = detail_total[m] + octave * weight
+    if splitting:  # flame_detail.split, the tongues' upper parts into licks
         _split(
-            splits, split_hit, detail_kt, detail_length, detail_inverse, split_glimmer, split_x, split_y, split_z,
-            loose, strengths, detail_phase, split_constants, split_directions, ramps, arguments, split_factor,
+            detailed, detail_kt, chain_length, split_x, split_y, split_z, loose, strength, inverse, detail_phase, g,
+            split_constants, split_directions, ramps, arguments, split_factor,
         )  # fmt: skip
+    else:
+        for m in range(detailed):
+            split_factor[m] = _ONE
     for m in range(detailed):
         d = detail_d[m]
         total = detail_total[m]
-        chain_share = detail_kt[m] / detail_length[m]
+        chain_share = detail_kt[m] / chain_length
         total = total * (tip_base + tip_growth * chain_share)
         total = total * detail_strength
         total = total + _ONE
@@ -592,32 +519,29 @@ def _detail_python(
         hit_d[detailed_hit[m]] = detail_total[m]
 
 
-def _detail_scratch_python(capacity, octaves, waves, split_waves):
-    """The arrays ``_detail`` works in for a buffer of ``capacity`` hits, made once per slab: the wrinkles' and
-    the split's (``_split``'s)."""
-    f32, i64 = np.float32, np.int64
+def _detail_scratch_python(octaves, waves, split_waves):
+    """The arrays ``_detail`` works in, made once per slab: the wrinkles' and the split's (``_split``'s)."""
     wrinkles = (
-        np.empty(capacity, i64),
-        np.empty(capacity, i64),
-        np.empty(capacity, f32),
-        np.empty(capacity, f32),
-        np.empty(capacity, f32),
-        np.empty(capacity, f32),
-        np.empty(capacity, f32),
-        np.empty(capacity, f32),
+        np.empty(octaves, np.int64),
+        np.empty(64, np.int64),
+        np.empty(64, np.float32),
+        np.empty(64, np.float32),
+        np.empty(64, np.float32),
+        np.empty(64, np.float32),
+        np.empty(64, np.float32),
+        np.empty(64 * octaves * waves, np.float32),
     )
-    sums = (np.empty(capacity, f32), np.empty(capacity, f32), np.empty(capacity * octaves * waves, f32))
+    f32 = np.float32
     split = (
-        np.empty(capacity, i64),
-        np.empty(capacity, i64),
-        np.empty(capacity, f32),
-        np.empty(capacity, f32),
-        np.empty(capacity, f32),
-        np.empty(capacity, f32),
-        np.empty(capacity * split_waves, f32),
-        np.empty(capacity, f32),
+        np.empty(64, f32),
+        np.empty(64, f32),
+        np.empty(64, f32),
+        np.empty(64, f32),
+        np.empty(64, f32),
+        np.empty(64 * split_waves, f32),
+        np.empty(64, f32),
     )
-    return wrinkles, sums, split
+    return wrinkles, split
 
 
 def _profile_width2_python(kt, scale, offset, q, sigma2):
@@ -673,8 +597,6 @@ def _beyond_python(square, reach, half):
 _SQRT3 = math.sqrt(3.0)
 _detail_scratch = _detail_scratch_python  # replaced by its compiled version before _evaluate_slab is compiled
 _detail = _detail_python  # replaced by its compiled version before _evaluate_slab is compiled
-_add_hits = _add_hits_python  # replaced by its compiled version before _evaluate_slab is compiled
-_glimmer_split = _glimmer_split_python  # replaced by its compiled version before _evaluate_slab is compiled
 _profile_width2 = _profile_width2_python  # replaced by its compiled version before _evaluate_slab is compiled
 _offset = _offset_python  # replaced by its compiled version before _plan_slab is compiled
 _near_far = _near_far_python  # replaced by its compiled version before _plan_slab is compiled
@@ -846,7 +768,6 @@ def _compile():
     import numba
 
     global _sines, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength  # the kernel's
-    global _add_hits, _glimmer_split
     global _offset, _near_far, _beyond  # the planner's
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
@@ -864,8 +785,6 @@ def _compile():
         _profile_width2 = numba.njit(inline="always", **options)(_profile_width2_python)
         _detail = numba.njit(inline="always", **options)(_detail_python)
         _detail_scratch = numba.njit(inline="always", **options)(_detail_scratch_python)
-        _add_hits = numba.njit(**options)(_add_hits_python)
-        _glimmer_split = numba.njit(**options)(_glimmer_split_python)
         compiled = numba.njit(**options)(_evaluate_slab)
         planner = numba.njit(**options)(_plan_slab)
         _warm(compiled, planner)
