@@ -568,11 +568,20 @@ def _pairs(g: _Glimmers, grid: GridSpec, slab, candidates_per_chunk: int = 1 << 
     return _tile_pairs(rows[pick], tiles[pick], brick, first, runs)
 
 
-def _tile_pairs(rows, tiles, brick, first, runs) -> _Pairs:
-    """_Pairs from pairs in ``_pairs``' order, their tiles (P, 3) numbered compactly in (i, j, k) order."""
-    key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
-    unique, tile = np.unique(key, return_inverse=True)
-    coords = np.stack([unique >> 42, (unique >> 21) & ((1 << 21) - 1), unique & ((1 << 21) - 1)], axis=-1)
+def _tile_pairs(rows, tiles, brick, first, runs, numbers=None) -> _Pairs:
+    """_Pairs from pairs in ``_pairs``' order, their tiles (P, 3) numbered compactly in (i, j, k) order. With
+    ``numbers`` (the compiled ``density_compiled._tile_numbers``) the same numbers and tiles, by marks on the
+    pairs' box of tiles instead of np.unique's sort (where that box is not much bigger than a slab)."""
+    made = -1
+    if numbers is not None:
+        tile = np.empty(len(tiles), np.int32)
+        coords = np.empty((len(tiles), 3), np.int64)
+        made = numbers(np.ascontiguousarray(tiles, np.int64), 8 * SLAB_TILES + 4 * len(tiles), tile, coords)
+        coords = coords[: max(made, 0)]  # copied compact below (astype)
+    if made < 0:  # numpy's (or a box of tiles too big to mark)
+        key = (tiles[:, 0] * (1 << 21) + tiles[:, 1]) * (1 << 21) + tiles[:, 2]
+        unique, tile = np.unique(key, return_inverse=True)
+        coords = np.stack([unique >> 42, (unique >> 21) & ((1 << 21) - 1), unique & ((1 << 21) - 1)], axis=-1)
     return _Pairs(
         rows.astype(np.int32),
         tile.reshape(-1).astype(np.int32),
@@ -583,8 +592,9 @@ def _tile_pairs(rows, tiles, brick, first, runs) -> _Pairs:
     )
 
 
-def _pairs_compiled(plan, g: _Glimmers, grid: GridSpec, slab):
-    """``_pairs``, the same pairs in the same order, made by the compiled planner (core/density_compiled.py)."""
+def _pairs_compiled(plan, g: _Glimmers, grid: GridSpec, slab, numbers=None):
+    """``_pairs``, the same pairs in the same order, made by the compiled planner (core/density_compiled.py);
+    ``numbers`` the compiled tile numbering (``_tile_pairs``), else np.unique's."""
     t_first = g.box_origin >> _TILE_SHIFT
     t_last = (g.box_origin + g.box_shape - 1) >> _TILE_SHIFT
     inside = np.flatnonzero(
@@ -631,7 +641,7 @@ def _pairs_compiled(plan, g: _Glimmers, grid: GridSpec, slab):
         plan(*arguments, *out)
     if made == 0:
         return None
-    return _tile_pairs(*(a[:made] for a in out))
+    return _tile_pairs(*(a[:made] for a in out), numbers=numbers)
 
 
 def reached_tiles(frame: GlimmerFrame, grid: GridSpec, settings: DensitySettings | None = None, clip: float = 0.0):
@@ -928,10 +938,18 @@ def _detail_at_hits(g: _Glimmers, grid: GridSpec, rows, at, along, kt, origin, i
     return m
 
 
-def _compiled_order(pairs: _Pairs, order, per_chunk: int):
+def _compiled_order(pairs: _Pairs, per_chunk: int, sort=None):
     """The pairs in the order ``_evaluate`` adds their contributions: chunks of ``per_chunk`` of the tile
-    order ``order``, each sorted by its runs, longest first (stable). Summed in this order, the compiled
-    kernel's float32 sums are added term for term as numpy's are."""
+    order (``np.argsort(pairs.tile, kind="stable")``, ``_voxelize_slab``'s), each sorted by its runs, longest
+    first (stable). Summed in this order, the compiled kernel's float32 sums are added term for term as numpy's
+    are. ``sort`` (the compiled ``density_compiled._pair_order``) makes the same permutation by counting sorts
+    (int64); without it, numpy's two sorts."""
+    if sort is not None:
+        order = np.empty(pairs.tile.size, np.int64)
+        if order.size:
+            sort(pairs.tile, pairs.count, len(pairs.coords), per_chunk, int(pairs.count.max()), order)
+        return order
+    order = np.argsort(pairs.tile, kind="stable")
     chunk_of = np.arange(order.size) // per_chunk
     return order[np.lexsort((-pairs.count[order].astype(np.int64), chunk_of))]
 
@@ -1088,7 +1106,10 @@ def _voxelize_slab(
     """One slab's SparseVolume and its counts: (volume, tiles evaluated, evaluations, contributions, voxels
     the obstacles' shadow test covered)."""
     kernels = density_compiled.slab_kernel()
-    pairs = _pairs(g, grid, slab) if kernels is None else _pairs_compiled(kernels.plan, g, grid, slab)
+    if kernels is None:
+        pairs = _pairs(g, grid, slab)
+    else:
+        pairs = _pairs_compiled(kernels.plan, g, grid, slab, kernels.tile_numbers)
     if pairs is None:
         return SparseVolume.empty(grid, {}), 0, 0, 0, 0
     shadow = None
@@ -1098,10 +1119,11 @@ def _voxelize_slab(
     acc = _Contributions(len(pairs.coords), velocity)
     filter2 = (settings.voxel_filter * grid.voxel_size) ** 2
     per_chunk = max(1, chunk_voxels // BRICK_VOXELS)
-    order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
     if kernels is not None and shadow is None:  # the obstacles' shadow test is numpy's
-        _evaluate_compiled(kernels.evaluate, pairs, _compiled_order(pairs, order, per_chunk), g, grid, settings, acc)
+        order = _compiled_order(pairs, per_chunk, kernels.pair_order)
+        _evaluate_compiled(kernels.evaluate, pairs, order, g, grid, settings, acc)
     else:
+        order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
         for c in range(0, order.size, per_chunk):
             _evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc, shadow)
     return (

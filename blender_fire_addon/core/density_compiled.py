@@ -738,6 +738,75 @@ def _plan_slab(
     return made
 
 
+def _tile_numbers(tiles, most, tile, coords):
+    """np.unique's numbering of the pairs' ``tiles`` (P, 3) (``density._tile_pairs``), by marks on their dense
+    box of tiles: each pair's compact tile number into ``tile``, the numbered tiles' coordinates into ``coords``
+    (in (i, j, k) order, as np.unique sorts their keys). Returns how many tiles there are; −1 (nothing made)
+    when the box holds more than ``most`` tiles."""
+    pairs = tiles.shape[0]
+    if pairs == 0:
+        return 0
+    lowest = np.empty(3, np.int64)
+    span = np.empty(3, np.int64)
+    for a in range(3):
+        low = tiles[0, a]
+        high = tiles[0, a]
+        for p in range(pairs):
+            low = min(low, tiles[p, a])
+            high = max(high, tiles[p, a])
+        lowest[a] = low
+        span[a] = high - low + 1
+    if span[0] * span[1] * span[2] > most:
+        return -1
+    marks = np.zeros(span[0] * span[1] * span[2], np.int32)
+    plane = span[1] * span[2]
+    for p in range(pairs):
+        marks[((tiles[p, 0] - lowest[0]) * span[1] + tiles[p, 1] - lowest[1]) * span[2] + tiles[p, 2] - lowest[2]] = 1
+    made = 0
+    for cell in range(marks.shape[0]):
+        if marks[cell]:
+            marks[cell] = made
+            coords[made, 0] = lowest[0] + cell // plane
+            coords[made, 1] = lowest[1] + (cell // span[2]) % span[1]
+            coords[made, 2] = lowest[2] + cell % span[2]
+            made += 1
+    for p in range(pairs):
+        cell = ((tiles[p, 0] - lowest[0]) * span[1] + tiles[p, 1] - lowest[1]) * span[2] + tiles[p, 2] - lowest[2]
+        tile[p] = marks[cell]
+    return made
+
+
+def _pair_order(tile, count, tile_count, per_chunk, longest, order):
+    """``density._compiled_order``'s permutation of the pairs into ``order``, by two counting sorts (no
+    comparison sort): by tile (stable: np.argsort's ``stable``), then each chunk of ``per_chunk`` of that order
+    by its runs (``count``, 1 … ``longest``), longest first, stable (np.lexsort's)."""
+    pairs = tile.shape[0]
+    start = np.zeros(tile_count + 1, np.int64)
+    for p in range(pairs):
+        start[tile[p] + 1] += 1
+    for t in range(tile_count):
+        start[t + 1] += start[t]
+    by_tile = np.empty(pairs, np.int64)
+    for p in range(pairs):
+        by_tile[start[tile[p]]] = p
+        start[tile[p]] += 1
+    place = np.empty(longest + 1, np.int64)
+    for first in range(0, pairs, per_chunk):
+        last = min(first + per_chunk, pairs)
+        place[:] = 0
+        for i in range(first, last):  # key longest − run: ascending is longest first
+            place[longest - count[by_tile[i]]] += 1
+        at = first
+        for key in range(longest + 1):
+            size = place[key]
+            place[key] = at
+            at += size
+        for i in range(first, last):
+            key = longest - count[by_tile[i]]
+            order[place[key]] = by_tile[i]
+            place[key] += 1
+
+
 _lock = threading.Lock()
 _state = {"chosen": None, "kernel": None, "message": None, "seconds": None, "from_cache": None, "cache_dir": None}
 
@@ -758,10 +827,13 @@ def _cache_ready(numba) -> str:
 
 @dataclass(frozen=True)
 class Kernels:
-    """The compiled functions ``density`` calls (``_evaluate_slab`` and ``_plan_slab``, compiled)."""
+    """The compiled functions ``density`` calls (``_evaluate_slab``, ``_plan_slab``, ``_tile_numbers`` and
+    ``_pair_order``, compiled)."""
 
     evaluate: object
     plan: object
+    tile_numbers: object
+    pair_order: object
 
 
 def _compile():
@@ -787,9 +859,12 @@ def _compile():
         _detail_scratch = numba.njit(inline="always", **options)(_detail_scratch_python)
         compiled = numba.njit(**options)(_evaluate_slab)
         planner = numba.njit(**options)(_plan_slab)
-        _warm(compiled, planner)
-    _state["from_cache"] = all(sum(f.stats.cache_hits.values()) for f in (compiled, planner))
-    return Kernels(compiled, planner), time.perf_counter() - started, cache_dir
+        tile_numbers = numba.njit(**options)(_tile_numbers)
+        pair_order = numba.njit(**options)(_pair_order)
+        _warm(compiled, planner, tile_numbers, pair_order)
+    kernels = (compiled, planner, tile_numbers, pair_order)
+    _state["from_cache"] = all(sum(f.stats.cache_hits.values()) for f in kernels)
+    return Kernels(*kernels), time.perf_counter() - started, cache_dir
 
 
 def _cache_cold(cache_dir: str) -> bool:
@@ -834,7 +909,7 @@ def _compile_lock(cache_dir: str):
         handle.close()  # closing releases the lock
 
 
-def _warm(compiled, planner):
+def _warm(compiled, planner, tile_numbers, pair_order):
     """Compile (or load from the cache) the one signature ``density`` calls each with, on an empty slab."""
     i32, i64, f32, f64 = np.int32, np.int64, np.float32, np.float64
     e = np.empty
@@ -854,6 +929,8 @@ def _warm(compiled, planner):
         e((0, 1), f64), e((0, 1), f64), e(3, f64), 1.0, e((8, 3), i64),
         e(0, i32), e((0, 3), i64), e(0, np.uint8), e(0, i32), e(0, i32),
     )  # fmt: skip
+    tile_numbers(e((0, 3), i64), 1, e(0, i32), e((0, 3), i64))
+    pair_order(e(0, i32), e(0, i32), 0, 1, 1, e(0, i64))
 
 
 def _wanted() -> str:
