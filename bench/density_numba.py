@@ -84,10 +84,9 @@ def compare(resolution, frame=None):
             D._evaluate(pairs, order[c : c + per_chunk], g, grid, settings.cutoff, filter2, acc)
         numpy_seconds += time.process_time() - start
         start = time.process_time()
-        planned = D._pairs_compiled(kernels.plan, g, grid, slab)
+        planned = D._pairs_compiled(kernels.plan, g, grid, slab, kernels.tile_numbers)
         fast = D._Contributions(len(planned.coords))
-        order = np.argsort(planned.tile, kind="stable")
-        order = D._compiled_order(planned, order, per_chunk)
+        order = D._compiled_order(planned, per_chunk, kernels.pair_order)
         D._evaluate_compiled(kernels.evaluate, planned, order, g, grid, settings, fast)
         compiled_seconds += time.process_time() - start
         evaluations += pairs.evaluations

@@ -632,8 +632,14 @@ def _plan_slab(
     segments = seg_start.shape[1]
     near = np.empty(segments, np.float64)
     far = np.empty(segments, np.float64)
-    brick_near = np.empty(segments, np.float64)
-    brick_far = np.empty(segments, np.float64)
+    brick_x = np.empty(8, np.float64)  # the tile's bricks' centres
+    brick_y = np.empty(8, np.float64)
+    brick_z = np.empty(8, np.float64)
+    brick_square = np.empty(segments * 8, np.float64)  # per segment of the run, its 8 bricks'
+    brick_l1 = np.empty(segments * 8, np.float64)
+    brick_near = np.empty(segments * 8, np.float64)
+    brick_far = np.empty(segments * 8, np.float64)
+    brick_close = np.empty(segments * 8, np.bool_)
     squares = np.empty(segments, np.float64)
     l1s = np.empty(segments, np.float64)
     made = 0
@@ -687,42 +693,59 @@ def _plan_slab(
                             if first < 0:
                                 first = k
                             last = k
-                    # The tile's bricks, against the tile's run.
+                    # The tile's bricks, against the tile's run: per segment of the run its 8 bricks' offsets,
+                    # then all their bounds in one straight-line loop over contiguous arrays (LLVM vectorises
+                    # it: the square roots and the division 8 at a time, where one brick at a time they were
+                    # scalar; a brick no segment comes close to gets bounds it does not use), then each
+                    # brick's run. The same float64 steps per brick and segment as before: the same pairs.
                     corner0 = dmin[0] + t0 * (8 * h)
                     corner1 = dmin[1] + t1 * (8 * h)
                     corner2 = dmin[2] + t2 * (8 * h)
                     for brick in range(8):
-                        b0 = corner0 + (brick_origin[brick, 0] + 2.0) * h
-                        b1 = corner1 + (brick_origin[brick, 1] + 2.0) * h
-                        b2 = corner2 + (brick_origin[brick, 2] + 2.0) * h
+                        brick_x[brick] = corner0 + (brick_origin[brick, 0] + 2.0) * h
+                        brick_y[brick] = corner1 + (brick_origin[brick, 1] + 2.0) * h
+                        brick_z[brick] = corner2 + (brick_origin[brick, 2] + 2.0) * h
+                    for k in range(first, last + 1):
+                        sx = seg_start[g, k, 0]
+                        sy = seg_start[g, k, 1]
+                        sz = seg_start[g, k, 2]
+                        ux = seg_dir[g, k, 0]
+                        uy = seg_dir[g, k, 1]
+                        uz = seg_dir[g, k, 2]
+                        il2 = inverse_length2[g, k]
+                        rk = reach[g, k]
+                        base = (k - first) * 8
+                        for brick in range(8):
+                            square, l1 = _offset(
+                                brick_x[brick], brick_y[brick], brick_z[brick], sx, sy, sz, ux, uy, uz, il2
+                            )
+                            brick_square[base + brick] = square
+                            brick_l1[base + brick] = l1
+                            brick_close[base + brick] = not _beyond(square, rk, brick_half)
+                    for j in range((last + 1 - first) * 8):
+                        a, b = _near_far(brick_square[j], brick_l1[j], brick_half)
+                        brick_near[j] = a
+                        brick_far[j] = b
+                    for brick in range(8):
                         close = False  # some segment of the tile's run may reach the brick
                         for k in range(first, last + 1):
-                            square, l1 = _offset(
-                                b0, b1, b2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
-                                seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k],
-                            )  # fmt: skip
-                            squares[k] = square
-                            l1s[k] = l1
-                            if not _beyond(square, reach[g, k], brick_half):
+                            if brick_close[(k - first) * 8 + brick]:
                                 close = True
                         if not close:  # no segment of its run reaches it (the run is within first … last)
                             continue
                         brick_far_min = math.inf
                         for k in range(first, last + 1):
-                            a, b = _near_far(squares[k], l1s[k], brick_half)
-                            brick_near[k] = a
-                            brick_far[k] = b
-                            brick_far_min = min(brick_far_min, b)
+                            brick_far_min = min(brick_far_min, brick_far[(k - first) * 8 + brick])
                         brick_limit = brick_far_min * (1 + 1e-6) + 1e-9 * h
                         reached = False
                         run_first = -1
                         run_last = -1
                         for k in range(first, last + 1):
-                            if brick_near[k] <= brick_limit:
+                            if brick_near[(k - first) * 8 + brick] <= brick_limit:
                                 if run_first < 0:
                                     run_first = k
                                 run_last = k
-                                if brick_near[k] <= reach[g, k]:
+                                if brick_near[(k - first) * 8 + brick] <= reach[g, k]:
                                     reached = True
                         if not reached:
                             continue
