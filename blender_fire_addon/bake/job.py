@@ -113,7 +113,8 @@ class BakeJob:
         self._unkept_state: int | None = None  # the frame whose state file goes once the next one is written
         self._writes_embers = False  # once the fire sheds embers, every later frame gets an ember file
         # Frames are written by worker processes while the simulation steps on (None: as many as the cores
-        # and the memory allow, pipeline.worker_count), or here with workers=1.
+        # and the memory allow, pipeline.worker_count), by writer threads for a small bake
+        # (pipeline.writer_threads), or here with workers=1 asked for.
         tiles = fire_tiles(simulation, grid, light_bounds)
         self._frames = pipeline.FramePipeline(
             write_frame_files,
@@ -125,7 +126,7 @@ class BakeJob:
             available=memory.available_bytes(),
             estimate=frame_estimate,
             warm=warm_worker,
-            frames=frames_to_write,  # a short bake of a small fire is written here (pipeline.SMALL_BAKE_TILE_FRAMES)
+            frames=frames_to_write,  # a short bake of a small fire: in this process (pipeline.SMALL_BAKE_TILE_FRAMES)
         )
 
     # ------------------------------------------------------------------ main-thread API
@@ -152,7 +153,7 @@ class BakeJob:
 
     def close(self):
         """No more steps: the worker ends after the queued ones (an inline job: once its frames are written, also
-        after an error stopped it: its worker processes end here)."""
+        after an error stopped it: its writer threads or worker processes end here)."""
         if self._closed:
             return
         self._closed = True

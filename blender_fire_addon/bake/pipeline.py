@@ -16,7 +16,10 @@ simulation's arrays change with the next step), and the worker writes its files 
 comes back.
 
 The compiled density kernel (``core/density_compiled.py``) releases the GIL, but OpenVDB and the rest of a
-frame do not, so processes stay. Each worker loads the kernel once, from numba's cache (about 0.4 s: numba's
+frame do not, so processes stay for bakes that are not small. A small bake (``SMALL_BAKE_TILE_FRAMES``), which
+starts no worker process, is written by two threads of the bake's own process instead (``writer_threads``): its
+frames are mostly the kernel's time, which two threads spend side by side, and nothing is started or loaded
+twice. Each worker loads the kernel once, from numba's cache (about 0.4 s: numba's
 import and the load); the first bake on a machine compiles it once (about 3.5 s), the other workers waiting on
 a lock for it rather than compiling it too (with the cache there, they load it side by side).
 
@@ -30,13 +33,14 @@ bake of frames that are not big (KEEP_FRAME_BYTES) keeps its idle workers for th
 with the add-on's unregister or the process's exit, and a cancelled or failed bake kills its workers, never
 keeping them.
 
-Every frame is made by one worker alone, with the same code as a single-core bake, so the files are the same
-bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment variable, e.g.
-for a farm node shared by several tasks), else one per core, fewer when that many frames would not fit in
-memory; 1 writes each frame in the caller's thread, with no worker. The memory is first counted from the box the
-fire can reach (``core.memory.frame_bytes``); when that would allow fewer workers, from the frames themselves
-(``core.memory.frame_estimate``, about a third of it): the first frame's estimate sets how many workers start, and
-a frame is handed out only when it fits beside the frames in flight.
+Every frame is made by one worker (or writer thread) alone, with the same code as a single-core bake, so the
+files are the same bit for bit whatever the number of workers. How many: ``GLIMMER_FIRE_WORKERS`` (an environment
+variable, e.g. for a farm node shared by several tasks), else one per core, fewer when that many frames would not
+fit in memory; 1 asked for writes each frame in the caller's thread, with no worker and no writer thread. The
+memory is first counted from the box the fire can reach (``core.memory.frame_bytes``); when that would allow
+fewer workers, from the frames themselves (``core.memory.frame_estimate``, about a third of it): the first
+frame's estimate sets how many workers start, and a frame is handed out only when it fits beside the frames in
+flight.
 """
 
 from __future__ import annotations
@@ -77,14 +81,65 @@ def cpu_count() -> int:
 
 SMALL_FRAME_TILES = 512
 """A fire that can touch fewer tiles than this makes a frame in milliseconds: starting worker processes
-(about half a second each) would cost more than they save, so its frames are written in the bake's thread."""
+(about half a second each) would cost more than they save, so its frames are written in the bake's process
+(``writer_threads``)."""
 
 
 SMALL_BAKE_TILE_FRAMES = 100_000
 """A bake whose frames to write times the tiles its fire can touch is under this is done in a few seconds of a core
 (about 2–7·10⁻⁵ s per tile and frame, measured on Quick Fire at 128 and 256 and the Tempest at 192): a second
-worker, which costs about a second to start, saves less than that, so it is written in the bake's thread (Quick
+worker, which costs about a second to start, saves less than that, so it is written in the bake's process (Quick
 Fire at 128 over 24 frames is 25 000, at 256 over 10 frames 65 000; the Tempest at 192 over 24 frames 185 000)."""
+
+
+WRITER_THREADS = 2
+"""Threads that write a small bake's frames in the bake's own process (``writer_threads``), at most one per core."""
+
+
+def _requested(requested: int | None) -> int | None:
+    """``requested``, else $GLIMMER_FIRE_WORKERS as a number, else None; checked (at least 1)."""
+    if requested is None:
+        text = os.environ.get(WORKERS_VARIABLE, "").strip()
+        if text:
+            try:
+                requested = int(text)
+            except ValueError:
+                raise ValueError(f"{WORKERS_VARIABLE} must be a whole number of workers >= 1, got {text!r}") from None
+    if requested is not None and requested < 1:
+        raise ValueError(f"workers must be >= 1, got {requested}")
+    return requested
+
+
+def _small(tiles: int | None, frames: int | None) -> bool:
+    """A fire that can touch fewer than SMALL_FRAME_TILES tiles, or a bake whose tiles × frames is under
+    SMALL_BAKE_TILE_FRAMES: its frames are written in the bake's process."""
+    if tiles is None:
+        return False
+    return tiles < SMALL_FRAME_TILES or (frames is not None and tiles * frames < SMALL_BAKE_TILE_FRAMES)
+
+
+def writer_threads(
+    requested: int | None = None,
+    frame_bytes: int | None = None,
+    available: int | None = None,
+    tiles: int | None = None,
+    frames: int | None = None,
+) -> int:
+    """Threads of the bake's own process that write a small bake's frames (``worker_count`` is 1 for it), side
+    by side and beside the simulation: WRITER_THREADS, at most one per core and as many frames as fit in
+    ``available`` bytes; 0 (each frame written in the caller's thread, as it ends) when the workers are asked for
+    (``requested``, $GLIMMER_FIRE_WORKERS: 1 means one core), on one core, or for a bake that is not small.
+
+    Threads, not processes, for these: a worker process costs about a second of a core to start, more than a
+    small bake's frames take. The density kernel releases the GIL (``core.density_compiled``: nogil) and
+    takes most of a small frame's time, so two frames are voxelized at once while the bake's thread simulates
+    the next; the rest of a frame (numpy's small calls, OpenVDB's) takes turns under the GIL."""
+    if _requested(requested) is not None or not _small(tiles, frames):
+        return 0
+    count = min(WRITER_THREADS, cpu_count())
+    if frame_bytes and available:
+        count = min(count, int(available // frame_bytes))
+    return count if count > 1 else 0
 
 
 def worker_count(
@@ -98,18 +153,9 @@ def worker_count(
     can touch fewer than SMALL_FRAME_TILES ``tiles``, or a bake of ``frames`` whose tiles × frames is under
     SMALL_BAKE_TILE_FRAMES); at most as many as frames of ``frame_bytes`` fit in ``available`` bytes (the memory
     left besides this process)."""
-    if requested is None:
-        text = os.environ.get(WORKERS_VARIABLE, "").strip()
-        if text:
-            try:
-                requested = int(text)
-            except ValueError:
-                raise ValueError(f"{WORKERS_VARIABLE} must be a whole number of workers >= 1, got {text!r}") from None
-    if requested is not None and requested < 1:
-        raise ValueError(f"workers must be >= 1, got {requested}")
-    if requested is None and tiles is not None:
-        if tiles < SMALL_FRAME_TILES or (frames is not None and tiles * frames < SMALL_BAKE_TILE_FRAMES):
-            requested = 1
+    requested = _requested(requested)
+    if requested is None and _small(tiles, frames):
+        requested = 1
     count = requested if requested is not None else cpu_count()
     if frame_bytes and available:
         count = min(count, max(1, int(available // frame_bytes)))
@@ -317,11 +363,60 @@ class _Worker:
         self.process.stdout.close()
 
 
+class _ThreadWriter:
+    """A frame writer in the bake's own process (``writer_threads``): a thread that makes each frame it is sent
+    with ``write`` and answers as a worker process does (``_Worker``)."""
+
+    def __init__(self, write, on_answer):
+        self.write = write
+        self.frame = None  # the frame being made, or None when idle
+        self.need = 0
+        self.ready = True
+        self.on_answer = on_answer
+        self._inbox: deque = deque()
+        self._wake = threading.Condition()
+        self.thread = threading.Thread(target=self._run, name="glimmer-fire-writer", daemon=True)
+        self.thread.start()
+
+    def send(self, frame: int, task):
+        self.frame = frame
+        with self._wake:
+            self._inbox.append(task)
+            self._wake.notify()
+
+    def _run(self):
+        while True:
+            with self._wake:
+                self._wake.wait_for(lambda: self._inbox)
+                task = self._inbox.popleft()
+            if task is None:
+                return
+            started = time.perf_counter()
+            try:
+                answer = ("ok", self.write(task), time.perf_counter() - started)
+            except BaseException as exc:  # noqa: BLE001 - every failure goes back to the bake, which reports it
+                answer = ("error", exc, "")  # the exception as raised (no worker's traceback text to print)
+            del task  # the frame's glimmers and state go now, not when the next frame comes
+            self.on_answer(self, answer)
+
+    def stop(self, wait=True):
+        """End the thread once the frame it is making is made (a thread cannot be killed: after an abort the
+        pipeline drops that frame's answer); ``wait``: until then. A frame sent and not yet begun is not made
+        (one sent while this thread was reporting the frame before it: stopped from that report)."""
+        with self._wake:
+            self._inbox.clear()
+            self._inbox.append(None)
+            self._wake.notify()
+        if wait and self.thread is not threading.current_thread():
+            self.thread.join()
+
+
 class FramePipeline:
-    """Makes a bake's frames with ``write(task) -> output`` (``job.write_frame_files``): in the caller's
-    thread with one worker, else in ``workers`` processes. ``on_written(output, seconds)`` is called for each
-    frame, in the order submitted (from a reader thread with processes); ``on_failed(error)`` once, for the
-    first frame that failed — no frame after it is reported."""
+    """Makes a bake's frames with ``write(task) -> output`` (``job.write_frame_files``): in ``workers``
+    processes, or with one worker in ``threads`` writer threads of this process (a small bake,
+    ``writer_threads``), or in the caller's thread when there are none. ``on_written(output, seconds)`` is
+    called for each frame, in the order submitted (from a reader or writer thread); ``on_failed(error)`` once,
+    for the first frame that failed — no frame after it is reported."""
 
     def __init__(
         self,
@@ -351,6 +446,8 @@ class FramePipeline:
             uncapped = worker_count(workers, None, None, tiles, frames)
             if uncapped > self.workers:
                 self.workers, self._estimate = uncapped, estimate
+        # A small bake, one worker: its frames written by threads of this process, or in the caller's thread.
+        self.threads = writer_threads(workers, frame_bytes, available, tiles, frames) if self.workers == 1 else 0
         self.estimates: dict = {}  # frame → the estimate it was handed out with (frames estimated only)
         self.on_written = on_written
         self.on_failed = on_failed
@@ -377,6 +474,9 @@ class FramePipeline:
         if self._started:
             return
         self._started = True
+        if self.threads:
+            self._workers = [_ThreadWriter(self.write, self._answer) for _ in range(self.threads)]
+            return
         python = python_executable()
         kept = _take_kept(_pool_key(python, self.write, self.warm), self.workers) if KEEP_WORKERS else []
         for worker in kept:
@@ -388,7 +488,7 @@ class FramePipeline:
         """Make ``task``'s frame, or hand it to an idle worker (waiting for one)."""
         if self._failed:
             return
-        if self.workers == 1:
+        if self.workers == 1 and not self.threads:
             started = time.perf_counter()
             try:
                 output = self.write(task)
@@ -399,6 +499,8 @@ class FramePipeline:
             self.on_written(output, time.perf_counter() - started)
             return
         payload = pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)  # now: the simulation steps on
+        if self.threads:  # the frame as a worker process would get it: nothing shared with the simulation
+            payload = pickle.loads(payload)
         need = 0
         if self._estimate is not None:
             need = int(self._estimate(task, len(payload)))
@@ -451,6 +553,8 @@ class FramePipeline:
             if answer is None and worker in self._workers:  # the process ended
                 self._workers.remove(worker)
             if frame is None or frame not in self._order:  # idle, or a frame dropped by abort
+                if frame is not None and self.threads and self._failed:  # made after abort stopped waiting
+                    self._remove_frame_files(frame)
                 self._changed.notify_all()
                 return
             if answer is None:
@@ -521,8 +625,19 @@ class FramePipeline:
 
     def abort(self):
         """End the workers now (a cancelled bake): frames not yet reported are dropped, with their files, so
-        the frames on disk are the ones reported. A frame another thread is reporting as this is called is
-        reported (its ``on_written`` has begun): this returns once that report has, and nothing is reported after."""
+        the frames on disk are the ones reported. Writer threads cannot be killed: the frames they are making
+        are finished and reported first (a small bake's frame takes milliseconds), as the caller's thread would
+        have finished them — a cancel stops at the next step. Called where that cannot be waited for (from a writer
+        thread, in a report; or by Ctrl+C's handler while this thread holds the pipeline's lock, which a writer's
+        answer needs), their frames are dropped with their files (the other writers ended first, in a report; not
+        waited for, holding the lock: each writer then removes its frame's files itself)."""
+        wait = not self._changed._is_owned()  # a writer thread's answer needs the lock to end
+        writer = any(w.thread is threading.current_thread() for w in self._workers if isinstance(w, _ThreadWriter))
+        if self.threads and wait and not writer:
+            with self._changed:
+                self._changed.wait_for(
+                    lambda: (not self._order and not self._reports and not self._delivering) or self._failed
+                )
         with self._changed:
             self._failed = True
             dropped = list(self._order) + [w.frame for w in self._workers if w.frame is not None]
@@ -534,25 +649,32 @@ class FramePipeline:
             self._answers.clear()
             self._changed.notify_all()
             self._changed.wait_for(lambda: not self._delivering or self._deliverer == threading.get_ident())
-        self._end(kill=True)
-        for folder in self._folders:
-            for frame in sorted(set(dropped)):
-                for pattern in (
-                    f"fire_{frame:04d}.vdb",
-                    f".fire_{frame:04d}.vdb.*.tmp",
-                    f"state_{frame:04d}.npz*",
-                    f"lights_{frame:04d}.npz*",
-                    f"embers_{frame:04d}.csv",
-                    f".embers_{frame:04d}.csv.*.tmp",
-                ):
-                    for path in glob.glob(os.path.join(glob.escape(folder), pattern)):
-                        try:
-                            os.remove(path)
-                        except OSError:
-                            pass
+        self._end(kill=True, wait=wait)
+        for frame in sorted(set(dropped)):
+            self._remove_frame_files(frame)
 
-    def _end(self, kill: bool):
+    def _remove_frame_files(self, frame: int):
+        for folder in self._folders:
+            for pattern in (
+                f"fire_{frame:04d}.vdb",
+                f".fire_{frame:04d}.vdb.*.tmp",
+                f"state_{frame:04d}.npz*",
+                f"lights_{frame:04d}.npz*",
+                f"embers_{frame:04d}.csv",
+                f".embers_{frame:04d}.csv.*.tmp",
+            ):
+                for path in glob.glob(os.path.join(glob.escape(folder), pattern)):
+                    try:
+                        os.remove(path)
+                    except OSError:
+                        pass
+
+    def _end(self, kill: bool, wait: bool = True):
         workers, self._workers = self._workers, []
+        if self.threads:  # writer threads: never kept (starting one costs nothing)
+            for writer in workers:
+                writer.stop(wait=wait)
+            return
         if not kill and KEEP_WORKERS and (self._frame_bytes or 0) < KEEP_FRAME_BYTES:  # idle, for the next bake
             idle = [w for w in workers if w.frame is None and w.process.poll() is None]
             _keep(idle)

@@ -187,3 +187,92 @@ def test_workers_that_cannot_start_fail_the_bake_instead_of_hanging_it(tmp_path)
     frames.submit(Task(1, str(tmp_path)))
     frames.finish()
     assert len(failed) == 1 and isinstance(failed[0], pipeline.WorkerError)
+
+
+def _small_pipeline(written, failed, write=square):
+    """A pipeline for a small bake (one worker, chosen by its size, not asked for): its writer threads."""
+    return pipeline.FramePipeline(
+        write, None, on_written=lambda out, s: written.append(out), on_failed=failed.append, tiles=100, frames=24
+    )
+
+
+def test_a_small_bake_is_written_by_threads_of_its_own_process_in_frame_order(tmp_path, monkeypatch):
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    written, failed = [], []
+    frames = _small_pipeline(written, failed, pipeline_tasks.timed)
+    assert frames.workers == 1 and frames.threads == 2
+    for task in [Task(f, str(tmp_path), seconds=0.3 if f % 2 else 0.0) for f in range(1, 7)]:
+        frames.submit(task)
+    frames.finish()
+    assert written == [f * f for f in range(1, 7)] and failed == []
+    assert all(isinstance(w, pipeline._ThreadWriter) for w in frames._workers) or not frames._workers
+    assert not pipeline._pool  # no process started, none kept
+    spans = [tuple(map(float, (tmp_path / f"time_{f}.txt").read_text().split())) for f in (1, 2)]
+    assert spans[1][0] < spans[0][1]  # frame 2 was made while frame 1 was
+    assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]  # ended with the bake
+
+
+def test_a_failed_frame_of_the_writer_threads_is_reported_once_and_nothing_after_it(tmp_path, monkeypatch):
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    written, failed = [], []
+    frames = _small_pipeline(written, failed)
+    for task in [Task(f, str(tmp_path), fail=f == 3, seconds=0.2 if f == 2 else 0.0) for f in range(1, 6)]:
+        frames.submit(task)
+    frames.finish()
+    assert written == [1, 4]
+    assert len(failed) == 1 and isinstance(failed[0], ValueError) and "frame 3" in str(failed[0])
+
+
+def test_abort_of_the_writer_threads_finishes_and_reports_the_frames_in_flight(tmp_path, monkeypatch):
+    """A cancelled small bake: a thread cannot be killed, so the frames being made are finished and reported (a
+    cancel stops at the next step, as in the caller's thread), and the threads end."""
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    written, failed = [], []
+    frames = _small_pipeline(written, failed)
+    frames.submit(Task(1, str(tmp_path)))
+    frames.submit(Task(2, str(tmp_path), seconds=0.5))
+    frames.submit(Task(3, str(tmp_path), seconds=0.2))  # waits for a writer: frame 1's
+    frames.abort()
+    assert written == [1, 4, 9] and failed == []
+    assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
+    frames.submit(Task(4, str(tmp_path)))  # nothing after the abort
+    assert written == [1, 4, 9]
+
+
+def test_writer_threads_only_for_a_small_bake_not_asked_for_and_on_more_than_one_core(monkeypatch):
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 8)
+    assert pipeline.writer_threads(tiles=1024, frames=24) == pipeline.WRITER_THREADS
+    assert pipeline.writer_threads(tiles=100) == pipeline.WRITER_THREADS  # a small fire, however long the bake
+    assert pipeline.writer_threads(tiles=7728, frames=24) == 0  # the Tempest at 192: worker processes
+    assert pipeline.writer_threads(1, tiles=1024, frames=24) == 0  # one worker asked for: the caller's thread
+    assert pipeline.writer_threads(tiles=1024, frames=24, frame_bytes=3 << 30, available=5 << 30) == 0
+    monkeypatch.setenv(pipeline.WORKERS_VARIABLE, "1")  # a farm node's share: one core
+    assert pipeline.writer_threads(tiles=1024, frames=24) == 0
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE)
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 1)
+    assert pipeline.writer_threads(tiles=1024, frames=24) == 0
+
+
+def test_abort_from_inside_the_pipelines_lock_does_not_wait_and_the_writer_removes_its_frame(tmp_path, monkeypatch):
+    """Ctrl+C's handler may cancel while the bake's thread is inside ``submit`` (holding the pipeline's lock, which
+    a writer thread's answer needs): abort returns at once, and the frame in flight, once made, goes with its files."""
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    written, failed = [], []
+    frames = _small_pipeline(written, failed, pipeline_tasks.timed)
+    frames.submit(Task(1, str(tmp_path), seconds=0.5))
+    made = tmp_path / "time_1.txt"  # what the frame's writer leaves (as a frame's files)
+    frames._folders = {str(tmp_path)}
+    monkeypatch.setattr(frames, "_remove_frame_files", lambda frame: made.unlink(missing_ok=True))
+    with frames._changed:
+        started = time.perf_counter()
+        frames.abort()
+        assert time.perf_counter() - started < 0.4
+    deadline = time.perf_counter() + 30
+    while [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"] and time.perf_counter() < deadline:
+        time.sleep(0.05)
+    assert written == [] and failed == [] and not made.exists()

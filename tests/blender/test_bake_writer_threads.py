@@ -1,0 +1,120 @@
+"""A small bake's frames written by threads of the bake's own process (bake/pipeline.py, ``writer_threads``): the
+same files, bit for bit, as the single-core bake in the caller's thread and as worker processes; a cancelled one
+keeps exactly the frames it reported, each whole and readable."""
+
+import glob
+import os
+import re
+import threading
+
+import bpy
+import pytest
+
+from blender_fire_addon.bake import folder as bake_folder
+from blender_fire_addon.bake import pipeline, vdb_io
+from blender_fire_addon.bake.session import BakeSession
+from tests.support.blender_scenes import add_sphere, quick_fire
+
+
+@pytest.fixture(autouse=True)
+def no_writer_thread_left():
+    """Every bake ends its writer threads, whether it finished, failed or was cancelled."""
+    yield
+    assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
+
+
+def _domain(cache_dir, name):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sphere = add_sphere(radius=0.4)
+    sphere.location = (0.0, 0.0, 0.0)
+    sphere.keyframe_insert("location", frame=1)
+    sphere.location = (0.5, 0.0, 0.2)
+    sphere.keyframe_insert("location", frame=6)
+    domain = quick_fire(sphere, cache_dir=cache_dir / name, resolution=24, frames=(1, 6), seed=3)
+    domain.fire.domain.state_files = "EVERY_FRAME"  # every frame's state compared
+    domain.fire.domain.smoke.amount = 1.0  # the smoke grid too
+    domain.fire.domain.embers.rate = 400.0  # and the ember files
+    return domain
+
+
+def _bake(cache_dir, monkeypatch, workers, threaded=False):
+    """``workers``: None for the count the bake chooses (a small fire: one, its frames by writer threads)."""
+    if workers is None:
+        monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    else:
+        monkeypatch.setenv(pipeline.WORKERS_VARIABLE, str(workers))
+    session = BakeSession.start(bpy.context, _domain(cache_dir, f"{workers}{threaded}"), threaded=threaded)
+    outcome = session.run()
+    assert outcome.complete and outcome.frames == (1, 6), outcome
+    return session
+
+
+_UUID = re.compile(rb"[0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12}")
+
+
+def _files(folder):
+    """Every file of a bake but its marker (which holds the bake's timings), by name: its bytes; a VDB file's
+    random identifier (the UUID in OpenVDB's header, new in every file written) blanked."""
+    out = {}
+    for path in sorted(glob.glob(os.path.join(folder, "*"))):
+        name = os.path.basename(path)
+        if os.path.isfile(path) and name != bake_folder.MARKER_NAME:
+            with open(path, "rb") as handle:
+                data = handle.read()
+            if name.endswith(".vdb"):
+                assert _UUID.search(data[:128]), name
+                data = _UUID.sub(b"-" * 36, data[:128], count=1) + data[128:]
+            out[name] = data
+    return out
+
+
+def _same_frames(a, b):
+    files_a, files_b = _files(a), _files(b)
+    assert files_a.keys() == files_b.keys()
+    for name in files_a:
+        assert files_a[name] == files_b[name], name
+
+
+def test_writer_threads_write_the_single_core_bake_and_the_worker_processes_bake_bit_for_bit(
+    addon, cache_dir, openvdb, monkeypatch
+):
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    single = _bake(cache_dir, monkeypatch, 1)
+    assert single.job._frames.workers == 1 and single.job._frames.threads == 0  # asked for: the caller's thread
+    threads = _bake(cache_dir, monkeypatch, None)
+    assert threads.job._frames.workers == 1 and threads.job._frames.threads == 2
+    modal = _bake(cache_dir, monkeypatch, None, threaded=True)  # the modal bake's engine thread hands them over
+    assert modal.job._frames.threads == 2
+    processes = _bake(cache_dir, monkeypatch, 2)
+    pipeline.release_kept_workers()
+    assert len(_files(single.folder)) > 6 * 3  # vdb, state, lights (and embers) of 6 frames
+    for other in (threads, modal, processes):
+        _same_frames(single.folder, other.folder)
+
+
+def test_a_cancelled_bake_of_writer_threads_keeps_the_frames_it_reported_whole(addon, cache_dir, monkeypatch):
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    reported = []
+    sessions = []
+
+    def on_frame(output):  # Esc as the third frame is reported (from a writer thread)
+        reported.append(output.frame)
+        if output.frame == 3:
+            sessions[0].cancel()
+
+    domain = _domain(cache_dir, "cancelled")
+    domain.fire.domain.frame_end = 12
+    session = BakeSession.start(bpy.context, domain, threaded=False, on_frame=on_frame)
+    sessions.append(session)
+    assert session.job._frames.threads == 2
+    outcome = session.run()
+    assert outcome.cancelled and outcome.frames == (1, reported[-1]) and reported[:3] == [1, 2, 3]
+    assert reported == list(range(1, len(reported) + 1)) and len(reported) < 12
+    on_disk = sorted(int(p[-8:-4]) for p in glob.glob(os.path.join(session.folder, "fire_*.vdb")))
+    assert on_disk == reported
+    assert not glob.glob(os.path.join(session.folder, ".*.tmp"))
+    for frame in reported:
+        assert vdb_io.read_frame(bake_folder.frame_file(session.folder, frame)).metadata["frame"] == frame
+        assert bake_folder.read_npz(bake_folder.lights_file(session.folder, frame))["powers"].size
+    assert bake_folder.read_npz(bake_folder.state_file(session.folder, reported[-1]))
