@@ -106,6 +106,7 @@ class BakeJob:
         self.core_seconds = 0.0
         self.threaded = threaded
         self._closed = False  # no more steps will come (inline jobs end there)
+        self._closing: int | None = None  # the thread closing it now (its frames end in that close)
         self.on_frame = on_frame  # called with each FrameOutput as it is written (progress reports)
         self.cache = cache or CacheOptions()
         # (first, last) frame of the whole bake: where state files "every N frames" count from, and its end.
@@ -153,14 +154,24 @@ class BakeJob:
 
     def close(self):
         """No more steps: the worker ends after the queued ones (an inline job: once its frames are written, also
-        after an error stopped it: its writer threads or worker processes end here)."""
+        after an error stopped it: its writer threads or worker processes end here). Called again on an inline job,
+        it returns once its writer threads have ended: a cancel from a frame's report ends the frames on that
+        frame's writer thread, which cannot wait for itself, so the bake's own thread waits here (``finish``). Not
+        when this thread is closing it already (Ctrl+C's handler cancelling while the frames end): it waits after."""
         if self._closed:
+            if not self.threaded and self._closing != threading.get_ident():
+                self._frames.join()
             return
+        self._closing = threading.get_ident()  # before _closed: a close nested in this one must not wait for it
         self._closed = True
-        if self.threaded:
-            self._put_sentinel()
-        else:
-            self._end_frames()
+        try:
+            if self.threaded:
+                self._put_sentinel()
+            else:
+                self._end_frames()
+                self._frames.join()
+        finally:
+            self._closing = None
 
     def cancel(self):
         """Stop at the next step; the frames finished so far stay."""

@@ -461,6 +461,8 @@ class FramePipeline:
         self._failed = False
         self._folders: set = set()
         self._started = False  # the worker processes have been started (they are started once)
+        self._writers: list[_ThreadWriter] = []  # every writer thread started, joined by ``join``
+        self._ended = False  # ``_end`` has run: the workers are told to end
 
     def start(self):
         """Start the worker processes now, as the bake starts, so that their start (a Python, numpy, OpenVDB,
@@ -476,6 +478,7 @@ class FramePipeline:
         self._started = True
         if self.threads:
             self._workers = [_ThreadWriter(self.write, self._answer) for _ in range(self.threads)]
+            self._writers = list(self._workers)
             return
         python = python_executable()
         kept = _take_kept(_pool_key(python, self.write, self.warm), self.workers) if KEEP_WORKERS else []
@@ -625,15 +628,18 @@ class FramePipeline:
 
     def abort(self):
         """End the workers now (a cancelled bake): frames not yet reported are dropped, with their files, so
-        the frames on disk are the ones reported. Writer threads cannot be killed: the frames they are making
-        are finished and reported first (a small bake's frame takes milliseconds), as the caller's thread would
-        have finished them — a cancel stops at the next step. Called where that cannot be waited for (from a writer
-        thread, in a report; or by Ctrl+C's handler while this thread holds the pipeline's lock, which a writer's
-        answer needs), their frames are dropped with their files (the other writers ended first, in a report; not
-        waited for, holding the lock: each writer then removes its frame's files itself)."""
+        the frames on disk are the ones reported. A frame another thread is reporting as this is called is
+        reported (its ``on_written`` has begun), and nothing is reported after this returns.
+
+        Writer threads cannot be killed: the frames they are making are finished and reported first (a small
+        bake's frame takes milliseconds), as the caller's thread would have finished them — a cancel stops at the
+        next step. Called where that cannot be waited for, their frames are dropped with their files, and the
+        wait is left to ``join`` (whoever ends the bake): from a writer thread (a cancel in a frame's report),
+        which waits for the other writers but cannot for itself; or by Ctrl+C's handler while this thread holds
+        the pipeline's lock, which a writer's answer needs: it waits for none, and each writer removes its late
+        frame's files itself."""
         wait = not self._changed._is_owned()  # a writer thread's answer needs the lock to end
-        writer = any(w.thread is threading.current_thread() for w in self._workers if isinstance(w, _ThreadWriter))
-        if self.threads and wait and not writer:
+        if self.threads and wait and not self._on_writer_thread():
             with self._changed:
                 self._changed.wait_for(
                     lambda: (not self._order and not self._reports and not self._delivering) or self._failed
@@ -653,6 +659,23 @@ class FramePipeline:
         for frame in sorted(set(dropped)):
             self._remove_frame_files(frame)
 
+    def join(self):
+        """Return once the workers have been told to end (``finish`` or ``abort``, on this thread or another) and
+        every writer thread has ended: no frame is made, reported or removed after this, and the frames on disk
+        are the ones reported. For whoever ends the bake (an inline job's ``close``): an ``abort`` run on a writer
+        thread, or holding the pipeline's lock, could not wait for them all. At once with no writer thread, or
+        from one of them, or holding the lock. Never from inside ``finish`` or ``abort`` on this thread (it would
+        wait for itself: the job's ``close`` sees to that)."""
+        if not self._writers or self._on_writer_thread() or self._changed._is_owned():
+            return
+        with self._changed:
+            self._changed.wait_for(lambda: self._ended)
+        for writer in self._writers:
+            writer.thread.join()
+
+    def _on_writer_thread(self) -> bool:
+        return any(writer.thread is threading.current_thread() for writer in self._writers)
+
     def _remove_frame_files(self, frame: int):
         for folder in self._folders:
             for pattern in (
@@ -670,7 +693,10 @@ class FramePipeline:
                         pass
 
     def _end(self, kill: bool, wait: bool = True):
-        workers, self._workers = self._workers, []
+        with self._changed:
+            workers, self._workers = self._workers, []
+            self._ended = True
+            self._changed.notify_all()
         if self.threads:  # writer threads: never kept (starting one costs nothing)
             for writer in workers:
                 writer.stop(wait=wait)

@@ -148,9 +148,9 @@ class BakeSession:
         last) frames to write, a part of the bake or beyond its end (default: the domain's frame range).
         ``output``: an absolute folder to write into, shared by the parts of one bake (default: a new
         ``bake_NNNN`` folder in the domain's cache folder). ``on_frame(FrameOutput)`` is called as each frame
-        is written (from the worker thread when threaded: no bpy in it). ``on_replay(replayed, to_replay)`` is
-        called on this thread as each frame before a part is handed to the engine, to be simulated without being
-        written (done at once when not threaded). ``keep_older_bakes``: leave the
+        is written (from the worker thread when threaded, from a writer thread for a small bake: no bpy in it).
+        ``on_replay(replayed, to_replay)`` is called on this thread as each frame before a part is handed to the
+        engine, to be simulated without being written (done at once when not threaded). ``keep_older_bakes``: leave the
         domain's earlier bake folders (a command-line bake whose .blend may not be saved still needs them).
         ``resume``: continue the domain's shown bake, cancelled before its end, from its newest saved state
         (``frames`` and ``output`` are then found from it; see ``shown.resume_point``)."""

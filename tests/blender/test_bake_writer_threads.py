@@ -5,12 +5,15 @@ keeps exactly the frames it reported, each whole and readable."""
 import glob
 import os
 import re
+import signal
 import threading
+import time
 
 import bpy
 import pytest
 
 from blender_fire_addon.bake import folder as bake_folder
+from blender_fire_addon.bake import job as bake_job
 from blender_fire_addon.bake import pipeline, vdb_io
 from blender_fire_addon.bake.session import BakeSession
 from tests.support.blender_scenes import add_sphere, quick_fire
@@ -118,3 +121,84 @@ def test_a_cancelled_bake_of_writer_threads_keeps_the_frames_it_reported_whole(a
         assert vdb_io.read_frame(bake_folder.frame_file(session.folder, frame)).metadata["frame"] == frame
         assert bake_folder.read_npz(bake_folder.lights_file(session.folder, frame))["powers"].size
     assert bake_folder.read_npz(bake_folder.state_file(session.folder, reported[-1]))
+
+
+def test_a_bake_cancelled_from_a_report_returns_once_the_frame_in_flight_is_made_and_removed(
+    addon, cache_dir, monkeypatch
+):
+    """Esc from a frame's report runs the cancel on that frame's writer thread, which cannot wait for itself: the
+    bake's own thread must, or ``run()`` returns while the other writer thread still makes the next frame (its files
+    on disk, unreported). Made certain here: frame 3 is begun only once frame 4 is (so they are on the two threads),
+    and frame 4's writer lingers after writing its files."""
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    write = bake_job.write_frame_files
+    fourth_begun = threading.Event()
+
+    def write_frame_files(task):
+        if task.frame == 3:
+            assert fourth_begun.wait(30)
+        if task.frame == 4:
+            fourth_begun.set()
+        output = write(task)
+        if task.frame == 4:
+            time.sleep(0.5)
+        return output
+
+    monkeypatch.setattr(bake_job, "write_frame_files", write_frame_files)
+    reported = []
+    sessions = []
+
+    def on_frame(output):
+        reported.append(output.frame)
+        if output.frame == 3:
+            sessions[0].cancel()
+
+    domain = _domain(cache_dir, "cancelled_in_flight")
+    domain.fire.domain.frame_end = 12
+    session = BakeSession.start(bpy.context, domain, threaded=False, on_frame=on_frame)
+    sessions.append(session)
+    assert session.job._frames.threads == 2
+    outcome = session.run()
+    assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
+    assert outcome.cancelled and outcome.frames == (1, 3) and reported == [1, 2, 3] and fourth_begun.is_set()
+    on_disk = sorted(os.path.basename(p) for p in glob.glob(os.path.join(session.folder, "*_0004*")))
+    assert on_disk == [] and not glob.glob(os.path.join(session.folder, ".*.tmp"))
+    assert sorted(int(p[-8:-4]) for p in glob.glob(os.path.join(session.folder, "fire_*.vdb"))) == [1, 2, 3]
+
+
+def test_ctrl_c_while_the_last_frames_are_written_ends_the_bake_with_them(addon, cache_dir, monkeypatch):
+    """Ctrl+C's handler cancels on the bake's thread wherever it is, here inside the job's ``close`` as it waits for
+    the last frames (its writer threads): the cancel must not wait there for what that same thread is doing (it
+    would never return); the frames in flight are finished and reported, as a cancel after the last step keeps them."""
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    write = bake_job.write_frame_files
+    interrupted = threading.Event()
+
+    def write_frame_files(task):
+        if task.frame == 6:  # the last: every step is handed over, the bake's thread waits in close
+            time.sleep(0.5)
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+            interrupted.set()
+            time.sleep(0.3)
+        return write(task)
+
+    monkeypatch.setattr(bake_job, "write_frame_files", write_frame_files)
+    session = BakeSession.start(bpy.context, _domain(cache_dir, "ctrl_c_at_the_end"), threaded=False)
+    assert session.job._frames.threads == 2
+    stuck = []
+
+    def watchdog():  # a bake stuck in its own close is ended from here, so that the test fails instead of hanging
+        if not finished.wait(60):
+            stuck.append(True)
+            session.job._frames._end(kill=True, wait=False)
+
+    finished = threading.Event()
+    threading.Thread(target=watchdog, daemon=True).start()
+    outcome = session.run()
+    finished.set()
+    assert not stuck and interrupted.is_set()
+    assert outcome.cancelled and outcome.frames == (1, 6)
+    assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
+    assert sorted(int(p[-8:-4]) for p in glob.glob(os.path.join(session.folder, "fire_*.vdb"))) == list(range(1, 7))

@@ -276,3 +276,30 @@ def test_abort_from_inside_the_pipelines_lock_does_not_wait_and_the_writer_remov
     while [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"] and time.perf_counter() < deadline:
         time.sleep(0.05)
     assert written == [] and failed == [] and not made.exists()
+
+
+def test_an_abort_from_a_report_is_waited_for_by_join_with_the_frame_in_flight_made_and_removed(tmp_path, monkeypatch):
+    """A cancel in a frame's report aborts on that frame's writer thread, which cannot wait for itself: ``join``
+    (the bake's own thread, ending it) returns only once both writer threads have ended and the other one's frame,
+    made after the abort, is gone with its files."""
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    written, failed, aborted_on = [], [], []
+
+    def report(out, seconds):
+        written.append(out)
+        aborted_on.append(threading.current_thread().name)
+        frames.abort()
+
+    frames = pipeline.FramePipeline(
+        pipeline_tasks.timed, None, on_written=report, on_failed=failed.append, tiles=100, frames=24
+    )
+    made = tmp_path / "time_2.txt"  # what frame 2's writer leaves (as a frame's files), after the abort
+    monkeypatch.setattr(frames, "_remove_frame_files", lambda frame: (tmp_path / f"time_{frame}.txt").unlink(True))
+    frames.submit(Task(1, str(tmp_path), seconds=0.2))
+    frames.submit(Task(2, str(tmp_path), seconds=0.6))
+    frames._folders = {str(tmp_path)}
+    frames.join()
+    assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
+    assert written == [1] and aborted_on == ["glimmer-fire-writer"] and failed == [] and not made.exists()
+    assert (tmp_path / "time_1.txt").exists()  # the frame reported stays
