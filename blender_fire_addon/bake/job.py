@@ -106,6 +106,7 @@ class BakeJob:
         self.core_seconds = 0.0
         self.threaded = threaded
         self._closed = False  # no more steps will come (inline jobs end there)
+        self._closing: int | None = None  # the thread closing it now (its frames end in that close)
         self.on_frame = on_frame  # called with each FrameOutput as it is written (progress reports)
         self.cache = cache or CacheOptions()
         # (first, last) frame of the whole bake: where state files "every N frames" count from, and its end.
@@ -113,7 +114,8 @@ class BakeJob:
         self._unkept_state: int | None = None  # the frame whose state file goes once the next one is written
         self._writes_embers = False  # once the fire sheds embers, every later frame gets an ember file
         # Frames are written by worker processes while the simulation steps on (None: as many as the cores
-        # and the memory allow, pipeline.worker_count), or here with workers=1.
+        # and the memory allow, pipeline.worker_count), by writer threads for a small bake
+        # (pipeline.writer_threads), or here with workers=1 asked for.
         tiles = fire_tiles(simulation, grid, light_bounds)
         self._frames = pipeline.FramePipeline(
             write_frame_files,
@@ -125,7 +127,7 @@ class BakeJob:
             available=memory.available_bytes(),
             estimate=frame_estimate,
             warm=warm_worker,
-            frames=frames_to_write,  # a short bake of a small fire is written here (pipeline.SMALL_BAKE_TILE_FRAMES)
+            frames=frames_to_write,  # a short bake of a small fire: in this process (pipeline.SMALL_BAKE_TILE_FRAMES)
         )
 
     # ------------------------------------------------------------------ main-thread API
@@ -152,14 +154,24 @@ class BakeJob:
 
     def close(self):
         """No more steps: the worker ends after the queued ones (an inline job: once its frames are written, also
-        after an error stopped it: its worker processes end here)."""
+        after an error stopped it: its writer threads or worker processes end here). Called again on an inline job,
+        it returns once its writer threads have ended: a cancel from a frame's report ends the frames on that
+        frame's writer thread, which cannot wait for itself, so the bake's own thread waits here (``finish``). Not
+        when this thread is closing it already (Ctrl+C's handler cancelling while the frames end): it waits after."""
         if self._closed:
+            if not self.threaded and self._closing != threading.get_ident():
+                self._frames.join()
             return
+        self._closing = threading.get_ident()  # before _closed: a close nested in this one must not wait for it
         self._closed = True
-        if self.threaded:
-            self._put_sentinel()
-        else:
-            self._end_frames()
+        try:
+            if self.threaded:
+                self._put_sentinel()
+            else:
+                self._end_frames()
+                self._frames.join()
+        finally:
+            self._closing = None
 
     def cancel(self):
         """Stop at the next step; the frames finished so far stay."""
