@@ -75,8 +75,8 @@ COLOUR_STOPS = (
     (0.25, (0.07, 0.005, 0.0005, 1.0)),
     (0.5, (0.16, 0.022, 0.0, 1.0)),
     (0.72, (0.3, 0.075, 0.001, 1.0)),
-    (0.87, (0.55, 0.19, 0.003, 1.0)),
-    (1.0, (1.0, 0.52, 0.012, 1.0)),
+    (0.87, (0.55, 0.18, 0.002, 1.0)),
+    (1.0, (1.0, 0.47, 0.008, 1.0)),
 )
 FLAME_RANGE = (0.02, 0.47)
 """Flame density where the ramp starts and where it reaches the core's colour (issue 23: reached sooner than
@@ -87,19 +87,28 @@ BRIGHTNESS = 5.1
 under AgX a pale yellow, under Filmic a full yellow."""
 OPACITY = 2.0
 """Optical depth per glimmer thickness of fully young gas (flame 1)."""
-SHEET_EDGE = (0.12, 0.2)
-"""Flame density over which a flame sheet's glow and opacity rise from their halo shares to full (a smoothstep)."""
+SHEET_EDGE = (0.2, 0.3)
+"""Flame density over which a flame sheet's glow and opacity rise from their halo shares to full (a smoothstep).
+From 0.12–0.2 (issue 23, s39): the gas between 0.12 and 0.2 glowed as a dim orange shoulder outside each
+tongue and the faint wisps above the fire were lit with it, so the 10–90 % climb at a hero row's edge
+started far out (tests/blender/test_hero_look.py); starting higher puts the edge where the tongue's body is."""
 HALO = 0.15
 """Share of the opacity thin gas below SHEET_EDGE keeps: a faint, transparent dark-red veil."""
 GLOW_HALO = 0.2
 """Share of the glow thin gas below SHEET_EDGE keeps: the veil is much dimmer than the sheet (0.1 leaves the
 floor right round the Planks looking salmon-lit in the look test, as the veil no longer covers it)."""
-RIM = (0.2, 0.5)
+RIM = (0.25, 0.55)
 """Flame density over which the glow per unit of flame falls from the sheet's full glow to RIM_CORE of it (a
-smoothstep): the luminous zone is the flame sheet itself, just inside its edge, as soot glows in a thin zone."""
-RIM_CORE = 0.35
+smoothstep): the luminous zone is the flame sheet itself, just inside its edge, as soot glows in a thin zone.
+It starts inside SHEET_EDGE, so the sheet is at full glow right behind its edge; the dim side licks of a
+tongue's upper part (gas of flame 0.3–0.5) glow nearly as brightly as the core beside them (issue 23)."""
+RIM_CORE = 0.2
 """Share of the sheet's glow per unit of flame that the dense gas inside keeps (its opacity stays full): the
-core is lit by the sheets it is folded of, brighter where they overlap, and stays translucent."""
+core is lit by the sheets it is folded of, brighter where they overlap, and stays translucent. From 0.35 with
+the sheet above (s39): a dimmer core keeps the side licks near its brightness and keeps the small pictures'
+colours saturated under AgX (tests/blender/test_look.py: the brighter sheet alone washed the Overhang, the
+Planks and the default cube out, median saturation 0.52–0.57 < 0.6); the ramp's top two stops lost a little
+green for the same reason, so the dimmer core reads golden rather than khaki."""
 BLUE_COLOUR = (0.01, 0.03, 0.15, 1.0)
 """Emission colour of the thin young gas at a candle's base (relative, like the ramp's): a faint blue."""
 BLUE_IN_CORE = 0.6
