@@ -47,10 +47,13 @@ def test_the_flames_have_crisp_edges_and_tongues_in_a_hero_framing(empty_scene, 
     # With the luminous flame sheet (content/material.py: GLOW_HALO, RIM, the ramp's core colour at flame 0.47),
     # measured the same way on the same bakes (5.2): the Campfire 0.14/0.15, 0.13/0.31, 0.29/0.41 (median 0.22,
     # max 0.41; 0.31 and 0.50 before), the Torch median 0.15 (0.17 before; one dim lick's edge still 0.66).
-    # The limits leave room for render noise and the other Blender, and fail the softer material of before.
-    assert np.median(climbs) <= 0.26, f"{key}: soft edges {report['edges']}"
+    # With the sheet starting at flame 0.2–0.3, at full glow to 0.25 and the core at 0.2 of it (s39), the same
+    # way: the Campfire 0.05/0.17, 0.13/0.23, 0.09/0.16 on 5.2 (median 0.145, max 0.23), 0.05/0.14, 0.14/0.25,
+    # 0.10/0.18 on 4.5 (0.14, 0.25); the Torch median 0.16 and 0.15, its dim lick's edge still 0.65–0.67.
+    # The limits leave 0.04–0.05 for render noise and the other Blender, and fail the material of before.
+    assert np.median(climbs) <= 0.20, f"{key}: soft edges {report['edges']}"
     if key == "CAMPFIRE":
-        assert max(climbs) <= 0.46, f"{key}: a soft edge {report['edges']}"
+        assert max(climbs) <= 0.30, f"{key}: a soft edge {report['edges']}"
     if key == "CAMPFIRE":
         assert len(report["tongues"]) >= 4, f"{key}: tongues at columns {report['tongues']}"
 
@@ -66,5 +69,6 @@ def test_twice_the_resolution_shows_more_detail(empty_scene, cache_dir, tmp_path
     ]
     print("detail power, edge density at 1×, 2×:", measures)
     # Measured: band power 0.0143 at 72, 0.0199 at 144 (1.39×); edge density 0.151, 0.162 (1.07×).
+    # With the s39 sheet (5.2): 0.0261, 0.0366 (1.40×); 0.189, 0.200 (1.06×); 4.5: 1.43×, 1.05×.
     assert measures[1][0] >= 1.2 * measures[0][0], f"no finer detail at twice the resolution: {measures}"
     assert measures[1][1] >= measures[0][1], f"fewer edges at twice the resolution: {measures}"
