@@ -101,14 +101,14 @@ RIM = (0.25, 0.55)
 """Flame density over which the glow per unit of flame falls from the sheet's full glow to RIM_CORE of it (a
 smoothstep): the luminous zone is the flame sheet itself, just inside its edge, as soot glows in a thin zone.
 It starts inside SHEET_EDGE, so the sheet is at full glow right behind its edge; the dim side licks of a
-tongue's upper part (gas of flame 0.3–0.5) glow nearly as brightly as the core beside them (issue 23)."""
+tongue's upper part (gas of flame 0.3–0.5) glow closer to the core's brightness beside them (issue 23)."""
 RIM_CORE = 0.2
 """Share of the sheet's glow per unit of flame that the dense gas inside keeps (its opacity stays full): the
 core is lit by the sheets it is folded of, brighter where they overlap, and stays translucent. From 0.35 with
 the sheet above (s39): a dimmer core keeps the side licks near its brightness and keeps the small pictures'
 colours saturated under AgX (tests/blender/test_look.py: the brighter sheet alone washed the Overhang, the
-Planks and the default cube out, median saturation 0.52–0.57 < 0.6); the ramp's top two stops lost a little
-green for the same reason, so the dimmer core reads golden rather than khaki."""
+Planks and the default cube out, median saturation 0.48–0.57 < 0.6). The ramp's top two stops lost a little
+green with it, so the dimmer core reads golden rather than khaki under AgX."""
 BLUE_COLOUR = (0.01, 0.03, 0.15, 1.0)
 """Emission colour of the thin young gas at a candle's base (relative, like the ramp's): a faint blue."""
 BLUE_IN_CORE = 0.6
