@@ -16,7 +16,7 @@ from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import job as bake_job
 from blender_fire_addon.bake import pipeline, vdb_io
 from blender_fire_addon.bake.session import BakeSession
-from tests.support.blender_scenes import add_sphere, quick_fire
+from tests.support.blender_scenes import moving_sphere_fire
 
 
 @pytest.fixture(autouse=True)
@@ -26,27 +26,13 @@ def no_writer_thread_left():
     assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
 
 
-def _domain(cache_dir, name):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    sphere = add_sphere(radius=0.4)
-    sphere.location = (0.0, 0.0, 0.0)
-    sphere.keyframe_insert("location", frame=1)
-    sphere.location = (0.5, 0.0, 0.2)
-    sphere.keyframe_insert("location", frame=6)
-    domain = quick_fire(sphere, cache_dir=cache_dir / name, resolution=24, frames=(1, 6), seed=3)
-    domain.fire.domain.state_files = "EVERY_FRAME"  # every frame's state compared
-    domain.fire.domain.smoke.amount = 1.0  # the smoke grid too
-    domain.fire.domain.embers.rate = 400.0  # and the ember files
-    return domain
-
-
 def _bake(cache_dir, monkeypatch, workers, threaded=False):
     """``workers``: None for the count the bake chooses (a small fire: one, its frames by writer threads)."""
     if workers is None:
         monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
     else:
         monkeypatch.setenv(pipeline.WORKERS_VARIABLE, str(workers))
-    session = BakeSession.start(bpy.context, _domain(cache_dir, f"{workers}{threaded}"), threaded=threaded)
+    session = BakeSession.start(bpy.context, moving_sphere_fire(cache_dir / f"{workers}{threaded}"), threaded=threaded)
     outcome = session.run()
     assert outcome.complete and outcome.frames == (1, 6), outcome
     return session
@@ -95,23 +81,29 @@ def test_writer_threads_write_the_single_core_bake_and_the_worker_processes_bake
         _same_frames(single.folder, other.folder)
 
 
-def test_a_cancelled_bake_of_writer_threads_keeps_the_frames_it_reported_whole(addon, cache_dir, monkeypatch):
-    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
-    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+def _cancelled_at_the_third_report(cache_dir, name):
+    """A 12-frame bake by two writer threads, cancelled (Esc) as its third frame is reported, from that frame's
+    writer thread: the session, its outcome and the frames reported, in order."""
     reported = []
     sessions = []
 
-    def on_frame(output):  # Esc as the third frame is reported (from a writer thread)
+    def on_frame(output):
         reported.append(output.frame)
         if output.frame == 3:
             sessions[0].cancel()
 
-    domain = _domain(cache_dir, "cancelled")
+    domain = moving_sphere_fire(cache_dir / name)
     domain.fire.domain.frame_end = 12
     session = BakeSession.start(bpy.context, domain, threaded=False, on_frame=on_frame)
     sessions.append(session)
     assert session.job._frames.threads == 2
-    outcome = session.run()
+    return session, session.run(), reported
+
+
+def test_a_cancelled_bake_of_writer_threads_keeps_the_frames_it_reported_whole(addon, cache_dir, monkeypatch):
+    monkeypatch.setattr(pipeline, "cpu_count", lambda: 2)
+    monkeypatch.delenv(pipeline.WORKERS_VARIABLE, raising=False)
+    session, outcome, reported = _cancelled_at_the_third_report(cache_dir, "cancelled")
     assert outcome.cancelled and outcome.frames == (1, reported[-1]) and reported[:3] == [1, 2, 3]
     assert reported == list(range(1, len(reported) + 1)) and len(reported) < 12
     on_disk = sorted(int(p[-8:-4]) for p in glob.glob(os.path.join(session.folder, "fire_*.vdb")))
@@ -146,20 +138,7 @@ def test_a_bake_cancelled_from_a_report_returns_once_the_frame_in_flight_is_made
         return output
 
     monkeypatch.setattr(bake_job, "write_frame_files", write_frame_files)
-    reported = []
-    sessions = []
-
-    def on_frame(output):
-        reported.append(output.frame)
-        if output.frame == 3:
-            sessions[0].cancel()
-
-    domain = _domain(cache_dir, "cancelled_in_flight")
-    domain.fire.domain.frame_end = 12
-    session = BakeSession.start(bpy.context, domain, threaded=False, on_frame=on_frame)
-    sessions.append(session)
-    assert session.job._frames.threads == 2
-    outcome = session.run()
+    session, outcome, reported = _cancelled_at_the_third_report(cache_dir, "cancelled_in_flight")
     assert not [t for t in threading.enumerate() if t.name == "glimmer-fire-writer"]
     assert outcome.cancelled and outcome.frames == (1, 3) and reported == [1, 2, 3] and fourth_begun.is_set()
     on_disk = sorted(os.path.basename(p) for p in glob.glob(os.path.join(session.folder, "*_0004*")))
@@ -185,7 +164,7 @@ def test_ctrl_c_while_the_last_frames_are_written_ends_the_bake_with_them(addon,
         return write(task)
 
     monkeypatch.setattr(bake_job, "write_frame_files", write_frame_files)
-    session = BakeSession.start(bpy.context, _domain(cache_dir, "ctrl_c_at_the_end"), threaded=False)
+    session = BakeSession.start(bpy.context, moving_sphere_fire(cache_dir / "ctrl_c_at_the_end"), threaded=False)
     assert session.job._frames.threads == 2
     stuck = []
 

@@ -8,7 +8,7 @@ from blender_fire_addon.bake import folder as bake_folder
 from blender_fire_addon.bake import pipeline
 from blender_fire_addon.bake.job import BakeJob
 from blender_fire_addon.bake.session import BakeSession
-from tests.support.blender_scenes import add_sphere, quick_fire
+from tests.support.blender_scenes import add_sphere, moving_sphere_fire, quick_fire
 from tests.support.kernels import require_numba, use_kernel
 
 
@@ -16,18 +16,7 @@ def _bake(cache_dir, workers, monkeypatch, kernel=None, seed=3):
     monkeypatch.setenv(pipeline.WORKERS_VARIABLE, str(workers))
     if kernel:
         use_kernel(monkeypatch, kernel)  # the worker processes inherit it
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    sphere = add_sphere(radius=0.4)
-    sphere.location = (0.0, 0.0, 0.0)
-    sphere.keyframe_insert("location", frame=1)
-    sphere.location = (0.5, 0.0, 0.2)
-    sphere.keyframe_insert("location", frame=6)
-    domain = quick_fire(
-        sphere, cache_dir=cache_dir / f"{workers}{kernel or ''}", resolution=24, frames=(1, 6), seed=seed
-    )
-    domain.fire.domain.state_files = "EVERY_FRAME"  # every frame's state compared
-    domain.fire.domain.smoke.amount = 1.0  # the smoke grid is written by the workers too
-    domain.fire.domain.embers.rate = 400.0  # and the ember files
+    domain = moving_sphere_fire(cache_dir / f"{workers}{kernel or ''}", seed=seed)  # the workers write every file
     session = BakeSession.start(bpy.context, domain, threaded=workers > 2)  # the modal bake's thread too
     assert session.job._frames.workers == workers
     outcome = session.run()

@@ -55,6 +55,22 @@ def quick_fire(*emitters, cache_dir, resolution=24, frames=(1, 6), seed=0):
     return domain
 
 
+def moving_sphere_fire(cache_dir, seed=3):
+    """A factory-fresh scene: Quick Fire on a sphere moving over frames 1–6, at 24, its bake writing every kind of
+    file (each frame's state, smoke, embers): what tests comparing two ways of writing the same bake use."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sphere = add_sphere(radius=0.4)
+    sphere.location = (0.0, 0.0, 0.0)
+    sphere.keyframe_insert("location", frame=1)
+    sphere.location = (0.5, 0.0, 0.2)
+    sphere.keyframe_insert("location", frame=6)
+    domain = quick_fire(sphere, cache_dir=cache_dir, resolution=24, frames=(1, 6), seed=seed)
+    domain.fire.domain.state_files = "EVERY_FRAME"  # every frame's state compared
+    domain.fire.domain.smoke.amount = 1.0  # the smoke grid too
+    domain.fire.domain.embers.rate = 400.0  # and the ember files
+    return domain
+
+
 def bake(domain):
     return bpy.ops.fire.bake(domain=domain.name)
 
