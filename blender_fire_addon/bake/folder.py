@@ -118,13 +118,15 @@ def _write_atomically(path: str, write, mode: str = "wb"):
         raise
 
 
-def write_npz(path: str, arrays: dict):
+def write_npz(path: str, arrays: dict, compressed: bool = True):
     """Write arrays to ``path`` atomically (see the module's docstring). The archive is made in memory and
     written in one go: a zip writer that fails half-way on a full disk is never left behind. Deflated: a
     simulation's state shrinks to about a third (its chains' float64 copies compress well), faster than the
-    bytes it saves take to write; ``np.load`` reads either kind."""
+    bytes it saves take to write; ``np.load`` reads either kind. ``compressed`` False: stored as they are, for
+    a file that is removed again a frame later (a state file the cache options do not keep): deflating the
+    Quick Fire's state at 128 took 4.5 ms of a 60 ms frame's core, storing it 0.9 ms."""
     buffer = io.BytesIO()
-    np.savez_compressed(buffer, **arrays)
+    (np.savez_compressed if compressed else np.savez)(buffer, **arrays)
     _write_atomically(path, lambda handle: handle.write(buffer.getbuffer()))
 
 

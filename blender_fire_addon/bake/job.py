@@ -315,6 +315,8 @@ class BakeJob:
             },
             state=self.simulation.state_dict(),
             step_seconds=step_seconds,
+            # A state file the cache options drop once the next frame's is written is stored, not deflated.
+            state_kept=self.cache.keeps_state(int(step.frame), *(self.frame_range or (step.frame, step.frame))),
         )
         self.core_seconds += step_seconds + (clock() - t0)
         self._frames.submit(task)  # written here, or by the pipeline's worker processes (bake/pipeline.py)
@@ -374,6 +376,7 @@ class FrameTask:
     state: dict  # Simulation.state_dict() after the frame
     folder: str
     step_seconds: float = 0.0
+    state_kept: bool = True  # the cache options keep the state file once the bake has gone past the frame
 
 
 def write_frame_files(task: FrameTask) -> FrameOutput:
@@ -427,7 +430,7 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
     t1 = clock()
     table = lights.table()
     t2 = clock()
-    bake_folder.write_npz(bake_folder.state_file(task.folder, task.frame), task.state)
+    bake_folder.write_npz(bake_folder.state_file(task.folder, task.frame), task.state, compressed=task.state_kept)
     bake_folder.write_npz(
         bake_folder.lights_file(task.folder, task.frame),
         {"positions": table.positions, "powers": table.powers, "colours": table.colours},
