@@ -317,9 +317,15 @@ class BakeJob:
             step_seconds=step_seconds,
             # A state file the cache options drop once the next frame's is written is stored, not deflated.
             state_kept=self.cache.keeps_state(int(step.frame), *(self.frame_range or (step.frame, step.frame))),
+            # The bake's last frame is made while at most one other is: its kernel takes the core the simulation
+            # and that frame leave (a bake that writes on several cores only).
+            kernel_threads=2 if self._frames.several_cores and self._last_frame(step.frame) else 1,
         )
         self.core_seconds += step_seconds + (clock() - t0)
         self._frames.submit(task)  # written here, or by the pipeline's worker processes (bake/pipeline.py)
+
+    def _last_frame(self, frame: int) -> bool:
+        return self.frame_range is not None and int(frame) >= self.frame_range[1]
 
     def _publish(self, output: FrameOutput, core_seconds: float):
         """A frame is written (frames arrive in order): keep it, drop the previous frame's state file if the cache
@@ -377,6 +383,7 @@ class FrameTask:
     folder: str
     step_seconds: float = 0.0
     state_kept: bool = True  # the cache options keep the state file once the bake has gone past the frame
+    kernel_threads: int = 1  # threads of the density kernel (core.voxelize_slabs): 2 for a bake's last frame
 
 
 def write_frame_files(task: FrameTask) -> FrameOutput:
@@ -401,6 +408,7 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
             stats=stats,
             obstacles=task.obstacles,
             velocity="velocity" in task.cache.grids,  # only the file uses it (the lights do not)
+            kernel_threads=task.kernel_threads,
         ):
             lights.add(piece)
             sides.update(sides_reached(piece))

@@ -464,6 +464,12 @@ class FramePipeline:
         self._writers: list[_ThreadWriter] = []  # every writer thread started, joined by ``join``
         self._ended = False  # ``_end`` has run: the workers are told to end
 
+    @property
+    def several_cores(self) -> bool:
+        """The frames are written beside the simulation, on more than the caller's core (writer threads or worker
+        processes): a frame made alone there may take a second core (``FrameTask.kernel_threads``)."""
+        return bool(self.threads) or self.workers > 1
+
     def start(self):
         """Start the worker processes now, as the bake starts, so that their start (a Python, numpy, OpenVDB,
         this package and the density kernel: about a second of a core each) overlaps the first frames'

@@ -54,6 +54,7 @@ holds density only if its centre lies inside domain_min … domain_max.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
@@ -1016,11 +1017,33 @@ def _split_arguments(g: _Glimmers, voxel_size: float):
     return constants, directions, wavelength
 
 
-def _evaluate_compiled(kernel, pairs: _Pairs, order, g: _Glimmers, grid: GridSpec, settings, out: _Contributions):
-    """``_evaluate`` for all of a slab's pairs at once, by the compiled kernel (core/density_compiled.py)."""
+def _split_order(pairs: _Pairs, order, per_chunk: int):
+    """``order`` (``_compiled_order``'s) cut in three for two threads: (first, second, late). ``first`` is the
+    chunks before the chunk boundary nearest half the work (the pairs' runs), ``second`` the pairs after it whose
+    tile has none before it, ``late`` the others after it (of the tile or two the boundary cuts: the chunks are
+    made from the pairs sorted by tile). ``first`` and ``second`` share no tile, so two threads add them into the
+    slab's sums side by side; ``late``, added once both are done, ends its tiles' terms in their order. Every
+    tile's terms are so added in the one thread's order: the same sums, bit for bit. None for a slab of one chunk."""
+    if order.size <= per_chunk:
+        return None
+    starts = np.arange(per_chunk, order.size, per_chunk)
+    work = np.cumsum(pairs.count[order], dtype=np.int64)
+    cut = int(starts[np.argmin(np.abs(2 * work[starts - 1] - work[-1]))])
+    first, rest = order[:cut], order[cut:]
+    tiles = pairs.tile[rest]
+    late = tiles <= pairs.tile[first].max()  # the tiles before the cut are at most this one, those after at least
+    return first, rest[~late], rest[late]
+
+
+def _evaluate_compiled(
+    kernel, pairs: _Pairs, order, g: _Glimmers, grid: GridSpec, settings, out: _Contributions, per_chunk=0, threads=1
+):
+    """``_evaluate`` for all of a slab's pairs at once, by the compiled kernel (core/density_compiled.py).
+    ``threads`` 2: the pairs cut in two (``_split_order``, chunks of ``per_chunk``) evaluated by this thread and
+    another at once (the kernel releases the GIL) into the same sums, then the few of the tiles the cut shares:
+    the same sums, bit for bit, as one thread's. For a frame made while a core is spare (a bake's last)."""
     c = np.ascontiguousarray
-    out.total += kernel(
-        c(order, np.int64),
+    arguments = (
         c(pairs.rows, np.int32),
         c(pairs.tile, np.int32),
         c(pairs.brick, np.uint8),
@@ -1054,6 +1077,30 @@ def _evaluate_compiled(kernel, pairs: _Pairs, order, g: _Glimmers, grid: GridSpe
         *_split_arguments(g, grid.voxel_size),
         out.sums,
     )
+    halves = _split_order(pairs, order, per_chunk) if threads > 1 else None
+    if halves is None:
+        out.total += kernel(c(order, np.int64), *arguments)
+        return
+    first, second, late = halves
+    counted, failed = [0], []
+
+    def first_part():
+        try:
+            counted[0] = kernel(c(first, np.int64), *arguments)
+        except BaseException as exc:  # noqa: BLE001 - raised again on the slab's thread
+            failed.append(exc)
+
+    helper = threading.Thread(target=first_part, name="glimmer-fire-kernel", daemon=True)
+    helper.start()
+    try:
+        counted.append(kernel(c(second, np.int64), *arguments))
+    finally:
+        helper.join()
+    if failed:
+        raise failed[0]
+    if late.size:
+        counted.append(kernel(c(late, np.int64), *arguments))
+    out.total += sum(counted)
 
 
 def _finish(grid, coords, sums, s: DensitySettings, stats, velocity: bool = True) -> SparseVolume:
@@ -1102,9 +1149,11 @@ def _voxelize_slab(
     obstacles=(),
     reach: float = 0.0,
     velocity: bool = True,
+    kernel_threads: int = 1,
 ):
     """One slab's SparseVolume and its counts: (volume, tiles evaluated, evaluations, contributions, voxels
-    the obstacles' shadow test covered)."""
+    the obstacles' shadow test covered). ``kernel_threads`` 2: the compiled kernel's pairs shared by two threads
+    (``_evaluate_compiled``), the same grids bit for bit."""
     kernels = density_compiled.slab_kernel()
     if kernels is None:
         pairs = _pairs(g, grid, slab)
@@ -1121,7 +1170,7 @@ def _voxelize_slab(
     per_chunk = max(1, chunk_voxels // BRICK_VOXELS)
     if kernels is not None and shadow is None:  # the obstacles' shadow test is numpy's
         order = _compiled_order(pairs, per_chunk, kernels.pair_order)
-        _evaluate_compiled(kernels.evaluate, pairs, order, g, grid, settings, acc)
+        _evaluate_compiled(kernels.evaluate, pairs, order, g, grid, settings, acc, per_chunk, kernel_threads)
     else:
         order = np.argsort(pairs.tile, kind="stable")  # by tile: a chunk's contributions land on few tiles
         for c in range(0, order.size, per_chunk):
@@ -1145,12 +1194,15 @@ def voxelize_slabs(
     obstacles=(),
     stats: dict | None = None,
     velocity: bool = True,
+    kernel_threads: int = 1,
 ):
     """``voxelize``, one slab at a time: an iterator of SparseVolumes holding the tiles of consecutive slabs
     along x, in order (each tile in exactly one), so a frame of any size can be written while only a slab's
     sums and grids are in memory. Their tiles, concatenated, are ``voxelize``'s, bit for bit. ``stats``, a
     dict, is filled in as the slabs are made (see ``SparseVolume.stats``). ``velocity`` False: the volumes'
-    velocity is None (not made: for a file without the velocity grid). Arguments as for ``voxelize``."""
+    velocity is None (not made: for a file without the velocity grid). ``kernel_threads`` 2: each slab's compiled
+    kernel run by two threads (``_evaluate_compiled``; the same volumes bit for bit), for a frame that has a core to
+    itself (a bake's last). Arguments as for ``voxelize``."""
     settings = settings or DensitySettings()
     if not isinstance(settings, DensitySettings):
         raise FireSettingsError(f"settings must be a DensitySettings, got {type(settings).__name__}")
@@ -1158,11 +1210,14 @@ def voxelize_slabs(
         raise FireSettingsError(f"grid must be a GridSpec, got {type(grid).__name__}")
     chunk_voxels = check_number("chunk_voxels", chunk_voxels, low=512, high=1 << 30, integer=True)
     workers = check_number("workers", workers, low=1, high=256, integer=True)
+    kernel_threads = check_number("kernel_threads", kernel_threads, low=1, high=2, integer=True)
     stats = {} if stats is None else stats
-    return _slab_volumes(frame, grid, settings, workers, chunk_voxels, list(obstacles), stats, bool(velocity))
+    return _slab_volumes(
+        frame, grid, settings, workers, chunk_voxels, list(obstacles), stats, bool(velocity), kernel_threads
+    )
 
 
-def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats, velocity=True):
+def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats, velocity=True, kernel_threads=1):
     clock = time.perf_counter
     t0 = clock()
     stats.update(
@@ -1203,7 +1258,8 @@ def _slab_volumes(frame, grid, settings, workers, chunk_voxels, obstacles, stats
 
     def run(slab):
         start = clock()
-        return _voxelize_slab(g, grid, settings, slab, chunk_voxels, obstacles, reach, velocity), clock() - start
+        volume = _voxelize_slab(g, grid, settings, slab, chunk_voxels, obstacles, reach, velocity, kernel_threads)
+        return volume, clock() - start
 
     pool = ThreadPoolExecutor(workers) if workers > 1 else None
     try:  # slabs are independent: threads give the same grids, bit for bit, as one
