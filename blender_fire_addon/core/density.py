@@ -1127,13 +1127,8 @@ def _finish(grid, coords, sums, s: DensitySettings, stats, velocity: bool = True
         velocities = np.empty((*shape, 3), np.float32)
         for c in range(3):
             np.multiply(kept(3 + c), inverse, out=velocities[..., c])
-    # −expm1(−x) in place (the negations are exact): the same values without two temporaries per grid.
-    density = np.negative(weight, out=weight)
-    np.expm1(density, out=density)
-    np.negative(density, out=density)
-    flame = np.negative(neg_log_flame, out=neg_log_flame)
-    np.expm1(flame, out=flame)
-    np.negative(flame, out=flame)
+    density = -np.expm1(-weight)
+    flame = -np.expm1(-neg_log_flame)
     return SparseVolume(
         grid=grid,
         tile_coords=coords[keep],
