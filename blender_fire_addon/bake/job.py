@@ -315,9 +315,17 @@ class BakeJob:
             },
             state=self.simulation.state_dict(),
             step_seconds=step_seconds,
+            # A state file the cache options drop once the next frame's is written is stored, not deflated.
+            state_kept=self.cache.keeps_state(int(step.frame), *(self.frame_range or (step.frame, step.frame))),
+            # The bake's last frame is made while at most one other is: its kernel takes the core the simulation
+            # and that frame leave (a bake that writes on several cores only).
+            kernel_threads=2 if self._frames.several_cores and self._last_frame(step.frame) else 1,
         )
         self.core_seconds += step_seconds + (clock() - t0)
         self._frames.submit(task)  # written here, or by the pipeline's worker processes (bake/pipeline.py)
+
+    def _last_frame(self, frame: int) -> bool:
+        return self.frame_range is not None and int(frame) >= self.frame_range[1]
 
     def _publish(self, output: FrameOutput, core_seconds: float):
         """A frame is written (frames arrive in order): keep it, drop the previous frame's state file if the cache
@@ -374,6 +382,8 @@ class FrameTask:
     state: dict  # Simulation.state_dict() after the frame
     folder: str
     step_seconds: float = 0.0
+    state_kept: bool = True  # the cache options keep the state file once the bake has gone past the frame
+    kernel_threads: int = 1  # threads of the density kernel (core.voxelize_slabs): 2 for a bake's last frame
 
 
 def write_frame_files(task: FrameTask) -> FrameOutput:
@@ -398,6 +408,7 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
             stats=stats,
             obstacles=task.obstacles,
             velocity="velocity" in task.cache.grids,  # only the file uses it (the lights do not)
+            kernel_threads=task.kernel_threads,
         ):
             lights.add(piece)
             sides.update(sides_reached(piece))
@@ -427,7 +438,7 @@ def write_frame_files(task: FrameTask) -> FrameOutput:
     t1 = clock()
     table = lights.table()
     t2 = clock()
-    bake_folder.write_npz(bake_folder.state_file(task.folder, task.frame), task.state)
+    bake_folder.write_npz(bake_folder.state_file(task.folder, task.frame), task.state, compressed=task.state_kept)
     bake_folder.write_npz(
         bake_folder.lights_file(task.folder, task.frame),
         {"positions": table.positions, "powers": table.powers, "colours": table.colours},
