@@ -132,6 +132,8 @@ class BakeJob:
 
     # ------------------------------------------------------------------ main-thread API
     def start(self):
+        if self._frames.workers == 1:  # the frames are voxelized in this process: its kernel loads beside the steps
+            density_compiled.load_in_background()
         self._frames.start()  # the worker processes start while the first frames are simulated
         if self.threaded:
             self._thread.start()

@@ -35,7 +35,7 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from ..content.char import write_bake_char
-from ..core import Simulation, footprint, memory, scale_factor
+from ..core import Simulation, density_compiled, footprint, memory, scale_factor
 from ..core.lights import light_bounds
 from ..core.metrics import SIDES
 from ..scene import checks, paths
@@ -748,11 +748,34 @@ def abandon_running_bake():
         session.abandon()
 
 
+KERNEL_LOAD_DELAY = 1.0
+"""Seconds after Blender's interface is up (its first timers) that the compiled kernel starts loading in the
+background (``_load_kernel_when_idle``): not during Blender's start, which it would slow."""
+
+
+def _load_kernel_when_idle():
+    """Load the compiled density kernel (numba's import and its cache: about half a second of a core, once per
+    session) in a background thread while Blender's interface idles, before the artist's first bake, which would
+    otherwise wait for it before its first frame: that bake then starts as a later one does, unless it starts
+    within that half second (it waits for the rest). Blender's main thread holds no GIL while it idles, so the load
+    takes another core's time, not the interface's. It costs the session about 110 MB of resident memory (LLVM's
+    library, mostly), whether it bakes or not. Not in background mode (a farm's or a script's bake, the bpy module):
+    there the main thread runs the script and the load would only take turns with it; the bake loads the kernel
+    as it starts (``BakeJob.start``)."""
+    density_compiled.load_in_background()
+    return None  # once
+
+
 def register():
     bpy.app.handlers.load_pre.append(_abandon_bake_on_load)
+    if not bpy.app.background and not bpy.app.timers.is_registered(_load_kernel_when_idle):
+        # persistent: a .blend opened as Blender starts (before its first timers) must not drop it
+        bpy.app.timers.register(_load_kernel_when_idle, first_interval=KERNEL_LOAD_DELAY, persistent=True)
 
 
 def unregister():
+    if bpy.app.timers.is_registered(_load_kernel_when_idle):
+        bpy.app.timers.unregister(_load_kernel_when_idle)
     while _abandon_bake_on_load in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(_abandon_bake_on_load)
     abandon_running_bake()

@@ -832,6 +832,8 @@ def _pair_order(tile, count, tile_count, per_chunk, longest, order):
 
 _lock = threading.Lock()
 _state = {"chosen": None, "kernel": None, "message": None, "seconds": None, "from_cache": None, "cache_dir": None}
+_background: threading.Thread | None = None  # the thread ``load_in_background`` started, once per process
+_background_lock = threading.Lock()
 
 
 def _cache_ready(numba) -> str:
@@ -986,6 +988,33 @@ def slab_kernel() -> Kernels | None:
                 print(message, file=sys.stderr, flush=True)
                 _state.update(chosen="numpy", kernel=None, message=message)
         return _state["kernel"]
+
+
+def load_in_background() -> bool:
+    """Start loading the compiled kernel (numba's import and its cache, about half a second of a core; the first
+    time on a machine, its compile) in a daemon thread of this process, so that the first frame a bake voxelizes
+    here does not wait for it: True when a thread started. Nothing when the kernel is chosen already, numpy is
+    forced or numba is not installed. A frame voxelized meanwhile waits for the load (``slab_kernel``'s lock), so
+    every frame still uses the one kernel the process chose, whenever it is made."""
+    global _background
+    with _background_lock:  # not ``_lock``: a load under way must not hold up the caller
+        if _background is not None or _state["chosen"] is not None:
+            return False
+        try:
+            if _wanted() == "numpy" or importlib.util.find_spec("numba") is None:
+                return False
+        except ValueError:  # a bad GLIMMER_FIRE_KERNEL: the bake's own call says so
+            return False
+        _background = threading.Thread(target=_load_quietly, name="glimmer-fire-kernel-load", daemon=True)
+        _background.start()
+    return True
+
+
+def _load_quietly():
+    try:
+        slab_kernel()
+    except Exception:  # noqa: BLE001 - GLIMMER_FIRE_KERNEL=compiled and it failed: the bake's own call raises it
+        pass
 
 
 def expected_kernel() -> str:
