@@ -2,8 +2,9 @@
 work (``_evaluate_slab``) for a whole slab, in loops numba compiles.
 
 ``core.density`` stays the reference and the fallback: this module imports numba only when a frame is first
-voxelized (``slab_kernel``), never when the engine is imported, so Blender's start-up and a Python with numpy
-alone never load it. The loops are the numpy kernel's arithmetic, operation for operation in the same float32
+voxelized (``slab_kernel``) or a load ahead of it is asked for (``load_in_background``: Blender's interface a second
+after it is up, a bake that voxelizes in its own process as it starts), never when the engine is imported, so
+Blender's start-up and a Python with numpy alone never load it. The loops are the numpy kernel's arithmetic, operation for operation in the same float32
 and float64 steps (no fastmath: LLVM neither reorders nor fuses them), and each slab's pairs are evaluated in
 the order the numpy kernel adds them (``density._compiled_order``), so the sums are added in the same order:
 the grids differ from numpy's only where exp, log1p, sin and cos round differently (libm's exp and this module's
@@ -886,10 +887,35 @@ def _compile():
         planner = numba.njit(**options)(_plan_slab)
         tile_numbers = numba.njit(**options)(_tile_numbers)
         pair_order = numba.njit(**options)(_pair_order)
+        for dispatcher in (compiled, planner, tile_numbers, pair_order):
+            _load_without_refresh(dispatcher)
         _warm(compiled, planner, tile_numbers, pair_order)
     kernels = (compiled, planner, tile_numbers, pair_order)
     _state["from_cache"] = all(sum(f.stats.cache_hits.values()) for f in kernels)
     return Kernels(*kernels), time.perf_counter() - started, cache_dir
+
+
+def _load_without_refresh(dispatcher):
+    """Load ``dispatcher``'s machine code from numba's cache without first refreshing numba's typing and target
+    contexts, which imports and installs every registry numba has (numpy's functions, linalg, random, typed
+    containers, jitclass…: 0.15–0.2 s of a session's first bake, measured, of the kernel's 0.4–0.5 s load): only
+    compiling uses them, and numba's compiler refreshes the contexts itself (``CompilerBase``), so a signature the
+    cache does not hold still compiles as before. Loading needs numba's runtime (NRT) set up, which the refresh
+    also did: that is kept. The same machine code either way, so the same grids bit for bit. Where this numba's
+    cache has not the parts it relies on (``_load_overload``, ``_guard_against_spurious_io_errors``: numba 0.68,
+    pinned in tools/bundled-wheels.txt), the cache is left as numba made it."""
+    cache = getattr(dispatcher, "_cache", None)
+    if not (hasattr(cache, "_load_overload") and hasattr(cache, "_guard_against_spurious_io_errors")):
+        return
+    from numba.core.runtime import rtsys
+
+    def load_overload(sig, target_context):
+        rtsys.initialize(target_context)
+        with cache._guard_against_spurious_io_errors():
+            return cache._load_overload(sig, target_context)
+        return None  # the guard swallowed an error reading the cache: numba compiles instead
+
+    cache.load_overload = load_overload
 
 
 def _cache_cold(cache_dir: str) -> bool:
