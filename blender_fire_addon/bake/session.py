@@ -758,7 +758,7 @@ def _load_kernel_when_idle():
     session) in a background thread while Blender's interface idles, before the artist's first bake, which would
     otherwise wait for it before its first frame: that bake then starts as a later one does, unless it starts
     within that half second (it waits for the rest). Blender's main thread holds no GIL while it idles, so the load
-    takes another core's time, not the interface's. It costs the session about 110 MB of resident memory (LLVM's
+    takes another core's time, not the interface's. It costs the session about 100 MB of resident memory (LLVM's
     library, mostly), whether it bakes or not. Not in background mode (a farm's or a script's bake, the bpy module):
     there the main thread runs the script and the load would only take turns with it; the bake loads the kernel
     as it starts (``BakeJob.start``)."""
