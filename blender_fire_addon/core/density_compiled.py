@@ -2,14 +2,15 @@
 work (``_evaluate_slab``) for a whole slab, in loops numba compiles.
 
 ``core.density`` stays the reference and the fallback: this module imports numba only when a frame is first
-voxelized (``slab_kernel``), never when the engine is imported, so Blender's start-up and a Python with numpy
-alone never load it. The loops are the numpy kernel's arithmetic, operation for operation in the same float32
-and float64 steps (no fastmath: LLVM neither reorders nor fuses them), and each slab's pairs are evaluated in
-the order the numpy kernel adds them (``density._compiled_order``), so the sums are added in the same order:
-the grids differ from numpy's only where exp, log1p, sin and cos round differently (libm's exp and this module's
-float64 series for log and sin, ``_logs`` and ``_sines``, the split's cosines as sines shifted by π/2, against
-numpy's float32 functions: an ulp or two),
-and are the same bit for bit whatever the threads or the worker processes, as numpy's are.
+voxelized (``slab_kernel``) or a load ahead of it is asked for (``load_in_background``: Blender's interface a second
+after it is up, a bake that voxelizes in its own process as it starts), never when the engine is imported, so
+Blender's start-up and a Python with numpy alone never load it. The loops are the numpy kernel's arithmetic,
+operation for operation in the same float32 and float64 steps (no fastmath: LLVM neither reorders nor fuses them),
+and each slab's pairs are evaluated in the order the numpy kernel adds them (``density._compiled_order``), so the
+sums are added in the same order: the grids differ from numpy's only where exp, log1p, sin and cos round differently
+(libm's exp and this module's float64 series for log and sin, ``_logs`` and ``_sines``, the split's cosines as sines
+shifted by π/2, against numpy's float32 functions: an ulp or two), and are the same bit for bit whatever the
+threads or the worker processes, as numpy's are.
 
 Which kernel: ``GLIMMER_FIRE_KERNEL`` = ``compiled`` or ``numpy`` forces one; unset, the compiled one when
 numba imports and compiles, numpy otherwise. A failed import or compile prints one message and the bake goes on
@@ -832,6 +833,8 @@ def _pair_order(tile, count, tile_count, per_chunk, longest, order):
 
 _lock = threading.Lock()
 _state = {"chosen": None, "kernel": None, "message": None, "seconds": None, "from_cache": None, "cache_dir": None}
+_background: threading.Thread | None = None  # the thread ``load_in_background`` started, once per process
+_background_lock = threading.Lock()
 
 
 def _cache_ready(numba) -> str:
@@ -884,10 +887,35 @@ def _compile():
         planner = numba.njit(**options)(_plan_slab)
         tile_numbers = numba.njit(**options)(_tile_numbers)
         pair_order = numba.njit(**options)(_pair_order)
+        for dispatcher in (compiled, planner, tile_numbers, pair_order):
+            _load_without_refresh(dispatcher)
         _warm(compiled, planner, tile_numbers, pair_order)
     kernels = (compiled, planner, tile_numbers, pair_order)
     _state["from_cache"] = all(sum(f.stats.cache_hits.values()) for f in kernels)
     return Kernels(*kernels), time.perf_counter() - started, cache_dir
+
+
+def _load_without_refresh(dispatcher):
+    """Load ``dispatcher``'s machine code from numba's cache without first refreshing numba's typing and target
+    contexts, which imports and installs every registry numba has (numpy's functions, linalg, random, typed
+    containers, jitclass…: 0.15–0.2 s of a session's first bake, measured, of the kernel's 0.4–0.5 s load): only
+    compiling uses them, and numba's compiler refreshes the contexts itself (``CompilerBase``), so a signature the
+    cache does not hold still compiles as before. Loading needs numba's runtime (NRT) set up, which the refresh
+    also did: that is kept. The same machine code either way, so the same grids bit for bit. Where this numba's
+    cache has not the parts it relies on (``_load_overload``, ``_guard_against_spurious_io_errors``: numba 0.68,
+    pinned in tools/bundled-wheels.txt), the cache is left as numba made it."""
+    cache = getattr(dispatcher, "_cache", None)
+    if not (hasattr(cache, "_load_overload") and hasattr(cache, "_guard_against_spurious_io_errors")):
+        return
+    from numba.core.runtime import rtsys
+
+    def load_overload(sig, target_context):
+        rtsys.initialize(target_context)
+        with cache._guard_against_spurious_io_errors():
+            return cache._load_overload(sig, target_context)
+        return None  # the guard swallowed an error reading the cache: numba compiles instead
+
+    cache.load_overload = load_overload
 
 
 def _cache_cold(cache_dir: str) -> bool:
@@ -986,6 +1014,33 @@ def slab_kernel() -> Kernels | None:
                 print(message, file=sys.stderr, flush=True)
                 _state.update(chosen="numpy", kernel=None, message=message)
         return _state["kernel"]
+
+
+def load_in_background() -> bool:
+    """Start loading the compiled kernel (numba's import and its cache, about half a second of a core; the first
+    time on a machine, its compile) in a daemon thread of this process, so that the first frame a bake voxelizes
+    here does not wait for it: True when a thread started. Nothing when the kernel is chosen already, numpy is
+    forced or numba is not installed. A frame voxelized meanwhile waits for the load (``slab_kernel``'s lock), so
+    every frame still uses the one kernel the process chose, whenever it is made."""
+    global _background
+    with _background_lock:  # not ``_lock``: a load under way must not hold up the caller
+        if _background is not None or _state["chosen"] is not None:
+            return False
+        try:
+            if _wanted() == "numpy" or importlib.util.find_spec("numba") is None:
+                return False
+        except ValueError:  # a bad GLIMMER_FIRE_KERNEL: the bake's own call says so
+            return False
+        _background = threading.Thread(target=_load_quietly, name="glimmer-fire-kernel-load", daemon=True)
+        _background.start()
+    return True
+
+
+def _load_quietly():
+    try:
+        slab_kernel()
+    except Exception:  # noqa: BLE001 - GLIMMER_FIRE_KERNEL=compiled and it failed: the bake's own call raises it
+        pass
 
 
 def expected_kernel() -> str:
