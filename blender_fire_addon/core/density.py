@@ -1008,6 +1008,10 @@ def _split_arguments(g: _Glimmers, voxel_size: float):
             fd.SPLIT_RESOLVED[0],
             1.0 / (fd.SPLIT_RESOLVED[1] - fd.SPLIT_RESOLVED[0]),
             fd.SPLIT_SIZE / voxel_size,
+            *fd.split_shape(),  # 12–16: the waves' peaked shape's difference h, c⁴ … c⁰
+            fd.SPLIT_PEAK,
+            fd.SPLIT_PEAK_OLD[0],
+            1.0 / (fd.SPLIT_PEAK_OLD[1] - fd.SPLIT_PEAK_OLD[0]),
         ],
         np.float64,
     )

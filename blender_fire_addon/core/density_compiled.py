@@ -121,8 +121,9 @@ _HALF_PI = 0.5 * math.pi
 
 def _split_strength_python(c, wavelength, age):
     """The glimmer's own factors of ``flame_detail.split``'s ramp g, float32, in numpy's steps: (strength,
-    turbulent, resolved, kept) for its octave-0 ``wavelength`` and ``age`` fraction; ``c`` the split's constants
-    (float64, as ``density._split_arguments`` makes them). Where one is 0 every 1 + g cos of the glimmer is 1."""
+    turbulent, resolved, kept, and the waves' peaking s) for its octave-0 ``wavelength`` and ``age`` fraction;
+    ``c`` the split's constants (float64, as ``density._split_arguments`` makes them). Where one of the first
+    four is 0 every 1 + g w of the glimmer is 1."""
     turbulent = (wavelength - np.float32(c[3])) * np.float32(c[4])
     turbulent = min(max(turbulent, _ZERO), _ONE)
     turbulent = turbulent * turbulent * (_F32(3.0) - _F32(2.0) * turbulent)
@@ -133,14 +134,17 @@ def _split_strength_python(c, wavelength, age):
     old = (age - np.float32(c[5])) * np.float32(c[6])
     old = min(max(old, _ZERO), _ONE)
     kept = _ONE - old * old * (_F32(3.0) - _F32(2.0) * old)
-    return np.float32(c[0]), turbulent, resolved, kept
+    old = (age - np.float32(c[18])) * np.float32(c[19])  # flame_detail.split_peak
+    old = min(max(old, _ZERO), _ONE)
+    peak = np.float32(c[17]) * (_ONE - old * old * (_F32(3.0) - _F32(2.0) * old))
+    return np.float32(c[0]), turbulent, resolved, kept, peak
 
 
 def _split_python(
     detailed, detail_kt, chain_length, split_x, split_y, split_z, loose, strength, inverse, phase, g, c, k, ramps,
     arguments, factors,
 ):  # fmt: skip
-    """``flame_detail.split``, Π_j (1 + g cos(k_j · p + ψ_j)), at a pair's ``detailed`` hits into
+    """``flame_detail.split``, Π_j (1 + g w(cos(k_j · p + ψ_j))), at a pair's ``detailed`` hits into
     ``factors[:detailed]`` (float32): their points p = x − γ (closest point) in ``split_x``, ``split_y``,
     ``split_z`` (float32, formed in float64 as numpy's), ``detail_kt`` along the chain of ``chain_length``
     segments, ``loose`` (a flare), ``strength`` the glimmer's factors of g (``_split_strength``), ``inverse`` 2π /
@@ -151,7 +155,7 @@ def _split_python(
     numpy's float32 cos rounds within an ulp of them."""
     share_from = np.float32(c[1])
     share_scale = np.float32(c[2])
-    power, turbulent, resolved, kept = strength
+    power, turbulent, resolved, kept, peak = strength
     for m in range(detailed):
         share = detail_kt[m] / chain_length
         ramp = (share - share_from) * share_scale
@@ -180,11 +184,24 @@ def _split_python(
             arg = arg + shift
             arguments[base + m] = arg
     _sines(arguments, detailed * waves, _HALF_PI)  # cos
+    h4 = np.float32(c[12])  # the waves' shape w = c + s h (flame_detail.split_shape), Horner's rule
+    h3 = np.float32(c[13])
+    h2 = np.float32(c[14])
+    h1 = np.float32(c[15])
+    h0 = np.float32(c[16])
     for m in range(detailed):
         ramp = ramps[m]
         total = _ONE
         for j in range(waves):
-            arg = arguments[j * detailed + m] * ramp
+            cosine = arguments[j * detailed + m]
+            arg = cosine * h4
+            arg = (arg + h3) * cosine
+            arg = (arg + h2) * cosine
+            arg = (arg + h1) * cosine
+            arg = arg + h0
+            arg = arg * peak
+            arg = arg + cosine
+            arg = arg * ramp
             arg = arg + _ONE
             total = total * arg
         factors[m] = total

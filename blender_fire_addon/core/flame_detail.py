@@ -75,6 +75,19 @@ From the front or the side one of the waves stands across the view, so the gaps 
 the whole fire and its top breaks into licks; from a diagonal only their product's cross term survives the
 view's depth (half the contrast, at 1/√2 of the wavelength). Waves at ±30° gave that half contrast from the
 front, and fewer tongues there."""
+SPLIT_PEAKING = 2
+"""n, the shape of each of the split's waves: 1 + g w(c) for c = cos(k · x + ψ), w = (1 − s) c + s ((1 + c)^n
+/ M_n − 1), M_n the mean of (1 + cos)^n (``split_shape``), s = SPLIT_PEAK (fading out with age,
+SPLIT_PEAK_OLD). s = 0 is the plain cosine; n = 2, s = 1 makes the licks denser (1 + g · 5/3 at their middle)
+and thinner, and the gaps between them emptier and wider (w stays near −1 over more of the period), with the
+same mean and never below 0: across a tongue's edge the density falls over fewer voxels, so its luminance
+climbs faster (issue 23: the hero framing's edges)."""
+SPLIT_PEAK = 1.0
+"""s, how much of the peaked shape the split's waves take (SPLIT_PEAKING), for young gas."""
+SPLIT_PEAK_OLD = (0.3, 0.6)
+"""Age fractions over which the waves' peaking fades out (a smoothstep) to the plain cosine: old, thin gas
+above the flames gathered into denser columns showed as brighter wisps, which raised the visible top and the
+hero framing's measured rows into the broken licks."""
 SPLIT_DRIFT = 25.0
 """Rises (``detail_rise``, seconds per chain segment) the split's pattern takes to drift one wavelength
 sideways: the licks wander slowly, continuously, as a campfire's tongues do."""
@@ -88,6 +101,34 @@ def _directions():
     angle = math.pi * (3.0 - math.sqrt(5.0)) * i
     ring = np.sqrt(1.0 - z * z)
     return np.stack([ring * np.cos(angle), ring * np.sin(angle), z], axis=-1).reshape(OCTAVES, WAVES, 3)
+
+
+def split_shape(n=None) -> tuple[float, ...]:
+    """The peaked shape's difference from the plain cosine, (1 + c)^n / M_n − 1 − c (``SPLIT_PEAKING``), as a
+    quartic's coefficients (c⁴, c³, c², c, 1) for Horner's rule, ((((h₄ c + h₃) c + h₂) c + h₁) c + h₀): the
+    waves' shape is w = c + s h. Its mean over a period is 0 and h(−1) = 0 (the gaps' middle stays empty at g =
+    1); n = 1 is all zeros."""
+    n = SPLIT_PEAKING if n is None else n
+    if not 1 <= n <= 4:
+        raise ValueError(f"split peaking {n}: from 1 to 4")
+    binomial = [math.comb(n, k) for k in range(n + 1)]  # (1 + c)^n = Σ C(n, k) c^k
+    mean = sum(b * math.comb(k, k // 2) / 2**k for k, b in enumerate(binomial) if k % 2 == 0)  # ⟨cos^k⟩
+    difference = [b / mean for b in binomial] + [0.0] * (4 - n)  # c⁰ … c⁴
+    difference[0] -= 1.0
+    difference[1] -= 1.0
+    return tuple(difference[::-1])
+
+
+def split_peak(age, dtype=np.float64):
+    """s of the split's waves (SPLIT_PEAK, faded out over SPLIT_PEAK_OLD of the ``age`` fraction; None: all)."""
+    if age is None:
+        return dtype(SPLIT_PEAK)
+    old = np.clip(
+        (np.asarray(age, dtype) - dtype(SPLIT_PEAK_OLD[0])) * dtype(1.0 / (SPLIT_PEAK_OLD[1] - SPLIT_PEAK_OLD[0])),
+        0.0,
+        1.0,
+    )
+    return dtype(SPLIT_PEAK) * (dtype(1.0) - old * old * (dtype(3.0) - dtype(2.0) * old))
 
 
 DIRECTIONS = _directions()
@@ -197,7 +238,7 @@ def split(
     directions=None,
     voxel_size=None,
 ) -> np.ndarray:
-    """The split of the tongues' upper parts into licks, Π_j (1 + g cos(k_j · (x − γ (p − b)) + ψ_j)), γ =
+    """The split of the tongues' upper parts into licks, Π_j (1 + g w(cos(k_j · (x − γ (p − b)) + ψ_j))), γ =
     SPLIT_FOLLOW, at points given as ``point`` (3, N) x − γ p (metres, x the point, p its chain's closest point,
     b the chain's base, in the grid's own space), ``along`` (N,) the share of the chain (0 base … 1 tip),
     ``wavelength`` (N,) octave 0's, ``phases`` as ``factor``'s rows (the split's are the last SPLIT_WAVES:
@@ -208,10 +249,10 @@ def split(
     waves are horizontal in the world.
     |k_j| = 2π / (SPLIT_SIZE · wavelength); g = SPLIT · min(1, detail) · smoothstep(SPLIT_FROM … 1 of ``along``)
     · smoothstep(SPLIT_LAMINAR of ``wavelength``) · smoothstep(SPLIT_RESOLVED of SPLIT_SIZE · ``wavelength`` /
-    ``voxel_size``) · (1 − smoothstep(SPLIT_OLD of ``age``)). It multiplies
-    ``factor`` (and fades in with it, ``fade_in``). Its mean is 1 (its two waves are perpendicular) and it is
-    never below 0, so it keeps the fire's density without a clip. ``density_compiled._split_python`` is the
-    same arithmetic for one voxel."""
+    ``voxel_size``) · (1 − smoothstep(SPLIT_OLD of ``age``)); w the waves' peaked shape (SPLIT_PEAKING,
+    ``split_peak``). It multiplies ``factor`` (and fades in with it, ``fade_in``). Its mean is 1 (its two waves
+    are perpendicular, and w's mean is 0) and it is never below 0 (w ≥ −1), so it keeps the fire's density
+    without a clip. ``density_compiled._split_python`` is the same arithmetic for one voxel."""
     total = np.ones(np.shape(along), dtype)
     arg = np.empty(np.shape(along), dtype)
     inverse_wavelength = (2.0 * math.pi / np.asarray(wavelength)).astype(dtype)
@@ -238,6 +279,8 @@ def split(
         )
         ramp *= dtype(1.0) - old * old * (dtype(3.0) - dtype(2.0) * old)
     inverse_split = inverse_wavelength * dtype(1.0 / SPLIT_SIZE)
+    *shape, shape_constant = (dtype(h) for h in split_shape())
+    peak = split_peak(age, dtype)
     for j in range(SPLIT_WAVES):
         kx, ky, kz = SPLIT_DIRECTIONS[j] if directions is None else directions[j]
         np.multiply(point[0], dtype(kx), out=arg)
@@ -246,7 +289,14 @@ def split(
         arg *= inverse_split
         arg += phases[OCTAVES * WAVES + j]
         np.cos(arg, out=arg)
-        arg *= ramp
-        arg += dtype(1.0)
-        total *= arg
+        shaped = arg * shape[0]
+        for coefficient in shape[1:]:  # w(cos), Horner's rule (split_shape)
+            shaped += coefficient
+            shaped *= arg
+        shaped += shape_constant
+        shaped *= peak
+        shaped += arg  # w = c + s h
+        shaped *= ramp
+        shaped += dtype(1.0)
+        total *= shaped
     return total

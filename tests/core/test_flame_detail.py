@@ -91,3 +91,22 @@ def test_a_laminar_flame_does_not_split_and_a_seen_from_the_front_split_cuts_thr
         else:
             through = tip.reshape(x.shape).mean(axis=0)  # along y, per column x
             assert through.min() < 1.0 - 0.8 * flame_detail.SPLIT and through.max() > 1.0 + 0.8 * flame_detail.SPLIT
+
+
+def test_the_split_s_peaked_waves_keep_their_mean_and_make_denser_licks_and_wider_empty_gaps():
+    """The waves' peaked shape w = c + s h (flame_detail.split_shape) has the plain cosine's mean (0) and its
+    empty middle of the gaps (w(−1) = −1), never falls below −1, and is plain for n = 1; peaked, more of the
+    period is nearly empty and the licks' middle is denser; young gas is peaked, old gas plain."""
+    c = np.cos(np.linspace(0.0, 2.0 * np.pi, 4001)[:-1])
+
+    def shape(n, s=1.0):
+        h4, h3, h2, h1, h0 = flame_detail.split_shape(n)
+        return c + s * ((((h4 * c + h3) * c + h2) * c + h1) * c + h0)
+
+    assert flame_detail.split_shape(1) == (0.0, 0.0, 0.0, 0.0, 0.0)
+    for n in (2, 3, 4):
+        w = shape(n)
+        assert abs(w.mean()) < 1e-9 and w.min() >= -1.0 - 1e-12 and abs(w.min() + 1.0) < 1e-9
+        assert w.max() > 1.5 and (w < -0.8).mean() > (c < -0.8).mean() + 0.05
+    peak = flame_detail.split_peak(np.array([0.0, flame_detail.SPLIT_PEAK_OLD[1], 1.0]))
+    np.testing.assert_allclose(peak, [flame_detail.SPLIT_PEAK, 0.0, 0.0])
