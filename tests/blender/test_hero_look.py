@@ -51,6 +51,9 @@ def test_the_flames_have_crisp_edges_and_tongues_in_a_hero_framing(empty_scene, 
     # way: the Campfire 0.05/0.17, 0.13/0.23, 0.09/0.16 on 5.2 (median 0.145, max 0.23), 0.05/0.14, 0.14/0.25,
     # 0.10/0.18 on 4.5 (0.14, 0.25); the Torch median 0.16 and 0.15, its dim lick's edge still 0.65–0.67.
     # The limits leave 0.04–0.05 for render noise and the other Blender, and fail the material of before.
+    # With the split's waves peaked (core/flame_detail.py SPLIT_PEAKING, s40): the Campfire 0.08/0.15,
+    # 0.13/0.15, 0.26/0.19 on 5.2 (median 0.15, max 0.26), 0.08/0.15, 0.14/0.15, 0.11/0.19 on 4.5 (0.14, 0.19),
+    # 6 tongues; the Torch unchanged (it does not split), so the limits stay.
     assert np.median(climbs) <= 0.20, f"{key}: soft edges {report['edges']}"
     if key == "CAMPFIRE":
         assert max(climbs) <= 0.30, f"{key}: a soft edge {report['edges']}"
@@ -70,5 +73,6 @@ def test_twice_the_resolution_shows_more_detail(empty_scene, cache_dir, tmp_path
     print("detail power, edge density at 1×, 2×:", measures)
     # Measured: band power 0.0143 at 72, 0.0199 at 144 (1.39×); edge density 0.151, 0.162 (1.07×).
     # With the s39 sheet (5.2): 0.0261, 0.0366 (1.40×); 0.189, 0.200 (1.06×); 4.5: 1.43×, 1.05×.
+    # With the split's waves peaked (s40, 5.2): 0.0316, 0.0430 (1.36×); 0.190, 0.204; 4.5: 1.35×, 1.06×.
     assert measures[1][0] >= 1.2 * measures[0][0], f"no finer detail at twice the resolution: {measures}"
     assert measures[1][1] >= measures[0][1], f"fewer edges at twice the resolution: {measures}"
