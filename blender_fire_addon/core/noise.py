@@ -17,6 +17,8 @@ coordinates, so the noise stays continuous where blocks meet.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 _GRADIENTS = np.array(
@@ -53,10 +55,27 @@ _PERIOD_BITS = 8
 _AXIS_PRIMES = (np.uint32(0x9E3779B1), np.uint32(0x85EBCA77), np.uint32(0xC2B2AE3D))
 _AVALANCHE = np.uint32(0x846CA68B)
 _TABLE_CORNERS = 16  # where the gradients by perm index start in PerlinNoise's gradient tables
+_PERM_XY_ROW = PERIOD_CELLS + 1  # a row of PerlinNoise._perm_xy: y from 0 to 256
+# Flat offsets in PerlinNoise._perm_xy of a cell's four (x + i, y + j) corners, as (i, j, 1, 1) for (C, n) rows.
+_PERM_XY_CORNERS = np.array([[0, 1], [_PERM_XY_ROW, _PERM_XY_ROW + 1]], dtype=np.int32)[:, :, None, None]
 
 
 def _fade(t):
     return t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+
+
+@functools.lru_cache(maxsize=16)
+def _block_bounds(octaves: int, period_centre: tuple) -> tuple:
+    """(start, last) (3, O, 1) int32 of block 0 along each axis and octave: both corners of a cell x are in it
+    when start ≤ x < last. The same for every call of a bake, so made once."""
+    shift = np.arange(octaves, dtype=np.int32)
+    centre = np.round(np.asarray(period_centre, dtype=np.float64)).astype(np.int32)[:, None]
+    start = (centre - PERIOD_CELLS // 2) << shift  # (3, O)
+    length = np.int32(PERIOD_CELLS) << shift
+    # Both corners in block 0: start ≤ cell and cell + 1 < start + length, i.e. start ≤ x < start + length − 1.
+    start, last = start[:, :, None], (start + length - 1)[:, :, None]
+    start.flags.writeable = last.flags.writeable = False
+    return start, last
 
 
 def _blocks_beyond_0(coords, octaves, period_centre):
@@ -64,17 +83,13 @@ def _blocks_beyond_0(coords, octaves, period_centre):
 
     Octave o's lattice has 2^o times the cells, so its blocks are 2^o times as long and span the same metres.
     """
-    shift = np.arange(octaves, dtype=np.int32)
-    centre = np.round(np.asarray(period_centre, dtype=np.float64)).astype(np.int32)[:, None]
-    start = (centre - PERIOD_CELLS // 2) << shift  # (3, O)
-    length = np.int32(PERIOD_CELLS) << shift
+    start, last = _block_bounds(octaves, tuple(period_centre))
     by_octave = coords.reshape(3, octaves, -1)
-    # Both corners in block 0: start ≤ cell and cell + 1 < start + length, i.e. start ≤ x < start + length − 1.
-    inside = (by_octave >= start[:, :, None]) & (by_octave < (start + length - 1)[:, :, None])
+    inside = (by_octave >= start) & (by_octave < last)
     if inside.all():
         return None
     n = by_octave.shape[2]
-    return np.repeat(start, n, axis=1), np.repeat(_PERIOD_BITS + shift, n)
+    return np.repeat(start[:, :, 0], n, axis=1), np.repeat(_PERIOD_BITS + np.arange(octaves, dtype=np.int32), n)
 
 
 def _block_of_corners(cell, blocks):
@@ -94,6 +109,10 @@ class PerlinNoise:
     def __init__(self, seed: int = 0):
         perm = np.random.default_rng(np.random.SeedSequence([int(seed), 0x9E37])).permutation(256)
         self.perm = np.concatenate([perm, perm, perm[:2]]).astype(np.int32)
+        # perm[perm[x] + y] for x, y in 0 … 256, flat (row x at x · 257): the table's hash of a corner's x and y
+        # in one gather, the same integers as the two gathers it stands for.
+        cells = np.arange(PERIOD_CELLS + 1)
+        self._perm_xy = self.perm[self.perm[cells][:, None] + cells[None, :]].ravel()
         key = np.random.default_rng(np.random.SeedSequence([int(seed), 0x7F4A])).integers(0, 2**32, dtype=np.uint64)
         self._key = np.uint32(key)  # the seed's 32 bits in the hash of corners beyond block 0
         # Gradient tables indexed by a corner: the 16 gradients themselves (hashed corners), then by perm index
@@ -187,10 +206,9 @@ class PerlinNoise:
         """Gradient-table index (2, 2, 2, C, n) of each corner: _TABLE_CORNERS + the table's perm[perm[x] + y] + z."""
         lattice = (cell[:, None, :] + offsets.T[:, :, None]) & 255  # (3, C, n)
         ix, iy, iz = lattice
-        perm = self.perm
-        a = perm[np.stack([ix, ix + 1])]  # (2, C, n)       hashes of x
-        a += iy
-        b = perm[np.stack([a, a + 1], axis=1)]  # (2, 2, C, n)    hashes of x, y
+        row = ix * _PERM_XY_ROW
+        row += iy
+        b = np.take(self._perm_xy, row + _PERM_XY_CORNERS)  # (2, 2, C, n): perm[perm[x + i] + y + j]
         b += iz + _TABLE_CORNERS
         return np.stack([b, b + 1], axis=2)  # (2, 2, 2, C, n)
 
