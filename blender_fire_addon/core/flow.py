@@ -199,6 +199,26 @@ class RingVortices:
     def __len__(self):
         return self.centres.shape[0]
 
+    def packed(self) -> tuple:
+        """Per-ring constants made once for the field's evaluations of a step: (2c (3, K), bound² − |c|² (K,),
+        a (6, K) table of R_ring, P, reach, r_c, λ and the fade width W, so one gather serves every pair)."""
+        packed = getattr(self, "_packed", None)
+        if packed is None:
+            c = self.centres
+            bound = self.ring_radii + self.reaches
+            per_ring = np.vstack(
+                [
+                    self.ring_radii,
+                    self.powers,
+                    self.reaches,
+                    self.core_radii,
+                    self.falloffs,
+                    vortex_fade_width(self.reaches, self.core_radii),
+                ]
+            )
+            packed = self._packed = (2.0 * c.T, bound * bound - np.einsum("ij,ij->i", c, c), per_ring)
+        return packed
+
 
 def ring_velocity(points, rings: RingVortices):
     """Velocity induced by all ring vortices at (N, 3) points (zero farther than ``reach`` from a ring's
@@ -208,22 +228,25 @@ def ring_velocity(points, rings: RingVortices):
     out = np.zeros((n, 3))
     if n == 0 or len(rings) == 0:
         return out
-    c, a = rings.centres, rings.axes
-    bound = rings.ring_radii + rings.reaches
+    twice_centres, culling, per_ring = rings.packed()
     # |x − c|² < bound²  ⟺  2x·c + (bound² − |c|²) > |x|²
-    score = points @ (2.0 * c.T) + (bound * bound - np.einsum("ij,ij->i", c, c))
+    score = points @ twice_centres
+    score += culling
     pi, ei = np.nonzero(score > np.einsum("ij,ij->i", points, points)[:, None])
     if pi.size == 0:
         return out
-    o = points[pi] - c[ei]
-    axis = a[ei]
+    o = points[pi] - rings.centres[ei]
+    axis = rings.axes[ei]
+    ring_radius, power, reach, core_radius, falloff, fade_width = np.take(per_ring, ei, axis=1)
     height = np.einsum("ij,ij->i", o, axis)
     radial = o - height[:, None] * axis
     rho = np.sqrt(np.einsum("ij,ij->i", radial, radial))
     unit_radial = radial / np.maximum(rho, _TINY)[:, None]
-    d_rho = rho - rings.ring_radii[ei]
+    d_rho = rho - ring_radius
     s = np.sqrt(d_rho * d_rho + height * height)
-    speed = vortex_profile(s, rings.powers[ei], rings.reaches[ei], rings.core_radii[ei], rings.falloffs[ei])
+    # vortex_profile(s, power, reach, core_radius, falloff) with its fade width made once per ring.
+    shape = np.where(s < core_radius, s / core_radius, np.exp(-(s - core_radius) / falloff))
+    speed = power * shape * np.clip((reach - s) / fade_width, 0.0, 1.0)
     # t × m with t = a × ê_ρ and m = Δρ ê_ρ + h a:  −Δρ a + h ê_ρ.
     per_s = speed / np.maximum(s, _TINY)
     v = (height * per_s)[:, None] * unit_radial - (d_rho * per_s)[:, None] * axis
