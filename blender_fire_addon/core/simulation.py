@@ -88,6 +88,7 @@ class Simulation:
         """k of the last step: the fire's size over the reference fire's (FireSizeSettings)."""
         self.effective_settings = settings
         """The settings of the last step scaled to the fire's size (fire_size.scaled_settings)."""
+        self._last_scaled = None  # (settings, scale, walls) and what they scaled to: _scaled_settings
         self.time = 0.0
         self.step_index = 0
         self._next_ident = 0
@@ -120,7 +121,7 @@ class Simulation:
         fire = footprint(self.sources, s.field.up) if self.sources else None
         self.scale = scale_factor(s.size, fire)
         walls = fire.walls if fire is not None else 0.0  # a solid's sides add to its heat release
-        scaled = self.effective_settings = scaled_settings(under_gravity(s), self.scale, walls)
+        scaled = self.effective_settings = self._scaled_settings(s, walls)
         n = scaled.substeps
         births = vortex_births = [None]  # one step: counts are drawn where they are used, as they always were
         if n > 1:  # the step's counts, spread over its sub-steps
@@ -155,6 +156,18 @@ class Simulation:
         self.stats["substeps"] = n
         self.time = t1
         self.step_index += 1
+
+    def _scaled_settings(self, settings: FireSettings, walls: float) -> FireSettings:
+        """``scaled_settings(under_gravity(settings), self.scale, walls)``, made again only when one of them
+        changed: a bake hands each step settings equal to the last step's unless a value is animated, and the
+        settings are frozen, so the last scaled ones serve as they are."""
+        key = (settings, self.scale, walls)
+        last = self._last_scaled
+        if last is not None and last[0] == key:
+            return last[1]
+        scaled = scaled_settings(under_gravity(settings), self.scale, walls)
+        self._last_scaled = (key, scaled)
+        return scaled
 
     def _spread(self, counts, n):
         """(n, len(counts)) counts per sub-step: each step count split uniformly at random over n sub-steps."""
