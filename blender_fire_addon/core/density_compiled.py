@@ -657,7 +657,8 @@ def _plan_slab(
     brick_l1 = np.empty(segments * 8, np.float64)
     brick_near = np.empty(segments * 8, np.float64)
     brick_far = np.empty(segments * 8, np.float64)
-    brick_close = np.empty(segments * 8, np.bool_)
+    brick_far_min = np.empty(8, np.float64)  # per brick, the least far bound over the tile's run
+    brick_reachable = np.empty(8, np.bool_)  # per brick, some segment of the tile's run may reach it
     squares = np.empty(segments, np.float64)
     l1s = np.empty(segments, np.float64)
     made = 0
@@ -731,7 +732,6 @@ def _plan_slab(
                         uy = seg_dir[g, k, 1]
                         uz = seg_dir[g, k, 2]
                         il2 = inverse_length2[g, k]
-                        rk = reach[g, k]
                         base = (k - first) * 8
                         for brick in range(8):
                             square, l1 = _offset(
@@ -739,34 +739,45 @@ def _plan_slab(
                             )
                             brick_square[base + brick] = square
                             brick_l1[base + brick] = l1
-                            brick_close[base + brick] = not _beyond(square, rk, brick_half)
                     for j in range((last + 1 - first) * 8):
                         a, b = _near_far(brick_square[j], brick_l1[j], brick_half)
                         brick_near[j] = a
                         brick_far[j] = b
+                    # Per brick, over the tile's run: whether some segment may reach it (_beyond's test, its
+                    # bound hoisted per segment) and its least far bound, the 8 bricks side by side.
                     for brick in range(8):
-                        close = False  # some segment of the tile's run may reach the brick
-                        for k in range(first, last + 1):
-                            if brick_close[(k - first) * 8 + brick]:
-                                close = True
-                        if not close:  # no segment of its run reaches it (the run is within first … last)
+                        brick_reachable[brick] = False
+                        brick_far_min[brick] = math.inf
+                    for k in range(first, last + 1):
+                        beyond = ((reach[g, k] + brick_half * _SQRT3) * (1.0 + 1e-9)) ** 2
+                        base = (k - first) * 8
+                        for brick in range(8):
+                            brick_reachable[brick] |= not brick_square[base + brick] > beyond
+                            brick_far_min[brick] = min(brick_far_min[brick], brick_far[base + brick])
+                    for brick in range(8):
+                        if not brick_reachable[brick]:  # no segment of the tile's run comes close to it
                             continue
-                        brick_far_min = math.inf
-                        for k in range(first, last + 1):
-                            brick_far_min = min(brick_far_min, brick_far[(k - first) * 8 + brick])
-                        brick_limit = brick_far_min * (1 + 1e-6) + 1e-9 * h
-                        reached = False
+                        brick_limit = brick_far_min[brick] * (1 + 1e-6) + 1e-9 * h
+                        # The brick's run is from its first to its last segment within the limit; it is kept
+                        # when one of them can reach it. Forwards to the first that can (none: not kept), then
+                        # backwards from the tile run's end to its last: the same run, fewer steps.
                         run_first = -1
-                        run_last = -1
+                        reached = -1
                         for k in range(first, last + 1):
-                            if brick_near[(k - first) * 8 + brick] <= brick_limit:
+                            a = brick_near[(k - first) * 8 + brick]
+                            if a <= brick_limit:
                                 if run_first < 0:
                                     run_first = k
-                                run_last = k
-                                if brick_near[(k - first) * 8 + brick] <= reach[g, k]:
-                                    reached = True
-                        if not reached:
+                                if a <= reach[g, k]:
+                                    reached = k
+                                    break
+                        if reached < 0:
                             continue
+                        run_last = reached
+                        for k in range(last, reached, -1):
+                            if brick_near[(k - first) * 8 + brick] <= brick_limit:
+                                run_last = k
+                                break
                         if made < capacity:
                             out_rows[made] = g
                             out_tile[made, 0] = t0
