@@ -659,8 +659,9 @@ def _plan_slab(
     brick_far = np.empty(segments * 8, np.float64)
     brick_far_min = np.empty(8, np.float64)  # per brick, the least far bound over the tile's run
     brick_reachable = np.empty(8, np.bool_)  # per brick, some segment of the tile's run may reach it
-    squares = np.empty(segments, np.float64)
-    l1s = np.empty(segments, np.float64)
+    row_square = np.empty(segments * 64, np.float64)  # per segment, a row of tiles' (grown for longer rows)
+    row_l1 = np.empty(segments * 64, np.float64)
+    row_close = np.empty(64, np.bool_)
     made = 0
     capacity = out_rows.shape[0]
     for n in range(glimmers.shape[0]):
@@ -672,28 +673,47 @@ def _plan_slab(
         lo2 = box_origin[g, 2] >> 3
         hi2 = (box_origin[g, 2] + box_shape[g, 2] - 1) >> 3
         count = n_segments[g]
+        row = hi2 - lo2 + 1  # a row of the box's tiles along axis 2: their offsets in one straight loop
+        if row > row_close.shape[0] or row * segments > row_square.shape[0]:
+            row_square = np.empty(row * segments, np.float64)
+            row_l1 = np.empty(row * segments, np.float64)
+            row_close = np.empty(row, np.bool_)
         for t0 in range(lo0, hi0 + 1):
+            c0 = dmin[0] + (t0 * 8 + 4.0) * h
             for t1 in range(lo1, hi1 + 1):
-                for t2 in range(lo2, hi2 + 1):
-                    c0 = dmin[0] + (t0 * 8 + 4.0) * h
-                    c1 = dmin[1] + (t1 * 8 + 4.0) * h
-                    c2 = dmin[2] + (t2 * 8 + 4.0) * h
-                    close = False  # some segment may reach the tile (else it is not kept: no square root)
-                    for k in range(count):
-                        square, l1 = _offset(
-                            c0, c1, c2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
-                            seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k],
-                        )  # fmt: skip
-                        squares[k] = square
-                        l1s[k] = l1
-                        if not _beyond(square, reach[g, k], tile_half):
-                            close = True
-                    if not close:
+                c1 = dmin[1] + (t1 * 8 + 4.0) * h
+                # Per segment, the row's tile centres' offsets (contiguous, LLVM vectorises the loop), then
+                # per tile whether some segment may reach it (_beyond's test, its bound hoisted per segment;
+                # else the tile is not kept: no square root). The same float64 steps per tile and segment.
+                for k in range(count):
+                    sx = seg_start[g, k, 0]
+                    sy = seg_start[g, k, 1]
+                    sz = seg_start[g, k, 2]
+                    ux = seg_dir[g, k, 0]
+                    uy = seg_dir[g, k, 1]
+                    uz = seg_dir[g, k, 2]
+                    il2 = inverse_length2[g, k]
+                    base = k * row
+                    for i in range(row):
+                        c2 = dmin[2] + ((lo2 + i) * 8 + 4.0) * h
+                        square, l1 = _offset(c0, c1, c2, sx, sy, sz, ux, uy, uz, il2)
+                        row_square[base + i] = square
+                        row_l1[base + i] = l1
+                for i in range(row):
+                    row_close[i] = False
+                for k in range(count):
+                    beyond = ((reach[g, k] + tile_half * _SQRT3) * (1.0 + 1e-9)) ** 2
+                    base = k * row
+                    for i in range(row):
+                        row_close[i] |= not row_square[base + i] > beyond
+                for i in range(row):
+                    if not row_close[i]:
                         continue
+                    t2 = lo2 + i
                     kept = False
                     far_min = math.inf
                     for k in range(count):
-                        a, b = _near_far(squares[k], l1s[k], tile_half)
+                        a, b = _near_far(row_square[k * row + i], row_l1[k * row + i], tile_half)
                         if math.isinf(reach[g, k]):
                             a = math.inf
                             b = math.inf
