@@ -249,3 +249,26 @@ def test_the_compiled_logs_and_sines_are_within_float32_rounding():
     out = angles.copy()
     sines(out, out.size)
     assert np.max(np.abs(out - np.sin(angles.astype(np.float64)))) < 1.2e-7  # float32 spacing near 1: 6e-8
+
+
+def test_the_compiled_planner_makes_numpy_s_pairs_along_long_rows_of_tiles(monkeypatch):
+    """A glimmer whose box is more than 64 tiles long along axis 2 (the planner's first scratch for a row of
+    tiles, grown for it): the same pairs as numpy's."""
+    require_numba()
+    use_kernel(monkeypatch, "compiled")
+    kernels = compiled_kernel.slab_kernel()
+    frame = awkward_frame()
+    grid = GridSpec(0.0003, (-0.012, -0.012, -0.15), (0.012, 0.012, 0.35))
+    g = density._prepare(frame, grid, SETTINGS["detail and youth loss"])
+    rows = ((g.box_origin[:, 2] + g.box_shape[:, 2] - 1) >> 3) - (g.box_origin[:, 2] >> 3) + 1
+    assert rows.max() > 64
+    made = 0
+    for slab in density._slabs(grid):
+        reference = density._pairs(g, grid, slab)
+        fast = density._pairs_compiled(kernels.plan, g, grid, slab)
+        assert (reference is None) == (fast is None)
+        if reference is not None:
+            made += len(reference.rows)
+            for name in ("rows", "tile", "brick", "first", "count", "coords"):
+                assert np.array_equal(getattr(reference, name), getattr(fast, name)), name
+    assert made > 0
