@@ -604,12 +604,14 @@ def _near_far_python(square, l1, half):
     return distance - half * slope, far
 
 
-def _beyond_python(square, reach, half):
-    """True when the cube of half side ``half`` around a point whose squared distance to a segment is
-    ``square`` is surely beyond ``reach`` of it: its near bound D − half·min(|v|₁/D, √3) ≥ D − half·√3 is then
-    above ``reach`` (a margin of 10⁻⁹ over float rounding), so the exact bound (two square roots) need not be
-    taken to know. False for an infinite or NaN reach (the exact test decides)."""
-    return square > ((reach + half * _SQRT3) * (1.0 + 1e-9)) ** 2
+def _beyond_square_python(reach, half):
+    """The squared distance to a segment beyond which the cube of half side ``half`` around a point is surely
+    beyond ``reach`` of it: with the point's squared distance ``square`` above it (``not square > bound`` is
+    "may reach"), its near bound D − half·min(|v|₁/D, √3) ≥ D − half·√3 is then above ``reach`` (a margin of
+    10⁻⁹ over float rounding), so the exact bound (two square roots) need not be taken to know. Infinite for an
+    infinite reach, NaN for a NaN one: no square is beyond it (the exact test decides). Per segment, so the
+    planner takes it once for a row of tiles or a tile's 8 bricks."""
+    return ((reach + half * _SQRT3) * (1.0 + 1e-9)) ** 2
 
 
 _SQRT3 = math.sqrt(3.0)
@@ -618,7 +620,7 @@ _detail = _detail_python  # replaced by its compiled version before _evaluate_sl
 _profile_width2 = _profile_width2_python  # replaced by its compiled version before _evaluate_slab is compiled
 _offset = _offset_python  # replaced by its compiled version before _plan_slab is compiled
 _near_far = _near_far_python  # replaced by its compiled version before _plan_slab is compiled
-_beyond = _beyond_python  # replaced by its compiled version before _plan_slab is compiled
+_beyond_square = _beyond_square_python  # replaced by its compiled version before _plan_slab is compiled
 
 
 def _plan_slab(
@@ -683,7 +685,7 @@ def _plan_slab(
             for t1 in range(lo1, hi1 + 1):
                 c1 = dmin[1] + (t1 * 8 + 4.0) * h
                 # Per segment, the row's tile centres' offsets (contiguous, LLVM vectorises the loop), then
-                # per tile whether some segment may reach it (_beyond's test, its bound hoisted per segment;
+                # per tile whether some segment may reach it (``_beyond_square``, once per segment;
                 # else the tile is not kept: no square root). The same float64 steps per tile and segment.
                 for k in range(count):
                     sx = seg_start[g, k, 0]
@@ -702,7 +704,7 @@ def _plan_slab(
                 for i in range(row):
                     row_close[i] = False
                 for k in range(count):
-                    beyond = ((reach[g, k] + tile_half * _SQRT3) * (1.0 + 1e-9)) ** 2
+                    beyond = _beyond_square(reach[g, k], tile_half)
                     base = k * row
                     for i in range(row):
                         row_close[i] |= not row_square[base + i] > beyond
@@ -763,13 +765,13 @@ def _plan_slab(
                         a, b = _near_far(brick_square[j], brick_l1[j], brick_half)
                         brick_near[j] = a
                         brick_far[j] = b
-                    # Per brick, over the tile's run: whether some segment may reach it (_beyond's test, its
-                    # bound hoisted per segment) and its least far bound, the 8 bricks side by side.
+                    # Per brick, over the tile's run: whether some segment may reach it (``_beyond_square``,
+                    # once per segment) and its least far bound, the 8 bricks side by side.
                     for brick in range(8):
                         brick_reachable[brick] = False
                         brick_far_min[brick] = math.inf
                     for k in range(first, last + 1):
-                        beyond = ((reach[g, k] + brick_half * _SQRT3) * (1.0 + 1e-9)) ** 2
+                        beyond = _beyond_square(reach[g, k], brick_half)
                         base = (k - first) * 8
                         for brick in range(8):
                             brick_reachable[brick] |= not brick_square[base + brick] > beyond
@@ -914,7 +916,7 @@ def _compile():
     import numba
 
     global _sines, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength  # the kernel's
-    global _offset, _near_far, _beyond  # the planner's
+    global _offset, _near_far, _beyond_square  # the planner's
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     # One process compiles, the others then load what it cached; with the cache already there, each loads at once
@@ -925,7 +927,7 @@ def _compile():
         _logs = numba.njit(inline="always", **options)(_logs_python)
         _offset = numba.njit(inline="always", **options)(_offset_python)
         _near_far = numba.njit(inline="always", **options)(_near_far_python)
-        _beyond = numba.njit(inline="always", **options)(_beyond_python)
+        _beyond_square = numba.njit(inline="always", **options)(_beyond_square_python)
         _split = numba.njit(inline="always", **options)(_split_python)
         _split_strength = numba.njit(inline="always", **options)(_split_strength_python)
         _profile_width2 = numba.njit(inline="always", **options)(_profile_width2_python)
