@@ -604,12 +604,14 @@ def _near_far_python(square, l1, half):
     return distance - half * slope, far
 
 
-def _beyond_python(square, reach, half):
-    """True when the cube of half side ``half`` around a point whose squared distance to a segment is
-    ``square`` is surely beyond ``reach`` of it: its near bound D − half·min(|v|₁/D, √3) ≥ D − half·√3 is then
-    above ``reach`` (a margin of 10⁻⁹ over float rounding), so the exact bound (two square roots) need not be
-    taken to know. False for an infinite or NaN reach (the exact test decides)."""
-    return square > ((reach + half * _SQRT3) * (1.0 + 1e-9)) ** 2
+def _beyond_square_python(reach, half):
+    """The squared distance to a segment beyond which the cube of half side ``half`` around a point is surely
+    beyond ``reach`` of it: with the point's squared distance ``square`` above it (``not square > bound`` is
+    "may reach"), its near bound D − half·min(|v|₁/D, √3) ≥ D − half·√3 is then above ``reach`` (a margin of
+    10⁻⁹ over float rounding), so the exact bound (two square roots) need not be taken to know. Infinite for an
+    infinite reach, NaN for a NaN one: no square is beyond it (the exact test decides). Per segment, so the
+    planner takes it once for a row of tiles or a tile's 8 bricks."""
+    return ((reach + half * _SQRT3) * (1.0 + 1e-9)) ** 2
 
 
 _SQRT3 = math.sqrt(3.0)
@@ -618,7 +620,7 @@ _detail = _detail_python  # replaced by its compiled version before _evaluate_sl
 _profile_width2 = _profile_width2_python  # replaced by its compiled version before _evaluate_slab is compiled
 _offset = _offset_python  # replaced by its compiled version before _plan_slab is compiled
 _near_far = _near_far_python  # replaced by its compiled version before _plan_slab is compiled
-_beyond = _beyond_python  # replaced by its compiled version before _plan_slab is compiled
+_beyond_square = _beyond_square_python  # replaced by its compiled version before _plan_slab is compiled
 
 
 def _plan_slab(
@@ -657,9 +659,11 @@ def _plan_slab(
     brick_l1 = np.empty(segments * 8, np.float64)
     brick_near = np.empty(segments * 8, np.float64)
     brick_far = np.empty(segments * 8, np.float64)
-    brick_close = np.empty(segments * 8, np.bool_)
-    squares = np.empty(segments, np.float64)
-    l1s = np.empty(segments, np.float64)
+    brick_far_min = np.empty(8, np.float64)  # per brick, the least far bound over the tile's run
+    brick_reachable = np.empty(8, np.bool_)  # per brick, some segment of the tile's run may reach it
+    row_square = np.empty(segments * 64, np.float64)  # per segment, a row of tiles' (grown for longer rows)
+    row_l1 = np.empty(segments * 64, np.float64)
+    row_close = np.empty(64, np.bool_)
     made = 0
     capacity = out_rows.shape[0]
     for n in range(glimmers.shape[0]):
@@ -671,28 +675,47 @@ def _plan_slab(
         lo2 = box_origin[g, 2] >> 3
         hi2 = (box_origin[g, 2] + box_shape[g, 2] - 1) >> 3
         count = n_segments[g]
+        row = hi2 - lo2 + 1  # a row of the box's tiles along axis 2: their offsets in one straight loop
+        if row > row_close.shape[0] or row * segments > row_square.shape[0]:
+            row_square = np.empty(row * segments, np.float64)
+            row_l1 = np.empty(row * segments, np.float64)
+            row_close = np.empty(row, np.bool_)
         for t0 in range(lo0, hi0 + 1):
+            c0 = dmin[0] + (t0 * 8 + 4.0) * h
             for t1 in range(lo1, hi1 + 1):
-                for t2 in range(lo2, hi2 + 1):
-                    c0 = dmin[0] + (t0 * 8 + 4.0) * h
-                    c1 = dmin[1] + (t1 * 8 + 4.0) * h
-                    c2 = dmin[2] + (t2 * 8 + 4.0) * h
-                    close = False  # some segment may reach the tile (else it is not kept: no square root)
-                    for k in range(count):
-                        square, l1 = _offset(
-                            c0, c1, c2, seg_start[g, k, 0], seg_start[g, k, 1], seg_start[g, k, 2],
-                            seg_dir[g, k, 0], seg_dir[g, k, 1], seg_dir[g, k, 2], inverse_length2[g, k],
-                        )  # fmt: skip
-                        squares[k] = square
-                        l1s[k] = l1
-                        if not _beyond(square, reach[g, k], tile_half):
-                            close = True
-                    if not close:
+                c1 = dmin[1] + (t1 * 8 + 4.0) * h
+                # Per segment, the row's tile centres' offsets (contiguous, LLVM vectorises the loop), then
+                # per tile whether some segment may reach it (``_beyond_square``, once per segment;
+                # else the tile is not kept: no square root). The same float64 steps per tile and segment.
+                for k in range(count):
+                    sx = seg_start[g, k, 0]
+                    sy = seg_start[g, k, 1]
+                    sz = seg_start[g, k, 2]
+                    ux = seg_dir[g, k, 0]
+                    uy = seg_dir[g, k, 1]
+                    uz = seg_dir[g, k, 2]
+                    il2 = inverse_length2[g, k]
+                    base = k * row
+                    for i in range(row):
+                        c2 = dmin[2] + ((lo2 + i) * 8 + 4.0) * h
+                        square, l1 = _offset(c0, c1, c2, sx, sy, sz, ux, uy, uz, il2)
+                        row_square[base + i] = square
+                        row_l1[base + i] = l1
+                for i in range(row):
+                    row_close[i] = False
+                for k in range(count):
+                    beyond = _beyond_square(reach[g, k], tile_half)
+                    base = k * row
+                    for i in range(row):
+                        row_close[i] |= not row_square[base + i] > beyond
+                for i in range(row):
+                    if not row_close[i]:
                         continue
+                    t2 = lo2 + i
                     kept = False
                     far_min = math.inf
                     for k in range(count):
-                        a, b = _near_far(squares[k], l1s[k], tile_half)
+                        a, b = _near_far(row_square[k * row + i], row_l1[k * row + i], tile_half)
                         if math.isinf(reach[g, k]):
                             a = math.inf
                             b = math.inf
@@ -731,7 +754,6 @@ def _plan_slab(
                         uy = seg_dir[g, k, 1]
                         uz = seg_dir[g, k, 2]
                         il2 = inverse_length2[g, k]
-                        rk = reach[g, k]
                         base = (k - first) * 8
                         for brick in range(8):
                             square, l1 = _offset(
@@ -739,34 +761,45 @@ def _plan_slab(
                             )
                             brick_square[base + brick] = square
                             brick_l1[base + brick] = l1
-                            brick_close[base + brick] = not _beyond(square, rk, brick_half)
                     for j in range((last + 1 - first) * 8):
                         a, b = _near_far(brick_square[j], brick_l1[j], brick_half)
                         brick_near[j] = a
                         brick_far[j] = b
+                    # Per brick, over the tile's run: whether some segment may reach it (``_beyond_square``,
+                    # once per segment) and its least far bound, the 8 bricks side by side.
                     for brick in range(8):
-                        close = False  # some segment of the tile's run may reach the brick
-                        for k in range(first, last + 1):
-                            if brick_close[(k - first) * 8 + brick]:
-                                close = True
-                        if not close:  # no segment of its run reaches it (the run is within first … last)
+                        brick_reachable[brick] = False
+                        brick_far_min[brick] = math.inf
+                    for k in range(first, last + 1):
+                        beyond = _beyond_square(reach[g, k], brick_half)
+                        base = (k - first) * 8
+                        for brick in range(8):
+                            brick_reachable[brick] |= not brick_square[base + brick] > beyond
+                            brick_far_min[brick] = min(brick_far_min[brick], brick_far[base + brick])
+                    for brick in range(8):
+                        if not brick_reachable[brick]:  # no segment of the tile's run comes close to it
                             continue
-                        brick_far_min = math.inf
-                        for k in range(first, last + 1):
-                            brick_far_min = min(brick_far_min, brick_far[(k - first) * 8 + brick])
-                        brick_limit = brick_far_min * (1 + 1e-6) + 1e-9 * h
-                        reached = False
+                        brick_limit = brick_far_min[brick] * (1 + 1e-6) + 1e-9 * h
+                        # The brick's run is from its first to its last segment within the limit; it is kept
+                        # when one of them can reach it. Forwards to the first that can (none: not kept), then
+                        # backwards from the tile run's end to its last: the same run, fewer steps.
                         run_first = -1
-                        run_last = -1
+                        reached = -1
                         for k in range(first, last + 1):
-                            if brick_near[(k - first) * 8 + brick] <= brick_limit:
+                            a = brick_near[(k - first) * 8 + brick]
+                            if a <= brick_limit:
                                 if run_first < 0:
                                     run_first = k
-                                run_last = k
-                                if brick_near[(k - first) * 8 + brick] <= reach[g, k]:
-                                    reached = True
-                        if not reached:
+                                if a <= reach[g, k]:
+                                    reached = k
+                                    break
+                        if reached < 0:
                             continue
+                        run_last = reached
+                        for k in range(last, reached, -1):
+                            if brick_near[(k - first) * 8 + brick] <= brick_limit:
+                                run_last = k
+                                break
                         if made < capacity:
                             out_rows[made] = g
                             out_tile[made, 0] = t0
@@ -883,7 +916,7 @@ def _compile():
     import numba
 
     global _sines, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength  # the kernel's
-    global _offset, _near_far, _beyond  # the planner's
+    global _offset, _near_far, _beyond_square  # the planner's
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     # One process compiles, the others then load what it cached; with the cache already there, each loads at once
@@ -894,7 +927,7 @@ def _compile():
         _logs = numba.njit(inline="always", **options)(_logs_python)
         _offset = numba.njit(inline="always", **options)(_offset_python)
         _near_far = numba.njit(inline="always", **options)(_near_far_python)
-        _beyond = numba.njit(inline="always", **options)(_beyond_python)
+        _beyond_square = numba.njit(inline="always", **options)(_beyond_square_python)
         _split = numba.njit(inline="always", **options)(_split_python)
         _split_strength = numba.njit(inline="always", **options)(_split_strength_python)
         _profile_width2 = numba.njit(inline="always", **options)(_profile_width2_python)
