@@ -571,6 +571,20 @@ def _profile_width2_python(kt, scale, offset, q, sigma2):
     return x * sigma2
 
 
+def _segment_python(seg_start, seg_dir, inverse_length2, g, k):
+    """Glimmer ``g``'s segment ``k`` as ``_offset`` takes it: (start x, y, z, direction x, y, z, 1 / length²),
+    read once into locals before a loop over points (LLVM keeps them in registers there)."""
+    return (
+        seg_start[g, k, 0],
+        seg_start[g, k, 1],
+        seg_start[g, k, 2],
+        seg_dir[g, k, 0],
+        seg_dir[g, k, 1],
+        seg_dir[g, k, 2],
+        inverse_length2[g, k],
+    )
+
+
 def _offset_python(px, py, pz, sx, sy, sz, ux, uy, uz, inverse_length2):
     """density._bounds' first steps for one point and one segment: (square, l1) of the offset v from the
     segment's closest point, |v|² and |v|₁, in its float64 steps."""
@@ -618,6 +632,7 @@ _SQRT3 = math.sqrt(3.0)
 _detail_scratch = _detail_scratch_python  # replaced by its compiled version before _evaluate_slab is compiled
 _detail = _detail_python  # replaced by its compiled version before _evaluate_slab is compiled
 _profile_width2 = _profile_width2_python  # replaced by its compiled version before _evaluate_slab is compiled
+_segment = _segment_python  # replaced by its compiled version before _plan_slab is compiled
 _offset = _offset_python  # replaced by its compiled version before _plan_slab is compiled
 _near_far = _near_far_python  # replaced by its compiled version before _plan_slab is compiled
 _beyond_square = _beyond_square_python  # replaced by its compiled version before _plan_slab is compiled
@@ -688,13 +703,7 @@ def _plan_slab(
                 # per tile whether some segment may reach it (``_beyond_square``, once per segment;
                 # else the tile is not kept: no square root). The same float64 steps per tile and segment.
                 for k in range(count):
-                    sx = seg_start[g, k, 0]
-                    sy = seg_start[g, k, 1]
-                    sz = seg_start[g, k, 2]
-                    ux = seg_dir[g, k, 0]
-                    uy = seg_dir[g, k, 1]
-                    uz = seg_dir[g, k, 2]
-                    il2 = inverse_length2[g, k]
+                    sx, sy, sz, ux, uy, uz, il2 = _segment(seg_start, seg_dir, inverse_length2, g, k)
                     base = k * row
                     for i in range(row):
                         c2 = dmin[2] + ((lo2 + i) * 8 + 4.0) * h
@@ -747,13 +756,7 @@ def _plan_slab(
                         brick_y[brick] = corner1 + (brick_origin[brick, 1] + 2.0) * h
                         brick_z[brick] = corner2 + (brick_origin[brick, 2] + 2.0) * h
                     for k in range(first, last + 1):
-                        sx = seg_start[g, k, 0]
-                        sy = seg_start[g, k, 1]
-                        sz = seg_start[g, k, 2]
-                        ux = seg_dir[g, k, 0]
-                        uy = seg_dir[g, k, 1]
-                        uz = seg_dir[g, k, 2]
-                        il2 = inverse_length2[g, k]
+                        sx, sy, sz, ux, uy, uz, il2 = _segment(seg_start, seg_dir, inverse_length2, g, k)
                         base = (k - first) * 8
                         for brick in range(8):
                             square, l1 = _offset(
@@ -916,7 +919,7 @@ def _compile():
     import numba
 
     global _sines, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength  # the kernel's
-    global _offset, _near_far, _beyond_square  # the planner's
+    global _segment, _offset, _near_far, _beyond_square  # the planner's
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
     # One process compiles, the others then load what it cached; with the cache already there, each loads at once
@@ -925,6 +928,7 @@ def _compile():
         options = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
         _sines = numba.njit(inline="always", **options)(_sines_python)
         _logs = numba.njit(inline="always", **options)(_logs_python)
+        _segment = numba.njit(inline="always", **options)(_segment_python)
         _offset = numba.njit(inline="always", **options)(_offset_python)
         _near_far = numba.njit(inline="always", **options)(_near_far_python)
         _beyond_square = numba.njit(inline="always", **options)(_beyond_square_python)
