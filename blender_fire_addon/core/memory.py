@@ -3,9 +3,9 @@
 A frame is made in two phases, one after the other, in one process (a worker of ``bake/pipeline.py``):
 
 * a smoking fire's smoke first (``smoke.voxelize_smoke``): its puffs are deposited and blurred on coarse grids,
-  a level of puff sizes at a time, read back a few planes at a time and summed on a dense float32 grid over the
-  box the smoke covers, on the smoke's coarser grid; only the tiles that hold smoke are kept. Smoke spreads past
-  the flames, so that box is counted as the whole domain (``SMOKE_VOXELIZE_BYTES`` per voxel of the smoke's
+  a level of puff sizes at a time, read back a few tiles at a time and summed in float32 on the tiles the puffs
+  reach, on the smoke's coarser grid; only the tiles that hold smoke are kept. Smoke spreads past the flames, so
+  those tiles are counted as the whole domain (``SMOKE_VOXELIZE_BYTES`` per voxel of the smoke's
   grid, and ``SMOKE_READ_BYTES``);
 * then the fire, slab by slab (``density.voxelize_slabs``), each slab going straight into the frame's OpenVDB
   grids, so its memory is those grids — 4 bytes per voxel of every 8³ tile the fire touches for each float
@@ -78,16 +78,15 @@ def kernel_bytes() -> int:
     return COMPILED_KERNEL_BYTES if density_compiled.expected_kernel() == "compiled" else 0
 
 
-SMOKE_VOXELIZE_BYTES = 14
-"""Peak bytes of voxelizing a frame's smoke per voxel of the smoke's grid over the whole domain: the dense sum
-(4), its copy in tile order (4), the kept tiles (at most 4) and their mask (1). Measured with
-``bench/bench_memory.py`` on the Tempest's smoke (resolution divisor 2) by the process's peak over its resident
-size before — (0.95 GB − 0.07 GB before − the read-back's 0.04 GB) / 96.5 million voxels, about 9 bytes, at
-resolution 1024 — and with tracemalloc in ``tests/core/test_frame_memory_phases.py`` on smoke that fills the
-domain with puffs of every size (about 7 bytes beside the read-back at 512)."""
-SMOKE_READ_BYTES = 64 * 2**20
-"""Beside those, the smoke's read-back a few x-planes at a time (``smoke.READ_VOXELS`` voxels of float64
-temporaries, about 40 bytes each: 42 MB) and its levels' coarse grids (a few MB: their cells are at least a
+SMOKE_VOXELIZE_BYTES = 9
+"""Peak bytes of voxelizing a frame's smoke per voxel of the smoke's grid over the whole domain: the sum over
+the tiles the puffs reach (4), the kept tiles (at most 4) and their mask (1). ``voxelize_smoke`` no longer sums
+into a dense box over the levels' boxes (that and its copy in tile order were 14 bytes a voxel, measured at 9 by
+``bench/bench_memory.py`` at resolution 1024); ``tests/core/test_frame_memory_phases.py`` checks these with
+tracemalloc on smoke that fills the domain with puffs of every size."""
+SMOKE_READ_BYTES = 8 * 2**20
+"""Beside those, the smoke's read-back a box of tiles at a time (``smoke.READ_VOXELS`` voxels of float64
+temporaries, at most about 56 bytes each: 7 MB) and its levels' coarse grids (a few MB: their cells are at least a
 puff's σ)."""
 
 
@@ -214,11 +213,10 @@ SLAB_WRITE_BYTES = 28
 """Bytes per voxel of a slab's reached tiles while its grids go into OpenVDB (the clipped copies of the kept
 tiles, the flame's rounding, the arrays handed to OpenVDB): the rest of a worker's peak over what tracemalloc
 sees, from ``bench/bench_memory.py`` (the Tempest and the Quick Fire sphere at 256 to 1024)."""
-SMOKE_DENSE_BYTES = 8
-"""Bytes per voxel of the dense sum ``smoke.voxelize_smoke`` allocates over its levels' boxes: the float32 sum
-(4) and what was its copy in tile order (4). ``voxelize_smoke`` no longer makes that copy (it takes the tiles'
-maxima in place, 0.5 bytes a voxel, and gathers only the kept tiles, ``SMOKE_KEPT_BYTES``), so about 3.5 of these
-are a margin until the smoke phase is measured again (``bench/bench_memory.py``)."""
+SMOKE_DENSE_BYTES = 4
+"""Bytes per voxel of the sum ``smoke.voxelize_smoke`` allocates over the tiles its puffs reach
+(``smoke.smoke_extent``'s first figure): float32. Its tiles' maxima (0.5 bytes a voxel) are less than the
+kept tiles' margin (``SMOKE_KEPT_BYTES``)."""
 SMOKE_KEPT_BYTES = 5
 """Bytes per voxel of the smoke's kept tiles while they are cut from the sum: the float32 tiles (4) and the
 mask that zeroes what is below the cutoff (1)."""

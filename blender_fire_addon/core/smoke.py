@@ -230,19 +230,25 @@ def _deposit(points, weights, origin, voxel, shape):
     return grid.reshape(shape)
 
 
+def _interpolate_axis(values, origin, cell, coords, axis):
+    """Linear interpolation of ``values`` (cells centred at origin + (i + ½)·cell, zero outside) along ``axis``
+    at the coordinates ``coords``: two gathers."""
+    u = (np.asarray(coords) - origin) / cell - 0.5
+    base = np.floor(u).astype(np.int64)
+    frac = (u - base).reshape([-1 if k == axis else 1 for k in range(3)])
+    padded = np.pad(values, [(1, 1) if k == axis else (0, 0) for k in range(3)])  # zero beyond both ends
+    count = values.shape[axis]
+    low = np.take(padded, np.clip(base, -1, count) + 1, axis=axis)
+    high = np.take(padded, np.clip(base + 1, -1, count) + 1, axis=axis)
+    return low * (1.0 - frac) + high * frac
+
+
 def _read_on_lattice(values, origin, cell, axes):
     """Trilinear interpolation of a dense grid (cells centred at origin + (i + ½)·cell, zero outside) at every
     point of the lattice ``axes`` (x, y, z coordinates): linear along one axis at a time, two gathers each."""
     out = values
     for a in range(3):
-        u = (np.asarray(axes[a]) - origin[a]) / cell - 0.5
-        base = np.floor(u).astype(np.int64)
-        frac = (u - base).reshape([-1 if k == a else 1 for k in range(3)])
-        padded = np.pad(out, [(1, 1) if k == a else (0, 0) for k in range(3)])  # zero beyond both ends
-        count = out.shape[a]
-        low = np.take(padded, np.clip(base, -1, count) + 1, axis=a)
-        high = np.take(padded, np.clip(base + 1, -1, count) + 1, axis=a)
-        out = low * (1.0 - frac) + high * frac
+        out = _interpolate_axis(out, origin[a], cell, axes[a], a)
     return out
 
 
@@ -250,9 +256,10 @@ def _read_on_lattice(values, origin, cell, axes):
 # tent of variance cell²/6, the binomial filter cell², so a puff comes out with σ² = (4/3)·cell².
 _CELL_PER_SIGMA = 1.0 / math.sqrt(4.0 / 3.0)
 _LEVELS_PER_OCTAVE = 2
-READ_VOXELS = 1 << 20
-"""Voxels of the smoke's grid a level is read back on at a time, whole x-planes (at least one): its float64
-temporaries, about 40 bytes a voxel, stay near 40 MB however big the grid (``core.memory.SMOKE_READ_BYTES``)."""
+READ_VOXELS = 1 << 17
+"""Voxels of the smoke's grid a level is read back on at a time, a box of whole tiles (at least one tile row
+along z): its float64 temporaries, about 56 bytes a voxel at most, stay near 7 MB however big the grid
+(``core.memory.SMOKE_READ_BYTES``)."""
 
 
 def _level_parts(frame: SmokeFrame, grid: GridSpec, live):
@@ -266,7 +273,7 @@ def _level_parts(frame: SmokeFrame, grid: GridSpec, live):
     cells = np.maximum(sigmas * _CELL_PER_SIGMA, h)
     levels = np.floor(np.log2(cells / h) * _LEVELS_PER_OCTAVE + 0.5).astype(np.int64)
     # Each level's box first (cheap), then the levels one at a time, each added to the sum as it is read back a
-    # few x-planes at a time (READ_VOXELS): the float64 read-back of a whole level (about 40 bytes a voxel) is
+    # box of tiles at a time (READ_VOXELS): the float64 read-back of a whole level (about 40 bytes a voxel) is
     # never held, however many levels (core.memory.SMOKE_VOXELIZE_BYTES). The sum is the same, bit for bit:
     # the same values added in the same order.
     parts = []
@@ -292,26 +299,17 @@ def _level_parts(frame: SmokeFrame, grid: GridSpec, live):
 
 def smoke_extent(frame: SmokeFrame, grid: GridSpec) -> tuple[int, int]:
     """What voxelizing ``frame`` on ``grid`` will hold, known before it is done (cheap: no level is deposited):
-    (voxels of the dense sum ``voxelize_smoke`` allocates — the levels' boxes, whole tiles —, at most the tiles
-    it keeps: those some puff's support meets). A puff reaches 4 cells of its level (the deposit's cell, the
-    blur's 2, the read-back's 1) and no farther, so the second is an upper bound (``core.memory``)."""
+    (voxels of the sum ``voxelize_smoke`` allocates — the tiles some puff's support meets —, and those tiles,
+    at most the tiles it keeps). A puff reaches 4 cells of its level (the deposit's cell, the blur's 2, the
+    read-back's 1) and no farther, so the second is an upper bound (``core.memory``)."""
     live = np.flatnonzero((frame.masses > 0) & np.all(np.isfinite(frame.positions), axis=1))
     if live.size == 0:
         return 0, 0
     positions, _, parts = _level_parts(frame, grid, live)
     if not parts:
         return 0, 0
-    tile_lo = np.min([p[4] for p in parts], axis=0) // TILE
-    tile_hi = -(-np.max([p[5] for p in parts], axis=0) // TILE)
-    dense = int(np.prod(tile_hi - tile_lo)) * TILE**3
-    h, dmin = grid.voxel_size, np.asarray(grid.domain_min)
-    counts = -(-np.asarray(grid.shape) // TILE)
-    rows = np.concatenate([p[0] for p in parts])
-    reach = np.concatenate([np.full(p[0].size, 4.0 * p[1]) for p in parts])[:, None]
-    at = positions[rows]
-    lo = np.clip(np.floor((at - reach - dmin) / h).astype(np.int64) // TILE, 0, counts - 1)
-    hi = np.clip(np.floor((at + reach - dmin) / h).astype(np.int64) // TILE, 0, counts - 1)
-    return dense, box_union_tiles(lo, hi, counts)
+    union = _summed_tiles(positions, parts, grid)[2]
+    return union.shape[0] * TILE**3, union.shape[0]
 
 
 def box_union_tiles(lo, hi, counts) -> int:
@@ -342,32 +340,129 @@ def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | 
         return empty
     h = grid.voxel_size
     dmin = np.asarray(grid.domain_min)
-    tile_lo = np.min([p[4] for p in parts], axis=0) // TILE
-    tile_hi = -(-np.max([p[5] for p in parts], axis=0) // TILE)
-    counts = tuple(int(v) for v in tile_hi - tile_lo)
-    dense = np.zeros(tuple(c * TILE for c in counts), np.float32)
+    tile_lo, level_tiles, union, slot = _summed_tiles(positions, parts, grid)
+    sums = np.zeros((union.shape[0], TILE, TILE, TILE), np.float32)
     start = tile_lo * TILE
-    for rows, cell, origin, shape, a, b in parts:
+    for (rows, cell, origin, shape, a, b), tiles in zip(parts, level_tiles):
         coarse = _deposit(positions[rows], masses[rows], origin, cell, shape) / cell**3  # mass → density
         for axis in range(3):
             coarse = _blur(coarse, axis)
         coarse = np.pad(coarse, 2)
-        axes = [dmin[k] + (np.arange(a[k], b[k]) + 0.5) * h for k in range(3)]
-        planes = max(1, READ_VOXELS // (axes[1].size * axes[2].size))
-        for x in range(0, axes[0].size, planes):  # a voxel's value does not depend on the planes read with it
-            values = _read_on_lattice(coarse, origin - 2 * cell, cell, [axes[0][x : x + planes], axes[1], axes[2]])
-            i = a[0] + x - start[0]
-            dense[i : i + values.shape[0], a[1] - start[1] : b[1] - start[1], a[2] - start[2] : b[2] - start[2]] += (
-                values
-            )
+        _add_level(sums, slot, tiles, coarse, origin - 2 * cell, cell, a, b, start, dmin, h)
         del coarse
-    # The tiles' maxima on the dense array in place, then only the kept tiles gathered into tile order: putting
-    # the whole box in tile order first copied every voxel (1.7 s of 5.8 at resolution 1024, most of it empty).
-    blocks = dense.reshape(counts[0], TILE, counts[1], TILE, counts[2], TILE)
-    peaks = blocks.max(axis=1).max(axis=2).max(axis=3)  # outer axes first: long inner loops, the short last
-    keep = np.flatnonzero(peaks.reshape(-1) >= s.cutoff)
-    ti, tj, tk = np.unravel_index(keep, counts)
-    tiles = blocks.transpose(0, 2, 4, 1, 3, 5)[ti, tj, tk]  # (kept, 8, 8, 8), a copy
-    tiles[tiles < s.cutoff] = 0.0
-    coords = np.stack((ti, tj, tk), axis=-1) + tile_lo
-    return SmokeVolume(grid, coords.astype(np.int64), tiles)
+    peaks = sums.max(axis=(1, 2, 3))
+    keep = np.flatnonzero(peaks >= s.cutoff)
+    kept = sums[keep]
+    kept[kept < s.cutoff] = 0.0
+    coords = union[keep] + tile_lo
+    return SmokeVolume(grid, coords.astype(np.int64), kept)
+
+
+def _summed_tiles(positions, parts, grid: GridSpec):
+    """Where ``voxelize_smoke`` sums the levels: each level is read back only on the tiles its puffs reach (4 of
+    its cells, one voxel more for rounding), not on its whole box: a puff's share is exactly zero farther out,
+    and adding zero changes no sum. The sum is held in those tiles alone (their union over the levels), in tile
+    order: no dense box. (the box's first tile, each level's tiles relative to it, the union's, and each tile's
+    place in the union, -1 where none)."""
+    tile_lo = np.min([p[4] for p in parts], axis=0) // TILE
+    tile_hi = -(-np.max([p[5] for p in parts], axis=0) // TILE)
+    counts = tuple(int(v) for v in tile_hi - tile_lo)
+    level_tiles = [_reached_tiles(positions[p[0]], 4.0 * p[1], p[4], p[5], grid, tile_lo, counts) for p in parts]
+    reached = np.zeros(counts, bool)
+    for tiles in level_tiles:
+        reached[tuple(tiles.T)] = True
+    union = np.argwhere(reached)  # (U, 3), in tile order (C order of the box's tiles)
+    slot = np.full(counts, -1, np.int64)
+    slot[tuple(union.T)] = np.arange(union.shape[0])
+    return tile_lo, level_tiles, union, slot
+
+
+def _reached_tiles(positions, reach, a, b, grid: GridSpec, tile_lo, counts):
+    """The tiles (relative to ``tile_lo``, (M, 3), in tile order) that some of ``positions`` reaches within
+    ``reach`` and that meet the voxels [a, b) a level is read back on: a difference array over the box's tiles,
+    summed along each axis (no loop over the puffs)."""
+    h, dmin = grid.voxel_size, np.asarray(grid.domain_min)
+    lo = np.floor((positions - reach - dmin) / h).astype(np.int64) - 1
+    hi = np.floor((positions + reach - dmin) / h).astype(np.int64) + 1
+    lo = np.maximum(lo, a) // TILE - tile_lo
+    hi = np.minimum(hi, b - 1) // TILE - tile_lo
+    inside = np.all(hi >= lo, axis=1)
+    covered = _box_union(lo[inside], hi[inside], counts)
+    return np.argwhere(covered)
+
+
+def _box_union(lo, hi, counts):
+    """Which cells of a (counts) lattice lie in the union of the boxes [lo, hi] (inclusive, (N, 3)): a
+    difference array, summed along each axis (no loop over the boxes)."""
+    counts = tuple(int(c) for c in counts)
+    marks = np.zeros(tuple(c + 1 for c in counts), np.int32)
+    for corner in range(8):
+        side = [(corner >> 2) & 1, (corner >> 1) & 1, corner & 1]
+        index = tuple(np.where(side[a], hi[:, a] + 1, lo[:, a]) for a in range(3))
+        np.add.at(marks, index, -1 if sum(side) % 2 else 1)
+    return marks.cumsum(0).cumsum(1).cumsum(2)[: counts[0], : counts[1], : counts[2]] > 0
+
+
+def _add_level(sums, slot, tiles, coarse, origin, cell, a, b, start, dmin, h):
+    """Add one level (``coarse``, cells centred at origin + (i + ½)·cell) read back trilinearly on ``tiles``
+    (relative tile coordinates, tile order) to ``sums`` (the union's tiles, ``slot`` their places), one x-row of
+    tiles at a time. Each voxel's value is the dense read-back's, bit for bit: interpolated along x, then y on
+    the row's voxels (as ``_read_on_lattice``), then along z gathered per tile with the same weights. Voxels
+    outside [a, b) get exactly zero (the dense read never reached them)."""
+    z = np.arange(a[2], b[2])
+    u = (dmin[2] + (z + 0.5) * h - origin[2]) / cell - 0.5
+    base = np.floor(u).astype(np.int64)
+    frac = u - base
+    count = coarse.shape[2]
+    # Per voxel of the box's z range (relative to start): its two z cells in the row's padded array and weights.
+    nz = sums.shape[3] * (slot.shape[2])
+    z_low, z_high = np.zeros(nz, np.int64), np.zeros(nz, np.int64)
+    w_low, w_high = np.zeros(nz), np.zeros(nz)
+    at = z - start[2]
+    z_low[at] = np.clip(base, -1, count) + 1
+    z_high[at] = np.clip(base + 1, -1, count) + 1
+    w_low[at], w_high[at] = 1.0 - frac, frac
+    row_starts = np.flatnonzero(np.r_[True, tiles[1:, 0] != tiles[:-1, 0]])
+    for first, last in zip(row_starts, np.r_[row_starts[1:], len(tiles)]):
+        _add_row(
+            sums, slot, tiles[first:last], coarse, origin, cell, a, b, start, dmin, h, z_low, z_high, w_low, w_high
+        )
+
+
+def _add_row(sums, slot, row, coarse, origin, cell, a, b, start, dmin, h, z_low, z_high, w_low, w_high):
+    """``_add_level`` on one x-row of tiles, a few y-rows of tiles at a time (READ_VOXELS)."""
+    z_tiles = int(row[:, 2].max() - row[:, 2].min() + 1)
+    y_rows = max(1, READ_VOXELS // (TILE * TILE * z_tiles * TILE))
+    y_first = row[:, 1].min()
+    chunk = (row[:, 1] - y_first) // y_rows
+    cuts = np.flatnonzero(np.r_[True, chunk[1:] != chunk[:-1], True])
+    if cuts.size > 2:  # rows are in tile order (y, then z): each chunk of y-rows is a run
+        for first, last in zip(cuts[:-1], cuts[1:]):
+            _add_row(
+                sums, slot, row[first:last], coarse, origin, cell, a, b, start, dmin, h, z_low, z_high, w_low, w_high
+            )
+        return
+    count = coarse.shape[2]
+    x0 = int(row[0, 0]) * TILE + int(start[0])
+    y0 = int(row[:, 1].min()) * TILE + int(start[1])
+    y1 = int(row[:, 1].max() + 1) * TILE + int(start[1])
+    xs = np.arange(max(x0, a[0]), min(x0 + TILE, b[0]))
+    ys = np.arange(max(y0, a[1]), min(y1, b[1]))
+    if xs.size == 0 or ys.size == 0:
+        return
+    part = _interpolate_axis(coarse, origin[0], cell, dmin[0] + (xs + 0.5) * h, 0)
+    part = _interpolate_axis(part, origin[1], cell, dmin[1] + (ys + 0.5) * h, 1)
+    # The row's box of tiles, zero outside [a, b) (the dense read never reached there), its z axis the
+    # level's padded by one zero cell each end, as _interpolate_axis pads it.
+    z0, z1 = int(row[:, 2].min()) * TILE, int(row[:, 2].max() + 1) * TILE
+    padded = np.zeros((TILE, y1 - y0, count + 2))
+    padded[xs[0] - x0 : xs[-1] - x0 + 1, ys[0] - y0 : ys[-1] - y0 + 1, 1:-1] = part
+    low = np.take(padded, z_low[z0:z1], axis=2)
+    high = np.take(padded, z_high[z0:z1], axis=2)
+    values = low * w_low[z0:z1] + high * w_high[z0:z1]
+    blocks = values.reshape(TILE, -1, TILE, (z1 - z0) // TILE, TILE).transpose(1, 3, 0, 2, 4)
+    ty = row[:, 1] - (y0 - int(start[1])) // TILE
+    tz = row[:, 2] - z0 // TILE
+    values = blocks[ty, tz]
+    place = slot[tuple(row.T)]
+    sums[place] += values
