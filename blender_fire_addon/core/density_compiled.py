@@ -87,12 +87,14 @@ _LOG_TERMS = tuple(2.0 / (2 * n + 1) for n in range(10))
 _LN2 = math.log(2.0)
 
 
-def _logs_python(values, bits, count):
+def _logs_python(values, bits, count, exponents=None):
     """log of ``values[:count]`` in place (float64, positive and normal): the exponent and the mantissa from
     the bits (``bits`` is ``values`` viewed as int64), the mantissa to [√½, √2), then the series; straight-line
-    arithmetic, so LLVM vectorises both loops (libm's log is a call per value)."""
+    arithmetic, so LLVM vectorises both loops (libm's log is a call per value). ``exponents``: a float64
+    scratch of at least ``count`` (the kernel passes one made once per slab; None: one is made here)."""
     t0, t1, t2, t3, t4, t5, t6, t7, t8, t9 = _LOG_TERMS
-    exponents = np.empty(count, np.float64)
+    if exponents is None:
+        exponents = np.empty(count, np.float64)
     for n in range(count):
         b = bits[n]
         e = (b >> 52) - 1023
@@ -115,6 +117,47 @@ def _logs_python(values, bits, count):
         p = p * s2 + t1
         p = p * s2 + t0
         values[n] = exponents[n] * _LN2 + s * p
+
+
+_EXP_TERMS = tuple(1.0 / math.factorial(n) for n in range(11))
+"""exp r = Σ rⁿ / n! to r¹⁰: within 3.1·10⁻¹³ of exp r, relatively, for |r| ≤ ½ ln 2 (the first term left out,
+r¹¹ / 11!, is below 2.2·10⁻¹³ there, exp r above 0.7): 2·10⁵ times finer than float32's spacing."""
+_LN2_HIGH = 6.93147180369123816490e-01  # ln 2 in two parts (fdlibm's): k · _LN2_HIGH is exact for |k| < 2²⁰
+_LN2_LOW = 1.90821492927058770002e-10
+_INVERSE_LN2 = 1.0 / math.log(2.0)
+
+
+def _exps_python(values, count, poly, scale, scale_bits):
+    """exp of the float32 ``values[:count]`` in place, in float64 inside, rounded once to float32 (so within
+    half a float32 ulp but where the float64 result is within 3·10⁻¹³ of halfway: libm's expf is within 0.502 ulp,
+    numpy's float32 exp within 1 ulp): x = k ln 2 + r, |r| ≤ ½ ln 2, exp x = 2ᵏ exp r, 2ᵏ made from its bits
+    (``scale_bits`` is ``scale`` viewed as int64; ``poly`` and ``scale`` float64 scratch of ``count``).
+    Straight-line arithmetic, so LLVM vectorises both loops (libm's expf is a call per value). x is taken
+    within [−700, 0] first (the kernel's exponents are ≤ 0: −inf past the box gives exp(−700), 0 in float32;
+    NaN stays NaN)."""
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10 = _EXP_TERMS
+    for n in range(count):
+        x = np.float64(values[n])
+        x = max(x, -700.0)
+        x = min(x, 0.0)
+        k = np.floor(x * _INVERSE_LN2 + 0.5)
+        r = x - k * _LN2_HIGH
+        r = r - k * _LN2_LOW
+        p = c10
+        p = p * r + c9
+        p = p * r + c8
+        p = p * r + c7
+        p = p * r + c6
+        p = p * r + c5
+        p = p * r + c4
+        p = p * r + c3
+        p = p * r + c2
+        p = p * r + c1
+        p = p * r + c0
+        poly[n] = p
+        scale_bits[n] = (np.int64(k) + 1023) << 52  # 2ᵏ, k in [−1010, 0]
+    for n in range(count):
+        values[n] = np.float32(poly[n] * scale[n])
 
 
 _HALF_PI = 0.5 * math.pi
@@ -208,7 +251,41 @@ def _split_python(
         factors[m] = total
 
 
+def _axis_terms_python(centre, outside, seg_mid, slopes, g, s, sq, pr, sq_yz, pr_yz):
+    """A brick's per-axis terms for glimmer ``g``'s segment ``s``: |x − m|² (inf past the box) and the
+    projection τ, float64 → float32 (``centre`` and ``outside`` the brick's voxel centres and past-the-box terms,
+    (3, 4)), and their y + z sums over a (4, 4) face (density._evaluate's steps)."""
+    for a in range(3):
+        mid = seg_mid[g, s, a]
+        slope = slopes[g, s, a]
+        for i in range(4):
+            o = centre[a, i] - mid
+            sq[a, i] = np.float32(o * o + outside[a, i])
+            pr[a, i] = np.float32(o * slope)
+    for j in range(4):
+        for k in range(4):
+            sq_yz[j * 4 + k] = sq[1, j] + sq[2, k]
+            pr_yz[j * 4 + k] = pr[1, j] + pr[2, k]
+
+
+def _candidate_python(dd, t_raw, l2):
+    """One voxel's (r², t) on one segment from |x − m|² ``dd``, the projection ``t_raw`` and |u|² ``l2``:
+    t = τ clamped to [−½, ½], r² = |x − m|² + |u|² t (t − 2 τ), times 1 + ε where t is clamped (it then competes
+    at r² · (1 + ε), see density._evaluate); a select, not a branch (times 1 is exact)."""
+    t = min(max(t_raw, _MINUS_HALF), _HALF)
+    r2 = t_raw * _MINUS_TWO
+    r2 = r2 + t
+    r2 = r2 * t
+    r2 = r2 * l2
+    r2 = r2 + dd
+    r2 = r2 * (_CLAMP_BIAS if t != t_raw else _ONE)
+    return r2, t
+
+
 _logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
+_exps = _exps_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
+_axis_terms = _axis_terms_python  # replaced by its compiled version before _evaluate_slab is compiled
+_candidate = _candidate_python  # replaced by its compiled version before _evaluate_slab is compiled
 _sines = _sines_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _split = _split_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _split_strength = _split_strength_python  # replaced by its compiled version before _evaluate_slab is compiled
@@ -270,8 +347,14 @@ def _evaluate_slab(
     contributions = 0
     best = np.empty(64, np.float32)
     best_kt = np.empty(64, np.float32)
-    exponent = np.empty(64, np.float32)
-    shares = np.empty(64, np.float32)
+    d_all = np.empty(64, np.float32)
+    seg_all = np.empty(64, np.float32)
+    along_all = np.empty(64, np.float32)
+    young_all = np.empty(64, np.float32)
+    exp_scratch = np.empty((2, 64), np.float64)
+    exp_scale_bits = exp_scratch[1].view(np.int64)
+    centre = np.empty((3, 4), np.float64)
+    outside = np.empty((3, 4), np.float64)
     sq = np.empty((3, 4), np.float32)
     pr = np.empty((3, 4), np.float32)
     sq_yz = np.empty(16, np.float32)
@@ -283,6 +366,7 @@ def _evaluate_slab(
     hit_young = np.empty(64, np.float32)
     logs = np.empty(128, np.float64)
     log_bits = logs.view(np.int64)
+    log_exponents = np.empty(128, np.float64)
     detail_scratch = _detail_scratch(detail_weight.shape[0], wave_vectors.shape[1], split_directions.shape[0])
     filtered = filter2 > 0.0
     velocity_sums = sums.shape[0] > 3  # three channels only: a frame whose file has no velocity grid
@@ -297,22 +381,31 @@ def _evaluate_slab(
         o0 = coords[t_index, 0] * 8 + brick_origin[b, 0]
         o1 = coords[t_index, 1] * 8 + brick_origin[b, 1]
         o2 = coords[t_index, 2] * 8 + brick_origin[b, 2]
-        for level in range(count[pair]):
+        # The brick's voxel centres per axis and past-the-box terms (inf: no density there): the same for every
+        # segment of the run, so taken once per pair (the same float64 steps as numpy's).
+        for i in range(4):
+            centre[0, i] = dmin[0] + (o0 + i + 0.5) * h
+            outside[0, i] = math.inf if o0 + i >= limit[0] else 0.0
+            centre[1, i] = dmin[1] + (o1 + i + 0.5) * h
+            outside[1, i] = math.inf if o1 + i >= limit[1] else 0.0
+            centre[2, i] = dmin[2] + (o2 + i + 0.5) * h
+            outside[2, i] = math.inf if o2 + i >= limit[2] else 0.0
+        # The run's first segment is the best so far; each later one replaces it where it is closer. The
+        # comparisons are selects (no branch), so LLVM vectorises the 16 voxels of a row of the brick.
+        s = first[pair]
+        _axis_terms(centre, outside, seg_mid, slopes, g, s, sq, pr, sq_yz, pr_yz)
+        l2 = len2[g, s]
+        kt_segment = np.float32(s + 0.5)
+        for i in range(4):
+            sx = sq[0, i]
+            px = pr[0, i]
+            for jk in range(16):
+                r2, t = _candidate(sx + sq_yz[jk], px + pr_yz[jk], l2)
+                best[i * 16 + jk] = r2
+                best_kt[i * 16 + jk] = t + kt_segment
+        for level in range(1, count[pair]):
             s = first[pair] + level
-            for i in range(4):  # per axis: |x − m|² (inf past the box) and the projection τ, float64 → float32
-                o = dmin[0] + (o0 + i + 0.5) * h - seg_mid[g, s, 0]
-                sq[0, i] = np.float32(o * o + (math.inf if o0 + i >= limit[0] else 0.0))
-                pr[0, i] = np.float32(o * slopes[g, s, 0])
-                o = dmin[1] + (o1 + i + 0.5) * h - seg_mid[g, s, 1]
-                sq[1, i] = np.float32(o * o + (math.inf if o1 + i >= limit[1] else 0.0))
-                pr[1, i] = np.float32(o * slopes[g, s, 1])
-                o = dmin[2] + (o2 + i + 0.5) * h - seg_mid[g, s, 2]
-                sq[2, i] = np.float32(o * o + (math.inf if o2 + i >= limit[2] else 0.0))
-                pr[2, i] = np.float32(o * slopes[g, s, 2])
-            for j in range(4):
-                for k in range(4):
-                    sq_yz[j * 4 + k] = sq[1, j] + sq[2, k]
-                    pr_yz[j * 4 + k] = pr[1, j] + pr[2, k]
+            _axis_terms(centre, outside, seg_mid, slopes, g, s, sq, pr, sq_yz, pr_yz)
             l2 = len2[g, s]
             kt_segment = np.float32(s + 0.5)
             for i in range(4):
@@ -320,76 +413,64 @@ def _evaluate_slab(
                 px = pr[0, i]
                 for jk in range(16):
                     v = i * 16 + jk
-                    dd = sx + sq_yz[jk]
-                    t_raw = px + pr_yz[jk]
-                    t = min(max(t_raw, _MINUS_HALF), _HALF)
-                    r2 = t_raw * _MINUS_TWO
-                    r2 = r2 + t
-                    r2 = r2 * t
-                    r2 = r2 * l2
-                    r2 = r2 + dd
-                    if t != t_raw:  # clamped: competes at r² · (1 + ε) (see density._evaluate)
-                        r2 = r2 * _CLAMP_BIAS
-                    if level == 0:
-                        best[v] = r2
-                        best_kt[v] = t + kt_segment
-                    elif r2 < best[v]:
-                        best[v] = r2
-                        best_kt[v] = t + kt_segment
-        # Per voxel: width profile, prefilter, cutoff: the hits, in voxel order (numpy's order within a pair).
+                    r2, t = _candidate(sx + sq_yz[jk], px + pr_yz[jk], l2)
+                    closer = r2 < best[v]
+                    best[v] = r2 if closer else best[v]
+                    best_kt[v] = (t + kt_segment) if closer else best_kt[v]
+        # Per voxel: width profile, prefilter, d, its segment and youth, in straight-line float32 arithmetic
+        # over all 64 (no branch: LLVM vectorises it); the exponent's exp by ``_exps`` between the two loops.
         segments_here = n_segments[g]
+        last_segment = np.float32(segments_here - 1)
         scale = profile_scale[g]
         offset = profile_offset[g]
         s2 = sigma2[g]
         mu = peak_kept[g]
         a = amplitude[g]
-        # Below this exponent d < cutoff whatever the share (≤ 1) and exp's rounding: no exp needed there.
-        hopeless = math.log(np.float64(cutoff) / np.float64(a)) - 1e-4
-        # Two passes: every voxel's exponent and share in straight-line float32 arithmetic (no branch, so LLVM
-        # vectorises it), then exp and the cutoff for those the exponent lets reach it.
-        if filtered:
-            for v in range(64):
-                kt = best_kt[v]
-                r2 = best[v]
-                clamped = np.float32(int(kt)) == kt  # the winner clamped to a segment end: undo its 1 + ε
-                r2 = r2 / _CLAMP_BIAS if clamped else r2
-                r2 = max(r2, _ZERO)
-                x = _profile_width2(kt, scale, offset, q, s2)
+        yg = youth[g]
+        loss = youth_loss[g]
+        for v in range(64):
+            kt = best_kt[v]
+            r2 = best[v]
+            clamped = np.float32(int(kt)) == kt  # the winner clamped to a segment end: undo its 1 + ε
+            r2 = r2 / _CLAMP_BIAS if clamped else r2
+            r2 = max(r2, _ZERO)
+            x = _profile_width2(kt, scale, offset, q, s2)
+            if filtered:
                 spread = x + filter2_32
                 spread = filter4_32 / spread
                 spread = spread + x
                 share = x / spread
                 share = share * (_ONE - mu)
                 share = share + mu
-                e = r2 / spread
-                exponent[v] = e * _MINUS_HALF
-                shares[v] = share
-        else:
-            for v in range(64):
-                kt = best_kt[v]
-                r2 = best[v]
-                clamped = np.float32(int(kt)) == kt
-                r2 = r2 / _CLAMP_BIAS if clamped else r2
-                r2 = max(r2, _ZERO)
-                x = _profile_width2(kt, scale, offset, q, s2)
-                e = r2 / x
-                exponent[v] = e * _MINUS_HALF
-                shares[v] = _ONE  # exp(e) · 1 is exp(e): the same d as numpy's unfiltered one
+            else:
+                spread = x
+                share = _ONE  # exp(e) · 1 is exp(e): the same d as numpy's unfiltered one
+            e = r2 / spread
+            d_all[v] = e * _MINUS_HALF
+            best[v] = share  # best's r² is spent: it holds the share until d is made
+        # (A loop of its own: with more arrays LLVM's checks that they do not overlap are too many to vectorise.)
+        for v in range(64):
+            kt = best_kt[v]
+            seg_f = min(np.float32(int(kt)), last_segment)  # floor: kt ≥ 0
+            seg_all[v] = seg_f
+            along_all[v] = kt - seg_f
+            young_all[v] = yg * (_ONE - loss * kt)
+        _exps(d_all, 64, exp_scratch[0], exp_scratch[1], exp_scale_bits)
+        for v in range(64):
+            d = d_all[v] * best[v]
+            d_all[v] = d * a
+        # The hits (d ≥ cutoff), in voxel order (numpy's order within a pair): each voxel's number written every
+        # time, counted only where d reaches the cutoff (no branch to mispredict); then their values gathered.
         hits = 0
         for v in range(64):
-            e = exponent[v]
-            if e < hopeless:
-                continue
-            d = math.exp(e) * shares[v]
-            d = d * a
-            if d >= cutoff:
-                kt = best_kt[v]
-                hit_voxel[hits] = v
-                hit_d[hits] = d
-                seg_f = min(np.float32(int(kt)), np.float32(segments_here - 1))  # floor: kt ≥ 0
-                hit_seg[hits] = int(seg_f)
-                hit_along[hits] = kt - seg_f
-                hits += 1
+            hit_voxel[hits] = v
+            hits += d_all[v] >= cutoff
+        for n in range(hits):
+            v = hit_voxel[n]
+            hit_d[n] = d_all[v]
+            hit_seg[n] = int(seg_all[v])
+            hit_along[n] = along_all[v]
+            hit_young[n] = young_all[v]
         contributions += hits
         if detail_on and hits:  # the split's arguments in one tuple: past 30, CPython calls by *args (not inlined)
             _detail(
@@ -398,27 +479,30 @@ def _evaluate_slab(
                 detail_phase, detail_weight, wave_vectors, chain_cycles, tip_base, tip_growth, detail_scratch,
                 (split_constants, split_directions, wavelength, profile_offset[g] > 0, _ONE - youth[g]),
             )  # fmt: skip
-        yg = youth[g]
-        loss = youth_loss[g]
-        for n in range(hits):  # −log1p(−d) as −log(1 − d) in float64 (1 − d is exact there for a float32 d)
-            d = hit_d[n]
-            young = yg * (_ONE - loss * best_kt[hit_voxel[n]])
-            hit_young[n] = young
+        # −log1p(−d) as −log(1 − d) in float64 (1 − d is exact there for a float32 d), both logs of every hit
+        # in one vectorised pass: the d's in [0, half), the flame's in [half, 2 half), half a multiple of 16 (the
+        # rest log 1) so no value falls to the vector loops' scalar tails.
+        half = (hits + 15) & ~15
+        for n in range(half):
+            d = hit_d[n] if n < hits else _ZERO
+            young = hit_young[n] if n < hits else _ZERO
             logs[n] = 1.0 - np.float64(d)
-            logs[hits + n] = 1.0 - np.float64(d * young)
-        _logs(logs, log_bits, 2 * hits)  # both logs of every hit in one vectorised pass
+            logs[half + n] = 1.0 - np.float64(d * young)
+        _logs(logs, log_bits, 2 * half, log_exponents)
         for n in range(hits):
-            v = hit_voxel[n]
-            seg = hit_seg[n]
-            along = hit_along[n]
+            at = voxel_in_tile[hit_voxel[n], b]
             young = hit_young[n]
             w0 = np.float32(-logs[n])
-            w1 = np.float32(-logs[hits + n])
-            at = voxel_in_tile[v, b]
+            w1 = np.float32(-logs[half + n])
             sums[0, t_index, at] += w0
             sums[1, t_index, at] += w1
             sums[2, t_index, at] += w0 * young
-            if velocity_sums:
+        if velocity_sums:
+            for n in range(hits):
+                at = voxel_in_tile[hit_voxel[n], b]
+                seg = hit_seg[n]
+                along = hit_along[n]
+                w0 = np.float32(-logs[n])
                 for c in range(3):
                     velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
                     sums[3 + c, t_index, at] += w0 * velocity
@@ -919,6 +1003,7 @@ def _compile():
     import numba
 
     global _sines, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength  # the kernel's
+    global _exps, _axis_terms, _candidate  # the kernel's too
     global _segment, _offset, _near_far, _beyond_square  # the planner's
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
@@ -928,6 +1013,9 @@ def _compile():
         options = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
         _sines = numba.njit(inline="always", **options)(_sines_python)
         _logs = numba.njit(inline="always", **options)(_logs_python)
+        _exps = numba.njit(inline="always", **options)(_exps_python)
+        _axis_terms = numba.njit(inline="always", **options)(_axis_terms_python)
+        _candidate = numba.njit(inline="always", **options)(_candidate_python)
         _segment = numba.njit(inline="always", **options)(_segment_python)
         _offset = numba.njit(inline="always", **options)(_offset_python)
         _near_far = numba.njit(inline="always", **options)(_near_far_python)
