@@ -348,7 +348,7 @@ def _evaluate_slab(
     best = np.empty(64, np.float32)
     best_kt = np.empty(64, np.float32)
     d_all = np.empty(64, np.float32)
-    seg_all = np.empty(64, np.float32)
+    seg_all = np.empty(64, np.int64)
     along_all = np.empty(64, np.float32)
     young_all = np.empty(64, np.float32)
     exp_scratch = np.empty((2, 64), np.float64)
@@ -452,7 +452,7 @@ def _evaluate_slab(
         for v in range(64):
             kt = best_kt[v]
             seg_f = min(np.float32(int(kt)), last_segment)  # floor: kt ≥ 0
-            seg_all[v] = seg_f
+            seg_all[v] = int(seg_f)
             along_all[v] = kt - seg_f
             young_all[v] = yg * (_ONE - loss * kt)
         _exps(d_all, 64, exp_scratch[0], exp_scratch[1], exp_scale_bits)
@@ -468,7 +468,7 @@ def _evaluate_slab(
         for n in range(hits):
             v = hit_voxel[n]
             hit_d[n] = d_all[v]
-            hit_seg[n] = int(seg_all[v])
+            hit_seg[n] = seg_all[v]
             hit_along[n] = along_all[v]
             hit_young[n] = young_all[v]
         contributions += hits
