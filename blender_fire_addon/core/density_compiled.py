@@ -370,6 +370,9 @@ def _evaluate_slab(
     detail_scratch = _detail_scratch(detail_weight.shape[0], wave_vectors.shape[1], split_directions.shape[0])
     filtered = filter2 > 0.0
     velocity_sums = sums.shape[0] > 3  # three channels only: a frame whose file has no velocity grid
+    flat_sums = sums.reshape(-1)
+    channel_stride = np.uint64(sums.shape[1] * sums.shape[2])
+    brick_voxels = np.ascontiguousarray(voxel_in_tile.T)  # (8, 64): a brick's voxels' places in its tile
     filter2_32 = np.float32(filter2)
     filter4_32 = np.float32(filter2 * filter2)
     q = -narrowing
@@ -489,23 +492,26 @@ def _evaluate_slab(
             logs[n] = 1.0 - np.float64(d)
             logs[half + n] = 1.0 - np.float64(d * young)
         _logs(logs, log_bits, 2 * half, log_exponents)
+        # Into the flat sums by unsigned indices (no wraparound test per access): the tile's first voxel in
+        # channel 0, then a channel's stride on.
+        tile_base = np.uint64(t_index * 512)
         for n in range(hits):
-            at = voxel_in_tile[hit_voxel[n], b]
+            at = tile_base + np.uint64(brick_voxels[b, hit_voxel[n]])
             young = hit_young[n]
             w0 = np.float32(-logs[n])
             w1 = np.float32(-logs[half + n])
-            sums[0, t_index, at] += w0
-            sums[1, t_index, at] += w1
-            sums[2, t_index, at] += w0 * young
+            flat_sums[at] += w0
+            flat_sums[at + channel_stride] += w1
+            flat_sums[at + 2 * channel_stride] += w0 * young
         if velocity_sums:
             for n in range(hits):
-                at = voxel_in_tile[hit_voxel[n], b]
+                at = tile_base + np.uint64(brick_voxels[b, hit_voxel[n]])
                 seg = hit_seg[n]
                 along = hit_along[n]
                 w0 = np.float32(-logs[n])
                 for c in range(3):
                     velocity = vel_start[g, seg, c] + along * vel_delta[g, seg, c]
-                    sums[3 + c, t_index, at] += w0 * velocity
+                    flat_sums[at + np.uint64(3 + c) * channel_stride] += w0 * velocity
     return contributions
 
 
