@@ -8,9 +8,9 @@ Blender's start-up and a Python with numpy alone never load it. The loops are th
 operation for operation in the same float32 and float64 steps (no fastmath: LLVM neither reorders nor fuses them),
 and each slab's pairs are evaluated in the order the numpy kernel adds them (``density._compiled_order``), so the
 sums are added in the same order: the grids differ from numpy's only where exp, log1p, sin and cos round differently
-(libm's exp and this module's float64 series for log and sin, ``_logs`` and ``_sines``, the split's cosines as sines
-shifted by π/2, against numpy's float32 functions: an ulp or two), and are the same bit for bit whatever the
-threads or the worker processes, as numpy's are.
+(this module's float64 series for exp, log and sin, ``_exps``, ``_logs`` and ``_sines``, the split's cosines as
+sines shifted by π/2, against numpy's float32 functions: an ulp or two), and are the same bit for bit whatever the
+threads or the worker processes, as numpy's are; and, with no libm call left in the loops, on every platform.
 
 Which kernel: ``GLIMMER_FIRE_KERNEL`` = ``compiled`` or ``numpy`` forces one; unset, the compiled one when
 numba imports and compiles, numpy otherwise. A failed import or compile prints one message and the bake goes on
