@@ -462,18 +462,17 @@ def _evaluate_slab(
         for v in range(64):
             d = d_all[v] * best[v]
             d_all[v] = d * a
-        # The hits (d ≥ cutoff), in voxel order (numpy's order within a pair): each voxel's number written every
-        # time, counted only where d reaches the cutoff (no branch to mispredict); then their values gathered.
+        # The hits (d ≥ cutoff), in voxel order (numpy's order within a pair): each voxel written in the next
+        # free place every time, counted only where d reaches the cutoff (no branch to mispredict).
         hits = 0
         for v in range(64):
+            d = d_all[v]
             hit_voxel[hits] = v
-            hits += d_all[v] >= cutoff
-        for n in range(hits):
-            v = hit_voxel[n]
-            hit_d[n] = d_all[v]
-            hit_seg[n] = seg_all[v]
-            hit_along[n] = along_all[v]
-            hit_young[n] = young_all[v]
+            hit_d[hits] = d
+            hit_seg[hits] = seg_all[v]
+            hit_along[hits] = along_all[v]
+            hit_young[hits] = young_all[v]
+            hits += d >= cutoff
         contributions += hits
         if detail_on and hits:  # the split's arguments in one tuple: past 30, CPython calls by *args (not inlined)
             _detail(
