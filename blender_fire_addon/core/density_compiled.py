@@ -191,10 +191,11 @@ def _split_python(
     h1 = np.float32(c[15])
     h0 = np.float32(c[16])
     for m in range(detailed):
-        ramp = ramps[m]
-        total = _ONE
-        for j in range(waves):
-            cosine = arguments[j * detailed + m]
+        factors[m] = _ONE
+    for j in range(waves):  # a wave at a time, the hits innermost: a loop LLVM vectorises (the same products)
+        base = j * detailed
+        for m in range(detailed):
+            cosine = arguments[base + m]
             arg = cosine * h4
             arg = (arg + h3) * cosine
             arg = (arg + h2) * cosine
@@ -202,10 +203,9 @@ def _split_python(
             arg = arg + h0
             arg = arg * peak
             arg = arg + cosine
-            arg = arg * ramp
+            arg = arg * ramps[m]
             arg = arg + _ONE
-            total = total * arg
-        factors[m] = total
+            factors[m] = factors[m] * arg
 
 
 _logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
@@ -436,7 +436,7 @@ def _detail_python(
     the split's constants, its waves' directions and the glimmers' octave-0 wavelengths (as
     ``density._split_arguments`` makes them), whether the glimmer is a flare and its age fraction (float32).
     The per-voxel detail factor, in one place."""
-    used_octave, detailed_hit, detail_x, detail_y, detail_z, detail_kt, detail_total, sines = scratch[0]
+    used_octave, detailed_hit, detail_x, detail_y, detail_z, detail_kt, detail_total, octave_sum, sines = scratch[0]
     split_x, split_y, split_z, detail_d, ramps, arguments, split_factor = scratch[1]
     split_constants, split_directions, wavelength, loose, age = split
     octaves = detail_weight.shape[0]
@@ -503,13 +503,16 @@ def _detail_python(
     chain_length = np.float32(segments_here)
     for m in range(detailed):
         detail_total[m] = _ZERO
-    for u in range(used):
+    for u in range(used):  # the hits innermost, so LLVM vectorises the loops (the same sums, in numpy's order)
         weight = detail_weight[used_octave[u], g]
         for m in range(detailed):
-            octave = _ZERO
-            for wave in range(waves):
-                octave = octave + sines[(u * waves + wave) * detailed + m]
-            detail_total[m] = detail_total[m] + octave * weight
+            octave_sum[m] = _ZERO
+        for wave in range(waves):
+            base = (u * waves + wave) * detailed
+            for m in range(detailed):
+                octave_sum[m] = octave_sum[m] + sines[base + m]
+        for m in range(detailed):
+            detail_total[m] = detail_total[m] + octave_sum[m] * weight
     if splitting:  # flame_detail.split, the tongues' upper parts into licks
         _split(
             detailed, detail_kt, chain_length, split_x, split_y, split_z, loose, strength, inverse, detail_phase, g,
@@ -542,6 +545,7 @@ def _detail_scratch_python(octaves, waves, split_waves):
     wrinkles = (
         np.empty(octaves, np.int64),
         np.empty(64, np.int64),
+        np.empty(64, np.float32),
         np.empty(64, np.float32),
         np.empty(64, np.float32),
         np.empty(64, np.float32),
