@@ -456,9 +456,11 @@ def _detail_python(
     per_voxel = used * waves
     inverse = inverse_wavelength[g]
     detailed = 0
-    for n in range(hits):
-        if hit_d[n] < detail_floor:
-            continue
+    for n in range(hits):  # the hits the detail reaches, without a branch: their places, then their offsets
+        detailed_hit[detailed] = n
+        detailed += 1 if hit_d[n] >= detail_floor else 0
+    for m in range(detailed):
+        n = detailed_hit[m]
         v = hit_voxel[n]
         seg = hit_seg[n]
         along = hit_along[n]
@@ -471,17 +473,15 @@ def _detail_python(
         ux = seg_dir[g, seg, 0]
         uy = seg_dir[g, seg, 1]
         uz = seg_dir[g, seg, 2]
-        detail_x[detailed] = np.float32(x - sx - along * ux)
-        detail_y[detailed] = np.float32(y - sy - along * uy)
-        detail_z[detailed] = np.float32(z - sz - along * uz)
+        detail_x[m] = np.float32(x - sx - along * ux)
+        detail_y[m] = np.float32(y - sy - along * uy)
+        detail_z[m] = np.float32(z - sz - along * uz)
         if splitting:  # x − γ p, the split's point (flame_detail.split)
-            split_x[detailed] = np.float32(x - follow * (sx + along * ux))
-            split_y[detailed] = np.float32(y - follow * (sy + along * uy))
-            split_z[detailed] = np.float32(z - follow * (sz + along * uz))
-        detail_kt[detailed] = best_kt[v]
-        detail_d[detailed] = hit_d[n]
-        detailed_hit[detailed] = n
-        detailed += 1
+            split_x[m] = np.float32(x - follow * (sx + along * ux))
+            split_y[m] = np.float32(y - follow * (sy + along * uy))
+            split_z[m] = np.float32(z - follow * (sz + along * uz))
+        detail_kt[m] = best_kt[v]
+        detail_d[m] = hit_d[n]
     for u in range(used):
         o = used_octave[u]
         cycles = chain_cycles[o]
