@@ -8,8 +8,8 @@ Blender's start-up and a Python with numpy alone never load it. The loops are th
 operation for operation in the same float32 and float64 steps (no fastmath: LLVM neither reorders nor fuses them),
 and each slab's pairs are evaluated in the order the numpy kernel adds them (``density._compiled_order``), so the
 sums are added in the same order: the grids differ from numpy's only where exp, log1p, sin and cos round differently
-(libm's exp and this module's float64 series for log and sin, ``_logs`` and ``_sines``, the split's cosines as sines
-shifted by π/2, against numpy's float32 functions: an ulp or two), and are the same bit for bit whatever the
+(libm's exp, this module's float64 series for log, ``_logs``, and its float32 polynomials for sin and cos,
+``_sines``, against numpy's float32 functions: an ulp or two), and are the same bit for bit whatever the
 threads or the worker processes, as numpy's are.
 
 Which kernel: ``GLIMMER_FIRE_KERNEL`` = ``compiled`` or ``numpy`` forces one; unset, the compiled one when
@@ -54,31 +54,55 @@ _MINUS_TWO = _F32(-2.0)
 _CLAMP_BIAS = _F32(1 + 2e-6)  # density._CLAMP_BIAS (checked equal by the tests)
 
 
-_TWO_PI = 2.0 * math.pi
-_SINE_TERMS = tuple((-1.0) ** n / math.factorial(2 * n + 1) for n in range(1, 10))
-"""sin r = r (1 + r² (c₁ + r² (c₂ + …))), Taylor's coefficients to r¹⁹: within 3·10⁻⁸ of sin on [−π, π] (in
-float64; the result is rounded to float32, whose spacing near 1 is 6·10⁻⁸)."""
+def _cody_waite(value, bits=12):
+    """``value`` in three float32 parts, the first two of ``bits`` significant bits (so j times them is exact
+    for |j| < 2^(24 − bits)), the last the float32 nearest the rest."""
+    parts = []
+    rest = value
+    for _ in range(2):
+        mantissa, exponent = math.frexp(rest)
+        parts.append(math.ldexp(math.floor(mantissa * 2**bits), exponent - bits))
+        rest -= parts[-1]
+    return tuple(np.float32(p) for p in (*parts, rest))
 
 
-def _sines_python(values, count, shift=0.0):
-    """sin of ``values[:count]`` + ``shift`` in place (float32 in and out, float64 inside, the shift added in
-    float64: π/2 makes them cosines): reduced to [−π, π] by whole turns, then the polynomial; straight-line
-    arithmetic, so LLVM vectorises the loop (libm's sinf is a call per value, four times slower here)."""
-    c1, c2, c3, c4, c5, c6, c7, c8, c9 = _SINE_TERMS
+_QUARTER_A, _QUARTER_B, _QUARTER_C = _cody_waite(0.5 * math.pi)
+"""π/2 in three float32 parts: x − j π/2 in three steps is within float32 rounding of the exact remainder for
+|x| < 6000 (j below 2¹², the first two products exact)."""
+_TWO_OVER_PI = np.float32(2.0 / math.pi)
+_SINE_TERMS = tuple(np.float32(c) for c in (-1.6666654611e-1, 8.3321608736e-3, -1.9515295891e-4))
+_COSINE_TERMS = tuple(np.float32(c) for c in (4.166664568298827e-2, -1.388731625493765e-3, 2.443315711809948e-5))
+"""sin r = r + r³ (s₁ + r² (s₂ + r² s₃)) and cos r = 1 − r²/2 + r⁴ (c₁ + r² (c₂ + r² c₃)) on [−π/4, π/4],
+float32 minimax coefficients (Cephes' sinf and cosf): with the reduction, within 7.8·10⁻⁸ of sin and cos (float32
+spacing below 1: 6·10⁻⁸), and within one float32 step of numpy's float32 np.sin and np.cos (measured on 10⁷
+arguments up to ±3000)."""
+
+
+def _sines_python(values, count, quarters=0):
+    """sin of ``values[:count]`` + ``quarters`` · π/2 in place (float32 in, out and inside: 1 makes them cosines):
+    reduced by the nearest whole quarter turn j (``_QUARTER_A`` …) to r in [−π/4, π/4], then sin r or cos r by
+    the quadrant j + ``quarters``, with its sign; straight-line arithmetic and selects, so LLVM vectorises the
+    loop in float32 lanes (libm's sinf is a call per value)."""
+    s1, s2, s3 = _SINE_TERMS
+    c1, c2, c3 = _COSINE_TERMS
     for n in range(count):
-        x = np.float64(values[n]) + shift
-        r = x - np.floor(x * (1.0 / _TWO_PI) + 0.5) * _TWO_PI
+        x = values[n]
+        j = np.floor(x * _TWO_OVER_PI + _HALF)
+        r = x - j * _QUARTER_A
+        r = r - j * _QUARTER_B
+        r = r - j * _QUARTER_C
+        quadrant = (np.int32(j) + quarters) & 3
         r2 = r * r
-        p = c9
-        p = p * r2 + c8
-        p = p * r2 + c7
-        p = p * r2 + c6
-        p = p * r2 + c5
-        p = p * r2 + c4
-        p = p * r2 + c3
-        p = p * r2 + c2
+        p = s3 * r2 + s2
+        p = p * r2 + s1
+        sine = r + r * r2 * p
+        p = c3 * r2 + c2
         p = p * r2 + c1
-        values[n] = np.float32(r + r * r2 * p)
+        cosine = p * (r2 * r2)
+        cosine = cosine - r2 * _HALF
+        cosine = cosine + _ONE
+        value = cosine if quadrant & 1 else sine
+        values[n] = -value if quadrant & 2 else value
 
 
 _LOG_TERMS = tuple(2.0 / (2 * n + 1) for n in range(10))
@@ -117,9 +141,6 @@ def _logs_python(values, bits, count):
         values[n] = exponents[n] * _LN2 + s * p
 
 
-_HALF_PI = 0.5 * math.pi
-
-
 def _split_strength_python(c, wavelength, age):
     """The glimmer's own factors of ``flame_detail.split``'s ramp g, float32, in numpy's steps: (strength,
     turbulent, resolved, kept, and the waves' peaking s) for its octave-0 ``wavelength`` and ``age`` fraction;
@@ -152,7 +173,7 @@ def _split_python(
     octave 0's wavelength, ``phase`` the glimmers' phases (the split's rows are the last SPLIT_WAVES, column
     ``g``), ``c`` the split's constants and ``k`` its waves' directions in the grid's space (float32, as
     ``density._split_arguments`` makes them). The same float32 steps as numpy's, in its order, but for the
-    cosines: all the pair's at once (``_sines`` shifted by π/2), in loops over the hits that LLVM vectorises;
+    cosines: all the pair's at once (``_sines`` a quarter turn on), in loops over the hits that LLVM vectorises;
     numpy's float32 cos rounds within an ulp of them."""
     share_from = np.float32(c[1])
     share_scale = np.float32(c[2])
@@ -184,7 +205,7 @@ def _split_python(
             arg = arg * inverse_split
             arg = arg + shift
             arguments[base + m] = arg
-    _sines(arguments, detailed * waves, _HALF_PI)  # cos
+    _sines(arguments, detailed * waves, 1)  # cos
     h4 = np.float32(c[12])  # the waves' shape w = c + s h (flame_detail.split_shape), Horner's rule
     h3 = np.float32(c[13])
     h2 = np.float32(c[14])
@@ -499,7 +520,7 @@ def _detail_python(
                 arg = arg + cycles * detail_kt[m]
                 arg = arg + phase
                 sines[base + m] = arg
-    _sines(sines, detailed * per_voxel, 0.0)
+    _sines(sines, detailed * per_voxel, 0)
     chain_length = np.float32(segments_here)
     for m in range(detailed):
         detail_total[m] = _ZERO
