@@ -78,15 +78,16 @@ spacing below 1: 6·10⁻⁸), and within one float32 step of numpy's float32 np
 arguments up to ±3000)."""
 
 
-def _sines_python(values, count, quarters=0):
-    """sin of ``values[:count]`` + ``quarters`` · π/2 in place (float32 in, out and inside: 1 makes them cosines):
-    reduced by the nearest whole quarter turn j (``_QUARTER_A`` …) to r in [−π/4, π/4], then sin r or cos r by
-    the quadrant j + ``quarters``, with its sign; straight-line arithmetic and selects, so LLVM vectorises the
-    loop in float32 lanes (libm's sinf is a call per value)."""
+def _sines_python(values, count, quarters=0, start=0):
+    """sin of ``values[start:start + count]`` + ``quarters`` · π/2 in place (float32 in, out and inside: 1 makes
+    them cosines): reduced by the nearest whole quarter turn j (``_QUARTER_A`` …) to r in [−π/4, π/4], then sin r
+    or cos r by the quadrant j + ``quarters``, with its sign; straight-line arithmetic and selects, so LLVM
+    vectorises the loop in float32 lanes (libm's sinf is a call per value)."""
     s1, s2, s3 = _SINE_TERMS
     c1, c2, c3 = _COSINE_TERMS
     for n in range(count):
-        x = values[n]
+        at = np.uint64(start + n)  # unsigned: the places are then known consecutive (``_WORK``)
+        x = values[at]
         j = np.floor(x * _TWO_OVER_PI + _HALF)
         r = x - j * _QUARTER_A
         r = r - j * _QUARTER_B
@@ -102,7 +103,7 @@ def _sines_python(values, count, quarters=0):
         cosine = cosine - r2 * _HALF
         cosine = cosine + _ONE
         value = cosine if quadrant & 1 else sine
-        values[n] = -value if quadrant & 2 else value
+        values[at] = -value if quadrant & 2 else value
 
 
 _LOG_TERMS = tuple(2.0 / (2 * n + 1) for n in range(10))
@@ -162,24 +163,21 @@ def _split_strength_python(c, wavelength, age):
     return np.float32(c[0]), turbulent, resolved, kept, peak
 
 
-def _split_python(
-    detailed, detail_kt, chain_length, split_x, split_y, split_z, loose, strength, inverse, phase, g, c, k, ramps,
-    arguments, factors,
-):  # fmt: skip
-    """``flame_detail.split``, Π_j (1 + g w(cos(k_j · p + ψ_j))), at a pair's ``detailed`` hits into
-    ``factors[:detailed]`` (float32): their points p = x − γ (closest point) in ``split_x``, ``split_y``,
-    ``split_z`` (float32, formed in float64 as numpy's), ``detail_kt`` along the chain of ``chain_length``
-    segments, ``loose`` (a flare), ``strength`` the glimmer's factors of g (``_split_strength``), ``inverse`` 2π /
-    octave 0's wavelength, ``phase`` the glimmers' phases (the split's rows are the last SPLIT_WAVES, column
-    ``g``), ``c`` the split's constants and ``k`` its waves' directions in the grid's space (float32, as
-    ``density._split_arguments`` makes them). The same float32 steps as numpy's, in its order, but for the
-    cosines: all the pair's at once (``_sines`` a quarter turn on), in loops over the hits that LLVM vectorises;
-    numpy's float32 cos rounds within an ulp of them."""
+def _split_python(detailed, chain_length, loose, strength, inverse, phase, g, c, k, work, arguments):
+    """``flame_detail.split``, Π_j (1 + g w(cos(k_j · p + ψ_j))), at a pair's ``detailed`` hits, into ``work``'s
+    ``_FACTOR`` row (float32): their points p = x − γ (closest point) in its ``_SPLIT_X`` … rows (float32, formed
+    in float64 as numpy's), their kt (``_KT``) along the chain of ``chain_length`` segments, ``loose`` (a flare),
+    ``strength`` the glimmer's factors of g (``_split_strength``), ``inverse`` 2π / octave 0's wavelength,
+    ``phase`` the glimmers' phases (the split's rows are the last SPLIT_WAVES, column ``g``), ``c`` the split's
+    constants and ``k`` its waves' directions in the grid's space (float32, as ``density._split_arguments`` makes
+    them); the cosines' arguments from ``work[arguments]`` on. The same float32 steps as numpy's, in its order,
+    but for the cosines: all the pair's at once (``_sines`` a quarter turn on), in loops over the hits that LLVM
+    vectorises; numpy's float32 cos rounds within an ulp of them."""
     share_from = np.float32(c[1])
     share_scale = np.float32(c[2])
     power, turbulent, resolved, kept, peak = strength
     for m in range(detailed):
-        share = detail_kt[m] / chain_length
+        share = work[np.uint64(_KT + m)] / chain_length
         ramp = (share - share_from) * share_scale
         ramp = min(max(ramp, _ZERO), _ONE)
         ramp = ramp * ramp * (_F32(3.0) - _F32(2.0) * ramp)
@@ -188,7 +186,7 @@ def _split_python(
         ramp = ramp * turbulent
         ramp = ramp * resolved
         ramp = ramp * kept
-        ramps[m] = ramp
+        work[np.uint64(_RAMP + m)] = ramp
     inverse_split = inverse * np.float32(c[7])
     waves = k.shape[0]
     first = phase.shape[0] - waves
@@ -197,26 +195,26 @@ def _split_python(
         ky = k[j, 1]
         kz = k[j, 2]
         shift = phase[first + j, g]
-        base = j * detailed
+        base = arguments + j * detailed
         for m in range(detailed):
-            arg = split_x[m] * kx
-            arg = arg + split_y[m] * ky
-            arg = arg + split_z[m] * kz
+            arg = work[np.uint64(_SPLIT_X + m)] * kx
+            arg = arg + work[np.uint64(_SPLIT_Y + m)] * ky
+            arg = arg + work[np.uint64(_SPLIT_Z + m)] * kz
             arg = arg * inverse_split
             arg = arg + shift
-            arguments[base + m] = arg
-    _sines(arguments, detailed * waves, 1)  # cos
+            work[np.uint64(base + m)] = arg
+    _sines(work, detailed * waves, 1, arguments)  # cos
     h4 = np.float32(c[12])  # the waves' shape w = c + s h (flame_detail.split_shape), Horner's rule
     h3 = np.float32(c[13])
     h2 = np.float32(c[14])
     h1 = np.float32(c[15])
     h0 = np.float32(c[16])
     for m in range(detailed):
-        factors[m] = _ONE
+        work[np.uint64(_FACTOR + m)] = _ONE
     for j in range(waves):  # a wave at a time, the hits innermost: a loop LLVM vectorises (the same products)
-        base = j * detailed
+        base = arguments + j * detailed
         for m in range(detailed):
-            cosine = arguments[base + m]
+            cosine = work[np.uint64(base + m)]
             arg = cosine * h4
             arg = (arg + h3) * cosine
             arg = (arg + h2) * cosine
@@ -224,9 +222,9 @@ def _split_python(
             arg = arg + h0
             arg = arg * peak
             arg = arg + cosine
-            arg = arg * ramps[m]
+            arg = arg * work[np.uint64(_RAMP + m)]
             arg = arg + _ONE
-            factors[m] = factors[m] * arg
+            work[np.uint64(_FACTOR + m)] = work[np.uint64(_FACTOR + m)] * arg
 
 
 _logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
@@ -446,6 +444,20 @@ def _evaluate_slab(
     return contributions
 
 
+_HITS = 64
+"""A pair's most hits (its brick's voxels): the length of each of ``_detail``'s rows of ``_WORK``."""
+_DX, _DY, _DZ, _KT, _D, _TOTAL, _OCTAVE, _SPLIT_X, _SPLIT_Y, _SPLIT_Z, _RAMP, _FACTOR = (
+    row * _HITS for row in range(12)
+)
+_WORK = 12 * _HITS
+"""``_detail``'s float32 work array (``_detail_scratch``): per detailed hit, rows of ``_HITS`` at these offsets
+(its offset from the chain, kt, d, the sums, the split's point, ramp and factor), then from ``_WORK`` the
+wrinkles' sines and the split's cosines. One array, not one per row: numba takes and drops a reference to each
+array an inlined function binds (an atomic add each), and with a row each that was most of the detail's cost
+per pair (0.13 of its 0.17 s of a core at Tempest 256). Its places are unsigned where an offset is added
+(``np.uint64``): a signed one may wrap, and LLVM then neither knows them consecutive nor vectorises the loop."""
+
+
 def _detail_python(
     hits, hit_voxel, hit_d, hit_seg, hit_along, best_kt, g, o0, o1, o2, dmin, h, seg_start, seg_dir,
     segments_here, detail_strength, detail_floor, inverse_floor, max_amplitude, inverse_wavelength,
@@ -457,8 +469,7 @@ def _detail_python(
     the split's constants, its waves' directions and the glimmers' octave-0 wavelengths (as
     ``density._split_arguments`` makes them), whether the glimmer is a flare and its age fraction (float32).
     The per-voxel detail factor, in one place."""
-    used_octave, detailed_hit, detail_x, detail_y, detail_z, detail_kt, detail_total, octave_sum, sines = scratch[0]
-    split_x, split_y, split_z, detail_d, ramps, arguments, split_factor = scratch[1]
+    work, places = scratch
     split_constants, split_directions, wavelength, loose, age = split
     octaves = detail_weight.shape[0]
     waves = wave_vectors.shape[1]
@@ -468,20 +479,21 @@ def _detail_python(
     follow = split_constants[8]
     # Each hit's offset from the chain first (and the split's point); then per wave (its constants read once per
     # pair) the arguments of all those hits (float32, as numpy), their sines (``_sines``) and the sums, in loops
-    # over the hits that LLVM vectorises; then the split (``_split``), the fade, and the hits' d.
+    # over the hits that LLVM vectorises; then the split (``_split``), the fade, and the hits' d. ``places``:
+    # the detailed hits' places among the hits, then the octaves in use.
     used = 0
     for o in range(octaves):
         if detail_weight[o, g] != 0:  # octaves this glimmer's grid does not resolve add nothing
-            used_octave[used] = o
+            places[_HITS + used] = o
             used += 1
     per_voxel = used * waves
     inverse = inverse_wavelength[g]
     detailed = 0
     for n in range(hits):  # the hits the detail reaches, without a branch: their places, then their offsets
-        detailed_hit[detailed] = n
+        places[detailed] = n
         detailed += 1 if hit_d[n] >= detail_floor else 0
     for m in range(detailed):
-        n = detailed_hit[m]
+        n = places[m]
         v = hit_voxel[n]
         seg = hit_seg[n]
         along = hit_along[n]
@@ -494,97 +506,80 @@ def _detail_python(
         ux = seg_dir[g, seg, 0]
         uy = seg_dir[g, seg, 1]
         uz = seg_dir[g, seg, 2]
-        detail_x[m] = np.float32(x - sx - along * ux)
-        detail_y[m] = np.float32(y - sy - along * uy)
-        detail_z[m] = np.float32(z - sz - along * uz)
+        work[_DX + m] = np.float32(x - sx - along * ux)
+        work[_DY + m] = np.float32(y - sy - along * uy)
+        work[_DZ + m] = np.float32(z - sz - along * uz)
         if splitting:  # x − γ p, the split's point (flame_detail.split)
-            split_x[m] = np.float32(x - follow * (sx + along * ux))
-            split_y[m] = np.float32(y - follow * (sy + along * uy))
-            split_z[m] = np.float32(z - follow * (sz + along * uz))
-        detail_kt[m] = best_kt[v]
-        detail_d[m] = hit_d[n]
+            work[_SPLIT_X + m] = np.float32(x - follow * (sx + along * ux))
+            work[_SPLIT_Y + m] = np.float32(y - follow * (sy + along * uy))
+            work[_SPLIT_Z + m] = np.float32(z - follow * (sz + along * uz))
+        work[_KT + m] = best_kt[v]
+        work[_D + m] = hit_d[n]
     for u in range(used):
-        o = used_octave[u]
+        o = places[_HITS + u]
         cycles = chain_cycles[o]
         for wave in range(waves):
             kx = wave_vectors[o, wave, 0]
             ky = wave_vectors[o, wave, 1]
             kz = wave_vectors[o, wave, 2]
             phase = detail_phase[o * waves + wave, g]
-            base = (u * waves + wave) * detailed
+            base = _WORK + (u * waves + wave) * detailed
             for m in range(detailed):
-                arg = detail_x[m] * kx
-                arg = arg + detail_y[m] * ky
-                arg = arg + detail_z[m] * kz
+                arg = work[np.uint64(_DX + m)] * kx
+                arg = arg + work[np.uint64(_DY + m)] * ky
+                arg = arg + work[np.uint64(_DZ + m)] * kz
                 arg = arg * inverse
-                arg = arg + cycles * detail_kt[m]
+                arg = arg + cycles * work[np.uint64(_KT + m)]
                 arg = arg + phase
-                sines[base + m] = arg
-    _sines(sines, detailed * per_voxel, 0)
+                work[np.uint64(base + m)] = arg
+    _sines(work, detailed * per_voxel, 0, _WORK)
     chain_length = np.float32(segments_here)
     for m in range(detailed):
-        detail_total[m] = _ZERO
+        work[np.uint64(_TOTAL + m)] = _ZERO
     for u in range(used):  # the hits innermost, so LLVM vectorises the loops (the same sums, in numpy's order)
-        weight = detail_weight[used_octave[u], g]
+        weight = detail_weight[places[_HITS + u], g]
         for m in range(detailed):
-            octave_sum[m] = _ZERO
+            work[np.uint64(_OCTAVE + m)] = _ZERO
         for wave in range(waves):
-            base = (u * waves + wave) * detailed
+            base = _WORK + (u * waves + wave) * detailed
             for m in range(detailed):
-                octave_sum[m] = octave_sum[m] + sines[base + m]
+                work[np.uint64(_OCTAVE + m)] = work[np.uint64(_OCTAVE + m)] + work[np.uint64(base + m)]
         for m in range(detailed):
-            detail_total[m] = detail_total[m] + octave_sum[m] * weight
-    if splitting:  # flame_detail.split, the tongues' upper parts into licks
+            work[np.uint64(_TOTAL + m)] = work[np.uint64(_TOTAL + m)] + work[np.uint64(_OCTAVE + m)] * weight
+    if splitting:  # flame_detail.split, the tongues' upper parts into licks (its cosines after the sines)
         _split(
-            detailed, detail_kt, chain_length, split_x, split_y, split_z, loose, strength, inverse, detail_phase, g,
-            split_constants, split_directions, ramps, arguments, split_factor,
+            detailed, chain_length, loose, strength, inverse, detail_phase, g, split_constants, split_directions,
+            work, _WORK + detailed * per_voxel,
         )  # fmt: skip
     else:
         for m in range(detailed):
-            split_factor[m] = _ONE
+            work[np.uint64(_FACTOR + m)] = _ONE
     for m in range(detailed):
-        d = detail_d[m]
-        total = detail_total[m]
-        chain_share = detail_kt[m] / chain_length
+        d = work[np.uint64(_D + m)]
+        total = work[np.uint64(_TOTAL + m)]
+        chain_share = work[np.uint64(_KT + m)] / chain_length
         total = total * (tip_base + tip_growth * chain_share)
         total = total * detail_strength
         total = total + _ONE
         total = max(total, _ZERO)
-        total = total * split_factor[m]
+        total = total * work[np.uint64(_FACTOR + m)]
         blend = d * inverse_floor - _ONE  # flame_detail.fade_in
         blend = min(max(blend, _ZERO), _ONE)
         fade = total - _ONE
         fade = fade * blend
         fade = fade + _ONE
-        detail_total[m] = min(d * fade, max_amplitude)
+        work[np.uint64(_TOTAL + m)] = min(d * fade, max_amplitude)
     for m in range(detailed):
-        hit_d[detailed_hit[m]] = detail_total[m]
+        hit_d[places[m]] = work[_TOTAL + m]
 
 
 def _detail_scratch_python(octaves, waves, split_waves):
-    """The arrays ``_detail`` works in, made once per slab: the wrinkles' and the split's (``_split``'s)."""
-    wrinkles = (
-        np.empty(octaves, np.int64),
-        np.empty(64, np.int64),
-        np.empty(64, np.float32),
-        np.empty(64, np.float32),
-        np.empty(64, np.float32),
-        np.empty(64, np.float32),
-        np.empty(64, np.float32),
-        np.empty(64, np.float32),
-        np.empty(64 * octaves * waves, np.float32),
+    """The arrays ``_detail`` works in, made once per slab: its float32 rows and sines (``_WORK``), and its int64
+    places (the detailed hits', then the octaves in use)."""
+    return (
+        np.empty(_WORK + _HITS * (octaves * waves + split_waves), np.float32),
+        np.empty(_HITS + octaves, np.int64),
     )
-    f32 = np.float32
-    split = (
-        np.empty(64, f32),
-        np.empty(64, f32),
-        np.empty(64, f32),
-        np.empty(64, f32),
-        np.empty(64, f32),
-        np.empty(64 * split_waves, f32),
-        np.empty(64, f32),
-    )
-    return wrinkles, split
 
 
 def _profile_width2_python(kt, scale, offset, q, sigma2):
