@@ -70,6 +70,7 @@ _QUARTER_A, _QUARTER_B, _QUARTER_C = _cody_waite(0.5 * math.pi)
 """π/2 in three float32 parts: x − j π/2 in three steps is within float32 rounding of the exact remainder for
 |x| < 6000 (j below 2¹², the first two products exact)."""
 _TWO_OVER_PI = np.float32(2.0 / math.pi)
+_HALF_PI = 0.5 * math.pi
 _SINE_TERMS = tuple(np.float32(c) for c in (-1.6666654611e-1, 8.3321608736e-3, -1.9515295891e-4))
 _COSINE_TERMS = tuple(np.float32(c) for c in (4.166664568298827e-2, -1.388731625493765e-3, 2.443315711809948e-5))
 """sin r = r + r³ (s₁ + r² (s₂ + r² s₃)) and cos r = 1 − r²/2 + r⁴ (c₁ + r² (c₂ + r² c₃)) on [−π/4, π/4],
@@ -78,13 +79,14 @@ spacing below 1: 6·10⁻⁸), and within one float32 step of numpy's float32 np
 arguments up to ±3000)."""
 
 
-def _sines_python(values, count, quarters=0, start=0):
-    """sin of ``values[start:start + count]`` + ``quarters`` · π/2 in place (float32 in, out and inside: 1 makes
-    them cosines): reduced by the nearest whole quarter turn j (``_QUARTER_A`` …) to r in [−π/4, π/4], then sin r
-    or cos r by the quadrant j + ``quarters``, with its sign; straight-line arithmetic and selects, so LLVM
-    vectorises the loop in float32 lanes (libm's sinf is a call per value)."""
+def _sines_python(values, count, shift=0.0, start=0):
+    """sin of ``values[start:start + count]`` + ``shift`` in place (float32 in, out and inside; ``shift`` a whole
+    number of quarter turns: π/2 makes them cosines): reduced by the nearest whole quarter turn j (``_QUARTER_A``
+    …) to r in [−π/4, π/4], then sin r or cos r by the quadrant j + the shift's, with its sign; straight-line
+    arithmetic and selects, so LLVM vectorises the loop in float32 lanes (libm's sinf is a call per value)."""
     s1, s2, s3 = _SINE_TERMS
     c1, c2, c3 = _COSINE_TERMS
+    quarters = np.int32(round(shift * (2.0 / math.pi)))
     for n in range(count):
         at = np.uint64(start + n)  # unsigned: the places are then known consecutive (``_WORK``)
         x = values[at]
@@ -171,7 +173,7 @@ def _split_python(detailed, chain_length, loose, strength, inverse, phase, g, c,
     ``phase`` the glimmers' phases (the split's rows are the last SPLIT_WAVES, column ``g``), ``c`` the split's
     constants and ``k`` its waves' directions in the grid's space (float32, as ``density._split_arguments`` makes
     them); the cosines' arguments from ``work[arguments]`` on. The same float32 steps as numpy's, in its order,
-    but for the cosines: all the pair's at once (``_sines`` a quarter turn on), in loops over the hits that LLVM
+    but for the cosines: all the pair's at once (``_sines`` shifted by π/2), in loops over the hits that LLVM
     vectorises; numpy's float32 cos rounds within an ulp of them."""
     share_from = np.float32(c[1])
     share_scale = np.float32(c[2])
@@ -203,7 +205,7 @@ def _split_python(detailed, chain_length, loose, strength, inverse, phase, g, c,
             arg = arg * inverse_split
             arg = arg + shift
             work[np.uint64(base + m)] = arg
-    _sines(work, detailed * waves, 1, arguments)  # cos
+    _sines(work, detailed * waves, _HALF_PI, arguments)  # cos
     h4 = np.float32(c[12])  # the waves' shape w = c + s h (flame_detail.split_shape), Horner's rule
     h3 = np.float32(c[13])
     h2 = np.float32(c[14])
@@ -532,7 +534,7 @@ def _detail_python(
                 arg = arg + cycles * work[np.uint64(_KT + m)]
                 arg = arg + phase
                 work[np.uint64(base + m)] = arg
-    _sines(work, detailed * per_voxel, 0, _WORK)
+    _sines(work, detailed * per_voxel, 0.0, _WORK)
     chain_length = np.float32(segments_here)
     for m in range(detailed):
         work[np.uint64(_TOTAL + m)] = _ZERO
