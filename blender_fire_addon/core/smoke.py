@@ -312,19 +312,6 @@ def smoke_extent(frame: SmokeFrame, grid: GridSpec) -> tuple[int, int]:
     return union.shape[0] * TILE**3, union.shape[0]
 
 
-def box_union_tiles(lo, hi, counts) -> int:
-    """Tiles of a (counts) lattice in the union of the boxes [lo, hi] (inclusive tile coordinates, (N, 3)): a
-    difference array, summed along each axis (no loop over the boxes)."""
-    counts = tuple(int(c) for c in counts)
-    marks = np.zeros(tuple(c + 1 for c in counts), np.int32)
-    for corner in range(8):
-        side = [(corner >> 2) & 1, (corner >> 1) & 1, corner & 1]
-        index = tuple(np.where(side[a], hi[:, a] + 1, lo[:, a]) for a in range(3))
-        np.add.at(marks, index, -1 if sum(side) % 2 else 1)
-    covered = marks.cumsum(0).cumsum(1).cumsum(2)[: counts[0], : counts[1], : counts[2]]
-    return int(np.count_nonzero(covered))
-
-
 def voxelize_smoke(frame: SmokeFrame, grid: GridSpec, settings: SmokeSettings | None = None) -> SmokeVolume:
     """The smoke density of ``frame`` on ``grid`` (``smoke_grid`` gives the smoke's own coarse grid).
 

@@ -22,6 +22,7 @@ from blender_fire_addon.core import (
 from blender_fire_addon.core.flow import VelocityField, buoyant_speed
 from blender_fire_addon.core.noise import PerlinNoise
 from blender_fire_addon.core.smoke import SmokeFrame, SmokePuffs, puff_mass_left, puff_sigma
+from tests.support.frames import turned_domain_matrix
 from tests.support.references import brute_force_smoke
 
 SMOKY = SmokeSettings(amount=1.0, release_share=0.2)
@@ -66,15 +67,7 @@ def test_puffs_land_where_they_are_in_a_placed_and_turned_domain():
     """A domain away from the origin and turned (as every preset's is: centred above its fire): the smoke grid
     is placed as the fire's, and each puff lands at its world position (against the brute-force Gaussians
     at the voxels' world centres)."""
-    turn = np.radians(30.0)
-    box_to_world = np.array(
-        [
-            [0.8 * np.cos(turn), -0.8 * np.sin(turn), 0.0, 0.3],
-            [0.8 * np.sin(turn), 0.8 * np.cos(turn), 0.0, -0.2],
-            [0.0, 0.0, 1.2, 1.2],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+    box_to_world = turned_domain_matrix()
     fire_grid = GridSpec.oriented(box_to_world, 40)
     grid = smoke_grid(fire_grid, SmokeSettings(resolution_divisor=2))
     assert grid.grid_to_world == fire_grid.grid_to_world

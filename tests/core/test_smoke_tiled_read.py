@@ -9,6 +9,7 @@ from blender_fire_addon.core import GridSpec, SmokeSettings, smoke_grid, voxeliz
 from blender_fire_addon.core import smoke as smoke_module
 from blender_fire_addon.core.grid import TILE
 from blender_fire_addon.core.smoke import SmokeFrame, smoke_extent
+from tests.support.frames import turned_domain_matrix
 
 
 def _dense_reference(frame, grid, settings):
@@ -38,15 +39,7 @@ def _dense_reference(frame, grid, settings):
 
 
 def _turned_grid(resolution):
-    turn = np.radians(30.0)
-    box_to_world = np.array(
-        [
-            [0.8 * np.cos(turn), -0.8 * np.sin(turn), 0.0, 0.3],
-            [0.8 * np.sin(turn), 0.8 * np.cos(turn), 0.0, -0.2],
-            [0.0, 0.0, 1.2, 1.2],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+    box_to_world = turned_domain_matrix()
     return GridSpec.oriented(box_to_world, resolution)
 
 

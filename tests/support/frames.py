@@ -1,4 +1,4 @@
-"""Hand-made GlimmerFrames for the density and light tests."""
+"""Hand-made GlimmerFrames for the density and light tests, and a placed, turned domain for the smoke's."""
 
 import numpy as np
 
@@ -70,4 +70,18 @@ def awkward_frame() -> GlimmerFrame:
         masses=[1.0, 0.7, 1.2, 1.0, 1.0, 0.8],
         velocities=[(0, 0, 1), (1, 0, 0), (0, 1, 2), (0, 0, 1), (0, 0, 1), (-1, 0, 0.5)],
         scales=[1.0, 0.5, 1.5, 1.0, 1.0, 0.8],  # glimmers of fires of several sizes
+    )
+
+
+def turned_domain_matrix() -> np.ndarray:
+    """A domain's box-to-world matrix away from the origin and turned 30° about z, scaled 0.8 × 0.8 × 1.2 (as
+    every preset's is placed: centred above its fire): for ``GridSpec.oriented``."""
+    turn = np.radians(30.0)
+    return np.array(
+        [
+            [0.8 * np.cos(turn), -0.8 * np.sin(turn), 0.0, 0.3],
+            [0.8 * np.sin(turn), 0.8 * np.cos(turn), 0.0, -0.2],
+            [0.0, 0.0, 1.2, 1.2],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
     )
