@@ -37,7 +37,9 @@ of the optical depth, wᵢ = −ln(1 − dᵢ) (≈ dᵢ; Σ wᵢ = −ln(1 − 
   young gas, ≤ density. Drive emission strength with it: it fades with age and towards the edges. The
   factor in s (the position along the chain, 0 at the base) makes gas older downstream, as it is: a chain
   is the path gas takes from the burning surface, so its base is fresh gas and its tip gas that has risen
-  for the chain's length (a point glimmer counts as s = ½).
+  for the chain's length (a point glimmer counts as s = ½). With ``DensitySettings.flame_shell`` K > 0 each
+  glimmer's term is d · youth · G (1 − K p) instead, at most d (p its own profile, 1 on its chain): the
+  luminous part a sheet round each glimmer rather than a filled blob (the add-on's domains use it).
 * ``temperature``: Kelvin. T = T_old + (T_young − T_old) · (density-weighted mean youth) where any glimmer
   reaches, 0 elsewhere. Feed it to a Blackbody node, or to Principled Volume's Temperature Attribute with
   the Temperature socket at 1 (Cycles multiplies the two). Principled Volume's emission is not scaled by
@@ -71,6 +73,20 @@ _TILE_SHIFT = 3  # log2(TILE): a voxel index's tile by a shift
 
 _CLAMP_BIAS = np.float32(1 + 2e-6)
 _CLAMP_EPS = _CLAMP_BIAS - np.float32(1.0)  # exact: 1 + _CLAMP_EPS is _CLAMP_BIAS
+
+DOMAIN_FLAME_SHELL = 0.9
+"""DensitySettings.flame_shell of the add-on's domains (the core's default is 0: the paper's filled glimmers).
+Measured in test_hero_look's framing on frames 28, 32 and 36 (s41, 5.2): the Campfire's worst edge 0.51,
+0.63, 0.26 → 0.43, 0.49, 0.23 and the Torch's 0.16, 0.42, 0.67 → 0.13, 0.35, 0.34; 0.5 hardly moved them, 1.0
+about as 0.9 with less fine structure in the picture."""
+DOMAIN_FLAME_SHELL_GAIN = 1.8
+"""DensitySettings.flame_shell_gain of the add-on's domains: about 1 / (1 − 0.9 / 2), the flame kept."""
+
+
+def _flame_shell_constants(g):
+    """(G, G·K) in float32, as both kernels use them: the flame share is d · youth · (G − G·K · p)
+    (DensitySettings.flame_shell)."""
+    return np.float32(g.flame_shell_gain), np.float32(g.flame_shell_gain * g.flame_shell)
 
 
 # ---------------------------------------------------------------------------------------------- settings
@@ -121,6 +137,16 @@ class DensitySettings:
     detail_rise: float = 0.08
     """Seconds the detail takes to climb one chain segment (the chain step of the reference fire: it climbs
     with the gas)."""
+    flame_shell: float = 0.0
+    """How hollow each glimmer's luminous part is, K: its share of the ``flame`` grid is G · (1 − K · p) of its
+    young density, p = exp(−r²/2S) its own profile (1 on its chain, → 0 outwards), G ``flame_shell_gain``,
+    and at most its density. Soot glows in a thin sheet round a flame's fuel-rich inside, so a tongue's
+    flame lies at its surface and its inside is seen through two thin walls: seen along a tangent to the
+    sheet, a tongue's edge is its brightest part (limb brightening), and where glimmers cross inside the
+    body their sheets show as folds. 0: the paper's filled glimmers. The density (the smoke's opacity),
+    temperature and velocity do not change."""
+    flame_shell_gain: float = 1.0
+    """G of ``flame_shell``: 1 / (1 − K / 2) keeps a straight glimmer's flame over its cross-section."""
 
     def __post_init__(self):
         set_ = object.__setattr__
@@ -142,6 +168,8 @@ class DensitySettings:
         set_(self, "detail", check_number("detail", self.detail, low=0, high=10))
         set_(self, "detail_size", check_number("detail_size", self.detail_size, low=0, high=100, low_open=True))
         set_(self, "detail_rise", check_number("detail_rise", self.detail_rise, low=0, high=100, low_open=True))
+        set_(self, "flame_shell", check_number("flame_shell", self.flame_shell, low=0, high=1))
+        set_(self, "flame_shell_gain", check_number("flame_shell_gain", self.flame_shell_gain, low=0, high=10))
 
 
 def filtered_spread2(spread2, filter2):
@@ -231,6 +259,8 @@ class _Glimmers:
     split_directions: np.ndarray | None = None  # (SPLIT_WAVES, 3) float64 the split's waves in the grid's space
     detail_weight: np.ndarray | None = None  # (OCTAVES, G) float32 their octaves' a_o on this grid
     max_amplitude: float = 1.0  # DensitySettings.max_amplitude: a glimmer's d after the detail factor
+    flame_shell: float = 0.0  # DensitySettings.flame_shell K (0: the filled flame)
+    flame_shell_gain: float = 1.0  # DensitySettings.flame_shell_gain G
 
 
 def glimmer_parameters(frame: GlimmerFrame, s: DensitySettings, filter_m: float = 0.0):
@@ -338,6 +368,8 @@ def _prepare(frame: GlimmerFrame, grid: GridSpec, s: DensitySettings):
         vel_delta=(v_end[sel] - v_start[sel]).astype(f32),
         box_origin=first,
         box_shape=shape,
+        flame_shell=s.flame_shell,
+        flame_shell_gain=s.flame_shell_gain,
         **_detail_fields(frame, s, sel, grid),
     )
 
@@ -732,6 +764,7 @@ def _evaluate(
     of |u|²/4 near the chain, so the float32 work matches a float64 reference to ~1e-6. Level m of the loop
     evaluates segment first + m of every pair whose run is that long (pairs sorted by run, longest first).
     """
+    shell_on = g.flame_shell > 0
     chunk = chunk[np.argsort(-pairs.count[chunk], kind="stable")]
     rows, first, runs = (a[chunk].astype(np.int64) for a in (pairs.rows, pairs.first, pairs.count))
     bricks = pairs.brick[chunk].astype(np.int64)
@@ -834,6 +867,8 @@ def _evaluate(
         np.divide(best, tmp, out=tmp)
         tmp *= f32(-0.5)
         np.exp(tmp, out=tmp)
+        if shell_on:
+            np.copyto(t, tmp)  # the profile exp(−r²/2S), for the flame's shell
     tmp *= g.amplitude[rows]
     np.greater_equal(tmp, f32(cutoff), out=closer)
     hit = np.flatnonzero(closer)
@@ -849,6 +884,7 @@ def _evaluate(
 
     # Per-hit glimmer quantities, gathered from this chunk's small per-pair tables.
     d = tmp.reshape(-1).take(hit)
+    profile = t.reshape(-1).take(hit) if shell_on else None  # exp(−r²/2S): 1 on the chain, → 0 outside
     kt = best_kt.reshape(-1).take(hit)
     youth = g.youth[rows].take(pair)
     if g.youth_loss.any():
@@ -876,7 +912,15 @@ def _evaluate(
     channels = out.sums.shape[0]  # 3: no velocity sums (``_Contributions``)
     weights = np.empty((channels, pair.size), f32)
     np.negative(np.log1p(-d), out=weights[0])
-    d *= youth
+    if shell_on:  # the luminous shell: young gas's flame share G (1 − K p), at most d (flame ≤ density)
+        gain, hollow = _flame_shell_constants(g)
+        shell = profile * -hollow
+        shell += gain
+        young_d = d * youth
+        young_d *= shell
+        np.minimum(young_d, d, out=d)
+    else:
+        d *= youth
     np.negative(np.log1p(-d), out=weights[1])
     np.multiply(weights[0], youth, out=weights[2])
     for c in range(channels - 3):
@@ -1079,6 +1123,7 @@ def _evaluate_compiled(
         float((settings.voxel_filter * grid.voxel_size) ** 2),
         *_detail_arguments(g),
         *_split_arguments(g, grid.voxel_size),
+        *_flame_shell_constants(g),
         out.sums,
     )
     halves = _split_order(pairs, order, per_chunk) if threads > 1 else None

@@ -260,6 +260,8 @@ def _evaluate_slab(
     split_constants,
     split_directions,
     wavelength,
+    shell_gain,
+    shell_hollow,
     sums,
 ):
     """Every pair of the slab, in ``order``: the closest segment of its run to each voxel of its brick, the
@@ -281,6 +283,8 @@ def _evaluate_slab(
     hit_seg = np.empty(64, np.int64)
     hit_along = np.empty(64, np.float32)
     hit_young = np.empty(64, np.float32)
+    hit_profile = np.empty(64, np.float32)
+    shell_on = shell_hollow > _ZERO
     logs = np.empty(128, np.float64)
     log_bits = logs.view(np.int64)
     detail_scratch = _detail_scratch(detail_weight.shape[0], wave_vectors.shape[1], split_directions.shape[0])
@@ -380,12 +384,14 @@ def _evaluate_slab(
             e = exponent[v]
             if e < hopeless:
                 continue
-            d = math.exp(e) * shares[v]
+            profile = math.exp(e)
+            d = profile * shares[v]
             d = d * a
             if d >= cutoff:
                 kt = best_kt[v]
                 hit_voxel[hits] = v
                 hit_d[hits] = d
+                hit_profile[hits] = profile
                 seg_f = min(np.float32(int(kt)), np.float32(segments_here - 1))  # floor: kt ≥ 0
                 hit_seg[hits] = int(seg_f)
                 hit_along[hits] = kt - seg_f
@@ -405,7 +411,10 @@ def _evaluate_slab(
             young = yg * (_ONE - loss * best_kt[hit_voxel[n]])
             hit_young[n] = young
             logs[n] = 1.0 - np.float64(d)
-            logs[hits + n] = 1.0 - np.float64(d * young)
+            young_d = d * young
+            if shell_on:  # density._evaluate's luminous shell: d · youth · (G − G·K · p), at most d
+                young_d = min(young_d * (shell_gain - shell_hollow * hit_profile[n]), d)
+            logs[hits + n] = 1.0 - np.float64(young_d)
         _logs(logs, log_bits, 2 * hits)  # both logs of every hit in one vectorised pass
         for n in range(hits):
             v = hit_voxel[n]
@@ -1026,7 +1035,7 @@ def _warm(compiled, planner, tile_numbers, pair_order):
         e((0, 1, 3), f32), e((0, 1, 3), f32),
         e(3, f64), 1.0, e(3, i64), f32(0), 0.0,
         False, f32(0), f32(0), f32(0), f32(0), e(0, f32), e((1, 0), f32), e((1, 0), f32), e((1, 1, 3), f32),
-        e(1, f32), f32(0), f32(0), e(12, f64), e((2, 3), f32), e(0, f32),
+        e(1, f32), f32(0), f32(0), e(12, f64), e((2, 3), f32), e(0, f32), f32(1), f32(0),
         e((6, 0, 512), f32),
     )  # fmt: skip
     planner(

@@ -19,6 +19,7 @@ from ..core import (
     VortexParticleSettings,
     artist_controls,
 )
+from ..core.density import DOMAIN_FLAME_SHELL, DOMAIN_FLAME_SHELL_GAIN
 from .meshes import matrix_array
 from .units import METRES, SceneUnits
 
@@ -208,6 +209,8 @@ def density_settings(domain_settings, units: SceneUnits = METRES) -> DensitySett
         voxel_filter=d.voxel_filter,
         age_along_chain=d.age_along_chain,
         detail=d.detail,
+        flame_shell=DOMAIN_FLAME_SHELL,
+        flame_shell_gain=DOMAIN_FLAME_SHELL_GAIN,
     )
     return artist_controls.density_settings(density, artist_settings(domain_settings))
 

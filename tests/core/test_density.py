@@ -1,6 +1,8 @@
 """The density field (paper §3.4): voxelize against the brute-force reference, the paper's profile, ageing,
 combination, the extra grids, sparsity and validation."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -90,6 +92,31 @@ def test_matches_the_formula_for_one_straight_glimmer():
     width = 1 - (1 - 0.4) * z / 0.4
     expected = 0.6 * 0.8 * np.exp(-(x * x + y * y) / (2 * (0.5 * 0.06 * width) ** 2))
     assert dense[i, j, k] == pytest.approx(expected, rel=1e-5)
+
+
+def test_a_hollow_flame_shell_lies_at_the_glimmer_s_surface_and_keeps_the_density():
+    """DensitySettings.flame_shell: a glimmer's flame share is G (1 − K p) of its young density (p its own
+    profile), capped at its density; the density itself is the filled glimmer's."""
+    shell = DensitySettings(thickness=0.06, voxel_filter=0.0, flame_shell=0.8, flame_shell_gain=1.6)
+    filled = replace(shell, flame_shell=0.0, flame_shell_gain=1.0)
+    frame = make_frame([vertical_chain(0, 0, 0, 0.4, 5)], masses=[0.8], ages=[0.3])
+    grid = GridSpec(0.01, (-0.2, -0.2, -0.1), (0.2, 0.2, 0.5))
+    hollow, full = voxelize(frame, grid, shell), voxelize(frame, grid, filled)
+    assert np.array_equal(hollow.to_dense("density"), full.to_dense("density"))
+    d, flame = hollow.to_dense("density"), hollow.to_dense("flame")
+    amplitude, young = 0.6 * 0.8 * (1 - 0.3), 1 - 0.3  # no prefilter, no detail: d = A p
+    p = d / amplitude
+    reached = d > 0
+    expected = np.minimum(d * young * 1.6 * (1 - 0.8 * p), d)
+    np.testing.assert_allclose(flame[reached], expected[reached], rtol=1e-5, atol=1e-7)
+    row, filled_row = flame[:, 20, 20], full.to_dense("flame")[:, 20, 20]  # across the chain, 0.105 m up
+    axis = int(np.argmax(d[:, 20, 20]))
+    flank = axis + int(np.argmax(row[axis:]))
+    assert flank > axis and row[flank] > row[axis]  # brightest off the chain: a sheet round it
+    assert row[axis] < filled_row[axis] and (row > filled_row).any()  # moved from the inside outwards
+    across = flame[:, :, 20].sum() / full.to_dense("flame")[:, :, 20].sum()
+    assert across == pytest.approx(1.0, abs=0.1)  # G = 1 / (1 − K / 2): about the same flame across the chain
+    assert np.all(flame <= d + 1e-7)
 
 
 # ---------------------------------------------------------------------------------------------- combination

@@ -60,6 +60,7 @@ SETTINGS = {
     "detail and youth loss": DensitySettings(thickness=0.05, detail=0.9, age_along_chain=0.6),
     "detail, wide prefilter": DensitySettings(thickness=0.05, detail=1.5, voxel_filter=2.0, detail_size=0.7),
     "detail, split": DensitySettings(thickness=0.05, detail=0.9, detail_size=2.6),  # 0.13 m: the split all on
+    "detail, flame shell": DensitySettings(thickness=0.05, detail=0.9, flame_shell=0.8, flame_shell_gain=1.6),
 }
 
 
