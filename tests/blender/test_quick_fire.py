@@ -166,6 +166,7 @@ def _flat(settings):
 
 def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     from blender_fire_addon.core import DensitySettings, FireSettings, LightTableSettings
+    from blender_fire_addon.core.density import DOMAIN_FLAME_SHELL, DOMAIN_FLAME_SHELL_GAIN
     from blender_fire_addon.properties import FLAME_DETAIL
     from blender_fire_addon.scene import engine_settings
 
@@ -184,7 +185,10 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     # The one difference on purpose: the engine's glimmers are the paper's smooth ones (detail 0); a domain
     # starts with the close-up detail on (properties.FLAME_DETAIL).
     assert DensitySettings().detail == 0 < FLAME_DETAIL == pytest.approx(density.detail)
-    for name in set(DensitySettings.__dataclass_fields__) - {"detail"}:
+    # And the luminous shell (core/density.py DOMAIN_FLAME_SHELL): the engine's flame fills its glimmers.
+    assert DensitySettings().flame_shell == 0 < DOMAIN_FLAME_SHELL == pytest.approx(density.flame_shell)
+    assert DensitySettings().flame_shell_gain == 1 < DOMAIN_FLAME_SHELL_GAIN == pytest.approx(density.flame_shell_gain)
+    for name in set(DensitySettings.__dataclass_fields__) - {"detail", "flame_shell", "flame_shell_gain"}:
         assert getattr(density, name) == pytest.approx(getattr(DensitySettings(), name), rel=1e-6), name
     lights = engine_settings.light_settings(settings)
     assert lights.cells == LightTableSettings().cells
