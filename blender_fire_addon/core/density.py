@@ -39,7 +39,8 @@ of the optical depth, wᵢ = −ln(1 − dᵢ) (≈ dᵢ; Σ wᵢ = −ln(1 − 
   is the path gas takes from the burning surface, so its base is fresh gas and its tip gas that has risen
   for the chain's length (a point glimmer counts as s = ½). With ``DensitySettings.flame_shell`` K > 0 each
   glimmer's term is d · youth · G (1 − K p) instead, at most d (p its own profile, 1 on its chain): the
-  luminous part a sheet round each glimmer rather than a filled blob (the add-on's domains use it).
+  luminous part a sheet round each glimmer rather than a filled blob (off in the add-on's domains for now:
+  DOMAIN_FLAME_SHELL).
 * ``temperature``: Kelvin. T = T_old + (T_young − T_old) · (density-weighted mean youth) where any glimmer
   reaches, 0 elsewhere. Feed it to a Blackbody node, or to Principled Volume's Temperature Attribute with
   the Temperature socket at 1 (Cycles multiplies the two). Principled Volume's emission is not scaled by
@@ -74,13 +75,15 @@ _TILE_SHIFT = 3  # log2(TILE): a voxel index's tile by a shift
 _CLAMP_BIAS = np.float32(1 + 2e-6)
 _CLAMP_EPS = _CLAMP_BIAS - np.float32(1.0)  # exact: 1 + _CLAMP_EPS is _CLAMP_BIAS
 
-DOMAIN_FLAME_SHELL = 0.9
-"""DensitySettings.flame_shell of the add-on's domains (the core's default is 0: the paper's filled glimmers).
-Measured in test_hero_look's framing on frames 28, 32 and 36 (s41, 5.2): the Campfire's worst edge 0.51,
-0.63, 0.26 → 0.43, 0.49, 0.23 and the Torch's 0.16, 0.42, 0.67 → 0.13, 0.35, 0.34; 0.5 hardly moved them, 1.0
-about as 0.9 with less fine structure in the picture."""
-DOMAIN_FLAME_SHELL_GAIN = 1.8
-"""DensitySettings.flame_shell_gain of the add-on's domains: about 1 / (1 − 0.9 / 2), the flame kept."""
+DOMAIN_FLAME_SHELL = 0.0
+"""DensitySettings.flame_shell of the add-on's domains: off (the paper's filled glimmers) until a strength
+passes every look test on both Blenders. Measured in test_hero_look's framing (s41): K 0.9, G 1.8 lowers the
+worst edges on frames 28, 32 and 36 (5.2) from 0.51, 0.63, 0.26 to 0.43, 0.49, 0.23 on the Campfire and from
+0.16, 0.42, 0.67 to 0.13, 0.35, 0.34 on the Torch, but on 4.5 the default cube's median saturation falls to
+0.597 (test_look asks 0.6) and twice the resolution shows 2 % less edge density (0.198 → 0.194); K 0.6, G 1.43
+keeps the saturation and misses the edge density by 0.3 %; K 0.9, G 1.5 the other way round (0.590)."""
+DOMAIN_FLAME_SHELL_GAIN = 1.0
+"""DensitySettings.flame_shell_gain of the add-on's domains (1 / (1 − K / 2) keeps the flame: 1.8 for 0.9)."""
 
 
 def _flame_shell_constants(g):

@@ -185,9 +185,10 @@ def test_a_new_domain_starts_from_the_engines_defaults(empty_scene):
     # The one difference on purpose: the engine's glimmers are the paper's smooth ones (detail 0); a domain
     # starts with the close-up detail on (properties.FLAME_DETAIL).
     assert DensitySettings().detail == 0 < FLAME_DETAIL == pytest.approx(density.detail)
-    # And the luminous shell (core/density.py DOMAIN_FLAME_SHELL): the engine's flame fills its glimmers.
-    assert DensitySettings().flame_shell == 0 < DOMAIN_FLAME_SHELL == pytest.approx(density.flame_shell)
-    assert DensitySettings().flame_shell_gain == 1 < DOMAIN_FLAME_SHELL_GAIN == pytest.approx(density.flame_shell_gain)
+    # And the luminous shell, the domains' own (core/density.py DOMAIN_FLAME_SHELL; the engine's flame fills its
+    # glimmers, DensitySettings().flame_shell 0).
+    assert density.flame_shell == pytest.approx(DOMAIN_FLAME_SHELL) and DensitySettings().flame_shell == 0
+    assert density.flame_shell_gain == pytest.approx(DOMAIN_FLAME_SHELL_GAIN)
     for name in set(DensitySettings.__dataclass_fields__) - {"detail", "flame_shell", "flame_shell_gain"}:
         assert getattr(density, name) == pytest.approx(getattr(DensitySettings(), name), rel=1e-6), name
     lights = engine_settings.light_settings(settings)
