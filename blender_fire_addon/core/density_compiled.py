@@ -358,6 +358,8 @@ def _evaluate_slab(
     split_constants,
     split_directions,
     wavelength,
+    shell_gain,
+    shell_hollow,
     sums,
 ):
     """Every pair of the slab, in ``order``: the closest segment of its run to each voxel of its brick, the
@@ -369,6 +371,7 @@ def _evaluate_slab(
     best = np.empty(64, np.float32)
     best_kt = np.empty(64, np.float32)
     d_all = np.empty(64, np.float32)
+    profile_all = np.empty(64, np.float32)
     seg_all = np.empty(64, np.int64)
     along_all = np.empty(64, np.float32)
     young_all = np.empty(64, np.float32)
@@ -385,6 +388,8 @@ def _evaluate_slab(
     hit_seg = np.empty(64, np.int64)
     hit_along = np.empty(64, np.float32)
     hit_young = np.empty(64, np.float32)
+    hit_profile = np.empty(64, np.float32)
+    shell_on = shell_hollow > _ZERO
     logs = np.empty(128, np.float64)
     log_bits = logs.view(np.int64)
     log_exponents = np.empty(128, np.float64)
@@ -481,6 +486,7 @@ def _evaluate_slab(
             young_all[v] = yg * (_ONE - loss * kt)
         _exps(d_all, 64, exp_scratch[0], exp_scratch[1], exp_scale_bits)
         for v in range(64):
+            profile_all[v] = d_all[v]  # exp(−r²/2S), the glimmer's own profile (the flame's shell)
             d = d_all[v] * best[v]
             d_all[v] = d * a
         # The hits (d ≥ cutoff), in voxel order (numpy's order within a pair): each voxel written in the next
@@ -493,6 +499,7 @@ def _evaluate_slab(
             hit_seg[hits] = seg_all[v]
             hit_along[hits] = along_all[v]
             hit_young[hits] = young_all[v]
+            hit_profile[hits] = profile_all[v]
             hits += d >= cutoff
         contributions += hits
         if detail_on and hits:  # the split's arguments in one tuple: past 30, CPython calls by *args (not inlined)
@@ -510,7 +517,11 @@ def _evaluate_slab(
             d = hit_d[n] if n < hits else _ZERO
             young = hit_young[n] if n < hits else _ZERO
             logs[n] = 1.0 - np.float64(d)
-            logs[half + n] = 1.0 - np.float64(d * young)
+            young_d = d * young
+            if shell_on:  # density._evaluate's luminous shell: d · youth · (G − G·K · p), at most d
+                profile = hit_profile[n] if n < hits else _ZERO
+                young_d = min(young_d * (shell_gain - shell_hollow * profile), d)
+            logs[half + n] = 1.0 - np.float64(young_d)
         _logs(logs, log_bits, 2 * half, log_exponents)
         # Into the flat sums by unsigned indices (no wraparound test per access): the tile's first voxel in
         # channel 0, then a channel's stride on.
@@ -1141,7 +1152,7 @@ def _warm(compiled, planner, tile_numbers, pair_order):
         e((0, 1, 3), f32), e((0, 1, 3), f32),
         e(3, f64), 1.0, e(3, i64), f32(0), 0.0,
         False, f32(0), f32(0), f32(0), f32(0), e(0, f32), e((1, 0), f32), e((1, 0), f32), e((1, 1, 3), f32),
-        e(1, f32), f32(0), f32(0), e(12, f64), e((2, 3), f32), e(0, f32),
+        e(1, f32), f32(0), f32(0), e(12, f64), e((2, 3), f32), e(0, f32), f32(1), f32(0),
         e((6, 0, 512), f32),
     )  # fmt: skip
     planner(
