@@ -303,10 +303,33 @@ def _candidate_python(dd, t_raw, l2):
     return r2, t
 
 
+def _closest_python(centre, outside, seg_mid, slopes, len2, g, s, sq, pr, sq_yz, pr_yz, best, best_kt, first):
+    """Segment ``s`` of glimmer ``g`` against the brick's 64 voxels: its (r², kt) in ``best``/``best_kt`` where it is
+    closer than what they hold, or everywhere when it is its run's ``first`` (a constant where this is inlined, so
+    the branch folds away: the comparisons are selects and LLVM vectorises the 16 voxels of a brick's row)."""
+    _axis_terms(centre, outside, seg_mid, slopes, g, s, sq, pr, sq_yz, pr_yz)
+    l2 = len2[g, s]
+    kt_segment = np.float32(s + 0.5)
+    for i in range(4):
+        sx = sq[0, i]
+        px = pr[0, i]
+        for jk in range(16):
+            v = i * 16 + jk
+            r2, t = _candidate(sx + sq_yz[jk], px + pr_yz[jk], l2)
+            if first:
+                best[v] = r2
+                best_kt[v] = t + kt_segment
+            else:
+                closer = r2 < best[v]
+                best[v] = r2 if closer else best[v]
+                best_kt[v] = (t + kt_segment) if closer else best_kt[v]
+
+
 _logs = _logs_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _exps = _exps_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _axis_terms = _axis_terms_python  # replaced by its compiled version before _evaluate_slab is compiled
 _candidate = _candidate_python  # replaced by its compiled version before _evaluate_slab is compiled
+_closest = _closest_python  # replaced by its compiled version before _evaluate_slab is compiled
 _sines = _sines_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _split = _split_python  # replaced by its compiled version before _evaluate_slab is compiled (``_compile``)
 _split_strength = _split_strength_python  # replaced by its compiled version before _evaluate_slab is compiled
@@ -421,31 +444,10 @@ def _evaluate_slab(
             outside[2, i] = math.inf if o2 + i >= limit[2] else 0.0
         # The run's first segment is the best so far; each later one replaces it where it is closer. The
         # comparisons are selects (no branch), so LLVM vectorises the 16 voxels of a row of the brick.
-        s = first[pair]
-        _axis_terms(centre, outside, seg_mid, slopes, g, s, sq, pr, sq_yz, pr_yz)
-        l2 = len2[g, s]
-        kt_segment = np.float32(s + 0.5)
-        for i in range(4):
-            sx = sq[0, i]
-            px = pr[0, i]
-            for jk in range(16):
-                r2, t = _candidate(sx + sq_yz[jk], px + pr_yz[jk], l2)
-                best[i * 16 + jk] = r2
-                best_kt[i * 16 + jk] = t + kt_segment
+        _closest(centre, outside, seg_mid, slopes, len2, g, first[pair], sq, pr, sq_yz, pr_yz, best, best_kt, True)
         for level in range(1, count[pair]):
             s = first[pair] + level
-            _axis_terms(centre, outside, seg_mid, slopes, g, s, sq, pr, sq_yz, pr_yz)
-            l2 = len2[g, s]
-            kt_segment = np.float32(s + 0.5)
-            for i in range(4):
-                sx = sq[0, i]
-                px = pr[0, i]
-                for jk in range(16):
-                    v = i * 16 + jk
-                    r2, t = _candidate(sx + sq_yz[jk], px + pr_yz[jk], l2)
-                    closer = r2 < best[v]
-                    best[v] = r2 if closer else best[v]
-                    best_kt[v] = (t + kt_segment) if closer else best_kt[v]
+            _closest(centre, outside, seg_mid, slopes, len2, g, s, sq, pr, sq_yz, pr_yz, best, best_kt, False)
         # Per voxel: width profile, prefilter, d, its segment and youth, in straight-line float32 arithmetic
         # over all 64 (no branch: LLVM vectorises it); the exponent's exp by ``_exps`` between the two loops.
         segments_here = n_segments[g]
@@ -1041,7 +1043,7 @@ def _compile():
     import numba
 
     global _sines, _logs, _profile_width2, _detail, _detail_scratch, _split, _split_strength  # the kernel's
-    global _exps, _axis_terms, _candidate  # the kernel's too
+    global _exps, _axis_terms, _candidate, _closest  # the kernel's too
     global _segment, _offset, _near_far, _beyond_square  # the planner's
     cache_dir = _cache_ready(numba)
     started = time.perf_counter()
@@ -1054,6 +1056,7 @@ def _compile():
         _exps = numba.njit(inline="always", **options)(_exps_python)
         _axis_terms = numba.njit(inline="always", **options)(_axis_terms_python)
         _candidate = numba.njit(inline="always", **options)(_candidate_python)
+        _closest = numba.njit(inline="always", **options)(_closest_python)
         _segment = numba.njit(inline="always", **options)(_segment_python)
         _offset = numba.njit(inline="always", **options)(_offset_python)
         _near_far = numba.njit(inline="always", **options)(_near_far_python)
